@@ -1,0 +1,122 @@
+//! Errors of the model layer. Every error carries the field, the offending value, its unit and
+//! what would have been accepted, so that the message alone tells the user what to fix.
+
+use std::fmt;
+
+/// What a parameter must satisfy.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Expected {
+    /// A finite value strictly greater than zero.
+    Positive,
+    /// A finite value greater than or equal to zero.
+    NonNegative,
+    /// A finite value in the open interval `(lo, hi)`.
+    OpenInterval(f64, f64),
+    /// A finite value in `(lo, hi]`.
+    LeftOpen(f64, f64),
+    /// Free-form description of the accepted values.
+    Other(String),
+}
+
+impl fmt::Display for Expected {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Expected::Positive => write!(f, "a finite number > 0"),
+            Expected::NonNegative => write!(f, "a finite number >= 0"),
+            Expected::OpenInterval(lo, hi) => write!(f, "a finite number in ({lo}, {hi})"),
+            Expected::LeftOpen(lo, hi) => write!(f, "a finite number in ({lo}, {hi}]"),
+            Expected::Other(s) => f.write_str(s),
+        }
+    }
+}
+
+/// Error raised when parameters or inputs are not physical.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    /// A numeric parameter outside its accepted range.
+    #[error("invalid {field} = {}: expected {expected}", fmt_value(*.value, .unit))]
+    OutOfRange {
+        /// Dotted path of the field, e.g. `battery.capacity_ah`.
+        field: String,
+        /// The rejected value (in the unit below).
+        value: f64,
+        /// Unit of the value as written by the user (`""` for dimensionless).
+        unit: &'static str,
+        /// What would have been accepted.
+        expected: Expected,
+    },
+    /// A structural problem in a specification (missing field, wrong combination…).
+    #[error("invalid {field}: {message}")]
+    Invalid {
+        /// Dotted path of the field.
+        field: String,
+        /// What is wrong and what is accepted.
+        message: String,
+    },
+}
+
+fn fmt_value(value: f64, unit: &str) -> String {
+    if unit.is_empty() {
+        format!("{value}")
+    } else {
+        format!("{value} {unit}")
+    }
+}
+
+/// Checks that `value` is finite and `> 0`.
+pub fn positive(field: &str, value: f64, unit: &'static str) -> Result<f64, ModelError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(out_of_range(field, value, unit, Expected::Positive))
+    }
+}
+
+/// Checks that `value` is finite and `>= 0`.
+pub fn non_negative(field: &str, value: f64, unit: &'static str) -> Result<f64, ModelError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(out_of_range(field, value, unit, Expected::NonNegative))
+    }
+}
+
+/// Checks that `value` is finite and inside the open interval `(lo, hi)`.
+pub fn open_interval(
+    field: &str,
+    value: f64,
+    unit: &'static str,
+    lo: f64,
+    hi: f64,
+) -> Result<f64, ModelError> {
+    if value.is_finite() && value > lo && value < hi {
+        Ok(value)
+    } else {
+        Err(out_of_range(field, value, unit, Expected::OpenInterval(lo, hi)))
+    }
+}
+
+/// Checks that `value` is finite and inside `(lo, hi]`.
+pub fn left_open(
+    field: &str,
+    value: f64,
+    unit: &'static str,
+    lo: f64,
+    hi: f64,
+) -> Result<f64, ModelError> {
+    if value.is_finite() && value > lo && value <= hi {
+        Ok(value)
+    } else {
+        Err(out_of_range(field, value, unit, Expected::LeftOpen(lo, hi)))
+    }
+}
+
+/// Builds an [`ModelError::OutOfRange`].
+pub fn out_of_range(field: &str, value: f64, unit: &'static str, expected: Expected) -> ModelError {
+    ModelError::OutOfRange {
+        field: field.to_string(),
+        value,
+        unit,
+        expected,
+    }
+}

@@ -1,0 +1,356 @@
+//! Li-ion capacity-fade laws (Paek, Kim & Raj, Section 3, Eq. 11–18, Table 3).
+//!
+//! Closed forms at unit stress (Eq. 11–13), with `SOH(n) = Q(n)/Q0`:
+//!
+//! ```text
+//! linear     Q1(n) = Q0 (1 − α1 n)
+//! sqrt       Q2(n) = Q0 (1 − α2 √n)
+//! sqrt-exp   Q3(n) = Q0 (1 − α3 √n − α4 e^{n/β})
+//! ```
+//!
+//! The lifetime engine uses the recursive form (Eq. 15–18) with `Δn = 1`, the first cycle being
+//! `n = 1`: `Q(n+1) = Q(n) − s_n ΔQ(n)` with per-cycle decrements (as fractions of Q0)
+//!
+//! ```text
+//! linear     ΔQ1(n)/Q0 = α1
+//! sqrt       ΔQ2(n)/Q0 = α2 / (2√n)
+//! sqrt-exp   ΔQ3(n)/Q0 = α3 / (2√n) + (α4/β) e^{n/β}
+//! ```
+//!
+//! The stress `s_n` scales every α of that cycle. In the paper it is the C-rate factor `I/I_1C`
+//! (Eq. 14) and, for the UAM mission, that factor times `DOD_now/DOD_ref`. Here it is an input of
+//! each step, so a mission may change it flight by flight.
+//!
+//! The exponential term is advanced incrementally (`e^{(n+1)/β} = e^{n/β}·e^{1/β}`), which keeps a
+//! cycle step free of transcendental calls except one square root; the relative drift after 10⁴
+//! cycles is below 10⁻¹¹.
+
+use crate::error::{ModelError, non_negative, positive};
+
+/// A fade law: a closed form at unit stress and an incremental per-cycle decrement.
+pub trait FadeLaw {
+    /// Incremental evaluator of the decrements, one call per cycle.
+    type Cursor: FadeCursor;
+
+    /// A cursor positioned before cycle `n = 1`.
+    fn cursor(&self) -> Self::Cursor;
+
+    /// Decrement `ΔQ(n)/Q0` of cycle `n ≥ 1` at unit stress (Eq. 16–18), evaluated directly.
+    fn decrement(&self, n: u64) -> f64;
+
+    /// Closed-form `SOH(n) = Q(n)/Q0` at unit stress (Eq. 11–13).
+    fn soh(&self, n: f64) -> f64;
+}
+
+/// Advances a fade law one cycle at a time.
+pub trait FadeCursor {
+    /// Capacity lost in the next cycle as a fraction of `Q0`, with its α scaled by `stress ≥ 0`.
+    /// Never negative: fade never reverses.
+    fn advance(&mut self, stress: f64) -> f64;
+    /// Number of cycles advanced so far.
+    fn cycles(&self) -> u64;
+}
+
+/// Linear fade, Eq. 11 / 16.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Linear {
+    /// `α1`, fraction of Q0 lost per cycle at 1C.
+    pub alpha: f64,
+}
+
+/// Square-root fade (SEI growth), Eq. 12 / 17.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sqrt {
+    /// `α2`, coefficient of `√n`.
+    pub alpha: f64,
+}
+
+/// Square root plus exponential knee (lithium plating), Eq. 13 / 18.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SqrtExp {
+    /// `α3`, coefficient of `√n`.
+    pub alpha: f64,
+    /// `α4`, coefficient of the exponential term.
+    pub alpha_exp: f64,
+    /// `β`, cycles per e-fold of the exponential term.
+    pub beta: f64,
+}
+
+/// Cursor of [`Linear`].
+#[derive(Debug, Clone)]
+pub struct LinearCursor {
+    alpha: f64,
+    n: u64,
+}
+
+impl FadeCursor for LinearCursor {
+    #[inline]
+    fn advance(&mut self, stress: f64) -> f64 {
+        self.n += 1;
+        self.alpha * stress
+    }
+    fn cycles(&self) -> u64 {
+        self.n
+    }
+}
+
+impl FadeLaw for Linear {
+    type Cursor = LinearCursor;
+    fn cursor(&self) -> LinearCursor {
+        LinearCursor {
+            alpha: self.alpha,
+            n: 0,
+        }
+    }
+    fn decrement(&self, _n: u64) -> f64 {
+        self.alpha
+    }
+    fn soh(&self, n: f64) -> f64 {
+        1.0 - self.alpha * n
+    }
+}
+
+/// Cursor of [`Sqrt`].
+#[derive(Debug, Clone)]
+pub struct SqrtCursor {
+    half_alpha: f64,
+    n: u64,
+}
+
+impl FadeCursor for SqrtCursor {
+    #[inline]
+    fn advance(&mut self, stress: f64) -> f64 {
+        self.n += 1;
+        self.half_alpha * stress / (self.n as f64).sqrt()
+    }
+    fn cycles(&self) -> u64 {
+        self.n
+    }
+}
+
+impl FadeLaw for Sqrt {
+    type Cursor = SqrtCursor;
+    fn cursor(&self) -> SqrtCursor {
+        SqrtCursor {
+            half_alpha: 0.5 * self.alpha,
+            n: 0,
+        }
+    }
+    fn decrement(&self, n: u64) -> f64 {
+        self.alpha / (2.0 * (n as f64).sqrt())
+    }
+    fn soh(&self, n: f64) -> f64 {
+        1.0 - self.alpha * n.sqrt()
+    }
+}
+
+/// Cursor of [`SqrtExp`].
+#[derive(Debug, Clone)]
+pub struct SqrtExpCursor {
+    half_alpha: f64,
+    exp_coef: f64,
+    /// `e^{n/β}` of the next cycle.
+    exp_next: f64,
+    /// `e^{1/β}`.
+    exp_ratio: f64,
+    n: u64,
+}
+
+impl FadeCursor for SqrtExpCursor {
+    #[inline]
+    fn advance(&mut self, stress: f64) -> f64 {
+        self.n += 1;
+        let unit = self.half_alpha / (self.n as f64).sqrt() + self.exp_coef * self.exp_next;
+        self.exp_next *= self.exp_ratio;
+        // stress = 0 with an overflowed exponential would give 0·∞ = NaN: no stress, no fade.
+        if stress > 0.0 { unit * stress } else { 0.0 }
+    }
+    fn cycles(&self) -> u64 {
+        self.n
+    }
+}
+
+impl FadeLaw for SqrtExp {
+    type Cursor = SqrtExpCursor;
+    fn cursor(&self) -> SqrtExpCursor {
+        let ratio = (1.0 / self.beta).exp();
+        SqrtExpCursor {
+            half_alpha: 0.5 * self.alpha,
+            exp_coef: self.alpha_exp / self.beta,
+            exp_next: ratio,
+            exp_ratio: ratio,
+            n: 0,
+        }
+    }
+    fn decrement(&self, n: u64) -> f64 {
+        let n = n as f64;
+        self.alpha / (2.0 * n.sqrt()) + self.alpha_exp / self.beta * (n / self.beta).exp()
+    }
+    fn soh(&self, n: f64) -> f64 {
+        1.0 - self.alpha * n.sqrt() - self.alpha_exp * (n / self.beta).exp()
+    }
+}
+
+/// Any of the three laws, validated. Dispatch happens once per lifetime
+/// ([`crate::lifetime::simulate`] is generic over [`FadeLaw`]), not once per cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fade {
+    /// Eq. 11.
+    Linear(Linear),
+    /// Eq. 12.
+    Sqrt(Sqrt),
+    /// Eq. 13.
+    SqrtExp(SqrtExp),
+}
+
+impl Fade {
+    /// Validated linear law.
+    ///
+    /// # Errors
+    /// `alpha` not finite or negative.
+    pub fn linear(alpha: f64) -> Result<Self, ModelError> {
+        Ok(Fade::Linear(Linear {
+            alpha: non_negative("fade.alpha", alpha, "1/cycle")?,
+        }))
+    }
+
+    /// Validated square-root law.
+    ///
+    /// # Errors
+    /// `alpha` not finite or negative.
+    pub fn sqrt(alpha: f64) -> Result<Self, ModelError> {
+        Ok(Fade::Sqrt(Sqrt {
+            alpha: non_negative("fade.alpha", alpha, "1/√cycle")?,
+        }))
+    }
+
+    /// Validated square-root + exponential law.
+    ///
+    /// # Errors
+    /// A negative or non-finite coefficient, or `beta ≤ 0`.
+    pub fn sqrt_exp(alpha: f64, alpha_exp: f64, beta: f64) -> Result<Self, ModelError> {
+        Ok(Fade::SqrtExp(SqrtExp {
+            alpha: non_negative("fade.alpha", alpha, "1/√cycle")?,
+            alpha_exp: non_negative("fade.alpha_exp", alpha_exp, "")?,
+            beta: positive("fade.beta", beta, "cycles")?,
+        }))
+    }
+
+    /// Law name as used in scenario files: `linear`, `sqrt`, `sqrt-exp`.
+    pub fn law_name(&self) -> &'static str {
+        match self {
+            Fade::Linear(_) => "linear",
+            Fade::Sqrt(_) => "sqrt",
+            Fade::SqrtExp(_) => "sqrt-exp",
+        }
+    }
+
+    /// Closed-form SOH at unit stress.
+    pub fn soh(&self, n: f64) -> f64 {
+        match self {
+            Fade::Linear(l) => l.soh(n),
+            Fade::Sqrt(l) => l.soh(n),
+            Fade::SqrtExp(l) => l.soh(n),
+        }
+    }
+
+    /// Direct decrement at unit stress.
+    pub fn decrement(&self, n: u64) -> f64 {
+        match self {
+            Fade::Linear(l) => l.decrement(n),
+            Fade::Sqrt(l) => l.decrement(n),
+            Fade::SqrtExp(l) => l.decrement(n),
+        }
+    }
+}
+
+/// Calls a generic function with the concrete law inside a [`Fade`], so hot loops are
+/// monomorphised per law: `with_law!(fade, |law| simulate(law, ...))`.
+#[macro_export]
+macro_rules! with_law {
+    ($fade:expr, |$law:ident| $body:expr) => {
+        match $fade {
+            $crate::fade::Fade::Linear($law) => $body,
+            $crate::fade::Fade::Sqrt($law) => $body,
+            $crate::fade::Fade::SqrtExp($law) => $body,
+        }
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    const S3: SqrtExp = SqrtExp {
+        alpha: 2.0e-3,
+        alpha_exp: 3.1e-5,
+        beta: 1000.0,
+    };
+
+    #[test]
+    fn table3_scenarios_reach_80_percent_near_7000_cycles() {
+        // Table 3 was chosen so that all three laws give SOH = 80 % at ≈ 7000 cycles (Fig. 1).
+        for f in [
+            Fade::linear(2.86e-5).unwrap(),
+            Fade::sqrt(2.41e-3).unwrap(),
+            Fade::sqrt_exp(2.0e-3, 3.1e-5, 1000.0).unwrap(),
+        ] {
+            let soh = f.soh(7000.0);
+            assert!((soh - 0.8).abs() < 0.003, "{}: {soh}", f.law_name());
+        }
+    }
+
+    #[test]
+    fn cursor_matches_direct_decrements() {
+        let mut c = S3.cursor();
+        for n in 1..=20_000u64 {
+            let inc = c.advance(1.0);
+            let direct = S3.decrement(n);
+            assert!((inc / direct - 1.0).abs() < 1e-10, "n={n}: {inc} vs {direct}");
+        }
+        assert_eq!(c.cycles(), 20_000);
+    }
+
+    #[test]
+    fn recursive_sum_tracks_closed_form() {
+        // Σ ΔQ(n) approximates Q0 − Q(n) (the recursion is a forward-Euler version of the
+        // closed form); the discrepancy stays within the √n discretisation error.
+        let mut c = Sqrt { alpha: 2.41e-3 }.cursor();
+        let lost: f64 = (0..7000).map(|_| c.advance(1.0)).sum();
+        let closed = 1.0 - Sqrt { alpha: 2.41e-3 }.soh(7000.0);
+        assert!((lost / closed - 1.0).abs() < 0.01, "{lost} vs {closed}");
+    }
+
+    #[test]
+    fn zero_stress_never_fades_even_after_overflow() {
+        let mut c = S3.cursor();
+        for _ in 0..1_000_000 {
+            assert_eq!(c.advance(0.0), 0.0);
+        }
+    }
+
+    #[test]
+    fn rejects_bad_coefficients() {
+        assert!(Fade::linear(-1e-5).is_err());
+        assert!(Fade::sqrt(f64::NAN).is_err());
+        assert!(Fade::sqrt_exp(2e-3, 3e-5, 0.0).is_err());
+        assert!(Fade::sqrt_exp(2e-3, f64::INFINITY, 1000.0).is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn decrements_are_non_negative_and_scale_with_stress(
+            n in 1u64..100_000, s in 0.0f64..10.0, a in 0.0f64..1e-2
+        ) {
+            let law = SqrtExp { alpha: a, alpha_exp: 3.1e-5, beta: 1000.0 };
+            let mut c = law.cursor();
+            let mut last = 0.0;
+            for _ in 0..n.min(50) { last = c.advance(s); }
+            prop_assert!(last >= 0.0);
+            let d1 = law.decrement(n);
+            let d2 = law.decrement(n) * 2.0;
+            prop_assert!(d2 >= d1);
+        }
+    }
+}

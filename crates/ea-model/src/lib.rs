@@ -1,0 +1,24 @@
+//! # ea-model — the physics of eaplan
+//!
+//! Pure models (no I/O, no threads, no optimiser) for battery-life planning of electric aircraft:
+//!
+//! * [`aero`] — drag polar, cruise power and battery current (Paek, Kim & Raj, Eq. 1–10);
+//! * [`fade`] — the three Li-ion capacity-fade laws with per-cycle stress (Eq. 11–18, Table 3);
+//! * [`lifetime`] — flying cycle after cycle until end of life, for any [`lifetime::Mission`];
+//! * [`mission`] — the missions: full discharge at constant speed (Section 4);
+//! * [`params`] — serde parameter specs with unit-suffixed fields, validated into SI model types,
+//!   and the built-in presets with their provenance.
+//!
+//! Everything inside is SI: metres, seconds, newtons, watts, coulombs, volts, amperes.
+//! Unit-suffixed names (`speed_kmh`, `capacity_ah`) appear only in the specs at the boundary.
+#![warn(missing_docs)]
+
+pub mod aero;
+pub mod error;
+pub mod fade;
+pub mod lifetime;
+pub mod mission;
+pub mod params;
+pub mod units;
+
+pub use error::ModelError;

@@ -1,0 +1,447 @@
+//! Parameter specifications (unit-suffixed, serde) and their validated SI model types.
+//!
+//! A [`ScenarioSpec`] is what a user writes in a scenario TOML file (or passes as a dict from
+//! Python): an `[aircraft]`, a `[battery]` and one or more `[[fade]]` tables. Unknown keys are
+//! rejected. [`ScenarioSpec::validate`] turns it into a [`Scenario`] of SI model types, naming the
+//! field, the value, its unit and the accepted range on the first problem found.
+//!
+//! The built-in presets live in [`presets`], each with its provenance.
+
+use serde::{Deserialize, Serialize};
+
+use crate::aero::Aircraft;
+use crate::error::{ModelError, left_open, open_interval, positive};
+use crate::fade::Fade;
+use crate::units::{COULOMB_PER_AH, STANDARD_GRAVITY, ah_to_coulomb};
+
+/// Aircraft parameters with units in their names.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AircraftSpec {
+    /// Take-off mass, kg (weight = mass × standard gravity).
+    pub mass_kg: f64,
+    /// Wing area `S`, m².
+    pub wing_area_m2: f64,
+    /// Air density `ρ`, kg/m³.
+    pub air_density_kg_m3: f64,
+    /// Total system efficiency `η`, in (0, 1].
+    pub efficiency: f64,
+    /// Parasitic drag coefficient `C_D0`.
+    pub cd0: f64,
+    /// Induced drag coefficient `K`.
+    pub k: f64,
+}
+
+impl AircraftSpec {
+    /// Validates into an SI [`Aircraft`].
+    ///
+    /// # Errors
+    /// The first field that is not physical.
+    pub fn validate(&self) -> Result<Aircraft, ModelError> {
+        let m = positive("aircraft.mass_kg", self.mass_kg, "kg")?;
+        Aircraft::new(
+            m * STANDARD_GRAVITY,
+            self.wing_area_m2,
+            self.air_density_kg_m3,
+            self.efficiency,
+            self.cd0,
+            self.k,
+        )
+    }
+}
+
+/// Battery pack parameters with units in their names.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BatterySpec {
+    /// Beginning-of-life capacity `Q0`, Ah.
+    pub capacity_ah: f64,
+    /// Nominal system voltage `U`, V.
+    pub voltage_v: f64,
+    /// End-of-life state of health, in (0, 1).
+    pub eol_soh: f64,
+    /// 1C current `I_1C`, A. Defaults to the capacity over one hour.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub one_c_current_a: Option<f64>,
+}
+
+impl BatterySpec {
+    /// Validates into an SI [`Battery`].
+    ///
+    /// # Errors
+    /// The first field that is not physical.
+    pub fn validate(&self) -> Result<Battery, ModelError> {
+        let cap = positive("battery.capacity_ah", self.capacity_ah, "Ah")?;
+        let one_c = match self.one_c_current_a {
+            Some(i) => positive("battery.one_c_current_a", i, "A")?,
+            None => cap,
+        };
+        Ok(Battery {
+            capacity_c: ah_to_coulomb(cap),
+            voltage_v: positive("battery.voltage_v", self.voltage_v, "V")?,
+            eol_soh: open_interval("battery.eol_soh", self.eol_soh, "", 0.0, 1.0)?,
+            one_c_current_a: one_c,
+        })
+    }
+}
+
+/// A validated battery pack in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Battery {
+    capacity_c: f64,
+    voltage_v: f64,
+    eol_soh: f64,
+    one_c_current_a: f64,
+}
+
+impl Battery {
+    /// Beginning-of-life capacity `Q0`, C.
+    pub fn capacity_c(&self) -> f64 {
+        self.capacity_c
+    }
+    /// Beginning-of-life capacity, Ah.
+    pub fn capacity_ah(&self) -> f64 {
+        self.capacity_c / COULOMB_PER_AH
+    }
+    /// Nominal voltage `U`, V.
+    pub fn voltage_v(&self) -> f64 {
+        self.voltage_v
+    }
+    /// End-of-life SOH threshold.
+    pub fn eol_soh(&self) -> f64 {
+        self.eol_soh
+    }
+    /// 1C current `I_1C`, A.
+    pub fn one_c_current_a(&self) -> f64 {
+        self.one_c_current_a
+    }
+}
+
+/// Which of the three fade laws a `[[fade]]` table uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LawKind {
+    /// Eq. 11.
+    #[serde(rename = "linear")]
+    Linear,
+    /// Eq. 12.
+    #[serde(rename = "sqrt")]
+    Sqrt,
+    /// Eq. 13.
+    #[serde(rename = "sqrt-exp")]
+    SqrtExp,
+}
+
+/// A named fade scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FadeSpec {
+    /// Scenario name used in every result row.
+    pub name: String,
+    /// The law.
+    pub law: LawKind,
+    /// `α` at 1C (α1, α2 or α3 of Table 3).
+    pub alpha: f64,
+    /// `α4` of the `sqrt-exp` law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub alpha_exp: Option<f64>,
+    /// `β` of the `sqrt-exp` law, cycles.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta: Option<f64>,
+}
+
+impl FadeSpec {
+    /// Validates into a [`Fade`].
+    ///
+    /// # Errors
+    /// Negative or non-finite coefficients, missing `alpha_exp`/`beta` for `sqrt-exp`, or
+    /// `alpha_exp`/`beta` given for a law that has none.
+    pub fn validate(&self) -> Result<Fade, ModelError> {
+        let field = |f: &str| format!("fade[{}].{f}", self.name);
+        let rename = |e: ModelError| match e {
+            ModelError::OutOfRange {
+                field: f,
+                value,
+                unit,
+                expected,
+            } => ModelError::OutOfRange {
+                field: field(f.trim_start_matches("fade.")),
+                value,
+                unit,
+                expected,
+            },
+            other => other,
+        };
+        if self.name.trim().is_empty() {
+            return Err(ModelError::Invalid {
+                field: "fade.name".into(),
+                message: "must not be empty".into(),
+            });
+        }
+        match self.law {
+            LawKind::Linear | LawKind::Sqrt => {
+                for (key, v) in [("alpha_exp", self.alpha_exp), ("beta", self.beta)] {
+                    if v.is_some() {
+                        return Err(ModelError::Invalid {
+                            field: field(key),
+                            message: format!(
+                                "only the sqrt-exp law has {key}; law \"{}\" takes just alpha",
+                                if self.law == LawKind::Linear { "linear" } else { "sqrt" }
+                            ),
+                        });
+                    }
+                }
+                if self.law == LawKind::Linear {
+                    Fade::linear(self.alpha).map_err(rename)
+                } else {
+                    Fade::sqrt(self.alpha).map_err(rename)
+                }
+            }
+            LawKind::SqrtExp => {
+                let missing = |key: &str| ModelError::Invalid {
+                    field: field(key),
+                    message: "is required by the sqrt-exp law".into(),
+                };
+                let a4 = self.alpha_exp.ok_or_else(|| missing("alpha_exp"))?;
+                let beta = self.beta.ok_or_else(|| missing("beta"))?;
+                Fade::sqrt_exp(self.alpha, a4, beta).map_err(rename)
+            }
+        }
+    }
+}
+
+/// A complete scenario file: aircraft, battery and the fade scenarios to compare.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// The aircraft.
+    pub aircraft: AircraftSpec,
+    /// The battery pack.
+    pub battery: BatterySpec,
+    /// Fade scenarios, compared side by side.
+    pub fade: Vec<FadeSpec>,
+}
+
+impl Default for ScenarioSpec {
+    /// E-Fan aircraft, 80 Ah pack, the three Table 3 scenarios.
+    fn default() -> Self {
+        Self {
+            aircraft: presets::efan_aircraft(),
+            battery: presets::efan_battery(),
+            fade: presets::paper_fades(),
+        }
+    }
+}
+
+/// A named, validated fade law.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedFade {
+    /// Scenario name.
+    pub name: String,
+    /// The law.
+    pub fade: Fade,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// The aircraft.
+    pub aircraft: Aircraft,
+    /// The battery.
+    pub battery: Battery,
+    /// The fade scenarios, in file order.
+    pub fades: Vec<NamedFade>,
+}
+
+impl ScenarioSpec {
+    /// Validates every part.
+    ///
+    /// # Errors
+    /// The first unphysical field, an empty fade list, or duplicate scenario names.
+    pub fn validate(&self) -> Result<Scenario, ModelError> {
+        let aircraft = self.aircraft.validate()?;
+        let battery = self.battery.validate()?;
+        if self.fade.is_empty() {
+            return Err(ModelError::Invalid {
+                field: "fade".into(),
+                message: "at least one [[fade]] scenario is required".into(),
+            });
+        }
+        let mut fades = Vec::with_capacity(self.fade.len());
+        for f in &self.fade {
+            if fades.iter().any(|n: &NamedFade| n.name == f.name) {
+                return Err(ModelError::Invalid {
+                    field: "fade.name".into(),
+                    message: format!("duplicate scenario name \"{}\"", f.name),
+                });
+            }
+            fades.push(NamedFade {
+                name: f.name.clone(),
+                fade: f.validate()?,
+            });
+        }
+        Ok(Scenario {
+            aircraft,
+            battery,
+            fades,
+        })
+    }
+
+    /// Keeps only the fade scenarios named in `names` (in that order); `"all"` keeps every one.
+    ///
+    /// # Errors
+    /// A name that is not a scenario of this spec; the message lists the known ones.
+    pub fn select_fades(&mut self, names: &[String]) -> Result<(), ModelError> {
+        if names.iter().any(|n| n == "all") {
+            return Ok(());
+        }
+        let mut picked = Vec::with_capacity(names.len());
+        for name in names {
+            match self.fade.iter().find(|f| &f.name == name) {
+                Some(f) => {
+                    if !picked.iter().any(|p: &FadeSpec| &p.name == name) {
+                        picked.push(f.clone())
+                    }
+                }
+                None => {
+                    let known: Vec<&str> = self.fade.iter().map(|f| f.name.as_str()).collect();
+                    return Err(ModelError::Invalid {
+                        field: "scenario".into(),
+                        message: format!(
+                            "unknown scenario \"{name}\": expected one of all, {}",
+                            known.join(", ")
+                        ),
+                    });
+                }
+            }
+        }
+        self.fade = picked;
+        Ok(())
+    }
+
+    /// Replaces the pack capacity (Ah). A 1C current that was derived from the capacity follows
+    /// it; an explicit `one_c_current_a` is kept.
+    pub fn set_capacity_ah(&mut self, capacity_ah: f64) {
+        self.battery.capacity_ah = capacity_ah;
+    }
+}
+
+/// Built-in parameter sets, with provenance.
+pub mod presets {
+    use super::*;
+
+    /// Names of the built-in aircraft presets.
+    pub const AIRCRAFT: &[&str] = &["efan"];
+    /// Names of the built-in battery presets.
+    pub const BATTERIES: &[&str] = &["efan-80ah"];
+    /// Names of the built-in fade scenarios.
+    pub const FADES: &[&str] = &["linear", "sqrt", "sqrt-exp"];
+
+    /// Airbus E-Fan two-seater, Paek, Kim & Raj Table 1 (after Kaptsov & Rodrigues 2017):
+    /// W = 600 kgf (taken as 600 kg × standard gravity), S = 10 m², ρ = 1.1 kg/m³, η = 0.68,
+    /// C_D0 = 0.025, K = 0.039.
+    pub fn efan_aircraft() -> AircraftSpec {
+        AircraftSpec {
+            mass_kg: 600.0,
+            wing_area_m2: 10.0,
+            air_density_kg_m3: 1.1,
+            efficiency: 0.68,
+            cd0: 0.025,
+            k: 0.039,
+        }
+    }
+
+    /// E-Fan pack, Paek, Kim & Raj Table 2: 288 000 C (80 Ah), 250 V, I_1C = 80 A; end of life at
+    /// 80 % SOH (Section 3).
+    pub fn efan_battery() -> BatterySpec {
+        BatterySpec {
+            capacity_ah: 80.0,
+            voltage_v: 250.0,
+            eol_soh: 0.8,
+            one_c_current_a: None,
+        }
+    }
+
+    /// The three fade scenarios of Paek, Kim & Raj Table 3 (all at 80 % SOH after ≈ 7000 cycles
+    /// at 1C): `linear` (α1 = 2.86e-5), `sqrt` (α2 = 2.41e-3), `sqrt-exp` (α3 = 2.00e-3,
+    /// α4 = 3.10e-5, β = 1000).
+    pub fn paper_fades() -> Vec<FadeSpec> {
+        vec![
+            FadeSpec {
+                name: "linear".into(),
+                law: LawKind::Linear,
+                alpha: 2.86e-5,
+                alpha_exp: None,
+                beta: None,
+            },
+            FadeSpec {
+                name: "sqrt".into(),
+                law: LawKind::Sqrt,
+                alpha: 2.41e-3,
+                alpha_exp: None,
+                beta: None,
+            },
+            FadeSpec {
+                name: "sqrt-exp".into(),
+                law: LawKind::SqrtExp,
+                alpha: 2.0e-3,
+                alpha_exp: Some(3.1e-5),
+                beta: Some(1000.0),
+            },
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_validates_to_paper_values() {
+        let s = ScenarioSpec::default().validate().unwrap();
+        assert_eq!(s.battery.capacity_c(), 288_000.0);
+        assert_eq!(s.battery.one_c_current_a(), 80.0);
+        assert_eq!(s.fades.len(), 3);
+        assert!((s.aircraft.weight_n() - 5883.99).abs() < 0.01);
+    }
+
+    #[test]
+    fn capacity_override_moves_derived_one_c_current() {
+        let mut spec = ScenarioSpec::default();
+        spec.set_capacity_ah(69.3);
+        assert_eq!(spec.validate().unwrap().battery.one_c_current_a(), 69.3);
+        spec.battery.one_c_current_a = Some(80.0);
+        assert_eq!(spec.validate().unwrap().battery.one_c_current_a(), 80.0);
+    }
+
+    #[test]
+    fn errors_name_field_value_and_range() {
+        let mut spec = ScenarioSpec::default();
+        spec.battery.eol_soh = 1.2;
+        assert_eq!(
+            spec.validate().unwrap_err().to_string(),
+            "invalid battery.eol_soh = 1.2: expected a finite number in (0, 1)"
+        );
+        let mut spec = ScenarioSpec::default();
+        spec.fade[2].beta = None;
+        assert_eq!(
+            spec.validate().unwrap_err().to_string(),
+            "invalid fade[sqrt-exp].beta: is required by the sqrt-exp law"
+        );
+        let mut spec = ScenarioSpec::default();
+        spec.fade[0].alpha = -1.0;
+        assert_eq!(
+            spec.validate().unwrap_err().to_string(),
+            "invalid fade[linear].alpha = -1 1/cycle: expected a finite number >= 0"
+        );
+    }
+
+    #[test]
+    fn select_fades_rejects_unknown_names() {
+        let mut spec = ScenarioSpec::default();
+        let e = spec.select_fades(&["sqrtt".into()]).unwrap_err();
+        assert!(e.to_string().contains("unknown scenario \"sqrtt\""), "{e}");
+        spec.select_fades(&["sqrt".into(), "linear".into()]).unwrap();
+        assert_eq!(spec.fade[0].name, "sqrt");
+        assert_eq!(spec.fade.len(), 2);
+    }
+}
