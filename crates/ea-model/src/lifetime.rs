@@ -139,8 +139,31 @@ pub struct LifetimeSummary {
     pub first_dod: f64,
     /// Depth of discharge of the last flight flown (0 when none).
     pub last_dod: f64,
+    /// Duration of the last flight flown, s (0 when none).
+    pub last_duration_s: f64,
+    /// Distance of the last flight flown, m (0 when none).
+    pub last_distance_m: f64,
+    /// Fraction `θ ∈ [0, 1]` of the last flight that was flown above the end-of-life SOH, found
+    /// by linear interpolation of the capacity over that cycle:
+    /// `θ = (Q(n) − SOH_eol Q0) / (Q(n) − Q(n+1))`. `1` for every stop other than end of life.
+    pub eol_fraction: f64,
     /// Why the life ended.
     pub stop: StopReason,
+}
+
+impl LifetimeSummary {
+    /// Totals `(duration_s, distance_m)` counting only the fraction [`Self::eol_fraction`] of the
+    /// last flight: a continuous function of the mission parameters (the integer cycle count
+    /// makes the plain totals jump by one flight wherever a cycle is gained or lost). Optimisers
+    /// use it to find the optimum of the smooth envelope; it differs from the plain totals by
+    /// less than one flight.
+    pub fn continuous_totals(&self) -> (f64, f64) {
+        let cut = 1.0 - self.eol_fraction;
+        (
+            self.total_duration_s - cut * self.last_duration_s,
+            self.total_distance_m - cut * self.last_distance_m,
+        )
+    }
 }
 
 /// Flies `mission` with a pack of `battery` fading by `law` until end of life.
@@ -162,6 +185,8 @@ pub fn simulate<L: FadeLaw, M: Mission>(
     let mut total_q = 0.0;
     let mut first_dod = 0.0;
     let mut last_dod = 0.0;
+    let mut last = (0.0, 0.0);
+    let mut q_last = q0;
     let mut n: u64 = 0;
     let stop = loop {
         if q < eol * q0 {
@@ -188,6 +213,8 @@ pub fn simulate<L: FadeLaw, M: Mission>(
             first_dod = flight.dod;
         }
         last_dod = flight.dod;
+        last = (flight.duration_s, flight.distance_m);
+        q_last = q;
         if let Some(h) = history.as_deref_mut() {
             h.push(CycleRecord {
                 cycle: n,
@@ -200,6 +227,11 @@ pub fn simulate<L: FadeLaw, M: Mission>(
         }
         q -= q0 * cursor.advance(flight.stress);
     };
+    let eol_fraction = if stop == StopReason::EndOfLife && n > 0 && q_last > q {
+        ((q_last - eol * q0) / (q_last - q)).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
     LifetimeSummary {
         cycles: n,
         total_duration_s: total_t,
@@ -209,6 +241,97 @@ pub fn simulate<L: FadeLaw, M: Mission>(
         final_soh: q / q0,
         first_dod,
         last_dod,
+        last_duration_s: last.0,
+        last_distance_m: last.1,
+        eol_fraction,
         stop,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fade::{Linear, Sqrt, SqrtExp};
+    use crate::mission::FullDischarge;
+    use crate::params::ScenarioSpec;
+    use crate::units::kmh_to_ms;
+    use proptest::prelude::*;
+
+    fn efan_mission(kmh: f64) -> (Battery, FullDischarge) {
+        let s = ScenarioSpec::default().validate().unwrap();
+        let m = FullDischarge::new(&s.aircraft, &s.battery, kmh_to_ms(kmh)).unwrap();
+        (s.battery, m)
+    }
+
+    #[test]
+    fn no_fade_stops_at_cycle_cap_with_exact_totals() {
+        let (b, m) = efan_mission(100.0);
+        let opts = LifetimeOptions::with_max_cycles(1000).unwrap();
+        let r = simulate(&b, &Linear { alpha: 0.0 }, &m, &opts, None);
+        assert_eq!(r.stop, StopReason::CycleCap);
+        assert_eq!(r.cycles, 1000);
+        let e = b.capacity_c() / m.current_a();
+        assert!((r.total_duration_s / (1000.0 * e) - 1.0).abs() < 1e-12);
+        assert!((r.total_distance_m / (1000.0 * e * m.speed_ms()) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn history_is_consistent_with_summary() {
+        let (b, m) = efan_mission(120.0);
+        let law = SqrtExp {
+            alpha: 2.0e-3,
+            alpha_exp: 3.1e-5,
+            beta: 1000.0,
+        };
+        let mut h = Vec::new();
+        let r = simulate(&b, &law, &m, &LifetimeOptions::default(), Some(&mut h));
+        assert_eq!(r.stop, StopReason::EndOfLife);
+        assert_eq!(h.len() as u64, r.cycles);
+        // Capacity never rises and every flown cycle starts at or above end of life.
+        for w in h.windows(2) {
+            assert!(w[1].capacity_c <= w[0].capacity_c);
+        }
+        assert!(h.iter().all(|c| c.soh >= b.eol_soh()));
+        assert!(r.final_soh < b.eol_soh());
+        // Charge drawn equals capacity used: a full discharge draws the whole present capacity.
+        let drawn: f64 = h.iter().map(|c| c.flight.charge_c).sum();
+        let used: f64 = h.iter().map(|c| c.capacity_c).sum();
+        assert!((drawn / used - 1.0).abs() < 1e-12);
+        assert!((r.total_charge_c / drawn - 1.0).abs() < 1e-12);
+        let last = h.last().unwrap();
+        assert_eq!(last.cum_duration_s, r.total_duration_s);
+        // The continuous totals differ from the plain ones by less than one flight.
+        let (ct, _) = r.continuous_totals();
+        assert!(ct <= r.total_duration_s && ct >= r.total_duration_s - last.flight.duration_s);
+    }
+
+    #[test]
+    fn more_current_never_gives_more_cycles() {
+        let law = Sqrt { alpha: 2.41e-3 };
+        let mut last = u64::MAX;
+        for kmh in [100.0, 110.0, 130.0, 150.0, 180.0] {
+            let (b, m) = efan_mission(kmh);
+            let r = simulate(&b, &law, &m, &LifetimeOptions::default(), None);
+            assert!(r.cycles <= last, "{kmh} km/h: {} > {last}", r.cycles);
+            last = r.cycles;
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn more_stress_never_gives_more_cycles(
+            speed in 60.0f64..180.0, extra in 1.0f64..3.0, alpha in 1e-5f64..1e-4
+        ) {
+            let s = ScenarioSpec::default().validate().unwrap();
+            let i = s.aircraft.current_a(kmh_to_ms(speed), s.battery.voltage_v());
+            let law = Linear { alpha };
+            let opts = LifetimeOptions::default();
+            let lo = FullDischarge::with_current(kmh_to_ms(speed), i, &s.battery);
+            let hi = FullDischarge::with_current(kmh_to_ms(speed), i * extra, &s.battery);
+            let a = simulate(&s.battery, &law, &lo, &opts, None);
+            let b = simulate(&s.battery, &law, &hi, &opts, None);
+            prop_assert!(b.cycles <= a.cycles);
+            prop_assert!(b.total_duration_s <= a.total_duration_s);
+        }
     }
 }
