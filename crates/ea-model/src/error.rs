@@ -92,7 +92,12 @@ pub fn open_interval(
     if value.is_finite() && value > lo && value < hi {
         Ok(value)
     } else {
-        Err(out_of_range(field, value, unit, Expected::OpenInterval(lo, hi)))
+        Err(out_of_range(
+            field,
+            value,
+            unit,
+            Expected::OpenInterval(lo, hi),
+        ))
     }
 }
 

@@ -307,7 +307,10 @@ mod tests {
         for n in 1..=20_000u64 {
             let inc = c.advance(1.0);
             let direct = S3.decrement(n);
-            assert!((inc / direct - 1.0).abs() < 1e-10, "n={n}: {inc} vs {direct}");
+            assert!(
+                (inc / direct - 1.0).abs() < 1e-10,
+                "n={n}: {inc} vs {direct}"
+            );
         }
         assert_eq!(c.cycles(), 20_000);
     }

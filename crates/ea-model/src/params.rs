@@ -10,7 +10,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::aero::Aircraft;
-use crate::error::{ModelError, left_open, open_interval, positive};
+use crate::error::{ModelError, open_interval, positive};
 use crate::fade::Fade;
 use crate::units::{COULOMB_PER_AH, STANDARD_GRAVITY, ah_to_coulomb};
 
@@ -185,7 +185,11 @@ impl FadeSpec {
                             field: field(key),
                             message: format!(
                                 "only the sqrt-exp law has {key}; law \"{}\" takes just alpha",
-                                if self.law == LawKind::Linear { "linear" } else { "sqrt" }
+                                if self.law == LawKind::Linear {
+                                    "linear"
+                                } else {
+                                    "sqrt"
+                                }
                             ),
                         });
                     }
@@ -440,7 +444,8 @@ mod tests {
         let mut spec = ScenarioSpec::default();
         let e = spec.select_fades(&["sqrtt".into()]).unwrap_err();
         assert!(e.to_string().contains("unknown scenario \"sqrtt\""), "{e}");
-        spec.select_fades(&["sqrt".into(), "linear".into()]).unwrap();
+        spec.select_fades(&["sqrt".into(), "linear".into()])
+            .unwrap();
         assert_eq!(spec.fade[0].name, "sqrt");
         assert_eq!(spec.fade.len(), 2);
     }

@@ -1,14 +1,18 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
-}
+//! # ea-sweep — parallel sweeps and optimisers on top of `ea-model`
+//!
+//! * [`sweep`] — rayon-parallel lifetimes over speed × fade scenario × capacity, returned in input
+//!   order whatever the thread count;
+//! * [`optimize`] — the cruise speed that maximises total lifetime endurance or range, found with
+//!   argmin's Brent method inside the speed bounds;
+//! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line.
+//!
+//! Parallelism is across lifetimes, never inside one: each lifetime is a short sequential,
+//! allocation-free loop in `ea-model`.
+#![warn(missing_docs)]
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+pub mod config;
+pub mod error;
+pub mod optimize;
+pub mod sweep;
 
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
-    }
-}
+pub use error::Error;

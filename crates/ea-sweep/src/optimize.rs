@@ -1,0 +1,288 @@
+//! Optimal cruise speed for total lifetime endurance or range (Paek, Kim & Raj, Section 4).
+//!
+//! Objective, for one fade scenario flown to full discharge at constant speed `v` until end of
+//! life (`N(v)` cycles, capacity `Q_k` at cycle `k`, current `I(v)` of Eq. 4):
+//!
+//! ```text
+//! endurance   E(v) = Σ_{k=1}^{N(v)} Q_k / I(v)
+//! range       R(v) = v · E(v)
+//! ```
+//!
+//! Without fade the maxima are Eq. 6 and Eq. 9. With fade, `N(v)` is an integer, so `E` and `R`
+//! jump by one flight wherever a cycle is gained or lost, and a 1-D optimiser could stop on any
+//! of those teeth. The optimiser therefore maximises the continuous envelope
+//! ([`ea_model::lifetime::LifetimeSummary::continuous_totals`]: only the part of the last flight
+//! flown above end of life counts), whose maximum lies within a fraction of a cycle's speed
+//! change of the best integer-cycle speed, and reports the integer-cycle totals at that speed.
+//!
+//! Method: a parallel scan of the speed bounds on a grid (default 1 km/h) brackets the best
+//! grid point; argmin's Brent method then refines it inside `[v_{i−1}, v_{i+1}]` ∩ bounds to
+//! 10⁻⁴ km/h. The result says whether the optimum sits on a bound.
+
+use argmin::core::{CostFunction, Executor};
+use argmin::solver::brent::BrentOpt;
+use ea_model::lifetime::LifetimeOptions;
+use ea_model::params::{NamedFade, Scenario, ScenarioSpec};
+use ea_model::units::COULOMB_PER_AH;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::Error;
+use crate::sweep::{full_discharge_lifetime, scenarios_for_capacities, speed_grid};
+
+/// What to maximise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Objective {
+    /// Total lifetime flight time.
+    Endurance,
+    /// Total lifetime distance.
+    Range,
+}
+
+impl Objective {
+    /// `endurance` or `range`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Objective::Endurance => "endurance",
+            Objective::Range => "range",
+        }
+    }
+}
+
+/// Speed bounds and scan step, km/h.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SpeedBounds {
+    /// Lower bound, km/h.
+    pub min_kmh: f64,
+    /// Upper bound, km/h.
+    pub max_kmh: f64,
+    /// Step of the bracketing scan, km/h.
+    pub step_kmh: f64,
+}
+
+impl Default for SpeedBounds {
+    /// The paper's 50–150 km/h with a 1 km/h scan.
+    fn default() -> Self {
+        Self {
+            min_kmh: 50.0,
+            max_kmh: 150.0,
+            step_kmh: 1.0,
+        }
+    }
+}
+
+/// The optimum of one scenario: the row of `eaplan optimize`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OptimumRow {
+    /// Fade scenario name.
+    pub scenario: String,
+    /// Beginning-of-life capacity, Ah.
+    pub capacity_ah: f64,
+    /// `endurance` or `range`.
+    pub objective: &'static str,
+    /// Optimal cruise speed, km/h.
+    pub speed_kmh: f64,
+    /// Current at that speed, A.
+    pub current_a: f64,
+    /// `I / I_1C`.
+    pub c_rate: f64,
+    /// Cycles to end of life at that speed.
+    pub cycles: u64,
+    /// Total lifetime endurance, h.
+    pub total_endurance_h: f64,
+    /// Total lifetime range, km.
+    pub total_range_km: f64,
+    /// Why the life ended.
+    pub end_reason: &'static str,
+    /// Whether the optimum sits on a speed bound (the true optimum may lie outside).
+    pub at_bound: bool,
+}
+
+struct Problem<'a> {
+    scenario: &'a Scenario,
+    fade: &'a NamedFade,
+    objective: Objective,
+    options: &'a LifetimeOptions,
+}
+
+impl Problem<'_> {
+    /// The continuous objective (to maximise) at `speed_kmh`.
+    fn value(&self, speed_kmh: f64) -> Result<f64, Error> {
+        let (_, s) = full_discharge_lifetime(self.scenario, self.fade, speed_kmh, self.options)?;
+        let (t, x) = s.continuous_totals();
+        Ok(match self.objective {
+            Objective::Endurance => t / 3600.0,
+            Objective::Range => x / 1000.0,
+        })
+    }
+}
+
+impl CostFunction for Problem<'_> {
+    type Param = f64;
+    type Output = f64;
+    fn cost(&self, speed_kmh: &f64) -> Result<f64, argmin::core::Error> {
+        self.value(*speed_kmh)
+            .map(|v| -v)
+            .map_err(|e| argmin::core::Error::msg(e.to_string()))
+    }
+}
+
+/// Speed within this distance of a bound (km/h) counts as on the bound.
+const BOUND_TOL_KMH: f64 = 1e-3;
+
+/// The optimal speed of one fade scenario.
+///
+/// # Errors
+/// Invalid bounds, or a failure of the optimiser.
+pub fn optimize_scenario(
+    scenario: &Scenario,
+    fade: &NamedFade,
+    objective: Objective,
+    bounds: &SpeedBounds,
+    options: &LifetimeOptions,
+) -> Result<OptimumRow, Error> {
+    let grid = speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh)?;
+    let problem = Problem {
+        scenario,
+        fade,
+        objective,
+        options,
+    };
+    let values: Vec<f64> = grid
+        .par_iter()
+        .map(|&v| problem.value(v))
+        .collect::<Result<_, _>>()?;
+    let (i_best, _) = values
+        .iter()
+        .enumerate()
+        .fold(
+            (0, f64::NEG_INFINITY),
+            |acc, (i, &f)| {
+                if f > acc.1 { (i, f) } else { acc }
+            },
+        );
+    let lo = if i_best == 0 {
+        bounds.min_kmh
+    } else {
+        grid[i_best - 1]
+    };
+    let hi = if i_best + 1 == grid.len() {
+        bounds.max_kmh
+    } else {
+        grid[i_best + 1]
+    };
+    let mut best_v = grid[i_best];
+    let best_f = values[i_best];
+    if hi > lo {
+        let solver = BrentOpt::new(lo, hi).set_tolerance(f64::EPSILON.sqrt(), 1e-4);
+        let res = Executor::new(
+            Problem {
+                scenario,
+                fade,
+                objective,
+                options,
+            },
+            solver,
+        )
+        .configure(|s| s.max_iters(200))
+        .run()
+        .map_err(|e| Error::Optimizer(e.to_string()))?;
+        let state = res.state();
+        if let Some(v) = state.best_param
+            && -state.best_cost > best_f
+        {
+            best_v = v;
+        }
+    }
+    // Brent never evaluates the bracket ends; the bounds themselves were scanned above.
+    for b in [bounds.min_kmh, bounds.max_kmh] {
+        if (best_v - b).abs() < BOUND_TOL_KMH {
+            best_v = b;
+        }
+    }
+    let at_bound = best_v == bounds.min_kmh || best_v == bounds.max_kmh;
+    let (m, s) = full_discharge_lifetime(scenario, fade, best_v, options)?;
+    Ok(OptimumRow {
+        scenario: fade.name.clone(),
+        capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
+        objective: objective.as_str(),
+        speed_kmh: best_v,
+        current_a: m.current_a(),
+        c_rate: m.c_rate(),
+        cycles: s.cycles,
+        total_endurance_h: s.total_duration_s / 3600.0,
+        total_range_km: s.total_distance_m / 1000.0,
+        end_reason: s.stop.as_str(),
+        at_bound,
+    })
+}
+
+/// The optimum of every fade scenario of `spec`, for each capacity (empty: the spec's own), in
+/// input order.
+///
+/// # Errors
+/// Invalid bounds or capacities, an unphysical spec, or an optimiser failure.
+pub fn optimize(
+    spec: &ScenarioSpec,
+    objective: Objective,
+    bounds: &SpeedBounds,
+    capacities_ah: &[f64],
+    options: &LifetimeOptions,
+) -> Result<Vec<OptimumRow>, Error> {
+    speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh)?;
+    let scenarios = scenarios_for_capacities(spec, capacities_ah)?;
+    let tasks: Vec<(usize, usize)> = scenarios
+        .iter()
+        .enumerate()
+        .flat_map(|(ci, s)| (0..s.fades.len()).map(move |fi| (ci, fi)))
+        .collect();
+    tasks
+        .par_iter()
+        .map(|&(ci, fi)| {
+            let s = &scenarios[ci];
+            optimize_scenario(s, &s.fades[fi], objective, bounds, options)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::full_discharge_lifetime;
+
+    #[test]
+    fn bound_is_reported() {
+        let spec = ScenarioSpec::default();
+        let b = SpeedBounds {
+            min_kmh: 60.0,
+            max_kmh: 90.0,
+            step_kmh: 1.0,
+        };
+        let rows = optimize(&spec, Objective::Endurance, &b, &[], &Default::default()).unwrap();
+        for r in rows {
+            assert!(r.at_bound, "{r:?}");
+            assert_eq!(r.speed_kmh, 90.0);
+        }
+    }
+
+    #[test]
+    fn optimum_beats_its_neighbours() {
+        let s = ScenarioSpec::default().validate().unwrap();
+        let opts = LifetimeOptions::default();
+        for f in &s.fades {
+            let r =
+                optimize_scenario(&s, f, Objective::Range, &SpeedBounds::default(), &opts).unwrap();
+            assert!(!r.at_bound);
+            for dv in [-2.0, -1.0, 1.0, 2.0] {
+                let (_, n) = full_discharge_lifetime(&s, f, r.speed_kmh + dv, &opts).unwrap();
+                assert!(
+                    n.total_distance_m / 1000.0 < r.total_range_km,
+                    "{}: {} km/h ± {dv}",
+                    f.name,
+                    r.speed_kmh
+                );
+            }
+        }
+    }
+}
