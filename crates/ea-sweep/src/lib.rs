@@ -12,6 +12,7 @@
 
 pub mod config;
 pub mod error;
+pub mod lifetime;
 pub mod optimize;
 pub mod sweep;
 

@@ -1,0 +1,51 @@
+//! `eaplan lifetime`: one lifetime per scenario at constant speed, cycle by cycle.
+
+use ea_sweep::lifetime::full_discharge_histories;
+use serde_json::json;
+
+use crate::common::{OutputArgs, ScenarioArgs};
+use crate::error::CliError;
+use crate::output::{self, Format};
+use crate::units;
+
+/// Arguments of `eaplan lifetime`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Cruise speed, e.g. `100kmh`, `100km/h` or `27.8m/s`.
+    #[arg(long, value_parser = units::speed_kmh, value_name = "SPEED")]
+    pub speed: f64,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+/// Runs `eaplan lifetime`.
+pub fn run(a: &Args) -> Result<String, CliError> {
+    let spec = a.scenario.resolve()?;
+    let opts = a.scenario.options();
+    let runs = full_discharge_histories(&spec, a.speed, &opts)?;
+    let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
+    let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
+    match a.output.format {
+        Format::Table => {
+            let mut s = output::table(&summaries)?;
+            s.push('\n');
+            s.push_str(&output::table(&rows)?);
+            Ok(s)
+        }
+        Format::Csv => output::csv(&rows),
+        Format::Json => output::json_document(
+            "lifetime",
+            json!({
+                "scenario": output::to_value(&spec, "inputs.scenario")?,
+                "speed_kmh": a.speed,
+                "max_cycles": opts.max_cycles,
+            }),
+            vec![
+                ("summary", output::to_value(&summaries, "summary")?),
+                ("results", output::to_value(&rows, "results")?),
+            ],
+        ),
+    }
+}

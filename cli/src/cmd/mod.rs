@@ -1,0 +1,6 @@
+//! One module per subcommand: its clap arguments and its `run`.
+
+pub mod config;
+pub mod lifetime;
+pub mod optimize;
+pub mod sweep;

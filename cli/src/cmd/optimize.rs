@@ -1,0 +1,93 @@
+//! `eaplan optimize`: the cruise speed that maximises total lifetime endurance or range.
+
+use ea_sweep::optimize::{Objective, SpeedBounds, optimize};
+use serde_json::json;
+
+use crate::common::{OutputArgs, ScenarioArgs};
+use crate::error::CliError;
+use crate::output::{self, Format};
+use crate::units;
+
+/// What to maximise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ObjectiveArg {
+    /// Total lifetime flight time.
+    Endurance,
+    /// Total lifetime distance.
+    Range,
+}
+
+/// Arguments of `eaplan optimize`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// What to maximise over the pack's life.
+    #[arg(long, value_enum, default_value_t = ObjectiveArg::Range)]
+    pub objective: ObjectiveArg,
+    /// Speed bounds MIN..MAX[:STEP] in km/h; STEP is the bracketing scan before Brent refines.
+    #[arg(long, value_parser = units::speed_range, default_value = "50..150:1", value_name = "RANGE")]
+    pub speed: (f64, f64, f64),
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+/// Runs `eaplan optimize`.
+pub fn run(a: &Args) -> Result<String, CliError> {
+    let spec = a.scenario.resolve()?;
+    let objective = match a.objective {
+        ObjectiveArg::Endurance => Objective::Endurance,
+        ObjectiveArg::Range => Objective::Range,
+    };
+    let (lo, hi, step) = a.speed;
+    let bounds = SpeedBounds {
+        min_kmh: lo,
+        max_kmh: hi,
+        step_kmh: step,
+    };
+    let opts = a.scenario.options();
+    let rows = optimize(&spec, objective, &bounds, &[], &opts)?;
+    for r in rows.iter().filter(|r| r.at_bound) {
+        eprintln!(
+            "note: the {} optimum of scenario {} sits on the speed bound {} km/h; widen --speed",
+            objective.as_str(),
+            r.scenario,
+            r.speed_kmh
+        );
+    }
+    match a.output.format {
+        Format::Table => {
+            let mut s = String::new();
+            if let Some(best) = rows.iter().max_by(|x, y| {
+                let key = |r: &ea_sweep::optimize::OptimumRow| match objective {
+                    Objective::Endurance => r.total_endurance_h,
+                    Objective::Range => r.total_range_km,
+                };
+                key(x).total_cmp(&key(y))
+            }) {
+                s.push_str(&format!(
+                    "Most lifetime {}: scenario {} at {:.1} km/h ({} cycles, {} h, {} km).\n\n",
+                    objective.as_str(),
+                    best.scenario,
+                    best.speed_kmh,
+                    best.cycles,
+                    output::human_number(best.total_endurance_h),
+                    output::human_number(best.total_range_km),
+                ));
+            }
+            s.push_str(&output::table(&rows)?);
+            Ok(s)
+        }
+        Format::Csv => output::csv(&rows),
+        Format::Json => output::json_document(
+            "optimize",
+            json!({
+                "scenario": output::to_value(&spec, "inputs.scenario")?,
+                "objective": objective.as_str(),
+                "speed_kmh": { "min": lo, "max": hi, "step": step },
+                "max_cycles": opts.max_cycles,
+            }),
+            vec![("results", output::to_value(&rows, "results")?)],
+        ),
+    }
+}

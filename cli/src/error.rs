@@ -1,0 +1,54 @@
+//! CLI errors and exit codes.
+//!
+//! | code | meaning |
+//! |---|---|
+//! | 0 | success (also when stdout is closed early, e.g. `eaplan … \| head`) |
+//! | 1 | internal error (a bug: please report it) |
+//! | 2 | bad input: arguments, scenario files, data files, unwritable output paths |
+//! | 3 | the request is valid but no cruise speed can fly the mission |
+
+/// An error with its exit code and a one-line message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CliError {
+    /// Process exit code.
+    pub code: i32,
+    /// One-line message, printed after `error: `.
+    pub message: String,
+}
+
+/// Exit code for bad input.
+pub const EXIT_USAGE: i32 = 2;
+/// Exit code when no speed is feasible for the mission.
+pub const EXIT_INFEASIBLE: i32 = 3;
+
+impl CliError {
+    /// Bad input (exit 2).
+    pub fn usage(message: impl Into<String>) -> Self {
+        Self {
+            code: EXIT_USAGE,
+            message: message.into(),
+        }
+    }
+    /// A bug (exit 1).
+    pub fn internal(message: impl Into<String>) -> Self {
+        Self {
+            code: 1,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<ea_sweep::Error> for CliError {
+    fn from(e: ea_sweep::Error) -> Self {
+        match e {
+            ea_sweep::Error::Optimizer(m) => CliError::internal(format!("optimiser failed: {m}")),
+            other => CliError::usage(other.to_string()),
+        }
+    }
+}
+
+impl From<ea_model::ModelError> for CliError {
+    fn from(e: ea_model::ModelError) -> Self {
+        CliError::usage(e.to_string())
+    }
+}
