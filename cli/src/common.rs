@@ -26,7 +26,7 @@ pub struct ScenarioArgs {
     pub scenario: Vec<String>,
     /// Pack capacity, e.g. `80Ah` or `80000mAh` (the 1C current follows it unless the scenario
     /// file sets `one_c_current_a`).
-    #[arg(long, value_parser = units::capacity_ah, value_name = "CAPACITY")]
+    #[arg(long, allow_hyphen_values = true, value_parser = units::capacity_ah, value_name = "CAPACITY")]
     pub capacity: Option<f64>,
     /// Stop a lifetime after this many cycles if end of life is not reached.
     #[arg(long, default_value_t = DEFAULT_MAX_CYCLES, value_parser = clap::value_parser!(u64).range(1..), value_name = "N")]

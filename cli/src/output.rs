@@ -118,9 +118,17 @@ pub fn table<T: Serialize>(rows: &[T]) -> Result<String, CliError> {
         out.push_str(parts.join("  ").trim_end());
         out.push('\n');
     };
+    let numeric: Vec<bool> = cells
+        .first()
+        .map(|r| r.iter().map(|c| c.1).collect())
+        .unwrap_or_default();
     line(
         &mut out,
-        header.iter().map(|h| (h.clone(), false)).collect(),
+        header
+            .iter()
+            .enumerate()
+            .map(|(i, h)| (h.clone(), numeric.get(i).copied().unwrap_or(false)))
+            .collect(),
     );
     line(
         &mut out,
@@ -198,7 +206,7 @@ mod tests {
         .unwrap();
         let lines: Vec<&str> = t.lines().collect();
         assert_eq!(lines[0], "name        x");
-        assert_eq!(lines[2], "a       1.5000");
-        assert_eq!(lines[3], "bbb  1234.50");
+        assert_eq!(lines[2], "a      1.5000");
+        assert_eq!(lines[3], "bbb   1234.50");
     }
 }

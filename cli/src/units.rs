@@ -8,6 +8,22 @@
 /// Splits `"12.5kmh"` into `(12.5, "kmh")`. The unit is lower-cased except where case matters.
 fn split(s: &str) -> Option<(f64, &str)> {
     let s = s.trim();
+    // NaN and infinities parse as numbers so that the error says "finite", not "no number".
+    let lower = s.to_ascii_lowercase();
+    for word in [
+        "-infinity",
+        "+infinity",
+        "infinity",
+        "-inf",
+        "+inf",
+        "inf",
+        "nan",
+    ] {
+        if lower.starts_with(word) {
+            let v: f64 = word.parse().ok()?;
+            return Some((v, s[word.len()..].trim()));
+        }
+    }
     let idx = s
         .char_indices()
         .find(|&(i, c)| {
@@ -81,11 +97,13 @@ pub fn capacity_ah(s: &str) -> Result<f64, String> {
 }
 
 /// A distance: `50km`, `50000m` → km.
+#[allow(dead_code)] // used by the mission and discharge commands
 pub fn length_km(s: &str) -> Result<f64, String> {
     quantity(s, "distance", &[("km", 1.0), ("m", 1e-3)], "50km", false)
 }
 
 /// A power: `34W`, `1.2kW` → W.
+#[allow(dead_code)] // used by the mission and discharge commands
 pub fn power_w(s: &str) -> Result<f64, String> {
     quantity(
         s,
@@ -97,11 +115,13 @@ pub fn power_w(s: &str) -> Result<f64, String> {
 }
 
 /// A voltage: `2.5V`, `2500mV` → V.
+#[allow(dead_code)] // used by the mission and discharge commands
 pub fn voltage_v(s: &str) -> Result<f64, String> {
     quantity(s, "voltage", &[("V", 1.0), ("mV", 1e-3)], "2.5V", false)
 }
 
 /// A fraction in (0, 1]: `50%` or `0.5`.
+#[allow(dead_code)] // used by the mission and discharge commands
 pub fn fraction(s: &str) -> Result<f64, String> {
     let t = s.trim();
     let v = if let Some(p) = t.strip_suffix('%') {
@@ -125,17 +145,17 @@ pub fn fraction(s: &str) -> Result<f64, String> {
 /// `50kmh..150kmh:0.5kmh`). The step defaults to 1 km/h. A single speed `120kmh` is a range of
 /// one point.
 pub fn speed_range(s: &str) -> Result<(f64, f64, f64), String> {
-    let with_unit = |p: &str| -> Result<f64, String> {
+    let with_unit = |p: &str, name: &str| -> Result<f64, String> {
         let p = p.trim();
         match split(p) {
             Some((v, "")) => {
                 if v.is_finite() && v > 0.0 {
                     Ok(v)
                 } else {
-                    Err(format!("range bound {p} must be a finite speed > 0 km/h"))
+                    Err(format!("range {name} {p} must be a finite speed > 0 km/h"))
                 }
             }
-            _ => speed_kmh(p),
+            _ => speed_kmh(p).map_err(|e| format!("range {name}: {e}")),
         }
     };
     let Some((a, rest)) = s.split_once("..") else {
@@ -144,10 +164,10 @@ pub fn speed_range(s: &str) -> Result<(f64, f64, f64), String> {
         return Ok((v, v, 1.0));
     };
     let (b, step) = match rest.split_once(':') {
-        Some((b, st)) => (b, with_unit(st)?),
+        Some((b, st)) => (b, with_unit(st, "step")?),
         None => (rest, 1.0),
     };
-    let (lo, hi) = (with_unit(a)?, with_unit(b)?);
+    let (lo, hi) = (with_unit(a, "start")?, with_unit(b, "end")?);
     if lo > hi {
         return Err(format!("range start {lo} km/h is above its end {hi} km/h"));
     }

@@ -12,7 +12,7 @@ use crate::units;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Cruise speed, e.g. `100kmh`, `100km/h` or `27.8m/s`.
-    #[arg(long, value_parser = units::speed_kmh, value_name = "SPEED")]
+    #[arg(long, allow_hyphen_values = true, value_parser = units::speed_kmh, value_name = "SPEED")]
     pub speed: f64,
     #[command(flatten)]
     pub scenario: ScenarioArgs,

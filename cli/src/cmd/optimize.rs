@@ -24,7 +24,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = ObjectiveArg::Range)]
     pub objective: ObjectiveArg,
     /// Speed bounds MIN..MAX[:STEP] in km/h; STEP is the bracketing scan before Brent refines.
-    #[arg(long, value_parser = units::speed_range, default_value = "50..150:1", value_name = "RANGE")]
+    #[arg(long, allow_hyphen_values = true, value_parser = units::speed_range, default_value = "50..150:1", value_name = "RANGE")]
     pub speed: (f64, f64, f64),
     #[command(flatten)]
     pub scenario: ScenarioArgs,

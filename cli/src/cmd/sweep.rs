@@ -12,7 +12,7 @@ use crate::units;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Speeds START..END[:STEP] in km/h.
-    #[arg(long, value_parser = units::speed_range, default_value = "50..150:1", value_name = "RANGE")]
+    #[arg(long, allow_hyphen_values = true, value_parser = units::speed_range, default_value = "50..150:1", value_name = "RANGE")]
     pub speed: (f64, f64, f64),
     #[command(flatten)]
     pub scenario: ScenarioArgs,

@@ -16,8 +16,11 @@
 //! change of the best integer-cycle speed, and reports the integer-cycle totals at that speed.
 //!
 //! Method: a parallel scan of the speed bounds on a grid (default 1 km/h) brackets the best
-//! grid point; argmin's Brent method then refines it inside `[v_{i−1}, v_{i+1}]` ∩ bounds to
-//! 10⁻⁴ km/h. The result says whether the optimum sits on a bound.
+//! grid point; argmin's Brent method then refines the envelope inside `[v_{i−1}, v_{i+1}]` ∩
+//! bounds to 10⁻⁴ km/h. The integer-cycle maximum sits where a cycle is just gained, within a
+//! fraction of a km/h of the envelope's maximum, so a final parallel scan of the integer-cycle
+//! totals at 0.01 km/h within ±1 km/h of it (inside the bounds) picks the reported speed. The
+//! result says whether the optimum sits on a bound.
 
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
@@ -111,12 +114,27 @@ impl Problem<'_> {
     fn value(&self, speed_kmh: f64) -> Result<f64, Error> {
         let (_, s) = full_discharge_lifetime(self.scenario, self.fade, speed_kmh, self.options)?;
         let (t, x) = s.continuous_totals();
-        Ok(match self.objective {
-            Objective::Endurance => t / 3600.0,
-            Objective::Range => x / 1000.0,
-        })
+        Ok(self.pick(t, x))
+    }
+
+    /// The integer-cycle objective at `speed_kmh`.
+    fn discrete_value(&self, speed_kmh: f64) -> Result<f64, Error> {
+        let (_, s) = full_discharge_lifetime(self.scenario, self.fade, speed_kmh, self.options)?;
+        Ok(self.pick(s.total_duration_s, s.total_distance_m))
+    }
+
+    fn pick(&self, duration_s: f64, distance_m: f64) -> f64 {
+        match self.objective {
+            Objective::Endurance => duration_s / 3600.0,
+            Objective::Range => distance_m / 1000.0,
+        }
     }
 }
+
+/// Half-width (km/h) and step (km/h) of the final integer-cycle polish around the envelope's
+/// optimum.
+const POLISH_HALF_WIDTH_KMH: f64 = 1.0;
+const POLISH_STEP_KMH: f64 = 0.01;
 
 impl CostFunction for Problem<'_> {
     type Param = f64;
@@ -200,6 +218,29 @@ pub fn optimize_scenario(
         if (best_v - b).abs() < BOUND_TOL_KMH {
             best_v = b;
         }
+    }
+    // Polish on the integer-cycle totals: the envelope optimum itself stays a candidate.
+    let n = (POLISH_HALF_WIDTH_KMH / POLISH_STEP_KMH).round() as i64;
+    let mut candidates: Vec<f64> = (-n..=n)
+        .map(|k| best_v + k as f64 * POLISH_STEP_KMH)
+        .filter(|v| *v >= bounds.min_kmh && *v <= bounds.max_kmh)
+        .collect();
+    candidates.extend(
+        [bounds.min_kmh, bounds.max_kmh]
+            .iter()
+            .filter(|b| (*b - best_v).abs() <= POLISH_HALF_WIDTH_KMH),
+    );
+    let scored: Vec<(f64, f64)> = candidates
+        .par_iter()
+        .map(|&v| problem.discrete_value(v).map(|f| (v, f)))
+        .collect::<Result<_, _>>()?;
+    let centre = best_v;
+    if let Some(&(v, _)) = scored.iter().max_by(|a, b| {
+        a.1.total_cmp(&b.1)
+            // Ties: the speed nearest the envelope optimum.
+            .then_with(|| (b.0 - centre).abs().total_cmp(&(a.0 - centre).abs()))
+    }) {
+        best_v = v;
     }
     let at_bound = best_v == bounds.min_kmh || best_v == bounds.max_kmh;
     let (m, s) = full_discharge_lifetime(scenario, fade, best_v, options)?;
