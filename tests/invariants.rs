@@ -9,15 +9,16 @@ use ea_sweep::sweep::{full_discharge_lifetime, speed_grid};
 use proptest::prelude::*;
 
 fn no_fade_spec() -> ScenarioSpec {
-    let mut spec = ScenarioSpec::default();
-    spec.fade = vec![FadeSpec {
-        name: "none".into(),
-        law: LawKind::Linear,
-        alpha: 0.0,
-        alpha_exp: None,
-        beta: None,
-    }];
-    spec
+    ScenarioSpec {
+        fade: vec![FadeSpec {
+            name: "none".into(),
+            law: LawKind::Linear,
+            alpha: 0.0,
+            alpha_exp: None,
+            beta: None,
+        }],
+        ..Default::default()
+    }
 }
 
 #[test]

@@ -125,10 +125,9 @@ pub fn voltage_v(s: &str) -> Result<f64, String> {
 pub fn fraction(s: &str) -> Result<f64, String> {
     let t = s.trim();
     let v = if let Some(p) = t.strip_suffix('%') {
-        p.trim()
-            .parse::<f64>()
-            .map_err(|_| format!("expected a percentage such as 50% or a fraction such as 0.5"))?
-            / 100.0
+        p.trim().parse::<f64>().map_err(|_| {
+            "expected a percentage such as 50% or a fraction such as 0.5".to_string()
+        })? / 100.0
     } else {
         t.parse::<f64>().map_err(|_| {
             "expected a percentage such as 50% or a fraction such as 0.5".to_string()

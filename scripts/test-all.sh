@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Runs every test of eaplan: the Rust workspace (unit, golden, invariant, proptest and CLI tests
+# against the real binary).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+echo "== Rust workspace tests"
+cargo test --workspace --locked
