@@ -1,0 +1,58 @@
+"""Type stubs of the extension module ``eaplan._eaplan`` (checked with ``mypy.stubtest``)."""
+
+import os
+from collections.abc import Sequence
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+DEFAULT_MAX_CYCLES: int
+
+_Floats = float | Sequence[float] | npt.NDArray[np.float64]
+_Names = str | Sequence[str]
+_Config = dict[str, Any] | str | os.PathLike[str]
+_Columns = dict[str, npt.NDArray[Any]]
+
+def presets() -> dict[str, list[str]]: ...
+def default_config() -> dict[str, Any]: ...
+def to_toml(config: _Config | None = None) -> str: ...
+def lifetime(
+    *,
+    speed_kmh: float,
+    scenario: _Names | None = None,
+    capacity_ah: float | None = None,
+    config: _Config | None = None,
+    max_cycles: int = 1000000,
+) -> _Columns: ...
+def sweep(
+    *,
+    speed_kmh: _Floats | None = None,
+    scenario: _Names | None = None,
+    capacity_ah: _Floats | None = None,
+    config: _Config | None = None,
+    max_cycles: int = 1000000,
+) -> _Columns: ...
+def optimize(
+    *,
+    objective: Literal["endurance", "range"] | str = "range",
+    speed_kmh: tuple[float, float, float] = (50.0, 150.0, 1.0),
+    scenario: _Names | None = None,
+    capacity_ah: _Floats | None = None,
+    config: _Config | None = None,
+    max_cycles: int = 1000000,
+) -> _Columns: ...
+def lifetime_batch(
+    *,
+    law: _Names | npt.NDArray[np.object_],
+    alpha: _Floats,
+    speed_kmh: _Floats,
+    alpha_exp: _Floats | None = None,
+    beta: _Floats | None = None,
+    capacity_ah: _Floats | None = None,
+    name: _Names | npt.NDArray[np.object_] | None = None,
+    config: _Config | None = None,
+    max_cycles: int = 1000000,
+    draw_offset: int = 0,
+) -> _Columns: ...

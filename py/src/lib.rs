@@ -1,0 +1,527 @@
+//! `eaplan._eaplan`: the Python extension module of eaplan.
+//!
+//! A thin layer over `ea-model` and `ea-sweep`, like the CLI: it converts Python arguments into
+//! the library's inputs, runs the library with the GIL released ([`Python::detach`]), and
+//! converts the results into a `dict` of equal-length numpy arrays named like the CLI's
+//! columns. No physics lives here. Errors map to `ValueError` (bad input: the library's own
+//! message, the one the CLI prints after `error: `), `TypeError` (wrong argument types) and
+//! `RuntimeError` (an optimiser failure, the CLI's internal error).
+#![warn(missing_docs)]
+
+use std::path::PathBuf;
+
+use ea_model::ModelError;
+use ea_model::error::positive;
+use ea_model::lifetime::{DEFAULT_MAX_CYCLES, LifetimeOptions};
+use ea_model::params::{FadeSpec, LawKind, ScenarioSpec, presets as model_presets};
+use ea_sweep::batch::{Draw, full_discharge_batch};
+use ea_sweep::optimize::{Objective, SpeedBounds};
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyString};
+use serde::Serialize;
+use serde_json::Value;
+
+// ---------------------------------------------------------------------------------------------
+// Errors
+
+fn value_error(message: impl Into<String>) -> PyErr {
+    PyValueError::new_err(message.into())
+}
+
+fn model_error(e: ModelError) -> PyErr {
+    value_error(e.to_string())
+}
+
+fn sweep_error(e: ea_sweep::Error) -> PyErr {
+    match e {
+        // The CLI's internal error (exit 1): not the caller's fault.
+        ea_sweep::Error::Optimizer(_) => PyRuntimeError::new_err(e.to_string()),
+        other => value_error(other.to_string()),
+    }
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "object".into())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Arguments
+
+/// A finite positive number in the unit named by `field`'s suffix.
+fn positive_arg(field: &str, v: f64, unit: &'static str) -> PyResult<f64> {
+    positive(field, v, unit).map_err(model_error)
+}
+
+/// A float or a 1-D sequence / numpy array of floats.
+fn floats(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
+        return Ok(a.as_array().to_vec());
+    }
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok(vec![v]);
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be a number or a sequence of numbers, not str"
+        )));
+    }
+    obj.extract::<Vec<f64>>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{name} must be a number or a sequence of numbers, not {}",
+            type_name(obj)
+        ))
+    })
+}
+
+/// `"all"`, `"sqrt"`, `"linear,sqrt"` (as on the command line) or a list of names.
+fn scenario_names(obj: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
+    if let Ok(s) = obj.extract::<String>() {
+        return Ok(s.split(',').map(|p| p.trim().to_string()).collect());
+    }
+    obj.extract::<Vec<String>>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "scenario must be a str or a sequence of str, not {}",
+            type_name(obj)
+        ))
+    })
+}
+
+/// A scenario spec from a dict with the TOML schema, or from a TOML file (str or PathLike).
+fn config_spec(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSpec> {
+    if obj.is_instance_of::<PyDict>() {
+        let spec: ScenarioSpec = pythonize::depythonize(obj)
+            .map_err(|e| value_error(format!("config: {}", e.to_string().replace('\n', " "))))?;
+        spec.validate().map_err(model_error)?;
+        return Ok(spec);
+    }
+    let path: PathBuf = obj.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "config must be a dict, a str or an os.PathLike, not {}",
+            type_name(obj)
+        ))
+    })?;
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| value_error(format!("cannot read config {}: {e}", path.display())))?;
+    ea_sweep::config::parse_toml(&text, &path.display().to_string()).map_err(sweep_error)
+}
+
+/// The resolved spec, as the CLI's `ScenarioArgs::resolve`: the file or the presets, the
+/// selected scenarios, the capacity.
+fn resolve(
+    config: Option<&Bound<'_, PyAny>>,
+    scenario: &Bound<'_, PyAny>,
+    capacity_ah: Option<f64>,
+) -> PyResult<ScenarioSpec> {
+    let mut spec = match config {
+        Some(c) if !c.is_none() => config_spec(c)?,
+        _ => ScenarioSpec::default(),
+    };
+    spec.select_fades(&scenario_names(scenario)?)
+        .map_err(model_error)?;
+    if let Some(c) = capacity_ah {
+        spec.set_capacity_ah(c);
+    }
+    spec.validate().map_err(model_error)?;
+    Ok(spec)
+}
+
+fn options(max_cycles: i64) -> PyResult<LifetimeOptions> {
+    if max_cycles < 1 {
+        return Err(value_error(format!(
+            "invalid max_cycles = {max_cycles}: expected an integer >= 1"
+        )));
+    }
+    LifetimeOptions::with_max_cycles(max_cycles as u64).map_err(model_error)
+}
+
+/// A capacity, or a list of capacities for `sweep`/`optimize` (the library's capacity axis).
+fn capacities(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Option<f64>, Vec<f64>)> {
+    match obj {
+        None => Ok((None, Vec::new())),
+        Some(o) if o.is_none() => Ok((None, Vec::new())),
+        Some(o) => match o.extract::<f64>() {
+            Ok(c) => Ok((Some(c), Vec::new())),
+            Err(_) => Ok((None, floats("capacity_ah", o)?)),
+        },
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Results: serde rows → dict of numpy arrays, named and ordered like the CLI's CSV/JSON columns.
+
+enum Column {
+    F64(Vec<f64>),
+    U64(Vec<u64>),
+    I64(Vec<i64>),
+    Bool(Vec<bool>),
+    Str(Vec<String>),
+}
+
+impl Column {
+    fn for_value(v: &Value, n: usize) -> Self {
+        match v {
+            Value::Bool(_) => Column::Bool(Vec::with_capacity(n)),
+            Value::String(_) => Column::Str(Vec::with_capacity(n)),
+            Value::Number(x) if x.is_u64() => Column::U64(Vec::with_capacity(n)),
+            Value::Number(x) if x.is_i64() => Column::I64(Vec::with_capacity(n)),
+            _ => Column::F64(Vec::with_capacity(n)),
+        }
+    }
+
+    fn push(&mut self, v: Value) {
+        match self {
+            // serde_json turns a non-finite float into null.
+            Column::F64(c) => c.push(v.as_f64().unwrap_or(f64::NAN)),
+            Column::U64(c) => c.push(v.as_u64().unwrap_or_default()),
+            Column::I64(c) => c.push(v.as_i64().unwrap_or_default()),
+            Column::Bool(c) => c.push(v.as_bool().unwrap_or_default()),
+            Column::Str(c) => c.push(match v {
+                Value::String(s) => s,
+                other => other.to_string(),
+            }),
+        }
+    }
+
+    fn into_py(self, py: Python<'_>) -> Bound<'_, PyAny> {
+        match self {
+            Column::F64(c) => c.into_pyarray(py).into_any(),
+            Column::U64(c) => c.into_pyarray(py).into_any(),
+            Column::I64(c) => c.into_pyarray(py).into_any(),
+            Column::Bool(c) => c.into_pyarray(py).into_any(),
+            Column::Str(c) => {
+                let objs: Vec<Py<PyAny>> = c
+                    .iter()
+                    .map(|s| PyString::new(py, s).into_any().unbind())
+                    .collect();
+                PyArray1::from_vec(py, objs).into_any()
+            }
+        }
+    }
+}
+
+/// Columns of serde rows (struct fields in declaration order), built outside the GIL.
+struct Table {
+    names: Vec<String>,
+    columns: Vec<Column>,
+}
+
+impl Table {
+    fn new<T: Serialize>(rows: &[T]) -> Result<Self, String> {
+        let mut names = Vec::new();
+        let mut columns: Vec<Column> = Vec::new();
+        for (i, r) in rows.iter().enumerate() {
+            let Value::Object(o) = serde_json::to_value(r).map_err(|e| e.to_string())? else {
+                return Err("result rows must be structs".into());
+            };
+            if i == 0 {
+                names = o.keys().cloned().collect();
+                columns = o
+                    .values()
+                    .map(|v| Column::for_value(v, rows.len()))
+                    .collect();
+            }
+            for (c, (_, v)) in columns.iter_mut().zip(o) {
+                c.push(v);
+            }
+        }
+        Ok(Self { names, columns })
+    }
+
+    /// Puts a column in front (e.g. the draw index of a batch).
+    fn prepend_u64(&mut self, name: &str, values: Vec<u64>) {
+        self.names.insert(0, name.to_string());
+        self.columns.insert(0, Column::U64(values));
+    }
+
+    fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, c) in self.names.into_iter().zip(self.columns) {
+            d.set_item(name, c.into_py(py))?;
+        }
+        Ok(d)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Functions
+
+/// The built-in presets by kind: `{"aircraft": [...], "battery": [...], "fade": [...]}`.
+#[pyfunction]
+fn presets(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("aircraft", PyList::new(py, model_presets::AIRCRAFT)?)?;
+    d.set_item("battery", PyList::new(py, model_presets::BATTERIES)?)?;
+    d.set_item("fade", PyList::new(py, model_presets::FADES)?)?;
+    Ok(d)
+}
+
+/// The built-in scenario (E-Fan, 80 Ah pack, the paper's three fade laws) as a dict with the
+/// schema of the scenario TOML file (`eaplan config --default`).
+#[pyfunction]
+fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    pythonize::pythonize(py, &ScenarioSpec::default())
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// A scenario (dict or TOML file path; default: the built-in one) as TOML text that
+/// `eaplan --config` and `config=` accept.
+#[pyfunction]
+#[pyo3(signature = (config=None))]
+fn to_toml(config: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
+    let spec = match config {
+        Some(c) if !c.is_none() => config_spec(c)?,
+        _ => ScenarioSpec::default(),
+    };
+    Ok(ea_sweep::config::to_toml(&spec))
+}
+
+/// Per-cycle history of one lifetime per scenario at constant speed (`eaplan lifetime`).
+#[pyfunction]
+#[pyo3(signature = (*, speed_kmh, scenario=None, capacity_ah=None, config=None, max_cycles=DEFAULT_MAX_CYCLES as i64))]
+fn lifetime<'py>(
+    py: Python<'py>,
+    speed_kmh: f64,
+    scenario: Option<&Bound<'py, PyAny>>,
+    capacity_ah: Option<f64>,
+    config: Option<&Bound<'py, PyAny>>,
+    max_cycles: i64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let speed = positive_arg("speed_kmh", speed_kmh, "km/h")?;
+    let all = PyString::new(py, "all").into_any();
+    let spec = resolve(config, scenario.unwrap_or(&all), capacity_ah)?;
+    let opts = options(max_cycles)?;
+    let t = py.detach(|| -> Result<Table, PyErrState> {
+        let runs = ea_sweep::lifetime::full_discharge_histories(&spec, speed, &opts)
+            .map_err(PyErrState::Sweep)?;
+        let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
+        Table::new(&rows).map_err(PyErrState::Internal)
+    });
+    t.map_err(PyErrState::into_err)?.into_dict(py)
+}
+
+/// Total lifetime endurance and range over speeds × scenarios (× capacities) (`eaplan sweep`).
+#[pyfunction]
+#[pyo3(signature = (*, speed_kmh=None, scenario=None, capacity_ah=None, config=None, max_cycles=DEFAULT_MAX_CYCLES as i64))]
+fn sweep<'py>(
+    py: Python<'py>,
+    speed_kmh: Option<&Bound<'py, PyAny>>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    capacity_ah: Option<&Bound<'py, PyAny>>,
+    config: Option<&Bound<'py, PyAny>>,
+    max_cycles: i64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let speeds = match speed_kmh {
+        Some(s) if !s.is_none() => {
+            let v = floats("speed_kmh", s)?;
+            if v.is_empty() {
+                return Err(value_error(
+                    "invalid speed_kmh: at least one speed is required",
+                ));
+            }
+            for (i, &x) in v.iter().enumerate() {
+                positive_arg(&format!("speed_kmh[{i}]"), x, "km/h")?;
+            }
+            v
+        }
+        _ => ea_sweep::sweep::speed_grid(50.0, 150.0, 1.0).map_err(sweep_error)?,
+    };
+    let (cap, caps) = capacities(capacity_ah)?;
+    let all = PyString::new(py, "all").into_any();
+    let spec = resolve(config, scenario.unwrap_or(&all), cap)?;
+    let opts = options(max_cycles)?;
+    let t = py.detach(|| -> Result<Table, PyErrState> {
+        let rows =
+            ea_sweep::sweep::sweep(&spec, &speeds, &caps, &opts).map_err(PyErrState::Sweep)?;
+        Table::new(&rows).map_err(PyErrState::Internal)
+    });
+    t.map_err(PyErrState::into_err)?.into_dict(py)
+}
+
+/// The cruise speed that maximises total lifetime endurance or range, per scenario
+/// (`eaplan optimize`).
+#[pyfunction]
+#[pyo3(signature = (*, objective="range", speed_kmh=(50.0, 150.0, 1.0), scenario=None, capacity_ah=None, config=None, max_cycles=DEFAULT_MAX_CYCLES as i64))]
+#[allow(clippy::too_many_arguments)]
+fn optimize<'py>(
+    py: Python<'py>,
+    objective: &str,
+    speed_kmh: (f64, f64, f64),
+    scenario: Option<&Bound<'py, PyAny>>,
+    capacity_ah: Option<&Bound<'py, PyAny>>,
+    config: Option<&Bound<'py, PyAny>>,
+    max_cycles: i64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let objective = match objective {
+        "endurance" => Objective::Endurance,
+        "range" => Objective::Range,
+        other => {
+            return Err(value_error(format!(
+                "invalid objective \"{other}\": expected one of endurance, range"
+            )));
+        }
+    };
+    let (lo, hi, step) = speed_kmh;
+    let bounds = SpeedBounds {
+        min_kmh: lo,
+        max_kmh: hi,
+        step_kmh: step,
+    };
+    let (cap, caps) = capacities(capacity_ah)?;
+    let all = PyString::new(py, "all").into_any();
+    let spec = resolve(config, scenario.unwrap_or(&all), cap)?;
+    let opts = options(max_cycles)?;
+    let t = py.detach(|| -> Result<Table, PyErrState> {
+        let rows = ea_sweep::optimize::optimize(&spec, objective, &bounds, &caps, &opts)
+            .map_err(PyErrState::Sweep)?;
+        Table::new(&rows).map_err(PyErrState::Internal)
+    });
+    t.map_err(PyErrState::into_err)?.into_dict(py)
+}
+
+/// One full-discharge lifetime per draw (Monte Carlo): per-draw fade law and coefficients,
+/// capacity and speed, given as equal-length columns. Rows come back in draw order with a
+/// leading `draw` column (`draw_offset + i`).
+#[pyfunction]
+#[pyo3(signature = (*, law, alpha, speed_kmh, alpha_exp=None, beta=None, capacity_ah=None, name=None, config=None, max_cycles=DEFAULT_MAX_CYCLES as i64, draw_offset=0))]
+#[allow(clippy::too_many_arguments)]
+fn lifetime_batch<'py>(
+    py: Python<'py>,
+    law: &Bound<'py, PyAny>,
+    alpha: &Bound<'py, PyAny>,
+    speed_kmh: &Bound<'py, PyAny>,
+    alpha_exp: Option<&Bound<'py, PyAny>>,
+    beta: Option<&Bound<'py, PyAny>>,
+    capacity_ah: Option<&Bound<'py, PyAny>>,
+    name: Option<&Bound<'py, PyAny>>,
+    config: Option<&Bound<'py, PyAny>>,
+    max_cycles: i64,
+    draw_offset: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let laws = strings("law", law)?;
+    let n = laws.len();
+    let column = |field: &str, obj: Option<&Bound<'py, PyAny>>| -> PyResult<Vec<f64>> {
+        let v = match obj {
+            Some(o) if !o.is_none() => floats(field, o)?,
+            _ => vec![f64::NAN; n],
+        };
+        if v.len() != n {
+            return Err(value_error(format!(
+                "invalid {field}: {} values for {n} draws (law has {n})",
+                v.len()
+            )));
+        }
+        Ok(v)
+    };
+    let alpha = column("alpha", Some(alpha))?;
+    let speeds = column("speed_kmh", Some(speed_kmh))?;
+    let alpha_exp = column("alpha_exp", alpha_exp)?;
+    let beta = column("beta", beta)?;
+    let caps = column("capacity_ah", capacity_ah)?;
+    let names = match name {
+        Some(o) if !o.is_none() => {
+            let v = strings("name", o)?;
+            if v.len() != n {
+                return Err(value_error(format!(
+                    "invalid name: {} values for {n} draws (law has {n})",
+                    v.len()
+                )));
+            }
+            v
+        }
+        _ => laws.clone(),
+    };
+    let opt = |x: f64| if x.is_nan() { None } else { Some(x) };
+    let mut draws = Vec::with_capacity(n);
+    for i in 0..n {
+        let kind = match laws[i].as_str() {
+            "linear" => LawKind::Linear,
+            "sqrt" => LawKind::Sqrt,
+            "sqrt-exp" => LawKind::SqrtExp,
+            other => {
+                return Err(value_error(format!(
+                    "invalid law[{i}] \"{other}\": expected one of linear, sqrt, sqrt-exp"
+                )));
+            }
+        };
+        let speed = positive_arg(&format!("speed_kmh[{i}]"), speeds[i], "km/h")?;
+        draws.push(Draw {
+            fade: FadeSpec {
+                name: names[i].clone(),
+                law: kind,
+                alpha: alpha[i],
+                alpha_exp: opt(alpha_exp[i]),
+                beta: opt(beta[i]),
+            },
+            capacity_ah: opt(caps[i]),
+            speed_kmh: speed,
+        });
+    }
+    let base = match config {
+        Some(c) if !c.is_none() => config_spec(c)?,
+        _ => ScenarioSpec::default(),
+    };
+    let opts = options(max_cycles)?;
+    let t = py.detach(|| -> Result<Table, PyErrState> {
+        let rows = full_discharge_batch(&base, &draws, &opts).map_err(PyErrState::Sweep)?;
+        let mut t = Table::new(&rows).map_err(PyErrState::Internal)?;
+        t.prepend_u64("draw", (0..n as u64).map(|i| draw_offset + i).collect());
+        Ok(t)
+    });
+    t.map_err(PyErrState::into_err)?.into_dict(py)
+}
+
+/// A str (one value) or a sequence of str.
+fn strings(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
+    if let Ok(s) = obj.extract::<String>() {
+        return Ok(vec![s]);
+    }
+    if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, Py<PyAny>>>() {
+        return a
+            .as_array()
+            .iter()
+            .map(|o| o.bind(obj.py()).extract::<String>())
+            .collect::<PyResult<_>>()
+            .map_err(|_| PyTypeError::new_err(format!("{name} must hold str values")));
+    }
+    obj.extract::<Vec<String>>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{name} must be a str or a sequence of str, not {}",
+            type_name(obj)
+        ))
+    })
+}
+
+/// An error raised while the GIL is released, turned into a Python exception after.
+enum PyErrState {
+    Sweep(ea_sweep::Error),
+    Internal(String),
+}
+
+impl PyErrState {
+    fn into_err(self) -> PyErr {
+        match self {
+            PyErrState::Sweep(e) => sweep_error(e),
+            PyErrState::Internal(m) => PyRuntimeError::new_err(m),
+        }
+    }
+}
+
+/// The extension module.
+#[pymodule]
+fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("DEFAULT_MAX_CYCLES", DEFAULT_MAX_CYCLES)?;
+    m.add_function(wrap_pyfunction!(presets, m)?)?;
+    m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(to_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(lifetime, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(optimize, m)?)?;
+    m.add_function(wrap_pyfunction!(lifetime_batch, m)?)?;
+    Ok(())
+}
