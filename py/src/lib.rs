@@ -250,6 +250,10 @@ impl Table {
 // ---------------------------------------------------------------------------------------------
 // Functions
 
+// The `max_cycles=1000000` defaults below are literals so that Python sees them in the
+// signatures (and stubtest can check them); they are the library's default.
+const _: () = assert!(DEFAULT_MAX_CYCLES == 1_000_000);
+
 /// The built-in presets by kind: `{"aircraft": [...], "battery": [...], "fade": [...]}`.
 #[pyfunction]
 fn presets(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
@@ -282,7 +286,7 @@ fn to_toml(config: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
 
 /// Per-cycle history of one lifetime per scenario at constant speed (`eaplan lifetime`).
 #[pyfunction]
-#[pyo3(signature = (*, speed_kmh, scenario=None, capacity_ah=None, config=None, max_cycles=DEFAULT_MAX_CYCLES as i64))]
+#[pyo3(signature = (*, speed_kmh, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
 fn lifetime<'py>(
     py: Python<'py>,
     speed_kmh: f64,
@@ -306,7 +310,7 @@ fn lifetime<'py>(
 
 /// Total lifetime endurance and range over speeds × scenarios (× capacities) (`eaplan sweep`).
 #[pyfunction]
-#[pyo3(signature = (*, speed_kmh=None, scenario=None, capacity_ah=None, config=None, max_cycles=DEFAULT_MAX_CYCLES as i64))]
+#[pyo3(signature = (*, speed_kmh=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
 fn sweep<'py>(
     py: Python<'py>,
     speed_kmh: Option<&Bound<'py, PyAny>>,
@@ -345,12 +349,12 @@ fn sweep<'py>(
 /// The cruise speed that maximises total lifetime endurance or range, per scenario
 /// (`eaplan optimize`).
 #[pyfunction]
-#[pyo3(signature = (*, objective="range", speed_kmh=(50.0, 150.0, 1.0), scenario=None, capacity_ah=None, config=None, max_cycles=DEFAULT_MAX_CYCLES as i64))]
+#[pyo3(signature = (*, objective="range", speed_kmh=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
 #[allow(clippy::too_many_arguments)]
 fn optimize<'py>(
     py: Python<'py>,
     objective: &str,
-    speed_kmh: (f64, f64, f64),
+    speed_kmh: Option<&Bound<'py, PyAny>>,
     scenario: Option<&Bound<'py, PyAny>>,
     capacity_ah: Option<&Bound<'py, PyAny>>,
     config: Option<&Bound<'py, PyAny>>,
@@ -365,7 +369,27 @@ fn optimize<'py>(
             )));
         }
     };
-    let (lo, hi, step) = speed_kmh;
+    let (lo, hi, step) = match speed_kmh {
+        Some(o) if !o.is_none() => {
+            let v: Vec<f64> = o.extract().map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "speed_kmh must be a tuple (min, max[, step]) of numbers, not {}",
+                    type_name(o)
+                ))
+            })?;
+            match v[..] {
+                [lo, hi] => (lo, hi, 1.0),
+                [lo, hi, step] => (lo, hi, step),
+                _ => {
+                    return Err(value_error(format!(
+                        "invalid speed_kmh: {} values: expected (min, max) or (min, max, step) in km/h",
+                        v.len()
+                    )));
+                }
+            }
+        }
+        _ => (50.0, 150.0, 1.0),
+    };
     let bounds = SpeedBounds {
         min_kmh: lo,
         max_kmh: hi,
@@ -387,7 +411,7 @@ fn optimize<'py>(
 /// capacity and speed, given as equal-length columns. Rows come back in draw order with a
 /// leading `draw` column (`draw_offset + i`).
 #[pyfunction]
-#[pyo3(signature = (*, law, alpha, speed_kmh, alpha_exp=None, beta=None, capacity_ah=None, name=None, config=None, max_cycles=DEFAULT_MAX_CYCLES as i64, draw_offset=0))]
+#[pyo3(signature = (*, law, alpha, speed_kmh, alpha_exp=None, beta=None, capacity_ah=None, name=None, config=None, max_cycles=1000000, draw_offset=0))]
 #[allow(clippy::too_many_arguments)]
 fn lifetime_batch<'py>(
     py: Python<'py>,
@@ -444,11 +468,16 @@ fn lifetime_batch<'py>(
             "sqrt-exp" => LawKind::SqrtExp,
             other => {
                 return Err(value_error(format!(
-                    "invalid law[{i}] \"{other}\": expected one of linear, sqrt, sqrt-exp"
+                    "invalid law[{}] \"{other}\": expected one of linear, sqrt, sqrt-exp",
+                    draw_offset + i as u64
                 )));
             }
         };
-        let speed = positive_arg(&format!("speed_kmh[{i}]"), speeds[i], "km/h")?;
+        let speed = positive_arg(
+            &format!("speed_kmh[{}]", draw_offset + i as u64),
+            speeds[i],
+            "km/h",
+        )?;
         draws.push(Draw {
             fade: FadeSpec {
                 name: names[i].clone(),
@@ -467,7 +496,8 @@ fn lifetime_batch<'py>(
     };
     let opts = options(max_cycles)?;
     let t = py.detach(|| -> Result<Table, PyErrState> {
-        let rows = full_discharge_batch(&base, &draws, &opts).map_err(PyErrState::Sweep)?;
+        let rows =
+            full_discharge_batch(&base, &draws, draw_offset, &opts).map_err(PyErrState::Sweep)?;
         let mut t = Table::new(&rows).map_err(PyErrState::Internal)?;
         t.prepend_u64("draw", (0..n as u64).map(|i| draw_offset + i).collect());
         Ok(t)

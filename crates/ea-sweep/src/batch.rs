@@ -27,12 +27,16 @@ pub struct Draw {
 
 /// Flies every draw to end of life at full discharge, in parallel; rows in draw order.
 ///
+/// `first_draw` is the number of `draws[0]` in the whole batch when `draws` is one chunk of it
+/// (0 otherwise): errors name draws by that number.
+///
 /// # Errors
 /// The first draw (in input order) whose fade, capacity or speed is not physical, as
-/// [`Error::Invalid`] with field `draw[i]` and the model's message.
+/// [`Error::Invalid`] with field `draw[first_draw + i]` and the model's message.
 pub fn full_discharge_batch(
     base: &ScenarioSpec,
     draws: &[Draw],
+    first_draw: u64,
     options: &LifetimeOptions,
 ) -> Result<Vec<SweepRow>, Error> {
     let rows: Vec<Result<SweepRow, Error>> = draws
@@ -40,7 +44,7 @@ pub fn full_discharge_batch(
         .enumerate()
         .map(|(i, d)| {
             let wrap = |e: Error| Error::Invalid {
-                field: format!("draw[{i}]"),
+                field: format!("draw[{}]", first_draw + i as u64),
                 message: e.to_string(),
             };
             let mut spec = ScenarioSpec {
@@ -83,7 +87,7 @@ mod tests {
     fn batch_equals_the_sweep_of_each_draw() {
         let base = ScenarioSpec::default();
         let opts = LifetimeOptions::default();
-        let rows = full_discharge_batch(&base, &draws(), &opts).unwrap();
+        let rows = full_discharge_batch(&base, &draws(), 0, &opts).unwrap();
         assert_eq!(rows.len(), 12);
         for (d, r) in draws().iter().zip(&rows) {
             let mut spec = base.clone();
@@ -99,10 +103,11 @@ mod tests {
     fn chunks_give_the_same_rows() {
         let base = ScenarioSpec::default();
         let opts = LifetimeOptions::default();
-        let all = full_discharge_batch(&base, &draws(), &opts).unwrap();
+        let all = full_discharge_batch(&base, &draws(), 0, &opts).unwrap();
         let chunked: Vec<SweepRow> = draws()
             .chunks(5)
-            .flat_map(|c| full_discharge_batch(&base, c, &opts).unwrap())
+            .enumerate()
+            .flat_map(|(k, c)| full_discharge_batch(&base, c, 5 * k as u64, &opts).unwrap())
             .collect();
         assert_eq!(all, chunked);
     }
@@ -111,7 +116,7 @@ mod tests {
     fn bad_draw_is_named() {
         let mut d = draws();
         d[4].fade.alpha = -1.0;
-        let e = full_discharge_batch(&ScenarioSpec::default(), &d, &Default::default())
+        let e = full_discharge_batch(&ScenarioSpec::default(), &d, 0, &Default::default())
             .unwrap_err()
             .to_string();
         assert_eq!(
@@ -120,7 +125,7 @@ mod tests {
         );
         let mut d = draws();
         d[2].speed_kmh = f64::NAN;
-        let e = full_discharge_batch(&ScenarioSpec::default(), &d, &Default::default())
+        let e = full_discharge_batch(&ScenarioSpec::default(), &d, 0, &Default::default())
             .unwrap_err()
             .to_string();
         assert!(

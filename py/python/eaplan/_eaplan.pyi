@@ -7,6 +7,17 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
+__all__ = [
+    "DEFAULT_MAX_CYCLES",
+    "__version__",
+    "default_config",
+    "lifetime",
+    "lifetime_batch",
+    "optimize",
+    "presets",
+    "sweep",
+    "to_toml",
+]
 __version__: str
 DEFAULT_MAX_CYCLES: int
 
@@ -37,7 +48,7 @@ def sweep(
 def optimize(
     *,
     objective: Literal["endurance", "range"] | str = "range",
-    speed_kmh: tuple[float, float, float] = (50.0, 150.0, 1.0),
+    speed_kmh: tuple[float, float] | tuple[float, float, float] | None = None,
     scenario: _Names | None = None,
     capacity_ah: _Floats | None = None,
     config: _Config | None = None,

@@ -1,0 +1,67 @@
+"""eaplan.dask: a 1,000-draw Monte Carlo on a 2-worker LocalCluster equals the serial run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import eaplan
+import eaplan.dask as ed
+
+pd = pytest.importorskip("pandas")
+distributed = pytest.importorskip("distributed")
+
+
+@pytest.fixture(scope="module")
+def client():
+    # Two worker processes, one thread each: the real thing, pickling chunks to other
+    # interpreters that import eaplan themselves.
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster, distributed.Client(cluster) as c:
+        yield c
+
+
+def test_draws_are_seeded():
+    a, b = ed.sample_draws(1000, seed=42), ed.sample_draws(1000, seed=42)
+    assert all(np.array_equal(a[k], b[k], equal_nan=a[k].dtype != object) for k in a)
+    c = ed.sample_draws(1000, seed=43)
+    assert not np.array_equal(a["alpha"], c["alpha"])
+    assert set(a["law"]) == {"linear", "sqrt", "sqrt-exp"}
+    assert np.isnan(a["beta"][a["law"] != "sqrt-exp"]).all()
+
+
+def test_cluster_equals_serial(client):
+    draws = ed.sample_draws(1000, seed=2024, capacity_ah=(60.0, 90.0))
+    serial = ed.run_batch(draws, chunk_size=1000)
+    assert len(serial) == 1000
+    assert serial["draw"].tolist() == list(range(1000))
+    distributed_df = ed.run_batch(draws, client=client, chunk_size=100)
+    pd.testing.assert_frame_equal(serial, distributed_df, check_exact=True)
+    # Workers really took part.
+    assert len(client.scheduler_info()["workers"]) == 2
+    # One Rust call over all draws gives the same table.
+    whole = pd.DataFrame(eaplan.lifetime_batch(**{k: draws[k] for k in ed.COLUMNS}))
+    pd.testing.assert_frame_equal(serial, whole, check_exact=True)
+
+
+def test_rows_are_the_sweep_of_each_draw():
+    draws = ed.sample_draws(30, seed=5, spread=0.0)
+    df = ed.run_batch(draws, chunk_size=7)
+    for i in (0, 13, 29):
+        row = df.iloc[i]
+        one = eaplan.sweep(speed_kmh=[draws["speed_kmh"][i]], scenario=draws["name"][i])
+        assert row.scenario == one["scenario"][0]
+        assert row.cycles == one["cycles"][0]
+        assert row.total_range_km == one["total_range_km"][0]
+
+
+def test_bad_batches():
+    with pytest.raises(ValueError, match="chunk_size"):
+        ed.run_batch(ed.sample_draws(3, seed=1), chunk_size=0)
+    with pytest.raises(ValueError, match="missing column"):
+        ed.run_batch({"law": ["sqrt"]})
+    d = ed.sample_draws(10, seed=1)
+    d["alpha"][7] = -1.0
+    with pytest.raises(ValueError, match=r"invalid draw\[7\]"):
+        ed.run_batch(d, chunk_size=4)

@@ -1,0 +1,137 @@
+"""Bad input raises ValueError with the CLI's message (TypeError for wrong types), never a crash."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import eaplan
+
+
+def message(fn, **kwargs) -> str:
+    with pytest.raises(ValueError) as e:
+        fn(**kwargs)
+    return str(e.value)
+
+
+def test_unknown_scenario_is_the_cli_message(cli):
+    want = cli.error("lifetime", "--speed", "100kmh", "--scenario", "sqrtt")
+    assert message(eaplan.lifetime, speed_kmh=100, scenario="sqrtt") == want
+    assert message(eaplan.sweep, scenario=["sqrt", "sqrtt"]) == want
+    assert message(eaplan.optimize, scenario="sqrtt") == want
+    assert want.startswith('invalid scenario: unknown scenario "sqrtt"')
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "expect"),
+    [
+        ("cd0 =", "cd_0 =", "unknown field `cd_0`"),
+        ("eol_soh = 0.8", "eol_soh = 1.5", "invalid battery.eol_soh = 1.5"),
+        ("capacity_ah = 80.0", "capacity_ah = -5.0", "invalid battery.capacity_ah = -5 Ah"),
+        ('law = "sqrt"', 'law = "cubic"', "cubic"),
+        ("beta = 1000.0", "", "invalid fade[sqrt-exp].beta: is required by the sqrt-exp law"),
+    ],
+)
+def test_bad_config_file_is_the_cli_message(cli, tmp_path: Path, old, new, expect):
+    text = eaplan.to_toml()
+    assert old in text
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace(old, new, 1))
+    want = cli.error("sweep", "--config", str(path))
+    assert expect in want
+    assert message(eaplan.sweep, config=path) == want
+    assert message(eaplan.lifetime, speed_kmh=100, config=str(path)) == want
+
+
+def test_bad_config_dict_has_the_model_message(cli, tmp_path: Path):
+    cfg = eaplan.default_config()
+    cfg["battery"]["eol_soh"] = 1.5
+    path = tmp_path / "bad.toml"
+    path.write_text(eaplan.to_toml().replace("eol_soh = 0.8", "eol_soh = 1.5"))
+    want = cli.error("sweep", "--config", str(path))
+    assert message(eaplan.sweep, config=cfg) == want
+    # Structural errors have no line in a dict: the key and what is accepted.
+    cfg = eaplan.default_config()
+    cfg["aircraft"]["cd_0"] = 0.02
+    got = message(eaplan.sweep, config=cfg)
+    assert got.startswith("config: unknown field `cd_0`, expected one of"), got
+    cfg = eaplan.default_config()
+    del cfg["aircraft"]["mass_kg"]
+    assert message(eaplan.sweep, config=cfg) == "config: missing field `mass_kg`"
+
+
+def test_reversed_speed_range_has_the_cli_reason(cli):
+    want = cli.error("optimize", "--speed", "150..50:1")
+    got = message(eaplan.optimize, speed_kmh=(150, 50, 1))
+    reason = "range start 150 km/h is above its end 50 km/h"
+    assert want.endswith(reason) and got == f"invalid speed: {reason}"
+
+
+def test_unreadable_config_file(tmp_path: Path):
+    path = tmp_path / "missing.toml"
+    got = message(eaplan.sweep, config=path)
+    assert got.startswith(f"cannot read config {path}: "), got
+
+
+@pytest.mark.parametrize(
+    ("v", "shown"), [(-5, "-5"), (0.0, "0"), (math.nan, "NaN"), (math.inf, "inf"), (-0.5, "-0.5")]
+)
+def test_bad_speeds(v, shown):
+    tail = f" = {shown} km/h: expected a finite number > 0"
+    assert message(eaplan.lifetime, speed_kmh=v) == "invalid speed_kmh" + tail
+    assert message(eaplan.sweep, speed_kmh=np.array([100.0, v])) == "invalid speed_kmh[1]" + tail
+    assert message(eaplan.lifetime_batch, law=["sqrt"], alpha=[1e-3], speed_kmh=[v],
+                   draw_offset=40) == "invalid speed_kmh[40]" + tail
+
+
+def test_other_bad_values():
+    assert message(eaplan.sweep, speed_kmh=[]) == (
+        "invalid speed_kmh: at least one speed is required"
+    )
+    assert message(eaplan.lifetime, speed_kmh=100, max_cycles=0) == (
+        "invalid max_cycles = 0: expected an integer >= 1"
+    )
+    assert message(eaplan.optimize, objective="speed") == (
+        'invalid objective "speed": expected one of endurance, range'
+    )
+    assert message(eaplan.optimize, speed_kmh=(50, 150, 1, 2)) == (
+        "invalid speed_kmh: 4 values: expected (min, max) or (min, max, step) in km/h"
+    )
+    assert message(eaplan.sweep, capacity_ah=-5) == (
+        "invalid battery.capacity_ah = -5 Ah: expected a finite number > 0"
+    )
+    assert message(eaplan.sweep, capacity_ah=[80, 0]) == (
+        "invalid battery.capacity_ah = 0 Ah: expected a finite number > 0"
+    )
+    assert message(eaplan.lifetime_batch, law=["sqrt", "cubic"], alpha=[1e-3] * 2,
+                   speed_kmh=[100] * 2) == (
+        'invalid law[1] "cubic": expected one of linear, sqrt, sqrt-exp'
+    )
+    assert message(eaplan.lifetime_batch, law=["sqrt"] * 2, alpha=[1e-3], speed_kmh=[100] * 2) == (
+        "invalid alpha: 1 values for 2 draws (law has 2)"
+    )
+    assert message(eaplan.lifetime_batch, law=["sqrt"], alpha=[-1], speed_kmh=[100]) == (
+        "invalid draw[0]: invalid fade[sqrt].alpha = -1 1/√cycle: expected a finite number >= 0"
+    )
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: eaplan.lifetime(speed_kmh="fast"),
+        lambda: eaplan.lifetime(speed_kmh=None),
+        lambda: eaplan.sweep(speed_kmh="50..150"),
+        lambda: eaplan.sweep(speed_kmh=[1, "x"]),
+        lambda: eaplan.sweep(scenario=5),
+        lambda: eaplan.sweep(config=5),
+        lambda: eaplan.sweep(max_cycles="many"),
+        lambda: eaplan.optimize(speed_kmh="50..150"),
+        lambda: eaplan.lifetime(100),
+    ],
+)
+def test_wrong_types_raise_type_error(call):
+    with pytest.raises(TypeError):
+        call()
