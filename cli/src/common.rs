@@ -67,4 +67,7 @@ pub struct OutputArgs {
     /// Output format: a table for people, csv or json for programs.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
+    /// Also write the paper's figure for this command as an SVG file.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
 }

@@ -6,7 +6,9 @@
 mod cmd;
 mod common;
 mod error;
+mod figures;
 mod output;
+mod plot;
 mod units;
 
 use std::io::Write;

@@ -273,3 +273,65 @@ fn help_and_version_exit_zero() {
     assert!(eaplan(&["--version"]).status.success());
     assert_eq!(eaplan(&[]).status.code(), Some(2));
 }
+
+#[test]
+fn plots_are_valid_svg_with_labels() {
+    let dir = std::env::temp_dir().join(format!("eaplan-plot-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases: [(&[&str], &[&str]); 3] = [
+        (
+            &["sweep", "--speed", "60..140:10"],
+            &[
+                "cruise speed (km/h)",
+                "total endurance (h)",
+                "total range (km)",
+                "sqrt-exp",
+            ],
+        ),
+        (
+            &["optimize", "--objective", "endurance"],
+            &[
+                "cruise speed (km/h)",
+                "total endurance (h)",
+                "linear",
+                "km/h",
+            ],
+        ),
+        (
+            &["lifetime", "--speed", "120kmh", "--scenario", "sqrt"],
+            &[
+                "cycle",
+                "capacity (Ah)",
+                "endurance per cycle (h)",
+                "range per cycle (km)",
+            ],
+        ),
+    ];
+    for (args, labels) in cases {
+        let path = dir.join(format!("{}.svg", args[0]));
+        let mut full: Vec<&str> = args.to_vec();
+        full.extend(["--plot", path.to_str().unwrap()]);
+        let o = eaplan(&full);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        let svg = std::fs::read_to_string(&path).unwrap();
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        assert_eq!(doc.root_element().tag_name().name(), "svg");
+        let texts: Vec<&str> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("text"))
+            .filter_map(|n| n.text())
+            .collect();
+        for l in labels {
+            assert!(
+                texts.iter().any(|t| t.contains(l)),
+                "{args:?}: no label {l:?}"
+            );
+        }
+    }
+    // An unwritable path: exit 2, one line, nothing on stdout.
+    assert_usage_error(
+        &["sweep", "--plot", "/nonexistent-dir/x.svg"],
+        "cannot write plot",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -5,6 +5,7 @@ use serde_json::json;
 
 use crate::common::{OutputArgs, ScenarioArgs};
 use crate::error::CliError;
+use crate::figures;
 use crate::output::{self, Format};
 use crate::units;
 
@@ -27,6 +28,14 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     let runs = full_discharge_histories(&spec, a.speed, &opts)?;
     let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
     let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
+    if let Some(path) = &a.output.plot {
+        if rows.is_empty() {
+            return Err(CliError::usage(
+                "--plot: no cycle was flown, so there is no history to plot",
+            ));
+        }
+        figures::write(&figures::lifetime_figure(&rows, a.speed), path)?;
+    }
     match a.output.format {
         Format::Table => {
             let mut s = output::table(&summaries)?;

@@ -1,10 +1,12 @@
 //! `eaplan optimize`: the cruise speed that maximises total lifetime endurance or range.
 
 use ea_sweep::optimize::{Objective, SpeedBounds, optimize};
+use ea_sweep::sweep::{speed_grid, sweep};
 use serde_json::json;
 
 use crate::common::{OutputArgs, ScenarioArgs};
 use crate::error::CliError;
+use crate::figures;
 use crate::output::{self, Format};
 use crate::units;
 
@@ -47,6 +49,10 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     };
     let opts = a.scenario.options();
     let rows = optimize(&spec, objective, &bounds, &[], &opts)?;
+    if let Some(path) = &a.output.plot {
+        let scan = sweep(&spec, &speed_grid(lo, hi, step)?, &[], &opts)?;
+        figures::write(&figures::optimize_figure(&scan, &rows, objective), path)?;
+    }
     for r in rows.iter().filter(|r| r.at_bound) {
         eprintln!(
             "note: the {} optimum of scenario {} sits on the speed bound {} km/h; widen --speed",

@@ -5,6 +5,7 @@ use serde_json::json;
 
 use crate::common::{OutputArgs, ScenarioArgs};
 use crate::error::CliError;
+use crate::figures;
 use crate::output::{self, Format};
 use crate::units;
 
@@ -27,6 +28,9 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     let speeds = speed_grid(lo, hi, step)?;
     let opts = a.scenario.options();
     let rows = sweep(&spec, &speeds, &[], &opts)?;
+    if let Some(path) = &a.output.plot {
+        figures::write(&figures::sweep_figure(&rows), path)?;
+    }
     match a.output.format {
         Format::Table => output::table(&rows),
         Format::Csv => output::csv(&rows),
