@@ -21,9 +21,9 @@
 //! (Eq. 14) and, for the UAM mission, that factor times `DOD_now/DOD_ref`. Here it is an input of
 //! each step, so a mission may change it flight by flight.
 //!
-//! The exponential term is advanced incrementally (`e^{(n+1)/β} = e^{n/β}·e^{1/β}`), which keeps a
-//! cycle step free of transcendental calls except one square root; the relative drift after 10⁴
-//! cycles is below 10⁻¹¹.
+//! The cursors compute the unit decrements 16 cycles at a time in a loop the compiler vectorises,
+//! and advance the exponential term by multiplication (`e^{(n+k)/β} = e^{n/β}·e^{k/β}`), so a cycle
+//! step calls no transcendental function; the relative drift after 2·10⁴ cycles is below 10⁻¹⁰.
 
 use crate::error::{ModelError, non_negative, positive};
 
@@ -110,18 +110,44 @@ impl FadeLaw for Linear {
     }
 }
 
+/// Unit decrements are computed this many cycles at a time, in a loop the compiler vectorises
+/// (the square roots and divisions of a block are independent of each other and of the capacity),
+/// and then handed out one per cycle.
+const BLOCK: usize = 16;
+
 /// Cursor of [`Sqrt`].
 #[derive(Debug, Clone)]
 pub struct SqrtCursor {
     half_alpha: f64,
+    /// Cycle number of `block[0]`.
+    block_n: u64,
+    block: [f64; BLOCK],
+    pos: usize,
     n: u64,
+}
+
+impl SqrtCursor {
+    #[inline(never)]
+    fn refill(&mut self) {
+        let n0 = self.block_n as f64;
+        for (k, d) in self.block.iter_mut().enumerate() {
+            *d = self.half_alpha / (n0 + k as f64).sqrt();
+        }
+        self.block_n += BLOCK as u64;
+        self.pos = 0;
+    }
 }
 
 impl FadeCursor for SqrtCursor {
     #[inline]
     fn advance(&mut self, stress: f64) -> f64 {
+        if self.pos == BLOCK {
+            self.refill();
+        }
+        let unit = self.block[self.pos];
+        self.pos += 1;
         self.n += 1;
-        self.half_alpha * stress / (self.n as f64).sqrt()
+        unit * stress
     }
     fn cycles(&self) -> u64 {
         self.n
@@ -133,6 +159,9 @@ impl FadeLaw for Sqrt {
     fn cursor(&self) -> SqrtCursor {
         SqrtCursor {
             half_alpha: 0.5 * self.alpha,
+            block_n: 1,
+            block: [0.0; BLOCK],
+            pos: BLOCK,
             n: 0,
         }
     }
@@ -149,19 +178,41 @@ impl FadeLaw for Sqrt {
 pub struct SqrtExpCursor {
     half_alpha: f64,
     exp_coef: f64,
-    /// `e^{n/β}` of the next cycle.
-    exp_next: f64,
-    /// `e^{1/β}`.
-    exp_ratio: f64,
+    /// `e^{n/β}` for the `n` of `block[0]` of the next block.
+    exp_base: f64,
+    /// `e^{k/β}`, k = 0 … BLOCK−1.
+    exp_pow: [f64; BLOCK],
+    /// `e^{BLOCK/β}`.
+    exp_step: f64,
+    block_n: u64,
+    block: [f64; BLOCK],
+    pos: usize,
     n: u64,
+}
+
+impl SqrtExpCursor {
+    #[inline(never)]
+    fn refill(&mut self) {
+        let n0 = self.block_n as f64;
+        let e = self.exp_coef * self.exp_base;
+        for (k, d) in self.block.iter_mut().enumerate() {
+            *d = self.half_alpha / (n0 + k as f64).sqrt() + e * self.exp_pow[k];
+        }
+        self.exp_base *= self.exp_step;
+        self.block_n += BLOCK as u64;
+        self.pos = 0;
+    }
 }
 
 impl FadeCursor for SqrtExpCursor {
     #[inline]
     fn advance(&mut self, stress: f64) -> f64 {
+        if self.pos == BLOCK {
+            self.refill();
+        }
+        let unit = self.block[self.pos];
+        self.pos += 1;
         self.n += 1;
-        let unit = self.half_alpha / (self.n as f64).sqrt() + self.exp_coef * self.exp_next;
-        self.exp_next *= self.exp_ratio;
         // stress = 0 with an overflowed exponential would give 0·∞ = NaN: no stress, no fade.
         if stress > 0.0 { unit * stress } else { 0.0 }
     }
@@ -173,12 +224,25 @@ impl FadeCursor for SqrtExpCursor {
 impl FadeLaw for SqrtExp {
     type Cursor = SqrtExpCursor;
     fn cursor(&self) -> SqrtExpCursor {
-        let ratio = (1.0 / self.beta).exp();
+        // Without an exponential term keep its factors at 1 so they never overflow (0·∞ = NaN).
+        let (coef, ratio) = if self.alpha_exp == 0.0 {
+            (0.0, 1.0)
+        } else {
+            (self.alpha_exp / self.beta, (1.0 / self.beta).exp())
+        };
+        let mut exp_pow = [1.0; BLOCK];
+        for k in 1..BLOCK {
+            exp_pow[k] = exp_pow[k - 1] * ratio;
+        }
         SqrtExpCursor {
             half_alpha: 0.5 * self.alpha,
-            exp_coef: self.alpha_exp / self.beta,
-            exp_next: ratio,
-            exp_ratio: ratio,
+            exp_coef: coef,
+            exp_base: ratio,
+            exp_pow,
+            exp_step: exp_pow[BLOCK - 1] * ratio,
+            block_n: 1,
+            block: [0.0; BLOCK],
+            pos: BLOCK,
             n: 0,
         }
     }
@@ -323,6 +387,30 @@ mod tests {
         let lost: f64 = (0..7000).map(|_| c.advance(1.0)).sum();
         let closed = 1.0 - Sqrt { alpha: 2.41e-3 }.soh(7000.0);
         assert!((lost / closed - 1.0).abs() < 0.01, "{lost} vs {closed}");
+    }
+
+    #[test]
+    fn no_exponential_term_never_overflows_into_nan() {
+        let law = SqrtExp {
+            alpha: 1e-6,
+            alpha_exp: 0.0,
+            beta: 10.0,
+        };
+        let mut c = law.cursor();
+        for _ in 0..100_000 {
+            let d = c.advance(1.0);
+            assert!(d.is_finite() && d >= 0.0);
+        }
+    }
+
+    #[test]
+    fn sqrt_cursor_matches_direct_decrements() {
+        let law = Sqrt { alpha: 2.41e-3 };
+        let mut c = law.cursor();
+        for n in 1..=1000u64 {
+            let s = 0.5 + (n % 7) as f64;
+            assert!((c.advance(s) / (law.decrement(n) * s) - 1.0).abs() < 1e-14);
+        }
     }
 
     #[test]
