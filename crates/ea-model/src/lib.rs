@@ -3,6 +3,8 @@
 //! Pure models (no I/O, no threads, no optimiser) for battery-life planning of electric aircraft:
 //!
 //! * [`aero`] — drag polar, cruise power and battery current (Paek, Kim & Raj, Eq. 1–10);
+//! * [`discharge`] — constant-power discharge from constant-current curves (Traub, Eq. 2–7), with a
+//!   rate-aware extension and the cell file spec;
 //! * [`fade`] — the three Li-ion capacity-fade laws with per-cycle stress (Eq. 11–18, Table 3);
 //! * [`lifetime`] — flying cycle after cycle until end of life, for any [`lifetime::Mission`];
 //! * [`mission`] — the missions: full discharge at constant speed (Section 4);
@@ -14,6 +16,7 @@
 #![warn(missing_docs)]
 
 pub mod aero;
+pub mod discharge;
 pub mod error;
 pub mod fade;
 pub mod lifetime;
