@@ -4,13 +4,15 @@
 //!   order whatever the thread count;
 //! * [`optimize`] — the cruise speed that maximises total lifetime endurance or range, found with
 //!   argmin's Brent method inside the speed bounds;
-//! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line.
+//! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line;
+//! * [`discharge`] — constant-current curve files, the fit of a Traub cell and the cell JSON file.
 //!
 //! Parallelism is across lifetimes, never inside one: each lifetime is a short sequential,
 //! allocation-free loop in `ea-model`.
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod discharge;
 pub mod error;
 pub mod lifetime;
 pub mod optimize;
