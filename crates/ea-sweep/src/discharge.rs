@@ -697,7 +697,7 @@ fn least_squares(mut a: Vec<[f64; 6]>, mut b: Vec<f64>) -> Option<[f64; 6]> {
         .fold(0.0, f64::max);
     for c in 0..6 {
         let norm = a[c..].iter().map(|r| r[c] * r[c]).sum::<f64>().sqrt();
-        if !(norm > 1e-13 * norm0) {
+        if norm.is_nan() || norm <= 1e-13 * norm0 {
             return None;
         }
         let alpha = if a[c][c] > 0.0 { -norm } else { norm };
@@ -733,15 +733,16 @@ fn least_squares(mut a: Vec<[f64; 6]>, mut b: Vec<f64>) -> Option<[f64; 6]> {
 fn solve6(mut m: [[f64; 6]; 6], mut r: [f64; 6]) -> Option<[f64; 6]> {
     for c in 0..6 {
         let p = (c..6).max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))?;
-        if !(m[p][c].abs() > 0.0) {
+        if m[p][c].is_nan() || m[p][c] == 0.0 {
             return None;
         }
         m.swap(c, p);
         r.swap(c, p);
+        let pivot = m[c];
         for i in c + 1..6 {
-            let f = m[i][c] / m[c][c];
-            for k in c..6 {
-                m[i][k] -= f * m[c][k];
+            let f = m[i][c] / pivot[c];
+            for (x, &y) in m[i][c..].iter_mut().zip(&pivot[c..]) {
+                *x -= f * y;
             }
             r[i] -= f * r[c];
         }
@@ -873,7 +874,7 @@ fn rational_problem(r: &Rational, lo: f64, hi: f64) -> Option<String> {
 /// The linearised system is rank deficient.
 pub fn fit_rational(xs: &[f64], ys: &[f64]) -> Result<Rational, DischargeError> {
     let s = xs.iter().fold(0.0_f64, |a, &b| a.max(b.abs()));
-    if !(s > 0.0) || xs.len() < 6 {
+    if s.is_nan() || s <= 0.0 || xs.len() < 6 {
         return Err(DischargeError::Fit(
             "the rational form needs at least 6 points over a positive D range".into(),
         ));
