@@ -234,17 +234,43 @@ impl Monotone {
     /// `F(D)`, held at the end values outside the knots.
     #[inline]
     pub fn eval(&self, d_mah: f64) -> f64 {
-        let n = self.x.len();
-        if d_mah <= self.x[0] {
+        let mut hint = usize::MAX;
+        self.eval_hint(d_mah, &mut hint)
+    }
+
+    /// `F(D)` starting the search for the interval at `*hint` (updated): O(1) when successive
+    /// calls move little along the curve, as in a march. Any hint value is valid.
+    #[inline]
+    pub fn eval_hint(&self, d_mah: f64, hint: &mut usize) -> f64 {
+        let x = &self.x;
+        let n = x.len();
+        if d_mah <= x[0] {
             return self.y[0];
         }
-        if d_mah >= self.x[n - 1] {
+        if d_mah >= x[n - 1] {
             return self.y[n - 1];
         }
-        // index of the interval [x_k, x_{k+1}] holding d_mah
-        let k = self.x.partition_point(|&x| x <= d_mah) - 1;
-        let h = self.x[k + 1] - self.x[k];
-        let t = (d_mah - self.x[k]) / h;
+        // interval k with x[k] <= d < x[k+1]
+        let mut k = *hint;
+        if k >= n - 1 {
+            k = x.partition_point(|&v| v <= d_mah) - 1;
+        } else {
+            let mut walked = 0;
+            while d_mah >= x[k + 1] {
+                k += 1;
+                walked += 1;
+                if walked > 8 {
+                    k = x.partition_point(|&v| v <= d_mah) - 1;
+                    break;
+                }
+            }
+            while d_mah < x[k] {
+                k -= 1;
+            }
+        }
+        *hint = k;
+        let h = x[k + 1] - x[k];
+        let t = (d_mah - x[k]) / h;
         let t2 = t * t;
         let t3 = t2 * t;
         let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
@@ -309,6 +335,33 @@ impl CurveModel {
             CurveModel::Monotone(m) => m.eval(d_mah),
         }
     }
+
+    /// `F(D)` with a search hint for monotone curves (see [`Monotone::eval_hint`]).
+    #[inline]
+    pub fn eval_hint(&self, d_mah: f64, hint: &mut usize) -> f64 {
+        match self {
+            CurveModel::Rational(r) => r.eval(d_mah),
+            CurveModel::Monotone(m) => m.eval_hint(d_mah, hint),
+        }
+    }
+}
+
+/// Search hints of a march: the bracket of the rate curves and the interval of each curve used.
+#[derive(Debug, Clone, Copy)]
+struct Hints {
+    bracket: usize,
+    plain: usize,
+    lo: usize,
+    hi: usize,
+}
+
+impl Hints {
+    const NEW: Hints = Hints {
+        bracket: usize::MAX,
+        plain: usize::MAX,
+        lo: usize::MAX,
+        hi: usize::MAX,
+    };
 }
 
 /// The collapsed constant-current curve at one current, with the capacity reached at that current.
@@ -449,28 +502,63 @@ impl Cell {
 
     #[inline]
     fn behaviour_ln(&self, d_mah: f64, ln_i: f64, rate: RateBehaviour) -> (f64, f64) {
+        let mut hints = Hints::NEW;
+        self.behaviour_hinted(d_mah, ln_i, self.is_rate_aware(rate), &mut hints)
+    }
+
+    #[inline]
+    fn is_rate_aware(&self, rate: RateBehaviour) -> bool {
+        rate == RateBehaviour::Auto && !self.rate_curves.is_empty()
+    }
+
+    #[inline]
+    fn behaviour_hinted(
+        &self,
+        d_mah: f64,
+        ln_i: f64,
+        rate_aware: bool,
+        hints: &mut Hints,
+    ) -> (f64, f64) {
         let rc = &self.rate_curves;
-        if rate == RateBehaviour::Plain || rc.is_empty() {
-            return (self.curve.eval(d_mah), self.capacity_mah);
+        if !rate_aware {
+            return (
+                self.curve.eval_hint(d_mah, &mut hints.plain),
+                self.capacity_mah,
+            );
         }
         if rc.len() == 1 || ln_i <= rc[0].ln_current {
             let c = &rc[0];
-            return (c.curve.eval(d_mah), c.capacity_mah);
+            return (c.curve.eval_hint(d_mah, &mut hints.lo), c.capacity_mah);
         }
         let last = &rc[rc.len() - 1];
         if ln_i >= last.ln_current {
-            return (last.curve.eval(d_mah), last.capacity_mah);
+            return (
+                last.curve.eval_hint(d_mah, &mut hints.hi),
+                last.capacity_mah,
+            );
         }
-        let mut k = 0;
+        let mut k = if hints.bracket < rc.len() - 1 {
+            hints.bracket
+        } else {
+            0
+        };
         while k + 2 < rc.len() && rc[k + 1].ln_current <= ln_i {
             k += 1;
+        }
+        while k > 0 && rc[k].ln_current > ln_i {
+            k -= 1;
+        }
+        if k != hints.bracket {
+            hints.bracket = k;
+            hints.lo = usize::MAX;
+            hints.hi = usize::MAX;
         }
         let (lo, hi) = (&rc[k], &rc[k + 1]);
         let w = (ln_i - lo.ln_current) / (hi.ln_current - lo.ln_current);
         let cap = lo.capacity_mah + w * (hi.capacity_mah - lo.capacity_mah);
         let s = d_mah / cap;
-        let f_lo = lo.curve.eval(s * lo.capacity_mah);
-        let f_hi = hi.curve.eval(s * hi.capacity_mah);
+        let f_lo = lo.curve.eval_hint(s * lo.capacity_mah, &mut hints.lo);
+        let f_hi = hi.curve.eval_hint(s * hi.capacity_mah, &mut hints.hi);
         (f_lo + w * (f_hi - f_lo), cap)
     }
 }
@@ -652,6 +740,8 @@ pub fn simulate(
     let mut d_before = 0.0;
     let mut t_before = 0.0;
     let mut v_prev = v_start;
+    let rate_aware = cell.is_rate_aware(rate);
+    let mut hints = Hints::NEW;
     let mut ln_i = i_prev.ln();
     let mut j: u64 = 0;
     let mut last = (v_start, i_prev);
@@ -659,7 +749,7 @@ pub fn simulate(
         if j >= options.max_steps {
             break StopReason::StepLimit;
         }
-        let (f, cap) = cell.behaviour_ln(d, ln_i, rate);
+        let (f, cap) = cell.behaviour_hinted(d, ln_i, rate_aware, &mut hints);
         if !is_positive_finite(f) {
             break StopReason::PowerNotDeliverable;
         }
@@ -712,7 +802,9 @@ pub fn simulate(
             break r;
         }
         v_prev = v;
-        ln_i = i.ln();
+        if rate_aware {
+            ln_i = i.ln();
+        }
     };
     let energy_wh = p * t;
     Ok(DischargeSummary {
@@ -1130,6 +1222,21 @@ mod tests {
         assert!(Monotone::new("t", vec![0.0], vec![2.0]).is_err());
         assert!(Monotone::new("t", vec![0.0, f64::NAN], vec![2.0, 1.0]).is_err());
         assert!(Monotone::new("t", vec![0.0, 1.0], vec![2.0]).is_err());
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn hinted_eval_equals_search(xs in proptest::collection::vec(0.0f64..6000.0, 1..60),
+                                     hint in 0usize..100) {
+            let x: Vec<f64> = (0..40).map(|k| k as f64 * 130.0 + (k * k) as f64).collect();
+            let y: Vec<f64> = (0..40).map(|k| 4.2 - 0.02 * k as f64 - 0.001 * (k * k) as f64).collect();
+            let m = Monotone::new("t", x, y).unwrap();
+            let mut h = hint;
+            for d in xs {
+                let a = m.eval_hint(d, &mut h);
+                proptest::prop_assert_eq!(a, m.eval(d));
+            }
+        }
     }
 
     #[test]
