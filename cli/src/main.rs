@@ -38,6 +38,8 @@ enum Command {
     Optimize(cmd::optimize::Args),
     /// Print the built-in scenario as a TOML file that `--config` accepts.
     Config(cmd::config::Args),
+    /// Constant-power discharge from constant-current curves (Traub): fit a cell, simulate.
+    Discharge(cmd::discharge::Args),
 }
 
 fn run(cli: Cli) -> Result<String, CliError> {
@@ -46,6 +48,7 @@ fn run(cli: Cli) -> Result<String, CliError> {
         Command::Sweep(a) => cmd::sweep::run(&a),
         Command::Optimize(a) => cmd::optimize::run(&a),
         Command::Config(a) => cmd::config::run(&a),
+        Command::Discharge(a) => cmd::discharge::run(&a),
     }
 }
 

@@ -1,6 +1,7 @@
 //! One module per subcommand: its clap arguments and its `run`.
 
 pub mod config;
+pub mod discharge;
 pub mod lifetime;
 pub mod optimize;
 pub mod sweep;

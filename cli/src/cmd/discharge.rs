@@ -1,0 +1,276 @@
+//! `eaplan discharge fit | simulate`: Traub's constant-power discharge from constant-current
+//! curves.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use ea_model::discharge::{
+    CellSpec, DEFAULT_STEPS_PER_HOUR, MarchOptions, RateBehaviour, presets, simulate,
+};
+use ea_sweep::discharge::{
+    DischargeError, FitOptions, ModelChoice, fit_cell, read_cc_curves, read_cell_spec,
+    write_cell_spec,
+};
+use serde::Serialize;
+use serde_json::json;
+
+use crate::error::CliError;
+use crate::output::{self, Format};
+use crate::units;
+
+/// Arguments of `eaplan discharge`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The discharge subcommands.
+#[derive(clap::Subcommand, Debug)]
+pub enum Command {
+    /// Fit a cell (n and F(D) = iⁿV) to constant-current curves; the cell JSON on stdout.
+    Fit(FitArgs),
+    /// March a constant-power discharge (Traub Eq. 5–7) of a fitted or built-in cell.
+    Simulate(SimulateArgs),
+}
+
+/// Form of F(D) on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelArg {
+    /// Rational Eq. 4 when sound and good, else monotone.
+    Auto,
+    /// Traub's rational Eq. 4 (an error when it is not sound on the data).
+    Rational,
+    /// Monotone interpolant of the collapsed data.
+    Monotone,
+}
+
+/// Output of `discharge fit`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FitFormat {
+    /// The cell file (JSON) that `simulate --cell` reads.
+    Json,
+    /// A human summary.
+    Table,
+}
+
+/// Arguments of `eaplan discharge fit`.
+#[derive(clap::Args, Debug)]
+pub struct FitArgs {
+    /// Long-form constant-current data (CSV): current, discharged capacity and voltage columns.
+    #[arg(long, value_name = "CURVES.csv")]
+    pub curves: PathBuf,
+    /// Fix the collapse exponent n instead of fitting it (needed for a single current).
+    #[arg(long, value_name = "VALUE", allow_hyphen_values = true)]
+    pub n: Option<f64>,
+    /// Form of F(D).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub model: ModelArg,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "json")]
+    pub format: FitFormat,
+}
+
+/// Behaviour of the march on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RateArg {
+    /// The per-current curves at the present current, when the cell has them.
+    Auto,
+    /// Traub's single collapsed curve.
+    Plain,
+}
+
+/// Arguments of `eaplan discharge simulate`.
+#[derive(clap::Args, Debug)]
+#[command(group(clap::ArgGroup::new("source").required(true).args(["cell", "preset"])))]
+pub struct SimulateArgs {
+    /// A cell file written by `eaplan discharge fit`.
+    #[arg(long, value_name = "cell.json")]
+    pub cell: Option<PathBuf>,
+    /// A built-in cell: electrify-1300 (Traub 2016).
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
+    /// Constant electric power, e.g. `34W` or `1.2kW`.
+    #[arg(long, allow_hyphen_values = true, value_parser = units::power_w, value_name = "POWER")]
+    pub power: f64,
+    /// Time steps per hour N (Δt = 1/N h).
+    #[arg(long, default_value_t = DEFAULT_STEPS_PER_HOUR, value_parser = clap::value_parser!(u32).range(1..))]
+    pub steps_per_hour: u32,
+    /// Stop when the voltage falls to this, e.g. `2.5V`.
+    #[arg(long, allow_hyphen_values = true, value_parser = units::voltage_v, value_name = "VOLTAGE")]
+    pub cutoff_voltage: Option<f64>,
+    /// Rate-aware (per-current curves) or Traub's plain collapse.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub rate: RateArg,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "table")]
+    pub format: Format,
+}
+
+/// Runs `eaplan discharge …`.
+pub fn run(a: &Args) -> Result<String, CliError> {
+    match &a.command {
+        Command::Fit(f) => fit(f),
+        Command::Simulate(s) => run_simulate(s),
+    }
+}
+
+fn discharge_err(e: DischargeError) -> CliError {
+    CliError::usage(e.to_string())
+}
+
+fn open(path: &Path) -> Result<File, CliError> {
+    File::open(path).map_err(|e| CliError::usage(format!("cannot open {}: {e}", path.display())))
+}
+
+#[derive(Serialize)]
+struct FitSummaryRow {
+    n: f64,
+    n_fitted: bool,
+    model: &'static str,
+    capacity_mah: f64,
+    d_from_mah: f64,
+    d_to_mah: f64,
+    fit_rms: f64,
+    rate_curves: usize,
+}
+
+#[derive(Serialize)]
+struct CurrentRow {
+    current_a: f64,
+    capacity_mah: f64,
+    collapse_rms_mv: f64,
+}
+
+fn fit(a: &FitArgs) -> Result<String, CliError> {
+    let name = a.curves.display().to_string();
+    let data = read_cc_curves(open(&a.curves)?, &name).map_err(discharge_err)?;
+    let options = FitOptions {
+        n: a.n,
+        model: match a.model {
+            ModelArg::Auto => ModelChoice::Auto,
+            ModelArg::Rational => ModelChoice::Rational,
+            ModelArg::Monotone => ModelChoice::Monotone,
+        },
+        name: Some(format!("fitted to {name}")),
+        ..FitOptions::default()
+    };
+    let spec = fit_cell(&data, &options).map_err(discharge_err)?;
+    match a.format {
+        FitFormat::Json => write_cell_spec(&spec).map_err(|e| CliError::internal(e.to_string())),
+        FitFormat::Table => {
+            let fit = spec.fit.clone();
+            let summary = FitSummaryRow {
+                n: spec.n,
+                n_fitted: fit.as_ref().is_some_and(|f| f.n_fitted),
+                model: spec.curve.model_name(),
+                capacity_mah: spec.capacity_mah,
+                d_from_mah: spec.d_range_mah[0],
+                d_to_mah: spec.d_range_mah[1],
+                fit_rms: fit.as_ref().map_or(0.0, |f| f.fit_rms),
+                rate_curves: spec.rate_curves.len(),
+            };
+            let rows: Vec<CurrentRow> = data
+                .curves
+                .iter()
+                .map(|c| CurrentRow {
+                    current_a: c.current_a,
+                    capacity_mah: c.end_mah(),
+                    collapse_rms_mv: fit
+                        .as_ref()
+                        .and_then(|f| f.collapse_rms_v.iter().find(|r| r.current_a == c.current_a))
+                        .map_or(0.0, |r| r.rms_v * 1000.0),
+                })
+                .collect();
+            let mut s = output::table(&[summary])?;
+            s.push('\n');
+            s.push_str(&output::table(&rows)?);
+            for w in &spec.warnings {
+                s.push_str(&format!("warning: {w}\n"));
+            }
+            Ok(s)
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct SimulateSummaryRow {
+    power_w: f64,
+    endurance_h: f64,
+    endurance_min: f64,
+    energy_wh: f64,
+    discharged_mah: f64,
+    mean_voltage_v: f64,
+    final_voltage_v: f64,
+    steps: u64,
+    end_reason: &'static str,
+}
+
+fn load_cell(a: &SimulateArgs) -> Result<(CellSpec, String), CliError> {
+    match (&a.cell, &a.preset) {
+        (Some(path), _) => {
+            let name = path.display().to_string();
+            let spec = read_cell_spec(open(path)?, &name).map_err(discharge_err)?;
+            Ok((spec, name))
+        }
+        (None, Some(p)) => Ok((presets::cell(p)?, p.clone())),
+        (None, None) => Err(CliError::usage("give --cell FILE or --preset NAME")),
+    }
+}
+
+fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
+    let (spec, source) = load_cell(a)?;
+    let cell = spec.validate()?;
+    let options = MarchOptions {
+        steps_per_hour: a.steps_per_hour,
+        cutoff_voltage_v: a.cutoff_voltage,
+        rate: match a.rate {
+            RateArg::Auto => RateBehaviour::Auto,
+            RateArg::Plain => RateBehaviour::Plain,
+        },
+        ..MarchOptions::default()
+    };
+    let mut rows = Vec::new();
+    let s = simulate(&cell, a.power, &options, Some(&mut rows))?;
+    let summary = SimulateSummaryRow {
+        power_w: s.power_w,
+        endurance_h: s.endurance_h,
+        endurance_min: s.endurance_h * 60.0,
+        energy_wh: s.energy_wh,
+        discharged_mah: s.discharged_mah,
+        mean_voltage_v: s.mean_voltage_v,
+        final_voltage_v: s.final_voltage_v,
+        steps: s.steps,
+        end_reason: s.stop.as_str(),
+    };
+    match a.format {
+        Format::Table => {
+            let mut out = output::table(&[summary])?;
+            out.push('\n');
+            out.push_str(&output::table(&rows)?);
+            Ok(out)
+        }
+        Format::Csv => output::csv(&rows),
+        Format::Json => {
+            let mut inputs = json!({
+                "cell": source,
+                "n": spec.n,
+                "model": spec.curve.model_name(),
+                "power_w": a.power,
+                "steps_per_hour": a.steps_per_hour,
+                "rate": if a.rate == RateArg::Plain { "plain" } else { "auto" },
+            });
+            if let Some(v) = a.cutoff_voltage {
+                inputs["cutoff_voltage_v"] = json!(v);
+            }
+            output::json_document(
+                "discharge simulate",
+                inputs,
+                vec![
+                    ("summary", output::to_value(&summary, "summary")?),
+                    ("results", output::to_value(&rows, "results")?),
+                ],
+            )
+        }
+    }
+}
