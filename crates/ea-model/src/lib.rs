@@ -7,7 +7,8 @@
 //!   rate-aware extension and the cell file spec;
 //! * [`fade`] — the three Li-ion capacity-fade laws with per-cycle stress (Eq. 11–18, Table 3);
 //! * [`lifetime`] — flying cycle after cycle until end of life, for any [`lifetime::Mission`];
-//! * [`mission`] — the missions: full discharge at constant speed (Section 4);
+//! * [`mission`] — the missions: full discharge at constant speed and the fixed UAM-like leg
+//!   within a DOD limit (Section 4, Fig. 6);
 //! * [`params`] — serde parameter specs with unit-suffixed fields, validated into SI model types,
 //!   and the built-in presets with their provenance.
 //!
