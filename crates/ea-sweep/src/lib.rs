@@ -4,6 +4,9 @@
 //!   order whatever the thread count;
 //! * [`optimize`] — the cruise speed that maximises total lifetime endurance or range, found with
 //!   argmin's Brent method inside the speed bounds;
+//! * [`uam`] — the UAM-like fixed-leg mission: most flights per battery type and cruise speed,
+//!   the crossovers where the preferred battery changes, and per-flight histories
+//!   (Paek, Kim & Raj, Section 4, Fig. 6);
 //! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line;
 //! * [`discharge`] — constant-current curve files, the fit of a Traub cell and the cell JSON file.
 //!
@@ -17,5 +20,6 @@ pub mod error;
 pub mod lifetime;
 pub mod optimize;
 pub mod sweep;
+pub mod uam;
 
 pub use error::Error;

@@ -1,0 +1,629 @@
+//! UAM-like fixed-leg mission: which battery gives the most flights, at which cruise speed
+//! (Paek, Kim & Raj, Section 4, Fig. 6).
+//!
+//! Every flight covers the same leg at a constant speed within a depth-of-discharge limit; the
+//! physics is [`ea_model::mission::FixedLeg`] (equations, the assumption on `DOD_initial` and its
+//! two readings are documented there). This module sweeps a list of cruise speeds × the fade
+//! scenarios of a [`Scenario`] in parallel (rayon; results in input order) and reports:
+//!
+//! * per speed: flights, distance, why each life ended, first and last DOD per scenario, and the
+//!   scenario with the most flights ([`UamSpeedRow`]);
+//! * the crossovers: where the best scenario changes between adjacent feasible speeds
+//!   ([`UamCrossover`]);
+//! * the best (scenario, speed) overall and the best speed of each scenario ([`UamBest`]);
+//! * the per-flight history of one speed, the data of Fig. 6(b) ([`uam_history`]).
+//!
+//! A speed whose first flight already needs more than the DOD limit is *infeasible*: reported in
+//! its row, not an error. Only when no speed at all is feasible does [`optimize_uam`] fail, with
+//! [`UamError::NoFeasibleSpeed`].
+
+use ea_model::ModelError;
+use ea_model::error::positive;
+use ea_model::lifetime::{CycleRecord, LifetimeOptions, LifetimeSummary, StopReason, simulate};
+use ea_model::mission::{DodPolicy, DodRef, FixedLeg};
+use ea_model::params::Scenario;
+use ea_model::units::{coulomb_to_ah, kmh_to_ms};
+use ea_model::with_law;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize, Serializer};
+
+/// The fixed-leg mission as a user states it, units in the names.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UamMission {
+    /// Length of every flight, km.
+    pub leg_km: f64,
+    /// Largest depth of discharge a flight may need, fraction in `(0, 1]`.
+    #[serde(default = "default_dod_max")]
+    pub dod_max: f64,
+    /// Reference of the DOD stress factor (`design` or `first-flight`).
+    #[serde(default)]
+    pub dod_ref: DodRef,
+}
+
+fn default_dod_max() -> f64 {
+    DodPolicy::PAPER.dod_max()
+}
+
+impl Default for UamMission {
+    /// The paper's mission: 50 km legs, DOD at most 50 %, stress referred to the design DOD.
+    fn default() -> Self {
+        Self {
+            leg_km: 50.0,
+            dod_max: default_dod_max(),
+            dod_ref: DodRef::Design,
+        }
+    }
+}
+
+impl UamMission {
+    /// Validates the leg and the DOD policy: the leg in metres and the policy.
+    ///
+    /// # Errors
+    /// A leg that is not finite and positive, or a `dod_max` outside `(0, 1]`.
+    pub fn validate(&self) -> Result<(f64, DodPolicy), ModelError> {
+        let leg_km = positive("leg", self.leg_km, "km")?;
+        Ok((leg_km * 1000.0, DodPolicy::new(self.dod_max, self.dod_ref)?))
+    }
+
+    /// The [`FixedLeg`] of `scenario`'s aircraft and battery at `speed_kmh`.
+    ///
+    /// # Errors
+    /// As [`UamMission::validate`], or a speed that is not finite and positive.
+    pub fn fixed_leg(&self, scenario: &Scenario, speed_kmh: f64) -> Result<FixedLeg, ModelError> {
+        let (leg_m, policy) = self.validate()?;
+        let v = kmh_to_ms(positive("speed", speed_kmh, "km/h")?);
+        FixedLeg::new(&scenario.aircraft, &scenario.battery, leg_m, v, policy)
+    }
+}
+
+/// Errors of the UAM optimisation.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum UamError {
+    /// An input outside its accepted range (field, value, unit and range in the message).
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// Not one of the speeds can fly the leg on a new pack within the DOD limit.
+    #[error(
+        "no speed in {} km/h can fly the {} km leg within DOD {} %",
+        speed_span(*.min_speed_kmh, *.max_speed_kmh),
+        fmt_num(*.leg_km),
+        fmt_num(100.0 * *.dod_max)
+    )]
+    NoFeasibleSpeed {
+        /// Lowest speed tried, km/h.
+        min_speed_kmh: f64,
+        /// Highest speed tried, km/h.
+        max_speed_kmh: f64,
+        /// The leg, km.
+        leg_km: f64,
+        /// The DOD limit, fraction.
+        dod_max: f64,
+    },
+}
+
+/// A number for a message: at most 6 decimals, trailing zeros dropped (`50`, `0.45`).
+fn fmt_num(x: f64) -> String {
+    let s = format!("{x:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
+fn speed_span(lo: f64, hi: f64) -> String {
+    if lo == hi {
+        fmt_num(lo)
+    } else {
+        format!("{}..{}", fmt_num(lo), fmt_num(hi))
+    }
+}
+
+fn serialize_stop<S: Serializer>(reason: &StopReason, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(reason.as_str())
+}
+
+/// The life of one fade scenario at one speed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UamOutcome {
+    /// Scenario name.
+    pub scenario: String,
+    /// Flights flown before end of life (0 when infeasible).
+    pub flights: u64,
+    /// Total distance, km (`flights × leg`).
+    pub distance_km: f64,
+    /// Why the life ended: `eol`, `dod-limit`, `cycle-cap` or `infeasible`.
+    #[serde(serialize_with = "serialize_stop")]
+    pub end_reason: StopReason,
+    /// DOD of the first flight (0 when none was flown).
+    pub first_dod: f64,
+    /// DOD of the last flight flown (0 when none).
+    pub last_dod: f64,
+}
+
+impl UamOutcome {
+    fn new(scenario: &str, s: &LifetimeSummary) -> Self {
+        Self {
+            scenario: scenario.to_string(),
+            flights: s.cycles,
+            distance_km: s.total_distance_m / 1000.0,
+            end_reason: s.stop,
+            first_dod: s.first_dod,
+            last_dod: s.last_dod,
+        }
+    }
+
+    /// Whether at least one flight was flown.
+    pub fn feasible(&self) -> bool {
+        self.flights > 0
+    }
+}
+
+/// All scenarios at one cruise speed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UamSpeedRow {
+    /// Cruise speed, km/h.
+    pub speed_kmh: f64,
+    /// Whether any scenario flies at least one flight.
+    pub feasible: bool,
+    /// One outcome per scenario, in scenario order.
+    pub scenarios: Vec<UamOutcome>,
+    /// The scenario with the most flights (ties: the first in scenario order); `None` when
+    /// infeasible.
+    pub best_scenario: Option<String>,
+}
+
+/// A change of the best scenario between two adjacent feasible speeds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UamCrossover {
+    /// The first speed at which `to` is best, km/h.
+    pub speed_kmh: f64,
+    /// The previous feasible speed, at which `from` was best, km/h.
+    pub previous_speed_kmh: f64,
+    /// Best scenario below.
+    pub from: String,
+    /// Best scenario from `speed_kmh` on.
+    pub to: String,
+}
+
+/// A best (scenario, speed) pair.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UamBest {
+    /// Scenario name.
+    pub scenario: String,
+    /// Cruise speed, km/h.
+    pub speed_kmh: f64,
+    /// Flights to end of life.
+    pub flights: u64,
+    /// Total distance, km.
+    pub distance_km: f64,
+}
+
+/// Result of [`optimize_uam`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UamOptimum {
+    /// The mission flown.
+    pub mission: UamMission,
+    /// Scenario names, in order.
+    pub scenario_names: Vec<String>,
+    /// One row per speed, in input order.
+    pub per_speed: Vec<UamSpeedRow>,
+    /// Changes of the best scenario along the feasible speeds, in speed-list order.
+    pub crossovers: Vec<UamCrossover>,
+    /// Most flights overall (ties: the first speed in the list, then the first scenario).
+    pub best: UamBest,
+    /// The speed giving each scenario the most flights (ties: the first speed), in scenario
+    /// order; a scenario that flies at no speed is left out.
+    pub best_per_scenario: Vec<UamBest>,
+}
+
+impl UamOptimum {
+    /// The row of the first speed within `tol_kmh` of `speed_kmh`.
+    pub fn row_near(&self, speed_kmh: f64, tol_kmh: f64) -> Option<&UamSpeedRow> {
+        self.per_speed
+            .iter()
+            .find(|r| (r.speed_kmh - speed_kmh).abs() <= tol_kmh)
+    }
+}
+
+fn check_inputs(
+    scenario: &Scenario,
+    mission: &UamMission,
+    speeds_kmh: &[f64],
+) -> Result<Vec<FixedLeg>, ModelError> {
+    if scenario.fades.is_empty() {
+        return Err(ModelError::Invalid {
+            field: "scenario".into(),
+            message: "at least one fade scenario is required".into(),
+        });
+    }
+    if speeds_kmh.is_empty() {
+        return Err(ModelError::Invalid {
+            field: "speed".into(),
+            message: "no speeds to evaluate: give at least one speed in km/h".into(),
+        });
+    }
+    speeds_kmh
+        .iter()
+        .map(|&v| mission.fixed_leg(scenario, v))
+        .collect()
+}
+
+fn fly(
+    scenario: &Scenario,
+    fade: usize,
+    leg: &FixedLeg,
+    options: &LifetimeOptions,
+) -> LifetimeSummary {
+    let battery = &scenario.battery;
+    with_law!(&scenario.fades[fade].fade, |law| simulate(
+        battery, law, leg, options, None
+    ))
+}
+
+/// Flies `mission` at every speed of `speeds_kmh` with every fade scenario of `scenario`, in
+/// parallel, and finds the best battery per speed, the crossovers and the optimum.
+///
+/// # Errors
+/// [`UamError::Model`] for an invalid leg, DOD limit or speed, an empty speed list or no fade
+/// scenario; [`UamError::NoFeasibleSpeed`] when not one speed can fly the leg.
+pub fn optimize_uam(
+    scenario: &Scenario,
+    mission: &UamMission,
+    speeds_kmh: &[f64],
+    options: &LifetimeOptions,
+) -> Result<UamOptimum, UamError> {
+    let legs = check_inputs(scenario, mission, speeds_kmh)?;
+    let nf = scenario.fades.len();
+    let summaries: Vec<LifetimeSummary> = (0..legs.len() * nf)
+        .into_par_iter()
+        .map(|k| fly(scenario, k % nf, &legs[k / nf], options))
+        .collect();
+
+    let names: Vec<String> = scenario.fades.iter().map(|f| f.name.clone()).collect();
+    let per_speed: Vec<UamSpeedRow> = speeds_kmh
+        .iter()
+        .zip(summaries.chunks_exact(nf))
+        .map(|(&speed_kmh, sums)| {
+            let outcomes: Vec<UamOutcome> = names
+                .iter()
+                .zip(sums)
+                .map(|(n, s)| UamOutcome::new(n, s))
+                .collect();
+            let best = best_index(&outcomes);
+            UamSpeedRow {
+                speed_kmh,
+                feasible: best.is_some(),
+                best_scenario: best.map(|i| names[i].clone()),
+                scenarios: outcomes,
+            }
+        })
+        .collect();
+
+    let mut best: Option<UamBest> = None;
+    let mut best_per: Vec<Option<UamBest>> = vec![None; nf];
+    let mut crossovers = Vec::new();
+    let mut prev: Option<(f64, &str)> = None;
+    for row in &per_speed {
+        let Some(row_best) = row.best_scenario.as_deref() else {
+            continue;
+        };
+        if let Some((prev_speed, prev_best)) = prev.filter(|&(_, b)| b != row_best) {
+            crossovers.push(UamCrossover {
+                speed_kmh: row.speed_kmh,
+                previous_speed_kmh: prev_speed,
+                from: prev_best.to_string(),
+                to: row_best.to_string(),
+            });
+        }
+        prev = Some((row.speed_kmh, row_best));
+        for (j, o) in row.scenarios.iter().enumerate() {
+            if !o.feasible() {
+                continue;
+            }
+            let candidate = || UamBest {
+                scenario: o.scenario.clone(),
+                speed_kmh: row.speed_kmh,
+                flights: o.flights,
+                distance_km: o.distance_km,
+            };
+            if best_per[j].as_ref().is_none_or(|b| o.flights > b.flights) {
+                best_per[j] = Some(candidate());
+            }
+            if best.as_ref().is_none_or(|b| o.flights > b.flights) {
+                best = Some(candidate());
+            }
+        }
+    }
+
+    let Some(best) = best else {
+        let (lo, hi) = speeds_kmh
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        return Err(UamError::NoFeasibleSpeed {
+            min_speed_kmh: lo,
+            max_speed_kmh: hi,
+            leg_km: mission.leg_km,
+            dod_max: mission.dod_max,
+        });
+    };
+    Ok(UamOptimum {
+        mission: *mission,
+        scenario_names: names,
+        per_speed,
+        crossovers,
+        best,
+        best_per_scenario: best_per.into_iter().flatten().collect(),
+    })
+}
+
+/// Index of the outcome with the most flights (first on ties), `None` if none flies.
+fn best_index(outcomes: &[UamOutcome]) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for (i, o) in outcomes.iter().enumerate() {
+        if o.feasible() && best.is_none_or(|b| o.flights > outcomes[b].flights) {
+            best = Some(i);
+        }
+    }
+    best
+}
+
+/// One flight of a UAM lifetime history.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct UamFlightRecord {
+    /// Flight number, from 1.
+    pub flight: u64,
+    /// Capacity at the start of the flight, Ah.
+    pub capacity_ah: f64,
+    /// State of health at the start of the flight.
+    pub soh: f64,
+    /// Depth of discharge of the flight.
+    pub dod: f64,
+    /// Fade stress of the flight, `(I/I_1C) · DOD/DOD_ref`.
+    pub stress: f64,
+}
+
+impl From<&CycleRecord> for UamFlightRecord {
+    fn from(r: &CycleRecord) -> Self {
+        Self {
+            flight: r.cycle,
+            capacity_ah: coulomb_to_ah(r.capacity_c),
+            soh: r.soh,
+            dod: r.flight.dod,
+            stress: r.flight.stress,
+        }
+    }
+}
+
+/// The life of one scenario at one speed, flight by flight.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UamScenarioHistory {
+    /// Totals and end reason.
+    pub outcome: UamOutcome,
+    /// One record per flight flown.
+    pub flights: Vec<UamFlightRecord>,
+}
+
+/// One row of the flat history table: `scenario, flight, capacity_ah, soh, dod, stress`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct UamHistoryRow<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// Flight number, from 1.
+    pub flight: u64,
+    /// Capacity at the start of the flight, Ah.
+    pub capacity_ah: f64,
+    /// State of health at the start of the flight.
+    pub soh: f64,
+    /// Depth of discharge of the flight.
+    pub dod: f64,
+    /// Fade stress of the flight.
+    pub stress: f64,
+}
+
+/// Result of [`uam_history`]: the data of Fig. 6(b).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UamHistory {
+    /// The mission flown.
+    pub mission: UamMission,
+    /// Cruise speed, km/h.
+    pub speed_kmh: f64,
+    /// Charge of one flight, Ah.
+    pub charge_ah: f64,
+    /// C-rate `I/I_1C` of the flight.
+    pub c_rate: f64,
+    /// One history per scenario, in scenario order.
+    pub scenarios: Vec<UamScenarioHistory>,
+}
+
+impl UamHistory {
+    /// Every flight of every scenario, scenario by scenario, as flat table rows.
+    pub fn rows(&self) -> impl Iterator<Item = UamHistoryRow<'_>> {
+        self.scenarios.iter().flat_map(|h| {
+            h.flights.iter().map(move |f| UamHistoryRow {
+                scenario: &h.outcome.scenario,
+                flight: f.flight,
+                capacity_ah: f.capacity_ah,
+                soh: f.soh,
+                dod: f.dod,
+                stress: f.stress,
+            })
+        })
+    }
+
+    /// Whether the first flight is possible at this speed.
+    pub fn feasible(&self) -> bool {
+        self.scenarios.iter().any(|h| h.outcome.feasible())
+    }
+}
+
+/// Flies `mission` at `speed_kmh` with every fade scenario of `scenario` (in parallel) and
+/// records every flight. An infeasible speed gives empty histories with the end reason
+/// `infeasible`, not an error.
+///
+/// # Errors
+/// An invalid leg, DOD limit or speed, or no fade scenario.
+pub fn uam_history(
+    scenario: &Scenario,
+    mission: &UamMission,
+    speed_kmh: f64,
+    options: &LifetimeOptions,
+) -> Result<UamHistory, UamError> {
+    let leg = check_inputs(scenario, mission, &[speed_kmh])?[0];
+    let battery = &scenario.battery;
+    let scenarios = scenario
+        .fades
+        .par_iter()
+        .map(|f| {
+            let mut records: Vec<CycleRecord> = Vec::new();
+            let summary = with_law!(&f.fade, |law| simulate(
+                battery,
+                law,
+                &leg,
+                options,
+                Some(&mut records)
+            ));
+            UamScenarioHistory {
+                outcome: UamOutcome::new(&f.name, &summary),
+                flights: records.iter().map(UamFlightRecord::from).collect(),
+            }
+        })
+        .collect();
+    Ok(UamHistory {
+        mission: *mission,
+        speed_kmh,
+        charge_ah: coulomb_to_ah(leg.charge_c()),
+        c_rate: leg.c_rate(),
+        scenarios,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ea_model::params::ScenarioSpec;
+
+    fn efan() -> Scenario {
+        ScenarioSpec::default().validate().unwrap()
+    }
+
+    #[test]
+    fn no_feasible_speed_message_names_range_leg_and_limit() {
+        let speeds: Vec<f64> = (50..=80).map(f64::from).collect();
+        let e = optimize_uam(
+            &efan(),
+            &UamMission::default(),
+            &speeds,
+            &LifetimeOptions::default(),
+        )
+        .unwrap_err();
+        assert!(matches!(e, UamError::NoFeasibleSpeed { .. }), "{e:?}");
+        assert_eq!(
+            e.to_string(),
+            "no speed in 50..80 km/h can fly the 50 km leg within DOD 50 %"
+        );
+        let m = UamMission {
+            dod_max: 0.45,
+            ..UamMission::default()
+        };
+        let e = optimize_uam(&efan(), &m, &[60.0], &LifetimeOptions::default()).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "no speed in 60 km/h can fly the 50 km leg within DOD 45 %"
+        );
+    }
+
+    #[test]
+    fn bad_inputs_are_errors_naming_field_value_unit_and_range() {
+        let s = efan();
+        let o = LifetimeOptions::default();
+        let msg = |m: UamMission, speeds: &[f64]| {
+            optimize_uam(&s, &m, speeds, &o).unwrap_err().to_string()
+        };
+        let d = UamMission::default();
+        assert_eq!(
+            msg(UamMission { leg_km: 0.0, ..d }, &[146.0]),
+            "invalid leg = 0 km: expected a finite number > 0"
+        );
+        assert_eq!(
+            msg(
+                UamMission {
+                    leg_km: f64::NAN,
+                    ..d
+                },
+                &[146.0]
+            ),
+            "invalid leg = NaN km: expected a finite number > 0"
+        );
+        assert_eq!(
+            msg(UamMission { leg_km: -5.0, ..d }, &[146.0]),
+            "invalid leg = -5 km: expected a finite number > 0"
+        );
+        assert_eq!(
+            msg(UamMission { dod_max: 0.0, ..d }, &[146.0]),
+            "invalid dod_max = 0: expected a finite number in (0, 1]"
+        );
+        assert_eq!(
+            msg(UamMission { dod_max: 1.2, ..d }, &[146.0]),
+            "invalid dod_max = 1.2: expected a finite number in (0, 1]"
+        );
+        assert_eq!(
+            msg(d, &[146.0, -1.0]),
+            "invalid speed = -1 km/h: expected a finite number > 0"
+        );
+        assert!(msg(d, &[]).contains("no speeds to evaluate"));
+        assert!(uam_history(&s, &d, f64::INFINITY, &o).is_err());
+    }
+
+    #[test]
+    fn crossovers_join_adjacent_feasible_rows_with_different_bests() {
+        let speeds: Vec<f64> = (50..=200).step_by(5).map(f64::from).collect();
+        let r = optimize_uam(
+            &efan(),
+            &UamMission::default(),
+            &speeds,
+            &LifetimeOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(r.per_speed.len(), speeds.len());
+        for (row, &v) in r.per_speed.iter().zip(&speeds) {
+            assert_eq!(row.speed_kmh, v, "results must come back in input order");
+        }
+        assert!(!r.crossovers.is_empty());
+        for c in &r.crossovers {
+            let at = r.row_near(c.speed_kmh, 0.0).unwrap();
+            let before = r.row_near(c.previous_speed_kmh, 0.0).unwrap();
+            assert_eq!(at.best_scenario.as_deref(), Some(c.to.as_str()));
+            assert_eq!(before.best_scenario.as_deref(), Some(c.from.as_str()));
+            assert_ne!(c.from, c.to);
+            assert_eq!(c.speed_kmh - c.previous_speed_kmh, 5.0);
+        }
+        // Every change of best along the feasible rows is reported, and nothing else.
+        let bests: Vec<&str> = r
+            .per_speed
+            .iter()
+            .filter_map(|row| row.best_scenario.as_deref())
+            .collect();
+        let changes = bests.windows(2).filter(|w| w[0] != w[1]).count();
+        assert_eq!(changes, r.crossovers.len());
+    }
+
+    #[test]
+    fn an_infeasible_speed_between_two_feasible_ones_is_skipped() {
+        // 60 km/h cannot fly the leg; 150 km/h (sqrt-exp best) and 140 km/h (sqrt best) are
+        // adjacent feasible speeds of this list.
+        let r = optimize_uam(
+            &efan(),
+            &UamMission::default(),
+            &[140.0, 60.0, 160.0],
+            &LifetimeOptions::default(),
+        )
+        .unwrap();
+        assert!(!r.per_speed[1].feasible);
+        assert_eq!(r.per_speed[1].best_scenario, None);
+        assert_eq!(r.crossovers.len(), 1);
+        let c = &r.crossovers[0];
+        assert_eq!((c.previous_speed_kmh, c.speed_kmh), (140.0, 160.0));
+        assert_eq!((c.from.as_str(), c.to.as_str()), ("sqrt", "sqrt-exp"));
+    }
+}
