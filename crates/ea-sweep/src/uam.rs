@@ -85,10 +85,15 @@ pub enum UamError {
     Model(#[from] ModelError),
     /// Not one of the speeds can fly the leg on a new pack within the DOD limit.
     #[error(
-        "no speed in {} km/h can fly the {} km leg within DOD {} %",
-        speed_span(*.min_speed_kmh, *.max_speed_kmh),
-        fmt_num(*.leg_km),
-        fmt_num(100.0 * *.dod_max)
+        "{}",
+        no_feasible_message(
+            *.min_speed_kmh,
+            *.max_speed_kmh,
+            *.leg_km,
+            *.dod_max,
+            *.shallowest_speed_kmh,
+            *.shallowest_dod
+        )
     )]
     NoFeasibleSpeed {
         /// Lowest speed tried, km/h.
@@ -99,7 +104,40 @@ pub enum UamError {
         leg_km: f64,
         /// The DOD limit, fraction.
         dod_max: f64,
+        /// The speed whose first flight needs the least DOD, km/h.
+        shallowest_speed_kmh: f64,
+        /// The DOD that first flight needs, fraction (`> dod_max`).
+        shallowest_dod: f64,
     },
+}
+
+impl UamError {
+    /// Whether this is [`UamError::NoFeasibleSpeed`] (the request was valid, the mission is not
+    /// flyable), as opposed to bad input.
+    pub fn is_infeasible(&self) -> bool {
+        matches!(self, UamError::NoFeasibleSpeed { .. })
+    }
+
+    fn no_feasible_speed(mission: &UamMission, speeds_kmh: &[f64], first_dods: &[f64]) -> Self {
+        let (lo, hi) = speeds_kmh
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            });
+        let (k, &dod) = first_dods
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .unwrap_or((0, &f64::NAN));
+        UamError::NoFeasibleSpeed {
+            min_speed_kmh: lo,
+            max_speed_kmh: hi,
+            leg_km: mission.leg_km,
+            dod_max: mission.dod_max,
+            shallowest_speed_kmh: speeds_kmh.get(k).copied().unwrap_or(f64::NAN),
+            shallowest_dod: dod,
+        }
+    }
 }
 
 /// A number for a message: at most 6 decimals, trailing zeros dropped (`50`, `0.45`).
@@ -109,11 +147,36 @@ fn fmt_num(x: f64) -> String {
     if s == "-0" { "0".into() } else { s.into() }
 }
 
-fn speed_span(lo: f64, hi: f64) -> String {
+/// A fraction as a percentage for a message, one decimal (`83.4`).
+fn fmt_pct(x: f64) -> String {
+    fmt_num((1000.0 * x).round() / 10.0)
+}
+
+fn no_feasible_message(
+    lo: f64,
+    hi: f64,
+    leg_km: f64,
+    dod_max: f64,
+    speed_kmh: f64,
+    dod: f64,
+) -> String {
+    let (leg, limit) = (fmt_num(leg_km), fmt_num(100.0 * dod_max));
     if lo == hi {
-        fmt_num(lo)
+        format!(
+            "{} km/h cannot fly the {leg} km leg within DOD {limit} %: its first flight needs \
+             DOD {} %",
+            fmt_num(lo),
+            fmt_pct(dod)
+        )
     } else {
-        format!("{}..{}", fmt_num(lo), fmt_num(hi))
+        format!(
+            "no speed in {}..{} km/h can fly the {leg} km leg within DOD {limit} % (the \
+             shallowest first flight, at {} km/h, needs DOD {} %)",
+            fmt_num(lo),
+            fmt_num(hi),
+            fmt_num(speed_kmh),
+            fmt_pct(dod)
+        )
     }
 }
 
@@ -167,7 +230,8 @@ pub struct UamSpeedRow {
     /// One outcome per scenario, in scenario order.
     pub scenarios: Vec<UamOutcome>,
     /// The scenario with the most flights (ties: the first in scenario order); `None` when
-    /// infeasible.
+    /// infeasible (left out of serialised output).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub best_scenario: Option<String>,
 }
 
@@ -215,7 +279,48 @@ pub struct UamOptimum {
     pub best_per_scenario: Vec<UamBest>,
 }
 
+/// One (speed, scenario) line of the per-speed table, flat: the CSV row of
+/// `eaplan optimize --mission uam`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UamFlatRow<'a> {
+    /// Cruise speed, km/h.
+    pub speed_kmh: f64,
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// Flights to end of life (0 when infeasible).
+    pub flights: u64,
+    /// Total distance, km.
+    pub distance_km: f64,
+    /// `eol`, `dod-limit`, `cycle-cap` or `infeasible`.
+    pub end_reason: &'static str,
+    /// DOD of the first flight.
+    pub first_dod: f64,
+    /// DOD of the last flight.
+    pub last_dod: f64,
+    /// Whether this scenario is the best at this speed.
+    pub best: bool,
+}
+
 impl UamOptimum {
+    /// The per-speed table flattened to one row per speed and scenario, speed-major.
+    pub fn flat_rows(&self) -> Vec<UamFlatRow<'_>> {
+        self.per_speed
+            .iter()
+            .flat_map(|r| {
+                r.scenarios.iter().map(move |o| UamFlatRow {
+                    speed_kmh: r.speed_kmh,
+                    scenario: &o.scenario,
+                    flights: o.flights,
+                    distance_km: o.distance_km,
+                    end_reason: o.end_reason.as_str(),
+                    first_dod: o.first_dod,
+                    last_dod: o.last_dod,
+                    best: r.best_scenario.as_deref() == Some(o.scenario.as_str()),
+                })
+            })
+            .collect()
+    }
+
     /// The row of the first speed within `tol_kmh` of `speed_kmh`.
     pub fn row_near(&self, speed_kmh: f64, tol_kmh: f64) -> Option<&UamSpeedRow> {
         self.per_speed
@@ -335,17 +440,9 @@ pub fn optimize_uam(
     }
 
     let Some(best) = best else {
-        let (lo, hi) = speeds_kmh
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-                (lo.min(v), hi.max(v))
-            });
-        return Err(UamError::NoFeasibleSpeed {
-            min_speed_kmh: lo,
-            max_speed_kmh: hi,
-            leg_km: mission.leg_km,
-            dod_max: mission.dod_max,
-        });
+        let q0 = scenario.battery.capacity_c();
+        let dods: Vec<f64> = legs.iter().map(|l| l.dod_at(q0)).collect();
+        return Err(UamError::no_feasible_speed(mission, speeds_kmh, &dods));
     };
     Ok(UamOptimum {
         mission: *mission,
@@ -432,6 +529,8 @@ pub struct UamHistory {
     pub charge_ah: f64,
     /// C-rate `I/I_1C` of the flight.
     pub c_rate: f64,
+    /// DOD the leg needs on the new pack, `q/Q0` (above `dod_max`: infeasible).
+    pub first_dod: f64,
     /// One history per scenario, in scenario order.
     pub scenarios: Vec<UamScenarioHistory>,
 }
@@ -454,6 +553,23 @@ impl UamHistory {
     /// Whether the first flight is possible at this speed.
     pub fn feasible(&self) -> bool {
         self.scenarios.iter().any(|h| h.outcome.feasible())
+    }
+
+    /// This history, or [`UamError::NoFeasibleSpeed`] when not even the first flight is
+    /// possible at its speed.
+    ///
+    /// # Errors
+    /// The speed cannot fly the leg within the DOD limit.
+    pub fn require_feasible(self) -> Result<Self, UamError> {
+        if self.feasible() {
+            Ok(self)
+        } else {
+            Err(UamError::no_feasible_speed(
+                &self.mission,
+                &[self.speed_kmh],
+                &[self.first_dod],
+            ))
+        }
     }
 }
 
@@ -494,6 +610,7 @@ pub fn uam_history(
         speed_kmh,
         charge_ah: coulomb_to_ah(leg.charge_c()),
         c_rate: leg.c_rate(),
+        first_dod: leg.dod_at(battery.capacity_c()),
         scenarios,
     })
 }
@@ -518,9 +635,11 @@ mod tests {
         )
         .unwrap_err();
         assert!(matches!(e, UamError::NoFeasibleSpeed { .. }), "{e:?}");
+        assert!(e.is_infeasible());
         assert_eq!(
             e.to_string(),
-            "no speed in 50..80 km/h can fly the 50 km leg within DOD 50 %"
+            "no speed in 50..80 km/h can fly the 50 km leg within DOD 50 % (the shallowest \
+             first flight, at 80 km/h, needs DOD 57.7 %)"
         );
         let m = UamMission {
             dod_max: 0.45,
@@ -529,8 +648,16 @@ mod tests {
         let e = optimize_uam(&efan(), &m, &[60.0], &LifetimeOptions::default()).unwrap_err();
         assert_eq!(
             e.to_string(),
-            "no speed in 60 km/h can fly the 50 km leg within DOD 45 %"
+            "60 km/h cannot fly the 50 km leg within DOD 45 %: its first flight needs DOD 94.2 %"
         );
+        // 80 km/h: D = 565.1 N, q = D·50 km/(0.68·250 V) = 166 206 C = 57.7 % of 288 000 C.
+        // The history of an infeasible speed is not an error until it is required.
+        let h = uam_history(&efan(), &m, 60.0, &LifetimeOptions::default()).unwrap();
+        assert!(!h.feasible());
+        let e2 = h.require_feasible().unwrap_err();
+        assert_eq!(e2, e);
+        let ok = uam_history(&efan(), &m, 130.0, &LifetimeOptions::default()).unwrap();
+        assert!(ok.require_feasible().is_ok());
     }
 
     #[test]
@@ -606,6 +733,33 @@ mod tests {
             .collect();
         let changes = bests.windows(2).filter(|w| w[0] != w[1]).count();
         assert_eq!(changes, r.crossovers.len());
+    }
+
+    #[test]
+    fn results_do_not_depend_on_thread_count() {
+        let speeds: Vec<f64> = (80..=200).step_by(7).map(f64::from).collect();
+        let (s, m, o) = (efan(), UamMission::default(), LifetimeOptions::default());
+        let par = optimize_uam(&s, &m, &speeds, &o).unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| optimize_uam(&s, &m, &speeds, &o).unwrap());
+        assert_eq!(par, one);
+        let flat = par.flat_rows();
+        assert_eq!(flat.len(), speeds.len() * 3);
+        assert_eq!((flat[0].speed_kmh, flat[0].scenario), (80.0, "linear"));
+        assert_eq!((flat[4].speed_kmh, flat[4].scenario), (87.0, "sqrt"));
+        for (f, r) in flat
+            .iter()
+            .zip(par.per_speed.iter().flat_map(|r| r.scenarios.iter()))
+        {
+            assert_eq!(f.flights, r.flights);
+        }
+        assert_eq!(
+            flat.iter().filter(|f| f.best).count(),
+            par.per_speed.iter().filter(|r| r.feasible).count()
+        );
     }
 
     #[test]
