@@ -30,11 +30,13 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Fly one lifetime at constant speed and print the per-cycle history (Figs. 3 and 5).
+    /// Fly one lifetime at constant speed and print the per-cycle history (Figs. 3 and 5; with
+    /// --mission uam the per-flight DOD history of Fig. 6(b)).
     Lifetime(cmd::lifetime::Args),
     /// Total lifetime endurance and range over a speed range (Figs. 2 and 4).
     Sweep(cmd::sweep::Args),
-    /// The cruise speed that maximises total lifetime endurance or range.
+    /// The cruise speed that maximises total lifetime endurance or range; with --mission uam,
+    /// which battery gives the most flights of a fixed leg at which speed (Fig. 6(a)).
     Optimize(cmd::optimize::Args),
     /// Print the built-in scenario as a TOML file that `--config` accepts.
     Config(cmd::config::Args),

@@ -1,8 +1,10 @@
-//! `eaplan lifetime`: one lifetime per scenario at constant speed, cycle by cycle.
+//! `eaplan lifetime`: one lifetime per scenario at constant speed, cycle by cycle (full discharge)
+//! or flight by flight (`--mission uam`).
 
 use ea_sweep::lifetime::full_discharge_histories;
 use serde_json::json;
 
+use crate::cmd::uam::{self, MissionArgs};
 use crate::common::{OutputArgs, ScenarioArgs};
 use crate::error::CliError;
 use crate::figures;
@@ -16,6 +18,8 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true, value_parser = units::speed_kmh, value_name = "SPEED")]
     pub speed: f64,
     #[command(flatten)]
+    pub mission: MissionArgs,
+    #[command(flatten)]
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub output: OutputArgs,
@@ -23,8 +27,12 @@ pub struct Args {
 
 /// Runs `eaplan lifetime`.
 pub fn run(a: &Args) -> Result<String, CliError> {
+    let mission = a.mission.uam()?;
     let spec = a.scenario.resolve()?;
     let opts = a.scenario.options();
+    if let Some(m) = mission {
+        return uam::lifetime(&spec, &m, a.speed, &opts, a.output.format);
+    }
     let runs = full_discharge_histories(&spec, a.speed, &opts)?;
     let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
     let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();

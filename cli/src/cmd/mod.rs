@@ -5,3 +5,4 @@ pub mod discharge;
 pub mod lifetime;
 pub mod optimize;
 pub mod sweep;
+pub mod uam;

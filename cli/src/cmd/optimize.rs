@@ -1,9 +1,11 @@
-//! `eaplan optimize`: the cruise speed that maximises total lifetime endurance or range.
+//! `eaplan optimize`: the cruise speed that maximises total lifetime endurance or range, or, with
+//! `--mission uam`, the battery and speed giving the most flights of a fixed leg.
 
 use ea_sweep::optimize::{Objective, SpeedBounds, optimize};
 use ea_sweep::sweep::{speed_grid, sweep};
 use serde_json::json;
 
+use crate::cmd::uam::{self, MissionArgs};
 use crate::common::{OutputArgs, ScenarioArgs};
 use crate::error::CliError;
 use crate::figures;
@@ -22,12 +24,16 @@ pub enum ObjectiveArg {
 /// Arguments of `eaplan optimize`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// What to maximise over the pack's life.
-    #[arg(long, value_enum, default_value_t = ObjectiveArg::Range)]
-    pub objective: ObjectiveArg,
-    /// Speed bounds MIN..MAX[:STEP] in km/h; STEP is the bracketing scan before Brent refines.
-    #[arg(long, allow_hyphen_values = true, value_parser = units::speed_range, default_value = "50..150:1", value_name = "RANGE")]
-    pub speed: (f64, f64, f64),
+    /// What to maximise over the pack's life (full-discharge mission) [default: range]. The UAM
+    /// mission maximises the number of flights.
+    #[arg(long, value_enum)]
+    pub objective: Option<ObjectiveArg>,
+    /// Speed bounds MIN..MAX[:STEP] in km/h; STEP is the bracketing scan before Brent refines
+    /// [default: 50..150:1]. With --mission uam: the speeds evaluated [default: 50..200:1].
+    #[arg(long, allow_hyphen_values = true, value_parser = units::speed_range, value_name = "RANGE")]
+    pub speed: Option<(f64, f64, f64)>,
+    #[command(flatten)]
+    pub mission: MissionArgs,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     #[command(flatten)]
@@ -36,12 +42,22 @@ pub struct Args {
 
 /// Runs `eaplan optimize`.
 pub fn run(a: &Args) -> Result<String, CliError> {
+    if let Some(m) = a.mission.uam()? {
+        if a.objective.is_some() {
+            return Err(CliError::usage(
+                "--objective applies only to --mission full-discharge: --mission uam maximises \
+                 the number of flights of the leg",
+            ));
+        }
+        let spec = a.scenario.resolve()?;
+        return uam::optimize(&spec, &m, a.speed, &a.scenario.options(), a.output.format);
+    }
     let spec = a.scenario.resolve()?;
-    let objective = match a.objective {
+    let objective = match a.objective.unwrap_or(ObjectiveArg::Range) {
         ObjectiveArg::Endurance => Objective::Endurance,
         ObjectiveArg::Range => Objective::Range,
     };
-    let (lo, hi, step) = a.speed;
+    let (lo, hi, step) = a.speed.unwrap_or((50.0, 150.0, 1.0));
     let bounds = SpeedBounds {
         min_kmh: lo,
         max_kmh: hi,

@@ -1,0 +1,435 @@
+//! `--mission uam` of `eaplan optimize` and `eaplan lifetime`: the fixed leg flown within a DOD
+//! limit (Paek, Kim & Raj, Section 4, Fig. 6).
+//!
+//! `optimize --mission uam` answers which battery gives the most flights at which cruise speed,
+//! and where the preferred battery changes with speed; `lifetime --mission uam` prints the
+//! per-flight history of one speed (the data of Fig. 6(b)). When no speed can fly the leg the
+//! command exits with [`EXIT_INFEASIBLE`] (3) and a one-line message.
+
+use ea_model::lifetime::LifetimeOptions;
+use ea_model::mission::DodRef;
+use ea_model::params::ScenarioSpec;
+use ea_sweep::sweep::speed_grid;
+use ea_sweep::uam::{
+    UamBest, UamCrossover, UamError, UamHistory, UamMission, UamOptimum, optimize_uam, uam_history,
+};
+use serde::Serialize;
+use serde_json::{Map, Value, json};
+
+use crate::error::{CliError, EXIT_INFEASIBLE};
+use crate::output::{self, Format};
+use crate::units;
+
+/// The mission flown every cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MissionKind {
+    /// Fly to full discharge at constant speed (Section 4, Figs. 2–5).
+    FullDischarge,
+    /// A fixed leg per flight within a DOD limit, the UAM-like mission (Fig. 6); needs --leg.
+    Uam,
+}
+
+/// Parses `--dod-ref`: `design` or `first-flight`, with a one-line error naming both.
+fn dod_ref(s: &str) -> Result<DodRef, String> {
+    s.parse::<DodRef>()
+        .map_err(|_| "expected design or first-flight".to_string())
+}
+
+/// Which mission, and the fixed-leg parameters of `--mission uam`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct MissionArgs {
+    /// Mission flown every cycle.
+    #[arg(long, value_enum, default_value_t = MissionKind::FullDischarge)]
+    pub mission: MissionKind,
+    /// Length of every flight of --mission uam, e.g. `50km` or `50000m`.
+    #[arg(long, value_parser = units::length_km, allow_hyphen_values = true, value_name = "DISTANCE")]
+    pub leg: Option<f64>,
+    /// Largest depth of discharge a flight of --mission uam may need, e.g. `50%` or `0.5`
+    /// [default: 50%].
+    #[arg(long, value_parser = units::fraction, allow_hyphen_values = true, value_name = "DOD")]
+    pub dod_max: Option<f64>,
+    /// Reading of the paper's undefined DOD_initial in the fade-stress factor DOD_now/DOD_ref of
+    /// --mission uam: `design` (DOD_ref = --dod-max; reproduces Fig. 6) or `first-flight`
+    /// (DOD_ref = DOD of the pack's first flight) [default: design].
+    #[arg(long, value_parser = dod_ref, value_name = "design|first-flight")]
+    pub dod_ref: Option<DodRef>,
+}
+
+impl MissionArgs {
+    /// The UAM mission when `--mission uam`, `None` for full discharge. Fixed-leg options given
+    /// with another mission, or a missing `--leg`, are usage errors.
+    pub fn uam(&self) -> Result<Option<UamMission>, CliError> {
+        match self.mission {
+            MissionKind::FullDischarge => {
+                for (flag, given) in [
+                    ("--leg", self.leg.is_some()),
+                    ("--dod-max", self.dod_max.is_some()),
+                    ("--dod-ref", self.dod_ref.is_some()),
+                ] {
+                    if given {
+                        return Err(CliError::usage(format!(
+                            "{flag} applies only to --mission uam (the full-discharge mission \
+                             flies every cycle to an empty pack)"
+                        )));
+                    }
+                }
+                Ok(None)
+            }
+            MissionKind::Uam => {
+                let Some(leg_km) = self.leg else {
+                    return Err(CliError::usage(
+                        "--mission uam needs the leg length, e.g. --leg 50km",
+                    ));
+                };
+                let d = UamMission::default();
+                let m = UamMission {
+                    leg_km,
+                    dod_max: self.dod_max.unwrap_or(d.dod_max),
+                    dod_ref: self.dod_ref.unwrap_or(d.dod_ref),
+                };
+                // Validate here so that a bad value is reported before any work.
+                m.validate()?;
+                Ok(Some(m))
+            }
+        }
+    }
+}
+
+impl From<UamError> for CliError {
+    fn from(e: UamError) -> Self {
+        if e.is_infeasible() {
+            CliError {
+                code: EXIT_INFEASIBLE,
+                message: e.to_string(),
+            }
+        } else {
+            CliError::usage(e.to_string())
+        }
+    }
+}
+
+/// The default speed range of `optimize --mission uam`: 50..200 km/h, step 1.
+pub const DEFAULT_SPEEDS: (f64, f64, f64) = (50.0, 200.0, 1.0);
+
+/// A fraction as a percentage with one decimal, `.0` dropped: `50 %`, `38.3 %`.
+fn pct(x: f64) -> String {
+    let p = (1000.0 * x).round() / 10.0;
+    if p == p.trunc() {
+        format!("{p:.0} %")
+    } else {
+        format!("{p:.1} %")
+    }
+}
+
+fn kmh(x: f64) -> String {
+    output::human_number(x)
+}
+
+fn reading(m: &UamMission) -> String {
+    match m.dod_ref {
+        DodRef::Design => format!(
+            "fade stress = C-rate × DOD/{} (--dod-ref design; --dod-ref first-flight is the other \
+             reading of the paper)",
+            pct(m.dod_max)
+        ),
+        DodRef::FirstFlight => "fade stress = C-rate × DOD/DOD of the first flight \
+                                (--dod-ref first-flight; --dod-ref design is the default)"
+            .to_string(),
+    }
+}
+
+fn mission_json(m: &UamMission) -> Value {
+    json!({ "leg_km": m.leg_km, "dod_max": m.dod_max, "dod_ref": m.dod_ref.as_str() })
+}
+
+/// The wide per-speed row of the table: flights per scenario as columns.
+#[derive(Serialize)]
+struct WideRow {
+    speed_kmh: f64,
+    feasible: bool,
+    #[serde(flatten)]
+    flights: Map<String, Value>,
+    best_scenario: String,
+}
+
+/// Row of the best-speed-per-scenario table.
+#[derive(Serialize)]
+struct BestRow<'a> {
+    scenario: &'a str,
+    speed_kmh: f64,
+    flights: u64,
+    distance_km: f64,
+}
+
+impl<'a> From<&'a UamBest> for BestRow<'a> {
+    fn from(b: &'a UamBest) -> Self {
+        Self {
+            scenario: &b.scenario,
+            speed_kmh: b.speed_kmh,
+            flights: b.flights,
+            distance_km: b.distance_km,
+        }
+    }
+}
+
+/// Row of the crossover table.
+#[derive(Serialize)]
+struct CrossoverRow<'a> {
+    between_kmh: String,
+    from: &'a str,
+    to: &'a str,
+}
+
+impl<'a> From<&'a UamCrossover> for CrossoverRow<'a> {
+    fn from(c: &'a UamCrossover) -> Self {
+        Self {
+            between_kmh: format!("{}..{}", kmh(c.previous_speed_kmh), kmh(c.speed_kmh)),
+            from: &c.from,
+            to: &c.to,
+        }
+    }
+}
+
+/// The one-to-two-sentence answer that leads the table.
+fn optimum_answer(r: &UamOptimum) -> String {
+    let m = &r.mission;
+    let b = &r.best;
+    let mut s = format!(
+        "Most flights on the {} km leg within DOD {}: {} at {} km/h, {} flights ({} km) before \
+         end of life.",
+        output::human_number(m.leg_km),
+        pct(m.dod_max),
+        b.scenario,
+        kmh(b.speed_kmh),
+        b.flights,
+        output::human_number(b.distance_km),
+    );
+    // Runs of the same best scenario along the feasible speeds, in speed-list order.
+    let mut bands: Vec<(&str, f64, f64)> = Vec::new();
+    for row in &r.per_speed {
+        let Some(best) = row.best_scenario.as_deref() else {
+            continue;
+        };
+        match bands.last_mut() {
+            Some((name, _, end)) if *name == best => *end = row.speed_kmh,
+            _ => bands.push((best, row.speed_kmh, row.speed_kmh)),
+        }
+    }
+    if bands.len() == 1 {
+        s.push_str(&format!(
+            " {} is the best battery at every feasible speed.",
+            b.scenario
+        ));
+    } else {
+        let list: Vec<String> = bands
+            .iter()
+            .map(|(name, a, z)| {
+                if a == z {
+                    format!("{name} at {} km/h", kmh(*a))
+                } else {
+                    format!("{name} {}–{} km/h", kmh(*a), kmh(*z))
+                }
+            })
+            .collect();
+        s.push_str(&format!(" Best battery by speed: {}.", list.join(", ")));
+    }
+    s.push('\n');
+    let (feasible, total) = (
+        r.per_speed.iter().filter(|x| x.feasible).count(),
+        r.per_speed.len(),
+    );
+    if feasible < total {
+        let f: Vec<f64> = r
+            .per_speed
+            .iter()
+            .filter(|x| x.feasible)
+            .map(|x| x.speed_kmh)
+            .collect();
+        s.push_str(&format!(
+            "{} of {} speeds can fly the leg on a new pack (feasible {}..{} km/h); ",
+            feasible,
+            total,
+            kmh(f[0]),
+            kmh(f[f.len() - 1])
+        ));
+    }
+    s.push_str(&reading(m));
+    s.push_str(".\n");
+    s
+}
+
+/// `eaplan optimize --mission uam`.
+pub fn optimize(
+    spec: &ScenarioSpec,
+    mission: &UamMission,
+    speed: Option<(f64, f64, f64)>,
+    opts: &LifetimeOptions,
+    format: Format,
+) -> Result<String, CliError> {
+    let (lo, hi, step) = speed.unwrap_or(DEFAULT_SPEEDS);
+    let speeds = speed_grid(lo, hi, step)?;
+    let scenario = spec.validate()?;
+    let r = optimize_uam(&scenario, mission, &speeds, opts)?;
+    match format {
+        Format::Table => {
+            let mut s = optimum_answer(&r);
+            s.push_str("\nBest speed per scenario\n");
+            let best: Vec<BestRow> = r.best_per_scenario.iter().map(BestRow::from).collect();
+            s.push_str(&output::table(&best)?);
+            if !r.crossovers.is_empty() {
+                s.push_str("\nCrossovers (best scenario changes between adjacent speeds)\n");
+                let c: Vec<CrossoverRow> = r.crossovers.iter().map(CrossoverRow::from).collect();
+                s.push_str(&output::table(&c)?);
+            }
+            s.push_str("\nFlights to end of life per speed\n");
+            let wide: Vec<WideRow> = r
+                .per_speed
+                .iter()
+                .map(|row| WideRow {
+                    speed_kmh: row.speed_kmh,
+                    feasible: row.feasible,
+                    flights: row
+                        .scenarios
+                        .iter()
+                        .map(|o| (o.scenario.clone(), Value::from(o.flights)))
+                        .collect(),
+                    best_scenario: row.best_scenario.clone().unwrap_or_else(|| "-".into()),
+                })
+                .collect();
+            s.push_str(&output::table(&wide)?);
+            Ok(s)
+        }
+        Format::Csv => output::csv(&r.flat_rows()),
+        Format::Json => output::json_document(
+            "optimize",
+            json!({
+                "scenario": output::to_value(spec, "inputs.scenario")?,
+                "mission": "uam",
+                "speed_kmh": { "start": lo, "end": hi, "step": step },
+                "max_cycles": opts.max_cycles,
+            }),
+            vec![
+                ("mission", mission_json(mission)),
+                ("per_speed", output::to_value(&r.per_speed, "per_speed")?),
+                ("crossovers", output::to_value(&r.crossovers, "crossovers")?),
+                ("best", output::to_value(&r.best, "best")?),
+                (
+                    "best_per_scenario",
+                    output::to_value(&r.best_per_scenario, "best_per_scenario")?,
+                ),
+            ],
+        ),
+    }
+}
+
+/// Row of the per-scenario summary of `lifetime --mission uam`.
+#[derive(Serialize)]
+struct SummaryRow<'a> {
+    scenario: &'a str,
+    speed_kmh: f64,
+    flights: u64,
+    distance_km: f64,
+    end_reason: &'static str,
+    first_dod: f64,
+    last_dod: f64,
+}
+
+fn summaries(h: &UamHistory) -> Vec<SummaryRow<'_>> {
+    h.scenarios
+        .iter()
+        .map(|s| SummaryRow {
+            scenario: &s.outcome.scenario,
+            speed_kmh: h.speed_kmh,
+            flights: s.outcome.flights,
+            distance_km: s.outcome.distance_km,
+            end_reason: s.outcome.end_reason.as_str(),
+            first_dod: s.outcome.first_dod,
+            last_dod: s.outcome.last_dod,
+        })
+        .collect()
+}
+
+fn history_answer(h: &UamHistory) -> String {
+    let m = &h.mission;
+    let mut order: Vec<_> = h.scenarios.iter().map(|s| &s.outcome).collect();
+    // Most flights first; ties keep scenario order (stable sort).
+    order.sort_by_key(|o| std::cmp::Reverse(o.flights));
+    let top = order[0];
+    let others: Vec<String> = order[1..]
+        .iter()
+        .map(|o| format!("{} {}", o.scenario, o.flights))
+        .collect();
+    let mut s = format!(
+        "At {} km/h on the {} km leg, {} flies the most: {} flights ({} km){}.",
+        kmh(h.speed_kmh),
+        output::human_number(m.leg_km),
+        top.scenario,
+        top.flights,
+        output::human_number(top.distance_km),
+        if others.is_empty() {
+            String::new()
+        } else {
+            format!(", against {}", others.join(", "))
+        },
+    );
+    s.push_str(&format!(
+        " Each flight draws {} Ah at {} C; the DOD grows from {} on the new pack to {} ({}) \
+         when its life ends ({}).\n",
+        output::human_number(h.charge_ah),
+        output::human_number(h.c_rate),
+        pct(h.first_dod),
+        pct(top.last_dod),
+        top.scenario,
+        top.end_reason.as_str(),
+    ));
+    s.push_str(&reading(m));
+    s.push_str(".\n");
+    s
+}
+
+/// `eaplan lifetime --mission uam`.
+pub fn lifetime(
+    spec: &ScenarioSpec,
+    mission: &UamMission,
+    speed_kmh: f64,
+    opts: &LifetimeOptions,
+    format: Format,
+) -> Result<String, CliError> {
+    let scenario = spec.validate()?;
+    let h = uam_history(&scenario, mission, speed_kmh, opts)?.require_feasible()?;
+    let rows: Vec<_> = h.rows().collect();
+    match format {
+        Format::Table => {
+            let mut s = history_answer(&h);
+            s.push('\n');
+            s.push_str(&output::table(&summaries(&h))?);
+            s.push('\n');
+            s.push_str(&output::table(&rows)?);
+            Ok(s)
+        }
+        Format::Csv => output::csv(&rows),
+        Format::Json => output::json_document(
+            "lifetime",
+            json!({
+                "scenario": output::to_value(spec, "inputs.scenario")?,
+                "mission": "uam",
+                "speed_kmh": speed_kmh,
+                "max_cycles": opts.max_cycles,
+            }),
+            vec![
+                ("mission", mission_json(mission)),
+                (
+                    "flight",
+                    json!({
+                        "speed_kmh": h.speed_kmh,
+                        "charge_ah": h.charge_ah,
+                        "c_rate": h.c_rate,
+                        "first_dod": h.first_dod,
+                    }),
+                ),
+                ("summary", output::to_value(&summaries(&h), "summary")?),
+                ("results", output::to_value(&rows, "results")?),
+            ],
+        ),
+    }
+}
