@@ -27,13 +27,27 @@ fn fly(
     m: &FixedLeg,
     h: Option<&mut Vec<CycleRecord>>,
 ) -> LifetimeSummary {
+    fly_capped(s, fade, m, h, &LifetimeOptions::default())
+}
+
+/// Short legs stress the pack so little that some lives run for millions of flights; the
+/// properties cap them (a capped life is still a valid, comparable life).
+const CAP: u64 = 100_000;
+
+fn fly_capped(
+    s: &Scenario,
+    fade: usize,
+    m: &FixedLeg,
+    h: Option<&mut Vec<CycleRecord>>,
+    o: &LifetimeOptions,
+) -> LifetimeSummary {
     with_law!(&s.fades[fade].fade, |law| simulate(
-        &s.battery,
-        law,
-        m,
-        &LifetimeOptions::default(),
-        h
+        &s.battery, law, m, o, h
     ))
+}
+
+fn capped() -> LifetimeOptions {
+    LifetimeOptions::with_max_cycles(CAP).unwrap()
 }
 
 #[test]
@@ -179,8 +193,8 @@ proptest! {
     ) {
         let s = efan();
         let p = policy(dod_max, r);
-        let short = fly(&s, fade, &leg(&s, leg_km, speed, p), None);
-        let long = fly(&s, fade, &leg(&s, leg_km + extra_km, speed, p), None);
+        let short = fly_capped(&s, fade, &leg(&s, leg_km, speed, p), None, &capped());
+        let long = fly_capped(&s, fade, &leg(&s, leg_km + extra_km, speed, p), None, &capped());
         prop_assert!(long.cycles <= short.cycles, "{} > {}", long.cycles, short.cycles);
     }
 
@@ -190,9 +204,9 @@ proptest! {
         dod_max in 0.2f64..=1.0, more in 0.0f64..0.5, r in dod_ref_strategy(), fade in 0usize..3,
     ) {
         let s = efan();
-        let lo = fly(&s, fade, &leg(&s, leg_km, speed, policy(dod_max, r)), None);
+        let lo = fly_capped(&s, fade, &leg(&s, leg_km, speed, policy(dod_max, r)), None, &capped());
         let hi_max = (dod_max + more).min(1.0);
-        let hi = fly(&s, fade, &leg(&s, leg_km, speed, policy(hi_max, r)), None);
+        let hi = fly_capped(&s, fade, &leg(&s, leg_km, speed, policy(hi_max, r)), None, &capped());
         prop_assert!(hi.cycles >= lo.cycles, "{} < {}", hi.cycles, lo.cycles);
     }
 
@@ -205,7 +219,7 @@ proptest! {
         let p = policy(dod_max, r);
         let m = leg(&s, leg_km, speed, p);
         let mut h = Vec::new();
-        let sum = fly(&s, fade, &m, Some(&mut h));
+        let sum = fly_capped(&s, fade, &m, Some(&mut h), &capped());
         prop_assert_eq!(h.len() as u64, sum.cycles);
         let q0 = s.battery.capacity_c();
         let first_dod = m.charge_c() / q0;
@@ -213,7 +227,10 @@ proptest! {
             prop_assert_eq!(sum.stop, StopReason::Infeasible);
         } else {
             prop_assert!(sum.cycles > 0);
-            prop_assert!(matches!(sum.stop, StopReason::EndOfLife | StopReason::DodLimit));
+            prop_assert!(matches!(
+                sum.stop,
+                StopReason::EndOfLife | StopReason::DodLimit | StopReason::CycleCap
+            ));
             prop_assert!((sum.first_dod - first_dod).abs() < 1e-12);
         }
         let dod_ref = match r { DodRef::Design => dod_max, DodRef::FirstFlight => first_dod };
@@ -234,6 +251,7 @@ proptest! {
             match sum.stop {
                 StopReason::EndOfLife => prop_assert!(sum.final_soh < s.battery.eol_soh()),
                 StopReason::DodLimit => prop_assert!(m.dod_at(sum.final_capacity_c) > dod_max),
+                StopReason::CycleCap => prop_assert_eq!(sum.cycles, CAP),
                 other => prop_assert!(false, "unexpected stop {:?}", other),
             }
         }
