@@ -19,9 +19,12 @@
 
 use ea_model::ModelError;
 use ea_model::error::positive;
-use ea_model::lifetime::{CycleRecord, LifetimeOptions, LifetimeSummary, StopReason, simulate};
+use ea_model::fade::{FadeCursor, FadeLaw};
+use ea_model::lifetime::{
+    CycleRecord, FlightPlan, LifetimeOptions, LifetimeSummary, Mission, StopReason, simulate,
+};
 use ea_model::mission::{DodPolicy, DodRef, FixedLeg};
-use ea_model::params::Scenario;
+use ea_model::params::{Battery, Scenario};
 use ea_model::units::{coulomb_to_ah, kmh_to_ms};
 use ea_model::with_law;
 use rayon::prelude::*;
@@ -202,8 +205,30 @@ pub struct UamOutcome {
     pub last_dod: f64,
 }
 
+/// The totals of one life that the UAM results need.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LifeTotals {
+    cycles: u64,
+    total_distance_m: f64,
+    stop: StopReason,
+    first_dod: f64,
+    last_dod: f64,
+}
+
+impl From<&LifetimeSummary> for LifeTotals {
+    fn from(s: &LifetimeSummary) -> Self {
+        Self {
+            cycles: s.cycles,
+            total_distance_m: s.total_distance_m,
+            stop: s.stop,
+            first_dod: s.first_dod,
+            last_dod: s.last_dod,
+        }
+    }
+}
+
 impl UamOutcome {
-    fn new(scenario: &str, s: &LifetimeSummary) -> Self {
+    fn new(scenario: &str, s: &LifeTotals) -> Self {
         Self {
             scenario: scenario.to_string(),
             flights: s.cycles,
@@ -352,16 +377,111 @@ fn check_inputs(
         .collect()
 }
 
-fn fly(
-    scenario: &Scenario,
-    fade: usize,
-    leg: &FixedLeg,
+/// Lives flown side by side by [`lockstep`].
+const LANES: usize = 4;
+
+/// One life of a [`lockstep`] batch.
+struct Lane<'a, C> {
+    leg: Option<&'a FixedLeg>,
+    cursor: C,
+    q: f64,
+    totals: LifeTotals,
+    done: bool,
+}
+
+/// Flies up to [`LANES`] fixed legs with the same fade law side by side, one flight of each per
+/// round, and returns exactly what [`simulate`] returns for each (the same operations in the
+/// same order per life; a test checks bit equality over the whole default grid).
+///
+/// One life is a chain of dependent floating-point divisions, so a single life runs at the
+/// latency of that chain; independent lives interleaved in one loop overlap their chains and
+/// run at the processor's throughput instead (≈ 2–3× on the default UAM optimisation).
+fn lockstep<L: FadeLaw>(
+    battery: &Battery,
+    law: &L,
+    legs: [Option<&FixedLeg>; LANES],
     options: &LifetimeOptions,
-) -> LifetimeSummary {
+) -> [LifeTotals; LANES] {
+    let q0 = battery.capacity_c();
+    let eol_q = battery.eol_soh() * q0;
+    let mut lanes: [Lane<'_, L::Cursor>; LANES] = legs.map(|leg| Lane {
+        leg,
+        cursor: law.cursor(),
+        q: q0,
+        totals: LifeTotals {
+            cycles: 0,
+            total_distance_m: 0.0,
+            stop: StopReason::Infeasible,
+            first_dod: 0.0,
+            last_dod: 0.0,
+        },
+        done: leg.is_none(),
+    });
+    let mut active = lanes.iter().filter(|l| !l.done).count();
+    while active > 0 {
+        for lane in lanes.iter_mut() {
+            let Some(leg) = lane.leg else { continue };
+            if lane.done {
+                continue;
+            }
+            let t = &mut lane.totals;
+            // The steps of `ea_model::lifetime::simulate`, in its order.
+            let stop = if lane.q < eol_q {
+                Some(StopReason::EndOfLife)
+            } else if t.cycles >= options.max_cycles {
+                Some(StopReason::CycleCap)
+            } else {
+                match leg.plan(t.cycles + 1, lane.q) {
+                    FlightPlan::Fly(f) => {
+                        t.cycles += 1;
+                        t.total_distance_m += f.distance_m;
+                        if t.cycles == 1 {
+                            t.first_dod = f.dod;
+                        }
+                        t.last_dod = f.dod;
+                        lane.q -= q0 * lane.cursor.advance(f.stress);
+                        None
+                    }
+                    FlightPlan::Stop(r) => Some(if t.cycles == 0 && r == StopReason::DodLimit {
+                        StopReason::Infeasible
+                    } else {
+                        r
+                    }),
+                }
+            };
+            if let Some(r) = stop {
+                t.stop = r;
+                lane.done = true;
+                active -= 1;
+            }
+        }
+    }
+    lanes.map(|l| l.totals)
+}
+
+/// Every leg × every fade law of `scenario`, speed-major then scenario order.
+fn fly_all(scenario: &Scenario, legs: &[FixedLeg], options: &LifetimeOptions) -> Vec<LifeTotals> {
+    let nf = scenario.fades.len();
+    let chunks = legs.len().div_ceil(LANES);
     let battery = &scenario.battery;
-    with_law!(&scenario.fades[fade].fade, |law| simulate(
-        battery, law, leg, options, None
-    ))
+    let batches: Vec<[LifeTotals; LANES]> = (0..nf * chunks)
+        .into_par_iter()
+        .map(|t| {
+            let (fade, chunk) = (t / chunks, t % chunks);
+            let lane_legs: [Option<&FixedLeg>; LANES] =
+                std::array::from_fn(|i| legs.get(chunk * LANES + i));
+            with_law!(&scenario.fades[fade].fade, |law| lockstep(
+                battery, law, lane_legs, options
+            ))
+        })
+        .collect();
+    let mut out = Vec::with_capacity(legs.len() * nf);
+    for speed in 0..legs.len() {
+        for fade in 0..nf {
+            out.push(batches[fade * chunks + speed / LANES][speed % LANES]);
+        }
+    }
+    out
 }
 
 /// Flies `mission` at every speed of `speeds_kmh` with every fade scenario of `scenario`, in
@@ -378,10 +498,7 @@ pub fn optimize_uam(
 ) -> Result<UamOptimum, UamError> {
     let legs = check_inputs(scenario, mission, speeds_kmh)?;
     let nf = scenario.fades.len();
-    let summaries: Vec<LifetimeSummary> = (0..legs.len() * nf)
-        .into_par_iter()
-        .map(|k| fly(scenario, k % nf, &legs[k / nf], options))
-        .collect();
+    let summaries = fly_all(scenario, &legs, options);
 
     let names: Vec<String> = scenario.fades.iter().map(|f| f.name.clone()).collect();
     let per_speed: Vec<UamSpeedRow> = speeds_kmh
@@ -600,7 +717,7 @@ pub fn uam_history(
                 Some(&mut records)
             ));
             UamScenarioHistory {
-                outcome: UamOutcome::new(&f.name, &summary),
+                outcome: UamOutcome::new(&f.name, &LifeTotals::from(&summary)),
                 flights: records.iter().map(UamFlightRecord::from).collect(),
             }
         })
@@ -733,6 +850,48 @@ mod tests {
             .collect();
         let changes = bests.windows(2).filter(|w| w[0] != w[1]).count();
         assert_eq!(changes, r.crossovers.len());
+    }
+
+    #[test]
+    fn lockstep_lives_equal_the_engine_bit_for_bit() {
+        // Every speed of the default grid (feasible, DOD-limited and infeasible lives), every
+        // law, both readings, a tight cycle cap too: the batch must be the engine, exactly.
+        let s = efan();
+        let speeds: Vec<f64> = (50..=200).map(f64::from).collect();
+        let mut stops = std::collections::HashSet::new();
+        for (m, cap) in [
+            (UamMission::default(), LifetimeOptions::default()),
+            (
+                UamMission {
+                    dod_ref: DodRef::FirstFlight,
+                    leg_km: 30.0,
+                    dod_max: 0.9,
+                },
+                LifetimeOptions::with_max_cycles(5000).unwrap(),
+            ),
+        ] {
+            let legs = check_inputs(&s, &m, &speeds).unwrap();
+            let got = fly_all(&s, &legs, &cap);
+            assert_eq!(got.len(), speeds.len() * 3);
+            for (k, g) in got.iter().enumerate() {
+                let (leg, fade) = (&legs[k / 3], &s.fades[k % 3].fade);
+                let want = with_law!(fade, |law| simulate(&s.battery, law, leg, &cap, None));
+                assert_eq!(
+                    *g,
+                    LifeTotals::from(&want),
+                    "speed {} fade {}",
+                    speeds[k / 3],
+                    k % 3
+                );
+                assert_eq!(
+                    g.total_distance_m.to_bits(),
+                    want.total_distance_m.to_bits()
+                );
+                stops.insert(g.stop);
+            }
+        }
+        // Every way a life can end was exercised.
+        assert_eq!(stops.len(), 4, "{stops:?}");
     }
 
     #[test]
