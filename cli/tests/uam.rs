@@ -396,3 +396,84 @@ fn full_discharge_commands_are_unchanged() {
     ]);
     assert!(out.starts_with("scenario,cycle,capacity_ah"), "{out}");
 }
+
+fn svg_texts(path: &std::path::Path) -> Vec<String> {
+    let svg = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&svg).expect("valid SVG (XML)");
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text().map(|t| t.trim().to_string()))
+        .collect()
+}
+
+#[test]
+fn plots_are_fig6a_and_fig6b() {
+    let dir = std::env::temp_dir().join(format!("eaplan-uam-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let a = dir.join("fig6.svg");
+    let mut args = with(&["--plot"]);
+    args.push(a.to_str().unwrap());
+    let out = ok(&args);
+    assert!(
+        out.starts_with("Most flights"),
+        "stdout still has the answer"
+    );
+    let texts = svg_texts(&a);
+    for label in [
+        "cruise speed (km/h)",
+        "flights to end of life",
+        "(a) Flights to end of life, 50 km leg, DOD ≤ 50 % (Fig. 6a)",
+        "most flights: sqrt at 116 km/h",
+        "sqrt → sqrt-exp at 150 km/h",
+        "sqrt-exp → sqrt at 104 km/h",
+        "(b) DOD history at 150 km/h, 50 km leg (Fig. 6b)",
+        "depth of discharge (%)",
+        "flight",
+        "linear",
+        "sqrt",
+        "sqrt-exp",
+    ] {
+        assert!(
+            texts.iter().any(|t| t == label),
+            "no label {label:?} in {texts:?}"
+        );
+    }
+
+    let b = dir.join("fig6b.svg");
+    ok(&[
+        "lifetime",
+        "--mission",
+        "uam",
+        "--leg",
+        "50km",
+        "--speed",
+        "146kmh",
+        "--plot",
+        b.to_str().unwrap(),
+    ]);
+    let texts = svg_texts(&b);
+    for label in [
+        "DOD history at 146 km/h, 50 km leg (Fig. 6b)",
+        "depth of discharge (%)",
+        "sqrt: 7699 flights",
+        "linear: 7332 flights",
+        "sqrt-exp: 7199 flights",
+    ] {
+        assert!(
+            texts.iter().any(|t| t == label),
+            "no label {label:?} in {texts:?}"
+        );
+    }
+
+    // Unwritable path: exit 2, nothing on stdout. No feasible speed: exit 3, no file.
+    let (code, err) = fails(&with(&["--plot", "/nonexistent-dir/x.svg"]));
+    assert_eq!(code, 2);
+    assert!(err.contains("cannot write plot"), "{err}");
+    let none = dir.join("none.svg");
+    let mut args = with(&["--speed", "50..80", "--plot"]);
+    args.push(none.to_str().unwrap());
+    assert_eq!(fails(&args).0, 3);
+    assert!(!none.exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

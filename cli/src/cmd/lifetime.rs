@@ -31,7 +31,14 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     let spec = a.scenario.resolve()?;
     let opts = a.scenario.options();
     if let Some(m) = mission {
-        return uam::lifetime(&spec, &m, a.speed, &opts, a.output.format);
+        return uam::lifetime(
+            &spec,
+            &m,
+            a.speed,
+            &opts,
+            a.output.format,
+            a.output.plot.as_deref(),
+        );
     }
     let runs = full_discharge_histories(&spec, a.speed, &opts)?;
     let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();

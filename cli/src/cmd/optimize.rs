@@ -50,7 +50,14 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             ));
         }
         let spec = a.scenario.resolve()?;
-        return uam::optimize(&spec, &m, a.speed, &a.scenario.options(), a.output.format);
+        return uam::optimize(
+            &spec,
+            &m,
+            a.speed,
+            &a.scenario.options(),
+            a.output.format,
+            a.output.plot.as_deref(),
+        );
     }
     let spec = a.scenario.resolve()?;
     let objective = match a.objective.unwrap_or(ObjectiveArg::Range) {

@@ -17,7 +17,9 @@ use serde::Serialize;
 use serde_json::{Map, Value, json};
 
 use crate::error::{CliError, EXIT_INFEASIBLE};
+use crate::figures;
 use crate::output::{self, Format};
+use crate::plot::{Figure, Layout, Marker, Panel, Series};
 use crate::units;
 
 /// The mission flown every cycle.
@@ -258,6 +260,120 @@ fn optimum_answer(r: &UamOptimum) -> String {
     s
 }
 
+/// At most this many points per line of a history plot (first and last kept).
+const MAX_POINTS: usize = 2000;
+
+fn thin(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    if points.len() <= MAX_POINTS {
+        return points;
+    }
+    let step = points.len().div_ceil(MAX_POINTS);
+    let last = points[points.len() - 1];
+    let mut out: Vec<(f64, f64)> = points.into_iter().step_by(step).collect();
+    if out.last() != Some(&last) {
+        out.push(last);
+    }
+    out
+}
+
+/// Fig. 6(a): flights to end of life vs cruise speed, one line per scenario over the feasible
+/// speeds, the crossovers as dashed lines and the best (scenario, speed) marked.
+fn flights_panel(r: &UamOptimum) -> Panel {
+    let m = &r.mission;
+    let mut p = Panel::new(
+        format!(
+            "(a) Flights to end of life, {} km leg, DOD ≤ {} (Fig. 6a)",
+            output::human_number(m.leg_km),
+            pct(m.dod_max)
+        ),
+        "cruise speed (km/h)",
+        "flights to end of life",
+    );
+    for (j, name) in r.scenario_names.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = r
+            .per_speed
+            .iter()
+            .filter(|row| row.scenarios[j].feasible())
+            .map(|row| (row.speed_kmh, row.scenarios[j].flights as f64))
+            .collect();
+        if !pts.is_empty() {
+            p.series.push(Series::new(name.as_str(), pts));
+        }
+    }
+    // The crossovers into and out of the overall best scenario (labels of all of them would
+    // overlap where the band edges change within a few km/h).
+    for c in r
+        .crossovers
+        .iter()
+        .filter(|c| c.from == r.best.scenario || c.to == r.best.scenario)
+    {
+        // The dashed line marks the speed; the label goes on a marker where the lines cross,
+        // placed clear of the legend and the other labels.
+        p.vlines.push((c.speed_kmh, String::new()));
+        if let Some(row) = r.row_near(c.speed_kmh, 0.0) {
+            let at = row.scenarios.iter().map(|o| o.flights).max().unwrap_or(0);
+            p.markers.push(Marker::new(
+                c.speed_kmh,
+                at as f64,
+                format!("{} → {} at {} km/h", c.from, c.to, kmh(c.speed_kmh)),
+            ));
+        }
+    }
+    p.markers.push(Marker::new(
+        r.best.speed_kmh,
+        r.best.flights as f64,
+        format!(
+            "most flights: {} at {} km/h",
+            r.best.scenario,
+            kmh(r.best.speed_kmh)
+        ),
+    ));
+    p
+}
+
+/// Fig. 6(b): DOD of every flight, one line per scenario; with `mark_ends`, the last flight of
+/// each is marked with its count.
+fn dod_panel(h: &UamHistory, tag: &str, mark_ends: bool) -> Panel {
+    let mut p = Panel::new(
+        format!(
+            "{tag}DOD history at {} km/h, {} km leg (Fig. 6b)",
+            kmh(h.speed_kmh),
+            output::human_number(h.mission.leg_km)
+        ),
+        "flight",
+        "depth of discharge (%)",
+    );
+    for sh in &h.scenarios {
+        let pts = thin(
+            sh.flights
+                .iter()
+                .map(|f| (f.flight as f64, 100.0 * f.dod))
+                .collect(),
+        );
+        if let Some(&(x, y)) = pts.last().filter(|_| mark_ends) {
+            p.markers.push(Marker::new(
+                x,
+                y,
+                format!("{}: {} flights", sh.outcome.scenario, sh.outcome.flights),
+            ));
+        }
+        if !pts.is_empty() {
+            p.series
+                .push(Series::new(sh.outcome.scenario.as_str(), pts));
+        }
+    }
+    p
+}
+
+/// The speed whose DOD history `optimize --plot` shows next to Fig. 6(a): the first crossover
+/// above the best speed away from the best scenario (the paper's 146 km/h), else the best speed.
+fn history_speed(r: &UamOptimum) -> f64 {
+    r.crossovers
+        .iter()
+        .find(|c| c.from == r.best.scenario && c.speed_kmh > r.best.speed_kmh)
+        .map_or(r.best.speed_kmh, |c| c.speed_kmh)
+}
+
 /// `eaplan optimize --mission uam`.
 pub fn optimize(
     spec: &ScenarioSpec,
@@ -265,11 +381,20 @@ pub fn optimize(
     speed: Option<(f64, f64, f64)>,
     opts: &LifetimeOptions,
     format: Format,
+    plot: Option<&std::path::Path>,
 ) -> Result<String, CliError> {
     let (lo, hi, step) = speed.unwrap_or(DEFAULT_SPEEDS);
     let speeds = speed_grid(lo, hi, step)?;
     let scenario = spec.validate()?;
     let r = optimize_uam(&scenario, mission, &speeds, opts)?;
+    if let Some(path) = plot {
+        let h = uam_history(&scenario, mission, history_speed(&r), opts)?;
+        let fig = Figure {
+            panels: vec![flights_panel(&r), dod_panel(&h, "(b) ", false)],
+            layout: Layout::SideBySide,
+        };
+        figures::write(&fig, path)?;
+    }
     match format {
         Format::Table => {
             let mut s = optimum_answer(&r);
@@ -394,9 +519,13 @@ pub fn lifetime(
     speed_kmh: f64,
     opts: &LifetimeOptions,
     format: Format,
+    plot: Option<&std::path::Path>,
 ) -> Result<String, CliError> {
     let scenario = spec.validate()?;
     let h = uam_history(&scenario, mission, speed_kmh, opts)?.require_feasible()?;
+    if let Some(path) = plot {
+        figures::write(&Figure::single(dod_panel(&h, "", true)), path)?;
+    }
     let rows: Vec<_> = h.rows().collect();
     match format {
         Format::Table => {
