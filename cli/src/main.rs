@@ -6,7 +6,9 @@
 mod cmd;
 mod common;
 mod error;
+mod figures;
 mod output;
+mod plot;
 mod units;
 
 use std::io::Write;
@@ -28,14 +30,18 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Fly one lifetime at constant speed and print the per-cycle history (Figs. 3 and 5).
+    /// Fly one lifetime at constant speed and print the per-cycle history (Figs. 3 and 5; with
+    /// --mission uam the per-flight DOD history of Fig. 6(b)).
     Lifetime(cmd::lifetime::Args),
     /// Total lifetime endurance and range over a speed range (Figs. 2 and 4).
     Sweep(cmd::sweep::Args),
-    /// The cruise speed that maximises total lifetime endurance or range.
+    /// The cruise speed that maximises total lifetime endurance or range; with --mission uam,
+    /// which battery gives the most flights of a fixed leg at which speed (Fig. 6(a)).
     Optimize(cmd::optimize::Args),
     /// Print the built-in scenario as a TOML file that `--config` accepts.
     Config(cmd::config::Args),
+    /// Constant-power discharge from constant-current curves (Traub): fit a cell, simulate.
+    Discharge(cmd::discharge::Args),
 }
 
 fn run(cli: Cli) -> Result<String, CliError> {
@@ -44,6 +50,7 @@ fn run(cli: Cli) -> Result<String, CliError> {
         Command::Sweep(a) => cmd::sweep::run(&a),
         Command::Optimize(a) => cmd::optimize::run(&a),
         Command::Config(a) => cmd::config::run(&a),
+        Command::Discharge(a) => cmd::discharge::run(&a),
     }
 }
 

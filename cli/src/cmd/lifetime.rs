@@ -1,10 +1,13 @@
-//! `eaplan lifetime`: one lifetime per scenario at constant speed, cycle by cycle.
+//! `eaplan lifetime`: one lifetime per scenario at constant speed, cycle by cycle (full discharge)
+//! or flight by flight (`--mission uam`).
 
 use ea_sweep::lifetime::full_discharge_histories;
 use serde_json::json;
 
+use crate::cmd::uam::{self, MissionArgs};
 use crate::common::{OutputArgs, ScenarioArgs};
 use crate::error::CliError;
+use crate::figures;
 use crate::output::{self, Format};
 use crate::units;
 
@@ -15,6 +18,8 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true, value_parser = units::speed_kmh, value_name = "SPEED")]
     pub speed: f64,
     #[command(flatten)]
+    pub mission: MissionArgs,
+    #[command(flatten)]
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub output: OutputArgs,
@@ -22,11 +27,30 @@ pub struct Args {
 
 /// Runs `eaplan lifetime`.
 pub fn run(a: &Args) -> Result<String, CliError> {
+    let mission = a.mission.uam()?;
     let spec = a.scenario.resolve()?;
     let opts = a.scenario.options();
+    if let Some(m) = mission {
+        return uam::lifetime(
+            &spec,
+            &m,
+            a.speed,
+            &opts,
+            a.output.format,
+            a.output.plot.as_deref(),
+        );
+    }
     let runs = full_discharge_histories(&spec, a.speed, &opts)?;
     let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
     let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
+    if let Some(path) = &a.output.plot {
+        if rows.is_empty() {
+            return Err(CliError::usage(
+                "--plot: no cycle was flown, so there is no history to plot",
+            ));
+        }
+        figures::write(&figures::lifetime_figure(&rows, a.speed), path)?;
+    }
     match a.output.format {
         Format::Table => {
             let mut s = output::table(&summaries)?;

@@ -5,7 +5,11 @@
 //! * [`optimize`] — the cruise speed that maximises total lifetime endurance or range, found with
 //!   argmin's Brent method inside the speed bounds;
 //! * [`batch`] — independent lifetimes with a fade law, capacity and speed per draw (Monte Carlo);
-//! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line.
+//! * [`uam`] — the UAM-like fixed-leg mission: most flights per battery type and cruise speed,
+//!   the crossovers where the preferred battery changes, and per-flight histories
+//!   (Paek, Kim & Raj, Section 4, Fig. 6);
+//! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line;
+//! * [`discharge`] — constant-current curve files, the fit of a Traub cell and the cell JSON file.
 //!
 //! Parallelism is across lifetimes, never inside one: each lifetime is a short sequential,
 //! allocation-free loop in `ea-model`.
@@ -13,9 +17,11 @@
 
 pub mod batch;
 pub mod config;
+pub mod discharge;
 pub mod error;
 pub mod lifetime;
 pub mod optimize;
 pub mod sweep;
+pub mod uam;
 
 pub use error::Error;

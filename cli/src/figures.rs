@@ -1,0 +1,171 @@
+//! The paper's figures built from command results (Paek, Kim & Raj, Figs. 2–5), for `--plot`.
+
+use std::path::Path;
+
+use ea_sweep::lifetime::CycleRow;
+use ea_sweep::optimize::{Objective, OptimumRow};
+use ea_sweep::sweep::SweepRow;
+
+use crate::error::CliError;
+use crate::plot::{Figure, Layout, Marker, Panel, Series, write_svg};
+
+/// At most this many points per line: long histories are thinned evenly (first and last kept).
+const MAX_POINTS: usize = 2000;
+
+fn thin(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    if points.len() <= MAX_POINTS {
+        return points;
+    }
+    let step = points.len().div_ceil(MAX_POINTS);
+    let last = *points.last().unwrap_or(&(0.0, 0.0));
+    let mut out: Vec<(f64, f64)> = points.into_iter().step_by(step).collect();
+    if out.last() != Some(&last) {
+        out.push(last);
+    }
+    out
+}
+
+/// Scenario names in first-seen order.
+fn names<'a>(it: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
+    let mut v: Vec<&str> = Vec::new();
+    for n in it {
+        if !v.contains(&n) {
+            v.push(n);
+        }
+    }
+    v
+}
+
+/// Writes `fig` to `path`, mapping failures to exit code 2.
+pub fn write(fig: &Figure, path: &Path) -> Result<(), CliError> {
+    write_svg(fig, path).map_err(|e| CliError::usage(format!("--plot: {e}")))
+}
+
+/// Totals vs speed with each scenario's best grid speed marked (Figs. 2 and 4).
+fn totals_panel(rows: &[SweepRow], objective: Objective, optima: Option<&[OptimumRow]>) -> Panel {
+    let (title, y_label) = match objective {
+        Objective::Endurance => ("Total lifetime endurance (Fig. 2)", "total endurance (h)"),
+        Objective::Range => ("Total lifetime range (Fig. 4)", "total range (km)"),
+    };
+    let value = |r: &SweepRow| match objective {
+        Objective::Endurance => r.total_endurance_h,
+        Objective::Range => r.total_range_km,
+    };
+    let mut p = Panel::new(title, "cruise speed (km/h)", y_label);
+    let multi_cap = rows.iter().any(|r| r.capacity_ah != rows[0].capacity_ah);
+    for name in names(rows.iter().map(|r| r.scenario.as_str())) {
+        let caps: Vec<f64> = {
+            let mut c: Vec<f64> = Vec::new();
+            for r in rows.iter().filter(|r| r.scenario == name) {
+                if !c.contains(&r.capacity_ah) {
+                    c.push(r.capacity_ah);
+                }
+            }
+            c
+        };
+        for cap in caps {
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.scenario == name && r.capacity_ah == cap)
+                .map(|r| (r.speed_kmh, value(r)))
+                .collect();
+            let label = if multi_cap {
+                format!("{name} {cap} Ah")
+            } else {
+                name.to_string()
+            };
+            match optima {
+                Some(opt) => {
+                    if let Some(o) = opt
+                        .iter()
+                        .find(|o| o.scenario == name && o.capacity_ah == cap)
+                    {
+                        let y = match objective {
+                            Objective::Endurance => o.total_endurance_h,
+                            Objective::Range => o.total_range_km,
+                        };
+                        p.markers.push(Marker::new(
+                            o.speed_kmh,
+                            y,
+                            format!("{:.1} km/h", o.speed_kmh),
+                        ));
+                    }
+                }
+                None => {
+                    if let Some(best) = pts.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1)) {
+                        p.markers
+                            .push(Marker::new(best.0, best.1, format!("{:.0} km/h", best.0)));
+                    }
+                }
+            }
+            p.series.push(Series::new(label, pts));
+        }
+    }
+    p
+}
+
+/// `eaplan sweep --plot`: Figs. 2 and 4 side by side.
+pub fn sweep_figure(rows: &[SweepRow]) -> Figure {
+    Figure {
+        panels: vec![
+            totals_panel(rows, Objective::Endurance, None),
+            totals_panel(rows, Objective::Range, None),
+        ],
+        layout: Layout::SideBySide,
+    }
+}
+
+/// `eaplan optimize --plot`: the objective vs speed with the optima marked.
+pub fn optimize_figure(scan: &[SweepRow], optima: &[OptimumRow], objective: Objective) -> Figure {
+    Figure::single(totals_panel(scan, objective, Some(optima)))
+}
+
+/// `eaplan lifetime --plot`: capacity, endurance and range history (Figs. 3 and 5), stacked.
+pub fn lifetime_figure(rows: &[CycleRow], speed_kmh: f64) -> Figure {
+    let mut panels = vec![
+        Panel::new(
+            format!("Capacity history at {speed_kmh} km/h"),
+            "cycle",
+            "capacity (Ah)",
+        ),
+        Panel::new(
+            format!("Endurance history at {speed_kmh} km/h (Fig. 3)"),
+            "cycle",
+            "endurance per cycle (h)",
+        ),
+        Panel::new(
+            format!("Range history at {speed_kmh} km/h (Fig. 5)"),
+            "cycle",
+            "range per cycle (km)",
+        ),
+    ];
+    for name in names(rows.iter().map(|r| r.scenario.as_str())) {
+        let of = |f: fn(&CycleRow) -> f64| {
+            thin(
+                rows.iter()
+                    .filter(|r| r.scenario == name)
+                    .map(|r| (r.cycle as f64, f(r)))
+                    .collect(),
+            )
+        };
+        let last = rows.iter().rfind(|r| r.scenario == name);
+        panels[0]
+            .series
+            .push(Series::new(name, of(|r| r.capacity_ah)));
+        panels[1]
+            .series
+            .push(Series::new(name, of(|r| r.endurance_h)));
+        panels[2].series.push(Series::new(name, of(|r| r.range_km)));
+        if let Some(l) = last {
+            panels[0].markers.push(Marker::new(
+                l.cycle as f64,
+                l.capacity_ah,
+                format!("{name}: {} cycles", l.cycle),
+            ));
+        }
+    }
+    Figure {
+        panels,
+        layout: Layout::Stacked,
+    }
+}
