@@ -11,12 +11,22 @@
 use std::path::PathBuf;
 
 use ea_model::ModelError;
+use ea_model::discharge::{
+    CellSpec, DEFAULT_STEPS_PER_HOUR, MarchOptions, RateBehaviour, presets as cell_presets,
+};
 use ea_model::error::positive;
 use ea_model::lifetime::{DEFAULT_MAX_CYCLES, LifetimeOptions};
+use ea_model::mission::DodRef;
 use ea_model::params::{FadeSpec, LawKind, ScenarioSpec, presets as model_presets};
 use ea_sweep::batch::{Draw, full_discharge_batch};
+use ea_sweep::discharge::{
+    DischargeError, FitOptions, ModelChoice, fit_cell, read_cc_curves, read_cell_spec,
+    write_cell_spec,
+};
 use ea_sweep::optimize::{Objective, SpeedBounds};
+use ea_sweep::uam::{UamError, UamMission, optimize_uam, uam_history};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
@@ -40,6 +50,25 @@ fn sweep_error(e: ea_sweep::Error) -> PyErr {
         ea_sweep::Error::Optimizer(_) => PyRuntimeError::new_err(e.to_string()),
         other => value_error(other.to_string()),
     }
+}
+
+create_exception!(
+    eaplan,
+    InfeasibleMissionError,
+    PyValueError,
+    "No cruise speed can fly the mission (the CLI's exit code 3); a ValueError."
+);
+
+fn uam_error(e: UamError) -> PyErr {
+    if e.is_infeasible() {
+        InfeasibleMissionError::new_err(e.to_string())
+    } else {
+        value_error(e.to_string())
+    }
+}
+
+fn discharge_error(e: DischargeError) -> PyErr {
+    value_error(e.to_string())
 }
 
 fn type_name(obj: &Bound<'_, PyAny>) -> String {
@@ -254,13 +283,14 @@ impl Table {
 // signatures (and stubtest can check them); they are the library's default.
 const _: () = assert!(DEFAULT_MAX_CYCLES == 1_000_000);
 
-/// The built-in presets by kind: `{"aircraft": [...], "battery": [...], "fade": [...]}`.
+/// The built-in presets by kind: `{"aircraft": [...], "battery": [...], "fade": [...], "cell": [...]}`.
 #[pyfunction]
 fn presets(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("aircraft", PyList::new(py, model_presets::AIRCRAFT)?)?;
     d.set_item("battery", PyList::new(py, model_presets::BATTERIES)?)?;
     d.set_item("fade", PyList::new(py, model_presets::FADES)?)?;
+    d.set_item("cell", PyList::new(py, cell_presets::CELLS)?)?;
     Ok(d)
 }
 
@@ -529,6 +559,8 @@ fn strings(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
 /// An error raised while the GIL is released, turned into a Python exception after.
 enum PyErrState {
     Sweep(ea_sweep::Error),
+    Uam(UamError),
+    Discharge(DischargeError),
     Internal(String),
 }
 
@@ -536,9 +568,280 @@ impl PyErrState {
     fn into_err(self) -> PyErr {
         match self {
             PyErrState::Sweep(e) => sweep_error(e),
+            PyErrState::Uam(e) => uam_error(e),
+            PyErrState::Discharge(e) => discharge_error(e),
             PyErrState::Internal(m) => PyRuntimeError::new_err(m),
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// UAM fixed-leg mission
+
+fn uam_mission(leg_km: f64, dod_max: f64, dod_ref: &str) -> PyResult<UamMission> {
+    let leg_km = positive_arg("leg_km", leg_km, "km")?;
+    let dod_ref: DodRef = dod_ref.parse().map_err(model_error)?;
+    let m = UamMission {
+        leg_km,
+        dod_max,
+        dod_ref,
+    };
+    m.validate().map_err(model_error)?;
+    Ok(m)
+}
+
+fn speeds_or(obj: Option<&Bound<'_, PyAny>>, default: (f64, f64, f64)) -> PyResult<Vec<f64>> {
+    match obj {
+        Some(s) if !s.is_none() => {
+            let v = floats("speed_kmh", s)?;
+            if v.is_empty() {
+                return Err(value_error(
+                    "invalid speed_kmh: at least one speed is required",
+                ));
+            }
+            for (i, &x) in v.iter().enumerate() {
+                positive_arg(&format!("speed_kmh[{i}]"), x, "km/h")?;
+            }
+            Ok(v)
+        }
+        _ => ea_sweep::sweep::speed_grid(default.0, default.1, default.2).map_err(sweep_error),
+    }
+}
+
+fn json_to_py<'py, T: Serialize>(py: Python<'py>, x: &T) -> PyResult<Bound<'py, PyAny>> {
+    pythonize::pythonize(py, x).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// The UAM fixed-leg mission over cruise speeds × scenarios (`eaplan optimize --mission uam`):
+/// `{"mission", "per_speed", "crossovers", "best", "best_per_scenario"}`.
+#[pyfunction]
+#[pyo3(signature = (*, leg_km, speed_kmh=None, dod_max=0.5, dod_ref="design", scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[allow(clippy::too_many_arguments)]
+fn uam<'py>(
+    py: Python<'py>,
+    leg_km: f64,
+    speed_kmh: Option<&Bound<'py, PyAny>>,
+    dod_max: f64,
+    dod_ref: &str,
+    scenario: Option<&Bound<'py, PyAny>>,
+    capacity_ah: Option<f64>,
+    config: Option<&Bound<'py, PyAny>>,
+    max_cycles: i64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mission = uam_mission(leg_km, dod_max, dod_ref)?;
+    let speeds = speeds_or(speed_kmh, (50.0, 200.0, 1.0))?;
+    let all = PyString::new(py, "all").into_any();
+    let spec = resolve(config, scenario.unwrap_or(&all), capacity_ah)?;
+    let scenario = spec.validate().map_err(model_error)?;
+    let opts = options(max_cycles)?;
+    let (r, tables) = py
+        .detach(|| -> Result<_, PyErrState> {
+            let r = optimize_uam(&scenario, &mission, &speeds, &opts).map_err(PyErrState::Uam)?;
+            let per_speed = Table::new(&r.flat_rows()).map_err(PyErrState::Internal)?;
+            let crossovers = Table::new(&r.crossovers).map_err(PyErrState::Internal)?;
+            let best = Table::new(&r.best_per_scenario).map_err(PyErrState::Internal)?;
+            Ok((r, [per_speed, crossovers, best]))
+        })
+        .map_err(PyErrState::into_err)?;
+    let [per_speed, crossovers, best_per_scenario] = tables;
+    let d = PyDict::new(py);
+    let m = PyDict::new(py);
+    m.set_item("leg_km", mission.leg_km)?;
+    m.set_item("dod_max", mission.dod_max)?;
+    m.set_item("dod_ref", mission.dod_ref.as_str())?;
+    d.set_item("mission", m)?;
+    d.set_item("per_speed", per_speed.into_dict(py)?)?;
+    let crossovers = crossovers.into_dict(py)?;
+    if r.crossovers.is_empty() {
+        for name in ["speed_kmh", "previous_speed_kmh"] {
+            crossovers.set_item(name, Vec::<f64>::new().into_pyarray(py))?;
+        }
+        for name in ["from", "to"] {
+            let empty: Vec<Py<PyAny>> = Vec::new();
+            crossovers.set_item(name, PyArray1::from_vec(py, empty))?;
+        }
+    }
+    d.set_item("crossovers", crossovers)?;
+    d.set_item("best", json_to_py(py, &r.best)?)?;
+    d.set_item("best_per_scenario", best_per_scenario.into_dict(py)?)?;
+    Ok(d)
+}
+
+/// Per-flight history of the UAM mission at one speed (`eaplan lifetime --mission uam`):
+/// columns `scenario, flight, capacity_ah, soh, dod, stress`.
+#[pyfunction]
+#[pyo3(signature = (*, leg_km, speed_kmh, dod_max=0.5, dod_ref="design", scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[allow(clippy::too_many_arguments)]
+fn uam_lifetime<'py>(
+    py: Python<'py>,
+    leg_km: f64,
+    speed_kmh: f64,
+    dod_max: f64,
+    dod_ref: &str,
+    scenario: Option<&Bound<'py, PyAny>>,
+    capacity_ah: Option<f64>,
+    config: Option<&Bound<'py, PyAny>>,
+    max_cycles: i64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mission = uam_mission(leg_km, dod_max, dod_ref)?;
+    let speed = positive_arg("speed_kmh", speed_kmh, "km/h")?;
+    let all = PyString::new(py, "all").into_any();
+    let spec = resolve(config, scenario.unwrap_or(&all), capacity_ah)?;
+    let scenario = spec.validate().map_err(model_error)?;
+    let opts = options(max_cycles)?;
+    let t = py.detach(|| -> Result<Table, PyErrState> {
+        let h = uam_history(&scenario, &mission, speed, &opts)
+            .and_then(|h| h.require_feasible())
+            .map_err(PyErrState::Uam)?;
+        let rows: Vec<_> = h.rows().collect();
+        Table::new(&rows).map_err(PyErrState::Internal)
+    });
+    t.map_err(PyErrState::into_err)?.into_dict(py)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Traub constant-power discharge
+
+fn path_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<PathBuf> {
+    obj.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{name} must be a str or an os.PathLike, not {}",
+            type_name(obj)
+        ))
+    })
+}
+
+fn open_file(path: &std::path::Path) -> PyResult<std::fs::File> {
+    std::fs::File::open(path)
+        .map_err(|e| value_error(format!("cannot open {}: {e}", path.display())))
+}
+
+/// Fits a Traub cell to constant-current curves in a CSV file (`eaplan discharge fit`): the
+/// cell file's content (the CLI's JSON) as a dict, which `discharge_simulate(cell=...)` takes.
+#[pyfunction]
+#[pyo3(signature = (*, curves, n=None, model="auto"))]
+fn discharge_fit<'py>(
+    py: Python<'py>,
+    curves: &Bound<'py, PyAny>,
+    n: Option<f64>,
+    model: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let path = path_arg("curves", curves)?;
+    let model: ModelChoice = match model {
+        "auto" => ModelChoice::Auto,
+        "rational" => ModelChoice::Rational,
+        "monotone" => ModelChoice::Monotone,
+        other => {
+            return Err(value_error(format!(
+                "invalid model \"{other}\": expected one of auto, rational, monotone"
+            )));
+        }
+    };
+    let name = path.display().to_string();
+    let file = open_file(&path)?;
+    let text = py.detach(|| -> Result<String, PyErrState> {
+        let data = read_cc_curves(file, &name).map_err(PyErrState::Discharge)?;
+        let options = FitOptions {
+            n,
+            model,
+            name: Some(format!("fitted to {name}")),
+            ..FitOptions::default()
+        };
+        let spec = fit_cell(&data, &options).map_err(PyErrState::Discharge)?;
+        write_cell_spec(&spec).map_err(|e| PyErrState::Internal(e.to_string()))
+    });
+    let text = text.map_err(PyErrState::into_err)?;
+    let v: Value =
+        serde_json::from_str(&text).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    json_to_py(py, &v)
+}
+
+fn cell_spec(
+    py: Python<'_>,
+    cell: Option<&Bound<'_, PyAny>>,
+    preset: Option<&str>,
+) -> PyResult<(CellSpec, String)> {
+    match (cell, preset) {
+        (Some(c), None) if c.is_instance_of::<PyDict>() => {
+            // The same reader as a cell file, so that the checks (schema version…) are the same.
+            let json = py.import("json")?.call_method1("dumps", (c,))?;
+            let text: String = json.extract()?;
+            let spec = read_cell_spec(text.as_bytes(), "cell").map_err(discharge_error)?;
+            Ok((spec, "cell".into()))
+        }
+        (Some(c), None) => {
+            let path = path_arg("cell", c)?;
+            let name = path.display().to_string();
+            let spec = read_cell_spec(open_file(&path)?, &name).map_err(discharge_error)?;
+            Ok((spec, name))
+        }
+        (None, Some(p)) => Ok((cell_presets::cell(p).map_err(model_error)?, p.to_string())),
+        (Some(_), Some(_)) => Err(value_error("give cell or preset, not both")),
+        (None, None) => Err(value_error("give cell (a dict or a cell file) or preset")),
+    }
+}
+
+/// Constant-power discharge of a Traub cell (`eaplan discharge simulate`):
+/// `{"summary": {...}, "results": {step, time_h, current_a, voltage_v, discharged_mah}}`.
+#[pyfunction]
+#[pyo3(signature = (*, power_w, cell=None, preset=None, steps_per_hour=180, cutoff_voltage_v=None, rate="auto"))]
+fn discharge_simulate<'py>(
+    py: Python<'py>,
+    power_w: f64,
+    cell: Option<&Bound<'py, PyAny>>,
+    preset: Option<&str>,
+    steps_per_hour: i64,
+    cutoff_voltage_v: Option<f64>,
+    rate: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let power = positive_arg("power_w", power_w, "W")?;
+    if let Some(v) = cutoff_voltage_v {
+        positive_arg("cutoff_voltage_v", v, "V")?;
+    }
+    if !(1..=i64::from(u32::MAX)).contains(&steps_per_hour) {
+        return Err(value_error(format!(
+            "invalid steps_per_hour = {steps_per_hour}: expected an integer >= 1"
+        )));
+    }
+    let rate = match rate {
+        "auto" => RateBehaviour::Auto,
+        "plain" => RateBehaviour::Plain,
+        other => {
+            return Err(value_error(format!(
+                "invalid rate \"{other}\": expected one of auto, plain"
+            )));
+        }
+    };
+    let (spec, _source) = cell_spec(py, cell, preset)?;
+    let c = spec.validate().map_err(model_error)?;
+    let options = MarchOptions {
+        steps_per_hour: steps_per_hour as u32,
+        cutoff_voltage_v,
+        rate,
+        ..MarchOptions::default()
+    };
+    let (s, t) = py
+        .detach(|| -> Result<_, PyErrState> {
+            let mut rows = Vec::new();
+            let s = ea_model::discharge::simulate(&c, power, &options, Some(&mut rows))
+                .map_err(|e| PyErrState::Sweep(e.into()))?;
+            Ok((s, Table::new(&rows).map_err(PyErrState::Internal)?))
+        })
+        .map_err(PyErrState::into_err)?;
+    let summary = PyDict::new(py);
+    summary.set_item("power_w", s.power_w)?;
+    summary.set_item("endurance_h", s.endurance_h)?;
+    summary.set_item("endurance_min", s.endurance_h * 60.0)?;
+    summary.set_item("energy_wh", s.energy_wh)?;
+    summary.set_item("discharged_mah", s.discharged_mah)?;
+    summary.set_item("mean_voltage_v", s.mean_voltage_v)?;
+    summary.set_item("final_voltage_v", s.final_voltage_v)?;
+    summary.set_item("steps", s.steps)?;
+    summary.set_item("end_reason", s.stop.as_str())?;
+    let d = PyDict::new(py);
+    d.set_item("summary", summary)?;
+    d.set_item("results", t.into_dict(py)?)?;
+    Ok(d)
 }
 
 /// The extension module.
@@ -553,5 +856,14 @@ fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(optimize, m)?)?;
     m.add_function(wrap_pyfunction!(lifetime_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(uam, m)?)?;
+    m.add_function(wrap_pyfunction!(uam_lifetime, m)?)?;
+    m.add_function(wrap_pyfunction!(discharge_fit, m)?)?;
+    m.add_function(wrap_pyfunction!(discharge_simulate, m)?)?;
+    m.add(
+        "InfeasibleMissionError",
+        m.py().get_type::<InfeasibleMissionError>(),
+    )?;
+    m.add("DEFAULT_STEPS_PER_HOUR", DEFAULT_STEPS_PER_HOUR)?;
     Ok(())
 }

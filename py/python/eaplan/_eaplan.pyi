@@ -9,22 +9,33 @@ import numpy.typing as npt
 
 __all__ = [
     "DEFAULT_MAX_CYCLES",
+    "DEFAULT_STEPS_PER_HOUR",
+    "InfeasibleMissionError",
     "__version__",
     "default_config",
+    "discharge_fit",
+    "discharge_simulate",
     "lifetime",
     "lifetime_batch",
     "optimize",
     "presets",
     "sweep",
     "to_toml",
+    "uam",
+    "uam_lifetime",
 ]
 __version__: str
 DEFAULT_MAX_CYCLES: int
+DEFAULT_STEPS_PER_HOUR: int
+
+class InfeasibleMissionError(ValueError):
+    """No cruise speed can fly the mission (the CLI's exit code 3)."""
 
 _Floats = float | Sequence[float] | npt.NDArray[np.float64]
 _Names = str | Sequence[str]
 _Config = dict[str, Any] | str | os.PathLike[str]
 _Columns = dict[str, npt.NDArray[Any]]
+_Path = str | os.PathLike[str]
 
 def presets() -> dict[str, list[str]]: ...
 def default_config() -> dict[str, Any]: ...
@@ -67,3 +78,40 @@ def lifetime_batch(
     max_cycles: int = 1000000,
     draw_offset: int = 0,
 ) -> _Columns: ...
+def uam(
+    *,
+    leg_km: float,
+    speed_kmh: _Floats | None = None,
+    dod_max: float = 0.5,
+    dod_ref: Literal["design", "first-flight"] | str = "design",
+    scenario: _Names | None = None,
+    capacity_ah: float | None = None,
+    config: _Config | None = None,
+    max_cycles: int = 1000000,
+) -> dict[str, Any]: ...
+def uam_lifetime(
+    *,
+    leg_km: float,
+    speed_kmh: float,
+    dod_max: float = 0.5,
+    dod_ref: Literal["design", "first-flight"] | str = "design",
+    scenario: _Names | None = None,
+    capacity_ah: float | None = None,
+    config: _Config | None = None,
+    max_cycles: int = 1000000,
+) -> _Columns: ...
+def discharge_fit(
+    *,
+    curves: _Path,
+    n: float | None = None,
+    model: Literal["auto", "rational", "monotone"] | str = "auto",
+) -> dict[str, Any]: ...
+def discharge_simulate(
+    *,
+    power_w: float,
+    cell: dict[str, Any] | _Path | None = None,
+    preset: str | None = None,
+    steps_per_hour: int = 180,
+    cutoff_voltage_v: float | None = None,
+    rate: Literal["auto", "plain"] | str = "auto",
+) -> dict[str, Any]: ...
