@@ -112,6 +112,7 @@ def test_presets():
         "aircraft": ["efan"],
         "battery": ["efan-80ah"],
         "fade": ["linear", "sqrt", "sqrt-exp"],
+        "cell": ["electrify-1300"],
     }
 
 
@@ -122,3 +123,95 @@ def test_dataframe_of_a_sweep():
     assert df.shape == (6, 9)
     best = df.loc[df.total_endurance_h.idxmax()]
     assert best.scenario == "sqrt" and best.speed_kmh == 100
+
+
+def flat_per_speed(doc: dict[str, Any]) -> list[dict[str, Any]]:
+    """The CLI's nested per-speed JSON as the flat rows of its CSV (one per speed and scenario)."""
+    return [
+        {
+            "speed_kmh": r["speed_kmh"],
+            **{k: o[k] for k in ("scenario", "flights", "distance_km", "end_reason")},
+            "first_dod": o["first_dod"],
+            "last_dod": o["last_dod"],
+            "best": r.get("best_scenario") == o["scenario"],
+        }
+        for r in doc["per_speed"]
+        for o in r["scenarios"]
+    ]
+
+
+@pytest.mark.parametrize(
+    ("args", "kwargs"),
+    [
+        (("--leg", "50km"), {"leg_km": 50}),
+        (
+            ("--leg", "30km", "--dod-max", "40%", "--dod-ref", "first-flight",
+             "--speed", "60..180:2", "--capacity", "90Ah"),
+            {"leg_km": 30, "dod_max": 0.4, "dod_ref": "first-flight",
+             "speed_kmh": np.arange(60.0, 181.0, 2.0), "capacity_ah": 90},
+        ),
+    ],
+)
+def test_uam_matches_cli(cli, args, kwargs):
+    doc = cli.json("optimize", "--mission", "uam", *args)
+    r = eaplan.uam(**kwargs)
+    assert r["mission"] == doc["mission"]
+    assert_same_rows(r["per_speed"], flat_per_speed(doc))
+    assert r["best"] == doc["best"]
+    assert_same_rows(r["best_per_scenario"], doc["best_per_scenario"])
+    if doc["crossovers"]:
+        assert_same_rows(r["crossovers"], doc["crossovers"])
+    else:
+        assert all(len(v) == 0 for v in r["crossovers"].values())
+
+
+def test_uam_default_has_the_papers_crossover():
+    r = eaplan.uam(leg_km=50)
+    cross = r["crossovers"]
+    i = list(cross["from"]).index("sqrt")
+    assert 140 <= cross["speed_kmh"][i] <= 155
+
+
+def test_uam_lifetime_matches_cli(cli):
+    doc = cli.json("lifetime", "--mission", "uam", "--leg", "50km", "--speed", "146kmh")
+    cols = eaplan.uam_lifetime(leg_km=50, speed_kmh=146)
+    assert_same_rows(cols, doc["results"])
+
+
+def test_uam_infeasible_is_the_cli_message(cli):
+    p = cli.run("optimize", "--mission", "uam", "--leg", "500km")
+    assert p.returncode == 3 and p.stdout == ""
+    with pytest.raises(eaplan.InfeasibleMissionError) as e:
+        eaplan.uam(leg_km=500)
+    assert isinstance(e.value, ValueError)
+    assert p.stderr.strip() == f"error: {e.value}"
+
+
+DATA = Path(__file__).resolve().parents[2] / "tests" / "data" / "pybamm-chen2020"
+
+
+def test_discharge_fit_and_simulate_match_cli(cli, tmp_path: Path):
+    import json
+
+    curves = DATA / "constant_current.csv"
+    p = cli.run("discharge", "fit", "--curves", str(curves))
+    assert p.returncode == 0, p.stderr
+    cell = eaplan.discharge_fit(curves=curves)
+    assert cell == json.loads(p.stdout)
+    cell_file = tmp_path / "cell.json"
+    cell_file.write_text(p.stdout)
+    doc = cli.json("discharge", "simulate", "--cell", str(cell_file), "--power", "9W",
+                   "--cutoff-voltage", "2.5V")
+    for c in (cell, cell_file, str(cell_file)):
+        r = eaplan.discharge_simulate(cell=c, power_w=9, cutoff_voltage_v=2.5)
+        assert r["summary"] == doc["summary"]
+        assert_same_rows(r["results"], doc["results"])
+
+
+def test_discharge_preset_matches_cli(cli):
+    doc = cli.json("discharge", "simulate", "--preset", "electrify-1300", "--power", "34W",
+                   "--steps-per-hour", "360", "--rate", "plain")
+    r = eaplan.discharge_simulate(preset="electrify-1300", power_w=34, steps_per_hour=360,
+                                  rate="plain")
+    assert r["summary"] == doc["summary"]
+    assert_same_rows(r["results"], doc["results"])

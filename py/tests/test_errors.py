@@ -135,3 +135,72 @@ def test_other_bad_values():
 def test_wrong_types_raise_type_error(call):
     with pytest.raises(TypeError):
         call()
+
+
+def test_uam_bad_values():
+    assert message(eaplan.uam, leg_km=0) == "invalid leg_km = 0 km: expected a finite number > 0"
+    assert message(eaplan.uam_lifetime, leg_km=-3, speed_kmh=100) == (
+        "invalid leg_km = -3 km: expected a finite number > 0"
+    )
+    assert message(eaplan.uam, leg_km=50, dod_max=1.2) == (
+        "invalid dod_max = 1.2: expected a finite number in (0, 1]"
+    )
+    assert message(eaplan.uam, leg_km=50, dod_ref="middle") == (
+        'invalid dod_ref: unknown reading "middle": expected design or first-flight'
+    )
+    assert message(eaplan.uam_lifetime, leg_km=50, speed_kmh=math.nan) == (
+        "invalid speed_kmh = NaN km/h: expected a finite number > 0"
+    )
+
+
+def test_uam_lifetime_infeasible_speed_is_the_cli_message(cli):
+    p = cli.run("lifetime", "--mission", "uam", "--leg", "50km", "--speed", "60kmh")
+    assert p.returncode == 3
+    with pytest.raises(eaplan.InfeasibleMissionError) as e:
+        eaplan.uam_lifetime(leg_km=50, speed_kmh=60)
+    assert p.stderr.strip() == f"error: {e.value}"
+
+
+def test_bad_curve_files_are_the_cli_message(cli, tmp_path: Path):
+    bad = tmp_path / "curves.csv"
+    bad.write_text("current_a,discharged_mah\n1,0\n1,10\n")
+    want = cli.error("discharge", "fit", "--curves", str(bad))
+    assert message(eaplan.discharge_fit, curves=bad) == want
+    assert str(bad) in want
+    bad.write_text("current_a,discharged_mah,voltage_v\n1,0,4.1\n1,10,x\n")
+    want = cli.error("discharge", "fit", "--curves", str(bad))
+    assert message(eaplan.discharge_fit, curves=str(bad)) == want
+    missing = tmp_path / "none.csv"
+    assert message(eaplan.discharge_fit, curves=missing) == cli.error(
+        "discharge", "fit", "--curves", str(missing)
+    )
+    assert message(eaplan.discharge_fit, curves=bad, model="spline") == (
+        'invalid model "spline": expected one of auto, rational, monotone'
+    )
+
+
+def test_bad_cells_are_the_cli_message(cli, tmp_path: Path):
+    import json
+
+    cell = eaplan.discharge_fit(
+        curves=Path(__file__).resolve().parents[2]
+        / "tests" / "data" / "pybamm-chen2020" / "constant_current.csv"
+    )
+    cell["schema_version"] = 99
+    path = tmp_path / "cell.json"
+    path.write_text(json.dumps(cell))
+    want = cli.error("discharge", "simulate", "--cell", str(path), "--power", "9W")
+    assert message(eaplan.discharge_simulate, cell=path, power_w=9) == want
+    assert "schema" in want
+    want = cli.error("discharge", "simulate", "--preset", "nope", "--power", "9W")
+    assert message(eaplan.discharge_simulate, preset="nope", power_w=9) == want
+    assert message(eaplan.discharge_simulate, preset="electrify-1300", power_w=-1) == (
+        "invalid power_w = -1 W: expected a finite number > 0"
+    )
+    assert message(eaplan.discharge_simulate, power_w=9) == (
+        "give cell (a dict or a cell file) or preset"
+    )
+    assert message(eaplan.discharge_simulate, preset="electrify-1300", power_w=9,
+                   steps_per_hour=0) == "invalid steps_per_hour = 0: expected an integer >= 1"
+    assert message(eaplan.discharge_simulate, preset="electrify-1300", power_w=9,
+                   rate="fast") == 'invalid rate "fast": expected one of auto, plain'
