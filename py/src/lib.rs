@@ -18,7 +18,7 @@ use ea_model::error::positive;
 use ea_model::lifetime::{DEFAULT_MAX_CYCLES, LifetimeOptions};
 use ea_model::mission::DodRef;
 use ea_model::params::{FadeSpec, LawKind, ScenarioSpec, presets as model_presets};
-use ea_sweep::batch::{Draw, full_discharge_batch};
+use ea_sweep::batch::{Draw, LegDraw, fixed_leg_batch, full_discharge_batch};
 use ea_sweep::discharge::{
     DischargeError, FitOptions, ModelChoice, fit_cell, read_cc_curves, read_cell_spec,
     write_cell_spec,
@@ -437,11 +437,13 @@ fn optimize<'py>(
     t.map_err(PyErrState::into_err)?.into_dict(py)
 }
 
-/// One full-discharge lifetime per draw (Monte Carlo): per-draw fade law and coefficients,
-/// capacity and speed, given as equal-length columns. Rows come back in draw order with a
-/// leading `draw` column (`draw_offset + i`).
+/// One lifetime per draw (Monte Carlo): per-draw fade law and coefficients, capacity and speed
+/// (and, with `leg_km`, the UAM fixed leg and DOD limit), given as equal-length columns. Rows
+/// come back in draw order with a leading `draw` column (`draw_offset + i`): the columns of
+/// `eaplan sweep` for the full-discharge mission, `scenario, capacity_ah, speed_kmh, leg_km,
+/// dod_max, flights, distance_km, end_reason, first_dod, last_dod` for the fixed leg.
 #[pyfunction]
-#[pyo3(signature = (*, law, alpha, speed_kmh, alpha_exp=None, beta=None, capacity_ah=None, name=None, config=None, max_cycles=1000000, draw_offset=0))]
+#[pyo3(signature = (*, law, alpha, speed_kmh, alpha_exp=None, beta=None, capacity_ah=None, name=None, leg_km=None, dod_max=None, dod_ref="design", config=None, max_cycles=1000000, draw_offset=0))]
 #[allow(clippy::too_many_arguments)]
 fn lifetime_batch<'py>(
     py: Python<'py>,
@@ -452,6 +454,9 @@ fn lifetime_batch<'py>(
     beta: Option<&Bound<'py, PyAny>>,
     capacity_ah: Option<&Bound<'py, PyAny>>,
     name: Option<&Bound<'py, PyAny>>,
+    leg_km: Option<&Bound<'py, PyAny>>,
+    dod_max: Option<&Bound<'py, PyAny>>,
+    dod_ref: &str,
     config: Option<&Bound<'py, PyAny>>,
     max_cycles: i64,
     draw_offset: u64,
@@ -476,6 +481,17 @@ fn lifetime_batch<'py>(
     let alpha_exp = column("alpha_exp", alpha_exp)?;
     let beta = column("beta", beta)?;
     let caps = column("capacity_ah", capacity_ah)?;
+    let legs = match leg_km {
+        Some(o) if !o.is_none() => Some(column("leg_km", Some(o))?),
+        _ => None,
+    };
+    let dod_maxs = column("dod_max", dod_max)?;
+    if legs.is_none() && dod_maxs.iter().any(|x| !x.is_nan()) {
+        return Err(value_error(
+            "dod_max applies only to the fixed-leg mission: give leg_km too",
+        ));
+    }
+    let dod_ref: DodRef = dod_ref.parse().map_err(model_error)?;
     let names = match name {
         Some(o) if !o.is_none() => {
             let v = strings("name", o)?;
@@ -525,10 +541,33 @@ fn lifetime_batch<'py>(
         _ => ScenarioSpec::default(),
     };
     let opts = options(max_cycles)?;
+    let default_dod_max = UamMission::default().dod_max;
     let t = py.detach(|| -> Result<Table, PyErrState> {
-        let rows =
-            full_discharge_batch(&base, &draws, draw_offset, &opts).map_err(PyErrState::Sweep)?;
-        let mut t = Table::new(&rows).map_err(PyErrState::Internal)?;
+        let mut t = match legs {
+            None => {
+                let rows = full_discharge_batch(&base, &draws, draw_offset, &opts)
+                    .map_err(PyErrState::Sweep)?;
+                Table::new(&rows)
+            }
+            Some(legs) => {
+                let draws: Vec<LegDraw> = draws
+                    .into_iter()
+                    .zip(legs.iter().zip(&dod_maxs))
+                    .map(|(draw, (&leg_km, &d))| LegDraw {
+                        draw,
+                        mission: UamMission {
+                            leg_km,
+                            dod_max: if d.is_nan() { default_dod_max } else { d },
+                            dod_ref,
+                        },
+                    })
+                    .collect();
+                let rows = fixed_leg_batch(&base, &draws, draw_offset, &opts)
+                    .map_err(PyErrState::Sweep)?;
+                Table::new(&rows)
+            }
+        }
+        .map_err(PyErrState::Internal)?;
         t.prepend_u64("draw", (0..n as u64).map(|i| draw_offset + i).collect());
         Ok(t)
     });

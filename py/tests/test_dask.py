@@ -41,8 +41,36 @@ def test_cluster_equals_serial(client):
     # Workers really took part.
     assert len(client.scheduler_info()["workers"]) == 2
     # One Rust call over all draws gives the same table.
-    whole = pd.DataFrame(eaplan.lifetime_batch(**{k: draws[k] for k in ed.COLUMNS}))
+    whole = pd.DataFrame(eaplan.lifetime_batch(**{k: draws[k] for k in ed.COLUMNS if k in draws}))
     pd.testing.assert_frame_equal(serial, whole, check_exact=True)
+
+
+def test_uam_legs_on_the_cluster_equal_serial(client):
+    draws = ed.sample_draws(1000, seed=11, leg_km=(20.0, 80.0), dod_max=(0.4, 0.6),
+                            speed_kmh=(90.0, 180.0))
+    serial = ed.run_batch(draws, chunk_size=250)
+    assert list(serial.columns) == [
+        "draw", "scenario", "capacity_ah", "speed_kmh", "leg_km", "dod_max", "flights",
+        "distance_km", "end_reason", "first_dod", "last_dod",
+    ]
+    reasons = set(serial.end_reason)
+    assert "eol" in reasons and "infeasible" in reasons, reasons
+    on_cluster = ed.run_batch(draws, client=client, chunk_size=100)
+    pd.testing.assert_frame_equal(serial, on_cluster, check_exact=True)
+    # Each row is the UAM mission of that draw alone.
+    for i in (0, 500, 999):
+        row = serial.iloc[i]
+        if row.end_reason == "infeasible":
+            continue
+        cfg = eaplan.default_config()
+        f = {"name": draws["name"][i], "law": draws["law"][i], "alpha": draws["alpha"][i]}
+        if f["law"] == "sqrt-exp":
+            f.update(alpha_exp=draws["alpha_exp"][i], beta=draws["beta"][i])
+        cfg["fade"] = [f]
+        h = eaplan.uam_lifetime(leg_km=draws["leg_km"][i], dod_max=draws["dod_max"][i],
+                                speed_kmh=draws["speed_kmh"][i], config=cfg)
+        assert row.flights == len(h["flight"])
+        assert row.last_dod == h["dod"][-1]
 
 
 def test_rows_are_the_sweep_of_each_draw():

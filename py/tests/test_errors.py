@@ -204,3 +204,15 @@ def test_bad_cells_are_the_cli_message(cli, tmp_path: Path):
                    steps_per_hour=0) == "invalid steps_per_hour = 0: expected an integer >= 1"
     assert message(eaplan.discharge_simulate, preset="electrify-1300", power_w=9,
                    rate="fast") == 'invalid rate "fast": expected one of auto, plain'
+
+
+def test_batch_mission_arguments():
+    assert message(eaplan.lifetime_batch, law=["sqrt"], alpha=[1e-3], speed_kmh=[100],
+                   dod_max=[0.5]) == "dod_max applies only to the fixed-leg mission: give leg_km too"
+    assert message(eaplan.lifetime_batch, law=["sqrt"], alpha=[1e-3], speed_kmh=[100],
+                   leg_km=[50], dod_ref="middle") == (
+        'invalid dod_ref: unknown reading "middle": expected design or first-flight'
+    )
+    got = message(eaplan.lifetime_batch, law=["sqrt"] * 2, alpha=[1e-3] * 2, speed_kmh=[100] * 2,
+                  leg_km=[50, -1], draw_offset=7)
+    assert got == "invalid draw[8]: invalid leg = -1 km: expected a finite number > 0", got

@@ -5,13 +5,21 @@
 //!
 //! The aircraft and the rest of the battery come from a base [`ScenarioSpec`]; its own fade
 //! scenarios are replaced by the draw's.
+//!
+//! Two missions: the paper's full discharge ([`full_discharge_batch`], rows of `eaplan sweep`)
+//! and the UAM fixed leg ([`fixed_leg_batch`]: each draw also has its own leg and DOD limit; a
+//! draw whose first flight cannot fly its leg is reported `infeasible`, not an error).
 
-use ea_model::lifetime::LifetimeOptions;
-use ea_model::params::{FadeSpec, ScenarioSpec};
+use ea_model::lifetime::{LifetimeOptions, simulate};
+use ea_model::params::{FadeSpec, Scenario, ScenarioSpec};
+use ea_model::units::COULOMB_PER_AH;
+use ea_model::with_law;
 use rayon::prelude::*;
+use serde::Serialize;
 
 use crate::Error;
 use crate::sweep::{SweepRow, full_discharge_lifetime, row};
+use crate::uam::UamMission;
 
 /// One draw of a full-discharge batch.
 #[derive(Debug, Clone, PartialEq)]
@@ -47,15 +55,7 @@ pub fn full_discharge_batch(
                 field: format!("draw[{}]", first_draw + i as u64),
                 message: e.to_string(),
             };
-            let mut spec = ScenarioSpec {
-                aircraft: base.aircraft.clone(),
-                battery: base.battery.clone(),
-                fade: vec![d.fade.clone()],
-            };
-            if let Some(c) = d.capacity_ah {
-                spec.set_capacity_ah(c);
-            }
-            let scenario = spec.validate().map_err(|e| wrap(e.into()))?;
+            let scenario = draw_scenario(base, &d.fade, d.capacity_ah).map_err(wrap)?;
             let fade = &scenario.fades[0];
             let (m, s) =
                 full_discharge_lifetime(&scenario, fade, d.speed_kmh, options).map_err(wrap)?;
@@ -67,10 +67,111 @@ pub fn full_discharge_batch(
     rows.into_iter().collect()
 }
 
+fn draw_scenario(
+    base: &ScenarioSpec,
+    fade: &FadeSpec,
+    capacity_ah: Option<f64>,
+) -> Result<Scenario, Error> {
+    let mut spec = ScenarioSpec {
+        aircraft: base.aircraft.clone(),
+        battery: base.battery.clone(),
+        fade: vec![fade.clone()],
+    };
+    if let Some(c) = capacity_ah {
+        spec.set_capacity_ah(c);
+    }
+    Ok(spec.validate()?)
+}
+
+/// One draw of a fixed-leg (UAM) batch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegDraw {
+    /// Fade, capacity and cruise speed, as in a full-discharge draw.
+    pub draw: Draw,
+    /// The leg, its DOD limit and the stress reference of this draw.
+    pub mission: UamMission,
+}
+
+/// The lifetime of one fixed-leg draw.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LegRow {
+    /// Fade scenario name.
+    pub scenario: String,
+    /// Beginning-of-life capacity, Ah.
+    pub capacity_ah: f64,
+    /// Cruise speed, km/h.
+    pub speed_kmh: f64,
+    /// Leg, km.
+    pub leg_km: f64,
+    /// DOD limit, fraction.
+    pub dod_max: f64,
+    /// Flights to end of life (0 when infeasible).
+    pub flights: u64,
+    /// Total distance, km.
+    pub distance_km: f64,
+    /// `eol`, `dod-limit`, `cycle-cap` or `infeasible`.
+    pub end_reason: &'static str,
+    /// DOD of the first flight (0 when infeasible).
+    pub first_dod: f64,
+    /// DOD of the last flight (0 when infeasible).
+    pub last_dod: f64,
+}
+
+/// Flies every fixed-leg draw to the end of its life, in parallel; rows in draw order.
+/// `first_draw` numbers the draws in errors, as in [`full_discharge_batch`].
+///
+/// # Errors
+/// The first draw whose fade, capacity, speed, leg or DOD limit is not valid, as
+/// [`Error::Invalid`] with field `draw[first_draw + i]`.
+pub fn fixed_leg_batch(
+    base: &ScenarioSpec,
+    draws: &[LegDraw],
+    first_draw: u64,
+    options: &LifetimeOptions,
+) -> Result<Vec<LegRow>, Error> {
+    let rows: Vec<Result<LegRow, Error>> = draws
+        .par_iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let wrap = |e: Error| Error::Invalid {
+                field: format!("draw[{}]", first_draw + i as u64),
+                message: e.to_string(),
+            };
+            let scenario = draw_scenario(base, &d.draw.fade, d.draw.capacity_ah).map_err(wrap)?;
+            let leg = d
+                .mission
+                .fixed_leg(&scenario, d.draw.speed_kmh)
+                .map_err(|e| wrap(e.into()))?;
+            let fade = &scenario.fades[0];
+            let s = with_law!(&fade.fade, |law| simulate(
+                &scenario.battery,
+                law,
+                &leg,
+                options,
+                None
+            ));
+            Ok(LegRow {
+                scenario: fade.name.clone(),
+                capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
+                speed_kmh: d.draw.speed_kmh,
+                leg_km: d.mission.leg_km,
+                dod_max: d.mission.dod_max,
+                flights: s.cycles,
+                distance_km: s.total_distance_m / 1000.0,
+                end_reason: s.stop.as_str(),
+                first_dod: s.first_dod,
+                last_dod: s.last_dod,
+            })
+        })
+        .collect();
+    rows.into_iter().collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::sweep::sweep;
+    use crate::uam::uam_history;
 
     fn draws() -> Vec<Draw> {
         let fades = ScenarioSpec::default().fade;
@@ -130,6 +231,59 @@ mod tests {
             .to_string();
         assert!(
             e.starts_with("invalid draw[2]: invalid speed: NaN km/h"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn fixed_leg_rows_equal_the_uam_history_of_each_draw() {
+        let base = ScenarioSpec::default();
+        let opts = LifetimeOptions::default();
+        let legs: Vec<LegDraw> = draws()
+            .into_iter()
+            .enumerate()
+            .map(|(i, d)| LegDraw {
+                draw: Draw {
+                    speed_kmh: 100.0 + 5.0 * i as f64,
+                    ..d
+                },
+                mission: UamMission {
+                    leg_km: 20.0 + 5.0 * i as f64,
+                    ..UamMission::default()
+                },
+            })
+            .collect();
+        let rows = fixed_leg_batch(&base, &legs, 0, &opts).unwrap();
+        assert!(rows.iter().any(|r| r.end_reason == "infeasible"));
+        assert!(rows.iter().any(|r| r.end_reason == "eol"));
+        for (d, r) in legs.iter().zip(&rows) {
+            let mut spec = base.clone();
+            spec.select_fades(std::slice::from_ref(&d.draw.fade.name))
+                .unwrap();
+            if let Some(c) = d.draw.capacity_ah {
+                spec.set_capacity_ah(c);
+            }
+            let h = uam_history(
+                &spec.validate().unwrap(),
+                &d.mission,
+                d.draw.speed_kmh,
+                &opts,
+            )
+            .unwrap();
+            let o = &h.scenarios[0].outcome;
+            assert_eq!(
+                (o.flights, o.distance_km, o.end_reason.as_str()),
+                (r.flights, r.distance_km, r.end_reason)
+            );
+            assert_eq!((o.first_dod, o.last_dod), (r.first_dod, r.last_dod));
+        }
+        let mut bad = legs.clone();
+        bad[3].mission.dod_max = 1.5;
+        let e = fixed_leg_batch(&base, &bad, 10, &opts)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("invalid draw[13]: invalid dod_max = 1.5"),
             "{e}"
         );
     }

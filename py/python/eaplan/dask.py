@@ -1,7 +1,8 @@
 """Monte Carlo batches of eaplan lifetimes, serially or spread over a ``dask.distributed`` cluster.
 
 A batch is a table of *draws*, one lifetime each: a fade law and its coefficients, the pack
-capacity and the cruise speed (see :func:`sample_draws`). :func:`run_batch` cuts it into chunks
+capacity and the cruise speed, and for the UAM fixed-leg mission the leg and its DOD limit (see
+:func:`sample_draws`). :func:`run_batch` cuts it into chunks
 and makes one Rust call (:func:`eaplan.lifetime_batch`, itself parallel over the draws of the
 chunk) per chunk, on the workers of a Dask cluster when a client is given, else in this
 process; the rows come back in draw order as a ``pandas.DataFrame``, the same whatever the
@@ -35,7 +36,9 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["COLUMNS", "run_batch", "run_chunk", "sample_draws"]
 
 #: The columns of a table of draws, as :func:`eaplan.lifetime_batch` takes them.
-COLUMNS = ("law", "name", "alpha", "alpha_exp", "beta", "capacity_ah", "speed_kmh")
+COLUMNS = (
+    "law", "name", "alpha", "alpha_exp", "beta", "capacity_ah", "speed_kmh", "leg_km", "dod_max",
+)
 
 _Draws = Mapping[str, Any]
 
@@ -47,6 +50,8 @@ def sample_draws(
     spread: float = 0.1,
     speed_kmh: tuple[float, float] = (60.0, 140.0),
     capacity_ah: tuple[float, float] | None = None,
+    leg_km: tuple[float, float] | None = None,
+    dod_max: tuple[float, float] | None = None,
     config: Mapping[str, Any] | None = None,
 ) -> dict[str, npt.NDArray[Any]]:
     """``n`` draws from a seeded ``numpy.random.Generator``.
@@ -54,7 +59,9 @@ def sample_draws(
     Each draw picks one fade scenario of ``config`` (default: the paper's three), multiplies its
     ``alpha`` and ``alpha_exp`` by independent log-normal factors of sigma ``spread`` (``beta``
     is kept), and draws a cruise speed uniformly in ``speed_kmh`` and, if ``capacity_ah`` is
-    given, a capacity uniformly in it. The same ``seed`` gives the same draws.
+    given, a capacity uniformly in it. With ``leg_km`` the draws are of the UAM fixed-leg
+    mission: a leg uniformly in ``leg_km`` and, if ``dod_max`` is given, a DOD limit uniformly in
+    it (else the default 50 %). The same ``seed`` gives the same draws.
     """
     if n < 0:
         raise ValueError(f"invalid n = {n}: expected an integer >= 0")
@@ -74,12 +81,16 @@ def sample_draws(
         if capacity_ah is not None
         else np.full(n, np.nan)
     )
+    legs = rng.uniform(leg_km[0], leg_km[1], size=n) if leg_km is not None else None
+    dods = rng.uniform(dod_max[0], dod_max[1], size=n) if dod_max is not None else None
+    if dods is not None and legs is None:
+        raise ValueError("dod_max applies only to the fixed-leg mission: give leg_km too")
     law = np.array([fades[i]["law"] for i in pick], dtype=object)
     name = np.array([fades[i]["name"] for i in pick], dtype=object)
     alpha = np.array([fades[i]["alpha"] for i in pick], dtype=float) * f_alpha
     alpha_exp = np.array([fades[i].get("alpha_exp", np.nan) for i in pick], dtype=float) * f_exp
     beta = np.array([fades[i].get("beta", np.nan) for i in pick], dtype=float)
-    return {
+    draws = {
         "law": law,
         "name": name,
         "alpha": alpha,
@@ -88,6 +99,11 @@ def sample_draws(
         "capacity_ah": caps,
         "speed_kmh": speeds,
     }
+    if legs is not None:
+        draws["leg_km"] = legs
+    if dods is not None:
+        draws["dod_max"] = dods
+    return draws
 
 
 def _columns(draws: _Draws) -> dict[str, npt.NDArray[Any]]:
@@ -110,6 +126,7 @@ def run_chunk(
     draws: _Draws,
     *,
     offset: int = 0,
+    dod_ref: str = "design",
     config: Mapping[str, Any] | str | None = None,
     max_cycles: int = _eaplan.DEFAULT_MAX_CYCLES,
 ) -> dict[str, npt.NDArray[Any]]:
@@ -117,6 +134,7 @@ def run_chunk(
     cols = _columns(draws)
     return _eaplan.lifetime_batch(
         **cols,
+        dod_ref=dod_ref,
         config=dict(config) if isinstance(config, Mapping) else config,
         max_cycles=max_cycles,
         draw_offset=offset,
@@ -128,6 +146,7 @@ def run_batch(
     *,
     client: Any = None,
     chunk_size: int = 100,
+    dod_ref: str = "design",
     config: Mapping[str, Any] | str | None = None,
     max_cycles: int = _eaplan.DEFAULT_MAX_CYCLES,
 ) -> pandas.DataFrame:
@@ -148,16 +167,24 @@ def run_batch(
     ]
     cfg = dict(config) if isinstance(config, Mapping) else config
     if client is None:
-        parts = [run_chunk(c, offset=i, config=cfg, max_cycles=max_cycles) for i, c in chunks]
+        parts = [
+            run_chunk(c, offset=i, dod_ref=dod_ref, config=cfg, max_cycles=max_cycles)
+            for i, c in chunks
+        ]
     else:
         futures = [
             client.submit(
-                run_chunk, c, offset=i, config=cfg, max_cycles=max_cycles, pure=False
+                run_chunk,
+                c,
+                offset=i,
+                dod_ref=dod_ref,
+                config=cfg,
+                max_cycles=max_cycles,
+                pure=False,
             )
             for i, c in chunks
         ]
         parts = client.gather(futures)
     if not parts:
-        empty = _eaplan.lifetime_batch(law=[], alpha=[], speed_kmh=[])
-        return pd.DataFrame(empty)
+        return pd.DataFrame(run_chunk(cols, dod_ref=dod_ref, config=cfg, max_cycles=max_cycles))
     return pd.DataFrame({k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
