@@ -1,11 +1,17 @@
-"""Demonstrates that eaplan releases the GIL: Python threads run eaplan calls in parallel.
+"""Demonstrates that eaplan releases the GIL while the Rust core works.
 
-Each call is made single-threaded inside (``RAYON_NUM_THREADS=1``, set before eaplan first runs
-its pool), so any speed-up of two Python threads over one comes from the calls running at the
-same time, which they could not if the GIL were held. Not a test: timings on a shared machine
-vary, so nothing is asserted.
+A background Python thread counts as fast as it can. The script measures its rate alone, while
+the main thread makes eaplan calls (the paper's 303-lifetime sweep, again and again), and while
+the main thread runs a pure-Python loop instead. If eaplan held the GIL, the counter would stall
+during the calls; since it releases it, the counter keeps (nearly) its solo rate, whereas the
+pure-Python loop, which holds the GIL, takes about half of it.
 
-    python py/bench/bench_gil.py [--calls N]
+eaplan's rayon pool is limited to one thread here (``RAYON_NUM_THREADS=1``, set before eaplan
+first runs it), so that one core stays free for the counter on a 2-core machine. Note that with
+the default pool every call already uses all cores, so more Python threads calling eaplan add no
+throughput: concurrent calls share the one rayon pool. Not a test: nothing is asserted.
+
+    python py/bench/bench_gil.py [--seconds S]
 """
 
 from __future__ import annotations
@@ -15,8 +21,8 @@ import os
 
 os.environ.setdefault("RAYON_NUM_THREADS", "1")
 
+import threading  # noqa: E402
 import time  # noqa: E402
-from concurrent.futures import ThreadPoolExecutor  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -25,29 +31,50 @@ import eaplan  # noqa: E402
 SPEEDS = np.arange(50.0, 151.0)
 
 
-def one() -> int:
-    return int(eaplan.sweep(speed_kmh=SPEEDS)["cycles"].sum())
+def counter_rate(main_work, seconds: float) -> tuple[float, int]:
+    """Counts per second of a background thread while ``main_work`` runs for ``seconds``."""
+    stop = threading.Event()
+    count = [0]
+
+    def count_up() -> None:
+        n = 0
+        while not stop.is_set():
+            n += 1
+        count[0] = n
+
+    t = threading.Thread(target=count_up)
+    start = time.perf_counter()
+    t.start()
+    calls = 0
+    while time.perf_counter() - start < seconds:
+        main_work()
+        calls += 1
+    stop.set()
+    t.join()
+    return count[0] / (time.perf_counter() - start), calls
 
 
-def run(threads: int, calls: int) -> float:
-    t = time.perf_counter()
-    with ThreadPoolExecutor(max_workers=threads) as pool:
-        results = list(pool.map(lambda _: one(), range(calls)))
-    assert len(set(results)) == 1
-    return time.perf_counter() - t
+def python_loop() -> None:
+    x = 0
+    for i in range(200_000):
+        x += i
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--calls", type=int, default=40)
+    ap.add_argument("--seconds", type=float, default=2.0)
     args = ap.parse_args()
-    one()  # warm up
-    t1 = min(run(1, args.calls) for _ in range(3))
-    t2 = min(run(2, args.calls) for _ in range(3))
-    print(f"{args.calls} paper sweeps (303 lifetimes each, 1 rayon thread per call), "
-          f"{os.cpu_count()} cores")
-    print(f"1 Python thread : {t1 * 1e3:8.1f} ms")
-    print(f"2 Python threads: {t2 * 1e3:8.1f} ms  ({t1 / t2:.2f}x)")
+    eaplan.sweep(speed_kmh=SPEEDS)  # warm up the pool
+    alone, _ = counter_rate(lambda: time.sleep(0.01), args.seconds)
+    during_rust, calls = counter_rate(lambda: eaplan.sweep(speed_kmh=SPEEDS), args.seconds)
+    during_py, _ = counter_rate(python_loop, args.seconds)
+    print(f"background Python counter, {os.cpu_count()} cores, rayon threads: "
+          f"{os.environ['RAYON_NUM_THREADS']}")
+    print(f"alone (main thread sleeping)         : {alone / 1e6:6.2f} M counts/s")
+    print(f"while main thread calls eaplan.sweep : {during_rust / 1e6:6.2f} M counts/s "
+          f"({during_rust / alone:.0%}; {calls} sweeps of 303 lifetimes)")
+    print(f"while main thread runs a Python loop : {during_py / 1e6:6.2f} M counts/s "
+          f"({during_py / alone:.0%})")
 
 
 if __name__ == "__main__":

@@ -68,13 +68,14 @@ def numpy_sweep(cfg: dict, speeds_kmh: np.ndarray) -> dict[str, np.ndarray]:
     }
 
 
-def best_of(fn, repeat: int) -> float:
+def timings(fn, repeat: int) -> tuple[float, float]:
+    """(best, median) wall time of ``repeat`` calls, s."""
     times = []
     for _ in range(repeat):
         t = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t)
-    return min(times)
+    return min(times), float(np.median(times))
 
 
 def main() -> None:
@@ -89,13 +90,18 @@ def main() -> None:
     assert np.allclose(rust["total_range_km"], ref["total_range_km"], rtol=1e-9, atol=0)
     steps = int(rust["cycles"].sum())
 
-    t_py = best_of(lambda: eaplan.sweep(speed_kmh=SPEEDS), args.repeat)
-    t_np = best_of(lambda: numpy_sweep(cfg, SPEEDS), max(3, args.repeat // 10))
+    py_best, py_med = timings(lambda: eaplan.sweep(speed_kmh=SPEEDS), args.repeat)
+    np_best, np_med = timings(lambda: numpy_sweep(cfg, SPEEDS), max(3, args.repeat // 10))
+    # The same call with one cycle per lifetime: what converting arguments and 303 result rows
+    # (and dispatching them on the pool) costs, nearly without physics.
+    ov_best, ov_med = timings(lambda: eaplan.sweep(speed_kmh=SPEEDS, max_cycles=1), args.repeat)
     threads = os.environ.get("RAYON_NUM_THREADS", f"all ({os.cpu_count()} cores)")
     print(f"paper sweep: 303 lifetimes, {steps} cycle steps; rayon threads: {threads}")
-    print(f"eaplan.sweep (Python call, GIL released) : {t_py * 1e3:8.2f} ms (best of {args.repeat})")
-    print(f"numpy, vectorised over the 303 lifetimes  : {t_np * 1e3:8.2f} ms")
-    print(f"eaplan is {t_np / t_py:.0f}x faster than numpy")
+    print("                                           best      median")
+    print(f"eaplan.sweep (Python call, GIL released) : {py_best * 1e3:7.2f} ms {py_med * 1e3:7.2f} ms")
+    print(f"same call, max_cycles=1 (overhead)        : {ov_best * 1e3:7.2f} ms {ov_med * 1e3:7.2f} ms")
+    print(f"numpy, vectorised over the 303 lifetimes  : {np_best * 1e3:7.2f} ms {np_med * 1e3:7.2f} ms")
+    print(f"eaplan is {np_med / py_med:.0f}x faster than numpy (medians)")
 
 
 if __name__ == "__main__":

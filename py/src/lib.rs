@@ -8,6 +8,8 @@
 //! `RuntimeError` (an optimiser failure, the CLI's internal error).
 #![warn(missing_docs)]
 
+mod columns;
+
 use std::path::PathBuf;
 
 use ea_model::ModelError;
@@ -32,6 +34,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use serde::Serialize;
 use serde_json::Value;
+
+use crate::columns::Table;
 
 // ---------------------------------------------------------------------------------------------
 // Errors
@@ -177,102 +181,6 @@ fn capacities(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Option<f64>, Vec<f64>
             Ok(c) => Ok((Some(c), Vec::new())),
             Err(_) => Ok((None, floats("capacity_ah", o)?)),
         },
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Results: serde rows → dict of numpy arrays, named and ordered like the CLI's CSV/JSON columns.
-
-enum Column {
-    F64(Vec<f64>),
-    U64(Vec<u64>),
-    I64(Vec<i64>),
-    Bool(Vec<bool>),
-    Str(Vec<String>),
-}
-
-impl Column {
-    fn for_value(v: &Value, n: usize) -> Self {
-        match v {
-            Value::Bool(_) => Column::Bool(Vec::with_capacity(n)),
-            Value::String(_) => Column::Str(Vec::with_capacity(n)),
-            Value::Number(x) if x.is_u64() => Column::U64(Vec::with_capacity(n)),
-            Value::Number(x) if x.is_i64() => Column::I64(Vec::with_capacity(n)),
-            _ => Column::F64(Vec::with_capacity(n)),
-        }
-    }
-
-    fn push(&mut self, v: Value) {
-        match self {
-            // serde_json turns a non-finite float into null.
-            Column::F64(c) => c.push(v.as_f64().unwrap_or(f64::NAN)),
-            Column::U64(c) => c.push(v.as_u64().unwrap_or_default()),
-            Column::I64(c) => c.push(v.as_i64().unwrap_or_default()),
-            Column::Bool(c) => c.push(v.as_bool().unwrap_or_default()),
-            Column::Str(c) => c.push(match v {
-                Value::String(s) => s,
-                other => other.to_string(),
-            }),
-        }
-    }
-
-    fn into_py(self, py: Python<'_>) -> Bound<'_, PyAny> {
-        match self {
-            Column::F64(c) => c.into_pyarray(py).into_any(),
-            Column::U64(c) => c.into_pyarray(py).into_any(),
-            Column::I64(c) => c.into_pyarray(py).into_any(),
-            Column::Bool(c) => c.into_pyarray(py).into_any(),
-            Column::Str(c) => {
-                let objs: Vec<Py<PyAny>> = c
-                    .iter()
-                    .map(|s| PyString::new(py, s).into_any().unbind())
-                    .collect();
-                PyArray1::from_vec(py, objs).into_any()
-            }
-        }
-    }
-}
-
-/// Columns of serde rows (struct fields in declaration order), built outside the GIL.
-struct Table {
-    names: Vec<String>,
-    columns: Vec<Column>,
-}
-
-impl Table {
-    fn new<T: Serialize>(rows: &[T]) -> Result<Self, String> {
-        let mut names = Vec::new();
-        let mut columns: Vec<Column> = Vec::new();
-        for (i, r) in rows.iter().enumerate() {
-            let Value::Object(o) = serde_json::to_value(r).map_err(|e| e.to_string())? else {
-                return Err("result rows must be structs".into());
-            };
-            if i == 0 {
-                names = o.keys().cloned().collect();
-                columns = o
-                    .values()
-                    .map(|v| Column::for_value(v, rows.len()))
-                    .collect();
-            }
-            for (c, (_, v)) in columns.iter_mut().zip(o) {
-                c.push(v);
-            }
-        }
-        Ok(Self { names, columns })
-    }
-
-    /// Puts a column in front (e.g. the draw index of a batch).
-    fn prepend_u64(&mut self, name: &str, values: Vec<u64>) {
-        self.names.insert(0, name.to_string());
-        self.columns.insert(0, Column::U64(values));
-    }
-
-    fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-        let d = PyDict::new(py);
-        for (name, c) in self.names.into_iter().zip(self.columns) {
-            d.set_item(name, c.into_py(py))?;
-        }
-        Ok(d)
     }
 }
 
