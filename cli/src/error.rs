@@ -19,7 +19,6 @@ pub struct CliError {
 /// Exit code for bad input.
 pub const EXIT_USAGE: i32 = 2;
 /// Exit code when no speed is feasible for the mission.
-#[allow(dead_code)] // used by the mission commands
 pub const EXIT_INFEASIBLE: i32 = 3;
 
 impl CliError {

@@ -97,13 +97,11 @@ pub fn capacity_ah(s: &str) -> Result<f64, String> {
 }
 
 /// A distance: `50km`, `50000m` → km.
-#[allow(dead_code)] // used by the mission and discharge commands
 pub fn length_km(s: &str) -> Result<f64, String> {
     quantity(s, "distance", &[("km", 1.0), ("m", 1e-3)], "50km", false)
 }
 
 /// A power: `34W`, `1.2kW` → W.
-#[allow(dead_code)] // used by the mission and discharge commands
 pub fn power_w(s: &str) -> Result<f64, String> {
     quantity(
         s,
@@ -115,13 +113,11 @@ pub fn power_w(s: &str) -> Result<f64, String> {
 }
 
 /// A voltage: `2.5V`, `2500mV` → V.
-#[allow(dead_code)] // used by the mission and discharge commands
 pub fn voltage_v(s: &str) -> Result<f64, String> {
     quantity(s, "voltage", &[("V", 1.0), ("mV", 1e-3)], "2.5V", false)
 }
 
 /// A fraction in (0, 1]: `50%` or `0.5`.
-#[allow(dead_code)] // used by the mission and discharge commands
 pub fn fraction(s: &str) -> Result<f64, String> {
     let t = s.trim();
     let v = if let Some(p) = t.strip_suffix('%') {
