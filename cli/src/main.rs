@@ -69,11 +69,20 @@ fn main() -> ExitCode {
                     ExitCode::from(EXIT_USAGE as u8)
                 }
                 _ => {
-                    // clap's message is several lines (usage, hint); keep the first, which
-                    // names the argument, the value and what was expected.
+                    // clap's message is several lines (usage, hint); keep its first paragraph,
+                    // which names the argument, the value and what was expected, as one line.
                     let text = e.render().to_string();
-                    let first = text.lines().next().unwrap_or("error: invalid arguments");
-                    eprintln!("{first}");
+                    let head: Vec<&str> = text
+                        .lines()
+                        .take_while(|l| !l.trim().is_empty())
+                        .map(str::trim)
+                        .collect();
+                    let line = if head.is_empty() {
+                        "error: invalid arguments".to_string()
+                    } else {
+                        head.join(" ")
+                    };
+                    eprintln!("{line}");
                     ExitCode::from(EXIT_USAGE as u8)
                 }
             };

@@ -117,6 +117,20 @@ pub fn voltage_v(s: &str) -> Result<f64, String> {
     quantity(s, "voltage", &[("V", 1.0), ("mV", 1e-3)], "2.5V", false)
 }
 
+/// A pack layout `68s16p` (cells in series, cells in parallel; case-insensitive).
+pub fn pack_layout(s: &str) -> Result<(u32, u32), String> {
+    let t = s.trim().to_ascii_lowercase();
+    let bad = || format!("expected a pack layout SERIESsPARALLELp such as 68s16p, got \"{s}\"");
+    let (series, rest) = t.split_once('s').ok_or_else(bad)?;
+    let parallel = rest.strip_suffix('p').ok_or_else(bad)?;
+    let series: u32 = series.parse().map_err(|_| bad())?;
+    let parallel: u32 = parallel.parse().map_err(|_| bad())?;
+    if series == 0 || parallel == 0 {
+        return Err("a pack needs at least 1 cell in series and 1 in parallel".into());
+    }
+    Ok((series, parallel))
+}
+
 /// A fraction in (0, 1]: `50%` or `0.5`.
 pub fn fraction(s: &str) -> Result<f64, String> {
     let t = s.trim();
@@ -205,6 +219,16 @@ mod tests {
         assert!(fraction("120%").is_err());
         assert!(capacity_ah("1e-3Ah").is_ok());
         assert!(capacity_ah("2.5e1Ah").unwrap() == 25.0);
+    }
+
+    #[test]
+    fn pack_layouts() {
+        assert_eq!(pack_layout("68s16p").unwrap(), (68, 16));
+        assert_eq!(pack_layout("3S1P").unwrap(), (3, 1));
+        assert!(pack_layout("68s").is_err());
+        assert!(pack_layout("0s16p").is_err());
+        assert!(pack_layout("s16p").is_err());
+        assert!(pack_layout("68x16").is_err());
     }
 
     #[test]

@@ -335,3 +335,95 @@ fn plots_are_valid_svg_with_labels() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn pack_from_flags_and_from_a_scenario_file() {
+    let dir = std::env::temp_dir().join(format!("eaplan-pack-test-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("cells")).unwrap();
+    let curves = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/data/pybamm-chen2020/constant_current.csv"
+    );
+    let fit = eaplan(&["discharge", "fit", "--curves", curves]);
+    assert!(fit.status.success(), "{}", stderr(&fit));
+    let cell = dir.join("cells/lg.json");
+    std::fs::write(&cell, &fit.stdout).unwrap();
+
+    let flags = eaplan(&[
+        "sweep",
+        "--speed",
+        "100kmh",
+        "--pack",
+        "68s16p",
+        "--cell",
+        cell.to_str().unwrap(),
+        "--cutoff-voltage",
+        "2.5V",
+        "--format",
+        "json",
+    ]);
+    assert!(flags.status.success(), "{}", stderr(&flags));
+    let doc: Doc<SweepRow> = serde_json::from_slice(&flags.stdout).unwrap();
+    let pack = &doc.inputs["scenario"]["pack"];
+    assert_eq!(pack["series"], 68);
+    assert_eq!(pack["parallel"], 16);
+    assert_eq!(pack["cutoff_voltage_v"], 2.5);
+    assert!((doc.results[0].capacity_ah - 81.0).abs() < 0.5);
+
+    // The same pack from a scenario file, the cell file relative to the scenario file.
+    let base = String::from_utf8(eaplan(&["config", "--default"]).stdout).unwrap();
+    let toml = format!(
+        "{base}\n[pack]\nseries = 68\nparallel = 16\ncell_file = \"cells/lg.json\"\ncutoff_voltage_v = 2.5\n"
+    );
+    let scen = dir.join("pack.toml");
+    std::fs::write(&scen, toml).unwrap();
+    let file = eaplan(&[
+        "sweep",
+        "--speed",
+        "100kmh",
+        "--config",
+        scen.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert!(file.status.success(), "{}", stderr(&file));
+    let doc2: Doc<SweepRow> = serde_json::from_slice(&file.stdout).unwrap();
+    for (a, b) in doc.results.iter().zip(&doc2.results) {
+        assert_eq!(a.cycles, b.cycles);
+        assert_eq!(a.total_range_km, b.total_range_km);
+    }
+
+    // Bad combinations.
+    assert_usage_error(&["sweep", "--pack", "68s16p"], "--cell");
+    assert_usage_error(&["sweep", "--cell", "electrify-1300"], "--pack");
+    assert_usage_error(
+        &["sweep", "--pack", "68x16", "--cell", "electrify-1300"],
+        "68s16p",
+    );
+    assert_usage_error(
+        &["sweep", "--pack", "68s16p", "--cell", "nope"],
+        "not a built-in cell",
+    );
+    assert_usage_error(
+        &[
+            "sweep",
+            "--pack",
+            "68s16p",
+            "--cell",
+            "electrify-1300",
+            "--capacity",
+            "80Ah",
+        ],
+        "--capacity cannot be combined",
+    );
+    std::fs::write(
+        &scen,
+        format!("{base}\n[pack]\nseries = 68\nparallel = 16\ncell_file = \"missing.json\"\n"),
+    )
+    .unwrap();
+    assert_usage_error(
+        &["sweep", "--config", scen.to_str().unwrap()],
+        "missing.json",
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -22,6 +22,7 @@ pub mod error;
 pub mod fade;
 pub mod lifetime;
 pub mod mission;
+pub mod pack;
 pub mod params;
 pub mod units;
 

@@ -54,6 +54,9 @@ pub struct FullDischarge {
     current_a: f64,
     inv_current: f64,
     c_rate: f64,
+    /// Fraction of the present capacity a full discharge delivers (1 at nominal voltage; below
+    /// 1 when a voltage-aware pack reaches its cutoff first; 0 when it cannot start).
+    usable: f64,
 }
 
 impl FullDischarge {
@@ -79,7 +82,37 @@ impl FullDischarge {
             current_a,
             inv_current: 1.0 / current_a,
             c_rate: current_a / battery.one_c_current_a(),
+            usable: 1.0,
         }
+    }
+
+    /// Full discharge at `speed_ms` of a voltage-aware pack whose fresh constant-power discharge
+    /// at this speed's power is `profile` ([`crate::pack`]): each cycle delivers the fraction
+    /// `x_end` of the present capacity at the profile's mean current.
+    pub fn from_profile(
+        speed_ms: f64,
+        profile: &crate::pack::PowerProfile,
+        battery: &Battery,
+    ) -> Self {
+        if !profile.can_start() {
+            return Self {
+                speed_ms,
+                current_a: 0.0,
+                inv_current: 0.0,
+                c_rate: 0.0,
+                usable: 0.0,
+            };
+        }
+        let current = profile.mean_current_a(battery.capacity_c());
+        Self {
+            usable: profile.end_fraction(),
+            ..Self::with_current(speed_ms, current, battery)
+        }
+    }
+
+    /// Fraction of the present capacity one cycle delivers.
+    pub fn usable_fraction(&self) -> f64 {
+        self.usable
     }
 
     /// Cruise speed, m/s.
@@ -99,12 +132,16 @@ impl FullDischarge {
 impl Mission for FullDischarge {
     #[inline]
     fn plan(&self, _flight: u64, capacity_c: f64) -> FlightPlan {
-        let t = capacity_c * self.inv_current;
+        if self.usable <= 0.0 {
+            return FlightPlan::Stop(StopReason::Infeasible);
+        }
+        let charge = self.usable * capacity_c;
+        let t = charge * self.inv_current;
         FlightPlan::Fly(Flight {
             duration_s: t,
             distance_m: self.speed_ms * t,
-            charge_c: capacity_c,
-            dod: 1.0,
+            charge_c: charge,
+            dod: self.usable,
             stress: self.c_rate,
         })
     }

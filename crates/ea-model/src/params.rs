@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::aero::Aircraft;
 use crate::error::{ModelError, open_interval, positive};
 use crate::fade::Fade;
+use crate::pack::{Pack, PackSpec};
 use crate::units::{COULOMB_PER_AH, STANDARD_GRAVITY, ah_to_coulomb};
 
 /// Aircraft parameters with units in their names.
@@ -223,6 +224,10 @@ pub struct ScenarioSpec {
     pub battery: BatterySpec,
     /// Fade scenarios, compared side by side.
     pub fade: Vec<FadeSpec>,
+    /// A voltage-aware pack (cell model × series × parallel). Without it the nominal-voltage
+    /// model of Eq. 4 is used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pack: Option<PackSpec>,
 }
 
 impl Default for ScenarioSpec {
@@ -232,6 +237,7 @@ impl Default for ScenarioSpec {
             aircraft: presets::efan_aircraft(),
             battery: presets::efan_battery(),
             fade: presets::paper_fades(),
+            pack: None,
         }
     }
 }
@@ -254,6 +260,8 @@ pub struct Scenario {
     pub battery: Battery,
     /// The fade scenarios, in file order.
     pub fades: Vec<NamedFade>,
+    /// The voltage-aware pack, if any (its capacity is the battery's).
+    pub pack: Option<Pack>,
 }
 
 impl ScenarioSpec {
@@ -263,7 +271,16 @@ impl ScenarioSpec {
     /// The first unphysical field, an empty fade list, or duplicate scenario names.
     pub fn validate(&self) -> Result<Scenario, ModelError> {
         let aircraft = self.aircraft.validate()?;
-        let battery = self.battery.validate()?;
+        let pack = self.pack.as_ref().map(PackSpec::validate).transpose()?;
+        let battery = match &pack {
+            // The pack's capacity replaces [battery] capacity_ah.
+            Some(p) => BatterySpec {
+                capacity_ah: p.capacity_c() / COULOMB_PER_AH,
+                ..self.battery.clone()
+            }
+            .validate()?,
+            None => self.battery.validate()?,
+        };
         if self.fade.is_empty() {
             return Err(ModelError::Invalid {
                 field: "fade".into(),
@@ -287,6 +304,7 @@ impl ScenarioSpec {
             aircraft,
             battery,
             fades,
+            pack,
         })
     }
 

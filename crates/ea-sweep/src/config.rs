@@ -24,6 +24,8 @@
 //! Unknown keys are errors; every error is one line `file:line:column: message`. Parsing checks
 //! structure only; [`ScenarioSpec::validate`] then checks physics.
 
+use std::path::Path;
+
 use ea_model::params::ScenarioSpec;
 
 use crate::Error;
@@ -34,7 +36,52 @@ use crate::Error;
 /// [`Error::Config`] with line and column on a syntax error, an unknown or missing key, or a
 /// value of the wrong type; [`Error::Model`] when the scenario is not physical.
 pub fn parse_toml(text: &str, source_name: &str) -> Result<ScenarioSpec, Error> {
-    let spec: ScenarioSpec = toml::from_str(text).map_err(|e| {
+    let mut spec = parse_toml_unvalidated(text, source_name)?;
+    resolve_cell_file(&mut spec, None)?;
+    spec.validate()?;
+    Ok(spec)
+}
+
+/// Reads a scenario file from disk: parses it, loads a `[pack] cell_file` (relative to the
+/// scenario file's folder) into the inline cell, and validates.
+///
+/// # Errors
+/// As [`parse_toml`], plus an unreadable scenario or cell file.
+pub fn load_file(path: &Path) -> Result<ScenarioSpec, Error> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Invalid {
+        field: "config".into(),
+        message: format!("cannot read {name}: {e}"),
+    })?;
+    let mut spec = parse_toml_unvalidated(&text, &name)?;
+    resolve_cell_file(&mut spec, path.parent())?;
+    spec.validate()?;
+    Ok(spec)
+}
+
+/// Loads `pack.cell_file` into `pack.cell` (a path relative to `base`, when given). Without a
+/// base, relative paths are taken from the working directory.
+///
+/// # Errors
+/// The cell file cannot be read or is not a valid cell file.
+pub fn resolve_cell_file(spec: &mut ScenarioSpec, base: Option<&Path>) -> Result<(), Error> {
+    let Some(pack) = spec.pack.as_mut() else {
+        return Ok(());
+    };
+    let (Some(file), None) = (&pack.cell_file, &pack.cell) else {
+        return Ok(());
+    };
+    let p = Path::new(file);
+    let full = match base {
+        Some(b) if p.is_relative() => b.join(p),
+        _ => p.to_path_buf(),
+    };
+    pack.cell = Some(crate::discharge::load_cell_file(&full)?);
+    Ok(())
+}
+
+fn parse_toml_unvalidated(text: &str, source_name: &str) -> Result<ScenarioSpec, Error> {
+    toml::from_str(text).map_err(|e| {
         let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
         Error::Config {
             source_name: source_name.to_string(),
@@ -42,9 +89,7 @@ pub fn parse_toml(text: &str, source_name: &str) -> Result<ScenarioSpec, Error> 
             column,
             message: e.message().trim().replace('\n', " "),
         }
-    })?;
-    spec.validate()?;
-    Ok(spec)
+    })
 }
 
 /// Writes a scenario as TOML that [`parse_toml`] reads back to the same spec.

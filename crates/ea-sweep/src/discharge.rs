@@ -1080,6 +1080,17 @@ fn fmt_max_current(c: &[CcCurve]) -> f64 {
     c.iter().map(|c| c.current_a).fold(0.0, f64::max)
 }
 
+/// Reads the cell file at `path` (see [`read_cell_spec`]).
+///
+/// # Errors
+/// The file cannot be opened, or is not a valid cell file.
+pub fn load_cell_file(path: &std::path::Path) -> Result<CellSpec, DischargeError> {
+    let name = path.display().to_string();
+    let f = std::fs::File::open(path)
+        .map_err(|e| input_err(&name, None, None, format!("cannot open cell file: {e}")))?;
+    read_cell_spec(std::io::BufReader::new(f), &name)
+}
+
 /// Reads a cell JSON file, checking its `schema_version` before anything else.
 ///
 /// # Errors

@@ -28,6 +28,9 @@ pub enum Error {
         /// What is wrong and what is accepted.
         message: String,
     },
+    /// A discharge data or cell file problem.
+    #[error(transparent)]
+    Discharge(#[from] crate::discharge::DischargeError),
     /// The optimiser failed to converge.
     #[error("optimiser failed: {0}")]
     Optimizer(String),

@@ -1,15 +1,14 @@
 //! Per-cycle lifetime histories (Paek, Kim & Raj, Figs. 3 and 5).
 
 use ea_model::lifetime::{CycleRecord, LifetimeOptions, simulate};
-use ea_model::mission::FullDischarge;
 use ea_model::params::ScenarioSpec;
-use ea_model::units::{COULOMB_PER_AH, kmh_to_ms};
+use ea_model::units::COULOMB_PER_AH;
 use ea_model::with_law;
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Error;
-use crate::sweep::{SweepRow, row};
+use crate::sweep::{SweepRow, full_discharge_mission, row};
 
 /// One cycle of a full-discharge lifetime: the row of `eaplan lifetime`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -57,11 +56,7 @@ pub fn full_discharge_histories(
     options: &LifetimeOptions,
 ) -> Result<Vec<(SweepRow, Vec<CycleRow>)>, Error> {
     let scenario = spec.validate()?;
-    let mission = FullDischarge::new(&scenario.aircraft, &scenario.battery, kmh_to_ms(speed_kmh))
-        .map_err(|_| Error::Invalid {
-        field: "speed".into(),
-        message: format!("{speed_kmh} km/h: expected a finite number > 0"),
-    })?;
+    let mission = full_discharge_mission(&scenario, speed_kmh)?;
     Ok(scenario
         .fades
         .par_iter()

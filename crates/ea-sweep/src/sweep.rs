@@ -48,8 +48,7 @@ pub fn full_discharge_lifetime(
     speed_kmh: f64,
     options: &LifetimeOptions,
 ) -> Result<(FullDischarge, LifetimeSummary), Error> {
-    let mission = FullDischarge::new(&scenario.aircraft, &scenario.battery, kmh_to_ms(speed_kmh))
-        .map_err(|_| speed_error("speed", speed_kmh))?;
+    let mission = full_discharge_mission(scenario, speed_kmh)?;
     let summary = with_law!(&fade.fade, |law| simulate(
         &scenario.battery,
         law,
@@ -58,6 +57,26 @@ pub fn full_discharge_lifetime(
         None
     ));
     Ok((mission, summary))
+}
+
+/// The full-discharge mission of `scenario` at `speed_kmh`: the nominal-voltage current of
+/// Eq. 4, or, with a voltage-aware pack, the fresh pack's constant-power discharge at the cruise
+/// power `D v / η` ([`ea_model::pack`]).
+///
+/// # Errors
+/// A speed that is not finite and positive.
+pub fn full_discharge_mission(scenario: &Scenario, speed_kmh: f64) -> Result<FullDischarge, Error> {
+    if !(speed_kmh.is_finite() && speed_kmh > 0.0) {
+        return Err(speed_error("speed", speed_kmh));
+    }
+    let v = kmh_to_ms(speed_kmh);
+    Ok(match &scenario.pack {
+        None => FullDischarge::new(&scenario.aircraft, &scenario.battery, v)?,
+        Some(pack) => {
+            let profile = pack.profile(scenario.aircraft.electric_power_w(v))?;
+            FullDischarge::from_profile(v, &profile, &scenario.battery)
+        }
+    })
 }
 
 /// Builds the sweep row of a lifetime.
@@ -133,6 +152,13 @@ pub fn scenarios_for_capacities(
 ) -> Result<Vec<Scenario>, Error> {
     if capacities_ah.is_empty() {
         return Ok(vec![spec.validate()?]);
+    }
+    if spec.pack.is_some() {
+        return Err(Error::Invalid {
+            field: "capacity".into(),
+            message: "a pack's capacity is parallel × cell capacity: change pack.parallel instead"
+                .into(),
+        });
     }
     capacities_ah
         .iter()

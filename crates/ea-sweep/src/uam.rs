@@ -24,6 +24,7 @@ use ea_model::lifetime::{
     CycleRecord, FlightPlan, LifetimeOptions, LifetimeSummary, Mission, StopReason, simulate,
 };
 use ea_model::mission::{DodPolicy, DodRef, FixedLeg};
+use ea_model::pack::PackFixedLeg;
 use ea_model::params::{Battery, Scenario};
 use ea_model::units::{coulomb_to_ah, kmh_to_ms};
 use ea_model::with_law;
@@ -69,14 +70,78 @@ impl UamMission {
         Ok((leg_km * 1000.0, DodPolicy::new(self.dod_max, self.dod_ref)?))
     }
 
-    /// The [`FixedLeg`] of `scenario`'s aircraft and battery at `speed_kmh`.
+    /// The fixed leg of `scenario` at `speed_kmh`: [`FixedLeg`] at nominal voltage, or
+    /// [`PackFixedLeg`] when the scenario has a voltage-aware pack.
     ///
     /// # Errors
     /// As [`UamMission::validate`], or a speed that is not finite and positive.
-    pub fn fixed_leg(&self, scenario: &Scenario, speed_kmh: f64) -> Result<FixedLeg, ModelError> {
+    pub fn fixed_leg(&self, scenario: &Scenario, speed_kmh: f64) -> Result<Leg, ModelError> {
         let (leg_m, policy) = self.validate()?;
         let v = kmh_to_ms(positive("speed", speed_kmh, "km/h")?);
-        FixedLeg::new(&scenario.aircraft, &scenario.battery, leg_m, v, policy)
+        Ok(match &scenario.pack {
+            None => Leg::Nominal(FixedLeg::new(
+                &scenario.aircraft,
+                &scenario.battery,
+                leg_m,
+                v,
+                policy,
+            )?),
+            Some(pack) => {
+                let profile = pack.profile(scenario.aircraft.electric_power_w(v))?;
+                Leg::Pack(Box::new(PackFixedLeg::new(
+                    profile,
+                    &scenario.battery,
+                    leg_m,
+                    v,
+                    policy,
+                )?))
+            }
+        })
+    }
+}
+
+/// A fixed leg at one speed: nominal voltage or voltage-aware pack.
+#[derive(Debug, Clone)]
+pub enum Leg {
+    /// Constant current at the nominal voltage (Eq. 4).
+    Nominal(FixedLeg),
+    /// Constant power from a voltage-aware pack.
+    Pack(Box<PackFixedLeg>),
+}
+
+impl Leg {
+    /// DOD of the first flight on a new pack of capacity `q0_c` (∞ when the pack cannot fly it).
+    pub fn first_dod(&self, q0_c: f64) -> f64 {
+        match self {
+            Leg::Nominal(l) => l.dod_at(q0_c),
+            Leg::Pack(l) => l.first_dod().unwrap_or(f64::INFINITY),
+        }
+    }
+
+    /// Charge of the first flight on a new pack, C (0 when it cannot be flown).
+    pub fn first_charge_c(&self, q0_c: f64) -> f64 {
+        match self {
+            Leg::Nominal(l) => l.charge_c(),
+            Leg::Pack(l) => l.first_dod().map_or(0.0, |x| x * q0_c),
+        }
+    }
+
+    /// C-rate of the first flight on a new pack.
+    pub fn first_c_rate(&self, battery: &Battery) -> f64 {
+        match self {
+            Leg::Nominal(l) => l.c_rate(),
+            Leg::Pack(l) => l.first_current_a() / battery.one_c_current_a(),
+        }
+    }
+}
+
+impl Mission for Leg {
+    #[inline]
+    fn plan(&self, flight: u64, capacity_c: f64) -> FlightPlan {
+        match self {
+            Leg::Nominal(l) => l.plan(flight, capacity_c),
+            Leg::Pack(l) => l.plan(flight, capacity_c),
+        }
     }
 }
 
@@ -358,7 +423,7 @@ fn check_inputs(
     scenario: &Scenario,
     mission: &UamMission,
     speeds_kmh: &[f64],
-) -> Result<Vec<FixedLeg>, ModelError> {
+) -> Result<Vec<Leg>, ModelError> {
     if scenario.fades.is_empty() {
         return Err(ModelError::Invalid {
             field: "scenario".into(),
@@ -382,7 +447,7 @@ const LANES: usize = 4;
 
 /// One life of a [`lockstep`] batch.
 struct Lane<'a, C> {
-    leg: Option<&'a FixedLeg>,
+    leg: Option<&'a Leg>,
     cursor: C,
     q: f64,
     totals: LifeTotals,
@@ -399,7 +464,7 @@ struct Lane<'a, C> {
 fn lockstep<L: FadeLaw>(
     battery: &Battery,
     law: &L,
-    legs: [Option<&FixedLeg>; LANES],
+    legs: [Option<&Leg>; LANES],
     options: &LifetimeOptions,
 ) -> [LifeTotals; LANES] {
     let q0 = battery.capacity_c();
@@ -460,7 +525,7 @@ fn lockstep<L: FadeLaw>(
 }
 
 /// Every leg × every fade law of `scenario`, speed-major then scenario order.
-fn fly_all(scenario: &Scenario, legs: &[FixedLeg], options: &LifetimeOptions) -> Vec<LifeTotals> {
+fn fly_all(scenario: &Scenario, legs: &[Leg], options: &LifetimeOptions) -> Vec<LifeTotals> {
     let nf = scenario.fades.len();
     let chunks = legs.len().div_ceil(LANES);
     let battery = &scenario.battery;
@@ -468,7 +533,7 @@ fn fly_all(scenario: &Scenario, legs: &[FixedLeg], options: &LifetimeOptions) ->
         .into_par_iter()
         .map(|t| {
             let (fade, chunk) = (t / chunks, t % chunks);
-            let lane_legs: [Option<&FixedLeg>; LANES] =
+            let lane_legs: [Option<&Leg>; LANES] =
                 std::array::from_fn(|i| legs.get(chunk * LANES + i));
             with_law!(&scenario.fades[fade].fade, |law| lockstep(
                 battery, law, lane_legs, options
@@ -558,7 +623,7 @@ pub fn optimize_uam(
 
     let Some(best) = best else {
         let q0 = scenario.battery.capacity_c();
-        let dods: Vec<f64> = legs.iter().map(|l| l.dod_at(q0)).collect();
+        let dods: Vec<f64> = legs.iter().map(|l| l.first_dod(q0)).collect();
         return Err(UamError::no_feasible_speed(mission, speeds_kmh, &dods));
     };
     Ok(UamOptimum {
@@ -702,7 +767,12 @@ pub fn uam_history(
     speed_kmh: f64,
     options: &LifetimeOptions,
 ) -> Result<UamHistory, UamError> {
-    let leg = check_inputs(scenario, mission, &[speed_kmh])?[0];
+    let leg = check_inputs(scenario, mission, &[speed_kmh])?
+        .pop()
+        .ok_or_else(|| ModelError::Invalid {
+            field: "speed".into(),
+            message: "no speed to evaluate".into(),
+        })?;
     let battery = &scenario.battery;
     let scenarios = scenario
         .fades
@@ -725,9 +795,9 @@ pub fn uam_history(
     Ok(UamHistory {
         mission: *mission,
         speed_kmh,
-        charge_ah: coulomb_to_ah(leg.charge_c()),
-        c_rate: leg.c_rate(),
-        first_dod: leg.dod_at(battery.capacity_c()),
+        charge_ah: coulomb_to_ah(leg.first_charge_c(battery.capacity_c())),
+        c_rate: leg.first_c_rate(battery),
+        first_dod: leg.first_dod(battery.capacity_c()),
         scenarios,
     })
 }

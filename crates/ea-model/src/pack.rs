@@ -1,0 +1,580 @@
+//! Voltage-aware packs: a cell model × cells in series × cells in parallel, flown at constant
+//! power instead of at the nominal voltage of Paek, Kim & Raj's Eq. 4.
+//!
+//! ## The flight
+//!
+//! A pack `sS pP` of a [`Cell`] (Traub's constant-power model, [`crate::discharge`]) delivers the
+//! electric power of cruise `P = D v / η` (Eq. 3). Each cell carries `P / (s p)`; the cell march of
+//! Eq. 5–7 gives its voltage and current through the flight, so the pack current is
+//! `I(t) = p · i(t) = P / (s V(t))` instead of the constant `P / U_nom`. Charge drawn, C-rate and
+//! DOD follow from that current.
+//!
+//! ## Assumption on fade
+//!
+//! A faded pack of state of health `h = Q/Q0` behaves like the fresh pack *with its curve scaled to
+//! the remaining capacity*: at discharged charge `D` it has the voltage the fresh pack has at
+//! `D/h`. With `x = D/Q` the fraction of the present capacity drawn, the voltage is a function of
+//! `x` only, so at constant power the current is too, and a flight of duration `T` on the faded
+//! pack draws the fraction the fresh pack draws in `T/h`:
+//!
+//! ```text
+//! x_h(T) = x_1(T / h)           charge = x_h(T) · Q          (same shape, shorter in time)
+//! ```
+//!
+//! One constant-power march of the fresh pack per cruise power — a [`PowerProfile`], the fresh
+//! fraction `x_1(t)` — therefore serves every flight of a lifetime. A full discharge at SOH `h`
+//! lasts `h · T_end` and draws `x_end · Q`; its mean current `x_end Q0 / T_end` does not depend on
+//! `h`. Internal resistance growth with age is not modelled.
+//!
+//! The pack replaces the `[battery]` capacity by `p × C_cell` (the 1C current follows it unless
+//! `one_c_current_a` is set); the nominal voltage is not used.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use serde::{Deserialize, Serialize};
+
+use crate::discharge::{
+    Cell, CellSpec, DischargeRow, MarchOptions, RateBehaviour, StopReason as MarchStop, presets,
+    simulate,
+};
+use crate::error::{ModelError, positive};
+use crate::lifetime::{Flight, FlightPlan, Mission, StopReason};
+use crate::mission::{DodPolicy, DodRef};
+use crate::params::Battery;
+use crate::units::COULOMB_PER_AH;
+
+/// Default march resolution of a pack flight: one step per second.
+pub const DEFAULT_PACK_STEPS_PER_HOUR: u32 = 3600;
+
+fn default_steps() -> u32 {
+    DEFAULT_PACK_STEPS_PER_HOUR
+}
+
+/// The `[pack]` table of a scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PackSpec {
+    /// Cells in series.
+    pub series: u32,
+    /// Cells in parallel.
+    pub parallel: u32,
+    /// A built-in cell (`electrify-1300`), or
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell_preset: Option<String>,
+    /// a cell file written by `eaplan discharge fit` (resolved by the loader into `cell`,
+    /// relative to the scenario file), or
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell_file: Option<String>,
+    /// the cell model inline.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell: Option<CellSpec>,
+    /// Cell cutoff voltage, V: a flight may not discharge a cell below it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cutoff_voltage_v: Option<f64>,
+    /// March steps per hour of flight (default 3600).
+    #[serde(default = "default_steps")]
+    pub steps_per_hour: u32,
+    /// Rate behaviour of the cell model (`auto` or `plain`).
+    #[serde(default)]
+    pub rate: RateBehaviour,
+}
+
+impl PackSpec {
+    /// A pack `series`S `parallel`P of an inline cell, with defaults.
+    pub fn with_cell(series: u32, parallel: u32, cell: CellSpec) -> Self {
+        Self {
+            series,
+            parallel,
+            cell_preset: None,
+            cell_file: None,
+            cell: Some(cell),
+            cutoff_voltage_v: None,
+            steps_per_hour: DEFAULT_PACK_STEPS_PER_HOUR,
+            rate: RateBehaviour::Auto,
+        }
+    }
+
+    /// Validates into a [`Pack`].
+    ///
+    /// # Errors
+    /// Zero cells, not exactly one cell source, an unknown preset, a cell file not yet loaded,
+    /// an invalid cell or march option.
+    pub fn validate(&self) -> Result<Pack, ModelError> {
+        let count = |field: &str, v: u32| {
+            if v == 0 {
+                Err(ModelError::Invalid {
+                    field: format!("pack.{field}"),
+                    message: "must be at least 1 cell".into(),
+                })
+            } else {
+                Ok(v)
+            }
+        };
+        let series = count("series", self.series)?;
+        let parallel = count("parallel", self.parallel)?;
+        let spec = match (&self.cell_preset, &self.cell, &self.cell_file) {
+            (Some(name), None, None) => presets::cell(name).map_err(|_| ModelError::Invalid {
+                field: "pack.cell_preset".into(),
+                message: format!(
+                    "unknown cell \"{name}\": expected one of {}",
+                    presets::CELLS.join(", ")
+                ),
+            })?,
+            (None, Some(c), _) => c.clone(),
+            (None, None, Some(f)) => {
+                return Err(ModelError::Invalid {
+                    field: "pack.cell_file".into(),
+                    message: format!(
+                        "\"{f}\" has not been loaded (read scenario files with the eaplan loader)"
+                    ),
+                });
+            }
+            _ => {
+                return Err(ModelError::Invalid {
+                    field: "pack".into(),
+                    message: "give exactly one of cell_preset and cell_file (or an inline cell)"
+                        .into(),
+                });
+            }
+        };
+        let cell = spec.validate().map_err(|e| prefix(e, "pack.cell"))?;
+        if self.steps_per_hour == 0 {
+            return Err(ModelError::Invalid {
+                field: "pack.steps_per_hour".into(),
+                message: "must be at least 1".into(),
+            });
+        }
+        let cutoff = match self.cutoff_voltage_v {
+            Some(v) => Some(positive("pack.cutoff_voltage_v", v, "V")?),
+            None => None,
+        };
+        Ok(Pack {
+            cell,
+            series,
+            parallel,
+            march: MarchOptions {
+                steps_per_hour: self.steps_per_hour,
+                cutoff_voltage_v: cutoff,
+                rate: self.rate,
+                ..MarchOptions::default()
+            },
+        })
+    }
+}
+
+fn prefix(e: ModelError, p: &str) -> ModelError {
+    match e {
+        ModelError::OutOfRange {
+            field,
+            value,
+            unit,
+            expected,
+        } => ModelError::OutOfRange {
+            field: format!("{p}.{field}"),
+            value,
+            unit,
+            expected,
+        },
+        ModelError::Invalid { field, message } => ModelError::Invalid {
+            field: format!("{p}.{field}"),
+            message,
+        },
+    }
+}
+
+/// A validated pack.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pack {
+    cell: Cell,
+    series: u32,
+    parallel: u32,
+    march: MarchOptions,
+}
+
+impl Pack {
+    /// The cell model.
+    pub fn cell(&self) -> &Cell {
+        &self.cell
+    }
+    /// Cells in series.
+    pub fn series(&self) -> u32 {
+        self.series
+    }
+    /// Cells in parallel.
+    pub fn parallel(&self) -> u32 {
+        self.parallel
+    }
+    /// Beginning-of-life capacity `p × C_cell`, C.
+    pub fn capacity_c(&self) -> f64 {
+        f64::from(self.parallel) * self.cell.capacity_mah() * 1e-3 * COULOMB_PER_AH
+    }
+
+    /// Marches a fresh pack at constant electric power `power_w` until it stops.
+    ///
+    /// A power the cells cannot deliver even when full gives an empty profile
+    /// ([`PowerProfile::can_start`] is false), not an error: at that speed no flight is possible.
+    ///
+    /// # Errors
+    /// A power that is not finite and positive.
+    pub fn profile(&self, power_w: f64) -> Result<PowerProfile, ModelError> {
+        let p = positive("power", power_w, "W")?;
+        let cells = f64::from(self.series) * f64::from(self.parallel);
+        let cap_mah = self.cell.capacity_mah();
+        let mut rows: Vec<DischargeRow> = Vec::new();
+        let summary = match simulate(&self.cell, p / cells, &self.march, Some(&mut rows)) {
+            Ok(s) => s,
+            Err(_) => {
+                return Ok(PowerProfile {
+                    power_w: p,
+                    times_s: vec![0.0],
+                    fractions: vec![0.0],
+                    mean_voltage_v: 0.0,
+                    stop: MarchStop::PowerNotDeliverable,
+                    hint: AtomicUsize::new(0),
+                });
+            }
+        };
+        let mut times_s = Vec::with_capacity(rows.len() + 1);
+        let mut fractions = Vec::with_capacity(rows.len() + 1);
+        times_s.push(0.0);
+        fractions.push(0.0);
+        for r in &rows {
+            let t = r.time_h * 3600.0;
+            // Keep the table strictly increasing in time (a shortened last step can coincide).
+            if t > *times_s.last().unwrap_or(&0.0) {
+                times_s.push(t);
+                fractions.push(r.discharged_mah / cap_mah);
+            }
+        }
+        Ok(PowerProfile {
+            power_w: p,
+            times_s,
+            fractions,
+            mean_voltage_v: summary.mean_voltage_v * f64::from(self.series),
+            stop: summary.stop,
+            hint: AtomicUsize::new(0),
+        })
+    }
+}
+
+/// The fresh pack's constant-power discharge: fraction of capacity drawn vs time.
+#[derive(Debug)]
+pub struct PowerProfile {
+    power_w: f64,
+    times_s: Vec<f64>,
+    fractions: Vec<f64>,
+    mean_voltage_v: f64,
+    stop: MarchStop,
+    /// Last bracket found (flights of one lifetime look up increasing times).
+    hint: AtomicUsize,
+}
+
+impl Clone for PowerProfile {
+    fn clone(&self) -> Self {
+        Self {
+            power_w: self.power_w,
+            times_s: self.times_s.clone(),
+            fractions: self.fractions.clone(),
+            mean_voltage_v: self.mean_voltage_v,
+            stop: self.stop,
+            hint: AtomicUsize::new(self.hint.load(Ordering::Relaxed)),
+        }
+    }
+}
+
+impl PowerProfile {
+    /// Electric power of the flight, W.
+    pub fn power_w(&self) -> f64 {
+        self.power_w
+    }
+    /// Whether the fresh pack can deliver the power at all.
+    pub fn can_start(&self) -> bool {
+        self.end_time_s() > 0.0
+    }
+    /// Duration of a full discharge of the fresh pack, s.
+    pub fn end_time_s(&self) -> f64 {
+        *self.times_s.last().unwrap_or(&0.0)
+    }
+    /// Fraction of the fresh capacity drawn by a full discharge.
+    pub fn end_fraction(&self) -> f64 {
+        *self.fractions.last().unwrap_or(&0.0)
+    }
+    /// Why a full discharge ends (capacity used, cutoff voltage, power not deliverable).
+    pub fn stop(&self) -> MarchStop {
+        self.stop
+    }
+    /// Time-averaged pack voltage of a full discharge, V (0 when it cannot start).
+    pub fn mean_voltage_v(&self) -> f64 {
+        self.mean_voltage_v
+    }
+
+    /// Mean current of a full discharge of a pack of capacity `q0_c`, A.
+    pub fn mean_current_a(&self, q0_c: f64) -> f64 {
+        if self.can_start() {
+            self.end_fraction() * q0_c / self.end_time_s()
+        } else {
+            0.0
+        }
+    }
+
+    /// Fraction of the fresh capacity drawn after `t_s` seconds, or `None` when the fresh pack
+    /// stops before `t_s`. Linear between march steps.
+    pub fn fraction_at(&self, t_s: f64) -> Option<f64> {
+        let ts = &self.times_s;
+        let n = ts.len();
+        let end = ts[n - 1];
+        if t_s.is_nan() || t_s < 0.0 || n < 2 || t_s > end * (1.0 + 1e-12) {
+            return if t_s == 0.0 { Some(0.0) } else { None };
+        }
+        let t_s = t_s.min(end);
+        // Bracket k with ts[k] <= t < ts[k+1], starting from the last one found.
+        let mut k = self.hint.load(Ordering::Relaxed).min(n - 2);
+        if ts[k] > t_s {
+            k = ts
+                .partition_point(|&x| x <= t_s)
+                .saturating_sub(1)
+                .min(n - 2);
+        } else {
+            let mut steps = 0;
+            while k + 1 < n - 1 && ts[k + 1] <= t_s {
+                k += 1;
+                steps += 1;
+                if steps > 8 {
+                    k = ts
+                        .partition_point(|&x| x <= t_s)
+                        .saturating_sub(1)
+                        .min(n - 2);
+                    break;
+                }
+            }
+        }
+        self.hint.store(k, Ordering::Relaxed);
+        let (t0, t1) = (ts[k], ts[k + 1]);
+        let (x0, x1) = (self.fractions[k], self.fractions[k + 1]);
+        Some(x0 + (x1 - x0) * (t_s - t0) / (t1 - t0))
+    }
+}
+
+/// The fixed-leg UAM mission flown by a voltage-aware pack (see the module docs): a leg of
+/// duration `T` on a pack at SOH `h` draws the fraction `x = x_1(T/h)` of its present capacity;
+/// `DOD = x`, charge `x Q`, C-rate `x Q / (T I_1C)`, stress `C-rate × DOD / DOD_ref`.
+#[derive(Debug, Clone)]
+pub struct PackFixedLeg {
+    profile: PowerProfile,
+    leg_m: f64,
+    speed_ms: f64,
+    duration_s: f64,
+    q0_c: f64,
+    policy: DodPolicy,
+    /// `1 / (T I_1C)`.
+    c_rate_per_charge: f64,
+    dod_ref: f64,
+    first_dod: Option<f64>,
+}
+
+impl PackFixedLeg {
+    /// The leg `leg_m` at `speed_ms` drawing `profile` (the fresh pack at this cruise power).
+    ///
+    /// # Errors
+    /// A leg or speed that is not finite and positive.
+    pub fn new(
+        profile: PowerProfile,
+        battery: &Battery,
+        leg_m: f64,
+        speed_ms: f64,
+        policy: DodPolicy,
+    ) -> Result<Self, ModelError> {
+        let leg_m = positive("leg", leg_m, "m")?;
+        let speed_ms = positive("speed", speed_ms, "m/s")?;
+        let duration_s = leg_m / speed_ms;
+        let first_dod = profile.fraction_at(duration_s).filter(|x| *x > 0.0);
+        let dod_ref = match policy.dod_ref() {
+            DodRef::Design => policy.dod_max(),
+            DodRef::FirstFlight => first_dod.unwrap_or(policy.dod_max()),
+        };
+        Ok(Self {
+            profile,
+            leg_m,
+            speed_ms,
+            duration_s,
+            q0_c: battery.capacity_c(),
+            policy,
+            c_rate_per_charge: 1.0 / (duration_s * battery.one_c_current_a()),
+            dod_ref,
+            first_dod,
+        })
+    }
+
+    /// Depth of discharge of the first flight on a new pack (`None`: the leg cannot be flown).
+    pub fn first_dod(&self) -> Option<f64> {
+        self.first_dod
+    }
+    /// Flight time of the leg, s.
+    pub fn duration_s(&self) -> f64 {
+        self.duration_s
+    }
+    /// Cruise speed, m/s.
+    pub fn speed_ms(&self) -> f64 {
+        self.speed_ms
+    }
+    /// The fresh-pack profile.
+    pub fn profile(&self) -> &PowerProfile {
+        &self.profile
+    }
+    /// Mean current of the first flight, A (0 when it cannot be flown).
+    pub fn first_current_a(&self) -> f64 {
+        self.first_dod
+            .map_or(0.0, |x| x * self.q0_c / self.duration_s)
+    }
+}
+
+impl Mission for PackFixedLeg {
+    #[inline]
+    fn plan(&self, _flight: u64, capacity_c: f64) -> FlightPlan {
+        let soh = capacity_c / self.q0_c;
+        let dod = if soh > 0.0 {
+            self.profile.fraction_at(self.duration_s / soh)
+        } else {
+            None
+        };
+        match dod {
+            Some(dod) if dod > 0.0 && dod <= self.policy.dod_max() => {
+                let charge_c = dod * capacity_c;
+                let c_rate = charge_c * self.c_rate_per_charge;
+                FlightPlan::Fly(Flight {
+                    duration_s: self.duration_s,
+                    distance_m: self.leg_m,
+                    charge_c,
+                    dod,
+                    stress: c_rate * dod / self.dod_ref,
+                })
+            }
+            // Deeper than the limit, or the pack stops (cutoff voltage, power) before the leg ends.
+            _ => FlightPlan::Stop(StopReason::DodLimit),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pack() -> Pack {
+        // Traub's 3S LiPo as "cells": 1 s × 1 p, Table 1 conditions.
+        PackSpec {
+            series: 1,
+            parallel: 1,
+            cell_preset: Some("electrify-1300".into()),
+            cell_file: None,
+            cell: None,
+            cutoff_voltage_v: None,
+            steps_per_hour: 180,
+            rate: RateBehaviour::Auto,
+        }
+        .validate()
+        .unwrap()
+    }
+
+    #[test]
+    fn profile_reproduces_the_cell_march() {
+        let p = pack();
+        let prof = p.profile(34.0).unwrap();
+        // Table 1: D1 = 16.19 mAh after 20 s.
+        let x1 = prof.fraction_at(20.0).unwrap();
+        assert!((x1 * 1300.0 - 16.192).abs() < 0.01, "{}", x1 * 1300.0);
+        assert!((prof.end_fraction() - 1.0).abs() < 1e-9);
+        assert_eq!(prof.stop(), MarchStop::CapacityUsed);
+        // Mean current × duration = charge drawn.
+        let q0 = p.capacity_c();
+        assert!((prof.mean_current_a(q0) * prof.end_time_s() / q0 - 1.0).abs() < 1e-12);
+        assert!(prof.fraction_at(prof.end_time_s() + 1.0).is_none());
+        // Increasing, and the hint does not change answers.
+        let mut last = 0.0;
+        for k in 0..=100 {
+            let x = prof
+                .fraction_at(prof.end_time_s() * k as f64 / 100.0)
+                .unwrap();
+            assert!(x >= last);
+            last = x;
+        }
+        assert_eq!(prof.fraction_at(20.0).unwrap(), x1);
+    }
+
+    #[test]
+    fn faded_pack_draws_a_deeper_fraction() {
+        let p = pack();
+        let battery = crate::params::BatterySpec {
+            capacity_ah: 1.3,
+            voltage_v: 11.1,
+            eol_soh: 0.8,
+            one_c_current_a: None,
+        }
+        .validate()
+        .unwrap();
+        let prof = p.profile(34.0).unwrap();
+        let leg = PackFixedLeg::new(prof, &battery, 600.0, 1.0, DodPolicy::PAPER).unwrap();
+        let q0 = battery.capacity_c();
+        let (FlightPlan::Fly(a), FlightPlan::Fly(b)) = (leg.plan(1, q0), leg.plan(2, 0.9 * q0))
+        else {
+            panic!("both flights should fly");
+        };
+        assert!(b.dod > a.dod);
+        // Scaled curve: the same time at 90 % SOH is the fresh pack's 1/0.9 of the time.
+        let fresh = leg.profile().fraction_at(600.0 / 0.9).unwrap();
+        assert!((b.dod - fresh).abs() < 1e-12);
+        assert!(b.stress > a.stress);
+        assert_eq!(
+            leg.plan(3, 0.1 * q0),
+            FlightPlan::Stop(StopReason::DodLimit)
+        );
+    }
+
+    #[test]
+    fn undeliverable_power_is_an_empty_profile() {
+        // At 1 MW the first voltage (≈ 6.8 V) is already below a 9 V cutoff.
+        let p = PackSpec {
+            cutoff_voltage_v: Some(9.0),
+            ..PackSpec::with_cell(1, 1, presets::electrify_1300())
+        }
+        .validate()
+        .unwrap();
+        let prof = p.profile(1e6).unwrap();
+        assert!(!prof.can_start());
+        assert_eq!(prof.fraction_at(1.0), None);
+        assert_eq!(prof.mean_current_a(1.0), 0.0);
+    }
+
+    #[test]
+    fn spec_errors_name_the_field() {
+        let mut s = PackSpec::with_cell(0, 1, presets::electrify_1300());
+        assert!(
+            s.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("pack.series")
+        );
+        s.series = 1;
+        s.cell_preset = Some("x".into());
+        assert!(
+            s.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("exactly one")
+        );
+        s.cell = None;
+        assert!(
+            s.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("unknown cell \"x\"")
+        );
+        s.cell_preset = None;
+        s.cell_file = Some("c.json".into());
+        assert!(
+            s.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("not been loaded")
+        );
+    }
+}
