@@ -169,3 +169,37 @@ pub fn lifetime_figure(rows: &[CycleRow], speed_kmh: f64) -> Figure {
         layout: Layout::Stacked,
     }
 }
+
+/// `eaplan discharge simulate --plot`: voltage and current vs discharged capacity (Traub Fig. 5c).
+pub fn discharge_figure(rows: &[ea_model::discharge::DischargeRow], power_w: f64) -> Figure {
+    let mut v = Panel::new(
+        format!("Constant-power discharge at {power_w} W"),
+        "discharged capacity (mAh)",
+        "voltage (V)",
+    );
+    let mut i = Panel::new(
+        format!("Current at {power_w} W"),
+        "discharged capacity (mAh)",
+        "current (A)",
+    );
+    v.series.push(Series::new(
+        "voltage",
+        thin(
+            rows.iter()
+                .map(|r| (r.discharged_mah, r.voltage_v))
+                .collect(),
+        ),
+    ));
+    i.series.push(Series::new(
+        "current",
+        thin(
+            rows.iter()
+                .map(|r| (r.discharged_mah, r.current_a))
+                .collect(),
+        ),
+    ));
+    Figure {
+        panels: vec![v, i],
+        layout: Layout::SideBySide,
+    }
+}

@@ -427,3 +427,31 @@ fn pack_from_flags_and_from_a_scenario_file() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn discharge_simulate_plot() {
+    let path = std::env::temp_dir().join(format!("eaplan-dis-{}.svg", std::process::id()));
+    let o = eaplan(&[
+        "discharge",
+        "simulate",
+        "--preset",
+        "electrify-1300",
+        "--power",
+        "34W",
+        "--plot",
+        path.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(&path).unwrap();
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let texts: String = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text())
+        .collect::<Vec<_>>()
+        .join("|");
+    for l in ["discharged capacity (mAh)", "voltage (V)", "current (A)"] {
+        assert!(texts.contains(l), "no {l}: {texts}");
+    }
+    std::fs::remove_file(&path).ok();
+}

@@ -105,6 +105,9 @@ pub struct SimulateArgs {
     /// Output format.
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,
+    /// Also write the discharge curve (voltage and current vs discharged capacity) as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
 }
 
 /// Runs `eaplan discharge …`.
@@ -232,6 +235,9 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
     };
     let mut rows = Vec::new();
     let s = simulate(&cell, a.power, &options, Some(&mut rows))?;
+    if let Some(path) = &a.plot {
+        crate::figures::write(&crate::figures::discharge_figure(&rows, a.power), path)?;
+    }
     let summary = SimulateSummaryRow {
         power_w: s.power_w,
         endurance_h: s.endurance_h,
