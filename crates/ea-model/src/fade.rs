@@ -115,55 +115,16 @@ impl FadeLaw for Linear {
 /// and then handed out one per cycle.
 const BLOCK: usize = 16;
 
-/// Cursor of [`Sqrt`].
-#[derive(Debug, Clone)]
-pub struct SqrtCursor {
-    half_alpha: f64,
-    /// Cycle number of `block[0]`.
-    block_n: u64,
-    block: [f64; BLOCK],
-    pos: usize,
-    n: u64,
-}
-
-impl SqrtCursor {
-    #[inline(never)]
-    fn refill(&mut self) {
-        let n0 = self.block_n as f64;
-        for (k, d) in self.block.iter_mut().enumerate() {
-            *d = self.half_alpha / (n0 + k as f64).sqrt();
-        }
-        self.block_n += BLOCK as u64;
-        self.pos = 0;
-    }
-}
-
-impl FadeCursor for SqrtCursor {
-    #[inline]
-    fn advance(&mut self, stress: f64) -> f64 {
-        if self.pos == BLOCK {
-            self.refill();
-        }
-        let unit = self.block[self.pos];
-        self.pos += 1;
-        self.n += 1;
-        unit * stress
-    }
-    fn cycles(&self) -> u64 {
-        self.n
-    }
-}
-
 impl FadeLaw for Sqrt {
-    type Cursor = SqrtCursor;
-    fn cursor(&self) -> SqrtCursor {
-        SqrtCursor {
-            half_alpha: 0.5 * self.alpha,
-            block_n: 1,
-            block: [0.0; BLOCK],
-            pos: BLOCK,
-            n: 0,
+    /// The √n + exponential cursor without its exponential term (it adds exactly 0).
+    type Cursor = SqrtExpCursor;
+    fn cursor(&self) -> SqrtExpCursor {
+        SqrtExp {
+            alpha: self.alpha,
+            alpha_exp: 0.0,
+            beta: 1.0,
         }
+        .cursor()
     }
     fn decrement(&self, n: u64) -> f64 {
         self.alpha / (2.0 * (n as f64).sqrt())
@@ -173,7 +134,7 @@ impl FadeLaw for Sqrt {
     }
 }
 
-/// Cursor of [`SqrtExp`].
+/// Cursor of [`SqrtExp`] (and of [`Sqrt`], with no exponential term).
 #[derive(Debug, Clone)]
 pub struct SqrtExpCursor {
     half_alpha: f64,
