@@ -12,8 +12,13 @@ start=$SECONDS
 
 echo "== Rust workspace tests"
 # The default members: every crate but py/, the extension module, which is tested from Python
-# below (its test harness would have to link libpython).
-cargo test --locked
+# below (its test harness would have to link libpython). nextest when present: a summary line
+# that counts every test.
+if cargo nextest --version >/dev/null 2>&1; then
+    cargo nextest run --locked
+else
+    cargo test --locked
+fi
 
 echo "== Python package (py/)"
 venv="${EAPLAN_VENV:-.venv-test}"

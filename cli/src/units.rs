@@ -97,13 +97,11 @@ pub fn capacity_ah(s: &str) -> Result<f64, String> {
 }
 
 /// A distance: `50km`, `50000m` → km.
-#[allow(dead_code)] // used by the mission and discharge commands
 pub fn length_km(s: &str) -> Result<f64, String> {
     quantity(s, "distance", &[("km", 1.0), ("m", 1e-3)], "50km", false)
 }
 
 /// A power: `34W`, `1.2kW` → W.
-#[allow(dead_code)] // used by the mission and discharge commands
 pub fn power_w(s: &str) -> Result<f64, String> {
     quantity(
         s,
@@ -115,13 +113,25 @@ pub fn power_w(s: &str) -> Result<f64, String> {
 }
 
 /// A voltage: `2.5V`, `2500mV` → V.
-#[allow(dead_code)] // used by the mission and discharge commands
 pub fn voltage_v(s: &str) -> Result<f64, String> {
     quantity(s, "voltage", &[("V", 1.0), ("mV", 1e-3)], "2.5V", false)
 }
 
+/// A pack layout `68s16p` (cells in series, cells in parallel; case-insensitive).
+pub fn pack_layout(s: &str) -> Result<(u32, u32), String> {
+    let t = s.trim().to_ascii_lowercase();
+    let bad = || format!("expected a pack layout SERIESsPARALLELp such as 68s16p, got \"{s}\"");
+    let (series, rest) = t.split_once('s').ok_or_else(bad)?;
+    let parallel = rest.strip_suffix('p').ok_or_else(bad)?;
+    let series: u32 = series.parse().map_err(|_| bad())?;
+    let parallel: u32 = parallel.parse().map_err(|_| bad())?;
+    if series == 0 || parallel == 0 {
+        return Err("a pack needs at least 1 cell in series and 1 in parallel".into());
+    }
+    Ok((series, parallel))
+}
+
 /// A fraction in (0, 1]: `50%` or `0.5`.
-#[allow(dead_code)] // used by the mission and discharge commands
 pub fn fraction(s: &str) -> Result<f64, String> {
     let t = s.trim();
     let v = if let Some(p) = t.strip_suffix('%') {
@@ -209,6 +219,16 @@ mod tests {
         assert!(fraction("120%").is_err());
         assert!(capacity_ah("1e-3Ah").is_ok());
         assert!(capacity_ah("2.5e1Ah").unwrap() == 25.0);
+    }
+
+    #[test]
+    fn pack_layouts() {
+        assert_eq!(pack_layout("68s16p").unwrap(), (68, 16));
+        assert_eq!(pack_layout("3S1P").unwrap(), (3, 1));
+        assert!(pack_layout("68s").is_err());
+        assert!(pack_layout("0s16p").is_err());
+        assert!(pack_layout("s16p").is_err());
+        assert!(pack_layout("68x16").is_err());
     }
 
     #[test]
