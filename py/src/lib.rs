@@ -124,11 +124,14 @@ fn scenario_names(obj: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
     })
 }
 
-/// A scenario spec from a dict with the TOML schema, or from a TOML file (str or PathLike).
+/// A scenario spec from a dict with the TOML schema, or from a TOML file (str or PathLike), read
+/// as the CLI reads `--config` (a pack's `cell_file` is relative to the scenario file; in a
+/// dict, to the working directory).
 fn config_spec(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSpec> {
     if obj.is_instance_of::<PyDict>() {
-        let spec: ScenarioSpec = pythonize::depythonize(obj)
+        let mut spec: ScenarioSpec = pythonize::depythonize(obj)
             .map_err(|e| value_error(format!("config: {}", e.to_string().replace('\n', " "))))?;
+        ea_sweep::config::resolve_cell_file(&mut spec, None).map_err(sweep_error)?;
         spec.validate().map_err(model_error)?;
         return Ok(spec);
     }
@@ -138,9 +141,13 @@ fn config_spec(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSpec> {
             type_name(obj)
         ))
     })?;
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| value_error(format!("cannot read config {}: {e}", path.display())))?;
-    ea_sweep::config::parse_toml(&text, &path.display().to_string()).map_err(sweep_error)
+    if !path.is_file() {
+        return Err(value_error(format!(
+            "cannot read config {}: no such file",
+            path.display()
+        )));
+    }
+    ea_sweep::config::load_file(&path).map_err(sweep_error)
 }
 
 /// The resolved spec, as the CLI's `ScenarioArgs::resolve`: the file or the presets, the
@@ -157,6 +164,12 @@ fn resolve(
     spec.select_fades(&scenario_names(scenario)?)
         .map_err(model_error)?;
     if let Some(c) = capacity_ah {
+        if spec.pack.is_some() {
+            return Err(value_error(
+                "capacity_ah cannot be combined with a pack: its capacity is parallel × cell \
+                 capacity",
+            ));
+        }
         spec.set_capacity_ah(c);
     }
     spec.validate().map_err(model_error)?;
@@ -179,7 +192,15 @@ fn capacities(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Option<f64>, Vec<f64>
         Some(o) if o.is_none() => Ok((None, Vec::new())),
         Some(o) => match o.extract::<f64>() {
             Ok(c) => Ok((Some(c), Vec::new())),
-            Err(_) => Ok((None, floats("capacity_ah", o)?)),
+            Err(_) => {
+                let v = floats("capacity_ah", o)?;
+                if v.is_empty() {
+                    return Err(value_error(
+                        "invalid capacity_ah: at least one capacity is required",
+                    ));
+                }
+                Ok((None, v))
+            }
         },
     }
 }
@@ -257,21 +278,7 @@ fn sweep<'py>(
     config: Option<&Bound<'py, PyAny>>,
     max_cycles: i64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let speeds = match speed_kmh {
-        Some(s) if !s.is_none() => {
-            let v = floats("speed_kmh", s)?;
-            if v.is_empty() {
-                return Err(value_error(
-                    "invalid speed_kmh: at least one speed is required",
-                ));
-            }
-            for (i, &x) in v.iter().enumerate() {
-                positive_arg(&format!("speed_kmh[{i}]"), x, "km/h")?;
-            }
-            v
-        }
-        _ => ea_sweep::sweep::speed_grid(50.0, 150.0, 1.0).map_err(sweep_error)?,
-    };
+    let speeds = speeds_or(speed_kmh, (50.0, 150.0, 1.0))?;
     let (cap, caps) = capacities(capacity_ah)?;
     let all = PyString::new(py, "all").into_any();
     let spec = resolve(config, scenario.unwrap_or(&all), cap)?;
@@ -537,6 +544,8 @@ fn uam_mission(leg_km: f64, dod_max: f64, dod_ref: &str) -> PyResult<UamMission>
     Ok(m)
 }
 
+/// Speeds from a number, a sequence or a numpy array, each finite and positive; `default` is a
+/// `(start, end, step)` grid.
 fn speeds_or(obj: Option<&Bound<'_, PyAny>>, default: (f64, f64, f64)) -> PyResult<Vec<f64>> {
     match obj {
         Some(s) if !s.is_none() => {

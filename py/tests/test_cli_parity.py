@@ -215,3 +215,20 @@ def test_discharge_preset_matches_cli(cli):
                                   rate="plain")
     assert r["summary"] == doc["summary"]
     assert_same_rows(r["results"], doc["results"])
+
+
+def test_voltage_aware_pack_matches_cli(cli, tmp_path: Path):
+    """A [pack] table in the config dict gives the CLI's --pack --cell results."""
+    cfg = eaplan.default_config()
+    cfg["pack"] = {"series": 68, "parallel": 16, "cell_preset": "electrify-1300"}
+    doc = cli.json("sweep", "--speed", "90..110:10", "--pack", "68s16p", "--cell",
+                   "electrify-1300")
+    assert_same_rows(eaplan.sweep(speed_kmh=[90, 100, 110], config=cfg), doc["results"])
+    path = tmp_path / "pack.toml"
+    path.write_text(eaplan.to_toml(cfg))
+    doc = cli.json("optimize", "--mission", "uam", "--leg", "30km", "--speed", "80..160:5",
+                   "--config", str(path))
+    r = eaplan.uam(leg_km=30, speed_kmh=np.arange(80.0, 161.0, 5.0), config=path)
+    assert_same_rows(r["per_speed"], flat_per_speed(doc))
+    with pytest.raises(ValueError, match="capacity_ah cannot be combined with a pack"):
+        eaplan.sweep(config=cfg, capacity_ah=70)

@@ -73,7 +73,7 @@ def test_reversed_speed_range_has_the_cli_reason(cli):
 def test_unreadable_config_file(tmp_path: Path):
     path = tmp_path / "missing.toml"
     got = message(eaplan.sweep, config=path)
-    assert got.startswith(f"cannot read config {path}: "), got
+    assert got == f"cannot read config {path}: no such file", got
 
 
 @pytest.mark.parametrize(
@@ -102,6 +102,9 @@ def test_other_bad_values():
     )
     assert message(eaplan.sweep, capacity_ah=-5) == (
         "invalid battery.capacity_ah = -5 Ah: expected a finite number > 0"
+    )
+    assert message(eaplan.sweep, capacity_ah=[]) == (
+        "invalid capacity_ah: at least one capacity is required"
     )
     assert message(eaplan.sweep, capacity_ah=[80, 0]) == (
         "invalid battery.capacity_ah = 0 Ah: expected a finite number > 0"

@@ -73,11 +73,18 @@ fn draw_scenario(
     capacity_ah: Option<f64>,
 ) -> Result<Scenario, Error> {
     let mut spec = ScenarioSpec {
-        aircraft: base.aircraft.clone(),
-        battery: base.battery.clone(),
         fade: vec![fade.clone()],
+        ..base.clone()
     };
     if let Some(c) = capacity_ah {
+        if spec.pack.is_some() {
+            return Err(Error::Invalid {
+                field: "capacity".into(),
+                message: "a pack's capacity is parallel × cell capacity: change pack.parallel \
+                          instead"
+                    .into(),
+            });
+        }
         spec.set_capacity_ah(c);
     }
     Ok(spec.validate()?)
