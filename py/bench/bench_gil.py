@@ -62,12 +62,22 @@ def python_loop() -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--seconds", type=float, default=2.0)
+    ap.add_argument("--seconds", type=float, default=3.0, help="per measurement, in 3 rounds")
     args = ap.parse_args()
     eaplan.sweep(speed_kmh=SPEEDS)  # warm up the pool
-    alone, _ = counter_rate(lambda: time.sleep(0.01), args.seconds)
-    during_rust, calls = counter_rate(lambda: eaplan.sweep(speed_kmh=SPEEDS), args.seconds)
-    during_py, _ = counter_rate(python_loop, args.seconds)
+    # Interleaved rounds, medians: the rates of a shared machine drift.
+    rounds = [
+        (
+            counter_rate(lambda: time.sleep(0.01), args.seconds / 3)[0],
+            counter_rate(lambda: eaplan.sweep(speed_kmh=SPEEDS), args.seconds / 3),
+            counter_rate(python_loop, args.seconds / 3)[0],
+        )
+        for _ in range(3)
+    ]
+    alone = float(np.median([r[0] for r in rounds]))
+    during_rust = float(np.median([r[1][0] for r in rounds]))
+    calls = sum(r[1][1] for r in rounds)
+    during_py = float(np.median([r[2] for r in rounds]))
     print(f"background Python counter, {os.cpu_count()} cores, rayon threads: "
           f"{os.environ['RAYON_NUM_THREADS']}")
     print(f"alone (main thread sleeping)         : {alone / 1e6:6.2f} M counts/s")
