@@ -77,12 +77,11 @@ impl ScenarioArgs {
             spec.pack = Some(pack);
         }
         if let Some(c) = self.capacity {
-            if spec.pack.is_some() {
-                return Err(CliError::usage(
+            spec.set_capacity_ah(c).map_err(|_| {
+                CliError::usage(
                     "--capacity cannot be combined with a pack: its capacity is parallel × cell capacity",
-                ));
-            }
-            spec.set_capacity_ah(c);
+                )
+            })?;
         }
         spec.validate()?;
         Ok(spec)

@@ -164,13 +164,12 @@ fn resolve(
     spec.select_fades(&scenario_names(scenario)?)
         .map_err(model_error)?;
     if let Some(c) = capacity_ah {
-        if spec.pack.is_some() {
-            return Err(value_error(
+        spec.set_capacity_ah(c).map_err(|_| {
+            value_error(
                 "capacity_ah cannot be combined with a pack: its capacity is parallel × cell \
                  capacity",
-            ));
-        }
-        spec.set_capacity_ah(c);
+            )
+        })?;
     }
     spec.validate().map_err(model_error)?;
     Ok(spec)

@@ -342,8 +342,20 @@ impl ScenarioSpec {
 
     /// Replaces the pack capacity (Ah). A 1C current that was derived from the capacity follows
     /// it; an explicit `one_c_current_a` is kept.
-    pub fn set_capacity_ah(&mut self, capacity_ah: f64) {
+    ///
+    /// # Errors
+    /// The scenario has a voltage-aware pack, whose capacity is `parallel × cell capacity`.
+    pub fn set_capacity_ah(&mut self, capacity_ah: f64) -> Result<(), ModelError> {
+        if self.pack.is_some() {
+            return Err(ModelError::Invalid {
+                field: "capacity_ah".into(),
+                message: "cannot be combined with a pack: its capacity is parallel × cell \
+                          capacity (change pack.parallel instead)"
+                    .into(),
+            });
+        }
         self.battery.capacity_ah = capacity_ah;
+        Ok(())
     }
 }
 
@@ -429,7 +441,7 @@ mod tests {
     #[test]
     fn capacity_override_moves_derived_one_c_current() {
         let mut spec = ScenarioSpec::default();
-        spec.set_capacity_ah(69.3);
+        spec.set_capacity_ah(69.3).unwrap();
         assert_eq!(spec.validate().unwrap().battery.one_c_current_a(), 69.3);
         spec.battery.one_c_current_a = Some(80.0);
         assert_eq!(spec.validate().unwrap().battery.one_c_current_a(), 80.0);

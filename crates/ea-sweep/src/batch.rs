@@ -77,15 +77,7 @@ fn draw_scenario(
         ..base.clone()
     };
     if let Some(c) = capacity_ah {
-        if spec.pack.is_some() {
-            return Err(Error::Invalid {
-                field: "capacity".into(),
-                message: "a pack's capacity is parallel × cell capacity: change pack.parallel \
-                          instead"
-                    .into(),
-            });
-        }
-        spec.set_capacity_ah(c);
+        spec.set_capacity_ah(c)?;
     }
     Ok(spec.validate()?)
 }
@@ -268,7 +260,7 @@ mod tests {
             spec.select_fades(std::slice::from_ref(&d.draw.fade.name))
                 .unwrap();
             if let Some(c) = d.draw.capacity_ah {
-                spec.set_capacity_ah(c);
+                spec.set_capacity_ah(c).unwrap();
             }
             let h = uam_history(
                 &spec.validate().unwrap(),

@@ -153,18 +153,11 @@ pub fn scenarios_for_capacities(
     if capacities_ah.is_empty() {
         return Ok(vec![spec.validate()?]);
     }
-    if spec.pack.is_some() {
-        return Err(Error::Invalid {
-            field: "capacity".into(),
-            message: "a pack's capacity is parallel × cell capacity: change pack.parallel instead"
-                .into(),
-        });
-    }
     capacities_ah
         .iter()
         .map(|&c| {
             let mut s = spec.clone();
-            s.set_capacity_ah(c);
+            s.set_capacity_ah(c)?;
             Ok(s.validate()?)
         })
         .collect()
