@@ -47,23 +47,32 @@ pub fn full_discharge_batch(
     first_draw: u64,
     options: &LifetimeOptions,
 ) -> Result<Vec<SweepRow>, Error> {
-    let rows: Vec<Result<SweepRow, Error>> = draws
+    per_draw(draws, first_draw, |d| {
+        let scenario = draw_scenario(base, &d.fade, d.capacity_ah)?;
+        let fade = &scenario.fades[0];
+        let (m, s) = full_discharge_lifetime(&scenario, fade, d.speed_kmh, options)?;
+        Ok(row(&scenario, fade, d.speed_kmh, &m, &s))
+    })
+}
+
+/// Runs `f` on every draw in parallel, rows in draw order. An error names its draw as
+/// `draw[first_draw + i]`; all draws are collected before the first error (in input order) is
+/// returned, so which error is reported does not depend on the thread count.
+fn per_draw<D: Sync, R: Send>(
+    draws: &[D],
+    first_draw: u64,
+    f: impl Fn(&D) -> Result<R, Error> + Sync,
+) -> Result<Vec<R>, Error> {
+    let rows: Vec<Result<R, Error>> = draws
         .par_iter()
         .enumerate()
         .map(|(i, d)| {
-            let wrap = |e: Error| Error::Invalid {
+            f(d).map_err(|e| Error::Invalid {
                 field: format!("draw[{}]", first_draw + i as u64),
                 message: e.to_string(),
-            };
-            let scenario = draw_scenario(base, &d.fade, d.capacity_ah).map_err(wrap)?;
-            let fade = &scenario.fades[0];
-            let (m, s) =
-                full_discharge_lifetime(&scenario, fade, d.speed_kmh, options).map_err(wrap)?;
-            Ok(row(&scenario, fade, d.speed_kmh, &m, &s))
+            })
         })
         .collect();
-    // Collected in full, so that the error reported is the first in input order whatever the
-    // thread count.
     rows.into_iter().collect()
 }
 
@@ -128,42 +137,30 @@ pub fn fixed_leg_batch(
     first_draw: u64,
     options: &LifetimeOptions,
 ) -> Result<Vec<LegRow>, Error> {
-    let rows: Vec<Result<LegRow, Error>> = draws
-        .par_iter()
-        .enumerate()
-        .map(|(i, d)| {
-            let wrap = |e: Error| Error::Invalid {
-                field: format!("draw[{}]", first_draw + i as u64),
-                message: e.to_string(),
-            };
-            let scenario = draw_scenario(base, &d.draw.fade, d.draw.capacity_ah).map_err(wrap)?;
-            let leg = d
-                .mission
-                .fixed_leg(&scenario, d.draw.speed_kmh)
-                .map_err(|e| wrap(e.into()))?;
-            let fade = &scenario.fades[0];
-            let s = with_law!(&fade.fade, |law| simulate(
-                &scenario.battery,
-                law,
-                &leg,
-                options,
-                None
-            ));
-            Ok(LegRow {
-                scenario: fade.name.clone(),
-                capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
-                speed_kmh: d.draw.speed_kmh,
-                leg_km: d.mission.leg_km,
-                dod_max: d.mission.dod_max,
-                flights: s.cycles,
-                distance_km: s.total_distance_m / 1000.0,
-                end_reason: s.stop.as_str(),
-                first_dod: s.first_dod,
-                last_dod: s.last_dod,
-            })
+    per_draw(draws, first_draw, |d| {
+        let scenario = draw_scenario(base, &d.draw.fade, d.draw.capacity_ah)?;
+        let leg = d.mission.fixed_leg(&scenario, d.draw.speed_kmh)?;
+        let fade = &scenario.fades[0];
+        let s = with_law!(&fade.fade, |law| simulate(
+            &scenario.battery,
+            law,
+            &leg,
+            options,
+            None
+        ));
+        Ok(LegRow {
+            scenario: fade.name.clone(),
+            capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
+            speed_kmh: d.draw.speed_kmh,
+            leg_km: d.mission.leg_km,
+            dod_max: d.mission.dod_max,
+            flights: s.cycles,
+            distance_km: s.total_distance_m / 1000.0,
+            end_reason: s.stop.as_str(),
+            first_dod: s.first_dod,
+            last_dod: s.last_dod,
         })
-        .collect();
-    rows.into_iter().collect()
+    })
 }
 
 #[cfg(test)]
