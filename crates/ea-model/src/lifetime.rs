@@ -166,86 +166,244 @@ impl LifetimeSummary {
     }
 }
 
+/// What one [`Life::step`] did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Step {
+    /// A flight was flown; the record describes it (capacity and SOH at its start, cumulative
+    /// totals including it).
+    Flew(CycleRecord),
+    /// The life ended, for this reason. Further steps return the same reason.
+    Stopped(StopReason),
+}
+
+/// The state of one pack between flights: the single place where the order of a flight is
+/// written down (end-of-life check, cycle cap, plan, accumulate, fade).
+///
+/// [`simulate`] drives one life to its end; [`simulate_lanes`] interleaves several lives for
+/// throughput; a fleet simulation steps one life per aircraft between its own events (calendar
+/// fade via [`Life::lose_fraction`], retirement, replacement). All of them call [`Life::step`],
+/// so they fly the same physics by construction.
+#[derive(Debug, Clone)]
+pub struct Life<C> {
+    q0: f64,
+    eol_q: f64,
+    eol: f64,
+    q: f64,
+    cursor: C,
+    n: u64,
+    total_t: f64,
+    total_x: f64,
+    total_q: f64,
+    first_dod: f64,
+    last_dod: f64,
+    last: (f64, f64),
+    q_last: f64,
+    stop: Option<StopReason>,
+}
+
+impl<C: FadeCursor> Life<C> {
+    /// A new pack of `battery` whose fade is advanced by `cursor` (from [`FadeLaw::cursor`]).
+    pub fn new(battery: &Battery, cursor: C) -> Self {
+        let q0 = battery.capacity_c();
+        Self {
+            q0,
+            eol_q: battery.eol_soh() * q0,
+            eol: battery.eol_soh(),
+            q: q0,
+            cursor,
+            n: 0,
+            total_t: 0.0,
+            total_x: 0.0,
+            total_q: 0.0,
+            first_dod: 0.0,
+            last_dod: 0.0,
+            last: (0.0, 0.0),
+            q_last: q0,
+            stop: None,
+        }
+    }
+
+    /// Flies the next flight of `mission`, or ends the life:
+    ///
+    /// 1. SOH below end of life → [`StopReason::EndOfLife`];
+    /// 2. `max_cycles` flights flown → [`StopReason::CycleCap`];
+    /// 3. the mission's plan for the present capacity; a physical stop ends the life (a DOD
+    ///    limit on the very first flight is [`StopReason::Infeasible`]);
+    /// 4. accumulate duration, distance and charge, then fade:
+    ///    `Q(n+1) = Q(n) − Q0 · s_n ΔQ(n)/Q0`.
+    #[inline]
+    pub fn step<M: Mission + ?Sized>(&mut self, mission: &M, max_cycles: u64) -> Step {
+        if let Some(r) = self.stop {
+            return Step::Stopped(r);
+        }
+        let reason = if self.q < self.eol_q {
+            StopReason::EndOfLife
+        } else if self.n >= max_cycles {
+            StopReason::CycleCap
+        } else {
+            match mission.plan(self.n + 1, self.q) {
+                FlightPlan::Fly(flight) => {
+                    self.n += 1;
+                    self.total_t += flight.duration_s;
+                    self.total_x += flight.distance_m;
+                    self.total_q += flight.charge_c;
+                    if self.n == 1 {
+                        self.first_dod = flight.dod;
+                    }
+                    self.last_dod = flight.dod;
+                    self.last = (flight.duration_s, flight.distance_m);
+                    self.q_last = self.q;
+                    let record = CycleRecord {
+                        cycle: self.n,
+                        capacity_c: self.q,
+                        soh: self.q / self.q0,
+                        flight,
+                        cum_duration_s: self.total_t,
+                        cum_distance_m: self.total_x,
+                    };
+                    self.q -= self.q0 * self.cursor.advance(flight.stress);
+                    return Step::Flew(record);
+                }
+                FlightPlan::Stop(StopReason::DodLimit) if self.n == 0 => StopReason::Infeasible,
+                FlightPlan::Stop(reason) => reason,
+            }
+        };
+        self.stop = Some(reason);
+        Step::Stopped(reason)
+    }
+
+    /// Removes the fraction `x ≥ 0` of the beginning-of-life capacity without a flight
+    /// (calendar fade between flights). Fade never reverses: a negative or NaN `x` removes
+    /// nothing.
+    #[inline]
+    pub fn lose_fraction(&mut self, x: f64) {
+        if x > 0.0 {
+            self.q -= self.q0 * x;
+        }
+    }
+
+    /// Present capacity, C.
+    pub fn capacity_c(&self) -> f64 {
+        self.q
+    }
+    /// Present state of health `Q/Q0`.
+    pub fn soh(&self) -> f64 {
+        self.q / self.q0
+    }
+    /// Flights flown.
+    pub fn cycles(&self) -> u64 {
+        self.n
+    }
+    /// Why the life ended, once it has.
+    pub fn stop_reason(&self) -> Option<StopReason> {
+        self.stop
+    }
+    /// Ends the life from outside (e.g. a fleet retires the pack) with `reason`.
+    pub fn retire(&mut self, reason: StopReason) {
+        self.stop.get_or_insert(reason);
+    }
+
+    /// Totals of the life so far, ended for `stop`.
+    pub fn summary(&self, stop: StopReason) -> LifetimeSummary {
+        let (n, q, q_last, eol) = (self.n, self.q, self.q_last, self.eol);
+        let eol_fraction = if stop == StopReason::EndOfLife && n > 0 && q_last > q {
+            ((q_last - eol * self.q0) / (q_last - q)).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        LifetimeSummary {
+            cycles: n,
+            total_duration_s: self.total_t,
+            total_distance_m: self.total_x,
+            total_charge_c: self.total_q,
+            final_capacity_c: q,
+            final_soh: q / self.q0,
+            first_dod: self.first_dod,
+            last_dod: self.last_dod,
+            last_duration_s: self.last.0,
+            last_distance_m: self.last.1,
+            eol_fraction,
+            stop,
+        }
+    }
+}
+
 /// Flies `mission` with a pack of `battery` fading by `law` until end of life.
 ///
 /// When `history` is given, one [`CycleRecord`] per flight is appended to it.
-pub fn simulate<L: FadeLaw, M: Mission>(
+pub fn simulate<L: FadeLaw, M: Mission + ?Sized>(
     battery: &Battery,
     law: &L,
     mission: &M,
     options: &LifetimeOptions,
     mut history: Option<&mut Vec<CycleRecord>>,
 ) -> LifetimeSummary {
-    let q0 = battery.capacity_c();
-    let eol = battery.eol_soh();
-    let mut cursor = law.cursor();
-    let mut q = q0;
-    let mut total_t = 0.0;
-    let mut total_x = 0.0;
-    let mut total_q = 0.0;
-    let mut first_dod = 0.0;
-    let mut last_dod = 0.0;
-    let mut last = (0.0, 0.0);
-    let mut q_last = q0;
-    let mut n: u64 = 0;
+    let mut life = Life::new(battery, law.cursor());
     let stop = loop {
-        if q < eol * q0 {
-            break StopReason::EndOfLife;
-        }
-        if n >= options.max_cycles {
-            break StopReason::CycleCap;
-        }
-        let flight = match mission.plan(n + 1, q) {
-            FlightPlan::Fly(f) => f,
-            FlightPlan::Stop(reason) => {
-                break if n == 0 && reason == StopReason::DodLimit {
-                    StopReason::Infeasible
-                } else {
-                    reason
-                };
+        match life.step(mission, options.max_cycles) {
+            Step::Flew(record) => {
+                if let Some(h) = history.as_deref_mut() {
+                    h.push(record);
+                }
             }
-        };
-        n += 1;
-        total_t += flight.duration_s;
-        total_x += flight.distance_m;
-        total_q += flight.charge_c;
-        if n == 1 {
-            first_dod = flight.dod;
+            Step::Stopped(reason) => break reason,
         }
-        last_dod = flight.dod;
-        last = (flight.duration_s, flight.distance_m);
-        q_last = q;
-        if let Some(h) = history.as_deref_mut() {
-            h.push(CycleRecord {
-                cycle: n,
-                capacity_c: q,
-                soh: q / q0,
-                flight,
-                cum_duration_s: total_t,
-                cum_distance_m: total_x,
-            });
+    };
+    life.summary(stop)
+}
+
+/// Flies up to `N` lives of the same fade law side by side, one flight of each per round, and
+/// returns for each exactly what [`simulate`] returns (`None` for an empty lane).
+///
+/// One life is a chain of dependent floating-point operations, so a single life runs at the
+/// latency of that chain; independent lives interleaved in one loop overlap their chains and
+/// run at the processor's throughput instead (≈ 2× on the default UAM optimisation). Every
+/// lane calls [`Life::step`], so the lanes equal the engine by construction.
+pub fn simulate_lanes<const N: usize, L: FadeLaw, M: Mission>(
+    battery: &Battery,
+    law: &L,
+    missions: [Option<&M>; N],
+    options: &LifetimeOptions,
+) -> [Option<LifetimeSummary>; N] {
+    let mut lives: [Life<L::Cursor>; N] = std::array::from_fn(|_| Life::new(battery, law.cursor()));
+    let mut out: [Option<LifetimeSummary>; N] = [None; N];
+    let mut active = missions.iter().filter(|m| m.is_some()).count();
+    while active > 0 {
+        for ((life, mission), slot) in lives.iter_mut().zip(&missions).zip(out.iter_mut()) {
+            let Some(mission) = mission else { continue };
+            if slot.is_some() {
+                continue;
+            }
+            if let Step::Stopped(r) = life.step(*mission, options.max_cycles) {
+                *slot = Some(life.summary(r));
+                active -= 1;
+            }
         }
-        q -= q0 * cursor.advance(flight.stress);
-    };
-    let eol_fraction = if stop == StopReason::EndOfLife && n > 0 && q_last > q {
-        ((q_last - eol * q0) / (q_last - q)).clamp(0.0, 1.0)
-    } else {
-        1.0
-    };
-    LifetimeSummary {
-        cycles: n,
-        total_duration_s: total_t,
-        total_distance_m: total_x,
-        total_charge_c: total_q,
-        final_capacity_c: q,
-        final_soh: q / q0,
-        first_dod,
-        last_dod,
-        last_duration_s: last.0,
-        last_distance_m: last.1,
-        eol_fraction,
-        stop,
     }
+    out
+}
+
+/// Lives [`simulate_many`] interleaves per call of [`simulate_lanes`].
+pub const LANES: usize = 4;
+
+/// [`simulate`] for every mission of `missions` with the same law, [`LANES`] lives at a time;
+/// summaries in input order.
+pub fn simulate_many<L: FadeLaw, M: Mission>(
+    battery: &Battery,
+    law: &L,
+    missions: &[M],
+    options: &LifetimeOptions,
+) -> Vec<LifetimeSummary> {
+    let mut out = Vec::with_capacity(missions.len());
+    for chunk in missions.chunks(LANES) {
+        let lanes: [Option<&M>; LANES] = std::array::from_fn(|i| chunk.get(i));
+        out.extend(
+            simulate_lanes(battery, law, lanes, options)
+                .into_iter()
+                .flatten(),
+        );
+    }
+    out
 }
 
 #[cfg(test)]

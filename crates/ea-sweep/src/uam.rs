@@ -19,9 +19,9 @@
 
 use ea_model::ModelError;
 use ea_model::error::positive;
-use ea_model::fade::{FadeCursor, FadeLaw};
 use ea_model::lifetime::{
-    CycleRecord, FlightPlan, LifetimeOptions, LifetimeSummary, Mission, StopReason, simulate,
+    CycleRecord, FlightPlan, LANES, LifetimeOptions, LifetimeSummary, Mission, StopReason,
+    simulate, simulate_lanes,
 };
 use ea_model::mission::{DodPolicy, DodRef, FixedLeg};
 use ea_model::pack::PackFixedLeg;
@@ -442,100 +442,18 @@ fn check_inputs(
         .collect()
 }
 
-/// Lives flown side by side by [`lockstep`].
-const LANES: usize = 4;
-
-/// One life of a [`lockstep`] batch.
-struct Lane<'a, C> {
-    leg: Option<&'a Leg>,
-    cursor: C,
-    q: f64,
-    totals: LifeTotals,
-    done: bool,
-}
-
-/// Flies up to [`LANES`] fixed legs with the same fade law side by side, one flight of each per
-/// round, and returns exactly what [`simulate`] returns for each (the same operations in the
-/// same order per life; a test checks bit equality over the whole default grid).
-///
-/// One life is a chain of dependent floating-point divisions, so a single life runs at the
-/// latency of that chain; independent lives interleaved in one loop overlap their chains and
-/// run at the processor's throughput instead (≈ 2–3× on the default UAM optimisation).
-fn lockstep<L: FadeLaw>(
-    battery: &Battery,
-    law: &L,
-    legs: [Option<&Leg>; LANES],
-    options: &LifetimeOptions,
-) -> [LifeTotals; LANES] {
-    let q0 = battery.capacity_c();
-    let eol_q = battery.eol_soh() * q0;
-    let mut lanes: [Lane<'_, L::Cursor>; LANES] = legs.map(|leg| Lane {
-        leg,
-        cursor: law.cursor(),
-        q: q0,
-        totals: LifeTotals {
-            cycles: 0,
-            total_distance_m: 0.0,
-            stop: StopReason::Infeasible,
-            first_dod: 0.0,
-            last_dod: 0.0,
-        },
-        done: leg.is_none(),
-    });
-    let mut active = lanes.iter().filter(|l| !l.done).count();
-    while active > 0 {
-        for lane in lanes.iter_mut() {
-            let Some(leg) = lane.leg else { continue };
-            if lane.done {
-                continue;
-            }
-            let t = &mut lane.totals;
-            // The steps of `ea_model::lifetime::simulate`, in its order.
-            let stop = if lane.q < eol_q {
-                Some(StopReason::EndOfLife)
-            } else if t.cycles >= options.max_cycles {
-                Some(StopReason::CycleCap)
-            } else {
-                match leg.plan(t.cycles + 1, lane.q) {
-                    FlightPlan::Fly(f) => {
-                        t.cycles += 1;
-                        t.total_distance_m += f.distance_m;
-                        if t.cycles == 1 {
-                            t.first_dod = f.dod;
-                        }
-                        t.last_dod = f.dod;
-                        lane.q -= q0 * lane.cursor.advance(f.stress);
-                        None
-                    }
-                    FlightPlan::Stop(r) => Some(if t.cycles == 0 && r == StopReason::DodLimit {
-                        StopReason::Infeasible
-                    } else {
-                        r
-                    }),
-                }
-            };
-            if let Some(r) = stop {
-                t.stop = r;
-                lane.done = true;
-                active -= 1;
-            }
-        }
-    }
-    lanes.map(|l| l.totals)
-}
-
 /// Every leg × every fade law of `scenario`, speed-major then scenario order.
 fn fly_all(scenario: &Scenario, legs: &[Leg], options: &LifetimeOptions) -> Vec<LifeTotals> {
     let nf = scenario.fades.len();
     let chunks = legs.len().div_ceil(LANES);
     let battery = &scenario.battery;
-    let batches: Vec<[LifeTotals; LANES]> = (0..nf * chunks)
+    let batches: Vec<[Option<LifetimeSummary>; LANES]> = (0..nf * chunks)
         .into_par_iter()
         .map(|t| {
             let (fade, chunk) = (t / chunks, t % chunks);
             let lane_legs: [Option<&Leg>; LANES] =
                 std::array::from_fn(|i| legs.get(chunk * LANES + i));
-            with_law!(&scenario.fades[fade].fade, |law| lockstep(
+            with_law!(&scenario.fades[fade].fade, |law| simulate_lanes(
                 battery, law, lane_legs, options
             ))
         })
@@ -543,7 +461,10 @@ fn fly_all(scenario: &Scenario, legs: &[Leg], options: &LifetimeOptions) -> Vec<
     let mut out = Vec::with_capacity(legs.len() * nf);
     for speed in 0..legs.len() {
         for fade in 0..nf {
-            out.push(batches[fade * chunks + speed / LANES][speed % LANES]);
+            let s = batches[fade * chunks + speed / LANES][speed % LANES]
+                .as_ref()
+                .map(LifeTotals::from);
+            out.extend(s);
         }
     }
     out
