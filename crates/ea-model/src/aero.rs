@@ -24,7 +24,7 @@
 //! polar, a constant total system efficiency η, and — in this module — a constant battery
 //! terminal voltage `U`. Voltage sag is handled by the voltage-aware missions instead.
 
-use crate::error::{ModelError, left_open, positive};
+use crate::error::{ModelError, in_range, left_open, positive};
 
 /// A validated aircraft in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,12 +51,42 @@ impl Aircraft {
         k: f64,
     ) -> Result<Self, ModelError> {
         Ok(Self {
-            weight_n: positive("aircraft.weight", weight_n, "N")?,
-            wing_area_m2: positive("aircraft.wing_area_m2", wing_area_m2, "m²")?,
-            air_density_kg_m3: positive("aircraft.air_density_kg_m3", air_density_kg_m3, "kg/m³")?,
-            efficiency: left_open("aircraft.efficiency", efficiency, "", 0.0, 1.0)?,
-            cd0: positive("aircraft.cd0", cd0, "")?,
-            k: positive("aircraft.k", k, "")?,
+            weight_n: in_range(
+                "aircraft.weight",
+                positive("aircraft.weight", weight_n, "N")?,
+                "N",
+                1e-3,
+                1e7,
+            )?,
+            wing_area_m2: in_range(
+                "aircraft.wing_area_m2",
+                positive("aircraft.wing_area_m2", wing_area_m2, "m²")?,
+                "m²",
+                1e-4,
+                1e4,
+            )?,
+            air_density_kg_m3: in_range(
+                "aircraft.air_density_kg_m3",
+                positive("aircraft.air_density_kg_m3", air_density_kg_m3, "kg/m³")?,
+                "kg/m³",
+                1e-3,
+                10.0,
+            )?,
+            efficiency: in_range(
+                "aircraft.efficiency",
+                left_open("aircraft.efficiency", efficiency, "", 0.0, 1.0)?,
+                "",
+                1e-3,
+                1.0,
+            )?,
+            cd0: in_range(
+                "aircraft.cd0",
+                positive("aircraft.cd0", cd0, "")?,
+                "",
+                1e-5,
+                10.0,
+            )?,
+            k: in_range("aircraft.k", positive("aircraft.k", k, "")?, "", 1e-5, 10.0)?,
         })
     }
 

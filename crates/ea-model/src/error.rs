@@ -14,6 +14,8 @@ pub enum Expected {
     OpenInterval(f64, f64),
     /// A finite value in `(lo, hi]`.
     LeftOpen(f64, f64),
+    /// A finite value in the closed range `[lo, hi]`, stated with its unit.
+    Range(f64, f64),
     /// Free-form description of the accepted values.
     Other(String),
 }
@@ -25,6 +27,7 @@ impl fmt::Display for Expected {
             Expected::NonNegative => write!(f, "a finite number >= 0"),
             Expected::OpenInterval(lo, hi) => write!(f, "a finite number in ({lo}, {hi})"),
             Expected::LeftOpen(lo, hi) => write!(f, "a finite number in ({lo}, {hi}]"),
+            Expected::Range(lo, hi) => write!(f, "a finite number from {lo} to {hi}"),
             Expected::Other(s) => f.write_str(s),
         }
     }
@@ -56,10 +59,15 @@ pub enum ModelError {
 }
 
 fn fmt_value(value: f64, unit: &str) -> String {
-    if unit.is_empty() {
-        format!("{value}")
+    let v = if value.is_finite() && value.abs() >= 1e15 || (value != 0.0 && value.abs() < 1e-9) {
+        format!("{value:e}")
     } else {
-        format!("{value} {unit}")
+        format!("{value}")
+    };
+    if unit.is_empty() {
+        v
+    } else {
+        format!("{v} {unit}")
     }
 }
 
@@ -123,5 +131,34 @@ pub fn out_of_range(field: &str, value: f64, unit: &'static str, expected: Expec
         value,
         unit,
         expected,
+    }
+}
+
+/// A number for a message: at most 6 significant decimals, trailing zeros dropped, and never
+/// longer than a short line (huge or tiny values in scientific notation).
+pub fn fmt_short(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || (1e-4..1e9).contains(&a) {
+        let s = format!("{x:.6}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        if s == "-0" { "0".into() } else { s.into() }
+    } else {
+        format!("{x:.6e}")
+    }
+}
+
+/// Checks that `value` is finite and inside the closed physical range `[lo, hi]`: the bounds
+/// that keep every later product and quotient finite (audit finding F8), stated in the message.
+pub fn in_range(
+    field: &str,
+    value: f64,
+    unit: &'static str,
+    lo: f64,
+    hi: f64,
+) -> Result<f64, ModelError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(value)
+    } else {
+        Err(out_of_range(field, value, unit, Expected::Range(lo, hi)))
     }
 }

@@ -40,6 +40,12 @@ pub trait FadeLaw {
 
     /// Closed-form `SOH(n) = Q(n)/Q0` at unit stress (Eq. 11–13).
     fn soh(&self, n: f64) -> f64;
+
+    /// Whether every decrement is zero whatever the stress: the capacity never changes, so a
+    /// life can be computed without flying it cycle by cycle (audit finding F13).
+    fn never_fades(&self) -> bool {
+        false
+    }
 }
 
 /// Advances a fade law one cycle at a time.
@@ -105,6 +111,9 @@ impl FadeLaw for Linear {
     fn decrement(&self, _n: u64) -> f64 {
         self.alpha
     }
+    fn never_fades(&self) -> bool {
+        self.alpha == 0.0
+    }
     fn soh(&self, n: f64) -> f64 {
         1.0 - self.alpha * n
     }
@@ -128,6 +137,9 @@ impl FadeLaw for Sqrt {
     }
     fn decrement(&self, n: u64) -> f64 {
         self.alpha / (2.0 * (n as f64).sqrt())
+    }
+    fn never_fades(&self) -> bool {
+        self.alpha == 0.0
     }
     fn soh(&self, n: f64) -> f64 {
         1.0 - self.alpha * n.sqrt()
@@ -206,6 +218,9 @@ impl FadeLaw for SqrtExp {
             pos: BLOCK,
             n: 0,
         }
+    }
+    fn never_fades(&self) -> bool {
+        self.alpha == 0.0 && self.alpha_exp == 0.0
     }
     fn decrement(&self, n: u64) -> f64 {
         let n = n as f64;

@@ -12,9 +12,9 @@
 //! a stop reason in an `Ok` result, not an error. The loop allocates nothing unless a history is
 //! requested.
 
+use crate::battery::Battery;
 use crate::error::{ModelError, positive};
 use crate::fade::{FadeCursor, FadeLaw};
-use crate::params::Battery;
 
 /// Default cap on the number of cycles of one lifetime.
 pub const DEFAULT_MAX_CYCLES: u64 = 1_000_000;
@@ -75,7 +75,16 @@ pub enum FlightPlan {
 pub trait Mission {
     /// Plans flight number `flight` with the pack at `capacity_c` coulombs.
     fn plan(&self, flight: u64, capacity_c: f64) -> FlightPlan;
+
+    /// Whether the plan depends on the flight number (a schedule), not only on the capacity.
+    /// A mission that does not can be flown in O(1) by a law that never fades.
+    fn varies_by_flight(&self) -> bool {
+        false
+    }
 }
+
+/// Largest cycle cap accepted: 10⁸ flights, a few tenths of a second per life that runs to it.
+pub const MAX_CYCLES_LIMIT: u64 = 100_000_000;
 
 /// Options of a lifetime run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,9 +105,17 @@ impl LifetimeOptions {
     /// Options with a validated cycle cap.
     ///
     /// # Errors
-    /// `max_cycles == 0`.
+    /// `max_cycles` of 0 or above [`MAX_CYCLES_LIMIT`].
     pub fn with_max_cycles(max_cycles: u64) -> Result<Self, ModelError> {
         positive("max_cycles", max_cycles as f64, "cycles")?;
+        if max_cycles > MAX_CYCLES_LIMIT {
+            return Err(ModelError::Invalid {
+                field: "max_cycles".into(),
+                message: format!(
+                    "{max_cycles} is above the limit of {MAX_CYCLES_LIMIT} cycles per life"
+                ),
+            });
+        }
         Ok(Self { max_cycles })
     }
 }
@@ -338,6 +355,11 @@ pub fn simulate<L: FadeLaw, M: Mission + ?Sized>(
     options: &LifetimeOptions,
     mut history: Option<&mut Vec<CycleRecord>>,
 ) -> LifetimeSummary {
+    if history.is_none()
+        && let Some(s) = stationary(battery, law, mission, options)
+    {
+        return s;
+    }
     let mut life = Life::new(battery, law.cursor());
     let stop = loop {
         match life.step(mission, options.max_cycles) {
@@ -350,6 +372,48 @@ pub fn simulate<L: FadeLaw, M: Mission + ?Sized>(
         }
     };
     life.summary(stop)
+}
+
+/// The life of a law that never fades on a mission that does not vary by flight: every flight is
+/// the first, so the life is `max_cycles` copies of it (or its stop), computed in O(1) instead
+/// of flown (`--max-cycles 18446744073709551615` on `alpha = 0` returns at once). Totals are
+/// `n × flight` (the loop's running sums differ from that by rounding only).
+fn stationary<L: FadeLaw, M: Mission + ?Sized>(
+    battery: &Battery,
+    law: &L,
+    mission: &M,
+    options: &LifetimeOptions,
+) -> Option<LifetimeSummary> {
+    if !law.never_fades() || mission.varies_by_flight() {
+        return None;
+    }
+    let mut life = Life::new(battery, law.cursor());
+    match life.step(mission, options.max_cycles) {
+        Step::Stopped(r) => Some(life.summary(r)),
+        Step::Flew(first) => {
+            let n = options.max_cycles;
+            let f = first.flight;
+            let nf = n as f64;
+            Some(LifetimeSummary {
+                cycles: n,
+                total_duration_s: nf * f.duration_s,
+                total_distance_m: nf * f.distance_m,
+                total_charge_c: nf * f.charge_c,
+                final_capacity_c: life.capacity_c(),
+                final_soh: life.soh(),
+                first_dod: f.dod,
+                last_dod: f.dod,
+                last_duration_s: f.duration_s,
+                last_distance_m: f.distance_m,
+                eol_fraction: 1.0,
+                stop: if life.capacity_c() < battery.eol_soh() * battery.capacity_c() {
+                    StopReason::EndOfLife
+                } else {
+                    StopReason::CycleCap
+                },
+            })
+        }
+    }
 }
 
 /// Flies up to `N` lives of the same fade law side by side, one flight of each per round, and
@@ -367,7 +431,16 @@ pub fn simulate_lanes<const N: usize, L: FadeLaw, M: Mission>(
 ) -> [Option<LifetimeSummary>; N] {
     let mut lives: [Life<L::Cursor>; N] = std::array::from_fn(|_| Life::new(battery, law.cursor()));
     let mut out: [Option<LifetimeSummary>; N] = [None; N];
-    let mut active = missions.iter().filter(|m| m.is_some()).count();
+    for (slot, m) in out.iter_mut().zip(&missions) {
+        if let Some(m) = m {
+            *slot = stationary(battery, law, *m, options);
+        }
+    }
+    let mut active = missions
+        .iter()
+        .zip(&out)
+        .filter(|(m, o)| m.is_some() && o.is_none())
+        .count();
     while active > 0 {
         for ((life, mission), slot) in lives.iter_mut().zip(&missions).zip(out.iter_mut()) {
             let Some(mission) = mission else { continue };

@@ -38,9 +38,6 @@ use crate::discharge::{
     simulate,
 };
 use crate::error::{ModelError, positive};
-use crate::lifetime::{Flight, FlightPlan, Mission, StopReason};
-use crate::mission::{DodPolicy, DodRef};
-use crate::params::Battery;
 use crate::units::COULOMB_PER_AH;
 
 /// Default march resolution of a pack flight: one step per second.
@@ -138,10 +135,13 @@ impl PackSpec {
             }
         };
         let cell = spec.validate().map_err(|e| prefix(e, "pack.cell"))?;
-        if self.steps_per_hour == 0 {
+        if self.steps_per_hour == 0 || self.steps_per_hour > MAX_STEPS_PER_HOUR {
             return Err(ModelError::Invalid {
                 field: "pack.steps_per_hour".into(),
-                message: "must be at least 1".into(),
+                message: format!(
+                    "{} is out of range: expected 1 to {MAX_STEPS_PER_HOUR} steps per hour",
+                    self.steps_per_hour
+                ),
             });
         }
         let cutoff = match self.cutoff_voltage_v {
@@ -212,28 +212,51 @@ impl Pack {
     /// Marches a fresh pack at constant electric power `power_w` until it stops.
     ///
     /// A power the cells cannot deliver even when full gives an empty profile
-    /// ([`PowerProfile::can_start`] is false), not an error: at that speed no flight is possible.
+    /// ([`PowerProfile::can_start`] is false, [`PowerProfile::start_problem`] says why), not an
+    /// error: at that speed no flight is possible.
     ///
     /// # Errors
-    /// A power that is not finite and positive.
+    /// A power that is not finite and positive, or a march longer than
+    /// [`MAX_PROFILE_STEPS`] steps (a huge pack or a very fine `steps_per_hour`): the profile
+    /// is never silently truncated.
     pub fn profile(&self, power_w: f64) -> Result<PowerProfile, ModelError> {
         let p = positive("power", power_w, "W")?;
         let cells = f64::from(self.series) * f64::from(self.parallel);
         let cap_mah = self.cell.capacity_mah();
+        let cell_power = p / cells;
+        // The longest a cell can last at this power, bounded by its energy at its highest
+        // voltage: a march longer than the cap is refused before it allocates anything.
+        let mut march = self.march;
+        march.max_steps = MAX_PROFILE_STEPS;
         let mut rows: Vec<DischargeRow> = Vec::new();
-        let summary = match simulate(&self.cell, p / cells, &self.march, Some(&mut rows)) {
+        let summary = match simulate(&self.cell, cell_power, &march, Some(&mut rows)) {
             Ok(s) => s,
-            Err(_) => {
+            Err(e) => {
                 return Ok(PowerProfile {
                     power_w: p,
                     times_s: vec![0.0],
                     fractions: vec![0.0],
                     mean_voltage_v: 0.0,
                     stop: MarchStop::PowerNotDeliverable,
+                    problem: Some(e.to_string()),
                     hint: AtomicUsize::new(0),
                 });
             }
         };
+        if summary.stop == MarchStop::StepLimit {
+            return Err(ModelError::Invalid {
+                field: "pack.steps_per_hour".into(),
+                message: format!(
+                    "a full discharge of the fresh {}s{}p pack at {} W ({} W per cell) needs more                      than {MAX_PROFILE_STEPS} march steps at {} steps per hour (it lasts over {:.0} h):                      lower steps_per_hour or use a smaller pack",
+                    self.series,
+                    self.parallel,
+                    crate::error::fmt_short(p),
+                    crate::error::fmt_short(cell_power),
+                    self.march.steps_per_hour,
+                    summary.endurance_h
+                ),
+            });
+        }
         let mut times_s = Vec::with_capacity(rows.len() + 1);
         let mut fractions = Vec::with_capacity(rows.len() + 1);
         times_s.push(0.0);
@@ -252,10 +275,18 @@ impl Pack {
             fractions,
             mean_voltage_v: summary.mean_voltage_v * f64::from(self.series),
             stop: summary.stop,
+            problem: None,
             hint: AtomicUsize::new(0),
         })
     }
 }
+
+/// Most march steps one pack profile may take (one row each, 16 bytes stored): 2·10⁶, i.e.
+/// 555 h of flight at the default one step per second.
+pub const MAX_PROFILE_STEPS: u64 = 2_000_000;
+
+/// Most march steps per hour a pack accepts (one per 10 ms).
+pub const MAX_STEPS_PER_HOUR: u32 = 360_000;
 
 /// The fresh pack's constant-power discharge: fraction of capacity drawn vs time.
 #[derive(Debug)]
@@ -265,6 +296,8 @@ pub struct PowerProfile {
     fractions: Vec<f64>,
     mean_voltage_v: f64,
     stop: MarchStop,
+    /// Why a fresh pack cannot start, when it cannot.
+    problem: Option<String>,
     /// Last bracket found (flights of one lifetime look up increasing times).
     hint: AtomicUsize,
 }
@@ -277,6 +310,7 @@ impl Clone for PowerProfile {
             fractions: self.fractions.clone(),
             mean_voltage_v: self.mean_voltage_v,
             stop: self.stop,
+            problem: self.problem.clone(),
             hint: AtomicUsize::new(self.hint.load(Ordering::Relaxed)),
         }
     }
@@ -290,6 +324,10 @@ impl PowerProfile {
     /// Whether the fresh pack can deliver the power at all.
     pub fn can_start(&self) -> bool {
         self.end_time_s() > 0.0
+    }
+    /// Why the fresh pack cannot deliver the power at all (the march's message), or `None`.
+    pub fn start_problem(&self) -> Option<&str> {
+        self.problem.as_deref()
     }
     /// Duration of a full discharge of the fresh pack, s.
     pub fn end_time_s(&self) -> f64 {
@@ -355,109 +393,11 @@ impl PowerProfile {
     }
 }
 
-/// The fixed-leg UAM mission flown by a voltage-aware pack (see the module docs): a leg of
-/// duration `T` on a pack at SOH `h` draws the fraction `x = x_1(T/h)` of its present capacity;
-/// `DOD = x`, charge `x Q`, C-rate `x Q / (T I_1C)`, stress `C-rate × DOD / DOD_ref`.
-#[derive(Debug, Clone)]
-pub struct PackFixedLeg {
-    profile: PowerProfile,
-    leg_m: f64,
-    speed_ms: f64,
-    duration_s: f64,
-    q0_c: f64,
-    policy: DodPolicy,
-    /// `1 / (T I_1C)`.
-    c_rate_per_charge: f64,
-    dod_ref: f64,
-    first_dod: Option<f64>,
-}
-
-impl PackFixedLeg {
-    /// The leg `leg_m` at `speed_ms` drawing `profile` (the fresh pack at this cruise power).
-    ///
-    /// # Errors
-    /// A leg or speed that is not finite and positive.
-    pub fn new(
-        profile: PowerProfile,
-        battery: &Battery,
-        leg_m: f64,
-        speed_ms: f64,
-        policy: DodPolicy,
-    ) -> Result<Self, ModelError> {
-        let leg_m = positive("leg", leg_m, "m")?;
-        let speed_ms = positive("speed", speed_ms, "m/s")?;
-        let duration_s = leg_m / speed_ms;
-        let first_dod = profile.fraction_at(duration_s).filter(|x| *x > 0.0);
-        let dod_ref = match policy.dod_ref() {
-            DodRef::Design => policy.dod_max(),
-            DodRef::FirstFlight => first_dod.unwrap_or(policy.dod_max()),
-        };
-        Ok(Self {
-            profile,
-            leg_m,
-            speed_ms,
-            duration_s,
-            q0_c: battery.capacity_c(),
-            policy,
-            c_rate_per_charge: 1.0 / (duration_s * battery.one_c_current_a()),
-            dod_ref,
-            first_dod,
-        })
-    }
-
-    /// Depth of discharge of the first flight on a new pack (`None`: the leg cannot be flown).
-    pub fn first_dod(&self) -> Option<f64> {
-        self.first_dod
-    }
-    /// Flight time of the leg, s.
-    pub fn duration_s(&self) -> f64 {
-        self.duration_s
-    }
-    /// Cruise speed, m/s.
-    pub fn speed_ms(&self) -> f64 {
-        self.speed_ms
-    }
-    /// The fresh-pack profile.
-    pub fn profile(&self) -> &PowerProfile {
-        &self.profile
-    }
-    /// Mean current of the first flight, A (0 when it cannot be flown).
-    pub fn first_current_a(&self) -> f64 {
-        self.first_dod
-            .map_or(0.0, |x| x * self.q0_c / self.duration_s)
-    }
-}
-
-impl Mission for PackFixedLeg {
-    #[inline]
-    fn plan(&self, _flight: u64, capacity_c: f64) -> FlightPlan {
-        let soh = capacity_c / self.q0_c;
-        let dod = if soh > 0.0 {
-            self.profile.fraction_at(self.duration_s / soh)
-        } else {
-            None
-        };
-        match dod {
-            Some(dod) if dod > 0.0 && dod <= self.policy.dod_max() => {
-                let charge_c = dod * capacity_c;
-                let c_rate = charge_c * self.c_rate_per_charge;
-                FlightPlan::Fly(Flight {
-                    duration_s: self.duration_s,
-                    distance_m: self.leg_m,
-                    charge_c,
-                    dod,
-                    stress: c_rate * dod / self.dod_ref,
-                })
-            }
-            // Deeper than the limit, or the pack stops (cutoff voltage, power) before the leg ends.
-            _ => FlightPlan::Stop(StopReason::DodLimit),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lifetime::{FlightPlan, Mission, StopReason};
+    use crate::mission::{DodPolicy, FixedLeg};
 
     fn pack() -> Pack {
         // Traub's 3S LiPo as "cells": 1 s × 1 p, Table 1 conditions.
@@ -503,7 +443,7 @@ mod tests {
     #[test]
     fn faded_pack_draws_a_deeper_fraction() {
         let p = pack();
-        let battery = crate::params::BatterySpec {
+        let battery = crate::battery::BatterySpec {
             capacity_ah: 1.3,
             voltage_v: 11.1,
             eol_soh: 0.8,
@@ -512,7 +452,7 @@ mod tests {
         .validate()
         .unwrap();
         let prof = p.profile(34.0).unwrap();
-        let leg = PackFixedLeg::new(prof, &battery, 600.0, 1.0, DodPolicy::PAPER).unwrap();
+        let leg = FixedLeg::from_profile(prof, &battery, 600.0, 1.0, DodPolicy::PAPER).unwrap();
         let q0 = battery.capacity_c();
         let (FlightPlan::Fly(a), FlightPlan::Fly(b)) = (leg.plan(1, q0), leg.plan(2, 0.9 * q0))
         else {

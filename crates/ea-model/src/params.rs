@@ -10,10 +10,15 @@
 use serde::{Deserialize, Serialize};
 
 use crate::aero::Aircraft;
-use crate::error::{ModelError, open_interval, positive};
+pub use crate::battery::{Battery, BatterySpec};
+use crate::error::{ModelError, positive};
 use crate::fade::Fade;
 use crate::pack::{Pack, PackSpec};
-use crate::units::{COULOMB_PER_AH, STANDARD_GRAVITY, ah_to_coulomb};
+use crate::units::{COULOMB_PER_AH, STANDARD_GRAVITY};
+
+/// Heaviest aircraft accepted, kg (an A380 is 5.75·10⁵ kg): a bound that keeps every later
+/// power and current finite.
+pub const MAX_MASS_KG: f64 = 1e6;
 
 /// Aircraft parameters with units in their names.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,6 +45,7 @@ impl AircraftSpec {
     /// The first field that is not physical.
     pub fn validate(&self) -> Result<Aircraft, ModelError> {
         let m = positive("aircraft.mass_kg", self.mass_kg, "kg")?;
+        let m = crate::error::in_range("aircraft.mass_kg", m, "kg", 1e-4, MAX_MASS_KG)?;
         Aircraft::new(
             m * STANDARD_GRAVITY,
             self.wing_area_m2,
@@ -48,73 +54,6 @@ impl AircraftSpec {
             self.cd0,
             self.k,
         )
-    }
-}
-
-/// Battery pack parameters with units in their names.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BatterySpec {
-    /// Beginning-of-life capacity `Q0`, Ah.
-    pub capacity_ah: f64,
-    /// Nominal system voltage `U`, V.
-    pub voltage_v: f64,
-    /// End-of-life state of health, in (0, 1).
-    pub eol_soh: f64,
-    /// 1C current `I_1C`, A. Defaults to the capacity over one hour.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub one_c_current_a: Option<f64>,
-}
-
-impl BatterySpec {
-    /// Validates into an SI [`Battery`].
-    ///
-    /// # Errors
-    /// The first field that is not physical.
-    pub fn validate(&self) -> Result<Battery, ModelError> {
-        let cap = positive("battery.capacity_ah", self.capacity_ah, "Ah")?;
-        let one_c = match self.one_c_current_a {
-            Some(i) => positive("battery.one_c_current_a", i, "A")?,
-            None => cap,
-        };
-        Ok(Battery {
-            capacity_c: ah_to_coulomb(cap),
-            voltage_v: positive("battery.voltage_v", self.voltage_v, "V")?,
-            eol_soh: open_interval("battery.eol_soh", self.eol_soh, "", 0.0, 1.0)?,
-            one_c_current_a: one_c,
-        })
-    }
-}
-
-/// A validated battery pack in SI units.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Battery {
-    capacity_c: f64,
-    voltage_v: f64,
-    eol_soh: f64,
-    one_c_current_a: f64,
-}
-
-impl Battery {
-    /// Beginning-of-life capacity `Q0`, C.
-    pub fn capacity_c(&self) -> f64 {
-        self.capacity_c
-    }
-    /// Beginning-of-life capacity, Ah.
-    pub fn capacity_ah(&self) -> f64 {
-        self.capacity_c / COULOMB_PER_AH
-    }
-    /// Nominal voltage `U`, V.
-    pub fn voltage_v(&self) -> f64 {
-        self.voltage_v
-    }
-    /// End-of-life SOH threshold.
-    pub fn eol_soh(&self) -> f64 {
-        self.eol_soh
-    }
-    /// 1C current `I_1C`, A.
-    pub fn one_c_current_a(&self) -> f64 {
-        self.one_c_current_a
     }
 }
 
@@ -131,6 +70,9 @@ pub enum LawKind {
     #[serde(rename = "sqrt-exp")]
     SqrtExp,
 }
+
+/// Longest scenario name accepted, characters.
+pub const MAX_NAME_CHARS: usize = 64;
 
 /// A named fade scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -176,6 +118,16 @@ impl FadeSpec {
             return Err(ModelError::Invalid {
                 field: "fade.name".into(),
                 message: "must not be empty".into(),
+            });
+        }
+        if self.name.chars().any(char::is_control) || self.name.chars().count() > MAX_NAME_CHARS {
+            return Err(ModelError::Invalid {
+                field: "fade.name".into(),
+                message: format!(
+                    "{:?}: a name must be at most {MAX_NAME_CHARS} characters without control \
+                     characters (newlines, tabs)",
+                    self.name.chars().take(40).collect::<String>()
+                ),
             });
         }
         match self.law {

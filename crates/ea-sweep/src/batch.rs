@@ -10,15 +10,15 @@
 //! and the UAM fixed leg ([`fixed_leg_batch`]: each draw also has its own leg and DOD limit; a
 //! draw whose first flight cannot fly its leg is reported `infeasible`, not an error).
 
-use ea_model::lifetime::{LifetimeOptions, simulate};
+use ea_model::lifetime::LifetimeOptions;
+use ea_model::mission::MissionSpec;
 use ea_model::params::{FadeSpec, Scenario, ScenarioSpec};
-use ea_model::units::COULOMB_PER_AH;
-use ea_model::with_law;
+use ea_model::units::kmh_to_ms;
 use rayon::prelude::*;
-use serde::Serialize;
 
 use crate::Error;
-use crate::sweep::{SweepRow, full_discharge_lifetime, row};
+pub use crate::sweep::LegRow;
+use crate::sweep::{SweepRow, full_discharge_lifetime, leg_row, row};
 use crate::uam::UamMission;
 
 /// One draw of a full-discharge batch.
@@ -100,31 +100,6 @@ pub struct LegDraw {
     pub mission: UamMission,
 }
 
-/// The lifetime of one fixed-leg draw.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct LegRow {
-    /// Fade scenario name.
-    pub scenario: String,
-    /// Beginning-of-life capacity, Ah.
-    pub capacity_ah: f64,
-    /// Cruise speed, km/h.
-    pub speed_kmh: f64,
-    /// Leg, km.
-    pub leg_km: f64,
-    /// DOD limit, fraction.
-    pub dod_max: f64,
-    /// Flights to end of life (0 when infeasible).
-    pub flights: u64,
-    /// Total distance, km.
-    pub distance_km: f64,
-    /// `eol`, `dod-limit`, `cycle-cap` or `infeasible`.
-    pub end_reason: &'static str,
-    /// DOD of the first flight (0 when infeasible).
-    pub first_dod: f64,
-    /// DOD of the last flight (0 when infeasible).
-    pub last_dod: f64,
-}
-
 /// Flies every fixed-leg draw to the end of its life, in parallel; rows in draw order.
 /// `first_draw` numbers the draws in errors, as in [`full_discharge_batch`].
 ///
@@ -139,27 +114,13 @@ pub fn fixed_leg_batch(
 ) -> Result<Vec<LegRow>, Error> {
     per_draw(draws, first_draw, |d| {
         let scenario = draw_scenario(base, &d.draw.fade, d.draw.capacity_ah)?;
-        let leg = d.mission.fixed_leg(&scenario, d.draw.speed_kmh)?;
+        let mission = MissionSpec::FixedLeg(d.mission);
+        mission.validate()?;
+        let speed = crate::study::check_speed("speed", d.draw.speed_kmh)?;
+        let leg = mission.build(&scenario, kmh_to_ms(speed))?;
         let fade = &scenario.fades[0];
-        let s = with_law!(&fade.fade, |law| simulate(
-            &scenario.battery,
-            law,
-            &leg,
-            options,
-            None
-        ));
-        Ok(LegRow {
-            scenario: fade.name.clone(),
-            capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
-            speed_kmh: d.draw.speed_kmh,
-            leg_km: d.mission.leg_km,
-            dod_max: d.mission.dod_max,
-            flights: s.cycles,
-            distance_km: s.total_distance_m / 1000.0,
-            end_reason: s.stop.as_str(),
-            first_dod: s.first_dod,
-            last_dod: s.last_dod,
-        })
+        let s = crate::study::life(&scenario, fade, &leg, options, None)?;
+        Ok(leg_row(&scenario, fade, speed, &d.mission, &s))
     })
 }
 
@@ -226,7 +187,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            e.starts_with("invalid draw[2]: invalid speed: NaN km/h"),
+            e.starts_with("invalid draw[2]: invalid speed = NaN km/h"),
             "{e}"
         );
     }

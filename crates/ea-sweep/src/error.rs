@@ -1,6 +1,19 @@
-//! Errors of the sweep layer.
+//! The one error type of the study layer, with the class a front end maps to its exit code or
+//! exception ([`Error::kind`]): bad input (exit 2, `ValueError`), a valid request that no speed
+//! can fly (exit 3, `InfeasibleMissionError`), or a bug (exit 1, `RuntimeError`).
 
 use ea_model::ModelError;
+
+/// What class of failure an [`Error`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ErrorKind {
+    /// The request is wrong: an argument, a file, a value out of range. Exit 2.
+    BadInput,
+    /// The request is valid but no cruise speed can fly the mission. Exit 3.
+    Infeasible,
+    /// A bug: please report it. Exit 1.
+    Internal,
+}
 
 /// Everything that can go wrong above the model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -34,4 +47,55 @@ pub enum Error {
     /// The optimiser failed to converge.
     #[error("optimiser failed: {0}")]
     Optimizer(String),
+    /// Not one of the speeds can fly the leg on a new pack within the DOD limit.
+    #[error(
+        "{}",
+        crate::uam::no_feasible_message(
+            *.min_speed_kmh,
+            *.max_speed_kmh,
+            *.leg_km,
+            *.dod_max,
+            *.shallowest_speed_kmh,
+            *.shallowest_dod
+        )
+    )]
+    NoFeasibleSpeed {
+        /// Lowest speed tried, km/h.
+        min_speed_kmh: f64,
+        /// Highest speed tried, km/h.
+        max_speed_kmh: f64,
+        /// The leg, km.
+        leg_km: f64,
+        /// The DOD limit, fraction.
+        dod_max: f64,
+        /// The speed whose first flight needs the least DOD, km/h.
+        shallowest_speed_kmh: f64,
+        /// The DOD that first flight needs, fraction (`> dod_max`).
+        shallowest_dod: f64,
+    },
+}
+
+impl Error {
+    /// The class of this error, for exit codes and exception types.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            Error::Optimizer(_) => ErrorKind::Internal,
+            Error::NoFeasibleSpeed { .. } => ErrorKind::Infeasible,
+            _ => ErrorKind::BadInput,
+        }
+    }
+
+    /// Whether this is [`Error::NoFeasibleSpeed`] (the request was valid, the mission is not
+    /// flyable), as opposed to bad input.
+    pub fn is_infeasible(&self) -> bool {
+        self.kind() == ErrorKind::Infeasible
+    }
+
+    /// An [`Error::Invalid`].
+    pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Invalid {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
 }

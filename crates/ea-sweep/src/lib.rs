@@ -21,7 +21,8 @@ pub mod discharge;
 pub mod error;
 pub mod lifetime;
 pub mod optimize;
+pub mod study;
 pub mod sweep;
 pub mod uam;
 
-pub use error::Error;
+pub use error::{Error, ErrorKind};

@@ -1,14 +1,14 @@
 //! Per-cycle lifetime histories (Paek, Kim & Raj, Figs. 3 and 5).
 
-use ea_model::lifetime::{CycleRecord, LifetimeOptions, simulate};
-use ea_model::params::ScenarioSpec;
+use ea_model::lifetime::{CycleRecord, LifetimeOptions, LifetimeSummary};
+use ea_model::mission::{AnyMission, MissionSpec};
+use ea_model::params::{Scenario, ScenarioSpec};
 use ea_model::units::COULOMB_PER_AH;
-use ea_model::with_law;
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Error;
-use crate::sweep::{SweepRow, full_discharge_mission, row};
+use crate::sweep::{SweepRow, row};
 
 /// One cycle of a full-discharge lifetime: the row of `eaplan lifetime`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -46,31 +46,51 @@ impl CycleRow {
     }
 }
 
-/// A lifetime of each fade scenario of `spec` at `speed_kmh`: its summary and its history.
+/// A lifetime of each fade scenario of `spec` at `speed_kmh` on the full-discharge mission: its
+/// summary and its history.
 ///
 /// # Errors
-/// A speed that is not finite and positive, or an unphysical spec.
+/// A speed outside the accepted range, a cycle cap too large for a history, or an unphysical
+/// spec.
 pub fn full_discharge_histories(
     spec: &ScenarioSpec,
     speed_kmh: f64,
     options: &LifetimeOptions,
 ) -> Result<Vec<(SweepRow, Vec<CycleRow>)>, Error> {
     let scenario = spec.validate()?;
-    let mission = full_discharge_mission(&scenario, speed_kmh)?;
-    Ok(scenario
+    let runs = histories(&scenario, &MissionSpec::FullDischarge, speed_kmh, options)?;
+    Ok(runs
+        .into_iter()
+        .zip(&scenario.fades)
+        .map(|((mission, summary, h), f)| {
+            let rows = h.iter().map(|c| CycleRow::new(&f.name, c)).collect();
+            (row(&scenario, f, speed_kmh, &mission, &summary), rows)
+        })
+        .collect())
+}
+
+/// The life of every fade scenario of `scenario` on `mission` at `speed_kmh`, flight by flight,
+/// in scenario order (lives in parallel): the mission flown, its summary and its records.
+///
+/// # Errors
+/// Invalid mission or speed, or a cycle cap too large for a history.
+pub fn histories(
+    scenario: &Scenario,
+    mission: &MissionSpec,
+    speed_kmh: f64,
+    options: &LifetimeOptions,
+) -> Result<Vec<(AnyMission, LifetimeSummary, Vec<CycleRecord>)>, Error> {
+    crate::study::check_history_cap(options)?;
+    let m = crate::study::missions(scenario, mission, &[speed_kmh])?
+        .pop()
+        .ok_or_else(|| Error::invalid("speed", "no speed to evaluate"))?;
+    scenario
         .fades
         .par_iter()
         .map(|f| {
             let mut h = Vec::new();
-            let s = with_law!(&f.fade, |law| simulate(
-                &scenario.battery,
-                law,
-                &mission,
-                options,
-                Some(&mut h)
-            ));
-            let rows = h.iter().map(|c| CycleRow::new(&f.name, c)).collect();
-            (row(&scenario, f, speed_kmh, &mission, &s), rows)
+            let s = crate::study::life(scenario, f, &m, options, Some(&mut h))?;
+            Ok((m.clone(), s, h))
         })
-        .collect())
+        .collect()
 }

@@ -5,12 +5,10 @@
 //! independent, so they run on rayon's pool; results come back in input order (capacity-major,
 //! then scenario in file order, then speed), whatever the thread count.
 
-use ea_model::lifetime::{LifetimeOptions, LifetimeSummary, simulate};
-use ea_model::mission::FullDischarge;
+use ea_model::lifetime::{LifetimeOptions, LifetimeSummary};
+use ea_model::mission::{AnyMission, FixedLegSpec, MissionSpec};
 use ea_model::params::{NamedFade, Scenario, ScenarioSpec};
 use ea_model::units::{COULOMB_PER_AH, kmh_to_ms};
-use ea_model::with_law;
-use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Error;
@@ -38,53 +36,70 @@ pub struct SweepRow {
     pub end_reason: &'static str,
 }
 
-/// The lifetime of one fade scenario at one speed.
+/// One fixed-leg lifetime: the row of `eaplan sweep --mission uam` and of a fixed-leg batch.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LegRow {
+    /// Fade scenario name.
+    pub scenario: String,
+    /// Beginning-of-life capacity, Ah.
+    pub capacity_ah: f64,
+    /// Cruise speed, km/h.
+    pub speed_kmh: f64,
+    /// Leg, km.
+    pub leg_km: f64,
+    /// DOD limit, fraction.
+    pub dod_max: f64,
+    /// Flights to end of life (0 when infeasible).
+    pub flights: u64,
+    /// Total distance, km.
+    pub distance_km: f64,
+    /// `eol`, `dod-limit`, `cycle-cap` or `infeasible`.
+    pub end_reason: &'static str,
+    /// DOD of the first flight (0 when infeasible).
+    pub first_dod: f64,
+    /// DOD of the last flight (0 when infeasible).
+    pub last_dod: f64,
+}
+
+/// The rows of a sweep: one table per mission kind.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SweepTable {
+    /// Full-discharge lifetimes.
+    FullDischarge(Vec<SweepRow>),
+    /// Fixed-leg lifetimes.
+    FixedLeg(Vec<LegRow>),
+}
+
+/// The lifetime of one fade scenario at one speed, full discharge.
 ///
 /// # Errors
-/// A speed that is not finite and positive.
+/// A speed outside the accepted range.
 pub fn full_discharge_lifetime(
     scenario: &Scenario,
     fade: &NamedFade,
     speed_kmh: f64,
     options: &LifetimeOptions,
-) -> Result<(FullDischarge, LifetimeSummary), Error> {
+) -> Result<(AnyMission, LifetimeSummary), Error> {
     let mission = full_discharge_mission(scenario, speed_kmh)?;
-    let summary = with_law!(&fade.fade, |law| simulate(
-        &scenario.battery,
-        law,
-        &mission,
-        options,
-        None
-    ));
+    let summary = crate::study::life(scenario, fade, &mission, options, None)?;
     Ok((mission, summary))
 }
 
-/// The full-discharge mission of `scenario` at `speed_kmh`: the nominal-voltage current of
-/// Eq. 4, or, with a voltage-aware pack, the fresh pack's constant-power discharge at the cruise
-/// power `D v / η` ([`ea_model::pack`]).
+/// The full-discharge mission of `scenario` at `speed_kmh` ([`MissionSpec::build`]).
 ///
 /// # Errors
-/// A speed that is not finite and positive.
-pub fn full_discharge_mission(scenario: &Scenario, speed_kmh: f64) -> Result<FullDischarge, Error> {
-    if !(speed_kmh.is_finite() && speed_kmh > 0.0) {
-        return Err(speed_error("speed", speed_kmh));
-    }
-    let v = kmh_to_ms(speed_kmh);
-    Ok(match &scenario.pack {
-        None => FullDischarge::new(&scenario.aircraft, &scenario.battery, v)?,
-        Some(pack) => {
-            let profile = pack.profile(scenario.aircraft.electric_power_w(v))?;
-            FullDischarge::from_profile(v, &profile, &scenario.battery)
-        }
-    })
+/// A speed outside the accepted range.
+pub fn full_discharge_mission(scenario: &Scenario, speed_kmh: f64) -> Result<AnyMission, Error> {
+    let v = crate::study::check_speed("speed", speed_kmh)?;
+    Ok(MissionSpec::FullDischarge.build(scenario, kmh_to_ms(v))?)
 }
 
-/// Builds the sweep row of a lifetime.
+/// Builds the sweep row of a full-discharge lifetime.
 pub fn row(
     scenario: &Scenario,
     fade: &NamedFade,
     speed_kmh: f64,
-    mission: &FullDischarge,
+    mission: &AnyMission,
     s: &LifetimeSummary,
 ) -> SweepRow {
     SweepRow {
@@ -100,46 +115,87 @@ pub fn row(
     }
 }
 
+/// Builds the row of a fixed-leg lifetime.
+pub fn leg_row(
+    scenario: &Scenario,
+    fade: &NamedFade,
+    speed_kmh: f64,
+    leg: &FixedLegSpec,
+    s: &LifetimeSummary,
+) -> LegRow {
+    LegRow {
+        scenario: fade.name.clone(),
+        capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
+        speed_kmh,
+        leg_km: leg.leg_km,
+        dod_max: leg.dod_max,
+        flights: s.cycles,
+        distance_km: s.total_distance_m / 1000.0,
+        end_reason: s.stop.as_str(),
+        first_dod: s.first_dod,
+        last_dod: s.last_dod,
+    }
+}
+
 /// Sweeps every fade scenario of `spec` over `speeds_kmh` and `capacities_ah` (empty: the spec's
-/// own capacity), in parallel.
+/// own capacity) on `mission`, in parallel. Rows are capacity-major, then scenario in file
+/// order, then speed, whatever the thread count.
 ///
 /// # Errors
-/// An empty speed list, a speed or capacity that is not finite and positive, or an unphysical
-/// spec.
+/// An empty or invalid speed list, an invalid capacity or mission, or an unphysical spec.
+pub fn sweep_mission(
+    spec: &ScenarioSpec,
+    mission: &MissionSpec,
+    speeds_kmh: &[f64],
+    capacities_ah: &[f64],
+    options: &LifetimeOptions,
+) -> Result<SweepTable, Error> {
+    mission.validate()?;
+    let scenarios = scenarios_for_capacities(spec, capacities_ah)?;
+    let mut full = Vec::new();
+    let mut legs = Vec::new();
+    for s in &scenarios {
+        let missions = crate::study::missions(s, mission, speeds_kmh)?;
+        let lives = crate::study::lives(s, &missions, options);
+        let nf = s.fades.len();
+        for (fi, f) in s.fades.iter().enumerate() {
+            for (k, &v) in speeds_kmh.iter().enumerate() {
+                let life = &lives[k * nf + fi];
+                match mission {
+                    MissionSpec::FullDischarge => full.push(row(s, f, v, &missions[k], life)),
+                    MissionSpec::FixedLeg(leg) => legs.push(leg_row(s, f, v, leg, life)),
+                }
+            }
+        }
+    }
+    Ok(match mission {
+        MissionSpec::FullDischarge => SweepTable::FullDischarge(full),
+        MissionSpec::FixedLeg(_) => SweepTable::FixedLeg(legs),
+    })
+}
+
+/// [`sweep_mission`] on the paper's full-discharge mission.
+///
+/// # Errors
+/// As [`sweep_mission`].
 pub fn sweep(
     spec: &ScenarioSpec,
     speeds_kmh: &[f64],
     capacities_ah: &[f64],
     options: &LifetimeOptions,
 ) -> Result<Vec<SweepRow>, Error> {
-    if speeds_kmh.is_empty() {
-        return Err(Error::Invalid {
-            field: "speed".into(),
-            message: "at least one speed is required".into(),
-        });
+    match sweep_mission(
+        spec,
+        &MissionSpec::FullDischarge,
+        speeds_kmh,
+        capacities_ah,
+        options,
+    )? {
+        SweepTable::FullDischarge(rows) => Ok(rows),
+        SweepTable::FixedLeg(_) => Err(Error::Optimizer(
+            "a full-discharge sweep returned fixed-leg rows".into(),
+        )),
     }
-    for &v in speeds_kmh {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(speed_error("speed", v));
-        }
-    }
-    let scenarios = scenarios_for_capacities(spec, capacities_ah)?;
-    let tasks: Vec<(usize, usize, f64)> = scenarios
-        .iter()
-        .enumerate()
-        .flat_map(|(ci, s)| {
-            (0..s.fades.len()).flat_map(move |fi| speeds_kmh.iter().map(move |&v| (ci, fi, v)))
-        })
-        .collect();
-    tasks
-        .par_iter()
-        .map(|&(ci, fi, v)| {
-            let s = &scenarios[ci];
-            let f = &s.fades[fi];
-            let (m, summary) = full_discharge_lifetime(s, f, v, options)?;
-            Ok(row(s, f, v, &m, &summary))
-        })
-        .collect()
 }
 
 /// The validated scenario for each capacity (the spec's own when `capacities_ah` is empty).
@@ -183,13 +239,15 @@ pub fn speed_grid(start_kmh: f64, end_kmh: f64, step_kmh: f64) -> Result<Vec<f64
             message: format!("range start {start_kmh} km/h is above its end {end_kmh} km/h"),
         });
     }
-    let n = ((end_kmh - start_kmh) / step_kmh + 1e-9).floor() as usize + 1;
-    if n > 10_000_000 {
+    let n = ((end_kmh - start_kmh) / step_kmh + 1e-9).floor() + 1.0;
+    let max = crate::study::MAX_SPEEDS;
+    if n > max as f64 {
         return Err(Error::Invalid {
             field: "speed".into(),
-            message: format!("range has {n} points: at most 10000000 are accepted"),
+            message: format!("range has {n:.0} points: at most {max} are accepted"),
         });
     }
+    let n = n as usize;
     Ok((0..n)
         .map(|i| {
             let v = start_kmh + i as f64 * step_kmh;
@@ -197,13 +255,6 @@ pub fn speed_grid(start_kmh: f64, end_kmh: f64, step_kmh: f64) -> Result<Vec<f64
             (v * 1e9).round() / 1e9
         })
         .collect())
-}
-
-fn speed_error(field: &str, v: f64) -> Error {
-    Error::Invalid {
-        field: field.into(),
-        message: format!("{v} km/h: expected a finite number > 0"),
-    }
 }
 
 #[cfg(test)]

@@ -15,196 +15,37 @@
 //!
 //! A speed whose first flight already needs more than the DOD limit is *infeasible*: reported in
 //! its row, not an error. Only when no speed at all is feasible does [`optimize_uam`] fail, with
-//! [`UamError::NoFeasibleSpeed`].
+//! [`Error::NoFeasibleSpeed`].
 
-use ea_model::ModelError;
-use ea_model::error::positive;
-use ea_model::lifetime::{
-    CycleRecord, FlightPlan, LANES, LifetimeOptions, LifetimeSummary, Mission, StopReason,
-    simulate, simulate_lanes,
-};
-use ea_model::mission::{DodPolicy, DodRef, FixedLeg};
-use ea_model::pack::PackFixedLeg;
-use ea_model::params::{Battery, Scenario};
-use ea_model::units::{coulomb_to_ah, kmh_to_ms};
-use ea_model::with_law;
-use rayon::prelude::*;
-use serde::{Deserialize, Serialize, Serializer};
+use ea_model::lifetime::{CycleRecord, LifetimeOptions, LifetimeSummary, StopReason};
+use ea_model::mission::{AnyMission, FixedLegSpec, MissionSpec};
+use ea_model::params::Scenario;
+use ea_model::units::coulomb_to_ah;
+use serde::{Serialize, Serializer};
 
-/// The fixed-leg mission as a user states it, units in the names.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct UamMission {
-    /// Length of every flight, km.
-    pub leg_km: f64,
-    /// Largest depth of discharge a flight may need, fraction in `(0, 1]`.
-    #[serde(default = "default_dod_max")]
-    pub dod_max: f64,
-    /// Reference of the DOD stress factor (`design` or `first-flight`).
-    #[serde(default)]
-    pub dod_ref: DodRef,
-}
+use crate::Error;
 
-fn default_dod_max() -> f64 {
-    DodPolicy::PAPER.dod_max()
-}
+/// The fixed-leg mission as a user states it (now [`ea_model::mission::FixedLegSpec`]; this
+/// name stays for one release).
+pub type UamMission = FixedLegSpec;
 
-impl Default for UamMission {
-    /// The paper's mission: 50 km legs, DOD at most 50 %, stress referred to the design DOD.
-    fn default() -> Self {
-        Self {
-            leg_km: 50.0,
-            dod_max: default_dod_max(),
-            dod_ref: DodRef::Design,
-        }
-    }
-}
+/// Errors of the UAM optimisation: the crate's one [`Error`] (this name stays for one release).
+pub type UamError = Error;
 
-impl UamMission {
-    /// Validates the leg and the DOD policy: the leg in metres and the policy.
-    ///
-    /// # Errors
-    /// A leg that is not finite and positive, or a `dod_max` outside `(0, 1]`.
-    pub fn validate(&self) -> Result<(f64, DodPolicy), ModelError> {
-        let leg_km = positive("leg", self.leg_km, "km")?;
-        Ok((leg_km * 1000.0, DodPolicy::new(self.dod_max, self.dod_ref)?))
-    }
-
-    /// The fixed leg of `scenario` at `speed_kmh`: [`FixedLeg`] at nominal voltage, or
-    /// [`PackFixedLeg`] when the scenario has a voltage-aware pack.
-    ///
-    /// # Errors
-    /// As [`UamMission::validate`], or a speed that is not finite and positive.
-    pub fn fixed_leg(&self, scenario: &Scenario, speed_kmh: f64) -> Result<Leg, ModelError> {
-        let (leg_m, policy) = self.validate()?;
-        let v = kmh_to_ms(positive("speed", speed_kmh, "km/h")?);
-        Ok(match &scenario.pack {
-            None => Leg::Nominal(FixedLeg::new(
-                &scenario.aircraft,
-                &scenario.battery,
-                leg_m,
-                v,
-                policy,
-            )?),
-            Some(pack) => {
-                let profile = pack.profile(scenario.aircraft.electric_power_w(v))?;
-                Leg::Pack(Box::new(PackFixedLeg::new(
-                    profile,
-                    &scenario.battery,
-                    leg_m,
-                    v,
-                    policy,
-                )?))
-            }
-        })
-    }
-}
-
-/// A fixed leg at one speed: nominal voltage or voltage-aware pack.
-#[derive(Debug, Clone)]
-pub enum Leg {
-    /// Constant current at the nominal voltage (Eq. 4).
-    Nominal(FixedLeg),
-    /// Constant power from a voltage-aware pack.
-    Pack(Box<PackFixedLeg>),
-}
-
-impl Leg {
-    /// DOD of the first flight on a new pack of capacity `q0_c` (∞ when the pack cannot fly it).
-    pub fn first_dod(&self, q0_c: f64) -> f64 {
-        match self {
-            Leg::Nominal(l) => l.dod_at(q0_c),
-            Leg::Pack(l) => l.first_dod().unwrap_or(f64::INFINITY),
-        }
-    }
-
-    /// Charge of the first flight on a new pack, C (0 when it cannot be flown).
-    pub fn first_charge_c(&self, q0_c: f64) -> f64 {
-        match self {
-            Leg::Nominal(l) => l.charge_c(),
-            Leg::Pack(l) => l.first_dod().map_or(0.0, |x| x * q0_c),
-        }
-    }
-
-    /// C-rate of the first flight on a new pack.
-    pub fn first_c_rate(&self, battery: &Battery) -> f64 {
-        match self {
-            Leg::Nominal(l) => l.c_rate(),
-            Leg::Pack(l) => l.first_current_a() / battery.one_c_current_a(),
-        }
-    }
-}
-
-impl Mission for Leg {
-    #[inline]
-    fn plan(&self, flight: u64, capacity_c: f64) -> FlightPlan {
-        match self {
-            Leg::Nominal(l) => l.plan(flight, capacity_c),
-            Leg::Pack(l) => l.plan(flight, capacity_c),
-        }
-    }
-}
-
-/// Errors of the UAM optimisation.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum UamError {
-    /// An input outside its accepted range (field, value, unit and range in the message).
-    #[error(transparent)]
-    Model(#[from] ModelError),
-    /// Not one of the speeds can fly the leg on a new pack within the DOD limit.
-    #[error(
-        "{}",
-        no_feasible_message(
-            *.min_speed_kmh,
-            *.max_speed_kmh,
-            *.leg_km,
-            *.dod_max,
-            *.shallowest_speed_kmh,
-            *.shallowest_dod
-        )
-    )]
-    NoFeasibleSpeed {
-        /// Lowest speed tried, km/h.
-        min_speed_kmh: f64,
-        /// Highest speed tried, km/h.
-        max_speed_kmh: f64,
-        /// The leg, km.
-        leg_km: f64,
-        /// The DOD limit, fraction.
-        dod_max: f64,
-        /// The speed whose first flight needs the least DOD, km/h.
-        shallowest_speed_kmh: f64,
-        /// The DOD that first flight needs, fraction (`> dod_max`).
-        shallowest_dod: f64,
-    },
-}
-
-impl UamError {
-    /// Whether this is [`UamError::NoFeasibleSpeed`] (the request was valid, the mission is not
-    /// flyable), as opposed to bad input.
-    pub fn is_infeasible(&self) -> bool {
-        matches!(self, UamError::NoFeasibleSpeed { .. })
-    }
-
-    fn no_feasible_speed(mission: &UamMission, speeds_kmh: &[f64], first_dods: &[f64]) -> Self {
-        let (lo, hi) = speeds_kmh
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-                (lo.min(v), hi.max(v))
-            });
-        let (k, &dod) = first_dods
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1.total_cmp(b.1))
-            .unwrap_or((0, &f64::NAN));
-        UamError::NoFeasibleSpeed {
-            min_speed_kmh: lo,
-            max_speed_kmh: hi,
-            leg_km: mission.leg_km,
-            dod_max: mission.dod_max,
-            shallowest_speed_kmh: speeds_kmh.get(k).copied().unwrap_or(f64::NAN),
-            shallowest_dod: dod,
-        }
+fn no_feasible_speed(mission: &UamMission, speeds_kmh: &[f64], first_dods: &[f64]) -> Error {
+    let (lo, hi) = crate::study::span(speeds_kmh);
+    let (k, &dod) = first_dods
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .unwrap_or((0, &f64::NAN));
+    Error::NoFeasibleSpeed {
+        min_speed_kmh: lo,
+        max_speed_kmh: hi,
+        leg_km: mission.leg_km,
+        dod_max: mission.dod_max,
+        shallowest_speed_kmh: speeds_kmh.get(k).copied().unwrap_or(f64::NAN),
+        shallowest_dod: dod,
     }
 }
 
@@ -220,7 +61,7 @@ fn fmt_pct(x: f64) -> String {
     fmt_num((1000.0 * x).round() / 10.0)
 }
 
-fn no_feasible_message(
+pub(crate) fn no_feasible_message(
     lo: f64,
     hi: f64,
     leg_km: f64,
@@ -423,65 +264,40 @@ fn check_inputs(
     scenario: &Scenario,
     mission: &UamMission,
     speeds_kmh: &[f64],
-) -> Result<Vec<Leg>, ModelError> {
+) -> Result<Vec<AnyMission>, Error> {
     if scenario.fades.is_empty() {
-        return Err(ModelError::Invalid {
-            field: "scenario".into(),
-            message: "at least one fade scenario is required".into(),
-        });
+        return Err(Error::invalid(
+            "scenario",
+            "at least one fade scenario is required",
+        ));
     }
-    if speeds_kmh.is_empty() {
-        return Err(ModelError::Invalid {
-            field: "speed".into(),
-            message: "no speeds to evaluate: give at least one speed in km/h".into(),
-        });
-    }
-    speeds_kmh
-        .iter()
-        .map(|&v| mission.fixed_leg(scenario, v))
-        .collect()
+    crate::study::missions(scenario, &MissionSpec::FixedLeg(*mission), speeds_kmh)
 }
 
 /// Every leg × every fade law of `scenario`, speed-major then scenario order.
-fn fly_all(scenario: &Scenario, legs: &[Leg], options: &LifetimeOptions) -> Vec<LifeTotals> {
-    let nf = scenario.fades.len();
-    let chunks = legs.len().div_ceil(LANES);
-    let battery = &scenario.battery;
-    let batches: Vec<[Option<LifetimeSummary>; LANES]> = (0..nf * chunks)
-        .into_par_iter()
-        .map(|t| {
-            let (fade, chunk) = (t / chunks, t % chunks);
-            let lane_legs: [Option<&Leg>; LANES] =
-                std::array::from_fn(|i| legs.get(chunk * LANES + i));
-            with_law!(&scenario.fades[fade].fade, |law| simulate_lanes(
-                battery, law, lane_legs, options
-            ))
-        })
-        .collect();
-    let mut out = Vec::with_capacity(legs.len() * nf);
-    for speed in 0..legs.len() {
-        for fade in 0..nf {
-            let s = batches[fade * chunks + speed / LANES][speed % LANES]
-                .as_ref()
-                .map(LifeTotals::from);
-            out.extend(s);
-        }
-    }
-    out
+fn fly_all(
+    scenario: &Scenario,
+    legs: &[AnyMission],
+    options: &LifetimeOptions,
+) -> Vec<LifeTotals> {
+    crate::study::lives(scenario, legs, options)
+        .iter()
+        .map(LifeTotals::from)
+        .collect()
 }
 
 /// Flies `mission` at every speed of `speeds_kmh` with every fade scenario of `scenario`, in
 /// parallel, and finds the best battery per speed, the crossovers and the optimum.
 ///
 /// # Errors
-/// [`UamError::Model`] for an invalid leg, DOD limit or speed, an empty speed list or no fade
-/// scenario; [`UamError::NoFeasibleSpeed`] when not one speed can fly the leg.
+/// [`Error::Model`] for an invalid leg, DOD limit or speed, an empty speed list or no fade
+/// scenario; [`Error::NoFeasibleSpeed`] when not one speed can fly the leg.
 pub fn optimize_uam(
     scenario: &Scenario,
     mission: &UamMission,
     speeds_kmh: &[f64],
     options: &LifetimeOptions,
-) -> Result<UamOptimum, UamError> {
+) -> Result<UamOptimum, Error> {
     let legs = check_inputs(scenario, mission, speeds_kmh)?;
     let nf = scenario.fades.len();
     let summaries = fly_all(scenario, &legs, options);
@@ -545,7 +361,7 @@ pub fn optimize_uam(
     let Some(best) = best else {
         let q0 = scenario.battery.capacity_c();
         let dods: Vec<f64> = legs.iter().map(|l| l.first_dod(q0)).collect();
-        return Err(UamError::no_feasible_speed(mission, speeds_kmh, &dods));
+        return Err(no_feasible_speed(mission, speeds_kmh, &dods));
     };
     Ok(UamOptimum {
         mission: *mission,
@@ -658,16 +474,16 @@ impl UamHistory {
         self.scenarios.iter().any(|h| h.outcome.feasible())
     }
 
-    /// This history, or [`UamError::NoFeasibleSpeed`] when not even the first flight is
+    /// This history, or [`Error::NoFeasibleSpeed`] when not even the first flight is
     /// possible at its speed.
     ///
     /// # Errors
     /// The speed cannot fly the leg within the DOD limit.
-    pub fn require_feasible(self) -> Result<Self, UamError> {
+    pub fn require_feasible(self) -> Result<Self, Error> {
         if self.feasible() {
             Ok(self)
         } else {
-            Err(UamError::no_feasible_speed(
+            Err(no_feasible_speed(
                 &self.mission,
                 &[self.speed_kmh],
                 &[self.first_dod],
@@ -687,38 +503,38 @@ pub fn uam_history(
     mission: &UamMission,
     speed_kmh: f64,
     options: &LifetimeOptions,
-) -> Result<UamHistory, UamError> {
-    let leg = check_inputs(scenario, mission, &[speed_kmh])?
-        .pop()
-        .ok_or_else(|| ModelError::Invalid {
-            field: "speed".into(),
-            message: "no speed to evaluate".into(),
-        })?;
-    let battery = &scenario.battery;
-    let scenarios = scenario
-        .fades
-        .par_iter()
-        .map(|f| {
-            let mut records: Vec<CycleRecord> = Vec::new();
-            let summary = with_law!(&f.fade, |law| simulate(
-                battery,
-                law,
-                &leg,
-                options,
-                Some(&mut records)
-            ));
-            UamScenarioHistory {
-                outcome: UamOutcome::new(&f.name, &LifeTotals::from(&summary)),
-                flights: records.iter().map(UamFlightRecord::from).collect(),
-            }
+) -> Result<UamHistory, Error> {
+    if scenario.fades.is_empty() {
+        return Err(Error::invalid(
+            "scenario",
+            "at least one fade scenario is required",
+        ));
+    }
+    let runs = crate::lifetime::histories(
+        scenario,
+        &MissionSpec::FixedLeg(*mission),
+        speed_kmh,
+        options,
+    )?;
+    let q0 = scenario.battery.capacity_c();
+    let leg = runs
+        .first()
+        .map(|r| r.0.clone())
+        .ok_or_else(|| Error::invalid("scenario", "at least one fade scenario is required"))?;
+    let scenarios = runs
+        .iter()
+        .zip(&scenario.fades)
+        .map(|((_, summary, records), f)| UamScenarioHistory {
+            outcome: UamOutcome::new(&f.name, &LifeTotals::from(summary)),
+            flights: records.iter().map(UamFlightRecord::from).collect(),
         })
         .collect();
     Ok(UamHistory {
         mission: *mission,
         speed_kmh,
-        charge_ah: coulomb_to_ah(leg.first_charge_c(battery.capacity_c())),
-        c_rate: leg.first_c_rate(battery),
-        first_dod: leg.first_dod(battery.capacity_c()),
+        charge_ah: coulomb_to_ah(leg.first_charge_c(q0)),
+        c_rate: leg.c_rate(),
+        first_dod: leg.first_dod(q0),
         scenarios,
     })
 }
@@ -726,7 +542,10 @@ pub fn uam_history(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ea_model::lifetime::simulate;
+    use ea_model::mission::DodRef;
     use ea_model::params::ScenarioSpec;
+    use ea_model::with_law;
 
     fn efan() -> Scenario {
         ScenarioSpec::default().validate().unwrap()
@@ -804,7 +623,7 @@ mod tests {
         );
         assert_eq!(
             msg(d, &[146.0, -1.0]),
-            "invalid speed = -1 km/h: expected a finite number > 0"
+            "invalid speed = -1 km/h: expected a finite number from 0.1 to 5000"
         );
         assert!(msg(d, &[]).contains("no speeds to evaluate"));
         assert!(uam_history(&s, &d, f64::INFINITY, &o).is_err());
