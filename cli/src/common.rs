@@ -1,10 +1,12 @@
-//! Arguments shared by the commands: the scenario (presets or `--config`), its selection, and
-//! the output format.
+//! Arguments shared by the commands: the scenario (presets or `--config`), its selection, the
+//! mission, and the output format. They only convert flags into the library's
+//! [`ea_sweep::request::Request`]; resolution and defaults live there.
 
 use std::path::PathBuf;
 
-use ea_model::lifetime::{DEFAULT_MAX_CYCLES, LifetimeOptions};
-use ea_model::params::ScenarioSpec;
+use ea_model::lifetime::{DEFAULT_MAX_CYCLES, MAX_CYCLES_LIMIT};
+use ea_model::mission::{DodRef, FixedLegSpec, MissionSpec};
+use ea_sweep::request::{PackRequest, Request, Resolved, ScenarioSource};
 
 use crate::error::CliError;
 use crate::output::Format;
@@ -28,8 +30,8 @@ pub struct ScenarioArgs {
     /// file sets `one_c_current_a`).
     #[arg(long, allow_hyphen_values = true, value_parser = units::capacity_ah, value_name = "CAPACITY")]
     pub capacity: Option<f64>,
-    /// Stop a lifetime after this many cycles if end of life is not reached.
-    #[arg(long, default_value_t = DEFAULT_MAX_CYCLES, value_parser = clap::value_parser!(u64).range(1..), value_name = "N")]
+    /// Stop a lifetime after this many cycles if end of life is not reached (at most 10^8).
+    #[arg(long, default_value_t = DEFAULT_MAX_CYCLES, value_parser = clap::value_parser!(u64).range(1..=MAX_CYCLES_LIMIT), value_name = "N")]
     pub max_cycles: u64,
     /// Voltage-aware pack: cells in series and parallel, e.g. `68s16p` (needs `--cell`). Each
     /// flight then draws constant power and its current follows the pack voltage.
@@ -45,52 +47,107 @@ pub struct ScenarioArgs {
 }
 
 impl ScenarioArgs {
-    /// The resolved spec: the file or the presets, the selected scenarios, the capacity.
-    pub fn resolve(&self) -> Result<ScenarioSpec, CliError> {
-        let mut spec = match &self.config {
-            Some(path) => {
-                if !path.is_file() {
-                    return Err(CliError::usage(format!(
-                        "cannot read --config {}: no such file",
-                        path.display()
-                    )));
-                }
-                ea_sweep::config::load_file(path)?
-            }
-            None => ScenarioSpec::default(),
-        };
-        spec.select_fades(&self.scenario)?;
-        if let (Some((series, parallel)), Some(cell)) = (self.pack, &self.cell) {
-            let cell_spec = if std::path::Path::new(cell).is_file() {
-                ea_sweep::discharge::load_cell_file(std::path::Path::new(cell))
-                    .map_err(|e| CliError::usage(e.to_string()))?
-            } else {
-                ea_model::discharge::presets::cell(cell).map_err(|_| {
-                    CliError::usage(format!(
-                        "--cell {cell}: no such cell file, and not a built-in cell (expected a file or one of {})",
-                        ea_model::discharge::presets::CELLS.join(", ")
-                    ))
-                })?
-            };
-            let mut pack = ea_model::pack::PackSpec::with_cell(series, parallel, cell_spec);
-            pack.cutoff_voltage_v = self.cutoff_voltage;
-            spec.pack = Some(pack);
+    /// The library request for these arguments and `mission` (all resolution happens there).
+    pub fn request(&self, mission: MissionSpec) -> Request {
+        Request {
+            source: match &self.config {
+                Some(p) => ScenarioSource::File(p.clone()),
+                None => ScenarioSource::Defaults,
+            },
+            scenarios: self.scenario.clone(),
+            capacity_ah: self.capacity,
+            pack: match (self.pack, &self.cell) {
+                (Some((series, parallel)), Some(cell)) => Some(PackRequest {
+                    series,
+                    parallel,
+                    cell: cell.clone(),
+                    cutoff_voltage_v: self.cutoff_voltage,
+                }),
+                _ => None,
+            },
+            max_cycles: self.max_cycles,
+            mission,
         }
-        if let Some(c) = self.capacity {
-            spec.set_capacity_ah(c).map_err(|_| {
-                CliError::usage(
-                    "--capacity cannot be combined with a pack: its capacity is parallel × cell capacity",
-                )
-            })?;
-        }
-        spec.validate()?;
-        Ok(spec)
     }
 
-    /// Lifetime options.
-    pub fn options(&self) -> LifetimeOptions {
-        LifetimeOptions {
-            max_cycles: self.max_cycles,
+    /// The resolved request on `mission`.
+    pub fn resolve_for(&self, mission: MissionSpec) -> Result<Resolved, CliError> {
+        Ok(self.request(mission).resolve()?)
+    }
+}
+
+/// The mission flown every cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MissionKindArg {
+    /// Fly to full discharge at constant speed (Section 4, Figs. 2–5).
+    FullDischarge,
+    /// A fixed leg per flight within a DOD limit, the UAM-like mission (Fig. 6); needs --leg.
+    #[value(alias = "fixed-leg")]
+    Uam,
+}
+
+/// Parses `--dod-ref`: `design` or `first-flight`, with a one-line error naming both.
+fn dod_ref(s: &str) -> Result<DodRef, String> {
+    s.parse::<DodRef>()
+        .map_err(|_| "expected design or first-flight".to_string())
+}
+
+/// Which mission, and the fixed-leg parameters of `--mission uam`: the same flags on every
+/// study command.
+#[derive(clap::Args, Debug, Clone)]
+pub struct MissionArgs {
+    /// Mission flown every cycle (`uam` is also called `fixed-leg`).
+    #[arg(long, value_enum, default_value_t = MissionKindArg::FullDischarge)]
+    pub mission: MissionKindArg,
+    /// Length of every flight of --mission uam, e.g. `50km`, `27nmi` or `50000m`.
+    #[arg(long, value_parser = units::length_km, allow_hyphen_values = true, value_name = "DISTANCE")]
+    pub leg: Option<f64>,
+    /// Largest depth of discharge a flight of --mission uam may need, e.g. `50%` or `0.5`
+    /// [default: 50%].
+    #[arg(long, value_parser = units::fraction, allow_hyphen_values = true, value_name = "DOD")]
+    pub dod_max: Option<f64>,
+    /// Reading of the paper's undefined DOD_initial in the fade-stress factor DOD_now/DOD_ref of
+    /// --mission uam: `design` (DOD_ref = --dod-max; reproduces Fig. 6) or `first-flight`
+    /// (DOD_ref = DOD of the pack's first flight) [default: design].
+    #[arg(long, value_parser = dod_ref, value_name = "design|first-flight")]
+    pub dod_ref: Option<DodRef>,
+}
+
+impl MissionArgs {
+    /// The mission value. Fixed-leg options given with another mission, or a missing `--leg`,
+    /// are usage errors; the values are validated before any work.
+    pub fn spec(&self) -> Result<MissionSpec, CliError> {
+        match self.mission {
+            MissionKindArg::FullDischarge => {
+                for (flag, given) in [
+                    ("--leg", self.leg.is_some()),
+                    ("--dod-max", self.dod_max.is_some()),
+                    ("--dod-ref", self.dod_ref.is_some()),
+                ] {
+                    if given {
+                        return Err(CliError::usage(format!(
+                            "{flag} applies only to --mission uam (the full-discharge mission \
+                             flies every cycle to an empty pack)"
+                        )));
+                    }
+                }
+                Ok(MissionSpec::FullDischarge)
+            }
+            MissionKindArg::Uam => {
+                let Some(leg_km) = self.leg else {
+                    return Err(CliError::usage(
+                        "--mission uam needs the leg length, e.g. --leg 50km",
+                    ));
+                };
+                let d = FixedLegSpec::default();
+                let m = MissionSpec::FixedLeg(FixedLegSpec {
+                    leg_km,
+                    dod_max: self.dod_max.unwrap_or(d.dod_max),
+                    dod_ref: self.dod_ref.unwrap_or(d.dod_ref),
+                });
+                m.validate()?;
+                Ok(m)
+            }
         }
     }
 }

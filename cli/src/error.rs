@@ -39,10 +39,16 @@ impl CliError {
 }
 
 impl From<ea_sweep::Error> for CliError {
+    /// The exit code comes from the library's error class, not from the message.
     fn from(e: ea_sweep::Error) -> Self {
-        match e {
-            ea_sweep::Error::Optimizer(m) => CliError::internal(format!("optimiser failed: {m}")),
-            other => CliError::usage(other.to_string()),
+        let code = match e.kind() {
+            ea_sweep::ErrorKind::BadInput => EXIT_USAGE,
+            ea_sweep::ErrorKind::Infeasible => EXIT_INFEASIBLE,
+            ea_sweep::ErrorKind::Internal => 1,
+        };
+        Self {
+            code,
+            message: e.to_string(),
         }
     }
 }

@@ -88,7 +88,11 @@ fn main() -> ExitCode {
             };
         }
     };
-    match run(cli) {
+    let result = run(cli);
+    for w in output::warnings() {
+        eprintln!("warning: {w}");
+    }
+    match result {
         Ok(out) => {
             let mut stdout = std::io::stdout().lock();
             match stdout

@@ -12,6 +12,25 @@ use serde_json::{Map, Value};
 
 use crate::error::CliError;
 
+static WARNINGS: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+/// Records a warning: an answer that hit a cap, a bound, an extrapolation or a validity
+/// envelope. Every warning is printed on stderr as `warning: …` when the command ends, and goes
+/// into the JSON document's `warnings` list.
+pub fn warn(message: impl Into<String>) {
+    let m = message.into();
+    if let Ok(mut w) = WARNINGS.lock()
+        && !w.contains(&m)
+    {
+        w.push(m);
+    }
+}
+
+/// The warnings recorded so far.
+pub fn warnings() -> Vec<String> {
+    WARNINGS.lock().map(|w| w.clone()).unwrap_or_default()
+}
+
 /// Version of the JSON output schema. Bump on any incompatible change.
 pub const SCHEMA_VERSION: u32 = 1;
 
@@ -62,6 +81,7 @@ pub fn json_document(
     for (k, v) in sections {
         m.insert(k.into(), v);
     }
+    m.insert("warnings".into(), Value::from(warnings()));
     let doc = Value::Object(m);
     reject_nulls(&doc, "output")?;
     let mut s =

@@ -84,6 +84,7 @@ struct Doc<R> {
     #[serde(default)]
     summary: Option<Vec<SweepRow>>,
     results: Vec<R>,
+    warnings: Vec<String>,
 }
 
 #[test]
@@ -215,7 +216,7 @@ fn config_default_round_trips_through_config() {
     assert_usage_error(&["sweep", "--config", p], "s.toml:");
     assert_usage_error(
         &["sweep", "--config", "/nonexistent/x.toml"],
-        "cannot read --config",
+        "invalid config: cannot read /nonexistent/x.toml: no such file",
     );
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -414,7 +415,7 @@ fn pack_from_flags_and_from_a_scenario_file() {
             "--capacity",
             "80Ah",
         ],
-        "--capacity cannot be combined",
+        "invalid capacity_ah: cannot be combined with a pack",
     );
     std::fs::write(
         &scen,

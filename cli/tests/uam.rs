@@ -75,7 +75,12 @@ fn optimize_table_leads_with_the_answer() {
     assert!(second.contains("--dod-ref design"), "{second}");
     assert!(out.contains("Best speed per scenario"));
     assert!(out.contains("149..150     sqrt      sqrt-exp"), "{out}");
-    // The per-speed table: a header with one column per scenario and 151 speed rows.
+    // The per-speed table only with --all (it would scroll the answer away).
+    assert!(!out.lines().any(|l| l.starts_with("speed_kmh")), "{out}");
+    assert!(out.contains("the per-speed table of 151 speeds: --all"), "{out}");
+    let out = ok(&with(&["--all"]));
+    // The per-speed table: a header with one column per scenario, the end reasons, and 151
+    // speed rows.
     let header = out.lines().find(|l| l.starts_with("speed_kmh")).unwrap();
     let cols: Vec<&str> = header.split_whitespace().collect();
     assert_eq!(
@@ -86,7 +91,8 @@ fn optimize_table_leads_with_the_answer() {
             "linear",
             "sqrt",
             "sqrt-exp",
-            "best_scenario"
+            "best_scenario",
+            "end"
         ]
     );
     let start = out.lines().position(|l| l == header).unwrap();

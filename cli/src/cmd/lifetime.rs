@@ -4,8 +4,10 @@
 use ea_sweep::lifetime::full_discharge_histories;
 use serde_json::json;
 
-use crate::cmd::uam::{self, MissionArgs};
-use crate::common::{OutputArgs, ScenarioArgs};
+use ea_model::mission::MissionSpec;
+
+use crate::cmd::uam;
+use crate::common::{MissionArgs, OutputArgs, ScenarioArgs};
 use crate::error::CliError;
 use crate::figures;
 use crate::output::{self, Format};
@@ -27,20 +29,13 @@ pub struct Args {
 
 /// Runs `eaplan lifetime`.
 pub fn run(a: &Args) -> Result<String, CliError> {
-    let mission = a.mission.uam()?;
-    let spec = a.scenario.resolve()?;
-    let opts = a.scenario.options();
-    if let Some(m) = mission {
-        return uam::lifetime(
-            &spec,
-            &m,
-            a.speed,
-            &opts,
-            a.output.format,
-            a.output.plot.as_deref(),
-        );
+    let mission = a.mission.spec()?;
+    let req = a.scenario.resolve_for(mission)?;
+    if let MissionSpec::FixedLeg(m) = &req.mission {
+        return uam::lifetime(&req, m, a.speed, a.output.format, a.output.plot.as_deref());
     }
-    let runs = full_discharge_histories(&spec, a.speed, &opts)?;
+    let (spec, opts) = (&req.spec, req.options);
+    let runs = full_discharge_histories(spec, a.speed, &opts)?;
     let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
     let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
     if let Some(path) = &a.output.plot {
@@ -62,7 +57,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         Format::Json => output::json_document(
             "lifetime",
             json!({
-                "scenario": output::to_value(&spec, "inputs.scenario")?,
+                "scenario": output::to_value(spec, "inputs.scenario")?,
                 "speed_kmh": a.speed,
                 "max_cycles": opts.max_cycles,
             }),

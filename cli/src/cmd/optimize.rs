@@ -5,8 +5,11 @@ use ea_sweep::optimize::{Objective, SpeedBounds, optimize};
 use ea_sweep::sweep::{speed_grid, sweep};
 use serde_json::json;
 
-use crate::cmd::uam::{self, MissionArgs};
-use crate::common::{OutputArgs, ScenarioArgs};
+use ea_model::mission::MissionSpec;
+use ea_sweep::request::defaults::{self, Study};
+
+use crate::cmd::uam;
+use crate::common::{MissionArgs, OutputArgs, ScenarioArgs};
 use crate::error::CliError;
 use crate::figures;
 use crate::output::{self, Format};
@@ -38,51 +41,64 @@ pub struct Args {
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub output: OutputArgs,
+    /// With --mission uam and --format table: also print the full per-speed table.
+    #[arg(long)]
+    pub all: bool,
 }
 
 /// Runs `eaplan optimize`.
 pub fn run(a: &Args) -> Result<String, CliError> {
-    if let Some(m) = a.mission.uam()? {
+    let mission = a.mission.spec()?;
+    if let MissionSpec::FixedLeg(m) = &mission {
         if a.objective.is_some() {
             return Err(CliError::usage(
                 "--objective applies only to --mission full-discharge: --mission uam maximises \
                  the number of flights of the leg",
             ));
         }
-        let spec = a.scenario.resolve()?;
+        let req = a.scenario.resolve_for(mission)?;
         return uam::optimize(
-            &spec,
-            &m,
+            &req,
+            m,
             a.speed,
-            &a.scenario.options(),
             a.output.format,
+            a.all,
             a.output.plot.as_deref(),
         );
     }
-    let spec = a.scenario.resolve()?;
+    if a.all {
+        return Err(CliError::usage(
+            "--all applies only to --mission uam (the full-discharge table has one row per \
+             scenario)",
+        ));
+    }
+    let req = a.scenario.resolve_for(mission)?;
+    let spec = &req.spec;
     let objective = match a.objective.unwrap_or(ObjectiveArg::Range) {
         ObjectiveArg::Endurance => Objective::Endurance,
         ObjectiveArg::Range => Objective::Range,
     };
-    let (lo, hi, step) = a.speed.unwrap_or((50.0, 150.0, 1.0));
+    let (lo, hi, step) = a
+        .speed
+        .unwrap_or(defaults::speeds(Study::Optimize, req.kind()));
     let bounds = SpeedBounds {
         min_kmh: lo,
         max_kmh: hi,
         step_kmh: step,
     };
-    let opts = a.scenario.options();
-    let rows = optimize(&spec, objective, &bounds, &[], &opts)?;
+    let opts = req.options;
+    let rows = optimize(spec, objective, &bounds, &[], &opts)?;
     if let Some(path) = &a.output.plot {
-        let scan = sweep(&spec, &speed_grid(lo, hi, step)?, &[], &opts)?;
+        let scan = sweep(spec, &speed_grid(lo, hi, step)?, &[], &opts)?;
         figures::write(&figures::optimize_figure(&scan, &rows, objective), path)?;
     }
     for r in rows.iter().filter(|r| r.at_bound) {
-        eprintln!(
-            "note: the {} optimum of scenario {} sits on the speed bound {} km/h; widen --speed",
+        output::warn(format!(
+            "the {} optimum of scenario {} sits on the speed bound {} km/h; widen --speed",
             objective.as_str(),
             r.scenario,
             r.speed_kmh
-        );
+        ));
     }
     match a.output.format {
         Format::Table => {
@@ -111,7 +127,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         Format::Json => output::json_document(
             "optimize",
             json!({
-                "scenario": output::to_value(&spec, "inputs.scenario")?,
+                "scenario": output::to_value(spec, "inputs.scenario")?,
                 "objective": objective.as_str(),
                 "speed_kmh": { "min": lo, "max": hi, "step": step },
                 "max_cycles": opts.max_cycles,

@@ -1,9 +1,11 @@
-//! `eaplan sweep`: total lifetime endurance and range over a speed range (Figs. 2 and 4).
+//! `eaplan sweep`: total lifetime endurance and range over a speed range (Figs. 2 and 4), or,
+//! with `--mission uam`, flights per battery and speed on a fixed leg.
 
-use ea_sweep::sweep::{speed_grid, sweep};
+use ea_sweep::request::defaults::Study;
+use ea_sweep::sweep::{SweepTable, sweep_mission};
 use serde_json::json;
 
-use crate::common::{OutputArgs, ScenarioArgs};
+use crate::common::{MissionArgs, OutputArgs, ScenarioArgs};
 use crate::error::CliError;
 use crate::figures;
 use crate::output::{self, Format};
@@ -12,9 +14,12 @@ use crate::units;
 /// Arguments of `eaplan sweep`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Speeds START..END[:STEP] in km/h.
-    #[arg(long, allow_hyphen_values = true, value_parser = units::speed_range, default_value = "50..150:1", value_name = "RANGE")]
-    pub speed: (f64, f64, f64),
+    /// Speeds START..END[:STEP], e.g. `50..150:1` (km/h) or `60kt..110kt:5kt`
+    /// [default: 50..150:1, with --mission uam 50..200:1].
+    #[arg(long, allow_hyphen_values = true, value_parser = units::speed_range, value_name = "RANGE")]
+    pub speed: Option<(f64, f64, f64)>,
+    #[command(flatten)]
+    pub mission: MissionArgs,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     #[command(flatten)]
@@ -23,24 +28,48 @@ pub struct Args {
 
 /// Runs `eaplan sweep`.
 pub fn run(a: &Args) -> Result<String, CliError> {
-    let spec = a.scenario.resolve()?;
-    let (lo, hi, step) = a.speed;
-    let speeds = speed_grid(lo, hi, step)?;
-    let opts = a.scenario.options();
-    let rows = sweep(&spec, &speeds, &[], &opts)?;
-    if let Some(path) = &a.output.plot {
-        figures::write(&figures::sweep_figure(&rows), path)?;
+    let mission = a.mission.spec()?;
+    let req = a.scenario.resolve_for(mission)?;
+    let (lo, hi, step) = a
+        .speed
+        .unwrap_or(ea_sweep::request::defaults::speeds(Study::Sweep, req.kind()));
+    let speeds = req.speeds(Study::Sweep, Some((lo, hi, step)))?;
+    let table = sweep_mission(&req.spec, &req.mission, &speeds, &[], &req.options)?;
+    let inputs = json!({
+        "scenario": output::to_value(&req.spec, "inputs.scenario")?,
+        "mission": output::to_value(&req.mission, "inputs.mission")?,
+        "speed_kmh": { "start": lo, "end": hi, "step": step },
+        "max_cycles": req.options.max_cycles,
+    });
+    match table {
+        SweepTable::FullDischarge(rows) => {
+            if let Some(path) = &a.output.plot {
+                figures::write(&figures::sweep_figure(&rows), path)?;
+            }
+            render(&rows, a.output.format, inputs)
+        }
+        SweepTable::FixedLeg(rows) => {
+            if a.output.plot.is_some() {
+                return Err(CliError::usage(
+                    "--plot: sweep --mission uam has no figure; use optimize --mission uam --plot",
+                ));
+            }
+            render(&rows, a.output.format, inputs)
+        }
     }
-    match a.output.format {
-        Format::Table => output::table(&rows),
-        Format::Csv => output::csv(&rows),
+}
+
+fn render<T: serde::Serialize>(
+    rows: &[T],
+    format: Format,
+    inputs: serde_json::Value,
+) -> Result<String, CliError> {
+    match format {
+        Format::Table => output::table(rows),
+        Format::Csv => output::csv(rows),
         Format::Json => output::json_document(
             "sweep",
-            json!({
-                "scenario": output::to_value(&spec, "inputs.scenario")?,
-                "speed_kmh": { "start": lo, "end": hi, "step": step },
-                "max_cycles": opts.max_cycles,
-            }),
+            inputs,
             vec![("results", output::to_value(&rows, "results")?)],
         ),
     }

@@ -6,112 +6,18 @@
 //! per-flight history of one speed (the data of Fig. 6(b)). When no speed can fly the leg the
 //! command exits with [`EXIT_INFEASIBLE`] (3) and a one-line message.
 
-use ea_model::lifetime::LifetimeOptions;
-use ea_model::mission::DodRef;
-use ea_model::params::ScenarioSpec;
-use ea_sweep::sweep::speed_grid;
-use ea_sweep::uam::{
-    UamBest, UamCrossover, UamError, UamHistory, UamMission, UamOptimum, optimize_uam, uam_history,
-};
+use ea_model::lifetime::StopReason;
+use ea_model::mission::{DodRef, FixedLegSpec as UamMission};
+use ea_sweep::request::Resolved;
+use ea_sweep::request::defaults::Study;
+use ea_sweep::uam::{UamBest, UamCrossover, UamHistory, UamOptimum, optimize_uam, uam_history};
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 
-use crate::error::{CliError, EXIT_INFEASIBLE};
+use crate::error::CliError;
 use crate::figures;
 use crate::output::{self, Format};
 use crate::plot::{Figure, Layout, Marker, Panel, Series};
-use crate::units;
-
-/// The mission flown every cycle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum MissionKind {
-    /// Fly to full discharge at constant speed (Section 4, Figs. 2–5).
-    FullDischarge,
-    /// A fixed leg per flight within a DOD limit, the UAM-like mission (Fig. 6); needs --leg.
-    Uam,
-}
-
-/// Parses `--dod-ref`: `design` or `first-flight`, with a one-line error naming both.
-fn dod_ref(s: &str) -> Result<DodRef, String> {
-    s.parse::<DodRef>()
-        .map_err(|_| "expected design or first-flight".to_string())
-}
-
-/// Which mission, and the fixed-leg parameters of `--mission uam`.
-#[derive(clap::Args, Debug, Clone)]
-pub struct MissionArgs {
-    /// Mission flown every cycle.
-    #[arg(long, value_enum, default_value_t = MissionKind::FullDischarge)]
-    pub mission: MissionKind,
-    /// Length of every flight of --mission uam, e.g. `50km` or `50000m`.
-    #[arg(long, value_parser = units::length_km, allow_hyphen_values = true, value_name = "DISTANCE")]
-    pub leg: Option<f64>,
-    /// Largest depth of discharge a flight of --mission uam may need, e.g. `50%` or `0.5`
-    /// [default: 50%].
-    #[arg(long, value_parser = units::fraction, allow_hyphen_values = true, value_name = "DOD")]
-    pub dod_max: Option<f64>,
-    /// Reading of the paper's undefined DOD_initial in the fade-stress factor DOD_now/DOD_ref of
-    /// --mission uam: `design` (DOD_ref = --dod-max; reproduces Fig. 6) or `first-flight`
-    /// (DOD_ref = DOD of the pack's first flight) [default: design].
-    #[arg(long, value_parser = dod_ref, value_name = "design|first-flight")]
-    pub dod_ref: Option<DodRef>,
-}
-
-impl MissionArgs {
-    /// The UAM mission when `--mission uam`, `None` for full discharge. Fixed-leg options given
-    /// with another mission, or a missing `--leg`, are usage errors.
-    pub fn uam(&self) -> Result<Option<UamMission>, CliError> {
-        match self.mission {
-            MissionKind::FullDischarge => {
-                for (flag, given) in [
-                    ("--leg", self.leg.is_some()),
-                    ("--dod-max", self.dod_max.is_some()),
-                    ("--dod-ref", self.dod_ref.is_some()),
-                ] {
-                    if given {
-                        return Err(CliError::usage(format!(
-                            "{flag} applies only to --mission uam (the full-discharge mission \
-                             flies every cycle to an empty pack)"
-                        )));
-                    }
-                }
-                Ok(None)
-            }
-            MissionKind::Uam => {
-                let Some(leg_km) = self.leg else {
-                    return Err(CliError::usage(
-                        "--mission uam needs the leg length, e.g. --leg 50km",
-                    ));
-                };
-                let d = UamMission::default();
-                let m = UamMission {
-                    leg_km,
-                    dod_max: self.dod_max.unwrap_or(d.dod_max),
-                    dod_ref: self.dod_ref.unwrap_or(d.dod_ref),
-                };
-                // Validate here so that a bad value is reported before any work.
-                m.validate()?;
-                Ok(Some(m))
-            }
-        }
-    }
-}
-
-impl From<UamError> for CliError {
-    fn from(e: UamError) -> Self {
-        if e.is_infeasible() {
-            CliError {
-                code: EXIT_INFEASIBLE,
-                message: e.to_string(),
-            }
-        } else {
-            CliError::usage(e.to_string())
-        }
-    }
-}
-
-/// The default speed range of `optimize --mission uam`: 50..200 km/h, step 1.
-pub const DEFAULT_SPEEDS: (f64, f64, f64) = (50.0, 200.0, 1.0);
 
 /// A fraction as a percentage with one decimal, `.0` dropped: `50 %`, `38.3 %`.
 fn pct(x: f64) -> String {
@@ -152,6 +58,7 @@ struct WideRow {
     #[serde(flatten)]
     flights: Map<String, Value>,
     best_scenario: String,
+    end: String,
 }
 
 /// Row of the best-speed-per-scenario table.
@@ -192,20 +99,66 @@ impl<'a> From<&'a UamCrossover> for CrossoverRow<'a> {
     }
 }
 
+/// How a life that gave `flights` flights ended, in words for the headline (audit F3: a cap or
+/// a DOD limit is not "end of life").
+fn ending(reason: StopReason, m: &UamMission, max_cycles: u64) -> String {
+    match reason {
+        StopReason::EndOfLife => "before end of life".into(),
+        StopReason::DodLimit => format!(
+            "before the faded pack needed more than DOD {} for the leg (SOH still above end of \
+             life)",
+            pct(m.dod_max)
+        ),
+        StopReason::CycleCap => format!(
+            "when the cycle cap of {max_cycles} stopped the count (end of life not reached: \
+             raise --max-cycles)"
+        ),
+        StopReason::Infeasible => "(infeasible)".into(),
+    }
+}
+
 /// The one-to-two-sentence answer that leads the table.
-fn optimum_answer(r: &UamOptimum) -> String {
+fn optimum_answer(r: &UamOptimum, max_cycles: u64) -> String {
     let m = &r.mission;
     let b = &r.best;
-    let mut s = format!(
-        "Most flights on the {} km leg within DOD {}: {} at {} km/h, {} flights ({} km) before \
-         end of life.",
-        output::human_number(m.leg_km),
-        pct(m.dod_max),
-        b.scenario,
-        kmh(b.speed_kmh),
-        b.flights,
-        output::human_number(b.distance_km),
-    );
+    let best_row = r.row_near(b.speed_kmh, 0.0);
+    let best_reason = best_row
+        .and_then(|row| row.scenarios.iter().find(|o| o.scenario == b.scenario))
+        .map_or(StopReason::EndOfLife, |o| o.end_reason);
+    let tied: Vec<&str> = best_row
+        .map(|row| {
+            row.scenarios
+                .iter()
+                .filter(|o| o.flights == b.flights && o.scenario != b.scenario)
+                .map(|o| o.scenario.as_str())
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut s = if tied.is_empty() {
+        format!(
+            "Most flights on the {} km leg within DOD {}: {} at {} km/h, {} flights ({} km) {}.",
+            output::human_number(m.leg_km),
+            pct(m.dod_max),
+            b.scenario,
+            kmh(b.speed_kmh),
+            b.flights,
+            output::human_number(b.distance_km),
+            ending(best_reason, m, max_cycles),
+        )
+    } else {
+        format!(
+            "No ranking on the {} km leg within DOD {}: at {} km/h {} and {} tie at {} flights \
+             ({} km) {}.",
+            output::human_number(m.leg_km),
+            pct(m.dod_max),
+            kmh(b.speed_kmh),
+            b.scenario,
+            tied.join(", "),
+            b.flights,
+            output::human_number(b.distance_km),
+            ending(best_reason, m, max_cycles),
+        )
+    };
     // Runs of the same best scenario along the feasible speeds, in speed-list order.
     let mut bands: Vec<(&str, f64, f64)> = Vec::new();
     for row in &r.per_speed {
@@ -217,9 +170,11 @@ fn optimum_answer(r: &UamOptimum) -> String {
             _ => bands.push((best, row.speed_kmh, row.speed_kmh)),
         }
     }
-    if bands.len() == 1 {
+    if !tied.is_empty() {
+        // A tie is not a ranking: no best battery to name.
+    } else if bands.len() == 1 {
         s.push_str(&format!(
-            " {} is the best battery at every feasible speed.",
+            " {} is the best battery at every feasible speed (ties go to the first scenario).",
             b.scenario
         ));
     } else {
@@ -376,19 +331,36 @@ fn history_speed(r: &UamOptimum) -> f64 {
 
 /// `eaplan optimize --mission uam`.
 pub fn optimize(
-    spec: &ScenarioSpec,
+    req: &Resolved,
     mission: &UamMission,
     speed: Option<(f64, f64, f64)>,
-    opts: &LifetimeOptions,
     format: Format,
+    all: bool,
     plot: Option<&std::path::Path>,
 ) -> Result<String, CliError> {
-    let (lo, hi, step) = speed.unwrap_or(DEFAULT_SPEEDS);
-    let speeds = speed_grid(lo, hi, step)?;
-    let scenario = spec.validate()?;
-    let r = optimize_uam(&scenario, mission, &speeds, opts)?;
+    let (lo, hi, step) = speed.unwrap_or(ea_sweep::request::defaults::speeds(
+        Study::Optimize,
+        req.kind(),
+    ));
+    let speeds = req.speeds(Study::Optimize, Some((lo, hi, step)))?;
+    let (spec, scenario, opts) = (&req.spec, &req.scenario, &req.options);
+    let r = optimize_uam(scenario, mission, &speeds, opts)?;
+    let capped = r
+        .per_speed
+        .iter()
+        .flat_map(|row| &row.scenarios)
+        .filter(|o| o.end_reason == StopReason::CycleCap)
+        .count();
+    if capped > 0 {
+        output::warn(format!(
+            "{capped} of {} lives stopped at the cycle cap of {} before end of life; their \
+             flight counts are lower bounds (raise --max-cycles)",
+            r.per_speed.len() * r.scenario_names.len(),
+            opts.max_cycles
+        ));
+    }
     if let Some(path) = plot {
-        let h = uam_history(&scenario, mission, history_speed(&r), opts)?;
+        let h = uam_history(scenario, mission, history_speed(&r), opts)?;
         let fig = Figure {
             panels: vec![flights_panel(&r), dod_panel(&h, "(b) ", false)],
             layout: Layout::SideBySide,
@@ -397,7 +369,7 @@ pub fn optimize(
     }
     match format {
         Format::Table => {
-            let mut s = optimum_answer(&r);
+            let mut s = optimum_answer(&r, opts.max_cycles);
             s.push_str("\nBest speed per scenario\n");
             let best: Vec<BestRow> = r.best_per_scenario.iter().map(BestRow::from).collect();
             s.push_str(&output::table(&best)?);
@@ -406,7 +378,14 @@ pub fn optimize(
                 let c: Vec<CrossoverRow> = r.crossovers.iter().map(CrossoverRow::from).collect();
                 s.push_str(&output::table(&c)?);
             }
-            s.push_str("\nFlights to end of life per speed\n");
+            if !all {
+                s.push_str(&format!(
+                    "\n(the per-speed table of {} speeds: --all; every row: --format csv)\n",
+                    r.per_speed.len()
+                ));
+                return Ok(s);
+            }
+            s.push_str("\nFlights to end of life per speed (end: why each life ended)\n");
             let wide: Vec<WideRow> = r
                 .per_speed
                 .iter()
@@ -419,6 +398,12 @@ pub fn optimize(
                         .map(|o| (o.scenario.clone(), Value::from(o.flights)))
                         .collect(),
                     best_scenario: row.best_scenario.clone().unwrap_or_else(|| "-".into()),
+                    end: row
+                        .scenarios
+                        .iter()
+                        .map(|o| o.end_reason.as_str())
+                        .collect::<Vec<_>>()
+                        .join("/"),
                 })
                 .collect();
             s.push_str(&output::table(&wide)?);
@@ -514,15 +499,14 @@ fn history_answer(h: &UamHistory) -> String {
 
 /// `eaplan lifetime --mission uam`.
 pub fn lifetime(
-    spec: &ScenarioSpec,
+    req: &Resolved,
     mission: &UamMission,
     speed_kmh: f64,
-    opts: &LifetimeOptions,
     format: Format,
     plot: Option<&std::path::Path>,
 ) -> Result<String, CliError> {
-    let scenario = spec.validate()?;
-    let h = uam_history(&scenario, mission, speed_kmh, opts)?.require_feasible()?;
+    let (spec, opts) = (&req.spec, &req.options);
+    let h = uam_history(&req.scenario, mission, speed_kmh, opts)?.require_feasible()?;
     if let Some(path) = plot {
         figures::write(&Figure::single(dod_panel(&h, "", true)), path)?;
     }

@@ -21,6 +21,7 @@ pub mod discharge;
 pub mod error;
 pub mod lifetime;
 pub mod optimize;
+pub mod request;
 pub mod study;
 pub mod sweep;
 pub mod uam;
