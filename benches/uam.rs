@@ -3,13 +3,14 @@
 //! * `uam optimisation 151 speeds × 3`: the default `eaplan optimize --mission uam --leg 50km`
 //!   computation (50..=200 km/h step 1 × the three Table 3 scenarios, ≈ 1.77 M flights), on one
 //!   thread and on the whole pool, next to the same lives flown one `simulate` call at a time
-//!   (what `optimize_uam` would do without its lockstep batches), so the ratio is the gain of
+//!   (what `optimize_uam` would do without `simulate_lanes`), so the ratio is the gain of
 //!   interleaving independent lives.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ea_model::lifetime::{LifetimeOptions, simulate};
+use ea_model::mission::MissionSpec;
 use ea_model::params::ScenarioSpec;
 use ea_model::with_law;
 use ea_sweep::sweep::speed_grid;
@@ -27,10 +28,7 @@ fn bench_uam(c: &mut Criterion) {
         .flat_map(|row| row.scenarios.iter())
         .map(|o| o.flights)
         .sum();
-    let legs: Vec<_> = speeds
-        .iter()
-        .map(|&v| m.fixed_leg(&s, v).unwrap())
-        .collect();
+    let legs = ea_sweep::study::missions(&s, &MissionSpec::FixedLeg(m), &speeds).unwrap();
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()

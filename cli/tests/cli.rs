@@ -93,6 +93,7 @@ fn optimize_range_json_schema() {
     assert!(o.status.success(), "{}", stderr(&o));
     let doc: Doc<OptimumRow> = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(doc.schema_version, 1);
+    assert!(doc.warnings.is_empty(), "{:?}", doc.warnings);
     assert_eq!(doc.command, "optimize");
     assert_eq!(doc.inputs["objective"], "range");
     assert_eq!(doc.inputs["scenario"]["battery"]["capacity_ah"], 80.0);
