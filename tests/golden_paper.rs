@@ -1,5 +1,6 @@
-//! Golden tests: every number of the full-discharge study of Paek, Kim & Raj (Section 4,
-//! Figs. 2–5) as listed in `shared/reference-notes.md`, with explicit tolerances:
+//! Golden tests: every number of the full-discharge study of Paek, Kim & Raj (Section 4 text and
+//! Figs. 2–5; the table "Reproduction of the full-discharge study" in README.md lists each
+//! figure beside eaplan's value), with explicit tolerances:
 //! totals within 0.5 %, speeds within 1 km/h, cycle counts within 0.5 %.
 //!
 //! The model uses standard gravity (W = 600 kg × 9.80665 m/s²); the paper's totals come out

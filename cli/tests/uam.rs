@@ -77,7 +77,10 @@ fn optimize_table_leads_with_the_answer() {
     assert!(out.contains("149..150     sqrt      sqrt-exp"), "{out}");
     // The per-speed table only with --all (it would scroll the answer away).
     assert!(!out.lines().any(|l| l.starts_with("speed_kmh")), "{out}");
-    assert!(out.contains("the per-speed table of 151 speeds: --all"), "{out}");
+    assert!(
+        out.contains("the per-speed table of 151 speeds: --all"),
+        "{out}"
+    );
     let out = ok(&with(&["--all"]));
     // The per-speed table: a header with one column per scenario, the end reasons, and 151
     // speed rows.

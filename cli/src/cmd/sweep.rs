@@ -30,9 +30,10 @@ pub struct Args {
 pub fn run(a: &Args) -> Result<String, CliError> {
     let mission = a.mission.spec()?;
     let req = a.scenario.resolve_for(mission)?;
-    let (lo, hi, step) = a
-        .speed
-        .unwrap_or(ea_sweep::request::defaults::speeds(Study::Sweep, req.kind()));
+    let (lo, hi, step) = a.speed.unwrap_or(ea_sweep::request::defaults::speeds(
+        Study::Sweep,
+        req.kind(),
+    ));
     let speeds = req.speeds(Study::Sweep, Some((lo, hi, step)))?;
     let table = sweep_mission(&req.spec, &req.mission, &speeds, &[], &req.options)?;
     let inputs = json!({

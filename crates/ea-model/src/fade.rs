@@ -408,16 +408,20 @@ mod tests {
     proptest! {
         #[test]
         fn decrements_are_non_negative_and_scale_with_stress(
-            n in 1u64..100_000, s in 0.0f64..10.0, a in 0.0f64..1e-2
+            n in 1usize..2_000, s in 0.0f64..10.0, a in 0.0f64..1e-2, a4 in 0.0f64..1e-4,
+            beta in 100.0f64..5000.0,
         ) {
-            let law = SqrtExp { alpha: a, alpha_exp: 3.1e-5, beta: 1000.0 };
-            let mut c = law.cursor();
-            let mut last = 0.0;
-            for _ in 0..n.min(50) { last = c.advance(s); }
-            prop_assert!(last >= 0.0);
-            let d1 = law.decrement(n);
-            let d2 = law.decrement(n) * 2.0;
-            prop_assert!(d2 >= d1);
+            // Two cursors of one law, one advanced at unit stress and one at stress s: every
+            // decrement of the second is s times the first's (the stress scales every α), and
+            // none is negative (fade never reverses).
+            let law = SqrtExp { alpha: a, alpha_exp: a4, beta };
+            let (mut unit, mut scaled) = (law.cursor(), law.cursor());
+            for k in 1..=n {
+                let (d1, ds) = (unit.advance(1.0), scaled.advance(s));
+                prop_assert!(d1 >= 0.0 && ds >= 0.0);
+                prop_assert!((ds - s * d1).abs() <= 1e-12 * (s * d1).max(1e-300), "cycle {k}");
+            }
+            prop_assert!(law.decrement(n as u64) >= 0.0);
         }
     }
 }

@@ -14,7 +14,45 @@
 //!
 //! Everything inside is SI: metres, seconds, newtons, watts, coulombs, volts, amperes.
 //! Unit-suffixed names (`speed_kmh`, `capacity_ah`) appear only in the specs at the boundary.
-#![warn(missing_docs)]
+//!
+//! # Example: one pack's life on the paper's UAM leg
+//!
+//! ```
+//! use ea_model::lifetime::{LifetimeOptions, StopReason, simulate};
+//! use ea_model::mission::MissionSpec;
+//! use ea_model::params::ScenarioSpec;
+//! use ea_model::units::kmh_to_ms;
+//! use ea_model::with_law;
+//!
+//! // The E-Fan, its 80 Ah pack and the paper's three fade laws (Tables 1–3).
+//! let scenario = ScenarioSpec::default().validate()?;
+//! // A 50 km leg every flight, at most 50 % DOD (Section 4, Fig. 6), flown at 146 km/h.
+//! let mission = MissionSpec::fixed_leg(50.0).build(&scenario, kmh_to_ms(146.0))?;
+//! let sqrt = &scenario.fades[1];
+//! let life = with_law!(&sqrt.fade, |law| simulate(
+//!     &scenario.battery,
+//!     law,
+//!     &mission,
+//!     &LifetimeOptions::default(),
+//!     None
+//! ));
+//! assert_eq!(life.stop, StopReason::EndOfLife);
+//! assert!((7000..8000).contains(&life.cycles)); // the paper: ≈ 7000 flights at 146 km/h
+//! # Ok::<(), ea_model::ModelError>(())
+//! ```
+//!
+//! # References
+//!
+//! * B. Paek, J. Kim, S. Raj, *Optimal Endurance and Range of Electric Aircraft with Battery
+//!   Degradation* (research note): Eq. 1–18, Tables 1–3, Figs. 2–6.
+//! * P. Traub, *Calculation of Constant Power Lithium Battery Discharge Curves*, Batteries 2016,
+//!   2(2), 17, doi:10.3390/batteries2020017.
+//! * M. Kaptsov, L. Rodrigues, *Electric Aircraft Flight Management Systems: Economic Mode and
+//!   Maximum Endurance*, J. Guid. Control Dynam. 41 (2018), pp. 285–290 (the E-Fan parameters of
+//!   Table 1).
+//! * A. Bills et al., *A battery dataset for electric vertical takeoff and landing aircraft*,
+//!   Sci. Data 10 (2023), doi:10.1038/s41597-023-02180-5 (data doi:10.1184/R1/14226830): the
+//!   eVTOL cell used for validation.
 
 pub mod aero;
 pub mod battery;

@@ -548,6 +548,55 @@ mod tests {
         }
     }
 
+    #[test]
+    fn lanes_equal_the_engine_for_nominal_and_pack_missions() {
+        use crate::mission::{AnyMission, MissionSpec};
+        use crate::pack::PackSpec;
+        let nominal = ScenarioSpec::default().validate().unwrap();
+        let mut spec = ScenarioSpec::default();
+        // A small UAV-like pack of Traub's cell: 3 s 40 p, flown by the E-Fan polar scaled
+        // down, so that its legs are feasible and its march is short.
+        spec.aircraft.mass_kg = 2.0;
+        spec.aircraft.wing_area_m2 = 0.5;
+        spec.pack = Some(PackSpec {
+            steps_per_hour: 360,
+            ..PackSpec::with_cell(3, 40, crate::discharge::presets::electrify_1300())
+        });
+        let pack = spec.validate().unwrap();
+        let mut kinds = std::collections::HashSet::new();
+        for (s, leg_km) in [(&nominal, 50.0), (&pack, 2.0)] {
+            for mission in [MissionSpec::FullDischarge, MissionSpec::fixed_leg(leg_km)] {
+                let missions: Vec<AnyMission> = (0..11)
+                    .map(|k| {
+                        mission
+                            .build(s, kmh_to_ms(40.0 + 15.0 * f64::from(k)))
+                            .unwrap()
+                    })
+                    .collect();
+                for f in &s.fades {
+                    let opts = LifetimeOptions::with_max_cycles(20_000).unwrap();
+                    let lanes = crate::with_law!(&f.fade, |law| simulate_many(
+                        &s.battery, law, &missions, &opts
+                    ));
+                    assert_eq!(lanes.len(), missions.len());
+                    for (m, got) in missions.iter().zip(&lanes) {
+                        let want = crate::with_law!(&f.fade, |law| simulate(
+                            &s.battery, law, m, &opts, None
+                        ));
+                        assert_eq!(*got, want);
+                        assert_eq!(
+                            got.total_distance_m.to_bits(),
+                            want.total_distance_m.to_bits()
+                        );
+                        kinds.insert((std::mem::discriminant(m), got.stop));
+                    }
+                }
+            }
+        }
+        // Nominal and pack, full discharge and fixed leg, several ways to end.
+        assert!(kinds.len() >= 6, "{kinds:?}");
+    }
+
     proptest! {
         #[test]
         fn more_stress_never_gives_more_cycles(

@@ -322,6 +322,49 @@ pub mod presets {
     /// Names of the built-in fade scenarios.
     pub const FADES: &[&str] = &["linear", "sqrt", "sqrt-exp"];
 
+    fn unknown(kind: &str, name: &str, known: &[&str]) -> ModelError {
+        ModelError::Invalid {
+            field: kind.into(),
+            message: format!(
+                "unknown preset \"{name}\": expected one of {}",
+                known.join(", ")
+            ),
+        }
+    }
+
+    /// The aircraft preset of that name (see [`AIRCRAFT`]).
+    ///
+    /// # Errors
+    /// An unknown name; the message lists the known ones.
+    pub fn aircraft(name: &str) -> Result<AircraftSpec, ModelError> {
+        match name {
+            "efan" => Ok(efan_aircraft()),
+            _ => Err(unknown("aircraft", name, AIRCRAFT)),
+        }
+    }
+
+    /// The battery preset of that name (see [`BATTERIES`]).
+    ///
+    /// # Errors
+    /// An unknown name; the message lists the known ones.
+    pub fn battery(name: &str) -> Result<BatterySpec, ModelError> {
+        match name {
+            "efan-80ah" => Ok(efan_battery()),
+            _ => Err(unknown("battery", name, BATTERIES)),
+        }
+    }
+
+    /// The fade scenario preset of that name (see [`FADES`]).
+    ///
+    /// # Errors
+    /// An unknown name; the message lists the known ones.
+    pub fn fade(name: &str) -> Result<FadeSpec, ModelError> {
+        paper_fades()
+            .into_iter()
+            .find(|f| f.name == name)
+            .ok_or_else(|| unknown("fade", name, FADES))
+    }
+
     /// Airbus E-Fan two-seater, Paek, Kim & Raj Table 1 (after Kaptsov & Rodrigues 2017):
     /// W = 600 kgf (taken as 600 kg × standard gravity), S = 10 m², ρ = 1.1 kg/m³, η = 0.68,
     /// C_D0 = 0.025, K = 0.039.
@@ -418,6 +461,24 @@ mod tests {
         assert_eq!(
             spec.validate().unwrap_err().to_string(),
             "invalid fade[linear].alpha = -1 1/cycle: expected a finite number >= 0"
+        );
+    }
+
+    #[test]
+    fn every_advertised_preset_name_is_found() {
+        for n in presets::AIRCRAFT {
+            presets::aircraft(n).unwrap().validate().unwrap();
+        }
+        for n in presets::BATTERIES {
+            presets::battery(n).unwrap().validate().unwrap();
+        }
+        for n in presets::FADES {
+            assert_eq!(presets::fade(n).unwrap().name, *n);
+        }
+        assert!(presets::aircraft("cessna").is_err());
+        assert_eq!(
+            ScenarioSpec::default().aircraft,
+            presets::aircraft("efan").unwrap()
         );
     }
 

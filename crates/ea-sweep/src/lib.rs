@@ -13,7 +13,25 @@
 //!
 //! Parallelism is across lifetimes, never inside one: each lifetime is a short sequential,
 //! allocation-free loop in `ea-model`.
-#![warn(missing_docs)]
+//!
+//! # Example: which battery flies the most 50 km legs, at which speed
+//!
+//! ```
+//! use ea_model::mission::{FixedLegSpec, MissionSpec};
+//! use ea_sweep::request::{Request, defaults::Study};
+//! use ea_sweep::uam::optimize_uam;
+//!
+//! // The built-in defaults (E-Fan, 80 Ah, the paper's three fade laws) on a 50 km leg.
+//! let req = Request {
+//!     mission: MissionSpec::fixed_leg(50.0),
+//!     ..Request::default()
+//! }
+//! .resolve()?;
+//! let speeds = req.speeds(Study::Optimize, Some((100.0, 150.0, 5.0)))?;
+//! let best = optimize_uam(&req.scenario, &FixedLegSpec::default(), &speeds, &req.options)?;
+//! assert_eq!(best.best.scenario, "sqrt"); // √n fade is best below ≈ 146 km/h (Fig. 6a)
+//! # Ok::<(), ea_sweep::Error>(())
+//! ```
 
 pub mod batch;
 pub mod config;

@@ -157,9 +157,10 @@ pub fn check_regular_file(what: &str, path: &Path) -> Result<(), Error> {
             what,
             format!("cannot read {shown}: not a regular file (a device or a pipe)"),
         )),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            Err(Error::invalid(what, format!("cannot read {shown}: no such file")))
-        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(Error::invalid(
+            what,
+            format!("cannot read {shown}: no such file"),
+        )),
         Err(e) => Err(Error::invalid(what, format!("cannot read {shown}: {e}"))),
     }
 }
@@ -233,4 +234,3 @@ impl Request {
         })
     }
 }
-

@@ -275,11 +275,7 @@ fn check_inputs(
 }
 
 /// Every leg × every fade law of `scenario`, speed-major then scenario order.
-fn fly_all(
-    scenario: &Scenario,
-    legs: &[AnyMission],
-    options: &LifetimeOptions,
-) -> Vec<LifeTotals> {
+fn fly_all(scenario: &Scenario, legs: &[AnyMission], options: &LifetimeOptions) -> Vec<LifeTotals> {
     crate::study::lives(scenario, legs, options)
         .iter()
         .map(LifeTotals::from)
