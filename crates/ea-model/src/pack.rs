@@ -247,7 +247,8 @@ impl Pack {
             return Err(ModelError::Invalid {
                 field: "pack.steps_per_hour".into(),
                 message: format!(
-                    "a full discharge of the fresh {}s{}p pack at {} W ({} W per cell) needs more                      than {MAX_PROFILE_STEPS} march steps at {} steps per hour (it lasts over {:.0} h):                      lower steps_per_hour or use a smaller pack",
+                    "a full discharge of the fresh {}s{}p pack at {} W ({} W per cell) needs more \
+                     than {MAX_PROFILE_STEPS} march steps at {} steps per hour (it lasts over {:.0} h): lower steps_per_hour or use a smaller pack",
                     self.series,
                     self.parallel,
                     crate::error::fmt_short(p),

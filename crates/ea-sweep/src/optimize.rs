@@ -271,8 +271,13 @@ pub fn optimize(
     capacities_ah: &[f64],
     options: &LifetimeOptions,
 ) -> Result<Vec<OptimumRow>, Error> {
-    speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh)?;
+    let grid = speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh)?;
     let scenarios = scenarios_for_capacities(spec, capacities_ah)?;
+    // The missions of the scan grid: checks the speeds and that a pack can start somewhere
+    // (bad input otherwise), before any optimisation.
+    for s in &scenarios {
+        crate::study::missions(s, &ea_model::mission::MissionSpec::FullDischarge, &grid)?;
+    }
     let tasks: Vec<(usize, usize)> = scenarios
         .iter()
         .enumerate()

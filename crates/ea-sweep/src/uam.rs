@@ -70,6 +70,17 @@ pub(crate) fn no_feasible_message(
     dod: f64,
 ) -> String {
     let (leg, limit) = (fmt_num(leg_km), fmt_num(100.0 * dod_max));
+    if !dod.is_finite() {
+        let at = if lo == hi {
+            format!("{} km/h", fmt_num(lo))
+        } else {
+            format!("any speed in {}..{} km/h", fmt_num(lo), fmt_num(hi))
+        };
+        return format!(
+            "the fresh pack cannot fly the {leg} km leg at {at}: it reaches its cutoff voltage \
+             or can no longer deliver the cruise power before the leg ends"
+        );
+    }
     if lo == hi {
         format!(
             "{} km/h cannot fly the {leg} km leg within DOD {limit} %: its first flight needs \
