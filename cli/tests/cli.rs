@@ -227,7 +227,7 @@ fn bad_input_is_a_one_line_error_with_exit_2() {
     assert_usage_error(&["lifetime", "--speed", "-5kmh"], "--speed");
     assert_usage_error(&["lifetime", "--speed", "NaNkmh"], "finite");
     assert_usage_error(&["lifetime", "--speed", "infkmh"], "finite");
-    assert_usage_error(&["lifetime", "--speed", "100mph"], "unknown speed unit");
+    assert_usage_error(&["lifetime", "--speed", "100fps"], "unknown speed unit");
     assert_usage_error(&["sweep", "--capacity", "80"], "needs a unit");
     assert_usage_error(&["sweep", "--capacity", "80Wh"], "unknown capacity unit");
     assert_usage_error(&["sweep", "--capacity", "0Ah"], "> 0");
