@@ -54,18 +54,153 @@ fn run(cli: Cli) -> Result<String, CliError> {
     }
 }
 
+/// Exit code when stdout cannot be written (full disk, closed descriptor).
+const EXIT_OUTPUT: u8 = 1;
+
+/// The most threads `RAYON_NUM_THREADS` may ask for, per available core.
+const MAX_THREADS_PER_CORE: usize = 4;
+
+/// F16: an absurd or unparsable `RAYON_NUM_THREADS` would make rayon spawn threads until the
+/// system's limits. Builds the global pool here instead, with the available parallelism, and
+/// says so on stderr. An unset, empty or `0` value is rayon's default; a sane count is kept.
+fn configure_threads() {
+    let Ok(raw) = std::env::var("RAYON_NUM_THREADS") else {
+        return;
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let max = MAX_THREADS_PER_CORE * cores;
+    let why = match raw.trim().parse::<usize>() {
+        Ok(n) if n <= max => return,
+        Ok(_) => format!("is more than {MAX_THREADS_PER_CORE} × the {cores} available cores"),
+        Err(_) if raw.trim().is_empty() => return,
+        Err(_) => "is not a thread count".to_string(),
+    };
+    eprintln!(
+        "warning: RAYON_NUM_THREADS={} {why}; using {cores} threads",
+        units::echo(&raw)
+    );
+    if let Err(e) = rayon::ThreadPoolBuilder::new()
+        .num_threads(cores)
+        .build_global()
+    {
+        eprintln!("warning: cannot configure the thread pool: {e}");
+    }
+}
+
+/// F17: whether file descriptor 1 was closed when the process started (`eaplan sweep >&-`).
+///
+/// Rust's runtime reopens a closed descriptor 1 on `/dev/null` before `main`, so every write
+/// would then "succeed" and the output vanish. On Linux the check runs earlier, as an ELF
+/// constructor (`.init_array`, run by the loader before the runtime's start-up code), and
+/// records the answer. Elsewhere a closed stdout is not detected.
+#[cfg(target_os = "linux")]
+mod closed_stdout {
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    static CLOSED: AtomicBool = AtomicBool::new(false);
+
+    extern "C" fn check() {
+        // SAFETY: descriptor 1 is only borrowed for the duplication, which fails with EBADF
+        // when it is closed; the duplicate is closed again when dropped.
+        let fd = unsafe { std::os::fd::BorrowedFd::borrow_raw(1) };
+        if fd.try_clone_to_owned().is_err() {
+            CLOSED.store(true, Ordering::Relaxed);
+        }
+    }
+
+    #[used]
+    #[unsafe(link_section = ".init_array")]
+    static CHECK: extern "C" fn() = check;
+
+    pub fn was_closed() -> bool {
+        CLOSED.load(Ordering::Relaxed)
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+mod closed_stdout {
+    pub fn was_closed() -> bool {
+        false
+    }
+}
+
+/// Writes `text` to stdout; a reader that left (`| head`) is not an error, any other failure is
+/// one line on stderr and exit 1.
+fn print_stdout(text: &[u8], success: ExitCode) -> ExitCode {
+    let mut stdout = std::io::stdout().lock();
+    match stdout.write_all(text).and_then(|_| stdout.flush()) {
+        Ok(()) => success,
+        // `eaplan … | head`: the reader left; that is not an error.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => success,
+        Err(e) => {
+            eprintln!("error: writing to stdout: {e}");
+            ExitCode::from(EXIT_OUTPUT)
+        }
+    }
+}
+
+/// F18: the one-line error for a missing subcommand, naming the available ones. Follows the
+/// command line down the subcommands that it names.
+fn missing_subcommand_line() -> String {
+    let mut cmd = <Cli as clap::CommandFactory>::command();
+    let mut path = vec![cmd.get_name().to_string()];
+    for arg in std::env::args_os().skip(1) {
+        let Some(arg) = arg.to_str() else { break };
+        match cmd.find_subcommand(arg) {
+            Some(sub) => {
+                path.push(sub.get_name().to_string());
+                let sub = sub.clone();
+                cmd = sub;
+            }
+            None if arg.starts_with('-') => continue,
+            None => break,
+        }
+    }
+    let names: Vec<&str> = cmd
+        .get_subcommands()
+        .map(|c| c.get_name())
+        .filter(|n| *n != "help")
+        .collect();
+    let path = path.join(" ");
+    format!(
+        "error: {path} needs a command, one of: {} (see {path} --help)",
+        names.join(", ")
+    )
+}
+
+/// F22: clap quotes the offending value in single quotes; a value longer than
+/// [`units::ECHO_MAX_CHARS`] is cut with `…` so the error stays one short line.
+fn shorten_quoted(line: &str) -> String {
+    let mut out = String::new();
+    let mut rest = line;
+    while let Some(open) = rest.find('\'') {
+        out.push_str(&rest[..=open]);
+        rest = &rest[open + 1..];
+        let Some(close) = rest.find('\'') else { break };
+        out.push_str(&units::echo(&rest[..close]));
+        out.push('\'');
+        rest = &rest[close + 1..];
+    }
+    out.push_str(rest);
+    out
+}
+
 fn main() -> ExitCode {
+    if closed_stdout::was_closed() {
+        eprintln!("error: stdout is closed: nothing could be written");
+        return ExitCode::from(EXIT_OUTPUT);
+    }
+    configure_threads();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
             use clap::error::ErrorKind::*;
             return match e.kind() {
                 DisplayHelp | DisplayVersion => {
-                    let _ = e.print();
-                    ExitCode::SUCCESS
+                    print_stdout(e.render().to_string().as_bytes(), ExitCode::SUCCESS)
                 }
                 DisplayHelpOnMissingArgumentOrSubcommand => {
-                    let _ = e.print();
+                    eprintln!("{}", missing_subcommand_line());
                     ExitCode::from(EXIT_USAGE as u8)
                 }
                 _ => {
@@ -80,7 +215,7 @@ fn main() -> ExitCode {
                     let line = if head.is_empty() {
                         "error: invalid arguments".to_string()
                     } else {
-                        head.join(" ")
+                        shorten_quoted(&head.join(" "))
                     };
                     eprintln!("{line}");
                     ExitCode::from(EXIT_USAGE as u8)
@@ -89,21 +224,7 @@ fn main() -> ExitCode {
         }
     };
     match run(cli) {
-        Ok(out) => {
-            let mut stdout = std::io::stdout().lock();
-            match stdout
-                .write_all(out.as_bytes())
-                .and_then(|_| stdout.flush())
-            {
-                Ok(()) => ExitCode::SUCCESS,
-                // `eaplan … | head`: the reader left; that is not an error.
-                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
-                Err(e) => {
-                    eprintln!("error: writing to stdout: {e}");
-                    ExitCode::from(1)
-                }
-            }
-        }
+        Ok(out) => print_stdout(out.as_bytes(), ExitCode::SUCCESS),
         Err(e) => {
             eprintln!("error: {}", e.message);
             ExitCode::from(e.code as u8)
