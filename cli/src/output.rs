@@ -3,9 +3,25 @@
 //! Every command renders its whole output into memory first and writes it only when nothing
 //! failed, so an error never leaves partial output on stdout.
 //!
-//! JSON is an envelope `{ "schema_version", "command", "inputs", "results", … }`. serde_json
+//! JSON is an envelope `{ "schema_version", "command", "inputs", "results", … }`.
+//!
+//! # The finite-check at the output boundary
+//!
+//! Every number leaving the program passes [`to_value`] (tables and CSV rows too). serde_json
 //! would silently turn a NaN or infinity into `null`; rows never contain optional fields that
-//! serialise as `null`, so any `null` in the output is such a number and is refused as an error.
+//! serialise as `null`, so any `null` is such a number and is refused: by default as an
+//! internal error (exit 1) naming the output column, since validated inputs should never
+//! overflow. A command that knows which inputs can overflow passes a blame hook to
+//! [`to_value_blaming`], which turns the non-finite column into a bad-input error (exit 2) naming
+//! the input instead.
+//!
+//! # Cell sanitising
+//!
+//! Text cells come from user files (scenario names). In CSV, a text cell starting with `=`, `+`,
+//! `-`, `@`, a tab or a carriage return that is not a number is prefixed with `'`, so that a
+//! spreadsheet shows it instead of running it as a formula (CSV injection, OWASP). In tables,
+//! control characters and bidirectional-override characters in text cells are escaped (`\n`,
+//! `\u{202e}`), so a name cannot split a row or reorder the line. JSON escapes by itself.
 
 use serde::Serialize;
 use serde_json::{Map, Value};
@@ -26,25 +42,48 @@ pub enum Format {
     Json,
 }
 
-/// Converts to a JSON value, refusing non-finite numbers.
+/// Converts to a JSON value, refusing non-finite numbers as an internal error (exit 1) that
+/// names the output column `what…`.
 pub fn to_value<T: Serialize>(x: &T, what: &str) -> Result<Value, CliError> {
+    to_value_blaming(x, what, &|_| None)
+}
+
+/// [`to_value`] with an input-blame hook: for a non-finite number at output path `column` (e.g.
+/// `results[0].current_a`), `blame(column)` may return the error to report instead, typically a
+/// [`CliError::usage`] naming the input that overflowed; `None` keeps the internal error.
+///
+/// Call it on the rows before rendering them with [`table`] or [`csv`] (which check again with
+/// no hook) so the blame applies to every format.
+pub fn to_value_blaming<T: Serialize>(
+    x: &T,
+    what: &str,
+    blame: &dyn Fn(&str) -> Option<CliError>,
+) -> Result<Value, CliError> {
     let v = serde_json::to_value(x).map_err(|e| CliError::internal(format!("{what}: {e}")))?;
-    reject_nulls(&v, what)?;
+    reject_nulls(&v, what, blame)?;
     Ok(v)
 }
 
-fn reject_nulls(v: &Value, path: &str) -> Result<(), CliError> {
+fn reject_nulls(
+    v: &Value,
+    path: &str,
+    blame: &dyn Fn(&str) -> Option<CliError>,
+) -> Result<(), CliError> {
     match v {
-        Value::Null => Err(CliError::internal(format!(
-            "{path} is not a finite number (NaN or infinity): refusing to write it as null"
-        ))),
+        Value::Null => Err(blame(path).unwrap_or_else(|| {
+            CliError::internal(format!(
+                "internal error: output column {path} is not a finite number (NaN or \
+                 infinity), refusing to write it as null; please report this bug with the \
+                 command line"
+            ))
+        })),
         Value::Array(a) => a
             .iter()
             .enumerate()
-            .try_for_each(|(i, x)| reject_nulls(x, &format!("{path}[{i}]"))),
+            .try_for_each(|(i, x)| reject_nulls(x, &format!("{path}[{i}]"), blame)),
         Value::Object(o) => o
             .iter()
-            .try_for_each(|(k, x)| reject_nulls(x, &format!("{path}.{k}"))),
+            .try_for_each(|(k, x)| reject_nulls(x, &format!("{path}.{k}"), blame)),
         _ => Ok(()),
     }
 }
@@ -63,27 +102,77 @@ pub fn json_document(
         m.insert(k.into(), v);
     }
     let doc = Value::Object(m);
-    reject_nulls(&doc, "output")?;
+    reject_nulls(&doc, "output", &|_| None)?;
     let mut s =
         serde_json::to_string_pretty(&doc).map_err(|e| CliError::internal(e.to_string()))?;
     s.push('\n');
     Ok(s)
 }
 
-/// CSV of serde rows (header from the field names).
+/// CSV of serde rows (header from the field names; text cells neutralised, see the module doc).
 pub fn csv<T: Serialize>(rows: &[T]) -> Result<String, CliError> {
-    for (i, r) in rows.iter().enumerate() {
-        to_value(r, &format!("row {}", i + 1))?;
-    }
     let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r)
+    for (i, r) in rows.iter().enumerate() {
+        let Value::Object(o) = to_value(r, &format!("row {}", i + 1))? else {
+            return Err(CliError::internal("csv rows must be structs"));
+        };
+        if i == 0 {
+            w.write_record(o.keys())
+                .map_err(|e| CliError::internal(format!("csv: {e}")))?;
+        }
+        let cells: Vec<String> = o.values().map(csv_cell).collect();
+        w.write_record(&cells)
             .map_err(|e| CliError::internal(format!("csv: {e}")))?;
     }
     let bytes = w
         .into_inner()
         .map_err(|e| CliError::internal(format!("csv: {e}")))?;
     String::from_utf8(bytes).map_err(|e| CliError::internal(e.to_string()))
+}
+
+/// One CSV cell: numbers as serde writes them (shortest round-trip), text neutralised against
+/// formula injection.
+fn csv_cell(v: &Value) -> String {
+    match v {
+        Value::String(s) => neutralise_formula(s),
+        Value::Number(n) => n.to_string(),
+        other => other.to_string(),
+    }
+}
+
+/// `'` before a text that a spreadsheet would run as a formula: one starting with `=`, `+`,
+/// `-`, `@`, a tab or a carriage return, unless it is a plain number such as `-5`.
+pub fn neutralise_formula(s: &str) -> String {
+    let risky = s.starts_with(['=', '+', '-', '@', '\t', '\r']);
+    let number = s
+        .bytes()
+        .all(|b| b.is_ascii_digit() || b"+-.eE".contains(&b))
+        && s.parse::<f64>().is_ok();
+    if risky && !number {
+        format!("'{s}")
+    } else {
+        s.to_string()
+    }
+}
+
+/// A table cell's text with control and bidirectional-override characters escaped.
+pub fn escape_control(s: &str) -> String {
+    let bidi = |c: char| matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
+    if !s.chars().any(|c| c.is_control() || bidi(c)) {
+        return s.to_string();
+    }
+    s.chars()
+        .flat_map(|c| {
+            let esc = c.is_control() || bidi(c);
+            let mut v: Vec<char> = Vec::new();
+            if esc {
+                v.extend(c.escape_default());
+            } else {
+                v.push(c);
+            }
+            v
+        })
+        .collect()
 }
 
 /// An aligned text table of serde rows.
@@ -166,7 +255,7 @@ fn cell(v: &Value) -> (String, bool) {
                 (human_number(n.as_f64().unwrap_or(0.0)), true)
             }
         }
-        Value::String(s) => (s.clone(), false),
+        Value::String(s) => (escape_control(s), false),
         Value::Bool(b) => (b.to_string(), false),
         other => (other.to_string(), false),
     }
@@ -192,6 +281,94 @@ mod tests {
         }];
         assert!(csv(&rows).is_err());
         assert!(table(&rows).is_err());
+    }
+
+    #[derive(Serialize)]
+    struct Mixed {
+        name: String,
+        a: f64,
+        b: f64,
+        c: f64,
+        n: u64,
+        i: i64,
+        ok: bool,
+    }
+
+    fn mixed(name: &str) -> Mixed {
+        Mixed {
+            name: name.into(),
+            a: 80.0,
+            b: 1e-7,
+            c: 0.1 + 0.2,
+            n: 18_446_744_073_709_551_615,
+            i: -3,
+            ok: true,
+        }
+    }
+
+    /// The CSV of plain rows is byte-identical to the csv crate's own serialisation.
+    #[test]
+    fn csv_numbers_match_the_csv_crate() {
+        let rows = [mixed("sqrt"), mixed("a,b \"c\""), mixed("-5")];
+        let mut w = ::csv::Writer::from_writer(Vec::new());
+        for r in &rows {
+            w.serialize(r).unwrap();
+        }
+        let want = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        assert_eq!(csv(&rows).unwrap(), want);
+        assert_eq!(csv::<Mixed>(&[]).unwrap(), "");
+    }
+
+    /// F20: formula-leading names are neutralised in CSV, control characters escaped in tables.
+    #[test]
+    fn f20_cells_are_sanitised() {
+        for (name, want) in [
+            ("=cmd|' /C calc'!A0", "'=cmd|' /C calc'!A0"),
+            ("+1+2", "'+1+2"),
+            ("-x", "'-x"),
+            ("@SUM(A1)", "'@SUM(A1)"),
+            ("\tx", "'\tx"),
+            ("\rx", "'\rx"),
+            ("-5", "-5"),
+            ("+1.5e3", "+1.5e3"),
+            ("sqrt-exp", "sqrt-exp"),
+            ("-inf", "'-inf"),
+        ] {
+            assert_eq!(neutralise_formula(name), want, "{name:?}");
+        }
+        let out = csv(&[mixed("=HYPERLINK(1)")]).unwrap();
+        let mut r = ::csv::Reader::from_reader(out.as_bytes());
+        let rec = r.records().next().unwrap().unwrap();
+        assert_eq!(&rec[0], "'=HYPERLINK(1)");
+
+        let t = table(&[mixed("x\ny"), mixed("a\u{202e}b")]).unwrap();
+        assert_eq!(t.lines().count(), 4, "{t}");
+        assert!(t.contains("x\\ny") && t.contains("a\\u{202e}b"), "{t}");
+    }
+
+    #[test]
+    fn blame_hook_names_the_input() {
+        let rows = [R {
+            name: "a",
+            x: f64::INFINITY,
+        }];
+        let e = to_value(&rows, "results").unwrap_err();
+        assert_eq!(e.code, 1);
+        assert!(
+            e.message
+                .starts_with("internal error: output column results[0].x")
+        );
+        let e = to_value_blaming(&rows, "results", &|col| {
+            col.ends_with(".x")
+                .then(|| CliError::usage("--capacity 1e308Ah: too large"))
+        })
+        .unwrap_err();
+        assert_eq!(
+            (e.code, e.message.as_str()),
+            (2, "--capacity 1e308Ah: too large")
+        );
+        let e = to_value_blaming(&rows, "results", &|_| None).unwrap_err();
+        assert_eq!(e.code, 1);
     }
 
     #[test]
