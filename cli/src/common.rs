@@ -102,6 +102,6 @@ pub struct OutputArgs {
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
     /// Also write the paper's figure for this command as an SVG file.
-    #[arg(long, value_name = "FILE.svg")]
+    #[arg(long, value_name = "FILE.svg", value_parser = crate::figures::svg_path)]
     pub plot: Option<PathBuf>,
 }

@@ -1,13 +1,27 @@
 //! The paper's figures built from command results (Paek, Kim & Raj, Figs. 2–5), for `--plot`.
+//!
+//! # Writing a figure (F9)
+//!
+//! A command renders everything before it writes anything, in two phases:
+//!
+//! 1. [`render`] the figure to an SVG string right after the results are computed, next to
+//!    rendering the table, CSV or JSON text;
+//! 2. [`commit`] it (or [`finish`] with the text output) once all output rendered without
+//!    error. The file is written to a temporary file in the same directory and renamed into
+//!    place, so a failure never leaves a partial, stale or orphan file, and a failed command
+//!    leaves an existing figure untouched.
+//!
+//! Only SVG is written: [`svg_path`], the `--plot` value parser, refuses any other extension
+//! (exit 2) rather than writing SVG into a `.png`.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use ea_sweep::lifetime::CycleRow;
 use ea_sweep::optimize::{Objective, OptimumRow};
 use ea_sweep::sweep::SweepRow;
 
 use crate::error::CliError;
-use crate::plot::{Figure, Layout, Marker, Panel, Series, write_svg};
+use crate::plot::{Figure, Layout, Marker, Panel, Series, render_svg, write_atomic};
 
 /// At most this many points per line: long histories are thinned evenly (first and last kept).
 const MAX_POINTS: usize = 2000;
@@ -36,9 +50,44 @@ fn names<'a>(it: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
     v
 }
 
-/// Writes `fig` to `path`, mapping failures to exit code 2.
-pub fn write(fig: &Figure, path: &Path) -> Result<(), CliError> {
-    write_svg(fig, path).map_err(|e| CliError::usage(format!("--plot: {e}")))
+/// `--plot FILE.svg`: a path whose extension is `.svg` (any case). A raster name such as
+/// `out.png` is refused: eaplan writes SVG only (convert with e.g. `rsvg-convert`).
+pub fn svg_path(s: &str) -> Result<PathBuf, String> {
+    let path = PathBuf::from(s);
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("svg") => Ok(path),
+        _ => Err(format!(
+            "eaplan writes SVG figures only: name the file FILE.svg (got \"{}\"; convert to PNG \
+             with e.g. rsvg-convert)",
+            crate::units::echo(s)
+        )),
+    }
+}
+
+/// Phase 1: renders `fig` to an SVG document (exit 2 naming `--plot` on failure).
+pub fn render(fig: &Figure) -> Result<String, CliError> {
+    render_svg(fig).map_err(|e| CliError::usage(format!("--plot: {e}")))
+}
+
+/// Phase 2: writes a rendered SVG to `path` atomically (temporary file + rename; exit 2 naming
+/// `--plot` and the path on failure). Checks the extension again, for callers that did not
+/// parse the path with [`svg_path`].
+pub fn commit(svg: String, path: &Path) -> Result<(), CliError> {
+    svg_path(&path.to_string_lossy()).map_err(|e| CliError::usage(format!("--plot: {e}")))?;
+    write_atomic(path, svg.as_bytes()).map_err(|e| CliError::usage(format!("--plot: {e}")))
+}
+
+/// A command's last step: when its text output `out` rendered, commits the rendered `plot` (if
+/// any) and returns the text for stdout; when `out` failed, writes nothing.
+pub fn finish(
+    out: Result<String, CliError>,
+    plot: Option<(String, &Path)>,
+) -> Result<String, CliError> {
+    let out = out?;
+    if let Some((svg, path)) = plot {
+        commit(svg, path)?;
+    }
+    Ok(out)
 }
 
 /// Totals vs speed with each scenario's best grid speed marked (Figs. 2 and 4).
@@ -201,5 +250,40 @@ pub fn discharge_figure(rows: &[ea_model::discharge::DischargeRow], power_w: f64
     Figure {
         panels: vec![v, i],
         layout: Layout::SideBySide,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_svg_names_are_accepted() {
+        assert!(svg_path("out.svg").is_ok());
+        assert!(svg_path("dir/OUT.SVG").is_ok());
+        for bad in ["out.png", "out", "out.svg.png", ".svg", "svg"] {
+            let e = svg_path(bad).unwrap_err();
+            assert!(e.contains("FILE.svg"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn finish_writes_nothing_when_the_output_failed() {
+        let dir = std::env::temp_dir().join(format!("eaplan-finish-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("fig.svg");
+        let e = finish(
+            Err(CliError::internal("table failed")),
+            Some(("<svg/>".into(), &path)),
+        )
+        .unwrap_err();
+        assert_eq!(e.code, 1);
+        assert!(!path.exists());
+        assert_eq!(
+            finish(Ok("text".into()), Some(("<svg/>".into(), &path))).unwrap(),
+            "text"
+        );
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "<svg/>");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -124,6 +124,17 @@ mod closed_stdout {
     }
 }
 
+/// F9: with `ulimit -f`, writing past the limit raises SIGXFSZ, which kills the process before
+/// it can remove a temporary plot file. Ignored, the write fails with EFBIG instead and the
+/// error path cleans up and reports it.
+fn ignore_file_size_signal() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to SIG_IGN installs no handler code.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+}
+
 /// Writes `text` to stdout; a reader that left (`| head`) is not an error, any other failure is
 /// one line on stderr and exit 1.
 fn print_stdout(text: &[u8], success: ExitCode) -> ExitCode {
@@ -190,6 +201,7 @@ fn main() -> ExitCode {
         eprintln!("error: stdout is closed: nothing could be written");
         return ExitCode::from(EXIT_OUTPUT);
     }
+    ignore_file_size_signal();
     configure_threads();
     let cli = match Cli::try_parse() {
         Ok(c) => c,

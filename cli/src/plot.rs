@@ -3,7 +3,8 @@
 //! This module knows nothing about eaplan's subcommands: a caller builds a
 //! [`Figure`] of one or more [`Panel`]s (one line per [`Series`], optional
 //! [`Marker`]s for an optimum and vertical lines for a crossover speed) and
-//! hands it to [`write_svg`] or [`render_svg`].
+//! hands it to [`render_svg`]; [`write_atomic`] writes the string to a file
+//! whole or not at all.
 //!
 //! Rendering uses `plotters`' SVG backend without any font feature: text is
 //! emitted as SVG `<text>` elements (font family `sans-serif`) that the viewer
@@ -20,6 +21,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::Cartesian2d;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -211,15 +213,50 @@ pub enum PlotError {
     },
 }
 
-/// Render `fig` and write it to `path`.
-///
-/// The SVG is rendered into memory first, so a render error leaves no file
-/// behind; an unwritable path gives [`PlotError::Write`].
-pub fn write_svg(fig: &Figure, path: &Path) -> Result<(), PlotError> {
-    let svg = render_svg(fig)?;
-    std::fs::write(path, svg).map_err(|source| PlotError::Write {
+/// Writes `bytes` to `path` so that `path` is either its old self or the complete new file,
+/// never a partial one: the bytes go to a new hidden temporary file in the same directory
+/// (`.NAME.PID.N.tmp`), are flushed to disk, and the file is renamed over `path`. On any failure
+/// the temporary file is removed and `path` is left as it was. A symbolic link at `path` is
+/// replaced by the file, not written through.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static N: AtomicUsize = AtomicUsize::new(0);
+
+    let fail = |source: std::io::Error| PlotError::Write {
         path: path.to_path_buf(),
         source,
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| fail(std::io::Error::other("the path names no file")))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(
+        ".{}.{}.tmp",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    let tmp = dir.join(tmp_name);
+    let mut file = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&tmp)
+        .map_err(fail)?;
+    let written = file
+        .write_all(bytes)
+        .and_then(|()| file.sync_all())
+        .and_then(|()| {
+            drop(file);
+            std::fs::rename(&tmp, path)
+        });
+    written.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        fail(e)
     })
 }
 
@@ -439,7 +476,25 @@ impl Rect {
     }
 }
 
+/// The chart of one panel: plotters' context on f64 data coordinates.
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws one panel: axes and grid, vertical lines, the series, marker labels placed clear of
+/// the legend and of each other, then the legend.
 fn draw_panel(p: &Panel, area: &DrawingArea<SVGBackend, Shift>) -> Result<(), PlotError> {
+    let (x_axis, y_axis) = panel_axes(p);
+    let mut chart = draw_axes(p, area, &x_axis, &y_axis)?;
+    let geometry = Geometry::of(p, &chart);
+    draw_vlines(p, &mut chart, &x_axis, &y_axis)?;
+    draw_series(p, &mut chart)?;
+    let (position, legend_rect) = legend_place(p, &geometry);
+    draw_markers(p, &mut chart, &geometry, &legend_rect)?;
+    draw_legend(&mut chart, position)
+}
+
+/// The x axis over the data (points, markers, vertical lines) exactly, the y axis over points
+/// and markers, padded and rounded out to whole ticks.
+fn panel_axes(p: &Panel) -> (Axis, Axis) {
     let pts = || p.series.iter().flat_map(|s| s.points.iter().copied());
     let extent = |it: &mut dyn Iterator<Item = f64>| {
         it.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
@@ -453,9 +508,19 @@ fn draw_panel(p: &Panel, area: &DrawingArea<SVGBackend, Shift>) -> Result<(), Pl
             .chain(p.vlines.iter().map(|v| v.0)),
     );
     let (y_lo, y_hi) = extent(&mut pts().map(|(_, y)| y).chain(p.markers.iter().map(|m| m.y)));
-    let x_axis = Axis::new(x_lo, x_hi, false, X_TICKS);
-    let y_axis = Axis::new(y_lo, y_hi, true, Y_TICKS);
+    (
+        Axis::new(x_lo, x_hi, false, X_TICKS),
+        Axis::new(y_lo, y_hi, true, Y_TICKS),
+    )
+}
 
+/// The chart with its caption, axis descriptions, ticks and grid drawn.
+fn draw_axes<'a, 'b>(
+    p: &Panel,
+    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    x_axis: &Axis,
+    y_axis: &Axis,
+) -> Result<Chart<'a, 'b>, PlotError> {
     // Room for the tick labels plus the axis description, and no more.
     let widest_y = y_axis
         .ticks
@@ -494,45 +559,74 @@ fn draw_panel(p: &Panel, area: &DrawingArea<SVGBackend, Shift>) -> Result<(), Pl
         .axis_desc_style((FONT, DESC_SIZE))
         .draw()
         .map_err(render_err)?;
+    Ok(chart)
+}
 
-    // Pixel geometry of the plot area, for legend and label placement.
-    let (xr, yr) = chart.plotting_area().get_pixel_range();
-    let plot = Rect {
-        x0: f64::from(xr.start),
-        y0: f64::from(yr.start),
-        x1: f64::from(xr.end),
-        y1: f64::from(yr.end),
-    };
-    let px = |x: f64, y: f64| {
-        let (a, b) = chart.backend_coord(&(x, y));
-        (f64::from(a), f64::from(b))
-    };
-    // Line samples in pixels: every point plus 8 more per segment.
-    let mut line_px: Vec<(f64, f64)> = Vec::new();
-    for s in &p.series {
-        for w in s.points.windows(2) {
-            for k in 0..8 {
-                let t = f64::from(k) / 8.0;
-                line_px.push(px(
-                    w[0].0 + t * (w[1].0 - w[0].0),
-                    w[0].1 + t * (w[1].1 - w[0].1),
-                ));
+/// Pixel geometry of a drawn chart, for legend and label placement.
+struct Geometry {
+    /// The plot area.
+    plot: Rect,
+    /// Line samples: every point plus 8 more per segment.
+    line_px: Vec<(f64, f64)>,
+    /// The markers, in the order of [`Panel::markers`].
+    marker_px: Vec<(f64, f64)>,
+}
+
+impl Geometry {
+    fn of(p: &Panel, chart: &Chart<'_, '_>) -> Self {
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        let plot = Rect {
+            x0: f64::from(xr.start),
+            y0: f64::from(yr.start),
+            x1: f64::from(xr.end),
+            y1: f64::from(yr.end),
+        };
+        let px = |x: f64, y: f64| {
+            let (a, b) = chart.backend_coord(&(x, y));
+            (f64::from(a), f64::from(b))
+        };
+        let mut line_px: Vec<(f64, f64)> = Vec::new();
+        for s in &p.series {
+            for w in s.points.windows(2) {
+                for k in 0..8 {
+                    let t = f64::from(k) / 8.0;
+                    line_px.push(px(
+                        w[0].0 + t * (w[1].0 - w[0].0),
+                        w[0].1 + t * (w[1].1 - w[0].1),
+                    ));
+                }
+            }
+            if let Some(&(x, y)) = s.points.last() {
+                line_px.push(px(x, y));
             }
         }
-        if let Some(&(x, y)) = s.points.last() {
-            line_px.push(px(x, y));
+        let marker_px: Vec<(f64, f64)> = p.markers.iter().map(|m| px(m.x, m.y)).collect();
+        Self {
+            plot,
+            line_px,
+            marker_px,
         }
     }
-    let marker_px: Vec<(f64, f64)> = p.markers.iter().map(|m| px(m.x, m.y)).collect();
+}
 
-    let grey = RGBColor(80, 80, 80);
+/// Grey of vertical lines, their labels and leader lines.
+const GREY: RGBColor = RGBColor(80, 80, 80);
+
+/// Dashed vertical lines over the whole y axis, labelled at the top (left of the line in the
+/// right 40 % of the plot, right of it elsewhere).
+fn draw_vlines(
+    p: &Panel,
+    chart: &mut Chart<'_, '_>,
+    x_axis: &Axis,
+    y_axis: &Axis,
+) -> Result<(), PlotError> {
     for (x, label) in &p.vlines {
         chart
             .draw_series(DashedLineSeries::new(
                 [(*x, y_axis.lo), (*x, y_axis.hi)],
                 10,
                 6,
-                grey.stroke_width(2),
+                GREY.stroke_width(2),
             ))
             .map_err(render_err)?;
         let right_half = (x - x_axis.lo) / (x_axis.hi - x_axis.lo) > 0.6;
@@ -542,7 +636,7 @@ fn draw_panel(p: &Panel, area: &DrawingArea<SVGBackend, Shift>) -> Result<(), Pl
             (HPos::Left, 8)
         };
         let style = TextStyle::from((FONT, MARKER_SIZE).into_font())
-            .color(&grey)
+            .color(&GREY)
             .pos(Pos::new(h, VPos::Top));
         chart
             .draw_series(std::iter::once(
@@ -550,7 +644,12 @@ fn draw_panel(p: &Panel, area: &DrawingArea<SVGBackend, Shift>) -> Result<(), Pl
             ))
             .map_err(render_err)?;
     }
+    Ok(())
+}
 
+/// One line per series in the palette's colours (a single point is a dot), each with its
+/// legend entry.
+fn draw_series(p: &Panel, chart: &mut Chart<'_, '_>) -> Result<(), PlotError> {
     for (i, s) in p.series.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         let line = color.stroke_width(3);
@@ -568,9 +667,12 @@ fn draw_panel(p: &Panel, area: &DrawingArea<SVGBackend, Shift>) -> Result<(), Pl
             .label(s.name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 36, y)], line));
     }
+    Ok(())
+}
 
-    // Legend: the requested corner, or the one covering the fewest line
-    // samples and markers (ties: upper right, upper left, lower right, lower left).
+/// Legend corner and pixel box: the requested corner, or the one covering the fewest line
+/// samples and markers (ties: upper right, upper left, lower right, lower left).
+fn legend_place(p: &Panel, g: &Geometry) -> (LegendPos, Rect) {
     let longest = p
         .series
         .iter()
@@ -581,14 +683,22 @@ fn draw_panel(p: &Panel, area: &DrawingArea<SVGBackend, Shift>) -> Result<(), Pl
         p.series.len() as f64 * LEGEND_SIZE * 1.25 + f64::from(2 * LEGEND_MARGIN),
     );
     let position = match p.legend {
-        LegendPos::Auto => auto_legend(&plot, (lw, lh), &line_px, &marker_px),
+        LegendPos::Auto => auto_legend(&g.plot, (lw, lh), &g.line_px, &g.marker_px),
         fixed => fixed,
     };
-    let legend_rect = legend_box(&plot, (lw, lh), position);
+    (position, legend_box(&g.plot, (lw, lh), position))
+}
 
-    // Marker labels: for each marker, the first candidate position that stays
-    // in the plot and clear of the legend, the other labels and the other
-    // markers, preferring positions that cover few line samples.
+/// Marker labels: for each marker, the first candidate position that stays in the plot and
+/// clear of the legend, the other labels and the other markers, preferring positions that
+/// cover few line samples; then the marker itself, with a leader line to a distant label.
+fn draw_markers(
+    p: &Panel,
+    chart: &mut Chart<'_, '_>,
+    g: &Geometry,
+    legend_rect: &Rect,
+) -> Result<(), PlotError> {
+    let (plot, line_px, marker_px) = (&g.plot, &g.line_px, &g.marker_px);
     let label_h = MARKER_SIZE / 1.24 * 1.3;
     let mut placed: Vec<Rect> = Vec::new();
     // Topmost marker first: it takes the space above, the others fit below.
@@ -632,7 +742,7 @@ fn draw_panel(p: &Panel, area: &DrawingArea<SVGBackend, Shift>) -> Result<(), Pl
             let r = rect_at(c);
             let near = (mx.clamp(r.x0, r.x1), my.clamp(r.y0, r.y1));
             let others = marker_px.iter().filter(|q| **q != (mx, my));
-            let blocked = !r.inside(&plot)
+            let blocked = !r.inside(plot)
                 || r.overlaps(&legend_zone)
                 || placed.iter().any(|o| o.overlaps(&r))
                 || marker_px.iter().any(|&q| {
@@ -655,31 +765,50 @@ fn draw_panel(p: &Panel, area: &DrawingArea<SVGBackend, Shift>) -> Result<(), Pl
             .map_or((g, -g - label_h), |(_, c)| c.0);
         let r = rect_at(best);
         placed.push(r);
-
-        let (dx, dy) = (best.0 as i32, best.1 as i32);
-        let (w, h) = (w as i32, label_h as i32);
-        let style =
-            TextStyle::from((FONT, MARKER_SIZE).into_font()).pos(Pos::new(HPos::Left, VPos::Top));
-        // A leader line when the label sits away from the point.
-        let near = ((0i32).clamp(dx, dx + w), (0i32).clamp(dy, dy + h));
-        let far = f64::from(near.0).hypot(f64::from(near.1)) > 2.0 * g;
-        let leader = PathElement::new(
-            vec![(0, 0), if far { near } else { (0, 0) }],
-            grey.stroke_width(1),
-        );
-        chart
-            .draw_series(std::iter::once(
-                EmptyElement::at((m.x, m.y))
-                    + leader
-                    + Rectangle::new([(dx, dy), (dx + w, dy + h)], WHITE.mix(0.8).filled())
-                    + Text::new(m.label.clone(), (dx + 4, dy + 2), style)
-                    + Circle::new((0, 0), 7, WHITE.filled())
-                    + Circle::new((0, 0), 7, BLACK.stroke_width(2))
-                    + Circle::new((0, 0), 3, BLACK.filled()),
-            ))
-            .map_err(render_err)?;
+        draw_marker(chart, m, best, (w, label_h), g)?;
     }
+    Ok(())
+}
 
+/// One marker: its label box at pixel offset `(dx, dy)` of size `(w, h)`, a leader line when
+/// the box is farther than `2 × gap` from the point, and the ringed dot.
+fn draw_marker(
+    chart: &mut Chart<'_, '_>,
+    m: &Marker,
+    (dx, dy): (f64, f64),
+    (w, h): (f64, f64),
+    gap: f64,
+) -> Result<(), PlotError> {
+    let (dx, dy) = (dx as i32, dy as i32);
+    let (w, h) = (w as i32, h as i32);
+    let style =
+        TextStyle::from((FONT, MARKER_SIZE).into_font()).pos(Pos::new(HPos::Left, VPos::Top));
+    // A leader line when the label sits away from the point.
+    let near = ((0i32).clamp(dx, dx + w), (0i32).clamp(dy, dy + h));
+    let far = f64::from(near.0).hypot(f64::from(near.1)) > 2.0 * gap;
+    let leader = PathElement::new(
+        vec![(0, 0), if far { near } else { (0, 0) }],
+        GREY.stroke_width(1),
+    );
+    chart
+        .draw_series(std::iter::once(
+            EmptyElement::at((m.x, m.y))
+                + leader
+                + Rectangle::new([(dx, dy), (dx + w, dy + h)], WHITE.mix(0.8).filled())
+                + Text::new(m.label.clone(), (dx + 4, dy + 2), style)
+                + Circle::new((0, 0), 7, WHITE.filled())
+                + Circle::new((0, 0), 7, BLACK.stroke_width(2))
+                + Circle::new((0, 0), 3, BLACK.filled()),
+        ))
+        .map_err(render_err)?;
+    Ok(())
+}
+
+/// The legend box in `position` (plotters draws it from the series' labels).
+fn draw_legend<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    position: LegendPos,
+) -> Result<(), PlotError> {
     chart
         .configure_series_labels()
         .position(match position {
@@ -761,6 +890,12 @@ fn seg_dist(q: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Render `fig` and write it to `path`: a render error leaves no file.
+    fn write_svg(fig: &Figure, path: &Path) -> Result<(), PlotError> {
+        let svg = render_svg(fig)?;
+        write_atomic(path, svg.as_bytes())
+    }
 
     fn sweep_panel() -> Panel {
         let curve = |peak: f64, scale: f64| {
@@ -900,6 +1035,37 @@ mod tests {
         write_svg(&Figure::single(sweep_panel()), &path).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
         parse(&svg);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// F9: the write replaces the file whole and leaves no temporary file behind, also when it
+    /// fails.
+    #[test]
+    fn f9_writes_are_atomic_and_clean() {
+        let dir = std::env::temp_dir().join(format!("eaplan-plot-atomic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("fig.svg");
+        std::fs::write(&path, "old").unwrap();
+        write_atomic(&path, b"new").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "new");
+        // A directory in the way: the write fails, the directory and nothing else remains.
+        let blocked = dir.join("sub.svg");
+        std::fs::create_dir(&blocked).unwrap();
+        assert!(matches!(
+            write_atomic(&blocked, b"x"),
+            Err(PlotError::Write { .. })
+        ));
+        let mut left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        left.sort();
+        assert_eq!(left, ["fig.svg", "sub.svg"]);
+        // A path that names no file is refused.
+        assert!(matches!(
+            write_atomic(Path::new(""), b"x"),
+            Err(PlotError::Write { .. })
+        ));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

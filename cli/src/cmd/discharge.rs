@@ -106,7 +106,7 @@ pub struct SimulateArgs {
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,
     /// Also write the discharge curve (voltage and current vs discharged capacity) as SVG.
-    #[arg(long, value_name = "FILE.svg")]
+    #[arg(long, value_name = "FILE.svg", value_parser = crate::figures::svg_path)]
     pub plot: Option<PathBuf>,
 }
 
@@ -235,9 +235,13 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
     };
     let mut rows = Vec::new();
     let s = simulate(&cell, a.power, &options, Some(&mut rows))?;
-    if let Some(path) = &a.plot {
-        crate::figures::write(&crate::figures::discharge_figure(&rows, a.power), path)?;
-    }
+    let plot = match &a.plot {
+        Some(path) => Some((
+            crate::figures::render(&crate::figures::discharge_figure(&rows, a.power))?,
+            path.as_path(),
+        )),
+        None => None,
+    };
     let summary = SimulateSummaryRow {
         power_w: s.power_w,
         endurance_h: s.endurance_h,
@@ -249,7 +253,7 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
         steps: s.steps,
         end_reason: s.stop.as_str(),
     };
-    match a.format {
+    let out = match a.format {
         Format::Table => {
             let mut out = output::table(&[summary])?;
             out.push('\n');
@@ -278,5 +282,6 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
                 ],
             )
         }
-    }
+    };
+    crate::figures::finish(out, plot)
 }

@@ -43,15 +43,17 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     let runs = full_discharge_histories(&spec, a.speed, &opts)?;
     let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
     let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
+    let mut plot = None;
     if let Some(path) = &a.output.plot {
         if rows.is_empty() {
             return Err(CliError::usage(
                 "--plot: no cycle was flown, so there is no history to plot",
             ));
         }
-        figures::write(&figures::lifetime_figure(&rows, a.speed), path)?;
+        let svg = figures::render(&figures::lifetime_figure(&rows, a.speed))?;
+        plot = Some((svg, path.as_path()));
     }
-    match a.output.format {
+    let out = match a.output.format {
         Format::Table => {
             let mut s = output::table(&summaries)?;
             s.push('\n');
@@ -71,5 +73,6 @@ pub fn run(a: &Args) -> Result<String, CliError> {
                 ("results", output::to_value(&rows, "results")?),
             ],
         ),
-    }
+    };
+    figures::finish(out, plot)
 }

@@ -72,9 +72,11 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     };
     let opts = a.scenario.options();
     let rows = optimize(&spec, objective, &bounds, &[], &opts)?;
+    let mut plot = None;
     if let Some(path) = &a.output.plot {
         let scan = sweep(&spec, &speed_grid(lo, hi, step)?, &[], &opts)?;
-        figures::write(&figures::optimize_figure(&scan, &rows, objective), path)?;
+        let svg = figures::render(&figures::optimize_figure(&scan, &rows, objective))?;
+        plot = Some((svg, path.as_path()));
     }
     for r in rows.iter().filter(|r| r.at_bound) {
         eprintln!(
@@ -84,7 +86,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             r.speed_kmh
         );
     }
-    match a.output.format {
+    let out = match a.output.format {
         Format::Table => {
             let mut s = String::new();
             if let Some(best) = rows.iter().max_by(|x, y| {
@@ -118,5 +120,6 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             }),
             vec![("results", output::to_value(&rows, "results")?)],
         ),
-    }
+    };
+    figures::finish(out, plot)
 }

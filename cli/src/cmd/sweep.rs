@@ -28,10 +28,14 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     let speeds = speed_grid(lo, hi, step)?;
     let opts = a.scenario.options();
     let rows = sweep(&spec, &speeds, &[], &opts)?;
-    if let Some(path) = &a.output.plot {
-        figures::write(&figures::sweep_figure(&rows), path)?;
-    }
-    match a.output.format {
+    let plot = match &a.output.plot {
+        Some(path) => Some((
+            figures::render(&figures::sweep_figure(&rows))?,
+            path.as_path(),
+        )),
+        None => None,
+    };
+    let out = match a.output.format {
         Format::Table => output::table(&rows),
         Format::Csv => output::csv(&rows),
         Format::Json => output::json_document(
@@ -43,5 +47,6 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             }),
             vec![("results", output::to_value(&rows, "results")?)],
         ),
-    }
+    };
+    figures::finish(out, plot)
 }

@@ -387,15 +387,16 @@ pub fn optimize(
     let speeds = speed_grid(lo, hi, step)?;
     let scenario = spec.validate()?;
     let r = optimize_uam(&scenario, mission, &speeds, opts)?;
+    let mut svg = None;
     if let Some(path) = plot {
         let h = uam_history(&scenario, mission, history_speed(&r), opts)?;
         let fig = Figure {
             panels: vec![flights_panel(&r), dod_panel(&h, "(b) ", false)],
             layout: Layout::SideBySide,
         };
-        figures::write(&fig, path)?;
+        svg = Some((figures::render(&fig)?, path));
     }
-    match format {
+    let out = match format {
         Format::Table => {
             let mut s = optimum_answer(&r);
             s.push_str("\nBest speed per scenario\n");
@@ -444,7 +445,8 @@ pub fn optimize(
                 ),
             ],
         ),
-    }
+    };
+    figures::finish(out, svg)
 }
 
 /// Row of the per-scenario summary of `lifetime --mission uam`.
@@ -523,11 +525,15 @@ pub fn lifetime(
 ) -> Result<String, CliError> {
     let scenario = spec.validate()?;
     let h = uam_history(&scenario, mission, speed_kmh, opts)?.require_feasible()?;
-    if let Some(path) = plot {
-        figures::write(&Figure::single(dod_panel(&h, "", true)), path)?;
-    }
+    let svg = match plot {
+        Some(path) => Some((
+            figures::render(&Figure::single(dod_panel(&h, "", true)))?,
+            path,
+        )),
+        None => None,
+    };
     let rows: Vec<_> = h.rows().collect();
-    match format {
+    let out = match format {
         Format::Table => {
             let mut s = history_answer(&h);
             s.push('\n');
@@ -560,5 +566,6 @@ pub fn lifetime(
                 ("results", output::to_value(&rows, "results")?),
             ],
         ),
-    }
+    };
+    figures::finish(out, svg)
 }
