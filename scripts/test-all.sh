@@ -26,19 +26,44 @@ if [ ! -x "$venv/bin/python" ]; then
     "${PYTHON:-python3}" -m venv "$venv"
 fi
 py="$(cd "$venv" && pwd)/bin/python"
+echo "== installing the test requirements into $venv"
 "$py" -m pip install --quiet --disable-pip-version-check \
     "maturin>=1.9.4,<2" "pytest>=7" "numpy>=1.23" "pandas>=1.5" "dask>=2023.1" \
     "distributed>=2023.1" "mypy>=1.8" "matplotlib>=3.6"
 # A release build: the debug wheel runs the physics too slowly for the suite (> 10 min against
-# ~15 s).
-"$py" -m pip install --quiet --disable-pip-version-check --no-build-isolation \
-    --force-reinstall --no-deps ./py
+# ~15 s). It takes about 100 s from cold: pip's verbose log goes to a file, and a heartbeat
+# every 15 s says how long it has run and what cargo is compiling.
+echo "== building the eaplan wheel from py/ (release build, ~100 s from cold) and installing it"
+log="$(mktemp "${TMPDIR:-/tmp}/eaplan-wheel.XXXXXX.log")"
+"$py" -m pip install --verbose --disable-pip-version-check --no-build-isolation \
+    --force-reinstall --no-deps ./py >"$log" 2>&1 &
+pip_pid=$!
+trap 'kill "$pip_pid" 2>/dev/null || true' EXIT
+wheel_start=$SECONDS
+next_beat=15
+while kill -0 "$pip_pid" 2>/dev/null; do
+    sleep 1
+    elapsed=$((SECONDS - wheel_start))
+    if [ "$elapsed" -ge "$next_beat" ] && kill -0 "$pip_pid" 2>/dev/null; then
+        next_beat=$((elapsed + 15))
+        last="$(grep -E 'Compiling|Finished|Built wheel|Installing' "$log" | tail -n 1 | sed 's/^ *//' || true)"
+        echo "   ... ${elapsed} s${last:+: $last}"
+    fi
+done
+if ! wait "$pip_pid"; then
+    echo "error: building or installing the wheel failed; the end of pip's log ($log):" >&2
+    tail -n 40 "$log" >&2
+    exit 1
+fi
+trap - EXIT
+echo "   wheel built and installed in $((SECONDS - wheel_start)) s (log: $log)"
 
 # The CLI the Python results are compared with (built by `cargo test` above).
 target_dir="${CARGO_TARGET_DIR:-$PWD/target}"
 cargo build --locked --quiet -p eaplan-cli
 export EAPLAN_BIN="$target_dir/debug/eaplan"
 
+echo "== pytest in py/ (includes the README code blocks)"
 set +e
 (cd py && "$py" -m pytest -p no:cacheprovider -q)
 rc=$?
