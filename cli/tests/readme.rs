@@ -116,7 +116,7 @@ fn commands(block: &Block) -> Vec<(usize, String)> {
 /// The command word of a shell line, after `VAR=value` assignments.
 fn command_word(line: &str) -> &str {
     line.split_whitespace()
-        .find(|w| !(w.contains('=') && !w.starts_with('-')))
+        .find(|w| !w.contains('=') || w.starts_with('-'))
         .unwrap_or("")
 }
 
