@@ -386,4 +386,34 @@ mod tests {
         assert_eq!(lines[2], "a      1.5000");
         assert_eq!(lines[3], "bbb   1234.50");
     }
+
+    mod props {
+        use super::*;
+        use proptest::prelude::*;
+
+        proptest! {
+            /// Any name survives CSV: read back it is the name, or `'` + the name when a
+            /// spreadsheet would run it; a table has exactly one line per row.
+            #[test]
+            fn any_name_round_trips_and_keeps_its_row(
+                names in prop::collection::vec(".{0,12}", 1..5),
+            ) {
+                let rows: Vec<Mixed> = names.iter().map(|n| mixed(n)).collect();
+                let out = csv(&rows).unwrap();
+                let mut r = ::csv::Reader::from_reader(out.as_bytes());
+                for (rec, name) in r.records().zip(&names) {
+                    let got = rec.unwrap()[0].to_string();
+                    let risky = name.starts_with(['=', '+', '-', '@', '\t', '\r'])
+                        && name.parse::<f64>().is_err();
+                    if risky {
+                        prop_assert_eq!(got, format!("'{name}"));
+                    } else {
+                        prop_assert!(!got.starts_with(['=', '@']), "{got:?}");
+                    }
+                }
+                let t = table(&rows).unwrap();
+                prop_assert_eq!(t.lines().count(), rows.len() + 2, "{}", t);
+            }
+        }
+    }
 }

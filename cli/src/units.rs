@@ -751,6 +751,17 @@ mod props {
             }
         }
 
+        /// `echo` is short and printable, whatever it is given.
+        #[test]
+        fn echo_is_short_and_printable(s in ".{0,200}") {
+            let e = echo(&s);
+            prop_assert!(e.chars().count() <= 6 * ECHO_MAX_CHARS + 1);
+            prop_assert!(!e.chars().any(char::is_control), "{e:?}");
+            if s.chars().count() <= ECHO_MAX_CHARS && !s.chars().any(char::is_control) {
+                prop_assert_eq!(e, s);
+            }
+        }
+
         /// Long inputs are refused quickly with a short message.
         #[test]
         fn long_inputs_give_short_errors(n in 1_000usize..20_000, c in "[0-9a-z.]") {
