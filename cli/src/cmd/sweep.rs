@@ -44,10 +44,14 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     });
     match table {
         SweepTable::FullDischarge(rows) => {
-            if let Some(path) = &a.output.plot {
-                figures::write(&figures::sweep_figure(&rows), path)?;
-            }
-            render(&rows, a.output.format, inputs)
+            let plot = match &a.output.plot {
+                Some(path) => Some((
+                    figures::render(&figures::sweep_figure(&rows))?,
+                    path.as_path(),
+                )),
+                None => None,
+            };
+            figures::finish(render(&rows, a.output.format, inputs), plot)
         }
         SweepTable::FixedLeg(rows) => {
             if a.output.plot.is_some() {

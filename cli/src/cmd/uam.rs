@@ -329,6 +329,29 @@ fn history_speed(r: &UamOptimum) -> f64 {
         .map_or(r.best.speed_kmh, |c| c.speed_kmh)
 }
 
+/// The wide per-speed table: flights per scenario as columns, and the end reasons.
+fn wide_rows(r: &UamOptimum) -> Vec<WideRow> {
+    r.per_speed
+        .iter()
+        .map(|row| WideRow {
+            speed_kmh: row.speed_kmh,
+            feasible: row.feasible,
+            flights: row
+                .scenarios
+                .iter()
+                .map(|o| (o.scenario.clone(), Value::from(o.flights)))
+                .collect(),
+            best_scenario: row.best_scenario.clone().unwrap_or_else(|| "-".into()),
+            end: row
+                .scenarios
+                .iter()
+                .map(|o| o.end_reason.as_str())
+                .collect::<Vec<_>>()
+                .join("/"),
+        })
+        .collect()
+}
+
 /// `eaplan optimize --mission uam`.
 pub fn optimize(
     req: &Resolved,
@@ -359,15 +382,16 @@ pub fn optimize(
             opts.max_cycles
         ));
     }
+    let mut svg = None;
     if let Some(path) = plot {
         let h = uam_history(scenario, mission, history_speed(&r), opts)?;
         let fig = Figure {
             panels: vec![flights_panel(&r), dod_panel(&h, "(b) ", false)],
             layout: Layout::SideBySide,
         };
-        figures::write(&fig, path)?;
+        svg = Some((figures::render(&fig)?, path));
     }
-    match format {
+    let out = match format {
         Format::Table => {
             let mut s = optimum_answer(&r, opts.max_cycles);
             s.push_str("\nBest speed per scenario\n");
@@ -383,30 +407,10 @@ pub fn optimize(
                     "\n(the per-speed table of {} speeds: --all; every row: --format csv)\n",
                     r.per_speed.len()
                 ));
-                return Ok(s);
+            } else {
+                s.push_str("\nFlights to end of life per speed (end: why each life ended)\n");
+                s.push_str(&output::table(&wide_rows(&r))?);
             }
-            s.push_str("\nFlights to end of life per speed (end: why each life ended)\n");
-            let wide: Vec<WideRow> = r
-                .per_speed
-                .iter()
-                .map(|row| WideRow {
-                    speed_kmh: row.speed_kmh,
-                    feasible: row.feasible,
-                    flights: row
-                        .scenarios
-                        .iter()
-                        .map(|o| (o.scenario.clone(), Value::from(o.flights)))
-                        .collect(),
-                    best_scenario: row.best_scenario.clone().unwrap_or_else(|| "-".into()),
-                    end: row
-                        .scenarios
-                        .iter()
-                        .map(|o| o.end_reason.as_str())
-                        .collect::<Vec<_>>()
-                        .join("/"),
-                })
-                .collect();
-            s.push_str(&output::table(&wide)?);
             Ok(s)
         }
         Format::Csv => output::csv(&r.flat_rows()),
@@ -429,7 +433,8 @@ pub fn optimize(
                 ),
             ],
         ),
-    }
+    };
+    figures::finish(out, svg)
 }
 
 /// Row of the per-scenario summary of `lifetime --mission uam`.
@@ -507,11 +512,15 @@ pub fn lifetime(
 ) -> Result<String, CliError> {
     let (spec, opts) = (&req.spec, &req.options);
     let h = uam_history(&req.scenario, mission, speed_kmh, opts)?.require_feasible()?;
-    if let Some(path) = plot {
-        figures::write(&Figure::single(dod_panel(&h, "", true)), path)?;
-    }
+    let svg = match plot {
+        Some(path) => Some((
+            figures::render(&Figure::single(dod_panel(&h, "", true)))?,
+            path,
+        )),
+        None => None,
+    };
     let rows: Vec<_> = h.rows().collect();
-    match format {
+    let out = match format {
         Format::Table => {
             let mut s = history_answer(&h);
             s.push('\n');
@@ -544,5 +553,6 @@ pub fn lifetime(
                 ("results", output::to_value(&rows, "results")?),
             ],
         ),
-    }
+    };
+    figures::finish(out, svg)
 }

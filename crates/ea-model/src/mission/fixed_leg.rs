@@ -70,11 +70,12 @@ impl LegDraw for PackDraw {
     #[inline]
     fn draw(&self, capacity_c: f64) -> Option<LegFlight> {
         let soh = capacity_c / self.q0_c;
-        if !(soh > 0.0) {
+        // A NaN SOH or DOD fails these comparisons too: the leg cannot be flown.
+        if soh.is_nan() || soh <= 0.0 {
             return None;
         }
         let dod = self.profile.fraction_at(self.duration_s / soh)?;
-        if !(dod > 0.0) {
+        if dod.is_nan() || dod <= 0.0 {
             return None;
         }
         let charge_c = dod * capacity_c;
