@@ -76,6 +76,18 @@ impl ScenarioArgs {
     }
 }
 
+/// Records the model-validity warnings (stall, C-rate) of `req` at `speeds_kmh`.
+///
+/// # Errors
+/// The missions cannot be built (the same error the study itself would give).
+pub fn warn_plausibility(req: &Resolved, speeds_kmh: &[f64]) -> Result<(), CliError> {
+    let missions = ea_sweep::study::missions(&req.scenario, &req.mission, speeds_kmh)?;
+    for w in ea_sweep::study::plausibility_warnings(&req.scenario, &missions, speeds_kmh) {
+        crate::output::warn(w);
+    }
+    Ok(())
+}
+
 /// The mission flown every cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum MissionKindArg {

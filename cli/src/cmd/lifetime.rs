@@ -31,6 +31,7 @@ pub struct Args {
 pub fn run(a: &Args) -> Result<String, CliError> {
     let mission = a.mission.spec()?;
     let req = a.scenario.resolve_for(mission)?;
+    crate::common::warn_plausibility(&req, &[a.speed])?;
     if let MissionSpec::FixedLeg(m) = &req.mission {
         return uam::lifetime(&req, m, a.speed, a.output.format, a.output.plot.as_deref());
     }

@@ -88,6 +88,8 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     };
     let opts = req.options;
     let rows = optimize(spec, objective, &bounds, &[], &opts)?;
+    let best: Vec<f64> = rows.iter().map(|r| r.speed_kmh).collect();
+    crate::common::warn_plausibility(&req, &best)?;
     let mut plot = None;
     if let Some(path) = &a.output.plot {
         let scan = sweep(spec, &speed_grid(lo, hi, step)?, &[], &opts)?;

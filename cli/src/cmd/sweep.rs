@@ -36,6 +36,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     ));
     let speeds = req.speeds(Study::Sweep, Some((lo, hi, step)))?;
     let table = sweep_mission(&req.spec, &req.mission, &speeds, &[], &req.options)?;
+    crate::common::warn_plausibility(&req, &speeds)?;
     let inputs = json!({
         "scenario": output::to_value(&req.spec, "inputs.scenario")?,
         "mission": output::to_value(&req.mission, "inputs.mission")?,

@@ -368,6 +368,7 @@ pub fn optimize(
     let speeds = req.speeds(Study::Optimize, Some((lo, hi, step)))?;
     let (spec, scenario, opts) = (&req.spec, &req.scenario, &req.options);
     let r = optimize_uam(scenario, mission, &speeds, opts)?;
+    crate::common::warn_plausibility(req, &[r.best.speed_kmh])?;
     let capped = r
         .per_speed
         .iter()

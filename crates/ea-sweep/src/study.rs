@@ -183,3 +183,65 @@ pub fn check_history_cap(options: &LifetimeOptions) -> Result<(), Error> {
     }
     Ok(())
 }
+
+/// Highest lift coefficient taken as plausible for the drag polar of Eq. 1 (a light aircraft
+/// stalls near `C_L ≈ 1.5–2`); below the matching speed the aircraft cannot fly level.
+pub const MAX_PLAUSIBLE_CL: f64 = 2.0;
+/// Highest C-rate taken as plausible for a Li-ion pack in flight (power cells reach 20–50 C in
+/// bursts).
+pub const MAX_PLAUSIBLE_C_RATE: f64 = 50.0;
+
+/// Warnings for speeds where the model is used outside its validity (audit finding F21): a lift
+/// coefficient above [`MAX_PLAUSIBLE_CL`] (slower than the stall speed) or a first-flight C-rate
+/// above [`MAX_PLAUSIBLE_C_RATE`]. One sentence per kind, naming the speeds; empty when every
+/// speed is plausible.
+pub fn plausibility_warnings(
+    scenario: &Scenario,
+    missions: &[AnyMission],
+    speeds_kmh: &[f64],
+) -> Vec<String> {
+    let a = &scenario.aircraft;
+    let cl = |v_kmh: f64| {
+        let v = kmh_to_ms(v_kmh);
+        a.weight_n() / (0.5 * a.air_density_kg_m3() * v * v * a.wing_area_m2())
+    };
+    let stall_kmh = ea_model::units::ms_to_kmh(
+        (2.0 * a.weight_n() / (a.air_density_kg_m3() * a.wing_area_m2() * MAX_PLAUSIBLE_CL)).sqrt(),
+    );
+    let fmt = ea_model::error::fmt_short;
+    let mut out = Vec::new();
+    let slow: Vec<f64> = speeds_kmh
+        .iter()
+        .copied()
+        .filter(|&v| cl(v) > MAX_PLAUSIBLE_CL)
+        .collect();
+    if let Some(&lo) = slow.first() {
+        out.push(format!(
+            "{} of {} speeds (from {} km/h) are below the stall speed of about {} km/h: the lift \
+             coefficient there reaches {} (> {MAX_PLAUSIBLE_CL}), where the drag polar of Eq. 1 \
+             does not hold; read those rows as outside the model",
+            slow.len(),
+            speeds_kmh.len(),
+            fmt(lo),
+            fmt(stall_kmh.round()),
+            fmt(cl(lo).round())
+        ));
+    }
+    let hot: Vec<(f64, f64)> = missions
+        .iter()
+        .zip(speeds_kmh)
+        .map(|(m, &v)| (v, m.c_rate()))
+        .filter(|&(_, c)| c > MAX_PLAUSIBLE_C_RATE)
+        .collect();
+    if let Some(&(v, c)) = hot.iter().max_by(|x, y| x.1.total_cmp(&y.1)) {
+        out.push(format!(
+            "{} of {} speeds draw more than {MAX_PLAUSIBLE_C_RATE} C from the pack (up to {} C at \
+             {} km/h): beyond what Li-ion cells deliver; the pack is too small for this aircraft",
+            hot.len(),
+            speeds_kmh.len(),
+            fmt(c.round()),
+            fmt(v)
+        ));
+    }
+    out
+}
