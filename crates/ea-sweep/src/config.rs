@@ -23,12 +23,87 @@
 //!
 //! Unknown keys are errors; every error is one line `file:line:column: message`. Parsing checks
 //! structure only; [`ScenarioSpec::validate`] then checks physics.
+//!
+//! **A file may be partial.** Every table is optional, and so is every key of `[aircraft]` and
+//! `[battery]`: what the file leaves out comes from the built-in defaults (the E-Fan, its 80 Ah
+//! pack), key by key. `[[fade]]`, when present, replaces the three built-in fade scenarios as a
+//! whole. [`load_file_reporting`] says which defaults were used.
 
 use std::path::Path;
 
-use ea_model::params::ScenarioSpec;
+use ea_model::mission::MissionSpec;
+use ea_model::pack::PackSpec;
+use ea_model::params::{FadeSpec, ScenarioSpec};
+use serde::Deserialize;
 
 use crate::Error;
+
+/// `[aircraft]` with every key optional.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartialAircraft {
+    mass_kg: Option<f64>,
+    wing_area_m2: Option<f64>,
+    air_density_kg_m3: Option<f64>,
+    efficiency: Option<f64>,
+    cd0: Option<f64>,
+    k: Option<f64>,
+}
+
+/// `[battery]` with every key optional.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartialBattery {
+    capacity_ah: Option<f64>,
+    voltage_v: Option<f64>,
+    eol_soh: Option<f64>,
+    one_c_current_a: Option<f64>,
+}
+
+/// A scenario file as written: every table optional.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartialScenario {
+    aircraft: Option<PartialAircraft>,
+    battery: Option<PartialBattery>,
+    fade: Option<Vec<FadeSpec>>,
+    pack: Option<PackSpec>,
+    /// Accepted so that one file can also state the mission (used by `lifetime --config` when
+    /// no `--mission` flag is given); not part of the scenario.
+    #[allow(dead_code)]
+    mission: Option<MissionSpec>,
+}
+
+impl PartialScenario {
+    /// The defaults with this file's keys laid over them, and the names of the defaults used.
+    fn over_defaults(self) -> (ScenarioSpec, Vec<String>) {
+        let mut spec = ScenarioSpec::default();
+        let mut used = Vec::new();
+        macro_rules! lay {
+            ($table:ident, $part:expr, $($key:ident),+) => {
+                match $part {
+                    None => used.push(format!("[{}] (all keys)", stringify!($table))),
+                    Some(p) => {
+                        $(match p.$key {
+                            Some(v) => spec.$table.$key = v,
+                            None => used.push(format!("{}.{}", stringify!($table), stringify!($key))),
+                        })+
+                    }
+                }
+            };
+        }
+        lay!(aircraft, self.aircraft, mass_kg, wing_area_m2, air_density_kg_m3, efficiency, cd0, k);
+        let one_c = self.battery.as_ref().and_then(|b| b.one_c_current_a);
+        lay!(battery, self.battery, capacity_ah, voltage_v, eol_soh);
+        spec.battery.one_c_current_a = one_c;
+        match self.fade {
+            Some(f) => spec.fade = f,
+            None => used.push("[[fade]] (the paper's linear, sqrt, sqrt-exp)".into()),
+        }
+        spec.pack = self.pack;
+        (spec, used)
+    }
+}
 
 /// Parses a scenario file. `source_name` is used in error messages.
 ///
@@ -36,7 +111,7 @@ use crate::Error;
 /// [`Error::Config`] with line and column on a syntax error, an unknown or missing key, or a
 /// value of the wrong type; [`Error::Model`] when the scenario is not physical.
 pub fn parse_toml(text: &str, source_name: &str) -> Result<ScenarioSpec, Error> {
-    let mut spec = parse_toml_unvalidated(text, source_name)?;
+    let (mut spec, _) = parse_partial(text, source_name)?;
     resolve_cell_file(&mut spec, None)?;
     spec.validate()?;
     Ok(spec)
@@ -49,14 +124,48 @@ pub fn parse_toml(text: &str, source_name: &str) -> Result<ScenarioSpec, Error> 
 /// As [`parse_toml`], plus an unreadable scenario or cell file.
 pub fn load_file(path: &Path) -> Result<ScenarioSpec, Error> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Invalid {
-        field: "config".into(),
-        message: format!("cannot read {name}: {e}"),
-    })?;
-    let mut spec = parse_toml_unvalidated(&text, &name)?;
+    let text = read_text(path, &name)?;
+    let (mut spec, _) = parse_partial(&text, &name)?;
     resolve_cell_file(&mut spec, path.parent())?;
     spec.validate()?;
     Ok(spec)
+}
+
+/// [`load_file`], also returning which built-in defaults filled what the file left out (empty
+/// for a complete file).
+///
+/// # Errors
+/// As [`load_file`].
+pub fn load_file_reporting(path: &Path) -> Result<(ScenarioSpec, Vec<String>), Error> {
+    let name = path.display().to_string();
+    let text = read_text(path, &name)?;
+    let (mut spec, used) = parse_partial(&text, &name)?;
+    resolve_cell_file(&mut spec, path.parent())?;
+    spec.validate()?;
+    Ok((spec, used))
+}
+
+/// Largest scenario file accepted, bytes (16 MiB).
+pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
+
+fn read_text(path: &Path, name: &str) -> Result<String, Error> {
+    crate::request::check_regular_file("config", path)?;
+    let len = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    if len > MAX_SCENARIO_BYTES {
+        return Err(Error::invalid(
+            "config",
+            format!("{name} is {len} bytes: a scenario file may have at most {MAX_SCENARIO_BYTES}"),
+        ));
+    }
+    std::fs::read_to_string(path).map_err(|e| Error::Invalid {
+        field: "config".into(),
+        message: format!("cannot read {name}: {e}"),
+    })
+}
+
+fn parse_partial(text: &str, source_name: &str) -> Result<(ScenarioSpec, Vec<String>), Error> {
+    let partial: PartialScenario = toml::from_str(text).map_err(|e| toml_error(text, source_name, &e))?;
+    Ok(partial.over_defaults())
 }
 
 /// Loads `pack.cell_file` into `pack.cell` (a path relative to `base`, when given). Without a
@@ -80,16 +189,14 @@ pub fn resolve_cell_file(spec: &mut ScenarioSpec, base: Option<&Path>) -> Result
     Ok(())
 }
 
-fn parse_toml_unvalidated(text: &str, source_name: &str) -> Result<ScenarioSpec, Error> {
-    toml::from_str(text).map_err(|e| {
-        let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
-        Error::Config {
-            source_name: source_name.to_string(),
-            line,
-            column,
-            message: e.message().trim().replace('\n', " "),
-        }
-    })
+fn toml_error(text: &str, source_name: &str, e: &toml::de::Error) -> Error {
+    let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
+    Error::Config {
+        source_name: source_name.to_string(),
+        line,
+        column,
+        message: crate::request::shorten_message(e.message().trim()),
+    }
 }
 
 /// Writes a scenario as TOML that [`parse_toml`] reads back to the same spec.
@@ -124,6 +231,28 @@ mod tests {
         assert!(e.starts_with("s.toml:"), "{e}");
         assert!(e.contains("cd_0"), "{e}");
         assert!(!e.contains('\n'), "{e}");
+    }
+
+    #[test]
+    fn a_partial_file_overrides_the_defaults_key_by_key() {
+        let text = "[battery]\ncapacity_ah = 69.3\n\n[aircraft]\nmass_kg = 700.0\n";
+        let (spec, used) = parse_partial(text, "p.toml").unwrap();
+        let d = ScenarioSpec::default();
+        assert_eq!(spec.battery.capacity_ah, 69.3);
+        assert_eq!(spec.battery.voltage_v, d.battery.voltage_v);
+        assert_eq!(spec.aircraft.mass_kg, 700.0);
+        assert_eq!(spec.aircraft.cd0, d.aircraft.cd0);
+        assert_eq!(spec.fade, d.fade);
+        assert!(used.contains(&"battery.voltage_v".to_string()), "{used:?}");
+        assert!(used.contains(&"aircraft.cd0".to_string()), "{used:?}");
+        assert!(used.iter().any(|u| u.starts_with("[[fade]]")), "{used:?}");
+        assert!(!used.iter().any(|u| u == "battery.capacity_ah"), "{used:?}");
+        // An empty file is the defaults; a complete one uses none.
+        assert_eq!(parse_partial("", "e.toml").unwrap().0, d);
+        assert!(parse_partial(&to_toml(&d), "c.toml").unwrap().1.is_empty());
+        // Unknown keys are still errors with their line.
+        let e = parse_partial("[battery]\ncapacity = 3\n", "u.toml").unwrap_err();
+        assert!(e.to_string().starts_with("u.toml:2:"), "{e}");
     }
 
     #[test]

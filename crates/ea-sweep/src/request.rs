@@ -165,6 +165,17 @@ pub fn check_regular_file(what: &str, path: &Path) -> Result<(), Error> {
     }
 }
 
+/// A message made one line (newlines folded) and cut to at most 300 characters.
+pub fn shorten_message(s: &str) -> String {
+    let one = s.replace(['\n', '\r'], " ");
+    if one.chars().count() <= 300 {
+        one
+    } else {
+        let head: String = one.chars().take(300).collect();
+        format!("{head}…")
+    }
+}
+
 /// A user-supplied string cut to at most 60 characters for a one-line message.
 pub fn shorten(s: &str) -> String {
     const MAX: usize = 60;
