@@ -1,37 +1,48 @@
 //! `eaplan._eaplan`: the Python extension module of eaplan.
 //!
 //! A thin layer over `ea-model` and `ea-sweep`, like the CLI: it converts Python arguments into
-//! the library's inputs, runs the library with the GIL released ([`Python::detach`]), and
-//! converts the results into a `dict` of equal-length numpy arrays named like the CLI's
-//! columns. No physics lives here. Errors map to `ValueError` (bad input: the library's own
-//! message, the one the CLI prints after `error: `), `TypeError` (wrong argument types) and
-//! `RuntimeError` (an optimiser failure, the CLI's internal error).
+//! the library's [`Request`] (the one place that resolves the scenario source, the selection,
+//! the capacity, the pack, the mission and the default speeds), runs the study with the GIL
+//! released ([`Python::detach`]), and converts the results into a `dict` of equal-length numpy
+//! arrays named like the CLI's columns. No physics, no defaults and no error wording live here.
+//!
+//! Errors map by the library's [`ErrorKind`], with its message unchanged (the one the CLI
+//! prints after `error: `): bad input → `ValueError`, a mission no speed can fly →
+//! `InfeasibleMissionError` (a `ValueError`), a bug → `RuntimeError`. Arguments of the wrong
+//! Python type raise `TypeError`.
+//!
+//! One function per study (`lifetime`, `sweep`, `optimize`), each with a `mission=` argument:
+//! `None` or `"full-discharge"` (the paper's full discharge), or a dict with the serde schema of
+//! [`MissionSpec`] (`{"kind": "fixed-leg", "leg_km": 50, "dod_max": 0.5, "dod_ref": "design"}`).
+//! `uam` and `uam_lifetime` are deprecated aliases of `optimize`/`lifetime` on the fixed leg.
 #![warn(missing_docs)]
 
 mod columns;
 
 use std::path::PathBuf;
 
-use ea_model::ModelError;
 use ea_model::discharge::{
     CellSpec, DEFAULT_STEPS_PER_HOUR, MarchOptions, RateBehaviour, presets as cell_presets,
 };
-use ea_model::error::positive;
-use ea_model::lifetime::{DEFAULT_MAX_CYCLES, LifetimeOptions};
-use ea_model::mission::DodRef;
+use ea_model::error::{Expected, out_of_range, positive};
+use ea_model::lifetime::DEFAULT_MAX_CYCLES;
+use ea_model::mission::{DodRef, FixedLegSpec, MissionKind, MissionSpec};
 use ea_model::params::{FadeSpec, LawKind, ScenarioSpec, presets as model_presets};
+use ea_sweep::ErrorKind;
 use ea_sweep::batch::{Draw, LegDraw, fixed_leg_batch, full_discharge_batch};
 use ea_sweep::discharge::{
-    DischargeError, FitOptions, ModelChoice, fit_cell, read_cc_curves, read_cell_spec,
-    write_cell_spec,
+    FitOptions, ModelChoice, fit_cell, read_cc_curves, read_cell_spec, write_cell_spec,
 };
 use ea_sweep::optimize::{Objective, SpeedBounds};
-use ea_sweep::uam::{UamError, UamMission, optimize_uam, uam_history};
+use ea_sweep::request::defaults::{self, SpeedGrid, Study};
+use ea_sweep::request::{Request, Resolved, ScenarioSource};
+use ea_sweep::sweep::{SweepTable, sweep_mission};
+use ea_sweep::uam::{optimize_uam, uam_history};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyDeprecationWarning, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyString};
+use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 use serde::Serialize;
 use serde_json::Value;
 
@@ -40,22 +51,6 @@ use crate::columns::Table;
 // ---------------------------------------------------------------------------------------------
 // Errors
 
-fn value_error(message: impl Into<String>) -> PyErr {
-    PyValueError::new_err(message.into())
-}
-
-fn model_error(e: ModelError) -> PyErr {
-    value_error(e.to_string())
-}
-
-fn sweep_error(e: ea_sweep::Error) -> PyErr {
-    match e {
-        // The CLI's internal error (exit 1): not the caller's fault.
-        ea_sweep::Error::Optimizer(_) => PyRuntimeError::new_err(e.to_string()),
-        other => value_error(other.to_string()),
-    }
-}
-
 create_exception!(
     eaplan,
     InfeasibleMissionError,
@@ -63,16 +58,59 @@ create_exception!(
     "No cruise speed can fly the mission (the CLI's exit code 3); a ValueError."
 );
 
-fn uam_error(e: UamError) -> PyErr {
-    if e.is_infeasible() {
-        InfeasibleMissionError::new_err(e.to_string())
-    } else {
-        value_error(e.to_string())
+/// The Python exception of a library error: the class from its [`ErrorKind`] (the CLI's exit
+/// code), the message unchanged.
+fn lib_error(e: impl Into<ea_sweep::Error>) -> PyErr {
+    let e = e.into();
+    let message = e.to_string();
+    match e.kind() {
+        ErrorKind::BadInput => PyValueError::new_err(message),
+        ErrorKind::Infeasible => InfeasibleMissionError::new_err(message),
+        ErrorKind::Internal => PyRuntimeError::new_err(message),
     }
 }
 
-fn discharge_error(e: DischargeError) -> PyErr {
-    value_error(e.to_string())
+/// A `ValueError` for a Python argument the library never sees in this form (a tuple of the
+/// wrong length, a keyword that does not apply to the mission…).
+fn value_error(message: impl Into<String>) -> PyErr {
+    PyValueError::new_err(message.into())
+}
+
+/// A failure while the GIL is released, turned into a Python exception after.
+enum Failure {
+    /// A library error.
+    Lib(ea_sweep::Error),
+    /// Results that cannot become columns (a bug).
+    Internal(String),
+}
+
+impl<E: Into<ea_sweep::Error>> From<E> for Failure {
+    fn from(e: E) -> Self {
+        Failure::Lib(e.into())
+    }
+}
+
+impl Failure {
+    fn into_err(self) -> PyErr {
+        match self {
+            Failure::Lib(e) => lib_error(e),
+            Failure::Internal(m) => PyRuntimeError::new_err(m),
+        }
+    }
+}
+
+/// Columns of serde rows, a failure being a bug.
+fn table<T: Serialize>(rows: &[T]) -> Result<Table, Failure> {
+    Table::new(rows).map_err(Failure::Internal)
+}
+
+/// Runs `f` with the GIL released.
+fn detached<T, F>(py: Python<'_>, f: F) -> PyResult<T>
+where
+    F: FnOnce() -> Result<T, Failure> + Send,
+    T: Send,
+{
+    py.detach(f).map_err(Failure::into_err)
 }
 
 fn type_name(obj: &Bound<'_, PyAny>) -> String {
@@ -82,12 +120,26 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
         .unwrap_or_else(|_| "object".into())
 }
 
+/// Emits a `DeprecationWarning` pointing at the caller.
+fn deprecated(py: Python<'_>, message: &std::ffi::CStr) -> PyResult<()> {
+    PyErr::warn(py, &py.get_type::<PyDeprecationWarning>(), message, 1)
+}
+
 // ---------------------------------------------------------------------------------------------
-// Arguments
+// Arguments: Python values → the library's request
+
+fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
+    obj.filter(|o| !o.is_none())
+}
 
 /// A finite positive number in the unit named by `field`'s suffix.
 fn positive_arg(field: &str, v: f64, unit: &'static str) -> PyResult<f64> {
-    positive(field, v, unit).map_err(model_error)
+    positive(field, v, unit).map_err(lib_error)
+}
+
+/// A speed, checked by the library's rule under its Python name (`speed_kmh`, `speed_kmh[3]`).
+fn speed_arg(field: &str, v: f64) -> PyResult<f64> {
+    ea_sweep::study::check_speed(field, v).map_err(lib_error)
 }
 
 /// A float or a 1-D sequence / numpy array of floats.
@@ -111,8 +163,45 @@ fn floats(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     })
 }
 
+/// Explicit speeds (a number, a sequence or a numpy array), each checked by the library's rule
+/// under its index; an empty list is the library's to refuse.
+fn speed_list(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let v = floats("speed_kmh", obj)?;
+    for (i, &x) in v.iter().enumerate() {
+        speed_arg(&format!("speed_kmh[{i}]"), x)?;
+    }
+    Ok(v)
+}
+
+/// A speed range `(min, max[, step])`, km/h, as the CLI's `--speed MIN..MAX[:STEP]`; the step
+/// defaults to the library's for `study` on a mission of `kind`.
+fn speed_range(obj: &Bound<'_, PyAny>, study: Study, kind: MissionKind) -> PyResult<SpeedGrid> {
+    let v: Vec<f64> = if obj.is_instance_of::<PyString>() {
+        Err(())
+    } else {
+        obj.extract().map_err(|_| ())
+    }
+    .map_err(|_| {
+        PyTypeError::new_err(format!(
+            "speed_kmh must be a tuple (min, max[, step]) of numbers, not {}",
+            type_name(obj)
+        ))
+    })?;
+    match v[..] {
+        [lo, hi] => Ok((lo, hi, defaults::speeds(study, kind).2)),
+        [lo, hi, step] => Ok((lo, hi, step)),
+        _ => Err(value_error(format!(
+            "invalid speed_kmh: {} values: expected (min, max) or (min, max, step) in km/h",
+            v.len()
+        ))),
+    }
+}
+
 /// `"all"`, `"sqrt"`, `"linear,sqrt"` (as on the command line) or a list of names.
-fn scenario_names(obj: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
+fn scenario_names(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
+    let Some(obj) = given(obj) else {
+        return Ok(Request::default().scenarios);
+    };
     if let Ok(s) = obj.extract::<String>() {
         return Ok(s.split(',').map(|p| p.trim().to_string()).collect());
     }
@@ -124,16 +213,18 @@ fn scenario_names(obj: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
     })
 }
 
-/// A scenario spec from a dict with the TOML schema, or from a TOML file (str or PathLike), read
-/// as the CLI reads `--config` (a pack's `cell_file` is relative to the scenario file; in a
-/// dict, to the working directory).
-fn config_spec(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSpec> {
+/// Where the scenario comes from: the defaults, a dict with the TOML schema, or a TOML file
+/// (str or PathLike). The library reads and validates it.
+fn config_source(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ScenarioSource> {
+    let Some(obj) = given(obj) else {
+        return Ok(ScenarioSource::Defaults);
+    };
     if obj.is_instance_of::<PyDict>() {
-        let mut spec: ScenarioSpec = pythonize::depythonize(obj)
+        // A dict has no line numbers: the structural error names the key (`unknown field
+        // `cd_0`, expected one of …`).
+        let spec: ScenarioSpec = pythonize::depythonize(obj)
             .map_err(|e| value_error(format!("config: {}", e.to_string().replace('\n', " "))))?;
-        ea_sweep::config::resolve_cell_file(&mut spec, None).map_err(sweep_error)?;
-        spec.validate().map_err(model_error)?;
-        return Ok(spec);
+        return Ok(ScenarioSource::Spec(Box::new(spec)));
     }
     let path: PathBuf = obj.extract().map_err(|_| {
         PyTypeError::new_err(format!(
@@ -141,71 +232,109 @@ fn config_spec(obj: &Bound<'_, PyAny>) -> PyResult<ScenarioSpec> {
             type_name(obj)
         ))
     })?;
-    if !path.is_file() {
-        return Err(value_error(format!(
-            "cannot read config {}: no such file",
-            path.display()
-        )));
-    }
-    ea_sweep::config::load_file(&path).map_err(sweep_error)
+    Ok(ScenarioSource::File(path))
 }
 
-/// The resolved spec, as the CLI's `ScenarioArgs::resolve`: the file or the presets, the
-/// selected scenarios, the capacity.
-fn resolve(
-    config: Option<&Bound<'_, PyAny>>,
-    scenario: &Bound<'_, PyAny>,
-    capacity_ah: Option<f64>,
-) -> PyResult<ScenarioSpec> {
-    let mut spec = match config {
-        Some(c) if !c.is_none() => config_spec(c)?,
-        _ => ScenarioSpec::default(),
+/// The mission: `None` or `"full-discharge"`, or a dict with the schema of [`MissionSpec`].
+fn mission_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<MissionSpec> {
+    let Some(obj) = given(obj) else {
+        return Ok(MissionSpec::FullDischarge);
     };
-    spec.select_fades(&scenario_names(scenario)?)
-        .map_err(model_error)?;
-    if let Some(c) = capacity_ah {
-        spec.set_capacity_ah(c).map_err(|_| {
-            value_error(
-                "capacity_ah cannot be combined with a pack: its capacity is parallel × cell \
-                 capacity",
-            )
-        })?;
+    if let Ok(s) = obj.cast::<PyString>() {
+        let s = s.to_str()?;
+        return match s {
+            "full-discharge" => Ok(MissionSpec::FullDischarge),
+            other => Err(value_error(format!(
+                "invalid mission \"{}\": expected None, \"full-discharge\", or a dict such as \
+                 {{\"kind\": \"fixed-leg\", \"leg_km\": 50}}",
+                ea_sweep::request::shorten(other)
+            ))),
+        };
     }
-    spec.validate().map_err(model_error)?;
-    Ok(spec)
+    if obj.is_instance_of::<PyDict>() {
+        return pythonize::depythonize(obj)
+            .map_err(|e| value_error(format!("mission: {}", e.to_string().replace('\n', " "))));
+    }
+    Err(PyTypeError::new_err(format!(
+        "mission must be None, a str or a dict, not {}",
+        type_name(obj)
+    )))
 }
 
-fn options(max_cycles: i64) -> PyResult<LifetimeOptions> {
-    if max_cycles < 1 {
-        return Err(value_error(format!(
-            "invalid max_cycles = {max_cycles}: expected an integer >= 1"
-        )));
-    }
-    LifetimeOptions::with_max_cycles(max_cycles as u64).map_err(model_error)
+/// The cycle cap: a Python int the library validates (a negative one is refused with the
+/// library's wording, since its type cannot hold it).
+fn max_cycles_arg(max_cycles: i64) -> PyResult<u64> {
+    u64::try_from(max_cycles).map_err(|_| {
+        lib_error(out_of_range(
+            "max_cycles",
+            max_cycles as f64,
+            "cycles",
+            Expected::Positive,
+        ))
+    })
 }
 
 /// A capacity, or a list of capacities for `sweep`/`optimize` (the library's capacity axis).
 fn capacities(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Option<f64>, Vec<f64>)> {
-    match obj {
-        None => Ok((None, Vec::new())),
-        Some(o) if o.is_none() => Ok((None, Vec::new())),
-        Some(o) => match o.extract::<f64>() {
-            Ok(c) => Ok((Some(c), Vec::new())),
-            Err(_) => {
-                let v = floats("capacity_ah", o)?;
-                if v.is_empty() {
-                    return Err(value_error(
-                        "invalid capacity_ah: at least one capacity is required",
-                    ));
-                }
-                Ok((None, v))
+    let Some(o) = given(obj) else {
+        return Ok((None, Vec::new()));
+    };
+    match o.extract::<f64>() {
+        Ok(c) => Ok((Some(c), Vec::new())),
+        Err(_) => {
+            let v = floats("capacity_ah", o)?;
+            if v.is_empty() {
+                return Err(value_error(
+                    "invalid capacity_ah: at least one capacity is required",
+                ));
             }
-        },
+            Ok((None, v))
+        }
     }
 }
 
+/// The arguments every study shares, converted.
+struct Common {
+    request: Request,
+}
+
+impl Common {
+    fn new(
+        mission: Option<&Bound<'_, PyAny>>,
+        scenario: Option<&Bound<'_, PyAny>>,
+        capacity_ah: Option<f64>,
+        config: Option<&Bound<'_, PyAny>>,
+        max_cycles: i64,
+    ) -> PyResult<Self> {
+        Ok(Self {
+            request: Request {
+                source: config_source(config)?,
+                scenarios: scenario_names(scenario)?,
+                capacity_ah,
+                pack: None,
+                max_cycles: max_cycles_arg(max_cycles)?,
+                mission: mission_arg(mission)?,
+            },
+        })
+    }
+
+    fn with_mission(mut self, mission: MissionSpec) -> Self {
+        self.request.mission = mission;
+        self
+    }
+
+    /// Resolves the request (reads files, validates everything) with the GIL released.
+    fn resolve(self, py: Python<'_>) -> PyResult<Resolved> {
+        detached(py, || Ok(self.request.resolve()?))
+    }
+}
+
+fn json_to_py<'py, T: Serialize>(py: Python<'py>, x: &T) -> PyResult<Bound<'py, PyAny>> {
+    pythonize::pythonize(py, x).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
 // ---------------------------------------------------------------------------------------------
-// Functions
+// Scenarios
 
 // The `max_cycles=1000000` defaults below are literals so that Python sees them in the
 // signatures (and stubtest can check them); they are the library's default.
@@ -226,130 +355,296 @@ fn presets(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 /// schema of the scenario TOML file (`eaplan config --default`).
 #[pyfunction]
 fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
-    pythonize::pythonize(py, &ScenarioSpec::default())
-        .map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    json_to_py(py, &ScenarioSpec::default())
 }
 
 /// A scenario (dict or TOML file path; default: the built-in one) as TOML text that
 /// `eaplan --config` and `config=` accept.
 #[pyfunction]
 #[pyo3(signature = (config=None))]
-fn to_toml(config: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
-    let spec = match config {
-        Some(c) if !c.is_none() => config_spec(c)?,
-        _ => ScenarioSpec::default(),
-    };
-    Ok(ea_sweep::config::to_toml(&spec))
+fn to_toml(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
+    let r = Common::new(None, None, None, config, DEFAULT_MAX_CYCLES as i64)?.resolve(py)?;
+    Ok(ea_sweep::config::to_toml(&r.spec))
 }
 
-/// Per-cycle history of one lifetime per scenario at constant speed (`eaplan lifetime`).
+// ---------------------------------------------------------------------------------------------
+// Studies
+
+/// The lifetime of every scenario at one speed, cycle by cycle (`eaplan lifetime`): full
+/// discharge, columns `scenario, cycle, capacity_ah, soh, endurance_h, range_km,
+/// cum_endurance_h, cum_range_km`; the fixed leg, columns `scenario, flight, capacity_ah, soh,
+/// dod, stress` (`InfeasibleMissionError` when the speed cannot fly the leg).
 #[pyfunction]
-#[pyo3(signature = (*, speed_kmh, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[pyo3(signature = (*, speed_kmh, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
 fn lifetime<'py>(
     py: Python<'py>,
     speed_kmh: f64,
+    mission: Option<&Bound<'py, PyAny>>,
     scenario: Option<&Bound<'py, PyAny>>,
     capacity_ah: Option<f64>,
     config: Option<&Bound<'py, PyAny>>,
     max_cycles: i64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let speed = positive_arg("speed_kmh", speed_kmh, "km/h")?;
-    let all = PyString::new(py, "all").into_any();
-    let spec = resolve(config, scenario.unwrap_or(&all), capacity_ah)?;
-    let opts = options(max_cycles)?;
-    let t = py.detach(|| -> Result<Table, PyErrState> {
-        let runs = ea_sweep::lifetime::full_discharge_histories(&spec, speed, &opts)
-            .map_err(PyErrState::Sweep)?;
-        let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
-        Table::new(&rows).map_err(PyErrState::Internal)
-    });
-    t.map_err(PyErrState::into_err)?.into_dict(py)
+    let common = Common::new(mission, scenario, capacity_ah, config, max_cycles)?;
+    history(py, common, speed_kmh)
 }
 
-/// Total lifetime endurance and range over speeds × scenarios (× capacities) (`eaplan sweep`).
+fn history<'py>(py: Python<'py>, common: Common, speed_kmh: f64) -> PyResult<Bound<'py, PyDict>> {
+    let speed = speed_arg("speed_kmh", speed_kmh)?;
+    let r = common.resolve(py)?;
+    let t = detached(py, || match &r.mission {
+        MissionSpec::FullDischarge => {
+            let runs = ea_sweep::lifetime::full_discharge_histories(&r.spec, speed, &r.options)?;
+            let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
+            table(&rows)
+        }
+        MissionSpec::FixedLeg(m) => {
+            let h = uam_history(&r.scenario, m, speed, &r.options)?.require_feasible()?;
+            let rows: Vec<_> = h.rows().collect();
+            table(&rows)
+        }
+    })?;
+    t.into_dict(py)
+}
+
+/// Lifetimes over speeds × scenarios (× capacities) (`eaplan sweep`): full discharge, columns
+/// `scenario, capacity_ah, speed_kmh, current_a, c_rate, cycles, total_endurance_h,
+/// total_range_km, end_reason`; the fixed leg (`eaplan sweep --mission uam`), columns
+/// `scenario, capacity_ah, speed_kmh, leg_km, dod_max, flights, distance_km, end_reason,
+/// first_dod, last_dod`. Default speeds: the library's grid for the mission.
 #[pyfunction]
-#[pyo3(signature = (*, speed_kmh=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[pyo3(signature = (*, speed_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
 fn sweep<'py>(
     py: Python<'py>,
     speed_kmh: Option<&Bound<'py, PyAny>>,
+    mission: Option<&Bound<'py, PyAny>>,
     scenario: Option<&Bound<'py, PyAny>>,
     capacity_ah: Option<&Bound<'py, PyAny>>,
     config: Option<&Bound<'py, PyAny>>,
     max_cycles: i64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let speeds = speeds_or(speed_kmh, (50.0, 150.0, 1.0))?;
+    let speeds = given(speed_kmh).map(speed_list).transpose()?;
     let (cap, caps) = capacities(capacity_ah)?;
-    let all = PyString::new(py, "all").into_any();
-    let spec = resolve(config, scenario.unwrap_or(&all), cap)?;
-    let opts = options(max_cycles)?;
-    let t = py.detach(|| -> Result<Table, PyErrState> {
-        let rows =
-            ea_sweep::sweep::sweep(&spec, &speeds, &caps, &opts).map_err(PyErrState::Sweep)?;
-        Table::new(&rows).map_err(PyErrState::Internal)
-    });
-    t.map_err(PyErrState::into_err)?.into_dict(py)
+    let r = Common::new(mission, scenario, cap, config, max_cycles)?.resolve(py)?;
+    let speeds = match speeds {
+        Some(v) => v,
+        None => r.speeds(Study::Sweep, None).map_err(lib_error)?,
+    };
+    let t = detached(py, || {
+        match sweep_mission(&r.spec, &r.mission, &speeds, &caps, &r.options)? {
+            SweepTable::FullDischarge(rows) => table(&rows),
+            SweepTable::FixedLeg(rows) => table(&rows),
+        }
+    })?;
+    t.into_dict(py)
 }
 
-/// The cruise speed that maximises total lifetime endurance or range, per scenario
-/// (`eaplan optimize`).
+/// The best cruise speed (`eaplan optimize`). Full discharge: the speed of most lifetime
+/// endurance or range per scenario (`objective`, default `"range"`), `speed_kmh` the bounds
+/// `(min, max[, step])`, columns as `sweep` plus `objective, at_bound`. The fixed leg
+/// (`eaplan optimize --mission uam`): the battery and speed of most flights,
+/// `{"mission", "per_speed", "crossovers", "best", "best_per_scenario"}`; `speed_kmh` a range
+/// `(min, max[, step])` as a tuple, or the speeds themselves as a list or an array.
 #[pyfunction]
-#[pyo3(signature = (*, objective="range", speed_kmh=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[pyo3(signature = (*, objective=None, speed_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
 #[allow(clippy::too_many_arguments)]
 fn optimize<'py>(
     py: Python<'py>,
-    objective: &str,
+    objective: Option<&str>,
     speed_kmh: Option<&Bound<'py, PyAny>>,
+    mission: Option<&Bound<'py, PyAny>>,
     scenario: Option<&Bound<'py, PyAny>>,
     capacity_ah: Option<&Bound<'py, PyAny>>,
     config: Option<&Bound<'py, PyAny>>,
     max_cycles: i64,
-) -> PyResult<Bound<'py, PyDict>> {
-    let objective = match objective {
+) -> PyResult<Bound<'py, PyAny>> {
+    let mission = mission_arg(mission)?;
+    let (cap, caps) = capacities(capacity_ah)?;
+    if let MissionSpec::FixedLeg(_) = mission {
+        if objective.is_some() {
+            return Err(value_error(
+                "objective applies only to the full-discharge mission: the fixed-leg mission \
+                 maximises the number of flights of the leg",
+            ));
+        }
+        if !caps.is_empty() {
+            return Err(value_error(
+                "invalid capacity_ah: a list of capacities applies only to the full-discharge \
+                 mission; give one capacity for the fixed leg",
+            ));
+        }
+        let speeds = match given(speed_kmh) {
+            Some(o) if o.is_instance_of::<PyTuple>() => {
+                Speeds::Range(speed_range(o, Study::Optimize, MissionKind::FixedLeg)?)
+            }
+            Some(o) => Speeds::List(speed_list(o)?),
+            None => Speeds::Default,
+        };
+        let common = Common::new(None, scenario, cap, config, max_cycles)?.with_mission(mission);
+        return Ok(fixed_leg_optimum(py, common, speeds)?.into_any());
+    }
+    let objective = match objective.unwrap_or("range") {
         "endurance" => Objective::Endurance,
         "range" => Objective::Range,
         other => {
             return Err(value_error(format!(
-                "invalid objective \"{other}\": expected one of endurance, range"
+                "invalid objective \"{}\": expected one of endurance, range",
+                ea_sweep::request::shorten(other)
             )));
         }
     };
-    let (lo, hi, step) = match speed_kmh {
-        Some(o) if !o.is_none() => {
-            let v: Vec<f64> = o.extract().map_err(|_| {
-                PyTypeError::new_err(format!(
-                    "speed_kmh must be a tuple (min, max[, step]) of numbers, not {}",
-                    type_name(o)
-                ))
-            })?;
-            match v[..] {
-                [lo, hi] => (lo, hi, 1.0),
-                [lo, hi, step] => (lo, hi, step),
-                _ => {
-                    return Err(value_error(format!(
-                        "invalid speed_kmh: {} values: expected (min, max) or (min, max, step) in km/h",
-                        v.len()
-                    )));
-                }
-            }
-        }
-        _ => (50.0, 150.0, 1.0),
+    let (lo, hi, step) = match given(speed_kmh) {
+        Some(o) => speed_range(o, Study::Optimize, MissionKind::FullDischarge)?,
+        None => defaults::speeds(Study::Optimize, MissionKind::FullDischarge),
     };
     let bounds = SpeedBounds {
         min_kmh: lo,
         max_kmh: hi,
         step_kmh: step,
     };
-    let (cap, caps) = capacities(capacity_ah)?;
-    let all = PyString::new(py, "all").into_any();
-    let spec = resolve(config, scenario.unwrap_or(&all), cap)?;
-    let opts = options(max_cycles)?;
-    let t = py.detach(|| -> Result<Table, PyErrState> {
-        let rows = ea_sweep::optimize::optimize(&spec, objective, &bounds, &caps, &opts)
-            .map_err(PyErrState::Sweep)?;
-        Table::new(&rows).map_err(PyErrState::Internal)
-    });
-    t.map_err(PyErrState::into_err)?.into_dict(py)
+    let r = Common::new(None, scenario, cap, config, max_cycles)?
+        .with_mission(mission)
+        .resolve(py)?;
+    let t = detached(py, || {
+        let rows = ea_sweep::optimize::optimize(&r.spec, objective, &bounds, &caps, &r.options)?;
+        table(&rows)
+    })?;
+    Ok(t.into_dict(py)?.into_any())
 }
+
+/// The speeds of a fixed-leg optimisation.
+enum Speeds {
+    /// The library's default grid.
+    Default,
+    /// A grid `(start, end, step)`.
+    Range(SpeedGrid),
+    /// The speeds themselves.
+    List(Vec<f64>),
+}
+
+/// The fixed-leg optimisation (`eaplan optimize --mission uam`): the CLI's JSON sections, the
+/// tables as columns.
+fn fixed_leg_optimum<'py>(
+    py: Python<'py>,
+    common: Common,
+    speeds: Speeds,
+) -> PyResult<Bound<'py, PyDict>> {
+    let r = common.resolve(py)?;
+    let MissionSpec::FixedLeg(mission) = r.mission else {
+        return Err(PyRuntimeError::new_err(
+            "a fixed-leg optimisation was asked for another mission",
+        ));
+    };
+    let speeds = match speeds {
+        Speeds::Default => r.speeds(Study::Optimize, None),
+        Speeds::Range(g) => r.speeds(Study::Optimize, Some(g)),
+        Speeds::List(v) => Ok(v),
+    }
+    .map_err(lib_error)?;
+    let (o, tables) = detached(py, || {
+        let o = optimize_uam(&r.scenario, &mission, &speeds, &r.options)?;
+        let per_speed = table(&o.flat_rows())?;
+        let crossovers = table(&o.crossovers)?;
+        let best = table(&o.best_per_scenario)?;
+        Ok((o, [per_speed, crossovers, best]))
+    })?;
+    let [per_speed, crossovers, best_per_scenario] = tables;
+    let d = PyDict::new(py);
+    d.set_item("mission", json_to_py(py, &mission)?)?;
+    d.set_item("per_speed", per_speed.into_dict(py)?)?;
+    let crossovers = crossovers.into_dict(py)?;
+    if o.crossovers.is_empty() {
+        // No rows, so no fields seen: the columns, empty, with their types.
+        for name in ["speed_kmh", "previous_speed_kmh"] {
+            crossovers.set_item(name, Vec::<f64>::new().into_pyarray(py))?;
+        }
+        for name in ["from", "to"] {
+            let empty: Vec<Py<PyAny>> = Vec::new();
+            crossovers.set_item(name, PyArray1::from_vec(py, empty))?;
+        }
+    }
+    d.set_item("crossovers", crossovers)?;
+    d.set_item("best", json_to_py(py, &o.best)?)?;
+    d.set_item("best_per_scenario", best_per_scenario.into_dict(py)?)?;
+    Ok(d)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Deprecated aliases (one release)
+
+/// The fixed-leg mission of the deprecated aliases' keywords (`None`: the library's default).
+fn leg_mission(leg_km: f64, dod_max: Option<f64>, dod_ref: Option<&str>) -> PyResult<MissionSpec> {
+    let d = FixedLegSpec::default();
+    Ok(MissionSpec::FixedLeg(FixedLegSpec {
+        leg_km,
+        dod_max: dod_max.unwrap_or(d.dod_max),
+        dod_ref: match dod_ref {
+            Some(s) => s.parse::<DodRef>().map_err(lib_error)?,
+            None => d.dod_ref,
+        },
+    }))
+}
+
+/// Deprecated: `optimize(mission={"kind": "fixed-leg", "leg_km": …})`. The UAM fixed-leg
+/// mission over cruise speeds × scenarios: `{"mission", "per_speed", "crossovers", "best",
+/// "best_per_scenario"}`; `speed_kmh` the speeds themselves.
+#[pyfunction]
+#[pyo3(signature = (*, leg_km, speed_kmh=None, dod_max=None, dod_ref=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[allow(clippy::too_many_arguments)]
+fn uam<'py>(
+    py: Python<'py>,
+    leg_km: f64,
+    speed_kmh: Option<&Bound<'py, PyAny>>,
+    dod_max: Option<f64>,
+    dod_ref: Option<&str>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    capacity_ah: Option<f64>,
+    config: Option<&Bound<'py, PyAny>>,
+    max_cycles: i64,
+) -> PyResult<Bound<'py, PyDict>> {
+    deprecated(
+        py,
+        c"eaplan.uam is deprecated: use eaplan.optimize(mission={\"kind\": \"fixed-leg\", \
+          \"leg_km\": ...})",
+    )?;
+    let mission = leg_mission(leg_km, dod_max, dod_ref)?;
+    let speeds = match given(speed_kmh) {
+        Some(o) => Speeds::List(speed_list(o)?),
+        None => Speeds::Default,
+    };
+    let common = Common::new(None, scenario, capacity_ah, config, max_cycles)?;
+    fixed_leg_optimum(py, common.with_mission(mission), speeds)
+}
+
+/// Deprecated: `lifetime(mission={"kind": "fixed-leg", "leg_km": …}, speed_kmh=…)`. Per-flight
+/// history of the UAM mission at one speed: columns `scenario, flight, capacity_ah, soh, dod,
+/// stress`.
+#[pyfunction]
+#[pyo3(signature = (*, leg_km, speed_kmh, dod_max=None, dod_ref=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[allow(clippy::too_many_arguments)]
+fn uam_lifetime<'py>(
+    py: Python<'py>,
+    leg_km: f64,
+    speed_kmh: f64,
+    dod_max: Option<f64>,
+    dod_ref: Option<&str>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    capacity_ah: Option<f64>,
+    config: Option<&Bound<'py, PyAny>>,
+    max_cycles: i64,
+) -> PyResult<Bound<'py, PyDict>> {
+    deprecated(
+        py,
+        c"eaplan.uam_lifetime is deprecated: use eaplan.lifetime(mission={\"kind\": \
+          \"fixed-leg\", \"leg_km\": ...}, speed_kmh=...)",
+    )?;
+    let mission = leg_mission(leg_km, dod_max, dod_ref)?;
+    let common = Common::new(None, scenario, capacity_ah, config, max_cycles)?;
+    history(py, common.with_mission(mission), speed_kmh)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Monte Carlo batches
 
 /// One lifetime per draw (Monte Carlo): per-draw fade law and coefficients, capacity and speed
 /// (and, with `leg_km`, the UAM fixed leg and DOD limit), given as equal-length columns. Rows
@@ -405,7 +700,7 @@ fn lifetime_batch<'py>(
             "dod_max applies only to the fixed-leg mission: give leg_km too",
         ));
     }
-    let dod_ref: DodRef = dod_ref.parse().map_err(model_error)?;
+    let dod_ref: DodRef = dod_ref.parse().map_err(lib_error)?;
     let names = match name {
         Some(o) if !o.is_none() => {
             let v = strings("name", o)?;
@@ -433,11 +728,7 @@ fn lifetime_batch<'py>(
                 )));
             }
         };
-        let speed = positive_arg(
-            &format!("speed_kmh[{}]", draw_offset + i as u64),
-            speeds[i],
-            "km/h",
-        )?;
+        let speed = speed_arg(&format!("speed_kmh[{}]", draw_offset + i as u64), speeds[i])?;
         draws.push(Draw {
             fade: FadeSpec {
                 name: names[i].clone(),
@@ -450,42 +741,31 @@ fn lifetime_batch<'py>(
             speed_kmh: speed,
         });
     }
-    let base = match config {
-        Some(c) if !c.is_none() => config_spec(c)?,
-        _ => ScenarioSpec::default(),
-    };
-    let opts = options(max_cycles)?;
-    let default_dod_max = UamMission::default().dod_max;
-    let t = py.detach(|| -> Result<Table, PyErrState> {
-        let mut t = match legs {
-            None => {
-                let rows = full_discharge_batch(&base, &draws, draw_offset, &opts)
-                    .map_err(PyErrState::Sweep)?;
-                Table::new(&rows)
-            }
-            Some(legs) => {
-                let draws: Vec<LegDraw> = draws
-                    .into_iter()
-                    .zip(legs.iter().zip(&dod_maxs))
-                    .map(|(draw, (&leg_km, &d))| LegDraw {
-                        draw,
-                        mission: UamMission {
-                            leg_km,
-                            dod_max: if d.is_nan() { default_dod_max } else { d },
-                            dod_ref,
-                        },
-                    })
-                    .collect();
-                let rows = fixed_leg_batch(&base, &draws, draw_offset, &opts)
-                    .map_err(PyErrState::Sweep)?;
-                Table::new(&rows)
-            }
+    // The base scenario (its fades are replaced by the draws') and the options, resolved by
+    // the library.
+    let r = Common::new(None, None, None, config, max_cycles)?.resolve(py)?;
+    let (base, opts) = (&r.spec, &r.options);
+    let default_dod_max = FixedLegSpec::default().dod_max;
+    let mut t = detached(py, || match legs {
+        None => table(&full_discharge_batch(base, &draws, draw_offset, opts)?),
+        Some(legs) => {
+            let draws: Vec<LegDraw> = draws
+                .into_iter()
+                .zip(legs.iter().zip(&dod_maxs))
+                .map(|(draw, (&leg_km, &d))| LegDraw {
+                    draw,
+                    mission: FixedLegSpec {
+                        leg_km,
+                        dod_max: if d.is_nan() { default_dod_max } else { d },
+                        dod_ref,
+                    },
+                })
+                .collect();
+            table(&fixed_leg_batch(base, &draws, draw_offset, opts)?)
         }
-        .map_err(PyErrState::Internal)?;
-        t.prepend_u64("draw", (0..n as u64).map(|i| draw_offset + i).collect());
-        Ok(t)
-    });
-    t.map_err(PyErrState::into_err)?.into_dict(py)
+    })?;
+    t.prepend_u64("draw", (0..n as u64).map(|i| draw_offset + i).collect());
+    t.into_dict(py)
 }
 
 /// A str (one value) or a sequence of str.
@@ -507,151 +787,6 @@ fn strings(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
             type_name(obj)
         ))
     })
-}
-
-/// An error raised while the GIL is released, turned into a Python exception after.
-enum PyErrState {
-    Sweep(ea_sweep::Error),
-    Uam(UamError),
-    Discharge(DischargeError),
-    Internal(String),
-}
-
-impl PyErrState {
-    fn into_err(self) -> PyErr {
-        match self {
-            PyErrState::Sweep(e) => sweep_error(e),
-            PyErrState::Uam(e) => uam_error(e),
-            PyErrState::Discharge(e) => discharge_error(e),
-            PyErrState::Internal(m) => PyRuntimeError::new_err(m),
-        }
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// UAM fixed-leg mission
-
-fn uam_mission(leg_km: f64, dod_max: f64, dod_ref: &str) -> PyResult<UamMission> {
-    let leg_km = positive_arg("leg_km", leg_km, "km")?;
-    let dod_ref: DodRef = dod_ref.parse().map_err(model_error)?;
-    let m = UamMission {
-        leg_km,
-        dod_max,
-        dod_ref,
-    };
-    m.validate().map_err(model_error)?;
-    Ok(m)
-}
-
-/// Speeds from a number, a sequence or a numpy array, each finite and positive; `default` is a
-/// `(start, end, step)` grid.
-fn speeds_or(obj: Option<&Bound<'_, PyAny>>, default: (f64, f64, f64)) -> PyResult<Vec<f64>> {
-    match obj {
-        Some(s) if !s.is_none() => {
-            let v = floats("speed_kmh", s)?;
-            if v.is_empty() {
-                return Err(value_error(
-                    "invalid speed_kmh: at least one speed is required",
-                ));
-            }
-            for (i, &x) in v.iter().enumerate() {
-                positive_arg(&format!("speed_kmh[{i}]"), x, "km/h")?;
-            }
-            Ok(v)
-        }
-        _ => ea_sweep::sweep::speed_grid(default.0, default.1, default.2).map_err(sweep_error),
-    }
-}
-
-fn json_to_py<'py, T: Serialize>(py: Python<'py>, x: &T) -> PyResult<Bound<'py, PyAny>> {
-    pythonize::pythonize(py, x).map_err(|e| PyRuntimeError::new_err(e.to_string()))
-}
-
-/// The UAM fixed-leg mission over cruise speeds × scenarios (`eaplan optimize --mission uam`):
-/// `{"mission", "per_speed", "crossovers", "best", "best_per_scenario"}`.
-#[pyfunction]
-#[pyo3(signature = (*, leg_km, speed_kmh=None, dod_max=0.5, dod_ref="design", scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
-#[allow(clippy::too_many_arguments)]
-fn uam<'py>(
-    py: Python<'py>,
-    leg_km: f64,
-    speed_kmh: Option<&Bound<'py, PyAny>>,
-    dod_max: f64,
-    dod_ref: &str,
-    scenario: Option<&Bound<'py, PyAny>>,
-    capacity_ah: Option<f64>,
-    config: Option<&Bound<'py, PyAny>>,
-    max_cycles: i64,
-) -> PyResult<Bound<'py, PyDict>> {
-    let mission = uam_mission(leg_km, dod_max, dod_ref)?;
-    let speeds = speeds_or(speed_kmh, (50.0, 200.0, 1.0))?;
-    let all = PyString::new(py, "all").into_any();
-    let spec = resolve(config, scenario.unwrap_or(&all), capacity_ah)?;
-    let scenario = spec.validate().map_err(model_error)?;
-    let opts = options(max_cycles)?;
-    let (r, tables) = py
-        .detach(|| -> Result<_, PyErrState> {
-            let r = optimize_uam(&scenario, &mission, &speeds, &opts).map_err(PyErrState::Uam)?;
-            let per_speed = Table::new(&r.flat_rows()).map_err(PyErrState::Internal)?;
-            let crossovers = Table::new(&r.crossovers).map_err(PyErrState::Internal)?;
-            let best = Table::new(&r.best_per_scenario).map_err(PyErrState::Internal)?;
-            Ok((r, [per_speed, crossovers, best]))
-        })
-        .map_err(PyErrState::into_err)?;
-    let [per_speed, crossovers, best_per_scenario] = tables;
-    let d = PyDict::new(py);
-    let m = PyDict::new(py);
-    m.set_item("leg_km", mission.leg_km)?;
-    m.set_item("dod_max", mission.dod_max)?;
-    m.set_item("dod_ref", mission.dod_ref.as_str())?;
-    d.set_item("mission", m)?;
-    d.set_item("per_speed", per_speed.into_dict(py)?)?;
-    let crossovers = crossovers.into_dict(py)?;
-    if r.crossovers.is_empty() {
-        for name in ["speed_kmh", "previous_speed_kmh"] {
-            crossovers.set_item(name, Vec::<f64>::new().into_pyarray(py))?;
-        }
-        for name in ["from", "to"] {
-            let empty: Vec<Py<PyAny>> = Vec::new();
-            crossovers.set_item(name, PyArray1::from_vec(py, empty))?;
-        }
-    }
-    d.set_item("crossovers", crossovers)?;
-    d.set_item("best", json_to_py(py, &r.best)?)?;
-    d.set_item("best_per_scenario", best_per_scenario.into_dict(py)?)?;
-    Ok(d)
-}
-
-/// Per-flight history of the UAM mission at one speed (`eaplan lifetime --mission uam`):
-/// columns `scenario, flight, capacity_ah, soh, dod, stress`.
-#[pyfunction]
-#[pyo3(signature = (*, leg_km, speed_kmh, dod_max=0.5, dod_ref="design", scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
-#[allow(clippy::too_many_arguments)]
-fn uam_lifetime<'py>(
-    py: Python<'py>,
-    leg_km: f64,
-    speed_kmh: f64,
-    dod_max: f64,
-    dod_ref: &str,
-    scenario: Option<&Bound<'py, PyAny>>,
-    capacity_ah: Option<f64>,
-    config: Option<&Bound<'py, PyAny>>,
-    max_cycles: i64,
-) -> PyResult<Bound<'py, PyDict>> {
-    let mission = uam_mission(leg_km, dod_max, dod_ref)?;
-    let speed = positive_arg("speed_kmh", speed_kmh, "km/h")?;
-    let all = PyString::new(py, "all").into_any();
-    let spec = resolve(config, scenario.unwrap_or(&all), capacity_ah)?;
-    let scenario = spec.validate().map_err(model_error)?;
-    let opts = options(max_cycles)?;
-    let t = py.detach(|| -> Result<Table, PyErrState> {
-        let h = uam_history(&scenario, &mission, speed, &opts)
-            .and_then(|h| h.require_feasible())
-            .map_err(PyErrState::Uam)?;
-        let rows: Vec<_> = h.rows().collect();
-        Table::new(&rows).map_err(PyErrState::Internal)
-    });
-    t.map_err(PyErrState::into_err)?.into_dict(py)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -694,18 +829,17 @@ fn discharge_fit<'py>(
     };
     let name = path.display().to_string();
     let file = open_file(&path)?;
-    let text = py.detach(|| -> Result<String, PyErrState> {
-        let data = read_cc_curves(file, &name).map_err(PyErrState::Discharge)?;
+    let text = detached(py, || {
+        let data = read_cc_curves(file, &name)?;
         let options = FitOptions {
             n,
             model,
             name: Some(format!("fitted to {name}")),
             ..FitOptions::default()
         };
-        let spec = fit_cell(&data, &options).map_err(PyErrState::Discharge)?;
-        write_cell_spec(&spec).map_err(|e| PyErrState::Internal(e.to_string()))
-    });
-    let text = text.map_err(PyErrState::into_err)?;
+        let spec = fit_cell(&data, &options)?;
+        write_cell_spec(&spec).map_err(|e| Failure::Internal(e.to_string()))
+    })?;
     let v: Value =
         serde_json::from_str(&text).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     json_to_py(py, &v)
@@ -721,16 +855,16 @@ fn cell_spec(
             // The same reader as a cell file, so that the checks (schema version…) are the same.
             let json = py.import("json")?.call_method1("dumps", (c,))?;
             let text: String = json.extract()?;
-            let spec = read_cell_spec(text.as_bytes(), "cell").map_err(discharge_error)?;
+            let spec = read_cell_spec(text.as_bytes(), "cell").map_err(lib_error)?;
             Ok((spec, "cell".into()))
         }
         (Some(c), None) => {
             let path = path_arg("cell", c)?;
             let name = path.display().to_string();
-            let spec = read_cell_spec(open_file(&path)?, &name).map_err(discharge_error)?;
+            let spec = read_cell_spec(open_file(&path)?, &name).map_err(lib_error)?;
             Ok((spec, name))
         }
-        (None, Some(p)) => Ok((cell_presets::cell(p).map_err(model_error)?, p.to_string())),
+        (None, Some(p)) => Ok((cell_presets::cell(p).map_err(lib_error)?, p.to_string())),
         (Some(_), Some(_)) => Err(value_error("give cell or preset, not both")),
         (None, None) => Err(value_error("give cell (a dict or a cell file) or preset")),
     }
@@ -768,21 +902,18 @@ fn discharge_simulate<'py>(
         }
     };
     let (spec, _source) = cell_spec(py, cell, preset)?;
-    let c = spec.validate().map_err(model_error)?;
+    let c = spec.validate().map_err(lib_error)?;
     let options = MarchOptions {
         steps_per_hour: steps_per_hour as u32,
         cutoff_voltage_v,
         rate,
         ..MarchOptions::default()
     };
-    let (s, t) = py
-        .detach(|| -> Result<_, PyErrState> {
-            let mut rows = Vec::new();
-            let s = ea_model::discharge::simulate(&c, power, &options, Some(&mut rows))
-                .map_err(|e| PyErrState::Sweep(e.into()))?;
-            Ok((s, Table::new(&rows).map_err(PyErrState::Internal)?))
-        })
-        .map_err(PyErrState::into_err)?;
+    let (s, t) = detached(py, || {
+        let mut rows = Vec::new();
+        let s = ea_model::discharge::simulate(&c, power, &options, Some(&mut rows))?;
+        Ok((s, table(&rows)?))
+    })?;
     let summary = PyDict::new(py);
     summary.set_item("power_w", s.power_w)?;
     summary.set_item("endurance_h", s.endurance_h)?;

@@ -1,4 +1,5 @@
-"""eaplan.lifetime / sweep / optimize give exactly the CLI's JSON results for the same inputs."""
+"""eaplan.lifetime / sweep / optimize give exactly the CLI's JSON results for the same inputs,
+on either mission."""
 
 from __future__ import annotations
 
@@ -140,21 +141,26 @@ def flat_per_speed(doc: dict[str, Any]) -> list[dict[str, Any]]:
     ]
 
 
+def leg(leg_km: float, **kw: Any) -> dict[str, Any]:
+    """The fixed-leg mission as a dict (the MissionSpec serde schema)."""
+    return {"kind": "fixed-leg", "leg_km": leg_km, **kw}
+
+
 @pytest.mark.parametrize(
     ("args", "kwargs"),
     [
-        (("--leg", "50km"), {"leg_km": 50}),
+        (("--leg", "50km"), {"mission": leg(50)}),
         (
             ("--leg", "30km", "--dod-max", "40%", "--dod-ref", "first-flight",
              "--speed", "60..180:2", "--capacity", "90Ah"),
-            {"leg_km": 30, "dod_max": 0.4, "dod_ref": "first-flight",
+            {"mission": leg(30, dod_max=0.4, dod_ref="first-flight"),
              "speed_kmh": np.arange(60.0, 181.0, 2.0), "capacity_ah": 90},
         ),
     ],
 )
-def test_uam_matches_cli(cli, args, kwargs):
+def test_optimize_fixed_leg_matches_cli(cli, args, kwargs):
     doc = cli.json("optimize", "--mission", "uam", *args)
-    r = eaplan.uam(**kwargs)
+    r = eaplan.optimize(**kwargs)
     assert r["mission"] == doc["mission"]
     assert_same_rows(r["per_speed"], flat_per_speed(doc))
     assert r["best"] == doc["best"]
@@ -165,24 +171,99 @@ def test_uam_matches_cli(cli, args, kwargs):
         assert all(len(v) == 0 for v in r["crossovers"].values())
 
 
-def test_uam_default_has_the_papers_crossover():
-    r = eaplan.uam(leg_km=50)
+def test_optimize_fixed_leg_speed_range_is_the_cli_range(cli):
+    """A tuple is a range (min, max[, step]), as --speed MIN..MAX:STEP; a list, the speeds."""
+    doc = cli.json("optimize", "--mission", "uam", "--leg", "50km", "--speed", "100..160:5")
+    flat = flat_per_speed(doc)
+    by_range = eaplan.optimize(mission=leg(50), speed_kmh=(100, 160, 5))
+    assert_same_rows(by_range["per_speed"], flat)
+    by_list = eaplan.optimize(mission=leg(50), speed_kmh=list(range(100, 161, 5)))
+    assert_same_rows(by_list["per_speed"], flat)
+    # (min, max) steps by the library's default (1 km/h).
+    two = eaplan.optimize(mission=leg(50), speed_kmh=(100, 110))
+    assert two["per_speed"]["speed_kmh"].tolist() == [float(v) for v in range(100, 111)
+                                                      for _ in range(3)]
+
+
+def test_uam_alias_is_deprecated_and_equal(cli):
+    doc = cli.json("optimize", "--mission", "uam", "--leg", "30km", "--dod-max", "40%",
+                   "--speed", "80..160:10")
+    with pytest.warns(DeprecationWarning, match="eaplan.optimize"):
+        r = eaplan.uam(leg_km=30, dod_max=0.4, speed_kmh=np.arange(80.0, 161.0, 10.0))
+    assert r["mission"] == doc["mission"]
+    assert_same_rows(r["per_speed"], flat_per_speed(doc))
+    assert r["best"] == doc["best"]
+    doc = cli.json("lifetime", "--mission", "uam", "--leg", "50km", "--speed", "146kmh",
+                   "--scenario", "sqrt")
+    with pytest.warns(DeprecationWarning, match="eaplan.lifetime"):
+        cols = eaplan.uam_lifetime(leg_km=50, speed_kmh=146, scenario="sqrt")
+    assert_same_rows(cols, doc["results"])
+
+
+def test_fixed_leg_default_has_the_papers_crossover():
+    r = eaplan.optimize(mission=leg(50))
     cross = r["crossovers"]
     i = list(cross["from"]).index("sqrt")
     assert 140 <= cross["speed_kmh"][i] <= 155
 
 
-def test_uam_lifetime_matches_cli(cli):
+def test_lifetime_fixed_leg_matches_cli(cli):
     doc = cli.json("lifetime", "--mission", "uam", "--leg", "50km", "--speed", "146kmh")
-    cols = eaplan.uam_lifetime(leg_km=50, speed_kmh=146)
+    cols = eaplan.lifetime(mission=leg(50), speed_kmh=146)
     assert_same_rows(cols, doc["results"])
+    assert list(cols) == ["scenario", "flight", "capacity_ah", "soh", "dod", "stress"]
 
 
-def test_uam_infeasible_is_the_cli_message(cli):
+@pytest.mark.parametrize(
+    ("args", "kwargs"),
+    [
+        (("--leg", "50km", "--speed", "100..150:10"),
+         {"mission": leg(50), "speed_kmh": range(100, 151, 10)}),
+        (
+            ("--leg", "45000m", "--dod-max", "45%", "--dod-ref", "first-flight",
+             "--speed", "90..170:20", "--capacity", "90Ah", "--scenario", "sqrt-exp,linear",
+             "--max-cycles", "3000"),
+            {"mission": leg(45, dod_max=0.45, dod_ref="first-flight"),
+             "speed_kmh": [90, 110, 130, 150, 170], "capacity_ah": 90,
+             "scenario": ["sqrt-exp", "linear"], "max_cycles": 3000},
+        ),
+    ],
+)
+def test_sweep_fixed_leg_matches_cli(cli, args, kwargs):
+    doc = cli.json("sweep", "--mission", "uam", *args)
+    cols = eaplan.sweep(**kwargs)
+    assert_same_rows(cols, doc["results"])
+    assert list(cols) == [
+        "scenario", "capacity_ah", "speed_kmh", "leg_km", "dod_max", "flights", "distance_km",
+        "end_reason", "first_dod", "last_dod",
+    ]
+    # The dict is the CLI's own mission value (the serde schema), defaults filled in.
+    want = {"dod_max": 0.5, "dod_ref": "design", **kwargs["mission"]}
+    assert doc["inputs"]["mission"] == want
+
+
+def test_sweep_fixed_leg_default_speeds_are_the_cli_default(cli):
+    doc = cli.json("sweep", "--mission", "uam", "--leg", "50km", "--scenario", "sqrt")
+    cols = eaplan.sweep(mission=leg(50), scenario="sqrt")
+    assert_same_rows(cols, doc["results"])
+    assert cols["speed_kmh"][0] == 50 and cols["speed_kmh"][-1] == 200
+
+
+def test_full_discharge_mission_spellings_are_the_default():
+    a = eaplan.sweep(speed_kmh=[80, 120])
+    for m in ("full-discharge", {"kind": "full-discharge"}):
+        b = eaplan.sweep(speed_kmh=[80, 120], mission=m)
+        assert all(np.array_equal(a[k], b[k]) for k in a)
+    a = eaplan.lifetime(speed_kmh=100, scenario="sqrt", max_cycles=50)
+    b = eaplan.lifetime(speed_kmh=100, scenario="sqrt", max_cycles=50, mission="full-discharge")
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_fixed_leg_infeasible_is_the_cli_message(cli):
     p = cli.run("optimize", "--mission", "uam", "--leg", "500km")
     assert p.returncode == 3 and p.stdout == ""
     with pytest.raises(eaplan.InfeasibleMissionError) as e:
-        eaplan.uam(leg_km=500)
+        eaplan.optimize(mission=leg(500))
     assert isinstance(e.value, ValueError)
     assert p.stderr.strip() == f"error: {e.value}"
 
@@ -228,7 +309,10 @@ def test_voltage_aware_pack_matches_cli(cli, tmp_path: Path):
     path.write_text(eaplan.to_toml(cfg))
     doc = cli.json("optimize", "--mission", "uam", "--leg", "30km", "--speed", "80..160:5",
                    "--config", str(path))
-    r = eaplan.uam(leg_km=30, speed_kmh=np.arange(80.0, 161.0, 5.0), config=path)
+    r = eaplan.optimize(mission=leg(30), speed_kmh=(80, 160, 5), config=path)
     assert_same_rows(r["per_speed"], flat_per_speed(doc))
-    with pytest.raises(ValueError, match="capacity_ah cannot be combined with a pack"):
+    want = cli.error("sweep", "--config", str(path), "--capacity", "70Ah")
+    assert want.startswith("invalid capacity_ah: cannot be combined with a pack")
+    with pytest.raises(ValueError) as e:
         eaplan.sweep(config=cfg, capacity_ah=70)
+    assert str(e.value) == want

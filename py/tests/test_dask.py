@@ -67,8 +67,9 @@ def test_uam_legs_on_the_cluster_equal_serial(client):
         if f["law"] == "sqrt-exp":
             f.update(alpha_exp=draws["alpha_exp"][i], beta=draws["beta"][i])
         cfg["fade"] = [f]
-        h = eaplan.uam_lifetime(leg_km=draws["leg_km"][i], dod_max=draws["dod_max"][i],
-                                speed_kmh=draws["speed_kmh"][i], config=cfg)
+        mission = {"kind": "fixed-leg", "leg_km": draws["leg_km"][i],
+                   "dod_max": draws["dod_max"][i]}
+        h = eaplan.lifetime(mission=mission, speed_kmh=draws["speed_kmh"][i], config=cfg)
         assert row.flights == len(h["flight"])
         assert row.last_dod == h["dod"][-1]
 

@@ -1,4 +1,5 @@
-"""Bad input raises ValueError with the CLI's message (TypeError for wrong types), never a crash."""
+"""Bad input raises ValueError with the library's message, the CLI's (TypeError for wrong types),
+never a crash."""
 
 from __future__ import annotations
 
@@ -70,17 +71,21 @@ def test_reversed_speed_range_has_the_cli_reason(cli):
     assert want.endswith(reason) and got == f"invalid speed: {reason}"
 
 
-def test_unreadable_config_file(tmp_path: Path):
+def test_unreadable_config_file_is_the_cli_message(cli, tmp_path: Path):
     path = tmp_path / "missing.toml"
-    got = message(eaplan.sweep, config=path)
-    assert got == f"cannot read config {path}: no such file", got
+    want = cli.error("sweep", "--config", str(path))
+    assert want.startswith("invalid config: cannot read ") and want.endswith(": no such file")
+    assert message(eaplan.sweep, config=path) == want
+    assert message(eaplan.to_toml, config=str(path)) == want
+    assert message(eaplan.sweep, config=tmp_path) == cli.error("sweep", "--config", str(tmp_path))
 
 
 @pytest.mark.parametrize(
     ("v", "shown"), [(-5, "-5"), (0.0, "0"), (math.nan, "NaN"), (math.inf, "inf"), (-0.5, "-0.5")]
 )
 def test_bad_speeds(v, shown):
-    tail = f" = {shown} km/h: expected a finite number > 0"
+    # The library's rule (ea_sweep::study::check_speed), under the Python argument's name.
+    tail = f" = {shown} km/h: expected a finite number from 0.1 to 5000"
     assert message(eaplan.lifetime, speed_kmh=v) == "invalid speed_kmh" + tail
     assert message(eaplan.sweep, speed_kmh=np.array([100.0, v])) == "invalid speed_kmh[1]" + tail
     assert message(eaplan.lifetime_batch, law=["sqrt"], alpha=[1e-3], speed_kmh=[v],
@@ -89,10 +94,19 @@ def test_bad_speeds(v, shown):
 
 def test_other_bad_values():
     assert message(eaplan.sweep, speed_kmh=[]) == (
-        "invalid speed_kmh: at least one speed is required"
+        "invalid speed: no speeds to evaluate: give at least one speed in km/h"
+    )
+    assert message(eaplan.sweep, speed_kmh=[100, 6000]) == (
+        "invalid speed_kmh[1] = 6000 km/h: expected a finite number from 0.1 to 5000"
     )
     assert message(eaplan.lifetime, speed_kmh=100, max_cycles=0) == (
-        "invalid max_cycles = 0: expected an integer >= 1"
+        "invalid max_cycles = 0 cycles: expected a finite number > 0"
+    )
+    assert message(eaplan.lifetime, speed_kmh=100, max_cycles=-3) == (
+        "invalid max_cycles = -3 cycles: expected a finite number > 0"
+    )
+    assert message(eaplan.sweep, max_cycles=10**9) == (
+        "invalid max_cycles: 1000000000 is above the limit of 100000000 cycles per life"
     )
     assert message(eaplan.optimize, objective="speed") == (
         'invalid objective "speed": expected one of endurance, range'
@@ -133,6 +147,10 @@ def test_other_bad_values():
         lambda: eaplan.sweep(max_cycles="many"),
         lambda: eaplan.optimize(speed_kmh="50..150"),
         lambda: eaplan.lifetime(100),
+        lambda: eaplan.sweep(mission=5),
+        lambda: eaplan.optimize(mission=["fixed-leg", 50]),
+        lambda: eaplan.lifetime(speed_kmh=100, mission=b"full-discharge"),
+        lambda: eaplan.optimize(mission={"kind": "fixed-leg", "leg_km": 50}, speed_kmh="fast"),
     ],
 )
 def test_wrong_types_raise_type_error(call):
@@ -140,28 +158,75 @@ def test_wrong_types_raise_type_error(call):
         call()
 
 
-def test_uam_bad_values():
-    assert message(eaplan.uam, leg_km=0) == "invalid leg_km = 0 km: expected a finite number > 0"
-    assert message(eaplan.uam_lifetime, leg_km=-3, speed_kmh=100) == (
-        "invalid leg_km = -3 km: expected a finite number > 0"
+def leg(leg_km, **kw):
+    return {"kind": "fixed-leg", "leg_km": leg_km, **kw}
+
+
+def test_fixed_leg_bad_values():
+    """The mission's values are the library's to check, in every study and in the aliases."""
+    for study in (eaplan.sweep, eaplan.optimize):
+        assert message(study, mission=leg(0)) == "invalid leg = 0 km: expected a finite number > 0"
+    assert message(eaplan.lifetime, mission=leg(-3), speed_kmh=100) == (
+        "invalid leg = -3 km: expected a finite number > 0"
     )
-    assert message(eaplan.uam, leg_km=50, dod_max=1.2) == (
+    assert message(eaplan.optimize, mission=leg(50, dod_max=1.2)) == (
         "invalid dod_max = 1.2: expected a finite number in (0, 1]"
     )
-    assert message(eaplan.uam, leg_km=50, dod_ref="middle") == (
-        'invalid dod_ref: unknown reading "middle": expected design or first-flight'
+    assert message(eaplan.lifetime, mission=leg(50), speed_kmh=math.nan) == (
+        "invalid speed_kmh = NaN km/h: expected a finite number from 0.1 to 5000"
     )
-    assert message(eaplan.uam_lifetime, leg_km=50, speed_kmh=math.nan) == (
-        "invalid speed_kmh = NaN km/h: expected a finite number > 0"
+    with pytest.warns(DeprecationWarning):
+        assert message(eaplan.uam, leg_km=0) == (
+            "invalid leg = 0 km: expected a finite number > 0"
+        )
+    with pytest.warns(DeprecationWarning):
+        assert message(eaplan.uam, leg_km=50, dod_ref="middle") == (
+            'invalid dod_ref: unknown reading "middle": expected design or first-flight'
+        )
+    with pytest.warns(DeprecationWarning):
+        assert message(eaplan.uam_lifetime, leg_km=50, dod_max=0, speed_kmh=100) == (
+            "invalid dod_max = 0: expected a finite number in (0, 1]"
+        )
+
+
+def test_bad_missions():
+    # A dict is read with the MissionSpec schema: the key and what is accepted.
+    got = message(eaplan.sweep, mission={"kind": "uam", "leg_km": 50})
+    assert got.startswith("mission: unknown variant `uam`, expected"), got
+    assert "`fixed-leg`" in got
+    assert message(eaplan.sweep, mission={"kind": "fixed-leg"}) == (
+        "mission: missing field `leg_km`"
+    )
+    got = message(eaplan.optimize, mission=leg(50, dod_max=0.5, leg=3))
+    assert got.startswith("mission: unknown field `leg`, expected one of"), got
+    got = message(eaplan.optimize, mission=leg(50, dod_ref="middle"))
+    assert got.startswith("mission: unknown variant `middle`, expected"), got
+    assert message(eaplan.lifetime, mission="uam", speed_kmh=100) == (
+        'invalid mission "uam": expected None, "full-discharge", or a dict such as '
+        '{"kind": "fixed-leg", "leg_km": 50}'
+    )
+    # Arguments that do not apply to the fixed leg.
+    assert message(eaplan.optimize, mission=leg(50), objective="range") == (
+        "objective applies only to the full-discharge mission: the fixed-leg mission "
+        "maximises the number of flights of the leg"
+    )
+    assert message(eaplan.optimize, mission=leg(50), capacity_ah=[80, 90]).startswith(
+        "invalid capacity_ah: a list of capacities applies only to the full-discharge mission"
+    )
+    assert message(eaplan.optimize, mission=leg(50), speed_kmh=(150, 50, 1)) == (
+        "invalid speed: range start 150 km/h is above its end 50 km/h"
     )
 
 
-def test_uam_lifetime_infeasible_speed_is_the_cli_message(cli):
+def test_fixed_leg_lifetime_infeasible_speed_is_the_cli_message(cli):
     p = cli.run("lifetime", "--mission", "uam", "--leg", "50km", "--speed", "60kmh")
     assert p.returncode == 3
     with pytest.raises(eaplan.InfeasibleMissionError) as e:
-        eaplan.uam_lifetime(leg_km=50, speed_kmh=60)
+        eaplan.lifetime(mission=leg(50), speed_kmh=60)
     assert p.stderr.strip() == f"error: {e.value}"
+    with pytest.warns(DeprecationWarning), pytest.raises(eaplan.InfeasibleMissionError) as e2:
+        eaplan.uam_lifetime(leg_km=50, speed_kmh=60)
+    assert str(e2.value) == str(e.value)
 
 
 def test_bad_curve_files_are_the_cli_message(cli, tmp_path: Path):

@@ -3,22 +3,29 @@
 The functions mirror the ``eaplan`` command line (same inputs, same results, same error
 messages) and run the Rust core with the GIL released:
 
-* :func:`lifetime` -- per-cycle history at constant speed (``eaplan lifetime``);
-* :func:`sweep` -- lifetime totals over speeds x scenarios (``eaplan sweep``);
-* :func:`optimize` -- the speed of most lifetime endurance or range (``eaplan optimize``);
-* :func:`uam` / :func:`uam_lifetime` -- the fixed-leg UAM mission: most flights per battery and
-  speed, crossovers, per-flight history (``eaplan optimize|lifetime --mission uam``);
+* :func:`lifetime` -- the life of every scenario at one speed, cycle by cycle
+  (``eaplan lifetime``);
+* :func:`sweep` -- lifetimes over speeds x scenarios (``eaplan sweep``);
+* :func:`optimize` -- the best speed: most lifetime endurance or range, or, on the fixed leg,
+  most flights per battery and speed with the crossovers (``eaplan optimize``);
+* :func:`uam` / :func:`uam_lifetime` -- deprecated aliases of ``optimize`` / ``lifetime`` with
+  a fixed-leg ``mission`` (they emit a ``DeprecationWarning``; removed in the next release);
 * :func:`discharge_fit` / :func:`discharge_simulate` -- Traub constant-power discharge from
   constant-current curves (``eaplan discharge fit|simulate``);
 * :func:`lifetime_batch` -- one lifetime per draw of fade law, capacity and speed (Monte Carlo;
   :mod:`eaplan.dask` spreads it over a cluster);
 * :func:`presets`, :func:`default_config`, :func:`to_toml` -- scenarios.
 
+Every study takes ``mission=``: ``None`` or ``"full-discharge"`` (fly every cycle to an empty
+pack), or a dict ``{"kind": "fixed-leg", "leg_km": 50, "dod_max": 0.5, "dod_ref": "design"}``
+(the UAM-like mission; ``dod_max`` and ``dod_ref`` optional), the CLI's ``--mission``.
+
 Tabular results are a ``dict`` of equal-length numpy arrays named like the CLI's columns, so
 ``pandas.DataFrame(eaplan.sweep())`` just works. Arguments carry their unit in their name
 (``speed_kmh``, ``capacity_ah``). ``config`` is a dict with the schema of the scenario TOML
 file (see :func:`default_config`) or the path of such a file. Bad input raises ``ValueError``
-with the CLI's message (``TypeError`` for arguments of the wrong type).
+with the library's message, the one the CLI prints (``TypeError`` for arguments of the wrong
+type); a mission no speed can fly raises :class:`InfeasibleMissionError`.
 """
 
 from ._eaplan import (

@@ -36,6 +36,9 @@ _Names = str | Sequence[str]
 _Config = dict[str, Any] | str | os.PathLike[str]
 _Columns = dict[str, npt.NDArray[Any]]
 _Path = str | os.PathLike[str]
+# None or "full-discharge", or a dict with the MissionSpec schema:
+# {"kind": "fixed-leg", "leg_km": 50.0, "dod_max": 0.5, "dod_ref": "design"}.
+_Mission = dict[str, Any] | Literal["full-discharge"] | str | None
 
 def presets() -> dict[str, list[str]]: ...
 def default_config() -> dict[str, Any]: ...
@@ -43,6 +46,7 @@ def to_toml(config: _Config | None = None) -> str: ...
 def lifetime(
     *,
     speed_kmh: float,
+    mission: _Mission = None,
     scenario: _Names | None = None,
     capacity_ah: float | None = None,
     config: _Config | None = None,
@@ -51,6 +55,7 @@ def lifetime(
 def sweep(
     *,
     speed_kmh: _Floats | None = None,
+    mission: _Mission = None,
     scenario: _Names | None = None,
     capacity_ah: _Floats | None = None,
     config: _Config | None = None,
@@ -58,13 +63,14 @@ def sweep(
 ) -> _Columns: ...
 def optimize(
     *,
-    objective: Literal["endurance", "range"] | str = "range",
-    speed_kmh: tuple[float, float] | tuple[float, float, float] | None = None,
+    objective: Literal["endurance", "range"] | str | None = None,
+    speed_kmh: tuple[float, float] | tuple[float, float, float] | _Floats | None = None,
+    mission: _Mission = None,
     scenario: _Names | None = None,
     capacity_ah: _Floats | None = None,
     config: _Config | None = None,
     max_cycles: int = 1000000,
-) -> _Columns: ...
+) -> dict[str, Any]: ...
 def lifetime_batch(
     *,
     law: _Names | npt.NDArray[np.object_],
@@ -81,12 +87,14 @@ def lifetime_batch(
     max_cycles: int = 1000000,
     draw_offset: int = 0,
 ) -> _Columns: ...
+# Deprecated aliases (one release): optimize(mission={"kind": "fixed-leg", ...}) and
+# lifetime(mission={"kind": "fixed-leg", ...}); they emit a DeprecationWarning.
 def uam(
     *,
     leg_km: float,
     speed_kmh: _Floats | None = None,
-    dod_max: float = 0.5,
-    dod_ref: Literal["design", "first-flight"] | str = "design",
+    dod_max: float | None = None,
+    dod_ref: Literal["design", "first-flight"] | str | None = None,
     scenario: _Names | None = None,
     capacity_ah: float | None = None,
     config: _Config | None = None,
@@ -96,8 +104,8 @@ def uam_lifetime(
     *,
     leg_km: float,
     speed_kmh: float,
-    dod_max: float = 0.5,
-    dod_ref: Literal["design", "first-flight"] | str = "design",
+    dod_max: float | None = None,
+    dod_ref: Literal["design", "first-flight"] | str | None = None,
     scenario: _Names | None = None,
     capacity_ah: float | None = None,
     config: _Config | None = None,
