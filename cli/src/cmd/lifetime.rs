@@ -61,6 +61,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             "lifetime",
             json!({
                 "scenario": output::to_value(spec, "inputs.scenario")?,
+                "mission": output::to_value(&req.mission, "inputs.mission")?,
                 "speed_kmh": a.speed,
                 "max_cycles": opts.max_cycles,
             }),

@@ -132,6 +132,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             "optimize",
             json!({
                 "scenario": output::to_value(spec, "inputs.scenario")?,
+                "mission": output::to_value(&req.mission, "inputs.mission")?,
                 "objective": objective.as_str(),
                 "speed_kmh": { "min": lo, "max": hi, "step": step },
                 "max_cycles": opts.max_cycles,

@@ -419,13 +419,14 @@ pub fn optimize(
             "optimize",
             json!({
                 "scenario": output::to_value(spec, "inputs.scenario")?,
-                "mission": "uam",
+                "mission": output::to_value(&req.mission, "inputs.mission")?,
                 "speed_kmh": { "start": lo, "end": hi, "step": step },
                 "max_cycles": opts.max_cycles,
             }),
             vec![
                 ("mission", mission_json(mission)),
                 ("per_speed", output::to_value(&r.per_speed, "per_speed")?),
+                ("results", output::to_value(&r.flat_rows(), "results")?),
                 ("crossovers", output::to_value(&r.crossovers, "crossovers")?),
                 ("best", output::to_value(&r.best, "best")?),
                 (
@@ -535,7 +536,7 @@ pub fn lifetime(
             "lifetime",
             json!({
                 "scenario": output::to_value(spec, "inputs.scenario")?,
-                "mission": "uam",
+                "mission": output::to_value(&req.mission, "inputs.mission")?,
                 "speed_kmh": speed_kmh,
                 "max_cycles": opts.max_cycles,
             }),

@@ -92,7 +92,16 @@ impl PartialScenario {
                 }
             };
         }
-        lay!(aircraft, self.aircraft, mass_kg, wing_area_m2, air_density_kg_m3, efficiency, cd0, k);
+        lay!(
+            aircraft,
+            self.aircraft,
+            mass_kg,
+            wing_area_m2,
+            air_density_kg_m3,
+            efficiency,
+            cd0,
+            k
+        );
         let one_c = self.battery.as_ref().and_then(|b| b.one_c_current_a);
         lay!(battery, self.battery, capacity_ah, voltage_v, eol_soh);
         spec.battery.one_c_current_a = one_c;
@@ -164,7 +173,8 @@ fn read_text(path: &Path, name: &str) -> Result<String, Error> {
 }
 
 fn parse_partial(text: &str, source_name: &str) -> Result<(ScenarioSpec, Vec<String>), Error> {
-    let partial: PartialScenario = toml::from_str(text).map_err(|e| toml_error(text, source_name, &e))?;
+    let partial: PartialScenario =
+        toml::from_str(text).map_err(|e| toml_error(text, source_name, &e))?;
     Ok(partial.over_defaults())
 }
 
