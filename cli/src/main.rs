@@ -239,12 +239,14 @@ fn main() -> ExitCode {
             };
         }
     };
-    let result = run(cli);
-    for w in output::warnings() {
-        eprintln!("warning: {w}");
-    }
-    match result {
-        Ok(out) => print_stdout(out.as_bytes(), ExitCode::SUCCESS),
+    match run(cli) {
+        Ok(out) => {
+            // Warnings qualify an answer; a failed command has none to qualify.
+            for w in output::warnings() {
+                eprintln!("warning: {w}");
+            }
+            print_stdout(out.as_bytes(), ExitCode::SUCCESS)
+        }
         Err(e) => {
             eprintln!("error: {}", e.message);
             ExitCode::from(e.code as u8)
