@@ -17,6 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod aero;
+pub mod closed_form;
 pub mod discharge;
 pub mod error;
 pub mod fade;
