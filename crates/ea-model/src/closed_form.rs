@@ -146,6 +146,7 @@ struct ExpTerm {
     /// `ln σ`.
     lambda: f64,
     /// `p_k`, k = 0…15.
+    #[cfg(test)]
     p: [f64; 16],
     /// `P_K = Σ_{k<K} p_k`, K = 0…16.
     pk: [f64; 17],
@@ -185,6 +186,7 @@ impl ExpTerm {
             cr: coef * ratio,
             h,
             lambda: h.ln_1p(),
+            #[cfg(test)]
             p,
             pk,
             rk,
@@ -199,13 +201,19 @@ impl ExpTerm {
         if self.h == 0.0 {
             (0.0, j)
         } else {
-            let e1 = (j * self.lambda).exp_m1();
+            // exp is cheaper than exp_m1 and loses under 2 bits of σ^j − 1 once σ^j ≥ 2.
+            let z = j * self.lambda;
+            let e1 = if z >= std::f64::consts::LN_2 {
+                z.exp() - 1.0
+            } else {
+                z.exp_m1()
+            };
             (e1, e1 / self.h)
         }
     }
 
     /// The cursor's decrement of cycle `n ≥ 1`.
-    #[inline]
+    #[cfg(test)]
     fn at(&self, n: u64) -> f64 {
         let (j, k) = ((n - 1) / CURSOR_BLOCK, ((n - 1) % CURSOR_BLOCK) as usize);
         let (e1, _) = self.geo(j as f64);
@@ -241,11 +249,9 @@ impl ExpTerm {
     /// Exact-arithmetic `Σ_{k≤x} c e^{k/β}` at real `x`, and its derivative.
     #[inline]
     fn smooth(&self, x: f64) -> (f64, f64) {
-        let z = x * self.inv_beta;
-        (
-            self.a_exact * z.exp_m1(),
-            self.a_exact * self.inv_beta * z.exp(),
-        )
+        // An estimate only: exp − 1 is accurate enough and cheaper than exp_m1.
+        let e = (x * self.inv_beta).exp();
+        (self.a_exact * (e - 1.0), self.a_exact * self.inv_beta * e)
     }
 }
 
@@ -266,18 +272,6 @@ impl SqrtFamily {
             None => sq,
         }
     }
-    /// The exponential part of `S(m)`.
-    fn cum_fade_exp(&self, m: u64) -> f64 {
-        self.exp.as_ref().map_or(0.0, |e| e.sum(m))
-    }
-    /// `d(n)`.
-    fn decrement(&self, n: u64) -> f64 {
-        let sq = self.half_alpha / (n as f64).sqrt();
-        match &self.exp {
-            Some(e) => sq + e.at(n),
-            None => sq,
-        }
-    }
     /// `C(M) = Σ_{n≤M} S(n)`.
     fn cum_cum_fade(&self, m: u64) -> f64 {
         let sq = self.half_alpha * ((m as f64 + 1.0) * half_harmonic(m) - sqrt_sum(m));
@@ -286,10 +280,11 @@ impl SqrtFamily {
             None => sq,
         }
     }
-    /// Boundary-decision margin `δ(m)` (module docs).
-    fn delta(&self, m: u64) -> f64 {
+    /// Boundary-decision margin `δ(m)` (module docs), given `s S(m) ≥ s S_exp(m)`.
+    fn delta(&self, m: u64, s_cum_fade: f64) -> f64 {
         let mf = m as f64;
-        2f64.powi(-51) * ((mf + 256.0) + (mf / 16.0 + 256.0) * self.s * self.cum_fade_exp(m))
+        let exp = if self.exp.is_some() { s_cum_fade } else { 0.0 };
+        2f64.powi(-51) * ((mf + 256.0) + (mf / 16.0 + 256.0) * exp)
     }
     /// Real-valued estimate of `N`: the root of the continuous `s S(x) = b`.
     fn estimate(&self, b: f64) -> f64 {
@@ -338,7 +333,9 @@ impl SqrtFamily {
             if !(nx > lo && nx < hi) {
                 nx = 0.5 * (lo + hi);
             }
-            let done = (nx - x).abs() < 0.25 || hi - lo < 0.5;
+            // Quadratic convergence: after a step below 2 cycles the error is ≪ 1 cycle, and
+            // `locate` corrects to the exact integer anyway.
+            let done = (nx - x).abs() < 2.0 || hi - lo < 0.5;
             x = nx;
             if done {
                 break;
@@ -423,12 +420,13 @@ fn locate(f: impl Fn(u64) -> f64, f0: f64, x: f64) -> Option<(u64, f64, f64)> {
 /// within the loop's rounding bound (never with `exact`, which decides by the exact value) or no
 /// boundary was found (`u64::MAX`).
 fn sqrt_family(law: &SqrtFamily, b: f64, max_cycles: u64, exact: bool) -> Result<Outcome, u64> {
-    let delta = |m: u64| if exact { 0.0 } else { law.delta(m) };
+    let delta = |m: u64, sf: f64| if exact { 0.0 } else { law.delta(m, sf) };
     let f = |m: u64| law.s * law.cum_fade(m) - b;
     let maxf = max_cycles as f64;
     let x = law.estimate(b);
     let cap = || {
-        if f(max_cycles) > -delta(max_cycles) {
+        let fmax = f(max_cycles);
+        if fmax > -delta(max_cycles, fmax + b) {
             return Err(max_cycles);
         }
         let m = max_cycles;
@@ -452,11 +450,12 @@ fn sqrt_family(law: &SqrtFamily, b: f64, max_cycles: u64, exact: bool) -> Result
     if n > max_cycles {
         return cap();
     }
-    let d = delta(n);
+    let d = delta(n, f_n + b);
     if f_n <= d || f_prev >= -d {
         return Err(n);
     }
-    let step = law.s * law.decrement(n);
+    // s d(N), to ≈ 10⁻¹¹ relative (the loop's own last decrement is rounded to an ulp of Q).
+    let step = f_n - f_prev;
     Ok(Outcome {
         cycles: n,
         stop: StopReason::EndOfLife,
