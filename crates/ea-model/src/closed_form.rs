@@ -60,15 +60,17 @@
 //!   up to `n·ε` at cycle `n`; the closed form sums the same block geometric series with the same
 //!   constants, so that only unbiased rounding noise is left between the two.
 //! * **the boundary**: the loop's capacity differs from the exact value by accumulated rounding,
-//!   bounded (first order) by `δ(N) = 2^-51 [(N + 256) + (N/16 + 256) s S_exp(N)]` of `Q0`
-//!   (half an ulp per subtraction and the exponential's block products, with a 4× margin, plus
-//!   the closed form's own error). Replaying a few cycles around the boundary cannot reproduce
-//!   rounding accumulated since cycle 1, so when `s S(N) − B` or `s S(N−1) − B` (or, for a cap,
-//!   `s S(max_cycles) − B`) is within `δ` of zero, the decision is handed to the loop itself
-//!   ([`simulate`]), which then is the answer. For the √n laws this happens with probability about
-//!   `4 ε N²/B` per lifetime (≈ 10⁻⁷ at the paper's 7000 cycles, ≈ 10⁻³ at 10⁶). Beyond
-//!   [`FALLBACK_MAX_CYCLES`] cycles the loop is never run: the exact value decides, and the loop's
-//!   own rounding may then differ by one cycle in such near-ties.
+//!   bounded (first order) by `δ(N) = 2^-51 [(N + 256) + (N/16 + 256) s S(N)]` of `Q0` (half an
+//!   ulp per subtraction, and for sqrt-exp the exponential's block products, with a 4× margin and
+//!   room for the closed form's own error; the second term is dropped without an exponential).
+//!   Replaying a few cycles around the boundary cannot reproduce rounding accumulated since
+//!   cycle 1, so when `s S(N) − B` or `s S(N−1) − B` (or, for a cap, `s S(max_cycles) − B`) is
+//!   within `δ` of zero, the decision is handed to the loop itself ([`simulate`]), whose summary
+//!   is then returned. For the √n laws this happens with probability about `8 ε N²/B` per
+//!   lifetime (≈ 4·10⁻⁷ at the paper's 7000 cycles, ≈ 10⁻² at 10⁶). Beyond
+//!   [`FALLBACK_MAX_CYCLES`] cycles the loop is never run: the exact value decides, and the
+//!   loop's own rounding may then differ by one cycle in such near-ties. The linear law needs no
+//!   fallback (it is replayed exactly) except on an exact rounding tie of `x` (never in practice).
 //!
 //! Totals agree with the loop to its summation rounding (≈ √N ε; 10⁻¹³ relative in practice).
 //! The engine adds identical flights when nothing fades, where its sum drifts by up to `N ε/2`
@@ -769,8 +771,12 @@ mod tests {
         );
         assert_eq!(got.first_dod, want.first_dod, "{ctx}");
         assert_eq!(got.last_dod, want.last_dod, "{ctx}");
+        // θ divides a capacity margin by the last decrement s d(N): both sides carry ≈ 10⁻¹⁴ of
+        // rounding in the margin.
+        let step = m.c_rate() * law.decrement(want.cycles.max(1));
+        let theta_tol = 1e-6f64.max(1e-12 / step);
         assert!(
-            (got.eol_fraction - want.eol_fraction).abs() <= 1e-6,
+            (got.eol_fraction - want.eol_fraction).abs() <= theta_tol,
             "{ctx}"
         );
         if let Fade::Linear(_) = law {
@@ -944,6 +950,24 @@ mod tests {
             r,
             loop_summary(&s.battery, &laws[0], &m, &LifetimeOptions { max_cycles: 0 })
         );
+    }
+
+    #[test]
+    fn long_lives_beyond_the_fallback_range_match_the_loop() {
+        // ≈ 5·10⁶ – 10⁷ cycles: the linear replay stays exact, the √n laws decide by the exact
+        // value (no fallback is affordable) and still agree with the loop.
+        let s = ScenarioSpec::default().validate().unwrap();
+        let m = FullDischarge::with_current(30.0, 80.0, &s.battery);
+        let o = LifetimeOptions::with_max_cycles(20_000_000).unwrap();
+        for law in [
+            Fade::linear(2.0e-8).unwrap(),
+            Fade::sqrt(7.0e-5).unwrap(),
+            Fade::sqrt_exp(5.0e-5, 1e-5, 1.0e6).unwrap(),
+        ] {
+            let (got, _) = assert_same(&s.battery, &law, &m, &o);
+            assert_eq!(got.stop, StopReason::EndOfLife);
+            assert!(got.cycles > FALLBACK_MAX_CYCLES, "{law:?}: {}", got.cycles);
+        }
     }
 
     #[test]
