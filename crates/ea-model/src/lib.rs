@@ -25,6 +25,7 @@ pub mod lifetime;
 pub mod mission;
 pub mod pack;
 pub mod params;
+pub mod uncertainty;
 pub mod units;
 
 pub use error::ModelError;
