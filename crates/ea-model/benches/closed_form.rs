@@ -5,14 +5,21 @@
 //! three fade laws of Table 3) on one thread, once with the engine's loop
 //! ([`ea_model::lifetime::simulate`]) and once with [`ea_model::closed_form::full_discharge`], in
 //! the same process: the figure to read is the ratio (issue 12 target: closed form ≤ 100 µs).
+//!
+//! `monte carlo`: 10⁴ draws of the sqrt-exp lifetime at 100 km/h with lognormal α3 and α4
+//! (σ = 0.1), each from its own [`ea_model::uncertainty::DrawRng`], gathered in quantile
+//! sketches of cycles and range: the per-draw cost of a banded answer on one thread (issue 12
+//! target: 10⁶ lifetimes ≤ 1 s on two cores, i.e. ≤ 2 µs per draw per core).
 
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ea_model::closed_form::full_discharge;
+use ea_model::fade::Fade;
 use ea_model::lifetime::{LifetimeOptions, simulate};
 use ea_model::mission::FullDischarge;
 use ea_model::params::ScenarioSpec;
+use ea_model::uncertainty::{Distribution, DrawRng, QuantileSketch};
 use ea_model::units::kmh_to_ms;
 use ea_model::with_law;
 
@@ -72,5 +79,32 @@ fn bench_sweep(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_sweep);
+fn bench_monte_carlo(c: &mut Criterion) {
+    let s = ScenarioSpec::default().validate().unwrap();
+    let opts = LifetimeOptions::default();
+    let m = FullDischarge::new(&s.aircraft, &s.battery, kmh_to_ms(100.0)).unwrap();
+    let d = Distribution::Lognormal { sigma: 0.1 };
+    let draws = 10_000u64;
+    let mut g = c.benchmark_group("monte carlo (10^4 draws)");
+    g.throughput(Throughput::Elements(draws));
+    g.bench_function("sqrt-exp closed form + sketches", |b| {
+        b.iter(|| {
+            let mut cycles = QuantileSketch::new(1e-3).unwrap();
+            let mut range = QuantileSketch::new(1e-3).unwrap();
+            for k in 0..draws {
+                let mut rng = DrawRng::for_draw(2026, k);
+                let a3 = d.sample(2.0e-3, &mut rng);
+                let a4 = d.sample(3.1e-5, &mut rng);
+                let law = Fade::sqrt_exp(a3, a4, 1000.0).unwrap();
+                let r = full_discharge(&s.battery, &law, &m, &opts);
+                cycles.add(r.cycles as f64);
+                range.add(r.total_distance_m);
+            }
+            (cycles.bands(), range.bands())
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_sweep, bench_monte_carlo);
 criterion_main!(benches);

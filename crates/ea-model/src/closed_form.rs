@@ -316,9 +316,9 @@ impl SqrtFamily {
                 sa * (0.5 / r - 0.125 / (x * r)) + self.s * dge,
             )
         };
-        // Each part is increasing and non-negative, so the root lies between the first point
-        // where one part reaches b/2 and the first where one part reaches b.
-        let mut lo = x_sqrt(b / 2.0).min(x_exp(b / 2.0)).max(1.0);
+        // Each part is increasing and non-negative, so the root lies below the first point where
+        // one part alone reaches b; the bracket tightens as Newton's iterates fall on each side.
+        let mut lo = 1.0;
         let mut hi = x_sqrt(b).min(x_exp(b)).max(lo);
         if !hi.is_finite() {
             return f64::NAN;
@@ -360,98 +360,100 @@ struct Outcome {
     eol_fraction: f64,
 }
 
-/// Smallest `m ≥ 1` with `f(m) > 0` near the estimate `x`, with `f(m)` and `f(m−1)`;
-/// `f` increasing. `None` if none is found below `u64::MAX`.
-fn locate(f: impl Fn(u64) -> f64, f0: f64, x: f64) -> Option<(u64, f64, f64)> {
-    let mut m = if x.is_finite() && x >= 1.0 {
-        if x >= 1.8e19 {
-            return None;
-        }
-        x.ceil() as u64
+/// Where the boundary of an increasing `f` lies, from [`locate`].
+enum Found {
+    /// `N` (smallest `m ≥ 1` with `f(m) > 0`), `f(N)` and `f(N−1)`.
+    At(u64, f64, f64),
+    /// `f(limit) ≤ 0`: no boundary up to the limit.
+    Beyond,
+}
+
+/// The boundary of the increasing `f` (with `f(0) = f0 < 0`) up to `limit ≥ 1`, searched from
+/// the estimate `x`: a few unit steps, then doubling and bisection (O(log) evaluations at
+/// worst). `None` when `f` is not finite there.
+fn locate(f: impl Fn(u64) -> f64, f0: f64, x: f64, limit: u64) -> Option<Found> {
+    let at = |m: u64| if m == 0 { f0 } else { f(m) };
+    let finite = |v: f64| v.is_finite().then_some(v);
+    let mut m = if x >= 1.0 {
+        (x.ceil() as u64).min(limit)
     } else {
         1
     };
-    let mut fm = f(m);
-    let at = |m: u64, f: &dyn Fn(u64) -> f64| if m == 0 { f0 } else { f(m) };
-    // A few unit steps from a good estimate; then bracketing and bisection.
+    let mut fm = finite(f(m))?;
     for _ in 0..4 {
         if fm > 0.0 {
-            let fp = at(m - 1, &f);
+            let fp = finite(at(m - 1))?;
             if fp <= 0.0 {
-                return Some((m, fm, fp));
+                return Some(Found::At(m, fm, fp));
             }
             m -= 1;
             fm = fp;
         } else {
-            m = m.checked_add(1)?;
-            fm = f(m);
+            if m == limit {
+                return Some(Found::Beyond);
+            }
+            m += 1;
+            fm = finite(f(m))?;
         }
     }
     let (mut lo, mut hi) = if fm > 0.0 {
-        // f(m) > 0: find lo < m with f(lo) <= 0.
         let mut d = 1u64;
         loop {
             let lo = m.saturating_sub(d);
-            if at(lo, &f) <= 0.0 {
+            if finite(at(lo))? <= 0.0 {
                 break (lo, m);
             }
-            d = d.checked_mul(2)?;
+            d = d.saturating_mul(2);
         }
     } else {
         let mut d = 1u64;
         loop {
-            let hi = m.checked_add(d)?;
-            if f(hi) > 0.0 {
+            let hi = m.saturating_add(d).min(limit);
+            if finite(f(hi))? > 0.0 {
                 break (m, hi);
             }
-            d = d.checked_mul(2)?;
+            if hi == limit {
+                return Some(Found::Beyond);
+            }
+            d = d.saturating_mul(2);
         }
     };
     while hi - lo > 1 {
         let mid = lo + (hi - lo) / 2;
-        if f(mid) > 0.0 {
+        if finite(f(mid))? > 0.0 {
             hi = mid;
         } else {
             lo = mid;
         }
     }
-    Some((hi, f(hi), at(lo, &f)))
+    Some(Found::At(hi, finite(f(hi))?, finite(at(lo))?))
 }
 
 /// The √n-family lifetime, or `Err(cycles the loop would need)` when the boundary decision is
-/// within the loop's rounding bound (never with `exact`, which decides by the exact value) or no
-/// boundary was found (`u64::MAX`).
+/// within the loop's rounding bound (never with `exact`, which decides by the exact value) or the
+/// partial sums are not finite (`u64::MAX`).
 fn sqrt_family(law: &SqrtFamily, b: f64, max_cycles: u64, exact: bool) -> Result<Outcome, u64> {
     let delta = |m: u64, sf: f64| if exact { 0.0 } else { law.delta(m, sf) };
     let f = |m: u64| law.s * law.cum_fade(m) - b;
-    let maxf = max_cycles as f64;
-    let x = law.estimate(b);
-    let cap = || {
-        let fmax = f(max_cycles);
-        if fmax > -delta(max_cycles, fmax + b) {
-            return Err(max_cycles);
+    let (n, f_n, f_prev) = match locate(f, -b, law.estimate(b), max_cycles).ok_or(u64::MAX)? {
+        Found::At(n, f_n, f_prev) => (n, f_n, f_prev),
+        Found::Beyond => {
+            // No end of life within the cap (unless within the loop's rounding of it).
+            let m = max_cycles;
+            let fmax = f(m);
+            if fmax > -delta(m, fmax + b) {
+                return Err(m);
+            }
+            return Ok(Outcome {
+                cycles: m,
+                stop: StopReason::CycleCap,
+                sum_soh: m as f64 - law.s * law.cum_cum_fade(m - 1),
+                last_soh: 1.0 - law.s * law.cum_fade(m - 1),
+                final_soh: 1.0 - (fmax + b),
+                eol_fraction: 1.0,
+            });
         }
-        let m = max_cycles;
-        Ok(Outcome {
-            cycles: m,
-            stop: StopReason::CycleCap,
-            sum_soh: m as f64 - law.s * law.cum_cum_fade(m - 1),
-            last_soh: 1.0 - law.s * law.cum_fade(m - 1),
-            final_soh: 1.0 - law.s * law.cum_fade(m),
-            eol_fraction: 1.0,
-        })
     };
-    if x.is_nan() || x > maxf - 4.0 {
-        // The estimate is past the cap (or not finite): the cap decides unless EOL is near it.
-        let fmax = f(max_cycles);
-        if fmax <= 0.0 {
-            return cap();
-        }
-    }
-    let (n, f_n, f_prev) = locate(f, -b, x.min(maxf)).ok_or(u64::MAX)?;
-    if n > max_cycles {
-        return cap();
-    }
     let d = delta(n, f_n + b);
     if f_n <= d || f_prev >= -d {
         return Err(n);
@@ -905,6 +907,40 @@ mod tests {
             },
         );
         assert_eq!((r.stop, r.cycles), (StopReason::CycleCap, u64::MAX));
+    }
+
+    #[test]
+    fn huge_caps_finish_at_once() {
+        let s = ScenarioSpec::default().validate().unwrap();
+        let m = FullDischarge::new(&s.aircraft, &s.battery, kmh_to_ms(100.0)).unwrap();
+        let huge = LifetimeOptions {
+            max_cycles: u64::MAX,
+        };
+        // Real fade: the same end of life as under the default cap.
+        for f in &s.fades {
+            let a = full_discharge(&s.battery, &f.fade, &m, &huge);
+            let b = full_discharge(&s.battery, &f.fade, &m, &LifetimeOptions::default());
+            assert_eq!(a, b);
+        }
+        // Fade so slow that end of life lies beyond u64::MAX cycles (≈ 10²² for the √n law):
+        // the cap, in O(1), with the capacity the partial sums give.
+        for law in [
+            Fade::sqrt(1e-12).unwrap(),
+            Fade::sqrt_exp(1e-12, 1e-30, 1e25).unwrap(),
+        ] {
+            let r = full_discharge(&s.battery, &law, &m, &huge);
+            assert_eq!(
+                (r.stop, r.cycles),
+                (StopReason::CycleCap, u64::MAX),
+                "{law:?}"
+            );
+            let lost = 1.0 - r.final_soh;
+            let want = m.c_rate() * 1e-12 * (u64::MAX as f64).sqrt();
+            assert!(
+                (lost / want - 1.0).abs() < 1e-6,
+                "{law:?}: {lost} vs {want}"
+            );
+        }
     }
 
     #[test]
