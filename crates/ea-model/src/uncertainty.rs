@@ -399,6 +399,7 @@ impl QuantileSketch {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     /// Φ⁻¹(0.9).
     const Z90: f64 = 1.281_551_565_544_600_4;
@@ -690,5 +691,33 @@ mod tests {
         );
         let e = read("alpha = { beta = { a = 1 } }").unwrap_err();
         assert!(e.to_string().contains("unknown variant `beta`"), "{e}");
+    }
+
+    proptest! {
+        #[test]
+        fn sketch_quantiles_are_within_alpha_and_merges_are_exact(
+            xs in prop::collection::vec(
+                prop_oneof![-1e6f64..1e6, 1e-9f64..1e-3, Just(0.0), Just(7.5)], 1..400),
+            log_alpha in -5.0f64..-1.0,
+            cut in 0usize..400,
+            q in 0.0f64..=1.0,
+        ) {
+            let alpha = 10f64.powf(log_alpha);
+            let mut one = QuantileSketch::new(alpha).unwrap();
+            xs.iter().for_each(|&x| one.add(x));
+            let cut = cut.min(xs.len());
+            let mut a = QuantileSketch::new(alpha).unwrap();
+            let mut b = QuantileSketch::new(alpha).unwrap();
+            xs[..cut].iter().for_each(|&x| a.add(x));
+            xs[cut..].iter().for_each(|&x| b.add(x));
+            b.merge(&a).unwrap();
+            prop_assert_eq!(&b, &one);
+            let mut sorted = xs.clone();
+            sorted.sort_by(f64::total_cmp);
+            let exact = lower_order_statistic(&sorted, q);
+            let got = one.quantile(q).unwrap();
+            prop_assert!((got - exact).abs() <= alpha * (1.0 + 1e-9) * exact.abs(),
+                "q={} got {} exact {}", q, got, exact);
+        }
     }
 }
