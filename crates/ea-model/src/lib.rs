@@ -56,6 +56,7 @@
 
 pub mod aero;
 pub mod battery;
+pub mod closed_form;
 pub mod discharge;
 pub mod error;
 pub mod fade;
@@ -63,6 +64,7 @@ pub mod lifetime;
 pub mod mission;
 pub mod pack;
 pub mod params;
+pub mod uncertainty;
 pub mod units;
 
 pub use error::ModelError;
