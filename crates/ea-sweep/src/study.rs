@@ -4,6 +4,10 @@
 //! voltage vs pack, full discharge vs fixed leg, and the lane-interleaved engine are decided in
 //! one place.
 //!
+//! A full discharge has constant stress, so its life has an exact closed form
+//! ([`ea_model::closed_form`]): [`lives`] and [`life`] use it there, and the step engine
+//! everywhere else.
+//!
 //! Limits (refused with [`crate::Error::Invalid`] beyond them): at most [`MAX_SPEEDS`] speeds
 //! per request, speeds within [`MIN_SPEED_KMH`]`..=`[`MAX_SPEED_KMH`] km/h, and histories of at
 //! most [`MAX_HISTORY_FLIGHTS`] flights per life.
@@ -120,6 +124,23 @@ pub fn lives(
     missions: &[AnyMission],
     options: &LifetimeOptions,
 ) -> Vec<LifetimeSummary> {
+    if missions
+        .iter()
+        .all(|m| matches!(m, AnyMission::FullDischarge(_)))
+    {
+        // Constant stress: the closed form is exact (ea_model::closed_form), O(1) per life.
+        let per_speed: Vec<Vec<LifetimeSummary>> = missions
+            .par_iter()
+            .map(|m| {
+                scenario
+                    .fades
+                    .iter()
+                    .map(|f| closed_or_loop(scenario, f, m, options))
+                    .collect()
+            })
+            .collect();
+        return per_speed.into_iter().flatten().collect();
+    }
     let nf = scenario.fades.len();
     let chunks = missions.len().div_ceil(LANES);
     let battery = &scenario.battery;
@@ -156,6 +177,8 @@ pub fn life(
 ) -> Result<LifetimeSummary, Error> {
     if history.is_some() {
         check_history_cap(options)?;
+    } else if let AnyMission::FullDischarge(_) = mission {
+        return Ok(closed_or_loop(scenario, fade, mission, options));
     }
     Ok(with_law!(&fade.fade, |law| simulate(
         &scenario.battery,
@@ -164,6 +187,28 @@ pub fn life(
         options,
         history
     )))
+}
+
+/// The life of `fade` on `mission` without a history: the closed form for a full discharge
+/// (constant stress, exact: identical cycle counts, totals to 1e-12), the engine otherwise.
+fn closed_or_loop(
+    scenario: &Scenario,
+    fade: &NamedFade,
+    mission: &AnyMission,
+    options: &LifetimeOptions,
+) -> LifetimeSummary {
+    match mission {
+        AnyMission::FullDischarge(m) => {
+            ea_model::closed_form::full_discharge(&scenario.battery, &fade.fade, m, options)
+        }
+        _ => with_law!(&fade.fade, |law| simulate(
+            &scenario.battery,
+            law,
+            mission,
+            options,
+            None
+        )),
+    }
 }
 
 /// Refuses a per-flight history whose cycle cap could exceed [`MAX_HISTORY_FLIGHTS`] rows.
