@@ -248,7 +248,10 @@ impl<C: FadeCursor> Life<C> {
     ///    limit on the very first flight is [`StopReason::Infeasible`]);
     /// 4. accumulate duration, distance and charge, then fade:
     ///    `Q(n+1) = Q(n) − Q0 · s_n ΔQ(n)/Q0`.
-    #[inline]
+    ///
+    /// Always inlined: the callers that do not keep the record (lanes, fleets) then carry none
+    /// of its cost.
+    #[inline(always)]
     pub fn step<M: Mission + ?Sized>(&mut self, mission: &M, max_cycles: u64) -> Step {
         if let Some(r) = self.stop {
             return Step::Stopped(r);

@@ -39,7 +39,7 @@ pub struct Nominal {
 }
 
 impl LegDraw for Nominal {
-    #[inline]
+    #[inline(always)]
     fn draw(&self, capacity_c: f64) -> Option<LegFlight> {
         let dod = self.charge_c / capacity_c;
         if dod.is_nan() {
@@ -269,7 +269,7 @@ impl<D: LegDraw> FixedLeg<D> {
 }
 
 impl<D: LegDraw> Mission for FixedLeg<D> {
-    #[inline]
+    #[inline(always)]
     fn plan(&self, _flight: u64, capacity_c: f64) -> FlightPlan {
         match self.draw.draw(capacity_c) {
             Some(f) if f.dod <= self.policy.dod_max() => FlightPlan::Fly(Flight {

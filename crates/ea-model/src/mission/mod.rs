@@ -309,7 +309,7 @@ impl AnyMission {
 }
 
 impl Mission for AnyMission {
-    #[inline]
+    #[inline(always)]
     fn plan(&self, flight: u64, capacity_c: f64) -> FlightPlan {
         match self {
             AnyMission::FullDischarge(m) => m.plan(flight, capacity_c),
