@@ -1,0 +1,629 @@
+//! # ea-fit — least squares for eaplan, on nalgebra
+//!
+//! One module serves every fit of the project (Traub's `F(D)`, capacity-fade laws): a
+//! Levenberg–Marquardt solver ([`LevenbergMarquardt`]) for a residual function with an analytic
+//! or finite-difference Jacobian, optional box bounds, and the statistics of the optimum; and a
+//! linear solve ([`linear_least_squares`]) with the same statistics.
+//!
+//! ## The problem
+//!
+//! Given residuals `r(p) ∈ ℝᵐ` of `n ≤ m` parameters `p`, minimise the sum of squares
+//!
+//! ```text
+//! S(p) = Σᵢ rᵢ(p)² = ‖r(p)‖²                                            (1)
+//! ```
+//!
+//! ## Levenberg–Marquardt (Marquardt's scaling)
+//!
+//! With the Jacobian `J = ∂r/∂p` at `p`, a step `δ` solves the damped normal equations
+//!
+//! ```text
+//! (JᵀJ + λ diag(JᵀJ)) δ = −Jᵀr                                         (2)
+//! ```
+//!
+//! solved stably as the linear least-squares problem `min ‖[J; √λ·D] δ + [r; 0]‖` with
+//! `D = diag(‖J_{:,k}‖)` (singular value decomposition, so a rank-deficient `J` gives the
+//! minimum-norm step instead of NaN). A step that lowers `S` is taken and `λ` shrinks (×0.3, the
+//! method tends to Gauss–Newton, `λ → 0`); otherwise `λ` grows ×10 and the step is retried.
+//! With bounds, the trial point is projected onto the box `lower ≤ p ≤ upper` (projected LM: a
+//! simple, robust choice for the few, rarely active bounds of eaplan's fits).
+//!
+//! It stops ([`Stop`]) when the relative decrease of `S` is below `ftol`, the relative step below
+//! `xtol`, the scaled gradient `max_k |(Jᵀr)_k| / (‖J_{:,k}‖‖r‖)` below `gtol`, the residuals
+//! vanish, `λ` cannot make progress, or after `max_iterations`.
+//!
+//! ## Statistics at the optimum `p̂`
+//!
+//! ```text
+//! RMS  = √(S/m)                                                         (3)
+//! σ²   = S / (m − n)                                                    (4)
+//! Cov  = σ² (JᵀJ)⁻¹ = σ² V Σ⁻² Vᵀ      (J = U Σ Vᵀ)                      (5)
+//! se_k = √Cov_kk                                                        (6)
+//! ```
+//!
+//! The numerical rank of `J` counts singular values above `rank_tol · σ_max`. When the rank is
+//! below `n` (parameters not determined by the data) or `m ≤ n`, there is no covariance: the fit
+//! reports it ([`Fit::rank`], [`Fit::covariance`] = `None`, [`Fit::require_full_rank`]) instead of
+//! producing NaN or infinite standard errors.
+//!
+//! ## Finite differences
+//!
+//! Without an analytic Jacobian, central differences with step `h_k = ε^{1/3} max(|p_k|, 1)`
+//! (`ε` the machine epsilon), 2n residual evaluations per Jacobian, kept inside the bounds.
+//!
+//! ## Example
+//!
+//! ```
+//! use ea_fit::{LevenbergMarquardt, Problem};
+//!
+//! /// y = a·exp(−k t): residuals a·exp(−k tᵢ) − yᵢ.
+//! struct Decay { t: Vec<f64>, y: Vec<f64> }
+//! impl Problem for Decay {
+//!     fn residual_count(&self) -> usize { self.t.len() }
+//!     fn residuals(&self, p: &[f64], r: &mut [f64]) {
+//!         for ((r, t), y) in r.iter_mut().zip(&self.t).zip(&self.y) {
+//!             *r = p[0] * (-p[1] * t).exp() - y;
+//!         }
+//!     }
+//! }
+//! let t: Vec<f64> = (0..20).map(|k| k as f64 * 0.25).collect();
+//! let y = t.iter().map(|t| 3.0 * (-0.7 * t).exp()).collect();
+//! let fit = LevenbergMarquardt::builder().build().unwrap()
+//!     .minimize(&Decay { t, y }, &[1.0, 0.1]).unwrap();
+//! assert!((fit.params[0] - 3.0).abs() < 1e-8 && (fit.params[1] - 0.7).abs() < 1e-8);
+//! assert_eq!(fit.rank, 2);
+//! ```
+//!
+//! ## Reference
+//!
+//! J. J. Moré, "The Levenberg–Marquardt algorithm: implementation and theory", *Numerical
+//! Analysis*, Lecture Notes in Mathematics 630 (1978) 105–116, doi:10.1007/BFb0067700.
+#![warn(missing_docs)]
+
+pub mod linear;
+
+pub use linear::{LinearFit, linear_least_squares};
+
+use nalgebra::{DMatrix, DVector};
+
+/// Errors of a fit: invalid settings or inputs, never a numerical failure dressed as a number.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FitError {
+    /// A solver setting out of its accepted range.
+    #[error("invalid {field} = {value}: expected {expected}")]
+    Setting {
+        /// The setting.
+        field: &'static str,
+        /// The rejected value.
+        value: String,
+        /// What is accepted.
+        expected: &'static str,
+    },
+    /// The problem or starting point is not usable.
+    #[error("{0}")]
+    Problem(String),
+    /// The Jacobian at the optimum has rank below the parameter count.
+    #[error(
+        "the data do not determine the {params} parameters (the Jacobian has rank {rank}): no covariance"
+    )]
+    RankDeficient {
+        /// Numerical rank of the Jacobian.
+        rank: usize,
+        /// Parameter count.
+        params: usize,
+    },
+}
+
+/// A least-squares problem in argmin's style: residuals, and optionally their Jacobian.
+pub trait Problem {
+    /// Number of residuals `m`.
+    fn residual_count(&self) -> usize;
+    /// Writes `r(p)` into `r` (length `m`). Non-finite values mark `p` as not admissible.
+    fn residuals(&self, p: &[f64], r: &mut [f64]);
+    /// Writes the analytic Jacobian `∂rᵢ/∂p_k` into `jac` (m × n) and returns `true`; the default
+    /// returns `false`, and central finite differences are used.
+    fn jacobian(&self, p: &[f64], jac: &mut DMatrix<f64>) -> bool {
+        let _ = (p, jac);
+        false
+    }
+}
+
+/// Why the solver stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stop {
+    /// The relative decrease of the sum of squares fell below `ftol`.
+    CostConverged,
+    /// The relative step fell below `xtol`.
+    StepConverged,
+    /// The scaled gradient fell below `gtol` (a stationary point).
+    GradientConverged,
+    /// The residuals are (numerically) zero.
+    ZeroResidual,
+    /// No damping could lower the cost further (the point is a minimum to working precision).
+    NoProgress,
+    /// `max_iterations` reached before convergence.
+    MaxIterations,
+}
+
+impl Stop {
+    /// `true` for every reason except [`Stop::MaxIterations`].
+    pub fn converged(self) -> bool {
+        self != Stop::MaxIterations
+    }
+    /// Stable name: `cost-converged`, `step-converged`, `gradient-converged`, `zero-residual`,
+    /// `no-progress`, `max-iterations`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Stop::CostConverged => "cost-converged",
+            Stop::StepConverged => "step-converged",
+            Stop::GradientConverged => "gradient-converged",
+            Stop::ZeroResidual => "zero-residual",
+            Stop::NoProgress => "no-progress",
+            Stop::MaxIterations => "max-iterations",
+        }
+    }
+}
+
+/// The result of a fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fit {
+    /// Parameters at the optimum.
+    pub params: Vec<f64>,
+    /// Sum of squared residuals `S` (Eq. 1).
+    pub sse: f64,
+    /// `√(S/m)` (Eq. 3).
+    pub rms: f64,
+    /// Residual variance `S/(m − n)` (Eq. 4); `None` when `m ≤ n`.
+    pub sigma2: Option<f64>,
+    /// Numerical rank of the Jacobian at the optimum.
+    pub rank: usize,
+    /// `σ²(JᵀJ)⁻¹` (Eq. 5); `None` when the rank is below `n` or `m ≤ n`.
+    pub covariance: Option<DMatrix<f64>>,
+    /// Standard errors (Eq. 6); `None` with the covariance.
+    pub std_errors: Option<Vec<f64>>,
+    /// Iterations taken.
+    pub iterations: usize,
+    /// Residual evaluations.
+    pub evaluations: usize,
+    /// Why the solver stopped.
+    pub stop: Stop,
+    /// Residual count `m`.
+    pub residual_count: usize,
+}
+
+impl Fit {
+    /// `Ok` when the parameters are determined (full rank and `m > n`).
+    ///
+    /// # Errors
+    /// [`FitError::RankDeficient`].
+    pub fn require_full_rank(&self) -> Result<(), FitError> {
+        if self.covariance.is_some() {
+            Ok(())
+        } else {
+            Err(FitError::RankDeficient {
+                rank: self.rank,
+                params: self.params.len(),
+            })
+        }
+    }
+}
+
+/// Builder of a [`LevenbergMarquardt`] solver; [`LmBuilder::build`] validates the settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LmBuilder {
+    max_iterations: usize,
+    ftol: f64,
+    xtol: f64,
+    gtol: f64,
+    initial_lambda: f64,
+    rank_tol: f64,
+    lower: Option<Vec<f64>>,
+    upper: Option<Vec<f64>>,
+}
+
+impl Default for LmBuilder {
+    fn default() -> Self {
+        Self {
+            max_iterations: 500,
+            ftol: 1e-14,
+            xtol: 1e-14,
+            gtol: 1e-14,
+            initial_lambda: 1e-3,
+            rank_tol: 1e-10,
+            lower: None,
+            upper: None,
+        }
+    }
+}
+
+impl LmBuilder {
+    /// Largest number of iterations (default 500, accepted 1..=1 000 000).
+    pub fn max_iterations(mut self, n: usize) -> Self {
+        self.max_iterations = n;
+        self
+    }
+    /// Relative cost-decrease tolerance (default 1e-14, accepted in `[0, 1)`).
+    pub fn ftol(mut self, v: f64) -> Self {
+        self.ftol = v;
+        self
+    }
+    /// Relative step tolerance (default 1e-14, accepted in `[0, 1)`).
+    pub fn xtol(mut self, v: f64) -> Self {
+        self.xtol = v;
+        self
+    }
+    /// Scaled-gradient tolerance (default 1e-14, accepted in `[0, 1)`).
+    pub fn gtol(mut self, v: f64) -> Self {
+        self.gtol = v;
+        self
+    }
+    /// Starting damping `λ` (default 1e-3, accepted in `(0, 1e10]`).
+    pub fn initial_lambda(mut self, v: f64) -> Self {
+        self.initial_lambda = v;
+        self
+    }
+    /// Relative singular-value threshold of the rank (default 1e-10, accepted in `(0, 1)`).
+    pub fn rank_tol(mut self, v: f64) -> Self {
+        self.rank_tol = v;
+        self
+    }
+    /// Box bounds `lower ≤ p ≤ upper` (use ±∞ for a free side); checked against the start.
+    pub fn bounds(mut self, lower: Vec<f64>, upper: Vec<f64>) -> Self {
+        self.lower = Some(lower);
+        self.upper = Some(upper);
+        self
+    }
+
+    /// The solver.
+    ///
+    /// # Errors
+    /// A setting outside its range, or bounds of different lengths, NaN or with `lower > upper`.
+    pub fn build(self) -> Result<LevenbergMarquardt, FitError> {
+        let unit = |field: &'static str, v: f64| {
+            if v.is_finite() && (0.0..1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(FitError::Setting {
+                    field,
+                    value: v.to_string(),
+                    expected: "a finite number in [0, 1)",
+                })
+            }
+        };
+        unit("ftol", self.ftol)?;
+        unit("xtol", self.xtol)?;
+        unit("gtol", self.gtol)?;
+        if !(1..=1_000_000).contains(&self.max_iterations) {
+            return Err(FitError::Setting {
+                field: "max_iterations",
+                value: self.max_iterations.to_string(),
+                expected: "an integer in 1..=1000000",
+            });
+        }
+        if !(self.initial_lambda.is_finite()
+            && self.initial_lambda > 0.0
+            && self.initial_lambda <= 1e10)
+        {
+            return Err(FitError::Setting {
+                field: "initial_lambda",
+                value: self.initial_lambda.to_string(),
+                expected: "a finite number in (0, 1e10]",
+            });
+        }
+        if !(self.rank_tol.is_finite() && self.rank_tol > 0.0 && self.rank_tol < 1.0) {
+            return Err(FitError::Setting {
+                field: "rank_tol",
+                value: self.rank_tol.to_string(),
+                expected: "a finite number in (0, 1)",
+            });
+        }
+        let bounds = match (self.lower, self.upper) {
+            (Some(lo), Some(hi)) => {
+                if lo.len() != hi.len() {
+                    return Err(FitError::Problem(format!(
+                        "bounds: {} lower but {} upper values",
+                        lo.len(),
+                        hi.len()
+                    )));
+                }
+                for (k, (l, h)) in lo.iter().zip(&hi).enumerate() {
+                    if l.is_nan() || h.is_nan() || l > h {
+                        return Err(FitError::Problem(format!(
+                            "bounds of parameter {k}: [{l}, {h}] is not an interval"
+                        )));
+                    }
+                }
+                Some((lo, hi))
+            }
+            _ => None,
+        };
+        Ok(LevenbergMarquardt {
+            max_iterations: self.max_iterations,
+            ftol: self.ftol,
+            xtol: self.xtol,
+            gtol: self.gtol,
+            initial_lambda: self.initial_lambda,
+            rank_tol: self.rank_tol,
+            bounds,
+        })
+    }
+}
+
+/// A validated Levenberg–Marquardt solver (see the module docs for the method).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevenbergMarquardt {
+    max_iterations: usize,
+    ftol: f64,
+    xtol: f64,
+    gtol: f64,
+    initial_lambda: f64,
+    rank_tol: f64,
+    bounds: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+struct Counter<'a, P: Problem + ?Sized> {
+    problem: &'a P,
+    evaluations: usize,
+}
+
+impl<P: Problem + ?Sized> Counter<'_, P> {
+    fn sse(&mut self, p: &[f64], r: &mut [f64]) -> f64 {
+        self.evaluations += 1;
+        self.problem.residuals(p, r);
+        let s: f64 = r.iter().map(|v| v * v).sum();
+        if s.is_finite() { s } else { f64::INFINITY }
+    }
+}
+
+impl LevenbergMarquardt {
+    /// A builder with the default settings.
+    pub fn builder() -> LmBuilder {
+        LmBuilder::default()
+    }
+
+    fn project(&self, p: &mut [f64]) {
+        if let Some((lo, hi)) = &self.bounds {
+            for ((v, l), h) in p.iter_mut().zip(lo).zip(hi) {
+                *v = v.clamp(*l, *h);
+            }
+        }
+    }
+
+    fn jacobian<P: Problem + ?Sized>(
+        &self,
+        c: &mut Counter<'_, P>,
+        p: &[f64],
+        jac: &mut DMatrix<f64>,
+        work: (&mut [f64], &mut [f64]),
+    ) {
+        if c.problem.jacobian(p, jac) {
+            return;
+        }
+        let (rp, rm) = work;
+        let h0 = f64::EPSILON.cbrt();
+        let mut q = p.to_vec();
+        for k in 0..p.len() {
+            let h = h0 * p[k].abs().max(1.0);
+            let (mut up, mut dn) = (p[k] + h, p[k] - h);
+            if let Some((lo, hi)) = &self.bounds {
+                up = up.min(hi[k]);
+                dn = dn.max(lo[k]);
+            }
+            if up == dn {
+                jac.column_mut(k).fill(0.0);
+                continue;
+            }
+            q[k] = up;
+            c.evaluations += 1;
+            c.problem.residuals(&q, rp);
+            q[k] = dn;
+            c.evaluations += 1;
+            c.problem.residuals(&q, rm);
+            q[k] = p[k];
+            let w = 1.0 / (up - dn);
+            for i in 0..rp.len() {
+                jac[(i, k)] = (rp[i] - rm[i]) * w;
+            }
+        }
+    }
+
+    /// Minimises `‖r(p)‖²` from `start`.
+    ///
+    /// # Errors
+    /// No parameters, fewer residuals than parameters, a start of the wrong length, outside the
+    /// bounds or where the residuals are not finite.
+    pub fn minimize<P: Problem + ?Sized>(
+        &self,
+        problem: &P,
+        start: &[f64],
+    ) -> Result<Fit, FitError> {
+        let n = start.len();
+        let m = problem.residual_count();
+        if n == 0 {
+            return Err(FitError::Problem("no parameters to fit".into()));
+        }
+        if m < n {
+            return Err(FitError::Problem(format!(
+                "{m} residuals cannot determine {n} parameters"
+            )));
+        }
+        if let Some((lo, hi)) = &self.bounds {
+            if lo.len() != n {
+                return Err(FitError::Problem(format!(
+                    "{} bounds for {n} parameters",
+                    lo.len()
+                )));
+            }
+            for k in 0..n {
+                if !(start[k] >= lo[k] && start[k] <= hi[k]) {
+                    return Err(FitError::Problem(format!(
+                        "start of parameter {k} = {} is outside its bounds [{}, {}]",
+                        start[k], lo[k], hi[k]
+                    )));
+                }
+            }
+        }
+        let mut c = Counter {
+            problem,
+            evaluations: 0,
+        };
+        let mut p = start.to_vec();
+        let mut r = vec![0.0; m];
+        let mut cost = c.sse(&p, &mut r);
+        if !cost.is_finite() {
+            return Err(FitError::Problem(
+                "the residuals are not finite at the starting point".into(),
+            ));
+        }
+        let mut jac = DMatrix::<f64>::zeros(m, n);
+        let (mut w1, mut w2) = (vec![0.0; m], vec![0.0; m]);
+        let mut trial = vec![0.0; n];
+        let mut r_trial = vec![0.0; m];
+        let mut lambda = self.initial_lambda;
+        let mut stop = Stop::MaxIterations;
+        let mut iterations = 0;
+        let mut aug = DMatrix::<f64>::zeros(m + n, n);
+        let mut rhs = DVector::<f64>::zeros(m + n);
+        'outer: while iterations < self.max_iterations {
+            iterations += 1;
+            if cost == 0.0 {
+                stop = Stop::ZeroResidual;
+                break;
+            }
+            self.jacobian(&mut c, &p, &mut jac, (&mut w1, &mut w2));
+            let norms: Vec<f64> = (0..n).map(|k| jac.column(k).norm()).collect();
+            let rnorm = cost.sqrt();
+            let g = jac.tr_mul(&DVector::from_column_slice(&r));
+            let gscaled = (0..n)
+                .filter(|&k| norms[k] > 0.0)
+                .map(|k| g[k].abs() / (norms[k] * rnorm))
+                .fold(0.0, f64::max);
+            if gscaled <= self.gtol {
+                stop = Stop::GradientConverged;
+                break;
+            }
+            let dmax = norms
+                .iter()
+                .cloned()
+                .fold(0.0, f64::max)
+                .max(f64::MIN_POSITIVE);
+            loop {
+                aug.view_mut((0, 0), (m, n)).copy_from(&jac);
+                aug.view_mut((m, 0), (n, n)).fill(0.0);
+                let sl = lambda.sqrt();
+                for k in 0..n {
+                    // a zero column is damped on the scale of the others
+                    aug[(m + k, k)] = sl * norms[k].max(1e-12 * dmax);
+                }
+                for i in 0..m {
+                    rhs[i] = -r[i];
+                }
+                for k in 0..n {
+                    rhs[m + k] = 0.0;
+                }
+                let svd = aug.clone().svd(true, true);
+                let smax = svd.singular_values.max();
+                let step = svd.solve(&rhs, self.rank_tol * smax).ok();
+                if let Some(step) = step.filter(|s| s.iter().all(|v| v.is_finite())) {
+                    for k in 0..n {
+                        trial[k] = p[k] + step[k];
+                    }
+                    self.project(&mut trial);
+                    let new_cost = c.sse(&trial, &mut r_trial);
+                    if new_cost < cost {
+                        let rel_cost = (cost - new_cost) / cost;
+                        let pnorm = p.iter().map(|v| v * v).sum::<f64>().sqrt();
+                        let snorm = trial
+                            .iter()
+                            .zip(&p)
+                            .map(|(a, b)| (a - b) * (a - b))
+                            .sum::<f64>()
+                            .sqrt();
+                        p.copy_from_slice(&trial);
+                        r.copy_from_slice(&r_trial);
+                        cost = new_cost;
+                        lambda = (lambda * 0.3).max(1e-15);
+                        if cost == 0.0 {
+                            stop = Stop::ZeroResidual;
+                            break 'outer;
+                        }
+                        if rel_cost <= self.ftol {
+                            stop = Stop::CostConverged;
+                            break 'outer;
+                        }
+                        if snorm <= self.xtol * (pnorm + self.xtol) {
+                            stop = Stop::StepConverged;
+                            break 'outer;
+                        }
+                        continue 'outer;
+                    }
+                }
+                lambda *= 10.0;
+                if lambda > 1e16 {
+                    stop = Stop::NoProgress;
+                    break 'outer;
+                }
+            }
+        }
+        // statistics at the optimum
+        self.jacobian(&mut c, &p, &mut jac, (&mut w1, &mut w2));
+        let (rank, covariance) = covariance(&jac, cost, self.rank_tol);
+        let sigma2 = (m > n).then(|| cost / (m - n) as f64);
+        let std_errors = covariance
+            .as_ref()
+            .map(|cv| (0..n).map(|k| cv[(k, k)].max(0.0).sqrt()).collect());
+        Ok(Fit {
+            params: p,
+            sse: cost,
+            rms: (cost / m as f64).sqrt(),
+            sigma2,
+            rank,
+            covariance,
+            std_errors,
+            iterations,
+            evaluations: c.evaluations,
+            stop,
+            residual_count: m,
+        })
+    }
+}
+
+/// Rank of `jac` and `σ²(JᵀJ)⁻¹` (Eq. 5) when of full rank and `m > n`.
+pub(crate) fn covariance(
+    jac: &DMatrix<f64>,
+    sse: f64,
+    rank_tol: f64,
+) -> (usize, Option<DMatrix<f64>>) {
+    let (m, n) = jac.shape();
+    if jac.iter().any(|v| !v.is_finite()) {
+        return (0, None);
+    }
+    let svd = jac.clone().svd(false, true);
+    let s = &svd.singular_values;
+    let smax = s.max();
+    let rank = if smax > 0.0 {
+        s.iter().filter(|&&v| v > rank_tol * smax).count()
+    } else {
+        0
+    };
+    if rank < n || m <= n {
+        return (rank, None);
+    }
+    let sigma2 = sse / (m - n) as f64;
+    let vt = svd.v_t.expect("V requested");
+    let mut cov = DMatrix::<f64>::zeros(n, n);
+    for a in 0..n {
+        for b in 0..n {
+            let mut acc = 0.0;
+            for k in 0..n {
+                acc += vt[(k, a)] * vt[(k, b)] / (s[k] * s[k]);
+            }
+            cov[(a, b)] = sigma2 * acc;
+        }
+    }
+    if cov.iter().all(|v| v.is_finite()) {
+        (rank, Some(cov))
+    } else {
+        (rank, None)
+    }
+}

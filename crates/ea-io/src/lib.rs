@@ -1,0 +1,1 @@
+//! File formats of eaplan (filled in the next commit).
