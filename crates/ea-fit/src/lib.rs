@@ -22,8 +22,9 @@
 //! ```
 //!
 //! solved stably as the linear least-squares problem `min ‖[J; √λ·D] δ + [r; 0]‖` with
-//! `D = diag(‖J_{:,k}‖)` (singular value decomposition, so a rank-deficient `J` gives the
-//! minimum-norm step instead of NaN). A step that lowers `S` is taken and `λ` shrinks (×0.3, the
+//! `D = diag(‖J_{:,k}‖)`: with `J = QR` once per iteration this is the small problem
+//! `min ‖[R; √λ·D] δ + [Qᵀr; 0]‖`, solved by singular value decomposition, so a rank-deficient
+//! `J` gives the minimum-norm step instead of NaN. A step that lowers `S` is taken and `λ` shrinks (×0.3, the
 //! method tends to Gauss–Newton, `λ → 0`); otherwise `λ` grows ×10 and the step is retried.
 //! With bounds, the trial point is projected onto the box `lower ≤ p ≤ upper` (projected LM: a
 //! simple, robust choice for the few, rarely active bounds of eaplan's fits).
@@ -84,7 +85,7 @@ pub mod linear;
 
 pub use linear::{LinearFit, linear_least_squares};
 
-use nalgebra::{DMatrix, DVector};
+pub use nalgebra::{DMatrix, DVector};
 
 /// Errors of a fit: invalid settings or inputs, never a numerical failure dressed as a number.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -482,8 +483,8 @@ impl LevenbergMarquardt {
         let mut lambda = self.initial_lambda;
         let mut stop = Stop::MaxIterations;
         let mut iterations = 0;
-        let mut aug = DMatrix::<f64>::zeros(m + n, n);
-        let mut rhs = DVector::<f64>::zeros(m + n);
+        let mut aug = DMatrix::<f64>::zeros(2 * n, n);
+        let mut rhs = DVector::<f64>::zeros(2 * n);
         'outer: while iterations < self.max_iterations {
             iterations += 1;
             if cost == 0.0 {
@@ -507,19 +508,23 @@ impl LevenbergMarquardt {
                 .cloned()
                 .fold(0.0, f64::max)
                 .max(f64::MIN_POSITIVE);
+            // J = QR once per iteration: ‖[J; √λD]δ + [r; 0]‖ = ‖[R; √λD]δ + [Qᵀr; 0]‖ + const,
+            // so each damping trial solves a small 2n × n problem.
+            let qr = jac.clone().qr();
+            let rmat = qr.r();
+            let mut qtr = DVector::from_iterator(m, r.iter().map(|v| -v));
+            qr.q_tr_mul(&mut qtr);
             loop {
-                aug.view_mut((0, 0), (m, n)).copy_from(&jac);
-                aug.view_mut((m, 0), (n, n)).fill(0.0);
+                aug.view_mut((0, 0), (n, n)).copy_from(&rmat);
+                aug.view_mut((n, 0), (n, n)).fill(0.0);
                 let sl = lambda.sqrt();
                 for k in 0..n {
                     // a zero column is damped on the scale of the others
-                    aug[(m + k, k)] = sl * norms[k].max(1e-12 * dmax);
-                }
-                for i in 0..m {
-                    rhs[i] = -r[i];
+                    aug[(n + k, k)] = sl * norms[k].max(1e-12 * dmax);
                 }
                 for k in 0..n {
-                    rhs[m + k] = 0.0;
+                    rhs[k] = qtr[k];
+                    rhs[n + k] = 0.0;
                 }
                 let svd = aug.clone().svd(true, true);
                 let smax = svd.singular_values.max();

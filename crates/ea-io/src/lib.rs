@@ -1,1 +1,247 @@
-//! File formats of eaplan (filled in the next commit).
+//! # ea-io — eaplan's file formats, read with bounds
+//!
+//! * [`curves`] — long-form constant-current discharge data (CSV): [`read_cc_curves`],
+//!   [`load_cc_curves_file`];
+//! * [`cell`] — the cell JSON file that `eaplan discharge fit` writes and `--cell` reads:
+//!   [`read_cell_spec`], [`load_cell_file`], [`write_cell_spec`].
+//!
+//! ## Limits (refused beyond, with an error naming the file)
+//!
+//! | what | limit |
+//! |---|---|
+//! | a curves CSV file | [`MAX_CURVES_BYTES`] = 256 MiB, [`MAX_CURVE_ROWS`] = 10 000 000 data rows |
+//! | a cell JSON file | [`MAX_CELL_BYTES`] = 16 MiB |
+//! | the file itself | a regular file: a directory, FIFO or device (`/dev/zero`) is refused |
+//! | a value echoed in a message | [`ECHO_CHARS`] = 40 characters, then `…` |
+//!
+//! Values in a curves file must be physical ([`curves`] states the ranges); a file that could
+//! only be written with `NaN`/`null` is never written ([`write_cell_spec`]).
+#![warn(missing_docs)]
+
+pub mod cell;
+pub mod curves;
+
+use std::fmt;
+use std::io::Read;
+use std::path::Path;
+
+pub use cell::{load_cell_file, read_cell_spec, write_cell_spec};
+pub use curves::{CcCurve, CcData, load_cc_curves_file, read_cc_curves};
+
+use ea_model::ModelError;
+
+/// Largest curves CSV file accepted, bytes (256 MiB).
+pub const MAX_CURVES_BYTES: u64 = 256 * 1024 * 1024;
+/// Largest number of data rows of a curves CSV file.
+pub const MAX_CURVE_ROWS: usize = 10_000_000;
+/// Largest cell JSON file accepted, bytes (16 MiB).
+pub const MAX_CELL_BYTES: u64 = 16 * 1024 * 1024;
+/// Characters of an input value echoed in an error message before it is cut with `…`.
+pub const ECHO_CHARS: usize = 40;
+
+/// Errors of reading and writing eaplan's files (and of fits on their data).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// A problem at a place in an input file.
+    #[error("{file}{}: {message}", Location(*.line, .column.as_deref()))]
+    Input {
+        /// Name of the input (file path or `<stdin>`).
+        file: String,
+        /// Line in the file (1-based), if the problem has one.
+        line: Option<u64>,
+        /// Column (or field) name, if the problem has one.
+        column: Option<String>,
+        /// What is wrong.
+        message: String,
+    },
+    /// A file that cannot be opened or is not one eaplan reads (directory, device, too large).
+    #[error("cannot {verb} {path}: {message}")]
+    Open {
+        /// `open` or `read`.
+        verb: &'static str,
+        /// The kind of file (`curves file`, `cell file`).
+        what: String,
+        /// The path as given.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The data cannot support the requested fit.
+    #[error("{0}")]
+    Fit(String),
+    /// A file would be written with a value that cannot be represented (NaN, infinity).
+    #[error("refusing to write the {what}: {field} = {value} is not a finite number")]
+    NotFinite {
+        /// What was being written.
+        what: &'static str,
+        /// Dotted path of the value.
+        field: String,
+        /// The value as text.
+        value: String,
+    },
+    /// An invalid model parameter.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}
+
+struct Location<'a>(Option<u64>, Option<&'a str>);
+
+impl fmt::Display for Location<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(l) = self.0 {
+            write!(f, ":{l}")?;
+        }
+        if let Some(c) = self.1 {
+            write!(f, ": column {}", clip(c))?;
+        }
+        Ok(())
+    }
+}
+
+/// An [`Error::Input`].
+pub fn input_err(file: &str, line: Option<u64>, column: Option<&str>, message: String) -> Error {
+    Error::Input {
+        file: file.to_string(),
+        line,
+        column: column.map(str::to_string),
+        message,
+    }
+}
+
+/// `s` cut to [`ECHO_CHARS`] characters with `…` when longer (for echoing input in errors).
+pub fn clip(s: &str) -> String {
+    match s.char_indices().nth(ECHO_CHARS) {
+        None => s.to_string(),
+        Some((k, _)) => format!("{}…", &s[..k]),
+    }
+}
+
+/// A message from a parser that may quote input, cut to a few lines' worth (200 characters).
+pub(crate) fn clip_long(s: &str) -> String {
+    match s.char_indices().nth(200) {
+        None => s.to_string(),
+        Some((k, _)) => format!("{}…", &s[..k]),
+    }
+}
+
+/// Opens `path` for reading when it is a regular file of at most `max_bytes`.
+///
+/// # Errors
+/// Cannot be opened (missing, permission), is a directory, is not a regular file (FIFO, device),
+/// or is larger than `max_bytes`; `what` names the kind of file in the message.
+pub fn open_regular(path: &Path, what: &str, max_bytes: u64) -> Result<std::fs::File, Error> {
+    let err = |verb: &'static str, message: String| Error::Open {
+        verb,
+        what: what.to_string(),
+        path: path.display().to_string(),
+        message,
+    };
+    let meta = std::fs::metadata(path).map_err(|e| err("open", e.to_string()))?;
+    if meta.is_dir() {
+        return Err(err("read", format!("is a directory, not a {what}")));
+    }
+    if !meta.is_file() {
+        return Err(err(
+            "read",
+            format!("is not a regular file (a device, FIFO or socket), not a {what}"),
+        ));
+    }
+    if meta.len() > max_bytes {
+        return Err(err(
+            "read",
+            format!(
+                "the {what} has {} bytes, above the limit of {} MiB",
+                meta.len(),
+                max_bytes / (1024 * 1024)
+            ),
+        ));
+    }
+    std::fs::File::open(path).map_err(|e| err("open", e.to_string()))
+}
+
+/// Marker text of the error a [`Capped`] reader returns past its limit.
+const CAP_MESSAGE: &str = "input larger than the limit";
+
+/// A reader that fails (instead of ending) once more than `left` bytes come through, so a
+/// stream cannot grow without bound and a cut stream is never taken for a complete one.
+pub(crate) struct Capped<R> {
+    inner: R,
+    left: u64,
+}
+
+impl<R: Read> Capped<R> {
+    pub(crate) fn new(inner: R, limit: u64) -> Self {
+        Self { inner, left: limit }
+    }
+}
+
+impl<R: Read> Read for Capped<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.left == 0 {
+            // probe: one more byte means the limit is exceeded
+            let mut one = [0u8; 1];
+            return match self.inner.read(&mut one)? {
+                0 => Ok(0),
+                _ => Err(std::io::Error::other(CAP_MESSAGE)),
+            };
+        }
+        let n = buf
+            .len()
+            .min(usize::try_from(self.left).unwrap_or(usize::MAX));
+        let got = self.inner.read(&mut buf[..n])?;
+        self.left -= got as u64;
+        Ok(got)
+    }
+}
+
+/// `true` when `e` is the error of a [`Capped`] reader.
+pub(crate) fn is_cap_error(e: &std::io::Error) -> bool {
+    e.kind() == std::io::ErrorKind::Other && e.to_string() == CAP_MESSAGE
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clip_cuts_long_values_on_char_boundaries() {
+        assert_eq!(clip("short"), "short");
+        let long = "9".repeat(1000);
+        let c = clip(&long);
+        assert_eq!(c.chars().count(), ECHO_CHARS + 1);
+        assert!(c.ends_with('…'));
+        let wide = "é".repeat(100);
+        assert_eq!(clip(&wide).chars().count(), ECHO_CHARS + 1);
+    }
+
+    #[test]
+    fn capped_reader_fails_past_its_limit() {
+        let mut s = String::new();
+        assert!(
+            Capped::new("abc".as_bytes(), 3)
+                .read_to_string(&mut s)
+                .is_ok()
+        );
+        let e = Capped::new("abcd".as_bytes(), 3)
+            .read_to_string(&mut String::new())
+            .unwrap_err();
+        assert!(is_cap_error(&e));
+    }
+
+    #[test]
+    fn open_regular_refuses_directories_and_devices() {
+        let d = std::env::temp_dir();
+        let e = open_regular(&d, "curves file", 10).unwrap_err().to_string();
+        assert!(e.contains("is a directory"), "{e}");
+        if Path::new("/dev/zero").exists() {
+            let e = open_regular(Path::new("/dev/zero"), "cell file", 10)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("is not a regular file"), "{e}");
+        }
+        let e = open_regular(Path::new("/nonexistent/x"), "cell file", 10)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cannot open /nonexistent/x"), "{e}");
+    }
+}

@@ -1,23 +1,29 @@
-//! Constant-current curve files and the fit of a Traub cell ([`ea_model::discharge`]).
+//! The fit of a Traub cell ([`ea_model::discharge`]) to constant-current curves.
 //!
-//! * [`read_cc_curves`] reads long-form constant-current discharge data (CSV, one row per sample).
+//! * The files live in `ea-io` and are re-exported here: [`read_cc_curves`] /
+//!   [`load_cc_curves_file`] (long-form constant-current CSV), [`read_cell_spec`] /
+//!   [`load_cell_file`] / [`write_cell_spec`] (the cell JSON file), [`DischargeError`].
 //! * [`fit_cell`] finds the collapse exponent `n` (Eq. 3, least squares with argmin's Brent on
 //!   `n ∈ [0, 0.5]` after a coarse scan) — or takes it fixed — and fits `F(D) = iⁿV(D)`: Traub's
-//!   rational Eq. 4 (a linearised solve for the start, then Levenberg–Marquardt), rejected when its
+//!   rational Eq. 4 (a linearised solve for the start, then Levenberg–Marquardt, both from
+//!   `ea-fit`), rejected when its
 //!   denominator has a root in the data range, it is not monotone there or it fits badly, with a
 //!   monotone (PCHIP) interpolant of the collapsed data as the fall-back. Every curve is used
 //!   wherever it has data, not only up to the shortest one. The per-current collapsed curves are
 //!   kept for the rate-aware march.
-//! * [`read_cell_spec`] / [`write_cell_spec`] read and write the cell JSON file, refusing a newer
-//!   `schema_version` with a clear message.
+//!
+//! Fit warnings (an imperfect collapse, a rejected rational form, rate-dependent capacity) are in
+//! [`CellSpec::warnings`], a `Vec<String>` that front ends print on stderr.
 
 use std::collections::HashMap;
-use std::fmt;
-use std::io::Read;
 
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
-use ea_model::ModelError;
+pub use ea_io::Error as DischargeError;
+pub use ea_io::{
+    CcCurve, CcData, load_cc_curves_file, load_cell_file, read_cc_curves, read_cell_spec,
+    write_cell_spec,
+};
 use ea_model::discharge::{
     CELL_SCHEMA_VERSION, CellSpec, CurrentResidual, CurveSpec, FitReport, RateCurveSpec, Rational,
 };
@@ -33,361 +39,6 @@ pub const DEFAULT_MAX_KNOTS: usize = 400;
 pub const AUTO_RATIONAL_MAX_RMS_FRACTION: f64 = 0.003;
 /// Points of the uniform D grid on which the collapse and the fit are evaluated.
 const GRID: usize = 1000;
-
-/// Errors of reading curve and cell files, and of fitting.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum DischargeError {
-    /// A problem at a place in an input file.
-    #[error("{file}{}: {message}", Location(*.line, .column.as_deref()))]
-    Input {
-        /// Name of the input (file path or `<stdin>`).
-        file: String,
-        /// Line in the file (1-based), if the problem has one.
-        line: Option<u64>,
-        /// Column name, if the problem has one.
-        column: Option<String>,
-        /// What is wrong.
-        message: String,
-    },
-    /// The data cannot support the requested fit.
-    #[error("{0}")]
-    Fit(String),
-    /// An invalid model parameter.
-    #[error(transparent)]
-    Model(#[from] ModelError),
-}
-
-struct Location<'a>(Option<u64>, Option<&'a str>);
-
-impl fmt::Display for Location<'_> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if let Some(l) = self.0 {
-            write!(f, ":{l}")?;
-        }
-        if let Some(c) = self.1 {
-            write!(f, ": column {c}")?;
-        }
-        Ok(())
-    }
-}
-
-fn input_err(
-    file: &str,
-    line: Option<u64>,
-    column: Option<&str>,
-    message: String,
-) -> DischargeError {
-    DischargeError::Input {
-        file: file.to_string(),
-        line,
-        column: column.map(str::to_string),
-        message,
-    }
-}
-
-/// One constant-current discharge.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CcCurve {
-    /// The constant current, A (the set current when the file has one, else the mean measured).
-    pub current_a: f64,
-    /// Discharged capacity of the samples, mAh, non-decreasing.
-    pub d_mah: Vec<f64>,
-    /// Voltage of the samples, V.
-    pub voltage_v: Vec<f64>,
-    /// Line of the first sample in the file.
-    pub first_line: u64,
-}
-
-impl CcCurve {
-    /// Discharged capacity at the end of the curve, mAh.
-    pub fn end_mah(&self) -> f64 {
-        self.d_mah[self.d_mah.len() - 1]
-    }
-    /// Linear interpolation of the voltage at `d_mah`, `None` outside the curve's data.
-    pub fn voltage_at(&self, d_mah: f64) -> Option<f64> {
-        let x = &self.d_mah;
-        if !(d_mah >= x[0] && d_mah <= x[x.len() - 1]) {
-            return None;
-        }
-        let k = x.partition_point(|&v| v <= d_mah);
-        if k == 0 {
-            return Some(self.voltage_v[0]);
-        }
-        if k >= x.len() {
-            return Some(self.voltage_v[x.len() - 1]);
-        }
-        let (x0, x1) = (x[k - 1], x[k]);
-        let (y0, y1) = (self.voltage_v[k - 1], self.voltage_v[k]);
-        if x1 == x0 {
-            return Some(y1);
-        }
-        Some(y0 + (y1 - y0) * (d_mah - x0) / (x1 - x0))
-    }
-}
-
-/// Constant-current curves read from one file, in file order.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CcData {
-    /// Name of the input, for messages.
-    pub source: String,
-    /// The curves.
-    pub curves: Vec<CcCurve>,
-}
-
-/// Reads long-form constant-current data: one row per sample, with a current column
-/// (`set_current_a`, preferred, or `current_a`), a discharged-capacity column (`discharged_mah` or
-/// `discharged_ah`) and `voltage_v`. Header names are case-insensitive; other columns are ignored;
-/// lines starting with `#` are comments. Consecutive rows with the same current form one curve
-/// (with only a measured `current_a`, rows within 1 % of the curve's first current).
-///
-/// # Errors
-/// Missing columns, empty or non-numeric cells, NaN or infinite values, currents, capacities or
-/// voltages out of range, a discharged capacity that decreases within a curve, a curve whose rows
-/// are not contiguous, a curve with fewer than two samples, no data at all — each naming `source`,
-/// the line and the column.
-pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, DischargeError> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .flexible(true)
-        .from_reader(reader);
-    let csv_err = |e: csv::Error| {
-        let line = e.position().map(|p| p.line());
-        input_err(source, line, None, format!("not valid CSV: {e}"))
-    };
-    let headers: Vec<String> = rdr
-        .headers()
-        .map_err(csv_err)?
-        .iter()
-        .map(|h| h.trim().to_ascii_lowercase())
-        .collect();
-    if headers.iter().all(|h| h.is_empty()) {
-        return Err(input_err(source, None, None, "no header row".into()));
-    }
-    let mut seen = HashMap::new();
-    for (k, h) in headers.iter().enumerate() {
-        if !h.is_empty()
-            && let Some(first) = seen.insert(h.as_str(), k)
-        {
-            return Err(input_err(
-                source,
-                Some(1),
-                Some(h),
-                format!("column appears twice (columns {} and {})", first + 1, k + 1),
-            ));
-        }
-    }
-    let find = |names: &[&'static str]| -> Option<(usize, &'static str)> {
-        names
-            .iter()
-            .find_map(|n| headers.iter().position(|h| h == n).map(|k| (k, *n)))
-    };
-    let found = || headers.join(", ");
-    let (i_col, i_name) = find(&["set_current_a", "current_a"]).ok_or_else(|| {
-        input_err(
-            source,
-            None,
-            None,
-            format!(
-                "missing current column: expected set_current_a or current_a; found {}",
-                found()
-            ),
-        )
-    })?;
-    let (d_col, d_name) = find(&["discharged_mah", "discharged_ah"]).ok_or_else(|| {
-        input_err(
-            source,
-            None,
-            None,
-            format!(
-                "missing discharged-capacity column: expected discharged_mah or discharged_ah; found {}",
-                found()
-            ),
-        )
-    })?;
-    let (v_col, v_name) = find(&["voltage_v"]).ok_or_else(|| {
-        input_err(
-            source,
-            None,
-            None,
-            format!("missing column voltage_v; found {}", found()),
-        )
-    })?;
-    let d_scale = if d_name == "discharged_ah" {
-        1000.0
-    } else {
-        1.0
-    };
-    let exact_key = i_name == "set_current_a";
-
-    struct Building {
-        key: f64,
-        sum_i: f64,
-        curve: CcCurve,
-    }
-    let mut done: Vec<Building> = Vec::new();
-    let mut cur: Option<Building> = None;
-    let mut record = csv::StringRecord::new();
-    loop {
-        match rdr.read_record(&mut record) {
-            Ok(true) => {}
-            Ok(false) => break,
-            Err(e) => return Err(csv_err(e)),
-        }
-        let line = record.position().map_or(0, |p| p.line());
-        if record.iter().all(|c| c.is_empty()) {
-            continue;
-        }
-        let cell = |col: usize, name: &str| -> Result<f64, DischargeError> {
-            let raw = record.get(col).ok_or_else(|| {
-                input_err(
-                    source,
-                    Some(line),
-                    Some(name),
-                    format!(
-                        "row has {} fields, the header {}",
-                        record.len(),
-                        headers.len()
-                    ),
-                )
-            })?;
-            if raw.is_empty() {
-                return Err(input_err(
-                    source,
-                    Some(line),
-                    Some(name),
-                    "empty cell".into(),
-                ));
-            }
-            let v: f64 = raw.parse().map_err(|_| {
-                input_err(
-                    source,
-                    Some(line),
-                    Some(name),
-                    format!("\"{raw}\" is not a number"),
-                )
-            })?;
-            if !v.is_finite() {
-                return Err(input_err(
-                    source,
-                    Some(line),
-                    Some(name),
-                    format!("{raw} is not a finite number"),
-                ));
-            }
-            Ok(v)
-        };
-        let i = cell(i_col, i_name)?;
-        let d = cell(d_col, d_name)? * d_scale;
-        let v = cell(v_col, v_name)?;
-        if i <= 0.0 {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(i_name),
-                format!("current {i} A must be > 0 (discharge currents are positive)"),
-            ));
-        }
-        if d < 0.0 {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(d_name),
-                format!("discharged capacity {} must be >= 0", d / d_scale),
-            ));
-        }
-        if v <= 0.0 {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(v_name),
-                format!("voltage {v} V must be > 0"),
-            ));
-        }
-        let same = |b: &Building| {
-            if exact_key {
-                b.key == i
-            } else {
-                (i - b.key).abs() <= 0.01 * b.key
-            }
-        };
-        let continues = cur.as_ref().is_some_and(same);
-        if !continues {
-            if let Some(b) = cur.take() {
-                done.push(b);
-            }
-            if let Some(prev) = done.iter().find(|b| same(b)) {
-                return Err(input_err(
-                    source,
-                    Some(line),
-                    Some(i_name),
-                    format!(
-                        "the {i} A curve starts again (it began at line {}); the rows of one curve must be contiguous",
-                        prev.curve.first_line
-                    ),
-                ));
-            }
-            cur = Some(Building {
-                key: i,
-                sum_i: 0.0,
-                curve: CcCurve {
-                    current_a: i,
-                    d_mah: Vec::new(),
-                    voltage_v: Vec::new(),
-                    first_line: line,
-                },
-            });
-        }
-        let b = cur.as_mut().expect("a curve is being built");
-        if let Some(&last) = b.curve.d_mah.last()
-            && d < last
-        {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(d_name),
-                format!(
-                    "discharged capacity decreases within the {} A curve: {} after {} (a new curve needs a new current)",
-                    b.key,
-                    d / d_scale,
-                    last / d_scale
-                ),
-            ));
-        }
-        b.sum_i += i;
-        b.curve.d_mah.push(d);
-        b.curve.voltage_v.push(v);
-    }
-    if let Some(b) = cur.take() {
-        done.push(b);
-    }
-    if done.is_empty() {
-        return Err(input_err(source, None, None, "no data rows".into()));
-    }
-    let mut curves = Vec::with_capacity(done.len());
-    for mut b in done {
-        let c = &mut b.curve;
-        if !exact_key {
-            c.current_a = b.sum_i / c.d_mah.len() as f64;
-        }
-        if c.d_mah.len() < 2 || c.end_mah() <= c.d_mah[0] {
-            return Err(input_err(
-                source,
-                Some(c.first_line),
-                None,
-                format!(
-                    "the {} A curve needs at least two samples with increasing discharged capacity",
-                    c.current_a
-                ),
-            ));
-        }
-        curves.push(b.curve);
-    }
-    Ok(CcData {
-        source: source.to_string(),
-        curves,
-    })
-}
 
 /// Which form of `F(D)` to fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -685,79 +336,6 @@ fn monotone_knots(x: &[f64], y: &[f64], max_knots: usize) -> (Vec<f64>, Vec<f64>
     (kx, ky, adjust)
 }
 
-/// Linear least squares `min ‖A p − b‖` by Householder QR; `None` when `A` is rank deficient.
-fn least_squares(mut a: Vec<[f64; 6]>, mut b: Vec<f64>) -> Option<[f64; 6]> {
-    let m = a.len();
-    if m < 6 {
-        return None;
-    }
-    let mut diag = [0.0; 6];
-    let norm0 = (0..6)
-        .map(|c| a.iter().map(|r| r[c] * r[c]).sum::<f64>().sqrt())
-        .fold(0.0, f64::max);
-    for c in 0..6 {
-        let norm = a[c..].iter().map(|r| r[c] * r[c]).sum::<f64>().sqrt();
-        if norm.is_nan() || norm <= 1e-13 * norm0 {
-            return None;
-        }
-        let alpha = if a[c][c] > 0.0 { -norm } else { norm };
-        // v = x - alpha e1, stored in place
-        a[c][c] -= alpha;
-        let vnorm2: f64 = a[c..].iter().map(|r| r[c] * r[c]).sum();
-        for k in c + 1..6 {
-            let dot: f64 = a[c..].iter().map(|r| r[c] * r[k]).sum();
-            let f = 2.0 * dot / vnorm2;
-            for r in a[c..].iter_mut() {
-                r[k] -= f * r[c];
-            }
-        }
-        let dot: f64 = a[c..].iter().zip(&b[c..]).map(|(r, y)| r[c] * y).sum();
-        let f = 2.0 * dot / vnorm2;
-        for (r, y) in a[c..].iter().zip(b[c..].iter_mut()) {
-            *y -= f * r[c];
-        }
-        diag[c] = alpha;
-    }
-    let mut p = [0.0; 6];
-    for c in (0..6).rev() {
-        let mut s = b[c];
-        for k in c + 1..6 {
-            s -= a[c][k] * p[k];
-        }
-        p[c] = s / diag[c];
-    }
-    p.iter().all(|v| v.is_finite()).then_some(p)
-}
-
-/// Solves the 6×6 system `M x = r` by Gaussian elimination with partial pivoting.
-fn solve6(mut m: [[f64; 6]; 6], mut r: [f64; 6]) -> Option<[f64; 6]> {
-    for c in 0..6 {
-        let p = (c..6).max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs()))?;
-        if m[p][c].is_nan() || m[p][c] == 0.0 {
-            return None;
-        }
-        m.swap(c, p);
-        r.swap(c, p);
-        let pivot = m[c];
-        for i in c + 1..6 {
-            let f = m[i][c] / pivot[c];
-            for (x, &y) in m[i][c..].iter_mut().zip(&pivot[c..]) {
-                *x -= f * y;
-            }
-            r[i] -= f * r[c];
-        }
-    }
-    let mut x = [0.0; 6];
-    for c in (0..6).rev() {
-        let mut s = r[c];
-        for k in c + 1..6 {
-            s -= m[c][k] * x[k];
-        }
-        x[c] = s / m[c][c];
-    }
-    x.iter().all(|v| v.is_finite()).then_some(x)
-}
-
 /// Scaled rational `(A + C x + E x²)/(1 + B x + Dd x² + Fx x³)` with `x = D/S`, parameters in the
 /// order `A, C, E, B, Dd, Fx`.
 fn scaled_eval(p: &[f64; 6], x: f64) -> (f64, f64) {
@@ -777,21 +355,29 @@ fn sse(p: &[f64; 6], xs: &[f64], ys: &[f64]) -> f64 {
         .sum()
 }
 
-/// Levenberg–Marquardt on the scaled rational from the start `p`.
-fn levenberg_marquardt(mut p: [f64; 6], xs: &[f64], ys: &[f64]) -> [f64; 6] {
-    let mut cost = sse(&p, xs, ys);
-    if !cost.is_finite() {
-        return p;
+/// The scaled rational of [`scaled_eval`] as a least-squares problem for ea-fit.
+struct ScaledRational<'a> {
+    xs: &'a [f64],
+    ys: &'a [f64],
+}
+
+impl ea_fit::Problem for ScaledRational<'_> {
+    fn residual_count(&self) -> usize {
+        self.xs.len()
     }
-    let mut lambda = 1e-3;
-    for _ in 0..500 {
-        let mut jtj = [[0.0; 6]; 6];
-        let mut jtr = [0.0; 6];
-        for (&x, &y) in xs.iter().zip(ys) {
-            let (n, d) = scaled_eval(&p, x);
-            let r = n / d - y;
+    fn residuals(&self, p: &[f64], r: &mut [f64]) {
+        let p: &[f64; 6] = p.try_into().expect("six parameters");
+        for ((r, &x), &y) in r.iter_mut().zip(self.xs).zip(self.ys) {
+            let (n, d) = scaled_eval(p, x);
+            *r = n / d - y;
+        }
+    }
+    fn jacobian(&self, p: &[f64], jac: &mut ea_fit::DMatrix<f64>) -> bool {
+        let p: &[f64; 6] = p.try_into().expect("six parameters");
+        for (i, &x) in self.xs.iter().enumerate() {
+            let (n, d) = scaled_eval(p, x);
             let q = n / (d * d);
-            let j = [
+            let row = [
                 1.0 / d,
                 x / d,
                 x * x / d,
@@ -799,47 +385,24 @@ fn levenberg_marquardt(mut p: [f64; 6], xs: &[f64], ys: &[f64]) -> [f64; 6] {
                 -q * x * x,
                 -q * x * x * x,
             ];
-            for a in 0..6 {
-                jtr[a] += j[a] * r;
-                for b in 0..6 {
-                    jtj[a][b] += j[a] * j[b];
-                }
+            for (k, v) in row.into_iter().enumerate() {
+                jac[(i, k)] = v;
             }
         }
-        let mut improved = false;
-        for _ in 0..30 {
-            let mut m = jtj;
-            for (a, row) in m.iter_mut().enumerate() {
-                row[a] += lambda * jtj[a][a].max(1e-30);
-            }
-            let rhs = jtr.map(|v| -v);
-            let Some(step) = solve6(m, rhs) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let mut trial = p;
-            for a in 0..6 {
-                trial[a] += step[a];
-            }
-            let c = sse(&trial, xs, ys);
-            if c.is_finite() && c < cost {
-                let rel = (cost - c) / cost.max(f64::MIN_POSITIVE);
-                p = trial;
-                cost = c;
-                lambda = (lambda * 0.3).max(1e-15);
-                improved = rel > 1e-14;
-                break;
-            }
-            lambda *= 10.0;
-            if lambda > 1e16 {
-                break;
-            }
-        }
-        if !improved {
-            break;
-        }
+        true
     }
-    p
+}
+
+/// Levenberg–Marquardt (ea-fit) on the scaled rational from the start `p`; the start when the
+/// solver cannot improve on it.
+fn levenberg_marquardt(p: [f64; 6], xs: &[f64], ys: &[f64]) -> [f64; 6] {
+    let solver = ea_fit::LevenbergMarquardt::builder()
+        .build()
+        .expect("default settings are valid");
+    match solver.minimize(&ScaledRational { xs, ys }, &p) {
+        Ok(fit) => fit.params.try_into().unwrap_or(p),
+        Err(_) => p,
+    }
 }
 
 /// Why a fitted rational form was not used.
@@ -880,14 +443,17 @@ pub fn fit_rational(xs: &[f64], ys: &[f64]) -> Result<Rational, DischargeError> 
         ));
     }
     let u: Vec<f64> = xs.iter().map(|x| x / s).collect();
-    let rows: Vec<[f64; 6]> = u
+    let rows: Vec<Vec<f64>> = u
         .iter()
         .zip(ys)
-        .map(|(&x, &y)| [1.0, x, x * x, -x * y, -x * x * y, -x * x * x * y])
+        .map(|(&x, &y)| vec![1.0, x, x * x, -x * y, -x * x * y, -x * x * x * y])
         .collect();
-    let start = least_squares(rows, ys.to_vec()).ok_or_else(|| {
-        DischargeError::Fit("the linearised rational fit is rank deficient".into())
-    })?;
+    let start: [f64; 6] = ea_fit::linear_least_squares(&rows, ys)
+        .ok()
+        .and_then(|f| f.params.try_into().ok())
+        .ok_or_else(|| {
+            DischargeError::Fit("the linearised rational fit is rank deficient".into())
+        })?;
     let p = levenberg_marquardt(start, &u, ys);
     let p = if sse(&p, &u, ys) <= sse(&start, &u, ys) {
         p
@@ -1078,68 +644,4 @@ fn fmt_min_current(c: &[CcCurve]) -> f64 {
 }
 fn fmt_max_current(c: &[CcCurve]) -> f64 {
     c.iter().map(|c| c.current_a).fold(0.0, f64::max)
-}
-
-/// Reads the cell file at `path` (see [`read_cell_spec`]).
-///
-/// # Errors
-/// The file cannot be opened, or is not a valid cell file.
-pub fn load_cell_file(path: &std::path::Path) -> Result<CellSpec, DischargeError> {
-    let name = path.display().to_string();
-    let f = std::fs::File::open(path)
-        .map_err(|e| input_err(&name, None, None, format!("cannot open cell file: {e}")))?;
-    read_cell_spec(std::io::BufReader::new(f), &name)
-}
-
-/// Reads a cell JSON file, checking its `schema_version` before anything else.
-///
-/// # Errors
-/// Not JSON, no or a newer `schema_version`, unknown or missing fields, invalid values — naming
-/// `source` (and the line and column for syntax errors).
-pub fn read_cell_spec<R: Read>(mut reader: R, source: &str) -> Result<CellSpec, DischargeError> {
-    let mut text = String::new();
-    reader
-        .read_to_string(&mut text)
-        .map_err(|e| input_err(source, None, None, format!("cannot read: {e}")))?;
-    let json_err = |e: serde_json::Error| {
-        let line = (e.line() > 0).then_some(e.line() as u64);
-        input_err(source, line, None, format!("not a valid cell file: {e}"))
-    };
-    let value: serde_json::Value = serde_json::from_str(&text).map_err(json_err)?;
-    let version = value
-        .get("schema_version")
-        .ok_or_else(|| {
-            input_err(
-                source,
-                None,
-                Some("schema_version"),
-                "missing: a cell file starts with \"schema_version\"".into(),
-            )
-        })?
-        .as_u64()
-        .ok_or_else(|| {
-            input_err(
-                source,
-                None,
-                Some("schema_version"),
-                "must be a positive integer".into(),
-            )
-        })?;
-    CellSpec::check_schema_version(version)
-        .map_err(|e| input_err(source, None, Some("schema_version"), e.to_string()))?;
-    let spec: CellSpec = serde_json::from_str(&text).map_err(json_err)?;
-    spec.validate()
-        .map_err(|e| input_err(source, None, None, e.to_string()))?;
-    Ok(spec)
-}
-
-/// The cell file text (pretty JSON, newline-terminated).
-///
-/// # Errors
-/// Serialisation failed (not expected for a validated spec).
-pub fn write_cell_spec(spec: &CellSpec) -> Result<String, DischargeError> {
-    let mut s = serde_json::to_string_pretty(spec)
-        .map_err(|e| DischargeError::Fit(format!("cannot write the cell file: {e}")))?;
-    s.push('\n');
-    Ok(s)
 }
