@@ -34,8 +34,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use serde::{Deserialize, Serialize};
 
 use crate::discharge::{
-    Cell, CellSpec, DischargeRow, MarchOptions, RateBehaviour, StopReason as MarchStop, presets,
-    simulate,
+    Cell, CellSpec, DischargeRow, MAX_STEPS_PER_HOUR, MarchOptions, RateBehaviour,
+    StopReason as MarchStop, check_step_budget, presets, simulate,
 };
 use crate::error::{ModelError, positive};
 use crate::lifetime::{Flight, FlightPlan, Mission, StopReason};
@@ -138,10 +138,13 @@ impl PackSpec {
             }
         };
         let cell = spec.validate().map_err(|e| prefix(e, "pack.cell"))?;
-        if self.steps_per_hour == 0 {
+        if !(1..=MAX_STEPS_PER_HOUR).contains(&self.steps_per_hour) {
             return Err(ModelError::Invalid {
                 field: "pack.steps_per_hour".into(),
-                message: "must be at least 1".into(),
+                message: format!(
+                    "{} must be in 1..={MAX_STEPS_PER_HOUR}",
+                    self.steps_per_hour
+                ),
             });
         }
         let cutoff = match self.cutoff_voltage_v {
@@ -215,13 +218,26 @@ impl Pack {
     /// ([`PowerProfile::can_start`] is false), not an error: at that speed no flight is possible.
     ///
     /// # Errors
-    /// A power that is not finite and positive.
+    /// A power that is not finite and positive, or a march that would exceed the step cap
+    /// ([`check_step_budget`]: too small a cell power or too fine a step).
     pub fn profile(&self, power_w: f64) -> Result<PowerProfile, ModelError> {
         let p = positive("power", power_w, "W")?;
         let cells = f64::from(self.series) * f64::from(self.parallel);
         let cap_mah = self.cell.capacity_mah();
         let mut rows: Vec<DischargeRow> = Vec::new();
+        // A march over the step cap is an error, never a profile cut at the cap (F2).
+        check_step_budget(&self.cell, p / cells, &self.march)?;
         let summary = match simulate(&self.cell, p / cells, &self.march, Some(&mut rows)) {
+            Ok(s) if s.stop == MarchStop::StepLimit => {
+                return Err(ModelError::Invalid {
+                    field: "pack.steps_per_hour".into(),
+                    message: format!(
+                        "the march of one cell at {} W reached the cap of {} steps before the pack was empty",
+                        p / cells,
+                        self.march.max_steps
+                    ),
+                });
+            }
             Ok(s) => s,
             Err(_) => {
                 return Ok(PowerProfile {

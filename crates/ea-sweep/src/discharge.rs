@@ -25,7 +25,8 @@ pub use ea_io::{
     write_cell_spec,
 };
 use ea_model::discharge::{
-    CELL_SCHEMA_VERSION, CellSpec, CurrentResidual, CurveSpec, FitReport, RateCurveSpec, Rational,
+    CELL_SCHEMA_VERSION, CellSpec, CurrentResidual, CurveSpec, FitReport, N_RANGE, RateCurveSpec,
+    Rational,
 };
 
 /// Lower end of the search interval for `n`.
@@ -405,30 +406,14 @@ fn levenberg_marquardt(p: [f64; 6], xs: &[f64], ys: &[f64]) -> [f64; 6] {
     }
 }
 
-/// Why a fitted rational form was not used.
-fn rational_problem(r: &Rational, lo: f64, hi: f64) -> Option<String> {
-    if let Some(d) = r.denominator_root_in(lo, hi) {
-        return Some(format!(
-            "its denominator has a root near D = {d:.0} mAh, inside the data range [{lo:.0}, {hi:.0}] mAh"
-        ));
+/// Why a fitted rational form was not used: the analytic checks of
+/// [`Rational::problem_on`] on `[0, hi]` (no pole, positive, non-increasing), as the cell file's
+/// validation will apply them.
+fn rational_problem(r: &Rational, hi: f64) -> Option<String> {
+    if r.to_array().iter().any(|v| !v.is_finite()) {
+        return Some("a coefficient is not finite".into());
     }
-    const SAMPLES: usize = 4000;
-    let mut prev = r.eval(lo);
-    let tol = 1e-9 * prev.abs().max(1.0);
-    for k in 1..=SAMPLES {
-        let d = lo + (hi - lo) * k as f64 / SAMPLES as f64;
-        let v = r.eval(d);
-        if !v.is_finite() || v <= 0.0 {
-            return Some(format!("F(D) = {v} is not positive at D = {d:.0} mAh"));
-        }
-        if v > prev + tol {
-            return Some(format!(
-                "F(D) increases near D = {d:.0} mAh, inside the data range (not monotone)"
-            ));
-        }
-        prev = v;
-    }
-    None
+    r.problem_on(0.0, hi)
 }
 
 /// Fits the rational Eq. 4 to `(xs, ys)` (D in mAh): linearised solve, then LM.
@@ -498,9 +483,10 @@ pub fn fit_cell(data: &CcData, options: &FitOptions) -> Result<CellSpec, Dischar
     let mut warnings = Vec::new();
     let (n, n_fitted) = match options.n {
         Some(n) => {
-            if !(n.is_finite() && (0.0..1.0).contains(&n)) {
+            let [n_lo, n_hi] = N_RANGE;
+            if !(n.is_finite() && n >= n_lo && n <= n_hi) {
                 return Err(DischargeError::Fit(format!(
-                    "invalid n = {n}: expected a finite number in [0, 1)"
+                    "invalid n = {n}: expected a finite number in [{n_lo}, {n_hi}]"
                 )));
             }
             (n, false)
@@ -534,7 +520,7 @@ pub fn fit_cell(data: &CcData, options: &FitOptions) -> Result<CellSpec, Dischar
         ModelChoice::Monotone => monotone,
         ModelChoice::Rational | ModelChoice::Auto => {
             let problem = match fit_rational(&xs, &ys) {
-                Ok(r) => match rational_problem(&r, lo, hi) {
+                Ok(r) => match rational_problem(&r, hi) {
                     None => {
                         let (rms, _) = residuals(|d| r.eval(d), &xs, &ys);
                         if options.model == ModelChoice::Auto
@@ -571,6 +557,12 @@ pub fn fit_cell(data: &CcData, options: &FitOptions) -> Result<CellSpec, Dischar
     };
     let curve_model = curve.validate("curve", hi)?;
     let (fit_rms, fit_max_abs) = residuals(|d| curve_model.eval(d), &xs, &ys);
+    if !(fit_rms.is_finite() && fit_max_abs.is_finite()) {
+        return Err(DischargeError::Fit(format!(
+            "the fit to {} has non-finite residuals: the data are out of range",
+            data.source
+        )));
+    }
 
     let ends: Vec<f64> = curves.iter().map(CcCurve::end_mah).collect();
     let (cmin, cmax) = ends

@@ -2,9 +2,51 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ModelError, positive};
+use crate::error::ModelError;
 
 use super::curve::CurveModel;
+use super::{CAPACITY_RANGE_MAH, CURRENT_RANGE_A, F0_RANGE, N_RANGE};
+use crate::error::{Expected, out_of_range};
+
+/// `value` when finite and inside `[lo, hi]`, else an out-of-range error stating the range.
+pub(crate) fn in_range(
+    field: &str,
+    value: f64,
+    unit: &'static str,
+    [lo, hi]: [f64; 2],
+) -> Result<f64, ModelError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(value)
+    } else {
+        let u = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Err(out_of_range(
+            field,
+            value,
+            unit,
+            Expected::Other(format!("a finite number in [{lo}, {hi}]{u}")),
+        ))
+    }
+}
+
+/// `F(0)` of `curve` inside [`F0_RANGE`].
+fn check_f0(field: &str, curve: &CurveModel) -> Result<(), ModelError> {
+    let f0 = curve.eval(0.0);
+    let [lo, hi] = F0_RANGE;
+    if f0.is_finite() && f0 >= lo && f0 <= hi {
+        Ok(())
+    } else {
+        Err(ModelError::Invalid {
+            field: field.to_string(),
+            message: format!(
+                "F(0) = {f0} V·Aⁿ is outside the accepted [{lo}, {hi}] V·Aⁿ (the open-circuit end of one cell or a small series module)"
+            ),
+        })
+    }
+}
 
 /// Search hints of a march: the bracket of the rate curves and the interval of each curve used.
 #[derive(Debug, Clone, Copy)]
@@ -62,21 +104,16 @@ impl Cell {
     /// A cell following Traub's single collapsed curve.
     ///
     /// # Errors
-    /// `n` outside `[0, 1)`, a capacity that is not positive, a rational curve with a pole in
-    /// `[0, C]`.
+    /// `n` outside [`N_RANGE`], a capacity outside [`CAPACITY_RANGE_MAH`], a rational curve
+    /// that is not sound on `[0, C]` ([`super::Rational::problem_on`]), `F(0)` outside
+    /// [`F0_RANGE`].
     pub fn new(n: f64, capacity_mah: f64, curve: CurveModel) -> Result<Self, ModelError> {
-        if !(n.is_finite() && (0.0..1.0).contains(&n)) {
-            return Err(ModelError::OutOfRange {
-                field: "n".into(),
-                value: n,
-                unit: "",
-                expected: crate::error::Expected::Other("a finite number in [0, 1)".into()),
-            });
-        }
-        let capacity_mah = positive("capacity_mah", capacity_mah, "mAh")?;
+        let n = in_range("n", n, "", N_RANGE)?;
+        let capacity_mah = in_range("capacity_mah", capacity_mah, "mAh", CAPACITY_RANGE_MAH)?;
         if let CurveModel::Rational(r) = &curve {
             r.validate("curve", capacity_mah)?;
         }
+        check_f0("curve", &curve)?;
         Ok(Self {
             n,
             capacity_mah,
@@ -89,8 +126,9 @@ impl Cell {
     /// Adds the per-current curves `(current_a, capacity_mah, curve)` for the rate-aware march.
     ///
     /// # Errors
-    /// A current or capacity that is not positive, two curves at the same current, a rational
-    /// curve with a pole in `[0, C_k]`.
+    /// A current outside [`CURRENT_RANGE_A`] or capacity outside [`CAPACITY_RANGE_MAH`], two
+    /// curves at the same current, a rational curve that is not sound on `[0, C_k]`, `F_k(0)`
+    /// outside [`F0_RANGE`].
     pub fn with_rate_curves(
         mut self,
         curves: Vec<(f64, f64, CurveModel)>,
@@ -98,11 +136,17 @@ impl Cell {
         let mut out = Vec::with_capacity(curves.len());
         for (k, (i, c, curve)) in curves.into_iter().enumerate() {
             let field = format!("rate_curves[{k}]");
-            let i = positive(&format!("{field}.current_a"), i, "A")?;
-            let c = positive(&format!("{field}.capacity_mah"), c, "mAh")?;
+            let i = in_range(&format!("{field}.current_a"), i, "A", CURRENT_RANGE_A)?;
+            let c = in_range(
+                &format!("{field}.capacity_mah"),
+                c,
+                "mAh",
+                CAPACITY_RANGE_MAH,
+            )?;
             if let CurveModel::Rational(r) = &curve {
                 r.validate(&format!("{field}.curve"), c)?;
             }
+            check_f0(&format!("{field}.curve"), &curve)?;
             out.push(RateCurve {
                 current_a: i,
                 ln_current: i.ln(),
@@ -126,9 +170,14 @@ impl Cell {
     /// Sets the largest current the cell may deliver, A.
     ///
     /// # Errors
-    /// A current that is not positive.
+    /// A current outside [`CURRENT_RANGE_A`].
     pub fn with_max_current_a(mut self, max_current_a: f64) -> Result<Self, ModelError> {
-        self.max_current_a = Some(positive("max_current_a", max_current_a, "A")?);
+        self.max_current_a = Some(in_range(
+            "max_current_a",
+            max_current_a,
+            "A",
+            CURRENT_RANGE_A,
+        )?);
         Ok(self)
     }
 

@@ -54,11 +54,11 @@ impl Rational {
         }
     }
 
-    /// Checks the coefficients are finite and the denominator positive on `[0, d_max_mah]`
-    /// (sampled on 4096 points, plus the ends).
+    /// Checks the coefficients are finite and `F` sound on `[0, d_max_mah]`: see
+    /// [`Rational::problem_on`].
     ///
     /// # Errors
-    /// A non-finite coefficient, or the first sampled `D` with a non-positive denominator.
+    /// A non-finite coefficient, or the first problem found, naming `field` and the `D`.
     pub fn validate(&self, field: &str, d_max_mah: f64) -> Result<(), ModelError> {
         for (name, v) in ["a", "b", "c", "d", "e", "f"].iter().zip(self.to_array()) {
             if !v.is_finite() {
@@ -68,24 +68,203 @@ impl Rational {
                 });
             }
         }
-        if let Some(d) = self.denominator_root_in(0.0, d_max_mah) {
+        let [lo, hi] = super::F0_RANGE;
+        if !(self.a >= lo && self.a <= hi) {
             return Err(ModelError::Invalid {
-                field: field.to_string(),
+                field: format!("{field}.a"),
                 message: format!(
-                    "the denominator of F(D) is not positive at D = {d:.1} mAh, inside [0, {d_max_mah}] mAh (a pole of F)"
+                    "F(0) = a = {} V·Aⁿ is outside the accepted [{lo}, {hi}] V·Aⁿ (the open-circuit end of one cell or a small series module)",
+                    self.a
                 ),
             });
         }
-        Ok(())
+        match self.problem_on(0.0, d_max_mah) {
+            Some(message) => Err(ModelError::Invalid {
+                field: field.to_string(),
+                message,
+            }),
+            None => Ok(()),
+        }
     }
 
-    /// The first sampled `D` in `[lo, hi]` where the denominator is not positive, if any.
-    pub fn denominator_root_in(&self, lo: f64, hi: f64) -> Option<f64> {
-        const SAMPLES: usize = 4096;
-        (0..=SAMPLES)
-            .map(|k| lo + (hi - lo) * k as f64 / SAMPLES as f64)
-            .find(|&d| self.denominator(d).is_nan() || self.denominator(d) <= 0.0)
+    /// Why `F` is not a discharge curve on `[lo, hi]`, if it is not. Checked analytically, not
+    /// on samples, from the extrema of polynomials of degree ≤ 4 (a continuous function takes its
+    /// extreme values on an interval at the ends or where its derivative vanishes; those roots
+    /// are bracketed recursively by the roots of the next derivative, see [`poly_roots_in`]):
+    ///
+    /// 1. the denominator `Q = 1 + bD + dD² + fD³` stays above [`Rational::MIN_DENOMINATOR`]
+    ///    (its minimum over the ends and the roots of `Q'` — so a double root between any
+    ///    samples is found), i.e. no pole;
+    /// 2. the numerator `P = a + cD + eD²` stays positive (minimum at the ends or the vertex),
+    ///    so `F > 0`;
+    /// 3. `F' = (P'Q − PQ')/Q²` stays ≤ `1e-9 F(lo)/(hi − lo)` (rounding): the maximum of the
+    ///    quartic `G = P'Q − PQ'` over the ends and the roots of `G'`.
+    pub fn problem_on(&self, lo: f64, hi: f64) -> Option<String> {
+        let q = [1.0, self.b, self.d, self.f];
+        let p = [self.a, self.c, self.e];
+        let extrema = |c: &[f64]| {
+            let mut x = vec![lo, hi];
+            x.extend(poly_roots_in(&poly_derivative(c), lo, hi));
+            x
+        };
+        // 1. no pole
+        let (q_at, q_min) = extrema(&q)
+            .into_iter()
+            .map(|x| (x, poly_eval(&q, x)))
+            .fold((lo, f64::INFINITY), |a, b| {
+                if b.1 < a.1 || b.1.is_nan() { b } else { a }
+            });
+        if q_min.is_nan() || q_min <= Self::MIN_DENOMINATOR {
+            return Some(format!(
+                "the denominator of F(D) falls to {q_min:.3e} at D = {q_at:.1} mAh, inside [{lo}, {hi}] mAh (a pole of F)"
+            ));
+        }
+        // 2. F > 0
+        let (p_at, p_min) = extrema(&p)
+            .into_iter()
+            .map(|x| (x, poly_eval(&p, x)))
+            .fold((lo, f64::INFINITY), |a, b| {
+                if b.1 < a.1 || b.1.is_nan() { b } else { a }
+            });
+        if p_min.is_nan() || p_min <= 0.0 {
+            return Some(format!(
+                "F(D) = {:.4} is not positive at D = {p_at:.1} mAh, inside [{lo}, {hi}] mAh",
+                p_min / poly_eval(&q, p_at)
+            ));
+        }
+        // 3. non-increasing
+        let g = poly_sub(
+            &poly_mul(&poly_derivative(&p), &q),
+            &poly_mul(&p, &poly_derivative(&q)),
+        );
+        let tol = 1e-9 * self.eval(lo).abs() / (hi - lo).max(f64::MIN_POSITIVE);
+        for x in extrema(&g) {
+            let qx = poly_eval(&q, x);
+            let slope = poly_eval(&g, x) / (qx * qx);
+            if slope.is_nan() || slope > tol {
+                return Some(format!(
+                    "F(D) increases with D near D = {x:.1} mAh (slope {slope:.3e} V·Aⁿ/mAh), inside [{lo}, {hi}] mAh: a discharge curve only falls"
+                ));
+            }
+        }
+        None
     }
+
+    /// Smallest value the denominator may take on `[0, C]` (it is 1 at `D = 0`): below it `F`
+    /// has, or nearly has, a pole.
+    pub const MIN_DENOMINATOR: f64 = 1e-6;
+
+    /// The first `D` in `[lo, hi]` where the denominator is not above
+    /// [`Rational::MIN_DENOMINATOR`], found analytically (ends and roots of its derivative).
+    pub fn denominator_root_in(&self, lo: f64, hi: f64) -> Option<f64> {
+        let q = [1.0, self.b, self.d, self.f];
+        let mut xs = vec![lo];
+        xs.extend(poly_roots_in(&poly_derivative(&q), lo, hi));
+        xs.push(hi);
+        xs.into_iter().find(|&x| {
+            let v = poly_eval(&q, x);
+            v.is_nan() || v <= Self::MIN_DENOMINATOR
+        })
+    }
+}
+
+/// `c[0] + c[1] x + c[2] x² + …` (Horner).
+#[inline]
+pub fn poly_eval(c: &[f64], x: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &k| acc * x + k)
+}
+
+fn poly_derivative(c: &[f64]) -> Vec<f64> {
+    c.iter()
+        .enumerate()
+        .skip(1)
+        .map(|(k, &v)| k as f64 * v)
+        .collect()
+}
+
+fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; a.len() + b.len() - 1];
+    for (i, &x) in a.iter().enumerate() {
+        for (j, &y) in b.iter().enumerate() {
+            out[i + j] += x * y;
+        }
+    }
+    out
+}
+
+fn poly_sub(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let n = a.len().max(b.len());
+    (0..n)
+        .map(|k| a.get(k).copied().unwrap_or(0.0) - b.get(k).copied().unwrap_or(0.0))
+        .collect()
+}
+
+/// The real roots of the polynomial `c` (ascending coefficients) in `[lo, hi]`, sorted.
+///
+/// Recursive isolation: between consecutive roots of the derivative (and the ends) the
+/// polynomial is monotone, so each such piece holds at most one root, found by bisection to
+/// machine precision when the signs at its ends differ (or one is zero). A root of even
+/// multiplicity (no sign change) is an extremum: callers that need it look at the values at the
+/// derivative's roots, as [`Rational::problem_on`] does. A polynomial that is identically zero has
+/// no isolated roots.
+pub fn poly_roots_in(c: &[f64], lo: f64, hi: f64) -> Vec<f64> {
+    let mut deg = c.len();
+    while deg > 0 && c[deg - 1] == 0.0 {
+        deg -= 1;
+    }
+    let c = &c[..deg];
+    if deg <= 1 || lo.is_nan() || hi.is_nan() || lo > hi {
+        return Vec::new();
+    }
+    if deg == 2 {
+        let x = -c[0] / c[1];
+        return if x >= lo && x <= hi {
+            vec![x]
+        } else {
+            Vec::new()
+        };
+    }
+    let mut knots = vec![lo];
+    knots.extend(poly_roots_in(&poly_derivative(c), lo, hi));
+    knots.push(hi);
+    let mut roots: Vec<f64> = Vec::new();
+    for w in knots.windows(2) {
+        let (mut a, mut b) = (w[0], w[1]);
+        let (mut fa, fb) = (poly_eval(c, a), poly_eval(c, b));
+        let x = if fa == 0.0 {
+            Some(a)
+        } else if fb == 0.0 {
+            Some(b)
+        } else if fa.signum() != fb.signum() {
+            for _ in 0..200 {
+                let m = 0.5 * (a + b);
+                if m <= a || m >= b {
+                    break;
+                }
+                let fm = poly_eval(c, m);
+                if fm == 0.0 {
+                    a = m;
+                    b = m;
+                    break;
+                }
+                if fm.signum() == fa.signum() {
+                    a = m;
+                    fa = fm;
+                } else {
+                    b = m;
+                }
+            }
+            Some(0.5 * (a + b))
+        } else {
+            None
+        };
+        if let Some(x) = x
+            && roots.last().is_none_or(|&r| r < x)
+        {
+            roots.push(x);
+        }
+    }
+    roots
 }
 
 /// A monotone (non-increasing) piecewise-cubic Hermite interpolant of `F(D)` with Fritsch–Carlson

@@ -5,19 +5,53 @@ use serde::{Deserialize, Serialize};
 use crate::error::{ModelError, positive};
 
 use super::cell::{Cell, Hints, RateBehaviour};
-use super::{DEFAULT_MAX_STEPS, DEFAULT_STEPS_PER_HOUR};
+use super::{DEFAULT_MAX_STEPS, DEFAULT_STEPS_PER_HOUR, MAX_STEPS_PER_HOUR};
+
+/// Largest electric power of one march, W (the power of one cell or series module).
+pub const MAX_POWER_W: f64 = 1e7;
 
 /// Options of a constant-power march.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MarchOptions {
-    /// Steps per hour `N` (Δt = 1/N h). Default 180.
+    /// Steps per hour `N` (Δt = 1/N h). Default 180, at most [`MAX_STEPS_PER_HOUR`].
     pub steps_per_hour: u32,
     /// Stop when the voltage falls below this, V.
     pub cutoff_voltage_v: Option<f64>,
     /// Collapsed or rate-aware behaviour.
     pub rate: RateBehaviour,
-    /// Safety cap on the number of steps.
+    /// Cap on the number of steps (default [`DEFAULT_MAX_STEPS`], at most that): a march that
+    /// would need more is refused up front ([`check_step_budget`]).
     pub max_steps: u64,
+}
+
+impl MarchOptions {
+    /// Checks `steps_per_hour` in `1..=`[`MAX_STEPS_PER_HOUR`], `max_steps` in
+    /// `1..=`[`DEFAULT_MAX_STEPS`] and a positive cutoff voltage.
+    ///
+    /// # Errors
+    /// The first option out of range.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if !(1..=MAX_STEPS_PER_HOUR).contains(&self.steps_per_hour) {
+            return Err(crate::error::out_of_range(
+                "steps_per_hour",
+                f64::from(self.steps_per_hour),
+                "1/h",
+                crate::error::Expected::Other(format!("an integer in [1, {MAX_STEPS_PER_HOUR}]")),
+            ));
+        }
+        if !(1..=DEFAULT_MAX_STEPS).contains(&self.max_steps) {
+            return Err(crate::error::out_of_range(
+                "max_steps",
+                self.max_steps as f64,
+                "",
+                crate::error::Expected::Other(format!("an integer in [1, {DEFAULT_MAX_STEPS}]")),
+            ));
+        }
+        if let Some(v) = self.cutoff_voltage_v {
+            positive("cutoff_voltage", v, "V")?;
+        }
+        Ok(())
+    }
 }
 
 impl Default for MarchOptions {
@@ -42,7 +76,9 @@ pub enum StopReason {
     /// The cell cannot deliver the power any more (`F ≤ 0`, or the current would exceed the
     /// cell's maximum current).
     PowerNotDeliverable,
-    /// The safety cap on the number of steps was reached.
+    /// The cap on the number of steps was reached before the discharge ended (not a physical
+    /// end: callers must not take it for an empty cell). [`simulate`] refuses up front a march
+    /// whose step count it can bound above the cap, so this is rare.
     StepLimit,
 }
 
@@ -103,27 +139,19 @@ pub struct DischargeSummary {
 /// allocated.
 ///
 /// # Errors
-/// A power or option that is not valid, or a power the cell cannot deliver at `D = 0` (the voltage
-/// would already be below the cutoff, the current above the cell's maximum, or `F(0) ≤ 0`).
+/// A power outside `(0, `[`MAX_POWER_W`]`]` or an option that is not valid
+/// ([`MarchOptions::validate`]), a power the cell cannot deliver at `D = 0` (the voltage would
+/// already be below the cutoff, the current above the cell's maximum, or `F(0) ≤ 0`), or a march
+/// that would need more than `max_steps` steps ([`check_step_budget`]).
 pub fn simulate(
     cell: &Cell,
     power_w: f64,
     options: &MarchOptions,
     mut rows: Option<&mut Vec<DischargeRow>>,
 ) -> Result<DischargeSummary, ModelError> {
-    let p = positive("power", power_w, "W")?;
-    if options.steps_per_hour == 0 {
-        return Err(crate::error::out_of_range(
-            "steps_per_hour",
-            0.0,
-            "1/h",
-            crate::error::Expected::Positive,
-        ));
-    }
-    let cutoff = match options.cutoff_voltage_v {
-        Some(v) => positive("cutoff_voltage", v, "V")?,
-        None => 0.0,
-    };
+    let p = power_in_range(power_w)?;
+    options.validate()?;
+    let cutoff = options.cutoff_voltage_v.unwrap_or(0.0);
     let i_max = cell.max_current_a.unwrap_or(f64::INFINITY);
     let rate = options.rate;
     let n = cell.n;
@@ -132,39 +160,26 @@ pub fn simulate(
     let dt_h = 1.0 / f64::from(options.steps_per_hour);
     let voltage = |f: f64| (f / p_n).powf(inv);
 
-    // Present current at D = 0: fixed point of i = P / V(F(0, i)) (immediate for a plain cell).
-    let f0 = cell.curve.eval(0.0);
-    let not_deliverable = |why: String| ModelError::Invalid {
-        field: "power".into(),
-        message: format!("the cell cannot deliver {p} W at D = 0: {why}"),
+    let i_prev = match start_current(cell, p, rate) {
+        Ok(i) => i,
+        Err(why) => {
+            return Err(not_deliverable(p, why));
+        }
     };
-    if !is_positive_finite(f0) {
-        return Err(not_deliverable(format!("F(0) = {f0} is not positive")));
-    }
-    let mut i_prev = p / voltage(f0);
-    for _ in 0..50 {
-        let (f, _) = cell.behaviour(0.0, i_prev, rate);
-        if !is_positive_finite(f) {
-            return Err(not_deliverable(format!("F(0) = {f} is not positive")));
-        }
-        let next = p / voltage(f);
-        let done = (next - i_prev).abs() <= 1e-12 * next;
-        i_prev = next;
-        if done {
-            break;
-        }
-    }
     let v_start = p / i_prev;
     if v_start < cutoff {
-        return Err(not_deliverable(format!(
-            "its voltage would be {v_start:.4} V, below the {cutoff} V cutoff"
-        )));
+        return Err(not_deliverable(
+            p,
+            format!("its voltage would be {v_start:.4} V, below the {cutoff} V cutoff"),
+        ));
     }
     if i_prev > i_max {
-        return Err(not_deliverable(format!(
-            "it would draw {i_prev:.4} A, above its maximum current {i_max} A"
-        )));
+        return Err(not_deliverable(
+            p,
+            format!("it would draw {i_prev:.4} A, above its maximum current {i_max} A"),
+        ));
     }
+    budget(cell, p, i_prev, options)?;
 
     // state after the last step taken (d, t) and before it (d_before, t_before)
     let mut d = 0.0;
@@ -254,6 +269,100 @@ pub fn simulate(
         final_current_a: last.1,
         stop,
     })
+}
+
+fn power_in_range(power_w: f64) -> Result<f64, ModelError> {
+    if power_w.is_finite() && power_w > 0.0 && power_w <= MAX_POWER_W {
+        Ok(power_w)
+    } else {
+        Err(crate::error::out_of_range(
+            "power",
+            power_w,
+            "W",
+            crate::error::Expected::LeftOpen(0.0, MAX_POWER_W),
+        ))
+    }
+}
+
+fn not_deliverable(p: f64, why: String) -> ModelError {
+    ModelError::Invalid {
+        field: "power".into(),
+        message: format!("the cell cannot deliver {p} W at D = 0: {why}"),
+    }
+}
+
+/// Present current at `D = 0`: the fixed point of `i = P / V(F(0, i))` (immediate for a plain
+/// cell); `Err(why)` when `F(0) ≤ 0` or the current is not finite.
+fn start_current(cell: &Cell, p: f64, rate: RateBehaviour) -> Result<f64, String> {
+    let inv = 1.0 / (1.0 - cell.n);
+    let p_n = p.powf(cell.n);
+    let voltage = |f: f64| (f / p_n).powf(inv);
+    let f0 = cell.curve.eval(0.0);
+    if !is_positive_finite(f0) {
+        return Err(format!("F(0) = {f0} is not positive"));
+    }
+    let mut i_prev = p / voltage(f0);
+    for _ in 0..50 {
+        let (f, _) = cell.behaviour(0.0, i_prev, rate);
+        if !is_positive_finite(f) {
+            return Err(format!("F(0) = {f} is not positive"));
+        }
+        let next = p / voltage(f);
+        let done = (next - i_prev).abs() <= 1e-12 * next;
+        i_prev = next;
+        if done {
+            break;
+        }
+    }
+    if !is_positive_finite(i_prev) {
+        return Err(format!("its current {i_prev} A is not a finite number"));
+    }
+    Ok(i_prev)
+}
+
+/// Upper bound of the steps of a march starting at current `i0`: `F` does not increase with
+/// `D`, so neither does the voltage, and the current never falls below `i0`; each step draws
+/// at least `i0 Δt`, so at most `C_max / (i0 Δt) + 1` steps reach the largest capacity.
+fn budget(cell: &Cell, p: f64, i0: f64, options: &MarchOptions) -> Result<(), ModelError> {
+    let cap = cell
+        .rate_curves()
+        .iter()
+        .map(|r| r.capacity_mah())
+        .fold(cell.capacity_mah(), f64::max);
+    let hours = cap / (1000.0 * i0);
+    let need = (hours * f64::from(options.steps_per_hour)).ceil() + 1.0;
+    if need > options.max_steps as f64 {
+        return Err(ModelError::Invalid {
+            field: "power".into(),
+            message: format!(
+                "a march at {p} W per cell draws {i0:.4e} A and could last {hours:.4e} h: \
+                 {need:.4e} steps at steps_per_hour = {}, above the limit of {} steps; \
+                 raise the power (or use fewer cells) or lower steps_per_hour",
+                options.steps_per_hour, options.max_steps
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Refuses, up front, a march of `cell` at `power_w` that could need more than
+/// `options.max_steps` steps (see the bound in the module docs of the march): the caller gets an
+/// error naming the power and `steps_per_hour` instead of a march cut at its cap. A power the
+/// cell cannot deliver at `D = 0` passes (there is nothing to march; [`simulate`] reports it).
+///
+/// # Errors
+/// An invalid power or option, or a march over the step cap.
+pub fn check_step_budget(
+    cell: &Cell,
+    power_w: f64,
+    options: &MarchOptions,
+) -> Result<(), ModelError> {
+    let p = power_in_range(power_w)?;
+    options.validate()?;
+    match start_current(cell, p, options.rate) {
+        Ok(i0) => budget(cell, p, i0, options),
+        Err(_) => Ok(()),
+    }
 }
 
 #[inline]

@@ -35,8 +35,27 @@
 //!   crossing and carries the cutoff voltage (and the current `P / V_cutoff`).
 //! * Energy delivered is `P × endurance` (the power is constant by construction).
 //! * Outside its knots a monotone interpolant is held constant at its end values; a rational `F`
-//!   is used as it is (the spec validation checks that its denominator stays positive on
-//!   `[0, C]`). `F ≤ 0` means the cell has no voltage left: the power cannot be delivered.
+//!   is used as it is: validation proves, analytically ([`Rational::problem_on`]), that it has no
+//!   pole and is positive and non-increasing on `[0, C]`. `F ≤ 0` means the cell has no voltage
+//!   left: the power cannot be delivered.
+//!
+//! ## Limits (refused with an error naming the field, the value and the range)
+//!
+//! | input | accepted |
+//! |---|---|
+//! | `n` | [`N_RANGE`] = `[0, 0.5]` |
+//! | capacity `C` (and each per-current capacity) | [`CAPACITY_RANGE_MAH`] = `[0.01, 10⁷]` mAh |
+//! | `F(0)` | [`F0_RANGE`] = `[0.01, 1000]` V·Aⁿ |
+//! | per-current and maximum currents | [`CURRENT_RANGE_A`] = `[10⁻⁶, 10⁴]` A |
+//! | power of one march | `(0, `[`MAX_POWER_W`]`]` = `(0, 10⁷]` W |
+//! | `steps_per_hour` | `1 ..= `[`MAX_STEPS_PER_HOUR`] = 360 000 |
+//! | steps of one march | [`DEFAULT_MAX_STEPS`] = 5 000 000 (200 MB of rows at most) |
+//!
+//! Because `F` does not increase with `D`, neither does the voltage, and the current never falls
+//! below its starting value `i₀`: a march needs at most `C_max/(i₀ Δt) + 1` steps. [`simulate`]
+//! refuses a march whose bound exceeds the step cap before taking a step
+//! ([`check_step_budget`]), naming the power and `steps_per_hour`; [`StopReason::StepLimit`]
+//! remains for a cap reached anyway and must not be read as an empty cell.
 //!
 //! ## Beyond Traub: rate-aware behaviour
 //!
@@ -69,15 +88,30 @@ mod spec;
 
 pub use cell::{Cell, RateBehaviour, RateCurve};
 pub use curve::{CurveModel, Monotone, Rational};
-pub use march::{DischargeRow, DischargeSummary, MarchOptions, StopReason, simulate};
+pub use march::{
+    DischargeRow, DischargeSummary, MAX_POWER_W, MarchOptions, StopReason, check_step_budget,
+    simulate,
+};
 pub use spec::{CellSpec, CurrentResidual, CurveSpec, FitReport, RateCurveSpec};
 
 /// Version of the cell file format written by this crate. Files with a newer version are refused.
 pub const CELL_SCHEMA_VERSION: u32 = 1;
 /// Traub's step count per hour (Δt = 20 s).
 pub const DEFAULT_STEPS_PER_HOUR: u32 = 180;
-/// Safety cap on the number of steps of one march.
-pub const DEFAULT_MAX_STEPS: u64 = 50_000_000;
+/// Cap on the number of steps of one march (and so on the rows it can return: 5·10⁶ rows of 40
+/// bytes are 200 MB). A request that would need more is refused up front by [`simulate`].
+pub const DEFAULT_MAX_STEPS: u64 = 5_000_000;
+/// Largest accepted [`MarchOptions::steps_per_hour`] (Δt = 10 ms).
+pub const MAX_STEPS_PER_HOUR: u32 = 360_000;
+/// Accepted collapse exponents `n` of a cell (Traub finds n ≈ 0.05; the march raises to
+/// `1/(1 − n) ≤ 2`).
+pub const N_RANGE: [f64; 2] = [0.0, 0.5];
+/// Accepted capacities of a cell (and of each per-current curve), mAh: 10 µAh to 10 000 Ah.
+pub const CAPACITY_RANGE_MAH: [f64; 2] = [0.01, 1e7];
+/// Accepted currents of per-current curves and of a cell's maximum current, A.
+pub const CURRENT_RANGE_A: [f64; 2] = [1e-6, 1e4];
+/// Accepted `F(0) = iⁿV(0)` of a cell, V·Aⁿ: one cell or a small series module.
+pub const F0_RANGE: [f64; 2] = [0.01, 1000.0];
 
 #[cfg(test)]
 mod tests {
@@ -325,5 +359,141 @@ mod tests {
         let cell = spec.validate().unwrap();
         assert_eq!(cell.n(), 0.05);
         assert!(matches!(cell.curve(), CurveModel::Rational(_)));
+    }
+
+    fn rational_spec(a: f64, b: f64, c: f64, d: f64, e: f64, f: f64) -> CellSpec {
+        let mut s = presets::electrify_1300();
+        s.curve = CurveSpec::Rational { a, b, c, d, e, f };
+        s
+    }
+    const E: [f64; 6] = [
+        12.3063, -0.000328, -0.008112, -4.7809e-7, -7.7835e-7, 1.4086e-10,
+    ];
+
+    #[test]
+    fn f5_rising_rational_is_refused() {
+        // the audit's rat_increasing: c = +0.05, e = 0 makes F rise from 12.3 to ~80
+        let s = rational_spec(E[0], E[1], 0.05, E[3], 0.0, E[5]);
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("increases with D"), "{e}");
+        // negative F everywhere
+        let s = rational_spec(-12.3, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let e = s.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("F(0)") && e.contains("outside the accepted"),
+            "{e}"
+        );
+        // F that turns negative inside [0, C]
+        let s = rational_spec(4.0, 0.0, -0.004, 0.0, 0.0, 0.0);
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("is not positive at D ="), "{e}");
+        // the preset is sound
+        assert!(presets::electrify_1300().validate().is_ok());
+    }
+
+    #[test]
+    fn f6_double_pole_between_samples_is_found() {
+        // (1 − D/650.3)²: zero at 650.3 mAh, positive at every k·1300/4096
+        let r = 650.3_f64;
+        let s = rational_spec(E[0], -2.0 / r, E[2], 1.0 / (r * r), E[4], 0.0);
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("pole") && e.contains("650.3 mAh"), "{e}");
+        let rat = Rational {
+            a: 1.0,
+            b: -2.0 / r,
+            c: 0.0,
+            d: 1.0 / (r * r),
+            e: 0.0,
+            f: 0.0,
+        };
+        let at = rat.denominator_root_in(0.0, 1300.0).unwrap();
+        assert!((at - r).abs() < 1e-6, "{at}");
+        assert!(rat.denominator_root_in(0.0, 600.0).is_none());
+    }
+
+    #[test]
+    fn polynomial_roots_are_isolated() {
+        // (x−1)(x−2)(x−3) = −6 + 11x − 6x² + x³
+        let r = curve::poly_roots_in(&[-6.0, 11.0, -6.0, 1.0], 0.0, 4.0);
+        assert_eq!(r.len(), 3, "{r:?}");
+        for (a, b) in r.iter().zip([1.0, 2.0, 3.0]) {
+            assert!((a - b).abs() < 1e-12, "{r:?}");
+        }
+        assert_eq!(
+            curve::poly_roots_in(&[-6.0, 11.0, -6.0, 1.0], 1.5, 2.5).len(),
+            1
+        );
+        assert!(curve::poly_roots_in(&[1.0, 0.0, 1.0], -5.0, 5.0).is_empty());
+        assert!(curve::poly_roots_in(&[0.0, 0.0], 0.0, 1.0).is_empty());
+        // quartic with roots ±1, ±2
+        let r = curve::poly_roots_in(&[4.0, 0.0, -5.0, 0.0, 1.0], -3.0, 3.0);
+        assert_eq!(r.len(), 4, "{r:?}");
+    }
+
+    #[test]
+    fn f8_cells_are_bounded_to_physical_ranges() {
+        let mut s = presets::electrify_1300();
+        s.n = 0.999999;
+        let e = s.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("invalid n = 0.999999") && e.contains("[0, 0.5]"),
+            "{e}"
+        );
+        let mut s = presets::electrify_1300();
+        s.capacity_mah = 1e308;
+        s.d_range_mah = [0.0, 1e308];
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("capacity_mah") && e.contains("10000000"), "{e}");
+        let s = rational_spec(1e308, E[1], E[2], E[3], E[4], E[5]);
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("F(0) = a = 100000000000"), "{e}");
+        assert!(e.contains("[0.01, 1000]"), "{e}");
+    }
+
+    #[test]
+    fn f2_f12_march_is_bounded_up_front() {
+        let cell = electrify();
+        // too fine a step: refused by its range
+        let fine = MarchOptions {
+            steps_per_hour: u32::MAX,
+            ..MarchOptions::default()
+        };
+        let e = simulate(&cell, 34.0, &fine, None).unwrap_err().to_string();
+        assert!(e.contains("steps_per_hour") && e.contains("360000"), "{e}");
+        // a power so small the march would need more than the cap: refused, naming both
+        let e = simulate(&cell, 1e-300, &MarchOptions::default(), None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("steps_per_hour = 180") && e.contains("limit of 5000000"),
+            "{e}"
+        );
+        assert!(check_step_budget(&cell, 1e-300, &MarchOptions::default()).is_err());
+        assert!(check_step_budget(&cell, 34.0, &MarchOptions::default()).is_ok());
+        // the bound is an upper bound: a march that fits it never reaches StepLimit, and one
+        // whose bound is over the cap is refused before the first step
+        let full = simulate(&cell, 34.0, &MarchOptions::default(), None).unwrap();
+        let roomy = MarchOptions {
+            max_steps: 2 * full.steps,
+            ..MarchOptions::default()
+        };
+        assert_eq!(simulate(&cell, 34.0, &roomy, None).unwrap(), full);
+        let tight = MarchOptions {
+            max_steps: full.steps / 2,
+            ..MarchOptions::default()
+        };
+        let e = simulate(&cell, 34.0, &tight, None).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!("limit of {} steps", full.steps / 2)),
+            "{e}"
+        );
+        // absurd powers
+        for p in [1e308, 1e8] {
+            let e = simulate(&cell, p, &MarchOptions::default(), None).unwrap_err();
+            assert!(e.to_string().contains("invalid power"), "{e}");
+        }
+        // 1 mW is legitimate: 4 M steps, under the cap
+        let s = simulate(&cell, 1e-3, &MarchOptions::default(), None).unwrap();
+        assert_eq!(s.stop, StopReason::CapacityUsed);
     }
 }

@@ -2,11 +2,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ModelError, positive};
+use crate::error::ModelError;
 
-use super::CELL_SCHEMA_VERSION;
 use super::cell::Cell;
+use super::cell::in_range;
 use super::curve::{CurveModel, Monotone, Rational};
+use super::{CAPACITY_RANGE_MAH, CELL_SCHEMA_VERSION, N_RANGE};
 
 /// A collapsed curve in a cell file: `{"model": "rational", "a": …, …, "f": …}` or
 /// `{"model": "monotone", "d_mah": […], "f": […]}`.
@@ -180,16 +181,18 @@ impl CellSpec {
                 message: format!("[{lo}, {hi}] must satisfy 0 <= lo < hi"),
             });
         }
-        let capacity = positive("capacity_mah", self.capacity_mah, "mAh")?;
+        let capacity = in_range("capacity_mah", self.capacity_mah, "mAh", CAPACITY_RANGE_MAH)?;
+        in_range("n", self.n, "", N_RANGE)?;
         let curve = self.curve.validate("curve", capacity)?;
         let mut cell = Cell::new(self.n, capacity, curve)?;
         if !self.rate_curves.is_empty() {
             let mut curves = Vec::with_capacity(self.rate_curves.len());
             for (k, rc) in self.rate_curves.iter().enumerate() {
-                let c = positive(
+                let c = in_range(
                     &format!("rate_curves[{k}].capacity_mah"),
                     rc.capacity_mah,
                     "mAh",
+                    CAPACITY_RANGE_MAH,
                 )?;
                 curves.push((
                     rc.current_a,
