@@ -104,19 +104,28 @@ fn fit_then_simulate_pybamm_9w() {
     assert!(((t - 7186.4) / 7186.4).abs() < 0.015, "{t}");
     assert_eq!(j["inputs"]["cutoff_voltage_v"], 2.5);
     assert!(j["results"].as_array().unwrap().len() > 300);
-    // table form of the fit
-    let table = ok(&[
-        "discharge",
-        "fit",
-        "--curves",
-        &data("constant_current.csv"),
-        "--format",
-        "table",
-    ]);
-    assert!(
-        table.contains("monotone") && table.contains("warning: "),
-        "{table}"
-    );
+    // table form of the fit: the table on stdout, its warnings on stderr (never on stdout: F15)
+    for format in ["table", "json"] {
+        let o = eaplan(&[
+            "discharge",
+            "fit",
+            "--curves",
+            &data("constant_current.csv"),
+            "--format",
+            format,
+        ]);
+        assert!(o.status.success());
+        let (out, err) = (
+            String::from_utf8(o.stdout).unwrap(),
+            String::from_utf8(o.stderr).unwrap(),
+        );
+        assert!(!out.contains("warning: "), "{format}: {out}");
+        assert!(err.lines().count() >= 1, "{format}: {err}");
+        assert!(err.lines().all(|l| l.starts_with("warning: ")), "{err}");
+        if format == "table" {
+            assert!(out.contains("monotone"), "{out}");
+        }
+    }
     // a newer schema is refused
     let newer = cell.replacen("\"schema_version\": 1", "\"schema_version\": 9", 1);
     let np = dir.join("newer.json");
@@ -233,4 +242,301 @@ fn table_reports_end_reason() {
         out.lines().nth(2).unwrap().contains("cutoff-voltage"),
         "{out}"
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Regression tests of the bad-input audit (shared/audits/badinput-2026-12-15.md), fixtures made
+// in a temp dir as its appendix does.
+
+struct Scratch(std::path::PathBuf);
+
+impl Scratch {
+    fn new(tag: &str) -> Self {
+        let d = std::env::temp_dir().join(format!("eaplan-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        Scratch(d)
+    }
+    fn write(&self, name: &str, text: &str) -> String {
+        let p = self.0.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// The PyBaMM curves: (header, data rows), the provenance comment dropped.
+fn pybamm_rows() -> (String, Vec<String>) {
+    let text = std::fs::read_to_string(data("constant_current.csv")).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let hdr = lines.next().unwrap().to_string();
+    (hdr, lines.map(str::to_string).collect())
+}
+
+fn csv_text(hdr: &str, rows: &[String]) -> String {
+    let mut s = format!("{hdr}\n");
+    for r in rows {
+        s.push_str(r);
+        s.push('\n');
+    }
+    s
+}
+
+/// The rows of the curve at `current`, voltages reversed (the audit's `rev`).
+fn reversed(rows: &[String], current: &str) -> Vec<String> {
+    let cr: Vec<Vec<&str>> = rows
+        .iter()
+        .filter(|r| r.starts_with(&format!("{current},")))
+        .map(|r| r.split(',').collect())
+        .collect();
+    cr.iter()
+        .zip(cr.iter().rev())
+        .map(|(a, b)| format!("{},{}", a[..4].join(","), b[4]))
+        .collect()
+}
+
+const RAT: &str = r#"{"schema_version": 1, "name": "electrify-1300", "n": 0.05, "capacity_mah": 1300.0,
+ "curve": {"model": "rational", "a": 12.3063, "b": B, "c": C, "d": D, "e": E, "f": F},
+ "d_range_mah": [0.0, 1300.0]}"#;
+
+fn rational_cell(b: f64, c: f64, d: f64, e: f64, f: f64) -> String {
+    RAT.replace("B", &format!("{b:e}"))
+        .replace("C", &format!("{c:e}"))
+        .replace("D", &format!("{d:e}"))
+        .replace("E", &format!("{e:e}"))
+        .replace("F", &format!("{f:e}"))
+}
+
+fn simulate_9w(cell: &str) -> Output {
+    eaplan(&[
+        "discharge",
+        "simulate",
+        "--power",
+        "9W",
+        "--format",
+        "json",
+        "--cell",
+        cell,
+    ])
+}
+
+fn assert_usage(o: &Output, needle: &str) {
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        o.stdout.is_empty(),
+        "stdout: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    assert!(e.contains(needle), "want {needle:?} in: {e}");
+}
+
+#[test]
+fn f5_rising_rational_cell_is_refused() {
+    let s = Scratch::new("f5");
+    // rat_increasing: c = +0.05, e = 0
+    let cell = s.write(
+        "rat_increasing.json",
+        &rational_cell(-0.000328, 0.05, -4.7809e-7, 0.0, 1.4086e-10),
+    );
+    assert_usage(&simulate_9w(&cell), "increases with D");
+    let o = eaplan(&[
+        "sweep", "--speed", "100..101", "--pack", "68s16p", "--cell", &cell,
+    ]);
+    assert_usage(&o, "increases with D");
+}
+
+#[test]
+fn f6_double_pole_between_samples_is_refused_fast() {
+    let s = Scratch::new("f6");
+    let r = 650.3_f64;
+    let cell = s.write(
+        "rat_double_pole.json",
+        &rational_cell(-2.0 / r, -0.008112, 1.0 / (r * r), -7.7835e-7, 0.0),
+    );
+    let t = std::time::Instant::now();
+    assert_usage(&simulate_9w(&cell), "pole");
+    assert!(t.elapsed().as_secs() < 10, "{:?}", t.elapsed());
+}
+
+#[test]
+fn f7_huge_voltage_row_is_refused_and_no_null_is_written() {
+    let s = Scratch::new("f7");
+    let (hdr, mut rows) = pybamm_rows();
+    let mut p: Vec<String> = rows[100].split(',').map(str::to_string).collect();
+    p[4] = "1e308".into();
+    rows[100] = p.join(",");
+    let f = s.write("huge_v.csv", &csv_text(&hdr, &rows));
+    for format in ["json", "table"] {
+        let o = eaplan(&["discharge", "fit", "--curves", &f, "--format", format]);
+        // line 102: header on line 1, data row 100 (0-based) on line 102
+        assert_usage(
+            &o,
+            "huge_v.csv:102: column voltage_v: voltage 1e308 V is outside",
+        );
+    }
+    // an ordinary fit has no null anywhere
+    let out = ok(&[
+        "discharge",
+        "fit",
+        "--curves",
+        &data("constant_current.csv"),
+    ]);
+    assert!(!out.contains("null"), "{out}");
+}
+
+#[test]
+fn f8_extreme_cells_exit_2_naming_the_field() {
+    let s = Scratch::new("f8");
+    let base = rational_cell(-0.000328, -0.008112, -4.7809e-7, -7.7835e-7, 1.4086e-10);
+    let huge_a = s.write(
+        "rat_huge_a.json",
+        &base.replace("\"a\": 12.3063", "\"a\": 1e308"),
+    );
+    assert_usage(&simulate_9w(&huge_a), "curve.a: F(0) = a = ");
+    let n1 = s.write(
+        "rat_n_near1.json",
+        &base.replace("\"n\": 0.05", "\"n\": 0.999999"),
+    );
+    assert_usage(
+        &simulate_9w(&n1),
+        "invalid n = 0.999999: expected a finite number in [0, 0.5]",
+    );
+    let cap = s.write(
+        "cap_huge.json",
+        &base
+            .replace("\"capacity_mah\": 1300.0", "\"capacity_mah\": 1e308")
+            .replace("[0.0, 1300.0]", "[0.0, 1e308]"),
+    );
+    assert_usage(&simulate_9w(&cap), "invalid capacity_mah = 1e308 mAh");
+    // F2 / F12 through the march: too small a power, too fine a step
+    let o = eaplan(&[
+        "discharge",
+        "simulate",
+        "--preset",
+        "electrify-1300",
+        "--power",
+        "1e-300W",
+    ]);
+    assert_usage(&o, "steps_per_hour = 180, above the limit of 5000000 steps");
+    let o = eaplan(&[
+        "discharge",
+        "simulate",
+        "--preset",
+        "electrify-1300",
+        "--power",
+        "34W",
+        "--steps-per-hour",
+        "4294967295",
+    ]);
+    assert_usage(&o, "steps-per-hour");
+    let o = eaplan(&[
+        "discharge",
+        "simulate",
+        "--preset",
+        "electrify-1300",
+        "--power",
+        "1e308W",
+    ]);
+    assert_usage(&o, "invalid power = 1e308 W");
+}
+
+#[test]
+fn f11_non_regular_files_are_refused() {
+    let s = Scratch::new("f11");
+    let dir = s.0.to_str().unwrap().to_string();
+    let o = eaplan(&["discharge", "fit", "--curves", &dir]);
+    assert_usage(&o, "is a directory");
+    assert_usage(&simulate_9w(&dir), "is a directory");
+    if std::path::Path::new("/dev/zero").exists() {
+        let t = std::time::Instant::now();
+        let o = eaplan(&["discharge", "fit", "--curves", "/dev/zero"]);
+        assert_usage(&o, "cannot read /dev/zero: is not a regular file");
+        assert_usage(&simulate_9w("/dev/zero"), "is not a regular file");
+        assert!(t.elapsed().as_secs() < 10);
+    }
+    // a FIFO
+    let fifo = s.0.join("curves.fifo");
+    if Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success())
+    {
+        let o = eaplan(&["discharge", "fit", "--curves", fifo.to_str().unwrap()]);
+        assert_usage(&o, "is not a regular file");
+    }
+}
+
+#[test]
+fn f15_rising_curves_are_refused() {
+    let s = Scratch::new("f15");
+    let (hdr, rows) = pybamm_rows();
+    // every curve reversed
+    let mut all = Vec::new();
+    for c in ["1.0000", "2.5000", "5.0000", "10.0000"] {
+        all.extend(reversed(&rows, c));
+    }
+    let f = s.write("all_rising.csv", &csv_text(&hdr, &all));
+    let o = eaplan(&["discharge", "fit", "--curves", &f]);
+    assert_usage(&o, "the 1 A curve's voltage rises by");
+    // only the 1 A curve reversed: that curve is named
+    let mut one = reversed(&rows, "1.0000");
+    one.extend(rows.iter().filter(|r| !r.starts_with("1.0000,")).cloned());
+    let f = s.write("rising.csv", &csv_text(&hdr, &one));
+    let o = eaplan(&["discharge", "fit", "--curves", &f]);
+    assert_usage(
+        &o,
+        "rising.csv:2: column voltage_v: the 1 A curve's voltage rises by",
+    );
+    // rows at 1e-300 V
+    let tiny: Vec<String> = rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            if k % 2 == 1 {
+                let p: Vec<&str> = r.split(',').collect();
+                format!("{},1e-300", p[..4].join(","))
+            } else {
+                r.clone()
+            }
+        })
+        .collect();
+    let f = s.write("tiny_v.csv", &csv_text(&hdr, &tiny));
+    let o = eaplan(&["discharge", "fit", "--curves", &f]);
+    assert_usage(
+        &o,
+        "tiny_v.csv:3: column voltage_v: voltage 1e-300 V is outside",
+    );
+}
+
+#[test]
+fn f22_echoed_values_are_truncated() {
+    let s = Scratch::new("f22");
+    let (hdr, rows) = pybamm_rows();
+    let mut lines: Vec<String> = rows[..10].to_vec();
+    lines.push(format!("1.0000,1,1,{},4.0", "9".repeat(1_000_000)));
+    lines.extend(rows[10..].iter().cloned());
+    let f = s.write("longline.csv", &csv_text(&hdr, &lines));
+    let o = eaplan(&["discharge", "fit", "--curves", &f]);
+    assert_usage(&o, "longline.csv:12: column discharged_mah:");
+    let e = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        e.len() < 300,
+        "{} bytes: {}",
+        e.len(),
+        &e[..300.min(e.len())]
+    );
+    assert!(e.contains('…'), "{e}");
+    // a 1 MB non-numeric cell
+    let mut lines: Vec<String> = rows[..3].to_vec();
+    lines.push(format!("1.0000,1,1,{},4.0", "x".repeat(1_000_000)));
+    let f = s.write("longtext.csv", &csv_text(&hdr, &lines));
+    let o = eaplan(&["discharge", "fit", "--curves", &f]);
+    assert_usage(&o, "is not a number");
+    assert!(o.stderr.len() < 300, "{} bytes", o.stderr.len());
 }

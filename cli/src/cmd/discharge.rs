@@ -1,14 +1,18 @@
 //! `eaplan discharge fit | simulate`: Traub's constant-power discharge from constant-current
 //! curves.
 
-use std::fs::File;
-use std::path::{Path, PathBuf};
+//!
+//! Every error is exit 2 with one line on stderr; fit warnings go to stderr as `warning: …`
+//! (in every format), never to stdout.
+
+use std::path::PathBuf;
 
 use ea_model::discharge::{
-    CellSpec, DEFAULT_STEPS_PER_HOUR, MarchOptions, RateBehaviour, presets, simulate,
+    CellSpec, DEFAULT_STEPS_PER_HOUR, MAX_STEPS_PER_HOUR, MarchOptions, RateBehaviour, StopReason,
+    presets, simulate,
 };
 use ea_sweep::discharge::{
-    DischargeError, FitOptions, ModelChoice, fit_cell, read_cc_curves, read_cell_spec,
+    DischargeError, FitOptions, ModelChoice, fit_cell, load_cc_curves_file, load_cell_file,
     write_cell_spec,
 };
 use serde::Serialize;
@@ -93,8 +97,8 @@ pub struct SimulateArgs {
     /// Constant electric power, e.g. `34W` or `1.2kW`.
     #[arg(long, allow_hyphen_values = true, value_parser = units::power_w, value_name = "POWER")]
     pub power: f64,
-    /// Time steps per hour N (Δt = 1/N h).
-    #[arg(long, default_value_t = DEFAULT_STEPS_PER_HOUR, value_parser = clap::value_parser!(u32).range(1..))]
+    /// Time steps per hour N (Δt = 1/N h), 1 to 360000.
+    #[arg(long, default_value_t = DEFAULT_STEPS_PER_HOUR, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_STEPS_PER_HOUR)))]
     pub steps_per_hour: u32,
     /// Stop when the voltage falls to this, e.g. `2.5V`.
     #[arg(long, allow_hyphen_values = true, value_parser = units::voltage_v, value_name = "VOLTAGE")]
@@ -122,8 +126,11 @@ fn discharge_err(e: DischargeError) -> CliError {
     CliError::usage(e.to_string())
 }
 
-fn open(path: &Path) -> Result<File, CliError> {
-    File::open(path).map_err(|e| CliError::usage(format!("cannot open {}: {e}", path.display())))
+/// Prints fit warnings on stderr, one `warning: …` line each.
+fn warn_all(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {}", w.replace('\n', " "));
+    }
 }
 
 #[derive(Serialize)]
@@ -147,7 +154,7 @@ struct CurrentRow {
 
 fn fit(a: &FitArgs) -> Result<String, CliError> {
     let name = a.curves.display().to_string();
-    let data = read_cc_curves(open(&a.curves)?, &name).map_err(discharge_err)?;
+    let data = load_cc_curves_file(&a.curves).map_err(discharge_err)?;
     let options = FitOptions {
         n: a.n,
         model: match a.model {
@@ -159,8 +166,8 @@ fn fit(a: &FitArgs) -> Result<String, CliError> {
         ..FitOptions::default()
     };
     let spec = fit_cell(&data, &options).map_err(discharge_err)?;
-    match a.format {
-        FitFormat::Json => write_cell_spec(&spec).map_err(|e| CliError::internal(e.to_string())),
+    let out = match a.format {
+        FitFormat::Json => write_cell_spec(&spec).map_err(discharge_err)?,
         FitFormat::Table => {
             let fit = spec.fit.clone();
             let summary = FitSummaryRow {
@@ -188,12 +195,12 @@ fn fit(a: &FitArgs) -> Result<String, CliError> {
             let mut s = output::table(&[summary])?;
             s.push('\n');
             s.push_str(&output::table(&rows)?);
-            for w in &spec.warnings {
-                s.push_str(&format!("warning: {w}\n"));
-            }
-            Ok(s)
+            s
         }
-    }
+    };
+    // only once the output is complete: a failed run prints its error, not half its warnings
+    warn_all(&spec.warnings);
+    Ok(out)
 }
 
 #[derive(Serialize)]
@@ -213,7 +220,7 @@ fn load_cell(a: &SimulateArgs) -> Result<(CellSpec, String), CliError> {
     match (&a.cell, &a.preset) {
         (Some(path), _) => {
             let name = path.display().to_string();
-            let spec = read_cell_spec(open(path)?, &name).map_err(discharge_err)?;
+            let spec = load_cell_file(path).map_err(discharge_err)?;
             Ok((spec, name))
         }
         (None, Some(p)) => Ok((presets::cell(p)?, p.clone())),
@@ -235,8 +242,11 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
     };
     let mut rows = Vec::new();
     let s = simulate(&cell, a.power, &options, Some(&mut rows))?;
-    if let Some(path) = &a.plot {
-        crate::figures::write(&crate::figures::discharge_figure(&rows, a.power), path)?;
+    if s.stop == StopReason::StepLimit {
+        return Err(CliError::usage(format!(
+            "--power {} W: the march reached its cap of {} steps before the cell was empty; raise --power or lower --steps-per-hour ({})",
+            a.power, options.max_steps, a.steps_per_hour
+        )));
     }
     let summary = SimulateSummaryRow {
         power_w: s.power_w,
@@ -249,14 +259,14 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
         steps: s.steps,
         end_reason: s.stop.as_str(),
     };
-    match a.format {
+    let out = match a.format {
         Format::Table => {
             let mut out = output::table(&[summary])?;
             out.push('\n');
             out.push_str(&output::table(&rows)?);
-            Ok(out)
+            out
         }
-        Format::Csv => output::csv(&rows),
+        Format::Csv => output::csv(&rows)?,
         Format::Json => {
             let mut inputs = json!({
                 "cell": source,
@@ -276,7 +286,12 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
                     ("summary", output::to_value(&summary, "summary")?),
                     ("results", output::to_value(&rows, "results")?),
                 ],
-            )
+            )?
         }
+    };
+    // the plot only once the results rendered (checked finite): a failed run leaves no figure
+    if let Some(path) = &a.plot {
+        crate::figures::write(&crate::figures::discharge_figure(&rows, a.power), path)?;
     }
+    Ok(out)
 }

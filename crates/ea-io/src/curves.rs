@@ -22,6 +22,8 @@ use std::collections::HashMap;
 use std::io::Read;
 use std::path::Path;
 
+use ea_model::error::number;
+
 use crate::{Capped, Error as DischargeError, clip, input_err, is_cap_error};
 
 /// Largest current accepted in a curves file, A.
@@ -280,7 +282,10 @@ pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, Discha
                 source,
                 Some(line),
                 Some(i_name),
-                format!("current {i} A must be > 0 (discharge currents are positive)"),
+                format!(
+                    "current {} A must be > 0 (discharge currents are positive)",
+                    number(i)
+                ),
             ));
         }
         if i > CURRENT_MAX_A {
@@ -288,7 +293,10 @@ pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, Discha
                 source,
                 Some(line),
                 Some(i_name),
-                format!("current {i} A is above the accepted {CURRENT_MAX_A} A"),
+                format!(
+                    "current {} A is above the accepted {CURRENT_MAX_A} A",
+                    number(i)
+                ),
             ));
         }
         if d < 0.0 {
@@ -296,7 +304,7 @@ pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, Discha
                 source,
                 Some(line),
                 Some(d_name),
-                format!("discharged capacity {} must be >= 0", d / d_scale),
+                format!("discharged capacity {} must be >= 0", number(d / d_scale)),
             ));
         }
         if d > CAPACITY_MAX_MAH {
@@ -306,7 +314,7 @@ pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, Discha
                 Some(d_name),
                 format!(
                     "discharged capacity {} is above the accepted {CAPACITY_MAX_MAH} mAh (10 000 Ah)",
-                    d / d_scale
+                    number(d / d_scale)
                 ),
             ));
         }
@@ -315,7 +323,7 @@ pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, Discha
                 source,
                 Some(line),
                 Some(v_name),
-                format!("voltage {v} V must be > 0"),
+                format!("voltage {} V must be > 0", number(v)),
             ));
         }
         let [v_lo, v_hi] = VOLTAGE_RANGE_V;
@@ -325,7 +333,8 @@ pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, Discha
                 Some(line),
                 Some(v_name),
                 format!(
-                    "voltage {v} V is outside the accepted range [{v_lo}, {v_hi}] V (one cell or a small series module)"
+                    "voltage {} V is outside the accepted range [{v_lo}, {v_hi}] V (one cell or a small series module)",
+                    number(v)
                 ),
             ));
         }

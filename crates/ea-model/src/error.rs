@@ -56,10 +56,21 @@ pub enum ModelError {
 }
 
 fn fmt_value(value: f64, unit: &str) -> String {
+    let v = number(value);
     if unit.is_empty() {
-        format!("{value}")
+        v
     } else {
-        format!("{value} {unit}")
+        format!("{v} {unit}")
+    }
+}
+
+/// A number for a message, short whatever its size: plain between 1e-4 and 1e15 (`1300`,
+/// `0.05`), scientific outside (`1e308`, `1e-300`), never hundreds of digits.
+pub fn number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 

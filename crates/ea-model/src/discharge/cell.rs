@@ -42,7 +42,8 @@ fn check_f0(field: &str, curve: &CurveModel) -> Result<(), ModelError> {
         Err(ModelError::Invalid {
             field: field.to_string(),
             message: format!(
-                "F(0) = {f0} V·Aⁿ is outside the accepted [{lo}, {hi}] V·Aⁿ (the open-circuit end of one cell or a small series module)"
+                "F(0) = {} V·Aⁿ is outside the accepted [{lo}, {hi}] V·Aⁿ (the open-circuit end of one cell or a small series module)",
+                crate::error::number(f0)
             ),
         })
     }

@@ -74,7 +74,7 @@ impl Rational {
                 field: format!("{field}.a"),
                 message: format!(
                     "F(0) = a = {} V·Aⁿ is outside the accepted [{lo}, {hi}] V·Aⁿ (the open-circuit end of one cell or a small series module)",
-                    self.a
+                    crate::error::number(self.a)
                 ),
             });
         }
@@ -108,24 +108,24 @@ impl Rational {
             x
         };
         // 1. no pole
-        let (q_at, q_min) = extrema(&q)
-            .into_iter()
-            .map(|x| (x, poly_eval(&q, x)))
-            .fold((lo, f64::INFINITY), |a, b| {
+        let (q_at, q_min) = extrema(&q).into_iter().map(|x| (x, poly_eval(&q, x))).fold(
+            (lo, f64::INFINITY),
+            |a, b| {
                 if b.1 < a.1 || b.1.is_nan() { b } else { a }
-            });
+            },
+        );
         if q_min.is_nan() || q_min <= Self::MIN_DENOMINATOR {
             return Some(format!(
                 "the denominator of F(D) falls to {q_min:.3e} at D = {q_at:.1} mAh, inside [{lo}, {hi}] mAh (a pole of F)"
             ));
         }
         // 2. F > 0
-        let (p_at, p_min) = extrema(&p)
-            .into_iter()
-            .map(|x| (x, poly_eval(&p, x)))
-            .fold((lo, f64::INFINITY), |a, b| {
+        let (p_at, p_min) = extrema(&p).into_iter().map(|x| (x, poly_eval(&p, x))).fold(
+            (lo, f64::INFINITY),
+            |a, b| {
                 if b.1 < a.1 || b.1.is_nan() { b } else { a }
-            });
+            },
+        );
         if p_min.is_nan() || p_min <= 0.0 {
             return Some(format!(
                 "F(D) = {:.4} is not positive at D = {p_at:.1} mAh, inside [{lo}, {hi}] mAh",

@@ -287,7 +287,10 @@ fn power_in_range(power_w: f64) -> Result<f64, ModelError> {
 fn not_deliverable(p: f64, why: String) -> ModelError {
     ModelError::Invalid {
         field: "power".into(),
-        message: format!("the cell cannot deliver {p} W at D = 0: {why}"),
+        message: format!(
+            "the cell cannot deliver {} W at D = 0: {why}",
+            crate::error::number(p)
+        ),
     }
 }
 
@@ -335,10 +338,12 @@ fn budget(cell: &Cell, p: f64, i0: f64, options: &MarchOptions) -> Result<(), Mo
         return Err(ModelError::Invalid {
             field: "power".into(),
             message: format!(
-                "a march at {p} W per cell draws {i0:.4e} A and could last {hours:.4e} h: \
+                "a march at {} W per cell draws {i0:.4e} A and could last {hours:.4e} h: \
                  {need:.4e} steps at steps_per_hour = {}, above the limit of {} steps; \
                  raise the power (or use fewer cells) or lower steps_per_hour",
-                options.steps_per_hour, options.max_steps
+                crate::error::number(p),
+                options.steps_per_hour,
+                options.max_steps
             ),
         });
     }

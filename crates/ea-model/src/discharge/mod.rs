@@ -443,10 +443,13 @@ mod tests {
         s.capacity_mah = 1e308;
         s.d_range_mah = [0.0, 1e308];
         let e = s.validate().unwrap_err().to_string();
-        assert!(e.contains("capacity_mah") && e.contains("10000000"), "{e}");
+        assert!(
+            e.contains("invalid capacity_mah = 1e308 mAh") && e.contains("10000000"),
+            "{e}"
+        );
         let s = rational_spec(1e308, E[1], E[2], E[3], E[4], E[5]);
         let e = s.validate().unwrap_err().to_string();
-        assert!(e.contains("F(0) = a = 100000000000"), "{e}");
+        assert!(e.contains("F(0) = a = 1e308 V"), "{e}");
         assert!(e.contains("[0.01, 1000]"), "{e}");
     }
 
