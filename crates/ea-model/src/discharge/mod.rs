@@ -87,7 +87,7 @@ pub mod presets;
 mod spec;
 
 pub use cell::{Cell, RateBehaviour, RateCurve};
-pub use curve::{CurveModel, Monotone, Rational};
+pub use curve::{CurveModel, Monotone, Rational, poly_eval, poly_roots_in};
 pub use march::{
     DischargeRow, DischargeSummary, MAX_POWER_W, MarchOptions, StopReason, check_step_budget,
     simulate,
@@ -498,5 +498,46 @@ mod tests {
         // 1 mW is legitimate: 4 M steps, under the cap
         let s = simulate(&cell, 1e-3, &MarchOptions::default(), None).unwrap();
         assert_eq!(s.stop, StopReason::CapacityUsed);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 2000, ..Default::default() })]
+        /// Whatever the coefficients, a rational F that validation accepts is finite, positive
+        /// and non-increasing at every one of 20 000 points of [0, C] (the analytic check is at
+        /// least as strict as dense sampling), and one that a dense sample shows rising or
+        /// non-positive is refused.
+        #[test]
+        fn accepted_rationals_are_discharge_curves(
+            a in 1.0f64..20.0,
+            b in -3.0f64..3.0, c in -3.0f64..3.0, d in -3.0f64..3.0,
+            e in -3.0f64..3.0, f in -3.0f64..3.0,
+        ) {
+            // coefficients on the scale of x = D/C with C = 1000 mAh
+            let cap = 1000.0;
+            let r = Rational { a, b: b / cap, c: c * a / cap, d: d / (cap * cap),
+                               e: e * a / (cap * cap), f: f / (cap * cap * cap) };
+            let ok = r.validate("curve", cap).is_ok();
+            let mut prev = r.eval(0.0);
+            let mut sound = prev.is_finite() && prev > 0.0 && r.denominator(0.0) > 0.0;
+            for k in 1..=20_000 {
+                let x = cap * k as f64 / 20_000.0;
+                let v = r.eval(x);
+                if !(v.is_finite() && v > 0.0 && r.denominator(x) > 0.0)
+                    || v > prev + 1e-9 * r.eval(0.0).abs() {
+                    sound = false;
+                    break;
+                }
+                prev = v;
+            }
+            if ok {
+                proptest::prop_assert!(sound, "accepted but not sound: {r:?}");
+            } else if sound {
+                // refused though every sample looks sound: only a near-pole may do that
+                proptest::prop_assert!(
+                    r.denominator_root_in(0.0, cap).is_some(),
+                    "refused but sound on samples: {r:?}: {:?}", r.validate("curve", cap)
+                );
+            }
+        }
     }
 }
