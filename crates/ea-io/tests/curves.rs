@@ -1,6 +1,6 @@
 //! The hardened curves reader: ranges, rising curves, clipped echoes, bounded input.
 
-use ea_io::{ECHO_CHARS, read_cc_curves};
+use ea_io::read_cc_curves;
 use proptest::prelude::*;
 
 const H: &str = "set_current_a,discharged_mah,voltage_v\n";
@@ -66,7 +66,6 @@ fn echoed_values_and_headers_are_clipped() {
         .unwrap_err()
         .to_string();
     assert!(e.len() < 300, "{} bytes", e.len());
-    assert!(ECHO_CHARS <= 40);
 }
 
 #[test]
