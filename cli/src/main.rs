@@ -42,6 +42,8 @@ enum Command {
     Config(cmd::config::Args),
     /// Constant-power discharge from constant-current curves (Traub): fit a cell, simulate.
     Discharge(cmd::discharge::Args),
+    /// Capacity-fade laws fitted to capacity checks: parameters, errors, flights to end of life.
+    Fade(cmd::fade::Args),
 }
 
 fn run(cli: Cli) -> Result<String, CliError> {
@@ -51,6 +53,7 @@ fn run(cli: Cli) -> Result<String, CliError> {
         Command::Optimize(a) => cmd::optimize::run(&a),
         Command::Config(a) => cmd::config::run(&a),
         Command::Discharge(a) => cmd::discharge::run(&a),
+        Command::Fade(a) => cmd::fade::run(&a),
     }
 }
 

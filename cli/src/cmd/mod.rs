@@ -2,6 +2,7 @@
 
 pub mod config;
 pub mod discharge;
+pub mod fade;
 pub mod lifetime;
 pub mod optimize;
 pub mod sweep;

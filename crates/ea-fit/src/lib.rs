@@ -1,6 +1,6 @@
 //! # ea-fit — least squares for eaplan, on nalgebra
 //!
-//! One module serves every fit of the project (Traub's `F(D)`, capacity-fade laws): a
+//! One module serves every fit of the project (Traub's `F(D)`, capacity-fade laws in [`fade`]): a
 //! Levenberg–Marquardt solver ([`LevenbergMarquardt`]) for a residual function with an analytic
 //! or finite-difference Jacobian, optional box bounds, and the statistics of the optimum; and a
 //! linear solve ([`linear_least_squares`]) with the same statistics.
@@ -81,6 +81,7 @@
 //! Analysis*, Lecture Notes in Mathematics 630 (1978) 105–116, doi:10.1007/BFb0067700.
 #![warn(missing_docs)]
 
+pub mod fade;
 pub mod linear;
 
 pub use linear::{LinearFit, linear_least_squares};

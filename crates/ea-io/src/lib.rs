@@ -2,6 +2,8 @@
 //!
 //! * [`curves`] — long-form constant-current discharge data (CSV): [`read_cc_curves`],
 //!   [`load_cc_curves_file`];
+//! * [`capacity`] — capacity checks versus flights (CSV) for the fade-law fit:
+//!   [`read_capacity_checks`], [`load_capacity_checks_file`];
 //! * [`cell`] — the cell JSON file that `eaplan discharge fit` writes and `--cell` reads:
 //!   [`read_cell_spec`], [`load_cell_file`], [`write_cell_spec`].
 //!
@@ -10,7 +12,7 @@
 //! | what | limit |
 //! |---|---|
 //! | a curves CSV file | [`MAX_CURVES_BYTES`] = 256 MiB, [`MAX_CURVE_ROWS`] = 10 000 000 data rows |
-//! | a cell JSON file | [`MAX_CELL_BYTES`] = 16 MiB |
+//! | a cell JSON file, a capacity-check file | [`MAX_CELL_BYTES`] = 16 MiB (capacity checks: 10⁶ rows) |
 //! | the file itself | a regular file: a directory, FIFO or device (`/dev/zero`) is refused |
 //! | a value echoed in a message | [`ECHO_CHARS`] = 40 characters, then `…` |
 //!
@@ -18,6 +20,7 @@
 //! only be written with `NaN`/`null` is never written ([`write_cell_spec`]).
 #![warn(missing_docs)]
 
+pub mod capacity;
 pub mod cell;
 pub mod curves;
 
@@ -25,6 +28,7 @@ use std::fmt;
 use std::io::Read;
 use std::path::Path;
 
+pub use capacity::{CapacityChecks, load_capacity_checks_file, read_capacity_checks};
 pub use cell::{load_cell_file, read_cell_spec, write_cell_spec};
 pub use curves::{CcCurve, CcData, load_cc_curves_file, read_cc_curves};
 

@@ -1,0 +1,226 @@
+//! `eaplan fade fit` against the real binary: synthetic capacity checks with a known truth, the
+//! real VAH01 checks (skipped when the shared data are absent), the TOML block read back by
+//! `--config`, and bad input.
+
+use std::process::{Command, Output};
+
+fn eaplan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_eaplan"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+struct Scratch(std::path::PathBuf);
+
+impl Scratch {
+    fn new(tag: &str) -> Self {
+        let d = std::env::temp_dir().join(format!("eaplan-fade-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        Scratch(d)
+    }
+    fn write(&self, name: &str, text: &str) -> String {
+        let p = self.0.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Q = 3 (1 − 0.002 √n) with ±2 mAh of deterministic noise, a check every 50 flights.
+fn synthetic() -> String {
+    let mut s = String::from("flights,capacity_ah\n");
+    for k in 0..=20 {
+        let n = 50.0 * k as f64;
+        let e = ((k * 7919 + 13) % 101) as f64 / 50.0 - 1.0;
+        s.push_str(&format!(
+            "{n},{}\n",
+            3.0 * (1.0 - 0.002 * n.sqrt()) + 0.002 * e
+        ));
+    }
+    s
+}
+
+fn usage(o: &Output, needle: &str) {
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(o.stdout.is_empty());
+    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    assert!(e.contains(needle), "want {needle:?}: {e}");
+}
+
+#[test]
+fn synthetic_truth_is_recovered_in_json() {
+    let s = Scratch::new("syn");
+    let f = s.write("syn.csv", &synthetic());
+    let o = eaplan(&[
+        "fade",
+        "fit",
+        "--capacity",
+        &f,
+        "--x",
+        "flights",
+        "--y",
+        "capacity_ah",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["command"], "fade fit");
+    assert_eq!(v["chosen"], "sqrt");
+    let laws = v["laws"].as_array().unwrap();
+    assert_eq!(laws.len(), 4);
+    let sqrt = laws.iter().find(|l| l["law"] == "sqrt").unwrap();
+    let a = sqrt["params"]["alpha"].as_f64().unwrap();
+    let se = sqrt["stderr"]["alpha"].as_f64().unwrap();
+    assert!((a - 0.002).abs() < 4.0 * se, "{a} ± {se}");
+    for k in ["rmse", "aic", "bic"] {
+        assert!(sqrt[k].as_f64().unwrap().is_finite());
+    }
+    let p = &v["prediction"];
+    let (p10, p50, p90) = (
+        p["flights_p10"].as_f64().unwrap(),
+        p["flights_p50"].as_f64().unwrap(),
+        p["flights_p90"].as_f64().unwrap(),
+    );
+    // truth: ((1 − 0.8)/0.002)² = 10 000 flights
+    assert!(p10 <= p50 && p50 <= p90 && (p50 - 1e4).abs() < 500.0, "{p}");
+    assert_eq!(v["envelope"]["points"], 21);
+    // warnings are in the JSON and on stderr, never on stdout
+    let err = String::from_utf8(o.stderr).unwrap();
+    let w = v["warnings"].as_array().unwrap();
+    assert!(!w.is_empty());
+    assert_eq!(err.lines().count(), w.len(), "{err}");
+    assert!(err.lines().all(|l| l.starts_with("warning: ")));
+}
+
+#[test]
+fn toml_block_is_accepted_by_config() {
+    let s = Scratch::new("toml");
+    let f = s.write("syn.csv", &synthetic());
+    let o = eaplan(&[
+        "fade",
+        "fit",
+        "--capacity",
+        &f,
+        "--x",
+        "flights",
+        "--y",
+        "capacity_ah",
+        "--format",
+        "toml",
+        "--stress",
+        "2",
+    ]);
+    assert!(o.status.success());
+    let block = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        block.contains("[[fade]]") && block.contains("law = \"sqrt\""),
+        "{block}"
+    );
+    assert!(block.contains("unit stress"), "{block}");
+    // α at unit stress: half the fitted 0.002
+    let alpha: f64 = block
+        .lines()
+        .find_map(|l| l.strip_prefix("alpha = "))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((alpha - 0.001).abs() < 1e-4, "{alpha}");
+    let base = String::from_utf8(eaplan(&["config", "--default"]).stdout).unwrap();
+    let head = &base[..base.find("[[fade]]").unwrap()];
+    let cfg = s.write("scenario.toml", &format!("{head}{block}"));
+    let o = eaplan(&[
+        "sweep", "--config", &cfg, "--speed", "100..100", "--format", "json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v.to_string().contains("fitted-sqrt"), "{v}");
+}
+
+#[test]
+fn vah01_capacity_checks_table() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/data/cmu-evtol-vah01/rpt_capacity_VAH01.csv"
+    );
+    if !std::path::Path::new(path).exists() {
+        eprintln!("skipped: {path} is absent (the shared CMU eVTOL data)");
+        return;
+    }
+    let o = eaplan(&["fade", "fit", "--capacity", path]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let first = out.lines().next().unwrap();
+    assert!(first.starts_with("Capacity law "), "{out}");
+    assert!(first.contains("18 checks over flights 0 to 829"), "{first}");
+    for law in ["linear", "sqrt", "sqrt-exp", "power"] {
+        assert!(out.lines().any(|l| l.starts_with(law)), "{out}");
+    }
+    let o = eaplan(&["fade", "fit", "--capacity", path, "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let p50 = v["prediction"]["flights_p50"].as_f64().unwrap();
+    // measured: 81.5 % of the first RPT after 829 missions, so 80 % comes after it
+    assert!(p50 > 829.0 && p50 < 1500.0, "{p50}");
+    assert_ne!(v["chosen"], "linear");
+}
+
+#[test]
+fn bad_capacity_files_exit_2_with_one_line() {
+    let s = Scratch::new("bad");
+    let rising = s.write(
+        "rising.csv",
+        "missions_before_rpt,rpt_capacity_Ah\n0,3.0\n50,2.9\n100,3.2\n",
+    );
+    usage(
+        &eaplan(&["fade", "fit", "--capacity", &rising]),
+        "rising.csv:4: column rpt_capacity_ah: capacity 3.2 Ah rises",
+    );
+    let order = s.write(
+        "order.csv",
+        "missions_before_rpt,rpt_capacity_Ah\n0,3.0\n50,2.9\n50,2.8\n",
+    );
+    usage(
+        &eaplan(&["fade", "fit", "--capacity", &order]),
+        "order.csv:4: column missions_before_rpt: flights 50 after 50",
+    );
+    let few = s.write(
+        "few.csv",
+        "missions_before_rpt,rpt_capacity_Ah\n0,3.0\n50,2.9\n",
+    );
+    usage(
+        &eaplan(&["fade", "fit", "--capacity", &few]),
+        "at least 3 are needed",
+    );
+    let nan = s.write(
+        "nan.csv",
+        "missions_before_rpt,rpt_capacity_Ah\n0,3.0\n50,NaN\n",
+    );
+    usage(
+        &eaplan(&["fade", "fit", "--capacity", &nan]),
+        "nan.csv:3: column rpt_capacity_ah: NaN is not a finite number",
+    );
+    usage(
+        &eaplan(&["fade", "fit", "--capacity", &few, "--x", "cycles"]),
+        "no column \"cycles\" (--x)",
+    );
+    usage(
+        &eaplan(&["fade", "fit", "--capacity", &rising, "--eol", "1.5"]),
+        "invalid --eol 1.5",
+    );
+    let dir = s.0.to_str().unwrap().to_string();
+    usage(
+        &eaplan(&["fade", "fit", "--capacity", &dir]),
+        "is a directory",
+    );
+    usage(
+        &eaplan(&["fade", "fit", "--capacity", "/nonexistent/c.csv"]),
+        "cannot open /nonexistent/c.csv",
+    );
+}

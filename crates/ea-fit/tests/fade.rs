@@ -1,0 +1,178 @@
+//! Capacity-law fits: synthetic data with a known truth, and the real VAH01 capacity checks.
+
+use ea_fit::fade::{CapacityLaw, FadeFitOptions, fit_capacity, flights_to};
+
+/// Deterministic noise in [−1, 1].
+fn noise(k: usize) -> f64 {
+    ((k * 7919 + 13) % 101) as f64 / 50.0 - 1.0
+}
+
+#[test]
+fn synthetic_sqrt_law_is_recovered_and_chosen() {
+    let (q0, alpha) = (3.0, 0.002);
+    let x: Vec<f64> = (0..=20).map(|k| 50.0 * k as f64).collect();
+    let y: Vec<f64> = x
+        .iter()
+        .enumerate()
+        .map(|(k, n)| q0 * (1.0 - alpha * n.sqrt()) + 0.002 * noise(k))
+        .collect();
+    let f = fit_capacity(&x, &y, &FadeFitOptions::default()).unwrap();
+    let best = &f.laws[f.chosen];
+    assert_eq!(best.law, CapacityLaw::Sqrt, "{:?}", f.laws);
+    let se = best.std_errors.as_ref().unwrap();
+    assert!((best.params[0] - q0).abs() < 4.0 * se[0], "{best:?}");
+    assert!((best.params[1] - alpha).abs() < 4.0 * se[1], "{best:?}");
+    assert!(best.rmse_ah < 0.003, "{best:?}");
+    // truth: SOH 0.8 at ((1 − 0.8)/α)² = 10 000 flights
+    let p = &f.prediction;
+    let (p10, p50, p90) = (
+        p.flights_p10.unwrap(),
+        p.flights_p50.unwrap(),
+        p.flights_p90.unwrap(),
+    );
+    assert!(p10 <= p50 && p50 <= p90, "{p:?}");
+    assert!(p10 < 10_000.0 * 1.05 && p90 > 10_000.0 * 0.95, "{p:?}");
+    assert!((p50 - 10_000.0).abs() < 0.05 * 10_000.0, "{p:?}");
+    // the far extrapolation is flagged
+    assert!(
+        f.warnings.iter().any(|w| w.contains("extrapolation")),
+        "{:?}",
+        f.warnings
+    );
+    assert_eq!(f.flights_range, [0.0, 1000.0]);
+    // every law reports finite criteria
+    for l in &f.laws {
+        assert!(
+            l.aic.is_finite() && l.bic.is_finite() && l.rmse_ah.is_finite(),
+            "{l:?}"
+        );
+    }
+}
+
+#[test]
+fn synthetic_linear_and_power_laws_are_recovered() {
+    let x: Vec<f64> = (0..=15).map(|k| 100.0 * k as f64).collect();
+    let lin: Vec<f64> = x.iter().map(|n| 2.5 * (1.0 - 1e-4 * n)).collect();
+    let f = fit_capacity(&x, &lin, &FadeFitOptions::default()).unwrap();
+    let l = f
+        .laws
+        .iter()
+        .find(|l| l.law == CapacityLaw::Linear)
+        .unwrap();
+    assert!((l.params[1] - 1e-4).abs() < 1e-9, "{l:?}");
+    assert!((f.prediction.flights_p50.unwrap() - 2000.0).abs() < 1e-3);
+    let pw: Vec<f64> = x.iter().map(|n| 2.5 * (1.0 - 3e-3 * n.powf(0.7))).collect();
+    let f = fit_capacity(&x, &pw, &FadeFitOptions::default()).unwrap();
+    let p = f.laws.iter().find(|l| l.law == CapacityLaw::Power).unwrap();
+    assert!((p.params[2] - 0.7).abs() < 1e-6, "{p:?}");
+    // stress scaling: α at unit stress is α/s
+    let opts = FadeFitOptions {
+        stress: Some(2.0),
+        ..FadeFitOptions::default()
+    };
+    let f = fit_capacity(&x, &lin, &opts).unwrap();
+    let l = f
+        .laws
+        .iter()
+        .find(|l| l.law == CapacityLaw::Linear)
+        .unwrap();
+    assert_eq!(l.unit_stress_alphas[0].0, "alpha");
+    assert!((l.unit_stress_alphas[0].1 - 5e-5).abs() < 1e-9);
+}
+
+#[test]
+fn bad_series_are_refused() {
+    let o = FadeFitOptions::default();
+    assert!(
+        fit_capacity(&[0.0, 1.0], &[3.0, 2.9], &o)
+            .unwrap_err()
+            .to_string()
+            .contains("at least 3")
+    );
+    let e = fit_capacity(&[0.0, 5.0, 5.0], &[3.0, 2.9, 2.8], &o)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("point 3") && e.contains("must increase"), "{e}");
+    let e = fit_capacity(&[0.0, 5.0, 6.0], &[3.0, f64::NAN, 2.8], &o)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("point 2"), "{e}");
+    let bad = FadeFitOptions {
+        eol_soh: 1.2,
+        ..o.clone()
+    };
+    assert!(fit_capacity(&[0.0, 5.0, 6.0], &[3.0, 2.9, 2.8], &bad).is_err());
+    // a 3-point series skips the laws it cannot determine, and says so
+    let f = fit_capacity(&[0.0, 50.0, 100.0], &[3.0, 2.9, 2.85], &o).unwrap();
+    assert!(f.laws.iter().all(|l| l.params.len() < 3), "{:?}", f.laws);
+    assert!(
+        f.warnings.iter().any(|w| w.contains("sqrt-exp: skipped")),
+        "{:?}",
+        f.warnings
+    );
+    // a flat series never reaches the threshold: no prediction, a warning, no NaN
+    let f = fit_capacity(&[0.0, 50.0, 100.0, 150.0], &[3.0, 3.0, 3.0, 3.0], &o).unwrap();
+    assert!(f.prediction.flights_p50.is_none() || f.prediction.flights_p50.unwrap() > 1e6);
+    assert!(flights_to(CapacityLaw::Linear, &[3.0, 0.0], 0.8).is_none());
+}
+
+#[test]
+fn vah01_capacity_checks() {
+    let dir = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/cmu-evtol-vah01"
+    );
+    let path = std::path::Path::new(dir).join("rpt_capacity_VAH01.csv");
+    if !path.exists() {
+        eprintln!(
+            "skipped: {} is absent (the shared CMU eVTOL data)",
+            path.display()
+        );
+        return;
+    }
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    let hdr: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let xi = hdr
+        .iter()
+        .position(|h| *h == "missions_before_rpt")
+        .unwrap();
+    let yi = hdr.iter().position(|h| *h == "rpt_capacity_Ah").unwrap();
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    for l in lines {
+        let c: Vec<&str> = l.split(',').collect();
+        x.push(c[xi].parse::<f64>().unwrap());
+        y.push(c[yi].parse::<f64>().unwrap());
+    }
+    assert_eq!(x.len(), 18);
+    let f = fit_capacity(&x, &y, &FadeFitOptions::default()).unwrap();
+    assert_eq!(f.laws.len(), 4);
+    let best = &f.laws[f.chosen];
+    // the measured series is concave (fast early fade): not the linear law
+    assert_ne!(best.law, CapacityLaw::Linear, "{:?}", f.laws);
+    // RPT capacities scatter by ~5 mAh; the chosen law fits within 15 mAh RMS
+    assert!(best.rmse_ah < 0.015, "{best:?}");
+    let sqrt = f.laws.iter().find(|l| l.law == CapacityLaw::Sqrt).unwrap();
+    assert!((sqrt.params[0] - 3.09).abs() < 0.05, "{sqrt:?}");
+    // 81.5 % at 829 missions, measured: 80 % must come later, within a few hundred missions
+    let p = &f.prediction;
+    let p50 = p.flights_p50.unwrap();
+    assert!(p50 > 829.0 && p50 < 1500.0, "{p:?}");
+    assert!(
+        p.flights_p10.unwrap() <= p50 && p50 <= p.flights_p90.unwrap(),
+        "{p:?}"
+    );
+    // fitted on the first 30 % of the checks (6 of 18), the sqrt law predicts the last one
+    let f30 = fit_capacity(&x[..6], &y[..6], &FadeFitOptions::default()).unwrap();
+    let s30 = f30
+        .laws
+        .iter()
+        .find(|l| l.law == CapacityLaw::Sqrt)
+        .unwrap();
+    let pred = s30.params[0] * CapacityLaw::Sqrt.soh(&s30.params, 829.0);
+    eprintln!(
+        "VAH01: sqrt from 6 checks predicts {pred:.4} Ah at 829 missions, measured {:.4} Ah",
+        y[17]
+    );
+    assert!((pred - y[17]).abs() < 0.1, "{pred} vs {}", y[17]);
+}
