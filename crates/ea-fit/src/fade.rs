@@ -286,7 +286,13 @@ impl SplitMix {
     }
 }
 
-fn fit_law(law: CapacityLaw, x: &[f64], y: &[f64], n_max: f64) -> Option<crate::Fit> {
+/// The best fit of `law` over its starts, with its bounds `(lower, upper)`.
+fn fit_law(
+    law: CapacityLaw,
+    x: &[f64],
+    y: &[f64],
+    n_max: f64,
+) -> Option<(crate::Fit, Vec<f64>, Vec<f64>)> {
     let q0 = y[0];
     let inf = f64::INFINITY;
     let (lower, upper, starts): (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) = match law {
@@ -328,7 +334,7 @@ fn fit_law(law: CapacityLaw, x: &[f64], y: &[f64], n_max: f64) -> Option<crate::
         }
     };
     let solver = LevenbergMarquardt::builder()
-        .bounds(lower, upper)
+        .bounds(lower.clone(), upper.clone())
         .build()
         .ok()?;
     let problem = LawProblem { law, x, y };
@@ -337,6 +343,7 @@ fn fit_law(law: CapacityLaw, x: &[f64], y: &[f64], n_max: f64) -> Option<crate::
         .filter_map(|s| solver.minimize(&problem, s).ok())
         .filter(|f| f.params.iter().all(|v| v.is_finite()) && f.sse.is_finite())
         .min_by(|a, b| a.sse.total_cmp(&b.sse))
+        .map(|f| (f, lower, upper))
 }
 
 /// Fits every law to capacity checks `(flights_i, capacity_i)` (Ah) and predicts the flights
@@ -416,10 +423,26 @@ pub fn fit_capacity(
             ));
             continue;
         }
-        let Some(f) = fit_law(law, flights, capacity_ah, n_max) else {
+        let Some((f, lower, upper)) = fit_law(law, flights, capacity_ah, n_max) else {
             warnings.push(format!("{}: the fit did not converge", law.name()));
             continue;
         };
+        for (i, name) in law.param_names().iter().enumerate().skip(1) {
+            let (v, lo, hi) = (f.params[i], lower[i], upper[i]);
+            let on = if hi.is_finite() && v >= hi * (1.0 - 1e-9) {
+                Some(hi)
+            } else if lo > 0.0 && v <= lo * (1.0 + 1e-9) {
+                Some(lo)
+            } else {
+                None
+            };
+            if let Some(b) = on {
+                warnings.push(format!(
+                    "{}: {name} = {v:.6e} sits on its bound {b:.6e}: the data do not pin it",
+                    law.name()
+                ));
+            }
+        }
         let mf = m as f64;
         let mse = (f.sse / mf).max(f64::MIN_POSITIVE * 1e10);
         let aic = mf * mse.ln() + 2.0 * k as f64;

@@ -9,7 +9,8 @@
 //!   the crossovers where the preferred battery changes, and per-flight histories
 //!   (Paek, Kim & Raj, Section 4, Fig. 6);
 //! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line;
-//! * [`discharge`] — constant-current curve files, the fit of a Traub cell and the cell JSON file.
+//! * [`discharge`] — the fit of a Traub cell (on `ea-fit`); the curve and cell files live in
+//!   `ea-io` and are re-exported there.
 //!
 //! Parallelism is across lifetimes, never inside one: each lifetime is a short sequential,
 //! allocation-free loop in `ea-model`.
