@@ -186,9 +186,9 @@ impl LifetimeSummary {
 /// What one [`Life::step`] did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Step {
-    /// A flight was flown; the record describes it (capacity and SOH at its start, cumulative
-    /// totals including it).
-    Flew(CycleRecord),
+    /// A flight was flown; [`Life::last_record`] describes it (capacity and SOH at its start,
+    /// cumulative totals including it).
+    Flew,
     /// The life ended, for this reason. Further steps return the same reason.
     Stopped(StopReason),
 }
@@ -212,8 +212,7 @@ pub struct Life<C> {
     total_x: f64,
     total_q: f64,
     first_dod: f64,
-    last_dod: f64,
-    last: (f64, f64),
+    last: Flight,
     q_last: f64,
     stop: Option<StopReason>,
 }
@@ -233,8 +232,13 @@ impl<C: FadeCursor> Life<C> {
             total_x: 0.0,
             total_q: 0.0,
             first_dod: 0.0,
-            last_dod: 0.0,
-            last: (0.0, 0.0),
+            last: Flight {
+                duration_s: 0.0,
+                distance_m: 0.0,
+                charge_c: 0.0,
+                dod: 0.0,
+                stress: 0.0,
+            },
             q_last: q0,
             stop: None,
         }
@@ -270,19 +274,10 @@ impl<C: FadeCursor> Life<C> {
                     if self.n == 1 {
                         self.first_dod = flight.dod;
                     }
-                    self.last_dod = flight.dod;
-                    self.last = (flight.duration_s, flight.distance_m);
+                    self.last = flight;
                     self.q_last = self.q;
-                    let record = CycleRecord {
-                        cycle: self.n,
-                        capacity_c: self.q,
-                        soh: self.q / self.q0,
-                        flight,
-                        cum_duration_s: self.total_t,
-                        cum_distance_m: self.total_x,
-                    };
                     self.q -= self.q0 * self.cursor.advance(flight.stress);
-                    return Step::Flew(record);
+                    return Step::Flew;
                 }
                 FlightPlan::Stop(StopReason::DodLimit) if self.n == 0 => StopReason::Infeasible,
                 FlightPlan::Stop(reason) => reason,
@@ -299,6 +294,19 @@ impl<C: FadeCursor> Life<C> {
     pub fn lose_fraction(&mut self, x: f64) {
         if x > 0.0 {
             self.q -= self.q0 * x;
+        }
+    }
+
+    /// The record of the last flight flown: its capacity and SOH at the start, the flight, and
+    /// the cumulative totals including it (all zero before the first flight).
+    pub fn last_record(&self) -> CycleRecord {
+        CycleRecord {
+            cycle: self.n,
+            capacity_c: self.q_last,
+            soh: self.q_last / self.q0,
+            flight: self.last,
+            cum_duration_s: self.total_t,
+            cum_distance_m: self.total_x,
         }
     }
 
@@ -339,9 +347,9 @@ impl<C: FadeCursor> Life<C> {
             final_capacity_c: q,
             final_soh: q / self.q0,
             first_dod: self.first_dod,
-            last_dod: self.last_dod,
-            last_duration_s: self.last.0,
-            last_distance_m: self.last.1,
+            last_dod: self.last.dod,
+            last_duration_s: self.last.duration_s,
+            last_distance_m: self.last.distance_m,
             eol_fraction,
             stop,
         }
@@ -366,9 +374,9 @@ pub fn simulate<L: FadeLaw, M: Mission + ?Sized>(
     let mut life = Life::new(battery, law.cursor());
     let stop = loop {
         match life.step(mission, options.max_cycles) {
-            Step::Flew(record) => {
+            Step::Flew => {
                 if let Some(h) = history.as_deref_mut() {
-                    h.push(record);
+                    h.push(life.last_record());
                 }
             }
             Step::Stopped(reason) => break reason,
@@ -393,9 +401,9 @@ fn stationary<L: FadeLaw, M: Mission + ?Sized>(
     let mut life = Life::new(battery, law.cursor());
     match life.step(mission, options.max_cycles) {
         Step::Stopped(r) => Some(life.summary(r)),
-        Step::Flew(first) => {
+        Step::Flew => {
             let n = options.max_cycles;
-            let f = first.flight;
+            let f = life.last_record().flight;
             let nf = n as f64;
             Some(LifetimeSummary {
                 cycles: n,
@@ -419,44 +427,39 @@ fn stationary<L: FadeLaw, M: Mission + ?Sized>(
     }
 }
 
-/// Flies up to `N` lives of the same fade law side by side, one flight of each per round, and
-/// returns for each exactly what [`simulate`] returns (`None` for an empty lane).
+/// Flies `N` lives of the same fade law side by side, one flight of each per round, and returns
+/// for each exactly what [`simulate`] returns.
 ///
 /// One life is a chain of dependent floating-point operations, so a single life runs at the
 /// latency of that chain; independent lives interleaved in one loop overlap their chains and
 /// run at the processor's throughput instead (≈ 2× on the default UAM optimisation). Every
-/// lane calls [`Life::step`], so the lanes equal the engine by construction.
+/// lane calls [`Life::step`], so the lanes equal the engine by construction. Every lane is
+/// full (pad a short batch by repeating a mission, as [`simulate_many`] does): a lane that has
+/// stopped costs one byte compare per round.
 pub fn simulate_lanes<const N: usize, L: FadeLaw, M: Mission>(
     battery: &Battery,
     law: &L,
-    missions: [Option<&M>; N],
+    missions: [&M; N],
     options: &LifetimeOptions,
-) -> [Option<LifetimeSummary>; N] {
+) -> [LifetimeSummary; N] {
+    if law.never_fades() {
+        return missions.map(|m| simulate(battery, law, m, options, None));
+    }
     let mut lives: [Life<L::Cursor>; N] = std::array::from_fn(|_| Life::new(battery, law.cursor()));
-    let mut out: [Option<LifetimeSummary>; N] = [None; N];
-    for (slot, m) in out.iter_mut().zip(&missions) {
-        if let Some(m) = m {
-            *slot = stationary(battery, law, *m, options);
-        }
-    }
-    let mut active = missions
-        .iter()
-        .zip(&out)
-        .filter(|(m, o)| m.is_some() && o.is_none())
-        .count();
-    while active > 0 {
-        for ((life, mission), slot) in lives.iter_mut().zip(&missions).zip(out.iter_mut()) {
-            let Some(mission) = mission else { continue };
-            if slot.is_some() {
-                continue;
-            }
-            if let Step::Stopped(r) = life.step(*mission, options.max_cycles) {
-                *slot = Some(life.summary(r));
-                active -= 1;
+    let mut remaining = N;
+    while remaining > 0 {
+        for (life, mission) in lives.iter_mut().zip(missions) {
+            if life.stop.is_none()
+                && let Step::Stopped(_) = life.step(mission, options.max_cycles)
+            {
+                remaining -= 1;
             }
         }
     }
-    out
+    lives.map(|life| {
+        let stop = life.stop.unwrap_or(StopReason::CycleCap);
+        life.summary(stop)
+    })
 }
 
 /// Lives [`simulate_many`] interleaves per call of [`simulate_lanes`].
@@ -472,11 +475,12 @@ pub fn simulate_many<L: FadeLaw, M: Mission>(
 ) -> Vec<LifetimeSummary> {
     let mut out = Vec::with_capacity(missions.len());
     for chunk in missions.chunks(LANES) {
-        let lanes: [Option<&M>; LANES] = std::array::from_fn(|i| chunk.get(i));
+        // Pad the last chunk with its own last mission; the padding lives are dropped.
+        let lanes: [&M; LANES] = std::array::from_fn(|i| &chunk[i.min(chunk.len() - 1)]);
         out.extend(
             simulate_lanes(battery, law, lanes, options)
                 .into_iter()
-                .flatten(),
+                .take(chunk.len()),
         );
     }
     out

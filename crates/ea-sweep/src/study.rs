@@ -13,7 +13,7 @@
 //! most [`MAX_HISTORY_FLIGHTS`] flights per life.
 
 use ea_model::lifetime::{
-    CycleRecord, LANES, LifetimeOptions, LifetimeSummary, simulate, simulate_lanes,
+    CycleRecord, LANES, LifetimeOptions, LifetimeSummary, simulate, simulate_many,
 };
 use ea_model::mission::{AnyMission, MissionSpec};
 use ea_model::params::{NamedFade, Scenario};
@@ -144,21 +144,20 @@ pub fn lives(
     let nf = scenario.fades.len();
     let chunks = missions.len().div_ceil(LANES);
     let battery = &scenario.battery;
-    let batches: Vec<[Option<LifetimeSummary>; LANES]> = (0..nf * chunks)
+    let batches: Vec<Vec<LifetimeSummary>> = (0..nf * chunks)
         .into_par_iter()
         .map(|t| {
             let (fade, chunk) = (t / chunks, t % chunks);
-            let lanes: [Option<&AnyMission>; LANES] =
-                std::array::from_fn(|i| missions.get(chunk * LANES + i));
-            with_law!(&scenario.fades[fade].fade, |law| simulate_lanes(
-                battery, law, lanes, options
+            let part = &missions[chunk * LANES..missions.len().min((chunk + 1) * LANES)];
+            with_law!(&scenario.fades[fade].fade, |law| simulate_many(
+                battery, law, part, options
             ))
         })
         .collect();
     let mut out = Vec::with_capacity(missions.len() * nf);
     for speed in 0..missions.len() {
         for fade in 0..nf {
-            out.extend(batches[fade * chunks + speed / LANES][speed % LANES]);
+            out.push(batches[fade * chunks + speed / LANES][speed % LANES]);
         }
     }
     out
