@@ -249,6 +249,19 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
             a.power, options.max_steps, a.steps_per_hour
         )));
     }
+    // The model's validity (audit F21): a current no Li-ion cell can carry is not an answer.
+    let peak_a = rows.iter().map(|r| r.current_a).fold(s.final_current_a, f64::max);
+    let c_rate = peak_a / (cell.capacity_mah() * 1e-3);
+    if c_rate > ea_sweep::study::MAX_PLAUSIBLE_C_RATE {
+        output::warn(format!(
+            "the march draws up to {} A, {} C for this {} mAh cell: beyond what Li-ion cells \
+             deliver (> {} C); the constant-current curves were not measured there",
+            output::human_number(peak_a),
+            output::human_number(c_rate.round()),
+            output::human_number(cell.capacity_mah()),
+            ea_sweep::study::MAX_PLAUSIBLE_C_RATE
+        ));
+    }
     let plot = match &a.plot {
         Some(path) => Some((
             crate::figures::render(&crate::figures::discharge_figure(&rows, a.power))?,
