@@ -136,31 +136,7 @@ pub fn read_capacity_checks<R: Read>(
         }
         let cell = |k: usize, name: &str| -> Result<f64, Error> {
             let raw = record.get(k).unwrap_or("");
-            if raw.is_empty() {
-                return Err(input_err(
-                    source,
-                    Some(line),
-                    Some(name),
-                    "empty cell".into(),
-                ));
-            }
-            let v: f64 = raw.parse().map_err(|_| {
-                input_err(
-                    source,
-                    Some(line),
-                    Some(name),
-                    format!("\"{}\" is not a number", clip(raw)),
-                )
-            })?;
-            if !v.is_finite() {
-                return Err(input_err(
-                    source,
-                    Some(line),
-                    Some(name),
-                    format!("{} is not a finite number", clip(raw)),
-                ));
-            }
-            Ok(v)
+            crate::parse_number(source, line, name, raw)
         };
         let x = cell(xi, &xn)?;
         let y = cell(yi, &yn)?;

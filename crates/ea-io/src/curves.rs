@@ -248,31 +248,7 @@ pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, Discha
                     ),
                 )
             })?;
-            if raw.is_empty() {
-                return Err(input_err(
-                    source,
-                    Some(line),
-                    Some(name),
-                    "empty cell".into(),
-                ));
-            }
-            let v: f64 = raw.parse().map_err(|_| {
-                input_err(
-                    source,
-                    Some(line),
-                    Some(name),
-                    format!("\"{}\" is not a number", clip(raw)),
-                )
-            })?;
-            if !v.is_finite() {
-                return Err(input_err(
-                    source,
-                    Some(line),
-                    Some(name),
-                    format!("{} is not a finite number", clip(raw)),
-                ));
-            }
-            Ok(v)
+            crate::parse_number(source, line, name, raw)
         };
         let i = cell(i_col, i_name)?;
         let d = cell(d_col, d_name)? * d_scale;

@@ -112,6 +112,20 @@ pub fn input_err(file: &str, line: Option<u64>, column: Option<&str>, message: S
     }
 }
 
+/// A finite number from a CSV cell of `file:line`, column `name`, or an error that names them
+/// (an empty cell, text that is not a number, NaN or infinity), echoing at most a clipped value.
+pub(crate) fn parse_number(file: &str, line: u64, name: &str, raw: &str) -> Result<f64, Error> {
+    let fail = |message: String| Err(input_err(file, Some(line), Some(name), message));
+    if raw.is_empty() {
+        return fail("empty cell".into());
+    }
+    match raw.parse::<f64>() {
+        Err(_) => fail(format!("\"{}\" is not a number", clip(raw))),
+        Ok(v) if !v.is_finite() => fail(format!("{} is not a finite number", clip(raw))),
+        Ok(v) => Ok(v),
+    }
+}
+
 /// `s` cut to [`ECHO_CHARS`] characters with `…` when longer (for echoing input in errors).
 pub fn clip(s: &str) -> String {
     match s.char_indices().nth(ECHO_CHARS) {
