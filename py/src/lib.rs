@@ -31,7 +31,7 @@ use ea_model::params::{FadeSpec, LawKind, ScenarioSpec, presets as model_presets
 use ea_sweep::ErrorKind;
 use ea_sweep::batch::{Draw, LegDraw, fixed_leg_batch, full_discharge_batch};
 use ea_sweep::discharge::{
-    FitOptions, ModelChoice, fit_cell, read_cc_curves, read_cell_spec, write_cell_spec,
+    FitOptions, ModelChoice, fit_cell, read_cell_spec, write_cell_spec,
 };
 use ea_sweep::optimize::{Objective, SpeedBounds};
 use ea_sweep::request::defaults::{self, SpeedGrid, Study};
@@ -801,11 +801,6 @@ fn path_arg(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<PathBuf> {
     })
 }
 
-fn open_file(path: &std::path::Path) -> PyResult<std::fs::File> {
-    std::fs::File::open(path)
-        .map_err(|e| value_error(format!("cannot open {}: {e}", path.display())))
-}
-
 /// Fits a Traub cell to constant-current curves in a CSV file (`eaplan discharge fit`): the
 /// cell file's content (the CLI's JSON) as a dict, which `discharge_simulate(cell=...)` takes.
 #[pyfunction]
@@ -828,9 +823,9 @@ fn discharge_fit<'py>(
         }
     };
     let name = path.display().to_string();
-    let file = open_file(&path)?;
     let text = detached(py, || {
-        let data = read_cc_curves(file, &name)?;
+        // The library's loader: regular files only, size and row limits (audit F11).
+        let data = ea_io::load_cc_curves_file(&path)?;
         let options = FitOptions {
             n,
             model,
@@ -861,7 +856,7 @@ fn cell_spec(
         (Some(c), None) => {
             let path = path_arg("cell", c)?;
             let name = path.display().to_string();
-            let spec = read_cell_spec(open_file(&path)?, &name).map_err(lib_error)?;
+            let spec = ea_io::load_cell_file(&path).map_err(lib_error)?;
             Ok((spec, name))
         }
         (None, Some(p)) => Ok((cell_presets::cell(p).map_err(lib_error)?, p.to_string())),
@@ -887,9 +882,10 @@ fn discharge_simulate<'py>(
     if let Some(v) = cutoff_voltage_v {
         positive_arg("cutoff_voltage_v", v, "V")?;
     }
-    if !(1..=i64::from(u32::MAX)).contains(&steps_per_hour) {
+    let max = i64::from(ea_model::discharge::MAX_STEPS_PER_HOUR);
+    if !(1..=max).contains(&steps_per_hour) {
         return Err(value_error(format!(
-            "invalid steps_per_hour = {steps_per_hour}: expected an integer >= 1"
+            "invalid steps_per_hour = {steps_per_hour}: expected an integer in 1..={max}"
         )));
     }
     let rate = match rate {
