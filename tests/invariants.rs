@@ -16,6 +16,7 @@ fn no_fade_spec() -> ScenarioSpec {
             alpha: 0.0,
             alpha_exp: None,
             beta: None,
+            calendar_per_sqrt_day: None,
         }],
         ..Default::default()
     }

@@ -148,6 +148,12 @@ pub struct FadeSpec {
     /// `β` of the `sqrt-exp` law, cycles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub beta: Option<f64>,
+    /// Calendar fade `a`, fraction of `Q0` per √day: a pack in service `d` days has lost
+    /// `a·√d` of its capacity to time alone (default 0, no calendar fade). Only missions that
+    /// know the time use it (the fleet simulation, `crates/ea-fleet`); the cycle-by-cycle
+    /// lifetime engine ignores it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calendar_per_sqrt_day: Option<f64>,
 }
 
 impl FadeSpec {
@@ -157,6 +163,7 @@ impl FadeSpec {
     /// Negative or non-finite coefficients, missing `alpha_exp`/`beta` for `sqrt-exp`, or
     /// `alpha_exp`/`beta` given for a law that has none.
     pub fn validate(&self) -> Result<Fade, ModelError> {
+        self.calendar()?;
         let field = |f: &str| format!("fade[{}].{f}", self.name);
         let rename = |e: ModelError| match e {
             ModelError::OutOfRange {
@@ -210,6 +217,23 @@ impl FadeSpec {
                 let beta = self.beta.ok_or_else(|| missing("beta"))?;
                 Fade::sqrt_exp(self.alpha, a4, beta).map_err(rename)
             }
+        }
+    }
+}
+
+impl FadeSpec {
+    /// The validated calendar-fade coefficient `a` (fraction of `Q0` per √day; 0 when absent).
+    ///
+    /// # Errors
+    /// A negative or non-finite value.
+    pub fn calendar(&self) -> Result<f64, ModelError> {
+        match self.calendar_per_sqrt_day {
+            None => Ok(0.0),
+            Some(a) => crate::error::non_negative(
+                &format!("fade[{}].calendar_per_sqrt_day", self.name),
+                a,
+                "1/√day",
+            ),
         }
     }
 }
@@ -406,6 +430,7 @@ pub mod presets {
                 alpha: 2.86e-5,
                 alpha_exp: None,
                 beta: None,
+                calendar_per_sqrt_day: None,
             },
             FadeSpec {
                 name: "sqrt".into(),
@@ -413,6 +438,7 @@ pub mod presets {
                 alpha: 2.41e-3,
                 alpha_exp: None,
                 beta: None,
+                calendar_per_sqrt_day: None,
             },
             FadeSpec {
                 name: "sqrt-exp".into(),
@@ -420,6 +446,7 @@ pub mod presets {
                 alpha: 2.0e-3,
                 alpha_exp: Some(3.1e-5),
                 beta: Some(1000.0),
+                calendar_per_sqrt_day: None,
             },
         ]
     }
@@ -467,6 +494,20 @@ mod tests {
             spec.validate().unwrap_err().to_string(),
             "invalid fade[linear].alpha = -1 1/cycle: expected a finite number >= 0"
         );
+    }
+
+    #[test]
+    fn calendar_fade_is_validated() {
+        let mut spec = ScenarioSpec::default();
+        assert_eq!(spec.fade[0].calendar().unwrap(), 0.0);
+        spec.fade[0].calendar_per_sqrt_day = Some(1e-3);
+        assert_eq!(spec.fade[0].calendar().unwrap(), 1e-3);
+        assert!(spec.validate().is_ok());
+        for bad in [-1e-3, f64::NAN, f64::INFINITY] {
+            spec.fade[0].calendar_per_sqrt_day = Some(bad);
+            let e = spec.validate().unwrap_err().to_string();
+            assert!(e.contains("fade[linear].calendar_per_sqrt_day"), "{e}");
+        }
     }
 
     #[test]

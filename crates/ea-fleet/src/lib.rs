@@ -1,0 +1,118 @@
+//! # ea-fleet — fleet battery planning for electric aircraft
+//!
+//! How many packs does an operator buy over the next years and when, how many spares keep every
+//! aircraft flying, what does a flight-km cost once battery wear is counted, and at which cruise
+//! speed and with which battery should each route be flown? [`simulate`] answers the first
+//! three for a fleet file ([`FleetSpec`]); [`optimize`] the last.
+//!
+//! # The rules (the contract of [`simulate`])
+//!
+//! 1. Days `d = 1 … 365·years`. A tail flies on day `d` when `(d−1) mod 7 < days_per_week`.
+//!    Tails are taken in file order (groups in order, tails 1…n within a group); a tail's
+//!    flights of a day in the listed order (all `per_day` flights of the first entry, then the
+//!    next).
+//! 2. Each flight is the fixed-leg flight of `--mission uam` for that route (same physics, same
+//!    DOD and stress rules, nominal voltage or the pack march; [`spec::route_mission`]): charge
+//!    `q`, `DOD = q/Q`, fade stress `(I/I_1C)·DOD/DOD_ref`, capacity fade of the pack's law at
+//!    the pack's own flight count (1 for its first flight). Every flight is one
+//!    [`ea_model::lifetime::Life::step`], the engine's single step function.
+//! 3. Calendar fade: at the end of every day, a pack in service loses
+//!    `Q0·a·(√d_p − √(d_p − 1))`, `a` = the battery's `calendar_per_sqrt_day`, `d_p` = days it
+//!    has been in service including this one (the day it is installed counts as its day 1;
+//!    days the tail does not fly count). **Packs on the shelf do not age.**
+//! 4. Before each flight, a pack whose SOH is below the battery's `eol_soh`, or which would need
+//!    more than `dod_max` for this flight, retires (`end_reason` `eol` or `dod-limit`). The tail
+//!    takes a spare at once if the shelf has one; otherwise it is grounded, and its flights are
+//!    lost until a pack arrives.
+//! 5. Spares follow a base-stock rule, one pool per pack type (a battery name with its
+//!    capacity): every retirement orders one new pack of its type, which arrives at the start
+//!    of day `d + lead_time_days` (`lead_time_days = 0`: at once). Arriving packs go first to
+//!    grounded tails of that type, first come first served (by day, then tail order), then to
+//!    the shelf. Without `[spares]` a new pack is there the moment it is needed.
+//! 6. Money: packs bought = initial packs (one per tail) + initial spares (per pack type) +
+//!    orders placed in the horizon. Pack price = `pack_usd_per_kwh × capacity_ah × voltage_v /
+//!    1000`. Energy of a flight = `q·U/charge_efficiency` (`U` the nominal voltage). Cost =
+//!    packs × price + replacements × swap + energy × tariff + flight hours × hourly. Residual
+//!    value at the end = for each pack in service, price × max(0, (SOH − eol)/(1 − eol)), plus
+//!    packs on the shelf or on order at full price. Cost per km = (cost − residual) / km flown.
+//!
+//! Pack-to-pack variation: `[[group]] alpha_spread = σ` multiplies every α of each new pack by
+//! the log-normal factor `exp(σ z)` (median 1), `z` a standard normal drawn from a
+//! counter-based generator keyed by (`[fleet] seed`, tail, pack ordinal on that tail)
+//! ([`sim::pack_normal`]), so the result does not depend on thread count.
+//!
+//! Outputs are aggregates only (per fleet, year, pack and tail; no per-flight storage): see
+//! [`report`]. A pack's `retired_day` is `None` (JSON `null`) only while it is still in service
+//! at the end of the horizon. Mean pack life counts the packs that retired in the horizon.
+//!
+//! # Method
+//! See [`sim`] for how the fleet is flown in parallel and the pool resolved in order, and
+//! [`optimize`](mod@optimize) for the speed and battery search.
+#![warn(missing_docs)]
+
+pub mod optimize;
+pub mod report;
+pub mod sim;
+pub mod spec;
+
+pub use optimize::{FleetOptimum, GroupChoice, OptimizeOptions, RouteChoice, optimize};
+pub use report::FleetReport;
+pub use spec::FleetSpec;
+
+use ea_model::ModelError;
+
+/// Everything that can go wrong in a fleet study.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// A fleet file problem, located: `file:line:column: message`.
+    #[error("{source_name}:{line}:{column}: {message}")]
+    Config {
+        /// File name (or `<string>`).
+        source_name: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What is wrong and what is accepted.
+        message: String,
+    },
+    /// An unphysical parameter.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// A malformed request or a limit exceeded.
+    #[error("invalid {field}: {message}")]
+    Invalid {
+        /// The field or argument.
+        field: String,
+        /// What is wrong and what is accepted.
+        message: String,
+    },
+    /// A failure of the sweep layer (cell files).
+    #[error(transparent)]
+    Sweep(#[from] ea_sweep::Error),
+    /// The optimiser failed.
+    #[error("optimiser failed: {0}")]
+    Optimizer(String),
+    /// A bug.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl Error {
+    /// Whether the error is bad input (exit 2 in the CLI) rather than a bug.
+    pub fn is_usage(&self) -> bool {
+        !matches!(self, Error::Optimizer(_) | Error::Internal(_))
+    }
+}
+
+/// Simulates the fleet of `spec` by the rules above.
+///
+/// # Errors
+/// An invalid spec (see [`FleetSpec::from_toml`]), or more than [`sim::MAX_PACKS`] packs.
+pub fn simulate(spec: &FleetSpec) -> Result<FleetReport, Error> {
+    let plan = spec.plan(None)?;
+    sim::run(&plan)
+}
+
+/// A commented example fleet file that [`FleetSpec::from_toml`] accepts (`eaplan fleet init`).
+pub const EXAMPLE_TOML: &str = include_str!("example.toml");

@@ -1,0 +1,323 @@
+//! `fleet optimize`: the cruise speed of every route and the battery of every group that give
+//! the lowest fleet cost per km.
+//!
+//! The objective is the fleet's `(cost − residual) / km` of [`crate::simulate`], everything else
+//! as in the file. Faster flights draw more current: more fade stress per km (more packs) and
+//! more energy per km (drag grows with v²); slower ones take more aircraft-hours per km
+//! (`hourly_usd`). The best speed balances the two: the degradation-aware analogue of an
+//! airline's cost index.
+//!
+//! Method (routes are coupled through the packs of a group that flies several of them, so they
+//! are optimised jointly):
+//!
+//! 1. coordinate search on the speed grid: for each route in turn, every grid speed is
+//!    simulated (in parallel) with the other routes at their present best, and the lowest cost
+//!    kept (ties keep the present speed); then, for each group, every candidate battery is
+//!    simulated at the present speeds. Passes repeat until nothing changes (at most
+//!    [`MAX_PASSES`]);
+//! 2. argmin's Brent method refines each route's speed within one grid step either side of its
+//!    grid optimum, the other routes fixed; a refined speed is kept only when it is strictly
+//!    cheaper than the grid point (the cost is piecewise smooth: integer pack counts make it
+//!    jump, so Brent converges on the smooth piece it starts in).
+//!
+//! A speed at which a group's new pack cannot fly a route within `dod_max` is infeasible (cost
+//! +∞) and never chosen.
+
+use argmin::core::{CostFunction, Executor};
+use argmin::solver::brent::BrentOpt;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::spec::Overrides;
+use crate::{Error, FleetSpec, sim};
+
+/// Most passes of the coordinate search.
+pub const MAX_PASSES: usize = 6;
+/// Most speeds on the grid.
+pub const MAX_GRID: usize = 10_001;
+
+/// What to search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimizeOptions {
+    /// Lowest speed tried, km/h.
+    pub speed_min_kmh: f64,
+    /// Highest speed tried, km/h.
+    pub speed_max_kmh: f64,
+    /// Grid step, km/h.
+    pub speed_step_kmh: f64,
+    /// Candidate batteries (`[[fade]]` names) for every group; `["all"]` = every one; empty =
+    /// keep the file's.
+    pub batteries: Vec<String>,
+}
+
+impl Default for OptimizeOptions {
+    fn default() -> Self {
+        Self {
+            speed_min_kmh: 60.0,
+            speed_max_kmh: 200.0,
+            speed_step_kmh: 1.0,
+            batteries: vec!["all".into()],
+        }
+    }
+}
+
+/// The best speed of one route.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RouteChoice {
+    /// Route name.
+    pub route: String,
+    /// The file's speed, km/h.
+    pub speed_kmh: f64,
+    /// The best speed, km/h.
+    pub best_speed_kmh: f64,
+    /// Fleet cost per km with this route at the file's speed (everything else at the optimum),
+    /// USD/km.
+    pub cost_per_km_usd: f64,
+    /// Fleet cost per km at the optimum, USD/km.
+    pub best_cost_per_km_usd: f64,
+}
+
+/// The best battery of one group.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GroupChoice {
+    /// Group name.
+    pub group: String,
+    /// The file's battery.
+    pub battery: String,
+    /// The best battery.
+    pub best_battery: String,
+}
+
+/// What [`optimize`] returns.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FleetOptimum {
+    /// One per route, in file order.
+    pub routes: Vec<RouteChoice>,
+    /// One per group, in file order.
+    pub groups: Vec<GroupChoice>,
+    /// Fleet cost per km as in the file, USD/km.
+    pub file_cost_per_km_usd: f64,
+    /// Fleet cost per km at the optimum, USD/km.
+    pub best_cost_per_km_usd: f64,
+    /// `file − best`, USD/km (≥ 0).
+    pub saving_usd_per_km: f64,
+    /// Fleet simulations run.
+    pub evaluations: u64,
+}
+
+struct Eval<'a> {
+    spec: &'a FleetSpec,
+    count: std::sync::atomic::AtomicU64,
+}
+
+impl Eval<'_> {
+    /// Cost per km, +∞ when the overrides are infeasible.
+    fn cost(&self, ov: &Overrides) -> Result<f64, Error> {
+        self.count
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let Ok(plan) = self.spec.plan(Some(ov)) else {
+            return Ok(f64::INFINITY);
+        };
+        Ok(sim::run(&plan)?.summary.cost_per_km_usd)
+    }
+}
+
+struct Line<'a> {
+    eval: &'a Eval<'a>,
+    base: Overrides,
+    route: usize,
+}
+
+impl CostFunction for Line<'_> {
+    type Param = f64;
+    type Output = f64;
+    fn cost(&self, v: &f64) -> Result<f64, argmin::core::Error> {
+        let mut ov = self.base.clone();
+        ov.speeds_kmh[self.route] = *v;
+        self.eval
+            .cost(&ov)
+            .map_err(|e| argmin::core::Error::msg(e.to_string()))
+    }
+}
+
+/// Relative improvement below which a candidate does not replace the present choice.
+const IMPROVE: f64 = 1e-12;
+
+fn better(new: f64, old: f64) -> bool {
+    new < old - IMPROVE * old.abs().max(1e-300)
+}
+
+/// The best speed per route and battery per group; see the [module docs](self).
+///
+/// # Errors
+/// An invalid spec, an empty or oversized speed grid, an unknown battery name, or an optimiser
+/// failure.
+pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum, Error> {
+    spec.validate()?;
+    let (lo, hi, step) = (opts.speed_min_kmh, opts.speed_max_kmh, opts.speed_step_kmh);
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
+        return Err(Error::Invalid {
+            field: "speed".into(),
+            message: format!("range {lo}..{hi} km/h: expected 0 < min <= max, finite"),
+        });
+    }
+    if !(step.is_finite() && step > 0.0) || ((hi - lo) / step) as usize + 1 > MAX_GRID {
+        return Err(Error::Invalid {
+            field: "speed".into(),
+            message: format!(
+                "step {step} km/h: expected > 0 and at most {MAX_GRID} speeds in {lo}..{hi} km/h"
+            ),
+        });
+    }
+    let n = ((hi - lo) / step + 1e-9).floor() as usize + 1;
+    let grid: Vec<f64> = (0..n).map(|k| lo + k as f64 * step).collect();
+    let candidates: Vec<usize> = if opts.batteries.iter().any(|b| b == "all") {
+        (0..spec.fade.len()).collect()
+    } else {
+        let mut c = Vec::new();
+        for b in &opts.batteries {
+            match spec.fade.iter().position(|f| &f.name == b) {
+                Some(i) => c.push(i),
+                None => {
+                    let known: Vec<&str> = spec.fade.iter().map(|f| f.name.as_str()).collect();
+                    return Err(Error::Invalid {
+                        field: "batteries".into(),
+                        message: format!(
+                            "unknown battery \"{b}\": expected all or one of {}",
+                            known.join(", ")
+                        ),
+                    });
+                }
+            }
+        }
+        c
+    };
+    let file = Overrides {
+        speeds_kmh: spec.route.iter().map(|r| r.speed_kmh).collect(),
+        batteries: spec
+            .group
+            .iter()
+            .map(|g| {
+                spec.fade
+                    .iter()
+                    .position(|f| f.name == g.battery)
+                    .unwrap_or(0)
+            })
+            .collect(),
+    };
+    // Only routes some group flies have a speed that matters.
+    let flown: Vec<bool> = spec
+        .route
+        .iter()
+        .map(|r| {
+            spec.group
+                .iter()
+                .any(|g| g.flights.iter().any(|f| f.route == r.name))
+        })
+        .collect();
+    let eval = Eval {
+        spec,
+        count: 0.into(),
+    };
+    let file_cost = eval.cost(&file)?;
+    let mut cur = file.clone();
+    let mut best = file_cost;
+    for _ in 0..MAX_PASSES {
+        let mut changed = false;
+        for r in (0..spec.route.len()).filter(|&r| flown[r]) {
+            let costs: Vec<f64> = grid
+                .par_iter()
+                .map(|&v| {
+                    let mut ov = cur.clone();
+                    ov.speeds_kmh[r] = v;
+                    eval.cost(&ov)
+                })
+                .collect::<Result<_, _>>()?;
+            if let Some((k, &c)) = costs
+                .iter()
+                .enumerate()
+                .min_by(|a, b| a.1.total_cmp(b.1).then(a.0.cmp(&b.0)))
+                && better(c, best)
+            {
+                cur.speeds_kmh[r] = grid[k];
+                best = c;
+                changed = true;
+            }
+        }
+        for g in 0..spec.group.len() {
+            let costs: Vec<(usize, f64)> = candidates
+                .par_iter()
+                .map(|&b| {
+                    let mut ov = cur.clone();
+                    ov.batteries[g] = b;
+                    eval.cost(&ov).map(|c| (b, c))
+                })
+                .collect::<Result<_, _>>()?;
+            for (b, c) in costs {
+                if better(c, best) {
+                    cur.batteries[g] = b;
+                    best = c;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    // Brent within one grid step of each route's grid optimum.
+    for r in (0..spec.route.len()).filter(|&r| flown[r]) {
+        let v = cur.speeds_kmh[r];
+        let (a, b) = ((v - step).max(lo), (v + step).min(hi));
+        if b <= a || !best.is_finite() {
+            continue;
+        }
+        let line = Line {
+            eval: &eval,
+            base: cur.clone(),
+            route: r,
+        };
+        let res = Executor::new(line, BrentOpt::new(a, b).set_tolerance(1e-6, 1e-3))
+            .configure(|s| s.max_iters(60))
+            .run()
+            .map_err(|e| Error::Optimizer(e.to_string()))?;
+        let st = res.state();
+        if let Some(p) = st.best_param
+            && better(st.best_cost, best)
+        {
+            cur.speeds_kmh[r] = p;
+            best = st.best_cost;
+        }
+    }
+    let mut routes = Vec::with_capacity(spec.route.len());
+    for (r, rs) in spec.route.iter().enumerate() {
+        let mut ov = cur.clone();
+        ov.speeds_kmh[r] = rs.speed_kmh;
+        let at_file = if flown[r] { eval.cost(&ov)? } else { best };
+        routes.push(RouteChoice {
+            route: rs.name.clone(),
+            speed_kmh: rs.speed_kmh,
+            best_speed_kmh: cur.speeds_kmh[r],
+            cost_per_km_usd: at_file,
+            best_cost_per_km_usd: best,
+        });
+    }
+    let groups = spec
+        .group
+        .iter()
+        .enumerate()
+        .map(|(g, gs)| GroupChoice {
+            group: gs.name.clone(),
+            battery: gs.battery.clone(),
+            best_battery: spec.fade[cur.batteries[g]].name.clone(),
+        })
+        .collect();
+    Ok(FleetOptimum {
+        routes,
+        groups,
+        file_cost_per_km_usd: file_cost,
+        best_cost_per_km_usd: best,
+        saving_usd_per_km: (file_cost - best).max(0.0),
+        evaluations: eval.count.load(std::sync::atomic::Ordering::Relaxed),
+    })
+}

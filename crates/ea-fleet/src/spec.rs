@@ -1,0 +1,790 @@
+//! The fleet file: TOML ⇄ [`FleetSpec`], validated into a [`Plan`] the simulator runs.
+//!
+//! Every scenario table (`[aircraft]`, `[battery]`, `[[fade]]`, `[pack]`) is optional and takes
+//! the built-in E-Fan defaults when absent. Unknown keys are errors. Every error of a file names
+//! the file, line and column of the offending key: `fleet.toml:12:9: group[0].battery = "sqrtt":
+//! unknown battery; expected one of linear, sqrt, sqrt-exp`.
+//!
+//! Limits (refused beyond): `years` ≤ [`MAX_YEARS`], total tails ≤ [`MAX_TAILS`], flights per
+//! tail and day ≤ [`MAX_FLIGHTS_PER_DAY`], scheduled flights in the horizon ≤
+//! [`MAX_SCHEDULED_FLIGHTS`], `lead_time_days` ≤ 365·`years`, `alpha_spread` ≤
+//! [`MAX_ALPHA_SPREAD`], initial spares ≤ [`MAX_TAILS`].
+
+use std::path::Path;
+
+use ea_model::ModelError;
+use ea_model::error::{non_negative, positive};
+use ea_model::fade::Fade;
+use ea_model::mission::{DodPolicy, DodRef};
+use ea_model::pack::PackSpec;
+use ea_model::params::{AircraftSpec, Battery, BatterySpec, FadeSpec, ScenarioSpec, presets};
+use ea_sweep::uam::{Leg, UamMission};
+use serde::{Deserialize, Serialize};
+
+use crate::Error;
+
+/// Most years a fleet file may ask for.
+pub const MAX_YEARS: u32 = 100;
+/// Most tails in one fleet.
+pub const MAX_TAILS: u64 = 1_000_000;
+/// Most flights one tail may fly per day.
+pub const MAX_FLIGHTS_PER_DAY: u64 = 1_000;
+/// Most scheduled flights (tails × flying days × flights per day) in one horizon (≈ a minute of
+/// simulation on two cores).
+pub const MAX_SCHEDULED_FLIGHTS: u64 = 20_000_000_000;
+/// Largest σ of the log-normal pack-to-pack factor.
+pub const MAX_ALPHA_SPREAD: f64 = 2.0;
+
+/// `[fleet]`: the horizon and the DOD policy of every flight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FleetParams {
+    /// Horizon, 365-day years (1 … [`MAX_YEARS`]).
+    pub years: u32,
+    /// Largest depth of discharge a flight may need, fraction in (0, 1] (default 0.5).
+    #[serde(default = "default_dod_max")]
+    pub dod_max: f64,
+    /// Reference of the DOD stress factor: `design` (default) or `first-flight`.
+    #[serde(default)]
+    pub dod_ref: DodRef,
+    /// Seed of the pack-to-pack variation (default 0).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn default_dod_max() -> f64 {
+    DodPolicy::PAPER.dod_max()
+}
+
+fn default_days_per_week() -> u32 {
+    7
+}
+
+fn default_efficiency() -> f64 {
+    1.0
+}
+
+/// `[[route]]`: a fixed leg flown at a constant cruise speed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RouteSpec {
+    /// Route name, referred to by `[[group]] flights`.
+    pub name: String,
+    /// Leg length, km.
+    pub leg_km: f64,
+    /// Cruise speed, km/h.
+    pub speed_kmh: f64,
+}
+
+/// One entry of a group's daily schedule.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlightsSpec {
+    /// A `[[route]]` name.
+    pub route: String,
+    /// Flights of this route per flying day.
+    pub per_day: u32,
+}
+
+/// `[[group]]`: identical tails named `<name>-1 … <name>-<tails>`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroupSpec {
+    /// Group name.
+    pub name: String,
+    /// Number of tails (aircraft).
+    pub tails: u32,
+    /// A `[[fade]]` name: the battery every pack of this group is.
+    pub battery: String,
+    /// Pack capacity, Ah (default: `[battery] capacity_ah`; not with a `[pack]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub capacity_ah: Option<f64>,
+    /// The daily schedule, flown in this order.
+    pub flights: Vec<FlightsSpec>,
+    /// Flying days per week, 0 … 7 (default 7): a tail flies on day `d` when
+    /// `(d − 1) mod 7 < days_per_week`.
+    #[serde(default = "default_days_per_week")]
+    pub days_per_week: u32,
+    /// σ of the log-normal factor `exp(σ z)` on every α of each new pack (default 0).
+    #[serde(default)]
+    pub alpha_spread: f64,
+}
+
+/// `[spares]`: a base-stock pool per pack type.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SparesSpec {
+    /// Spare packs on the shelf at day 1, for each pack type.
+    pub initial: u32,
+    /// Days from a retirement (which orders one pack) to the arrival of that pack.
+    pub lead_time_days: u32,
+}
+
+/// `[cost]`: money, all 0 by default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CostSpec {
+    /// Pack price per kWh of nominal energy, USD/kWh (price = this × Ah × V / 1000).
+    #[serde(default)]
+    pub pack_usd_per_kwh: f64,
+    /// Electricity tariff, USD/kWh at the charger.
+    #[serde(default)]
+    pub energy_usd_per_kwh: f64,
+    /// Charger-to-pack efficiency, in (0, 1] (default 1).
+    #[serde(default = "default_efficiency")]
+    pub charge_efficiency: f64,
+    /// Cost of one pack swap, USD.
+    #[serde(default)]
+    pub swap_usd: f64,
+    /// Cost of an aircraft-hour in the air (crew, maintenance reserve), USD/h.
+    #[serde(default)]
+    pub hourly_usd: f64,
+}
+
+impl Default for CostSpec {
+    fn default() -> Self {
+        Self {
+            pack_usd_per_kwh: 0.0,
+            energy_usd_per_kwh: 0.0,
+            charge_efficiency: 1.0,
+            swap_usd: 0.0,
+            hourly_usd: 0.0,
+        }
+    }
+}
+
+/// Where a parsed file came from, kept to turn a key path into a file line in errors.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Source {
+    name: String,
+    text: String,
+}
+
+/// A fleet file. Build it with [`FleetSpec::from_toml`] or [`FleetSpec::from_file`] (which
+/// validate it), or fill the fields and call [`FleetSpec::validate`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FleetSpec {
+    /// The aircraft (default: the E-Fan).
+    #[serde(default = "presets::efan_aircraft")]
+    pub aircraft: AircraftSpec,
+    /// The battery (default: the E-Fan 80 Ah pack).
+    #[serde(default = "presets::efan_battery")]
+    pub battery: BatterySpec,
+    /// The fade scenarios = the batteries groups may use (default: Table 3).
+    #[serde(default = "presets::paper_fades")]
+    pub fade: Vec<FadeSpec>,
+    /// A voltage-aware pack (default: the nominal-voltage model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pack: Option<PackSpec>,
+    /// Horizon and DOD policy.
+    pub fleet: FleetParams,
+    /// The routes.
+    pub route: Vec<RouteSpec>,
+    /// The groups of identical tails.
+    pub group: Vec<GroupSpec>,
+    /// The spares pool (absent: a new pack is there the moment it is needed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spares: Option<SparesSpec>,
+    /// Money.
+    #[serde(default)]
+    pub cost: CostSpec,
+    #[serde(skip)]
+    source: Source,
+}
+
+/// The validated, SI form of a group.
+#[derive(Debug, Clone)]
+pub(crate) struct GroupPlan {
+    pub name: String,
+    pub tails: u32,
+    /// Index of the group's first tail in fleet order.
+    pub first_tail: usize,
+    pub battery: Battery,
+    pub fade: Fade,
+    pub calendar: f64,
+    pub alpha_spread: f64,
+    pub days_per_week: u32,
+    /// Mission of each flight slot of a flying day, in flying order.
+    pub slots: Vec<usize>,
+    /// The group's legs, one per route it flies (indexed by `slots`).
+    pub legs: Vec<Leg>,
+    /// Pack type (pool) index.
+    pub pack_type: usize,
+    /// Price of one pack, USD.
+    pub price_usd: f64,
+}
+
+/// A pack type: a battery name with its capacity.
+#[derive(Debug, Clone)]
+pub(crate) struct PackType {
+    /// `<battery> <capacity> Ah`.
+    pub name: String,
+    pub price_usd: f64,
+}
+
+/// A validated fleet, ready to simulate.
+#[derive(Debug, Clone)]
+pub(crate) struct Plan {
+    pub days: u32,
+    pub seed: u64,
+    pub groups: Vec<GroupPlan>,
+    pub types: Vec<PackType>,
+    /// `(initial spares, lead time days)`; `None`: instant replacement.
+    pub spares: Option<(u32, u32)>,
+    pub cost: CostSpec,
+    pub tails: usize,
+}
+
+/// What an optimiser changes: a speed per route and a battery per group.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Overrides {
+    pub speeds_kmh: Vec<f64>,
+    /// Index into `spec.fade` per group.
+    pub batteries: Vec<usize>,
+}
+
+/// The mission of one route flown by packs of `battery`: the fixed leg of `--mission uam`
+/// (nominal voltage, or the voltage-aware pack when the scenario has one). The one place the
+/// fleet builds a mission, so the mission value can be re-pointed here alone.
+///
+/// # Errors
+/// A leg or speed that is not finite and positive, or an invalid DOD policy.
+pub fn route_mission(
+    scenario: &ea_model::params::Scenario,
+    leg_km: f64,
+    speed_kmh: f64,
+    dod_max: f64,
+    dod_ref: DodRef,
+) -> Result<Leg, ModelError> {
+    UamMission {
+        leg_km,
+        dod_max,
+        dod_ref,
+    }
+    .fixed_leg(scenario, speed_kmh)
+}
+
+/// A validation failure: the dotted key path (`group[0].flights[1].route`) and the message.
+struct KeyError {
+    path: Vec<Seg>,
+    message: String,
+}
+
+#[derive(Clone)]
+enum Seg {
+    Key(&'static str),
+    Index(usize),
+}
+
+fn key_err(path: Vec<Seg>, message: impl Into<String>) -> KeyError {
+    KeyError {
+        path,
+        message: message.into(),
+    }
+}
+
+fn path_str(path: &[Seg]) -> String {
+    let mut s = String::new();
+    for seg in path {
+        match seg {
+            Seg::Key(k) => {
+                if !s.is_empty() {
+                    s.push('.');
+                }
+                s.push_str(k);
+            }
+            Seg::Index(i) => s.push_str(&format!("[{i}]")),
+        }
+    }
+    s
+}
+
+use Seg::{Index as I, Key as K};
+
+fn model(path: Vec<Seg>, e: ModelError) -> KeyError {
+    key_err(path, e.to_string())
+}
+
+fn check_pos(path: Vec<Seg>, v: f64, unit: &'static str) -> Result<f64, KeyError> {
+    let name = path_str(&path);
+    positive(&name, v, unit).map_err(|e| model(path, e))
+}
+
+fn check_nonneg(path: Vec<Seg>, v: f64, unit: &'static str) -> Result<f64, KeyError> {
+    let name = path_str(&path);
+    non_negative(&name, v, unit).map_err(|e| model(path, e))
+}
+
+fn fmt_num(x: f64) -> String {
+    let s = format!("{x:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
+}
+
+impl FleetSpec {
+    /// Parses and validates a fleet file. `source_name` (a path or `<string>`) is used in error
+    /// messages.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the file, line and column of the key on any syntax error,
+    /// unknown key, wrong type, unknown route or battery name, unphysical value, or a group whose
+    /// new pack cannot fly one of its routes within `dod_max`.
+    pub fn from_toml(text: &str, source_name: &str) -> Result<Self, Error> {
+        let mut spec = Self::parse(text, source_name)?;
+        spec.resolve_cell(None)?;
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// Reads, parses and validates a fleet file; a `[pack] cell_file` is taken relative to the
+    /// file's folder.
+    ///
+    /// # Errors
+    /// As [`FleetSpec::from_toml`], plus an unreadable file.
+    pub fn from_file(path: &Path) -> Result<Self, Error> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Invalid {
+            field: "fleet".into(),
+            message: format!("cannot read {name}: {e}"),
+        })?;
+        let mut spec = Self::parse(&text, &name)?;
+        spec.resolve_cell(path.parent())?;
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    fn parse(text: &str, source_name: &str) -> Result<Self, Error> {
+        let mut spec: FleetSpec = toml::from_str(text).map_err(|e| {
+            let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
+            Error::Config {
+                source_name: source_name.to_string(),
+                line,
+                column,
+                message: e.message().trim().replace('\n', " "),
+            }
+        })?;
+        spec.source = Source {
+            name: source_name.to_string(),
+            text: text.to_string(),
+        };
+        Ok(spec)
+    }
+
+    fn resolve_cell(&mut self, base: Option<&Path>) -> Result<(), Error> {
+        let mut sc = scenario_of(self);
+        ea_sweep::config::resolve_cell_file(&mut sc, base)?;
+        self.pack = sc.pack;
+        Ok(())
+    }
+
+    /// The scenario tables of this file as a [`ScenarioSpec`].
+    pub fn scenario(&self) -> ScenarioSpec {
+        scenario_of(self)
+    }
+
+    /// The tail names in fleet order (`<group>-1 … <group>-<tails>`, groups in file order).
+    pub fn tail_names(&self) -> Vec<String> {
+        self.group
+            .iter()
+            .flat_map(|g| (1..=g.tails).map(move |i| format!("{}-{i}", g.name)))
+            .collect()
+    }
+
+    /// Checks everything [`FleetSpec::from_toml`] checks.
+    ///
+    /// # Errors
+    /// As [`FleetSpec::from_toml`]; without a source text the error names the key path only.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.plan(None).map(|_| ())
+    }
+
+    /// Validates into a plan, with optional speed/battery overrides (the optimiser's).
+    pub(crate) fn plan(&self, ov: Option<&Overrides>) -> Result<Plan, Error> {
+        self.plan_inner(ov).map_err(|e| self.locate(e))
+    }
+
+    fn locate(&self, e: KeyError) -> Error {
+        let message = format!("{}: {}", path_str(&e.path), e.message);
+        let message = if message.contains(": invalid ") {
+            // A ModelError already names the field: keep its wording.
+            e.message.clone()
+        } else {
+            message
+        };
+        if self.source.text.is_empty() {
+            return Error::Invalid {
+                field: path_str(&e.path),
+                message: e.message,
+            };
+        }
+        let (line, column) = span_of(&self.source.text, &e.path)
+            .map(|o| line_col(&self.source.text, o))
+            .unwrap_or((1, 1));
+        Error::Config {
+            source_name: self.source.name.clone(),
+            line,
+            column,
+            message,
+        }
+    }
+
+    fn plan_inner(&self, ov: Option<&Overrides>) -> Result<Plan, KeyError> {
+        let f = &self.fleet;
+        if f.years == 0 || f.years > MAX_YEARS {
+            return Err(key_err(
+                vec![K("fleet"), K("years")],
+                format!(
+                    "= {}: expected a whole number of years in 1..={MAX_YEARS}",
+                    f.years
+                ),
+            ));
+        }
+        let days = 365 * f.years;
+        let policy = DodPolicy::new(f.dod_max, f.dod_ref)
+            .map_err(|e| model(vec![K("fleet"), K("dod_max")], e))?;
+        let base = scenario_of(self);
+        let base_sc = base.validate().map_err(|e| {
+            let p = match &e {
+                ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. } => {
+                    field.clone()
+                }
+            };
+            model(vec![K(scenario_table(&p))], e)
+        })?;
+        for (i, fs) in self.fade.iter().enumerate() {
+            fs.calendar()
+                .map_err(|e| model(vec![K("fade"), I(i), K("calendar_per_sqrt_day")], e))?;
+        }
+        if self.route.is_empty() {
+            return Err(key_err(
+                vec![K("route")],
+                "at least one [[route]] is required",
+            ));
+        }
+        for (i, r) in self.route.iter().enumerate() {
+            if r.name.trim().is_empty() {
+                return Err(key_err(
+                    vec![K("route"), I(i), K("name")],
+                    "must not be empty",
+                ));
+            }
+            if self.route[..i].iter().any(|o| o.name == r.name) {
+                return Err(key_err(
+                    vec![K("route"), I(i), K("name")],
+                    format!("duplicate route name \"{}\"", r.name),
+                ));
+            }
+            check_pos(vec![K("route"), I(i), K("leg_km")], r.leg_km, "km")?;
+            let v = ov.map_or(r.speed_kmh, |o| o.speeds_kmh[i]);
+            check_pos(vec![K("route"), I(i), K("speed_kmh")], v, "km/h")?;
+        }
+        if self.group.is_empty() {
+            return Err(key_err(
+                vec![K("group")],
+                "at least one [[group]] is required",
+            ));
+        }
+        let c = &self.cost;
+        for (k, v, unit) in [
+            ("pack_usd_per_kwh", c.pack_usd_per_kwh, "USD/kWh"),
+            ("energy_usd_per_kwh", c.energy_usd_per_kwh, "USD/kWh"),
+            ("swap_usd", c.swap_usd, "USD"),
+            ("hourly_usd", c.hourly_usd, "USD/h"),
+        ] {
+            check_nonneg(vec![K("cost"), K(k)], v, unit)?;
+        }
+        ea_model::error::left_open("cost.charge_efficiency", c.charge_efficiency, "", 0.0, 1.0)
+            .map_err(|e| model(vec![K("cost"), K("charge_efficiency")], e))?;
+        let spares = match &self.spares {
+            None => None,
+            Some(s) => {
+                if u64::from(s.initial) > MAX_TAILS {
+                    return Err(key_err(
+                        vec![K("spares"), K("initial")],
+                        format!("= {}: expected at most {MAX_TAILS} packs", s.initial),
+                    ));
+                }
+                if s.lead_time_days > days {
+                    return Err(key_err(
+                        vec![K("spares"), K("lead_time_days")],
+                        format!(
+                            "= {} days: expected 0..={days} (the horizon)",
+                            s.lead_time_days
+                        ),
+                    ));
+                }
+                Some((s.initial, s.lead_time_days))
+            }
+        };
+        let mut groups = Vec::with_capacity(self.group.len());
+        let mut types: Vec<(String, u64, PackType)> = Vec::new();
+        let mut tails = 0u64;
+        let mut scheduled = 0u64;
+        for (gi, g) in self.group.iter().enumerate() {
+            let gp = |k: &'static str| vec![K("group"), I(gi), K(k)];
+            if g.name.trim().is_empty() {
+                return Err(key_err(gp("name"), "must not be empty"));
+            }
+            if self.group[..gi].iter().any(|o| o.name == g.name) {
+                return Err(key_err(
+                    gp("name"),
+                    format!("duplicate group name \"{}\"", g.name),
+                ));
+            }
+            if g.tails == 0 {
+                return Err(key_err(gp("tails"), "= 0: expected at least 1 tail"));
+            }
+            tails += u64::from(g.tails);
+            if tails > MAX_TAILS {
+                return Err(key_err(
+                    gp("tails"),
+                    format!("the fleet has more than {MAX_TAILS} tails: refused"),
+                ));
+            }
+            if g.days_per_week > 7 {
+                return Err(key_err(
+                    gp("days_per_week"),
+                    format!("= {}: expected 0..=7", g.days_per_week),
+                ));
+            }
+            let spread = g.alpha_spread;
+            if !(spread.is_finite() && (0.0..=MAX_ALPHA_SPREAD).contains(&spread)) {
+                return Err(key_err(
+                    gp("alpha_spread"),
+                    format!(
+                        "= {spread}: expected a finite σ in [0, {MAX_ALPHA_SPREAD}] (log-normal)"
+                    ),
+                ));
+            }
+            let fade_idx = match ov {
+                Some(o) => o.batteries[gi],
+                None => self
+                    .fade
+                    .iter()
+                    .position(|f| f.name == g.battery)
+                    .ok_or_else(|| {
+                        let known: Vec<&str> = self.fade.iter().map(|f| f.name.as_str()).collect();
+                        key_err(
+                            gp("battery"),
+                            format!(
+                                "= \"{}\": unknown battery; expected one of the [[fade]] names {}",
+                                g.battery,
+                                known.join(", ")
+                            ),
+                        )
+                    })?,
+            };
+            let fs = &self.fade[fade_idx];
+            let sc = match g.capacity_ah {
+                None => base_sc.clone(),
+                Some(cap) => {
+                    check_pos(gp("capacity_ah"), cap, "Ah")?;
+                    let mut spec = base.clone();
+                    spec.set_capacity_ah(cap)
+                        .map_err(|e| model(gp("capacity_ah"), e))?;
+                    spec.validate().map_err(|e| model(gp("capacity_ah"), e))?
+                }
+            };
+            let battery = sc.battery;
+            if g.flights.is_empty() {
+                return Err(key_err(
+                    gp("flights"),
+                    "at least one { route, per_day } is required",
+                ));
+            }
+            let mut legs: Vec<Leg> = Vec::new();
+            let mut leg_route: Vec<usize> = Vec::new();
+            let mut slots = Vec::new();
+            for (fi, fl) in g.flights.iter().enumerate() {
+                let fp = |k: &'static str| vec![K("group"), I(gi), K("flights"), I(fi), K(k)];
+                let Some(ri) = self.route.iter().position(|r| r.name == fl.route) else {
+                    let known: Vec<&str> = self.route.iter().map(|r| r.name.as_str()).collect();
+                    return Err(key_err(
+                        fp("route"),
+                        format!(
+                            "= \"{}\": unknown route; expected one of {}",
+                            fl.route,
+                            known.join(", ")
+                        ),
+                    ));
+                };
+                if u64::from(fl.per_day) > MAX_FLIGHTS_PER_DAY {
+                    return Err(key_err(
+                        fp("per_day"),
+                        format!("= {}: expected at most {MAX_FLIGHTS_PER_DAY}", fl.per_day),
+                    ));
+                }
+                let li = match leg_route.iter().position(|&r| r == ri) {
+                    Some(li) => li,
+                    None => {
+                        let r = &self.route[ri];
+                        let v = ov.map_or(r.speed_kmh, |o| o.speeds_kmh[ri]);
+                        let leg = route_mission(&sc, r.leg_km, v, policy.dod_max(), f.dod_ref)
+                            .map_err(|e| model(fp("route"), e))?;
+                        let dod = leg.first_dod(battery.capacity_c());
+                        if dod > policy.dod_max() || dod.is_nan() {
+                            return Err(key_err(
+                                fp("route"),
+                                format!(
+                                    "= \"{}\": a new {} pack of {} Ah cannot fly this {} km leg \
+                                     at {} km/h within dod_max {} %: its first flight needs DOD \
+                                     {} %",
+                                    r.name,
+                                    fs.name,
+                                    fmt_num(battery.capacity_ah()),
+                                    fmt_num(r.leg_km),
+                                    fmt_num(v),
+                                    fmt_num(100.0 * policy.dod_max()),
+                                    if dod.is_finite() {
+                                        fmt_num((1000.0 * dod).round() / 10.0)
+                                    } else {
+                                        "more than 100".into()
+                                    }
+                                ),
+                            ));
+                        }
+                        legs.push(leg);
+                        leg_route.push(ri);
+                        legs.len() - 1
+                    }
+                };
+                slots.extend(std::iter::repeat_n(li, fl.per_day as usize));
+            }
+            if slots.len() as u64 > MAX_FLIGHTS_PER_DAY {
+                return Err(key_err(
+                    gp("flights"),
+                    format!(
+                        "{} flights per day: expected at most {MAX_FLIGHTS_PER_DAY}",
+                        slots.len()
+                    ),
+                ));
+            }
+            let flying_days =
+                u64::from(days / 7 * g.days_per_week + (days % 7).min(g.days_per_week));
+            scheduled += u64::from(g.tails) * flying_days * slots.len() as u64;
+            if scheduled > MAX_SCHEDULED_FLIGHTS {
+                return Err(key_err(
+                    gp("tails"),
+                    format!(
+                        "the fleet schedules more than {MAX_SCHEDULED_FLIGHTS} flights in the \
+                         horizon: refused (split the fleet by group or tail range)"
+                    ),
+                ));
+            }
+            let cap_key = battery.capacity_c().to_bits();
+            let pack_type = match types
+                .iter()
+                .position(|(n, c, _)| *n == fs.name && *c == cap_key)
+            {
+                Some(t) => t,
+                None => {
+                    let price =
+                        c.pack_usd_per_kwh * battery.capacity_ah() * battery.voltage_v() / 1000.0;
+                    types.push((
+                        fs.name.clone(),
+                        cap_key,
+                        PackType {
+                            name: format!("{} {} Ah", fs.name, fmt_num(battery.capacity_ah())),
+                            price_usd: price,
+                        },
+                    ));
+                    types.len() - 1
+                }
+            };
+            let price_usd = types[pack_type].2.price_usd;
+            let fade = fs
+                .validate()
+                .map_err(|e| model(vec![K("fade"), I(fade_idx)], e))?;
+            groups.push(GroupPlan {
+                name: g.name.clone(),
+                tails: g.tails,
+                first_tail: (tails - u64::from(g.tails)) as usize,
+                battery,
+                fade,
+                calendar: fs.calendar_per_sqrt_day.unwrap_or(0.0),
+                alpha_spread: spread,
+                days_per_week: g.days_per_week,
+                slots,
+                legs,
+                pack_type,
+                price_usd,
+            });
+        }
+        Ok(Plan {
+            days,
+            seed: f.seed,
+            groups,
+            types: types.into_iter().map(|t| t.2).collect(),
+            spares,
+            cost: self.cost.clone(),
+            tails: tails as usize,
+        })
+    }
+}
+
+/// Which top-level table a scenario error belongs to, from its dotted field name.
+fn scenario_table(field: &str) -> &'static str {
+    if field.starts_with("aircraft") {
+        "aircraft"
+    } else if field.starts_with("battery") {
+        "battery"
+    } else if field.starts_with("pack") {
+        "pack"
+    } else {
+        "fade"
+    }
+}
+
+fn scenario_of(spec: &FleetSpec) -> ScenarioSpec {
+    ScenarioSpec {
+        aircraft: spec.aircraft.clone(),
+        battery: spec.battery.clone(),
+        fade: spec.fade.clone(),
+        pack: spec.pack.clone(),
+    }
+}
+
+/// Byte offset of the key at `path` in `text` (the deepest part of the path that exists).
+fn span_of(text: &str, path: &[Seg]) -> Option<usize> {
+    use toml::de::{DeTable, DeValue};
+    let root = DeTable::parse(text).ok()?.into_inner();
+    // The span of a key is where its name starts; for an array element, where the element is.
+    let mut best: Option<usize> = None;
+    let mut table: Option<&DeTable> = Some(&root);
+    let mut value: Option<&DeValue> = None;
+    for seg in path {
+        match seg {
+            Seg::Key(k) => {
+                let t = match (table, value) {
+                    (Some(t), _) => t,
+                    (None, Some(v)) => v.as_table()?,
+                    _ => return best,
+                };
+                let Some((key, v)) = t.get_key_value(*k) else {
+                    return best;
+                };
+                best = Some(key.span().start);
+                value = Some(v.get_ref());
+                table = None;
+            }
+            Seg::Index(i) => {
+                let Some(arr) = value.and_then(|v| v.as_array()) else {
+                    return best;
+                };
+                let Some(el) = arr.get(*i) else { return best };
+                best = Some(el.span().start);
+                value = Some(el.get_ref());
+                table = None;
+            }
+        }
+    }
+    best
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let upto = &text[..offset.min(text.len())];
+    let line = upto.matches('\n').count() + 1;
+    let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
