@@ -42,6 +42,9 @@ enum Command {
     Config(cmd::config::Args),
     /// Constant-power discharge from constant-current curves (Traub): fit a cell, simulate.
     Discharge(cmd::discharge::Args),
+    /// A whole fleet over years: packs bought and when, spares, stock-outs, cost per km; the
+    /// speed and battery per route and group that make it lowest.
+    Fleet(cmd::fleet::Args),
 }
 
 fn run(cli: Cli) -> Result<String, CliError> {
@@ -51,6 +54,7 @@ fn run(cli: Cli) -> Result<String, CliError> {
         Command::Optimize(a) => cmd::optimize::run(&a),
         Command::Config(a) => cmd::config::run(&a),
         Command::Discharge(a) => cmd::discharge::run(&a),
+        Command::Fleet(a) => cmd::fleet::run(&a),
     }
 }
 

@@ -2,6 +2,7 @@
 
 pub mod config;
 pub mod discharge;
+pub mod fleet;
 pub mod lifetime;
 pub mod optimize;
 pub mod sweep;

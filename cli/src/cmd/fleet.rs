@@ -1,0 +1,446 @@
+//! `eaplan fleet init|simulate|optimize`: packs, replacements, spares and cost per km of a whole
+//! fleet over years (library: `ea-fleet`).
+
+use std::path::{Path, PathBuf};
+
+use ea_fleet::report::FleetReport;
+use ea_fleet::{FleetOptimum, FleetSpec, OptimizeOptions};
+use serde_json::{Map, Value};
+
+use crate::error::CliError;
+use crate::figures;
+use crate::output::{self, Format, human_number};
+use crate::plot::{Figure, Layout, Panel, Series};
+use crate::units;
+
+/// Arguments of `eaplan fleet`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    pub command: FleetCommand,
+}
+
+/// The fleet subcommands.
+#[derive(clap::Subcommand, Debug)]
+pub enum FleetCommand {
+    /// Print a commented example fleet file that `fleet simulate --fleet` accepts.
+    Init,
+    /// Simulate the fleet day by day: packs bought and when, flights lost to stock-outs, cost
+    /// per km.
+    Simulate(SimulateArgs),
+    /// The cruise speed per route and the battery per group with the lowest fleet cost per km.
+    Optimize(OptimizeArgs),
+}
+
+/// Which table `fleet simulate` prints (table and csv formats).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TableArg {
+    /// One row per pack.
+    Packs,
+    /// One row per year.
+    Years,
+    /// One row per tail.
+    Tails,
+}
+
+/// Arguments of `eaplan fleet simulate`.
+#[derive(clap::Args, Debug)]
+pub struct SimulateArgs {
+    /// The fleet file (TOML; `eaplan fleet init` prints an example).
+    #[arg(long, value_name = "FILE")]
+    pub fleet: PathBuf,
+    /// Output format: a table for people, csv or json for programs.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    /// The table printed by the table and csv formats.
+    #[arg(long, value_enum, default_value_t = TableArg::Years)]
+    pub table: TableArg,
+    /// Also write fleet SOH over time, replacements per quarter and the shelf as an SVG file.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+}
+
+/// Arguments of `eaplan fleet optimize`.
+#[derive(clap::Args, Debug)]
+pub struct OptimizeArgs {
+    /// The fleet file (TOML).
+    #[arg(long, value_name = "FILE")]
+    pub fleet: PathBuf,
+    /// Speeds tried per route, MIN..MAX[:STEP] in km/h.
+    #[arg(long, allow_hyphen_values = true, value_parser = units::speed_range, value_name = "RANGE", default_value = "60..200:1")]
+    pub speed: (f64, f64, f64),
+    /// Candidate batteries for every group: `all`, or `[[fade]]` names separated by commas.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "all",
+        value_name = "NAMES"
+    )]
+    pub batteries: Vec<String>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+}
+
+fn fleet_err(e: ea_fleet::Error) -> CliError {
+    if e.is_usage() {
+        CliError::usage(e.to_string())
+    } else {
+        CliError::internal(e.to_string())
+    }
+}
+
+fn load(path: &Path) -> Result<FleetSpec, CliError> {
+    FleetSpec::from_file(path).map_err(fleet_err)
+}
+
+/// Runs `eaplan fleet …`.
+pub fn run(a: &Args) -> Result<String, CliError> {
+    match &a.command {
+        FleetCommand::Init => Ok(ea_fleet::EXAMPLE_TOML.to_string()),
+        FleetCommand::Simulate(s) => simulate(s),
+        FleetCommand::Optimize(o) => optimize(o),
+    }
+}
+
+fn n(x: f64) -> String {
+    human_number(x)
+}
+
+/// Thousands separators for counts.
+fn count(x: u64) -> String {
+    let s = x.to_string();
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// The answer in words.
+fn words(spec: &FleetSpec, r: &FleetReport) -> String {
+    let s = &r.summary;
+    let years = spec.fleet.years;
+    let initial = s.tails;
+    let spares = s.packs_bought
+        - initial
+        - r.packs.iter().filter(|p| p.retired_day.is_some()).count() as u64;
+    let mut per_year = vec![0u64; years as usize];
+    for p in &r.packs {
+        if let Some(d) = p.retired_day {
+            per_year[((d - 1) / 365) as usize] += 1;
+        }
+    }
+    let ordered: Vec<String> = per_year
+        .iter()
+        .enumerate()
+        .filter(|(_, k)| **k > 0)
+        .map(|(y, k)| format!("year {}: {k}", y + 1))
+        .collect();
+    let mut out = format!(
+        "Over {years} years the fleet of {} tails flies {} flights ({} km, {} h) and buys {} \
+         packs: {initial} at day 1, {spares} spares, {} ordered on retirement{}.\n",
+        count(s.tails),
+        count(s.flights),
+        count(s.distance_km.round() as u64),
+        count(s.flight_hours.round() as u64),
+        count(s.packs_bought),
+        count(s.packs_bought - initial - spares),
+        if ordered.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", ordered.join(", "))
+        }
+    );
+    out.push_str(&if s.flights_lost == 0 {
+        "No flight is lost to a stock-out.\n".to_string()
+    } else {
+        format!(
+            "{} flights ({:.2} %) are lost to stock-outs: tails grounded waiting for a pack.\n",
+            count(s.flights_lost),
+            100.0 * s.flights_lost as f64 / (s.flights + s.flights_lost) as f64
+        )
+    });
+    let c = &r.cost_split;
+    let km = s.distance_km.max(f64::MIN_POSITIVE);
+    out.push_str(&format!(
+        "Cost per km: {} USD (battery {}, energy {}, time {}, swaps {}, less residual value {}); \
+         total {} USD.\n",
+        n(s.cost_per_km_usd),
+        n(c.battery_usd / km),
+        n(c.energy_usd / km),
+        n(c.time_usd / km),
+        n(c.swaps_usd / km),
+        n(c.residual_value_usd / km),
+        count(s.cost_usd.round() as u64)
+    ));
+    let retired = r.packs.iter().filter(|p| p.retired_day.is_some()).count();
+    out.push_str(&if retired == 0 {
+        "No pack reaches its end of life within the horizon.\n".to_string()
+    } else {
+        format!(
+            "Mean pack life: {} flights, {} days ({} packs retired).\n",
+            n(s.mean_pack_flights.round()),
+            n(s.mean_pack_days.round()),
+            count(retired as u64)
+        )
+    });
+    out
+}
+
+/// The JSON document. `packs[].retired_day` is the one field that may be `null` (a pack still in
+/// service at the end); every other `null` would be a NaN and is refused.
+fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> {
+    let mut m = Map::new();
+    m.insert("schema_version".into(), Value::from(output::SCHEMA_VERSION));
+    m.insert("command".into(), Value::from("fleet simulate"));
+    m.insert("inputs".into(), output::to_value(spec, "inputs")?);
+    m.insert("summary".into(), output::to_value(&r.summary, "summary")?);
+    m.insert(
+        "cost_split".into(),
+        output::to_value(&r.cost_split, "cost_split")?,
+    );
+    m.insert(
+        "per_year".into(),
+        output::to_value(&r.per_year, "per_year")?,
+    );
+    let mut packs = Vec::with_capacity(r.packs.len());
+    for (i, p) in r.packs.iter().enumerate() {
+        let mut v = output::to_value(
+            &ea_fleet::report::PackRow {
+                retired_day: Some(0),
+                ..p.clone()
+            },
+            &format!("packs[{i}]"),
+        )?;
+        if p.retired_day.is_none() {
+            v["retired_day"] = Value::Null;
+        }
+        packs.push(v);
+    }
+    m.insert("packs".into(), Value::Array(packs));
+    m.insert("tails".into(), output::to_value(&r.tails, "tails")?);
+    let mut s = serde_json::to_string_pretty(&Value::Object(m))
+        .map_err(|e| CliError::internal(e.to_string()))?;
+    s.push('\n');
+    Ok(s)
+}
+
+fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
+    let spec = load(&a.fleet)?;
+    let r = ea_fleet::simulate(&spec).map_err(fleet_err)?;
+    if let Some(path) = &a.plot {
+        figures::write(&figure(&r), path)?;
+    }
+    #[derive(serde::Serialize)]
+    struct PackCsv<'a> {
+        pack: &'a str,
+        tail: &'a str,
+        installed_day: u32,
+        /// 0 while in service at the end.
+        retired_day: u32,
+        flights: u64,
+        end_reason: &'a str,
+        final_soh: f64,
+    }
+    let packs = || -> Vec<PackCsv<'_>> {
+        r.packs
+            .iter()
+            .map(|p| PackCsv {
+                pack: &p.pack,
+                tail: &p.tail,
+                installed_day: p.installed_day,
+                retired_day: p.retired_day.unwrap_or(0),
+                flights: p.flights,
+                end_reason: p.end_reason,
+                final_soh: p.final_soh,
+            })
+            .collect()
+    };
+    match a.format {
+        Format::Json => simulate_json(&spec, &r),
+        Format::Csv => match a.table {
+            TableArg::Years => output::csv(&r.per_year),
+            TableArg::Tails => output::csv(&r.tails),
+            TableArg::Packs => output::csv(&packs()),
+        },
+        Format::Table => {
+            let mut s = words(&spec, &r);
+            s.push('\n');
+            s.push_str(&match a.table {
+                TableArg::Years => output::table(&r.per_year)?,
+                TableArg::Tails => output::table(&r.tails)?,
+                TableArg::Packs => {
+                    let mut t = output::table(&packs())?;
+                    t.push_str("(retired_day 0: still in service at the end)\n");
+                    t
+                }
+            });
+            Ok(s)
+        }
+    }
+}
+
+fn figure(r: &FleetReport) -> Figure {
+    let mut soh = Panel::new(
+        "Fleet state of health (median and range per group)",
+        "day",
+        "SOH",
+    );
+    let mut groups: Vec<&str> = Vec::new();
+    for s in &r.soh_samples {
+        if !groups.contains(&s.group.as_str()) {
+            groups.push(&s.group);
+        }
+    }
+    for g in groups {
+        let pts = |f: &dyn Fn(&ea_fleet::report::SohSample) -> f64| -> Vec<(f64, f64)> {
+            std::iter::once((0.0, 1.0))
+                .chain(
+                    r.soh_samples
+                        .iter()
+                        .filter(|s| s.group == g)
+                        .map(|s| (f64::from(s.day), f(s))),
+                )
+                .collect()
+        };
+        soh.series
+            .push(Series::new(format!("{g} median"), pts(&|s| s.median_soh)));
+        soh.series
+            .push(Series::new(format!("{g} min"), pts(&|s| s.min_soh)));
+        soh.series
+            .push(Series::new(format!("{g} max"), pts(&|s| s.max_soh)));
+    }
+    let mut rep = Panel::new("Replacements per quarter", "year", "packs installed");
+    rep.series.push(Series::new(
+        "replacements",
+        r.replacements_per_quarter
+            .iter()
+            .enumerate()
+            .map(|(q, &k)| ((q as f64 + 0.5) / 4.0, k as f64))
+            .collect(),
+    ));
+    let mut panels = vec![soh, rep];
+    if !r.shelf_samples.is_empty() {
+        let mut shelf = Panel::new("Spares on the shelf", "day", "packs");
+        let mut types: Vec<&str> = Vec::new();
+        for s in &r.shelf_samples {
+            if !types.contains(&s.pack_type.as_str()) {
+                types.push(&s.pack_type);
+            }
+        }
+        for t in types {
+            shelf.series.push(Series::new(
+                t,
+                r.shelf_samples
+                    .iter()
+                    .filter(|s| s.pack_type == t)
+                    .map(|s| (f64::from(s.day), s.packs as f64))
+                    .collect(),
+            ));
+        }
+        panels.push(shelf);
+    }
+    Figure {
+        panels,
+        layout: Layout::Stacked,
+    }
+}
+
+fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
+    let spec = load(&a.fleet)?;
+    let (lo, hi, step) = a.speed;
+    let opts = OptimizeOptions {
+        speed_min_kmh: lo,
+        speed_max_kmh: hi,
+        speed_step_kmh: step,
+        batteries: a.batteries.clone(),
+    };
+    let o = ea_fleet::optimize(&spec, &opts).map_err(fleet_err)?;
+    match a.format {
+        Format::Json => output::json_document(
+            "fleet optimize",
+            serde_json::json!({
+                "fleet": output::to_value(&spec, "inputs.fleet")?,
+                "speed_min_kmh": lo,
+                "speed_max_kmh": hi,
+                "speed_step_kmh": step,
+                "batteries": a.batteries,
+            }),
+            vec![
+                ("routes", output::to_value(&o.routes, "routes")?),
+                ("groups", output::to_value(&o.groups, "groups")?),
+                (
+                    "file_cost_per_km_usd",
+                    output::to_value(&o.file_cost_per_km_usd, "file_cost_per_km_usd")?,
+                ),
+                (
+                    "best_cost_per_km_usd",
+                    output::to_value(&o.best_cost_per_km_usd, "best_cost_per_km_usd")?,
+                ),
+                (
+                    "saving_usd_per_km",
+                    output::to_value(&o.saving_usd_per_km, "saving_usd_per_km")?,
+                ),
+            ],
+        ),
+        Format::Csv => output::csv(&o.routes),
+        Format::Table => {
+            let mut s = optimize_words(&o);
+            s.push('\n');
+            s.push_str(&output::table(&o.routes)?);
+            s.push('\n');
+            s.push_str(&output::table(&o.groups)?);
+            Ok(s)
+        }
+    }
+}
+
+fn optimize_words(o: &FleetOptimum) -> String {
+    let routes: Vec<String> = o
+        .routes
+        .iter()
+        .map(|r| {
+            if r.best_speed_kmh == r.speed_kmh {
+                format!("{} at {} km/h (as in the file)", r.route, n(r.speed_kmh))
+            } else {
+                format!(
+                    "{} at {:.1} km/h (file: {} km/h)",
+                    r.route,
+                    r.best_speed_kmh,
+                    n(r.speed_kmh)
+                )
+            }
+        })
+        .collect();
+    let groups: Vec<String> = o
+        .groups
+        .iter()
+        .map(|g| {
+            if g.best_battery == g.battery {
+                format!("{} keeps {}", g.group, g.battery)
+            } else {
+                format!("{} takes {} (file: {})", g.group, g.best_battery, g.battery)
+            }
+        })
+        .collect();
+    let pct = if o.file_cost_per_km_usd > 0.0 {
+        100.0 * o.saving_usd_per_km / o.file_cost_per_km_usd
+    } else {
+        0.0
+    };
+    format!(
+        "Lowest fleet cost per km: fly {}; {}.\nCost per km {} USD instead of {} USD: a saving \
+         of {} USD/km ({:.2} %), {} fleet simulations.\n",
+        routes.join(", "),
+        groups.join(", "),
+        n(o.best_cost_per_km_usd),
+        n(o.file_cost_per_km_usd),
+        n(o.saving_usd_per_km),
+        pct,
+        o.evaluations
+    )
+}

@@ -1,0 +1,287 @@
+//! `eaplan fleet init|simulate|optimize` against the real binary.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn eaplan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_eaplan"))
+        .args(args)
+        .output()
+        .expect("run eaplan")
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = eaplan(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+fn fails(args: &[&str]) -> (i32, String) {
+    let o = eaplan(args);
+    assert!(!o.status.success(), "{args:?} should fail");
+    assert!(o.stdout.is_empty(), "{args:?}: partial output on stdout");
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{args:?}: not one line: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    (o.status.code().unwrap(), err.trim_end().to_string())
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("eaplan-fleet-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// `fleet init > f.toml`, written to a temporary file.
+fn init_file(name: &str) -> PathBuf {
+    let p = tmp(name);
+    std::fs::write(&p, ok(&["fleet", "init"])).unwrap();
+    p
+}
+
+#[test]
+fn init_then_simulate_answers_in_words() {
+    let f = init_file("init.toml");
+    let out = ok(&["fleet", "simulate", "--fleet", f.to_str().unwrap()]);
+    let first = out.lines().next().unwrap();
+    assert!(
+        first.starts_with("Over 8 years the fleet of 18 tails flies "),
+        "{first}"
+    );
+    assert!(first.contains("packs: 18 at day 1, 2 spares"), "{first}");
+    assert!(out.contains("lost to stock-outs"), "{out}");
+    assert!(out.contains("Cost per km: "), "{out}");
+    assert!(out.contains("(battery "), "{out}");
+    assert!(out.contains("Mean pack life: "), "{out}");
+    // The years table: 8 rows.
+    let header = out.lines().find(|l| l.starts_with("year")).unwrap();
+    let start = out.lines().position(|l| l == header).unwrap();
+    assert_eq!(out.lines().count() - start - 2, 8);
+}
+
+#[test]
+fn simulate_json_keys_are_pinned() {
+    let f = init_file("json.toml");
+    let v: Value = serde_json::from_str(&ok(&[
+        "fleet",
+        "simulate",
+        "--fleet",
+        f.to_str().unwrap(),
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    assert_eq!(v["schema_version"], 1);
+    let keys = |v: &Value| -> Vec<String> { v.as_object().unwrap().keys().cloned().collect() };
+    assert_eq!(
+        keys(&v),
+        [
+            "schema_version",
+            "command",
+            "inputs",
+            "summary",
+            "cost_split",
+            "per_year",
+            "packs",
+            "tails"
+        ]
+    );
+    assert_eq!(
+        keys(&v["summary"]),
+        [
+            "tails",
+            "days",
+            "flights",
+            "flights_lost",
+            "distance_km",
+            "flight_hours",
+            "packs_bought",
+            "replacements",
+            "energy_kwh",
+            "cost_usd",
+            "residual_value_usd",
+            "cost_per_km_usd",
+            "mean_pack_flights",
+            "mean_pack_days"
+        ]
+    );
+    assert_eq!(
+        keys(&v["per_year"][0]),
+        [
+            "year",
+            "flights",
+            "flights_lost",
+            "distance_km",
+            "replacements",
+            "mean_soh_end",
+            "min_soh_end",
+            "cost_usd"
+        ]
+    );
+    assert_eq!(
+        keys(&v["packs"][0]),
+        [
+            "pack",
+            "tail",
+            "installed_day",
+            "retired_day",
+            "flights",
+            "end_reason",
+            "final_soh"
+        ]
+    );
+    assert_eq!(
+        keys(&v["tails"][0]),
+        [
+            "tail",
+            "group",
+            "flights",
+            "flights_lost",
+            "replacements",
+            "final_soh"
+        ]
+    );
+    assert_eq!(v["summary"]["tails"], 18);
+    assert_eq!(v["summary"]["days"], 8 * 365);
+    assert_eq!(v["tails"][0]["tail"], "shuttle-1");
+    assert_eq!(v["tails"][17]["tail"], "charter-6");
+    // retired_day is null exactly for the packs still in service.
+    for p in v["packs"].as_array().unwrap() {
+        assert_eq!(
+            p["retired_day"].is_null(),
+            p["end_reason"] == "in-service",
+            "{p}"
+        );
+    }
+    let s = &v["summary"];
+    let lhs = s["cost_per_km_usd"].as_f64().unwrap();
+    let rhs = (s["cost_usd"].as_f64().unwrap() - s["residual_value_usd"].as_f64().unwrap())
+        / s["distance_km"].as_f64().unwrap();
+    assert!((lhs / rhs - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn simulate_tables_csv_and_plot() {
+    let f = init_file("tables.toml");
+    let fs = f.to_str().unwrap();
+    let packs = ok(&[
+        "fleet", "simulate", "--fleet", fs, "--format", "csv", "--table", "packs",
+    ]);
+    assert!(packs.starts_with(
+        "pack,tail,installed_day,retired_day,flights,end_reason,final_soh\nshuttle-1#1,shuttle-1,1,"
+    ));
+    let tails = ok(&[
+        "fleet", "simulate", "--fleet", fs, "--format", "csv", "--table", "tails",
+    ]);
+    assert_eq!(tails.lines().count(), 1 + 18);
+    let svg = tmp("fleet.svg");
+    ok(&[
+        "fleet",
+        "simulate",
+        "--fleet",
+        fs,
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("Fleet state of health"));
+    assert!(text.contains("Replacements per quarter"));
+    assert!(text.contains("Spares on the shelf"));
+}
+
+#[test]
+fn optimize_says_which_speed_and_battery_and_the_saving() {
+    let f = init_file("opt.toml");
+    let fs = f.to_str().unwrap();
+    let v: Value = serde_json::from_str(&ok(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        fs,
+        "--speed",
+        "100..160:10",
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    let routes = v["routes"].as_array().unwrap();
+    assert_eq!(routes.len(), 2);
+    for r in routes {
+        let keys: Vec<&String> = r.as_object().unwrap().keys().collect();
+        assert_eq!(
+            keys,
+            [
+                "route",
+                "speed_kmh",
+                "best_speed_kmh",
+                "cost_per_km_usd",
+                "best_cost_per_km_usd"
+            ]
+        );
+        let best = r["best_speed_kmh"].as_f64().unwrap();
+        assert!((100.0..=160.0).contains(&best), "{r}");
+        assert!(r["best_cost_per_km_usd"].as_f64() <= r["cost_per_km_usd"].as_f64());
+    }
+    let groups = v["groups"].as_array().unwrap();
+    assert_eq!(groups[0]["group"], "shuttle");
+    assert!(groups[0]["best_battery"].is_string());
+    assert!(v["saving_usd_per_km"].as_f64().unwrap() >= 0.0);
+    let table = ok(&["fleet", "optimize", "--fleet", fs, "--speed", "100..160:10"]);
+    assert!(
+        table.starts_with("Lowest fleet cost per km: fly hop at "),
+        "{table}"
+    );
+}
+
+#[test]
+fn bad_fleet_files_are_one_line_errors_with_exit_2() {
+    let text = ok(&["fleet", "init"]);
+    let cases = [
+        (
+            "battery = \"sqrt\"",
+            "battery = \"sqrtt\"",
+            "unknown battery",
+        ),
+        (
+            "leg_km = 30.0",
+            "leg_km = 30.0\nlength = 3",
+            "unknown field `length`",
+        ),
+        (
+            "{ route = \"city\", per_day = 3 }",
+            "{ route = \"town\", per_day = 3 }",
+            "unknown route",
+        ),
+        ("leg_km = 50.0", "leg_km = 500.0", "cannot fly"),
+    ];
+    for (i, (from, to, want)) in cases.iter().enumerate() {
+        assert!(text.contains(from), "{from}");
+        let bad = text.replacen(from, to, 1);
+        let p = tmp(&format!("bad{i}.toml"));
+        std::fs::write(&p, &bad).unwrap();
+        let (code, err) = fails(&["fleet", "simulate", "--fleet", p.to_str().unwrap()]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(want), "{err}");
+        assert!(err.contains(&format!("{}:", p.display())), "{err}");
+    }
+    let (code, err) = fails(&["fleet", "simulate", "--fleet", "/nonexistent/f.toml"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("cannot read"), "{err}");
+    let f = init_file("badopt.toml");
+    let (code, err) = fails(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        f.to_str().unwrap(),
+        "--batteries",
+        "lead-acid",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("unknown battery \"lead-acid\""), "{err}");
+}
