@@ -393,6 +393,11 @@ name = "long"
 leg_km = 50.0
 speed_kmh = 140.0
 
+[[route]]
+name = "far"
+leg_km = 65.0
+speed_kmh = 140.0
+
 [[group]]
 name = "a"
 tails = 11
@@ -406,7 +411,7 @@ name = "b"
 tails = 3
 battery = "root"
 capacity_ah = 90.0
-flights = [ {{ route = "long", per_day = 4 }} ]
+flights = [ {{ route = "far", per_day = 4 }} ]
 alpha_spread = {spread}
 
 [spares]
@@ -676,8 +681,8 @@ fn bad_input_names_the_key_and_line() {
             "unknown battery",
         ),
         (
-            "route = \"long\", per_day = 4",
-            "route = \"lng\", per_day = 4",
+            "route = \"far\", per_day = 4",
+            "route = \"fra\", per_day = 4",
             "unknown route",
         ),
         ("years = 1", "years = 0", "fleet.years"),
