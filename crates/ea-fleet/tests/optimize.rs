@@ -81,14 +81,20 @@ fn optimum_is_no_worse_than_any_grid_point_and_is_what_simulate_gives() {
 #[test]
 fn bad_requests_are_refused() {
     let spec = FleetSpec::from_toml(FLEET, "opt.toml").unwrap();
-    let mut o = OptimizeOptions::default();
-    o.speed_step_kmh = 0.0;
+    let o = OptimizeOptions {
+        speed_step_kmh: 0.0,
+        ..Default::default()
+    };
     assert!(optimize(&spec, &o).is_err());
-    let mut o = OptimizeOptions::default();
-    o.speed_min_kmh = 300.0;
+    let o = OptimizeOptions {
+        speed_min_kmh: 300.0,
+        ..Default::default()
+    };
     assert!(optimize(&spec, &o).is_err());
-    let mut o = OptimizeOptions::default();
-    o.batteries = vec!["nimh".into()];
+    let o = OptimizeOptions {
+        batteries: vec!["nimh".into()],
+        ..Default::default()
+    };
     let e = optimize(&spec, &o).unwrap_err().to_string();
     assert!(e.contains("unknown battery \"nimh\""), "{e}");
 }
