@@ -114,5 +114,13 @@ pub fn simulate(spec: &FleetSpec) -> Result<FleetReport, Error> {
     sim::run(&plan)
 }
 
+/// [`simulate`] with a lower bound on pack rows than [`sim::MAX_PACKS`] (for tests of the
+/// refusal).
+#[doc(hidden)]
+pub fn simulate_with_pack_cap(spec: &FleetSpec, max_packs: usize) -> Result<FleetReport, Error> {
+    let plan = spec.plan(None)?;
+    sim::run_capped(&plan, max_packs)
+}
+
 /// A commented example fleet file that [`FleetSpec::from_toml`] accepts (`eaplan fleet init`).
 pub const EXAMPLE_TOML: &str = include_str!("example.toml");

@@ -36,8 +36,10 @@ use crate::spec::{GroupPlan, Plan};
 pub const BLOCK_DAYS: u32 = 73;
 /// Tails interleaved in one lane group of the parallel phase.
 pub const LANES: usize = 8;
-/// Most pack rows one simulation keeps (refused beyond: a runaway fade law).
-pub const MAX_PACKS: usize = 20_000_000;
+/// Most pack rows one simulation keeps (≈ 120 bytes each; refused beyond: a runaway fade law).
+/// Shared evenly among the tails: a tail that retires more than `MAX_PACKS / tails` packs stops
+/// the run with an error.
+pub const MAX_PACKS: usize = 5_000_000;
 
 const J_PER_KWH: f64 = 3.6e6;
 
@@ -131,6 +133,8 @@ struct Tail<C> {
     replacements: u64,
     packs: Vec<PackRow>,
     fault: bool,
+    /// More retired packs than [`Ctx::max_packs_per_tail`]: the tail stops (and the run fails).
+    runaway: bool,
 }
 
 /// Shared, read-only context of a run.
@@ -139,6 +143,8 @@ struct Ctx<'a> {
     /// `√d − √(d−1)`, index `d` (0 unused).
     sq: &'a [f64],
     instant: bool,
+    /// [`MAX_PACKS`] shared among the tails: the bound on pack rows held in memory.
+    max_packs_per_tail: usize,
 }
 
 struct GroupSim<'p, L: Scale> {
@@ -178,6 +184,7 @@ where
                 replacements: 0,
                 packs: Vec::new(),
                 fault: false,
+                runaway: false,
             });
         }
         Self {
@@ -234,7 +241,14 @@ where
     L::Cursor: Send + Sync,
 {
     /// Retires the pack of tail `i` at `day` for `reason`.
-    fn retire(g: &GroupPlan, name: &str, t: &mut Tail<L::Cursor>, day: u32, reason: StopReason) {
+    fn retire(
+        g: &GroupPlan,
+        name: &str,
+        t: &mut Tail<L::Cursor>,
+        day: u32,
+        reason: StopReason,
+        cap: usize,
+    ) {
         book(t, g.battery.voltage_v());
         t.active = false;
         t.acc.retirements += 1;
@@ -247,6 +261,9 @@ where
             end_reason: end_reason(reason),
             final_soh: t.life.soh(),
         });
+        if t.packs.len() >= cap {
+            t.runaway = true;
+        }
     }
 
     /// Installs a new pack on tail `t` (fleet index `gt`) at `day`.
@@ -303,7 +320,10 @@ where
                 while s < n {
                     let leg = &g.legs[g.slots[s as usize]];
                     if let Step::Stopped(r) = t.life.step(leg, u64::MAX) {
-                        Self::retire(g, &self.names[i], t, d, r);
+                        Self::retire(g, &self.names[i], t, d, r, ctx.max_packs_per_tail);
+                        if t.runaway {
+                            return None;
+                        }
                         t.pending = Some((d, s));
                         return Some((d, s));
                     }
@@ -377,7 +397,10 @@ fn lane_stop<L: Scale>(
 ) where
     L::Cursor: Send + Sync,
 {
-    GroupSim::<L>::retire(g, name, t, d, r);
+    GroupSim::<L>::retire(g, name, t, d, r, ctx.max_packs_per_tail);
+    if t.runaway {
+        return;
+    }
     if ctx.instant {
         let gt = g.first_tail as u64 + local;
         GroupSim::<L>::install(g, law, ctx.seed, gt, t, d);
@@ -402,8 +425,8 @@ trait Engine: Send {
     /// Books the year ending at `day_end` into `row`; returns per-tail SOH of active tails.
     fn year_end(&mut self, day_end: u32, acc: &mut YearTotals, sohs: &mut Vec<f64>);
     fn sohs(&self, out: &mut Vec<f64>);
-    fn packs_len(&self) -> usize;
     fn fault(&self) -> bool;
+    fn runaway(&self) -> Option<&str>;
     fn finish(&mut self) -> (Vec<PackRow>, Vec<TailRow>, f64);
 }
 
@@ -495,12 +518,15 @@ where
         out.extend(self.tails.iter().filter(|t| t.active).map(|t| t.life.soh()));
     }
 
-    fn packs_len(&self) -> usize {
-        self.tails.iter().map(|t| t.packs.len()).sum()
-    }
-
     fn fault(&self) -> bool {
         self.tails.iter().any(|t| t.fault)
+    }
+
+    fn runaway(&self) -> Option<&str> {
+        self.tails
+            .iter()
+            .position(|t| t.runaway)
+            .map(|i| self.names[i].as_str())
     }
 
     fn finish(&mut self) -> (Vec<PackRow>, Vec<TailRow>, f64) {
@@ -562,6 +588,11 @@ fn quantiles(v: &mut [f64]) -> (f64, f64, f64) {
 
 /// Runs a validated plan.
 pub(crate) fn run(plan: &Plan) -> Result<FleetReport, Error> {
+    run_capped(plan, MAX_PACKS)
+}
+
+/// [`run`] with another pack-row bound (tests).
+pub(crate) fn run_capped(plan: &Plan, max_packs: usize) -> Result<FleetReport, Error> {
     let days = plan.days;
     let sq: Vec<f64> = (0..=days)
         .map(|d| {
@@ -576,6 +607,7 @@ pub(crate) fn run(plan: &Plan) -> Result<FleetReport, Error> {
         seed: plan.seed,
         sq: &sq,
         instant: plan.spares.is_none(),
+        max_packs_per_tail: (max_packs / plan.tails.max(1)).max(1),
     };
     let mut engines: Vec<Box<dyn Engine>> =
         plan.groups.iter().map(|g| engine(g, plan.seed)).collect();
@@ -680,12 +712,14 @@ pub(crate) fn run(plan: &Plan) -> Result<FleetReport, Error> {
                 max_soh,
             });
         }
-        if engines.iter().map(|e| e.packs_len()).sum::<usize>() > MAX_PACKS {
+        if let Some(tail) = engines.iter().find_map(|e| e.runaway()) {
             return Err(Error::Invalid {
                 field: "fleet".into(),
                 message: format!(
-                    "more than {MAX_PACKS} packs retired by day {b1}: refused (the fade laws \
-                     wear a pack out within days)"
+                    "tail {tail} retired more than {} packs by day {b1}: refused (at most \
+                     {max_packs} pack rows per fleet; the fade laws wear a pack out within a \
+                     few flights)",
+                    ctx.max_packs_per_tail
                 ),
             });
         }

@@ -405,17 +405,19 @@ impl FleetSpec {
     }
 
     fn locate(&self, e: KeyError) -> Error {
-        let message = format!("{}: {}", path_str(&e.path), e.message);
-        let message = if message.contains(": invalid ") {
+        let path = path_str(&e.path);
+        let message = if e.message.starts_with("invalid ") {
             // A ModelError already names the field: keep its wording.
-            e.message.clone()
+            e.message
+        } else if e.message.starts_with("= ") {
+            format!("{path} {}", e.message)
         } else {
-            message
+            format!("{path}: {}", e.message)
         };
         if self.source.text.is_empty() {
             return Error::Invalid {
-                field: path_str(&e.path),
-                message: e.message,
+                field: "fleet".into(),
+                message,
             };
         }
         let (line, column) = span_of(&self.source.text, &e.path)
@@ -710,6 +712,12 @@ impl FleetSpec {
                 pack_type,
                 price_usd,
             });
+        }
+        if scheduled == 0 {
+            return Err(key_err(
+                vec![K("group"), I(0), K("days_per_week")],
+                "the fleet schedules no flight (days_per_week = 0 or per_day = 0 everywhere)",
+            ));
         }
         Ok(Plan {
             days,

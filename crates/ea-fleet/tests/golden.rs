@@ -744,3 +744,68 @@ fn the_example_file_parses_and_runs() {
     assert_eq!(r.tails[0].tail, "shuttle-1");
     assert_eq!(r.per_year.len(), s.fleet.years as usize);
 }
+
+#[test]
+fn runaway_fade_is_refused_not_allocated() {
+    // A pack that lasts a couple of flights would retire 10⁸ packs over the horizon: the bound
+    // on pack rows (lowered here to 20,000, i.e. 20 per tail) stops it with an error naming
+    // the tail, instead of allocating.
+    let text = r#"
+[[fade]]
+name = "paper"
+law = "linear"
+alpha = 0.1
+
+[fleet]
+years = 100
+
+[[route]]
+name = "r"
+leg_km = 10.0
+speed_kmh = 100.0
+
+[[group]]
+name = "g"
+tails = 1000
+battery = "paper"
+flights = [ { route = "r", per_day = 50 } ]
+"#;
+    let e = ea_fleet::simulate_with_pack_cap(&spec(text), 20_000)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("tail g-1 retired more than 20 packs"), "{e}");
+}
+
+#[test]
+fn limits_and_empty_schedules_are_refused() {
+    let base = small_fleet(1, 30, 0.0, 0.0);
+    let e = err(&base.replace("tails = 11", "tails = 2000000"));
+    assert!(e.contains("more than 1000000 tails"), "{e}");
+    let e = err(&base
+        .replace("days_per_week = 5", "days_per_week = 0")
+        .replace(
+            "route = \"far\", per_day = 4",
+            "route = \"far\", per_day = 0",
+        ));
+    assert!(e.contains("schedules no flight"), "{e}");
+    // A spec built in code (no file) names the key path.
+    let mut plain: FleetSpec = toml::from_str(&base).unwrap();
+    plain.group[1].battery = "nope".into();
+    let e = ea_fleet::simulate(&plain).unwrap_err().to_string();
+    assert!(
+        e.starts_with("invalid fleet: group[1].battery = \"nope\": unknown battery"),
+        "{e}"
+    );
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+    #[test]
+    fn random_small_fleets_equal_the_reference(
+        initial in 0u32..4, lead in 0u32..120, cal in 0.0f64..0.01, spread in 0.0f64..0.5,
+        seed in 0u64..1000,
+    ) {
+        let text = small_fleet(initial, lead, cal, spread).replace("seed = 7", &format!("seed = {seed}"));
+        assert_matches_reference(&spec(&text));
+    }
+}
