@@ -35,7 +35,7 @@ use crate::spec::{GroupPlan, Plan};
 /// Days per block: a year is five blocks.
 pub const BLOCK_DAYS: u32 = 73;
 /// Tails interleaved in one lane group of the parallel phase.
-pub const LANES: usize = 8;
+pub const LANES: usize = 32;
 /// Most pack rows one simulation keeps (≈ 120 bytes each; refused beyond: a runaway fade law).
 /// Shared evenly among the tails: a tail that retires more than `MAX_PACKS / tails` packs stops
 /// the run with an error.

@@ -642,7 +642,10 @@ flights = [ { route = "uam", per_day = 3 } ]
 
 #[test]
 fn thread_count_does_not_change_the_result() {
-    let s = spec(&small_fleet(1, 30, 0.004, 0.3));
+    // More tails than one lane chunk (ea_fleet::sim::LANES), so the threads share the work.
+    let tails = 4 * ea_fleet::sim::LANES + 5;
+    let s =
+        spec(&small_fleet(1, 30, 0.004, 0.3).replace("tails = 11", &format!("tails = {tails}")));
     let run = |n: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -651,7 +654,9 @@ fn thread_count_does_not_change_the_result() {
             .install(|| simulate(&s).unwrap())
     };
     let (a, b) = (run(1), run(2));
+    assert!(a.summary.flights_lost > 0 && a.summary.replacements > 100);
     assert_eq!(a, b);
+    assert_matches_reference(&s);
 }
 
 // ---------------------------------------------------------------------------------------------
