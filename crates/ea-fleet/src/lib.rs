@@ -3,7 +3,7 @@
 //! How many packs does an operator buy over the next years and when, how many spares keep every
 //! aircraft flying, what does a flight-km cost once battery wear is counted, and at which cruise
 //! speed and with which battery should each route be flown? [`simulate`] answers the first
-//! three for a fleet file ([`FleetSpec`]); [`optimize`] the last.
+//! three for a fleet file ([`FleetSpec`]); [`optimize()`] the last.
 //!
 //! # The rules (the contract of [`simulate`])
 //!

@@ -1,4 +1,4 @@
-//! The fleet file: TOML ⇄ [`FleetSpec`], validated into a [`Plan`] the simulator runs.
+//! The fleet file: TOML ⇄ [`FleetSpec`], validated into the plan the simulator runs.
 //!
 //! Every scenario table (`[aircraft]`, `[battery]`, `[[fade]]`, `[pack]`) is optional and takes
 //! the built-in E-Fan defaults when absent. Unknown keys are errors. Every error of a file names
