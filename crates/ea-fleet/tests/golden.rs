@@ -814,3 +814,56 @@ proptest::proptest! {
         assert_matches_reference(&spec(&text));
     }
 }
+
+#[test]
+fn a_voltage_aware_pack_flies_the_pack_march_flight_for_flight() {
+    let text = r#"
+[pack]
+series = 68
+parallel = 16
+cell_preset = "electrify-1300"
+
+[fleet]
+years = 8
+
+[[route]]
+name = "uam"
+leg_km = 30.0
+speed_kmh = 120.0
+
+[[group]]
+name = "p"
+tails = 1
+battery = "sqrt"
+flights = [ { route = "uam", per_day = 6 } ]
+"#;
+    let s = spec(text);
+    let r = simulate(&s).unwrap();
+    let sc = s.scenario().validate().unwrap();
+    assert!(sc.pack.is_some());
+    let fade = sc.fades.iter().find(|f| f.name == "sqrt").unwrap().fade;
+    let leg = ea_fleet::spec::route_mission(&sc, 30.0, 120.0, 0.5, DodRef::Design).unwrap();
+    assert!(matches!(leg, ea_sweep::uam::Leg::Pack(_)));
+    let life = ea_model::with_law!(fade, |law| ea_model::lifetime::simulate(
+        &sc.battery,
+        &law,
+        &leg,
+        &LifetimeOptions::default(),
+        None
+    ));
+    let first = &r.packs[0];
+    assert!(first.retired_day.is_some(), "{first:?}");
+    assert_eq!(first.flights, life.cycles);
+    assert_eq!(first.final_soh, life.final_soh);
+    assert_eq!(first.end_reason, end_reason(life.stop));
+    // A capacity override cannot be combined with a pack.
+    let e = err(&text.replace("tails = 1\n", "tails = 1\ncapacity_ah = 90.0\n"));
+    assert!(e.contains("cannot be combined with a pack"), "{e}");
+}
+
+fn end_reason(s: StopReason) -> &'static str {
+    match s {
+        StopReason::EndOfLife => "eol",
+        _ => "dod-limit",
+    }
+}
