@@ -23,14 +23,13 @@ use ea_model::fade::{FadeLaw, Linear, Sqrt, SqrtExp};
 use ea_model::lifetime::{Life, Step, StopReason};
 use ea_model::params::Battery;
 use ea_model::with_law;
-use ea_sweep::uam::Leg;
 use rayon::prelude::*;
 
 use crate::Error;
 use crate::report::{
     CostSplit, FleetReport, PackRow, ShelfSample, SohSample, Summary, TailRow, YearRow,
 };
-use crate::spec::{GroupPlan, Plan};
+use crate::spec::{GroupPlan, Plan, RouteMission};
 
 /// Days per block: a year is five blocks.
 pub const BLOCK_DAYS: u32 = 73;
@@ -355,7 +354,7 @@ fn fly_lanes<L: Scale>(
     for d in b0..=b1 {
         if flies(g.days_per_week, d) {
             for (s, &li) in g.slots.iter().enumerate() {
-                let leg: &Leg = &g.legs[li];
+                let leg: &RouteMission = &g.legs[li];
                 for (k, t) in chunk.iter_mut().enumerate() {
                     if !t.active {
                         continue;
@@ -393,7 +392,7 @@ fn lane_stop<L: Scale>(
     d: u32,
     s: usize,
     r: StopReason,
-    leg: &Leg,
+    leg: &RouteMission,
 ) where
     L::Cursor: Send + Sync,
 {

@@ -19,6 +19,11 @@ use ea_model::mission::{DodPolicy, DodRef};
 use ea_model::pack::PackSpec;
 use ea_model::params::{AircraftSpec, Battery, BatterySpec, FadeSpec, ScenarioSpec, presets};
 use ea_sweep::uam::{Leg, UamMission};
+
+/// The mission value of one route (today `ea_sweep::uam::Leg`; re-point it here and in
+/// [`route_mission`] alone). Besides [`ea_model::lifetime::Mission`] the fleet needs
+/// `first_dod(q0_c)`, the DOD of the first flight on a new pack, for validation.
+pub type RouteMission = Leg;
 use serde::{Deserialize, Serialize};
 
 use crate::Error;
@@ -208,7 +213,7 @@ pub(crate) struct GroupPlan {
     /// Mission of each flight slot of a flying day, in flying order.
     pub slots: Vec<usize>,
     /// The group's legs, one per route it flies (indexed by `slots`).
-    pub legs: Vec<Leg>,
+    pub legs: Vec<RouteMission>,
     /// Pack type (pool) index.
     pub pack_type: usize,
     /// Price of one pack, USD.
@@ -256,7 +261,7 @@ pub fn route_mission(
     speed_kmh: f64,
     dod_max: f64,
     dod_ref: DodRef,
-) -> Result<Leg, ModelError> {
+) -> Result<RouteMission, ModelError> {
     UamMission {
         leg_km,
         dod_max,
@@ -595,7 +600,7 @@ impl FleetSpec {
                     "at least one { route, per_day } is required",
                 ));
             }
-            let mut legs: Vec<Leg> = Vec::new();
+            let mut legs: Vec<RouteMission> = Vec::new();
             let mut leg_route: Vec<usize> = Vec::new();
             let mut slots = Vec::new();
             for (fi, fl) in g.flights.iter().enumerate() {
