@@ -22,6 +22,11 @@
 //!
 //! A speed at which a group's new pack cannot fly a route within `dod_max` is infeasible (cost
 //! +∞) and never chosen.
+//!
+//! Cost: every evaluation is one whole fleet simulation (grid points in parallel), about
+//! `passes × (routes × grid + groups × batteries) + routes × 30`; the built-in example (18 tails,
+//! 8 years, 141 speeds) takes ≈ 900 simulations. For a large fleet, optimise a representative
+//! sub-fleet or use a coarser `--speed` step.
 
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
