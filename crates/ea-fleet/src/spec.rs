@@ -376,7 +376,12 @@ impl FleetSpec {
         Ok(spec)
     }
 
-    fn resolve_cell(&mut self, base: Option<&Path>) -> Result<(), Error> {
+    /// Loads a `[pack] cell_file` (relative to `base` when given) into the inline cell: for a
+    /// spec deserialised from another source (e.g. a Python dict), before [`Self::validate`].
+    ///
+    /// # Errors
+    /// The cell file cannot be read or is not a cell file.
+    pub fn resolve_cell(&mut self, base: Option<&Path>) -> Result<(), Error> {
         let mut sc = scenario_of(self);
         ea_sweep::config::resolve_cell_file(&mut sc, base)?;
         self.pack = sc.pack;
