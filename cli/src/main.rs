@@ -48,6 +48,9 @@ enum Command {
     Discharge(cmd::discharge::Args),
     /// Capacity-fade laws fitted to capacity checks: parameters, errors, flights to end of life.
     Fade(cmd::fade::Args),
+    /// A whole fleet over years: packs bought and when, spares, stock-outs, cost per km; the
+    /// speed and battery per route and group that make it lowest.
+    Fleet(cmd::fleet::Args),
 }
 
 fn run(cli: Cli) -> Result<String, CliError> {
@@ -58,6 +61,7 @@ fn run(cli: Cli) -> Result<String, CliError> {
         Command::Config(a) => cmd::config::run(&a),
         Command::Discharge(a) => cmd::discharge::run(&a),
         Command::Fade(a) => cmd::fade::run(&a),
+        Command::Fleet(a) => cmd::fleet::run(&a),
     }
 }
 

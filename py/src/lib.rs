@@ -30,9 +30,7 @@ use ea_model::mission::{DodRef, FixedLegSpec, MissionKind, MissionSpec};
 use ea_model::params::{FadeSpec, LawKind, ScenarioSpec, presets as model_presets};
 use ea_sweep::ErrorKind;
 use ea_sweep::batch::{Draw, LegDraw, fixed_leg_batch, full_discharge_batch};
-use ea_sweep::discharge::{
-    FitOptions, ModelChoice, fit_cell, read_cell_spec, write_cell_spec,
-};
+use ea_sweep::discharge::{FitOptions, ModelChoice, fit_cell, read_cell_spec, write_cell_spec};
 use ea_sweep::optimize::{Objective, SpeedBounds};
 use ea_sweep::request::defaults::{self, SpeedGrid, Study};
 use ea_sweep::request::{Request, Resolved, ScenarioSource};
@@ -736,6 +734,7 @@ fn lifetime_batch<'py>(
                 alpha: alpha[i],
                 alpha_exp: opt(alpha_exp[i]),
                 beta: opt(beta[i]),
+                calendar_per_sqrt_day: None,
             },
             capacity_ah: opt(caps[i]),
             speed_kmh: speed,

@@ -250,7 +250,10 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
         )));
     }
     // The model's validity (audit F21): a current no Li-ion cell can carry is not an answer.
-    let peak_a = rows.iter().map(|r| r.current_a).fold(s.final_current_a, f64::max);
+    let peak_a = rows
+        .iter()
+        .map(|r| r.current_a)
+        .fold(s.final_current_a, f64::max);
     let c_rate = peak_a / (cell.capacity_mah() * 1e-3);
     if c_rate > ea_sweep::study::MAX_PLAUSIBLE_C_RATE {
         output::warn(format!(

@@ -3,6 +3,7 @@
 pub mod config;
 pub mod discharge;
 pub mod fade;
+pub mod fleet;
 pub mod lifetime;
 pub mod optimize;
 pub mod sweep;
