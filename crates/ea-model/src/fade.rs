@@ -160,7 +160,6 @@ pub struct SqrtExpCursor {
     block_n: u64,
     block: [f64; BLOCK],
     pos: usize,
-    n: u64,
 }
 
 impl SqrtExpCursor {
@@ -178,6 +177,8 @@ impl SqrtExpCursor {
 }
 
 impl FadeCursor for SqrtExpCursor {
+    // Cycles advanced: the block's first cycle, less the cycles of the block not yet handed
+    // out (no separate counter in the hot path).
     #[inline]
     fn advance(&mut self, stress: f64) -> f64 {
         if self.pos == BLOCK {
@@ -185,12 +186,11 @@ impl FadeCursor for SqrtExpCursor {
         }
         let unit = self.block[self.pos];
         self.pos += 1;
-        self.n += 1;
         // stress = 0 with an overflowed exponential would give 0·∞ = NaN: no stress, no fade.
         if stress > 0.0 { unit * stress } else { 0.0 }
     }
     fn cycles(&self) -> u64 {
-        self.n
+        self.block_n - 1 - (BLOCK - self.pos) as u64
     }
 }
 
@@ -216,7 +216,6 @@ impl FadeLaw for SqrtExp {
             block_n: 1,
             block: [0.0; BLOCK],
             pos: BLOCK,
-            n: 0,
         }
     }
     fn never_fades(&self) -> bool {

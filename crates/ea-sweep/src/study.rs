@@ -15,7 +15,7 @@
 use ea_model::lifetime::{
     CycleRecord, LANES, LifetimeOptions, LifetimeSummary, simulate, simulate_many,
 };
-use ea_model::mission::{AnyMission, MissionSpec};
+use ea_model::mission::{AnyMission, MissionSpec, NominalLeg};
 use ea_model::params::{NamedFade, Scenario};
 use ea_model::units::kmh_to_ms;
 use ea_model::with_law;
@@ -149,9 +149,24 @@ pub fn lives(
         .map(|t| {
             let (fade, chunk) = (t / chunks, t % chunks);
             let part = &missions[chunk * LANES..missions.len().min((chunk + 1) * LANES)];
-            with_law!(&scenario.fades[fade].fade, |law| simulate_many(
-                battery, law, part, options
-            ))
+            // Lanes of nominal-voltage legs run monomorphised on the leg type itself: no
+            // dispatch on the mission kind per flight.
+            let nominal: Vec<NominalLeg> = part
+                .iter()
+                .filter_map(|m| match m {
+                    AnyMission::NominalLeg(l) => Some(*l),
+                    _ => None,
+                })
+                .collect();
+            if nominal.len() == part.len() {
+                with_law!(&scenario.fades[fade].fade, |law| simulate_many(
+                    battery, law, &nominal, options
+                ))
+            } else {
+                with_law!(&scenario.fades[fade].fade, |law| simulate_many(
+                    battery, law, part, options
+                ))
+            }
         })
         .collect();
     let mut out = Vec::with_capacity(missions.len() * nf);
