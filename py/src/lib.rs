@@ -925,6 +925,122 @@ fn discharge_simulate<'py>(
     Ok(d)
 }
 
+// ---------------------------------------------------------------------------------------------
+// Fleet planner (eaplan fleet)
+
+fn fleet_error(e: ea_fleet::Error) -> PyErr {
+    if e.is_usage() {
+        PyValueError::new_err(e.to_string())
+    } else {
+        PyRuntimeError::new_err(e.to_string())
+    }
+}
+
+/// A fleet spec from `None` (the built-in example of `eaplan fleet init`), a dict with the fleet
+/// file's schema, or the path of a fleet TOML file.
+fn fleet_spec(config: Option<&Bound<'_, PyAny>>) -> PyResult<ea_fleet::FleetSpec> {
+    match given(config) {
+        None => ea_fleet::FleetSpec::from_toml(ea_fleet::EXAMPLE_TOML, "fleet init")
+            .map_err(fleet_error),
+        Some(c) if c.is_instance_of::<PyDict>() => {
+            let mut spec: ea_fleet::FleetSpec = pythonize::depythonize(c).map_err(|e| {
+                value_error(format!("config: {}", e.to_string().replace('\n', " ")))
+            })?;
+            spec.resolve_cell(None).map_err(fleet_error)?;
+            spec.validate().map_err(fleet_error)?;
+            Ok(spec)
+        }
+        Some(c) => {
+            let path = path_arg("config", c)?;
+            ea_fleet::FleetSpec::from_file(&path).map_err(fleet_error)
+        }
+    }
+}
+
+/// A pack row for columns: `retired_day` 0 while the pack is in service at the end (as in the
+/// CLI's CSV; the JSON has `null` there).
+#[derive(Serialize)]
+struct PackColumns<'a> {
+    pack: &'a str,
+    tail: &'a str,
+    installed_day: u32,
+    retired_day: u32,
+    flights: u64,
+    end_reason: &'a str,
+    final_soh: f64,
+}
+
+/// A whole fleet over years (`eaplan fleet simulate`): `{"summary": dict, "cost_split": dict,
+/// "per_year": columns, "packs": columns, "tails": columns}`.
+#[pyfunction]
+#[pyo3(signature = (config=None))]
+fn fleet_simulate<'py>(
+    py: Python<'py>,
+    config: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = fleet_spec(config)?;
+    let r = py
+        .detach(|| ea_fleet::simulate(&spec))
+        .map_err(fleet_error)?;
+    let packs: Vec<PackColumns> = r
+        .packs
+        .iter()
+        .map(|p| PackColumns {
+            pack: &p.pack,
+            tail: &p.tail,
+            installed_day: p.installed_day,
+            retired_day: p.retired_day.unwrap_or(0),
+            flights: p.flights,
+            end_reason: p.end_reason,
+            final_soh: p.final_soh,
+        })
+        .collect();
+    let d = PyDict::new(py);
+    d.set_item("summary", json_to_py(py, &r.summary)?)?;
+    d.set_item("cost_split", json_to_py(py, &r.cost_split)?)?;
+    let cols = |t: Result<Table, String>| t.map_err(PyRuntimeError::new_err);
+    d.set_item("per_year", cols(Table::new(&r.per_year))?.into_dict(py)?)?;
+    d.set_item("packs", cols(Table::new(&packs))?.into_dict(py)?)?;
+    d.set_item("tails", cols(Table::new(&r.tails))?.into_dict(py)?)?;
+    Ok(d)
+}
+
+/// The cruise speed per route and the battery per group that minimise the fleet's cost per km
+/// (`eaplan fleet optimize`): `{"routes": columns, "groups": columns, "file_cost_per_km_usd",
+/// "best_cost_per_km_usd", "saving_usd_per_km", "evaluations"}`.
+#[pyfunction]
+#[pyo3(signature = (config=None, *, speed_kmh=(60.0, 200.0, 1.0), batteries=None))]
+fn fleet_optimize<'py>(
+    py: Python<'py>,
+    config: Option<&Bound<'py, PyAny>>,
+    speed_kmh: (f64, f64, f64),
+    batteries: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = fleet_spec(config)?;
+    let batteries = match given(batteries) {
+        None => vec!["all".to_string()],
+        b => scenario_names(b)?,
+    };
+    let opts = ea_fleet::OptimizeOptions {
+        speed_min_kmh: speed_kmh.0,
+        speed_max_kmh: speed_kmh.1,
+        speed_step_kmh: speed_kmh.2,
+        batteries,
+    };
+    let r = py
+        .detach(|| ea_fleet::optimize(&spec, &opts))
+        .map_err(fleet_error)?;
+    let d = PyDict::new(py);
+    let cols = |t: Result<Table, String>| t.map_err(PyRuntimeError::new_err);
+    d.set_item("routes", cols(Table::new(&r.routes))?.into_dict(py)?)?;
+    d.set_item("groups", cols(Table::new(&r.groups))?.into_dict(py)?)?;
+    d.set_item("file_cost_per_km_usd", r.file_cost_per_km_usd)?;
+    d.set_item("best_cost_per_km_usd", r.best_cost_per_km_usd)?;
+    d.set_item("saving_usd_per_km", r.saving_usd_per_km)?;
+    d.set_item("evaluations", r.evaluations)?;
+    Ok(d)
+}
+
 /// The extension module.
 #[pymodule]
 fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -941,6 +1057,8 @@ fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(uam_lifetime, m)?)?;
     m.add_function(wrap_pyfunction!(discharge_fit, m)?)?;
     m.add_function(wrap_pyfunction!(discharge_simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(fleet_simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(fleet_optimize, m)?)?;
     m.add(
         "InfeasibleMissionError",
         m.py().get_type::<InfeasibleMissionError>(),

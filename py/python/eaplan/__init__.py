@@ -12,6 +12,8 @@ messages) and run the Rust core with the GIL released:
   a fixed-leg ``mission`` (they emit a ``DeprecationWarning``; removed in the next release);
 * :func:`discharge_fit` / :func:`discharge_simulate` -- Traub constant-power discharge from
   constant-current curves (``eaplan discharge fit|simulate``);
+* :func:`fleet_simulate` / :func:`fleet_optimize` -- a whole fleet over years: packs, spares,
+  cost per km; the cost-optimal speed per route and battery per group (``eaplan fleet``);
 * :func:`lifetime_batch` -- one lifetime per draw of fade law, capacity and speed (Monte Carlo;
   :mod:`eaplan.dask` spreads it over a cluster);
 * :func:`presets`, :func:`default_config`, :func:`to_toml` -- scenarios.
@@ -36,6 +38,8 @@ from ._eaplan import (
     default_config,
     discharge_fit,
     discharge_simulate,
+    fleet_optimize,
+    fleet_simulate,
     lifetime,
     lifetime_batch,
     optimize,
@@ -54,6 +58,8 @@ __all__ = [
     "default_config",
     "discharge_fit",
     "discharge_simulate",
+    "fleet_optimize",
+    "fleet_simulate",
     "lifetime",
     "lifetime_batch",
     "optimize",

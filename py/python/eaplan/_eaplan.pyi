@@ -126,3 +126,13 @@ def discharge_simulate(
     cutoff_voltage_v: float | None = None,
     rate: Literal["auto", "plain"] | str = "auto",
 ) -> dict[str, Any]: ...
+
+def fleet_simulate(
+    config: dict[str, Any] | _Path | None = None,
+) -> dict[str, Any]: ...
+def fleet_optimize(
+    config: dict[str, Any] | _Path | None = None,
+    *,
+    speed_kmh: tuple[float, float, float] = (60.0, 200.0, 1.0),
+    batteries: str | Sequence[str] | None = None,
+) -> dict[str, Any]: ...
