@@ -6,6 +6,9 @@
 // Two audited uses of `unsafe`, both at process start-up (see `closed_stdout` and
 // `ignore_sigxfsz`): the workspace denies unsafe code everywhere else.
 #![allow(unsafe_code)]
+// The doc comments of the argument structs are clap's help texts (`MIN..MAX[:STEP]`), not
+// rustdoc links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 mod cmd;
 mod common;

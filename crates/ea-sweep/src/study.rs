@@ -118,7 +118,7 @@ pub fn span(speeds_kmh: &[f64]) -> (f64, f64) {
 
 /// The life of every fade scenario of `scenario` on every mission of `missions`: speed-major,
 /// then scenario order. Lives of one law run [`LANES`] at a time in the interleaved engine
-/// ([`simulate_lanes`]), chunks in parallel; the result does not depend on the thread count.
+/// ([`ea_model::lifetime::simulate_lanes`]), chunks in parallel; the result does not depend on the thread count.
 pub fn lives(
     scenario: &Scenario,
     missions: &[AnyMission],

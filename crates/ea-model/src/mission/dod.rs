@@ -7,7 +7,7 @@ use crate::error::{ModelError, left_open};
 
 /// Which depth of discharge the fixed-leg stress factor `DOD_now/DOD_ref` is referred to.
 ///
-/// The paper's `DOD_initial` is not defined; see the [module docs](self) for the two readings.
+/// The paper's `DOD_initial` is not defined; see the [mission module docs](crate::mission) for the two readings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum DodRef {

@@ -96,7 +96,7 @@ impl PackDraw {
 }
 
 /// A fixed leg flown at constant speed, flight after flight, within a DOD limit (Paek, Kim &
-/// Raj, Section 4, Fig. 6). See the [module docs](super) for the equations.
+/// Raj, Section 4, Fig. 6). See the [mission module docs](crate::mission) for the equations.
 #[derive(Debug, Clone, Copy)]
 pub struct FixedLeg<D = Nominal> {
     leg_m: f64,
