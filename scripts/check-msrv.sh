@@ -12,13 +12,15 @@ if [ -z "$declared" ]; then
     exit 1
 fi
 at_least() { [ "$(printf '%s\n%s\n' "$2" "$1" | sort -V | head -1)" = "$2" ]; }
-if grep -rEq --include='*.rs' '^\s*(if|while) let [^=]+= [^{]*&&' crates cli py tests benches examples 2>/dev/null; then
+if grep -rEq --include='*.rs' '&&[[:space:]]*let[[:space:]]' crates cli py tests benches examples 2>/dev/null; then
     if ! at_least "$declared" "1.88"; then
         echo "error: the code uses let-chains (Rust >= 1.88) but rust-version = $declared" >&2
         exit 1
     fi
+    echo "rust-version = $declared: the let-chains in the code need 1.88, satisfied"
+else
+    echo "rust-version = $declared (no let-chains found)"
 fi
-echo "rust-version = $declared: the let-chains in the code need 1.88, satisfied"
 if command -v rustup >/dev/null 2>&1 && rustup toolchain list 2>/dev/null | grep -q "^1\.88"; then
     cargo +1.88 check --workspace --locked --quiet
     echo "cargo +1.88 check: ok"
