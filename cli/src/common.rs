@@ -72,7 +72,14 @@ impl ScenarioArgs {
 
     /// The resolved request on `mission`.
     pub fn resolve_for(&self, mission: MissionSpec) -> Result<Resolved, CliError> {
-        Ok(self.request(mission).resolve()?)
+        let r = self.request(mission).resolve()?;
+        if !r.defaults_used.is_empty() {
+            crate::output::note(format!(
+                "the scenario file leaves out {}: the built-in defaults fill them (eaplan config --default prints them)",
+                r.defaults_used.join(", ")
+            ));
+        }
+        Ok(r)
     }
 }
 

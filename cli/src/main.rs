@@ -251,7 +251,10 @@ fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(out) => {
-            // Warnings qualify an answer; a failed command has none to qualify.
+            // Notes and warnings qualify an answer; a failed command has none to qualify.
+            for n in output::notes() {
+                eprintln!("note: {n}");
+            }
             for w in output::warnings() {
                 eprintln!("warning: {w}");
             }

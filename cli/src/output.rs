@@ -42,6 +42,21 @@ pub fn warn(message: impl Into<String>) {
     }
 }
 
+static NOTES: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+/// Records a note: information about how the answer was made (e.g. which built-in defaults a
+/// partial scenario file used), printed on stderr as `note: …` when the command succeeds.
+pub fn note(message: impl Into<String>) {
+    if let Ok(mut n) = NOTES.lock() {
+        n.push(message.into());
+    }
+}
+
+/// The notes recorded so far.
+pub fn notes() -> Vec<String> {
+    NOTES.lock().map(|n| n.clone()).unwrap_or_default()
+}
+
 /// The warnings recorded so far.
 pub fn warnings() -> Vec<String> {
     WARNINGS.lock().map(|w| w.clone()).unwrap_or_default()

@@ -384,3 +384,33 @@ fn f21_answers_outside_the_model_validity_carry_a_warning() {
     assert_eq!(v["warnings"], serde_json::json!([]));
     assert!(stderr(&o).is_empty(), "{}", stderr(&o));
 }
+
+#[test]
+fn a_partial_scenario_file_overrides_the_defaults_and_says_which_it_used() {
+    let dir = scratch("partial");
+    let path = dir.join("p.toml");
+    std::fs::write(&path, "[battery]\ncapacity_ah = 69.3\n").unwrap();
+    let (o, _) = eaplan(&[
+        "sweep",
+        "--speed",
+        "100..100",
+        "--config",
+        path.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["inputs"]["scenario"]["battery"]["capacity_ah"], 69.3);
+    assert_eq!(v["inputs"]["scenario"]["battery"]["voltage_v"], 250.0);
+    assert_eq!(v["results"].as_array().unwrap().len(), 3);
+    let err = stderr(&o);
+    assert!(
+        err.starts_with("note: the scenario file leaves out [aircraft] (all keys)"),
+        "{err}"
+    );
+    assert!(
+        err.contains("battery.voltage_v") && !err.contains("battery.capacity_ah"),
+        "{err}"
+    );
+}

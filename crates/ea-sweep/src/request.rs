@@ -118,6 +118,9 @@ pub struct Resolved {
     pub mission: MissionSpec,
     /// Lifetime options.
     pub options: LifetimeOptions,
+    /// What a partial scenario file left out and the built-in defaults filled in (empty for
+    /// the defaults themselves, a complete file or a spec).
+    pub defaults_used: Vec<String>,
 }
 
 impl Resolved {
@@ -196,11 +199,14 @@ impl Request {
     /// Every problem as bad input ([`crate::ErrorKind::BadInput`]), naming the file, field or
     /// flag.
     pub fn resolve(&self) -> Result<Resolved, Error> {
+        let mut defaults_used = Vec::new();
         let mut spec = match &self.source {
             ScenarioSource::Defaults => ScenarioSpec::default(),
             ScenarioSource::File(path) => {
                 check_regular_file("config", path)?;
-                crate::config::load_file(path)?
+                let (spec, used) = crate::config::load_file_reporting(path)?;
+                defaults_used = used;
+                spec
             }
             ScenarioSource::Spec(s) => {
                 let mut s = (**s).clone();
@@ -242,6 +248,7 @@ impl Request {
             scenario,
             mission: self.mission,
             options,
+            defaults_used,
         })
     }
 }

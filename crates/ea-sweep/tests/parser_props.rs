@@ -41,8 +41,30 @@ enum Edit {
 }
 
 const TOKENS: &[&str] = &[
-    "NaN", "inf", "-1", "0", "1e308", "1e-320", "\"", "\n", "[", "]", "=", ",", "#", "\u{0}",
-    "99999999999999999999", "-0", "{", "}", "null", "true", "é", "\r\n", "[[fade]]", "[pack]",
+    "NaN",
+    "inf",
+    "-1",
+    "0",
+    "1e308",
+    "1e-320",
+    "\"",
+    "\n",
+    "[",
+    "]",
+    "=",
+    ",",
+    "#",
+    "\u{0}",
+    "99999999999999999999",
+    "-0",
+    "{",
+    "}",
+    "null",
+    "true",
+    "é",
+    "\r\n",
+    "[[fade]]",
+    "[pack]",
 ];
 
 fn edits() -> impl Strategy<Value = Vec<Edit>> {
@@ -85,7 +107,11 @@ fn one_short_line(message: &str) {
 fn quick<T>(f: impl FnOnce() -> T) -> T {
     let t = Instant::now();
     let r = f();
-    assert!(t.elapsed() < Duration::from_secs(5), "took {:?}", t.elapsed());
+    assert!(
+        t.elapsed() < Duration::from_secs(5),
+        "took {:?}",
+        t.elapsed()
+    );
     r
 }
 
