@@ -152,12 +152,17 @@ fn simulate_json_keys_are_pinned() {
     assert_eq!(v["tails"][0]["tail"], "shuttle-1");
     assert_eq!(v["tails"][17]["tail"], "charter-6");
     // retired_day is null exactly for the packs still in service.
+    // A retired pack retires on or after the day it was installed, within the horizon.
     for p in v["packs"].as_array().unwrap() {
         assert_eq!(
             p["retired_day"].is_null(),
             p["end_reason"] == "in-service",
             "{p}"
         );
+        if let Some(d) = p["retired_day"].as_u64() {
+            let installed = p["installed_day"].as_u64().unwrap();
+            assert!(d >= installed && d <= 8 * 365, "{p}");
+        }
     }
     let s = &v["summary"];
     let lhs = s["cost_per_km_usd"].as_f64().unwrap();

@@ -1007,13 +1007,14 @@ fn fleet_simulate<'py>(
 
 /// The cruise speed per route and the battery per group that minimise the fleet's cost per km
 /// (`eaplan fleet optimize`): `{"routes": columns, "groups": columns, "file_cost_per_km_usd",
-/// "best_cost_per_km_usd", "saving_usd_per_km", "evaluations"}`.
+/// "best_cost_per_km_usd", "saving_usd_per_km", "evaluations"}`. `speed_kmh` is a
+/// `(min, max, step)` grid, default `(60, 200, 1)` as `eaplan fleet optimize`.
 #[pyfunction]
-#[pyo3(signature = (config=None, *, speed_kmh=(60.0, 200.0, 1.0), batteries=None))]
+#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None))]
 fn fleet_optimize<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
-    speed_kmh: (f64, f64, f64),
+    speed_kmh: Option<(f64, f64, f64)>,
     batteries: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = fleet_spec(config)?;
@@ -1021,10 +1022,12 @@ fn fleet_optimize<'py>(
         None => vec!["all".to_string()],
         b => scenario_names(b)?,
     };
+    let d = ea_fleet::OptimizeOptions::default();
+    let (lo, hi, step) = speed_kmh.unwrap_or((d.speed_min_kmh, d.speed_max_kmh, d.speed_step_kmh));
     let opts = ea_fleet::OptimizeOptions {
-        speed_min_kmh: speed_kmh.0,
-        speed_max_kmh: speed_kmh.1,
-        speed_step_kmh: speed_kmh.2,
+        speed_min_kmh: lo,
+        speed_max_kmh: hi,
+        speed_step_kmh: step,
         batteries,
     };
     let r = py

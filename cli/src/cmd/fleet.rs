@@ -211,7 +211,8 @@ fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> 
     for (i, p) in r.packs.iter().enumerate() {
         let mut v = output::to_value(
             &ea_fleet::report::PackRow {
-                retired_day: Some(0),
+                // A placeholder only where it is `None` (replaced by `null` below).
+                retired_day: Some(p.retired_day.unwrap_or(0)),
                 ..p.clone()
             },
             &format!("packs[{i}]"),

@@ -15,6 +15,8 @@ __all__ = [
     "default_config",
     "discharge_fit",
     "discharge_simulate",
+    "fleet_optimize",
+    "fleet_simulate",
     "lifetime",
     "lifetime_batch",
     "optimize",
@@ -133,6 +135,6 @@ def fleet_simulate(
 def fleet_optimize(
     config: dict[str, Any] | _Path | None = None,
     *,
-    speed_kmh: tuple[float, float, float] = (60.0, 200.0, 1.0),
+    speed_kmh: tuple[float, float, float] | None = None,
     batteries: str | Sequence[str] | None = None,
 ) -> dict[str, Any]: ...
