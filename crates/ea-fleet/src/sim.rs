@@ -355,13 +355,21 @@ fn fly_lanes<L: Scale>(
         if flies(g.days_per_week, d) {
             for (s, &li) in g.slots.iter().enumerate() {
                 let leg: &RouteMission = &g.legs[li];
-                for (k, t) in chunk.iter_mut().enumerate() {
-                    if !t.active {
-                        continue;
-                    }
-                    if let Step::Stopped(r) = t.life.step(leg, u64::MAX) {
-                        lane_stop::<L>(g, law, ctx, &names[k], (base + k) as u64, t, d, s, r, leg);
-                    }
+                // Unswitched on the mission kind: the lanes of a nominal-voltage leg step the
+                // leg type itself, with no dispatch per flight.
+                let slot = Slot {
+                    g,
+                    law,
+                    ctx,
+                    names,
+                    base,
+                    d,
+                    s,
+                    leg,
+                };
+                match leg {
+                    ea_model::mission::AnyMission::NominalLeg(l) => slot.fly(chunk, l),
+                    other => slot.fly(chunk, other),
                 }
             }
         }
@@ -374,6 +382,47 @@ fn fly_lanes<L: Scale>(
         } else {
             for t in chunk.iter_mut() {
                 t.dp += u32::from(t.active);
+            }
+        }
+    }
+}
+
+/// One flight slot of one day across the lanes of a chunk.
+struct Slot<'a, L> {
+    g: &'a GroupPlan,
+    law: &'a L,
+    ctx: &'a Ctx<'a>,
+    names: &'a [String],
+    base: usize,
+    d: u32,
+    s: usize,
+    leg: &'a RouteMission,
+}
+
+impl<L: Scale> Slot<'_, L>
+where
+    L::Cursor: Send + Sync,
+{
+    /// Every active lane flies `mission` (the slot's leg, typed) once.
+    #[inline(always)]
+    fn fly<M: ea_model::lifetime::Mission>(&self, chunk: &mut [Tail<L::Cursor>], mission: &M) {
+        for (k, t) in chunk.iter_mut().enumerate() {
+            if !t.active {
+                continue;
+            }
+            if let Step::Stopped(r) = t.life.step(mission, u64::MAX) {
+                lane_stop::<L>(
+                    self.g,
+                    self.law,
+                    self.ctx,
+                    &self.names[k],
+                    (self.base + k) as u64,
+                    t,
+                    self.d,
+                    self.s,
+                    r,
+                    self.leg,
+                );
             }
         }
     }
