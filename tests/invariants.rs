@@ -16,6 +16,7 @@ fn no_fade_spec() -> ScenarioSpec {
             alpha: 0.0,
             alpha_exp: None,
             beta: None,
+            resistance: None,
         }],
         ..Default::default()
     }

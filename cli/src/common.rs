@@ -67,7 +67,16 @@ impl ScenarioArgs {
             },
             max_cycles: self.max_cycles,
             mission,
+            mission_from_file: false,
         }
+    }
+
+    /// The resolved request on the mission of `m`; when `--mission` is not given, a `[mission]`
+    /// of the scenario file is flown instead of the default full discharge.
+    pub fn resolve_mission(&self, m: &MissionArgs) -> Result<Resolved, CliError> {
+        let mut req = self.request(m.spec()?);
+        req.mission_from_file = m.mission.is_none();
+        Ok(req.resolve()?)
     }
 
     /// The resolved request on `mission`.
@@ -96,9 +105,10 @@ fn dod_ref(s: &str) -> Result<DodRef, String> {
 /// study command.
 #[derive(clap::Args, Debug, Clone)]
 pub struct MissionArgs {
-    /// Mission flown every cycle (`uam` is also called `fixed-leg`).
-    #[arg(long, value_enum, default_value_t = MissionKindArg::FullDischarge)]
-    pub mission: MissionKindArg,
+    /// Mission flown every cycle (`uam` is also called `fixed-leg`) [default: the scenario
+    /// file's `[mission]`, else full-discharge].
+    #[arg(long, value_enum)]
+    pub mission: Option<MissionKindArg>,
     /// Length of every flight of --mission uam, e.g. `50km`, `27nmi` or `50000m`.
     #[arg(long, value_parser = units::length_km, allow_hyphen_values = true, value_name = "DISTANCE")]
     pub leg: Option<f64>,
@@ -117,7 +127,7 @@ impl MissionArgs {
     /// The mission value. Fixed-leg options given with another mission, or a missing `--leg`,
     /// are usage errors; the values are validated before any work.
     pub fn spec(&self) -> Result<MissionSpec, CliError> {
-        match self.mission {
+        match self.mission.unwrap_or(MissionKindArg::FullDischarge) {
             MissionKindArg::FullDischarge => {
                 for (flag, given) in [
                     ("--leg", self.leg.is_some()),

@@ -445,6 +445,7 @@ fn lifetime_batch<'py>(
                 alpha: alpha[i],
                 alpha_exp: opt(alpha_exp[i]),
                 beta: opt(beta[i]),
+                resistance: None,
             },
             capacity_ah: opt(caps[i]),
             speed_kmh: speed,

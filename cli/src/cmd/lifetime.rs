@@ -16,9 +16,10 @@ use crate::units;
 /// Arguments of `eaplan lifetime`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Cruise speed, e.g. `100kmh`, `100km/h` or `27.8m/s`.
+    /// Cruise speed, e.g. `100kmh`, `100km/h` or `27.8m/s` (required but for a segments
+    /// mission whose cruise segments state their own speed).
     #[arg(long, allow_hyphen_values = true, value_parser = units::speed_kmh, value_name = "SPEED")]
-    pub speed: f64,
+    pub speed: Option<f64>,
     #[command(flatten)]
     pub mission: MissionArgs,
     #[command(flatten)]
@@ -29,13 +30,21 @@ pub struct Args {
 
 /// Runs `eaplan lifetime`.
 pub fn run(a: &Args) -> Result<String, CliError> {
-    let mission = a.mission.spec()?;
-    let req = a.scenario.resolve_for(mission)?;
+    let req = a.scenario.resolve_mission(&a.mission)?;
+    if let MissionSpec::Segments(_) = &req.mission {
+        return segments(&req, a);
+    }
+    let Some(speed) = a.speed else {
+        return Err(CliError::usage(format!(
+            "the {} mission needs --speed, e.g. --speed 100kmh",
+            req.mission.kind_name()
+        )));
+    };
     if let MissionSpec::FixedLeg(m) = &req.mission {
-        return uam::lifetime(&req, m, a.speed, a.output.format, a.output.plot.as_deref());
+        return uam::lifetime(&req, m, speed, a.output.format, a.output.plot.as_deref());
     }
     let (spec, opts) = (&req.spec, req.options);
-    let runs = full_discharge_histories(spec, a.speed, &opts)?;
+    let runs = full_discharge_histories(spec, speed, &opts)?;
     let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
     let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
     if let Some(path) = &a.output.plot {
@@ -44,7 +53,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
                 "--plot: no cycle was flown, so there is no history to plot",
             ));
         }
-        figures::write(&figures::lifetime_figure(&rows, a.speed), path)?;
+        figures::write(&figures::lifetime_figure(&rows, speed), path)?;
     }
     match a.output.format {
         Format::Table => {
@@ -58,6 +67,42 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             "lifetime",
             json!({
                 "scenario": output::to_value(spec, "inputs.scenario")?,
+                "speed_kmh": speed,
+                "max_cycles": opts.max_cycles,
+            }),
+            vec![
+                ("summary", output::to_value(&summaries, "summary")?),
+                ("results", output::to_value(&rows, "results")?),
+            ],
+        ),
+    }
+}
+
+/// `eaplan lifetime` on a segments mission: a summary row per fade scenario and one row per
+/// flight with its lowest voltage and resistance factor.
+fn segments(req: &ea_sweep::request::Resolved, a: &Args) -> Result<String, CliError> {
+    if a.output.plot.is_some() {
+        return Err(CliError::usage(
+            "--plot is not available for segments missions yet (use --format csv)",
+        ));
+    }
+    let opts = req.options;
+    let runs = ea_sweep::lifetime::segments_histories(&req.scenario, &req.mission, a.speed, &opts)?;
+    let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
+    let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
+    match a.output.format {
+        Format::Table => {
+            let mut s = output::table(&summaries)?;
+            s.push('\n');
+            s.push_str(&output::table(&rows)?);
+            Ok(s)
+        }
+        Format::Csv => output::csv(&rows),
+        Format::Json => output::json_document(
+            "lifetime",
+            json!({
+                "scenario": output::to_value(&req.spec, "inputs.scenario")?,
+                "mission": output::to_value(&req.mission, "inputs.mission")?,
                 "speed_kmh": a.speed,
                 "max_cycles": opts.max_cycles,
             }),

@@ -56,7 +56,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
                  the number of flights of the leg",
             ));
         }
-        let req = a.scenario.resolve_for(mission)?;
+        let req = a.scenario.resolve_for(mission.clone())?;
         return uam::optimize(
             &req,
             m,

@@ -28,8 +28,7 @@ pub struct Args {
 
 /// Runs `eaplan sweep`.
 pub fn run(a: &Args) -> Result<String, CliError> {
-    let mission = a.mission.spec()?;
-    let req = a.scenario.resolve_for(mission)?;
+    let req = a.scenario.resolve_mission(&a.mission)?;
     let (lo, hi, step) = a.speed.unwrap_or(ea_sweep::request::defaults::speeds(
         Study::Sweep,
         req.kind(),
@@ -53,6 +52,14 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             if a.output.plot.is_some() {
                 return Err(CliError::usage(
                     "--plot: sweep --mission uam has no figure; use optimize --mission uam --plot",
+                ));
+            }
+            render(&rows, a.output.format, inputs)
+        }
+        SweepTable::Segments(rows) => {
+            if a.output.plot.is_some() {
+                return Err(CliError::usage(
+                    "--plot: a sweep of a segments mission has no figure yet",
                 ));
             }
             render(&rows, a.output.format, inputs)

@@ -114,6 +114,7 @@ fn ending(reason: StopReason, m: &UamMission, max_cycles: u64) -> String {
              raise --max-cycles)"
         ),
         StopReason::Infeasible => "(infeasible)".into(),
+        StopReason::VoltageCutoff { .. } => "before a flight reached the cutoff voltage".into(),
     }
 }
 

@@ -35,6 +35,8 @@ pub struct Aircraft {
     efficiency: f64,
     cd0: f64,
     k: f64,
+    /// Rotor disk area `A` (m²) and hover figure of merit `FM`, when the aircraft can hover.
+    hover: Option<(f64, f64)>,
 }
 
 impl Aircraft {
@@ -87,6 +89,38 @@ impl Aircraft {
                 10.0,
             )?,
             k: in_range("aircraft.k", positive("aircraft.k", k, "")?, "", 1e-5, 10.0)?,
+            hover: None,
+        })
+    }
+
+    /// The same aircraft able to hover on a total rotor disk area `disk_area_m2` with the
+    /// figure of merit `figure_of_merit` (electric-to-ideal: the rotors' FM times the drivetrain
+    /// efficiency; `η` is not applied again in hover).
+    ///
+    /// # Errors
+    /// A disk area outside `[1e-4, 1e4]` m² or a figure of merit outside `(0, 1]`.
+    pub fn with_hover(
+        mut self,
+        disk_area_m2: f64,
+        figure_of_merit: f64,
+    ) -> Result<Self, ModelError> {
+        let a = in_range(
+            "aircraft.disk_area_m2",
+            positive("aircraft.disk_area_m2", disk_area_m2, "m²")?,
+            "m²",
+            1e-4,
+            1e4,
+        )?;
+        let fm = left_open("aircraft.figure_of_merit", figure_of_merit, "", 0.0, 1.0)?;
+        self.hover = Some((a, fm));
+        Ok(self)
+    }
+
+    /// Electric power of hover from momentum theory, W: `P = W^{3/2} / (FM · √(2ρA))`
+    /// (thrust equal to weight, out of ground effect). `None` without a disk area.
+    pub fn hover_power_w(&self) -> Option<f64> {
+        self.hover.map(|(a, fm)| {
+            self.weight_n.powf(1.5) / (fm * (2.0 * self.air_density_kg_m3 * a).sqrt())
         })
     }
 

@@ -24,7 +24,9 @@ pub struct BatterySpec {
     pub capacity_ah: f64,
     /// Nominal system voltage `U`, V.
     pub voltage_v: f64,
-    /// End-of-life state of health, in (0, 1).
+    /// End-of-life state of health, in (0, 1). May be left out (or 0: no SOH criterion) when the
+    /// scenario has a voltage end of life (a pack with `cutoff_voltage_v`).
+    #[serde(default)]
     pub eol_soh: f64,
     /// 1C current `I_1C`, A. Defaults to the capacity over one hour.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -59,7 +61,11 @@ impl BatterySpec {
         Ok(Battery {
             capacity_c: ah_to_coulomb(cap),
             voltage_v: in_range("battery.voltage_v", u, "V", MIN_VOLTAGE_V, MAX_VOLTAGE_V)?,
-            eol_soh: open_interval("battery.eol_soh", self.eol_soh, "", 0.0, 1.0)?,
+            eol_soh: if self.eol_soh == 0.0 {
+                0.0
+            } else {
+                open_interval("battery.eol_soh", self.eol_soh, "", 0.0, 1.0)?
+            },
             one_c_current_a: one_c,
         })
     }
@@ -87,7 +93,7 @@ impl Battery {
     pub fn voltage_v(&self) -> f64 {
         self.voltage_v
     }
-    /// End-of-life SOH threshold.
+    /// End-of-life SOH threshold (0: no SOH criterion).
     pub fn eol_soh(&self) -> f64 {
         self.eol_soh
     }

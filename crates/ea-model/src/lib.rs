@@ -63,6 +63,7 @@ pub mod lifetime;
 pub mod mission;
 pub mod pack;
 pub mod params;
+pub mod resistance;
 pub mod units;
 
 pub use error::ModelError;

@@ -8,6 +8,14 @@
 //!    the DOD limit), which ends the life with that reason;
 //! 3. accumulate endurance and range, then fade: `Q(n+1) = Q(n) − Q0 · s_n ΔQ(n)/Q0` (Eq. 15–18).
 //!
+//! With a resistance-growth law ([`crate::resistance`], [`Life::with_resistance`]) the life also
+//! carries the relative resistance `r(n)` (`r(1) = 1`): step 2 hands it to the mission
+//! ([`Mission::plan_aged`]) and step 3 advances it with the same stress,
+//! `r(n+1) = r(n) + s_n Δr(n)`. It lives here, beside the capacity, because it is pack state
+//! that depends on the whole stress history (so a mission, which is an immutable plan shared by
+//! every fade scenario and lane, cannot hold it), and because [`Life::step`] is the one place
+//! where the order of a flight is written down.
+//!
 //! A law that never reaches end of life stops at the cycle cap with [`StopReason::CycleCap`]:
 //! a stop reason in an `Ok` result, not an error. The loop allocates nothing unless a history is
 //! requested.
@@ -15,6 +23,7 @@
 use crate::battery::Battery;
 use crate::error::{ModelError, positive};
 use crate::fade::{FadeCursor, FadeLaw};
+use crate::resistance::ResistanceLaw;
 
 /// Default cap on the number of cycles of one lifetime.
 pub const DEFAULT_MAX_CYCLES: u64 = 1_000_000;
@@ -31,16 +40,25 @@ pub enum StopReason {
     /// Not even the first flight is possible (e.g. the leg needs more than the DOD limit on a
     /// new pack).
     Infeasible,
+    /// The flight's march reached the cutoff voltage (or could not deliver a segment's power)
+    /// before its last segment ended; `segment` is the index of that segment in the mission
+    /// (name it with [`crate::mission::AnyMission::segment_name`]).
+    VoltageCutoff {
+        /// Index of the segment, from 0.
+        segment: u16,
+    },
 }
 
 impl StopReason {
-    /// Stable machine name used in CSV/JSON: `eol`, `dod-limit`, `cycle-cap`, `infeasible`.
+    /// Stable machine name used in CSV/JSON: `eol`, `dod-limit`, `cycle-cap`, `infeasible`,
+    /// `voltage-cutoff`.
     pub fn as_str(&self) -> &'static str {
         match self {
             StopReason::EndOfLife => "eol",
             StopReason::DodLimit => "dod-limit",
             StopReason::CycleCap => "cycle-cap",
             StopReason::Infeasible => "infeasible",
+            StopReason::VoltageCutoff { .. } => "voltage-cutoff",
         }
     }
 }
@@ -58,6 +76,18 @@ pub struct Flight {
     pub dod: f64,
     /// Fade stress of this flight (multiplies every α of the fade law).
     pub stress: f64,
+    /// The lowest voltage of the flight and its segment, for missions that march a
+    /// voltage-aware pack through segments (`None` for the others).
+    pub voltage: Option<FlightVoltage>,
+}
+
+/// The lowest cell voltage of one flight and where it occurred.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlightVoltage {
+    /// Lowest cell voltage of the march, V.
+    pub min_voltage_v: f64,
+    /// Index of the segment where it occurred, from 0.
+    pub segment: u16,
 }
 
 /// What a mission does with the pack at a given capacity.
@@ -75,6 +105,15 @@ pub enum FlightPlan {
 pub trait Mission {
     /// Plans flight number `flight` with the pack at `capacity_c` coulombs.
     fn plan(&self, flight: u64, capacity_c: f64) -> FlightPlan;
+
+    /// Plans flight number `flight` with the pack at `capacity_c` coulombs and its internal
+    /// resistance at `resistance_factor` times the fresh one. Missions that do not model the
+    /// resistance ignore it (the default).
+    #[inline]
+    fn plan_aged(&self, flight: u64, capacity_c: f64, resistance_factor: f64) -> FlightPlan {
+        let _ = resistance_factor;
+        self.plan(flight, capacity_c)
+    }
 
     /// Whether the plan depends on the flight number (a schedule), not only on the capacity.
     /// A mission that does not can be flown in O(1) by a law that never fades.
@@ -131,6 +170,9 @@ pub struct CycleRecord {
     pub soh: f64,
     /// The flight flown in this cycle.
     pub flight: Flight,
+    /// Internal resistance at the start of the cycle relative to the fresh pack, `r(n)` (1
+    /// without a resistance law).
+    pub resistance_factor: f64,
     /// Cumulative flight time including this cycle, s.
     pub cum_duration_s: f64,
     /// Cumulative distance including this cycle, m.
@@ -166,6 +208,8 @@ pub struct LifetimeSummary {
     pub eol_fraction: f64,
     /// Why the life ended.
     pub stop: StopReason,
+    /// Relative internal resistance `r` when the life ended (1 without a resistance law).
+    pub final_resistance_factor: f64,
 }
 
 impl LifetimeSummary {
@@ -216,6 +260,8 @@ pub struct Life<C> {
     last: (f64, f64),
     q_last: f64,
     stop: Option<StopReason>,
+    resistance: Option<ResistanceLaw>,
+    r: f64,
 }
 
 impl<C: FadeCursor> Life<C> {
@@ -237,7 +283,20 @@ impl<C: FadeCursor> Life<C> {
             last: (0.0, 0.0),
             q_last: q0,
             stop: None,
+            resistance: None,
+            r: 1.0,
         }
+    }
+
+    /// The same life with its internal resistance growing by `law` (`None`: it does not grow).
+    pub fn with_resistance(mut self, law: Option<ResistanceLaw>) -> Self {
+        self.resistance = law;
+        self
+    }
+
+    /// Present internal resistance relative to the fresh pack, `r(n)`.
+    pub fn resistance_factor(&self) -> f64 {
+        self.r
     }
 
     /// Flies the next flight of `mission`, or ends the life:
@@ -247,7 +306,8 @@ impl<C: FadeCursor> Life<C> {
     /// 3. the mission's plan for the present capacity; a physical stop ends the life (a DOD
     ///    limit on the very first flight is [`StopReason::Infeasible`]);
     /// 4. accumulate duration, distance and charge, then fade:
-    ///    `Q(n+1) = Q(n) − Q0 · s_n ΔQ(n)/Q0`.
+    ///    `Q(n+1) = Q(n) − Q0 · s_n ΔQ(n)/Q0`, and, with a resistance law,
+    ///    `r(n+1) = r(n) + s_n Δr(n)`.
     #[inline]
     pub fn step<M: Mission + ?Sized>(&mut self, mission: &M, max_cycles: u64) -> Step {
         if let Some(r) = self.stop {
@@ -258,7 +318,7 @@ impl<C: FadeCursor> Life<C> {
         } else if self.n >= max_cycles {
             StopReason::CycleCap
         } else {
-            match mission.plan(self.n + 1, self.q) {
+            match mission.plan_aged(self.n + 1, self.q, self.r) {
                 FlightPlan::Fly(flight) => {
                     self.n += 1;
                     self.total_t += flight.duration_s;
@@ -275,10 +335,16 @@ impl<C: FadeCursor> Life<C> {
                         capacity_c: self.q,
                         soh: self.q / self.q0,
                         flight,
+                        resistance_factor: self.r,
                         cum_duration_s: self.total_t,
                         cum_distance_m: self.total_x,
                     };
                     self.q -= self.q0 * self.cursor.advance(flight.stress);
+                    if let Some(law) = &self.resistance
+                        && flight.stress > 0.0
+                    {
+                        self.r += flight.stress * law.increment(self.n);
+                    }
                     return Step::Flew(record);
                 }
                 FlightPlan::Stop(StopReason::DodLimit) if self.n == 0 => StopReason::Infeasible,
@@ -341,6 +407,7 @@ impl<C: FadeCursor> Life<C> {
             last_distance_m: self.last.1,
             eol_fraction,
             stop,
+            final_resistance_factor: self.r,
         }
     }
 }
@@ -353,14 +420,28 @@ pub fn simulate<L: FadeLaw, M: Mission + ?Sized>(
     law: &L,
     mission: &M,
     options: &LifetimeOptions,
+    history: Option<&mut Vec<CycleRecord>>,
+) -> LifetimeSummary {
+    simulate_with(battery, law, None, mission, options, history)
+}
+
+/// [`simulate`] with the pack's internal resistance growing by `resistance` (see
+/// [`crate::resistance`]; `None`: it does not grow).
+pub fn simulate_with<L: FadeLaw, M: Mission + ?Sized>(
+    battery: &Battery,
+    law: &L,
+    resistance: Option<ResistanceLaw>,
+    mission: &M,
+    options: &LifetimeOptions,
     mut history: Option<&mut Vec<CycleRecord>>,
 ) -> LifetimeSummary {
     if history.is_none()
+        && resistance.is_none_or(|r| r.never_grows())
         && let Some(s) = stationary(battery, law, mission, options)
     {
         return s;
     }
-    let mut life = Life::new(battery, law.cursor());
+    let mut life = Life::new(battery, law.cursor()).with_resistance(resistance);
     let stop = loop {
         match life.step(mission, options.max_cycles) {
             Step::Flew(record) => {
@@ -411,6 +492,7 @@ fn stationary<L: FadeLaw, M: Mission + ?Sized>(
                 } else {
                     StopReason::CycleCap
                 },
+                final_resistance_factor: 1.0,
             })
         }
     }
@@ -429,11 +511,25 @@ pub fn simulate_lanes<const N: usize, L: FadeLaw, M: Mission>(
     missions: [Option<&M>; N],
     options: &LifetimeOptions,
 ) -> [Option<LifetimeSummary>; N] {
-    let mut lives: [Life<L::Cursor>; N] = std::array::from_fn(|_| Life::new(battery, law.cursor()));
+    simulate_lanes_with(battery, law, None, missions, options)
+}
+
+/// [`simulate_lanes`] with the internal resistance growing by `resistance` in every lane.
+pub fn simulate_lanes_with<const N: usize, L: FadeLaw, M: Mission>(
+    battery: &Battery,
+    law: &L,
+    resistance: Option<ResistanceLaw>,
+    missions: [Option<&M>; N],
+    options: &LifetimeOptions,
+) -> [Option<LifetimeSummary>; N] {
+    let mut lives: [Life<L::Cursor>; N] =
+        std::array::from_fn(|_| Life::new(battery, law.cursor()).with_resistance(resistance));
     let mut out: [Option<LifetimeSummary>; N] = [None; N];
-    for (slot, m) in out.iter_mut().zip(&missions) {
-        if let Some(m) = m {
-            *slot = stationary(battery, law, *m, options);
+    if resistance.is_none_or(|r| r.never_grows()) {
+        for (slot, m) in out.iter_mut().zip(&missions) {
+            if let Some(m) = m {
+                *slot = stationary(battery, law, *m, options);
+            }
         }
     }
     let mut active = missions

@@ -74,6 +74,10 @@ pub struct PackSpec {
     /// Rate behaviour of the cell model (`auto` or `plain`).
     #[serde(default)]
     pub rate: RateBehaviour,
+    /// Internal (DC) resistance of one fresh cell, Ω: the `R0` that a `[[fade]]` resistance
+    /// law grows (the cell file has no such field yet, so it is given with the pack).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell_resistance_ohm: Option<f64>,
 }
 
 impl PackSpec {
@@ -88,6 +92,7 @@ impl PackSpec {
             cutoff_voltage_v: None,
             steps_per_hour: DEFAULT_PACK_STEPS_PER_HOUR,
             rate: RateBehaviour::Auto,
+            cell_resistance_ohm: None,
         }
     }
 
@@ -148,8 +153,19 @@ impl PackSpec {
             Some(v) => Some(positive("pack.cutoff_voltage_v", v, "V")?),
             None => None,
         };
+        let cell_resistance_ohm = match self.cell_resistance_ohm {
+            Some(r) => Some(crate::error::in_range(
+                "pack.cell_resistance_ohm",
+                positive("pack.cell_resistance_ohm", r, "ohm")?,
+                "ohm",
+                1e-6,
+                1e3,
+            )?),
+            None => None,
+        };
         Ok(Pack {
             cell,
+            cell_resistance_ohm,
             series,
             parallel,
             march: MarchOptions {
@@ -186,6 +202,7 @@ fn prefix(e: ModelError, p: &str) -> ModelError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pack {
     cell: Cell,
+    cell_resistance_ohm: Option<f64>,
     series: u32,
     parallel: u32,
     march: MarchOptions,
@@ -199,6 +216,18 @@ impl Pack {
     /// Cells in series.
     pub fn series(&self) -> u32 {
         self.series
+    }
+    /// Internal resistance of one fresh cell, Ω, when given.
+    pub fn cell_resistance_ohm(&self) -> Option<f64> {
+        self.cell_resistance_ohm
+    }
+    /// Cell cutoff voltage, V, when given.
+    pub fn cutoff_voltage_v(&self) -> Option<f64> {
+        self.march.cutoff_voltage_v
+    }
+    /// March options of the pack's flights (steps per hour, cutoff, rate behaviour).
+    pub fn march_options(&self) -> MarchOptions {
+        self.march
     }
     /// Cells in parallel.
     pub fn parallel(&self) -> u32 {
@@ -410,6 +439,7 @@ mod tests {
             cutoff_voltage_v: None,
             steps_per_hour: 180,
             rate: RateBehaviour::Auto,
+            cell_resistance_ohm: None,
         }
         .validate()
         .unwrap()

@@ -36,6 +36,12 @@ pub struct AircraftSpec {
     pub cd0: f64,
     /// Induced drag coefficient `K`.
     pub k: f64,
+    /// Total rotor disk area `A` for hover, m² (optional; needed by hover segments).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disk_area_m2: Option<f64>,
+    /// Hover figure of merit `FM` in (0, 1], electric-to-ideal (optional; with `disk_area_m2`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub figure_of_merit: Option<f64>,
 }
 
 impl AircraftSpec {
@@ -46,14 +52,23 @@ impl AircraftSpec {
     pub fn validate(&self) -> Result<Aircraft, ModelError> {
         let m = positive("aircraft.mass_kg", self.mass_kg, "kg")?;
         let m = crate::error::in_range("aircraft.mass_kg", m, "kg", 1e-4, MAX_MASS_KG)?;
-        Aircraft::new(
+        let a = Aircraft::new(
             m * STANDARD_GRAVITY,
             self.wing_area_m2,
             self.air_density_kg_m3,
             self.efficiency,
             self.cd0,
             self.k,
-        )
+        )?;
+        match (self.disk_area_m2, self.figure_of_merit) {
+            (None, None) => Ok(a),
+            (Some(area), Some(fm)) => a.with_hover(area, fm),
+            (Some(_), None) | (None, Some(_)) => Err(ModelError::Invalid {
+                field: "aircraft.disk_area_m2".into(),
+                message: "disk_area_m2 and figure_of_merit go together: give both or neither"
+                    .into(),
+            }),
+        }
     }
 }
 
@@ -90,6 +105,11 @@ pub struct FadeSpec {
     /// `β` of the `sqrt-exp` law, cycles.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub beta: Option<f64>,
+    /// Internal-resistance growth beside the capacity law,
+    /// `resistance = { law = "linear" | "sqrt", alpha = … }` ([`crate::resistance`]); needs the
+    /// cell's `[pack] cell_resistance_ohm`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resistance: Option<crate::resistance::ResistanceSpec>,
 }
 
 impl FadeSpec {
@@ -180,6 +200,10 @@ pub struct ScenarioSpec {
     /// model of Eq. 4 is used.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pack: Option<PackSpec>,
+    /// The mission the file is written for (`[mission] kind = …`); a front end's own mission
+    /// choice overrides it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mission: Option<crate::mission::MissionSpec>,
 }
 
 impl Default for ScenarioSpec {
@@ -190,6 +214,7 @@ impl Default for ScenarioSpec {
             battery: presets::efan_battery(),
             fade: presets::paper_fades(),
             pack: None,
+            mission: None,
         }
     }
 }
@@ -201,6 +226,8 @@ pub struct NamedFade {
     pub name: String,
     /// The law.
     pub fade: Fade,
+    /// The resistance-growth law, if any.
+    pub resistance: Option<crate::resistance::ResistanceLaw>,
 }
 
 /// A validated scenario.
@@ -233,6 +260,20 @@ impl ScenarioSpec {
             .validate()?,
             None => self.battery.validate()?,
         };
+        let voltage_eol = pack
+            .as_ref()
+            .is_some_and(|p| p.cutoff_voltage_v().is_some());
+        if battery.eol_soh() == 0.0 && !voltage_eol {
+            return Err(ModelError::Invalid {
+                field: "battery.eol_soh".into(),
+                message: "is required (a fraction in (0, 1)) unless the pack has a \
+                          cutoff_voltage_v, whose voltage end of life replaces it"
+                    .into(),
+            });
+        }
+        if let Some(m) = &self.mission {
+            m.validate()?;
+        }
         if self.fade.is_empty() {
             return Err(ModelError::Invalid {
                 field: "fade".into(),
@@ -247,9 +288,25 @@ impl ScenarioSpec {
                     message: format!("duplicate scenario name \"{}\"", f.name),
                 });
             }
+            let resistance = match &f.resistance {
+                None => None,
+                Some(r) => {
+                    let field = format!("fade[{}].resistance", f.name);
+                    if pack.as_ref().and_then(Pack::cell_resistance_ohm).is_none() {
+                        return Err(ModelError::Invalid {
+                            field,
+                            message: "a resistance law needs the cell's internal resistance: \
+                                      set [pack] cell_resistance_ohm (ohm)"
+                                .into(),
+                        });
+                    }
+                    Some(r.validate(&field)?)
+                }
+            };
             fades.push(NamedFade {
                 name: f.name.clone(),
                 fade: f.validate()?,
+                resistance,
             });
         }
         Ok(Scenario {
@@ -376,6 +433,8 @@ pub mod presets {
             efficiency: 0.68,
             cd0: 0.025,
             k: 0.039,
+            disk_area_m2: None,
+            figure_of_merit: None,
         }
     }
 
@@ -401,6 +460,7 @@ pub mod presets {
                 alpha: 2.86e-5,
                 alpha_exp: None,
                 beta: None,
+                resistance: None,
             },
             FadeSpec {
                 name: "sqrt".into(),
@@ -408,6 +468,7 @@ pub mod presets {
                 alpha: 2.41e-3,
                 alpha_exp: None,
                 beta: None,
+                resistance: None,
             },
             FadeSpec {
                 name: "sqrt-exp".into(),
@@ -415,6 +476,7 @@ pub mod presets {
                 alpha: 2.0e-3,
                 alpha_exp: Some(3.1e-5),
                 beta: Some(1000.0),
+                resistance: None,
             },
         ]
     }

@@ -47,6 +47,13 @@ pub enum Error {
     /// The optimiser failed to converge.
     #[error("optimiser failed: {0}")]
     Optimizer(String),
+    /// The first flight of the mission cannot be flown on a new pack (e.g. a segment reaches
+    /// the cutoff voltage): the message names the segment.
+    #[error("{message}")]
+    FirstFlight {
+        /// What stops the first flight.
+        message: String,
+    },
     /// Not one of the speeds can fly the leg on a new pack within the DOD limit.
     #[error(
         "{}",
@@ -80,7 +87,7 @@ impl Error {
     pub fn kind(&self) -> ErrorKind {
         match self {
             Error::Optimizer(_) => ErrorKind::Internal,
-            Error::NoFeasibleSpeed { .. } => ErrorKind::Infeasible,
+            Error::NoFeasibleSpeed { .. } | Error::FirstFlight { .. } => ErrorKind::Infeasible,
             _ => ErrorKind::BadInput,
         }
     }

@@ -94,3 +94,108 @@ pub fn histories(
         })
         .collect()
 }
+
+/// One flight of a segments lifetime: the row of `eaplan lifetime` on a segments mission.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SegmentFlightRow {
+    /// Fade scenario name.
+    pub scenario: String,
+    /// Flight number, from 1.
+    pub flight: u64,
+    /// Capacity at the start of the flight, Ah.
+    pub capacity_ah: f64,
+    /// State of health at the start of the flight.
+    pub soh: f64,
+    /// Internal resistance relative to the fresh pack at the start of the flight.
+    pub resistance_factor: f64,
+    /// Charge drawn, Ah.
+    pub charge_ah: f64,
+    /// Depth of discharge.
+    pub dod: f64,
+    /// Fade stress of the flight.
+    pub stress: f64,
+    /// Lowest cell voltage of the flight, V (absent at nominal voltage).
+    pub min_voltage_v: Option<f64>,
+    /// Segment of the lowest voltage.
+    pub min_voltage_segment: Option<String>,
+    /// Cumulative flight time, h.
+    pub cum_duration_h: f64,
+}
+
+impl SegmentFlightRow {
+    fn new(scenario: &str, mission: &AnyMission, c: &CycleRecord) -> Self {
+        Self {
+            scenario: scenario.to_string(),
+            flight: c.cycle,
+            capacity_ah: c.capacity_c / COULOMB_PER_AH,
+            soh: c.soh,
+            resistance_factor: c.resistance_factor,
+            charge_ah: c.flight.charge_c / COULOMB_PER_AH,
+            dod: c.flight.dod,
+            stress: c.flight.stress,
+            min_voltage_v: c.flight.voltage.map(|v| v.min_voltage_v),
+            min_voltage_segment: c
+                .flight
+                .voltage
+                .and_then(|v| mission.segment_name(v.segment))
+                .map(str::to_string),
+            cum_duration_h: c.cum_duration_s / 3600.0,
+        }
+    }
+}
+
+/// The life of every fade scenario of `scenario` on the segments `mission`, flight by flight
+/// (lives in parallel): a summary row and the flight rows of each. `speed_kmh` is the study
+/// speed for cruise segments without their own (`None` when all state one).
+///
+/// # Errors
+/// Not a segments mission, a speed needed but missing or out of range, a cycle cap too large
+/// for a history, or a first flight that a new pack cannot fly ([`Error::FirstFlight`], exit 3,
+/// naming the segment).
+pub fn segments_histories(
+    scenario: &Scenario,
+    mission: &MissionSpec,
+    speed_kmh: Option<f64>,
+    options: &LifetimeOptions,
+) -> Result<Vec<(crate::sweep::SegmentsRow, Vec<SegmentFlightRow>)>, Error> {
+    let MissionSpec::Segments(spec) = mission else {
+        return Err(Error::invalid(
+            "mission",
+            format!(
+                "a segments history needs a segments mission, not {}",
+                mission.kind_name()
+            ),
+        ));
+    };
+    crate::study::check_history_cap(options)?;
+    crate::study::check_resistance(scenario, mission)?;
+    let m = match speed_kmh {
+        Some(v) => {
+            let v = crate::study::check_speed("speed", v)?;
+            mission.build(scenario, ea_model::units::kmh_to_ms(v))?
+        }
+        None => mission.build_without_speed(scenario)?,
+    };
+    crate::study::check_first_flight(&m)?;
+    scenario
+        .fades
+        .par_iter()
+        .map(|f| {
+            let mut h = Vec::new();
+            let s = crate::study::life(scenario, f, &m, options, Some(&mut h))?;
+            let row = crate::sweep::segments_row(
+                scenario,
+                f,
+                speed_kmh.unwrap_or(0.0),
+                spec.power_scale,
+                &m,
+                &s,
+            );
+            let rows = h
+                .iter()
+                .map(|c| SegmentFlightRow::new(&f.name, &m, c))
+                .collect();
+            Ok((row, rows))
+        })
+        .collect()
+}

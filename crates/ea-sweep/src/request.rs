@@ -43,7 +43,7 @@ pub mod defaults {
     /// The default speed grid of `study` on a mission of `kind`.
     pub fn speeds(study: Study, kind: MissionKind) -> SpeedGrid {
         match (study, kind) {
-            (_, MissionKind::FixedLeg) => FIXED_LEG,
+            (_, MissionKind::FixedLeg | MissionKind::Segments) => FIXED_LEG,
             (Study::Sweep, MissionKind::FullDischarge) => SWEEP_FULL_DISCHARGE,
             (Study::Optimize, MissionKind::FullDischarge) => OPTIMIZE_FULL_DISCHARGE,
         }
@@ -91,6 +91,9 @@ pub struct Request {
     pub max_cycles: u64,
     /// The mission flown.
     pub mission: MissionSpec,
+    /// When true and the scenario states a `[mission]`, that mission replaces
+    /// [`Self::mission`] (a front end sets it false when its user chose a mission).
+    pub mission_from_file: bool,
 }
 
 impl Default for Request {
@@ -102,6 +105,7 @@ impl Default for Request {
             pack: None,
             max_cycles: ea_model::lifetime::DEFAULT_MAX_CYCLES,
             mission: MissionSpec::FullDischarge,
+            mission_from_file: true,
         }
     }
 }
@@ -224,12 +228,17 @@ impl Request {
             spec.set_capacity_ah(c)?;
         }
         let scenario = spec.validate()?;
-        self.mission.validate()?;
+        let mission = match (&spec.mission, self.mission_from_file) {
+            (Some(m), true) => m.clone(),
+            _ => self.mission.clone(),
+        };
+        mission.validate()?;
+        crate::study::check_resistance(&scenario, &mission)?;
         let options = LifetimeOptions::with_max_cycles(self.max_cycles)?;
         Ok(Resolved {
             spec,
             scenario,
-            mission: self.mission,
+            mission,
             options,
         })
     }

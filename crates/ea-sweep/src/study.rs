@@ -9,7 +9,7 @@
 //! most [`MAX_HISTORY_FLIGHTS`] flights per life.
 
 use ea_model::lifetime::{
-    CycleRecord, LANES, LifetimeOptions, LifetimeSummary, simulate, simulate_lanes,
+    CycleRecord, LANES, LifetimeOptions, LifetimeSummary, simulate_lanes_with, simulate_with,
 };
 use ea_model::mission::{AnyMission, MissionSpec};
 use ea_model::params::{NamedFade, Scenario};
@@ -80,11 +80,17 @@ pub fn missions(
     speeds_kmh: &[f64],
 ) -> Result<Vec<AnyMission>, Error> {
     mission.validate()?;
+    check_resistance(scenario, mission)?;
     check_speeds(speeds_kmh)?;
     let built: Vec<AnyMission> = speeds_kmh
         .par_iter()
         .map(|&v| mission.build(scenario, kmh_to_ms(v)))
         .collect::<Result<_, _>>()?;
+    if let Some(first) = built.first()
+        && built.iter().all(|m| !m.can_start())
+    {
+        check_first_flight(first)?;
+    }
     if scenario.pack.is_some() && !built.iter().any(AnyMission::can_start) {
         let why = built
             .iter()
@@ -129,8 +135,13 @@ pub fn lives(
             let (fade, chunk) = (t / chunks, t % chunks);
             let lanes: [Option<&AnyMission>; LANES] =
                 std::array::from_fn(|i| missions.get(chunk * LANES + i));
-            with_law!(&scenario.fades[fade].fade, |law| simulate_lanes(
-                battery, law, lanes, options
+            let f = &scenario.fades[fade];
+            with_law!(&f.fade, |law| simulate_lanes_with(
+                battery,
+                law,
+                f.resistance,
+                lanes,
+                options
             ))
         })
         .collect();
@@ -157,13 +168,51 @@ pub fn life(
     if history.is_some() {
         check_history_cap(options)?;
     }
-    Ok(with_law!(&fade.fade, |law| simulate(
+    Ok(with_law!(&fade.fade, |law| simulate_with(
         &scenario.battery,
         law,
+        fade.resistance,
         mission,
         options,
         history
     )))
+}
+
+/// Refuses a resistance-growth law on a mission that would not fly it: only segment missions
+/// march the aged resistance, and silence would be worse than an error.
+///
+/// # Errors
+/// A `[[fade]]` with `resistance` flown on another mission.
+pub fn check_resistance(scenario: &Scenario, mission: &MissionSpec) -> Result<(), Error> {
+    if let Some(f) = scenario.fades.iter().find(|f| f.resistance.is_some())
+        && !matches!(mission, MissionSpec::Segments(_))
+    {
+        return Err(Error::invalid(
+            format!("fade[{}].resistance", f.name),
+            format!(
+                "resistance growth is flown only by segment missions ([mission] kind = \
+                 \"segments\"), not by the {} mission",
+                mission.kind_name()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a segments mission whose first flight cannot be flown on a new pack (exit 3): the
+/// message names the segment.
+///
+/// # Errors
+/// [`Error::FirstFlight`] when the fresh pack cannot fly it.
+pub fn check_first_flight(mission: &AnyMission) -> Result<(), Error> {
+    if let AnyMission::Segments(m) = mission
+        && let Some(why) = m.start_problem()
+    {
+        return Err(Error::FirstFlight {
+            message: format!("the segments mission cannot be flown: {why}"),
+        });
+    }
+    Ok(())
 }
 
 /// Refuses a per-flight history whose cycle cap could exceed [`MAX_HISTORY_FLIGHTS`] rows.

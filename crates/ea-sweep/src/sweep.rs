@@ -61,6 +61,68 @@ pub struct LegRow {
     pub last_dod: f64,
 }
 
+/// One lifetime of a segments mission: the row of `eaplan sweep` on a `[mission] kind =
+/// "segments"` scenario (and the summary of `eaplan lifetime` on one).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SegmentsRow {
+    /// Fade scenario name.
+    pub scenario: String,
+    /// Beginning-of-life capacity, Ah.
+    pub capacity_ah: f64,
+    /// Study cruise speed, km/h (for cruise segments without their own; 0 when none).
+    pub speed_kmh: f64,
+    /// Factor on every segment's power.
+    pub power_scale: f64,
+    /// Flights to end of life.
+    pub flights: u64,
+    /// `eol`, `dod-limit`, `cycle-cap`, `infeasible` or `voltage-cutoff`.
+    pub end_reason: &'static str,
+    /// The segment where the voltage cutoff was reached (voltage-cutoff only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub end_segment: Option<String>,
+    /// Total flight time, h.
+    pub total_duration_h: f64,
+    /// DOD of the first flight.
+    pub first_dod: f64,
+    /// DOD of the last flight.
+    pub last_dod: f64,
+    /// State of health when the life ended.
+    pub final_soh: f64,
+    /// Internal resistance relative to the fresh pack when the life ended.
+    pub final_resistance_factor: f64,
+}
+
+/// Builds the row of a segments lifetime.
+pub fn segments_row(
+    scenario: &Scenario,
+    fade: &NamedFade,
+    speed_kmh: f64,
+    power_scale: f64,
+    mission: &AnyMission,
+    s: &LifetimeSummary,
+) -> SegmentsRow {
+    let end_segment = match s.stop {
+        ea_model::lifetime::StopReason::VoltageCutoff { segment } => {
+            mission.segment_name(segment).map(str::to_string)
+        }
+        _ => None,
+    };
+    SegmentsRow {
+        scenario: fade.name.clone(),
+        capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
+        speed_kmh,
+        power_scale,
+        flights: s.cycles,
+        end_reason: s.stop.as_str(),
+        end_segment,
+        total_duration_h: s.total_duration_s / 3600.0,
+        first_dod: s.first_dod,
+        last_dod: s.last_dod,
+        final_soh: s.final_soh,
+        final_resistance_factor: s.final_resistance_factor,
+    }
+}
+
 /// The rows of a sweep: one table per mission kind.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SweepTable {
@@ -68,6 +130,8 @@ pub enum SweepTable {
     FullDischarge(Vec<SweepRow>),
     /// Fixed-leg lifetimes.
     FixedLeg(Vec<LegRow>),
+    /// Segments lifetimes.
+    Segments(Vec<SegmentsRow>),
 }
 
 /// The lifetime of one fade scenario at one speed, full discharge.
@@ -154,6 +218,7 @@ pub fn sweep_mission(
     let scenarios = scenarios_for_capacities(spec, capacities_ah)?;
     let mut full = Vec::new();
     let mut legs = Vec::new();
+    let mut segs = Vec::new();
     for s in &scenarios {
         let missions = crate::study::missions(s, mission, speeds_kmh)?;
         let lives = crate::study::lives(s, &missions, options);
@@ -164,6 +229,9 @@ pub fn sweep_mission(
                 match mission {
                     MissionSpec::FullDischarge => full.push(row(s, f, v, &missions[k], life)),
                     MissionSpec::FixedLeg(leg) => legs.push(leg_row(s, f, v, leg, life)),
+                    MissionSpec::Segments(m) => {
+                        segs.push(segments_row(s, f, v, m.power_scale, &missions[k], life))
+                    }
                 }
             }
         }
@@ -171,6 +239,7 @@ pub fn sweep_mission(
     Ok(match mission {
         MissionSpec::FullDischarge => SweepTable::FullDischarge(full),
         MissionSpec::FixedLeg(_) => SweepTable::FixedLeg(legs),
+        MissionSpec::Segments(_) => SweepTable::Segments(segs),
     })
 }
 
@@ -192,7 +261,7 @@ pub fn sweep(
         options,
     )? {
         SweepTable::FullDischarge(rows) => Ok(rows),
-        SweepTable::FixedLeg(_) => Err(Error::Optimizer(
+        SweepTable::FixedLeg(_) | SweepTable::Segments(_) => Err(Error::Optimizer(
             "a full-discharge sweep returned fixed-leg rows".into(),
         )),
     }

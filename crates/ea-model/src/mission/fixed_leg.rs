@@ -70,11 +70,11 @@ impl LegDraw for PackDraw {
     #[inline]
     fn draw(&self, capacity_c: f64) -> Option<LegFlight> {
         let soh = capacity_c / self.q0_c;
-        if !(soh > 0.0) {
+        if soh.is_nan() || soh <= 0.0 {
             return None;
         }
         let dod = self.profile.fraction_at(self.duration_s / soh)?;
-        if !(dod > 0.0) {
+        if dod.is_nan() || dod <= 0.0 {
             return None;
         }
         let charge_c = dod * capacity_c;
@@ -277,6 +277,7 @@ impl<D: LegDraw> Mission for FixedLeg<D> {
                 charge_c: f.charge_c,
                 dod: f.dod,
                 stress: f.stress,
+                voltage: None,
             }),
             // Deeper than the limit, or the pack stops (cutoff voltage, power) before the leg
             // ends.

@@ -116,6 +116,7 @@ impl Mission for FullDischarge {
             charge_c: charge,
             dod: self.usable,
             stress: self.c_rate,
+            voltage: None,
         })
     }
 }

@@ -46,14 +46,22 @@
 //! `fixed-leg` with `leg_km`, `dod_max` and `dod_ref`. [`MissionSpec::build`] turns it, for a
 //! validated scenario and a cruise speed, into an [`AnyMission`], the one value every study
 //! flies: it picks nominal voltage or the pack march from the scenario, in one place.
+//!
+//! # Segments (eVTOL missions)
+//!
+//! [`Segments`] flies named constant-power segments back to back (take-off, cruise, hover,
+//! landing), marching a voltage-aware pack through them with a voltage end of life and
+//! internal-resistance growth; see [`segments`](self::segments) for its equations.
 
 mod dod;
 mod fixed_leg;
 mod full_discharge;
+pub mod segments;
 
 pub use dod::{DodPolicy, DodRef};
 pub use fixed_leg::{FixedLeg, LegDraw, LegFlight, Nominal, NominalLeg, PackDraw, PackLeg};
 pub use full_discharge::FullDischarge;
+pub use segments::{Segment, SegmentKind, SegmentSpec, Segments, SegmentsOutcome, SegmentsSpec};
 
 use serde::{Deserialize, Serialize};
 
@@ -123,8 +131,9 @@ impl FixedLegSpec {
 ///
 /// In TOML: `[mission] kind = "full-discharge"`, or `kind = "fixed-leg"` with `leg_km`,
 /// optional `dod_max` (fraction, default 0.5) and `dod_ref` (`"design"` default, or
-/// `"first-flight"`).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+/// `"first-flight"`), or `kind = "segments"` with `[[mission.segment]]` tables (see
+/// [`SegmentsSpec`]).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum MissionSpec {
     /// Fly to full discharge at constant speed (Section 4, Figs. 2–5).
@@ -132,6 +141,8 @@ pub enum MissionSpec {
     FullDischarge,
     /// The same leg every flight within a DOD limit: the UAM-like mission (Fig. 6).
     FixedLeg(FixedLegSpec),
+    /// Named constant-power segments flown back to back (eVTOL).
+    Segments(SegmentsSpec),
 }
 
 /// The kind of a mission, without its parameters.
@@ -141,6 +152,8 @@ pub enum MissionKind {
     FullDischarge,
     /// [`MissionSpec::FixedLeg`].
     FixedLeg,
+    /// [`MissionSpec::Segments`].
+    Segments,
 }
 
 impl MissionSpec {
@@ -157,14 +170,16 @@ impl MissionSpec {
         match self {
             MissionSpec::FullDischarge => MissionKind::FullDischarge,
             MissionSpec::FixedLeg(_) => MissionKind::FixedLeg,
+            MissionSpec::Segments(_) => MissionKind::Segments,
         }
     }
 
-    /// Stable machine name: `full-discharge` or `fixed-leg`.
+    /// Stable machine name: `full-discharge`, `fixed-leg` or `segments`.
     pub fn kind_name(&self) -> &'static str {
         match self.kind() {
             MissionKind::FullDischarge => "full-discharge",
             MissionKind::FixedLeg => "fixed-leg",
+            MissionKind::Segments => "segments",
         }
     }
 
@@ -172,7 +187,7 @@ impl MissionSpec {
     pub fn leg_km(&self) -> Option<f64> {
         match self {
             MissionSpec::FixedLeg(f) => Some(f.leg_km),
-            MissionSpec::FullDischarge => None,
+            MissionSpec::FullDischarge | MissionSpec::Segments(_) => None,
         }
     }
 
@@ -181,10 +196,42 @@ impl MissionSpec {
     /// # Errors
     /// As [`FixedLegSpec::validate`].
     pub fn validate(&self) -> Result<(), ModelError> {
-        if let MissionSpec::FixedLeg(f) = self {
-            f.validate()?;
+        match self {
+            MissionSpec::FixedLeg(f) => {
+                f.validate()?;
+            }
+            MissionSpec::Segments(s) => {
+                s.validate()?;
+            }
+            MissionSpec::FullDischarge => {}
         }
         Ok(())
+    }
+
+    /// Whether a study must give a cruise speed (every mission but segments whose cruise
+    /// segments all state their own).
+    pub fn needs_speed(&self) -> bool {
+        match self {
+            MissionSpec::Segments(s) => s.uses_study_speed(),
+            _ => true,
+        }
+    }
+
+    /// [`Self::build`] without a study speed: only for missions that do not need one
+    /// ([`Self::needs_speed`]).
+    ///
+    /// # Errors
+    /// As [`Self::build`], or a mission that needs a speed.
+    pub fn build_without_speed(&self, scenario: &Scenario) -> Result<AnyMission, ModelError> {
+        match self {
+            MissionSpec::Segments(s) => Ok(AnyMission::Segments(Box::new(Segments::new(
+                s, scenario, None,
+            )?))),
+            _ => Err(ModelError::Invalid {
+                field: "speed".into(),
+                message: format!("the {} mission needs a cruise speed", self.kind_name()),
+            }),
+        }
     }
 
     /// The mission of `scenario` at cruise speed `speed_ms`: at the nominal voltage of Eq. 4, or,
@@ -206,6 +253,9 @@ impl MissionSpec {
             (MissionSpec::FullDischarge, Some(pack)) => {
                 let profile = pack.profile(a.electric_power_w(v))?;
                 AnyMission::FullDischarge(FullDischarge::from_profile(v, &profile, b))
+            }
+            (MissionSpec::Segments(s), _) => {
+                AnyMission::Segments(Box::new(Segments::new(s, scenario, Some(v))?))
             }
             (MissionSpec::FixedLeg(f), pack) => {
                 let (leg_m, policy) = f.validate()?;
@@ -232,6 +282,8 @@ pub enum AnyMission {
     NominalLeg(NominalLeg),
     /// Fixed leg of a voltage-aware pack.
     PackLeg(Box<PackLeg>),
+    /// Constant-power segments (nominal voltage or the segment march).
+    Segments(Box<Segments>),
 }
 
 impl AnyMission {
@@ -241,6 +293,15 @@ impl AnyMission {
             AnyMission::FullDischarge(m) => m.speed_ms(),
             AnyMission::NominalLeg(m) => m.speed_ms(),
             AnyMission::PackLeg(m) => m.speed_ms(),
+            AnyMission::Segments(m) => m.speed_ms(),
+        }
+    }
+
+    /// Name of segment `k` of a segments mission (`None` for other missions).
+    pub fn segment_name(&self, k: u16) -> Option<&str> {
+        match self {
+            AnyMission::Segments(m) => Some(m.segment_name(k)),
+            _ => None,
         }
     }
 
@@ -250,6 +311,7 @@ impl AnyMission {
             AnyMission::FullDischarge(m) => m.current_a(),
             AnyMission::NominalLeg(m) => m.first_current_a(),
             AnyMission::PackLeg(m) => m.first_current_a(),
+            AnyMission::Segments(m) => m.first_current_a(),
         }
     }
 
@@ -259,6 +321,7 @@ impl AnyMission {
             AnyMission::FullDischarge(m) => m.c_rate(),
             AnyMission::NominalLeg(m) => m.c_rate(),
             AnyMission::PackLeg(m) => m.first_c_rate(),
+            AnyMission::Segments(m) => m.first_current_a() / m.one_c_current_a(),
         }
     }
 
@@ -275,6 +338,10 @@ impl AnyMission {
             }
             AnyMission::NominalLeg(m) => m.dod_at(q0_c),
             AnyMission::PackLeg(m) => m.first_dod().unwrap_or(f64::INFINITY),
+            AnyMission::Segments(m) => match m.first() {
+                SegmentsOutcome::Flew { charge_c, .. } => charge_c / q0_c,
+                _ => f64::INFINITY,
+            },
         }
     }
 
@@ -285,6 +352,7 @@ impl AnyMission {
             AnyMission::FullDischarge(m) => m.usable_fraction() * q0_c,
             AnyMission::NominalLeg(m) => m.charge_c(),
             AnyMission::PackLeg(m) => m.first_charge_c(),
+            AnyMission::Segments(m) => m.first_charge_c(),
         }
     }
 
@@ -295,6 +363,7 @@ impl AnyMission {
             AnyMission::FullDischarge(m) => m.usable_fraction() > 0.0,
             AnyMission::NominalLeg(_) => true,
             AnyMission::PackLeg(m) => m.profile().can_start(),
+            AnyMission::Segments(m) => m.start_problem().is_none(),
         }
     }
 
@@ -304,6 +373,7 @@ impl AnyMission {
             AnyMission::FullDischarge(m) => m.start_problem(),
             AnyMission::NominalLeg(_) => None,
             AnyMission::PackLeg(m) => m.profile().start_problem(),
+            AnyMission::Segments(m) => m.start_problem(),
         }
     }
 }
@@ -315,6 +385,15 @@ impl Mission for AnyMission {
             AnyMission::FullDischarge(m) => m.plan(flight, capacity_c),
             AnyMission::NominalLeg(m) => m.plan(flight, capacity_c),
             AnyMission::PackLeg(m) => m.plan(flight, capacity_c),
+            AnyMission::Segments(m) => m.plan(flight, capacity_c),
+        }
+    }
+
+    #[inline]
+    fn plan_aged(&self, flight: u64, capacity_c: f64, resistance_factor: f64) -> FlightPlan {
+        match self {
+            AnyMission::Segments(m) => m.plan_aged(flight, capacity_c, resistance_factor),
+            other => other.plan(flight, capacity_c),
         }
     }
 }

@@ -1,0 +1,1102 @@
+//! Missions made of constant-power segments flown back to back (eVTOL take-off, cruise, hover,
+//! landing), with a voltage end of life.
+//!
+//! # Segments
+//!
+//! Each segment `k` has a constant electric pack power `P_k` and a duration `T_k`, given
+//! (`power_w`, `duration_s`) or derived from the aircraft:
+//!
+//! ```text
+//! cruise   P = D(v) v / η            T = distance / v        (drag polar, Eq. 1–3)
+//! hover    P = W^{3/2} / (FM √(2ρA))  T = duration_s          (momentum theory)
+//! ```
+//!
+//! # One flight: the segment march
+//!
+//! Without a voltage-aware pack the current of a segment is `P_k / U` (nominal voltage). With a
+//! pack `sS pP`, every cell carries `p_k = P_k/(s p)` and the flight is marched with the time step
+//! `Δt = 1/N` h of the pack (`steps_per_hour`), segments back to back without rest. At the fresh
+//! cell's scaled depth `x = D/h` (`h = Q/Q0`, the pack assumption of [`crate::pack`]) and the
+//! relative internal resistance `r` of flight `n`, the cell voltage at current `i` is
+//!
+//! ```text
+//! V(x, i) = F(x, i) / iⁿ − i · R0 · (r − 1)
+//! ```
+//!
+//! (Traub's collapse `iⁿV = F(D)` for the fresh cell, minus the drop of the resistance grown since
+//! — `R0` is the cell's `cell_resistance_ohm`). At constant cell power the current solves
+//! `p = i V(x, i)`, i.e. `g(i) = i^{1−n} F − i² R0 (r−1) = p`; `g` is concave, so Newton's method
+//! from the left of the root converges monotonically (from the `r = 1` solution
+//! `(p/F)^{1/(1−n)}` at a segment's start, from the previous step's current after); when `p`
+//! exceeds the peak of `g` the power cannot be delivered. `F` is taken at the previous state, as
+//! in Traub's explicit march; the depth advances by `i Δt / h`. The voltage is also evaluated at
+//! the end state of each segment, so the lowest voltage of the flight includes the moment a
+//! segment ends.
+//!
+//! A flight stops, ending the life, when
+//!
+//! * its voltage falls below the cutoff or a segment's power cannot be delivered before the last
+//!   segment ends: [`StopReason::VoltageCutoff`] naming the segment;
+//! * it would use the whole present capacity, or need a depth of discharge above `dod_max`:
+//!   [`StopReason::DodLimit`].
+//!
+//! # Stress
+//!
+//! The flight's charge `q`, its mean current `Ī = q / ΣT_k` and its depth of discharge
+//! `DOD = q/Q(n)` come from the march. Its fade stress is the existing rule
+//! `s = (Ī / I_1C) · DOD / DOD_ref` with `DOD_ref = dod_max` (`design`, default `dod_max = 1`)
+//! or the first flight's DOD (`first-flight`). This generalises the paper's constant-current
+//! stress: a single segment flown at constant current to full discharge (`DOD = DOD_ref = 1`)
+//! gives `s = I/I_1C`, Eq. 14; a constant leg gives the fixed-leg rule of Fig. 6. For segments
+//! of different powers the C-rate factor is that of the charge-weighted mean current — the fade
+//! law's α is linear in the stress, so only the flight's charge throughput and its mean rate
+//! enter, not how the current is distributed among the segments (an assumption: a rate-dependent
+//! fade that is convex in the current would weigh the high-power segments more).
+//!
+//! # Cost
+//!
+//! The faded curve cannot be reused across flights here, unlike the single-power profiles of
+//! [`crate::pack`]: segment boundaries fall at fixed times, which the scaled fresh curve does not
+//! preserve, and a grown resistance changes the curve's shape. Every flight is marched, a few
+//! hundred to a few thousand steps; each step costs one curve evaluation and about two Newton
+//! iterations without a transcendental function (`i^{−n}` is updated by a short series in the
+//! relative change of the current, recomputed exactly when that change is above 10⁻³).
+
+use serde::{Deserialize, Serialize};
+
+use crate::aero::Aircraft;
+use crate::battery::Battery;
+use crate::discharge::{Cell, CurveModel, RateBehaviour};
+use crate::error::{ModelError, in_range, positive};
+use crate::lifetime::{Flight, FlightPlan, FlightVoltage, Mission, StopReason};
+use crate::pack::{MAX_PROFILE_STEPS, Pack};
+use crate::params::Scenario;
+
+use super::dod::{DodPolicy, DodRef};
+
+/// Most segments one mission may have.
+pub const MAX_SEGMENTS: usize = 64;
+/// Longest segment accepted, s (11.6 days).
+pub const MAX_SEGMENT_S: f64 = 1e6;
+/// Highest segment power accepted, W (1 GW).
+pub const MAX_SEGMENT_W: f64 = 1e9;
+
+fn one() -> f64 {
+    1.0
+}
+
+/// How a segment's power and duration are found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SegmentKind {
+    /// `power_w` and `duration_s` given (pack power).
+    Power,
+    /// Cruise at `speed_kmh` (or the study's speed) over `distance_km`: power from the drag
+    /// polar.
+    Cruise,
+    /// Hover for `duration_s`: power from momentum theory (`[aircraft] disk_area_m2`,
+    /// `figure_of_merit`).
+    Hover,
+}
+
+/// One segment as a user states it (`[[mission.segment]]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentSpec {
+    /// Name used in results and errors (`takeoff`, `cruise`, `landing`…).
+    pub name: String,
+    /// How power and duration are found; when left out: `power` if `power_w` is given, `cruise`
+    /// if `distance_km` is given (`hover` must be stated).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<SegmentKind>,
+    /// Electric pack power, W (`power`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub power_w: Option<f64>,
+    /// Duration, s (`power`, `hover`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration_s: Option<f64>,
+    /// Cruise speed, km/h (`cruise`; the study's speed when left out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_kmh: Option<f64>,
+    /// Cruise distance, km (`cruise`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distance_km: Option<f64>,
+}
+
+impl SegmentSpec {
+    /// A constant-power segment.
+    pub fn power(name: &str, power_w: f64, duration_s: f64) -> Self {
+        Self {
+            name: name.into(),
+            kind: Some(SegmentKind::Power),
+            power_w: Some(power_w),
+            duration_s: Some(duration_s),
+            speed_kmh: None,
+            distance_km: None,
+        }
+    }
+
+    /// The kind, stated or inferred.
+    pub fn resolved_kind(&self) -> Option<SegmentKind> {
+        self.kind.or(if self.power_w.is_some() {
+            Some(SegmentKind::Power)
+        } else if self.distance_km.is_some() {
+            Some(SegmentKind::Cruise)
+        } else {
+            None
+        })
+    }
+}
+
+/// The segments mission as a user states it: `[mission] kind = "segments"` with
+/// `[[mission.segment]]` tables.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentsSpec {
+    /// The segments, flown in order.
+    pub segment: Vec<SegmentSpec>,
+    /// Largest depth of discharge a flight may need, fraction in `(0, 1]` (default 1).
+    #[serde(default = "one")]
+    pub dod_max: f64,
+    /// Reference of the DOD stress factor (`design`: `dod_max`, default; or `first-flight`).
+    #[serde(default)]
+    pub dod_ref: DodRef,
+    /// Factor on every segment's power (default 1): a sweep of the mission's power level.
+    #[serde(default = "one")]
+    pub power_scale: f64,
+}
+
+/// A resolved segment: SI power and duration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// Name.
+    pub name: Box<str>,
+    /// Electric pack power, W.
+    pub power_w: f64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Distance covered, m (0 but for cruise).
+    pub distance_m: f64,
+}
+
+impl SegmentsSpec {
+    /// Checks what can be checked without an aircraft: the segment list, names, given powers and
+    /// durations, the DOD policy and the power scale.
+    ///
+    /// # Errors
+    /// The first problem, naming `mission.segment[k]` and the field.
+    pub fn validate(&self) -> Result<DodPolicy, ModelError> {
+        if self.segment.is_empty() || self.segment.len() > MAX_SEGMENTS {
+            return Err(ModelError::Invalid {
+                field: "mission.segment".into(),
+                message: format!(
+                    "{} segments: a segments mission needs 1 to {MAX_SEGMENTS} [[mission.segment]] tables",
+                    self.segment.len()
+                ),
+            });
+        }
+        in_range(
+            "mission.power_scale",
+            positive("mission.power_scale", self.power_scale, "")?,
+            "",
+            1e-6,
+            1e6,
+        )?;
+        for (k, s) in self.segment.iter().enumerate() {
+            self.check_segment(k, s)?;
+        }
+        DodPolicy::new(self.dod_max, self.dod_ref).map_err(|e| match e {
+            ModelError::OutOfRange {
+                value,
+                unit,
+                expected,
+                ..
+            } => ModelError::OutOfRange {
+                field: "mission.dod_max".into(),
+                value,
+                unit,
+                expected,
+            },
+            e => e,
+        })
+    }
+
+    fn check_segment(&self, k: usize, s: &SegmentSpec) -> Result<(), ModelError> {
+        let f = |key: &str| format!("mission.segment[{k}].{key}");
+        if s.name.trim().is_empty()
+            || s.name.chars().any(char::is_control)
+            || s.name.chars().count() > crate::params::MAX_NAME_CHARS
+        {
+            return Err(ModelError::Invalid {
+                field: f("name"),
+                message: format!(
+                    "{:?}: a segment name must be 1 to {} characters without control characters",
+                    s.name.chars().take(40).collect::<String>(),
+                    crate::params::MAX_NAME_CHARS
+                ),
+            });
+        }
+        let Some(kind) = s.resolved_kind() else {
+            return Err(ModelError::Invalid {
+                field: f("kind"),
+                message: format!(
+                    "segment \"{}\" gives neither power_w (a power segment) nor distance_km \
+                     (cruise); a hover segment needs kind = \"hover\"",
+                    s.name
+                ),
+            });
+        };
+        let allowed: &[&str] = match kind {
+            SegmentKind::Power => &["power_w", "duration_s"],
+            SegmentKind::Cruise => &["speed_kmh", "distance_km"],
+            SegmentKind::Hover => &["duration_s"],
+        };
+        for (key, given) in [
+            ("power_w", s.power_w.is_some()),
+            ("duration_s", s.duration_s.is_some()),
+            ("speed_kmh", s.speed_kmh.is_some()),
+            ("distance_km", s.distance_km.is_some()),
+        ] {
+            if given && !allowed.contains(&key) {
+                return Err(ModelError::Invalid {
+                    field: f(key),
+                    message: format!(
+                        "segment \"{}\" is a {} segment, which takes only {}",
+                        s.name,
+                        kind_name(kind),
+                        allowed.join(" and ")
+                    ),
+                });
+            }
+        }
+        let need = |key: &str, v: Option<f64>| {
+            v.ok_or_else(|| ModelError::Invalid {
+                field: f(key),
+                message: format!(
+                    "is required by the {} segment \"{}\"",
+                    kind_name(kind),
+                    s.name
+                ),
+            })
+        };
+        match kind {
+            SegmentKind::Power => {
+                check_power(&f("power_w"), need("power_w", s.power_w)?)?;
+                check_duration(&f("duration_s"), need("duration_s", s.duration_s)?)?;
+            }
+            SegmentKind::Hover => {
+                check_duration(&f("duration_s"), need("duration_s", s.duration_s)?)?;
+            }
+            SegmentKind::Cruise => {
+                let d = positive(&f("distance_km"), need("distance_km", s.distance_km)?, "km")?;
+                in_range(
+                    &f("distance_km"),
+                    d,
+                    "km",
+                    super::MIN_LEG_KM,
+                    super::MAX_LEG_KM,
+                )?;
+                if let Some(v) = s.speed_kmh {
+                    in_range(
+                        &f("speed_kmh"),
+                        positive(&f("speed_kmh"), v, "km/h")?,
+                        "km/h",
+                        0.1,
+                        5000.0,
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether a cruise segment flies at the study's speed (it gives no `speed_kmh`).
+    pub fn uses_study_speed(&self) -> bool {
+        self.segment
+            .iter()
+            .any(|s| s.resolved_kind() == Some(SegmentKind::Cruise) && s.speed_kmh.is_none())
+    }
+
+    /// The segments in SI for `aircraft`, cruise segments without a speed flying at
+    /// `speed_ms`.
+    ///
+    /// # Errors
+    /// As [`Self::validate`]; a hover segment on an aircraft without a disk area; a cruise
+    /// segment without a speed when `speed_ms` is `None`; a derived power or duration out of
+    /// range.
+    pub fn resolve(
+        &self,
+        aircraft: &Aircraft,
+        speed_ms: Option<f64>,
+    ) -> Result<Vec<Segment>, ModelError> {
+        self.validate()?;
+        let mut out = Vec::with_capacity(self.segment.len());
+        for (k, s) in self.segment.iter().enumerate() {
+            let f = |key: &str| format!("mission.segment[{k}].{key}");
+            let (power, duration, distance) = match s.resolved_kind() {
+                Some(SegmentKind::Power) => {
+                    (s.power_w.unwrap_or(0.0), s.duration_s.unwrap_or(0.0), 0.0)
+                }
+                Some(SegmentKind::Hover) => {
+                    let p = aircraft
+                        .hover_power_w()
+                        .ok_or_else(|| ModelError::Invalid {
+                            field: f("kind"),
+                            message: format!(
+                                "the hover segment \"{}\" needs [aircraft] disk_area_m2 and \
+                             figure_of_merit",
+                                s.name
+                            ),
+                        })?;
+                    (p, s.duration_s.unwrap_or(0.0), 0.0)
+                }
+                _ => {
+                    let v = match (s.speed_kmh, speed_ms) {
+                        (Some(kmh), _) => crate::units::kmh_to_ms(kmh),
+                        (None, Some(v)) => v,
+                        (None, None) => {
+                            return Err(ModelError::Invalid {
+                                field: f("speed_kmh"),
+                                message: format!(
+                                    "the cruise segment \"{}\" gives no speed and the study \
+                                     gives none (set speed_kmh or a --speed)",
+                                    s.name
+                                ),
+                            });
+                        }
+                    };
+                    let d = s.distance_km.unwrap_or(0.0) * 1000.0;
+                    (aircraft.electric_power_w(v), d / v, d)
+                }
+            };
+            let power = check_power(&f("power_w"), power * self.power_scale)?;
+            let duration = check_duration(&f("duration_s"), duration)?;
+            out.push(Segment {
+                name: s.name.as_str().into(),
+                power_w: power,
+                duration_s: duration,
+                distance_m: distance,
+            });
+        }
+        Ok(out)
+    }
+}
+
+fn kind_name(k: SegmentKind) -> &'static str {
+    match k {
+        SegmentKind::Power => "power",
+        SegmentKind::Cruise => "cruise",
+        SegmentKind::Hover => "hover",
+    }
+}
+
+fn check_power(field: &str, p: f64) -> Result<f64, ModelError> {
+    in_range(field, positive(field, p, "W")?, "W", 1e-9, MAX_SEGMENT_W)
+}
+
+fn check_duration(field: &str, t: f64) -> Result<f64, ModelError> {
+    in_range(field, positive(field, t, "s")?, "s", 1e-3, MAX_SEGMENT_S)
+}
+
+/// What one flight of the segments did (see [`Segments::fly`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SegmentsOutcome {
+    /// The flight was flown.
+    Flew {
+        /// Charge drawn from the pack, C.
+        charge_c: f64,
+        /// Lowest cell voltage and its segment (`None` at nominal voltage).
+        voltage: Option<FlightVoltage>,
+    },
+    /// The cutoff voltage was reached, or the power could not be delivered, in this segment.
+    Cutoff {
+        /// Segment index.
+        segment: u16,
+        /// Time into the segment, s.
+        at_s: f64,
+        /// The voltage when it stopped, V (0 when the power could not be delivered).
+        voltage_v: f64,
+    },
+    /// The present capacity was used up in this segment.
+    Empty {
+        /// Segment index.
+        segment: u16,
+    },
+}
+
+/// The cell-level march of a voltage-aware pack.
+#[derive(Debug, Clone)]
+struct PackMarch {
+    cell: Cell,
+    rate_aware: bool,
+    parallel: f64,
+    /// Cell power of each segment, W.
+    cell_power_w: Vec<f64>,
+    /// Whole steps and the fraction of a last partial step, per segment.
+    steps: Vec<(u64, f64)>,
+    dt_s: f64,
+    cutoff_v: f64,
+    r0_ohm: f64,
+    i_max: f64,
+    cap_mah: f64,
+}
+
+#[derive(Debug, Clone)]
+enum Draw {
+    /// Current `P_k / U` in each segment.
+    Nominal { charge_c: f64 },
+    /// The march of a voltage-aware pack.
+    Pack(Box<PackMarch>),
+}
+
+/// A segments mission ready to fly. See the [module docs](self).
+#[derive(Debug, Clone)]
+pub struct Segments {
+    segments: Vec<Segment>,
+    duration_s: f64,
+    distance_m: f64,
+    policy: DodPolicy,
+    dod_ref: f64,
+    q0_c: f64,
+    one_c_current_a: f64,
+    draw: Draw,
+    first: SegmentsOutcome,
+    problem: Option<Box<str>>,
+    speed_ms: f64,
+}
+
+/// Relative change of the current below which `i^{−n}` is updated by its series.
+const SERIES_LIMIT: f64 = 1e-3;
+
+/// `(1 + e)^{−n}` to third order (error below `e⁴` for `|e| ≤ 10⁻³`, `n < 1`).
+#[inline]
+fn pow_neg_n_series(e: f64, n: f64) -> f64 {
+    let c1 = -n;
+    let c2 = n * (n + 1.0) * 0.5;
+    let c3 = -n * (n + 1.0) * (n + 2.0) / 6.0;
+    1.0 + e * (c1 + e * (c2 + e * c3))
+}
+
+/// Solves `p = i^{1−n} F − i² R` for the current on the rising branch, from `i` with
+/// `y = i^{−n}` (monotone from the left: see the module docs). `None` when the power cannot be
+/// delivered.
+#[inline]
+fn solve_current(f: f64, p: f64, rp: f64, n: f64, mut i: f64, mut y: f64) -> Option<(f64, f64)> {
+    let one_minus_n = 1.0 - n;
+    for _ in 0..40 {
+        let g = i * y * f - i * i * rp - p;
+        let dg = one_minus_n * y * f - 2.0 * i * rp;
+        if dg.is_nan() || dg <= 0.0 {
+            return None;
+        }
+        let di = -g / dg;
+        let next = i + di;
+        if !(next > 0.0 && next.is_finite()) {
+            return None;
+        }
+        let e = di / i;
+        y = if e.abs() < SERIES_LIMIT {
+            y * pow_neg_n_series(e, n)
+        } else {
+            next.powf(-n)
+        };
+        i = next;
+        if di.abs() <= 1e-11 * i {
+            return Some((i, y));
+        }
+    }
+    None
+}
+
+/// The current at the start of a segment: from the `r = 1` solution, or from the peak of `g` when
+/// that lies beyond it. `None` when `p` exceeds the peak (not deliverable).
+#[inline]
+fn start_current(f: f64, p: f64, rp: f64, n: f64) -> Option<(f64, f64)> {
+    if !(f > 0.0 && f.is_finite()) {
+        return None;
+    }
+    let mut i = (p / f).powf(1.0 / (1.0 - n));
+    if rp > 0.0 {
+        let peak = ((1.0 - n) * f / (2.0 * rp)).powf(1.0 / (1.0 + n));
+        if peak.powf(1.0 - n) * f - peak * peak * rp < p {
+            return None;
+        }
+        i = i.min(peak * (1.0 - 1e-9));
+    }
+    solve_current(f, p, rp, n, i, i.powf(-n))
+}
+
+impl PackMarch {
+    fn new(pack: &Pack, segments: &[Segment]) -> Result<Self, ModelError> {
+        let cells = f64::from(pack.series()) * f64::from(pack.parallel());
+        let march = pack.march_options();
+        let dt_s = 3600.0 / f64::from(march.steps_per_hour);
+        let mut total: u64 = 0;
+        let steps = segments
+            .iter()
+            .map(|s| {
+                let x = s.duration_s / dt_s;
+                let whole = (x * (1.0 + 1e-12)).floor();
+                let frac = x - whole;
+                let (w, fr) = if frac > 1e-9 {
+                    (whole as u64, frac)
+                } else {
+                    (whole as u64, 0.0)
+                };
+                total += w + 1;
+                (w, fr)
+            })
+            .collect();
+        if total > MAX_PROFILE_STEPS {
+            return Err(ModelError::Invalid {
+                field: "pack.steps_per_hour".into(),
+                message: format!(
+                    "one flight of the segments needs {total} march steps at {} steps per hour, \
+                     above the limit of {MAX_PROFILE_STEPS}: lower steps_per_hour or shorten \
+                     the segments",
+                    march.steps_per_hour
+                ),
+            });
+        }
+        let cell = pack.cell().clone();
+        Ok(Self {
+            rate_aware: march.rate == RateBehaviour::Auto && !cell.rate_curves().is_empty(),
+            cap_mah: cell.capacity_mah(),
+            i_max: cell.max_current_a().unwrap_or(f64::INFINITY),
+            cell,
+            parallel: f64::from(pack.parallel()),
+            cell_power_w: segments.iter().map(|s| s.power_w / cells).collect(),
+            steps,
+            dt_s,
+            cutoff_v: march.cutoff_voltage_v.unwrap_or(0.0),
+            r0_ohm: pack.cell_resistance_ohm().unwrap_or(0.0),
+        })
+    }
+
+    /// `(F, C)` at fresh depth `x` mAh and current `i`.
+    #[inline]
+    fn behaviour(&self, x: f64, i: f64, hint: &mut usize) -> (f64, f64) {
+        if self.rate_aware {
+            self.cell.behaviour(x, i, RateBehaviour::Auto)
+        } else {
+            (eval(self.cell.curve(), x, hint), self.cap_mah)
+        }
+    }
+
+    /// Marches one flight at SOH `h` and relative resistance `r`.
+    fn fly(&self, h: f64, r: f64) -> SegmentsOutcome {
+        if h.is_nan() || h <= 0.0 {
+            return SegmentsOutcome::Empty { segment: 0 };
+        }
+        let n = self.cell.n();
+        let rp = self.r0_ohm * (r - 1.0).max(0.0);
+        let dx_per_as = 1000.0 / 3600.0 / h; // mAh of fresh depth per A·s
+        let mut x = 0.0f64;
+        let mut charge_as = 0.0f64;
+        let mut hint = usize::MAX;
+        let mut i = 1.0f64;
+        let mut min_v = f64::INFINITY;
+        let mut min_seg = 0u16;
+        for (k, (&p, &(whole, frac))) in self.cell_power_w.iter().zip(&self.steps).enumerate() {
+            let seg = k as u16;
+            let (f, _) = self.behaviour(x, i, &mut hint);
+            let Some((mut ic, mut y)) = start_current(f, p, rp, n) else {
+                return SegmentsOutcome::Cutoff {
+                    segment: seg,
+                    at_s: 0.0,
+                    voltage_v: 0.0,
+                };
+            };
+            let total = whole + u64::from(frac > 0.0);
+            // Steps 0..total; the last one is `frac` long when the segment is not whole steps.
+            // Step j uses the state reached after step j−1; one more evaluation at the end state.
+            for j in 0..=total {
+                if j > 0 {
+                    let (f, cap) = self.behaviour(x, ic, &mut hint);
+                    let Some((i2, y2)) = solve_current(f, p, rp, n, ic, y) else {
+                        return SegmentsOutcome::Cutoff {
+                            segment: seg,
+                            at_s: (j as f64).min(whole as f64 + frac) * self.dt_s,
+                            voltage_v: 0.0,
+                        };
+                    };
+                    ic = i2;
+                    y = y2;
+                    if x >= cap {
+                        return SegmentsOutcome::Empty { segment: seg };
+                    }
+                }
+                let v = p / ic;
+                if v < min_v {
+                    min_v = v;
+                    min_seg = seg;
+                }
+                if v < self.cutoff_v || ic > self.i_max {
+                    return SegmentsOutcome::Cutoff {
+                        segment: seg,
+                        at_s: (j as f64).min(whole as f64 + frac) * self.dt_s,
+                        voltage_v: v,
+                    };
+                }
+                if j == total {
+                    break;
+                }
+                let dt = if j == whole {
+                    frac * self.dt_s
+                } else {
+                    self.dt_s
+                };
+                let dq = ic * dt;
+                charge_as += dq;
+                x += dq * dx_per_as;
+            }
+            i = ic;
+        }
+        SegmentsOutcome::Flew {
+            charge_c: charge_as * self.parallel,
+            voltage: Some(FlightVoltage {
+                min_voltage_v: min_v,
+                segment: min_seg,
+            }),
+        }
+    }
+}
+
+#[inline]
+fn eval(curve: &CurveModel, x: f64, hint: &mut usize) -> f64 {
+    curve.eval_hint(x, hint)
+}
+
+impl Segments {
+    /// The segments mission of `scenario`: nominal voltage without a pack, the segment march
+    /// with one. `speed_ms` is the study's cruise speed (for cruise segments without their
+    /// own).
+    ///
+    /// # Errors
+    /// As [`SegmentsSpec::resolve`], or a march longer than [`MAX_PROFILE_STEPS`] steps.
+    pub fn new(
+        spec: &SegmentsSpec,
+        scenario: &Scenario,
+        speed_ms: Option<f64>,
+    ) -> Result<Self, ModelError> {
+        let policy = spec.validate()?;
+        let segments = spec.resolve(&scenario.aircraft, speed_ms)?;
+        let b = &scenario.battery;
+        let draw = match &scenario.pack {
+            None => Draw::Nominal {
+                charge_c: segments
+                    .iter()
+                    .map(|s| s.power_w / b.voltage_v() * s.duration_s)
+                    .sum(),
+            },
+            Some(pack) => Draw::Pack(Box::new(PackMarch::new(pack, &segments)?)),
+        };
+        Ok(Self::assemble(
+            segments,
+            policy,
+            b,
+            draw,
+            speed_ms.unwrap_or(0.0),
+        ))
+    }
+
+    fn assemble(
+        segments: Vec<Segment>,
+        policy: DodPolicy,
+        b: &Battery,
+        draw: Draw,
+        speed_ms: f64,
+    ) -> Self {
+        let duration_s = segments.iter().map(|s| s.duration_s).sum();
+        let distance_m = segments.iter().map(|s| s.distance_m).sum();
+        let mut m = Self {
+            segments,
+            duration_s,
+            distance_m,
+            policy,
+            dod_ref: policy.dod_max(),
+            q0_c: b.capacity_c(),
+            one_c_current_a: b.one_c_current_a(),
+            draw,
+            first: SegmentsOutcome::Empty { segment: 0 },
+            problem: None,
+            speed_ms,
+        };
+        m.first = m.fly(m.q0_c, 1.0);
+        m.problem = m.first_problem().map(String::into_boxed_str);
+        if policy.dod_ref() == DodRef::FirstFlight
+            && let SegmentsOutcome::Flew { charge_c, .. } = m.first
+        {
+            m.dod_ref = charge_c / m.q0_c;
+        }
+        m
+    }
+
+    /// One flight with the pack at `capacity_c` coulombs and relative resistance `r`.
+    pub fn fly(&self, capacity_c: f64, r: f64) -> SegmentsOutcome {
+        match &self.draw {
+            Draw::Nominal { charge_c } => SegmentsOutcome::Flew {
+                charge_c: *charge_c,
+                voltage: None,
+            },
+            Draw::Pack(m) => m.fly(capacity_c / self.q0_c, r),
+        }
+    }
+
+    /// The resolved segments.
+    pub fn segments(&self) -> &[Segment] {
+        &self.segments
+    }
+    /// Name of segment `k`.
+    pub fn segment_name(&self, k: u16) -> &str {
+        self.segments.get(usize::from(k)).map_or("?", |s| &s.name)
+    }
+    /// Total duration of a flight, s.
+    pub fn duration_s(&self) -> f64 {
+        self.duration_s
+    }
+    /// Cruise speed of the study, m/s (0 when none was given).
+    pub fn speed_ms(&self) -> f64 {
+        self.speed_ms
+    }
+    /// The first flight on a new pack.
+    pub fn first(&self) -> SegmentsOutcome {
+        self.first
+    }
+    /// Charge of the first flight, C (0 when it cannot be flown).
+    pub fn first_charge_c(&self) -> f64 {
+        match self.first {
+            SegmentsOutcome::Flew { charge_c, .. } => charge_c,
+            _ => 0.0,
+        }
+    }
+    /// Mean current of the first flight, A (0 when it cannot be flown).
+    pub fn first_current_a(&self) -> f64 {
+        self.first_charge_c() / self.duration_s
+    }
+    /// Why a new pack cannot fly the mission, naming the segment, when it cannot.
+    pub fn start_problem(&self) -> Option<&str> {
+        self.problem.as_deref()
+    }
+
+    fn first_problem(&self) -> Option<String> {
+        match self.first {
+            SegmentsOutcome::Flew { charge_c, .. } => {
+                let dod = charge_c / self.q0_c;
+                (dod > self.policy.dod_max()).then(|| {
+                    format!(
+                        "a new pack needs a depth of discharge of {:.3}, above dod_max = {}",
+                        dod,
+                        self.policy.dod_max()
+                    )
+                })
+            }
+            SegmentsOutcome::Cutoff {
+                segment,
+                at_s,
+                voltage_v,
+            } => Some(if voltage_v > 0.0 {
+                format!(
+                    "a new pack reaches the cutoff voltage ({voltage_v:.3} V) {at_s:.0} s into \
+                     segment \"{}\"",
+                    self.segment_name(segment)
+                )
+            } else {
+                format!(
+                    "a new pack cannot deliver the power of segment \"{}\" ({} W) {at_s:.0} s \
+                     into it",
+                    self.segment_name(segment),
+                    crate::error::fmt_short(self.segments[usize::from(segment)].power_w)
+                )
+            }),
+            SegmentsOutcome::Empty { segment } => Some(format!(
+                "a new pack is empty during segment \"{}\"",
+                self.segment_name(segment)
+            )),
+        }
+    }
+}
+
+impl Mission for Segments {
+    #[inline]
+    fn plan(&self, flight: u64, capacity_c: f64) -> FlightPlan {
+        self.plan_aged(flight, capacity_c, 1.0)
+    }
+
+    #[inline]
+    fn plan_aged(&self, _flight: u64, capacity_c: f64, r: f64) -> FlightPlan {
+        match self.fly(capacity_c, r) {
+            SegmentsOutcome::Flew { charge_c, voltage } => {
+                let dod = charge_c / capacity_c;
+                if dod.is_nan() || dod > self.policy.dod_max() {
+                    return FlightPlan::Stop(StopReason::DodLimit);
+                }
+                let c_rate = charge_c / self.duration_s / self.one_c_current_a;
+                FlightPlan::Fly(Flight {
+                    duration_s: self.duration_s,
+                    distance_m: self.distance_m,
+                    charge_c,
+                    dod,
+                    stress: c_rate * dod / self.dod_ref,
+                    voltage,
+                })
+            }
+            SegmentsOutcome::Cutoff { segment, .. } => {
+                FlightPlan::Stop(StopReason::VoltageCutoff { segment })
+            }
+            SegmentsOutcome::Empty { .. } => FlightPlan::Stop(StopReason::DodLimit),
+        }
+    }
+}
+
+impl Segments {
+    /// The 1C current of the battery, A.
+    pub fn one_c_current_a(&self) -> f64 {
+        self.one_c_current_a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::discharge::{MarchOptions, presets, simulate};
+    use crate::lifetime::{LifetimeOptions, simulate_with};
+    use crate::pack::PackSpec;
+    use crate::params::ScenarioSpec;
+    use crate::resistance::ResistanceLaw;
+
+    fn scenario(cutoff: Option<f64>, r0: Option<f64>) -> Scenario {
+        ScenarioSpec {
+            pack: Some(PackSpec {
+                cutoff_voltage_v: cutoff,
+                cell_resistance_ohm: r0,
+                ..PackSpec::with_cell(1, 1, presets::electrify_1300())
+            }),
+            ..ScenarioSpec::default()
+        }
+        .validate()
+        .unwrap()
+    }
+
+    fn three(p_hi: f64) -> SegmentsSpec {
+        SegmentsSpec {
+            segment: vec![
+                SegmentSpec::power("takeoff", p_hi, 75.0),
+                SegmentSpec::power("cruise", 20.0, 800.0),
+                SegmentSpec::power("landing", p_hi, 105.0),
+            ],
+            dod_max: 1.0,
+            dod_ref: DodRef::Design,
+            power_scale: 1.0,
+        }
+    }
+
+    #[test]
+    fn one_segment_equals_the_cell_march() {
+        // A single constant-power segment of whole steps is Traub's march (Eq. 5–7).
+        let s = scenario(None, None);
+        let spec = SegmentsSpec {
+            segment: vec![SegmentSpec::power("hold", 34.0, 600.0)],
+            ..three(34.0)
+        };
+        let m = Segments::new(&spec, &s, None).unwrap();
+        let SegmentsOutcome::Flew { charge_c, voltage } = m.fly(s.battery.capacity_c(), 1.0) else {
+            panic!("should fly");
+        };
+        let opts = MarchOptions {
+            steps_per_hour: 3600,
+            ..MarchOptions::default()
+        };
+        let mut rows = Vec::new();
+        simulate(
+            s.pack.as_ref().unwrap().cell(),
+            34.0,
+            &opts,
+            Some(&mut rows),
+        )
+        .unwrap();
+        let want_mah = rows[599].discharged_mah;
+        assert!(
+            (charge_c / 3.6 / want_mah - 1.0).abs() < 1e-9,
+            "{} vs {want_mah}",
+            charge_c / 3.6
+        );
+        // Lowest voltage is at the end state: below the last step's voltage.
+        let v = voltage.unwrap();
+        assert!(v.min_voltage_v < rows[599].voltage_v && v.min_voltage_v > rows[650].voltage_v);
+    }
+
+    #[test]
+    fn grown_resistance_lowers_the_voltage_and_draws_more_charge() {
+        let s = scenario(None, Some(0.05));
+        let m = Segments::new(&three(60.0), &s, None).unwrap();
+        let q0 = s.battery.capacity_c();
+        let (
+            SegmentsOutcome::Flew {
+                charge_c: a,
+                voltage: va,
+            },
+            SegmentsOutcome::Flew {
+                charge_c: b,
+                voltage: vb,
+            },
+        ) = (m.fly(q0, 1.0), m.fly(q0, 1.5))
+        else {
+            panic!("both fly");
+        };
+        assert!(b > a);
+        let (va, vb) = (va.unwrap(), vb.unwrap());
+        assert!(vb.min_voltage_v < va.min_voltage_v);
+        assert_eq!(m.segment_name(va.segment), "landing");
+        // A faded pack draws a deeper fraction.
+        let SegmentsOutcome::Flew { charge_c: c, .. } = m.fly(0.8 * q0, 1.0) else {
+            panic!()
+        };
+        assert!(c / (0.8 * q0) > a / q0);
+    }
+
+    #[test]
+    fn current_solves_the_power_balance() {
+        let (f, p, rp, n) = (12.0, 50.0, 0.02, 0.05);
+        let (i, y) = start_current(f, p, rp, n).unwrap();
+        let v = f / i.powf(n) - i * rp;
+        assert!((i * v / p - 1.0).abs() < 1e-10);
+        assert!((y / i.powf(-n) - 1.0).abs() < 1e-12);
+        // Warm start from a nearby current converges to the same root.
+        let (i2, _) = solve_current(f, p * 1.0001, rp, n, i, y).unwrap();
+        let v2 = f / i2.powf(n) - i2 * rp;
+        assert!((i2 * v2 / (p * 1.0001) - 1.0).abs() < 1e-10);
+        // Above the peak of i^{1-n} F - i² R no current delivers the power.
+        assert!(start_current(f, 1e5, rp, n).is_none());
+    }
+
+    #[test]
+    fn cutoff_names_the_segment_and_ends_the_life() {
+        let fresh = Segments::new(&three(60.0), &scenario(None, Some(0.05)), None).unwrap();
+        let SegmentsOutcome::Flew {
+            voltage: Some(v), ..
+        } = fresh.first()
+        else {
+            panic!()
+        };
+        let s = scenario(Some(v.min_voltage_v - 0.1), Some(0.05));
+        let m = Segments::new(&three(60.0), &s, None).unwrap();
+        assert!(m.start_problem().is_none(), "{:?}", m.start_problem());
+        let law = crate::fade::Sqrt { alpha: 0.01 };
+        let life = simulate_with(
+            &s.battery,
+            &law,
+            Some(ResistanceLaw::Linear { alpha: 0.01 }),
+            &m,
+            &LifetimeOptions::default(),
+            None,
+        );
+        let StopReason::VoltageCutoff { segment } = life.stop else {
+            panic!("{:?}", life.stop);
+        };
+        assert!(life.cycles > 1);
+        assert!(life.final_resistance_factor > 1.0);
+        assert_eq!(m.segment_name(segment), "landing");
+        // A cutoff a new pack reaches at once: the first flight is refused, naming it.
+        let s = scenario(Some(11.2), None);
+        let m = Segments::new(&three(60.0), &s, None).unwrap();
+        let why = m.start_problem().unwrap();
+        assert!(why.contains("segment \"takeoff\""), "{why}");
+    }
+
+    #[test]
+    fn nominal_voltage_current_is_power_over_voltage() {
+        let s = ScenarioSpec::default().validate().unwrap();
+        let m = Segments::new(&three(60_000.0), &s, None).unwrap();
+        let want = (60_000.0 * 180.0 + 20.0 * 800.0) / 250.0;
+        assert!((m.first_charge_c() / want - 1.0).abs() < 1e-12);
+        let FlightPlan::Fly(f) = m.plan(1, s.battery.capacity_c()) else {
+            panic!()
+        };
+        // Stress = C-rate of the mean current × DOD / dod_max.
+        let c_rate = want / 980.0 / 80.0;
+        assert!((f.stress / (c_rate * f.dod) - 1.0).abs() < 1e-12);
+        assert!(f.voltage.is_none());
+    }
+
+    #[test]
+    fn bad_segments_are_refused_naming_the_field() {
+        let s = ScenarioSpec::default().validate().unwrap();
+        for (p, t, field) in [
+            (0.0, 10.0, "segment[1].power_w"),
+            (-5.0, 10.0, "segment[1].power_w"),
+            (f64::NAN, 10.0, "segment[1].power_w"),
+            (10.0, 0.0, "segment[1].duration_s"),
+            (10.0, f64::INFINITY, "segment[1].duration_s"),
+        ] {
+            let mut spec = three(60.0);
+            spec.segment[1] = SegmentSpec::power("cruise", p, t);
+            let e = Segments::new(&spec, &s, None).unwrap_err().to_string();
+            assert!(e.contains(field), "{e}");
+        }
+        let mut spec = three(60.0);
+        spec.segment[0].kind = Some(SegmentKind::Hover);
+        spec.segment[0].power_w = None;
+        let e = Segments::new(&spec, &s, None).unwrap_err().to_string();
+        assert!(e.contains("disk_area_m2"), "{e}");
+        spec.segment.clear();
+        assert!(spec.validate().is_err());
+    }
+
+    #[test]
+    fn hover_and_cruise_powers_come_from_the_aircraft() {
+        let mut spec = ScenarioSpec::default();
+        spec.aircraft.disk_area_m2 = Some(10.0);
+        spec.aircraft.figure_of_merit = Some(0.7);
+        let s = spec.validate().unwrap();
+        let seg = SegmentsSpec {
+            segment: vec![
+                SegmentSpec {
+                    kind: Some(SegmentKind::Hover),
+                    power_w: None,
+                    ..SegmentSpec::power("hover", 0.0, 60.0)
+                },
+                SegmentSpec {
+                    kind: None,
+                    power_w: None,
+                    duration_s: None,
+                    speed_kmh: None,
+                    distance_km: Some(30.0),
+                    name: "cruise".into(),
+                },
+            ],
+            ..three(1.0)
+        };
+        let v = crate::units::kmh_to_ms(120.0);
+        let r = seg.resolve(&s.aircraft, Some(v)).unwrap();
+        let w = s.aircraft.weight_n();
+        let hover = w.powf(1.5) / (0.7 * (2.0 * 1.1 * 10.0f64).sqrt());
+        assert!((r[0].power_w / hover - 1.0).abs() < 1e-12);
+        assert!((r[1].power_w / s.aircraft.electric_power_w(v) - 1.0).abs() < 1e-12);
+        assert!((r[1].duration_s - 30_000.0 / v).abs() < 1e-9);
+        assert!(seg.resolve(&s.aircraft, None).is_err());
+    }
+
+    #[test]
+    fn segments_parse_from_toml() {
+        let spec: crate::mission::MissionSpec = toml::from_str(
+            r#"
+kind = "segments"
+[[segment]]
+name = "takeoff"
+power_w = 54
+duration_s = 75
+[[segment]]
+name = "cruise"
+power_w = 16
+duration_s = 800
+"#,
+        )
+        .unwrap();
+        let crate::mission::MissionSpec::Segments(s) = spec else {
+            panic!()
+        };
+        assert_eq!(s.segment.len(), 2);
+        assert_eq!(s.segment[1].resolved_kind(), Some(SegmentKind::Power));
+    }
+}
