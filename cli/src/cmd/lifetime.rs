@@ -100,12 +100,17 @@ fn segments(req: &ea_sweep::request::Resolved, a: &Args) -> Result<String, CliEr
         Format::Csv => output::csv(&rows),
         Format::Json => output::json_document(
             "lifetime",
-            json!({
-                "scenario": output::to_value(&req.spec, "inputs.scenario")?,
-                "mission": output::to_value(&req.mission, "inputs.mission")?,
-                "speed_kmh": a.speed,
-                "max_cycles": opts.max_cycles,
-            }),
+            {
+                let mut inputs = json!({
+                    "scenario": output::to_value(&req.spec, "inputs.scenario")?,
+                    "mission": output::to_value(&req.mission, "inputs.mission")?,
+                    "max_cycles": opts.max_cycles,
+                });
+                if let Some(v) = a.speed {
+                    inputs["speed_kmh"] = json!(v);
+                }
+                inputs
+            },
             vec![
                 ("summary", output::to_value(&summaries, "summary")?),
                 ("results", output::to_value(&rows, "results")?),

@@ -115,8 +115,10 @@ pub struct SegmentFlightRow {
     /// Fade stress of the flight.
     pub stress: f64,
     /// Lowest cell voltage of the flight, V (absent at nominal voltage).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub min_voltage_v: Option<f64>,
     /// Segment of the lowest voltage.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub min_voltage_segment: Option<String>,
     /// Cumulative flight time, h.
     pub cum_duration_h: f64,

@@ -1,0 +1,637 @@
+//! Fits the VAH01 eVTOL cell (Sony-Murata VTC6, CMU eVTOL dataset) from its own measurements and
+//! writes `examples/evtol-vtc6/scenario.toml`, then flies it and compares the landing voltage
+//! with the measured one.
+//!
+//! Run from the repository root (the data live in `../shared/data/cmu-evtol-vah01/`):
+//!
+//! ```text
+//! cargo run --release --example evtol_vtc6_fit
+//! ```
+//!
+//! # What is fitted, from what
+//!
+//! The dataset has no constant-current curves, so Traub's collapse (`iⁿV = F(D)`) is fitted to
+//! the **mission traces** of missions 1 and 415 (mission 829, the failed one, is held out), with
+//! the capacity checks (RPT) and DC resistances (DCIR) fixing the state of the cell at each
+//! mission:
+//!
+//! 1. `R0` = the DCIR at 60 % DOD, 30 s after the current step, of the first RPT (the landing is
+//!    at 45–60 % DOD and lasts 105 s, so the 30 s resistance is the relevant one);
+//! 2. for each trace sample of mission `m` (state of health `h(m)` and resistance ratio `r(m)`
+//!    interpolated from the RPT and DCIR tables), the fresh-cell depth `x = D/h` and the fresh
+//!    collapsed value `F = iⁿ (V + i R0 (r − 1))` (the model's voltage equation solved for `F`);
+//!    samples within 60 s of the cruise start (relaxation after take-off) and those whose power
+//!    is more than 2 % off the segment's are left out;
+//! 3. `n` minimises the spread of `F` within 50 mAh bins of `x` (Traub's Eq. 3 on records: the
+//!    bins where cruise samples of the aged cell overlap landing samples of the fresh cell fix
+//!    it); `F(x)` is the bin means on a 100 mAh grid made non-increasing (pool adjacent
+//!    violators), anchored at the end of the first C/5 capacity check (`x = C`,
+//!    `F = (C/5)ⁿ · 2.5 V`);
+//! 4. the capacity law and the resistance law (`linear` or `sqrt`, the one with the lower RMSE)
+//!    are fitted by linear least squares on the stress-stretched basis `B(n) = Σ s_k Δ(k)` of the
+//!    model's own per-flight stress `s_k` (iterated with the flown life until it settles), to
+//!    all RPT capacities and all DCIR ratios.
+//!
+//! The landing voltages of the validation are therefore out of sample except for missions near
+//! 1 and 415 (whose traces shaped `F`); the laws are fitted on the whole life's RPT/DCIR data.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use ea_model::discharge::{CELL_SCHEMA_VERSION, CellSpec, CurveSpec, RateBehaviour};
+use ea_model::fade::Linear;
+use ea_model::lifetime::{CycleRecord, LifetimeOptions, simulate_with};
+use ea_model::mission::{DodRef, MissionSpec, SegmentSpec, SegmentsSpec};
+use ea_model::pack::PackSpec;
+use ea_model::params::{BatterySpec, FadeSpec, LawKind, ScenarioSpec};
+use ea_model::resistance::ResistanceSpec;
+
+type Table = Vec<BTreeMap<String, String>>;
+
+fn read_csv(path: &Path) -> Result<Table, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .ok_or("empty file")?
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    Ok(lines
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(str::to_string))
+                .collect()
+        })
+        .collect())
+}
+
+fn num(row: &BTreeMap<String, String>, key: &str) -> f64 {
+    row.get(key)
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
+/// Linear interpolation in a sorted table, extrapolated linearly from the last two points.
+fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {
+    let k = xs.partition_point(|&v| v <= x).clamp(1, xs.len() - 1);
+    let (x0, x1, y0, y1) = (xs[k - 1], xs[k], ys[k - 1], ys[k]);
+    y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+}
+
+/// The dataset directory, relative to the repository root.
+pub fn data_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/cmu-evtol-vah01")
+}
+
+struct Sample {
+    x_mah: f64,
+    i: f64,
+    /// `V + i R0 (r − 1)`: the fresh-resistance voltage.
+    v_fresh: f64,
+}
+
+struct Data {
+    rpt_n: Vec<f64>,
+    rpt_soh: Vec<f64>,
+    capacity_mah: f64,
+    dcir_n: Vec<f64>,
+    dcir_r: Vec<f64>,
+    r0_ohm: f64,
+    samples: Vec<Sample>,
+}
+
+fn load(dir: &Path, train: &[u32]) -> Result<Data, String> {
+    let rpt = read_csv(&dir.join("rpt_capacity_VAH01.csv"))?;
+    let rpt_n: Vec<f64> = rpt.iter().map(|r| num(r, "missions_before_rpt")).collect();
+    let cap: Vec<f64> = rpt.iter().map(|r| num(r, "rpt_capacity_Ah")).collect();
+    let rpt_soh: Vec<f64> = cap.iter().map(|c| c / cap[0]).collect();
+    let dcir = read_csv(&dir.join("dcir_VAH01.csv"))?;
+    let dcir_n: Vec<f64> = dcir.iter().map(|r| num(r, "missions_before_rpt")).collect();
+    let res: Vec<f64> = dcir.iter().map(|r| num(r, "dcir_60pct_30s_ohm")).collect();
+    let r0_ohm = res[0];
+    let dcir_r: Vec<f64> = res.iter().map(|r| r / r0_ohm).collect();
+    let traces = read_csv(&dir.join("mission_traces_VAH01.csv"))?;
+    let nominal = |seg: &str| if seg == "cruise" { 16.0 } else { 54.0 };
+    let mut samples = Vec::new();
+    for &m in train {
+        let rows: Vec<_> = traces
+            .iter()
+            .filter(|r| num(r, "mission_number") as u32 == m)
+            .collect();
+        let h = interp(&rpt_n, &rpt_soh, f64::from(m));
+        let r = interp(&dcir_n, &dcir_r, f64::from(m));
+        let mut d_as = 0.0;
+        let mut last: Option<(f64, f64)> = None;
+        let mut cruise_start = f64::NAN;
+        for row in rows {
+            let t = num(row, "t_mission_s");
+            let i = num(row, "current_A").abs();
+            let v = num(row, "voltage_V");
+            let seg = row.get("segment").map_or("", String::as_str);
+            if let Some((t0, i0)) = last {
+                d_as += 0.5 * (i + i0) * (t - t0);
+            }
+            last = Some((t, i));
+            if seg == "cruise" && cruise_start.is_nan() {
+                cruise_start = t;
+            }
+            let p = num(row, "power_W");
+            if (p / nominal(seg) - 1.0).abs() > 0.02 || (seg == "cruise" && t < cruise_start + 60.0)
+            {
+                continue;
+            }
+            samples.push(Sample {
+                x_mah: d_as / 3.6 / h,
+                i,
+                v_fresh: v + i * r0_ohm * (r - 1.0),
+            });
+        }
+    }
+    Ok(Data {
+        rpt_n,
+        rpt_soh,
+        capacity_mah: cap[0] * 1000.0,
+        dcir_n,
+        dcir_r,
+        r0_ohm,
+        samples,
+    })
+}
+
+/// Spread of `F = iⁿ V` within 50 mAh bins (Traub's collapse criterion on records).
+fn collapse(samples: &[Sample], n: f64) -> f64 {
+    let mut bins: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
+    for s in samples {
+        bins.entry((s.x_mah / 50.0).floor() as i64)
+            .or_default()
+            .push(s.i.powf(n) * s.v_fresh);
+    }
+    bins.values()
+        .map(|v| {
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            v.iter().map(|f| (f - m).powi(2)).sum::<f64>()
+        })
+        .sum()
+}
+
+/// Non-increasing least-squares fit (pool adjacent violators) with weights.
+fn pav(y: &[f64], w: &[f64]) -> Vec<f64> {
+    let mut blocks: Vec<(f64, f64, usize)> = Vec::new();
+    for (&v, &wt) in y.iter().zip(w) {
+        blocks.push((v, wt, 1));
+        while blocks.len() > 1 {
+            let (b, a) = (blocks[blocks.len() - 1], blocks[blocks.len() - 2]);
+            if a.0 >= b.0 {
+                break;
+            }
+            blocks.pop();
+            blocks.pop();
+            let wt = a.1 + b.1;
+            blocks.push(((a.0 * a.1 + b.0 * b.1) / wt, wt, a.2 + b.2));
+        }
+    }
+    blocks
+        .into_iter()
+        .flat_map(|(v, _, k)| std::iter::repeat_n(v, k))
+        .collect()
+}
+
+fn fit_cell(data: &Data) -> (CellSpec, f64) {
+    let n = (0..=100)
+        .map(|k| f64::from(k) * 0.0025)
+        .min_by(|a, b| collapse(&data.samples, *a).total_cmp(&collapse(&data.samples, *b)))
+        .unwrap_or(0.0);
+    let step = 100.0;
+    let x_max = data.samples.iter().map(|s| s.x_mah).fold(0.0, f64::max);
+    let knots = (x_max / step).floor() as usize + 1;
+    let mut sum = vec![0.0; knots + 1];
+    let mut cnt = vec![0.0; knots + 1];
+    for s in &data.samples {
+        // Tent weights onto the two nearest knots: a piecewise-linear least-squares estimate.
+        let u = s.x_mah / step;
+        let k = (u.floor() as usize).min(knots - 1);
+        let w = u - k as f64;
+        let f = s.i.powf(n) * s.v_fresh;
+        sum[k] += (1.0 - w) * f;
+        cnt[k] += 1.0 - w;
+        sum[k + 1] += w * f;
+        cnt[k + 1] += w;
+    }
+    let mut d = Vec::new();
+    let mut f = Vec::new();
+    let mut w = Vec::new();
+    for k in 0..=knots {
+        if cnt[k] > 0.05 {
+            d.push(k as f64 * step);
+            f.push(sum[k] / cnt[k]);
+            w.push(cnt[k]);
+        }
+    }
+    // The end of the first C/5 capacity check: 2.5 V at C/5 when the capacity is used.
+    let c5 = data.capacity_mah / 1000.0 / 5.0;
+    d.push(data.capacity_mah);
+    f.push(c5.powf(n) * 2.5);
+    w.push(1.0);
+    let f = pav(&f, &w);
+    let cell = CellSpec {
+        schema_version: CELL_SCHEMA_VERSION,
+        name: Some(
+            "Sony-Murata VTC6 (CMU eVTOL VAH01), fitted by examples/evtol_vtc6_fit.rs".into(),
+        ),
+        n,
+        capacity_mah: data.capacity_mah,
+        curve: CurveSpec::Monotone { d_mah: d, f },
+        d_range_mah: [0.0, data.capacity_mah],
+        rate_curves: Vec::new(),
+        max_current_a: None,
+        fit: None,
+        warnings: Vec::new(),
+    };
+    (cell, n)
+}
+
+/// The VAH01 protocol: 54 W for 75 s, 16 W for 800 s, 54 W for 105 s.
+pub fn vah01_mission() -> SegmentsSpec {
+    SegmentsSpec {
+        segment: vec![
+            SegmentSpec::power("takeoff", 54.0, 75.0),
+            SegmentSpec::power("cruise", 16.0, 800.0),
+            SegmentSpec::power("landing", 54.0, 105.0),
+        ],
+        dod_max: 1.0,
+        dod_ref: DodRef::Design,
+        power_scale: 1.0,
+    }
+}
+
+fn scenario(
+    cell: &CellSpec,
+    r0: f64,
+    cutoff: Option<f64>,
+    fade: (LawKind, f64),
+    res: ResistanceSpec,
+) -> ScenarioSpec {
+    ScenarioSpec {
+        battery: BatterySpec {
+            capacity_ah: cell.capacity_mah / 1000.0,
+            voltage_v: 3.6,
+            eol_soh: if cutoff.is_some() { 0.0 } else { 0.3 },
+            one_c_current_a: Some(3.0),
+        },
+        fade: vec![FadeSpec {
+            name: "vah01".into(),
+            law: fade.0,
+            alpha: fade.1,
+            alpha_exp: None,
+            beta: None,
+            resistance: Some(res),
+        }],
+        pack: Some(PackSpec {
+            cutoff_voltage_v: cutoff,
+            cell_resistance_ohm: Some(r0),
+            rate: RateBehaviour::Plain,
+            ..PackSpec::with_cell(1, 1, cell.clone())
+        }),
+        mission: Some(MissionSpec::Segments(vah01_mission())),
+        ..ScenarioSpec::default()
+    }
+}
+
+/// Flies `spec` and returns the history.
+pub fn fly(spec: &ScenarioSpec, max: u64) -> Result<Vec<CycleRecord>, Box<dyn std::error::Error>> {
+    let s = spec.validate()?;
+    let m = spec
+        .mission
+        .as_ref()
+        .ok_or("no mission")?
+        .build_without_speed(&s)?;
+    let f = &s.fades[0];
+    let mut h = Vec::new();
+    let opts = LifetimeOptions::with_max_cycles(max)?;
+    ea_model::with_law!(&f.fade, |law| simulate_with(
+        &s.battery,
+        law,
+        f.resistance,
+        &m,
+        &opts,
+        Some(&mut h)
+    ));
+    Ok(h)
+}
+
+/// `B(n) = Σ_{k ≤ n} s_k Δ(k)` at the given `n`, for unit increments `Δ`.
+fn basis(h: &[CycleRecord], at: &[f64], unit: impl Fn(u64) -> f64) -> Vec<f64> {
+    let mut cum = vec![0.0];
+    for c in h {
+        let last = *cum.last().unwrap_or(&0.0);
+        cum.push(last + c.flight.stress * unit(c.cycle));
+    }
+    at.iter()
+        .map(|&n| cum[(n as usize).min(cum.len() - 1)])
+        .collect()
+}
+
+/// Least squares `y ≈ α B` through the origin: `(α, rmse)`.
+fn through_origin(b: &[f64], y: &[f64]) -> (f64, f64) {
+    let a = b.iter().zip(y).map(|(b, y)| b * y).sum::<f64>() / b.iter().map(|b| b * b).sum::<f64>();
+    let rmse = (b
+        .iter()
+        .zip(y)
+        .map(|(b, y)| (y - a * b).powi(2))
+        .sum::<f64>()
+        / b.len() as f64)
+        .sqrt();
+    (a, rmse)
+}
+
+struct Fit {
+    cell: CellSpec,
+    n: f64,
+    r0: f64,
+    fade: (LawKind, f64, f64),
+    res: (ResistanceSpec, f64),
+}
+
+fn fit(dir: &Path) -> Result<Fit, Box<dyn std::error::Error>> {
+    let data = load(dir, &[1, 415])?;
+    let (cell, n) = fit_cell(&data);
+    let y_cap: Vec<f64> = data.rpt_soh.iter().map(|h| 1.0 - h).collect();
+    let y_res: Vec<f64> = data.dcir_r.iter().map(|r| r - 1.0).collect();
+    let lin = |_: u64| Linear { alpha: 1.0 }.alpha;
+    let sq = |k: u64| 0.5 / (k as f64).sqrt();
+    let mut fade = (LawKind::Sqrt, 6e-3, f64::NAN);
+    let mut res = (ResistanceSpec::Linear { alpha: 4e-4 }, f64::NAN);
+    for _ in 0..6 {
+        let spec = scenario(&cell, data.r0_ohm, None, (fade.0, fade.1), res.0);
+        let h = fly(&spec, 829)?;
+        let (a_lin, e_lin) = through_origin(&basis(&h, &data.rpt_n, lin), &y_cap);
+        let (a_sq, e_sq) = through_origin(&basis(&h, &data.rpt_n, sq), &y_cap);
+        fade = if e_sq <= e_lin {
+            (LawKind::Sqrt, a_sq, e_sq)
+        } else {
+            (LawKind::Linear, a_lin, e_lin)
+        };
+        let (r_lin, f_lin) = through_origin(&basis(&h, &data.dcir_n, lin), &y_res);
+        let (r_sq, f_sq) = through_origin(&basis(&h, &data.dcir_n, sq), &y_res);
+        res = if f_sq <= f_lin {
+            (ResistanceSpec::Sqrt { alpha: r_sq }, f_sq)
+        } else {
+            (ResistanceSpec::Linear { alpha: r_lin }, f_lin)
+        };
+    }
+    Ok(Fit {
+        cell,
+        n,
+        r0: data.r0_ohm,
+        fade,
+        res,
+    })
+}
+
+fn fmt_list(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x:.6}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn write_scenario(path: &Path, f: &Fit) -> std::io::Result<()> {
+    let CurveSpec::Monotone { d_mah, f: fk } = &f.cell.curve else {
+        unreachable!("the fit writes a monotone curve")
+    };
+    let (law, alpha, rmse) = f.fade;
+    let law = if law == LawKind::Sqrt {
+        "sqrt"
+    } else {
+        "linear"
+    };
+    let (rlaw, ralpha) = match f.res.0 {
+        ResistanceSpec::Linear { alpha } => ("linear", alpha),
+        ResistanceSpec::Sqrt { alpha } => ("sqrt", alpha),
+    };
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        r#"# The CMU eVTOL VAH01 protocol on a 1s1p Sony-Murata VTC6 (../shared/data/cmu-evtol-vah01/,
+# PROVENANCE.md; Bills et al., Sci. Data 10, 344 (2023), CC-BY-4.0).
+# GENERATED by `cargo run --release --example evtol_vtc6_fit` from that data: do not edit by hand.
+# Cell: Traub collapse fitted to the traces of missions 1 and 415 (n, F(D)), anchored at the end of
+# the first C/5 capacity check; R0 = DCIR at 60 % DOD, 30 s, first RPT.
+# Capacity law RMSE on the 18 RPT capacities: {rmse:.4} (SOH); resistance law RMSE on the 17 DCIR
+# ratios: {rres:.4}. Alphas are at unit stress (stress = mean C-rate x DOD, dod_max = 1).
+
+[aircraft]  # not used by power segments
+mass_kg = 600.0
+wing_area_m2 = 10.0
+air_density_kg_m3 = 1.1
+efficiency = 0.68
+cd0 = 0.025
+k = 0.039
+
+[battery]
+# Capacity comes from the pack; no eol_soh: the end of life is the 2.5 V landing cutoff.
+capacity_ah = {cap:.6}
+voltage_v = 3.6
+one_c_current_a = 3.0
+
+[[fade]]
+name = "vah01"
+law = "{law}"
+alpha = {alpha:.6e}
+resistance = {{ law = "{rlaw}", alpha = {ralpha:.6e} }}
+
+[pack]
+series = 1
+parallel = 1
+cutoff_voltage_v = 2.5
+cell_resistance_ohm = {r0:.6}
+steps_per_hour = 3600
+rate = "plain"
+
+[pack.cell]
+schema_version = {ver}
+name = "Sony-Murata VTC6 (CMU eVTOL VAH01), fitted by examples/evtol_vtc6_fit.rs"
+n = {n:.4}
+capacity_mah = {cap_mah:.3}
+d_range_mah = [0.0, {cap_mah:.3}]
+curve = {{ model = "monotone", d_mah = [{d}], f = [{fv}] }}
+
+[mission]
+kind = "segments"
+
+[[mission.segment]]
+name = "takeoff"
+power_w = 54.0
+duration_s = 75.0
+
+[[mission.segment]]
+name = "cruise"
+power_w = 16.0
+duration_s = 800.0
+
+[[mission.segment]]
+name = "landing"
+power_w = 54.0
+duration_s = 105.0
+"#,
+        rres = f.res.1,
+        cap = f.cell.capacity_mah / 1000.0,
+        r0 = f.r0,
+        ver = CELL_SCHEMA_VERSION,
+        n = f.n,
+        cap_mah = f.cell.capacity_mah,
+        d = fmt_list(d_mah),
+        fv = fmt_list(fk),
+    );
+    std::fs::write(path, s)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let dir = data_dir();
+    if !dir.exists() {
+        return Err(format!("{} not found (the VAH01 data)", dir.display()).into());
+    }
+    let f = fit(&dir)?;
+    let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/evtol-vtc6");
+    std::fs::create_dir_all(&out)?;
+    write_scenario(&out.join("scenario.toml"), &f)?;
+    println!(
+        "n = {:.4}, R0 = {:.5} ohm, capacity {:?} alpha = {:.4e} (rmse {:.4}), resistance {:?} (rmse {:.4})",
+        f.n, f.r0, f.fade.0, f.fade.1, f.fade.2, f.res.0, f.res.1
+    );
+    println!("wrote {}", out.join("scenario.toml").display());
+    // Fly the file as written and compare with the measured landings.
+    let spec = ea_sweep::config::load_file(&out.join("scenario.toml"))?;
+    let h = fly(&spec, 100_000)?;
+    let landing = read_csv(&dir.join("landing_summary_VAH01.csv"))?;
+    let mut rows = Vec::new();
+    for r in &landing {
+        let m = num(r, "mission_number") as usize;
+        let measured = num(r, "landing_min_voltage_V");
+        let predicted = h
+            .get(m - 1)
+            .and_then(|c| c.flight.voltage)
+            .map(|v| v.min_voltage_v);
+        rows.push((m, measured, predicted));
+    }
+    let mut csv = String::from("mission,measured_landing_min_v,predicted_min_v,error_v\n");
+    for (m, meas, pred) in &rows {
+        let p = pred.map_or(String::new(), |p| format!("{p:.4}"));
+        let e = pred.map_or(String::new(), |p| format!("{:.4}", p - meas));
+        let _ = writeln!(csv, "{m},{meas:.4},{p},{e}");
+    }
+    std::fs::write(out.join("validation.csv"), csv)?;
+    std::fs::write(out.join("validation.svg"), svg(&h, &rows))?;
+    let errs: Vec<f64> = rows
+        .iter()
+        .filter_map(|(_, m, p)| p.map(|p| p - m))
+        .collect();
+    let rmse = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+    let max = errs.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+    println!(
+        "flights to end of life: predicted {} ({}), measured 829; landing min voltage over {} \
+         missions: RMSE {rmse:.4} V, max |error| {max:.4} V",
+        h.len(),
+        h.len() as f64 / 829.0 - 1.0,
+        errs.len()
+    );
+    Ok(())
+}
+
+/// Predicted (line) and measured (dots) landing minimum voltage against the mission number.
+fn svg(h: &[CycleRecord], rows: &[(usize, f64, Option<f64>)]) -> String {
+    let (w, ht, l, r, t, b) = (720.0, 420.0, 60.0, 20.0, 30.0, 50.0);
+    let n_max = (h.len().max(829) as f64 / 100.0).ceil() * 100.0;
+    let (v_lo, v_hi) = (2.4, 3.2);
+    let x = |n: f64| l + (w - l - r) * n / n_max;
+    let y = |v: f64| t + (ht - t - b) * (v_hi - v) / (v_hi - v_lo);
+    let mut s = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{ht}" font-family="sans-serif" font-size="12">
+<rect width="100%" height="100%" fill="white"/>
+<text x="{}" y="18" text-anchor="middle">VAH01 landing minimum voltage: eaplan (line) vs measured (dots)</text>
+"#,
+        w / 2.0
+    );
+    for k in 0..=8 {
+        let v = v_lo + 0.1 * f64::from(k);
+        let _ = writeln!(
+            s,
+            r##"<line x1="{l}" x2="{}" y1="{yy:.1}" y2="{yy:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{v:.1}</text>"##,
+            w - r,
+            l - 6.0,
+            y(v) + 4.0,
+            yy = y(v)
+        );
+    }
+    let ticks = (n_max / 200.0) as usize;
+    for k in 0..=ticks {
+        let n = 200.0 * k as f64;
+        let _ = writeln!(
+            s,
+            r#"<text x="{:.1}" y="{}" text-anchor="middle">{n}</text>"#,
+            x(n),
+            ht - b + 18.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        r#"<text x="{}" y="{}" text-anchor="middle">mission (flight) number</text><text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">voltage, V</text>"#,
+        (l + w - r) / 2.0,
+        ht - 12.0,
+        ht / 2.0,
+        ht / 2.0
+    );
+    let _ = writeln!(
+        s,
+        r##"<line x1="{l}" x2="{}" y1="{yy:.1}" y2="{yy:.1}" stroke="#c00" stroke-dasharray="4 3"/><text x="{}" y="{:.1}" fill="#c00" text-anchor="end">cutoff 2.5 V</text>"##,
+        w - r,
+        w - r - 4.0,
+        y(2.5) - 4.0,
+        yy = y(2.5)
+    );
+    let pts: Vec<String> = h
+        .iter()
+        .filter_map(|c| {
+            c.flight.voltage.map(|v| {
+                format!(
+                    "{:.1},{:.1}",
+                    x(c.cycle as f64),
+                    y(v.min_voltage_v.max(v_lo))
+                )
+            })
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        r##"<polyline fill="none" stroke="#1f77b4" stroke-width="1.5" points="{}"/>"##,
+        pts.join(" ")
+    );
+    for (m, v, _) in rows {
+        let _ = writeln!(
+            s,
+            r##"<circle cx="{:.1}" cy="{:.1}" r="3" fill="#ff7f0e"/>"##,
+            x(*m as f64),
+            y(*v)
+        );
+    }
+    for (n, label, colour) in [
+        (829.0, "measured end 829", "#ff7f0e"),
+        (h.len() as f64, "predicted end", "#1f77b4"),
+    ] {
+        let xx = x(n);
+        let _ = writeln!(
+            s,
+            r##"<line x1="{xx:.1}" x2="{xx:.1}" y1="{t}" y2="{}" stroke="{colour}" stroke-dasharray="2 3"/><text x="{:.1}" y="{}" fill="{colour}" text-anchor="end">{label} ({n})</text>"##,
+            ht - b,
+            xx - 4.0,
+            t + 14.0 + if label.starts_with('p') { 14.0 } else { 0.0 },
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}

@@ -1,0 +1,105 @@
+//! Validation of the segments mission against the real cell: the CMU eVTOL VAH01 protocol on a
+//! Sony-Murata VTC6 (`examples/evtol-vtc6/scenario.toml`, fitted by
+//! `cargo run --release --example evtol_vtc6_fit` from `../shared/data/cmu-evtol-vah01/`).
+//!
+//! The stated errors (README, "eVTOL validation") are regression-guarded here with explicit
+//! tolerances: if the model or the fit changes them, this test fails and the README must be
+//! updated with the new figures. Tests that need the measured data skip, with a message, when
+//! `../shared/data` is absent.
+
+use std::path::{Path, PathBuf};
+
+use ea_sweep::lifetime::{SegmentFlightRow, segments_histories};
+use ea_sweep::request::{Request, ScenarioSource};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn data() -> Option<PathBuf> {
+    let d = root().join("../shared/data/cmu-evtol-vah01");
+    if d.join("landing_summary_VAH01.csv").is_file() {
+        Some(d)
+    } else {
+        eprintln!(
+            "SKIPPED: {} not found (the CMU eVTOL VAH01 data); the measured comparison was not run",
+            d.display()
+        );
+        None
+    }
+}
+
+fn life() -> (ea_sweep::sweep::SegmentsRow, Vec<SegmentFlightRow>) {
+    let req = Request {
+        source: ScenarioSource::File(root().join("examples/evtol-vtc6/scenario.toml")),
+        ..Request::default()
+    }
+    .resolve()
+    .unwrap();
+    segments_histories(&req.scenario, &req.mission, None, &req.options)
+        .unwrap()
+        .pop()
+        .unwrap()
+}
+
+/// Flights to the 2.5 V landing cutoff predicted by the committed scenario (measured: 829).
+const PREDICTED_FLIGHTS: u64 = 1141;
+
+#[test]
+fn the_committed_scenario_ends_at_the_landing_cutoff() {
+    let (summary, rows) = life();
+    assert_eq!(summary.end_reason, "voltage-cutoff");
+    assert_eq!(summary.end_segment.as_deref(), Some("landing"));
+    assert!(
+        summary.flights.abs_diff(PREDICTED_FLIGHTS) <= 2,
+        "{} flights",
+        summary.flights
+    );
+    // Physics: the landing is the lowest point of every flight, the lowest voltage falls with
+    // age (within 1 mV of march noise), and the resistance and DOD grow.
+    assert!(
+        rows.iter()
+            .all(|r| r.min_voltage_segment.as_deref() == Some("landing"))
+    );
+    for w in rows.windows(2) {
+        assert!(w[1].min_voltage_v.unwrap() <= w[0].min_voltage_v.unwrap() + 1e-3);
+        assert!(w[1].resistance_factor >= w[0].resistance_factor);
+    }
+    let last = rows.last().unwrap();
+    assert!(last.min_voltage_v.unwrap() >= 2.5 && last.dod > rows[0].dod);
+}
+
+#[test]
+fn landing_voltage_and_life_against_vah01() {
+    let Some(dir) = data() else { return };
+    let (summary, rows) = life();
+    let text = std::fs::read_to_string(dir.join("landing_summary_VAH01.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (cm, cv) = (col("mission_number"), col("landing_min_voltage_V"));
+    let mut errors = Vec::new();
+    for l in lines.filter(|l| !l.is_empty()) {
+        let f: Vec<&str> = l.split(',').collect();
+        let m: usize = f[cm].parse().unwrap();
+        let measured: f64 = f[cv].parse().unwrap();
+        let predicted = rows[m - 1].min_voltage_v.unwrap();
+        errors.push((m, predicted - measured));
+    }
+    assert_eq!(errors.len(), 59);
+    let rmse = (errors.iter().map(|(_, e)| e * e).sum::<f64>() / 59.0).sqrt();
+    let max = errors.iter().fold(0.0f64, |a, (_, e)| a.max(e.abs()));
+    // The README's figures: RMSE 0.083 V, worst 0.182 V (at the last missions, predicted too
+    // high), flights +38 % (1141 vs 829).
+    assert!((rmse - 0.0834).abs() < 0.003, "RMSE {rmse:.4} V");
+    assert!((max - 0.1824).abs() < 0.005, "max |error| {max:.4} V");
+    let first = errors[0].1;
+    assert!(first.abs() < 0.05, "mission 1 error {first:.4} V");
+    let late = errors.iter().find(|(m, _)| *m == 829).unwrap().1;
+    assert!(
+        late > 0.15,
+        "the model is late at the end of life: {late:.4} V"
+    );
+    let rel = summary.flights as f64 / 829.0 - 1.0;
+    assert!((rel - 0.376).abs() < 0.005, "flights error {rel:.3}");
+}
