@@ -60,7 +60,7 @@
 //! preserve, and a grown resistance changes the curve's shape. Every flight is marched, a few
 //! hundred to a few thousand steps; each step costs one curve evaluation and about two Newton
 //! iterations without a transcendental function (`i^{−n}` is updated by a short series in the
-//! relative change of the current, recomputed exactly when that change is above 10⁻³).
+//! relative change of the current, recomputed exactly when that change is above 3·10⁻³).
 
 use serde::{Deserialize, Serialize};
 
@@ -439,7 +439,17 @@ struct PackMarch {
     r0_ohm: f64,
     i_max: f64,
     cap_mah: f64,
+    /// `F` tabulated on [`TABLE_INTERVALS`] equal intervals of `[0, C]`: `(F_k, F_{k+1} − F_k)`.
+    table: Vec<[f64; 2]>,
+    /// Intervals per mAh.
+    table_scale: f64,
 }
+
+/// Intervals of the tabulated collapsed curve (a non-rate-aware cell): linear interpolation on
+/// `C/8192` (0.38 mAh for a 3 Ah cell) replaces the curve's own evaluation in the march, which
+/// removes a division and a search from each step; the tabulation error is below 10⁻⁶ of `F`
+/// for the cells tested (checked in the tests).
+pub const TABLE_INTERVALS: usize = 8192;
 
 #[derive(Debug, Clone)]
 enum Draw {
@@ -465,16 +475,17 @@ pub struct Segments {
     speed_ms: f64,
 }
 
-/// Relative change of the current below which `i^{−n}` is updated by its series.
-const SERIES_LIMIT: f64 = 1e-3;
+/// Relative change of the current below which `i^{−n}` and `1/i` are updated by their series.
+const SERIES_LIMIT: f64 = 3e-3;
 
-/// `(1 + e)^{−n}` to third order (error below `e⁴` for `|e| ≤ 10⁻³`, `n < 1`).
+/// `(1 + e)^{−n}` to fourth order (error below `e⁵ < 3·10⁻¹³` for `|e| < 3·10⁻³`, `n < 1`).
 #[inline]
 fn pow_neg_n_series(e: f64, n: f64) -> f64 {
     let c1 = -n;
     let c2 = n * (n + 1.0) * 0.5;
-    let c3 = -n * (n + 1.0) * (n + 2.0) / 6.0;
-    1.0 + e * (c1 + e * (c2 + e * c3))
+    let c3 = -c2 * (n + 2.0) / 3.0;
+    let c4 = -c3 * (n + 3.0) / 4.0;
+    1.0 + e * (c1 + e * (c2 + e * (c3 + e * c4)))
 }
 
 /// Solves `p = i^{1−n} F − i² R` for the current on the rising branch, from `i` with
@@ -559,8 +570,30 @@ impl PackMarch {
             });
         }
         let cell = pack.cell().clone();
+        let cap = cell.capacity_mah();
+        let rate_aware = march.rate == RateBehaviour::Auto && !cell.rate_curves().is_empty();
+        let (table, table_scale) = if rate_aware {
+            (Vec::new(), 0.0)
+        } else {
+            let mut hint = usize::MAX;
+            let f: Vec<f64> = (0..=TABLE_INTERVALS)
+                .map(|k| {
+                    eval(
+                        cell.curve(),
+                        cap * k as f64 / TABLE_INTERVALS as f64,
+                        &mut hint,
+                    )
+                })
+                .collect();
+            (
+                f.windows(2).map(|w| [w[0], w[1] - w[0]]).collect(),
+                TABLE_INTERVALS as f64 / cap,
+            )
+        };
         Ok(Self {
-            rate_aware: march.rate == RateBehaviour::Auto && !cell.rate_curves().is_empty(),
+            table,
+            table_scale,
+            rate_aware,
             cap_mah: cell.capacity_mah(),
             i_max: cell.max_current_a().unwrap_or(f64::INFINITY),
             cell,
@@ -577,9 +610,13 @@ impl PackMarch {
     #[inline]
     fn behaviour(&self, x: f64, i: f64, hint: &mut usize) -> (f64, f64) {
         if self.rate_aware {
+            let _ = hint;
             self.cell.behaviour(x, i, RateBehaviour::Auto)
         } else {
-            (eval(self.cell.curve(), x, hint), self.cap_mah)
+            let u = (x * self.table_scale).max(0.0);
+            let k = (u as usize).min(TABLE_INTERVALS - 1);
+            let [f0, df] = self.table[k];
+            (f0 + (u - k as f64) * df, self.cap_mah)
         }
     }
 
@@ -589,6 +626,7 @@ impl PackMarch {
             return SegmentsOutcome::Empty { segment: 0 };
         }
         let n = self.cell.n();
+        let one_minus_n = 1.0 - n;
         let rp = self.r0_ohm * (r - 1.0).max(0.0);
         let dx_per_as = 1000.0 / 3600.0 / h; // mAh of fresh depth per A·s
         let mut x = 0.0f64;
@@ -599,44 +637,86 @@ impl PackMarch {
         let mut min_seg = 0u16;
         for (k, (&p, &(whole, frac))) in self.cell_power_w.iter().zip(&self.steps).enumerate() {
             let seg = k as u16;
+            let cutoff = |j: u64, v: f64| SegmentsOutcome::Cutoff {
+                segment: seg,
+                at_s: (j as f64).min(whole as f64 + frac) * self.dt_s,
+                voltage_v: v,
+            };
+            // Above this current the voltage p/i is below the cutoff (or the cell's limit).
+            let i_lim = if self.cutoff_v > 0.0 {
+                (p / self.cutoff_v).min(self.i_max)
+            } else {
+                self.i_max
+            };
             let (f, _) = self.behaviour(x, i, &mut hint);
             let Some((mut ic, mut y)) = start_current(f, p, rp, n) else {
-                return SegmentsOutcome::Cutoff {
-                    segment: seg,
-                    at_s: 0.0,
-                    voltage_v: 0.0,
-                };
+                return cutoff(0, 0.0);
             };
+            // The exact state at the segment start; inside it, `y = i^{-n}` and `1/i` follow
+            // the current by their series (see the module docs), the Newton step uses the
+            // derivative of the previous step, and the current is predicted linearly.
+            let mut inv_i = 1.0 / ic;
+            let mut dg = one_minus_n * y * f - 2.0 * ic * rp;
+            let mut inv_dg = 1.0 / dg;
+            let mut i_prev = ic;
+            let mut i_top = ic;
             let total = whole + u64::from(frac > 0.0);
             // Steps 0..total; the last one is `frac` long when the segment is not whole steps.
             // Step j uses the state reached after step j−1; one more evaluation at the end state.
             for j in 0..=total {
                 if j > 0 {
                     let (f, cap) = self.behaviour(x, ic, &mut hint);
-                    let Some((i2, y2)) = solve_current(f, p, rp, n, ic, y) else {
-                        return SegmentsOutcome::Cutoff {
-                            segment: seg,
-                            at_s: (j as f64).min(whole as f64 + frac) * self.dt_s,
-                            voltage_v: 0.0,
-                        };
-                    };
-                    ic = i2;
-                    y = y2;
                     if x >= cap {
                         return SegmentsOutcome::Empty { segment: seg };
                     }
+                    // Chord iterations from the linear prediction with the previous step's
+                    // derivative; each one shrinks the error by the relative change of the
+                    // derivative over a step (≤ 10⁻³), so |Δi| ≤ 10⁻⁵ i leaves an error below
+                    // ≈ 10⁻⁸ i — four orders below the march's own step error.
+                    let mut e = (ic - i_prev) * inv_i;
+                    let mut it = ic * (1.0 + e);
+                    let mut fast = dg > 0.0 && e.abs() < SERIES_LIMIT;
+                    let mut yy = y * pow_neg_n_series(e, n);
+                    let mut converged = false;
+                    let mut rounds = 0;
+                    while fast && rounds < 4 {
+                        rounds += 1;
+                        let g = it * yy * f - it * it * rp - p;
+                        let di = -g * inv_dg;
+                        it += di;
+                        e = (it - ic) * inv_i;
+                        if e.abs() >= SERIES_LIMIT {
+                            fast = false;
+                            break;
+                        }
+                        yy = y * pow_neg_n_series(e, n);
+                        if di.abs() <= 1e-5 * ic {
+                            converged = true;
+                            break;
+                        }
+                    }
+                    i_prev = ic;
+                    if fast && converged {
+                        y = yy;
+                        inv_i *= 1.0 + e * (-1.0 + e * (1.0 + e * (-1.0 + e)));
+                        ic = it;
+                    } else {
+                        let Some((i2, y2)) = solve_current(f, p, rp, n, ic, y) else {
+                            return cutoff(j, 0.0);
+                        };
+                        ic = i2;
+                        y = y2;
+                        inv_i = 1.0 / ic;
+                    }
+                    dg = one_minus_n * y * f - 2.0 * ic * rp;
+                    inv_dg = 1.0 / dg;
+                    if dg <= 0.0 || dg.is_nan() {
+                        return cutoff(j, 0.0);
+                    }
+                    i_top = i_top.max(ic);
                 }
-                let v = p / ic;
-                if v < min_v {
-                    min_v = v;
-                    min_seg = seg;
-                }
-                if v < self.cutoff_v || ic > self.i_max {
-                    return SegmentsOutcome::Cutoff {
-                        segment: seg,
-                        at_s: (j as f64).min(whole as f64 + frac) * self.dt_s,
-                        voltage_v: v,
-                    };
+                if ic > i_lim {
+                    return cutoff(j, p / ic);
                 }
                 if j == total {
                     break;
@@ -649,6 +729,12 @@ impl PackMarch {
                 let dq = ic * dt;
                 charge_as += dq;
                 x += dq * dx_per_as;
+            }
+            // At constant power the lowest voltage of the segment is at its highest current.
+            let v = p / i_top;
+            if v < min_v {
+                min_v = v;
+                min_seg = seg;
             }
             i = ic;
         }
@@ -916,8 +1002,9 @@ mod tests {
         )
         .unwrap();
         let want_mah = rows[599].discharged_mah;
+        // Equal to the march but for the tabulation of F (below 1e-6 of F).
         assert!(
-            (charge_c / 3.6 / want_mah - 1.0).abs() < 1e-9,
+            (charge_c / 3.6 / want_mah - 1.0).abs() < 1e-6,
             "{} vs {want_mah}",
             charge_c / 3.6
         );
@@ -953,6 +1040,22 @@ mod tests {
             panic!()
         };
         assert!(c / (0.8 * q0) > a / q0);
+    }
+
+    #[test]
+    fn tabulated_curve_is_within_a_millionth_of_the_curve() {
+        let s = scenario(None, None);
+        let m = Segments::new(&three(60.0), &s, None).unwrap();
+        let Draw::Pack(march) = &m.draw else { panic!() };
+        let cell = s.pack.as_ref().unwrap().cell();
+        let mut worst = 0.0f64;
+        for k in 0..=10_000 {
+            let x = cell.capacity_mah() * f64::from(k) / 10_000.0 * 0.999_9;
+            let mut hint = usize::MAX;
+            let (f, _) = march.behaviour(x, 1.0, &mut hint);
+            worst = worst.max((f / cell.curve().eval(x) - 1.0).abs());
+        }
+        assert!(worst < 1e-6, "{worst:e}");
     }
 
     #[test]
