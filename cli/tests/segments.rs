@@ -1,0 +1,129 @@
+//! `eaplan lifetime` on segment missions: the VTC6 example's JSON, bad input (exit 2, one line
+//! naming the field) and a first flight a new pack cannot fly (exit 3, naming the segment).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn eaplan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_eaplan"))
+        .args(args)
+        .output()
+        .expect("run eaplan")
+}
+
+fn example() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/evtol-vtc6/scenario.toml")
+}
+
+/// The example scenario with `edit` applied to its text, written to a temporary file.
+fn variant(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(example()).unwrap();
+    let dir = std::env::temp_dir().join(format!("eaplan-segments-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, edit(text)).unwrap();
+    p
+}
+
+fn fails_with(path: &Path, code: i32, needle: &str) {
+    let o = eaplan(&["lifetime", "--config", path.to_str().unwrap()]);
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(o.status.code(), Some(code), "{err}");
+    assert!(o.stdout.is_empty());
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains(needle), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn vtc6_example_gives_flights_end_reason_and_min_voltages() {
+    let o = eaplan(&[
+        "lifetime",
+        "--config",
+        example().to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let s = &v["summary"][0];
+    assert_eq!(s["end_reason"], "voltage-cutoff");
+    assert_eq!(s["end_segment"], "landing");
+    let flights = s["flights"].as_u64().unwrap();
+    let results = v["results"].as_array().unwrap();
+    assert_eq!(results.len() as u64, flights);
+    let first = results[0]["min_voltage_v"].as_f64().unwrap();
+    let last = results[results.len() - 1]["min_voltage_v"]
+        .as_f64()
+        .unwrap();
+    assert!(first > last && last >= 2.5, "{first} {last}");
+    assert_eq!(results[0]["min_voltage_segment"], "landing");
+    assert!(
+        results[results.len() - 1]["resistance_factor"]
+            .as_f64()
+            .unwrap()
+            > 1.0
+    );
+}
+
+#[test]
+fn bad_segments_are_exit_2_naming_the_field() {
+    for (name, from, to, needle) in [
+        (
+            "zero",
+            "power_w = 16.0",
+            "power_w = 0.0",
+            "mission.segment[1].power_w",
+        ),
+        (
+            "negative",
+            "duration_s = 800.0",
+            "duration_s = -800.0",
+            "mission.segment[1].duration_s",
+        ),
+        (
+            "nan",
+            "duration_s = 800.0",
+            "duration_s = nan",
+            "mission.segment[1].duration_s",
+        ),
+        (
+            "inf",
+            "power_w = 16.0",
+            "power_w = inf",
+            "mission.segment[1].power_w",
+        ),
+        (
+            "no-r0",
+            "cell_resistance_ohm",
+            "# cell_resistance_ohm",
+            "fade[vah01].resistance",
+        ),
+        (
+            "no-eol",
+            "cutoff_voltage_v = 2.5",
+            "# no cutoff",
+            "battery.eol_soh",
+        ),
+    ] {
+        assert!(
+            std::fs::read_to_string(example()).unwrap().contains(from),
+            "{name}"
+        );
+        let p = variant(name, |t| t.replacen(from, to, 1));
+        fails_with(&p, 2, needle);
+    }
+}
+
+#[test]
+fn a_first_flight_that_reaches_the_cutoff_is_exit_3_naming_the_segment() {
+    let p = variant("cutoff", |t| {
+        t.replacen("cutoff_voltage_v = 2.5", "cutoff_voltage_v = 3.3", 1)
+    });
+    fails_with(&p, 3, "segment \"landing\"");
+}
