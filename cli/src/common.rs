@@ -172,3 +172,35 @@ pub struct OutputArgs {
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
 }
+
+/// Parses a dimensionless range `START..END[:STEP]` (default step 0.1), e.g. `0.8..1.2:0.05`:
+/// finite positive numbers, `START <= END`.
+pub fn scale_range(s: &str) -> Result<(f64, f64, f64), String> {
+    let (range, step) = match s.split_once(':') {
+        Some((r, st)) => (
+            r,
+            st.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("step {st:?} is not a number"))?,
+        ),
+        None => (s, 0.1),
+    };
+    let (a, b) = range
+        .split_once("..")
+        .ok_or_else(|| "expected START..END[:STEP], e.g. 0.8..1.2:0.05".to_string())?;
+    let parse = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("{t:?} is not a number"))
+    };
+    let (a, b) = (parse(a)?, parse(b)?);
+    for (name, v) in [("start", a), ("end", b), ("step", step)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("{name} = {v}: expected a finite number > 0"));
+        }
+    }
+    if a > b {
+        return Err(format!("start {a} is above end {b}"));
+    }
+    Ok((a, b, step))
+}

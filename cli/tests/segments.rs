@@ -127,3 +127,32 @@ fn a_first_flight_that_reaches_the_cutoff_is_exit_3_naming_the_segment() {
     });
     fails_with(&p, 3, "segment \"landing\"");
 }
+
+#[test]
+fn a_power_scale_sweep_shortens_the_life_as_the_power_grows() {
+    let o = eaplan(&[
+        "sweep",
+        "--config",
+        example().to_str().unwrap(),
+        "--power-scale",
+        "0.9..1.1:0.1",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = v["results"].as_array().unwrap();
+    let flights: Vec<u64> = r.iter().map(|x| x["flights"].as_u64().unwrap()).collect();
+    assert_eq!(flights.len(), 3);
+    assert!(
+        flights[0] > flights[1] && flights[1] > flights[2],
+        "{flights:?}"
+    );
+    let o = eaplan(&["sweep", "--power-scale", "0.9..1.1:0.1"]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -18,6 +18,11 @@ pub struct Args {
     /// [default: 50..150:1, with --mission uam 50..200:1].
     #[arg(long, allow_hyphen_values = true, value_parser = units::speed_range, value_name = "RANGE")]
     pub speed: Option<(f64, f64, f64)>,
+    /// Segments missions only: sweep a factor on every segment's power instead of the speed,
+    /// START..END[:STEP] without unit, e.g. `0.8..1.2:0.05` (a single `--speed` is then the
+    /// study speed of cruise segments without their own).
+    #[arg(long, value_parser = crate::common::scale_range, value_name = "RANGE")]
+    pub power_scale: Option<(f64, f64, f64)>,
     #[command(flatten)]
     pub mission: MissionArgs,
     #[command(flatten)]
@@ -29,6 +34,36 @@ pub struct Args {
 /// Runs `eaplan sweep`.
 pub fn run(a: &Args) -> Result<String, CliError> {
     let req = a.scenario.resolve_mission(&a.mission)?;
+    if let Some((lo, hi, step)) = a.power_scale {
+        let ea_model::mission::MissionSpec::Segments(m) = &req.mission else {
+            return Err(CliError::usage(
+                "--power-scale applies only to a segments mission ([mission] kind = \"segments\")",
+            ));
+        };
+        let speed = match a.speed {
+            Some((s, e, _)) if s == e => Some(s),
+            Some(_) => {
+                return Err(CliError::usage(
+                    "--power-scale sweeps the power: give --speed as one speed (e.g. 100..100) or \
+                     leave it out",
+                ));
+            }
+            None => None,
+        };
+        let n = ((hi - lo) / step + 1e-9).floor() as usize + 1;
+        let scales: Vec<f64> = (0..n.min(ea_sweep::sweep::MAX_POWER_SCALES + 1))
+            .map(|k| lo + k as f64 * step)
+            .collect();
+        let rows =
+            ea_sweep::sweep::sweep_power_scale(&req.scenario, m, &scales, speed, &req.options)?;
+        let inputs = json!({
+            "scenario": output::to_value(&req.spec, "inputs.scenario")?,
+            "mission": output::to_value(&req.mission, "inputs.mission")?,
+            "power_scale": { "start": lo, "end": hi, "step": step },
+            "max_cycles": req.options.max_cycles,
+        });
+        return render(&rows, a.output.format, inputs);
+    }
     let (lo, hi, step) = a.speed.unwrap_or(ea_sweep::request::defaults::speeds(
         Study::Sweep,
         req.kind(),

@@ -372,3 +372,142 @@ mod tests {
         assert!(sweep(&spec, &[100.0], &[0.0], &o).is_err());
     }
 }
+
+/// Most power scales one segments sweep may evaluate.
+pub const MAX_POWER_SCALES: usize = 10_000;
+
+/// The lives of every fade scenario of `scenario` on the segments `mission` with its powers
+/// multiplied by each of `scales` (on top of its own `power_scale`): scale-major, then scenario
+/// order. `speed_kmh` is the study speed for cruise segments without their own.
+///
+/// # Errors
+/// An empty or too long list, a scale outside `1e-6..=1e6`, an invalid mission, or a speed
+/// needed but missing.
+pub fn sweep_power_scale(
+    scenario: &Scenario,
+    mission: &ea_model::mission::SegmentsSpec,
+    scales: &[f64],
+    speed_kmh: Option<f64>,
+    options: &LifetimeOptions,
+) -> Result<Vec<SegmentsRow>, Error> {
+    if scales.is_empty() || scales.len() > MAX_POWER_SCALES {
+        return Err(Error::invalid(
+            "power_scale",
+            format!(
+                "{} scales: give 1 to {MAX_POWER_SCALES} power scales",
+                scales.len()
+            ),
+        ));
+    }
+    let built: Vec<(f64, AnyMission)> = scales
+        .iter()
+        .map(|&k| {
+            let k = ea_model::error::in_range("power_scale", k, "", 1e-6, 1e6)?;
+            let spec = MissionSpec::Segments(ea_model::mission::SegmentsSpec {
+                power_scale: mission.power_scale * k,
+                ..mission.clone()
+            });
+            crate::study::check_resistance(scenario, &spec)?;
+            let m = match speed_kmh {
+                Some(v) => {
+                    spec.build(scenario, kmh_to_ms(crate::study::check_speed("speed", v)?))?
+                }
+                None => spec.build_without_speed(scenario)?,
+            };
+            Ok((mission.power_scale * k, m))
+        })
+        .collect::<Result<_, Error>>()?;
+    if built.iter().all(|(_, m)| !m.can_start()) {
+        crate::study::check_first_flight(&built[0].1)?;
+    }
+    let missions: Vec<AnyMission> = built.iter().map(|(_, m)| m.clone()).collect();
+    let lives = crate::study::lives(scenario, &missions, options);
+    let nf = scenario.fades.len();
+    let mut rows = Vec::with_capacity(lives.len());
+    for (k, (scale, m)) in built.iter().enumerate() {
+        for (fi, f) in scenario.fades.iter().enumerate() {
+            rows.push(segments_row(
+                scenario,
+                f,
+                speed_kmh.unwrap_or(0.0),
+                *scale,
+                m,
+                &lives[k * nf + fi],
+            ));
+        }
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod segments_tests {
+    use super::*;
+    use ea_model::mission::{SegmentSpec, SegmentsSpec};
+    use ea_model::pack::PackSpec;
+
+    fn spec() -> (Scenario, SegmentsSpec) {
+        let mut s = ScenarioSpec {
+            pack: Some(PackSpec {
+                cutoff_voltage_v: Some(9.0),
+                ..PackSpec::with_cell(1, 1, ea_model::discharge::presets::electrify_1300())
+            }),
+            ..ScenarioSpec::default()
+        };
+        s.aircraft.mass_kg = 1.0;
+        s.aircraft.wing_area_m2 = 0.3;
+        let m = SegmentsSpec {
+            segment: vec![
+                SegmentSpec::power("takeoff", 40.0, 60.0),
+                SegmentSpec {
+                    kind: None,
+                    power_w: None,
+                    duration_s: None,
+                    speed_kmh: None,
+                    distance_km: Some(5.0),
+                    name: "cruise".into(),
+                },
+                SegmentSpec::power("landing", 40.0, 60.0),
+            ],
+            dod_max: 1.0,
+            dod_ref: ea_model::mission::DodRef::Design,
+            power_scale: 1.0,
+        };
+        (s.validate().unwrap(), m)
+    }
+
+    #[test]
+    fn more_power_never_gives_more_flights() {
+        let (s, m) = spec();
+        let opts = LifetimeOptions::with_max_cycles(100_000).unwrap();
+        let rows = sweep_power_scale(&s, &m, &[0.8, 1.0, 1.2], Some(60.0), &opts).unwrap();
+        assert_eq!(rows.len(), 3 * s.fades.len());
+        for f in 0..s.fades.len() {
+            let a = &rows[f];
+            let b = &rows[s.fades.len() + f];
+            let c = &rows[2 * s.fades.len() + f];
+            assert!(
+                a.flights >= b.flights && b.flights >= c.flights,
+                "{a:?} {b:?} {c:?}"
+            );
+            assert!(a.first_dod < c.first_dod);
+        }
+        assert!(sweep_power_scale(&s, &m, &[], Some(60.0), &opts).is_err());
+        assert!(sweep_power_scale(&s, &m, &[f64::NAN], Some(60.0), &opts).is_err());
+        // The cruise segment flies at the study speed: none given is an error.
+        assert!(sweep_power_scale(&s, &m, &[1.0], None, &opts).is_err());
+    }
+
+    #[test]
+    fn a_speed_sweep_flies_the_cruise_segment_at_each_speed() {
+        let (s, m) = spec();
+        let mission = MissionSpec::Segments(m);
+        let missions = crate::study::missions(&s, &mission, &[40.0, 60.0, 90.0]).unwrap();
+        // Longer at low speed, more power at high speed: the charge of the flight varies.
+        let q: Vec<f64> = missions
+            .iter()
+            .map(|m| m.first_charge_c(s.battery.capacity_c()))
+            .collect();
+        assert!(q.iter().all(|x| *x > 0.0));
+        assert!(q[0] != q[1] && q[1] != q[2]);
+    }
+}
