@@ -104,12 +104,6 @@ fn bad_segments_are_exit_2_naming_the_field() {
             "# cell_resistance_ohm",
             "fade[vah01].resistance",
         ),
-        (
-            "no-eol",
-            "cutoff_voltage_v = 2.5",
-            "# no cutoff",
-            "battery.eol_soh",
-        ),
     ] {
         assert!(
             std::fs::read_to_string(example()).unwrap().contains(from),
@@ -118,6 +112,16 @@ fn bad_segments_are_exit_2_naming_the_field() {
         let p = variant(name, |t| t.replacen(from, to, 1));
         fails_with(&p, 2, needle);
     }
+}
+
+#[test]
+fn no_soh_criterion_needs_a_cutoff_voltage() {
+    // eol_soh = 0 (no SOH criterion) is accepted only with a voltage end of life.
+    let p = variant("no-eol", |t| {
+        t.replacen("cutoff_voltage_v = 2.5", "# no cutoff", 1)
+            .replacen("voltage_v = 3.6", "voltage_v = 3.6\neol_soh = 0.0", 1)
+    });
+    fails_with(&p, 2, "battery.eol_soh");
 }
 
 #[test]

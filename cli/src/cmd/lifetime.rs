@@ -40,6 +40,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             req.mission.kind_name()
         )));
     };
+    crate::common::warn_plausibility(&req, &[speed])?;
     if let MissionSpec::FixedLeg(m) = &req.mission {
         return uam::lifetime(&req, m, speed, a.output.format, a.output.plot.as_deref());
     }
@@ -47,15 +48,17 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     let runs = full_discharge_histories(spec, speed, &opts)?;
     let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
     let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
+    let mut plot = None;
     if let Some(path) = &a.output.plot {
         if rows.is_empty() {
             return Err(CliError::usage(
                 "--plot: no cycle was flown, so there is no history to plot",
             ));
         }
-        figures::write(&figures::lifetime_figure(&rows, speed), path)?;
+        let svg = figures::render(&figures::lifetime_figure(&rows, speed))?;
+        plot = Some((svg, path.as_path()));
     }
-    match a.output.format {
+    let out = match a.output.format {
         Format::Table => {
             let mut s = output::table(&summaries)?;
             s.push('\n');
@@ -67,6 +70,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             "lifetime",
             json!({
                 "scenario": output::to_value(spec, "inputs.scenario")?,
+                "mission": output::to_value(&req.mission, "inputs.mission")?,
                 "speed_kmh": speed,
                 "max_cycles": opts.max_cycles,
             }),
@@ -75,7 +79,8 @@ pub fn run(a: &Args) -> Result<String, CliError> {
                 ("results", output::to_value(&rows, "results")?),
             ],
         ),
-    }
+    };
+    figures::finish(out, plot)
 }
 
 /// `eaplan lifetime` on a segments mission: a summary row per fade scenario and one row per

@@ -88,9 +88,13 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     };
     let opts = req.options;
     let rows = optimize(spec, objective, &bounds, &[], &opts)?;
+    let best: Vec<f64> = rows.iter().map(|r| r.speed_kmh).collect();
+    crate::common::warn_plausibility(&req, &best)?;
+    let mut plot = None;
     if let Some(path) = &a.output.plot {
         let scan = sweep(spec, &speed_grid(lo, hi, step)?, &[], &opts)?;
-        figures::write(&figures::optimize_figure(&scan, &rows, objective), path)?;
+        let svg = figures::render(&figures::optimize_figure(&scan, &rows, objective))?;
+        plot = Some((svg, path.as_path()));
     }
     for r in rows.iter().filter(|r| r.at_bound) {
         output::warn(format!(
@@ -100,7 +104,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             r.speed_kmh
         ));
     }
-    match a.output.format {
+    let out = match a.output.format {
         Format::Table => {
             let mut s = String::new();
             if let Some(best) = rows.iter().max_by(|x, y| {
@@ -128,11 +132,13 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             "optimize",
             json!({
                 "scenario": output::to_value(spec, "inputs.scenario")?,
+                "mission": output::to_value(&req.mission, "inputs.mission")?,
                 "objective": objective.as_str(),
                 "speed_kmh": { "min": lo, "max": hi, "step": step },
                 "max_cycles": opts.max_cycles,
             }),
             vec![("results", output::to_value(&rows, "results")?)],
         ),
-    }
+    };
+    figures::finish(out, plot)
 }

@@ -70,6 +70,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     ));
     let speeds = req.speeds(Study::Sweep, Some((lo, hi, step)))?;
     let table = sweep_mission(&req.spec, &req.mission, &speeds, &[], &req.options)?;
+    crate::common::warn_plausibility(&req, &speeds)?;
     let inputs = json!({
         "scenario": output::to_value(&req.spec, "inputs.scenario")?,
         "mission": output::to_value(&req.mission, "inputs.mission")?,
@@ -78,10 +79,14 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     });
     match table {
         SweepTable::FullDischarge(rows) => {
-            if let Some(path) = &a.output.plot {
-                figures::write(&figures::sweep_figure(&rows), path)?;
-            }
-            render(&rows, a.output.format, inputs)
+            let plot = match &a.output.plot {
+                Some(path) => Some((
+                    figures::render(&figures::sweep_figure(&rows))?,
+                    path.as_path(),
+                )),
+                None => None,
+            };
+            figures::finish(render(&rows, a.output.format, inputs), plot)
         }
         SweepTable::FixedLeg(rows) => {
             if a.output.plot.is_some() {

@@ -330,6 +330,29 @@ fn history_speed(r: &UamOptimum) -> f64 {
         .map_or(r.best.speed_kmh, |c| c.speed_kmh)
 }
 
+/// The wide per-speed table: flights per scenario as columns, and the end reasons.
+fn wide_rows(r: &UamOptimum) -> Vec<WideRow> {
+    r.per_speed
+        .iter()
+        .map(|row| WideRow {
+            speed_kmh: row.speed_kmh,
+            feasible: row.feasible,
+            flights: row
+                .scenarios
+                .iter()
+                .map(|o| (o.scenario.clone(), Value::from(o.flights)))
+                .collect(),
+            best_scenario: row.best_scenario.clone().unwrap_or_else(|| "-".into()),
+            end: row
+                .scenarios
+                .iter()
+                .map(|o| o.end_reason.as_str())
+                .collect::<Vec<_>>()
+                .join("/"),
+        })
+        .collect()
+}
+
 /// `eaplan optimize --mission uam`.
 pub fn optimize(
     req: &Resolved,
@@ -346,6 +369,7 @@ pub fn optimize(
     let speeds = req.speeds(Study::Optimize, Some((lo, hi, step)))?;
     let (spec, scenario, opts) = (&req.spec, &req.scenario, &req.options);
     let r = optimize_uam(scenario, mission, &speeds, opts)?;
+    crate::common::warn_plausibility(req, &[r.best.speed_kmh])?;
     let capped = r
         .per_speed
         .iter()
@@ -360,15 +384,16 @@ pub fn optimize(
             opts.max_cycles
         ));
     }
+    let mut svg = None;
     if let Some(path) = plot {
         let h = uam_history(scenario, mission, history_speed(&r), opts)?;
         let fig = Figure {
             panels: vec![flights_panel(&r), dod_panel(&h, "(b) ", false)],
             layout: Layout::SideBySide,
         };
-        figures::write(&fig, path)?;
+        svg = Some((figures::render(&fig)?, path));
     }
-    match format {
+    let out = match format {
         Format::Table => {
             let mut s = optimum_answer(&r, opts.max_cycles);
             s.push_str("\nBest speed per scenario\n");
@@ -384,30 +409,10 @@ pub fn optimize(
                     "\n(the per-speed table of {} speeds: --all; every row: --format csv)\n",
                     r.per_speed.len()
                 ));
-                return Ok(s);
+            } else {
+                s.push_str("\nFlights to end of life per speed (end: why each life ended)\n");
+                s.push_str(&output::table(&wide_rows(&r))?);
             }
-            s.push_str("\nFlights to end of life per speed (end: why each life ended)\n");
-            let wide: Vec<WideRow> = r
-                .per_speed
-                .iter()
-                .map(|row| WideRow {
-                    speed_kmh: row.speed_kmh,
-                    feasible: row.feasible,
-                    flights: row
-                        .scenarios
-                        .iter()
-                        .map(|o| (o.scenario.clone(), Value::from(o.flights)))
-                        .collect(),
-                    best_scenario: row.best_scenario.clone().unwrap_or_else(|| "-".into()),
-                    end: row
-                        .scenarios
-                        .iter()
-                        .map(|o| o.end_reason.as_str())
-                        .collect::<Vec<_>>()
-                        .join("/"),
-                })
-                .collect();
-            s.push_str(&output::table(&wide)?);
             Ok(s)
         }
         Format::Csv => output::csv(&r.flat_rows()),
@@ -415,13 +420,14 @@ pub fn optimize(
             "optimize",
             json!({
                 "scenario": output::to_value(spec, "inputs.scenario")?,
-                "mission": "uam",
+                "mission": output::to_value(&req.mission, "inputs.mission")?,
                 "speed_kmh": { "start": lo, "end": hi, "step": step },
                 "max_cycles": opts.max_cycles,
             }),
             vec![
                 ("mission", mission_json(mission)),
                 ("per_speed", output::to_value(&r.per_speed, "per_speed")?),
+                ("results", output::to_value(&r.flat_rows(), "results")?),
                 ("crossovers", output::to_value(&r.crossovers, "crossovers")?),
                 ("best", output::to_value(&r.best, "best")?),
                 (
@@ -430,7 +436,8 @@ pub fn optimize(
                 ),
             ],
         ),
-    }
+    };
+    figures::finish(out, svg)
 }
 
 /// Row of the per-scenario summary of `lifetime --mission uam`.
@@ -508,11 +515,15 @@ pub fn lifetime(
 ) -> Result<String, CliError> {
     let (spec, opts) = (&req.spec, &req.options);
     let h = uam_history(&req.scenario, mission, speed_kmh, opts)?.require_feasible()?;
-    if let Some(path) = plot {
-        figures::write(&Figure::single(dod_panel(&h, "", true)), path)?;
-    }
+    let svg = match plot {
+        Some(path) => Some((
+            figures::render(&Figure::single(dod_panel(&h, "", true)))?,
+            path,
+        )),
+        None => None,
+    };
     let rows: Vec<_> = h.rows().collect();
-    match format {
+    let out = match format {
         Format::Table => {
             let mut s = history_answer(&h);
             s.push('\n');
@@ -526,7 +537,7 @@ pub fn lifetime(
             "lifetime",
             json!({
                 "scenario": output::to_value(spec, "inputs.scenario")?,
-                "mission": "uam",
+                "mission": output::to_value(&req.mission, "inputs.mission")?,
                 "speed_kmh": speed_kmh,
                 "max_cycles": opts.max_cycles,
             }),
@@ -545,5 +556,6 @@ pub fn lifetime(
                 ("results", output::to_value(&rows, "results")?),
             ],
         ),
-    }
+    };
+    figures::finish(out, svg)
 }

@@ -59,15 +59,21 @@ pub enum ModelError {
 }
 
 fn fmt_value(value: f64, unit: &str) -> String {
-    let v = if value.is_finite() && value.abs() >= 1e15 || (value != 0.0 && value.abs() < 1e-9) {
-        format!("{value:e}")
-    } else {
-        format!("{value}")
-    };
+    let v = number(value);
     if unit.is_empty() {
         v
     } else {
         format!("{v} {unit}")
+    }
+}
+
+/// A number for a message, short whatever its size: plain between 1e-4 and 1e15 (`1300`,
+/// `0.05`), scientific outside (`1e308`, `1e-300`), never hundreds of digits.
+pub fn number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 

@@ -56,6 +56,7 @@
 
 pub mod aero;
 pub mod battery;
+pub mod closed_form;
 pub mod discharge;
 pub mod error;
 pub mod fade;
@@ -64,6 +65,7 @@ pub mod mission;
 pub mod pack;
 pub mod params;
 pub mod resistance;
+pub mod uncertainty;
 pub mod units;
 
 pub use error::ModelError;

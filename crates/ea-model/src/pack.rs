@@ -34,8 +34,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use serde::{Deserialize, Serialize};
 
 use crate::discharge::{
-    Cell, CellSpec, DischargeRow, MarchOptions, RateBehaviour, StopReason as MarchStop, presets,
-    simulate,
+    Cell, CellSpec, DischargeRow, MarchOptions, RateBehaviour, StopReason as MarchStop,
+    check_step_budget, presets, simulate,
 };
 use crate::error::{ModelError, positive};
 use crate::units::COULOMB_PER_AH;
@@ -258,6 +258,8 @@ impl Pack {
         let mut march = self.march;
         march.max_steps = MAX_PROFILE_STEPS;
         let mut rows: Vec<DischargeRow> = Vec::new();
+        // A march over the step cap is refused before it allocates (F2, F12).
+        check_step_budget(&self.cell, cell_power, &march)?;
         let summary = match simulate(&self.cell, cell_power, &march, Some(&mut rows)) {
             Ok(s) => s,
             Err(e) => {
@@ -276,7 +278,8 @@ impl Pack {
             return Err(ModelError::Invalid {
                 field: "pack.steps_per_hour".into(),
                 message: format!(
-                    "a full discharge of the fresh {}s{}p pack at {} W ({} W per cell) needs more                      than {MAX_PROFILE_STEPS} march steps at {} steps per hour (it lasts over {:.0} h):                      lower steps_per_hour or use a smaller pack",
+                    "a full discharge of the fresh {}s{}p pack at {} W ({} W per cell) needs more \
+                     than {MAX_PROFILE_STEPS} march steps at {} steps per hour (it lasts over {:.0} h): lower steps_per_hour or use a smaller pack",
                     self.series,
                     self.parallel,
                     crate::error::fmt_short(p),
@@ -314,8 +317,8 @@ impl Pack {
 /// 555 h of flight at the default one step per second.
 pub const MAX_PROFILE_STEPS: u64 = 2_000_000;
 
-/// Most march steps per hour a pack accepts (one per 10 ms).
-pub const MAX_STEPS_PER_HOUR: u32 = 360_000;
+/// Most march steps per hour a pack accepts (one per 10 ms): the march's own limit.
+pub use crate::discharge::MAX_STEPS_PER_HOUR;
 
 /// The fresh pack's constant-power discharge: fraction of capacity drawn vs time.
 #[derive(Debug)]

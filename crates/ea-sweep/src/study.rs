@@ -4,12 +4,16 @@
 //! voltage vs pack, full discharge vs fixed leg, and the lane-interleaved engine are decided in
 //! one place.
 //!
+//! A full discharge has constant stress, so its life has an exact closed form
+//! ([`ea_model::closed_form`]): [`lives`] and [`life`] use it there, and the step engine
+//! everywhere else.
+//!
 //! Limits (refused with [`crate::Error::Invalid`] beyond them): at most [`MAX_SPEEDS`] speeds
 //! per request, speeds within [`MIN_SPEED_KMH`]`..=`[`MAX_SPEED_KMH`] km/h, and histories of at
 //! most [`MAX_HISTORY_FLIGHTS`] flights per life.
 
 use ea_model::lifetime::{
-    CycleRecord, LANES, LifetimeOptions, LifetimeSummary, simulate_lanes_with, simulate_with,
+    CycleRecord, LANES, LifetimeOptions, LifetimeSummary, simulate_many_with, simulate_with,
 };
 use ea_model::mission::{AnyMission, MissionSpec};
 use ea_model::params::{NamedFade, Scenario};
@@ -126,21 +130,37 @@ pub fn lives(
     missions: &[AnyMission],
     options: &LifetimeOptions,
 ) -> Vec<LifetimeSummary> {
+    if missions
+        .iter()
+        .all(|m| matches!(m, AnyMission::FullDischarge(_)))
+    {
+        // Constant stress: the closed form is exact (ea_model::closed_form), O(1) per life.
+        let per_speed: Vec<Vec<LifetimeSummary>> = missions
+            .par_iter()
+            .map(|m| {
+                scenario
+                    .fades
+                    .iter()
+                    .map(|f| closed_or_loop(scenario, f, m, options))
+                    .collect()
+            })
+            .collect();
+        return per_speed.into_iter().flatten().collect();
+    }
     let nf = scenario.fades.len();
     let chunks = missions.len().div_ceil(LANES);
     let battery = &scenario.battery;
-    let batches: Vec<[Option<LifetimeSummary>; LANES]> = (0..nf * chunks)
+    let batches: Vec<Vec<LifetimeSummary>> = (0..nf * chunks)
         .into_par_iter()
         .map(|t| {
             let (fade, chunk) = (t / chunks, t % chunks);
-            let lanes: [Option<&AnyMission>; LANES] =
-                std::array::from_fn(|i| missions.get(chunk * LANES + i));
+            let part = &missions[chunk * LANES..missions.len().min((chunk + 1) * LANES)];
             let f = &scenario.fades[fade];
-            with_law!(&f.fade, |law| simulate_lanes_with(
+            with_law!(&f.fade, |law| simulate_many_with(
                 battery,
                 law,
                 f.resistance,
-                lanes,
+                part,
                 options
             ))
         })
@@ -148,7 +168,7 @@ pub fn lives(
     let mut out = Vec::with_capacity(missions.len() * nf);
     for speed in 0..missions.len() {
         for fade in 0..nf {
-            out.extend(batches[fade * chunks + speed / LANES][speed % LANES]);
+            out.push(batches[fade * chunks + speed / LANES][speed % LANES]);
         }
     }
     out
@@ -167,6 +187,8 @@ pub fn life(
 ) -> Result<LifetimeSummary, Error> {
     if history.is_some() {
         check_history_cap(options)?;
+    } else if let AnyMission::FullDischarge(_) = mission {
+        return Ok(closed_or_loop(scenario, fade, mission, options));
     }
     Ok(with_law!(&fade.fade, |law| simulate_with(
         &scenario.battery,
@@ -176,6 +198,29 @@ pub fn life(
         options,
         history
     )))
+}
+
+/// The life of `fade` on `mission` without a history: the closed form for a full discharge
+/// (constant stress, exact: identical cycle counts, totals to 1e-12), the engine otherwise.
+fn closed_or_loop(
+    scenario: &Scenario,
+    fade: &NamedFade,
+    mission: &AnyMission,
+    options: &LifetimeOptions,
+) -> LifetimeSummary {
+    match mission {
+        AnyMission::FullDischarge(m) => {
+            ea_model::closed_form::full_discharge(&scenario.battery, &fade.fade, m, options)
+        }
+        _ => with_law!(&fade.fade, |law| simulate_with(
+            &scenario.battery,
+            law,
+            fade.resistance,
+            mission,
+            options,
+            None
+        )),
+    }
 }
 
 /// Refuses a resistance-growth law on a mission that would not fly it: only segment missions
@@ -231,4 +276,66 @@ pub fn check_history_cap(options: &LifetimeOptions) -> Result<(), Error> {
         ));
     }
     Ok(())
+}
+
+/// Highest lift coefficient taken as plausible for the drag polar of Eq. 1 (a light aircraft
+/// stalls near `C_L ≈ 1.5–2`); below the matching speed the aircraft cannot fly level.
+pub const MAX_PLAUSIBLE_CL: f64 = 2.0;
+/// Highest C-rate taken as plausible for a Li-ion pack in flight (power cells reach 20–50 C in
+/// bursts).
+pub const MAX_PLAUSIBLE_C_RATE: f64 = 50.0;
+
+/// Warnings for speeds where the model is used outside its validity (audit finding F21): a lift
+/// coefficient above [`MAX_PLAUSIBLE_CL`] (slower than the stall speed) or a first-flight C-rate
+/// above [`MAX_PLAUSIBLE_C_RATE`]. One sentence per kind, naming the speeds; empty when every
+/// speed is plausible.
+pub fn plausibility_warnings(
+    scenario: &Scenario,
+    missions: &[AnyMission],
+    speeds_kmh: &[f64],
+) -> Vec<String> {
+    let a = &scenario.aircraft;
+    let cl = |v_kmh: f64| {
+        let v = kmh_to_ms(v_kmh);
+        a.weight_n() / (0.5 * a.air_density_kg_m3() * v * v * a.wing_area_m2())
+    };
+    let stall_kmh = ea_model::units::ms_to_kmh(
+        (2.0 * a.weight_n() / (a.air_density_kg_m3() * a.wing_area_m2() * MAX_PLAUSIBLE_CL)).sqrt(),
+    );
+    let fmt = ea_model::error::fmt_short;
+    let mut out = Vec::new();
+    let slow: Vec<f64> = speeds_kmh
+        .iter()
+        .copied()
+        .filter(|&v| cl(v) > MAX_PLAUSIBLE_CL)
+        .collect();
+    if let Some(&lo) = slow.first() {
+        out.push(format!(
+            "{} of {} speeds (from {} km/h) are below the stall speed of about {} km/h: the lift \
+             coefficient there reaches {} (> {MAX_PLAUSIBLE_CL}), where the drag polar of Eq. 1 \
+             does not hold; read those rows as outside the model",
+            slow.len(),
+            speeds_kmh.len(),
+            fmt(lo),
+            fmt(stall_kmh.round()),
+            fmt(cl(lo).round())
+        ));
+    }
+    let hot: Vec<(f64, f64)> = missions
+        .iter()
+        .zip(speeds_kmh)
+        .map(|(m, &v)| (v, m.c_rate()))
+        .filter(|&(_, c)| c > MAX_PLAUSIBLE_C_RATE)
+        .collect();
+    if let Some(&(v, c)) = hot.iter().max_by(|x, y| x.1.total_cmp(&y.1)) {
+        out.push(format!(
+            "{} of {} speeds draw more than {MAX_PLAUSIBLE_C_RATE} C from the pack (up to {} C at \
+             {} km/h): beyond what Li-ion cells deliver; the pack is too small for this aircraft",
+            hot.len(),
+            speeds_kmh.len(),
+            fmt(c.round()),
+            fmt(v)
+        ));
+    }
+    out
 }

@@ -39,7 +39,7 @@ pub struct Nominal {
 }
 
 impl LegDraw for Nominal {
-    #[inline]
+    #[inline(always)]
     fn draw(&self, capacity_c: f64) -> Option<LegFlight> {
         let dod = self.charge_c / capacity_c;
         if dod.is_nan() {
@@ -70,6 +70,7 @@ impl LegDraw for PackDraw {
     #[inline]
     fn draw(&self, capacity_c: f64) -> Option<LegFlight> {
         let soh = capacity_c / self.q0_c;
+        // A NaN SOH or DOD fails these comparisons too: the leg cannot be flown.
         if soh.is_nan() || soh <= 0.0 {
             return None;
         }
@@ -268,7 +269,7 @@ impl<D: LegDraw> FixedLeg<D> {
 }
 
 impl<D: LegDraw> Mission for FixedLeg<D> {
-    #[inline]
+    #[inline(always)]
     fn plan(&self, _flight: u64, capacity_c: f64) -> FlightPlan {
         match self.draw.draw(capacity_c) {
             Some(f) if f.dod <= self.policy.dod_max() => FlightPlan::Fly(Flight {
