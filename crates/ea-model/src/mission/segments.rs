@@ -1180,6 +1180,41 @@ mod tests {
         assert!(seg.resolve(&s.aircraft, None).is_err());
     }
 
+    proptest::proptest! {
+        #[test]
+        fn more_power_or_resistance_never_raises_the_voltage(
+            p_hi in 30.0f64..70.0, p_lo in 5.0f64..25.0, extra in 1.0f64..1.5,
+            soh in 0.75f64..1.0, r in 1.0f64..1.8,
+        ) {
+            // Invariants of the march: more power, a more faded pack or a grown resistance
+            // never give a higher lowest voltage, and never draw less charge.
+            let s = scenario(None, Some(0.05));
+            let mk = |k: f64| {
+                let mut m = three(p_hi * k);
+                m.segment[1] = SegmentSpec::power("cruise", p_lo * k, 300.0);
+                Segments::new(&m, &s, None).unwrap()
+            };
+            let (base, more) = (mk(1.0), mk(extra));
+            let q0 = s.battery.capacity_c();
+            let fly = |m: &Segments, h: f64, r: f64| match m.fly(h * q0, r) {
+                SegmentsOutcome::Flew { charge_c, voltage } => Some((charge_c, voltage.unwrap().min_voltage_v)),
+                _ => None,
+            };
+            let a = fly(&base, soh, r);
+            for b in [fly(&more, soh, r), fly(&base, soh * 0.97, r), fly(&base, soh, r * 1.1)] {
+                match (a, b) {
+                    (Some((qa, va)), Some((qb, vb))) => {
+                        proptest::prop_assert!(vb <= va + 1e-9, "{vb} > {va}");
+                        proptest::prop_assert!(qb >= qa * (1.0 - 1e-9), "{qb} < {qa}");
+                    }
+                    // The harder flight may stop where the easier one flies, not the reverse.
+                    (None, Some(_)) => proptest::prop_assert!(false, "easier flight stopped"),
+                    _ => {}
+                }
+            }
+        }
+    }
+
     #[test]
     fn segments_parse_from_toml() {
         let spec: crate::mission::MissionSpec = toml::from_str(
