@@ -3,7 +3,8 @@
 //! `vah01 life`: the whole life of the committed VTC6 scenario (`examples/evtol-vtc6/`), 1141
 //! flights of take-off 75 s / cruise 800 s / landing 105 s at 1 s steps (≈ 1.12 M march steps)
 //! to the 2.5 V landing cutoff, with resistance growth: every flight is marched (see
-//! `ea_model::mission::segments`, "Cost"). Throughput is in flights.
+//! `ea_model::mission::segments`, "Cost"). Throughput is in flights. Measured: 44 ms per life
+//! (≈ 39 ns per march step) on the project's 2-core machine; the target was 10 ms.
 
 use std::hint::black_box;
 use std::path::Path;
