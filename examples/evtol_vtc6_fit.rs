@@ -249,6 +249,7 @@ fn fit_cell(data: &Data) -> (CellSpec, f64) {
         d_range_mah: [0.0, data.capacity_mah],
         rate_curves: Vec::new(),
         max_current_a: None,
+        resistance_ohm: None,
         fit: None,
         warnings: Vec::new(),
     };

@@ -60,10 +60,51 @@ pub enum FitFormat {
 
 /// Arguments of `eaplan discharge fit`.
 #[derive(clap::Args, Debug)]
+#[command(group(clap::ArgGroup::new("data").required(true).args(["curves", "records"])))]
 pub struct FitArgs {
     /// Long-form constant-current data (CSV): current, discharged capacity and voltage columns.
     #[arg(long, value_name = "CURVES.csv")]
-    pub curves: PathBuf,
+    pub curves: Option<PathBuf>,
+    /// Any discharge records (CSV): time, current (either sign) and voltage samples, a record
+    /// column separating discharges (constant current, constant power, logged missions). Fits
+    /// n, a monotone F(D) and the cell's resistance_ohm from current steps.
+    #[arg(long, value_name = "RECORDS.csv")]
+    pub records: Option<PathBuf>,
+    /// Time column of --records, s [default: time_s].
+    #[arg(
+        long,
+        value_name = "NAME",
+        default_value = "time_s",
+        requires = "records"
+    )]
+    pub time_col: String,
+    /// Current column of --records, A [default: current_a].
+    #[arg(
+        long,
+        value_name = "NAME",
+        default_value = "current_a",
+        requires = "records"
+    )]
+    pub current_col: String,
+    /// Voltage column of --records, V [default: voltage_v].
+    #[arg(
+        long,
+        value_name = "NAME",
+        default_value = "voltage_v",
+        requires = "records"
+    )]
+    pub voltage_col: String,
+    /// Record (discharge, mission) id column of --records [default: record; optional].
+    #[arg(
+        long,
+        value_name = "NAME",
+        default_value = "record",
+        requires = "records"
+    )]
+    pub record_col: String,
+    /// Capacity of the cell for --records, e.g. `3.09Ah` [default: the deepest discharge].
+    #[arg(long, value_parser = units::capacity_ah, value_name = "CAPACITY", requires = "records")]
+    pub capacity: Option<f64>,
     /// Fix the collapse exponent n instead of fitting it (needed for a single current).
     #[arg(long, value_name = "VALUE", allow_hyphen_values = true)]
     pub n: Option<f64>,
@@ -154,8 +195,11 @@ struct CurrentRow {
 }
 
 fn fit(a: &FitArgs) -> Result<String, CliError> {
-    let name = a.curves.display().to_string();
-    let data = load_cc_curves_file(&a.curves).map_err(discharge_err)?;
+    let Some(curves) = &a.curves else {
+        return fit_records(a);
+    };
+    let name = curves.display().to_string();
+    let data = load_cc_curves_file(curves).map_err(discharge_err)?;
     let options = FitOptions {
         n: a.n,
         model: match a.model {
@@ -314,4 +358,50 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
         }
     };
     crate::figures::finish(Ok(out), plot)
+}
+
+/// `discharge fit --records`: see [`ea_sweep::record_fit`].
+fn fit_records(a: &FitArgs) -> Result<String, CliError> {
+    let Some(path) = &a.records else {
+        return Err(CliError::usage("give --curves or --records"));
+    };
+    if a.model != ModelArg::Auto && a.model != ModelArg::Monotone {
+        return Err(CliError::usage(
+            "--records fits a monotone F(D): --model rational applies only to --curves",
+        ));
+    }
+    let cols = ea_io::records::RecordColumns {
+        time: a.time_col.clone(),
+        current: a.current_col.clone(),
+        voltage: a.voltage_col.clone(),
+        record: a.record_col.clone(),
+    };
+    let records = ea_io::records::load_records_file(path, &cols).map_err(discharge_err)?;
+    let spec = ea_sweep::record_fit::fit_records(
+        &records,
+        &path.display().to_string(),
+        &ea_sweep::record_fit::RecordFitOptions {
+            n: a.n,
+            capacity_mah: a.capacity.map(|ah| ah * 1000.0),
+        },
+    )
+    .map_err(discharge_err)?;
+    match a.format {
+        FitFormat::Json => Ok(write_cell_spec(&spec).map_err(discharge_err)?),
+        FitFormat::Table => Ok(format!(
+            "records {}: n = {:.4}, capacity {:.1} mAh, resistance {}, {} knots\n",
+            records.len(),
+            spec.n,
+            spec.capacity_mah,
+            spec.resistance_ohm
+                .map_or("not measured (no current step)".to_string(), |r| format!(
+                    "{:.5} ohm",
+                    r
+                )),
+            match &spec.curve {
+                ea_model::discharge::CurveSpec::Monotone { d_mah, .. } => d_mah.len(),
+                ea_model::discharge::CurveSpec::Rational { .. } => 0,
+            }
+        )),
+    }
 }

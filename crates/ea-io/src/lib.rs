@@ -23,6 +23,7 @@
 pub mod capacity;
 pub mod cell;
 pub mod curves;
+pub mod records;
 
 use std::fmt;
 use std::io::Read;
@@ -31,6 +32,7 @@ use std::path::Path;
 pub use capacity::{CapacityChecks, load_capacity_checks_file, read_capacity_checks};
 pub use cell::{load_cell_file, read_cell_spec, write_cell_spec};
 pub use curves::{CcCurve, CcData, load_cc_curves_file, read_cc_curves};
+pub use records::{Record, RecordColumns, RecordSample, load_records_file, read_records};
 
 use ea_model::ModelError;
 

@@ -75,7 +75,7 @@ pub struct PackSpec {
     #[serde(default)]
     pub rate: RateBehaviour,
     /// Internal (DC) resistance of one fresh cell, Ω: the `R0` that a `[[fade]]` resistance
-    /// law grows (the cell file has no such field yet, so it is given with the pack).
+    /// law grows (default: the cell file's `resistance_ohm`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cell_resistance_ohm: Option<f64>,
 }
@@ -153,7 +153,8 @@ impl PackSpec {
             Some(v) => Some(positive("pack.cutoff_voltage_v", v, "V")?),
             None => None,
         };
-        let cell_resistance_ohm = match self.cell_resistance_ohm {
+        // The pack's value, else the cell file's own.
+        let cell_resistance_ohm = match self.cell_resistance_ohm.or(spec.resistance_ohm) {
             Some(r) => Some(crate::error::in_range(
                 "pack.cell_resistance_ohm",
                 positive("pack.cell_resistance_ohm", r, "ohm")?,

@@ -619,6 +619,7 @@ pub fn fit_cell(data: &CcData, options: &FitOptions) -> Result<CellSpec, Dischar
         d_range_mah: [lo, hi],
         rate_curves,
         max_current_a: None,
+        resistance_ohm: None,
         fit: Some(FitReport {
             n_fitted,
             collapse_rms_v: grid.collapse_rms_v(n),

@@ -40,6 +40,7 @@ pub mod discharge;
 pub mod error;
 pub mod lifetime;
 pub mod optimize;
+pub mod record_fit;
 pub mod request;
 pub mod study;
 pub mod sweep;

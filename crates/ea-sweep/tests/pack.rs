@@ -33,6 +33,7 @@ fn flat_cell() -> CellSpec {
         d_range_mah: [0.0, 5000.0],
         rate_curves: Vec::new(),
         max_current_a: None,
+        resistance_ohm: None,
         fit: None,
         warnings: Vec::new(),
     }

@@ -27,6 +27,7 @@ pub fn electrify_1300() -> CellSpec {
         d_range_mah: [0.0, 1300.0],
         rate_curves: Vec::new(),
         max_current_a: None,
+        resistance_ohm: None,
         fit: None,
         warnings: Vec::new(),
     }

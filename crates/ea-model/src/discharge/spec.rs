@@ -138,6 +138,10 @@ pub struct CellSpec {
     /// Largest current the cell may deliver, A.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_current_a: Option<f64>,
+    /// Internal (DC) resistance of the fresh cell, Ω (fitted from records, or given): the `R0`
+    /// that a `[[fade]]` resistance law grows when the pack gives no `cell_resistance_ohm`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resistance_ohm: Option<f64>,
     /// Fit residuals, when the cell was fitted.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fit: Option<FitReport>,
