@@ -58,9 +58,14 @@
 //! The faded curve cannot be reused across flights here, unlike the single-power profiles of
 //! [`crate::pack`]: segment boundaries fall at fixed times, which the scaled fresh curve does not
 //! preserve, and a grown resistance changes the curve's shape. Every flight is marched, a few
-//! hundred to a few thousand steps; each step costs one curve evaluation and about two Newton
-//! iterations without a transcendental function (`i^{−n}` is updated by a short series in the
-//! relative change of the current, recomputed exactly when that change is above 3·10⁻³).
+//! hundred to a few thousand steps. Each step reads `F` from a table ([`TABLE_INTERVALS`]
+//! linear pieces, within 10⁻⁶ of the curve; rate-aware cells evaluate their curves), predicts the
+//! current linearly from the last two steps and corrects it by chord iterations with the last
+//! step's derivative (1.25 per step on the VAH01 mission) until the correction is below 10⁻⁵ of
+//! the current, leaving an error near 10⁻⁸ of it; `i^{−n}` and `1/i` follow by series in the
+//! relative change of the current, recomputed exactly at each segment start and whenever that
+//! change is above 3·10⁻³ (then a full Newton solve is used). `benches/segments.rs`: ≈ 39 ns per
+//! step, 44 ms for the 1141-flight VAH01 life.
 
 use serde::{Deserialize, Serialize};
 
