@@ -51,7 +51,7 @@
 //!
 //! [`Segments`] flies named constant-power segments back to back (take-off, cruise, hover,
 //! landing), marching a voltage-aware pack through them with a voltage end of life and
-//! internal-resistance growth; see [`segments`](self::segments) for its equations.
+//! internal-resistance growth; see [`segments`] for its equations.
 
 mod dod;
 mod fixed_leg;
