@@ -67,20 +67,30 @@ impl ScenarioArgs {
             },
             max_cycles: self.max_cycles,
             mission,
+            mission_from_file: false,
         }
     }
 
-    /// The resolved request on `mission`.
-    pub fn resolve_for(&self, mission: MissionSpec) -> Result<Resolved, CliError> {
-        let r = self.request(mission).resolve()?;
+    /// The resolved request on the mission of `m`; when `--mission` is not given, a `[mission]`
+    /// of the scenario file is flown instead of the default full discharge.
+    pub fn resolve_mission(&self, m: &MissionArgs) -> Result<Resolved, CliError> {
+        let mut req = self.request(m.spec()?);
+        req.mission_from_file = m.mission.is_none();
+        Ok(noted(req.resolve()?))
+    }
+}
+
+/// Records which built-in defaults a partial scenario file used (a note on stderr).
+fn noted(r: Resolved) -> Resolved {
+    {
         if !r.defaults_used.is_empty() {
             crate::output::note(format!(
                 "the scenario file leaves out {}: the built-in defaults fill them (eaplan config --default prints them)",
                 r.defaults_used.join(", ")
             ));
         }
-        Ok(r)
     }
+    r
 }
 
 /// Records the model-validity warnings (stall, C-rate) of `req` at `speeds_kmh`.
@@ -115,9 +125,10 @@ fn dod_ref(s: &str) -> Result<DodRef, String> {
 /// study command.
 #[derive(clap::Args, Debug, Clone)]
 pub struct MissionArgs {
-    /// Mission flown every cycle (`uam` is also called `fixed-leg`).
-    #[arg(long, value_enum, default_value_t = MissionKindArg::FullDischarge)]
-    pub mission: MissionKindArg,
+    /// Mission flown every cycle (`uam` is also called `fixed-leg`) [default: the scenario
+    /// file's `[mission]`, else full-discharge].
+    #[arg(long, value_enum)]
+    pub mission: Option<MissionKindArg>,
     /// Length of every flight of --mission uam, e.g. `50km`, `27nmi` or `50000m`.
     #[arg(long, value_parser = units::length_km, allow_hyphen_values = true, value_name = "DISTANCE")]
     pub leg: Option<f64>,
@@ -136,7 +147,7 @@ impl MissionArgs {
     /// The mission value. Fixed-leg options given with another mission, or a missing `--leg`,
     /// are usage errors; the values are validated before any work.
     pub fn spec(&self) -> Result<MissionSpec, CliError> {
-        match self.mission {
+        match self.mission.unwrap_or(MissionKindArg::FullDischarge) {
             MissionKindArg::FullDischarge => {
                 for (flag, given) in [
                     ("--leg", self.leg.is_some()),
@@ -180,4 +191,36 @@ pub struct OutputArgs {
     /// Also write the paper's figure for this command as an SVG file.
     #[arg(long, value_name = "FILE.svg", value_parser = crate::figures::svg_path)]
     pub plot: Option<PathBuf>,
+}
+
+/// Parses a dimensionless range `START..END[:STEP]` (default step 0.1), e.g. `0.8..1.2:0.05`:
+/// finite positive numbers, `START <= END`.
+pub fn scale_range(s: &str) -> Result<(f64, f64, f64), String> {
+    let (range, step) = match s.split_once(':') {
+        Some((r, st)) => (
+            r,
+            st.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("step {st:?} is not a number"))?,
+        ),
+        None => (s, 0.1),
+    };
+    let (a, b) = range
+        .split_once("..")
+        .ok_or_else(|| "expected START..END[:STEP], e.g. 0.8..1.2:0.05".to_string())?;
+    let parse = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("{t:?} is not a number"))
+    };
+    let (a, b) = (parse(a)?, parse(b)?);
+    for (name, v) in [("start", a), ("end", b), ("step", step)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("{name} = {v}: expected a finite number > 0"));
+        }
+    }
+    if a > b {
+        return Err(format!("start {a} is above end {b}"));
+    }
+    Ok((a, b, step))
 }

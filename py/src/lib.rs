@@ -311,6 +311,7 @@ impl Common {
                 capacity_ah,
                 pack: None,
                 max_cycles: max_cycles_arg(max_cycles)?,
+                mission_from_file: mission.is_none(),
                 mission: mission_arg(mission)?,
             },
         })
@@ -318,6 +319,7 @@ impl Common {
 
     fn with_mission(mut self, mission: MissionSpec) -> Self {
         self.request.mission = mission;
+        self.request.mission_from_file = false;
         self
     }
 
@@ -401,6 +403,16 @@ fn history<'py>(py: Python<'py>, common: Common, speed_kmh: f64) -> PyResult<Bou
             let rows: Vec<_> = h.rows().collect();
             table(&rows)
         }
+        MissionSpec::Segments(_) => {
+            let runs = ea_sweep::lifetime::segments_histories(
+                &r.scenario,
+                &r.mission,
+                Some(speed),
+                &r.options,
+            )?;
+            let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
+            table(&rows)
+        }
     })?;
     t.into_dict(py)
 }
@@ -432,6 +444,7 @@ fn sweep<'py>(
         match sweep_mission(&r.spec, &r.mission, &speeds, &caps, &r.options)? {
             SweepTable::FullDischarge(rows) => table(&rows),
             SweepTable::FixedLeg(rows) => table(&rows),
+            SweepTable::Segments(rows) => table(&rows),
         }
     })?;
     t.into_dict(py)
@@ -735,6 +748,7 @@ fn lifetime_batch<'py>(
                 alpha_exp: opt(alpha_exp[i]),
                 beta: opt(beta[i]),
                 calendar_per_sqrt_day: None,
+                resistance: None,
             },
             capacity_ah: opt(caps[i]),
             speed_kmh: speed,

@@ -48,23 +48,29 @@ pub struct Args {
 
 /// Runs `eaplan optimize`.
 pub fn run(a: &Args) -> Result<String, CliError> {
-    let mission = a.mission.spec()?;
-    if let MissionSpec::FixedLeg(m) = &mission {
+    // The mission of the flags, or a scenario file's `[mission]` when no --mission is given.
+    let req = a.scenario.resolve_mission(&a.mission)?;
+    if let MissionSpec::FixedLeg(m) = req.mission.clone() {
         if a.objective.is_some() {
             return Err(CliError::usage(
                 "--objective applies only to --mission full-discharge: --mission uam maximises \
                  the number of flights of the leg",
             ));
         }
-        let req = a.scenario.resolve_for(mission)?;
         return uam::optimize(
             &req,
-            m,
+            &m,
             a.speed,
             a.output.format,
             a.all,
             a.output.plot.as_deref(),
         );
+    }
+    if let MissionSpec::Segments(_) = req.mission {
+        return Err(CliError::usage(
+            "optimize has no segment-mission study yet: use lifetime or sweep --power-scale for \
+             a segments mission",
+        ));
     }
     if a.all {
         return Err(CliError::usage(
@@ -72,7 +78,6 @@ pub fn run(a: &Args) -> Result<String, CliError> {
              scenario)",
         ));
     }
-    let req = a.scenario.resolve_for(mission)?;
     let spec = &req.spec;
     let objective = match a.objective.unwrap_or(ObjectiveArg::Range) {
         ObjectiveArg::Endurance => Objective::Endurance,

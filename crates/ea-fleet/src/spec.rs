@@ -761,6 +761,8 @@ fn scenario_of(spec: &FleetSpec) -> ScenarioSpec {
         battery: spec.battery.clone(),
         fade: spec.fade.clone(),
         pack: spec.pack.clone(),
+        // Routes state their own fixed-leg mission.
+        mission: None,
     }
 }
 

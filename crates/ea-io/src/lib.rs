@@ -23,6 +23,7 @@
 pub mod capacity;
 pub mod cell;
 pub mod curves;
+pub mod records;
 
 use std::fmt;
 use std::io::Read;
@@ -31,6 +32,7 @@ use std::path::Path;
 pub use capacity::{CapacityChecks, load_capacity_checks_file, read_capacity_checks};
 pub use cell::{load_cell_file, read_cell_spec, write_cell_spec};
 pub use curves::{CcCurve, CcData, load_cc_curves_file, read_cc_curves};
+pub use records::{Record, RecordColumns, RecordSample, load_records_file, read_records};
 
 use ea_model::ModelError;
 
@@ -128,18 +130,36 @@ pub(crate) fn parse_number(file: &str, line: u64, name: &str, raw: &str) -> Resu
 
 /// `s` cut to [`ECHO_CHARS`] characters with `…` when longer (for echoing input in errors).
 pub fn clip(s: &str) -> String {
-    match s.char_indices().nth(ECHO_CHARS) {
+    let cut = match s.char_indices().nth(ECHO_CHARS) {
         None => s.to_string(),
         Some((k, _)) => format!("{}…", &s[..k]),
+    };
+    one_line(&cut)
+}
+
+/// `s` with every control character escaped (`\n`, `\t`, `\u{…}`), so an echoed value can
+/// never break the one-line error.
+fn one_line(s: &str) -> String {
+    if !s.chars().any(char::is_control) {
+        return s.to_string();
     }
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 /// A message from a parser that may quote input, cut to a few lines' worth (200 characters).
 pub(crate) fn clip_long(s: &str) -> String {
-    match s.char_indices().nth(200) {
+    one_line(&match s.char_indices().nth(200) {
         None => s.to_string(),
         Some((k, _)) => format!("{}…", &s[..k]),
-    }
+    })
 }
 
 /// Opens `path` for reading when it is a regular file of at most `max_bytes`.

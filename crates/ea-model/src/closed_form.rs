@@ -591,6 +591,7 @@ pub fn full_discharge(
         last_distance_m: 0.0,
         eol_fraction: 1.0,
         stop: StopReason::CycleCap,
+        final_resistance_factor: 1.0,
     };
     if q0 < thr {
         return LifetimeSummary {
@@ -629,6 +630,7 @@ pub fn full_discharge(
             last_distance_m: speed * last_t,
             eol_fraction: theta,
             stop,
+            final_resistance_factor: 1.0,
         }
     };
     let family = match *law {
@@ -1043,6 +1045,7 @@ mod tests {
                 cutoff_voltage_v: Some(10.0),
                 steps_per_hour: 180,
                 rate: RateBehaviour::Auto,
+                cell_resistance_ohm: None,
             }
             .validate()
             .unwrap();

@@ -36,6 +36,12 @@ pub struct AircraftSpec {
     pub cd0: f64,
     /// Induced drag coefficient `K`.
     pub k: f64,
+    /// Total rotor disk area `A` for hover, m² (optional; needed by hover segments).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disk_area_m2: Option<f64>,
+    /// Hover figure of merit `FM` in (0, 1], electric-to-ideal (optional; with `disk_area_m2`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub figure_of_merit: Option<f64>,
 }
 
 impl AircraftSpec {
@@ -46,14 +52,23 @@ impl AircraftSpec {
     pub fn validate(&self) -> Result<Aircraft, ModelError> {
         let m = positive("aircraft.mass_kg", self.mass_kg, "kg")?;
         let m = crate::error::in_range("aircraft.mass_kg", m, "kg", 1e-4, MAX_MASS_KG)?;
-        Aircraft::new(
+        let a = Aircraft::new(
             m * STANDARD_GRAVITY,
             self.wing_area_m2,
             self.air_density_kg_m3,
             self.efficiency,
             self.cd0,
             self.k,
-        )
+        )?;
+        match (self.disk_area_m2, self.figure_of_merit) {
+            (None, None) => Ok(a),
+            (Some(area), Some(fm)) => a.with_hover(area, fm),
+            (Some(_), None) | (None, Some(_)) => Err(ModelError::Invalid {
+                field: "aircraft.disk_area_m2".into(),
+                message: "disk_area_m2 and figure_of_merit go together: give both or neither"
+                    .into(),
+            }),
+        }
     }
 }
 
@@ -96,6 +111,11 @@ pub struct FadeSpec {
     /// lifetime engine ignores it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calendar_per_sqrt_day: Option<f64>,
+    /// Internal-resistance growth beside the capacity law,
+    /// `resistance = { law = "linear" | "sqrt", alpha = … }` ([`crate::resistance`]); needs the
+    /// cell's `[pack] cell_resistance_ohm`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub resistance: Option<crate::resistance::ResistanceSpec>,
 }
 
 impl FadeSpec {
@@ -204,6 +224,10 @@ pub struct ScenarioSpec {
     /// model of Eq. 4 is used.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pack: Option<PackSpec>,
+    /// The mission the file is written for (`[mission] kind = …`); a front end's own mission
+    /// choice overrides it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mission: Option<crate::mission::MissionSpec>,
 }
 
 impl Default for ScenarioSpec {
@@ -214,6 +238,7 @@ impl Default for ScenarioSpec {
             battery: presets::efan_battery(),
             fade: presets::paper_fades(),
             pack: None,
+            mission: None,
         }
     }
 }
@@ -225,6 +250,8 @@ pub struct NamedFade {
     pub name: String,
     /// The law.
     pub fade: Fade,
+    /// The resistance-growth law, if any.
+    pub resistance: Option<crate::resistance::ResistanceLaw>,
 }
 
 /// A validated scenario.
@@ -257,6 +284,20 @@ impl ScenarioSpec {
             .validate()?,
             None => self.battery.validate()?,
         };
+        let voltage_eol = pack
+            .as_ref()
+            .is_some_and(|p| p.cutoff_voltage_v().is_some());
+        if battery.eol_soh() == 0.0 && !voltage_eol {
+            return Err(ModelError::Invalid {
+                field: "battery.eol_soh".into(),
+                message: "is required (a fraction in (0, 1)) unless the pack has a \
+                          cutoff_voltage_v, whose voltage end of life replaces it"
+                    .into(),
+            });
+        }
+        if let Some(m) = &self.mission {
+            m.validate()?;
+        }
         if self.fade.is_empty() {
             return Err(ModelError::Invalid {
                 field: "fade".into(),
@@ -271,9 +312,25 @@ impl ScenarioSpec {
                     message: format!("duplicate scenario name \"{}\"", f.name),
                 });
             }
+            let resistance = match &f.resistance {
+                None => None,
+                Some(r) => {
+                    let field = format!("fade[{}].resistance", f.name);
+                    if pack.as_ref().and_then(Pack::cell_resistance_ohm).is_none() {
+                        return Err(ModelError::Invalid {
+                            field,
+                            message: "a resistance law needs the cell's internal resistance: \
+                                      set [pack] cell_resistance_ohm (ohm)"
+                                .into(),
+                        });
+                    }
+                    Some(r.validate(&field)?)
+                }
+            };
             fades.push(NamedFade {
                 name: f.name.clone(),
                 fade: f.validate()?,
+                resistance,
             });
         }
         Ok(Scenario {
@@ -400,6 +457,8 @@ pub mod presets {
             efficiency: 0.68,
             cd0: 0.025,
             k: 0.039,
+            disk_area_m2: None,
+            figure_of_merit: None,
         }
     }
 
@@ -426,6 +485,7 @@ pub mod presets {
                 alpha_exp: None,
                 beta: None,
                 calendar_per_sqrt_day: None,
+                resistance: None,
             },
             FadeSpec {
                 name: "sqrt".into(),
@@ -434,6 +494,7 @@ pub mod presets {
                 alpha_exp: None,
                 beta: None,
                 calendar_per_sqrt_day: None,
+                resistance: None,
             },
             FadeSpec {
                 name: "sqrt-exp".into(),
@@ -442,6 +503,7 @@ pub mod presets {
                 alpha_exp: Some(3.1e-5),
                 beta: Some(1000.0),
                 calendar_per_sqrt_day: None,
+                resistance: None,
             },
         ]
     }

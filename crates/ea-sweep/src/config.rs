@@ -48,6 +48,8 @@ struct PartialAircraft {
     efficiency: Option<f64>,
     cd0: Option<f64>,
     k: Option<f64>,
+    disk_area_m2: Option<f64>,
+    figure_of_merit: Option<f64>,
 }
 
 /// `[battery]` with every key optional.
@@ -68,9 +70,7 @@ struct PartialScenario {
     battery: Option<PartialBattery>,
     fade: Option<Vec<FadeSpec>>,
     pack: Option<PackSpec>,
-    /// Accepted so that one file can also state the mission (used by `lifetime --config` when
-    /// no `--mission` flag is given); not part of the scenario.
-    #[allow(dead_code)]
+    /// The mission the file is written for (flown when no `--mission` flag is given).
     mission: Option<MissionSpec>,
 }
 
@@ -92,6 +92,10 @@ impl PartialScenario {
                 }
             };
         }
+        if let Some(a) = &self.aircraft {
+            spec.aircraft.disk_area_m2 = a.disk_area_m2;
+            spec.aircraft.figure_of_merit = a.figure_of_merit;
+        }
         lay!(
             aircraft,
             self.aircraft,
@@ -102,14 +106,25 @@ impl PartialScenario {
             cd0,
             k
         );
+        // Without eol_soh, a pack with a cutoff voltage ends its life by voltage alone.
+        let voltage_eol = self
+            .pack
+            .as_ref()
+            .is_some_and(|p| p.cutoff_voltage_v.is_some());
+        let no_eol = self.battery.as_ref().is_some_and(|b| b.eol_soh.is_none()) && voltage_eol;
         let one_c = self.battery.as_ref().and_then(|b| b.one_c_current_a);
         lay!(battery, self.battery, capacity_ah, voltage_v, eol_soh);
         spec.battery.one_c_current_a = one_c;
+        if no_eol {
+            spec.battery.eol_soh = 0.0;
+            used.retain(|u| u != "battery.eol_soh");
+        }
         match self.fade {
             Some(f) => spec.fade = f,
             None => used.push("[[fade]] (the paper's linear, sqrt, sqrt-exp)".into()),
         }
         spec.pack = self.pack;
+        spec.mission = self.mission;
         (spec, used)
     }
 }

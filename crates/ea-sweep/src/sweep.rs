@@ -61,6 +61,68 @@ pub struct LegRow {
     pub last_dod: f64,
 }
 
+/// One lifetime of a segments mission: the row of `eaplan sweep` on a `[mission] kind =
+/// "segments"` scenario (and the summary of `eaplan lifetime` on one).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SegmentsRow {
+    /// Fade scenario name.
+    pub scenario: String,
+    /// Beginning-of-life capacity, Ah.
+    pub capacity_ah: f64,
+    /// Study cruise speed, km/h (for cruise segments without their own; 0 when none).
+    pub speed_kmh: f64,
+    /// Factor on every segment's power.
+    pub power_scale: f64,
+    /// Flights to end of life.
+    pub flights: u64,
+    /// `eol`, `dod-limit`, `cycle-cap`, `infeasible` or `voltage-cutoff`.
+    pub end_reason: &'static str,
+    /// The segment where the voltage cutoff was reached (voltage-cutoff only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub end_segment: Option<String>,
+    /// Total flight time, h.
+    pub total_duration_h: f64,
+    /// DOD of the first flight.
+    pub first_dod: f64,
+    /// DOD of the last flight.
+    pub last_dod: f64,
+    /// State of health when the life ended.
+    pub final_soh: f64,
+    /// Internal resistance relative to the fresh pack when the life ended.
+    pub final_resistance_factor: f64,
+}
+
+/// Builds the row of a segments lifetime.
+pub fn segments_row(
+    scenario: &Scenario,
+    fade: &NamedFade,
+    speed_kmh: f64,
+    power_scale: f64,
+    mission: &AnyMission,
+    s: &LifetimeSummary,
+) -> SegmentsRow {
+    let end_segment = match s.stop {
+        ea_model::lifetime::StopReason::VoltageCutoff { segment } => {
+            mission.segment_name(segment).map(str::to_string)
+        }
+        _ => None,
+    };
+    SegmentsRow {
+        scenario: fade.name.clone(),
+        capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
+        speed_kmh,
+        power_scale,
+        flights: s.cycles,
+        end_reason: s.stop.as_str(),
+        end_segment,
+        total_duration_h: s.total_duration_s / 3600.0,
+        first_dod: s.first_dod,
+        last_dod: s.last_dod,
+        final_soh: s.final_soh,
+        final_resistance_factor: s.final_resistance_factor,
+    }
+}
+
 /// The rows of a sweep: one table per mission kind.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SweepTable {
@@ -68,6 +130,8 @@ pub enum SweepTable {
     FullDischarge(Vec<SweepRow>),
     /// Fixed-leg lifetimes.
     FixedLeg(Vec<LegRow>),
+    /// Segments lifetimes.
+    Segments(Vec<SegmentsRow>),
 }
 
 /// The lifetime of one fade scenario at one speed, full discharge.
@@ -154,6 +218,7 @@ pub fn sweep_mission(
     let scenarios = scenarios_for_capacities(spec, capacities_ah)?;
     let mut full = Vec::new();
     let mut legs = Vec::new();
+    let mut segs = Vec::new();
     for s in &scenarios {
         let missions = crate::study::missions(s, mission, speeds_kmh)?;
         let lives = crate::study::lives(s, &missions, options);
@@ -164,6 +229,9 @@ pub fn sweep_mission(
                 match mission {
                     MissionSpec::FullDischarge => full.push(row(s, f, v, &missions[k], life)),
                     MissionSpec::FixedLeg(leg) => legs.push(leg_row(s, f, v, leg, life)),
+                    MissionSpec::Segments(m) => {
+                        segs.push(segments_row(s, f, v, m.power_scale, &missions[k], life))
+                    }
                 }
             }
         }
@@ -171,6 +239,7 @@ pub fn sweep_mission(
     Ok(match mission {
         MissionSpec::FullDischarge => SweepTable::FullDischarge(full),
         MissionSpec::FixedLeg(_) => SweepTable::FixedLeg(legs),
+        MissionSpec::Segments(_) => SweepTable::Segments(segs),
     })
 }
 
@@ -192,7 +261,7 @@ pub fn sweep(
         options,
     )? {
         SweepTable::FullDischarge(rows) => Ok(rows),
-        SweepTable::FixedLeg(_) => Err(Error::Optimizer(
+        SweepTable::FixedLeg(_) | SweepTable::Segments(_) => Err(Error::Optimizer(
             "a full-discharge sweep returned fixed-leg rows".into(),
         )),
     }
@@ -301,5 +370,144 @@ mod tests {
         assert!(sweep(&spec, &[], &[], &o).is_err());
         assert!(sweep(&spec, &[100.0, -1.0], &[], &o).is_err());
         assert!(sweep(&spec, &[100.0], &[0.0], &o).is_err());
+    }
+}
+
+/// Most power scales one segments sweep may evaluate.
+pub const MAX_POWER_SCALES: usize = 10_000;
+
+/// The lives of every fade scenario of `scenario` on the segments `mission` with its powers
+/// multiplied by each of `scales` (on top of its own `power_scale`): scale-major, then scenario
+/// order. `speed_kmh` is the study speed for cruise segments without their own.
+///
+/// # Errors
+/// An empty or too long list, a scale outside `1e-6..=1e6`, an invalid mission, or a speed
+/// needed but missing.
+pub fn sweep_power_scale(
+    scenario: &Scenario,
+    mission: &ea_model::mission::SegmentsSpec,
+    scales: &[f64],
+    speed_kmh: Option<f64>,
+    options: &LifetimeOptions,
+) -> Result<Vec<SegmentsRow>, Error> {
+    if scales.is_empty() || scales.len() > MAX_POWER_SCALES {
+        return Err(Error::invalid(
+            "power_scale",
+            format!(
+                "{} scales: give 1 to {MAX_POWER_SCALES} power scales",
+                scales.len()
+            ),
+        ));
+    }
+    let built: Vec<(f64, AnyMission)> = scales
+        .iter()
+        .map(|&k| {
+            let k = ea_model::error::in_range("power_scale", k, "", 1e-6, 1e6)?;
+            let spec = MissionSpec::Segments(ea_model::mission::SegmentsSpec {
+                power_scale: mission.power_scale * k,
+                ..mission.clone()
+            });
+            crate::study::check_resistance(scenario, &spec)?;
+            let m = match speed_kmh {
+                Some(v) => {
+                    spec.build(scenario, kmh_to_ms(crate::study::check_speed("speed", v)?))?
+                }
+                None => spec.build_without_speed(scenario)?,
+            };
+            Ok((mission.power_scale * k, m))
+        })
+        .collect::<Result<_, Error>>()?;
+    if built.iter().all(|(_, m)| !m.can_start()) {
+        crate::study::check_first_flight(&built[0].1)?;
+    }
+    let missions: Vec<AnyMission> = built.iter().map(|(_, m)| m.clone()).collect();
+    let lives = crate::study::lives(scenario, &missions, options);
+    let nf = scenario.fades.len();
+    let mut rows = Vec::with_capacity(lives.len());
+    for (k, (scale, m)) in built.iter().enumerate() {
+        for (fi, f) in scenario.fades.iter().enumerate() {
+            rows.push(segments_row(
+                scenario,
+                f,
+                speed_kmh.unwrap_or(0.0),
+                *scale,
+                m,
+                &lives[k * nf + fi],
+            ));
+        }
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod segments_tests {
+    use super::*;
+    use ea_model::mission::{SegmentSpec, SegmentsSpec};
+    use ea_model::pack::PackSpec;
+
+    fn spec() -> (Scenario, SegmentsSpec) {
+        let mut s = ScenarioSpec {
+            pack: Some(PackSpec {
+                cutoff_voltage_v: Some(9.0),
+                ..PackSpec::with_cell(1, 1, ea_model::discharge::presets::electrify_1300())
+            }),
+            ..ScenarioSpec::default()
+        };
+        s.aircraft.mass_kg = 1.0;
+        s.aircraft.wing_area_m2 = 0.3;
+        let m = SegmentsSpec {
+            segment: vec![
+                SegmentSpec::power("takeoff", 40.0, 60.0),
+                SegmentSpec {
+                    kind: None,
+                    power_w: None,
+                    duration_s: None,
+                    speed_kmh: None,
+                    distance_km: Some(5.0),
+                    name: "cruise".into(),
+                },
+                SegmentSpec::power("landing", 40.0, 60.0),
+            ],
+            dod_max: 1.0,
+            dod_ref: ea_model::mission::DodRef::Design,
+            power_scale: 1.0,
+        };
+        (s.validate().unwrap(), m)
+    }
+
+    #[test]
+    fn more_power_never_gives_more_flights() {
+        let (s, m) = spec();
+        let opts = LifetimeOptions::with_max_cycles(100_000).unwrap();
+        let rows = sweep_power_scale(&s, &m, &[0.8, 1.0, 1.2], Some(60.0), &opts).unwrap();
+        assert_eq!(rows.len(), 3 * s.fades.len());
+        for f in 0..s.fades.len() {
+            let a = &rows[f];
+            let b = &rows[s.fades.len() + f];
+            let c = &rows[2 * s.fades.len() + f];
+            assert!(
+                a.flights >= b.flights && b.flights >= c.flights,
+                "{a:?} {b:?} {c:?}"
+            );
+            assert!(a.first_dod < c.first_dod);
+        }
+        assert!(sweep_power_scale(&s, &m, &[], Some(60.0), &opts).is_err());
+        assert!(sweep_power_scale(&s, &m, &[f64::NAN], Some(60.0), &opts).is_err());
+        // The cruise segment flies at the study speed: none given is an error.
+        assert!(sweep_power_scale(&s, &m, &[1.0], None, &opts).is_err());
+    }
+
+    #[test]
+    fn a_speed_sweep_flies_the_cruise_segment_at_each_speed() {
+        let (s, m) = spec();
+        let mission = MissionSpec::Segments(m);
+        let missions = crate::study::missions(&s, &mission, &[40.0, 60.0, 90.0]).unwrap();
+        // Longer at low speed, more power at high speed: the charge of the flight varies.
+        let q: Vec<f64> = missions
+            .iter()
+            .map(|m| m.first_charge_c(s.battery.capacity_c()))
+            .collect();
+        assert!(q.iter().all(|x| *x > 0.0));
+        assert!(q[0] != q[1] && q[1] != q[2]);
     }
 }

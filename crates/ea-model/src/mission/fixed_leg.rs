@@ -278,6 +278,7 @@ impl<D: LegDraw> Mission for FixedLeg<D> {
                 charge_c: f.charge_c,
                 dod: f.dod,
                 stress: f.stress,
+                voltage: None,
             }),
             // Deeper than the limit, or the pack stops (cutoff voltage, power) before the leg
             // ends.
