@@ -286,6 +286,8 @@ fn scenario(
         },
         fade: vec![FadeSpec {
             name: "vah01".into(),
+            label: None,
+            chemistry: None,
             law: fade.0,
             alpha: fade.1,
             alpha_exp: None,

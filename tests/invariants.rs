@@ -12,6 +12,8 @@ fn no_fade_spec() -> ScenarioSpec {
     ScenarioSpec {
         fade: vec![FadeSpec {
             name: "none".into(),
+            label: None,
+            chemistry: None,
             law: LawKind::Linear,
             alpha: 0.0,
             alpha_exp: None,

@@ -743,6 +743,8 @@ fn lifetime_batch<'py>(
         draws.push(Draw {
             fade: FadeSpec {
                 name: names[i].clone(),
+                label: None,
+                chemistry: None,
                 law: kind,
                 alpha: alpha[i],
                 alpha_exp: opt(alpha_exp[i]),

@@ -93,8 +93,15 @@ pub const MAX_NAME_CHARS: usize = 64;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FadeSpec {
-    /// Scenario name used in every result row.
+    /// Scenario name used in every result row: the battery type, e.g. `nmc-a`.
     pub name: String,
+    /// A human name of the battery type, e.g. `"Sony-Murata VTC6 18650"` (echoed in JSON
+    /// inputs; at most 200 characters, no control characters).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    /// Its chemistry, e.g. `"NMC"`, `"LFP"`, `"NCA"` (informational, same limits).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chemistry: Option<String>,
     /// The law.
     pub law: LawKind,
     /// `α` at 1C (α1, α2 or α3 of Table 3).
@@ -156,6 +163,16 @@ impl FadeSpec {
                     self.name.chars().take(40).collect::<String>()
                 ),
             });
+        }
+        for (key, v) in [("label", &self.label), ("chemistry", &self.chemistry)] {
+            if let Some(v) = v
+                && (v.chars().any(char::is_control) || v.chars().count() > 200)
+            {
+                return Err(ModelError::Invalid {
+                    field: field(key),
+                    message: "must be at most 200 characters without control characters".into(),
+                });
+            }
         }
         match self.law {
             LawKind::Linear | LawKind::Sqrt => {
@@ -480,6 +497,8 @@ pub mod presets {
         vec![
             FadeSpec {
                 name: "linear".into(),
+                label: None,
+                chemistry: None,
                 law: LawKind::Linear,
                 alpha: 2.86e-5,
                 alpha_exp: None,
@@ -489,6 +508,8 @@ pub mod presets {
             },
             FadeSpec {
                 name: "sqrt".into(),
+                label: None,
+                chemistry: None,
                 law: LawKind::Sqrt,
                 alpha: 2.41e-3,
                 alpha_exp: None,
@@ -498,6 +519,8 @@ pub mod presets {
             },
             FadeSpec {
                 name: "sqrt-exp".into(),
+                label: None,
+                chemistry: None,
                 law: LawKind::SqrtExp,
                 alpha: 2.0e-3,
                 alpha_exp: Some(3.1e-5),
@@ -569,6 +592,17 @@ mod tests {
             ScenarioSpec::default().aircraft,
             presets::aircraft("efan").unwrap()
         );
+    }
+
+    #[test]
+    fn a_battery_type_carries_a_human_name_and_chemistry() {
+        let mut spec = ScenarioSpec::default();
+        spec.fade[1].label = Some("Sony-Murata VTC6 18650".into());
+        spec.fade[1].chemistry = Some("NMC".into());
+        assert!(spec.validate().is_ok());
+        spec.fade[1].label = Some("two\nlines".into());
+        let e = spec.validate().unwrap_err().to_string();
+        assert!(e.contains("fade[sqrt].label"), "{e}");
     }
 
     #[test]
