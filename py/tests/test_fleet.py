@@ -53,3 +53,35 @@ def test_fleet_bad_input_is_value_error(fleet_file, tmp_path):
         eaplan.fleet_simulate(bad)
     with pytest.raises(ValueError, match="speed"):
         eaplan.fleet_optimize(fleet_file, speed_kmh=(200.0, 100.0, 1.0))
+
+
+def test_fleet_split_by_group_equals_the_whole(fleet_file):
+    from eaplan.dask import run_fleet, split_fleet
+
+    parts = split_fleet(fleet_file)
+    assert len(parts) == 2
+    assert parts[1]["fleet"]["tail_offset"] == 12
+    whole = eaplan.fleet_simulate(fleet_file)
+    got = run_fleet(fleet_file)
+    for k in ("tails", "flights", "flights_lost", "packs_bought", "replacements", "days"):
+        assert got["summary"][k] == whole["summary"][k], k
+    for k in ("distance_km", "cost_usd", "cost_per_km_usd", "mean_pack_flights", "mean_pack_days"):
+        assert got["summary"][k] == pytest.approx(whole["summary"][k], rel=1e-12), k
+    for table in ("packs", "tails"):
+        for col, v in whole[table].items():
+            assert got[table][col].tolist() == v.tolist(), (table, col)
+    for col in ("flights", "flights_lost", "replacements"):
+        assert got["per_year"][col].tolist() == whole["per_year"][col].tolist(), col
+    assert got["per_year"]["min_soh_end"].tolist() == whole["per_year"]["min_soh_end"].tolist()
+
+
+def test_fleet_split_on_a_two_worker_cluster(fleet_file):
+    distributed = pytest.importorskip("distributed")
+    from eaplan.dask import run_fleet
+
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        with distributed.Client(cluster) as client:
+            got = run_fleet(fleet_file, client=client)
+    assert got["summary"]["flights"] == eaplan.fleet_simulate(fleet_file)["summary"]["flights"]

@@ -165,8 +165,8 @@ where
         let mut tails = Vec::with_capacity(g.tails as usize);
         let mut names = Vec::with_capacity(g.tails as usize);
         for i in 0..g.tails as usize {
-            let gt = (g.first_tail + i) as u64;
-            let life = new_life(&g.battery, &law, g.alpha_spread, seed, gt, 1);
+            let key = g.key_first_tail + i as u64;
+            let life = new_life(&g.battery, &law, g.alpha_spread, seed, key, 1);
             names.push(format!("{}-{}", g.name, i + 1));
             tails.push(Tail {
                 life,
@@ -268,12 +268,14 @@ where
     /// Installs a new pack on tail `t` (fleet index `gt`) at `day`.
     fn install(g: &GroupPlan, law: &L, seed: u64, gt: u64, t: &mut Tail<L::Cursor>, day: u32) {
         t.ordinal += 1;
+        // The variation key: the tail's place in the whole fleet (`tail_offset` included).
+        let key = gt - g.first_tail as u64 + g.key_first_tail;
         t.life = new_life(
             &g.battery,
             law,
             g.alpha_spread,
             seed,
-            gt,
+            key,
             u64::from(t.ordinal),
         );
         t.installed = day;

@@ -55,6 +55,11 @@ pub struct FleetParams {
     /// Seed of the pack-to-pack variation (default 0).
     #[serde(default)]
     pub seed: u64,
+    /// Number of tails that precede this fleet's first tail in a larger fleet (default 0). The
+    /// pack-to-pack variation is keyed by the tail's place in the whole fleet, so a fleet split
+    /// into parts by group (`eaplan.dask.run_fleet`) draws the same packs as the whole.
+    #[serde(default)]
+    pub tail_offset: u64,
 }
 
 fn default_dod_max() -> f64 {
@@ -205,6 +210,9 @@ pub(crate) struct GroupPlan {
     pub tails: u32,
     /// Index of the group's first tail in fleet order.
     pub first_tail: usize,
+    /// Key of the group's first tail for the pack-to-pack variation: `first_tail` plus the
+    /// fleet's `tail_offset`.
+    pub key_first_tail: u64,
     pub battery: Battery,
     pub fade: Fade,
     pub calendar: f64,
@@ -713,6 +721,7 @@ impl FleetSpec {
                 name: g.name.clone(),
                 tails: g.tails,
                 first_tail: (tails - u64::from(g.tails)) as usize,
+                key_first_tail: tails - u64::from(g.tails) + f.tail_offset,
                 battery,
                 fade,
                 calendar: fs.calendar_per_sqrt_day.unwrap_or(0.0),

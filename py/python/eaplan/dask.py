@@ -29,11 +29,12 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _eaplan
+from ._fleet_split import gather_fleet, run_fleet, split_fleet
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas
 
-__all__ = ["COLUMNS", "run_batch", "run_chunk", "sample_draws"]
+__all__ = ["COLUMNS", "gather_fleet", "run_batch", "run_chunk", "run_fleet", "sample_draws", "split_fleet"]
 
 #: The columns of a table of draws, as :func:`eaplan.lifetime_batch` takes them.
 COLUMNS = (

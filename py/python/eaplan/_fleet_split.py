@@ -1,0 +1,128 @@
+"""A fleet too large for one machine, split by group onto a ``dask.distributed`` cluster.
+
+:func:`run_fleet` cuts a fleet into one sub-fleet per group, runs :func:`eaplan.fleet_simulate`
+on each (on the workers of a Dask client, or serially), and gathers one report. Each sub-fleet
+keeps every table of the fleet but its own group, with ``[fleet] tail_offset`` set to the tails
+before that group, so the pack-to-pack variation (keyed by a tail's place in the whole fleet)
+draws the same packs. The result equals ``eaplan.fleet_simulate`` of the whole fleet exactly when
+no two groups share a pack type (a battery name with its capacity): the spares pool of a pack
+type couples the groups that use it, so such groups are kept in one part.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from os import PathLike
+from typing import Any
+
+import numpy as np
+
+from . import _eaplan
+
+_ADDITIVE = (
+    "tails", "flights", "flights_lost", "distance_km", "flight_hours", "packs_bought",
+    "replacements", "energy_kwh", "cost_usd", "residual_value_usd",
+)
+
+
+def _as_dict(config: Mapping[str, Any] | str | PathLike[str]) -> dict[str, Any]:
+    if isinstance(config, Mapping):
+        return dict(config)
+    with open(config, "rb") as f:
+        return tomllib.load(f)
+
+
+def split_fleet(config: Mapping[str, Any] | str | PathLike[str]) -> list[dict[str, Any]]:
+    """The sub-fleets of ``config`` (a dict or a fleet TOML path): one per set of groups that
+    share a pack type, in file order, each with its ``tail_offset``."""
+    fleet = _as_dict(config)
+    groups = list(fleet.get("group", []))
+    if not groups:
+        raise ValueError("invalid group: a fleet needs at least one [[group]]")
+    default_cap = fleet.get("battery", {}).get("capacity_ah")
+
+    def pack_type(g: Mapping[str, Any]) -> tuple[Any, Any]:
+        return (g.get("battery"), g.get("capacity_ah", default_cap))
+
+    # Union the groups that share a pack type (their spares pool couples them).
+    parts: list[list[int]] = []
+    owner: dict[tuple[Any, Any], int] = {}
+    for i, g in enumerate(groups):
+        t = pack_type(g)
+        if t in owner:
+            parts[owner[t]].append(i)
+        else:
+            owner[t] = len(parts)
+            parts.append([i])
+    subs = []
+    for members in parts:
+        if members != list(range(members[0], members[-1] + 1)):
+            # Groups sharing a pool are not adjacent: keep the fleet whole (tails keep order).
+            return [fleet]
+        offset = sum(int(groups[j]["tails"]) for j in range(members[0]))
+        sub = dict(fleet)
+        sub["group"] = [groups[j] for j in members]
+        sub["fleet"] = dict(fleet.get("fleet", {}), tail_offset=offset)
+        subs.append(sub)
+    return subs
+
+
+def _concat(tables: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    return {k: np.concatenate([t[k] for t in tables]) for k in tables[0]}
+
+
+def gather_fleet(reports: list[dict[str, Any]]) -> dict[str, Any]:
+    """One report from the reports of the sub-fleets of :func:`split_fleet`, in order."""
+    if len(reports) == 1:
+        return reports[0]
+    summary = {k: reports[0]["summary"][k] for k in reports[0]["summary"]}
+    for k in _ADDITIVE:
+        summary[k] = sum(r["summary"][k] for r in reports)
+    km = summary["distance_km"]
+    summary["cost_per_km_usd"] = (
+        (summary["cost_usd"] - summary["residual_value_usd"]) / km if km > 0 else 0.0
+    )
+    packs = _concat([r["packs"] for r in reports])
+    retired = packs["retired_day"] > 0
+    n = int(retired.sum())
+    summary["mean_pack_flights"] = float(packs["flights"][retired].mean()) if n else 0.0
+    summary["mean_pack_days"] = (
+        float((packs["retired_day"][retired] - packs["installed_day"][retired]).mean()) if n else 0.0
+    )
+    cost_split = {
+        k: sum(r["cost_split"][k] for r in reports) for k in reports[0]["cost_split"]
+    }
+    years = reports[0]["per_year"]["year"]
+    tails = np.array([r["summary"]["tails"] for r in reports], dtype=float)
+    per_year: dict[str, np.ndarray] = {"year": years}
+    for k in ("flights", "flights_lost", "replacements"):
+        per_year[k] = np.sum([r["per_year"][k] for r in reports], axis=0)
+    for k in ("distance_km", "cost_usd"):
+        per_year[k] = np.sum([r["per_year"][k] for r in reports], axis=0)
+    per_year["mean_soh_end"] = (
+        np.sum([t * r["per_year"]["mean_soh_end"] for t, r in zip(tails, reports)], axis=0)
+        / tails.sum()
+    )
+    per_year["min_soh_end"] = np.min([r["per_year"]["min_soh_end"] for r in reports], axis=0)
+    per_year = {k: per_year[k] for k in reports[0]["per_year"]}
+    return {
+        "summary": summary,
+        "cost_split": cost_split,
+        "per_year": per_year,
+        "packs": packs,
+        "tails": _concat([r["tails"] for r in reports]),
+    }
+
+
+def run_fleet(
+    config: Mapping[str, Any] | str | PathLike[str], client: Any = None
+) -> dict[str, Any]:
+    """:func:`eaplan.fleet_simulate` of ``config``, one sub-fleet per group (see the module
+    docs) on the workers of the Dask ``client``, or serially without one."""
+    subs = split_fleet(config)
+    if client is None:
+        reports = [_eaplan.fleet_simulate(s) for s in subs]
+    else:
+        reports = client.gather(client.map(_eaplan.fleet_simulate, subs, pure=False))
+    return gather_fleet(reports)
