@@ -179,28 +179,6 @@ fn collapse(samples: &[Sample], n: f64) -> f64 {
         .sum()
 }
 
-/// Non-increasing least-squares fit (pool adjacent violators) with weights.
-fn pav(y: &[f64], w: &[f64]) -> Vec<f64> {
-    let mut blocks: Vec<(f64, f64, usize)> = Vec::new();
-    for (&v, &wt) in y.iter().zip(w) {
-        blocks.push((v, wt, 1));
-        while blocks.len() > 1 {
-            let (b, a) = (blocks[blocks.len() - 1], blocks[blocks.len() - 2]);
-            if a.0 >= b.0 {
-                break;
-            }
-            blocks.pop();
-            blocks.pop();
-            let wt = a.1 + b.1;
-            blocks.push(((a.0 * a.1 + b.0 * b.1) / wt, wt, a.2 + b.2));
-        }
-    }
-    blocks
-        .into_iter()
-        .flat_map(|(v, _, k)| std::iter::repeat_n(v, k))
-        .collect()
-}
-
 fn fit_cell(data: &Data) -> (CellSpec, f64) {
     let n = (0..=100)
         .map(|k| f64::from(k) * 0.0025)
@@ -237,7 +215,7 @@ fn fit_cell(data: &Data) -> (CellSpec, f64) {
     d.push(data.capacity_mah);
     f.push(c5.powf(n) * 2.5);
     w.push(1.0);
-    let f = pav(&f, &w);
+    let f = ea_fit::isotonic::non_increasing(&f, &w);
     let cell = CellSpec {
         schema_version: CELL_SCHEMA_VERSION,
         name: Some(

@@ -82,6 +82,7 @@
 #![warn(missing_docs)]
 
 pub mod fade;
+pub mod isotonic;
 pub mod linear;
 
 pub use linear::{LinearFit, linear_least_squares};

@@ -14,7 +14,7 @@ use std::path::Path;
 
 use ea_model::error::number;
 
-use crate::{Capped, Error, clip, input_err, is_cap_error};
+use crate::{Error, clip, input_err};
 
 /// Default flight-count column.
 pub const DEFAULT_X: &str = "missions_before_rpt";
@@ -70,24 +70,9 @@ pub fn read_capacity_checks<R: Read>(
     x_col: &str,
     y_col: &str,
 ) -> Result<CapacityChecks, Error> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .flexible(true)
-        .from_reader(Capped::new(reader, crate::MAX_CELL_BYTES));
+    let mut rdr = crate::csv_reader(reader, crate::MAX_CELL_BYTES);
     let csv_err = |e: csv::Error| {
-        if let csv::ErrorKind::Io(io) = e.kind()
-            && is_cap_error(io)
-        {
-            return input_err(
-                source,
-                None,
-                None,
-                "larger than the limit of 16 MiB for a capacity-check file".into(),
-            );
-        }
-        let line = e.position().map(|p| p.line());
-        input_err(source, line, None, format!("not valid CSV: {e}"))
+        crate::csv_error(source, "a capacity-check file", crate::MAX_CELL_BYTES, &e)
     };
     let headers: Vec<String> = rdr
         .headers()

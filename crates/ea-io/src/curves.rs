@@ -24,7 +24,7 @@ use std::path::Path;
 
 use ea_model::error::number;
 
-use crate::{Capped, Error as DischargeError, clip, input_err, is_cap_error};
+use crate::{Error as DischargeError, clip, input_err};
 
 /// Largest current accepted in a curves file, A.
 pub const CURRENT_MAX_A: f64 = 1e4;
@@ -109,28 +109,9 @@ pub struct CcData {
 /// at all, more than [`crate::MAX_CURVE_ROWS`] rows or [`crate::MAX_CURVES_BYTES`] bytes — each
 /// naming `source`, the line and the column. Echoed values are cut to [`crate::ECHO_CHARS`].
 pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, DischargeError> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .flexible(true)
-        .from_reader(Capped::new(reader, crate::MAX_CURVES_BYTES));
-    let csv_err = |e: csv::Error| {
-        let line = e.position().map(|p| p.line());
-        if let csv::ErrorKind::Io(io) = e.kind()
-            && is_cap_error(io)
-        {
-            return input_err(
-                source,
-                None,
-                None,
-                format!(
-                    "larger than the limit of {} MiB for a curves file",
-                    crate::MAX_CURVES_BYTES / (1024 * 1024)
-                ),
-            );
-        }
-        input_err(source, line, None, format!("not valid CSV: {e}"))
-    };
+    let mut rdr = crate::csv_reader(reader, crate::MAX_CURVES_BYTES);
+    let csv_err =
+        |e: csv::Error| crate::csv_error(source, "a curves file", crate::MAX_CURVES_BYTES, &e);
     let headers: Vec<String> = rdr
         .headers()
         .map_err(csv_err)?

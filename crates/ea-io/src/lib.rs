@@ -233,6 +233,36 @@ impl<R: Read> Read for Capped<R> {
 }
 
 /// `true` when `e` is the error of a [`Capped`] reader.
+/// A CSV reader of `reader` as every eaplan data file is read: `#` comment lines, fields trimmed,
+/// rows of any length (checked by the caller), at most `limit` bytes.
+pub(crate) fn csv_reader<R: std::io::Read>(reader: R, limit: u64) -> csv::Reader<Capped<R>> {
+    csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(Capped::new(reader, limit))
+}
+
+/// The error of a CSV reader made by [`csv_reader`]: over the size limit (`what` names the
+/// kind of file), or not valid CSV at a line.
+pub(crate) fn csv_error(source: &str, what: &str, limit: u64, e: &csv::Error) -> Error {
+    if let csv::ErrorKind::Io(io) = e.kind()
+        && is_cap_error(io)
+    {
+        return input_err(
+            source,
+            None,
+            None,
+            format!(
+                "larger than the limit of {} MiB for {what}",
+                limit / (1024 * 1024)
+            ),
+        );
+    }
+    let line = e.position().map(|p| p.line());
+    input_err(source, line, None, format!("not valid CSV: {e}"))
+}
+
 pub(crate) fn is_cap_error(e: &std::io::Error) -> bool {
     e.kind() == std::io::ErrorKind::Other && e.to_string() == CAP_MESSAGE
 }

@@ -22,7 +22,7 @@ use std::io::Read;
 use std::path::Path;
 
 use crate::curves::{CURRENT_MAX_A, VOLTAGE_RANGE_V};
-use crate::{Capped, Error, clip, input_err, is_cap_error};
+use crate::{Error, clip, input_err};
 
 /// Smallest current magnitude counted as discharging, A (below it a sample is a rest).
 pub const MIN_DISCHARGE_A: f64 = 1e-3;
@@ -92,20 +92,9 @@ pub fn read_records<R: Read>(
     source: &str,
     cols: &RecordColumns,
 ) -> Result<Vec<Record>, Error> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .flexible(true)
-        .from_reader(Capped::new(reader, crate::MAX_CURVES_BYTES));
-    let csv_err = |e: csv::Error| {
-        let line = e.position().map(|p| p.line());
-        if let csv::ErrorKind::Io(io) = e.kind()
-            && is_cap_error(io)
-        {
-            return input_err(source, None, None, "larger than the size limit".into());
-        }
-        input_err(source, line, None, format!("not valid CSV: {e}"))
-    };
+    let mut rdr = crate::csv_reader(reader, crate::MAX_CURVES_BYTES);
+    let csv_err =
+        |e: csv::Error| crate::csv_error(source, "a records file", crate::MAX_CURVES_BYTES, &e);
     let headers: Vec<String> = rdr
         .headers()
         .map_err(csv_err)?

@@ -59,28 +59,6 @@ fn spread(samples: &[Sample], n: f64, width: f64) -> f64 {
         .sum()
 }
 
-/// Non-increasing weighted least squares (pool adjacent violators).
-fn pav(y: &[f64], w: &[f64]) -> Vec<f64> {
-    let mut blocks: Vec<(f64, f64, usize)> = Vec::new();
-    for (&v, &wt) in y.iter().zip(w) {
-        blocks.push((v, wt, 1));
-        while blocks.len() > 1 {
-            let (b, a) = (blocks[blocks.len() - 1], blocks[blocks.len() - 2]);
-            if a.0 >= b.0 {
-                break;
-            }
-            blocks.pop();
-            blocks.pop();
-            let wt = a.1 + b.1;
-            blocks.push(((a.0 * a.1 + b.0 * b.1) / wt, wt, a.2 + b.2));
-        }
-    }
-    blocks
-        .into_iter()
-        .flat_map(|(v, _, k)| std::iter::repeat_n(v, k))
-        .collect()
-}
-
 /// Fits a cell to `records`; `source` names them in messages.
 ///
 /// # Errors
@@ -174,7 +152,7 @@ pub fn fit_records(
             "{source}: the records cover too little depth to fit F(D) (need two knots {step:.1} mAh apart)"
         )));
     }
-    let f = pav(&f, &w);
+    let f = ea_fit::isotonic::non_increasing(&f, &w);
     let mut steps: Vec<f64> = Vec::new();
     for r in records {
         for p in r.samples.windows(2) {
