@@ -463,3 +463,29 @@ fn f22_long_values_are_cut_in_errors() {
     let err = assert_usage_error(&["sweep", "--pack", &"9".repeat(5000)], "--pack");
     assert!(err.len() < 400, "{} bytes: {err}", err.len());
 }
+
+/// F9 on a full disk: a 12 KiB tmpfs cannot hold the figure; the run fails with exit 2 and
+/// leaves no file. Needs root to mount (CI runs as root); skipped with a message otherwise.
+#[cfg(target_os = "linux")]
+#[test]
+fn f9_full_disk_leaves_no_partial_plot() {
+    let dir = scratch("f9-tmpfs");
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=12k", "tmpfs"])
+        .arg(&dir)
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        eprintln!("skipped: cannot mount a tmpfs here (needs root)");
+        return;
+    }
+    let plot = dir.join("fig.svg");
+    let o = eaplan(&["sweep", "--speed", "100..150", "--plot", plot.to_str().unwrap()]);
+    let listed = listing(&dir);
+    let _ = Command::new("umount").arg(&dir).status();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("No space left"), "{}", stderr(&o));
+    assert!(listed.is_empty(), "{listed:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
