@@ -481,7 +481,13 @@ fn f9_full_disk_leaves_no_partial_plot() {
         return;
     }
     let plot = dir.join("fig.svg");
-    let o = eaplan(&["sweep", "--speed", "100..150", "--plot", plot.to_str().unwrap()]);
+    let o = eaplan(&[
+        "sweep",
+        "--speed",
+        "100..150",
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
     let listed = listing(&dir);
     let _ = Command::new("umount").arg(&dir).status();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));

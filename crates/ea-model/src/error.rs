@@ -20,6 +20,38 @@ pub enum Expected {
     Other(String),
 }
 
+impl Expected {
+    /// Whether `value` satisfies this expectation (always false for NaN and infinities; a
+    /// free-form expectation admits nothing: it only describes).
+    pub fn admits(&self, value: f64) -> bool {
+        value.is_finite()
+            && match *self {
+                Expected::Positive => value > 0.0,
+                Expected::NonNegative => value >= 0.0,
+                Expected::OpenInterval(lo, hi) => value > lo && value < hi,
+                Expected::LeftOpen(lo, hi) => value > lo && value <= hi,
+                Expected::Range(lo, hi) => value >= lo && value <= hi,
+                Expected::Other(_) => false,
+            }
+    }
+}
+
+/// `value` when `expected` admits it, else the [`ModelError::OutOfRange`] naming it: the one
+/// check behind [`positive`], [`non_negative`], [`open_interval`], [`left_open`] and
+/// [`in_range`].
+pub fn check(
+    field: &str,
+    value: f64,
+    unit: &'static str,
+    expected: Expected,
+) -> Result<f64, ModelError> {
+    if expected.admits(value) {
+        Ok(value)
+    } else {
+        Err(out_of_range(field, value, unit, expected))
+    }
+}
+
 impl fmt::Display for Expected {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -79,20 +111,12 @@ pub fn number(v: f64) -> String {
 
 /// Checks that `value` is finite and `> 0`.
 pub fn positive(field: &str, value: f64, unit: &'static str) -> Result<f64, ModelError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(out_of_range(field, value, unit, Expected::Positive))
-    }
+    check(field, value, unit, Expected::Positive)
 }
 
 /// Checks that `value` is finite and `>= 0`.
 pub fn non_negative(field: &str, value: f64, unit: &'static str) -> Result<f64, ModelError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(out_of_range(field, value, unit, Expected::NonNegative))
-    }
+    check(field, value, unit, Expected::NonNegative)
 }
 
 /// Checks that `value` is finite and inside the open interval `(lo, hi)`.
@@ -103,16 +127,7 @@ pub fn open_interval(
     lo: f64,
     hi: f64,
 ) -> Result<f64, ModelError> {
-    if value.is_finite() && value > lo && value < hi {
-        Ok(value)
-    } else {
-        Err(out_of_range(
-            field,
-            value,
-            unit,
-            Expected::OpenInterval(lo, hi),
-        ))
-    }
+    check(field, value, unit, Expected::OpenInterval(lo, hi))
 }
 
 /// Checks that `value` is finite and inside `(lo, hi]`.
@@ -123,11 +138,7 @@ pub fn left_open(
     lo: f64,
     hi: f64,
 ) -> Result<f64, ModelError> {
-    if value.is_finite() && value > lo && value <= hi {
-        Ok(value)
-    } else {
-        Err(out_of_range(field, value, unit, Expected::LeftOpen(lo, hi)))
-    }
+    check(field, value, unit, Expected::LeftOpen(lo, hi))
 }
 
 /// Builds an [`ModelError::OutOfRange`].
@@ -162,9 +173,5 @@ pub fn in_range(
     lo: f64,
     hi: f64,
 ) -> Result<f64, ModelError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(value)
-    } else {
-        Err(out_of_range(field, value, unit, Expected::Range(lo, hi)))
-    }
+    check(field, value, unit, Expected::Range(lo, hi))
 }
