@@ -74,12 +74,7 @@ pub fn read_capacity_checks<R: Read>(
     let csv_err = |e: csv::Error| {
         crate::csv_error(source, "a capacity-check file", crate::MAX_CELL_BYTES, &e)
     };
-    let headers: Vec<String> = rdr
-        .headers()
-        .map_err(csv_err)?
-        .iter()
-        .map(|h| h.trim().to_ascii_lowercase())
-        .collect();
+    let headers = crate::csv_headers(&mut rdr, csv_err)?;
     let find = |name: &str, flag: &str| {
         let want = name.to_ascii_lowercase();
         headers.iter().position(|h| *h == want).ok_or_else(|| {

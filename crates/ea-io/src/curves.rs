@@ -112,12 +112,7 @@ pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, Discha
     let mut rdr = crate::csv_reader(reader, crate::MAX_CURVES_BYTES);
     let csv_err =
         |e: csv::Error| crate::csv_error(source, "a curves file", crate::MAX_CURVES_BYTES, &e);
-    let headers: Vec<String> = rdr
-        .headers()
-        .map_err(csv_err)?
-        .iter()
-        .map(|h| h.trim().to_ascii_lowercase())
-        .collect();
+    let headers = crate::csv_headers(&mut rdr, csv_err)?;
     if headers.iter().all(|h| h.is_empty()) {
         return Err(input_err(source, None, None, "no header row".into()));
     }

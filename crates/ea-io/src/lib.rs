@@ -243,6 +243,19 @@ pub(crate) fn csv_reader<R: std::io::Read>(reader: R, limit: u64) -> csv::Reader
         .from_reader(Capped::new(reader, limit))
 }
 
+/// The lower-cased, trimmed header names of a CSV reader made by [`csv_reader`].
+pub(crate) fn csv_headers<R: std::io::Read>(
+    rdr: &mut csv::Reader<R>,
+    csv_err: impl Fn(csv::Error) -> Error,
+) -> Result<Vec<String>, Error> {
+    Ok(rdr
+        .headers()
+        .map_err(csv_err)?
+        .iter()
+        .map(|h| h.trim().to_ascii_lowercase())
+        .collect())
+}
+
 /// The error of a CSV reader made by [`csv_reader`]: over the size limit (`what` names the
 /// kind of file), or not valid CSV at a line.
 pub(crate) fn csv_error(source: &str, what: &str, limit: u64, e: &csv::Error) -> Error {

@@ -95,12 +95,7 @@ pub fn read_records<R: Read>(
     let mut rdr = crate::csv_reader(reader, crate::MAX_CURVES_BYTES);
     let csv_err =
         |e: csv::Error| crate::csv_error(source, "a records file", crate::MAX_CURVES_BYTES, &e);
-    let headers: Vec<String> = rdr
-        .headers()
-        .map_err(csv_err)?
-        .iter()
-        .map(|h| h.trim().to_ascii_lowercase())
-        .collect();
+    let headers = crate::csv_headers(&mut rdr, csv_err)?;
     let found = || clip(&headers.join(", "));
     let find = |name: &str| headers.iter().position(|h| *h == name.to_ascii_lowercase());
     let need = |name: &str, what: &str| {
