@@ -17,6 +17,7 @@ fn no_fade_spec() -> ScenarioSpec {
             alpha_exp: None,
             beta: None,
             calendar_per_sqrt_day: None,
+            uncertainty: None,
         }],
         ..Default::default()
     }

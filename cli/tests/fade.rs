@@ -125,6 +125,10 @@ fn toml_block_is_accepted_by_config() {
         "{block}"
     );
     assert!(block.contains("unit stress"), "{block}");
+    assert!(
+        block.contains("[fade.uncertainty]") && block.contains("covariance = [["),
+        "{block}"
+    );
     // α at unit stress: half the fitted 0.002
     let alpha: f64 = block
         .lines()

@@ -735,6 +735,7 @@ fn lifetime_batch<'py>(
                 alpha_exp: opt(alpha_exp[i]),
                 beta: opt(beta[i]),
                 calendar_per_sqrt_day: None,
+                uncertainty: None,
             },
             capacity_ah: opt(caps[i]),
             speed_kmh: speed,

@@ -204,6 +204,36 @@ fn toml_block(f: &FadeFit, a: &FitArgs) -> Result<String, CliError> {
         s.push_str(&format!("alpha_exp = {:?}\n", alpha_at(2)));
         s.push_str(&format!("beta = {:?}\n", pick.params[3]));
     }
+    if let Some(cov) = &pick.covariance {
+        // The covariance of the scenario's parameters (Q0 left out), alphas at the same scale
+        // as above, for Monte Carlo draws (`--draws`).
+        let idx: &[usize] = if pick.law == CapacityLaw::SqrtExp {
+            &[1, 2, 3]
+        } else {
+            &[1]
+        };
+        let scale = |i: usize| match a.stress {
+            Some(st) if i == 1 || i == 2 => 1.0 / st,
+            _ => 1.0,
+        };
+        let rows: Vec<String> = idx
+            .iter()
+            .map(|&i| {
+                let r: Vec<String> = idx
+                    .iter()
+                    .map(|&j| format!("{:?}", cov[(i, j)] * scale(i) * scale(j)))
+                    .collect();
+                format!("[{}]", r.join(", "))
+            })
+            .collect();
+        let over: Vec<&str> = idx.iter().map(|&i| pick.law.param_names()[i]).collect();
+        s.push_str(&format!(
+            "[fade.uncertainty]\n# the fit's covariance over {}: draws are jointly normal\n\
+             covariance = [{}]\n",
+            over.join(", "),
+            rows.join(", ")
+        ));
+    }
     if s.contains("NaN") || s.contains("inf") {
         return Err(CliError::internal("a fitted parameter is not finite"));
     }

@@ -29,6 +29,10 @@ pub struct BatterySpec {
     /// 1C current `I_1C`, A. Defaults to the capacity over one hour.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub one_c_current_a: Option<f64>,
+    /// Distributions of these parameters for Monte Carlo runs, by field name
+    /// ([`crate::uncertain`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<crate::uncertain::UncertaintyMap>,
 }
 
 impl BatterySpec {

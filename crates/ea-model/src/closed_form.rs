@@ -1105,7 +1105,7 @@ mod tests {
             max in prop_oneof![1u64..300_000, 1u64..50],
         ) {
             let s = 10f64.powf(log_s);
-            let plain = BatterySpec { capacity_ah, voltage_v: 250.0, eol_soh: eol, one_c_current_a: None }
+            let plain = BatterySpec { capacity_ah, voltage_v: 250.0, eol_soh: eol, one_c_current_a: None, uncertainty: None }
                 .validate().unwrap();
             let (battery, mission) = match profiles().get(profile) {
                 None => {
@@ -1116,7 +1116,7 @@ mod tests {
                     // Choose the 1C current so that the profile's mean current is at stress s.
                     let i = p.mean_current_a(plain.capacity_c());
                     let b = BatterySpec { one_c_current_a: Some(i / s), ..BatterySpec {
-                        capacity_ah, voltage_v: 250.0, eol_soh: eol, one_c_current_a: None } }
+                        capacity_ah, voltage_v: 250.0, eol_soh: eol, one_c_current_a: None, uncertainty: None } }
                         .validate().unwrap();
                     (b, FullDischarge::from_profile(speed, p, &b))
                 }

@@ -64,6 +64,7 @@ pub mod lifetime;
 pub mod mission;
 pub mod pack;
 pub mod params;
+pub mod uncertain;
 pub mod uncertainty;
 pub mod units;
 

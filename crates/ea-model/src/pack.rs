@@ -451,6 +451,7 @@ mod tests {
             voltage_v: 11.1,
             eol_soh: 0.8,
             one_c_current_a: None,
+            uncertainty: None,
         }
         .validate()
         .unwrap();

@@ -36,6 +36,10 @@ pub struct AircraftSpec {
     pub cd0: f64,
     /// Induced drag coefficient `K`.
     pub k: f64,
+    /// Distributions of these parameters for Monte Carlo runs, by field name
+    /// ([`crate::uncertain`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<crate::uncertain::UncertaintyMap>,
 }
 
 impl AircraftSpec {
@@ -96,6 +100,10 @@ pub struct FadeSpec {
     /// lifetime engine ignores it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calendar_per_sqrt_day: Option<f64>,
+    /// Distributions of the law's parameters, or a fit's covariance, for Monte Carlo runs
+    /// (`[fade.uncertainty]`, [`crate::uncertain`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<crate::uncertain::FadeUncertainty>,
 }
 
 impl FadeSpec {
@@ -276,6 +284,8 @@ impl ScenarioSpec {
                 fade: f.validate()?,
             });
         }
+        // The uncertainty tables (unknown keys, bad distributions, covariances).
+        crate::uncertain::ScenarioSampler::new(self)?;
         Ok(Scenario {
             aircraft,
             battery,
@@ -400,6 +410,7 @@ pub mod presets {
             efficiency: 0.68,
             cd0: 0.025,
             k: 0.039,
+            uncertainty: None,
         }
     }
 
@@ -411,6 +422,7 @@ pub mod presets {
             voltage_v: 250.0,
             eol_soh: 0.8,
             one_c_current_a: None,
+            uncertainty: None,
         }
     }
 
@@ -426,6 +438,7 @@ pub mod presets {
                 alpha_exp: None,
                 beta: None,
                 calendar_per_sqrt_day: None,
+                uncertainty: None,
             },
             FadeSpec {
                 name: "sqrt".into(),
@@ -434,6 +447,7 @@ pub mod presets {
                 alpha_exp: None,
                 beta: None,
                 calendar_per_sqrt_day: None,
+                uncertainty: None,
             },
             FadeSpec {
                 name: "sqrt-exp".into(),
@@ -442,6 +456,7 @@ pub mod presets {
                 alpha_exp: Some(3.1e-5),
                 beta: Some(1000.0),
                 calendar_per_sqrt_day: None,
+                uncertainty: None,
             },
         ]
     }

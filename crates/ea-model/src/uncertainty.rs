@@ -131,8 +131,13 @@ impl DrawRng {
 pub const MAX_LOGNORMAL_SIGMA: f64 = 5.0;
 
 /// How a parameter varies about its nominal value (module docs).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+///
+/// In a scenario file either the long form `{ lognormal = { sigma = 0.1 } }`,
+/// `{ normal = { sd = 2e-4 } }`, `{ uniform = { lo = 1, hi = 2 } }`, or the shorthand
+/// `{ lognormal = 0.1 }`, `{ normal = 2e-4 }`, `{ uniform = [1, 2] }`. It serialises in the
+/// long form.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Distribution {
     /// `x₀ e^{σ z}`: median `x₀`, `sigma` the standard deviation of `ln x` (dimensionless).
     Lognormal {
@@ -212,6 +217,156 @@ impl Distribution {
     }
 }
 
+/// What a distribution's table holds: a number, a list of numbers or named numbers.
+enum DistArgs {
+    Scalar(f64),
+    List(Vec<f64>),
+    Fields(Vec<(String, f64)>),
+}
+
+impl<'de> Deserialize<'de> for DistArgs {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = DistArgs;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number, a list [lo, hi] or a table of numbers")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<DistArgs, E> {
+                Ok(DistArgs::Scalar(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<DistArgs, E> {
+                Ok(DistArgs::Scalar(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<DistArgs, E> {
+                Ok(DistArgs::Scalar(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<DistArgs, A::Error> {
+                let mut out = Vec::new();
+                while let Some(x) = a.next_element::<f64>()? {
+                    if out.len() == 2 {
+                        return Err(serde::de::Error::custom(
+                            "a uniform takes two bounds [lo, hi], got more",
+                        ));
+                    }
+                    out.push(x);
+                }
+                Ok(DistArgs::List(out))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<DistArgs, A::Error> {
+                let mut out = Vec::new();
+                while let Some(k) = a.next_key::<String>()? {
+                    if out.len() == 2 {
+                        return Err(serde::de::Error::custom(format!(
+                            "unexpected key `{k}`: a distribution has at most two numbers"
+                        )));
+                    }
+                    out.push((k, a.next_value::<f64>()?));
+                }
+                Ok(DistArgs::Fields(out))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl DistArgs {
+    /// The named numbers `names` of distribution `kind` (a scalar stands for the only one, a
+    /// list for them in order).
+    fn take<E: serde::de::Error>(self, kind: &str, names: &[&str]) -> Result<Vec<f64>, E> {
+        let form = if names.len() == 1 {
+            format!("{{ {kind} = X }} or {{ {kind} = {{ {} = X }} }}", names[0])
+        } else {
+            format!(
+                "{{ {kind} = [{0}, {1}] }} or {{ {kind} = {{ {0} = …, {1} = … }} }}",
+                names[0], names[1]
+            )
+        };
+        match self {
+            DistArgs::Scalar(x) if names.len() == 1 => Ok(vec![x]),
+            DistArgs::List(v) if v.len() == names.len() => Ok(v),
+            DistArgs::Fields(f) => {
+                let mut out = vec![f64::NAN; names.len()];
+                let mut seen = vec![false; names.len()];
+                for (k, v) in f {
+                    let Some(i) = names.iter().position(|n| *n == k) else {
+                        return Err(E::custom(format!(
+                            "unknown key `{k}` of a {kind} distribution: expected {form}"
+                        )));
+                    };
+                    out[i] = v;
+                    seen[i] = true;
+                }
+                if let Some(i) = seen.iter().position(|s| !s) {
+                    return Err(E::custom(format!(
+                        "a {kind} distribution needs `{}`: expected {form}",
+                        names[i]
+                    )));
+                }
+                Ok(out)
+            }
+            _ => Err(E::custom(format!("expected {form}"))),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Distribution {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Distribution;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(
+                    "a distribution: { lognormal = SIGMA }, { normal = SD } or \
+                     { uniform = [LO, HI] } (or the long forms with named keys)",
+                )
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<Distribution, A::Error> {
+                use serde::de::Error as _;
+                let Some(kind) = a.next_key::<String>()? else {
+                    return Err(A::Error::custom(
+                        "an empty distribution: expected one of lognormal, normal, uniform",
+                    ));
+                };
+                let d = match kind.as_str() {
+                    "lognormal" => Distribution::Lognormal {
+                        sigma: a.next_value::<DistArgs>()?.take(&kind, &["sigma"])?[0],
+                    },
+                    "normal" => Distribution::Normal {
+                        sd: a.next_value::<DistArgs>()?.take(&kind, &["sd"])?[0],
+                    },
+                    "uniform" => {
+                        let v = a.next_value::<DistArgs>()?.take(&kind, &["lo", "hi"])?;
+                        Distribution::Uniform { lo: v[0], hi: v[1] }
+                    }
+                    other => {
+                        return Err(A::Error::custom(format!(
+                            "unknown distribution `{other}`: expected one of lognormal, normal, \
+                             uniform"
+                        )));
+                    }
+                };
+                if let Some(more) = a.next_key::<String>()? {
+                    return Err(A::Error::custom(format!(
+                        "one distribution per parameter: got `{kind}` and `{more}`"
+                    )));
+                }
+                Ok(d)
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
 /// P10 / P50 / P90 of a sketch.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Bands {
@@ -223,8 +378,10 @@ pub struct Bands {
     pub p90: f64,
 }
 
-/// Mergeable streaming quantiles with relative error `α` (module docs).
-#[derive(Debug, Clone, PartialEq)]
+/// Mergeable streaming quantiles with relative error `α` (module docs). Serialisable (serde), so
+/// that chunks computed elsewhere (a Dask worker) can be gathered and merged.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(into = "SketchWire", try_from = "SketchWire")]
 pub struct QuantileSketch {
     rel_error: f64,
     ln_gamma: f64,
@@ -235,6 +392,71 @@ pub struct QuantileSketch {
     non_finite: u64,
     min: f64,
     max: f64,
+}
+
+/// The serialised form of a [`QuantileSketch`]: buckets as `(index, count)` lists, `min`/`max`
+/// absent when empty (JSON has no infinity). Read back through [`QuantileSketch::new`], so a
+/// tampered relative error is refused.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SketchWire {
+    rel_error: f64,
+    pos: Vec<(i32, u64)>,
+    neg: Vec<(i32, u64)>,
+    zeros: u64,
+    count: u64,
+    non_finite: u64,
+    min: Option<f64>,
+    max: Option<f64>,
+}
+
+impl From<QuantileSketch> for SketchWire {
+    fn from(s: QuantileSketch) -> Self {
+        SketchWire {
+            rel_error: s.rel_error,
+            min: s.min(),
+            max: s.max(),
+            pos: s.pos.into_iter().collect(),
+            neg: s.neg.into_iter().collect(),
+            zeros: s.zeros,
+            count: s.count,
+            non_finite: s.non_finite,
+        }
+    }
+}
+
+impl TryFrom<SketchWire> for QuantileSketch {
+    type Error = ModelError;
+    fn try_from(w: SketchWire) -> Result<Self, ModelError> {
+        let mut s = QuantileSketch::new(w.rel_error)?;
+        let total: u64 = w
+            .pos
+            .iter()
+            .chain(&w.neg)
+            .map(|&(_, c)| c)
+            .fold(w.zeros, u64::saturating_add);
+        let bounded = |x: Option<f64>| x.is_none_or(f64::is_finite);
+        if total != w.count
+            || (w.count > 0) != (w.min.is_some() && w.max.is_some())
+            || !bounded(w.min)
+            || !bounded(w.max)
+        {
+            return Err(ModelError::Invalid {
+                field: "sketch".into(),
+                message: "inconsistent quantile sketch (bucket counts, count and min/max \
+                          disagree)"
+                    .into(),
+            });
+        }
+        s.pos = w.pos.into_iter().collect();
+        s.neg = w.neg.into_iter().collect();
+        s.zeros = w.zeros;
+        s.count = w.count;
+        s.non_finite = w.non_finite;
+        s.min = w.min.unwrap_or(f64::INFINITY);
+        s.max = w.max.unwrap_or(f64::NEG_INFINITY);
+        Ok(s)
+    }
 }
 
 impl QuantileSketch {
@@ -686,11 +908,48 @@ mod tests {
         );
         let e = read("alpha = { lognormal = { sigma = 0.1, sd = 1 } }").unwrap_err();
         assert!(
-            e.to_string().contains("unexpected keys in table: sd"),
+            e.to_string().contains("unknown key `sd` of a lognormal"),
             "{e}"
         );
         let e = read("alpha = { beta = { a = 1 } }").unwrap_err();
-        assert!(e.to_string().contains("unknown variant `beta`"), "{e}");
+        assert!(e.to_string().contains("unknown distribution `beta`"), "{e}");
+        // The shorthand forms.
+        assert_eq!(
+            read("alpha = { lognormal = 0.1 }").unwrap(),
+            Distribution::Lognormal { sigma: 0.1 }
+        );
+        assert_eq!(
+            read("alpha = { normal = 2 }").unwrap(),
+            Distribution::Normal { sd: 2.0 }
+        );
+        assert_eq!(
+            read("alpha = { uniform = [1, 2.5] }").unwrap(),
+            Distribution::Uniform { lo: 1.0, hi: 2.5 }
+        );
+        for (bad, says) in [
+            ("alpha = { uniform = 1 }", "expected { uniform = [lo, hi] }"),
+            ("alpha = { uniform = [1, 2, 3] }", "two bounds"),
+            ("alpha = { uniform = { lo = 1 } }", "needs `hi`"),
+            (
+                "alpha = { lognormal = 0.1, normal = 1 }",
+                "one distribution per",
+            ),
+            ("alpha = {}", "an empty distribution"),
+            ("alpha = 0.1", "a distribution"),
+        ] {
+            let e = read(bad).unwrap_err().to_string();
+            assert!(e.contains(says), "{bad}: {e}");
+        }
+        // Long form out, either form in.
+        let back: Spec = toml::from_str(
+            &toml::to_string(&std::collections::BTreeMap::from([(
+                "alpha",
+                Distribution::Uniform { lo: 1.0, hi: 2.0 },
+            )]))
+            .unwrap(),
+        )
+        .unwrap();
+        assert_eq!(back.alpha, Distribution::Uniform { lo: 1.0, hi: 2.0 });
     }
 
     proptest! {

@@ -48,6 +48,7 @@ struct PartialAircraft {
     efficiency: Option<f64>,
     cd0: Option<f64>,
     k: Option<f64>,
+    uncertainty: Option<ea_model::uncertain::UncertaintyMap>,
 }
 
 /// `[battery]` with every key optional.
@@ -58,6 +59,7 @@ struct PartialBattery {
     voltage_v: Option<f64>,
     eol_soh: Option<f64>,
     one_c_current_a: Option<f64>,
+    uncertainty: Option<ea_model::uncertain::UncertaintyMap>,
 }
 
 /// A scenario file as written: every table optional.
@@ -76,9 +78,11 @@ struct PartialScenario {
 
 impl PartialScenario {
     /// The defaults with this file's keys laid over them, and the names of the defaults used.
-    fn over_defaults(self) -> (ScenarioSpec, Vec<String>) {
+    fn over_defaults(mut self) -> (ScenarioSpec, Vec<String>) {
         let mut spec = ScenarioSpec::default();
         let mut used = Vec::new();
+        spec.aircraft.uncertainty = self.aircraft.as_mut().and_then(|a| a.uncertainty.take());
+        spec.battery.uncertainty = self.battery.as_mut().and_then(|b| b.uncertainty.take());
         macro_rules! lay {
             ($table:ident, $part:expr, $($key:ident),+) => {
                 match $part {
@@ -263,6 +267,33 @@ mod tests {
         // Unknown keys are still errors with their line.
         let e = parse_partial("[battery]\ncapacity = 3\n", "u.toml").unwrap_err();
         assert!(e.to_string().starts_with("u.toml:2:"), "{e}");
+    }
+
+    #[test]
+    fn a_partial_file_carries_uncertainty_and_bad_forms_name_their_line() {
+        let text = "[battery]\ncapacity_ah = 69.3\nuncertainty = { capacity_ah = { normal = 1.5 } }\n\
+                    [aircraft]\nuncertainty = { mass_kg = { uniform = [590, 610] } }\n\
+                    [[fade]]\nname = \"s\"\nlaw = \"sqrt\"\nalpha = 2.41e-3\n\
+                    [fade.uncertainty]\nalpha = { lognormal = 0.1 }\n";
+        let spec = parse_toml(text, "u.toml").unwrap();
+        let sm = ea_model::uncertain::ScenarioSampler::new(&spec).unwrap();
+        assert_eq!(
+            sm.parameters(),
+            ["aircraft.mass_kg", "battery.capacity_ah", "fade[s].alpha"]
+        );
+        let bad = text.replace(
+            "{ lognormal = 0.1 }",
+            "{ lognormal = { sigma = 0.1, mu = 0 } }",
+        );
+        let e = parse_toml(&bad, "u.toml").unwrap_err().to_string();
+        assert!(e.starts_with("u.toml:11:"), "{e}");
+        assert!(e.contains("unknown key `mu` of a lognormal"), "{e}");
+        let bad = text.replace("{ normal = 1.5 }", "{ normal = -1.5 }");
+        let e = parse_toml(&bad, "u.toml").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "invalid battery.uncertainty.capacity_ah.sd = -1.5 Ah: expected a finite number >= 0"
+        );
     }
 
     #[test]
