@@ -6,6 +6,7 @@
 //! | 1 | internal error (a bug: please report it) |
 //! | 2 | bad input: arguments, scenario files, data files, unwritable output paths |
 //! | 3 | the request is valid but no cruise speed can fly the mission |
+//! | 130 | interrupted (Ctrl-C) during a Monte Carlo run |
 
 /// An error with its exit code and a one-line message.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,6 +19,8 @@ pub struct CliError {
 
 /// Exit code for bad input.
 pub const EXIT_USAGE: i32 = 2;
+/// Exit code when the user interrupts a run (Ctrl-C: 128 + SIGINT).
+pub const EXIT_INTERRUPTED: i32 = 130;
 /// Exit code when no speed is feasible for the mission.
 pub const EXIT_INFEASIBLE: i32 = 3;
 
@@ -45,6 +48,7 @@ impl From<ea_sweep::Error> for CliError {
             ea_sweep::ErrorKind::BadInput => EXIT_USAGE,
             ea_sweep::ErrorKind::Infeasible => EXIT_INFEASIBLE,
             ea_sweep::ErrorKind::Internal => 1,
+            ea_sweep::ErrorKind::Interrupted => EXIT_INTERRUPTED,
         };
         Self {
             code,

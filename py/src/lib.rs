@@ -65,6 +65,7 @@ fn lib_error(e: impl Into<ea_sweep::Error>) -> PyErr {
         ErrorKind::BadInput => PyValueError::new_err(message),
         ErrorKind::Infeasible => InfeasibleMissionError::new_err(message),
         ErrorKind::Internal => PyRuntimeError::new_err(message),
+        ErrorKind::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err(message),
     }
 }
 

@@ -285,7 +285,12 @@ impl ScenarioSpec {
             });
         }
         // The uncertainty tables (unknown keys, bad distributions, covariances).
-        crate::uncertain::ScenarioSampler::new(self)?;
+        if self.aircraft.uncertainty.is_some()
+            || self.battery.uncertainty.is_some()
+            || self.fade.iter().any(|f| f.uncertainty.is_some())
+        {
+            crate::uncertain::ScenarioSampler::new(self)?;
+        }
         Ok(Scenario {
             aircraft,
             battery,

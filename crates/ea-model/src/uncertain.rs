@@ -362,7 +362,6 @@ impl ScenarioSampler {
                 LawKind::Sqrt => "sqrt",
                 LawKind::SqrtExp => "sqrt-exp",
             };
-            let mut joint: &[usize] = &[];
             if let Some(c) = &u.covariance {
                 let n = own.len();
                 let field = format!("{table}.uncertainty.covariance");
@@ -401,9 +400,7 @@ impl ScenarioSampler {
                     names.push(format!("{table}.{o}"));
                 }
                 steps.push(Step::Joint(fi, own.to_vec(), l));
-                joint = own;
             }
-            let _ = joint;
             singles(
                 &table,
                 &u.params,

@@ -13,6 +13,8 @@ pub enum ErrorKind {
     Infeasible,
     /// A bug: please report it. Exit 1.
     Internal,
+    /// The user stopped the work (Ctrl-C). Exit 130.
+    Interrupted,
 }
 
 /// Everything that can go wrong above the model.
@@ -73,6 +75,9 @@ pub enum Error {
         /// The DOD that first flight needs, fraction (`> dod_max`).
         shallowest_dod: f64,
     },
+    /// The run was cancelled between two chunks of work (Ctrl-C).
+    #[error("interrupted: stopped before the run was complete, nothing was written")]
+    Interrupted,
 }
 
 impl Error {
@@ -81,6 +86,7 @@ impl Error {
         match self {
             Error::Optimizer(_) => ErrorKind::Internal,
             Error::NoFeasibleSpeed { .. } => ErrorKind::Infeasible,
+            Error::Interrupted => ErrorKind::Interrupted,
             _ => ErrorKind::BadInput,
         }
     }

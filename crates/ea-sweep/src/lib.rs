@@ -8,6 +8,8 @@
 //! * [`uam`] — the UAM-like fixed-leg mission: most flights per battery type and cruise speed,
 //!   the crossovers where the preferred battery changes, and per-flight histories
 //!   (Paek, Kim & Raj, Section 4, Fig. 6);
+//! * [`montecarlo`] — P10/P50/P90 bands on lifetimes and optima from the scenario's
+//!   uncertainty tables, streaming, reproducible on any thread count;
 //! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line;
 //! * [`discharge`] — the fit of a Traub cell (on `ea-fit`); the curve and cell files live in
 //!   `ea-io` and are re-exported there.
@@ -39,6 +41,7 @@ pub mod config;
 pub mod discharge;
 pub mod error;
 pub mod lifetime;
+pub mod montecarlo;
 pub mod optimize;
 pub mod request;
 pub mod study;

@@ -1,0 +1,798 @@
+//! Monte Carlo bands on the studies' answers (issue 12).
+//!
+//! Draw `k` of a run builds a scenario from the request's uncertainty tables with
+//! [`ScenarioSampler::draw_into`]`(seed, k)` (every uncertain parameter sampled from the one
+//! counter-based stream [`ea_model::uncertainty::DrawRng::for_draw`]`(seed, k)`, in the order
+//! documented in [`ea_model::uncertain`]), flies the requested study on it, and folds each
+//! reported number into its own [`QuantileSketch`] and each yes/no outcome into an integer count
+//! ([`McStats`]). Nothing is stored per draw: memory is bounded by the sketches (a few thousand
+//! buckets each) whatever the number of draws.
+//!
+//! **Determinism.** Draws run in chunks of [`CHUNK_DRAWS`] in parallel (rayon); a draw depends
+//! only on `(spec, seed, k)`, and merging sketches adds integer counts, so the result is the
+//! same on any thread count, for any chunking and in any merge order ([`McStats::merge`]): a run
+//! of draws `0..n` equals the merge of runs `0..m` and `m..n`. This is what `eaplan.dask` uses
+//! to spread draw ranges over a cluster.
+//!
+//! **Bands.** P10/P50/P90 are the sketch's quantiles, within [`REL_ERROR`] (relative) of the
+//! sample's order statistics; the sample quantile itself has a sampling error of order
+//! `√(q(1−q)/N)/f(x_q)`, so a band from 1000 draws is good to a few percent.
+//!
+//! **Bad draws.** A drawn scenario outside the physical ranges (a normal distribution can leave
+//! them) stops the run with bad input naming the draw; a fixed-leg draw on which no speed can
+//! fly the leg is counted (`infeasible`) and its numbers left out of the bands.
+//!
+//! Limits: 1 to [`MAX_DRAWS`] draws per run.
+
+use ea_model::lifetime::{LifetimeOptions, LifetimeSummary};
+use ea_model::mission::{FixedLegSpec, MissionSpec};
+use ea_model::params::{Scenario, ScenarioSpec};
+use ea_model::uncertain::ScenarioSampler;
+use ea_model::uncertainty::{Bands, QuantileSketch};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::Error;
+use crate::optimize::{Objective, SpeedBounds, optimize_scenario};
+use crate::request::Resolved;
+
+/// Most draws of one run (each is a whole study; beyond this a run would take hours).
+pub const MAX_DRAWS: u64 = 10_000_000;
+/// Draws per chunk: the unit of parallel work, of progress reports and of cancellation.
+pub const CHUNK_DRAWS: u64 = 64;
+/// Relative error of every sketch's quantiles.
+pub const REL_ERROR: f64 = 1e-3;
+
+/// Which draws to run: `first .. first + count` under `seed`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Draws {
+    /// Number of draws, `1..=`[`MAX_DRAWS`].
+    pub count: u64,
+    /// Seed of the streams.
+    pub seed: u64,
+    /// First draw number (0 for a whole run; a chunk of a distributed run starts later).
+    pub first: u64,
+}
+
+impl Draws {
+    /// Draws `0..count` under `seed`.
+    pub fn new(count: u64, seed: u64) -> Self {
+        Self {
+            count,
+            seed,
+            first: 0,
+        }
+    }
+
+    /// Checks the count (and that the range does not overflow).
+    ///
+    /// # Errors
+    /// `count` is 0 or above [`MAX_DRAWS`].
+    pub fn validate(&self) -> Result<(), Error> {
+        if self.count == 0 || self.count > MAX_DRAWS {
+            return Err(Error::invalid(
+                "draws",
+                format!(
+                    "{}: expected 1 to {MAX_DRAWS} Monte Carlo draws",
+                    self.count
+                ),
+            ));
+        }
+        if self.first.checked_add(self.count).is_none() {
+            return Err(Error::invalid(
+                "draws",
+                format!("first draw {} + {} overflows", self.first, self.count),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Progress and cancellation of a run, polled between chunks (from several threads).
+pub trait Progress: Sync {
+    /// `draws` more draws are done.
+    fn advance(&self, _draws: u64) {}
+    /// Whether to stop (the run then fails with [`Error::Interrupted`]).
+    fn cancelled(&self) -> bool {
+        false
+    }
+}
+
+/// No progress report, never cancelled.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Silent;
+impl Progress for Silent {}
+
+/// The numbers one draw reports: `(row, metric)` slots and named yes/no events.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Layout {
+    /// The study (`lifetime`, `optimize`, `optimize-uam`).
+    pub study: String,
+    /// One `(row, metric)` per reported number, e.g. `("sqrt", "cycles")`.
+    pub slots: Vec<(String, String)>,
+    /// Event names, e.g. `best:sqrt`.
+    pub events: Vec<String>,
+}
+
+/// Streaming statistics of a run (or of a chunk of one): mergeable and serialisable.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct McStats {
+    /// What the slots and events are.
+    pub layout: Layout,
+    /// Draws folded in.
+    pub draws: u64,
+    /// One sketch per slot.
+    pub values: Vec<QuantileSketch>,
+    /// Draws on which each event happened.
+    pub events: Vec<u64>,
+}
+
+impl McStats {
+    /// Empty statistics of `layout`.
+    pub fn new(layout: Layout) -> Self {
+        // REL_ERROR is inside the accepted range.
+        let sketch = QuantileSketch::new(REL_ERROR).unwrap_or_else(|_| unreachable!());
+        Self {
+            values: vec![sketch; layout.slots.len()],
+            events: vec![0; layout.events.len()],
+            draws: 0,
+            layout,
+        }
+    }
+
+    /// Adds another chunk of the same run. Exact: any split and order give the same result.
+    ///
+    /// # Errors
+    /// The two come from different studies or requests (their layouts differ).
+    pub fn merge(&mut self, other: &McStats) -> Result<(), Error> {
+        if other.layout != self.layout {
+            return Err(Error::invalid(
+                "draws",
+                "cannot merge Monte Carlo chunks of different studies or scenarios",
+            ));
+        }
+        for (a, b) in self.values.iter_mut().zip(&other.values) {
+            a.merge(b)?;
+        }
+        for (a, b) in self.events.iter_mut().zip(&other.events) {
+            *a += b;
+        }
+        self.draws += other.draws;
+        Ok(())
+    }
+
+    fn fold(&mut self, values: &[f64], events: &[bool]) {
+        for (s, &x) in self.values.iter_mut().zip(values) {
+            s.add(x);
+        }
+        for (c, &e) in self.events.iter_mut().zip(events) {
+            *c += u64::from(e);
+        }
+        self.draws += 1;
+    }
+
+    /// The bands of `(row, metric)` (`None` when unknown or no draw gave a finite value).
+    pub fn bands(&self, row: &str, metric: &str) -> Option<Bands> {
+        let i = self
+            .layout
+            .slots
+            .iter()
+            .position(|(r, m)| r == row && m == metric)?;
+        self.values[i].bands()
+    }
+
+    /// The fraction of draws on which `event` happened (`None` when unknown or no draws).
+    pub fn probability(&self, event: &str) -> Option<f64> {
+        let i = self.layout.events.iter().position(|e| e == event)?;
+        (self.draws > 0).then(|| self.events[i] as f64 / self.draws as f64)
+    }
+
+    /// Every row's bands and every event's probability.
+    pub fn report(&self) -> McReport {
+        let mut rows: Vec<McRow> = Vec::new();
+        for ((row, metric), s) in self.layout.slots.iter().zip(&self.values) {
+            if rows.last().is_none_or(|r| &r.row != row) {
+                rows.push(McRow {
+                    row: row.clone(),
+                    bands: Vec::new(),
+                });
+            }
+            if let Some(r) = rows.last_mut() {
+                r.bands.push((metric.clone(), s.bands()));
+            }
+        }
+        McReport {
+            study: self.layout.study.clone(),
+            draws: self.draws,
+            rows,
+            events: self
+                .layout
+                .events
+                .iter()
+                .zip(&self.events)
+                .map(|(name, &count)| McEvent {
+                    name: name.clone(),
+                    count,
+                    probability: if self.draws == 0 {
+                        0.0
+                    } else {
+                        count as f64 / self.draws as f64
+                    },
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The bands of one row of a study (a fade scenario, or `best`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct McRow {
+    /// Row name.
+    pub row: String,
+    /// `(metric, bands)` in the study's order; `None` when no draw gave a finite value.
+    pub bands: Vec<(String, Option<Bands>)>,
+}
+
+/// One event's count and probability.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct McEvent {
+    /// Event name.
+    pub name: String,
+    /// Draws on which it happened.
+    pub count: u64,
+    /// `count / draws`.
+    pub probability: f64,
+}
+
+/// What [`McStats::report`] gives.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct McReport {
+    /// The study.
+    pub study: String,
+    /// Draws.
+    pub draws: u64,
+    /// Rows, in the study's order.
+    pub rows: Vec<McRow>,
+    /// Events, in the study's order.
+    pub events: Vec<McEvent>,
+}
+
+/// The sampler of a resolved request.
+///
+/// # Errors
+/// No parameter of the scenario carries a distribution: a banded answer would be the nominal
+/// one repeated (bad input, so that a forgotten uncertainty table is not silently ignored).
+pub fn sampler(spec: &ScenarioSpec) -> Result<ScenarioSampler, Error> {
+    let s = ScenarioSampler::new(spec)?;
+    if s.is_empty() {
+        return Err(Error::invalid(
+            "draws",
+            "no parameter of the scenario carries a distribution: add an uncertainty table \
+             (e.g. [fade.uncertainty] alpha = { lognormal = 0.1 }) to the scenario file",
+        ));
+    }
+    Ok(s)
+}
+
+/// Runs `study` on every draw of `draws`, folding into statistics of `layout`.
+fn run<F>(
+    sampler: &ScenarioSampler,
+    layout: Layout,
+    draws: &Draws,
+    progress: &dyn Progress,
+    study: F,
+) -> Result<McStats, Error>
+where
+    F: Fn(&Scenario, &mut [f64], &mut [bool]) -> Result<(), Error> + Sync,
+{
+    draws.validate()?;
+    let (nv, ne) = (layout.slots.len(), layout.events.len());
+    let chunks = draws.count.div_ceil(CHUNK_DRAWS);
+    let empty = McStats::new(layout);
+    (0..chunks)
+        .into_par_iter()
+        .try_fold(
+            || (empty.clone(), sampler.nominal().clone()),
+            |(mut acc, mut spec), c| {
+                if progress.cancelled() {
+                    return Err(Error::Interrupted);
+                }
+                let lo = draws.first + c * CHUNK_DRAWS;
+                let hi = (lo + CHUNK_DRAWS).min(draws.first + draws.count);
+                let (mut values, mut events) = (vec![f64::NAN; nv], vec![false; ne]);
+                for k in lo..hi {
+                    sampler.draw_into(draws.seed, k, &mut spec);
+                    let scenario = spec.validate().map_err(|e| {
+                        Error::invalid(
+                            "draws",
+                            format!(
+                                "draw {k} (seed {}) is not a physical scenario: {e}; the \
+                                 distributions reach outside the parameter's range (a \
+                                 lognormal keeps a positive quantity positive)",
+                                draws.seed
+                            ),
+                        )
+                    })?;
+                    values.fill(f64::NAN);
+                    events.fill(false);
+                    study(&scenario, &mut values, &mut events)?;
+                    acc.fold(&values, &events);
+                }
+                progress.advance(hi - lo);
+                Ok((acc, spec))
+            },
+        )
+        .map(|r| r.map(|(acc, _)| acc))
+        .try_reduce(
+            || empty.clone(),
+            |mut a, b| {
+                a.merge(&b)?;
+                Ok(a)
+            },
+        )
+}
+
+/// Metrics of [`lifetimes`], per fade scenario.
+pub const LIFETIME_METRICS: [&str; 4] =
+    ["cycles", "total_endurance_h", "total_range_km", "final_soh"];
+
+/// Bands on the lifetime of every fade scenario of `req` at `speed_kmh` on the request's
+/// mission: rows = scenario names, metrics [`LIFETIME_METRICS`]. A full discharge uses the
+/// closed form (O(1) per life).
+///
+/// # Errors
+/// Bad draws or counts, no uncertain parameter, an invalid speed, a draw outside the physical
+/// ranges, or [`Error::Interrupted`].
+pub fn lifetimes(
+    req: &Resolved,
+    speed_kmh: f64,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<McStats, Error> {
+    let sampler = sampler(&req.spec)?;
+    crate::study::check_speed("speed", speed_kmh)?;
+    let names: Vec<String> = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
+    let layout = Layout {
+        study: "lifetime".into(),
+        slots: names
+            .iter()
+            .flat_map(|n| {
+                LIFETIME_METRICS
+                    .iter()
+                    .map(move |m| (n.clone(), m.to_string()))
+            })
+            .collect(),
+        events: Vec::new(),
+    };
+    let (mission, options) = (req.mission, req.options);
+    run(&sampler, layout, draws, progress, |s, v, _| {
+        let m = mission.build(s, ea_model::units::kmh_to_ms(speed_kmh))?;
+        for (i, f) in s.fades.iter().enumerate() {
+            let life = crate::study::life(s, f, &m, &options, None)?;
+            put_life(&mut v[4 * i..4 * i + 4], &life);
+        }
+        Ok(())
+    })
+}
+
+fn put_life(v: &mut [f64], s: &LifetimeSummary) {
+    v[0] = s.cycles as f64;
+    v[1] = s.total_duration_s / 3600.0;
+    v[2] = s.total_distance_m / 1000.0;
+    v[3] = s.final_soh;
+}
+
+/// Metrics of [`optimize_full_discharge`], per fade scenario.
+pub const OPTIMIZE_METRICS: [&str; 4] =
+    ["speed_kmh", "cycles", "total_endurance_h", "total_range_km"];
+
+/// Bands on the optimum of every fade scenario of `req` on the full-discharge mission (rows =
+/// scenario names, metrics [`OPTIMIZE_METRICS`]) and the events `best:NAME`: that scenario has
+/// the largest objective on the draw (ties: the first).
+///
+/// # Errors
+/// As [`lifetimes`], plus invalid bounds.
+pub fn optimize_full_discharge(
+    req: &Resolved,
+    objective: Objective,
+    bounds: &SpeedBounds,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<McStats, Error> {
+    let sampler = sampler(&req.spec)?;
+    crate::sweep::speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh)?;
+    let names: Vec<String> = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
+    let layout = Layout {
+        study: "optimize".into(),
+        slots: names
+            .iter()
+            .flat_map(|n| {
+                OPTIMIZE_METRICS
+                    .iter()
+                    .map(move |m| (n.clone(), m.to_string()))
+            })
+            .collect(),
+        events: names.iter().map(|n| format!("best:{n}")).collect(),
+    };
+    let options = req.options;
+    run(&sampler, layout, draws, progress, |s, v, e| {
+        let mut best = (f64::NEG_INFINITY, usize::MAX);
+        for (i, f) in s.fades.iter().enumerate() {
+            let r = optimize_scenario(s, f, objective, bounds, &options)?;
+            let score = match objective {
+                Objective::Endurance => r.total_endurance_h,
+                Objective::Range => r.total_range_km,
+            };
+            if score > best.0 {
+                best = (score, i);
+            }
+            v[4 * i..4 * i + 4].copy_from_slice(&[
+                r.speed_kmh,
+                r.cycles as f64,
+                r.total_endurance_h,
+                r.total_range_km,
+            ]);
+        }
+        if let Some(x) = e.get_mut(best.1) {
+            *x = true;
+        }
+        Ok(())
+    })
+}
+
+/// Bands on the fixed-leg optimisation of `req` over `speeds_kmh`:
+///
+/// * row `best`: `speed_kmh`, `flights`, `distance_km` of the draw's best (scenario, speed);
+/// * per scenario: `best_speed_kmh` and `flights` at that scenario's own best speed, and
+///   `flights_at_nominal_best` at the nominal optimum's speed `nominal_best_kmh`;
+///
+/// and the events `best:NAME` (the scenario is best overall on the draw),
+/// `best_at_nominal_speed:NAME` (it flies the most flights at `nominal_best_kmh`) and
+/// `infeasible` (no speed flies the leg on the draw; its numbers are left out).
+///
+/// # Errors
+/// As [`lifetimes`].
+pub fn optimize_uam(
+    req: &Resolved,
+    mission: &FixedLegSpec,
+    speeds_kmh: &[f64],
+    nominal_best_kmh: f64,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<McStats, Error> {
+    let sampler = sampler(&req.spec)?;
+    crate::study::check_speeds(speeds_kmh)?;
+    let at = speeds_kmh
+        .iter()
+        .position(|&v| v == nominal_best_kmh)
+        .ok_or_else(|| {
+            Error::invalid(
+                "speed",
+                format!("the nominal best speed {nominal_best_kmh} km/h is not on the grid"),
+            )
+        })?;
+    let names: Vec<String> = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
+    let mut slots: Vec<(String, String)> = ["speed_kmh", "flights", "distance_km"]
+        .iter()
+        .map(|m| ("best".to_string(), m.to_string()))
+        .collect();
+    for n in &names {
+        for m in ["best_speed_kmh", "flights", "flights_at_nominal_best"] {
+            slots.push((n.clone(), m.to_string()));
+        }
+    }
+    let mut events: Vec<String> = names.iter().map(|n| format!("best:{n}")).collect();
+    events.extend(names.iter().map(|n| format!("best_at_nominal_speed:{n}")));
+    events.push("infeasible".into());
+    let layout = Layout {
+        study: "optimize-uam".into(),
+        slots,
+        events,
+    };
+    let options: LifetimeOptions = req.options;
+    let nf = names.len();
+    run(&sampler, layout, draws, progress, |s, v, e| {
+        let o = match crate::uam::optimize_uam(s, mission, speeds_kmh, &options) {
+            Ok(o) => o,
+            Err(err) if err.is_infeasible() => {
+                e[2 * nf] = true;
+                return Ok(());
+            }
+            Err(err) => return Err(err),
+        };
+        v[0] = o.best.speed_kmh;
+        v[1] = o.best.flights as f64;
+        v[2] = o.best.distance_km;
+        let row = &o.per_speed[at];
+        for (i, n) in names.iter().enumerate() {
+            if let Some(b) = o.best_per_scenario.iter().find(|b| &b.scenario == n) {
+                v[3 + 3 * i] = b.speed_kmh;
+                v[4 + 3 * i] = b.flights as f64;
+            }
+            v[5 + 3 * i] = row.scenarios[i].flights as f64;
+            e[i] = &o.best.scenario == n;
+            e[nf + i] = row.best_scenario.as_deref() == Some(n.as_str());
+        }
+        Ok(())
+    })
+}
+
+/// The mission of a request as the Monte Carlo studies need it: the fixed leg, if any.
+pub fn fixed_leg(req: &Resolved) -> Option<FixedLegSpec> {
+    match req.mission {
+        MissionSpec::FixedLeg(m) => Some(m),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::request::{Request, ScenarioSource};
+    use ea_model::uncertain::FadeUncertainty;
+    use ea_model::uncertainty::Distribution;
+
+    /// Φ⁻¹(0.9).
+    const Z90: f64 = 1.281_551_565_544_600_4;
+
+    fn request(sigma: f64, mission: MissionSpec) -> Resolved {
+        let mut spec = ScenarioSpec::default();
+        for f in &mut spec.fade {
+            f.uncertainty = Some(FadeUncertainty {
+                params: [("alpha".to_string(), Distribution::Lognormal { sigma })].into(),
+                covariance: None,
+            });
+        }
+        Request {
+            source: ScenarioSource::Spec(Box::new(spec)),
+            mission,
+            ..Request::default()
+        }
+        .resolve()
+        .unwrap()
+    }
+
+    #[test]
+    fn draws_do_not_depend_on_threads_or_chunks() {
+        let req = request(0.2, MissionSpec::FullDischarge);
+        let d = Draws::new(1000, 77);
+        let on = |threads: usize, d: Draws| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| lifetimes(&req, 100.0, &d, &Silent).unwrap())
+        };
+        let one = on(1, d);
+        assert_eq!(one.draws, 1000);
+        assert_eq!(on(2, d), one);
+        // Two chunks with a boundary inside a CHUNK_DRAWS block, merged either way round.
+        let a = on(2, Draws { count: 333, ..d });
+        let b = on(
+            1,
+            Draws {
+                count: 667,
+                first: 333,
+                ..d
+            },
+        );
+        let mut ab = a.clone();
+        ab.merge(&b).unwrap();
+        let mut ba = b;
+        ba.merge(&a).unwrap();
+        assert_eq!(ab, one);
+        assert_eq!(ba, one);
+        // Serialised and read back (what a Dask worker sends): the same statistics.
+        let back: McStats = serde_json::from_str(&serde_json::to_string(&one).unwrap()).unwrap();
+        assert_eq!(back, one);
+        // Another seed gives other numbers.
+        assert_ne!(on(2, Draws::new(1000, 78)), one);
+    }
+
+    #[test]
+    fn lognormal_alpha_gives_the_analytic_bands_of_the_cycles() {
+        // Cycles fall monotonically with alpha, so their quantiles are the lives at alpha's
+        // quantiles: P50 at the nominal alpha, P10 at alpha·e^{+1.2816σ}, P90 at e^{−1.2816σ}.
+        let sigma = 0.1;
+        let req = request(sigma, MissionSpec::FullDischarge);
+        let n = 4000;
+        let stats = lifetimes(&req, 100.0, &Draws::new(n, 2026), &Silent).unwrap();
+        let opts = req.options;
+        let m = MissionSpec::FullDischarge
+            .build(&req.scenario, ea_model::units::kmh_to_ms(100.0))
+            .unwrap();
+        for (fi, f) in req.spec.fade.iter().enumerate() {
+            let life_at = |z: f64| {
+                let mut spec = req.spec.clone();
+                spec.fade[fi].alpha = f.alpha * (sigma * z).exp();
+                spec.fade[fi].uncertainty = None;
+                let s = spec.validate().unwrap();
+                crate::study::life(&s, &s.fades[fi], &m, &opts, None)
+                    .unwrap()
+                    .cycles as f64
+            };
+            let b = stats.bands(&f.name, "cycles").unwrap();
+            // Sampling error of the alpha quantile (lognormal density), ×2 for N ∝ α^-2 or
+            // ×1 for the linear law: 4 standard errors plus the sketch's 0.1 %.
+            for (q, z, got) in [(0.1, Z90, b.p10), (0.5, 0.0, b.p50), (0.9, -Z90, b.p90)] {
+                let density = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
+                let se_rel = (q * (1.0 - q) / n as f64).sqrt() / density * sigma;
+                let truth = life_at(z);
+                assert!(
+                    (got / truth - 1.0).abs() < 2.0 * 4.0 * se_rel + 2e-3,
+                    "{} q={q}: {got} vs {truth} (se {se_rel})",
+                    f.name
+                );
+            }
+            // The nominal life is the median's.
+            assert!(b.p10 < b.p50 && b.p50 < b.p90, "{b:?}");
+        }
+    }
+
+    #[test]
+    fn p10_p90_covers_80_percent_of_independent_lives() {
+        // Truth known: the same law; the bands from seed 1 cover ≈ 80 % of lives drawn with
+        // seed 2, each computed alone.
+        let req = request(0.3, MissionSpec::FullDischarge);
+        let n = 3000;
+        let b = lifetimes(&req, 90.0, &Draws::new(n, 1), &Silent)
+            .unwrap()
+            .bands("sqrt", "total_range_km")
+            .unwrap();
+        let sampler = ScenarioSampler::new(&req.spec).unwrap();
+        let opts = req.options;
+        let inside = (0..n)
+            .filter(|&k| {
+                let s = sampler.draw(2, k).validate().unwrap();
+                let m = MissionSpec::FullDischarge
+                    .build(&s, ea_model::units::kmh_to_ms(90.0))
+                    .unwrap();
+                let f = s.fades.iter().find(|f| f.name == "sqrt").unwrap();
+                let x = crate::study::life(&s, f, &m, &opts, None)
+                    .unwrap()
+                    .total_distance_m
+                    / 1000.0;
+                (b.p10..=b.p90).contains(&x)
+            })
+            .count();
+        let cover = inside as f64 / n as f64;
+        assert!((cover - 0.8).abs() < 0.03, "{cover}");
+    }
+
+    #[test]
+    fn bad_requests_are_refused_with_one_line() {
+        let req = request(0.1, MissionSpec::FullDischarge);
+        for (d, says) in [
+            (Draws::new(0, 1), "invalid draws: 0: expected 1 to 10000000"),
+            (Draws::new(MAX_DRAWS + 1, 1), "expected 1 to 10000000"),
+        ] {
+            let e = lifetimes(&req, 100.0, &d, &Silent).unwrap_err().to_string();
+            assert!(e.contains(says), "{e}");
+        }
+        let plain = Request::default().resolve().unwrap();
+        let e = lifetimes(&plain, 100.0, &Draws::new(10, 1), &Silent)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("no parameter of the scenario carries a distribution"),
+            "{e}"
+        );
+        // A normal that leaves the physical range names the draw.
+        let mut spec = ScenarioSpec::default();
+        spec.battery.uncertainty =
+            Some([("eol_soh".to_string(), Distribution::Normal { sd: 0.5 })].into());
+        let wild = Request {
+            source: ScenarioSource::Spec(Box::new(spec)),
+            ..Request::default()
+        }
+        .resolve()
+        .unwrap();
+        let e = lifetimes(&wild, 100.0, &Draws::new(100, 1), &Silent).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("is not a physical scenario: invalid battery.eol_soh"),
+            "{e}"
+        );
+        assert!(e.to_string().starts_with("invalid draws: draw "), "{e}");
+        // Chunks of different studies do not merge.
+        let mut a = lifetimes(&req, 100.0, &Draws::new(5, 1), &Silent).unwrap();
+        let b = lifetimes(&req, 101.0, &Draws::new(5, 1), &Silent).unwrap();
+        assert_ne!(a, b);
+        let c = optimize_full_discharge(
+            &req,
+            Objective::Range,
+            &SpeedBounds::default(),
+            &Draws::new(2, 1),
+            &Silent,
+        )
+        .unwrap();
+        assert!(a.merge(&c).is_err());
+    }
+
+    #[test]
+    fn cancellation_stops_the_run() {
+        struct Stop;
+        impl Progress for Stop {
+            fn cancelled(&self) -> bool {
+                true
+            }
+        }
+        let req = request(0.1, MissionSpec::FullDischarge);
+        let e = lifetimes(&req, 100.0, &Draws::new(1000, 1), &Stop).unwrap_err();
+        assert_eq!(e, Error::Interrupted);
+        assert_eq!(e.kind(), crate::ErrorKind::Interrupted);
+    }
+
+    #[test]
+    fn progress_counts_every_draw() {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        struct Count(AtomicU64);
+        impl Progress for Count {
+            fn advance(&self, n: u64) {
+                self.0.fetch_add(n, Ordering::Relaxed);
+            }
+        }
+        let req = request(0.1, MissionSpec::FullDischarge);
+        let c = Count(AtomicU64::new(0));
+        lifetimes(&req, 100.0, &Draws::new(1000, 1), &c).unwrap();
+        assert_eq!(c.0.load(Ordering::Relaxed), 1000);
+    }
+
+    #[test]
+    fn optimum_bands_bracket_the_nominal_optimum() {
+        let req = request(0.1, MissionSpec::FullDischarge);
+        let bounds = SpeedBounds::default();
+        let stats =
+            optimize_full_discharge(&req, Objective::Range, &bounds, &Draws::new(64, 5), &Silent)
+                .unwrap();
+        let nominal =
+            crate::optimize::optimize(&req.spec, Objective::Range, &bounds, &[], &req.options)
+                .unwrap();
+        let total: f64 = req
+            .spec
+            .fade
+            .iter()
+            .map(|f| stats.probability(&format!("best:{}", f.name)).unwrap())
+            .sum();
+        assert!((total - 1.0).abs() < 1e-12, "{total}");
+        for r in &nominal {
+            let b = stats.bands(&r.scenario, "total_range_km").unwrap();
+            assert!(
+                b.p10 <= r.total_range_km && r.total_range_km <= b.p90,
+                "{r:?} {b:?}"
+            );
+            let s = stats.bands(&r.scenario, "speed_kmh").unwrap();
+            assert!(s.p10 >= bounds.min_kmh && s.p90 <= bounds.max_kmh, "{s:?}");
+        }
+    }
+
+    #[test]
+    fn uam_bands_and_probabilities() {
+        let req = request(0.1, MissionSpec::fixed_leg(50.0));
+        let leg = FixedLegSpec::default();
+        let speeds = crate::sweep::speed_grid(100.0, 150.0, 10.0).unwrap();
+        let nominal = crate::uam::optimize_uam(&req.scenario, &leg, &speeds, &req.options).unwrap();
+        let d = Draws::new(40, 3);
+        let stats = optimize_uam(&req, &leg, &speeds, nominal.best.speed_kmh, &d, &Silent).unwrap();
+        let p = |e: &str| stats.probability(e).unwrap();
+        let best: f64 = ["linear", "sqrt", "sqrt-exp"]
+            .iter()
+            .map(|n| p(&format!("best:{n}")))
+            .sum();
+        assert!((best + p("infeasible") - 1.0).abs() < 1e-12);
+        let b = stats.bands("best", "speed_kmh").unwrap();
+        assert!(speeds.contains(&b.p50), "{b:?}");
+        let f = stats.bands("best", "flights").unwrap();
+        assert!(
+            f.p10 <= nominal.best.flights as f64 * 1.5 && f.p90 > 0.0,
+            "{f:?}"
+        );
+        // Bad nominal speed.
+        assert!(optimize_uam(&req, &leg, &speeds, 101.0, &d, &Silent).is_err());
+        // The report groups the rows.
+        let r = stats.report();
+        assert_eq!(r.rows[0].row, "best");
+        assert_eq!(r.rows.len(), 4);
+        assert_eq!(r.events.len(), 7);
+    }
+}
