@@ -11,6 +11,7 @@ mod cmd;
 mod common;
 mod error;
 mod figures;
+mod montecarlo;
 mod output;
 mod plot;
 mod units;

@@ -25,13 +25,24 @@ pub struct Args {
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub output: OutputArgs,
+    #[command(flatten)]
+    pub mc: crate::montecarlo::McArgs,
 }
 
 /// Runs `eaplan lifetime`.
 pub fn run(a: &Args) -> Result<String, CliError> {
     let mission = a.mission.spec()?;
+    let draws = a.mc.draws()?;
+    if draws.is_some() && a.output.plot.is_some() {
+        return Err(CliError::usage(
+            "--plot draws one nominal history: drop --draws for a plot",
+        ));
+    }
     let req = a.scenario.resolve_for(mission)?;
     crate::common::warn_plausibility(&req, &[a.speed])?;
+    if let Some(d) = draws {
+        return crate::montecarlo::lifetime(&req, a.speed, d, a.output.format);
+    }
     if let MissionSpec::FixedLeg(m) = &req.mission {
         return uam::lifetime(&req, m, a.speed, a.output.format, a.output.plot.as_deref());
     }

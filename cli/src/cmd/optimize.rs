@@ -44,11 +44,19 @@ pub struct Args {
     /// With --mission uam and --format table: also print the full per-speed table.
     #[arg(long)]
     pub all: bool,
+    #[command(flatten)]
+    pub mc: crate::montecarlo::McArgs,
 }
 
 /// Runs `eaplan optimize`.
 pub fn run(a: &Args) -> Result<String, CliError> {
     let mission = a.mission.spec()?;
+    let draws = a.mc.draws()?;
+    if draws.is_some() && a.output.plot.is_some() {
+        return Err(CliError::usage(
+            "--plot draws the nominal answer: drop --draws for a plot",
+        ));
+    }
     if let MissionSpec::FixedLeg(m) = &mission {
         if a.objective.is_some() {
             return Err(CliError::usage(
@@ -64,6 +72,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             a.output.format,
             a.all,
             a.output.plot.as_deref(),
+            draws,
         );
     }
     if a.all {
@@ -104,6 +113,24 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             r.speed_kmh
         ));
     }
+    let inputs = json!({
+        "scenario": output::to_value(spec, "inputs.scenario")?,
+        "mission": output::to_value(&req.mission, "inputs.mission")?,
+        "objective": objective.as_str(),
+        "speed_kmh": { "min": lo, "max": hi, "step": step },
+        "max_cycles": opts.max_cycles,
+    });
+    if let Some(d) = draws {
+        return crate::montecarlo::optimize(
+            &req,
+            objective,
+            &bounds,
+            &rows,
+            inputs,
+            d,
+            a.output.format,
+        );
+    }
     let out = match a.output.format {
         Format::Table => {
             let mut s = String::new();
@@ -130,13 +157,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         Format::Csv => output::csv(&rows),
         Format::Json => output::json_document(
             "optimize",
-            json!({
-                "scenario": output::to_value(spec, "inputs.scenario")?,
-                "mission": output::to_value(&req.mission, "inputs.mission")?,
-                "objective": objective.as_str(),
-                "speed_kmh": { "min": lo, "max": hi, "step": step },
-                "max_cycles": opts.max_cycles,
-            }),
+            inputs,
             vec![("results", output::to_value(&rows, "results")?)],
         ),
     };

@@ -360,6 +360,7 @@ pub fn optimize(
     format: Format,
     all: bool,
     plot: Option<&std::path::Path>,
+    draws: Option<ea_sweep::montecarlo::Draws>,
 ) -> Result<String, CliError> {
     let (lo, hi, step) = speed.unwrap_or(ea_sweep::request::defaults::speeds(
         Study::Optimize,
@@ -382,6 +383,15 @@ pub fn optimize(
             r.per_speed.len() * r.scenario_names.len(),
             opts.max_cycles
         ));
+    }
+    if let Some(d) = draws {
+        let inputs = json!({
+            "scenario": output::to_value(spec, "inputs.scenario")?,
+            "mission": output::to_value(&req.mission, "inputs.mission")?,
+            "speed_kmh": { "start": lo, "end": hi, "step": step },
+            "max_cycles": opts.max_cycles,
+        });
+        return crate::montecarlo::optimize_uam(req, mission, &speeds, &r, inputs, d, format);
     }
     let mut svg = None;
     if let Some(path) = plot {

@@ -38,7 +38,8 @@ use crate::request::Resolved;
 
 /// Most draws of one run (each is a whole study; beyond this a run would take hours).
 pub const MAX_DRAWS: u64 = 10_000_000;
-/// Draws per chunk: the unit of parallel work, of progress reports and of cancellation.
+/// Draws per chunk: the unit of parallel work and of progress reports (cancellation is checked
+/// before every draw).
 pub const CHUNK_DRAWS: u64 = 64;
 /// Relative error of every sketch's quantiles.
 pub const REL_ERROR: f64 = 1e-3;
@@ -88,7 +89,7 @@ impl Draws {
     }
 }
 
-/// Progress and cancellation of a run, polled between chunks (from several threads).
+/// Progress and cancellation of a run, polled between draws (from several threads).
 pub trait Progress: Sync {
     /// `draws` more draws are done.
     fn advance(&self, _draws: u64) {}
@@ -172,13 +173,14 @@ impl McStats {
     }
 
     /// The bands of `(row, metric)` (`None` when unknown or no draw gave a finite value).
+    /// Counts ([`INTEGER_METRICS`]) are rounded to whole numbers.
     pub fn bands(&self, row: &str, metric: &str) -> Option<Bands> {
         let i = self
             .layout
             .slots
             .iter()
             .position(|(r, m)| r == row && m == metric)?;
-        self.values[i].bands()
+        slot_bands(metric, &self.values[i])
     }
 
     /// The fraction of draws on which `event` happened (`None` when unknown or no draws).
@@ -198,7 +200,7 @@ impl McStats {
                 });
             }
             if let Some(r) = rows.last_mut() {
-                r.bands.push((metric.clone(), s.bands()));
+                r.bands.push((metric.clone(), slot_bands(metric, s)));
             }
         }
         McReport {
@@ -222,6 +224,23 @@ impl McStats {
                 .collect(),
         }
     }
+}
+
+/// Metrics that count (cycles, flights): their bands are rounded to whole numbers (the sketch's
+/// representative of a bucket is not one).
+pub const INTEGER_METRICS: [&str; 3] = ["cycles", "flights", "flights_at_nominal_best"];
+
+fn slot_bands(metric: &str, s: &QuantileSketch) -> Option<Bands> {
+    let b = s.bands()?;
+    Some(if INTEGER_METRICS.contains(&metric) {
+        Bands {
+            p10: b.p10.round(),
+            p50: b.p50.round(),
+            p90: b.p90.round(),
+        }
+    } else {
+        b
+    })
 }
 
 /// The bands of one row of a study (a fade scenario, or `best`).
@@ -294,13 +313,14 @@ where
         .try_fold(
             || (empty.clone(), sampler.nominal().clone()),
             |(mut acc, mut spec), c| {
-                if progress.cancelled() {
-                    return Err(Error::Interrupted);
-                }
                 let lo = draws.first + c * CHUNK_DRAWS;
                 let hi = (lo + CHUNK_DRAWS).min(draws.first + draws.count);
                 let (mut values, mut events) = (vec![f64::NAN; nv], vec![false; ne]);
                 for k in lo..hi {
+                    // One atomic load per draw: a whole study is far dearer.
+                    if progress.cancelled() {
+                        return Err(Error::Interrupted);
+                    }
                     sampler.draw_into(draws.seed, k, &mut spec);
                     let scenario = spec.validate().map_err(|e| {
                         Error::invalid(

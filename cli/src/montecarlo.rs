@@ -1,0 +1,493 @@
+//! `--draws N --seed S`: Monte Carlo bands on `lifetime` and `optimize` (both missions), from
+//! the scenario file's uncertainty tables (see `ea_model::uncertain`).
+//!
+//! Every reported number gains P10/P50/P90: in JSON a `bands` object per row
+//! (`{"cycles": {"p10": …, "p50": …, "p90": …}, …}`) beside the nominal values, and
+//! probabilities as `p_…` fields; in CSV the suffixed columns `cycles_p10`, `cycles_p50`,
+//! `cycles_p90`; the table leads with the banded answer in words. A progress bar is drawn on
+//! stderr when it is a terminal and the run lasts over a second; Ctrl-C stops between chunks
+//! of draws (exit 130, one line, nothing written).
+
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use ea_sweep::montecarlo::{Draws, McStats, Progress};
+use serde_json::{Map, Value, json};
+
+use crate::error::CliError;
+use crate::output::{self, Format};
+
+/// The Monte Carlo flags.
+#[derive(clap::Args, Debug, Clone)]
+pub struct McArgs {
+    /// Monte Carlo draws of the scenario's uncertain parameters (its `uncertainty` tables):
+    /// every number gains P10/P50/P90 bands. 1 to 10^7.
+    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    pub draws: Option<u64>,
+    /// Seed of the draws (the same seed gives the same bands on any machine and thread count).
+    #[arg(long, value_name = "S", requires = "draws")]
+    pub seed: Option<u64>,
+}
+
+impl McArgs {
+    /// The draws asked for, checked (`None` without `--draws`).
+    ///
+    /// # Errors
+    /// `--draws 0` or above the limit (exit 2).
+    pub fn draws(&self) -> Result<Option<Draws>, CliError> {
+        let Some(n) = self.draws else { return Ok(None) };
+        let d = Draws::new(n, self.seed.unwrap_or(0));
+        d.validate().map_err(|_| {
+            CliError::usage(format!(
+                "invalid --draws {n}: expected 1 to {} Monte Carlo draws",
+                ea_sweep::montecarlo::MAX_DRAWS
+            ))
+        })?;
+        Ok(Some(d))
+    }
+}
+
+/// Whether a Monte Carlo run is in progress (Ctrl-C then cancels it instead of exiting).
+static RUNNING: AtomicBool = AtomicBool::new(false);
+/// Set by Ctrl-C during a run.
+static CANCELLED: AtomicBool = AtomicBool::new(false);
+
+fn install_handler() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // Outside a run, Ctrl-C exits at once as it would without the handler.
+        let _ = ctrlc::set_handler(|| {
+            if RUNNING.load(Ordering::SeqCst) {
+                CANCELLED.store(true, Ordering::SeqCst);
+            } else {
+                std::process::exit(crate::error::EXIT_INTERRUPTED);
+            }
+        });
+    });
+}
+
+/// A progress bar shown once the run has lasted a second, on a terminal only.
+struct Bar {
+    bar: indicatif::ProgressBar,
+    start: Instant,
+    shown: AtomicBool,
+    terminal: bool,
+}
+
+impl Progress for Bar {
+    fn advance(&self, draws: u64) {
+        self.bar.inc(draws);
+        if self.terminal
+            && !self.shown.load(Ordering::Relaxed)
+            && self.start.elapsed() > Duration::from_secs(1)
+            && !self.shown.swap(true, Ordering::Relaxed)
+        {
+            self.bar
+                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        }
+    }
+    fn cancelled(&self) -> bool {
+        CANCELLED.load(Ordering::SeqCst)
+    }
+}
+
+/// Runs `f` with a progress bar over `draws` and Ctrl-C cancellation.
+///
+/// # Errors
+/// What `f` returns; an interrupted run is exit 130.
+pub fn with_progress<T>(
+    draws: &Draws,
+    f: impl FnOnce(&dyn Progress) -> Result<T, ea_sweep::Error>,
+) -> Result<T, CliError> {
+    install_handler();
+    CANCELLED.store(false, Ordering::SeqCst);
+    RUNNING.store(true, Ordering::SeqCst);
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(draws.count),
+        indicatif::ProgressDrawTarget::hidden(),
+    );
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} draws, {elapsed} elapsed, about {eta} left",
+    ) {
+        bar.set_style(style);
+    }
+    let p = Bar {
+        bar,
+        start: Instant::now(),
+        shown: AtomicBool::new(false),
+        terminal: std::io::stderr().is_terminal(),
+    };
+    let r = f(&p);
+    RUNNING.store(false, Ordering::SeqCst);
+    p.bar.finish_and_clear();
+    Ok(r?)
+}
+
+/// A banded answer: nominal rows (objects whose `row_key` field names the stats' row), the
+/// statistics, and the lead sentence of the table.
+pub struct Banded<'a> {
+    /// The command (`lifetime`, `optimize`).
+    pub command: &'a str,
+    /// The JSON `inputs`.
+    pub inputs: Value,
+    /// Nominal rows, one per stats row, in order.
+    pub rows: Vec<Map<String, Value>>,
+    /// The field of a row that holds its stats row name.
+    pub row_key: &'a str,
+    /// The statistics.
+    pub stats: &'a McStats,
+    /// The draws.
+    pub draws: Draws,
+    /// The uncertain parameters, in draw order.
+    pub parameters: Vec<String>,
+    /// The answer in words (table output).
+    pub answer: String,
+}
+
+/// `p_best` on row `sqrt` for event `best:sqrt`; `p_infeasible` on the first row for
+/// `infeasible`.
+fn event_column(name: &str) -> (String, Option<&str>) {
+    match name.split_once(':') {
+        Some((what, row)) => (format!("p_{what}"), Some(row)),
+        None => (format!("p_{name}"), None),
+    }
+}
+
+fn bands_json(b: Option<ea_model::uncertainty::Bands>) -> Value {
+    match b {
+        Some(b) => json!({"p10": b.p10, "p50": b.p50, "p90": b.p90}),
+        // No finite value on any draw (every draw infeasible): the text says so.
+        None => Value::from("no finite value on any draw"),
+    }
+}
+
+impl Banded<'_> {
+    fn stat_row(&self, row: &Map<String, Value>) -> String {
+        match row.get(self.row_key) {
+            Some(Value::String(s)) => s.clone(),
+            _ => String::new(),
+        }
+    }
+
+    /// Probabilities `p_…` of a row.
+    fn probabilities(&self, row_name: &str, first: bool) -> Vec<(String, f64)> {
+        let r = self.stats.report();
+        r.events
+            .iter()
+            .filter_map(|e| {
+                let (col, on) = event_column(&e.name);
+                let here = match on {
+                    Some(r) => r == row_name,
+                    None => first,
+                };
+                here.then_some((col, e.probability))
+            })
+            .collect()
+    }
+
+    /// The rows with their bands: `bands` objects (JSON) or suffixed columns (CSV, table).
+    fn rows(&self, suffixed: bool) -> Vec<Map<String, Value>> {
+        let report = self.stats.report();
+        let mut out = Vec::with_capacity(self.rows.len());
+        for (i, row) in self.rows.iter().enumerate() {
+            let name = self.stat_row(row);
+            let mut m = row.clone();
+            let bands = report.rows.iter().find(|r| r.row == name);
+            if suffixed {
+                for (metric, b) in bands.map(|r| r.bands.as_slice()).unwrap_or(&[]) {
+                    for (q, v) in [
+                        ("p10", b.map(|b| b.p10)),
+                        ("p50", b.map(|b| b.p50)),
+                        ("p90", b.map(|b| b.p90)),
+                    ] {
+                        m.insert(
+                            format!("{metric}_{q}"),
+                            v.map_or(Value::from(""), Value::from),
+                        );
+                    }
+                }
+            } else {
+                let mut o = Map::new();
+                for (metric, b) in bands.map(|r| r.bands.as_slice()).unwrap_or(&[]) {
+                    o.insert(metric.clone(), bands_json(*b));
+                }
+                m.insert("bands".into(), Value::Object(o));
+            }
+            for (col, p) in self.probabilities(&name, i == 0) {
+                m.insert(col, Value::from(p));
+            }
+            out.push(m);
+        }
+        if suffixed {
+            // One header for every row: the union of the columns, empty where a row has none.
+            let mut cols: Vec<String> = Vec::new();
+            for r in &out {
+                for k in r.keys() {
+                    if !cols.contains(k) {
+                        cols.push(k.clone());
+                    }
+                }
+            }
+            out = out
+                .into_iter()
+                .map(|r| {
+                    cols.iter()
+                        .map(|c| (c.clone(), r.get(c).cloned().unwrap_or(Value::from(""))))
+                        .collect()
+                })
+                .collect();
+        }
+        out
+    }
+
+    /// Renders in `format`.
+    ///
+    /// # Errors
+    /// A value that cannot be rendered (a bug).
+    pub fn render(&self, format: Format) -> Result<String, CliError> {
+        let rows = |s| -> Vec<Value> { self.rows(s).into_iter().map(Value::Object).collect() };
+        match format {
+            Format::Table => {
+                let mut s = self.answer.clone();
+                s.push_str(&format!(
+                    "\n{} draws (seed {}) of {}; P10–P90 in the _p10/_p90 columns.\n\n",
+                    self.draws.count,
+                    self.draws.seed,
+                    self.parameters.join(", ")
+                ));
+                s.push_str(&output::table(&rows(true))?);
+                Ok(s)
+            }
+            Format::Csv => output::csv(&rows(true)),
+            Format::Json => output::json_document(
+                self.command,
+                self.inputs.clone(),
+                vec![
+                    (
+                        "montecarlo",
+                        json!({
+                            "draws": self.draws.count,
+                            "seed": self.draws.seed,
+                            "parameters": self.parameters,
+                            "quantile_rel_error": ea_sweep::montecarlo::REL_ERROR,
+                        }),
+                    ),
+                    ("results", Value::Array(rows(false))),
+                ],
+            ),
+        }
+    }
+}
+
+/// `P50 (P10–P90)` of `b`, rounded for a person.
+pub fn words(b: Option<ea_model::uncertainty::Bands>) -> String {
+    match b {
+        Some(b) => format!(
+            "{} (P10–P90 {}–{})",
+            output::human_number(b.p50),
+            output::human_number(b.p10),
+            output::human_number(b.p90)
+        ),
+        None => "no value on any draw".into(),
+    }
+}
+
+fn object(v: Value) -> Map<String, Value> {
+    match v {
+        Value::Object(m) => m,
+        _ => Map::new(),
+    }
+}
+
+fn pct(p: Option<f64>) -> String {
+    format!("{:.0} %", 100.0 * p.unwrap_or(0.0))
+}
+
+/// `eaplan lifetime --draws`: bands on every scenario's life at `speed_kmh`.
+///
+/// # Errors
+/// Bad input, or an interrupted run.
+pub fn lifetime(
+    req: &ea_sweep::request::Resolved,
+    speed_kmh: f64,
+    draws: Draws,
+    format: Format,
+) -> Result<String, CliError> {
+    let stats = with_progress(&draws, |p| {
+        ea_sweep::montecarlo::lifetimes(req, speed_kmh, &draws, p)
+    })?;
+    let sampler = ea_sweep::montecarlo::sampler(&req.spec)?;
+    let s = &req.scenario;
+    let m = req
+        .mission
+        .build(s, ea_model::units::kmh_to_ms(speed_kmh))?;
+    let mut rows = Vec::new();
+    let mut answer = String::new();
+    for f in &s.fades {
+        let life = ea_sweep::study::life(s, f, &m, &req.options, None)?;
+        rows.push(object(json!({
+            "scenario": f.name,
+            "speed_kmh": speed_kmh,
+            "cycles": life.cycles,
+            "total_endurance_h": life.total_duration_s / 3600.0,
+            "total_range_km": life.total_distance_m / 1000.0,
+            "final_soh": life.final_soh,
+            "end_reason": life.stop.as_str(),
+        })));
+        answer.push_str(&format!(
+            "Scenario {} at {} km/h: {} cycles, {} km over the life (nominal {} cycles).\n",
+            f.name,
+            output::human_number(speed_kmh),
+            words(stats.bands(&f.name, "cycles")),
+            words(stats.bands(&f.name, "total_range_km")),
+            life.cycles
+        ));
+    }
+    Banded {
+        command: "lifetime",
+        inputs: json!({
+            "scenario": output::to_value(&req.spec, "inputs.scenario")?,
+            "mission": output::to_value(&req.mission, "inputs.mission")?,
+            "speed_kmh": speed_kmh,
+            "max_cycles": req.options.max_cycles,
+        }),
+        rows,
+        row_key: "scenario",
+        stats: &stats,
+        draws,
+        parameters: sampler.parameters().to_vec(),
+        answer,
+    }
+    .render(format)
+}
+
+/// `eaplan optimize --draws` on the full-discharge mission.
+///
+/// # Errors
+/// Bad input, or an interrupted run.
+pub fn optimize(
+    req: &ea_sweep::request::Resolved,
+    objective: ea_sweep::optimize::Objective,
+    bounds: &ea_sweep::optimize::SpeedBounds,
+    nominal: &[ea_sweep::optimize::OptimumRow],
+    inputs: Value,
+    draws: Draws,
+    format: Format,
+) -> Result<String, CliError> {
+    let stats = with_progress(&draws, |p| {
+        ea_sweep::montecarlo::optimize_full_discharge(req, objective, bounds, &draws, p)
+    })?;
+    let sampler = ea_sweep::montecarlo::sampler(&req.spec)?;
+    let total = match objective {
+        ea_sweep::optimize::Objective::Endurance => ("total_endurance_h", "h"),
+        ea_sweep::optimize::Objective::Range => ("total_range_km", "km"),
+    };
+    let mut answer = String::new();
+    let mut rows = Vec::new();
+    for r in nominal {
+        answer.push_str(&format!(
+            "Scenario {}: best speed {} km/h, lifetime {} {} {}; the best battery on {} of \
+             draws.\n",
+            r.scenario,
+            words(stats.bands(&r.scenario, "speed_kmh")),
+            objective.as_str(),
+            words(stats.bands(&r.scenario, total.0)),
+            total.1,
+            pct(stats.probability(&format!("best:{}", r.scenario)))
+        ));
+        rows.push(object(output::to_value(r, "results")?));
+    }
+    Banded {
+        command: "optimize",
+        inputs,
+        rows,
+        row_key: "scenario",
+        stats: &stats,
+        draws,
+        parameters: sampler.parameters().to_vec(),
+        answer,
+    }
+    .render(format)
+}
+
+/// `eaplan optimize --mission uam --draws`.
+///
+/// # Errors
+/// Bad input, or an interrupted run.
+pub fn optimize_uam(
+    req: &ea_sweep::request::Resolved,
+    mission: &ea_model::mission::FixedLegSpec,
+    speeds_kmh: &[f64],
+    nominal: &ea_sweep::uam::UamOptimum,
+    inputs: Value,
+    draws: Draws,
+    format: Format,
+) -> Result<String, CliError> {
+    let best_v = nominal.best.speed_kmh;
+    let stats = with_progress(&draws, |p| {
+        ea_sweep::montecarlo::optimize_uam(req, mission, speeds_kmh, best_v, &draws, p)
+    })?;
+    let sampler = ea_sweep::montecarlo::sampler(&req.spec)?;
+    let at = nominal.row_near(best_v, 0.0);
+    let mut rows = vec![object(json!({
+        "row": "best",
+        "scenario": nominal.best.scenario,
+        "speed_kmh": best_v,
+        "flights": nominal.best.flights,
+        "distance_km": nominal.best.distance_km,
+    }))];
+    let mut odds = Vec::new();
+    for (i, name) in nominal.scenario_names.iter().enumerate() {
+        let own = nominal
+            .best_per_scenario
+            .iter()
+            .find(|b| &b.scenario == name);
+        let mut m = object(json!({ "row": name, "scenario": name }));
+        if let Some(b) = own {
+            m.insert("best_speed_kmh".into(), Value::from(b.speed_kmh));
+            m.insert("flights".into(), Value::from(b.flights));
+        }
+        if let Some(r) = at {
+            m.insert(
+                "flights_at_nominal_best".into(),
+                Value::from(r.scenarios[i].flights),
+            );
+        }
+        rows.push(m);
+        odds.push(format!(
+            "{name} {} ({} at {} km/h)",
+            pct(stats.probability(&format!("best:{name}"))),
+            pct(stats.probability(&format!("best_at_nominal_speed:{name}"))),
+            output::human_number(best_v)
+        ));
+    }
+    let mut answer = format!(
+        "Most flights of the {} km leg: nominally {} at {} km/h ({} flights). Over the draws the \
+         best speed is {} km/h and the most flights {}.\nThe best battery: {}.\n",
+        output::human_number(mission.leg_km),
+        nominal.best.scenario,
+        output::human_number(best_v),
+        nominal.best.flights,
+        words(stats.bands("best", "speed_kmh")),
+        words(stats.bands("best", "flights")),
+        odds.join(", ")
+    );
+    if let Some(p) = stats.probability("infeasible").filter(|&p| p > 0.0) {
+        answer.push_str(&format!(
+            "No speed flies the leg on {} of draws (left out of the bands).\n",
+            pct(Some(p))
+        ));
+    }
+    Banded {
+        command: "optimize",
+        inputs,
+        rows,
+        row_key: "row",
+        stats: &stats,
+        draws,
+        parameters: sampler.parameters().to_vec(),
+        answer,
+    }
+    .render(format)
+}

@@ -1,0 +1,232 @@
+//! `--draws N --seed S` against the real binary: bands beside the nominal values in JSON and
+//! CSV, reproducible from the seed on any thread count, and bad input (exit 2, one line).
+
+use std::process::{Command, Output};
+
+fn eaplan_env(args: &[&str], threads: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_eaplan"))
+        .args(args)
+        .env("RAYON_NUM_THREADS", threads)
+        .output()
+        .unwrap()
+}
+
+fn eaplan(args: &[&str]) -> Output {
+    eaplan_env(args, "2")
+}
+
+/// The default scenario with a lognormal σ = 0.1 on every fade law's alpha (the shorthand
+/// form) and a normal on the capacity (the long form).
+fn scenario(tag: &str) -> String {
+    let base = String::from_utf8(eaplan(&["config", "--default"]).stdout).unwrap();
+    let mut text = String::new();
+    for (i, block) in base.split("[[fade]]").enumerate() {
+        if i == 0 {
+            text.push_str(&block.replace(
+                "eol_soh = 0.8\n",
+                "eol_soh = 0.8\nuncertainty = { capacity_ah = { normal = { sd = 1.0 } } }\n",
+            ));
+        } else {
+            text.push_str("[[fade]]");
+            text.push_str(block.trim_end());
+            text.push_str("\n[fade.uncertainty]\nalpha = { lognormal = 0.1 }\n\n");
+        }
+    }
+    let p = std::env::temp_dir().join(format!("eaplan-mc-{tag}-{}.toml", std::process::id()));
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn lifetime_bands_sit_beside_the_nominal_values_and_repeat_on_any_thread_count() {
+    let cfg = scenario("life");
+    let args = [
+        "lifetime", "--config", &cfg, "--speed", "100kmh", "--draws", "500", "--seed", "7",
+        "--format", "json",
+    ];
+    let one = eaplan_env(&args, "1");
+    let two = eaplan_env(&args, "2");
+    assert_eq!(one.stdout, two.stdout);
+    let v = json(&two);
+    assert_eq!(v["montecarlo"]["draws"], 500);
+    assert_eq!(v["montecarlo"]["parameters"][0], "battery.capacity_ah");
+    let rows = v["results"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for r in rows {
+        for m in ["cycles", "total_endurance_h", "total_range_km", "final_soh"] {
+            let b = &r["bands"][m];
+            let (p10, p50, p90) = (
+                b["p10"].as_f64().unwrap(),
+                b["p50"].as_f64().unwrap(),
+                b["p90"].as_f64().unwrap(),
+            );
+            assert!(p10 <= p50 && p50 <= p90, "{m}: {b}");
+            assert!(r[m].is_number(), "{r}");
+        }
+        // σ = 0.1 on alpha moves the life by about ±13–26 %: the nominal sits inside P10–P90.
+        let c = r["cycles"].as_f64().unwrap();
+        let b = &r["bands"]["cycles"];
+        assert!(
+            b["p10"].as_f64().unwrap() < c && c < b["p90"].as_f64().unwrap(),
+            "{r}"
+        );
+    }
+    // Another seed, other bands.
+    let other = eaplan(&[
+        "lifetime", "--config", &cfg, "--speed", "100kmh", "--draws", "500", "--seed", "8",
+        "--format", "json",
+    ]);
+    assert_ne!(other.stdout, two.stdout);
+    // CSV: suffixed columns.
+    let o = eaplan(&[
+        "lifetime", "--config", &cfg, "--speed", "100kmh", "--draws", "50", "--format", "csv",
+    ]);
+    assert!(o.status.success());
+    let head = String::from_utf8(o.stdout).unwrap();
+    let head = head.lines().next().unwrap().to_string();
+    assert!(head.contains("cycles_p10,cycles_p50,cycles_p90"), "{head}");
+    // Table: the answer in words first.
+    let o = eaplan(&[
+        "lifetime", "--config", &cfg, "--speed", "100kmh", "--draws", "50",
+    ]);
+    let t = String::from_utf8(o.stdout).unwrap();
+    assert!(t.starts_with("Scenario linear at 100 km/h: "), "{t}");
+    assert!(t.contains("(P10–P90 "), "{t}");
+    let _ = std::fs::remove_file(cfg);
+}
+
+#[test]
+fn optimize_bands_on_both_missions() {
+    let cfg = scenario("opt");
+    let v = json(&eaplan(&[
+        "optimize", "--config", &cfg, "--draws", "40", "--seed", "1", "--format", "json",
+    ]));
+    let rows = v["results"].as_array().unwrap();
+    let p: f64 = rows.iter().map(|r| r["p_best"].as_f64().unwrap()).sum();
+    assert!((p - 1.0).abs() < 1e-12, "{p}");
+    for r in rows {
+        assert!(r["bands"]["speed_kmh"]["p50"].is_number(), "{r}");
+    }
+    let v = json(&eaplan(&[
+        "optimize",
+        "--mission",
+        "uam",
+        "--leg",
+        "50km",
+        "--speed",
+        "100..150:10",
+        "--config",
+        &cfg,
+        "--draws",
+        "20",
+        "--format",
+        "json",
+    ]));
+    let rows = v["results"].as_array().unwrap();
+    assert_eq!(rows[0]["row"], "best");
+    assert!(
+        rows[0]["bands"]["speed_kmh"]["p50"].is_number(),
+        "{}",
+        rows[0]
+    );
+    let p: f64 = rows[1..]
+        .iter()
+        .map(|r| r["p_best"].as_f64().unwrap())
+        .sum();
+    assert!((p + rows[0]["p_infeasible"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    let _ = std::fs::remove_file(cfg);
+}
+
+#[test]
+fn bad_monte_carlo_input_exits_2_with_one_line() {
+    let cfg = scenario("bad");
+    for (args, says) in [
+        (
+            vec!["--draws", "0"],
+            "invalid --draws 0: expected 1 to 10000000",
+        ),
+        (vec!["--draws", "10000001"], "invalid --draws 10000001"),
+        (vec!["--draws", "-3"], "--draws"),
+        (vec!["--seed", "3"], "--draws"),
+    ] {
+        let mut a = vec!["lifetime", "--config", &cfg, "--speed", "100kmh"];
+        a.extend(args);
+        let o = eaplan(&a);
+        assert_eq!(o.status.code(), Some(2), "{a:?}");
+        let err = String::from_utf8(o.stderr).unwrap();
+        assert!(err.contains(says), "{a:?}: {err}");
+        assert!(o.stdout.is_empty());
+    }
+    // No uncertainty in the scenario: refused, not the nominal repeated.
+    let o = eaplan(&["lifetime", "--speed", "100kmh", "--draws", "10"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        err.contains("no parameter of the scenario carries a distribution"),
+        "{err}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    // A bad distribution in the file names the field.
+    let text =
+        std::fs::read_to_string(&cfg)
+            .unwrap()
+            .replacen("lognormal = 0.1", "lognormal = -0.1", 1);
+    std::fs::write(&cfg, text).unwrap();
+    let o = eaplan(&[
+        "lifetime", "--config", &cfg, "--speed", "100kmh", "--draws", "10",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        err.contains("fade[linear].uncertainty.alpha.sigma = -0.1"),
+        "{err}"
+    );
+    let _ = std::fs::remove_file(cfg);
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_run_with_exit_130_and_one_line() {
+    let cfg = scenario("int");
+    let child = Command::new(env!("CARGO_BIN_EXE_eaplan"))
+        .args([
+            "optimize",
+            "--mission",
+            "uam",
+            "--leg",
+            "50km",
+            "--config",
+            &cfg,
+            "--draws",
+            "1000000",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let start = std::time::Instant::now();
+    let o = child.wait_with_output().unwrap();
+    assert!(start.elapsed().as_secs() < 60, "the run did not stop");
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert!(o.stdout.is_empty());
+    let _ = std::fs::remove_file(cfg);
+}
