@@ -374,7 +374,8 @@ fn to_toml(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<String
 /// cum_endurance_h, cum_range_km`; the fixed leg, columns `scenario, flight, capacity_ah, soh,
 /// dod, stress` (`InfeasibleMissionError` when the speed cannot fly the leg).
 #[pyfunction]
-#[pyo3(signature = (*, speed_kmh, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[pyo3(signature = (*, speed_kmh, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000, draws=None, seed=0))]
+#[allow(clippy::too_many_arguments)]
 fn lifetime<'py>(
     py: Python<'py>,
     speed_kmh: f64,
@@ -383,9 +384,244 @@ fn lifetime<'py>(
     capacity_ah: Option<f64>,
     config: Option<&Bound<'py, PyAny>>,
     max_cycles: i64,
-) -> PyResult<Bound<'py, PyDict>> {
+    draws: Option<i64>,
+    seed: i64,
+) -> PyResult<Bound<'py, PyAny>> {
     let common = Common::new(mission, scenario, capacity_ah, config, max_cycles)?;
-    history(py, common, speed_kmh)
+    if let Some(n) = draws {
+        let d = draws_arg(n, seed, 0)?;
+        let r = common.resolve(py)?;
+        let speed = speed_arg("speed_kmh", speed_kmh)?;
+        let stats = detached(py, || {
+            Ok(ea_sweep::montecarlo::lifetimes(
+                &r,
+                speed,
+                &d,
+                &ea_sweep::montecarlo::Silent,
+            )?)
+        })?;
+        return report_to_py(py, &stats);
+    }
+    Ok(history(py, common, speed_kmh)?.into_any())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Monte Carlo
+
+/// `draws`, `seed` and `first_draw` checked into the library's [`ea_sweep::montecarlo::Draws`].
+fn draws_arg(draws: i64, seed: i64, first: i64) -> PyResult<ea_sweep::montecarlo::Draws> {
+    let max = ea_sweep::montecarlo::MAX_DRAWS;
+    let count = u64::try_from(draws)
+        .ok()
+        .filter(|&n| (1..=max).contains(&n))
+        .ok_or_else(|| {
+            value_error(format!(
+                "invalid draws = {draws}: expected 1 to {max} Monte Carlo draws"
+            ))
+        })?;
+    let seed = u64::try_from(seed)
+        .map_err(|_| value_error(format!("invalid seed = {seed}: expected an integer >= 0")))?;
+    let first = u64::try_from(first).map_err(|_| {
+        value_error(format!(
+            "invalid first_draw = {first}: expected an integer >= 0"
+        ))
+    })?;
+    let d = ea_sweep::montecarlo::Draws { count, seed, first };
+    d.validate().map_err(lib_error)?;
+    Ok(d)
+}
+
+/// A run's statistics as the dict of `eaplan.montecarlo_report`: `{"study", "draws", "bands":
+/// {row: {metric: {"p10", "p50", "p90"} | None}}, "probabilities": {event: p}}`.
+fn report_value(stats: &ea_sweep::montecarlo::McStats) -> Value {
+    let r = stats.report();
+    let mut bands = serde_json::Map::new();
+    for row in &r.rows {
+        let mut m = serde_json::Map::new();
+        for (metric, b) in &row.bands {
+            m.insert(
+                metric.clone(),
+                b.map_or(
+                    Value::Null,
+                    |b| serde_json::json!({"p10": b.p10, "p50": b.p50, "p90": b.p90}),
+                ),
+            );
+        }
+        bands.insert(row.row.clone(), Value::Object(m));
+    }
+    let probabilities: serde_json::Map<String, Value> = r
+        .events
+        .iter()
+        .map(|e| (e.name.clone(), Value::from(e.probability)))
+        .collect();
+    serde_json::json!({
+        "study": r.study,
+        "draws": r.draws,
+        "bands": bands,
+        "probabilities": probabilities,
+    })
+}
+
+fn report_to_py<'py>(
+    py: Python<'py>,
+    stats: &ea_sweep::montecarlo::McStats,
+) -> PyResult<Bound<'py, PyAny>> {
+    json_to_py(py, &report_value(stats))
+}
+
+/// The statistics of one study over `d`: `lifetime` (needs `speed_kmh`), or `optimize` (the
+/// mission decides: the full-discharge optimum, or the fixed-leg one over `speed_kmh`, a
+/// `(start, end[, step])` grid or the default).
+fn mc_stats(
+    py: Python<'_>,
+    study: &str,
+    common: Common,
+    speed_kmh: Option<&Bound<'_, PyAny>>,
+    objective: Option<&str>,
+    d: ea_sweep::montecarlo::Draws,
+) -> PyResult<ea_sweep::montecarlo::McStats> {
+    use ea_sweep::montecarlo as mc;
+    let r = common.resolve(py)?;
+    match study {
+        "lifetime" => {
+            let v = given(speed_kmh)
+                .ok_or_else(|| value_error("invalid speed_kmh: the lifetime study needs a speed"))?
+                .extract::<f64>()?;
+            let v = speed_arg("speed_kmh", v)?;
+            detached(py, || Ok(mc::lifetimes(&r, v, &d, &mc::Silent)?))
+        }
+        "optimize" => match r.mission {
+            MissionSpec::FixedLeg(m) => {
+                if objective.is_some() {
+                    return Err(value_error(
+                        "objective applies only to the full-discharge mission: the fixed-leg \
+                         mission maximises the number of flights of the leg",
+                    ));
+                }
+                let grid = match given(speed_kmh) {
+                    Some(o) => Some(speed_range(o, Study::Optimize, MissionKind::FixedLeg)?),
+                    None => None,
+                };
+                let speeds = r.speeds(Study::Optimize, grid).map_err(lib_error)?;
+                detached(py, || {
+                    let nominal = optimize_uam(&r.scenario, &m, &speeds, &r.options)?;
+                    Ok(mc::optimize_uam(
+                        &r,
+                        &m,
+                        &speeds,
+                        nominal.best.speed_kmh,
+                        &d,
+                        &mc::Silent,
+                    )?)
+                })
+            }
+            MissionSpec::FullDischarge => {
+                let objective = objective_arg(objective)?;
+                let (lo, hi, step) = match given(speed_kmh) {
+                    Some(o) => speed_range(o, Study::Optimize, MissionKind::FullDischarge)?,
+                    None => defaults::speeds(Study::Optimize, MissionKind::FullDischarge),
+                };
+                let bounds = SpeedBounds {
+                    min_kmh: lo,
+                    max_kmh: hi,
+                    step_kmh: step,
+                };
+                detached(py, || {
+                    Ok(mc::optimize_full_discharge(
+                        &r,
+                        objective,
+                        &bounds,
+                        &d,
+                        &mc::Silent,
+                    )?)
+                })
+            }
+        },
+        other => Err(value_error(format!(
+            "invalid study \"{}\": expected lifetime or optimize",
+            ea_sweep::request::shorten(other)
+        ))),
+    }
+}
+
+fn objective_arg(objective: Option<&str>) -> PyResult<Objective> {
+    match objective.unwrap_or("range") {
+        "endurance" => Ok(Objective::Endurance),
+        "range" => Ok(Objective::Range),
+        other => Err(value_error(format!(
+            "invalid objective \"{}\": expected one of endurance, range",
+            ea_sweep::request::shorten(other)
+        ))),
+    }
+}
+
+/// The mergeable statistics of draws `first_draw .. first_draw + draws` of `study`
+/// (`"lifetime"` or `"optimize"`), serialised (JSON text): what `eaplan.dask` sends from a
+/// worker. Merge with `montecarlo_merge`, read with `montecarlo_report`.
+#[pyfunction]
+#[pyo3(signature = (study, *, draws, seed=0, first_draw=0, speed_kmh=None, objective=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[allow(clippy::too_many_arguments)]
+fn montecarlo_stats<'py>(
+    py: Python<'py>,
+    study: &str,
+    draws: i64,
+    seed: i64,
+    first_draw: i64,
+    speed_kmh: Option<&Bound<'py, PyAny>>,
+    objective: Option<&str>,
+    mission: Option<&Bound<'py, PyAny>>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    capacity_ah: Option<f64>,
+    config: Option<&Bound<'py, PyAny>>,
+    max_cycles: i64,
+) -> PyResult<String> {
+    let d = draws_arg(draws, seed, first_draw)?;
+    let common = Common::new(mission, scenario, capacity_ah, config, max_cycles)?;
+    let stats = mc_stats(py, study, common, speed_kmh, objective, d)?;
+    serde_json::to_string(&stats).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+fn read_stats(text: &str) -> PyResult<ea_sweep::montecarlo::McStats> {
+    serde_json::from_str(text).map_err(|e| {
+        value_error(format!(
+            "invalid stats: not the output of montecarlo_stats ({})",
+            ea_sweep::request::shorten_message(&e.to_string())
+        ))
+    })
+}
+
+/// Merges serialised statistics of chunks of one run (any order: the result is the same).
+#[pyfunction]
+fn montecarlo_merge(py: Python<'_>, parts: Vec<String>) -> PyResult<String> {
+    detached(py, || {
+        let mut it = parts.iter();
+        let first = it
+            .next()
+            .ok_or_else(|| ea_sweep::Error::invalid("parts", "nothing to merge"))?;
+        let parse = |t: &String| {
+            serde_json::from_str::<ea_sweep::montecarlo::McStats>(t).map_err(|e| {
+                ea_sweep::Error::invalid(
+                    "parts",
+                    format!(
+                        "not the output of montecarlo_stats ({})",
+                        ea_sweep::request::shorten_message(&e.to_string())
+                    ),
+                )
+            })
+        };
+        let mut acc = parse(first)?;
+        for p in it {
+            acc.merge(&parse(p)?)?;
+        }
+        serde_json::to_string(&acc).map_err(|e| ea_sweep::Error::Optimizer(e.to_string()).into())
+    })
+}
+
+/// The bands and probabilities of serialised statistics: `{"study", "draws", "bands": {row:
+/// {metric: {"p10", "p50", "p90"}}}, "probabilities": {event: p}}`.
+#[pyfunction]
+fn montecarlo_report<'py>(py: Python<'py>, stats: &str) -> PyResult<Bound<'py, PyAny>> {
+    report_to_py(py, &read_stats(stats)?)
 }
 
 fn history<'py>(py: Python<'py>, common: Common, speed_kmh: f64) -> PyResult<Bound<'py, PyDict>> {
@@ -445,7 +681,7 @@ fn sweep<'py>(
 /// `{"mission", "per_speed", "crossovers", "best", "best_per_scenario"}`; `speed_kmh` a range
 /// `(min, max[, step])` as a tuple, or the speeds themselves as a list or an array.
 #[pyfunction]
-#[pyo3(signature = (*, objective=None, speed_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[pyo3(signature = (*, objective=None, speed_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000, draws=None, seed=0))]
 #[allow(clippy::too_many_arguments)]
 fn optimize<'py>(
     py: Python<'py>,
@@ -456,9 +692,23 @@ fn optimize<'py>(
     capacity_ah: Option<&Bound<'py, PyAny>>,
     config: Option<&Bound<'py, PyAny>>,
     max_cycles: i64,
+    draws: Option<i64>,
+    seed: i64,
 ) -> PyResult<Bound<'py, PyAny>> {
     let mission = mission_arg(mission)?;
     let (cap, caps) = capacities(capacity_ah)?;
+    if let Some(n) = draws {
+        if !caps.is_empty() {
+            return Err(value_error(
+                "invalid capacity_ah: draws take one capacity (put its spread in the scenario's \
+                 [battery] uncertainty table)",
+            ));
+        }
+        let d = draws_arg(n, seed, 0)?;
+        let common = Common::new(None, scenario, cap, config, max_cycles)?.with_mission(mission);
+        let stats = mc_stats(py, "optimize", common, speed_kmh, objective, d)?;
+        return report_to_py(py, &stats);
+    }
     if let MissionSpec::FixedLeg(_) = mission {
         if objective.is_some() {
             return Err(value_error(
@@ -939,6 +1189,9 @@ fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(optimize, m)?)?;
     m.add_function(wrap_pyfunction!(lifetime_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo_stats, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo_merge, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo_report, m)?)?;
     m.add_function(wrap_pyfunction!(uam, m)?)?;
     m.add_function(wrap_pyfunction!(uam_lifetime, m)?)?;
     m.add_function(wrap_pyfunction!(discharge_fit, m)?)?;

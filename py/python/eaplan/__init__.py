@@ -12,8 +12,13 @@ messages) and run the Rust core with the GIL released:
   a fixed-leg ``mission`` (they emit a ``DeprecationWarning``; removed in the next release);
 * :func:`discharge_fit` / :func:`discharge_simulate` -- Traub constant-power discharge from
   constant-current curves (``eaplan discharge fit|simulate``);
-* :func:`lifetime_batch` -- one lifetime per draw of fade law, capacity and speed (Monte Carlo;
-  :mod:`eaplan.dask` spreads it over a cluster);
+* ``lifetime(..., draws=N, seed=S)`` / ``optimize(..., draws=N, seed=S)`` -- P10/P50/P90 bands
+  from the scenario's ``uncertainty`` tables (the CLI's ``--draws N --seed S``), as
+  ``{"study", "draws", "bands": {row: {metric: {"p10", "p50", "p90"}}}, "probabilities"}``;
+  :func:`montecarlo_stats` / :func:`montecarlo_merge` / :func:`montecarlo_report` are the
+  mergeable pieces that :func:`eaplan.dask.run_montecarlo` spreads over a cluster;
+* :func:`lifetime_batch` -- one lifetime per given draw of fade law, capacity and speed (the
+  older Monte Carlo path, deprecated: use ``draws=``);
 * :func:`presets`, :func:`default_config`, :func:`to_toml` -- scenarios.
 
 Every study takes ``mission=``: ``None`` or ``"full-discharge"`` (fly every cycle to an empty
@@ -38,6 +43,9 @@ from ._eaplan import (
     discharge_simulate,
     lifetime,
     lifetime_batch,
+    montecarlo_merge,
+    montecarlo_report,
+    montecarlo_stats,
     optimize,
     presets,
     sweep,
@@ -56,6 +64,9 @@ __all__ = [
     "discharge_simulate",
     "lifetime",
     "lifetime_batch",
+    "montecarlo_merge",
+    "montecarlo_report",
+    "montecarlo_stats",
     "optimize",
     "presets",
     "sweep",

@@ -17,6 +17,9 @@ __all__ = [
     "discharge_simulate",
     "lifetime",
     "lifetime_batch",
+    "montecarlo_merge",
+    "montecarlo_report",
+    "montecarlo_stats",
     "optimize",
     "presets",
     "sweep",
@@ -51,7 +54,9 @@ def lifetime(
     capacity_ah: float | None = None,
     config: _Config | None = None,
     max_cycles: int = 1000000,
-) -> _Columns: ...
+    draws: int | None = None,
+    seed: int = 0,
+) -> _Columns | dict[str, Any]: ...
 def sweep(
     *,
     speed_kmh: _Floats | None = None,
@@ -70,7 +75,25 @@ def optimize(
     capacity_ah: _Floats | None = None,
     config: _Config | None = None,
     max_cycles: int = 1000000,
+    draws: int | None = None,
+    seed: int = 0,
 ) -> dict[str, Any]: ...
+def montecarlo_stats(
+    study: Literal["lifetime", "optimize"] | str,
+    *,
+    draws: int,
+    seed: int = 0,
+    first_draw: int = 0,
+    speed_kmh: float | tuple[float, float] | tuple[float, float, float] | None = None,
+    objective: Literal["endurance", "range"] | str | None = None,
+    mission: _Mission = None,
+    scenario: _Names | None = None,
+    capacity_ah: float | None = None,
+    config: _Config | None = None,
+    max_cycles: int = 1000000,
+) -> str: ...
+def montecarlo_merge(parts: Sequence[str]) -> str: ...
+def montecarlo_report(stats: str) -> dict[str, Any]: ...
 def lifetime_batch(
     *,
     law: _Names | npt.NDArray[np.object_],

@@ -1,4 +1,19 @@
-"""Monte Carlo batches of eaplan lifetimes, serially or spread over a ``dask.distributed`` cluster.
+"""Monte Carlo runs of eaplan, serially or spread over a ``dask.distributed`` cluster.
+
+:func:`run_montecarlo` is the library's Monte Carlo (the CLI's ``--draws N --seed S``): it
+splits the draw numbers ``0 .. draws`` into ranges, has each worker compute the mergeable
+statistics of its range (:func:`eaplan.montecarlo_stats`: quantile sketches and event counts,
+a few kB whatever the range), gathers and merges them (:func:`eaplan.montecarlo_merge`) and
+returns the bands (:func:`eaplan.montecarlo_report`). Draw ``k`` depends only on the scenario,
+the seed and ``k``, and merging is exact, so the answer equals the serial run's, bit for bit,
+whatever the ranges or the cluster::
+
+    bands = eaplan.dask.run_montecarlo("lifetime", 100_000, seed=1, speed_kmh=100.0,
+                                       config="scenario.toml", client=client)
+
+The older path below (:func:`sample_draws` → :func:`run_batch` → :func:`eaplan.lifetime_batch`,
+one row per draw with numpy's generator) is deprecated in favour of it and will be removed in
+the next release.
 
 A batch is a table of *draws*, one lifetime each: a fade law and its coefficients, the pack
 capacity and the cruise speed, and for the UAM fixed-leg mission the leg and its DOD limit (see
@@ -33,7 +48,7 @@ from . import _eaplan
 if TYPE_CHECKING:  # pragma: no cover
     import pandas
 
-__all__ = ["COLUMNS", "run_batch", "run_chunk", "sample_draws"]
+__all__ = ["COLUMNS", "run_batch", "run_chunk", "run_montecarlo", "sample_draws"]
 
 #: The columns of a table of draws, as :func:`eaplan.lifetime_batch` takes them.
 COLUMNS = (
@@ -188,3 +203,42 @@ def run_batch(
     if not parts:
         return pd.DataFrame(run_chunk(cols, dod_ref=dod_ref, config=cfg, max_cycles=max_cycles))
     return pd.DataFrame({k: np.concatenate([p[k] for p in parts]) for k in parts[0]})
+
+
+def _stats_chunk(study: str, first: int, count: int, seed: int, kwargs: dict[str, Any]) -> str:
+    """The serialised statistics of draws ``first .. first + count`` (runs on a worker)."""
+    return _eaplan.montecarlo_stats(study, draws=count, seed=seed, first_draw=first, **kwargs)
+
+
+def run_montecarlo(
+    study: str,
+    draws: int,
+    *,
+    seed: int = 0,
+    client: Any = None,
+    chunk_size: int = 1000,
+    **kwargs: Any,
+) -> dict[str, Any]:
+    """The bands of ``study`` (``"lifetime"`` or ``"optimize"``) over ``draws`` draws.
+
+    ``kwargs`` are those of :func:`eaplan.montecarlo_stats` (``speed_kmh``, ``mission``,
+    ``config``, ...; the scenario must carry ``uncertainty`` tables). ``client``: a
+    ``distributed.Client`` (one task per range of ``chunk_size`` draws), or ``None`` to run the
+    ranges in this process. The result is :func:`eaplan.montecarlo_report`'s dict, identical
+    either way.
+    """
+    if not isinstance(draws, int) or isinstance(draws, bool) or draws < 1:
+        raise ValueError(f"invalid draws = {draws}: expected an integer >= 1")
+    if not isinstance(chunk_size, int) or chunk_size < 1:
+        raise ValueError(f"invalid chunk_size = {chunk_size}: expected an integer >= 1")
+    if isinstance(kwargs.get("config"), Mapping):
+        kwargs["config"] = dict(kwargs["config"])
+    ranges = [(i, min(chunk_size, draws - i)) for i in range(0, draws, chunk_size)]
+    if client is None:
+        parts = [_stats_chunk(study, i, n, seed, kwargs) for i, n in ranges]
+    else:
+        futures = [
+            client.submit(_stats_chunk, study, i, n, seed, kwargs, pure=False) for i, n in ranges
+        ]
+        parts = client.gather(futures)
+    return dict(_eaplan.montecarlo_report(_eaplan.montecarlo_merge(parts)))
