@@ -280,14 +280,23 @@ impl Banded<'_> {
     }
 }
 
-/// `P50 (P10–P90)` of `b`, rounded for a person.
+/// A number for a sentence: whole above 100, else four significant figures.
+fn spoken(x: f64) -> String {
+    if x.abs() >= 100.0 {
+        format!("{x:.0}")
+    } else {
+        output::human_number(x)
+    }
+}
+
+/// `P50 (P10–P90 a–b)` of `b`, rounded for a person.
 pub fn words(b: Option<ea_model::uncertainty::Bands>) -> String {
     match b {
         Some(b) => format!(
             "{} (P10–P90 {}–{})",
-            output::human_number(b.p50),
-            output::human_number(b.p10),
-            output::human_number(b.p90)
+            spoken(b.p50),
+            spoken(b.p10),
+            spoken(b.p90)
         ),
         None => "no value on any draw".into(),
     }
