@@ -230,3 +230,67 @@ fn ctrl_c_stops_a_run_with_exit_130_and_one_line() {
     assert!(o.stdout.is_empty());
     let _ = std::fs::remove_file(cfg);
 }
+
+#[test]
+fn fleet_simulate_bands_and_spares_for() {
+    let init = eaplan(&["fleet", "init"]);
+    let text = String::from_utf8(init.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            if l.starts_with("lead_time_days") {
+                "lead_time_days = 120".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let p = std::env::temp_dir().join(format!("eaplan-mc-fleet-{}.toml", std::process::id()));
+    std::fs::write(&p, text).unwrap();
+    let f = p.to_str().unwrap();
+    let args = [
+        "fleet", "simulate", "--fleet", f, "--draws", "8", "--seed", "3", "--format", "json",
+    ];
+    let one = eaplan_env(&args, "1");
+    assert_eq!(one.stdout, eaplan_env(&args, "2").stdout);
+    let v = json(&one);
+    let rows = v["results"].as_array().unwrap();
+    assert_eq!(rows[0]["row"], "fleet");
+    let b = &rows[0]["bands"]["packs_bought"];
+    assert!(
+        b["p10"].as_f64().unwrap() <= b["p90"].as_f64().unwrap(),
+        "{b}"
+    );
+    assert!(rows[0]["p_no_flight_lost"].is_number());
+    assert!(rows[1]["row"].as_str().unwrap().starts_with("year 1"));
+    let v = json(&eaplan(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        f,
+        "--spares-for",
+        "0.9",
+        "--draws",
+        "8",
+        "--format",
+        "json",
+    ]));
+    let s = &v["spares"];
+    assert!(s["probability"].as_f64().unwrap() >= 0.9, "{s}");
+    assert!(s["spares"].as_u64().unwrap() >= 1, "{s}");
+    let o = eaplan(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        f,
+        "--spares-for",
+        "2",
+        "--draws",
+        "2",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(err.contains("expected a probability in (0, 1]"), "{err}");
+    let _ = std::fs::remove_file(p);
+}

@@ -58,6 +58,8 @@ pub struct SimulateArgs {
     /// Also write fleet SOH over time, replacements per quarter and the shelf as an SVG file.
     #[arg(long, value_name = "FILE.svg", value_parser = crate::figures::svg_path)]
     pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub mc: crate::montecarlo::McArgs,
 }
 
 /// Arguments of `eaplan fleet optimize`.
@@ -80,9 +82,19 @@ pub struct OptimizeArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
+    /// Instead of the speed and battery search: the smallest `[spares] initial` with
+    /// P(no flight lost) at least this probability over the Monte Carlo draws (`--draws`,
+    /// default 1000), e.g. `0.99`.
+    #[arg(long, value_name = "P")]
+    pub spares_for: Option<f64>,
+    #[command(flatten)]
+    pub mc: crate::montecarlo::McArgs,
 }
 
 fn fleet_err(e: ea_fleet::Error) -> CliError {
+    if let ea_fleet::Error::Sweep(inner @ ea_sweep::Error::Interrupted) = e {
+        return inner.into();
+    }
     if e.is_usage() {
         CliError::usage(e.to_string())
     } else {
@@ -230,8 +242,17 @@ fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> 
 }
 
 fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
+    let draws = a.mc.draws()?;
+    if draws.is_some() && (a.plot.is_some() || a.table != TableArg::Years) {
+        return Err(CliError::usage(
+            "--draws bands the summary and the years: drop --plot and --table",
+        ));
+    }
     let spec = load(&a.fleet)?;
     let r = ea_fleet::simulate(&spec).map_err(fleet_err)?;
+    if let Some(d) = draws {
+        return simulate_draws(&spec, &r, d, a.format);
+    }
     // Rendered now, written only once the output has rendered (audit F9).
     let plot = match &a.plot {
         Some(path) => Some((figures::render(&figure(&r))?, path.as_path())),
@@ -353,8 +374,131 @@ fn figure(r: &FleetReport) -> Figure {
     }
 }
 
+/// `fleet simulate --draws`.
+fn simulate_draws(
+    spec: &FleetSpec,
+    nominal: &FleetReport,
+    d: ea_sweep::montecarlo::Draws,
+    format: Format,
+) -> Result<String, CliError> {
+    use crate::montecarlo::{Banded, with_progress, words};
+    let stats = with_progress(&d, |p| {
+        ea_fleet::montecarlo::simulate_draws(spec, &d, p).map_err(|e| match e {
+            ea_fleet::Error::Sweep(s) => s,
+            other if other.is_usage() => ea_sweep::Error::invalid("fleet", other.to_string()),
+            other => ea_sweep::Error::Optimizer(other.to_string()),
+        })
+    })?;
+    let s = &nominal.summary;
+    let mut rows = vec![object(serde_json::json!({
+        "row": "fleet",
+        "packs_bought": s.packs_bought,
+        "replacements": s.replacements,
+        "flights_lost": s.flights_lost,
+        "cost_per_km_usd": s.cost_per_km_usd,
+        "distance_km": s.distance_km,
+        "mean_pack_flights": s.mean_pack_flights,
+    }))];
+    for y in &nominal.per_year {
+        rows.push(object(serde_json::json!({
+            "row": format!("year {}", y.year),
+            "replacements": y.replacements,
+            "flights_lost": y.flights_lost,
+            "cost_usd": y.cost_usd,
+        })));
+    }
+    let p = stats.probability("no_flight_lost").unwrap_or(0.0);
+    let answer = format!(
+        "Over the draws the fleet buys {} packs, loses {} flights and costs {} USD/km; no flight \
+         is lost on {:.1} % of draws.\n(Nominal run with the file's seed: {} packs, {} flights \
+         lost, {} USD/km.)\n",
+        words(stats.bands("fleet", "packs_bought")),
+        words(stats.bands("fleet", "flights_lost")),
+        words(stats.bands("fleet", "cost_per_km_usd")),
+        100.0 * p,
+        s.packs_bought,
+        s.flights_lost,
+        n(s.cost_per_km_usd)
+    );
+    let sampler = ea_model::uncertain::ScenarioSampler::new(&spec.scenario())?;
+    let mut parameters = sampler.parameters().to_vec();
+    parameters.push("pack-to-pack variation (alpha_spread)".into());
+    Banded {
+        command: "fleet simulate",
+        inputs: serde_json::json!({ "fleet": output::to_value(spec, "inputs.fleet")? }),
+        rows,
+        row_key: "row",
+        stats: &stats,
+        draws: d,
+        parameters,
+        answer,
+    }
+    .render(format)
+}
+
+fn object(v: Value) -> Map<String, Value> {
+    match v {
+        Value::Object(m) => m,
+        _ => Map::new(),
+    }
+}
+
+/// `fleet optimize --spares-for P`.
+fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String, CliError> {
+    let d = a.mc.draws()?.unwrap_or(ea_sweep::montecarlo::Draws::new(
+        1000,
+        a.mc.seed.unwrap_or(0),
+    ));
+    let ans = crate::montecarlo::with_progress(&d, |p| {
+        ea_fleet::montecarlo::spares_for(spec, target, &d, p).map_err(|e| match e {
+            ea_fleet::Error::Sweep(s) => s,
+            other if other.is_usage() => ea_sweep::Error::Invalid {
+                field: "spares-for".into(),
+                message: other
+                    .to_string()
+                    .trim_start_matches("invalid spares_for: ")
+                    .to_string(),
+            },
+            other => ea_sweep::Error::Optimizer(other.to_string()),
+        })
+    })?;
+    match a.format {
+        Format::Json => output::json_document(
+            "fleet optimize",
+            serde_json::json!({
+                "fleet": output::to_value(spec, "inputs.fleet")?,
+                "spares_for": target,
+                "draws": d.count,
+                "seed": d.seed,
+            }),
+            vec![("spares", output::to_value(&ans, "spares")?)],
+        ),
+        Format::Csv => output::csv(&[&ans]),
+        Format::Table => Ok(format!(
+            "The smallest initial spares per pack type with P(no flight lost) >= {target}: {} \
+             (P = {:.3} over {} draws, seed {}{}).\n",
+            ans.spares,
+            ans.probability,
+            d.count,
+            d.seed,
+            ans.probability_one_fewer
+                .map(|p| format!("; with {}: P = {p:.3}", ans.spares - 1))
+                .unwrap_or_default()
+        )),
+    }
+}
+
 fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
     let spec = load(&a.fleet)?;
+    if let Some(target) = a.spares_for {
+        return spares_for(a, &spec, target);
+    }
+    if a.mc.draws.is_some() {
+        return Err(CliError::usage(
+            "--draws applies to fleet optimize only with --spares-for (the speed and battery \
+             search is deterministic)",
+        ));
+    }
     let (lo, hi, step) = a.speed;
     let opts = OptimizeOptions {
         speed_min_kmh: lo,

@@ -50,6 +50,7 @@
 //! [`optimize`](mod@optimize) for the speed and battery search.
 #![warn(missing_docs)]
 
+pub mod montecarlo;
 pub mod optimize;
 pub mod report;
 pub mod sim;

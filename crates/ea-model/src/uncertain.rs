@@ -442,6 +442,18 @@ impl ScenarioSampler {
     /// spec first; reusing it saves the allocations of a fresh clone).
     pub fn draw_into(&self, seed: u64, draw: u64, out: &mut ScenarioSpec) {
         out.clone_from(&self.base);
+        self.perturb(seed, draw, out);
+    }
+
+    /// Draw `draw` under `seed` (module docs).
+    pub fn draw(&self, seed: u64, draw: u64) -> ScenarioSpec {
+        let mut out = self.base.clone();
+        self.perturb(seed, draw, &mut out);
+        out
+    }
+
+    /// Perturbs `out`, a copy of the nominal spec, into draw `draw`.
+    fn perturb(&self, seed: u64, draw: u64, out: &mut ScenarioSpec) {
         let mut rng = DrawRng::for_draw(seed, draw);
         for step in &self.steps {
             match step {
@@ -471,13 +483,6 @@ impl ScenarioSampler {
                 }
             }
         }
-    }
-
-    /// Draw `draw` under `seed` (module docs).
-    pub fn draw(&self, seed: u64, draw: u64) -> ScenarioSpec {
-        let mut out = self.base.clone();
-        self.draw_into(seed, draw, &mut out);
-        out
     }
 }
 

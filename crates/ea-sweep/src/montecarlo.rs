@@ -228,7 +228,14 @@ impl McStats {
 
 /// Metrics that count (cycles, flights): their bands are rounded to whole numbers (the sketch's
 /// representative of a bucket is not one).
-pub const INTEGER_METRICS: [&str; 3] = ["cycles", "flights", "flights_at_nominal_best"];
+pub const INTEGER_METRICS: [&str; 6] = [
+    "cycles",
+    "flights",
+    "flights_at_nominal_best",
+    "packs_bought",
+    "replacements",
+    "flights_lost",
+];
 
 fn slot_bands(metric: &str, s: &QuantileSketch) -> Option<Bands> {
     let b = s.bands()?;
@@ -293,7 +300,70 @@ pub fn sampler(spec: &ScenarioSpec) -> Result<ScenarioSampler, Error> {
     Ok(s)
 }
 
-/// Runs `study` on every draw of `draws`, folding into statistics of `layout`.
+/// Runs `study` on every draw of `draws`, folding into statistics of `layout`: the engine of
+/// every Monte Carlo study (the fleet's too). `study(k, values, events)` fills the numbers of
+/// draw `k` (`values` start as NaN, left out of the bands when left so; `events` as false); it
+/// must depend on `k` only, never on the order of calls. Chunks of [`CHUNK_DRAWS`] run in
+/// parallel; [`Progress::cancelled`] is polled before every draw.
+///
+/// # Errors
+/// Bad draws, what `study` returns, or [`Error::Interrupted`].
+pub fn fold_draws<F>(
+    layout: Layout,
+    draws: &Draws,
+    progress: &dyn Progress,
+    study: F,
+) -> Result<McStats, Error>
+where
+    F: Fn(u64, &mut [f64], &mut [bool]) -> Result<(), Error> + Sync,
+{
+    draws.validate()?;
+    let (nv, ne) = (layout.slots.len(), layout.events.len());
+    let chunks = draws.count.div_ceil(CHUNK_DRAWS);
+    let empty = McStats::new(layout);
+    (0..chunks)
+        .into_par_iter()
+        .try_fold(
+            || empty.clone(),
+            |mut acc, c| {
+                let lo = draws.first + c * CHUNK_DRAWS;
+                let hi = (lo + CHUNK_DRAWS).min(draws.first + draws.count);
+                let (mut values, mut events) = (vec![f64::NAN; nv], vec![false; ne]);
+                for k in lo..hi {
+                    // One atomic load per draw: a whole study is far dearer.
+                    if progress.cancelled() {
+                        return Err(Error::Interrupted);
+                    }
+                    values.fill(f64::NAN);
+                    events.fill(false);
+                    study(k, &mut values, &mut events)?;
+                    acc.fold(&values, &events);
+                }
+                progress.advance(hi - lo);
+                Ok(acc)
+            },
+        )
+        .try_reduce(
+            || empty.clone(),
+            |mut a, b| {
+                a.merge(&b)?;
+                Ok(a)
+            },
+        )
+}
+
+/// The error of a drawn scenario outside the physical ranges.
+pub fn bad_draw(k: u64, seed: u64, e: impl std::fmt::Display) -> Error {
+    Error::invalid(
+        "draws",
+        format!(
+            "draw {k} (seed {seed}) is not a physical scenario: {e}; the distributions reach \
+             outside the parameter's range (a lognormal keeps a positive quantity positive)"
+        ),
+    )
+}
+
+/// Runs `study` on the validated scenario of every draw.
 fn run<F>(
     sampler: &ScenarioSampler,
     layout: Layout,
@@ -304,52 +374,11 @@ fn run<F>(
 where
     F: Fn(&Scenario, &mut [f64], &mut [bool]) -> Result<(), Error> + Sync,
 {
-    draws.validate()?;
-    let (nv, ne) = (layout.slots.len(), layout.events.len());
-    let chunks = draws.count.div_ceil(CHUNK_DRAWS);
-    let empty = McStats::new(layout);
-    (0..chunks)
-        .into_par_iter()
-        .try_fold(
-            || (empty.clone(), sampler.nominal().clone()),
-            |(mut acc, mut spec), c| {
-                let lo = draws.first + c * CHUNK_DRAWS;
-                let hi = (lo + CHUNK_DRAWS).min(draws.first + draws.count);
-                let (mut values, mut events) = (vec![f64::NAN; nv], vec![false; ne]);
-                for k in lo..hi {
-                    // One atomic load per draw: a whole study is far dearer.
-                    if progress.cancelled() {
-                        return Err(Error::Interrupted);
-                    }
-                    sampler.draw_into(draws.seed, k, &mut spec);
-                    let scenario = spec.validate().map_err(|e| {
-                        Error::invalid(
-                            "draws",
-                            format!(
-                                "draw {k} (seed {}) is not a physical scenario: {e}; the \
-                                 distributions reach outside the parameter's range (a \
-                                 lognormal keeps a positive quantity positive)",
-                                draws.seed
-                            ),
-                        )
-                    })?;
-                    values.fill(f64::NAN);
-                    events.fill(false);
-                    study(&scenario, &mut values, &mut events)?;
-                    acc.fold(&values, &events);
-                }
-                progress.advance(hi - lo);
-                Ok((acc, spec))
-            },
-        )
-        .map(|r| r.map(|(acc, _)| acc))
-        .try_reduce(
-            || empty.clone(),
-            |mut a, b| {
-                a.merge(&b)?;
-                Ok(a)
-            },
-        )
+    fold_draws(layout, draws, progress, |k, v, e| {
+        let spec = sampler.draw(draws.seed, k);
+        let scenario = spec.validate().map_err(|e| bad_draw(k, draws.seed, e))?;
+        study(&scenario, v, e)
+    })
 }
 
 /// Metrics of [`lifetimes`], per fade scenario.

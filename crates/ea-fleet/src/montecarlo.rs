@@ -1,0 +1,293 @@
+//! Monte Carlo over whole fleets (issue 12): bands on packs bought, flights lost and cost per
+//! km, and the smallest spares pool that keeps every flight with a given probability.
+//!
+//! Draw `k` of seed `s` is the fleet file with
+//!
+//! 1. its `[aircraft]`, `[battery]` and `[[fade]]` uncertainty tables sampled as
+//!    [`ea_model::uncertain::ScenarioSampler::draw`]`(s, k)` does for a scenario, and
+//! 2. its pack-to-pack variation (`alpha_spread`) reseeded with
+//!    [`draw_seed`]`(s, k)`, so each draw has its own packs (keyed, inside the simulation, by
+//!    that seed, the tail and the pack's ordinal on the tail).
+//!
+//! The file's own `[fleet] seed` is not used by the draws. Each draw is one
+//! [`crate::simulate`]; the engine is [`ea_sweep::montecarlo::fold_draws`], so the statistics
+//! are the same on any thread count and for any split of the draws.
+
+use ea_model::uncertain::ScenarioSampler;
+use ea_sweep::montecarlo::{Draws, Layout, McStats, Progress, bad_draw, fold_draws};
+
+use crate::{Error, FleetSpec};
+
+/// Metrics of the `fleet` row of [`simulate_draws`].
+pub const FLEET_METRICS: [&str; 6] = [
+    "packs_bought",
+    "replacements",
+    "flights_lost",
+    "cost_per_km_usd",
+    "distance_km",
+    "mean_pack_flights",
+];
+
+/// The pack-variation seed of draw `draw` under `seed` (SplitMix64 of both, so neighbouring
+/// draws get unrelated seeds).
+pub fn draw_seed(seed: u64, draw: u64) -> u64 {
+    let mix = |mut z: u64| {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    mix(seed ^ mix(draw))
+}
+
+/// The fleet of draw `k` (module docs).
+fn drawn(spec: &FleetSpec, sampler: &ScenarioSampler, seed: u64, k: u64) -> FleetSpec {
+    let s = sampler.draw(seed, k);
+    let mut f = spec.clone();
+    f.aircraft = s.aircraft;
+    f.battery = s.battery;
+    f.fade = s.fade;
+    f.fleet.seed = draw_seed(seed, k);
+    f
+}
+
+fn to_sweep(k: u64, seed: u64, e: Error) -> ea_sweep::Error {
+    if e.is_usage() {
+        bad_draw(k, seed, e)
+    } else {
+        ea_sweep::Error::Optimizer(e.to_string())
+    }
+}
+
+/// Bands of the fleet simulation over `draws`: row `fleet` ([`FLEET_METRICS`]), rows `year N`
+/// (`replacements`, `flights_lost`, `cost_usd` of that year), and the event `no_flight_lost`.
+///
+/// # Errors
+/// An invalid fleet or draw count, a drawn fleet outside the physical ranges (naming the
+/// draw), or an interrupted run (`Error::Sweep(ea_sweep::Error::Interrupted)`).
+pub fn simulate_draws(
+    spec: &FleetSpec,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<McStats, Error> {
+    // The nominal fleet must be valid before any draw.
+    crate::simulate(spec)?;
+    let sampler = ScenarioSampler::new(&spec.scenario())?;
+    let years = spec.fleet.years;
+    let mut slots: Vec<(String, String)> = FLEET_METRICS
+        .iter()
+        .map(|m| ("fleet".to_string(), m.to_string()))
+        .collect();
+    for y in 1..=years {
+        for m in ["replacements", "flights_lost", "cost_usd"] {
+            slots.push((format!("year {y}"), m.to_string()));
+        }
+    }
+    let layout = Layout {
+        study: "fleet-simulate".into(),
+        slots,
+        events: vec!["no_flight_lost".into()],
+    };
+    let seed = draws.seed;
+    Ok(fold_draws(layout, draws, progress, |k, v, e| {
+        let r =
+            crate::simulate(&drawn(spec, &sampler, seed, k)).map_err(|x| to_sweep(k, seed, x))?;
+        let s = &r.summary;
+        v[..6].copy_from_slice(&[
+            s.packs_bought as f64,
+            s.replacements as f64,
+            s.flights_lost as f64,
+            s.cost_per_km_usd,
+            s.distance_km,
+            s.mean_pack_flights,
+        ]);
+        for (i, y) in r.per_year.iter().enumerate() {
+            v[6 + 3 * i..9 + 3 * i].copy_from_slice(&[
+                y.replacements as f64,
+                y.flights_lost as f64,
+                y.cost_usd,
+            ]);
+        }
+        e[0] = s.flights_lost == 0;
+        Ok(())
+    })?)
+}
+
+/// Largest initial spares count [`spares_for`] tries.
+pub const MAX_SPARES: u32 = 100_000;
+
+/// The answer of [`spares_for`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SparesAnswer {
+    /// The smallest initial spares count (per pack type) with P(no flight lost) ≥ the target.
+    pub spares: u32,
+    /// P(no flight lost) with that many.
+    pub probability: f64,
+    /// P(no flight lost) with one fewer (`None` at 0 spares).
+    pub probability_one_fewer: Option<f64>,
+    /// Monte Carlo runs made (each of the full draw count).
+    pub evaluations: u32,
+}
+
+fn p_no_loss(
+    spec: &FleetSpec,
+    spares: u32,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<f64, Error> {
+    let mut s = spec.clone();
+    if let Some(sp) = s.spares.as_mut() {
+        sp.initial = spares;
+    }
+    let stats = simulate_draws(&s, draws, progress)?;
+    Ok(stats.probability("no_flight_lost").unwrap_or(0.0))
+}
+
+/// The smallest `[spares] initial` with P(no flight lost) ≥ `target` over `draws` (the same
+/// draws for every candidate: common random numbers), found by doubling then bisection, which
+/// assumes more spares never lose more flights.
+///
+/// # Errors
+/// No `[spares]` table (without one a pack is there the moment it is needed, so no flight is
+/// ever lost), `target` outside `(0, 1]`, no count up to [`MAX_SPARES`] reaching it, or what
+/// [`simulate_draws`] returns.
+pub fn spares_for(
+    spec: &FleetSpec,
+    target: f64,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<SparesAnswer, Error> {
+    if !(target.is_finite() && target > 0.0 && target <= 1.0) {
+        return Err(Error::Invalid {
+            field: "spares_for".into(),
+            message: format!("{target}: expected a probability in (0, 1], e.g. 0.99"),
+        });
+    }
+    if spec.spares.is_none() {
+        return Err(Error::Invalid {
+            field: "spares_for".into(),
+            message: "the fleet file has no [spares] table: without one a new pack is there the \
+                      moment it is needed and no flight is ever lost (add [spares] initial and \
+                      lead_time_days)"
+                .into(),
+        });
+    }
+    let mut evaluations = 0;
+    let mut eval = |n: u32| {
+        evaluations += 1;
+        p_no_loss(spec, n, draws, progress)
+    };
+    let p0 = eval(0)?;
+    if p0 >= target {
+        return Ok(SparesAnswer {
+            spares: 0,
+            probability: p0,
+            probability_one_fewer: None,
+            evaluations,
+        });
+    }
+    // Doubling: (lo, p_lo) fails, (hi, p_hi) reaches the target.
+    let (mut lo, mut hi) = (0u32, 1u32);
+    let mut p_hi = eval(hi)?;
+    while p_hi < target {
+        if hi >= MAX_SPARES {
+            return Err(Error::Invalid {
+                field: "spares_for".into(),
+                message: format!(
+                    "P(no flight lost) stays at {p_hi} < {target} with {MAX_SPARES} spares: \
+                     the lead time is too long for the fleet (shorten lead_time_days)"
+                ),
+            });
+        }
+        lo = hi;
+        hi = (hi * 2).min(MAX_SPARES);
+        p_hi = eval(hi)?;
+    }
+    let mut p_lo = if lo == 0 { p0 } else { eval(lo)? };
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        let p = eval(mid)?;
+        if p >= target {
+            hi = mid;
+            p_hi = p;
+        } else {
+            lo = mid;
+            p_lo = p;
+        }
+    }
+    Ok(SparesAnswer {
+        spares: hi,
+        probability: p_hi,
+        probability_one_fewer: Some(p_lo),
+        evaluations,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ea_sweep::montecarlo::Silent;
+
+    fn fleet() -> FleetSpec {
+        FleetSpec::from_toml(crate::EXAMPLE_TOML, "example.toml").unwrap()
+    }
+
+    #[test]
+    fn fleet_draws_do_not_depend_on_threads_or_chunks() {
+        let spec = fleet();
+        let d = Draws::new(24, 5);
+        let on = |t: usize, d: Draws| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap()
+                .install(|| simulate_draws(&spec, &d, &Silent).unwrap())
+        };
+        let one = on(1, d);
+        assert_eq!(on(2, d), one);
+        let mut a = on(2, Draws { count: 10, ..d });
+        a.merge(&on(
+            1,
+            Draws {
+                count: 14,
+                first: 10,
+                ..d
+            },
+        ))
+        .unwrap();
+        assert_eq!(a, one);
+        let b = one.bands("fleet", "packs_bought").unwrap();
+        assert!(b.p10 <= b.p50 && b.p50 <= b.p90, "{b:?}");
+        assert!(one.bands("year 1", "replacements").is_some());
+        // Different draws are different fleets: the cost per km varies.
+        let c = one.bands("fleet", "cost_per_km_usd").unwrap();
+        assert!(c.p90 > c.p10, "{c:?}");
+    }
+
+    #[test]
+    fn spares_for_finds_the_smallest_count() {
+        let mut spec = fleet();
+        if let Some(s) = spec.spares.as_mut() {
+            s.lead_time_days = 120;
+        }
+        let d = Draws::new(16, 2);
+        let a = spares_for(&spec, 0.9, &d, &Silent).unwrap();
+        assert!(a.spares > 0, "{a:?}");
+        assert!(a.probability >= 0.9, "{a:?}");
+        if let Some(p) = a.probability_one_fewer {
+            assert!(p < 0.9, "{a:?}");
+            // Recomputed directly: the same probabilities.
+            assert_eq!(p_no_loss(&spec, a.spares - 1, &d, &Silent).unwrap(), p);
+        }
+        assert_eq!(
+            p_no_loss(&spec, a.spares, &d, &Silent).unwrap(),
+            a.probability
+        );
+        assert!(spares_for(&spec, 1.5, &d, &Silent).is_err());
+        spec.spares = None;
+        let e = spares_for(&spec, 0.99, &d, &Silent)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no [spares] table"), "{e}");
+    }
+}
