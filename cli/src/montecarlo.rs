@@ -482,6 +482,16 @@ pub fn optimize_uam(
         words(stats.bands("best", "flights")),
         odds.join(", ")
     );
+    let (lo, hi) = ea_sweep::study::span(speeds_kmh);
+    if let Some(p) = stats.probability("best_on_grid_edge").filter(|&p| p > 0.0) {
+        output::warn(format!(
+            "{} of draws found their best speed on the edge of the speeds flown ({}..{} km/h): \
+             their optimum may lie outside (widen --draw-window or --speed)",
+            pct(Some(p)),
+            output::human_number(lo),
+            output::human_number(hi)
+        ));
+    }
     if let Some(p) = stats.probability("infeasible").filter(|&p| p > 0.0) {
         answer.push_str(&format!(
             "No speed flies the leg on {} of draws (left out of the bands).\n",

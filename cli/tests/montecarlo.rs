@@ -139,6 +139,45 @@ fn optimize_bands_on_both_missions() {
         .map(|r| r["p_best"].as_f64().unwrap())
         .sum();
     assert!((p + rows[0]["p_infeasible"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    // A narrow window: the same nominal rows, and a warning when draws reach its edge.
+    let v = json(&eaplan(&[
+        "optimize",
+        "--mission",
+        "uam",
+        "--leg",
+        "50km",
+        "--speed",
+        "100..150:5",
+        "--config",
+        &cfg,
+        "--draws",
+        "20",
+        "--draw-window",
+        "5kmh",
+        "--format",
+        "json",
+    ]));
+    let rows = v["results"].as_array().unwrap();
+    let b = &rows[0]["bands"]["speed_kmh"];
+    let best = rows[0]["speed_kmh"].as_f64().unwrap();
+    assert!(b["p10"].as_f64().unwrap() >= best - 5.0 && b["p90"].as_f64().unwrap() <= best + 5.0);
+    let edge = rows[0]["p_best_on_grid_edge"].as_f64().unwrap();
+    let warned = v["warnings"].as_array().unwrap().iter().any(|w| {
+        w.as_str()
+            .unwrap()
+            .contains("on the edge of the speeds flown")
+    });
+    assert_eq!(edge > 0.0, warned, "{v}");
+    let o = eaplan(&[
+        "optimize",
+        "--config",
+        &cfg,
+        "--draws",
+        "5",
+        "--draw-window",
+        "5kmh",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_file(cfg);
 }
 

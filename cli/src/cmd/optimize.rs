@@ -46,6 +46,11 @@ pub struct Args {
     pub all: bool,
     #[command(flatten)]
     pub mc: crate::montecarlo::McArgs,
+    /// With --mission uam --draws: fly each draw only at the speeds within this distance of the
+    /// nominal optimum, e.g. `10kmh` (a draw flies 21 instead of 151 speeds at the default
+    /// 1 km/h step; a warning says how many draws found their best on the window's edge).
+    #[arg(long, allow_hyphen_values = true, value_parser = units::speed_kmh, value_name = "SPEED", requires = "draws")]
+    pub draw_window: Option<f64>,
 }
 
 /// Runs `eaplan optimize`.
@@ -72,8 +77,14 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             a.output.format,
             a.all,
             a.output.plot.as_deref(),
-            draws,
+            draws.map(|d| (d, a.draw_window)),
         );
+    }
+    if a.draw_window.is_some() {
+        return Err(CliError::usage(
+            "--draw-window applies only to --mission uam (the full-discharge optimum is found \
+             by Brent's method, not on a grid)",
+        ));
     }
     if a.all {
         return Err(CliError::usage(

@@ -360,7 +360,7 @@ pub fn optimize(
     format: Format,
     all: bool,
     plot: Option<&std::path::Path>,
-    draws: Option<ea_sweep::montecarlo::Draws>,
+    draws: Option<(ea_sweep::montecarlo::Draws, Option<f64>)>,
 ) -> Result<String, CliError> {
     let (lo, hi, step) = speed.unwrap_or(ea_sweep::request::defaults::speeds(
         Study::Optimize,
@@ -384,14 +384,18 @@ pub fn optimize(
             opts.max_cycles
         ));
     }
-    if let Some(d) = draws {
+    if let Some((d, window)) = draws {
+        let grid = match window {
+            Some(w) => ea_sweep::montecarlo::window(&speeds, r.best.speed_kmh, w)?,
+            None => speeds.clone(),
+        };
         let inputs = json!({
             "scenario": output::to_value(spec, "inputs.scenario")?,
             "mission": output::to_value(&req.mission, "inputs.mission")?,
             "speed_kmh": { "start": lo, "end": hi, "step": step },
             "max_cycles": opts.max_cycles,
         });
-        return crate::montecarlo::optimize_uam(req, mission, &speeds, &r, inputs, d, format);
+        return crate::montecarlo::optimize_uam(req, mission, &grid, &r, inputs, d, format);
     }
     let mut svg = None;
     if let Some(path) = plot {

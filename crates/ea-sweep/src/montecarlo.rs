@@ -496,8 +496,14 @@ pub fn optimize_full_discharge(
 ///   `flights_at_nominal_best` at the nominal optimum's speed `nominal_best_kmh`;
 ///
 /// and the events `best:NAME` (the scenario is best overall on the draw),
-/// `best_at_nominal_speed:NAME` (it flies the most flights at `nominal_best_kmh`) and
-/// `infeasible` (no speed flies the leg on the draw; its numbers are left out).
+/// `best_at_nominal_speed:NAME` (it flies the most flights at `nominal_best_kmh`),
+/// `infeasible` (no speed flies the leg on the draw; its numbers are left out) and
+/// `best_on_grid_edge` (the draw's best speed is the lowest or highest of `speeds_kmh`: with a
+/// narrowed grid, see [`window`], the true optimum may lie outside).
+///
+/// Cost: every draw flies every speed × scenario (the default 151 × 3 ≈ 1.77 M flights, ≈ 8 ms
+/// on one core), so a narrowed grid around the nominal optimum ([`window`]) is the lever when
+/// many draws are needed.
 ///
 /// # Errors
 /// As [`lifetimes`].
@@ -533,6 +539,7 @@ pub fn optimize_uam(
     let mut events: Vec<String> = names.iter().map(|n| format!("best:{n}")).collect();
     events.extend(names.iter().map(|n| format!("best_at_nominal_speed:{n}")));
     events.push("infeasible".into());
+    events.push("best_on_grid_edge".into());
     let layout = Layout {
         study: "optimize-uam".into(),
         slots,
@@ -549,6 +556,8 @@ pub fn optimize_uam(
             }
             Err(err) => return Err(err),
         };
+        let (lo, hi) = crate::study::span(speeds_kmh);
+        e[2 * nf + 1] = o.best.speed_kmh == lo || o.best.speed_kmh == hi;
         v[0] = o.best.speed_kmh;
         v[1] = o.best.flights as f64;
         v[2] = o.best.distance_km;
@@ -564,6 +573,20 @@ pub fn optimize_uam(
         }
         Ok(())
     })
+}
+
+/// The speeds of `speeds_kmh` within `half_width_kmh` of `centre_kmh` (the nominal optimum):
+/// the narrowed grid of a fast fixed-leg Monte Carlo.
+///
+/// # Errors
+/// A half-width that is not finite and positive.
+pub fn window(speeds_kmh: &[f64], centre_kmh: f64, half_width_kmh: f64) -> Result<Vec<f64>, Error> {
+    ea_model::error::positive("draw_window", half_width_kmh, "km/h")?;
+    Ok(speeds_kmh
+        .iter()
+        .copied()
+        .filter(|v| (v - centre_kmh).abs() <= half_width_kmh + 1e-9)
+        .collect())
 }
 
 /// The mission of a request as the Monte Carlo studies need it: the fixed leg, if any.
@@ -842,6 +865,10 @@ mod tests {
         let r = stats.report();
         assert_eq!(r.rows[0].row, "best");
         assert_eq!(r.rows.len(), 4);
-        assert_eq!(r.events.len(), 7);
+        assert_eq!(r.events.len(), 8);
+        // A window of ±10 km/h around the nominal optimum.
+        let w = window(&speeds, nominal.best.speed_kmh, 10.0).unwrap();
+        assert_eq!(w.len(), 3, "{w:?}");
+        assert!(window(&speeds, 120.0, 0.0).is_err());
     }
 }
