@@ -1,12 +1,13 @@
-//! `--draws N --seed S`: Monte Carlo bands on `lifetime` and `optimize` (both missions), from
-//! the scenario file's uncertainty tables (see `ea_model::uncertain`).
+//! `--draws N --seed S`: Monte Carlo bands on `lifetime`, `optimize` (both missions) and
+//! `fleet simulate`/`fleet optimize --spares-for`, from the scenario file's uncertainty tables
+//! (see `ea_model::uncertain`).
 //!
 //! Every reported number gains P10/P50/P90: in JSON a `bands` object per row
 //! (`{"cycles": {"p10": …, "p50": …, "p90": …}, …}`) beside the nominal values, and
 //! probabilities as `p_…` fields; in CSV the suffixed columns `cycles_p10`, `cycles_p50`,
 //! `cycles_p90`; the table leads with the banded answer in words. A progress bar is drawn on
-//! stderr when it is a terminal and the run lasts over a second; Ctrl-C stops between chunks
-//! of draws (exit 130, one line, nothing written).
+//! stderr when it is a terminal and the run lasts over a second; Ctrl-C stops before the next
+//! draw (exit 130, one line, nothing written).
 
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicBool, Ordering};

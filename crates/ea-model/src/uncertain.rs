@@ -330,6 +330,14 @@ impl ScenarioSampler {
             )?;
         }
         if let Some(map) = base.battery.uncertainty.take() {
+            if base.pack.is_some() && map.contains_key("capacity_ah") {
+                return Err(ModelError::Invalid {
+                    field: "battery.uncertainty.capacity_ah".into(),
+                    message: "cannot vary with a [pack]: its capacity is parallel × cell \
+                              capacity, not battery.capacity_ah"
+                        .into(),
+                });
+            }
             let has_one_c = base.battery.one_c_current_a.is_some();
             singles(
                 "battery",
@@ -623,6 +631,29 @@ mod tests {
             assert!(e.contains(says), "expected {says:?} in {e:?}");
             assert!(!e.contains('\n'), "{e}");
         }
+    }
+
+    #[test]
+    fn capacity_cannot_vary_under_a_pack() {
+        let s = ScenarioSpec {
+            pack: Some(crate::pack::PackSpec::with_cell(
+                2,
+                2,
+                crate::discharge::presets::cell("electrify-1300").unwrap(),
+            )),
+            battery: BatterySpec {
+                uncertainty: Some(
+                    [("capacity_ah".to_string(), Distribution::Normal { sd: 1.0 })].into(),
+                ),
+                ..ScenarioSpec::default().battery
+            },
+            ..ScenarioSpec::default()
+        };
+        let e = ScenarioSampler::new(&s).unwrap_err().to_string();
+        assert!(
+            e.contains("battery.uncertainty.capacity_ah: cannot vary with a [pack]"),
+            "{e}"
+        );
     }
 
     #[test]
