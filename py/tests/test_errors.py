@@ -269,7 +269,7 @@ def test_bad_cells_are_the_cli_message(cli, tmp_path: Path):
         "give cell (a dict or a cell file) or preset"
     )
     assert message(eaplan.discharge_simulate, preset="electrify-1300", power_w=9,
-                   steps_per_hour=0) == "invalid steps_per_hour = 0: expected an integer >= 1"
+                   steps_per_hour=0) == "invalid steps_per_hour = 0: expected an integer in 1..=360000"
     assert message(eaplan.discharge_simulate, preset="electrify-1300", power_w=9,
                    rate="fast") == 'invalid rate "fast": expected one of auto, plain'
 
