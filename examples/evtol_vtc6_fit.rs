@@ -261,6 +261,7 @@ fn scenario(
             voltage_v: 3.6,
             eol_soh: if cutoff.is_some() { 0.0 } else { 0.3 },
             one_c_current_a: Some(3.0),
+            uncertainty: None,
         },
         fade: vec![FadeSpec {
             name: "vah01".into(),
@@ -272,6 +273,7 @@ fn scenario(
             beta: None,
             resistance: Some(res),
             calendar_per_sqrt_day: None,
+            uncertainty: None,
         }],
         pack: Some(PackSpec {
             cutoff_voltage_v: cutoff,

@@ -26,12 +26,25 @@ pub struct Args {
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub output: OutputArgs,
+    #[command(flatten)]
+    pub mc: crate::montecarlo::McArgs,
 }
 
 /// Runs `eaplan lifetime`.
 pub fn run(a: &Args) -> Result<String, CliError> {
+    let draws = a.mc.draws()?;
+    if draws.is_some() && a.output.plot.is_some() {
+        return Err(CliError::usage(
+            "--plot draws one nominal history: drop --draws for a plot",
+        ));
+    }
     let req = a.scenario.resolve_mission(&a.mission)?;
     if let MissionSpec::Segments(_) = &req.mission {
+        if draws.is_some() {
+            return Err(CliError::usage(
+                "--draws is not available for segment missions yet",
+            ));
+        }
         return segments(&req, a);
     }
     let Some(speed) = a.speed else {
@@ -41,6 +54,9 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         )));
     };
     crate::common::warn_plausibility(&req, &[speed])?;
+    if let Some(d) = draws {
+        return crate::montecarlo::lifetime(&req, speed, d, a.output.format);
+    }
     if let MissionSpec::FixedLeg(m) = &req.mission {
         return uam::lifetime(&req, m, speed, a.output.format, a.output.plot.as_deref());
     }

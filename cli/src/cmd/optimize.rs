@@ -44,10 +44,23 @@ pub struct Args {
     /// With --mission uam and --format table: also print the full per-speed table.
     #[arg(long)]
     pub all: bool,
+    #[command(flatten)]
+    pub mc: crate::montecarlo::McArgs,
+    /// With --mission uam --draws: fly each draw only at the speeds within this distance of the
+    /// nominal optimum, e.g. `10kmh` (a draw flies 21 instead of 151 speeds at the default
+    /// 1 km/h step; a warning says how many draws found their best on the window's edge).
+    #[arg(long, allow_hyphen_values = true, value_parser = units::speed_kmh, value_name = "SPEED", requires = "draws")]
+    pub draw_window: Option<f64>,
 }
 
 /// Runs `eaplan optimize`.
 pub fn run(a: &Args) -> Result<String, CliError> {
+    let draws = a.mc.draws()?;
+    if draws.is_some() && a.output.plot.is_some() {
+        return Err(CliError::usage(
+            "--plot draws the nominal answer: drop --draws for a plot",
+        ));
+    }
     // The mission of the flags, or a scenario file's `[mission]` when no --mission is given.
     let req = a.scenario.resolve_mission(&a.mission)?;
     if let MissionSpec::FixedLeg(m) = req.mission.clone() {
@@ -64,12 +77,19 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             a.output.format,
             a.all,
             a.output.plot.as_deref(),
+            draws.map(|d| (d, a.draw_window)),
         );
     }
     if let MissionSpec::Segments(_) = req.mission {
         return Err(CliError::usage(
             "optimize has no segment-mission study yet: use lifetime or sweep --power-scale for \
              a segments mission",
+        ));
+    }
+    if a.draw_window.is_some() {
+        return Err(CliError::usage(
+            "--draw-window applies only to --mission uam (the full-discharge optimum is found \
+             by Brent's method, not on a grid)",
         ));
     }
     if a.all {
@@ -109,6 +129,24 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             r.speed_kmh
         ));
     }
+    let inputs = json!({
+        "scenario": output::to_value(spec, "inputs.scenario")?,
+        "mission": output::to_value(&req.mission, "inputs.mission")?,
+        "objective": objective.as_str(),
+        "speed_kmh": { "min": lo, "max": hi, "step": step },
+        "max_cycles": opts.max_cycles,
+    });
+    if let Some(d) = draws {
+        return crate::montecarlo::optimize(
+            &req,
+            objective,
+            &bounds,
+            &rows,
+            inputs,
+            d,
+            a.output.format,
+        );
+    }
     let out = match a.output.format {
         Format::Table => {
             let mut s = String::new();
@@ -135,13 +173,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         Format::Csv => output::csv(&rows),
         Format::Json => output::json_document(
             "optimize",
-            json!({
-                "scenario": output::to_value(spec, "inputs.scenario")?,
-                "mission": output::to_value(&req.mission, "inputs.mission")?,
-                "objective": objective.as_str(),
-                "speed_kmh": { "min": lo, "max": hi, "step": step },
-                "max_cycles": opts.max_cycles,
-            }),
+            inputs,
             vec![("results", output::to_value(&rows, "results")?)],
         ),
     };

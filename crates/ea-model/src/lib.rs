@@ -65,6 +65,7 @@ pub mod mission;
 pub mod pack;
 pub mod params;
 pub mod resistance;
+pub mod uncertain;
 pub mod uncertainty;
 pub mod units;
 

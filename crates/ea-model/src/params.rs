@@ -42,6 +42,10 @@ pub struct AircraftSpec {
     /// Hover figure of merit `FM` in (0, 1], electric-to-ideal (optional; with `disk_area_m2`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub figure_of_merit: Option<f64>,
+    /// Distributions of these parameters for Monte Carlo runs, by field name
+    /// ([`crate::uncertain`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<crate::uncertain::UncertaintyMap>,
 }
 
 impl AircraftSpec {
@@ -123,6 +127,10 @@ pub struct FadeSpec {
     /// cell's `[pack] cell_resistance_ohm`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub resistance: Option<crate::resistance::ResistanceSpec>,
+    /// Distributions of the law's parameters, or a fit's covariance, for Monte Carlo runs
+    /// (`[fade.uncertainty]`, [`crate::uncertain`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<crate::uncertain::FadeUncertainty>,
 }
 
 impl FadeSpec {
@@ -350,6 +358,13 @@ impl ScenarioSpec {
                 resistance,
             });
         }
+        // The uncertainty tables (unknown keys, bad distributions, covariances).
+        if self.aircraft.uncertainty.is_some()
+            || self.battery.uncertainty.is_some()
+            || self.fade.iter().any(|f| f.uncertainty.is_some())
+        {
+            crate::uncertain::ScenarioSampler::new(self)?;
+        }
         Ok(Scenario {
             aircraft,
             battery,
@@ -476,6 +491,7 @@ pub mod presets {
             k: 0.039,
             disk_area_m2: None,
             figure_of_merit: None,
+            uncertainty: None,
         }
     }
 
@@ -487,6 +503,7 @@ pub mod presets {
             voltage_v: 250.0,
             eol_soh: 0.8,
             one_c_current_a: None,
+            uncertainty: None,
         }
     }
 
@@ -505,6 +522,7 @@ pub mod presets {
                 beta: None,
                 calendar_per_sqrt_day: None,
                 resistance: None,
+                uncertainty: None,
             },
             FadeSpec {
                 name: "sqrt".into(),
@@ -516,6 +534,7 @@ pub mod presets {
                 beta: None,
                 calendar_per_sqrt_day: None,
                 resistance: None,
+                uncertainty: None,
             },
             FadeSpec {
                 name: "sqrt-exp".into(),
@@ -527,6 +546,7 @@ pub mod presets {
                 beta: Some(1000.0),
                 calendar_per_sqrt_day: None,
                 resistance: None,
+                uncertainty: None,
             },
         ]
     }

@@ -13,6 +13,8 @@ pub enum ErrorKind {
     Infeasible,
     /// A bug: please report it. Exit 1.
     Internal,
+    /// The user stopped the work (Ctrl-C). Exit 130.
+    Interrupted,
 }
 
 /// Everything that can go wrong above the model.
@@ -80,6 +82,9 @@ pub enum Error {
         /// The DOD that first flight needs, fraction (`> dod_max`).
         shallowest_dod: f64,
     },
+    /// The run was cancelled between two chunks of work (Ctrl-C).
+    #[error("interrupted: stopped before the run was complete, nothing was written")]
+    Interrupted,
 }
 
 impl Error {
@@ -88,6 +93,7 @@ impl Error {
         match self {
             Error::Optimizer(_) => ErrorKind::Internal,
             Error::NoFeasibleSpeed { .. } | Error::FirstFlight { .. } => ErrorKind::Infeasible,
+            Error::Interrupted => ErrorKind::Interrupted,
             _ => ErrorKind::BadInput,
         }
     }

@@ -14,8 +14,13 @@ messages) and run the Rust core with the GIL released:
   constant-current curves (``eaplan discharge fit|simulate``);
 * :func:`fleet_simulate` / :func:`fleet_optimize` -- a whole fleet over years: packs, spares,
   cost per km; the cost-optimal speed per route and battery per group (``eaplan fleet``);
-* :func:`lifetime_batch` -- one lifetime per draw of fade law, capacity and speed (Monte Carlo;
-  :mod:`eaplan.dask` spreads it over a cluster);
+* ``lifetime(..., draws=N, seed=S)`` / ``optimize(..., draws=N, seed=S)`` -- P10/P50/P90 bands
+  from the scenario's ``uncertainty`` tables (the CLI's ``--draws N --seed S``), as
+  ``{"study", "draws", "bands": {row: {metric: {"p10", "p50", "p90"}}}, "probabilities"}``;
+  :func:`montecarlo_stats` / :func:`montecarlo_merge` / :func:`montecarlo_report` are the
+  mergeable pieces that :func:`eaplan.dask.run_montecarlo` spreads over a cluster;
+* :func:`lifetime_batch` -- one lifetime per given draw of fade law, capacity and speed (the
+  older Monte Carlo path, deprecated: use ``draws=``);
 * :func:`presets`, :func:`default_config`, :func:`to_toml` -- scenarios.
 
 Every study takes ``mission=``: ``None`` or ``"full-discharge"`` (fly every cycle to an empty
@@ -42,6 +47,9 @@ from ._eaplan import (
     fleet_simulate,
     lifetime,
     lifetime_batch,
+    montecarlo_merge,
+    montecarlo_report,
+    montecarlo_stats,
     optimize,
     presets,
     sweep,
@@ -62,6 +70,9 @@ __all__ = [
     "fleet_simulate",
     "lifetime",
     "lifetime_batch",
+    "montecarlo_merge",
+    "montecarlo_report",
+    "montecarlo_stats",
     "optimize",
     "presets",
     "sweep",
