@@ -224,3 +224,126 @@ fn bad_capacity_files_exit_2_with_one_line() {
         "cannot open /nonexistent/c.csv",
     );
 }
+
+/// R = 0.03 (1 + 4e-4 n) with ±0.2 mΩ of deterministic noise, a measurement every 50 flights.
+fn synthetic_resistance() -> String {
+    let mut s = String::from("flights,r_ohm,other\n");
+    for k in 0..=16 {
+        let n = 50.0 * k as f64;
+        let e = ((k * 7919 + 13) % 101) as f64 / 50.0 - 1.0;
+        s.push_str(&format!("{n},{},x\n", 0.03 * (1.0 + 4e-4 * n) + 2e-4 * e));
+    }
+    s
+}
+
+#[test]
+fn resistance_fit_recovers_synthetic_truth_in_json_and_toml() {
+    let s = Scratch::new("res");
+    let f = s.write("r.csv", &synthetic_resistance());
+    let args = [
+        "fade",
+        "fit",
+        "--resistance",
+        &f,
+        "--x",
+        "flights",
+        "--y",
+        "r_ohm",
+    ];
+    let o = eaplan(&[&args[..], &["--format", "json"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = &v["resistance"];
+    assert_eq!(r["chosen"], "linear", "{r}");
+    let lin = &r["laws"][0];
+    assert_eq!(lin["law"], "linear");
+    let (a, se) = (
+        lin["params"]["alpha"].as_f64().unwrap(),
+        lin["stderr"]["alpha"].as_f64().unwrap(),
+    );
+    assert!((a - 4e-4).abs() < 4.0 * se && se < 4e-5, "{lin}");
+    let r0 = lin["params"]["r0_ohm"].as_f64().unwrap();
+    assert!((r0 - 0.03).abs() < 5e-4, "{lin}");
+    assert!(lin["rmse"].as_f64().unwrap() < 3e-4);
+    assert!(lin["aic"].is_number() && lin["bic"].is_number());
+    assert_eq!(r["envelope"]["flights_to"], 800.0);
+    assert!(v.get("laws").is_none(), "no capacity fit was asked: {v}");
+    // TOML at unit stress: α / 2
+    let o = eaplan(&[&args[..], &["--format", "toml", "--stress", "2"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = String::from_utf8(o.stdout).unwrap();
+    let line = t
+        .lines()
+        .find(|l| l.starts_with("resistance = { law = \"linear\", alpha = "))
+        .unwrap_or_else(|| panic!("{t}"));
+    let alpha: f64 = line
+        .trim_end_matches(" }")
+        .rsplit("= ")
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((alpha - 2e-4).abs() < 2e-5, "{alpha}");
+    assert!(t.contains("R0 = 3.0"), "{t}");
+}
+
+#[test]
+fn vah01_dcir_resistance_fit() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/data/cmu-evtol-vah01/dcir_VAH01.csv"
+    );
+    if !std::path::Path::new(path).exists() {
+        eprintln!("skipped: {path} is absent (the shared CMU eVTOL data)");
+        return;
+    }
+    let o = eaplan(&[
+        "fade",
+        "fit",
+        "--resistance",
+        path,
+        "--x",
+        "missions_before_rpt",
+        "--y",
+        "dcir_60pct_30s_ohm",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = &v["resistance"];
+    let chosen = r["laws"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["law"] == r["chosen"])
+        .unwrap();
+    // the measured 30 s DCIR at 60 % SOC grows from 35 mΩ to 46 mΩ over 800 missions
+    let r0 = chosen["params"]["r0_ohm"].as_f64().unwrap();
+    assert!((0.028..0.036).contains(&r0), "{chosen}");
+    let alpha = chosen["params"]["alpha"].as_f64().unwrap();
+    let growth = if r["chosen"] == "linear" {
+        alpha * 800.0
+    } else {
+        alpha * 800f64.sqrt()
+    };
+    assert!((0.2..0.5).contains(&growth), "{chosen}");
+    assert!(chosen["rmse"].as_f64().unwrap() < 3e-3, "{chosen}");
+    assert_eq!(r["envelope"]["points"], 17);
+}
+
+#[test]
+fn bad_resistance_files_exit_2_with_one_line() {
+    let s = Scratch::new("badres");
+    let few = s.write("few.csv", "n,r\n0,0.03\n50,0.031\n");
+    let order = s.write("order.csv", "n,r\n0,0.03\n50,0.031\n40,0.032\n");
+    let nan = s.write("nan.csv", "n,r\n0,0.03\n50,NaN\n100,0.032\n");
+    let run = |f: &str| eaplan(&["fade", "fit", "--resistance", f, "--x", "n", "--y", "r"]);
+    usage(&run(&few), "2 resistance measurements: at least 3");
+    usage(&run(&order), "flights 40 after 50");
+    usage(&run(&nan), "NaN is not a finite number");
+    usage(
+        &eaplan(&["fade", "fit", "--resistance", &few, "--x", "n"]),
+        "no column \"dcir_60pct_30s_ohm\"",
+    );
+}

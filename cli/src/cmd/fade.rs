@@ -4,13 +4,22 @@
 //! fits the linear, √n, √n + exponential-knee and power (`n^z`) laws with `ea_fit::fade`, and
 //! prints for each its parameters with standard errors, RMSE, AIC and BIC, the chosen law
 //! (lowest BIC) and the flights to `--eol` with a P10–P90 band from the parameter covariance.
-//! `--format toml` prints a `[[fade]]` block for a scenario file. Warnings go to stderr (and
-//! into the JSON `warnings`), never to stdout; every error is exit 2 with one line.
+//! `--format toml` prints a `[[fade]]` block for a scenario file. `--resistance FILE.csv` fits
+//! the resistance-growth laws (`linear`, `sqrt`: `R0 (1 + α g(n))`) to resistance measurements
+//! versus flights the same way (columns `--x`/`--resistance-y`, or `--y` when no capacity file
+//! is given), and the TOML gains the block's `resistance = { law, alpha }` line. Warnings go to
+//! stderr (and into the JSON `warnings`), never to stdout; every error is exit 2 with one line.
 
 use std::path::PathBuf;
 
-use ea_fit::fade::{CapacityLaw, FadeFit, FadeFitOptions, LawFit, fit_capacity};
-use ea_io::capacity::{DEFAULT_X, DEFAULT_Y, load_capacity_checks_file};
+use ea_fit::fade::{
+    CapacityLaw, FadeFit, FadeFitOptions, LawFit, ResistanceFit, ResistanceLawFit, fit_capacity,
+    fit_resistance,
+};
+use ea_io::capacity::{
+    DEFAULT_RESISTANCE_Y, DEFAULT_X, DEFAULT_Y, load_capacity_checks_file,
+    load_resistance_checks_file,
+};
 use serde::Serialize;
 use serde_json::{Map, Value, json};
 
@@ -44,16 +53,25 @@ pub enum FadeFormat {
 
 /// Arguments of `eaplan fade fit`.
 #[derive(clap::Args, Debug)]
+#[command(group(clap::ArgGroup::new("data").required(true).multiple(true).args(["capacity", "resistance"])))]
 pub struct FitArgs {
     /// Capacity checks (CSV): one row per check, flights and capacity columns.
     #[arg(long, value_name = "FILE.csv")]
-    pub capacity: PathBuf,
-    /// Column of the flight (or cycle) count before each check.
+    pub capacity: Option<PathBuf>,
+    /// Resistance measurements (CSV), e.g. DCIR pulses: flights and resistance (Ω) columns.
+    #[arg(long, value_name = "FILE.csv")]
+    pub resistance: Option<PathBuf>,
+    /// Column of the flight (or cycle) count before each check (both files).
     #[arg(long, default_value = DEFAULT_X, value_name = "COLUMN")]
     pub x: String,
-    /// Column of the measured capacity, Ah.
-    #[arg(long, default_value = DEFAULT_Y, value_name = "COLUMN")]
-    pub y: String,
+    /// Column of the measured capacity, Ah [default: rpt_capacity_ah]; with `--resistance`
+    /// alone, the resistance column, Ω.
+    #[arg(long, value_name = "COLUMN")]
+    pub y: Option<String>,
+    /// Column of the measured resistance, Ω, in the `--resistance` file
+    /// [default: `--y` when no capacity file is given, else dcir_60pct_30s_ohm].
+    #[arg(long, value_name = "COLUMN")]
+    pub resistance_y: Option<String>,
     /// End-of-life threshold on SOH = Q/Q0, a fraction in (0, 1).
     #[arg(
         long,
@@ -143,8 +161,53 @@ fn flights(v: Option<f64>) -> String {
 }
 
 /// The `[[fade]]` block: the chosen law when a scenario can hold it (linear, sqrt, sqrt-exp),
-/// else the best of those.
-fn toml_block(f: &FadeFit, a: &FitArgs) -> Result<String, CliError> {
+/// else the best of those; then the resistance line when a resistance fit was made.
+fn toml_block(
+    f: Option<(&FadeFit, &std::path::Path)>,
+    r: Option<(&ResistanceFit, &std::path::Path)>,
+    a: &FitArgs,
+) -> Result<String, CliError> {
+    let mut s = String::new();
+    if let Some((f, path)) = f {
+        s.push_str(&capacity_toml(f, path, a)?);
+    }
+    if let Some((r, path)) = r {
+        let l = &r.laws[r.chosen];
+        let alpha = a.stress.map_or(l.params[1], |st| l.params[1] / st);
+        s.push_str(&format!(
+            "# eaplan fade fit --resistance {}: {} measurements, flights {} to {}; law {} (lowest BIC of {})\n",
+            path.display(),
+            r.points,
+            r.flights_range[0],
+            r.flights_range[1],
+            l.law.name(),
+            r.laws.len()
+        ));
+        s.push_str(&format!(
+            "# R0 = {:.6e} ohm (the cell's resistance_ohm), RMSE {:.3e} ohm; alpha {}\n",
+            l.params[0],
+            l.rmse_ohm,
+            match a.stress {
+                Some(st) => format!("at unit stress (the data's stress {st} divided out)"),
+                None => "at the data's own stress".to_string(),
+            }
+        ));
+        if f.is_none() {
+            s.push_str("# a line of a [[fade]] block:\n");
+        }
+        s.push_str(&format!(
+            "resistance = {{ law = \"{}\", alpha = {:?} }}\n",
+            l.law.name(),
+            alpha
+        ));
+    }
+    if s.contains("NaN") || s.contains("inf") {
+        return Err(CliError::internal("a fitted parameter is not finite"));
+    }
+    Ok(s)
+}
+
+fn capacity_toml(f: &FadeFit, path: &std::path::Path, a: &FitArgs) -> Result<String, CliError> {
     let expressible = |l: &LawFit| l.law != CapacityLaw::Power;
     let chosen = &f.laws[f.chosen];
     let pick = if expressible(chosen) {
@@ -168,7 +231,7 @@ fn toml_block(f: &FadeFit, a: &FitArgs) -> Result<String, CliError> {
     };
     let mut s = format!(
         "# eaplan fade fit --capacity {}: {} capacity checks, flights {} to {}\n",
-        a.capacity.display(),
+        path.display(),
         f.points,
         f.flights_range[0],
         f.flights_range[1]
@@ -204,13 +267,83 @@ fn toml_block(f: &FadeFit, a: &FitArgs) -> Result<String, CliError> {
         s.push_str(&format!("alpha_exp = {:?}\n", alpha_at(2)));
         s.push_str(&format!("beta = {:?}\n", pick.params[3]));
     }
-    if s.contains("NaN") || s.contains("inf") {
-        return Err(CliError::internal("a fitted parameter is not finite"));
-    }
     Ok(s)
 }
 
-fn fit(a: &FitArgs) -> Result<String, CliError> {
+fn resistance_law_json(l: &ResistanceLawFit) -> Value {
+    let names = l.law.param_names();
+    let map = |v: &[f64]| -> Map<String, Value> {
+        names
+            .iter()
+            .zip(v)
+            .map(|(k, v)| ((*k).to_string(), json!(v)))
+            .collect()
+    };
+    let mut m = Map::new();
+    m.insert("law".into(), json!(l.law.name()));
+    m.insert("params".into(), Value::Object(map(&l.params)));
+    m.insert(
+        "stderr".into(),
+        Value::Object(l.std_errors.as_deref().map_or_else(Map::new, map)),
+    );
+    m.insert("rmse".into(), json!(l.rmse_ohm));
+    m.insert("aic".into(), json!(l.aic));
+    m.insert("bic".into(), json!(l.bic));
+    m.insert("rank".into(), json!(l.rank));
+    if let Some(u) = l.alpha_unit_stress {
+        m.insert("params_unit_stress".into(), json!({ "alpha": u }));
+    }
+    Value::Object(m)
+}
+
+#[derive(Serialize)]
+struct ResistanceRow {
+    law: &'static str,
+    chosen: &'static str,
+    r0_ohm: f64,
+    alpha: f64,
+    stderr: String,
+    rmse_mohm: f64,
+    aic: f64,
+    bic: f64,
+}
+
+fn resistance_table(r: &ResistanceFit) -> Result<String, CliError> {
+    let l = &r.laws[r.chosen];
+    let rows: Vec<ResistanceRow> = r
+        .laws
+        .iter()
+        .enumerate()
+        .map(|(k, l)| ResistanceRow {
+            law: l.law.name(),
+            chosen: if k == r.chosen { "*" } else { "" },
+            r0_ohm: l.params[0],
+            alpha: l.params[1],
+            stderr: l.std_errors.as_deref().map_or_else(
+                || "undetermined".into(),
+                |s| format!("r0_ohm={:.3e} alpha={:.3e}", s[0], s[1]),
+            ),
+            rmse_mohm: l.rmse_ohm * 1000.0,
+            aic: l.aic,
+            bic: l.bic,
+        })
+        .collect();
+    let mut s = format!(
+        "Resistance law {} (lowest BIC of {} laws, {} measurements over flights {} to {}): R0 {:.4e} ohm, x{:.3} after {} flights.\n\n",
+        l.law.name(),
+        r.laws.len(),
+        r.points,
+        r.flights_range[0],
+        r.flights_range[1],
+        l.params[0],
+        l.law.factor(&l.params, r.flights_range[1]),
+        r.flights_range[1]
+    );
+    s.push_str(&output::table(&rows)?);
+    Ok(s)
+}
+
+fn validate_options(a: &FitArgs) -> Result<(), CliError> {
     if !(a.eol.is_finite() && a.eol > 0.0 && a.eol < 1.0) {
         return Err(CliError::usage(format!(
             "invalid --eol {}: expected a fraction of the first capacity in (0, 1), e.g. 0.8",
@@ -225,94 +358,153 @@ fn fit(a: &FitArgs) -> Result<String, CliError> {
             ea_model::error::number(s)
         )));
     }
-    let data = load_capacity_checks_file(&a.capacity, &a.x, &a.y)
-        .map_err(|e| CliError::usage(e.to_string()))?;
-    let options = FadeFitOptions {
-        eol_soh: a.eol,
-        stress: a.stress,
-        ..FadeFitOptions::default()
+    Ok(())
+}
+
+fn fit(a: &FitArgs) -> Result<String, CliError> {
+    validate_options(a)?;
+    let cap_y = a.y.clone().unwrap_or_else(|| DEFAULT_Y.to_string());
+    let res_y = match (&a.resistance_y, &a.capacity, &a.y) {
+        (Some(y), _, _) => y.clone(),
+        (None, None, Some(y)) => y.clone(),
+        _ => DEFAULT_RESISTANCE_Y.to_string(),
     };
-    let f = fit_capacity(&data.flights, &data.capacity_ah, &options)
-        .map_err(|e| CliError::usage(format!("{}: {e}", a.capacity.display())))?;
-    let chosen = &f.laws[f.chosen];
+    let cap = match &a.capacity {
+        Some(path) => {
+            let data = load_capacity_checks_file(path, &a.x, &cap_y)
+                .map_err(|e| CliError::usage(e.to_string()))?;
+            let options = FadeFitOptions {
+                eol_soh: a.eol,
+                stress: a.stress,
+                ..FadeFitOptions::default()
+            };
+            let f = fit_capacity(&data.flights, &data.capacity_ah, &options)
+                .map_err(|e| CliError::usage(format!("{}: {e}", path.display())))?;
+            Some((f, path.as_path()))
+        }
+        None => None,
+    };
+    let res = match &a.resistance {
+        Some(path) => {
+            let data = load_resistance_checks_file(path, &a.x, &res_y)
+                .map_err(|e| CliError::usage(e.to_string()))?;
+            let r = fit_resistance(&data.flights, &data.resistance_ohm, a.stress)
+                .map_err(|e| CliError::usage(format!("{}: {e}", path.display())))?;
+            Some((r, path.as_path()))
+        }
+        None => None,
+    };
     // Recorded before rendering: on stderr and in the JSON `warnings` when the command succeeds.
-    for w in &f.warnings {
+    for w in cap.iter().flat_map(|(f, _)| &f.warnings) {
+        output::warn(w.clone());
+    }
+    for w in res.iter().flat_map(|(r, _)| &r.warnings) {
         output::warn(w.clone());
     }
     let out = match a.format {
         FadeFormat::Json => {
-            let mut pred = Map::new();
-            pred.insert("eol_soh".into(), json!(f.prediction.eol_soh));
-            for (k, v) in [
-                ("flights_p10", f.prediction.flights_p10),
-                ("flights_p50", f.prediction.flights_p50),
-                ("flights_p90", f.prediction.flights_p90),
-            ] {
-                if let Some(v) = v {
-                    pred.insert(k.into(), json!(v));
+            let mut inputs = json!({ "x": a.x, "eol_soh": a.eol });
+            let mut fields = Vec::new();
+            if let Some((f, path)) = &cap {
+                inputs["capacity"] = json!(path.display().to_string());
+                inputs["y"] = json!(cap_y);
+                let mut pred = Map::new();
+                pred.insert("eol_soh".into(), json!(f.prediction.eol_soh));
+                for (k, v) in [
+                    ("flights_p10", f.prediction.flights_p10),
+                    ("flights_p50", f.prediction.flights_p50),
+                    ("flights_p90", f.prediction.flights_p90),
+                ] {
+                    if let Some(v) = v {
+                        pred.insert(k.into(), json!(v));
+                    }
                 }
+                fields.push(("laws", Value::Array(f.laws.iter().map(law_json).collect())));
+                fields.push(("chosen", json!(f.laws[f.chosen].law.name())));
+                fields.push(("prediction", Value::Object(pred)));
+                fields.push((
+                    "envelope",
+                    json!({
+                        "flights_from": f.flights_range[0],
+                        "flights_to": f.flights_range[1],
+                        "points": f.points,
+                    }),
+                ));
             }
-            let mut inputs = json!({
-                "capacity": a.capacity.display().to_string(),
-                "x": a.x,
-                "y": a.y,
-                "eol_soh": a.eol,
-            });
+            if let Some((r, path)) = &res {
+                inputs["resistance"] = json!(path.display().to_string());
+                inputs["resistance_y"] = json!(res_y);
+                fields.push((
+                    "resistance",
+                    json!({
+                        "laws": r.laws.iter().map(resistance_law_json).collect::<Vec<_>>(),
+                        "chosen": r.laws[r.chosen].law.name(),
+                        "envelope": {
+                            "flights_from": r.flights_range[0],
+                            "flights_to": r.flights_range[1],
+                            "points": r.points,
+                        },
+                    }),
+                ));
+            }
             if let Some(s) = a.stress {
                 inputs["stress"] = json!(s);
             }
-            output::json_document(
-                "fade fit",
-                inputs,
-                vec![
-                    ("laws", Value::Array(f.laws.iter().map(law_json).collect())),
-                    ("chosen", json!(chosen.law.name())),
-                    ("prediction", Value::Object(pred)),
-                    (
-                        "envelope",
-                        json!({
-                            "flights_from": f.flights_range[0],
-                            "flights_to": f.flights_range[1],
-                            "points": f.points,
-                        }),
-                    ),
-                ],
-            )?
+            output::json_document("fade fit", inputs, fields)?
         }
         FadeFormat::Table => {
-            let rows: Vec<LawRow> = f
-                .laws
-                .iter()
-                .enumerate()
-                .map(|(k, l)| LawRow {
-                    law: l.law.name(),
-                    chosen: if k == f.chosen { "*" } else { "" },
-                    params: fmt_params(l, &l.params),
-                    stderr: l
-                        .std_errors
-                        .as_deref()
-                        .map_or_else(|| "undetermined".into(), |s| fmt_params(l, s)),
-                    rmse_mah: l.rmse_ah * 1000.0,
-                    aic: l.aic,
-                    bic: l.bic,
-                })
-                .collect();
-            let mut s = format!(
-                "Capacity law {} (lowest BIC of {} laws, {} checks over flights {} to {}): SOH {} after {} flights (P10 {}, P90 {}).\n\n",
-                chosen.law.name(),
-                f.laws.len(),
-                f.points,
-                f.flights_range[0],
-                f.flights_range[1],
-                f.prediction.eol_soh,
-                flights(f.prediction.flights_p50),
-                flights(f.prediction.flights_p10),
-                flights(f.prediction.flights_p90),
-            );
-            s.push_str(&output::table(&rows)?);
+            let mut s = String::new();
+            if let Some((f, _)) = &cap {
+                s.push_str(&capacity_table(f)?);
+            }
+            if let Some((r, _)) = &res {
+                if !s.is_empty() {
+                    s.push('\n');
+                }
+                s.push_str(&resistance_table(r)?);
+            }
             s
         }
-        FadeFormat::Toml => toml_block(&f, a)?,
+        FadeFormat::Toml => toml_block(
+            cap.as_ref().map(|(f, p)| (f, *p)),
+            res.as_ref().map(|(r, p)| (r, *p)),
+            a,
+        )?,
     };
     Ok(out)
+}
+
+fn capacity_table(f: &FadeFit) -> Result<String, CliError> {
+    let chosen = &f.laws[f.chosen];
+    let rows: Vec<LawRow> = f
+        .laws
+        .iter()
+        .enumerate()
+        .map(|(k, l)| LawRow {
+            law: l.law.name(),
+            chosen: if k == f.chosen { "*" } else { "" },
+            params: fmt_params(l, &l.params),
+            stderr: l
+                .std_errors
+                .as_deref()
+                .map_or_else(|| "undetermined".into(), |s| fmt_params(l, s)),
+            rmse_mah: l.rmse_ah * 1000.0,
+            aic: l.aic,
+            bic: l.bic,
+        })
+        .collect();
+    let mut s = format!(
+        "Capacity law {} (lowest BIC of {} laws, {} checks over flights {} to {}): SOH {} after {} flights (P10 {}, P90 {}).\n\n",
+        chosen.law.name(),
+        f.laws.len(),
+        f.points,
+        f.flights_range[0],
+        f.flights_range[1],
+        f.prediction.eol_soh,
+        flights(f.prediction.flights_p50),
+        flights(f.prediction.flights_p10),
+        flights(f.prediction.flights_p90),
+    );
+    s.push_str(&output::table(&rows)?);
+    Ok(s)
 }

@@ -37,6 +37,12 @@
 //! The lifetime engine scales every α of a flight by the flight's stress `s`. When the data were
 //! flown at a known stress ([`FadeFitOptions::stress`]), α and α₄ are also reported at unit
 //! stress (`α/s`), so the law transfers to missions of other stress.
+//!
+//! ## Resistance growth
+//!
+//! [`fit_resistance`] fits the growth laws of `ea_model::resistance` to resistance measurements
+//! (e.g. DCIR pulses) versus flights, `R(n) = R0 (1 + α n)` or `R0 (1 + α √n)`, with `R0, α ≥ 0`,
+//! the same statistics (RMSE, AIC, BIC with `k = 2`) and the same choice (lowest BIC).
 
 use nalgebra::DMatrix;
 
@@ -558,4 +564,238 @@ fn band(best: &LawFit, cov: &DMatrix<f64>, options: &FadeFitOptions) -> (Option<
         v.is_finite().then_some(v)
     };
     (q(0.1), q(0.9))
+}
+
+/// A resistance-growth law, the fitted form of `ea_model::resistance::ResistanceSpec`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ResistanceGrowth {
+    /// `R(n) = R0 (1 + α n)`.
+    Linear,
+    /// `R(n) = R0 (1 + α √n)`.
+    Sqrt,
+}
+
+impl ResistanceGrowth {
+    /// Every law, in report order.
+    pub const ALL: [ResistanceGrowth; 2] = [ResistanceGrowth::Linear, ResistanceGrowth::Sqrt];
+
+    /// Stable name, as in a `[[fade]] resistance = { law = … }` table: `linear`, `sqrt`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ResistanceGrowth::Linear => "linear",
+            ResistanceGrowth::Sqrt => "sqrt",
+        }
+    }
+
+    /// Names of the parameters, in order: `r0_ohm`, `alpha`.
+    pub fn param_names(self) -> &'static [&'static str] {
+        &["r0_ohm", "alpha"]
+    }
+
+    /// `g(n)`: `n` or `√n`.
+    fn g(self, n: f64) -> f64 {
+        match self {
+            ResistanceGrowth::Linear => n,
+            ResistanceGrowth::Sqrt => n.sqrt(),
+        }
+    }
+
+    /// Relative growth `r(n) = 1 + α g(n)` for the parameters `p` (`[r0_ohm, alpha]`).
+    pub fn factor(self, p: &[f64], n: f64) -> f64 {
+        1.0 + p[1] * self.g(n)
+    }
+}
+
+/// One fitted resistance-growth law.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResistanceLawFit {
+    /// The law.
+    pub law: ResistanceGrowth,
+    /// `[r0_ohm, alpha]`.
+    pub params: Vec<f64>,
+    /// Standard errors; `None` when the data do not determine both parameters.
+    pub std_errors: Option<Vec<f64>>,
+    /// Rank of the Jacobian at the optimum.
+    pub rank: usize,
+    /// Root-mean-square residual, Ω.
+    pub rmse_ohm: f64,
+    /// Akaike information criterion.
+    pub aic: f64,
+    /// Bayesian information criterion.
+    pub bic: f64,
+    /// α divided by the stress, when the stress is known.
+    pub alpha_unit_stress: Option<f64>,
+    /// Solver stop reason name.
+    pub stop: &'static str,
+}
+
+/// The result of [`fit_resistance`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResistanceFit {
+    /// Both laws, in [`ResistanceGrowth::ALL`] order (a law that did not converge is left out).
+    pub laws: Vec<ResistanceLawFit>,
+    /// Index into `laws` of the chosen law (lowest BIC, determined parameters first).
+    pub chosen: usize,
+    /// What the user should know.
+    pub warnings: Vec<String>,
+    /// Flight range of the data `[first, last]` (the validity envelope).
+    pub flights_range: [f64; 2],
+    /// Number of measurements.
+    pub points: usize,
+}
+
+struct GrowthProblem<'a> {
+    law: ResistanceGrowth,
+    x: &'a [f64],
+    y: &'a [f64],
+}
+
+impl Problem for GrowthProblem<'_> {
+    fn residual_count(&self) -> usize {
+        self.x.len()
+    }
+    fn residuals(&self, p: &[f64], r: &mut [f64]) {
+        for ((r, &n), &y) in r.iter_mut().zip(self.x).zip(self.y) {
+            *r = p[0] * self.law.factor(p, n) - y;
+        }
+    }
+    fn jacobian(&self, p: &[f64], jac: &mut DMatrix<f64>) -> bool {
+        for (i, &n) in self.x.iter().enumerate() {
+            jac[(i, 0)] = self.law.factor(p, n);
+            jac[(i, 1)] = p[0] * self.law.g(n);
+        }
+        true
+    }
+}
+
+/// Fits both resistance-growth laws `R(n) = R0 (1 + α g(n))`, `g = n` or `√n`, to resistance
+/// measurements `(flights_i, resistance_i)` (Ω) by Levenberg–Marquardt with `R0, α ≥ 0`, with
+/// the same statistics and choice (lowest BIC) as [`fit_capacity`]:
+/// `RMSE = √(S/m)`, `AIC = m ln(S/m) + 2k`, `BIC = m ln(S/m) + k ln m`, `k = 2`.
+///
+/// The lifetime engine advances `r(n)` by `s · Δr(n)` per flight of stress `s`
+/// (`ea_model::resistance`), so with the data's stress known (`stress`) α is also reported at
+/// unit stress, `α/s`.
+///
+/// # Errors
+/// Fewer than 3 points (a law has 2 parameters and needs a residual), lengths that differ,
+/// non-finite or negative flights, resistances that are not finite and positive, flight counts
+/// that do not increase strictly, a stress outside `(0, 1000]`, or no law that converged (each
+/// naming the point, 1-based).
+pub fn fit_resistance(
+    flights: &[f64],
+    resistance_ohm: &[f64],
+    stress: Option<f64>,
+) -> Result<ResistanceFit, FitError> {
+    let bad = |m: String| Err(FitError::Problem(m));
+    if flights.len() != resistance_ohm.len() {
+        return bad(format!(
+            "{} flight counts but {} resistances",
+            flights.len(),
+            resistance_ohm.len()
+        ));
+    }
+    let m = flights.len();
+    if m < 3 {
+        return bad(format!(
+            "{m} resistance measurements: at least 3 are needed (a law has 2 parameters)"
+        ));
+    }
+    if let Some(s) = stress
+        && !(s.is_finite() && s > 0.0 && s <= 1e3)
+    {
+        return bad(format!("stress = {s}: expected a number in (0, 1000]"));
+    }
+    for k in 0..m {
+        let (x, y) = (flights[k], resistance_ohm[k]);
+        if !(x.is_finite() && x >= 0.0) {
+            return bad(format!(
+                "point {}: flights {x} must be a finite number >= 0",
+                k + 1
+            ));
+        }
+        if !(y.is_finite() && y > 0.0) {
+            return bad(format!(
+                "point {}: resistance {y} ohm must be a finite number > 0",
+                k + 1
+            ));
+        }
+        if k > 0 && x <= flights[k - 1] {
+            return bad(format!(
+                "point {}: flights {x} after {}: flight counts must increase",
+                k + 1,
+                flights[k - 1]
+            ));
+        }
+    }
+    let n_max = flights[m - 1];
+    let solver = LevenbergMarquardt::builder()
+        .bounds(vec![0.0, 0.0], vec![f64::INFINITY, f64::INFINITY])
+        .build()?;
+    let mut warnings = Vec::new();
+    let mut laws = Vec::new();
+    let (y0, y1) = (resistance_ohm[0], resistance_ohm[m - 1]);
+    for law in ResistanceGrowth::ALL {
+        let g_max = law.g(n_max).max(f64::MIN_POSITIVE);
+        let start = [y0, ((y1 / y0 - 1.0) / g_max).max(1e-9)];
+        let problem = GrowthProblem {
+            law,
+            x: flights,
+            y: resistance_ohm,
+        };
+        let Some(f) = solver
+            .minimize(&problem, &start)
+            .ok()
+            .filter(|f| f.params.iter().all(|v| v.is_finite()) && f.sse.is_finite())
+        else {
+            warnings.push(format!(
+                "resistance {}: the fit did not converge",
+                law.name()
+            ));
+            continue;
+        };
+        if f.params[1] <= 0.0 {
+            warnings.push(format!(
+                "resistance {}: alpha sits on its bound 0: the data show no growth",
+                law.name()
+            ));
+        }
+        if f.std_errors.is_none() {
+            warnings.push(format!(
+                "resistance {}: the data do not determine both parameters (rank {}): no standard errors",
+                law.name(),
+                f.rank
+            ));
+        }
+        let mf = m as f64;
+        let mse = (f.sse / mf).max(f64::MIN_POSITIVE * 1e10);
+        laws.push(ResistanceLawFit {
+            law,
+            alpha_unit_stress: stress.map(|s| f.params[1] / s),
+            params: f.params.clone(),
+            std_errors: f.std_errors.clone(),
+            rank: f.rank,
+            rmse_ohm: f.rms,
+            aic: mf * mse.ln() + 4.0,
+            bic: mf * mse.ln() + 2.0 * mf.ln(),
+            stop: f.stop.as_str(),
+        });
+    }
+    if laws.is_empty() {
+        return bad("no resistance law could be fitted to the data".into());
+    }
+    let chosen = (0..laws.len())
+        .min_by(|&a, &b| {
+            let key = |i: usize| (laws[i].std_errors.is_none(), laws[i].bic);
+            let (ka, kb) = (key(a), key(b));
+            ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
+        })
+        .expect("at least one law");
+    Ok(ResistanceFit {
+        laws,
+        chosen,
+        warnings,
+        flights_range: [flights[0], n_max],
+        points: m,
+    })
 }

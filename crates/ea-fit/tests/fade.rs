@@ -176,3 +176,68 @@ fn vah01_capacity_checks() {
     );
     assert!((pred - y[17]).abs() < 0.1, "{pred} vs {}", y[17]);
 }
+
+#[test]
+fn synthetic_resistance_growth_is_recovered_and_chosen() {
+    use ea_fit::fade::{ResistanceGrowth, fit_resistance};
+    let x: Vec<f64> = (0..=16).map(|k| 50.0 * k as f64).collect();
+    for (truth, alpha) in [
+        (ResistanceGrowth::Linear, 4e-4),
+        (ResistanceGrowth::Sqrt, 1.2e-2),
+    ] {
+        let r0 = 0.03;
+        let y: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(k, &n)| r0 * truth.factor(&[r0, alpha], n) + 2e-4 * noise(k))
+            .collect();
+        let f = fit_resistance(&x, &y, Some(2.0)).unwrap();
+        let best = &f.laws[f.chosen];
+        assert_eq!(best.law, truth, "{:?}", f.laws);
+        let se = best.std_errors.as_ref().unwrap();
+        assert!((best.params[0] - r0).abs() < 4.0 * se[0], "{best:?}");
+        assert!((best.params[1] - alpha).abs() < 4.0 * se[1], "{best:?}");
+        assert!(se[1] < 0.1 * alpha, "{best:?}");
+        assert!(best.rmse_ohm < 3e-4, "{best:?}");
+        assert_eq!(best.alpha_unit_stress, Some(best.params[1] / 2.0));
+        assert_eq!(f.flights_range, [0.0, 800.0]);
+        assert_eq!(f.points, 17);
+    }
+}
+
+#[test]
+fn resistance_fit_refuses_bad_input_naming_the_point() {
+    use ea_fit::fade::fit_resistance;
+    let cases: [(&[f64], &[f64], &str); 5] = [
+        (
+            &[0.0, 10.0],
+            &[0.03, 0.031],
+            "2 resistance measurements: at least 3",
+        ),
+        (
+            &[0.0, 10.0, 10.0],
+            &[0.03, 0.031, 0.032],
+            "point 3: flights 10 after 10",
+        ),
+        (
+            &[0.0, 10.0, 20.0],
+            &[0.03, f64::NAN, 0.032],
+            "point 2: resistance NaN",
+        ),
+        (
+            &[0.0, f64::NAN, 20.0],
+            &[0.03, 0.03, 0.032],
+            "point 2: flights NaN",
+        ),
+        (
+            &[0.0, 10.0, 20.0],
+            &[0.03, 0.0, 0.032],
+            "point 2: resistance 0 ohm",
+        ),
+    ];
+    for (x, y, want) in cases {
+        let e = fit_resistance(x, y, None).unwrap_err().to_string();
+        assert!(e.contains(want), "{want}: {e}");
+    }
+    assert!(fit_resistance(&[0.0, 1.0, 2.0], &[1.0, 1.0, 1.0], Some(0.0)).is_err());
+}

@@ -26,6 +26,71 @@ pub const CAPACITY_MAX_AH: f64 = 1e4;
 pub const RISE_TOLERANCE_FRACTION: f64 = 0.02;
 /// Largest number of rows of a capacity-check file.
 pub const MAX_CHECK_ROWS: usize = 1_000_000;
+/// Default resistance column (the CMU eVTOL DCIR layout: 60 % SOC, 30 s pulse).
+pub const DEFAULT_RESISTANCE_Y: &str = "dcir_60pct_30s_ohm";
+/// Largest internal resistance accepted, Ω.
+pub const RESISTANCE_MAX_OHM: f64 = 1e3;
+
+/// Resistance measurements (e.g. DCIR pulses) read from one file, for the resistance-growth fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResistanceChecks {
+    /// Name of the input, for messages.
+    pub source: String,
+    /// Flights (or cycles) before each measurement.
+    pub flights: Vec<f64>,
+    /// Measured internal resistance, Ω.
+    pub resistance_ohm: Vec<f64>,
+    /// Line of each measurement in the file.
+    pub lines: Vec<u64>,
+}
+
+/// Reads the resistance measurements at `path` (see [`read_resistance_checks`]).
+///
+/// # Errors
+/// See [`crate::open_regular`] and [`read_resistance_checks`].
+pub fn load_resistance_checks_file(
+    path: &Path,
+    x_col: &str,
+    y_col: &str,
+) -> Result<ResistanceChecks, Error> {
+    let f = crate::open_regular(path, "resistance file", crate::MAX_CELL_BYTES)?;
+    read_resistance_checks(
+        std::io::BufReader::new(f),
+        &path.display().to_string(),
+        x_col,
+        y_col,
+    )
+}
+
+/// Reads resistance measurements from CSV with the flight column `x_col` and resistance column
+/// `y_col` (Ω): the same layout and limits as [`read_capacity_checks`], with resistances in
+/// `(0, `[`RESISTANCE_MAX_OHM`]`]` Ω and no monotonicity asked of them (a pulse measurement is
+/// noisy and resistance grows, so a rise is the normal case).
+///
+/// # Errors
+/// A missing column, a non-numeric, non-finite or out-of-range cell, flight counts that do not
+/// increase, no rows, too many rows or bytes — naming `source`, the line and the column.
+pub fn read_resistance_checks<R: Read>(
+    reader: R,
+    source: &str,
+    x_col: &str,
+    y_col: &str,
+) -> Result<ResistanceChecks, Error> {
+    let (flights, resistance_ohm, lines) =
+        read_xy(reader, source, x_col, y_col, Quantity::Resistance)?;
+    Ok(ResistanceChecks {
+        source: source.to_string(),
+        flights,
+        resistance_ohm,
+        lines,
+    })
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Quantity {
+    Capacity,
+    Resistance,
+}
 
 /// Capacity checks read from one file.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,10 +135,30 @@ pub fn read_capacity_checks<R: Read>(
     x_col: &str,
     y_col: &str,
 ) -> Result<CapacityChecks, Error> {
-    let mut rdr = crate::csv_reader(reader, crate::MAX_CELL_BYTES);
-    let csv_err = |e: csv::Error| {
-        crate::csv_error(source, "a capacity-check file", crate::MAX_CELL_BYTES, &e)
+    let (flights, capacity_ah, lines) = read_xy(reader, source, x_col, y_col, Quantity::Capacity)?;
+    Ok(CapacityChecks {
+        source: source.to_string(),
+        flights,
+        capacity_ah,
+        lines,
+    })
+}
+
+type Columns = (Vec<f64>, Vec<f64>, Vec<u64>);
+
+fn read_xy<R: Read>(
+    reader: R,
+    source: &str,
+    x_col: &str,
+    y_col: &str,
+    q: Quantity,
+) -> Result<Columns, Error> {
+    let what = match q {
+        Quantity::Capacity => "a capacity-check file",
+        Quantity::Resistance => "a resistance file",
     };
+    let mut rdr = crate::csv_reader(reader, crate::MAX_CELL_BYTES);
+    let csv_err = |e: csv::Error| crate::csv_error(source, what, crate::MAX_CELL_BYTES, &e);
     let headers: Vec<String> = rdr
         .headers()
         .map_err(csv_err)?
@@ -99,7 +184,7 @@ pub fn read_capacity_checks<R: Read>(
     let yi = find(y_col, "--y")?;
     let (xn, yn) = (clip(x_col), clip(y_col));
     let mut out = CapacityChecks {
-        source: source.to_string(),
+        source: String::new(),
         flights: Vec::new(),
         capacity_ah: Vec::new(),
         lines: Vec::new(),
@@ -116,7 +201,7 @@ pub fn read_capacity_checks<R: Read>(
                 source,
                 Some(line),
                 None,
-                format!("more than {MAX_CHECK_ROWS} rows: the limit of a capacity-check file"),
+                format!("more than {MAX_CHECK_ROWS} rows: the limit of {what}"),
             ));
         }
         let cell = |k: usize, name: &str| -> Result<f64, Error> {
@@ -147,7 +232,19 @@ pub fn read_capacity_checks<R: Read>(
                 ),
             ));
         }
-        if !(y > 0.0 && y <= CAPACITY_MAX_AH) {
+        if q == Quantity::Resistance {
+            if !(y > 0.0 && y <= RESISTANCE_MAX_OHM) {
+                return Err(input_err(
+                    source,
+                    Some(line),
+                    Some(&yn),
+                    format!(
+                        "resistance {} ohm is outside the accepted (0, {RESISTANCE_MAX_OHM}] ohm",
+                        number(y)
+                    ),
+                ));
+            }
+        } else if !(y > 0.0 && y <= CAPACITY_MAX_AH) {
             return Err(input_err(
                 source,
                 Some(line),
@@ -158,7 +255,8 @@ pub fn read_capacity_checks<R: Read>(
                 ),
             ));
         }
-        if let Some(&first) = out.capacity_ah.first()
+        if q == Quantity::Capacity
+            && let Some(&first) = out.capacity_ah.first()
             && y - y_min > RISE_TOLERANCE_FRACTION * first
         {
             return Err(input_err(
@@ -182,7 +280,7 @@ pub fn read_capacity_checks<R: Read>(
     if out.flights.is_empty() {
         return Err(input_err(source, None, None, "no data rows".into()));
     }
-    Ok(out)
+    Ok((out.flights, out.capacity_ah, out.lines))
 }
 
 #[cfg(test)]
@@ -215,6 +313,28 @@ mod tests {
         ];
         for (t, want) in cases {
             let e = read(t).unwrap_err().to_string();
+            assert!(e.contains(want), "{t:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn resistance_may_rise_but_not_leave_its_range() {
+        let r = |t: &str| read_resistance_checks(t.as_bytes(), "r.csv", "n", "r");
+        let d = r("n,r\n0,0.03\n50,0.036\n100,0.035\n").unwrap();
+        assert_eq!(d.resistance_ohm, vec![0.03, 0.036, 0.035]);
+        for (t, want) in [
+            (
+                "n,r\n0,0.03\n0,0.04\n",
+                "r.csv:3: column n: flights 0 after 0",
+            ),
+            ("n,r\n0,0.03\n10,NaN\n", "r.csv:3: column r: NaN"),
+            (
+                "n,r\n0,0\n",
+                "resistance 0 ohm is outside the accepted (0, 1000] ohm",
+            ),
+            ("n,x\n0,1\n", "no column \"r\" (--y)"),
+        ] {
+            let e = r(t).unwrap_err().to_string();
             assert!(e.contains(want), "{t:?}: {e}");
         }
     }

@@ -3,7 +3,9 @@
 //! * [`curves`] — long-form constant-current discharge data (CSV): [`read_cc_curves`],
 //!   [`load_cc_curves_file`];
 //! * [`capacity`] — capacity checks versus flights (CSV) for the fade-law fit:
-//!   [`read_capacity_checks`], [`load_capacity_checks_file`];
+//!   [`read_capacity_checks`], [`load_capacity_checks_file`]; resistance measurements versus
+//!   flights for the resistance-growth fit: [`read_resistance_checks`],
+//!   [`load_resistance_checks_file`];
 //! * [`cell`] — the cell JSON file that `eaplan discharge fit` writes and `--cell` reads:
 //!   [`read_cell_spec`], [`load_cell_file`], [`write_cell_spec`].
 //!
@@ -29,7 +31,10 @@ use std::fmt;
 use std::io::Read;
 use std::path::Path;
 
-pub use capacity::{CapacityChecks, load_capacity_checks_file, read_capacity_checks};
+pub use capacity::{
+    CapacityChecks, ResistanceChecks, load_capacity_checks_file, load_resistance_checks_file,
+    read_capacity_checks, read_resistance_checks,
+};
 pub use cell::{load_cell_file, read_cell_spec, write_cell_spec};
 pub use curves::{CcCurve, CcData, load_cc_curves_file, read_cc_curves};
 pub use records::{Record, RecordColumns, RecordSample, load_records_file, read_records};
