@@ -272,6 +272,7 @@ fn scenario(
             beta: None,
             resistance: Some(res),
             calendar_per_sqrt_day: None,
+            envelope: None,
         }],
         pack: Some(PackSpec {
             cutoff_voltage_v: cutoff,

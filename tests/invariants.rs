@@ -20,6 +20,7 @@ fn no_fade_spec() -> ScenarioSpec {
             beta: None,
             calendar_per_sqrt_day: None,
             resistance: None,
+            envelope: None,
         }],
         ..Default::default()
     }

@@ -347,3 +347,161 @@ fn bad_resistance_files_exit_2_with_one_line() {
         "no column \"dcir_60pct_30s_ohm\"",
     );
 }
+
+/// The fitted synthetic block with `envelope` replaced, appended to the default scenario.
+fn scenario_with_envelope(s: &Scratch, envelope: &str) -> String {
+    let f = s.write("syn.csv", &synthetic());
+    let o = eaplan(&[
+        "fade",
+        "fit",
+        "--capacity",
+        &f,
+        "--x",
+        "flights",
+        "--y",
+        "capacity_ah",
+        "--format",
+        "toml",
+        "--c-rate",
+        "0.5..2",
+        "--dod",
+        "0.5..1",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let block = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        block.contains(
+            "envelope = { flights = [0.0, 1000.0], c_rate = [0.5, 2.0], dod = [0.5, 1.0] }"
+        ),
+        "{block}"
+    );
+    let block = block
+        .lines()
+        .map(|l| {
+            if l.starts_with("envelope = ") {
+                envelope
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let base = String::from_utf8(eaplan(&["config", "--default"]).stdout).unwrap();
+    let head = &base[..base.find("[[fade]]").unwrap()];
+    s.write("scenario.toml", &format!("{head}{block}\n"))
+}
+
+fn lifetime_warnings(cfg: &str) -> Vec<String> {
+    let o = eaplan(&[
+        "lifetime", "--config", cfg, "--speed", "100kmh", "--format", "json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let w: Vec<String> = v["warnings"]
+        .as_array()
+        .map(|a| a.iter().map(|x| x.as_str().unwrap().to_string()).collect())
+        .unwrap_or_default();
+    // the same warnings on stderr
+    let err = String::from_utf8_lossy(&o.stderr);
+    for x in &w {
+        assert!(err.contains(x.as_str()), "{err}");
+    }
+    w
+}
+
+#[test]
+fn a_block_flown_inside_its_envelope_warns_nothing_outside_names_it() {
+    // The default scenario at 100 km/h: 13 453 flights at 0.87 C, first DOD 1 (full discharge).
+    let s = Scratch::new("env");
+    let inside = scenario_with_envelope(
+        &s,
+        "envelope = { flights = [0.0, 12500.0], c_rate = [0.5, 2.0], dod = [0.5, 1.0] }",
+    );
+    let w = lifetime_warnings(&inside);
+    assert!(w.iter().all(|w| !w.contains("fade[")), "{w:?}");
+    let cases = [
+        (
+            "envelope = { flights = [0.0, 1000.0] }",
+            "fade[fitted-sqrt]: 1 of 1 lives fly a life of 13453 flights, outside the range [0, 1000] flights",
+        ),
+        (
+            "envelope = { c_rate = [1.5, 3.0] }",
+            "fade[fitted-sqrt]: 1 of 1 lives fly a first-flight C-rate of 0.866543 C, outside the range [1.5, 3] C",
+        ),
+        (
+            "envelope = { dod = [0.2, 0.6] }",
+            "fade[fitted-sqrt]: 1 of 1 lives fly a first-flight DOD of 1, outside the range [0.2, 0.6]",
+        ),
+    ];
+    for (env, want) in cases {
+        let w = lifetime_warnings(&scenario_with_envelope(&s, env));
+        assert_eq!(w.iter().filter(|w| w.contains("fade[")).count(), 1, "{w:?}");
+        assert!(w.iter().any(|w| w.contains(want)), "{want}: {w:?}");
+    }
+    // the sweep warns too, counting its lives
+    let cfg = scenario_with_envelope(&s, "envelope = { flights = [0.0, 1000.0] }");
+    let o = eaplan(&[
+        "sweep",
+        "--config",
+        &cfg,
+        "--speed",
+        "100kmh..120kmh:20kmh",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("fade[fitted-sqrt]: 2 of 2 lives fly a life of"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_envelopes_exit_2_naming_the_key() {
+    let s = Scratch::new("badenv");
+    for (env, want) in [
+        (
+            "envelope = { flights = [100.0, 10.0] }",
+            "fade[fitted-sqrt].envelope.flights",
+        ),
+        (
+            "envelope = { dod = [0.5, 1.5] }",
+            "fade[fitted-sqrt].envelope.dod",
+        ),
+        ("envelope = { c_rate = [-1.0, 1.0] }", "[-1, 1] 1/h"),
+        ("envelope = { flight = [0.0, 1.0] }", "unknown field"),
+    ] {
+        let cfg = scenario_with_envelope(&s, env);
+        usage(
+            &eaplan(&["lifetime", "--config", &cfg, "--speed", "100kmh"]),
+            want,
+        );
+    }
+    let f = s.write("syn2.csv", &synthetic());
+    for (flag, v, want) in [
+        ("--c-rate", "2..1", "0 <= LO <= HI"),
+        (
+            "--dod",
+            "0.5..1.2",
+            "a depth of discharge is a fraction in [0, 1]",
+        ),
+        ("--c-rate", "abc", "expected LO..HI"),
+    ] {
+        usage(
+            &eaplan(&[
+                "fade",
+                "fit",
+                "--capacity",
+                &f,
+                "--x",
+                "flights",
+                "--y",
+                "capacity_ah",
+                flag,
+                v,
+            ]),
+            want,
+        );
+    }
+}

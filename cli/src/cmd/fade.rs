@@ -84,9 +84,56 @@ pub struct FitArgs {
     /// stress, so the law transfers to other missions.
     #[arg(long, allow_hyphen_values = true, value_name = "S")]
     pub stress: Option<f64>,
+    /// C-rate range of the flights behind the data, `LO..HI` (1/h), recorded in the block's
+    /// validity envelope: studies flown outside it warn.
+    #[arg(long, value_parser = range_arg, value_name = "LO..HI")]
+    pub c_rate: Option<[f64; 2]>,
+    /// Depth-of-discharge range of the flights behind the data, `LO..HI` (fractions in
+    /// [0, 1]), recorded in the block's validity envelope.
+    #[arg(long, value_parser = range_arg, value_name = "LO..HI")]
+    pub dod: Option<[f64; 2]>,
     /// Output format.
     #[arg(long, value_enum, default_value = "table")]
     pub format: FadeFormat,
+}
+
+/// Parses `LO..HI`: two finite numbers, `0 <= LO <= HI`.
+fn range_arg(s: &str) -> Result<[f64; 2], String> {
+    let (lo, hi) = s
+        .split_once("..")
+        .ok_or_else(|| format!("{s:?}: expected LO..HI, e.g. 0.5..2"))?;
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("{t:?} in {s:?} is not a number: expected LO..HI, e.g. 0.5..2"))
+    };
+    let (lo, hi) = (num(lo)?, num(hi)?);
+    if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi) {
+        return Err(format!("{s:?}: expected finite LO..HI with 0 <= LO <= HI"));
+    }
+    Ok([lo, hi])
+}
+
+/// The validity envelope of the block: the flights both fits saw, and the given C-rate and
+/// DOD ranges.
+fn envelope(
+    f: Option<&FadeFit>,
+    r: Option<&ResistanceFit>,
+    a: &FitArgs,
+) -> ea_model::params::Envelope {
+    let flights = match (f.map(|f| f.flights_range), r.map(|r| r.flights_range)) {
+        (Some(c), Some(r)) => Some([c[0].max(r[0]), c[1].min(r[1])]),
+        (c, r) => c.or(r),
+    };
+    ea_model::params::Envelope {
+        flights,
+        c_rate: a.c_rate,
+        dod: a.dod,
+    }
+}
+
+fn range_toml(v: [f64; 2]) -> String {
+    format!("[{:?}, {:?}]", v[0], v[1])
 }
 
 /// Runs `eaplan fade …`.
@@ -170,6 +217,19 @@ fn toml_block(
     let mut s = String::new();
     if let Some((f, path)) = f {
         s.push_str(&capacity_toml(f, path, a)?);
+        let e = envelope(Some(f), r.map(|(r, _)| r), a);
+        let mut parts = Vec::new();
+        for (k, v) in [("flights", e.flights), ("c_rate", e.c_rate), ("dod", e.dod)] {
+            if let Some(v) = v {
+                parts.push(format!("{k} = {}", range_toml(v)));
+            }
+        }
+        s.push_str(&format!("envelope = {{ {} }}\n", parts.join(", ")));
+        if a.c_rate.is_none() || a.dod.is_none() {
+            s.push_str(
+                "# give --c-rate LO..HI and --dod LO..HI to record the data's C-rate and DOD ranges too\n",
+            );
+        }
     }
     if let Some((r, path)) = r {
         let l = &r.laws[r.chosen];
@@ -358,6 +418,15 @@ fn validate_options(a: &FitArgs) -> Result<(), CliError> {
             ea_model::error::number(s)
         )));
     }
+    if let Some([lo, hi]) = a.dod
+        && hi > 1.0
+    {
+        return Err(CliError::usage(format!(
+            "invalid --dod {}..{}: a depth of discharge is a fraction in [0, 1]",
+            ea_model::error::number(lo),
+            ea_model::error::number(hi)
+        )));
+    }
     Ok(())
 }
 
@@ -422,14 +491,20 @@ fn fit(a: &FitArgs) -> Result<String, CliError> {
                 fields.push(("laws", Value::Array(f.laws.iter().map(law_json).collect())));
                 fields.push(("chosen", json!(f.laws[f.chosen].law.name())));
                 fields.push(("prediction", Value::Object(pred)));
-                fields.push((
-                    "envelope",
-                    json!({
-                        "flights_from": f.flights_range[0],
-                        "flights_to": f.flights_range[1],
-                        "points": f.points,
-                    }),
-                ));
+                let e = envelope(Some(f), res.as_ref().map(|(r, _)| r), a);
+                let mut env = json!({
+                    "flights_from": f.flights_range[0],
+                    "flights_to": f.flights_range[1],
+                    "points": f.points,
+                    "flights": e.flights,
+                });
+                if let Some(c) = e.c_rate {
+                    env["c_rate"] = json!(c);
+                }
+                if let Some(d) = e.dod {
+                    env["dod"] = json!(d);
+                }
+                fields.push(("envelope", env));
             }
             if let Some((r, path)) = &res {
                 inputs["resistance"] = json!(path.display().to_string());

@@ -2,6 +2,7 @@
 //! or flight by flight (`--mission uam`).
 
 use ea_sweep::lifetime::full_discharge_histories;
+use ea_sweep::study::envelope_check;
 use serde_json::json;
 
 use ea_model::mission::MissionSpec;
@@ -41,6 +42,9 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         )));
     };
     crate::common::warn_plausibility(&req, &[speed])?;
+    for w in envelope_check(&req.scenario, &req.mission, Some(&[speed]), &req.options)? {
+        output::warn(w);
+    }
     if let MissionSpec::FixedLeg(m) = &req.mission {
         return uam::lifetime(&req, m, speed, a.output.format, a.output.plot.as_deref());
     }
@@ -93,6 +97,15 @@ fn segments(req: &ea_sweep::request::Resolved, a: &Args) -> Result<String, CliEr
     }
     let opts = req.options;
     let runs = ea_sweep::lifetime::segments_histories(&req.scenario, &req.mission, a.speed, &opts)?;
+    let speeds = a.speed.map(|v| [v]);
+    for w in envelope_check(
+        &req.scenario,
+        &req.mission,
+        speeds.as_ref().map(|s| &s[..]),
+        &opts,
+    )? {
+        output::warn(w);
+    }
     let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
     let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
     match a.output.format {

@@ -95,6 +95,9 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     let rows = optimize(spec, objective, &bounds, &[], &opts)?;
     let best: Vec<f64> = rows.iter().map(|r| r.speed_kmh).collect();
     crate::common::warn_plausibility(&req, &best)?;
+    for w in ea_sweep::study::envelope_check(&req.scenario, &req.mission, Some(&best), &opts)? {
+        output::warn(w);
+    }
     let mut plot = None;
     if let Some(path) = &a.output.plot {
         let scan = sweep(spec, &speed_grid(lo, hi, step)?, &[], &opts)?;

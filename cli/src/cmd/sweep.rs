@@ -71,6 +71,11 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     let speeds = req.speeds(Study::Sweep, Some((lo, hi, step)))?;
     let table = sweep_mission(&req.spec, &req.mission, &speeds, &[], &req.options)?;
     crate::common::warn_plausibility(&req, &speeds)?;
+    for w in
+        ea_sweep::study::envelope_check(&req.scenario, &req.mission, Some(&speeds), &req.options)?
+    {
+        output::warn(w);
+    }
     let inputs = json!({
         "scenario": output::to_value(&req.spec, "inputs.scenario")?,
         "mission": output::to_value(&req.mission, "inputs.mission")?,

@@ -370,6 +370,11 @@ pub fn optimize(
     let (spec, scenario, opts) = (&req.spec, &req.scenario, &req.options);
     let r = optimize_uam(scenario, mission, &speeds, opts)?;
     crate::common::warn_plausibility(req, &[r.best.speed_kmh])?;
+    for w in
+        ea_sweep::study::envelope_check(scenario, &req.mission, Some(&[r.best.speed_kmh]), opts)?
+    {
+        output::warn(w);
+    }
     let capped = r
         .per_speed
         .iter()

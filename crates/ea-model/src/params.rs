@@ -123,6 +123,56 @@ pub struct FadeSpec {
     /// cell's `[pack] cell_resistance_ohm`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub resistance: Option<crate::resistance::ResistanceSpec>,
+    /// The validity envelope of a fitted law: the flight, C-rate and DOD ranges of its data,
+    /// `envelope = { flights = [lo, hi], c_rate = [lo, hi], dod = [lo, hi] }` (each optional).
+    /// Studies that fly outside it say so (`ea_sweep::study::envelope_warnings`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub envelope: Option<Envelope>,
+}
+
+/// The ranges a fitted fade law was fitted on: outside them the law is an extrapolation.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Envelope {
+    /// Flights (or cycles) of the data, `[first, last]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flights: Option<[f64; 2]>,
+    /// C-rate of the flights of the data, `[lo, hi]`, 1/h.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c_rate: Option<[f64; 2]>,
+    /// Depth of discharge of the flights of the data, `[lo, hi]`, fractions in `[0, 1]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dod: Option<[f64; 2]>,
+}
+
+impl Envelope {
+    /// Checks every range: finite, non-negative, `lo <= hi`, and a DOD at most 1; `field`
+    /// names the table in errors (e.g. `fade[nmc].envelope`).
+    ///
+    /// # Errors
+    /// [`ModelError::Invalid`] naming the key and the values.
+    pub fn validate(&self, field: &str) -> Result<Envelope, ModelError> {
+        for (key, r, max, unit) in [
+            ("flights", self.flights, f64::INFINITY, "flights"),
+            ("c_rate", self.c_rate, f64::INFINITY, "1/h"),
+            ("dod", self.dod, 1.0, "fraction"),
+        ] {
+            let Some([lo, hi]) = r else { continue };
+            let ok = lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi && hi <= max;
+            if !ok {
+                return Err(ModelError::Invalid {
+                    field: format!("{field}.{key}"),
+                    message: format!(
+                        "[{}, {}] {unit}: expected [lo, hi] with 0 <= lo <= hi{}, both finite",
+                        crate::error::number(lo),
+                        crate::error::number(hi),
+                        if max.is_finite() { " <= 1" } else { "" }
+                    ),
+                });
+            }
+        }
+        Ok(*self)
+    }
 }
 
 impl FadeSpec {
@@ -269,6 +319,8 @@ pub struct NamedFade {
     pub fade: Fade,
     /// The resistance-growth law, if any.
     pub resistance: Option<crate::resistance::ResistanceLaw>,
+    /// The validity envelope of the law's data, if recorded.
+    pub envelope: Option<Envelope>,
 }
 
 /// A validated scenario.
@@ -344,10 +396,15 @@ impl ScenarioSpec {
                     Some(r.validate(&field)?)
                 }
             };
+            let envelope = match &f.envelope {
+                None => None,
+                Some(e) => Some(e.validate(&format!("fade[{}].envelope", f.name))?),
+            };
             fades.push(NamedFade {
                 name: f.name.clone(),
                 fade: f.validate()?,
                 resistance,
+                envelope,
             });
         }
         Ok(Scenario {
@@ -505,6 +562,7 @@ pub mod presets {
                 beta: None,
                 calendar_per_sqrt_day: None,
                 resistance: None,
+                envelope: None,
             },
             FadeSpec {
                 name: "sqrt".into(),
@@ -516,6 +574,7 @@ pub mod presets {
                 beta: None,
                 calendar_per_sqrt_day: None,
                 resistance: None,
+                envelope: None,
             },
             FadeSpec {
                 name: "sqrt-exp".into(),
@@ -527,6 +586,7 @@ pub mod presets {
                 beta: Some(1000.0),
                 calendar_per_sqrt_day: None,
                 resistance: None,
+                envelope: None,
             },
         ]
     }

@@ -358,3 +358,105 @@ pub fn plausibility_warnings(
     }
     out
 }
+
+/// How far past the last flight of its data a fitted law may be flown before
+/// [`envelope_warnings`] says so: `hi × 1.1`.
+pub const ENVELOPE_FLIGHTS_SLACK: f64 = 1.1;
+
+/// Warnings for lives flown outside the validity envelope of their `[[fade]]` block
+/// (`envelope = { flights, c_rate, dod }`, [`ea_model::params::Envelope`]): more flights than
+/// the data's last × [`ENVELOPE_FLIGHTS_SLACK`], or a first flight whose C-rate or DOD is outside
+/// the data's range. `lives` are in [`lives`]' order (mission-major, then scenario order;
+/// `missions.len() × scenario.fades.len()` of them); other lengths check only the C-rate. One
+/// warning per block and quantity, naming the block, the quantity, the extreme value and the
+/// range. Blocks without an envelope give none.
+pub fn envelope_warnings(
+    scenario: &Scenario,
+    missions: &[AnyMission],
+    lives: &[LifetimeSummary],
+) -> Vec<String> {
+    let fmt = ea_model::error::fmt_short;
+    let nf = scenario.fades.len();
+    let paired = nf > 0 && lives.len() == missions.len() * nf;
+    let mut out = Vec::new();
+    for (fi, f) in scenario.fades.iter().enumerate() {
+        let Some(env) = f.envelope else { continue };
+        let per_life = |i: usize| (&missions[i], &lives[i * nf + fi]);
+        // (count outside, total, the value farthest outside)
+        let mut report = |what: &str,
+                          unit: &str,
+                          [lo, hi]: [f64; 2],
+                          values: Vec<f64>,
+                          slack: f64| {
+            let total = values.len();
+            let outside: Vec<f64> = values
+                .into_iter()
+                .filter(|&v| v.is_finite() && (v < lo || v > hi * slack))
+                .collect();
+            let Some(worst) = outside.iter().copied().max_by(|a, b| {
+                let d = |v: f64| if v < lo { lo - v } else { v - hi };
+                d(*a).total_cmp(&d(*b))
+            }) else {
+                return;
+            };
+            out.push(format!(
+                "fade[{}]: {} of {total} lives fly a {what} of {}{unit}, outside the range [{}, {}]{unit} its law was fitted on{}: an extrapolation",
+                f.name,
+                outside.len(),
+                fmt(worst),
+                fmt(lo),
+                fmt(hi),
+                if slack > 1.0 {
+                    format!(" (by more than {} %)", fmt(100.0 * (slack - 1.0)))
+                } else {
+                    String::new()
+                }
+            ));
+        };
+        if let Some(r) = env.flights
+            && paired
+        {
+            let v = (0..missions.len())
+                .map(|i| per_life(i).1.cycles as f64)
+                .collect();
+            report("life", " flights", r, v, ENVELOPE_FLIGHTS_SLACK);
+        }
+        if let Some(r) = env.c_rate {
+            let v = missions.iter().map(AnyMission::c_rate).collect();
+            report("first-flight C-rate", " C", r, v, 1.0);
+        }
+        if let Some(r) = env.dod
+            && paired
+        {
+            let v = (0..missions.len())
+                .map(|i| per_life(i).1.first_dod)
+                .collect();
+            report("first-flight DOD", "", r, v, 1.0);
+        }
+    }
+    out
+}
+
+/// [`envelope_warnings`] of `mission` at `speeds_kmh` (a segments mission may have none: it
+/// is then built without a speed), computing the lives it needs; nothing is computed when no
+/// block of `scenario` has an envelope, so a study without fitted envelopes pays nothing (one
+/// with them flies its lives twice: once for its answer, once here).
+///
+/// # Errors
+/// The missions cannot be built (the same error the study itself gives).
+pub fn envelope_check(
+    scenario: &Scenario,
+    mission: &MissionSpec,
+    speeds_kmh: Option<&[f64]>,
+    options: &LifetimeOptions,
+) -> Result<Vec<String>, Error> {
+    if scenario.fades.iter().all(|f| f.envelope.is_none()) {
+        return Ok(Vec::new());
+    }
+    let built = match speeds_kmh {
+        Some(v) => missions(scenario, mission, v)?,
+        None => vec![mission.build_without_speed(scenario)?],
+    };
+    let l = lives(scenario, &built, options);
+    Ok(envelope_warnings(scenario, &built, &l))
+}
