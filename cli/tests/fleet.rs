@@ -223,12 +223,14 @@ fn optimize_says_which_speed_and_battery_and_the_saving() {
             keys,
             [
                 "route",
+                "mission",
                 "speed_kmh",
                 "best_speed_kmh",
                 "cost_per_km_usd",
                 "best_cost_per_km_usd"
             ]
         );
+        assert_eq!(r["mission"], "fixed-leg");
         let best = r["best_speed_kmh"].as_f64().unwrap();
         assert!((100.0..=160.0).contains(&best), "{r}");
         assert!(r["best_cost_per_km_usd"].as_f64() <= r["cost_per_km_usd"].as_f64());
@@ -289,4 +291,67 @@ fn bad_fleet_files_are_one_line_errors_with_exit_2() {
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("unknown battery \"lead-acid\""), "{err}");
+}
+
+/// The VAH01 protocol (examples/evtol-vtc6) as a one-tail fleet on a segment route; `extra`
+/// goes into the route table.
+fn segment_fleet(name: &str, extra: &str) -> PathBuf {
+    let t = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/evtol-vtc6/scenario.toml"
+    ))
+    .unwrap();
+    let head = &t[..t.find("\n[mission]").unwrap()];
+    let p = tmp(name);
+    std::fs::write(
+        &p,
+        format!(
+            r#"{head}
+
+[fleet]
+years = 4
+dod_max = 0.9
+
+[[route]]
+name = "vah01"
+{extra}mission = {{ kind = "segments", segment = [
+  {{ name = "takeoff", power_w = 54.0, duration_s = 75.0 }},
+  {{ name = "cruise", power_w = 16.0, duration_s = 800.0 }},
+  {{ name = "landing", power_w = 54.0, duration_s = 105.0 }},
+] }}
+
+[[group]]
+name = "solo"
+tails = 1
+battery = "vah01"
+flights = [ {{ route = "vah01", per_day = 1 }} ]
+"#
+        ),
+    )
+    .unwrap();
+    p
+}
+
+#[test]
+fn segment_routes_fly_and_optimize_leaves_them_as_defined() {
+    let f = segment_fleet("seg.toml", "");
+    let fs = f.to_str().unwrap();
+    let v: Value = serde_json::from_str(&ok(&[
+        "fleet", "simulate", "--fleet", fs, "--format", "json",
+    ]))
+    .unwrap();
+    let packs = v["packs"].as_array().unwrap();
+    assert_eq!(packs[0]["end_reason"], "voltage-cutoff", "{}", packs[0]);
+    let out = ok(&["fleet", "optimize", "--fleet", fs]);
+    assert!(
+        out.contains("fly vah01 as in the file (a segment mission: not optimised)"),
+        "{out}"
+    );
+    let bad = segment_fleet("seg-bad.toml", "leg_km = 5.0\nspeed_kmh = 90.0\n");
+    let (code, err) = fails(&["fleet", "simulate", "--fleet", bad.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("route[0].mission: route \"vah01\" has both leg_km and mission"),
+        "{err}"
+    );
 }

@@ -408,7 +408,12 @@ fn optimize_words(o: &FleetOptimum) -> String {
         .routes
         .iter()
         .map(|r| {
-            if r.best_speed_kmh == r.speed_kmh {
+            if r.mission == "segments" {
+                format!(
+                    "{} as in the file (a segment mission: not optimised)",
+                    r.route
+                )
+            } else if r.best_speed_kmh == r.speed_kmh {
                 format!("{} at {} km/h (as in the file)", r.route, n(r.speed_kmh))
             } else {
                 format!(

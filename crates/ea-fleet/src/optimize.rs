@@ -21,7 +21,9 @@
 //!    jump, so Brent converges on the smooth piece it starts in).
 //!
 //! A speed at which a group's new pack cannot fly a route within `dod_max` is infeasible (cost
-//! +∞) and never chosen.
+//! +∞) and never chosen. Routes that fly a segment mission (`mission = { kind = "segments" }`)
+//! are left at their file definition: their powers and durations are the operator's, so only
+//! fixed-leg routes have a speed to choose (their `RouteChoice::mission` is `segments`).
 //!
 //! Cost: every evaluation is one whole fleet simulation (grid points in parallel), about
 //! `passes × (routes × grid + groups × batteries) + routes × 30`; the built-in example (18 tails,
@@ -71,6 +73,9 @@ impl Default for OptimizeOptions {
 pub struct RouteChoice {
     /// Route name.
     pub route: String,
+    /// `fixed-leg` (its speed optimised) or `segments` (flown as the file defines it, never
+    /// optimised; its speeds are the file's `speed_kmh`, 0 when it gives none).
+    pub mission: &'static str,
     /// The file's speed, km/h.
     pub speed_kmh: f64,
     /// The best speed, km/h.
@@ -198,7 +203,12 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
         c
     };
     let file = Overrides {
-        speeds_kmh: spec.route.iter().map(|r| r.speed_kmh).collect(),
+        // a segment route keeps its file definition: its entry is never changed nor read
+        speeds_kmh: spec
+            .route
+            .iter()
+            .map(|r| r.speed_kmh.unwrap_or(0.0))
+            .collect(),
         batteries: spec
             .group
             .iter()
@@ -210,14 +220,17 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
             })
             .collect(),
     };
-    // Only routes some group flies have a speed that matters.
+    // Only fixed-leg routes some group flies have a speed that matters (segment routes are
+    // flown as the file defines them).
     let flown: Vec<bool> = spec
         .route
         .iter()
         .map(|r| {
-            spec.group
-                .iter()
-                .any(|g| g.flights.iter().any(|f| f.route == r.name))
+            !r.is_segments()
+                && spec
+                    .group
+                    .iter()
+                    .any(|g| g.flights.iter().any(|f| f.route == r.name))
         })
         .collect();
     let eval = Eval {
@@ -296,12 +309,18 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
     }
     let mut routes = Vec::with_capacity(spec.route.len());
     for (r, rs) in spec.route.iter().enumerate() {
+        let file_speed = rs.speed_kmh.unwrap_or(0.0);
         let mut ov = cur.clone();
-        ov.speeds_kmh[r] = rs.speed_kmh;
+        ov.speeds_kmh[r] = file_speed;
         let at_file = if flown[r] { eval.cost(&ov)? } else { best };
         routes.push(RouteChoice {
             route: rs.name.clone(),
-            speed_kmh: rs.speed_kmh,
+            mission: if rs.is_segments() {
+                "segments"
+            } else {
+                "fixed-leg"
+            },
+            speed_kmh: file_speed,
             best_speed_kmh: cur.speeds_kmh[r],
             cost_per_km_usd: at_file,
             best_cost_per_km_usd: best,

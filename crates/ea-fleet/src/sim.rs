@@ -166,7 +166,8 @@ where
         let mut names = Vec::with_capacity(g.tails as usize);
         for i in 0..g.tails as usize {
             let key = g.key_first_tail + i as u64;
-            let life = new_life(&g.battery, &law, g.alpha_spread, seed, key, 1);
+            let life = new_life(&g.battery, &law, g.alpha_spread, seed, key, 1)
+                .with_resistance(g.resistance);
             names.push(format!("{}-{}", g.name, i + 1));
             tails.push(Tail {
                 life,
@@ -231,6 +232,7 @@ fn book<C: ea_model::fade::FadeCursor>(t: &mut Tail<C>, voltage_v: f64) {
 fn end_reason(r: StopReason) -> &'static str {
     match r {
         StopReason::EndOfLife => "eol",
+        StopReason::VoltageCutoff { .. } => "voltage-cutoff",
         _ => "dod-limit",
     }
 }
@@ -277,7 +279,8 @@ where
             seed,
             key,
             u64::from(t.ordinal),
-        );
+        )
+        .with_resistance(g.resistance);
         t.installed = day;
         t.dp = 0;
         t.snap = Snap::default();

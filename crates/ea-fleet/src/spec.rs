@@ -74,16 +74,42 @@ fn default_efficiency() -> f64 {
     1.0
 }
 
-/// `[[route]]`: a fixed leg flown at a constant cruise speed.
+/// `[[route]]`: a fixed leg flown at a constant cruise speed (`leg_km` + `speed_kmh`), or a
+/// segment mission (`mission = { kind = "segments", segment = [...] }`, the
+/// [`ea_model::mission::SegmentsSpec`] of a scenario's `[mission]`; `speed_kmh` then only
+/// serves its speed-less cruise segments). Exactly one of the two forms.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RouteSpec {
     /// Route name, referred to by `[[group]] flights`.
     pub name: String,
-    /// Leg length, km.
-    pub leg_km: f64,
-    /// Cruise speed, km/h.
-    pub speed_kmh: f64,
+    /// Leg length, km (the fixed-leg form).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leg_km: Option<f64>,
+    /// Cruise speed, km/h (required by the fixed-leg form; with `mission`, the speed of cruise
+    /// segments that give none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_kmh: Option<f64>,
+    /// A segment mission flown every flight of this route (the segments form).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mission: Option<MissionSpec>,
+}
+
+impl RouteSpec {
+    /// A fixed leg of `leg_km` at `speed_kmh`.
+    pub fn fixed_leg(name: impl Into<String>, leg_km: f64, speed_kmh: f64) -> Self {
+        Self {
+            name: name.into(),
+            leg_km: Some(leg_km),
+            speed_kmh: Some(speed_kmh),
+            mission: None,
+        }
+    }
+
+    /// Whether this route flies a segment mission (`fleet optimize` leaves its speed alone).
+    pub fn is_segments(&self) -> bool {
+        self.mission.is_some()
+    }
 }
 
 /// One entry of a group's daily schedule.
@@ -216,6 +242,8 @@ pub(crate) struct GroupPlan {
     pub battery: Battery,
     pub fade: Fade,
     pub calendar: f64,
+    /// The battery's resistance-growth law, when the group flies a segment route.
+    pub resistance: Option<ea_model::resistance::ResistanceLaw>,
     pub alpha_spread: f64,
     pub days_per_week: u32,
     /// Mission of each flight slot of a flying day, in flying order.
@@ -277,6 +305,27 @@ pub fn route_mission(
         dod_ref,
     })
     .build(scenario, ea_model::units::kmh_to_ms(speed))
+}
+
+/// The mission of one segments route: `spec` built for `scenario`, at `speed_kmh` for cruise
+/// segments that give no speed of their own (without it, such a segment is an error). Distance
+/// per flight is the segments' cruise distance.
+///
+/// # Errors
+/// Invalid segments, or a speed that is not finite and positive.
+pub fn segment_route_mission(
+    scenario: &ea_model::params::Scenario,
+    spec: &MissionSpec,
+    speed_kmh: Option<f64>,
+) -> Result<RouteMission, ModelError> {
+    spec.validate()?;
+    match speed_kmh {
+        Some(v) => {
+            let v = ea_model::error::positive("speed", v, "km/h")?;
+            spec.build(scenario, ea_model::units::kmh_to_ms(v))
+        }
+        None => spec.build_without_speed(scenario),
+    }
 }
 
 /// A validation failure: the dotted key path (`group[0].flights[1].route`) and the message.
@@ -496,9 +545,54 @@ impl FleetSpec {
                     format!("duplicate route name \"{}\"", r.name),
                 ));
             }
-            check_pos(vec![K("route"), I(i), K("leg_km")], r.leg_km, "km")?;
-            let v = ov.map_or(r.speed_kmh, |o| o.speeds_kmh[i]);
-            check_pos(vec![K("route"), I(i), K("speed_kmh")], v, "km/h")?;
+            let forms = "give either leg_km + speed_kmh (a fixed leg) or mission = { kind = \"segments\", segment = [...] }";
+            match (r.leg_km, &r.mission) {
+                (Some(_), Some(_)) => {
+                    return Err(key_err(
+                        vec![K("route"), I(i), K("mission")],
+                        format!("route \"{}\" has both leg_km and mission: {forms}", r.name),
+                    ));
+                }
+                (None, None) => {
+                    return Err(key_err(
+                        vec![K("route"), I(i), K("name")],
+                        format!(
+                            "route \"{}\" has neither leg_km nor mission: {forms}",
+                            r.name
+                        ),
+                    ));
+                }
+                (Some(leg), None) => {
+                    check_pos(vec![K("route"), I(i), K("leg_km")], leg, "km")?;
+                    let Some(v) = ov.map(|o| o.speeds_kmh[i]).or(r.speed_kmh) else {
+                        return Err(key_err(
+                            vec![K("route"), I(i), K("leg_km")],
+                            format!(
+                                "route \"{}\": a fixed leg needs speed_kmh (km/h) too",
+                                r.name
+                            ),
+                        ));
+                    };
+                    check_pos(vec![K("route"), I(i), K("speed_kmh")], v, "km/h")?;
+                }
+                (None, Some(m)) => {
+                    if !matches!(m, MissionSpec::Segments(_)) {
+                        return Err(key_err(
+                            vec![K("route"), I(i), K("mission")],
+                            format!(
+                                "route \"{}\": mission kind \"{}\" is not a route mission; {forms}",
+                                r.name,
+                                m.kind_name()
+                            ),
+                        ));
+                    }
+                    if let Some(v) = r.speed_kmh {
+                        check_pos(vec![K("route"), I(i), K("speed_kmh")], v, "km/h")?;
+                    }
+                    m.validate()
+                        .map_err(|e| model(vec![K("route"), I(i), K("mission")], e))?;
+                }
+            }
         }
         if self.group.is_empty() {
             return Err(key_err(
@@ -615,6 +709,7 @@ impl FleetSpec {
                 ));
             }
             let mut legs: Vec<RouteMission> = Vec::new();
+            let mut segment_routes = false;
             let mut leg_route: Vec<usize> = Vec::new();
             let mut slots = Vec::new();
             for (fi, fl) in g.flights.iter().enumerate() {
@@ -640,22 +735,48 @@ impl FleetSpec {
                     Some(li) => li,
                     None => {
                         let r = &self.route[ri];
-                        let v = ov.map_or(r.speed_kmh, |o| o.speeds_kmh[ri]);
-                        let leg = route_mission(&sc, r.leg_km, v, policy.dod_max(), f.dod_ref)
-                            .map_err(|e| model(fp("route"), e))?;
+                        let (leg, what) = match (&r.mission, r.leg_km) {
+                            (Some(m), _) => {
+                                // fleet optimize leaves segment routes at their file definition
+                                let leg = segment_route_mission(&sc, m, r.speed_kmh)
+                                    .map_err(|e| model(vec![K("route"), I(ri), K("mission")], e))?;
+                                if !leg.can_start() {
+                                    return Err(key_err(
+                                        fp("route"),
+                                        format!(
+                                            "= \"{}\": a new {} pack cannot fly its segments: {}",
+                                            r.name,
+                                            fs.name,
+                                            leg.start_problem()
+                                                .unwrap_or("it cannot deliver the power")
+                                        ),
+                                    ));
+                                }
+                                segment_routes = true;
+                                (leg, "segment mission".to_string())
+                            }
+                            (None, leg_km) => {
+                                let leg_km = leg_km.unwrap_or(0.0);
+                                let v = ov.map(|o| o.speeds_kmh[ri]).or(r.speed_kmh).unwrap_or(0.0);
+                                let leg =
+                                    route_mission(&sc, leg_km, v, policy.dod_max(), f.dod_ref)
+                                        .map_err(|e| model(fp("route"), e))?;
+                                (
+                                    leg,
+                                    format!("{} km leg at {} km/h", fmt_num(leg_km), fmt_num(v)),
+                                )
+                            }
+                        };
                         let dod = leg.first_dod(battery.capacity_c());
                         if dod > policy.dod_max() || dod.is_nan() {
                             return Err(key_err(
                                 fp("route"),
                                 format!(
-                                    "= \"{}\": a new {} pack of {} Ah cannot fly this {} km leg \
-                                     at {} km/h within dod_max {} %: its first flight needs DOD \
-                                     {} %",
+                                    "= \"{}\": a new {} pack of {} Ah cannot fly this {what} \
+                                     within dod_max {} %: its first flight needs DOD {} %",
                                     r.name,
                                     fs.name,
                                     fmt_num(battery.capacity_ah()),
-                                    fmt_num(r.leg_km),
-                                    fmt_num(v),
                                     fmt_num(100.0 * policy.dod_max()),
                                     if dod.is_finite() {
                                         fmt_num((1000.0 * dod).round() / 10.0)
@@ -725,6 +846,16 @@ impl FleetSpec {
                 battery,
                 fade,
                 calendar: fs.calendar_per_sqrt_day.unwrap_or(0.0),
+                // resistance growth is flown by segment missions only (the voltage of a fixed
+                // leg does not see it)
+                resistance: if segment_routes {
+                    sc.fades
+                        .iter()
+                        .find(|n| n.name == fs.name)
+                        .and_then(|n| n.resistance)
+                } else {
+                    None
+                },
                 alpha_spread: spread,
                 days_per_week: g.days_per_week,
                 slots,

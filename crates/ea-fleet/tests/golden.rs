@@ -83,8 +83,8 @@ fn reference(spec: &FleetSpec) -> RefOut {
             let leg = FixedLeg::new(
                 &sc.aircraft,
                 &battery,
-                r.leg_km * 1000.0,
-                kmh_to_ms(r.speed_kmh),
+                r.leg_km.expect("a fixed-leg route") * 1000.0,
+                kmh_to_ms(r.speed_kmh.expect("a fixed-leg route")),
                 policy,
             )
             .unwrap();

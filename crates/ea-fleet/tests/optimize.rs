@@ -37,7 +37,7 @@ hourly_usd = 20.0
 
 fn cost_at(spec: &FleetSpec, v: f64, battery: &str) -> f64 {
     let mut s = spec.clone();
-    s.route[0].speed_kmh = v;
+    s.route[0].speed_kmh = Some(v);
     s.group[0].battery = battery.into();
     simulate(&s).map_or(f64::INFINITY, |r| r.summary.cost_per_km_usd)
 }

@@ -1,0 +1,121 @@
+//! Segment-mission routes: a one-tail fleet equals the lifetime engine flight for flight
+//! (capacity fade and resistance growth), and a route with both forms or neither is refused
+//! naming the route.
+
+use ea_fleet::{FleetSpec, simulate};
+use ea_model::lifetime::{LifetimeOptions, StopReason, simulate_with};
+
+/// The VAH01 protocol of `examples/evtol-vtc6/scenario.toml` (its cell, capacity and
+/// resistance laws) with `[mission]` replaced by the fleet tables.
+fn vah01_fleet(route: &str) -> String {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/evtol-vtc6/scenario.toml"
+    ))
+    .unwrap();
+    let head = &text[..text.find("\n[mission]").unwrap()];
+    format!(
+        r#"{head}
+
+[fleet]
+years = 10
+dod_max = 0.9
+
+{route}
+
+[[group]]
+name = "solo"
+tails = 1
+battery = "vah01"
+flights = [ {{ route = "vah01", per_day = 1 }} ]
+"#
+    )
+}
+
+const SEGMENT_ROUTE: &str = r#"[[route]]
+name = "vah01"
+mission = { kind = "segments", segment = [
+  { name = "takeoff", power_w = 54.0, duration_s = 75.0 },
+  { name = "cruise", power_w = 16.0, duration_s = 800.0 },
+  { name = "landing", power_w = 54.0, duration_s = 105.0 },
+] }"#;
+
+#[test]
+fn one_tail_on_a_segment_route_equals_the_lifetime_flight_for_flight() {
+    let s = FleetSpec::from_toml(&vah01_fleet(SEGMENT_ROUTE), "f.toml").unwrap();
+    let r = simulate(&s).unwrap();
+    let sc = s.scenario().validate().unwrap();
+    let f = sc.fades.iter().find(|f| f.name == "vah01").unwrap();
+    assert!(f.resistance.is_some());
+    let route = s.route[0].mission.as_ref().unwrap();
+    let m = ea_fleet::spec::segment_route_mission(&sc, route, None).unwrap();
+    let life = ea_model::with_law!(&f.fade, |law| simulate_with(
+        &sc.battery,
+        law,
+        f.resistance,
+        &m,
+        &LifetimeOptions::default(),
+        None
+    ));
+    // the VAH01 life ends on the landing voltage, as the measured cell did
+    assert!(
+        matches!(life.stop, StopReason::VoltageCutoff { .. }),
+        "{:?}",
+        life.stop
+    );
+    assert!(life.final_resistance_factor > 1.05, "{life:?}");
+    let first = &r.packs[0];
+    assert_eq!(first.flights, life.cycles, "{first:?} vs {life:?}");
+    assert_eq!(first.final_soh, life.final_soh);
+    assert_eq!(first.end_reason, "voltage-cutoff");
+    // one flight a day: retired before the first flight after `cycles` flights
+    assert_eq!(first.retired_day, Some(life.cycles as u32 + 1));
+    assert_eq!(r.summary.cost_usd, 0.0);
+    // without the resistance law the same pack lives longer: the fleet flies it
+    let no_growth = simulate(
+        &FleetSpec::from_toml(
+            &vah01_fleet(SEGMENT_ROUTE).replace(
+                "resistance = { law = \"linear\", alpha = 1.802428e-4 }\n",
+                "",
+            ),
+            "f.toml",
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    assert!(
+        no_growth.packs[0].flights > first.flights,
+        "{} vs {}",
+        no_growth.packs[0].flights,
+        first.flights
+    );
+    // distance per flight is the segments' cruise distance: 0 for power segments
+    assert_eq!(r.summary.distance_km, 0.0);
+}
+
+#[test]
+fn a_route_with_both_forms_or_neither_is_refused_naming_it() {
+    let both = SEGMENT_ROUTE.replace(
+        "name = \"vah01\"\n",
+        "name = \"vah01\"\nleg_km = 10.0\nspeed_kmh = 100.0\n",
+    );
+    let neither = "[[route]]\nname = \"vah01\"\nspeed_kmh = 100.0";
+    let bad_kind = "[[route]]\nname = \"vah01\"\nmission = { kind = \"full-discharge\" }";
+    let no_speed = "[[route]]\nname = \"vah01\"\nleg_km = 10.0";
+    for (route, want) in [
+        (both.as_str(), "route \"vah01\" has both leg_km and mission"),
+        (neither, "route \"vah01\" has neither leg_km nor mission"),
+        (
+            bad_kind,
+            "mission kind \"full-discharge\" is not a route mission",
+        ),
+        (no_speed, "route \"vah01\": a fixed leg needs speed_kmh"),
+    ] {
+        let e = FleetSpec::from_toml(&vah01_fleet(route), "f.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("f.toml:"), "{e}");
+        assert!(e.contains(want), "{want}: {e}");
+        assert!(!e.contains('\n'), "{e}");
+    }
+}
