@@ -505,3 +505,40 @@ fn bad_envelopes_exit_2_naming_the_key() {
         );
     }
 }
+
+#[test]
+fn a_segment_life_beyond_its_envelope_warns() {
+    // examples/evtol-vtc6: 1141 flights at a mean 2.13 C and first DOD ≈ 0.56.
+    let t = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/evtol-vtc6/scenario.toml"
+    ))
+    .unwrap();
+    let law = "resistance = { law = \"linear\", alpha = 1.802428e-4 }";
+    assert!(t.contains(law));
+    let s = Scratch::new("segenv");
+    let run = |env: &str| {
+        let cfg = s.write("v.toml", &t.replace(law, &format!("{law}\n{env}")));
+        let o = eaplan(&["lifetime", "--config", &cfg, "--format", "json"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["warnings"]
+            .as_array()
+            .map(|a| a.iter().map(|x| x.as_str().unwrap().to_string()).collect())
+            .unwrap_or_else(Vec::<String>::new)
+    };
+    let inside =
+        run("envelope = { flights = [0.0, 1100.0], c_rate = [1.0, 3.0], dod = [0.5, 0.6] }");
+    assert!(
+        inside.iter().all(|w| !w.contains("fade[vah01]")),
+        "{inside:?}"
+    );
+    let outside =
+        run("envelope = { flights = [0.0, 829.0], c_rate = [1.0, 3.0], dod = [0.5, 0.6] }");
+    assert_eq!(
+        outside,
+        [
+            "fade[vah01]: 1 of 1 lives fly a life of 1141 flights, outside the range [0, 829] flights its law was fitted on (by more than 10 %): an extrapolation"
+        ]
+    );
+}
