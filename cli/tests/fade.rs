@@ -522,10 +522,11 @@ fn a_segment_life_beyond_its_envelope_warns() {
         let o = eaplan(&["lifetime", "--config", &cfg, "--format", "json"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        v["warnings"]
+        let w: Vec<String> = v["warnings"]
             .as_array()
             .map(|a| a.iter().map(|x| x.as_str().unwrap().to_string()).collect())
-            .unwrap_or_else(Vec::<String>::new)
+            .unwrap_or_default();
+        w
     };
     let inside =
         run("envelope = { flights = [0.0, 1100.0], c_rate = [1.0, 3.0], dod = [0.5, 0.6] }");
