@@ -274,6 +274,7 @@ fn scenario(
             resistance: Some(res),
             calendar_per_sqrt_day: None,
             uncertainty: None,
+            envelope: None,
         }],
         pack: Some(PackSpec {
             cutoff_voltage_v: cutoff,

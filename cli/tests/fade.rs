@@ -228,3 +228,322 @@ fn bad_capacity_files_exit_2_with_one_line() {
         "cannot open /nonexistent/c.csv",
     );
 }
+
+/// R = 0.03 (1 + 4e-4 n) with ±0.2 mΩ of deterministic noise, a measurement every 50 flights.
+fn synthetic_resistance() -> String {
+    let mut s = String::from("flights,r_ohm,other\n");
+    for k in 0..=16 {
+        let n = 50.0 * k as f64;
+        let e = ((k * 7919 + 13) % 101) as f64 / 50.0 - 1.0;
+        s.push_str(&format!("{n},{},x\n", 0.03 * (1.0 + 4e-4 * n) + 2e-4 * e));
+    }
+    s
+}
+
+#[test]
+fn resistance_fit_recovers_synthetic_truth_in_json_and_toml() {
+    let s = Scratch::new("res");
+    let f = s.write("r.csv", &synthetic_resistance());
+    let args = [
+        "fade",
+        "fit",
+        "--resistance",
+        &f,
+        "--x",
+        "flights",
+        "--y",
+        "r_ohm",
+    ];
+    let o = eaplan(&[&args[..], &["--format", "json"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = &v["resistance"];
+    assert_eq!(r["chosen"], "linear", "{r}");
+    let lin = &r["laws"][0];
+    assert_eq!(lin["law"], "linear");
+    let (a, se) = (
+        lin["params"]["alpha"].as_f64().unwrap(),
+        lin["stderr"]["alpha"].as_f64().unwrap(),
+    );
+    assert!((a - 4e-4).abs() < 4.0 * se && se < 4e-5, "{lin}");
+    let r0 = lin["params"]["r0_ohm"].as_f64().unwrap();
+    assert!((r0 - 0.03).abs() < 5e-4, "{lin}");
+    assert!(lin["rmse"].as_f64().unwrap() < 3e-4);
+    assert!(lin["aic"].is_number() && lin["bic"].is_number());
+    assert_eq!(r["envelope"]["flights_to"], 800.0);
+    assert!(v.get("laws").is_none(), "no capacity fit was asked: {v}");
+    // TOML at unit stress: α / 2
+    let o = eaplan(&[&args[..], &["--format", "toml", "--stress", "2"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = String::from_utf8(o.stdout).unwrap();
+    let line = t
+        .lines()
+        .find(|l| l.starts_with("resistance = { law = \"linear\", alpha = "))
+        .unwrap_or_else(|| panic!("{t}"));
+    let alpha: f64 = line
+        .trim_end_matches(" }")
+        .rsplit("= ")
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((alpha - 2e-4).abs() < 2e-5, "{alpha}");
+    assert!(t.contains("R0 = 3.0"), "{t}");
+}
+
+#[test]
+fn vah01_dcir_resistance_fit() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/data/cmu-evtol-vah01/dcir_VAH01.csv"
+    );
+    if !std::path::Path::new(path).exists() {
+        eprintln!("skipped: {path} is absent (the shared CMU eVTOL data)");
+        return;
+    }
+    let o = eaplan(&[
+        "fade",
+        "fit",
+        "--resistance",
+        path,
+        "--x",
+        "missions_before_rpt",
+        "--y",
+        "dcir_60pct_30s_ohm",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = &v["resistance"];
+    let chosen = r["laws"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["law"] == r["chosen"])
+        .unwrap();
+    // the measured 30 s DCIR at 60 % SOC grows from 35 mΩ to 46 mΩ over 800 missions
+    let r0 = chosen["params"]["r0_ohm"].as_f64().unwrap();
+    assert!((0.028..0.036).contains(&r0), "{chosen}");
+    let alpha = chosen["params"]["alpha"].as_f64().unwrap();
+    let growth = if r["chosen"] == "linear" {
+        alpha * 800.0
+    } else {
+        alpha * 800f64.sqrt()
+    };
+    assert!((0.2..0.5).contains(&growth), "{chosen}");
+    assert!(chosen["rmse"].as_f64().unwrap() < 3e-3, "{chosen}");
+    assert_eq!(r["envelope"]["points"], 17);
+}
+
+#[test]
+fn bad_resistance_files_exit_2_with_one_line() {
+    let s = Scratch::new("badres");
+    let few = s.write("few.csv", "n,r\n0,0.03\n50,0.031\n");
+    let order = s.write("order.csv", "n,r\n0,0.03\n50,0.031\n40,0.032\n");
+    let nan = s.write("nan.csv", "n,r\n0,0.03\n50,NaN\n100,0.032\n");
+    let run = |f: &str| eaplan(&["fade", "fit", "--resistance", f, "--x", "n", "--y", "r"]);
+    usage(&run(&few), "2 resistance measurements: at least 3");
+    usage(&run(&order), "flights 40 after 50");
+    usage(&run(&nan), "NaN is not a finite number");
+    usage(
+        &eaplan(&["fade", "fit", "--resistance", &few, "--x", "n"]),
+        "no column \"dcir_60pct_30s_ohm\"",
+    );
+}
+
+/// The fitted synthetic block with `envelope` replaced, appended to the default scenario.
+fn scenario_with_envelope(s: &Scratch, envelope: &str) -> String {
+    let f = s.write("syn.csv", &synthetic());
+    let o = eaplan(&[
+        "fade",
+        "fit",
+        "--capacity",
+        &f,
+        "--x",
+        "flights",
+        "--y",
+        "capacity_ah",
+        "--format",
+        "toml",
+        "--c-rate",
+        "0.5..2",
+        "--dod",
+        "0.5..1",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let block = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        block.contains(
+            "envelope = { flights = [0.0, 1000.0], c_rate = [0.5, 2.0], dod = [0.5, 1.0] }"
+        ),
+        "{block}"
+    );
+    let block = block
+        .lines()
+        .map(|l| {
+            if l.starts_with("envelope = ") {
+                envelope
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let base = String::from_utf8(eaplan(&["config", "--default"]).stdout).unwrap();
+    let head = &base[..base.find("[[fade]]").unwrap()];
+    s.write("scenario.toml", &format!("{head}{block}\n"))
+}
+
+fn lifetime_warnings(cfg: &str) -> Vec<String> {
+    let o = eaplan(&[
+        "lifetime", "--config", cfg, "--speed", "100kmh", "--format", "json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let w: Vec<String> = v["warnings"]
+        .as_array()
+        .map(|a| a.iter().map(|x| x.as_str().unwrap().to_string()).collect())
+        .unwrap_or_default();
+    // the same warnings on stderr
+    let err = String::from_utf8_lossy(&o.stderr);
+    for x in &w {
+        assert!(err.contains(x.as_str()), "{err}");
+    }
+    w
+}
+
+#[test]
+fn a_block_flown_inside_its_envelope_warns_nothing_outside_names_it() {
+    // The default scenario at 100 km/h: 13 453 flights at 0.87 C, first DOD 1 (full discharge).
+    let s = Scratch::new("env");
+    let inside = scenario_with_envelope(
+        &s,
+        "envelope = { flights = [0.0, 12500.0], c_rate = [0.5, 2.0], dod = [0.5, 1.0] }",
+    );
+    let w = lifetime_warnings(&inside);
+    assert!(w.iter().all(|w| !w.contains("fade[")), "{w:?}");
+    let cases = [
+        (
+            "envelope = { flights = [0.0, 1000.0] }",
+            "fade[fitted-sqrt]: 1 of 1 lives fly a life of 13453 flights, outside the range [0, 1000] flights",
+        ),
+        (
+            "envelope = { c_rate = [1.5, 3.0] }",
+            "fade[fitted-sqrt]: 1 of 1 lives fly a first-flight C-rate of 0.866543 C, outside the range [1.5, 3] C",
+        ),
+        (
+            "envelope = { dod = [0.2, 0.6] }",
+            "fade[fitted-sqrt]: 1 of 1 lives fly a first-flight DOD of 1, outside the range [0.2, 0.6]",
+        ),
+    ];
+    for (env, want) in cases {
+        let w = lifetime_warnings(&scenario_with_envelope(&s, env));
+        assert_eq!(w.iter().filter(|w| w.contains("fade[")).count(), 1, "{w:?}");
+        assert!(w.iter().any(|w| w.contains(want)), "{want}: {w:?}");
+    }
+    // the sweep warns too, counting its lives
+    let cfg = scenario_with_envelope(&s, "envelope = { flights = [0.0, 1000.0] }");
+    let o = eaplan(&[
+        "sweep",
+        "--config",
+        &cfg,
+        "--speed",
+        "100kmh..120kmh:20kmh",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("fade[fitted-sqrt]: 2 of 2 lives fly a life of"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_envelopes_exit_2_naming_the_key() {
+    let s = Scratch::new("badenv");
+    for (env, want) in [
+        (
+            "envelope = { flights = [100.0, 10.0] }",
+            "fade[fitted-sqrt].envelope.flights",
+        ),
+        (
+            "envelope = { dod = [0.5, 1.5] }",
+            "fade[fitted-sqrt].envelope.dod",
+        ),
+        ("envelope = { c_rate = [-1.0, 1.0] }", "[-1, 1] 1/h"),
+        ("envelope = { flight = [0.0, 1.0] }", "unknown field"),
+    ] {
+        let cfg = scenario_with_envelope(&s, env);
+        usage(
+            &eaplan(&["lifetime", "--config", &cfg, "--speed", "100kmh"]),
+            want,
+        );
+    }
+    let f = s.write("syn2.csv", &synthetic());
+    for (flag, v, want) in [
+        ("--c-rate", "2..1", "0 <= LO <= HI"),
+        (
+            "--dod",
+            "0.5..1.2",
+            "a depth of discharge is a fraction in [0, 1]",
+        ),
+        ("--c-rate", "abc", "expected LO..HI"),
+    ] {
+        usage(
+            &eaplan(&[
+                "fade",
+                "fit",
+                "--capacity",
+                &f,
+                "--x",
+                "flights",
+                "--y",
+                "capacity_ah",
+                flag,
+                v,
+            ]),
+            want,
+        );
+    }
+}
+
+#[test]
+fn a_segment_life_beyond_its_envelope_warns() {
+    // examples/evtol-vtc6: 1141 flights at a mean 2.13 C and first DOD ≈ 0.56.
+    let t = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/evtol-vtc6/scenario.toml"
+    ))
+    .unwrap();
+    let law = "resistance = { law = \"linear\", alpha = 1.802428e-4 }";
+    assert!(t.contains(law));
+    let s = Scratch::new("segenv");
+    let run = |env: &str| {
+        let cfg = s.write("v.toml", &t.replace(law, &format!("{law}\n{env}")));
+        let o = eaplan(&["lifetime", "--config", &cfg, "--format", "json"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let w: Vec<String> = v["warnings"]
+            .as_array()
+            .map(|a| a.iter().map(|x| x.as_str().unwrap().to_string()).collect())
+            .unwrap_or_default();
+        w
+    };
+    let inside =
+        run("envelope = { flights = [0.0, 1100.0], c_rate = [1.0, 3.0], dod = [0.5, 0.6] }");
+    assert!(
+        inside.iter().all(|w| !w.contains("fade[vah01]")),
+        "{inside:?}"
+    );
+    let outside =
+        run("envelope = { flights = [0.0, 829.0], c_rate = [1.0, 3.0], dod = [0.5, 0.6] }");
+    assert_eq!(
+        outside,
+        [
+            "fade[vah01]: 1 of 1 lives fly a life of 1141 flights, outside the range [0, 829] flights its law was fitted on (by more than 10 %): an extrapolation"
+        ]
+    );
+}

@@ -1006,6 +1006,7 @@ fn lifetime_batch<'py>(
                 calendar_per_sqrt_day: None,
                 resistance: None,
                 uncertainty: None,
+                envelope: None,
             },
             capacity_ah: opt(caps[i]),
             speed_kmh: speed,

@@ -519,9 +519,13 @@ mod tests {
             let ok = r.validate("curve", cap).is_ok();
             let mut prev = r.eval(0.0);
             let mut sound = prev.is_finite() && prev > 0.0 && r.denominator(0.0) > 0.0;
+            // Whether any sample rises at all (the analytic check may refuse a rise too small
+            // for the sampling tolerance: it is the stricter of the two).
+            let mut rises = false;
             for k in 1..=20_000 {
                 let x = cap * k as f64 / 20_000.0;
                 let v = r.eval(x);
+                rises |= v > prev;
                 if !(v.is_finite() && v > 0.0 && r.denominator(x) > 0.0)
                     || v > prev + 1e-9 * r.eval(0.0).abs() {
                     sound = false;
@@ -532,9 +536,10 @@ mod tests {
             if ok {
                 proptest::prop_assert!(sound, "accepted but not sound: {r:?}");
             } else if sound {
-                // refused though every sample looks sound: only a near-pole may do that
+                // refused though every sample looks sound within the sampling tolerance: only a
+                // near-pole or a real (if tiny) rise may do that
                 proptest::prop_assert!(
-                    r.denominator_root_in(0.0, cap).is_some(),
+                    r.denominator_root_in(0.0, cap).is_some() || rises,
                     "refused but sound on samples: {r:?}: {:?}", r.validate("curve", cap)
                 );
             }
