@@ -229,9 +229,10 @@ impl LifetimeSummary {
 /// What one [`Life::step`] did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Step {
-    /// A flight was flown; [`Life::last_record`] describes it (capacity and SOH at its start,
-    /// cumulative totals including it).
-    Flew,
+    /// A flight was flown: this one ([`Life::record`] adds its capacity and SOH at the start
+    /// and the cumulative totals). Returned by value so that a caller that keeps no history
+    /// (lanes, fleets) stores nothing of it.
+    Flew(Flight),
     /// The life ended, for this reason. Further steps return the same reason.
     Stopped(StopReason),
 }
@@ -255,7 +256,8 @@ pub struct Life<C> {
     total_x: f64,
     total_q: f64,
     first_dod: f64,
-    last: Flight,
+    /// DOD, duration and distance of the last flight flown (what the summary needs).
+    last: (f64, f64, f64),
     q_last: f64,
     stop: Option<StopReason>,
     resistance: Option<ResistanceLaw>,
@@ -278,14 +280,7 @@ impl<C: FadeCursor> Life<C> {
             total_x: 0.0,
             total_q: 0.0,
             first_dod: 0.0,
-            last: Flight {
-                duration_s: 0.0,
-                distance_m: 0.0,
-                charge_c: 0.0,
-                dod: 0.0,
-                stress: 0.0,
-                voltage: None,
-            },
+            last: (0.0, 0.0, 0.0),
             q_last: q0,
             stop: None,
             resistance: None,
@@ -322,6 +317,22 @@ impl<C: FadeCursor> Life<C> {
         if let Some(r) = self.stop {
             return Step::Stopped(r);
         }
+        if self.resistance.is_some() {
+            self.step_live::<M, true>(mission, max_cycles)
+        } else {
+            self.step_live::<M, false>(mission, max_cycles)
+        }
+    }
+
+    /// [`Life::step`] for a life known not to have stopped (the lanes check that themselves).
+    /// `GROWS` compiles the resistance-growth update in or out: the lanes decide once per
+    /// batch, so a life without a resistance law pays nothing for it.
+    #[inline(always)]
+    fn step_live<M: Mission + ?Sized, const GROWS: bool>(
+        &mut self,
+        mission: &M,
+        max_cycles: u64,
+    ) -> Step {
         let reason = if self.q < self.eol_q {
             StopReason::EndOfLife
         } else if self.n >= max_cycles {
@@ -336,16 +347,16 @@ impl<C: FadeCursor> Life<C> {
                     if self.n == 1 {
                         self.first_dod = flight.dod;
                     }
-                    self.last = flight;
+                    self.last = (flight.dod, flight.duration_s, flight.distance_m);
                     self.q_last = self.q;
                     self.q -= self.q0 * self.cursor.advance(flight.stress);
-                    self.r_last = self.r;
-                    if let Some(law) = &self.resistance
-                        && flight.stress > 0.0
-                    {
-                        self.r += flight.stress * law.increment(self.n);
+                    if GROWS && let Some(law) = &self.resistance {
+                        self.r_last = self.r;
+                        if flight.stress > 0.0 {
+                            self.r += flight.stress * law.increment(self.n);
+                        }
                     }
-                    return Step::Flew;
+                    return Step::Flew(flight);
                 }
                 FlightPlan::Stop(StopReason::DodLimit) if self.n == 0 => StopReason::Infeasible,
                 FlightPlan::Stop(reason) => reason,
@@ -365,14 +376,14 @@ impl<C: FadeCursor> Life<C> {
         }
     }
 
-    /// The record of the last flight flown: its capacity and SOH at the start, the flight, and
-    /// the cumulative totals including it (all zero before the first flight).
-    pub fn last_record(&self) -> CycleRecord {
+    /// The record of `flight`, the last flight flown (from [`Step::Flew`]): its capacity, SOH
+    /// and resistance factor at the start, and the cumulative totals including it.
+    pub fn record(&self, flight: Flight) -> CycleRecord {
         CycleRecord {
             cycle: self.n,
             capacity_c: self.q_last,
             soh: self.q_last / self.q0,
-            flight: self.last,
+            flight,
             resistance_factor: self.r_last,
             cum_duration_s: self.total_t,
             cum_distance_m: self.total_x,
@@ -416,9 +427,9 @@ impl<C: FadeCursor> Life<C> {
             final_capacity_c: q,
             final_soh: q / self.q0,
             first_dod: self.first_dod,
-            last_dod: self.last.dod,
-            last_duration_s: self.last.duration_s,
-            last_distance_m: self.last.distance_m,
+            last_dod: self.last.0,
+            last_duration_s: self.last.1,
+            last_distance_m: self.last.2,
             eol_fraction,
             stop,
             final_resistance_factor: self.r,
@@ -458,9 +469,9 @@ pub fn simulate_with<L: FadeLaw, M: Mission + ?Sized>(
     let mut life = Life::new(battery, law.cursor()).with_resistance(resistance);
     let stop = loop {
         match life.step(mission, options.max_cycles) {
-            Step::Flew => {
+            Step::Flew(flight) => {
                 if let Some(h) = history.as_deref_mut() {
-                    h.push(life.last_record());
+                    h.push(life.record(flight));
                 }
             }
             Step::Stopped(reason) => break reason,
@@ -485,9 +496,8 @@ fn stationary<L: FadeLaw, M: Mission + ?Sized>(
     let mut life = Life::new(battery, law.cursor());
     match life.step(mission, options.max_cycles) {
         Step::Stopped(r) => Some(life.summary(r)),
-        Step::Flew => {
+        Step::Flew(f) => {
             let n = options.max_cycles;
-            let f = life.last_record().flight;
             let nf = n as f64;
             Some(LifetimeSummary {
                 cycles: n,
@@ -543,20 +553,34 @@ pub fn simulate_lanes_with<const N: usize, L: FadeLaw, M: Mission>(
     }
     let mut lives: [Life<L::Cursor>; N] =
         std::array::from_fn(|_| Life::new(battery, law.cursor()).with_resistance(resistance));
-    let mut remaining = N;
-    while remaining > 0 {
-        for (life, mission) in lives.iter_mut().zip(missions) {
-            if life.stop.is_none()
-                && let Step::Stopped(_) = life.step(mission, options.max_cycles)
-            {
-                remaining -= 1;
-            }
-        }
+    if resistance.is_some() {
+        fly_lanes::<N, _, M, true>(&mut lives, &missions, options.max_cycles);
+    } else {
+        fly_lanes::<N, _, M, false>(&mut lives, &missions, options.max_cycles);
     }
     lives.map(|life| {
         let stop = life.stop.unwrap_or(StopReason::CycleCap);
         life.summary(stop)
     })
+}
+
+/// Rounds of one flight per live lane until every lane has stopped.
+#[inline(always)]
+fn fly_lanes<const N: usize, C: FadeCursor, M: Mission, const GROWS: bool>(
+    lives: &mut [Life<C>; N],
+    missions: &[&M; N],
+    max_cycles: u64,
+) {
+    let mut remaining = N;
+    while remaining > 0 {
+        for (life, mission) in lives.iter_mut().zip(missions) {
+            if life.stop.is_none()
+                && let Step::Stopped(_) = life.step_live::<M, GROWS>(*mission, max_cycles)
+            {
+                remaining -= 1;
+            }
+        }
+    }
 }
 
 /// Lives [`simulate_many`] interleaves per call of [`simulate_lanes`].
