@@ -458,7 +458,7 @@ pub fn simulate_with<L: FadeLaw, M: Mission + ?Sized>(
     resistance: Option<ResistanceLaw>,
     mission: &M,
     options: &LifetimeOptions,
-    mut history: Option<&mut Vec<CycleRecord>>,
+    history: Option<&mut Vec<CycleRecord>>,
 ) -> LifetimeSummary {
     if history.is_none()
         && resistance.is_none_or(|r| r.never_grows())
@@ -466,9 +466,28 @@ pub fn simulate_with<L: FadeLaw, M: Mission + ?Sized>(
     {
         return s;
     }
-    let mut life = Life::new(battery, law.cursor()).with_resistance(resistance);
+    let life = Life::new(battery, law.cursor()).with_resistance(resistance);
+    let (life, stop) = match (resistance.is_some(), history) {
+        (true, h) => fly_one::<_, M, true>(life, mission, options.max_cycles, h),
+        (false, Some(h)) => fly_one::<_, M, false>(life, mission, options.max_cycles, Some(h)),
+        (false, None) => fly_one::<_, M, false>(life, mission, options.max_cycles, None),
+    };
+    life.summary(stop)
+}
+
+/// Flies one life to its end, recording every flight when `history` is given. The resistance
+/// update (`GROWS`) and the history are decided once, outside the loop.
+#[inline(always)]
+fn fly_one<C: FadeCursor, M: Mission + ?Sized, const GROWS: bool>(
+    mut life: Life<C>,
+    mission: &M,
+    max_cycles: u64,
+    mut history: Option<&mut Vec<CycleRecord>>,
+) -> (Life<C>, StopReason) {
+    // `life` is a local here (taken by value), so its scalars can live in registers across
+    // the loop; through a reference they would be stored and reloaded every flight.
     let stop = loop {
-        match life.step(mission, options.max_cycles) {
+        match life.step_live::<M, GROWS>(mission, max_cycles) {
             Step::Flew(flight) => {
                 if let Some(h) = history.as_deref_mut() {
                     h.push(life.record(flight));
@@ -477,7 +496,7 @@ pub fn simulate_with<L: FadeLaw, M: Mission + ?Sized>(
             Step::Stopped(reason) => break reason,
         }
     };
-    life.summary(stop)
+    (life, stop)
 }
 
 /// The life of a law that never fades on a mission that does not vary by flight: every flight is
