@@ -209,26 +209,45 @@ pub struct FadeFit {
     pub points: usize,
 }
 
-struct LawProblem<'a> {
-    law: CapacityLaw,
+/// A law of the form `y(n) = p₀ · f(p, n)`: a scale (`Q0` or `R0`) times a shape (the SOH or
+/// the resistance factor). Capacity and resistance laws are fitted by the one problem below.
+trait ScaledShape: Copy {
+    /// `f(p, n)`.
+    fn value(self, p: &[f64], n: f64) -> f64;
+    /// `∂f/∂p_k` into `out[k]` for `k ≥ 1` (the `p₀` column is `f` itself).
+    fn grad(self, p: &[f64], n: f64, out: &mut [f64]);
+}
+
+impl ScaledShape for CapacityLaw {
+    fn value(self, p: &[f64], n: f64) -> f64 {
+        self.soh(p, n)
+    }
+    fn grad(self, p: &[f64], n: f64, out: &mut [f64]) {
+        self.dsoh(p, n, out);
+    }
+}
+
+/// Least squares of `p₀ f(p, n_i) − y_i` over the data, with the analytic Jacobian.
+struct ScaledProblem<'a, S> {
+    law: S,
     x: &'a [f64],
     y: &'a [f64],
 }
 
-impl Problem for LawProblem<'_> {
+impl<S: ScaledShape> Problem for ScaledProblem<'_, S> {
     fn residual_count(&self) -> usize {
         self.x.len()
     }
     fn residuals(&self, p: &[f64], r: &mut [f64]) {
         for ((r, &n), &y) in r.iter_mut().zip(self.x).zip(self.y) {
-            *r = p[0] * self.law.soh(p, n) - y;
+            *r = p[0] * self.law.value(p, n) - y;
         }
     }
     fn jacobian(&self, p: &[f64], jac: &mut DMatrix<f64>) -> bool {
         let mut d = [0.0; 4];
         for (i, &n) in self.x.iter().enumerate() {
-            self.law.dsoh(p, n, &mut d);
-            jac[(i, 0)] = self.law.soh(p, n);
+            self.law.grad(p, n, &mut d);
+            jac[(i, 0)] = self.law.value(p, n);
             for k in 1..p.len() {
                 jac[(i, k)] = p[0] * d[k];
             }
@@ -343,7 +362,7 @@ fn fit_law(
         .bounds(lower.clone(), upper.clone())
         .build()
         .ok()?;
-    let problem = LawProblem { law, x, y };
+    let problem = ScaledProblem { law, x, y };
     starts
         .iter()
         .filter_map(|s| solver.minimize(&problem, s).ok())
@@ -644,27 +663,12 @@ pub struct ResistanceFit {
     pub points: usize,
 }
 
-struct GrowthProblem<'a> {
-    law: ResistanceGrowth,
-    x: &'a [f64],
-    y: &'a [f64],
-}
-
-impl Problem for GrowthProblem<'_> {
-    fn residual_count(&self) -> usize {
-        self.x.len()
+impl ScaledShape for ResistanceGrowth {
+    fn value(self, p: &[f64], n: f64) -> f64 {
+        self.factor(p, n)
     }
-    fn residuals(&self, p: &[f64], r: &mut [f64]) {
-        for ((r, &n), &y) in r.iter_mut().zip(self.x).zip(self.y) {
-            *r = p[0] * self.law.factor(p, n) - y;
-        }
-    }
-    fn jacobian(&self, p: &[f64], jac: &mut DMatrix<f64>) -> bool {
-        for (i, &n) in self.x.iter().enumerate() {
-            jac[(i, 0)] = self.law.factor(p, n);
-            jac[(i, 1)] = p[0] * self.law.g(n);
-        }
-        true
+    fn grad(self, _p: &[f64], n: f64, out: &mut [f64]) {
+        out[1] = self.g(n);
     }
 }
 
@@ -738,7 +742,7 @@ pub fn fit_resistance(
     for law in ResistanceGrowth::ALL {
         let g_max = law.g(n_max).max(f64::MIN_POSITIVE);
         let start = [y0, ((y1 / y0 - 1.0) / g_max).max(1e-9)];
-        let problem = GrowthProblem {
+        let problem = ScaledProblem {
             law,
             x: flights,
             y: resistance_ohm,
