@@ -379,11 +379,8 @@ fn check_nonneg(path: Vec<Seg>, v: f64, unit: &'static str) -> Result<f64, KeyEr
     non_negative(&name, v, unit).map_err(|e| model(path, e))
 }
 
-fn fmt_num(x: f64) -> String {
-    let s = format!("{x:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    s.to_string()
-}
+/// A number for a message (at most 6 decimals, trailing zeros dropped).
+use ea_model::error::fmt_short as fmt_num;
 
 impl FleetSpec {
     /// Parses and validates a fleet file. `source_name` (a path or `<string>`) is used in error

@@ -49,12 +49,9 @@ fn no_feasible_speed(mission: &UamMission, speeds_kmh: &[f64], first_dods: &[f64
     }
 }
 
-/// A number for a message: at most 6 decimals, trailing zeros dropped (`50`, `0.45`).
-fn fmt_num(x: f64) -> String {
-    let s = format!("{x:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" { "0".into() } else { s.into() }
-}
+/// A number for a message (at most 6 decimals, trailing zeros dropped): the model's one
+/// formatter.
+use ea_model::error::fmt_short as fmt_num;
 
 /// A fraction as a percentage for a message, one decimal (`83.4`).
 fn fmt_pct(x: f64) -> String {
