@@ -9,8 +9,8 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use ea_model::lifetime::{LifetimeOptions, simulate};
-use ea_model::mission::MissionSpec;
+use ea_model::lifetime::{LifetimeOptions, simulate, simulate_many, simulate_nominal_legs};
+use ea_model::mission::{AnyMission, MissionSpec, NominalLeg};
 use ea_model::params::ScenarioSpec;
 use ea_model::with_law;
 use ea_sweep::sweep::speed_grid;
@@ -56,6 +56,53 @@ fn bench_uam(c: &mut Criterion) {
                     ))
                     .cycles;
                 }
+            }
+            n
+        })
+    });
+    g.finish();
+
+    // The engine alone on the same 453 lives, one thread: the 16 SIMD lanes that share one fade
+    // cursor (what the studies use) against the four interleaved `Life::step` lanes.
+    let nominal: Vec<NominalLeg> = legs
+        .iter()
+        .map(|m| match m {
+            AnyMission::NominalLeg(l) => *l,
+            _ => unreachable!("the default scenario flies nominal legs"),
+        })
+        .collect();
+    let mut g = c.benchmark_group("fixed-leg lives 151 speeds × 3");
+    g.throughput(Throughput::Elements(flights));
+    g.bench_function("vector lanes sharing a cursor", |b| {
+        b.iter(|| {
+            let mut n = 0u64;
+            for f in &s.fades {
+                n += with_law!(&f.fade, |law| simulate_nominal_legs(
+                    black_box(&s.battery),
+                    law,
+                    &nominal,
+                    &opts
+                ))
+                .iter()
+                .map(|l| l.cycles)
+                .sum::<u64>();
+            }
+            n
+        })
+    });
+    g.bench_function("four interleaved Life::step lanes", |b| {
+        b.iter(|| {
+            let mut n = 0u64;
+            for f in &s.fades {
+                n += with_law!(&f.fade, |law| simulate_many(
+                    black_box(&s.battery),
+                    law,
+                    &nominal,
+                    &opts
+                ))
+                .iter()
+                .map(|l| l.cycles)
+                .sum::<u64>();
             }
             n
         })

@@ -50,9 +50,21 @@ pub trait FadeLaw {
 
 /// Advances a fade law one cycle at a time.
 pub trait FadeCursor {
-    /// Capacity lost in the next cycle as a fraction of `Q0`, with its α scaled by `stress ≥ 0`.
-    /// Never negative: fade never reverses.
-    fn advance(&mut self, stress: f64) -> f64;
+    /// The next cycle's decrement `ΔQ(n)/Q0` at unit stress, advancing the cursor one cycle.
+    /// Lives of one law flown side by side share it ([`crate::lanes`]): it depends on `n` only.
+    fn unit(&mut self) -> f64;
+
+    /// The decrement of a cycle whose unit decrement is `unit`, flown at `stress ≥ 0`: the one
+    /// rule by which stress scales fade. Never negative: fade never reverses.
+    fn scaled(unit: f64, stress: f64) -> f64;
+
+    /// Capacity lost in the next cycle as a fraction of `Q0`, with its α scaled by `stress ≥ 0`:
+    /// `scaled(unit(), stress)`. Never negative: fade never reverses.
+    #[inline(always)]
+    fn advance(&mut self, stress: f64) -> f64 {
+        let unit = self.unit();
+        Self::scaled(unit, stress)
+    }
     /// Number of cycles advanced so far.
     fn cycles(&self) -> u64;
 }
@@ -90,10 +102,14 @@ pub struct LinearCursor {
 }
 
 impl FadeCursor for LinearCursor {
-    #[inline]
-    fn advance(&mut self, stress: f64) -> f64 {
+    #[inline(always)]
+    fn unit(&mut self) -> f64 {
         self.n += 1;
-        self.alpha * stress
+        self.alpha
+    }
+    #[inline(always)]
+    fn scaled(unit: f64, stress: f64) -> f64 {
+        unit * stress
     }
     fn cycles(&self) -> u64 {
         self.n
@@ -179,13 +195,17 @@ impl SqrtExpCursor {
 impl FadeCursor for SqrtExpCursor {
     // Cycles advanced: the block's first cycle, less the cycles of the block not yet handed
     // out (no separate counter in the hot path).
-    #[inline]
-    fn advance(&mut self, stress: f64) -> f64 {
+    #[inline(always)]
+    fn unit(&mut self) -> f64 {
         if self.pos == BLOCK {
             self.refill();
         }
         let unit = self.block[self.pos];
         self.pos += 1;
+        unit
+    }
+    #[inline(always)]
+    fn scaled(unit: f64, stress: f64) -> f64 {
         // stress = 0 with an overflowed exponential would give 0·∞ = NaN: no stress, no fade.
         if stress > 0.0 { unit * stress } else { 0.0 }
     }

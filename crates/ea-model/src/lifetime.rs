@@ -25,6 +25,9 @@ use crate::error::{ModelError, positive};
 use crate::fade::{FadeCursor, FadeLaw};
 use crate::resistance::ResistanceLaw;
 
+mod lanes;
+pub use lanes::{LEG_LANES, simulate_nominal_legs};
+
 /// Default cap on the number of cycles of one lifetime.
 pub const DEFAULT_MAX_CYCLES: u64 = 1_000_000;
 
@@ -410,7 +413,9 @@ impl<C: FadeCursor> Life<C> {
     pub fn retire(&mut self, reason: StopReason) {
         self.stop.get_or_insert(reason);
     }
+}
 
+impl<C> Life<C> {
     /// Totals of the life so far, ended for `stop`.
     pub fn summary(&self, stop: StopReason) -> LifetimeSummary {
         let (n, q, q_last, eol) = (self.n, self.q, self.q_last, self.eol);

@@ -13,7 +13,8 @@
 //! most [`MAX_HISTORY_FLIGHTS`] flights per life.
 
 use ea_model::lifetime::{
-    CycleRecord, LANES, LifetimeOptions, LifetimeSummary, simulate_many_with, simulate_with,
+    CycleRecord, LANES, LifetimeOptions, LifetimeSummary, simulate_many_with,
+    simulate_nominal_legs, simulate_with,
 };
 use ea_model::mission::{AnyMission, MissionSpec, NominalLeg};
 use ea_model::params::{NamedFade, Scenario};
@@ -123,8 +124,10 @@ pub fn span(speeds_kmh: &[f64]) -> (f64, f64) {
 }
 
 /// The life of every fade scenario of `scenario` on every mission of `missions`: speed-major,
-/// then scenario order. Lives of one law run [`LANES`] at a time in the interleaved engine
-/// ([`ea_model::lifetime::simulate_lanes`]), chunks in parallel; the result does not depend on the thread count.
+/// then scenario order; the result does not depend on the thread count. Full discharges use
+/// the exact closed form; nominal-voltage fixed legs the vector lanes that share one fade
+/// cursor ([`simulate_nominal_legs`]); other missions (packs, segments) run [`LANES`] at a time
+/// in the interleaved engine ([`ea_model::lifetime::simulate_lanes`]), chunks in parallel.
 pub fn lives(
     scenario: &Scenario,
     missions: &[AnyMission],
@@ -148,6 +151,16 @@ pub fn lives(
         return per_speed.into_iter().flatten().collect();
     }
     let nf = scenario.fades.len();
+    let nominal: Vec<NominalLeg> = missions
+        .iter()
+        .filter_map(|m| match m {
+            AnyMission::NominalLeg(l) => Some(*l),
+            _ => None,
+        })
+        .collect();
+    if nominal.len() == missions.len() && scenario.fades.iter().all(|f| f.resistance.is_none()) {
+        return nominal_lives(scenario, &nominal, options);
+    }
     let chunks = missions.len().div_ceil(LANES);
     let battery = &scenario.battery;
     let batches: Vec<Vec<LifetimeSummary>> = (0..nf * chunks)
@@ -156,38 +169,56 @@ pub fn lives(
             let (fade, chunk) = (t / chunks, t % chunks);
             let part = &missions[chunk * LANES..missions.len().min((chunk + 1) * LANES)];
             let f = &scenario.fades[fade];
-            // Lanes of nominal-voltage legs run monomorphised on the leg type itself: no
-            // dispatch on the mission kind per flight.
-            let nominal: Vec<NominalLeg> = part
-                .iter()
-                .filter_map(|m| match m {
-                    AnyMission::NominalLeg(l) => Some(*l),
-                    _ => None,
-                })
-                .collect();
-            if nominal.len() == part.len() {
-                with_law!(&f.fade, |law| simulate_many_with(
-                    battery,
-                    law,
-                    f.resistance,
-                    &nominal,
-                    options
-                ))
-            } else {
-                with_law!(&f.fade, |law| simulate_many_with(
-                    battery,
-                    law,
-                    f.resistance,
-                    part,
-                    options
-                ))
-            }
+            with_law!(&f.fade, |law| simulate_many_with(
+                battery,
+                law,
+                f.resistance,
+                part,
+                options
+            ))
         })
         .collect();
     let mut out = Vec::with_capacity(missions.len() * nf);
     for speed in 0..missions.len() {
         for fade in 0..nf {
             out.push(batches[fade * chunks + speed / LANES][speed % LANES]);
+        }
+    }
+    out
+}
+
+/// Legs per task of [`nominal_lives`]: enough for the vector lanes to stay full as lives end,
+/// few enough that a 151-speed study gives both cores work.
+const LEGS_PER_TASK: usize = 48;
+
+/// [`lives`] of nominal-voltage fixed legs: the vector lanes that share one fade cursor
+/// ([`simulate_nominal_legs`]), bit-identical to the engine, over contiguous pieces of the
+/// speed grid in parallel.
+fn nominal_lives(
+    scenario: &Scenario,
+    legs: &[NominalLeg],
+    options: &LifetimeOptions,
+) -> Vec<LifetimeSummary> {
+    let nf = scenario.fades.len();
+    let pieces = legs.len().div_ceil(LEGS_PER_TASK).max(1);
+    let size = legs.len().div_ceil(pieces).max(1);
+    let per_task: Vec<Vec<LifetimeSummary>> = (0..nf * pieces)
+        .into_par_iter()
+        .map(|t| {
+            let (fade, piece) = (t / pieces, t % pieces);
+            let part = &legs[(piece * size).min(legs.len())..((piece + 1) * size).min(legs.len())];
+            with_law!(&scenario.fades[fade].fade, |law| simulate_nominal_legs(
+                &scenario.battery,
+                law,
+                part,
+                options
+            ))
+        })
+        .collect();
+    let mut out = Vec::with_capacity(legs.len() * nf);
+    for speed in 0..legs.len() {
+        for fade in 0..nf {
+            out.push(per_task[fade * pieces + speed / size][speed % size]);
         }
     }
     out

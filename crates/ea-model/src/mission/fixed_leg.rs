@@ -175,6 +175,10 @@ impl FixedLeg<Nominal> {
     pub fn c_rate(&self) -> f64 {
         self.draw.c_rate
     }
+    /// `(I/I_1C)/DOD_ref`: a flight's fade stress is this times its DOD.
+    pub fn stress_per_dod(&self) -> f64 {
+        self.draw.stress_per_dod
+    }
     /// Depth of discharge the leg needs on a pack of capacity `capacity_c` (C).
     pub fn dod_at(&self, capacity_c: f64) -> f64 {
         self.draw.charge_c / capacity_c
