@@ -78,8 +78,10 @@ fn bench_sweep(c: &mut Criterion) {
         .unwrap();
     let mut g = c.benchmark_group("paper sweep 303 lifetimes");
     g.throughput(Throughput::Elements(steps));
+    // The timing loop runs inside the one-thread pool: `install` per iteration would time the
+    // hand-over to the pool's thread (tens of µs when the machine is busy), not the study.
     g.bench_function("sequential", |b| {
-        b.iter(|| one.install(|| sweep(black_box(&spec), &speeds, &[], &opts).unwrap()))
+        one.install(|| b.iter(|| sweep(black_box(&spec), &speeds, &[], &opts).unwrap()))
     });
     g.bench_function("parallel", |b| {
         b.iter(|| sweep(black_box(&spec), &speeds, &[], &opts).unwrap())

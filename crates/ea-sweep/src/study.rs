@@ -137,18 +137,22 @@ pub fn lives(
         .iter()
         .all(|m| matches!(m, AnyMission::FullDischarge(_)))
     {
-        // Constant stress: the closed form is exact (ea_model::closed_form), O(1) per life.
-        let per_speed: Vec<Vec<LifetimeSummary>> = missions
-            .par_iter()
-            .map(|m| {
-                scenario
-                    .fades
-                    .iter()
-                    .map(|f| closed_or_loop(scenario, f, m, options))
-                    .collect()
+        // Constant stress: the closed form is exact (ea_model::closed_form), O(1) per life
+        // (≈ 0.1 µs): one flat allocation, and tasks of at least `CLOSED_FORMS_PER_TASK` lives
+        // so that handing work to another thread does not cost more than the lives.
+        let nf = scenario.fades.len();
+        return (0..missions.len() * nf)
+            .into_par_iter()
+            .with_min_len(CLOSED_FORMS_PER_TASK)
+            .map(|t| {
+                closed_or_loop(
+                    scenario,
+                    &scenario.fades[t % nf],
+                    &missions[t / nf],
+                    options,
+                )
             })
             .collect();
-        return per_speed.into_iter().flatten().collect();
     }
     let nf = scenario.fades.len();
     let nominal: Vec<NominalLeg> = missions
@@ -186,6 +190,9 @@ pub fn lives(
     }
     out
 }
+
+/// Closed-form lives per parallel task of [`lives`] (≈ 15 µs of work).
+const CLOSED_FORMS_PER_TASK: usize = 128;
 
 /// Legs per task of [`nominal_lives`]: enough for the vector lanes to stay full as lives end,
 /// few enough that a 151-speed study gives both cores work.
