@@ -398,6 +398,7 @@ fn write_scenario(path: &Path, f: &Fit) -> std::io::Result<()> {
     let (rlaw, ralpha) = match f.res.0 {
         ResistanceSpec::Linear { alpha } => ("linear", alpha),
         ResistanceSpec::Sqrt { alpha } => ("sqrt", alpha),
+        ResistanceSpec::Power { .. } => unreachable!("this fit chooses linear or sqrt"),
     };
     let mut s = String::new();
     let _ = write!(

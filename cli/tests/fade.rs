@@ -326,11 +326,16 @@ fn vah01_dcir_resistance_fit() {
     let r0 = chosen["params"]["r0_ohm"].as_f64().unwrap();
     assert!((0.028..0.036).contains(&r0), "{chosen}");
     let alpha = chosen["params"]["alpha"].as_f64().unwrap();
-    let growth = if r["chosen"] == "linear" {
-        alpha * 800.0
-    } else {
-        alpha * 800f64.sqrt()
+    let growth = match r["chosen"].as_str().unwrap() {
+        "linear" => alpha * 800.0,
+        "sqrt" => alpha * 800f64.sqrt(),
+        _ => alpha * 800f64.powf(chosen["params"]["z"].as_f64().unwrap()),
     };
+    // The growth is convex (5 % over the first 400 missions, 25 % over the next 400): the
+    // power law fits it best, with z near 2.
+    assert_eq!(r["chosen"], "power", "{r}");
+    let z = chosen["params"]["z"].as_f64().unwrap();
+    assert!((1.5..2.5).contains(&z), "{chosen}");
     assert!((0.2..0.5).contains(&growth), "{chosen}");
     assert!(chosen["rmse"].as_f64().unwrap() < 3e-3, "{chosen}");
     assert_eq!(r["envelope"]["points"], 17);

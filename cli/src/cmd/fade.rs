@@ -5,16 +5,16 @@
 //! prints for each its parameters with standard errors, RMSE, AIC and BIC, the chosen law
 //! (lowest BIC) and the flights to `--eol` with a P10–P90 band from the parameter covariance.
 //! `--format toml` prints a `[[fade]]` block for a scenario file. `--resistance FILE.csv` fits
-//! the resistance-growth laws (`linear`, `sqrt`: `R0 (1 + α g(n))`) to resistance measurements
+//! the resistance-growth laws (`linear`, `sqrt`, `power`: `R0 (1 + α g(n))`, `g = n, √n, n^z`) to resistance measurements
 //! versus flights the same way (columns `--x`/`--resistance-y`, or `--y` when no capacity file
-//! is given), and the TOML gains the block's `resistance = { law, alpha }` line. Warnings go to
+//! is given), and the TOML gains the block's `resistance = { law, alpha(, z) }` line. Warnings go to
 //! stderr (and into the JSON `warnings`), never to stdout; every error is exit 2 with one line.
 
 use std::path::PathBuf;
 
 use ea_fit::fade::{
-    CapacityLaw, FadeFit, FadeFitOptions, LawFit, ResistanceFit, ResistanceLawFit, fit_capacity,
-    fit_resistance,
+    CapacityLaw, FadeFit, FadeFitOptions, LawFit, ResistanceFit, ResistanceGrowth,
+    ResistanceLawFit, fit_capacity, fit_resistance,
 };
 use ea_io::capacity::{
     DEFAULT_RESISTANCE_Y, DEFAULT_X, DEFAULT_Y, load_capacity_checks_file,
@@ -255,8 +255,13 @@ fn toml_block(
         if f.is_none() {
             s.push_str("# a line of a [[fade]] block:\n");
         }
+        // The power law's exponent is not a stress-scaled coefficient: it transfers as is.
+        let z = match l.law {
+            ResistanceGrowth::Power => format!(", z = {:?}", l.params[2]),
+            _ => String::new(),
+        };
         s.push_str(&format!(
-            "resistance = {{ law = \"{}\", alpha = {:?} }}\n",
+            "resistance = {{ law = \"{}\", alpha = {:?}{z} }}\n",
             l.law.name(),
             alpha
         ));
@@ -412,7 +417,10 @@ struct ResistanceRow {
     law: &'static str,
     chosen: &'static str,
     r0_ohm: f64,
-    alpha: f64,
+    /// In scientific notation: a power law's α is many decades below a linear law's.
+    alpha: String,
+    /// The power law's exponent (empty for the others).
+    z: String,
     stderr: String,
     rmse_mohm: f64,
     aic: f64,
@@ -429,10 +437,21 @@ fn resistance_table(r: &ResistanceFit) -> Result<String, CliError> {
             law: l.law.name(),
             chosen: if k == r.chosen { "*" } else { "" },
             r0_ohm: l.params[0],
-            alpha: l.params[1],
+            alpha: format!("{:.4e}", l.params[1]),
+            z: l.params
+                .get(2)
+                .map_or_else(String::new, |z| format!("{z:.3}")),
             stderr: l.std_errors.as_deref().map_or_else(
                 || "undetermined".into(),
-                |s| format!("r0_ohm={:.3e} alpha={:.3e}", s[0], s[1]),
+                |s| {
+                    let names = l.law.param_names();
+                    names
+                        .iter()
+                        .zip(s)
+                        .map(|(n, v)| format!("{n}={v:.3e}"))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                },
             ),
             rmse_mohm: l.rmse_ohm * 1000.0,
             aic: l.aic,

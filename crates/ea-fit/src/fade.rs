@@ -585,6 +585,10 @@ fn band(best: &LawFit, cov: &DMatrix<f64>, options: &FadeFitOptions) -> (Option<
     (q(0.1), q(0.9))
 }
 
+/// Range of the power law's exponent `z` that the fit searches: the range a scenario accepts
+/// (`ea_model::resistance::POWER_Z_RANGE`; a test in `ea-sweep` holds them equal).
+pub const POWER_Z_RANGE: (f64, f64) = (0.05, 10.0);
+
 /// A resistance-growth law, the fitted form of `ea_model::resistance::ResistanceSpec`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ResistanceGrowth {
@@ -592,36 +596,48 @@ pub enum ResistanceGrowth {
     Linear,
     /// `R(n) = R0 (1 + α √n)`.
     Sqrt,
+    /// `R(n) = R0 (1 + α n^z)`: convex growth late in life when `z > 1`.
+    Power,
 }
 
 impl ResistanceGrowth {
     /// Every law, in report order.
-    pub const ALL: [ResistanceGrowth; 2] = [ResistanceGrowth::Linear, ResistanceGrowth::Sqrt];
+    pub const ALL: [ResistanceGrowth; 3] = [
+        ResistanceGrowth::Linear,
+        ResistanceGrowth::Sqrt,
+        ResistanceGrowth::Power,
+    ];
 
-    /// Stable name, as in a `[[fade]] resistance = { law = … }` table: `linear`, `sqrt`.
+    /// Stable name, as in a `[[fade]] resistance = { law = … }` table: `linear`, `sqrt`,
+    /// `power`.
     pub fn name(self) -> &'static str {
         match self {
             ResistanceGrowth::Linear => "linear",
             ResistanceGrowth::Sqrt => "sqrt",
+            ResistanceGrowth::Power => "power",
         }
     }
 
-    /// Names of the parameters, in order: `r0_ohm`, `alpha`.
+    /// Names of the parameters, in order: `r0_ohm`, `alpha` (and `z` for the power law).
     pub fn param_names(self) -> &'static [&'static str] {
-        &["r0_ohm", "alpha"]
+        match self {
+            ResistanceGrowth::Power => &["r0_ohm", "alpha", "z"],
+            _ => &["r0_ohm", "alpha"],
+        }
     }
 
-    /// `g(n)`: `n` or `√n`.
-    fn g(self, n: f64) -> f64 {
+    /// `g(n)`: `n`, `√n` or `n^z`.
+    fn g(self, p: &[f64], n: f64) -> f64 {
         match self {
             ResistanceGrowth::Linear => n,
             ResistanceGrowth::Sqrt => n.sqrt(),
+            ResistanceGrowth::Power => n.powf(p[2]),
         }
     }
 
-    /// Relative growth `r(n) = 1 + α g(n)` for the parameters `p` (`[r0_ohm, alpha]`).
+    /// Relative growth `r(n) = 1 + α g(n)` for the parameters `p` (`[r0_ohm, alpha(, z)]`).
     pub fn factor(self, p: &[f64], n: f64) -> f64 {
-        1.0 + p[1] * self.g(n)
+        1.0 + p[1] * self.g(p, n)
     }
 }
 
@@ -667,15 +683,21 @@ impl ScaledShape for ResistanceGrowth {
     fn value(self, p: &[f64], n: f64) -> f64 {
         self.factor(p, n)
     }
-    fn grad(self, _p: &[f64], n: f64, out: &mut [f64]) {
-        out[1] = self.g(n);
+    fn grad(self, p: &[f64], n: f64, out: &mut [f64]) {
+        let g = self.g(p, n);
+        out[1] = g;
+        if self == ResistanceGrowth::Power {
+            out[2] = if n > 0.0 { p[1] * g * n.ln() } else { 0.0 };
+        }
     }
 }
 
-/// Fits both resistance-growth laws `R(n) = R0 (1 + α g(n))`, `g = n` or `√n`, to resistance
-/// measurements `(flights_i, resistance_i)` (Ω) by Levenberg–Marquardt with `R0, α ≥ 0`, with
-/// the same statistics and choice (lowest BIC) as [`fit_capacity`]:
-/// `RMSE = √(S/m)`, `AIC = m ln(S/m) + 2k`, `BIC = m ln(S/m) + k ln m`, `k = 2`.
+/// Fits the resistance-growth laws `R(n) = R0 (1 + α g(n))`, `g = n`, `√n` or `n^z`, to
+/// resistance measurements `(flights_i, resistance_i)` (Ω) by Levenberg–Marquardt with
+/// `R0, α ≥ 0` and `z` in [`POWER_Z_RANGE`], with the same statistics and
+/// choice (lowest BIC) as [`fit_capacity`]: `RMSE = √(S/m)`, `AIC = m ln(S/m) + 2k`,
+/// `BIC = m ln(S/m) + k ln m`, `k` the law's parameter count (a law needs more points than
+/// parameters; with fewer it is left out with a warning).
 ///
 /// The lifetime engine advances `r(n)` by `s · Δr(n)` per flight of stress `s`
 /// (`ea_model::resistance`), so with the data's stress known (`stress`) α is also reported at
@@ -733,22 +755,45 @@ pub fn fit_resistance(
         }
     }
     let n_max = flights[m - 1];
-    let solver = LevenbergMarquardt::builder()
+    let two = LevenbergMarquardt::builder()
         .bounds(vec![0.0, 0.0], vec![f64::INFINITY, f64::INFINITY])
+        .build()?;
+    let (z_lo, z_hi) = POWER_Z_RANGE;
+    let three = LevenbergMarquardt::builder()
+        .bounds(
+            vec![0.0, 0.0, z_lo],
+            vec![f64::INFINITY, f64::INFINITY, z_hi],
+        )
         .build()?;
     let mut warnings = Vec::new();
     let mut laws = Vec::new();
     let (y0, y1) = (resistance_ohm[0], resistance_ohm[m - 1]);
     for law in ResistanceGrowth::ALL {
-        let g_max = law.g(n_max).max(f64::MIN_POSITIVE);
-        let start = [y0, ((y1 / y0 - 1.0) / g_max).max(1e-9)];
+        let k = law.param_names().len();
+        if m <= k {
+            warnings.push(format!(
+                "resistance {}: {m} measurements cannot fit {k} parameters and leave a residual: \
+                 left out",
+                law.name()
+            ));
+            continue;
+        }
+        // The power law starts from the linear shape (z = 1).
+        let z0 = [0.0, 0.0, 1.0];
+        let g_max = law.g(&z0, n_max).max(f64::MIN_POSITIVE);
+        let alpha0 = ((y1 / y0 - 1.0) / g_max).max(1e-9);
+        let start3 = [y0, alpha0, 1.0];
+        let (solver, start) = match law {
+            ResistanceGrowth::Power => (&three, &start3[..]),
+            _ => (&two, &start3[..2]),
+        };
         let problem = ScaledProblem {
             law,
             x: flights,
             y: resistance_ohm,
         };
         let Some(f) = solver
-            .minimize(&problem, &start)
+            .minimize(&problem, start)
             .ok()
             .filter(|f| f.params.iter().all(|v| v.is_finite()) && f.sse.is_finite())
         else {
@@ -780,8 +825,8 @@ pub fn fit_resistance(
             std_errors: f.std_errors.clone(),
             rank: f.rank,
             rmse_ohm: f.rms,
-            aic: mf * mse.ln() + 4.0,
-            bic: mf * mse.ln() + 2.0 * mf.ln(),
+            aic: mf * mse.ln() + 2.0 * k as f64,
+            bic: mf * mse.ln() + k as f64 * mf.ln(),
             stop: f.stop.as_str(),
         });
     }

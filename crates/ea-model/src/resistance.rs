@@ -6,7 +6,13 @@
 //! ```text
 //! linear   r(n) = 1 + α n            Δr(n) = α
 //! sqrt     r(n) = 1 + α √n           Δr(n) = α / (2√n)
+//! power    r(n) = 1 + α n^z          Δr(n) = α (n^z − (n−1)^z)
 //! ```
+//!
+//! The power law (`z > 1`) is the convex growth that measured cells show late in life (the CMU
+//! eVTOL cell VAH01's 30 s DC resistance grows by 5 % over its first 400 missions and by 25 %
+//! over the next 400); `z = 1` is the linear law and `z = ½` the square-root law's shape. Its
+//! increment telescopes, so `Σ Δr = α n^z` exactly at unit stress.
 //!
 //! The lifetime engine advances it like the capacity (Eq. 15–18 of Paek, Kim & Raj): after
 //! flight `n` of stress `s_n`, `r(n+1) = r(n) + s_n Δr(n)`, the same per-flight stress that
@@ -33,7 +39,17 @@ pub enum ResistanceSpec {
         /// Coefficient of `√n` at unit stress.
         alpha: f64,
     },
+    /// `r(n) = 1 + α n^z`.
+    Power {
+        /// Coefficient of `n^z` at unit stress.
+        alpha: f64,
+        /// Exponent, in `[0.05, 10]`.
+        z: f64,
+    },
 }
+
+/// Accepted range of the power law's exponent `z`.
+pub const POWER_Z_RANGE: (f64, f64) = (0.05, 10.0);
 
 impl ResistanceSpec {
     /// Validates into a [`ResistanceLaw`]; `field` names the table in errors.
@@ -47,6 +63,16 @@ impl ResistanceSpec {
             },
             ResistanceSpec::Sqrt { alpha } => ResistanceLaw::Sqrt {
                 alpha: non_negative(&format!("{field}.alpha"), alpha, "1/√flight")?,
+            },
+            ResistanceSpec::Power { alpha, z } => ResistanceLaw::Power {
+                alpha: non_negative(&format!("{field}.alpha"), alpha, "1/flight^z")?,
+                z: crate::error::in_range(
+                    &format!("{field}.z"),
+                    z,
+                    "",
+                    POWER_Z_RANGE.0,
+                    POWER_Z_RANGE.1,
+                )?,
             },
         })
     }
@@ -65,6 +91,13 @@ pub enum ResistanceLaw {
         /// α, 1/√flight.
         alpha: f64,
     },
+    /// `r(n) = 1 + α n^z`.
+    Power {
+        /// α, 1/flight^z.
+        alpha: f64,
+        /// z.
+        z: f64,
+    },
 }
 
 impl ResistanceLaw {
@@ -74,6 +107,10 @@ impl ResistanceLaw {
         match *self {
             ResistanceLaw::Linear { alpha } => alpha,
             ResistanceLaw::Sqrt { alpha } => alpha / (2.0 * (n.max(1) as f64).sqrt()),
+            ResistanceLaw::Power { alpha, z } => {
+                let n = n.max(1) as f64;
+                alpha * (n.powf(z) - (n - 1.0).powf(z))
+            }
         }
     }
 
@@ -82,21 +119,25 @@ impl ResistanceLaw {
         match *self {
             ResistanceLaw::Linear { alpha } => 1.0 + alpha * n,
             ResistanceLaw::Sqrt { alpha } => 1.0 + alpha * n.max(0.0).sqrt(),
+            ResistanceLaw::Power { alpha, z } => 1.0 + alpha * n.max(0.0).powf(z),
         }
     }
 
     /// Whether the resistance never grows.
     pub fn never_grows(&self) -> bool {
         match *self {
-            ResistanceLaw::Linear { alpha } | ResistanceLaw::Sqrt { alpha } => alpha == 0.0,
+            ResistanceLaw::Linear { alpha }
+            | ResistanceLaw::Sqrt { alpha }
+            | ResistanceLaw::Power { alpha, .. } => alpha == 0.0,
         }
     }
 
-    /// `linear` or `sqrt`.
+    /// `linear`, `sqrt` or `power`.
     pub fn law_name(&self) -> &'static str {
         match self {
             ResistanceLaw::Linear { .. } => "linear",
             ResistanceLaw::Sqrt { .. } => "sqrt",
+            ResistanceLaw::Power { .. } => "power",
         }
     }
 }
@@ -114,6 +155,43 @@ mod tests {
         let lin = ResistanceLaw::Linear { alpha: 1e-4 };
         let s: f64 = (1..=500).map(|n| lin.increment(n)).sum();
         assert!((1.0 + s - lin.factor(500.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn power_increments_telescope_to_the_closed_form_and_never_reverse() {
+        for z in [0.5, 1.0, 2.5] {
+            let law = ResistanceLaw::Power { alpha: 1e-7, z };
+            let mut r = 1.0;
+            for n in 1..=2000u64 {
+                let d = law.increment(n);
+                assert!(d >= 0.0, "z {z}, flight {n}: {d}");
+                r += d;
+            }
+            assert!((r / law.factor(2000.0) - 1.0).abs() < 1e-12, "z {z}");
+        }
+        // z = 1 is the linear law.
+        let (p, l) = (
+            ResistanceLaw::Power {
+                alpha: 3e-4,
+                z: 1.0,
+            },
+            ResistanceLaw::Linear { alpha: 3e-4 },
+        );
+        assert!((p.factor(700.0) - l.factor(700.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_power_exponent_outside_its_range_is_refused_with_the_range() {
+        for z in [0.0, 11.0, f64::NAN] {
+            let e = ResistanceSpec::Power { alpha: 1e-6, z }
+                .validate("fade[a].resistance")
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("fade[a].resistance.z") && e.contains("10"),
+                "{e}"
+            );
+        }
     }
 
     #[test]

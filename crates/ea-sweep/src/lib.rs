@@ -50,3 +50,14 @@ pub mod sweep;
 pub mod uam;
 
 pub use error::{Error, ErrorKind};
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_resistance_fit_searches_the_exponents_a_scenario_accepts() {
+        assert_eq!(
+            ea_fit::fade::POWER_Z_RANGE,
+            ea_model::resistance::POWER_Z_RANGE
+        );
+    }
+}
