@@ -125,7 +125,7 @@ pub fn with_progress<T>(
     Ok(r?)
 }
 
-/// A banded answer: nominal rows (objects whose `row_key` field names the stats' row), the
+/// A banded answer: nominal rows (and the name of each one's stats row), the
 /// statistics, and the lead sentence of the table.
 pub struct Banded<'a> {
     /// The command (`lifetime`, `optimize`).
@@ -134,8 +134,11 @@ pub struct Banded<'a> {
     pub inputs: Value,
     /// Nominal rows, one per stats row, in order.
     pub rows: Vec<Map<String, Value>>,
-    /// The field of a row that holds its stats row name.
-    pub row_key: &'a str,
+    /// The stats row name of each nominal row, in order.
+    pub row_names: Vec<String>,
+    /// Table output: each banded number in its nominal cell as `nominal [P10–P90]` (one column
+    /// per number, for wide tables such as a sweep) instead of `_p10/_p50/_p90` columns.
+    pub compact_table: bool,
     /// The statistics.
     pub stats: &'a McStats,
     /// The draws.
@@ -163,14 +166,17 @@ fn bands_json(b: Option<ea_model::uncertainty::Bands>) -> Value {
     }
 }
 
-impl Banded<'_> {
-    fn stat_row(&self, row: &Map<String, Value>) -> String {
-        match row.get(self.row_key) {
+/// The stats row names of nominal rows: the string field `key` of each.
+pub fn names_by(rows: &[Map<String, Value>], key: &str) -> Vec<String> {
+    rows.iter()
+        .map(|r| match r.get(key) {
             Some(Value::String(s)) => s.clone(),
             _ => String::new(),
-        }
-    }
+        })
+        .collect()
+}
 
+impl Banded<'_> {
     /// Probabilities `p_…` of a row.
     fn probabilities(&self, row_name: &str, first: bool) -> Vec<(String, f64)> {
         let r = self.stats.report();
@@ -192,7 +198,7 @@ impl Banded<'_> {
         let report = self.stats.report();
         let mut out = Vec::with_capacity(self.rows.len());
         for (i, row) in self.rows.iter().enumerate() {
-            let name = self.stat_row(row);
+            let name = self.row_names.get(i).cloned().unwrap_or_default();
             let mut m = row.clone();
             let bands = report.rows.iter().find(|r| r.row == name);
             if suffixed {
@@ -242,6 +248,57 @@ impl Banded<'_> {
         out
     }
 
+    /// The table rows of [`Self::compact_table`]: `nominal [P10–P90]` cells, and the `p_…`
+    /// columns that are not zero on every row (as percentages).
+    fn compact_rows(&self) -> Vec<Map<String, Value>> {
+        let report = self.stats.report();
+        let mut out: Vec<Map<String, Value>> = Vec::with_capacity(self.rows.len());
+        let mut probabilities: Vec<Vec<(String, f64)>> = Vec::with_capacity(self.rows.len());
+        for (i, row) in self.rows.iter().enumerate() {
+            let name = self.row_names.get(i).cloned().unwrap_or_default();
+            let bands = report
+                .rows
+                .iter()
+                .find(|r| r.row == name)
+                .map(|r| r.bands.as_slice())
+                .unwrap_or(&[]);
+            let mut m = Map::new();
+            for (k, v) in row {
+                let cell = match bands.iter().find(|(metric, _)| metric == k) {
+                    Some((_, b)) => {
+                        let nominal = v.as_f64().map_or_else(|| v.to_string(), spoken);
+                        Value::from(match b {
+                            Some(b) => format!("{nominal} [{}–{}]", spoken(b.p10), spoken(b.p90)),
+                            None => format!("{nominal} [no value on any draw]"),
+                        })
+                    }
+                    None => v.clone(),
+                };
+                m.insert(k.clone(), cell);
+            }
+            out.push(m);
+            probabilities.push(self.probabilities(&name, i == 0));
+        }
+        let shown: Vec<String> = probabilities
+            .iter()
+            .flatten()
+            .filter(|(_, p)| *p > 0.0)
+            .map(|(c, _)| c.clone())
+            .fold(Vec::new(), |mut acc, c| {
+                if !acc.contains(&c) {
+                    acc.push(c);
+                }
+                acc
+            });
+        for (m, ps) in out.iter_mut().zip(&probabilities) {
+            for c in &shown {
+                let p = ps.iter().find(|(k, _)| k == c).map(|(_, p)| *p);
+                m.insert(c.clone(), Value::from(pct(p)));
+            }
+        }
+        out
+    }
+
     /// Renders in `format`.
     ///
     /// # Errors
@@ -252,12 +309,21 @@ impl Banded<'_> {
             Format::Table => {
                 let mut s = self.answer.clone();
                 s.push_str(&format!(
-                    "\n{} draws (seed {}) of {}; P10–P90 in the _p10/_p90 columns.\n\n",
+                    "\n{} draws (seed {}) of {}; {}.\n\n",
                     self.draws.count,
                     self.draws.seed,
-                    self.parameters.join(", ")
+                    self.parameters.join(", "),
+                    if self.compact_table {
+                        "each banded number is shown as nominal [P10–P90]"
+                    } else {
+                        "P10–P90 in the _p10/_p90 columns"
+                    }
                 ));
-                s.push_str(&output::table(&rows(true))?);
+                if self.compact_table {
+                    s.push_str(&output::table(&self.compact_rows())?);
+                } else {
+                    s.push_str(&output::table(&rows(true))?);
+                }
                 Ok(s)
             }
             Format::Csv => output::csv(&rows(true)),
@@ -362,8 +428,9 @@ pub fn lifetime(
             "speed_kmh": speed_kmh,
             "max_cycles": req.options.max_cycles,
         }),
+        row_names: names_by(&rows, "scenario"),
         rows,
-        row_key: "scenario",
+        compact_table: false,
         stats: &stats,
         draws,
         parameters: sampler.parameters().to_vec(),
@@ -411,8 +478,9 @@ pub fn optimize(
     Banded {
         command: "optimize",
         inputs,
+        row_names: names_by(&rows, "scenario"),
         rows,
-        row_key: "scenario",
+        compact_table: false,
         stats: &stats,
         draws,
         parameters: sampler.parameters().to_vec(),
@@ -502,8 +570,119 @@ pub fn optimize_uam(
     Banded {
         command: "optimize",
         inputs,
+        row_names: names_by(&rows, "row"),
         rows,
-        row_key: "row",
+        compact_table: false,
+        stats: &stats,
+        draws,
+        parameters: sampler.parameters().to_vec(),
+        answer,
+    }
+    .render(format)
+}
+
+/// `eaplan sweep --draws`: bands on every row (scenario × speed) of a full-discharge or
+/// fixed-leg sweep; `table` is the nominal sweep over `speeds_kmh`.
+///
+/// # Errors
+/// Bad input, or an interrupted run.
+pub fn sweep(
+    req: &ea_sweep::request::Resolved,
+    speeds_kmh: &[f64],
+    table: &ea_sweep::sweep::SweepTable,
+    inputs: Value,
+    draws: Draws,
+    format: Format,
+) -> Result<String, CliError> {
+    use ea_sweep::sweep::SweepTable;
+    use ea_sweep::sweep_bands::row_name;
+    // Refused before any draw is flown (a segments sweep is not banded yet).
+    let (rows, names, leg): (Vec<Map<String, Value>>, Vec<String>, bool) = match table {
+        SweepTable::FullDischarge(r) => (
+            r.iter()
+                .map(|x| output::to_value(x, "results").map(object))
+                .collect::<Result<_, _>>()?,
+            r.iter()
+                .map(|x| row_name(&x.scenario, x.speed_kmh))
+                .collect(),
+            false,
+        ),
+        SweepTable::FixedLeg(r) => (
+            r.iter()
+                .map(|x| output::to_value(x, "results").map(object))
+                .collect::<Result<_, _>>()?,
+            r.iter()
+                .map(|x| row_name(&x.scenario, x.speed_kmh))
+                .collect(),
+            true,
+        ),
+        SweepTable::Segments(_) => {
+            return Err(CliError::usage(
+                "--draws is not available for a sweep of a segments mission yet",
+            ));
+        }
+    };
+    let stats = with_progress(&draws, |p| {
+        ea_sweep::sweep_bands::sweep(req, speeds_kmh, &draws, p)
+    })?;
+    let sampler = ea_sweep::montecarlo::sampler(&req.spec)?;
+    // The answer: per scenario, the nominally best row (most range, or most flights).
+    let (metric, unit, what) = if leg {
+        ("flights", "flights", "the most flights")
+    } else {
+        ("total_range_km", "km", "the most lifetime range")
+    };
+    let mut answer = String::new();
+    for f in &req.scenario.fades {
+        let best = rows
+            .iter()
+            .zip(&names)
+            .filter(|(r, _)| r.get("scenario").and_then(Value::as_str) == Some(f.name.as_str()))
+            .max_by(|a, b| {
+                let x = |r: &Map<String, Value>| r.get(metric).and_then(Value::as_f64);
+                x(a.0).unwrap_or(0.0).total_cmp(&x(b.0).unwrap_or(0.0))
+            });
+        if let Some((r, name)) = best {
+            let v = r.get("speed_kmh").and_then(Value::as_f64).unwrap_or(0.0);
+            let nominal = r.get(metric).and_then(Value::as_f64).unwrap_or(0.0);
+            answer.push_str(&format!(
+                "Scenario {}: {what} nominally at {} km/h, {} {unit} (nominal {}).\n",
+                f.name,
+                output::human_number(v),
+                words(stats.bands(name, metric)),
+                spoken(nominal)
+            ));
+        }
+    }
+    let worst = |kind: &str| {
+        names
+            .iter()
+            .filter_map(|n| stats.probability(&format!("{kind}:{n}")))
+            .fold(0.0_f64, f64::max)
+    };
+    let capped = worst("cycle_cap");
+    if capped > 0.0 {
+        output::warn(format!(
+            "up to {} of draws of a row reached the cycle cap ({} flights, --max-cycles): their \
+             cycles and totals are lower bounds",
+            pct(Some(capped)),
+            req.options.max_cycles
+        ));
+    }
+    let infeasible = worst("infeasible");
+    if infeasible > 0.0 {
+        answer.push_str(&format!(
+            "On up to {} of draws of a row the first leg needs more than the DOD limit: those \
+             draws count 0 flights (p_infeasible per row).\n",
+            pct(Some(infeasible))
+        ));
+    }
+    Banded {
+        command: "sweep",
+        inputs,
+        rows,
+        row_names: names,
+        compact_table: true,
         stats: &stats,
         draws,
         parameters: sampler.parameters().to_vec(),

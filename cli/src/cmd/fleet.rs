@@ -427,8 +427,9 @@ fn simulate_draws(
     Banded {
         command: "fleet simulate",
         inputs: serde_json::json!({ "fleet": output::to_value(spec, "inputs.fleet")? }),
+        row_names: crate::montecarlo::names_by(&rows, "row"),
         rows,
-        row_key: "row",
+        compact_table: false,
         stats: &stats,
         draws: d,
         parameters,

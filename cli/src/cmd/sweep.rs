@@ -1,5 +1,6 @@
 //! `eaplan sweep`: total lifetime endurance and range over a speed range (Figs. 2 and 4), or,
-//! with `--mission uam`, flights per battery and speed on a fixed leg.
+//! with `--mission uam`, flights per battery and speed on a fixed leg; with `--draws N`, every
+//! number of every row with its P10/P50/P90 (`crate::montecarlo::sweep`).
 
 use ea_sweep::request::defaults::Study;
 use ea_sweep::sweep::{SweepTable, sweep_mission};
@@ -29,10 +30,23 @@ pub struct Args {
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub output: OutputArgs,
+    #[command(flatten)]
+    pub mc: crate::montecarlo::McArgs,
 }
 
 /// Runs `eaplan sweep`.
 pub fn run(a: &Args) -> Result<String, CliError> {
+    let draws = a.mc.draws()?;
+    if draws.is_some() && a.output.plot.is_some() {
+        return Err(CliError::usage(
+            "--plot draws the nominal sweep: drop --draws for a plot",
+        ));
+    }
+    if draws.is_some() && a.power_scale.is_some() {
+        return Err(CliError::usage(
+            "--draws is not available with --power-scale (segment missions) yet",
+        ));
+    }
     let req = a.scenario.resolve_mission(&a.mission)?;
     if let Some((lo, hi, step)) = a.power_scale {
         let ea_model::mission::MissionSpec::Segments(m) = &req.mission else {
@@ -82,6 +96,9 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         "speed_kmh": { "start": lo, "end": hi, "step": step },
         "max_cycles": req.options.max_cycles,
     });
+    if let Some(d) = draws {
+        return crate::montecarlo::sweep(&req, &speeds, &table, inputs, d, a.output.format);
+    }
     match table {
         SweepTable::FullDischarge(rows) => {
             let plot = match &a.output.plot {

@@ -10,6 +10,7 @@
 //!   (Paek, Kim & Raj, Section 4, Fig. 6);
 //! * [`montecarlo`] — P10/P50/P90 bands on lifetimes and optima from the scenario's
 //!   uncertainty tables, streaming, reproducible on any thread count;
+//! * [`sweep_bands`] — the same bands on every row of a sweep (speed × scenario);
 //! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line;
 //! * [`discharge`] — the fit of a Traub cell (on `ea-fit`); the curve and cell files live in
 //!   `ea-io` and are re-exported there.
@@ -47,6 +48,7 @@ pub mod record_fit;
 pub mod request;
 pub mod study;
 pub mod sweep;
+pub mod sweep_bands;
 pub mod uam;
 
 pub use error::{Error, ErrorKind};
