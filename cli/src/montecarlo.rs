@@ -551,15 +551,8 @@ pub fn optimize_uam(
         words(stats.bands("best", "flights")),
         odds.join(", ")
     );
-    let (lo, hi) = ea_sweep::study::span(speeds_kmh);
-    if let Some(p) = stats.probability("best_on_grid_edge").filter(|&p| p > 0.0) {
-        output::warn(format!(
-            "{} of draws found their best speed on the edge of the speeds flown ({}..{} km/h): \
-             their optimum may lie outside (widen --draw-window or --speed)",
-            pct(Some(p)),
-            output::human_number(lo),
-            output::human_number(hi)
-        ));
+    if let Some(w) = ea_sweep::warnings::draws_on_grid_edge(&stats, speeds_kmh) {
+        output::warn(w);
     }
     if let Some(p) = stats.probability("infeasible").filter(|&p| p > 0.0) {
         answer.push_str(&format!(
@@ -660,14 +653,8 @@ pub fn sweep(
             .filter_map(|n| stats.probability(&format!("{kind}:{n}")))
             .fold(0.0_f64, f64::max)
     };
-    let capped = worst("cycle_cap");
-    if capped > 0.0 {
-        output::warn(format!(
-            "up to {} of draws of a row reached the cycle cap ({} flights, --max-cycles): their \
-             cycles and totals are lower bounds",
-            pct(Some(capped)),
-            req.options.max_cycles
-        ));
+    if let Some(w) = ea_sweep::warnings::sweep_draws_at_cycle_cap(&stats, req.options.max_cycles) {
+        output::warn(w);
     }
     let infeasible = worst("infeasible");
     if infeasible > 0.0 {

@@ -333,3 +333,246 @@ fn fleet_simulate_bands_and_spares_for() {
     assert!(err.contains("expected a probability in (0, 1]"), "{err}");
     let _ = std::fs::remove_file(p);
 }
+
+#[test]
+fn sweep_bands_on_every_row_repeat_on_any_thread_count() {
+    let cfg = scenario("sweep");
+    let args = [
+        "sweep",
+        "--config",
+        &cfg,
+        "--speed",
+        "90..110:10",
+        "--draws",
+        "300",
+        "--seed",
+        "5",
+        "--format",
+        "json",
+    ];
+    let one = eaplan_env(&args, "1");
+    let two = eaplan_env(&args, "2");
+    assert_eq!(one.stdout, two.stdout);
+    let v = json(&two);
+    assert_eq!(v["command"], "sweep");
+    assert_eq!(v["montecarlo"]["draws"], 300);
+    assert_eq!(v["montecarlo"]["seed"], 5);
+    let rows = v["results"].as_array().unwrap();
+    assert_eq!(rows.len(), 9);
+    // The same draws as `lifetime --draws` at each speed: row by row the same cycle bands.
+    for speed in ["90", "100", "110"] {
+        let life = json(&eaplan(&[
+            "lifetime",
+            "--config",
+            &cfg,
+            "--speed",
+            &format!("{speed}kmh"),
+            "--draws",
+            "300",
+            "--seed",
+            "5",
+            "--format",
+            "json",
+        ]));
+        for l in life["results"].as_array().unwrap() {
+            let r = rows
+                .iter()
+                .find(|r| {
+                    r["scenario"] == l["scenario"]
+                        && r["speed_kmh"].as_f64() == speed.parse::<f64>().ok()
+                })
+                .unwrap();
+            assert_eq!(r["cycles"], l["cycles"], "{r}");
+            for m in ["cycles", "total_range_km", "total_endurance_h"] {
+                assert_eq!(r["bands"][m], l["bands"][m], "{speed} {m}");
+            }
+        }
+    }
+    for r in rows {
+        let b = &r["bands"]["total_range_km"];
+        let (p10, p90) = (b["p10"].as_f64().unwrap(), b["p90"].as_f64().unwrap());
+        let nominal = r["total_range_km"].as_f64().unwrap();
+        assert!(p10 < nominal && nominal < p90, "{r}");
+        // The capacity is drawn (normal, sd 1 Ah around 80 Ah): P10–P90 ≈ ±1.28 Ah.
+        let c = &r["bands"]["capacity_ah"];
+        let w = c["p90"].as_f64().unwrap() - c["p10"].as_f64().unwrap();
+        assert!((w - 2.563).abs() < 0.4, "{c}");
+        assert_eq!(r["p_cycle_cap"], 0.0);
+    }
+    // Another seed, other bands.
+    let mut other = args;
+    other[8] = "6";
+    assert_ne!(eaplan(&other).stdout, two.stdout);
+    // CSV: the nominal columns, then the suffixed ones, one header.
+    let o = eaplan(&[
+        "sweep",
+        "--config",
+        &cfg,
+        "--speed",
+        "90..110:10",
+        "--draws",
+        "20",
+        "--format",
+        "csv",
+    ]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    let head = text.lines().next().unwrap();
+    assert!(
+        head.starts_with("scenario,capacity_ah,speed_kmh,current_a,c_rate,cycles,"),
+        "{head}"
+    );
+    assert!(
+        head.contains(",cycles_p10,cycles_p50,cycles_p90,") && head.ends_with(",p_cycle_cap"),
+        "{head}"
+    );
+    assert_eq!(text.lines().count(), 10);
+    // Table: the answer in words, then one column per number with its band in the cell.
+    let o = eaplan(&[
+        "sweep",
+        "--config",
+        &cfg,
+        "--speed",
+        "90..110:10",
+        "--draws",
+        "20",
+    ]);
+    let t = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        t.starts_with("Scenario linear: the most lifetime range nominally at "),
+        "{t}"
+    );
+    assert!(t.contains("nominal [P10–P90]"), "{t}");
+    let header = t.lines().find(|l| l.starts_with("scenario ")).unwrap();
+    assert!(!header.contains("_p10"), "{header}");
+    assert!(
+        t.lines()
+            .any(|l| l.starts_with("sqrt ") && l.contains(" [")),
+        "{t}"
+    );
+    // Fixed leg: flights banded, outcome probabilities per row.
+    let v = json(&eaplan(&[
+        "sweep",
+        "--mission",
+        "uam",
+        "--leg",
+        "50km",
+        "--speed",
+        "100..200:50",
+        "--config",
+        &cfg,
+        "--draws",
+        "20",
+        "--format",
+        "json",
+    ]));
+    let rows = v["results"].as_array().unwrap();
+    assert_eq!(rows.len(), 9);
+    for r in rows {
+        let p = r["p_infeasible"].as_f64().unwrap();
+        if r["end_reason"] == "infeasible" {
+            // 200 km/h cannot fly 50 km within the DOD limit on any draw: 0 flights.
+            assert_eq!(p, 1.0, "{r}");
+            assert_eq!(r["bands"]["flights"]["p90"], 0.0, "{r}");
+        } else {
+            assert!(r["bands"]["flights"]["p50"].as_f64().unwrap() > 0.0, "{r}");
+        }
+    }
+    let _ = std::fs::remove_file(cfg);
+}
+
+#[test]
+fn bad_sweep_draws_exit_2_with_one_line() {
+    let cfg = scenario("sweep-bad");
+    for (args, says) in [
+        (
+            vec!["--draws", "0"],
+            "invalid --draws 0: expected 1 to 10000000",
+        ),
+        (
+            vec!["--draws", "99999999999"],
+            "invalid --draws 99999999999: expected 1 to 10000000",
+        ),
+        (
+            vec!["--draws", "5", "--speed", "50..300:0.1"],
+            "rows: a banded sweep accepts at most 1000",
+        ),
+        (
+            vec!["--draws", "5", "--plot", "x.svg"],
+            "--plot draws the nominal sweep: drop --draws",
+        ),
+        (
+            vec!["--draws", "5", "--power-scale", "0.9..1.1:0.1"],
+            "--draws is not available with --power-scale",
+        ),
+    ] {
+        let mut a = vec!["sweep", "--config", &cfg];
+        a.extend(args);
+        let o = eaplan(&a);
+        assert_eq!(o.status.code(), Some(2), "{a:?}");
+        let err = String::from_utf8(o.stderr).unwrap();
+        let lines: Vec<&str> = err
+            .lines()
+            .filter(|l| !l.starts_with("note:") && !l.starts_with("warning:"))
+            .collect();
+        assert_eq!(lines.len(), 1, "{a:?}: {err}");
+        assert!(lines[0].contains(says), "{a:?}: {err}");
+        assert!(o.stdout.is_empty());
+    }
+    // A cycle cap the draws reach: said on stderr and in the JSON warnings.
+    let o = eaplan(&[
+        "sweep",
+        "--config",
+        &cfg,
+        "--speed",
+        "100..101",
+        "--draws",
+        "10",
+        "--max-cycles",
+        "100",
+        "--format",
+        "json",
+    ]);
+    let v = json(&o);
+    let w = v["warnings"][0].as_str().unwrap();
+    assert!(
+        w.starts_with("up to 100 % of draws of a row reached the cycle cap (100 flights"),
+        "{w}"
+    );
+    assert!(String::from_utf8(o.stderr).unwrap().contains(w));
+    assert_eq!(v["results"][0]["p_cycle_cap"], 1.0);
+    // No uncertainty: refused.
+    let o = eaplan(&["sweep", "--speed", "100..101", "--draws", "10"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        err.contains("no parameter of the scenario carries a distribution"),
+        "{err}"
+    );
+    let _ = std::fs::remove_file(cfg);
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_banded_sweep() {
+    let cfg = scenario("sweep-int");
+    let child = Command::new(env!("CARGO_BIN_EXE_eaplan"))
+        .args(["sweep", "--config", &cfg, "--draws", "10000000"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert!(o.stdout.is_empty());
+    let _ = std::fs::remove_file(cfg);
+}

@@ -262,3 +262,86 @@ fn every_command_has_its_pinned_schema() {
         assert!(v["warnings"].is_array(), "{:?}", c.args);
     }
 }
+
+/// The scenario file with uncertainty tables that the README's banded examples use.
+const UNCERTAIN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/uncertain.toml");
+
+#[test]
+fn banded_sweeps_have_their_pinned_schema() {
+    const MC_TOP: &[&str] = &[
+        "schema_version",
+        "command",
+        "inputs",
+        "montecarlo",
+        "results",
+        "warnings",
+    ];
+    const MC: &[&str] = &["draws", "seed", "parameters", "quantile_rel_error"];
+    const Q: &[&str] = &["p10", "p50", "p90"];
+    for (args, row, banded, events) in [
+        (
+            &[
+                "sweep", "--speed", "100..101", "--draws", "3", "--config", UNCERTAIN,
+            ][..],
+            SWEEP_ROW,
+            &[
+                "capacity_ah",
+                "current_a",
+                "c_rate",
+                "cycles",
+                "total_endurance_h",
+                "total_range_km",
+            ][..],
+            &["p_cycle_cap"][..],
+        ),
+        (
+            &[
+                "sweep",
+                "--mission",
+                "uam",
+                "--leg",
+                "50km",
+                "--speed",
+                "120..121",
+                "--draws",
+                "3",
+                "--config",
+                UNCERTAIN,
+            ][..],
+            LEG_ROW,
+            &[
+                "capacity_ah",
+                "flights",
+                "distance_km",
+                "first_dod",
+                "last_dod",
+            ][..],
+            &["p_cycle_cap", "p_dod_limit", "p_infeasible"][..],
+        ),
+    ] {
+        let v = json(args);
+        assert_eq!(keys(&v), MC_TOP, "{args:?}");
+        assert_eq!(keys(&v["montecarlo"]), MC, "{args:?}");
+        assert_eq!(
+            sorted(
+                &keys(&v["inputs"])
+                    .iter()
+                    .map(|s| s.as_str())
+                    .collect::<Vec<_>>()
+            ),
+            sorted(STUDY_INPUTS),
+            "{args:?}"
+        );
+        let mut want: Vec<&str> = row.to_vec();
+        want.push("bands");
+        want.extend(events);
+        assert_eq!(keys(&v["results"]), want, "{args:?}");
+        let first = &v["results"][0];
+        assert_eq!(keys(&first["bands"]), banded, "{args:?}");
+        for m in banded {
+            assert_eq!(keys(&first["bands"][*m]), Q, "{args:?} {m}");
+        }
+        // One row per nominal row: 2 speeds × 3 scenarios.
+        assert_eq!(v["results"].as_array().unwrap().len(), 6, "{args:?}");
+    }
+}

@@ -124,13 +124,8 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         let svg = figures::render(&figures::optimize_figure(&scan, &rows, objective))?;
         plot = Some((svg, path.as_path()));
     }
-    for r in rows.iter().filter(|r| r.at_bound) {
-        output::warn(format!(
-            "the {} optimum of scenario {} sits on the speed bound {} km/h; widen --speed",
-            objective.as_str(),
-            r.scenario,
-            r.speed_kmh
-        ));
+    for w in ea_sweep::warnings::optima_on_bound(&rows, objective) {
+        output::warn(w);
     }
     let inputs = json!({
         "scenario": output::to_value(spec, "inputs.scenario")?,

@@ -376,19 +376,8 @@ pub fn optimize(
     {
         output::warn(w);
     }
-    let capped = r
-        .per_speed
-        .iter()
-        .flat_map(|row| &row.scenarios)
-        .filter(|o| o.end_reason == StopReason::CycleCap)
-        .count();
-    if capped > 0 {
-        output::warn(format!(
-            "{capped} of {} lives stopped at the cycle cap of {} before end of life; their \
-             flight counts are lower bounds (raise --max-cycles)",
-            r.per_speed.len() * r.scenario_names.len(),
-            opts.max_cycles
-        ));
+    if let Some(w) = ea_sweep::warnings::uam_cycle_cap(&r, opts.max_cycles) {
+        output::warn(w);
     }
     if let Some((d, window)) = draws {
         let grid = match window {

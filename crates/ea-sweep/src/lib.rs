@@ -11,6 +11,7 @@
 //! * [`montecarlo`] — P10/P50/P90 bands on lifetimes and optima from the scenario's
 //!   uncertainty tables, streaming, reproducible on any thread count;
 //! * [`sweep_bands`] — the same bands on every row of a sweep (speed × scenario);
+//! * [`warnings`] — the studies' warnings, worded once for the CLI and Python;
 //! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line;
 //! * [`discharge`] — the fit of a Traub cell (on `ea-fit`); the curve and cell files live in
 //!   `ea-io` and are re-exported there.
@@ -50,5 +51,6 @@ pub mod study;
 pub mod sweep;
 pub mod sweep_bands;
 pub mod uam;
+pub mod warnings;
 
 pub use error::{Error, ErrorKind};
