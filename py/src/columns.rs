@@ -124,12 +124,6 @@ impl Table {
         })
     }
 
-    /// Puts a column in front (e.g. the draw index of a batch).
-    pub fn prepend_u64(&mut self, name: &str, values: Vec<u64>) {
-        self.names.insert(0, name.to_string());
-        self.columns.insert(0, Column::U64(values));
-    }
-
     /// The `dict` of numpy arrays.
     pub fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         let d = PyDict::new(py);

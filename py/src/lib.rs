@@ -27,9 +27,8 @@ use ea_model::discharge::{
 use ea_model::error::{Expected, out_of_range, positive};
 use ea_model::lifetime::DEFAULT_MAX_CYCLES;
 use ea_model::mission::{DodRef, FixedLegSpec, MissionKind, MissionSpec};
-use ea_model::params::{FadeSpec, LawKind, ScenarioSpec, presets as model_presets};
+use ea_model::params::{ScenarioSpec, presets as model_presets};
 use ea_sweep::ErrorKind;
-use ea_sweep::batch::{Draw, LegDraw, fixed_leg_batch, full_discharge_batch};
 use ea_sweep::discharge::{FitOptions, ModelChoice, fit_cell, read_cell_spec, write_cell_spec};
 use ea_sweep::optimize::{Objective, SpeedBounds};
 use ea_sweep::request::defaults::{self, SpeedGrid, Study};
@@ -40,7 +39,7 @@ use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyDeprecationWarning, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyString, PyTuple};
+use pyo3::types::{PyDict, PyFloat, PyList, PyString, PyTuple};
 use serde::Serialize;
 use serde_json::Value;
 
@@ -54,6 +53,14 @@ create_exception!(
     InfeasibleMissionError,
     PyValueError,
     "No cruise speed can fly the mission (the CLI's exit code 3); a ValueError."
+);
+
+create_exception!(
+    eaplan,
+    EaplanWarning,
+    pyo3::exceptions::PyUserWarning,
+    "An answer that hit a cap, a bound, an extrapolation or a validity envelope: the CLI's \
+     `warning:` lines, word for word (also in the `warnings` list of a Monte Carlo result)."
 );
 
 /// The Python exception of a library error: the class from its [`ErrorKind`] (the CLI's exit
@@ -81,6 +88,8 @@ enum Failure {
     Lib(ea_sweep::Error),
     /// Results that cannot become columns (a bug).
     Internal(String),
+    /// A fleet error.
+    Fleet(ea_fleet::Error),
 }
 
 impl<E: Into<ea_sweep::Error>> From<E> for Failure {
@@ -94,6 +103,7 @@ impl Failure {
         match self {
             Failure::Lib(e) => lib_error(e),
             Failure::Internal(m) => PyRuntimeError::new_err(m),
+            Failure::Fleet(e) => fleet_error(e),
         }
     }
 }
@@ -392,17 +402,9 @@ fn lifetime<'py>(
     let common = Common::new(mission, scenario, capacity_ah, config, max_cycles)?;
     if let Some(n) = draws {
         let d = draws_arg(n, seed, 0)?;
-        let r = common.resolve(py)?;
-        let speed = speed_arg("speed_kmh", speed_kmh)?;
-        let stats = detached(py, || {
-            Ok(ea_sweep::montecarlo::lifetimes(
-                &r,
-                speed,
-                &d,
-                &ea_sweep::montecarlo::Silent,
-            )?)
-        })?;
-        return report_to_py(py, &stats);
+        let speed = PyFloat::new(py, speed_kmh).into_any();
+        let plan = scenario_plan(py, "lifetime", common, Some(&speed), None, None)?;
+        return plan.report(py, d);
     }
     Ok(history(py, common, speed_kmh)?.into_any())
 }
@@ -471,18 +473,210 @@ fn report_to_py<'py>(
     json_to_py(py, &report_value(stats))
 }
 
-/// The statistics of one study over `d`: `lifetime` (needs `speed_kmh`), or `optimize` (the
-/// mission decides: the full-discharge optimum, or the fixed-leg one over `speed_kmh`, a
-/// `(start, end[, step])` grid or the default).
-fn mc_stats(
+/// How often a Monte Carlo run called from Python looks for a pending `KeyboardInterrupt`.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// The stop flag of a Monte Carlo run called from Python, set by the signal watcher of
+/// [`interruptible`] and polled by the library before every draw.
+struct PyStop(std::sync::atomic::AtomicBool);
+
+impl ea_sweep::montecarlo::Progress for PyStop {
+    fn cancelled(&self) -> bool {
+        self.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+/// Runs `f` (a Monte Carlo run) with the GIL released on a worker thread while the calling
+/// thread runs Python's signal handlers every [`SIGNAL_POLL`] (`Python::check_signals`, as the
+/// CLI's Ctrl-C handler sets its flag): a `KeyboardInterrupt` (Ctrl-C on the main thread) sets
+/// the stop flag, the run stops before its next draw, and the `KeyboardInterrupt` is raised.
+fn interruptible<T, F>(py: Python<'_>, f: F) -> PyResult<T>
+where
+    F: FnOnce(&dyn ea_sweep::montecarlo::Progress) -> Result<T, Failure> + Send,
+    T: Send,
+{
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let stop = PyStop(AtomicBool::new(false));
+    let (result, signal) = py.detach(|| {
+        let me = std::thread::current();
+        let stop = &stop;
+        std::thread::scope(|s| {
+            let worker = s.spawn(move || {
+                let r = f(stop);
+                me.unpark();
+                r
+            });
+            let mut signal: Option<PyErr> = None;
+            while !worker.is_finished() {
+                std::thread::park_timeout(SIGNAL_POLL);
+                if signal.is_none()
+                    && !worker.is_finished()
+                    && let Err(e) = Python::attach(|py| py.check_signals())
+                {
+                    stop.0.store(true, Ordering::Relaxed);
+                    signal = Some(e);
+                }
+            }
+            (worker.join(), signal)
+        })
+    });
+    if let Some(e) = signal {
+        return Err(e);
+    }
+    match result {
+        Ok(r) => r.map_err(Failure::into_err),
+        Err(_) => Err(PyRuntimeError::new_err(
+            "a Monte Carlo run panicked (a bug)",
+        )),
+    }
+}
+
+/// Emits each warning as an [`EaplanWarning`] pointing at the caller.
+fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
+    for w in warnings {
+        let text = std::ffi::CString::new(w.replace('\0', " "))
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        PyErr::warn(py, &py.get_type::<EaplanWarning>(), &text, 1)?;
+    }
+    Ok(())
+}
+
+/// A Monte Carlo study, resolved and checked, with the nominal answer's warnings: what
+/// `lifetime`, `sweep`, `optimize` and `fleet_simulate` run with `draws=`, and what
+/// `montecarlo_stats` runs on a chunk of draws.
+enum Plan {
+    /// Bands on every scenario's life at one speed.
+    Lifetime {
+        r: Resolved,
+        speed_kmh: f64,
+        warnings: Vec<String>,
+    },
+    /// Bands on every row of a sweep.
+    Sweep {
+        r: Resolved,
+        speeds_kmh: Vec<f64>,
+        warnings: Vec<String>,
+    },
+    /// The full-discharge optimum's bands.
+    Optimize {
+        r: Resolved,
+        objective: Objective,
+        bounds: SpeedBounds,
+        warnings: Vec<String>,
+    },
+    /// The fixed-leg optimum's bands over `grid` (the speeds, or a window of them).
+    OptimizeLeg {
+        r: Resolved,
+        mission: FixedLegSpec,
+        grid: Vec<f64>,
+        best_kmh: f64,
+        warnings: Vec<String>,
+    },
+    /// Bands of a whole fleet.
+    Fleet(Box<ea_fleet::FleetSpec>),
+}
+
+/// A fleet error while the GIL is released, worded as the CLI's.
+fn fleet_failure(e: ea_fleet::Error) -> Failure {
+    match e {
+        ea_fleet::Error::Sweep(s) => Failure::Lib(s),
+        other => Failure::Fleet(other),
+    }
+}
+
+impl Plan {
+    /// Runs draws `d`.
+    fn run(
+        &self,
+        d: &ea_sweep::montecarlo::Draws,
+        p: &dyn ea_sweep::montecarlo::Progress,
+    ) -> Result<ea_sweep::montecarlo::McStats, Failure> {
+        use ea_sweep::montecarlo as mc;
+        Ok(match self {
+            Plan::Lifetime { r, speed_kmh, .. } => mc::lifetimes(r, *speed_kmh, d, p)?,
+            Plan::Sweep { r, speeds_kmh, .. } => ea_sweep::sweep_bands::sweep(r, speeds_kmh, d, p)?,
+            Plan::Optimize {
+                r,
+                objective,
+                bounds,
+                ..
+            } => mc::optimize_full_discharge(r, *objective, bounds, d, p)?,
+            Plan::OptimizeLeg {
+                r,
+                mission,
+                grid,
+                best_kmh,
+                ..
+            } => mc::optimize_uam(r, mission, grid, *best_kmh, d, p)?,
+            Plan::Fleet(spec) => {
+                ea_fleet::montecarlo::simulate_draws(spec, d, p).map_err(fleet_failure)?
+            }
+        })
+    }
+
+    /// The warnings of the banded answer: the nominal answer's, then those of the draws (the
+    /// CLI's, word for word).
+    fn warnings(&self, stats: &ea_sweep::montecarlo::McStats) -> Vec<String> {
+        use ea_sweep::warnings as w;
+        match self {
+            Plan::Lifetime { warnings, .. } | Plan::Optimize { warnings, .. } => warnings.clone(),
+            Plan::Sweep { r, warnings, .. } => {
+                let mut out = warnings.clone();
+                out.extend(w::sweep_draws_at_cycle_cap(stats, r.options.max_cycles));
+                out
+            }
+            Plan::OptimizeLeg { grid, warnings, .. } => {
+                let mut out = warnings.clone();
+                out.extend(w::draws_on_grid_edge(stats, grid));
+                out
+            }
+            Plan::Fleet(_) => Vec::new(),
+        }
+    }
+
+    /// Runs draws `d` (Ctrl-C stops it) and returns the report dict with its `warnings`, each
+    /// also emitted as an [`EaplanWarning`].
+    fn report<'py>(
+        &self,
+        py: Python<'py>,
+        d: ea_sweep::montecarlo::Draws,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let stats = interruptible(py, |p| self.run(&d, p))?;
+        let warnings = self.warnings(&stats);
+        let mut v = report_value(&stats);
+        v["warnings"] = Value::from(warnings.clone());
+        warn_all(py, &warnings)?;
+        json_to_py(py, &v)
+    }
+}
+
+/// The Monte Carlo study `study` of a scenario request: `lifetime` (needs `speed_kmh`),
+/// `sweep` (`speed_kmh` the speeds, default the library's grid), or `optimize` (the mission
+/// decides: the full-discharge optimum within `speed_kmh = (min, max[, step])`, or the
+/// fixed-leg one over a grid, narrowed to `draw_window_kmh` around the nominal optimum).
+fn scenario_plan(
     py: Python<'_>,
     study: &str,
     common: Common,
     speed_kmh: Option<&Bound<'_, PyAny>>,
     objective: Option<&str>,
-    d: ea_sweep::montecarlo::Draws,
-) -> PyResult<ea_sweep::montecarlo::McStats> {
-    use ea_sweep::montecarlo as mc;
+    draw_window_kmh: Option<f64>,
+) -> PyResult<Plan> {
+    use ea_sweep::warnings as w;
+    let window_only_on_the_leg = || {
+        value_error(
+            "invalid draw_window_kmh: it applies only to optimize on the fixed-leg mission (the \
+             full-discharge optimum is found by Brent's method, not on a grid)",
+        )
+    };
+    if study != "optimize" && draw_window_kmh.is_some() {
+        return Err(window_only_on_the_leg());
+    }
+    if study != "optimize" && objective.is_some() {
+        return Err(value_error(format!(
+            "invalid objective: it applies only to optimize, not {study}"
+        )));
+    }
     let r = common.resolve(py)?;
     match study {
         "lifetime" => {
@@ -490,7 +684,34 @@ fn mc_stats(
                 .ok_or_else(|| value_error("invalid speed_kmh: the lifetime study needs a speed"))?
                 .extract::<f64>()?;
             let v = speed_arg("speed_kmh", v)?;
-            detached(py, || Ok(mc::lifetimes(&r, v, &d, &mc::Silent)?))
+            if let MissionSpec::Segments(_) = r.mission {
+                return Err(value_error(
+                    "invalid mission: draws are not available for segment missions yet",
+                ));
+            }
+            let warnings = detached(py, || Ok(w::study(&r, &[v])?))?;
+            Ok(Plan::Lifetime {
+                r,
+                speed_kmh: v,
+                warnings,
+            })
+        }
+        "sweep" => {
+            let speeds = match given(speed_kmh) {
+                Some(o) => speed_list(o)?,
+                None => r.speeds(Study::Sweep, None).map_err(lib_error)?,
+            };
+            if let MissionSpec::Segments(_) = r.mission {
+                return Err(value_error(
+                    "invalid mission: draws are not available for segment missions yet",
+                ));
+            }
+            let warnings = detached(py, || Ok(w::study(&r, &speeds)?))?;
+            Ok(Plan::Sweep {
+                r,
+                speeds_kmh: speeds,
+                warnings,
+            })
         }
         "optimize" => match r.mission.clone() {
             MissionSpec::Segments(_) => Err(value_error(
@@ -504,23 +725,38 @@ fn mc_stats(
                     ));
                 }
                 let grid = match given(speed_kmh) {
-                    Some(o) => Some(speed_range(o, Study::Optimize, MissionKind::FixedLeg)?),
-                    None => None,
+                    Some(o) if o.is_instance_of::<PyTuple>() => r
+                        .speeds(
+                            Study::Optimize,
+                            Some(speed_range(o, Study::Optimize, MissionKind::FixedLeg)?),
+                        )
+                        .map_err(lib_error)?,
+                    Some(o) => speed_list(o)?,
+                    None => r.speeds(Study::Optimize, None).map_err(lib_error)?,
                 };
-                let speeds = r.speeds(Study::Optimize, grid).map_err(lib_error)?;
-                detached(py, || {
-                    let nominal = optimize_uam(&r.scenario, &m, &speeds, &r.options)?;
-                    Ok(mc::optimize_uam(
-                        &r,
-                        &m,
-                        &speeds,
-                        nominal.best.speed_kmh,
-                        &d,
-                        &mc::Silent,
-                    )?)
+                let (best_kmh, warnings, grid) = detached(py, || {
+                    let nominal = optimize_uam(&r.scenario, &m, &grid, &r.options)?;
+                    let best = nominal.best.speed_kmh;
+                    let mut warnings = w::study(&r, &[best])?;
+                    warnings.extend(w::uam_cycle_cap(&nominal, r.options.max_cycles));
+                    let grid = match draw_window_kmh {
+                        Some(h) => ea_sweep::montecarlo::window(&grid, best, h)?,
+                        None => grid,
+                    };
+                    Ok((best, warnings, grid))
+                })?;
+                Ok(Plan::OptimizeLeg {
+                    r,
+                    mission: m,
+                    grid,
+                    best_kmh,
+                    warnings,
                 })
             }
             MissionSpec::FullDischarge => {
+                if draw_window_kmh.is_some() {
+                    return Err(window_only_on_the_leg());
+                }
                 let objective = objective_arg(objective)?;
                 let (lo, hi, step) = match given(speed_kmh) {
                     Some(o) => speed_range(o, Study::Optimize, MissionKind::FullDischarge)?,
@@ -531,19 +767,24 @@ fn mc_stats(
                     max_kmh: hi,
                     step_kmh: step,
                 };
-                detached(py, || {
-                    Ok(mc::optimize_full_discharge(
-                        &r,
-                        objective,
-                        &bounds,
-                        &d,
-                        &mc::Silent,
-                    )?)
+                let warnings = detached(py, || {
+                    let rows =
+                        ea_sweep::optimize::optimize(&r.spec, objective, &bounds, &[], &r.options)?;
+                    let best: Vec<f64> = rows.iter().map(|x| x.speed_kmh).collect();
+                    let mut warnings = w::study(&r, &best)?;
+                    warnings.extend(w::optima_on_bound(&rows, objective));
+                    Ok(warnings)
+                })?;
+                Ok(Plan::Optimize {
+                    r,
+                    objective,
+                    bounds,
+                    warnings,
                 })
             }
         },
         other => Err(value_error(format!(
-            "invalid study \"{}\": expected lifetime or optimize",
+            "invalid study \"{}\": expected lifetime, sweep, optimize or fleet",
             ea_sweep::request::shorten(other)
         ))),
     }
@@ -560,11 +801,51 @@ fn objective_arg(objective: Option<&str>) -> PyResult<Objective> {
     }
 }
 
+/// The plan of `montecarlo_stats` / `montecarlo_warnings`: `fleet` takes the fleet config,
+/// the others a scenario request.
+#[allow(clippy::too_many_arguments)]
+fn stats_plan(
+    py: Python<'_>,
+    study: &str,
+    speed_kmh: Option<&Bound<'_, PyAny>>,
+    objective: Option<&str>,
+    draw_window_kmh: Option<f64>,
+    mission: Option<&Bound<'_, PyAny>>,
+    scenario: Option<&Bound<'_, PyAny>>,
+    capacity_ah: Option<f64>,
+    config: Option<&Bound<'_, PyAny>>,
+    max_cycles: i64,
+) -> PyResult<Plan> {
+    if study == "fleet" {
+        if given(speed_kmh).is_some()
+            || objective.is_some()
+            || draw_window_kmh.is_some()
+            || given(mission).is_some()
+            || given(scenario).is_some()
+            || capacity_ah.is_some()
+        {
+            return Err(value_error(
+                "the fleet study takes only config (a fleet file, dict or None for the built-in \
+                 example): its missions, batteries and capacities are in the fleet file",
+            ));
+        }
+        return fleet_plan(py, config);
+    }
+    let common = Common::new(mission, scenario, capacity_ah, config, max_cycles)?;
+    scenario_plan(py, study, common, speed_kmh, objective, draw_window_kmh)
+}
+
+/// The fleet Monte Carlo of `config` (checked by one nominal simulation in the library).
+fn fleet_plan(_py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<Plan> {
+    Ok(Plan::Fleet(Box::new(fleet_spec(config)?)))
+}
+
 /// The mergeable statistics of draws `first_draw .. first_draw + draws` of `study`
-/// (`"lifetime"` or `"optimize"`), serialised (JSON text): what `eaplan.dask` sends from a
-/// worker. Merge with `montecarlo_merge`, read with `montecarlo_report`.
+/// (`"lifetime"`, `"sweep"`, `"optimize"` or `"fleet"`), serialised (JSON text): what
+/// `eaplan.dask` sends from a worker. Merge with `montecarlo_merge`, read with
+/// `montecarlo_report`; `montecarlo_warnings` gives the warnings of the merged run.
 #[pyfunction]
-#[pyo3(signature = (study, *, draws, seed=0, first_draw=0, speed_kmh=None, objective=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[pyo3(signature = (study, *, draws, seed=0, first_draw=0, speed_kmh=None, objective=None, draw_window_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
 #[allow(clippy::too_many_arguments)]
 fn montecarlo_stats<'py>(
     py: Python<'py>,
@@ -574,6 +855,7 @@ fn montecarlo_stats<'py>(
     first_draw: i64,
     speed_kmh: Option<&Bound<'py, PyAny>>,
     objective: Option<&str>,
+    draw_window_kmh: Option<f64>,
     mission: Option<&Bound<'py, PyAny>>,
     scenario: Option<&Bound<'py, PyAny>>,
     capacity_ah: Option<f64>,
@@ -581,9 +863,54 @@ fn montecarlo_stats<'py>(
     max_cycles: i64,
 ) -> PyResult<String> {
     let d = draws_arg(draws, seed, first_draw)?;
-    let common = Common::new(mission, scenario, capacity_ah, config, max_cycles)?;
-    let stats = mc_stats(py, study, common, speed_kmh, objective, d)?;
+    let plan = stats_plan(
+        py,
+        study,
+        speed_kmh,
+        objective,
+        draw_window_kmh,
+        mission,
+        scenario,
+        capacity_ah,
+        config,
+        max_cycles,
+    )?;
+    let stats = interruptible(py, |p| plan.run(&d, p))?;
     serde_json::to_string(&stats).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// The warnings of a (merged) run of `study` with the same arguments as `montecarlo_stats`
+/// (without the draws): the nominal answer's, then those of the draws, the CLI's text.
+#[pyfunction]
+#[pyo3(signature = (study, stats, *, speed_kmh=None, objective=None, draw_window_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[allow(clippy::too_many_arguments)]
+fn montecarlo_warnings<'py>(
+    py: Python<'py>,
+    study: &str,
+    stats: &str,
+    speed_kmh: Option<&Bound<'py, PyAny>>,
+    objective: Option<&str>,
+    draw_window_kmh: Option<f64>,
+    mission: Option<&Bound<'py, PyAny>>,
+    scenario: Option<&Bound<'py, PyAny>>,
+    capacity_ah: Option<f64>,
+    config: Option<&Bound<'py, PyAny>>,
+    max_cycles: i64,
+) -> PyResult<Vec<String>> {
+    let stats = read_stats(stats)?;
+    let plan = stats_plan(
+        py,
+        study,
+        speed_kmh,
+        objective,
+        draw_window_kmh,
+        mission,
+        scenario,
+        capacity_ah,
+        config,
+        max_cycles,
+    )?;
+    Ok(plan.warnings(&stats))
 }
 
 fn read_stats(text: &str) -> PyResult<ea_sweep::montecarlo::McStats> {
@@ -632,6 +959,11 @@ fn montecarlo_report<'py>(py: Python<'py>, stats: &str) -> PyResult<Bound<'py, P
 fn history<'py>(py: Python<'py>, common: Common, speed_kmh: f64) -> PyResult<Bound<'py, PyDict>> {
     let speed = speed_arg("speed_kmh", speed_kmh)?;
     let r = common.resolve(py)?;
+    let warnings = match r.mission {
+        MissionSpec::Segments(_) => Vec::new(),
+        _ => detached(py, || Ok(ea_sweep::warnings::study(&r, &[speed])?))?,
+    };
+    warn_all(py, &warnings)?;
     let t = detached(py, || match &r.mission {
         MissionSpec::FullDischarge => {
             let runs = ea_sweep::lifetime::full_discharge_histories(&r.spec, speed, &r.options)?;
@@ -662,8 +994,13 @@ fn history<'py>(py: Python<'py>, common: Common, speed_kmh: f64) -> PyResult<Bou
 /// total_range_km, end_reason`; the fixed leg (`eaplan sweep --mission uam`), columns
 /// `scenario, capacity_ah, speed_kmh, leg_km, dod_max, flights, distance_km, end_reason,
 /// first_dod, last_dod`. Default speeds: the library's grid for the mission.
+///
+/// With `draws=N` (`eaplan sweep --draws N --seed S`): the bands of every row from the
+/// scenario's uncertainty tables, `{"study", "draws", "bands": {"SCENARIO@SPEED": {metric:
+/// {"p10", "p50", "p90"}}}, "probabilities": {"cycle_cap:SCENARIO@SPEED": p, …}, "warnings"}`.
 #[pyfunction]
-#[pyo3(signature = (*, speed_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000))]
+#[pyo3(signature = (*, speed_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000, draws=None, seed=0))]
+#[allow(clippy::too_many_arguments)]
 fn sweep<'py>(
     py: Python<'py>,
     speed_kmh: Option<&Bound<'py, PyAny>>,
@@ -672,14 +1009,32 @@ fn sweep<'py>(
     capacity_ah: Option<&Bound<'py, PyAny>>,
     config: Option<&Bound<'py, PyAny>>,
     max_cycles: i64,
-) -> PyResult<Bound<'py, PyDict>> {
-    let speeds = given(speed_kmh).map(speed_list).transpose()?;
+    draws: Option<i64>,
+    seed: i64,
+) -> PyResult<Bound<'py, PyAny>> {
     let (cap, caps) = capacities(capacity_ah)?;
+    if let Some(n) = draws {
+        if !caps.is_empty() {
+            return Err(value_error(
+                "invalid capacity_ah: draws take one capacity (put its spread in the scenario's \
+                 [battery] uncertainty table)",
+            ));
+        }
+        let d = draws_arg(n, seed, 0)?;
+        let common = Common::new(mission, scenario, cap, config, max_cycles)?;
+        let plan = scenario_plan(py, "sweep", common, speed_kmh, None, None)?;
+        return plan.report(py, d);
+    }
+    let speeds = given(speed_kmh).map(speed_list).transpose()?;
     let r = Common::new(mission, scenario, cap, config, max_cycles)?.resolve(py)?;
     let speeds = match speeds {
         Some(v) => v,
         None => r.speeds(Study::Sweep, None).map_err(lib_error)?,
     };
+    if caps.is_empty() && !matches!(r.mission, MissionSpec::Segments(_)) {
+        let warnings = detached(py, || Ok(ea_sweep::warnings::study(&r, &speeds)?))?;
+        warn_all(py, &warnings)?;
+    }
     let t = detached(py, || {
         match sweep_mission(&r.spec, &r.mission, &speeds, &caps, &r.options)? {
             SweepTable::FullDischarge(rows) => table(&rows),
@@ -687,7 +1042,7 @@ fn sweep<'py>(
             SweepTable::Segments(rows) => table(&rows),
         }
     })?;
-    t.into_dict(py)
+    Ok(t.into_dict(py)?.into_any())
 }
 
 /// The best cruise speed (`eaplan optimize`). Full discharge: the speed of most lifetime
@@ -697,7 +1052,7 @@ fn sweep<'py>(
 /// `{"mission", "per_speed", "crossovers", "best", "best_per_scenario"}`; `speed_kmh` a range
 /// `(min, max[, step])` as a tuple, or the speeds themselves as a list or an array.
 #[pyfunction]
-#[pyo3(signature = (*, objective=None, speed_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000, draws=None, seed=0))]
+#[pyo3(signature = (*, objective=None, speed_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=1000000, draws=None, seed=0, draw_window_kmh=None))]
 #[allow(clippy::too_many_arguments)]
 fn optimize<'py>(
     py: Python<'py>,
@@ -710,7 +1065,13 @@ fn optimize<'py>(
     max_cycles: i64,
     draws: Option<i64>,
     seed: i64,
+    draw_window_kmh: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    if draws.is_none() && draw_window_kmh.is_some() {
+        return Err(value_error(
+            "invalid draw_window_kmh: it narrows the speeds of the draws, so it needs draws=",
+        ));
+    }
     let mission = mission_arg(mission)?;
     let (cap, caps) = capacities(capacity_ah)?;
     if let Some(n) = draws {
@@ -722,8 +1083,15 @@ fn optimize<'py>(
         }
         let d = draws_arg(n, seed, 0)?;
         let common = Common::new(None, scenario, cap, config, max_cycles)?.with_mission(mission);
-        let stats = mc_stats(py, "optimize", common, speed_kmh, objective, d)?;
-        return report_to_py(py, &stats);
+        let plan = scenario_plan(
+            py,
+            "optimize",
+            common,
+            speed_kmh,
+            objective,
+            draw_window_kmh,
+        )?;
+        return plan.report(py, d);
     }
     if let MissionSpec::FixedLeg(_) = mission {
         if objective.is_some() {
@@ -770,10 +1138,17 @@ fn optimize<'py>(
     let r = Common::new(None, scenario, cap, config, max_cycles)?
         .with_mission(mission)
         .resolve(py)?;
-    let t = detached(py, || {
+    let (t, warnings) = detached(py, || {
         let rows = ea_sweep::optimize::optimize(&r.spec, objective, &bounds, &caps, &r.options)?;
-        table(&rows)
+        let mut warnings = Vec::new();
+        if caps.is_empty() {
+            let best: Vec<f64> = rows.iter().map(|x| x.speed_kmh).collect();
+            warnings = ea_sweep::warnings::study(&r, &best)?;
+        }
+        warnings.extend(ea_sweep::warnings::optima_on_bound(&rows, objective));
+        Ok((table(&rows)?, warnings))
     })?;
+    warn_all(py, &warnings)?;
     Ok(t.into_dict(py)?.into_any())
 }
 
@@ -806,13 +1181,16 @@ fn fixed_leg_optimum<'py>(
         Speeds::List(v) => Ok(v),
     }
     .map_err(lib_error)?;
-    let (o, tables) = detached(py, || {
+    let (o, tables, warnings) = detached(py, || {
         let o = optimize_uam(&r.scenario, &mission, &speeds, &r.options)?;
+        let mut warnings = ea_sweep::warnings::study(&r, &[o.best.speed_kmh])?;
+        warnings.extend(ea_sweep::warnings::uam_cycle_cap(&o, r.options.max_cycles));
         let per_speed = table(&o.flat_rows())?;
         let crossovers = table(&o.crossovers)?;
         let best = table(&o.best_per_scenario)?;
-        Ok((o, [per_speed, crossovers, best]))
+        Ok((o, [per_speed, crossovers, best], warnings))
     })?;
+    warn_all(py, &warnings)?;
     let [per_speed, crossovers, best_per_scenario] = tables;
     let d = PyDict::new(py);
     d.set_item("mission", json_to_py(py, &mission)?)?;
@@ -831,6 +1209,7 @@ fn fixed_leg_optimum<'py>(
     d.set_item("crossovers", crossovers)?;
     d.set_item("best", json_to_py(py, &o.best)?)?;
     d.set_item("best_per_scenario", best_per_scenario.into_dict(py)?)?;
+    d.set_item("warnings", warnings)?;
     Ok(d)
 }
 
@@ -906,158 +1285,6 @@ fn uam_lifetime<'py>(
     let mission = leg_mission(leg_km, dod_max, dod_ref)?;
     let common = Common::new(None, scenario, capacity_ah, config, max_cycles)?;
     history(py, common.with_mission(mission), speed_kmh)
-}
-
-// ---------------------------------------------------------------------------------------------
-// Monte Carlo batches
-
-/// One lifetime per draw (Monte Carlo): per-draw fade law and coefficients, capacity and speed
-/// (and, with `leg_km`, the UAM fixed leg and DOD limit), given as equal-length columns. Rows
-/// come back in draw order with a leading `draw` column (`draw_offset + i`): the columns of
-/// `eaplan sweep` for the full-discharge mission, `scenario, capacity_ah, speed_kmh, leg_km,
-/// dod_max, flights, distance_km, end_reason, first_dod, last_dod` for the fixed leg.
-#[pyfunction]
-#[pyo3(signature = (*, law, alpha, speed_kmh, alpha_exp=None, beta=None, capacity_ah=None, name=None, leg_km=None, dod_max=None, dod_ref="design", config=None, max_cycles=1000000, draw_offset=0))]
-#[allow(clippy::too_many_arguments)]
-fn lifetime_batch<'py>(
-    py: Python<'py>,
-    law: &Bound<'py, PyAny>,
-    alpha: &Bound<'py, PyAny>,
-    speed_kmh: &Bound<'py, PyAny>,
-    alpha_exp: Option<&Bound<'py, PyAny>>,
-    beta: Option<&Bound<'py, PyAny>>,
-    capacity_ah: Option<&Bound<'py, PyAny>>,
-    name: Option<&Bound<'py, PyAny>>,
-    leg_km: Option<&Bound<'py, PyAny>>,
-    dod_max: Option<&Bound<'py, PyAny>>,
-    dod_ref: &str,
-    config: Option<&Bound<'py, PyAny>>,
-    max_cycles: i64,
-    draw_offset: u64,
-) -> PyResult<Bound<'py, PyDict>> {
-    let laws = strings("law", law)?;
-    let n = laws.len();
-    let column = |field: &str, obj: Option<&Bound<'py, PyAny>>| -> PyResult<Vec<f64>> {
-        let v = match obj {
-            Some(o) if !o.is_none() => floats(field, o)?,
-            _ => vec![f64::NAN; n],
-        };
-        if v.len() != n {
-            return Err(value_error(format!(
-                "invalid {field}: {} values for {n} draws (law has {n})",
-                v.len()
-            )));
-        }
-        Ok(v)
-    };
-    let alpha = column("alpha", Some(alpha))?;
-    let speeds = column("speed_kmh", Some(speed_kmh))?;
-    let alpha_exp = column("alpha_exp", alpha_exp)?;
-    let beta = column("beta", beta)?;
-    let caps = column("capacity_ah", capacity_ah)?;
-    let legs = match leg_km {
-        Some(o) if !o.is_none() => Some(column("leg_km", Some(o))?),
-        _ => None,
-    };
-    let dod_maxs = column("dod_max", dod_max)?;
-    if legs.is_none() && dod_maxs.iter().any(|x| !x.is_nan()) {
-        return Err(value_error(
-            "dod_max applies only to the fixed-leg mission: give leg_km too",
-        ));
-    }
-    let dod_ref: DodRef = dod_ref.parse().map_err(lib_error)?;
-    let names = match name {
-        Some(o) if !o.is_none() => {
-            let v = strings("name", o)?;
-            if v.len() != n {
-                return Err(value_error(format!(
-                    "invalid name: {} values for {n} draws (law has {n})",
-                    v.len()
-                )));
-            }
-            v
-        }
-        _ => laws.clone(),
-    };
-    let opt = |x: f64| if x.is_nan() { None } else { Some(x) };
-    let mut draws = Vec::with_capacity(n);
-    for i in 0..n {
-        let kind = match laws[i].as_str() {
-            "linear" => LawKind::Linear,
-            "sqrt" => LawKind::Sqrt,
-            "sqrt-exp" => LawKind::SqrtExp,
-            other => {
-                return Err(value_error(format!(
-                    "invalid law[{}] \"{other}\": expected one of linear, sqrt, sqrt-exp",
-                    draw_offset + i as u64
-                )));
-            }
-        };
-        let speed = speed_arg(&format!("speed_kmh[{}]", draw_offset + i as u64), speeds[i])?;
-        draws.push(Draw {
-            fade: FadeSpec {
-                name: names[i].clone(),
-                label: None,
-                chemistry: None,
-                law: kind,
-                alpha: alpha[i],
-                alpha_exp: opt(alpha_exp[i]),
-                beta: opt(beta[i]),
-                calendar_per_sqrt_day: None,
-                resistance: None,
-                uncertainty: None,
-                envelope: None,
-            },
-            capacity_ah: opt(caps[i]),
-            speed_kmh: speed,
-        });
-    }
-    // The base scenario (its fades are replaced by the draws') and the options, resolved by
-    // the library.
-    let r = Common::new(None, None, None, config, max_cycles)?.resolve(py)?;
-    let (base, opts) = (&r.spec, &r.options);
-    let default_dod_max = FixedLegSpec::default().dod_max;
-    let mut t = detached(py, || match legs {
-        None => table(&full_discharge_batch(base, &draws, draw_offset, opts)?),
-        Some(legs) => {
-            let draws: Vec<LegDraw> = draws
-                .into_iter()
-                .zip(legs.iter().zip(&dod_maxs))
-                .map(|(draw, (&leg_km, &d))| LegDraw {
-                    draw,
-                    mission: FixedLegSpec {
-                        leg_km,
-                        dod_max: if d.is_nan() { default_dod_max } else { d },
-                        dod_ref,
-                    },
-                })
-                .collect();
-            table(&fixed_leg_batch(base, &draws, draw_offset, opts)?)
-        }
-    })?;
-    t.prepend_u64("draw", (0..n as u64).map(|i| draw_offset + i).collect());
-    t.into_dict(py)
-}
-
-/// A str (one value) or a sequence of str.
-fn strings(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
-    if let Ok(s) = obj.extract::<String>() {
-        return Ok(vec![s]);
-    }
-    if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, Py<PyAny>>>() {
-        return a
-            .as_array()
-            .iter()
-            .map(|o| o.bind(obj.py()).extract::<String>())
-            .collect::<PyResult<_>>()
-            .map_err(|_| PyTypeError::new_err(format!("{name} must hold str values")));
-    }
-    obj.extract::<Vec<String>>().map_err(|_| {
-        PyTypeError::new_err(format!(
-            "{name} must be a str or a sequence of str, not {}",
-            type_name(obj)
-        ))
-    })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1201,6 +1428,9 @@ fn discharge_simulate<'py>(
 // Fleet planner (eaplan fleet)
 
 fn fleet_error(e: ea_fleet::Error) -> PyErr {
+    if let ea_fleet::Error::Sweep(s) = e {
+        return lib_error(s);
+    }
     if e.is_usage() {
         PyValueError::new_err(e.to_string())
     } else {
@@ -1244,12 +1474,24 @@ struct PackColumns<'a> {
 
 /// A whole fleet over years (`eaplan fleet simulate`): `{"summary": dict, "cost_split": dict,
 /// "per_year": columns, "packs": columns, "tails": columns}`.
+///
+/// With `draws=N` (`eaplan fleet simulate --draws N --seed S`): the bands of the fleet's packs
+/// bought, replacements, flights lost, cost per km, … (row `fleet`) and of each year (rows
+/// `year N`) over N draws of the file's uncertainty tables and pack-to-pack variation, and the
+/// probability `no_flight_lost`: `{"study", "draws", "bands", "probabilities", "warnings"}`
+/// (Ctrl-C stops the run).
 #[pyfunction]
-#[pyo3(signature = (config=None))]
+#[pyo3(signature = (config=None, *, draws=None, seed=0))]
 fn fleet_simulate<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
+    draws: Option<i64>,
+    seed: i64,
+) -> PyResult<Bound<'py, PyAny>> {
+    if let Some(n) = draws {
+        let d = draws_arg(n, seed, 0)?;
+        return fleet_plan(py, config)?.report(py, d);
+    }
     let spec = fleet_spec(config)?;
     let r = py
         .detach(|| ea_fleet::simulate(&spec))
@@ -1274,22 +1516,58 @@ fn fleet_simulate<'py>(
     d.set_item("per_year", cols(Table::new(&r.per_year))?.into_dict(py)?)?;
     d.set_item("packs", cols(Table::new(&packs))?.into_dict(py)?)?;
     d.set_item("tails", cols(Table::new(&r.tails))?.into_dict(py)?)?;
-    Ok(d)
+    Ok(d.into_any())
 }
 
 /// The cruise speed per route and the battery per group that minimise the fleet's cost per km
 /// (`eaplan fleet optimize`): `{"routes": columns, "groups": columns, "file_cost_per_km_usd",
 /// "best_cost_per_km_usd", "saving_usd_per_km", "evaluations"}`. `speed_kmh` is a
 /// `(min, max, step)` grid, default `(60, 200, 1)` as `eaplan fleet optimize`.
+///
+/// With `spares_for=P` (`eaplan fleet optimize --spares-for P --draws N --seed S`): the smallest
+/// initial spares count per pack type with P(no flight lost) ≥ P over `draws` draws (default
+/// 1000, the CLI's), `{"spares", "probability", "probability_one_fewer", "evaluations",
+/// "draws", "seed", "warnings"}` (Ctrl-C stops the search).
 #[pyfunction]
-#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None))]
+#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None, spares_for=None, draws=None, seed=0))]
+#[allow(clippy::too_many_arguments)]
 fn fleet_optimize<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
     speed_kmh: Option<(f64, f64, f64)>,
     batteries: Option<&Bound<'py, PyAny>>,
+    spares_for: Option<f64>,
+    draws: Option<i64>,
+    seed: i64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = fleet_spec(config)?;
+    if let Some(target) = spares_for {
+        if speed_kmh.is_some() || given(batteries).is_some() {
+            return Err(value_error(
+                "spares_for searches the spares count of the fleet as it flies: drop speed_kmh \
+                 and batteries",
+            ));
+        }
+        let d = draws_arg(draws.unwrap_or(1000), seed, 0)?;
+        let ans = interruptible(py, |p| {
+            ea_fleet::montecarlo::spares_for(&spec, target, &d, p).map_err(fleet_failure)
+        })?;
+        let out = PyDict::new(py);
+        out.set_item("spares", ans.spares)?;
+        out.set_item("probability", ans.probability)?;
+        out.set_item("probability_one_fewer", ans.probability_one_fewer)?;
+        out.set_item("evaluations", ans.evaluations)?;
+        out.set_item("draws", d.count)?;
+        out.set_item("seed", d.seed)?;
+        out.set_item("warnings", Vec::<String>::new())?;
+        return Ok(out);
+    }
+    if draws.is_some() {
+        return Err(value_error(
+            "draws applies to fleet_optimize only with spares_for (the speed and battery search \
+             is deterministic)",
+        ));
+    }
     let batteries = match given(batteries) {
         None => vec!["all".to_string()],
         b => scenario_names(b)?,
@@ -1327,16 +1605,17 @@ fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(lifetime, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(optimize, m)?)?;
-    m.add_function(wrap_pyfunction!(lifetime_batch, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_stats, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_merge, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_report, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo_warnings, m)?)?;
     m.add_function(wrap_pyfunction!(uam, m)?)?;
     m.add_function(wrap_pyfunction!(uam_lifetime, m)?)?;
     m.add_function(wrap_pyfunction!(discharge_fit, m)?)?;
     m.add_function(wrap_pyfunction!(discharge_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(fleet_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(fleet_optimize, m)?)?;
+    m.add("EaplanWarning", m.py().get_type::<EaplanWarning>())?;
     m.add(
         "InfeasibleMissionError",
         m.py().get_type::<InfeasibleMissionError>(),

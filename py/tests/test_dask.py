@@ -1,14 +1,13 @@
-"""eaplan.dask: a 1,000-draw Monte Carlo on a 2-worker LocalCluster equals the serial run."""
+"""eaplan.dask: a 1,000-draw Monte Carlo on a 2-worker LocalCluster equals the serial run (scenario
+studies and fleets)."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 import eaplan
 import eaplan.dask as ed
 
-pd = pytest.importorskip("pandas")
 distributed = pytest.importorskip("distributed")
 
 
@@ -20,80 +19,6 @@ def client():
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster, distributed.Client(cluster) as c:
         yield c
-
-
-def test_draws_are_seeded():
-    a, b = ed.sample_draws(1000, seed=42), ed.sample_draws(1000, seed=42)
-    assert all(np.array_equal(a[k], b[k], equal_nan=a[k].dtype != object) for k in a)
-    c = ed.sample_draws(1000, seed=43)
-    assert not np.array_equal(a["alpha"], c["alpha"])
-    assert set(a["law"]) == {"linear", "sqrt", "sqrt-exp"}
-    assert np.isnan(a["beta"][a["law"] != "sqrt-exp"]).all()
-
-
-def test_cluster_equals_serial(client):
-    draws = ed.sample_draws(1000, seed=2024, capacity_ah=(60.0, 90.0))
-    serial = ed.run_batch(draws, chunk_size=1000)
-    assert len(serial) == 1000
-    assert serial["draw"].tolist() == list(range(1000))
-    distributed_df = ed.run_batch(draws, client=client, chunk_size=100)
-    pd.testing.assert_frame_equal(serial, distributed_df, check_exact=True)
-    # Workers really took part.
-    assert len(client.scheduler_info()["workers"]) == 2
-    # One Rust call over all draws gives the same table.
-    whole = pd.DataFrame(eaplan.lifetime_batch(**{k: draws[k] for k in ed.COLUMNS if k in draws}))
-    pd.testing.assert_frame_equal(serial, whole, check_exact=True)
-
-
-def test_uam_legs_on_the_cluster_equal_serial(client):
-    draws = ed.sample_draws(1000, seed=11, leg_km=(20.0, 80.0), dod_max=(0.4, 0.6),
-                            speed_kmh=(90.0, 180.0))
-    serial = ed.run_batch(draws, chunk_size=250)
-    assert list(serial.columns) == [
-        "draw", "scenario", "capacity_ah", "speed_kmh", "leg_km", "dod_max", "flights",
-        "distance_km", "end_reason", "first_dod", "last_dod",
-    ]
-    reasons = set(serial.end_reason)
-    assert "eol" in reasons and "infeasible" in reasons, reasons
-    on_cluster = ed.run_batch(draws, client=client, chunk_size=100)
-    pd.testing.assert_frame_equal(serial, on_cluster, check_exact=True)
-    # Each row is the UAM mission of that draw alone.
-    for i in (0, 500, 999):
-        row = serial.iloc[i]
-        if row.end_reason == "infeasible":
-            continue
-        cfg = eaplan.default_config()
-        f = {"name": draws["name"][i], "law": draws["law"][i], "alpha": draws["alpha"][i]}
-        if f["law"] == "sqrt-exp":
-            f.update(alpha_exp=draws["alpha_exp"][i], beta=draws["beta"][i])
-        cfg["fade"] = [f]
-        mission = {"kind": "fixed-leg", "leg_km": draws["leg_km"][i],
-                   "dod_max": draws["dod_max"][i]}
-        h = eaplan.lifetime(mission=mission, speed_kmh=draws["speed_kmh"][i], config=cfg)
-        assert row.flights == len(h["flight"])
-        assert row.last_dod == h["dod"][-1]
-
-
-def test_rows_are_the_sweep_of_each_draw():
-    draws = ed.sample_draws(30, seed=5, spread=0.0)
-    df = ed.run_batch(draws, chunk_size=7)
-    for i in (0, 13, 29):
-        row = df.iloc[i]
-        one = eaplan.sweep(speed_kmh=[draws["speed_kmh"][i]], scenario=draws["name"][i])
-        assert row.scenario == one["scenario"][0]
-        assert row.cycles == one["cycles"][0]
-        assert row.total_range_km == one["total_range_km"][0]
-
-
-def test_bad_batches():
-    with pytest.raises(ValueError, match="chunk_size"):
-        ed.run_batch(ed.sample_draws(3, seed=1), chunk_size=0)
-    with pytest.raises(ValueError, match="missing column"):
-        ed.run_batch({"law": ["sqrt"]})
-    d = ed.sample_draws(10, seed=1)
-    d["alpha"][7] = -1.0
-    with pytest.raises(ValueError, match=r"invalid draw\[7\]"):
-        ed.run_batch(d, chunk_size=4)
 
 
 def _uncertain_config():
@@ -121,6 +46,23 @@ def test_library_montecarlo_on_the_cluster_equals_serial(client):
     opt = eaplan.optimize(config=cfg, draws=64, seed=1)
     assert abs(sum(opt["probabilities"].values()) - 1.0) < 1e-12
     assert ed.run_montecarlo("optimize", 64, seed=1, config=cfg, chunk_size=10) == opt
+    # A banded sweep, its warnings included (speeds below the stall speed).
+    with pytest.warns(eaplan.EaplanWarning, match="below the stall speed"):
+        sweep = eaplan.sweep(config=cfg, speed_kmh=[60.0, 100.0], draws=300, seed=2)
+    assert sweep["warnings"]
+    with pytest.warns(eaplan.EaplanWarning, match="below the stall speed"):
+        spread = ed.run_montecarlo("sweep", 300, seed=2, config=cfg, speed_kmh=[60.0, 100.0],
+                                   client=client, chunk_size=70)
+    assert spread == sweep
+
+
+def test_fleet_draws_on_the_cluster_equal_serial(client):
+    serial = eaplan.fleet_simulate(None, draws=12, seed=5)
+    assert serial["draws"] == 12
+    on_cluster = ed.run_montecarlo("fleet", 12, seed=5, client=client, chunk_size=5)
+    assert on_cluster == serial
+    with pytest.raises(ValueError, match="the fleet study takes only config"):
+        ed.run_montecarlo("fleet", 2, speed_kmh=100.0)
 
 
 def test_library_montecarlo_bad_input():

@@ -88,8 +88,6 @@ def test_bad_speeds(v, shown):
     tail = f" = {shown} km/h: expected a finite number from 0.1 to 5000"
     assert message(eaplan.lifetime, speed_kmh=v) == "invalid speed_kmh" + tail
     assert message(eaplan.sweep, speed_kmh=np.array([100.0, v])) == "invalid speed_kmh[1]" + tail
-    assert message(eaplan.lifetime_batch, law=["sqrt"], alpha=[1e-3], speed_kmh=[v],
-                   draw_offset=40) == "invalid speed_kmh[40]" + tail
 
 
 def test_other_bad_values():
@@ -122,16 +120,6 @@ def test_other_bad_values():
     )
     assert message(eaplan.sweep, capacity_ah=[80, 0]) == (
         "invalid battery.capacity_ah = 0 Ah: expected a finite number > 0"
-    )
-    assert message(eaplan.lifetime_batch, law=["sqrt", "cubic"], alpha=[1e-3] * 2,
-                   speed_kmh=[100] * 2) == (
-        'invalid law[1] "cubic": expected one of linear, sqrt, sqrt-exp'
-    )
-    assert message(eaplan.lifetime_batch, law=["sqrt"] * 2, alpha=[1e-3], speed_kmh=[100] * 2) == (
-        "invalid alpha: 1 values for 2 draws (law has 2)"
-    )
-    assert message(eaplan.lifetime_batch, law=["sqrt"], alpha=[-1], speed_kmh=[100]) == (
-        "invalid draw[0]: invalid fade[sqrt].alpha = -1 1/√cycle: expected a finite number >= 0"
     )
 
 
@@ -272,15 +260,3 @@ def test_bad_cells_are_the_cli_message(cli, tmp_path: Path):
                    steps_per_hour=0) == "invalid steps_per_hour = 0: expected an integer in 1..=360000"
     assert message(eaplan.discharge_simulate, preset="electrify-1300", power_w=9,
                    rate="fast") == 'invalid rate "fast": expected one of auto, plain'
-
-
-def test_batch_mission_arguments():
-    assert message(eaplan.lifetime_batch, law=["sqrt"], alpha=[1e-3], speed_kmh=[100],
-                   dod_max=[0.5]) == "dod_max applies only to the fixed-leg mission: give leg_km too"
-    assert message(eaplan.lifetime_batch, law=["sqrt"], alpha=[1e-3], speed_kmh=[100],
-                   leg_km=[50], dod_ref="middle") == (
-        'invalid dod_ref: unknown reading "middle": expected design or first-flight'
-    )
-    got = message(eaplan.lifetime_batch, law=["sqrt"] * 2, alpha=[1e-3] * 2, speed_kmh=[100] * 2,
-                  leg_km=[50, -1], draw_offset=7)
-    assert got == "invalid draw[8]: invalid leg = -1 km: expected a finite number > 0", got

@@ -14,13 +14,15 @@ messages) and run the Rust core with the GIL released:
   constant-current curves (``eaplan discharge fit|simulate``);
 * :func:`fleet_simulate` / :func:`fleet_optimize` -- a whole fleet over years: packs, spares,
   cost per km; the cost-optimal speed per route and battery per group (``eaplan fleet``);
-* ``lifetime(..., draws=N, seed=S)`` / ``optimize(..., draws=N, seed=S)`` -- P10/P50/P90 bands
-  from the scenario's ``uncertainty`` tables (the CLI's ``--draws N --seed S``), as
-  ``{"study", "draws", "bands": {row: {metric: {"p10", "p50", "p90"}}}, "probabilities"}``;
-  :func:`montecarlo_stats` / :func:`montecarlo_merge` / :func:`montecarlo_report` are the
+* ``lifetime`` / ``sweep`` / ``optimize`` / ``fleet_simulate`` with ``draws=N, seed=S`` --
+  P10/P50/P90 bands from the scenario's ``uncertainty`` tables (the CLI's ``--draws N --seed
+  S``), as ``{"study", "draws", "bands": {row: {metric: {"p10", "p50", "p90"}}},
+  "probabilities", "warnings"}``; ``optimize(mission=..., draws=N, draw_window_kmh=W)``
+  narrows the fixed-leg grid (``--draw-window``); ``fleet_optimize(spares_for=P, draws=N)`` the
+  smallest spares pool with P(no flight lost) >= P (``--spares-for``). Ctrl-C
+  (``KeyboardInterrupt``) stops a run before its next draw. :func:`montecarlo_stats` /
+  :func:`montecarlo_merge` / :func:`montecarlo_report` / :func:`montecarlo_warnings` are the
   mergeable pieces that :func:`eaplan.dask.run_montecarlo` spreads over a cluster;
-* :func:`lifetime_batch` -- one lifetime per given draw of fade law, capacity and speed (the
-  older Monte Carlo path, deprecated: use ``draws=``);
 * :func:`presets`, :func:`default_config`, :func:`to_toml` -- scenarios.
 
 Every study takes ``mission=``: ``None`` or ``"full-discharge"`` (fly every cycle to an empty
@@ -32,12 +34,16 @@ Tabular results are a ``dict`` of equal-length numpy arrays named like the CLI's
 (``speed_kmh``, ``capacity_ah``). ``config`` is a dict with the schema of the scenario TOML
 file (see :func:`default_config`) or the path of such a file. Bad input raises ``ValueError``
 with the library's message, the one the CLI prints (``TypeError`` for arguments of the wrong
-type); a mission no speed can fly raises :class:`InfeasibleMissionError`.
+type); a mission no speed can fly raises :class:`InfeasibleMissionError`. An answer that hit a
+cap, a bound, an extrapolation or a validity envelope emits an :class:`EaplanWarning` (a
+``UserWarning``) with the text of the CLI's ``warning:`` line; a Monte Carlo result, a
+fixed-leg ``optimize`` and ``fleet_optimize(spares_for=)`` also list them under ``warnings``.
 """
 
 from ._eaplan import (
     DEFAULT_MAX_CYCLES,
     DEFAULT_STEPS_PER_HOUR,
+    EaplanWarning,
     InfeasibleMissionError,
     __version__,
     default_config,
@@ -46,10 +52,10 @@ from ._eaplan import (
     fleet_optimize,
     fleet_simulate,
     lifetime,
-    lifetime_batch,
     montecarlo_merge,
     montecarlo_report,
     montecarlo_stats,
+    montecarlo_warnings,
     optimize,
     presets,
     sweep,
@@ -61,6 +67,7 @@ from ._eaplan import (
 __all__ = [
     "DEFAULT_MAX_CYCLES",
     "DEFAULT_STEPS_PER_HOUR",
+    "EaplanWarning",
     "InfeasibleMissionError",
     "__version__",
     "default_config",
@@ -69,10 +76,10 @@ __all__ = [
     "fleet_optimize",
     "fleet_simulate",
     "lifetime",
-    "lifetime_batch",
     "montecarlo_merge",
     "montecarlo_report",
     "montecarlo_stats",
+    "montecarlo_warnings",
     "optimize",
     "presets",
     "sweep",

@@ -10,6 +10,7 @@ import numpy.typing as npt
 __all__ = [
     "DEFAULT_MAX_CYCLES",
     "DEFAULT_STEPS_PER_HOUR",
+    "EaplanWarning",
     "InfeasibleMissionError",
     "__version__",
     "default_config",
@@ -18,10 +19,10 @@ __all__ = [
     "fleet_optimize",
     "fleet_simulate",
     "lifetime",
-    "lifetime_batch",
     "montecarlo_merge",
     "montecarlo_report",
     "montecarlo_stats",
+    "montecarlo_warnings",
     "optimize",
     "presets",
     "sweep",
@@ -35,6 +36,9 @@ DEFAULT_STEPS_PER_HOUR: int
 
 class InfeasibleMissionError(ValueError):
     """No cruise speed can fly the mission (the CLI's exit code 3)."""
+
+class EaplanWarning(UserWarning):
+    """An answer that hit a cap, a bound, an extrapolation or a validity envelope."""
 
 _Floats = float | Sequence[float] | npt.NDArray[np.float64]
 _Names = str | Sequence[str]
@@ -67,7 +71,9 @@ def sweep(
     capacity_ah: _Floats | None = None,
     config: _Config | None = None,
     max_cycles: int = 1000000,
-) -> _Columns: ...
+    draws: int | None = None,
+    seed: int = 0,
+) -> _Columns | dict[str, Any]: ...
 def optimize(
     *,
     objective: Literal["endurance", "range"] | str | None = None,
@@ -79,15 +85,19 @@ def optimize(
     max_cycles: int = 1000000,
     draws: int | None = None,
     seed: int = 0,
+    draw_window_kmh: float | None = None,
 ) -> dict[str, Any]: ...
+_Study = Literal["lifetime", "sweep", "optimize", "fleet"] | str
+_McSpeeds = float | tuple[float, float] | tuple[float, float, float] | _Floats | None
 def montecarlo_stats(
-    study: Literal["lifetime", "optimize"] | str,
+    study: _Study,
     *,
     draws: int,
     seed: int = 0,
     first_draw: int = 0,
-    speed_kmh: float | tuple[float, float] | tuple[float, float, float] | None = None,
+    speed_kmh: _McSpeeds = None,
     objective: Literal["endurance", "range"] | str | None = None,
+    draw_window_kmh: float | None = None,
     mission: _Mission = None,
     scenario: _Names | None = None,
     capacity_ah: float | None = None,
@@ -96,22 +106,19 @@ def montecarlo_stats(
 ) -> str: ...
 def montecarlo_merge(parts: Sequence[str]) -> str: ...
 def montecarlo_report(stats: str) -> dict[str, Any]: ...
-def lifetime_batch(
+def montecarlo_warnings(
+    study: _Study,
+    stats: str,
     *,
-    law: _Names | npt.NDArray[np.object_],
-    alpha: _Floats,
-    speed_kmh: _Floats,
-    alpha_exp: _Floats | None = None,
-    beta: _Floats | None = None,
-    capacity_ah: _Floats | None = None,
-    name: _Names | npt.NDArray[np.object_] | None = None,
-    leg_km: _Floats | None = None,
-    dod_max: _Floats | None = None,
-    dod_ref: Literal["design", "first-flight"] | str = "design",
+    speed_kmh: _McSpeeds = None,
+    objective: Literal["endurance", "range"] | str | None = None,
+    draw_window_kmh: float | None = None,
+    mission: _Mission = None,
+    scenario: _Names | None = None,
+    capacity_ah: float | None = None,
     config: _Config | None = None,
     max_cycles: int = 1000000,
-    draw_offset: int = 0,
-) -> _Columns: ...
+) -> list[str]: ...
 # Deprecated aliases (one release): optimize(mission={"kind": "fixed-leg", ...}) and
 # lifetime(mission={"kind": "fixed-leg", ...}); they emit a DeprecationWarning.
 def uam(
@@ -154,10 +161,16 @@ def discharge_simulate(
 
 def fleet_simulate(
     config: dict[str, Any] | _Path | None = None,
+    *,
+    draws: int | None = None,
+    seed: int = 0,
 ) -> dict[str, Any]: ...
 def fleet_optimize(
     config: dict[str, Any] | _Path | None = None,
     *,
     speed_kmh: tuple[float, float, float] | None = None,
     batteries: str | Sequence[str] | None = None,
+    spares_for: float | None = None,
+    draws: int | None = None,
+    seed: int = 0,
 ) -> dict[str, Any]: ...
