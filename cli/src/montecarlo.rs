@@ -1,11 +1,12 @@
-//! `--draws N --seed S`: Monte Carlo bands on `lifetime`, `optimize` (both missions) and
-//! `fleet simulate`/`fleet optimize --spares-for`, from the scenario file's uncertainty tables
-//! (see `ea_model::uncertain`).
+//! `--draws N --seed S`: Monte Carlo bands on `lifetime`, `sweep` (every row), `optimize` (both
+//! missions) and `fleet simulate`/`fleet optimize --spares-for`, from the scenario file's
+//! uncertainty tables (see `ea_model::uncertain`).
 //!
 //! Every reported number gains P10/P50/P90: in JSON a `bands` object per row
 //! (`{"cycles": {"p10": …, "p50": …, "p90": …}, …}`) beside the nominal values, and
 //! probabilities as `p_…` fields; in CSV the suffixed columns `cycles_p10`, `cycles_p50`,
-//! `cycles_p90`; the table leads with the banded answer in words. A progress bar is drawn on
+//! `cycles_p90`; the table leads with the banded answer in words (a sweep's table, one row per
+//! scenario × speed, shows each banded number as `nominal [P10–P90]` in its own column). A progress bar is drawn on
 //! stderr when it is a terminal and the run lasts over a second; Ctrl-C stops before the next
 //! draw (exit 130, one line, nothing written).
 
@@ -179,16 +180,19 @@ pub fn names_by(rows: &[Map<String, Value>], key: &str) -> Vec<String> {
 impl Banded<'_> {
     /// Probabilities `p_…` of a row.
     fn probabilities(&self, row_name: &str, first: bool) -> Vec<(String, f64)> {
-        let r = self.stats.report();
-        r.events
+        // From the counts, not `McStats::report` (which computes every quantile): a sweep has
+        // hundreds of rows.
+        self.stats
+            .layout
+            .events
             .iter()
-            .filter_map(|e| {
-                let (col, on) = event_column(&e.name);
+            .filter_map(|name| {
+                let (col, on) = event_column(name);
                 let here = match on {
                     Some(r) => r == row_name,
                     None => first,
                 };
-                here.then_some((col, e.probability))
+                here.then(|| (col, self.stats.probability(name).unwrap_or(0.0)))
             })
             .collect()
     }
