@@ -519,6 +519,18 @@ fn bad_sweep_draws_exit_2_with_one_line() {
         assert!(lines[0].contains(says), "{a:?}: {err}");
         assert!(o.stdout.is_empty());
     }
+    // A segments mission is not banded in a sweep yet: refused before any draw.
+    let seg = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/evtol-vtc6/scenario.toml"
+    );
+    let o = eaplan(&["sweep", "--config", seg, "--draws", "5"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        err.contains("--draws is not available for a sweep of a segments mission yet"),
+        "{err}"
+    );
     // A cycle cap the draws reach: said on stderr and in the JSON warnings.
     let o = eaplan(&[
         "sweep",
