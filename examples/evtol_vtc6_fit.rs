@@ -27,7 +27,8 @@
 //!    it); `F(x)` is the bin means on a 100 mAh grid made non-increasing (pool adjacent
 //!    violators), anchored at the end of the first C/5 capacity check (`x = C`,
 //!    `F = (C/5)ⁿ · 2.5 V`);
-//! 4. the capacity law and the resistance law (`linear` or `sqrt`, the one with the lower RMSE)
+//! 4. the capacity law (`linear` or `sqrt`, the one with the lower RMSE) and the resistance law
+//!    (`linear`, `sqrt` or `power` `n^z` with `z` on a 0.01 grid, the one with the lowest BIC)
 //!    are fitted by linear least squares on the stress-stretched basis `B(n) = Σ s_k Δ(k)` of the
 //!    model's own per-flight stress `s_k` (iterated with the flown life until it settles), to
 //!    all RPT capacities and all DCIR ratios.
@@ -363,11 +364,36 @@ fn fit(dir: &Path) -> Result<Fit, Box<dyn std::error::Error>> {
         };
         let (r_lin, f_lin) = through_origin(&basis(&h, &data.dcir_n, lin), &y_res);
         let (r_sq, f_sq) = through_origin(&basis(&h, &data.dcir_n, sq), &y_res);
-        res = if f_sq <= f_lin {
-            (ResistanceSpec::Sqrt { alpha: r_sq }, f_sq)
-        } else {
-            (ResistanceSpec::Linear { alpha: r_lin }, f_lin)
-        };
+        // The power law `r = 1 + α n^z`: α by least squares at each z of a fine grid.
+        let (r_pow, z_pow, f_pow) = (0..=350)
+            .map(|i| 0.5 + 0.01 * f64::from(i))
+            .map(|z| {
+                let unit = |k: u64| (k as f64).powf(z) - (k as f64 - 1.0).powf(z);
+                let (a, e) = through_origin(&basis(&h, &data.dcir_n, unit), &y_res);
+                (a, z, e)
+            })
+            .min_by(|a, b| a.2.total_cmp(&b.2))
+            .expect("a grid of exponents");
+        // Chosen by BIC (`m ln(RMSE²) + k ln m`), as `eaplan fade fit` chooses: the power law
+        // pays for its second parameter.
+        let m = y_res.len() as f64;
+        let bic = |rmse: f64, k: f64| m * (rmse * rmse).ln() + k * m.ln();
+        res = [
+            (ResistanceSpec::Linear { alpha: r_lin }, f_lin, 1.0),
+            (ResistanceSpec::Sqrt { alpha: r_sq }, f_sq, 1.0),
+            (
+                ResistanceSpec::Power {
+                    alpha: r_pow,
+                    z: z_pow,
+                },
+                f_pow,
+                2.0,
+            ),
+        ]
+        .into_iter()
+        .min_by(|a, b| bic(a.1, a.2).total_cmp(&bic(b.1, b.2)))
+        .map(|(spec, rmse, _)| (spec, rmse))
+        .expect("three laws");
     }
     Ok(Fit {
         cell,
@@ -395,10 +421,10 @@ fn write_scenario(path: &Path, f: &Fit) -> std::io::Result<()> {
     } else {
         "linear"
     };
-    let (rlaw, ralpha) = match f.res.0 {
-        ResistanceSpec::Linear { alpha } => ("linear", alpha),
-        ResistanceSpec::Sqrt { alpha } => ("sqrt", alpha),
-        ResistanceSpec::Power { .. } => unreachable!("this fit chooses linear or sqrt"),
+    let (rlaw, ralpha, rz) = match f.res.0 {
+        ResistanceSpec::Linear { alpha } => ("linear", alpha, String::new()),
+        ResistanceSpec::Sqrt { alpha } => ("sqrt", alpha, String::new()),
+        ResistanceSpec::Power { alpha, z } => ("power", alpha, format!(", z = {z:.2}")),
     };
     let mut s = String::new();
     let _ = write!(
@@ -429,7 +455,7 @@ one_c_current_a = 3.0
 name = "vah01"
 law = "{law}"
 alpha = {alpha:.6e}
-resistance = {{ law = "{rlaw}", alpha = {ralpha:.6e} }}
+resistance = {{ law = "{rlaw}", alpha = {ralpha:.6e}{rz} }}
 
 [pack]
 series = 1
