@@ -89,9 +89,11 @@ fn simulate_json_keys_are_pinned() {
             "cost_split",
             "per_year",
             "packs",
-            "tails"
+            "tails",
+            "warnings"
         ]
     );
+    assert_eq!(v["warnings"], serde_json::json!([]));
     assert_eq!(
         keys(&v["summary"]),
         [

@@ -236,6 +236,7 @@ fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> 
     }
     m.insert("packs".into(), Value::Array(packs));
     m.insert("tails".into(), output::to_value(&r.tails, "tails")?);
+    m.insert("warnings".into(), Value::from(output::warnings()));
     let mut s = serde_json::to_string_pretty(&Value::Object(m))
         .map_err(|e| CliError::internal(e.to_string()))?;
     s.push('\n');
@@ -251,6 +252,7 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
     }
     let spec = load(&a.fleet)?;
     let r = ea_fleet::simulate(&spec).map_err(fleet_err)?;
+    r.warnings.iter().cloned().for_each(output::warn);
     if let Some(d) = draws {
         return simulate_draws(&spec, &r, d, a.format);
     }
@@ -508,6 +510,7 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
         batteries: a.batteries.clone(),
     };
     let o = ea_fleet::optimize(&spec, &opts).map_err(fleet_err)?;
+    o.warnings.iter().cloned().for_each(output::warn);
     match a.format {
         Format::Json => output::json_document(
             "fleet optimize",

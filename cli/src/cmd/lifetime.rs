@@ -1,7 +1,7 @@
 //! `eaplan lifetime`: one lifetime per scenario at constant speed, cycle by cycle (full discharge)
 //! or flight by flight (`--mission uam`).
 
-use ea_sweep::lifetime::full_discharge_histories;
+use ea_sweep::lifetime::full_discharge_histories_checked;
 use ea_sweep::study::envelope_check;
 use serde_json::json;
 
@@ -54,18 +54,20 @@ pub fn run(a: &Args) -> Result<String, CliError> {
             req.mission.kind_name()
         )));
     };
-    crate::common::warn_plausibility(&req, &[speed])?;
-    for w in envelope_check(&req.scenario, &req.mission, Some(&[speed]), &req.options)? {
-        output::warn(w);
-    }
     if let Some(d) = draws {
+        // The nominal lives, flown once more for their warnings: one life beside N draws.
+        crate::common::warn_plausibility(&req, &[speed])?;
+        for w in envelope_check(&req.scenario, &req.mission, Some(&[speed]), &req.options)? {
+            output::warn(w);
+        }
         return crate::montecarlo::lifetime(&req, speed, d, a.output.format);
     }
     if let MissionSpec::FixedLeg(m) = &req.mission {
         return uam::lifetime(&req, m, speed, a.output.format, a.output.plot.as_deref());
     }
     let (spec, opts) = (&req.spec, req.options);
-    let runs = full_discharge_histories(spec, speed, &opts)?;
+    let (runs, warnings) = full_discharge_histories_checked(spec, speed, &opts)?;
+    warnings.into_iter().for_each(output::warn);
     let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
     let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
     let mut plot = None;
@@ -112,16 +114,13 @@ fn segments(req: &ea_sweep::request::Resolved, a: &Args) -> Result<String, CliEr
         ));
     }
     let opts = req.options;
-    let runs = ea_sweep::lifetime::segments_histories(&req.scenario, &req.mission, a.speed, &opts)?;
-    let speeds = a.speed.map(|v| [v]);
-    for w in envelope_check(
+    let (runs, warnings) = ea_sweep::lifetime::segments_histories_checked(
         &req.scenario,
         &req.mission,
-        speeds.as_ref().map(|s| &s[..]),
+        a.speed,
         &opts,
-    )? {
-        output::warn(w);
-    }
+    )?;
+    warnings.into_iter().for_each(output::warn);
     let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
     let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
     match a.output.format {

@@ -1,7 +1,7 @@
 //! `eaplan optimize`: the cruise speed that maximises total lifetime endurance or range, or, with
 //! `--mission uam`, the battery and speed giving the most flights of a fixed leg.
 
-use ea_sweep::optimize::{Objective, SpeedBounds, optimize};
+use ea_sweep::optimize::{Objective, SpeedBounds, optimize_checked};
 use ea_sweep::sweep::{speed_grid, sweep};
 use serde_json::json;
 
@@ -112,12 +112,8 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         step_kmh: step,
     };
     let opts = req.options;
-    let rows = optimize(spec, objective, &bounds, &[], &opts)?;
-    let best: Vec<f64> = rows.iter().map(|r| r.speed_kmh).collect();
-    crate::common::warn_plausibility(&req, &best)?;
-    for w in ea_sweep::study::envelope_check(&req.scenario, &req.mission, Some(&best), &opts)? {
-        output::warn(w);
-    }
+    let (rows, warnings) = optimize_checked(spec, objective, &bounds, &[], &opts)?;
+    warnings.into_iter().for_each(output::warn);
     let mut plot = None;
     if let Some(path) = &a.output.plot {
         let scan = sweep(spec, &speed_grid(lo, hi, step)?, &[], &opts)?;

@@ -2,7 +2,7 @@
 //! with `--mission uam`, flights per battery and speed on a fixed leg.
 
 use ea_sweep::request::defaults::Study;
-use ea_sweep::sweep::{SweepTable, sweep_mission};
+use ea_sweep::sweep::{SweepTable, sweep_mission_checked};
 use serde_json::json;
 
 use crate::common::{MissionArgs, OutputArgs, ScenarioArgs};
@@ -54,8 +54,14 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         let scales: Vec<f64> = (0..n.min(ea_sweep::sweep::MAX_POWER_SCALES + 1))
             .map(|k| lo + k as f64 * step)
             .collect();
-        let rows =
-            ea_sweep::sweep::sweep_power_scale(&req.scenario, m, &scales, speed, &req.options)?;
+        let (rows, warnings) = ea_sweep::sweep::sweep_power_scale_checked(
+            &req.scenario,
+            m,
+            &scales,
+            speed,
+            &req.options,
+        )?;
+        warnings.into_iter().for_each(output::warn);
         let inputs = json!({
             "scenario": output::to_value(&req.spec, "inputs.scenario")?,
             "mission": output::to_value(&req.mission, "inputs.mission")?,
@@ -69,13 +75,9 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         req.kind(),
     ));
     let speeds = req.speeds(Study::Sweep, Some((lo, hi, step)))?;
-    let table = sweep_mission(&req.spec, &req.mission, &speeds, &[], &req.options)?;
-    crate::common::warn_plausibility(&req, &speeds)?;
-    for w in
-        ea_sweep::study::envelope_check(&req.scenario, &req.mission, Some(&speeds), &req.options)?
-    {
-        output::warn(w);
-    }
+    let (table, warnings) =
+        sweep_mission_checked(&req.spec, &req.mission, &speeds, &[], &req.options)?;
+    warnings.into_iter().for_each(output::warn);
     let inputs = json!({
         "scenario": output::to_value(&req.spec, "inputs.scenario")?,
         "mission": output::to_value(&req.mission, "inputs.mission")?,

@@ -370,12 +370,9 @@ pub fn optimize(
     let speeds = req.speeds(Study::Optimize, Some((lo, hi, step)))?;
     let (spec, scenario, opts) = (&req.spec, &req.scenario, &req.options);
     let r = optimize_uam(scenario, mission, &speeds, opts)?;
-    crate::common::warn_plausibility(req, &[r.best.speed_kmh])?;
-    for w in
-        ea_sweep::study::envelope_check(scenario, &req.mission, Some(&[r.best.speed_kmh]), opts)?
-    {
-        output::warn(w);
-    }
+    ea_sweep::study::uam_optimum_warnings(scenario, &r)?
+        .into_iter()
+        .for_each(output::warn);
     let capped = r
         .per_speed
         .iter()
@@ -534,6 +531,9 @@ pub fn lifetime(
 ) -> Result<String, CliError> {
     let (spec, opts) = (&req.spec, &req.options);
     let h = uam_history(&req.scenario, mission, speed_kmh, opts)?.require_feasible()?;
+    ea_sweep::study::uam_history_warnings(&req.scenario, &h)
+        .into_iter()
+        .for_each(output::warn);
     let svg = match plot {
         Some(path) => Some((
             figures::render(&Figure::single(dod_panel(&h, "", true)))?,

@@ -113,6 +113,10 @@ pub struct FleetOptimum {
     pub saving_usd_per_km: f64,
     /// Fleet simulations run.
     pub evaluations: u64,
+    /// The validity-envelope warnings of the chosen fleet ([`crate::FleetReport::warnings`]
+    /// of its simulation, run once more for them); empty inside every envelope.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 struct Eval<'a> {
@@ -336,12 +340,21 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
             best_battery: spec.fade[cur.batteries[g]].name.clone(),
         })
         .collect();
+    let evaluations = eval.count.load(std::sync::atomic::Ordering::Relaxed);
+    // The chosen fleet once more, for its warnings (one simulation beside `evaluations`; not
+    // counted among them). Blocks without an envelope have none: nothing to run.
+    let warnings = if spec.fade.iter().any(|f| f.envelope.is_some()) {
+        sim::run(&spec.plan(Some(&cur))?)?.warnings
+    } else {
+        Vec::new()
+    };
     Ok(FleetOptimum {
         routes,
         groups,
         file_cost_per_km_usd: file_cost,
         best_cost_per_km_usd: best,
         saving_usd_per_km: (file_cost - best).max(0.0),
-        evaluations: eval.count.load(std::sync::atomic::Ordering::Relaxed),
+        evaluations,
+        warnings,
     })
 }

@@ -156,4 +156,9 @@ pub struct FleetReport {
     pub shelf_samples: Vec<ShelfSample>,
     /// Replacements per quarter (91.25-day quarters of 365-day years), from quarter 1.
     pub replacements_per_quarter: Vec<u64>,
+    /// Where the fleet flew a battery outside the validity envelope of its `[[fade]]` block
+    /// ([`crate::sim`]: pack lives beyond the data's flights, route legs outside its C-rate or
+    /// DOD range), one sentence per block and quantity; empty inside every envelope.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }

@@ -23,6 +23,7 @@ use ea_model::fade::{FadeLaw, Linear, Sqrt, SqrtExp};
 use ea_model::lifetime::{Life, Step, StopReason};
 use ea_model::params::Battery;
 use ea_model::with_law;
+use ea_sweep::study::{EnvelopeSample, envelope_warnings_of};
 use rayon::prelude::*;
 
 use crate::Error;
@@ -826,8 +827,24 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize) -> Result<FleetReport, E
     let mut packs = Vec::new();
     let mut tails = Vec::with_capacity(plan.tails);
     let mut residual = 0.0;
+    let enveloped = plan.fades.iter().any(|f| f.envelope.is_some());
+    let (mut pack_samples, mut leg_samples) = (Vec::new(), Vec::new());
     for (g, e) in plan.groups.iter().zip(engines.iter_mut()) {
         let (p, t, frac) = e.finish();
+        if enveloped && plan.fades[g.fade_index].envelope.is_some() {
+            pack_samples.extend(p.iter().map(|p| EnvelopeSample {
+                fade: g.fade_index,
+                flights: Some(p.flights as f64),
+                c_rate: None,
+                first_dod: None,
+            }));
+            leg_samples.extend(g.legs.iter().map(|l| EnvelopeSample {
+                fade: g.fade_index,
+                flights: None,
+                c_rate: Some(l.c_rate()),
+                first_dod: Some(l.first_dod(g.battery.capacity_c())),
+            }));
+        }
         packs.extend(p);
         tails.extend(t);
         residual += frac * g.price_usd;
@@ -904,5 +921,13 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize) -> Result<FleetReport, E
         soh_samples,
         shelf_samples,
         replacements_per_quarter: per_quarter,
+        warnings: envelope_warnings_of(&plan.fades, "packs", &pack_samples)
+            .into_iter()
+            .chain(envelope_warnings_of(
+                &plan.fades,
+                "group routes",
+                &leg_samples,
+            ))
+            .collect(),
     })
 }

@@ -244,6 +244,8 @@ pub(crate) struct GroupPlan {
     pub calendar: f64,
     /// The battery's resistance-growth law, when the group flies a segment route.
     pub resistance: Option<ea_model::resistance::ResistanceLaw>,
+    /// Index of the group's battery in the file's `[[fade]]` list (and in `Plan::fades`).
+    pub fade_index: usize,
     pub alpha_spread: f64,
     pub days_per_week: u32,
     /// Mission of each flight slot of a flying day, in flying order.
@@ -275,6 +277,8 @@ pub(crate) struct Plan {
     pub spares: Option<(u32, u32)>,
     pub cost: CostSpec,
     pub tails: usize,
+    /// The validated `[[fade]]` blocks in file order (names and validity envelopes).
+    pub fades: Vec<ea_model::params::NamedFade>,
 }
 
 /// What an optimiser changes: a speed per route and a battery per group.
@@ -853,6 +857,7 @@ impl FleetSpec {
                 } else {
                     None
                 },
+                fade_index: fade_idx,
                 alpha_spread: spread,
                 days_per_week: g.days_per_week,
                 slots,
@@ -875,6 +880,7 @@ impl FleetSpec {
             spares,
             cost: self.cost.clone(),
             tails: tails as usize,
+            fades: base_sc.fades.clone(),
         })
     }
 }

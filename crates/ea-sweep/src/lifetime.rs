@@ -57,16 +57,60 @@ pub fn full_discharge_histories(
     speed_kmh: f64,
     options: &LifetimeOptions,
 ) -> Result<Vec<(SweepRow, Vec<CycleRow>)>, Error> {
+    full_discharge_histories_checked(spec, speed_kmh, options).map(|(r, _)| r)
+}
+
+/// One full-discharge life: its summary row and its cycle rows.
+pub type CycleHistory = (SweepRow, Vec<CycleRow>);
+
+/// One segments life: its summary row and its flight rows.
+pub type SegmentsHistory = (crate::sweep::SegmentsRow, Vec<SegmentFlightRow>);
+
+/// [`full_discharge_histories`] with the warnings of the lives it flew
+/// ([`crate::study::study_warnings`]), found without flying them again.
+///
+/// # Errors
+/// As [`full_discharge_histories`].
+pub fn full_discharge_histories_checked(
+    spec: &ScenarioSpec,
+    speed_kmh: f64,
+    options: &LifetimeOptions,
+) -> Result<(Vec<CycleHistory>, Vec<String>), Error> {
     let scenario = spec.validate()?;
-    let runs = histories(&scenario, &MissionSpec::FullDischarge, speed_kmh, options)?;
-    Ok(runs
+    let mission = MissionSpec::FullDischarge;
+    let runs = histories(&scenario, &mission, speed_kmh, options)?;
+    let warnings = history_warnings(&scenario, &mission, Some(speed_kmh), &runs);
+    let rows = runs
         .into_iter()
         .zip(&scenario.fades)
         .map(|((mission, summary, h), f)| {
             let rows = h.iter().map(|c| CycleRow::new(&f.name, c)).collect();
             (row(&scenario, f, speed_kmh, &mission, &summary), rows)
         })
-        .collect())
+        .collect();
+    Ok((rows, warnings))
+}
+
+/// The warnings of the lives of [`histories`] (one mission, one life per fade scenario):
+/// [`crate::study::study_warnings`] on that mission and those lives.
+pub fn history_warnings(
+    scenario: &Scenario,
+    mission: &MissionSpec,
+    speed_kmh: Option<f64>,
+    runs: &[(AnyMission, LifetimeSummary, Vec<CycleRecord>)],
+) -> Vec<String> {
+    let Some((m, _, _)) = runs.first() else {
+        return Vec::new();
+    };
+    let lives: Vec<LifetimeSummary> = runs.iter().map(|r| r.1).collect();
+    let speeds = speed_kmh.map(|v| [v]);
+    crate::study::study_warnings(
+        scenario,
+        mission,
+        speeds.as_ref().map(|v| &v[..]),
+        std::slice::from_ref(m),
+        &lives,
+    )
 }
 
 /// The life of every fade scenario of `scenario` on `mission` at `speed_kmh`, flight by flight,
@@ -160,6 +204,28 @@ pub fn segments_histories(
     speed_kmh: Option<f64>,
     options: &LifetimeOptions,
 ) -> Result<Vec<(crate::sweep::SegmentsRow, Vec<SegmentFlightRow>)>, Error> {
+    segments_histories_checked(scenario, mission, speed_kmh, options).map(|(r, _)| r)
+}
+
+/// A segments history: its rows and, per fade scenario, the summary of the life.
+type SegmentsRun = (
+    crate::sweep::SegmentsRow,
+    Vec<SegmentFlightRow>,
+    LifetimeSummary,
+);
+
+/// [`segments_histories`] with the warnings of the lives it flew
+/// ([`crate::study::study_warnings`]: validity envelope, every life infeasible), found without
+/// flying them again.
+///
+/// # Errors
+/// As [`segments_histories`].
+pub fn segments_histories_checked(
+    scenario: &Scenario,
+    mission: &MissionSpec,
+    speed_kmh: Option<f64>,
+    options: &LifetimeOptions,
+) -> Result<(Vec<SegmentsHistory>, Vec<String>), Error> {
     let MissionSpec::Segments(spec) = mission else {
         return Err(Error::invalid(
             "mission",
@@ -179,7 +245,7 @@ pub fn segments_histories(
         None => mission.build_without_speed(scenario)?,
     };
     crate::study::check_first_flight(&m)?;
-    scenario
+    let runs: Vec<SegmentsRun> = scenario
         .fades
         .par_iter()
         .map(|f| {
@@ -197,7 +263,12 @@ pub fn segments_histories(
                 .iter()
                 .map(|c| SegmentFlightRow::new(&f.name, &m, c))
                 .collect();
-            Ok((row, rows))
+            Ok((row, rows, s))
         })
-        .collect()
+        .collect::<Result<_, Error>>()?;
+    let lives: Vec<LifetimeSummary> = runs.iter().map(|r| r.2).collect();
+    // No speed plausibility: the study speed serves only cruise segments without their own.
+    let warnings =
+        crate::study::study_warnings(scenario, mission, None, std::slice::from_ref(&m), &lives);
+    Ok((runs.into_iter().map(|(r, h, _)| (r, h)).collect(), warnings))
 }

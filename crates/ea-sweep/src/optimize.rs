@@ -24,7 +24,8 @@
 
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
-use ea_model::lifetime::LifetimeOptions;
+use ea_model::lifetime::{LifetimeOptions, LifetimeSummary};
+use ea_model::mission::AnyMission;
 use ea_model::params::{NamedFade, Scenario, ScenarioSpec};
 use ea_model::units::COULOMB_PER_AH;
 use rayon::prelude::*;
@@ -117,6 +118,13 @@ impl Problem<'_> {
         Ok(self.pick(t, x))
     }
 
+    /// The continuous objective of the life on a mission already built.
+    fn value_on(&self, mission: &AnyMission) -> Result<f64, Error> {
+        let s = crate::study::life(self.scenario, self.fade, mission, self.options, None)?;
+        let (t, x) = s.continuous_totals();
+        Ok(self.pick(t, x))
+    }
+
     /// The integer-cycle objective at `speed_kmh`.
     fn discrete_value(&self, speed_kmh: f64) -> Result<f64, Error> {
         let (_, s) = full_discharge_lifetime(self.scenario, self.fade, speed_kmh, self.options)?;
@@ -160,6 +168,19 @@ pub fn optimize_scenario(
     bounds: &SpeedBounds,
     options: &LifetimeOptions,
 ) -> Result<OptimumRow, Error> {
+    optimize_on(scenario, fade, objective, bounds, None, options).map(|o| o.0)
+}
+
+/// [`optimize_scenario`] on the missions of the scan grid when the caller built them already
+/// (`grid_missions`, one per grid speed, in order), and the optimum's mission and life too.
+fn optimize_on(
+    scenario: &Scenario,
+    fade: &NamedFade,
+    objective: Objective,
+    bounds: &SpeedBounds,
+    grid_missions: Option<&[AnyMission]>,
+    options: &LifetimeOptions,
+) -> Result<(OptimumRow, AnyMission, LifetimeSummary), Error> {
     let grid = speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh)?;
     let problem = Problem {
         scenario,
@@ -167,10 +188,16 @@ pub fn optimize_scenario(
         objective,
         options,
     };
-    let values: Vec<f64> = grid
-        .par_iter()
-        .map(|&v| problem.value(v))
-        .collect::<Result<_, _>>()?;
+    let values: Vec<f64> = match grid_missions.filter(|m| m.len() == grid.len()) {
+        Some(built) => built
+            .par_iter()
+            .map(|m| problem.value_on(m))
+            .collect::<Result<_, _>>()?,
+        None => grid
+            .par_iter()
+            .map(|&v| problem.value(v))
+            .collect::<Result<_, _>>()?,
+    };
     let (i_best, _) = values
         .iter()
         .enumerate()
@@ -244,7 +271,7 @@ pub fn optimize_scenario(
     }
     let at_bound = best_v == bounds.min_kmh || best_v == bounds.max_kmh;
     let (m, s) = full_discharge_lifetime(scenario, fade, best_v, options)?;
-    Ok(OptimumRow {
+    let row = OptimumRow {
         scenario: fade.name.clone(),
         capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
         objective: objective.as_str(),
@@ -256,7 +283,8 @@ pub fn optimize_scenario(
         total_range_km: s.total_distance_m / 1000.0,
         end_reason: s.stop.as_str(),
         at_bound,
-    })
+    };
+    Ok((row, m, s))
 }
 
 /// The optimum of every fade scenario of `spec`, for each capacity (empty: the spec's own), in
@@ -271,25 +299,83 @@ pub fn optimize(
     capacities_ah: &[f64],
     options: &LifetimeOptions,
 ) -> Result<Vec<OptimumRow>, Error> {
+    optimize_checked(spec, objective, bounds, capacities_ah, options).map(|(r, _)| r)
+}
+
+/// [`optimize`] with the warnings of its answer: the model's plausibility at each optimum and
+/// each block's validity envelope, from the lives flown there (nothing is flown again). The
+/// missions of the scan grid are built once, for the up-front check that a pack can start
+/// somewhere (audit F14), and the scan flies them.
+///
+/// # Errors
+/// As [`optimize`].
+pub fn optimize_checked(
+    spec: &ScenarioSpec,
+    objective: Objective,
+    bounds: &SpeedBounds,
+    capacities_ah: &[f64],
+    options: &LifetimeOptions,
+) -> Result<(Vec<OptimumRow>, Vec<String>), Error> {
     let grid = speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh)?;
     let scenarios = scenarios_for_capacities(spec, capacities_ah)?;
     // The missions of the scan grid: checks the speeds and that a pack can start somewhere
-    // (bad input otherwise), before any optimisation.
-    for s in &scenarios {
-        crate::study::missions(s, &ea_model::mission::MissionSpec::FullDischarge, &grid)?;
-    }
+    // (bad input otherwise), before any optimisation; the scan then flies these.
+    let built: Vec<Vec<AnyMission>> = scenarios
+        .iter()
+        .map(|s| crate::study::missions(s, &ea_model::mission::MissionSpec::FullDischarge, &grid))
+        .collect::<Result<_, _>>()?;
     let tasks: Vec<(usize, usize)> = scenarios
         .iter()
         .enumerate()
         .flat_map(|(ci, s)| (0..s.fades.len()).map(move |fi| (ci, fi)))
         .collect();
-    tasks
+    let found: Vec<(OptimumRow, AnyMission, LifetimeSummary)> = tasks
         .par_iter()
         .map(|&(ci, fi)| {
             let s = &scenarios[ci];
-            optimize_scenario(s, &s.fades[fi], objective, bounds, options)
+            optimize_on(
+                s,
+                &s.fades[fi],
+                objective,
+                bounds,
+                Some(&built[ci]),
+                options,
+            )
         })
-        .collect()
+        .collect::<Result<_, _>>()?;
+    let mut warnings: Vec<String> = Vec::new();
+    for (ci, s) in scenarios.iter().enumerate() {
+        let mine: Vec<(usize, &(OptimumRow, AnyMission, LifetimeSummary))> = tasks
+            .iter()
+            .zip(&found)
+            .filter(|(t, _)| t.0 == ci)
+            .map(|(t, f)| (t.1, f))
+            .collect();
+        let points: Vec<(f64, f64)> = mine
+            .iter()
+            .map(|(_, f)| (f.0.speed_kmh, f.0.c_rate))
+            .collect();
+        let samples: Vec<crate::study::EnvelopeSample> = mine
+            .iter()
+            .map(|(fi, f)| crate::study::EnvelopeSample {
+                fade: *fi,
+                flights: Some(f.2.cycles as f64),
+                c_rate: Some(f.1.c_rate()),
+                first_dod: Some(f.2.first_dod),
+            })
+            .collect();
+        let new = crate::study::plausibility_warnings_at(s, &points)
+            .into_iter()
+            .chain(crate::study::envelope_warnings_of(
+                &s.fades, "lives", &samples,
+            ));
+        for w in new {
+            if !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
+    }
+    Ok((found.into_iter().map(|f| f.0).collect(), warnings))
 }
 
 #[cfg(test)]

@@ -307,12 +307,23 @@ pub const MAX_PLAUSIBLE_C_RATE: f64 = 50.0;
 /// Warnings for speeds where the model is used outside its validity (audit finding F21): a lift
 /// coefficient above [`MAX_PLAUSIBLE_CL`] (slower than the stall speed) or a first-flight C-rate
 /// above [`MAX_PLAUSIBLE_C_RATE`]. One sentence per kind, naming the speeds; empty when every
-/// speed is plausible.
+/// speed is plausible. The C-rates are those of `missions` (one per speed).
 pub fn plausibility_warnings(
     scenario: &Scenario,
     missions: &[AnyMission],
     speeds_kmh: &[f64],
 ) -> Vec<String> {
+    let points: Vec<(f64, f64)> = speeds_kmh
+        .iter()
+        .zip(missions)
+        .map(|(&v, m)| (v, m.c_rate()))
+        .collect();
+    plausibility_warnings_at(scenario, &points)
+}
+
+/// [`plausibility_warnings`] from `(speed km/h, first-flight C-rate)` pairs a study already
+/// has (its rows), so no mission is built again.
+pub fn plausibility_warnings_at(scenario: &Scenario, points: &[(f64, f64)]) -> Vec<String> {
     let a = &scenario.aircraft;
     let cl = |v_kmh: f64| {
         let v = kmh_to_ms(v_kmh);
@@ -323,9 +334,9 @@ pub fn plausibility_warnings(
     );
     let fmt = ea_model::error::fmt_short;
     let mut out = Vec::new();
-    let slow: Vec<f64> = speeds_kmh
+    let slow: Vec<f64> = points
         .iter()
-        .copied()
+        .map(|p| p.0)
         .filter(|&v| cl(v) > MAX_PLAUSIBLE_CL)
         .collect();
     if let Some(&lo) = slow.first() {
@@ -334,16 +345,15 @@ pub fn plausibility_warnings(
              coefficient there reaches {} (> {MAX_PLAUSIBLE_CL}), where the drag polar of Eq. 1 \
              does not hold; read those rows as outside the model",
             slow.len(),
-            speeds_kmh.len(),
+            points.len(),
             fmt(lo),
             fmt(stall_kmh.round()),
             fmt(cl(lo).round())
         ));
     }
-    let hot: Vec<(f64, f64)> = missions
+    let hot: Vec<(f64, f64)> = points
         .iter()
-        .zip(speeds_kmh)
-        .map(|(m, &v)| (v, m.c_rate()))
+        .copied()
         .filter(|&(_, c)| c > MAX_PLAUSIBLE_C_RATE)
         .collect();
     if let Some(&(v, c)) = hot.iter().max_by(|x, y| x.1.total_cmp(&y.1)) {
@@ -351,7 +361,7 @@ pub fn plausibility_warnings(
             "{} of {} speeds draw more than {MAX_PLAUSIBLE_C_RATE} C from the pack (up to {} C at \
              {} km/h): beyond what Li-ion cells deliver; the pack is too small for this aircraft",
             hot.len(),
-            speeds_kmh.len(),
+            points.len(),
             fmt(c.round()),
             fmt(v)
         ));
@@ -363,26 +373,37 @@ pub fn plausibility_warnings(
 /// [`envelope_warnings`] says so: `hi × 1.1`.
 pub const ENVELOPE_FLIGHTS_SLACK: f64 = 1.1;
 
-/// Warnings for lives flown outside the validity envelope of their `[[fade]]` block
+/// What the envelope check reads of one life (or one flight kind): the index of its `[[fade]]`
+/// block in the scenario's list, and those of its flights, first-flight C-rate and first-flight
+/// DOD that are known (`None`: not checked).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnvelopeSample {
+    /// Index of the block (into `Scenario::fades`, or the fleet file's `[[fade]]` list).
+    pub fade: usize,
+    /// Flights of the life.
+    pub flights: Option<f64>,
+    /// C-rate of its first flight, 1/h.
+    pub c_rate: Option<f64>,
+    /// DOD of its first flight, fraction.
+    pub first_dod: Option<f64>,
+}
+
+/// Warnings for samples outside the validity envelope of their `[[fade]]` block
 /// (`envelope = { flights, c_rate, dod }`, [`ea_model::params::Envelope`]): more flights than
-/// the data's last × [`ENVELOPE_FLIGHTS_SLACK`], or a first flight whose C-rate or DOD is outside
-/// the data's range. `lives` are in [`lives`]' order (mission-major, then scenario order;
-/// `missions.len() × scenario.fades.len()` of them); other lengths check only the C-rate. One
-/// warning per block and quantity, naming the block, the quantity, the extreme value and the
-/// range. Blocks without an envelope give none.
-pub fn envelope_warnings(
-    scenario: &Scenario,
-    missions: &[AnyMission],
-    lives: &[LifetimeSummary],
+/// the data's last × [`ENVELOPE_FLIGHTS_SLACK`], or a C-rate or DOD outside the data's range.
+/// One warning per block and quantity — `fade[NAME]: K of N <noun> fly a … of VALUE, outside
+/// the range [LO, HI] …` — naming the block, the count, the value farthest outside and the
+/// range. Blocks without an envelope, and samples out of `fades`' range, give none.
+pub fn envelope_warnings_of(
+    fades: &[NamedFade],
+    noun: &str,
+    samples: &[EnvelopeSample],
 ) -> Vec<String> {
     let fmt = ea_model::error::fmt_short;
-    let nf = scenario.fades.len();
-    let paired = nf > 0 && lives.len() == missions.len() * nf;
     let mut out = Vec::new();
-    for (fi, f) in scenario.fades.iter().enumerate() {
+    for (fi, f) in fades.iter().enumerate() {
         let Some(env) = f.envelope else { continue };
-        let per_life = |i: usize| (&missions[i], &lives[i * nf + fi]);
-        // (count outside, total, the value farthest outside)
+        let mine = || samples.iter().filter(move |s| s.fade == fi);
         let mut report = |what: &str,
                           unit: &str,
                           [lo, hi]: [f64; 2],
@@ -400,7 +421,7 @@ pub fn envelope_warnings(
                 return;
             };
             out.push(format!(
-                "fade[{}]: {} of {total} lives fly a {what} of {}{unit}, outside the range [{}, {}]{unit} its law was fitted on{}: an extrapolation",
+                "fade[{}]: {} of {total} {noun} fly a {what} of {}{unit}, outside the range [{}, {}]{unit} its law was fitted on{}: an extrapolation",
                 f.name,
                 outside.len(),
                 fmt(worst),
@@ -413,34 +434,133 @@ pub fn envelope_warnings(
                 }
             ));
         };
-        if let Some(r) = env.flights
-            && paired
-        {
-            let v = (0..missions.len())
-                .map(|i| per_life(i).1.cycles as f64)
-                .collect();
+        if let Some(r) = env.flights {
+            let v = mine().filter_map(|s| s.flights).collect();
             report("life", " flights", r, v, ENVELOPE_FLIGHTS_SLACK);
         }
         if let Some(r) = env.c_rate {
-            let v = missions.iter().map(AnyMission::c_rate).collect();
+            let v = mine().filter_map(|s| s.c_rate).collect();
             report("first-flight C-rate", " C", r, v, 1.0);
         }
-        if let Some(r) = env.dod
-            && paired
-        {
-            let v = (0..missions.len())
-                .map(|i| per_life(i).1.first_dod)
-                .collect();
+        if let Some(r) = env.dod {
+            let v = mine().filter_map(|s| s.first_dod).collect();
             report("first-flight DOD", "", r, v, 1.0);
         }
     }
     out
 }
 
+/// [`envelope_warnings_of`] for the lives of a study, in [`lives`]' order (mission-major, then
+/// scenario order; `missions.len() × scenario.fades.len()` of them): each life's flights and
+/// first DOD, its mission's C-rate. Other lengths check only the C-rate. A life that could not
+/// fly its first flight (`infeasible`) flew nothing outside any range and is left out.
+pub fn envelope_warnings(
+    scenario: &Scenario,
+    missions: &[AnyMission],
+    lives: &[LifetimeSummary],
+) -> Vec<String> {
+    if scenario.fades.iter().all(|f| f.envelope.is_none()) {
+        return Vec::new();
+    }
+    let nf = scenario.fades.len();
+    let paired = nf > 0 && lives.len() == missions.len() * nf;
+    let mut samples = Vec::with_capacity(missions.len() * nf);
+    for (i, m) in missions.iter().enumerate() {
+        for fi in 0..nf {
+            if paired {
+                let l = &lives[i * nf + fi];
+                if l.stop == ea_model::lifetime::StopReason::Infeasible {
+                    continue;
+                }
+                samples.push(EnvelopeSample {
+                    fade: fi,
+                    flights: Some(l.cycles as f64),
+                    c_rate: Some(m.c_rate()),
+                    first_dod: Some(l.first_dod),
+                });
+            } else {
+                samples.push(EnvelopeSample {
+                    fade: fi,
+                    flights: None,
+                    c_rate: Some(m.c_rate()),
+                    first_dod: None,
+                });
+            }
+        }
+    }
+    envelope_warnings_of(&scenario.fades, "lives", &samples)
+}
+
+/// A warning when not one life of a study could fly its first flight: every row is
+/// `infeasible` (zero flights), which without a word would read as an answer. It names the
+/// count and why: the shallowest first flight against the mission's DOD limit, or the march's
+/// own words when the fresh pack cannot deliver the power. `None` when any life flies (or there
+/// are none).
+pub fn infeasible_warning(
+    scenario: &Scenario,
+    mission: &MissionSpec,
+    missions: &[AnyMission],
+    lives: &[LifetimeSummary],
+) -> Option<String> {
+    use ea_model::lifetime::StopReason;
+    if lives.is_empty() || lives.iter().any(|l| l.stop != StopReason::Infeasible) {
+        return None;
+    }
+    let fmt = ea_model::error::fmt_short;
+    let q0 = scenario.battery.capacity_c();
+    let shallowest = missions
+        .iter()
+        .map(|m| m.first_dod(q0))
+        .fold(f64::INFINITY, f64::min);
+    let limit = match mission {
+        MissionSpec::FixedLeg(l) => Some(l.dod_max),
+        MissionSpec::Segments(s) => Some(s.dod_max),
+        MissionSpec::FullDischarge => None,
+    };
+    let why = match (limit, missions.iter().find_map(AnyMission::start_problem)) {
+        (Some(lim), _) if shallowest.is_finite() && shallowest > lim => format!(
+            "the shallowest first flight needs DOD {} % against the limit of {} %",
+            fmt((1000.0 * shallowest).round() / 10.0),
+            fmt(100.0 * lim)
+        ),
+        (_, Some(p)) => format!("a new pack cannot fly it: {p}"),
+        _ => "a new pack cannot fly its first flight".to_string(),
+    };
+    let who = match lives.len() {
+        1 => "the life cannot fly its first flight".to_string(),
+        n => format!("none of the {n} lives can fly its first flight"),
+    };
+    Some(format!(
+        "{who} ({why}): every row is infeasible with zero flights, not an answer; shorten the \
+         mission, raise the DOD limit or take a larger pack"
+    ))
+}
+
+/// Every warning a study's own missions and lives call for, without flying anything again:
+/// the model's plausibility at `speeds_kmh` (one per mission; `None`: a study over something
+/// other than speed, not checked), each block's validity envelope ([`envelope_warnings`]) and a
+/// study of which no life could fly ([`infeasible_warning`]). `lives` in [`lives`]' order.
+pub fn study_warnings(
+    scenario: &Scenario,
+    mission: &MissionSpec,
+    speeds_kmh: Option<&[f64]>,
+    missions: &[AnyMission],
+    lives: &[LifetimeSummary],
+) -> Vec<String> {
+    let mut out = match speeds_kmh {
+        Some(v) => plausibility_warnings(scenario, missions, v),
+        None => Vec::new(),
+    };
+    out.extend(envelope_warnings(scenario, missions, lives));
+    out.extend(infeasible_warning(scenario, mission, missions, lives));
+    out
+}
+
 /// [`envelope_warnings`] of `mission` at `speeds_kmh` (a segments mission may have none: it
 /// is then built without a speed), computing the lives it needs; nothing is computed when no
-/// block of `scenario` has an envelope, so a study without fitted envelopes pays nothing (one
-/// with them flies its lives twice: once for its answer, once here).
+/// block of `scenario` has an envelope. A study that has its own missions and lives passes them
+/// to [`study_warnings`] instead (every command of the CLI does): this function flies them a
+/// second time.
 ///
 /// # Errors
 /// The missions cannot be built (the same error the study itself gives).
@@ -459,4 +579,58 @@ pub fn envelope_check(
     };
     let l = lives(scenario, &built, options);
     Ok(envelope_warnings(scenario, &built, &l))
+}
+
+/// The warnings of a fixed-leg history ([`crate::uam::uam_history`]) from what it already
+/// holds (the leg's C-rate, each life's flights and first DOD): plausibility at its speed and
+/// each block's validity envelope. Nothing is flown or built again.
+pub fn uam_history_warnings(scenario: &Scenario, h: &crate::uam::UamHistory) -> Vec<String> {
+    let mut out = plausibility_warnings_at(scenario, &[(h.speed_kmh, h.c_rate)]);
+    let samples: Vec<EnvelopeSample> = h
+        .scenarios
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.outcome.feasible())
+        .map(|(fi, s)| EnvelopeSample {
+            fade: fi,
+            flights: Some(s.outcome.flights as f64),
+            c_rate: Some(h.c_rate),
+            first_dod: Some(s.outcome.first_dod),
+        })
+        .collect();
+    out.extend(envelope_warnings_of(&scenario.fades, "lives", &samples));
+    out
+}
+
+/// The warnings of the answer of [`crate::uam::optimize_uam`], its best speed: plausibility
+/// and each block's validity envelope from the lives the study flew there (flights and first
+/// DOD of its row). Only the leg's C-rate is not in the result: the one mission at that speed
+/// is built for it (one march with a pack; no life is flown again).
+///
+/// # Errors
+/// The mission cannot be built (it was, for the study).
+pub fn uam_optimum_warnings(
+    scenario: &Scenario,
+    r: &crate::uam::UamOptimum,
+) -> Result<Vec<String>, Error> {
+    let v = r.best.speed_kmh;
+    let leg = missions(scenario, &MissionSpec::FixedLeg(r.mission), &[v])?;
+    let c = leg.first().map_or(f64::NAN, AnyMission::c_rate);
+    let mut out = plausibility_warnings_at(scenario, &[(v, c)]);
+    if let Some(row) = r.per_speed.iter().find(|row| row.speed_kmh == v) {
+        let samples: Vec<EnvelopeSample> = row
+            .scenarios
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.feasible())
+            .map(|(fi, o)| EnvelopeSample {
+                fade: fi,
+                flights: Some(o.flights as f64),
+                c_rate: Some(c),
+                first_dod: Some(o.first_dod),
+            })
+            .collect();
+        out.extend(envelope_warnings_of(&scenario.fades, "lives", &samples));
+    }
+    Ok(out)
 }

@@ -214,6 +214,23 @@ pub fn sweep_mission(
     capacities_ah: &[f64],
     options: &LifetimeOptions,
 ) -> Result<SweepTable, Error> {
+    sweep_mission_checked(spec, mission, speeds_kmh, capacities_ah, options).map(|(t, _)| t)
+}
+
+/// [`sweep_mission`] with the warnings of its own missions and lives
+/// ([`crate::study::study_warnings`]: plausibility, validity envelope, every life infeasible),
+/// found without flying anything twice; each warning once.
+///
+/// # Errors
+/// As [`sweep_mission`].
+pub fn sweep_mission_checked(
+    spec: &ScenarioSpec,
+    mission: &MissionSpec,
+    speeds_kmh: &[f64],
+    capacities_ah: &[f64],
+    options: &LifetimeOptions,
+) -> Result<(SweepTable, Vec<String>), Error> {
+    let mut warnings: Vec<String> = Vec::new();
     mission.validate()?;
     let scenarios = scenarios_for_capacities(spec, capacities_ah)?;
     let mut full = Vec::new();
@@ -222,6 +239,11 @@ pub fn sweep_mission(
     for s in &scenarios {
         let missions = crate::study::missions(s, mission, speeds_kmh)?;
         let lives = crate::study::lives(s, &missions, options);
+        for w in crate::study::study_warnings(s, mission, Some(speeds_kmh), &missions, &lives) {
+            if !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
         let nf = s.fades.len();
         for (fi, f) in s.fades.iter().enumerate() {
             for (k, &v) in speeds_kmh.iter().enumerate() {
@@ -236,11 +258,12 @@ pub fn sweep_mission(
             }
         }
     }
-    Ok(match mission {
+    let table = match mission {
         MissionSpec::FullDischarge => SweepTable::FullDischarge(full),
         MissionSpec::FixedLeg(_) => SweepTable::FixedLeg(legs),
         MissionSpec::Segments(_) => SweepTable::Segments(segs),
-    })
+    };
+    Ok((table, warnings))
 }
 
 /// [`sweep_mission`] on the paper's full-discharge mission.
@@ -390,6 +413,21 @@ pub fn sweep_power_scale(
     speed_kmh: Option<f64>,
     options: &LifetimeOptions,
 ) -> Result<Vec<SegmentsRow>, Error> {
+    sweep_power_scale_checked(scenario, mission, scales, speed_kmh, options).map(|(r, _)| r)
+}
+
+/// [`sweep_power_scale`] with the warnings of its own missions and lives (validity envelope,
+/// every life infeasible; [`crate::study::study_warnings`] without the speed plausibility).
+///
+/// # Errors
+/// As [`sweep_power_scale`].
+pub fn sweep_power_scale_checked(
+    scenario: &Scenario,
+    mission: &ea_model::mission::SegmentsSpec,
+    scales: &[f64],
+    speed_kmh: Option<f64>,
+    options: &LifetimeOptions,
+) -> Result<(Vec<SegmentsRow>, Vec<String>), Error> {
     if scales.is_empty() || scales.len() > MAX_POWER_SCALES {
         return Err(Error::invalid(
             "power_scale",
@@ -436,7 +474,9 @@ pub fn sweep_power_scale(
             ));
         }
     }
-    Ok(rows)
+    let spec = MissionSpec::Segments(mission.clone());
+    let warnings = crate::study::study_warnings(scenario, &spec, None, &missions, &lives);
+    Ok((rows, warnings))
 }
 
 #[cfg(test)]
