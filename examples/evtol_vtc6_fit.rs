@@ -34,6 +34,15 @@
 //!
 //! The landing voltages of the validation are therefore out of sample except for missions near
 //! 1 and 415 (whose traces shaped `F`); the laws are fitted on the whole life's RPT/DCIR data.
+//!
+//! # The capacity law from the first 30 % of the checks
+//!
+//! `capacity.csv` and `capacity.svg` test the capacity law as an operator would use it early in
+//! a pack's life: `ea_fit::fade::fit_capacity` (the fit of `eaplan fade fit`) on the first
+//! ⌈0.3 × 18⌉ = 6 capacity checks (missions 0–250), the law it chooses (lowest BIC), its
+//! prediction at every later check, and a P10–P90 band from [`BAND_DRAWS`] joint normal draws
+//! of its parameters (the fit's covariance; counter-based draws of seed [`BAND_SEED`], so the
+//! files are reproducible on any machine), against the 12 checks that followed.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -48,6 +57,13 @@ use ea_model::params::{BatterySpec, FadeSpec, LawKind, ScenarioSpec};
 use ea_model::resistance::ResistanceSpec;
 
 type Table = Vec<BTreeMap<String, String>>;
+
+/// Share of the capacity checks the early fit sees (the first `⌈0.3 × 18⌉ = 6`).
+const EARLY_SHARE: f64 = 0.3;
+/// Parameter draws of the early fit's P10–P90 band.
+const BAND_DRAWS: u64 = 4000;
+/// Seed of those draws.
+const BAND_SEED: u64 = 829;
 
 fn read_csv(path: &Path) -> Result<Table, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -512,6 +528,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     std::fs::write(out.join("validation.csv"), csv)?;
     std::fs::write(out.join("validation.svg"), svg(&h, &rows))?;
+    let early = early_capacity(&dir)?;
+    std::fs::write(out.join("capacity.csv"), early.csv())?;
+    std::fs::write(out.join("capacity.svg"), early.svg(&h))?;
+    println!("{}", early.summary());
     let errs: Vec<f64> = rows
         .iter()
         .filter_map(|(_, m, p)| p.map(|p| p - m))
@@ -619,4 +639,290 @@ fn svg(h: &[CycleRecord], rows: &[(usize, f64, Option<f64>)]) -> String {
     }
     s.push_str("</svg>\n");
     s
+}
+
+/// The capacity law fitted to the first [`EARLY_SHARE`] of the capacity checks, and what it
+/// predicts for the rest.
+struct Early {
+    /// Checks the fit saw.
+    k: usize,
+    /// The law `fit_capacity` chose on them (lowest BIC).
+    law: ea_fit::fade::CapacityLaw,
+    /// Its parameters (`q0_ah` first).
+    params: Vec<f64>,
+    /// Every check: mission, measured Ah.
+    checks: Vec<(f64, f64)>,
+    /// Parameter draws for the band (each a full parameter vector).
+    draws: Vec<Vec<f64>>,
+    /// The `sqrt` law (the scenario's law form) fitted to the same checks, for comparison.
+    sqrt: Vec<f64>,
+}
+
+impl Early {
+    fn capacity(&self, p: &[f64], n: f64) -> f64 {
+        p[0] * self.law.soh(p, n)
+    }
+
+    /// `(prediction, P10, P90)` at mission `n`, Ah.
+    fn at(&self, n: f64) -> (f64, f64, f64) {
+        let mut v: Vec<f64> = self
+            .draws
+            .iter()
+            .map(|p| self.capacity(p, n))
+            .filter(|c| c.is_finite())
+            .collect();
+        v.sort_by(f64::total_cmp);
+        let q = |f: f64| v[((v.len() - 1) as f64 * f).round() as usize];
+        (self.capacity(&self.params, n), q(0.1), q(0.9))
+    }
+
+    /// The early `sqrt` law's capacity at mission `n`, Ah.
+    fn sqrt_at(&self, n: f64) -> f64 {
+        self.sqrt[0] * ea_fit::fade::CapacityLaw::Sqrt.soh(&self.sqrt, n)
+    }
+
+    fn csv(&self) -> String {
+        let mut s = String::from(
+            "mission,measured_capacity_ah,in_fit,predicted_capacity_ah,p10_ah,p90_ah,error_ah,error_pct,sqrt_predicted_ah,sqrt_error_pct\n",
+        );
+        for (i, &(n, c)) in self.checks.iter().enumerate() {
+            let (p, lo, hi) = self.at(n);
+            let q = self.sqrt_at(n);
+            let _ = writeln!(
+                s,
+                "{n},{c:.4},{},{p:.4},{lo:.4},{hi:.4},{:.4},{:.2},{q:.4},{:.2}",
+                u8::from(i < self.k),
+                p - c,
+                100.0 * (p - c) / c,
+                100.0 * (q - c) / c
+            );
+        }
+        s
+    }
+
+    fn summary(&self) -> String {
+        let held: Vec<(f64, f64)> = self.checks[self.k..].to_vec();
+        let errs: Vec<f64> = held.iter().map(|&(n, c)| self.at(n).0 - c).collect();
+        let rmse = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+        let inside = held
+            .iter()
+            .filter(|&&(n, c)| {
+                let (_, lo, hi) = self.at(n);
+                lo <= c && c <= hi
+            })
+            .count();
+        let (n_last, c_last) = self.checks[self.checks.len() - 1];
+        let (p_last, lo, hi) = self.at(n_last);
+        let worst = held
+            .iter()
+            .map(|&(n, c)| 100.0 * (self.at(n).0 - c) / c)
+            .fold(0.0f64, |a, e| if e.abs() > a.abs() { e } else { a });
+        let q = self.sqrt_at(n_last);
+        format!(
+            "capacity law from the first {} of {} checks: {} {:?}; at mission {n_last}: {p_last:.4} Ah \
+             (P10 {lo:.4}, P90 {hi:.4}) vs {c_last:.4} Ah measured ({:+.2} %); held-out RMSE \
+             {rmse:.4} Ah, worst {worst:+.2} %, {inside} of {} held-out checks inside P10-P90; \
+             sqrt from the same checks: {q:.4} Ah at {n_last} ({:+.2} %)",
+            self.k,
+            self.checks.len(),
+            self.law.name(),
+            self.params,
+            100.0 * (p_last - c_last) / c_last,
+            held.len(),
+            100.0 * (q - c_last) / c_last
+        )
+    }
+
+    /// The early prediction (line), its P10–P90 band (shaded), the checks it saw (filled dots)
+    /// and those that followed (open dots), with the scenario's own capacity across life (fitted
+    /// on all checks, flown by the model) for reference.
+    fn svg(&self, h: &[CycleRecord]) -> String {
+        let (w, ht, l, r, t, b) = (720.0, 420.0, 60.0, 20.0, 30.0, 50.0);
+        let n_max = 1000.0;
+        let (c_lo, c_hi) = (2.3, 3.15);
+        let x = |n: f64| l + (w - l - r) * n / n_max;
+        let y = |c: f64| t + (ht - t - b) * (c_hi - c) / (c_hi - c_lo);
+        let mut s = format!(
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{ht}" font-family="sans-serif" font-size="12">
+<rect width="100%" height="100%" fill="white"/>
+<text x="{}" y="18" text-anchor="middle">VAH01 capacity: the {} law from the first {} of {} checks (line, P10–P90 shaded) vs the checks</text>
+"#,
+            w / 2.0,
+            self.law.name(),
+            self.k,
+            self.checks.len()
+        );
+        for k in 0..=8 {
+            let c = 2.4 + 0.1 * f64::from(k);
+            if c > c_hi {
+                break;
+            }
+            let _ = writeln!(
+                s,
+                r##"<line x1="{l}" x2="{}" y1="{yy:.1}" y2="{yy:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{c:.1}</text>"##,
+                w - r,
+                l - 6.0,
+                y(c) + 4.0,
+                yy = y(c)
+            );
+        }
+        for k in 0..=5 {
+            let n = 200.0 * f64::from(k);
+            let _ = writeln!(
+                s,
+                r#"<text x="{:.1}" y="{}" text-anchor="middle">{n}</text>"#,
+                x(n),
+                ht - b + 18.0
+            );
+        }
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" text-anchor="middle">mission (flight) number</text><text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">capacity, Ah</text>"#,
+            (l + w - r) / 2.0,
+            ht - 12.0,
+            ht / 2.0,
+            ht / 2.0
+        );
+        let grid: Vec<f64> = (0..=100).map(|k| n_max * f64::from(k) / 100.0).collect();
+        let at: Vec<(f64, f64, f64)> = grid.iter().map(|&n| self.at(n)).collect();
+        let clip = |c: f64| c.clamp(c_lo, c_hi);
+        let upper: Vec<String> = grid
+            .iter()
+            .zip(&at)
+            .map(|(&n, a)| format!("{:.1},{:.1}", x(n), y(clip(a.2))))
+            .collect();
+        let lower: Vec<String> = grid
+            .iter()
+            .zip(&at)
+            .rev()
+            .map(|(&n, a)| format!("{:.1},{:.1}", x(n), y(clip(a.1))))
+            .collect();
+        let _ = writeln!(
+            s,
+            r##"<polygon fill="#1f77b4" fill-opacity="0.18" stroke="none" points="{} {}"/>"##,
+            upper.join(" "),
+            lower.join(" ")
+        );
+        let line: Vec<String> = grid
+            .iter()
+            .zip(&at)
+            .map(|(&n, a)| format!("{:.1},{:.1}", x(n), y(clip(a.0))))
+            .collect();
+        let _ = writeln!(
+            s,
+            r##"<polyline fill="none" stroke="#1f77b4" stroke-width="1.5" points="{}"/>"##,
+            line.join(" ")
+        );
+        let sqrt: Vec<String> = grid
+            .iter()
+            .map(|&n| format!("{:.1},{:.1}", x(n), y(clip(self.sqrt_at(n)))))
+            .collect();
+        let _ = writeln!(
+            s,
+            r##"<polyline fill="none" stroke="#2ca02c" stroke-width="1.2" stroke-dasharray="6 3" points="{}"/>"##,
+            sqrt.join(" ")
+        );
+        let model: Vec<String> = h
+            .iter()
+            .filter(|c| (c.cycle as f64) <= n_max)
+            .step_by(5)
+            .map(|c| {
+                format!(
+                    "{:.1},{:.1}",
+                    x(c.cycle as f64 - 1.0),
+                    y(clip(c.capacity_c / 3600.0))
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            r##"<polyline fill="none" stroke="#888" stroke-width="1" stroke-dasharray="5 3" points="{}"/>"##,
+            model.join(" ")
+        );
+        let xx = x(0.5 * (self.checks[self.k - 1].0 + self.checks[self.k].0));
+        let _ = writeln!(
+            s,
+            r##"<line x1="{xx:.1}" x2="{xx:.1}" y1="{t}" y2="{}" stroke="#999" stroke-dasharray="2 3"/><text x="{:.1}" y="{}" fill="#555">fit | held out</text>"##,
+            ht - b,
+            xx + 4.0,
+            t + 14.0,
+        );
+        for (i, &(n, c)) in self.checks.iter().enumerate() {
+            let fill = if i < self.k { "#ff7f0e" } else { "white" };
+            let _ = writeln!(
+                s,
+                r##"<circle cx="{:.1}" cy="{:.1}" r="3.5" fill="{fill}" stroke="#ff7f0e" stroke-width="1.5"/>"##,
+                x(n),
+                y(c)
+            );
+        }
+        let legend = [
+            ("#ff7f0e", "checks fitted (filled) / held out (open)"),
+            (
+                "#1f77b4",
+                "chosen law (lowest BIC) from the fitted checks, P10–P90 shaded",
+            ),
+            ("#2ca02c", "sqrt law from the same checks"),
+            ("#888", "scenario.toml law (all 18 checks), as flown"),
+        ];
+        for (k, (colour, text)) in legend.iter().enumerate() {
+            let yy = ht - b - 76.0 + 16.0 * k as f64;
+            let _ = writeln!(
+                s,
+                r##"<line x1="{}" x2="{}" y1="{yy:.1}" y2="{yy:.1}" stroke="{colour}" stroke-width="2"/><text x="{}" y="{:.1}">{text}</text>"##,
+                l + 10.0,
+                l + 30.0,
+                l + 36.0,
+                yy + 4.0
+            );
+        }
+        s.push_str("</svg>\n");
+        s
+    }
+}
+
+/// Fits the capacity laws to the first [`EARLY_SHARE`] of VAH01's capacity checks
+/// (`ea_fit::fade::fit_capacity`, the fit of `eaplan fade fit`) and draws the chosen law's
+/// parameters from its covariance for the band.
+fn early_capacity(dir: &Path) -> Result<Early, Box<dyn std::error::Error>> {
+    let rpt = read_csv(&dir.join("rpt_capacity_VAH01.csv"))?;
+    let checks: Vec<(f64, f64)> = rpt
+        .iter()
+        .map(|r| (num(r, "missions_before_rpt"), num(r, "rpt_capacity_Ah")))
+        .collect();
+    let k = (EARLY_SHARE * checks.len() as f64).ceil() as usize;
+    let (x, y): (Vec<f64>, Vec<f64>) = checks[..k].iter().copied().unzip();
+    let f = ea_fit::fade::fit_capacity(&x, &y, &ea_fit::fade::FadeFitOptions::default())?;
+    let chosen = &f.laws[f.chosen];
+    let np = chosen.params.len();
+    let cov = chosen
+        .covariance
+        .as_ref()
+        .ok_or("the early fit does not determine every parameter: no band")?;
+    let flat: Vec<f64> = (0..np * np).map(|i| cov[(i / np, i % np)]).collect();
+    let chol = ea_model::uncertain::cholesky_psd(&flat, np)?;
+    let draws = (0..BAND_DRAWS)
+        .map(|d| {
+            let mut rng = ea_model::uncertainty::DrawRng::for_draw(BAND_SEED, d);
+            let z: Vec<f64> = (0..np).map(|_| rng.standard_normal()).collect();
+            (0..np)
+                .map(|i| chosen.params[i] + (0..=i).map(|j| chol[i * np + j] * z[j]).sum::<f64>())
+                .collect()
+        })
+        .collect();
+    let sqrt = f
+        .laws
+        .iter()
+        .find(|l| l.law == ea_fit::fade::CapacityLaw::Sqrt)
+        .ok_or("the sqrt law could not be fitted to the early checks")?
+        .params
+        .clone();
+    Ok(Early {
+        k,
+        law: chosen.law,
+        params: chosen.params.clone(),
+        checks,
+        draws,
+        sqrt,
+    })
 }

@@ -103,3 +103,65 @@ fn landing_voltage_and_life_against_vah01() {
     let rel = summary.flights as f64 / 829.0 - 1.0;
     assert!((rel - 0.376).abs() < 0.005, "flights error {rel:.3}");
 }
+
+/// `examples/evtol-vtc6/capacity.csv` (written by the example): the capacity law fitted to the
+/// first 30 % of VAH01's capacity checks and its P10–P90 band, against the checks that followed.
+/// The committed prediction is what `ea_fit::fade::fit_capacity` gives now on those checks, and
+/// the README's figures hold.
+#[test]
+fn the_early_capacity_law_against_the_checks_that_followed() {
+    use ea_fit::fade::{CapacityLaw, FadeFitOptions, fit_capacity};
+    let text = std::fs::read_to_string(root().join("examples/evtol-vtc6/capacity.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 18);
+    let fitted: Vec<&Vec<f64>> = rows.iter().filter(|r| r[col("in_fit")] == 1.0).collect();
+    assert_eq!(fitted.len(), 6, "the first ceil(0.3 x 18) checks");
+    let (x, y): (Vec<f64>, Vec<f64>) = fitted
+        .iter()
+        .map(|r| (r[col("mission")], r[col("measured_capacity_ah")]))
+        .unzip();
+    let f = fit_capacity(&x, &y, &FadeFitOptions::default()).unwrap();
+    let chosen = &f.laws[f.chosen];
+    // the measured capacities in the file are rounded to 0.1 mAh: the refit moves by less
+    let pred = |n: f64| chosen.params[0] * chosen.law.soh(&chosen.params, n);
+    for r in &rows {
+        let n = r[col("mission")];
+        let p = r[col("predicted_capacity_ah")];
+        assert!(
+            (pred(n) - p).abs() < 2e-3,
+            "mission {n}: {p} vs {}",
+            pred(n)
+        );
+        assert!(r[col("p10_ah")] <= p && p <= r[col("p90_ah")], "{r:?}");
+    }
+    // The README's figures: the power law is chosen; held out, it is low by at most 1.2 %
+    // (RMSE 21 mAh), −0.5 % at mission 829, and every held-out check lies inside P10–P90;
+    // the sqrt law from the same checks is +3.7 % at 829.
+    assert_eq!(chosen.law, CapacityLaw::Power);
+    let held: Vec<&Vec<f64>> = rows.iter().filter(|r| r[col("in_fit")] == 0.0).collect();
+    let errs: Vec<f64> = held.iter().map(|r| r[col("error_pct")]).collect();
+    let worst = errs.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+    assert!((worst - 1.20).abs() < 0.05, "worst {worst} %");
+    let rmse =
+        (held.iter().map(|r| r[col("error_ah")].powi(2)).sum::<f64>() / held.len() as f64).sqrt();
+    assert!((rmse - 0.0209).abs() < 0.001, "RMSE {rmse} Ah");
+    let last = rows.last().unwrap();
+    assert!((last[col("error_pct")] + 0.49).abs() < 0.05, "{last:?}");
+    assert!(
+        (last[col("sqrt_error_pct")] - 3.68).abs() < 0.05,
+        "{last:?}"
+    );
+    let inside = held
+        .iter()
+        .filter(|r| {
+            let c = r[col("measured_capacity_ah")];
+            r[col("p10_ah")] <= c && c <= r[col("p90_ah")]
+        })
+        .count();
+    assert_eq!(inside, 12);
+}
