@@ -45,5 +45,58 @@ fn bench_vah01(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_vah01);
+/// What an envelope check costs: flying the lives again (`envelope_check`, the path every
+/// command took before) against reading the lives the study flew (`study_warnings`, the path
+/// they take now), on the VAH01 life (an envelope added to its block) and on the default
+/// fixed-leg sweep (151 speeds × 3 laws, an envelope on one block). The difference is what
+/// each command saves per run.
+fn bench_envelope(c: &mut Criterion) {
+    use ea_model::mission::{FixedLegSpec, MissionSpec};
+    use ea_model::params::Envelope;
+    use ea_sweep::study::{envelope_check, lives, missions, study_warnings};
+    let env = Envelope {
+        flights: Some([0.0, 829.0]),
+        c_rate: Some([0.5, 2.0]),
+        dod: Some([0.3, 0.7]),
+    };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/evtol-vtc6/scenario.toml");
+    let mut spec = ea_sweep::config::load_file(&path).unwrap();
+    spec.fade[0].envelope = Some(env);
+    let s = spec.validate().unwrap();
+    let mission = spec.mission.clone().unwrap();
+    let opts = LifetimeOptions::default();
+    let m = vec![mission.build_without_speed(&s).unwrap()];
+    let l = lives(&s, &m, &opts);
+    let mut g = c.benchmark_group("envelope check, vah01 life");
+    g.sample_size(10);
+    g.bench_function("fly again (envelope_check)", |b| {
+        b.iter(|| black_box(envelope_check(&s, &mission, None, &opts).unwrap()))
+    });
+    g.bench_function("the study's lives (study_warnings)", |b| {
+        b.iter(|| black_box(study_warnings(&s, &mission, None, &m, &l)))
+    });
+    g.finish();
+
+    let mut spec = ea_model::params::ScenarioSpec::default();
+    spec.fade[1].envelope = Some(env);
+    let s = spec.validate().unwrap();
+    let leg = MissionSpec::FixedLeg(FixedLegSpec {
+        leg_km: 50.0,
+        ..FixedLegSpec::default()
+    });
+    let speeds: Vec<f64> = (50..=200).map(f64::from).collect();
+    let m = missions(&s, &leg, &speeds).unwrap();
+    let l = lives(&s, &m, &opts);
+    let mut g = c.benchmark_group("envelope check, 50 km leg sweep");
+    g.sample_size(20);
+    g.bench_function("fly again (envelope_check)", |b| {
+        b.iter(|| black_box(envelope_check(&s, &leg, Some(&speeds), &opts).unwrap()))
+    });
+    g.bench_function("the study's lives (study_warnings)", |b| {
+        b.iter(|| black_box(study_warnings(&s, &leg, Some(&speeds), &m, &l)))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_vah01, bench_envelope);
 criterion_main!(benches);

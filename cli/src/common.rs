@@ -93,7 +93,10 @@ fn noted(r: Resolved) -> Resolved {
     r
 }
 
-/// Records the model-validity warnings (stall, C-rate) of `req` at `speeds_kmh`.
+/// Records the model-validity warnings (stall, C-rate) of `req` at `speeds_kmh`, building the
+/// missions for them. Studies give their own warnings from the missions they built
+/// (`ea_sweep::study::study_warnings`); this is for where no study is at hand (`lifetime
+/// --draws`, before the draws).
 ///
 /// # Errors
 /// The missions cannot be built (the same error the study itself would give).

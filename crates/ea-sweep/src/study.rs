@@ -165,6 +165,25 @@ pub fn lives(
                     _ => None,
                 })
                 .collect();
+            if nominal.len() != part.len() && part.len() < LANES {
+                // A short chunk of marched missions: the lanes would pad it with copies of its
+                // last mission, marching up to LANES − 1 whole lives for nothing (4× the cost of
+                // one segments life); one life at a time costs only its own (same results: the
+                // lanes equal the engine by construction).
+                return part
+                    .iter()
+                    .map(|m| {
+                        with_law!(&f.fade, |law| simulate_with(
+                            battery,
+                            law,
+                            f.resistance,
+                            m,
+                            options,
+                            None
+                        ))
+                    })
+                    .collect();
+            }
             if nominal.len() == part.len() {
                 with_law!(&f.fade, |law| simulate_many_with(
                     battery,
@@ -633,4 +652,60 @@ pub fn uam_optimum_warnings(
         out.extend(envelope_warnings_of(&scenario.fades, "lives", &samples));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ea_model::mission::{SegmentSpec, SegmentsSpec};
+    use ea_model::pack::PackSpec;
+    use ea_model::params::ScenarioSpec;
+
+    /// A short chunk of marched missions is flown one life at a time: the same lives as the
+    /// lanes and as one `life` each, for chunks of 1 to LANES + 1 missions.
+    #[test]
+    fn short_chunks_of_marched_missions_equal_the_engine() {
+        let mut spec = ScenarioSpec {
+            pack: Some(PackSpec {
+                cutoff_voltage_v: Some(9.0),
+                ..PackSpec::with_cell(1, 1, ea_model::discharge::presets::electrify_1300())
+            }),
+            ..ScenarioSpec::default()
+        };
+        spec.aircraft.mass_kg = 1.0;
+        spec.aircraft.wing_area_m2 = 0.3;
+        let s = spec.validate().unwrap();
+        let opts = LifetimeOptions::with_max_cycles(1500).unwrap();
+        let built: Vec<AnyMission> = (0..=LANES)
+            .map(|k| {
+                MissionSpec::Segments(SegmentsSpec {
+                    segment: vec![
+                        SegmentSpec::power("takeoff", 30.0 + 2.0 * k as f64, 60.0),
+                        SegmentSpec::power("landing", 30.0, 60.0),
+                    ],
+                    dod_max: 1.0,
+                    dod_ref: ea_model::mission::DodRef::Design,
+                    power_scale: 1.0,
+                })
+                .build_without_speed(&s)
+                .unwrap()
+            })
+            .collect();
+        for n in 1..=built.len() {
+            let got = lives(&s, &built[..n], &opts);
+            assert_eq!(got.len(), n * s.fades.len());
+            for (i, m) in built[..n].iter().enumerate() {
+                for (fi, f) in s.fades.iter().enumerate() {
+                    let one = life(&s, f, m, &opts, None).unwrap();
+                    assert_eq!(
+                        got[i * s.fades.len() + fi],
+                        one,
+                        "{n} missions, #{i}, {}",
+                        f.name
+                    );
+                    assert!(one.cycles > 10, "{one:?}");
+                }
+            }
+        }
+    }
 }
