@@ -209,6 +209,20 @@ fn fleet_simulate_and_optimize_warn_outside_the_envelope() {
         w.iter().any(|w| w.contains(" packs fly a life of ")),
         "{w:?}"
     );
+    // and the spares search over draws, from its nominal fleet
+    let w = warnings(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        short,
+        "--spares-for",
+        "0.5",
+        "--draws",
+        "20",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(with_fade(&w, "fade[sqrt]: "), 1, "{w:?}");
 }
 
 #[test]

@@ -452,6 +452,12 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
         1000,
         a.mc.seed.unwrap_or(0),
     ));
+    // The draws keep no warnings: the nominal fleet, flown once beside them, says where the
+    // batteries fly outside their blocks' envelopes.
+    if spec.fade.iter().any(|f| f.envelope.is_some()) {
+        let nominal = ea_fleet::simulate(spec).map_err(fleet_err)?;
+        nominal.warnings.into_iter().for_each(output::warn);
+    }
     let ans = crate::montecarlo::with_progress(&d, |p| {
         ea_fleet::montecarlo::spares_for(spec, target, &d, p).map_err(|e| match e {
             ea_fleet::Error::Sweep(s) => s,
