@@ -236,6 +236,7 @@ fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> 
     }
     m.insert("packs".into(), Value::Array(packs));
     m.insert("tails".into(), output::to_value(&r.tails, "tails")?);
+    m.insert("warnings".into(), Value::from(output::warnings()));
     let mut s = serde_json::to_string_pretty(&Value::Object(m))
         .map_err(|e| CliError::internal(e.to_string()))?;
     s.push('\n');
@@ -251,6 +252,7 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
     }
     let spec = load(&a.fleet)?;
     let r = ea_fleet::simulate(&spec).map_err(fleet_err)?;
+    r.warnings.iter().cloned().for_each(output::warn);
     if let Some(d) = draws {
         return simulate_draws(&spec, &r, d, a.format);
     }
@@ -451,6 +453,12 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
         1000,
         a.mc.seed.unwrap_or(0),
     ));
+    // The draws keep no warnings: the nominal fleet, flown once beside them, says where the
+    // batteries fly outside their blocks' envelopes.
+    if spec.fade.iter().any(|f| f.envelope.is_some()) {
+        let nominal = ea_fleet::simulate(spec).map_err(fleet_err)?;
+        nominal.warnings.into_iter().for_each(output::warn);
+    }
     let ans = crate::montecarlo::with_progress(&d, |p| {
         ea_fleet::montecarlo::spares_for(spec, target, &d, p).map_err(|e| match e {
             ea_fleet::Error::Sweep(s) => s,
@@ -509,6 +517,7 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
         batteries: a.batteries.clone(),
     };
     let o = ea_fleet::optimize(&spec, &opts).map_err(fleet_err)?;
+    o.warnings.iter().cloned().for_each(output::warn);
     match a.format {
         Format::Json => output::json_document(
             "fleet optimize",
