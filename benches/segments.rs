@@ -1,10 +1,11 @@
 //! Segments-mission benchmark (run: `cargo bench --bench segments`).
 //!
 //! `vah01 life`: the whole life of the committed VTC6 scenario (`examples/evtol-vtc6/`), 1141
-//! flights of take-off 75 s / cruise 800 s / landing 105 s at 1 s steps (≈ 1.12 M march steps)
-//! to the 2.5 V landing cutoff, with resistance growth: every flight is marched (see
-//! `ea_model::mission::segments`, "Cost"). Throughput is in flights. Measured: 44 ms per life
-//! (≈ 39 ns per march step) on the project's 2-core machine; the target was 10 ms.
+//! flights of take-off 75 s / cruise 800 s / landing 105 s at 1 s steps to the 2.5 V landing
+//! cutoff, with resistance growth. `quadrature` is the default (each flight that flies is the
+//! integral of the 1 s march, see `ea_model::mission::quadrature`); `1 s step march` flies every
+//! flight step by step (≈ 1.12 M march steps), the baseline, in the same process. Throughput is
+//! in flights. Figures in the README ("Performance"); the target was 10 ms per life.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -23,24 +24,33 @@ fn bench_vah01(c: &mut Criterion) {
         .unwrap()
         .build_without_speed(&s)
         .unwrap();
+    let ea_model::mission::AnyMission::Segments(quad) = m else {
+        panic!("a segments mission")
+    };
+    assert!(quad.uses_quadrature());
+    let step = quad.clone().with_step_march();
     let f = &s.fades[0];
     let opts = LifetimeOptions::default();
-    let run = || {
+    let run = |m: &ea_model::mission::Segments| {
         with_law!(&f.fade, |law| simulate_with(
             &s.battery,
             law,
             f.resistance,
-            black_box(&m),
+            black_box(m),
             &opts,
             None
         ))
     };
-    let flights = run().cycles;
+    let flights = run(&quad).cycles;
+    assert_eq!(flights, run(&step).cycles);
     let mut g = c.benchmark_group("vah01 life");
     g.throughput(Throughput::Elements(flights));
     g.sample_size(20);
-    g.bench_function("1 s steps, resistance growth", |b| {
-        b.iter(|| black_box(run()))
+    g.bench_function("quadrature, resistance growth", |b| {
+        b.iter(|| black_box(run(&quad)))
+    });
+    g.bench_function("1 s step march, resistance growth", |b| {
+        b.iter(|| black_box(run(&step)))
     });
     g.finish();
 }

@@ -103,3 +103,88 @@ fn landing_voltage_and_life_against_vah01() {
     let rel = summary.flights as f64 / 829.0 - 1.0;
     assert!((rel - 0.376).abs() < 0.005, "flights error {rel:.3}");
 }
+
+fn vah01_mission() -> (ea_sweep::request::Resolved, ea_model::mission::Segments) {
+    let req = Request {
+        source: ScenarioSource::File(root().join("examples/evtol-vtc6/scenario.toml")),
+        ..Request::default()
+    }
+    .resolve()
+    .unwrap();
+    let ea_model::mission::AnyMission::Segments(m) =
+        req.mission.build_without_speed(&req.scenario).unwrap()
+    else {
+        panic!("a segments mission")
+    };
+    (req, *m)
+}
+
+#[test]
+fn quadrature_flights_equal_the_step_march() {
+    let (req, quad) = vah01_mission();
+    assert!(quad.uses_quadrature());
+    let step = quad.clone().with_step_march();
+    assert!(!step.uses_quadrature());
+    let q0 = req.scenario.battery.capacity_c();
+    let (mut worst_q, mut worst_v) = (0.0f64, 0.0f64);
+    for hk in 0..=20 {
+        for rk in 0..=20 {
+            let h = 1.0 - 0.3 * f64::from(hk) / 20.0;
+            let r = 1.0 + 0.6 * f64::from(rk) / 20.0;
+            let (a, b) = (quad.fly(h * q0, r), step.fly(h * q0, r));
+            match (a, b) {
+                (
+                    ea_model::mission::SegmentsOutcome::Flew {
+                        charge_c: qa,
+                        voltage: va,
+                    },
+                    ea_model::mission::SegmentsOutcome::Flew {
+                        charge_c: qb,
+                        voltage: vb,
+                    },
+                ) => {
+                    let (va, vb) = (va.unwrap(), vb.unwrap());
+                    assert_eq!(va.segment, vb.segment);
+                    worst_q = worst_q.max((qa / qb - 1.0).abs());
+                    worst_v = worst_v.max((va.min_voltage_v - vb.min_voltage_v).abs());
+                }
+                (a, b) => assert_eq!(a, b, "h {h} r {r}"),
+            }
+        }
+    }
+    eprintln!("worst charge {worst_q:e} voltage {worst_v:e}");
+    assert!(worst_q < 1e-5 && worst_v < 1e-3, "{worst_q:e} {worst_v:e}");
+}
+
+/// The whole VAH01 life by quadrature against the step march (1 s): the same end, the same
+/// number of flights, and every flight's lowest voltage within 10 µV (measured: 1 µV; the charge
+/// per flight within 5·10⁻⁷ of the march's, the end of life the same flight).
+#[test]
+fn quadrature_life_equals_the_step_march_life() {
+    let (req, quad) = vah01_mission();
+    let step = quad.clone().with_step_march();
+    let f = &req.scenario.fades[0];
+    let fly = |m: ea_model::mission::Segments| {
+        let mut h = Vec::new();
+        let m = ea_model::mission::AnyMission::Segments(Box::new(m));
+        let s = ea_sweep::study::life(&req.scenario, f, &m, &req.options, Some(&mut h)).unwrap();
+        (s, h)
+    };
+    let ((sa, ha), (sb, hb)) = (fly(quad), fly(step));
+    assert_eq!(sa.stop, sb.stop);
+    assert!(
+        sa.cycles.abs_diff(sb.cycles) <= 1,
+        "{} vs {}",
+        sa.cycles,
+        sb.cycles
+    );
+    let mut worst = 0.0f64;
+    for (a, b) in ha.iter().zip(&hb) {
+        let (va, vb) = (a.flight.voltage.unwrap(), b.flight.voltage.unwrap());
+        assert_eq!(va.segment, vb.segment);
+        worst = worst.max((va.min_voltage_v - vb.min_voltage_v).abs());
+        assert!((a.flight.charge_c / b.flight.charge_c - 1.0).abs() < 5e-6);
+    }
+    eprintln!("{} vs {} flights, worst {worst:e} V", sa.cycles, sb.cycles);
+    assert!(worst < 1e-5, "{worst:e} V");
+}

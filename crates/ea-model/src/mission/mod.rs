@@ -56,6 +56,7 @@
 mod dod;
 mod fixed_leg;
 mod full_discharge;
+mod quadrature;
 pub mod segments;
 
 pub use dod::{DodPolicy, DodRef};

@@ -57,15 +57,31 @@
 //!
 //! The faded curve cannot be reused across flights here, unlike the single-power profiles of
 //! [`crate::pack`]: segment boundaries fall at fixed times, which the scaled fresh curve does not
-//! preserve, and a grown resistance changes the curve's shape. Every flight is marched, a few
-//! hundred to a few thousand steps. Each step reads `F` from a table ([`TABLE_INTERVALS`]
-//! linear pieces, within 10⁻⁶ of the curve; rate-aware cells evaluate their curves), predicts the
-//! current linearly from the last two steps and corrects it by chord iterations with the last
-//! step's derivative (1.25 per step on the VAH01 mission) until the correction is below 10⁻⁵ of
-//! the current, leaving an error near 10⁻⁸ of it; `i^{−n}` and `1/i` follow by series in the
-//! relative change of the current, recomputed exactly at each segment start and whenever that
-//! change is above 3·10⁻³ (then a full Newton solve is used). `benches/segments.rs`: ≈ 39 ns per
-//! step, 44 ms for the 1141-flight VAH01 life.
+//! preserve, and a grown resistance changes the curve's shape. Every flight is computed.
+//!
+//! **By quadrature (default).** A flight that flies is the integral of the march, not the
+//! march: within a segment the march is the explicit Euler method for `x' = i(x)/(3.6 h)`, whose
+//! time from `x_a` to `x` is `3.6 h ∫ dξ/i(ξ) + (Δt/2) ln(i(x)/i(x_a))` to first order in `Δt`
+//! (its modified equation); the integral is Gauss–Legendre on panels cut at the curve's knots,
+//! with the current at each node from a table of the power balance's root, and each segment's end
+//! is found by Newton's method on the panel's interpolant (details, assumptions and where it does
+//! not apply in `quadrature.rs`). About 200 node evaluations per VAH01 flight instead of 980
+//! steps, no power function or Newton iteration per node. It agrees with the 1 s march to
+//! 5·10⁻⁷ in charge and 1 µV in voltage (without the `Δt/2` term the difference would be
+//! 4·10⁻⁴ and 1.1 mV: the march's own step error). A flight that stops (cutoff, capacity, the
+//! fold of the power balance) is flown again by the step march, so a life's end, its segment,
+//! time and voltage are exactly the march's. Rate-aware cells, non-monotone curves and steps over
+//! 1 s use the step march for every flight. [`Segments::with_step_march`] turns the quadrature
+//! off.
+//!
+//! **The step march.** A few hundred to a few thousand steps. Each step reads `F` from a table
+//! ([`TABLE_INTERVALS`] linear pieces, within 10⁻⁶ of the curve; rate-aware cells evaluate their
+//! curves), predicts the current linearly from the last two steps and corrects it by chord
+//! iterations with the last step's derivative (1.25 per step on the VAH01 mission) until the
+//! correction is below 10⁻⁵ of the current, leaving an error near 10⁻⁸ of it; `i^{−n}` and `1/i`
+//! follow by series in the relative change of the current, recomputed exactly at each segment
+//! start and whenever that change is above 3·10⁻³ (then a full Newton solve is used).
+//! `benches/segments.rs` measures both on the 1141-flight VAH01 life (figures in the README).
 
 use serde::{Deserialize, Serialize};
 
@@ -448,6 +464,13 @@ struct PackMarch {
     table: Vec<[f64; 2]>,
     /// Intervals per mAh.
     table_scale: f64,
+    /// Segment durations, s.
+    durations_s: Vec<f64>,
+    /// Per segment, the current above which the voltage is below the cutoff (or the cell's
+    /// limit), A.
+    i_lim: Vec<f64>,
+    /// The flight by quadrature, when it applies (see [`super::quadrature`]).
+    quad: Option<super::quadrature::Quadrature>,
 }
 
 /// Intervals of the tabulated collapsed curve (a non-rate-aware cell): linear interpolation on
@@ -595,7 +618,35 @@ impl PackMarch {
                 TABLE_INTERVALS as f64 / cap,
             )
         };
+        let cell_power_w: Vec<f64> = segments.iter().map(|s| s.power_w / cells).collect();
+        let cutoff_v = march.cutoff_voltage_v.unwrap_or(0.0);
+        let i_max = cell.max_current_a().unwrap_or(f64::INFINITY);
+        let i_lim = cell_power_w
+            .iter()
+            .map(|&p| {
+                if cutoff_v > 0.0 {
+                    (p / cutoff_v).min(i_max)
+                } else {
+                    i_max
+                }
+            })
+            .collect();
+        let quad = if rate_aware {
+            None
+        } else {
+            super::quadrature::Quadrature::new(
+                cell.curve(),
+                cell.n(),
+                cap,
+                &cell_power_w,
+                dt_s,
+                table.iter().all(|[_, df]| *df <= 0.0),
+            )
+        };
         Ok(Self {
+            durations_s: segments.iter().map(|s| s.duration_s).collect(),
+            i_lim,
+            quad,
             table,
             table_scale,
             rate_aware,
@@ -603,10 +654,10 @@ impl PackMarch {
             i_max: cell.max_current_a().unwrap_or(f64::INFINITY),
             cell,
             parallel: f64::from(pack.parallel()),
-            cell_power_w: segments.iter().map(|s| s.power_w / cells).collect(),
+            cell_power_w,
             steps,
             dt_s,
-            cutoff_v: march.cutoff_voltage_v.unwrap_or(0.0),
+            cutoff_v,
             r0_ohm: pack.cell_resistance_ohm().unwrap_or(0.0),
         })
     }
@@ -625,11 +676,34 @@ impl PackMarch {
         }
     }
 
-    /// Marches one flight at SOH `h` and relative resistance `r`.
+    /// One flight at SOH `h` and relative resistance `r`: by quadrature when it applies and the
+    /// flight flies, else by the step march.
     fn fly(&self, h: f64, r: f64) -> SegmentsOutcome {
         if h.is_nan() || h <= 0.0 {
             return SegmentsOutcome::Empty { segment: 0 };
         }
+        if let Some(q) = &self.quad
+            && let Some(f) = q.fly(
+                self.cell.curve(),
+                h,
+                self.r0_ohm * (r - 1.0).max(0.0),
+                &self.durations_s,
+                &self.i_lim,
+            )
+        {
+            return SegmentsOutcome::Flew {
+                charge_c: f.charge_as * self.parallel,
+                voltage: Some(FlightVoltage {
+                    min_voltage_v: f.min_voltage_v,
+                    segment: f.min_segment,
+                }),
+            };
+        }
+        self.march(h, r)
+    }
+
+    /// Marches one flight at SOH `h` and relative resistance `r`, step by step.
+    fn march(&self, h: f64, r: f64) -> SegmentsOutcome {
         let n = self.cell.n();
         let one_minus_n = 1.0 - n;
         let rp = self.r0_ohm * (r - 1.0).max(0.0);
@@ -813,14 +887,37 @@ impl Segments {
             problem: None,
             speed_ms,
         };
-        m.first = m.fly(m.q0_c, 1.0);
-        m.problem = m.first_problem().map(String::into_boxed_str);
-        if policy.dod_ref() == DodRef::FirstFlight
-            && let SegmentsOutcome::Flew { charge_c, .. } = m.first
-        {
-            m.dod_ref = charge_c / m.q0_c;
-        }
+        m.settle();
         m
+    }
+
+    /// The first flight, its problem and the first-flight DOD reference.
+    fn settle(&mut self) {
+        self.first = self.fly(self.q0_c, 1.0);
+        self.problem = self.first_problem().map(String::into_boxed_str);
+        self.dod_ref = self.policy.dod_max();
+        if self.policy.dod_ref() == DodRef::FirstFlight
+            && let SegmentsOutcome::Flew { charge_c, .. } = self.first
+        {
+            self.dod_ref = charge_c / self.q0_c;
+        }
+    }
+
+    /// The same mission flown by the step march alone (no quadrature, see the module docs,
+    /// "Cost"): the reference the quadrature is tested against, and the baseline of
+    /// `benches/segments.rs`.
+    pub fn with_step_march(mut self) -> Self {
+        if let Draw::Pack(m) = &mut self.draw {
+            m.quad = None;
+        }
+        self.settle();
+        self
+    }
+
+    /// Whether flights that fly are computed by quadrature (a voltage-aware pack of a cell
+    /// without per-current curves, steps of at most 1 s, a monotone positive curve).
+    pub fn uses_quadrature(&self) -> bool {
+        matches!(&self.draw, Draw::Pack(m) if m.quad.is_some())
     }
 
     /// One flight with the pack at `capacity_c` coulombs and relative resistance `r`.
@@ -1218,6 +1315,103 @@ mod tests {
                 }
             }
         }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn quadrature_equals_the_step_march(
+            p_hi in 30.0f64..70.0, p_lo in 5.0f64..25.0, t_lo in 50.0f64..900.0,
+            soh in 0.7f64..1.0, r in 1.0f64..2.0, r0 in 0.001f64..0.08,
+        ) {
+            // On Traub's cell (rational F), any three segments, SOH and grown resistance: a
+            // flight that flies by quadrature gives the march's charge within 2·10⁻⁵ and its
+            // lowest voltage within 1 mV, in the same segment; any other flight is the march's.
+            // (Scanned: below 10⁻⁶ and 20 µV but for flights ending beyond 94 % of the capacity,
+            // in the knee, where the march's own second-order step error grows: there up to
+            // 1.1·10⁻⁵ and 0.5 mV.)
+            let s = scenario(None, Some(r0));
+            let mut spec = three(p_hi);
+            spec.segment[1] = SegmentSpec::power("cruise", p_lo, t_lo);
+            let quad = Segments::new(&spec, &s, None).unwrap();
+            proptest::prop_assert!(quad.uses_quadrature());
+            let step = quad.clone().with_step_march();
+            let q0 = s.battery.capacity_c();
+            match (quad.fly(soh * q0, r), step.fly(soh * q0, r)) {
+                (
+                    SegmentsOutcome::Flew { charge_c: qa, voltage: Some(va) },
+                    SegmentsOutcome::Flew { charge_c: qb, voltage: Some(vb) },
+                ) => {
+                    proptest::prop_assert!((qa / qb - 1.0).abs() < 2e-5, "{qa} vs {qb}");
+                    proptest::prop_assert!(
+                        (va.min_voltage_v - vb.min_voltage_v).abs() < 1e-3,
+                        "{va:?} vs {vb:?}"
+                    );
+                    proptest::prop_assert_eq!(va.segment, vb.segment);
+                }
+                (a, b) => proptest::prop_assert_eq!(a, b),
+            }
+        }
+    }
+
+    #[test]
+    fn the_step_march_is_used_where_the_quadrature_does_not_apply() {
+        // Steps longer than 1 s: every flight is marched (and equals the step march exactly).
+        let mut spec = ScenarioSpec {
+            pack: Some(PackSpec {
+                steps_per_hour: 1800,
+                ..PackSpec::with_cell(1, 1, presets::electrify_1300())
+            }),
+            ..ScenarioSpec::default()
+        };
+        let s = spec.clone().validate().unwrap();
+        let m = Segments::new(&three(60.0), &s, None).unwrap();
+        assert!(!m.uses_quadrature());
+        let step = m.clone().with_step_march();
+        assert_eq!(
+            m.fly(0.9 * s.battery.capacity_c(), 1.2),
+            step.fly(0.9 * s.battery.capacity_c(), 1.2)
+        );
+        // At 1 s it applies; a nominal-voltage mission has no march at all.
+        spec.pack.as_mut().unwrap().steps_per_hour = 3600;
+        let s = spec.validate().unwrap();
+        assert!(
+            Segments::new(&three(60.0), &s, None)
+                .unwrap()
+                .uses_quadrature()
+        );
+        let nominal = ScenarioSpec::default().validate().unwrap();
+        assert!(
+            !Segments::new(&three(60_000.0), &nominal, None)
+                .unwrap()
+                .uses_quadrature()
+        );
+    }
+
+    #[test]
+    fn a_stopping_flight_is_the_march_s_stop() {
+        // The flight that reaches the cutoff is flown by the step march: the same segment, time
+        // and voltage as the reference.
+        let fresh = Segments::new(&three(60.0), &scenario(None, Some(0.05)), None).unwrap();
+        let SegmentsOutcome::Flew {
+            voltage: Some(v), ..
+        } = fresh.first()
+        else {
+            panic!()
+        };
+        let s = scenario(Some(v.min_voltage_v - 0.05), Some(0.05));
+        let m = Segments::new(&three(60.0), &s, None).unwrap();
+        let step = m.clone().with_step_march();
+        let q0 = s.battery.capacity_c();
+        let mut stops = 0;
+        for k in 0..40 {
+            let r = 1.0 + 0.05 * f64::from(k);
+            let (a, b) = (m.fly(0.95 * q0, r), step.fly(0.95 * q0, r));
+            if let SegmentsOutcome::Cutoff { .. } = b {
+                stops += 1;
+                assert_eq!(a, b);
+            }
+        }
+        assert!(stops > 5, "{stops}");
     }
 
     #[test]
