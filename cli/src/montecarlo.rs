@@ -372,6 +372,96 @@ pub fn lifetime(
     .render(format)
 }
 
+/// `eaplan lifetime --draws` on a segments mission: bands on every scenario's life (flights, flight
+/// time, DODs, final SOH and resistance factor) and the probability of each end reason.
+///
+/// # Errors
+/// Bad input, a first flight the nominal pack cannot fly (exit 3), or an interrupted run.
+pub fn segments_lifetime(
+    req: &ea_sweep::request::Resolved,
+    speed_kmh: Option<f64>,
+    draws: Draws,
+    format: Format,
+) -> Result<String, CliError> {
+    let s = &req.scenario;
+    ea_sweep::study::check_resistance(s, &req.mission)?;
+    let m = match speed_kmh {
+        Some(v) => req.mission.build(
+            s,
+            ea_model::units::kmh_to_ms(ea_sweep::study::check_speed("speed", v)?),
+        )?,
+        None => req.mission.build_without_speed(s)?,
+    };
+    ea_sweep::study::check_first_flight(&m)?;
+    let sampler = ea_sweep::montecarlo::sampler(&req.spec)?;
+    let stats = with_progress(&draws, |p| {
+        ea_sweep::montecarlo::segments_lifetimes(req, speed_kmh, &draws, p)
+    })?;
+    let power_scale = match &req.mission {
+        ea_model::mission::MissionSpec::Segments(g) => g.power_scale,
+        _ => 1.0,
+    };
+    let mut rows = Vec::new();
+    let mut answer = String::new();
+    for f in &s.fades {
+        let life = ea_sweep::study::life(s, f, &m, &req.options, None)?;
+        let row =
+            ea_sweep::sweep::segments_row(s, f, speed_kmh.unwrap_or(0.0), power_scale, &m, &life);
+        let ends: Vec<String> = ea_sweep::montecarlo::SEGMENTS_ENDS
+            .iter()
+            .filter_map(|r| {
+                let p = stats.probability(&format!("end_{}:{}", r.replace('-', "_"), f.name))?;
+                (p > 0.0).then(|| format!("{r} on {}", pct(Some(p))))
+            })
+            .collect();
+        answer.push_str(&format!(
+            "Scenario {}: {} flights to end of life, final resistance ×{} (nominal {} flights, \
+             {}{}); ends: {}.\n",
+            f.name,
+            words(stats.bands(&f.name, "flights")),
+            words(stats.bands(&f.name, "final_resistance_factor")),
+            row.flights,
+            row.end_reason,
+            row.end_segment
+                .as_deref()
+                .map_or(String::new(), |g| format!(" in {g}")),
+            if ends.is_empty() {
+                "no draw flew".to_string()
+            } else {
+                ends.join(", ")
+            },
+        ));
+        rows.push(object(output::to_value(&row, "results")?));
+    }
+    if let Some(p) = stats.probability("infeasible").filter(|p| *p > 0.0) {
+        let w = format!(
+            "{} of the draws cannot fly the first flight on a new pack; their numbers are left \
+             out of the bands",
+            pct(Some(p))
+        );
+        output::warn(w);
+    }
+    let mut inputs = json!({
+        "scenario": output::to_value(&req.spec, "inputs.scenario")?,
+        "mission": output::to_value(&req.mission, "inputs.mission")?,
+        "max_cycles": req.options.max_cycles,
+    });
+    if let Some(v) = speed_kmh {
+        inputs["speed_kmh"] = json!(v);
+    }
+    Banded {
+        command: "lifetime",
+        inputs,
+        rows,
+        row_key: "scenario",
+        stats: &stats,
+        draws,
+        parameters: sampler.parameters().to_vec(),
+        answer,
+    }
+    .render(format)
+}
+
 /// `eaplan optimize --draws` on the full-discharge mission.
 ///
 /// # Errors

@@ -333,3 +333,100 @@ fn fleet_simulate_bands_and_spares_for() {
     assert!(err.contains("expected a probability in (0, 1]"), "{err}");
     let _ = std::fs::remove_file(p);
 }
+
+/// The committed VAH01 scenario (its `[fade.uncertainty]` holds the fits' standard errors).
+fn vah01() -> String {
+    concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/evtol-vtc6/scenario.toml"
+    )
+    .to_string()
+}
+
+#[test]
+fn segment_lifetime_bands_repeat_on_any_thread_count_and_keep_the_lifetime_shape() {
+    let cfg = vah01();
+    let args = [
+        "lifetime", "--config", &cfg, "--draws", "40", "--seed", "1", "--format", "json",
+    ];
+    let one = eaplan_env(&args, "1");
+    assert_eq!(one.stdout, eaplan_env(&args, "2").stdout);
+    let v = json(&one);
+    assert_eq!(v["command"], "lifetime");
+    assert_eq!(v["montecarlo"]["draws"], 40);
+    assert_eq!(
+        v["montecarlo"]["parameters"],
+        serde_json::json!(["fade[vah01].alpha", "fade[vah01].resistance_alpha"])
+    );
+    let rows = v["results"].as_array().unwrap();
+    assert_eq!(rows.len(), 1);
+    let r = &rows[0];
+    // The nominal segments row, its bands and the end-reason probabilities.
+    for k in [
+        "scenario",
+        "flights",
+        "end_reason",
+        "end_segment",
+        "final_resistance_factor",
+        "bands",
+        "p_end_voltage_cutoff",
+        "p_end_eol",
+        "p_infeasible",
+    ] {
+        assert!(r.get(k).is_some(), "{k} missing in {r}");
+    }
+    assert_eq!(r["end_reason"], "voltage-cutoff");
+    assert_eq!(r["p_end_voltage_cutoff"], 1.0);
+    let b = &r["bands"];
+    for m in [
+        "flights",
+        "total_duration_h",
+        "first_dod",
+        "last_dod",
+        "final_soh",
+        "final_resistance_factor",
+    ] {
+        let (p10, p50, p90) = (
+            b[m]["p10"].as_f64().unwrap(),
+            b[m]["p50"].as_f64().unwrap(),
+            b[m]["p90"].as_f64().unwrap(),
+        );
+        assert!(p10 <= p50 && p50 <= p90, "{m}: {}", b[m]);
+    }
+    // The median life is near the nominal one (the fits' errors are centred; 40 draws).
+    let nominal = r["flights"].as_f64().unwrap();
+    let p50 = b["flights"]["p50"].as_f64().unwrap();
+    assert!((p50 / nominal - 1.0).abs() < 0.05, "{p50} vs {nominal}");
+    // CSV: the suffixed columns.
+    let csv = eaplan(&[
+        "lifetime", "--config", &cfg, "--draws", "8", "--format", "csv",
+    ]);
+    assert!(csv.status.success());
+    let head = String::from_utf8(csv.stdout).unwrap();
+    let head = head.lines().next().unwrap().to_string();
+    for c in [
+        "flights_p10",
+        "final_resistance_factor_p90",
+        "p_end_voltage_cutoff",
+    ] {
+        assert!(head.split(',').any(|h| h == c), "{c} not in {head}");
+    }
+}
+
+#[test]
+fn segment_lifetime_draws_need_an_uncertainty_table() {
+    let text = std::fs::read_to_string(vah01()).unwrap();
+    let cut = text.find("[fade.uncertainty]").unwrap();
+    let end = cut + text[cut..].find("\n\n").unwrap();
+    let p = std::env::temp_dir().join(format!("eaplan-mc-seg-{}.toml", std::process::id()));
+    std::fs::write(&p, format!("{}{}", &text[..cut], &text[end..])).unwrap();
+    let o = eaplan(&["lifetime", "--config", p.to_str().unwrap(), "--draws", "5"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("no parameter of the scenario carries a distribution"),
+        "{e}"
+    );
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    assert!(o.stdout.is_empty());
+}

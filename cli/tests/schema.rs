@@ -240,6 +240,56 @@ fn every_command_has_its_pinned_schema() {
                 ),
             ],
         },
+        Case {
+            args: &[
+                "lifetime",
+                "--config",
+                concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/../examples/evtol-vtc6/scenario.toml"
+                ),
+                "--draws",
+                "2",
+            ],
+            top: &[
+                "schema_version",
+                "command",
+                "inputs",
+                "montecarlo",
+                "results",
+                "warnings",
+            ],
+            inputs: &["scenario", "mission", "max_cycles"],
+            tables: &[
+                (
+                    "montecarlo",
+                    &["draws", "seed", "parameters", "quantile_rel_error"],
+                ),
+                (
+                    "results",
+                    &[
+                        "scenario",
+                        "capacity_ah",
+                        "speed_kmh",
+                        "power_scale",
+                        "flights",
+                        "end_reason",
+                        "end_segment",
+                        "total_duration_h",
+                        "first_dod",
+                        "last_dod",
+                        "final_soh",
+                        "final_resistance_factor",
+                        "bands",
+                        "p_end_voltage_cutoff",
+                        "p_end_eol",
+                        "p_end_dod_limit",
+                        "p_end_cycle_cap",
+                        "p_infeasible",
+                    ],
+                ),
+            ],
+        },
     ];
     for c in cases {
         let v = json(c.args);

@@ -41,10 +41,17 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     }
     let req = a.scenario.resolve_mission(&a.mission)?;
     if let MissionSpec::Segments(_) = &req.mission {
-        if draws.is_some() {
-            return Err(CliError::usage(
-                "--draws is not available for segment missions yet",
-            ));
+        if let Some(d) = draws {
+            let speeds = a.speed.map(|v| [v]);
+            for w in envelope_check(
+                &req.scenario,
+                &req.mission,
+                speeds.as_ref().map(|s| &s[..]),
+                &req.options,
+            )? {
+                output::warn(w);
+            }
+            return crate::montecarlo::segments_lifetime(&req, a.speed, d, a.output.format);
         }
         return segments(&req, a);
     }

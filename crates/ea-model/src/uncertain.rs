@@ -28,8 +28,9 @@
 //!
 //! Parameters that may vary: `aircraft.{mass_kg, wing_area_m2, air_density_kg_m3, efficiency,
 //! cd0, k}`, `battery.{capacity_ah, voltage_v, eol_soh, one_c_current_a}` (the last only when
-//! set) and `fade.{alpha, alpha_exp, beta, calendar_per_sqrt_day}` (`alpha_exp`, `beta` only for
-//! the sqrt-exp law; an absent calendar coefficient has nominal 0).
+//! set) and `fade.{alpha, alpha_exp, beta, calendar_per_sqrt_day, resistance_alpha}` (`alpha_exp`,
+//! `beta` only for the sqrt-exp law; an absent calendar coefficient has nominal 0;
+//! `resistance_alpha` is the `alpha` of the fade's `resistance` law, only when it has one).
 //!
 //! # One draw
 //!
@@ -135,6 +136,7 @@ pub const FADE_PARAMS: &[Param] = &[
     ("alpha_exp", ""),
     ("beta", "cycles"),
     ("calendar_per_sqrt_day", "1/√day"),
+    ("resistance_alpha", ""),
 ];
 /// Keys of each table that are not numbers (they can never carry a distribution).
 const NOT_NUMBERS: &[&str] = &["name", "law", "cell", "cell_file", "uncertainty"];
@@ -164,7 +166,14 @@ fn fade_slot(f: &mut FadeSpec, i: usize) -> Option<&mut f64> {
         0 => Some(&mut f.alpha),
         1 => f.alpha_exp.as_mut(),
         2 => f.beta.as_mut(),
-        _ => Some(f.calendar_per_sqrt_day.get_or_insert(0.0)),
+        3 => Some(f.calendar_per_sqrt_day.get_or_insert(0.0)),
+        _ => match f.resistance.as_mut() {
+            Some(
+                crate::resistance::ResistanceSpec::Linear { alpha }
+                | crate::resistance::ResistanceSpec::Sqrt { alpha },
+            ) => Some(alpha),
+            None => None,
+        },
     }
 }
 
@@ -419,6 +428,11 @@ impl ScenarioSampler {
                             "the {law_name} law has no {}: only sqrt-exp does",
                             FADE_PARAMS[i].0
                         ))
+                    } else if i == 4 && f.resistance.is_none() {
+                        Err(
+                            "has no nominal value: the fade gives no resistance = { law, alpha }"
+                                .into(),
+                        )
                     } else {
                         Ok(())
                     }
@@ -547,6 +561,33 @@ mod tests {
     }
 
     #[test]
+    fn the_resistance_alpha_draws_after_the_covariance() {
+        // A fitted block: the capacity law's covariance first, then the resistance law's alpha.
+        let fade = format!(
+            "{SQRT}resistance = {{ law = \"linear\", alpha = 1.8e-4 }}\n[fade.uncertainty]\n\
+             resistance_alpha = {{ normal = 1e-5 }}\ncovariance = [[4e-10]]\n"
+        );
+        let s: ScenarioSpec = toml::from_str(&base("", &fade)).unwrap(); // not validated: no pack
+        let sm = ScenarioSampler::new(&s).unwrap();
+        assert_eq!(
+            sm.parameters(),
+            &[
+                "fade[sqrt].alpha".to_string(),
+                "fade[sqrt].resistance_alpha".into()
+            ]
+        );
+        let a = sm.draw(7, 3);
+        let mut r = DrawRng::for_draw(7, 3);
+        let alpha = 2.41e-3 + 2e-5 * r.standard_normal();
+        let ra = 1.8e-4 + 1e-5 * r.standard_normal();
+        assert_eq!(a.fade[0].alpha, alpha);
+        assert_eq!(
+            a.fade[0].resistance,
+            Some(crate::resistance::ResistanceSpec::Linear { alpha: ra })
+        );
+    }
+
+    #[test]
     fn round_trips_through_toml() {
         let s = spec_with(&base(
             "uncertainty = { voltage_v = { uniform = [240, 260] } }",
@@ -593,6 +634,11 @@ mod tests {
                 "uncertainty = { one_c_current_a = { normal = 1 } }",
                 SQRT.to_string(),
                 "invalid battery.uncertainty.one_c_current_a: has no nominal value",
+            ),
+            (
+                "",
+                format!("{SQRT}[fade.uncertainty]\nresistance_alpha = {{ normal = 1e-5 }}\n"),
+                "invalid fade[sqrt].uncertainty.resistance_alpha: has no nominal value",
             ),
             (
                 "",

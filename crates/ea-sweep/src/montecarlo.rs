@@ -25,7 +25,7 @@
 //! Limits: 1 to [`MAX_DRAWS`] draws per run.
 
 use ea_model::lifetime::{LifetimeOptions, LifetimeSummary};
-use ea_model::mission::{FixedLegSpec, MissionSpec};
+use ea_model::mission::{AnyMission, FixedLegSpec, MissionSpec};
 use ea_model::params::{Scenario, ScenarioSpec};
 use ea_model::uncertain::ScenarioSampler;
 use ea_model::uncertainty::{Bands, QuantileSketch};
@@ -597,6 +597,123 @@ pub fn fixed_leg(req: &Resolved) -> Option<FixedLegSpec> {
     }
 }
 
+/// Metrics of [`segments_lifetimes`], per fade scenario: the numbers of a segments lifetime row
+/// ([`crate::sweep::SegmentsRow`]).
+pub const SEGMENTS_METRICS: [&str; 6] = [
+    "flights",
+    "total_duration_h",
+    "first_dod",
+    "last_dod",
+    "final_soh",
+    "final_resistance_factor",
+];
+
+/// End reasons of a segments lifetime; each is the event `end_REASON:NAME` (`-` written `_`),
+/// e.g. `end_voltage_cutoff:vah01`.
+pub const SEGMENTS_ENDS: [&str; 4] = ["voltage-cutoff", "eol", "dod-limit", "cycle-cap"];
+
+/// Bands on the lifetime of every fade scenario of `req` on its segments mission (cruise
+/// segments without a speed of their own at `speed_kmh`): rows = scenario names, metrics
+/// [`SEGMENTS_METRICS`], events `end_REASON:NAME` ([`SEGMENTS_ENDS`]) and `infeasible` (the
+/// drawn pack cannot fly the first flight: its numbers are left out of the bands).
+///
+/// When only `[[fade]]` parameters vary (the capacity and resistance laws, not the aircraft or
+/// the battery), every draw flies the nominal mission, built once; otherwise each draw builds
+/// its own.
+///
+/// # Errors
+/// As [`lifetimes`]; a mission that is not a segments mission; a resistance law on another
+/// mission.
+pub fn segments_lifetimes(
+    req: &Resolved,
+    speed_kmh: Option<f64>,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<McStats, Error> {
+    let sampler = sampler(&req.spec)?;
+    if !matches!(req.mission, MissionSpec::Segments(_)) {
+        return Err(Error::invalid(
+            "mission",
+            format!(
+                "segment-mission bands need a segments mission, not {}",
+                req.mission.kind_name()
+            ),
+        ));
+    }
+    crate::study::check_resistance(&req.scenario, &req.mission)?;
+    let speed_ms = speed_kmh
+        .map(|v| crate::study::check_speed("speed", v).map(ea_model::units::kmh_to_ms))
+        .transpose()?;
+    let mission = &req.mission;
+    let build = |s: &Scenario| -> Result<AnyMission, Error> {
+        Ok(match speed_ms {
+            Some(v) => mission.build(s, v)?,
+            None => mission.build_without_speed(s)?,
+        })
+    };
+    let shared = if sampler.parameters().iter().all(|p| p.starts_with("fade[")) {
+        Some(build(&req.scenario)?)
+    } else {
+        None
+    };
+    let names: Vec<String> = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
+    let nm = SEGMENTS_METRICS.len();
+    let ne = SEGMENTS_ENDS.len();
+    let mut events: Vec<String> = names
+        .iter()
+        .flat_map(|n| {
+            SEGMENTS_ENDS
+                .iter()
+                .map(move |r| format!("end_{}:{n}", r.replace('-', "_")))
+        })
+        .collect();
+    events.push("infeasible".into());
+    let layout = Layout {
+        study: "lifetime-segments".into(),
+        slots: names
+            .iter()
+            .flat_map(|n| {
+                SEGMENTS_METRICS
+                    .iter()
+                    .map(move |m| (n.clone(), m.to_string()))
+            })
+            .collect(),
+        events,
+    };
+    let options = req.options;
+    run(&sampler, layout, draws, progress, |s, v, e| {
+        let own;
+        let m = match &shared {
+            Some(m) => m,
+            None => {
+                own = build(s)?;
+                &own
+            }
+        };
+        if let AnyMission::Segments(seg) = m
+            && seg.start_problem().is_some()
+        {
+            e[ne * names.len()] = true;
+            return Ok(());
+        }
+        for (i, f) in s.fades.iter().enumerate() {
+            let life = crate::study::life(s, f, m, &options, None)?;
+            v[nm * i..nm * (i + 1)].copy_from_slice(&[
+                life.cycles as f64,
+                life.total_duration_s / 3600.0,
+                life.first_dod,
+                life.last_dod,
+                life.final_soh,
+                life.final_resistance_factor,
+            ]);
+            if let Some(r) = SEGMENTS_ENDS.iter().position(|r| *r == life.stop.as_str()) {
+                e[ne * i + r] = true;
+            }
+        }
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -622,6 +739,96 @@ mod tests {
         }
         .resolve()
         .unwrap()
+    }
+
+    /// The committed VAH01 scenario with its laws 4× faster (≈ 300-flight lives, for debug
+    /// builds) and `sigma` lognormal on both alphas.
+    fn vah01(sigma: f64, battery: Option<(&str, Distribution)>) -> Resolved {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples/evtol-vtc6/scenario.toml");
+        let mut spec = crate::config::load_file(&path).unwrap();
+        let f = &mut spec.fade[0];
+        f.alpha *= 4.0;
+        if let Some(
+            ea_model::resistance::ResistanceSpec::Linear { alpha }
+            | ea_model::resistance::ResistanceSpec::Sqrt { alpha },
+        ) = f.resistance.as_mut()
+        {
+            *alpha *= 4.0;
+        }
+        f.uncertainty = Some(FadeUncertainty {
+            params: [
+                ("alpha".to_string(), Distribution::Lognormal { sigma }),
+                (
+                    "resistance_alpha".to_string(),
+                    Distribution::Lognormal { sigma },
+                ),
+            ]
+            .into(),
+            covariance: None,
+        });
+        spec.battery.uncertainty = battery.map(|(k, d)| [(k.to_string(), d)].into());
+        Request {
+            source: ScenarioSource::Spec(Box::new(spec)),
+            ..Request::default()
+        }
+        .resolve()
+        .unwrap()
+    }
+
+    #[test]
+    fn segment_draws_do_not_depend_on_threads_and_centre_on_the_nominal_life() {
+        let req = vah01(0.1, None);
+        let d = Draws::new(96, 5);
+        let on = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| segments_lifetimes(&req, None, &d, &Silent).unwrap())
+        };
+        let one = on(1);
+        assert_eq!(one, on(2));
+        assert_eq!(one.layout.study, "lifetime-segments");
+        let m = req.mission.build_without_speed(&req.scenario).unwrap();
+        let f = &req.scenario.fades[0];
+        let nominal = crate::study::life(&req.scenario, f, &m, &req.options, None).unwrap();
+        let b = one.bands(&f.name, "flights").unwrap();
+        // Flights fall monotonically with both alphas, whose medians are nominal: the median life
+        // is the nominal one, to the sampling error of 96 draws (≈ 3 % at σ = 0.1).
+        assert!(
+            (b.p50 / nominal.cycles as f64 - 1.0).abs() < 0.04,
+            "{b:?} vs {}",
+            nominal.cycles
+        );
+        assert!(b.p10 < b.p50 && b.p50 < b.p90, "{b:?}");
+        let r = one.bands(&f.name, "final_resistance_factor").unwrap();
+        assert!(r.p10 > 1.0 && r.p10 <= r.p90, "{r:?}");
+        // Every draw ends at the landing cutoff, as the nominal life does.
+        assert_eq!(nominal.stop.as_str(), "voltage-cutoff");
+        assert_eq!(one.probability("end_voltage_cutoff:vah01"), Some(1.0));
+        assert_eq!(one.probability("end_eol:vah01"), Some(0.0));
+        assert_eq!(one.probability("infeasible"), Some(0.0));
+        // The first flight does not depend on the fade laws: its DOD has no spread.
+        let dod = one.bands(&f.name, "first_dod").unwrap();
+        assert!((dod.p90 / dod.p10 - 1.0).abs() < 2.1e-3, "{dod:?}");
+    }
+
+    #[test]
+    fn segment_draws_of_the_battery_build_each_mission() {
+        // A drawn 1C current changes the stress, so each draw builds its own mission: the first
+        // DOD stays, the flights spread more than with the laws alone.
+        let req = vah01(
+            1e-9,
+            Some(("one_c_current_a", Distribution::Lognormal { sigma: 0.1 })),
+        );
+        let stats = segments_lifetimes(&req, None, &Draws::new(32, 9), &Silent).unwrap();
+        let b = stats.bands("vah01", "flights").unwrap();
+        assert!(b.p90 > b.p10 * 1.05, "{b:?}");
+        // Not a segments mission: refused.
+        let full = request(0.1, MissionSpec::FullDischarge);
+        let e = segments_lifetimes(&full, None, &Draws::new(2, 1), &Silent).unwrap_err();
+        assert!(e.to_string().contains("segments mission"), "{e}");
     }
 
     #[test]
