@@ -321,25 +321,29 @@ fn basis(h: &[CycleRecord], at: &[f64], unit: impl Fn(u64) -> f64) -> Vec<f64> {
         .collect()
 }
 
-/// Least squares `y ≈ α B` through the origin: `(α, rmse)`.
-fn through_origin(b: &[f64], y: &[f64]) -> (f64, f64) {
-    let a = b.iter().zip(y).map(|(b, y)| b * y).sum::<f64>() / b.iter().map(|b| b * b).sum::<f64>();
-    let rmse = (b
+/// Least squares `y ≈ α B` through the origin: `(α, rmse, standard error of α)` (the standard
+/// error with `N − 1` degrees of freedom: `√(SSR/(N−1) / ΣB²)`).
+fn through_origin(b: &[f64], y: &[f64]) -> (f64, f64, f64) {
+    let bb = b.iter().map(|b| b * b).sum::<f64>();
+    let a = b.iter().zip(y).map(|(b, y)| b * y).sum::<f64>() / bb;
+    let ssr = b
         .iter()
         .zip(y)
         .map(|(b, y)| (y - a * b).powi(2))
-        .sum::<f64>()
-        / b.len() as f64)
-        .sqrt();
-    (a, rmse)
+        .sum::<f64>();
+    let rmse = (ssr / b.len() as f64).sqrt();
+    let se = (ssr / (b.len() as f64 - 1.0) / bb).sqrt();
+    (a, rmse, se)
 }
 
 struct Fit {
     cell: CellSpec,
     n: f64,
     r0: f64,
-    fade: (LawKind, f64, f64),
-    res: (ResistanceSpec, f64),
+    /// Law, alpha, RMSE, standard error of alpha.
+    fade: (LawKind, f64, f64, f64),
+    /// Law, RMSE, standard error of its alpha.
+    res: (ResistanceSpec, f64, f64),
 }
 
 fn fit(dir: &Path) -> Result<Fit, Box<dyn std::error::Error>> {
@@ -349,24 +353,24 @@ fn fit(dir: &Path) -> Result<Fit, Box<dyn std::error::Error>> {
     let y_res: Vec<f64> = data.dcir_r.iter().map(|r| r - 1.0).collect();
     let lin = |_: u64| Linear { alpha: 1.0 }.alpha;
     let sq = |k: u64| 0.5 / (k as f64).sqrt();
-    let mut fade = (LawKind::Sqrt, 6e-3, f64::NAN);
-    let mut res = (ResistanceSpec::Linear { alpha: 4e-4 }, f64::NAN);
+    let mut fade = (LawKind::Sqrt, 6e-3, f64::NAN, f64::NAN);
+    let mut res = (ResistanceSpec::Linear { alpha: 4e-4 }, f64::NAN, f64::NAN);
     for _ in 0..6 {
         let spec = scenario(&cell, data.r0_ohm, None, (fade.0, fade.1), res.0);
         let h = fly(&spec, 829)?;
-        let (a_lin, e_lin) = through_origin(&basis(&h, &data.rpt_n, lin), &y_cap);
-        let (a_sq, e_sq) = through_origin(&basis(&h, &data.rpt_n, sq), &y_cap);
+        let (a_lin, e_lin, s_lin) = through_origin(&basis(&h, &data.rpt_n, lin), &y_cap);
+        let (a_sq, e_sq, s_sq) = through_origin(&basis(&h, &data.rpt_n, sq), &y_cap);
         fade = if e_sq <= e_lin {
-            (LawKind::Sqrt, a_sq, e_sq)
+            (LawKind::Sqrt, a_sq, e_sq, s_sq)
         } else {
-            (LawKind::Linear, a_lin, e_lin)
+            (LawKind::Linear, a_lin, e_lin, s_lin)
         };
-        let (r_lin, f_lin) = through_origin(&basis(&h, &data.dcir_n, lin), &y_res);
-        let (r_sq, f_sq) = through_origin(&basis(&h, &data.dcir_n, sq), &y_res);
+        let (r_lin, f_lin, rs_lin) = through_origin(&basis(&h, &data.dcir_n, lin), &y_res);
+        let (r_sq, f_sq, rs_sq) = through_origin(&basis(&h, &data.dcir_n, sq), &y_res);
         res = if f_sq <= f_lin {
-            (ResistanceSpec::Sqrt { alpha: r_sq }, f_sq)
+            (ResistanceSpec::Sqrt { alpha: r_sq }, f_sq, rs_sq)
         } else {
-            (ResistanceSpec::Linear { alpha: r_lin }, f_lin)
+            (ResistanceSpec::Linear { alpha: r_lin }, f_lin, rs_lin)
         };
     }
     Ok(Fit {
@@ -389,7 +393,7 @@ fn write_scenario(path: &Path, f: &Fit) -> std::io::Result<()> {
     let CurveSpec::Monotone { d_mah, f: fk } = &f.cell.curve else {
         unreachable!("the fit writes a monotone curve")
     };
-    let (law, alpha, rmse) = f.fade;
+    let (law, alpha, rmse, se) = f.fade;
     let law = if law == LawKind::Sqrt {
         "sqrt"
     } else {
@@ -429,6 +433,12 @@ name = "vah01"
 law = "{law}"
 alpha = {alpha:.6e}
 resistance = {{ law = "{rlaw}", alpha = {ralpha:.6e} }}
+# Parameter uncertainty of the two fits, for --draws: the standard errors of the least squares
+# (through the origin, N - 1 degrees of freedom), the capacity law's as its 1x1 covariance. Bands
+# from them show what the data leave open about the laws, not the model's own error.
+[fade.uncertainty]
+covariance = [[{var:.6e}]]
+resistance_alpha = {{ normal = {rse:.6e} }}
 
 [pack]
 series = 1
@@ -465,6 +475,8 @@ power_w = 54.0
 duration_s = 105.0
 "#,
         rres = f.res.1,
+        var = se * se,
+        rse = f.res.2,
         cap = f.cell.capacity_mah / 1000.0,
         r0 = f.r0,
         ver = CELL_SCHEMA_VERSION,
@@ -486,8 +498,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&out)?;
     write_scenario(&out.join("scenario.toml"), &f)?;
     println!(
-        "n = {:.4}, R0 = {:.5} ohm, capacity {:?} alpha = {:.4e} (rmse {:.4}), resistance {:?} (rmse {:.4})",
-        f.n, f.r0, f.fade.0, f.fade.1, f.fade.2, f.res.0, f.res.1
+        "n = {:.4}, R0 = {:.5} ohm, capacity {:?} alpha = {:.4e} ± {:.2e} (rmse {:.4}), resistance {:?} ± {:.2e} (rmse {:.4})",
+        f.n, f.r0, f.fade.0, f.fade.1, f.fade.3, f.fade.2, f.res.0, f.res.2, f.res.1
     );
     println!("wrote {}", out.join("scenario.toml").display());
     // Fly the file as written and compare with the measured landings.

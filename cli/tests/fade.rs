@@ -518,8 +518,10 @@ fn a_segment_life_beyond_its_envelope_warns() {
         "/../examples/evtol-vtc6/scenario.toml"
     ))
     .unwrap();
-    let law = "resistance = { law = \"linear\", alpha = 1.802428e-4 }";
-    assert!(t.contains(law));
+    let law = t
+        .lines()
+        .find(|l| l.starts_with("resistance = { law = \"linear\""))
+        .unwrap();
     let s = Scratch::new("segenv");
     let run = |env: &str| {
         let cfg = s.write("v.toml", &t.replace(law, &format!("{law}\n{env}")));

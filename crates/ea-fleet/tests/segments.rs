@@ -74,10 +74,11 @@ fn one_tail_on_a_segment_route_equals_the_lifetime_flight_for_flight() {
     // without the resistance law the same pack lives longer: the fleet flies it
     let no_growth = simulate(
         &FleetSpec::from_toml(
-            &vah01_fleet(SEGMENT_ROUTE).replace(
-                "resistance = { law = \"linear\", alpha = 1.802428e-4 }\n",
-                "",
-            ),
+            &vah01_fleet(SEGMENT_ROUTE)
+                .lines()
+                .filter(|l| !l.starts_with("resistance = {") && !l.starts_with("resistance_alpha"))
+                .collect::<Vec<_>>()
+                .join("\n"),
             "f.toml",
         )
         .unwrap(),
