@@ -65,7 +65,7 @@
 //! (its modified equation); the integral is Gauss–Legendre on panels cut at the curve's knots,
 //! with the current at each node from a table of the power balance's root, and each segment's end
 //! is found by Newton's method on the panel's interpolant (details, assumptions and where it does
-//! not apply in `quadrature.rs`). About 200 node evaluations per VAH01 flight instead of 980
+//! not apply in `quadrature.rs`). About 90–100 node evaluations per VAH01 flight instead of 980
 //! steps, no power function or Newton iteration per node. It agrees with the 1 s march to
 //! 5·10⁻⁷ in charge and 1 µV in voltage (without the `Δt/2` term the difference would be
 //! 4·10⁻⁴ and 1.1 mV: the march's own step error). A flight that stops (cutoff, capacity, the
