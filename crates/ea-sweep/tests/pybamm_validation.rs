@@ -176,3 +176,71 @@ fn pybamm_rational_is_rejected_or_sound() {
     let m = fitted(ModelChoice::Monotone);
     assert!(matches!(m.curve, CurveSpec::Monotone { .. }));
 }
+
+/// Segment flights by quadrature on the fitted LG M50 cell: a monotone curve with many knots
+/// (small panels, the segment ends often in a different panel than the plain integral says), so
+/// the quadrature's panel walk is tested where it is hardest. With the rate-aware behaviour the
+/// step march flies every flight; with `rate = "plain"` the quadrature agrees with it.
+#[test]
+fn segment_quadrature_on_the_fitted_cell_equals_the_step_march() {
+    use ea_model::mission::{SegmentSpec, Segments, SegmentsOutcome, SegmentsSpec};
+    let spec = fitted(ModelChoice::Monotone);
+    let CurveSpec::Monotone { d_mah, .. } = &spec.curve else {
+        panic!("a monotone curve")
+    };
+    assert!(d_mah.len() > 50, "{} knots", d_mah.len());
+    let mission = SegmentsSpec {
+        segment: vec![
+            SegmentSpec::power("takeoff", 60.0, 75.0),
+            SegmentSpec::power("cruise", 15.0, 1300.5),
+            SegmentSpec::power("landing", 55.0, 104.3),
+        ],
+        dod_max: 1.0,
+        dod_ref: ea_model::mission::DodRef::Design,
+        power_scale: 1.0,
+    };
+    for rate in [RateBehaviour::Auto, RateBehaviour::Plain] {
+        let s = ea_model::params::ScenarioSpec {
+            pack: Some(ea_model::pack::PackSpec {
+                cutoff_voltage_v: Some(2.5),
+                cell_resistance_ohm: Some(0.02),
+                rate,
+                ..ea_model::pack::PackSpec::with_cell(1, 1, spec.clone())
+            }),
+            ..ea_model::params::ScenarioSpec::default()
+        }
+        .validate()
+        .unwrap();
+        let quad = Segments::new(&mission, &s, None).unwrap();
+        assert_eq!(quad.uses_quadrature(), rate == RateBehaviour::Plain);
+        let step = quad.clone().with_step_march();
+        let q0 = s.battery.capacity_c();
+        let (mut flew, mut worst_q, mut worst_v) = (0, 0.0f64, 0.0f64);
+        for hk in 0..=12 {
+            for rk in 0..=8 {
+                let (h, r) = (1.0 - 0.025 * f64::from(hk), 1.0 + 0.25 * f64::from(rk));
+                match (quad.fly(h * q0, r), step.fly(h * q0, r)) {
+                    (
+                        SegmentsOutcome::Flew {
+                            charge_c: a,
+                            voltage: Some(va),
+                        },
+                        SegmentsOutcome::Flew {
+                            charge_c: b,
+                            voltage: Some(vb),
+                        },
+                    ) => {
+                        flew += 1;
+                        assert_eq!(va.segment, vb.segment);
+                        worst_q = worst_q.max((a / b - 1.0).abs());
+                        worst_v = worst_v.max((va.min_voltage_v - vb.min_voltage_v).abs());
+                    }
+                    (a, b) => assert_eq!(a, b, "h {h} r {r}"),
+                }
+            }
+        }
+        println!("{rate:?}: {flew} flights flew, worst charge {worst_q:e}, voltage {worst_v:e} V");
+        assert!(flew > 40, "{flew}");
+        assert!(worst_q < 1e-5 && worst_v < 1e-4, "{worst_q:e} {worst_v:e}");
+    }
+}

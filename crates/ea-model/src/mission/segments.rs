@@ -640,7 +640,8 @@ impl PackMarch {
                 cap,
                 &cell_power_w,
                 dt_s,
-                table.iter().all(|[_, df]| *df <= 0.0),
+                // Non-increasing, to rounding (an interpolant flat between equal knots).
+                table.iter().all(|[f0, df]| *df <= 1e-12 * f0.abs()),
             )
         };
         Ok(Self {
