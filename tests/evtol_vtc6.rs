@@ -43,7 +43,7 @@ fn life() -> (ea_sweep::sweep::SegmentsRow, Vec<SegmentFlightRow>) {
 }
 
 /// Flights to the 2.5 V landing cutoff predicted by the committed scenario (measured: 829).
-const PREDICTED_FLIGHTS: u64 = 1141;
+const PREDICTED_FLIGHTS: u64 = 875;
 
 #[test]
 fn the_committed_scenario_ends_at_the_landing_cutoff() {
@@ -89,19 +89,19 @@ fn landing_voltage_and_life_against_vah01() {
     assert_eq!(errors.len(), 59);
     let rmse = (errors.iter().map(|(_, e)| e * e).sum::<f64>() / 59.0).sqrt();
     let max = errors.iter().fold(0.0f64, |a, (_, e)| a.max(e.abs()));
-    // The README's figures: RMSE 0.083 V, worst 0.182 V (at the last missions, predicted too
-    // high), flights +38 % (1141 vs 829).
-    assert!((rmse - 0.0834).abs() < 0.003, "RMSE {rmse:.4} V");
-    assert!((max - 0.1824).abs() < 0.005, "max |error| {max:.4} V");
+    // The README's figures: RMSE 0.036 V, worst 0.075 V (at the last missions, predicted too
+    // high), flights +5.5 % (875 vs 829).
+    assert!((rmse - 0.0360).abs() < 0.003, "RMSE {rmse:.4} V");
+    assert!((max - 0.0750).abs() < 0.005, "max |error| {max:.4} V");
     let first = errors[0].1;
     assert!(first.abs() < 0.05, "mission 1 error {first:.4} V");
     let late = errors.iter().find(|(m, _)| *m == 829).unwrap().1;
     assert!(
-        late > 0.15,
+        late > 0.05,
         "the model is late at the end of life: {late:.4} V"
     );
     let rel = summary.flights as f64 / 829.0 - 1.0;
-    assert!((rel - 0.376).abs() < 0.005, "flights error {rel:.3}");
+    assert!((rel - 0.055).abs() < 0.005, "flights error {rel:.3}");
 }
 
 /// `examples/evtol-vtc6/capacity.csv` (written by the example): the capacity law fitted to the

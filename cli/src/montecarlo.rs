@@ -523,8 +523,9 @@ pub fn segments_lifetime(
     Banded {
         command: "lifetime",
         inputs,
+        row_names: names_by(&rows, "scenario"),
         rows,
-        row_key: "scenario",
+        compact_table: false,
         stats: &stats,
         draws,
         parameters: sampler.parameters().to_vec(),

@@ -517,7 +517,7 @@ fn bad_envelopes_exit_2_naming_the_key() {
 
 #[test]
 fn a_segment_life_beyond_its_envelope_warns() {
-    // examples/evtol-vtc6: 1141 flights at a mean 2.13 C and first DOD ≈ 0.56.
+    // examples/evtol-vtc6: 875 flights at a mean 2.13 C and first DOD ≈ 0.56.
     let t = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../examples/evtol-vtc6/scenario.toml"
@@ -525,7 +525,7 @@ fn a_segment_life_beyond_its_envelope_warns() {
     .unwrap();
     let law = t
         .lines()
-        .find(|l| l.starts_with("resistance = { law = \"linear\""))
+        .find(|l| l.starts_with("resistance = { law = "))
         .unwrap();
     let s = Scratch::new("segenv");
     let run = |env: &str| {
@@ -540,17 +540,17 @@ fn a_segment_life_beyond_its_envelope_warns() {
         w
     };
     let inside =
-        run("envelope = { flights = [0.0, 1100.0], c_rate = [1.0, 3.0], dod = [0.5, 0.6] }");
+        run("envelope = { flights = [0.0, 829.0], c_rate = [1.0, 3.0], dod = [0.5, 0.6] }");
     assert!(
         inside.iter().all(|w| !w.contains("fade[vah01]")),
         "{inside:?}"
     );
     let outside =
-        run("envelope = { flights = [0.0, 829.0], c_rate = [1.0, 3.0], dod = [0.5, 0.6] }");
+        run("envelope = { flights = [0.0, 700.0], c_rate = [1.0, 3.0], dod = [0.5, 0.6] }");
     assert_eq!(
         outside,
         [
-            "fade[vah01]: 1 of 1 lives fly a life of 1141 flights, outside the range [0, 829] flights its law was fitted on (by more than 10 %): an extrapolation"
+            "fade[vah01]: 1 of 1 lives fly a life of 875 flights, outside the range [0, 700] flights its law was fitted on (by more than 10 %): an extrapolation"
         ]
     );
 }

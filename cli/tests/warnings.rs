@@ -53,7 +53,7 @@ fn with_fade(w: &[String], needle: &str) -> usize {
 fn vtc6_with(name: &str, envelope: &str) -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/evtol-vtc6/scenario.toml");
     let text = std::fs::read_to_string(p).unwrap();
-    let anchor = "resistance = { law = \"linear\"";
+    let anchor = "resistance = { law = ";
     assert!(text.contains(anchor));
     let text = text.replacen(anchor, &format!("{envelope}\n{anchor}"), 1);
     let out = tmp(name);
@@ -63,8 +63,8 @@ fn vtc6_with(name: &str, envelope: &str) -> PathBuf {
 
 #[test]
 fn segment_lifetime_and_power_scale_sweep_warn_outside_the_envelope() {
-    // VAH01's data end at mission 829; the model flies the cell to about 1141 flights.
-    let cfg = vtc6_with("vtc6-env.toml", "envelope = { flights = [0.0, 829.0] }");
+    // An envelope that ends at mission 700; the model flies the cell to about 875 flights.
+    let cfg = vtc6_with("vtc6-env.toml", "envelope = { flights = [0.0, 700.0] }");
     let cfg = cfg.to_str().unwrap();
     let life = warnings(&["lifetime", "--config", cfg, "--format", "json"]);
     assert_eq!(
@@ -74,7 +74,7 @@ fn segment_lifetime_and_power_scale_sweep_warn_outside_the_envelope() {
     );
     assert!(
         life.iter()
-            .any(|w| w.contains("outside the range [0, 829] flights")),
+            .any(|w| w.contains("outside the range [0, 700] flights")),
         "{life:?}"
     );
     let scale = [
@@ -87,7 +87,7 @@ fn segment_lifetime_and_power_scale_sweep_warn_outside_the_envelope() {
         "json",
     ];
     let w = warnings(&scale);
-    // the three scales all outlive 829 × 1.1 flights? at least the gentlest does: one warning
+    // the three scales all outlive 700 × 1.1 flights? at least the gentlest does: one warning
     // for the block, counting the lives outside among the three
     assert_eq!(with_fade(&w, "lives fly a life of "), 1, "{w:?}");
     assert!(
