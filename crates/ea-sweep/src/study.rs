@@ -73,7 +73,7 @@ pub fn check_speeds(speeds_kmh: &[f64]) -> Result<(), Error> {
 }
 
 /// The mission of `scenario` at every speed of `speeds_kmh`, in order (pack marches in
-/// parallel).
+/// parallel, nominal missions on the calling thread).
 ///
 /// # Errors
 /// Invalid mission parameters or speeds, or a voltage-aware pack that cannot start at any of
@@ -87,10 +87,14 @@ pub fn missions(
     mission.validate()?;
     check_resistance(scenario, mission)?;
     check_speeds(speeds_kmh)?;
-    let built: Vec<AnyMission> = speeds_kmh
-        .par_iter()
-        .map(|&v| mission.build(scenario, kmh_to_ms(v)))
-        .collect::<Result<_, _>>()?;
+    let build = |&v: &f64| mission.build(scenario, kmh_to_ms(v));
+    // Only a pack marches when a mission is built (milliseconds each); a nominal-voltage
+    // mission is a few arithmetic operations, done before another thread would wake.
+    let built: Vec<AnyMission> = if scenario.pack.is_some() {
+        speeds_kmh.par_iter().map(build).collect::<Result<_, _>>()?
+    } else {
+        speeds_kmh.iter().map(build).collect::<Result<_, _>>()?
+    };
     if let Some(first) = built.first()
         && built.iter().all(|m| !m.can_start())
     {
@@ -141,17 +145,24 @@ pub fn lives(
         // (≈ 0.1 µs): one flat allocation, and tasks of at least `CLOSED_FORMS_PER_TASK` lives
         // so that handing work to another thread does not cost more than the lives.
         let nf = scenario.fades.len();
-        return (0..missions.len() * nf)
+        let life = |t: usize| {
+            closed_or_loop(
+                scenario,
+                &scenario.fades[t % nf],
+                &missions[t / nf],
+                options,
+            )
+        };
+        let n = missions.len() * nf;
+        // A study of a few hundred lives (the paper's 303: ≈ 50 µs) is done before another
+        // thread would have woken up.
+        if n <= SEQUENTIAL_CLOSED_FORMS {
+            return (0..n).map(life).collect();
+        }
+        return (0..n)
             .into_par_iter()
             .with_min_len(CLOSED_FORMS_PER_TASK)
-            .map(|t| {
-                closed_or_loop(
-                    scenario,
-                    &scenario.fades[t % nf],
-                    &missions[t / nf],
-                    options,
-                )
-            })
+            .map(life)
             .collect();
     }
     let nf = scenario.fades.len();
@@ -210,8 +221,12 @@ pub fn lives(
     out
 }
 
-/// Closed-form lives per parallel task of [`lives`] (≈ 15 µs of work).
+/// Closed-form lives per parallel task of [`lives`] (≈ 20 µs of work).
 const CLOSED_FORMS_PER_TASK: usize = 128;
+
+/// Up to this many closed-form lives [`lives`] runs on the calling thread (≈ 0.2 ms of work):
+/// waking the pool would cost more than it saves.
+const SEQUENTIAL_CLOSED_FORMS: usize = 1024;
 
 /// Legs per task of [`nominal_lives`]: enough for the vector lanes to stay full as lives end,
 /// few enough that a 151-speed study gives both cores work.

@@ -93,6 +93,8 @@ struct Lanes {
     leg: Vec<f64>,
     dod_max: Vec<f64>,
     q_stop: Vec<f64>,
+    /// `k q/Q_stop`: the highest stress a lane flies while it is above `Q_stop`.
+    s_max: Vec<f64>,
     q: Vec<f64>,
     q_last: Vec<f64>,
     t: Vec<f64>,
@@ -109,6 +111,7 @@ struct Chunk {
     leg: [f64; W],
     dod_max: [f64; W],
     q_stop: [f64; W],
+    s_max: [f64; W],
     q: [f64; W],
     q_last: [f64; W],
     t: [f64; W],
@@ -133,6 +136,7 @@ impl Lanes {
             leg: take(&self.leg, at),
             dod_max: take(&self.dod_max, at),
             q_stop: take(&self.q_stop, at),
+            s_max: take(&self.s_max, at),
             q: take(&self.q, at),
             q_last: take(&self.q_last, at),
             t: take(&self.t, at),
@@ -166,6 +170,7 @@ impl Lanes {
                 &mut self.leg,
                 &mut self.dod_max,
                 &mut self.q_stop,
+                &mut self.s_max,
                 &mut self.q,
                 &mut self.q_last,
                 &mut self.t,
@@ -201,12 +206,17 @@ fn fly<L: FadeLaw>(
     // A lane cannot end while `Q ≥ Q_stop = max(SOH_eol Q0, q/DOD_max)` (with a margin for the
     // rounding of `q/Q`): a block in which no live lane of a vector can reach its `Q_stop`
     // skips the per-flight checks.
-    let q_stop = (0..padded)
+    let q_stop: Vec<f64> = (0..padded)
         .map(|i| eol_q.max(charge[i] / dod_max[i]) * SAFE)
+        .collect();
+    let k: Vec<f64> = each(&|l| l.stress_per_dod());
+    let s_max = (0..padded)
+        .map(|i| k[i] * charge[i] / q_stop[i] * SAFE)
         .collect();
     let mut lanes = Lanes {
         id: (0..padded).collect(),
-        k: each(&|l| l.stress_per_dod()),
+        k,
+        s_max,
         dur: each(&|l| l.duration_s()),
         leg: each(&|l| l.leg_m()),
         charge,
@@ -239,10 +249,7 @@ fn fly<L: FadeLaw>(
                 && (0..W).all(|l| {
                     alive >> l & 1 == 0
                         || c.q[l]
-                            - BLOCK as f64
-                                * SAFE
-                                * q0
-                                * L::Cursor::scaled(unit_max, c.k[l] * c.charge[l] / c.q_stop[l])
+                            - BLOCK as f64 * SAFE * q0 * L::Cursor::scaled(unit_max, c.s_max[l])
                             >= c.q_stop[l]
                 });
             if clear {
@@ -283,15 +290,24 @@ fn fly<L: FadeLaw>(
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn fly_clear<C: FadeCursor>(c: &mut Chunk, units: &[f64; BLOCK], q0: f64) {
-    for &unit in units {
+    // The capacity before the last flight is only read at the block's end.
+    let (last, rest) = units.split_last().expect("a block has flights");
+    for &unit in rest {
         for l in 0..W {
             let dod = c.charge[l] / c.q[l];
             c.t[l] += c.dur[l];
             c.x[l] += c.leg[l];
             c.drawn[l] += c.charge[l];
-            c.q_last[l] = c.q[l];
             c.q[l] -= c.q0_scaled::<C>(q0, unit, dod, l);
         }
+    }
+    for l in 0..W {
+        let dod = c.charge[l] / c.q[l];
+        c.t[l] += c.dur[l];
+        c.x[l] += c.leg[l];
+        c.drawn[l] += c.charge[l];
+        c.q_last[l] = c.q[l];
+        c.q[l] -= c.q0_scaled::<C>(q0, *last, dod, l);
     }
 }
 
