@@ -479,6 +479,10 @@ struct PackMarch {
 /// for the cells tested (checked in the tests).
 pub const TABLE_INTERVALS: usize = 8192;
 
+/// A flight whose fresh depth ends beyond this fraction of the cell's capacity is marched step
+/// by step instead of computed by quadrature (see [`Segments::uses_quadrature`]).
+pub const KNEE_FRACTION: f64 = 0.9;
+
 #[derive(Debug, Clone)]
 enum Draw {
     /// Current `P_k / U` in each segment.
@@ -691,6 +695,10 @@ impl PackMarch {
                 &self.durations_s,
                 &self.i_lim,
             )
+            // A flight that ends in the knee of the curve (beyond KNEE_FRACTION of the cell's
+            // capacity) is marched: there the march's own second-order step error, which the
+            // quadrature does not reproduce, reaches the mV.
+            && f.charge_as * (1000.0 / 3600.0) / h <= KNEE_FRACTION * self.cell.capacity_mah()
         {
             return SegmentsOutcome::Flew {
                 charge_c: f.charge_as * self.parallel,
@@ -916,7 +924,8 @@ impl Segments {
     }
 
     /// Whether flights that fly are computed by quadrature (a voltage-aware pack of a cell
-    /// without per-current curves, steps of at most 1 s, a monotone positive curve).
+    /// without per-current curves, steps of at most 1 s, a monotone positive curve); even then
+    /// a flight that ends beyond [`KNEE_FRACTION`] of the cell's capacity is marched.
     pub fn uses_quadrature(&self) -> bool {
         matches!(&self.draw, Draw::Pack(m) if m.quad.is_some())
     }
@@ -1327,9 +1336,9 @@ mod tests {
             // On Traub's cell (rational F), any three segments, SOH and grown resistance: a
             // flight that flies by quadrature gives the march's charge within 2·10⁻⁵ and its
             // lowest voltage within 1 mV, in the same segment; any other flight is the march's.
-            // (Scanned: below 10⁻⁶ and 20 µV but for flights ending beyond 94 % of the capacity,
-            // in the knee, where the march's own second-order step error grows: there up to
-            // 1.1·10⁻⁵ and 0.5 mV.)
+            // (Scanned: below 10⁻⁶ and 20 µV but for flights ending in the knee, where the
+            // march's own second-order step error grows, up to 1.5 mV: those, beyond
+            // KNEE_FRACTION of the capacity, are marched.)
             let s = scenario(None, Some(r0));
             let mut spec = three(p_hi);
             spec.segment[1] = SegmentSpec::power("cruise", p_lo, t_lo);
