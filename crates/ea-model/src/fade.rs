@@ -51,7 +51,7 @@ pub trait FadeLaw {
 /// Advances a fade law one cycle at a time.
 pub trait FadeCursor {
     /// The next cycle's decrement `ΔQ(n)/Q0` at unit stress, advancing the cursor one cycle.
-    /// Lives of one law flown side by side share it ([`crate::lanes`]): it depends on `n` only.
+    /// Lives of one law flown side by side share it ([`crate::lifetime::simulate_nominal_legs`]): it depends on `n` only.
     fn unit(&mut self) -> f64;
 
     /// The decrement of a cycle whose unit decrement is `unit`, flown at `stress ≥ 0`: the one
