@@ -432,7 +432,34 @@ fn fmt_list(v: &[f64]) -> String {
         .join(", ")
 }
 
-fn write_scenario(path: &Path, f: &Fit) -> std::io::Result<()> {
+/// The validity envelope of the fitted laws: the missions of the data (0 to the last capacity
+/// check), and the range of the measured missions' mean C-rate (`Ah / 980 s / 3 A`) and DOD
+/// (their charge over the capacity interpolated between checks), from
+/// `landing_summary_VAH01.csv`.
+fn envelope(dir: &Path) -> Result<String, Box<dyn std::error::Error>> {
+    let rpt = read_csv(&dir.join("rpt_capacity_VAH01.csv"))?;
+    let rpt_n: Vec<f64> = rpt.iter().map(|r| num(r, "missions_before_rpt")).collect();
+    let cap: Vec<f64> = rpt.iter().map(|r| num(r, "rpt_capacity_Ah")).collect();
+    let landing = read_csv(&dir.join("landing_summary_VAH01.csv"))?;
+    let (mut c, mut d) = ((f64::INFINITY, 0.0f64), (f64::INFINITY, 0.0f64));
+    for r in &landing {
+        let (m, ah) = (num(r, "mission_number"), num(r, "mission_discharge_Ah"));
+        let c_rate = ah / (980.0 / 3600.0) / 3.0;
+        let dod = ah / interp(&rpt_n, &cap, m);
+        c = (c.0.min(c_rate), c.1.max(c_rate));
+        d = (d.0.min(dod), d.1.max(dod));
+    }
+    Ok(format!(
+        "envelope = {{ flights = [0.0, {:.1}], c_rate = [{:.3}, {:.3}], dod = [{:.3}, {:.3}] }}",
+        rpt_n[rpt_n.len() - 1],
+        c.0,
+        c.1,
+        d.0,
+        d.1
+    ))
+}
+
+fn write_scenario(path: &Path, f: &Fit, envelope: &str) -> std::io::Result<()> {
     let CurveSpec::Monotone { d_mah, f: fk } = &f.cell.curve else {
         unreachable!("the fit writes a monotone curve")
     };
@@ -477,6 +504,9 @@ name = "vah01"
 law = "{law}"
 alpha = {alpha:.6e}
 resistance = {{ law = "{rlaw}", alpha = {ralpha:.6e}{rz} }}
+# The data the laws were fitted on (missions, their mean C-rate and DOD): flown outside it,
+# eaplan warns.
+{envelope}
 # Parameter uncertainty of the two fits, for --draws: the standard errors of the least squares
 # (through the origin, N - 1 degrees of freedom; the power law's alpha at its fitted z), the
 # capacity law's as its 1x1 covariance. Bands
@@ -541,7 +571,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let f = fit(&dir)?;
     let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/evtol-vtc6");
     std::fs::create_dir_all(&out)?;
-    write_scenario(&out.join("scenario.toml"), &f)?;
+    write_scenario(&out.join("scenario.toml"), &f, &envelope(&dir)?)?;
     println!(
         "n = {:.4}, R0 = {:.5} ohm, capacity {:?} alpha = {:.4e} ± {:.2e} (rmse {:.4}), resistance {:?} ± {:.2e} (rmse {:.4})",
         f.n, f.r0, f.fade.0, f.fade.1, f.fade.3, f.fade.2, f.res.0, f.res.2, f.res.1

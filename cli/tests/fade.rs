@@ -523,13 +523,11 @@ fn a_segment_life_beyond_its_envelope_warns() {
         "/../examples/evtol-vtc6/scenario.toml"
     ))
     .unwrap();
-    let law = t
-        .lines()
-        .find(|l| l.starts_with("resistance = { law = "))
-        .unwrap();
+    // The committed block records the data's envelope; each case replaces it.
+    let own = t.lines().find(|l| l.starts_with("envelope = ")).unwrap();
     let s = Scratch::new("segenv");
     let run = |env: &str| {
-        let cfg = s.write("v.toml", &t.replace(law, &format!("{law}\n{env}")));
+        let cfg = s.write("v.toml", &t.replace(own, env));
         let o = eaplan(&["lifetime", "--config", &cfg, "--format", "json"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

@@ -49,13 +49,13 @@ fn with_fade(w: &[String], needle: &str) -> usize {
         .count()
 }
 
-/// The VTC6 example scenario with `envelope` added to its `[[fade]]` block.
+/// The VTC6 example scenario with `envelope` in place of its `[[fade]]` block's own.
 fn vtc6_with(name: &str, envelope: &str) -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/evtol-vtc6/scenario.toml");
     let text = std::fs::read_to_string(p).unwrap();
-    let anchor = "resistance = { law = ";
-    assert!(text.contains(anchor));
-    let text = text.replacen(anchor, &format!("{envelope}\n{anchor}"), 1);
+    // The committed block records the data's envelope: replace it.
+    let own = text.lines().find(|l| l.starts_with("envelope = ")).unwrap();
+    let text = text.replacen(own, envelope, 1);
     let out = tmp(name);
     std::fs::write(&out, text).unwrap();
     out
@@ -313,4 +313,24 @@ fn commands_answering_one_life_or_the_best_refuse_when_nothing_flies() {
         assert_eq!(code, 3, "{err}");
         assert!(err.contains("above dod_max = 0.01"), "{err}");
     }
+}
+
+#[test]
+fn the_vtc6_example_flies_inside_the_envelope_it_records() {
+    // The fitted block records its data (missions 0–829, C-rate 2.12–2.32, DOD 0.56–0.75);
+    // the model's 875 flights of the same protocol are within 10 % of it: no warning.
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/evtol-vtc6/scenario.toml");
+    let text = std::fs::read_to_string(&p).unwrap();
+    assert!(
+        text.contains("envelope = { flights = [0.0, 829.0]"),
+        "{text}"
+    );
+    let w = warnings(&[
+        "lifetime",
+        "--config",
+        p.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    assert!(w.is_empty(), "{w:?}");
 }
