@@ -504,12 +504,7 @@ pub fn segments_lifetime(
         ));
         rows.push(object(output::to_value(&row, "results")?));
     }
-    if let Some(p) = stats.probability("infeasible").filter(|p| *p > 0.0) {
-        let w = format!(
-            "{} of the draws cannot fly the first flight on a new pack; their numbers are left \
-             out of the bands",
-            pct(Some(p))
-        );
+    if let Some(w) = ea_sweep::warnings::segments_infeasible_draws(&stats) {
         output::warn(w);
     }
     let mut inputs = json!({

@@ -551,6 +551,8 @@ enum Plan {
         speed_kmh: f64,
         warnings: Vec<String>,
     },
+    /// Bands on the life of a segments mission (`speed_kmh` for its cruise, if it has one).
+    SegmentsLifetime { r: Resolved, speed_kmh: Option<f64> },
     /// Bands on every row of a sweep.
     Sweep {
         r: Resolved,
@@ -594,6 +596,7 @@ impl Plan {
         use ea_sweep::montecarlo as mc;
         Ok(match self {
             Plan::Lifetime { r, speed_kmh, .. } => mc::lifetimes(r, *speed_kmh, d, p)?,
+            Plan::SegmentsLifetime { r, speed_kmh } => mc::segments_lifetimes(r, *speed_kmh, d, p)?,
             Plan::Sweep { r, speeds_kmh, .. } => ea_sweep::sweep_bands::sweep(r, speeds_kmh, d, p)?,
             Plan::Optimize {
                 r,
@@ -629,6 +632,9 @@ impl Plan {
                 let mut out = warnings.clone();
                 out.extend(w::draws_on_grid_edge(stats, grid));
                 out
+            }
+            Plan::SegmentsLifetime { .. } => {
+                w::segments_infeasible_draws(stats).into_iter().collect()
             }
             Plan::Fleet(_) => Vec::new(),
         }
@@ -685,9 +691,10 @@ fn scenario_plan(
                 .extract::<f64>()?;
             let v = speed_arg("speed_kmh", v)?;
             if let MissionSpec::Segments(_) = r.mission {
-                return Err(value_error(
-                    "invalid mission: draws are not available for segment missions yet",
-                ));
+                // As `eaplan lifetime --draws` on a segments scenario: the speed is the cruise's,
+                // when the mission has one.
+                let speed_kmh = r.mission.needs_speed().then_some(v);
+                return Ok(Plan::SegmentsLifetime { r, speed_kmh });
             }
             let warnings = detached(py, || Ok(w::study(&r, &[v])?))?;
             Ok(Plan::Lifetime {

@@ -63,6 +63,18 @@ def test_sweep_draws_equal_the_cli(cli):
     assert _py_bands(r) == cli_b
 
 
+def test_segments_lifetime_draws_equal_the_cli(cli):
+    vtc6 = ROOT / "examples" / "evtol-vtc6" / "scenario.toml"
+    doc = cli.json("lifetime", "--config", str(vtc6), "--draws", "40", "--seed", "3")
+    # The segments are powers: the speed is not used (the CLI needs none).
+    r, warned = _quiet(eaplan.lifetime, config=vtc6, speed_kmh=100.0, draws=40, seed=3)
+    assert r["draws"] == 40 and list(r["bands"]) == ["vah01"]
+    assert _py_bands(r) == _cli_bands(doc)
+    assert r["warnings"] == doc["warnings"] == warned == []
+    ends = [v for k, v in r["probabilities"].items() if k == "end_voltage_cutoff:vah01"]
+    assert ends == [doc["results"][0]["p_end_voltage_cutoff"]] == [1.0]
+
+
 def test_cycle_cap_warnings_are_the_cli_text(cli):
     p = cli.run("sweep", "--config", str(UNCERTAIN), "--speed", "100..101", "--draws", "10",
                 "--max-cycles", "100")

@@ -101,3 +101,14 @@ pub fn sweep_draws_at_cycle_cap(stats: &McStats, max_cycles: u64) -> Option<Stri
         )
     })
 }
+
+/// Draws of a segments lifetime Monte Carlo ([`crate::montecarlo::segments_lifetimes`]) whose new
+/// pack cannot fly the first flight: they are left out of the bands.
+pub fn segments_infeasible_draws(stats: &McStats) -> Option<String> {
+    let p = stats.probability("infeasible").filter(|&p| p > 0.0)?;
+    Some(format!(
+        "{} of the draws cannot fly the first flight on a new pack; their numbers are left out \
+         of the bands",
+        percent(p)
+    ))
+}
