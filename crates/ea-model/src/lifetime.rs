@@ -553,7 +553,7 @@ fn stationary<L: FadeLaw, M: Mission + ?Sized>(
 /// latency of that chain; independent lives interleaved in one loop overlap their chains and
 /// run at the processor's throughput instead (≈ 2× on the default UAM optimisation). Every
 /// lane calls [`Life::step`], so the lanes equal the engine by construction. Every lane is
-/// full (pad a short batch by repeating a mission, as [`simulate_many`] does): a lane that has
+/// full (pad a short batch by repeating a mission): a lane that has
 /// stopped costs one byte compare per round.
 pub fn simulate_lanes<const N: usize, L: FadeLaw, M: Mission>(
     battery: &Battery,
@@ -622,6 +622,11 @@ pub fn simulate_many<L: FadeLaw, M: Mission>(
 }
 
 /// [`simulate_many`] with the internal resistance growing by `resistance` in every life.
+///
+/// A last chunk of fewer than [`LANES`] missions is flown one life at a time: padding it with
+/// copies would fly up to `LANES − 1` whole lives for nothing, which for a mission that marches
+/// a pack every flight costs several times the lives asked for (the same summaries: the lanes
+/// equal the engine by construction).
 pub fn simulate_many_with<L: FadeLaw, M: Mission>(
     battery: &Battery,
     law: &L,
@@ -631,13 +636,18 @@ pub fn simulate_many_with<L: FadeLaw, M: Mission>(
 ) -> Vec<LifetimeSummary> {
     let mut out = Vec::with_capacity(missions.len());
     for chunk in missions.chunks(LANES) {
-        // Pad the last chunk with its own last mission; the padding lives are dropped.
-        let lanes: [&M; LANES] = std::array::from_fn(|i| &chunk[i.min(chunk.len() - 1)]);
-        out.extend(
-            simulate_lanes_with(battery, law, resistance, lanes, options)
-                .into_iter()
-                .take(chunk.len()),
-        );
+        if chunk.len() < LANES {
+            out.extend(
+                chunk
+                    .iter()
+                    .map(|m| simulate_with(battery, law, resistance, m, options, None)),
+            );
+            continue;
+        }
+        let lanes: [&M; LANES] = std::array::from_fn(|i| &chunk[i]);
+        out.extend(simulate_lanes_with(
+            battery, law, resistance, lanes, options,
+        ));
     }
     out
 }

@@ -184,25 +184,6 @@ pub fn lives(
             let (fade, chunk) = (t / chunks, t % chunks);
             let part = &missions[chunk * LANES..missions.len().min((chunk + 1) * LANES)];
             let f = &scenario.fades[fade];
-            if part.len() < LANES {
-                // A short chunk of marched missions: the lanes would pad it with copies of its
-                // last mission, marching up to LANES − 1 whole lives for nothing (4× the cost of
-                // one segments life); one life at a time costs only its own (same results: the
-                // lanes equal the engine by construction).
-                return part
-                    .iter()
-                    .map(|m| {
-                        with_law!(&f.fade, |law| simulate_with(
-                            battery,
-                            law,
-                            f.resistance,
-                            m,
-                            options,
-                            None
-                        ))
-                    })
-                    .collect();
-            }
             with_law!(&f.fade, |law| simulate_many_with(
                 battery,
                 law,
