@@ -295,27 +295,34 @@ fn fly_clear<C: FadeCursor>(c: &mut Chunk, units: &[f64; BLOCK], q0: f64) {
     for &unit in rest {
         for l in 0..W {
             let dod = c.charge[l] / c.q[l];
-            c.t[l] += c.dur[l];
-            c.x[l] += c.leg[l];
-            c.drawn[l] += c.charge[l];
-            c.q[l] -= c.q0_scaled::<C>(q0, unit, dod, l);
+            c.fly::<C, false>(l, q0, unit, dod);
         }
     }
     for l in 0..W {
         let dod = c.charge[l] / c.q[l];
-        c.t[l] += c.dur[l];
-        c.x[l] += c.leg[l];
-        c.drawn[l] += c.charge[l];
-        c.q_last[l] = c.q[l];
-        c.q[l] -= c.q0_scaled::<C>(q0, *last, dod, l);
+        c.fly::<C, true>(l, q0, *last, dod);
     }
 }
 
 impl Chunk {
-    /// `Q0 · scaled(u, k·DOD)`: the fade of lane `l`'s flight, as [`Life::step`] computes it.
+    /// Step 4 of [`Life::step`] for lane `l`, whose flight has depth `dod` and unit decrement
+    /// `unit`: accumulate, then fade by `Q0 · scaled(u, k·DOD)` (keeping the capacity before
+    /// it when `KEEP_LAST`).
     #[inline(always)]
-    fn q0_scaled<C: FadeCursor>(&self, q0: f64, unit: f64, dod: f64, l: usize) -> f64 {
-        q0 * C::scaled(unit, self.k[l] * dod)
+    fn fly<C: FadeCursor, const KEEP_LAST: bool>(
+        &mut self,
+        l: usize,
+        q0: f64,
+        unit: f64,
+        dod: f64,
+    ) {
+        self.t[l] += self.dur[l];
+        self.x[l] += self.leg[l];
+        self.drawn[l] += self.charge[l];
+        if KEEP_LAST {
+            self.q_last[l] = self.q[l];
+        }
+        self.q[l] -= q0 * C::scaled(unit, self.k[l] * dod);
     }
 }
 
@@ -379,11 +386,7 @@ fn fly_checked<C: FadeCursor>(
         }
         // Step 4 for every lane (the ended ones are no longer read).
         for l in 0..W {
-            c.t[l] += c.dur[l];
-            c.x[l] += c.leg[l];
-            c.drawn[l] += c.charge[l];
-            c.q_last[l] = c.q[l];
-            c.q[l] -= c.q0_scaled::<C>(q0, unit, dod[l], l);
+            c.fly::<C, true>(l, q0, unit, dod[l]);
         }
     }
     gone
