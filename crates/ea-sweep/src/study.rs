@@ -165,7 +165,6 @@ pub fn lives(
             .map(life)
             .collect();
     }
-    let nf = scenario.fades.len();
     let nominal: Vec<NominalLeg> = missions
         .iter()
         .filter_map(|m| match m {
@@ -176,27 +175,42 @@ pub fn lives(
     if nominal.len() == missions.len() && scenario.fades.iter().all(|f| f.resistance.is_none()) {
         return nominal_lives(scenario, &nominal, options);
     }
-    let chunks = missions.len().div_ceil(LANES);
     let battery = &scenario.battery;
-    let batches: Vec<Vec<LifetimeSummary>> = (0..nf * chunks)
+    in_pieces(scenario, missions, LANES, |f, part| {
+        with_law!(&f.fade, |law| simulate_many_with(
+            battery,
+            law,
+            f.resistance,
+            part,
+            options
+        ))
+    })
+}
+
+/// The lives of every fade scenario on `missions`, flown by `fly(fade, piece)` over pieces of
+/// `size` consecutive missions, (scenario, piece) tasks in parallel, returned speed-major then
+/// scenario order as [`lives`] returns them.
+fn in_pieces<M: Sync>(
+    scenario: &Scenario,
+    missions: &[M],
+    size: usize,
+    fly: impl Fn(&NamedFade, &[M]) -> Vec<LifetimeSummary> + Sync,
+) -> Vec<LifetimeSummary> {
+    let nf = scenario.fades.len();
+    let size = size.max(1);
+    let pieces = missions.len().div_ceil(size);
+    let per_task: Vec<Vec<LifetimeSummary>> = (0..nf * pieces)
         .into_par_iter()
         .map(|t| {
-            let (fade, chunk) = (t / chunks, t % chunks);
-            let part = &missions[chunk * LANES..missions.len().min((chunk + 1) * LANES)];
-            let f = &scenario.fades[fade];
-            with_law!(&f.fade, |law| simulate_many_with(
-                battery,
-                law,
-                f.resistance,
-                part,
-                options
-            ))
+            let (fade, piece) = (t / pieces, t % pieces);
+            let part = &missions[piece * size..missions.len().min((piece + 1) * size)];
+            fly(&scenario.fades[fade], part)
         })
         .collect();
     let mut out = Vec::with_capacity(missions.len() * nf);
     for speed in 0..missions.len() {
         for fade in 0..nf {
-            out.push(batches[fade * chunks + speed / LANES][speed % LANES]);
+            out.push(per_task[fade * pieces + speed / size][speed % size]);
         }
     }
     out
@@ -221,29 +235,16 @@ fn nominal_lives(
     legs: &[NominalLeg],
     options: &LifetimeOptions,
 ) -> Vec<LifetimeSummary> {
-    let nf = scenario.fades.len();
+    // Pieces of equal size (151 legs: 4 × 38, not 3 × 48 + 7).
     let pieces = legs.len().div_ceil(LEGS_PER_TASK).max(1);
-    let size = legs.len().div_ceil(pieces).max(1);
-    let per_task: Vec<Vec<LifetimeSummary>> = (0..nf * pieces)
-        .into_par_iter()
-        .map(|t| {
-            let (fade, piece) = (t / pieces, t % pieces);
-            let part = &legs[(piece * size).min(legs.len())..((piece + 1) * size).min(legs.len())];
-            with_law!(&scenario.fades[fade].fade, |law| simulate_nominal_legs(
-                &scenario.battery,
-                law,
-                part,
-                options
-            ))
-        })
-        .collect();
-    let mut out = Vec::with_capacity(legs.len() * nf);
-    for speed in 0..legs.len() {
-        for fade in 0..nf {
-            out.push(per_task[fade * pieces + speed / size][speed % size]);
-        }
-    }
-    out
+    in_pieces(scenario, legs, legs.len().div_ceil(pieces), |f, part| {
+        with_law!(&f.fade, |law| simulate_nominal_legs(
+            &scenario.battery,
+            law,
+            part,
+            options
+        ))
+    })
 }
 
 /// One life of `fade` on `mission`, with its per-flight history when `history` is given.
