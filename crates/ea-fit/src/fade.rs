@@ -403,36 +403,11 @@ pub fn fit_capacity(
             options.eol_soh
         ));
     }
-    if let Some(s) = options.stress
-        && !(s.is_finite() && s > 0.0 && s <= 1e3)
-    {
-        return bad(format!("stress = {s}: expected a number in (0, 1000]"));
-    }
+    check_stress(options.stress)?;
     if !(100..=100_000).contains(&options.draws) {
         return bad(format!("draws = {}: expected 100..=100000", options.draws));
     }
-    for k in 0..m {
-        let (x, y) = (flights[k], capacity_ah[k]);
-        if !(x.is_finite() && x >= 0.0) {
-            return bad(format!(
-                "point {}: flights {x} must be a finite number >= 0",
-                k + 1
-            ));
-        }
-        if !(y.is_finite() && y > 0.0) {
-            return bad(format!(
-                "point {}: capacity {y} Ah must be a finite number > 0",
-                k + 1
-            ));
-        }
-        if k > 0 && x <= flights[k - 1] {
-            return bad(format!(
-                "point {}: flights {x} after {}: flight counts must increase",
-                k + 1,
-                flights[k - 1]
-            ));
-        }
-    }
+    check_points(flights, capacity_ah, "capacity", "Ah")?;
     let n_max = flights[m - 1];
     if n_max <= 0.0 {
         return bad("the flight counts span no flights".into());
@@ -585,6 +560,45 @@ fn band(best: &LawFit, cov: &DMatrix<f64>, options: &FadeFitOptions) -> (Option<
     (q(0.1), q(0.9))
 }
 
+/// The data's per-flight stress, when given, in `(0, 1000]`.
+fn check_stress(stress: Option<f64>) -> Result<(), FitError> {
+    match stress {
+        Some(s) if !(s.is_finite() && s > 0.0 && s <= 1e3) => Err(FitError::Problem(format!(
+            "stress = {s}: expected a number in (0, 1000]"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Measurements `(flights_i, values_i)` of a fade fit: flights finite, `≥ 0` and strictly
+/// increasing, values (`what`, in `unit`) finite and positive; the first bad point is named,
+/// 1-based.
+fn check_points(flights: &[f64], values: &[f64], what: &str, unit: &str) -> Result<(), FitError> {
+    let bad = |m: String| Err(FitError::Problem(m));
+    for (k, (&x, &y)) in flights.iter().zip(values).enumerate() {
+        if !(x.is_finite() && x >= 0.0) {
+            return bad(format!(
+                "point {}: flights {x} must be a finite number >= 0",
+                k + 1
+            ));
+        }
+        if !(y.is_finite() && y > 0.0) {
+            return bad(format!(
+                "point {}: {what} {y} {unit} must be a finite number > 0",
+                k + 1
+            ));
+        }
+        if k > 0 && x <= flights[k - 1] {
+            return bad(format!(
+                "point {}: flights {x} after {}: flight counts must increase",
+                k + 1,
+                flights[k - 1]
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Range of the power law's exponent `z` that the fit searches: the range a scenario accepts
 /// (`ea_model::resistance::POWER_Z_RANGE`; a test in `ea-sweep` holds them equal).
 pub const POWER_Z_RANGE: (f64, f64) = (0.05, 10.0);
@@ -727,33 +741,8 @@ pub fn fit_resistance(
             "{m} resistance measurements: at least 3 are needed (a law has 2 parameters)"
         ));
     }
-    if let Some(s) = stress
-        && !(s.is_finite() && s > 0.0 && s <= 1e3)
-    {
-        return bad(format!("stress = {s}: expected a number in (0, 1000]"));
-    }
-    for k in 0..m {
-        let (x, y) = (flights[k], resistance_ohm[k]);
-        if !(x.is_finite() && x >= 0.0) {
-            return bad(format!(
-                "point {}: flights {x} must be a finite number >= 0",
-                k + 1
-            ));
-        }
-        if !(y.is_finite() && y > 0.0) {
-            return bad(format!(
-                "point {}: resistance {y} ohm must be a finite number > 0",
-                k + 1
-            ));
-        }
-        if k > 0 && x <= flights[k - 1] {
-            return bad(format!(
-                "point {}: flights {x} after {}: flight counts must increase",
-                k + 1,
-                flights[k - 1]
-            ));
-        }
-    }
+    check_stress(stress)?;
+    check_points(flights, resistance_ohm, "resistance", "ohm")?;
     let n_max = flights[m - 1];
     let two = LevenbergMarquardt::builder()
         .bounds(vec![0.0, 0.0], vec![f64::INFINITY, f64::INFINITY])
