@@ -1,17 +1,12 @@
 //! Tests against the real `eaplan` binary: exit codes, the stdout/stderr split, and the output
 //! schema read back strictly (unknown or missing fields fail).
 
+mod common;
+use common::eaplan;
 use std::io::Read;
 use std::process::{Command, Output, Stdio};
 
 use serde::Deserialize;
-
-fn eaplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_eaplan"))
-        .args(args)
-        .output()
-        .expect("run eaplan")
-}
 
 fn stdout(o: &Output) -> String {
     String::from_utf8(o.stdout.clone()).unwrap()

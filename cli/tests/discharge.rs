@@ -1,13 +1,8 @@
 //! `eaplan discharge fit | simulate` against the real binary.
 
+mod common;
+use common::eaplan;
 use std::process::{Command, Output};
-
-fn eaplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_eaplan"))
-        .args(args)
-        .output()
-        .unwrap()
-}
 
 fn data(name: &str) -> String {
     format!(

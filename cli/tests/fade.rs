@@ -2,14 +2,9 @@
 //! real VAH01 checks (skipped when the shared data are absent), the TOML block read back by
 //! `--config`, and bad input.
 
-use std::process::{Command, Output};
-
-fn eaplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_eaplan"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+mod common;
+use common::eaplan;
+use std::process::Output;
 
 struct Scratch(std::path::PathBuf);
 

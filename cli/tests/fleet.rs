@@ -1,16 +1,10 @@
 //! `eaplan fleet init|simulate|optimize` against the real binary.
 
+mod common;
+use common::eaplan;
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
 use serde_json::Value;
-
-fn eaplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_eaplan"))
-        .args(args)
-        .output()
-        .expect("run eaplan")
-}
 
 fn ok(args: &[&str]) -> String {
     let o = eaplan(args);

@@ -1,15 +1,9 @@
 //! `eaplan discharge fit --records`: a cell from any discharge records (here the VAH01 mission
 //! traces), read back by `discharge simulate --cell`; bad input is exit 2 naming the column.
 
+mod common;
+use common::eaplan;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn eaplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_eaplan"))
-        .args(args)
-        .output()
-        .expect("run eaplan")
-}
 
 fn traces() -> Option<PathBuf> {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -1,15 +1,9 @@
 //! `eaplan lifetime` on segment missions: the VTC6 example's JSON, bad input (exit 2, one line
 //! naming the field) and a first flight a new pack cannot fly (exit 3, naming the segment).
 
+mod common;
+use common::eaplan;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn eaplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_eaplan"))
-        .args(args)
-        .output()
-        .expect("run eaplan")
-}
 
 fn example() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/evtol-vtc6/scenario.toml")

@@ -1,15 +1,9 @@
 //! `eaplan optimize|lifetime --mission uam` against the real binary.
 
-use std::process::{Command, Output};
+mod common;
+use common::eaplan;
 
 use serde_json::Value;
-
-fn eaplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_eaplan"))
-        .args(args)
-        .output()
-        .expect("run eaplan")
-}
 
 fn ok(args: &[&str]) -> String {
     let o = eaplan(args);

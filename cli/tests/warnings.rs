@@ -3,17 +3,11 @@
 //! sentence in the JSON `warnings`), and a study of which no life can fly says so instead of
 //! printing rows of zeros in silence (issue 11 §3, audit follow-ups).
 
+mod common;
+use common::eaplan;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use serde_json::Value;
-
-fn eaplan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_eaplan"))
-        .args(args)
-        .output()
-        .expect("run eaplan")
-}
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("eaplan-warnings-{}", std::process::id()));
