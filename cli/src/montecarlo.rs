@@ -381,7 +381,7 @@ fn object(v: Value) -> Map<String, Value> {
 }
 
 fn pct(p: Option<f64>) -> String {
-    format!("{:.0} %", 100.0 * p.unwrap_or(0.0))
+    ea_sweep::warnings::percent(p.unwrap_or(0.0))
 }
 
 /// `eaplan lifetime --draws`: bands on every scenario's life at `speed_kmh`.

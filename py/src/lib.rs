@@ -656,6 +656,12 @@ impl Plan {
     }
 }
 
+/// `draws` on a segments mission of a study that does not band segments yet (the sweep and
+/// the optimiser; `lifetime` does).
+fn segments_not_banded() -> PyErr {
+    value_error("invalid mission: draws are not available for segment missions yet")
+}
+
 /// The Monte Carlo study `study` of a scenario request: `lifetime` (needs `speed_kmh`),
 /// `sweep` (`speed_kmh` the speeds, default the library's grid), or `optimize` (the mission
 /// decides: the full-discharge optimum within `speed_kmh = (min, max[, step])`, or the
@@ -709,9 +715,7 @@ fn scenario_plan(
                 None => r.speeds(Study::Sweep, None).map_err(lib_error)?,
             };
             if let MissionSpec::Segments(_) = r.mission {
-                return Err(value_error(
-                    "invalid mission: draws are not available for segment missions yet",
-                ));
+                return Err(segments_not_banded());
             }
             let warnings = detached(py, || Ok(w::study(&r, &speeds)?))?;
             Ok(Plan::Sweep {
@@ -721,9 +725,7 @@ fn scenario_plan(
             })
         }
         "optimize" => match r.mission.clone() {
-            MissionSpec::Segments(_) => Err(value_error(
-                "invalid mission: draws are not available for segment missions yet",
-            )),
+            MissionSpec::Segments(_) => Err(segments_not_banded()),
             MissionSpec::FixedLeg(m) => {
                 if objective.is_some() {
                     return Err(value_error(
