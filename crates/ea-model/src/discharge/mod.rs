@@ -538,8 +538,11 @@ mod tests {
             } else if sound {
                 // refused though every sample looks sound within the sampling tolerance: only a
                 // near-pole or a real (if tiny) rise may do that
+                // A rise that turns over before the first sample (0.05 mAh) is seen by the
+                // exact slope at D = 0, F'(0) = c − a·b.
+                let rises_at_zero = r.c - r.a * r.b > 0.0;
                 proptest::prop_assert!(
-                    r.denominator_root_in(0.0, cap).is_some() || rises,
+                    r.denominator_root_in(0.0, cap).is_some() || rises || rises_at_zero,
                     "refused but sound on samples: {r:?}: {:?}", r.validate("curve", cap)
                 );
             }
