@@ -69,6 +69,32 @@ pub trait FadeCursor {
     fn cycles(&self) -> u64;
 }
 
+/// A cursor whose every unit decrement is `factor` times `inner`'s: the same law with every α
+/// multiplied by `factor` (a fleet's pack-to-pack variation), sharing the unit decrements of the
+/// nominal law. `scaled` is the inner law's rule, so `Factored { inner, factor: 1.0 }` hands out
+/// exactly `inner`'s decrements.
+#[derive(Debug, Clone)]
+pub struct Factored<C> {
+    /// The nominal law's cursor.
+    pub inner: C,
+    /// Multiplier of every unit decrement, `≥ 0`.
+    pub factor: f64,
+}
+
+impl<C: FadeCursor> FadeCursor for Factored<C> {
+    #[inline(always)]
+    fn unit(&mut self) -> f64 {
+        self.factor * self.inner.unit()
+    }
+    #[inline(always)]
+    fn scaled(unit: f64, stress: f64) -> f64 {
+        C::scaled(unit, stress)
+    }
+    fn cycles(&self) -> u64 {
+        self.inner.cycles()
+    }
+}
+
 /// Linear fade, Eq. 11 / 16.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Linear {

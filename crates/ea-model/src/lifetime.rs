@@ -26,6 +26,7 @@ use crate::fade::{FadeCursor, FadeLaw};
 use crate::resistance::ResistanceLaw;
 
 mod lanes;
+pub mod packs;
 pub use lanes::{LEG_LANES, simulate_nominal_legs};
 
 /// Default cap on the number of cycles of one lifetime.

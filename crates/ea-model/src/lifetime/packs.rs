@@ -1,0 +1,774 @@
+//! Vector lanes of packs that fly a daily schedule of nominal-voltage fixed legs, each pack with
+//! its own cycle count, fade factor and calendar age: the packs of one fleet group.
+//!
+//! Every tail of a group flies the same slots on each flying day; slot `s` is leg `j(s)`, which
+//! draws the charge `q_j` (stress per DOD `k_j = (I/I_1C)/DOD_ref`, DOD limit `DOD_max,j`). A
+//! pack whose law has every α multiplied by `f` (the pack-to-pack factor), after `n` flights, is
+//! checked and flown exactly as [`Life::step`](super::Life::step) checks and flies it:
+//!
+//! ```text
+//! Q < SOH_eol Q0                          → EndOfLife
+//! DOD = q_j/Q;  DOD > DOD_max,j or NaN    → DodLimit   (Infeasible before its first flight)
+//! otherwise     Q ← Q − Q0 · scaled(f·u_{n+1}, k_j DOD),   n ← n + 1
+//! ```
+//!
+//! and at the end of each day `d` it has been installed, calendar fade removes
+//! `c (√d − √(d−1))` of `Q0` ([`Life::lose_fraction`](super::Life::lose_fraction), `c` per
+//! √day). These are the operations of `Life::step` with a [`Factored`] cursor and of
+//! `Life::lose_fraction`, in the same order on the same operands, so every pack's capacity and
+//! cycle count are bit-identical to a [`Life`](super::Life) flown through the same days (a
+//! property test holds them to that).
+//!
+//! The unit decrement `u_n` depends on the cycle number only, so one [`UnitTable`] of the nominal
+//! law serves every pack: a lane reads its own entry (one AVX2 gather per four lanes where the
+//! processor has it) instead of running a cursor of its own, whose refill costs a square root
+//! and a division per flight. What is left per flight and pack is the division `q_j/Q`, four
+//! multiplications and a subtraction; the checks run once per slot for all lanes, against the
+//! guard `max(SOH_eol Q0, q_j/DOD_max,j)` with a margin, and only a slot in which some lane is
+//! near its stop checks lane by lane.
+//!
+//! [`Factored`]: crate::fade::Factored
+
+use super::StopReason;
+use crate::battery::Battery;
+use crate::fade::FadeCursor;
+use crate::mission::NominalLeg;
+
+/// Packs advanced together by one pass of the vector loop: enough independent divisions to keep
+/// the divider busy through the latency of a flight (a division, four multiplications and a
+/// subtraction, ≈ 30 cycles).
+pub const PACK_LANES: usize = 16;
+
+const W: usize = PACK_LANES;
+
+/// Relative margin on the stop guard: far above the rounding of `q/Q` (≈ 10⁻¹⁶), far below
+/// any physical difference.
+const SAFE: f64 = 1.0 + 1e-9;
+
+/// The unit decrements `u_1, u_2, …` of one fade law, handed out by its cursor once and shared
+/// by every pack of the law (read-only while lanes fly).
+#[derive(Debug, Clone)]
+pub struct UnitTable<C> {
+    cursor: C,
+    /// `units[n]` is the unit decrement of flight `n + 1`.
+    units: Vec<f64>,
+}
+
+impl<C: FadeCursor> UnitTable<C> {
+    /// An empty table over `cursor` (a fresh cursor of the nominal law).
+    pub fn new(cursor: C) -> Self {
+        Self {
+            cursor,
+            units: Vec::new(),
+        }
+    }
+
+    /// Makes the units of flights `1 ..= flights + 1` available (one more than asked, so that a
+    /// pack that has flown `flights` can read the unit of its next flight).
+    pub fn reserve(&mut self, flights: usize) {
+        let want = flights.saturating_add(1);
+        if want > self.units.len() {
+            self.units.reserve(want - self.units.len());
+            while self.units.len() < want {
+                self.units.push(self.cursor.unit());
+            }
+        }
+    }
+
+    /// Flights whose units are available.
+    pub fn len(&self) -> usize {
+        self.units.len()
+    }
+
+    /// Whether no unit is available yet.
+    pub fn is_empty(&self) -> bool {
+        self.units.is_empty()
+    }
+}
+
+/// One leg as the lanes fly it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaneLeg {
+    charge_c: f64,
+    stress_per_dod: f64,
+    dod_max: f64,
+    /// `max(SOH_eol Q0, q/DOD_max) · SAFE`: a pack at or above it flies this leg without a stop.
+    guard_c: f64,
+}
+
+impl LaneLeg {
+    /// The leg `leg` flown by packs of `battery`.
+    pub fn new(leg: &NominalLeg, battery: &Battery) -> Self {
+        let dod_max = leg.policy().dod_max();
+        let eol_q = battery.eol_soh() * battery.capacity_c();
+        Self {
+            charge_c: leg.charge_c(),
+            stress_per_dod: leg.stress_per_dod(),
+            dod_max,
+            guard_c: eol_q.max(leg.charge_c() / dod_max) * SAFE,
+        }
+    }
+}
+
+/// The days a group's packs fly: the legs, the slot order of a flying day, the days of the week
+/// and the calendar fade.
+#[derive(Debug, Clone)]
+pub struct DaySchedule {
+    legs: Vec<LaneLeg>,
+    slots: Vec<usize>,
+    days_per_week: u32,
+    calendar: f64,
+    /// `√d − √(d−1)` at index `d`; 0 at index 0 (a lane without a pack).
+    sq: Vec<f64>,
+    q0: f64,
+    eol_q: f64,
+}
+
+impl DaySchedule {
+    /// Packs of `battery` flying `legs[slots[s]]` in slot `s` of every day `d` with
+    /// `(d − 1) mod 7 < days_per_week`, losing `calendar · (√d − √(d−1))` of `Q0` at the end of
+    /// the `d`-th day installed, for at most `days` days.
+    ///
+    /// # Panics
+    /// A slot that names no leg (the fleet builds slots from its legs).
+    pub fn new(
+        battery: &Battery,
+        legs: &[NominalLeg],
+        slots: &[usize],
+        days_per_week: u32,
+        calendar: f64,
+        days: u32,
+    ) -> Self {
+        assert!(
+            slots.iter().all(|&j| j < legs.len()),
+            "every slot flies one of the legs"
+        );
+        let sq = (0..=days)
+            .map(|d| {
+                if d == 0 {
+                    0.0
+                } else {
+                    f64::from(d).sqrt() - f64::from(d - 1).sqrt()
+                }
+            })
+            .collect();
+        Self {
+            legs: legs.iter().map(|l| LaneLeg::new(l, battery)).collect(),
+            slots: slots.to_vec(),
+            days_per_week,
+            calendar,
+            sq,
+            q0: battery.capacity_c(),
+            eol_q: battery.eol_soh() * battery.capacity_c(),
+        }
+    }
+
+    /// Whether day `d` (from 1) is a flying day.
+    #[inline]
+    pub fn flies(&self, d: u32) -> bool {
+        (d - 1) % 7 < self.days_per_week
+    }
+
+    /// Flights per flying day.
+    pub fn slots(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Legs of the schedule.
+    pub fn legs(&self) -> usize {
+        self.legs.len()
+    }
+
+    /// Flights a pack can fly in days `d0 ..= d1`, at most.
+    pub fn flights_in(&self, d0: u32, d1: u32) -> usize {
+        (d0..=d1).filter(|&d| self.flies(d)).count() * self.slots.len()
+    }
+}
+
+/// [`PACK_LANES`] pack positions (one per tail) as arrays, one per quantity. A lane is live
+/// while it holds a pack that flies; a dead lane's arrays are kept at a fresh pack with factor
+/// 0, so the vector loop can run over it without effect.
+#[derive(Debug, Clone)]
+pub struct PackChunk {
+    q: [f64; W],
+    n: [u32; W],
+    dp: [u32; W],
+    factor: [f64; W],
+    live: [u32; W],
+    /// Flights per leg since the last [`PackChunk::take_flights`].
+    flights: Vec<[u32; W]>,
+    q0: f64,
+}
+
+impl PackChunk {
+    /// All lanes empty, for a schedule of `legs` legs and packs of `battery`.
+    pub fn new(battery: &Battery, legs: usize) -> Self {
+        let q0 = battery.capacity_c();
+        Self {
+            q: [q0; W],
+            n: [0; W],
+            dp: [0; W],
+            factor: [0.0; W],
+            live: [0; W],
+            flights: vec![[0; W]; legs],
+            q0,
+        }
+    }
+
+    /// Installs a fresh pack with factor `factor ≥ 0` on every α in lane `lane`.
+    pub fn install(&mut self, lane: usize, factor: f64) {
+        self.q[lane] = self.q0;
+        self.n[lane] = 0;
+        self.dp[lane] = 0;
+        self.factor[lane] = factor;
+        self.live[lane] = 1;
+    }
+
+    /// Empties lane `lane` (its pack is retired; read it first).
+    pub fn retire(&mut self, lane: usize) {
+        self.install(lane, 0.0);
+        self.live[lane] = 0;
+    }
+
+    /// Whether lane `lane` holds a flying pack.
+    pub fn is_live(&self, lane: usize) -> bool {
+        self.live[lane] == 1
+    }
+
+    /// Flights flown by the pack of lane `lane`.
+    pub fn cycles(&self, lane: usize) -> u64 {
+        u64::from(self.n[lane])
+    }
+
+    /// Present capacity of the pack of lane `lane`, C.
+    pub fn capacity_c(&self, lane: usize) -> f64 {
+        self.q[lane]
+    }
+
+    /// State of health `Q/Q0` of the pack of lane `lane`.
+    pub fn soh(&self, lane: usize) -> f64 {
+        self.q[lane] / self.q0
+    }
+
+    /// Flights of lane `lane` per leg since the last call, and resets them.
+    pub fn take_flights(&mut self, lane: usize, out: &mut [u32]) {
+        for (o, f) in out.iter_mut().zip(self.flights.iter_mut()) {
+            *o = std::mem::take(&mut f[lane]);
+        }
+    }
+
+    /// The largest cycle count of a live lane.
+    fn max_cycles(&self) -> usize {
+        (0..W)
+            .filter(|&l| self.live[l] == 1)
+            .map(|l| self.n[l] as usize)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Checks and flies slot `slot` for lane `l` as [`Life::step`](super::Life::step) does;
+    /// `Some(reason)` when the lane stops instead.
+    #[inline(always)]
+    fn check_and_fly<C: FadeCursor>(
+        &mut self,
+        l: usize,
+        sched: &DaySchedule,
+        units: &UnitTable<C>,
+        j: usize,
+    ) -> Option<StopReason> {
+        let leg = &sched.legs[j];
+        if self.q[l] < sched.eol_q {
+            return Some(StopReason::EndOfLife);
+        }
+        let dod = leg.charge_c / self.q[l];
+        if dod.is_nan() || dod > leg.dod_max {
+            return Some(if self.n[l] == 0 {
+                StopReason::Infeasible
+            } else {
+                StopReason::DodLimit
+            });
+        }
+        let unit = units.units[self.n[l] as usize];
+        self.fly::<C>(l, sched.q0, leg, unit, dod);
+        self.flights[j][l] += 1;
+        None
+    }
+
+    /// Step 4 of [`Life::step`](super::Life::step) for lane `l`: fade by
+    /// `Q0 · scaled(f·u, k·DOD)` and count the flight.
+    #[inline(always)]
+    fn fly<C: FadeCursor>(&mut self, l: usize, q0: f64, leg: &LaneLeg, unit: f64, dod: f64) {
+        self.q[l] -= q0 * C::scaled(self.factor[l] * unit, leg.stress_per_dod * dod);
+        self.n[l] += self.live[l];
+    }
+
+    /// Calendar fade at the end of a day for lane `l` (nothing for a dead lane, whose `dp = 0`
+    /// stays 0 and whose entry is 0): [`Life::lose_fraction`](super::Life::lose_fraction) of
+    /// `c (√d − √(d−1))`.
+    #[inline(always)]
+    fn end_of_day(&mut self, l: usize, sched: &DaySchedule) {
+        self.dp[l] += self.live[l];
+        let x = sched.calendar * sched.sq[self.dp[l] as usize];
+        if x > 0.0 {
+            self.q[l] -= self.q0 * x;
+        }
+    }
+
+    /// One slot for every live lane with stop checks lane by lane.
+    #[inline(always)]
+    fn slot_checked<C: FadeCursor>(
+        &mut self,
+        sched: &DaySchedule,
+        units: &UnitTable<C>,
+        (day, s): (u32, u32),
+        on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
+    ) {
+        let j = sched.slots[s as usize];
+        for l in 0..W {
+            if self.live[l] == 1 {
+                self.lane_slot(l, sched, units, j, (day, s), on_stop);
+            }
+        }
+    }
+
+    /// Lane `l` flies slot `s` of `day` (leg `j`), or stops; after a stop the caller may
+    /// install a new pack, which flies the slot.
+    #[inline(always)]
+    fn lane_slot<C: FadeCursor>(
+        &mut self,
+        l: usize,
+        sched: &DaySchedule,
+        units: &UnitTable<C>,
+        j: usize,
+        (day, s): (u32, u32),
+        on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
+    ) {
+        // At most two tries: the pack that stops, then the pack installed in its place, which
+        // either flies or cannot fly a first flight (`Infeasible`).
+        for _ in 0..2 {
+            match self.check_and_fly(l, sched, units, j) {
+                None => return,
+                Some(reason) => {
+                    on_stop(self, l, day, s, reason);
+                    if !self.is_live(l) {
+                        return;
+                    }
+                    if reason == StopReason::Infeasible {
+                        break;
+                    }
+                }
+            }
+        }
+        self.retire(l);
+    }
+
+    /// One slot for all lanes: the vector loop when every live lane is clear of its stop guard,
+    /// the checked loop otherwise.
+    // Index loops over the lanes of several arrays at once are what the compiler vectorises.
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn slot<C: FadeCursor, const GATHER: bool>(
+        &mut self,
+        sched: &DaySchedule,
+        units: &UnitTable<C>,
+        at: (u32, u32),
+        on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
+    ) {
+        let j = sched.slots[at.1 as usize];
+        let leg = sched.legs[j];
+        let mut clear = true;
+        for l in 0..W {
+            // NaN fails `>=`, so it is not clear.
+            clear &= (self.q[l] >= leg.guard_c) | (self.live[l] == 0);
+        }
+        if !clear {
+            self.slot_checked(sched, units, at, on_stop);
+            return;
+        }
+        let unit = fetch::<GATHER>(&units.units, &self.n);
+        let q0 = sched.q0;
+        for l in 0..W {
+            let dod = leg.charge_c / self.q[l];
+            self.fly::<C>(l, q0, &leg, unit[l], dod);
+            self.flights[j][l] += self.live[l];
+        }
+    }
+}
+
+/// The units of the next flight of every lane: `units[n[l]]`.
+#[inline(always)]
+fn fetch<const GATHER: bool>(units: &[f64], n: &[u32; W]) -> [f64; W] {
+    #[cfg(target_arch = "x86_64")]
+    if GATHER {
+        use std::arch::x86_64::{__m128i, _mm_loadu_si128, _mm256_i32gather_pd, _mm256_storeu_pd};
+        let mut out = [0.0; W];
+        for k in (0..W).step_by(4) {
+            // SAFETY: `GATHER` is only instantiated by `fly_days_avx2`, which runs on a processor
+            // with AVX2 and checked that every lane's `n` stays below `units.len()` for all the
+            // flights it can fly; the loads and the store stay inside `n` and `out`.
+            #[allow(unsafe_code)]
+            unsafe {
+                let idx = _mm_loadu_si128(n.as_ptr().add(k).cast::<__m128i>());
+                let v = _mm256_i32gather_pd::<8>(units.as_ptr(), idx);
+                _mm256_storeu_pd(out.as_mut_ptr().add(k), v);
+            }
+        }
+        return out;
+    }
+    std::array::from_fn(|l| units[n[l] as usize])
+}
+
+/// Flies every live lane of `chunk` through days `d0 ..= d1` of `sched` (slot by slot, calendar
+/// fade at the end of each day).
+///
+/// A lane that stops before the flight in slot `s` of day `d` calls
+/// `on_stop(chunk, lane, d, s, reason)`: the caller records the pack (read it from `chunk`) and
+/// either installs a new one ([`PackChunk::install`], which then flies the slot) or empties the
+/// lane ([`PackChunk::retire`]). A lane still live after a stop before its first flight
+/// ([`StopReason::Infeasible`]) is emptied.
+///
+/// `units` must hold the units of the flights the packs can reach in these days
+/// ([`UnitTable::reserve`] with the largest cycle count plus [`DaySchedule::flights_in`]);
+/// where it does not, the lanes read it with bounds checks (slower, same result).
+pub fn fly_days<C: FadeCursor>(
+    chunk: &mut PackChunk,
+    sched: &DaySchedule,
+    units: &UnitTable<C>,
+    d0: u32,
+    d1: u32,
+    on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
+) {
+    // A new pack installed in the range starts from 0, below the live lanes' count.
+    let covered = chunk.max_cycles() + sched.flights_in(d0, d1) < units.len();
+    #[cfg(target_arch = "x86_64")]
+    if covered && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: `fly_days_avx2` only needs AVX2, which this processor has (checked just
+        // above); the gathers' bounds were checked with `covered`.
+        #[allow(unsafe_code)]
+        unsafe {
+            fly_days_avx2(chunk, sched, units, d0, d1, on_stop);
+        }
+        return;
+    }
+    let _ = covered;
+    fly_days_impl::<C, false>(chunk, sched, units, d0, d1, on_stop);
+}
+
+/// [`fly_days_impl`] compiled for AVX2 with gathered units. No FMA: a fused multiply-add would
+/// round differently from [`Life::step`](super::Life::step).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn fly_days_avx2<C: FadeCursor>(
+    chunk: &mut PackChunk,
+    sched: &DaySchedule,
+    units: &UnitTable<C>,
+    d0: u32,
+    d1: u32,
+    on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
+) {
+    fly_days_impl::<C, true>(chunk, sched, units, d0, d1, on_stop);
+}
+
+#[inline(always)]
+fn fly_days_impl<C: FadeCursor, const GATHER: bool>(
+    chunk: &mut PackChunk,
+    sched: &DaySchedule,
+    units: &UnitTable<C>,
+    d0: u32,
+    d1: u32,
+    on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
+) {
+    let slots = sched.slots.len() as u32;
+    for d in d0..=d1 {
+        if chunk.live.iter().all(|&x| x == 0) {
+            return;
+        }
+        if sched.flies(d) {
+            for s in 0..slots {
+                chunk.slot::<C, GATHER>(sched, units, (d, s), on_stop);
+            }
+        }
+        for l in 0..W {
+            chunk.end_of_day(l, sched);
+        }
+    }
+}
+
+/// Lane `lane` alone flies from slot `s0` of day `d0` through the end of day `d1` (a pack just
+/// installed between the parallel passes), calling `on_stop` when it stops; returns as soon as
+/// the lane is empty.
+pub fn fly_lane<C: FadeCursor>(
+    chunk: &mut PackChunk,
+    lane: usize,
+    sched: &DaySchedule,
+    units: &UnitTable<C>,
+    (d0, s0): (u32, u32),
+    d1: u32,
+    on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
+) {
+    let slots = sched.slots.len() as u32;
+    for d in d0..=d1 {
+        if sched.flies(d) {
+            for s in if d == d0 { s0 } else { 0 }..slots {
+                let j = sched.slots[s as usize];
+                chunk.lane_slot(lane, sched, units, j, (d, s), on_stop);
+                if !chunk.is_live(lane) {
+                    return;
+                }
+            }
+        }
+        chunk.end_of_day(lane, sched);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fade::{Factored, Fade, FadeLaw, Linear, Sqrt, SqrtExp};
+    use crate::lifetime::{Life, Step};
+    use crate::mission::{DodPolicy, DodRef};
+    use crate::params::ScenarioSpec;
+    use crate::units::kmh_to_ms;
+    use proptest::prelude::*;
+    use std::cell::Cell;
+
+    type Event = (usize, u32, u32, StopReason, u64, u64);
+
+    /// The factor of the `k`-th pack of lane `l`.
+    fn factor(l: usize, k: u32) -> f64 {
+        0.7 + 0.05 * ((l * 7 + k as usize * 3) % 13) as f64
+    }
+
+    struct Case {
+        battery: Battery,
+        legs: Vec<NominalLeg>,
+        slots: Vec<usize>,
+        dpw: u32,
+        cal: f64,
+        days: u32,
+        /// Days per pass; dead lanes get a new pack at the start of the next pass, as a fleet
+        /// resumes them.
+        pass: u32,
+    }
+
+    /// The lanes, pass by pass as a fleet flies them: all live lanes through the pass, then
+    /// each lane that was empty at its start gets a new pack at slot `start` of its first day
+    /// and flies alone to its end. A stop installs a new pack at once when the next ordinal is
+    /// even and empties the lane when it is odd.
+    fn lanes<L: FadeLaw>(c: &Case, law: &L) -> (Vec<Event>, Vec<(u64, u64)>, Vec<u32>) {
+        let sched = DaySchedule::new(&c.battery, &c.legs, &c.slots, c.dpw, c.cal, c.days);
+        let mut units = UnitTable::new(law.cursor());
+        let mut chunk = PackChunk::new(&c.battery, c.legs.len());
+        let ordinal: [Cell<u32>; W] = std::array::from_fn(|_| Cell::new(1));
+        for l in 0..W {
+            chunk.install(l, factor(l, 1));
+        }
+        let mut events = Vec::new();
+        let mut flights = vec![0u32; c.legs.len()];
+        let mut counts = vec![0u32; c.legs.len()];
+        let start = u32::from(c.slots.len() > 1);
+        let mut on_stop = |ch: &mut PackChunk, l: usize, d: u32, s: u32, r: StopReason| {
+            events.push((l, d, s, r, ch.cycles(l), ch.soh(l).to_bits()));
+            ch.take_flights(l, &mut flights);
+            for (c, f) in counts.iter_mut().zip(&flights) {
+                *c += f;
+            }
+            let o = ordinal[l].get() + 1;
+            ordinal[l].set(o);
+            if o.is_multiple_of(2) && r != StopReason::Infeasible {
+                ch.install(l, factor(l, o));
+            } else {
+                ch.retire(l);
+            }
+        };
+        let mut d0 = 1;
+        while d0 <= c.days {
+            let d1 = (d0 + c.pass - 1).min(c.days);
+            units.reserve(chunk.max_cycles() + sched.flights_in(d0, d1) + 8);
+            let resume: Vec<usize> = (0..W)
+                .filter(|&l| !chunk.is_live(l) && sched.flies(d0))
+                .collect();
+            fly_days(&mut chunk, &sched, &units, d0, d1, &mut on_stop);
+            for &l in &resume {
+                let o = ordinal[l].get() + 1;
+                ordinal[l].set(o);
+                chunk.install(l, factor(l, o));
+                fly_lane(&mut chunk, l, &sched, &units, (d0, start), d1, &mut on_stop);
+            }
+            d0 = d1 + 1;
+        }
+        let mut flights = vec![0u32; c.legs.len()];
+        for l in 0..W {
+            chunk.take_flights(l, &mut flights);
+            for (c, f) in counts.iter_mut().zip(&flights) {
+                *c += f;
+            }
+        }
+        let state = (0..W)
+            .map(|l| (chunk.cycles(l), chunk.capacity_c(l).to_bits()))
+            .collect();
+        (events, state, counts)
+    }
+
+    /// The same rules with one `Life` per lane (a `Factored` cursor, `lose_fraction` at the end
+    /// of each day installed), each lane flown on its own from day 1 to the end.
+    fn lives<L: FadeLaw>(c: &Case, law: &L) -> (Vec<Event>, Vec<(u64, u64)>, Vec<u32>) {
+        let new = |l: usize, o: u32| {
+            Life::new(
+                &c.battery,
+                Factored {
+                    inner: law.cursor(),
+                    factor: factor(l, o),
+                },
+            )
+        };
+        let flies = |d: u32| (d - 1) % 7 < c.dpw;
+        let start = u32::from(c.slots.len() > 1);
+        let q0 = c.battery.capacity_c();
+        let mut events = Vec::new();
+        let mut counts = vec![0u32; c.legs.len()];
+        let mut state = Vec::new();
+        for l in 0..W {
+            let mut life = Some(new(l, 1));
+            let (mut dp, mut ordinal) = (0u32, 1u32);
+            let mut d0 = 1;
+            while d0 <= c.days {
+                let d1 = (d0 + c.pass - 1).min(c.days);
+                let mut first = 0;
+                if life.is_none() && flies(d0) {
+                    ordinal += 1;
+                    life = Some(new(l, ordinal));
+                    dp = 0;
+                    first = start;
+                }
+                'days: for d in d0..=d1 {
+                    if life.is_none() {
+                        break;
+                    }
+                    if flies(d) {
+                        let from = if d == d0 { first } else { 0 };
+                        for s in from..c.slots.len() as u32 {
+                            let j = c.slots[s as usize];
+                            let mut tries = 0;
+                            loop {
+                                let p = life.as_mut().expect("a pack");
+                                match p.step(&c.legs[j], u64::MAX) {
+                                    Step::Flew(_) => {
+                                        counts[j] += 1;
+                                        break;
+                                    }
+                                    Step::Stopped(r) => {
+                                        events.push((l, d, s, r, p.cycles(), p.soh().to_bits()));
+                                        ordinal += 1;
+                                        tries += 1;
+                                        if ordinal.is_multiple_of(2)
+                                            && r != StopReason::Infeasible
+                                            && tries < 2
+                                        {
+                                            life = Some(new(l, ordinal));
+                                            dp = 0;
+                                        } else {
+                                            life = None;
+                                            continue 'days;
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    dp += 1;
+                    let x = c.cal * (f64::from(dp).sqrt() - f64::from(dp - 1).sqrt());
+                    life.as_mut().expect("a pack").lose_fraction(x);
+                }
+                d0 = d1 + 1;
+            }
+            state.push(life.map_or((0, q0.to_bits()), |p| {
+                (p.cycles(), p.capacity_c().to_bits())
+            }));
+        }
+        (events, state, counts)
+    }
+
+    fn case(leg_km: [f64; 2], speed_kmh: f64, dod_max: f64, slots: Vec<usize>) -> Case {
+        let s = ScenarioSpec::default().validate().unwrap();
+        let policy = DodPolicy::new(dod_max, DodRef::FirstFlight).unwrap();
+        let legs = leg_km
+            .iter()
+            .map(|&km| {
+                NominalLeg::new(
+                    &s.aircraft,
+                    &s.battery,
+                    km * 1e3,
+                    kmh_to_ms(speed_kmh),
+                    policy,
+                )
+                .unwrap()
+            })
+            .collect();
+        Case {
+            battery: s.battery,
+            legs,
+            slots,
+            dpw: 7,
+            cal: 0.0,
+            days: 30,
+            pass: 10,
+        }
+    }
+
+    fn check(c: &Case, fade: &Fade) -> usize {
+        let got = crate::with_law!(fade, |law| lanes(c, law));
+        let want = crate::with_law!(fade, |law| lives(c, law));
+        // Events in the order each lane met them.
+        let by_lane = |e: &[Event]| {
+            let mut v = e.to_vec();
+            v.sort_by_key(|e| (e.0, e.1, e.2));
+            v
+        };
+        assert_eq!(by_lane(&got.0), by_lane(&want.0));
+        assert_eq!(got.1, want.1, "final cycle counts and capacities");
+        assert_eq!(got.2, want.2, "flights per leg");
+        got.0.len()
+    }
+
+    #[test]
+    fn a_busy_fleet_equals_its_lives_bit_for_bit() {
+        let mut c = case([30.0, 120.0], 110.0, 0.95, vec![0, 0, 1, 0, 0, 1]);
+        c.days = 400;
+        c.pass = 73;
+        c.cal = 1e-3;
+        c.dpw = 5;
+        let fade = Fade::SqrtExp(SqrtExp {
+            alpha: 8e-3,
+            alpha_exp: 3e-4,
+            beta: 300.0,
+        });
+        let stops = check(&c, &fade);
+        assert!(stops > 40, "{stops} stops");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+        #[test]
+        fn random_schedules_equal_their_lives(
+            law in 0usize..3, alpha in 1e-4f64..2e-2, alpha_exp in 1e-6f64..1e-3,
+            beta in 50.0f64..2000.0, a_km in 5.0f64..80.0, b_km in 5.0f64..150.0,
+            speed in 60.0f64..180.0, dod_max in 0.3f64..1.0, pattern in 1u32..64,
+            slots in 1usize..7, dpw in 1u32..8, cal in 0.0f64..3e-3, days in 1u32..160,
+            pass in 1u32..40,
+        ) {
+            let fade = match law {
+                0 => Fade::Linear(Linear { alpha: alpha * 1e-2 }),
+                1 => Fade::Sqrt(Sqrt { alpha }),
+                _ => Fade::SqrtExp(SqrtExp { alpha, alpha_exp, beta }),
+            };
+            let order = (0..slots).map(|s| (pattern >> s & 1) as usize).collect();
+            let mut c = case([a_km, b_km], speed, dod_max, order);
+            c.dpw = dpw;
+            c.cal = cal;
+            c.days = days;
+            c.pass = pass;
+            check(&c, &fade);
+        }
+    }
+}
