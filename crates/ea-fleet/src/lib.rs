@@ -120,7 +120,15 @@ pub fn simulate(spec: &FleetSpec) -> Result<FleetReport, Error> {
 #[doc(hidden)]
 pub fn simulate_with_pack_cap(spec: &FleetSpec, max_packs: usize) -> Result<FleetReport, Error> {
     let plan = spec.plan(None)?;
-    sim::run_capped(&plan, max_packs)
+    sim::run_capped(&plan, max_packs, false)
+}
+
+/// [`simulate`] with every group's packs flown one [`ea_model::lifetime::Life`] per tail,
+/// never in the vector lanes (for tests that hold the two stores equal).
+#[doc(hidden)]
+pub fn simulate_with_lives(spec: &FleetSpec) -> Result<FleetReport, Error> {
+    let plan = spec.plan(None)?;
+    sim::run_capped(&plan, sim::MAX_PACKS, true)
 }
 
 /// A commented example fleet file that [`FleetSpec::from_toml`] accepts (`eaplan fleet init`).

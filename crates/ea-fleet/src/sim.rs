@@ -1,16 +1,26 @@
 //! The fleet simulator: the rules of the [crate docs](crate), run in blocks of
 //! [`BLOCK_DAYS`] days.
 //!
-//! In each block every tail flies in parallel (rayon, chunks of [`LANES`] tails interleaved flight
-//! by flight so that their dependent floating-point chains overlap) until the end of the block
-//! or its first retirement. Then, with `[spares]`, one sequential event loop resolves the pool
-//! of the block in `(day, arrival before retirement, tail)` order: an arrival goes to the first
-//! grounded tail of its pack type (else to the shelf); a retirement orders a pack and takes one
-//! from the shelf or grounds the tail; a tail that gets a pack flies on, sequentially, to the end
-//! of the block or its next retirement (whose key is never earlier than the one just resolved).
-//! Flights before a retirement do not depend on the pool, so this equals flying the whole fleet
-//! in rule order. Without `[spares]` a retirement installs a new pack at once, inside the
-//! parallel phase.
+//! In each block every tail flies in parallel (rayon over chunks of tails whose packs fly side by
+//! side) until the end of the block or its first retirement. Then, with `[spares]`, one
+//! sequential event loop resolves the pool of the block in `(day, arrival before retirement,
+//! tail)` order: an arrival goes to the first grounded tail of its pack type (else to the
+//! shelf); a retirement orders a pack and takes one from the shelf or grounds the tail; a tail
+//! that gets a pack flies on, sequentially, to the end of the block or its next retirement
+//! (whose key is never earlier than the one just resolved). Flights before a retirement do not
+//! depend on the pool, so this equals flying the whole fleet in rule order. Without `[spares]`
+//! a retirement installs a new pack at once, inside the parallel phase.
+//!
+//! How the packs of a group fly is one of two stores behind the same rules ([`GroupSim`]):
+//!
+//! - a group whose routes are all nominal-voltage fixed legs flies its packs in the vector
+//!   lanes of [`ea_model::lifetime::packs`]: one table of the nominal law's unit decrements
+//!   for all packs, [`PACK_LANES`] packs per vector pass;
+//! - any other group (voltage-aware legs, segment routes) steps one [`Life`] per tail,
+//!   [`LANES`] tails interleaved flight by flight so that their dependent chains overlap.
+//!
+//! Both fly a pack with factor `f` as [`Life::step`] with a [`Factored`] cursor, so they agree
+//! bit for bit on every pack (a test runs the lanes' fleets through both).
 //!
 //! Determinism: every tail's state depends only on its own flights and on the pool decisions,
 //! which are taken sequentially in a fixed order; pack variation is keyed by (seed, tail,
@@ -19,9 +29,10 @@
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, VecDeque};
 
-use ea_model::fade::{FadeLaw, Linear, Sqrt, SqrtExp};
+use ea_model::fade::{Factored, FadeLaw};
+use ea_model::lifetime::packs::{self, DaySchedule, PACK_LANES, PackChunk, UnitTable, flies};
 use ea_model::lifetime::{Life, Step, StopReason};
-use ea_model::params::Battery;
+use ea_model::mission::{AnyMission, NominalLeg};
 use ea_model::with_law;
 use ea_sweep::study::{EnvelopeSample, envelope_warnings_of};
 use rayon::prelude::*;
@@ -34,44 +45,18 @@ use crate::spec::{GroupPlan, Plan, RouteMission};
 
 /// Days per block: a year is five blocks.
 pub const BLOCK_DAYS: u32 = 73;
-/// Tails interleaved in one lane group of the parallel phase.
+/// Tails interleaved in one lane group of the [`Life`] store.
 pub const LANES: usize = 32;
 /// Most pack rows one simulation keeps (≈ 120 bytes each; refused beyond: a runaway fade law).
 /// Shared evenly among the tails: a tail that retires more than `MAX_PACKS / tails` packs stops
 /// the run with an error.
 pub const MAX_PACKS: usize = 5_000_000;
+/// Most flights one pack of a vector-lane group can fly in the whole run (`flying days ×
+/// flights a day`): the unit table holds one `f64` per flight (≤ 32 MB). A longer schedule
+/// flies its packs in the [`Life`] store instead.
+pub const MAX_LANE_FLIGHTS: usize = 1 << 22;
 
 const J_PER_KWH: f64 = 3.6e6;
-
-/// A fade law whose α can be scaled for one pack.
-pub trait Scale: FadeLaw + Copy + Send + Sync {
-    /// The same law with every α multiplied by `f`.
-    fn scaled(&self, f: f64) -> Self;
-}
-
-impl Scale for Linear {
-    fn scaled(&self, f: f64) -> Self {
-        Linear {
-            alpha: self.alpha * f,
-        }
-    }
-}
-impl Scale for Sqrt {
-    fn scaled(&self, f: f64) -> Self {
-        Sqrt {
-            alpha: self.alpha * f,
-        }
-    }
-}
-impl Scale for SqrtExp {
-    fn scaled(&self, f: f64) -> Self {
-        SqrtExp {
-            alpha: self.alpha * f,
-            alpha_exp: self.alpha_exp * f,
-            beta: self.beta,
-        }
-    }
-}
 
 /// SplitMix64 finaliser: a counter-based hash.
 fn mix(mut z: u64) -> u64 {
@@ -92,6 +77,17 @@ pub fn pack_normal(seed: u64, tail: u64, ordinal: u64) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
+/// The factor on every α of pack `ordinal` of the group's local tail `i`: `exp(σ z)` with `z`
+/// keyed by the tail's place in the whole fleet (`tail_offset` included); 1 without spread.
+fn pack_factor(g: &GroupPlan, seed: u64, i: usize, ordinal: u32) -> f64 {
+    if g.alpha_spread > 0.0 {
+        let key = g.key_first_tail + i as u64;
+        (g.alpha_spread * pack_normal(seed, key, u64::from(ordinal))).exp()
+    } else {
+        1.0
+    }
+}
+
 /// Per-tail accumulators of the running year.
 #[derive(Debug, Clone, Copy, Default)]
 struct Acc {
@@ -104,130 +100,46 @@ struct Acc {
     energy_j: f64,
 }
 
-/// Totals of the current life already booked.
-#[derive(Debug, Clone, Copy, Default)]
-struct Snap {
-    n: u64,
-    t: f64,
-    x: f64,
-    q: f64,
-}
-
-#[derive(Debug, Clone)]
-struct Tail<C> {
-    life: Life<C>,
+/// What the rules keep of a tail, beside its pack (which the store holds).
+#[derive(Debug, Clone, Default)]
+struct Meta {
     /// A pack is installed and flying (not retired, not grounded).
     active: bool,
     installed: u32,
-    /// End-of-day calendar steps the present pack has been through.
-    dp: u32,
     ordinal: u32,
     /// Retired at `(day, slot)`, waiting for the pool.
     pending: Option<(u32, u32)>,
     /// Grounded; flights are lost from `(day, slot)` on.
     grounded: Option<(u32, u32)>,
     acc: Acc,
-    snap: Snap,
     flights: u64,
     lost: u64,
     replacements: u64,
     packs: Vec<PackRow>,
+    /// A new pack could not fly its first flight.
     fault: bool,
     /// More retired packs than [`Ctx::max_packs_per_tail`]: the tail stops (and the run fails).
     runaway: bool,
 }
 
 /// Shared, read-only context of a run.
-struct Ctx<'a> {
+struct Ctx {
     seed: u64,
-    /// `√d − √(d−1)`, index `d` (0 unused).
-    sq: &'a [f64],
     instant: bool,
     /// [`MAX_PACKS`] shared among the tails: the bound on pack rows held in memory.
     max_packs_per_tail: usize,
 }
 
-struct GroupSim<'p, L: Scale> {
-    g: &'p GroupPlan,
-    law: L,
-    tails: Vec<Tail<L::Cursor>>,
-    names: Vec<String>,
-}
-
-fn flies(days_per_week: u32, d: u32) -> bool {
-    (d - 1) % 7 < days_per_week
-}
-
-impl<'p, L: Scale> GroupSim<'p, L>
-where
-    L::Cursor: Send,
-{
-    fn new(g: &'p GroupPlan, law: L, seed: u64) -> Self {
-        let mut tails = Vec::with_capacity(g.tails as usize);
-        let mut names = Vec::with_capacity(g.tails as usize);
-        for i in 0..g.tails as usize {
-            let key = g.key_first_tail + i as u64;
-            let life = new_life(&g.battery, &law, g.alpha_spread, seed, key, 1)
-                .with_resistance(g.resistance);
-            names.push(format!("{}-{}", g.name, i + 1));
-            tails.push(Tail {
-                life,
-                active: true,
-                installed: 1,
-                dp: 0,
-                ordinal: 1,
-                pending: None,
-                grounded: None,
-                acc: Acc::default(),
-                snap: Snap::default(),
-                flights: 0,
-                lost: 0,
-                replacements: 0,
-                packs: Vec::new(),
-                fault: false,
-                runaway: false,
-            });
-        }
-        Self {
-            g,
-            law,
-            tails,
-            names,
-        }
-    }
-}
-
-fn new_life<L: Scale>(
-    battery: &Battery,
-    law: &L,
-    spread: f64,
-    seed: u64,
-    tail: u64,
-    ordinal: u64,
-) -> Life<L::Cursor> {
-    if spread > 0.0 {
-        let f = (spread * pack_normal(seed, tail, ordinal)).exp();
-        Life::new(battery, law.scaled(f).cursor())
-    } else {
-        Life::new(battery, law.cursor())
-    }
-}
-
-/// Books the present life's totals since the last booking into the year accumulators.
-fn book<C: ea_model::fade::FadeCursor>(t: &mut Tail<C>, voltage_v: f64) {
-    let s = t.life.summary(StopReason::CycleCap);
-    let a = &mut t.acc;
-    a.flights += s.cycles - t.snap.n;
-    a.duration_s += s.total_duration_s - t.snap.t;
-    a.distance_m += s.total_distance_m - t.snap.x;
-    a.energy_j += (s.total_charge_c - t.snap.q) * voltage_v;
-    t.flights += s.cycles - t.snap.n;
-    t.snap = Snap {
-        n: s.cycles,
-        t: s.total_duration_s,
-        x: s.total_distance_m,
-        q: s.total_charge_c,
-    };
+/// One tail's pack as the rules see it, whichever store holds it.
+trait Pack {
+    /// Flights flown by the pack.
+    fn cycles(&self) -> u64;
+    /// Its state of health.
+    fn soh(&self) -> f64;
+    /// Moves its flights, hours, distance and energy since the last booking into `m`.
+    fn book(&mut self, g: &GroupPlan, m: &mut Meta);
+    /// Replaces it by a fresh pack with `factor` on every α.
+    fn renew(&mut self, g: &GroupPlan, factor: f64);
 }
 
 fn end_reason(r: StopReason) -> &'static str {
@@ -238,237 +150,546 @@ fn end_reason(r: StopReason) -> &'static str {
     }
 }
 
-impl<L: Scale> GroupSim<'_, L>
-where
-    L::Cursor: Send + Sync,
-{
-    /// Retires the pack of tail `i` at `day` for `reason`.
-    fn retire(
-        g: &GroupPlan,
-        name: &str,
-        t: &mut Tail<L::Cursor>,
-        day: u32,
-        reason: StopReason,
-        cap: usize,
-    ) {
-        book(t, g.battery.voltage_v());
-        t.active = false;
-        t.acc.retirements += 1;
-        t.packs.push(PackRow {
-            pack: format!("{name}#{}", t.ordinal),
-            tail: name.to_string(),
-            installed_day: t.installed,
-            retired_day: Some(day),
-            flights: t.life.cycles(),
-            end_reason: end_reason(reason),
-            final_soh: t.life.soh(),
-        });
-        if t.packs.len() >= cap {
-            t.runaway = true;
-        }
-    }
+/// Installs a new pack on local tail `i` at `day`.
+fn install(g: &GroupPlan, seed: u64, i: usize, m: &mut Meta, pack: &mut impl Pack, day: u32) {
+    m.ordinal += 1;
+    pack.renew(g, pack_factor(g, seed, i, m.ordinal));
+    m.installed = day;
+    m.active = true;
+    m.acc.replacements += 1;
+    m.replacements += 1;
+}
 
-    /// Installs a new pack on tail `t` (fleet index `gt`) at `day`.
-    fn install(g: &GroupPlan, law: &L, seed: u64, gt: u64, t: &mut Tail<L::Cursor>, day: u32) {
-        t.ordinal += 1;
-        // The variation key: the tail's place in the whole fleet (`tail_offset` included).
-        let key = gt - g.first_tail as u64 + g.key_first_tail;
-        t.life = new_life(
-            &g.battery,
-            law,
-            g.alpha_spread,
-            seed,
-            key,
-            u64::from(t.ordinal),
-        )
-        .with_resistance(g.resistance);
-        t.installed = day;
-        t.dp = 0;
-        t.snap = Snap::default();
-        t.active = true;
-        t.acc.replacements += 1;
-        t.replacements += 1;
+/// The pack of local tail `i` (named `name`) stopped for `reason` before the flight in `slot`
+/// of `day`: it is booked and retired; with instant replacement a new pack is installed (true:
+/// the caller flies the slot with it), otherwise the tail waits for the pool.
+#[allow(clippy::too_many_arguments)]
+fn stop(
+    g: &GroupPlan,
+    ctx: &Ctx,
+    i: usize,
+    name: &str,
+    m: &mut Meta,
+    pack: &mut impl Pack,
+    (day, slot): (u32, u32),
+    reason: StopReason,
+) -> bool {
+    m.active = false;
+    if reason == StopReason::Infeasible {
+        // Only a new pack can stop before its first flight, and every new pack flies its first
+        // flight (checked when the fleet was validated): the run fails.
+        m.fault = true;
+        return false;
     }
-
-    /// Calendar fade at the end of `day` for an active tail.
-    #[inline]
-    fn end_of_day(t: &mut Tail<L::Cursor>, cal: f64, sq: &[f64]) {
-        t.dp += 1;
-        if cal > 0.0 {
-            t.life.lose_fraction(cal * sq[t.dp as usize]);
-        }
+    pack.book(g, m);
+    m.acc.retirements += 1;
+    m.packs.push(PackRow {
+        pack: format!("{name}#{}", m.ordinal),
+        tail: name.to_string(),
+        installed_day: m.installed,
+        retired_day: Some(day),
+        flights: pack.cycles(),
+        end_reason: end_reason(reason),
+        final_soh: pack.soh(),
+    });
+    if m.packs.len() >= ctx.max_packs_per_tail {
+        m.runaway = true;
+        return false;
     }
+    if ctx.instant {
+        install(g, ctx.seed, i, m, pack, day);
+        true
+    } else {
+        m.pending = Some((day, slot));
+        false
+    }
+}
 
+/// How a group's packs are held and flown.
+trait Store: Send {
+    /// The pack of local tail `i`.
+    fn pack(&mut self, i: usize) -> impl Pack + '_;
+    /// Its state of health.
+    fn soh(&self, i: usize) -> f64;
+    /// Flights flown by it.
+    fn cycles(&self, i: usize) -> u64;
     /// Parallel phase: every active tail flies days `b0..=b1` until its first retirement.
-    fn fly_block(&mut self, b0: u32, b1: u32, ctx: &Ctx) {
-        let g = self.g;
-        let law = self.law;
-        let names = &self.names;
-        self.tails
-            .par_chunks_mut(LANES)
+    fn fly_block(
+        &mut self,
+        g: &GroupPlan,
+        metas: &mut [Meta],
+        names: &[String],
+        ctx: &Ctx,
+        b: (u32, u32),
+    );
+    /// Sequential: local tail `i` (just given a pack) flies from `(day, slot)` to the end of day
+    /// `b1` or its next retirement.
+    #[allow(clippy::too_many_arguments)]
+    fn fly_one(
+        &mut self,
+        g: &GroupPlan,
+        m: &mut Meta,
+        name: &str,
+        ctx: &Ctx,
+        i: usize,
+        from: (u32, u32),
+        b1: u32,
+    );
+}
+
+/// One group: its tails' records and its packs.
+struct GroupSim<'p, S> {
+    g: &'p GroupPlan,
+    metas: Vec<Meta>,
+    names: Vec<String>,
+    store: S,
+}
+
+impl<'p, S: Store> GroupSim<'p, S> {
+    /// The group at day 1: every tail with its first pack (installed by `store`).
+    fn new(g: &'p GroupPlan, store: S) -> Self {
+        let n = g.tails as usize;
+        Self {
+            g,
+            metas: vec![
+                Meta {
+                    active: true,
+                    installed: 1,
+                    ordinal: 1,
+                    ..Meta::default()
+                };
+                n
+            ],
+            names: (1..=n).map(|i| format!("{}-{i}", g.name)).collect(),
+            store,
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The vector-lane store: nominal-voltage fixed legs.
+// ---------------------------------------------------------------------------------------------
+
+/// Duration, distance and charge of one flight of a leg: what a booking multiplies the flight
+/// counts by.
+#[derive(Debug, Clone, Copy)]
+struct LegTotals {
+    duration_s: f64,
+    distance_m: f64,
+    charge_c: f64,
+}
+
+/// The packs of a group of nominal fixed legs, [`PACK_LANES`] tails per chunk.
+struct LaneStore<C> {
+    chunks: Vec<PackChunk>,
+    sched: DaySchedule,
+    units: UnitTable<C>,
+    legs: Vec<LegTotals>,
+}
+
+/// The pack in lane `lane` of `chunk`.
+struct LanePack<'a> {
+    chunk: &'a mut PackChunk,
+    lane: usize,
+    legs: &'a [LegTotals],
+}
+
+impl Pack for LanePack<'_> {
+    fn cycles(&self) -> u64 {
+        self.chunk.cycles(self.lane)
+    }
+    fn soh(&self) -> f64 {
+        self.chunk.soh(self.lane)
+    }
+    fn book(&mut self, g: &GroupPlan, m: &mut Meta) {
+        let v = g.battery.voltage_v();
+        for (j, leg) in self.legs.iter().enumerate() {
+            let n = u64::from(self.chunk.take_flights(self.lane, j));
+            let x = n as f64;
+            m.acc.flights += n;
+            m.flights += n;
+            m.acc.duration_s += x * leg.duration_s;
+            m.acc.distance_m += x * leg.distance_m;
+            m.acc.energy_j += x * leg.charge_c * v;
+        }
+    }
+    fn renew(&mut self, _g: &GroupPlan, factor: f64) {
+        self.chunk.install(self.lane, factor);
+    }
+}
+
+impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
+    /// The store of `g` (all of whose legs are `legs`) with every tail's first pack installed.
+    fn new(g: &GroupPlan, legs: &[NominalLeg], cursor: C, seed: u64, days: u32) -> Self {
+        let n = g.tails as usize;
+        let mut chunks = vec![PackChunk::new(&g.battery, legs.len()); n.div_ceil(PACK_LANES)];
+        for i in 0..n {
+            chunks[i / PACK_LANES].install(i % PACK_LANES, pack_factor(g, seed, i, 1));
+        }
+        Self {
+            chunks,
+            sched: DaySchedule::new(
+                &g.battery,
+                legs,
+                &g.slots,
+                g.days_per_week,
+                g.calendar,
+                days,
+            ),
+            units: UnitTable::new(cursor),
+            legs: legs
+                .iter()
+                .map(|l| LegTotals {
+                    duration_s: l.duration_s(),
+                    distance_m: l.leg_m(),
+                    charge_c: l.charge_c(),
+                })
+                .collect(),
+        }
+    }
+}
+
+impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
+    fn pack(&mut self, i: usize) -> impl Pack + '_ {
+        LanePack {
+            chunk: &mut self.chunks[i / PACK_LANES],
+            lane: i % PACK_LANES,
+            legs: &self.legs,
+        }
+    }
+    fn soh(&self, i: usize) -> f64 {
+        self.chunks[i / PACK_LANES].soh(i % PACK_LANES)
+    }
+    fn cycles(&self, i: usize) -> u64 {
+        self.chunks[i / PACK_LANES].cycles(i % PACK_LANES)
+    }
+
+    fn fly_block(
+        &mut self,
+        g: &GroupPlan,
+        metas: &mut [Meta],
+        names: &[String],
+        ctx: &Ctx,
+        (b0, b1): (u32, u32),
+    ) {
+        let most = self
+            .chunks
+            .iter()
+            .map(PackChunk::max_cycles)
+            .max()
+            .unwrap_or(0);
+        self.units.reserve(most + self.sched.flights_in(b0, b1));
+        let (sched, units, legs) = (&self.sched, &self.units, &self.legs[..]);
+        self.chunks
+            .par_iter_mut()
+            .zip(metas.par_chunks_mut(PACK_LANES))
             .enumerate()
-            .for_each(|(c, chunk)| {
-                let base = c * LANES;
-                fly_lanes::<L>(g, &law, ctx, &names[base..], base, chunk, b0, b1);
+            .for_each(|(c, (chunk, metas))| {
+                let base = c * PACK_LANES;
+                let mut on_stop = |ch: &mut PackChunk, l: usize, d: u32, s: u32, r: StopReason| {
+                    let mut pack = LanePack {
+                        chunk: &mut *ch,
+                        lane: l,
+                        legs,
+                    };
+                    let (m, name) = (&mut metas[l], &names[base + l]);
+                    if !stop(g, ctx, base + l, name, m, &mut pack, (d, s), r) {
+                        ch.retire(l);
+                    }
+                };
+                packs::fly_days(chunk, sched, units, b0, b1, &mut on_stop);
             });
     }
 
-    /// Sequential: tail `i` flies from `(d0, s0)` to the end of `b1` or its next retirement;
-    /// returns that retirement's `(day, slot)`.
-    fn fly_one(&mut self, i: usize, d0: u32, s0: u32, b1: u32, ctx: &Ctx) -> Option<(u32, u32)> {
-        let g = self.g;
+    fn fly_one(
+        &mut self,
+        g: &GroupPlan,
+        m: &mut Meta,
+        name: &str,
+        ctx: &Ctx,
+        i: usize,
+        from: (u32, u32),
+        b1: u32,
+    ) {
+        let (sched, units, legs) = (&self.sched, &self.units, &self.legs[..]);
+        let chunk = &mut self.chunks[i / PACK_LANES];
+        let mut on_stop = |ch: &mut PackChunk, l: usize, d: u32, s: u32, r: StopReason| {
+            let mut pack = LanePack {
+                chunk: &mut *ch,
+                lane: l,
+                legs,
+            };
+            if !stop(g, ctx, i, name, m, &mut pack, (d, s), r) {
+                ch.retire(l);
+            }
+        };
+        packs::fly_lane(chunk, i % PACK_LANES, sched, units, from, b1, &mut on_stop);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The Life store: any mission.
+// ---------------------------------------------------------------------------------------------
+
+/// Totals of the present life already booked.
+#[derive(Debug, Clone, Copy, Default)]
+struct Snap {
+    n: u64,
+    t: f64,
+    x: f64,
+    q: f64,
+}
+
+/// One tail's pack as a [`Life`].
+#[derive(Debug, Clone)]
+struct LifeTail<C> {
+    life: Life<Factored<C>>,
+    /// End-of-day calendar steps the present pack has been through.
+    dp: u32,
+    snap: Snap,
+}
+
+/// The packs of a group, one [`Life`] per tail.
+struct LifeStore<L: FadeLaw> {
+    law: L,
+    tails: Vec<LifeTail<L::Cursor>>,
+    /// `√d − √(d−1)`, index `d` (0 unused).
+    sq: Vec<f64>,
+}
+
+fn new_life<L: FadeLaw>(g: &GroupPlan, law: &L, factor: f64) -> Life<Factored<L::Cursor>> {
+    Life::new(
+        &g.battery,
+        Factored {
+            inner: law.cursor(),
+            factor,
+        },
+    )
+    .with_resistance(g.resistance)
+}
+
+/// A tail's [`Life`] with the law that renews it.
+struct LifePack<'a, L: FadeLaw> {
+    law: &'a L,
+    t: &'a mut LifeTail<L::Cursor>,
+}
+
+impl<L: FadeLaw> Pack for LifePack<'_, L> {
+    fn cycles(&self) -> u64 {
+        self.t.life.cycles()
+    }
+    fn soh(&self) -> f64 {
+        self.t.life.soh()
+    }
+    fn book(&mut self, g: &GroupPlan, m: &mut Meta) {
+        let t = &mut *self.t;
+        let s = t.life.summary(StopReason::CycleCap);
+        let a = &mut m.acc;
+        a.flights += s.cycles - t.snap.n;
+        a.duration_s += s.total_duration_s - t.snap.t;
+        a.distance_m += s.total_distance_m - t.snap.x;
+        a.energy_j += (s.total_charge_c - t.snap.q) * g.battery.voltage_v();
+        m.flights += s.cycles - t.snap.n;
+        t.snap = Snap {
+            n: s.cycles,
+            t: s.total_duration_s,
+            x: s.total_distance_m,
+            q: s.total_charge_c,
+        };
+    }
+    fn renew(&mut self, g: &GroupPlan, factor: f64) {
+        self.t.life = new_life(g, self.law, factor);
+        self.t.dp = 0;
+        self.t.snap = Snap::default();
+    }
+}
+
+impl<L: FadeLaw + Send + Sync> LifeStore<L>
+where
+    L::Cursor: Send + Sync,
+{
+    fn new(g: &GroupPlan, law: L, seed: u64, days: u32) -> Self {
+        let tails = (0..g.tails as usize)
+            .map(|i| LifeTail {
+                life: new_life(g, &law, pack_factor(g, seed, i, 1)),
+                dp: 0,
+                snap: Snap::default(),
+            })
+            .collect();
+        let sq = (0..=days)
+            .map(|d| {
+                if d == 0 {
+                    0.0
+                } else {
+                    f64::from(d).sqrt() - f64::from(d - 1).sqrt()
+                }
+            })
+            .collect();
+        Self { law, tails, sq }
+    }
+}
+
+/// Calendar fade at the end of a day for an active tail.
+#[inline]
+fn end_of_day<C: ea_model::fade::FadeCursor>(t: &mut LifeTail<C>, cal: f64, sq: &[f64]) {
+    t.dp += 1;
+    if cal > 0.0 {
+        t.life.lose_fraction(cal * sq[t.dp as usize]);
+    }
+}
+
+impl<L: FadeLaw + Send + Sync> Store for LifeStore<L>
+where
+    L::Cursor: Send + Sync,
+{
+    fn pack(&mut self, i: usize) -> impl Pack + '_ {
+        LifePack {
+            law: &self.law,
+            t: &mut self.tails[i],
+        }
+    }
+    fn soh(&self, i: usize) -> f64 {
+        self.tails[i].life.soh()
+    }
+    fn cycles(&self, i: usize) -> u64 {
+        self.tails[i].life.cycles()
+    }
+
+    fn fly_block(
+        &mut self,
+        g: &GroupPlan,
+        metas: &mut [Meta],
+        names: &[String],
+        ctx: &Ctx,
+        (b0, b1): (u32, u32),
+    ) {
+        let (law, sq) = (&self.law, &self.sq[..]);
+        self.tails
+            .par_chunks_mut(LANES)
+            .zip(metas.par_chunks_mut(LANES))
+            .enumerate()
+            .for_each(|(c, (tails, metas))| {
+                let lanes = Lanes {
+                    g,
+                    law,
+                    ctx,
+                    names: &names[c * LANES..],
+                    base: c * LANES,
+                    sq,
+                };
+                lanes.fly(tails, metas, b0, b1);
+            });
+    }
+
+    fn fly_one(
+        &mut self,
+        g: &GroupPlan,
+        m: &mut Meta,
+        name: &str,
+        ctx: &Ctx,
+        i: usize,
+        (d0, s0): (u32, u32),
+        b1: u32,
+    ) {
         let t = &mut self.tails[i];
         let n = g.slots.len() as u32;
         for d in d0..=b1 {
             if flies(g.days_per_week, d) {
-                let mut s = if d == d0 { s0 } else { 0 };
-                while s < n {
+                for s in if d == d0 { s0 } else { 0 }..n {
                     let leg = &g.legs[g.slots[s as usize]];
                     if let Step::Stopped(r) = t.life.step(leg, u64::MAX) {
-                        Self::retire(g, &self.names[i], t, d, r, ctx.max_packs_per_tail);
-                        if t.runaway {
-                            return None;
-                        }
-                        t.pending = Some((d, s));
-                        return Some((d, s));
+                        let mut pack = LifePack { law: &self.law, t };
+                        stop(g, ctx, i, name, m, &mut pack, (d, s), r);
+                        return;
                     }
-                    s += 1;
                 }
             }
-            Self::end_of_day(t, g.calendar, ctx.sq);
-        }
-        None
-    }
-}
-
-/// The lane loop: `chunk` (tails `base…` of group `g`) flies days `b0..=b1`, flight slot by
-/// flight slot across the lanes.
-#[allow(clippy::too_many_arguments)]
-fn fly_lanes<L: Scale>(
-    g: &GroupPlan,
-    law: &L,
-    ctx: &Ctx,
-    names: &[String],
-    base: usize,
-    chunk: &mut [Tail<L::Cursor>],
-    b0: u32,
-    b1: u32,
-) where
-    L::Cursor: Send + Sync,
-{
-    let cal = g.calendar;
-    for d in b0..=b1 {
-        if flies(g.days_per_week, d) {
-            for (s, &li) in g.slots.iter().enumerate() {
-                let leg: &RouteMission = &g.legs[li];
-                // Unswitched on the mission kind: the lanes of a nominal-voltage leg step the
-                // leg type itself, with no dispatch per flight.
-                let slot = Slot {
-                    g,
-                    law,
-                    ctx,
-                    names,
-                    base,
-                    d,
-                    s,
-                    leg,
-                };
-                match leg {
-                    ea_model::mission::AnyMission::NominalLeg(l) => slot.fly(chunk, l),
-                    other => slot.fly(chunk, other),
-                }
-            }
-        }
-        if cal > 0.0 {
-            for t in chunk.iter_mut() {
-                if t.active {
-                    GroupSim::<L>::end_of_day(t, cal, ctx.sq);
-                }
-            }
-        } else {
-            for t in chunk.iter_mut() {
-                t.dp += u32::from(t.active);
-            }
+            end_of_day(t, g.calendar, &self.sq);
         }
     }
 }
 
-/// One flight slot of one day across the lanes of a chunk.
-struct Slot<'a, L> {
+/// One chunk of [`LANES`] tails of the [`Life`] store in the parallel phase.
+struct Lanes<'a, L> {
     g: &'a GroupPlan,
     law: &'a L,
-    ctx: &'a Ctx<'a>,
+    ctx: &'a Ctx,
     names: &'a [String],
     base: usize,
-    d: u32,
-    s: usize,
-    leg: &'a RouteMission,
+    sq: &'a [f64],
 }
 
-impl<L: Scale> Slot<'_, L>
-where
-    L::Cursor: Send + Sync,
-{
+impl<L: FadeLaw> Lanes<'_, L> {
+    /// The chunk flies days `b0..=b1`, flight slot by flight slot across the lanes.
+    fn fly(&self, tails: &mut [LifeTail<L::Cursor>], metas: &mut [Meta], b0: u32, b1: u32) {
+        let g = self.g;
+        for d in b0..=b1 {
+            if flies(g.days_per_week, d) {
+                for (s, &li) in g.slots.iter().enumerate() {
+                    // Unswitched on the mission kind: the lanes of a nominal-voltage leg step the
+                    // leg type itself, with no dispatch per flight.
+                    let leg: &RouteMission = &g.legs[li];
+                    match leg {
+                        AnyMission::NominalLeg(l) => self.slot(tails, metas, (d, s as u32), l, leg),
+                        other => self.slot(tails, metas, (d, s as u32), other, leg),
+                    }
+                }
+            }
+            for (t, m) in tails.iter_mut().zip(metas.iter()) {
+                if m.active {
+                    end_of_day(t, g.calendar, self.sq);
+                }
+            }
+        }
+    }
+
     /// Every active lane flies `mission` (the slot's leg, typed) once.
     #[inline(always)]
-    fn fly<M: ea_model::lifetime::Mission>(&self, chunk: &mut [Tail<L::Cursor>], mission: &M) {
-        for (k, t) in chunk.iter_mut().enumerate() {
-            if !t.active {
+    fn slot<M: ea_model::lifetime::Mission>(
+        &self,
+        tails: &mut [LifeTail<L::Cursor>],
+        metas: &mut [Meta],
+        at: (u32, u32),
+        mission: &M,
+        leg: &RouteMission,
+    ) {
+        for (k, (t, m)) in tails.iter_mut().zip(metas.iter_mut()).enumerate() {
+            if !m.active {
                 continue;
             }
             if let Step::Stopped(r) = t.life.step(mission, u64::MAX) {
-                lane_stop::<L>(
-                    self.g,
-                    self.law,
-                    self.ctx,
-                    &self.names[k],
-                    (self.base + k) as u64,
-                    t,
-                    self.d,
-                    self.s,
-                    r,
-                    self.leg,
-                );
+                self.stop(k, t, m, at, r, leg);
             }
         }
     }
-}
 
-/// A retirement inside the lane loop (cold path).
-#[cold]
-#[allow(clippy::too_many_arguments)]
-fn lane_stop<L: Scale>(
-    g: &GroupPlan,
-    law: &L,
-    ctx: &Ctx,
-    name: &str,
-    local: u64,
-    t: &mut Tail<L::Cursor>,
-    d: u32,
-    s: usize,
-    r: StopReason,
-    leg: &RouteMission,
-) where
-    L::Cursor: Send + Sync,
-{
-    GroupSim::<L>::retire(g, name, t, d, r, ctx.max_packs_per_tail);
-    if t.runaway {
-        return;
-    }
-    if ctx.instant {
-        let gt = g.first_tail as u64 + local;
-        GroupSim::<L>::install(g, law, ctx.seed, gt, t, d);
-        if let Step::Stopped(_) = t.life.step(leg, u64::MAX) {
-            // A new pack always flies its first flight (checked when the fleet was validated).
-            t.fault = true;
-            t.active = false;
+    /// A retirement inside the lane loop (cold path): with instant replacement the new pack
+    /// flies the slot.
+    #[cold]
+    fn stop(
+        &self,
+        k: usize,
+        t: &mut LifeTail<L::Cursor>,
+        m: &mut Meta,
+        at: (u32, u32),
+        r: StopReason,
+        leg: &RouteMission,
+    ) {
+        let (g, ctx, i, name) = (self.g, self.ctx, self.base + k, &self.names[k]);
+        let mut pack = LifePack { law: self.law, t };
+        if stop(g, ctx, i, name, m, &mut pack, at, r)
+            && let Step::Stopped(r) = pack.t.life.step(leg, u64::MAX)
+        {
+            stop(g, ctx, i, name, m, &mut pack, at, r);
         }
-    } else {
-        t.pending = Some((d, s as u32));
     }
 }
 
-/// What the driver needs from a group, whatever its fade law.
+// ---------------------------------------------------------------------------------------------
+// The rules of a group, whichever the store.
+// ---------------------------------------------------------------------------------------------
+
+/// What the driver needs from a group, whatever its fade law and store.
 trait Engine: Send {
     fn fly_block(&mut self, b0: u32, b1: u32, ctx: &Ctx);
     fn take_pending(&mut self, out: &mut Vec<(u32, usize, u32)>);
@@ -476,8 +697,8 @@ trait Engine: Send {
     /// to the end of `b1`; returns its next retirement.
     fn resume(&mut self, i: usize, day: u32, slot: u32, b1: u32, ctx: &Ctx) -> Option<(u32, u32)>;
     fn ground(&mut self, i: usize, day: u32, slot: u32);
-    /// Books the year ending at `day_end` into `row`; returns per-tail SOH of active tails.
-    fn year_end(&mut self, day_end: u32, acc: &mut YearTotals, sohs: &mut Vec<f64>);
+    /// Books the year ending at `day_end` into `y`; appends the SOH of active tails to `sohs`.
+    fn year_end(&mut self, day_end: u32, y: &mut YearTotals, sohs: &mut Vec<f64>);
     fn sohs(&self, out: &mut Vec<f64>);
     fn fault(&self) -> bool;
     fn runaway(&self) -> Option<&str>;
@@ -508,17 +729,15 @@ fn lost_between(days_per_week: u32, slots: u32, from: (u32, u32), to_day: u32) -
     n
 }
 
-impl<L: Scale> Engine for GroupSim<'_, L>
-where
-    L::Cursor: Send + Sync,
-{
+impl<S: Store> Engine for GroupSim<'_, S> {
     fn fly_block(&mut self, b0: u32, b1: u32, ctx: &Ctx) {
-        GroupSim::fly_block(self, b0, b1, ctx);
+        self.store
+            .fly_block(self.g, &mut self.metas, &self.names, ctx, (b0, b1));
     }
 
     fn take_pending(&mut self, out: &mut Vec<(u32, usize, u32)>) {
-        for (i, t) in self.tails.iter_mut().enumerate() {
-            if let Some((d, s)) = t.pending {
+        for (i, m) in self.metas.iter().enumerate() {
+            if let Some((d, s)) = m.pending {
                 out.push((d, self.g.first_tail + i, s));
             }
         }
@@ -526,60 +745,67 @@ where
 
     fn resume(&mut self, i: usize, day: u32, slot: u32, b1: u32, ctx: &Ctx) -> Option<(u32, u32)> {
         let g = self.g;
-        let gt = (g.first_tail + i) as u64;
-        let t = &mut self.tails[i];
-        t.pending = None;
-        if let Some(from) = t.grounded.take() {
+        let m = &mut self.metas[i];
+        m.pending = None;
+        if let Some(from) = m.grounded.take() {
             let l = lost_between(g.days_per_week, g.slots.len() as u32, from, day);
-            t.acc.lost += l;
-            t.lost += l;
+            m.acc.lost += l;
+            m.lost += l;
         }
-        Self::install(g, &self.law, ctx.seed, gt, t, day);
-        self.fly_one(i, day, slot, b1, ctx)
+        install(g, ctx.seed, i, m, &mut self.store.pack(i), day);
+        self.store
+            .fly_one(g, m, &self.names[i], ctx, i, (day, slot), b1);
+        if m.runaway { None } else { m.pending }
     }
 
     fn ground(&mut self, i: usize, day: u32, slot: u32) {
-        let t = &mut self.tails[i];
-        t.pending = None;
-        t.grounded = Some((day, slot));
+        let m = &mut self.metas[i];
+        m.pending = None;
+        m.grounded = Some((day, slot));
     }
 
     fn year_end(&mut self, day_end: u32, y: &mut YearTotals, sohs: &mut Vec<f64>) {
         let g = self.g;
-        for t in self.tails.iter_mut() {
-            if t.active {
-                book(t, g.battery.voltage_v());
-                sohs.push(t.life.soh());
+        for (i, m) in self.metas.iter_mut().enumerate() {
+            if m.active {
+                self.store.pack(i).book(g, m);
+                sohs.push(self.store.soh(i));
             }
-            if let Some(from) = t.grounded {
+            if let Some(from) = m.grounded {
                 let l = lost_between(g.days_per_week, g.slots.len() as u32, from, day_end + 1);
-                t.acc.lost += l;
-                t.lost += l;
-                t.grounded = Some((day_end + 1, 0));
+                m.acc.lost += l;
+                m.lost += l;
+                m.grounded = Some((day_end + 1, 0));
             }
-            let a = std::mem::take(&mut t.acc);
+            let a = std::mem::take(&mut m.acc);
             y.flights += a.flights;
             y.lost += a.lost;
             y.replacements += a.replacements;
             y.duration_s += a.duration_s;
             y.distance_m += a.distance_m;
             y.energy_j += a.energy_j;
-            y.orders_usd += a.retirements as f64 * g_price(g);
+            y.orders_usd += a.retirements as f64 * g.price_usd;
         }
     }
 
     fn sohs(&self, out: &mut Vec<f64>) {
-        out.extend(self.tails.iter().filter(|t| t.active).map(|t| t.life.soh()));
+        out.extend(
+            self.metas
+                .iter()
+                .enumerate()
+                .filter(|(_, m)| m.active)
+                .map(|(i, _)| self.store.soh(i)),
+        );
     }
 
     fn fault(&self) -> bool {
-        self.tails.iter().any(|t| t.fault)
+        self.metas.iter().any(|m| m.fault)
     }
 
     fn runaway(&self) -> Option<&str> {
-        self.tails
+        self.metas
             .iter()
-            .position(|t| t.runaway)
+            .position(|m| m.runaway)
             .map(|i| self.names[i].as_str())
     }
 
@@ -587,18 +813,18 @@ where
         let g = self.g;
         let eol = g.battery.eol_soh();
         let mut packs = Vec::new();
-        let mut tails = Vec::with_capacity(self.tails.len());
+        let mut tails = Vec::with_capacity(self.metas.len());
         let mut residual_frac = 0.0;
-        for (t, name) in self.tails.iter_mut().zip(&self.names) {
-            packs.append(&mut t.packs);
-            let soh = t.life.soh();
-            if t.active {
+        for (i, (m, name)) in self.metas.iter_mut().zip(&self.names).enumerate() {
+            packs.append(&mut m.packs);
+            let soh = self.store.soh(i);
+            if m.active {
                 packs.push(PackRow {
-                    pack: format!("{name}#{}", t.ordinal),
+                    pack: format!("{name}#{}", m.ordinal),
                     tail: name.clone(),
-                    installed_day: t.installed,
+                    installed_day: m.installed,
                     retired_day: None,
-                    flights: t.life.cycles(),
+                    flights: self.store.cycles(i),
                     end_reason: "in-service",
                     final_soh: soh,
                 });
@@ -607,9 +833,9 @@ where
             tails.push(TailRow {
                 tail: name.clone(),
                 group: g.name.clone(),
-                flights: t.flights,
-                flights_lost: t.lost,
-                replacements: t.replacements,
+                flights: m.flights,
+                flights_lost: m.lost,
+                replacements: m.replacements,
                 final_soh: soh,
             });
         }
@@ -617,54 +843,74 @@ where
     }
 }
 
-/// Price of the group's pack type is stored on the plan; the group carries its type index.
-fn g_price(g: &GroupPlan) -> f64 {
-    g.price_usd
+/// The nominal fixed legs of `g`, when every route it flies is one and its packs' longest
+/// possible life fits the unit table.
+fn nominal_legs(g: &GroupPlan, days: u32) -> Option<Vec<NominalLeg>> {
+    let flying = (1..=days).filter(|&d| flies(g.days_per_week, d)).count();
+    if flying.saturating_mul(g.slots.len()) > MAX_LANE_FLIGHTS {
+        return None;
+    }
+    g.legs
+        .iter()
+        .map(|l| match l {
+            AnyMission::NominalLeg(l) => Some(*l),
+            _ => None,
+        })
+        .collect()
 }
 
-fn engine<'p>(g: &'p GroupPlan, seed: u64) -> Box<dyn Engine + 'p> {
-    with_law!(g.fade, |law| Box::new(GroupSim::new(g, law, seed)))
+/// The engine of group `g`: vector lanes for nominal fixed legs, [`Life`]s otherwise (or
+/// always, with `lives`).
+fn engine<'p>(g: &'p GroupPlan, seed: u64, days: u32, lives: bool) -> Box<dyn Engine + 'p> {
+    with_law!(
+        g.fade,
+        |law| match nominal_legs(g, days).filter(|_| !lives) {
+            Some(legs) => Box::new(GroupSim::new(
+                g,
+                LaneStore::new(g, &legs, law.cursor(), seed, days)
+            )) as Box<dyn Engine + 'p>,
+            None => Box::new(GroupSim::new(g, LifeStore::new(g, law, seed, days))),
+        }
+    )
 }
 
+/// Median, minimum and maximum of `v` (in O(n): selection, not a sort).
 fn quantiles(v: &mut [f64]) -> (f64, f64, f64) {
-    if v.is_empty() {
+    let n = v.len();
+    if n == 0 {
         return (0.0, 0.0, 0.0);
     }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
+    let (lo, &mut upper, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
     let med = if n % 2 == 1 {
-        v[n / 2]
+        upper
     } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
+        let lower = lo.iter().copied().max_by(f64::total_cmp).unwrap_or(upper);
+        0.5 * (lower + upper)
     };
-    (med, v[0], v[n - 1])
+    let min = v.iter().copied().min_by(f64::total_cmp).unwrap_or(med);
+    let max = v.iter().copied().max_by(f64::total_cmp).unwrap_or(med);
+    (med, min, max)
 }
 
 /// Runs a validated plan.
 pub(crate) fn run(plan: &Plan) -> Result<FleetReport, Error> {
-    run_capped(plan, MAX_PACKS)
+    run_capped(plan, MAX_PACKS, false)
 }
 
-/// [`run`] with another pack-row bound (tests).
-pub(crate) fn run_capped(plan: &Plan, max_packs: usize) -> Result<FleetReport, Error> {
+/// [`run`] with another pack-row bound (tests), and with every group in the [`Life`] store
+/// when `lives` (tests of the vector lanes against it).
+pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<FleetReport, Error> {
     let days = plan.days;
-    let sq: Vec<f64> = (0..=days)
-        .map(|d| {
-            if d == 0 {
-                0.0
-            } else {
-                (f64::from(d)).sqrt() - (f64::from(d - 1)).sqrt()
-            }
-        })
-        .collect();
     let ctx = Ctx {
         seed: plan.seed,
-        sq: &sq,
         instant: plan.spares.is_none(),
         max_packs_per_tail: (max_packs / plan.tails.max(1)).max(1),
     };
-    let mut engines: Vec<Box<dyn Engine>> =
-        plan.groups.iter().map(|g| engine(g, plan.seed)).collect();
+    let mut engines: Vec<Box<dyn Engine>> = plan
+        .groups
+        .iter()
+        .map(|g| engine(g, plan.seed, days, lives))
+        .collect();
     // Fleet tail index → (group, local index).
     let group_of = |gt: usize| -> (usize, usize) {
         let gi = plan

@@ -319,10 +319,37 @@ fn close(a: f64, b: f64, rel: f64, what: &str) {
     );
 }
 
+/// The two pack stores agree: the vector lanes (what `simulate` uses for nominal fixed legs) and
+/// one `Life` per tail fly every pack bit for bit (same rows, same SOH bits); the totals, which
+/// the lanes book as flight counts × per-flight values and the lives as running sums, agree to
+/// 1e-12 relative.
+fn assert_stores_agree(spec: &FleetSpec, lanes: &FleetReport) {
+    let lives = ea_fleet::simulate_with_lives(spec).unwrap();
+    assert_eq!(lanes.packs, lives.packs, "pack rows");
+    assert_eq!(lanes.tails, lives.tails, "tail rows");
+    assert_eq!(lanes.soh_samples, lives.soh_samples, "SOH samples");
+    assert_eq!(lanes.shelf_samples, lives.shelf_samples, "shelf");
+    let (a, b) = (&lanes.summary, &lives.summary);
+    assert_eq!(
+        (a.flights, a.flights_lost, a.replacements, a.packs_bought),
+        (b.flights, b.flights_lost, b.replacements, b.packs_bought)
+    );
+    for (x, y, what) in [
+        (a.distance_km, b.distance_km, "distance"),
+        (a.flight_hours, b.flight_hours, "hours"),
+        (a.energy_kwh, b.energy_kwh, "energy"),
+        (a.cost_usd, b.cost_usd, "cost"),
+        (a.residual_value_usd, b.residual_value_usd, "residual"),
+    ] {
+        close(x, y, 1e-12, what);
+    }
+}
+
 /// The fleet simulator equals the reference: every pack's days, flights and end reason exactly;
-/// SOH to 1e-9; money to 1e-9 relative.
+/// SOH to 1e-9; money to 1e-9 relative. Both pack stores are held to it (and to each other).
 fn assert_matches_reference(spec: &FleetSpec) -> FleetReport {
     let r = simulate(spec).unwrap();
+    assert_stores_agree(spec, &r);
     let want = reference(spec);
     let names = spec.tail_names();
     assert_eq!(r.packs.len(), want.packs.len(), "pack count");

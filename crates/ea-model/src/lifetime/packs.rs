@@ -122,6 +122,13 @@ pub struct DaySchedule {
     sq: Vec<f64>,
     q0: f64,
     eol_q: f64,
+    /// `max_j guard_j` over the legs of a day: a pack at or above it flies any slot.
+    day_guard_c: f64,
+    /// `max_j k_j q_j / day_guard`: the highest stress of a flight while the pack stays at or
+    /// above the day's guard.
+    day_stress: f64,
+    /// Slots of each leg in a flying day.
+    per_day: Vec<u32>,
 }
 
 impl DaySchedule {
@@ -152,21 +159,36 @@ impl DaySchedule {
                 }
             })
             .collect();
+        let lane_legs: Vec<LaneLeg> = legs.iter().map(|l| LaneLeg::new(l, battery)).collect();
+        let day_guard_c = slots
+            .iter()
+            .map(|&j| lane_legs[j].guard_c)
+            .fold(0.0, f64::max);
+        let day_stress = slots
+            .iter()
+            .map(|&j| lane_legs[j].stress_per_dod * lane_legs[j].charge_c / day_guard_c * SAFE)
+            .fold(0.0, f64::max);
+        let per_day = (0..legs.len())
+            .map(|j| slots.iter().filter(|&&s| s == j).count() as u32)
+            .collect();
         Self {
-            legs: legs.iter().map(|l| LaneLeg::new(l, battery)).collect(),
+            legs: lane_legs,
             slots: slots.to_vec(),
             days_per_week,
             calendar,
             sq,
             q0: battery.capacity_c(),
             eol_q: battery.eol_soh() * battery.capacity_c(),
+            day_guard_c,
+            day_stress,
+            per_day,
         }
     }
 
     /// Whether day `d` (from 1) is a flying day.
     #[inline]
     pub fn flies(&self, d: u32) -> bool {
-        (d - 1) % 7 < self.days_per_week
+        flies(self.days_per_week, d)
     }
 
     /// Flights per flying day.
@@ -181,13 +203,27 @@ impl DaySchedule {
 
     /// Flights a pack can fly in days `d0 ..= d1`, at most.
     pub fn flights_in(&self, d0: u32, d1: u32) -> usize {
-        (d0..=d1).filter(|&d| self.flies(d)).count() * self.slots.len()
+        // Flying days in 1 ..= d: whole weeks, then the flying days of the last partial week.
+        let flying = |d: u32| (d / 7) * self.days_per_week + (d % 7).min(self.days_per_week);
+        let days = if d1 < d0 {
+            0
+        } else {
+            flying(d1) - flying(d0 - 1)
+        };
+        days as usize * self.slots.len()
     }
 }
 
+/// Whether a schedule of `days_per_week` flying days a week flies on day `d` (from 1): the week
+/// starts with its flying days, `(d − 1) mod 7 < days_per_week`.
+#[inline]
+pub fn flies(days_per_week: u32, d: u32) -> bool {
+    (d - 1) % 7 < days_per_week
+}
+
 /// [`PACK_LANES`] pack positions (one per tail) as arrays, one per quantity. A lane is live
-/// while it holds a pack that flies; a dead lane's arrays are kept at a fresh pack with factor
-/// 0, so the vector loop can run over it without effect.
+/// while it holds a pack that flies; a dead lane keeps its last capacity with factor 0 and
+/// cycle 0, so the vector loop can run over it without effect.
 #[derive(Debug, Clone)]
 pub struct PackChunk {
     q: [f64; W],
@@ -224,9 +260,14 @@ impl PackChunk {
         self.live[lane] = 1;
     }
 
-    /// Empties lane `lane` (its pack is retired; read it first).
+    /// Empties lane `lane`: its pack is retired. Its capacity stays readable ([`PackChunk::soh`]);
+    /// its cycle count is reset (read it first).
     pub fn retire(&mut self, lane: usize) {
-        self.install(lane, 0.0);
+        // Factor 0, cycle 0 (a finite unit) and calendar day 0 (no loss): the vector loop
+        // leaves the lane's capacity as it is.
+        self.n[lane] = 0;
+        self.dp[lane] = 0;
+        self.factor[lane] = 0.0;
         self.live[lane] = 0;
     }
 
@@ -250,15 +291,13 @@ impl PackChunk {
         self.q[lane] / self.q0
     }
 
-    /// Flights of lane `lane` per leg since the last call, and resets them.
-    pub fn take_flights(&mut self, lane: usize, out: &mut [u32]) {
-        for (o, f) in out.iter_mut().zip(self.flights.iter_mut()) {
-            *o = std::mem::take(&mut f[lane]);
-        }
+    /// Flights of lane `lane` on leg `leg` since the last call, and resets them.
+    pub fn take_flights(&mut self, lane: usize, leg: usize) -> u32 {
+        std::mem::take(&mut self.flights[leg][lane])
     }
 
-    /// The largest cycle count of a live lane.
-    fn max_cycles(&self) -> usize {
+    /// The largest cycle count of a live lane (for [`UnitTable::reserve`]).
+    pub fn max_cycles(&self) -> usize {
         (0..W)
             .filter(|&l| self.live[l] == 1)
             .map(|l| self.n[l] as usize)
@@ -294,12 +333,11 @@ impl PackChunk {
         None
     }
 
-    /// Step 4 of [`Life::step`](super::Life::step) for lane `l`: fade by
-    /// `Q0 · scaled(f·u, k·DOD)` and count the flight.
+    /// Step 4 of [`Life::step`](super::Life::step) for lane `l`, and the flight counted.
     #[inline(always)]
     fn fly<C: FadeCursor>(&mut self, l: usize, q0: f64, leg: &LaneLeg, unit: f64, dod: f64) {
-        self.q[l] -= q0 * C::scaled(self.factor[l] * unit, leg.stress_per_dod * dod);
-        self.n[l] += self.live[l];
+        self.q[l] = fade::<C>(self.q[l], q0, self.factor[l], unit, leg, dod);
+        self.n[l] += 1;
     }
 
     /// Calendar fade at the end of a day for lane `l` (nothing for a dead lane, whose `dp = 0`
@@ -362,37 +400,72 @@ impl PackChunk {
         self.retire(l);
     }
 
-    /// One slot for all lanes: the vector loop when every live lane is clear of its stop guard,
-    /// the checked loop otherwise.
+    /// Whether no live lane can stop during the next flying day: over its `S` flights a pack
+    /// at or above the day's guard `G` loses at most `S · Q0 · scaled(f·u_max, s_max)`, with
+    /// `u_max` the larger of the units of its first and last flight of the day (every law's
+    /// unit decrement is convex in the cycle number, so its maximum over the day is at an end)
+    /// and `s_max` the day's highest stress at `G`; if that leaves it above `G`, no flight of
+    /// the day meets a stop.
     // Index loops over the lanes of several arrays at once are what the compiler vectorises.
     #[allow(clippy::needless_range_loop)]
     #[inline(always)]
-    fn slot<C: FadeCursor, const GATHER: bool>(
+    fn day_clear<C: FadeCursor, const GATHER: bool>(
+        &self,
+        sched: &DaySchedule,
+        units: &UnitTable<C>,
+    ) -> bool {
+        let last = sched.slots.len() as u32 - 1;
+        let first = fetch::<GATHER>(&units.units, &self.n);
+        let end = fetch::<GATHER>(&units.units, &std::array::from_fn(|l| self.n[l] + last));
+        let flights = f64::from(last + 1) * SAFE * sched.q0;
+        let mut clear = true;
+        for l in 0..W {
+            let u = first[l].max(end[l]);
+            let worst = flights * C::scaled(self.factor[l] * u, sched.day_stress);
+            // NaN fails `>=`, so it is not clear.
+            clear &= (self.q[l] - worst >= sched.day_guard_c) | (self.live[l] == 0);
+        }
+        clear
+    }
+
+    /// Every slot of a flying day for all lanes, with no stop possible (see
+    /// [`PackChunk::day_clear`]): step 4 of [`Life::step`](super::Life::step) for every lane, a
+    /// dead lane's factor 0 leaving it as it is.
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn day_flights<C: FadeCursor, const GATHER: bool>(
         &mut self,
         sched: &DaySchedule,
         units: &UnitTable<C>,
-        at: (u32, u32),
-        on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
     ) {
-        let j = sched.slots[at.1 as usize];
-        let leg = sched.legs[j];
-        let mut clear = true;
-        for l in 0..W {
-            // NaN fails `>=`, so it is not clear.
-            clear &= (self.q[l] >= leg.guard_c) | (self.live[l] == 0);
-        }
-        if !clear {
-            self.slot_checked(sched, units, at, on_stop);
-            return;
-        }
-        let unit = fetch::<GATHER>(&units.units, &self.n);
         let q0 = sched.q0;
-        for l in 0..W {
-            let dod = leg.charge_c / self.q[l];
-            self.fly::<C>(l, q0, &leg, unit[l], dod);
-            self.flights[j][l] += self.live[l];
+        // On local copies, which the compiler keeps in vector registers (through `self` it
+        // cannot rule out that the counts' heap array overlaps the capacities).
+        let (mut q, mut n) = (self.q, self.n);
+        let (factor, live) = (&self.factor, &self.live);
+        for &j in &sched.slots {
+            let leg = &sched.legs[j];
+            let unit = fetch::<GATHER>(&units.units, &n);
+            for l in 0..W {
+                q[l] = fade::<C>(q[l], q0, factor[l], unit[l], leg, leg.charge_c / q[l]);
+                n[l] += live[l];
+            }
+        }
+        (self.q, self.n) = (q, n);
+        for (count, &k) in self.flights.iter_mut().zip(&sched.per_day) {
+            for l in 0..W {
+                count[l] += k * live[l];
+            }
         }
     }
+}
+
+/// Step 4 of [`Life::step`](super::Life::step): the capacity `q` after a flight of depth `dod`
+/// on `leg` whose unit decrement is `unit`, for a pack with `factor` on every α:
+/// `q − Q0 · scaled(f·u, k·DOD)`.
+#[inline(always)]
+fn fade<C: FadeCursor>(q: f64, q0: f64, factor: f64, unit: f64, leg: &LaneLeg, dod: f64) -> f64 {
+    q - q0 * C::scaled(factor * unit, leg.stress_per_dod * dod)
 }
 
 /// The units of the next flight of every lane: `units[n[l]]`.
@@ -484,8 +557,12 @@ fn fly_days_impl<C: FadeCursor, const GATHER: bool>(
             return;
         }
         if sched.flies(d) {
-            for s in 0..slots {
-                chunk.slot::<C, GATHER>(sched, units, (d, s), on_stop);
+            if chunk.day_clear::<C, GATHER>(sched, units) {
+                chunk.day_flights::<C, GATHER>(sched, units);
+            } else {
+                for s in 0..slots {
+                    chunk.slot_checked(sched, units, (d, s), on_stop);
+                }
             }
         }
         for l in 0..W {
@@ -564,14 +641,12 @@ mod tests {
             chunk.install(l, factor(l, 1));
         }
         let mut events = Vec::new();
-        let mut flights = vec![0u32; c.legs.len()];
         let mut counts = vec![0u32; c.legs.len()];
         let start = u32::from(c.slots.len() > 1);
         let mut on_stop = |ch: &mut PackChunk, l: usize, d: u32, s: u32, r: StopReason| {
             events.push((l, d, s, r, ch.cycles(l), ch.soh(l).to_bits()));
-            ch.take_flights(l, &mut flights);
-            for (c, f) in counts.iter_mut().zip(&flights) {
-                *c += f;
+            for (j, c) in counts.iter_mut().enumerate() {
+                *c += ch.take_flights(l, j);
             }
             let o = ordinal[l].get() + 1;
             ordinal[l].set(o);
@@ -597,11 +672,9 @@ mod tests {
             }
             d0 = d1 + 1;
         }
-        let mut flights = vec![0u32; c.legs.len()];
         for l in 0..W {
-            chunk.take_flights(l, &mut flights);
-            for (c, f) in counts.iter_mut().zip(&flights) {
-                *c += f;
+            for (j, c) in counts.iter_mut().enumerate() {
+                *c += chunk.take_flights(l, j);
             }
         }
         let state = (0..W)
@@ -630,7 +703,7 @@ mod tests {
         let mut state = Vec::new();
         for l in 0..W {
             let mut life = Some(new(l, 1));
-            let (mut dp, mut ordinal) = (0u32, 1u32);
+            let (mut dp, mut ordinal, mut dead_q) = (0u32, 1u32, q0);
             let mut d0 = 1;
             while d0 <= c.days {
                 let d1 = (d0 + c.pass - 1).min(c.days);
@@ -668,6 +741,8 @@ mod tests {
                                             life = Some(new(l, ordinal));
                                             dp = 0;
                                         } else {
+                                            // An empty lane keeps its last capacity.
+                                            dead_q = p.capacity_c();
                                             life = None;
                                             continue 'days;
                                         }
@@ -682,7 +757,7 @@ mod tests {
                 }
                 d0 = d1 + 1;
             }
-            state.push(life.map_or((0, q0.to_bits()), |p| {
+            state.push(life.map_or((0, dead_q.to_bits()), |p| {
                 (p.cycles(), p.capacity_c().to_bits())
             }));
         }
@@ -729,6 +804,21 @@ mod tests {
         assert_eq!(got.1, want.1, "final cycle counts and capacities");
         assert_eq!(got.2, want.2, "flights per leg");
         got.0.len()
+    }
+
+    #[test]
+    fn flights_in_counts_the_flying_days() {
+        let mut c = case([30.0, 50.0], 110.0, 0.95, vec![0, 1, 0]);
+        for dpw in 1..=7 {
+            c.dpw = dpw;
+            let sched = DaySchedule::new(&c.battery, &c.legs, &c.slots, dpw, 0.0, 100);
+            for d0 in 1..30 {
+                for d1 in d0 - 1..40 {
+                    let want = (d0..=d1).filter(|&d| flies(dpw, d)).count() * 3;
+                    assert_eq!(sched.flights_in(d0, d1), want, "{dpw} {d0} {d1}");
+                }
+            }
+        }
     }
 
     #[test]
