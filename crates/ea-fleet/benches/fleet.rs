@@ -1,10 +1,12 @@
 //! The issue-10 scale target: 10,000 tails × 10 years × 6 flights a day (2.19·10⁸ flights) with
 //! pack-to-pack variation, calendar fade and a spares pool, simulated whole.
 //!
-//! `cargo bench -p ea-fleet --bench fleet`; ns per flight-step = time / flights.
+//! `cargo bench -p ea-fleet --bench fleet`; ns per flight-step = time / flight-steps (printed).
+//! The whole simulation on the default pool and on one thread (per core), and the baseline in
+//! the same process: the same fleet with every pack flown as one `Life` per tail.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use ea_fleet::{FleetSpec, simulate};
+use ea_fleet::{FleetSpec, simulate, simulate_with_lives};
 
 /// The benchmark fleet: two groups of 5,000 tails on two routes, 6 flights a day every day.
 pub const BIG: &str = include_str!("big_fleet.toml");
@@ -14,19 +16,28 @@ fn bench(c: &mut Criterion) {
     let r = simulate(&spec).expect("runs");
     let steps = r.summary.flights + r.summary.flights_lost;
     eprintln!(
-        "fleet: {} flights, {} lost, {} replacements, {} packs",
+        "fleet: {} flights, {} lost, {} replacements, {} packs; {steps} flight-steps per run",
         r.summary.flights,
         r.summary.flights_lost,
         r.summary.replacements,
         r.packs.len()
     );
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a pool");
     let mut g = c.benchmark_group("fleet");
     g.sample_size(10);
     g.bench_function("10k_tails_10y_6_per_day", |b| {
         b.iter(|| simulate(&spec).expect("runs"))
     });
+    g.bench_function("10k_tails_10y_6_per_day one thread", |b| {
+        b.iter(|| one.install(|| simulate(&spec).expect("runs")))
+    });
+    g.bench_function("10k_tails_10y_6_per_day one thread, Life per tail", |b| {
+        b.iter(|| one.install(|| simulate_with_lives(&spec).expect("runs")))
+    });
     g.finish();
-    eprintln!("flight-steps per run: {steps}");
 }
 
 criterion_group!(benches, bench);

@@ -11,7 +11,7 @@
 //! depend on the pool, so this equals flying the whole fleet in rule order. Without `[spares]`
 //! a retirement installs a new pack at once, inside the parallel phase.
 //!
-//! How the packs of a group fly is one of two stores behind the same rules ([`GroupSim`]):
+//! How the packs of a group fly is one of two stores behind the same rules (`GroupSim`):
 //!
 //! - a group whose routes are all nominal-voltage fixed legs flies its packs in the vector
 //!   lanes of [`ea_model::lifetime::packs`]: one table of the nominal law's unit decrements
@@ -30,7 +30,9 @@ use std::cmp::Reverse;
 use std::collections::{BinaryHeap, VecDeque};
 
 use ea_model::fade::{Factored, FadeLaw};
-use ea_model::lifetime::packs::{self, DaySchedule, PACK_LANES, PackChunk, UnitTable, flies};
+use ea_model::lifetime::packs::{
+    self, DaySchedule, PACK_LANES, PackChunk, Start, UnitTable, flies,
+};
 use ea_model::lifetime::{Life, Step, StopReason};
 use ea_model::mission::{AnyMission, NominalLeg};
 use ea_model::with_law;
@@ -222,6 +224,17 @@ trait Store: Send {
         ctx: &Ctx,
         b: (u32, u32),
     );
+    /// Whether local tail `i`, just given a pack at `(day, slot)`, surely flies to the end of
+    /// day `b1` without a stop; if so it is kept for [`Store::fly_deferred`] instead of being
+    /// flown now.
+    fn defer(&mut self, _i: usize, _from: (u32, u32), _b1: u32) -> bool {
+        false
+    }
+    /// Flies the tails kept by [`Store::defer`] to the end of day `b1`, side by side; `false`
+    /// if one of them stopped after all (a bug).
+    fn fly_deferred(&mut self, _b1: u32) -> bool {
+        true
+    }
     /// Sequential: local tail `i` (just given a pack) flies from `(day, slot)` to the end of day
     /// `b1` or its next retirement.
     #[allow(clippy::too_many_arguments)]
@@ -285,6 +298,9 @@ struct LaneStore<C> {
     sched: DaySchedule,
     units: UnitTable<C>,
     legs: Vec<LegTotals>,
+    /// Tails given a pack between the parallel passes that surely fly to the end of the block:
+    /// `(local tail, day, slot)` in the order they were given it.
+    deferred: Vec<(usize, u32, u32)>,
 }
 
 /// The pack in lane `lane` of `chunk`.
@@ -345,6 +361,7 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
                     charge_c: l.charge_c(),
                 })
                 .collect(),
+            deferred: Vec::new(),
         }
     }
 }
@@ -399,6 +416,45 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
                 };
                 packs::fly_days(chunk, sched, units, b0, b1, &mut on_stop);
             });
+    }
+
+    fn defer(&mut self, i: usize, (d, s): (u32, u32), b1: u32) -> bool {
+        let factor = self.chunks[i / PACK_LANES].factor(i % PACK_LANES);
+        let sure = packs::surely_flies(&self.sched, &self.units, factor, (d, s), b1);
+        if sure {
+            self.deferred.push((i, d, s));
+        }
+        sure
+    }
+
+    fn fly_deferred(&mut self, b1: u32) -> bool {
+        let mut list = std::mem::take(&mut self.deferred);
+        list.sort_by_key(|&(i, d, s)| (d, s, i));
+        let (sched, units) = (&self.sched, &self.units);
+        let chunks = &mut self.chunks;
+        let mut sound = true;
+        for group in list.chunks(PACK_LANES) {
+            let mut lanes = chunks[0].empty_like();
+            let starts: Vec<Start> = group
+                .iter()
+                .enumerate()
+                .map(|(lane, &(i, day, slot))| Start {
+                    lane,
+                    day,
+                    slot,
+                    factor: chunks[i / PACK_LANES].factor(i % PACK_LANES),
+                })
+                .collect();
+            let mut on_stop = |ch: &mut PackChunk, l: usize, _: u32, _: u32, _: StopReason| {
+                sound = false;
+                ch.retire(l);
+            };
+            packs::fly_days_from(&mut lanes, sched, units, &starts, b1, &mut on_stop);
+            for (lane, &(i, _, _)) in group.iter().enumerate() {
+                chunks[i / PACK_LANES].copy_lane(i % PACK_LANES, &lanes, lane);
+            }
+        }
+        sound
     }
 
     fn fly_one(
@@ -697,6 +753,9 @@ trait Engine: Send {
     /// to the end of `b1`; returns its next retirement.
     fn resume(&mut self, i: usize, day: u32, slot: u32, b1: u32, ctx: &Ctx) -> Option<(u32, u32)>;
     fn ground(&mut self, i: usize, day: u32, slot: u32);
+    /// Flies the tails whose new packs were kept back by `resume` to the end of `b1`; `false`
+    /// if one of them stopped after all (a bug).
+    fn fly_deferred(&mut self, b1: u32) -> bool;
     /// Books the year ending at `day_end` into `y`; appends the SOH of active tails to `sohs`.
     fn year_end(&mut self, day_end: u32, y: &mut YearTotals, sohs: &mut Vec<f64>);
     fn sohs(&self, out: &mut Vec<f64>);
@@ -753,9 +812,16 @@ impl<S: Store> Engine for GroupSim<'_, S> {
             m.lost += l;
         }
         install(g, ctx.seed, i, m, &mut self.store.pack(i), day);
+        if self.store.defer(i, (day, slot), b1) {
+            return None;
+        }
         self.store
             .fly_one(g, m, &self.names[i], ctx, i, (day, slot), b1);
         if m.runaway { None } else { m.pending }
+    }
+
+    fn fly_deferred(&mut self, b1: u32) -> bool {
+        self.store.fly_deferred(b1)
     }
 
     fn ground(&mut self, i: usize, day: u32, slot: u32) {
@@ -990,6 +1056,13 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<F
                         engines[gi].ground(i, d, s);
                         grounded[ty].push_back(gt);
                     }
+                }
+            }
+            for e in engines.iter_mut() {
+                if !e.fly_deferred(b1) {
+                    return Err(Error::Internal(
+                        "a new pack proven to fly through the block stopped in it".into(),
+                    ));
                 }
             }
             for (ty, name) in type_names.iter().enumerate() {

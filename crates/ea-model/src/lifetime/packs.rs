@@ -52,6 +52,8 @@ pub struct UnitTable<C> {
     cursor: C,
     /// `units[n]` is the unit decrement of flight `n + 1`.
     units: Vec<f64>,
+    /// `sums[k] = Σ_{n<k} units[n]`.
+    sums: Vec<f64>,
 }
 
 impl<C: FadeCursor> UnitTable<C> {
@@ -60,6 +62,7 @@ impl<C: FadeCursor> UnitTable<C> {
         Self {
             cursor,
             units: Vec::new(),
+            sums: vec![0.0],
         }
     }
 
@@ -70,7 +73,9 @@ impl<C: FadeCursor> UnitTable<C> {
         if want > self.units.len() {
             self.units.reserve(want - self.units.len());
             while self.units.len() < want {
-                self.units.push(self.cursor.unit());
+                let u = self.cursor.unit();
+                self.units.push(u);
+                self.sums.push(self.sums[self.sums.len() - 1] + u);
             }
         }
     }
@@ -251,6 +256,19 @@ impl PackChunk {
         }
     }
 
+    /// A chunk like this one (same packs, same legs) with all lanes empty.
+    pub fn empty_like(&self) -> Self {
+        Self {
+            q: [self.q0; W],
+            n: [0; W],
+            dp: [0; W],
+            factor: [0.0; W],
+            live: [0; W],
+            flights: vec![[0; W]; self.flights.len()],
+            q0: self.q0,
+        }
+    }
+
     /// Installs a fresh pack with factor `factor ≥ 0` on every α in lane `lane`.
     pub fn install(&mut self, lane: usize, factor: f64) {
         self.q[lane] = self.q0;
@@ -269,6 +287,24 @@ impl PackChunk {
         self.dp[lane] = 0;
         self.factor[lane] = 0.0;
         self.live[lane] = 0;
+    }
+
+    /// Lane `to` becomes lane `lane` of `from`: its pack, its calendar age and its flights per
+    /// leg since the last booking.
+    pub fn copy_lane(&mut self, to: usize, from: &PackChunk, lane: usize) {
+        self.q[to] = from.q[lane];
+        self.n[to] = from.n[lane];
+        self.dp[to] = from.dp[lane];
+        self.factor[to] = from.factor[lane];
+        self.live[to] = from.live[lane];
+        for (a, b) in self.flights.iter_mut().zip(&from.flights) {
+            a[to] = b[lane];
+        }
+    }
+
+    /// The factor on every α of the pack in lane `lane` (0 for an empty lane).
+    pub fn factor(&self, lane: usize) -> f64 {
+        self.factor[lane]
     }
 
     /// Whether lane `lane` holds a flying pack.
@@ -346,10 +382,11 @@ impl PackChunk {
     #[inline(always)]
     fn end_of_day(&mut self, l: usize, sched: &DaySchedule) {
         self.dp[l] += self.live[l];
-        let x = sched.calendar * sched.sq[self.dp[l] as usize];
-        if x > 0.0 {
-            self.q[l] -= self.q0 * x;
-        }
+        self.q[l] = calendar(
+            self.q[l],
+            self.q0,
+            sched.calendar * sched.sq[self.dp[l] as usize],
+        );
     }
 
     /// One slot for every live lane with stop checks lane by lane.
@@ -438,26 +475,92 @@ impl PackChunk {
         sched: &DaySchedule,
         units: &UnitTable<C>,
     ) {
-        let q0 = sched.q0;
         // On local copies, which the compiler keeps in vector registers (through `self` it
         // cannot rule out that the counts' heap array overlaps the capacities).
         let (mut q, mut n) = (self.q, self.n);
-        let (factor, live) = (&self.factor, &self.live);
         for &j in &sched.slots {
-            let leg = &sched.legs[j];
-            let unit = fetch::<GATHER>(&units.units, &n);
-            for l in 0..W {
-                q[l] = fade::<C>(q[l], q0, factor[l], unit[l], leg, leg.charge_c / q[l]);
-                n[l] += live[l];
-            }
+            flight_all::<C, GATHER>(&mut q, &mut n, &self.factor, &self.live, sched, units, j);
         }
         (self.q, self.n) = (q, n);
+        let live = &self.live;
         for (count, &k) in self.flights.iter_mut().zip(&sched.per_day) {
             for l in 0..W {
                 count[l] += k * live[l];
             }
         }
     }
+
+    /// One slot for all lanes on a day that is not clear as a whole: the vector flight when
+    /// every live lane is at or above the leg's guard, the lane-by-lane checks otherwise.
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn slot<C: FadeCursor, const GATHER: bool>(
+        &mut self,
+        sched: &DaySchedule,
+        units: &UnitTable<C>,
+        at: (u32, u32),
+        on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
+    ) {
+        let j = sched.slots[at.1 as usize];
+        let guard = sched.legs[j].guard_c;
+        let mut clear = true;
+        for l in 0..W {
+            // NaN fails `>=`, so it is not clear.
+            clear &= (self.q[l] >= guard) | (self.live[l] == 0);
+        }
+        if !clear {
+            self.slot_checked(sched, units, at, on_stop);
+            return;
+        }
+        let (mut q, mut n, mut count) = (self.q, self.n, self.flights[j]);
+        flight_all::<C, GATHER>(&mut q, &mut n, &self.factor, &self.live, sched, units, j);
+        for l in 0..W {
+            count[l] += self.live[l];
+        }
+        (self.q, self.n, self.flights[j]) = (q, n, count);
+    }
+
+    /// Calendar fade at the end of a day for every lane ([`PackChunk::end_of_day`] as one
+    /// vector pass).
+    #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
+    fn end_of_days<const GATHER: bool>(&mut self, sched: &DaySchedule) {
+        for l in 0..W {
+            self.dp[l] += self.live[l];
+        }
+        let sq = fetch::<GATHER>(&sched.sq, &self.dp);
+        for l in 0..W {
+            self.q[l] = calendar(self.q[l], self.q0, sched.calendar * sq[l]);
+        }
+    }
+}
+
+/// Every lane flies leg `j` once (no stop possible): step 4 of [`Life::step`](super::Life::step)
+/// on each, a dead lane's factor 0 leaving it as it is.
+// Index loops over the lanes of several arrays at once are what the compiler vectorises.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn flight_all<C: FadeCursor, const GATHER: bool>(
+    q: &mut [f64; W],
+    n: &mut [u32; W],
+    factor: &[f64; W],
+    live: &[u32; W],
+    sched: &DaySchedule,
+    units: &UnitTable<C>,
+    j: usize,
+) {
+    let leg = &sched.legs[j];
+    let unit = fetch::<GATHER>(&units.units, n);
+    for l in 0..W {
+        q[l] = fade::<C>(q[l], sched.q0, factor[l], unit[l], leg, leg.charge_c / q[l]);
+        n[l] += live[l];
+    }
+}
+
+/// [`Life::lose_fraction`](super::Life::lose_fraction) of `x` on the capacity `q`.
+#[inline(always)]
+fn calendar(q: f64, q0: f64, x: f64) -> f64 {
+    if x > 0.0 { q - q0 * x } else { q }
 }
 
 /// Step 4 of [`Life::step`](super::Life::step): the capacity `q` after a flight of depth `dod`
@@ -468,27 +571,29 @@ fn fade<C: FadeCursor>(q: f64, q0: f64, factor: f64, unit: f64, leg: &LaneLeg, d
     q - q0 * C::scaled(factor * unit, leg.stress_per_dod * dod)
 }
 
-/// The units of the next flight of every lane: `units[n[l]]`.
+/// `table[index[l]]` for every lane (the unit of each lane's next flight, or its calendar
+/// entry).
 #[inline(always)]
-fn fetch<const GATHER: bool>(units: &[f64], n: &[u32; W]) -> [f64; W] {
+fn fetch<const GATHER: bool>(table: &[f64], index: &[u32; W]) -> [f64; W] {
     #[cfg(target_arch = "x86_64")]
     if GATHER {
         use std::arch::x86_64::{__m128i, _mm_loadu_si128, _mm256_i32gather_pd, _mm256_storeu_pd};
         let mut out = [0.0; W];
         for k in (0..W).step_by(4) {
             // SAFETY: `GATHER` is only instantiated by `fly_days_avx2`, which runs on a processor
-            // with AVX2 and checked that every lane's `n` stays below `units.len()` for all the
-            // flights it can fly; the loads and the store stay inside `n` and `out`.
+            // with AVX2 and checked (`covered` in `fly_days`) that every index it can reach in
+            // its days, unit and calendar alike, is below its table's length; the loads and the
+            // store stay inside `index` and `out`.
             #[allow(unsafe_code)]
             unsafe {
-                let idx = _mm_loadu_si128(n.as_ptr().add(k).cast::<__m128i>());
-                let v = _mm256_i32gather_pd::<8>(units.as_ptr(), idx);
+                let idx = _mm_loadu_si128(index.as_ptr().add(k).cast::<__m128i>());
+                let v = _mm256_i32gather_pd::<8>(table.as_ptr(), idx);
                 _mm256_storeu_pd(out.as_mut_ptr().add(k), v);
             }
         }
         return out;
     }
-    std::array::from_fn(|l| units[n[l] as usize])
+    std::array::from_fn(|l| table[index[l] as usize])
 }
 
 /// Flies every live lane of `chunk` through days `d0 ..= d1` of `sched` (slot by slot, calendar
@@ -511,20 +616,35 @@ pub fn fly_days<C: FadeCursor>(
     d1: u32,
     on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
 ) {
-    // A new pack installed in the range starts from 0, below the live lanes' count.
-    let covered = chunk.max_cycles() + sched.flights_in(d0, d1) < units.len();
+    fly_days_dispatch(chunk, sched, units, &[], d0, d1, on_stop);
+}
+
+/// The AVX2 or the portable loop, with the gathers' bounds checked.
+fn fly_days_dispatch<C: FadeCursor>(
+    chunk: &mut PackChunk,
+    sched: &DaySchedule,
+    units: &UnitTable<C>,
+    starts: &[Start],
+    d0: u32,
+    d1: u32,
+    on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
+) {
+    // A new pack installed in the range starts from 0, below the live lanes' count; a calendar
+    // day count never exceeds the day.
+    let covered = chunk.max_cycles() + sched.flights_in(d0, d1) < units.len()
+        && (d1 as usize) < sched.sq.len();
     #[cfg(target_arch = "x86_64")]
     if covered && std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: `fly_days_avx2` only needs AVX2, which this processor has (checked just
         // above); the gathers' bounds were checked with `covered`.
         #[allow(unsafe_code)]
         unsafe {
-            fly_days_avx2(chunk, sched, units, d0, d1, on_stop);
+            fly_days_avx2(chunk, sched, units, starts, d0, d1, on_stop);
         }
         return;
     }
     let _ = covered;
-    fly_days_impl::<C, false>(chunk, sched, units, d0, d1, on_stop);
+    fly_days_impl::<C, false>(chunk, sched, units, starts, d0, d1, on_stop);
 }
 
 /// [`fly_days_impl`] compiled for AVX2 with gathered units. No FMA: a fused multiply-add would
@@ -535,11 +655,12 @@ fn fly_days_avx2<C: FadeCursor>(
     chunk: &mut PackChunk,
     sched: &DaySchedule,
     units: &UnitTable<C>,
+    starts: &[Start],
     d0: u32,
     d1: u32,
     on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
 ) {
-    fly_days_impl::<C, true>(chunk, sched, units, d0, d1, on_stop);
+    fly_days_impl::<C, true>(chunk, sched, units, starts, d0, d1, on_stop);
 }
 
 #[inline(always)]
@@ -547,28 +668,105 @@ fn fly_days_impl<C: FadeCursor, const GATHER: bool>(
     chunk: &mut PackChunk,
     sched: &DaySchedule,
     units: &UnitTable<C>,
+    mut starts: &[Start],
     d0: u32,
     d1: u32,
     on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
 ) {
     let slots = sched.slots.len() as u32;
     for d in d0..=d1 {
-        if chunk.live.iter().all(|&x| x == 0) {
+        let joining = starts.first().is_some_and(|s| s.day == d);
+        if !joining && starts.is_empty() && chunk.live.iter().all(|&x| x == 0) {
             return;
         }
-        if sched.flies(d) {
-            if chunk.day_clear::<C, GATHER>(sched, units) {
-                chunk.day_flights::<C, GATHER>(sched, units);
-            } else {
-                for s in 0..slots {
-                    chunk.slot_checked(sched, units, (d, s), on_stop);
-                }
+        if !sched.flies(d) {
+            join(chunk, &mut starts, (d, u32::MAX));
+        } else if !joining && chunk.day_clear::<C, GATHER>(sched, units) {
+            chunk.day_flights::<C, GATHER>(sched, units);
+        } else {
+            for slot in 0..slots {
+                join(chunk, &mut starts, (d, slot));
+                chunk.slot::<C, GATHER>(sched, units, (d, slot), on_stop);
             }
+            // A start after the last slot joins at the end of the day.
+            join(chunk, &mut starts, (d, u32::MAX));
         }
-        for l in 0..W {
-            chunk.end_of_day(l, sched);
-        }
+        chunk.end_of_days::<GATHER>(sched);
     }
+}
+
+/// Installs the packs of `starts` due at or before `(day, slot)` and drops them from the list.
+#[inline]
+fn join(chunk: &mut PackChunk, starts: &mut &[Start], until: (u32, u32)) {
+    while let Some((s, rest)) = starts.split_first()
+        && (s.day, s.slot) <= until
+    {
+        chunk.install(s.lane, s.factor);
+        *starts = rest;
+    }
+}
+
+/// Whether a fresh pack with `factor` on every α, installed before slot `s` of day `d`, surely
+/// flies every flight through the end of day `d1` (so it need not be flown before the others to
+/// know it does not stop): its `F` flights lose at most `Q0 · scaled(f · Σ_{n<F} u_n, s_max)`
+/// (`s_max` the day's highest stress at the guard) and its `D` days at most `c √D` of `Q0`; if
+/// that leaves it above the day's guard, no flight meets a stop. `false` when `units` does not
+/// hold the `F` flights.
+pub fn surely_flies<C: FadeCursor>(
+    sched: &DaySchedule,
+    units: &UnitTable<C>,
+    factor: f64,
+    (d, s): (u32, u32),
+    d1: u32,
+) -> bool {
+    if d1 < d {
+        return true;
+    }
+    let skipped = if sched.flies(d) { s as usize } else { 0 };
+    let flights = sched.flights_in(d, d1).saturating_sub(skipped);
+    let Some(&sum) = units.sums.get(flights) else {
+        return false;
+    };
+    let q0 = sched.q0;
+    let fade = q0 * C::scaled(factor * sum, sched.day_stress);
+    let calendar = q0 * sched.calendar * f64::from(d1 - d + 1).sqrt();
+    q0 - (fade + calendar) * SAFE >= sched.day_guard_c
+}
+
+/// A fresh pack to install in `lane` before slot `slot` of `day` (see [`fly_days_from`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Start {
+    /// Lane of the chunk.
+    pub lane: usize,
+    /// Day of the installation.
+    pub day: u32,
+    /// Slot before which it is installed.
+    pub slot: u32,
+    /// Its factor on every α.
+    pub factor: f64,
+}
+
+/// [`fly_days`] in which fresh packs join at their own time: each [`Start`] (in `(day, slot)`
+/// order) installs its pack just before its slot and the pack flies on with the others. This is
+/// how packs installed one by one between the parallel passes fly together, in vector passes.
+pub fn fly_days_from<C: FadeCursor>(
+    chunk: &mut PackChunk,
+    sched: &DaySchedule,
+    units: &UnitTable<C>,
+    starts: &[Start],
+    d1: u32,
+    on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
+) {
+    let Some(first) = starts.first() else {
+        return;
+    };
+    assert!(
+        starts
+            .windows(2)
+            .all(|w| (w[0].day, w[0].slot) <= (w[1].day, w[1].slot)),
+        "starts in (day, slot) order"
+    );
+    fly_days_dispatch(chunk, sched, units, starts, first.day, d1, on_stop);
 }
 
 /// Lane `lane` alone flies from slot `s0` of day `d0` through the end of day `d1` (a pack just
