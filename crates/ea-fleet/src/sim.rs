@@ -572,16 +572,11 @@ where
                 snap: Snap::default(),
             })
             .collect();
-        let sq = (0..=days)
-            .map(|d| {
-                if d == 0 {
-                    0.0
-                } else {
-                    f64::from(d).sqrt() - f64::from(d - 1).sqrt()
-                }
-            })
-            .collect();
-        Self { law, tails, sq }
+        Self {
+            law,
+            tails,
+            sq: packs::calendar_steps(days),
+        }
     }
 }
 

@@ -155,15 +155,7 @@ impl DaySchedule {
             slots.iter().all(|&j| j < legs.len()),
             "every slot flies one of the legs"
         );
-        let sq = (0..=days)
-            .map(|d| {
-                if d == 0 {
-                    0.0
-                } else {
-                    f64::from(d).sqrt() - f64::from(d - 1).sqrt()
-                }
-            })
-            .collect();
+        let sq = calendar_steps(days);
         let lane_legs: Vec<LaneLeg> = legs.iter().map(|l| LaneLeg::new(l, battery)).collect();
         let day_guard_c = slots
             .iter()
@@ -217,6 +209,21 @@ impl DaySchedule {
         };
         days as usize * self.slots.len()
     }
+}
+
+/// The calendar fade of the `d`-th day installed per unit of `c`, `√d − √(d−1)`, at index `d`
+/// for `d = 1 ..= days` (0 at index 0: no day, no loss). Calendar fade `c √t` of `Q0` after `t`
+/// days is removed in these steps, one at the end of each day.
+pub fn calendar_steps(days: u32) -> Vec<f64> {
+    (0..=days)
+        .map(|d| {
+            if d == 0 {
+                0.0
+            } else {
+                f64::from(d).sqrt() - f64::from(d - 1).sqrt()
+            }
+        })
+        .collect()
 }
 
 /// Whether a schedule of `days_per_week` flying days a week flies on day `d` (from 1): the week
@@ -634,7 +641,7 @@ fn fly_days_dispatch<C: FadeCursor>(
     let covered = chunk.max_cycles() + sched.flights_in(d0, d1) < units.len()
         && (d1 as usize) < sched.sq.len();
     #[cfg(target_arch = "x86_64")]
-    if covered && std::arch::is_x86_feature_detected!("avx2") {
+    if covered && !portable_only() && std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: `fly_days_avx2` only needs AVX2, which this processor has (checked just
         // above); the gathers' bounds were checked with `covered`.
         #[allow(unsafe_code)]
@@ -796,9 +803,25 @@ pub fn fly_lane<C: FadeCursor>(
     }
 }
 
+/// Whether this thread must fly the portable loop even where AVX2 is available: only the
+/// tests ask it, to hold the two loops equal.
+#[inline(always)]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+fn portable_only() -> bool {
+    #[cfg(test)]
+    return tests::PORTABLE.with(std::cell::Cell::get);
+    #[cfg(not(test))]
+    false
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    thread_local! {
+        /// This test thread flies the portable loop even where AVX2 is available.
+        pub(super) static PORTABLE: Cell<bool> = const { Cell::new(false) };
+    }
     use crate::fade::{Factored, Fade, FadeLaw, Linear, Sqrt, SqrtExp};
     use crate::lifetime::{Life, Step};
     use crate::mission::{DodPolicy, DodRef};
@@ -808,6 +831,11 @@ mod tests {
     use std::cell::Cell;
 
     type Event = (usize, u32, u32, StopReason, u64, u64);
+
+    thread_local! {
+        /// Packs this test thread flew through `fly_days_from` (to know that path is exercised).
+        static DEFERRED: Cell<usize> = const { Cell::new(0) };
+    }
 
     /// The factor of the `k`-th pack of lane `l`.
     fn factor(l: usize, k: u32) -> f64 {
@@ -862,12 +890,42 @@ mod tests {
                 .filter(|&l| !chunk.is_live(l) && sched.flies(d0))
                 .collect();
             fly_days(&mut chunk, &sched, &units, d0, d1, &mut on_stop);
+            // As a fleet does: a pack that surely flies to the end of the pass joins a spare
+            // chunk, flown with `fly_days_from` and copied back; the others fly alone.
+            let mut spare = chunk.empty_like();
+            let mut starts = Vec::new();
             for &l in &resume {
                 let o = ordinal[l].get() + 1;
                 ordinal[l].set(o);
-                chunk.install(l, factor(l, o));
-                fly_lane(&mut chunk, l, &sched, &units, (d0, start), d1, &mut on_stop);
+                let f = factor(l, o);
+                if surely_flies(&sched, &units, f, (d0, start), d1) {
+                    starts.push(Start {
+                        lane: l,
+                        day: d0,
+                        slot: start,
+                        factor: f,
+                    });
+                } else {
+                    chunk.install(l, f);
+                    fly_lane(&mut chunk, l, &sched, &units, (d0, start), d1, &mut on_stop);
+                }
             }
+            let mut stopped = false;
+            fly_days_from(
+                &mut spare,
+                &sched,
+                &units,
+                &starts,
+                d1,
+                &mut |_, _, _, _, _| {
+                    stopped = true;
+                },
+            );
+            assert!(!stopped, "a pack that surely flies stopped");
+            for s in &starts {
+                chunk.copy_lane(s.lane, &spare, s.lane);
+            }
+            DEFERRED.with(|n| n.set(n.get() + starts.len()));
             d0 = d1 + 1;
         }
         for l in 0..W {
@@ -989,8 +1047,13 @@ mod tests {
         }
     }
 
+    /// The lanes equal the lives, on the vector path and on the portable one.
     fn check(c: &Case, fade: &Fade) -> usize {
+        PORTABLE.with(|p| p.set(true));
+        let portable = crate::with_law!(fade, |law| lanes(c, law));
+        PORTABLE.with(|p| p.set(false));
         let got = crate::with_law!(fade, |law| lanes(c, law));
+        assert_eq!(portable, got, "the portable loop equals the vector loop");
         let want = crate::with_law!(fade, |law| lives(c, law));
         // Events in the order each lane met them.
         let by_lane = |e: &[Event]| {
@@ -1033,6 +1096,21 @@ mod tests {
         });
         let stops = check(&c, &fade);
         assert!(stops > 40, "{stops} stops");
+    }
+
+    #[test]
+    fn packs_that_surely_fly_a_pass_fly_it_together_as_they_would_alone() {
+        let mut c = case([30.0, 60.0], 120.0, 0.95, vec![0, 1, 1, 0]);
+        c.days = 700;
+        c.pass = 9;
+        c.cal = 2e-4;
+        let fade = Fade::Sqrt(Sqrt { alpha: 6e-3 });
+        let stops = check(&c, &fade);
+        let deferred = DEFERRED.with(Cell::get);
+        assert!(
+            stops > 20 && deferred > 10,
+            "{stops} stops, {deferred} deferred"
+        );
     }
 
     proptest! {
