@@ -334,6 +334,27 @@ impl Pack for LanePack<'_> {
     }
 }
 
+/// [`stop`] for the pack in lane `lane` of `chunk` (local tail `i`, named `name`): the lane is
+/// emptied unless a new pack was installed in it.
+fn lane_stop(
+    g: &GroupPlan,
+    ctx: &Ctx,
+    (i, name): (usize, &str),
+    m: &mut Meta,
+    (chunk, lane, legs): (&mut PackChunk, usize, &[LegTotals]),
+    at: (u32, u32),
+    reason: StopReason,
+) {
+    let mut pack = LanePack {
+        chunk: &mut *chunk,
+        lane,
+        legs,
+    };
+    if !stop(g, ctx, i, name, m, &mut pack, at, reason) {
+        chunk.retire(lane);
+    }
+}
+
 impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
     /// The store of `g` (all of whose legs are `legs`) with every tail's first pack installed.
     fn new(g: &GroupPlan, legs: &[NominalLeg], cursor: C, seed: u64, days: u32) -> Self {
@@ -404,15 +425,16 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
             .for_each(|(c, (chunk, metas))| {
                 let base = c * PACK_LANES;
                 let mut on_stop = |ch: &mut PackChunk, l: usize, d: u32, s: u32, r: StopReason| {
-                    let mut pack = LanePack {
-                        chunk: &mut *ch,
-                        lane: l,
-                        legs,
-                    };
-                    let (m, name) = (&mut metas[l], &names[base + l]);
-                    if !stop(g, ctx, base + l, name, m, &mut pack, (d, s), r) {
-                        ch.retire(l);
-                    }
+                    let i = base + l;
+                    lane_stop(
+                        g,
+                        ctx,
+                        (i, &names[i]),
+                        &mut metas[l],
+                        (ch, l, legs),
+                        (d, s),
+                        r,
+                    );
                 };
                 packs::fly_days(chunk, sched, units, b0, b1, &mut on_stop);
             });
@@ -470,14 +492,7 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
         let (sched, units, legs) = (&self.sched, &self.units, &self.legs[..]);
         let chunk = &mut self.chunks[i / PACK_LANES];
         let mut on_stop = |ch: &mut PackChunk, l: usize, d: u32, s: u32, r: StopReason| {
-            let mut pack = LanePack {
-                chunk: &mut *ch,
-                lane: l,
-                legs,
-            };
-            if !stop(g, ctx, i, name, m, &mut pack, (d, s), r) {
-                ch.retire(l);
-            }
+            lane_stop(g, ctx, (i, name), m, (ch, l, legs), (d, s), r);
         };
         packs::fly_lane(chunk, i % PACK_LANES, sched, units, from, b1, &mut on_stop);
     }

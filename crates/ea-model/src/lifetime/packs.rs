@@ -27,6 +27,37 @@
 //! guard `max(SOH_eol Q0, q_j/DOD_max,j)` with a margin, and only a slot in which some lane is
 //! near its stop checks lane by lane.
 //!
+//! Four packs whose fade runs 0 %, 5 %, 10 % and 15 % faster than the nominal √n law, on four
+//! 50 km legs a day with calendar fade, each flown to its end of life:
+//!
+//! ```
+//! use ea_model::fade::{FadeLaw, Sqrt};
+//! use ea_model::lifetime::packs::{fly_days, DaySchedule, PackChunk, UnitTable};
+//! use ea_model::mission::{DodPolicy, NominalLeg};
+//! use ea_model::params::ScenarioSpec;
+//!
+//! let s = ScenarioSpec::default().validate()?;
+//! let leg = NominalLeg::new(&s.aircraft, &s.battery, 50e3, 120.0 / 3.6, DodPolicy::PAPER)?;
+//! let days = 3650;
+//! let sched = DaySchedule::new(&s.battery, &[leg], &[0, 0, 0, 0], 7, 1e-3, days);
+//! let mut units = UnitTable::new(Sqrt { alpha: 2.41e-3 }.cursor());
+//! units.reserve(sched.flights_in(1, days));
+//! let mut packs = PackChunk::new(&s.battery, 1);
+//! for lane in 0..4 {
+//!     packs.install(lane, 1.0 + 0.05 * lane as f64);
+//! }
+//! let mut ends = Vec::new();
+//! fly_days(&mut packs, &sched, &units, 1, days, &mut |p, lane, day, _slot, reason| {
+//!     ends.push((lane, day, p.cycles(lane), reason));
+//!     p.retire(lane);
+//! });
+//! // The faster a pack fades, the sooner it ends.
+//! ends.sort_by_key(|e| e.0);
+//! assert_eq!(ends.len(), 4);
+//! assert!(ends.windows(2).all(|w| w[1].2 < w[0].2));
+//! # Ok::<(), ea_model::ModelError>(())
+//! ```
+//!
 //! [`Factored`]: crate::fade::Factored
 
 use super::StopReason;
@@ -251,7 +282,15 @@ pub struct PackChunk {
 impl PackChunk {
     /// All lanes empty, for a schedule of `legs` legs and packs of `battery`.
     pub fn new(battery: &Battery, legs: usize) -> Self {
-        let q0 = battery.capacity_c();
+        Self::empty(battery.capacity_c(), legs)
+    }
+
+    /// A chunk like this one (same packs, same legs) with all lanes empty.
+    pub fn empty_like(&self) -> Self {
+        Self::empty(self.q0, self.flights.len())
+    }
+
+    fn empty(q0: f64, legs: usize) -> Self {
         Self {
             q: [q0; W],
             n: [0; W],
@@ -260,19 +299,6 @@ impl PackChunk {
             live: [0; W],
             flights: vec![[0; W]; legs],
             q0,
-        }
-    }
-
-    /// A chunk like this one (same packs, same legs) with all lanes empty.
-    pub fn empty_like(&self) -> Self {
-        Self {
-            q: [self.q0; W],
-            n: [0; W],
-            dp: [0; W],
-            factor: [0.0; W],
-            live: [0; W],
-            flights: vec![[0; W]; self.flights.len()],
-            q0: self.q0,
         }
     }
 
@@ -613,8 +639,12 @@ fn fetch<const GATHER: bool>(table: &[f64], index: &[u32; W]) -> [f64; W] {
 /// ([`StopReason::Infeasible`]) is emptied.
 ///
 /// `units` must hold the units of the flights the packs can reach in these days
-/// ([`UnitTable::reserve`] with the largest cycle count plus [`DaySchedule::flights_in`]);
-/// where it does not, the lanes read it with bounds checks (slower, same result).
+/// ([`UnitTable::reserve`] with [`PackChunk::max_cycles`] plus [`DaySchedule::flights_in`]), and
+/// `d1` must not pass the days `sched` was made for.
+///
+/// # Panics
+/// When `units` or `sched` do not reach that far (the vector loop checks it first and leaves
+/// the reading to the bounds-checked loop, which panics at the first flight or day beyond).
 pub fn fly_days<C: FadeCursor>(
     chunk: &mut PackChunk,
     sched: &DaySchedule,
