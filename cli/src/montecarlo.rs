@@ -144,8 +144,6 @@ pub struct Banded<'a> {
     pub stats: &'a McStats,
     /// The draws.
     pub draws: Draws,
-    /// The uncertain parameters, in draw order.
-    pub parameters: Vec<String>,
     /// The answer in words (table output).
     pub answer: String,
 }
@@ -316,7 +314,7 @@ impl Banded<'_> {
                     "\n{} draws (seed {}) of {}; {}.\n\n",
                     self.draws.count,
                     self.draws.seed,
-                    self.parameters.join(", "),
+                    self.stats.layout.parameters.join(", "),
                     if self.compact_table {
                         "each banded number is shown as nominal [P10–P90]"
                     } else {
@@ -340,7 +338,7 @@ impl Banded<'_> {
                         json!({
                             "draws": self.draws.count,
                             "seed": self.draws.seed,
-                            "parameters": self.parameters,
+                            "parameters": self.stats.layout.parameters,
                             "quantile_rel_error": ea_sweep::montecarlo::REL_ERROR,
                         }),
                     ),
@@ -397,7 +395,6 @@ pub fn lifetime(
     let stats = with_progress(&draws, |p| {
         ea_sweep::montecarlo::lifetimes(req, speed_kmh, &draws, p)
     })?;
-    let sampler = ea_sweep::montecarlo::sampler(&req.spec)?;
     let s = &req.scenario;
     let m = req
         .mission
@@ -437,7 +434,6 @@ pub fn lifetime(
         compact_table: false,
         stats: &stats,
         draws,
-        parameters: sampler.parameters().to_vec(),
         answer,
     }
     .render(format)
@@ -464,7 +460,6 @@ pub fn segments_lifetime(
         None => req.mission.build_without_speed(s)?,
     };
     ea_sweep::study::check_first_flight(&m)?;
-    let sampler = ea_sweep::montecarlo::sampler(&req.spec)?;
     let stats = with_progress(&draws, |p| {
         ea_sweep::montecarlo::segments_lifetimes(req, speed_kmh, &draws, p)
     })?;
@@ -523,7 +518,6 @@ pub fn segments_lifetime(
         compact_table: false,
         stats: &stats,
         draws,
-        parameters: sampler.parameters().to_vec(),
         answer,
     }
     .render(format)
@@ -545,7 +539,6 @@ pub fn optimize(
     let stats = with_progress(&draws, |p| {
         ea_sweep::montecarlo::optimize_full_discharge(req, objective, bounds, &draws, p)
     })?;
-    let sampler = ea_sweep::montecarlo::sampler(&req.spec)?;
     let total = match objective {
         ea_sweep::optimize::Objective::Endurance => ("total_endurance_h", "h"),
         ea_sweep::optimize::Objective::Range => ("total_range_km", "km"),
@@ -573,7 +566,6 @@ pub fn optimize(
         compact_table: false,
         stats: &stats,
         draws,
-        parameters: sampler.parameters().to_vec(),
         answer,
     }
     .render(format)
@@ -596,7 +588,6 @@ pub fn optimize_uam(
     let stats = with_progress(&draws, |p| {
         ea_sweep::montecarlo::optimize_uam(req, mission, speeds_kmh, best_v, &draws, p)
     })?;
-    let sampler = ea_sweep::montecarlo::sampler(&req.spec)?;
     let at = nominal.row_near(best_v, 0.0);
     let mut rows = vec![object(json!({
         "row": "best",
@@ -658,7 +649,6 @@ pub fn optimize_uam(
         compact_table: false,
         stats: &stats,
         draws,
-        parameters: sampler.parameters().to_vec(),
         answer,
     }
     .render(format)
@@ -708,7 +698,6 @@ pub fn sweep(
     let stats = with_progress(&draws, |p| {
         ea_sweep::sweep_bands::sweep(req, speeds_kmh, &draws, p)
     })?;
-    let sampler = ea_sweep::montecarlo::sampler(&req.spec)?;
     // The answer: per scenario, the nominally best row (most range, or most flights).
     let (metric, unit, what) = if leg {
         ("flights", "flights", "the most flights")
@@ -762,7 +751,6 @@ pub fn sweep(
         compact_table: true,
         stats: &stats,
         draws,
-        parameters: sampler.parameters().to_vec(),
         answer,
     }
     .render(format)

@@ -423,9 +423,6 @@ fn simulate_draws(
         s.flights_lost,
         n(s.cost_per_km_usd)
     );
-    let sampler = ea_model::uncertain::ScenarioSampler::new(&spec.scenario())?;
-    let mut parameters = sampler.parameters().to_vec();
-    parameters.push("pack-to-pack variation (alpha_spread)".into());
     Banded {
         command: "fleet simulate",
         inputs: serde_json::json!({ "fleet": output::to_value(spec, "inputs.fleet")? }),
@@ -434,7 +431,6 @@ fn simulate_draws(
         compact_table: false,
         stats: &stats,
         draws: d,
-        parameters,
         answer,
     }
     .render(format)

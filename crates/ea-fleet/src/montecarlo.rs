@@ -83,10 +83,13 @@ pub fn simulate_draws(
             slots.push((format!("year {y}"), m.to_string()));
         }
     }
+    let mut parameters = sampler.parameters().to_vec();
+    parameters.push("pack-to-pack variation (alpha_spread)".into());
     let layout = Layout {
         study: "fleet-simulate".into(),
         slots,
         events: vec!["no_flight_lost".into()],
+        parameters,
     };
     let seed = draws.seed;
     Ok(fold_draws(layout, draws, progress, |k, v, e| {

@@ -113,6 +113,10 @@ pub struct Layout {
     pub slots: Vec<(String, String)>,
     /// Event names, e.g. `best:sqrt`.
     pub events: Vec<String>,
+    /// What the draws vary, in draw order: the uncertain parameters (`fade[sqrt].alpha`, …) and
+    /// any other source of variation of the study.
+    #[serde(default)]
+    pub parameters: Vec<String>,
 }
 
 /// Streaming statistics of a run (or of a chunk of one): mergeable and serialisable.
@@ -412,6 +416,7 @@ pub fn lifetimes(
             })
             .collect(),
         events: Vec::new(),
+        parameters: sampler.parameters().to_vec(),
     };
     let (mission, options) = (req.mission.clone(), req.options);
     run(&sampler, layout, draws, progress, |s, v, _| {
@@ -462,6 +467,7 @@ pub fn optimize_full_discharge(
             })
             .collect(),
         events: names.iter().map(|n| format!("best:{n}")).collect(),
+        parameters: sampler.parameters().to_vec(),
     };
     let options = req.options;
     run(&sampler, layout, draws, progress, |s, v, e| {
@@ -544,6 +550,7 @@ pub fn optimize_uam(
         study: "optimize-uam".into(),
         slots,
         events,
+        parameters: sampler.parameters().to_vec(),
     };
     let options: LifetimeOptions = req.options;
     let nf = names.len();
@@ -679,6 +686,7 @@ pub fn segments_lifetimes(
             })
             .collect(),
         events,
+        parameters: sampler.parameters().to_vec(),
     };
     let options = req.options;
     run(&sampler, layout, draws, progress, |s, v, e| {

@@ -119,6 +119,7 @@ pub fn sweep(
         study: if leg { "sweep-leg" } else { "sweep" }.into(),
         slots,
         events,
+        parameters: sampler.parameters().to_vec(),
     };
     let (nm, nk, nf, nv) = (metrics.len(), kinds.len(), names.len(), speeds_kmh.len());
     let (mission, options) = (&req.mission, req.options);
