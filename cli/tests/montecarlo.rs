@@ -685,3 +685,56 @@ fn segment_lifetime_draws_need_an_uncertainty_table() {
     assert_eq!(e.trim().lines().count(), 1, "{e}");
     assert!(o.stdout.is_empty());
 }
+
+/// The VAH01 scenario with `[pack] uncertainty` on the cell resistance as well.
+fn vah01_with_pack_uncertainty(pack: &str, tag: &str) -> String {
+    let text = std::fs::read_to_string(vah01()).unwrap();
+    let line = "cell_resistance_ohm = 0.035077\n";
+    assert!(text.contains(line), "the example's [pack] resistance line");
+    let text = text.replacen(line, &format!("{line}uncertainty = {{ {pack} }}\n"), 1);
+    let p = std::env::temp_dir().join(format!("eaplan-mc-pack-{tag}-{}.toml", std::process::id()));
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn the_cell_resistance_can_carry_uncertainty_and_widens_the_band() {
+    let flights_band = |cfg: &str| {
+        let o = eaplan(&[
+            "lifetime", "--config", cfg, "--draws", "200", "--seed", "3", "--format", "json",
+        ]);
+        let v = json(&o);
+        let b = &v["results"][0]["bands"]["flights"];
+        let band = b["p90"].as_f64().unwrap() - b["p10"].as_f64().unwrap();
+        (v["montecarlo"]["parameters"].clone(), band)
+    };
+    let cfg = vah01_with_pack_uncertainty("cell_resistance_ohm = { lognormal = 0.1 }", "r");
+    let (params, wide) = flights_band(&cfg);
+    let (_, narrow) = flights_band(&vah01());
+    assert_eq!(
+        params,
+        serde_json::json!([
+            "pack.cell_resistance_ohm",
+            "fade[vah01].alpha",
+            "fade[vah01].resistance_alpha"
+        ])
+    );
+    // A voltage-limited life: a 10 % spread of the cell's resistance widens the flights' band.
+    assert!(wide > 1.3 * narrow, "P10–P90 {wide} vs {narrow} flights");
+    // Bad input: a key the pack cannot vary, and a normal that reaches a negative resistance.
+    for (pack, want) in [
+        ("series = { lognormal = 0.1 }", "pack.uncertainty.series"),
+        (
+            "cell_resistance_ohm = { normal = 0.05 }",
+            "not a physical scenario",
+        ),
+    ] {
+        let cfg = vah01_with_pack_uncertainty(pack, "bad");
+        let o = eaplan(&["lifetime", "--config", &cfg, "--draws", "50"]);
+        assert_eq!(o.status.code(), Some(2));
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains(want), "{e}");
+        assert_eq!(e.trim().lines().count(), 1, "{e}");
+        assert!(o.stdout.is_empty());
+    }
+}

@@ -1046,6 +1046,7 @@ mod tests {
                 steps_per_hour: 180,
                 rate: RateBehaviour::Auto,
                 cell_resistance_ohm: None,
+                uncertainty: None,
             }
             .validate()
             .unwrap();

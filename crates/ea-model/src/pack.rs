@@ -78,6 +78,10 @@ pub struct PackSpec {
     /// law grows (default: the cell file's `resistance_ohm`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cell_resistance_ohm: Option<f64>,
+    /// Distributions of the pack's parameters (`cell_resistance_ohm`, `cutoff_voltage_v`) for
+    /// Monte Carlo runs ([`crate::uncertain`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<crate::uncertain::UncertaintyMap>,
 }
 
 impl PackSpec {
@@ -93,6 +97,7 @@ impl PackSpec {
             steps_per_hour: DEFAULT_PACK_STEPS_PER_HOUR,
             rate: RateBehaviour::Auto,
             cell_resistance_ohm: None,
+            uncertainty: None,
         }
     }
 
@@ -444,6 +449,7 @@ mod tests {
             steps_per_hour: 180,
             rate: RateBehaviour::Auto,
             cell_resistance_ohm: None,
+            uncertainty: None,
         }
         .validate()
         .unwrap()

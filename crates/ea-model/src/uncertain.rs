@@ -3,7 +3,7 @@
 //!
 //! # In a scenario file
 //!
-//! `[aircraft]`, `[battery]` and every `[[fade]]` may carry an `uncertainty` table whose keys are
+//! `[aircraft]`, `[battery]`, `[pack]` and every `[[fade]]` may carry an `uncertainty` table whose keys are
 //! the names of that table's numeric parameters and whose values are
 //! [`Distribution`]s (long form or shorthand):
 //!
@@ -28,7 +28,9 @@
 //!
 //! Parameters that may vary: `aircraft.{mass_kg, wing_area_m2, air_density_kg_m3, efficiency,
 //! cd0, k}`, `battery.{capacity_ah, voltage_v, eol_soh, one_c_current_a}` (the last only when
-//! set) and `fade.{alpha, alpha_exp, beta, calendar_per_sqrt_day, resistance_alpha}` (`alpha_exp`,
+//! set), `pack.{cell_resistance_ohm, cutoff_voltage_v}` (each only when the pack gives it: the
+//! resistance in `[pack]` or in its cell) and
+//! `fade.{alpha, alpha_exp, beta, calendar_per_sqrt_day, resistance_alpha}` (`alpha_exp`,
 //! `beta` only for the sqrt-exp law; an absent calendar coefficient has nominal 0;
 //! `resistance_alpha` is the `alpha` of the fade's `resistance` law, only when it has one).
 //!
@@ -36,7 +38,7 @@
 //!
 //! Draw `k` under seed `s` takes every number from the one stream
 //! [`DrawRng::for_draw`]`(s, k)`, in this fixed order: the aircraft's parameters in the order
-//! listed above, then the battery's, then each fade scenario in scenario order (after any
+//! listed above, then the battery's, then the pack's, then each fade scenario in scenario order (after any
 //! selection: selecting fewer scenarios changes the draws of the later ones), its covariance
 //! block first, then its own distributions in the order listed. A parameter without a
 //! distribution takes no number. Nothing else is random, so a draw depends only on
@@ -130,6 +132,8 @@ pub const BATTERY_PARAMS: &[Param] = &[
     ("eol_soh", ""),
     ("one_c_current_a", "A"),
 ];
+/// The parameters of `[pack]` that may vary, in draw order.
+pub const PACK_PARAMS: &[Param] = &[("cell_resistance_ohm", "ohm"), ("cutoff_voltage_v", "V")];
 /// The parameters of `[[fade]]` that may vary, in draw order.
 pub const FADE_PARAMS: &[Param] = &[
     ("alpha", ""),
@@ -161,6 +165,19 @@ fn battery_slot(b: &mut BatterySpec, i: usize) -> Option<&mut f64> {
     }
 }
 
+fn pack_slot(p: &mut crate::pack::PackSpec, i: usize) -> Option<&mut f64> {
+    match i {
+        0 => {
+            // Nominally the cell's own resistance when the pack gives none.
+            if p.cell_resistance_ohm.is_none() {
+                p.cell_resistance_ohm = p.cell.as_ref().and_then(|c| c.resistance_ohm);
+            }
+            p.cell_resistance_ohm.as_mut()
+        }
+        _ => p.cutoff_voltage_v.as_mut(),
+    }
+}
+
 fn fade_slot(f: &mut FadeSpec, i: usize) -> Option<&mut f64> {
     match i {
         0 => Some(&mut f.alpha),
@@ -183,6 +200,7 @@ fn fade_slot(f: &mut FadeSpec, i: usize) -> Option<&mut f64> {
 enum Target {
     Aircraft(usize),
     Battery(usize),
+    Pack(usize),
     Fade(usize, usize),
 }
 
@@ -369,6 +387,32 @@ impl ScenarioSampler {
                 &mut names,
             )?;
         }
+        if let Some(p) = base.pack.as_mut()
+            && let Some(map) = p.uncertainty.take()
+        {
+            let resistance = p
+                .cell_resistance_ohm
+                .or(p.cell.as_ref().and_then(|c| c.resistance_ohm))
+                .is_some();
+            let cutoff = p.cutoff_voltage_v.is_some();
+            singles(
+                "pack",
+                &map,
+                PACK_PARAMS,
+                |i| match i {
+                    0 if !resistance => Err("has no nominal value: set pack.cell_resistance_ohm \
+                                             (or the cell's resistance_ohm) to let it vary"
+                        .into()),
+                    1 if !cutoff => Err("has no nominal value: set pack.cutoff_voltage_v to let \
+                                         it vary"
+                        .into()),
+                    _ => Ok(()),
+                },
+                Target::Pack,
+                &mut steps,
+                &mut names,
+            )?;
+        }
         for (fi, f) in base.fade.iter_mut().enumerate() {
             let Some(u) = f.uncertainty.take() else {
                 continue;
@@ -484,6 +528,7 @@ impl ScenarioSampler {
                     let slot = match *t {
                         Target::Aircraft(i) => Some(aircraft_slot(&mut out.aircraft, i)),
                         Target::Battery(i) => battery_slot(&mut out.battery, i),
+                        Target::Pack(i) => out.pack.as_mut().and_then(|p| pack_slot(p, i)),
                         Target::Fade(f, i) => fade_slot(&mut out.fade[f], i),
                     };
                     if let Some(x) = slot {
@@ -586,6 +631,62 @@ mod tests {
             a.fade[0].resistance,
             Some(crate::resistance::ResistanceSpec::Linear { alpha: ra })
         );
+    }
+
+    #[test]
+    fn pack_parameters_draw_after_the_battery_and_before_the_fades() {
+        let pack = "[pack]\nseries = 1\nparallel = 1\ncell_preset = \"electrify-1300\"\n\
+                    cutoff_voltage_v = 10.0\ncell_resistance_ohm = 0.02\n\
+                    uncertainty = { cell_resistance_ohm = { lognormal = 0.2 }, \
+                    cutoff_voltage_v = { uniform = [9.8, 10.2] } }\n";
+        let text = format!(
+            "{}\n{pack}",
+            base(
+                "uncertainty = { voltage_v = { normal = 1.0 } }",
+                &format!("{SQRT}[fade.uncertainty]\nalpha = {{ lognormal = 0.1 }}\n"),
+            )
+        );
+        let s: ScenarioSpec = toml::from_str(&text).unwrap();
+        let sm = ScenarioSampler::new(&s).unwrap();
+        assert_eq!(
+            sm.parameters(),
+            &[
+                "battery.voltage_v".to_string(),
+                "pack.cell_resistance_ohm".into(),
+                "pack.cutoff_voltage_v".into(),
+                "fade[sqrt].alpha".into()
+            ]
+        );
+        let a = sm.draw(4, 2);
+        let mut r = DrawRng::for_draw(4, 2);
+        let v = 250.0 + r.standard_normal();
+        let res = 0.02 * (0.2 * r.standard_normal()).exp();
+        let pack = a.pack.as_ref().unwrap();
+        assert_eq!(a.battery.voltage_v, v);
+        assert_eq!(pack.cell_resistance_ohm, Some(res));
+        let cut = pack.cutoff_voltage_v.unwrap();
+        assert!((9.8..=10.2).contains(&cut) && cut != 10.0, "{cut}");
+        assert!(pack.uncertainty.is_none());
+        assert_ne!(a.fade[0].alpha, 2.41e-3);
+    }
+
+    #[test]
+    fn pack_parameters_without_a_nominal_value_are_refused() {
+        for (key, want) in [
+            ("cell_resistance_ohm", "set pack.cell_resistance_ohm"),
+            ("cutoff_voltage_v", "set pack.cutoff_voltage_v"),
+            ("series", "no parameter series may vary in pack"),
+        ] {
+            let text = format!(
+                "{}\n[pack]\nseries = 1\nparallel = 1\ncell_preset = \"electrify-1300\"\n\
+                 uncertainty = {{ {key} = {{ lognormal = 0.2 }} }}\n",
+                base("", SQRT)
+            );
+            let s: ScenarioSpec = toml::from_str(&text).unwrap();
+            let e = ScenarioSampler::new(&s).unwrap_err().to_string();
+            assert!(e.contains(&format!("pack.uncertainty.{key}")), "{e}");
+            assert!(e.contains(want), "{e}");
+        }
     }
 
     #[test]
