@@ -8,7 +8,10 @@
 //! shelf); a retirement orders a pack and takes one from the shelf or grounds the tail; a tail
 //! that gets a pack flies on, sequentially, to the end of the block or its next retirement
 //! (whose key is never earlier than the one just resolved). Flights before a retirement do not
-//! depend on the pool, so this equals flying the whole fleet in rule order. Without `[spares]`
+//! depend on the pool, so this equals flying the whole fleet in rule order. A new pack that
+//! provably flies to the end of the block without a stop
+//! ([`ea_model::lifetime::packs::surely_flies`]) has no event in the loop: it is flown after
+//! it, side by side with the others given in the block. Without `[spares]`
 //! a retirement installs a new pack at once, inside the parallel phase.
 //!
 //! How the packs of a group fly is one of two stores behind the same rules (`GroupSim`):
@@ -54,8 +57,9 @@ pub const LANES: usize = 32;
 /// the run with an error.
 pub const MAX_PACKS: usize = 5_000_000;
 /// Most flights one pack of a vector-lane group can fly in the whole run (`flying days ×
-/// flights a day`): the unit table holds one `f64` per flight (≤ 32 MB). A longer schedule
-/// flies its packs in the [`Life`] store instead.
+/// flights a day`): the unit table holds two `f64` per flight, the unit and the running sum
+/// (≤ 64 MB, and only as far as the longest pack life so far). A longer schedule flies its
+/// packs in the [`Life`] store instead.
 pub const MAX_LANE_FLIGHTS: usize = 1 << 22;
 
 const J_PER_KWH: f64 = 3.6e6;
