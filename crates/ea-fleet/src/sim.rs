@@ -457,27 +457,37 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
         let mut list = std::mem::take(&mut self.deferred);
         list.sort_by_key(|&(i, d, s)| (d, s, i));
         let (sched, units) = (&self.sched, &self.units);
-        let chunks = &mut self.chunks;
+        let chunks = &self.chunks;
+        // Each group of PACK_LANES packs flies in a chunk of its own, in parallel; the results
+        // go back to the packs' lanes afterwards.
+        let flown: Vec<(PackChunk, bool)> = list
+            .par_chunks(PACK_LANES)
+            .map(|group| {
+                let mut lanes = chunks[0].empty_like();
+                let starts: Vec<Start> = group
+                    .iter()
+                    .enumerate()
+                    .map(|(lane, &(i, day, slot))| Start {
+                        lane,
+                        day,
+                        slot,
+                        factor: chunks[i / PACK_LANES].factor(i % PACK_LANES),
+                    })
+                    .collect();
+                let mut sound = true;
+                let mut on_stop = |ch: &mut PackChunk, l: usize, _: u32, _: u32, _: StopReason| {
+                    sound = false;
+                    ch.retire(l);
+                };
+                packs::fly_days_from(&mut lanes, sched, units, &starts, b1, &mut on_stop);
+                (lanes, sound)
+            })
+            .collect();
         let mut sound = true;
-        for group in list.chunks(PACK_LANES) {
-            let mut lanes = chunks[0].empty_like();
-            let starts: Vec<Start> = group
-                .iter()
-                .enumerate()
-                .map(|(lane, &(i, day, slot))| Start {
-                    lane,
-                    day,
-                    slot,
-                    factor: chunks[i / PACK_LANES].factor(i % PACK_LANES),
-                })
-                .collect();
-            let mut on_stop = |ch: &mut PackChunk, l: usize, _: u32, _: u32, _: StopReason| {
-                sound = false;
-                ch.retire(l);
-            };
-            packs::fly_days_from(&mut lanes, sched, units, &starts, b1, &mut on_stop);
+        for (group, (lanes, ok)) in list.chunks(PACK_LANES).zip(&flown) {
+            sound &= ok;
             for (lane, &(i, _, _)) in group.iter().enumerate() {
-                chunks[i / PACK_LANES].copy_lane(i % PACK_LANES, &lanes, lane);
+                self.chunks[i / PACK_LANES].copy_lane(i % PACK_LANES, lanes, lane);
             }
         }
         sound
