@@ -670,25 +670,23 @@ pub fn sweep(
     use ea_sweep::sweep::SweepTable;
     use ea_sweep::sweep_bands::row_name;
     // Refused before any draw is flown (a segments sweep is not banded yet).
-    let (rows, names, leg): (Vec<Map<String, Value>>, Vec<String>, bool) = match table {
-        SweepTable::FullDischarge(r) => (
-            r.iter()
-                .map(|x| output::to_value(x, "results").map(object))
-                .collect::<Result<_, _>>()?,
-            r.iter()
-                .map(|x| row_name(&x.scenario, x.speed_kmh))
-                .collect(),
-            false,
-        ),
-        SweepTable::FixedLeg(r) => (
-            r.iter()
-                .map(|x| output::to_value(x, "results").map(object))
-                .collect::<Result<_, _>>()?,
-            r.iter()
-                .map(|x| row_name(&x.scenario, x.speed_kmh))
-                .collect(),
-            true,
-        ),
+    // The nominal rows as JSON objects, and the name of each row's bands.
+    type Row = Map<String, Value>;
+    fn nominal<R: serde::Serialize>(
+        rows: &[R],
+        name: impl Fn(&R) -> String,
+    ) -> Result<(Vec<Row>, Vec<String>), CliError> {
+        let objects = rows
+            .iter()
+            .map(|x| output::to_value(x, "results").map(object))
+            .collect::<Result<_, _>>()?;
+        Ok((objects, rows.iter().map(name).collect()))
+    }
+    let ((rows, names), leg) = match table {
+        SweepTable::FullDischarge(r) => {
+            (nominal(r, |x| row_name(&x.scenario, x.speed_kmh))?, false)
+        }
+        SweepTable::FixedLeg(r) => (nominal(r, |x| row_name(&x.scenario, x.speed_kmh))?, true),
         SweepTable::Segments(_) => {
             return Err(CliError::usage(
                 "--draws is not available for a sweep of a segments mission yet",
