@@ -922,13 +922,21 @@ fn montecarlo_warnings<'py>(
     Ok(plan.warnings(&stats))
 }
 
-fn read_stats(text: &str) -> PyResult<ea_sweep::montecarlo::McStats> {
+/// Serialised statistics read back; `field` names the argument they came in.
+fn parse_stats(field: &str, text: &str) -> Result<ea_sweep::montecarlo::McStats, ea_sweep::Error> {
     serde_json::from_str(text).map_err(|e| {
-        value_error(format!(
-            "invalid stats: not the output of montecarlo_stats ({})",
-            ea_sweep::request::shorten_message(&e.to_string())
-        ))
+        ea_sweep::Error::invalid(
+            field,
+            format!(
+                "not the output of montecarlo_stats ({})",
+                ea_sweep::request::shorten_message(&e.to_string())
+            ),
+        )
     })
+}
+
+fn read_stats(text: &str) -> PyResult<ea_sweep::montecarlo::McStats> {
+    parse_stats("stats", text).map_err(lib_error)
 }
 
 /// Merges serialised statistics of chunks of one run (any order: the result is the same).
@@ -939,17 +947,7 @@ fn montecarlo_merge(py: Python<'_>, parts: Vec<String>) -> PyResult<String> {
         let first = it
             .next()
             .ok_or_else(|| ea_sweep::Error::invalid("parts", "nothing to merge"))?;
-        let parse = |t: &String| {
-            serde_json::from_str::<ea_sweep::montecarlo::McStats>(t).map_err(|e| {
-                ea_sweep::Error::invalid(
-                    "parts",
-                    format!(
-                        "not the output of montecarlo_stats ({})",
-                        ea_sweep::request::shorten_message(&e.to_string())
-                    ),
-                )
-            })
-        };
+        let parse = |t: &String| parse_stats("parts", t);
         let mut acc = parse(first)?;
         for p in it {
             acc.merge(&parse(p)?)?;
