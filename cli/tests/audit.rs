@@ -3,6 +3,8 @@
 //! F9 (plot files), F16 (thread count), F17 (unwritable stdout), F18 (missing command),
 //! F20 (cell sanitising), F22 (echoed values). Each runs the real binary.
 
+mod common;
+use common::{eaplan, usage_error};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -12,28 +14,12 @@ fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_eaplan")
 }
 
-fn eaplan(args: &[&str]) -> Output {
-    Command::new(bin()).args(args).output().expect("run eaplan")
-}
-
 fn stdout(o: &Output) -> String {
     String::from_utf8(o.stdout.clone()).unwrap()
 }
 
 fn stderr(o: &Output) -> String {
     String::from_utf8(o.stderr.clone()).unwrap()
-}
-
-/// Bad input: exit 2, one line on stderr containing `needle`, nothing on stdout.
-fn assert_usage_error(args: &[&str], needle: &str) -> String {
-    let o = eaplan(args);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert!(o.stdout.is_empty(), "{args:?} wrote to stdout");
-    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-    assert!(err.contains(needle), "{args:?}: {err}");
-    assert!(!err.contains("panicked"), "{args:?}: {err}");
-    err
 }
 
 fn json(o: &Output) -> serde_json::Value {
@@ -119,7 +105,7 @@ fn f1_mega_is_not_milli() {
     if o.status.success() {
         assert_eq!(json(&o)["summary"]["power_w"], 2000.0);
     }
-    assert_usage_error(
+    usage_error(
         &[
             "sweep",
             "--speed",
@@ -131,7 +117,7 @@ fn f1_mega_is_not_milli() {
         ],
         "unknown capacity unit \"MAh\"",
     );
-    assert_usage_error(
+    usage_error(
         &[
             "discharge",
             "simulate",
@@ -144,7 +130,7 @@ fn f1_mega_is_not_milli() {
         ],
         "unknown voltage unit \"MV\"",
     );
-    assert_usage_error(
+    usage_error(
         &["sweep", "--speed", "100..100", "--capacity", "80mah"],
         "ambiguous capacity unit",
     );
@@ -195,16 +181,16 @@ fn f1_aviation_units() {
         .collect();
     assert_eq!(speeds.len(), 2, "{speeds:?}");
     assert!((speeds[0] - 92.6).abs() < 1e-6 && (speeds[1] - 111.12).abs() < 1e-6);
-    assert_usage_error(
+    usage_error(
         &["optimize", "--mission", "uam", "--leg", "27NM"],
         "write nmi",
     );
-    assert_usage_error(
+    usage_error(
         &["optimize", "--mission", "uam", "--leg", "50M"],
         "unknown distance unit \"M\"",
     );
-    assert_usage_error(&["sweep", "--speed", "50..150kt"], "both carry a unit");
-    assert_usage_error(&["sweep", "--speed", "50..150:0.0001"], "at most 100000");
+    usage_error(&["sweep", "--speed", "50..150kt"], "both carry a unit");
+    usage_error(&["sweep", "--speed", "50..150:0.0001"], "at most 100000");
 }
 
 #[test]
@@ -265,8 +251,8 @@ fn f9_file_size_limit_leaves_no_partial_plot() {
 fn f9_plot_must_be_svg() {
     let dir = scratch("f9-png");
     let png = dir.join("out.png");
-    assert_usage_error(&["sweep", "--plot", png.to_str().unwrap()], "FILE.svg");
-    assert_usage_error(
+    usage_error(&["sweep", "--plot", png.to_str().unwrap()], "FILE.svg");
+    usage_error(
         &[
             "discharge",
             "simulate",
@@ -378,12 +364,12 @@ fn f17_help_into_a_closed_pipe_is_fine() {
 
 #[test]
 fn f18_missing_command_is_one_line() {
-    let err = assert_usage_error(&[], "eaplan needs a command");
+    let err = usage_error(&[], "eaplan needs a command");
     for name in ["lifetime", "sweep", "optimize", "config", "discharge"] {
         assert!(err.contains(name), "{err}");
     }
     assert!(!err.contains("help,"), "{err}");
-    let err = assert_usage_error(&["discharge"], "eaplan discharge needs a command");
+    let err = usage_error(&["discharge"], "eaplan discharge needs a command");
     assert!(err.contains("fit, simulate"), "{err}");
 }
 
@@ -454,13 +440,13 @@ fn f20_a_newline_never_splits_a_table_row() {
 #[test]
 fn f22_long_values_are_cut_in_errors() {
     let long = format!("5{}kmh", "x".repeat(5000));
-    let err = assert_usage_error(&["lifetime", "--speed", &long], "unknown speed unit");
+    let err = usage_error(&["lifetime", "--speed", &long], "unknown speed unit");
     assert!(err.len() < 400, "{} bytes: {err}", err.len());
     assert!(err.contains('…'), "{err}");
     let digits = format!("{}km", "5".repeat(5000));
-    let err = assert_usage_error(&["optimize", "--mission", "uam", "--leg", &digits], "--leg");
+    let err = usage_error(&["optimize", "--mission", "uam", "--leg", &digits], "--leg");
     assert!(err.len() < 400, "{} bytes: {err}", err.len());
-    let err = assert_usage_error(&["sweep", "--pack", &"9".repeat(5000)], "--pack");
+    let err = usage_error(&["sweep", "--pack", &"9".repeat(5000)], "--pack");
     assert!(err.len() < 400, "{} bytes: {err}", err.len());
 }
 

@@ -5,6 +5,8 @@
 //! Each runs the real binary with fixtures made in a scratch directory, and every bad input must
 //! give exit 2, one line on stderr, nothing on stdout, in bounded time.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
@@ -23,13 +25,10 @@ fn stderr(o: &Output) -> String {
 }
 
 /// Exit `code`, one line on stderr containing `needle`, nothing on stdout, within 20 s.
+#[track_caller]
 fn assert_refused(code: i32, args: &[&str], needle: &str) {
     let (o, dt) = eaplan(args);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
-    assert!(o.stdout.is_empty(), "{args:?} wrote to stdout");
-    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-    assert!(err.contains(needle), "{args:?}: {err}");
+    common::refused_with(&o, &args, code, needle);
     assert!(dt < Duration::from_secs(20), "{args:?} took {dt:?}");
 }
 

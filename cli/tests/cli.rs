@@ -2,7 +2,7 @@
 //! schema read back strictly (unknown or missing fields fail).
 
 mod common;
-use common::eaplan;
+use common::{eaplan, usage_error};
 use std::io::Read;
 use std::process::{Command, Output, Stdio};
 
@@ -14,17 +14,6 @@ fn stdout(o: &Output) -> String {
 
 fn stderr(o: &Output) -> String {
     String::from_utf8(o.stderr.clone()).unwrap()
-}
-
-/// Bad input: exit 2, one line on stderr naming the problem, nothing on stdout.
-fn assert_usage_error(args: &[&str], needle: &str) {
-    let o = eaplan(args);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert!(o.stdout.is_empty(), "{args:?} wrote to stdout");
-    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-    assert!(err.contains(needle), "{args:?}: {err}");
-    assert!(!err.contains("panicked"), "{args:?}: {err}");
 }
 
 #[derive(Deserialize)]
@@ -208,9 +197,9 @@ fn config_default_round_trips_through_config() {
         .unwrap()
         .replace("wing_area_m2", "wing_area");
     std::fs::write(&path, typo).unwrap();
-    assert_usage_error(&["sweep", "--config", p], "wing_area");
-    assert_usage_error(&["sweep", "--config", p], "s.toml:");
-    assert_usage_error(
+    usage_error(&["sweep", "--config", p], "wing_area");
+    usage_error(&["sweep", "--config", p], "s.toml:");
+    usage_error(
         &["sweep", "--config", "/nonexistent/x.toml"],
         "invalid config: cannot read /nonexistent/x.toml: no such file",
     );
@@ -219,25 +208,25 @@ fn config_default_round_trips_through_config() {
 
 #[test]
 fn bad_input_is_a_one_line_error_with_exit_2() {
-    assert_usage_error(&["lifetime", "--speed", "100"], "needs a unit");
-    assert_usage_error(&["lifetime", "--speed", "0kmh"], "> 0");
-    assert_usage_error(&["lifetime", "--speed", "-5kmh"], "--speed");
-    assert_usage_error(&["lifetime", "--speed", "NaNkmh"], "finite");
-    assert_usage_error(&["lifetime", "--speed", "infkmh"], "finite");
-    assert_usage_error(&["lifetime", "--speed", "100fps"], "unknown speed unit");
-    assert_usage_error(&["sweep", "--capacity", "80"], "needs a unit");
-    assert_usage_error(&["sweep", "--capacity", "80Wh"], "unknown capacity unit");
-    assert_usage_error(&["sweep", "--capacity", "0Ah"], "> 0");
-    assert_usage_error(&["sweep", "--speed", "50..150:0"], "step");
-    assert_usage_error(&["sweep", "--speed", "150..50"], "above its end");
-    assert_usage_error(
+    usage_error(&["lifetime", "--speed", "100"], "needs a unit");
+    usage_error(&["lifetime", "--speed", "0kmh"], "> 0");
+    usage_error(&["lifetime", "--speed", "-5kmh"], "--speed");
+    usage_error(&["lifetime", "--speed", "NaNkmh"], "finite");
+    usage_error(&["lifetime", "--speed", "infkmh"], "finite");
+    usage_error(&["lifetime", "--speed", "100fps"], "unknown speed unit");
+    usage_error(&["sweep", "--capacity", "80"], "needs a unit");
+    usage_error(&["sweep", "--capacity", "80Wh"], "unknown capacity unit");
+    usage_error(&["sweep", "--capacity", "0Ah"], "> 0");
+    usage_error(&["sweep", "--speed", "50..150:0"], "step");
+    usage_error(&["sweep", "--speed", "150..50"], "above its end");
+    usage_error(
         &["sweep", "--scenario", "cubic"],
         "unknown scenario \"cubic\"",
     );
-    assert_usage_error(&["optimize", "--objective", "speed"], "--objective");
-    assert_usage_error(&["sweep", "--format", "xml"], "--format");
-    assert_usage_error(&["sweep", "--max-cycles", "0"], "--max-cycles");
-    assert_usage_error(&["frobnicate"], "frobnicate");
+    usage_error(&["optimize", "--objective", "speed"], "--objective");
+    usage_error(&["sweep", "--format", "xml"], "--format");
+    usage_error(&["sweep", "--max-cycles", "0"], "--max-cycles");
+    usage_error(&["frobnicate"], "frobnicate");
 }
 
 #[test]
@@ -326,7 +315,7 @@ fn plots_are_valid_svg_with_labels() {
         }
     }
     // An unwritable path: exit 2, one line, nothing on stdout.
-    assert_usage_error(
+    usage_error(
         &["sweep", "--plot", "/nonexistent-dir/x.svg"],
         "cannot write plot",
     );
@@ -391,17 +380,17 @@ fn pack_from_flags_and_from_a_scenario_file() {
     }
 
     // Bad combinations.
-    assert_usage_error(&["sweep", "--pack", "68s16p"], "--cell");
-    assert_usage_error(&["sweep", "--cell", "electrify-1300"], "--pack");
-    assert_usage_error(
+    usage_error(&["sweep", "--pack", "68s16p"], "--cell");
+    usage_error(&["sweep", "--cell", "electrify-1300"], "--pack");
+    usage_error(
         &["sweep", "--pack", "68x16", "--cell", "electrify-1300"],
         "68s16p",
     );
-    assert_usage_error(
+    usage_error(
         &["sweep", "--pack", "68s16p", "--cell", "nope"],
         "not a built-in cell",
     );
-    assert_usage_error(
+    usage_error(
         &[
             "sweep",
             "--pack",
@@ -418,7 +407,7 @@ fn pack_from_flags_and_from_a_scenario_file() {
         format!("{base}\n[pack]\nseries = 68\nparallel = 16\ncell_file = \"missing.json\"\n"),
     )
     .unwrap();
-    assert_usage_error(
+    usage_error(
         &["sweep", "--config", scen.to_str().unwrap()],
         "missing.json",
     );

@@ -1,7 +1,7 @@
 //! `eaplan discharge fit | simulate` against the real binary.
 
 mod common;
-use common::eaplan;
+use common::{eaplan, usage_error, usage_error_of};
 use std::process::{Command, Output};
 
 fn data(name: &str) -> String {
@@ -19,15 +19,6 @@ fn ok(args: &[&str]) -> String {
         String::from_utf8_lossy(&o.stderr)
     );
     String::from_utf8(o.stdout).unwrap()
-}
-
-fn usage_error(args: &[&str], needle: &str) {
-    let o = eaplan(args);
-    assert_eq!(o.status.code(), Some(2), "{args:?}");
-    assert!(o.stdout.is_empty(), "{args:?}: stdout not empty");
-    let e = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(e.trim_end().lines().count(), 1, "{args:?}: {e}");
-    assert!(e.contains(needle), "{args:?}: {e}");
 }
 
 #[test]
@@ -319,18 +310,6 @@ fn simulate_9w(cell: &str) -> Output {
     ])
 }
 
-fn assert_usage(o: &Output, needle: &str) {
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(
-        o.stdout.is_empty(),
-        "stdout: {}",
-        String::from_utf8_lossy(&o.stdout)
-    );
-    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
-    assert!(e.contains(needle), "want {needle:?} in: {e}");
-}
-
 #[test]
 fn f5_rising_rational_cell_is_refused() {
     let s = Scratch::new("f5");
@@ -339,11 +318,11 @@ fn f5_rising_rational_cell_is_refused() {
         "rat_increasing.json",
         &rational_cell(-0.000328, 0.05, -4.7809e-7, 0.0, 1.4086e-10),
     );
-    assert_usage(&simulate_9w(&cell), "increases with D");
+    usage_error_of(&simulate_9w(&cell), "increases with D");
     let o = eaplan(&[
         "sweep", "--speed", "100..101", "--pack", "68s16p", "--cell", &cell,
     ]);
-    assert_usage(&o, "increases with D");
+    usage_error_of(&o, "increases with D");
 }
 
 #[test]
@@ -355,7 +334,7 @@ fn f6_double_pole_between_samples_is_refused_fast() {
         &rational_cell(-2.0 / r, -0.008112, 1.0 / (r * r), -7.7835e-7, 0.0),
     );
     let t = std::time::Instant::now();
-    assert_usage(&simulate_9w(&cell), "pole");
+    usage_error_of(&simulate_9w(&cell), "pole");
     assert!(t.elapsed().as_secs() < 10, "{:?}", t.elapsed());
 }
 
@@ -370,7 +349,7 @@ fn f7_huge_voltage_row_is_refused_and_no_null_is_written() {
     for format in ["json", "table"] {
         let o = eaplan(&["discharge", "fit", "--curves", &f, "--format", format]);
         // line 102: header on line 1, data row 100 (0-based) on line 102
-        assert_usage(
+        usage_error_of(
             &o,
             "huge_v.csv:102: column voltage_v: voltage 1e308 V is outside",
         );
@@ -393,12 +372,12 @@ fn f8_extreme_cells_exit_2_naming_the_field() {
         "rat_huge_a.json",
         &base.replace("\"a\": 12.3063", "\"a\": 1e308"),
     );
-    assert_usage(&simulate_9w(&huge_a), "curve.a: F(0) = a = ");
+    usage_error_of(&simulate_9w(&huge_a), "curve.a: F(0) = a = ");
     let n1 = s.write(
         "rat_n_near1.json",
         &base.replace("\"n\": 0.05", "\"n\": 0.999999"),
     );
-    assert_usage(
+    usage_error_of(
         &simulate_9w(&n1),
         "invalid n = 0.999999: expected a finite number in [0, 0.5]",
     );
@@ -408,7 +387,7 @@ fn f8_extreme_cells_exit_2_naming_the_field() {
             .replace("\"capacity_mah\": 1300.0", "\"capacity_mah\": 1e308")
             .replace("[0.0, 1300.0]", "[0.0, 1e308]"),
     );
-    assert_usage(&simulate_9w(&cap), "invalid capacity_mah = 1e308 mAh");
+    usage_error_of(&simulate_9w(&cap), "invalid capacity_mah = 1e308 mAh");
     // F2 / F12 through the march: too small a power, too fine a step
     let o = eaplan(&[
         "discharge",
@@ -418,7 +397,7 @@ fn f8_extreme_cells_exit_2_naming_the_field() {
         "--power",
         "1e-300W",
     ]);
-    assert_usage(&o, "steps_per_hour = 180, above the limit of 5000000 steps");
+    usage_error_of(&o, "steps_per_hour = 180, above the limit of 5000000 steps");
     let o = eaplan(&[
         "discharge",
         "simulate",
@@ -429,7 +408,7 @@ fn f8_extreme_cells_exit_2_naming_the_field() {
         "--steps-per-hour",
         "4294967295",
     ]);
-    assert_usage(&o, "steps-per-hour");
+    usage_error_of(&o, "steps-per-hour");
     let o = eaplan(&[
         "discharge",
         "simulate",
@@ -438,7 +417,7 @@ fn f8_extreme_cells_exit_2_naming_the_field() {
         "--power",
         "1e308W",
     ]);
-    assert_usage(&o, "invalid power = 1e308 W");
+    usage_error_of(&o, "invalid power = 1e308 W");
 }
 
 #[test]
@@ -446,13 +425,13 @@ fn f11_non_regular_files_are_refused() {
     let s = Scratch::new("f11");
     let dir = s.0.to_str().unwrap().to_string();
     let o = eaplan(&["discharge", "fit", "--curves", &dir]);
-    assert_usage(&o, "is a directory");
-    assert_usage(&simulate_9w(&dir), "is a directory");
+    usage_error_of(&o, "is a directory");
+    usage_error_of(&simulate_9w(&dir), "is a directory");
     if std::path::Path::new("/dev/zero").exists() {
         let t = std::time::Instant::now();
         let o = eaplan(&["discharge", "fit", "--curves", "/dev/zero"]);
-        assert_usage(&o, "cannot read /dev/zero: is not a regular file");
-        assert_usage(&simulate_9w("/dev/zero"), "is not a regular file");
+        usage_error_of(&o, "cannot read /dev/zero: is not a regular file");
+        usage_error_of(&simulate_9w("/dev/zero"), "is not a regular file");
         assert!(t.elapsed().as_secs() < 10);
     }
     // a FIFO
@@ -463,7 +442,7 @@ fn f11_non_regular_files_are_refused() {
         .is_ok_and(|s| s.success())
     {
         let o = eaplan(&["discharge", "fit", "--curves", fifo.to_str().unwrap()]);
-        assert_usage(&o, "is not a regular file");
+        usage_error_of(&o, "is not a regular file");
     }
 }
 
@@ -478,13 +457,13 @@ fn f15_rising_curves_are_refused() {
     }
     let f = s.write("all_rising.csv", &csv_text(&hdr, &all));
     let o = eaplan(&["discharge", "fit", "--curves", &f]);
-    assert_usage(&o, "the 1 A curve's voltage rises by");
+    usage_error_of(&o, "the 1 A curve's voltage rises by");
     // only the 1 A curve reversed: that curve is named
     let mut one = reversed(&rows, "1.0000");
     one.extend(rows.iter().filter(|r| !r.starts_with("1.0000,")).cloned());
     let f = s.write("rising.csv", &csv_text(&hdr, &one));
     let o = eaplan(&["discharge", "fit", "--curves", &f]);
-    assert_usage(
+    usage_error_of(
         &o,
         "rising.csv:2: column voltage_v: the 1 A curve's voltage rises by",
     );
@@ -503,7 +482,7 @@ fn f15_rising_curves_are_refused() {
         .collect();
     let f = s.write("tiny_v.csv", &csv_text(&hdr, &tiny));
     let o = eaplan(&["discharge", "fit", "--curves", &f]);
-    assert_usage(
+    usage_error_of(
         &o,
         "tiny_v.csv:3: column voltage_v: voltage 1e-300 V is outside",
     );
@@ -518,7 +497,7 @@ fn f22_echoed_values_are_truncated() {
     lines.extend(rows[10..].iter().cloned());
     let f = s.write("longline.csv", &csv_text(&hdr, &lines));
     let o = eaplan(&["discharge", "fit", "--curves", &f]);
-    assert_usage(&o, "longline.csv:12: column discharged_mah:");
+    usage_error_of(&o, "longline.csv:12: column discharged_mah:");
     let e = String::from_utf8(o.stderr).unwrap();
     assert!(
         e.len() < 300,
@@ -532,6 +511,6 @@ fn f22_echoed_values_are_truncated() {
     lines.push(format!("1.0000,1,1,{},4.0", "x".repeat(1_000_000)));
     let f = s.write("longtext.csv", &csv_text(&hdr, &lines));
     let o = eaplan(&["discharge", "fit", "--curves", &f]);
-    assert_usage(&o, "is not a number");
+    usage_error_of(&o, "is not a number");
     assert!(o.stderr.len() < 300, "{} bytes", o.stderr.len());
 }

@@ -3,8 +3,7 @@
 //! `--config`, and bad input.
 
 mod common;
-use common::eaplan;
-use std::process::Output;
+use common::{eaplan, refused_with, usage_error, usage_error_of};
 
 struct Scratch(std::path::PathBuf);
 
@@ -39,14 +38,6 @@ fn synthetic() -> String {
         ));
     }
     s
-}
-
-fn usage(o: &Output, needle: &str) {
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(o.stdout.is_empty());
-    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
-    assert!(e.contains(needle), "want {needle:?}: {e}");
 }
 
 #[test]
@@ -177,49 +168,46 @@ fn bad_capacity_files_exit_2_with_one_line() {
         "rising.csv",
         "missions_before_rpt,rpt_capacity_Ah\n0,3.0\n50,2.9\n100,3.2\n",
     );
-    usage(
-        &eaplan(&["fade", "fit", "--capacity", &rising]),
+    usage_error(
+        &["fade", "fit", "--capacity", &rising],
         "rising.csv:4: column rpt_capacity_ah: capacity 3.2 Ah rises",
     );
     let order = s.write(
         "order.csv",
         "missions_before_rpt,rpt_capacity_Ah\n0,3.0\n50,2.9\n50,2.8\n",
     );
-    usage(
-        &eaplan(&["fade", "fit", "--capacity", &order]),
+    usage_error(
+        &["fade", "fit", "--capacity", &order],
         "order.csv:4: column missions_before_rpt: flights 50 after 50",
     );
     let few = s.write(
         "few.csv",
         "missions_before_rpt,rpt_capacity_Ah\n0,3.0\n50,2.9\n",
     );
-    usage(
-        &eaplan(&["fade", "fit", "--capacity", &few]),
+    usage_error(
+        &["fade", "fit", "--capacity", &few],
         "at least 3 are needed",
     );
     let nan = s.write(
         "nan.csv",
         "missions_before_rpt,rpt_capacity_Ah\n0,3.0\n50,NaN\n",
     );
-    usage(
-        &eaplan(&["fade", "fit", "--capacity", &nan]),
+    usage_error(
+        &["fade", "fit", "--capacity", &nan],
         "nan.csv:3: column rpt_capacity_ah: NaN is not a finite number",
     );
-    usage(
-        &eaplan(&["fade", "fit", "--capacity", &few, "--x", "cycles"]),
+    usage_error(
+        &["fade", "fit", "--capacity", &few, "--x", "cycles"],
         "no column \"cycles\" (--x)",
     );
-    usage(
-        &eaplan(&["fade", "fit", "--capacity", &rising, "--eol", "1.5"]),
+    usage_error(
+        &["fade", "fit", "--capacity", &rising, "--eol", "1.5"],
         "invalid --eol 1.5",
     );
     let dir = s.0.to_str().unwrap().to_string();
-    usage(
-        &eaplan(&["fade", "fit", "--capacity", &dir]),
-        "is a directory",
-    );
-    usage(
-        &eaplan(&["fade", "fit", "--capacity", "/nonexistent/c.csv"]),
+    usage_error(&["fade", "fit", "--capacity", &dir], "is a directory");
+    usage_error(
+        &["fade", "fit", "--capacity", "/nonexistent/c.csv"],
         "cannot open /nonexistent/c.csv",
     );
 }
@@ -343,11 +331,11 @@ fn bad_resistance_files_exit_2_with_one_line() {
     let order = s.write("order.csv", "n,r\n0,0.03\n50,0.031\n40,0.032\n");
     let nan = s.write("nan.csv", "n,r\n0,0.03\n50,NaN\n100,0.032\n");
     let run = |f: &str| eaplan(&["fade", "fit", "--resistance", f, "--x", "n", "--y", "r"]);
-    usage(&run(&few), "2 resistance measurements: at least 3");
-    usage(&run(&order), "flights 40 after 50");
-    usage(&run(&nan), "NaN is not a finite number");
-    usage(
-        &eaplan(&["fade", "fit", "--resistance", &few, "--x", "n"]),
+    refused_with(&run(&few), &few, 2, "2 resistance measurements: at least 3");
+    refused_with(&run(&order), &order, 2, "flights 40 after 50");
+    refused_with(&run(&nan), &nan, 2, "NaN is not a finite number");
+    usage_error(
+        &["fade", "fit", "--resistance", &few, "--x", "n"],
         "no column \"dcir_60pct_30s_ohm\"",
     );
 }
@@ -477,10 +465,7 @@ fn bad_envelopes_exit_2_naming_the_key() {
         ("envelope = { flight = [0.0, 1.0] }", "unknown field"),
     ] {
         let cfg = scenario_with_envelope(&s, env);
-        usage(
-            &eaplan(&["lifetime", "--config", &cfg, "--speed", "100kmh"]),
-            want,
-        );
+        usage_error(&["lifetime", "--config", &cfg, "--speed", "100kmh"], want);
     }
     let f = s.write("syn2.csv", &synthetic());
     for (flag, v, want) in [
@@ -492,7 +477,7 @@ fn bad_envelopes_exit_2_naming_the_key() {
         ),
         ("--c-rate", "abc", "expected LO..HI"),
     ] {
-        usage(
+        usage_error_of(
             &eaplan(&[
                 "fade",
                 "fit",

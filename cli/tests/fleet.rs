@@ -1,7 +1,7 @@
 //! `eaplan fleet init|simulate|optimize` against the real binary.
 
 mod common;
-use common::eaplan;
+use common::{eaplan, fails};
 use std::path::PathBuf;
 
 use serde_json::Value;
@@ -14,16 +14,6 @@ fn ok(args: &[&str]) -> String {
         String::from_utf8_lossy(&o.stderr)
     );
     String::from_utf8(o.stdout).unwrap()
-}
-
-fn fails(args: &[&str]) -> (i32, String) {
-    let o = eaplan(args);
-    assert!(!o.status.success(), "{args:?} should fail");
-    assert!(o.stdout.is_empty(), "{args:?}: partial output on stdout");
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(err.lines().count(), 1, "{args:?}: not one line: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    (o.status.code().unwrap(), err.trim_end().to_string())
 }
 
 fn tmp(name: &str) -> PathBuf {

@@ -1,6 +1,9 @@
 //! `--draws N --seed S` against the real binary: bands beside the nominal values in JSON and
 //! CSV, reproducible from the seed on any thread count, and bad input (exit 2, one line).
 
+mod common;
+
+use common::refused_with;
 use std::process::{Command, Output};
 
 fn eaplan_env(args: &[&str], threads: &str) -> Output {
@@ -13,6 +16,29 @@ fn eaplan_env(args: &[&str], threads: &str) -> Output {
 
 fn eaplan(args: &[&str]) -> Output {
     eaplan_env(args, "2")
+}
+
+/// Starts `eaplan args`, sends it SIGINT after `wait_ms`, and checks that it stops within 60 s
+/// with exit 130, one line naming the interruption and nothing on stdout.
+#[cfg(unix)]
+#[track_caller]
+fn interrupted(args: &[&str], wait_ms: u64) {
+    let child = Command::new(env!("CARGO_BIN_EXE_eaplan"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(wait_ms));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let start = std::time::Instant::now();
+    let o = child.wait_with_output().unwrap();
+    assert!(start.elapsed().as_secs() < 60, "the run did not stop");
+    refused_with(&o, &args, 130, "interrupted");
 }
 
 /// The default scenario with a lognormal σ = 0.1 on every fade law's alpha (the shorthand
@@ -195,36 +221,23 @@ fn bad_monte_carlo_input_exits_2_with_one_line() {
     ] {
         let mut a = vec!["lifetime", "--config", &cfg, "--speed", "100kmh"];
         a.extend(args);
-        let o = eaplan(&a);
-        assert_eq!(o.status.code(), Some(2), "{a:?}");
-        let err = String::from_utf8(o.stderr).unwrap();
-        assert!(err.contains(says), "{a:?}: {err}");
-        assert!(o.stdout.is_empty());
+        refused_with(&eaplan(&a), &a, 2, says);
     }
     // No uncertainty in the scenario: refused, not the nominal repeated.
-    let o = eaplan(&["lifetime", "--speed", "100kmh", "--draws", "10"]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert!(
-        err.contains("no parameter of the scenario carries a distribution"),
-        "{err}"
-    );
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let args = ["lifetime", "--speed", "100kmh", "--draws", "10"];
+    let needle = "no parameter of the scenario carries a distribution";
+    refused_with(&eaplan(&args), &args, 2, needle);
     // A bad distribution in the file names the field.
     let text =
         std::fs::read_to_string(&cfg)
             .unwrap()
             .replacen("lognormal = 0.1", "lognormal = -0.1", 1);
     std::fs::write(&cfg, text).unwrap();
-    let o = eaplan(&[
+    let args = [
         "lifetime", "--config", &cfg, "--speed", "100kmh", "--draws", "10",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert!(
-        err.contains("fade[linear].uncertainty.alpha.sigma = -0.1"),
-        "{err}"
-    );
+    ];
+    let needle = "fade[linear].uncertainty.alpha.sigma = -0.1";
+    refused_with(&eaplan(&args), &args, 2, needle);
     let _ = std::fs::remove_file(cfg);
 }
 
@@ -232,41 +245,18 @@ fn bad_monte_carlo_input_exits_2_with_one_line() {
 #[test]
 fn ctrl_c_stops_a_run_with_exit_130_and_one_line() {
     let cfg = scenario("int");
-    let child = Command::new(env!("CARGO_BIN_EXE_eaplan"))
-        .args([
-            "optimize",
-            "--mission",
-            "uam",
-            "--leg",
-            "50km",
-            "--config",
-            &cfg,
-            "--draws",
-            "1000000",
-        ])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    let killed = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
-    let start = std::time::Instant::now();
-    let o = child.wait_with_output().unwrap();
-    assert!(start.elapsed().as_secs() < 60, "the run did not stop");
-    assert_eq!(
-        o.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(err.contains("interrupted"), "{err}");
-    assert!(o.stdout.is_empty());
+    let args = [
+        "optimize",
+        "--mission",
+        "uam",
+        "--leg",
+        "50km",
+        "--config",
+        &cfg,
+        "--draws",
+        "1000000",
+    ];
+    interrupted(&args, 1500);
     let _ = std::fs::remove_file(cfg);
 }
 
@@ -568,24 +558,7 @@ fn bad_sweep_draws_exit_2_with_one_line() {
 #[test]
 fn ctrl_c_stops_a_banded_sweep() {
     let cfg = scenario("sweep-int");
-    let child = Command::new(env!("CARGO_BIN_EXE_eaplan"))
-        .args(["sweep", "--config", &cfg, "--draws", "10000000"])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1000));
-    let killed = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(killed.success());
-    let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(130));
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(err.contains("interrupted"), "{err}");
-    assert!(o.stdout.is_empty());
+    interrupted(&["sweep", "--config", &cfg, "--draws", "10000000"], 1000);
     let _ = std::fs::remove_file(cfg);
 }
 
@@ -675,15 +648,9 @@ fn segment_lifetime_draws_need_an_uncertainty_table() {
     let end = cut + text[cut..].find("\n\n").unwrap();
     let p = std::env::temp_dir().join(format!("eaplan-mc-seg-{}.toml", std::process::id()));
     std::fs::write(&p, format!("{}{}", &text[..cut], &text[end..])).unwrap();
-    let o = eaplan(&["lifetime", "--config", p.to_str().unwrap(), "--draws", "5"]);
-    assert_eq!(o.status.code(), Some(2));
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("no parameter of the scenario carries a distribution"),
-        "{e}"
-    );
-    assert_eq!(e.trim().lines().count(), 1, "{e}");
-    assert!(o.stdout.is_empty());
+    let args = ["lifetime", "--config", p.to_str().unwrap(), "--draws", "5"];
+    let needle = "no parameter of the scenario carries a distribution";
+    refused_with(&eaplan(&args), &args, 2, needle);
 }
 
 /// The VAH01 scenario with `[pack] uncertainty` on the cell resistance as well.
@@ -730,11 +697,7 @@ fn the_cell_resistance_can_carry_uncertainty_and_widens_the_band() {
         ),
     ] {
         let cfg = vah01_with_pack_uncertainty(pack, "bad");
-        let o = eaplan(&["lifetime", "--config", &cfg, "--draws", "50"]);
-        assert_eq!(o.status.code(), Some(2));
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert!(e.contains(want), "{e}");
-        assert_eq!(e.trim().lines().count(), 1, "{e}");
-        assert!(o.stdout.is_empty());
+        let args = ["lifetime", "--config", &cfg, "--draws", "50"];
+        refused_with(&eaplan(&args), &args, 2, want);
     }
 }

@@ -2,7 +2,7 @@
 //! traces), read back by `discharge simulate --cell`; bad input is exit 2 naming the column.
 
 mod common;
-use common::eaplan;
+use common::{eaplan, refused_with};
 use std::path::{Path, PathBuf};
 
 fn traces() -> Option<PathBuf> {
@@ -72,10 +72,7 @@ fn a_missing_column_is_exit_2_naming_it() {
     let file = std::env::temp_dir().join(format!("eaplan-records-bad-{}.csv", std::process::id()));
     std::fs::write(&file, "t,current_a,voltage_v\n0,1,4\n").unwrap();
     let o = eaplan(&["discharge", "fit", "--records", file.to_str().unwrap()]);
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("missing time column \"time_s\""), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1);
+    refused_with(&o, &file, 2, "missing time column \"time_s\"");
     let o = eaplan(&["discharge", "fit"]);
     assert_eq!(o.status.code(), Some(2));
 }

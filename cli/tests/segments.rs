@@ -2,7 +2,7 @@
 //! naming the field) and a first flight a new pack cannot fly (exit 3, naming the segment).
 
 mod common;
-use common::eaplan;
+use common::{eaplan, refused_with};
 use std::path::{Path, PathBuf};
 
 fn example() -> PathBuf {
@@ -21,12 +21,7 @@ fn variant(name: &str, edit: impl Fn(String) -> String) -> PathBuf {
 
 fn fails_with(path: &Path, code: i32, needle: &str) {
     let o = eaplan(&["lifetime", "--config", path.to_str().unwrap()]);
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(o.status.code(), Some(code), "{err}");
-    assert!(o.stdout.is_empty());
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(err.contains(needle), "{err}");
-    assert!(!err.contains("panicked"), "{err}");
+    refused_with(&o, &path, code, needle);
 }
 
 #[test]

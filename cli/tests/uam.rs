@@ -1,7 +1,7 @@
 //! `eaplan optimize|lifetime --mission uam` against the real binary.
 
 mod common;
-use common::eaplan;
+use common::{eaplan, fails};
 
 use serde_json::Value;
 
@@ -19,17 +19,6 @@ fn json(args: &[&str]) -> Value {
     let mut a = args.to_vec();
     a.extend(["--format", "json"]);
     serde_json::from_str(&ok(&a)).expect("valid JSON")
-}
-
-/// Runs a failing command: the exit code, and the single stderr line (stdout must be empty).
-fn fails(args: &[&str]) -> (i32, String) {
-    let o = eaplan(args);
-    assert!(!o.status.success(), "{args:?} should fail");
-    assert!(o.stdout.is_empty(), "{args:?}: partial output on stdout");
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(err.lines().count(), 1, "{args:?}: not one line: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    (o.status.code().unwrap(), err.trim_end().to_string())
 }
 
 const UAM: [&str; 4] = ["--mission", "uam", "--leg", "50km"];

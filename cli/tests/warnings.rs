@@ -4,7 +4,7 @@
 //! printing rows of zeros in silence (issue 11 §3, audit follow-ups).
 
 mod common;
-use common::eaplan;
+use common::{eaplan, fails};
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
@@ -251,16 +251,6 @@ fn a_sweep_of_which_no_life_flies_says_so() {
         "json",
     ]);
     assert!(w.iter().all(|w| !w.contains("infeasible")), "{w:?}");
-}
-
-/// A failed command: its exit code and its one line on stderr (nothing on stdout).
-fn fails(args: &[&str]) -> (i32, String) {
-    let o = eaplan(args);
-    assert!(!o.status.success(), "{args:?} should fail");
-    assert!(o.stdout.is_empty(), "{args:?}: partial output");
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-    (o.status.code().unwrap(), err)
 }
 
 #[test]
