@@ -723,7 +723,7 @@ pub fn segments_lifetimes(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::request::{Request, ScenarioSource};
     use ea_model::uncertain::FadeUncertainty;
@@ -732,7 +732,9 @@ mod tests {
     /// Φ⁻¹(0.9).
     const Z90: f64 = 1.281_551_565_544_600_4;
 
-    fn request(sigma: f64, mission: MissionSpec) -> Resolved {
+    /// The default scenario with a lognormal `sigma` on every fade law's alpha, flying
+    /// `mission` (also the sweep bands' tests' request).
+    pub(crate) fn request(sigma: f64, mission: MissionSpec) -> Resolved {
         let mut spec = ScenarioSpec::default();
         for f in &mut spec.fade {
             f.uncertainty = Some(FadeUncertainty {

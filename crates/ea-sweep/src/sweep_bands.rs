@@ -171,26 +171,11 @@ fn put_full_discharge(v: &mut [f64], m: &AnyMission, life: &ea_model::lifetime::
 mod tests {
     use super::*;
     use crate::montecarlo::Silent;
-    use crate::request::{Request, ScenarioSource};
-    use ea_model::params::ScenarioSpec;
-    use ea_model::uncertain::FadeUncertainty;
-    use ea_model::uncertainty::Distribution;
+    use crate::request::Request;
 
+    /// The default scenario with a lognormal σ = 0.1 on every alpha, flying `mission`.
     fn request(mission: MissionSpec) -> Resolved {
-        let mut spec = ScenarioSpec::default();
-        for f in &mut spec.fade {
-            f.uncertainty = Some(FadeUncertainty {
-                params: [("alpha".to_string(), Distribution::Lognormal { sigma: 0.1 })].into(),
-                covariance: None,
-            });
-        }
-        Request {
-            source: ScenarioSource::Spec(Box::new(spec)),
-            mission,
-            ..Request::default()
-        }
-        .resolve()
-        .unwrap()
+        crate::montecarlo::tests::request(0.1, mission)
     }
 
     #[test]
