@@ -1063,6 +1063,21 @@ mod tests {
     use crate::params::ScenarioSpec;
     use crate::resistance::ResistanceLaw;
 
+    /// `three(60.0)` on a cell with R0 = 0.05 Ω whose cutoff is `below_v` under the lowest
+    /// voltage of the fresh pack's first flight: a life that ends at the cutoff.
+    fn cutoff_below_fresh(below_v: f64) -> (Scenario, Segments) {
+        let fresh = Segments::new(&three(60.0), &scenario(None, Some(0.05)), None).unwrap();
+        let SegmentsOutcome::Flew {
+            voltage: Some(v), ..
+        } = fresh.first()
+        else {
+            panic!("the fresh pack flies with a voltage record")
+        };
+        let s = scenario(Some(v.min_voltage_v - below_v), Some(0.05));
+        let m = Segments::new(&three(60.0), &s, None).unwrap();
+        (s, m)
+    }
+
     fn scenario(cutoff: Option<f64>, r0: Option<f64>) -> Scenario {
         ScenarioSpec {
             pack: Some(PackSpec {
@@ -1187,15 +1202,7 @@ mod tests {
 
     #[test]
     fn cutoff_names_the_segment_and_ends_the_life() {
-        let fresh = Segments::new(&three(60.0), &scenario(None, Some(0.05)), None).unwrap();
-        let SegmentsOutcome::Flew {
-            voltage: Some(v), ..
-        } = fresh.first()
-        else {
-            panic!()
-        };
-        let s = scenario(Some(v.min_voltage_v - 0.1), Some(0.05));
-        let m = Segments::new(&three(60.0), &s, None).unwrap();
+        let (s, m) = cutoff_below_fresh(0.1);
         assert!(m.start_problem().is_none(), "{:?}", m.start_problem());
         let law = crate::fade::Sqrt { alpha: 0.01 };
         let life = simulate_with(
@@ -1401,15 +1408,7 @@ mod tests {
     fn a_stopping_flight_is_the_march_s_stop() {
         // The flight that reaches the cutoff is flown by the step march: the same segment, time
         // and voltage as the reference.
-        let fresh = Segments::new(&three(60.0), &scenario(None, Some(0.05)), None).unwrap();
-        let SegmentsOutcome::Flew {
-            voltage: Some(v), ..
-        } = fresh.first()
-        else {
-            panic!()
-        };
-        let s = scenario(Some(v.min_voltage_v - 0.05), Some(0.05));
-        let m = Segments::new(&three(60.0), &s, None).unwrap();
+        let (s, m) = cutoff_below_fresh(0.05);
         let step = m.clone().with_step_march();
         let q0 = s.battery.capacity_c();
         let mut stops = 0;
