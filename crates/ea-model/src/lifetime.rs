@@ -27,6 +27,15 @@ use crate::resistance::ResistanceLaw;
 
 mod lanes;
 pub mod packs;
+
+/// The fade of step 4 of [`Life::step`] as both vector forms (`lanes`, `packs`) compute it: the
+/// capacity `q` after a flight of depth `dod` whose unit decrement is `unit`, on a leg of
+/// stress `k` per DOD, `q − Q0 · scaled(u, k·DOD)`. The same operations on the same operands
+/// as `Life::step`'s `Q0 · cursor.advance(stress)` with `stress = k·DOD`.
+#[inline(always)]
+fn faded<C: FadeCursor>(q: f64, q0: f64, unit: f64, k: f64, dod: f64) -> f64 {
+    q - q0 * C::scaled(unit, k * dod)
+}
 pub use lanes::{LEG_LANES, simulate_nominal_legs};
 
 /// Default cap on the number of cycles of one lifetime.

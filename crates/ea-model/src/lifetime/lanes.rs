@@ -322,7 +322,7 @@ impl Chunk {
         if KEEP_LAST {
             self.q_last[l] = self.q[l];
         }
-        self.q[l] -= q0 * C::scaled(unit, self.k[l] * dod);
+        self.q[l] = super::faded::<C>(self.q[l], q0, unit, self.k[l], dod);
     }
 }
 

@@ -596,12 +596,12 @@ fn calendar(q: f64, q0: f64, x: f64) -> f64 {
     if x > 0.0 { q - q0 * x } else { q }
 }
 
-/// Step 4 of [`Life::step`](super::Life::step): the capacity `q` after a flight of depth `dod`
-/// on `leg` whose unit decrement is `unit`, for a pack with `factor` on every α:
-/// `q − Q0 · scaled(f·u, k·DOD)`.
+/// Step 4 of [`Life::step`](super::Life::step) for a pack with `factor` on every α: its unit
+/// decrement is `f·u` (a [`Factored`](crate::fade::Factored) cursor's), faded as every vector
+/// form fades.
 #[inline(always)]
 fn fade<C: FadeCursor>(q: f64, q0: f64, factor: f64, unit: f64, leg: &LaneLeg, dod: f64) -> f64 {
-    q - q0 * C::scaled(factor * unit, leg.stress_per_dod * dod)
+    super::faded::<C>(q, q0, factor * unit, leg.stress_per_dod, dod)
 }
 
 /// `table[index[l]]` for every lane (the unit of each lane's next flight, or its calendar
