@@ -25,11 +25,27 @@ use crate::output::{self, Format};
 pub struct McArgs {
     /// Monte Carlo draws of the scenario's uncertain parameters (its `uncertainty` tables):
     /// every number gains P10/P50/P90 bands. 1 to 10^7.
-    #[arg(long, value_name = "N", allow_hyphen_values = true)]
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = draw_count)]
     pub draws: Option<u64>,
     /// Seed of the draws (the same seed gives the same bands on any machine and thread count).
-    #[arg(long, value_name = "S", requires = "draws")]
+    #[arg(long, value_name = "S", requires = "draws", allow_hyphen_values = true, value_parser = seed)]
     pub seed: Option<u64>,
+}
+
+/// `--draws`: a whole number (its range is checked by [`McArgs::draws`], with the count).
+fn draw_count(s: &str) -> Result<u64, String> {
+    s.parse().map_err(|_| {
+        format!(
+            "expected a whole number of draws from 1 to {}",
+            ea_sweep::montecarlo::MAX_DRAWS
+        )
+    })
+}
+
+/// `--seed`: a whole number from 0 to 2^64 − 1.
+fn seed(s: &str) -> Result<u64, String> {
+    s.parse()
+        .map_err(|_| format!("expected a whole number from 0 to {}", u64::MAX))
 }
 
 impl McArgs {

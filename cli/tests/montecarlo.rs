@@ -216,7 +216,14 @@ fn bad_monte_carlo_input_exits_2_with_one_line() {
             "invalid --draws 0: expected 1 to 10000000",
         ),
         (vec!["--draws", "10000001"], "invalid --draws 10000001"),
-        (vec!["--draws", "-3"], "--draws"),
+        (
+            vec!["--draws", "-3"],
+            "invalid value '-3' for '--draws <N>': expected a whole number of draws from 1 to 10000000",
+        ),
+        (
+            vec!["--draws", "5", "--seed", "-3"],
+            "invalid value '-3' for '--seed <S>': expected a whole number from 0 to",
+        ),
         (vec!["--seed", "3"], "--draws"),
     ] {
         let mut a = vec!["lifetime", "--config", &cfg, "--speed", "100kmh"];
