@@ -619,48 +619,94 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
+/// The frame both charts share: 720 × 420 px, the mission number `0 ..= n_max` across and
+/// `lo ..= hi` up.
+struct Frame {
+    n_max: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl Frame {
+    const W: f64 = 720.0;
+    const HT: f64 = 420.0;
+    const L: f64 = 60.0;
+    const R: f64 = 20.0;
+    const T: f64 = 30.0;
+    const B: f64 = 50.0;
+
+    fn x(&self, n: f64) -> f64 {
+        Self::L + (Self::W - Self::L - Self::R) * n / self.n_max
+    }
+
+    fn y(&self, v: f64) -> f64 {
+        Self::T + (Self::HT - Self::T - Self::B) * (self.hi - v) / (self.hi - self.lo)
+    }
+
+    /// The picture up to its data: `title`, a grid line at each of `grid_y`, the mission
+    /// numbers every 200 up to `200 · ticks`, and the axis names.
+    fn start(
+        &self,
+        title: &str,
+        grid_y: impl Iterator<Item = f64>,
+        ticks: usize,
+        y_name: &str,
+    ) -> String {
+        let (w, ht, l, r, b) = (Self::W, Self::HT, Self::L, Self::R, Self::B);
+        let mut s = format!(
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{ht}" font-family="sans-serif" font-size="12">
+<rect width="100%" height="100%" fill="white"/>
+<text x="{}" y="18" text-anchor="middle">{title}</text>
+"#,
+            w / 2.0
+        );
+        for v in grid_y {
+            let _ = writeln!(
+                s,
+                r##"<line x1="{l}" x2="{}" y1="{yy:.1}" y2="{yy:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{v:.1}</text>"##,
+                w - r,
+                l - 6.0,
+                self.y(v) + 4.0,
+                yy = self.y(v)
+            );
+        }
+        for k in 0..=ticks {
+            let n = 200.0 * k as f64;
+            let _ = writeln!(
+                s,
+                r#"<text x="{:.1}" y="{}" text-anchor="middle">{n}</text>"#,
+                self.x(n),
+                ht - b + 18.0
+            );
+        }
+        let _ = writeln!(
+            s,
+            r#"<text x="{}" y="{}" text-anchor="middle">mission (flight) number</text><text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">{y_name}</text>"#,
+            (l + w - r) / 2.0,
+            ht - 12.0,
+            ht / 2.0,
+            ht / 2.0
+        );
+        s
+    }
+}
+
 /// Predicted (line) and measured (dots) landing minimum voltage against the mission number.
 fn svg(h: &[CycleRecord], rows: &[(usize, f64, Option<f64>)]) -> String {
-    let (w, ht, l, r, t, b) = (720.0, 420.0, 60.0, 20.0, 30.0, 50.0);
     let n_max = (h.len().max(829) as f64 / 100.0).ceil() * 100.0;
     let (v_lo, v_hi) = (2.4, 3.2);
-    let x = |n: f64| l + (w - l - r) * n / n_max;
-    let y = |v: f64| t + (ht - t - b) * (v_hi - v) / (v_hi - v_lo);
-    let mut s = format!(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{ht}" font-family="sans-serif" font-size="12">
-<rect width="100%" height="100%" fill="white"/>
-<text x="{}" y="18" text-anchor="middle">VAH01 landing minimum voltage: eaplan (line) vs measured (dots)</text>
-"#,
-        w / 2.0
-    );
-    for k in 0..=8 {
-        let v = v_lo + 0.1 * f64::from(k);
-        let _ = writeln!(
-            s,
-            r##"<line x1="{l}" x2="{}" y1="{yy:.1}" y2="{yy:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{v:.1}</text>"##,
-            w - r,
-            l - 6.0,
-            y(v) + 4.0,
-            yy = y(v)
-        );
-    }
-    let ticks = (n_max / 200.0) as usize;
-    for k in 0..=ticks {
-        let n = 200.0 * k as f64;
-        let _ = writeln!(
-            s,
-            r#"<text x="{:.1}" y="{}" text-anchor="middle">{n}</text>"#,
-            x(n),
-            ht - b + 18.0
-        );
-    }
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="{}" text-anchor="middle">mission (flight) number</text><text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">voltage, V</text>"#,
-        (l + w - r) / 2.0,
-        ht - 12.0,
-        ht / 2.0,
-        ht / 2.0
+    let f = Frame {
+        n_max,
+        lo: v_lo,
+        hi: v_hi,
+    };
+    let (w, ht, l, r, t, b) = (Frame::W, Frame::HT, Frame::L, Frame::R, Frame::T, Frame::B);
+    let (x, y) = (|n: f64| f.x(n), |v: f64| f.y(v));
+    let mut s = f.start(
+        "VAH01 landing minimum voltage: eaplan (line) vs measured (dots)",
+        (0..=8).map(|k| v_lo + 0.1 * f64::from(k)),
+        (n_max / 200.0) as usize,
+        "voltage, V",
     );
     let _ = writeln!(
         s,
@@ -808,51 +854,29 @@ impl Early {
     /// and those that followed (open dots), with the scenario's own capacity across life (fitted
     /// on all checks, flown by the model) for reference.
     fn svg(&self, h: &[CycleRecord]) -> String {
-        let (w, ht, l, r, t, b) = (720.0, 420.0, 60.0, 20.0, 30.0, 50.0);
         let n_max = 1000.0;
         let (c_lo, c_hi) = (2.3, 3.15);
-        let x = |n: f64| l + (w - l - r) * n / n_max;
-        let y = |c: f64| t + (ht - t - b) * (c_hi - c) / (c_hi - c_lo);
-        let mut s = format!(
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{ht}" font-family="sans-serif" font-size="12">
-<rect width="100%" height="100%" fill="white"/>
-<text x="{}" y="18" text-anchor="middle">VAH01 capacity: the {} law from the first {} of {} checks (line, P10–P90 shaded) vs the checks</text>
-"#,
-            w / 2.0,
+        let f = Frame {
+            n_max,
+            lo: c_lo,
+            hi: c_hi,
+        };
+        let (ht, l, t, b) = (Frame::HT, Frame::L, Frame::T, Frame::B);
+        let (x, y) = (|n: f64| f.x(n), |c: f64| f.y(c));
+        let title = format!(
+            "VAH01 capacity: the {} law from the first {} of {} checks (line, P10–P90 shaded) vs \
+             the checks",
             self.law.name(),
             self.k,
             self.checks.len()
         );
-        for k in 0..=8 {
-            let c = 2.4 + 0.1 * f64::from(k);
-            if c > c_hi {
-                break;
-            }
-            let _ = writeln!(
-                s,
-                r##"<line x1="{l}" x2="{}" y1="{yy:.1}" y2="{yy:.1}" stroke="#ddd"/><text x="{}" y="{:.1}" text-anchor="end">{c:.1}</text>"##,
-                w - r,
-                l - 6.0,
-                y(c) + 4.0,
-                yy = y(c)
-            );
-        }
-        for k in 0..=5 {
-            let n = 200.0 * f64::from(k);
-            let _ = writeln!(
-                s,
-                r#"<text x="{:.1}" y="{}" text-anchor="middle">{n}</text>"#,
-                x(n),
-                ht - b + 18.0
-            );
-        }
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{}" text-anchor="middle">mission (flight) number</text><text x="14" y="{}" transform="rotate(-90 14 {})" text-anchor="middle">capacity, Ah</text>"#,
-            (l + w - r) / 2.0,
-            ht - 12.0,
-            ht / 2.0,
-            ht / 2.0
+        let mut s = f.start(
+            &title,
+            (0..=8)
+                .map(|k| 2.4 + 0.1 * f64::from(k))
+                .take_while(|&c| c <= c_hi),
+            5,
+            "capacity, Ah",
         );
         let grid: Vec<f64> = (0..=100).map(|k| n_max * f64::from(k) / 100.0).collect();
         let at: Vec<(f64, f64, f64)> = grid.iter().map(|&n| self.at(n)).collect();
