@@ -48,7 +48,6 @@
 //! # Method
 //! See [`sim`] for how the fleet is flown in parallel and the pool resolved in order, and
 //! [`optimize`](mod@optimize) for the speed and battery search.
-#![warn(missing_docs)]
 
 pub mod montecarlo;
 pub mod optimize;
