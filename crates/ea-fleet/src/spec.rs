@@ -5,7 +5,7 @@
 //! the file, line and column of the offending key: `fleet.toml:12:9: group[0].battery = "sqrtt":
 //! unknown battery; expected one of linear, sqrt, sqrt-exp`.
 //!
-//! Limits (refused beyond): `years` ≤ [`MAX_YEARS`], total tails ≤ [`MAX_TAILS`], flights per
+//! Limits (refused beyond): the file ≤ [`MAX_FLEET_BYTES`] and a regular file, `years` ≤ [`MAX_YEARS`], total tails ≤ [`MAX_TAILS`], flights per
 //! tail and day ≤ [`MAX_FLIGHTS_PER_DAY`], scheduled flights in the horizon ≤
 //! [`MAX_SCHEDULED_FLIGHTS`], `lead_time_days` ≤ 365·`years`, `alpha_spread` ≤
 //! [`MAX_ALPHA_SPREAD`], initial spares ≤ [`MAX_TAILS`].
@@ -27,7 +27,11 @@ pub type RouteMission = AnyMission;
 use serde::{Deserialize, Serialize};
 
 use crate::Error;
+use ea_io::line_col;
 
+/// Largest fleet file read, bytes (16 MiB, as a scenario file: `--config`); only a regular
+/// file is read (a directory, FIFO or device such as `/dev/zero` is refused before reading).
+pub const MAX_FLEET_BYTES: u64 = ea_sweep::config::MAX_SCENARIO_BYTES;
 /// Most years a fleet file may ask for.
 pub const MAX_YEARS: u32 = 100;
 /// Most tails in one fleet.
@@ -405,13 +409,17 @@ impl FleetSpec {
     /// file's folder.
     ///
     /// # Errors
-    /// As [`FleetSpec::from_toml`], plus an unreadable file.
+    /// As [`FleetSpec::from_toml`], plus a file that cannot be read, is not a regular file or
+    /// is larger than [`MAX_FLEET_BYTES`].
     pub fn from_file(path: &Path) -> Result<Self, Error> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Invalid {
-            field: "fleet".into(),
-            message: format!("cannot read {name}: {e}"),
-        })?;
+        let text =
+            ea_io::read_regular_to_string(path, "fleet file", MAX_FLEET_BYTES).map_err(|e| {
+                Error::Invalid {
+                    field: "fleet".into(),
+                    message: e.to_string(),
+                }
+            })?;
         let mut spec = Self::parse(&text, &name)?;
         spec.resolve_cell(path.parent())?;
         spec.validate()?;
@@ -944,11 +952,4 @@ fn span_of(text: &str, path: &[Seg]) -> Option<usize> {
         }
     }
     best
-}
-
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let upto = &text[..offset.min(text.len())];
-    let line = upto.matches('\n').count() + 1;
-    let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, column)
 }

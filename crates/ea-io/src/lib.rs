@@ -202,6 +202,48 @@ pub fn open_regular(path: &Path, what: &str, max_bytes: u64) -> Result<std::fs::
     std::fs::File::open(path).map_err(|e| err("open", e.to_string()))
 }
 
+/// Reads `path` as UTF-8 text when it is a regular file of at most `max_bytes` (checked by
+/// [`open_regular`] before the first byte is read, and again while reading, so a file that grows
+/// meanwhile cannot run past the cap): the one bounded reader of a text input file (a fleet
+/// file, a scenario file).
+///
+/// # Errors
+/// As [`open_regular`]; a file that grows past `max_bytes` while it is read, or is not UTF-8.
+pub fn read_regular_to_string(path: &Path, what: &str, max_bytes: u64) -> Result<String, Error> {
+    let f = open_regular(path, what, max_bytes)?;
+    let mut text = String::new();
+    Capped::new(f, max_bytes)
+        .read_to_string(&mut text)
+        .map_err(|e| Error::Open {
+            verb: "read",
+            what: what.to_string(),
+            path: path.display().to_string(),
+            message: if is_cap_error(&e) {
+                format!(
+                    "the {what} grew past the limit of {} MiB while it was read",
+                    max_bytes / (1024 * 1024)
+                )
+            } else {
+                e.to_string()
+            },
+        })?;
+    Ok(text)
+}
+
+/// The 1-based line and column (in characters) of byte `offset` in `text`: where a parser's
+/// span points, for messages `file:line:column`. An offset past the end is the end; one inside
+/// a character is that character.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let mut o = offset.min(text.len());
+    while !text.is_char_boundary(o) {
+        o -= 1;
+    }
+    let upto = &text[..o];
+    let line = upto.matches('\n').count() + 1;
+    let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
 /// Marker text of the error a [`Capped`] reader returns past its limit.
 const CAP_MESSAGE: &str = "input larger than the limit";
 
@@ -312,6 +354,44 @@ mod tests {
             .read_to_string(&mut String::new())
             .unwrap_err();
         assert!(is_cap_error(&e));
+    }
+
+    #[test]
+    fn line_col_counts_lines_and_characters() {
+        let t = "ab\ncé d\n";
+        assert_eq!(line_col(t, 0), (1, 1));
+        assert_eq!(line_col(t, 3), (2, 1));
+        // 'é' is two bytes: the column counts characters
+        assert_eq!(line_col(t, 6), (2, 3));
+        // inside 'é', and past the end
+        assert_eq!(line_col(t, 5), (2, 2));
+        assert_eq!(line_col(t, 1000), (3, 1));
+    }
+
+    #[test]
+    fn read_regular_to_string_reads_files_and_refuses_devices_and_size() {
+        let p = std::env::temp_dir().join(format!("ea-io-read-{}.txt", std::process::id()));
+        std::fs::write(&p, "years = 3\n").unwrap();
+        assert_eq!(
+            read_regular_to_string(&p, "fleet file", 100).unwrap(),
+            "years = 3\n"
+        );
+        let e = read_regular_to_string(&p, "fleet file", 4)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("above the limit"), "{e}");
+        std::fs::write(&p, [0xff, 0xfe]).unwrap();
+        let e = read_regular_to_string(&p, "fleet file", 100)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("UTF-8"), "{e}");
+        let _ = std::fs::remove_file(&p);
+        if Path::new("/dev/zero").exists() {
+            let e = read_regular_to_string(Path::new("/dev/zero"), "fleet file", 1 << 24)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("is not a regular file"), "{e}");
+        }
     }
 
     #[test]

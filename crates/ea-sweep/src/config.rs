@@ -234,12 +234,8 @@ pub fn to_toml(spec: &ScenarioSpec) -> String {
     toml::to_string(spec).unwrap_or_else(|e| format!("# serialisation failed: {e}\n"))
 }
 
-fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let upto = &text[..offset.min(text.len())];
-    let line = upto.matches('\n').count() + 1;
-    let column = upto.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, column)
-}
+// Line and column of a byte offset: the one copy is in ea-io.
+use ea_io::line_col;
 
 #[cfg(test)]
 mod tests {

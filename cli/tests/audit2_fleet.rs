@@ -1,0 +1,151 @@
+//! Regression tests of the second bad-input audit (`shared/audits/badinput-2026-12-20.md`,
+//! issue 18) on the fleet surface (`eaplan fleet simulate|optimize`), named after their finding.
+//! Each runs the real binary on `fleet init`'s example edited key by key (or on the VAH01
+//! protocol flown as a one-tail segment fleet), and holds the refusal to the shared rule of
+//! `common::refusal_of`: exit 2 (or 3), nothing on stdout, one line on stderr.
+// The helpers serve the findings below; each test uses some.
+#![allow(dead_code)]
+
+mod common;
+use common::{eaplan, refused_with, usage_error};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8(o.stderr.clone()).unwrap()
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "exit {:?}: {}", o.status, stderr(o));
+    serde_json::from_slice(&o.stdout).expect("JSON output")
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("eaplan-audit2-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// `fleet init`'s example with each `(old, new)` replaced once, written to `dir/name`.
+fn fleet_with(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let mut text = stdout(&eaplan(&["fleet", "init"]));
+    for (old, new) in edits {
+        assert!(text.contains(old), "{old:?} not in the example fleet");
+        text = text.replacen(old, new, 1);
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The VAH01 protocol of `examples/evtol-vtc6` as one tail flying its power segments (no
+/// distance) `per_day` times a day for `years`, with `[cost]` prices; `segments` replaces the
+/// three segments when given.
+fn segment_fleet(
+    dir: &Path,
+    name: &str,
+    years: u32,
+    per_day: u32,
+    segments: Option<&str>,
+) -> PathBuf {
+    let t = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/evtol-vtc6/scenario.toml"
+    ))
+    .unwrap();
+    let head = &t[..t.find("\n[mission]").unwrap()];
+    let segments = segments.unwrap_or(
+        r#"{ name = "takeoff", power_w = 54.0, duration_s = 75.0 },
+  { name = "cruise", power_w = 16.0, duration_s = 800.0 },
+  { name = "landing", power_w = 54.0, duration_s = 105.0 },"#,
+    );
+    let p = dir.join(name);
+    std::fs::write(
+        &p,
+        format!(
+            r#"{head}
+
+[fleet]
+years = {years}
+dod_max = 0.9
+
+[[route]]
+name = "vah01"
+mission = {{ kind = "segments", segment = [
+  {segments}
+] }}
+
+[[group]]
+name = "solo"
+tails = 1
+battery = "vah01"
+flights = [ {{ route = "vah01", per_day = {per_day} }} ]
+
+[cost]
+pack_usd_per_kwh = 1500.0
+hourly_usd = 30.0
+"#
+        ),
+    )
+    .unwrap();
+    p
+}
+
+/// Runs `eaplan args` with a deadline; a run past it is killed and fails the test.
+fn run_with_deadline(args: &[&str], deadline: Duration) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_eaplan"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if start.elapsed() > deadline {
+            child.kill().ok();
+            child.wait().ok();
+            panic!("{args:?} ran longer than {deadline:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn g5_fleet_file_is_a_regular_file_of_at_most_16_mib() {
+    for command in ["simulate", "optimize"] {
+        if Path::new("/dev/zero").exists() {
+            let args = ["fleet", command, "--fleet", "/dev/zero"];
+            let o = run_with_deadline(&args, Duration::from_secs(5));
+            refused_with(&o, &args, 2, "/dev/zero: is not a regular file");
+        }
+        let dir = scratch("g5");
+        usage_error(
+            &["fleet", command, "--fleet", dir.to_str().unwrap()],
+            "is a directory, not a fleet file",
+        );
+        // 16 MiB + 1 byte of comment: refused before parsing, naming the limit.
+        let big = dir.join("big.toml");
+        let mut text = stdout(&eaplan(&["fleet", "init"]));
+        text.push('#');
+        text.push_str(&"x".repeat(16 * 1024 * 1024 - text.len() + 1));
+        std::fs::write(&big, text).unwrap();
+        usage_error(
+            &["fleet", command, "--fleet", big.to_str().unwrap()],
+            "above the limit of 16 MiB",
+        );
+        usage_error(
+            &["fleet", command, "--fleet", "/nonexistent/f.toml"],
+            "cannot open /nonexistent/f.toml",
+        );
+    }
+}
