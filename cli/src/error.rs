@@ -41,17 +41,31 @@ impl CliError {
     }
 }
 
+/// The exit code of a library error class.
+pub fn exit_code(kind: ea_sweep::ErrorKind) -> i32 {
+    match kind {
+        ea_sweep::ErrorKind::BadInput => EXIT_USAGE,
+        ea_sweep::ErrorKind::Infeasible => EXIT_INFEASIBLE,
+        ea_sweep::ErrorKind::Internal => 1,
+        ea_sweep::ErrorKind::Interrupted => EXIT_INTERRUPTED,
+    }
+}
+
 impl From<ea_sweep::Error> for CliError {
     /// The exit code comes from the library's error class, not from the message.
     fn from(e: ea_sweep::Error) -> Self {
-        let code = match e.kind() {
-            ea_sweep::ErrorKind::BadInput => EXIT_USAGE,
-            ea_sweep::ErrorKind::Infeasible => EXIT_INFEASIBLE,
-            ea_sweep::ErrorKind::Internal => 1,
-            ea_sweep::ErrorKind::Interrupted => EXIT_INTERRUPTED,
-        };
         Self {
-            code,
+            code: exit_code(e.kind()),
+            message: e.to_string(),
+        }
+    }
+}
+
+impl From<ea_fleet::Error> for CliError {
+    /// As for [`ea_sweep::Error`]: the code from [`ea_fleet::Error::kind`], the library's words.
+    fn from(e: ea_fleet::Error) -> Self {
+        Self {
+            code: exit_code(e.kind()),
             message: e.to_string(),
         }
     }

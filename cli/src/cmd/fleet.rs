@@ -91,19 +91,8 @@ pub struct OptimizeArgs {
     pub mc: crate::montecarlo::McArgs,
 }
 
-fn fleet_err(e: ea_fleet::Error) -> CliError {
-    if let ea_fleet::Error::Sweep(inner @ ea_sweep::Error::Interrupted) = e {
-        return inner.into();
-    }
-    if e.is_usage() {
-        CliError::usage(e.to_string())
-    } else {
-        CliError::internal(e.to_string())
-    }
-}
-
 fn load(path: &Path) -> Result<FleetSpec, CliError> {
-    FleetSpec::from_file(path).map_err(fleet_err)
+    Ok(FleetSpec::from_file(path)?)
 }
 
 /// Runs `eaplan fleet …`.
@@ -251,7 +240,7 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
         ));
     }
     let spec = load(&a.fleet)?;
-    let r = ea_fleet::simulate(&spec).map_err(fleet_err)?;
+    let r = ea_fleet::simulate(&spec)?;
     r.warnings.iter().cloned().for_each(output::warn);
     if let Some(d) = draws {
         return simulate_draws(&spec, &r, d, a.format);
@@ -385,13 +374,11 @@ fn simulate_draws(
     format: Format,
 ) -> Result<String, CliError> {
     use crate::montecarlo::{Banded, with_progress, words};
+    // The library's error as it is (its class gives the exit code): the progress bar only
+    // carries it out.
     let stats = with_progress(&d, |p| {
-        ea_fleet::montecarlo::simulate_draws(spec, &d, p).map_err(|e| match e {
-            ea_fleet::Error::Sweep(s) => s,
-            other if other.is_usage() => ea_sweep::Error::invalid("fleet", other.to_string()),
-            other => ea_sweep::Error::Optimizer(other.to_string()),
-        })
-    })?;
+        Ok(ea_fleet::montecarlo::simulate_draws(spec, &d, p))
+    })??;
     let s = &nominal.summary;
     let mut rows = vec![object(serde_json::json!({
         "row": "fleet",
@@ -452,22 +439,12 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
     // The draws keep no warnings: the nominal fleet, flown once beside them, says where the
     // batteries fly outside their blocks' envelopes.
     if spec.fade.iter().any(|f| f.envelope.is_some()) {
-        let nominal = ea_fleet::simulate(spec).map_err(fleet_err)?;
+        let nominal = ea_fleet::simulate(spec)?;
         nominal.warnings.into_iter().for_each(output::warn);
     }
     let ans = crate::montecarlo::with_progress(&d, |p| {
-        ea_fleet::montecarlo::spares_for(spec, target, &d, p).map_err(|e| match e {
-            ea_fleet::Error::Sweep(s) => s,
-            other if other.is_usage() => ea_sweep::Error::Invalid {
-                field: "spares-for".into(),
-                message: other
-                    .to_string()
-                    .trim_start_matches("invalid spares_for: ")
-                    .to_string(),
-            },
-            other => ea_sweep::Error::Optimizer(other.to_string()),
-        })
-    })?;
+        Ok(ea_fleet::montecarlo::spares_for(spec, target, &d, p))
+    })??;
     match a.format {
         Format::Json => output::json_document(
             "fleet optimize",
@@ -512,7 +489,7 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
         speed_step_kmh: step,
         batteries: a.batteries.clone(),
     };
-    let o = ea_fleet::optimize(&spec, &opts).map_err(fleet_err)?;
+    let o = ea_fleet::optimize(&spec, &opts)?;
     o.warnings.iter().cloned().for_each(output::warn);
     match a.format {
         Format::Json => output::json_document(

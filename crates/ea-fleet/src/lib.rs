@@ -60,6 +60,7 @@ pub use report::FleetReport;
 pub use spec::FleetSpec;
 
 use ea_model::ModelError;
+pub use ea_sweep::ErrorKind;
 
 /// Everything that can go wrong in a fleet study.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -99,9 +100,24 @@ pub enum Error {
 }
 
 impl Error {
-    /// Whether the error is bad input (exit 2 in the CLI) rather than a bug.
+    /// The class of this error, as [`ea_sweep::Error::kind`]: what a front end maps to its exit
+    /// code or exception (bad input exit 2, infeasible exit 3, a bug exit 1, interrupted exit
+    /// 130), never re-wording the message.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            Error::Sweep(e) => e.kind(),
+            Error::Optimizer(_) | Error::Internal(_) => ErrorKind::Internal,
+            Error::Config { .. } | Error::Model(_) | Error::Invalid { .. } => ErrorKind::BadInput,
+        }
+    }
+
+    /// Whether the error is bad input ([`ErrorKind::BadInput`]).
+    ///
+    /// Deprecated: use [`Error::kind`], which also tells an infeasible request and an
+    /// interrupted run apart. (Not marked `#[deprecated]` while `py/src/lib.rs` still calls it:
+    /// the workspace builds with `-D warnings`.)
     pub fn is_usage(&self) -> bool {
-        !matches!(self, Error::Optimizer(_) | Error::Internal(_))
+        self.kind() == ErrorKind::BadInput
     }
 }
 
@@ -132,3 +148,50 @@ pub fn simulate_with_lives(spec: &FleetSpec) -> Result<FleetReport, Error> {
 
 /// A commented example fleet file that [`FleetSpec::from_toml`] accepts (`eaplan fleet init`).
 pub const EXAMPLE_TOML: &str = include_str!("example.toml");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_error_has_the_class_its_front_ends_map() {
+        let cases = [
+            (
+                Error::Config {
+                    source_name: "f.toml".into(),
+                    line: 1,
+                    column: 1,
+                    message: "x".into(),
+                },
+                ErrorKind::BadInput,
+            ),
+            (
+                Error::Invalid {
+                    field: "fleet".into(),
+                    message: "x".into(),
+                },
+                ErrorKind::BadInput,
+            ),
+            (
+                Error::Model(ea_model::error::positive("x", -1.0, "").unwrap_err()),
+                ErrorKind::BadInput,
+            ),
+            (
+                Error::Sweep(ea_sweep::Error::Interrupted),
+                ErrorKind::Interrupted,
+            ),
+            (
+                Error::Sweep(ea_sweep::Error::FirstFlight {
+                    message: "x".into(),
+                }),
+                ErrorKind::Infeasible,
+            ),
+            (Error::Optimizer("x".into()), ErrorKind::Internal),
+            (Error::Internal("x".into()), ErrorKind::Internal),
+        ];
+        for (e, kind) in cases {
+            assert_eq!(e.kind(), kind, "{e}");
+            assert_eq!(e.is_usage(), kind == ErrorKind::BadInput, "{e}");
+        }
+    }
+}

@@ -51,11 +51,13 @@ fn drawn(spec: &FleetSpec, sampler: &ScenarioSampler, seed: u64, k: u64) -> Flee
     f
 }
 
+/// A failure of draw `k` as the draws' error: a drawn fleet outside the physical ranges is bad
+/// input naming the draw; any other class keeps its own error.
 fn to_sweep(k: u64, seed: u64, e: Error) -> ea_sweep::Error {
-    if e.is_usage() {
-        bad_draw(k, seed, e)
-    } else {
-        ea_sweep::Error::Optimizer(e.to_string())
+    match e {
+        Error::Sweep(s) => s,
+        e if e.kind() == ea_sweep::ErrorKind::BadInput => bad_draw(k, seed, e),
+        e => ea_sweep::Error::Optimizer(e.to_string()),
     }
 }
 
