@@ -168,6 +168,28 @@ fn better(new: f64, old: f64) -> bool {
 /// failure.
 pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum, Error> {
     spec.validate()?;
+    let grid = speed_grid(opts)?;
+    let candidates = candidate_batteries(spec, &opts.batteries)?;
+    let file = file_overrides(spec);
+    let flown = flown_routes(spec);
+    let eval = Eval {
+        spec,
+        count: 0.into(),
+    };
+    let file_cost = eval.cost(&file)?;
+    let mut search = Search {
+        eval: &eval,
+        flown: &flown,
+        cur: file.clone(),
+        best: file_cost,
+    };
+    search.coordinates(&grid, &candidates)?;
+    search.refine(opts)?;
+    search.answer(file_cost)
+}
+
+/// The speed grid `min, min + step, …, ≤ max` of `opts`, checked.
+fn speed_grid(opts: &OptimizeOptions) -> Result<Vec<f64>, Error> {
     let (lo, hi, step) = (opts.speed_min_kmh, opts.speed_max_kmh, opts.speed_step_kmh);
     if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi) {
         return Err(Error::Invalid {
@@ -184,29 +206,34 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
         });
     }
     let n = ((hi - lo) / step + 1e-9).floor() as usize + 1;
-    let grid: Vec<f64> = (0..n).map(|k| lo + k as f64 * step).collect();
-    let candidates: Vec<usize> = if opts.batteries.iter().any(|b| b == "all") {
-        (0..spec.fade.len()).collect()
-    } else {
-        let mut c = Vec::new();
-        for b in &opts.batteries {
-            match spec.fade.iter().position(|f| &f.name == b) {
-                Some(i) => c.push(i),
-                None => {
-                    let known: Vec<&str> = spec.fade.iter().map(|f| f.name.as_str()).collect();
-                    return Err(Error::Invalid {
-                        field: "batteries".into(),
-                        message: format!(
-                            "unknown battery \"{b}\": expected all or one of {}",
-                            known.join(", ")
-                        ),
-                    });
+    Ok((0..n).map(|k| lo + k as f64 * step).collect())
+}
+
+/// The `[[fade]]` indices of the candidate batteries (`all`: every one).
+fn candidate_batteries(spec: &FleetSpec, names: &[String]) -> Result<Vec<usize>, Error> {
+    if names.iter().any(|b| b == "all") {
+        return Ok((0..spec.fade.len()).collect());
+    }
+    names
+        .iter()
+        .map(|b| {
+            spec.fade.iter().position(|f| &f.name == b).ok_or_else(|| {
+                let known: Vec<&str> = spec.fade.iter().map(|f| f.name.as_str()).collect();
+                Error::Invalid {
+                    field: "batteries".into(),
+                    message: format!(
+                        "unknown battery \"{b}\": expected all or one of {}",
+                        known.join(", ")
+                    ),
                 }
-            }
-        }
-        c
-    };
-    let file = Overrides {
+            })
+        })
+        .collect()
+}
+
+/// The fleet as the file has it.
+fn file_overrides(spec: &FleetSpec) -> Overrides {
+    Overrides {
         // a segment route keeps its file definition: its entry is never changed nor read
         speeds_kmh: spec
             .route
@@ -223,11 +250,13 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
                     .unwrap_or(0)
             })
             .collect(),
-    };
-    // Only fixed-leg routes some group flies have a speed that matters (segment routes are
-    // flown as the file defines them).
-    let flown: Vec<bool> = spec
-        .route
+    }
+}
+
+/// Per route: whether its speed matters, i.e. it is a fixed leg some group flies (segment
+/// routes are flown as the file defines them).
+fn flown_routes(spec: &FleetSpec) -> Vec<bool> {
+    spec.route
         .iter()
         .map(|r| {
             !r.is_segments()
@@ -236,125 +265,146 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
                     .iter()
                     .any(|g| g.flights.iter().any(|f| f.route == r.name))
         })
-        .collect();
-    let eval = Eval {
-        spec,
-        count: 0.into(),
-    };
-    let file_cost = eval.cost(&file)?;
-    let mut cur = file.clone();
-    let mut best = file_cost;
-    for _ in 0..MAX_PASSES {
-        let mut changed = false;
-        for r in (0..spec.route.len()).filter(|&r| flown[r]) {
-            let costs: Vec<f64> = grid
-                .par_iter()
-                .map(|&v| {
-                    let mut ov = cur.clone();
-                    ov.speeds_kmh[r] = v;
-                    eval.cost(&ov)
-                })
-                .collect::<Result<_, _>>()?;
-            if let Some((k, &c)) = costs
-                .iter()
-                .enumerate()
-                .min_by(|a, b| a.1.total_cmp(b.1).then(a.0.cmp(&b.0)))
-                && better(c, best)
-            {
-                cur.speeds_kmh[r] = grid[k];
-                best = c;
-                changed = true;
-            }
-        }
-        for g in 0..spec.group.len() {
-            let costs: Vec<(usize, f64)> = candidates
-                .par_iter()
-                .map(|&b| {
-                    let mut ov = cur.clone();
-                    ov.batteries[g] = b;
-                    eval.cost(&ov).map(|c| (b, c))
-                })
-                .collect::<Result<_, _>>()?;
-            for (b, c) in costs {
-                if better(c, best) {
-                    cur.batteries[g] = b;
-                    best = c;
+        .collect()
+}
+
+/// The search state: the present choice and its cost.
+struct Search<'a> {
+    eval: &'a Eval<'a>,
+    flown: &'a [bool],
+    cur: Overrides,
+    best: f64,
+}
+
+impl Search<'_> {
+    /// Step 1 of the module docs: coordinate search on the grid and over the batteries.
+    fn coordinates(&mut self, grid: &[f64], candidates: &[usize]) -> Result<(), Error> {
+        let eval = self.eval;
+        for _ in 0..MAX_PASSES {
+            let mut changed = false;
+            for r in (0..self.flown.len()).filter(|&r| self.flown[r]) {
+                let costs: Vec<f64> = grid
+                    .par_iter()
+                    .map(|&v| {
+                        let mut ov = self.cur.clone();
+                        ov.speeds_kmh[r] = v;
+                        eval.cost(&ov)
+                    })
+                    .collect::<Result<_, _>>()?;
+                if let Some((k, &c)) = costs
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| a.1.total_cmp(b.1).then(a.0.cmp(&b.0)))
+                    && better(c, self.best)
+                {
+                    self.cur.speeds_kmh[r] = grid[k];
+                    self.best = c;
                     changed = true;
                 }
             }
+            for g in 0..self.cur.batteries.len() {
+                let costs: Vec<(usize, f64)> = candidates
+                    .par_iter()
+                    .map(|&b| {
+                        let mut ov = self.cur.clone();
+                        ov.batteries[g] = b;
+                        eval.cost(&ov).map(|c| (b, c))
+                    })
+                    .collect::<Result<_, _>>()?;
+                for (b, c) in costs {
+                    if better(c, self.best) {
+                        self.cur.batteries[g] = b;
+                        self.best = c;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
         }
-        if !changed {
-            break;
-        }
+        Ok(())
     }
-    // Brent within one grid step of each route's grid optimum.
-    for r in (0..spec.route.len()).filter(|&r| flown[r]) {
-        let v = cur.speeds_kmh[r];
-        let (a, b) = ((v - step).max(lo), (v + step).min(hi));
-        if b <= a || !best.is_finite() {
-            continue;
+
+    /// Step 2: Brent within one grid step of each route's grid optimum.
+    fn refine(&mut self, opts: &OptimizeOptions) -> Result<(), Error> {
+        let (lo, hi, step) = (opts.speed_min_kmh, opts.speed_max_kmh, opts.speed_step_kmh);
+        for r in (0..self.flown.len()).filter(|&r| self.flown[r]) {
+            let v = self.cur.speeds_kmh[r];
+            let (a, b) = ((v - step).max(lo), (v + step).min(hi));
+            if b <= a || !self.best.is_finite() {
+                continue;
+            }
+            let line = Line {
+                eval: self.eval,
+                base: self.cur.clone(),
+                route: r,
+            };
+            let res = Executor::new(line, BrentOpt::new(a, b).set_tolerance(1e-6, 1e-3))
+                .configure(|s| s.max_iters(60))
+                .run()
+                .map_err(|e| Error::Optimizer(e.to_string()))?;
+            let st = res.state();
+            if let Some(p) = st.best_param
+                && better(st.best_cost, self.best)
+            {
+                self.cur.speeds_kmh[r] = p;
+                self.best = st.best_cost;
+            }
         }
-        let line = Line {
-            eval: &eval,
-            base: cur.clone(),
-            route: r,
+        Ok(())
+    }
+
+    /// The answer: per route the cost at its file speed (everything else at the optimum), per
+    /// group the battery, and the chosen fleet's envelope warnings.
+    fn answer(&self, file_cost: f64) -> Result<FleetOptimum, Error> {
+        let (eval, cur, best) = (self.eval, &self.cur, self.best);
+        let spec = eval.spec;
+        let mut routes = Vec::with_capacity(spec.route.len());
+        for (r, rs) in spec.route.iter().enumerate() {
+            let file_speed = rs.speed_kmh.unwrap_or(0.0);
+            let mut ov = cur.clone();
+            ov.speeds_kmh[r] = file_speed;
+            let at_file = if self.flown[r] { eval.cost(&ov)? } else { best };
+            routes.push(RouteChoice {
+                route: rs.name.clone(),
+                mission: if rs.is_segments() {
+                    "segments"
+                } else {
+                    "fixed-leg"
+                },
+                speed_kmh: file_speed,
+                best_speed_kmh: cur.speeds_kmh[r],
+                cost_per_km_usd: at_file,
+                best_cost_per_km_usd: best,
+            });
+        }
+        let groups = spec
+            .group
+            .iter()
+            .enumerate()
+            .map(|(g, gs)| GroupChoice {
+                group: gs.name.clone(),
+                battery: gs.battery.clone(),
+                best_battery: spec.fade[cur.batteries[g]].name.clone(),
+            })
+            .collect();
+        let evaluations = eval.count.load(std::sync::atomic::Ordering::Relaxed);
+        // The chosen fleet once more, for its warnings (one simulation beside `evaluations`; not
+        // counted among them). Blocks without an envelope have none: nothing to run.
+        let warnings = if spec.fade.iter().any(|f| f.envelope.is_some()) {
+            sim::run(&spec.plan(Some(cur))?)?.warnings
+        } else {
+            Vec::new()
         };
-        let res = Executor::new(line, BrentOpt::new(a, b).set_tolerance(1e-6, 1e-3))
-            .configure(|s| s.max_iters(60))
-            .run()
-            .map_err(|e| Error::Optimizer(e.to_string()))?;
-        let st = res.state();
-        if let Some(p) = st.best_param
-            && better(st.best_cost, best)
-        {
-            cur.speeds_kmh[r] = p;
-            best = st.best_cost;
-        }
-    }
-    let mut routes = Vec::with_capacity(spec.route.len());
-    for (r, rs) in spec.route.iter().enumerate() {
-        let file_speed = rs.speed_kmh.unwrap_or(0.0);
-        let mut ov = cur.clone();
-        ov.speeds_kmh[r] = file_speed;
-        let at_file = if flown[r] { eval.cost(&ov)? } else { best };
-        routes.push(RouteChoice {
-            route: rs.name.clone(),
-            mission: if rs.is_segments() {
-                "segments"
-            } else {
-                "fixed-leg"
-            },
-            speed_kmh: file_speed,
-            best_speed_kmh: cur.speeds_kmh[r],
-            cost_per_km_usd: at_file,
+        Ok(FleetOptimum {
+            routes,
+            groups,
+            file_cost_per_km_usd: file_cost,
             best_cost_per_km_usd: best,
-        });
-    }
-    let groups = spec
-        .group
-        .iter()
-        .enumerate()
-        .map(|(g, gs)| GroupChoice {
-            group: gs.name.clone(),
-            battery: gs.battery.clone(),
-            best_battery: spec.fade[cur.batteries[g]].name.clone(),
+            saving_usd_per_km: (file_cost - best).max(0.0),
+            evaluations,
+            warnings,
         })
-        .collect();
-    let evaluations = eval.count.load(std::sync::atomic::Ordering::Relaxed);
-    // The chosen fleet once more, for its warnings (one simulation beside `evaluations`; not
-    // counted among them). Blocks without an envelope have none: nothing to run.
-    let warnings = if spec.fade.iter().any(|f| f.envelope.is_some()) {
-        sim::run(&spec.plan(Some(&cur))?)?.warnings
-    } else {
-        Vec::new()
-    };
-    Ok(FleetOptimum {
-        routes,
-        groups,
-        file_cost_per_km_usd: file_cost,
-        best_cost_per_km_usd: best,
-        saving_usd_per_km: (file_cost - best).max(0.0),
-        evaluations,
-        warnings,
-    })
+    }
 }

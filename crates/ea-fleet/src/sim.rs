@@ -1001,36 +1001,8 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<F
         .iter()
         .map(|g| engine(g, plan.seed, days, lives))
         .collect();
-    // Fleet tail index → (group, local index).
-    let group_of = |gt: usize| -> (usize, usize) {
-        let gi = plan
-            .groups
-            .partition_point(|g| g.first_tail <= gt)
-            .saturating_sub(1);
-        (gi, gt - plan.groups[gi].first_tail)
-    };
-    let ntypes = plan.types.len();
-    let (initial, lead) = plan.spares.unwrap_or((0, 0));
-    let mut shelf: Vec<u64> = vec![u64::from(initial); ntypes];
-    let mut arrivals: VecDeque<(u32, usize)> = VecDeque::new();
-    let mut grounded: Vec<VecDeque<usize>> = vec![VecDeque::new(); ntypes];
-    let mut pending: Vec<(u32, usize, u32)> = Vec::new();
-    let mut years: Vec<YearRow> = Vec::new();
-    let mut soh_samples = Vec::new();
-    let mut shelf_samples = Vec::new();
-    let mut sohs: Vec<f64> = Vec::new();
-    let type_names: Vec<String> = plan.types.iter().map(|t| t.name.clone()).collect();
-    let mut tot = YearTotals::default();
-    // Year 1 buys one pack per tail and the initial spares of every pack type.
-    let mut initial_usd: f64 = plan
-        .groups
-        .iter()
-        .map(|g| f64::from(g.tails) * g.price_usd)
-        .sum();
-    if plan.spares.is_some() {
-        initial_usd += f64::from(initial) * plan.types.iter().map(|t| t.price_usd).sum::<f64>();
-    }
-    let c = &plan.cost;
+    let mut pool = Pool::new(plan);
+    let mut book = Book::new(plan);
     let mut b0 = 1u32;
     while b0 <= days {
         let b1 = (b0 + BLOCK_DAYS - 1).min(days);
@@ -1038,77 +1010,10 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<F
             e.fly_block(b0, b1, &ctx);
         }
         if !ctx.instant {
-            pending.clear();
-            for e in engines.iter_mut() {
-                e.take_pending(&mut pending);
-            }
-            let mut heap: BinaryHeap<Reverse<(u32, usize, u32)>> =
-                pending.drain(..).map(Reverse).collect();
-            loop {
-                let next_arrival = arrivals.front().copied().filter(|a| a.0 <= b1);
-                let next_req = heap.peek().map(|r| r.0);
-                let take_arrival = match (next_arrival, next_req) {
-                    (Some(a), Some(r)) => a.0 <= r.0,
-                    (Some(_), None) => true,
-                    (None, Some(_)) => false,
-                    (None, None) => break,
-                };
-                if take_arrival {
-                    let (day, ty) = arrivals.pop_front().unwrap_or((0, 0));
-                    if let Some(gt) = grounded[ty].pop_front() {
-                        let (gi, i) = group_of(gt);
-                        if let Some((d, s)) = engines[gi].resume(i, day, 0, b1, &ctx) {
-                            heap.push(Reverse((d, gt, s)));
-                        }
-                    } else {
-                        shelf[ty] += 1;
-                    }
-                } else if let Some(Reverse((d, gt, s))) = heap.pop() {
-                    let (gi, i) = group_of(gt);
-                    let ty = plan.groups[gi].pack_type;
-                    if lead == 0 {
-                        shelf[ty] += 1;
-                    } else {
-                        arrivals.push_back((d + lead, ty));
-                    }
-                    if shelf[ty] > 0 {
-                        shelf[ty] -= 1;
-                        if let Some((d2, s2)) = engines[gi].resume(i, d, s, b1, &ctx) {
-                            heap.push(Reverse((d2, gt, s2)));
-                        }
-                    } else {
-                        engines[gi].ground(i, d, s);
-                        grounded[ty].push_back(gt);
-                    }
-                }
-            }
-            for e in engines.iter_mut() {
-                if !e.fly_deferred(b1) {
-                    return Err(Error::Internal(
-                        "a new pack proven to fly through the block stopped in it".into(),
-                    ));
-                }
-            }
-            for (ty, name) in type_names.iter().enumerate() {
-                shelf_samples.push(ShelfSample {
-                    pack_type: name.clone(),
-                    day: b1,
-                    packs: shelf[ty],
-                });
-            }
+            pool.resolve(plan, &mut engines, b1, &ctx)?;
+            book.shelf(plan, &pool, b1);
         }
-        for (g, e) in plan.groups.iter().zip(&engines) {
-            sohs.clear();
-            e.sohs(&mut sohs);
-            let (median_soh, min_soh, max_soh) = quantiles(&mut sohs);
-            soh_samples.push(SohSample {
-                group: g.name.clone(),
-                day: b1,
-                median_soh,
-                min_soh,
-                max_soh,
-            });
-        }
+        book.soh(plan, &engines, b1);
         if let Some(tail) = engines.iter().find_map(|e| e.runaway()) {
             return Err(Error::Invalid {
                 field: "fleet".into(),
@@ -1121,44 +1026,7 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<F
             });
         }
         if b1.is_multiple_of(365) || b1 == days {
-            let mut y = YearTotals::default();
-            sohs.clear();
-            for e in engines.iter_mut() {
-                e.year_end(b1, &mut y, &mut sohs);
-            }
-            let year = b1.div_ceil(365);
-            let n = sohs.len();
-            let (mean, min) = if n == 0 {
-                (0.0, 0.0)
-            } else {
-                (
-                    sohs.iter().sum::<f64>() / n as f64,
-                    sohs.iter().copied().fold(f64::INFINITY, f64::min),
-                )
-            };
-            let energy_kwh = y.energy_j / J_PER_KWH / c.charge_efficiency;
-            let cost = y.orders_usd
-                + if year == 1 { initial_usd } else { 0.0 }
-                + y.replacements as f64 * c.swap_usd
-                + energy_kwh * c.energy_usd_per_kwh
-                + y.duration_s / 3600.0 * c.hourly_usd;
-            years.push(YearRow {
-                year,
-                flights: y.flights,
-                flights_lost: y.lost,
-                distance_km: y.distance_m / 1000.0,
-                replacements: y.replacements,
-                mean_soh_end: mean,
-                min_soh_end: min,
-                cost_usd: cost,
-            });
-            tot.flights += y.flights;
-            tot.lost += y.lost;
-            tot.replacements += y.replacements;
-            tot.duration_s += y.duration_s;
-            tot.distance_m += y.distance_m;
-            tot.energy_j += y.energy_j;
-            tot.orders_usd += y.orders_usd;
+            book.year(plan, &mut engines, b1);
         }
         b0 = b1 + 1;
     }
@@ -1167,6 +1035,233 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<F
             "a new pack could not fly its first flight".into(),
         ));
     }
+    Ok(report(plan, &mut engines, &pool, book))
+}
+
+/// Fleet tail index → (group, local index).
+fn group_of(plan: &Plan, gt: usize) -> (usize, usize) {
+    let gi = plan
+        .groups
+        .partition_point(|g| g.first_tail <= gt)
+        .saturating_sub(1);
+    (gi, gt - plan.groups[gi].first_tail)
+}
+
+/// The spares pool of every pack type (rule 5): the shelf, the orders on their way and the
+/// tails grounded waiting for a pack.
+struct Pool {
+    shelf: Vec<u64>,
+    /// `(arrival day, pack type)` in order of arrival.
+    arrivals: VecDeque<(u32, usize)>,
+    /// Grounded fleet tails per pack type, first come first served.
+    grounded: Vec<VecDeque<usize>>,
+    lead: u32,
+    /// Retirements of the block waiting for the pool: `(day, fleet tail, slot)`.
+    pending: Vec<(u32, usize, u32)>,
+}
+
+impl Pool {
+    fn new(plan: &Plan) -> Self {
+        let ntypes = plan.types.len();
+        let (initial, lead) = plan.spares.unwrap_or((0, 0));
+        Self {
+            shelf: vec![u64::from(initial); ntypes],
+            arrivals: VecDeque::new(),
+            grounded: vec![VecDeque::new(); ntypes],
+            lead,
+            pending: Vec::new(),
+        }
+    }
+
+    /// The block's pool events in `(day, arrival before retirement, tail)` order (module docs),
+    /// then the packs given in it that surely fly to its end `b1`.
+    fn resolve(
+        &mut self,
+        plan: &Plan,
+        engines: &mut [Box<dyn Engine + '_>],
+        b1: u32,
+        ctx: &Ctx,
+    ) -> Result<(), Error> {
+        self.pending.clear();
+        for e in engines.iter_mut() {
+            e.take_pending(&mut self.pending);
+        }
+        let mut heap: BinaryHeap<Reverse<(u32, usize, u32)>> =
+            self.pending.drain(..).map(Reverse).collect();
+        loop {
+            let next_arrival = self.arrivals.front().copied().filter(|a| a.0 <= b1);
+            let next_req = heap.peek().map(|r| r.0);
+            let take_arrival = match (next_arrival, next_req) {
+                (Some(a), Some(r)) => a.0 <= r.0,
+                (Some(_), None) => true,
+                (None, Some(_)) => false,
+                (None, None) => break,
+            };
+            if take_arrival {
+                let (day, ty) = self.arrivals.pop_front().unwrap_or((0, 0));
+                if let Some(gt) = self.grounded[ty].pop_front() {
+                    let (gi, i) = group_of(plan, gt);
+                    if let Some((d, s)) = engines[gi].resume(i, day, 0, b1, ctx) {
+                        heap.push(Reverse((d, gt, s)));
+                    }
+                } else {
+                    self.shelf[ty] += 1;
+                }
+            } else if let Some(Reverse((d, gt, s))) = heap.pop() {
+                let (gi, i) = group_of(plan, gt);
+                let ty = plan.groups[gi].pack_type;
+                if self.lead == 0 {
+                    self.shelf[ty] += 1;
+                } else {
+                    self.arrivals.push_back((d + self.lead, ty));
+                }
+                if self.shelf[ty] > 0 {
+                    self.shelf[ty] -= 1;
+                    if let Some((d2, s2)) = engines[gi].resume(i, d, s, b1, ctx) {
+                        heap.push(Reverse((d2, gt, s2)));
+                    }
+                } else {
+                    engines[gi].ground(i, d, s);
+                    self.grounded[ty].push_back(gt);
+                }
+            }
+        }
+        for e in engines.iter_mut() {
+            if !e.fly_deferred(b1) {
+                return Err(Error::Internal(
+                    "a new pack proven to fly through the block stopped in it".into(),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds the value of the packs on order, then of those on the shelf, at full price to
+    /// `residual`, USD.
+    fn add_value(&self, plan: &Plan, residual: &mut f64) {
+        for &(_, ty) in &self.arrivals {
+            *residual += plan.types[ty].price_usd;
+        }
+        for (ty, &n) in self.shelf.iter().enumerate() {
+            *residual += n as f64 * plan.types[ty].price_usd;
+        }
+    }
+}
+
+/// What the run books as it goes: the year rows, the plot samples and the running totals.
+struct Book {
+    years: Vec<YearRow>,
+    soh_samples: Vec<SohSample>,
+    shelf_samples: Vec<ShelfSample>,
+    /// Scratch for the SOH of the active tails.
+    sohs: Vec<f64>,
+    tot: YearTotals,
+    /// Year 1 buys one pack per tail and the initial spares of every pack type, USD.
+    initial_usd: f64,
+}
+
+impl Book {
+    fn new(plan: &Plan) -> Self {
+        let mut initial_usd: f64 = plan
+            .groups
+            .iter()
+            .map(|g| f64::from(g.tails) * g.price_usd)
+            .sum();
+        if let Some((initial, _)) = plan.spares {
+            initial_usd += f64::from(initial) * plan.types.iter().map(|t| t.price_usd).sum::<f64>();
+        }
+        Self {
+            years: Vec::new(),
+            soh_samples: Vec::new(),
+            shelf_samples: Vec::new(),
+            sohs: Vec::new(),
+            tot: YearTotals::default(),
+            initial_usd,
+        }
+    }
+
+    /// The shelf of every pack type at the end of day `b1`.
+    fn shelf(&mut self, plan: &Plan, pool: &Pool, b1: u32) {
+        for (ty, t) in plan.types.iter().enumerate() {
+            self.shelf_samples.push(ShelfSample {
+                pack_type: t.name.clone(),
+                day: b1,
+                packs: pool.shelf[ty],
+            });
+        }
+    }
+
+    /// Median, lowest and highest SOH of every group at the end of day `b1`.
+    fn soh(&mut self, plan: &Plan, engines: &[Box<dyn Engine + '_>], b1: u32) {
+        for (g, e) in plan.groups.iter().zip(engines) {
+            self.sohs.clear();
+            e.sohs(&mut self.sohs);
+            let (median_soh, min_soh, max_soh) = quantiles(&mut self.sohs);
+            self.soh_samples.push(SohSample {
+                group: g.name.clone(),
+                day: b1,
+                median_soh,
+                min_soh,
+                max_soh,
+            });
+        }
+    }
+
+    /// The year ending at day `b1`: its row, and its totals added to the run's.
+    fn year(&mut self, plan: &Plan, engines: &mut [Box<dyn Engine + '_>], b1: u32) {
+        let c = &plan.cost;
+        let mut y = YearTotals::default();
+        self.sohs.clear();
+        for e in engines.iter_mut() {
+            e.year_end(b1, &mut y, &mut self.sohs);
+        }
+        let year = b1.div_ceil(365);
+        let n = self.sohs.len();
+        let (mean, min) = if n == 0 {
+            (0.0, 0.0)
+        } else {
+            (
+                self.sohs.iter().sum::<f64>() / n as f64,
+                self.sohs.iter().copied().fold(f64::INFINITY, f64::min),
+            )
+        };
+        let energy_kwh = y.energy_j / J_PER_KWH / c.charge_efficiency;
+        let cost = y.orders_usd
+            + if year == 1 { self.initial_usd } else { 0.0 }
+            + y.replacements as f64 * c.swap_usd
+            + energy_kwh * c.energy_usd_per_kwh
+            + y.duration_s / 3600.0 * c.hourly_usd;
+        self.years.push(YearRow {
+            year,
+            flights: y.flights,
+            flights_lost: y.lost,
+            distance_km: y.distance_m / 1000.0,
+            replacements: y.replacements,
+            mean_soh_end: mean,
+            min_soh_end: min,
+            cost_usd: cost,
+        });
+        let t = &mut self.tot;
+        t.flights += y.flights;
+        t.lost += y.lost;
+        t.replacements += y.replacements;
+        t.duration_s += y.duration_s;
+        t.distance_m += y.distance_m;
+        t.energy_j += y.energy_j;
+        t.orders_usd += y.orders_usd;
+    }
+}
+
+/// The report of a finished run: pack and tail rows, the validity-envelope samples, residual
+/// value, means, replacements per quarter and the cost split (rule 6).
+fn report(
+    plan: &Plan,
+    engines: &mut [Box<dyn Engine + '_>],
+    pool: &Pool,
+    book: Book,
+) -> FleetReport {
+    let days = plan.days;
+    let c = &plan.cost;
     let mut packs = Vec::new();
     let mut tails = Vec::with_capacity(plan.tails);
     let mut residual = 0.0;
@@ -1192,12 +1287,7 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<F
         tails.extend(t);
         residual += frac * g.price_usd;
     }
-    for &(_, ty) in &arrivals {
-        residual += plan.types[ty].price_usd;
-    }
-    for (ty, &n) in shelf.iter().enumerate() {
-        residual += n as f64 * plan.types[ty].price_usd;
-    }
+    pool.add_value(plan, &mut residual);
     let retired: Vec<&PackRow> = packs.iter().filter(|p| p.retired_day.is_some()).collect();
     let (mean_flights, mean_days) = if retired.is_empty() {
         (0.0, 0.0)
@@ -1219,15 +1309,15 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<F
             *x += 1;
         }
     }
+    let tot = &book.tot;
     let energy_kwh = tot.energy_j / J_PER_KWH / c.charge_efficiency;
     let retirements = retired.len() as u64;
-    let initial_spares = if plan.spares.is_some() {
-        u64::from(initial) * ntypes as u64
-    } else {
-        0
+    let initial_spares = match plan.spares {
+        Some((initial, _)) => u64::from(initial) * plan.types.len() as u64,
+        None => 0,
     };
     let split = CostSplit {
-        battery_usd: tot.orders_usd + initial_usd,
+        battery_usd: tot.orders_usd + book.initial_usd,
         energy_usd: energy_kwh * c.energy_usd_per_kwh,
         time_usd: tot.duration_s / 3600.0 * c.hourly_usd,
         swaps_usd: tot.replacements as f64 * c.swap_usd,
@@ -1255,14 +1345,14 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<F
         mean_pack_flights: mean_flights,
         mean_pack_days: mean_days,
     };
-    Ok(FleetReport {
+    FleetReport {
         summary,
         cost_split: split,
-        per_year: years,
+        per_year: book.years,
         packs,
         tails,
-        soh_samples,
-        shelf_samples,
+        soh_samples: book.soh_samples,
+        shelf_samples: book.shelf_samples,
         replacements_per_quarter: per_quarter,
         warnings: envelope_warnings_of(&plan.fades, "packs", &pack_samples)
             .into_iter()
@@ -1272,5 +1362,5 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<F
                 &leg_samples,
             ))
             .collect(),
-    })
+    }
 }

@@ -509,6 +509,41 @@ impl FleetSpec {
     }
 
     fn plan_inner(&self, ov: Option<&Overrides>) -> Result<Plan, KeyError> {
+        let frame = self.check_fleet()?;
+        self.check_routes(ov)?;
+        if self.group.is_empty() {
+            return Err(key_err(
+                vec![K("group")],
+                "at least one [[group]] is required",
+            ));
+        }
+        self.check_cost()?;
+        let spares = self.check_spares(frame.days)?;
+        let mut tally = Tally::default();
+        let mut groups = Vec::with_capacity(self.group.len());
+        for gi in 0..self.group.len() {
+            groups.push(self.group_plan(gi, ov, &frame, &mut tally)?);
+        }
+        if tally.scheduled == 0 {
+            return Err(key_err(
+                vec![K("group"), I(0), K("days_per_week")],
+                "the fleet schedules no flight (days_per_week = 0 or per_day = 0 everywhere)",
+            ));
+        }
+        Ok(Plan {
+            days: frame.days,
+            seed: self.fleet.seed,
+            groups,
+            types: tally.types.into_iter().map(|t| t.2).collect(),
+            spares,
+            cost: self.cost.clone(),
+            tails: tally.tails as usize,
+            fades: frame.base_sc.fades.clone(),
+        })
+    }
+
+    /// Step 1: `[fleet]` (horizon, DOD policy) and the scenario tables.
+    fn check_fleet(&self) -> Result<Frame, KeyError> {
         let f = &self.fleet;
         if f.years == 0 || f.years > MAX_YEARS {
             return Err(key_err(
@@ -519,7 +554,6 @@ impl FleetSpec {
                 ),
             ));
         }
-        let days = 365 * f.years;
         let policy = DodPolicy::new(f.dod_max, f.dod_ref)
             .map_err(|e| model(vec![K("fleet"), K("dod_max")], e))?;
         let base = scenario_of(self);
@@ -535,6 +569,16 @@ impl FleetSpec {
             fs.calendar()
                 .map_err(|e| model(vec![K("fade"), I(i), K("calendar_per_sqrt_day")], e))?;
         }
+        Ok(Frame {
+            days: 365 * f.years,
+            policy,
+            base,
+            base_sc,
+        })
+    }
+
+    /// Step 2: every `[[route]]` is one of the two forms, with a name and physical numbers.
+    fn check_routes(&self, ov: Option<&Overrides>) -> Result<(), KeyError> {
         if self.route.is_empty() {
             return Err(key_err(
                 vec![K("route")],
@@ -542,15 +586,13 @@ impl FleetSpec {
             ));
         }
         for (i, r) in self.route.iter().enumerate() {
+            let rp = |k: &'static str| vec![K("route"), I(i), K(k)];
             if r.name.trim().is_empty() {
-                return Err(key_err(
-                    vec![K("route"), I(i), K("name")],
-                    "must not be empty",
-                ));
+                return Err(key_err(rp("name"), "must not be empty"));
             }
             if self.route[..i].iter().any(|o| o.name == r.name) {
                 return Err(key_err(
-                    vec![K("route"), I(i), K("name")],
+                    rp("name"),
                     format!("duplicate route name \"{}\"", r.name),
                 ));
             }
@@ -558,13 +600,13 @@ impl FleetSpec {
             match (r.leg_km, &r.mission) {
                 (Some(_), Some(_)) => {
                     return Err(key_err(
-                        vec![K("route"), I(i), K("mission")],
+                        rp("mission"),
                         format!("route \"{}\" has both leg_km and mission: {forms}", r.name),
                     ));
                 }
                 (None, None) => {
                     return Err(key_err(
-                        vec![K("route"), I(i), K("name")],
+                        rp("name"),
                         format!(
                             "route \"{}\" has neither leg_km nor mission: {forms}",
                             r.name
@@ -572,22 +614,22 @@ impl FleetSpec {
                     ));
                 }
                 (Some(leg), None) => {
-                    check_pos(vec![K("route"), I(i), K("leg_km")], leg, "km")?;
+                    check_pos(rp("leg_km"), leg, "km")?;
                     let Some(v) = ov.map(|o| o.speeds_kmh[i]).or(r.speed_kmh) else {
                         return Err(key_err(
-                            vec![K("route"), I(i), K("leg_km")],
+                            rp("leg_km"),
                             format!(
                                 "route \"{}\": a fixed leg needs speed_kmh (km/h) too",
                                 r.name
                             ),
                         ));
                     };
-                    check_pos(vec![K("route"), I(i), K("speed_kmh")], v, "km/h")?;
+                    check_pos(rp("speed_kmh"), v, "km/h")?;
                 }
                 (None, Some(m)) => {
                     if !matches!(m, MissionSpec::Segments(_)) {
                         return Err(key_err(
-                            vec![K("route"), I(i), K("mission")],
+                            rp("mission"),
                             format!(
                                 "route \"{}\": mission kind \"{}\" is not a route mission; {forms}",
                                 r.name,
@@ -596,19 +638,17 @@ impl FleetSpec {
                         ));
                     }
                     if let Some(v) = r.speed_kmh {
-                        check_pos(vec![K("route"), I(i), K("speed_kmh")], v, "km/h")?;
+                        check_pos(rp("speed_kmh"), v, "km/h")?;
                     }
-                    m.validate()
-                        .map_err(|e| model(vec![K("route"), I(i), K("mission")], e))?;
+                    m.validate().map_err(|e| model(rp("mission"), e))?;
                 }
             }
         }
-        if self.group.is_empty() {
-            return Err(key_err(
-                vec![K("group")],
-                "at least one [[group]] is required",
-            ));
-        }
+        Ok(())
+    }
+
+    /// Step 3: `[cost]`.
+    fn check_cost(&self) -> Result<(), KeyError> {
         let c = &self.cost;
         for (k, v, unit) in [
             ("pack_usd_per_kwh", c.pack_usd_per_kwh, "USD/kWh"),
@@ -620,277 +660,339 @@ impl FleetSpec {
         }
         ea_model::error::left_open("cost.charge_efficiency", c.charge_efficiency, "", 0.0, 1.0)
             .map_err(|e| model(vec![K("cost"), K("charge_efficiency")], e))?;
-        let spares = match &self.spares {
-            None => None,
-            Some(s) => {
-                if u64::from(s.initial) > MAX_TAILS {
-                    return Err(key_err(
-                        vec![K("spares"), K("initial")],
-                        format!("= {}: expected at most {MAX_TAILS} packs", s.initial),
-                    ));
-                }
-                if s.lead_time_days > days {
-                    return Err(key_err(
-                        vec![K("spares"), K("lead_time_days")],
-                        format!(
-                            "= {} days: expected 0..={days} (the horizon)",
-                            s.lead_time_days
-                        ),
-                    ));
-                }
-                Some((s.initial, s.lead_time_days))
-            }
+        Ok(())
+    }
+
+    /// Step 4: `[spares]` as `(initial, lead time days)`; `None`: instant replacement.
+    fn check_spares(&self, days: u32) -> Result<Option<(u32, u32)>, KeyError> {
+        let Some(s) = &self.spares else {
+            return Ok(None);
         };
-        let mut groups = Vec::with_capacity(self.group.len());
-        let mut types: Vec<(String, u64, PackType)> = Vec::new();
-        let mut tails = 0u64;
-        let mut scheduled = 0u64;
-        for (gi, g) in self.group.iter().enumerate() {
-            let gp = |k: &'static str| vec![K("group"), I(gi), K(k)];
-            if g.name.trim().is_empty() {
-                return Err(key_err(gp("name"), "must not be empty"));
-            }
-            if self.group[..gi].iter().any(|o| o.name == g.name) {
-                return Err(key_err(
-                    gp("name"),
-                    format!("duplicate group name \"{}\"", g.name),
-                ));
-            }
-            if g.tails == 0 {
-                return Err(key_err(gp("tails"), "= 0: expected at least 1 tail"));
-            }
-            tails += u64::from(g.tails);
-            if tails > MAX_TAILS {
-                return Err(key_err(
-                    gp("tails"),
-                    format!("the fleet has more than {MAX_TAILS} tails: refused"),
-                ));
-            }
-            if g.days_per_week > 7 {
-                return Err(key_err(
-                    gp("days_per_week"),
-                    format!("= {}: expected 0..=7", g.days_per_week),
-                ));
-            }
-            let spread = g.alpha_spread;
-            if !(spread.is_finite() && (0.0..=MAX_ALPHA_SPREAD).contains(&spread)) {
-                return Err(key_err(
-                    gp("alpha_spread"),
-                    format!(
-                        "= {spread}: expected a finite σ in [0, {MAX_ALPHA_SPREAD}] (log-normal)"
-                    ),
-                ));
-            }
-            let fade_idx = match ov {
-                Some(o) => o.batteries[gi],
-                None => self
-                    .fade
-                    .iter()
-                    .position(|f| f.name == g.battery)
-                    .ok_or_else(|| {
-                        let known: Vec<&str> = self.fade.iter().map(|f| f.name.as_str()).collect();
-                        key_err(
-                            gp("battery"),
-                            format!(
-                                "= \"{}\": unknown battery; expected one of the [[fade]] names {}",
-                                g.battery,
-                                known.join(", ")
-                            ),
-                        )
-                    })?,
-            };
-            let fs = &self.fade[fade_idx];
-            let sc = match g.capacity_ah {
-                None => base_sc.clone(),
-                Some(cap) => {
-                    check_pos(gp("capacity_ah"), cap, "Ah")?;
-                    let mut spec = base.clone();
-                    spec.set_capacity_ah(cap)
-                        .map_err(|e| model(gp("capacity_ah"), e))?;
-                    spec.validate().map_err(|e| model(gp("capacity_ah"), e))?
-                }
-            };
-            let battery = sc.battery;
-            if g.flights.is_empty() {
-                return Err(key_err(
-                    gp("flights"),
-                    "at least one { route, per_day } is required",
-                ));
-            }
-            let mut legs: Vec<RouteMission> = Vec::new();
-            let mut segment_routes = false;
-            let mut leg_route: Vec<usize> = Vec::new();
-            let mut slots = Vec::new();
-            for (fi, fl) in g.flights.iter().enumerate() {
-                let fp = |k: &'static str| vec![K("group"), I(gi), K("flights"), I(fi), K(k)];
-                let Some(ri) = self.route.iter().position(|r| r.name == fl.route) else {
-                    let known: Vec<&str> = self.route.iter().map(|r| r.name.as_str()).collect();
-                    return Err(key_err(
-                        fp("route"),
-                        format!(
-                            "= \"{}\": unknown route; expected one of {}",
-                            fl.route,
-                            known.join(", ")
-                        ),
-                    ));
-                };
-                if u64::from(fl.per_day) > MAX_FLIGHTS_PER_DAY {
-                    return Err(key_err(
-                        fp("per_day"),
-                        format!("= {}: expected at most {MAX_FLIGHTS_PER_DAY}", fl.per_day),
-                    ));
-                }
-                let li = match leg_route.iter().position(|&r| r == ri) {
-                    Some(li) => li,
-                    None => {
-                        let r = &self.route[ri];
-                        let (leg, what) = match (&r.mission, r.leg_km) {
-                            (Some(m), _) => {
-                                // fleet optimize leaves segment routes at their file definition
-                                let leg = segment_route_mission(&sc, m, r.speed_kmh)
-                                    .map_err(|e| model(vec![K("route"), I(ri), K("mission")], e))?;
-                                if !leg.can_start() {
-                                    return Err(key_err(
-                                        fp("route"),
-                                        format!(
-                                            "= \"{}\": a new {} pack cannot fly its segments: {}",
-                                            r.name,
-                                            fs.name,
-                                            leg.start_problem()
-                                                .unwrap_or("it cannot deliver the power")
-                                        ),
-                                    ));
-                                }
-                                segment_routes = true;
-                                (leg, "segment mission".to_string())
-                            }
-                            (None, leg_km) => {
-                                let leg_km = leg_km.unwrap_or(0.0);
-                                let v = ov.map(|o| o.speeds_kmh[ri]).or(r.speed_kmh).unwrap_or(0.0);
-                                let leg =
-                                    route_mission(&sc, leg_km, v, policy.dod_max(), f.dod_ref)
-                                        .map_err(|e| model(fp("route"), e))?;
-                                (
-                                    leg,
-                                    format!("{} km leg at {} km/h", fmt_num(leg_km), fmt_num(v)),
-                                )
-                            }
-                        };
-                        let dod = leg.first_dod(battery.capacity_c());
-                        if dod > policy.dod_max() || dod.is_nan() {
-                            return Err(key_err(
-                                fp("route"),
-                                format!(
-                                    "= \"{}\": a new {} pack of {} Ah cannot fly this {what} \
-                                     within dod_max {} %: its first flight needs DOD {} %",
-                                    r.name,
-                                    fs.name,
-                                    fmt_num(battery.capacity_ah()),
-                                    fmt_num(100.0 * policy.dod_max()),
-                                    if dod.is_finite() {
-                                        fmt_num((1000.0 * dod).round() / 10.0)
-                                    } else {
-                                        "more than 100".into()
-                                    }
-                                ),
-                            ));
-                        }
-                        legs.push(leg);
-                        leg_route.push(ri);
-                        legs.len() - 1
-                    }
-                };
-                slots.extend(std::iter::repeat_n(li, fl.per_day as usize));
-            }
-            if slots.len() as u64 > MAX_FLIGHTS_PER_DAY {
-                return Err(key_err(
-                    gp("flights"),
-                    format!(
-                        "{} flights per day: expected at most {MAX_FLIGHTS_PER_DAY}",
-                        slots.len()
-                    ),
-                ));
-            }
-            let flying_days =
-                u64::from(days / 7 * g.days_per_week + (days % 7).min(g.days_per_week));
-            scheduled += u64::from(g.tails) * flying_days * slots.len() as u64;
-            if scheduled > MAX_SCHEDULED_FLIGHTS {
-                return Err(key_err(
-                    gp("tails"),
-                    format!(
-                        "the fleet schedules more than {MAX_SCHEDULED_FLIGHTS} flights in the \
-                         horizon: refused (split the fleet by group or tail range)"
-                    ),
-                ));
-            }
-            let cap_key = battery.capacity_c().to_bits();
-            let pack_type = match types
-                .iter()
-                .position(|(n, c, _)| *n == fs.name && *c == cap_key)
-            {
-                Some(t) => t,
-                None => {
-                    let price =
-                        c.pack_usd_per_kwh * battery.capacity_ah() * battery.voltage_v() / 1000.0;
-                    types.push((
-                        fs.name.clone(),
-                        cap_key,
-                        PackType {
-                            name: format!("{} {} Ah", fs.name, fmt_num(battery.capacity_ah())),
-                            price_usd: price,
-                        },
-                    ));
-                    types.len() - 1
-                }
-            };
-            let price_usd = types[pack_type].2.price_usd;
-            let fade = fs
-                .validate()
-                .map_err(|e| model(vec![K("fade"), I(fade_idx)], e))?;
-            groups.push(GroupPlan {
-                name: g.name.clone(),
-                tails: g.tails,
-                first_tail: (tails - u64::from(g.tails)) as usize,
-                key_first_tail: tails - u64::from(g.tails) + f.tail_offset,
-                battery,
-                fade,
-                calendar: fs.calendar_per_sqrt_day.unwrap_or(0.0),
-                // resistance growth is flown by segment missions only (the voltage of a fixed
-                // leg does not see it)
-                resistance: if segment_routes {
-                    sc.fades
-                        .iter()
-                        .find(|n| n.name == fs.name)
-                        .and_then(|n| n.resistance)
-                } else {
-                    None
-                },
-                fade_index: fade_idx,
-                alpha_spread: spread,
-                days_per_week: g.days_per_week,
-                slots,
-                legs,
-                pack_type,
-                price_usd,
-            });
-        }
-        if scheduled == 0 {
+        if u64::from(s.initial) > MAX_TAILS {
             return Err(key_err(
-                vec![K("group"), I(0), K("days_per_week")],
-                "the fleet schedules no flight (days_per_week = 0 or per_day = 0 everywhere)",
+                vec![K("spares"), K("initial")],
+                format!("= {}: expected at most {MAX_TAILS} packs", s.initial),
             ));
         }
-        Ok(Plan {
-            days,
-            seed: f.seed,
-            groups,
-            types: types.into_iter().map(|t| t.2).collect(),
-            spares,
-            cost: self.cost.clone(),
-            tails: tails as usize,
-            fades: base_sc.fades.clone(),
+        if s.lead_time_days > days {
+            return Err(key_err(
+                vec![K("spares"), K("lead_time_days")],
+                format!(
+                    "= {} days: expected 0..={days} (the horizon)",
+                    s.lead_time_days
+                ),
+            ));
+        }
+        Ok(Some((s.initial, s.lead_time_days)))
+    }
+
+    /// Step 5, for group `gi`: its fields, its battery and pack, its flights (the legs a new
+    /// pack must fly), its share of the schedule and its pack type.
+    fn group_plan(
+        &self,
+        gi: usize,
+        ov: Option<&Overrides>,
+        frame: &Frame,
+        tally: &mut Tally,
+    ) -> Result<GroupPlan, KeyError> {
+        let g = &self.group[gi];
+        let gp = |k: &'static str| vec![K("group"), I(gi), K(k)];
+        if g.name.trim().is_empty() {
+            return Err(key_err(gp("name"), "must not be empty"));
+        }
+        if self.group[..gi].iter().any(|o| o.name == g.name) {
+            return Err(key_err(
+                gp("name"),
+                format!("duplicate group name \"{}\"", g.name),
+            ));
+        }
+        if g.tails == 0 {
+            return Err(key_err(gp("tails"), "= 0: expected at least 1 tail"));
+        }
+        tally.tails += u64::from(g.tails);
+        if tally.tails > MAX_TAILS {
+            return Err(key_err(
+                gp("tails"),
+                format!("the fleet has more than {MAX_TAILS} tails: refused"),
+            ));
+        }
+        if g.days_per_week > 7 {
+            return Err(key_err(
+                gp("days_per_week"),
+                format!("= {}: expected 0..=7", g.days_per_week),
+            ));
+        }
+        let spread = g.alpha_spread;
+        if !(spread.is_finite() && (0.0..=MAX_ALPHA_SPREAD).contains(&spread)) {
+            return Err(key_err(
+                gp("alpha_spread"),
+                format!("= {spread}: expected a finite σ in [0, {MAX_ALPHA_SPREAD}] (log-normal)"),
+            ));
+        }
+        let fade_idx = match ov {
+            Some(o) => o.batteries[gi],
+            None => self.battery_index(gi)?,
+        };
+        let fs = &self.fade[fade_idx];
+        let sc = match g.capacity_ah {
+            None => frame.base_sc.clone(),
+            Some(cap) => {
+                check_pos(gp("capacity_ah"), cap, "Ah")?;
+                let mut spec = frame.base.clone();
+                spec.set_capacity_ah(cap)
+                    .map_err(|e| model(gp("capacity_ah"), e))?;
+                spec.validate().map_err(|e| model(gp("capacity_ah"), e))?
+            }
+        };
+        let legs = self.group_legs(gi, ov, frame, &sc, &fs.name)?;
+        let days = frame.days;
+        let flying_days = u64::from(days / 7 * g.days_per_week + (days % 7).min(g.days_per_week));
+        tally.scheduled += u64::from(g.tails) * flying_days * legs.slots.len() as u64;
+        if tally.scheduled > MAX_SCHEDULED_FLIGHTS {
+            return Err(key_err(
+                gp("tails"),
+                format!(
+                    "the fleet schedules more than {MAX_SCHEDULED_FLIGHTS} flights in the \
+                     horizon: refused (split the fleet by group or tail range)"
+                ),
+            ));
+        }
+        let battery = sc.battery;
+        let pack_type = tally.pack_type(&fs.name, &battery, self.cost.pack_usd_per_kwh);
+        let price_usd = tally.types[pack_type].2.price_usd;
+        let fade = fs
+            .validate()
+            .map_err(|e| model(vec![K("fade"), I(fade_idx)], e))?;
+        let first_tail = tally.tails - u64::from(g.tails);
+        Ok(GroupPlan {
+            name: g.name.clone(),
+            tails: g.tails,
+            first_tail: first_tail as usize,
+            key_first_tail: first_tail + self.fleet.tail_offset,
+            battery,
+            fade,
+            calendar: fs.calendar_per_sqrt_day.unwrap_or(0.0),
+            // resistance growth is flown by segment missions only (the voltage of a fixed
+            // leg does not see it)
+            resistance: if legs.segment_routes {
+                sc.fades
+                    .iter()
+                    .find(|n| n.name == fs.name)
+                    .and_then(|n| n.resistance)
+            } else {
+                None
+            },
+            fade_index: fade_idx,
+            alpha_spread: spread,
+            days_per_week: g.days_per_week,
+            slots: legs.slots,
+            legs: legs.legs,
+            pack_type,
+            price_usd,
         })
     }
+
+    /// The `[[fade]]` index of group `gi`'s battery.
+    fn battery_index(&self, gi: usize) -> Result<usize, KeyError> {
+        let g = &self.group[gi];
+        self.fade
+            .iter()
+            .position(|f| f.name == g.battery)
+            .ok_or_else(|| {
+                let known: Vec<&str> = self.fade.iter().map(|f| f.name.as_str()).collect();
+                key_err(
+                    vec![K("group"), I(gi), K("battery")],
+                    format!(
+                        "= \"{}\": unknown battery; expected one of the [[fade]] names {}",
+                        g.battery,
+                        known.join(", ")
+                    ),
+                )
+            })
+    }
+
+    /// The legs of group `gi` (one per route it flies, each checked on a new pack of scenario
+    /// `sc`, battery `battery`) and its flight slots of a flying day.
+    fn group_legs(
+        &self,
+        gi: usize,
+        ov: Option<&Overrides>,
+        frame: &Frame,
+        sc: &ea_model::params::Scenario,
+        battery: &str,
+    ) -> Result<GroupLegs, KeyError> {
+        let g = &self.group[gi];
+        if g.flights.is_empty() {
+            return Err(key_err(
+                vec![K("group"), I(gi), K("flights")],
+                "at least one { route, per_day } is required",
+            ));
+        }
+        let mut out = GroupLegs {
+            legs: Vec::new(),
+            slots: Vec::new(),
+            segment_routes: false,
+        };
+        let mut leg_route: Vec<usize> = Vec::new();
+        for (fi, fl) in g.flights.iter().enumerate() {
+            let fp = |k: &'static str| vec![K("group"), I(gi), K("flights"), I(fi), K(k)];
+            let Some(ri) = self.route.iter().position(|r| r.name == fl.route) else {
+                let known: Vec<&str> = self.route.iter().map(|r| r.name.as_str()).collect();
+                return Err(key_err(
+                    fp("route"),
+                    format!(
+                        "= \"{}\": unknown route; expected one of {}",
+                        fl.route,
+                        known.join(", ")
+                    ),
+                ));
+            };
+            if u64::from(fl.per_day) > MAX_FLIGHTS_PER_DAY {
+                return Err(key_err(
+                    fp("per_day"),
+                    format!("= {}: expected at most {MAX_FLIGHTS_PER_DAY}", fl.per_day),
+                ));
+            }
+            let li = match leg_route.iter().position(|&r| r == ri) {
+                Some(li) => li,
+                None => {
+                    let (leg, segments) =
+                        self.route_leg(ri, ov, frame, sc, battery, fp("route"))?;
+                    out.segment_routes |= segments;
+                    out.legs.push(leg);
+                    leg_route.push(ri);
+                    out.legs.len() - 1
+                }
+            };
+            out.slots
+                .extend(std::iter::repeat_n(li, fl.per_day as usize));
+        }
+        if out.slots.len() as u64 > MAX_FLIGHTS_PER_DAY {
+            return Err(key_err(
+                vec![K("group"), I(gi), K("flights")],
+                format!(
+                    "{} flights per day: expected at most {MAX_FLIGHTS_PER_DAY}",
+                    out.slots.len()
+                ),
+            ));
+        }
+        Ok(out)
+    }
+
+    /// The mission of route `ri` for packs of scenario `sc` (battery `battery`), checked: a new
+    /// pack flies it within `dod_max` (else an error at `at`, the group's flight entry).
+    /// `true` with a segment route.
+    fn route_leg(
+        &self,
+        ri: usize,
+        ov: Option<&Overrides>,
+        frame: &Frame,
+        sc: &ea_model::params::Scenario,
+        battery: &str,
+        at: Vec<Seg>,
+    ) -> Result<(RouteMission, bool), KeyError> {
+        let r = &self.route[ri];
+        let policy = frame.policy;
+        let (leg, what) = match (&r.mission, r.leg_km) {
+            (Some(m), _) => {
+                // fleet optimize leaves segment routes at their file definition
+                let leg = segment_route_mission(sc, m, r.speed_kmh)
+                    .map_err(|e| model(vec![K("route"), I(ri), K("mission")], e))?;
+                if !leg.can_start() {
+                    return Err(key_err(
+                        at,
+                        format!(
+                            "= \"{}\": a new {battery} pack cannot fly its segments: {}",
+                            r.name,
+                            leg.start_problem().unwrap_or("it cannot deliver the power")
+                        ),
+                    ));
+                }
+                (leg, None)
+            }
+            (None, leg_km) => {
+                let leg_km = leg_km.unwrap_or(0.0);
+                let v = ov.map(|o| o.speeds_kmh[ri]).or(r.speed_kmh).unwrap_or(0.0);
+                let leg = route_mission(sc, leg_km, v, policy.dod_max(), self.fleet.dod_ref)
+                    .map_err(|e| model(at.clone(), e))?;
+                (
+                    leg,
+                    Some(format!("{} km leg at {} km/h", fmt_num(leg_km), fmt_num(v))),
+                )
+            }
+        };
+        let battery_c = sc.battery.capacity_c();
+        let dod = leg.first_dod(battery_c);
+        if dod > policy.dod_max() || dod.is_nan() {
+            return Err(key_err(
+                at,
+                format!(
+                    "= \"{}\": a new {battery} pack of {} Ah cannot fly this {} within dod_max \
+                     {} %: its first flight needs DOD {} %",
+                    r.name,
+                    fmt_num(sc.battery.capacity_ah()),
+                    what.as_deref().unwrap_or("segment mission"),
+                    fmt_num(100.0 * policy.dod_max()),
+                    if dod.is_finite() {
+                        fmt_num((1000.0 * dod).round() / 10.0)
+                    } else {
+                        "more than 100".into()
+                    }
+                ),
+            ));
+        }
+        Ok((leg, what.is_none()))
+    }
+}
+
+/// The checked `[fleet]` and scenario tables the groups are built from.
+struct Frame {
+    days: u32,
+    policy: DodPolicy,
+    /// The file's scenario tables, and the same validated.
+    base: ScenarioSpec,
+    base_sc: ea_model::params::Scenario,
+}
+
+/// What the groups add up to as they are planned in file order.
+#[derive(Default)]
+struct Tally {
+    tails: u64,
+    scheduled: u64,
+    /// `(battery name, capacity bits, type)` in order of first use.
+    types: Vec<(String, u64, PackType)>,
+}
+
+impl Tally {
+    /// The index of the pack type of `battery` packs named `name` (a new type at its first use).
+    fn pack_type(&mut self, name: &str, battery: &Battery, usd_per_kwh: f64) -> usize {
+        let cap_key = battery.capacity_c().to_bits();
+        if let Some(t) = self
+            .types
+            .iter()
+            .position(|(n, c, _)| n == name && *c == cap_key)
+        {
+            return t;
+        }
+        let price = usd_per_kwh * battery.capacity_ah() * battery.voltage_v() / 1000.0;
+        self.types.push((
+            name.to_string(),
+            cap_key,
+            PackType {
+                name: format!("{name} {} Ah", fmt_num(battery.capacity_ah())),
+                price_usd: price,
+            },
+        ));
+        self.types.len() - 1
+    }
+}
+
+/// A group's legs (one per route it flies) and its flight slots of a flying day.
+struct GroupLegs {
+    legs: Vec<RouteMission>,
+    slots: Vec<usize>,
+    /// One of the routes flies a segment mission.
+    segment_routes: bool,
 }
 
 /// Which top-level table a scenario error belongs to, from its dotted field name.
