@@ -37,9 +37,10 @@
 //!    packs on the shelf or on order at full price. Cost per km = (cost − residual) / km flown.
 //!
 //! Pack-to-pack variation: `[[group]] alpha_spread = σ` multiplies every α of each new pack by
-//! the log-normal factor `exp(σ z)` (median 1), `z` a standard normal drawn from a
-//! counter-based generator keyed by (`[fleet] seed`, tail, pack ordinal on that tail)
-//! ([`sim::pack_normal`]), so the result does not depend on thread count.
+//! the log-normal factor `exp(σ z)` (median 1), `z` a standard normal drawn from the
+//! counter-based generator of the Monte Carlo draws, [`ea_model::uncertainty::DrawRng`], keyed
+//! by (`[fleet] seed`, tail, pack ordinal on that tail) and draw 0 ([`sim::pack_normal`]), so
+//! the result does not depend on thread count.
 //!
 //! Outputs are aggregates only (per fleet, year, pack and tail; no per-flight storage): see
 //! [`report`]. A pack's `retired_day` is `None` (JSON `null`) only while it is still in service

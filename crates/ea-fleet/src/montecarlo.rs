@@ -5,9 +5,10 @@
 //!
 //! 1. its `[aircraft]`, `[battery]` and `[[fade]]` uncertainty tables sampled as
 //!    [`ea_model::uncertain::ScenarioSampler::draw`]`(s, k)` does for a scenario, and
-//! 2. its pack-to-pack variation (`alpha_spread`) reseeded with
-//!    [`draw_seed`]`(s, k)`, so each draw has its own packs (keyed, inside the simulation, by
-//!    that seed, the tail and the pack's ordinal on the tail).
+//! 2. its pack-to-pack variation (`alpha_spread`) drawn from the streams
+//!    `DrawRng::new(s, StreamKey { draw: k, tail, pack })` ([`crate::sim::pack_normal`]), so
+//!    each draw has its own packs; the sampler of step 1 takes the stream of `pack = 0`, which
+//!    no pack uses (packs count from 1): one counter-based generator for every random number.
 //!
 //! The file's own `[fleet] seed` is not used by the draws. Each draw is one
 //! [`crate::simulate`]; the engine is [`ea_sweep::montecarlo::fold_draws`], so the statistics
@@ -28,27 +29,23 @@ pub const FLEET_METRICS: [&str; 6] = [
     "mean_pack_flights",
 ];
 
-/// The pack-variation seed of draw `draw` under `seed` (SplitMix64 of both, so neighbouring
-/// draws get unrelated seeds).
-pub fn draw_seed(seed: u64, draw: u64) -> u64 {
-    let mix = |mut z: u64| {
-        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    };
-    mix(seed ^ mix(draw))
-}
-
-/// The fleet of draw `k` (module docs).
+/// The fleet of draw `k` (module docs): the sampled scenario tables. Its packs are keyed by
+/// `(seed, k)` when it is flown ([`simulate_draw`]).
 fn drawn(spec: &FleetSpec, sampler: &ScenarioSampler, seed: u64, k: u64) -> FleetSpec {
     let s = sampler.draw(seed, k);
     let mut f = spec.clone();
     f.aircraft = s.aircraft;
     f.battery = s.battery;
     f.fade = s.fade;
-    f.fleet.seed = draw_seed(seed, k);
     f
+}
+
+/// [`crate::simulate`] of draw `k` of `seed`: the pack-to-pack variation keyed by
+/// `(seed, draw k, tail, pack)` instead of the file's `[fleet] seed` and draw 0.
+fn simulate_draw(spec: &FleetSpec, seed: u64, k: u64) -> Result<crate::FleetReport, Error> {
+    let mut plan = spec.plan(None)?;
+    plan.keys = crate::sim::Keys { seed, draw: k };
+    crate::sim::run(&plan)
 }
 
 /// A failure of draw `k` as the draws' error: a drawn fleet outside the physical ranges is bad
@@ -95,8 +92,8 @@ pub fn simulate_draws(
     };
     let seed = draws.seed;
     Ok(fold_draws(layout, draws, progress, |k, v, e| {
-        let r =
-            crate::simulate(&drawn(spec, &sampler, seed, k)).map_err(|x| to_sweep(k, seed, x))?;
+        let r = simulate_draw(&drawn(spec, &sampler, seed, k), seed, k)
+            .map_err(|x| to_sweep(k, seed, x))?;
         let s = &r.summary;
         v[..6].copy_from_slice(&[
             s.packs_bought as f64,

@@ -26,8 +26,8 @@
 //! bit for bit on every pack (a test runs the lanes' fleets through both).
 //!
 //! Determinism: every tail's state depends only on its own flights and on the pool decisions,
-//! which are taken sequentially in a fixed order; pack variation is keyed by (seed, tail,
-//! pack ordinal); sums are reduced in tail order. The result does not depend on the thread count.
+//! which are taken sequentially in a fixed order; pack variation is keyed by (seed, draw, tail,
+//! pack ordinal) ([`pack_normal`]); sums are reduced in tail order. The result does not depend on the thread count.
 
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, VecDeque};
@@ -38,6 +38,7 @@ use ea_model::lifetime::packs::{
 };
 use ea_model::lifetime::{Life, Step, StopReason};
 use ea_model::mission::{AnyMission, NominalLeg};
+use ea_model::uncertainty::{DrawRng, StreamKey};
 use ea_model::with_law;
 use ea_sweep::study::{EnvelopeSample, envelope_warnings_of};
 use rayon::prelude::*;
@@ -64,34 +65,39 @@ pub const MAX_LANE_FLIGHTS: usize = 1 << 22;
 
 const J_PER_KWH: f64 = 3.6e6;
 
-/// SplitMix64 finaliser: a counter-based hash.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// The standard normal draw of pack `ordinal` (1 = the initial pack) of tail `tail` (fleet
-/// order, from 0): Box–Muller on two counter-based uniforms, so the same pack gets the same draw
-/// whatever the thread count or the order of evaluation.
-pub fn pack_normal(seed: u64, tail: u64, ordinal: u64) -> f64 {
-    let h1 = mix(seed ^ mix(tail ^ mix(ordinal.wrapping_mul(0xD6E8_FEB8_6659_FD93))));
-    let h2 = mix(h1 ^ 0xA076_1D64_78BD_642F);
-    let u1 = ((h1 >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
-    let u2 = (h2 >> 11) as f64 / (1u64 << 53) as f64;
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+/// The standard normal draw of the pack at `key` (`tail` in fleet order from 0, `pack` the
+/// ordinal on that tail from 1 = the initial pack, `draw` the Monte Carlo draw, 0 for a plain
+/// simulation) under `seed`: the first normal of the counter-based stream
+/// [`DrawRng::new`]`(seed, key)` (ChaCha8 keyed by seed, tail and pack, the draw as the
+/// stream; Box–Muller), so the same pack gets the same draw whatever the thread count or the
+/// order of evaluation. The scenario sampler of a draw takes the stream of `pack = 0`, so a
+/// pack's draw never reuses its numbers.
+pub fn pack_normal(seed: u64, key: StreamKey) -> f64 {
+    DrawRng::new(seed, key).standard_normal()
 }
 
 /// The factor on every α of pack `ordinal` of the group's local tail `i`: `exp(σ z)` with `z`
-/// keyed by the tail's place in the whole fleet (`tail_offset` included); 1 without spread.
-fn pack_factor(g: &GroupPlan, seed: u64, i: usize, ordinal: u32) -> f64 {
+/// keyed by the tail's place in the whole fleet (`tail_offset` included, at most 2³² − 1 by
+/// validation); 1 without spread.
+fn pack_factor(g: &GroupPlan, keys: &Keys, i: usize, ordinal: u32) -> f64 {
     if g.alpha_spread > 0.0 {
-        let key = g.key_first_tail + i as u64;
-        (g.alpha_spread * pack_normal(seed, key, u64::from(ordinal))).exp()
+        let tail = u32::try_from(g.key_first_tail + i as u64).unwrap_or(u32::MAX);
+        let key = StreamKey {
+            draw: keys.draw,
+            tail,
+            pack: ordinal,
+        };
+        (g.alpha_spread * pack_normal(keys.seed, key)).exp()
     } else {
         1.0
     }
+}
+
+/// What keys the pack-to-pack variation of a run: the seed and the Monte Carlo draw.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Keys {
+    pub seed: u64,
+    pub draw: u64,
 }
 
 /// Per-tail accumulators of the running year.
@@ -130,7 +136,7 @@ struct Meta {
 
 /// Shared, read-only context of a run.
 struct Ctx {
-    seed: u64,
+    keys: Keys,
     instant: bool,
     /// [`MAX_PACKS`] shared among the tails: the bound on pack rows held in memory.
     max_packs_per_tail: usize,
@@ -157,9 +163,9 @@ fn end_reason(r: StopReason) -> &'static str {
 }
 
 /// Installs a new pack on local tail `i` at `day`.
-fn install(g: &GroupPlan, seed: u64, i: usize, m: &mut Meta, pack: &mut impl Pack, day: u32) {
+fn install(g: &GroupPlan, keys: &Keys, i: usize, m: &mut Meta, pack: &mut impl Pack, day: u32) {
     m.ordinal += 1;
-    pack.renew(g, pack_factor(g, seed, i, m.ordinal));
+    pack.renew(g, pack_factor(g, keys, i, m.ordinal));
     m.installed = day;
     m.active = true;
     m.acc.replacements += 1;
@@ -203,7 +209,7 @@ fn stop(
         return false;
     }
     if ctx.instant {
-        install(g, ctx.seed, i, m, pack, day);
+        install(g, &ctx.keys, i, m, pack, day);
         true
     } else {
         m.pending = Some((day, slot));
@@ -361,11 +367,11 @@ fn lane_stop(
 
 impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
     /// The store of `g` (all of whose legs are `legs`) with every tail's first pack installed.
-    fn new(g: &GroupPlan, legs: &[NominalLeg], cursor: C, seed: u64, days: u32) -> Self {
+    fn new(g: &GroupPlan, legs: &[NominalLeg], cursor: C, keys: &Keys, days: u32) -> Self {
         let n = g.tails as usize;
         let mut chunks = vec![PackChunk::new(&g.battery, legs.len()); n.div_ceil(PACK_LANES)];
         for i in 0..n {
-            chunks[i / PACK_LANES].install(i % PACK_LANES, pack_factor(g, seed, i, 1));
+            chunks[i / PACK_LANES].install(i % PACK_LANES, pack_factor(g, keys, i, 1));
         }
         Self {
             chunks,
@@ -593,10 +599,10 @@ impl<L: FadeLaw + Send + Sync> LifeStore<L>
 where
     L::Cursor: Send + Sync,
 {
-    fn new(g: &GroupPlan, law: L, seed: u64, days: u32) -> Self {
+    fn new(g: &GroupPlan, law: L, keys: &Keys, days: u32) -> Self {
         let tails = (0..g.tails as usize)
             .map(|i| LifeTail {
-                life: new_life(g, &law, pack_factor(g, seed, i, 1)),
+                life: new_life(g, &law, pack_factor(g, keys, i, 1)),
                 dp: 0,
                 snap: Snap::default(),
             })
@@ -835,7 +841,7 @@ impl<S: Store> Engine for GroupSim<'_, S> {
             m.acc.lost += l;
             m.lost += l;
         }
-        install(g, ctx.seed, i, m, &mut self.store.pack(i), day);
+        install(g, &ctx.keys, i, m, &mut self.store.pack(i), day);
         if self.store.defer(i, (day, slot), b1) {
             return None;
         }
@@ -951,15 +957,15 @@ fn nominal_legs(g: &GroupPlan, days: u32) -> Option<Vec<NominalLeg>> {
 
 /// The engine of group `g`: vector lanes for nominal fixed legs, [`Life`]s otherwise (or
 /// always, with `lives`).
-fn engine<'p>(g: &'p GroupPlan, seed: u64, days: u32, lives: bool) -> Box<dyn Engine + 'p> {
+fn engine<'p>(g: &'p GroupPlan, keys: &Keys, days: u32, lives: bool) -> Box<dyn Engine + 'p> {
     with_law!(
         g.fade,
         |law| match nominal_legs(g, days).filter(|_| !lives) {
             Some(legs) => Box::new(GroupSim::new(
                 g,
-                LaneStore::new(g, &legs, law.cursor(), seed, days)
+                LaneStore::new(g, &legs, law.cursor(), keys, days)
             )) as Box<dyn Engine + 'p>,
-            None => Box::new(GroupSim::new(g, LifeStore::new(g, law, seed, days))),
+            None => Box::new(GroupSim::new(g, LifeStore::new(g, law, keys, days))),
         }
     )
 }
@@ -992,14 +998,14 @@ pub(crate) fn run(plan: &Plan) -> Result<FleetReport, Error> {
 pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<FleetReport, Error> {
     let days = plan.days;
     let ctx = Ctx {
-        seed: plan.seed,
+        keys: plan.keys,
         instant: plan.spares.is_none(),
         max_packs_per_tail: (max_packs / plan.tails.max(1)).max(1),
     };
     let mut engines: Vec<Box<dyn Engine>> = plan
         .groups
         .iter()
-        .map(|g| engine(g, plan.seed, days, lives))
+        .map(|g| engine(g, &plan.keys, days, lives))
         .collect();
     let mut pool = Pool::new(plan);
     let mut book = Book::new(plan);

@@ -41,6 +41,9 @@ pub const MAX_FLIGHTS_PER_DAY: u64 = 1_000;
 /// Most scheduled flights (tails × flying days × flights per day) in one horizon (≈ a minute of
 /// simulation on two cores).
 pub const MAX_SCHEDULED_FLIGHTS: u64 = 20_000_000_000;
+/// Largest `[fleet] tail_offset`: the place of a tail in the whole fleet (offset + index)
+/// keys its packs' variation as a 32-bit number ([`crate::sim::pack_normal`]).
+pub const MAX_TAIL_OFFSET: u64 = u32::MAX as u64 - MAX_TAILS;
 /// Largest σ of the log-normal pack-to-pack factor.
 pub const MAX_ALPHA_SPREAD: f64 = 2.0;
 
@@ -274,7 +277,9 @@ pub(crate) struct PackType {
 #[derive(Debug, Clone)]
 pub(crate) struct Plan {
     pub days: u32,
-    pub seed: u64,
+    /// What keys the pack-to-pack variation: `[fleet] seed` and draw 0, or a Monte Carlo
+    /// draw's.
+    pub keys: crate::sim::Keys,
     pub groups: Vec<GroupPlan>,
     pub types: Vec<PackType>,
     /// `(initial spares, lead time days)`; `None`: instant replacement.
@@ -532,7 +537,10 @@ impl FleetSpec {
         }
         Ok(Plan {
             days: frame.days,
-            seed: self.fleet.seed,
+            keys: crate::sim::Keys {
+                seed: self.fleet.seed,
+                draw: 0,
+            },
             groups,
             types: tally.types.into_iter().map(|t| t.2).collect(),
             spares,
@@ -551,6 +559,16 @@ impl FleetSpec {
                 format!(
                     "= {}: expected a whole number of years in 1..={MAX_YEARS}",
                     f.years
+                ),
+            ));
+        }
+        if f.tail_offset > MAX_TAIL_OFFSET {
+            return Err(key_err(
+                vec![K("fleet"), K("tail_offset")],
+                format!(
+                    "= {}: expected 0..={MAX_TAIL_OFFSET} (a tail's place in the whole fleet \
+                     keys its packs' variation in 32 bits)",
+                    f.tail_offset
                 ),
             ));
         }
@@ -830,10 +848,10 @@ impl FleetSpec {
         }
         let mut out = GroupLegs {
             legs: Vec::new(),
+            routes: Vec::new(),
             slots: Vec::new(),
             segment_routes: false,
         };
-        let mut leg_route: Vec<usize> = Vec::new();
         for (fi, fl) in g.flights.iter().enumerate() {
             let fp = |k: &'static str| vec![K("group"), I(gi), K("flights"), I(fi), K(k)];
             let Some(ri) = self.route.iter().position(|r| r.name == fl.route) else {
@@ -853,14 +871,14 @@ impl FleetSpec {
                     format!("= {}: expected at most {MAX_FLIGHTS_PER_DAY}", fl.per_day),
                 ));
             }
-            let li = match leg_route.iter().position(|&r| r == ri) {
+            let li = match out.routes.iter().position(|&r| r == ri) {
                 Some(li) => li,
                 None => {
                     let (leg, segments) =
                         self.route_leg(ri, ov, frame, sc, battery, fp("route"))?;
                     out.segment_routes |= segments;
                     out.legs.push(leg);
-                    leg_route.push(ri);
+                    out.routes.push(ri);
                     out.legs.len() - 1
                 }
             };
@@ -990,6 +1008,8 @@ impl Tally {
 /// A group's legs (one per route it flies) and its flight slots of a flying day.
 struct GroupLegs {
     legs: Vec<RouteMission>,
+    /// The route of each leg.
+    routes: Vec<usize>,
     slots: Vec<usize>,
     /// One of the routes flies a segment mission.
     segment_routes: bool,

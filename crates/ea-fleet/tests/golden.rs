@@ -117,7 +117,12 @@ fn reference(spec: &FleetSpec) -> RefOut {
     let factor = |gi: usize, tail: usize, ordinal: u64| {
         let s = groups[gi].spread;
         if s > 0.0 {
-            (s * ea_fleet::sim::pack_normal(spec.fleet.seed, tail as u64, ordinal)).exp()
+            let key = ea_model::uncertainty::StreamKey {
+                draw: 0,
+                tail: tail as u32,
+                pack: ordinal as u32,
+            };
+            (s * ea_fleet::sim::pack_normal(spec.fleet.seed, key)).exp()
         } else {
             1.0
         }
@@ -894,3 +899,33 @@ fn end_reason(s: StopReason) -> &'static str {
         _ => "dod-limit",
     }
 }
+
+/// The pack-to-pack variation comes from the one counter-based generator of the draws
+/// (`ea_model::uncertainty::DrawRng`, ChaCha8 keyed by seed, tail and pack, the draw as the
+/// stream): a pack's normal is the first normal of its stream, pinned by a literal, and its
+/// neighbours in seed, draw, tail and pack are other numbers.
+#[test]
+fn pack_variation_is_the_draw_rng_of_its_key() {
+    use ea_fleet::sim::pack_normal;
+    use ea_model::uncertainty::{DrawRng, StreamKey};
+    let key = StreamKey {
+        draw: 0,
+        tail: 3,
+        pack: 2,
+    };
+    let z = pack_normal(1, key);
+    assert_eq!(z, DrawRng::new(1, key).standard_normal());
+    assert_eq!(z.to_bits(), PACK_NORMAL_1_0_3_2, "{z:e}");
+    let others = [
+        pack_normal(2, key),
+        pack_normal(1, StreamKey { draw: 1, ..key }),
+        pack_normal(1, StreamKey { tail: 4, ..key }),
+        pack_normal(1, StreamKey { pack: 3, ..key }),
+    ];
+    for o in others {
+        assert_ne!(o, z);
+    }
+}
+
+/// `pack_normal(1, StreamKey { draw: 0, tail: 3, pack: 2 })` = −0.6966341635495769.
+const PACK_NORMAL_1_0_3_2: u64 = 0xbfe6_4ad3_bab7_188f;
