@@ -149,3 +149,81 @@ fn g5_fleet_file_is_a_regular_file_of_at_most_16_mib() {
         );
     }
 }
+
+/// G1: a fleet whose routes fly 0 km (power segments only): never a cost per km of 0, never
+/// `inf`; the cost per flight and per flight-hour instead, cost per km left out with a warning
+/// (stderr and JSON), every row's cost finite; `fleet optimize` (which minimises the cost per
+/// km) refuses it in one line naming the route; the draws band the cost per flight.
+#[test]
+fn g1_zero_km_fleet_has_no_cost_per_km_and_no_inf() {
+    let dir = scratch("g1");
+    let f = segment_fleet(&dir, "seg_cost.toml", 2, 2, None);
+    let fs = f.to_str().unwrap();
+    let o = eaplan(&["fleet", "simulate", "--fleet", fs]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(!out.contains("inf"), "{out}");
+    assert!(!out.contains("Cost per km"), "{out}");
+    assert!(out.contains("Cost per flight: "), "{out}");
+    assert!(
+        out.contains("no cost per km: the fleet flies 0 km"),
+        "{out}"
+    );
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("warning: the fleet flies 0 km (route \"vah01\""),
+        "{err}"
+    );
+    let v = json(&eaplan(&[
+        "fleet", "simulate", "--fleet", fs, "--format", "json",
+    ]));
+    let s = &v["summary"];
+    assert!(s.get("cost_per_km_usd").is_none(), "{s}");
+    let net = s["cost_usd"].as_f64().unwrap() - s["residual_value_usd"].as_f64().unwrap();
+    let per_flight = s["cost_per_flight_usd"].as_f64().unwrap();
+    let per_hour = s["cost_per_flight_hour_usd"].as_f64().unwrap();
+    assert!((per_flight / (net / s["flights"].as_f64().unwrap()) - 1.0).abs() < 1e-12);
+    assert!((per_hour / (net / s["flight_hours"].as_f64().unwrap()) - 1.0).abs() < 1e-12);
+    assert!(per_flight > 0.0 && per_hour > 0.0);
+    let w = v["warnings"].as_array().unwrap();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].as_str()
+            .unwrap()
+            .contains("the cost per km is undefined")
+    );
+    for y in v["per_year"].as_array().unwrap() {
+        assert!(y["cost_usd"].as_f64().unwrap().is_finite(), "{y}");
+    }
+    for table in ["years", "tails", "packs"] {
+        let out = stdout(&eaplan(&[
+            "fleet", "simulate", "--fleet", fs, "--format", "csv", "--table", table,
+        ]));
+        assert!(
+            !out.contains("inf") && !out.contains("NaN"),
+            "{table}: {out}"
+        );
+    }
+    let o = eaplan(&["fleet", "optimize", "--fleet", fs]);
+    refused_with(
+        &o,
+        &"fleet optimize",
+        2,
+        "this fleet flies 0 km (route \"vah01\"",
+    );
+    let v = json(&eaplan(&[
+        "fleet", "simulate", "--fleet", fs, "--draws", "4", "--format", "json",
+    ]));
+    let fleet = &v["results"][0];
+    assert_eq!(fleet["row"], "fleet");
+    assert!(fleet.get("cost_per_km_usd").is_none(), "{fleet}");
+    assert!(
+        fleet["bands"]["cost_per_flight_usd"]["p50"]
+            .as_f64()
+            .unwrap()
+            > 0.0,
+        "{fleet}"
+    );
+    assert!(fleet["bands"].get("cost_per_km_usd").is_none(), "{fleet}");
+}

@@ -93,6 +93,8 @@ fn simulate_json_keys_are_pinned() {
             "cost_usd",
             "residual_value_usd",
             "cost_per_km_usd",
+            "cost_per_flight_usd",
+            "cost_per_flight_hour_usd",
             "mean_pack_flights",
             "mean_pack_days"
         ]
@@ -328,9 +330,35 @@ fn segment_routes_fly_and_optimize_leaves_them_as_defined() {
     .unwrap();
     let packs = v["packs"].as_array().unwrap();
     assert_eq!(packs[0]["end_reason"], "voltage-cutoff", "{}", packs[0]);
-    let out = ok(&["fleet", "optimize", "--fleet", fs]);
+    // 0 km: no cost per km to minimise (audit 2, G1)
+    let (code, err) = fails(&["fleet", "optimize", "--fleet", fs]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("this fleet flies 0 km"), "{err}");
+    // beside fixed legs (the example fleet), a segment route is flown as the file defines it
+    let mixed = tmp("mixed.toml");
+    std::fs::write(
+        &mixed,
+        ok(&["fleet", "init"]).replace(
+            "[spares]",
+            "[[route]]\nname = \"lift\"\nmission = { kind = \"segments\", segment = [ { name = \
+             \"hover\", power_w = 50000.0, duration_s = 60.0 } ] }\n\n[[group]]\nname = \
+             \"lifter\"\ntails = 2\nbattery = \"sqrt\"\nflights = [ { route = \"lift\", \
+             per_day = 4 } ]\n\n[spares]",
+        ),
+    )
+    .unwrap();
+    let out = ok(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        mixed.to_str().unwrap(),
+        "--speed",
+        "110..150:20",
+        "--batteries",
+        "sqrt",
+    ]);
     assert!(
-        out.contains("fly vah01 as in the file (a segment mission: not optimised)"),
+        out.contains("lift as in the file (a segment mission: not optimised)"),
         "{out}"
     );
     let bad = segment_fleet("seg-bad.toml", "leg_km = 5.0\nspeed_kmh = 90.0\n");

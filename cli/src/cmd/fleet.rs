@@ -165,19 +165,37 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
             100.0 * s.flights_lost as f64 / (s.flights + s.flights_lost) as f64
         )
     });
+    // The split per km, or per flight for a fleet that flies 0 km (its cost per km is
+    // undefined: the library's warning says so).
     let c = &r.cost_split;
-    let km = s.distance_km.max(f64::MIN_POSITIVE);
-    out.push_str(&format!(
-        "Cost per km: {} USD (battery {}, energy {}, time {}, swaps {}, less residual value {}); \
-         total {} USD.\n",
-        n(s.cost_per_km_usd),
-        n(c.battery_usd / km),
-        n(c.energy_usd / km),
-        n(c.time_usd / km),
-        n(c.swaps_usd / km),
-        n(c.residual_value_usd / km),
-        count(s.cost_usd.round() as u64)
-    ));
+    let split = |unit: f64| {
+        format!(
+            "battery {}, energy {}, time {}, swaps {}, less residual value {}",
+            n(c.battery_usd / unit),
+            n(c.energy_usd / unit),
+            n(c.time_usd / unit),
+            n(c.swaps_usd / unit),
+            n(c.residual_value_usd / unit),
+        )
+    };
+    let total = count(s.cost_usd.round() as u64);
+    out.push_str(&match s.cost_per_km_usd {
+        Some(per_km) => format!(
+            "Cost per km: {} USD ({}); total {total} USD.\nThat is {} USD per flight and {} USD \
+             per flight-hour.\n",
+            n(per_km),
+            split(s.distance_km),
+            n(s.cost_per_flight_usd),
+            n(s.cost_per_flight_hour_usd)
+        ),
+        None => format!(
+            "Cost per flight: {} USD ({}), per flight-hour {} USD; total {total} USD (no cost \
+             per km: the fleet flies 0 km).\n",
+            n(s.cost_per_flight_usd),
+            split(s.flights as f64),
+            n(s.cost_per_flight_hour_usd)
+        ),
+    });
     let retired = r.packs.iter().filter(|p| p.retired_day.is_some()).count();
     out.push_str(&if retired == 0 {
         "No pack reaches its end of life within the horizon.\n".to_string()
@@ -380,15 +398,18 @@ fn simulate_draws(
         Ok(ea_fleet::montecarlo::simulate_draws(spec, &d, p))
     })??;
     let s = &nominal.summary;
-    let mut rows = vec![object(serde_json::json!({
-        "row": "fleet",
-        "packs_bought": s.packs_bought,
-        "replacements": s.replacements,
-        "flights_lost": s.flights_lost,
-        "cost_per_km_usd": s.cost_per_km_usd,
-        "distance_km": s.distance_km,
-        "mean_pack_flights": s.mean_pack_flights,
-    }))];
+    let mut fleet_row = Map::new();
+    fleet_row.insert("row".into(), Value::from("fleet"));
+    for m in ea_fleet::montecarlo::fleet_metrics(s) {
+        let v = ea_fleet::montecarlo::fleet_metric(s, m).unwrap_or(f64::NAN);
+        // the counts stay integers, as in the summary
+        let v = match m {
+            "packs_bought" | "replacements" | "flights_lost" => Value::from(v as u64),
+            _ => Value::from(v),
+        };
+        fleet_row.insert(m.into(), v);
+    }
+    let mut rows = vec![fleet_row];
     for y in &nominal.per_year {
         rows.push(object(serde_json::json!({
             "row": format!("year {}", y.year),
@@ -398,17 +419,27 @@ fn simulate_draws(
         })));
     }
     let p = stats.probability("no_flight_lost").unwrap_or(0.0);
+    // A fleet that flies 0 km has no cost per km (the library's warning says so): its cost per
+    // flight stands in.
+    let (metric, unit, nominal_cost) = match s.cost_per_km_usd {
+        Some(x) => ("cost_per_km_usd", "USD/km", x),
+        None => (
+            "cost_per_flight_usd",
+            "USD per flight",
+            s.cost_per_flight_usd,
+        ),
+    };
     let answer = format!(
-        "Over the draws the fleet buys {} packs, loses {} flights and costs {} USD/km; no flight \
-         is lost on {:.1} % of draws.\n(Nominal run with the file's seed: {} packs, {} flights \
-         lost, {} USD/km.)\n",
+        "Over the draws the fleet buys {} packs, loses {} flights and costs {} {unit}; no \
+         flight is lost on {:.1} % of draws.\n(Nominal run with the file's seed: {} packs, {} \
+         flights lost, {} {unit}.)\n",
         words(stats.bands("fleet", "packs_bought")),
         words(stats.bands("fleet", "flights_lost")),
-        words(stats.bands("fleet", "cost_per_km_usd")),
+        words(stats.bands("fleet", metric)),
         100.0 * p,
         s.packs_bought,
         s.flights_lost,
-        n(s.cost_per_km_usd)
+        n(nominal_cost)
     );
     Banded {
         command: "fleet simulate",

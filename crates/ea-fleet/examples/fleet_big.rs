@@ -10,10 +10,11 @@ fn main() {
     let spec = FleetSpec::from_toml(BIG, "big.toml").expect("valid fleet");
     let r = simulate(&spec).expect("runs");
     println!(
-        "{} flights, {} lost, {} replacements, cost {:.4} USD/km",
+        "{} flights, {} lost, {} replacements, cost {:.4} USD/km, {:.4} USD per flight",
         r.summary.flights,
         r.summary.flights_lost,
         r.summary.replacements,
-        r.summary.cost_per_km_usd
+        r.summary.cost_per_km_usd.unwrap_or(f64::NAN),
+        r.summary.cost_per_flight_usd
     );
 }

@@ -34,7 +34,14 @@
 //!    1000`. Energy of a flight = `q·U/charge_efficiency` (`U` the nominal voltage). Cost =
 //!    packs × price + replacements × swap + energy × tariff + flight hours × hourly. Residual
 //!    value at the end = for each pack in service, price × max(0, (SOH − eol)/(1 − eol)), plus
-//!    packs on the shelf or on order at full price. Cost per km = (cost − residual) / km flown.
+//!    packs on the shelf or on order at full price. Cost per flight = (cost − residual) /
+//!    flights flown, cost per flight-hour = (cost − residual) / flight hours: always reported.
+//!    Cost per km = (cost − residual) / km flown, reported only when the fleet flies a
+//!    distance: a fleet whose routes are all power segments without a cruise distance flies
+//!    0 km, its cost per km is undefined, and it is left out of the report (JSON: no
+//!    `cost_per_km_usd` key) with a warning that names the routes ([`warnings::no_distance`]);
+//!    never 0, never infinite. `fleet optimize` minimises the cost per km, so it refuses such a
+//!    fleet.
 //!
 //! Pack-to-pack variation: `[[group]] alpha_spread = σ` multiplies every α of each new pack by
 //! the log-normal factor `exp(σ z)` (median 1), `z` a standard normal drawn from the
@@ -55,6 +62,7 @@ pub mod optimize;
 pub mod report;
 pub mod sim;
 pub mod spec;
+pub mod warnings;
 
 pub use optimize::{FleetOptimum, GroupChoice, OptimizeOptions, RouteChoice, optimize};
 pub use report::FleetReport;

@@ -17,17 +17,47 @@
 use ea_model::uncertain::ScenarioSampler;
 use ea_sweep::montecarlo::{Draws, Layout, McStats, Progress, bad_draw, fold_draws};
 
+use crate::report::Summary;
 use crate::{Error, FleetSpec};
 
-/// Metrics of the `fleet` row of [`simulate_draws`].
-pub const FLEET_METRICS: [&str; 6] = [
+/// Metrics of the `fleet` row of [`simulate_draws`]: all of them for a fleet that flies a
+/// distance, all but `cost_per_km_usd` for one that flies 0 km ([`fleet_metrics`]; crate docs,
+/// rule 6).
+pub const FLEET_METRICS: [&str; 8] = [
     "packs_bought",
     "replacements",
     "flights_lost",
     "cost_per_km_usd",
+    "cost_per_flight_usd",
+    "cost_per_flight_hour_usd",
     "distance_km",
     "mean_pack_flights",
 ];
+
+/// The metrics of the `fleet` row for a fleet whose nominal run is `nominal`: every one of
+/// [`FLEET_METRICS`] that it reports (no cost per km for a fleet that flies 0 km).
+pub fn fleet_metrics(nominal: &Summary) -> Vec<&'static str> {
+    FLEET_METRICS
+        .into_iter()
+        .filter(|m| fleet_metric(nominal, m).is_some())
+        .collect()
+}
+
+/// The value of metric `name` of [`FLEET_METRICS`] in `s` (`None` for an unknown name, or for
+/// the cost per km of a fleet that flies 0 km).
+pub fn fleet_metric(s: &Summary, name: &str) -> Option<f64> {
+    Some(match name {
+        "packs_bought" => s.packs_bought as f64,
+        "replacements" => s.replacements as f64,
+        "flights_lost" => s.flights_lost as f64,
+        "cost_per_km_usd" => s.cost_per_km_usd?,
+        "cost_per_flight_usd" => s.cost_per_flight_usd,
+        "cost_per_flight_hour_usd" => s.cost_per_flight_hour_usd,
+        "distance_km" => s.distance_km,
+        "mean_pack_flights" => s.mean_pack_flights,
+        _ => return None,
+    })
+}
 
 /// The fleet of draw `k` (module docs): the sampled scenario tables. Its packs are keyed by
 /// `(seed, k)` when it is flown ([`simulate_draw`]).
@@ -69,11 +99,12 @@ pub fn simulate_draws(
     draws: &Draws,
     progress: &dyn Progress,
 ) -> Result<McStats, Error> {
-    // The nominal fleet must be valid before any draw.
-    crate::simulate(spec)?;
+    // The nominal fleet must be valid before any draw; it says which metrics the fleet has.
+    let nominal = crate::simulate(spec)?;
+    let metrics = fleet_metrics(&nominal.summary);
     let sampler = ScenarioSampler::new(&spec.scenario())?;
     let years = spec.fleet.years;
-    let mut slots: Vec<(String, String)> = FLEET_METRICS
+    let mut slots: Vec<(String, String)> = metrics
         .iter()
         .map(|m| ("fleet".to_string(), m.to_string()))
         .collect();
@@ -95,16 +126,13 @@ pub fn simulate_draws(
         let r = simulate_draw(&drawn(spec, &sampler, seed, k), seed, k)
             .map_err(|x| to_sweep(k, seed, x))?;
         let s = &r.summary;
-        v[..6].copy_from_slice(&[
-            s.packs_bought as f64,
-            s.replacements as f64,
-            s.flights_lost as f64,
-            s.cost_per_km_usd,
-            s.distance_km,
-            s.mean_pack_flights,
-        ]);
+        let m = metrics.len();
+        for (x, name) in v.iter_mut().zip(&metrics) {
+            // a drawn fleet flies the nominal routes: a distance when the nominal one does
+            *x = fleet_metric(s, name).unwrap_or(f64::NAN);
+        }
         for (i, y) in r.per_year.iter().enumerate() {
-            v[6 + 3 * i..9 + 3 * i].copy_from_slice(&[
+            v[m + 3 * i..m + 3 + 3 * i].copy_from_slice(&[
                 y.replacements as f64,
                 y.flights_lost as f64,
                 y.cost_usd,

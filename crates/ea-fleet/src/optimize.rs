@@ -132,7 +132,32 @@ impl Eval<'_> {
         let Ok(plan) = self.spec.plan(Some(ov)) else {
             return Ok(f64::INFINITY);
         };
-        Ok(sim::run(&plan)?.summary.cost_per_km_usd)
+        // Speeds and batteries do not change the distance: a fleet that flies one (checked by
+        // `optimize`) flies one at every candidate.
+        Ok(sim::run(&plan)?
+            .summary
+            .cost_per_km_usd
+            .unwrap_or(f64::INFINITY))
+    }
+}
+
+impl Eval<'_> {
+    /// The cost per km of the file's fleet; a fleet that flies 0 km has none, and nothing to
+    /// minimise: refused.
+    fn file_cost(&self, file: &Overrides) -> Result<f64, Error> {
+        self.count
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let plan = self.spec.plan(Some(file))?;
+        let r = sim::run(&plan)?;
+        r.summary.cost_per_km_usd.ok_or_else(|| Error::Invalid {
+            field: "fleet".into(),
+            message: format!(
+                "fleet optimize minimises the cost per km, and this fleet flies 0 km ({} power \
+                 segments without a distance): give a cruise segment a distance_km, or see the \
+                 cost per flight and per flight-hour of fleet simulate",
+                crate::warnings::routes_fly(&plan.flown_routes())
+            ),
+        })
     }
 }
 
@@ -176,7 +201,7 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
         spec,
         count: 0.into(),
     };
-    let file_cost = eval.cost(&file)?;
+    let file_cost = eval.file_cost(&file)?;
     let mut search = Search {
         eval: &eval,
         flown: &flown,

@@ -30,8 +30,14 @@ pub struct Summary {
     /// Value left at the end, USD: packs in service at `price·max(0, (SOH−eol)/(1−eol))`, packs
     /// on the shelf or on order at full price.
     pub residual_value_usd: f64,
-    /// `(cost − residual) / distance`, USD/km.
-    pub cost_per_km_usd: f64,
+    /// `(cost − residual) / distance`, USD/km; `None` (no JSON key, a warning instead) when
+    /// the fleet flies 0 km (crate docs, rule 6).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost_per_km_usd: Option<f64>,
+    /// `(cost − residual) / flights`, USD per flight.
+    pub cost_per_flight_usd: f64,
+    /// `(cost − residual) / flight hours`, USD per flight-hour.
+    pub cost_per_flight_hour_usd: f64,
     /// Mean flights of the packs that retired in the horizon (0 when none did).
     pub mean_pack_flights: f64,
     /// Mean days from installation to retirement of the packs that retired (0 when none did).

@@ -1343,14 +1343,29 @@ fn report(
         energy_kwh,
         cost_usd: cost,
         residual_value_usd: residual,
-        cost_per_km_usd: if distance_km > 0.0 {
-            (cost - residual) / distance_km
-        } else {
-            0.0
-        },
+        cost_per_km_usd: (distance_km > 0.0).then(|| (cost - residual) / distance_km),
+        // Every fleet flies (the first flight of every new pack is checked), so flights and
+        // hours are positive.
+        cost_per_flight_usd: (cost - residual) / tot.flights.max(1) as f64,
+        cost_per_flight_hour_usd: (cost - residual) / (tot.duration_s / 3600.0),
         mean_pack_flights: mean_flights,
         mean_pack_days: mean_days,
     };
+    let mut warnings: Vec<String> = envelope_warnings_of(&plan.fades, "packs", &pack_samples)
+        .into_iter()
+        .chain(envelope_warnings_of(
+            &plan.fades,
+            "group routes",
+            &leg_samples,
+        ))
+        .collect();
+    if summary.cost_per_km_usd.is_none() {
+        warnings.push(crate::warnings::no_distance(
+            &plan.flown_routes(),
+            summary.cost_per_flight_usd,
+            summary.cost_per_flight_hour_usd,
+        ));
+    }
     FleetReport {
         summary,
         cost_split: split,
@@ -1360,13 +1375,6 @@ fn report(
         soh_samples: book.soh_samples,
         shelf_samples: book.shelf_samples,
         replacements_per_quarter: per_quarter,
-        warnings: envelope_warnings_of(&plan.fades, "packs", &pack_samples)
-            .into_iter()
-            .chain(envelope_warnings_of(
-                &plan.fades,
-                "group routes",
-                &leg_samples,
-            ))
-            .collect(),
+        warnings,
     }
 }

@@ -259,6 +259,8 @@ pub(crate) struct GroupPlan {
     pub slots: Vec<usize>,
     /// The group's legs, one per route it flies (indexed by `slots`).
     pub legs: Vec<RouteMission>,
+    /// The route (index in the file) of each leg.
+    pub leg_routes: Vec<usize>,
     /// Pack type (pool) index.
     pub pack_type: usize,
     /// Price of one pack, USD.
@@ -288,6 +290,20 @@ pub(crate) struct Plan {
     pub tails: usize,
     /// The validated `[[fade]]` blocks in file order (names and validity envelopes).
     pub fades: Vec<ea_model::params::NamedFade>,
+    /// Route names in file order.
+    pub routes: Vec<String>,
+}
+
+impl Plan {
+    /// The names of the routes some group flies, in file order.
+    pub fn flown_routes(&self) -> Vec<&str> {
+        self.routes
+            .iter()
+            .enumerate()
+            .filter(|(r, _)| self.groups.iter().any(|g| g.leg_routes.contains(r)))
+            .map(|(_, n)| n.as_str())
+            .collect()
+    }
 }
 
 /// What an optimiser changes: a speed per route and a battery per group.
@@ -547,6 +563,7 @@ impl FleetSpec {
             cost: self.cost.clone(),
             tails: tally.tails as usize,
             fades: frame.base_sc.fades.clone(),
+            routes: self.route.iter().map(|r| r.name.clone()).collect(),
         })
     }
 
@@ -805,6 +822,7 @@ impl FleetSpec {
             days_per_week: g.days_per_week,
             slots: legs.slots,
             legs: legs.legs,
+            leg_routes: legs.routes,
             pack_type,
             price_usd,
         })

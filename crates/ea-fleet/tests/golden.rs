@@ -378,11 +378,24 @@ fn assert_matches_reference(spec: &FleetSpec) -> FleetReport {
     close(s.energy_kwh, want.energy_kwh, 1e-9, "energy");
     close(s.cost_usd, want.cost_usd, 1e-9, "cost");
     close(s.residual_value_usd, want.residual_usd, 1e-9, "residual");
+    let net = want.cost_usd - want.residual_usd;
     close(
-        s.cost_per_km_usd,
-        (want.cost_usd - want.residual_usd) / want.distance_km,
+        s.cost_per_km_usd.expect("a fleet that flies km"),
+        net / want.distance_km,
         1e-9,
         "cost per km",
+    );
+    close(
+        s.cost_per_flight_usd,
+        net / s.flights as f64,
+        1e-9,
+        "per flight",
+    );
+    close(
+        s.cost_per_flight_hour_usd,
+        net / s.flight_hours,
+        1e-9,
+        "per flight-hour",
     );
     let per_year: f64 = r.per_year.iter().map(|y| y.cost_usd).sum();
     close(
@@ -777,7 +790,7 @@ fn the_example_file_parses_and_runs() {
     let s = spec(ea_fleet::EXAMPLE_TOML);
     let r = simulate(&s).unwrap();
     assert_eq!(r.summary.tails, 18);
-    assert!(r.summary.cost_per_km_usd > 0.0);
+    assert!(r.summary.cost_per_km_usd.unwrap() > 0.0);
     assert_eq!(r.tails[0].tail, "shuttle-1");
     assert_eq!(r.per_year.len(), s.fleet.years as usize);
 }

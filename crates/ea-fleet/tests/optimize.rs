@@ -39,7 +39,7 @@ fn cost_at(spec: &FleetSpec, v: f64, battery: &str) -> f64 {
     let mut s = spec.clone();
     s.route[0].speed_kmh = Some(v);
     s.group[0].battery = battery.into();
-    simulate(&s).map_or(f64::INFINITY, |r| r.summary.cost_per_km_usd)
+    simulate(&s).map_or(f64::INFINITY, |r| r.summary.cost_per_km_usd.unwrap())
 }
 
 #[test]
@@ -71,7 +71,7 @@ fn optimum_is_no_worse_than_any_grid_point_and_is_what_simulate_gives() {
     let again = cost_at(&spec, r.best_speed_kmh, best_battery);
     assert!((again / o.best_cost_per_km_usd - 1.0).abs() < 1e-12);
     // And the file's cost is what the file gives.
-    let file = simulate(&spec).unwrap().summary.cost_per_km_usd;
+    let file = simulate(&spec).unwrap().summary.cost_per_km_usd.unwrap();
     assert_eq!(o.file_cost_per_km_usd, file);
     assert!((o.saving_usd_per_km - (file - o.best_cost_per_km_usd)).abs() < 1e-12);
     // An interior optimum: neither end of the range.

@@ -120,3 +120,54 @@ fn a_route_with_both_forms_or_neither_is_refused_naming_it() {
         assert!(!e.contains('\n'), "{e}");
     }
 }
+
+/// G1 (audit 2): a fleet that flies 0 km (power segments only) has no cost per km — not 0, not
+/// infinite: it reports the cost per flight and per flight-hour, and a warning naming the
+/// route; `optimize`, which minimises the cost per km, refuses it. A fleet that also flies a
+/// fixed leg has a cost per km again.
+#[test]
+fn g1_zero_km_fleet_reports_cost_per_flight_and_hour_not_per_km() {
+    let text = format!(
+        "{}\n[cost]\npack_usd_per_kwh = 1500.0\nhourly_usd = 30.0\n",
+        vah01_fleet(SEGMENT_ROUTE)
+    );
+    let s = FleetSpec::from_toml(&text, "f.toml").unwrap();
+    let r = simulate(&s).unwrap();
+    let m = &r.summary;
+    assert_eq!(m.distance_km, 0.0);
+    assert_eq!(m.cost_per_km_usd, None);
+    let net = m.cost_usd - m.residual_value_usd;
+    assert!(net > 0.0 && net.is_finite(), "{m:?}");
+    assert_eq!(m.cost_per_flight_usd, net / m.flights as f64);
+    assert_eq!(m.cost_per_flight_hour_usd, net / m.flight_hours);
+    // 30 USD per aircraft-hour dominates: a little above 30 USD per flight-hour.
+    assert!((30.0..31.0).contains(&m.cost_per_flight_hour_usd), "{m:?}");
+    let w: Vec<&String> = r.warnings.iter().filter(|w| w.contains("0 km")).collect();
+    assert_eq!(w.len(), 1, "{:?}", r.warnings);
+    assert!(
+        w[0].contains("route \"vah01\" flies power segments"),
+        "{}",
+        w[0]
+    );
+    let e = ea_fleet::optimize(&s, &ea_fleet::OptimizeOptions::default()).unwrap_err();
+    assert_eq!(e.kind(), ea_fleet::ErrorKind::BadInput, "{e}");
+    assert!(e.to_string().contains("this fleet flies 0 km"), "{e}");
+    // With fixed legs beside it (the example fleet), the fleet flies km: a cost per km, no
+    // warning.
+    let mixed = ea_fleet::EXAMPLE_TOML.replace(
+        "[spares]",
+        "[[route]]\nname = \"lift\"\nmission = { kind = \"segments\", segment = [ { name = \
+         \"hover\", power_w = 50000.0, duration_s = 60.0 } ] }\n\n[[group]]\nname = \
+         \"lifter\"\ntails = 2\nbattery = \"sqrt\"\nflights = [ { route = \"lift\", per_day \
+         = 4 } ]\n\n[spares]",
+    );
+    let r = simulate(&FleetSpec::from_toml(&mixed, "f.toml").unwrap()).unwrap();
+    assert!(r.summary.distance_km > 0.0);
+    let per_km = r.summary.cost_per_km_usd.expect("a cost per km");
+    assert!(per_km.is_finite() && per_km > 0.0, "{per_km}");
+    assert!(
+        !r.warnings.iter().any(|w| w.contains("0 km")),
+        "{:?}",
+        r.warnings
+    );
+}

@@ -1,0 +1,46 @@
+//! The fleet's warnings, worded once: the CLI prints them on stderr (`warning: …`) and in its
+//! JSON `warnings`, the Python package returns them with the same text. A warning is an answer
+//! that hit a bound, a clamp or an undefined ratio; the numbers beside it stay as computed
+//! (ARCHITECTURE.md, rule 6).
+
+use ea_model::error::fmt_short as num;
+
+/// The fleet flew no distance: every route it flies is made of power segments (no cruise
+/// distance), so a cost per km is undefined and is left out; the costs per flight and per
+/// flight-hour stand in for it.
+pub fn no_distance(routes: &[&str], per_flight_usd: f64, per_hour_usd: f64) -> String {
+    format!(
+        "the fleet flies 0 km ({} power segments without a distance): the cost per km is \
+         undefined and left out; the fleet costs {} USD per flight and {} USD per flight-hour",
+        routes_fly(routes),
+        num(per_flight_usd),
+        num(per_hour_usd),
+    )
+}
+
+/// `route "a" flies` or `routes "a", "b" fly`.
+pub(crate) fn routes_fly(names: &[&str]) -> String {
+    let quoted: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
+    if names.len() == 1 {
+        format!("route {} flies", quoted[0])
+    } else {
+        format!("routes {} fly", quoted.join(", "))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_distance_names_the_routes_and_the_stand_ins() {
+        let w = no_distance(&["vah01"], 8.19, 30.1);
+        assert!(w.contains("route \"vah01\" flies power segments"), "{w}");
+        assert!(
+            w.contains("8.19 USD per flight and 30.1 USD per flight-hour"),
+            "{w}"
+        );
+        let w = no_distance(&["a", "b"], 1.0, 2.0);
+        assert!(w.contains("routes \"a\", \"b\" fly"), "{w}");
+    }
+}
