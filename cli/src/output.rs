@@ -232,11 +232,13 @@ pub fn table<T: Serialize>(rows: &[T]) -> Result<String, CliError> {
     let mut out = String::new();
     let line = |out: &mut String, row: Vec<(String, bool)>| {
         let mut parts = Vec::with_capacity(row.len());
-        for ((c, numeric), w) in row.into_iter().zip(&width) {
+        for ((c, numeric), &w) in row.into_iter().zip(&width) {
+            // padded by hand: `format!("{c:w$}")` panics for widths above u16::MAX
+            let pad = " ".repeat(w.saturating_sub(c.chars().count()));
             parts.push(if numeric {
-                format!("{c:>w$}")
+                format!("{pad}{c}")
             } else {
-                format!("{c:<w$}")
+                format!("{c}{pad}")
             });
         }
         out.push_str(parts.join("  ").trim_end());
@@ -420,6 +422,17 @@ mod tests {
         assert_eq!(lines[0], "name        x");
         assert_eq!(lines[2], "a      1.5000");
         assert_eq!(lines[3], "bbb   1234.50");
+    }
+
+    #[test]
+    fn table_pads_any_width_without_panicking() {
+        // `format!("{c:<w$}")` panics for w > 65535 (audit 2, G3): the table pads by hand.
+        let long: &'static str = Box::leak("g".repeat(70_000).into_boxed_str());
+        let t = table(&[R { name: long, x: 1.0 }, R { name: "a", x: 2.0 }]).unwrap();
+        let lines: Vec<&str> = t.lines().collect();
+        assert_eq!(lines[2].chars().count(), lines[3].chars().count());
+        assert!(lines[3].starts_with("a "));
+        assert!(lines[3].ends_with("2"));
     }
 
     mod props {

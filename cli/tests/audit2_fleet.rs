@@ -227,3 +227,100 @@ fn g1_zero_km_fleet_has_no_cost_per_km_and_no_inf() {
     );
     assert!(fleet["bands"].get("cost_per_km_usd").is_none(), "{fleet}");
 }
+
+/// G3: fleet group and route names have the scenario names' limits (64 characters, no control
+/// characters): a long or BEL name is exit 2 naming the key, its length and the limit, in
+/// `simulate` and `optimize` alike, before any table could be printed.
+#[test]
+fn g3_long_or_control_names_are_refused_naming_the_key() {
+    let dir = scratch("g3");
+    let long = "g".repeat(100_000);
+    let route = "h".repeat(65_534);
+    let cases: Vec<(PathBuf, &str, String)> = vec![
+        (
+            fleet_with(
+                &dir,
+                "group_long.toml",
+                &[("name = \"shuttle\"", &format!("name = \"{long}\""))],
+            ),
+            "group[0].name",
+            "(100000 characters)".into(),
+        ),
+        (
+            fleet_with(
+                &dir,
+                "route_long.toml",
+                &[
+                    ("name = \"hop\"", &format!("name = \"{route}\"")),
+                    ("route = \"hop\"", &format!("route = \"{route}\"")),
+                ],
+            ),
+            "route[0].name",
+            "(65534 characters)".into(),
+        ),
+        (
+            fleet_with(
+                &dir,
+                "g70.toml",
+                &[(
+                    "name = \"charter\"",
+                    &format!("name = \"{}\"", "c".repeat(70)),
+                )],
+            ),
+            "group[1].name",
+            "(70 characters)".into(),
+        ),
+        (
+            fleet_with(
+                &dir,
+                "bel.toml",
+                &[
+                    ("name = \"city\"", "name = \"a\\u0007b\""),
+                    (
+                        "route = \"city\", per_day = 2",
+                        "route = \"a\\u0007b\", per_day = 2",
+                    ),
+                    (
+                        "route = \"city\", per_day = 3",
+                        "route = \"a\\u0007b\", per_day = 3",
+                    ),
+                ],
+            ),
+            "route[1].name",
+            "without control characters".into(),
+        ),
+    ];
+    for (file, key, detail) in &cases {
+        for command in ["simulate", "optimize"] {
+            for table in ["tails", "packs"] {
+                let mut args = vec!["fleet", command, "--fleet", file.to_str().unwrap()];
+                if command == "simulate" {
+                    args.extend(["--table", table]);
+                }
+                let e = usage_error(&args, key);
+                assert!(e.contains(detail.as_str()), "{e}");
+                assert!(e.contains("at most 64 characters"), "{e}");
+                assert!(e.chars().count() < 300, "{e}");
+                assert!(!e.contains('\u{7}'), "{e}");
+            }
+        }
+    }
+    // 64 characters are fine.
+    let ok = fleet_with(
+        &dir,
+        "g64.toml",
+        &[(
+            "name = \"charter\"",
+            &format!("name = \"{}\"", "c".repeat(64)),
+        )],
+    );
+    let o = eaplan(&[
+        "fleet",
+        "simulate",
+        "--fleet",
+        ok.to_str().unwrap(),
+        "--table",
+        "tails",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

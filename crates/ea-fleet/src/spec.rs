@@ -18,7 +18,9 @@ use ea_model::fade::Fade;
 use ea_model::mission::{AnyMission, FixedLegSpec, MissionSpec};
 use ea_model::mission::{DodPolicy, DodRef};
 use ea_model::pack::PackSpec;
-use ea_model::params::{AircraftSpec, Battery, BatterySpec, FadeSpec, ScenarioSpec, presets};
+use ea_model::params::{
+    AircraftSpec, Battery, BatterySpec, FadeSpec, MAX_NAME_CHARS, ScenarioSpec, presets,
+};
 
 /// The mission value of one route (today `ea_sweep::uam::Leg`; re-point it here and in
 /// [`route_mission`] alone). Besides [`ea_model::lifetime::Mission`] the fleet needs
@@ -408,6 +410,26 @@ fn check_nonneg(path: Vec<Seg>, v: f64, unit: &'static str) -> Result<f64, KeyEr
     non_negative(&name, v, unit).map_err(|e| model(path, e))
 }
 
+/// A route or group name: not blank, at most [`MAX_NAME_CHARS`] characters, no control
+/// characters (as a `[[fade]]` name): it is printed in tables, CSV and messages.
+fn check_name(path: Vec<Seg>, name: &str) -> Result<(), KeyError> {
+    if name.trim().is_empty() {
+        return Err(key_err(path, "must not be empty"));
+    }
+    let n = name.chars().count();
+    if n > MAX_NAME_CHARS || name.chars().any(char::is_control) {
+        return Err(key_err(
+            path,
+            format!(
+                "= \"{}\" ({n} characters): expected a name of at most {MAX_NAME_CHARS} \
+                 characters without control characters (newlines, tabs)",
+                ea_io::clip(name)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// A number for a message (at most 6 decimals, trailing zeros dropped).
 use ea_model::error::fmt_short as fmt_num;
 
@@ -622,9 +644,7 @@ impl FleetSpec {
         }
         for (i, r) in self.route.iter().enumerate() {
             let rp = |k: &'static str| vec![K("route"), I(i), K(k)];
-            if r.name.trim().is_empty() {
-                return Err(key_err(rp("name"), "must not be empty"));
-            }
+            check_name(rp("name"), &r.name)?;
             if self.route[..i].iter().any(|o| o.name == r.name) {
                 return Err(key_err(
                     rp("name"),
@@ -732,9 +752,7 @@ impl FleetSpec {
     ) -> Result<GroupPlan, KeyError> {
         let g = &self.group[gi];
         let gp = |k: &'static str| vec![K("group"), I(gi), K(k)];
-        if g.name.trim().is_empty() {
-            return Err(key_err(gp("name"), "must not be empty"));
-        }
+        check_name(gp("name"), &g.name)?;
         if self.group[..gi].iter().any(|o| o.name == g.name) {
             return Err(key_err(
                 gp("name"),
@@ -840,7 +858,7 @@ impl FleetSpec {
                     vec![K("group"), I(gi), K("battery")],
                     format!(
                         "= \"{}\": unknown battery; expected one of the [[fade]] names {}",
-                        g.battery,
+                        ea_io::clip(&g.battery),
                         known.join(", ")
                     ),
                 )
@@ -878,7 +896,7 @@ impl FleetSpec {
                     fp("route"),
                     format!(
                         "= \"{}\": unknown route; expected one of {}",
-                        fl.route,
+                        ea_io::clip(&fl.route),
                         known.join(", ")
                     ),
                 ));
