@@ -324,3 +324,189 @@ fn g3_long_or_control_names_are_refused_naming_the_key() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// G7: every `[cost]` value has a stated range; a huge finite price is bad input naming the
+/// key, the value as `1e308`, the unit and the range — never exit 1 "internal error" naming an
+/// output column, in `simulate` and `optimize` alike.
+#[test]
+fn g7_huge_costs_are_bad_input_naming_the_key_and_range() {
+    let dir = scratch("g7");
+    let cases = [
+        (
+            "pack_usd_per_kwh = 1500.0",
+            "pack_usd_per_kwh = 1e308",
+            "cost.pack_usd_per_kwh = 1e308 USD/kWh: expected a finite number from 0 to 100000",
+        ),
+        (
+            "hourly_usd = 30.0",
+            "hourly_usd = 1e308",
+            "cost.hourly_usd = 1e308 USD/h: expected a finite number from 0 to 1000000",
+        ),
+        (
+            "energy_usd_per_kwh = 0.15",
+            "energy_usd_per_kwh = 2e3",
+            "cost.energy_usd_per_kwh = 2000 USD/kWh: expected a finite number from 0 to 1000",
+        ),
+        (
+            "swap_usd = 500.0",
+            "swap_usd = 1e300",
+            "cost.swap_usd = 1e300 USD: expected a finite number from 0 to 10000000",
+        ),
+        (
+            "charge_efficiency = 0.9",
+            "charge_efficiency = 1e-300",
+            "cost.charge_efficiency = 1e-300: expected a finite number from 0.1 to 1",
+        ),
+        (
+            "pack_usd_per_kwh = 1500.0",
+            "pack_usd_per_kwh = -1.0",
+            "cost.pack_usd_per_kwh = -1 USD/kWh",
+        ),
+    ];
+    for (i, (old, new, want)) in cases.iter().enumerate() {
+        let f = fleet_with(&dir, &format!("c{i}.toml"), &[(old, new)]);
+        for command in ["simulate", "optimize"] {
+            let e = usage_error(&["fleet", command, "--fleet", f.to_str().unwrap()], want);
+            assert!(!e.contains("internal"), "{e}");
+        }
+    }
+    // The upper bounds themselves are accepted, and every number stays finite.
+    let f = fleet_with(
+        &dir,
+        "max.toml",
+        &[
+            ("pack_usd_per_kwh = 1500.0", "pack_usd_per_kwh = 1e5"),
+            ("hourly_usd = 30.0", "hourly_usd = 1e6"),
+            ("swap_usd = 500.0", "swap_usd = 1e7"),
+            ("energy_usd_per_kwh = 0.15", "energy_usd_per_kwh = 1e3"),
+            ("charge_efficiency = 0.9", "charge_efficiency = 0.1"),
+        ],
+    );
+    let v = json(&eaplan(&[
+        "fleet",
+        "simulate",
+        "--fleet",
+        f.to_str().unwrap(),
+        "--format",
+        "json",
+    ]));
+    assert!(
+        v["summary"]["cost_per_km_usd"]
+            .as_f64()
+            .unwrap()
+            .is_finite()
+    );
+}
+
+/// G10: `calendar_per_sqrt_day` is bounded (≤ 0.05 1/√day), and no SOH is ever reported
+/// below 0: a group that never flies keeps fading on the calendar (a pack retires only before
+/// a flight), so its packs are reported at 0 with a warning.
+#[test]
+fn g10_calendar_fade_is_bounded_and_soh_never_negative() {
+    let dir = scratch("g10");
+    let f = fleet_with(
+        &dir,
+        "cal_one.toml",
+        &[(
+            "calendar_per_sqrt_day = 0.001",
+            "calendar_per_sqrt_day = 1.0",
+        )],
+    );
+    usage_error(
+        &["fleet", "simulate", "--fleet", f.to_str().unwrap()],
+        "fade[linear].calendar_per_sqrt_day = 1 1/√day: expected a finite number from 0 to 0.05",
+    );
+    let f = fleet_with(
+        &dir,
+        "idle.toml",
+        &[
+            (
+                "calendar_per_sqrt_day = 0.001",
+                "calendar_per_sqrt_day = 0.05",
+            ),
+            ("days_per_week = 5", "days_per_week = 0"),
+        ],
+    );
+    let o = eaplan(&[
+        "fleet",
+        "simulate",
+        "--fleet",
+        f.to_str().unwrap(),
+        "--format",
+        "json",
+        "--table",
+        "packs",
+    ]);
+    let v = json(&o);
+    for p in v["packs"].as_array().unwrap() {
+        assert!(p["final_soh"].as_f64().unwrap() >= 0.0, "{p}");
+    }
+    for t in v["tails"].as_array().unwrap() {
+        assert!(t["final_soh"].as_f64().unwrap() >= 0.0, "{t}");
+    }
+    for y in v["per_year"].as_array().unwrap() {
+        assert!(y["min_soh_end"].as_f64().unwrap() >= 0.0, "{y}");
+    }
+    let w = v["warnings"].as_array().unwrap();
+    assert!(
+        w.iter().any(|w| w
+            .as_str()
+            .unwrap()
+            .starts_with("6 packs faded below 0 % state of health")),
+        "{w:?}"
+    );
+    assert!(stderr(&o).contains("reported at 0"), "{}", stderr(&o));
+}
+
+/// G12 (fleet part): a group's `capacity_ah` out of range names `group[1].capacity_ah` (the
+/// key the user wrote, at its line), the value as `1e308` or `1e-9`, never 309 digits.
+#[test]
+fn g12_group_capacity_names_the_group_key() {
+    let dir = scratch("g12");
+    for (v, shown) in [("1e308", "1e308"), ("1e-9", "1e-9"), ("-5.0", "-5")] {
+        let f = fleet_with(
+            &dir,
+            "cap.toml",
+            &[("# capacity_ah = 90.0", &format!("capacity_ah = {v}"))],
+        );
+        let e = usage_error(
+            &["fleet", "simulate", "--fleet", f.to_str().unwrap()],
+            &format!("group[1].capacity_ah = {shown} Ah"),
+        );
+        assert!(!e.contains("battery.capacity_ah"), "{e}");
+        assert!(e.contains("cap.toml:61:"), "{e}");
+        assert!(e.len() < 200, "{e}");
+    }
+}
+
+/// G13 (fleet part): two segments of a route's mission with one name are refused, naming the
+/// key path of the second (`end_segment` would be ambiguous).
+#[test]
+fn g13_duplicate_segment_names_in_a_route_are_refused() {
+    let dir = scratch("g13");
+    let f = segment_fleet(
+        &dir,
+        "dup.toml",
+        2,
+        2,
+        Some(
+            r#"{ name = "takeoff", power_w = 54.0, duration_s = 75.0 },
+  { name = "cruise", power_w = 16.0, duration_s = 800.0 },
+  { name = "takeoff", power_w = 54.0, duration_s = 105.0 },"#,
+        ),
+    );
+    for command in ["simulate", "optimize"] {
+        let e = usage_error(
+            &["fleet", command, "--fleet", f.to_str().unwrap()],
+            "route[0].mission.segment[2].name: duplicate segment name \"takeoff\"",
+        );
+        // located at the second "takeoff"
+        let text = std::fs::read_to_string(&f).unwrap();
+        let line = text
+            .lines()
+            .position(|l| l.contains("duration_s = 105.0"))
+            .unwrap()
+            + 1;
+        assert!(e.contains(&format!("dup.toml:{line}:")), "{e}");
+    }
+}

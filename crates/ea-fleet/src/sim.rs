@@ -1366,7 +1366,7 @@ fn report(
             summary.cost_per_flight_hour_usd,
         ));
     }
-    FleetReport {
+    let mut r = FleetReport {
         summary,
         cost_split: split,
         per_year: book.years,
@@ -1376,5 +1376,40 @@ fn report(
         shelf_samples: book.shelf_samples,
         replacements_per_quarter: per_quarter,
         warnings,
+    };
+    let below = clamp_soh(&mut r);
+    if below > 0 {
+        r.warnings.push(crate::warnings::soh_below_zero(below));
     }
+    r
+}
+
+/// Every reported SOH at least 0: a pack retires only before a flight (rule 4), so one that
+/// does not fly for days can fade below 0 by calendar fade alone; it is reported as 0 (an empty
+/// pack). Returns the number of pack rows clamped.
+fn clamp_soh(r: &mut FleetReport) -> usize {
+    let clamp = |x: &mut f64| {
+        let below = *x < 0.0;
+        if below {
+            *x = 0.0;
+        }
+        below
+    };
+    let mut packs = 0;
+    for p in &mut r.packs {
+        packs += usize::from(clamp(&mut p.final_soh));
+    }
+    for t in &mut r.tails {
+        clamp(&mut t.final_soh);
+    }
+    for s in &mut r.soh_samples {
+        clamp(&mut s.median_soh);
+        clamp(&mut s.min_soh);
+        clamp(&mut s.max_soh);
+    }
+    for y in &mut r.per_year {
+        clamp(&mut y.mean_soh_end);
+        clamp(&mut y.min_soh_end);
+    }
+    packs
 }

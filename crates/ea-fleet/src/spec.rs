@@ -8,12 +8,22 @@
 //! Limits (refused beyond): the file ≤ [`MAX_FLEET_BYTES`] and a regular file, `years` ≤ [`MAX_YEARS`], total tails ≤ [`MAX_TAILS`], flights per
 //! tail and day ≤ [`MAX_FLIGHTS_PER_DAY`], scheduled flights in the horizon ≤
 //! [`MAX_SCHEDULED_FLIGHTS`], `lead_time_days` ≤ 365·`years`, `alpha_spread` ≤
-//! [`MAX_ALPHA_SPREAD`], initial spares ≤ [`MAX_TAILS`].
+//! [`MAX_ALPHA_SPREAD`], initial spares ≤ [`MAX_TAILS`], group and route names ≤
+//! [`MAX_NAME_CHARS`] characters without control characters, `calendar_per_sqrt_day` ≤
+//! [`MAX_CALENDAR_PER_SQRT_DAY`], and every `[cost]` value in a stated range:
+//!
+//! | key | range |
+//! |---|---|
+//! | `pack_usd_per_kwh` | 0 … [`MAX_PACK_USD_PER_KWH`] USD/kWh |
+//! | `energy_usd_per_kwh` | 0 … [`MAX_ENERGY_USD_PER_KWH`] USD/kWh |
+//! | `swap_usd` | 0 … [`MAX_SWAP_USD`] USD |
+//! | `hourly_usd` | 0 … [`MAX_HOURLY_USD`] USD/h |
+//! | `charge_efficiency` | [`MIN_CHARGE_EFFICIENCY`] … 1 |
 
 use std::path::Path;
 
 use ea_model::ModelError;
-use ea_model::error::{non_negative, positive};
+use ea_model::error::positive;
 use ea_model::fade::Fade;
 use ea_model::mission::{AnyMission, FixedLegSpec, MissionSpec};
 use ea_model::mission::{DodPolicy, DodRef};
@@ -46,6 +56,23 @@ pub const MAX_SCHEDULED_FLIGHTS: u64 = 20_000_000_000;
 /// Largest `[fleet] tail_offset`: the place of a tail in the whole fleet (offset + index)
 /// keys its packs' variation as a 32-bit number ([`crate::sim::pack_normal`]).
 pub const MAX_TAIL_OFFSET: u64 = u32::MAX as u64 - MAX_TAILS;
+/// Highest `[cost] pack_usd_per_kwh`, USD/kWh: 100 times the dearest aviation cells of today
+/// (≈ 1000 USD/kWh at pack level).
+pub const MAX_PACK_USD_PER_KWH: f64 = 1e5;
+/// Highest `[cost] energy_usd_per_kwh`, USD/kWh: about 3000 times a retail tariff.
+pub const MAX_ENERGY_USD_PER_KWH: f64 = 1e3;
+/// Highest `[cost] swap_usd`, USD: ten times a pack of 1 MWh at today's prices.
+pub const MAX_SWAP_USD: f64 = 1e7;
+/// Highest `[cost] hourly_usd`, USD per aircraft-hour: about 50 times a wide-body airliner's
+/// direct operating cost.
+pub const MAX_HOURLY_USD: f64 = 1e6;
+/// Lowest `[cost] charge_efficiency` (charger to pack): below 10 % a charger is a heater.
+pub const MIN_CHARGE_EFFICIENCY: f64 = 0.1;
+/// Highest `[[fade]] calendar_per_sqrt_day` a fleet flies, 1/√day. Lithium-ion cells lose
+/// 2–5 % of their capacity in a first year of storage at room temperature, `a ≈ 0.001–0.003`;
+/// at 0.05 a pack loses 20 % (the usual end of life) in 16 days and all of it in a year. With
+/// the cost ranges above, every figure of a fleet stays finite.
+pub const MAX_CALENDAR_PER_SQRT_DAY: f64 = 0.05;
 /// Largest σ of the log-normal pack-to-pack factor.
 pub const MAX_ALPHA_SPREAD: f64 = 2.0;
 
@@ -368,6 +395,8 @@ struct KeyError {
 #[derive(Clone)]
 enum Seg {
     Key(&'static str),
+    /// A key named at run time (from a model error's field).
+    Name(String),
     Index(usize),
 }
 
@@ -388,6 +417,12 @@ fn path_str(path: &[Seg]) -> String {
                 }
                 s.push_str(k);
             }
+            Seg::Name(k) => {
+                if !s.is_empty() {
+                    s.push('.');
+                }
+                s.push_str(k);
+            }
             Seg::Index(i) => s.push_str(&format!("[{i}]")),
         }
     }
@@ -400,14 +435,53 @@ fn model(path: Vec<Seg>, e: ModelError) -> KeyError {
     key_err(path, e.to_string())
 }
 
+/// `e` about the key at `path`, whatever field the model named (e.g. a group's `capacity_ah`,
+/// which the model checks as `battery.capacity_ah`): the message names the key the user
+/// wrote.
+fn model_at(path: Vec<Seg>, e: ModelError) -> KeyError {
+    let e = renamed(e, path_str(&path));
+    key_err(path, e.to_string())
+}
+
+/// `e` about a field of the table at `parent` that the model names by its own dotted path
+/// (a route's `mission`: `mission.segment[1].name`): named and located by the full path
+/// (`route[0].mission.segment[1].name`).
+fn model_in(parent: Vec<Seg>, e: ModelError) -> KeyError {
+    let (ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. }) = &e;
+    let mut path = parent;
+    for part in field.split('.') {
+        let (key, rest) = part.split_once('[').unwrap_or((part, ""));
+        path.push(Seg::Name(key.to_string()));
+        for ix in rest.split('[') {
+            if let Ok(i) = ix.trim_end_matches(']').parse() {
+                path.push(Seg::Index(i));
+            }
+        }
+    }
+    model_at(path, e)
+}
+
+/// `e` with its field named `field`.
+fn renamed(e: ModelError, field: String) -> ModelError {
+    match e {
+        ModelError::OutOfRange {
+            value,
+            unit,
+            expected,
+            ..
+        } => ModelError::OutOfRange {
+            field,
+            value,
+            unit,
+            expected,
+        },
+        ModelError::Invalid { message, .. } => ModelError::Invalid { field, message },
+    }
+}
+
 fn check_pos(path: Vec<Seg>, v: f64, unit: &'static str) -> Result<f64, KeyError> {
     let name = path_str(&path);
     positive(&name, v, unit).map_err(|e| model(path, e))
-}
-
-fn check_nonneg(path: Vec<Seg>, v: f64, unit: &'static str) -> Result<f64, KeyError> {
-    let name = path_str(&path);
-    non_negative(&name, v, unit).map_err(|e| model(path, e))
 }
 
 /// A route or group name: not blank, at most [`MAX_NAME_CHARS`] characters, no control
@@ -623,8 +697,16 @@ impl FleetSpec {
             model(vec![K(scenario_table(&p))], e)
         })?;
         for (i, fs) in self.fade.iter().enumerate() {
-            fs.calendar()
-                .map_err(|e| model(vec![K("fade"), I(i), K("calendar_per_sqrt_day")], e))?;
+            let path = || vec![K("fade"), I(i), K("calendar_per_sqrt_day")];
+            let a = fs.calendar().map_err(|e| model(path(), e))?;
+            ea_model::error::in_range(
+                &format!("fade[{}].calendar_per_sqrt_day", fs.name),
+                a,
+                "1/√day",
+                0.0,
+                MAX_CALENDAR_PER_SQRT_DAY,
+            )
+            .map_err(|e| model(path(), e))?;
         }
         Ok(Frame {
             days: 365 * f.years,
@@ -695,7 +777,8 @@ impl FleetSpec {
                     if let Some(v) = r.speed_kmh {
                         check_pos(rp("speed_kmh"), v, "km/h")?;
                     }
-                    m.validate().map_err(|e| model(rp("mission"), e))?;
+                    m.validate()
+                        .map_err(|e| model_in(vec![K("route"), I(i)], e))?;
                 }
             }
         }
@@ -705,16 +788,35 @@ impl FleetSpec {
     /// Step 3: `[cost]`.
     fn check_cost(&self) -> Result<(), KeyError> {
         let c = &self.cost;
-        for (k, v, unit) in [
-            ("pack_usd_per_kwh", c.pack_usd_per_kwh, "USD/kWh"),
-            ("energy_usd_per_kwh", c.energy_usd_per_kwh, "USD/kWh"),
-            ("swap_usd", c.swap_usd, "USD"),
-            ("hourly_usd", c.hourly_usd, "USD/h"),
+        for (k, v, unit, lo, hi) in [
+            (
+                "pack_usd_per_kwh",
+                c.pack_usd_per_kwh,
+                "USD/kWh",
+                0.0,
+                MAX_PACK_USD_PER_KWH,
+            ),
+            (
+                "energy_usd_per_kwh",
+                c.energy_usd_per_kwh,
+                "USD/kWh",
+                0.0,
+                MAX_ENERGY_USD_PER_KWH,
+            ),
+            ("swap_usd", c.swap_usd, "USD", 0.0, MAX_SWAP_USD),
+            ("hourly_usd", c.hourly_usd, "USD/h", 0.0, MAX_HOURLY_USD),
+            (
+                "charge_efficiency",
+                c.charge_efficiency,
+                "",
+                MIN_CHARGE_EFFICIENCY,
+                1.0,
+            ),
         ] {
-            check_nonneg(vec![K("cost"), K(k)], v, unit)?;
+            let path = vec![K("cost"), K(k)];
+            ea_model::error::in_range(&path_str(&path), v, unit, lo, hi)
+                .map_err(|e| model(path, e))?;
         }
-        ea_model::error::left_open("cost.charge_efficiency", c.charge_efficiency, "", 0.0, 1.0)
-            .map_err(|e| model(vec![K("cost"), K("charge_efficiency")], e))?;
         Ok(())
     }
 
@@ -793,8 +895,17 @@ impl FleetSpec {
                 check_pos(gp("capacity_ah"), cap, "Ah")?;
                 let mut spec = frame.base.clone();
                 spec.set_capacity_ah(cap)
-                    .map_err(|e| model(gp("capacity_ah"), e))?;
-                spec.validate().map_err(|e| model(gp("capacity_ah"), e))?
+                    .map_err(|e| model_at(gp("capacity_ah"), e))?;
+                spec.validate().map_err(|e| {
+                    // the capacity is the group's: name its key, not [battery]'s
+                    let (ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. }) =
+                        &e;
+                    if field == "battery.capacity_ah" {
+                        model_at(gp("capacity_ah"), e)
+                    } else {
+                        model(gp("capacity_ah"), e)
+                    }
+                })?
             }
         };
         let legs = self.group_legs(gi, ov, frame, &sc, &fs.name)?;
@@ -951,7 +1062,7 @@ impl FleetSpec {
             (Some(m), _) => {
                 // fleet optimize leaves segment routes at their file definition
                 let leg = segment_route_mission(sc, m, r.speed_kmh)
-                    .map_err(|e| model(vec![K("route"), I(ri), K("mission")], e))?;
+                    .map_err(|e| model_in(vec![K("route"), I(ri)], e))?;
                 if !leg.can_start() {
                     return Err(key_err(
                         at,
@@ -1092,6 +1203,19 @@ fn span_of(text: &str, path: &[Seg]) -> Option<usize> {
                     _ => return best,
                 };
                 let Some((key, v)) = t.get_key_value(*k) else {
+                    return best;
+                };
+                best = Some(key.span().start);
+                value = Some(v.get_ref());
+                table = None;
+            }
+            Seg::Name(k) => {
+                let t = match (table, value) {
+                    (Some(t), _) => t,
+                    (None, Some(v)) => v.as_table()?,
+                    _ => return best,
+                };
+                let Some((key, v)) = t.get_key_value(k.as_str()) else {
                     return best;
                 };
                 best = Some(key.span().start);

@@ -18,6 +18,17 @@ pub fn no_distance(routes: &[&str], per_flight_usd: f64, per_hour_usd: f64) -> S
     )
 }
 
+/// `packs` pack rows had a state of health below 0 (reported as 0).
+pub fn soh_below_zero(packs: usize) -> String {
+    format!(
+        "{packs} pack{} faded below 0 % state of health and {} reported at 0: calendar fade goes \
+         on on days a pack does not fly, and a pack retires only before a flight (a group that \
+         flies seldom, or a large calendar_per_sqrt_day)",
+        if packs == 1 { "" } else { "s" },
+        if packs == 1 { "is" } else { "are" },
+    )
+}
+
 /// `route "a" flies` or `routes "a", "b" fly`.
 pub(crate) fn routes_fly(names: &[&str]) -> String {
     let quoted: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();

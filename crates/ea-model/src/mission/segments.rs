@@ -225,6 +225,17 @@ impl SegmentsSpec {
         )?;
         for (k, s) in self.segment.iter().enumerate() {
             self.check_segment(k, s)?;
+            // a life names the segment it ended in (`end_segment`): names must tell them apart
+            if let Some(j) = self.segment[..k].iter().position(|o| o.name == s.name) {
+                return Err(ModelError::Invalid {
+                    field: format!("mission.segment[{k}].name"),
+                    message: format!(
+                        "duplicate segment name {:?} (also mission.segment[{j}]): a life names \
+                         the segment it ends in, so every segment needs its own name",
+                        s.name
+                    ),
+                });
+            }
         }
         DodPolicy::new(self.dod_max, self.dod_ref).map_err(|e| match e {
             ModelError::OutOfRange {
@@ -1102,6 +1113,19 @@ mod tests {
             dod_ref: DodRef::Design,
             power_scale: 1.0,
         }
+    }
+
+    #[test]
+    fn duplicate_segment_names_are_refused_naming_the_second() {
+        let mut spec = three(54.0);
+        assert!(spec.validate().is_ok());
+        spec.segment[2].name = "takeoff".into();
+        let e = spec.validate().unwrap_err().to_string();
+        assert!(
+            e.starts_with("invalid mission.segment[2].name: duplicate segment name \"takeoff\""),
+            "{e}"
+        );
+        assert!(e.contains("also mission.segment[0]"), "{e}");
     }
 
     #[test]
