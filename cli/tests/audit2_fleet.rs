@@ -510,3 +510,78 @@ fn g13_duplicate_segment_names_in_a_route_are_refused() {
         assert!(e.contains(&format!("dup.toml:{line}:")), "{e}");
     }
 }
+
+/// G2: `fleet optimize --speed` answers inside the range asked; when the file's speeds
+/// (outside it) cost less, or the optimum sits on an end of the range, warnings say so on stderr
+/// and in JSON; a range where no speed flies a route is exit 3 naming the route.
+#[test]
+fn g2_fleet_optimize_answers_inside_the_speed_range_or_warns() {
+    let dir = scratch("g2");
+    let f = fleet_with(&dir, "fleet.toml", &[]);
+    let fs = f.to_str().unwrap();
+    let o = eaplan(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        fs,
+        "--speed",
+        "60..100:20",
+        "--batteries",
+        "sqrt,linear",
+        "--format",
+        "json",
+    ]);
+    let v = json(&o);
+    for r in v["routes"].as_array().unwrap() {
+        let best = r["best_speed_kmh"].as_f64().unwrap();
+        assert!((60.0..=100.0).contains(&best), "{r}");
+    }
+    let w: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert!(
+        w.iter().any(|w| w.starts_with("the file's speeds (hop at 120 km/h, city at 130 km/h, outside the range searched, 60..100 km/h)")),
+        "{w:?}"
+    );
+    assert!(
+        w.iter()
+            .any(|w| w.contains("is the top of the range searched (60..100 km/h)")),
+        "{w:?}"
+    );
+    assert!(v["saving_usd_per_km"].as_f64().unwrap() < 0.0, "{v}");
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), w.len(), "{err}");
+    assert!(err.lines().all(|l| l.starts_with("warning: ")), "{err}");
+    let table = stdout(&eaplan(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        fs,
+        "--speed",
+        "60..100:20",
+        "--batteries",
+        "sqrt,linear",
+    ]));
+    assert!(
+        table.contains("more than the file's speeds outside the range searched"),
+        "{table}"
+    );
+    assert!(!table.contains("(as in the file)"), "{table}");
+    let o = eaplan(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        fs,
+        "--speed",
+        "4000..5000:500",
+    ]);
+    refused_with(
+        &o,
+        &"--speed 4000..5000:500",
+        3,
+        "no speed in 4000..5000 km/h can fly route \"hop\" (30 km) within dod_max 50 %",
+    );
+}

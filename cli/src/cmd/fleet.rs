@@ -599,15 +599,23 @@ fn optimize_words(o: &FleetOptimum) -> String {
     } else {
         0.0
     };
+    let saving = if o.saving_usd_per_km >= 0.0 {
+        format!("a saving of {} USD/km ({pct:.2} %)", n(o.saving_usd_per_km))
+    } else {
+        // the file's speeds lie outside the range searched and cost less (the library warns)
+        format!(
+            "{} USD/km more than the file's speeds outside the range searched ({:.2} %)",
+            n(-o.saving_usd_per_km),
+            -pct
+        )
+    };
     format!(
-        "Lowest fleet cost per km: fly {}; {}.\nCost per km {} USD instead of {} USD: a saving \
-         of {} USD/km ({:.2} %), {} fleet simulations.\n",
+        "Lowest fleet cost per km: fly {}; {}.\nCost per km {} USD instead of {} USD: {saving}, \
+         {} fleet simulations.\n",
         routes.join(", "),
         groups.join(", "),
         n(o.best_cost_per_km_usd),
         n(o.file_cost_per_km_usd),
-        n(o.saving_usd_per_km),
-        pct,
         o.evaluations
     )
 }

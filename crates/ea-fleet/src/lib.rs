@@ -100,6 +100,13 @@ pub enum Error {
     /// A failure of the sweep layer (cell files).
     #[error(transparent)]
     Sweep(#[from] ea_sweep::Error),
+    /// A valid request that the fleet cannot fly (e.g. no speed of the range searched flies a
+    /// route within `dod_max`): exit 3 in the CLI.
+    #[error("{message}")]
+    Infeasible {
+        /// What cannot be flown, and the closest the request came.
+        message: String,
+    },
     /// The optimiser failed.
     #[error("optimiser failed: {0}")]
     Optimizer(String),
@@ -115,6 +122,7 @@ impl Error {
     pub fn kind(&self) -> ErrorKind {
         match self {
             Error::Sweep(e) => e.kind(),
+            Error::Infeasible { .. } => ErrorKind::Infeasible,
             Error::Optimizer(_) | Error::Internal(_) => ErrorKind::Internal,
             Error::Config { .. } | Error::Model(_) | Error::Invalid { .. } => ErrorKind::BadInput,
         }
@@ -193,6 +201,12 @@ mod tests {
                 Error::Sweep(ea_sweep::Error::FirstFlight {
                     message: "x".into(),
                 }),
+                ErrorKind::Infeasible,
+            ),
+            (
+                Error::Infeasible {
+                    message: "x".into(),
+                },
                 ErrorKind::Infeasible,
             ),
             (Error::Optimizer("x".into()), ErrorKind::Internal),

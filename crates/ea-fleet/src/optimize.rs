@@ -20,6 +20,15 @@
 //!    cheaper than the grid point (the cost is piecewise smooth: integer pack counts make it
 //!    jump, so Brent converges on the smooth piece it starts in).
 //!
+//! The answer lies in the range searched. The search starts from the file's speeds where they
+//! lie in the range and a new pack flies them, else (per route) from the flyable grid speed
+//! nearest to the file's; when file speeds outside the range cost less than every fleet inside
+//! it, the answer still keeps to the range and a warning says so (`saving_usd_per_km` is then
+//! negative). A route that no speed of the grid can fly within `dod_max` is
+//! [`Error::Infeasible`] (exit 3). A best speed at an end of the range, or next to a speed whose
+//! first flight needs more than `dod_max`, is on a bound: a warning names the route
+//! ([`crate::warnings`]).
+//!
 //! A speed at which a group's new pack cannot fly a route within `dod_max` is infeasible (cost
 //! +∞) and never chosen. Routes that fly a segment mission (`mission = { kind = "segments" }`)
 //! are left at their file definition: their powers and durations are the operator's, so only
@@ -37,6 +46,7 @@ use serde::Serialize;
 
 use crate::spec::Overrides;
 use crate::{Error, FleetSpec, sim};
+use ea_model::error::fmt_short as num;
 
 /// Most passes of the coordinate search.
 pub const MAX_PASSES: usize = 6;
@@ -109,7 +119,9 @@ pub struct FleetOptimum {
     pub file_cost_per_km_usd: f64,
     /// Fleet cost per km at the optimum, USD/km.
     pub best_cost_per_km_usd: f64,
-    /// `file − best`, USD/km (≥ 0).
+    /// `file − best`, USD/km: ≥ 0 when every file speed lies in the range searched (the
+    /// search starts from them); negative, with a warning, when file speeds outside the range
+    /// cost less than every fleet inside it.
     pub saving_usd_per_km: f64,
     /// Fleet simulations run.
     pub evaluations: u64,
@@ -197,20 +209,140 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
     let candidates = candidate_batteries(spec, &opts.batteries)?;
     let file = file_overrides(spec);
     let flown = flown_routes(spec);
+    let dods = spec.route_dods()?;
+    let start = start_speeds(spec, &file, &flown, &grid, &dods, opts)?;
     let eval = Eval {
         spec,
         count: 0.into(),
     };
     let file_cost = eval.file_cost(&file)?;
+    let start_cost = if start == file {
+        file_cost
+    } else {
+        eval.cost(&start)?
+    };
     let mut search = Search {
         eval: &eval,
         flown: &flown,
-        cur: file.clone(),
-        best: file_cost,
+        cur: start,
+        best: start_cost,
     };
     search.coordinates(&grid, &candidates)?;
     search.refine(opts)?;
-    search.answer(file_cost)
+    let mut o = search.answer(file_cost)?;
+    o.warnings
+        .extend(bound_warnings(spec, &o, &flown, &grid, &dods, opts));
+    Ok(o)
+}
+
+/// Where the search starts: each flown route at its file speed when that lies in the range
+/// and a new pack flies it within `dod_max`, else at the flyable grid speed nearest to it, so
+/// the answer lies in the range asked (audit 2, G2).
+///
+/// # Errors
+/// [`Error::Infeasible`] when no speed of the grid flies a route within `dod_max`.
+fn start_speeds(
+    spec: &FleetSpec,
+    file: &Overrides,
+    flown: &[bool],
+    grid: &[f64],
+    dods: &crate::spec::RouteDods,
+    opts: &OptimizeOptions,
+) -> Result<Overrides, Error> {
+    let (lo, hi) = (opts.speed_min_kmh, opts.speed_max_kmh);
+    let mut start = file.clone();
+    for r in (0..flown.len()).filter(|&r| flown[r]) {
+        let v = file.speeds_kmh[r];
+        if (lo..=hi).contains(&v) && dods.flies(r, v) {
+            continue;
+        }
+        let target = v.clamp(lo, hi);
+        let nearest = grid
+            .iter()
+            .copied()
+            .filter(|&g| dods.flies(r, g))
+            .min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()));
+        match nearest {
+            Some(g) => start.speeds_kmh[r] = g,
+            None => {
+                let (at, dod) = grid
+                    .iter()
+                    .map(|&g| (g, dods.first_dod(r, g)))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .unwrap_or((lo, f64::INFINITY));
+                let rs = &spec.route[r];
+                return Err(Error::Infeasible {
+                    message: format!(
+                        "no speed in {}..{} km/h can fly route \"{}\" ({} km) within dod_max {} \
+                         % on a new pack: {}",
+                        num(lo),
+                        num(hi),
+                        rs.name,
+                        num(rs.leg_km.unwrap_or(0.0)),
+                        num(100.0 * dods.dod_max),
+                        if dod.is_finite() {
+                            format!(
+                                "the shallowest first flight, at {} km/h, needs DOD {} %",
+                                num(at),
+                                num((1000.0 * dod).round() / 10.0)
+                            )
+                        } else {
+                            "the pack cannot deliver the cruise power at any of them".into()
+                        }
+                    ),
+                });
+            }
+        }
+    }
+    Ok(start)
+}
+
+/// The warnings of an answer on a bound: the file's speeds, outside the range, cheaper than
+/// the answer; a route's best speed at an end of the range or next to the DOD limit.
+fn bound_warnings(
+    spec: &FleetSpec,
+    o: &FleetOptimum,
+    flown: &[bool],
+    grid: &[f64],
+    dods: &crate::spec::RouteDods,
+    opts: &OptimizeOptions,
+) -> Vec<String> {
+    use crate::warnings as w;
+    let (lo, hi, step) = (opts.speed_min_kmh, opts.speed_max_kmh, opts.speed_step_kmh);
+    let (first, last) = (grid[0], grid[grid.len() - 1]);
+    let eps = 1e-9 * step;
+    let mut out = Vec::new();
+    let outside: Vec<(&str, f64)> = o
+        .routes
+        .iter()
+        .enumerate()
+        .filter(|&(r, c)| flown[r] && !(lo..=hi).contains(&c.speed_kmh))
+        .map(|(_, c)| (c.route.as_str(), c.speed_kmh))
+        .collect();
+    if !outside.is_empty() && better(o.file_cost_per_km_usd, o.best_cost_per_km_usd) {
+        out.push(w::file_beats_range(
+            &outside,
+            (lo, hi),
+            o.file_cost_per_km_usd,
+            o.best_cost_per_km_usd,
+        ));
+    }
+    for (r, c) in o.routes.iter().enumerate().filter(|&(r, _)| flown[r]) {
+        let v = c.best_speed_kmh;
+        let name = spec.route[r].name.as_str();
+        for (upper, beyond, at_end) in [
+            (true, v + step, v >= last - eps),
+            (false, v - step, v <= first + eps),
+        ] {
+            let limit = beyond > 0.0 && !dods.flies(r, beyond);
+            if limit {
+                out.push(w::speed_on_dod_limit(name, v, beyond, dods.dod_max));
+            } else if at_end {
+                out.push(w::speed_on_range_bound(name, v, (lo, hi), upper));
+            }
+        }
+    }
+    out
 }
 
 /// The speed grid `min, min + step, …, ≤ max` of `opts`, checked.
@@ -427,7 +559,7 @@ impl Search<'_> {
             groups,
             file_cost_per_km_usd: file_cost,
             best_cost_per_km_usd: best,
-            saving_usd_per_km: (file_cost - best).max(0.0),
+            saving_usd_per_km: file_cost - best,
             evaluations,
             warnings,
         })

@@ -889,25 +889,7 @@ impl FleetSpec {
             None => self.battery_index(gi)?,
         };
         let fs = &self.fade[fade_idx];
-        let sc = match g.capacity_ah {
-            None => frame.base_sc.clone(),
-            Some(cap) => {
-                check_pos(gp("capacity_ah"), cap, "Ah")?;
-                let mut spec = frame.base.clone();
-                spec.set_capacity_ah(cap)
-                    .map_err(|e| model_at(gp("capacity_ah"), e))?;
-                spec.validate().map_err(|e| {
-                    // the capacity is the group's: name its key, not [battery]'s
-                    let (ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. }) =
-                        &e;
-                    if field == "battery.capacity_ah" {
-                        model_at(gp("capacity_ah"), e)
-                    } else {
-                        model(gp("capacity_ah"), e)
-                    }
-                })?
-            }
-        };
+        let sc = self.group_scenario(gi, frame)?;
         let legs = self.group_legs(gi, ov, frame, &sc, &fs.name)?;
         let days = frame.days;
         let flying_days = u64::from(days / 7 * g.days_per_week + (days % 7).min(g.days_per_week));
@@ -954,6 +936,58 @@ impl FleetSpec {
             leg_routes: legs.routes,
             pack_type,
             price_usd,
+        })
+    }
+
+    /// The scenario of group `gi`'s packs: the file's, with the group's `capacity_ah`.
+    fn group_scenario(
+        &self,
+        gi: usize,
+        frame: &Frame,
+    ) -> Result<ea_model::params::Scenario, KeyError> {
+        let Some(cap) = self.group[gi].capacity_ah else {
+            return Ok(frame.base_sc.clone());
+        };
+        let path = || vec![K("group"), I(gi), K("capacity_ah")];
+        check_pos(path(), cap, "Ah")?;
+        let mut spec = frame.base.clone();
+        spec.set_capacity_ah(cap).map_err(|e| model_at(path(), e))?;
+        spec.validate().map_err(|e| {
+            // the capacity is the group's: name its key, not [battery]'s
+            let (ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. }) = &e;
+            if field == "battery.capacity_ah" {
+                model_at(path(), e)
+            } else {
+                model(path(), e)
+            }
+        })
+    }
+
+    /// The first-flight DOD of every fixed-leg route at any speed ([`RouteDods`]), for the
+    /// optimiser's feasibility: it depends on the route, the speed and the groups' packs, not
+    /// on their batteries' fade laws nor on the other routes.
+    pub(crate) fn route_dods(&self) -> Result<RouteDods, Error> {
+        let frame = self.check_fleet().map_err(|e| self.locate(e))?;
+        let groups = (0..self.group.len())
+            .map(|gi| {
+                let sc = self
+                    .group_scenario(gi, &frame)
+                    .map_err(|e| self.locate(e))?;
+                let routes = self
+                    .route
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, r)| self.group[gi].flights.iter().any(|f| f.route == r.name))
+                    .map(|(ri, _)| ri)
+                    .collect();
+                Ok((sc, routes))
+            })
+            .collect::<Result<_, Error>>()?;
+        Ok(RouteDods {
+            dod_max: frame.policy.dod_max(),
+            dod_ref: self.fleet.dod_ref,
+            legs_km: self.route.iter().map(|r| r.leg_km).collect(),
+            groups,
         })
     }
 
@@ -1107,6 +1141,43 @@ impl FleetSpec {
             ));
         }
         Ok((leg, what.is_none()))
+    }
+}
+
+/// The first-flight DOD of a new pack on each fixed-leg route, at any speed: what decides
+/// whether the fleet can fly a route at that speed (crate docs, rule 4).
+pub(crate) struct RouteDods {
+    /// `[fleet] dod_max`.
+    pub dod_max: f64,
+    dod_ref: DodRef,
+    /// Per route: its leg, km (`None`: a segment route).
+    legs_km: Vec<Option<f64>>,
+    /// Per group: its packs' scenario and the routes it flies.
+    groups: Vec<(ea_model::params::Scenario, Vec<usize>)>,
+}
+
+impl RouteDods {
+    /// The deepest first-flight DOD, over the groups that fly route `ri`, of its leg at
+    /// `speed_kmh` on a new pack (`+∞` where the leg cannot be built or flown); 0 for a segment
+    /// route or one no group flies.
+    pub fn first_dod(&self, ri: usize, speed_kmh: f64) -> f64 {
+        let Some(leg_km) = self.legs_km[ri] else {
+            return 0.0;
+        };
+        self.groups
+            .iter()
+            .filter(|(_, routes)| routes.contains(&ri))
+            .map(|(sc, _)| {
+                let d = route_mission(sc, leg_km, speed_kmh, self.dod_max, self.dod_ref)
+                    .map_or(f64::INFINITY, |m| m.first_dod(sc.battery.capacity_c()));
+                if d.is_nan() { f64::INFINITY } else { d }
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Whether a new pack of every group flies route `ri` at `speed_kmh` within `dod_max`.
+    pub fn flies(&self, ri: usize, speed_kmh: f64) -> bool {
+        self.first_dod(ri, speed_kmh) <= self.dod_max
     }
 }
 

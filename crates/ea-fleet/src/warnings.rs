@@ -29,6 +29,55 @@ pub fn soh_below_zero(packs: usize) -> String {
     )
 }
 
+/// The file's speeds, some outside the range searched (`routes`: `(name, km/h)`), cost less
+/// than the best fleet inside it: the answer keeps to the range asked.
+pub fn file_beats_range(
+    routes: &[(&str, f64)],
+    (lo, hi): (f64, f64),
+    file_usd_per_km: f64,
+    best_usd_per_km: f64,
+) -> String {
+    let speeds: Vec<String> = routes
+        .iter()
+        .map(|(r, v)| format!("{r} at {} km/h", num(*v)))
+        .collect();
+    format!(
+        "the file's speeds ({}, outside the range searched, {}..{} km/h) cost {} USD/km, less \
+         than the best inside it, {} USD/km: the answer keeps to the range asked (widen the \
+         speed range to include them)",
+        speeds.join(", "),
+        num(lo),
+        num(hi),
+        num(file_usd_per_km),
+        num(best_usd_per_km)
+    )
+}
+
+/// Route `route`'s best speed `v` lies on an end of the range searched (`upper`: its top).
+pub fn speed_on_range_bound(route: &str, v: f64, (lo, hi): (f64, f64), upper: bool) -> String {
+    format!(
+        "route \"{route}\": the best speed, {} km/h, is the {} of the range searched ({}..{} \
+         km/h): a {} speed may cost less (widen the speed range)",
+        num(v),
+        if upper { "top" } else { "bottom" },
+        num(lo),
+        num(hi),
+        if upper { "faster" } else { "slower" },
+    )
+}
+
+/// Route `route`'s best speed `v` lies next to the DOD limit: at `beyond` km/h a new pack's
+/// first flight needs more than `dod_max`.
+pub fn speed_on_dod_limit(route: &str, v: f64, beyond: f64, dod_max: f64) -> String {
+    format!(
+        "route \"{route}\": the best speed, {} km/h, is next to the DOD limit: at {} km/h a new \
+         pack's first flight needs more than dod_max {} % (the optimum is on that bound)",
+        num(v),
+        num(beyond),
+        num(100.0 * dod_max)
+    )
+}
+
 /// `route "a" flies` or `routes "a", "b" fly`.
 pub(crate) fn routes_fly(names: &[&str]) -> String {
     let quoted: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
