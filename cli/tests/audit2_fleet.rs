@@ -585,3 +585,49 @@ fn g2_fleet_optimize_answers_inside_the_speed_range_or_warns() {
         "no speed in 4000..5000 km/h can fly route \"hop\" (30 km) within dod_max 50 %",
     );
 }
+
+/// G6: runs are limited by the work they imply (flights × draws, marched segment flights
+/// weighed by their cost), refused up front in one line naming the estimate and the limit:
+/// each of the audit's runs of minutes to days is refused within seconds.
+#[test]
+fn g6_runs_beyond_the_work_limit_are_refused_before_they_start() {
+    let dir = scratch("g6");
+    let big = fleet_with(
+        &dir,
+        "tails1e6.toml",
+        &[("years = 8", "years = 5"), ("tails = 12", "tails = 999994")],
+    );
+    let seg = segment_fleet(&dir, "seg1000.toml", 100, 1000, None);
+    let example = fleet_with(&dir, "fleet.toml", &[]);
+    let (big, seg, example) = (
+        big.to_str().unwrap(),
+        seg.to_str().unwrap(),
+        example.to_str().unwrap(),
+    );
+    let runs: [&[&str]; 5] = [
+        &["fleet", "simulate", "--fleet", big],
+        &["fleet", "simulate", "--fleet", seg],
+        &[
+            "fleet", "simulate", "--fleet", example, "--draws", "10000000",
+        ],
+        &[
+            "fleet",
+            "optimize",
+            "--fleet",
+            example,
+            "--spares-for",
+            "0.99",
+            "--draws",
+            "10000000",
+        ],
+        &["fleet", "optimize", "--fleet", big],
+    ];
+    for args in runs {
+        let o = run_with_deadline(args, Duration::from_secs(10));
+        let e = refused_with(&o, &args, 2, "flight-equivalents of work");
+        assert!(
+            e.contains("above the limit of 1e10: refused before it starts"),
+            "{e}"
+        );
+    }
+}

@@ -63,6 +63,7 @@ pub mod report;
 pub mod sim;
 pub mod spec;
 pub mod warnings;
+pub mod work;
 
 pub use optimize::{FleetOptimum, GroupChoice, OptimizeOptions, RouteChoice, optimize};
 pub use report::FleetReport;
@@ -141,10 +142,34 @@ impl Error {
 /// Simulates the fleet of `spec` by the rules above.
 ///
 /// # Errors
-/// An invalid spec (see [`FleetSpec::from_toml`]), or more than [`sim::MAX_PACKS`] packs.
+/// An invalid spec (see [`FleetSpec::from_toml`]), more work than [`work::MAX_WORK`]
+/// (refused before the run starts), or more than [`sim::MAX_PACKS`] packs.
 pub fn simulate(spec: &FleetSpec) -> Result<FleetReport, Error> {
+    simulate_with_progress(spec, &ea_sweep::montecarlo::Silent)
+}
+
+/// [`simulate`], reporting the days simulated to `progress` after every block of
+/// [`sim::BLOCK_DAYS`] days (the total is [`FleetSpec::days`]) and stopping with
+/// `Error::Sweep(ea_sweep::Error::Interrupted)` when it is cancelled.
+///
+/// # Errors
+/// As [`simulate`], or an interrupted run.
+pub fn simulate_with_progress(
+    spec: &FleetSpec,
+    progress: &dyn ea_sweep::montecarlo::Progress,
+) -> Result<FleetReport, Error> {
     let plan = spec.plan(None)?;
-    sim::run(&plan)
+    let w = work::of_plan(&plan);
+    work::check(w, 1.0, "")?;
+    sim::run_capped(&plan, sim::MAX_PACKS, false, progress)
+}
+
+/// The work one simulation of `spec` implies, flight-equivalents ([`work`]).
+///
+/// # Errors
+/// An invalid spec.
+pub fn work_estimate(spec: &FleetSpec) -> Result<f64, Error> {
+    Ok(work::of_plan(&spec.plan(None)?))
 }
 
 /// [`simulate`] with a lower bound on pack rows than [`sim::MAX_PACKS`] (for tests of the
@@ -152,7 +177,7 @@ pub fn simulate(spec: &FleetSpec) -> Result<FleetReport, Error> {
 #[doc(hidden)]
 pub fn simulate_with_pack_cap(spec: &FleetSpec, max_packs: usize) -> Result<FleetReport, Error> {
     let plan = spec.plan(None)?;
-    sim::run_capped(&plan, max_packs, false)
+    sim::run_capped(&plan, max_packs, false, &ea_sweep::montecarlo::Silent)
 }
 
 /// [`simulate`] with every group's packs flown one [`ea_model::lifetime::Life`] per tail,
@@ -160,7 +185,7 @@ pub fn simulate_with_pack_cap(spec: &FleetSpec, max_packs: usize) -> Result<Flee
 #[doc(hidden)]
 pub fn simulate_with_lives(spec: &FleetSpec) -> Result<FleetReport, Error> {
     let plan = spec.plan(None)?;
-    sim::run_capped(&plan, sim::MAX_PACKS, true)
+    sim::run_capped(&plan, sim::MAX_PACKS, true, &ea_sweep::montecarlo::Silent)
 }
 
 /// A commented example fleet file that [`FleetSpec::from_toml`] accepts (`eaplan fleet init`).

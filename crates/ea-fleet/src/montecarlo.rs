@@ -99,6 +99,13 @@ pub fn simulate_draws(
     draws: &Draws,
     progress: &dyn Progress,
 ) -> Result<McStats, Error> {
+    // Refused up front when the draws imply too much work (crate::work).
+    let w = crate::work_estimate(spec)?;
+    crate::work::check(
+        w,
+        draws.count as f64 + 1.0,
+        &format!("({} draws + the nominal run)", draws.count),
+    )?;
     // The nominal fleet must be valid before any draw; it says which metrics the fleet has.
     let nominal = crate::simulate(spec)?;
     let metrics = fleet_metrics(&nominal.summary);
@@ -202,6 +209,16 @@ pub fn spares_for(
                 .into(),
         });
     }
+    // Refused up front when its first two evaluations alone imply too much work.
+    let w = crate::work_estimate(spec)?;
+    crate::work::check(
+        w,
+        2.0 * (draws.count as f64 + 1.0),
+        &format!(
+            "2 evaluations (the fewest a spares search makes) × ({} draws + the nominal run)",
+            draws.count
+        ),
+    )?;
     let mut evaluations = 0;
     let mut eval = |n: u32| {
         evaluations += 1;

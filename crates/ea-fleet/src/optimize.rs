@@ -209,6 +209,16 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
     let candidates = candidate_batteries(spec, &opts.batteries)?;
     let file = file_overrides(spec);
     let flown = flown_routes(spec);
+    // Refused up front when its fewest evaluations imply too much work (crate::work): the
+    // file, one pass over every flown route's grid and every group's candidates.
+    let fewest =
+        1 + flown.iter().filter(|&&f| f).count() * grid.len() + spec.group.len() * candidates.len();
+    let w = crate::work_estimate(spec)?;
+    crate::work::check(
+        w,
+        fewest as f64,
+        &format!("{fewest} fleet simulations, the fewest this search makes"),
+    )?;
     let dods = spec.route_dods()?;
     let start = start_speeds(spec, &file, &flown, &grid, &dods, opts)?;
     let eval = Eval {

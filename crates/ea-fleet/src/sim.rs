@@ -40,6 +40,7 @@ use ea_model::lifetime::{Life, Step, StopReason};
 use ea_model::mission::{AnyMission, NominalLeg};
 use ea_model::uncertainty::{DrawRng, StreamKey};
 use ea_model::with_law;
+use ea_sweep::montecarlo::{Progress, Silent};
 use ea_sweep::study::{EnvelopeSample, envelope_warnings_of};
 use rayon::prelude::*;
 
@@ -955,6 +956,11 @@ fn nominal_legs(g: &GroupPlan, days: u32) -> Option<Vec<NominalLeg>> {
         .collect()
 }
 
+/// Whether group `g` flies its packs in the vector lanes (else in the [`Life`] store).
+pub(crate) fn flies_in_lanes(g: &GroupPlan, days: u32) -> bool {
+    nominal_legs(g, days).is_some()
+}
+
 /// The engine of group `g`: vector lanes for nominal fixed legs, [`Life`]s otherwise (or
 /// always, with `lives`).
 fn engine<'p>(g: &'p GroupPlan, keys: &Keys, days: u32, lives: bool) -> Box<dyn Engine + 'p> {
@@ -990,12 +996,18 @@ fn quantiles(v: &mut [f64]) -> (f64, f64, f64) {
 
 /// Runs a validated plan.
 pub(crate) fn run(plan: &Plan) -> Result<FleetReport, Error> {
-    run_capped(plan, MAX_PACKS, false)
+    run_capped(plan, MAX_PACKS, false, &Silent)
 }
 
-/// [`run`] with another pack-row bound (tests), and with every group in the [`Life`] store
-/// when `lives` (tests of the vector lanes against it).
-pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<FleetReport, Error> {
+/// [`run`] with another pack-row bound (tests), with every group in the [`Life`] store when
+/// `lives` (tests of the vector lanes against it), reporting the days done to `progress` after
+/// every block (and stopping with [`ea_sweep::Error::Interrupted`] when it is cancelled).
+pub(crate) fn run_capped(
+    plan: &Plan,
+    max_packs: usize,
+    lives: bool,
+    progress: &dyn Progress,
+) -> Result<FleetReport, Error> {
     let days = plan.days;
     let ctx = Ctx {
         keys: plan.keys,
@@ -1033,6 +1045,10 @@ pub(crate) fn run_capped(plan: &Plan, max_packs: usize, lives: bool) -> Result<F
         }
         if b1.is_multiple_of(365) || b1 == days {
             book.year(plan, &mut engines, b1);
+        }
+        progress.advance(u64::from(b1 - b0 + 1));
+        if progress.cancelled() {
+            return Err(Error::Sweep(ea_sweep::Error::Interrupted));
         }
         b0 = b1 + 1;
     }

@@ -50,8 +50,8 @@ pub const MAX_YEARS: u32 = 100;
 pub const MAX_TAILS: u64 = 1_000_000;
 /// Most flights one tail may fly per day.
 pub const MAX_FLIGHTS_PER_DAY: u64 = 1_000;
-/// Most scheduled flights (tails × flying days × flights per day) in one horizon (≈ a minute of
-/// simulation on two cores).
+/// Most scheduled flights (tails × flying days × flights per day) in one horizon: a bound of
+/// the file itself; a run is limited further by the work it implies ([`crate::work`]).
 pub const MAX_SCHEDULED_FLIGHTS: u64 = 20_000_000_000;
 /// Largest `[fleet] tail_offset`: the place of a tail in the whole fleet (offset + index)
 /// keys its packs' variation as a 32-bit number ([`crate::sim::pack_normal`]).
@@ -321,6 +321,8 @@ pub(crate) struct Plan {
     pub fades: Vec<ea_model::params::NamedFade>,
     /// Route names in file order.
     pub routes: Vec<String>,
+    /// `[pack] steps_per_hour` of a voltage-aware pack (what a marched segment flight costs).
+    pub pack_steps_per_hour: Option<u32>,
 }
 
 impl Plan {
@@ -577,6 +579,11 @@ impl FleetSpec {
         scenario_of(self)
     }
 
+    /// Days of the horizon (365 × `[fleet] years`).
+    pub fn days(&self) -> u32 {
+        365 * self.fleet.years
+    }
+
     /// The tail names in fleet order (`<group>-1 … <group>-<tails>`, groups in file order).
     pub fn tail_names(&self) -> Vec<String> {
         self.group
@@ -660,6 +667,7 @@ impl FleetSpec {
             tails: tally.tails as usize,
             fades: frame.base_sc.fades.clone(),
             routes: self.route.iter().map(|r| r.name.clone()).collect(),
+            pack_steps_per_hour: self.pack.as_ref().map(|p| p.steps_per_hour),
         })
     }
 
