@@ -463,6 +463,21 @@ fn model_in(parent: Vec<Seg>, e: ModelError) -> KeyError {
     model_at(path, e)
 }
 
+/// `e` about `[[fade]]` number `i` (the model names it `fade.alpha` or `fade[name].alpha`):
+/// named and located as `fade[i].alpha`.
+fn fade_error(i: usize, e: ModelError) -> KeyError {
+    let (ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. }) = &e;
+    let rest = match field.strip_prefix("fade") {
+        Some(r) if r.starts_with('[') => r.split_once("].").map(|(_, r)| r.to_string()),
+        Some(r) => r.strip_prefix('.').map(str::to_string),
+        None => None,
+    };
+    match rest {
+        Some(rest) => model_in(vec![K("fade"), I(i)], renamed(e, rest)),
+        None => model(vec![K("fade"), I(i)], e),
+    }
+}
+
 /// `e` with its field named `field`.
 fn renamed(e: ModelError, field: String) -> ModelError {
     match e {
@@ -552,7 +567,7 @@ impl FleetSpec {
                 source_name: source_name.to_string(),
                 line,
                 column,
-                message: e.message().trim().replace('\n', " "),
+                message: parse_message(text, e.span().map(|s| s.start), e.message()),
             }
         })?;
         spec.source = Source {
@@ -650,8 +665,9 @@ impl FleetSpec {
         }
         if tally.scheduled == 0 {
             return Err(key_err(
-                vec![K("group"), I(0), K("days_per_week")],
-                "the fleet schedules no flight (days_per_week = 0 or per_day = 0 everywhere)",
+                vec![K("group")],
+                "the fleet schedules no flight (every group has days_per_week = 0 or per_day = 0 \
+                 in every flights entry)",
             ));
         }
         Ok(Plan {
@@ -695,14 +711,27 @@ impl FleetSpec {
         }
         let policy = DodPolicy::new(f.dod_max, f.dod_ref)
             .map_err(|e| model(vec![K("fleet"), K("dod_max")], e))?;
+        // Each [[fade]] alone first, so that an error names its index (`fade[1].alpha`).
+        for (i, fs) in self.fade.iter().enumerate() {
+            fs.validate().map_err(|e| fade_error(i, e))?;
+        }
         let base = scenario_of(self);
         let base_sc = base.validate().map_err(|e| {
-            let p = match &e {
-                ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. } => {
-                    field.clone()
+            let (ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. }) = &e;
+            match field.split_once('.') {
+                // `battery.capacity_ah`, `aircraft.mass_kg`, `pack.series`: the key it names
+                Some((t, _)) if ["aircraft", "battery", "pack"].contains(&t) => {
+                    model_in(Vec::new(), e)
                 }
-            };
-            model(vec![K(scenario_table(&p))], e)
+                _ => match self
+                    .fade
+                    .iter()
+                    .position(|f| field.starts_with(&format!("fade[{}]", f.name)))
+                {
+                    Some(i) => fade_error(i, e),
+                    None => model(vec![K(scenario_table(field))], e),
+                },
+            }
         })?;
         for (i, fs) in self.fade.iter().enumerate() {
             let path = || vec![K("fade"), I(i), K("calendar_per_sqrt_day")];
@@ -1121,7 +1150,18 @@ impl FleetSpec {
                 let leg_km = leg_km.unwrap_or(0.0);
                 let v = ov.map(|o| o.speeds_kmh[ri]).or(r.speed_kmh).unwrap_or(0.0);
                 let leg = route_mission(sc, leg_km, v, policy.dod_max(), self.fleet.dod_ref)
-                    .map_err(|e| model(at.clone(), e))?;
+                    .map_err(|e| {
+                        // the leg's and the speed's ranges are the route's keys
+                        let (ModelError::OutOfRange { field, .. }
+                        | ModelError::Invalid { field, .. }) = &e;
+                        match field.as_str() {
+                            "leg" => model_at(vec![K("route"), I(ri), K("leg_km")], e),
+                            "speed" if ov.is_none() => {
+                                model_at(vec![K("route"), I(ri), K("speed_kmh")], e)
+                            }
+                            _ => model(at.clone(), e),
+                        }
+                    })?;
                 (
                     leg,
                     Some(format!("{} km leg at {} km/h", fmt_num(leg_km), fmt_num(v))),
@@ -1239,6 +1279,73 @@ struct GroupLegs {
     slots: Vec<usize>,
     /// One of the routes flies a segment mission.
     segment_routes: bool,
+}
+
+/// The message of a TOML or type error at byte `at`: one line, prefixed with the key path the
+/// offending value has when the file parses as TOML (`fleet.years: invalid type: …`), numbers
+/// of more than 20 characters written as `1e308`, at most 300 characters.
+fn parse_message(text: &str, at: Option<usize>, message: &str) -> String {
+    let mut m = short_numbers(message.trim());
+    if let Some(path) = at.and_then(|o| path_at(text, o)) {
+        m = format!("{path}: {m}");
+    }
+    ea_sweep::request::shorten_message(&m)
+}
+
+/// `message` with every number quoted in backticks that is longer than 20 characters (a
+/// serde echo of `1e308` as 309 digits) written short ([`ea_model::error::number`]).
+fn short_numbers(message: &str) -> String {
+    let parts: Vec<&str> = message.split('`').collect();
+    parts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| match p.parse::<f64>() {
+            Ok(v) if i % 2 == 1 && p.len() > 20 => ea_model::error::number(v),
+            _ => p.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("`")
+}
+
+/// The dotted key path (`group[1].tails`) of the deepest key or array element whose key or
+/// value spans byte `offset` of `text`, when `text` parses as TOML. A table written under a
+/// header (`[fleet]`, `[[group]]`) has no span of its own: its keys are searched.
+fn path_at(text: &str, offset: usize) -> Option<String> {
+    use toml::de::{DeTable, DeValue};
+    fn spans(k: std::ops::Range<usize>, v: std::ops::Range<usize>, offset: usize) -> bool {
+        k.start <= offset && offset < v.end.max(k.end)
+    }
+    fn in_value(v: &DeValue, offset: usize, path: &mut Vec<Seg>) -> bool {
+        if let Some(t) = v.as_table() {
+            return in_table(t, offset, path);
+        }
+        if let Some(arr) = v.as_array() {
+            for (i, el) in arr.iter().enumerate() {
+                path.push(Seg::Index(i));
+                let sp = el.span();
+                // deeper when it can (an inline table), else the element itself
+                if in_value(el.get_ref(), offset, path) || (sp.start <= offset && offset < sp.end) {
+                    return true;
+                }
+                path.pop();
+            }
+        }
+        false
+    }
+    fn in_table(t: &DeTable, offset: usize, path: &mut Vec<Seg>) -> bool {
+        for (k, v) in t.iter() {
+            path.push(Seg::Name(k.get_ref().to_string()));
+            // deeper when it can, else this key (its value is where the offset is)
+            if in_value(v.get_ref(), offset, path) || spans(k.span(), v.span(), offset) {
+                return true;
+            }
+            path.pop();
+        }
+        false
+    }
+    let root = DeTable::parse(text).ok()?.into_inner();
+    let mut path = Vec::new();
+    (in_table(&root, offset, &mut path) && !path.is_empty()).then(|| path_str(&path))
 }
 
 /// Which top-level table a scenario error belongs to, from its dotted field name.
