@@ -631,3 +631,30 @@ fn g6_runs_beyond_the_work_limit_are_refused_before_they_start() {
         );
     }
 }
+
+/// G11 (the fleet's flag): `--spares-for -0.1`, `99%` and `2` get the flag's range, not clap's
+/// "unexpected argument '-0'" or "invalid float literal".
+#[test]
+fn g11_spares_for_out_of_range_gets_its_range() {
+    let dir = scratch("g11");
+    let f = fleet_with(&dir, "fleet.toml", &[]);
+    for v in ["-0.1", "99%", "2", "0", "x"] {
+        let e = usage_error(
+            &[
+                "fleet",
+                "optimize",
+                "--fleet",
+                f.to_str().unwrap(),
+                "--spares-for",
+                v,
+                "--draws",
+                "2",
+            ],
+            "expected a probability in (0, 1]",
+        );
+        assert!(
+            !e.contains("unexpected argument") && !e.contains("float literal"),
+            "{e}"
+        );
+    }
+}

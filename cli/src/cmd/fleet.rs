@@ -85,10 +85,25 @@ pub struct OptimizeArgs {
     /// Instead of the speed and battery search: the smallest `[spares] initial` with
     /// P(no flight lost) at least this probability over the Monte Carlo draws (`--draws`,
     /// default 1000), e.g. `0.99`.
-    #[arg(long, value_name = "P")]
+    #[arg(long, value_name = "P", allow_hyphen_values = true, value_parser = probability)]
     pub spares_for: Option<f64>,
     #[command(flatten)]
     pub mc: crate::montecarlo::McArgs,
+}
+
+/// `--spares-for`: a number (its range, (0, 1], is the library's to check: a negative value
+/// gets that message too, not clap's "unexpected argument").
+fn probability(s: &str) -> Result<f64, String> {
+    s.trim().parse().map_err(|_| {
+        format!(
+            "expected a probability in (0, 1], e.g. 0.99{}",
+            if s.trim_end().ends_with('%') {
+                " (a fraction, not a percentage)"
+            } else {
+                ""
+            }
+        )
+    })
 }
 
 fn load(path: &Path) -> Result<FleetSpec, CliError> {
