@@ -4,35 +4,19 @@
 //! F20 (cell sanitising), F22 (echoed values). Each runs the real binary.
 
 mod common;
-use common::{eaplan, usage_error};
+use common::{eaplan, json, run_with_deadline, stderr, stdout, usage_error};
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
 fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_eaplan")
 }
 
-fn stdout(o: &Output) -> String {
-    String::from_utf8(o.stdout.clone()).unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).unwrap()
-}
-
-fn json(o: &Output) -> serde_json::Value {
-    assert!(o.status.success(), "exit {:?}: {}", o.status, stderr(o));
-    serde_json::from_slice(&o.stdout).expect("JSON output")
-}
-
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("eaplan-audit-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch_dir("audit", name)
 }
 
 fn listing(dir: &Path) -> Vec<String> {
@@ -51,27 +35,6 @@ fn config_with(dir: &Path, name: &str, old: &str, new: &str) -> PathBuf {
     let path = dir.join(name);
     std::fs::write(&path, base.replacen(old, new, 1)).unwrap();
     path
-}
-
-/// Runs `cmd` with a deadline; a run past it is killed and fails the test.
-fn run_with_deadline(mut cmd: Command, deadline: Duration) -> Output {
-    let mut child = cmd
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > deadline {
-            child.kill().ok();
-            child.wait().ok();
-            panic!("{cmd:?} ran longer than {deadline:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
 }
 
 #[test]

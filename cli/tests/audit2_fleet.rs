@@ -3,34 +3,15 @@
 //! Each runs the real binary on `fleet init`'s example edited key by key (or on the VAH01
 //! protocol flown as a one-tail segment fleet), and holds the refusal to the shared rule of
 //! `common::refusal_of`: exit 2 (or 3), nothing on stdout, one line on stderr.
-// The helpers serve the findings below; each test uses some.
-#![allow(dead_code)]
 
 mod common;
-use common::{eaplan, refused_with, usage_error};
+use common::{eaplan, eaplan_with_deadline, json, refused_with, stderr, stdout, usage_error};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8(o.stdout.clone()).unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).unwrap()
-}
-
-fn json(o: &Output) -> serde_json::Value {
-    assert!(o.status.success(), "exit {:?}: {}", o.status, stderr(o));
-    serde_json::from_slice(&o.stdout).expect("JSON output")
-}
+use std::time::Duration;
 
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("eaplan-audit2-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch_dir("audit2", name)
 }
 
 /// `fleet init`'s example with each `(old, new)` replaced once, written to `dir/name`.
@@ -98,34 +79,12 @@ hourly_usd = 30.0
     p
 }
 
-/// Runs `eaplan args` with a deadline; a run past it is killed and fails the test.
-fn run_with_deadline(args: &[&str], deadline: Duration) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_eaplan"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > deadline {
-            child.kill().ok();
-            child.wait().ok();
-            panic!("{args:?} ran longer than {deadline:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
 #[test]
 fn g5_fleet_file_is_a_regular_file_of_at_most_16_mib() {
     for command in ["simulate", "optimize"] {
         if Path::new("/dev/zero").exists() {
             let args = ["fleet", command, "--fleet", "/dev/zero"];
-            let o = run_with_deadline(&args, Duration::from_secs(5));
+            let o = eaplan_with_deadline(&args, Duration::from_secs(5));
             refused_with(&o, &args, 2, "/dev/zero: is not a regular file");
         }
         let dir = scratch("g5");
@@ -519,7 +478,7 @@ fn g2_fleet_optimize_answers_inside_the_speed_range_or_warns() {
     let dir = scratch("g2");
     let f = fleet_with(&dir, "fleet.toml", &[]);
     let fs = f.to_str().unwrap();
-    let o = eaplan(&[
+    let args = [
         "fleet",
         "optimize",
         "--fleet",
@@ -528,9 +487,8 @@ fn g2_fleet_optimize_answers_inside_the_speed_range_or_warns() {
         "60..100:20",
         "--batteries",
         "sqrt,linear",
-        "--format",
-        "json",
-    ]);
+    ];
+    let o = eaplan(&[&args[..], &["--format", "json"]].concat());
     let v = json(&o);
     for r in v["routes"].as_array().unwrap() {
         let best = r["best_speed_kmh"].as_f64().unwrap();
@@ -555,16 +513,7 @@ fn g2_fleet_optimize_answers_inside_the_speed_range_or_warns() {
     let err = stderr(&o);
     assert_eq!(err.lines().count(), w.len(), "{err}");
     assert!(err.lines().all(|l| l.starts_with("warning: ")), "{err}");
-    let table = stdout(&eaplan(&[
-        "fleet",
-        "optimize",
-        "--fleet",
-        fs,
-        "--speed",
-        "60..100:20",
-        "--batteries",
-        "sqrt,linear",
-    ]));
+    let table = stdout(&eaplan(&args));
     assert!(
         table.contains("more than the file's speeds outside the range searched"),
         "{table}"
@@ -623,7 +572,7 @@ fn g6_runs_beyond_the_work_limit_are_refused_before_they_start() {
         &["fleet", "optimize", "--fleet", big],
     ];
     for args in runs {
-        let o = run_with_deadline(args, Duration::from_secs(10));
+        let o = eaplan_with_deadline(args, Duration::from_secs(10));
         let e = refused_with(&o, &args, 2, "flight-equivalents of work");
         assert!(
             e.contains("above the limit of 1e10: refused before it starts"),

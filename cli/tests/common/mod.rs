@@ -4,7 +4,8 @@
 #![allow(dead_code)]
 
 use std::fmt::Debug;
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
 
 /// Runs the `eaplan` binary of this build with `args`.
 pub fn eaplan(args: &[&str]) -> Output {
@@ -60,4 +61,57 @@ pub fn usage_error(args: &[&str], needle: &str) -> String {
 #[track_caller]
 pub fn usage_error_of(o: &Output, needle: &str) -> String {
     refused_with(o, &"the command", 2, needle)
+}
+
+/// Runs `cmd` with a deadline; a run past it is killed and fails the test (a limit is tested by
+/// its refusal coming before the work, not by waiting for the work).
+pub fn run_with_deadline(mut cmd: Command, deadline: Duration) -> Output {
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if start.elapsed() > deadline {
+            child.kill().ok();
+            child.wait().ok();
+            panic!("{cmd:?} ran longer than {deadline:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// [`run_with_deadline`] of `eaplan args`.
+pub fn eaplan_with_deadline(args: &[&str], deadline: Duration) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_eaplan"));
+    cmd.args(args);
+    run_with_deadline(cmd, deadline)
+}
+
+/// What `o` printed on stdout.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+/// What `o` printed on stderr.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8(o.stderr.clone()).unwrap()
+}
+
+/// The JSON document `o` printed (it must have succeeded).
+pub fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "exit {:?}: {}", o.status, stderr(o));
+    serde_json::from_slice(&o.stdout).expect("JSON output")
+}
+
+/// A fresh scratch directory `eaplan-<tag>-<name>-<pid>` for one test.
+pub fn scratch_dir(tag: &str, name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("eaplan-{tag}-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
 }

@@ -808,6 +808,19 @@ struct YearTotals {
     orders_usd: f64,
 }
 
+impl YearTotals {
+    /// Adds `o` (a tail's year, or a year) to these totals.
+    fn add(&mut self, o: &YearTotals) {
+        self.flights += o.flights;
+        self.lost += o.lost;
+        self.replacements += o.replacements;
+        self.duration_s += o.duration_s;
+        self.distance_m += o.distance_m;
+        self.energy_j += o.energy_j;
+        self.orders_usd += o.orders_usd;
+    }
+}
+
 fn lost_between(days_per_week: u32, slots: u32, from: (u32, u32), to_day: u32) -> u64 {
     // Flights scheduled from (day, slot) of `from` up to the end of day `to_day − 1`.
     let mut n = 0u64;
@@ -875,13 +888,15 @@ impl<S: Store> Engine for GroupSim<'_, S> {
                 m.grounded = Some((day_end + 1, 0));
             }
             let a = std::mem::take(&mut m.acc);
-            y.flights += a.flights;
-            y.lost += a.lost;
-            y.replacements += a.replacements;
-            y.duration_s += a.duration_s;
-            y.distance_m += a.distance_m;
-            y.energy_j += a.energy_j;
-            y.orders_usd += a.retirements as f64 * g.price_usd;
+            y.add(&YearTotals {
+                flights: a.flights,
+                lost: a.lost,
+                replacements: a.replacements,
+                duration_s: a.duration_s,
+                distance_m: a.distance_m,
+                energy_j: a.energy_j,
+                orders_usd: a.retirements as f64 * g.price_usd,
+            });
         }
     }
 
@@ -1263,14 +1278,7 @@ impl Book {
             min_soh_end: min,
             cost_usd: cost,
         });
-        let t = &mut self.tot;
-        t.flights += y.flights;
-        t.lost += y.lost;
-        t.replacements += y.replacements;
-        t.duration_s += y.duration_s;
-        t.distance_m += y.distance_m;
-        t.energy_j += y.energy_j;
-        t.orders_usd += y.orders_usd;
+        self.tot.add(&y);
     }
 }
 
