@@ -21,7 +21,8 @@
 //! nominal run and N draws); `fleet optimize` when `W` times its fewest evaluations (the file,
 //! one pass over every flown route's speed grid and every group's candidate batteries) is; a
 //! spares search when `W` times its first two evaluations of `N` draws is. [`MAX_WORK`] = 10¹⁰
-//! is about five minutes of the slowest work above on that machine (a large nominal fleet);
+//! is about five minutes of the slowest work above on that machine under load, 1.5 minutes
+//! without (10⁶ tails × 1 year of the `fleet init` schedule, 2.4·10⁹, ran in 23 s and 650 MB);
 //! accepted runs that last show their progress.
 
 use crate::Error;
