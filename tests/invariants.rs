@@ -79,7 +79,7 @@ fn optimizer_agrees_with_dense_grid() {
                     let (_, l) = full_discharge_lifetime(&s, f, v, &opts).unwrap();
                     let val = match objective {
                         Objective::Endurance => l.total_duration_s,
-                        Objective::Range => l.total_distance_m,
+                        Objective::Range | Objective::Flights => l.total_distance_m,
                     };
                     (v, val)
                 })

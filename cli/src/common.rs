@@ -6,9 +6,12 @@ use std::path::PathBuf;
 
 use ea_model::lifetime::{DEFAULT_MAX_CYCLES, MAX_CYCLES_LIMIT};
 use ea_model::mission::{DodRef, FixedLegSpec, MissionSpec};
+use ea_sweep::montecarlo::Silent;
 use ea_sweep::request::{PackRequest, Request, Resolved, ScenarioSource};
+use ea_sweep::study::{Question, Study};
 
 use crate::error::CliError;
+use crate::montecarlo::McArgs;
 use crate::output::Format;
 use crate::units;
 
@@ -76,36 +79,32 @@ impl ScenarioArgs {
     pub fn resolve_mission(&self, m: &MissionArgs) -> Result<Resolved, CliError> {
         let mut req = self.request(m.spec()?);
         req.mission_from_file = m.mission.is_none();
-        Ok(noted(req.resolve()?))
+        Ok(req.resolve()?)
     }
 }
 
-/// Records which built-in defaults a partial scenario file used (a note on stderr).
-fn noted(r: Resolved) -> Resolved {
-    {
-        if !r.defaults_used.is_empty() {
-            crate::output::note(format!(
-                "the scenario file leaves out {}: the built-in defaults fill them (eaplan config --default prints them)",
-                r.defaults_used.join(", ")
-            ));
-        }
-    }
-    r
-}
-
-/// Records the model-validity warnings (stall, C-rate) of `req` at `speeds_kmh`, building the
-/// missions for them. Studies give their own warnings from the missions they built
-/// (`ea_sweep::study::study_warnings`); this is for where no study is at hand (`lifetime
-/// --draws`, before the draws).
+/// Asks `question` of `req` (with the draws of `mc`) through the library's one `Study`, and
+/// renders its answer as `out` asks; `all` shows the detail tables.
 ///
 /// # Errors
-/// The missions cannot be built (the same error the study itself would give).
-pub fn warn_plausibility(req: &Resolved, speeds_kmh: &[f64]) -> Result<(), CliError> {
-    let missions = ea_sweep::study::missions(&req.scenario, &req.mission, speeds_kmh)?;
-    for w in ea_sweep::study::plausibility_warnings(&req.scenario, &missions, speeds_kmh) {
-        crate::output::warn(w);
+/// What the library refuses or fails with, mapped by its kind; an interrupted run (exit 130).
+pub fn study(
+    req: Resolved,
+    question: Question,
+    mc: &McArgs,
+    out: &OutputArgs,
+    all: bool,
+) -> Result<String, CliError> {
+    let draws = mc.draws()?;
+    let mut study = Study::new(req, question, draws)?;
+    if out.plot.is_some() {
+        study = study.with_figure()?;
     }
-    Ok(())
+    let answer = match draws {
+        Some(d) => crate::montecarlo::with_progress(&d, |p| study.run(p))?,
+        None => study.run(&Silent)?,
+    };
+    crate::render::answer(&answer, out.format, all, out.plot.as_deref())
 }
 
 /// The mission flown every cycle.
@@ -173,13 +172,12 @@ impl MissionArgs {
                     ));
                 };
                 let d = FixedLegSpec::default();
-                let m = MissionSpec::FixedLeg(FixedLegSpec {
+                // Validated once, with the whole request (`Request::resolve`).
+                Ok(MissionSpec::FixedLeg(FixedLegSpec {
                     leg_km,
                     dod_max: self.dod_max.unwrap_or(d.dod_max),
                     dod_ref: self.dod_ref.unwrap_or(d.dod_ref),
-                });
-                m.validate()?;
-                Ok(m)
+                }))
             }
         }
     }

@@ -18,7 +18,10 @@ use std::path::{Path, PathBuf};
 
 use ea_sweep::lifetime::CycleRow;
 use ea_sweep::optimize::{Objective, OptimumRow};
+use ea_sweep::study::Figure as Data;
 use ea_sweep::sweep::SweepRow;
+use ea_sweep::uam::{GridOptimum, UamHistory};
+use ea_sweep::words::{fraction_percent as pct, human_number as num};
 
 use crate::error::CliError;
 use crate::plot::{Figure, Layout, Marker, Panel, Series, render_svg, write_atomic};
@@ -94,11 +97,13 @@ pub fn finish(
 fn totals_panel(rows: &[SweepRow], objective: Objective, optima: Option<&[OptimumRow]>) -> Panel {
     let (title, y_label) = match objective {
         Objective::Endurance => ("Total lifetime endurance (Fig. 2)", "total endurance (h)"),
-        Objective::Range => ("Total lifetime range (Fig. 4)", "total range (km)"),
+        Objective::Range | Objective::Flights => {
+            ("Total lifetime range (Fig. 4)", "total range (km)")
+        }
     };
     let value = |r: &SweepRow| match objective {
         Objective::Endurance => r.total_endurance_h,
-        Objective::Range => r.total_range_km,
+        Objective::Range | Objective::Flights => r.total_range_km,
     };
     let mut p = Panel::new(title, "cruise speed (km/h)", y_label);
     let multi_cap = rows.iter().any(|r| r.capacity_ah != rows[0].capacity_ah);
@@ -131,7 +136,7 @@ fn totals_panel(rows: &[SweepRow], objective: Objective, optima: Option<&[Optimu
                     {
                         let y = match objective {
                             Objective::Endurance => o.total_endurance_h,
-                            Objective::Range => o.total_range_km,
+                            Objective::Range | Objective::Flights => o.total_range_km,
                         };
                         p.markers.push(Marker::new(
                             o.speed_kmh,
@@ -148,6 +153,112 @@ fn totals_panel(rows: &[SweepRow], objective: Objective, optima: Option<&[Optimu
                 }
             }
             p.series.push(Series::new(label, pts));
+        }
+    }
+    p
+}
+
+/// The figure of a study's answer (`--plot` on `lifetime`, `sweep`, `optimize`).
+pub fn figure(data: &Data) -> Figure {
+    match data {
+        Data::Sweep(rows) => sweep_figure(rows),
+        Data::Optimum {
+            scan,
+            optima,
+            objective,
+        } => optimize_figure(scan, optima, *objective),
+        Data::Cycles { rows, speed_kmh } => lifetime_figure(rows, *speed_kmh),
+        Data::FixedLegOptimum { optimum, history } => Figure {
+            panels: vec![flights_panel(optimum), dod_panel(history, "(b) ", false)],
+            layout: Layout::SideBySide,
+        },
+        Data::FixedLegHistory(h) => Figure::single(dod_panel(h, "", true)),
+    }
+}
+
+/// Fig. 6(a): flights to end of life vs cruise speed, one line per scenario over the feasible
+/// speeds, the crossovers as dashed lines and the best (scenario, speed) marked.
+fn flights_panel(r: &GridOptimum) -> Panel {
+    let title = match &r.mission {
+        ea_model::mission::MissionSpec::FixedLeg(m) => format!(
+            "(a) Flights to end of life, {} km leg, DOD ≤ {} (Fig. 6a)",
+            num(m.leg_km),
+            pct(m.dod_max)
+        ),
+        other => format!("(a) Flights to end of life, {} mission", other.kind_name()),
+    };
+    let mut p = Panel::new(title, "cruise speed (km/h)", "flights to end of life");
+    for (j, name) in r.scenario_names.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = r
+            .per_speed
+            .iter()
+            .filter(|row| row.scenarios[j].feasible())
+            .map(|row| (row.speed_kmh, row.scenarios[j].flights as f64))
+            .collect();
+        if !pts.is_empty() {
+            p.series.push(Series::new(name.as_str(), pts));
+        }
+    }
+    // The crossovers into and out of the overall best scenario (labels of all of them would
+    // overlap where the band edges change within a few km/h).
+    for c in r
+        .crossovers
+        .iter()
+        .filter(|c| c.from == r.best.scenario || c.to == r.best.scenario)
+    {
+        // The dashed line marks the speed; the label goes on a marker where the lines cross,
+        // placed clear of the legend and the other labels.
+        p.vlines.push((c.speed_kmh, String::new()));
+        if let Some(row) = r.row_near(c.speed_kmh, 0.0) {
+            let at = row.scenarios.iter().map(|o| o.flights).max().unwrap_or(0);
+            p.markers.push(Marker::new(
+                c.speed_kmh,
+                at as f64,
+                format!("{} → {} at {} km/h", c.from, c.to, num(c.speed_kmh)),
+            ));
+        }
+    }
+    p.markers.push(Marker::new(
+        r.best.speed_kmh,
+        r.best.flights as f64,
+        format!(
+            "most flights: {} at {} km/h",
+            r.best.scenario,
+            num(r.best.speed_kmh)
+        ),
+    ));
+    p
+}
+
+/// Fig. 6(b): DOD of every flight, one line per scenario; with `mark_ends`, the last flight of
+/// each is marked with its count.
+fn dod_panel(h: &UamHistory, tag: &str, mark_ends: bool) -> Panel {
+    let mut p = Panel::new(
+        format!(
+            "{tag}DOD history at {} km/h, {} km leg (Fig. 6b)",
+            num(h.speed_kmh),
+            num(h.mission.leg_km)
+        ),
+        "flight",
+        "depth of discharge (%)",
+    );
+    for sh in &h.scenarios {
+        let pts = thin(
+            sh.flights
+                .iter()
+                .map(|f| (f.flight as f64, 100.0 * f.dod))
+                .collect(),
+        );
+        if let Some(&(x, y)) = pts.last().filter(|_| mark_ends) {
+            p.markers.push(Marker::new(
+                x,
+                y,
+                format!("{}: {} flights", sh.outcome.scenario, sh.outcome.flights),
+            ));
+        }
+        if !pts.is_empty() {
+            p.series
+                .push(Series::new(sh.outcome.scenario.as_str(), pts));
         }
     }
     p

@@ -17,6 +17,7 @@ mod figures;
 mod montecarlo;
 mod output;
 mod plot;
+mod render;
 mod units;
 
 use std::io::Write;

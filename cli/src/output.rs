@@ -266,22 +266,7 @@ pub fn table<T: Serialize>(rows: &[T]) -> Result<String, CliError> {
     Ok(out)
 }
 
-/// Formats one number for a human: four significant figures after the point for small values,
-/// fewer for large ones.
-pub fn human_number(x: f64) -> String {
-    let a = x.abs();
-    if x == x.trunc() && a < 1e15 {
-        format!("{x:.0}")
-    } else if a >= 1e6 {
-        format!("{x:.4e}")
-    } else if a >= 100.0 {
-        format!("{x:.2}")
-    } else if a >= 1.0 {
-        format!("{x:.4}")
-    } else {
-        format!("{x:.5}")
-    }
-}
+pub use ea_sweep::words::human_number;
 
 fn cell(v: &Value) -> (String, bool) {
     match v {

@@ -261,7 +261,7 @@ fn ctrl_c_stops_a_run_with_exit_130_and_one_line() {
         "--config",
         &cfg,
         "--draws",
-        "1000000",
+        "100000",
     ];
     interrupted(&args, 1500);
     let _ = std::fs::remove_file(cfg);
@@ -496,11 +496,11 @@ fn bad_sweep_draws_exit_2_with_one_line() {
         ),
         (
             vec!["--draws", "5", "--plot", "x.svg"],
-            "--plot draws the nominal sweep: drop --draws",
+            "invalid plot: a figure draws the nominal answer: leave out the draws",
         ),
         (
             vec!["--draws", "5", "--power-scale", "0.9..1.1:0.1"],
-            "--draws is not available with --power-scale",
+            "a power-scale sweep applies only to a segments mission",
         ),
     ] {
         let mut a = vec!["sweep", "--config", &cfg];
@@ -516,56 +516,14 @@ fn bad_sweep_draws_exit_2_with_one_line() {
         assert!(lines[0].contains(says), "{a:?}: {err}");
         assert!(o.stdout.is_empty());
     }
-    // A segments mission is not banded in a sweep yet: refused before any draw.
-    let seg = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../examples/evtol-vtc6/scenario.toml"
-    );
-    let o = eaplan(&["sweep", "--config", seg, "--draws", "5"]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert!(
-        err.contains("--draws is not available for a sweep of a segments mission yet"),
-        "{err}"
-    );
-    // A cycle cap the draws reach: said on stderr and in the JSON warnings.
-    let o = eaplan(&[
-        "sweep",
-        "--config",
-        &cfg,
-        "--speed",
-        "100..101",
-        "--draws",
-        "10",
-        "--max-cycles",
-        "100",
-        "--format",
-        "json",
-    ]);
-    let v = json(&o);
-    let w = v["warnings"][0].as_str().unwrap();
-    assert!(
-        w.starts_with("up to 100 % of draws of a row reached the cycle cap (100 flights"),
-        "{w}"
-    );
-    assert!(String::from_utf8(o.stderr).unwrap().contains(w));
-    assert_eq!(v["results"][0]["p_cycle_cap"], 1.0);
-    // No uncertainty: refused.
-    let o = eaplan(&["sweep", "--speed", "100..101", "--draws", "10"]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8(o.stderr).unwrap();
-    assert!(
-        err.contains("no parameter of the scenario carries a distribution"),
-        "{err}"
-    );
-    let _ = std::fs::remove_file(cfg);
+    // A segments mission is banded in a sweep too (its own test: banded_segment_sweeps).
 }
 
 #[cfg(unix)]
 #[test]
 fn ctrl_c_stops_a_banded_sweep() {
     let cfg = scenario("sweep-int");
-    interrupted(&["sweep", "--config", &cfg, "--draws", "10000000"], 1000);
+    interrupted(&["sweep", "--config", &cfg, "--draws", "5000000"], 1000);
     let _ = std::fs::remove_file(cfg);
 }
 

@@ -310,7 +310,7 @@ fn bad_input_is_one_line_exit_2() {
         ),
         (
             &[UAM[0], UAM[1], UAM[2], UAM[3], "--objective", "range"],
-            "--objective applies only",
+            "invalid objective: range applies only to the full-discharge mission",
         ),
         (&["--leg", "50km"], "--leg applies only to --mission uam"),
         (

@@ -7,4 +7,3 @@ pub mod fleet;
 pub mod lifetime;
 pub mod optimize;
 pub mod sweep;
-pub mod uam;

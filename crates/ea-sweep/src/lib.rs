@@ -50,8 +50,10 @@ pub mod request;
 pub mod study;
 pub mod sweep;
 pub mod sweep_bands;
+pub mod table;
 pub mod uam;
 pub mod warnings;
+pub mod words;
 
 pub use error::{Error, ErrorKind};
 

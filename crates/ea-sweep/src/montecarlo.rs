@@ -476,7 +476,7 @@ pub fn optimize_full_discharge(
             let r = optimize_scenario(s, f, objective, bounds, &options)?;
             let score = match objective {
                 Objective::Endurance => r.total_endurance_h,
-                Objective::Range => r.total_range_km,
+                Objective::Range | Objective::Flights => r.total_range_km,
             };
             if score > best.0 {
                 best = (score, i);
@@ -495,7 +495,28 @@ pub fn optimize_full_discharge(
     })
 }
 
-/// Bands on the fixed-leg optimisation of `req` over `speeds_kmh`:
+/// Bands on the fixed-leg optimisation of `req` with the leg `mission` over `speeds_kmh`:
+/// [`optimize_grid`] on that leg (kept for one release; the leg is `req`'s own mission in
+/// every caller of the library's [`crate::study::Study`]).
+///
+/// # Errors
+/// As [`optimize_grid`].
+pub fn optimize_uam(
+    req: &Resolved,
+    mission: &FixedLegSpec,
+    speeds_kmh: &[f64],
+    nominal_best_kmh: f64,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<McStats, Error> {
+    let mut r = req.clone();
+    r.mission = MissionSpec::FixedLeg(*mission);
+    optimize_grid(&r, speeds_kmh, nominal_best_kmh, draws, progress)
+}
+
+/// Bands on the grid optimisation of `req` (a fixed leg, or a segments mission whose cruise
+/// segments take the study speed) over `speeds_kmh` ([`crate::uam::grid_optimum`] on every
+/// draw):
 ///
 /// * row `best`: `speed_kmh`, `flights`, `distance_km` of the draw's best (scenario, speed);
 /// * per scenario: `best_speed_kmh` and `flights` at that scenario's own best speed, and
@@ -503,19 +524,19 @@ pub fn optimize_full_discharge(
 ///
 /// and the events `best:NAME` (the scenario is best overall on the draw),
 /// `best_at_nominal_speed:NAME` (it flies the most flights at `nominal_best_kmh`),
-/// `infeasible` (no speed flies the leg on the draw; its numbers are left out) and
+/// `infeasible` (no speed flies the mission on the draw; its numbers are left out) and
 /// `best_on_grid_edge` (the draw's best speed is the lowest or highest of `speeds_kmh`: with a
 /// narrowed grid, see [`window`], the true optimum may lie outside).
 ///
-/// Cost: every draw flies every speed × scenario (the default 151 × 3 ≈ 1.77 M flights, ≈ 8 ms
-/// on one core), so a narrowed grid around the nominal optimum ([`window`]) is the lever when
-/// many draws are needed.
+/// Cost: every draw flies every speed × scenario (the default fixed leg, 151 × 3 ≈ 1.77 M
+/// flights, ≈ 8 ms on one core; a segments flight is a march, about a thousand times dearer),
+/// so a narrowed grid around the nominal optimum ([`window`]) is the lever when many draws are
+/// needed.
 ///
 /// # Errors
 /// As [`lifetimes`].
-pub fn optimize_uam(
+pub fn optimize_grid(
     req: &Resolved,
-    mission: &FixedLegSpec,
     speeds_kmh: &[f64],
     nominal_best_kmh: f64,
     draws: &Draws,
@@ -547,15 +568,20 @@ pub fn optimize_uam(
     events.push("infeasible".into());
     events.push("best_on_grid_edge".into());
     let layout = Layout {
-        study: "optimize-uam".into(),
+        study: match req.mission {
+            MissionSpec::Segments(_) => "optimize-segments",
+            _ => "optimize-uam",
+        }
+        .into(),
         slots,
         events,
         parameters: sampler.parameters().to_vec(),
     };
     let options: LifetimeOptions = req.options;
+    let mission = &req.mission;
     let nf = names.len();
     run(&sampler, layout, draws, progress, |s, v, e| {
-        let o = match crate::uam::optimize_uam(s, mission, speeds_kmh, &options) {
+        let o = match crate::uam::grid_optimum(s, mission, speeds_kmh, &options) {
             Ok(o) => o,
             Err(err) if err.is_infeasible() => {
                 e[2 * nf] = true;

@@ -42,6 +42,9 @@ pub enum Objective {
     Endurance,
     /// Total lifetime distance.
     Range,
+    /// Flights to end of life (a fixed leg or a segments mission: on a grid of speeds,
+    /// [`crate::uam::grid_optimum`]).
+    Flights,
 }
 
 impl Objective {
@@ -50,6 +53,7 @@ impl Objective {
         match self {
             Objective::Endurance => "endurance",
             Objective::Range => "range",
+            Objective::Flights => "flights",
         }
     }
 }
@@ -134,7 +138,7 @@ impl Problem<'_> {
     fn pick(&self, duration_s: f64, distance_m: f64) -> f64 {
         match self.objective {
             Objective::Endurance => duration_s / 3600.0,
-            Objective::Range => distance_m / 1000.0,
+            Objective::Range | Objective::Flights => distance_m / 1000.0,
         }
     }
 }
@@ -316,6 +320,13 @@ pub fn optimize_checked(
     capacities_ah: &[f64],
     options: &LifetimeOptions,
 ) -> Result<(Vec<OptimumRow>, Vec<String>), Error> {
+    if objective == Objective::Flights {
+        return Err(Error::invalid(
+            "objective",
+            "flights applies to a fixed-leg or segments mission: a full discharge maximises the \
+             lifetime range or endurance",
+        ));
+    }
     let grid = speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh)?;
     let scenarios = scenarios_for_capacities(spec, capacities_ah)?;
     // The missions of the scan grid: checks the speeds and that a pack can start somewhere

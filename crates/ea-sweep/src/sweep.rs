@@ -399,6 +399,37 @@ mod tests {
 /// Most power scales one segments sweep may evaluate.
 pub const MAX_POWER_SCALES: usize = 10_000;
 
+/// Power scales `start, start + step, …, ≤ end` (no unit), computed as `start + i·step`.
+///
+/// # Errors
+/// Non-finite or non-positive values, `start > end`, or more than [`MAX_POWER_SCALES`] points.
+pub fn scale_grid((start, end, step): (f64, f64, f64)) -> Result<Vec<f64>, Error> {
+    for (name, v) in [("start", start), ("end", end), ("step", step)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(Error::invalid(
+                "power_scale",
+                format!("range {name} = {v}: expected a finite number > 0"),
+            ));
+        }
+    }
+    if start > end {
+        return Err(Error::invalid(
+            "power_scale",
+            format!("range start {start} is above its end {end}"),
+        ));
+    }
+    let n = ((end - start) / step + 1e-9).floor() + 1.0;
+    if n > MAX_POWER_SCALES as f64 {
+        return Err(Error::invalid(
+            "power_scale",
+            format!("range has {n:.0} points: give 1 to {MAX_POWER_SCALES} power scales"),
+        ));
+    }
+    Ok((0..n as usize)
+        .map(|k| ((start + k as f64 * step) * 1e9).round() / 1e9)
+        .collect())
+}
+
 /// The lives of every fade scenario of `scenario` on the segments `mission` with its powers
 /// multiplied by each of `scales` (on top of its own `power_scale`): scale-major, then scenario
 /// order. `speed_kmh` is the study speed for cruise segments without their own.
@@ -437,24 +468,7 @@ pub fn sweep_power_scale_checked(
             ),
         ));
     }
-    let built: Vec<(f64, AnyMission)> = scales
-        .iter()
-        .map(|&k| {
-            let k = ea_model::error::in_range("power_scale", k, "", 1e-6, 1e6)?;
-            let spec = MissionSpec::Segments(ea_model::mission::SegmentsSpec {
-                power_scale: mission.power_scale * k,
-                ..mission.clone()
-            });
-            crate::study::check_resistance(scenario, &spec)?;
-            let m = match speed_kmh {
-                Some(v) => {
-                    spec.build(scenario, kmh_to_ms(crate::study::check_speed("speed", v)?))?
-                }
-                None => spec.build_without_speed(scenario)?,
-            };
-            Ok((mission.power_scale * k, m))
-        })
-        .collect::<Result<_, Error>>()?;
+    let built = power_scaled_missions(scenario, mission, scales, speed_kmh)?;
     if built.iter().all(|(_, m)| !m.can_start()) {
         crate::study::check_first_flight(&built[0].1)?;
     }
@@ -477,6 +491,40 @@ pub fn sweep_power_scale_checked(
     let spec = MissionSpec::Segments(mission.clone());
     let warnings = crate::study::study_warnings(scenario, &spec, None, &missions, &lives);
     Ok((rows, warnings))
+}
+
+/// The segments `mission` with its powers multiplied by each of `scales` (on top of its own
+/// `power_scale`), built for `scenario` at the study speed `speed_kmh` (for cruise segments
+/// without their own): `(power_scale, mission)` per scale, in order.
+///
+/// # Errors
+/// A scale outside `1e-6..=1e6`, a resistance law on the scenario's fades that the mission
+/// cannot fly, an invalid mission, or a speed needed but missing or out of range.
+pub fn power_scaled_missions(
+    scenario: &Scenario,
+    mission: &ea_model::mission::SegmentsSpec,
+    scales: &[f64],
+    speed_kmh: Option<f64>,
+) -> Result<Vec<(f64, AnyMission)>, Error> {
+    let speed_ms = speed_kmh
+        .map(|v| crate::study::check_speed("speed", v).map(kmh_to_ms))
+        .transpose()?;
+    scales
+        .iter()
+        .map(|&k| {
+            let k = ea_model::error::in_range("power_scale", k, "", 1e-6, 1e6)?;
+            let spec = MissionSpec::Segments(ea_model::mission::SegmentsSpec {
+                power_scale: mission.power_scale * k,
+                ..mission.clone()
+            });
+            crate::study::check_resistance(scenario, &spec)?;
+            let m = match speed_ms {
+                Some(v) => spec.build(scenario, v)?,
+                None => spec.build_without_speed(scenario)?,
+            };
+            Ok((mission.power_scale * k, m))
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
 //! Monte Carlo bands on a sweep (issue 12): P10/P50/P90 of every number of every row of
-//! `eaplan sweep` (fade scenario × speed), on the full-discharge mission or a fixed leg.
+//! `eaplan sweep` (fade scenario × speed, or × power scale), on any mission.
 //!
 //! Draw `k` builds the scenario of [`ScenarioSampler::draw`]`(seed, k)` (the one counter-based
 //! stream of [`ea_model::uncertainty::DrawRng::for_draw`]), flies the whole sweep on it through
@@ -10,16 +10,20 @@
 //! on `(scenario, speeds, seed, draws)`, not on threads or chunks, and nothing is kept per draw.
 //!
 //! Rows are named `SCENARIO@SPEED` (the speed in km/h, shortest round-trip decimal, see
-//! [`row_name`]), scenario-major then speed, the order of [`crate::sweep::sweep_mission`].
-//! Metrics: [`FULL_DISCHARGE_METRICS`] or [`LEG_METRICS`] (the numeric fields of
-//! [`crate::sweep::SweepRow`] and [`crate::sweep::LegRow`] that a draw can change). Events per
-//! row: `cycle_cap:ROW` (the life hit the cycle cap: its totals are lower bounds), and on a
-//! fixed leg also `dod_limit:ROW` and `infeasible:ROW` (the first leg needs more than the DOD
-//! limit: the draw counts 0 flights and 0 km, as the nominal row does, and no DOD).
+//! [`row_name`]), scenario-major then speed, the order of [`crate::sweep::sweep_mission`]; a
+//! power-scale sweep names them `SCENARIO@xSCALE` ([`scale_row_name`]). Metrics:
+//! [`FULL_DISCHARGE_METRICS`], [`LEG_METRICS`] or [`SEGMENTS_METRICS`] (the numeric fields of
+//! [`crate::sweep::SweepRow`], [`crate::sweep::LegRow`] and [`crate::sweep::SegmentsRow`] that a
+//! draw can change). Events per row: `cycle_cap:ROW` (the life hit the cycle cap: its totals are
+//! lower bounds), and on a fixed leg or segments also `dod_limit:ROW` and `infeasible:ROW` (the
+//! first flight cannot be flown on the drawn new pack: the draw counts 0 flights, as the nominal
+//! row does, and no DOD), and on segments `voltage_cutoff:ROW` (the life ended at the cutoff
+//! voltage).
 //!
 //! Limits: at most [`MAX_BAND_ROWS`] rows (each row holds a sketch per metric, a few kB), plus
 //! the limits of [`crate::montecarlo`].
 
+use ea_model::lifetime::StopReason;
 use ea_model::mission::{AnyMission, MissionSpec};
 use ea_model::uncertain::ScenarioSampler;
 use ea_model::units::COULOMB_PER_AH;
@@ -51,84 +55,186 @@ pub const LEG_METRICS: [&str; 5] = [
     "last_dod",
 ];
 
+/// Banded numbers of a segments sweep row ([`crate::sweep::SegmentsRow`]).
+pub const SEGMENTS_METRICS: [&str; 7] = [
+    "capacity_ah",
+    "flights",
+    "total_duration_h",
+    "first_dod",
+    "last_dod",
+    "final_soh",
+    "final_resistance_factor",
+];
+
 /// The statistics' row name of `scenario` at `speed_kmh`: `sqrt@100`.
 pub fn row_name(scenario: &str, speed_kmh: f64) -> String {
     format!("{scenario}@{speed_kmh}")
 }
 
+/// The statistics' row name of `scenario` at power scale `scale`: `vah01@x1.1`.
+pub fn scale_row_name(scenario: &str, scale: f64) -> String {
+    format!("{scenario}@x{scale}")
+}
+
+/// What a banded sweep varies.
+#[derive(Debug, Clone, Copy)]
+pub enum BandAxis<'a> {
+    /// The cruise speeds, km/h.
+    Speeds(&'a [f64]),
+    /// Factors on every segment's power (a segments mission), at the study speed for cruise
+    /// segments without their own.
+    PowerScales {
+        /// The factors (on top of the mission's own `power_scale`).
+        scales: &'a [f64],
+        /// The study speed, km/h.
+        speed_kmh: Option<f64>,
+    },
+}
+
 /// Bands on every row of the sweep of `req` (its mission: full discharge or a fixed leg) over
-/// `speeds_kmh`: rows [`row_name`], metrics [`FULL_DISCHARGE_METRICS`] or [`LEG_METRICS`], events
-/// as in the module docs.
+/// `speeds_kmh`: [`sweep_axis`] over speeds.
 ///
 /// # Errors
-/// Bad draws or counts, no uncertain parameter, invalid speeds, more than [`MAX_BAND_ROWS`] rows,
-/// a segments mission (not banded yet), a draw outside the physical ranges, or
-/// [`Error::Interrupted`].
+/// As [`sweep_axis`].
 pub fn sweep(
     req: &Resolved,
     speeds_kmh: &[f64],
     draws: &Draws,
     progress: &dyn Progress,
 ) -> Result<McStats, Error> {
-    let sampler: ScenarioSampler = sampler(&req.spec)?;
-    crate::study::check_speeds(speeds_kmh)?;
-    let leg = match &req.mission {
-        MissionSpec::FullDischarge => false,
-        MissionSpec::FixedLeg(_) => true,
-        MissionSpec::Segments(_) => {
-            return Err(Error::invalid(
-                "draws",
-                "a banded sweep flies the full-discharge or the fixed-leg mission; segment \
-                 missions are not banded in a sweep yet",
-            ));
-        }
-    };
-    let names: Vec<&str> = req.scenario.fades.iter().map(|f| f.name.as_str()).collect();
-    let rows = names.len() * speeds_kmh.len();
+    sweep_axis(req, BandAxis::Speeds(speeds_kmh), draws, progress)
+}
+
+/// The rows of a banded sweep: more than [`MAX_BAND_ROWS`] is refused.
+///
+/// # Errors
+/// Too many rows.
+pub fn check_band_rows(scenarios: usize, points: usize, what: &str) -> Result<(), Error> {
+    let rows = scenarios * points;
     if rows > MAX_BAND_ROWS {
         return Err(Error::invalid(
-            "speed",
+            what,
             format!(
-                "{} scenarios × {} speeds = {rows} rows: a banded sweep accepts at most \
-                 {MAX_BAND_ROWS} (narrow or coarsen --speed)",
-                names.len(),
-                speeds_kmh.len()
+                "{scenarios} scenarios × {points} {what}s = {rows} rows: a banded sweep accepts \
+                 at most {MAX_BAND_ROWS} (narrow or coarsen the {what} range)"
             ),
         ));
     }
-    let metrics: &[&str] = if leg {
-        &LEG_METRICS
-    } else {
-        &FULL_DISCHARGE_METRICS
+    Ok(())
+}
+
+/// Bands on every row of the sweep of `req` (any mission) over `axis`: rows [`row_name`] or
+/// [`scale_row_name`], metrics and events as in the module docs.
+///
+/// # Errors
+/// Bad draws or counts, no uncertain parameter, invalid speeds or scales, more than
+/// [`MAX_BAND_ROWS`] rows, a power-scale axis on another mission than segments, a draw outside
+/// the physical ranges, or [`Error::Interrupted`].
+pub fn sweep_axis(
+    req: &Resolved,
+    axis: BandAxis<'_>,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<McStats, Error> {
+    let sampler: ScenarioSampler = sampler(&req.spec)?;
+    #[derive(Clone, Copy, PartialEq)]
+    enum Kind {
+        Full,
+        Leg,
+        Segments,
+    }
+    let kind = match &req.mission {
+        MissionSpec::FullDischarge => Kind::Full,
+        MissionSpec::FixedLeg(_) => Kind::Leg,
+        MissionSpec::Segments(_) => Kind::Segments,
     };
-    let kinds: &[&str] = if leg {
-        &["cycle_cap", "dod_limit", "infeasible"]
-    } else {
-        &["cycle_cap"]
+    let (points, what): (Vec<f64>, &str) = match axis {
+        BandAxis::Speeds(v) => {
+            crate::study::check_speeds(v)?;
+            (v.to_vec(), "speed")
+        }
+        BandAxis::PowerScales { scales, .. } => {
+            if kind != Kind::Segments {
+                return Err(Error::invalid(
+                    "power_scale",
+                    "a power-scale sweep applies only to a segments mission ([mission] kind = \
+                     \"segments\")",
+                ));
+            }
+            (scales.to_vec(), "power scale")
+        }
     };
+    let names: Vec<&str> = req.scenario.fades.iter().map(|f| f.name.as_str()).collect();
+    check_band_rows(names.len(), points.len(), what)?;
+    let metrics: &[&str] = match kind {
+        Kind::Full => &FULL_DISCHARGE_METRICS,
+        Kind::Leg => &LEG_METRICS,
+        Kind::Segments => &SEGMENTS_METRICS,
+    };
+    let kinds: &[&str] = match kind {
+        Kind::Full => &["cycle_cap"],
+        Kind::Leg => &["cycle_cap", "dod_limit", "infeasible"],
+        Kind::Segments => &["cycle_cap", "dod_limit", "infeasible", "voltage_cutoff"],
+    };
+    let name_of = |n: &str, x: f64| match axis {
+        BandAxis::Speeds(_) => row_name(n, x),
+        BandAxis::PowerScales { .. } => scale_row_name(n, x),
+    };
+    let rows = names.len() * points.len();
     let mut slots = Vec::with_capacity(rows * metrics.len());
     let mut events = Vec::with_capacity(rows * kinds.len());
     for n in &names {
-        for &v in speeds_kmh {
-            let row = row_name(n, v);
+        for &x in &points {
+            let row = name_of(n, x);
             slots.extend(metrics.iter().map(|m| (row.clone(), m.to_string())));
             events.extend(kinds.iter().map(|k| format!("{k}:{row}")));
         }
     }
     let layout = Layout {
-        study: if leg { "sweep-leg" } else { "sweep" }.into(),
+        study: match kind {
+            Kind::Full => "sweep",
+            Kind::Leg => "sweep-leg",
+            Kind::Segments => "sweep-segments",
+        }
+        .into(),
         slots,
         events,
         parameters: sampler.parameters().to_vec(),
     };
-    let (nm, nk, nf, nv) = (metrics.len(), kinds.len(), names.len(), speeds_kmh.len());
+    let (nm, nk, nf, nv) = (metrics.len(), kinds.len(), names.len(), points.len());
     let (mission, options) = (&req.mission, req.options);
+    let build = |s: &ea_model::params::Scenario| -> Result<Vec<AnyMission>, Error> {
+        match axis {
+            BandAxis::Speeds(v) => crate::study::missions(s, mission, v),
+            BandAxis::PowerScales { scales, speed_kmh } => {
+                let MissionSpec::Segments(m) = mission else {
+                    return Ok(Vec::new());
+                };
+                Ok(
+                    crate::sweep::power_scaled_missions(s, m, scales, speed_kmh)?
+                        .into_iter()
+                        .map(|(_, m)| m)
+                        .collect(),
+                )
+            }
+        }
+    };
     fold_draws(layout, draws, progress, |k, v, e| {
         let s = sampler
             .draw(draws.seed, k)
             .validate()
             .map_err(|err| bad_draw(k, draws.seed, err))?;
-        let missions = crate::study::missions(&s, mission, speeds_kmh)?;
+        let missions = match build(&s) {
+            Ok(m) => m,
+            // No point of the sweep can start on this draw's new pack: every row infeasible.
+            Err(err) if err.is_infeasible() && kind != Kind::Full => {
+                for row in 0..nf * nv {
+                    e[row * nk + 2] = true;
+                }
+                return Ok(());
+            }
+            Err(err) => return Err(err),
+        };
         let lives = crate::study::lives(&s, &missions, &options);
         let capacity_ah = s.battery.capacity_c() / COULOMB_PER_AH;
         for fi in 0..nf {
@@ -140,18 +246,29 @@ pub fn sweep(
                     &mut e[row * nk..(row + 1) * nk],
                 );
                 v[0] = capacity_ah;
-                e[0] = life.stop == ea_model::lifetime::StopReason::CycleCap;
-                if leg {
-                    e[1] = life.stop == ea_model::lifetime::StopReason::DodLimit;
-                    e[2] = life.stop == ea_model::lifetime::StopReason::Infeasible;
-                    v[1] = life.cycles as f64;
+                e[0] = life.stop == StopReason::CycleCap;
+                if kind == Kind::Full {
+                    put_full_discharge(v, m, life);
+                    continue;
+                }
+                e[1] = life.stop == StopReason::DodLimit;
+                e[2] = life.stop == StopReason::Infeasible;
+                v[1] = life.cycles as f64;
+                if kind == Kind::Leg {
                     v[2] = life.total_distance_m / 1000.0;
                     if !e[2] {
                         v[3] = life.first_dod;
                         v[4] = life.last_dod;
                     }
                 } else {
-                    put_full_discharge(v, m, life);
+                    e[3] = matches!(life.stop, StopReason::VoltageCutoff { .. });
+                    v[2] = life.total_duration_s / 3600.0;
+                    if !e[2] {
+                        v[3] = life.first_dod;
+                        v[4] = life.last_dod;
+                        v[5] = life.final_soh;
+                        v[6] = life.final_resistance_factor;
+                    }
                 }
             }
         }
@@ -270,7 +387,7 @@ mod tests {
         let many: Vec<f64> = (0..400).map(|i| 50.0 + 0.25 * f64::from(i)).collect();
         let e = sweep(&req, &many, &d, &Silent).unwrap_err().to_string();
         assert!(
-            e.contains("1200 rows: a banded sweep accepts at most 1000"),
+            e.contains("= 1200 rows: a banded sweep accepts at most 1000"),
             "{e}"
         );
         assert!(sweep(&req, &[], &d, &Silent).is_err());

@@ -49,6 +49,52 @@ fn no_feasible_speed(mission: &UamMission, speeds_kmh: &[f64], first_dods: &[f64
     }
 }
 
+/// The error of a grid on which no speed flies `mission`: [`Error::NoFeasibleSpeed`] on a fixed
+/// leg, [`Error::FirstFlight`] naming the shallowest first flight (or the march's own words) on
+/// a segments mission.
+fn no_feasible(
+    mission: &MissionSpec,
+    legs: &[AnyMission],
+    speeds_kmh: &[f64],
+    first_dods: &[f64],
+) -> Error {
+    match mission {
+        MissionSpec::FixedLeg(m) => no_feasible_speed(m, speeds_kmh, first_dods),
+        _ => {
+            let (lo, hi) = crate::study::span(speeds_kmh);
+            let why = match legs.iter().find_map(AnyMission::start_problem) {
+                Some(p) => format!("a new pack cannot fly it: {p}"),
+                None => {
+                    let (k, &dod) = first_dods
+                        .iter()
+                        .enumerate()
+                        .min_by(|a, b| a.1.total_cmp(b.1))
+                        .unwrap_or((0, &f64::NAN));
+                    let limit = match mission {
+                        MissionSpec::Segments(s) => s.dod_max,
+                        _ => 1.0,
+                    };
+                    format!(
+                        "the shallowest first flight, at {} km/h, needs DOD {} % against the \
+                         limit of {} %",
+                        fmt_num(speeds_kmh.get(k).copied().unwrap_or(f64::NAN)),
+                        fmt_pct(dod),
+                        fmt_num(100.0 * limit)
+                    )
+                }
+            };
+            Error::FirstFlight {
+                message: format!(
+                    "no speed in {}..{} km/h can fly the {} mission ({why})",
+                    fmt_num(lo),
+                    fmt_num(hi),
+                    mission.kind_name()
+                ),
+            }
+        }
+    }
+}
+
 /// A number for a message (at most 6 decimals, trailing zeros dropped): the model's one
 /// formatter.
 use ea_model::error::fmt_short as fmt_num;
@@ -200,11 +246,12 @@ pub struct UamBest {
     pub distance_km: f64,
 }
 
-/// Result of [`optimize_uam`].
+/// The best (battery, speed) over a grid of cruise speeds: the result of [`grid_optimum`] on a
+/// fixed leg (Fig. 6(a)) or a segments mission.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct UamOptimum {
+pub struct GridOptimum {
     /// The mission flown.
-    pub mission: UamMission,
+    pub mission: MissionSpec,
     /// Scenario names, in order.
     pub scenario_names: Vec<String>,
     /// One row per speed, in input order.
@@ -217,6 +264,10 @@ pub struct UamOptimum {
     /// order; a scenario that flies at no speed is left out.
     pub best_per_scenario: Vec<UamBest>,
 }
+
+/// The result of [`optimize_uam`]: a [`GridOptimum`] on a fixed leg (this name stays for one
+/// release).
+pub type UamOptimum = GridOptimum;
 
 /// One (speed, scenario) line of the per-speed table, flat: the CSV row of
 /// `eaplan optimize --mission uam`.
@@ -240,7 +291,7 @@ pub struct UamFlatRow<'a> {
     pub best: bool,
 }
 
-impl UamOptimum {
+impl GridOptimum {
     /// The per-speed table flattened to one row per speed and scenario, speed-major.
     pub fn flat_rows(&self) -> Vec<UamFlatRow<'_>> {
         self.per_speed
@@ -270,7 +321,7 @@ impl UamOptimum {
 
 fn check_inputs(
     scenario: &Scenario,
-    mission: &UamMission,
+    mission: &MissionSpec,
     speeds_kmh: &[f64],
 ) -> Result<Vec<AnyMission>, Error> {
     if scenario.fades.is_empty() {
@@ -279,7 +330,14 @@ fn check_inputs(
             "at least one fade scenario is required",
         ));
     }
-    crate::study::missions(scenario, &MissionSpec::FixedLeg(*mission), speeds_kmh)
+    if let MissionSpec::FullDischarge = mission {
+        return Err(Error::invalid(
+            "mission",
+            "a grid optimum flies a fixed-leg or a segments mission (the full-discharge \
+             optimum is found by Brent's method: crate::optimize)",
+        ));
+    }
+    crate::study::missions(scenario, mission, speeds_kmh)
 }
 
 /// Every leg × every fade law of `scenario`, speed-major then scenario order.
@@ -290,18 +348,41 @@ fn fly_all(scenario: &Scenario, legs: &[AnyMission], options: &LifetimeOptions) 
         .collect()
 }
 
-/// Flies `mission` at every speed of `speeds_kmh` with every fade scenario of `scenario`, in
-/// parallel, and finds the best battery per speed, the crossovers and the optimum.
+/// Flies the fixed leg `mission` at every speed of `speeds_kmh` with every fade scenario of
+/// `scenario`, in parallel, and finds the best battery per speed, the crossovers and the
+/// optimum: [`grid_optimum`] on a fixed leg.
 ///
 /// # Errors
-/// [`Error::Model`] for an invalid leg, DOD limit or speed, an empty speed list or no fade
-/// scenario; [`Error::NoFeasibleSpeed`] when not one speed can fly the leg.
+/// As [`grid_optimum`].
 pub fn optimize_uam(
     scenario: &Scenario,
     mission: &UamMission,
     speeds_kmh: &[f64],
     options: &LifetimeOptions,
 ) -> Result<UamOptimum, Error> {
+    grid_optimum(
+        scenario,
+        &MissionSpec::FixedLeg(*mission),
+        speeds_kmh,
+        options,
+    )
+}
+
+/// Flies `mission` (a fixed leg, or a segments mission whose cruise segments take the study
+/// speed) at every speed of `speeds_kmh` with every fade scenario of `scenario`, in parallel,
+/// and finds the battery with the most flights per speed, the crossovers where it changes and
+/// the optimum.
+///
+/// # Errors
+/// [`Error::Model`] for an invalid mission or speed, an empty speed list or no fade scenario;
+/// a full-discharge mission; [`Error::NoFeasibleSpeed`] (a fixed leg) or
+/// [`Error::FirstFlight`] (segments) when not one speed can fly the mission.
+pub fn grid_optimum(
+    scenario: &Scenario,
+    mission: &MissionSpec,
+    speeds_kmh: &[f64],
+    options: &LifetimeOptions,
+) -> Result<GridOptimum, Error> {
     let legs = check_inputs(scenario, mission, speeds_kmh)?;
     let nf = scenario.fades.len();
     let summaries = fly_all(scenario, &legs, options);
@@ -365,10 +446,10 @@ pub fn optimize_uam(
     let Some(best) = best else {
         let q0 = scenario.battery.capacity_c();
         let dods: Vec<f64> = legs.iter().map(|l| l.first_dod(q0)).collect();
-        return Err(no_feasible_speed(mission, speeds_kmh, &dods));
+        return Err(no_feasible(mission, &legs, speeds_kmh, &dods));
     };
-    Ok(UamOptimum {
-        mission: *mission,
+    Ok(GridOptimum {
+        mission: mission.clone(),
         scenario_names: names,
         per_speed,
         crossovers,
@@ -684,7 +765,7 @@ mod tests {
                 LifetimeOptions::with_max_cycles(5000).unwrap(),
             ),
         ] {
-            let legs = check_inputs(&s, &m, &speeds).unwrap();
+            let legs = check_inputs(&s, &MissionSpec::FixedLeg(m), &speeds).unwrap();
             let got = fly_all(&s, &legs, &cap);
             assert_eq!(got.len(), speeds.len() * 3);
             for (k, g) in got.iter().enumerate() {

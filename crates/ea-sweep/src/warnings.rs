@@ -11,7 +11,10 @@ use crate::Error;
 use crate::montecarlo::McStats;
 use crate::optimize::{Objective, OptimumRow};
 use crate::request::Resolved;
-use crate::uam::UamOptimum;
+use crate::study;
+use crate::uam::{UamHistory, UamOptimum};
+use ea_model::mission::AnyMission;
+use ea_model::params::Scenario;
 
 /// The plausibility and validity-envelope warnings of the request's mission flown at
 /// `speeds_kmh` ([`crate::study::plausibility_warnings`] then [`crate::study::envelope_check`]).
@@ -45,7 +48,7 @@ pub fn optima_on_bound(rows: &[OptimumRow], objective: Objective) -> Vec<String>
         .collect()
 }
 
-/// Lives of a fixed-leg optimum that stopped at the cycle cap (their counts are lower bounds).
+/// Lives of a grid optimum that stopped at the cycle cap (their counts are lower bounds).
 pub fn uam_cycle_cap(o: &UamOptimum, max_cycles: u64) -> Option<String> {
     let capped = o
         .per_speed
@@ -53,19 +56,14 @@ pub fn uam_cycle_cap(o: &UamOptimum, max_cycles: u64) -> Option<String> {
         .flat_map(|row| &row.scenarios)
         .filter(|s| s.end_reason == StopReason::CycleCap)
         .count();
-    (capped > 0).then(|| {
-        format!(
-            "{capped} of {} lives stopped at the cycle cap of {max_cycles} before end of life; \
-             their flight counts are lower bounds (raise --max-cycles)",
-            o.per_speed.len() * o.scenario_names.len()
-        )
-    })
+    study::cycle_cap_warning(
+        capped,
+        o.per_speed.len() * o.scenario_names.len(),
+        max_cycles,
+    )
 }
 
-/// A whole percentage, `37 %`.
-pub fn percent(p: f64) -> String {
-    format!("{:.0} %", 100.0 * p)
-}
+pub use crate::words::percent;
 
 /// Draws of a fixed-leg Monte Carlo ([`crate::montecarlo::optimize_uam`]) whose best speed is
 /// on the edge of the speeds flown.
@@ -111,4 +109,63 @@ pub fn segments_infeasible_draws(stats: &McStats) -> Option<String> {
          of the bands",
         percent(p)
     ))
+}
+
+/// The warnings of a fixed-leg history ([`crate::uam::uam_history`]) from what it already
+/// holds (the leg's C-rate, each life's flights and first DOD): plausibility at its speed and
+/// each block's validity envelope. Nothing is flown or built again.
+pub fn uam_history_warnings(scenario: &Scenario, h: &UamHistory) -> Vec<String> {
+    let mut out = study::plausibility_warnings_at(scenario, &[(h.speed_kmh, h.c_rate)]);
+    let samples: Vec<study::EnvelopeSample> = h
+        .scenarios
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.outcome.feasible())
+        .map(|(fi, s)| study::EnvelopeSample {
+            fade: fi,
+            flights: Some(s.outcome.flights as f64),
+            c_rate: Some(h.c_rate),
+            first_dod: Some(s.outcome.first_dod),
+        })
+        .collect();
+    out.extend(study::envelope_warnings_of(
+        &scenario.fades,
+        "lives",
+        &samples,
+    ));
+    out
+}
+
+/// The warnings of the answer of [`crate::uam::optimize_uam`], its best speed: plausibility
+/// and each block's validity envelope from the lives the study flew there (flights and first
+/// DOD of its row). Only the leg's C-rate is not in the result: the one mission at that speed
+/// is built for it (one march with a pack; no life is flown again).
+///
+/// # Errors
+/// The mission cannot be built (it was, for the study).
+pub fn uam_optimum_warnings(scenario: &Scenario, r: &UamOptimum) -> Result<Vec<String>, Error> {
+    let v = r.best.speed_kmh;
+    let leg = study::missions(scenario, &r.mission, &[v])?;
+    let c = leg.first().map_or(f64::NAN, AnyMission::c_rate);
+    let mut out = study::plausibility_warnings_at(scenario, &[(v, c)]);
+    if let Some(row) = r.per_speed.iter().find(|row| row.speed_kmh == v) {
+        let samples: Vec<study::EnvelopeSample> = row
+            .scenarios
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.feasible())
+            .map(|(fi, o)| study::EnvelopeSample {
+                fade: fi,
+                flights: Some(o.flights as f64),
+                c_rate: Some(c),
+                first_dod: Some(o.first_dod),
+            })
+            .collect();
+        out.extend(study::envelope_warnings_of(
+            &scenario.fades,
+            "lives",
+            &samples,
+        ));
+    }
+    Ok(out)
 }

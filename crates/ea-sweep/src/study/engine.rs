@@ -1,8 +1,9 @@
-//! One study layer over any mission: the missions of a scenario at a list of speeds, and the
-//! lives of every fade scenario on them. [`crate::sweep`], [`crate::lifetime`],
-//! [`crate::optimize`] and [`crate::uam`] are all built on these two functions, so nominal
-//! voltage vs pack, full discharge vs fixed leg, and the lane-interleaved engine are decided in
-//! one place.
+//! The engine room of every study, over any mission: the missions of a scenario at a list of
+//! speeds ([`missions`]), and the lives of every fade scenario on them ([`lives`]).
+//! [`crate::sweep`], [`crate::lifetime`], [`crate::optimize`] and [`crate::uam`] are all built on
+//! these two functions, so nominal voltage vs pack, full discharge vs fixed leg, and the
+//! lane-interleaved engine are decided in one place; the checks and warnings every study's
+//! lives call for are here too.
 //!
 //! A full discharge has constant stress, so its life has an exact closed form
 //! ([`ea_model::closed_form`]): [`lives`] and [`life`] use it there, and the step engine
@@ -590,10 +591,22 @@ pub fn infeasible_warning(
     ))
 }
 
+/// A warning when `capped` of `total` lives stopped at the cycle cap of `max_cycles` before end
+/// of life: their counts are lower bounds, not answers. `None` when none did.
+pub fn cycle_cap_warning(capped: usize, total: usize, max_cycles: u64) -> Option<String> {
+    (capped > 0).then(|| {
+        format!(
+            "{capped} of {total} lives stopped at the cycle cap of {max_cycles} before end of \
+             life; their flight counts are lower bounds (raise --max-cycles)"
+        )
+    })
+}
+
 /// Every warning a study's own missions and lives call for, without flying anything again:
 /// the model's plausibility at `speeds_kmh` (one per mission; `None`: a study over something
-/// other than speed, not checked), each block's validity envelope ([`envelope_warnings`]) and a
-/// study of which no life could fly ([`infeasible_warning`]). `lives` in [`lives`]' order.
+/// other than speed, not checked), each block's validity envelope ([`envelope_warnings`]), a
+/// study of which no life could fly ([`infeasible_warning`]) and lives stopped by the cycle cap
+/// ([`cycle_cap_warning`]). `lives` in [`lives`]' order.
 pub fn study_warnings(
     scenario: &Scenario,
     mission: &MissionSpec,
@@ -607,6 +620,14 @@ pub fn study_warnings(
     };
     out.extend(envelope_warnings(scenario, missions, lives));
     out.extend(infeasible_warning(scenario, mission, missions, lives));
+    let capped: Vec<u64> = lives
+        .iter()
+        .filter(|l| l.stop == ea_model::lifetime::StopReason::CycleCap)
+        .map(|l| l.cycles)
+        .collect();
+    if let Some(&cap) = capped.first() {
+        out.extend(cycle_cap_warning(capped.len(), lives.len(), cap));
+    }
     out
 }
 
@@ -633,60 +654,6 @@ pub fn envelope_check(
     };
     let l = lives(scenario, &built, options);
     Ok(envelope_warnings(scenario, &built, &l))
-}
-
-/// The warnings of a fixed-leg history ([`crate::uam::uam_history`]) from what it already
-/// holds (the leg's C-rate, each life's flights and first DOD): plausibility at its speed and
-/// each block's validity envelope. Nothing is flown or built again.
-pub fn uam_history_warnings(scenario: &Scenario, h: &crate::uam::UamHistory) -> Vec<String> {
-    let mut out = plausibility_warnings_at(scenario, &[(h.speed_kmh, h.c_rate)]);
-    let samples: Vec<EnvelopeSample> = h
-        .scenarios
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.outcome.feasible())
-        .map(|(fi, s)| EnvelopeSample {
-            fade: fi,
-            flights: Some(s.outcome.flights as f64),
-            c_rate: Some(h.c_rate),
-            first_dod: Some(s.outcome.first_dod),
-        })
-        .collect();
-    out.extend(envelope_warnings_of(&scenario.fades, "lives", &samples));
-    out
-}
-
-/// The warnings of the answer of [`crate::uam::optimize_uam`], its best speed: plausibility
-/// and each block's validity envelope from the lives the study flew there (flights and first
-/// DOD of its row). Only the leg's C-rate is not in the result: the one mission at that speed
-/// is built for it (one march with a pack; no life is flown again).
-///
-/// # Errors
-/// The mission cannot be built (it was, for the study).
-pub fn uam_optimum_warnings(
-    scenario: &Scenario,
-    r: &crate::uam::UamOptimum,
-) -> Result<Vec<String>, Error> {
-    let v = r.best.speed_kmh;
-    let leg = missions(scenario, &MissionSpec::FixedLeg(r.mission), &[v])?;
-    let c = leg.first().map_or(f64::NAN, AnyMission::c_rate);
-    let mut out = plausibility_warnings_at(scenario, &[(v, c)]);
-    if let Some(row) = r.per_speed.iter().find(|row| row.speed_kmh == v) {
-        let samples: Vec<EnvelopeSample> = row
-            .scenarios
-            .iter()
-            .enumerate()
-            .filter(|(_, o)| o.feasible())
-            .map(|(fi, o)| EnvelopeSample {
-                fade: fi,
-                flights: Some(o.flights as f64),
-                c_rate: Some(c),
-                first_dod: Some(o.first_dod),
-            })
-            .collect();
-        out.extend(envelope_warnings_of(&scenario.fades, "lives", &samples));
-    }
-    Ok(out)
 }
 
 #[cfg(test)]

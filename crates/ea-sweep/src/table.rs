@@ -1,0 +1,688 @@
+//! A table of an answer: typed columns built from serde rows, rendered generically by every
+//! front end (the CLI's aligned table, CSV and JSON rows; Python's numpy arrays).
+//!
+//! Each table has one row type, a `#[derive(Serialize)]` struct (`SweepRow`, `LegRow`, …): its
+//! field names, in declaration order, are the column names everywhere, so the CLI's CSV header,
+//! its JSON row keys and Python's dict keys are the same words by construction. [`Table::new`]
+//! serializes the rows with a small serde serializer straight into typed columns (no JSON values
+//! in between, so a 300,000-row sweep converts in milliseconds):
+//!
+//! | field type | column | JSON cell | Python |
+//! |---|---|---|---|
+//! | `f64` | [`Values::F64`] | number (a non-finite value is refused at the output) | float64 |
+//! | `u64`, `u32`, … | [`Values::U64`] | number | uint64 |
+//! | `i64`, … | [`Values::I64`] | number | int64 |
+//! | `bool` | [`Values::Bool`] | `true`/`false` | bool |
+//! | `String`, `&str`, unit enum variant | [`Values::Str`] | string | object (`str`) |
+//! | `Option<f64>` | [`Values::OptF64`] | number or `null` | float64, NaN for none |
+//! | `Option<u64>` | [`Values::OptU64`] | number or `null` | float64, NaN for none |
+//! | `Option<String>` | [`Values::OptStr`] | string or `null` | object, `None` for none |
+//!
+//! A field marked `#[serde(skip_serializing_if = "Option::is_none")]` is an optional column
+//! whose cells are left out of a JSON row where there is none ([`Column::omit_none`]), as serde
+//! would write that row; an `Option` written as `None` is `null` in JSON. A row may also be a
+//! map (a struct with a `#[serde(flatten)]` map of dynamic columns): every row must then have
+//! the same keys in the same order.
+
+use std::fmt;
+
+use serde::Serialize;
+use serde::ser::{self, Impossible, SerializeMap, SerializeStruct};
+
+/// The values of one column.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Values {
+    /// Floating-point numbers.
+    F64(Vec<f64>),
+    /// Unsigned integers.
+    U64(Vec<u64>),
+    /// Signed integers.
+    I64(Vec<i64>),
+    /// Yes/no.
+    Bool(Vec<bool>),
+    /// Text.
+    Str(Vec<String>),
+    /// Optional numbers.
+    OptF64(Vec<Option<f64>>),
+    /// Optional unsigned integers.
+    OptU64(Vec<Option<u64>>),
+    /// Optional text.
+    OptStr(Vec<Option<String>>),
+}
+
+impl Values {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        match self {
+            Values::F64(v) => v.len(),
+            Values::U64(v) => v.len(),
+            Values::I64(v) => v.len(),
+            Values::Bool(v) => v.len(),
+            Values::Str(v) => v.len(),
+            Values::OptF64(v) => v.len(),
+            Values::OptU64(v) => v.len(),
+            Values::OptStr(v) => v.len(),
+        }
+    }
+
+    /// Whether the column has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Row `i` as a JSON value (`null` for none, and for a non-finite number: the output
+    /// boundary refuses those, see the CLI's `output` module).
+    pub fn json(&self, i: usize) -> serde_json::Value {
+        use serde_json::Value;
+        let num = |x: f64| serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number);
+        match self {
+            Values::F64(v) => num(v[i]),
+            Values::U64(v) => Value::from(v[i]),
+            Values::I64(v) => Value::from(v[i]),
+            Values::Bool(v) => Value::from(v[i]),
+            Values::Str(v) => Value::from(v[i].as_str()),
+            Values::OptF64(v) => v[i].map_or(Value::Null, num),
+            Values::OptU64(v) => v[i].map_or(Value::Null, Value::from),
+            Values::OptStr(v) => v[i].as_deref().map_or(Value::Null, Value::from),
+        }
+    }
+
+    /// Whether row `i` has no value (an optional column's none).
+    pub fn is_none(&self, i: usize) -> bool {
+        match self {
+            Values::OptF64(v) => v[i].is_none(),
+            Values::OptU64(v) => v[i].is_none(),
+            Values::OptStr(v) => v[i].is_none(),
+            _ => false,
+        }
+    }
+
+    /// Whether the column holds numbers (right-aligned in a text table).
+    pub fn is_numeric(&self) -> bool {
+        matches!(
+            self,
+            Values::F64(_)
+                | Values::U64(_)
+                | Values::I64(_)
+                | Values::OptF64(_)
+                | Values::OptU64(_)
+        )
+    }
+
+    /// The column as floating-point numbers (integers converted, none as NaN); `None` for text
+    /// and yes/no columns.
+    pub fn as_f64(&self) -> Option<Vec<f64>> {
+        Some(match self {
+            Values::F64(v) => v.clone(),
+            Values::U64(v) => v.iter().map(|&x| x as f64).collect(),
+            Values::I64(v) => v.iter().map(|&x| x as f64).collect(),
+            Values::OptF64(v) => v.iter().map(|x| x.unwrap_or(f64::NAN)).collect(),
+            Values::OptU64(v) => v.iter().map(|x| x.map_or(f64::NAN, |x| x as f64)).collect(),
+            Values::Bool(_) | Values::Str(_) | Values::OptStr(_) => return None,
+        })
+    }
+
+    /// The column as text (`None` for other columns).
+    pub fn as_str(&self) -> Option<Vec<&str>> {
+        match self {
+            Values::Str(v) => Some(v.iter().map(String::as_str).collect()),
+            Values::OptStr(v) => Some(v.iter().map(|s| s.as_deref().unwrap_or("")).collect()),
+            _ => None,
+        }
+    }
+}
+
+/// One named column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Column {
+    /// The row type's field name.
+    pub name: String,
+    /// The values, one per row.
+    pub values: Values,
+    /// An optional field left out of a serialised row when it has none
+    /// (`skip_serializing_if`): its JSON rows omit the key there instead of writing `null`.
+    pub omit_none: bool,
+}
+
+/// Typed columns of equal length, from serde rows.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Table {
+    columns: Vec<Column>,
+    rows: usize,
+}
+
+/// A row that cannot be a table row (a nested value, rows of different fields): a bug of the
+/// row type, reported as an internal error.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("table rows must be flat structs with the same fields: {0}")]
+pub struct TableError(pub String);
+
+impl ser::Error for TableError {
+    fn custom<T: fmt::Display>(msg: T) -> Self {
+        TableError(msg.to_string())
+    }
+}
+
+impl Table {
+    /// The columns of `rows` (structs, or maps, of numbers, yes/no, text and options of them).
+    ///
+    /// # Errors
+    /// A row that is not such a struct, or rows whose fields differ.
+    pub fn new<T: Serialize>(rows: &[T]) -> Result<Self, TableError> {
+        let mut cells: Vec<(String, Cell)> = Vec::new();
+        let mut names: Vec<String> = Vec::new();
+        let mut raw: Vec<Vec<Cell>> = Vec::new();
+        for (i, r) in rows.iter().enumerate() {
+            cells.clear();
+            r.serialize(RowSerializer {
+                cells: &mut cells,
+                key: None,
+            })?;
+            if i == 0 {
+                names = cells.iter().map(|(n, _)| n.clone()).collect();
+                raw = (0..names.len())
+                    .map(|_| Vec::with_capacity(rows.len()))
+                    .collect();
+            }
+            if cells.len() != names.len() || cells.iter().zip(&names).any(|((a, _), b)| a != b) {
+                return Err(TableError(format!(
+                    "row {} has other fields than the first row",
+                    i + 1
+                )));
+            }
+            for ((_, cell), col) in cells.drain(..).zip(raw.iter_mut()) {
+                col.push(cell);
+            }
+        }
+        let columns = names
+            .into_iter()
+            .zip(raw)
+            .map(|(name, cells)| column(name, cells))
+            .collect::<Result<_, _>>()?;
+        Ok(Self {
+            columns,
+            rows: rows.len(),
+        })
+    }
+
+    /// A table of the given columns.
+    ///
+    /// # Errors
+    /// Columns of different lengths.
+    pub fn from_columns(columns: Vec<Column>) -> Result<Self, TableError> {
+        let rows = columns.first().map_or(0, |c| c.values.len());
+        if let Some(c) = columns.iter().find(|c| c.values.len() != rows) {
+            return Err(TableError(format!(
+                "column {} has {} rows, the first {rows}",
+                c.name,
+                c.values.len()
+            )));
+        }
+        Ok(Self { columns, rows })
+    }
+
+    /// The columns, in the row type's field order.
+    pub fn columns(&self) -> &[Column] {
+        &self.columns
+    }
+
+    /// Takes the columns.
+    pub fn into_columns(self) -> Vec<Column> {
+        self.columns
+    }
+
+    /// The column named `name`.
+    pub fn column(&self, name: &str) -> Option<&Values> {
+        self.columns
+            .iter()
+            .find(|c| c.name == name)
+            .map(|c| &c.values)
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.rows
+    }
+
+    /// Whether the table has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.rows == 0
+    }
+
+    /// Row `i` as a JSON object, keys in column order (an omitted none is left out).
+    pub fn json_row(&self, i: usize) -> serde_json::Map<String, serde_json::Value> {
+        self.columns
+            .iter()
+            .filter(|c| !(c.omit_none && c.values.is_none(i)))
+            .map(|c| (c.name.clone(), c.values.json(i)))
+            .collect()
+    }
+
+    /// Every row as a JSON object.
+    pub fn json_rows(&self) -> Vec<serde_json::Map<String, serde_json::Value>> {
+        (0..self.rows).map(|i| self.json_row(i)).collect()
+    }
+}
+
+/// One field's value.
+#[derive(Debug, Clone, PartialEq)]
+enum Cell {
+    F(f64),
+    U(u64),
+    I(i64),
+    B(bool),
+    S(String),
+    /// `None` written as `null`.
+    None,
+    /// `None` left out (`skip_serializing_if`).
+    Skipped,
+}
+
+/// The typed column of one field's cells.
+fn column(name: String, cells: Vec<Cell>) -> Result<Column, TableError> {
+    let omit_none = cells.contains(&Cell::Skipped);
+    let optional = omit_none || cells.contains(&Cell::None);
+    let kind = cells
+        .iter()
+        .find(|c| !matches!(c, Cell::None | Cell::Skipped))
+        .cloned();
+    let bad = |c: &Cell| {
+        TableError(format!(
+            "column {name} changes type between rows ({kind:?} and {c:?})"
+        ))
+    };
+    let values = match (kind.as_ref(), optional) {
+        // Every cell none: an optional number column (NaN in Python, null in JSON).
+        (None, _) => Values::OptF64(vec![None; cells.len()]),
+        (Some(Cell::F(_)), false) => Values::F64(
+            cells
+                .iter()
+                .map(|c| match c {
+                    Cell::F(x) => Ok(*x),
+                    c => Err(bad(c)),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        (Some(Cell::F(_)), true) => Values::OptF64(
+            cells
+                .iter()
+                .map(|c| match c {
+                    Cell::F(x) => Ok(Some(*x)),
+                    Cell::None | Cell::Skipped => Ok(None),
+                    c => Err(bad(c)),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        (Some(Cell::U(_)), false) => Values::U64(
+            cells
+                .iter()
+                .map(|c| match c {
+                    Cell::U(x) => Ok(*x),
+                    c => Err(bad(c)),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        (Some(Cell::U(_)), true) => Values::OptU64(
+            cells
+                .iter()
+                .map(|c| match c {
+                    Cell::U(x) => Ok(Some(*x)),
+                    Cell::None | Cell::Skipped => Ok(None),
+                    c => Err(bad(c)),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        (Some(Cell::I(_)), false) => Values::I64(
+            cells
+                .iter()
+                .map(|c| match c {
+                    Cell::I(x) => Ok(*x),
+                    c => Err(bad(c)),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        (Some(Cell::B(_)), false) => Values::Bool(
+            cells
+                .iter()
+                .map(|c| match c {
+                    Cell::B(x) => Ok(*x),
+                    c => Err(bad(c)),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        (Some(Cell::S(_)), false) => Values::Str(
+            cells
+                .into_iter()
+                .map(|c| match c {
+                    Cell::S(x) => Ok(x),
+                    c => Err(bad(&c)),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        (Some(Cell::S(_)), true) => Values::OptStr(
+            cells
+                .into_iter()
+                .map(|c| match c {
+                    Cell::S(x) => Ok(Some(x)),
+                    Cell::None | Cell::Skipped => Ok(None),
+                    c => Err(bad(&c)),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        (Some(c), true) => {
+            return Err(TableError(format!(
+                "column {name}: an optional {c:?} column is not supported"
+            )));
+        }
+        (Some(c @ (Cell::None | Cell::Skipped)), false) => return Err(bad(c)),
+    };
+    Ok(Column {
+        name,
+        values,
+        omit_none,
+    })
+}
+
+fn unsupported<T>(what: &str) -> Result<T, TableError> {
+    Err(TableError(format!("found a {what}")))
+}
+
+/// Serializes one row: a struct field by field, or a map entry by entry.
+struct RowSerializer<'a> {
+    cells: &'a mut Vec<(String, Cell)>,
+    /// The key of a map entry whose value comes next.
+    key: Option<String>,
+}
+
+impl SerializeStruct for RowSerializer<'_> {
+    type Ok = ();
+    type Error = TableError;
+    fn serialize_field<T: ?Sized + Serialize>(
+        &mut self,
+        key: &'static str,
+        value: &T,
+    ) -> Result<(), TableError> {
+        let cell = value.serialize(CellSerializer)?;
+        self.cells.push((key.to_string(), cell));
+        Ok(())
+    }
+    fn skip_field(&mut self, key: &'static str) -> Result<(), TableError> {
+        self.cells.push((key.to_string(), Cell::Skipped));
+        Ok(())
+    }
+    fn end(self) -> Result<(), TableError> {
+        Ok(())
+    }
+}
+
+impl SerializeMap for RowSerializer<'_> {
+    type Ok = ();
+    type Error = TableError;
+    fn serialize_key<T: ?Sized + Serialize>(&mut self, key: &T) -> Result<(), TableError> {
+        match key.serialize(CellSerializer)? {
+            Cell::S(k) => {
+                self.key = Some(k);
+                Ok(())
+            }
+            other => unsupported(&format!("map key {other:?} that is not text")),
+        }
+    }
+    fn serialize_value<T: ?Sized + Serialize>(&mut self, value: &T) -> Result<(), TableError> {
+        let key = self
+            .key
+            .take()
+            .ok_or_else(|| TableError("a map value without its key".into()))?;
+        let cell = value.serialize(CellSerializer)?;
+        self.cells.push((key, cell));
+        Ok(())
+    }
+    fn end(self) -> Result<(), TableError> {
+        Ok(())
+    }
+}
+
+macro_rules! refuse {
+    ($($method:ident($($arg:ty),*) -> $ok:ty, $what:literal;)*) => {
+        $(fn $method(self, $(_: $arg),*) -> Result<$ok, TableError> {
+            unsupported($what)
+        })*
+    };
+}
+
+impl<'a> ser::Serializer for RowSerializer<'a> {
+    type Ok = ();
+    type Error = TableError;
+    type SerializeSeq = Impossible<(), TableError>;
+    type SerializeTuple = Impossible<(), TableError>;
+    type SerializeTupleStruct = Impossible<(), TableError>;
+    type SerializeTupleVariant = Impossible<(), TableError>;
+    type SerializeMap = RowSerializer<'a>;
+    type SerializeStruct = RowSerializer<'a>;
+    type SerializeStructVariant = Impossible<(), TableError>;
+
+    fn serialize_struct(self, _: &'static str, _: usize) -> Result<Self, TableError> {
+        Ok(self)
+    }
+    fn serialize_map(self, _: Option<usize>) -> Result<Self, TableError> {
+        Ok(self)
+    }
+
+    refuse! {
+        serialize_bool(bool) -> (), "row that is a bool";
+        serialize_i8(i8) -> (), "row that is a number";
+        serialize_i16(i16) -> (), "row that is a number";
+        serialize_i32(i32) -> (), "row that is a number";
+        serialize_i64(i64) -> (), "row that is a number";
+        serialize_u8(u8) -> (), "row that is a number";
+        serialize_u16(u16) -> (), "row that is a number";
+        serialize_u32(u32) -> (), "row that is a number";
+        serialize_u64(u64) -> (), "row that is a number";
+        serialize_f32(f32) -> (), "row that is a number";
+        serialize_f64(f64) -> (), "row that is a number";
+        serialize_char(char) -> (), "row that is a char";
+        serialize_str(&str) -> (), "row that is a string";
+        serialize_bytes(&[u8]) -> (), "row that is a byte string";
+        serialize_none() -> (), "row that is none";
+        serialize_unit() -> (), "row that is a unit";
+        serialize_unit_struct(&'static str) -> (), "row that is a unit struct";
+        serialize_unit_variant(&'static str, u32, &'static str) -> (), "row that is an enum";
+        serialize_seq(Option<usize>) -> Self::SerializeSeq, "row that is a sequence";
+        serialize_tuple(usize) -> Self::SerializeTuple, "row that is a tuple";
+        serialize_tuple_struct(&'static str, usize) -> Self::SerializeTupleStruct, "row that is a tuple struct";
+        serialize_tuple_variant(&'static str, u32, &'static str, usize) -> Self::SerializeTupleVariant, "row that is an enum";
+        serialize_struct_variant(&'static str, u32, &'static str, usize) -> Self::SerializeStructVariant, "row that is an enum";
+    }
+
+    fn serialize_some<T: ?Sized + Serialize>(self, _: &T) -> Result<(), TableError> {
+        unsupported("row that is an option")
+    }
+    fn serialize_newtype_struct<T: ?Sized + Serialize>(
+        self,
+        _: &'static str,
+        value: &T,
+    ) -> Result<(), TableError> {
+        value.serialize(self)
+    }
+    fn serialize_newtype_variant<T: ?Sized + Serialize>(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: &T,
+    ) -> Result<(), TableError> {
+        unsupported("row that is an enum")
+    }
+}
+
+/// Serializes one field's value into a [`Cell`].
+struct CellSerializer;
+
+impl ser::Serializer for CellSerializer {
+    type Ok = Cell;
+    type Error = TableError;
+    type SerializeSeq = Impossible<Cell, TableError>;
+    type SerializeTuple = Impossible<Cell, TableError>;
+    type SerializeTupleStruct = Impossible<Cell, TableError>;
+    type SerializeTupleVariant = Impossible<Cell, TableError>;
+    type SerializeMap = Impossible<Cell, TableError>;
+    type SerializeStruct = Impossible<Cell, TableError>;
+    type SerializeStructVariant = Impossible<Cell, TableError>;
+
+    fn serialize_bool(self, v: bool) -> Result<Cell, TableError> {
+        Ok(Cell::B(v))
+    }
+    fn serialize_i8(self, v: i8) -> Result<Cell, TableError> {
+        Ok(Cell::I(v.into()))
+    }
+    fn serialize_i16(self, v: i16) -> Result<Cell, TableError> {
+        Ok(Cell::I(v.into()))
+    }
+    fn serialize_i32(self, v: i32) -> Result<Cell, TableError> {
+        Ok(Cell::I(v.into()))
+    }
+    fn serialize_i64(self, v: i64) -> Result<Cell, TableError> {
+        Ok(Cell::I(v))
+    }
+    fn serialize_u8(self, v: u8) -> Result<Cell, TableError> {
+        Ok(Cell::U(v.into()))
+    }
+    fn serialize_u16(self, v: u16) -> Result<Cell, TableError> {
+        Ok(Cell::U(v.into()))
+    }
+    fn serialize_u32(self, v: u32) -> Result<Cell, TableError> {
+        Ok(Cell::U(v.into()))
+    }
+    fn serialize_u64(self, v: u64) -> Result<Cell, TableError> {
+        Ok(Cell::U(v))
+    }
+    fn serialize_f32(self, v: f32) -> Result<Cell, TableError> {
+        Ok(Cell::F(v.into()))
+    }
+    fn serialize_f64(self, v: f64) -> Result<Cell, TableError> {
+        Ok(Cell::F(v))
+    }
+    fn serialize_char(self, v: char) -> Result<Cell, TableError> {
+        Ok(Cell::S(v.to_string()))
+    }
+    fn serialize_str(self, v: &str) -> Result<Cell, TableError> {
+        Ok(Cell::S(v.to_string()))
+    }
+    fn serialize_none(self) -> Result<Cell, TableError> {
+        Ok(Cell::None)
+    }
+    fn serialize_some<T: ?Sized + Serialize>(self, value: &T) -> Result<Cell, TableError> {
+        value.serialize(self)
+    }
+    fn serialize_unit_variant(
+        self,
+        _: &'static str,
+        _: u32,
+        variant: &'static str,
+    ) -> Result<Cell, TableError> {
+        Ok(Cell::S(variant.to_string()))
+    }
+    fn serialize_newtype_struct<T: ?Sized + Serialize>(
+        self,
+        _: &'static str,
+        value: &T,
+    ) -> Result<Cell, TableError> {
+        value.serialize(self)
+    }
+    fn serialize_newtype_variant<T: ?Sized + Serialize>(
+        self,
+        _: &'static str,
+        _: u32,
+        _: &'static str,
+        _: &T,
+    ) -> Result<Cell, TableError> {
+        unsupported("enum with data")
+    }
+
+    refuse! {
+        serialize_bytes(&[u8]) -> Cell, "byte string";
+        serialize_unit() -> Cell, "unit";
+        serialize_unit_struct(&'static str) -> Cell, "unit struct";
+        serialize_seq(Option<usize>) -> Self::SerializeSeq, "sequence in a cell";
+        serialize_tuple(usize) -> Self::SerializeTuple, "tuple in a cell";
+        serialize_tuple_struct(&'static str, usize) -> Self::SerializeTupleStruct, "tuple struct in a cell";
+        serialize_tuple_variant(&'static str, u32, &'static str, usize) -> Self::SerializeTupleVariant, "enum in a cell";
+        serialize_map(Option<usize>) -> Self::SerializeMap, "map in a cell";
+        serialize_struct(&'static str, usize) -> Self::SerializeStruct, "nested struct";
+        serialize_struct_variant(&'static str, u32, &'static str, usize) -> Self::SerializeStructVariant, "enum in a cell";
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Serialize)]
+    struct Row<'a> {
+        name: &'a str,
+        n: u64,
+        x: f64,
+        ok: bool,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        segment: Option<String>,
+        retired: Option<u32>,
+    }
+
+    #[test]
+    fn rows_become_typed_columns_and_back_into_the_same_json() {
+        let rows = [
+            Row {
+                name: "a",
+                n: 3,
+                x: 0.5,
+                ok: true,
+                segment: None,
+                retired: Some(7),
+            },
+            Row {
+                name: "b",
+                n: 4,
+                x: 1.5,
+                ok: false,
+                segment: Some("cruise".into()),
+                retired: None,
+            },
+        ];
+        let t = Table::new(&rows).unwrap();
+        let names: Vec<&str> = t.columns().iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["name", "n", "x", "ok", "segment", "retired"]);
+        assert_eq!(t.column("n"), Some(&Values::U64(vec![3, 4])));
+        assert_eq!(
+            t.column("segment"),
+            Some(&Values::OptStr(vec![None, Some("cruise".into())]))
+        );
+        assert_eq!(
+            t.column("retired"),
+            Some(&Values::OptU64(vec![Some(7), None]))
+        );
+        // JSON rows are what serde_json writes for the same rows.
+        for (i, r) in rows.iter().enumerate() {
+            let want = serde_json::to_value(r).unwrap();
+            assert_eq!(serde_json::Value::Object(t.json_row(i)), want, "row {i}");
+        }
+    }
+
+    #[test]
+    fn maps_and_empty_tables_and_bad_rows() {
+        use std::collections::BTreeMap;
+        let rows: Vec<BTreeMap<&str, f64>> = vec![
+            [("a", 1.0), ("b", 2.0)].into(),
+            [("a", 3.0), ("b", 4.0)].into(),
+        ];
+        let t = Table::new(&rows).unwrap();
+        assert_eq!(t.column("b"), Some(&Values::F64(vec![2.0, 4.0])));
+        let empty: [Row; 0] = [];
+        assert!(Table::new(&empty).unwrap().is_empty());
+        let ragged: Vec<BTreeMap<&str, f64>> = vec![[("a", 1.0)].into(), [("b", 1.0)].into()];
+        assert!(Table::new(&ragged).is_err());
+        #[derive(Serialize)]
+        struct Nested {
+            v: Vec<u8>,
+        }
+        assert!(Table::new(&[Nested { v: vec![1] }]).is_err());
+    }
+}
