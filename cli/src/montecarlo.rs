@@ -56,12 +56,7 @@ impl McArgs {
     pub fn draws(&self) -> Result<Option<Draws>, CliError> {
         let Some(n) = self.draws else { return Ok(None) };
         let d = Draws::new(n, self.seed.unwrap_or(0));
-        d.validate().map_err(|_| {
-            CliError::usage(format!(
-                "invalid --draws {n}: expected 1 to {} Monte Carlo draws",
-                ea_sweep::montecarlo::MAX_DRAWS
-            ))
-        })?;
+        d.validate()?;
         Ok(Some(d))
     }
 }

@@ -213,9 +213,9 @@ fn bad_monte_carlo_input_exits_2_with_one_line() {
     for (args, says) in [
         (
             vec!["--draws", "0"],
-            "invalid --draws 0: expected 1 to 10000000",
+            "invalid draws = 0: expected 1 to 10000000",
         ),
-        (vec!["--draws", "10000001"], "invalid --draws 10000001"),
+        (vec!["--draws", "10000001"], "invalid draws = 10000001"),
         (
             vec!["--draws", "-3"],
             "invalid value '-3' for '--draws <N>': expected a whole number of draws from 1 to 10000000",
@@ -484,11 +484,11 @@ fn bad_sweep_draws_exit_2_with_one_line() {
     for (args, says) in [
         (
             vec!["--draws", "0"],
-            "invalid --draws 0: expected 1 to 10000000",
+            "invalid draws = 0: expected 1 to 10000000",
         ),
         (
             vec!["--draws", "99999999999"],
-            "invalid --draws 99999999999: expected 1 to 10000000",
+            "invalid draws = 99999999999: expected 1 to 10000000",
         ),
         (
             vec!["--draws", "5", "--speed", "50..300:0.1"],

@@ -22,8 +22,10 @@ def assert_same_rows(cols: dict[str, np.ndarray], rows: list[dict[str, Any]]) ->
     for name, values in cols.items():
         want = [r[name] for r in rows]
         got = values.tolist()
-        # serde_json writes the shortest round-trip form: floats compare exactly.
-        assert got == want, f"column {name} differs"
+        # serde_json writes the shortest round-trip form: floats compare exactly; NaN (no value,
+        # the JSON's null or a left-out key) equals NaN.
+        same = [g == w or (g != g and w != w) for g, w in zip(got, want)]
+        assert all(same), f"column {name} differs"
 
 
 def test_sweep_default_grid_matches_cli(cli):

@@ -58,10 +58,30 @@ def test_bad_config_dict_has_the_model_message(cli, tmp_path: Path):
     cfg = eaplan.default_config()
     cfg["aircraft"]["cd_0"] = 0.02
     got = message(eaplan.sweep, config=cfg)
-    assert got.startswith("config: unknown field `cd_0`, expected one of"), got
+    assert got.startswith("invalid config.aircraft.cd_0: unknown field `cd_0`, expected one of"), got
+    # A dict may be partial, as a file may: the defaults fill what it leaves out, and a bad value
+    # gets the model's range message, not "missing field".
     cfg = eaplan.default_config()
     del cfg["aircraft"]["mass_kg"]
-    assert message(eaplan.sweep, config=cfg) == "config: missing field `mass_kg`"
+    assert eaplan.sweep(speed_kmh=100, config=cfg)["cycles"].tolist() == (
+        eaplan.sweep(speed_kmh=100)["cycles"].tolist()
+    )
+    partial = {"battery": {"eol_soh": 0.7}}
+    path = tmp_path / "partial.toml"
+    path.write_text("[battery]\neol_soh = 0.7\n")
+    assert eaplan.sweep(speed_kmh=100, config=partial)["cycles"].tolist() == (
+        eaplan.sweep(speed_kmh=100, config=path)["cycles"].tolist()
+    )
+    assert "eol_soh = 0.7" in eaplan.to_toml(partial)
+    assert message(eaplan.sweep, config={"battery": {"eol_soh": 1.5}}) == want
+    assert message(eaplan.sweep, config={"aircraft": {"mass_kg": float("nan")}}) == (
+        "invalid aircraft.mass_kg = NaN kg: expected a finite number > 0"
+    )
+    assert message(eaplan.sweep, config={"battery": {"capacity_ah": "80"}}) == (
+        'invalid config.battery.capacity_ah: invalid type: string "80", expected f64'
+    )
+    bad_fade = {"fade": [{"name": "f", "law": "sqrt", "alpha": -1.0}]}
+    assert message(eaplan.sweep, config=bad_fade).startswith("invalid fade[f].alpha = -1")
 
 
 def test_reversed_speed_range_has_the_cli_reason(cli):
@@ -107,7 +127,7 @@ def test_other_bad_values():
         "invalid max_cycles: 1000000000 is above the limit of 100000000 cycles per life"
     )
     assert message(eaplan.optimize, objective="speed") == (
-        'invalid objective "speed": expected one of endurance, range'
+        'invalid objective "speed": expected one of endurance, range, flights'
     )
     assert message(eaplan.optimize, speed_kmh=(50, 150, 1, 2)) == (
         "invalid speed_kmh: 4 values: expected (min, max) or (min, max, step) in km/h"
@@ -127,7 +147,6 @@ def test_other_bad_values():
     "call",
     [
         lambda: eaplan.lifetime(speed_kmh="fast"),
-        lambda: eaplan.lifetime(speed_kmh=None),
         lambda: eaplan.sweep(speed_kmh="50..150"),
         lambda: eaplan.sweep(speed_kmh=[1, "x"]),
         lambda: eaplan.sweep(scenario=5),
@@ -180,23 +199,23 @@ def test_fixed_leg_bad_values():
 def test_bad_missions():
     # A dict is read with the MissionSpec schema: the key and what is accepted.
     got = message(eaplan.sweep, mission={"kind": "uam", "leg_km": 50})
-    assert got.startswith("mission: unknown variant `uam`, expected"), got
+    assert got.startswith("invalid mission.kind: unknown variant `uam`, expected"), got
     assert "`fixed-leg`" in got
     assert message(eaplan.sweep, mission={"kind": "fixed-leg"}) == (
-        "mission: missing field `leg_km`"
+        "invalid mission: missing field `leg_km`"
     )
     got = message(eaplan.optimize, mission=leg(50, dod_max=0.5, leg=3))
-    assert got.startswith("mission: unknown field `leg`, expected one of"), got
+    assert got.startswith("invalid mission: unknown field `leg`, expected one of"), got
     got = message(eaplan.optimize, mission=leg(50, dod_ref="middle"))
-    assert got.startswith("mission: unknown variant `middle`, expected"), got
+    assert got.startswith("invalid mission: unknown variant `middle`, expected"), got
     assert message(eaplan.lifetime, mission="uam", speed_kmh=100) == (
         'invalid mission "uam": expected None, "full-discharge", or a dict such as '
         '{"kind": "fixed-leg", "leg_km": 50}'
     )
     # Arguments that do not apply to the fixed leg.
     assert message(eaplan.optimize, mission=leg(50), objective="range") == (
-        "objective applies only to the full-discharge mission: the fixed-leg mission "
-        "maximises the number of flights of the leg"
+        "invalid objective: range applies only to the full-discharge mission: the fixed-leg "
+        "mission maximises the number of flights"
     )
     assert message(eaplan.optimize, mission=leg(50), capacity_ah=[80, 90]).startswith(
         "invalid capacity_ah: a list of capacities applies only to the full-discharge mission"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import tomllib
 
+import numpy as np
 import pytest
 
 import eaplan
@@ -27,8 +28,13 @@ def test_fleet_simulate_matches_cli(cli, fleet_file):
         assert r["cost_split"] == doc["cost_split"]
         assert_same_rows(r["per_year"], doc["per_year"])
         assert_same_rows(r["tails"], doc["tails"])
-        # `retired_day` is 0 in the columns where the JSON has null (a pack still in service).
-        packs = [dict(p, retired_day=p["retired_day"] or 0) for p in doc["packs"]]
+        # `retired_day` is NaN in the columns where the JSON has null (a pack still in service):
+        # never 0 or an unsigned sentinel.
+        assert r["packs"]["retired_day"].dtype == np.float64
+        packs = [
+            dict(p, retired_day=float("nan") if p["retired_day"] is None else p["retired_day"])
+            for p in doc["packs"]
+        ]
         assert_same_rows(r["packs"], packs)
 
 
@@ -69,7 +75,10 @@ def test_fleet_split_by_group_equals_the_whole(fleet_file):
         assert got["summary"][k] == pytest.approx(whole["summary"][k], rel=1e-12), k
     for table in ("packs", "tails"):
         for col, v in whole[table].items():
-            assert got[table][col].tolist() == v.tolist(), (table, col)
+            if v.dtype == np.float64:
+                np.testing.assert_array_equal(got[table][col], v, err_msg=f"{table}.{col}")
+            else:
+                assert got[table][col].tolist() == v.tolist(), (table, col)
     for col in ("flights", "flights_lost", "replacements"):
         assert got["per_year"][col].tolist() == whole["per_year"][col].tolist(), col
     assert got["per_year"]["min_soh_end"].tolist() == whole["per_year"]["min_soh_end"].tolist()

@@ -99,7 +99,7 @@ def test_draw_window_equals_the_cli(cli):
     assert r["warnings"] == doc["warnings"] == warned
     with pytest.raises(ValueError, match="draw_window"):
         eaplan.optimize(config=UNCERTAIN, draws=5, draw_window_kmh=5.0)
-    with pytest.raises(ValueError, match="needs draws="):
+    with pytest.raises(ValueError, match="it narrows the speeds of the draws, so it needs draws"):
         eaplan.optimize(mission=mission, config=UNCERTAIN, draw_window_kmh=5.0)
     with pytest.raises(ValueError, match="invalid draw_window"):
         eaplan.optimize(mission=mission, config=UNCERTAIN, draws=5, draw_window_kmh=0.0)
@@ -165,9 +165,10 @@ def test_ctrl_c_stops_a_run(call, fleet_file):
         "lifetime": lambda: eaplan.lifetime(speed_kmh=100.0, config=UNCERTAIN,
                                             mission={"kind": "fixed-leg", "leg_km": 50.0},
                                             draws=10_000_000),
-        "sweep": lambda: eaplan.sweep(config=UNCERTAIN, draws=10_000_000),
+        # Within the work limit (flights × draws), and still minutes of work.
+        "sweep": lambda: eaplan.sweep(config=UNCERTAIN, draws=1_000_000),
         "optimize-leg": lambda: eaplan.optimize(mission={"kind": "fixed-leg", "leg_km": 50.0},
-                                                config=UNCERTAIN, draws=10_000_000),
+                                                config=UNCERTAIN, draws=100_000),
         "fleet": lambda: eaplan.fleet_simulate(fleet_file, draws=10_000_000),
         "spares": lambda: eaplan.fleet_optimize(fleet_file, spares_for=0.99, draws=10_000_000),
     }

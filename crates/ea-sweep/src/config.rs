@@ -191,6 +191,47 @@ fn read_text(path: &Path, name: &str) -> Result<String, Error> {
     })
 }
 
+/// A scenario given as a value with the file's schema (e.g. a Python dict), which may be
+/// partial exactly as a file may: what it leaves out comes from the built-in defaults, key by
+/// key, and the names of the defaults used are returned. A structural error names the key path
+/// (`config: battery.capacity_ah: invalid type: string "80", expected f64`); the physics is
+/// checked by [`ScenarioSpec::validate`].
+///
+/// # Errors
+/// [`Error::Invalid`] naming `source_name` and the key path; an unphysical scenario.
+pub fn from_value(
+    value: toml::Value,
+    source_name: &str,
+) -> Result<(ScenarioSpec, Vec<String>), Error> {
+    let partial: PartialScenario = from_toml_value(value, source_name)?;
+    let (mut spec, used) = partial.over_defaults();
+    resolve_cell_file(&mut spec, None)?;
+    spec.validate()?;
+    Ok((spec, used))
+}
+
+/// `value` read as a `T` (a scenario, a mission, a fleet given as a dict): a structural error
+/// names the key path under `what` (`invalid config.battery.capacity_ah: invalid type: string
+/// "80", expected f64`, `invalid mission: missing field `leg_km``).
+///
+/// # Errors
+/// [`Error::Invalid`] as above.
+pub fn from_toml_value<T: serde::de::DeserializeOwned>(
+    value: toml::Value,
+    what: &str,
+) -> Result<T, Error> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let message = crate::request::shorten_message(e.into_inner().message().trim());
+        let field = if path.is_empty() || path == "." {
+            what.to_string()
+        } else {
+            format!("{what}.{path}")
+        };
+        Error::invalid(field, message)
+    })
+}
+
 fn parse_partial(text: &str, source_name: &str) -> Result<(ScenarioSpec, Vec<String>), Error> {
     let partial: PartialScenario =
         toml::from_str(text).map_err(|e| toml_error(text, source_name, &e))?;

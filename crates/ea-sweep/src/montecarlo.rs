@@ -71,13 +71,7 @@ impl Draws {
     /// `count` is 0 or above [`MAX_DRAWS`].
     pub fn validate(&self) -> Result<(), Error> {
         if self.count == 0 || self.count > MAX_DRAWS {
-            return Err(Error::invalid(
-                "draws",
-                format!(
-                    "{}: expected 1 to {MAX_DRAWS} Monte Carlo draws",
-                    self.count
-                ),
-            ));
+            return Err(bad_count(self.count));
         }
         if self.first.checked_add(self.count).is_none() {
             return Err(Error::invalid(
@@ -86,6 +80,34 @@ impl Draws {
             ));
         }
         Ok(())
+    }
+}
+
+/// The one error of a draw count outside `1..=`[`MAX_DRAWS`] (or not a whole number): `value` as
+/// the user gave it.
+pub fn bad_count(value: impl std::fmt::Display) -> Error {
+    Error::invalid(
+        format!("draws = {value}"),
+        format!("expected 1 to {MAX_DRAWS} Monte Carlo draws (a whole number)"),
+    )
+}
+
+impl McStats {
+    /// Statistics serialised by a Monte Carlo run (a chunk of draws, e.g. on a cluster worker),
+    /// read back; `field` names the argument they came in.
+    ///
+    /// # Errors
+    /// Text that is not such statistics.
+    pub fn from_json(field: &str, text: &str) -> Result<Self, Error> {
+        serde_json::from_str(text).map_err(|e| {
+            Error::invalid(
+                field,
+                format!(
+                    "not the output of montecarlo_stats ({})",
+                    crate::request::shorten_message(&e.to_string())
+                ),
+            )
+        })
     }
 }
 

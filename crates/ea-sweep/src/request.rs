@@ -58,9 +58,12 @@ pub enum ScenarioSource {
     Defaults,
     /// A scenario TOML file (a pack's `cell_file` relative to it).
     File(PathBuf),
-    /// A spec already parsed (e.g. a Python dict); a pack's `cell_file` is relative to the
-    /// working directory.
+    /// A spec already parsed; a pack's `cell_file` is relative to the working directory.
     Spec(Box<ScenarioSpec>),
+    /// A value with the scenario file's schema (e.g. a Python dict), partial as a file may be
+    /// ([`crate::config::from_value`]); a pack's `cell_file` is relative to the working
+    /// directory. A TOML value, so that a NaN or an infinity reaches the range checks.
+    Value(toml::Value),
 }
 
 /// A voltage-aware pack given on the command line: `series`S`parallel`P of `cell`.
@@ -216,6 +219,11 @@ impl Request {
                 let mut s = (**s).clone();
                 crate::config::resolve_cell_file(&mut s, None)?;
                 s
+            }
+            ScenarioSource::Value(v) => {
+                let (spec, used) = crate::config::from_value(v.clone(), "config")?;
+                defaults_used = used;
+                spec
             }
         };
         spec.select_fades(&self.scenarios)?;

@@ -54,14 +54,14 @@ def default_config() -> dict[str, Any]: ...
 def to_toml(config: _Config | None = None) -> str: ...
 def lifetime(
     *,
-    speed_kmh: float,
+    speed_kmh: float | None = None,
     mission: _Mission = None,
     scenario: _Names | None = None,
     capacity_ah: float | None = None,
     config: _Config | None = None,
-    max_cycles: int = 1000000,
+    max_cycles: int | None = None,
     draws: int | None = None,
-    seed: int = 0,
+    seed: int | None = None,
 ) -> _Columns | dict[str, Any]: ...
 def sweep(
     *,
@@ -70,21 +70,22 @@ def sweep(
     scenario: _Names | None = None,
     capacity_ah: _Floats | None = None,
     config: _Config | None = None,
-    max_cycles: int = 1000000,
+    max_cycles: int | None = None,
     draws: int | None = None,
-    seed: int = 0,
+    seed: int | None = None,
+    power_scale: tuple[float, float] | tuple[float, float, float] | None = None,
 ) -> _Columns | dict[str, Any]: ...
 def optimize(
     *,
-    objective: Literal["endurance", "range"] | str | None = None,
+    objective: Literal["endurance", "range", "flights"] | str | None = None,
     speed_kmh: tuple[float, float] | tuple[float, float, float] | _Floats | None = None,
     mission: _Mission = None,
     scenario: _Names | None = None,
     capacity_ah: _Floats | None = None,
     config: _Config | None = None,
-    max_cycles: int = 1000000,
+    max_cycles: int | None = None,
     draws: int | None = None,
-    seed: int = 0,
+    seed: int | None = None,
     draw_window_kmh: float | None = None,
 ) -> dict[str, Any]: ...
 _Study = Literal["lifetime", "sweep", "optimize", "fleet"] | str
@@ -93,16 +94,16 @@ def montecarlo_stats(
     study: _Study,
     *,
     draws: int,
-    seed: int = 0,
-    first_draw: int = 0,
+    seed: int | None = None,
+    first_draw: int | None = None,
     speed_kmh: _McSpeeds = None,
-    objective: Literal["endurance", "range"] | str | None = None,
+    objective: Literal["endurance", "range", "flights"] | str | None = None,
     draw_window_kmh: float | None = None,
     mission: _Mission = None,
     scenario: _Names | None = None,
     capacity_ah: float | None = None,
     config: _Config | None = None,
-    max_cycles: int = 1000000,
+    max_cycles: int | None = None,
 ) -> str: ...
 def montecarlo_merge(parts: Sequence[str]) -> str: ...
 def montecarlo_report(stats: str) -> dict[str, Any]: ...
@@ -111,13 +112,13 @@ def montecarlo_warnings(
     stats: str,
     *,
     speed_kmh: _McSpeeds = None,
-    objective: Literal["endurance", "range"] | str | None = None,
+    objective: Literal["endurance", "range", "flights"] | str | None = None,
     draw_window_kmh: float | None = None,
     mission: _Mission = None,
     scenario: _Names | None = None,
     capacity_ah: float | None = None,
     config: _Config | None = None,
-    max_cycles: int = 1000000,
+    max_cycles: int | None = None,
 ) -> list[str]: ...
 # Deprecated aliases (one release): optimize(mission={"kind": "fixed-leg", ...}) and
 # lifetime(mission={"kind": "fixed-leg", ...}); they emit a DeprecationWarning.
@@ -130,7 +131,7 @@ def uam(
     scenario: _Names | None = None,
     capacity_ah: float | None = None,
     config: _Config | None = None,
-    max_cycles: int = 1000000,
+    max_cycles: int | None = None,
 ) -> dict[str, Any]: ...
 def uam_lifetime(
     *,
@@ -141,7 +142,7 @@ def uam_lifetime(
     scenario: _Names | None = None,
     capacity_ah: float | None = None,
     config: _Config | None = None,
-    max_cycles: int = 1000000,
+    max_cycles: int | None = None,
 ) -> _Columns: ...
 def discharge_fit(
     *,
@@ -163,14 +164,14 @@ def fleet_simulate(
     config: dict[str, Any] | _Path | None = None,
     *,
     draws: int | None = None,
-    seed: int = 0,
+    seed: int | None = None,
 ) -> dict[str, Any]: ...
 def fleet_optimize(
     config: dict[str, Any] | _Path | None = None,
     *,
-    speed_kmh: tuple[float, float, float] | None = None,
+    speed_kmh: tuple[float, float] | tuple[float, float, float] | None = None,
     batteries: str | Sequence[str] | None = None,
     spares_for: float | None = None,
     draws: int | None = None,
-    seed: int = 0,
+    seed: int | None = None,
 ) -> dict[str, Any]: ...

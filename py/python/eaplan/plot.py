@@ -24,6 +24,8 @@ _LABELS = {
     "range_km": "range per cycle (km)",
     "cum_endurance_h": "cumulative endurance (h)",
     "cum_range_km": "cumulative range (km)",
+    "dod": "depth of discharge",
+    "stress": "fade stress",
 }
 
 
@@ -64,7 +66,9 @@ def plot_sweep(result: Mapping[str, Any], y: str = "total_range_km", ax: Any = N
 
 
 def plot_lifetime(result: Mapping[str, Any], y: str = "capacity_ah", ax: Any = None) -> Any:
-    """A per-cycle history versus cycle number (the paper's Figs. 3 and 5)."""
-    ax = _lines(result, "cycle", y, ax)
-    ax.set_xlabel("cycle")
+    """A per-cycle history versus cycle number (the paper's Figs. 3 and 5), or a per-flight one
+    versus flight number (a fixed-leg or segments lifetime, Fig. 6b with ``y="dod"``)."""
+    x = "cycle" if "cycle" in result else "flight"
+    ax = _lines(result, x, y, ax)
+    ax.set_xlabel(x)
     return ax

@@ -1,0 +1,172 @@
+//! The fleet planner (`eaplan fleet simulate | optimize`): a fleet file, dict or the built-in
+//! example → `ea_fleet` → Python values.
+
+use ea_sweep::table::Table;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::args::{self, given};
+use crate::{Failure, interruptible, json_to_py, lib_error, value_error};
+
+/// The Python exception of a fleet error (classes as the CLI's exit codes).
+pub fn error(e: ea_fleet::Error) -> PyErr {
+    if let ea_fleet::Error::Sweep(s) = e {
+        return lib_error(s);
+    }
+    #[allow(deprecated)]
+    if e.is_usage() {
+        PyValueError::new_err(e.to_string())
+    } else {
+        PyRuntimeError::new_err(e.to_string())
+    }
+}
+
+/// A fleet error while the GIL is released.
+pub fn failure(e: ea_fleet::Error) -> Failure {
+    match e {
+        ea_fleet::Error::Sweep(s) => Failure::Lib(s),
+        other => Failure::Fleet(other),
+    }
+}
+
+/// A fleet spec from `None` (the built-in example of `eaplan fleet init`), a dict with the fleet
+/// file's schema, or the path of a fleet TOML file.
+pub fn spec(config: Option<&Bound<'_, PyAny>>) -> PyResult<ea_fleet::FleetSpec> {
+    match given(config) {
+        None => ea_fleet::FleetSpec::from_toml(ea_fleet::EXAMPLE_TOML, "fleet init").map_err(error),
+        Some(c) if c.is_instance_of::<PyDict>() => {
+            let v = args::dict_value("config", c)?;
+            let mut spec: ea_fleet::FleetSpec =
+                ea_sweep::config::from_toml_value(v, "config").map_err(lib_error)?;
+            spec.resolve_cell(None).map_err(error)?;
+            spec.validate().map_err(error)?;
+            Ok(spec)
+        }
+        Some(c) => {
+            let path = args::path("config", c)?;
+            ea_fleet::FleetSpec::from_file(&path).map_err(error)
+        }
+    }
+}
+
+fn columns<'py, T: serde::Serialize>(py: Python<'py>, rows: &[T]) -> PyResult<Bound<'py, PyDict>> {
+    let t = Table::new(rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    crate::columns::dict(py, t)
+}
+
+/// A whole fleet over years (`eaplan fleet simulate`): `{"summary": dict, "cost_split": dict,
+/// "per_year": columns, "packs": columns, "tails": columns}`; a pack still in service at the end
+/// has `retired_day` NaN (the CLI's JSON `null`).
+///
+/// With `draws=N` (`eaplan fleet simulate --draws N --seed S`): the bands of the fleet's packs
+/// bought, replacements, flights lost, cost per km, … (row `fleet`) and of each year (rows
+/// `year N`) over N draws of the file's uncertainty tables and pack-to-pack variation, and the
+/// probability `no_flight_lost`: `{"study", "draws", "bands", "probabilities", "warnings"}`
+/// (Ctrl-C stops the run).
+#[pyfunction]
+#[pyo3(signature = (config=None, *, draws=None, seed=None))]
+pub fn fleet_simulate<'py>(
+    py: Python<'py>,
+    config: Option<&Bound<'py, PyAny>>,
+    draws: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let spec = spec(config)?;
+    if let Some(d) = args::draws(draws, seed, None)? {
+        let stats = interruptible(py, |p| {
+            ea_fleet::montecarlo::simulate_draws(&spec, &d, p).map_err(failure)
+        })?;
+        let mut v = crate::study::report_value(&stats);
+        v["warnings"] = serde_json::Value::from(Vec::<String>::new());
+        return json_to_py(py, &v);
+    }
+    let r = py.detach(|| ea_fleet::simulate(&spec)).map_err(error)?;
+    crate::warn_all(py, &r.warnings)?;
+    let d = PyDict::new(py);
+    d.set_item("summary", json_to_py(py, &r.summary)?)?;
+    d.set_item("cost_split", json_to_py(py, &r.cost_split)?)?;
+    d.set_item("per_year", columns(py, &r.per_year)?)?;
+    d.set_item("packs", columns(py, &r.packs)?)?;
+    d.set_item("tails", columns(py, &r.tails)?)?;
+    Ok(d.into_any())
+}
+
+/// The cruise speed per route and the battery per group that minimise the fleet's cost per km
+/// (`eaplan fleet optimize`): `{"routes": columns, "groups": columns, "file_cost_per_km_usd",
+/// "best_cost_per_km_usd", "saving_usd_per_km", "evaluations"}`. `speed_kmh` is a
+/// `(min, max[, step])` grid, default `(60, 200, 1)` as `eaplan fleet optimize`.
+///
+/// With `spares_for=P` (`eaplan fleet optimize --spares-for P --draws N --seed S`): the smallest
+/// initial spares count per pack type with P(no flight lost) ≥ P over `draws` draws (default
+/// 1000, the CLI's), `{"spares", "probability", "probability_one_fewer", "evaluations",
+/// "draws", "seed", "warnings"}` (Ctrl-C stops the search).
+#[pyfunction]
+#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None, spares_for=None, draws=None, seed=None))]
+pub fn fleet_optimize<'py>(
+    py: Python<'py>,
+    config: Option<&Bound<'py, PyAny>>,
+    speed_kmh: Option<&Bound<'py, PyAny>>,
+    batteries: Option<&Bound<'py, PyAny>>,
+    spares_for: Option<&Bound<'py, PyAny>>,
+    draws: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = spec(config)?;
+    if let Some(target) = given(spares_for) {
+        let target = args::number("spares_for", target)?;
+        if given(speed_kmh).is_some() || given(batteries).is_some() {
+            return Err(value_error(
+                "spares_for searches the spares count of the fleet as it flies: drop speed_kmh \
+                 and batteries",
+            ));
+        }
+        let thousand = 1000_u32.into_pyobject(py)?.into_any();
+        let d = args::draws(Some(given(draws).unwrap_or(&thousand)), seed, None)?
+            .ok_or_else(|| value_error("invalid draws: required"))?;
+        let ans = interruptible(py, |p| {
+            ea_fleet::montecarlo::spares_for(&spec, target, &d, p).map_err(failure)
+        })?;
+        let out = PyDict::new(py);
+        out.set_item("spares", ans.spares)?;
+        out.set_item("probability", ans.probability)?;
+        out.set_item("probability_one_fewer", ans.probability_one_fewer)?;
+        out.set_item("evaluations", ans.evaluations)?;
+        out.set_item("draws", d.count)?;
+        out.set_item("seed", d.seed)?;
+        out.set_item("warnings", Vec::<String>::new())?;
+        return Ok(out);
+    }
+    if given(draws).is_some() {
+        return Err(value_error(
+            "draws applies to fleet_optimize only with spares_for (the speed and battery search \
+             is deterministic)",
+        ));
+    }
+    let batteries = match given(batteries) {
+        None => vec!["all".to_string()],
+        b => args::names("batteries", b)?,
+    };
+    let d = ea_fleet::OptimizeOptions::default();
+    let (lo, hi, step) = match given(speed_kmh) {
+        Some(s) => args::speed_range("speed_kmh", s, d.speed_step_kmh)?,
+        None => (d.speed_min_kmh, d.speed_max_kmh, d.speed_step_kmh),
+    };
+    let opts = ea_fleet::OptimizeOptions {
+        speed_min_kmh: lo,
+        speed_max_kmh: hi,
+        speed_step_kmh: step,
+        batteries,
+    };
+    let r = py
+        .detach(|| ea_fleet::optimize(&spec, &opts))
+        .map_err(error)?;
+    let d = PyDict::new(py);
+    d.set_item("routes", columns(py, &r.routes)?)?;
+    d.set_item("groups", columns(py, &r.groups)?)?;
+    d.set_item("file_cost_per_km_usd", r.file_cost_per_km_usd)?;
+    d.set_item("best_cost_per_km_usd", r.best_cost_per_km_usd)?;
+    d.set_item("saving_usd_per_km", r.saving_usd_per_km)?;
+    d.set_item("evaluations", r.evaluations)?;
+    Ok(d)
+}
