@@ -159,6 +159,26 @@ pub struct Banded<'a> {
     pub answer: String,
 }
 
+/// Rows with one header: the union of their columns in first-seen order, empty where a row has
+/// none.
+fn uniform(rows: Vec<Map<String, Value>>) -> Vec<Map<String, Value>> {
+    let mut cols: Vec<String> = Vec::new();
+    for r in &rows {
+        for k in r.keys() {
+            if !cols.contains(k) {
+                cols.push(k.clone());
+            }
+        }
+    }
+    rows.into_iter()
+        .map(|r| {
+            cols.iter()
+                .map(|c| (c.clone(), r.get(c).cloned().unwrap_or(Value::from(""))))
+                .collect()
+        })
+        .collect()
+}
+
 /// `p_best` on row `sqrt` for event `best:sqrt`; `p_infeasible` on the first row for
 /// `infeasible`.
 fn event_column(name: &str) -> (String, Option<&str>) {
@@ -240,23 +260,69 @@ impl Banded<'_> {
             out.push(m);
         }
         if suffixed {
-            // One header for every row: the union of the columns, empty where a row has none.
-            let mut cols: Vec<String> = Vec::new();
-            for r in &out {
-                for k in r.keys() {
-                    if !cols.contains(k) {
-                        cols.push(k.clone());
-                    }
+            out = uniform(out);
+        }
+        out
+    }
+
+    /// One row per banded number: `row, metric, nominal, p10, p50, p90`.
+    fn long_rows(&self) -> Vec<Map<String, Value>> {
+        let report = self.stats.report();
+        let mut out = Vec::new();
+        for (i, row) in self.rows.iter().enumerate() {
+            let name = self.row_names.get(i).cloned().unwrap_or_default();
+            let Some(r) = report.rows.iter().find(|r| r.row == name) else {
+                continue;
+            };
+            for (metric, b) in &r.bands {
+                let nominal = row
+                    .get(metric)
+                    .and_then(Value::as_f64)
+                    .map_or(Value::from(""), |x| Value::from(spoken(x)));
+                let q = |f: fn(&ea_model::uncertainty::Bands) -> f64| {
+                    b.as_ref()
+                        .map_or(Value::from("-"), |b| Value::from(spoken(f(b))))
+                };
+                out.push(
+                    [
+                        ("row", Value::from(name.clone())),
+                        ("metric", Value::from(metric.clone())),
+                        ("nominal", nominal),
+                        ("p10", q(|b| b.p10)),
+                        ("p50", q(|b| b.p50)),
+                        ("p90", q(|b| b.p90)),
+                    ]
+                    .into_iter()
+                    .map(|(k, v)| (k.to_string(), v))
+                    .collect(),
+                );
+            }
+        }
+        out
+    }
+
+    /// One row per event that happened on some draw: `row, event, probability` (percent).
+    fn odds_rows(&self) -> Vec<Map<String, Value>> {
+        let mut out = Vec::new();
+        for (i, _) in self.rows.iter().enumerate() {
+            let name = self.row_names.get(i).cloned().unwrap_or_default();
+            for (col, p) in self.probabilities(&name, i == 0) {
+                if p > 0.0 {
+                    out.push(
+                        [
+                            ("row", Value::from(name.clone())),
+                            (
+                                "event",
+                                Value::from(col.trim_start_matches("p_").to_string()),
+                            ),
+                            ("probability", Value::from(pct(Some(p)))),
+                        ]
+                        .into_iter()
+                        .map(|(k, v)| (k.to_string(), v))
+                        .collect(),
+                    );
                 }
             }
-            out = out
-                .into_iter()
-                .map(|r| {
-                    cols.iter()
-                        .map(|c| (c.clone(), r.get(c).cloned().unwrap_or(Value::from(""))))
-                        .collect()
-                })
-                .collect();
         }
         out
     }
@@ -329,13 +395,22 @@ impl Banded<'_> {
                     if self.compact_table {
                         "each banded number is shown as nominal [P10–P90]"
                     } else {
-                        "P10–P90 in the _p10/_p90 columns"
+                        "the bands of each number below its row (CSV: _p10/_p50/_p90 columns)"
                     }
                 ));
                 if self.compact_table {
                     s.push_str(&output::table(&self.compact_rows())?);
                 } else {
-                    s.push_str(&output::table(&rows(true))?);
+                    // The nominal rows, then one line per banded number: a table a person can
+                    // read (the _p10/_p50/_p90 columns of every number side by side are for CSV).
+                    s.push_str(&output::table(&uniform(self.rows.clone()))?);
+                    s.push_str("\nBands over the draws (P10, P50, P90 beside the nominal value)\n");
+                    s.push_str(&output::table(&self.long_rows())?);
+                    let odds = self.odds_rows();
+                    if !odds.is_empty() {
+                        s.push_str("\nProbabilities over the draws\n");
+                        s.push_str(&output::table(&odds)?);
+                    }
                 }
                 Ok(s)
             }

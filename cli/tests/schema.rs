@@ -270,7 +270,6 @@ fn every_command_has_its_pinned_schema() {
                     &[
                         "scenario",
                         "capacity_ah",
-                        "speed_kmh",
                         "power_scale",
                         "flights",
                         "end_reason",

@@ -16,15 +16,22 @@ import eaplan
 def assert_same_rows(cols: dict[str, np.ndarray], rows: list[dict[str, Any]]) -> None:
     """Python's columns equal the CLI's rows: same names in the same order, same values."""
     assert rows, "the CLI returned no rows"
-    assert list(cols) == list(rows[0]), (list(cols), list(rows[0]))
+    # The same columns in the same order; an optional one the CLI leaves out of a row where it
+    # has no value (e.g. the segment of a voltage cutoff) is still a column in Python.
+    for r in rows:
+        keys = [k for k in cols if k in r]
+        assert keys == list(r), (list(cols), list(r))
     n = {len(v) for v in cols.values()}
     assert n == {len(rows)}, (n, len(rows))
     for name, values in cols.items():
-        want = [r[name] for r in rows]
+        want = [r.get(name) for r in rows]
         got = values.tolist()
-        # serde_json writes the shortest round-trip form: floats compare exactly; NaN (no value,
-        # the JSON's null or a left-out key) equals NaN.
-        same = [g == w or (g != g and w != w) for g, w in zip(got, want)]
+        # serde_json writes the shortest round-trip form: floats compare exactly. No value (the
+        # JSON's null or a left-out key) is NaN or None in Python, never 0 or "".
+        same = [
+            g == w or (g != g and w != w) or (w is None and (g is None or g != g))
+            for g, w in zip(got, want)
+        ]
         assert all(same), f"column {name} differs"
 
 

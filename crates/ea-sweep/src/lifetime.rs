@@ -251,14 +251,7 @@ pub fn segments_histories_checked(
         .map(|f| {
             let mut h = Vec::new();
             let s = crate::study::life(scenario, f, &m, options, Some(&mut h))?;
-            let row = crate::sweep::segments_row(
-                scenario,
-                f,
-                speed_kmh.unwrap_or(0.0),
-                spec.power_scale,
-                &m,
-                &s,
-            );
+            let row = crate::sweep::segments_row(scenario, f, speed_kmh, spec.power_scale, &m, &s);
             let rows = h
                 .iter()
                 .map(|c| SegmentFlightRow::new(&f.name, &m, c))

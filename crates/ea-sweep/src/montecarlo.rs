@@ -263,16 +263,36 @@ pub const INTEGER_METRICS: [&str; 6] = [
     "flights_lost",
 ];
 
+/// Significant figures of a reported quantile: the sketch's representative is within
+/// [`REL_ERROR`] (relative) of the sample quantile, so a fifth figure would be noise (a best
+/// speed of 115 km/h on a 5 km/h grid read 115.0079 before).
+pub const BAND_FIGURES: i32 = 4;
+
+/// `x` to [`BAND_FIGURES`] significant figures.
+fn to_figures(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let d = BAND_FIGURES - 1 - x.abs().log10().floor() as i32;
+    let f = 10f64.powi(d.abs());
+    if d >= 0 {
+        (x * f).round() / f
+    } else {
+        (x / f).round() * f
+    }
+}
+
 fn slot_bands(metric: &str, s: &QuantileSketch) -> Option<Bands> {
     let b = s.bands()?;
-    Some(if INTEGER_METRICS.contains(&metric) {
-        Bands {
-            p10: b.p10.round(),
-            p50: b.p50.round(),
-            p90: b.p90.round(),
-        }
+    let r: fn(f64) -> f64 = if INTEGER_METRICS.contains(&metric) {
+        f64::round
     } else {
-        b
+        to_figures
+    };
+    Some(Bands {
+        p10: r(b.p10),
+        p50: r(b.p50),
+        p90: r(b.p90),
     })
 }
 
@@ -773,6 +793,19 @@ pub fn segments_lifetimes(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+
+    #[test]
+    fn quantiles_are_reported_to_the_sketch_accuracy() {
+        assert_eq!(to_figures(115.007_9), 115.0);
+        assert_eq!(to_figures(0.883_318), 0.8833);
+        assert_eq!(to_figures(1_153_080.0), 1_153_000.0);
+        assert_eq!(to_figures(-2.345_67), -2.346);
+        assert_eq!(to_figures(0.0), 0.0);
+        // Within the sketch's own error: rounding adds at most half a unit of the 4th figure.
+        for x in [1.234_56e-7, 9.999_4, 12_345.6, 7.0e12] {
+            assert!((to_figures(x) - x).abs() <= 5e-4 * x.abs(), "{x}");
+        }
+    }
     use crate::request::{Request, ScenarioSource};
     use ea_model::uncertain::FadeUncertainty;
     use ea_model::uncertainty::Distribution;
@@ -1000,7 +1033,10 @@ pub(crate) mod tests {
     fn bad_requests_are_refused_with_one_line() {
         let req = request(0.1, MissionSpec::FullDischarge);
         for (d, says) in [
-            (Draws::new(0, 1), "invalid draws: 0: expected 1 to 10000000"),
+            (
+                Draws::new(0, 1),
+                "invalid draws = 0: expected 1 to 10000000",
+            ),
             (Draws::new(MAX_DRAWS + 1, 1), "expected 1 to 10000000"),
         ] {
             let e = lifetimes(&req, 100.0, &d, &Silent).unwrap_err().to_string();

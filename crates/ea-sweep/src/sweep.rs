@@ -69,8 +69,10 @@ pub struct SegmentsRow {
     pub scenario: String,
     /// Beginning-of-life capacity, Ah.
     pub capacity_ah: f64,
-    /// Study cruise speed, km/h (for cruise segments without their own; 0 when none).
-    pub speed_kmh: f64,
+    /// Study cruise speed, km/h, for cruise segments without their own (left out when the
+    /// mission takes none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_kmh: Option<f64>,
     /// Factor on every segment's power.
     pub power_scale: f64,
     /// Flights to end of life.
@@ -96,7 +98,7 @@ pub struct SegmentsRow {
 pub fn segments_row(
     scenario: &Scenario,
     fade: &NamedFade,
-    speed_kmh: f64,
+    speed_kmh: Option<f64>,
     power_scale: f64,
     mission: &AnyMission,
     s: &LifetimeSummary,
@@ -251,9 +253,14 @@ pub fn sweep_mission_checked(
                 match mission {
                     MissionSpec::FullDischarge => full.push(row(s, f, v, &missions[k], life)),
                     MissionSpec::FixedLeg(leg) => legs.push(leg_row(s, f, v, leg, life)),
-                    MissionSpec::Segments(m) => {
-                        segs.push(segments_row(s, f, v, m.power_scale, &missions[k], life))
-                    }
+                    MissionSpec::Segments(m) => segs.push(segments_row(
+                        s,
+                        f,
+                        Some(v),
+                        m.power_scale,
+                        &missions[k],
+                        life,
+                    )),
                 }
             }
         }
@@ -481,7 +488,7 @@ pub fn sweep_power_scale_checked(
             rows.push(segments_row(
                 scenario,
                 f,
-                speed_kmh.unwrap_or(0.0),
+                speed_kmh,
                 *scale,
                 m,
                 &lives[k * nf + fi],

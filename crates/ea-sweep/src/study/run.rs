@@ -75,6 +75,219 @@ enum Plan {
     },
 }
 
+impl Plan {
+    /// The lifetime cell: a speed for every mission but a segments mission whose cruise
+    /// segments state their own; a history needs a cycle cap it can hold.
+    fn lifetime(req: &Resolved, speed_kmh: Option<f64>, draws: bool) -> Result<Self, Error> {
+        let kind = req.kind();
+        let speed = speed_kmh
+            .map(|v| crate::study::check_speed("speed", v))
+            .transpose()?;
+        if !draws {
+            crate::study::check_history_cap(&req.options)?;
+        }
+        match (kind, speed) {
+            (MissionKind::Segments, s) => {
+                if s.is_none() && req.mission.needs_speed() {
+                    return Err(invalid(
+                        "speed",
+                        "the segments mission has a cruise segment without its own \
+                         speed_kmh: give the study's cruise speed (e.g. 100 km/h)",
+                    ));
+                }
+                // The study speed serves only cruise segments without their own.
+                Ok(Plan::SegmentsLifetime {
+                    speed_kmh: s.filter(|_| req.mission.needs_speed()),
+                })
+            }
+            (_, Some(v)) => Ok(Plan::Lifetime { speed_kmh: v }),
+            (_, None) => Err(invalid(
+                "speed",
+                format!(
+                    "the {} mission needs a cruise speed (e.g. 100 km/h)",
+                    req.mission.kind_name()
+                ),
+            )),
+        }
+    }
+
+    /// The sweep cells: over speeds (every mission whose flights a speed changes; capacities on
+    /// the full discharge and the fixed leg, nominal only), or over power scales (segments).
+    fn sweep(
+        req: &Resolved,
+        axis: &Axis,
+        capacities_ah: &[f64],
+        draws: bool,
+    ) -> Result<Self, Error> {
+        let kind = req.kind();
+        if draws && !capacities_ah.is_empty() {
+            return Err(one_capacity_with_draws());
+        }
+        match axis {
+            Axis::Speed(s) => {
+                if !capacities_ah.is_empty() && kind == MissionKind::Segments {
+                    return Err(invalid(
+                        "capacity_ah",
+                        "a list of capacities applies to the full-discharge and \
+                         fixed-leg missions; give one capacity for a segments mission",
+                    ));
+                }
+                if kind == MissionKind::Segments && !req.mission.needs_speed() {
+                    return Err(no_study_speed("sweep"));
+                }
+                let (speeds, grid) = speed_list(s, defaults::Study::Sweep, kind)?;
+                if draws {
+                    crate::sweep_bands::check_band_rows(
+                        req.scenario.fades.len(),
+                        speeds.len(),
+                        "speed",
+                    )?;
+                }
+                Ok(Plan::SweepSpeeds {
+                    speeds,
+                    grid,
+                    capacities: capacities_ah.to_vec(),
+                })
+            }
+            Axis::PowerScale { scales, speed_kmh } => {
+                if kind != MissionKind::Segments {
+                    return Err(invalid(
+                        "power_scale",
+                        "a power-scale sweep applies only to a segments mission \
+                         ([mission] kind = \"segments\")",
+                    ));
+                }
+                if !capacities_ah.is_empty() {
+                    return Err(invalid(
+                        "capacity_ah",
+                        "a power-scale sweep takes one capacity",
+                    ));
+                }
+                let list = crate::sweep::scale_grid(*scales)?;
+                let speed = speed_kmh
+                    .map(|v| crate::study::check_speed("speed", v))
+                    .transpose()?;
+                if draws {
+                    crate::sweep_bands::check_band_rows(
+                        req.scenario.fades.len(),
+                        list.len(),
+                        "power scale",
+                    )?;
+                }
+                Ok(Plan::SweepPower {
+                    scales: list,
+                    grid: *scales,
+                    speed_kmh: speed,
+                })
+            }
+        }
+    }
+
+    /// The optimisation cells: Brent's method within bounds on the full discharge (range or
+    /// endurance), a grid of speeds on a fixed leg or a segments mission (flights).
+    fn optimize(
+        req: &Resolved,
+        objective: Option<Objective>,
+        speeds: &Speeds,
+        capacities_ah: &[f64],
+        draw_window_kmh: Option<f64>,
+        draws: bool,
+    ) -> Result<Self, Error> {
+        let kind = req.kind();
+        if draw_window_kmh.is_some() && !draws {
+            return Err(invalid(
+                "draw_window",
+                "it narrows the speeds of the draws, so it needs draws",
+            ));
+        }
+        if draws && !capacities_ah.is_empty() {
+            return Err(one_capacity_with_draws());
+        }
+        match kind {
+            MissionKind::FullDischarge => {
+                let objective = objective.unwrap_or(Objective::Range);
+                if objective == Objective::Flights {
+                    return Err(invalid(
+                        "objective",
+                        "flights applies to a fixed-leg or segments mission: a full \
+                         discharge maximises the lifetime range or endurance",
+                    ));
+                }
+                if draw_window_kmh.is_some() {
+                    return Err(invalid(
+                        "draw_window",
+                        "it applies only to the fixed-leg and segments missions (the \
+                         full-discharge optimum is found by Brent's method, not on a \
+                         grid)",
+                    ));
+                }
+                let g = match speeds {
+                    Speeds::Default => defaults::speeds(defaults::Study::Optimize, kind),
+                    Speeds::Grid(g) => *g,
+                    Speeds::List(_) => {
+                        return Err(invalid(
+                            "speed",
+                            "the full-discharge optimum is searched within bounds \
+                             (min, max[, step]), not over a list of speeds",
+                        ));
+                    }
+                };
+                speed_grid(g.0, g.1, g.2)?;
+                Ok(Plan::OptimizeFull {
+                    objective,
+                    bounds: SpeedBounds {
+                        min_kmh: g.0,
+                        max_kmh: g.1,
+                        step_kmh: g.2,
+                    },
+                    capacities: capacities_ah.to_vec(),
+                })
+            }
+            MissionKind::FixedLeg | MissionKind::Segments => {
+                if let Some(o) = objective.filter(|o| *o != Objective::Flights) {
+                    return Err(invalid(
+                        "objective",
+                        format!(
+                            "{} applies only to the full-discharge mission: the {} \
+                             mission maximises the number of flights",
+                            o.as_str(),
+                            req.mission.kind_name()
+                        ),
+                    ));
+                }
+                if !capacities_ah.is_empty() {
+                    return Err(invalid(
+                        "capacity_ah",
+                        format!(
+                            "a list of capacities applies only to the full-discharge \
+                             mission; give one capacity for the {} mission",
+                            req.mission.kind_name()
+                        ),
+                    ));
+                }
+                if kind == MissionKind::Segments && !req.mission.needs_speed() {
+                    return Err(invalid(
+                        "mission",
+                        "no cruise segment of the segments mission takes the study \
+                         speed (each states its own speed_kmh, or its power is given): \
+                         there is no speed to optimise; give a cruise segment a \
+                         distance_km and no speed_kmh",
+                    ));
+                }
+                let (speeds, grid) = speed_list(speeds, defaults::Study::Optimize, kind)?;
+                if let Some(w) = draw_window_kmh {
+                    ea_model::error::positive("draw_window", w, "km/h")?;
+                }
+                Ok(Plan::OptimizeGrid {
+                    speeds,
+                    grid,
+                    window_kmh: draw_window_kmh,
+                })
+            }
+        }
+    }
+}
+
 fn invalid(field: &str, message: impl Into<String>) -> Error {
     Error::invalid(field, message)
 }
@@ -108,202 +321,25 @@ impl Study {
         if let Some(d) = &draws {
             d.validate()?;
         }
-        let kind = req.kind();
         let plan = match &question {
-            Question::Lifetime { speed_kmh } => {
-                let speed = speed_kmh
-                    .map(|v| crate::study::check_speed("speed", v))
-                    .transpose()?;
-                if draws.is_none() {
-                    crate::study::check_history_cap(&req.options)?;
-                }
-                match (kind, speed) {
-                    (MissionKind::Segments, s) => {
-                        if s.is_none() && req.mission.needs_speed() {
-                            return Err(invalid(
-                                "speed",
-                                "the segments mission has a cruise segment without its own \
-                                 speed_kmh: give the study's cruise speed (e.g. 100 km/h)",
-                            ));
-                        }
-                        // The study speed serves only cruise segments without their own.
-                        Plan::SegmentsLifetime {
-                            speed_kmh: s.filter(|_| req.mission.needs_speed()),
-                        }
-                    }
-                    (_, Some(v)) => Plan::Lifetime { speed_kmh: v },
-                    (_, None) => {
-                        return Err(invalid(
-                            "speed",
-                            format!(
-                                "the {} mission needs a cruise speed (e.g. 100 km/h)",
-                                req.mission.kind_name()
-                            ),
-                        ));
-                    }
-                }
-            }
+            Question::Lifetime { speed_kmh } => Plan::lifetime(&req, *speed_kmh, draws.is_some())?,
             Question::Sweep {
                 axis,
                 capacities_ah,
-            } => {
-                if draws.is_some() && !capacities_ah.is_empty() {
-                    return Err(one_capacity_with_draws());
-                }
-                match axis {
-                    Axis::Speed(s) => {
-                        if !capacities_ah.is_empty() && kind == MissionKind::Segments {
-                            return Err(invalid(
-                                "capacity_ah",
-                                "a list of capacities applies to the full-discharge and \
-                                 fixed-leg missions; give one capacity for a segments mission",
-                            ));
-                        }
-                        let (speeds, grid) = speed_list(s, defaults::Study::Sweep, kind)?;
-                        if draws.is_some() {
-                            crate::sweep_bands::check_band_rows(
-                                req.scenario.fades.len(),
-                                speeds.len(),
-                                "speed",
-                            )?;
-                        }
-                        Plan::SweepSpeeds {
-                            speeds,
-                            grid,
-                            capacities: capacities_ah.clone(),
-                        }
-                    }
-                    Axis::PowerScale { scales, speed_kmh } => {
-                        if kind != MissionKind::Segments {
-                            return Err(invalid(
-                                "power_scale",
-                                "a power-scale sweep applies only to a segments mission \
-                                 ([mission] kind = \"segments\")",
-                            ));
-                        }
-                        if !capacities_ah.is_empty() {
-                            return Err(invalid(
-                                "capacity_ah",
-                                "a power-scale sweep takes one capacity",
-                            ));
-                        }
-                        let list = crate::sweep::scale_grid(*scales)?;
-                        let speed = speed_kmh
-                            .map(|v| crate::study::check_speed("speed", v))
-                            .transpose()?;
-                        if draws.is_some() {
-                            crate::sweep_bands::check_band_rows(
-                                req.scenario.fades.len(),
-                                list.len(),
-                                "power scale",
-                            )?;
-                        }
-                        Plan::SweepPower {
-                            scales: list,
-                            grid: *scales,
-                            speed_kmh: speed,
-                        }
-                    }
-                }
-            }
+            } => Plan::sweep(&req, axis, capacities_ah, draws.is_some())?,
             Question::Optimize {
                 objective,
                 speeds,
                 capacities_ah,
                 draw_window_kmh,
-            } => {
-                if draw_window_kmh.is_some() && draws.is_none() {
-                    return Err(invalid(
-                        "draw_window",
-                        "it narrows the speeds of the draws, so it needs draws",
-                    ));
-                }
-                if draws.is_some() && !capacities_ah.is_empty() {
-                    return Err(one_capacity_with_draws());
-                }
-                match kind {
-                    MissionKind::FullDischarge => {
-                        let objective = objective.unwrap_or(Objective::Range);
-                        if objective == Objective::Flights {
-                            return Err(invalid(
-                                "objective",
-                                "flights applies to a fixed-leg or segments mission: a full \
-                                 discharge maximises the lifetime range or endurance",
-                            ));
-                        }
-                        if draw_window_kmh.is_some() {
-                            return Err(invalid(
-                                "draw_window",
-                                "it applies only to the fixed-leg and segments missions (the \
-                                 full-discharge optimum is found by Brent's method, not on a \
-                                 grid)",
-                            ));
-                        }
-                        let g = match speeds {
-                            Speeds::Default => defaults::speeds(defaults::Study::Optimize, kind),
-                            Speeds::Grid(g) => *g,
-                            Speeds::List(_) => {
-                                return Err(invalid(
-                                    "speed",
-                                    "the full-discharge optimum is searched within bounds \
-                                     (min, max[, step]), not over a list of speeds",
-                                ));
-                            }
-                        };
-                        speed_grid(g.0, g.1, g.2)?;
-                        Plan::OptimizeFull {
-                            objective,
-                            bounds: SpeedBounds {
-                                min_kmh: g.0,
-                                max_kmh: g.1,
-                                step_kmh: g.2,
-                            },
-                            capacities: capacities_ah.clone(),
-                        }
-                    }
-                    MissionKind::FixedLeg | MissionKind::Segments => {
-                        if let Some(o) = objective.filter(|o| *o != Objective::Flights) {
-                            return Err(invalid(
-                                "objective",
-                                format!(
-                                    "{} applies only to the full-discharge mission: the {} \
-                                     mission maximises the number of flights",
-                                    o.as_str(),
-                                    req.mission.kind_name()
-                                ),
-                            ));
-                        }
-                        if !capacities_ah.is_empty() {
-                            return Err(invalid(
-                                "capacity_ah",
-                                format!(
-                                    "a list of capacities applies only to the full-discharge \
-                                     mission; give one capacity for the {} mission",
-                                    req.mission.kind_name()
-                                ),
-                            ));
-                        }
-                        if kind == MissionKind::Segments && !req.mission.needs_speed() {
-                            return Err(invalid(
-                                "mission",
-                                "no cruise segment of the segments mission takes the study \
-                                 speed (each states its own speed_kmh, or its power is given): \
-                                 there is no speed to optimise; give a cruise segment a \
-                                 distance_km and no speed_kmh",
-                            ));
-                        }
-                        let (speeds, grid) = speed_list(speeds, defaults::Study::Optimize, kind)?;
-                        if let Some(w) = draw_window_kmh {
-                            ea_model::error::positive("draw_window", *w, "km/h")?;
-                        }
-                        Plan::OptimizeGrid {
-                            speeds,
-                            grid,
-                            window_kmh: *draw_window_kmh,
-                        }
-                    }
-                }
-            }
+            } => Plan::optimize(
+                &req,
+                *objective,
+                speeds,
+                capacities_ah,
+                *draw_window_kmh,
+                draws.is_some(),
+            )?,
         };
         Ok(Self {
             req,
@@ -507,190 +543,21 @@ impl Study {
 
     /// Puts the bands of `stats` into the nominal answer.
     fn band(&self, nominal: &mut Nominal, d: Draws, stats: McStats) {
-        let a = &mut nominal.answer;
+        let mut warnings = Vec::new();
+        let headline = match &self.plan {
+            Plan::Lifetime { speed_kmh } => self.lifetime_words(nominal, &stats, *speed_kmh),
+            Plan::SegmentsLifetime { .. } => self.segments_words(nominal, &stats, &mut warnings),
+            Plan::SweepSpeeds { .. } | Plan::SweepPower { .. } => {
+                self.sweep_words(nominal, &stats, &mut warnings)
+            }
+            Plan::OptimizeFull { objective, .. } => self.optimum_words(nominal, &stats, *objective),
+            Plan::OptimizeGrid { .. } => self.grid_words(nominal, &stats, &mut warnings),
+        };
         let rows = std::mem::take(&mut nominal.band_rows);
         let row_names = std::mem::take(&mut nominal.band_row_names);
-        let mut headline = Vec::new();
-        match &self.plan {
-            Plan::Lifetime { speed_kmh } => {
-                for (f, r) in self.req.scenario.fades.iter().zip(&rows) {
-                    headline.push(format!(
-                        "Scenario {} at {} km/h: {} cycles, {} km over the life (nominal {} \
-                         cycles).",
-                        f.name,
-                        num(*speed_kmh),
-                        banded(stats.bands(&f.name, "cycles")),
-                        banded(stats.bands(&f.name, "total_range_km")),
-                        r.get("cycles").and_then(Value::as_u64).unwrap_or(0)
-                    ));
-                }
-            }
-            Plan::SegmentsLifetime { .. } => {
-                for (f, r) in self.req.scenario.fades.iter().zip(&rows) {
-                    let ends: Vec<String> = mc::SEGMENTS_ENDS
-                        .iter()
-                        .filter_map(|e| {
-                            let p = stats.probability(&format!(
-                                "end_{}:{}",
-                                e.replace('-', "_"),
-                                f.name
-                            ))?;
-                            (p > 0.0).then(|| format!("{e} on {}", percent(p)))
-                        })
-                        .collect();
-                    let segment = r
-                        .get("end_segment")
-                        .and_then(Value::as_str)
-                        .map_or(String::new(), |g| format!(" in {g}"));
-                    headline.push(format!(
-                        "Scenario {}: {} flights to end of life, final resistance ×{} (nominal {} \
-                         flights, {}{segment}); ends: {}.",
-                        f.name,
-                        banded(stats.bands(&f.name, "flights")),
-                        banded(stats.bands(&f.name, "final_resistance_factor")),
-                        r.get("flights").and_then(Value::as_u64).unwrap_or(0),
-                        r.get("end_reason").and_then(Value::as_str).unwrap_or(""),
-                        if ends.is_empty() {
-                            "no draw flew".to_string()
-                        } else {
-                            ends.join(", ")
-                        },
-                    ));
-                }
-                if let Some(w) = crate::warnings::segments_infeasible_draws(&stats) {
-                    a.warn(w);
-                }
-            }
-            Plan::SweepSpeeds { .. } | Plan::SweepPower { .. } => {
-                let (metric, unit, what) = match self.req.kind() {
-                    MissionKind::FullDischarge => {
-                        ("total_range_km", "km", "the most lifetime range")
-                    }
-                    _ => ("flights", "flights", "the most flights"),
-                };
-                let axis = match self.plan {
-                    Plan::SweepPower { .. } => "power_scale",
-                    _ => "speed_kmh",
-                };
-                for f in &self.req.scenario.fades {
-                    let best = rows
-                        .iter()
-                        .zip(&row_names)
-                        .filter(|(r, _)| {
-                            r.get("scenario").and_then(Value::as_str) == Some(f.name.as_str())
-                        })
-                        .max_by(|a, b| {
-                            let x = |r: &Map<String, Value>| r.get(metric).and_then(Value::as_f64);
-                            x(a.0).unwrap_or(0.0).total_cmp(&x(b.0).unwrap_or(0.0))
-                        });
-                    if let Some((r, name)) = best {
-                        let at = r.get(axis).and_then(Value::as_f64).unwrap_or(0.0);
-                        let at = if axis == "power_scale" {
-                            format!("power ×{}", num(at))
-                        } else {
-                            format!("{} km/h", num(at))
-                        };
-                        let nominal = r.get(metric).and_then(Value::as_f64).unwrap_or(0.0);
-                        headline.push(format!(
-                            "Scenario {}: {what} nominally at {at}, {} {unit} (nominal {}).",
-                            f.name,
-                            banded(stats.bands(name, metric)),
-                            spoken(nominal)
-                        ));
-                    }
-                }
-                let worst = |kind: &str| {
-                    row_names
-                        .iter()
-                        .filter_map(|n| stats.probability(&format!("{kind}:{n}")))
-                        .fold(0.0_f64, f64::max)
-                };
-                if let Some(w) =
-                    crate::warnings::sweep_draws_at_cycle_cap(&stats, self.req.options.max_cycles)
-                {
-                    a.warn(w);
-                }
-                let infeasible = worst("infeasible");
-                if infeasible > 0.0 {
-                    headline.push(format!(
-                        "On up to {} of draws of a row the first {} needs more than the DOD \
-                         limit: those draws count 0 flights (p_infeasible per row).",
-                        percent(infeasible),
-                        if self.req.kind() == MissionKind::FixedLeg {
-                            "leg"
-                        } else {
-                            "flight"
-                        }
-                    ));
-                }
-            }
-            Plan::OptimizeFull { objective, .. } => {
-                let total = match objective {
-                    Objective::Endurance => ("total_endurance_h", "h"),
-                    _ => ("total_range_km", "km"),
-                };
-                for r in &rows {
-                    let name = r.get("scenario").and_then(Value::as_str).unwrap_or("");
-                    headline.push(format!(
-                        "Scenario {name}: best speed {} km/h, lifetime {} {} {}; the best \
-                         battery on {} of draws.",
-                        banded(stats.bands(name, "speed_kmh")),
-                        objective.as_str(),
-                        banded(stats.bands(name, total.0)),
-                        total.1,
-                        percent(stats.probability(&format!("best:{name}")).unwrap_or(0.0))
-                    ));
-                }
-            }
-            Plan::OptimizeGrid { .. } => {
-                let best_v = nominal.best_kmh.unwrap_or(f64::NAN);
-                let odds: Vec<String> = self
-                    .req
-                    .scenario
-                    .fades
-                    .iter()
-                    .map(|f| {
-                        let p = |e: &str| stats.probability(e).unwrap_or(0.0);
-                        format!(
-                            "{} {} ({} at {} km/h)",
-                            f.name,
-                            percent(p(&format!("best:{}", f.name))),
-                            percent(p(&format!("best_at_nominal_speed:{}", f.name))),
-                            num(best_v)
-                        )
-                    })
-                    .collect();
-                let best = rows.first();
-                let get = |k: &str| best.and_then(|r| r.get(k)).cloned().unwrap_or(Value::Null);
-                headline.push(format!(
-                    "Most flights of {}: nominally {} at {} km/h ({} flights). Over the draws \
-                     the best speed is {} km/h and the most flights {}.",
-                    match &self.req.mission {
-                        MissionSpec::FixedLeg(l) => format!("the {} km leg", num(l.leg_km)),
-                        _ => "the segments mission".to_string(),
-                    },
-                    get("scenario").as_str().unwrap_or(""),
-                    num(best_v),
-                    get("flights"),
-                    banded(stats.bands("best", "speed_kmh")),
-                    banded(stats.bands("best", "flights")),
-                ));
-                headline.push(format!("The best battery: {}.", odds.join(", ")));
-                if let Some(w) = crate::warnings::draws_on_grid_edge(&stats, &nominal.draw_speeds) {
-                    a.warn(w);
-                }
-                if let Some(p) = stats.probability("infeasible").filter(|&p| p > 0.0) {
-                    headline.push(format!(
-                        "No speed flies the {} on {} of draws (left out of the bands).",
-                        if self.req.kind() == MissionKind::FixedLeg {
-                            "leg"
-                        } else {
-                            "mission"
-                        },
-                        percent(p)
-                    ));
-                }
-            }
+        let a = &mut nominal.answer;
+        for w in warnings {
+            a.warn(w);
         }
         a.headline = headline;
         a.bands = Some(Bands {
@@ -705,6 +572,206 @@ impl Study {
         });
         // The banded rows replace the nominal sections.
         a.sections.clear();
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // The bands in words
+
+    fn lifetime_words(&self, n: &Nominal, stats: &McStats, speed_kmh: f64) -> Vec<String> {
+        let rows = n.band_rows.as_slice();
+        let mut headline = Vec::new();
+        for (f, r) in self.req.scenario.fades.iter().zip(rows) {
+            headline.push(format!(
+                "Scenario {} at {} km/h: {} cycles, {} km over the life (nominal {} \
+                 cycles).",
+                f.name,
+                num(speed_kmh),
+                banded(stats.bands(&f.name, "cycles")),
+                banded(stats.bands(&f.name, "total_range_km")),
+                r.get("cycles").and_then(Value::as_u64).unwrap_or(0)
+            ));
+        }
+        headline
+    }
+
+    fn segments_words(
+        &self,
+        n: &Nominal,
+        stats: &McStats,
+        warnings: &mut Vec<String>,
+    ) -> Vec<String> {
+        let rows = n.band_rows.as_slice();
+        let mut headline = Vec::new();
+        for (f, r) in self.req.scenario.fades.iter().zip(rows) {
+            let ends: Vec<String> = mc::SEGMENTS_ENDS
+                .iter()
+                .filter_map(|e| {
+                    let p =
+                        stats.probability(&format!("end_{}:{}", e.replace('-', "_"), f.name))?;
+                    (p > 0.0).then(|| format!("{e} on {}", percent(p)))
+                })
+                .collect();
+            let segment = r
+                .get("end_segment")
+                .and_then(Value::as_str)
+                .map_or(String::new(), |g| format!(" in {g}"));
+            headline.push(format!(
+                "Scenario {}: {} flights to end of life, final resistance ×{} (nominal {} \
+                 flights, {}{segment}); ends: {}.",
+                f.name,
+                banded(stats.bands(&f.name, "flights")),
+                banded(stats.bands(&f.name, "final_resistance_factor")),
+                r.get("flights").and_then(Value::as_u64).unwrap_or(0),
+                r.get("end_reason").and_then(Value::as_str).unwrap_or(""),
+                if ends.is_empty() {
+                    "no draw flew".to_string()
+                } else {
+                    ends.join(", ")
+                },
+            ));
+        }
+        if let Some(w) = crate::warnings::segments_infeasible_draws(stats) {
+            warnings.push(w);
+        }
+        headline
+    }
+
+    fn sweep_words(&self, n: &Nominal, stats: &McStats, warnings: &mut Vec<String>) -> Vec<String> {
+        let (rows, row_names) = (n.band_rows.as_slice(), n.band_row_names.as_slice());
+        let mut headline = Vec::new();
+        let (metric, unit, what) = match self.req.kind() {
+            MissionKind::FullDischarge => ("total_range_km", "km", "the most lifetime range"),
+            _ => ("flights", "flights", "the most flights"),
+        };
+        let axis = match self.plan {
+            Plan::SweepPower { .. } => "power_scale",
+            _ => "speed_kmh",
+        };
+        for f in &self.req.scenario.fades {
+            let best = rows
+                .iter()
+                .zip(row_names)
+                .filter(|(r, _)| r.get("scenario").and_then(Value::as_str) == Some(f.name.as_str()))
+                .max_by(|a, b| {
+                    let x = |r: &Map<String, Value>| r.get(metric).and_then(Value::as_f64);
+                    x(a.0).unwrap_or(0.0).total_cmp(&x(b.0).unwrap_or(0.0))
+                });
+            if let Some((r, name)) = best {
+                let at = r.get(axis).and_then(Value::as_f64).unwrap_or(0.0);
+                let at = if axis == "power_scale" {
+                    format!("power ×{}", num(at))
+                } else {
+                    format!("{} km/h", num(at))
+                };
+                let nominal = r.get(metric).and_then(Value::as_f64).unwrap_or(0.0);
+                headline.push(format!(
+                    "Scenario {}: {what} nominally at {at}, {} {unit} (nominal {}).",
+                    f.name,
+                    banded(stats.bands(name, metric)),
+                    spoken(nominal)
+                ));
+            }
+        }
+        let worst = |kind: &str| {
+            row_names
+                .iter()
+                .filter_map(|n| stats.probability(&format!("{kind}:{n}")))
+                .fold(0.0_f64, f64::max)
+        };
+        if let Some(w) =
+            crate::warnings::sweep_draws_at_cycle_cap(stats, self.req.options.max_cycles)
+        {
+            warnings.push(w);
+        }
+        let infeasible = worst("infeasible");
+        if infeasible > 0.0 {
+            headline.push(format!(
+                "On up to {} of draws of a row the first {} needs more than the DOD \
+                 limit: those draws count 0 flights (p_infeasible per row).",
+                percent(infeasible),
+                if self.req.kind() == MissionKind::FixedLeg {
+                    "leg"
+                } else {
+                    "flight"
+                }
+            ));
+        }
+        headline
+    }
+
+    fn optimum_words(&self, n: &Nominal, stats: &McStats, objective: Objective) -> Vec<String> {
+        let rows = n.band_rows.as_slice();
+        let mut headline = Vec::new();
+        let total = match objective {
+            Objective::Endurance => ("total_endurance_h", "h"),
+            _ => ("total_range_km", "km"),
+        };
+        for r in rows {
+            let name = r.get("scenario").and_then(Value::as_str).unwrap_or("");
+            headline.push(format!(
+                "Scenario {name}: best speed {} km/h, lifetime {} {} {}; the best \
+                 battery on {} of draws.",
+                banded(stats.bands(name, "speed_kmh")),
+                objective.as_str(),
+                banded(stats.bands(name, total.0)),
+                total.1,
+                percent(stats.probability(&format!("best:{name}")).unwrap_or(0.0))
+            ));
+        }
+        headline
+    }
+
+    fn grid_words(&self, n: &Nominal, stats: &McStats, warnings: &mut Vec<String>) -> Vec<String> {
+        let rows = n.band_rows.as_slice();
+        let mut headline = Vec::new();
+        let best_v = n.best_kmh.unwrap_or(f64::NAN);
+        let odds: Vec<String> = self
+            .req
+            .scenario
+            .fades
+            .iter()
+            .map(|f| {
+                let p = |e: &str| stats.probability(e).unwrap_or(0.0);
+                format!(
+                    "{} {} ({} at {} km/h)",
+                    f.name,
+                    percent(p(&format!("best:{}", f.name))),
+                    percent(p(&format!("best_at_nominal_speed:{}", f.name))),
+                    num(best_v)
+                )
+            })
+            .collect();
+        let best = rows.first();
+        let get = |k: &str| best.and_then(|r| r.get(k)).cloned().unwrap_or(Value::Null);
+        headline.push(format!(
+            "Most flights of {}: nominally {} at {} km/h ({} flights). Over the draws \
+             the best speed is {} km/h and the most flights {}.",
+            match &self.req.mission {
+                MissionSpec::FixedLeg(l) => format!("the {} km leg", num(l.leg_km)),
+                _ => "the segments mission".to_string(),
+            },
+            get("scenario").as_str().unwrap_or(""),
+            num(best_v),
+            get("flights"),
+            banded(stats.bands("best", "speed_kmh")),
+            banded(stats.bands("best", "flights")),
+        ));
+        headline.push(format!("The best battery: {}.", odds.join(", ")));
+        if let Some(w) = crate::warnings::draws_on_grid_edge(stats, &n.draw_speeds) {
+            warnings.push(w);
+        }
+        if let Some(p) = stats.probability("infeasible").filter(|&p| p > 0.0) {
+            headline.push(format!(
+                "No speed flies the {} on {} of draws (left out of the bands).",
+                if self.req.kind() == MissionKind::FixedLeg {
+                    "leg"
+                } else {
+                    "mission"
+                },
+                percent(p)
+            ));
+        }
+        headline
     }
 
     // -----------------------------------------------------------------------------------------
@@ -851,14 +918,8 @@ impl Study {
             for f in &req.scenario.fades {
                 let life = crate::study::life(&req.scenario, f, &m, opts, None)?;
                 lives.push(life);
-                let row = crate::sweep::segments_row(
-                    &req.scenario,
-                    f,
-                    speed_kmh.unwrap_or(0.0),
-                    power_scale,
-                    &m,
-                    &life,
-                );
+                let row =
+                    crate::sweep::segments_row(&req.scenario, f, speed_kmh, power_scale, &m, &life);
                 rows.push(object(to_json(&row)));
             }
             let mut a = self.empty_answer("results");
@@ -936,7 +997,7 @@ impl Study {
             SweepTable::Segments(r) => (
                 table(r)?,
                 r.iter()
-                    .map(|x| row_name(&x.scenario, x.speed_kmh))
+                    .map(|x| row_name(&x.scenario, x.speed_kmh.unwrap_or(f64::NAN)))
                     .collect(),
                 r.iter().map(|x| x.flights as f64).sum::<f64>() * MARCHED_FLIGHT_WORK,
             ),
@@ -1266,6 +1327,18 @@ fn history_speed(r: &GridOptimum) -> f64 {
         .iter()
         .find(|c| c.from == r.best.scenario && c.speed_kmh > r.best.speed_kmh)
         .map_or(r.best.speed_kmh, |c| c.speed_kmh)
+}
+
+/// A speed question asked of a segments mission that no speed changes.
+fn no_study_speed(verb: &str) -> Error {
+    invalid(
+        "mission",
+        format!(
+            "no cruise segment of the segments mission takes the study speed (each states its own \
+             speed_kmh, or its power is given): there is no speed to {verb}; give a cruise \
+             segment a distance_km and no speed_kmh (or sweep the power with a power scale)"
+        ),
+    )
 }
 
 fn one_capacity_with_draws() -> Error {

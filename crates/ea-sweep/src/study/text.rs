@@ -40,11 +40,20 @@ fn what_is_flown(m: &MissionSpec) -> String {
         MissionSpec::FixedLeg(l) => {
             format!("the {} km leg within DOD {}", num(l.leg_km), pct(l.dod_max))
         }
-        MissionSpec::Segments(s) => format!(
-            "the {}-segment mission within DOD {}",
-            s.segment.len(),
-            pct(s.dod_max)
-        ),
+        MissionSpec::Segments(s) => {
+            let names: Vec<&str> = s.segment.iter().map(|g| g.name.as_str()).collect();
+            let cruise: f64 = s.segment.iter().filter_map(|g| g.distance_km).sum();
+            format!(
+                "the {} mission{} within DOD {}",
+                names.join(" + "),
+                if cruise > 0.0 {
+                    format!(" ({} km of cruise)", num(cruise))
+                } else {
+                    String::new()
+                },
+                pct(s.dod_max)
+            )
+        }
         MissionSpec::FullDischarge => "the full discharge".into(),
     }
 }
