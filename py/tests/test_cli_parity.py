@@ -141,8 +141,8 @@ def flat_per_speed(doc: dict[str, Any]) -> list[dict[str, Any]]:
         {
             "speed_kmh": r["speed_kmh"],
             **{k: o[k] for k in ("scenario", "flights", "distance_km", "end_reason")},
-            "first_dod": o["first_dod"],
-            "last_dod": o["last_dod"],
+            # An infeasible life has the DOD its first flight would need and no last one.
+            **{k: o[k] for k in ("first_dod", "last_dod") if k in o},
             "best": r.get("best_scenario") == o["scenario"],
         }
         for r in doc["per_speed"]

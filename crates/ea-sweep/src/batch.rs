@@ -120,7 +120,7 @@ pub fn fixed_leg_batch(
         let leg = mission.build(&scenario, kmh_to_ms(speed))?;
         let fade = &scenario.fades[0];
         let s = crate::study::life(&scenario, fade, &leg, options, None)?;
-        Ok(leg_row(&scenario, fade, speed, &d.mission, &s))
+        Ok(leg_row(&scenario, fade, speed, &d.mission, &leg, &s))
     })
 }
 

@@ -55,10 +55,14 @@ pub struct LegRow {
     pub distance_km: f64,
     /// `eol`, `dod-limit`, `cycle-cap` or `infeasible`.
     pub end_reason: &'static str,
-    /// DOD of the first flight (0 when infeasible).
-    pub first_dod: f64,
-    /// DOD of the last flight (0 when infeasible).
-    pub last_dod: f64,
+    /// DOD of the first flight; on an infeasible row, the DOD the first flight would need
+    /// (above `dod_max`). Left out when not even that is known (a pack that cannot deliver the
+    /// power).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_dod: Option<f64>,
+    /// DOD of the last flight flown (left out when none was).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub last_dod: Option<f64>,
 }
 
 /// One lifetime of a segments mission: the row of `eaplan sweep` on a `[mission] kind =
@@ -84,14 +88,27 @@ pub struct SegmentsRow {
     pub end_segment: Option<String>,
     /// Total flight time, h.
     pub total_duration_h: f64,
-    /// DOD of the first flight.
-    pub first_dod: f64,
-    /// DOD of the last flight.
-    pub last_dod: f64,
+    /// DOD of the first flight (on an infeasible row, the one it would need; left out when not
+    /// even that is known).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_dod: Option<f64>,
+    /// DOD of the last flight flown (left out when none was).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub last_dod: Option<f64>,
     /// State of health when the life ended.
     pub final_soh: f64,
     /// Internal resistance relative to the fresh pack when the life ended.
     pub final_resistance_factor: f64,
+}
+
+/// The first and last DOD of a life, as its rows report them: those flown; for a life that flew
+/// nothing, the DOD its first flight would need (`needed`, when finite) and no last one.
+pub fn dods(s: &LifetimeSummary, needed: f64) -> (Option<f64>, Option<f64>) {
+    if s.cycles > 0 {
+        (Some(s.first_dod), Some(s.last_dod))
+    } else {
+        (needed.is_finite().then_some(needed), None)
+    }
 }
 
 /// Builds the row of a segments lifetime.
@@ -109,6 +126,7 @@ pub fn segments_row(
         }
         _ => None,
     };
+    let (first_dod, last_dod) = dods(s, mission.first_dod(scenario.battery.capacity_c()));
     SegmentsRow {
         scenario: fade.name.clone(),
         capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
@@ -118,8 +136,8 @@ pub fn segments_row(
         end_reason: s.stop.as_str(),
         end_segment,
         total_duration_h: s.total_duration_s / 3600.0,
-        first_dod: s.first_dod,
-        last_dod: s.last_dod,
+        first_dod,
+        last_dod,
         final_soh: s.final_soh,
         final_resistance_factor: s.final_resistance_factor,
     }
@@ -181,14 +199,16 @@ pub fn row(
     }
 }
 
-/// Builds the row of a fixed-leg lifetime.
+/// Builds the row of a fixed-leg lifetime flown on `mission`.
 pub fn leg_row(
     scenario: &Scenario,
     fade: &NamedFade,
     speed_kmh: f64,
     leg: &FixedLegSpec,
+    mission: &AnyMission,
     s: &LifetimeSummary,
 ) -> LegRow {
+    let (first_dod, last_dod) = dods(s, mission.first_dod(scenario.battery.capacity_c()));
     LegRow {
         scenario: fade.name.clone(),
         capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
@@ -198,8 +218,8 @@ pub fn leg_row(
         flights: s.cycles,
         distance_km: s.total_distance_m / 1000.0,
         end_reason: s.stop.as_str(),
-        first_dod: s.first_dod,
-        last_dod: s.last_dod,
+        first_dod,
+        last_dod,
     }
 }
 
@@ -252,7 +272,9 @@ pub fn sweep_mission_checked(
                 let life = &lives[k * nf + fi];
                 match mission {
                     MissionSpec::FullDischarge => full.push(row(s, f, v, &missions[k], life)),
-                    MissionSpec::FixedLeg(leg) => legs.push(leg_row(s, f, v, leg, life)),
+                    MissionSpec::FixedLeg(leg) => {
+                        legs.push(leg_row(s, f, v, leg, &missions[k], life))
+                    }
                     MissionSpec::Segments(m) => segs.push(segments_row(
                         s,
                         f,

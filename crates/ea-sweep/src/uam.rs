@@ -159,10 +159,13 @@ pub struct UamOutcome {
     /// Why the life ended: `eol`, `dod-limit`, `cycle-cap` or `infeasible`.
     #[serde(serialize_with = "serialize_stop")]
     pub end_reason: StopReason,
-    /// DOD of the first flight (0 when none was flown).
-    pub first_dod: f64,
-    /// DOD of the last flight flown (0 when none).
-    pub last_dod: f64,
+    /// DOD of the first flight; when none could be flown, the DOD it would need (above the
+    /// limit; left out when not even that is known).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_dod: Option<f64>,
+    /// DOD of the last flight flown (left out when none was).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub last_dod: Option<f64>,
 }
 
 /// The totals of one life that the UAM results need.
@@ -188,14 +191,21 @@ impl From<&LifetimeSummary> for LifeTotals {
 }
 
 impl UamOutcome {
-    fn new(scenario: &str, s: &LifeTotals) -> Self {
+    /// The outcome of a life; `needed` is the DOD the first flight needs on a new pack (what an
+    /// infeasible life reports).
+    fn new(scenario: &str, s: &LifeTotals, needed: f64) -> Self {
+        let (first_dod, last_dod) = if s.cycles > 0 {
+            (Some(s.first_dod), Some(s.last_dod))
+        } else {
+            (needed.is_finite().then_some(needed), None)
+        };
         Self {
             scenario: scenario.to_string(),
             flights: s.cycles,
             distance_km: s.total_distance_m / 1000.0,
             end_reason: s.stop,
-            first_dod: s.first_dod,
-            last_dod: s.last_dod,
+            first_dod,
+            last_dod,
         }
     }
 
@@ -283,10 +293,12 @@ pub struct UamFlatRow<'a> {
     pub distance_km: f64,
     /// `eol`, `dod-limit`, `cycle-cap` or `infeasible`.
     pub end_reason: &'static str,
-    /// DOD of the first flight.
-    pub first_dod: f64,
-    /// DOD of the last flight.
-    pub last_dod: f64,
+    /// DOD of the first flight (infeasible: the one it would need; left out when unknown).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_dod: Option<f64>,
+    /// DOD of the last flight flown (left out when none was).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub last_dod: Option<f64>,
     /// Whether this scenario is the best at this speed.
     pub best: bool,
 }
@@ -388,14 +400,17 @@ pub fn grid_optimum(
     let summaries = fly_all(scenario, &legs, options);
 
     let names: Vec<String> = scenario.fades.iter().map(|f| f.name.clone()).collect();
+    let q0 = scenario.battery.capacity_c();
     let per_speed: Vec<UamSpeedRow> = speeds_kmh
         .iter()
         .zip(summaries.chunks_exact(nf))
-        .map(|(&speed_kmh, sums)| {
+        .zip(&legs)
+        .map(|((&speed_kmh, sums), leg)| {
+            let needed = leg.first_dod(q0);
             let outcomes: Vec<UamOutcome> = names
                 .iter()
                 .zip(sums)
-                .map(|(n, s)| UamOutcome::new(n, s))
+                .map(|(n, s)| UamOutcome::new(n, s, needed))
                 .collect();
             let best = best_index(&outcomes);
             UamSpeedRow {
@@ -444,7 +459,6 @@ pub fn grid_optimum(
     }
 
     let Some(best) = best else {
-        let q0 = scenario.battery.capacity_c();
         let dods: Vec<f64> = legs.iter().map(|l| l.first_dod(q0)).collect();
         return Err(no_feasible(mission, &legs, speeds_kmh, &dods));
     };
@@ -610,7 +624,7 @@ pub fn uam_history(
         .iter()
         .zip(&scenario.fades)
         .map(|((_, summary, records), f)| UamScenarioHistory {
-            outcome: UamOutcome::new(&f.name, &LifeTotals::from(summary)),
+            outcome: UamOutcome::new(&f.name, &LifeTotals::from(summary), leg.first_dod(q0)),
             flights: records.iter().map(UamFlightRecord::from).collect(),
         })
         .collect();

@@ -125,7 +125,7 @@ pub fn uam_history_warnings(scenario: &Scenario, h: &UamHistory) -> Vec<String> 
             fade: fi,
             flights: Some(s.outcome.flights as f64),
             c_rate: Some(h.c_rate),
-            first_dod: Some(s.outcome.first_dod),
+            first_dod: s.outcome.first_dod,
         })
         .collect();
     out.extend(study::envelope_warnings_of(
@@ -158,7 +158,7 @@ pub fn uam_optimum_warnings(scenario: &Scenario, r: &UamOptimum) -> Result<Vec<S
                 fade: fi,
                 flights: Some(o.flights as f64),
                 c_rate: Some(c),
-                first_dod: Some(o.first_dod),
+                first_dod: o.first_dod,
             })
             .collect();
         out.extend(study::envelope_warnings_of(

@@ -105,7 +105,8 @@ fn flat_cell_pack_equals_the_nominal_uam_mission() {
                 "{dod_ref:?}: {fa} vs {fb}"
             );
             assert_eq!(a.end_reason, b.end_reason);
-            assert!((a.first_dod - b.first_dod).abs() < 1e-6);
+            let (da, db) = (a.first_dod.unwrap(), b.first_dod.unwrap());
+            assert!((da - db).abs() < 1e-6, "{da} vs {db}");
         }
     }
 }

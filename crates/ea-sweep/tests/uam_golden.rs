@@ -207,16 +207,20 @@ fn row_reasons_and_dods_are_consistent() {
             assert_eq!(o.distance_km, 50.0 * o.flights as f64);
             if !row.feasible {
                 assert_eq!(o.end_reason, StopReason::Infeasible);
-                assert_eq!((o.flights, o.first_dod, o.last_dod), (0, 0.0, 0.0));
+                // No flight: the DOD the first flight would need (above the 50 % limit), no
+                // last flight (audit 2: the rows said 0 and 0).
+                assert_eq!((o.flights, o.last_dod), (0, None));
+                assert!(o.first_dod.is_some_and(|d| d > 0.5), "{o:?}");
                 continue;
             }
             assert!(matches!(
                 o.end_reason,
                 StopReason::EndOfLife | StopReason::DodLimit
             ));
-            assert!(o.first_dod > 0.0 && o.first_dod <= o.last_dod && o.last_dod <= 0.5);
+            let (first, last) = (o.first_dod.unwrap(), o.last_dod.unwrap());
+            assert!(first > 0.0 && first <= last && last <= 0.5);
             // A pack that ends at 80 % SOH can at most have deepened its DOD by 1/0.8.
-            assert!(o.last_dod <= o.first_dod / 0.8 + 1e-12);
+            assert!(last <= first / 0.8 + 1e-12);
         }
         if row.feasible {
             let best = row.best_scenario.as_deref().unwrap();

@@ -377,35 +377,11 @@ pub fn plausibility_warnings(
 }
 
 /// [`plausibility_warnings`] from `(speed km/h, first-flight C-rate)` pairs a study already
-/// has (its rows), so no mission is built again.
+/// has (its rows), so no mission is built again: [`stall_warning`], then the C-rate's.
 pub fn plausibility_warnings_at(scenario: &Scenario, points: &[(f64, f64)]) -> Vec<String> {
-    let a = &scenario.aircraft;
-    let cl = |v_kmh: f64| {
-        let v = kmh_to_ms(v_kmh);
-        a.weight_n() / (0.5 * a.air_density_kg_m3() * v * v * a.wing_area_m2())
-    };
-    let stall_kmh = ea_model::units::ms_to_kmh(
-        (2.0 * a.weight_n() / (a.air_density_kg_m3() * a.wing_area_m2() * MAX_PLAUSIBLE_CL)).sqrt(),
-    );
+    let speeds: Vec<f64> = points.iter().map(|p| p.0).collect();
+    let mut out: Vec<String> = stall_warning(scenario, &speeds).into_iter().collect();
     let fmt = ea_model::error::fmt_short;
-    let mut out = Vec::new();
-    let slow: Vec<f64> = points
-        .iter()
-        .map(|p| p.0)
-        .filter(|&v| cl(v) > MAX_PLAUSIBLE_CL)
-        .collect();
-    if let Some(&lo) = slow.first() {
-        out.push(format!(
-            "{} of {} speeds (from {} km/h) are below the stall speed of about {} km/h: the lift \
-             coefficient there reaches {} (> {MAX_PLAUSIBLE_CL}), where the drag polar of Eq. 1 \
-             does not hold; read those rows as outside the model",
-            slow.len(),
-            points.len(),
-            fmt(lo),
-            fmt(stall_kmh.round()),
-            fmt(cl(lo).round())
-        ));
-    }
     let hot: Vec<(f64, f64)> = points
         .iter()
         .copied()
@@ -422,6 +398,37 @@ pub fn plausibility_warnings_at(scenario: &Scenario, points: &[(f64, f64)]) -> V
         ));
     }
     out
+}
+
+/// The speeds of `speeds_kmh` below the stall speed of `scenario`'s aircraft (lift coefficient
+/// above [`MAX_PLAUSIBLE_CL`]), in one sentence; `None` when there are none. It depends on the
+/// aircraft and the speeds only.
+pub fn stall_warning(scenario: &Scenario, speeds_kmh: &[f64]) -> Option<String> {
+    let a = &scenario.aircraft;
+    let cl = |v_kmh: f64| {
+        let v = kmh_to_ms(v_kmh);
+        a.weight_n() / (0.5 * a.air_density_kg_m3() * v * v * a.wing_area_m2())
+    };
+    let stall_kmh = ea_model::units::ms_to_kmh(
+        (2.0 * a.weight_n() / (a.air_density_kg_m3() * a.wing_area_m2() * MAX_PLAUSIBLE_CL)).sqrt(),
+    );
+    let fmt = ea_model::error::fmt_short;
+    let slow: Vec<f64> = speeds_kmh
+        .iter()
+        .copied()
+        .filter(|&v| cl(v) > MAX_PLAUSIBLE_CL)
+        .collect();
+    let &lo = slow.first()?;
+    Some(format!(
+        "{} of {} speeds (from {} km/h) are below the stall speed of about {} km/h: the lift \
+         coefficient there reaches {} (> {MAX_PLAUSIBLE_CL}), where the drag polar of Eq. 1 does \
+         not hold; read those rows as outside the model",
+        slow.len(),
+        speeds_kmh.len(),
+        fmt(lo),
+        fmt(stall_kmh.round()),
+        fmt(cl(lo).round())
+    ))
 }
 
 /// How far past the last flight of its data a fitted law may be flown before

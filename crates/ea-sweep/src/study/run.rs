@@ -979,6 +979,26 @@ impl Study {
         )?;
         let mut a = self.empty_answer("results");
         a.warnings = warnings;
+        if grid.is_some_and(|g| {
+            g == defaults::speeds(defaults::Study::Sweep, self.req.kind())
+                && matches!(
+                    self.question,
+                    Question::Sweep {
+                        axis: Axis::Speed(Speeds::Default),
+                        ..
+                    }
+                )
+        }) && let Some(stall) = crate::study::stall_warning(&req.scenario, speeds)
+            && let Some(i) = a.warnings.iter().position(|w| *w == stall)
+        {
+            // The library's own default grid (the paper's 50–150 km/h) reaches below the
+            // stall speed by design: said once as a note, not as a warning on every default
+            // sweep (a grid the user chose still warns).
+            a.warnings.remove(i);
+            a.notes.push(format!(
+                "the default speed grid (the paper's) includes speeds outside the drag polar: {stall}"
+            ));
+        }
         let (t, names, work) = match &sweep {
             SweepTable::FullDischarge(r) => (
                 table(r)?,

@@ -218,7 +218,7 @@ pub(crate) fn leg_history(h: &UamHistory) -> Vec<String> {
         num(h.charge_ah),
         num(h.c_rate),
         pct(h.first_dod),
-        pct(top.last_dod),
+        top.last_dod.map_or_else(|| "-".into(), pct),
         top.scenario,
         top.end_reason.as_str(),
     );
@@ -343,8 +343,10 @@ pub(crate) struct LegSummaryRow<'a> {
     flights: u64,
     distance_km: f64,
     end_reason: &'static str,
-    first_dod: f64,
-    last_dod: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    first_dod: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    last_dod: Option<f64>,
 }
 
 /// The per-scenario summaries of a fixed-leg history.
