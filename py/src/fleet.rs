@@ -9,16 +9,19 @@ use pyo3::types::PyDict;
 use crate::args::{self, given};
 use crate::{Failure, interruptible, json_to_py, lib_error, value_error};
 
-/// The Python exception of a fleet error (classes as the CLI's exit codes).
+/// The Python exception of a fleet error: the class from its kind (the CLI's exit code), the
+/// message unchanged.
 pub fn error(e: ea_fleet::Error) -> PyErr {
+    use ea_sweep::ErrorKind;
     if let ea_fleet::Error::Sweep(s) = e {
         return lib_error(s);
     }
-    #[allow(deprecated)]
-    if e.is_usage() {
-        PyValueError::new_err(e.to_string())
-    } else {
-        PyRuntimeError::new_err(e.to_string())
+    let message = e.to_string();
+    match e.kind() {
+        ErrorKind::BadInput => PyValueError::new_err(message),
+        ErrorKind::Infeasible => crate::InfeasibleMissionError::new_err(message),
+        ErrorKind::Internal => PyRuntimeError::new_err(message),
+        ErrorKind::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err(message),
     }
 }
 
@@ -81,7 +84,10 @@ pub fn fleet_simulate<'py>(
         v["warnings"] = serde_json::Value::from(Vec::<String>::new());
         return json_to_py(py, &v);
     }
-    let r = py.detach(|| ea_fleet::simulate(&spec)).map_err(error)?;
+    // On a worker thread, so that Ctrl-C stops a long fleet between its blocks of days.
+    let r = interruptible(py, |p| {
+        ea_fleet::simulate_with_progress(&spec, p).map_err(failure)
+    })?;
     crate::warn_all(py, &r.warnings)?;
     let d = PyDict::new(py);
     d.set_item("summary", json_to_py(py, &r.summary)?)?;
@@ -89,6 +95,7 @@ pub fn fleet_simulate<'py>(
     d.set_item("per_year", columns(py, &r.per_year)?)?;
     d.set_item("packs", columns(py, &r.packs)?)?;
     d.set_item("tails", columns(py, &r.tails)?)?;
+    d.set_item("warnings", r.warnings.clone())?;
     Ok(d.into_any())
 }
 
@@ -168,5 +175,6 @@ pub fn fleet_optimize<'py>(
     d.set_item("best_cost_per_km_usd", r.best_cost_per_km_usd)?;
     d.set_item("saving_usd_per_km", r.saving_usd_per_km)?;
     d.set_item("evaluations", r.evaluations)?;
+    d.set_item("warnings", r.warnings.clone())?;
     Ok(d)
 }

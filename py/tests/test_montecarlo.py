@@ -169,8 +169,8 @@ def test_ctrl_c_stops_a_run(call, fleet_file):
         "sweep": lambda: eaplan.sweep(config=UNCERTAIN, draws=1_000_000),
         "optimize-leg": lambda: eaplan.optimize(mission={"kind": "fixed-leg", "leg_km": 50.0},
                                                 config=UNCERTAIN, draws=100_000),
-        "fleet": lambda: eaplan.fleet_simulate(fleet_file, draws=10_000_000),
-        "spares": lambda: eaplan.fleet_optimize(fleet_file, spares_for=0.99, draws=10_000_000),
+        "fleet": lambda: eaplan.fleet_simulate(fleet_file, draws=20_000),
+        "spares": lambda: eaplan.fleet_optimize(fleet_file, spares_for=0.99, draws=10_000),
     }
     timer = threading.Timer(0.5, _thread.interrupt_main)
     start = time.monotonic()

@@ -79,12 +79,19 @@ def gather_fleet(reports: list[dict[str, Any]]) -> dict[str, Any]:
     summary = {k: reports[0]["summary"][k] for k in reports[0]["summary"]}
     for k in _ADDITIVE:
         summary[k] = sum(r["summary"][k] for r in reports)
+    net = summary["cost_usd"] - summary["residual_value_usd"]
     km = summary["distance_km"]
-    summary["cost_per_km_usd"] = (
-        (summary["cost_usd"] - summary["residual_value_usd"]) / km if km > 0 else 0.0
-    )
+    # As the library: no cost per km for a fleet that flies 0 km (a warning says so).
+    if km > 0:
+        summary["cost_per_km_usd"] = net / km
+    else:
+        summary.pop("cost_per_km_usd", None)
+    summary["cost_per_flight_usd"] = net / max(summary["flights"], 1)
+    summary["cost_per_flight_hour_usd"] = net / summary["flight_hours"]
+    summary = {k: summary[k] for k in reports[0]["summary"] if k in summary}
     packs = _concat([r["packs"] for r in reports])
-    retired = packs["retired_day"] > 0
+    # A pack still in service has no retirement day (NaN).
+    retired = ~np.isnan(packs["retired_day"])
     n = int(retired.sum())
     summary["mean_pack_flights"] = float(packs["flights"][retired].mean()) if n else 0.0
     summary["mean_pack_days"] = (
@@ -106,12 +113,18 @@ def gather_fleet(reports: list[dict[str, Any]]) -> dict[str, Any]:
     )
     per_year["min_soh_end"] = np.min([r["per_year"]["min_soh_end"] for r in reports], axis=0)
     per_year = {k: per_year[k] for k in reports[0]["per_year"]}
+    warnings: list[str] = []
+    for r in reports:
+        for w in r.get("warnings", []):
+            if w not in warnings:
+                warnings.append(w)
     return {
         "summary": summary,
         "cost_split": cost_split,
         "per_year": per_year,
         "packs": packs,
         "tails": _concat([r["tails"] for r in reports]),
+        "warnings": warnings,
     }
 
 
