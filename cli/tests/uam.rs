@@ -107,12 +107,15 @@ fn optimize_json_reproduces_fig6a_with_the_design_reading() {
                 "distance_km",
                 "end_reason",
                 "first_dod",
-                "last_dod",
             ] {
                 assert!(s.get(key).is_some(), "missing {key} in {s}");
             }
+            // An infeasible leg never flies, so it has no last DOD: the key is
+            // left out and `end_reason` says why (never a 0 standing for none).
+            let infeasible = s["end_reason"] == "infeasible";
+            assert_eq!(s.get("last_dod").is_none(), infeasible, "{s}");
             if !feasible {
-                assert_eq!(s["end_reason"], "infeasible");
+                assert!(infeasible, "{s}");
             }
         }
     }
