@@ -15,18 +15,16 @@ use std::time::Duration;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ea_model::mission::{FixedLegSpec, MissionSpec};
 use ea_model::params::ScenarioSpec;
-use ea_model::uncertain::FadeUncertainty;
 use ea_model::uncertainty::Distribution;
 use ea_sweep::montecarlo::{Draws, Silent, lifetimes, optimize_uam};
 use ea_sweep::request::{Request, ScenarioSource};
 
 fn uncertain(mission: MissionSpec, scenarios: &[&str]) -> ea_sweep::request::Resolved {
     let mut spec = ScenarioSpec::default();
-    for f in &mut spec.fade {
-        f.uncertainty = Some(FadeUncertainty {
-            params: [("alpha".to_string(), Distribution::Lognormal { sigma: 0.1 })].into(),
-            covariance: None,
-        });
+    for f in &spec.fade {
+        let alpha = format!("fade[{}].alpha", f.name);
+        spec.uncertainty
+            .insert(alpha, Distribution::Lognormal { sigma: 0.1 });
     }
     Request {
         source: ScenarioSource::Spec(Box::new(spec)),

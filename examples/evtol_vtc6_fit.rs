@@ -278,7 +278,6 @@ fn scenario(
             voltage_v: 3.6,
             eol_soh: if cutoff.is_some() { 0.0 } else { 0.3 },
             one_c_current_a: Some(3.0),
-            uncertainty: None,
         },
         fade: vec![FadeSpec {
             name: "vah01".into(),
@@ -290,7 +289,6 @@ fn scenario(
             beta: None,
             resistance: Some(res),
             calendar_per_sqrt_day: None,
-            uncertainty: None,
             envelope: None,
         }],
         pack: Some(PackSpec {

@@ -20,7 +20,6 @@ fn no_fade_spec() -> ScenarioSpec {
             beta: None,
             calendar_per_sqrt_day: None,
             resistance: None,
-            uncertainty: None,
             envelope: None,
         }],
         ..Default::default()

@@ -1369,6 +1369,7 @@ fn scenario_of(spec: &FleetSpec) -> ScenarioSpec {
         pack: spec.pack.clone(),
         // Routes state their own fixed-leg mission.
         mission: None,
+        uncertainty: Default::default(),
     }
 }
 

@@ -25,6 +25,40 @@
 //! terminal voltage `U`. Voltage sag is handled by the voltage-aware missions instead.
 
 use crate::error::{ModelError, in_range, left_open, positive};
+use crate::input::tables::AircraftSpec;
+use crate::units::STANDARD_GRAVITY;
+
+/// Heaviest aircraft accepted, kg (an A380 is 5.75·10⁵ kg): a bound that keeps every later
+/// power and current finite.
+pub const MAX_MASS_KG: f64 = 1e6;
+
+impl AircraftSpec {
+    /// Validates into an SI [`Aircraft`].
+    ///
+    /// # Errors
+    /// The first field that is not physical.
+    pub fn validate(&self) -> Result<Aircraft, ModelError> {
+        let m = positive("aircraft.mass_kg", self.mass_kg, "kg")?;
+        let m = in_range("aircraft.mass_kg", m, "kg", 1e-4, MAX_MASS_KG)?;
+        let a = Aircraft::new(
+            m * STANDARD_GRAVITY,
+            self.wing_area_m2,
+            self.air_density_kg_m3,
+            self.efficiency,
+            self.cd0,
+            self.k,
+        )?;
+        match (self.disk_area_m2, self.figure_of_merit) {
+            (None, None) => Ok(a),
+            (Some(area), Some(fm)) => a.with_hover(area, fm),
+            (Some(_), None) | (None, Some(_)) => Err(ModelError::Invalid {
+                field: "aircraft.disk_area_m2".into(),
+                message: "disk_area_m2 and figure_of_merit go together: give both or neither"
+                    .into(),
+            }),
+        }
+    }
+}
 
 /// A validated aircraft in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]

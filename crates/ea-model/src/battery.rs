@@ -1,10 +1,10 @@
 //! The battery pack at the level of Paek, Kim & Raj's Table 2: beginning-of-life capacity `Q0`,
-//! nominal voltage `U`, 1C current `I_1C` and the end-of-life state of health. The spec carries
-//! unit-suffixed fields (`capacity_ah`, `voltage_v`); the validated [`Battery`] is SI (coulombs).
-
-use serde::{Deserialize, Serialize};
+//! nominal voltage `U`, 1C current `I_1C` and the end-of-life state of health. The spec
+//! ([`BatterySpec`], in [`crate::input`]) carries unit-suffixed fields (`capacity_ah`,
+//! `voltage_v`); the validated [`Battery`] is SI (coulombs).
 
 use crate::error::{ModelError, in_range, open_interval, positive};
+pub use crate::input::tables::BatterySpec;
 use crate::units::{COULOMB_PER_AH, ah_to_coulomb};
 
 /// Smallest pack capacity accepted, Ah (1 mAh).
@@ -15,27 +15,6 @@ pub const MAX_CAPACITY_AH: f64 = 1e7;
 pub const MIN_VOLTAGE_V: f64 = 0.1;
 /// Highest nominal pack voltage accepted, V.
 pub const MAX_VOLTAGE_V: f64 = 1e5;
-
-/// Battery pack parameters with units in their names.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BatterySpec {
-    /// Beginning-of-life capacity `Q0`, Ah.
-    pub capacity_ah: f64,
-    /// Nominal system voltage `U`, V.
-    pub voltage_v: f64,
-    /// End-of-life state of health, in (0, 1). May be left out (or 0: no SOH criterion) when the
-    /// scenario has a voltage end of life (a pack with `cutoff_voltage_v`).
-    #[serde(default)]
-    pub eol_soh: f64,
-    /// 1C current `I_1C`, A. Defaults to the capacity over one hour.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub one_c_current_a: Option<f64>,
-    /// Distributions of these parameters for Monte Carlo runs, by field name
-    /// ([`crate::uncertain`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub uncertainty: Option<crate::uncertain::UncertaintyMap>,
-}
 
 impl BatterySpec {
     /// Validates into an SI [`Battery`].

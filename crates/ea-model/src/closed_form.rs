@@ -87,10 +87,10 @@
 //! fade is far above an ulp of the capacity (true below ≈ 10¹² cycles), so that the loop's
 //! rounding is unbiased.
 
+use crate::battery::Battery;
 use crate::fade::{Fade, Linear, Sqrt, SqrtExp};
 use crate::lifetime::{LifetimeOptions, LifetimeSummary, StopReason, simulate};
-use crate::mission::FullDischarge;
-use crate::params::Battery;
+use crate::mission::full_discharge::FullDischarge;
 
 /// `ζ(½)` (DLMF 25.2, numerical value).
 pub const ZETA_HALF: f64 = -1.460_354_508_809_586_8;
@@ -1046,7 +1046,6 @@ mod tests {
                 steps_per_hour: 180,
                 rate: RateBehaviour::Auto,
                 cell_resistance_ohm: None,
-                uncertainty: None,
             }
             .validate()
             .unwrap();
@@ -1109,7 +1108,7 @@ mod tests {
             max in prop_oneof![1u64..300_000, 1u64..50],
         ) {
             let s = 10f64.powf(log_s);
-            let plain = BatterySpec { capacity_ah, voltage_v: 250.0, eol_soh: eol, one_c_current_a: None, uncertainty: None }
+            let plain = BatterySpec { capacity_ah, voltage_v: 250.0, eol_soh: eol, one_c_current_a: None }
                 .validate().unwrap();
             let (battery, mission) = match profiles().get(profile) {
                 None => {
@@ -1120,7 +1119,7 @@ mod tests {
                     // Choose the 1C current so that the profile's mean current is at stress s.
                     let i = p.mean_current_a(plain.capacity_c());
                     let b = BatterySpec { one_c_current_a: Some(i / s), ..BatterySpec {
-                        capacity_ah, voltage_v: 250.0, eol_soh: eol, one_c_current_a: None, uncertainty: None } }
+                        capacity_ah, voltage_v: 250.0, eol_soh: eol, one_c_current_a: None } }
                         .validate().unwrap();
                     (b, FullDischarge::from_profile(speed, p, &b))
                 }

@@ -26,6 +26,7 @@
 //! step calls no transcendental function; the relative drift after 2·10⁴ cycles is below 10⁻¹⁰.
 
 use crate::error::{ModelError, non_negative, positive};
+use crate::input::tables::{FadeSpec, LawKind, MAX_NAME_CHARS};
 
 /// A fade law: a closed form at unit stress and an incremental per-cycle decrement.
 pub trait FadeLaw {
@@ -345,6 +346,102 @@ impl Fade {
             Fade::Linear(l) => l.decrement(n),
             Fade::Sqrt(l) => l.decrement(n),
             Fade::SqrtExp(l) => l.decrement(n),
+        }
+    }
+}
+
+impl FadeSpec {
+    /// Validates into a [`Fade`] (the fade law of the `[[fade]]` table).
+    ///
+    /// # Errors
+    /// Negative or non-finite coefficients, missing `alpha_exp`/`beta` for `sqrt-exp`, or
+    /// `alpha_exp`/`beta` given for a law that has none.
+    pub fn validate(&self) -> Result<Fade, ModelError> {
+        self.calendar()?;
+        let field = |f: &str| format!("fade[{}].{f}", self.name);
+        let rename = |e: ModelError| match e {
+            ModelError::OutOfRange {
+                field: f,
+                value,
+                unit,
+                expected,
+            } => ModelError::OutOfRange {
+                field: field(f.trim_start_matches("fade.")),
+                value,
+                unit,
+                expected,
+            },
+            other => other,
+        };
+        if self.name.trim().is_empty() {
+            return Err(ModelError::Invalid {
+                field: "fade.name".into(),
+                message: "must not be empty".into(),
+            });
+        }
+        if self.name.chars().any(char::is_control) || self.name.chars().count() > MAX_NAME_CHARS {
+            return Err(ModelError::Invalid {
+                field: "fade.name".into(),
+                message: format!(
+                    "{:?}: a name must be at most {MAX_NAME_CHARS} characters without control \
+                     characters (newlines, tabs)",
+                    self.name.chars().take(40).collect::<String>()
+                ),
+            });
+        }
+        for (key, v) in [("label", &self.label), ("chemistry", &self.chemistry)] {
+            if let Some(v) = v
+                && (v.chars().any(char::is_control) || v.chars().count() > 200)
+            {
+                return Err(ModelError::Invalid {
+                    field: field(key),
+                    message: "must be at most 200 characters without control characters".into(),
+                });
+            }
+        }
+        match self.law {
+            LawKind::Linear | LawKind::Sqrt => {
+                for (key, v) in [("alpha_exp", self.alpha_exp), ("beta", self.beta)] {
+                    if v.is_some() {
+                        return Err(ModelError::Invalid {
+                            field: field(key),
+                            message: format!(
+                                "only the sqrt-exp law has {key}; law \"{}\" takes just alpha",
+                                self.law.as_str()
+                            ),
+                        });
+                    }
+                }
+                if self.law == LawKind::Linear {
+                    Fade::linear(self.alpha).map_err(rename)
+                } else {
+                    Fade::sqrt(self.alpha).map_err(rename)
+                }
+            }
+            LawKind::SqrtExp => {
+                let missing = |key: &str| ModelError::Invalid {
+                    field: field(key),
+                    message: "is required by the sqrt-exp law".into(),
+                };
+                let a4 = self.alpha_exp.ok_or_else(|| missing("alpha_exp"))?;
+                let beta = self.beta.ok_or_else(|| missing("beta"))?;
+                Fade::sqrt_exp(self.alpha, a4, beta).map_err(rename)
+            }
+        }
+    }
+
+    /// The validated calendar-fade coefficient `a` (fraction of `Q0` per √day; 0 when absent).
+    ///
+    /// # Errors
+    /// A negative or non-finite value.
+    pub fn calendar(&self) -> Result<f64, ModelError> {
+        match self.calendar_per_sqrt_day {
+            None => Ok(0.0),
+            Some(a) => crate::error::non_negative(
+                &format!("fade[{}].calendar_per_sqrt_day", self.name),
+                a,
+                "1/√day",
+            ),
         }
     }
 }

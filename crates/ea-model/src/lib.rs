@@ -7,10 +7,12 @@
 //!   rate-aware extension and the cell file spec;
 //! * [`fade`] — the three Li-ion capacity-fade laws with per-cycle stress (Eq. 11–18, Table 3);
 //! * [`lifetime`] — flying cycle after cycle until end of life, for any [`lifetime::Mission`];
-//! * [`mission`] — the missions: full discharge at constant speed and the fixed UAM-like leg
-//!   within a DOD limit (Section 4, Fig. 6);
-//! * [`params`] — serde parameter specs with unit-suffixed fields, validated into SI model types,
-//!   and the built-in presets with their provenance.
+//! * [`mission`] — the missions: full discharge at constant speed, the fixed UAM-like leg
+//!   within a DOD limit (Section 4, Fig. 6) and constant-power segments;
+//! * [`input`] — what a user writes: serde specs with unit-suffixed fields, the scenario's one
+//!   uncertainty table, the built-in presets with their provenance, and their assembly into a
+//!   validated [`scenario::Scenario`] and its missions ([`input::MissionSpec::build`]);
+//!   [`params`] and [`uncertain`] keep the older paths of the same items.
 //!
 //! Everything inside is SI: metres, seconds, newtons, watts, coulombs, volts, amperes.
 //! Unit-suffixed names (`speed_kmh`, `capacity_ah`) appear only in the specs at the boundary.
@@ -19,8 +21,7 @@
 //!
 //! ```
 //! use ea_model::lifetime::{LifetimeOptions, StopReason, simulate};
-//! use ea_model::mission::MissionSpec;
-//! use ea_model::params::ScenarioSpec;
+//! use ea_model::input::{MissionSpec, ScenarioSpec};
 //! use ea_model::units::kmh_to_ms;
 //! use ea_model::with_law;
 //!
@@ -60,11 +61,13 @@ pub mod closed_form;
 pub mod discharge;
 pub mod error;
 pub mod fade;
+pub mod input;
 pub mod lifetime;
 pub mod mission;
 pub mod pack;
 pub mod params;
 pub mod resistance;
+pub mod scenario;
 pub mod uncertain;
 pub mod uncertainty;
 pub mod units;

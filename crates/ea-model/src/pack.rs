@@ -31,76 +31,14 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use serde::{Deserialize, Serialize};
-
 use crate::discharge::{
-    Cell, CellSpec, DischargeRow, MarchOptions, RateBehaviour, StopReason as MarchStop,
-    check_step_budget, presets, simulate,
+    Cell, DischargeRow, MarchOptions, StopReason as MarchStop, check_step_budget, presets, simulate,
 };
 use crate::error::{ModelError, positive};
+pub use crate::input::tables::{DEFAULT_PACK_STEPS_PER_HOUR, PackSpec};
 use crate::units::COULOMB_PER_AH;
 
-/// Default march resolution of a pack flight: one step per second.
-pub const DEFAULT_PACK_STEPS_PER_HOUR: u32 = 3600;
-
-fn default_steps() -> u32 {
-    DEFAULT_PACK_STEPS_PER_HOUR
-}
-
-/// The `[pack]` table of a scenario file.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PackSpec {
-    /// Cells in series.
-    pub series: u32,
-    /// Cells in parallel.
-    pub parallel: u32,
-    /// A built-in cell (`electrify-1300`), or
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cell_preset: Option<String>,
-    /// a cell file written by `eaplan discharge fit` (resolved by the loader into `cell`,
-    /// relative to the scenario file), or
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cell_file: Option<String>,
-    /// the cell model inline.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cell: Option<CellSpec>,
-    /// Cell cutoff voltage, V: a flight may not discharge a cell below it.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cutoff_voltage_v: Option<f64>,
-    /// March steps per hour of flight (default 3600).
-    #[serde(default = "default_steps")]
-    pub steps_per_hour: u32,
-    /// Rate behaviour of the cell model (`auto` or `plain`).
-    #[serde(default)]
-    pub rate: RateBehaviour,
-    /// Internal (DC) resistance of one fresh cell, Ω: the `R0` that a `[[fade]]` resistance
-    /// law grows (default: the cell file's `resistance_ohm`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cell_resistance_ohm: Option<f64>,
-    /// Distributions of the pack's parameters (`cell_resistance_ohm`, `cutoff_voltage_v`) for
-    /// Monte Carlo runs ([`crate::uncertain`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub uncertainty: Option<crate::uncertain::UncertaintyMap>,
-}
-
 impl PackSpec {
-    /// A pack `series`S `parallel`P of an inline cell, with defaults.
-    pub fn with_cell(series: u32, parallel: u32, cell: CellSpec) -> Self {
-        Self {
-            series,
-            parallel,
-            cell_preset: None,
-            cell_file: None,
-            cell: Some(cell),
-            cutoff_voltage_v: None,
-            steps_per_hour: DEFAULT_PACK_STEPS_PER_HOUR,
-            rate: RateBehaviour::Auto,
-            cell_resistance_ohm: None,
-            uncertainty: None,
-        }
-    }
-
     /// Validates into a [`Pack`].
     ///
     /// # Errors
@@ -434,6 +372,7 @@ impl PowerProfile {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::discharge::RateBehaviour;
     use crate::lifetime::{FlightPlan, Mission, StopReason};
     use crate::mission::{DodPolicy, FixedLeg};
 
@@ -449,7 +388,6 @@ mod tests {
             steps_per_hour: 180,
             rate: RateBehaviour::Auto,
             cell_resistance_ohm: None,
-            uncertainty: None,
         }
         .validate()
         .unwrap()
@@ -488,7 +426,6 @@ mod tests {
             voltage_v: 11.1,
             eol_soh: 0.8,
             one_c_current_a: None,
-            uncertainty: None,
         }
         .validate()
         .unwrap();

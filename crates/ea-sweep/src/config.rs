@@ -31,9 +31,9 @@
 
 use std::path::Path;
 
+use ea_model::input::{FadeTable, PackTable};
 use ea_model::mission::MissionSpec;
-use ea_model::pack::PackSpec;
-use ea_model::params::{FadeSpec, ScenarioSpec};
+use ea_model::params::ScenarioSpec;
 use serde::Deserialize;
 
 use crate::Error;
@@ -70,8 +70,8 @@ struct PartialBattery {
 struct PartialScenario {
     aircraft: Option<PartialAircraft>,
     battery: Option<PartialBattery>,
-    fade: Option<Vec<FadeSpec>>,
-    pack: Option<PackSpec>,
+    fade: Option<Vec<FadeTable>>,
+    pack: Option<PackTable>,
     /// The mission the file is written for (flown when no `--mission` flag is given).
     mission: Option<MissionSpec>,
 }
@@ -81,8 +81,15 @@ impl PartialScenario {
     fn over_defaults(mut self) -> (ScenarioSpec, Vec<String>) {
         let mut spec = ScenarioSpec::default();
         let mut used = Vec::new();
-        spec.aircraft.uncertainty = self.aircraft.as_mut().and_then(|a| a.uncertainty.take());
-        spec.battery.uncertainty = self.battery.as_mut().and_then(|b| b.uncertainty.take());
+        let u = &mut spec.uncertainty;
+        u.set_table(
+            "aircraft",
+            self.aircraft.as_mut().and_then(|a| a.uncertainty.take()),
+        );
+        u.set_table(
+            "battery",
+            self.battery.as_mut().and_then(|b| b.uncertainty.take()),
+        );
         macro_rules! lay {
             ($table:ident, $part:expr, $($key:ident),+) => {
                 match $part {
@@ -124,10 +131,10 @@ impl PartialScenario {
             used.retain(|u| u != "battery.eol_soh");
         }
         match self.fade {
-            Some(f) => spec.fade = f,
+            Some(f) => spec.set_fade_tables(f),
             None => used.push("[[fade]] (the paper's linear, sqrt, sqrt-exp)".into()),
         }
-        spec.pack = self.pack;
+        spec.set_pack_table(self.pack);
         spec.mission = self.mission;
         (spec, used)
     }

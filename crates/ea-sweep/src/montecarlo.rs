@@ -808,7 +808,7 @@ pub(crate) mod tests {
     }
     use crate::request::{Request, ScenarioSource};
     use ea_model::uncertain::FadeUncertainty;
-    use ea_model::uncertainty::Distribution;
+    use ea_model::uncertainty::Distribution::{self, Lognormal};
 
     /// Φ⁻¹(0.9).
     const Z90: f64 = 1.281_551_565_544_600_4;
@@ -817,11 +817,11 @@ pub(crate) mod tests {
     /// `mission` (also the sweep bands' tests' request).
     pub(crate) fn request(sigma: f64, mission: MissionSpec) -> Resolved {
         let mut spec = ScenarioSpec::default();
-        for f in &mut spec.fade {
-            f.uncertainty = Some(FadeUncertainty {
-                params: [("alpha".to_string(), Distribution::Lognormal { sigma })].into(),
-                covariance: None,
-            });
+        for f in &spec.fade {
+            spec.uncertainty.insert(
+                format!("fade[{}].alpha", f.name),
+                Distribution::Lognormal { sigma },
+            );
         }
         Request {
             source: ScenarioSource::Spec(Box::new(spec)),
@@ -847,18 +847,15 @@ pub(crate) mod tests {
         {
             *alpha *= 4.0;
         }
-        f.uncertainty = Some(FadeUncertainty {
-            params: [
-                ("alpha".to_string(), Distribution::Lognormal { sigma }),
-                (
-                    "resistance_alpha".to_string(),
-                    Distribution::Lognormal { sigma },
-                ),
-            ]
-            .into(),
+        // The fade's own table is replaced (the example's covariance goes).
+        let params = ["alpha", "resistance_alpha"].map(|p| (p.into(), Lognormal { sigma }));
+        let table = FadeUncertainty {
+            params: params.into(),
             covariance: None,
-        });
-        spec.battery.uncertainty = battery.map(|(k, d)| [(k.to_string(), d)].into());
+        };
+        spec.uncertainty.set_fade_table(&f.name, Some(table));
+        spec.uncertainty
+            .set_table("battery", battery.map(|(k, d)| [(k.to_string(), d)].into()));
         Request {
             source: ScenarioSource::Spec(Box::new(spec)),
             ..Request::default()
@@ -975,7 +972,7 @@ pub(crate) mod tests {
             let life_at = |z: f64| {
                 let mut spec = req.spec.clone();
                 spec.fade[fi].alpha = f.alpha * (sigma * z).exp();
-                spec.fade[fi].uncertainty = None;
+                spec.uncertainty.set_fade_table(&f.name, None);
                 let s = spec.validate().unwrap();
                 crate::study::life(&s, &s.fades[fi], &m, &opts, None)
                     .unwrap()
@@ -1052,8 +1049,8 @@ pub(crate) mod tests {
         );
         // A normal that leaves the physical range names the draw.
         let mut spec = ScenarioSpec::default();
-        spec.battery.uncertainty =
-            Some([("eol_soh".to_string(), Distribution::Normal { sd: 0.5 })].into());
+        spec.uncertainty
+            .insert("battery.eol_soh", Distribution::Normal { sd: 0.5 });
         let wild = Request {
             source: ScenarioSource::Spec(Box::new(spec)),
             ..Request::default()

@@ -26,7 +26,7 @@
 use super::{Life, LifetimeOptions, LifetimeSummary, StopReason, simulate};
 use crate::battery::Battery;
 use crate::fade::{FadeCursor, FadeLaw};
-use crate::mission::NominalLeg;
+use crate::mission::fixed_leg::NominalLeg;
 
 /// Lives advanced together by one pass of the vector loop: enough independent divisions to
 /// keep the divider busy through its latency (the chain of one flight is a division, three

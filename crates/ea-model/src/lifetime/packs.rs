@@ -63,7 +63,7 @@
 use super::StopReason;
 use crate::battery::Battery;
 use crate::fade::FadeCursor;
-use crate::mission::NominalLeg;
+use crate::mission::fixed_leg::NominalLeg;
 
 /// Packs advanced together by one pass of the vector loop: enough independent divisions to keep
 /// the divider busy through the latency of a flight (a division, four multiplications and a

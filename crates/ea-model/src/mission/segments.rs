@@ -83,109 +83,19 @@
 //! start and whenever that change is above 3·10⁻³ (then a full Newton solve is used).
 //! `benches/segments.rs` measures both on the 1141-flight VAH01 life (figures in the README).
 
-use serde::{Deserialize, Serialize};
-
 use crate::aero::Aircraft;
 use crate::battery::Battery;
 use crate::discharge::{Cell, CurveModel, RateBehaviour};
-use crate::error::{ModelError, in_range, positive};
+use crate::error::ModelError;
+pub use crate::input::flight::{
+    MAX_SEGMENT_S, MAX_SEGMENT_W, MAX_SEGMENTS, SegmentKind, SegmentSpec, SegmentsSpec,
+};
+use crate::input::flight::{check_duration, check_power};
 use crate::lifetime::{Flight, FlightPlan, FlightVoltage, Mission, StopReason};
 use crate::pack::{MAX_PROFILE_STEPS, Pack};
-use crate::params::Scenario;
+use crate::scenario::Scenario;
 
 use super::dod::{DodPolicy, DodRef};
-
-/// Most segments one mission may have.
-pub const MAX_SEGMENTS: usize = 64;
-/// Longest segment accepted, s (11.6 days).
-pub const MAX_SEGMENT_S: f64 = 1e6;
-/// Highest segment power accepted, W (1 GW).
-pub const MAX_SEGMENT_W: f64 = 1e9;
-
-fn one() -> f64 {
-    1.0
-}
-
-/// How a segment's power and duration are found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SegmentKind {
-    /// `power_w` and `duration_s` given (pack power).
-    Power,
-    /// Cruise at `speed_kmh` (or the study's speed) over `distance_km`: power from the drag
-    /// polar.
-    Cruise,
-    /// Hover for `duration_s`: power from momentum theory (`[aircraft] disk_area_m2`,
-    /// `figure_of_merit`).
-    Hover,
-}
-
-/// One segment as a user states it (`[[mission.segment]]`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SegmentSpec {
-    /// Name used in results and errors (`takeoff`, `cruise`, `landing`…).
-    pub name: String,
-    /// How power and duration are found; when left out: `power` if `power_w` is given, `cruise`
-    /// if `distance_km` is given (`hover` must be stated).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub kind: Option<SegmentKind>,
-    /// Electric pack power, W (`power`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub power_w: Option<f64>,
-    /// Duration, s (`power`, `hover`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub duration_s: Option<f64>,
-    /// Cruise speed, km/h (`cruise`; the study's speed when left out).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub speed_kmh: Option<f64>,
-    /// Cruise distance, km (`cruise`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub distance_km: Option<f64>,
-}
-
-impl SegmentSpec {
-    /// A constant-power segment.
-    pub fn power(name: &str, power_w: f64, duration_s: f64) -> Self {
-        Self {
-            name: name.into(),
-            kind: Some(SegmentKind::Power),
-            power_w: Some(power_w),
-            duration_s: Some(duration_s),
-            speed_kmh: None,
-            distance_km: None,
-        }
-    }
-
-    /// The kind, stated or inferred.
-    pub fn resolved_kind(&self) -> Option<SegmentKind> {
-        self.kind.or(if self.power_w.is_some() {
-            Some(SegmentKind::Power)
-        } else if self.distance_km.is_some() {
-            Some(SegmentKind::Cruise)
-        } else {
-            None
-        })
-    }
-}
-
-/// The segments mission as a user states it: `[mission] kind = "segments"` with
-/// `[[mission.segment]]` tables.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SegmentsSpec {
-    /// The segments, flown in order.
-    pub segment: Vec<SegmentSpec>,
-    /// Largest depth of discharge a flight may need, fraction in `(0, 1]` (default 1).
-    #[serde(default = "one")]
-    pub dod_max: f64,
-    /// Reference of the DOD stress factor (`design`: `dod_max`, default; or `first-flight`).
-    #[serde(default)]
-    pub dod_ref: DodRef,
-    /// Factor on every segment's power (default 1): a sweep of the mission's power level.
-    #[serde(default = "one")]
-    pub power_scale: f64,
-}
 
 /// A resolved segment: SI power and duration.
 #[derive(Debug, Clone, PartialEq)]
@@ -201,154 +111,6 @@ pub struct Segment {
 }
 
 impl SegmentsSpec {
-    /// Checks what can be checked without an aircraft: the segment list, names, given powers and
-    /// durations, the DOD policy and the power scale.
-    ///
-    /// # Errors
-    /// The first problem, naming `mission.segment[k]` and the field.
-    pub fn validate(&self) -> Result<DodPolicy, ModelError> {
-        if self.segment.is_empty() || self.segment.len() > MAX_SEGMENTS {
-            return Err(ModelError::Invalid {
-                field: "mission.segment".into(),
-                message: format!(
-                    "{} segments: a segments mission needs 1 to {MAX_SEGMENTS} [[mission.segment]] tables",
-                    self.segment.len()
-                ),
-            });
-        }
-        in_range(
-            "mission.power_scale",
-            positive("mission.power_scale", self.power_scale, "")?,
-            "",
-            1e-6,
-            1e6,
-        )?;
-        for (k, s) in self.segment.iter().enumerate() {
-            self.check_segment(k, s)?;
-            // a life names the segment it ended in (`end_segment`): names must tell them apart
-            if let Some(j) = self.segment[..k].iter().position(|o| o.name == s.name) {
-                return Err(ModelError::Invalid {
-                    field: format!("mission.segment[{k}].name"),
-                    message: format!(
-                        "duplicate segment name {:?} (also mission.segment[{j}]): a life names \
-                         the segment it ends in, so every segment needs its own name",
-                        s.name
-                    ),
-                });
-            }
-        }
-        DodPolicy::new(self.dod_max, self.dod_ref).map_err(|e| match e {
-            ModelError::OutOfRange {
-                value,
-                unit,
-                expected,
-                ..
-            } => ModelError::OutOfRange {
-                field: "mission.dod_max".into(),
-                value,
-                unit,
-                expected,
-            },
-            e => e,
-        })
-    }
-
-    fn check_segment(&self, k: usize, s: &SegmentSpec) -> Result<(), ModelError> {
-        let f = |key: &str| format!("mission.segment[{k}].{key}");
-        if s.name.trim().is_empty()
-            || s.name.chars().any(char::is_control)
-            || s.name.chars().count() > crate::params::MAX_NAME_CHARS
-        {
-            return Err(ModelError::Invalid {
-                field: f("name"),
-                message: format!(
-                    "{:?}: a segment name must be 1 to {} characters without control characters",
-                    s.name.chars().take(40).collect::<String>(),
-                    crate::params::MAX_NAME_CHARS
-                ),
-            });
-        }
-        let Some(kind) = s.resolved_kind() else {
-            return Err(ModelError::Invalid {
-                field: f("kind"),
-                message: format!(
-                    "segment \"{}\" gives neither power_w (a power segment) nor distance_km \
-                     (cruise); a hover segment needs kind = \"hover\"",
-                    s.name
-                ),
-            });
-        };
-        let allowed: &[&str] = match kind {
-            SegmentKind::Power => &["power_w", "duration_s"],
-            SegmentKind::Cruise => &["speed_kmh", "distance_km"],
-            SegmentKind::Hover => &["duration_s"],
-        };
-        for (key, given) in [
-            ("power_w", s.power_w.is_some()),
-            ("duration_s", s.duration_s.is_some()),
-            ("speed_kmh", s.speed_kmh.is_some()),
-            ("distance_km", s.distance_km.is_some()),
-        ] {
-            if given && !allowed.contains(&key) {
-                return Err(ModelError::Invalid {
-                    field: f(key),
-                    message: format!(
-                        "segment \"{}\" is a {} segment, which takes only {}",
-                        s.name,
-                        kind_name(kind),
-                        allowed.join(" and ")
-                    ),
-                });
-            }
-        }
-        let need = |key: &str, v: Option<f64>| {
-            v.ok_or_else(|| ModelError::Invalid {
-                field: f(key),
-                message: format!(
-                    "is required by the {} segment \"{}\"",
-                    kind_name(kind),
-                    s.name
-                ),
-            })
-        };
-        match kind {
-            SegmentKind::Power => {
-                check_power(&f("power_w"), need("power_w", s.power_w)?)?;
-                check_duration(&f("duration_s"), need("duration_s", s.duration_s)?)?;
-            }
-            SegmentKind::Hover => {
-                check_duration(&f("duration_s"), need("duration_s", s.duration_s)?)?;
-            }
-            SegmentKind::Cruise => {
-                let d = positive(&f("distance_km"), need("distance_km", s.distance_km)?, "km")?;
-                in_range(
-                    &f("distance_km"),
-                    d,
-                    "km",
-                    super::MIN_LEG_KM,
-                    super::MAX_LEG_KM,
-                )?;
-                if let Some(v) = s.speed_kmh {
-                    in_range(
-                        &f("speed_kmh"),
-                        positive(&f("speed_kmh"), v, "km/h")?,
-                        "km/h",
-                        0.1,
-                        5000.0,
-                    )?;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Whether a cruise segment flies at the study's speed (it gives no `speed_kmh`).
-    pub fn uses_study_speed(&self) -> bool {
-        self.segment
-            .iter()
-            .any(|s| s.resolved_kind() == Some(SegmentKind::Cruise) && s.speed_kmh.is_none())
-    }
-
     /// The segments in SI for `aircraft`, cruise segments without a speed flying at
     /// `speed_ms`.
     ///
@@ -413,23 +175,6 @@ impl SegmentsSpec {
         Ok(out)
     }
 }
-
-fn kind_name(k: SegmentKind) -> &'static str {
-    match k {
-        SegmentKind::Power => "power",
-        SegmentKind::Cruise => "cruise",
-        SegmentKind::Hover => "hover",
-    }
-}
-
-fn check_power(field: &str, p: f64) -> Result<f64, ModelError> {
-    in_range(field, positive(field, p, "W")?, "W", 1e-9, MAX_SEGMENT_W)
-}
-
-fn check_duration(field: &str, t: f64) -> Result<f64, ModelError> {
-    in_range(field, positive(field, t, "s")?, "s", 1e-3, MAX_SEGMENT_S)
-}
-
 /// What one flight of the segments did (see [`Segments::fly`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SegmentsOutcome {

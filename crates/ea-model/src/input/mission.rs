@@ -1,0 +1,167 @@
+//! The mission a user states ([`MissionSpec`]) and [`MissionSpec::build`], the one place that
+//! turns it, for a validated scenario and a cruise speed, into the [`AnyMission`] every study
+//! flies: nominal voltage or the pack march, full discharge, fixed leg or segments.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ModelError, positive};
+use crate::mission::any::AnyMission;
+use crate::mission::fixed_leg::FixedLeg;
+use crate::mission::full_discharge::FullDischarge;
+use crate::mission::segments::Segments;
+use crate::scenario::Scenario;
+use crate::units::ms_to_kmh;
+
+use super::flight::{FixedLegSpec, SegmentsSpec};
+
+/// The mission flown every cycle, as a user states it (units in the names).
+///
+/// In TOML: `[mission] kind = "full-discharge"`, or `kind = "fixed-leg"` with `leg_km`,
+/// optional `dod_max` (fraction, default 0.5) and `dod_ref` (`"design"` default, or
+/// `"first-flight"`), or `kind = "segments"` with `[[mission.segment]]` tables (see
+/// [`SegmentsSpec`]).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum MissionSpec {
+    /// Fly to full discharge at constant speed (Section 4, Figs. 2–5).
+    #[default]
+    FullDischarge,
+    /// The same leg every flight within a DOD limit: the UAM-like mission (Fig. 6).
+    FixedLeg(FixedLegSpec),
+    /// Named constant-power segments flown back to back (eVTOL).
+    Segments(SegmentsSpec),
+}
+
+/// The kind of a mission, without its parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MissionKind {
+    /// [`MissionSpec::FullDischarge`].
+    FullDischarge,
+    /// [`MissionSpec::FixedLeg`].
+    FixedLeg,
+    /// [`MissionSpec::Segments`].
+    Segments,
+}
+
+impl MissionSpec {
+    /// The paper's UAM mission on a leg of `leg_km`: DOD at most 50 %, design reading.
+    pub fn fixed_leg(leg_km: f64) -> Self {
+        MissionSpec::FixedLeg(FixedLegSpec {
+            leg_km,
+            ..FixedLegSpec::default()
+        })
+    }
+
+    /// Which mission this is.
+    pub fn kind(&self) -> MissionKind {
+        match self {
+            MissionSpec::FullDischarge => MissionKind::FullDischarge,
+            MissionSpec::FixedLeg(_) => MissionKind::FixedLeg,
+            MissionSpec::Segments(_) => MissionKind::Segments,
+        }
+    }
+
+    /// Stable machine name: `full-discharge`, `fixed-leg` or `segments`.
+    pub fn kind_name(&self) -> &'static str {
+        match self.kind() {
+            MissionKind::FullDischarge => "full-discharge",
+            MissionKind::FixedLeg => "fixed-leg",
+            MissionKind::Segments => "segments",
+        }
+    }
+
+    /// The leg, km, of a fixed-leg mission.
+    pub fn leg_km(&self) -> Option<f64> {
+        match self {
+            MissionSpec::FixedLeg(f) => Some(f.leg_km),
+            MissionSpec::FullDischarge | MissionSpec::Segments(_) => None,
+        }
+    }
+
+    /// Checks the parameters before any work.
+    ///
+    /// # Errors
+    /// As [`FixedLegSpec::validate`] or [`SegmentsSpec::validate`].
+    pub fn validate(&self) -> Result<(), ModelError> {
+        match self {
+            MissionSpec::FixedLeg(f) => {
+                f.validate()?;
+            }
+            MissionSpec::Segments(s) => {
+                s.validate()?;
+            }
+            MissionSpec::FullDischarge => {}
+        }
+        Ok(())
+    }
+
+    /// Whether a study must give a cruise speed (every mission but segments whose cruise
+    /// segments all state their own).
+    pub fn needs_speed(&self) -> bool {
+        match self {
+            MissionSpec::Segments(s) => s.uses_study_speed(),
+            _ => true,
+        }
+    }
+
+    /// [`Self::build`] without a study speed: only for missions that do not need one
+    /// ([`Self::needs_speed`]).
+    ///
+    /// # Errors
+    /// As [`Self::build`], or a mission that needs a speed.
+    pub fn build_without_speed(&self, scenario: &Scenario) -> Result<AnyMission, ModelError> {
+        match self {
+            MissionSpec::Segments(s) => Ok(AnyMission::Segments(Box::new(Segments::new(
+                s, scenario, None,
+            )?))),
+            _ => Err(ModelError::Invalid {
+                field: "speed".into(),
+                message: format!("the {} mission needs a cruise speed", self.kind_name()),
+            }),
+        }
+    }
+
+    /// The mission of `scenario` at cruise speed `speed_ms`: at the nominal voltage of Eq. 4, or,
+    /// when the scenario has a voltage-aware pack, from the fresh pack's constant-power march at
+    /// the cruise power `D v / η`.
+    ///
+    /// # Errors
+    /// Invalid mission parameters, a speed that is not finite and positive, or a pack march
+    /// that cannot be run (e.g. its step limit).
+    pub fn build(&self, scenario: &Scenario, speed_ms: f64) -> Result<AnyMission, ModelError> {
+        // The mission is checked before the speed, and a fixed leg once (a study builds one
+        // mission per speed).
+        let speed = || {
+            positive("speed", speed_ms, "m/s")
+                .map_err(|_| positive("speed", ms_to_kmh(speed_ms), "km/h").unwrap_err())
+        };
+        let (a, b) = (&scenario.aircraft, &scenario.battery);
+        Ok(match (self, &scenario.pack) {
+            (MissionSpec::FullDischarge, None) => {
+                AnyMission::FullDischarge(FullDischarge::new(a, b, speed()?)?)
+            }
+            (MissionSpec::FullDischarge, Some(pack)) => {
+                let v = speed()?;
+                let profile = pack.profile(a.electric_power_w(v))?;
+                AnyMission::FullDischarge(FullDischarge::from_profile(v, &profile, b))
+            }
+            (MissionSpec::Segments(s), _) => {
+                s.validate()?;
+                AnyMission::Segments(Box::new(Segments::new(s, scenario, Some(speed()?))?))
+            }
+            (MissionSpec::FixedLeg(f), pack) => {
+                let (leg_m, policy) = f.validate()?;
+                let v = speed()?;
+                match pack {
+                    None => AnyMission::NominalLeg(FixedLeg::new(a, b, leg_m, v, policy)?),
+                    Some(pack) => {
+                        let profile = pack.profile(a.electric_power_w(v))?;
+                        AnyMission::PackLeg(Box::new(FixedLeg::from_profile(
+                            profile, b, leg_m, v, policy,
+                        )?))
+                    }
+                }
+            }
+        })
+    }
+}

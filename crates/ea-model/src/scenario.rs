@@ -1,0 +1,35 @@
+//! A validated scenario: the SI model types of one scenario file ([`Scenario`]), built by
+//! [`crate::input::ScenarioSpec::validate`].
+
+use crate::aero::Aircraft;
+use crate::battery::Battery;
+use crate::fade::Fade;
+use crate::input::tables::Envelope;
+use crate::pack::Pack;
+use crate::resistance::ResistanceLaw;
+
+/// A named, validated fade law.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedFade {
+    /// Scenario name.
+    pub name: String,
+    /// The law.
+    pub fade: Fade,
+    /// The resistance-growth law, if any.
+    pub resistance: Option<ResistanceLaw>,
+    /// The validity envelope of the law's data, if recorded.
+    pub envelope: Option<Envelope>,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// The aircraft.
+    pub aircraft: Aircraft,
+    /// The battery.
+    pub battery: Battery,
+    /// The fade scenarios, in file order.
+    pub fades: Vec<NamedFade>,
+    /// The voltage-aware pack, if any (its capacity is the battery's).
+    pub pack: Option<Pack>,
+}
