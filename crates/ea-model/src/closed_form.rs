@@ -89,7 +89,7 @@
 
 use crate::battery::Battery;
 use crate::fade::{Fade, Linear, Sqrt, SqrtExp};
-use crate::lifetime::{LifetimeOptions, LifetimeSummary, StopReason, simulate};
+use crate::lifetime::{Flown, Life, LifetimeOptions, LifetimeSummary, StopReason, simulate};
 use crate::mission::full_discharge::FullDischarge;
 
 /// `ζ(½)` (DLMF 25.2, numerical value).
@@ -578,60 +578,38 @@ pub fn full_discharge(
     let max = options.max_cycles;
     let usable = mission.usable_fraction();
     let s = mission.c_rate();
-    let none = LifetimeSummary {
-        cycles: 0,
-        total_duration_s: 0.0,
-        total_distance_m: 0.0,
-        total_charge_c: 0.0,
-        final_capacity_c: q0,
-        final_soh: 1.0,
-        first_dod: 0.0,
-        last_dod: 0.0,
-        last_duration_s: 0.0,
-        last_distance_m: 0.0,
-        eol_fraction: 1.0,
-        stop: StopReason::CycleCap,
-        final_resistance_factor: 1.0,
-    };
+    // No flight flown: a new pack's summary.
+    let none = |stop| Life::new(battery, ()).summary(stop);
     if q0 < thr {
-        return LifetimeSummary {
-            stop: StopReason::EndOfLife,
-            ..none
-        };
+        return none(StopReason::EndOfLife);
     }
     if max == 0 {
-        return none;
+        return none(StopReason::CycleCap);
     }
     if usable <= 0.0 {
-        return LifetimeSummary {
-            stop: StopReason::Infeasible,
-            ..none
-        };
+        return none(StopReason::Infeasible);
     }
     if !usable.is_finite() || !q0.is_normal() || !thr.is_finite() {
         return fallback();
     }
     let inv_current = 1.0 / mission.current_a();
     let speed = mission.speed_ms();
-    // Summary from the fractions of Q0 (√n laws) or the replayed capacities (linear).
+    // Summary from the fractions of Q0 (√n laws) or the replayed capacities (linear), with the
+    // fraction θ of the last flight from the closed form's own sums.
     let build = |cycles: u64, stop, sum_q: f64, q_last: f64, q_final: f64, theta: f64| {
         let t = usable * sum_q * inv_current;
         let last_t = usable * q_last * inv_current;
-        LifetimeSummary {
+        let flown = Flown {
             cycles,
-            total_duration_s: t,
-            total_distance_m: speed * t,
-            total_charge_c: usable * sum_q,
-            final_capacity_c: q_final,
-            final_soh: q_final / q0,
+            capacity_c: q_final,
+            last_capacity_c: q_last,
+            duration_s: t,
+            distance_m: speed * t,
+            charge_c: usable * sum_q,
             first_dod: usable,
-            last_dod: usable,
-            last_duration_s: last_t,
-            last_distance_m: speed * last_t,
-            eol_fraction: theta,
-            stop,
-            final_resistance_factor: 1.0,
-        }
+            last: (usable, last_t, speed * last_t),
+        };
+        Life::flown(q0, battery.eol_soh(), flown).summary_with(stop, theta)
     };
     let family = match *law {
         Fade::Linear(Linear { alpha }) => {

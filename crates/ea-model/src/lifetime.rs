@@ -279,29 +279,6 @@ pub struct Life<C> {
 }
 
 impl<C: FadeCursor> Life<C> {
-    /// A new pack of `battery` whose fade is advanced by `cursor` (from [`FadeLaw::cursor`]).
-    pub fn new(battery: &Battery, cursor: C) -> Self {
-        let q0 = battery.capacity_c();
-        Self {
-            q0,
-            eol_q: battery.eol_soh() * q0,
-            eol: battery.eol_soh(),
-            q: q0,
-            cursor,
-            n: 0,
-            total_t: 0.0,
-            total_x: 0.0,
-            total_q: 0.0,
-            first_dod: 0.0,
-            last: (0.0, 0.0, 0.0),
-            q_last: q0,
-            stop: None,
-            resistance: None,
-            r: 1.0,
-            r_last: 1.0,
-        }
-    }
-
     /// The same life with its internal resistance growing by `law` (`None`: it does not grow).
     pub fn with_resistance(mut self, law: Option<ResistanceLaw>) -> Self {
         self.resistance = law;
@@ -426,6 +403,29 @@ impl<C: FadeCursor> Life<C> {
 }
 
 impl<C> Life<C> {
+    /// A new pack of `battery` whose fade is advanced by `cursor` (from [`FadeLaw::cursor`]).
+    pub fn new(battery: &Battery, cursor: C) -> Self {
+        let q0 = battery.capacity_c();
+        Self {
+            q0,
+            eol_q: battery.eol_soh() * q0,
+            eol: battery.eol_soh(),
+            q: q0,
+            cursor,
+            n: 0,
+            total_t: 0.0,
+            total_x: 0.0,
+            total_q: 0.0,
+            first_dod: 0.0,
+            last: (0.0, 0.0, 0.0),
+            q_last: q0,
+            stop: None,
+            resistance: None,
+            r: 1.0,
+            r_last: 1.0,
+        }
+    }
+
     /// Totals of the life so far, ended for `stop`.
     pub fn summary(&self, stop: StopReason) -> LifetimeSummary {
         let (n, q, q_last, eol) = (self.n, self.q, self.q_last, self.eol);
@@ -434,8 +434,15 @@ impl<C> Life<C> {
         } else {
             1.0
         };
+        self.summary_with(stop, eol_fraction)
+    }
+
+    /// [`Self::summary`] with the fraction of the last flight above end of life given (a closed
+    /// form knows it from its exact sums): the one place a [`LifetimeSummary`] is assembled.
+    pub(crate) fn summary_with(&self, stop: StopReason, eol_fraction: f64) -> LifetimeSummary {
+        let q = self.q;
         LifetimeSummary {
-            cycles: n,
+            cycles: self.n,
             total_duration_s: self.total_t,
             total_distance_m: self.total_x,
             total_charge_c: self.total_q,
@@ -448,6 +455,53 @@ impl<C> Life<C> {
             eol_fraction,
             stop,
             final_resistance_factor: self.r,
+        }
+    }
+}
+
+/// What a life computed without stepping it (a closed form, the vector lanes) hands to
+/// [`Life::flown`]: the state [`Life::summary`] reads.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Flown {
+    /// Flights flown.
+    pub cycles: u64,
+    /// Capacity after the last flight, C.
+    pub capacity_c: f64,
+    /// Capacity at the start of the last flight, C.
+    pub last_capacity_c: f64,
+    /// Total flight time, s.
+    pub duration_s: f64,
+    /// Total distance, m.
+    pub distance_m: f64,
+    /// Total charge drawn, C.
+    pub charge_c: f64,
+    /// Depth of discharge of the first flight (0 when none was flown).
+    pub first_dod: f64,
+    /// Depth of discharge, duration (s) and distance (m) of the last flight (0 when none).
+    pub last: (f64, f64, f64),
+}
+
+impl Life<()> {
+    /// The life of a pack of capacity `q0_c` and end-of-life SOH `eol` that has flown `f`
+    /// (no resistance growth), to be summarised as [`Life::step`]'s lives are.
+    pub(crate) fn flown(q0_c: f64, eol: f64, f: Flown) -> Self {
+        Self {
+            q0: q0_c,
+            eol_q: eol * q0_c,
+            eol,
+            q: f.capacity_c,
+            cursor: (),
+            n: f.cycles,
+            total_t: f.duration_s,
+            total_x: f.distance_m,
+            total_q: f.charge_c,
+            first_dod: f.first_dod,
+            last: f.last,
+            q_last: f.last_capacity_c,
+            stop: None,
+            resistance: None,
+            r: 1.0,
+            r_last: 1.0,
         }
     }
 }
@@ -533,25 +587,22 @@ fn stationary<L: FadeLaw, M: Mission + ?Sized>(
         Step::Flew(f) => {
             let n = options.max_cycles;
             let nf = n as f64;
-            Some(LifetimeSummary {
+            let stop = if life.capacity_c() < battery.eol_soh() * battery.capacity_c() {
+                StopReason::EndOfLife
+            } else {
+                StopReason::CycleCap
+            };
+            let copies = Flown {
                 cycles: n,
-                total_duration_s: nf * f.duration_s,
-                total_distance_m: nf * f.distance_m,
-                total_charge_c: nf * f.charge_c,
-                final_capacity_c: life.capacity_c(),
-                final_soh: life.soh(),
+                capacity_c: life.capacity_c(),
+                last_capacity_c: life.capacity_c(),
+                duration_s: nf * f.duration_s,
+                distance_m: nf * f.distance_m,
+                charge_c: nf * f.charge_c,
                 first_dod: f.dod,
-                last_dod: f.dod,
-                last_duration_s: f.duration_s,
-                last_distance_m: f.distance_m,
-                eol_fraction: 1.0,
-                stop: if life.capacity_c() < battery.eol_soh() * battery.capacity_c() {
-                    StopReason::EndOfLife
-                } else {
-                    StopReason::CycleCap
-                },
-                final_resistance_factor: 1.0,
-            })
+                last: (f.dod, f.duration_s, f.distance_m),
+            };
+            Some(Life::flown(battery.capacity_c(), battery.eol_soh(), copies).summary(stop))
         }
     }
 }

@@ -23,7 +23,7 @@
 //! has no per-lane branch; the rare round in which a lane ends takes a scalar path that writes
 //! its summary.
 
-use super::{Life, LifetimeOptions, LifetimeSummary, StopReason, simulate};
+use super::{Flown, Life, LifetimeOptions, LifetimeSummary, StopReason, simulate};
 use crate::battery::Battery;
 use crate::fade::{FadeCursor, FadeLaw};
 use crate::mission::fixed_leg::NominalLeg;
@@ -406,29 +406,21 @@ fn ended(
     stop: StopReason,
 ) -> LifetimeSummary {
     let flew = n > 0;
-    let life = Life {
-        q0,
-        eol_q: eol * q0,
-        eol,
-        q,
-        cursor: (),
-        n,
-        total_t,
-        total_x,
-        total_q,
+    let flown = Flown {
+        cycles: n,
+        capacity_c: q,
+        last_capacity_c: q_last,
+        duration_s: total_t,
+        distance_m: total_x,
+        charge_c: total_q,
         first_dod: if flew { charge / q0 } else { 0.0 },
         last: if flew {
             (charge / q_last, dur, leg)
         } else {
             (0.0, 0.0, 0.0)
         },
-        q_last,
-        stop: Some(stop),
-        resistance: None,
-        r: 1.0,
-        r_last: 1.0,
     };
-    life.summary(stop)
+    Life::flown(q0, eol, flown).summary(stop)
 }
 
 #[cfg(test)]
