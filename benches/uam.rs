@@ -1,5 +1,7 @@
 //! UAM fixed-leg benchmarks (run: `cargo bench --bench uam`).
 //!
+//! * `pack fixed-leg lives 31 speeds × 3`: fixed legs of a voltage-aware pack, each flight a
+//!   look-up in the fresh pack's power profile;
 //! * `uam optimisation 151 speeds × 3`: the default `eaplan optimize --mission uam --leg 50km`
 //!   computation (50..=200 km/h step 1 × the three Table 3 scenarios, ≈ 1.77 M flights), on one
 //!   thread and on the whole pool, next to the same lives flown one `simulate` call at a time
@@ -110,5 +112,51 @@ fn bench_uam(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_uam);
+/// Fixed legs of a voltage-aware pack: every flight looks its depth up in the fresh pack's
+/// constant-power profile (`PowerProfile::fraction_at`). A small UAV-like pack (Traub's cell,
+/// 3s40p) under the E-Fan polar scaled to 2 kg and 0.5 m², 2 km legs at 40..190 km/h step 5,
+/// the three Table 3 laws (93 lives of at most 20 000 flights), interleaved four at a time on
+/// one thread.
+fn bench_pack_legs(c: &mut Criterion) {
+    let mut spec = ScenarioSpec::default();
+    spec.aircraft.mass_kg = 2.0;
+    spec.aircraft.wing_area_m2 = 0.5;
+    spec.pack = Some(ea_model::pack::PackSpec {
+        steps_per_hour: 360,
+        ..ea_model::pack::PackSpec::with_cell(3, 40, ea_model::discharge::presets::electrify_1300())
+    });
+    let s = spec.validate().unwrap();
+    let legs: Vec<AnyMission> = (0..31)
+        .map(|k| {
+            MissionSpec::fixed_leg(2.0)
+                .build(&s, ea_model::units::kmh_to_ms(40.0 + 5.0 * f64::from(k)))
+                .unwrap()
+        })
+        .collect();
+    assert!(legs.iter().all(|m| matches!(m, AnyMission::PackLeg(_))));
+    // The cap bounds the work (these lives are long); a capped flight costs what any other does.
+    let opts = LifetimeOptions::with_max_cycles(20_000).unwrap();
+    let fly = || {
+        let mut n = 0u64;
+        for f in &s.fades {
+            n += with_law!(&f.fade, |law| simulate_many(
+                black_box(&s.battery),
+                law,
+                &legs,
+                &opts
+            ))
+            .iter()
+            .map(|l| l.cycles)
+            .sum::<u64>();
+        }
+        n
+    };
+    let mut g = c.benchmark_group("pack fixed-leg lives 31 speeds × 3");
+    g.throughput(Throughput::Elements(fly()));
+    g.sample_size(20);
+    g.bench_function("four interleaved Life::step lanes", |b| b.iter(fly));
+    g.finish();
+}
+
+criterion_group!(benches, bench_uam, bench_pack_legs);
 criterion_main!(benches);

@@ -1086,26 +1086,32 @@ mod tests {
             max in prop_oneof![1u64..300_000, 1u64..50],
         ) {
             let s = 10f64.powf(log_s);
-            let plain = BatterySpec { capacity_ah, voltage_v: 250.0, eol_soh: eol, one_c_current_a: None }
-                .validate().unwrap();
+            let plain = BatterySpec {
+                capacity_ah,
+                voltage_v: 250.0,
+                eol_soh: eol,
+                one_c_current_a: None,
+            };
             let (battery, mission) = match profiles().get(profile) {
                 None => {
-                    let i = s * plain.one_c_current_a();
-                    (plain, FullDischarge::with_current(speed, i, &plain))
+                    let b = plain.validate().unwrap();
+                    let i = s * b.one_c_current_a();
+                    (b, FullDischarge::with_current(speed, i, &b))
                 }
                 Some(p) => {
                     // Choose the 1C current so that the profile's mean current is at stress s.
-                    let i = p.mean_current_a(plain.capacity_c());
-                    let b = BatterySpec { one_c_current_a: Some(i / s), ..BatterySpec {
-                        capacity_ah, voltage_v: 250.0, eol_soh: eol, one_c_current_a: None } }
-                        .validate().unwrap();
+                    let i = p.mean_current_a(plain.validate().unwrap().capacity_c());
+                    let b = BatterySpec {
+                        one_c_current_a: Some(i / s),
+                        ..plain
+                    }
+                    .validate()
+                    .unwrap();
                     (b, FullDischarge::from_profile(speed, p, &b))
                 }
             };
-            let (got, _) = assert_same(&battery, &law, &mission, &LifetimeOptions::with_max_cycles(max).unwrap());
-            if std::env::var("CF_STATS").is_ok() {
-                eprintln!("STAT {} {:?} {} {} fb={}", law.law_name(), got.stop, got.cycles, max, FALLBACKS.with(Cell::get));
-            }
+            let opts = LifetimeOptions::with_max_cycles(max).unwrap();
+            assert_same(&battery, &law, &mission, &opts);
         }
     }
 }

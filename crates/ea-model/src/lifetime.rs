@@ -42,7 +42,12 @@ pub use lanes::{LEG_LANES, simulate_nominal_legs};
 pub const DEFAULT_MAX_CYCLES: u64 = 1_000_000;
 
 /// Why a lifetime ended. A physical stop, not an error.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+///
+/// Serialises as its machine name ([`StopReason::as_str`]: `"eol"`, `"voltage-cutoff"`, …),
+/// the word every CSV and JSON row carries (the segment of a voltage cutoff is a column of its
+/// own where a row has it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(into = "&'static str")]
 pub enum StopReason {
     /// The state of health fell below the end-of-life threshold.
     EndOfLife,
@@ -63,7 +68,8 @@ pub enum StopReason {
 }
 
 impl StopReason {
-    /// Stable machine name used in CSV/JSON: `eol`, `dod-limit`, `cycle-cap`, `infeasible`.
+    /// Stable machine name used in CSV/JSON: `eol`, `dod-limit`, `cycle-cap`, `infeasible`,
+    /// `voltage-cutoff`.
     pub fn as_str(&self) -> &'static str {
         match self {
             StopReason::EndOfLife => "eol",
@@ -72,6 +78,12 @@ impl StopReason {
             StopReason::Infeasible => "infeasible",
             StopReason::VoltageCutoff { .. } => "voltage-cutoff",
         }
+    }
+}
+
+impl From<StopReason> for &'static str {
+    fn from(r: StopReason) -> Self {
+        r.as_str()
     }
 }
 
@@ -726,6 +738,20 @@ mod tests {
         let s = ScenarioSpec::default().validate().unwrap();
         let m = FullDischarge::new(&s.aircraft, &s.battery, kmh_to_ms(kmh)).unwrap();
         (s.battery, m)
+    }
+
+    #[test]
+    fn stop_reasons_serialise_as_their_machine_names() {
+        for (r, word) in [
+            (StopReason::EndOfLife, "eol"),
+            (StopReason::DodLimit, "dod-limit"),
+            (StopReason::CycleCap, "cycle-cap"),
+            (StopReason::Infeasible, "infeasible"),
+            (StopReason::VoltageCutoff { segment: 2 }, "voltage-cutoff"),
+        ] {
+            assert_eq!(serde_json::to_value(r).unwrap(), serde_json::json!(word));
+            assert_eq!(r.as_str(), word);
+        }
     }
 
     #[test]

@@ -274,7 +274,12 @@ pub struct PowerProfile {
     stop: MarchStop,
     /// Why a fresh pack cannot start, when it cannot.
     problem: Option<String>,
-    /// Last bracket found (flights of one lifetime look up increasing times).
+    /// Last bracket found (flights of one lifetime look up increasing times). A hint only:
+    /// every answer is the bracket a search finds (tested). Shared by the lives that fly this
+    /// profile, hence atomic (relaxed: a plain load and store on x86). Computing the bracket
+    /// from the time instead (`⌊t/Δt⌋`, no state) measured 25–40 % slower on pack fixed-leg
+    /// lives (`benches/uam.rs`, `pack fixed-leg lives`): it puts a float-to-integer conversion
+    /// and a dependent load on each flight's critical path, where the hint's load is not.
     hint: AtomicUsize,
 }
 
@@ -416,6 +421,36 @@ mod tests {
             last = x;
         }
         assert_eq!(prof.fraction_at(20.0).unwrap(), x1);
+    }
+
+    #[test]
+    fn every_time_finds_the_bracket_a_search_finds() {
+        // At the knots, between them, at the end and beyond, asked in any order: the bracket
+        // is the last k ≤ n − 2 with ts[k] ≤ t, as a binary search gives it.
+        let prof = pack().profile(34.0).unwrap();
+        let (ts, xs) = (&prof.times_s, &prof.fractions);
+        let n = ts.len();
+        let searched = |t: f64| {
+            let k = ts.partition_point(|&x| x <= t).saturating_sub(1).min(n - 2);
+            xs[k] + (xs[k + 1] - xs[k]) * (t - ts[k]) / (ts[k + 1] - ts[k])
+        };
+        let mut times: Vec<f64> = ts.clone();
+        times.extend(ts.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+        times.extend(ts.iter().map(|t| t * (1.0 + 1e-15)));
+        times.push(prof.end_time_s() * (1.0 + 1e-13));
+        for (i, t) in times
+            .iter()
+            .enumerate()
+            .rev()
+            .chain(times.iter().enumerate())
+        {
+            let t = t.min(prof.end_time_s());
+            assert_eq!(
+                prof.fraction_at(t).unwrap().to_bits(),
+                searched(t).to_bits(),
+                "time {i}: {t} s"
+            );
+        }
     }
 
     #[test]

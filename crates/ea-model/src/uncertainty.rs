@@ -669,14 +669,16 @@ mod tests {
         all.sort_unstable();
         all.dedup();
         assert_eq!(all.len(), n);
-        // A fixed value pins the construction (key layout, ChaCha8, stream = draw).
-        assert_eq!(DrawRng::for_draw(7, 0).next_u64(), seq[0]);
-        let golden = DrawRng::for_draw(0, 0).next_u64();
-        eprintln!(
-            "GOLDEN {golden:#x} {:#x}",
-            DrawRng::for_draw(7, 3).next_u64()
+        // Fixed values pin the construction (key layout, ChaCha8, stream = draw): the first
+        // word of block 0 as an independent ChaCha8 gives it (the RFC 8439 block function at 8
+        // rounds, 64-bit block counter in words 12–13 and stream id in words 14–15, computed in
+        // Python for these keys).
+        assert_eq!(DrawRng::for_draw(0, 0).next_u64(), 0x8ddb_7c12_6c0f_b9fc);
+        assert_eq!(DrawRng::for_draw(7, 3).next_u64(), 0x287a_5525_883b_5ce4);
+        assert_eq!(
+            DrawRng::new(0, StreamKey::default()).next_u64(),
+            0x8ddb_7c12_6c0f_b9fc
         );
-        assert_eq!(golden, DrawRng::new(0, StreamKey::default()).next_u64());
     }
 
     #[test]
