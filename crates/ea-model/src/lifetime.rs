@@ -25,6 +25,7 @@ use crate::error::{ModelError, positive};
 use crate::fade::{FadeCursor, FadeLaw};
 use crate::resistance::ResistanceLaw;
 
+mod fly;
 mod lanes;
 pub mod packs;
 
@@ -36,6 +37,7 @@ pub mod packs;
 fn faded<C: FadeCursor>(q: f64, q0: f64, unit: f64, k: f64, dod: f64) -> f64 {
     q - q0 * C::scaled(unit, k * dod)
 }
+pub use fly::{Engine, fly};
 pub use lanes::{LEG_LANES, simulate_nominal_legs};
 
 /// Default cap on the number of cycles of one lifetime.
