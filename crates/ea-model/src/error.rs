@@ -57,9 +57,15 @@ impl fmt::Display for Expected {
         match self {
             Expected::Positive => write!(f, "a finite number > 0"),
             Expected::NonNegative => write!(f, "a finite number >= 0"),
-            Expected::OpenInterval(lo, hi) => write!(f, "a finite number in ({lo}, {hi})"),
-            Expected::LeftOpen(lo, hi) => write!(f, "a finite number in ({lo}, {hi}]"),
-            Expected::Range(lo, hi) => write!(f, "a finite number from {lo} to {hi}"),
+            Expected::OpenInterval(lo, hi) => {
+                write!(f, "a finite number in ({}, {})", number(*lo), number(*hi))
+            }
+            Expected::LeftOpen(lo, hi) => {
+                write!(f, "a finite number in ({}, {}]", number(*lo), number(*hi))
+            }
+            Expected::Range(lo, hi) => {
+                write!(f, "a finite number from {} to {}", number(*lo), number(*hi))
+            }
             Expected::Other(s) => f.write_str(s),
         }
     }
@@ -151,17 +157,31 @@ pub fn out_of_range(field: &str, value: f64, unit: &'static str, expected: Expec
     }
 }
 
-/// A number for a message: at most 6 significant decimals, trailing zeros dropped, and never
-/// longer than a short line (huge or tiny values in scientific notation).
+/// A number for a message: at most 6 decimals, trailing zeros dropped, and never longer than
+/// a short line (huge or tiny values in scientific notation with at most 7 significant digits:
+/// `1e308`, `1.234568e-9`).
 pub fn fmt_short(x: f64) -> String {
     let a = x.abs();
     if x == 0.0 || (1e-4..1e9).contains(&a) {
         let s = format!("{x:.6}");
         let s = s.trim_end_matches('0').trim_end_matches('.');
         if s == "-0" { "0".into() } else { s.into() }
+    } else if !x.is_finite() {
+        format!("{x}")
     } else {
-        format!("{x:.6e}")
+        let s = format!("{x:.6e}");
+        let (mantissa, exp) = s.split_once('e').unwrap_or((&s, "0"));
+        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+        format!("{mantissa}e{exp}")
     }
+}
+
+/// `x` to `digits` significant digits, as [`number`] writes it (`8080.382 → 8080` at 4,
+/// `5.060714 → 5.061`): for a computed quantity whose last digits mean nothing.
+pub fn fmt_sig(x: f64, digits: usize) -> String {
+    // Decimal rounding by the formatter, read back: exact, where scaling by 10^k is not.
+    let rounded = format!("{:.*e}", digits.saturating_sub(1), x);
+    number(rounded.parse().unwrap_or(x))
 }
 
 /// Checks that `value` is finite and inside the closed physical range `[lo, hi]`: the bounds
@@ -174,4 +194,58 @@ pub fn in_range(
     hi: f64,
 ) -> Result<f64, ModelError> {
     check(field, value, unit, Expected::Range(lo, hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn numbers_are_short_whatever_their_size() {
+        assert_eq!(fmt_short(1e308), "1e308");
+        assert_eq!(fmt_short(-1.5e-300), "-1.5e-300");
+        assert_eq!(fmt_short(1234.5678901), "1234.56789");
+        assert_eq!(fmt_short(f64::MAX), "1.797693e308");
+        assert_eq!(fmt_short(f64::INFINITY), "inf");
+        assert_eq!(fmt_sig(8080.382011, 4), "8080");
+        assert_eq!(fmt_sig(5.060714, 4), "5.061");
+        assert_eq!(fmt_sig(1e308, 4), "1e308");
+        assert_eq!(number(1e308), "1e308");
+        assert_eq!(
+            in_range("x", f64::MAX, "W", 1e-9, 1e9)
+                .unwrap_err()
+                .to_string(),
+            "invalid x = 1.7976931348623157e308 W: expected a finite number from 1e-9 to 1000000000"
+        );
+    }
+
+    proptest! {
+        #[test]
+        fn every_out_of_range_message_is_one_short_line(
+            mantissa in -9.99f64..9.99, exp in -320i32..309, lo in -300i32..300, span in 0i32..10,
+        ) {
+            // A value and bounds of any size: no run of digits longer than an f64's shortest
+            // form (17 significant digits, after at most three zeros below 1e-3), no line
+            // longer than 120 characters.
+            let v = mantissa * 10f64.powi(exp);
+            let pow10 = |e: i32| format!("1e{e}").parse::<f64>().unwrap();
+            let (lo, hi) = (pow10(lo), pow10(lo + span));
+            for e in [
+                Expected::Positive,
+                Expected::OpenInterval(lo, hi),
+                Expected::LeftOpen(lo, hi),
+                Expected::Range(lo, hi),
+                Expected::Other(format!("below {}", fmt_short(hi))),
+            ] {
+                let m = out_of_range("pack.cutoff_voltage_v", v, "V", e).to_string();
+                let longest = m
+                    .split(|c: char| !c.is_ascii_digit())
+                    .map(str::len)
+                    .max()
+                    .unwrap_or(0);
+                prop_assert!(longest <= 20 && m.len() <= 120 && !m.contains('\n'), "{m}");
+            }
+        }
+    }
 }

@@ -34,7 +34,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use crate::discharge::{
     Cell, DischargeRow, MarchOptions, StopReason as MarchStop, check_step_budget, presets, simulate,
 };
-use crate::error::{ModelError, positive};
+use crate::error::{Expected, ModelError, positive};
 pub use crate::input::tables::{DEFAULT_PACK_STEPS_PER_HOUR, PackSpec};
 use crate::units::COULOMB_PER_AH;
 
@@ -93,7 +93,7 @@ impl PackSpec {
             });
         }
         let cutoff = match self.cutoff_voltage_v {
-            Some(v) => Some(positive("pack.cutoff_voltage_v", v, "V")?),
+            Some(v) => Some(below_open_circuit(&cell, v)?),
             None => None,
         };
         // The pack's value, else the cell file's own.
@@ -120,6 +120,36 @@ impl PackSpec {
             },
         })
     }
+}
+
+/// The fresh cell's open-circuit voltage: `F(0)` of its collapsed curve (and of each
+/// per-current curve), its voltage at `D = 0` and 1 A, V.
+pub fn open_circuit_voltage_v(cell: &Cell) -> f64 {
+    cell.rate_curves()
+        .iter()
+        .map(|r| r.curve().eval(0.0))
+        .fold(cell.curve().eval(0.0), f64::max)
+}
+
+/// A cutoff voltage `v` the fresh `cell` starts above: positive and below its open-circuit
+/// voltage. At or above it, no flight of any power starts (audit 2, finding G8): bad input,
+/// not a mission a new pack cannot fly.
+fn below_open_circuit(cell: &Cell, v: f64) -> Result<f64, ModelError> {
+    let field = "pack.cutoff_voltage_v";
+    let v = positive(field, v, "V")?;
+    let ocv = open_circuit_voltage_v(cell);
+    if v >= ocv {
+        return Err(crate::error::out_of_range(
+            field,
+            v,
+            "V",
+            Expected::Other(format!(
+                "a cutoff below the fresh cell's open-circuit voltage F(0) = {} V",
+                crate::error::fmt_short(ocv)
+            )),
+        ));
+    }
+    Ok(v)
 }
 
 fn prefix(e: ModelError, p: &str) -> ModelError {
@@ -495,6 +525,30 @@ mod tests {
         assert!(!prof.can_start());
         assert_eq!(prof.fraction_at(1.0), None);
         assert_eq!(prof.mean_current_a(1.0), 0.0);
+    }
+
+    #[test]
+    fn a_cutoff_at_or_above_the_fresh_open_circuit_voltage_is_refused_with_it() {
+        // Traub's 3S LiPo: F(0) = a of its rational curve.
+        let cell = presets::electrify_1300();
+        let ocv = open_circuit_voltage_v(&cell.validate().unwrap());
+        let mut s = PackSpec::with_cell(1, 1, cell);
+        for bad in [ocv, ocv * 1.01, 1e308] {
+            s.cutoff_voltage_v = Some(bad);
+            let e = s.validate().unwrap_err().to_string();
+            assert_eq!(
+                e,
+                format!(
+                    "invalid pack.cutoff_voltage_v = {} V: expected a cutoff below the fresh \
+                     cell's open-circuit voltage F(0) = {} V",
+                    crate::error::number(bad),
+                    crate::error::fmt_short(ocv)
+                )
+            );
+            assert!(e.len() < 140, "{e}");
+        }
+        s.cutoff_voltage_v = Some(ocv * 0.99);
+        assert!(s.validate().is_ok());
     }
 
     #[test]

@@ -55,7 +55,7 @@ use chacha20::ChaCha8Rng;
 use chacha20::rand_core::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Expected, ModelError, non_negative, out_of_range};
+use crate::error::{Expected, ModelError, non_negative, number, out_of_range};
 
 /// Which stream of a Monte Carlo run: the draw, and within a fleet the tail and the pack.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -198,7 +198,7 @@ impl Distribution {
                         &format!("{field}.hi"),
                         hi,
                         unit,
-                        Expected::Other(format!("a finite number >= lo = {lo}")),
+                        Expected::Other(format!("a finite number >= lo = {}", number(lo))),
                     ));
                 }
             }

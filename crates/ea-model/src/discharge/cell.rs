@@ -27,7 +27,11 @@ pub(crate) fn in_range(
             field,
             value,
             unit,
-            Expected::Other(format!("a finite number in [{lo}, {hi}]{u}")),
+            Expected::Other(format!(
+                "a finite number in [{}, {}]{u}",
+                crate::error::number(lo),
+                crate::error::number(hi)
+            )),
         ))
     }
 }

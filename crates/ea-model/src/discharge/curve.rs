@@ -302,7 +302,11 @@ impl Monotone {
         }
         for (k, (&x, &y)) in d_mah.iter().zip(&f).enumerate() {
             if !x.is_finite() || !y.is_finite() {
-                return Err(invalid(format!("knot {k} ({x} mAh, {y}) is not finite")));
+                return Err(invalid(format!(
+                    "knot {k} ({} mAh, {}) is not finite",
+                    crate::error::number(x),
+                    crate::error::number(y)
+                )));
             }
         }
         if d_mah[0] < 0.0 {

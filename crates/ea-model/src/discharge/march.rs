@@ -170,13 +170,21 @@ pub fn simulate(
     if v_start < cutoff {
         return Err(not_deliverable(
             p,
-            format!("its voltage would be {v_start:.4} V, below the {cutoff} V cutoff"),
+            format!(
+                "its voltage would be {} V, below the {} V cutoff",
+                crate::error::fmt_short(v_start),
+                crate::error::number(cutoff)
+            ),
         ));
     }
     if i_prev > i_max {
         return Err(not_deliverable(
             p,
-            format!("it would draw {i_prev:.4} A, above its maximum current {i_max} A"),
+            format!(
+                "it would draw {} A, above its maximum current {} A",
+                crate::error::fmt_short(i_prev),
+                crate::error::number(i_max)
+            ),
         ));
     }
     budget(cell, p, i_prev, options)?;

@@ -182,7 +182,11 @@ impl CellSpec {
         if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo) {
             return Err(ModelError::Invalid {
                 field: "d_range_mah".into(),
-                message: format!("[{lo}, {hi}] must satisfy 0 <= lo < hi"),
+                message: format!(
+                    "[{}, {}] must satisfy 0 <= lo < hi",
+                    crate::error::number(lo),
+                    crate::error::number(hi)
+                ),
             });
         }
         let capacity = in_range("capacity_mah", self.capacity_mah, "mAh", CAPACITY_RANGE_MAH)?;

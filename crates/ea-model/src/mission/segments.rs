@@ -206,6 +206,8 @@ pub enum SegmentsOutcome {
 struct PackMarch {
     cell: Cell,
     rate_aware: bool,
+    /// Cells in series × parallel.
+    cells: f64,
     parallel: f64,
     /// Cell power of each segment, W.
     cell_power_w: Vec<f64>,
@@ -414,6 +416,7 @@ impl PackMarch {
             cap_mah: cell.capacity_mah(),
             i_max: cell.max_current_a().unwrap_or(f64::INFINITY),
             cell,
+            cells,
             parallel: f64::from(pack.parallel()),
             cell_power_w,
             steps,
@@ -421,6 +424,68 @@ impl PackMarch {
             cutoff_v,
             r0_ohm: pack.cell_resistance_ohm().unwrap_or(0.0),
         })
+    }
+
+    /// The most electric power one fresh cell delivers at fresh depth `x_mah` with its voltage
+    /// at or above the cutoff and its current within the cell's limit, W (∞ when nothing
+    /// bounds it): the peak of the power balance `g(i) = i^{1−n} F(x)` of a fresh cell (no
+    /// grown resistance) over those currents. `g` rises with `i` while the voltage `F i^{−n}`
+    /// falls, so the peak is at the first bound: `V = V_cutoff`, `i = (F/V_cutoff)^{1/n}`, or
+    /// the maximum current.
+    fn most_power_w(&self, x_mah: f64) -> f64 {
+        let f = self.cell.curve().eval(x_mah);
+        let n = self.cell.n();
+        if f.is_nan() || f <= 0.0 {
+            return 0.0;
+        }
+        let i_cut = if self.cutoff_v <= 0.0 {
+            f64::INFINITY
+        } else if n > 0.0 {
+            (f / self.cutoff_v).powf(1.0 / n)
+        } else if f >= self.cutoff_v {
+            f64::INFINITY
+        } else {
+            0.0
+        };
+        let i = i_cut.min(self.i_max);
+        if i.is_finite() {
+            i.powf(1.0 - n) * f
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// The fresh depth of one cell at the start of segment `k` of a new pack's first flight,
+    /// mAh (the earlier segments marched; NaN when they do not fly).
+    fn start_depth_mah(&self, k: usize) -> f64 {
+        if k == 0 {
+            return 0.0;
+        }
+        let mut head = self.clone();
+        head.quad = None;
+        head.cell_power_w.truncate(k);
+        head.steps.truncate(k);
+        head.durations_s.truncate(k);
+        head.i_lim.truncate(k);
+        match head.march(1.0, 1.0) {
+            SegmentsOutcome::Flew { charge_c, .. } => charge_c / self.parallel * (1000.0 / 3600.0),
+            _ => f64::NAN,
+        }
+    }
+
+    /// What bounds a cell's power in [`Self::most_power_w`], in words.
+    fn power_bound(&self) -> String {
+        if self.cutoff_v > 0.0 {
+            format!(
+                "above its {} V cutoff",
+                crate::error::fmt_short(self.cutoff_v)
+            )
+        } else {
+            format!(
+                "within the cell's {} A maximum current",
+                crate::error::fmt_short(self.i_max)
+            )
+        }
     }
 
     /// `(F, C)` at fresh depth `x` mAh and current `i`.
@@ -749,20 +814,36 @@ impl Segments {
                 segment,
                 at_s,
                 voltage_v,
-            } => Some(if voltage_v > 0.0 {
-                format!(
-                    "a new pack reaches the cutoff voltage ({voltage_v:.3} V) {at_s:.0} s into \
-                     segment \"{}\"",
-                    self.segment_name(segment)
-                )
-            } else {
-                format!(
-                    "a new pack cannot deliver the power of segment \"{}\" ({} W) {at_s:.0} s \
-                     into it",
-                    self.segment_name(segment),
-                    crate::error::fmt_short(self.segments[usize::from(segment)].power_w)
-                )
-            }),
+            } => {
+                let name = self.segment_name(segment);
+                let k = usize::from(segment);
+                let power = crate::error::fmt_short(self.segments[k].power_w);
+                let Draw::Pack(m) = &self.draw else {
+                    return Some(format!("a new pack cannot fly segment \"{name}\""));
+                };
+                Some(if at_s > 0.0 && voltage_v > 0.0 {
+                    // Flown part of the way: the fresh pack runs down to the cutoff in it.
+                    format!(
+                        "a new pack reaches its {} V cutoff {at_s:.0} s into segment \"{name}\" \
+                         (power_w = {power} W)",
+                        crate::error::fmt_short(m.cutoff_v)
+                    )
+                } else if at_s > 0.0 {
+                    format!(
+                        "a new pack cannot deliver the power of segment \"{name}\" (power_w = \
+                         {power} W) {at_s:.0} s into it"
+                    )
+                } else {
+                    // Not even at the segment's start: more than the fresh pack can deliver.
+                    let most = m.most_power_w(m.start_depth_mah(k)) * m.cells;
+                    format!(
+                        "a new pack cannot fly segment \"{name}\": its power_w = {power} W is \
+                         more than the {} W the fresh pack delivers at its start {}",
+                        crate::error::fmt_sig(most, 4),
+                        m.power_bound()
+                    )
+                })
+            }
             SegmentsOutcome::Empty { segment } => Some(format!(
                 "a new pack is empty during segment \"{}\"",
                 self.segment_name(segment)
@@ -993,6 +1074,74 @@ mod tests {
         let m = Segments::new(&three(60.0), &s, None).unwrap();
         let why = m.start_problem().unwrap();
         assert!(why.contains("segment \"takeoff\""), "{why}");
+    }
+
+    #[test]
+    fn a_power_above_what_the_fresh_pack_delivers_names_the_segment_and_the_most_it_can() {
+        // Traub's cell, 10 V cutoff: a fresh cell delivers at most i^{1−n} F(x) at the current
+        // i = (F(x)/10 V)^{1/n} where its voltage reaches the cutoff (audit 2, finding G8).
+        let s = scenario(Some(10.0), None);
+        let cell = s.pack.as_ref().unwrap().cell();
+        let (f0, n) = (cell.curve().eval(0.0), cell.n());
+        let most = (f0 / 10.0).powf(1.0 / n).powf(1.0 - n) * f0;
+        let takeoff = |p: f64| {
+            let mut m = three(60.0);
+            m.segment[0] = SegmentSpec::power("takeoff", p, 75.0);
+            Segments::new(&m, &s, None).unwrap()
+        };
+        let why = takeoff(1.02 * most).start_problem().unwrap().to_string();
+        assert_eq!(
+            why,
+            format!(
+                "a new pack cannot fly segment \"takeoff\": its power_w = {} W is more than the \
+                 {} W the fresh pack delivers at its start above its 10 V cutoff",
+                crate::error::fmt_short(1.02 * most),
+                crate::error::fmt_sig(most, 4)
+            )
+        );
+        // Just below the bound the fresh pack starts the segment (it reaches the cutoff in it).
+        let below = takeoff(0.98 * most);
+        let why = below.start_problem().unwrap();
+        assert!(
+            why.starts_with("a new pack reaches its 10 V cutoff"),
+            "{why}"
+        );
+        assert!(
+            why.contains("into segment \"takeoff\" (power_w = "),
+            "{why}"
+        );
+        // A later segment's bound is at the depth the earlier ones leave: lower than at D = 0.
+        let mut m = three(50.0);
+        m.segment[2] = SegmentSpec::power("landing", 1e6, 105.0);
+        let why = Segments::new(&m, &s, None)
+            .unwrap()
+            .start_problem()
+            .unwrap()
+            .to_string();
+        let at = why.split("more than the ").nth(1).unwrap();
+        let landing_most: f64 = at.split(' ').next().unwrap().parse().unwrap();
+        assert!(
+            why.starts_with("a new pack cannot fly segment \"landing\": its power_w = 1000000 W"),
+            "{why}"
+        );
+        assert!(landing_most < most, "{landing_most} vs {most}");
+    }
+
+    #[test]
+    fn duplicate_segment_names_are_refused() {
+        let mut spec = three(60.0);
+        spec.segment[2].name = "takeoff".into();
+        let e = spec.validate().unwrap_err().to_string();
+        assert!(
+            e.starts_with(
+                "invalid mission.segment[2].name: \"takeoff\" is already the name of \
+                 mission.segment[0]"
+            ),
+            "{e}"
+        );
+        // Names differ by case or spacing are distinct names.
+        spec.segment[2].name = "Takeoff".into();
+        assert!(spec.validate().is_ok());
     }
 
     #[test]
