@@ -14,8 +14,12 @@
 //!   validated [`scenario::Scenario`] and its missions ([`input::MissionSpec::build`]);
 //!   [`params`] and [`uncertain`] keep the older paths of the same items.
 //!
-//! Everything inside is SI: metres, seconds, newtons, watts, coulombs, volts, amperes.
-//! Unit-suffixed names (`speed_kmh`, `capacity_ah`) appear only in the specs at the boundary.
+//! Everything inside is SI (metres, seconds, newtons, watts, coulombs, volts, amperes) but the
+//! discharge marches, which run in the cell file's units: the depth of discharge and the cell's
+//! capacity in mAh, the time step of [`discharge::simulate`] in hours (its rows say so:
+//! `time_h`, `discharged_mah`), the depth of the segment march in mAh ([`mission::segments`]).
+//! Their results are converted at their edge (pack profiles in s and fractions, flight charges in
+//! C). Unit-suffixed names (`speed_kmh`, `capacity_ah`) appear only in the specs at the boundary.
 //!
 //! # Example: one pack's life on the paper's UAM leg
 //!

@@ -20,6 +20,10 @@
 //! D_j = D_{j−1} + i_j Δt                                 (7)
 //! ```
 //!
+//! (in the cell file's units, not SI: `D` and `C` in mAh, `Δt` in h, so Eq. 7 is written
+//! `D_j = D_{j−1} + 1000 i_j Δt`; `i` in A, `P` in W, `V` in V; the rows and the summary carry
+//! the units in their names, `time_h`, `discharged_mah`)
+//!
 //! until the capacity `C` is used, the voltage falls below an optional cutoff, or the power cannot be
 //! delivered. Each of these is a [`StopReason`] in an `Ok` result, not an error; only a discharge
 //! that cannot even start (the power is not deliverable at `D = 0`) or invalid options are errors.

@@ -33,6 +33,12 @@
 //! the end state of each segment, so the lowest voltage of the flight includes the moment a
 //! segment ends.
 //!
+//! **Units inside the march** (not SI, like [`crate::discharge`]'s): the depth `x` is in mAh of
+//! one cell, the unit in which the cell file gives `F(D)`, its knots and its capacity, so the
+//! curve is read without a conversion; time is in s and the charge in A·s (= C), so a step adds
+//! `i Δt` A·s and `1000 i Δt / (3600 h)` mAh. Everything the march returns is SI (the flight's
+//! charge in C, voltages in V).
+//!
 //! A flight stops, ending the life, when
 //!
 //! * its voltage falls below the cutoff or a segment's power cannot be delivered before the last
