@@ -144,7 +144,8 @@ fn below_open_circuit(cell: &Cell, v: f64) -> Result<f64, ModelError> {
             v,
             "V",
             Expected::Other(format!(
-                "a cutoff below the fresh cell's open-circuit voltage F(0) = {} V",
+                "a cutoff below the fresh cell's open-circuit voltage F(0) = {} V (a new pack \
+                 cannot fly at or above it)",
                 crate::error::fmt_short(ocv)
             )),
         ));
@@ -540,12 +541,13 @@ mod tests {
                 e,
                 format!(
                     "invalid pack.cutoff_voltage_v = {} V: expected a cutoff below the fresh \
-                     cell's open-circuit voltage F(0) = {} V",
+                     cell's open-circuit voltage F(0) = {} V (a new pack cannot fly at or above \
+                     it)",
                     crate::error::number(bad),
                     crate::error::fmt_short(ocv)
                 )
             );
-            assert!(e.len() < 140, "{e}");
+            assert!(e.len() < 170, "{e}");
         }
         s.cutoff_voltage_v = Some(ocv * 0.99);
         assert!(s.validate().is_ok());
