@@ -728,7 +728,7 @@ pub fn simulate_many_with<L: FadeLaw, M: Mission>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::fade::{Linear, Sqrt, SqrtExp};
     use crate::mission::FullDischarge;
@@ -810,21 +810,25 @@ mod tests {
         }
     }
 
+    /// A small UAV-like pack of Traub's cell: 3 s 40 p at 360 steps per hour, flown by the
+    /// E-Fan polar scaled down to 2 kg and 0.5 m², so that its legs are feasible and its march
+    /// is short.
+    pub(crate) fn uav_pack() -> ScenarioSpec {
+        let mut spec = ScenarioSpec::default();
+        spec.aircraft.mass_kg = 2.0;
+        spec.aircraft.wing_area_m2 = 0.5;
+        spec.pack = Some(crate::pack::PackSpec {
+            steps_per_hour: 360,
+            ..crate::pack::PackSpec::with_cell(3, 40, crate::discharge::presets::electrify_1300())
+        });
+        spec
+    }
+
     #[test]
     fn lanes_equal_the_engine_for_nominal_and_pack_missions() {
         use crate::mission::{AnyMission, MissionSpec};
-        use crate::pack::PackSpec;
         let nominal = ScenarioSpec::default().validate().unwrap();
-        let mut spec = ScenarioSpec::default();
-        // A small UAV-like pack of Traub's cell: 3 s 40 p, flown by the E-Fan polar scaled
-        // down, so that its legs are feasible and its march is short.
-        spec.aircraft.mass_kg = 2.0;
-        spec.aircraft.wing_area_m2 = 0.5;
-        spec.pack = Some(PackSpec {
-            steps_per_hour: 360,
-            ..PackSpec::with_cell(3, 40, crate::discharge::presets::electrify_1300())
-        });
-        let pack = spec.validate().unwrap();
+        let pack = uav_pack().validate().unwrap();
         let mut kinds = std::collections::HashSet::new();
         for (s, leg_km) in [(&nominal, 50.0), (&pack, 2.0)] {
             for mission in [MissionSpec::FullDischarge, MissionSpec::fixed_leg(leg_km)] {

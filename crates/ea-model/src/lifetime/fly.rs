@@ -133,7 +133,7 @@ pub fn fly(
 mod tests {
     use super::*;
     use crate::fade::{Fade, Linear, Sqrt, SqrtExp};
-    use crate::input::{MissionSpec, PackSpec, ScenarioSpec, SegmentSpec, SegmentsSpec};
+    use crate::input::{MissionSpec, ScenarioSpec, SegmentSpec, SegmentsSpec};
     use crate::lifetime::simulate_with;
     use crate::mission::DodRef;
     use crate::scenario::Scenario;
@@ -163,20 +163,16 @@ mod tests {
         (out, s.stop)
     }
 
-    /// The nominal E-Fan scenario and a small voltage-aware pack (Traub's cell, 3s40p, under
-    /// the E-Fan polar scaled to 2 kg: feasible legs, short marches), with a cell resistance.
+    /// The nominal E-Fan scenario and the small UAV pack of the lifetime tests, with a cell
+    /// resistance.
     fn scenarios() -> &'static (Scenario, Scenario) {
         static S: OnceLock<(Scenario, Scenario)> = OnceLock::new();
         S.get_or_init(|| {
             let nominal = ScenarioSpec::default().validate().unwrap();
-            let mut spec = ScenarioSpec::default();
-            spec.aircraft.mass_kg = 2.0;
-            spec.aircraft.wing_area_m2 = 0.5;
-            spec.pack = Some(PackSpec {
-                steps_per_hour: 360,
-                cell_resistance_ohm: Some(0.02),
-                ..PackSpec::with_cell(3, 40, crate::discharge::presets::electrify_1300())
-            });
+            let mut spec = crate::lifetime::tests::uav_pack();
+            if let Some(p) = spec.pack.as_mut() {
+                p.cell_resistance_ohm = Some(0.02);
+            }
             (nominal, spec.validate().unwrap())
         })
     }
