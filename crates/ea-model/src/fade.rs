@@ -26,7 +26,7 @@
 //! step calls no transcendental function; the relative drift after 2·10⁴ cycles is below 10⁻¹⁰.
 
 use crate::error::{ModelError, non_negative, positive};
-use crate::input::tables::{FadeSpec, LawKind, MAX_CALENDAR_PER_SQRT_DAY, MAX_NAME_CHARS};
+use crate::input::tables::{FadeSpec, LawKind, MAX_NAME_CHARS};
 
 /// A fade law: a closed form at unit stress and an incremental per-cycle decrement.
 pub trait FadeLaw {
@@ -433,16 +433,14 @@ impl FadeSpec {
     /// The validated calendar-fade coefficient `a` (fraction of `Q0` per √day; 0 when absent).
     ///
     /// # Errors
-    /// A value that is not finite or outside `[0, `[`MAX_CALENDAR_PER_SQRT_DAY`]`]`.
+    /// A negative or non-finite value.
     pub fn calendar(&self) -> Result<f64, ModelError> {
         match self.calendar_per_sqrt_day {
             None => Ok(0.0),
-            Some(a) => crate::error::in_range(
+            Some(a) => crate::error::non_negative(
                 &format!("fade[{}].calendar_per_sqrt_day", self.name),
                 a,
                 "1/√day",
-                0.0,
-                MAX_CALENDAR_PER_SQRT_DAY,
             ),
         }
     }

@@ -14,7 +14,6 @@ pub use crate::battery::Battery;
 pub use crate::input::presets;
 pub use crate::input::scenario::ScenarioSpec;
 pub use crate::input::tables::{
-    AircraftSpec, BatterySpec, Envelope, FadeSpec, LawKind, MAX_CALENDAR_PER_SQRT_DAY,
-    MAX_NAME_CHARS,
+    AircraftSpec, BatterySpec, Envelope, FadeSpec, LawKind, MAX_NAME_CHARS,
 };
 pub use crate::scenario::{NamedFade, Scenario};

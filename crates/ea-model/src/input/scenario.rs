@@ -376,18 +376,11 @@ mod tests {
         spec.fade[0].calendar_per_sqrt_day = Some(1e-3);
         assert_eq!(spec.fade[0].calendar().unwrap(), 1e-3);
         assert!(spec.validate().is_ok());
-        for bad in [-1e-3, f64::NAN, f64::INFINITY, 0.051, 1.0] {
+        for bad in [-1e-3, f64::NAN, f64::INFINITY] {
             spec.fade[0].calendar_per_sqrt_day = Some(bad);
             let e = spec.validate().unwrap_err().to_string();
             assert!(e.contains("fade[linear].calendar_per_sqrt_day"), "{e}");
-            assert!(
-                e.ends_with("expected a finite number from 0 to 0.05"),
-                "{e}"
-            );
         }
-        // The bound: one day never removes more than 5 % of the capacity.
-        spec.fade[0].calendar_per_sqrt_day = Some(crate::input::tables::MAX_CALENDAR_PER_SQRT_DAY);
-        assert!(spec.validate().is_ok());
     }
 
     #[test]

@@ -168,9 +168,9 @@ pub struct FadeSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub beta: Option<f64>,
     /// Calendar fade `a`, fraction of `Q0` per √day: a pack in service `d` days has lost
-    /// `a·√d` of its capacity to time alone (default 0, no calendar fade; at most
-    /// [`MAX_CALENDAR_PER_SQRT_DAY`]). Only missions that know the time use it (the fleet
-    /// simulation, `crates/ea-fleet`); the cycle-by-cycle lifetime engine ignores it.
+    /// `a·√d` of its capacity to time alone (default 0, no calendar fade). Only missions that
+    /// know the time use it (the fleet simulation, `crates/ea-fleet`, which also bounds it);
+    /// the cycle-by-cycle lifetime engine ignores it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub calendar_per_sqrt_day: Option<f64>,
     /// Internal-resistance growth beside the capacity law,
@@ -184,14 +184,6 @@ pub struct FadeSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub envelope: Option<Envelope>,
 }
-
-/// Largest calendar fade accepted, fraction of `Q0` per √day: 5 % in the first day and 95 % in
-/// a year, several times the losses that calendar-ageing studies report for cells stored hot and
-/// full (of the order of 20 % in a year at 50–60 °C, `a ≈ 0.01`; e.g. Keil et al., J.
-/// Electrochem. Soc. 163 (2016) A1872). One day never removes more than 5 % of the capacity, so
-/// a pack checked daily cannot fall far below its end of life (audit 2, finding G10: `a = 1`
-/// gave packs a negative SOH after one day).
-pub const MAX_CALENDAR_PER_SQRT_DAY: f64 = 0.05;
 
 /// The ranges a fitted fade law was fitted on: outside them the law is an extrapolation.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]

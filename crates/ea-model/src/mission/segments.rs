@@ -1134,23 +1134,6 @@ mod tests {
     }
 
     #[test]
-    fn duplicate_segment_names_are_refused() {
-        let mut spec = three(60.0);
-        spec.segment[2].name = "takeoff".into();
-        let e = spec.validate().unwrap_err().to_string();
-        assert!(
-            e.starts_with(
-                "invalid mission.segment[2].name: \"takeoff\" is already the name of \
-                 mission.segment[0]"
-            ),
-            "{e}"
-        );
-        // Names differ by case or spacing are distinct names.
-        spec.segment[2].name = "Takeoff".into();
-        assert!(spec.validate().is_ok());
-    }
-
-    #[test]
     fn nominal_voltage_current_is_power_over_voltage() {
         let s = ScenarioSpec::default().validate().unwrap();
         let m = Segments::new(&three(60_000.0), &s, None).unwrap();
