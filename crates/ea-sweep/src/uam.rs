@@ -21,7 +21,7 @@ use ea_model::lifetime::{CycleRecord, LifetimeOptions, LifetimeSummary, StopReas
 use ea_model::mission::{AnyMission, FixedLegSpec, MissionSpec};
 use ea_model::params::Scenario;
 use ea_model::units::coulomb_to_ah;
-use serde::{Serialize, Serializer};
+use serde::Serialize;
 
 use crate::Error;
 
@@ -75,10 +75,10 @@ fn no_feasible(
                         _ => 1.0,
                     };
                     format!(
-                        "the shallowest first flight, at {} km/h, needs DOD {} % against the \
+                        "the shallowest first flight, at {} km/h, needs DOD {} against the \
                          limit of {} %",
                         fmt_num(speeds_kmh.get(k).copied().unwrap_or(f64::NAN)),
-                        fmt_pct(dod),
+                        crate::words::fraction_percent(dod),
                         fmt_num(100.0 * limit)
                     )
                 }
@@ -98,11 +98,6 @@ fn no_feasible(
 /// A number for a message (at most 6 decimals, trailing zeros dropped): the model's one
 /// formatter.
 use ea_model::error::fmt_short as fmt_num;
-
-/// A fraction as a percentage for a message, one decimal (`83.4`).
-fn fmt_pct(x: f64) -> String {
-    fmt_num((1000.0 * x).round() / 10.0)
-}
 
 pub(crate) fn no_feasible_message(
     lo: f64,
@@ -127,24 +122,20 @@ pub(crate) fn no_feasible_message(
     if lo == hi {
         format!(
             "{} km/h cannot fly the {leg} km leg within DOD {limit} %: its first flight needs \
-             DOD {} %",
+             DOD {}",
             fmt_num(lo),
-            fmt_pct(dod)
+            crate::words::fraction_percent(dod)
         )
     } else {
         format!(
             "no speed in {}..{} km/h can fly the {leg} km leg within DOD {limit} % (the \
-             shallowest first flight, at {} km/h, needs DOD {} %)",
+             shallowest first flight, at {} km/h, needs DOD {})",
             fmt_num(lo),
             fmt_num(hi),
             fmt_num(speed_kmh),
-            fmt_pct(dod)
+            crate::words::fraction_percent(dod)
         )
     }
-}
-
-fn serialize_stop<S: Serializer>(reason: &StopReason, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(reason.as_str())
 }
 
 /// The life of one fade scenario at one speed.
@@ -157,7 +148,6 @@ pub struct UamOutcome {
     /// Total distance, km (`flights × leg`).
     pub distance_km: f64,
     /// Why the life ended: `eol`, `dod-limit`, `cycle-cap` or `infeasible`.
-    #[serde(serialize_with = "serialize_stop")]
     pub end_reason: StopReason,
     /// DOD of the first flight; when none could be flown, the DOD it would need (above the
     /// limit; left out when not even that is known).
@@ -168,32 +158,10 @@ pub struct UamOutcome {
     pub last_dod: Option<f64>,
 }
 
-/// The totals of one life that the UAM results need.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct LifeTotals {
-    cycles: u64,
-    total_distance_m: f64,
-    stop: StopReason,
-    first_dod: f64,
-    last_dod: f64,
-}
-
-impl From<&LifetimeSummary> for LifeTotals {
-    fn from(s: &LifetimeSummary) -> Self {
-        Self {
-            cycles: s.cycles,
-            total_distance_m: s.total_distance_m,
-            stop: s.stop,
-            first_dod: s.first_dod,
-            last_dod: s.last_dod,
-        }
-    }
-}
-
 impl UamOutcome {
     /// The outcome of a life; `needed` is the DOD the first flight needs on a new pack (what an
     /// infeasible life reports).
-    fn new(scenario: &str, s: &LifeTotals, needed: f64) -> Self {
+    fn new(scenario: &str, s: &LifetimeSummary, needed: f64) -> Self {
         let (first_dod, last_dod) = if s.cycles > 0 {
             (Some(s.first_dod), Some(s.last_dod))
         } else {
@@ -353,11 +321,12 @@ fn check_inputs(
 }
 
 /// Every leg × every fade law of `scenario`, speed-major then scenario order.
-fn fly_all(scenario: &Scenario, legs: &[AnyMission], options: &LifetimeOptions) -> Vec<LifeTotals> {
+fn fly_all(
+    scenario: &Scenario,
+    legs: &[AnyMission],
+    options: &LifetimeOptions,
+) -> Vec<LifetimeSummary> {
     crate::study::lives(scenario, legs, options)
-        .iter()
-        .map(LifeTotals::from)
-        .collect()
 }
 
 /// Flies the fixed leg `mission` at every speed of `speeds_kmh` with every fade scenario of
@@ -624,7 +593,7 @@ pub fn uam_history(
         .iter()
         .zip(&scenario.fades)
         .map(|((_, summary, records), f)| UamScenarioHistory {
-            outcome: UamOutcome::new(&f.name, &LifeTotals::from(summary), leg.first_dod(q0)),
+            outcome: UamOutcome::new(&f.name, summary, leg.first_dod(q0)),
             flights: records.iter().map(UamFlightRecord::from).collect(),
         })
         .collect();
@@ -785,13 +754,7 @@ mod tests {
             for (k, g) in got.iter().enumerate() {
                 let (leg, fade) = (&legs[k / 3], &s.fades[k % 3].fade);
                 let want = with_law!(fade, |law| simulate(&s.battery, law, leg, &cap, None));
-                assert_eq!(
-                    *g,
-                    LifeTotals::from(&want),
-                    "speed {} fade {}",
-                    speeds[k / 3],
-                    k % 3
-                );
+                assert_eq!(*g, want, "speed {} fade {}", speeds[k / 3], k % 3);
                 assert_eq!(
                     g.total_distance_m.to_bits(),
                     want.total_distance_m.to_bits()

@@ -14,10 +14,9 @@
 //! most [`MAX_HISTORY_FLIGHTS`] flights per life.
 
 use ea_model::lifetime::{
-    CycleRecord, LANES, LifetimeOptions, LifetimeSummary, simulate_many_with,
-    simulate_nominal_legs, simulate_with,
+    CycleRecord, Engine, LANES, LifetimeOptions, LifetimeSummary, simulate_with,
 };
-use ea_model::mission::{AnyMission, MissionSpec, NominalLeg};
+use ea_model::mission::{AnyMission, MissionSpec};
 use ea_model::params::{NamedFade, Scenario};
 use ea_model::units::kmh_to_ms;
 use ea_model::with_law;
@@ -129,85 +128,65 @@ pub fn span(speeds_kmh: &[f64]) -> (f64, f64) {
 }
 
 /// The life of every fade scenario of `scenario` on every mission of `missions`: speed-major,
-/// then scenario order; the result does not depend on the thread count. Full discharges use
-/// the exact closed form; nominal-voltage fixed legs the vector lanes that share one fade
-/// cursor ([`simulate_nominal_legs`]); other missions (packs, segments) run [`LANES`] at a time
-/// in the interleaved engine ([`ea_model::lifetime::simulate_lanes`]), chunks in parallel.
+/// then scenario order; the result does not depend on the thread count. Each piece of missions
+/// is flown by [`ea_model::lifetime::fly`], which picks the engine ([`Engine::for_missions`]:
+/// the exact closed form for full discharges, the vector lanes sharing one fade cursor for
+/// nominal-voltage fixed legs, interleaved [`LANES`] of `Life::step` otherwise); this function
+/// only cuts the batch into (scenario, piece) tasks for the thread pool, sized for that engine.
 pub fn lives(
     scenario: &Scenario,
     missions: &[AnyMission],
     options: &LifetimeOptions,
 ) -> Vec<LifetimeSummary> {
-    if missions
-        .iter()
-        .all(|m| matches!(m, AnyMission::FullDischarge(_)))
-    {
-        // Constant stress: the closed form is exact (ea_model::closed_form), O(1) per life
-        // (≈ 0.1 µs): one flat allocation, and tasks of at least `CLOSED_FORMS_PER_TASK` lives
-        // so that handing work to another thread does not cost more than the lives.
-        let nf = scenario.fades.len();
-        let life = |t: usize| {
-            closed_or_loop(
-                scenario,
-                &scenario.fades[t % nf],
-                &missions[t / nf],
-                options,
-            )
-        };
-        let n = missions.len() * nf;
-        // A study of a few hundred lives (the paper's 303: ≈ 50 µs) is done before another
-        // thread would have woken up.
-        if n <= SEQUENTIAL_CLOSED_FORMS {
-            return (0..n).map(life).collect();
+    let fly = |f: &NamedFade, part: &[AnyMission]| {
+        ea_model::lifetime::fly(&scenario.battery, f, part, options)
+    };
+    match Engine::for_missions(missions, None) {
+        // Constant stress: O(1) per life (≈ 0.1 µs). A study of a few hundred lives (the
+        // paper's 303: ≈ 50 µs) is done before another thread would have woken up; larger ones
+        // go in tasks of at least `CLOSED_FORMS_PER_TASK` lives.
+        Engine::ClosedForm if missions.len() * scenario.fades.len() <= SEQUENTIAL_CLOSED_FORMS => {
+            in_pieces(scenario, missions, missions.len(), false, fly)
         }
-        return (0..n)
-            .into_par_iter()
-            .with_min_len(CLOSED_FORMS_PER_TASK)
-            .map(life)
-            .collect();
+        Engine::ClosedForm => in_pieces(scenario, missions, CLOSED_FORMS_PER_TASK, true, fly),
+        Engine::NominalLanes => {
+            // Pieces of equal size (151 legs: 4 × 38, not 3 × 48 + 7).
+            let pieces = missions.len().div_ceil(LEGS_PER_TASK).max(1);
+            in_pieces(
+                scenario,
+                missions,
+                missions.len().div_ceil(pieces),
+                true,
+                fly,
+            )
+        }
+        Engine::Steps => in_pieces(scenario, missions, LANES, true, fly),
     }
-    let nominal: Vec<NominalLeg> = missions
-        .iter()
-        .filter_map(|m| match m {
-            AnyMission::NominalLeg(l) => Some(*l),
-            _ => None,
-        })
-        .collect();
-    if nominal.len() == missions.len() && scenario.fades.iter().all(|f| f.resistance.is_none()) {
-        return nominal_lives(scenario, &nominal, options);
-    }
-    let battery = &scenario.battery;
-    in_pieces(scenario, missions, LANES, |f, part| {
-        with_law!(&f.fade, |law| simulate_many_with(
-            battery,
-            law,
-            f.resistance,
-            part,
-            options
-        ))
-    })
 }
 
 /// The lives of every fade scenario on `missions`, flown by `fly(fade, piece)` over pieces of
-/// `size` consecutive missions, (scenario, piece) tasks in parallel, returned speed-major then
-/// scenario order as [`lives`] returns them.
+/// `size` consecutive missions, (scenario, piece) tasks in parallel (`parallel`) or in turn,
+/// returned speed-major then scenario order as [`lives`] returns them.
 fn in_pieces<M: Sync>(
     scenario: &Scenario,
     missions: &[M],
     size: usize,
+    parallel: bool,
     fly: impl Fn(&NamedFade, &[M]) -> Vec<LifetimeSummary> + Sync,
 ) -> Vec<LifetimeSummary> {
     let nf = scenario.fades.len();
     let size = size.max(1);
     let pieces = missions.len().div_ceil(size);
-    let per_task: Vec<Vec<LifetimeSummary>> = (0..nf * pieces)
-        .into_par_iter()
-        .map(|t| {
-            let (fade, piece) = (t / pieces, t % pieces);
-            let part = &missions[piece * size..missions.len().min((piece + 1) * size)];
-            fly(&scenario.fades[fade], part)
-        })
-        .collect();
+    let task = |t: usize| {
+        let (fade, piece) = (t / pieces, t % pieces);
+        let part = &missions[piece * size..missions.len().min((piece + 1) * size)];
+        fly(&scenario.fades[fade], part)
+    };
+    let per_task: Vec<Vec<LifetimeSummary>> = if parallel {
+        (0..nf * pieces).into_par_iter().map(task).collect()
+    } else {
+        (0..nf * pieces).map(task).collect()
+    };
     let mut out = Vec::with_capacity(missions.len() * nf);
     for speed in 0..missions.len() {
         for fade in 0..nf {
@@ -227,26 +206,6 @@ const SEQUENTIAL_CLOSED_FORMS: usize = 1024;
 /// Legs per task of [`nominal_lives`]: enough for the vector lanes to stay full as lives end,
 /// few enough that a 151-speed study gives both cores work.
 const LEGS_PER_TASK: usize = 48;
-
-/// [`lives`] of nominal-voltage fixed legs: the vector lanes that share one fade cursor
-/// ([`simulate_nominal_legs`]), bit-identical to the engine, over contiguous pieces of the
-/// speed grid in parallel.
-fn nominal_lives(
-    scenario: &Scenario,
-    legs: &[NominalLeg],
-    options: &LifetimeOptions,
-) -> Vec<LifetimeSummary> {
-    // Pieces of equal size (151 legs: 4 × 38, not 3 × 48 + 7).
-    let pieces = legs.len().div_ceil(LEGS_PER_TASK).max(1);
-    in_pieces(scenario, legs, legs.len().div_ceil(pieces), |f, part| {
-        with_law!(&f.fade, |law| simulate_nominal_legs(
-            &scenario.battery,
-            law,
-            part,
-            options
-        ))
-    })
-}
 
 /// One life of `fade` on `mission`, with its per-flight history when `history` is given.
 ///
