@@ -444,3 +444,25 @@ fn f9_full_disk_leaves_no_partial_plot() {
     assert!(listed.is_empty(), "{listed:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// First-audit leftover (audit 2, "Also"): a 100,000-character `--scenario` (or `--battery`)
+/// value is echoed clipped to 60 characters, on one line, for every study and for the fleet.
+#[test]
+fn leftover_long_scenario_name_is_echoed_clipped() {
+    let long = "x".repeat(100_000);
+    for args in [
+        vec!["sweep", "--scenario", long.as_str()],
+        vec!["lifetime", "--speed", "100kmh", "--battery", long.as_str()],
+        vec!["optimize", "--scenario", long.as_str()],
+    ] {
+        let o = eaplan(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = stderr(&o);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.len() < 300, "{} bytes: {}", err.len(), &err[..200]);
+        assert!(
+            err.contains(&format!("unknown scenario \"{}…\"", "x".repeat(60))),
+            "{err}"
+        );
+    }
+}

@@ -104,7 +104,7 @@ fn g5_fleet_file_is_a_regular_file_of_at_most_16_mib() {
         );
         usage_error(
             &["fleet", command, "--fleet", "/nonexistent/f.toml"],
-            "cannot open /nonexistent/f.toml",
+            "cannot read /nonexistent/f.toml: no such file",
         );
     }
 }

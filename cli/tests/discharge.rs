@@ -158,7 +158,7 @@ fn bad_input_exits_2_with_one_line() {
     );
     usage_error(
         &["discharge", "fit", "--curves", "/nonexistent/c.csv"],
-        "cannot open /nonexistent/c.csv",
+        "cannot read /nonexistent/c.csv: no such file",
     );
     usage_error(
         &[

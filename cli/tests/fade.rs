@@ -208,7 +208,7 @@ fn bad_capacity_files_exit_2_with_one_line() {
     usage_error(&["fade", "fit", "--capacity", &dir], "is a directory");
     usage_error(
         &["fade", "fit", "--capacity", "/nonexistent/c.csv"],
-        "cannot open /nonexistent/c.csv",
+        "cannot read /nonexistent/c.csv: no such file",
     );
 }
 

@@ -267,7 +267,10 @@ fn bad_fleet_files_are_one_line_errors_with_exit_2() {
     }
     let (code, err) = fails(&["fleet", "simulate", "--fleet", "/nonexistent/f.toml"]);
     assert_eq!(code, 2);
-    assert!(err.contains("cannot open /nonexistent/f.toml"), "{err}");
+    assert!(
+        err.contains("cannot read /nonexistent/f.toml: no such file"),
+        "{err}"
+    );
     let f = init_file("badopt.toml");
     let (code, err) = fails(&[
         "fleet",

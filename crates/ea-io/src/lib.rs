@@ -167,11 +167,43 @@ pub(crate) fn clip_long(s: &str) -> String {
     })
 }
 
+/// Checks that `path` names a regular file (not missing, not a directory, not a device, FIFO or
+/// socket) and returns its metadata: the one regular-file check of every input file eaplan
+/// reads (the scenario, the cell, the fleet file, data files).
+///
+/// # Errors
+/// [`Error::Open`]: `cannot read PATH: no such file`, `… is a directory, not a WHAT`, `… is not
+/// a regular file (a device, FIFO or socket), not a WHAT`, or the system's reason.
+pub fn check_regular_file(path: &Path, what: &str) -> Result<std::fs::Metadata, Error> {
+    let err = |message: String| Error::Open {
+        verb: "read",
+        what: what.to_string(),
+        path: path.display().to_string(),
+        message,
+    };
+    let meta = match std::fs::metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(err("no such file".into()));
+        }
+        Err(e) => return Err(err(e.to_string())),
+    };
+    if meta.is_dir() {
+        return Err(err(format!("is a directory, not a {what}")));
+    }
+    if !meta.is_file() {
+        return Err(err(format!(
+            "is not a regular file (a device, FIFO or socket), not a {what}"
+        )));
+    }
+    Ok(meta)
+}
+
 /// Opens `path` for reading when it is a regular file of at most `max_bytes`.
 ///
 /// # Errors
-/// Cannot be opened (missing, permission), is a directory, is not a regular file (FIFO, device),
-/// or is larger than `max_bytes`; `what` names the kind of file in the message.
+/// Not a regular file ([`check_regular_file`]), cannot be opened (permission), or larger than
+/// `max_bytes`; `what` names the kind of file in the message.
 pub fn open_regular(path: &Path, what: &str, max_bytes: u64) -> Result<std::fs::File, Error> {
     let err = |verb: &'static str, message: String| Error::Open {
         verb,
@@ -179,16 +211,7 @@ pub fn open_regular(path: &Path, what: &str, max_bytes: u64) -> Result<std::fs::
         path: path.display().to_string(),
         message,
     };
-    let meta = std::fs::metadata(path).map_err(|e| err("open", e.to_string()))?;
-    if meta.is_dir() {
-        return Err(err("read", format!("is a directory, not a {what}")));
-    }
-    if !meta.is_file() {
-        return Err(err(
-            "read",
-            format!("is not a regular file (a device, FIFO or socket), not a {what}"),
-        ));
-    }
+    let meta = check_regular_file(path, what)?;
     if meta.len() > max_bytes {
         return Err(err(
             "read",
@@ -408,6 +431,6 @@ mod tests {
         let e = open_regular(Path::new("/nonexistent/x"), "cell file", 10)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("cannot open /nonexistent/x"), "{e}");
+        assert_eq!(e, "cannot read /nonexistent/x: no such file");
     }
 }

@@ -157,6 +157,18 @@ pub fn out_of_range(field: &str, value: f64, unit: &'static str, expected: Expec
     }
 }
 
+/// Most characters of a user's text echoed in a message ([`clip`]).
+pub const ECHO_CHARS: usize = 60;
+
+/// A user's text for a one-line message: at most [`ECHO_CHARS`] characters (then `…`), so a
+/// 100,000-character value never fills a terminal. The one echo rule of every crate.
+pub fn clip(s: &str) -> String {
+    match s.char_indices().nth(ECHO_CHARS) {
+        None => s.to_string(),
+        Some((k, _)) => format!("{}…", &s[..k]),
+    }
+}
+
 /// A number for a message: at most 6 decimals, trailing zeros dropped, and never longer than
 /// a short line (huge or tiny values in scientific notation with at most 7 significant digits:
 /// `1e308`, `1.234568e-9`).

@@ -183,18 +183,15 @@ pub fn load_file_reporting(path: &Path) -> Result<(ScenarioSpec, Vec<String>), E
 /// Largest scenario file accepted, bytes (16 MiB).
 pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
 
+/// The scenario file as text, through ea-io's one bounded reader (a regular file of at most
+/// [`MAX_SCENARIO_BYTES`]).
 fn read_text(path: &Path, name: &str) -> Result<String, Error> {
-    crate::request::check_regular_file("config", path)?;
-    let len = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
-    if len > MAX_SCENARIO_BYTES {
-        return Err(Error::invalid(
-            "config",
-            format!("{name} is {len} bytes: a scenario file may have at most {MAX_SCENARIO_BYTES}"),
-        ));
-    }
-    std::fs::read_to_string(path).map_err(|e| Error::Invalid {
-        field: "config".into(),
-        message: format!("cannot read {name}: {e}"),
+    ea_io::read_regular_to_string(path, "scenario file", MAX_SCENARIO_BYTES).map_err(|e| {
+        let reason = match e {
+            ea_io::Error::Open { message, .. } => message,
+            e => e.to_string(),
+        };
+        Error::invalid("config", format!("cannot read {name}: {reason}"))
     })
 }
 
@@ -229,7 +226,7 @@ pub fn from_toml_value<T: serde::de::DeserializeOwned>(
 ) -> Result<T, Error> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
-        let message = crate::request::shorten_message(e.into_inner().message().trim());
+        let message = crate::words::shorten_message(e.into_inner().message().trim());
         let field = if path.is_empty() || path == "." {
             what.to_string()
         } else {
@@ -272,7 +269,7 @@ fn toml_error(text: &str, source_name: &str, e: &toml::de::Error) -> Error {
         source_name: source_name.to_string(),
         line,
         column,
-        message: crate::request::shorten_message(e.message().trim()),
+        message: crate::words::shorten_message(e.message().trim()),
     }
 }
 

@@ -150,52 +150,25 @@ impl Resolved {
     }
 }
 
-/// Checks that `path` names a regular, readable file, with a message that says what it is
-/// otherwise (a directory, a device, missing).
+/// Checks that `path` names a regular file ([`ea_io::check_regular_file`]), as the input
+/// `what` (`config`, `cell`), with the path shortened in the message.
 ///
 /// # Errors
 /// The path is missing, a directory, or not a regular file.
 pub fn check_regular_file(what: &str, path: &Path) -> Result<(), Error> {
-    let shown = crate::request::shorten(&path.display().to_string());
-    match std::fs::metadata(path) {
-        Ok(m) if m.is_file() => Ok(()),
-        Ok(m) if m.is_dir() => Err(Error::invalid(
-            what,
-            format!("cannot read {shown}: it is a directory, not a file"),
-        )),
-        Ok(_) => Err(Error::invalid(
-            what,
-            format!("cannot read {shown}: not a regular file (a device or a pipe)"),
-        )),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(Error::invalid(
-            what,
-            format!("cannot read {shown}: no such file"),
-        )),
-        Err(e) => Err(Error::invalid(what, format!("cannot read {shown}: {e}"))),
-    }
+    ea_io::check_regular_file(path, "file")
+        .map(drop)
+        .map_err(|e| {
+            let shown = shorten(&path.display().to_string());
+            let reason = match &e {
+                ea_io::Error::Open { message, .. } => message.clone(),
+                e => e.to_string(),
+            };
+            Error::invalid(what, format!("cannot read {shown}: {reason}"))
+        })
 }
 
-/// A message made one line (newlines folded) and cut to at most 300 characters.
-pub fn shorten_message(s: &str) -> String {
-    let one = s.replace(['\n', '\r'], " ");
-    if one.chars().count() <= 300 {
-        one
-    } else {
-        let head: String = one.chars().take(300).collect();
-        format!("{head}…")
-    }
-}
-
-/// A user-supplied string cut to at most 60 characters for a one-line message.
-pub fn shorten(s: &str) -> String {
-    const MAX: usize = 60;
-    if s.chars().count() <= MAX {
-        s.to_string()
-    } else {
-        let head: String = s.chars().take(MAX).collect();
-        format!("{head}…")
-    }
-}
+pub use crate::words::{shorten, shorten_message};
 
 impl Request {
     /// Resolves the request: reads the scenario (file, spec or defaults), selects the fade

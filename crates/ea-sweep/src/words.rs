@@ -1,5 +1,5 @@
-//! Numbers in words, written once for every sentence the library says (headlines, warnings) and
-//! for the CLI's table cells.
+//! Numbers and user text in words, written once for every sentence the library says (headlines,
+//! warnings, one-line errors) and for the CLI's table cells.
 
 use ea_model::uncertainty::Bands;
 
@@ -55,6 +55,23 @@ pub fn banded(b: Option<Bands>) -> String {
         ),
         None => "no value on any draw".into(),
     }
+}
+
+/// A message made one line (newlines folded) and cut to at most 300 characters.
+pub fn shorten_message(s: &str) -> String {
+    let one = s.replace(['\n', '\r'], " ");
+    if one.chars().count() <= 300 {
+        one
+    } else {
+        let head: String = one.chars().take(300).collect();
+        format!("{head}…")
+    }
+}
+
+/// A user-supplied string cut to at most 60 characters for a one-line message
+/// ([`ea_model::error::clip`]).
+pub fn shorten(s: &str) -> String {
+    ea_model::error::clip(s)
 }
 
 #[cfg(test)]

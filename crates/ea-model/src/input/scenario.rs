@@ -262,7 +262,8 @@ impl ScenarioSpec {
                     return Err(ModelError::Invalid {
                         field: "scenario".into(),
                         message: format!(
-                            "unknown scenario \"{name}\": expected one of all, {}",
+                            "unknown scenario \"{}\": expected one of all, {}",
+                            crate::error::clip(name),
                             known.join(", ")
                         ),
                     });
