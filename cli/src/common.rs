@@ -21,9 +21,12 @@ pub struct ScenarioArgs {
     /// Scenario file (TOML) replacing the built-in presets; see `eaplan config --default`.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
-    /// Fade scenarios to run, by name, comma-separated, or `all`. Built-in: linear, sqrt, sqrt-exp.
+    /// Battery types to fly (the `[[fade]]` names of the scenario), comma-separated, or `all`.
+    /// Built-in: linear, sqrt, sqrt-exp. `--battery` is the same flag; `--scenario` is its
+    /// older spelling and keeps working.
     #[arg(
         long,
+        visible_alias = "battery",
         value_delimiter = ',',
         default_value = "all",
         value_name = "NAME"
@@ -88,6 +91,30 @@ impl ScenarioArgs {
 ///
 /// # Errors
 /// What the library refuses or fails with, mapped by its kind; an interrupted run (exit 130).
+/// What `lifetime`, `sweep` and `optimize` share: the mission, the scenario, the output and
+/// the draws.
+#[derive(clap::Args, Debug)]
+pub struct StudyArgs {
+    #[command(flatten)]
+    pub mission: MissionArgs,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    pub output: OutputArgs,
+    #[command(flatten)]
+    pub mc: McArgs,
+}
+
+impl StudyArgs {
+    /// Resolves the request, asks `question` of it and renders the answer (`all`: every
+    /// table, not only the headline's).
+    pub fn ask(&self, question: Question, all: bool) -> Result<String, CliError> {
+        let req = self.scenario.resolve_mission(&self.mission)?;
+        study(req, question, &self.mc, &self.output, all)
+    }
+}
+
+/// Asks `question` of `req`, with the draws of `mc`, and renders the answer.
 pub fn study(
     req: Resolved,
     question: Question,

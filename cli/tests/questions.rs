@@ -152,3 +152,26 @@ fn the_best_cruise_speed_of_a_segments_mission_is_found_on_its_grid() {
         "{text}"
     );
 }
+
+#[test]
+fn battery_is_the_word_and_scenario_its_older_spelling() {
+    let ask = |flag: &str| {
+        let out = eaplan(&[
+            "sweep",
+            "--speed",
+            "100..120:10",
+            flag,
+            "sqrt",
+            "--format",
+            "json",
+        ]);
+        assert!(out.status.success(), "{out:?}");
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["results"].clone()
+    };
+    let by_battery = ask("--battery");
+    assert_eq!(by_battery, ask("--scenario"));
+    let rows = by_battery.as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    assert!(rows.iter().all(|r| r["scenario"] == "sqrt"), "{by_battery}");
+}

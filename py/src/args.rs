@@ -35,7 +35,7 @@ fn echo(obj: &Bound<'_, PyAny>) -> String {
         .repr()
         .map(|r| r.to_string())
         .unwrap_or_else(|_| "?".into());
-    ea_sweep::request::shorten(&s)
+    ea_sweep::words::shorten(&s)
 }
 
 /// A number (an int or a float, not a bool) named `name`.
@@ -175,7 +175,7 @@ pub fn dict_value(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     pythonize::depythonize(obj).map_err(|e| {
         value_error(format!(
             "invalid {name}: {}",
-            ea_sweep::request::shorten_message(&e.to_string())
+            ea_sweep::words::shorten_message(&e.to_string())
         ))
     })
 }
@@ -221,7 +221,7 @@ pub fn mission(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<MissionSpec>> 
             other => Err(value_error(format!(
                 "invalid mission \"{}\": expected None, \"full-discharge\", or a dict such as \
                  {{\"kind\": \"fixed-leg\", \"leg_km\": 50}}",
-                ea_sweep::request::shorten(other)
+                ea_sweep::words::shorten(other)
             ))),
         };
     }
@@ -254,6 +254,21 @@ pub fn capacities(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Option<f64>, Vec<
         ));
     }
     Ok((None, v))
+}
+
+/// The battery types asked for: `battery=` (the name used throughout), or `scenario=`, its
+/// older spelling; not both.
+pub fn battery_types<'a, 'py>(
+    battery: Option<&'a Bound<'py, PyAny>>,
+    scenario: Option<&'a Bound<'py, PyAny>>,
+) -> PyResult<Option<&'a Bound<'py, PyAny>>> {
+    match (given(battery), given(scenario)) {
+        (Some(_), Some(_)) => Err(value_error(
+            "give battery= or scenario= (its older spelling), not both: both name the battery \
+             types ([[fade]] names) to fly",
+        )),
+        (b, s) => Ok(b.or(s)),
+    }
 }
 
 /// The request every study shares.

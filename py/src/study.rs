@@ -27,7 +27,7 @@ fn objective(obj: Option<&str>) -> PyResult<Option<Objective>> {
         "flights" => Ok(Objective::Flights),
         other => Err(value_error(format!(
             "invalid objective \"{}\": expected one of endurance, range, flights",
-            ea_sweep::request::shorten(other)
+            ea_sweep::words::shorten(other)
         ))),
     })
     .transpose()
@@ -130,13 +130,14 @@ pub fn report_value(stats: &McStats) -> Value {
 /// mission, one row per flight with its lowest voltage (`speed_kmh` only for cruise segments
 /// without their own).
 #[pyfunction]
-#[pyo3(signature = (*, speed_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None))]
+#[pyo3(signature = (*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn lifetime<'py>(
     py: Python<'py>,
     speed_kmh: Option<&Bound<'py, PyAny>>,
     mission: Option<&Bound<'py, PyAny>>,
     scenario: Option<&Bound<'py, PyAny>>,
+    battery: Option<&Bound<'py, PyAny>>,
     capacity_ah: Option<&Bound<'py, PyAny>>,
     config: Option<&Bound<'py, PyAny>>,
     max_cycles: Option<&Bound<'py, PyAny>>,
@@ -144,6 +145,7 @@ pub fn lifetime<'py>(
     seed: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let cap = single_capacity(capacity_ah)?;
+    let scenario = args::battery_types(battery, scenario)?;
     let request = args::request(mission, scenario, cap, config, max_cycles)?;
     let d = args::draws(draws, seed, None)?;
     let question = Question::Lifetime {
@@ -164,13 +166,14 @@ pub fn lifetime<'py>(
 /// scenario's uncertainty tables, `{"study", "draws", "bands": {"SCENARIO@SPEED": {metric:
 /// {"p10", "p50", "p90"}}}, "probabilities": {"cycle_cap:SCENARIO@SPEED": p, …}, "warnings"}`.
 #[pyfunction]
-#[pyo3(signature = (*, speed_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, power_scale=None))]
+#[pyo3(signature = (*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, power_scale=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
     py: Python<'py>,
     speed_kmh: Option<&Bound<'py, PyAny>>,
     mission: Option<&Bound<'py, PyAny>>,
     scenario: Option<&Bound<'py, PyAny>>,
+    battery: Option<&Bound<'py, PyAny>>,
     capacity_ah: Option<&Bound<'py, PyAny>>,
     config: Option<&Bound<'py, PyAny>>,
     max_cycles: Option<&Bound<'py, PyAny>>,
@@ -179,6 +182,7 @@ pub fn sweep<'py>(
     power_scale: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let (cap, caps) = args::capacities(capacity_ah)?;
+    let scenario = args::battery_types(battery, scenario)?;
     let request = args::request(mission, scenario, cap, config, max_cycles)?;
     let d = args::draws(draws, seed, None)?;
     let axis = match given(power_scale) {
@@ -206,7 +210,7 @@ pub fn sweep<'py>(
 /// `speed_kmh` a range `(min, max[, step])` as a tuple, or the speeds themselves as a list or an
 /// array.
 #[pyfunction]
-#[pyo3(signature = (*, objective=None, speed_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, draw_window_kmh=None))]
+#[pyo3(signature = (*, objective=None, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, draw_window_kmh=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn optimize<'py>(
     py: Python<'py>,
@@ -214,6 +218,7 @@ pub fn optimize<'py>(
     speed_kmh: Option<&Bound<'py, PyAny>>,
     mission: Option<&Bound<'py, PyAny>>,
     scenario: Option<&Bound<'py, PyAny>>,
+    battery: Option<&Bound<'py, PyAny>>,
     capacity_ah: Option<&Bound<'py, PyAny>>,
     config: Option<&Bound<'py, PyAny>>,
     max_cycles: Option<&Bound<'py, PyAny>>,
@@ -222,6 +227,7 @@ pub fn optimize<'py>(
     draw_window_kmh: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let (cap, caps) = args::capacities(capacity_ah)?;
+    let scenario = args::battery_types(battery, scenario)?;
     let request = args::request(mission, scenario, cap, config, max_cycles)?;
     let d = args::draws(draws, seed, None)?;
     let question = optimize_question(&request, objective, speed_kmh, caps, draw_window_kmh)?;
@@ -312,7 +318,7 @@ fn run_of(
         other => {
             return Err(value_error(format!(
                 "invalid study \"{}\": expected lifetime, sweep, optimize or fleet",
-                ea_sweep::request::shorten(other)
+                ea_sweep::words::shorten(other)
             )));
         }
     };

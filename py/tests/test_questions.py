@@ -88,3 +88,12 @@ def test_each_cell_equals_the_cli(cli, question, qflags, f, qkw, mission, mflags
         assert_same_rows(got["best_per_scenario"], doc["best_per_scenario"])
     else:
         assert_same_rows(got, doc["results"])
+
+
+def test_battery_is_the_word_and_scenario_its_older_spelling():
+    a = eaplan.sweep(speed_kmh=(100.0, 120.0, 10.0), battery="sqrt")
+    b = eaplan.sweep(speed_kmh=(100.0, 120.0, 10.0), scenario="sqrt")
+    assert list(a["scenario"]) == ["sqrt"] * 3
+    assert list(a["cycles"]) == list(b["cycles"])
+    with pytest.raises(ValueError, match="give battery= or scenario="):
+        eaplan.lifetime(speed_kmh=100.0, battery="sqrt", scenario="linear")

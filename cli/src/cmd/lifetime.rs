@@ -4,7 +4,7 @@
 
 use ea_sweep::study::Question;
 
-use crate::common::{MissionArgs, OutputArgs, ScenarioArgs};
+use crate::common::StudyArgs;
 use crate::error::CliError;
 use crate::units;
 
@@ -16,18 +16,11 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true, value_parser = units::speed_kmh, value_name = "SPEED")]
     pub speed: Option<f64>,
     #[command(flatten)]
-    pub mission: MissionArgs,
-    #[command(flatten)]
-    pub scenario: ScenarioArgs,
-    #[command(flatten)]
-    pub output: OutputArgs,
-    #[command(flatten)]
-    pub mc: crate::montecarlo::McArgs,
+    pub study: StudyArgs,
 }
 
 /// Runs `eaplan lifetime`.
 pub fn run(a: &Args) -> Result<String, CliError> {
-    let req = a.scenario.resolve_mission(&a.mission)?;
     let question = Question::Lifetime { speed_kmh: a.speed };
-    crate::common::study(req, question, &a.mc, &a.output, false)
+    a.study.ask(question, false)
 }

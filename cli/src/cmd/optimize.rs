@@ -6,7 +6,7 @@
 use ea_sweep::optimize::Objective;
 use ea_sweep::study::{Question, Speeds};
 
-use crate::common::{MissionArgs, OutputArgs, ScenarioArgs};
+use crate::common::StudyArgs;
 use crate::error::CliError;
 use crate::units;
 
@@ -34,16 +34,10 @@ pub struct Args {
     #[arg(long, allow_hyphen_values = true, value_parser = units::speed_range, value_name = "RANGE")]
     pub speed: Option<(f64, f64, f64)>,
     #[command(flatten)]
-    pub mission: MissionArgs,
-    #[command(flatten)]
-    pub scenario: ScenarioArgs,
-    #[command(flatten)]
-    pub output: OutputArgs,
+    pub study: StudyArgs,
     /// With --mission uam or segments and --format table: also print the full per-speed table.
     #[arg(long)]
     pub all: bool,
-    #[command(flatten)]
-    pub mc: crate::montecarlo::McArgs,
     /// With --draws on a fixed leg or segments: fly each draw only at the speeds within this
     /// distance of the nominal optimum, e.g. `10kmh` (a draw flies 21 instead of 151 speeds at
     /// the default 1 km/h step; a warning says how many draws found their best on the window's
@@ -54,7 +48,6 @@ pub struct Args {
 
 /// Runs `eaplan optimize`.
 pub fn run(a: &Args) -> Result<String, CliError> {
-    let req = a.scenario.resolve_mission(&a.mission)?;
     let question = Question::Optimize {
         objective: a.objective.map(|o| match o {
             ObjectiveArg::Endurance => Objective::Endurance,
@@ -65,5 +58,5 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         capacities_ah: Vec::new(),
         draw_window_kmh: a.draw_window,
     };
-    crate::common::study(req, question, &a.mc, &a.output, a.all)
+    a.study.ask(question, a.all)
 }

@@ -5,7 +5,7 @@
 
 use ea_sweep::study::{Axis, Question, Speeds};
 
-use crate::common::{MissionArgs, OutputArgs, ScenarioArgs};
+use crate::common::StudyArgs;
 use crate::error::CliError;
 use crate::units;
 
@@ -22,13 +22,7 @@ pub struct Args {
     #[arg(long, value_parser = crate::common::scale_range, value_name = "RANGE")]
     pub power_scale: Option<(f64, f64, f64)>,
     #[command(flatten)]
-    pub mission: MissionArgs,
-    #[command(flatten)]
-    pub scenario: ScenarioArgs,
-    #[command(flatten)]
-    pub output: OutputArgs,
-    #[command(flatten)]
-    pub mc: crate::montecarlo::McArgs,
+    pub study: StudyArgs,
 }
 
 /// Runs `eaplan sweep`.
@@ -49,10 +43,9 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         },
         None => Axis::Speed(a.speed.map_or(Speeds::Default, Speeds::Grid)),
     };
-    let req = a.scenario.resolve_mission(&a.mission)?;
     let question = Question::Sweep {
         axis,
         capacities_ah: Vec::new(),
     };
-    crate::common::study(req, question, &a.mc, &a.output, false)
+    a.study.ask(question, false)
 }

@@ -1289,7 +1289,7 @@ fn parse_message(text: &str, at: Option<usize>, message: &str) -> String {
     if let Some(path) = at.and_then(|o| path_at(text, o)) {
         m = format!("{path}: {m}");
     }
-    ea_sweep::request::shorten_message(&m)
+    ea_sweep::words::shorten_message(&m)
 }
 
 /// `message` with every number quoted in backticks that is longer than 20 characters (a

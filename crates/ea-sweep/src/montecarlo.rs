@@ -104,7 +104,7 @@ impl McStats {
                 field,
                 format!(
                     "not the output of montecarlo_stats ({})",
-                    crate::request::shorten_message(&e.to_string())
+                    crate::words::shorten_message(&e.to_string())
                 ),
             )
         })

@@ -291,84 +291,63 @@ fn column(name: String, cells: Vec<Cell>) -> Result<Column, TableError> {
             "column {name} changes type between rows ({kind:?} and {c:?})"
         ))
     };
+    // The cells as values of the column's kind, or an error naming the first that is not;
+    // in an optional column (`opt`) a none is `None`.
+    fn all<T>(
+        cells: &[Cell],
+        get: impl Fn(&Cell) -> Option<T>,
+        bad: impl Fn(&Cell) -> TableError,
+    ) -> Result<Vec<T>, TableError> {
+        cells.iter().map(|c| get(c).ok_or_else(|| bad(c))).collect()
+    }
+    fn opt<T>(
+        cells: &[Cell],
+        get: impl Fn(&Cell) -> Option<T>,
+        bad: impl Fn(&Cell) -> TableError,
+    ) -> Result<Vec<Option<T>>, TableError> {
+        let get = |c: &Cell| match c {
+            Cell::None | Cell::Skipped => Some(None),
+            c => get(c).map(Some),
+        };
+        all(cells, get, bad)
+    }
+    let f = |c: &Cell| match c {
+        Cell::F(x) => Some(*x),
+        _ => None,
+    };
+    let u = |c: &Cell| match c {
+        Cell::U(x) => Some(*x),
+        _ => None,
+    };
+    let s = |c: &Cell| match c {
+        Cell::S(x) => Some(x.clone()),
+        _ => None,
+    };
     let values = match (kind.as_ref(), optional) {
         // Every cell none: an optional number column (NaN in Python, null in JSON).
         (None, _) => Values::OptF64(vec![None; cells.len()]),
-        (Some(Cell::F(_)), false) => Values::F64(
-            cells
-                .iter()
-                .map(|c| match c {
-                    Cell::F(x) => Ok(*x),
-                    c => Err(bad(c)),
-                })
-                .collect::<Result<_, _>>()?,
-        ),
-        (Some(Cell::F(_)), true) => Values::OptF64(
-            cells
-                .iter()
-                .map(|c| match c {
-                    Cell::F(x) => Ok(Some(*x)),
-                    Cell::None | Cell::Skipped => Ok(None),
-                    c => Err(bad(c)),
-                })
-                .collect::<Result<_, _>>()?,
-        ),
-        (Some(Cell::U(_)), false) => Values::U64(
-            cells
-                .iter()
-                .map(|c| match c {
-                    Cell::U(x) => Ok(*x),
-                    c => Err(bad(c)),
-                })
-                .collect::<Result<_, _>>()?,
-        ),
-        (Some(Cell::U(_)), true) => Values::OptU64(
-            cells
-                .iter()
-                .map(|c| match c {
-                    Cell::U(x) => Ok(Some(*x)),
-                    Cell::None | Cell::Skipped => Ok(None),
-                    c => Err(bad(c)),
-                })
-                .collect::<Result<_, _>>()?,
-        ),
-        (Some(Cell::I(_)), false) => Values::I64(
-            cells
-                .iter()
-                .map(|c| match c {
-                    Cell::I(x) => Ok(*x),
-                    c => Err(bad(c)),
-                })
-                .collect::<Result<_, _>>()?,
-        ),
-        (Some(Cell::B(_)), false) => Values::Bool(
-            cells
-                .iter()
-                .map(|c| match c {
-                    Cell::B(x) => Ok(*x),
-                    c => Err(bad(c)),
-                })
-                .collect::<Result<_, _>>()?,
-        ),
-        (Some(Cell::S(_)), false) => Values::Str(
-            cells
-                .into_iter()
-                .map(|c| match c {
-                    Cell::S(x) => Ok(x),
-                    c => Err(bad(&c)),
-                })
-                .collect::<Result<_, _>>()?,
-        ),
-        (Some(Cell::S(_)), true) => Values::OptStr(
-            cells
-                .into_iter()
-                .map(|c| match c {
-                    Cell::S(x) => Ok(Some(x)),
-                    Cell::None | Cell::Skipped => Ok(None),
-                    c => Err(bad(&c)),
-                })
-                .collect::<Result<_, _>>()?,
-        ),
+        (Some(Cell::F(_)), false) => Values::F64(all(&cells, f, bad)?),
+        (Some(Cell::F(_)), true) => Values::OptF64(opt(&cells, f, bad)?),
+        (Some(Cell::U(_)), false) => Values::U64(all(&cells, u, bad)?),
+        (Some(Cell::U(_)), true) => Values::OptU64(opt(&cells, u, bad)?),
+        (Some(Cell::S(_)), false) => Values::Str(all(&cells, s, bad)?),
+        (Some(Cell::S(_)), true) => Values::OptStr(opt(&cells, s, bad)?),
+        (Some(Cell::I(_)), false) => Values::I64(all(
+            &cells,
+            |c| match c {
+                Cell::I(x) => Some(*x),
+                _ => None,
+            },
+            bad,
+        )?),
+        (Some(Cell::B(_)), false) => Values::Bool(all(
+            &cells,
+            |c| match c {
+                Cell::B(x) => Some(*x),
+                _ => None,
+            },
+            bad,
+        )?),
         (Some(c), true) => {
             return Err(TableError(format!(
                 "column {name}: an optional {c:?} column is not supported"
