@@ -347,6 +347,7 @@ pub fn fraction(s: &str) -> Result<f64, String> {
 /// only in a bare range. The step defaults to 1 km/h. A single speed `120kmh` is a range of one
 /// point. A range yields at most [`MAX_RANGE_POINTS`] speeds.
 pub fn speed_range(s: &str) -> Result<(f64, f64, f64), String> {
+    use ea_model::error::fmt_short;
     // (km/h, whether the part carried a unit)
     let part = |p: &str, name: &str| -> Result<(f64, bool), String> {
         let p = p.trim();
@@ -393,15 +394,27 @@ pub fn speed_range(s: &str) -> Result<(f64, f64, f64), String> {
         None => 1.0,
     };
     if lo > hi {
-        return Err(format!("range start {lo} km/h is above its end {hi} km/h"));
+        return Err(format!(
+            "range start {} km/h is above its end {} km/h",
+            fmt_short(lo),
+            fmt_short(hi)
+        ));
     }
     // The count as `ea_sweep::sweep::speed_grid` makes it, in f64 so that it cannot overflow.
     let points = ((hi - lo) / step + 1e-9).floor() + 1.0;
     // Never NaN: hi - lo is finite and step > 0, so an overflow is +inf and refused here.
     if points > MAX_RANGE_POINTS as f64 {
         return Err(format!(
-            "range {lo}..{hi}:{step} km/h has {points:.0} points: at most {MAX_RANGE_POINTS} \
-             are accepted (use a coarser step)"
+            "range {}..{}:{} km/h has {} points: at most {MAX_RANGE_POINTS} are accepted (use \
+             a coarser step)",
+            fmt_short(lo),
+            fmt_short(hi),
+            fmt_short(step),
+            if points.is_finite() {
+                fmt_short(points.round())
+            } else {
+                "more than 1e308".into()
+            }
         ));
     }
     Ok((lo, hi, step))

@@ -413,3 +413,58 @@ fn a_partial_scenario_file_overrides_the_defaults_and_says_which_it_used() {
         "{err}"
     );
 }
+
+/// Audit 2 (2026-12-20), finding G8: a cutoff at or above the fresh cell's open-circuit voltage
+/// F(0) is bad input (exit 2) naming `pack.cutoff_voltage_v`, the value and F(0) — not exit 3
+/// calling the cell's loaded voltage "the cutoff voltage"; variants below, at and far above.
+#[test]
+fn g8_cutoff_above_the_fresh_cell_is_bad_input_naming_the_field() {
+    let vtc6 = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/evtol-vtc6/scenario.toml"
+    );
+    let text = std::fs::read_to_string(vtc6).unwrap();
+    let dir = std::env::temp_dir().join(format!("eaplan-g8-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (cutoff, code) in [("5.0", 2), ("4.5", 2), ("1e300", 2), ("4.0", 0)] {
+        let path = dir.join(format!("cutoff-{cutoff}.toml"));
+        let file = text.replace(
+            "cutoff_voltage_v = 2.5",
+            &format!("cutoff_voltage_v = {cutoff}"),
+        );
+        assert_ne!(file, text);
+        std::fs::write(&path, file).unwrap();
+        let p = path.to_str().unwrap();
+        let o = common::eaplan(&["lifetime", "--config", p, "--max-cycles", "5"]);
+        if code == 0 {
+            // Below F(0) the pack starts; a high cutoff shortens flights, it is not an error.
+            assert_ne!(o.status.code(), Some(2), "{}", common::stderr(&o));
+            continue;
+        }
+        let err = common::refused_with(&o, &p, code, "invalid pack.cutoff_voltage_v = ");
+        assert!(err.contains("F(0) = 4.44"), "{err}");
+        assert!(!err.contains("3.707"), "{err}");
+    }
+}
+
+/// Audit 2, finding G8: a segment whose power the fresh pack cannot deliver names its
+/// `power_w` and the most the pack delivers above its cutoff (infeasible: exit 3).
+#[test]
+fn g8_a_segment_the_fresh_pack_cannot_power_names_its_power_w() {
+    let vtc6 = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/evtol-vtc6/scenario.toml"
+    );
+    let text = std::fs::read_to_string(vtc6).unwrap();
+    let dir = std::env::temp_dir().join(format!("eaplan-g8p-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for power in ["1000000.0", "20000.0"] {
+        let path = dir.join(format!("power-{power}.toml"));
+        let file = text.replace("power_w = 16.0", &format!("power_w = {power}"));
+        std::fs::write(&path, file).unwrap();
+        let p = path.to_str().unwrap();
+        let o = common::eaplan(&["lifetime", "--config", p]);
+        let err = common::refused_with(&o, &p, 3, "segment \"cruise\": its power_w = ");
+        assert!(err.contains("W the fresh pack delivers"), "{err}");
+    }
+}

@@ -1,9 +1,9 @@
 //! `eaplan._eaplan`: the Python extension module of eaplan.
 //!
 //! A thin layer over the library crates, like the CLI: it converts Python arguments into the
-//! library's values ([`args`]: a `Request` and a `Question`), runs the one `Study` with the GIL
+//! library's values (`args`: a `Request` and a `Question`), runs the one `Study` with the GIL
 //! released ([`Python::detach`]; a Monte Carlo run on a worker thread that Ctrl-C stops), and
-//! converts the `Answer` into Python values ([`study::answer`]: a `dict` of equal-length numpy
+//! converts the `Answer` into Python values (`study::answer`: a `dict` of equal-length numpy
 //! arrays named like the CLI's columns, or a dict of its sections). No physics, no defaults, no
 //! "applies only to" rule and no error wording live here: parity with the CLI holds by
 //! construction (`test_cli_parity.py` guards it).

@@ -27,4 +27,4 @@ mod text;
 pub use answer::{Answer, Bands, Content, Figure, PythonView, Section, TextRole};
 pub use engine::*;
 pub use question::{Axis, Question, Speeds};
-pub use run::{MAX_DRAW_WORK, Study};
+pub use run::{CLOSED_FORM_WORK, MARCHED_FLIGHT_WORK, MAX_DRAW_WORK, Study};
