@@ -262,6 +262,7 @@ pub fn vah01_mission() -> SegmentsSpec {
         dod_max: 1.0,
         dod_ref: DodRef::Design,
         power_scale: 1.0,
+        charge: None,
     }
 }
 
@@ -290,6 +291,7 @@ fn scenario(
             resistance: Some(res),
             calendar_per_sqrt_day: None,
             envelope: None,
+            charge: None,
         }],
         pack: Some(PackSpec {
             cutoff_voltage_v: cutoff,
@@ -518,6 +520,7 @@ series = 1
 parallel = 1
 cutoff_voltage_v = 2.5
 cell_resistance_ohm = {r0:.6}
+full_voltage_v = 4.2
 steps_per_hour = 3600
 rate = "plain"
 
@@ -546,6 +549,12 @@ duration_s = 800.0
 name = "landing"
 power_w = 54.0
 duration_s = 105.0
+
+# The VAH01 charge between missions: CC at 1C to 4.2 V, CV until C/30 (the rests until the cell
+# cools are not modelled); full_voltage_v is the charge voltage of the capacity checks.
+[mission.charge]
+c_rate = 1.0
+cv_voltage_v = 4.2
 "#,
         rres = f.res.1,
         var = se * se,

@@ -21,6 +21,7 @@ fn no_fade_spec() -> ScenarioSpec {
             calendar_per_sqrt_day: None,
             resistance: None,
             envelope: None,
+            charge: None,
         }],
         ..Default::default()
     }

@@ -1024,6 +1024,8 @@ mod tests {
                 steps_per_hour: 180,
                 rate: RateBehaviour::Auto,
                 cell_resistance_ohm: None,
+                full_voltage_v: None,
+                charge_resistance_ohm: None,
             }
             .validate()
             .unwrap();

@@ -61,6 +61,7 @@
 
 pub mod aero;
 pub mod battery;
+pub mod charge;
 pub mod closed_form;
 pub mod discharge;
 pub mod error;

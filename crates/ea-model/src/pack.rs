@@ -107,9 +107,27 @@ impl PackSpec {
             )?),
             None => None,
         };
+        let full_voltage_v = self
+            .full_voltage_v
+            .map(|v| {
+                crate::error::in_range(
+                    "pack.full_voltage_v",
+                    v,
+                    "V per cell",
+                    crate::charge::CV_VOLTAGE_RANGE.0,
+                    crate::charge::CV_VOLTAGE_RANGE.1,
+                )
+            })
+            .transpose()?;
+        let charge_resistance_ohm = self
+            .charge_resistance_ohm
+            .map(|r| crate::error::in_range("pack.charge_resistance_ohm", r, "ohm", 1e-6, 1e3))
+            .transpose()?;
         Ok(Pack {
             cell,
             cell_resistance_ohm,
+            full_voltage_v,
+            charge_resistance_ohm,
             series,
             parallel,
             march: MarchOptions {
@@ -178,6 +196,8 @@ fn prefix(e: ModelError, p: &str) -> ModelError {
 pub struct Pack {
     cell: Cell,
     cell_resistance_ohm: Option<f64>,
+    full_voltage_v: Option<f64>,
+    charge_resistance_ohm: Option<f64>,
     series: u32,
     parallel: u32,
     march: MarchOptions,
@@ -195,6 +215,15 @@ impl Pack {
     /// Internal resistance of one fresh cell, Ω, when given.
     pub fn cell_resistance_ohm(&self) -> Option<f64> {
         self.cell_resistance_ohm
+    }
+    /// The charge voltage of one cell to which its capacity was measured, V, when given.
+    pub fn full_voltage_v(&self) -> Option<f64> {
+        self.full_voltage_v
+    }
+    /// The resistance of one fresh cell while it charges, Ω: `charge_resistance_ohm`, else
+    /// `cell_resistance_ohm`, when either is given.
+    pub fn charge_resistance_ohm(&self) -> Option<f64> {
+        self.charge_resistance_ohm.or(self.cell_resistance_ohm)
     }
     /// Cell cutoff voltage, V, when given.
     pub fn cutoff_voltage_v(&self) -> Option<f64> {
@@ -424,6 +453,8 @@ mod tests {
             steps_per_hour: 180,
             rate: RateBehaviour::Auto,
             cell_resistance_ohm: None,
+            full_voltage_v: None,
+            charge_resistance_ohm: None,
         }
         .validate()
         .unwrap()

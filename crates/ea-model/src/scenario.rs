@@ -3,6 +3,7 @@
 
 use crate::aero::Aircraft;
 use crate::battery::Battery;
+use crate::charge::ChargeStress;
 use crate::fade::Fade;
 use crate::input::tables::Envelope;
 use crate::pack::Pack;
@@ -19,6 +20,9 @@ pub struct NamedFade {
     pub resistance: Option<ResistanceLaw>,
     /// The validity envelope of the law's data, if recorded.
     pub envelope: Option<Envelope>,
+    /// The charge term, if any. Under a `[mission.charge]` its factor is already in `fade` and
+    /// `resistance` ([`crate::charge`], "Charge stress").
+    pub charge: Option<ChargeStress>,
 }
 
 /// A validated scenario.

@@ -119,7 +119,7 @@ fn errors_name_the_line_of_the_key_or_value_as_before() {
             1017..1029,
             "unknown field `cell_presets`, expected one of `series`, `parallel`, \
              `cell_preset`, `cell_file`, `cell`, `cutoff_voltage_v`, `steps_per_hour`, `rate`, \
-             `cell_resistance_ohm`, `uncertainty`",
+             `cell_resistance_ohm`, `full_voltage_v`, `charge_resistance_ohm`, `uncertainty`",
         ),
     ];
     for ((from, to), span, message) in cases {

@@ -225,11 +225,18 @@ impl Request {
         if let Some(c) = self.capacity_ah {
             spec.set_capacity_ah(c)?;
         }
-        let scenario = spec.validate()?;
         let mission = match (&spec.mission, self.mission_from_file) {
             (Some(m), true) => m.clone(),
             _ => self.mission.clone(),
         };
+        // A fade law's charge term reads the flown mission's charge rate from the spec, as
+        // every draw of it does (ea_model::charge, "Charge stress"): the spec carries the
+        // mission flown whenever a charge is involved.
+        if mission.charge().is_some() || spec.mission.as_ref().is_some_and(|m| m.charge().is_some())
+        {
+            spec.mission = Some(mission.clone());
+        }
+        let scenario = spec.validate()?;
         mission.validate()?;
         crate::study::check_resistance(&scenario, &mission)?;
         let options = LifetimeOptions::with_max_cycles(self.max_cycles)?;

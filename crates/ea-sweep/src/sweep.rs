@@ -588,6 +588,7 @@ mod segments_tests {
             dod_max: 1.0,
             dod_ref: ea_model::mission::DodRef::Design,
             power_scale: 1.0,
+            charge: None,
         };
         (s.validate().unwrap(), m)
     }

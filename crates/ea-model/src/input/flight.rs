@@ -170,6 +170,10 @@ pub struct SegmentsSpec {
     /// Factor on every segment's power (default 1): a sweep of the mission's power level.
     #[serde(default = "one")]
     pub power_scale: f64,
+    /// The charge before every flight, `[mission.charge]` ([`crate::charge`]; default none: every
+    /// flight starts full and the charge is not modelled).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub charge: Option<super::charge::ChargeSpec>,
 }
 
 impl SegmentsSpec {
@@ -198,6 +202,9 @@ impl SegmentsSpec {
         )?;
         for (k, s) in self.segment.iter().enumerate() {
             self.check_segment(k, s)?;
+        }
+        if let Some(c) = &self.charge {
+            c.validate()?;
         }
         DodPolicy::new(self.dod_max, self.dod_ref).map_err(|e| match e {
             ModelError::OutOfRange {

@@ -78,6 +78,14 @@ impl MissionSpec {
         }
     }
 
+    /// The charge before every flight, `[mission.charge]`, when stated (segments missions).
+    pub fn charge(&self) -> Option<&super::charge::ChargeSpec> {
+        match self {
+            MissionSpec::Segments(s) => s.charge.as_ref(),
+            MissionSpec::FullDischarge | MissionSpec::FixedLeg(_) => None,
+        }
+    }
+
     /// Checks the parameters before any work.
     ///
     /// # Errors

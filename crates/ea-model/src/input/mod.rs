@@ -38,6 +38,7 @@
 //! # Ok::<(), ea_model::ModelError>(())
 //! ```
 
+pub mod charge;
 pub mod flight;
 pub mod mission;
 pub mod presets;
@@ -47,6 +48,7 @@ pub mod table;
 pub mod tables;
 pub mod uncertainty;
 
+pub use charge::{ChargeSpec, ChargeStressSpec};
 pub use flight::{FixedLegSpec, SegmentKind, SegmentSpec, SegmentsSpec};
 pub use mission::{MissionKind, MissionSpec};
 pub use sampler::ScenarioSampler;

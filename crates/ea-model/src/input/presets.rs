@@ -97,6 +97,7 @@ pub fn paper_fades() -> Vec<FadeSpec> {
             calendar_per_sqrt_day: None,
             resistance: None,
             envelope: None,
+            charge: None,
         },
         FadeSpec {
             name: "sqrt".into(),
@@ -109,6 +110,7 @@ pub fn paper_fades() -> Vec<FadeSpec> {
             calendar_per_sqrt_day: None,
             resistance: None,
             envelope: None,
+            charge: None,
         },
         FadeSpec {
             name: "sqrt-exp".into(),
@@ -121,6 +123,7 @@ pub fn paper_fades() -> Vec<FadeSpec> {
             calendar_per_sqrt_day: None,
             resistance: None,
             envelope: None,
+            charge: None,
         },
     ]
 }

@@ -183,6 +183,11 @@ impl ScenarioSpec {
         if let Some(m) = &self.mission {
             m.validate()?;
         }
+        let charge_rate = self
+            .mission
+            .as_ref()
+            .and_then(MissionSpec::charge)
+            .map(|c| c.c_rate);
         if self.fade.is_empty() {
             return Err(ModelError::Invalid {
                 field: "fade".into(),
@@ -216,11 +221,23 @@ impl ScenarioSpec {
                 None => None,
                 Some(e) => Some(e.validate(&format!("fade[{}].envelope", f.name))?),
             };
+            let charge = f
+                .charge
+                .as_ref()
+                .map(|c| c.validate(&format!("fade[{}].charge", f.name)))
+                .transpose()?;
+            // Under a charge, the charge term's factor on every flight's stress, applied once
+            // to the law (crate::charge, "Charge stress"): none without either.
+            let factor = match (&charge, &charge_rate) {
+                (Some(term), Some(c)) => term.factor(*c),
+                _ => 1.0,
+            };
             fades.push(NamedFade {
                 name: f.name.clone(),
-                fade: f.validate()?,
-                resistance,
+                fade: f.validate()?.with_stress_factor(factor),
+                resistance: resistance.map(|r| r.with_stress_factor(factor)),
                 envelope,
+                charge,
             });
         }
         // The uncertainty table (unknown keys, bad distributions, covariances).

@@ -97,6 +97,15 @@ pub struct PackSpec {
     /// law grows (default: the cell file's `resistance_ohm`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cell_resistance_ohm: Option<f64>,
+    /// The charge voltage of one cell to which its capacity was measured (the CV voltage of
+    /// its capacity check), V: the top of the energy window of `[mission.charge]`
+    /// ([`crate::charge`]); required by a charge.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub full_voltage_v: Option<f64>,
+    /// The resistance of one fresh cell while it charges, Ω: the one parameter of the charge
+    /// time ([`crate::charge`], fitted by `eaplan charge fit`; default: `cell_resistance_ohm`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub charge_resistance_ohm: Option<f64>,
 }
 
 impl PackSpec {
@@ -112,6 +121,8 @@ impl PackSpec {
             steps_per_hour: DEFAULT_PACK_STEPS_PER_HOUR,
             rate: RateBehaviour::Auto,
             cell_resistance_ohm: None,
+            full_voltage_v: None,
+            charge_resistance_ohm: None,
         }
     }
 }
@@ -183,6 +194,10 @@ pub struct FadeSpec {
     /// Studies that fly outside it say so (`ea_sweep::study::envelope_warnings`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub envelope: Option<Envelope>,
+    /// The charge term, `charge = { k, c_ref, c_rate = [lo, hi] }`: every flight's stress times
+    /// `(c_rate / c_ref)^k` under a `[mission.charge]` ([`crate::charge`]; default none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub charge: Option<super::charge::ChargeStressSpec>,
 }
 
 /// The ranges a fitted fade law was fitted on: outside them the law is an extrapolation.

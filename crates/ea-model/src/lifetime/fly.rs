@@ -208,6 +208,7 @@ mod tests {
                     dod_max: 0.9,
                     dod_ref,
                     power_scale: 1.0,
+                    charge: None,
                 })
             }
         };
@@ -284,6 +285,7 @@ mod tests {
                 fade: law(law_kind, alpha),
                 resistance,
                 envelope: None,
+                charge: None,
             };
             let opts = LifetimeOptions::with_max_cycles(cap).unwrap();
             let engine = Engine::for_missions(&missions, resistance.as_ref());

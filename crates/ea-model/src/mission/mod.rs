@@ -65,7 +65,7 @@ pub use any::AnyMission;
 pub use dod::{DodPolicy, DodRef};
 pub use fixed_leg::{FixedLeg, LegDraw, LegFlight, Nominal, NominalLeg, PackDraw, PackLeg};
 pub use full_discharge::FullDischarge;
-pub use segments::{Segment, Segments, SegmentsOutcome};
+pub use segments::{MissionCharge, Segment, Segments, SegmentsOutcome};
 
 pub use crate::input::flight::{
     FixedLegSpec, MAX_LEG_KM, MIN_LEG_KM, SegmentKind, SegmentSpec, SegmentsSpec,

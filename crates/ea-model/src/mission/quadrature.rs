@@ -298,8 +298,10 @@ impl Quadrature {
     }
 
     /// One flight at SOH `h` and grown resistance `rp = R0 (r − 1)`, Ω: segments of durations
-    /// `durations_s` and cutoff currents `i_lim`. `None` when the flight would stop or the
+    /// `durations_s` and cutoff currents `i_lim`, from the fresh depth `start_mah` (0 for a
+    /// full pack; the energy window of a charge, [`crate::charge`]). `None` when the flight would stop or the
     /// quadrature does not apply to it (then the caller marches it).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn fly(
         &self,
         curve: &CurveModel,
@@ -307,13 +309,14 @@ impl Quadrature {
         rp: f64,
         durations_s: &[f64],
         i_lim: &[f64],
+        start_mah: f64,
     ) -> Option<Flown> {
         let c = 3.6 * h;
         let last = self.bounds.len() - 1;
-        let mut x = 0.0f64;
+        let mut x = start_mah;
         let mut k = 0usize;
         let mut hint = usize::MAX;
-        let mut f = curve.eval_hint(0.0, &mut hint);
+        let mut f = curve.eval_hint(start_mah, &mut hint);
         let mut min_v = f64::INFINITY;
         let mut min_seg = 0u16;
         for (seg, ((sp, &t_seg), &lim)) in
@@ -407,7 +410,7 @@ impl Quadrature {
             }
         }
         Some(Flown {
-            charge_as: c * x,
+            charge_as: c * (x - start_mah),
             min_voltage_v: min_v,
             min_segment: min_seg,
         })

@@ -91,6 +91,7 @@
 
 use crate::aero::Aircraft;
 use crate::battery::Battery;
+use crate::charge::{CellCharge, Charge, ChargeTime};
 use crate::discharge::{Cell, CurveModel, RateBehaviour};
 use crate::error::ModelError;
 pub use crate::input::flight::{
@@ -235,6 +236,9 @@ struct PackMarch {
     i_lim: Vec<f64>,
     /// The flight by quadrature, when it applies (see [`super::quadrature`]).
     quad: Option<super::quadrature::Quadrature>,
+    /// The fresh depth every flight starts at, mAh: 0, or the energy window of a charge
+    /// ([`crate::charge`]).
+    start_mah: f64,
 }
 
 /// Intervals of the tabulated collapsed curve (a non-rate-aware cell): linear interpolation on
@@ -269,6 +273,17 @@ pub struct Segments {
     first: SegmentsOutcome,
     problem: Option<Box<str>>,
     speed_ms: f64,
+    /// The charge before every flight, when the mission states one.
+    charge: Option<Box<MissionCharge>>,
+}
+
+/// The charge of a segments mission: the validated table and its model on the pack's cell.
+#[derive(Debug, Clone)]
+pub struct MissionCharge {
+    /// `[mission.charge]`, validated.
+    pub charge: Charge,
+    /// The charge on one cell: its energy window and its time.
+    pub cell: CellCharge,
 }
 
 /// Relative change of the current below which `i^{−n}` and `1/i` are updated by their series.
@@ -429,6 +444,7 @@ impl PackMarch {
             dt_s,
             cutoff_v,
             r0_ohm: pack.cell_resistance_ohm().unwrap_or(0.0),
+            start_mah: 0.0,
         })
     }
 
@@ -465,7 +481,7 @@ impl PackMarch {
     /// mAh (the earlier segments marched; NaN when they do not fly).
     fn start_depth_mah(&self, k: usize) -> f64 {
         if k == 0 {
-            return 0.0;
+            return self.start_mah;
         }
         let mut head = self.clone();
         head.quad = None;
@@ -474,7 +490,9 @@ impl PackMarch {
         head.durations_s.truncate(k);
         head.i_lim.truncate(k);
         match head.march(1.0, 1.0) {
-            SegmentsOutcome::Flew { charge_c, .. } => charge_c / self.parallel * (1000.0 / 3600.0),
+            SegmentsOutcome::Flew { charge_c, .. } => {
+                self.start_mah + charge_c / self.parallel * (1000.0 / 3600.0)
+            }
             _ => f64::NAN,
         }
     }
@@ -521,11 +539,13 @@ impl PackMarch {
                 self.r0_ohm * (r - 1.0).max(0.0),
                 &self.durations_s,
                 &self.i_lim,
+                self.start_mah,
             )
             // A flight that ends in the knee of the curve (beyond KNEE_FRACTION of the cell's
             // capacity) is marched: there the march's own second-order step error, which the
             // quadrature does not reproduce, reaches the mV.
-            && f.charge_as * (1000.0 / 3600.0) / h <= KNEE_FRACTION * self.cell.capacity_mah()
+            && self.start_mah + f.charge_as * (1000.0 / 3600.0) / h
+                <= KNEE_FRACTION * self.cell.capacity_mah()
         {
             return SegmentsOutcome::Flew {
                 charge_c: f.charge_as * self.parallel,
@@ -544,7 +564,7 @@ impl PackMarch {
         let one_minus_n = 1.0 - n;
         let rp = self.r0_ohm * (r - 1.0).max(0.0);
         let dx_per_as = 1000.0 / 3600.0 / h; // mAh of fresh depth per A·s
-        let mut x = 0.0f64;
+        let mut x = self.start_mah;
         let mut charge_as = 0.0f64;
         let mut hint = usize::MAX;
         let mut i = 1.0f64;
@@ -683,6 +703,36 @@ impl Segments {
         let policy = spec.validate()?;
         let segments = spec.resolve(&scenario.aircraft, speed_ms)?;
         let b = &scenario.battery;
+        let charge = match (&spec.charge, &scenario.pack) {
+            (None, _) => None,
+            (Some(_), None) => {
+                return Err(ModelError::Invalid {
+                    field: "mission.charge".into(),
+                    message: "a charge needs a voltage-aware [pack] with full_voltage_v: its \
+                              energy window is a depth on the cell's curve"
+                        .into(),
+                });
+            }
+            (Some(c), Some(pack)) => {
+                let charge = c.validate()?;
+                let full = pack.full_voltage_v().ok_or_else(|| ModelError::Invalid {
+                    field: "pack.full_voltage_v".into(),
+                    message: "is required by [mission.charge]: the charge voltage of one cell \
+                              to which its capacity was measured, V (4.2 for most Li-ion cells' \
+                              capacity checks)"
+                        .into(),
+                })?;
+                let one_c_cell_a = b.one_c_current_a() / f64::from(pack.parallel());
+                let cell = CellCharge::new(
+                    pack.cell(),
+                    full,
+                    &charge,
+                    one_c_cell_a,
+                    pack.charge_resistance_ohm(),
+                )?;
+                Some(Box::new(MissionCharge { charge, cell }))
+            }
+        };
         let draw = match &scenario.pack {
             None => Draw::Nominal {
                 charge_c: segments
@@ -690,15 +740,17 @@ impl Segments {
                     .map(|s| s.power_w / b.voltage_v() * s.duration_s)
                     .sum(),
             },
-            Some(pack) => Draw::Pack(Box::new(PackMarch::new(pack, &segments)?)),
+            Some(pack) => {
+                let mut m = PackMarch::new(pack, &segments)?;
+                if let Some(c) = &charge {
+                    m.start_mah = c.cell.start_depth_mah();
+                }
+                Draw::Pack(Box::new(m))
+            }
         };
-        Ok(Self::assemble(
-            segments,
-            policy,
-            b,
-            draw,
-            speed_ms.unwrap_or(0.0),
-        ))
+        let mut m = Self::assemble(segments, policy, b, draw, speed_ms.unwrap_or(0.0));
+        m.charge = charge;
+        Ok(m)
     }
 
     fn assemble(
@@ -722,6 +774,7 @@ impl Segments {
             first: SegmentsOutcome::Empty { segment: 0 },
             problem: None,
             speed_ms,
+            charge: None,
         };
         m.settle();
         m
@@ -895,6 +948,23 @@ impl Segments {
     pub fn one_c_current_a(&self) -> f64 {
         self.one_c_current_a
     }
+
+    /// The charge before every flight, when the mission states one.
+    pub fn charge(&self) -> Option<&MissionCharge> {
+        self.charge.as_deref()
+    }
+
+    /// The time of the charge that refills a flight of charge `charge_c` (C, the pack's), flown
+    /// with the pack at `capacity_c` and relative resistance `r`; `None` without a charge, a
+    /// voltage-aware pack or a charge resistance (see [`CellCharge::time`]).
+    pub fn charge_time(&self, charge_c: f64, capacity_c: f64, r: f64) -> Option<ChargeTime> {
+        let (c, Draw::Pack(m)) = (self.charge.as_deref()?, &self.draw) else {
+            return None;
+        };
+        let h = capacity_c / self.q0_c;
+        let x_start = m.start_mah + charge_c / m.parallel / 3.6 / h;
+        c.cell.time(x_start, h, m.r0_ohm * (r - 1.0).max(0.0))
+    }
 }
 
 #[cfg(test)]
@@ -944,6 +1014,7 @@ mod tests {
             dod_max: 1.0,
             dod_ref: DodRef::Design,
             power_scale: 1.0,
+            charge: None,
         }
     }
 

@@ -654,6 +654,7 @@ mod tests {
                     dod_max: 1.0,
                     dod_ref: ea_model::mission::DodRef::Design,
                     power_scale: 1.0,
+                    charge: None,
                 })
                 .build_without_speed(&s)
                 .unwrap()
