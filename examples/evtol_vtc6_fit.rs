@@ -459,6 +459,28 @@ fn envelope(dir: &Path) -> Result<String, Box<dyn std::error::Error>> {
     ))
 }
 
+/// The charge term of the law: the pooled fit of the three CMU cells charged at C/2, 1C and 1.5C
+/// (`../cmu-evtol-charge/`, beside the VAH01 data; `ea_sweep::charge_fit`).
+fn charge_term(dir: &Path) -> Result<String, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(dir.join("../cmu-evtol-charge/rpt_capacity.csv"))?;
+    let cells = ea_sweep::charge_fit::cmu_charged_cells(&text)?;
+    let f = ea_sweep::charge_fit::fit_charge_exponent(&cells, 1.0)?;
+    let [lo, hi] = f.c_rate_range;
+    Ok(format!(
+        "# The charge term (issue 20): every flight's stress times (c_rate / 1C)^k, k fitted on the\n\
+         # capacity checks of VAH01 (1C), VAH06 (C/2) and VAH16 (1.5C) pooled, sqrt law shared:\n\
+         # k = {k:.4} ± {se:.4} (AIC {a1:.1} with, {a0:.1} without; BIC {b1:.1}, {b0:.1}): the\n\
+         # checks do not tell the rates apart beyond the cells' own spread.\n\
+         charge = {{ k = {k:.4}, c_ref = 1.0, c_rate = [{lo:.1}, {hi:.1}] }}",
+        k = f.k,
+        se = f.k_se,
+        a1 = f.aic.0,
+        a0 = f.aic.1,
+        b1 = f.bic.0,
+        b0 = f.bic.1,
+    ))
+}
+
 fn write_scenario(path: &Path, f: &Fit, envelope: &str) -> std::io::Result<()> {
     let CurveSpec::Monotone { d_mah, f: fk } = &f.cell.curve else {
         unreachable!("the fit writes a monotone curve")
@@ -578,7 +600,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let f = fit(&dir)?;
     let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/evtol-vtc6");
     std::fs::create_dir_all(&out)?;
-    write_scenario(&out.join("scenario.toml"), &f, &envelope(&dir)?)?;
+    let envelope = format!("{}\n{}", envelope(&dir)?, charge_term(&dir)?);
+    write_scenario(&out.join("scenario.toml"), &f, &envelope)?;
     println!(
         "n = {:.4}, R0 = {:.5} ohm, capacity {:?} alpha = {:.4e} ± {:.2e} (rmse {:.4}), resistance {:?} ± {:.2e} (rmse {:.4})",
         f.n, f.r0, f.fade.0, f.fade.1, f.fade.3, f.fade.2, f.res.0, f.res.2, f.res.1

@@ -39,6 +39,7 @@
 //! ```
 
 pub mod batch;
+pub mod charge_fit;
 pub mod config;
 pub mod discharge;
 pub mod error;

@@ -169,3 +169,40 @@ pub fn uam_optimum_warnings(scenario: &Scenario, r: &UamOptimum) -> Result<Vec<S
     }
     Ok(out)
 }
+
+/// The warnings of a mission's charge (`[mission.charge]`, issue 20), one per fade law: a law
+/// without a charge term (the charge rate then does not change its fade), and a charge rate
+/// outside the rates its term was fitted on (an extrapolation). None without a charge.
+pub fn charge_warnings(
+    scenario: &Scenario,
+    mission: &ea_model::mission::MissionSpec,
+) -> Vec<String> {
+    let Some(c) = mission.charge() else {
+        return Vec::new();
+    };
+    let rate = ea_model::error::fmt_short(c.c_rate);
+    scenario
+        .fades
+        .iter()
+        .filter_map(|f| match &f.charge {
+            None => Some(format!(
+                "fade law \"{}\" has no charge term ([[fade]] charge = {{ k, c_ref }}): the \
+                 {rate}C charge sets the energy window but does not change its fade",
+                f.name
+            )),
+            Some(term) if !term.covers(c.c_rate) => {
+                let [lo, hi] = term.seen.unwrap_or([c.c_rate, c.c_rate]);
+                Some(format!(
+                    "the {rate}C charge is outside the charge rates fade law \"{}\"'s charge \
+                     term was fitted on ({}C to {}C): its factor (c_rate / c_ref)^k = {} is an \
+                     extrapolation",
+                    f.name,
+                    ea_model::error::fmt_short(lo),
+                    ea_model::error::fmt_short(hi),
+                    ea_model::error::fmt_short(term.factor(c.c_rate))
+                ))
+            }
+            Some(_) => None,
+        })
+        .collect()
+}

@@ -585,6 +585,7 @@ pub fn study_warnings(
         None => Vec::new(),
     };
     out.extend(envelope_warnings(scenario, missions, lives));
+    out.extend(crate::warnings::charge_warnings(scenario, mission));
     out.extend(infeasible_warning(scenario, mission, missions, lives));
     let capped: Vec<u64> = lives
         .iter()
