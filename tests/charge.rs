@@ -31,18 +31,33 @@ fn with_charge(charge: &str) -> toml::Value {
     v
 }
 
-/// Flights to the landing cutoff and the final SOH of the example under `charge`.
-fn life(charge: &str) -> (u64, f64) {
-    let req = Request {
+/// The example resolved under `charge`.
+fn resolved(charge: &str) -> ea_sweep::request::Resolved {
+    Request {
         source: ScenarioSource::Value(with_charge(charge)),
         ..Request::default()
     }
     .resolve()
-    .unwrap();
-    let (row, hist) = segments_histories(&req.scenario, &req.mission, None, &req.options)
+    .unwrap()
+}
+
+/// The example's life under `charge`: its summary and flights.
+fn history(
+    charge: &str,
+) -> (
+    ea_sweep::sweep::SegmentsRow,
+    Vec<ea_sweep::lifetime::SegmentFlightRow>,
+) {
+    let req = resolved(charge);
+    segments_histories(&req.scenario, &req.mission, None, &req.options)
         .unwrap()
         .pop()
-        .unwrap();
+        .unwrap()
+}
+
+/// Flights to the landing cutoff and the final SOH of the example under `charge`.
+fn life(charge: &str) -> (u64, f64) {
+    let (row, hist) = history(charge);
     assert_eq!(row.end_reason, "voltage-cutoff");
     (row.flights, hist.last().unwrap().soh)
 }
@@ -77,18 +92,7 @@ fn a_lower_ceiling_never_lengthens_the_headroom() {
     let mut last: Option<(u64, f64)> = None;
     for k in 0..6 {
         let v = 4.2 - 0.05 * f64::from(k);
-        let req = Request {
-            source: ScenarioSource::Value(with_charge(&format!(
-                "c_rate = 1.0\ncv_voltage_v = {v}"
-            ))),
-            ..Request::default()
-        }
-        .resolve()
-        .unwrap();
-        let (row, hist) = segments_histories(&req.scenario, &req.mission, None, &req.options)
-            .unwrap()
-            .pop()
-            .unwrap();
+        let (row, hist) = history(&format!("c_rate = 1.0\ncv_voltage_v = {v}"));
         let now = (row.flights, hist[0].min_voltage_v.unwrap());
         if let Some(prev) = last {
             assert!(
@@ -269,14 +273,7 @@ fn the_charge_exponent_of_the_three_cmu_cells() {
 fn the_ceilings_start_the_vtc6_flights_where_the_readme_says() {
     // 4.1 V: 5.7 % of the capacity down the curve; 4.0 V: 19 %.
     for (v, want) in [(4.2, 0.0), (4.1, 0.057), (4.0, 0.19)] {
-        let req = Request {
-            source: ScenarioSource::Value(with_charge(&format!(
-                "c_rate = 1.0\ncv_voltage_v = {v}"
-            ))),
-            ..Request::default()
-        }
-        .resolve()
-        .unwrap();
+        let req = resolved(&format!("c_rate = 1.0\ncv_voltage_v = {v}"));
         let ea_model::mission::AnyMission::Segments(m) =
             req.mission.build_without_speed(&req.scenario).unwrap()
         else {

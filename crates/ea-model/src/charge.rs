@@ -410,18 +410,7 @@ impl CellCharge {
     /// `∫_{lo}^{hi} dx / (F_cv − F(x))`, V⁻¹·mAh, on panels growing geometrically from the
     /// ceiling's depth.
     fn cv_integral(&self, lo: f64, hi: f64) -> Option<f64> {
-        const GL_T: [f64; 4] = [
-            -0.861_136_311_594_052_6,
-            -0.339_981_043_584_856_3,
-            0.339_981_043_584_856_3,
-            0.861_136_311_594_052_6,
-        ];
-        const GL_W: [f64; 4] = [
-            0.347_854_845_137_453_8,
-            0.652_145_154_862_546_2,
-            0.652_145_154_862_546_2,
-            0.347_854_845_137_453_8,
-        ];
+        use crate::mission::quadrature::{GL_T, GL_W};
         const GROWTH: f64 = 1.02;
         let d0 = (lo - self.x_v).max(1e-9 * self.cap_mah);
         let mut sum = 0.0;

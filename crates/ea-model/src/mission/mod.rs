@@ -58,7 +58,7 @@ pub(crate) mod any;
 pub(crate) mod dod;
 pub(crate) mod fixed_leg;
 pub(crate) mod full_discharge;
-mod quadrature;
+pub(crate) mod quadrature;
 pub mod segments;
 
 pub use any::AnyMission;

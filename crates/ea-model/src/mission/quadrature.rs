@@ -51,13 +51,13 @@ pub const U_TABLE: usize = 2048;
 pub const MAX_STEP_S: f64 = 1.0;
 
 /// Gauss–Legendre abscissae and weights on `[−1, 1]`.
-const GL_T: [f64; 4] = [
+pub(crate) const GL_T: [f64; 4] = [
     -0.861_136_311_594_052_6,
     -0.339_981_043_584_856_3,
     0.339_981_043_584_856_3,
     0.861_136_311_594_052_6,
 ];
-const GL_W: [f64; 4] = [
+pub(crate) const GL_W: [f64; 4] = [
     0.347_854_845_137_453_8,
     0.652_145_154_862_546_2,
     0.652_145_154_862_546_2,
