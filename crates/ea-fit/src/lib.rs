@@ -79,7 +79,6 @@
 //!
 //! J. J. Moré, "The Levenberg–Marquardt algorithm: implementation and theory", *Numerical
 //! Analysis*, Lecture Notes in Mathematics 630 (1978) 105–116, doi:10.1007/BFb0067700.
-#![warn(missing_docs)]
 
 pub mod fade;
 pub mod isotonic;

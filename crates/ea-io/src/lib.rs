@@ -20,7 +20,6 @@
 //!
 //! Values in a curves file must be physical ([`curves`] states the ranges); a file that could
 //! only be written with `NaN`/`null` is never written ([`write_cell_spec`]).
-#![warn(missing_docs)]
 
 pub mod capacity;
 pub mod cell;
