@@ -66,25 +66,33 @@ const BAND_DRAWS: u64 = 4000;
 /// Seed of those draws.
 const BAND_SEED: u64 = 829;
 
-fn read_csv(path: &Path) -> Result<Table, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .ok_or("empty file")?
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    Ok(lines
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
+/// The rows of a CSV table by column name (read with the `csv` crate), for the tables no `ea-io`
+/// reader covers: the mission traces (with their text `segment` column) and the landing summary.
+fn read_table(path: &Path) -> Result<Table, Box<dyn std::error::Error>> {
+    let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let header = rdr.headers()?.clone();
+    let mut rows = Table::new();
+    for r in rdr.records() {
+        let r = r?;
+        rows.push(
             header
                 .iter()
-                .cloned()
-                .zip(l.split(',').map(str::to_string))
-                .collect()
-        })
-        .collect())
+                .map(str::to_string)
+                .zip(r.iter().map(str::to_string))
+                .collect(),
+        );
+    }
+    Ok(rows)
+}
+
+/// VAH01's capacity checks (`missions_before_rpt`, `rpt_capacity_Ah`), read and checked by
+/// `ea-io` as `eaplan fade fit --capacity` reads them.
+fn capacity_checks(dir: &Path) -> Result<ea_io::CapacityChecks, ea_io::Error> {
+    ea_io::load_capacity_checks_file(
+        &dir.join("rpt_capacity_VAH01.csv"),
+        "missions_before_rpt",
+        "rpt_capacity_Ah",
+    )
 }
 
 fn num(row: &BTreeMap<String, String>, key: &str) -> f64 {
@@ -122,17 +130,19 @@ struct Data {
     samples: Vec<Sample>,
 }
 
-fn load(dir: &Path, train: &[u32]) -> Result<Data, String> {
-    let rpt = read_csv(&dir.join("rpt_capacity_VAH01.csv"))?;
-    let rpt_n: Vec<f64> = rpt.iter().map(|r| num(r, "missions_before_rpt")).collect();
-    let cap: Vec<f64> = rpt.iter().map(|r| num(r, "rpt_capacity_Ah")).collect();
+fn load(dir: &Path, train: &[u32]) -> Result<Data, Box<dyn std::error::Error>> {
+    let rpt = capacity_checks(dir)?;
+    let (rpt_n, cap) = (rpt.flights, rpt.capacity_ah);
     let rpt_soh: Vec<f64> = cap.iter().map(|c| c / cap[0]).collect();
-    let dcir = read_csv(&dir.join("dcir_VAH01.csv"))?;
-    let dcir_n: Vec<f64> = dcir.iter().map(|r| num(r, "missions_before_rpt")).collect();
-    let res: Vec<f64> = dcir.iter().map(|r| num(r, "dcir_60pct_30s_ohm")).collect();
+    let dcir = ea_io::load_resistance_checks_file(
+        &dir.join("dcir_VAH01.csv"),
+        "missions_before_rpt",
+        "dcir_60pct_30s_ohm",
+    )?;
+    let (dcir_n, res) = (dcir.flights, dcir.resistance_ohm);
     let r0_ohm = res[0];
     let dcir_r: Vec<f64> = res.iter().map(|r| r / r0_ohm).collect();
-    let traces = read_csv(&dir.join("mission_traces_VAH01.csv"))?;
+    let traces = read_table(&dir.join("mission_traces_VAH01.csv"))?;
     let nominal = |seg: &str| if seg == "cruise" { 16.0 } else { 54.0 };
     let mut samples = Vec::new();
     for &m in train {
@@ -180,20 +190,16 @@ fn load(dir: &Path, train: &[u32]) -> Result<Data, String> {
     })
 }
 
-/// Spread of `F = iⁿ V` within 50 mAh bins (Traub's collapse criterion on records).
+/// Spread of `F = iⁿ V` within 50 mAh bins of `x` (Traub's collapse criterion on records,
+/// [`ea_sweep::discharge::collapse_spread`]).
 fn collapse(samples: &[Sample], n: f64) -> f64 {
-    let mut bins: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
-    for s in samples {
-        bins.entry((s.x_mah / 50.0).floor() as i64)
-            .or_default()
-            .push(s.i.powf(n) * s.v_fresh);
-    }
-    bins.values()
-        .map(|v| {
-            let m = v.iter().sum::<f64>() / v.len() as f64;
-            v.iter().map(|f| (f - m).powi(2)).sum::<f64>()
-        })
-        .sum()
+    let bins = (samples.iter().map(|s| s.x_mah).fold(0.0, f64::max) / 50.0) as usize + 1;
+    ea_sweep::discharge::collapse_spread(
+        bins,
+        samples
+            .iter()
+            .map(|s| ((s.x_mah / 50.0) as usize, s.i.powf(n) * s.v_fresh)),
+    )
 }
 
 fn fit_cell(data: &Data) -> (CellSpec, f64) {
@@ -338,19 +344,14 @@ fn basis(h: &[CycleRecord], at: &[f64], unit: impl Fn(u64) -> f64) -> Vec<f64> {
         .collect()
 }
 
-/// Least squares `y ≈ α B` through the origin: `(α, rmse, standard error of α)` (the standard
-/// error with `N − 1` degrees of freedom: `√(SSR/(N−1) / ΣB²)`).
-fn through_origin(b: &[f64], y: &[f64]) -> (f64, f64, f64) {
-    let bb = b.iter().map(|b| b * b).sum::<f64>();
-    let a = b.iter().zip(y).map(|(b, y)| b * y).sum::<f64>() / bb;
-    let ssr = b
-        .iter()
-        .zip(y)
-        .map(|(b, y)| (y - a * b).powi(2))
-        .sum::<f64>();
-    let rmse = (ssr / b.len() as f64).sqrt();
-    let se = (ssr / (b.len() as f64 - 1.0) / bb).sqrt();
-    (a, rmse, se)
+/// Least squares `y ≈ α B` through the origin (`ea_fit::linear_least_squares` on the one
+/// column `B`): `(α, rmse, standard error of α)`, the standard error with `N − 1` degrees of
+/// freedom, `√(SSR/(N−1) / ΣB²)`.
+fn through_origin(b: &[f64], y: &[f64]) -> Result<(f64, f64, f64), ea_fit::FitError> {
+    let rows: Vec<Vec<f64>> = b.iter().map(|&b| vec![b]).collect();
+    let f = ea_fit::linear_least_squares(&rows, y)?;
+    let se = f.std_errors.map_or(f64::NAN, |s| s[0]);
+    Ok((f.params[0], f.rms, se))
 }
 
 struct Fit {
@@ -375,23 +376,24 @@ fn fit(dir: &Path) -> Result<Fit, Box<dyn std::error::Error>> {
     for _ in 0..6 {
         let spec = scenario(&cell, data.r0_ohm, None, (fade.0, fade.1), res.0);
         let h = fly(&spec, 829)?;
-        let (a_lin, e_lin, s_lin) = through_origin(&basis(&h, &data.rpt_n, lin), &y_cap);
-        let (a_sq, e_sq, s_sq) = through_origin(&basis(&h, &data.rpt_n, sq), &y_cap);
+        let (a_lin, e_lin, s_lin) = through_origin(&basis(&h, &data.rpt_n, lin), &y_cap)?;
+        let (a_sq, e_sq, s_sq) = through_origin(&basis(&h, &data.rpt_n, sq), &y_cap)?;
         fade = if e_sq <= e_lin {
             (LawKind::Sqrt, a_sq, e_sq, s_sq)
         } else {
             (LawKind::Linear, a_lin, e_lin, s_lin)
         };
-        let (r_lin, f_lin, rs_lin) = through_origin(&basis(&h, &data.dcir_n, lin), &y_res);
-        let (r_sq, f_sq, rs_sq) = through_origin(&basis(&h, &data.dcir_n, sq), &y_res);
+        let (r_lin, f_lin, rs_lin) = through_origin(&basis(&h, &data.dcir_n, lin), &y_res)?;
+        let (r_sq, f_sq, rs_sq) = through_origin(&basis(&h, &data.dcir_n, sq), &y_res)?;
         // The power law `r = 1 + α n^z`: α by least squares at each z of a fine grid.
-        let (r_pow, z_pow, f_pow, rs_pow) = (0..=350)
-            .map(|i| 0.5 + 0.01 * f64::from(i))
-            .map(|z| {
-                let unit = |k: u64| (k as f64).powf(z) - (k as f64 - 1.0).powf(z);
-                let (a, e, se) = through_origin(&basis(&h, &data.dcir_n, unit), &y_res);
-                (a, z, e, se)
-            })
+        let mut power = Vec::new();
+        for z in (0..=350).map(|i| 0.5 + 0.01 * f64::from(i)) {
+            let unit = |k: u64| (k as f64).powf(z) - (k as f64 - 1.0).powf(z);
+            let (a, e, se) = through_origin(&basis(&h, &data.dcir_n, unit), &y_res)?;
+            power.push((a, z, e, se));
+        }
+        let (r_pow, z_pow, f_pow, rs_pow) = power
+            .into_iter()
             .min_by(|a, b| a.2.total_cmp(&b.2))
             .expect("a grid of exponents");
         // Chosen by BIC (`m ln(RMSE²) + k ln m`), as `eaplan fade fit` chooses: the power law
@@ -437,10 +439,9 @@ fn fmt_list(v: &[f64]) -> String {
 /// (their charge over the capacity interpolated between checks), from
 /// `landing_summary_VAH01.csv`.
 fn envelope(dir: &Path) -> Result<String, Box<dyn std::error::Error>> {
-    let rpt = read_csv(&dir.join("rpt_capacity_VAH01.csv"))?;
-    let rpt_n: Vec<f64> = rpt.iter().map(|r| num(r, "missions_before_rpt")).collect();
-    let cap: Vec<f64> = rpt.iter().map(|r| num(r, "rpt_capacity_Ah")).collect();
-    let landing = read_csv(&dir.join("landing_summary_VAH01.csv"))?;
+    let rpt = capacity_checks(dir)?;
+    let (rpt_n, cap) = (rpt.flights, rpt.capacity_ah);
+    let landing = read_table(&dir.join("landing_summary_VAH01.csv"))?;
     let (mut c, mut d) = ((f64::INFINITY, 0.0f64), (f64::INFINITY, 0.0f64));
     for r in &landing {
         let (m, ah) = (num(r, "mission_number"), num(r, "mission_discharge_Ah"));
@@ -610,7 +611,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Fly the file as written and compare with the measured landings.
     let spec = ea_sweep::config::load_file(&out.join("scenario.toml"))?;
     let h = fly(&spec, 100_000)?;
-    let landing = read_csv(&dir.join("landing_summary_VAH01.csv"))?;
+    let landing = read_table(&dir.join("landing_summary_VAH01.csv"))?;
     let mut rows = Vec::new();
     for r in &landing {
         let m = num(r, "mission_number") as usize;
@@ -1010,11 +1011,8 @@ impl Early {
 /// (`ea_fit::fade::fit_capacity`, the fit of `eaplan fade fit`) and draws the chosen law's
 /// parameters from its covariance for the band.
 fn early_capacity(dir: &Path) -> Result<Early, Box<dyn std::error::Error>> {
-    let rpt = read_csv(&dir.join("rpt_capacity_VAH01.csv"))?;
-    let checks: Vec<(f64, f64)> = rpt
-        .iter()
-        .map(|r| (num(r, "missions_before_rpt"), num(r, "rpt_capacity_Ah")))
-        .collect();
+    let rpt = capacity_checks(dir)?;
+    let checks: Vec<(f64, f64)> = rpt.flights.into_iter().zip(rpt.capacity_ah).collect();
     let k = (EARLY_SHARE * checks.len() as f64).ceil() as usize;
     let (x, y): (Vec<f64>, Vec<f64>) = checks[..k].iter().copied().unzip();
     let f = ea_fit::fade::fit_capacity(&x, &y, &ea_fit::fade::FadeFitOptions::default())?;

@@ -16,24 +16,35 @@
 /// assert_eq!(x, vec![3.0, 1.5, 1.5, 0.0]);
 /// ```
 pub fn non_increasing(y: &[f64], w: &[f64]) -> Vec<f64> {
-    let mut blocks: Vec<(f64, f64, usize)> = Vec::new();
+    // Blocks of (Σ w y, Σ w, count): the mean is formed once per block at the end.
+    let mut blocks: Vec<(f64, f64, usize)> = Vec::with_capacity(y.len().min(w.len()));
     for (&v, &wt) in y.iter().zip(w) {
-        blocks.push((v, wt, 1));
-        while blocks.len() > 1 {
-            let (b, a) = (blocks[blocks.len() - 1], blocks[blocks.len() - 2]);
-            if a.0 >= b.0 {
+        blocks.push((v * wt, wt, 1));
+        while let [.., a, b] = blocks[..] {
+            if b.0 / b.1 <= a.0 / a.1 {
                 break;
             }
             blocks.pop();
-            blocks.pop();
-            let wt = a.1 + b.1;
-            blocks.push(((a.0 * a.1 + b.0 * b.1) / wt, wt, a.2 + b.2));
+            let last = blocks.last_mut().expect("two blocks");
+            last.0 += b.0;
+            last.1 += b.1;
+            last.2 += b.2;
         }
     }
     blocks
         .into_iter()
-        .flat_map(|(v, _, k)| std::iter::repeat_n(v, k))
+        .flat_map(|(s, wt, k)| std::iter::repeat_n(s / wt, k))
         .collect()
+}
+
+/// [`non_increasing`] with unit weights: the closest non-increasing sequence in plain least
+/// squares.
+///
+/// ```
+/// assert_eq!(ea_fit::isotonic::non_increasing_unweighted(&[1.0, 3.0]), vec![2.0, 2.0]);
+/// ```
+pub fn non_increasing_unweighted(y: &[f64]) -> Vec<f64> {
+    non_increasing(y, &vec![1.0; y.len()])
 }
 
 #[cfg(test)]
@@ -52,6 +63,14 @@ mod tests {
             prop_assert!(x.windows(2).all(|p| p[0] >= p[1]));
             let m = |v: &[f64]| v.iter().zip(&w).map(|(a, b)| a * b).sum::<f64>();
             prop_assert!((m(&x) - m(&y)).abs() <= 1e-9 * (1.0 + m(&y).abs()));
+        }
+
+        #[test]
+        fn a_non_increasing_sequence_is_its_own_fit(
+            mut y in prop::collection::vec(-10.0f64..10.0, 1..60),
+        ) {
+            y.sort_by(|a, b| b.total_cmp(a));
+            prop_assert_eq!(non_increasing_unweighted(&y), y);
         }
     }
 }

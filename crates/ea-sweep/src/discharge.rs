@@ -129,25 +129,19 @@ impl CollapseGrid {
     }
 
     /// Eq. 3: `Σ_D Σ_j (V_j i_jⁿ − mean)²` over the grid points where at least two curves have
-    /// data.
+    /// data ([`collapse_spread`] with a group per grid point).
     pub fn collapse_sum(&self, n: f64) -> f64 {
         let scale: Vec<f64> = self.ln_currents.iter().map(|l| (n * l).exp()).collect();
-        let mut sum = 0.0;
-        for g in 0..self.d_mah.len() {
-            let (mut s, mut s2, mut m) = (0.0, 0.0, 0.0);
-            for (j, v) in self.voltages.iter().enumerate() {
-                if let Some(v) = v[g] {
-                    let x = v * scale[j];
-                    s += x;
-                    s2 += x * x;
-                    m += 1.0;
-                }
-            }
-            if m >= 2.0 {
-                sum += (s2 - s * s / m).max(0.0);
-            }
-        }
-        sum
+        let voltages = &self.voltages;
+        collapse_spread(
+            self.d_mah.len(),
+            (0..self.d_mah.len()).flat_map(|g| {
+                voltages
+                    .iter()
+                    .zip(&scale)
+                    .filter_map(move |(v, s)| v[g].map(|v| (g, v * s)))
+            }),
+        )
     }
 
     /// The mean collapsed curve `(D, mean_j i_jⁿ V_j(D))` at the grid points with data.
@@ -198,6 +192,35 @@ impl CollapseGrid {
             })
             .collect()
     }
+}
+
+/// Traub's collapse criterion (Eq. 3) on grouped values: the sum over the groups of the
+/// squared deviations of each group's values `f` (the collapsed `iⁿV`) from their mean,
+///
+/// ```text
+/// Σ_g Σ_{j ∈ g} (f_j − f̄_g)²  =  Σ_g (Σ f² − (Σ f)²/m_g)
+/// ```
+///
+/// for `(group, f)` pairs with `group < groups` (a group of one value adds nothing). The groups
+/// are the points of a common depth grid ([`CollapseGrid::collapse_sum`]) or bins of the
+/// discharged charge (`ea_sweep::record_fit`); `n` minimises it.
+///
+/// ```
+/// let s = ea_sweep::discharge::collapse_spread(2, [(0, 1.0), (0, 3.0), (1, 5.0)]);
+/// assert_eq!(s, 2.0);
+/// ```
+pub fn collapse_spread(groups: usize, values: impl IntoIterator<Item = (usize, f64)>) -> f64 {
+    let mut acc = vec![(0.0, 0.0, 0u32); groups];
+    for (g, f) in values {
+        let a = &mut acc[g];
+        a.0 += f;
+        a.1 += f * f;
+        a.2 += 1;
+    }
+    acc.iter()
+        .filter(|a| a.2 >= 2)
+        .map(|&(s, s2, m)| (s2 - s * s / f64::from(m)).max(0.0))
+        .sum()
 }
 
 struct CollapseCost<'a>(&'a CollapseGrid);
@@ -253,31 +276,10 @@ pub fn fit_n(grid: &CollapseGrid) -> Result<f64, DischargeError> {
     })
 }
 
-/// Pool-adjacent-violators: the closest (least squares) non-increasing sequence.
+/// Pool-adjacent-violators: the closest (least squares) non-increasing sequence
+/// ([`ea_fit::isotonic::non_increasing_unweighted`], kept here for its callers).
 pub fn isotonic_non_increasing(y: &[f64]) -> Vec<f64> {
-    let mut blocks: Vec<(f64, f64, usize)> = Vec::with_capacity(y.len()); // (sum, weight, count)
-    for &v in y {
-        blocks.push((v, 1.0, 1));
-        while blocks.len() >= 2 {
-            let n = blocks.len();
-            let (s1, w1, _) = blocks[n - 2];
-            let (s2, w2, _) = blocks[n - 1];
-            if s2 / w2 > s1 / w1 {
-                let (_, _, c2) = blocks.pop().expect("two blocks");
-                let last = blocks.last_mut().expect("one block");
-                last.0 += s2;
-                last.1 += w2;
-                last.2 += c2;
-            } else {
-                break;
-            }
-        }
-    }
-    let mut out = Vec::with_capacity(y.len());
-    for (s, w, c) in blocks {
-        out.extend(std::iter::repeat_n(s / w, c));
-    }
-    out
+    ea_fit::isotonic::non_increasing_unweighted(y)
 }
 
 /// Picks at most `max_knots` of the points, evenly spaced in arc length of the normalised curve
@@ -327,7 +329,7 @@ fn monotone_knots(x: &[f64], y: &[f64], max_knots: usize) -> (Vec<f64>, Vec<f64>
         ux.push(a);
         uy.push(b);
     }
-    let iso = isotonic_non_increasing(&uy);
+    let iso = ea_fit::isotonic::non_increasing_unweighted(&uy);
     let adjust = iso
         .iter()
         .zip(&uy)

@@ -45,18 +45,12 @@ struct Sample {
 
 fn spread(samples: &[Sample], n: f64, width: f64) -> f64 {
     let bins = (samples.iter().map(|s| s.d).fold(0.0, f64::max) / width) as usize + 1;
-    let (mut s1, mut s2, mut c) = (vec![0.0; bins], vec![0.0; bins], vec![0.0; bins]);
-    for s in samples {
-        let k = ((s.d / width) as usize).min(bins - 1);
-        let f = s.i.powf(n) * s.v;
-        s1[k] += f;
-        s2[k] += f * f;
-        c[k] += 1.0;
-    }
-    (0..bins)
-        .filter(|&k| c[k] > 0.0)
-        .map(|k| s2[k] - s1[k] * s1[k] / c[k])
-        .sum()
+    crate::discharge::collapse_spread(
+        bins,
+        samples
+            .iter()
+            .map(|s| (((s.d / width) as usize).min(bins - 1), s.i.powf(n) * s.v)),
+    )
 }
 
 /// Fits a cell to `records`; `source` names them in messages.
