@@ -113,88 +113,11 @@ pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, Discha
     let csv_err =
         |e: csv::Error| crate::csv_error(source, "a curves file", crate::MAX_CURVES_BYTES, &e);
     let headers = crate::csv_headers(&mut rdr, csv_err)?;
-    if headers.iter().all(|h| h.is_empty()) {
-        return Err(input_err(source, None, None, "no header row".into()));
-    }
-    let mut seen = HashMap::new();
-    for (k, h) in headers.iter().enumerate() {
-        if !h.is_empty()
-            && let Some(first) = seen.insert(h.as_str(), k)
-        {
-            return Err(input_err(
-                source,
-                Some(1),
-                Some(h),
-                format!("column appears twice (columns {} and {})", first + 1, k + 1),
-            ));
-        }
-    }
-    let find = |names: &[&'static str]| -> Option<(usize, &'static str)> {
-        names
-            .iter()
-            .find_map(|n| headers.iter().position(|h| h == n).map(|k| (k, *n)))
-    };
-    let found = || {
-        clip(
-            &headers
-                .iter()
-                .map(|h| clip(h))
-                .collect::<Vec<_>>()
-                .join(", "),
-        )
-    };
-    let (i_col, i_name) = find(&["set_current_a", "current_a"]).ok_or_else(|| {
-        input_err(
-            source,
-            None,
-            None,
-            format!(
-                "missing current column: expected set_current_a or current_a; found {}",
-                found()
-            ),
-        )
-    })?;
-    let (d_col, d_name) = find(&["discharged_mah", "discharged_ah"]).ok_or_else(|| {
-        input_err(
-            source,
-            None,
-            None,
-            format!(
-                "missing discharged-capacity column: expected discharged_mah or discharged_ah; found {}",
-                found()
-            ),
-        )
-    })?;
-    let (v_col, v_name) = find(&["voltage_v"]).ok_or_else(|| {
-        input_err(
-            source,
-            None,
-            None,
-            format!("missing column voltage_v; found {}", found()),
-        )
-    })?;
-    let d_scale = if d_name == "discharged_ah" {
-        1000.0
-    } else {
-        1.0
-    };
-    let exact_key = i_name == "set_current_a";
-
-    struct Building {
-        key: f64,
-        sum_i: f64,
-        curve: CcCurve,
-    }
-    let mut done: Vec<Building> = Vec::new();
-    let mut cur: Option<Building> = None;
+    let cols = Columns::find(&headers, source)?;
+    let mut curves = Curves::new(cols.exact_key());
     let mut record = csv::StringRecord::new();
     let mut rows = 0usize;
-    loop {
-        match rdr.read_record(&mut record) {
-            Ok(true) => {}
-            Ok(false) => break,
-            Err(e) => return Err(csv_err(e)),
-        }
+    while rdr.read_record(&mut record).map_err(csv_err)? {
         let line = record.position().map_or(0, |p| p.line());
         if record.iter().all(|c| c.is_empty()) {
             continue;
@@ -211,109 +134,224 @@ pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, Discha
                 ),
             ));
         }
-        let cell = |col: usize, name: &str| -> Result<f64, DischargeError> {
+        let sample = cols.sample(&record, headers.len(), source, line)?;
+        curves.push(sample, &cols, source, line)?;
+    }
+    curves.finish(source)
+}
+
+/// The columns of a curves file: current, discharged capacity (and its scale to mAh), voltage.
+struct Columns {
+    current: (usize, &'static str),
+    discharged: (usize, &'static str),
+    voltage: (usize, &'static str),
+    /// 1000 for `discharged_ah`, 1 for `discharged_mah`.
+    d_scale: f64,
+}
+
+impl Columns {
+    /// Finds the columns in the (lower-cased) header, refusing a missing header, a repeated
+    /// column name or a missing column (naming what was found).
+    fn find(headers: &[String], source: &str) -> Result<Self, DischargeError> {
+        if headers.iter().all(|h| h.is_empty()) {
+            return Err(input_err(source, None, None, "no header row".into()));
+        }
+        let mut seen = HashMap::new();
+        for (k, h) in headers.iter().enumerate() {
+            if !h.is_empty()
+                && let Some(first) = seen.insert(h.as_str(), k)
+            {
+                return Err(input_err(
+                    source,
+                    Some(1),
+                    Some(h),
+                    format!("column appears twice (columns {} and {})", first + 1, k + 1),
+                ));
+            }
+        }
+        let find = |names: &[&'static str]| -> Option<(usize, &'static str)> {
+            names
+                .iter()
+                .find_map(|n| headers.iter().position(|h| h == n).map(|k| (k, *n)))
+        };
+        let missing = |what: String| {
+            let found = clip(
+                &headers
+                    .iter()
+                    .map(|h| clip(h))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            );
+            input_err(source, None, None, format!("{what}; found {found}"))
+        };
+        let current = find(&["set_current_a", "current_a"]).ok_or_else(|| {
+            missing("missing current column: expected set_current_a or current_a".into())
+        })?;
+        let discharged = find(&["discharged_mah", "discharged_ah"]).ok_or_else(|| {
+            missing(
+                "missing discharged-capacity column: expected discharged_mah or discharged_ah"
+                    .into(),
+            )
+        })?;
+        let voltage =
+            find(&["voltage_v"]).ok_or_else(|| missing("missing column voltage_v".into()))?;
+        let d_scale = if discharged.1 == "discharged_ah" {
+            1000.0
+        } else {
+            1.0
+        };
+        Ok(Self {
+            current,
+            discharged,
+            voltage,
+            d_scale,
+        })
+    }
+
+    /// Whether the current column is the set current (rows of one curve share it exactly).
+    fn exact_key(&self) -> bool {
+        self.current.1 == "set_current_a"
+    }
+
+    /// The sample `(current A, discharged mAh, voltage V)` of one data row, each value checked
+    /// against its accepted range (module docs).
+    fn sample(
+        &self,
+        record: &csv::StringRecord,
+        header_len: usize,
+        source: &str,
+        line: u64,
+    ) -> Result<(f64, f64, f64), DischargeError> {
+        let cell = |(col, name): (usize, &str)| -> Result<f64, DischargeError> {
             let raw = record.get(col).ok_or_else(|| {
                 input_err(
                     source,
                     Some(line),
                     Some(name),
-                    format!(
-                        "row has {} fields, the header {}",
-                        record.len(),
-                        headers.len()
-                    ),
+                    format!("row has {} fields, the header {header_len}", record.len()),
                 )
             })?;
             crate::parse_number(source, line, name, raw)
         };
-        let i = cell(i_col, i_name)?;
-        let d = cell(d_col, d_name)? * d_scale;
-        let v = cell(v_col, v_name)?;
+        let fail =
+            |name: &str, message: String| Err(input_err(source, Some(line), Some(name), message));
+        let (i_name, d_name, v_name) = (self.current.1, self.discharged.1, self.voltage.1);
+        let i = cell(self.current)?;
+        let d = cell(self.discharged)? * self.d_scale;
+        let v = cell(self.voltage)?;
         if i <= 0.0 {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(i_name),
+            return fail(
+                i_name,
                 format!(
                     "current {} A must be > 0 (discharge currents are positive)",
                     number(i)
                 ),
-            ));
+            );
         }
         if i > CURRENT_MAX_A {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(i_name),
+            return fail(
+                i_name,
                 format!(
                     "current {} A is above the accepted {CURRENT_MAX_A} A",
                     number(i)
                 ),
-            ));
+            );
         }
         if d < 0.0 {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(d_name),
-                format!("discharged capacity {} must be >= 0", number(d / d_scale)),
-            ));
+            return fail(
+                d_name,
+                format!(
+                    "discharged capacity {} must be >= 0",
+                    number(d / self.d_scale)
+                ),
+            );
         }
         if d > CAPACITY_MAX_MAH {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(d_name),
+            return fail(
+                d_name,
                 format!(
                     "discharged capacity {} is above the accepted {CAPACITY_MAX_MAH} mAh (10 000 Ah)",
-                    number(d / d_scale)
+                    number(d / self.d_scale)
                 ),
-            ));
+            );
         }
         if v <= 0.0 {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(v_name),
-                format!("voltage {} V must be > 0", number(v)),
-            ));
+            return fail(v_name, format!("voltage {} V must be > 0", number(v)));
         }
         let [v_lo, v_hi] = VOLTAGE_RANGE_V;
         if !(v_lo..=v_hi).contains(&v) {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(v_name),
+            return fail(
+                v_name,
                 format!(
                     "voltage {} V is outside the accepted range [{v_lo}, {v_hi}] V (one cell or a small series module)",
                     number(v)
                 ),
-            ));
+            );
         }
-        let same = |b: &Building| {
-            if exact_key {
-                b.key == i
-            } else {
-                (i - b.key).abs() <= 0.01 * b.key
-            }
-        };
-        let continues = cur.as_ref().is_some_and(same);
+        Ok((i, d, v))
+    }
+}
+
+/// A curve being read: its grouping current, the sum of its measured currents, the curve.
+struct Building {
+    key: f64,
+    sum_i: f64,
+    curve: CcCurve,
+}
+
+/// The curves of a file as its rows arrive: consecutive rows of one current form a curve.
+struct Curves {
+    exact_key: bool,
+    done: Vec<Building>,
+    cur: Option<Building>,
+}
+
+impl Curves {
+    fn new(exact_key: bool) -> Self {
+        Self {
+            exact_key,
+            done: Vec::new(),
+            cur: None,
+        }
+    }
+
+    /// Whether the current `i` belongs to the curve `b` (the same set current, or a measured
+    /// one within 1 % of the curve's first).
+    fn same(&self, b: &Building, i: f64) -> bool {
+        if self.exact_key {
+            b.key == i
+        } else {
+            (i - b.key).abs() <= 0.01 * b.key
+        }
+    }
+
+    /// Adds the sample of `line` to its curve: the current one, or a new curve (refused when
+    /// its current had a curve before, or when the discharged capacity decreases within one).
+    fn push(
+        &mut self,
+        (i, d, v): (f64, f64, f64),
+        cols: &Columns,
+        source: &str,
+        line: u64,
+    ) -> Result<(), DischargeError> {
+        let continues = self.cur.as_ref().is_some_and(|b| self.same(b, i));
         if !continues {
-            if let Some(b) = cur.take() {
-                done.push(b);
+            if let Some(b) = self.cur.take() {
+                self.done.push(b);
             }
-            if let Some(prev) = done.iter().find(|b| same(b)) {
+            if let Some(prev) = self.done.iter().find(|b| self.same(b, i)) {
                 return Err(input_err(
                     source,
                     Some(line),
-                    Some(i_name),
+                    Some(cols.current.1),
                     format!(
-                        "the {i} A curve starts again (it began at line {}); the rows of one curve must be contiguous",
+                        "the {} A curve starts again (it began at line {}); the rows of one curve must be contiguous",
+                        number(i),
                         prev.curve.first_line
                     ),
                 ));
             }
-            cur = Some(Building {
+            self.cur = Some(Building {
                 key: i,
                 sum_i: 0.0,
                 curve: CcCurve {
@@ -324,56 +362,62 @@ pub fn read_cc_curves<R: Read>(reader: R, source: &str) -> Result<CcData, Discha
                 },
             });
         }
-        let b = cur.as_mut().expect("a curve is being built");
+        let b = self.cur.as_mut().expect("a curve is being built");
         if let Some(&last) = b.curve.d_mah.last()
             && d < last
         {
             return Err(input_err(
                 source,
                 Some(line),
-                Some(d_name),
+                Some(cols.discharged.1),
                 format!(
                     "discharged capacity decreases within the {} A curve: {} after {} (a new curve needs a new current)",
-                    b.key,
-                    d / d_scale,
-                    last / d_scale
+                    number(b.key),
+                    number(d / cols.d_scale),
+                    number(last / cols.d_scale)
                 ),
             ));
         }
         b.sum_i += i;
         b.curve.d_mah.push(d);
         b.curve.voltage_v.push(v);
+        Ok(())
     }
-    if let Some(b) = cur.take() {
-        done.push(b);
-    }
-    if done.is_empty() {
-        return Err(input_err(source, None, None, "no data rows".into()));
-    }
-    let mut curves = Vec::with_capacity(done.len());
-    for mut b in done {
-        let c = &mut b.curve;
-        if !exact_key {
-            c.current_a = b.sum_i / c.d_mah.len() as f64;
+
+    /// The finished curves in file order: each with at least two samples of increasing
+    /// discharged capacity and a voltage that falls ([`check_falls`]).
+    fn finish(mut self, source: &str) -> Result<CcData, DischargeError> {
+        if let Some(b) = self.cur.take() {
+            self.done.push(b);
         }
-        if c.d_mah.len() < 2 || c.end_mah() <= c.d_mah[0] {
-            return Err(input_err(
-                source,
-                Some(c.first_line),
-                None,
-                format!(
-                    "the {} A curve needs at least two samples with increasing discharged capacity",
-                    c.current_a
-                ),
-            ));
+        if self.done.is_empty() {
+            return Err(input_err(source, None, None, "no data rows".into()));
         }
-        check_falls(c, source)?;
-        curves.push(b.curve);
+        let mut curves = Vec::with_capacity(self.done.len());
+        for b in self.done {
+            let mut c = b.curve;
+            if !self.exact_key {
+                c.current_a = b.sum_i / c.d_mah.len() as f64;
+            }
+            if c.d_mah.len() < 2 || c.end_mah() <= c.d_mah[0] {
+                return Err(input_err(
+                    source,
+                    Some(c.first_line),
+                    None,
+                    format!(
+                        "the {} A curve needs at least two samples with increasing discharged capacity",
+                        number(c.current_a)
+                    ),
+                ));
+            }
+            check_falls(&c, source)?;
+            curves.push(c);
+        }
+        Ok(CcData {
+            source: source.to_string(),
+            curves,
+        })
     }
-    Ok(CcData {
-        source: source.to_string(),
-        curves,
-    })
 }
 
 /// Refuses a curve whose voltage rises above its running minimum by more than the tolerance.
@@ -395,7 +439,9 @@ fn check_falls(c: &CcCurve, source: &str) -> Result<(), DischargeError> {
             Some("voltage_v"),
             format!(
                 "the {} A curve's voltage rises by {rise:.4} V (from {from:.4} V to {:.4} V at {:.1} mAh), more than the {tol:.3} V of noise accepted: a discharge curve only falls (reversed or swapped column?)",
-                c.current_a, c.voltage_v[k], c.d_mah[k]
+                number(c.current_a),
+                c.voltage_v[k],
+                c.d_mah[k]
             ),
         ));
     }
