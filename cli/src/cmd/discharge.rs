@@ -94,14 +94,10 @@ pub struct FitArgs {
         requires = "records"
     )]
     pub voltage_col: String,
-    /// Record (discharge, mission) id column of --records [default: record; optional].
-    #[arg(
-        long,
-        value_name = "NAME",
-        default_value = "record",
-        requires = "records"
-    )]
-    pub record_col: String,
+    /// Record (discharge, mission) id column of --records [default: `record` when the file has
+    /// one, else one record]; a column named here must exist.
+    #[arg(long, value_name = "NAME", requires = "records")]
+    pub record_col: Option<String>,
     /// Capacity of the cell for --records, e.g. `3.09Ah` [default: the deepest discharge].
     #[arg(long, value_parser = units::capacity_ah, value_name = "CAPACITY", requires = "records")]
     pub capacity: Option<f64>,
@@ -167,11 +163,11 @@ fn discharge_err(e: DischargeError) -> CliError {
     CliError::usage(e.to_string())
 }
 
-/// Records fit warnings: printed on stderr, one `warning: …` line each, when the command
-/// succeeds.
+/// Records the library's fit warnings, word for word: printed on stderr, one `warning: …` line
+/// each, when the command succeeds.
 fn warn_all(warnings: &[String]) {
     for w in warnings {
-        output::warn(w.replace('\n', " "));
+        output::warn(w.clone());
     }
 }
 
@@ -386,9 +382,9 @@ fn fit_records(a: &FitArgs) -> Result<String, CliError> {
         },
     )
     .map_err(discharge_err)?;
-    match a.format {
-        FitFormat::Json => Ok(write_cell_spec(&spec).map_err(discharge_err)?),
-        FitFormat::Table => Ok(format!(
+    let out = match a.format {
+        FitFormat::Json => write_cell_spec(&spec).map_err(discharge_err)?,
+        FitFormat::Table => format!(
             "records {}: n = {:.4}, capacity {:.1} mAh, resistance {}, {} knots\n",
             records.len(),
             spec.n,
@@ -402,6 +398,9 @@ fn fit_records(a: &FitArgs) -> Result<String, CliError> {
                 ea_model::discharge::CurveSpec::Monotone { d_mah, .. } => d_mah.len(),
                 ea_model::discharge::CurveSpec::Rational { .. } => 0,
             }
-        )),
-    }
+        ),
+    };
+    // only once the output is complete, as for --curves
+    warn_all(&spec.warnings);
+    Ok(out)
 }

@@ -210,17 +210,46 @@ impl CollapseGrid {
 /// assert_eq!(s, 2.0);
 /// ```
 pub fn collapse_spread(groups: usize, values: impl IntoIterator<Item = (usize, f64)>) -> f64 {
-    let mut acc = vec![(0.0, 0.0, 0u32); groups];
+    let mut acc = CollapseSpread::new(groups);
     for (g, f) in values {
-        let a = &mut acc[g];
+        acc.add(g, f);
+    }
+    acc.total(0..groups)
+}
+
+/// The sums of [`collapse_spread`] kept per group, for evaluating many spreads in one pass over
+/// the data (e.g. one block of groups per trial `n`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CollapseSpread {
+    /// `(Σ f, Σ f², count)` per group.
+    acc: Vec<(f64, f64, u32)>,
+}
+
+impl CollapseSpread {
+    /// `groups` empty groups.
+    pub fn new(groups: usize) -> Self {
+        Self {
+            acc: vec![(0.0, 0.0, 0); groups],
+        }
+    }
+
+    /// Adds the value `f` to group `g`.
+    #[inline]
+    pub fn add(&mut self, g: usize, f: f64) {
+        let a = &mut self.acc[g];
         a.0 += f;
         a.1 += f * f;
         a.2 += 1;
     }
-    acc.iter()
-        .filter(|a| a.2 >= 2)
-        .map(|&(s, s2, m)| (s2 - s * s / f64::from(m)).max(0.0))
-        .sum()
+
+    /// The spread summed over the groups `range`.
+    pub fn total(&self, range: std::ops::Range<usize>) -> f64 {
+        self.acc[range]
+            .iter()
+            .filter(|a| a.2 >= 2)
+            .map(|&(s, s2, m)| (s2 - s * s / f64::from(m)).max(0.0))
+            .sum()
+    }
 }
 
 struct CollapseCost<'a>(&'a CollapseGrid);

@@ -17,6 +17,16 @@
 //!
 //! Relaxation, temperature and ageing are not modelled: records of one fresh cell at one
 //! temperature fit best.
+//!
+//! A fit the records cannot support says so in [`CellSpec::warnings`] (front ends print them as
+//! they are): a fitted `n` at an end of its searched range ([`N_GRID`]: the records do not fix
+//! it), an `F(D)` that falls by less than [`MIN_FALL_FRACTION`] of `F(0)` over the records (a
+//! voltage that does not fall cannot place a cutoff), and a resistance not measured (no
+//! current step). Voltage that *rises* through a steady discharge is refused when the records
+//! are read ([`ea_io::records`]).
+//!
+//! The search for `n` evaluates the spread at every point of [`N_GRID`] in one pass over the
+//! samples (a multiplication per sample and point, no power), so 10⁶ samples fit in seconds.
 
 use ea_io::records::{MIN_DISCHARGE_A, Record};
 use ea_model::discharge::{CELL_SCHEMA_VERSION, CellSpec, CurveSpec};
@@ -27,6 +37,11 @@ use crate::discharge::DischargeError;
 pub const MIN_CURRENT_RATIO: f64 = 1.2;
 /// Longest gap between two samples that can measure a current step, s.
 pub const MAX_STEP_S: f64 = 2.0;
+/// The values of `n` searched: `0, 0.0025, …, 0.4975` (200 points).
+pub const N_GRID: (f64, usize) = (0.0025, 200);
+/// Least fall of the fitted `F(D)` over the records, as a fraction of `F(0)`, below which the
+/// fit warns that the voltage does not fall.
+pub const MIN_FALL_FRACTION: f64 = 0.01;
 
 /// Options of [`fit_records`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -43,14 +58,27 @@ struct Sample {
     v: f64,
 }
 
-fn spread(samples: &[Sample], n: f64, width: f64) -> f64 {
+/// `n` on [`N_GRID`] that minimises the collapse spread of `iⁿV` in bins of `width` mAh (the
+/// first of equal minima). One pass over the samples: each adds `V·(i^{Δn})^k` to the bins of
+/// every grid point `k`, a multiplication per point instead of a power.
+fn fit_n(samples: &[Sample], width: f64) -> f64 {
     let bins = (samples.iter().map(|s| s.d).fold(0.0, f64::max) / width) as usize + 1;
-    crate::discharge::collapse_spread(
-        bins,
-        samples
-            .iter()
-            .map(|s| (((s.d / width) as usize).min(bins - 1), s.i.powf(n) * s.v)),
-    )
+    let (step, points) = N_GRID;
+    let mut acc = crate::discharge::CollapseSpread::new(points * bins);
+    for s in samples {
+        let b = ((s.d / width) as usize).min(bins - 1);
+        let ratio = (step * s.i.ln()).exp();
+        let mut f = s.v;
+        for k in 0..points {
+            acc.add(k * bins + b, f);
+            f *= ratio;
+        }
+    }
+    (0..points)
+        .map(|k| acc.total(k * bins..(k + 1) * bins))
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map_or(0.0, |(k, _)| k as f64 * step)
 }
 
 /// Fits a cell to `records`; `source` names them in messages.
@@ -96,6 +124,7 @@ pub fn fit_records(
             )));
         }
     };
+    let mut warnings = Vec::new();
     let (i_lo, i_hi) = samples.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), s| {
         (lo.min(s.i), hi.max(s.i))
     });
@@ -107,11 +136,14 @@ pub fn fit_records(
             )));
         }
         None if i_hi >= MIN_CURRENT_RATIO * i_lo => {
-            let width = cap / 60.0;
-            (0..200)
-                .map(|k| f64::from(k) * 0.0025)
-                .min_by(|a, b| spread(&samples, *a, width).total_cmp(&spread(&samples, *b, width)))
-                .unwrap_or(0.0)
+            let n = fit_n(&samples, cap / 60.0);
+            let n_hi = (N_GRID.1 - 1) as f64 * N_GRID.0;
+            if n <= 0.0 || n >= n_hi {
+                warnings.push(format!(
+                    "n = {n} is at an end of the searched range [0, {n_hi}]: the records do not fix it (the spread of i^n V is lowest there), so the rate dependence of the cell is a guess"
+                ));
+            }
+            n
         }
         None => {
             return Err(DischargeError::Fit(format!(
@@ -147,6 +179,15 @@ pub fn fit_records(
         )));
     }
     let f = ea_fit::isotonic::non_increasing(&f, &w);
+    let fall = f[0] - f[f.len() - 1];
+    if fall < MIN_FALL_FRACTION * f[0] {
+        warnings.push(format!(
+            "F(D) falls by only {fall:.4} V (less than {} % of F(0) = {:.3} V) over the records' {:.1} mAh: the voltage does not fall with the charge drawn (constant voltage?), so the cell cannot place a cutoff",
+            100.0 * MIN_FALL_FRACTION,
+            f[0],
+            d_max
+        ));
+    }
     let mut steps: Vec<f64> = Vec::new();
     for r in records {
         for p in r.samples.windows(2) {
@@ -165,6 +206,11 @@ pub fn fit_records(
     }
     steps.sort_by(f64::total_cmp);
     let resistance_ohm = (!steps.is_empty()).then(|| steps[steps.len() / 2]);
+    if resistance_ohm.is_none() {
+        warnings.push(format!(
+            "resistance_ohm not measured: no two samples at most {MAX_STEP_S} s apart change the current by 20 % (and 0.05 A); give [pack] cell_resistance_ohm to fly the cell with a resistance"
+        ));
+    }
     let spec = CellSpec {
         schema_version: CELL_SCHEMA_VERSION,
         name: Some(format!("fitted from records {}", ea_io::clip(source))),
@@ -176,7 +222,7 @@ pub fn fit_records(
         max_current_a: None,
         resistance_ohm,
         fit: None,
-        warnings: Vec::new(),
+        warnings,
     };
     spec.validate()?;
     Ok(spec)
@@ -235,6 +281,30 @@ mod tests {
             let got = c.curve().eval(d);
             assert!((got / want - 1.0).abs() < 0.01, "F({d}) = {got} vs {want}");
         }
+    }
+
+    #[test]
+    fn a_sound_fit_has_no_warnings_a_degenerate_one_says_why() {
+        let cell = fit_records(&synthetic(), "synthetic", &RecordFitOptions::default()).unwrap();
+        assert!(cell.warnings.is_empty(), "{:?}", cell.warnings);
+        // constant voltage, no current step: n at the end of its range, F(D) flat, no resistance
+        let mut flat = synthetic();
+        flat.pop();
+        for r in &mut flat {
+            for s in &mut r.samples {
+                s.voltage_v = 3.7;
+            }
+        }
+        let cell = fit_records(&flat, "flat", &RecordFitOptions::default()).unwrap();
+        let w = cell.warnings.join("\n");
+        assert_eq!(cell.warnings.len(), 3, "{w}");
+        assert!(
+            w.contains("n = 0 is at an end of the searched range [0, 0.4975]"),
+            "{w}"
+        );
+        assert!(w.contains("F(D) falls by only 0.0000 V"), "{w}");
+        assert!(w.contains("resistance_ohm not measured"), "{w}");
+        assert!(cell.warnings.iter().all(|w| !w.contains('\n')));
     }
 
     #[test]
