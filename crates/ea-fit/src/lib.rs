@@ -88,6 +88,25 @@ pub use linear::{LinearFit, linear_least_squares};
 
 pub use nalgebra::{DMatrix, DVector};
 
+/// Most QR sweeps of a singular value decomposition (nalgebra's `svd` has no limit, and a
+/// non-finite entry can keep it sweeping forever; far more than a finite matrix of eaplan's
+/// sizes needs).
+pub const SVD_MAX_ITERATIONS: usize = 10_000;
+
+/// The singular value decomposition of `a`, or `None` when `a` has a non-finite entry or the
+/// iteration does not converge within [`SVD_MAX_ITERATIONS`]: never a hang (audit G4).
+pub(crate) fn svd(
+    a: DMatrix<f64>,
+    compute_u: bool,
+    compute_v: bool,
+) -> Option<nalgebra::SVD<f64, nalgebra::Dyn, nalgebra::Dyn>> {
+    if a.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    // nalgebra's own tolerance of `svd` (5 ε), so that results are those of `svd`
+    a.try_svd(compute_u, compute_v, 5.0 * f64::EPSILON, SVD_MAX_ITERATIONS)
+}
+
 /// Errors of a fit: invalid settings or inputs, never a numerical failure dressed as a number.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FitError {
@@ -493,6 +512,11 @@ impl LevenbergMarquardt {
                 break;
             }
             self.jacobian(&mut c, &p, &mut jac, (&mut w1, &mut w2));
+            if jac.iter().any(|v| !v.is_finite()) {
+                // the residuals are finite here but not their slopes: no step can be trusted
+                stop = Stop::NoProgress;
+                break;
+            }
             let norms: Vec<f64> = (0..n).map(|k| jac.column(k).norm()).collect();
             let rnorm = cost.sqrt();
             let g = jac.tr_mul(&DVector::from_column_slice(&r));
@@ -527,9 +551,10 @@ impl LevenbergMarquardt {
                     rhs[k] = qtr[k];
                     rhs[n + k] = 0.0;
                 }
-                let svd = aug.clone().svd(true, true);
-                let smax = svd.singular_values.max();
-                let step = svd.solve(&rhs, self.rank_tol * smax).ok();
+                let step = svd(aug.clone(), true, true).and_then(|svd| {
+                    let smax = svd.singular_values.max();
+                    svd.solve(&rhs, self.rank_tol * smax).ok()
+                });
                 if let Some(step) = step.filter(|s| s.iter().all(|v| v.is_finite())) {
                     for k in 0..n {
                         trial[k] = p[k] + step[k];
@@ -594,17 +619,42 @@ impl LevenbergMarquardt {
     }
 }
 
-/// Rank of `jac` and `σ²(JᵀJ)⁻¹` (Eq. 5) when of full rank and `m > n`.
+/// Rank of `jac` and `σ²(JᵀJ)⁻¹` (Eq. 5) when of full rank and `m > n`, `σ² = sse/(m − n)`.
 pub(crate) fn covariance(
     jac: &DMatrix<f64>,
     sse: f64,
     rank_tol: f64,
 ) -> (usize, Option<DMatrix<f64>>) {
     let (m, n) = jac.shape();
-    if jac.iter().any(|v| !v.is_finite()) {
-        return (0, None);
+    if m <= n {
+        return (rank(jac, rank_tol), None);
     }
-    let svd = jac.clone().svd(false, true);
+    covariance_with(jac, sse / (m - n) as f64, rank_tol)
+}
+
+/// The numerical rank of `jac` (0 when it has a non-finite entry).
+fn rank(jac: &DMatrix<f64>, rank_tol: f64) -> usize {
+    svd(jac.clone(), false, false).map_or(0, |svd| {
+        let s = &svd.singular_values;
+        let smax = s.max();
+        if smax > 0.0 {
+            s.iter().filter(|&&v| v > rank_tol * smax).count()
+        } else {
+            0
+        }
+    })
+}
+
+/// Rank of `jac` and `σ²(JᵀJ)⁻¹` for a given `σ²`, when of full rank.
+pub(crate) fn covariance_with(
+    jac: &DMatrix<f64>,
+    sigma2: f64,
+    rank_tol: f64,
+) -> (usize, Option<DMatrix<f64>>) {
+    let n = jac.ncols();
+    let Some(svd) = svd(jac.clone(), false, true) else {
+        return (0, None);
+    };
     let s = &svd.singular_values;
     let smax = s.max();
     let rank = if smax > 0.0 {
@@ -612,10 +662,9 @@ pub(crate) fn covariance(
     } else {
         0
     };
-    if rank < n || m <= n {
+    if rank < n {
         return (rank, None);
     }
-    let sigma2 = sse / (m - n) as f64;
     let vt = svd.v_t.expect("V requested");
     let mut cov = DMatrix::<f64>::zeros(n, n);
     for a in 0..n {

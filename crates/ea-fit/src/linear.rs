@@ -53,7 +53,9 @@ pub fn linear_least_squares(rows: &[Vec<f64>], b: &[f64]) -> Result<LinearFit, F
     }
     let a = DMatrix::from_fn(m, n, |i, k| rows[i][k]);
     let bv = DVector::from_column_slice(b);
-    let svd = a.clone().svd(true, true);
+    let svd = crate::svd(a.clone(), true, true).ok_or_else(|| {
+        FitError::Problem("the singular value decomposition did not converge".into())
+    })?;
     let smax = svd.singular_values.max();
     let tol = 1e-12 * smax;
     let rank = svd.singular_values.iter().filter(|&&s| s > tol).count();

@@ -299,3 +299,34 @@ proptest::proptest! {
         proptest::prop_assert!((f.params[1] - b).abs() < 1e-8 * (1.0 + b.abs()));
     }
 }
+
+/// Residuals that are finite while their slopes are not (`√|p|` at 0): the solver stops, it
+/// does not sweep a singular value decomposition of infinities forever (audit G4: a flight
+/// count of 1e300 hung `fade fit`).
+#[test]
+fn g4_a_non_finite_jacobian_stops_the_solver() {
+    struct Cusp;
+    impl Problem for Cusp {
+        fn residual_count(&self) -> usize {
+            3
+        }
+        fn residuals(&self, p: &[f64], r: &mut [f64]) {
+            for (k, r) in r.iter_mut().enumerate() {
+                *r = p[0].abs().sqrt() - k as f64;
+            }
+        }
+        fn jacobian(&self, p: &[f64], jac: &mut ea_fit::DMatrix<f64>) -> bool {
+            for k in 0..3 {
+                jac[(k, 0)] = 0.5 / p[0].abs().sqrt();
+            }
+            true
+        }
+    }
+    let fit = LevenbergMarquardt::builder()
+        .build()
+        .unwrap()
+        .minimize(&Cusp, &[0.0])
+        .unwrap();
+    assert_eq!(fit.stop, Stop::NoProgress);
+    assert!(fit.covariance.is_none() && fit.rank == 0, "{fit:?}");
+}

@@ -3,7 +3,8 @@
 //! `missions_before_rpt` and `rpt_capacity_ah`, the CMU eVTOL layout); other columns are
 //! ignored and `#` starts a comment line.
 //!
-//! Accepted: flight counts finite, `>= 0` and strictly increasing; capacities in
+//! Accepted: flight counts finite, in `[0, `[`MAX_FLIGHTS`]`]` (the cycle cap of a life) and
+//! strictly increasing; capacities in
 //! `(0, `[`CAPACITY_MAX_AH`]`]` Ah that do not rise above their running minimum by more than
 //! [`RISE_TOLERANCE_FRACTION`] of the first capacity (fade does not reverse; a larger rise is a
 //! mixed-up file or several cells in one). At most [`crate::MAX_CELL_BYTES`] (16 MiB) and
@@ -24,6 +25,9 @@ pub const DEFAULT_Y: &str = "rpt_capacity_ah";
 pub const CAPACITY_MAX_AH: f64 = 1e4;
 /// Largest rise of the capacity above its running minimum, as a fraction of the first one.
 pub const RISE_TOLERANCE_FRACTION: f64 = 0.02;
+/// Largest flight (or cycle) count accepted: the cycle cap of a life
+/// (`ea_model::lifetime::MAX_CYCLES_LIMIT`, 10⁸).
+pub const MAX_FLIGHTS: f64 = ea_model::lifetime::MAX_CYCLES_LIMIT as f64;
 /// Largest number of rows of a capacity-check file.
 pub const MAX_CHECK_ROWS: usize = 1_000_000;
 /// Default resistance column (the CMU eVTOL DCIR layout: 60 % SOC, 30 s pulse).
@@ -213,6 +217,17 @@ fn read_xy<R: Read>(
                 format!("flights {} must be >= 0", number(x)),
             ));
         }
+        if x > MAX_FLIGHTS {
+            return Err(input_err(
+                source,
+                Some(line),
+                Some(&xn),
+                format!(
+                    "flights {} is above the accepted {MAX_FLIGHTS:e} (the cycle cap of a life)",
+                    number(x)
+                ),
+            ));
+        }
         if let Some(&prev) = out.flights.last()
             && x <= prev
         {
@@ -303,6 +318,10 @@ mod tests {
             ),
             ("n,q\n0,3\n10,-1\n", "capacity -1 Ah is outside"),
             ("n,q\n-5,3\n", "flights -5 must be >= 0"),
+            (
+                "n,q\n0,3\n1e300,2.9\n",
+                "c.csv:3: column n: flights 1e300 is above the accepted 1e8 (the cycle cap of a life)",
+            ),
             ("a,q\n0,3\n", "c.csv:1: no column \"n\" (--x); found a, q"),
             ("n,q\n", "c.csv: no data rows"),
         ];
