@@ -4,7 +4,7 @@
 //! [`crate::input::ScenarioSampler`].
 
 pub use crate::input::sampler::ScenarioSampler;
-pub use crate::input::tables::{FadeUncertainty, UncertaintyMap};
+pub use crate::input::tables::{Covariance, FadeUncertainty, UncertaintyMap};
 pub use crate::input::uncertainty::{
     AIRCRAFT_PARAMS, BATTERY_PARAMS, FADE_PARAMS, MAX_COVARIANCE_PARAMS, PACK_PARAMS, cholesky_psd,
 };

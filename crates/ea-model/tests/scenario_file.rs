@@ -42,7 +42,7 @@ fn every_table_s_uncertainty_lands_in_the_one_table_by_path() {
     );
     assert!(matches!(
         s.uncertainty.get("fade[fitted].covariance"),
-        Some(Entry::Covariance(c)) if c.len() == 3
+        Some(Entry::Covariance(c)) if c.matrix().len() == 3
     ));
     // The draw order is the tables' (aircraft, battery, pack, fades; covariance first).
     let sampler = ScenarioSampler::new(&s).unwrap();

@@ -55,7 +55,7 @@ pub use sampler::ScenarioSampler;
 pub use scenario::{AircraftTable, BatteryTable, FadeTable, PackTable, ScenarioSpec};
 pub use table::AsWritten;
 pub use tables::{
-    AircraftSpec, BatterySpec, Envelope, FadeSpec, FadeUncertainty, LawKind, PackSpec,
+    AircraftSpec, BatterySpec, Covariance, Envelope, FadeSpec, FadeUncertainty, LawKind, PackSpec,
     UncertaintyMap,
 };
 pub use uncertainty::{Entry, Uncertainty};

@@ -80,7 +80,8 @@ impl ScenarioSampler {
 mod tests {
     use super::*;
     use crate::input::tables::BatterySpec;
-    use crate::input::uncertainty::cholesky_psd;
+    use crate::input::tables::Covariance;
+    use crate::input::uncertainty::{Entry, cholesky_psd};
     use crate::uncertainty::{Distribution, DrawRng};
 
     fn spec_with(text: &str) -> Result<ScenarioSpec, String> {
@@ -379,5 +380,90 @@ mod tests {
         assert!((caa / nf / (sa * sa) - 1.0).abs() < 0.05);
         assert!((cbb / nf / (sb * sb) - 1.0).abs() < 0.05);
         assert!((cab / nf / (sa * sb) - rho).abs() < 0.02);
+    }
+
+    #[test]
+    fn log_covariance_draws_stay_positive_with_the_covariance_of_the_logs() {
+        // sigma 0.3 and 2 on ln alpha, ln alpha_exp (correlated at 0.5), beta fixed: a normal
+        // with these relative spreads would draw negative values
+        let (sa, sb, rho) = (0.3, 2.0, 0.5);
+        let cov = format!(
+            "log_covariance = [[{}, {}, 0.0], [{}, {}, 0.0], [0.0, 0.0, 0.0]]\n",
+            sa * sa,
+            rho * sa * sb,
+            rho * sa * sb,
+            sb * sb
+        );
+        let s = spec_with(&base("", &format!("{SQRT_EXP}[fade.uncertainty]\n{cov}"))).unwrap();
+        assert!(matches!(
+            s.uncertainty.get("fade[se].log_covariance"),
+            Some(Entry::Covariance(Covariance::Log(m))) if m.len() == 3
+        ));
+        assert!(s.uncertainty.get("fade[se].covariance").is_none());
+        let sm = ScenarioSampler::new(&s).unwrap();
+        assert_eq!(
+            sm.parameters(),
+            ["fade[se].alpha", "fade[se].alpha_exp", "fade[se].beta"]
+        );
+        let n = 40_000;
+        let (mut caa, mut cbb, mut cab, mut below) = (0.0, 0.0, 0.0, 0);
+        let mut out = s.clone();
+        for k in 0..n {
+            sm.draw_into(5, k, &mut out);
+            let f = &out.fade[0];
+            assert!(f.alpha > 0.0 && f.alpha_exp.unwrap() > 0.0);
+            assert_eq!(f.beta, Some(1000.0));
+            assert!(f.validate().is_ok());
+            let (a, b) = ((f.alpha / 2e-3).ln(), (f.alpha_exp.unwrap() / 3.1e-5).ln());
+            below += usize::from(a < 0.0);
+            caa += a * a;
+            cbb += b * b;
+            cab += a * b;
+        }
+        let nf = n as f64;
+        // the median is the nominal value
+        assert!((below as f64 / nf - 0.5).abs() < 0.01, "{below}");
+        assert!((caa / nf / (sa * sa) - 1.0).abs() < 0.05);
+        assert!((cbb / nf / (sb * sb) - 1.0).abs() < 0.05);
+        assert!((cab / nf / (sa * sb) - rho).abs() < 0.02);
+        // it round-trips under its own key, and the two forms exclude each other
+        let text = toml::to_string(&s).unwrap();
+        assert!(text.contains("log_covariance = [["), "{text}");
+        let back: ScenarioSpec = toml::from_str(&text).unwrap();
+        assert_eq!(back, s);
+        let both =
+            format!("{SQRT}[fade.uncertainty]\ncovariance = [[1e-8]]\nlog_covariance = [[0.01]]\n");
+        let e = spec_with(&base("", &both)).unwrap_err();
+        assert!(
+            e.contains("give covariance or log_covariance, not both"),
+            "{e}"
+        );
+        // a bad matrix (negative variance, wrong size) is named by its own key
+        let bad = format!("{SQRT}[fade.uncertainty]\nlog_covariance = [[-0.01]]\n");
+        let e = spec_with(&base("", &bad)).unwrap_err();
+        assert!(e.contains("fade[sqrt].uncertainty.log_covariance"), "{e}");
+        let bad = format!("{SQRT}[fade.uncertainty]\nlog_covariance = [[0.01, 0.0]]\n");
+        let e = spec_with(&base("", &bad)).unwrap_err();
+        assert!(e.contains("fade[sqrt].uncertainty.log_covariance"), "{e}");
+    }
+
+    #[test]
+    fn one_parameter_covariance_draws_are_x0_plus_or_times_the_drawn_step() {
+        // covariance: x = x0 + sd z, bit for bit as before log_covariance existed;
+        // log_covariance: x = x0 exp(sigma z); z the first normal of the draw's stream
+        for (key, var) in [("covariance", 1e-8_f64), ("log_covariance", 0.04)] {
+            let t = format!("{SQRT}[fade.uncertainty]\n{key} = [[{var}]]\n");
+            let s = spec_with(&base("", &t)).unwrap();
+            let sm = ScenarioSampler::new(&s).unwrap();
+            for k in 0..50 {
+                let z = DrawRng::for_draw(9, k).standard_normal();
+                let want = if key == "covariance" {
+                    2.41e-3 + var.sqrt() * z
+                } else {
+                    2.41e-3 * (var.sqrt() * z).exp()
+                };
+                assert_eq!(sm.draw(9, k).fade[0].alpha, want, "{key} draw {k}");
+            }
+        }
     }
 }

@@ -250,17 +250,60 @@ impl Envelope {
 pub type UncertaintyMap = BTreeMap<String, Distribution>;
 
 /// The `uncertainty` table of a `[[fade]]` as written: per-parameter distributions and, for a
-/// fitted block, the covariance of the law's parameters (module docs).
+/// fitted block, the covariance of the law's parameters or of their logarithms
+/// ([`super::uncertainty`]).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct FadeUncertainty {
     /// Distributions by parameter name.
     pub params: UncertaintyMap,
-    /// Covariance over the law's parameters (`alpha`; or `alpha, alpha_exp, beta`).
-    pub covariance: Option<Vec<Vec<f64>>>,
+    /// Covariance over the law's parameters (`alpha`; or `alpha, alpha_exp, beta`), of the
+    /// parameters (`covariance = …`) or of their logarithms (`log_covariance = …`).
+    pub covariance: Option<Covariance>,
 }
 
-/// The key of a fade table's covariance.
+/// The joint distribution of a fade law's parameters: jointly normal, or jointly log-normal
+/// ([`super::uncertainty`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Covariance {
+    /// `covariance = [[…]]`: `x = x₀ + L z`, `L Lᵀ` the matrix.
+    Normal(Vec<Vec<f64>>),
+    /// `log_covariance = [[…]]`: `x = x₀ e^{L z}`, `L Lᵀ` the matrix of `ln x`.
+    Log(Vec<Vec<f64>>),
+}
+
+/// The key of a fade table's covariance of the parameters.
 pub(crate) const COVARIANCE: &str = "covariance";
+/// The key of a fade table's covariance of the logarithms of the parameters.
+pub(crate) const LOG_COVARIANCE: &str = "log_covariance";
+
+impl Covariance {
+    /// The matrix.
+    pub fn matrix(&self) -> &[Vec<f64>] {
+        match self {
+            Covariance::Normal(m) | Covariance::Log(m) => m,
+        }
+    }
+
+    /// Its key in a `[fade.uncertainty]` table: `covariance` or `log_covariance`.
+    pub fn key(&self) -> &'static str {
+        match self {
+            Covariance::Normal(_) => COVARIANCE,
+            Covariance::Log(_) => LOG_COVARIANCE,
+        }
+    }
+
+    /// Whether the matrix is that of the logarithms.
+    pub fn is_log(&self) -> bool {
+        matches!(self, Covariance::Log(_))
+    }
+}
+
+impl From<Vec<Vec<f64>>> for Covariance {
+    /// A covariance of the parameters themselves.
+    fn from(m: Vec<Vec<f64>>) -> Self {
+        Covariance::Normal(m)
+    }
+}
 
 impl Serialize for FadeUncertainty {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
@@ -270,7 +313,7 @@ impl Serialize for FadeUncertainty {
             m.serialize_entry(k, v)?;
         }
         if let Some(c) = &self.covariance {
-            m.serialize_entry(COVARIANCE, c)?;
+            m.serialize_entry(c.key(), c.matrix())?;
         }
         m.end()
     }
@@ -282,7 +325,10 @@ impl<'de> Deserialize<'de> for FadeUncertainty {
         impl<'de> serde::de::Visitor<'de> for V {
             type Value = FadeUncertainty;
             fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("a table of parameter = distribution, and optionally covariance")
+                f.write_str(
+                    "a table of parameter = distribution, and optionally covariance or \
+                     log_covariance",
+                )
             }
             fn visit_map<A: serde::de::MapAccess<'de>>(
                 self,
@@ -290,8 +336,18 @@ impl<'de> Deserialize<'de> for FadeUncertainty {
             ) -> Result<FadeUncertainty, A::Error> {
                 let mut out = FadeUncertainty::default();
                 while let Some(k) = a.next_key::<String>()? {
-                    if k == COVARIANCE {
-                        out.covariance = Some(a.next_value()?);
+                    if k == COVARIANCE || k == LOG_COVARIANCE {
+                        if out.covariance.is_some() {
+                            return Err(serde::de::Error::custom(
+                                "give covariance or log_covariance, not both",
+                            ));
+                        }
+                        let m = a.next_value()?;
+                        out.covariance = Some(if k == COVARIANCE {
+                            Covariance::Normal(m)
+                        } else {
+                            Covariance::Log(m)
+                        });
                     } else {
                         let d = a.next_value::<Distribution>()?;
                         out.params.insert(k, d);

@@ -32,6 +32,15 @@
 //! symmetric positive semi-definite is refused). A parameter in the covariance may not carry its
 //! own distribution.
 //!
+//! `log_covariance = [[…]]` instead (key `fade[NAME].log_covariance`; a table gives one or the
+//! other, not both) is the covariance of the logarithms `ln alpha, …`, over the same parameters
+//! in the same order. From a fit's covariance `Σ` of the parameters `θ` it is, by the delta
+//! method, `Σ_ij / (θ_i θ_j)`. The parameters are then drawn jointly log-normal,
+//! `x = x₀ e^{L z}` with `L Lᵀ` that matrix: the median is `x₀` (the fitted value), and a
+//! positive parameter stays positive however wide its spread, where a normal draw with a
+//! relative standard error of tens of percent would often turn negative. A zero row and column
+//! leave that parameter at `x₀`.
+//!
 //! Parameters that may vary: `aircraft.{mass_kg, wing_area_m2, air_density_kg_m3, efficiency,
 //! cd0, k}`, `battery.{capacity_ah, voltage_v, eol_soh, one_c_current_a}` (the last only when
 //! set), `pack.{cell_resistance_ohm, cutoff_voltage_v}` (each only when the pack gives it: the
@@ -62,8 +71,8 @@ use crate::resistance::ResistanceSpec;
 use crate::uncertainty::{Distribution, DrawRng};
 
 use super::tables::{
-    AircraftSpec, BatterySpec, COVARIANCE, FadeSpec, FadeUncertainty, LawKind, PackSpec,
-    UncertaintyMap,
+    AircraftSpec, BatterySpec, COVARIANCE, Covariance, FadeSpec, FadeUncertainty, LOG_COVARIANCE,
+    LawKind, PackSpec, UncertaintyMap,
 };
 
 /// Most parameters in one covariance (the sqrt-exp law has three).
@@ -74,12 +83,13 @@ pub const MAX_COVARIANCE_PARAMS: usize = 3;
 pub enum Entry {
     /// How one parameter varies.
     Distribution(Distribution),
-    /// The covariance of a fade law's parameters (key `fade[NAME].covariance`).
-    Covariance(Vec<Vec<f64>>),
+    /// The covariance of a fade law's parameters (key `fade[NAME].covariance`) or of their
+    /// logarithms (key `fade[NAME].log_covariance`); the key is [`Covariance::key`].
+    Covariance(Covariance),
 }
 
 /// Every uncertainty of a scenario in one table, keyed by parameter path (`battery.capacity_ah`,
-/// `fade[sqrt].alpha`, `fade[sqrt].covariance`, …; module docs). A table path is `aircraft`,
+/// `fade[sqrt].alpha`, `fade[sqrt].covariance`, `fade[sqrt].log_covariance`, …; module docs). A table path is `aircraft`,
 /// `battery`, `pack` or `fade[NAME]`; a parameter path is the table path, a dot and the
 /// parameter.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -124,13 +134,20 @@ impl Uncertainty {
         self.entries.insert(path.into(), Entry::Distribution(d))
     }
 
-    /// Draws the law parameters of the `[[fade]]` named `fade` jointly normal with covariance
-    /// `c` (module docs).
-    pub fn set_covariance(&mut self, fade: &str, c: Vec<Vec<f64>>) -> Option<Entry> {
-        self.entries.insert(
-            format!("{}.{COVARIANCE}", fade_table(fade)),
-            Entry::Covariance(c),
-        )
+    /// Draws the law parameters of the `[[fade]]` named `fade` jointly with covariance `c`:
+    /// normal for a plain matrix or [`Covariance::Normal`], log-normal for
+    /// [`Covariance::Log`] (module docs). Replaces the fade's covariance of either kind,
+    /// returning it.
+    pub fn set_covariance(&mut self, fade: &str, c: impl Into<Covariance>) -> Option<Entry> {
+        let c = c.into();
+        let table = fade_table(fade);
+        let old = [COVARIANCE, LOG_COVARIANCE]
+            .iter()
+            .filter_map(|k| self.entries.remove(&format!("{table}.{k}")))
+            .next_back();
+        self.entries
+            .insert(format!("{table}.{}", c.key()), Entry::Covariance(c));
+        old
     }
 
     /// Removes the entry at `path`.
@@ -212,7 +229,7 @@ impl Uncertainty {
                 Entry::Distribution(d) => {
                     u.params.insert(k.to_string(), *d);
                 }
-                Entry::Covariance(c) if k == COVARIANCE => u.covariance = Some(c.clone()),
+                Entry::Covariance(c) if k == c.key() => u.covariance = Some(c.clone()),
                 Entry::Covariance(_) => {}
             }
         }
@@ -315,9 +332,9 @@ enum Target {
 #[derive(Debug, Clone, PartialEq)]
 enum Step {
     One(Target, Distribution),
-    /// Jointly normal parameters of fade `.0` (slots `.1`), lower Cholesky factor `.2`
-    /// (row-major, `n × n`).
-    Joint(usize, Vec<usize>, Vec<f64>),
+    /// Jointly normal (or, with `.3`, jointly log-normal) parameters of fade `.0` (slots `.1`),
+    /// lower Cholesky factor `.2` (row-major, `n × n`).
+    Joint(usize, Vec<usize>, Vec<f64>, bool),
 }
 
 /// The tables of a scenario that a draw perturbs.
@@ -457,12 +474,13 @@ impl Plan {
         let own = law_params(f.law);
         let law_name = f.law.as_str();
         let covariance = u.table(&table).find_map(|(k, e)| match e {
-            Entry::Covariance(c) if k == COVARIANCE => Some(c),
+            Entry::Covariance(c) if k == c.key() => Some(c),
             _ => None,
         });
-        if let Some(c) = covariance {
+        if let Some(cov) = covariance {
+            let c = cov.matrix();
             let n = own.len();
-            let field = format!("{table}.uncertainty.{COVARIANCE}");
+            let field = format!("{table}.uncertainty.{}", cov.key());
             let over: Vec<&str> = own.iter().map(|&i| FADE_PARAMS[i].0).collect();
             if c.len() != n || c.iter().any(|r| r.len() != n) {
                 return Err(ModelError::Invalid {
@@ -500,7 +518,8 @@ impl Plan {
             for o in &over {
                 self.names.push(format!("{table}.{o}"));
             }
-            self.steps.push(Step::Joint(fi, own.to_vec(), l));
+            self.steps
+                .push(Step::Joint(fi, own.to_vec(), l, cov.is_log()));
         }
         self.singles(
             u,
@@ -534,7 +553,7 @@ impl Plan {
         available: impl Fn(usize) -> Result<(), String>,
         target: impl Fn(usize) -> Target,
     ) -> Result<(), ModelError> {
-        let covariance = |k: &str, e: &Entry| k == COVARIANCE && matches!(e, Entry::Covariance(_));
+        let covariance = |k: &str, e: &Entry| matches!(e, Entry::Covariance(c) if k == c.key());
         if let Some((k, _)) = u
             .table(table)
             .find(|&(k, e)| !covariance(k, e) && !params.iter().any(|p| p.0 == k))
@@ -589,7 +608,7 @@ impl Plan {
                         *x = d.sample(*x, &mut rng);
                     }
                 }
-                Step::Joint(f, slots, l) => {
+                Step::Joint(f, slots, l, log) => {
                     let n = slots.len();
                     let mut z = [0.0; MAX_COVARIANCE_PARAMS];
                     for zi in z.iter_mut().take(n) {
@@ -599,7 +618,11 @@ impl Plan {
                     for (r, &slot) in slots.iter().enumerate() {
                         let dx: f64 = (0..=r).map(|c| l[r * n + c] * z[c]).sum();
                         if let Some(x) = fade_slot(fade, slot) {
-                            *x += dx;
+                            if *log {
+                                *x *= dx.exp();
+                            } else {
+                                *x += dx;
+                            }
                         }
                     }
                 }
