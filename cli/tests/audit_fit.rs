@@ -207,3 +207,49 @@ fn g12_a_misspelled_record_column_names_the_flag_and_the_columns() {
         "time 0 s goes back from 720 s within a record",
     );
 }
+
+#[test]
+fn g4_a_flight_count_beyond_the_cycle_cap_is_refused_naming_the_line() {
+    let s = Scratch::new("g4");
+    let f = s.write(
+        "huge.csv",
+        "missions_before_rpt,rpt_capacity_Ah\n0,3.09\n50,3.0\n1e300,2.9\n",
+    );
+    usage_error(
+        &["fade", "fit", "--capacity", &f],
+        "huge.csv:4: column missions_before_rpt: flights 1e300 is above the accepted 1e8 (the cycle cap of a life)",
+    );
+    let r = s.write("r.csv", "n,r\n0,0.03\n50,0.031\n200000000,0.032\n");
+    usage_error(
+        &["fade", "fit", "--resistance", &r, "--x", "n", "--y", "r"],
+        "r.csv:4: column n: flights 200000000 is above the accepted 1e8",
+    );
+}
+
+#[test]
+fn g4_many_capacity_checks_are_fitted_on_bin_means_and_say_so() {
+    // The limit of a capacity-check file (10⁶ rows) is kept; above 2000 checks the laws are
+    // fitted to weighted bin means (seconds for 10⁶ rows, not minutes), which a warning states.
+    let s = Scratch::new("g4b");
+    let mut t = String::from("missions_before_rpt,rpt_capacity_Ah\n");
+    for k in 0..3000 {
+        let e = ((k * 7919 + 13) % 101) as f64 / 50.0 - 1.0;
+        t.push_str(&format!(
+            "{k},{}\n",
+            3.0 * (1.0 - 0.004 * f64::from(k).sqrt()) + 0.002 * e
+        ));
+    }
+    let f = s.write("many.csv", &t);
+    let o = eaplan(&["fade", "fit", "--capacity", &f, "--format", "json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["chosen"], "sqrt");
+    assert_eq!(v["envelope"]["points"], 3000);
+    let w = v["warnings"][0].as_str().unwrap();
+    assert!(
+        w.starts_with("3000 capacity checks: the laws are fitted to the means of "),
+        "{w}"
+    );
+    let alpha = v["laws"][1]["params"]["alpha"].as_f64().unwrap();
+    assert!((alpha / 0.004 - 1.0).abs() < 1e-3, "{alpha}");
+}

@@ -202,7 +202,27 @@ fn bad_capacity_files_exit_2_with_one_line() {
     );
     usage_error(
         &["fade", "fit", "--capacity", &rising, "--eol", "1.5"],
-        "invalid --eol 1.5",
+        "invalid value '1.5' for '--eol <SOH>': expected a value in (0%, 100%]",
+    );
+    usage_error(
+        &["fade", "fit", "--capacity", &rising, "--eol", "1"],
+        "invalid --eol 1: expected a fraction of the first capacity in (0, 1)",
+    );
+    // a percentage is a fraction (audit G11)
+    let o = eaplan(&[
+        "fade",
+        "fit",
+        "--capacity",
+        &few,
+        "--eol",
+        "80%",
+        "--format",
+        "json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap_or_default();
+    assert!(
+        v["inputs"]["eol_soh"] == 0.8 || String::from_utf8_lossy(&o.stderr).contains("at least 3"),
+        "{v}"
     );
     let dir = s.0.to_str().unwrap().to_string();
     usage_error(&["fade", "fit", "--capacity", &dir], "is a directory");
@@ -361,23 +381,12 @@ fn scenario_with_envelope(s: &Scratch, envelope: &str) -> String {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let block = String::from_utf8(o.stdout).unwrap();
-    assert!(
-        block.contains(
-            "envelope = { flights = [0.0, 1000.0], c_rate = [0.5, 2.0], dod = [0.5, 1.0] }"
-        ),
-        "{block}"
-    );
+    let table = "[fade.envelope]\nflights = [0.0, 1000.0]\nc_rate = [0.5, 2.0]\ndod = [0.5, 1.0]\n";
+    assert!(block.contains(table), "{block}");
+    // the block's own envelope replaced by `envelope`, written among the block's keys
     let block = block
-        .lines()
-        .map(|l| {
-            if l.starts_with("envelope = ") {
-                envelope
-            } else {
-                l
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n");
+        .replace(table, "")
+        .replace("[[fade]]\n", &format!("[[fade]]\n{envelope}\n"));
     let base = String::from_utf8(eaplan(&["config", "--default"]).stdout).unwrap();
     let head = &base[..base.find("[[fade]]").unwrap()];
     s.write("scenario.toml", &format!("{head}{block}\n"))
@@ -531,4 +540,217 @@ fn a_segment_life_beyond_its_envelope_warns() {
             "fade[vah01]: 1 of 1 lives fly a life of 875 flights, outside the range [0, 700] flights its law was fitted on (by more than 10 %): an extrapolation"
         ]
     );
+}
+
+/// `Q = 3 (1 − 0.002 √n − 0.01 e^{n/600})`, a knee, with ±1 mAh of deterministic noise, a
+/// check every 40 flights to 1000.
+fn synthetic_knee() -> String {
+    let mut s = String::from("flights,capacity_ah\n");
+    for k in 0..=25 {
+        let n = 40.0 * k as f64;
+        let e = ((k * 7919 + 13) % 101) as f64 / 50.0 - 1.0;
+        let q = 3.0 * (1.0 - 0.002 * n.sqrt() - 0.01 * (n / 600.0).exp()) + 0.001 * e;
+        s.push_str(&format!("{n},{q}\n"));
+    }
+    s
+}
+
+fn fit_args<'a>(f: &'a str, format: &'a str) -> Vec<&'a str> {
+    vec![
+        "fade",
+        "fit",
+        "--capacity",
+        f,
+        "--x",
+        "flights",
+        "--y",
+        "capacity_ah",
+        "--format",
+        format,
+    ]
+}
+
+/// The cycles of every scenario of `cfg` at 100 km/h.
+fn lives(cfg: &str) -> Vec<u64> {
+    let o = eaplan(&[
+        "lifetime", "--config", cfg, "--speed", "100kmh", "--format", "json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    v["summary"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["cycles"].as_u64().unwrap())
+        .collect()
+}
+
+#[test]
+fn the_serialised_block_flies_the_lives_of_the_fitted_law() {
+    let s = Scratch::new("lives");
+    for (name, data, law) in [
+        ("sqrt.csv", synthetic(), "sqrt"),
+        ("knee.csv", synthetic_knee(), "sqrt-exp"),
+    ] {
+        let f = s.write(name, &data);
+        let o = eaplan(&fit_args(&f, "json"));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["chosen"], law, "{v}");
+        let chosen = v["laws"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["law"] == law)
+            .unwrap();
+        // the block as the CLI wrote it by hand before it was serialised from a FadeSpec
+        let p = &chosen["params"];
+        let mut by_hand = format!(
+            "[[fade]]\nname = \"fitted-{law}\"\nlaw = \"{law}\"\nalpha = {:?}\n",
+            p["alpha"].as_f64().unwrap()
+        );
+        if law == "sqrt-exp" {
+            by_hand.push_str(&format!(
+                "alpha_exp = {:?}\nbeta = {:?}\n",
+                p["alpha_exp"].as_f64().unwrap(),
+                p["beta"].as_f64().unwrap()
+            ));
+        }
+        let o = eaplan(&fit_args(&f, "toml"));
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let block = String::from_utf8(o.stdout).unwrap();
+        let serialised = s.write(&format!("{name}.toml"), &block);
+        let hand = s.write(&format!("{name}.hand.toml"), &by_hand);
+        let (a, b) = (lives(&serialised), lives(&hand));
+        assert_eq!(a, b, "{block}\n{by_hand}");
+        assert!(a[0] > 100, "{a:?}");
+    }
+}
+
+#[test]
+fn newcomer_a_fitted_block_with_a_parameter_on_its_bound_flies_with_draws() {
+    // The newcomer review (issue 18): the VAH01 block failed on draw 2 with a negative
+    // alpha_exp (beta on its bound, its standard error 1.7 times beta). The block now draws in
+    // log space and holds a parameter the data do not pin.
+    let s = Scratch::new("draws");
+    let vah01 = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../shared/data/cmu-evtol-vah01/rpt_capacity_VAH01.csv"
+    );
+    let knee = s.write("knee.csv", &synthetic_knee());
+    let mut files = vec![(knee, "flights", "capacity_ah")];
+    if std::path::Path::new(vah01).exists() {
+        files.push((vah01.to_string(), "missions_before_rpt", "rpt_capacity_Ah"));
+    } else {
+        eprintln!("skipped the VAH01 case: {vah01} is absent (the shared CMU eVTOL data)");
+    }
+    for (f, x, y) in &files {
+        let o = eaplan(&[
+            "fade",
+            "fit",
+            "--capacity",
+            f,
+            "--x",
+            x,
+            "--y",
+            y,
+            "--format",
+            "toml",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let block = String::from_utf8(o.stdout).unwrap();
+        assert!(block.contains("log_covariance = [["), "{block}");
+        let err = String::from_utf8(o.stderr).unwrap();
+        if block.contains("is fixed in the draws") {
+            assert!(
+                err.contains("hold it fixed and draw the others given it"),
+                "{err}"
+            );
+        }
+        let cfg = s.write("block.toml", &block);
+        let o = eaplan(&[
+            "lifetime", "--config", &cfg, "--speed", "100kmh", "--draws", "200", "--format", "json",
+        ]);
+        assert!(
+            o.status.success(),
+            "{f}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let b = &v["results"][0]["bands"]["cycles"];
+        let (p10, p90) = (b["p10"].as_f64().unwrap(), b["p90"].as_f64().unwrap());
+        assert!(p10 < p90, "{f}: {b}");
+    }
+    if files.len() == 2 {
+        let o = eaplan(&[
+            "fade",
+            "fit",
+            "--capacity",
+            vah01,
+            "--x",
+            "missions_before_rpt",
+            "--y",
+            "rpt_capacity_Ah",
+            "--format",
+            "toml",
+        ]);
+        let block = String::from_utf8(o.stdout).unwrap();
+        assert!(
+            block.contains("# beta = 1658 is fixed in the draws: it sits on a bound of the fit"),
+            "{block}"
+        );
+    }
+}
+
+#[test]
+fn the_prediction_always_carries_p10_p50_p90() {
+    // A slow fade under noise: some parameter draws never fade to 0.8 within the horizon, so
+    // P90 is a lower bound, stated, never an omitted key.
+    let mut t = String::from("flights,capacity_ah\n");
+    for k in 0..=10 {
+        let e = ((k * 7919 + 13) % 101) as f64 / 50.0 - 1.0;
+        t.push_str(&format!(
+            "{},{}\n",
+            10 * k,
+            3.0 * (1.0 - 1e-5 * f64::from(k * 10)) + 0.006 * e
+        ));
+    }
+    let s = Scratch::new("p90");
+    for (name, text) in [("slow.csv", t), ("sqrt.csv", synthetic())] {
+        let f = s.write(name, &text);
+        let o = eaplan(&fit_args(&f, "json"));
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let p = v["prediction"].as_object().unwrap();
+        let keys: Vec<&str> = p.keys().map(String::as_str).collect();
+        assert_eq!(
+            keys,
+            [
+                "eol_soh",
+                "flights_p10",
+                "flights_p50",
+                "flights_p90",
+                "flights_p10_is_lower_bound",
+                "flights_p50_is_lower_bound",
+                "flights_p90_is_lower_bound",
+                "band",
+                "horizon_flights"
+            ],
+            "{name}"
+        );
+        for k in ["flights_p10", "flights_p50", "flights_p90"] {
+            assert!(p[k].as_f64().unwrap() > 0.0, "{name}: {k}");
+        }
+        let lb = p["flights_p90_is_lower_bound"].as_bool().unwrap();
+        let warned = v["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("P90 flights to SOH 0.8 are beyond the search horizon of 1e8 flights: 1e8 is given as a lower bound"));
+        assert_eq!(lb, warned, "{name}: {v}");
+        assert_eq!(lb, name == "slow.csv", "{name}: {p:?}");
+        if lb {
+            assert_eq!(p["flights_p90"], 1e8);
+            assert_eq!(p["horizon_flights"], 1e8);
+        }
+    }
 }

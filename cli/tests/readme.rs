@@ -241,3 +241,126 @@ fn readme_shell_commands_run() {
     );
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Runs the built `eaplan` in the repository root: its stdout and stderr.
+fn run_in_root(args: &[&str]) -> (String, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_eaplan"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    (
+        String::from_utf8(o.stdout).unwrap(),
+        String::from_utf8(o.stderr).unwrap(),
+    )
+}
+
+/// A number as the README writes it: a true minus sign.
+fn signed(v: f64, decimals: usize) -> String {
+    format!("{v:.decimals$}").replace('-', "−")
+}
+
+/// The README's quoted outputs of the fits, rebuilt from what the runs print now: a quoted
+/// number a run no longer gives fails here (issue 18: the Traub pole and the VAH01 resistance
+/// law had drifted). Three fits, well under a second.
+#[test]
+fn readme_quotes_what_the_fits_print() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let mut quotes = Vec::new();
+    // Traub's fit of the shipped PyBaMM curves: n and the pole that rejects the rational form
+    let (cell, err) = run_in_root(&[
+        "discharge",
+        "fit",
+        "--curves",
+        "tests/data/pybamm-chen2020/constant_current.csv",
+    ]);
+    let cell: serde_json::Value = serde_json::from_str(&cell).unwrap();
+    quotes.push(format!("n = {:.4}", cell["n"].as_f64().unwrap()));
+    let pole = err
+        .lines()
+        .find(|l| l.contains("rational form rejected"))
+        .and_then(|l| l.split("at D = ").nth(1))
+        .and_then(|t| t.split(' ').next())
+        .unwrap_or_else(|| panic!("no rejected rational form in: {err}"));
+    quotes.push(format!("D = {pole} mAh"));
+    // The VAH01 capacity and resistance laws (the shared data)
+    let dir = root().join("../shared/data/cmu-evtol-vah01");
+    if dir.is_dir() {
+        let file = |f: &str| dir.join(f).to_str().unwrap().to_string();
+        let (out, _) = run_in_root(&[
+            "fade",
+            "fit",
+            "--capacity",
+            &file("rpt_capacity_VAH01.csv"),
+            "--format",
+            "json",
+        ]);
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let chosen = v["chosen"].as_str().unwrap();
+        let law = v["laws"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["law"] == chosen)
+            .unwrap();
+        let p = &v["prediction"];
+        let f = |k: &str| p[k].as_f64().unwrap();
+        quotes.push(format!(
+            "the {chosen} law wins (z = {:.2}, RMSE {:.1} mAh) and predicts {:.0} flights to SOH 0.8 (P10 {:.0}, P90 {:.0})",
+            law["params"]["z"].as_f64().unwrap_or(f64::NAN),
+            law["rmse"].as_f64().unwrap() * 1e3,
+            f("flights_p50"),
+            f("flights_p10"),
+            f("flights_p90")
+        ));
+        let dcir = file("dcir_VAH01.csv");
+        let (out, _) = run_in_root(&["fade", "fit", "--resistance", &dcir, "--format", "json"]);
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let r = &v["resistance"];
+        let laws = r["laws"].as_array().unwrap();
+        let by = |name: &str| laws.iter().find(|l| l["law"] == name).unwrap();
+        let (chosen, lin) = (by(r["chosen"].as_str().unwrap()), by("linear"));
+        let num = |l: &serde_json::Value, k: &str| l[k].as_f64().unwrap();
+        let par = |l: &serde_json::Value, k: &str| l["params"][k].as_f64().unwrap();
+        quotes.push(format!(
+            "the {} law wins (BIC {}, linear {}): R0 = {:.2} mΩ, z = {:.2} (±{:.2}), RMSE {:.2} mΩ",
+            r["chosen"].as_str().unwrap(),
+            signed(num(chosen, "bic"), 1),
+            signed(num(lin, "bic"), 1),
+            par(chosen, "r0_ohm") * 1e3,
+            par(chosen, "z"),
+            chosen["stderr"]["z"].as_f64().unwrap(),
+            num(chosen, "rmse") * 1e3
+        ));
+        quotes.push(format!(
+            "would give R0 = {:.1} mΩ, RMSE {:.1} mΩ",
+            par(lin, "r0_ohm") * 1e3,
+            num(lin, "rmse") * 1e3
+        ));
+        let (table, _) = run_in_root(&["fade", "fit", "--resistance", &dcir]);
+        let factor = table
+            .split(" x")
+            .nth(1)
+            .and_then(|t| t.split(' ').next())
+            .unwrap();
+        quotes.push(format!("×{factor} after 800 flights"));
+    } else {
+        eprintln!("skipped the VAH01 quotes: {} is absent", dir.display());
+    }
+    // line breaks and indentation are the README's layout, not its words
+    let words = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ");
+    let readme = words(&readme);
+    let missing: Vec<&String> = quotes
+        .iter()
+        .filter(|q| !readme.contains(&words(q)))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "README.md no longer quotes what the runs print; update it to: {missing:#?}"
+    );
+}

@@ -30,7 +30,13 @@
 //! `n` with `SOH(n) ≤ eol`, found by doubling then bisection up to [`MAX_FLIGHTS`]); the P10–P90
 //! band from [`FadeFitOptions::draws`] parameter draws `p̂ + L u`, `u ~ N(0, I)`, `LLᵀ = Cov`
 //! (a deterministic generator, so the answer is reproducible). A draw that never reaches the
-//! threshold within [`MAX_FLIGHTS`] counts as beyond it; a percentile beyond it is `None`.
+//! threshold within [`MAX_FLIGHTS`] (the search horizon, the cycle cap of a life) counts as
+//! beyond it; a percentile beyond it is given as [`MAX_FLIGHTS`], flagged as a lower bound
+//! ([`Prediction::lower_bound`]) and said in a warning: every percentile is always a number.
+//!
+//! Flight counts above [`MAX_FLIGHTS`] are refused. More than [`MAX_FIT_POINTS`] checks are
+//! fitted on weighted bin means (`Points`, stated in a warning), so any accepted file fits
+//! in seconds.
 //!
 //! ## Transfer to other missions
 //!
@@ -177,19 +183,31 @@ pub struct LawFit {
     pub unit_stress_alphas: Vec<(&'static str, f64)>,
     /// Solver stop reason name.
     pub stop: &'static str,
+    /// Per parameter (in [`CapacityLaw::param_names`] order), whether it sits on a bound of
+    /// the fit (`β` at `n_max/20` or `2 n_max`, `z` at 0.05 or 2, `α₄` at 0.1): the data do not
+    /// pin it.
+    pub on_bound: Vec<bool>,
 }
 
-/// Flights to the end-of-life threshold.
+/// Flights to the end-of-life threshold: every percentile is a number. A percentile whose
+/// flights do not reach the threshold within [`MAX_FLIGHTS`] (the search horizon) is given as
+/// [`MAX_FLIGHTS`] and flagged as a lower bound ([`Prediction::lower_bound`]), with a warning.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Prediction {
     /// The threshold on `SOH`.
     pub eol_soh: f64,
-    /// 10th percentile over the parameter draws (`None`: beyond [`MAX_FLIGHTS`]).
-    pub flights_p10: Option<f64>,
+    /// 10th percentile over the parameter draws.
+    pub flights_p10: f64,
     /// The chosen law at its optimum.
-    pub flights_p50: Option<f64>,
+    pub flights_p50: f64,
     /// 90th percentile over the parameter draws.
-    pub flights_p90: Option<f64>,
+    pub flights_p90: f64,
+    /// Whether P10, P50 and P90 (in that order) are lower bounds: the threshold is not reached
+    /// within [`MAX_FLIGHTS`] flights, the value given.
+    pub lower_bound: [bool; 3],
+    /// Whether P10 and P90 come from parameter draws; `false` when the chosen law has no
+    /// covariance, and they are then the P50 (with a warning).
+    pub band: bool,
 }
 
 /// The result of [`fit_capacity`].
@@ -227,11 +245,19 @@ impl ScaledShape for CapacityLaw {
     }
 }
 
-/// Least squares of `p₀ f(p, n_i) − y_i` over the data, with the analytic Jacobian.
+/// Least squares of `√w_i (p₀ f(p, n_i) − y_i)` over the data (unit weights when `w` is `None`),
+/// with the analytic Jacobian.
 struct ScaledProblem<'a, S> {
     law: S,
     x: &'a [f64],
     y: &'a [f64],
+    w: Option<&'a [f64]>,
+}
+
+impl<S: ScaledShape> ScaledProblem<'_, S> {
+    fn root_weight(&self, i: usize) -> f64 {
+        self.w.map_or(1.0, |w| w[i].sqrt())
+    }
 }
 
 impl<S: ScaledShape> Problem for ScaledProblem<'_, S> {
@@ -239,21 +265,180 @@ impl<S: ScaledShape> Problem for ScaledProblem<'_, S> {
         self.x.len()
     }
     fn residuals(&self, p: &[f64], r: &mut [f64]) {
-        for ((r, &n), &y) in r.iter_mut().zip(self.x).zip(self.y) {
-            *r = p[0] * self.law.value(p, n) - y;
+        for (i, ((r, &n), &y)) in r.iter_mut().zip(self.x).zip(self.y).enumerate() {
+            *r = (p[0] * self.law.value(p, n) - y) * self.root_weight(i);
         }
     }
     fn jacobian(&self, p: &[f64], jac: &mut DMatrix<f64>) -> bool {
         let mut d = [0.0; 4];
         for (i, &n) in self.x.iter().enumerate() {
+            let rw = self.root_weight(i);
             self.law.grad(p, n, &mut d);
-            jac[(i, 0)] = self.law.value(p, n);
+            jac[(i, 0)] = self.law.value(p, n) * rw;
             for k in 1..p.len() {
-                jac[(i, k)] = p[0] * d[k];
+                jac[(i, k)] = p[0] * d[k] * rw;
             }
         }
         true
     }
+}
+
+/// Most points a law is fitted to point by point; above, to [`MAX_FIT_POINTS`] bin means.
+pub const MAX_FIT_POINTS: usize = 2000;
+
+/// The points the least squares runs on: the measurements, or, for more than
+/// [`MAX_FIT_POINTS`] of them, the means `(n̄_b, ȳ_b)` of at most [`MAX_FIT_POINTS`] bins of
+/// consecutive measurements, weighted by their counts `c_b`.
+///
+/// A bin starting at `n_lo` holds the measurements up to `n_lo (1 + ρ)` (a single one when
+/// none other is that close), `ρ` the smallest relative width that needs at most
+/// [`MAX_FIT_POINTS`] bins (0.7 % for 10⁶ checks one flight apart). Within a bin every law is
+/// nearly straight, so the law at the bin mean is the bin mean of the law to second order
+/// (`√n`: a relative error of `ρ²/96`), and weighted least squares on the bin means,
+/// `Σ c_b (p₀ f(n̄_b) − ȳ_b)²`, differs from `Σ_i (p₀ f(n_i) − y_i)²` by a constant plus terms of
+/// that order: the optimum is the full one. The statistics (RMSE, σ², AIC, BIC) are taken over
+/// every measurement at that optimum and the covariance is `σ² (JᵀWJ)⁻¹` (`JᵀWJ ≈ JᵀJ` of the
+/// full data). Real series (tens to hundreds of checks) are fitted point by point; the bins make
+/// 10⁶ rows a matter of seconds (each Levenberg–Marquardt step on every point costs O(m)).
+struct Points {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    w: Option<Vec<f64>>,
+}
+
+/// The number of bins of relative width `rho` over the increasing `x` (see [`Points`]).
+fn bin_ends(x: &[f64], rho: f64, mut each: impl FnMut(usize, usize)) -> usize {
+    let (m, mut lo, mut count) = (x.len(), 0, 0);
+    while lo < m {
+        let limit = x[lo] + rho * x[lo].abs();
+        let mut hi = lo + 1;
+        while hi < m && x[hi] <= limit {
+            hi += 1;
+        }
+        each(lo, hi);
+        count += 1;
+        lo = hi;
+    }
+    count
+}
+
+impl Points {
+    fn new(x: &[f64], y: &[f64]) -> Self {
+        Self::binned_above(x, y, MAX_FIT_POINTS)
+    }
+
+    /// The points, in at most `bins` bins when there are more than `bins`.
+    fn binned_above(x: &[f64], y: &[f64], bins: usize) -> Self {
+        let m = x.len();
+        if m <= bins {
+            return Self {
+                x: x.to_vec(),
+                y: y.to_vec(),
+                w: None,
+            };
+        }
+        // the smallest relative width with at most `bins` bins, by bisection
+        let mut hi = 1.0;
+        while bin_ends(x, hi, |_, _| {}) > bins {
+            hi *= 2.0;
+        }
+        let mut lo = 0.0;
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if bin_ends(x, mid, |_, _| {}) > bins {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let (mut bx, mut by, mut bw) = (Vec::new(), Vec::new(), Vec::new());
+        bin_ends(x, hi, |a, b| {
+            let c = (b - a) as f64;
+            bx.push(x[a..b].iter().sum::<f64>() / c);
+            by.push(y[a..b].iter().sum::<f64>() / c);
+            bw.push(c);
+        });
+        Self {
+            x: bx,
+            y: by,
+            w: Some(bw),
+        }
+    }
+
+    fn problem<S: ScaledShape>(&self, law: S) -> ScaledProblem<'_, S> {
+        ScaledProblem {
+            law,
+            x: &self.x,
+            y: &self.y,
+            w: self.w.as_deref(),
+        }
+    }
+
+    /// The warning of a binned fit, if it is one.
+    fn warning(&self, m: usize, what: &str) -> Option<String> {
+        self.w.as_ref().map(|_| {
+            format!(
+                "{m} {what}: the laws are fitted to the means of {} bins of consecutive {what}, weighted by their counts (the full least squares to second order in the bins' width); RMSE, AIC, BIC and standard errors are over all {m}",
+                self.x.len()
+            )
+        })
+    }
+}
+
+/// The statistics of a fitted law over every measurement `(x, y)`: sum of squares, RMSE,
+/// AIC and BIC with `k` parameters, rank, covariance and standard errors.
+struct Stats {
+    rms: f64,
+    aic: f64,
+    bic: f64,
+    rank: usize,
+    covariance: Option<DMatrix<f64>>,
+    std_errors: Option<Vec<f64>>,
+}
+
+impl Stats {
+    fn new<S: ScaledShape>(law: S, f: &crate::Fit, pts: &Points, x: &[f64], y: &[f64]) -> Self {
+        let k = f.params.len();
+        let m = x.len();
+        let (sse, rank, covariance) = if pts.w.is_none() {
+            (f.sse, f.rank, f.covariance.clone())
+        } else {
+            let sse: f64 = x
+                .iter()
+                .zip(y)
+                .map(|(&n, &y)| (f.params[0] * law.value(&f.params, n) - y).powi(2))
+                .sum();
+            let problem = pts.problem(law);
+            let mut jac = DMatrix::zeros(pts.x.len(), k);
+            problem.jacobian(&f.params, &mut jac);
+            let (rank, cov) = if m > k {
+                crate::covariance_with(&jac, sse / (m - k) as f64, 1e-10)
+            } else {
+                (f.rank, None)
+            };
+            (sse, rank, cov)
+        };
+        let std_errors = covariance
+            .as_ref()
+            .map(|cv| (0..k).map(|i| cv[(i, i)].max(0.0).sqrt()).collect());
+        let mf = m as f64;
+        let mse = (sse / mf).max(f64::MIN_POSITIVE * 1e10);
+        Self {
+            rms: (sse / mf).sqrt(),
+            aic: mf * mse.ln() + 2.0 * k as f64,
+            bic: mf * mse.ln() + k as f64 * mf.ln(),
+            rank,
+            covariance,
+            std_errors,
+        }
+    }
+}
+
+/// The law of lowest BIC among `keys` `(determined, bic)`, determined parameters first.
+fn lowest_bic(keys: impl Iterator<Item = (bool, f64)>) -> Option<usize> {
+    keys.enumerate()
+        .min_by(|(_, a), (_, b)| (!a.0).cmp(&!b.0).then(a.1.total_cmp(&b.1)))
+        .map(|(k, _)| k)
 }
 
 /// The first `n` in `[0, MAX_FLIGHTS]` with `SOH(n) ≤ eol`, if any.
@@ -312,12 +497,8 @@ impl SplitMix {
 }
 
 /// The best fit of `law` over its starts, with its bounds `(lower, upper)`.
-fn fit_law(
-    law: CapacityLaw,
-    x: &[f64],
-    y: &[f64],
-    n_max: f64,
-) -> Option<(crate::Fit, Vec<f64>, Vec<f64>)> {
+fn fit_law(law: CapacityLaw, pts: &Points, n_max: f64) -> Option<(crate::Fit, Vec<f64>, Vec<f64>)> {
+    let y = &pts.y;
     let q0 = y[0];
     let inf = f64::INFINITY;
     let (lower, upper, starts): (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) = match law {
@@ -362,7 +543,7 @@ fn fit_law(
         .bounds(lower.clone(), upper.clone())
         .build()
         .ok()?;
-    let problem = ScaledProblem { law, x, y };
+    let problem = pts.problem(law);
     starts
         .iter()
         .filter_map(|s| solver.minimize(&problem, s).ok())
@@ -376,13 +557,47 @@ fn fit_law(
 ///
 /// # Errors
 /// Fewer than 3 points, lengths that differ, non-finite or negative values, flight counts that
-/// do not increase strictly, capacities that are not positive, options out of range, or no law
-/// that could be fitted (each naming the point, 1-based).
+/// do not increase strictly or exceed [`MAX_FLIGHTS`], capacities that are not positive,
+/// options out of range, or no law that could be fitted (each naming the point, 1-based).
 pub fn fit_capacity(
     flights: &[f64],
     capacity_ah: &[f64],
     options: &FadeFitOptions,
 ) -> Result<FadeFit, FitError> {
+    check_capacity_inputs(flights, capacity_ah, options)?;
+    let m = flights.len();
+    let n_max = flights[m - 1];
+    let pts = Points::new(flights, capacity_ah);
+    let mut warnings: Vec<String> = pts.warning(m, "capacity checks").into_iter().collect();
+    let mut laws = Vec::new();
+    for law in CapacityLaw::ALL {
+        match fit_one(law, &pts, (flights, capacity_ah), n_max, options.stress) {
+            Ok((fit, w)) => {
+                warnings.extend(w);
+                laws.push(fit);
+            }
+            Err(w) => warnings.push(w),
+        }
+    }
+    let chosen = lowest_bic(laws.iter().map(|l| (l.std_errors.is_some(), l.bic)))
+        .ok_or_else(|| FitError::Problem("no capacity law could be fitted to the data".into()))?;
+    let prediction = predict(&laws[chosen], options, n_max, &mut warnings);
+    Ok(FadeFit {
+        laws,
+        chosen,
+        prediction,
+        warnings,
+        flights_range: [flights[0], n_max],
+        points: m,
+    })
+}
+
+/// The inputs of [`fit_capacity`], checked.
+fn check_capacity_inputs(
+    flights: &[f64],
+    capacity_ah: &[f64],
+    options: &FadeFitOptions,
+) -> Result<(), FitError> {
     let bad = |m: String| Err(FitError::Problem(m));
     if flights.len() != capacity_ah.len() {
         return bad(format!(
@@ -408,96 +623,108 @@ pub fn fit_capacity(
         return bad(format!("draws = {}: expected 100..=100000", options.draws));
     }
     check_points(flights, capacity_ah, "capacity", "Ah")?;
-    let n_max = flights[m - 1];
-    if n_max <= 0.0 {
+    if flights[m - 1] <= 0.0 {
         return bad("the flight counts span no flights".into());
     }
+    Ok(())
+}
+
+/// One law fitted to `pts`, with its statistics over every check `data` and its warnings
+/// (parameters on a bound, undetermined parameters); `Err` with the warning of a law skipped
+/// or not converged.
+fn fit_one(
+    law: CapacityLaw,
+    pts: &Points,
+    data: (&[f64], &[f64]),
+    n_max: f64,
+    stress: Option<f64>,
+) -> Result<(LawFit, Vec<String>), String> {
+    let m = data.0.len();
+    let k = law.param_names().len();
+    if m <= k {
+        return Err(format!(
+            "{}: skipped, {m} points cannot determine {k} parameters with a residual",
+            law.name()
+        ));
+    }
+    let Some((f, lower, upper)) = fit_law(law, pts, n_max) else {
+        return Err(format!("{}: the fit did not converge", law.name()));
+    };
     let mut warnings = Vec::new();
-    let mut laws = Vec::new();
-    for law in CapacityLaw::ALL {
-        let k = law.param_names().len();
-        if m <= k {
+    let mut on_bound = vec![false; k];
+    for (i, name) in law.param_names().iter().enumerate().skip(1) {
+        let (v, lo, hi) = (f.params[i], lower[i], upper[i]);
+        let on = if hi.is_finite() && v >= hi * (1.0 - 1e-9) {
+            Some(hi)
+        } else if lo > 0.0 && v <= lo * (1.0 + 1e-9) {
+            Some(lo)
+        } else {
+            None
+        };
+        if let Some(b) = on {
+            on_bound[i] = true;
             warnings.push(format!(
-                "{}: skipped, {m} points cannot determine {k} parameters with a residual",
+                "{}: {name} = {v:.6e} sits on its bound {b:.6e}: the data do not pin it",
                 law.name()
             ));
-            continue;
         }
-        let Some((f, lower, upper)) = fit_law(law, flights, capacity_ah, n_max) else {
-            warnings.push(format!("{}: the fit did not converge", law.name()));
-            continue;
-        };
-        for (i, name) in law.param_names().iter().enumerate().skip(1) {
-            let (v, lo, hi) = (f.params[i], lower[i], upper[i]);
-            let on = if hi.is_finite() && v >= hi * (1.0 - 1e-9) {
-                Some(hi)
-            } else if lo > 0.0 && v <= lo * (1.0 + 1e-9) {
-                Some(lo)
-            } else {
-                None
-            };
-            if let Some(b) = on {
-                warnings.push(format!(
-                    "{}: {name} = {v:.6e} sits on its bound {b:.6e}: the data do not pin it",
-                    law.name()
-                ));
-            }
-        }
-        let mf = m as f64;
-        let mse = (f.sse / mf).max(f64::MIN_POSITIVE * 1e10);
-        let aic = mf * mse.ln() + 2.0 * k as f64;
-        let bic = mf * mse.ln() + k as f64 * mf.ln();
-        if f.std_errors.is_none() {
-            warnings.push(format!(
-                "{}: the data do not determine all {k} parameters (rank {}): no standard errors",
-                law.name(),
-                f.rank
-            ));
-        }
-        let unit_stress_alphas = match options.stress {
-            Some(s) => law
-                .alpha_indices()
-                .iter()
-                .map(|&i| (law.param_names()[i], f.params[i] / s))
-                .collect(),
-            None => Vec::new(),
-        };
-        laws.push(LawFit {
+    }
+    let st = Stats::new(law, &f, pts, data.0, data.1);
+    if st.std_errors.is_none() {
+        warnings.push(format!(
+            "{}: the data do not determine all {k} parameters (rank {}): no standard errors",
+            law.name(),
+            st.rank
+        ));
+    }
+    let unit_stress_alphas = match stress {
+        Some(s) => law
+            .alpha_indices()
+            .iter()
+            .map(|&i| (law.param_names()[i], f.params[i] / s))
+            .collect(),
+        None => Vec::new(),
+    };
+    Ok((
+        LawFit {
             law,
             params: f.params.clone(),
-            std_errors: f.std_errors.clone(),
-            covariance: f.covariance.clone(),
-            rank: f.rank,
-            rmse_ah: f.rms,
-            aic,
-            bic,
+            std_errors: st.std_errors,
+            covariance: st.covariance,
+            rank: st.rank,
+            rmse_ah: st.rms,
+            aic: st.aic,
+            bic: st.bic,
             unit_stress_alphas,
             stop: f.stop.as_str(),
-        });
-    }
-    if laws.is_empty() {
-        return bad("no capacity law could be fitted to the data".into());
-    }
-    // lowest BIC, laws with determined parameters first
-    let chosen = (0..laws.len())
-        .min_by(|&a, &b| {
-            let key = |i: usize| (laws[i].std_errors.is_none(), laws[i].bic);
-            let (ka, kb) = (key(a), key(b));
-            ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
-        })
-        .expect("at least one law");
-    let best = &laws[chosen];
+            on_bound,
+        },
+        warnings,
+    ))
+}
+
+/// The flights to the threshold by `best`: P50 at its optimum, P10–P90 over parameter draws,
+/// each a lower bound at [`MAX_FLIGHTS`] when it does not reach the threshold (with a warning).
+fn predict(
+    best: &LawFit,
+    options: &FadeFitOptions,
+    n_max: f64,
+    warnings: &mut Vec<String>,
+) -> Prediction {
     let p50 = flights_to(best.law, &best.params, options.eol_soh);
-    let (p10, p90) = match &best.covariance {
-        Some(cov) => band(best, cov, options),
-        None => {
-            warnings.push(format!(
-                "{}: no parameter covariance, so no P10–P90 band",
-                best.law.name()
-            ));
-            (None, None)
-        }
+    let (p10, p90, band) = match &best.covariance {
+        Some(cov) => match self::band(best, cov, options) {
+            Some((p10, p90)) => (p10, p90, true),
+            None => (p50, p50, false),
+        },
+        None => (p50, p50, false),
     };
+    if !band {
+        warnings.push(format!(
+            "{}: no parameter covariance, so no P10–P90 band: P10 and P90 are given as the P50",
+            best.law.name()
+        ));
+    }
     if let Some(n) = p50
         && n > 2.0 * n_max
     {
@@ -505,40 +732,41 @@ pub fn fit_capacity(
             "the end of life at {n:.0} flights is more than twice the last capacity check ({n_max:.0} flights): an extrapolation"
         ));
     }
-    if p50.is_none() {
-        warnings.push(format!(
-            "{} does not reach SOH {} within {MAX_FLIGHTS:e} flights",
-            best.law.name(),
-            options.eol_soh
-        ));
+    let lower_bound = [p10.is_none(), p50.is_none(), p90.is_none()];
+    for (name, lb) in ["P10", "P50", "P90"].iter().zip(lower_bound) {
+        if lb && (band || *name == "P50") {
+            warnings.push(format!(
+                "{}: the {name} flights to SOH {} are beyond the search horizon of {MAX_FLIGHTS:e} flights: {MAX_FLIGHTS:e} is given as a lower bound",
+                best.law.name(),
+                options.eol_soh
+            ));
+        }
     }
-    Ok(FadeFit {
-        laws,
-        chosen,
-        prediction: Prediction {
-            eol_soh: options.eol_soh,
-            flights_p10: p10,
-            flights_p50: p50,
-            flights_p90: p90,
-        },
-        warnings,
-        flights_range: [flights[0], n_max],
-        points: m,
-    })
+    Prediction {
+        eol_soh: options.eol_soh,
+        flights_p10: p10.unwrap_or(MAX_FLIGHTS),
+        flights_p50: p50.unwrap_or(MAX_FLIGHTS),
+        flights_p90: p90.unwrap_or(MAX_FLIGHTS),
+        lower_bound,
+        band,
+    }
 }
 
-/// P10 and P90 of the flights to the threshold over parameter draws from `N(p̂, cov)`.
-fn band(best: &LawFit, cov: &DMatrix<f64>, options: &FadeFitOptions) -> (Option<f64>, Option<f64>) {
+/// P10 and P90 of the flights to the threshold over parameter draws from `N(p̂, cov)` (`None`
+/// inside: beyond [`MAX_FLIGHTS`]); `None` when the covariance has no Cholesky factor.
+#[allow(clippy::type_complexity)]
+fn band(
+    best: &LawFit,
+    cov: &DMatrix<f64>,
+    options: &FadeFitOptions,
+) -> Option<(Option<f64>, Option<f64>)> {
     let k = best.params.len();
     // a tiny ridge keeps the Cholesky factor of a near-singular covariance
     let mut c = cov.clone();
     for i in 0..k {
         c[(i, i)] += 1e-300_f64.max(1e-14 * cov[(i, i)].abs());
     }
-    let Some(chol) = c.cholesky() else {
-        return (None, None);
-    };
-    let l = chol.l();
+    let l = c.cholesky()?.l();
     let mut rng = SplitMix(options.seed);
     let mut u = vec![0.0; k];
     let mut p = vec![0.0; k];
@@ -557,7 +785,16 @@ fn band(best: &LawFit, cov: &DMatrix<f64>, options: &FadeFitOptions) -> (Option<
         let v = out[((out.len() - 1) as f64 * f).round() as usize];
         v.is_finite().then_some(v)
     };
-    (q(0.1), q(0.9))
+    Some((q(0.1), q(0.9)))
+}
+
+/// A number for a message, short whatever its size (`1e300`, not 301 digits).
+pub(crate) fn short(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }
 
 /// The data's per-flight stress, when given, in `(0, 1000]`.
@@ -580,6 +817,13 @@ fn check_points(flights: &[f64], values: &[f64], what: &str, unit: &str) -> Resu
             return bad(format!(
                 "point {}: flights {x} must be a finite number >= 0",
                 k + 1
+            ));
+        }
+        if x > MAX_FLIGHTS {
+            return bad(format!(
+                "point {}: flights {} is above the accepted {MAX_FLIGHTS:e} (the cycle cap of a life)",
+                k + 1,
+                crate::fade::short(x)
             ));
         }
         if !(y.is_finite() && y > 0.0) {
@@ -754,7 +998,11 @@ pub fn fit_resistance(
             vec![f64::INFINITY, f64::INFINITY, z_hi],
         )
         .build()?;
-    let mut warnings = Vec::new();
+    let pts = Points::new(flights, resistance_ohm);
+    let mut warnings: Vec<String> = pts
+        .warning(m, "resistance measurements")
+        .into_iter()
+        .collect();
     let mut laws = Vec::new();
     let (y0, y1) = (resistance_ohm[0], resistance_ohm[m - 1]);
     for law in ResistanceGrowth::ALL {
@@ -776,11 +1024,7 @@ pub fn fit_resistance(
             ResistanceGrowth::Power => (&three, &start3[..]),
             _ => (&two, &start3[..2]),
         };
-        let problem = ScaledProblem {
-            law,
-            x: flights,
-            y: resistance_ohm,
-        };
+        let problem = pts.problem(law);
         let Some(f) = solver
             .minimize(&problem, start)
             .ok()
@@ -798,37 +1042,28 @@ pub fn fit_resistance(
                 law.name()
             ));
         }
-        if f.std_errors.is_none() {
+        let st = Stats::new(law, &f, &pts, flights, resistance_ohm);
+        if st.std_errors.is_none() {
             warnings.push(format!(
                 "resistance {}: the data do not determine both parameters (rank {}): no standard errors",
                 law.name(),
-                f.rank
+                st.rank
             ));
         }
-        let mf = m as f64;
-        let mse = (f.sse / mf).max(f64::MIN_POSITIVE * 1e10);
         laws.push(ResistanceLawFit {
             law,
             alpha_unit_stress: stress.map(|s| f.params[1] / s),
             params: f.params.clone(),
-            std_errors: f.std_errors.clone(),
-            rank: f.rank,
-            rmse_ohm: f.rms,
-            aic: mf * mse.ln() + 2.0 * k as f64,
-            bic: mf * mse.ln() + k as f64 * mf.ln(),
+            std_errors: st.std_errors,
+            rank: st.rank,
+            rmse_ohm: st.rms,
+            aic: st.aic,
+            bic: st.bic,
             stop: f.stop.as_str(),
         });
     }
-    if laws.is_empty() {
-        return bad("no resistance law could be fitted to the data".into());
-    }
-    let chosen = (0..laws.len())
-        .min_by(|&a, &b| {
-            let key = |i: usize| (laws[i].std_errors.is_none(), laws[i].bic);
-            let (ka, kb) = (key(a), key(b));
-            ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1))
-        })
-        .expect("at least one law");
+    let chosen = lowest_bic(laws.iter().map(|l| (l.std_errors.is_some(), l.bic)))
+        .ok_or_else(|| FitError::Problem("no resistance law could be fitted to the data".into()))?;
     Ok(ResistanceFit {
         laws,
         chosen,
@@ -836,4 +1071,89 @@ pub fn fit_resistance(
         flights_range: [flights[0], n_max],
         points: m,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `Q = 3 (1 − 0.004 √n)` with ±2 mAh of deterministic noise at `m` checks one flight apart.
+    fn sqrt_checks(m: usize) -> (Vec<f64>, Vec<f64>) {
+        let x: Vec<f64> = (0..m).map(|k| k as f64).collect();
+        let y = x
+            .iter()
+            .enumerate()
+            .map(|(k, n)| {
+                3.0 * (1.0 - 0.004 * n.sqrt())
+                    + 0.002 * (((k * 7919 + 13) % 101) as f64 / 50.0 - 1.0)
+            })
+            .collect();
+        (x, y)
+    }
+
+    #[test]
+    fn the_fit_of_bin_means_is_the_full_fit() {
+        let (x, y) = sqrt_checks(5000);
+        let n_max = x[x.len() - 1];
+        for law in [CapacityLaw::Sqrt, CapacityLaw::Power] {
+            let full = Points::binned_above(&x, &y, usize::MAX);
+            let bins = Points::binned_above(&x, &y, 500);
+            assert!(full.w.is_none() && bins.x.len() == 500);
+            let (f_full, ..) = fit_law(law, &full, n_max).unwrap();
+            let (f_bins, ..) = fit_law(law, &bins, n_max).unwrap();
+            let s_full = Stats::new(law, &f_full, &full, &x, &y);
+            let s_bins = Stats::new(law, &f_bins, &bins, &x, &y);
+            let se = s_full.std_errors.as_ref().unwrap();
+            let se_b = s_bins.std_errors.as_ref().unwrap();
+            for k in 0..f_full.params.len() {
+                // the optimum within a tenth of a standard error, the standard errors within 2 %
+                assert!(
+                    (f_bins.params[k] - f_full.params[k]).abs() < 0.1 * se[k],
+                    "{law:?} {k}: {:?} vs {:?} (se {se:?})",
+                    f_bins.params,
+                    f_full.params
+                );
+                assert!((se_b[k] / se[k] - 1.0).abs() < 0.02, "{se_b:?} vs {se:?}");
+            }
+            assert!((s_bins.rms / s_full.rms - 1.0).abs() < 1e-3);
+            assert!((s_bins.bic - s_full.bic).abs() < 1e-2 * s_full.bic.abs());
+        }
+    }
+
+    #[test]
+    fn g4_many_checks_are_fitted_on_bins_and_say_so() {
+        let (x, y) = sqrt_checks(MAX_FIT_POINTS + 1);
+        let f = fit_capacity(&x, &y, &FadeFitOptions::default()).unwrap();
+        assert!(
+            f.warnings[0]
+                .starts_with("2001 capacity checks: the laws are fitted to the means of 2000 bins"),
+            "{:?}",
+            f.warnings
+        );
+        assert_eq!(f.laws[f.chosen].law, CapacityLaw::Sqrt, "{:?}", f.laws);
+        let (x, y) = sqrt_checks(MAX_FIT_POINTS);
+        let f = fit_capacity(&x, &y, &FadeFitOptions::default()).unwrap();
+        assert!(
+            !f.warnings.iter().any(|w| w.contains("bins")),
+            "{:?}",
+            f.warnings
+        );
+    }
+
+    #[test]
+    fn g4_a_flight_count_beyond_the_horizon_is_refused() {
+        let o = FadeFitOptions::default();
+        let e = fit_capacity(&[0.0, 50.0, 1e300], &[3.0, 2.9, 2.8], &o)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "point 3: flights 1e300 is above the accepted 1e8 (the cycle cap of a life)"
+        );
+        assert!(fit_capacity(&[0.0, 50.0, MAX_FLIGHTS], &[3.0, 2.9, 2.8], &o).is_ok());
+        let e = fit_resistance(&[0.0, 50.0, 2e8], &[0.03, 0.031, 0.032], None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("point 3: flights 200000000 is above"), "{e}");
+    }
 }

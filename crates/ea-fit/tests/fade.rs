@@ -25,11 +25,8 @@ fn synthetic_sqrt_law_is_recovered_and_chosen() {
     assert!(best.rmse_ah < 0.003, "{best:?}");
     // truth: SOH 0.8 at ((1 − 0.8)/α)² = 10 000 flights
     let p = &f.prediction;
-    let (p10, p50, p90) = (
-        p.flights_p10.unwrap(),
-        p.flights_p50.unwrap(),
-        p.flights_p90.unwrap(),
-    );
+    let (p10, p50, p90) = (p.flights_p10, p.flights_p50, p.flights_p90);
+    assert_eq!((p.lower_bound, p.band), ([false; 3], true), "{p:?}");
     assert!(p10 <= p50 && p50 <= p90, "{p:?}");
     assert!(p10 < 10_000.0 * 1.05 && p90 > 10_000.0 * 0.95, "{p:?}");
     assert!((p50 - 10_000.0).abs() < 0.05 * 10_000.0, "{p:?}");
@@ -60,7 +57,7 @@ fn synthetic_linear_and_power_laws_are_recovered() {
         .find(|l| l.law == CapacityLaw::Linear)
         .unwrap();
     assert!((l.params[1] - 1e-4).abs() < 1e-9, "{l:?}");
-    assert!((f.prediction.flights_p50.unwrap() - 2000.0).abs() < 1e-3);
+    assert!((f.prediction.flights_p50 - 2000.0).abs() < 1e-3);
     let pw: Vec<f64> = x.iter().map(|n| 2.5 * (1.0 - 3e-3 * n.powf(0.7))).collect();
     let f = fit_capacity(&x, &pw, &FadeFitOptions::default()).unwrap();
     let p = f.laws.iter().find(|l| l.law == CapacityLaw::Power).unwrap();
@@ -110,9 +107,18 @@ fn bad_series_are_refused() {
         "{:?}",
         f.warnings
     );
-    // a flat series never reaches the threshold: no prediction, a warning, no NaN
+    // a flat series never reaches the threshold: the horizon as a lower bound, a warning, no NaN
     let f = fit_capacity(&[0.0, 50.0, 100.0, 150.0], &[3.0, 3.0, 3.0, 3.0], &o).unwrap();
-    assert!(f.prediction.flights_p50.is_none() || f.prediction.flights_p50.unwrap() > 1e6);
+    let p = &f.prediction;
+    assert_eq!(p.flights_p50, ea_fit::fade::MAX_FLIGHTS, "{p:?}");
+    assert!(p.lower_bound[1], "{p:?}");
+    assert!(
+        f.warnings
+            .iter()
+            .any(|w| w.contains("P50 flights to SOH 0.8 are beyond the search horizon of 1e8 flights: 1e8 is given as a lower bound")),
+        "{:?}",
+        f.warnings
+    );
     assert!(flights_to(CapacityLaw::Linear, &[3.0, 0.0], 0.8).is_none());
 }
 
@@ -156,12 +162,9 @@ fn vah01_capacity_checks() {
     assert!((sqrt.params[0] - 3.09).abs() < 0.05, "{sqrt:?}");
     // 81.5 % at 829 missions, measured: 80 % must come later, within a few hundred missions
     let p = &f.prediction;
-    let p50 = p.flights_p50.unwrap();
+    let p50 = p.flights_p50;
     assert!(p50 > 829.0 && p50 < 1500.0, "{p:?}");
-    assert!(
-        p.flights_p10.unwrap() <= p50 && p50 <= p.flights_p90.unwrap(),
-        "{p:?}"
-    );
+    assert!(p.flights_p10 <= p50 && p50 <= p.flights_p90, "{p:?}");
     // fitted on the first 30 % of the checks (6 of 18), the sqrt law predicts the last one
     let f30 = fit_capacity(&x[..6], &y[..6], &FadeFitOptions::default()).unwrap();
     let s30 = f30

@@ -14,7 +14,9 @@
 //! * [`warnings`] — the studies' warnings, worded once for the CLI and Python;
 //! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line;
 //! * [`discharge`] — the fit of a Traub cell (on `ea-fit`); the curve and cell files live in
-//!   `ea-io` and are re-exported there.
+//!   `ea-io` and are re-exported there; [`record_fit`] — the same from any discharge records;
+//! * [`fade_fit`] — capacity-fade and resistance-growth laws fitted to checks, and the fitted
+//!   `[[fade]]` block as a `FadeSpec`.
 //!
 //! Parallelism is across lifetimes, never inside one: each lifetime is a short sequential,
 //! allocation-free loop in `ea-model`.
@@ -43,6 +45,7 @@ pub mod charge_fit;
 pub mod config;
 pub mod discharge;
 pub mod error;
+pub mod fade_fit;
 pub mod lifetime;
 pub mod montecarlo;
 pub mod optimize;
@@ -66,5 +69,12 @@ mod tests {
             ea_fit::fade::POWER_Z_RANGE,
             ea_model::resistance::POWER_Z_RANGE
         );
+    }
+
+    #[test]
+    fn the_fits_search_horizon_is_the_cycle_cap() {
+        let cap = ea_model::lifetime::MAX_CYCLES_LIMIT as f64;
+        assert_eq!(ea_fit::fade::MAX_FLIGHTS, cap);
+        assert_eq!(ea_io::capacity::MAX_FLIGHTS, cap);
     }
 }
