@@ -514,3 +514,29 @@ fn f22_echoed_values_are_truncated() {
     usage_error_of(&o, "is not a number");
     assert!(o.stderr.len() < 300, "{} bytes", o.stderr.len());
 }
+
+/// The fit's warnings are the library's list in the cell (`warnings`, what Python raises), and
+/// the CLI prints exactly those words, one `warning:` line each, in every format (issue 18).
+#[test]
+fn the_fit_warnings_are_the_cells_word_for_word() {
+    let f = data("constant_current.csv");
+    for format in ["json", "table"] {
+        let o = eaplan(&["discharge", "fit", "--curves", &f, "--format", format]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let printed: Vec<String> = String::from_utf8(o.stderr)
+            .unwrap()
+            .lines()
+            .map(|l| l.strip_prefix("warning: ").unwrap().to_string())
+            .collect();
+        let cell: serde_json::Value =
+            serde_json::from_str(&ok(&["discharge", "fit", "--curves", &f])).unwrap();
+        let listed: Vec<String> = cell["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_str().unwrap().to_string())
+            .collect();
+        assert_eq!(listed.len(), 3, "{listed:?}");
+        assert_eq!(printed, listed, "{format}");
+    }
+}

@@ -159,8 +159,9 @@ pub fn run(a: &Args) -> Result<String, CliError> {
     }
 }
 
+/// The exit code by the library's error class, the message as the library words it.
 fn discharge_err(e: DischargeError) -> CliError {
-    CliError::usage(e.to_string())
+    ea_sweep::Error::from(e).into()
 }
 
 /// Records the library's fit warnings, word for word: printed on stderr, one `warning: …` line
