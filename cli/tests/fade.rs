@@ -733,10 +733,27 @@ fn the_prediction_always_carries_p10_p50_p90() {
                 "flights_p50_is_lower_bound",
                 "flights_p90_is_lower_bound",
                 "band",
-                "horizon_flights"
+                "horizon_flights",
+                "evidence",
+                "per_law"
             ],
             "{name}"
         );
+        assert_eq!(p["evidence"], "schwarz-weights");
+        let per_law = p["per_law"].as_array().unwrap();
+        assert_eq!(per_law.len(), v["laws"].as_array().unwrap().len());
+        let total: f64 = per_law.iter().map(|l| l["weight"].as_f64().unwrap()).sum();
+        assert!((total - 1.0).abs() < 1e-12, "{total}");
+        for l in per_law {
+            for k in [
+                "flights_at_optimum",
+                "flights_p10",
+                "flights_p50",
+                "flights_p90",
+            ] {
+                assert!(l[k].as_f64().unwrap() >= 0.0, "{name}: {l}");
+            }
+        }
         for k in ["flights_p10", "flights_p50", "flights_p90"] {
             assert!(p[k].as_f64().unwrap() > 0.0, "{name}: {k}");
         }

@@ -310,8 +310,16 @@ fn readme_quotes_what_the_fits_print() {
             .unwrap();
         let p = &v["prediction"];
         let f = |k: &str| p[k].as_f64().unwrap();
+        let weight = p["per_law"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["law"] == chosen)
+            .unwrap()["weight"]
+            .as_f64()
+            .unwrap();
         quotes.push(format!(
-            "the {chosen} law wins (z = {:.2}, RMSE {:.1} mAh) and predicts {:.0} flights to SOH 0.8 (P10 {:.0}, P90 {:.0})",
+            "the {chosen} law wins (z = {:.2}, RMSE {:.1} mAh) and predicts {:.0} flights to SOH 0.8 (P10 {:.0}, P90 {:.0}): its Schwarz weight is {weight:.2}",
             law["params"]["z"].as_f64().unwrap_or(f64::NAN),
             law["rmse"].as_f64().unwrap() * 1e3,
             f("flights_p50"),

@@ -127,6 +127,10 @@ struct LawRow {
     rmse_mah: f64,
     aic: f64,
     bic: f64,
+    /// The law's weight in the prediction's mixture.
+    weight: f64,
+    /// Its own P10–P50–P90 flights to the threshold (`-` without a band).
+    flights_p10_p50_p90: String,
 }
 
 fn fmt_params(l: &LawFit, v: &[f64]) -> String {
@@ -271,10 +275,23 @@ fn capacity_table(f: &FadeFit) -> Result<String, CliError> {
             rmse_mah: l.rmse_ah * 1000.0,
             aic: l.aic,
             bic: l.bic,
+            weight: f.prediction.per_law[k].weight,
+            flights_p10_p50_p90: f.prediction.per_law[k].percentiles.map_or_else(
+                || "-".into(),
+                |q| {
+                    q.map(|v| {
+                        v.map_or_else(
+                            || format!(">{:e}", ea_fit::fade::MAX_FLIGHTS),
+                            |v| format!("{v:.0}"),
+                        )
+                    })
+                    .join("–")
+                },
+            ),
         })
         .collect();
     let mut s = format!(
-        "Capacity law {} (lowest BIC of {} laws, {} checks over flights {} to {}): SOH {} after {} flights (P10 {}, P90 {}).\n\n",
+        "Capacity law {} (lowest BIC of {} laws, {} checks over flights {} to {}): SOH {} after {} flights (P10 {}, P90 {}), the mixture of the laws by their {}.\n\n",
         chosen.law.name(),
         f.laws.len(),
         f.points,
@@ -284,6 +301,11 @@ fn capacity_table(f: &FadeFit) -> Result<String, CliError> {
         flights(f.prediction.flights_p50, f.prediction.lower_bound[1]),
         flights(f.prediction.flights_p10, f.prediction.lower_bound[0]),
         flights(f.prediction.flights_p90, f.prediction.lower_bound[2]),
+        match f.prediction.evidence {
+            ea_fit::fade::Evidence::Schwarz => "Schwarz weights (BIC)",
+            ea_fit::fade::Evidence::Akaike => "Akaike weights (AIC)",
+            ea_fit::fade::Evidence::ChosenOnly => "chosen law alone",
+        },
     );
     s.push_str(&output::table(&rows)?);
     Ok(s)

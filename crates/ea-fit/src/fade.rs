@@ -26,13 +26,37 @@
 //! ```
 //!
 //! The chosen law has the lowest BIC (it penalises parameters more than AIC on these short
-//! series). The flights to `SOH = eol` come from the chosen law at its optimum (P50, the first
-//! `n` with `SOH(n) ≤ eol`, found by doubling then bisection up to [`MAX_FLIGHTS`]); the P10–P90
-//! band from [`FadeFitOptions::draws`] parameter draws `p̂ + L u`, `u ~ N(0, I)`, `LLᵀ = Cov`
-//! (a deterministic generator, so the answer is reproducible). A draw that never reaches the
-//! threshold within [`MAX_FLIGHTS`] (the search horizon, the cycle cap of a life) counts as
-//! beyond it; a percentile beyond it is given as [`MAX_FLIGHTS`], flagged as a lower bound
-//! ([`Prediction::lower_bound`]) and said in a warning: every percentile is always a number.
+//! series); it is the law of the fitted `[[fade]]` block.
+//!
+//! ## The prediction: a mixture of the laws (issue 21)
+//!
+//! The flights to `SOH = eol` (the first `n` with `SOH(n) ≤ eol`, found by doubling then
+//! bisection up to [`MAX_FLIGHTS`]) carry two uncertainties: which law, and its parameters.
+//!
+//! * **Parameters.** Each law with a covariance gives [`FadeFitOptions::draws`] parameter draws
+//!   (a deterministic generator, so the answer is reproducible): its positive scale parameters
+//!   jointly log-normal, `p̂ e^{δ}` with `Cov(δ) = Σ_ij/(p̂_i p̂_j)` (the delta method, so a draw
+//!   stays physical), the power law's exponent normal. Each draw's flights to the threshold.
+//! * **Model form.** The laws are weighed by their evidence, Schwarz weights
+//!   `w_l ∝ e^{−(BIC_l − BIC_min)/2}` (the large-sample posterior probability of each law under
+//!   equal priors, Raftery 1995; [`Evidence`] also offers Akaike weights and the chosen law
+//!   alone); a law without a covariance (its parameters not determined) gets no weight.
+//!
+//! P10/P50/P90 are the percentiles of the mixture, the laws' draws pooled with weights `w_l/D`;
+//! [`Prediction::per_law`] gives each law's own percentiles and weight. **Extrapolation** beyond
+//! the last check widens the band through both terms and nothing else: each law's parameter
+//! draws spread its flights the more the further it extrapolates, and the laws, which agree on
+//! the checks, part beyond them (a knee that the checks do not show is in no law's band).
+//!
+//! Calibration (`tests/coverage.rs`): on 2000 synthetic packs per law (12–20 checks over the
+//! first half of life, 5 mAh noise) P10–P90 holds the true life in 83.5 % (linear), 79.9 %
+//! (√n) and 77.5 % (power) of the packs, against 70.5 %, 76.4 % and 73.6 % for the chosen law
+//! alone; for the √n + exponential law 68.0 % (the chosen law alone 37.8 %), short of 80 %.
+//!
+//! A draw that never reaches the threshold within [`MAX_FLIGHTS`] (the search horizon, the
+//! cycle cap of a life) counts as beyond it; a percentile beyond it is given as [`MAX_FLIGHTS`],
+//! flagged as a lower bound ([`Prediction::lower_bound`]) and said in a warning: every percentile
+//! is always a number.
 //!
 //! Flight counts above [`MAX_FLIGHTS`] are refused. More than [`MAX_FIT_POINTS`] checks are
 //! fitted on weighted bin means (`Points`, stated in a warning), so any accepted file fits
@@ -147,6 +171,8 @@ pub struct FadeFitOptions {
     pub draws: usize,
     /// Seed of the draws.
     pub seed: u64,
+    /// How the laws are weighed in the prediction's mixture.
+    pub evidence: Evidence,
 }
 
 impl Default for FadeFitOptions {
@@ -156,6 +182,30 @@ impl Default for FadeFitOptions {
             stress: None,
             draws: 4000,
             seed: 0x5eed_fade,
+            evidence: Evidence::Schwarz,
+        }
+    }
+}
+
+/// The weights of the laws in the prediction's mixture (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Evidence {
+    /// Akaike weights, `w ∝ e^{−ΔAIC/2}` (Burnham & Anderson 2002).
+    Akaike,
+    /// Schwarz weights, `w ∝ e^{−ΔBIC/2}`, the large-sample posterior probabilities of the laws
+    /// under equal priors (Raftery 1995).
+    Schwarz,
+    /// The chosen law alone (weight 1): parameter uncertainty only, no model-form uncertainty.
+    ChosenOnly,
+}
+
+impl Evidence {
+    /// Stable name: `akaike-weights`, `schwarz-weights`, `chosen-law`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Evidence::Akaike => "akaike-weights",
+            Evidence::Schwarz => "schwarz-weights",
+            Evidence::ChosenOnly => "chosen-law",
         }
     }
 }
@@ -192,22 +242,43 @@ pub struct LawFit {
 /// Flights to the end-of-life threshold: every percentile is a number. A percentile whose
 /// flights do not reach the threshold within [`MAX_FLIGHTS`] (the search horizon) is given as
 /// [`MAX_FLIGHTS`] and flagged as a lower bound ([`Prediction::lower_bound`]), with a warning.
+///
+/// The percentiles are those of the mixture of the laws (module docs): each law's parameter
+/// draws, weighted by the law's evidence; [`Prediction::per_law`] gives each law's own.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Prediction {
     /// The threshold on `SOH`.
     pub eol_soh: f64,
-    /// 10th percentile over the parameter draws.
+    /// 10th percentile of the mixture.
     pub flights_p10: f64,
-    /// The chosen law at its optimum.
+    /// Median of the mixture.
     pub flights_p50: f64,
-    /// 90th percentile over the parameter draws.
+    /// 90th percentile of the mixture.
     pub flights_p90: f64,
     /// Whether P10, P50 and P90 (in that order) are lower bounds: the threshold is not reached
     /// within [`MAX_FLIGHTS`] flights, the value given.
     pub lower_bound: [bool; 3],
-    /// Whether P10 and P90 come from parameter draws; `false` when the chosen law has no
-    /// covariance, and they are then the P50 (with a warning).
+    /// Whether the percentiles come from parameter draws; `false` when no law has a
+    /// covariance, and they are then the chosen law at its optimum (with a warning).
     pub band: bool,
+    /// How the laws are weighed.
+    pub evidence: Evidence,
+    /// Every fitted law's own prediction and weight, in [`FadeFit::laws`] order.
+    pub per_law: Vec<LawPrediction>,
+}
+
+/// One law's flights to the threshold, and its weight in the mixture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LawPrediction {
+    /// The law.
+    pub law: CapacityLaw,
+    /// Its weight in the mixture (0 for a law without a covariance).
+    pub weight: f64,
+    /// At the optimum (`None`: beyond [`MAX_FLIGHTS`]).
+    pub flights_at_optimum: Option<f64>,
+    /// 10th, 50th and 90th percentiles over its parameter draws (`None`: beyond
+    /// [`MAX_FLIGHTS`]); `None` as a whole without a covariance.
+    pub percentiles: Option<[Option<f64>; 3]>,
 }
 
 /// The result of [`fit_capacity`].
@@ -441,11 +512,15 @@ fn lowest_bic(keys: impl Iterator<Item = (bool, f64)>) -> Option<usize> {
         .map(|(k, _)| k)
 }
 
-/// The first `n` in `[0, MAX_FLIGHTS]` with `SOH(n) ≤ eol`, if any.
+/// The first `n` in `[0, MAX_FLIGHTS]` whose capacity is at most `eol` of the law's capacity at
+/// `n = 0`, `SOH(n) ≤ eol · SOH(0)`, if any. `SOH(0) = 1` but for the √n + exponential law,
+/// whose capacity starts at `Q0 (1 − α₄)`: its end of life is measured from there, as the
+/// lifetime engine flies it (from SOH 1, losing `α₄ (e^{n/β} − 1)` to the knee).
 pub fn flights_to(law: CapacityLaw, p: &[f64], eol: f64) -> Option<f64> {
+    let threshold = eol * law.soh(p, 0.0);
     let below = |n: f64| {
         let s = law.soh(p, n);
-        s.is_nan() || s <= eol
+        s.is_nan() || s <= threshold
     };
     if below(0.0) {
         return Some(0.0);
@@ -581,7 +656,7 @@ pub fn fit_capacity(
     }
     let chosen = lowest_bic(laws.iter().map(|l| (l.std_errors.is_some(), l.bic)))
         .ok_or_else(|| FitError::Problem("no capacity law could be fitted to the data".into()))?;
-    let prediction = predict(&laws[chosen], options, n_max, &mut warnings);
+    let prediction = predict(&laws, chosen, options, n_max, &mut warnings);
     Ok(FadeFit {
         laws,
         chosen,
@@ -703,28 +778,43 @@ fn fit_one(
     ))
 }
 
-/// The flights to the threshold by `best`: P50 at its optimum, P10–P90 over parameter draws,
-/// each a lower bound at [`MAX_FLIGHTS`] when it does not reach the threshold (with a warning).
+/// The flights to the threshold (module docs): each law's parameter draws, their mixture
+/// weighted by `options.evidence`, its P10/P50/P90, each a lower bound at [`MAX_FLIGHTS`] when
+/// it does not reach the threshold (with a warning).
 fn predict(
-    best: &LawFit,
+    laws: &[LawFit],
+    chosen: usize,
     options: &FadeFitOptions,
     n_max: f64,
     warnings: &mut Vec<String>,
 ) -> Prediction {
-    let p50 = flights_to(best.law, &best.params, options.eol_soh);
-    let (p10, p90, band) = match &best.covariance {
-        Some(cov) => match self::band(best, cov, options) {
-            Some((p10, p90)) => (p10, p90, true),
-            None => (p50, p50, false),
-        },
-        None => (p50, p50, false),
-    };
-    if !band {
+    let draws: Vec<Option<Vec<f64>>> = laws.iter().map(|l| law_draws(l, options)).collect();
+    let weights = evidence_weights(laws, chosen, &draws, options.evidence);
+    let per_law: Vec<LawPrediction> = laws
+        .iter()
+        .zip(&draws)
+        .zip(&weights)
+        .map(|((l, d), &weight)| LawPrediction {
+            law: l.law,
+            weight,
+            flights_at_optimum: flights_to(l.law, &l.params, options.eol_soh),
+            percentiles: d.as_ref().map(|d| {
+                let q = |f: f64| finite(d[((d.len() - 1) as f64 * f).round() as usize]);
+                [q(0.1), q(0.5), q(0.9)]
+            }),
+        })
+        .collect();
+    let band = weights.iter().any(|&w| w > 0.0);
+    let [p10, p50, p90] = if band {
+        mixture_percentiles(&draws, &weights, [0.1, 0.5, 0.9])
+    } else {
         warnings.push(format!(
-            "{}: no parameter covariance, so no P10–P90 band: P10 and P90 are given as the P50",
-            best.law.name()
+            "no law has a parameter covariance, so no P10–P90 band: P10, P50 and P90 are the {} law at its optimum",
+            laws[chosen].law.name()
         ));
-    }
+        let p = per_law[chosen].flights_at_optimum;
+        [p, p, p]
+    };
     if let Some(n) = p50
         && n > 2.0 * n_max
     {
@@ -736,8 +826,7 @@ fn predict(
     for (name, lb) in ["P10", "P50", "P90"].iter().zip(lower_bound) {
         if lb && (band || *name == "P50") {
             warnings.push(format!(
-                "{}: the {name} flights to SOH {} are beyond the search horizon of {MAX_FLIGHTS:e} flights: {MAX_FLIGHTS:e} is given as a lower bound",
-                best.law.name(),
+                "the {name} flights to SOH {} are beyond the search horizon of {MAX_FLIGHTS:e} flights: {MAX_FLIGHTS:e} is given as a lower bound",
                 options.eol_soh
             ));
         }
@@ -749,18 +838,99 @@ fn predict(
         flights_p90: p90.unwrap_or(MAX_FLIGHTS),
         lower_bound,
         band,
+        evidence: options.evidence,
+        per_law,
     }
 }
 
-/// P10 and P90 of the flights to the threshold over parameter draws from `N(p̂, cov)` (`None`
-/// inside: beyond [`MAX_FLIGHTS`]); `None` when the covariance has no Cholesky factor.
-#[allow(clippy::type_complexity)]
-fn band(
-    best: &LawFit,
-    cov: &DMatrix<f64>,
-    options: &FadeFitOptions,
-) -> Option<(Option<f64>, Option<f64>)> {
-    let k = best.params.len();
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+/// The weights of the laws with draws: `e^{−Δ/2}` of their AIC or BIC, normalised (module
+/// docs); the chosen law alone with [`Evidence::ChosenOnly`] (or when it alone has draws).
+fn evidence_weights(
+    laws: &[LawFit],
+    chosen: usize,
+    draws: &[Option<Vec<f64>>],
+    evidence: Evidence,
+) -> Vec<f64> {
+    let criterion = |l: &LawFit| match evidence {
+        Evidence::Akaike => l.aic,
+        Evidence::Schwarz | Evidence::ChosenOnly => l.bic,
+    };
+    let with: Vec<usize> = (0..laws.len()).filter(|&i| draws[i].is_some()).collect();
+    let mut w = vec![0.0; laws.len()];
+    if evidence == Evidence::ChosenOnly {
+        if draws[chosen].is_some() {
+            w[chosen] = 1.0;
+        }
+        return w;
+    }
+    let best = with
+        .iter()
+        .map(|&i| criterion(&laws[i]))
+        .fold(f64::INFINITY, f64::min);
+    for &i in &with {
+        w[i] = (-(criterion(&laws[i]) - best) / 2.0).exp();
+    }
+    let total: f64 = w.iter().sum();
+    if total > 0.0 {
+        for v in &mut w {
+            *v /= total;
+        }
+    }
+    w
+}
+
+/// The percentiles `qs` of the mixture of the sorted draws of each law (∞: beyond
+/// [`MAX_FLIGHTS`]) with the laws' weights: the weighted empirical distribution, each draw of
+/// law `l` carrying `w_l / D_l` (`None`: beyond [`MAX_FLIGHTS`]).
+fn mixture_percentiles<const N: usize>(
+    draws: &[Option<Vec<f64>>],
+    weights: &[f64],
+    qs: [f64; N],
+) -> [Option<f64>; N] {
+    let mut pooled: Vec<(f64, f64)> = draws
+        .iter()
+        .zip(weights)
+        .filter(|(_, w)| **w > 0.0)
+        .filter_map(|(d, &w)| d.as_ref().map(|d| (d, w)))
+        .flat_map(|(d, w)| {
+            let each = w / d.len() as f64;
+            d.iter().map(move |&v| (v, each))
+        })
+        .collect();
+    pooled.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = pooled.iter().map(|p| p.1).sum();
+    qs.map(|q| {
+        let mut acc = 0.0;
+        for &(v, w) in &pooled {
+            acc += w;
+            if acc >= q * total {
+                return finite(v);
+            }
+        }
+        pooled.last().and_then(|p| finite(p.0))
+    })
+}
+
+/// The sorted flights to the threshold over `options.draws` parameter draws (∞: beyond
+/// [`MAX_FLIGHTS`]); `None` without a covariance or a Cholesky factor of it. A positive
+/// scale parameter (`Q0`, `α`, `α₄`, `β`) is drawn log-normal, `p̂ e^{δ}`; the power law's
+/// exponent `z` and a parameter at 0 (on its bound) normal, `p̂ + δ`; `δ = L u`, `u ~ N(0, I)`,
+/// `LLᵀ = D⁻¹ Σ D⁻¹`, `D = diag(p̂)` over the log-normal ones (the delta method:
+/// `Cov(ln p_i, ln p_j) ≈ Σ_ij / (p̂_i p̂_j)`, as the fitted block's draws). A draw whose
+/// capacity at `n = 0` is not positive is left out.
+fn law_draws(law: &LawFit, options: &FadeFitOptions) -> Option<Vec<f64>> {
+    let sigma = law.covariance.as_ref()?;
+    let k = law.params.len();
+    // the power law's exponent is not a scale: drawn normal with the parameters at 0
+    let logged = |i: usize| law.params[i] > 0.0 && !(law.law == CapacityLaw::Power && i == 2);
+    let d: Vec<f64> = (0..k)
+        .map(|i| if logged(i) { law.params[i] } else { 1.0 })
+        .collect();
+    let cov = DMatrix::from_fn(k, k, |i, j| sigma[(i, j)] / (d[i] * d[j]));
     // a tiny ridge keeps the Cholesky factor of a near-singular covariance
     let mut c = cov.clone();
     for i in 0..k {
@@ -776,16 +946,21 @@ fn band(
             *v = rng.normal();
         }
         for i in 0..k {
-            p[i] = best.params[i] + (0..=i).map(|j| l[(i, j)] * u[j]).sum::<f64>();
+            let delta = (0..=i).map(|j| l[(i, j)] * u[j]).sum::<f64>();
+            let v = law.params[i];
+            p[i] = if logged(i) {
+                v * delta.exp()
+            } else {
+                v + delta
+            };
         }
-        out.push(flights_to(best.law, &p, options.eol_soh).unwrap_or(f64::INFINITY));
+        // a draw whose capacity at n = 0 is not positive (α₄ ≥ 1) is no capacity law: left out
+        if law.law.soh(&p, 0.0) > 0.0 {
+            out.push(flights_to(law.law, &p, options.eol_soh).unwrap_or(f64::INFINITY));
+        }
     }
     out.sort_by(f64::total_cmp);
-    let q = |f: f64| {
-        let v = out[((out.len() - 1) as f64 * f).round() as usize];
-        v.is_finite().then_some(v)
-    };
-    Some((q(0.1), q(0.9)))
+    (!out.is_empty()).then_some(out)
 }
 
 /// A number for a message, short whatever its size (`1e300`, not 301 digits).

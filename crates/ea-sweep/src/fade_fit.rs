@@ -39,8 +39,8 @@ use std::path::PathBuf;
 
 use ea_fit::DMatrix;
 use ea_fit::fade::{
-    CapacityLaw, FadeFit, FadeFitOptions, LawFit, MAX_FLIGHTS, ResistanceFit, ResistanceGrowth,
-    ResistanceLawFit, fit_capacity, fit_resistance,
+    CapacityLaw, FadeFit, FadeFitOptions, LawFit, LawPrediction, MAX_FLIGHTS, ResistanceFit,
+    ResistanceGrowth, ResistanceLawFit, fit_capacity, fit_resistance,
 };
 use ea_io::capacity::{
     DEFAULT_RESISTANCE_Y, DEFAULT_X, DEFAULT_Y, load_capacity_checks_file,
@@ -283,8 +283,9 @@ impl FadeFits {
     }
 
     /// The JSON sections of `fade fit`: with a capacity fit `laws`, `chosen`, `prediction`
-    /// (every key always present: `flights_p10/p50/p90` with `…_is_lower_bound`, `band`,
-    /// `horizon_flights`) and `envelope`; with a resistance fit `resistance`.
+    /// (every key always present: the mixture's `flights_p10/p50/p90` with `…_is_lower_bound`,
+    /// `band`, `horizon_flights`, `evidence` and `per_law`, each law's own) and `envelope`; with a
+    /// resistance fit `resistance`.
     pub fn json_sections(&self) -> Vec<(&'static str, Value)> {
         let mut fields = Vec::new();
         if let Some(c) = &self.capacity {
@@ -300,6 +301,8 @@ impl FadeFits {
                 "flights_p90_is_lower_bound": p.lower_bound[2],
                 "band": p.band,
                 "horizon_flights": MAX_FLIGHTS,
+                "evidence": p.evidence.name(),
+                "per_law": p.per_law.iter().map(law_prediction_json).collect::<Vec<_>>(),
             });
             fields.push(("laws", Value::Array(f.laws.iter().map(law_json).collect())));
             fields.push(("chosen", json!(f.laws[f.chosen].law.name())));
@@ -653,6 +656,28 @@ impl FadeBlock {
         }
         s
     }
+}
+
+/// One law's prediction in JSON, every key present: `law, weight, flights_at_optimum`, its
+/// `flights_p10/p50/p90` over its draws (the optimum's value without a band), the lower-bound
+/// flags (beyond the horizon, given as the horizon) and `band`.
+fn law_prediction_json(p: &LawPrediction) -> Value {
+    let opt = p.flights_at_optimum;
+    let q = p.percentiles.unwrap_or([opt; 3]);
+    let v = |x: Option<f64>| x.unwrap_or(MAX_FLIGHTS);
+    json!({
+        "law": p.law.name(),
+        "weight": p.weight,
+        "flights_at_optimum": v(opt),
+        "flights_at_optimum_is_lower_bound": opt.is_none(),
+        "flights_p10": v(q[0]),
+        "flights_p50": v(q[1]),
+        "flights_p90": v(q[2]),
+        "flights_p10_is_lower_bound": q[0].is_none(),
+        "flights_p50_is_lower_bound": q[1].is_none(),
+        "flights_p90_is_lower_bound": q[2].is_none(),
+        "band": p.percentiles.is_some(),
+    })
 }
 
 fn params_map(names: &[&str], values: &[f64]) -> Map<String, Value> {

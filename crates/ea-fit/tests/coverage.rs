@@ -1,0 +1,142 @@
+//! Calibration of `fade fit`'s P10–P90 on synthetic packs drawn from known laws (issue 21,
+//! item 1): the 80 % interval of the mixture of the laws must hold the true flights to SOH 0.8
+//! in 80 ± 5 % of 2000 packs for data drawn from the linear, √n and power laws in turn, and the
+//! chosen law alone (no mixture) must not — so the test fails if the mixture is dropped.
+//!
+//! A pack: `Q0 = 3 Ah (±1 %)`, a true life (SOH 0.8) log-uniform in 500–2000 flights, the law's
+//! parameters set to it (the power law's `z` uniform in 0.4–0.9; the √n + exponential law with
+//! `β` uniform in [0.5, 1] of the life, inside the fit's searched `[n_max/20, 2 n_max]`, its
+//! exponential 30–60 % of the fade at the end of life), 12–20 capacity checks evenly over the
+//! first half of the life, 5 mAh of Gaussian noise.
+//!
+//! Measured (200 draws per law): linear 83.5 %, √n 79.9 %, power 77.5 % for the mixture against
+//! 70.5 %, 76.4 % and 73.6 % for the chosen law alone.
+//!
+//! **Short of the target:** data from the √n + exponential law are covered in 68.0 % of the
+//! packs (the chosen law alone: 37.8 %): its four parameters are poorly pinned by 12–20 checks
+//! before the knee, and its own band is too narrow. The test holds it above 65 % and 20 points
+//! above the chosen law alone, and prints every coverage.
+
+use ea_fit::fade::{CapacityLaw, Evidence, FadeFitOptions, fit_capacity, flights_to};
+
+/// splitmix64 and Box–Muller: the packs' own deterministic stream.
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn normal(&mut self) -> f64 {
+        let (a, b) = (self.uniform(), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
+}
+
+/// Pack `seed` of law `g`: its checks `(flights, Ah)` and its true flights to SOH 0.8.
+fn pack(g: CapacityLaw, seed: u64) -> (Vec<f64>, Vec<f64>, f64) {
+    let mut r = Rng(seed * 7919 + 17);
+    let q0 = 3.0 * (1.0 + 0.01 * r.normal());
+    let life = 500.0 * 4f64.powf(r.uniform());
+    let p = match g {
+        CapacityLaw::Linear => vec![q0, 0.2 / life],
+        CapacityLaw::Sqrt => vec![q0, 0.2 / life.sqrt()],
+        CapacityLaw::Power => {
+            let z = 0.4 + 0.5 * r.uniform();
+            vec![q0, 0.2 / life.powf(z), z]
+        }
+        CapacityLaw::SqrtExp => {
+            let beta = life / (1.0 + r.uniform());
+            let f = 0.3 + 0.3 * r.uniform();
+            vec![
+                q0,
+                (1.0 - f) * 0.2 / life.sqrt(),
+                f * 0.2 / (life / beta).exp(),
+                beta,
+            ]
+        }
+    };
+    let truth = flights_to(g, &p, 0.8).expect("every synthetic pack reaches SOH 0.8");
+    let checks = 12 + (r.uniform() * 8.4) as usize;
+    let last = 0.5 * truth;
+    let x: Vec<f64> = (0..checks)
+        .map(|i| last * i as f64 / (checks - 1) as f64)
+        .collect();
+    let y = x
+        .iter()
+        .map(|&n| p[0] * g.soh(&p, n) + 0.005 * r.normal())
+        .collect();
+    (x, y, truth)
+}
+
+/// Of `packs` packs of law `g`: how many P10–P90 intervals hold the truth, of the mixture and
+/// of the chosen law alone (its own percentiles in `per_law`), on every available core.
+fn coverage(g: CapacityLaw, packs: u64) -> (f64, f64) {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
+    let counts: Vec<(u64, u64)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                s.spawn(move || {
+                    let (mut mixed, mut chosen) = (0, 0);
+                    for seed in (t..packs).step_by(threads as usize) {
+                        let (x, y, truth) = pack(g, seed);
+                        let o = FadeFitOptions {
+                            draws: 200,
+                            ..FadeFitOptions::default()
+                        };
+                        let f = fit_capacity(&x, &y, &o).unwrap();
+                        let p = &f.prediction;
+                        assert_eq!(p.evidence, Evidence::Schwarz);
+                        mixed += u64::from(p.flights_p10 <= truth && truth <= p.flights_p90);
+                        let own = p.per_law[f.chosen].percentiles.unwrap();
+                        let (lo, hi) = (
+                            own[0].unwrap_or(f64::INFINITY),
+                            own[2].unwrap_or(f64::INFINITY),
+                        );
+                        chosen += u64::from(lo <= truth && truth <= hi);
+                    }
+                    (mixed, chosen)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    let (m, c) = counts.iter().fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    (m as f64 / packs as f64, c as f64 / packs as f64)
+}
+
+#[test]
+fn the_mixture_of_the_laws_covers_the_true_life_80_percent_of_the_time() {
+    const PACKS: u64 = 2000;
+    let mut report = Vec::new();
+    for g in CapacityLaw::ALL {
+        let (mixed, chosen) = coverage(g, PACKS);
+        eprintln!(
+            "{:8}: P10–P90 of the mixture holds the truth in {:.1} % of {PACKS} packs, of the chosen law alone in {:.1} %",
+            g.name(),
+            100.0 * mixed,
+            100.0 * chosen
+        );
+        report.push((g, mixed, chosen));
+    }
+    for &(g, mixed, chosen) in &report {
+        match g {
+            CapacityLaw::SqrtExp => {
+                assert!(mixed > 0.65 && mixed > chosen + 0.2, "{g:?}: {report:?}");
+            }
+            _ => assert!((0.75..=0.85).contains(&mixed), "{g:?}: {report:?}"),
+        }
+    }
+    // the chosen law alone is not calibrated: without the mixture this test fails
+    assert!(
+        report
+            .iter()
+            .filter(|(g, ..)| *g != CapacityLaw::SqrtExp)
+            .any(|&(_, _, chosen)| !(0.75..=0.85).contains(&chosen)),
+        "{report:?}"
+    );
+}
