@@ -17,6 +17,7 @@
 mod args;
 mod columns;
 mod discharge;
+mod fade;
 mod fleet;
 mod study;
 
@@ -226,6 +227,7 @@ fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study::uam_lifetime, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge_fit, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge_simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(fade::fade_fit, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_optimize, m)?)?;
     m.add("EaplanWarning", m.py().get_type::<EaplanWarning>())?;

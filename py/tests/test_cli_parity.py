@@ -325,3 +325,59 @@ def test_voltage_aware_pack_matches_cli(cli, tmp_path: Path):
     with pytest.raises(ValueError) as e:
         eaplan.sweep(config=cfg, capacity_ah=70)
     assert str(e.value) == want
+
+
+FADE = Path(__file__).resolve().parents[2] / "tests" / "data" / "fade" / "synthetic_sqrt.csv"
+VAH01 = Path(__file__).resolve().parents[3] / "shared" / "data" / "cmu-evtol-vah01"
+
+
+def test_fade_fit_matches_cli(cli, tmp_path: Path):
+    """fade_fit gives the CLI's JSON document (without its envelope) and its [[fade]] block,
+    warnings as EaplanWarning; bad input is the CLI's one line."""
+    cases = [
+        (["--capacity", str(FADE), "--x", "flights", "--y", "capacity_ah", "--stress", "2",
+          "--c-rate", "0.5..2", "--dod", "0.2..0.9"],
+         dict(capacity=FADE, x="flights", y="capacity_ah", stress=2, c_rate=(0.5, 2),
+              dod=[0.2, 0.9])),
+    ]
+    if VAH01.is_dir():
+        cases.append((
+            ["--capacity", str(VAH01 / "rpt_capacity_VAH01.csv"), "--resistance",
+             str(VAH01 / "dcir_VAH01.csv"), "--x", "missions_before_rpt", "--y",
+             "rpt_capacity_Ah", "--eol", "0.85"],
+            dict(capacity=str(VAH01 / "rpt_capacity_VAH01.csv"),
+                 resistance=VAH01 / "dcir_VAH01.csv", x="missions_before_rpt",
+                 y="rpt_capacity_Ah", eol_soh=0.85),
+        ))
+    else:
+        print(f"skipped the VAH01 case: {VAH01} is absent (the shared CMU eVTOL data)")
+    for args, kwargs in cases:
+        doc = cli.json("fade", "fit", *args)
+        assert doc.pop("schema_version") == 1 and doc.pop("command") == "fade fit"
+        with pytest.warns(eaplan.EaplanWarning) as caught:
+            got = eaplan.fade_fit(**kwargs)
+        assert got == doc
+        assert [str(w.message) for w in caught] == doc["warnings"]
+        p = cli.run("fade", "fit", *args, "--format", "toml")
+        assert p.returncode == 0, p.stderr
+        block = eaplan.fade_fit(**kwargs, format="toml")
+        assert block == p.stdout
+        assert "log_covariance = [[" in block
+        # the block is a scenario's [[fade]] table
+        assert tomllib.loads(block)["fade"][0]["uncertainty"]["log_covariance"]
+    want = cli.error("fade", "fit", "--capacity", str(FADE), "--stress", "0")
+    with pytest.raises(ValueError) as e:
+        eaplan.fade_fit(capacity=FADE, stress=0)
+    assert str(e.value) == want
+    # the CLI's parser refuses --eol 1.5 itself; the library's check words the rest
+    with pytest.raises(ValueError, match=r"^invalid --eol 1\.5: expected a fraction"):
+        eaplan.fade_fit(capacity=FADE, eol_soh=1.5)
+    with pytest.raises(ValueError, match="invalid format"):
+        eaplan.fade_fit(capacity=FADE, format="csv")
+    with pytest.raises(ValueError, match="invalid c_rate: expected a pair"):
+        eaplan.fade_fit(capacity=FADE, c_rate=(1, 2, 3))
+    missing = tmp_path / "missing.csv"
+    want = cli.error("fade", "fit", "--capacity", str(missing))
+    with pytest.raises(ValueError) as e:
+        eaplan.fade_fit(capacity=missing)
+    assert str(e.value) == want

@@ -12,6 +12,9 @@ messages) and run the Rust core with the GIL released:
   a fixed-leg ``mission`` (they emit a ``DeprecationWarning``; removed in the next release);
 * :func:`discharge_fit` / :func:`discharge_simulate` -- Traub constant-power discharge from
   constant-current curves (``eaplan discharge fit|simulate``);
+* :func:`fade_fit` -- capacity-fade and resistance-growth laws fitted to capacity checks and
+  resistance measurements, their flights to end of life with a P10--P90 band, or
+  (``format="toml"``) the fitted ``[[fade]]`` block for a scenario (``eaplan fade fit``);
 * :func:`fleet_simulate` / :func:`fleet_optimize` -- a whole fleet over years: packs, spares,
   cost per km; the cost-optimal speed per route and battery per group (``eaplan fleet``);
 * ``lifetime`` / ``sweep`` / ``optimize`` / ``fleet_simulate`` with ``draws=N, seed=S`` --
@@ -49,6 +52,7 @@ from ._eaplan import (
     default_config,
     discharge_fit,
     discharge_simulate,
+    fade_fit,
     fleet_optimize,
     fleet_simulate,
     lifetime,
@@ -73,6 +77,7 @@ __all__ = [
     "default_config",
     "discharge_fit",
     "discharge_simulate",
+    "fade_fit",
     "fleet_optimize",
     "fleet_simulate",
     "lifetime",

@@ -2,7 +2,7 @@
 
 import os
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import Any, Literal, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -16,6 +16,7 @@ __all__ = [
     "default_config",
     "discharge_fit",
     "discharge_simulate",
+    "fade_fit",
     "fleet_optimize",
     "fleet_simulate",
     "lifetime",
@@ -162,6 +163,35 @@ def discharge_simulate(
     cutoff_voltage_v: float | None = None,
     rate: Literal["auto", "plain"] | str = "auto",
 ) -> dict[str, Any]: ...
+
+@overload
+def fade_fit(
+    *,
+    capacity: _Path | None = None,
+    resistance: _Path | None = None,
+    x: str | None = None,
+    y: str | None = None,
+    resistance_y: str | None = None,
+    eol_soh: float = 0.8,
+    stress: float | None = None,
+    c_rate: Sequence[float] | None = None,
+    dod: Sequence[float] | None = None,
+    format: Literal["json"] = "json",
+) -> dict[str, Any]: ...
+@overload
+def fade_fit(
+    *,
+    capacity: _Path | None = None,
+    resistance: _Path | None = None,
+    x: str | None = None,
+    y: str | None = None,
+    resistance_y: str | None = None,
+    eol_soh: float = 0.8,
+    stress: float | None = None,
+    c_rate: Sequence[float] | None = None,
+    dod: Sequence[float] | None = None,
+    format: Literal["toml"],
+) -> str: ...
 
 def fleet_simulate(
     config: dict[str, Any] | _Path | None = None,

@@ -1,0 +1,90 @@
+//! Fade laws fitted to capacity checks and resistance measurements (`eaplan fade fit`): the
+//! library's fits ([`ea_sweep::fade_fit`]), their JSON sections or their `[[fade]]` block.
+
+use std::path::PathBuf;
+
+use ea_sweep::fade_fit::{FadeFitRequest, fit};
+use pyo3::prelude::*;
+use serde_json::{Map, Value};
+
+use crate::args::{self, given};
+use crate::{detached, json_to_py, value_error, warn_all};
+
+/// A `(lo, hi)` range of numbers named `name` (the CLI's `LO..HI`); the library checks it.
+fn range(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 2]>> {
+    let Some(obj) = given(obj) else {
+        return Ok(None);
+    };
+    match args::floats(name, obj)?.as_slice() {
+        &[lo, hi] => Ok(Some([lo, hi])),
+        v => Err(value_error(format!(
+            "invalid {name}: expected a pair (lo, hi) of numbers, got {} values",
+            v.len()
+        ))),
+    }
+}
+
+/// Fits capacity-fade laws to capacity checks and/or resistance-growth laws to resistance
+/// measurements (`eaplan fade fit`). `format="json"`: the CLI's JSON document without its
+/// `schema_version` and `command` (`inputs`, `laws`, `chosen`, `prediction`, `envelope`,
+/// `resistance`, `warnings`) as a dict; `format="toml"`: the fitted `[[fade]]` block, the text
+/// the CLI prints with `--format toml`. Warnings are also raised as `EaplanWarning`.
+#[pyfunction]
+#[pyo3(signature = (*, capacity=None, resistance=None, x=None, y=None, resistance_y=None, eol_soh=0.8, stress=None, c_rate=None, dod=None, format="json"))]
+#[allow(clippy::too_many_arguments)]
+pub fn fade_fit<'py>(
+    py: Python<'py>,
+    capacity: Option<&Bound<'py, PyAny>>,
+    resistance: Option<&Bound<'py, PyAny>>,
+    x: Option<String>,
+    y: Option<String>,
+    resistance_y: Option<String>,
+    eol_soh: f64,
+    stress: Option<f64>,
+    c_rate: Option<&Bound<'py, PyAny>>,
+    dod: Option<&Bound<'py, PyAny>>,
+    format: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let file = |name: &str, obj: Option<&Bound<'py, PyAny>>| -> PyResult<Option<PathBuf>> {
+        given(obj).map(|o| args::path(name, o)).transpose()
+    };
+    let toml = match format {
+        "json" => false,
+        "toml" => true,
+        other => {
+            return Err(value_error(format!(
+                "invalid format \"{other}\": expected one of json, toml"
+            )));
+        }
+    };
+    let defaults = FadeFitRequest::default();
+    let req = FadeFitRequest {
+        capacity: file("capacity", capacity)?,
+        resistance: file("resistance", resistance)?,
+        x: x.unwrap_or(defaults.x),
+        y,
+        resistance_y,
+        eol_soh,
+        stress,
+        c_rate: range("c_rate", c_rate)?,
+        dod: range("dod", dod)?,
+    };
+    let (fits, block) = detached(py, || {
+        let fits = fit(&req)?;
+        let block = if toml { Some(fits.block()?) } else { None };
+        Ok((fits, block))
+    })?;
+    let warnings = fits.warnings();
+    warn_all(py, &warnings)?;
+    if let Some(b) = block {
+        warn_all(py, &b.warnings)?;
+        return Ok(b.to_toml().into_pyobject(py)?.into_any());
+    }
+    let mut doc = Map::new();
+    doc.insert("inputs".into(), fits.json_inputs());
+    for (k, v) in fits.json_sections() {
+        doc.insert(k.into(), v);
+    }
+    doc.insert("warnings".into(), Value::from(warnings));
+    json_to_py(py, &Value::Object(doc))
+}
