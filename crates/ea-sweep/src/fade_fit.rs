@@ -688,25 +688,34 @@ fn params_map(names: &[&str], values: &[f64]) -> Map<String, Value> {
         .collect()
 }
 
-/// One capacity law in JSON: `law, params, stderr, rmse, aic, bic, rank` (and
-/// `params_unit_stress` with a stress).
+/// The keys every law has in JSON: `law, params, stderr, rmse, aic, bic, rank` (`stderr`
+/// empty when the fit determines no standard errors).
+fn law_keys(
+    law: &str,
+    names: &[&str],
+    params: &[f64],
+    std_errors: Option<&[f64]>,
+    [rmse, aic, bic]: [f64; 3],
+    rank: usize,
+) -> Map<String, Value> {
+    let mut m = Map::new();
+    m.insert("law".into(), json!(law));
+    m.insert("params".into(), Value::Object(params_map(names, params)));
+    let stderr = std_errors.map_or_else(Map::new, |s| params_map(names, s));
+    m.insert("stderr".into(), Value::Object(stderr));
+    m.insert("rmse".into(), json!(rmse));
+    m.insert("aic".into(), json!(aic));
+    m.insert("bic".into(), json!(bic));
+    m.insert("rank".into(), json!(rank));
+    m
+}
+
+/// One capacity law in JSON: [`law_keys`] (RMSE in Ah), and `params_unit_stress` with a stress.
 fn law_json(l: &LawFit) -> Value {
     let names = l.law.param_names();
-    let mut m = Map::new();
-    m.insert("law".into(), json!(l.law.name()));
-    m.insert("params".into(), Value::Object(params_map(names, &l.params)));
-    m.insert(
-        "stderr".into(),
-        Value::Object(
-            l.std_errors
-                .as_deref()
-                .map_or_else(Map::new, |s| params_map(names, s)),
-        ),
-    );
-    m.insert("rmse".into(), json!(l.rmse_ah));
-    m.insert("aic".into(), json!(l.aic));
-    m.insert("bic".into(), json!(l.bic));
-    m.insert("rank".into(), json!(l.rank));
+    let se = l.std_errors.as_deref();
+    let stats = [l.rmse_ah, l.aic, l.bic];
+    let mut m = law_keys(l.law.name(), names, &l.params, se, stats, l.rank);
     if !l.unit_stress_alphas.is_empty() {
         let u: Map<String, Value> = l
             .unit_stress_alphas
@@ -718,25 +727,13 @@ fn law_json(l: &LawFit) -> Value {
     Value::Object(m)
 }
 
-/// One resistance law in JSON: `law, params, stderr, rmse, aic, bic, rank` (and
-/// `params_unit_stress` with a stress).
+/// One resistance law in JSON: [`law_keys`] (RMSE in Ω), and `params_unit_stress` with a
+/// stress.
 fn resistance_law_json(l: &ResistanceLawFit) -> Value {
     let names = l.law.param_names();
-    let mut m = Map::new();
-    m.insert("law".into(), json!(l.law.name()));
-    m.insert("params".into(), Value::Object(params_map(names, &l.params)));
-    m.insert(
-        "stderr".into(),
-        Value::Object(
-            l.std_errors
-                .as_deref()
-                .map_or_else(Map::new, |s| params_map(names, s)),
-        ),
-    );
-    m.insert("rmse".into(), json!(l.rmse_ohm));
-    m.insert("aic".into(), json!(l.aic));
-    m.insert("bic".into(), json!(l.bic));
-    m.insert("rank".into(), json!(l.rank));
+    let se = l.std_errors.as_deref();
+    let stats = [l.rmse_ohm, l.aic, l.bic];
+    let mut m = law_keys(l.law.name(), names, &l.params, se, stats, l.rank);
     if let Some(u) = l.alpha_unit_stress {
         m.insert("params_unit_stress".into(), json!({ "alpha": u }));
     }
