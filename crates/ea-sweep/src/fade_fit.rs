@@ -408,6 +408,7 @@ impl FadeFits {
                 calendar_per_sqrt_day: None,
                 resistance: None,
                 envelope: Some(self.envelope()),
+                charge: None,
             };
             b.spec = Some(AsWritten { spec, uncertainty });
         }
