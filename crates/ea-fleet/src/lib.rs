@@ -15,7 +15,9 @@
 //!    DOD and stress rules, nominal voltage or the pack march; [`spec::route_mission`]): charge
 //!    `q`, `DOD = q/Q`, fade stress `(I/I_1C)·DOD/DOD_ref`, capacity fade of the pack's law at
 //!    the pack's own flight count (1 for its first flight). Every flight is one
-//!    [`ea_model::lifetime::Life::step`], the engine's single step function.
+//!    [`ea_model::lifetime::Life::step`], the engine's single step function. With the mass
+//!    split (`[aircraft] operating_mass_kg`, [`products`]) a group's aircraft flies at
+//!    `operating_mass_kg` + the pack mass of its battery type.
 //! 3. Calendar fade: at the end of every day, a pack in service loses
 //!    `Q0·a·(√d_p − √(d_p − 1))`, `a` = the battery's `calendar_per_sqrt_day`, `d_p` = days it
 //!    has been in service including this one (the day it is installed counts as its day 1;
@@ -30,8 +32,9 @@
 //!    grounded tails of that type, first come first served (by day, then tail order), then to
 //!    the shelf. Without `[spares]` a new pack is there the moment it is needed.
 //! 6. Money: packs bought = initial packs (one per tail) + initial spares (per pack type) +
-//!    orders placed in the horizon. Pack price = `pack_usd_per_kwh × capacity_ah × voltage_v /
-//!    1000`. Energy of a flight = `q·U/charge_efficiency` (`U` the nominal voltage). Cost =
+//!    orders placed in the horizon. Pack price = the battery type's `pack_usd`, else its
+//!    `usd_per_kwh` (default `[cost] pack_usd_per_kwh`) `× capacity_ah × voltage_v / 1000`
+//!    ([`products`]). Energy of a flight = `q·U/charge_efficiency` (`U` the nominal voltage). Cost =
 //!    packs × price + replacements × swap + energy × tariff + flight hours × hourly. Residual
 //!    value at the end = for each pack in service, price × max(0, (SOH − eol)/(1 − eol)), plus
 //!    packs on the shelf or on order at full price. Cost per flight = (cost − residual) /
@@ -59,6 +62,7 @@
 
 pub mod montecarlo;
 pub mod optimize;
+pub mod products;
 pub mod report;
 pub mod sim;
 pub mod spec;

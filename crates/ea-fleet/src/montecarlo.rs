@@ -64,7 +64,7 @@ pub fn fleet_metric(s: &Summary, name: &str) -> Option<f64> {
 fn drawn(spec: &FleetSpec, sampler: &ScenarioSampler, seed: u64, k: u64) -> FleetSpec {
     let s = sampler.draw(seed, k);
     let mut f = spec.clone();
-    f.aircraft = s.aircraft;
+    f.aircraft.spec = s.aircraft;
     f.battery = s.battery;
     f.fade = s.fade;
     f

@@ -376,24 +376,31 @@ fn speed_grid(opts: &OptimizeOptions) -> Result<Vec<f64>, Error> {
     Ok((0..n).map(|k| lo + k as f64 * step).collect())
 }
 
-/// The `[[fade]]` indices of the candidate batteries (`all`: every one).
+/// The battery indices ([`FleetSpec::battery_names`]) of the candidate batteries (`all`: every
+/// `[[battery_type]]` when the file has some, else every `[[fade]]`).
 fn candidate_batteries(spec: &FleetSpec, names: &[String]) -> Result<Vec<usize>, Error> {
+    let known = spec.battery_names();
     if names.iter().any(|b| b == "all") {
-        return Ok((0..spec.fade.len()).collect());
+        let types = spec.battery_type.len();
+        return Ok(if types > 0 {
+            (0..types).collect()
+        } else {
+            (0..known.len()).collect()
+        });
     }
     names
         .iter()
         .map(|b| {
-            spec.fade.iter().position(|f| &f.name == b).ok_or_else(|| {
-                let known: Vec<&str> = spec.fade.iter().map(|f| f.name.as_str()).collect();
-                Error::Invalid {
+            known
+                .iter()
+                .position(|&n| n == b)
+                .ok_or_else(|| Error::Invalid {
                     field: "batteries".into(),
                     message: format!(
                         "unknown battery \"{b}\": expected all or one of {}",
                         known.join(", ")
                     ),
-                }
-            })
+                })
         })
         .collect()
 }
@@ -407,16 +414,13 @@ fn file_overrides(spec: &FleetSpec) -> Overrides {
             .iter()
             .map(|r| r.speed_kmh.unwrap_or(0.0))
             .collect(),
-        batteries: spec
-            .group
-            .iter()
-            .map(|g| {
-                spec.fade
-                    .iter()
-                    .position(|f| f.name == g.battery)
-                    .unwrap_or(0)
-            })
-            .collect(),
+        batteries: {
+            let known = spec.battery_names();
+            spec.group
+                .iter()
+                .map(|g| known.iter().position(|&n| n == g.battery).unwrap_or(0))
+                .collect()
+        },
     }
 }
 
@@ -553,7 +557,7 @@ impl Search<'_> {
             .map(|(g, gs)| GroupChoice {
                 group: gs.name.clone(),
                 battery: gs.battery.clone(),
-                best_battery: spec.fade[cur.batteries[g]].name.clone(),
+                best_battery: spec.battery_names()[cur.batteries[g]].to_string(),
             })
             .collect();
         let evaluations = eval.count.load(std::sync::atomic::Ordering::Relaxed);

@@ -28,9 +28,9 @@ use ea_model::fade::Fade;
 use ea_model::mission::{AnyMission, FixedLegSpec, MissionSpec};
 use ea_model::mission::{DodPolicy, DodRef};
 use ea_model::pack::PackSpec;
-use ea_model::params::{
-    AircraftSpec, Battery, BatterySpec, FadeSpec, MAX_NAME_CHARS, ScenarioSpec, presets,
-};
+use ea_model::params::{Battery, BatterySpec, FadeSpec, MAX_NAME_CHARS, ScenarioSpec, presets};
+
+use crate::products::{BatteryTypeSpec, FleetAircraft};
 
 /// The mission value of one route (today `ea_sweep::uam::Leg`; re-point it here and in
 /// [`route_mission`] alone). Besides [`ea_model::lifetime::Mission`] the fleet needs
@@ -237,15 +237,20 @@ struct Source {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FleetSpec {
-    /// The aircraft (default: the E-Fan).
-    #[serde(default = "presets::efan_aircraft")]
-    pub aircraft: AircraftSpec,
+    /// The aircraft (default: the E-Fan), with the optional mass split
+    /// ([`crate::products`]).
+    #[serde(default)]
+    pub aircraft: FleetAircraft,
     /// The battery (default: the E-Fan 80 Ah pack).
     #[serde(default = "presets::efan_battery")]
     pub battery: BatterySpec,
     /// The fade scenarios = the batteries groups may use (default: Table 3).
     #[serde(default = "presets::paper_fades")]
     pub fade: Vec<FadeSpec>,
+    /// Batteries as products: a fade law with its capacity, price and mass
+    /// ([`crate::products`]); a group names one (or a `[[fade]]` directly).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub battery_type: Vec<BatteryTypeSpec>,
     /// A voltage-aware pack (default: the nominal-voltage model).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pack: Option<PackSpec>,
@@ -341,7 +346,8 @@ impl Plan {
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Overrides {
     pub speeds_kmh: Vec<f64>,
-    /// Index into `spec.fade` per group.
+    /// The battery of each group: an index into [`FleetSpec::battery_names`] (the
+    /// `[[battery_type]]` entries, then the `[[fade]]` entries).
     pub batteries: Vec<usize>,
 }
 
@@ -521,6 +527,11 @@ fn check_name(path: Vec<Seg>, name: &str) -> Result<(), KeyError> {
     Ok(())
 }
 
+/// The price of a pack of `battery` at `usd_per_kwh` of nominal energy, USD.
+fn price_per_kwh(usd_per_kwh: f64, battery: &Battery) -> f64 {
+    usd_per_kwh * battery.capacity_ah() * battery.voltage_v() / 1000.0
+}
+
 /// A number for a message (at most 6 decimals, trailing zeros dropped).
 use ea_model::error::fmt_short as fmt_num;
 
@@ -657,6 +668,7 @@ impl FleetSpec {
             ));
         }
         self.check_cost()?;
+        self.check_products()?;
         let spares = self.check_spares(frame.days)?;
         let mut tally = Tally::default();
         let mut groups = Vec::with_capacity(self.group.len());
@@ -857,6 +869,144 @@ impl FleetSpec {
         Ok(())
     }
 
+    /// Step 3b: `[[battery_type]]` and the `[aircraft]` mass split ([`crate::products`]).
+    fn check_products(&self) -> Result<(), KeyError> {
+        use crate::products as p;
+        let a = &self.aircraft;
+        let ap = |k: &'static str| vec![K("aircraft"), K(k)];
+        if a.both_masses() {
+            return Err(key_err(
+                ap("mass_kg"),
+                format!(
+                    "= {} kg and operating_mass_kg = {} kg are both given: give mass_kg (kg, the \
+                     take-off mass, pack included) or operating_mass_kg (kg, without the pack, \
+                     which each group's battery type adds), not both",
+                    fmt_num(a.mass_kg),
+                    fmt_num(a.operating_mass_kg.unwrap_or(0.0))
+                ),
+            ));
+        }
+        for (k, v) in [
+            ("operating_mass_kg", a.operating_mass_kg),
+            ("max_takeoff_mass_kg", a.max_takeoff_mass_kg),
+        ] {
+            if let Some(v) = v {
+                let path = ap(k);
+                check_pos(path.clone(), v, "kg")?;
+                ea_model::error::in_range(&path_str(&path), v, "kg", 0.0, p::MAX_AIRCRAFT_MASS_KG)
+                    .map_err(|e| model(path, e))?;
+            }
+        }
+        if let Some(mtow) = a.max_takeoff_mass_kg
+            && a.operating_mass_kg.is_none()
+            && a.mass_kg > mtow
+        {
+            return Err(key_err(
+                ap("mass_kg"),
+                format!(
+                    "= {} kg: more than max_takeoff_mass_kg = {} kg",
+                    fmt_num(a.mass_kg),
+                    fmt_num(mtow)
+                ),
+            ));
+        }
+        for (i, t) in self.battery_type.iter().enumerate() {
+            let tp = |k: &'static str| vec![K("battery_type"), I(i), K(k)];
+            check_name(tp("name"), &t.name)?;
+            if self.battery_type[..i].iter().any(|o| o.name == t.name) {
+                return Err(key_err(
+                    tp("name"),
+                    format!("duplicate battery type name \"{}\"", t.name),
+                ));
+            }
+            if self.fade.iter().any(|f| f.name == t.name) {
+                return Err(key_err(
+                    tp("name"),
+                    format!(
+                        "= \"{}\": also a [[fade]] name; a group's battery names one or the \
+                         other, so give the type a name of its own",
+                        t.name
+                    ),
+                ));
+            }
+            if !self.fade.iter().any(|f| f.name == t.fade) {
+                let known: Vec<&str> = self.fade.iter().map(|f| f.name.as_str()).collect();
+                return Err(key_err(
+                    tp("fade"),
+                    format!(
+                        "= \"{}\": unknown fade law; expected one of the [[fade]] names {}",
+                        ea_io::clip(&t.fade),
+                        known.join(", ")
+                    ),
+                ));
+            }
+            if let Some(c) = t.capacity_ah {
+                check_pos(tp("capacity_ah"), c, "Ah")?;
+            }
+            for (k1, v1, k2, v2) in [
+                ("pack_usd", t.pack_usd, "usd_per_kwh", t.usd_per_kwh),
+                (
+                    "pack_mass_kg",
+                    t.pack_mass_kg,
+                    "specific_energy_wh_per_kg",
+                    t.specific_energy_wh_per_kg,
+                ),
+            ] {
+                if v1.is_some() && v2.is_some() {
+                    return Err(key_err(
+                        tp(k1),
+                        format!("and {k2} are both given: give one of the two"),
+                    ));
+                }
+            }
+            for (k, v, unit, lo, hi) in [
+                ("pack_usd", t.pack_usd, "USD", 0.0, p::MAX_PACK_USD),
+                (
+                    "usd_per_kwh",
+                    t.usd_per_kwh,
+                    "USD/kWh",
+                    0.0,
+                    MAX_PACK_USD_PER_KWH,
+                ),
+                (
+                    "specific_energy_wh_per_kg",
+                    t.specific_energy_wh_per_kg,
+                    "Wh/kg",
+                    p::MIN_SPECIFIC_ENERGY,
+                    p::MAX_SPECIFIC_ENERGY,
+                ),
+            ] {
+                if let Some(v) = v {
+                    let path = tp(k);
+                    ea_model::error::in_range(&path_str(&path), v, unit, lo, hi)
+                        .map_err(|e| model(path, e))?;
+                }
+            }
+            if let Some(m) = t.pack_mass_kg {
+                let path = tp("pack_mass_kg");
+                check_pos(path.clone(), m, "kg")?;
+                ea_model::error::in_range(&path_str(&path), m, "kg", 0.0, p::MAX_PACK_MASS_KG)
+                    .map_err(|e| model(path, e))?;
+            }
+            if a.operating_mass_kg.is_none()
+                && (t.pack_mass_kg.is_some() || t.specific_energy_wh_per_kg.is_some())
+            {
+                let k = if t.pack_mass_kg.is_some() {
+                    "pack_mass_kg"
+                } else {
+                    "specific_energy_wh_per_kg"
+                };
+                return Err(key_err(
+                    tp(k),
+                    "a pack's mass enters the aircraft's only with [aircraft] operating_mass_kg \
+                     (kg, the aircraft without its pack, instead of mass_kg): give it, or leave \
+                     the pack's mass out",
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Step 4: `[spares]` as `(initial, lead time days)`; `None`: instant replacement.
     fn check_spares(&self, days: u32) -> Result<Option<(u32, u32)>, KeyError> {
         let Some(s) = &self.spares else {
@@ -921,12 +1071,13 @@ impl FleetSpec {
                 format!("= {spread}: expected a finite σ in [0, {MAX_ALPHA_SPREAD}] (log-normal)"),
             ));
         }
-        let fade_idx = match ov {
+        let bi = match ov {
             Some(o) => o.batteries[gi],
             None => self.battery_index(gi)?,
         };
+        let (product, fade_idx, ty) = self.battery_of(bi);
         let fs = &self.fade[fade_idx];
-        let sc = self.group_scenario(gi, frame)?;
+        let sc = self.group_scenario(gi, bi, frame)?;
         let legs = self.group_legs(gi, ov, frame, &sc, &fs.name)?;
         let days = frame.days;
         let flying_days = u64::from(days / 7 * g.days_per_week + (days % 7).min(g.days_per_week));
@@ -941,7 +1092,15 @@ impl FleetSpec {
             ));
         }
         let battery = sc.battery;
-        let pack_type = tally.pack_type(&fs.name, &battery, self.cost.pack_usd_per_kwh);
+        let price = match ty {
+            Some(t) => t.price_usd(
+                battery.capacity_ah(),
+                battery.voltage_v(),
+                self.cost.pack_usd_per_kwh,
+            ),
+            None => price_per_kwh(self.cost.pack_usd_per_kwh, &battery),
+        };
+        let pack_type = tally.pack_type(product, &battery, price);
         let price_usd = tally.types[pack_type].2.price_usd;
         let fade = fs
             .validate()
@@ -976,28 +1135,89 @@ impl FleetSpec {
         })
     }
 
-    /// The scenario of group `gi`'s packs: the file's, with the group's `capacity_ah`.
+    /// The scenario of group `gi`'s packs of battery `bi` ([`FleetSpec::battery_names`]): the
+    /// file's, with the capacity of the battery type or of the group, and with the mass split the
+    /// take-off mass `operating_mass_kg + pack mass` ([`crate::products`]).
     fn group_scenario(
         &self,
         gi: usize,
+        bi: usize,
         frame: &Frame,
     ) -> Result<ea_model::params::Scenario, KeyError> {
-        let Some(cap) = self.group[gi].capacity_ah else {
-            return Ok(frame.base_sc.clone());
-        };
-        let path = || vec![K("group"), I(gi), K("capacity_ah")];
-        check_pos(path(), cap, "Ah")?;
-        let mut spec = frame.base.clone();
-        spec.set_capacity_ah(cap).map_err(|e| model_at(path(), e))?;
-        spec.validate().map_err(|e| {
-            // the capacity is the group's: name its key, not [battery]'s
-            let (ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. }) = &e;
-            if field == "battery.capacity_ah" {
-                model_at(path(), e)
-            } else {
-                model(path(), e)
+        let g = &self.group[gi];
+        let (name, _, ty) = self.battery_of(bi);
+        let ti = bi;
+        let cap = match (ty.and_then(|t| t.capacity_ah), g.capacity_ah) {
+            (Some(_), Some(c)) => {
+                return Err(key_err(
+                    vec![K("group"), I(gi), K("capacity_ah")],
+                    format!(
+                        "= {} Ah: battery type \"{name}\" gives its own capacity_ah; give the \
+                         capacity in one place",
+                        fmt_num(c)
+                    ),
+                ));
             }
-        })
+            (Some(c), None) => Some((c, vec![K("battery_type"), I(ti), K("capacity_ah")])),
+            (None, Some(c)) => Some((c, vec![K("group"), I(gi), K("capacity_ah")])),
+            (None, None) => None,
+        };
+        let split = self.aircraft.operating_mass_kg;
+        if cap.is_none() && split.is_none() {
+            return Ok(frame.base_sc.clone());
+        }
+        let mut spec = frame.base.clone();
+        let mut sc = frame.base_sc.clone();
+        if let Some((cap, path)) = cap {
+            check_pos(path.clone(), cap, "Ah")?;
+            spec.set_capacity_ah(cap)
+                .map_err(|e| model_at(path.clone(), e))?;
+            sc = spec.validate().map_err(|e| {
+                // the capacity is the group's or the type's: name its key, not [battery]'s
+                let (ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. }) = &e;
+                if field == "battery.capacity_ah" {
+                    model_at(path.clone(), e)
+                } else {
+                    model(path.clone(), e)
+                }
+            })?;
+        }
+        let Some(operating) = split else {
+            return Ok(sc);
+        };
+        let at = || vec![K("group"), I(gi), K("battery")];
+        let (cap_ah, volts) = (sc.battery.capacity_ah(), sc.battery.voltage_v());
+        let Some(pack_kg) = ty.and_then(|t| t.mass_kg(cap_ah, volts)) else {
+            return Err(key_err(
+                at(),
+                format!(
+                    "= \"{}\": with [aircraft] operating_mass_kg the take-off mass is the \
+                     aircraft's plus its pack's, and this battery states no mass: name a \
+                     [[battery_type]] with pack_mass_kg (kg) or specific_energy_wh_per_kg (Wh/kg)",
+                    ea_io::clip(name)
+                ),
+            ));
+        };
+        let takeoff = operating + pack_kg;
+        if let Some(mtow) = self.aircraft.max_takeoff_mass_kg
+            && takeoff > mtow
+        {
+            return Err(key_err(
+                at(),
+                format!(
+                    "= \"{}\": a pack of {} kg on {} kg operating mass makes {} kg, more than \
+                     [aircraft] max_takeoff_mass_kg = {} kg (a lighter pack or a smaller \
+                     capacity)",
+                    ea_io::clip(name),
+                    fmt_num(pack_kg),
+                    fmt_num(operating),
+                    fmt_num(takeoff),
+                    fmt_num(mtow)
+                ),
+            ));
+        }
+        spec.aircraft.mass_kg = takeoff;
+        spec.validate().map_err(|e| model(at(), e))
     }
 
     /// The first-flight DOD of every fixed-leg route at any speed ([`RouteDods`]), for the
@@ -1007,8 +1227,9 @@ impl FleetSpec {
         let frame = self.check_fleet().map_err(|e| self.locate(e))?;
         let groups = (0..self.group.len())
             .map(|gi| {
+                let bi = self.battery_index(gi).map_err(|e| self.locate(e))?;
                 let sc = self
-                    .group_scenario(gi, &frame)
+                    .group_scenario(gi, bi, &frame)
                     .map_err(|e| self.locate(e))?;
                 let routes = self
                     .route
@@ -1028,21 +1249,58 @@ impl FleetSpec {
         })
     }
 
-    /// The `[[fade]]` index of group `gi`'s battery.
+    /// The names a group's `battery` may take, in the order of the battery indices of the plan
+    /// and the optimiser: every `[[battery_type]]`, then every `[[fade]]`.
+    pub fn battery_names(&self) -> Vec<&str> {
+        self.battery_type
+            .iter()
+            .map(|t| t.name.as_str())
+            .chain(self.fade.iter().map(|f| f.name.as_str()))
+            .collect()
+    }
+
+    /// Battery `bi` ([`Self::battery_names`]): its name, the index of its `[[fade]]` and its
+    /// type (`None` for a `[[fade]]` named directly). A type's fade name is checked before.
+    pub(crate) fn battery_of(&self, bi: usize) -> (&str, usize, Option<&BatteryTypeSpec>) {
+        match self.battery_type.get(bi) {
+            Some(t) => (
+                t.name.as_str(),
+                self.fade.iter().position(|f| f.name == t.fade).unwrap_or(0),
+                Some(t),
+            ),
+            None => {
+                let fi = bi - self.battery_type.len();
+                (self.fade[fi].name.as_str(), fi, None)
+            }
+        }
+    }
+
+    /// The battery index ([`Self::battery_names`]) of group `gi`'s battery.
     fn battery_index(&self, gi: usize) -> Result<usize, KeyError> {
         let g = &self.group[gi];
-        self.fade
+        self.battery_names()
             .iter()
-            .position(|f| f.name == g.battery)
+            .position(|&n| n == g.battery)
             .ok_or_else(|| {
                 let known: Vec<&str> = self.fade.iter().map(|f| f.name.as_str()).collect();
+                let types: Vec<&str> = self.battery_type.iter().map(|t| t.name.as_str()).collect();
                 key_err(
                     vec![K("group"), I(gi), K("battery")],
-                    format!(
-                        "= \"{}\": unknown battery; expected one of the [[fade]] names {}",
-                        ea_io::clip(&g.battery),
-                        known.join(", ")
-                    ),
+                    if types.is_empty() {
+                        format!(
+                            "= \"{}\": unknown battery; expected one of the [[fade]] names {}",
+                            ea_io::clip(&g.battery),
+                            known.join(", ")
+                        )
+                    } else {
+                        format!(
+                            "= \"{}\": unknown battery; expected one of the [[battery_type]] \
+                             names {} or the [[fade]] names {}",
+                            ea_io::clip(&g.battery),
+                            types.join(", "),
+                            known.join(", ")
+                        )
+                    },
                 )
             })
     }
@@ -1249,7 +1507,7 @@ struct Tally {
 
 impl Tally {
     /// The index of the pack type of `battery` packs named `name` (a new type at its first use).
-    fn pack_type(&mut self, name: &str, battery: &Battery, usd_per_kwh: f64) -> usize {
+    fn pack_type(&mut self, name: &str, battery: &Battery, price: f64) -> usize {
         let cap_key = battery.capacity_c().to_bits();
         if let Some(t) = self
             .types
@@ -1258,7 +1516,6 @@ impl Tally {
         {
             return t;
         }
-        let price = usd_per_kwh * battery.capacity_ah() * battery.voltage_v() / 1000.0;
         self.types.push((
             name.to_string(),
             cap_key,
@@ -1363,7 +1620,7 @@ fn scenario_table(field: &str) -> &'static str {
 
 fn scenario_of(spec: &FleetSpec) -> ScenarioSpec {
     ScenarioSpec {
-        aircraft: spec.aircraft.clone(),
+        aircraft: spec.aircraft.spec.clone(),
         battery: spec.battery.clone(),
         fade: spec.fade.clone(),
         pack: spec.pack.clone(),
