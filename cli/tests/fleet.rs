@@ -72,6 +72,8 @@ fn simulate_json_keys_are_pinned() {
             "summary",
             "cost_split",
             "per_year",
+            "groups",
+            "routes",
             "packs",
             "tails",
             "warnings"
@@ -91,10 +93,14 @@ fn simulate_json_keys_are_pinned() {
             "replacements",
             "energy_kwh",
             "cost_usd",
+            "lost_usd",
             "residual_value_usd",
             "cost_per_km_usd",
             "cost_per_flight_usd",
             "cost_per_flight_hour_usd",
+            "npv_usd",
+            "annualised_cost_usd",
+            "annualised_cost_per_km_usd",
             "mean_pack_flights",
             "mean_pack_days"
         ]
@@ -107,9 +113,48 @@ fn simulate_json_keys_are_pinned() {
             "flights_lost",
             "distance_km",
             "replacements",
+            "orders",
+            "deliveries",
+            "retirements",
             "mean_soh_end",
             "min_soh_end",
-            "cost_usd"
+            "capex_usd",
+            "opex_usd",
+            "lost_usd",
+            "cost_usd",
+            "discounted_cost_usd"
+        ]
+    );
+    assert_eq!(
+        keys(&v["groups"][0]),
+        [
+            "group",
+            "battery",
+            "tails",
+            "flights",
+            "flights_lost",
+            "distance_km",
+            "flight_hours",
+            "packs_bought",
+            "cost_usd",
+            "residual_value_usd",
+            "cost_per_km_usd",
+            "cost_per_flight_usd",
+            "cost_per_flight_hour_usd"
+        ]
+    );
+    assert_eq!(
+        keys(&v["routes"][0]),
+        [
+            "route",
+            "flights",
+            "distance_km",
+            "flight_hours",
+            "energy_kwh",
+            "net_cost_usd",
+            "cost_per_km_usd",
+            "cost_per_flight_usd",
+            "cost_per_flight_hour_usd"
         ]
     );
     assert_eq!(

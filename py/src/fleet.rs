@@ -58,9 +58,33 @@ fn columns<'py, T: serde::Serialize>(py: Python<'py>, rows: &[T]) -> PyResult<Bo
     crate::columns::dict(py, t)
 }
 
+/// The summary as a dict: a value that is none (the mean pack life of a fleet whose packs do
+/// not retire; the CLI's JSON `null`) is NaN, as in the columns.
+fn summary<'py>(py: Python<'py>, s: &ea_fleet::report::Summary) -> PyResult<Bound<'py, PyAny>> {
+    let mut v = serde_json::to_value(s).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    if let Some(o) = v.as_object_mut() {
+        for k in ["mean_pack_flights", "mean_pack_days"] {
+            if o.get(k).is_some_and(|x| x.is_null()) {
+                o.remove(k);
+            }
+        }
+    }
+    let d = json_to_py(py, &v)?;
+    for (k, x) in [
+        ("mean_pack_flights", s.mean_pack_flights),
+        ("mean_pack_days", s.mean_pack_days),
+    ] {
+        if x.is_none() {
+            d.set_item(k, f64::NAN)?;
+        }
+    }
+    Ok(d)
+}
+
 /// A whole fleet over years (`eaplan fleet simulate`): `{"summary": dict, "cost_split": dict,
-/// "per_year": columns, "packs": columns, "tails": columns}`; a pack still in service at the end
-/// has `retired_day` NaN (the CLI's JSON `null`).
+/// "per_year": columns, "groups": columns, "routes": columns, "packs": columns, "tails":
+/// columns}`; a value that is none (a pack still in service at the end has no `retired_day`, a
+/// fleet whose packs do not retire no `mean_pack_flights`) is NaN (the CLI's JSON `null`).
 ///
 /// With `draws=N` (`eaplan fleet simulate --draws N --seed S`): the bands of the fleet's packs
 /// bought, replacements, flights lost, cost per km, … (row `fleet`) and of each year (rows
@@ -90,9 +114,11 @@ pub fn fleet_simulate<'py>(
     })?;
     crate::warn_all(py, &r.warnings)?;
     let d = PyDict::new(py);
-    d.set_item("summary", json_to_py(py, &r.summary)?)?;
+    d.set_item("summary", summary(py, &r.summary)?)?;
     d.set_item("cost_split", json_to_py(py, &r.cost_split)?)?;
     d.set_item("per_year", columns(py, &r.per_year)?)?;
+    d.set_item("groups", columns(py, &r.groups)?)?;
+    d.set_item("routes", columns(py, &r.routes)?)?;
     d.set_item("packs", columns(py, &r.packs)?)?;
     d.set_item("tails", columns(py, &r.tails)?)?;
     d.set_item("warnings", r.warnings.clone())?;

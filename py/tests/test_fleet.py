@@ -27,6 +27,8 @@ def test_fleet_simulate_matches_cli(cli, fleet_file):
         assert r["summary"] == doc["summary"]
         assert r["cost_split"] == doc["cost_split"]
         assert_same_rows(r["per_year"], doc["per_year"])
+        assert_same_rows(r["groups"], doc["groups"])
+        assert_same_rows(r["routes"], doc["routes"])
         assert_same_rows(r["tails"], doc["tails"])
         # `retired_day` is NaN in the columns where the JSON has null (a pack still in service):
         # never 0 or an unsigned sentinel.
@@ -36,6 +38,37 @@ def test_fleet_simulate_matches_cli(cli, fleet_file):
             for p in doc["packs"]
         ]
         assert_same_rows(r["packs"], packs)
+
+
+def test_fleet_money_and_none_match_cli(cli, fleet_file, tmp_path):
+    # a lost flight's price, a discount rate, a later group; one year: no pack retires
+    text = fleet_file.read_text().replace(
+        "[cost]\n", "[cost]\nlost_flight_usd = 300.0\ndiscount_rate = 0.06\n"
+    )
+    for years in ("8", "1"):
+        path = tmp_path / f"money{years}.toml"
+        body = text.replace("years = 8 ", f"years = {years} ")
+        if years == "8":
+            body = body.replace('name = "charter"', 'name = "charter"\nin_service_from_year = 3')
+        path.write_text(body)
+        doc = cli.json("fleet", "simulate", "--fleet", str(path))
+        r = eaplan.fleet_simulate(path)
+        assert_same_rows(r["per_year"], doc["per_year"])
+        assert_same_rows(r["groups"], doc["groups"])
+        for k, v in doc["summary"].items():
+            if v is None:
+                # none is NaN in Python, never 0
+                assert r["summary"][k] != r["summary"][k], k
+            else:
+                assert r["summary"][k] == v, k
+        if years == "1":
+            assert doc["summary"]["mean_pack_flights"] is None
+            assert np.isnan(r["summary"]["mean_pack_days"])
+            assert np.isnan(r["packs"]["retired_day"]).all()
+            assert any("no pack retired" in w for w in r["warnings"])
+        else:
+            assert r["per_year"]["flights"][0] > 0
+            assert r["summary"]["npv_usd"] < r["summary"]["cost_usd"]
 
 
 def test_fleet_simulate_takes_a_dict(cli, fleet_file):
@@ -71,7 +104,10 @@ def test_fleet_split_by_group_equals_the_whole(fleet_file):
     got = run_fleet(fleet_file)
     for k in ("tails", "flights", "flights_lost", "packs_bought", "replacements", "days"):
         assert got["summary"][k] == whole["summary"][k], k
-    for k in ("distance_km", "cost_usd", "cost_per_km_usd", "mean_pack_flights", "mean_pack_days"):
+    for k in (
+        "distance_km", "cost_usd", "cost_per_km_usd", "mean_pack_flights", "mean_pack_days",
+        "npv_usd", "annualised_cost_usd", "annualised_cost_per_km_usd",
+    ):
         assert got["summary"][k] == pytest.approx(whole["summary"][k], rel=1e-12), k
     for table in ("packs", "tails"):
         for col, v in whole[table].items():
@@ -79,8 +115,14 @@ def test_fleet_split_by_group_equals_the_whole(fleet_file):
                 np.testing.assert_array_equal(got[table][col], v, err_msg=f"{table}.{col}")
             else:
                 assert got[table][col].tolist() == v.tolist(), (table, col)
-    for col in ("flights", "flights_lost", "replacements"):
+    for col in ("flights", "flights_lost", "replacements", "orders", "deliveries", "retirements"):
         assert got["per_year"][col].tolist() == whole["per_year"][col].tolist(), col
+    for col in ("capex_usd", "opex_usd", "cost_usd", "discounted_cost_usd"):
+        np.testing.assert_allclose(got["per_year"][col], whole["per_year"][col], rtol=1e-12)
+    for col in ("flights", "distance_km", "net_cost_usd", "cost_per_km_usd"):
+        np.testing.assert_allclose(
+            got["routes"][col].astype(float), whole["routes"][col].astype(float), rtol=1e-12
+        )
     assert got["per_year"]["min_soh_end"].tolist() == whole["per_year"]["min_soh_end"].tolist()
 
 

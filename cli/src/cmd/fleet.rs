@@ -37,10 +37,16 @@ pub enum FleetCommand {
 pub enum TableArg {
     /// One row per pack.
     Packs,
-    /// One row per year.
+    /// One row per year: flights, orders, deliveries, installs (`replacements`),
+    /// retirements, capex, opex, lost flights and their cost, discounted cost.
     Years,
     /// One row per tail.
     Tails,
+    /// One row per group: its flights, packs and cost per km, flight and flight-hour.
+    Groups,
+    /// One row per route: its flights and cost per km, flight and flight-hour (the split rule
+    /// of `ea_fleet::report::RouteRow`).
+    Routes,
 }
 
 /// Arguments of `eaplan fleet simulate`.
@@ -185,11 +191,16 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
     let c = &r.cost_split;
     let split = |unit: f64| {
         format!(
-            "battery {}, energy {}, time {}, swaps {}, less residual value {}",
+            "battery {}, energy {}, time {}, swaps {}{}, less residual value {}",
             n(c.battery_usd / unit),
             n(c.energy_usd / unit),
             n(c.time_usd / unit),
             n(c.swaps_usd / unit),
+            if c.lost_usd > 0.0 {
+                format!(", lost flights {}", n(c.lost_usd / unit))
+            } else {
+                String::new()
+            },
             n(c.residual_value_usd / unit),
         )
     };
@@ -211,52 +222,113 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
             n(s.cost_per_flight_hour_usd)
         ),
     });
+    if s.lost_usd > 0.0 {
+        out.push_str(&format!(
+            "The lost flights cost {} USD ({} USD each), in the total.\n",
+            count(s.lost_usd.round() as u64),
+            n(spec.cost.lost_flight_usd)
+        ));
+    }
+    if spec.cost.discount_rate > 0.0 {
+        out.push_str(&format!(
+            "At a discount rate of {} % a year: NPV {} USD, {} USD a year{}.\n",
+            (1e6 * 100.0 * spec.cost.discount_rate).round() / 1e6,
+            count(s.npv_usd.round().max(0.0) as u64),
+            count(s.annualised_cost_usd.round().max(0.0) as u64),
+            s.annualised_cost_per_km_usd
+                .map(|x| format!(", {} USD per km annualised", n(x)))
+                .unwrap_or_default()
+        ));
+    }
     let retired = r.packs.iter().filter(|p| p.retired_day.is_some()).count();
-    out.push_str(&if retired == 0 {
-        "No pack reaches its end of life within the horizon.\n".to_string()
-    } else {
-        format!(
+    out.push_str(&match (s.mean_pack_flights, s.mean_pack_days) {
+        (Some(f), Some(d)) => format!(
             "Mean pack life: {} flights, {} days ({} packs retired).\n",
-            n(s.mean_pack_flights.round()),
-            n(s.mean_pack_days.round()),
+            n(f.round()),
+            n(d.round()),
             count(retired as u64)
-        )
+        ),
+        _ => "No pack reaches its end of life within the horizon.\n".to_string(),
     });
     out
 }
 
-/// The JSON document. `packs[].retired_day` is the one field that may be `null` (a pack still in
-/// service at the end); every other `null` would be a NaN and is refused.
+/// The fields of the fleet's rows that may be none: `null` in JSON, empty in CSV and in the
+/// table (a pack still in service has no retirement day, a fleet whose packs do not retire no
+/// mean pack life, a year without a pack in service no SOH, a group or route that flies no km
+/// no cost per km). Every other `null` would be a NaN and is refused.
+const NONE_ALLOWED: [&str; 8] = [
+    "retired_day",
+    "mean_pack_flights",
+    "mean_pack_days",
+    "mean_soh_end",
+    "min_soh_end",
+    "cost_per_km_usd",
+    "cost_per_flight_usd",
+    "cost_per_flight_hour_usd",
+];
+
+/// `x` as JSON, `null` only at the keys of [`NONE_ALLOWED`]; any other `null` (a NaN) is an
+/// internal error naming its place.
+fn nullable_value<T: serde::Serialize>(x: &T, what: &str) -> Result<Value, CliError> {
+    fn check(v: &Value, path: &str, key: &str) -> Result<(), CliError> {
+        match v {
+            Value::Null if NONE_ALLOWED.contains(&key) => Ok(()),
+            Value::Null => Err(CliError::internal(format!(
+                "internal error: output column {path} is not a finite number (NaN or infinity), \
+                 refusing to write it as null; please report this bug with the command line"
+            ))),
+            Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .try_for_each(|(i, x)| check(x, &format!("{path}[{i}]"), key)),
+            Value::Object(o) => o
+                .iter()
+                .try_for_each(|(k, x)| check(x, &format!("{path}.{k}"), k)),
+            _ => Ok(()),
+        }
+    }
+    let v = serde_json::to_value(x).map_err(|e| CliError::internal(format!("{what}: {e}")))?;
+    check(&v, what, "")?;
+    Ok(v)
+}
+
+/// Rows for the table and CSV formats: the cells that are none ([`NONE_ALLOWED`]) empty.
+fn cells<T: serde::Serialize>(rows: &[T], what: &str) -> Result<Vec<Value>, CliError> {
+    let Value::Array(rows) = nullable_value(&rows, what)? else {
+        return Err(CliError::internal("rows must be a list"));
+    };
+    Ok(rows
+        .into_iter()
+        .map(|mut r| {
+            if let Value::Object(o) = &mut r {
+                for v in o.values_mut() {
+                    if v.is_null() {
+                        *v = Value::from("");
+                    }
+                }
+            }
+            r
+        })
+        .collect())
+}
+
+/// The JSON document: `null` only where [`NONE_ALLOWED`] says (every other `null` would be a NaN
+/// and is refused).
 fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> {
     let mut m = Map::new();
     m.insert("schema_version".into(), Value::from(output::SCHEMA_VERSION));
     m.insert("command".into(), Value::from("fleet simulate"));
     m.insert("inputs".into(), output::to_value(spec, "inputs")?);
-    m.insert("summary".into(), output::to_value(&r.summary, "summary")?);
+    m.insert("summary".into(), nullable_value(&r.summary, "summary")?);
     m.insert(
         "cost_split".into(),
         output::to_value(&r.cost_split, "cost_split")?,
     );
-    m.insert(
-        "per_year".into(),
-        output::to_value(&r.per_year, "per_year")?,
-    );
-    let mut packs = Vec::with_capacity(r.packs.len());
-    for (i, p) in r.packs.iter().enumerate() {
-        let mut v = output::to_value(
-            &ea_fleet::report::PackRow {
-                // A placeholder only where it is `None` (replaced by `null` below).
-                retired_day: Some(p.retired_day.unwrap_or(0)),
-                ..p.clone()
-            },
-            &format!("packs[{i}]"),
-        )?;
-        if p.retired_day.is_none() {
-            v["retired_day"] = Value::Null;
-        }
-        packs.push(v);
-    }
-    m.insert("packs".into(), Value::Array(packs));
+    m.insert("per_year".into(), nullable_value(&r.per_year, "per_year")?);
+    m.insert("groups".into(), nullable_value(&r.groups, "groups")?);
+    m.insert("routes".into(), nullable_value(&r.routes, "routes")?);
+    m.insert("packs".into(), nullable_value(&r.packs, "packs")?);
     m.insert("tails".into(), output::to_value(&r.tails, "tails")?);
     m.insert("warnings".into(), Value::from(output::warnings()));
     let mut s = serde_json::to_string_pretty(&Value::Object(m))
@@ -283,50 +355,30 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
         Some(path) => Some((figures::render(&figure(&r))?, path.as_path())),
         None => None,
     };
-    #[derive(serde::Serialize)]
-    struct PackCsv<'a> {
-        pack: &'a str,
-        tail: &'a str,
-        installed_day: u32,
-        /// 0 while in service at the end.
-        retired_day: u32,
-        flights: u64,
-        end_reason: &'a str,
-        final_soh: f64,
-    }
-    let packs = || -> Vec<PackCsv<'_>> {
-        r.packs
-            .iter()
-            .map(|p| PackCsv {
-                pack: &p.pack,
-                tail: &p.tail,
-                installed_day: p.installed_day,
-                retired_day: p.retired_day.unwrap_or(0),
-                flights: p.flights,
-                end_reason: p.end_reason,
-                final_soh: p.final_soh,
-            })
-            .collect()
+    let rows = || -> Result<Vec<Value>, CliError> {
+        match a.table {
+            TableArg::Years => cells(&r.per_year, "per_year"),
+            TableArg::Tails => cells(&r.tails, "tails"),
+            TableArg::Packs => cells(&r.packs, "packs"),
+            TableArg::Groups => cells(&r.groups, "groups"),
+            TableArg::Routes => cells(&r.routes, "routes"),
+        }
     };
     let out = match a.format {
         Format::Json => simulate_json(&spec, &r),
-        Format::Csv => match a.table {
-            TableArg::Years => output::csv(&r.per_year),
-            TableArg::Tails => output::csv(&r.tails),
-            TableArg::Packs => output::csv(&packs()),
-        },
+        Format::Csv => output::csv(&rows()?),
         Format::Table => {
             let mut s = words(&spec, &r);
             s.push('\n');
-            s.push_str(&match a.table {
-                TableArg::Years => output::table(&r.per_year)?,
-                TableArg::Tails => output::table(&r.tails)?,
-                TableArg::Packs => {
-                    let mut t = output::table(&packs())?;
-                    t.push_str("(retired_day 0: still in service at the end)\n");
-                    t
-                }
-            });
+            s.push_str(&output::table(&rows()?)?);
+            match a.table {
+                TableArg::Packs => s.push_str("(retired_day empty: still in service at the end)\n"),
+                TableArg::Routes => s.push_str(
+                    "(a group's pack, swap and lost-flight money less its residual value goes to \
+                     its routes by their share of its charge throughput)\n",
+                ),
+                _ => {}
+            }
             Ok(s)
         }
     };

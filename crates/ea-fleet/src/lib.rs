@@ -31,20 +31,35 @@
 //!    of day `d + lead_time_days` (`lead_time_days = 0`: at once). Arriving packs go first to
 //!    grounded tails of that type, first come first served (by day, then tail order), then to
 //!    the shelf. Without `[spares]` a new pack is there the moment it is needed.
-//! 6. Money: packs bought = initial packs (one per tail) + initial spares (per pack type) +
-//!    orders placed in the horizon. Pack price = the battery type's `pack_usd`, else its
-//!    `usd_per_kwh` (default `[cost] pack_usd_per_kwh`) `× capacity_ah × voltage_v / 1000`
-//!    ([`products`]). Energy of a flight = `q·U/charge_efficiency` (`U` the nominal voltage). Cost =
-//!    packs × price + replacements × swap + energy × tariff + flight hours × hourly. Residual
-//!    value at the end = for each pack in service, price × max(0, (SOH − eol)/(1 − eol)), plus
-//!    packs on the shelf or on order at full price. Cost per flight = (cost − residual) /
-//!    flights flown, cost per flight-hour = (cost − residual) / flight hours: always reported.
+//! 6. Money: packs bought = initial packs (one per tail, bought the day its group enters
+//!    service: `[[group]] in_service_from_year`, default year 1) + initial spares (per pack
+//!    type, day 1) + orders placed in the horizon. Pack price = the battery type's `pack_usd`,
+//!    else its `usd_per_kwh` (default `[cost] pack_usd_per_kwh`) `× capacity_ah × voltage_v /
+//!    1000` ([`products`]). Energy of a flight = `q·U/charge_efficiency` (`U` the nominal
+//!    voltage). Cost = packs × price + replacements × swap + energy × tariff + flight hours ×
+//!    hourly + flights lost × `lost_flight_usd` (default 0: the cost of today, bit for bit).
+//!    Spares are capital: bought when ordered, credited at the end. Residual value at the end
+//!    (by SOH, linear): for each pack in service, price × max(0, (SOH − eol)/(1 − eol)) (a new
+//!    pack is worth its price, one at the end of its life nothing), plus packs on the shelf or
+//!    on order at full price. Cost per flight = (cost − residual) / flights flown, cost per
+//!    flight-hour = (cost − residual) / flight hours: always reported.
 //!    Cost per km = (cost − residual) / km flown, reported only when the fleet flies a
 //!    distance: a fleet whose routes are all power segments without a cruise distance flies
 //!    0 km, its cost per km is undefined, and it is left out of the report (JSON: no
 //!    `cost_per_km_usd` key) with a warning that names the routes ([`warnings::no_distance`]);
 //!    never 0, never infinite. `fleet optimize` minimises the cost per km, so it refuses such a
 //!    fleet.
+//! 7. Money over time, at `[cost] discount_rate = r` per year (default 0): the purchases of a
+//!    year's first day (initial packs and spares) are paid at `t = y − 1` years, every other
+//!    cost of year `y` at its end, `t = y`; the residual value is received at the end of the
+//!    horizon. NPV = Σ cost·(1 + r)^−t − residual·(1 + r)^−years; the annualised cost is the
+//!    constant yearly payment of the same NPV, `NPV·r/(1 − (1 + r)^−years)` (`NPV/years` at
+//!    `r = 0`), and the annualised cost per km is that over the mean km a year. At `r = 0` the
+//!    NPV is `cost − residual` and the annualised cost per km the cost per km (to rounding).
+//!    The year rows ([`report::YearRow`]) give the books: orders (year 1 with the day-1
+//!    purchases), deliveries, installs (`replacements`), retirements, capex, opex, the lost
+//!    flights' cost and the discounted cost; the group and route rows split the money by the
+//!    rules of [`report::GroupRow`] and [`report::RouteRow`].
 //!
 //! Pack-to-pack variation: `[[group]] alpha_spread = σ` multiplies every α of each new pack by
 //! the log-normal factor `exp(σ z)` (median 1), `z` a standard normal drawn from the
@@ -53,8 +68,10 @@
 //! the result does not depend on thread count.
 //!
 //! Outputs are aggregates only (per fleet, year, pack and tail; no per-flight storage): see
-//! [`report`]. A pack's `retired_day` is `None` (JSON `null`) only while it is still in service
-//! at the end of the horizon. Mean pack life counts the packs that retired in the horizon.
+//! [`report`]. A value that does not exist is `None` (JSON `null`, CSV empty, Python NaN), never
+//! 0: a pack's `retired_day` while it is still in service at the end of the horizon, the mean
+//! pack life (which counts the packs that retired in the horizon) when none did (with a
+//! warning, [`warnings::no_retirement`]), a year's SOH when no tail has a pack in service.
 //!
 //! # Method
 //! See [`sim`] for how the fleet is flown in parallel and the pool resolved in order, and

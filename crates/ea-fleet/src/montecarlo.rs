@@ -44,7 +44,8 @@ pub fn fleet_metrics(nominal: &Summary) -> Vec<&'static str> {
 }
 
 /// The value of metric `name` of [`FLEET_METRICS`] in `s` (`None` for an unknown name, or for
-/// the cost per km of a fleet that flies 0 km).
+/// the cost per km of a fleet that flies 0 km, or the mean pack life of one whose packs do not
+/// retire).
 pub fn fleet_metric(s: &Summary, name: &str) -> Option<f64> {
     Some(match name {
         "packs_bought" => s.packs_bought as f64,
@@ -54,7 +55,7 @@ pub fn fleet_metric(s: &Summary, name: &str) -> Option<f64> {
         "cost_per_flight_usd" => s.cost_per_flight_usd,
         "cost_per_flight_hour_usd" => s.cost_per_flight_hour_usd,
         "distance_km" => s.distance_km,
-        "mean_pack_flights" => s.mean_pack_flights,
+        "mean_pack_flights" => s.mean_pack_flights?,
         _ => return None,
     })
 }

@@ -25,8 +25,10 @@ pub struct Summary {
     pub replacements: u64,
     /// Energy bought at the charger, kWh (`q·U/charge_efficiency`).
     pub energy_kwh: f64,
-    /// Total cost, USD (packs + swaps + energy + flight hours).
+    /// Total cost, USD (packs + swaps + energy + flight hours + lost flights), undiscounted.
     pub cost_usd: f64,
+    /// Flights lost × `[cost] lost_flight_usd`, USD (part of `cost_usd`; 0 by default).
+    pub lost_usd: f64,
     /// Value left at the end, USD: packs in service at `price·max(0, (SOH−eol)/(1−eol))`, packs
     /// on the shelf or on order at full price.
     pub residual_value_usd: f64,
@@ -38,10 +40,24 @@ pub struct Summary {
     pub cost_per_flight_usd: f64,
     /// `(cost − residual) / flight hours`, USD per flight-hour.
     pub cost_per_flight_hour_usd: f64,
-    /// Mean flights of the packs that retired in the horizon (0 when none did).
-    pub mean_pack_flights: f64,
-    /// Mean days from installation to retirement of the packs that retired (0 when none did).
-    pub mean_pack_days: f64,
+    /// Net present value of the plan, USD: every year's cost discounted at `[cost]
+    /// discount_rate` (day-1 purchases at t = 0, the rest of year `y` at the end of year `y`),
+    /// less the residual value discounted from the end of the horizon. Equal to `cost_usd −
+    /// residual_value_usd` (to rounding) at `discount_rate = 0`.
+    pub npv_usd: f64,
+    /// The constant yearly payment with the same NPV over the horizon, USD per year:
+    /// `npv · r / (1 − (1 + r)^−years)` (`npv / years` at `r = 0`).
+    pub annualised_cost_usd: f64,
+    /// `annualised_cost_usd` over the mean km flown per year, USD/km; `None` (no JSON key) when
+    /// the fleet flies 0 km. At `r = 0` it equals `cost_per_km_usd` (to rounding).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub annualised_cost_per_km_usd: Option<f64>,
+    /// Mean flights of the packs that retired in the horizon; `None` (JSON `null`, CSV empty,
+    /// Python NaN) when none did: the mean of no pack is undefined, never 0.
+    pub mean_pack_flights: Option<f64>,
+    /// Mean days from installation to retirement of the packs that retired; `None` when none
+    /// did.
+    pub mean_pack_days: Option<f64>,
 }
 
 /// The cost split (sums to `cost_usd`), USD.
@@ -55,6 +71,8 @@ pub struct CostSplit {
     pub time_usd: f64,
     /// Replacements × swap cost.
     pub swaps_usd: f64,
+    /// Flights lost × `lost_flight_usd`.
+    pub lost_usd: f64,
     /// Residual value credited at the end.
     pub residual_value_usd: f64,
 }
@@ -70,14 +88,98 @@ pub struct YearRow {
     pub flights_lost: u64,
     /// Distance, km.
     pub distance_km: f64,
-    /// Packs installed after the first, this year.
+    /// Packs installed after the first, this year (the installs).
     pub replacements: u64,
-    /// Mean SOH at the end of the year over the tails with a pack in service (0 when none).
-    pub mean_soh_end: f64,
-    /// Lowest SOH at the end of the year over the tails with a pack in service (0 when none).
-    pub min_soh_end: f64,
-    /// Cost booked this year, USD (the initial packs and spares in year 1).
+    /// Packs ordered this year (year 1: one per tail and the initial spares of every pack type,
+    /// bought at day 1; then the orders of the procurement policy).
+    pub orders: u64,
+    /// Packs delivered this year (year 1: those of day 1; an order arrives `lead_time_days`
+    /// after it is placed, and one due after the horizon is on order at the end).
+    pub deliveries: u64,
+    /// Packs retired this year.
+    pub retirements: u64,
+    /// Mean SOH at the end of the year over the tails with a pack in service; `None` (JSON
+    /// `null`, CSV empty) when no tail has one.
+    pub mean_soh_end: Option<f64>,
+    /// Lowest SOH at the end of the year over the tails with a pack in service; `None` when
+    /// no tail has one.
+    pub min_soh_end: Option<f64>,
+    /// Packs ordered this year × their price, USD.
+    pub capex_usd: f64,
+    /// Swaps, energy and flight hours of this year, USD.
+    pub opex_usd: f64,
+    /// Flights lost this year × `lost_flight_usd`, USD.
+    pub lost_usd: f64,
+    /// Cost booked this year, USD: `capex + opex + lost` (the initial packs and spares in year 1).
     pub cost_usd: f64,
+    /// This year's cost discounted to day 1 at `[cost] discount_rate`, USD (day-1 purchases
+    /// at t = 0, the rest at the end of the year); equal to `cost_usd` at rate 0.
+    pub discounted_cost_usd: f64,
+}
+
+/// One group over the whole horizon (`fleet simulate --table groups`). Its money: its own
+/// packs (one per tail and one per retirement of its tails), swaps, energy, flight hours and
+/// lost flights; the initial spares of a pack type, and the value of that type's packs on the
+/// shelf or on order at the end, are shared among the groups of that type by their tails.
+/// The rows add up to the fleet's summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GroupRow {
+    /// Group name.
+    pub group: String,
+    /// Its battery: a `[[battery_type]]` or `[[fade]]` name.
+    pub battery: String,
+    /// Tails.
+    pub tails: u32,
+    /// Flights flown.
+    pub flights: u64,
+    /// Flights lost to stock-outs.
+    pub flights_lost: u64,
+    /// Distance, km.
+    pub distance_km: f64,
+    /// Time in the air, h.
+    pub flight_hours: f64,
+    /// Packs bought for its tails (initial packs and one per retirement), without spares.
+    pub packs_bought: u64,
+    /// Its cost, USD (rule above).
+    pub cost_usd: f64,
+    /// Its residual value, USD.
+    pub residual_value_usd: f64,
+    /// `(cost − residual) / km`, USD/km; `None` when it flies 0 km.
+    pub cost_per_km_usd: Option<f64>,
+    /// `(cost − residual) / flights`, USD; `None` when it flies none.
+    pub cost_per_flight_usd: Option<f64>,
+    /// `(cost − residual) / flight hours`, USD/h; `None` when it flies none.
+    pub cost_per_flight_hour_usd: Option<f64>,
+}
+
+/// One route over the whole horizon, summed over the groups that fly it (`fleet simulate
+/// --table routes`). Flights are counted per route; a group's flight hours, km and energy go
+/// to its routes by their flights × each flight's first-flight duration, distance and charge
+/// (exact for every mission whose flights do not change with age, i.e. all but
+/// voltage-aware packs, whose totals are kept); the group's pack, swap and lost-flight money
+/// less its residual value ([`GroupRow`]) goes to its routes by their share of its charge
+/// throughput (flights × charge per flight), the driver of wear. The rows add up to the
+/// fleet's summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RouteRow {
+    /// Route name.
+    pub route: String,
+    /// Flights flown.
+    pub flights: u64,
+    /// Distance, km.
+    pub distance_km: f64,
+    /// Time in the air, h.
+    pub flight_hours: f64,
+    /// Energy bought at the charger, kWh.
+    pub energy_kwh: f64,
+    /// Its cost less its share of residual value, USD (rule above).
+    pub net_cost_usd: f64,
+    /// `net cost / km`, USD/km; `None` when it flies 0 km (power segments only).
+    pub cost_per_km_usd: Option<f64>,
+    /// `net cost / flights`, USD; `None` when no flight of it is flown.
+    pub cost_per_flight_usd: Option<f64>,
+    /// `net cost / flight hours`, USD/h; `None` when no flight of it is flown.
+    pub cost_per_flight_hour_usd: Option<f64>,
 }
 
 /// One pack's life on one tail.
@@ -156,6 +258,10 @@ pub struct FleetReport {
     pub packs: Vec<PackRow>,
     /// One row per tail, in fleet order.
     pub tails: Vec<TailRow>,
+    /// One row per group, in file order.
+    pub groups: Vec<GroupRow>,
+    /// One row per route some group flies, in file order.
+    pub routes: Vec<RouteRow>,
     /// SOH per group sampled every [`crate::sim::BLOCK_DAYS`] days (plot data).
     pub soh_samples: Vec<SohSample>,
     /// Shelf per pack type at the same days (plot data; empty without `[spares]`).

@@ -46,7 +46,8 @@ use rayon::prelude::*;
 
 use crate::Error;
 use crate::report::{
-    CostSplit, FleetReport, PackRow, ShelfSample, SohSample, Summary, TailRow, YearRow,
+    CostSplit, FleetReport, GroupRow, PackRow, RouteRow, ShelfSample, SohSample, Summary, TailRow,
+    YearRow,
 };
 use crate::spec::{GroupPlan, Plan, RouteMission};
 
@@ -129,6 +130,8 @@ struct Meta {
     lost: u64,
     replacements: u64,
     packs: Vec<PackRow>,
+    /// Flights flown per leg of the group (empty for a group of one leg: all on leg 0).
+    per_leg: Vec<u64>,
     /// A new pack could not fly its first flight.
     fault: bool,
     /// More retired packs than [`Ctx::max_packs_per_tail`]: the tail stops (and the run fails).
@@ -246,6 +249,8 @@ trait Store: Send {
     fn fly_deferred(&mut self, _b1: u32) -> bool {
         true
     }
+    /// Holds no flying pack on local tail `i` (a tail not yet in service).
+    fn empty(&mut self, _i: usize) {}
     /// Sequential: local tail `i` (just given a pack) flies from `(day, slot)` to the end of day
     /// `b1` or its next retirement.
     #[allow(clippy::too_many_arguments)]
@@ -270,8 +275,21 @@ struct GroupSim<'p, S> {
 }
 
 impl<'p, S: Store> GroupSim<'p, S> {
-    /// The group at day 1: every tail with its first pack (installed by `store`).
+    /// The group at day 1: every tail with its first pack (installed by `store`), or, for a
+    /// group entering service later, none yet ([`Engine::enter`]).
     fn new(g: &'p GroupPlan, store: S) -> Self {
+        let n = g.tails as usize;
+        let mut sim = Self::at_day_1(g, store);
+        if g.start_day > 1 {
+            for i in 0..n {
+                sim.metas[i].active = false;
+                sim.store.empty(i);
+            }
+        }
+        sim
+    }
+
+    fn at_day_1(g: &'p GroupPlan, store: S) -> Self {
         let n = g.tails as usize;
         Self {
             g,
@@ -280,6 +298,11 @@ impl<'p, S: Store> GroupSim<'p, S> {
                     active: true,
                     installed: 1,
                     ordinal: 1,
+                    per_leg: if g.legs.len() > 1 {
+                        vec![0; g.legs.len()]
+                    } else {
+                        Vec::new()
+                    },
                     ..Meta::default()
                 };
                 n
@@ -335,6 +358,9 @@ impl Pack for LanePack<'_> {
             let x = n as f64;
             m.acc.flights += n;
             m.flights += n;
+            if let Some(c) = m.per_leg.get_mut(j) {
+                *c += n;
+            }
             m.acc.duration_s += x * leg.duration_s;
             m.acc.distance_m += x * leg.distance_m;
             m.acc.energy_j += x * leg.charge_c * v;
@@ -411,6 +437,9 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
     }
     fn cycles(&self, i: usize) -> u64 {
         self.chunks[i / PACK_LANES].cycles(i % PACK_LANES)
+    }
+    fn empty(&mut self, i: usize) {
+        self.chunks[i / PACK_LANES].retire(i % PACK_LANES);
     }
 
     fn fly_block(
@@ -683,12 +712,14 @@ where
         for d in d0..=b1 {
             if flies(g.days_per_week, d) {
                 for s in if d == d0 { s0 } else { 0 }..n {
-                    let leg = &g.legs[g.slots[s as usize]];
+                    let li = g.slots[s as usize];
+                    let leg = &g.legs[li];
                     if let Step::Stopped(r) = t.life.step(leg, u64::MAX) {
                         let mut pack = LifePack { law: &self.law, t };
                         stop(g, ctx, i, name, m, &mut pack, (d, s), r);
                         return;
                     }
+                    count_leg(m, li);
                 }
             }
             end_of_day(t, g.calendar, &self.sq);
@@ -717,8 +748,10 @@ impl<L: FadeLaw> Lanes<'_, L> {
                     // leg type itself, with no dispatch per flight.
                     let leg: &RouteMission = &g.legs[li];
                     match leg {
-                        AnyMission::NominalLeg(l) => self.slot(tails, metas, (d, s as u32), l, leg),
-                        other => self.slot(tails, metas, (d, s as u32), other, leg),
+                        AnyMission::NominalLeg(l) => {
+                            self.slot(tails, metas, (d, s as u32, li), l, leg)
+                        }
+                        other => self.slot(tails, metas, (d, s as u32, li), other, leg),
                     }
                 }
             }
@@ -736,7 +769,7 @@ impl<L: FadeLaw> Lanes<'_, L> {
         &self,
         tails: &mut [LifeTail<L::Cursor>],
         metas: &mut [Meta],
-        at: (u32, u32),
+        (d, s, li): (u32, u32, usize),
         mission: &M,
         leg: &RouteMission,
     ) {
@@ -745,7 +778,10 @@ impl<L: FadeLaw> Lanes<'_, L> {
                 continue;
             }
             if let Step::Stopped(r) = t.life.step(mission, u64::MAX) {
-                self.stop(k, t, m, at, r, leg);
+                self.stop(k, t, m, (d, s), r, leg);
+            }
+            if m.active {
+                count_leg(m, li);
             }
         }
     }
@@ -772,12 +808,22 @@ impl<L: FadeLaw> Lanes<'_, L> {
     }
 }
 
+/// One more flight of the tail of `m` on leg `li` (groups of several legs only).
+#[inline(always)]
+fn count_leg(m: &mut Meta, li: usize) {
+    if let Some(c) = m.per_leg.get_mut(li) {
+        *c += 1;
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // The rules of a group, whichever the store.
 // ---------------------------------------------------------------------------------------------
 
 /// What the driver needs from a group, whatever its fade law and store.
 trait Engine: Send {
+    /// The group's tails enter service at `day` with their first packs.
+    fn enter(&mut self, day: u32, ctx: &Ctx);
     fn fly_block(&mut self, b0: u32, b1: u32, ctx: &Ctx);
     fn take_pending(&mut self, out: &mut Vec<(u32, usize, u32)>);
     /// Installs a new pack on local tail `i` at `(day, slot)` (ending a grounding) and flies it
@@ -787,12 +833,29 @@ trait Engine: Send {
     /// Flies the tails whose new packs were kept back by `resume` to the end of `b1`; `false`
     /// if one of them stopped after all (a bug).
     fn fly_deferred(&mut self, b1: u32) -> bool;
-    /// Books the year ending at `day_end` into `y`; appends the SOH of active tails to `sohs`.
-    fn year_end(&mut self, day_end: u32, y: &mut YearTotals, sohs: &mut Vec<f64>);
+    /// Books the year ending at `day_end` into `y` (the fleet's) and `gy` (the group's);
+    /// appends the SOH of active tails to `sohs`.
+    fn year_end(
+        &mut self,
+        day_end: u32,
+        y: &mut YearTotals,
+        gy: &mut YearTotals,
+        sohs: &mut Vec<f64>,
+    );
     fn sohs(&self, out: &mut Vec<f64>);
     fn fault(&self) -> bool;
     fn runaway(&self) -> Option<&str>;
-    fn finish(&mut self) -> (Vec<PackRow>, Vec<TailRow>, f64);
+    fn finish(&mut self) -> Finished;
+}
+
+/// What a group hands to the report at the end of a run.
+struct Finished {
+    packs: Vec<PackRow>,
+    tails: Vec<TailRow>,
+    /// Σ over its packs in service of `max(0, (SOH − eol)/(1 − eol))`.
+    residual_frac: f64,
+    /// Flights flown per leg.
+    per_leg: Vec<u64>,
 }
 
 /// Year totals across tails, summed in tail order.
@@ -801,6 +864,7 @@ struct YearTotals {
     flights: u64,
     lost: u64,
     replacements: u64,
+    retirements: u64,
     duration_s: f64,
     distance_m: f64,
     energy_j: f64,
@@ -814,6 +878,7 @@ impl YearTotals {
         self.flights += o.flights;
         self.lost += o.lost;
         self.replacements += o.replacements;
+        self.retirements += o.retirements;
         self.duration_s += o.duration_s;
         self.distance_m += o.distance_m;
         self.energy_j += o.energy_j;
@@ -833,6 +898,15 @@ fn lost_between(days_per_week: u32, slots: u32, from: (u32, u32), to_day: u32) -
 }
 
 impl<S: Store> Engine for GroupSim<'_, S> {
+    fn enter(&mut self, day: u32, ctx: &Ctx) {
+        let g = self.g;
+        for (i, m) in self.metas.iter_mut().enumerate() {
+            self.store.pack(i).renew(g, pack_factor(g, &ctx.keys, i, 1));
+            m.active = true;
+            m.installed = day;
+        }
+    }
+
     fn fly_block(&mut self, b0: u32, b1: u32, ctx: &Ctx) {
         self.store
             .fly_block(self.g, &mut self.metas, &self.names, ctx, (b0, b1));
@@ -874,7 +948,13 @@ impl<S: Store> Engine for GroupSim<'_, S> {
         m.grounded = Some((day, slot));
     }
 
-    fn year_end(&mut self, day_end: u32, y: &mut YearTotals, sohs: &mut Vec<f64>) {
+    fn year_end(
+        &mut self,
+        day_end: u32,
+        y: &mut YearTotals,
+        gy: &mut YearTotals,
+        sohs: &mut Vec<f64>,
+    ) {
         let g = self.g;
         for (i, m) in self.metas.iter_mut().enumerate() {
             if m.active {
@@ -888,15 +968,18 @@ impl<S: Store> Engine for GroupSim<'_, S> {
                 m.grounded = Some((day_end + 1, 0));
             }
             let a = std::mem::take(&mut m.acc);
-            y.add(&YearTotals {
+            let t = YearTotals {
                 flights: a.flights,
                 lost: a.lost,
                 replacements: a.replacements,
+                retirements: a.retirements,
                 duration_s: a.duration_s,
                 distance_m: a.distance_m,
                 energy_j: a.energy_j,
                 orders_usd: a.retirements as f64 * g.price_usd,
-            });
+            };
+            y.add(&t);
+            gy.add(&t);
         }
     }
 
@@ -921,14 +1004,22 @@ impl<S: Store> Engine for GroupSim<'_, S> {
             .map(|i| self.names[i].as_str())
     }
 
-    fn finish(&mut self) -> (Vec<PackRow>, Vec<TailRow>, f64) {
+    fn finish(&mut self) -> Finished {
         let g = self.g;
         let eol = g.battery.eol_soh();
         let mut packs = Vec::new();
         let mut tails = Vec::with_capacity(self.metas.len());
         let mut residual_frac = 0.0;
+        let mut per_leg = vec![0u64; g.legs.len()];
         for (i, (m, name)) in self.metas.iter_mut().zip(&self.names).enumerate() {
             packs.append(&mut m.packs);
+            if m.per_leg.is_empty() {
+                per_leg[0] += m.flights;
+            } else {
+                for (a, b) in per_leg.iter_mut().zip(&m.per_leg) {
+                    *a += b;
+                }
+            }
             let soh = self.store.soh(i);
             if m.active {
                 packs.push(PackRow {
@@ -951,7 +1042,12 @@ impl<S: Store> Engine for GroupSim<'_, S> {
                 final_soh: soh,
             });
         }
-        (packs, tails, residual_frac)
+        Finished {
+            packs,
+            tails,
+            residual_frac,
+            per_leg,
+        }
     }
 }
 
@@ -989,6 +1085,11 @@ fn engine<'p>(g: &'p GroupPlan, keys: &Keys, days: u32, lives: bool) -> Box<dyn 
             None => Box::new(GroupSim::new(g, LifeStore::new(g, law, keys, days))),
         }
     )
+}
+
+/// The discount factor `(1 + r)^−t` of `t` years at rate `r` per year.
+fn discount(r: f64, t: f64) -> f64 {
+    (1.0 + r).powf(-t)
 }
 
 /// Median, minimum and maximum of `v` (in O(n): selection, not a sort).
@@ -1039,7 +1140,11 @@ pub(crate) fn run_capped(
     let mut b0 = 1u32;
     while b0 <= days {
         let b1 = (b0 + BLOCK_DAYS - 1).min(days);
-        for e in engines.iter_mut() {
+        for (g, e) in plan.groups.iter().zip(engines.iter_mut()) {
+            // a year starts a block (365 = 5 blocks): a group enters at a block's start
+            if g.start_day > 1 && g.start_day == b0 {
+                e.enter(b0, &ctx);
+            }
             e.fly_block(b0, b1, &ctx);
         }
         if !ctx.instant {
@@ -1059,7 +1164,7 @@ pub(crate) fn run_capped(
             });
         }
         if b1.is_multiple_of(365) || b1 == days {
-            book.year(plan, &mut engines, b1);
+            book.year(plan, &mut engines, &mut pool, b1);
         }
         progress.advance(u64::from(b1 - b0 + 1));
         if progress.cancelled() {
@@ -1095,6 +1200,9 @@ struct Pool {
     lead: u32,
     /// Retirements of the block waiting for the pool: `(day, fleet tail, slot)`.
     pending: Vec<(u32, usize, u32)>,
+    /// Packs ordered and delivered since the last year's books.
+    ordered: u64,
+    delivered: u64,
 }
 
 impl Pool {
@@ -1107,6 +1215,8 @@ impl Pool {
             grounded: vec![VecDeque::new(); ntypes],
             lead,
             pending: Vec::new(),
+            ordered: 0,
+            delivered: 0,
         }
     }
 
@@ -1136,6 +1246,7 @@ impl Pool {
             };
             if take_arrival {
                 let (day, ty) = self.arrivals.pop_front().unwrap_or((0, 0));
+                self.delivered += 1;
                 if let Some(gt) = self.grounded[ty].pop_front() {
                     let (gi, i) = group_of(plan, gt);
                     if let Some((d, s)) = engines[gi].resume(i, day, 0, b1, ctx) {
@@ -1147,7 +1258,9 @@ impl Pool {
             } else if let Some(Reverse((d, gt, s))) = heap.pop() {
                 let (gi, i) = group_of(plan, gt);
                 let ty = plan.groups[gi].pack_type;
+                self.ordered += 1;
                 if self.lead == 0 {
+                    self.delivered += 1;
                     self.shelf[ty] += 1;
                 } else {
                     self.arrivals.push_back((d + self.lead, ty));
@@ -1193,19 +1306,41 @@ struct Book {
     /// Scratch for the SOH of the active tails.
     sohs: Vec<f64>,
     tot: YearTotals,
-    /// Year 1 buys one pack per tail and the initial spares of every pack type, USD.
-    initial_usd: f64,
+    /// Per year (from 1, index 0): the first packs of the tails entering service that year
+    /// (all in year 1 by default) and, in year 1, the initial spares of every pack type, USD;
+    /// bought on the year's first day.
+    initial_usd: Vec<f64>,
+    /// ... and that many packs.
+    initial_packs: Vec<u64>,
+    /// Σ of the years' discounted costs, USD.
+    discounted_usd: f64,
+    /// The whole run's totals per group.
+    groups: Vec<YearTotals>,
 }
 
 impl Book {
     fn new(plan: &Plan) -> Self {
-        let mut initial_usd: f64 = plan
+        let years = plan.days.div_ceil(365) as usize;
+        let mut initial_usd = vec![0.0; years];
+        let mut initial_packs = vec![0u64; years];
+        // summed in group order (year 1 first), as the books before fleet growth
+        initial_usd[0] = plan
             .groups
             .iter()
+            .filter(|g| g.start_day == 1)
             .map(|g| f64::from(g.tails) * g.price_usd)
             .sum();
+        for g in &plan.groups {
+            let y = (g.start_day / 365) as usize;
+            initial_packs[y] += u64::from(g.tails);
+            if y > 0 {
+                initial_usd[y] += f64::from(g.tails) * g.price_usd;
+            }
+        }
         if let Some((initial, _)) = plan.spares {
-            initial_usd += f64::from(initial) * plan.types.iter().map(|t| t.price_usd).sum::<f64>();
+            initial_usd[0] +=
+                f64::from(initial) * plan.types.iter().map(|t| t.price_usd).sum::<f64>();
+            initial_packs[0] += u64::from(initial) * plan.types.len() as u64;
         }
         Self {
             years: Vec::new(),
@@ -1214,6 +1349,9 @@ impl Book {
             sohs: Vec::new(),
             tot: YearTotals::default(),
             initial_usd,
+            initial_packs,
+            discounted_usd: 0.0,
+            groups: vec![YearTotals::default(); plan.groups.len()],
         }
     }
 
@@ -1245,38 +1383,72 @@ impl Book {
     }
 
     /// The year ending at day `b1`: its row, and its totals added to the run's.
-    fn year(&mut self, plan: &Plan, engines: &mut [Box<dyn Engine + '_>], b1: u32) {
+    fn year(
+        &mut self,
+        plan: &Plan,
+        engines: &mut [Box<dyn Engine + '_>],
+        pool: &mut Pool,
+        b1: u32,
+    ) {
         let c = &plan.cost;
         let mut y = YearTotals::default();
         self.sohs.clear();
-        for e in engines.iter_mut() {
-            e.year_end(b1, &mut y, &mut self.sohs);
+        for (e, gy) in engines.iter_mut().zip(self.groups.iter_mut()) {
+            e.year_end(b1, &mut y, gy, &mut self.sohs);
         }
         let year = b1.div_ceil(365);
         let n = self.sohs.len();
         let (mean, min) = if n == 0 {
-            (0.0, 0.0)
+            (None, None)
         } else {
             (
-                self.sohs.iter().sum::<f64>() / n as f64,
-                self.sohs.iter().copied().fold(f64::INFINITY, f64::min),
+                Some(self.sohs.iter().sum::<f64>() / n as f64),
+                Some(self.sohs.iter().copied().fold(f64::INFINITY, f64::min)),
             )
         };
         let energy_kwh = y.energy_j / J_PER_KWH / c.charge_efficiency;
-        let cost = y.orders_usd
-            + if year == 1 { self.initial_usd } else { 0.0 }
-            + y.replacements as f64 * c.swap_usd
-            + energy_kwh * c.energy_usd_per_kwh
-            + y.duration_s / 3600.0 * c.hourly_usd;
+        let initial = self.initial_usd[year as usize - 1];
+        let swaps = y.replacements as f64 * c.swap_usd;
+        let energy = energy_kwh * c.energy_usd_per_kwh;
+        let hours = y.duration_s / 3600.0 * c.hourly_usd;
+        // summed in the order of the undiscounted books before lost flights had a price, so
+        // that `lost_flight_usd = 0` gives today's numbers bit for bit
+        let cost = y.orders_usd + initial + swaps + energy + hours;
+        let lost_usd = y.lost as f64 * c.lost_flight_usd;
+        let cost_usd = cost + lost_usd;
+        let discounted = if c.discount_rate == 0.0 {
+            cost_usd
+        } else {
+            let r = c.discount_rate;
+            initial * discount(r, f64::from(year - 1))
+                + (cost_usd - initial) * discount(r, f64::from(year))
+        };
+        self.discounted_usd += discounted;
+        let (ordered, delivered) = if plan.spares.is_some() {
+            (pool.ordered, pool.delivered)
+        } else {
+            // instant replacement: every retirement orders a pack that is there at once
+            (y.retirements, y.retirements)
+        };
+        pool.ordered = 0;
+        pool.delivered = 0;
+        let day1 = self.initial_packs[year as usize - 1];
         self.years.push(YearRow {
             year,
             flights: y.flights,
             flights_lost: y.lost,
             distance_km: y.distance_m / 1000.0,
             replacements: y.replacements,
+            orders: ordered + day1,
+            deliveries: delivered + day1,
+            retirements: y.retirements,
             mean_soh_end: mean,
             min_soh_end: min,
-            cost_usd: cost,
+            capex_usd: y.orders_usd + initial,
+            opex_usd: swaps + energy + hours,
+            lost_usd,
+            cost_usd,
+            discounted_cost_usd: discounted,
         });
         self.tot.add(&y);
     }
@@ -1297,8 +1469,14 @@ fn report(
     let mut residual = 0.0;
     let enveloped = plan.fades.iter().any(|f| f.envelope.is_some());
     let (mut pack_samples, mut leg_samples) = (Vec::new(), Vec::new());
+    let mut finished = Vec::with_capacity(plan.groups.len());
     for (g, e) in plan.groups.iter().zip(engines.iter_mut()) {
-        let (p, t, frac) = e.finish();
+        let Finished {
+            packs: p,
+            tails: t,
+            residual_frac: frac,
+            per_leg,
+        } = e.finish();
         if enveloped && plan.fades[g.fade_index].envelope.is_some() {
             pack_samples.extend(p.iter().map(|p| EnvelopeSample {
                 fade: g.fade_index,
@@ -1316,20 +1494,23 @@ fn report(
         packs.extend(p);
         tails.extend(t);
         residual += frac * g.price_usd;
+        finished.push((frac * g.price_usd, per_leg));
     }
     pool.add_value(plan, &mut residual);
     let retired: Vec<&PackRow> = packs.iter().filter(|p| p.retired_day.is_some()).collect();
     let (mean_flights, mean_days) = if retired.is_empty() {
-        (0.0, 0.0)
+        (None, None)
     } else {
         let n = retired.len() as f64;
         (
-            retired.iter().map(|p| p.flights as f64).sum::<f64>() / n,
-            retired
-                .iter()
-                .map(|p| f64::from(p.retired_day.unwrap_or(0) - p.installed_day))
-                .sum::<f64>()
-                / n,
+            Some(retired.iter().map(|p| p.flights as f64).sum::<f64>() / n),
+            Some(
+                retired
+                    .iter()
+                    .filter_map(|p| p.retired_day.map(|d| f64::from(d - p.installed_day)))
+                    .sum::<f64>()
+                    / n,
+            ),
         )
     };
     let mut per_quarter = vec![0u64; (days as usize).div_ceil(365) * 4];
@@ -1347,14 +1528,24 @@ fn report(
         None => 0,
     };
     let split = CostSplit {
-        battery_usd: tot.orders_usd + book.initial_usd,
+        battery_usd: tot.orders_usd + book.initial_usd.iter().sum::<f64>(),
         energy_usd: energy_kwh * c.energy_usd_per_kwh,
         time_usd: tot.duration_s / 3600.0 * c.hourly_usd,
         swaps_usd: tot.replacements as f64 * c.swap_usd,
+        lost_usd: tot.lost as f64 * c.lost_flight_usd,
         residual_value_usd: residual,
     };
-    let cost = split.battery_usd + split.energy_usd + split.time_usd + split.swaps_usd;
+    let cost =
+        split.battery_usd + split.energy_usd + split.time_usd + split.swaps_usd + split.lost_usd;
     let distance_km = tot.distance_m / 1000.0;
+    let years = f64::from(days) / 365.0;
+    let r = c.discount_rate;
+    let npv = book.discounted_usd - residual * discount(r, years);
+    let annualised = if r == 0.0 {
+        npv / years
+    } else {
+        npv * r / (1.0 - discount(r, years))
+    };
     let summary = Summary {
         tails: plan.tails as u64,
         days,
@@ -1366,8 +1557,12 @@ fn report(
         replacements: tot.replacements,
         energy_kwh,
         cost_usd: cost,
+        lost_usd: split.lost_usd,
         residual_value_usd: residual,
         cost_per_km_usd: (distance_km > 0.0).then(|| (cost - residual) / distance_km),
+        npv_usd: npv,
+        annualised_cost_usd: annualised,
+        annualised_cost_per_km_usd: (distance_km > 0.0).then(|| annualised / (distance_km / years)),
         // Every fleet flies (the first flight of every new pack is checked), so flights and
         // hours are positive.
         cost_per_flight_usd: (cost - residual) / tot.flights.max(1) as f64,
@@ -1383,6 +1578,9 @@ fn report(
             &leg_samples,
         ))
         .collect();
+    if summary.mean_pack_flights.is_none() {
+        warnings.push(crate::warnings::no_retirement(plan.days));
+    }
     if summary.cost_per_km_usd.is_none() {
         warnings.push(crate::warnings::no_distance(
             &plan.flown_routes(),
@@ -1390,12 +1588,15 @@ fn report(
             summary.cost_per_flight_hour_usd,
         ));
     }
+    let (group_rows, route_rows) = group_and_route_rows(plan, &book, pool, &finished);
     let mut r = FleetReport {
         summary,
         cost_split: split,
         per_year: book.years,
         packs,
         tails,
+        groups: group_rows,
+        routes: route_rows,
         soh_samples: book.soh_samples,
         shelf_samples: book.shelf_samples,
         replacements_per_quarter: per_quarter,
@@ -1406,6 +1607,117 @@ fn report(
         r.warnings.push(crate::warnings::soh_below_zero(below));
     }
     r
+}
+
+/// The groups' and routes' rows of the report (the split rules of [`GroupRow`] and
+/// [`RouteRow`]); `finished` holds per group its packs' residual value and its flights per leg.
+fn group_and_route_rows(
+    plan: &Plan,
+    book: &Book,
+    pool: &Pool,
+    finished: &[(f64, Vec<u64>)],
+) -> (Vec<GroupRow>, Vec<RouteRow>) {
+    use ea_model::lifetime::{FlightPlan, Mission};
+    let c = &plan.cost;
+    let ntypes = plan.types.len();
+    // per pack type: its tails, its initial spares' price and its pool's value at the end
+    let mut type_tails = vec![0u64; ntypes];
+    for g in &plan.groups {
+        type_tails[g.pack_type] += u64::from(g.tails);
+    }
+    let initial_spares = plan.spares.map_or(0, |(n, _)| n);
+    let mut pool_value = vec![0.0; ntypes];
+    for &(_, ty) in &pool.arrivals {
+        pool_value[ty] += plan.types[ty].price_usd;
+    }
+    for (ty, &n) in pool.shelf.iter().enumerate() {
+        pool_value[ty] += n as f64 * plan.types[ty].price_usd;
+    }
+    let ratio = |a: f64, b: f64| (b > 0.0).then(|| a / b);
+    let mut groups = Vec::with_capacity(plan.groups.len());
+    let n_routes = plan.routes.len();
+    let mut routes = vec![(0u64, 0.0, 0.0, 0.0, 0.0); n_routes];
+    let mut flown = vec![false; n_routes];
+    for (gi, g) in plan.groups.iter().enumerate() {
+        let t = &book.groups[gi];
+        let share = f64::from(g.tails) / type_tails[g.pack_type].max(1) as f64;
+        let spares_usd = f64::from(initial_spares) * plan.types[g.pack_type].price_usd * share;
+        let battery = f64::from(g.tails) * g.price_usd + t.orders_usd + spares_usd;
+        let energy_kwh = t.energy_j / J_PER_KWH / c.charge_efficiency;
+        let energy = energy_kwh * c.energy_usd_per_kwh;
+        let hours = t.duration_s / 3600.0;
+        let time = hours * c.hourly_usd;
+        let swaps = t.replacements as f64 * c.swap_usd;
+        let lost = t.lost as f64 * c.lost_flight_usd;
+        let (own_residual, per_leg) = &finished[gi];
+        let residual = own_residual + pool_value[g.pack_type] * share;
+        let cost = battery + energy + time + swaps + lost;
+        let net = cost - residual;
+        let km = t.distance_m / 1000.0;
+        groups.push(GroupRow {
+            group: g.name.clone(),
+            battery: g.battery_name.clone(),
+            tails: g.tails,
+            flights: t.flights,
+            flights_lost: t.lost,
+            distance_km: km,
+            flight_hours: hours,
+            packs_bought: u64::from(g.tails) + t.retirements,
+            cost_usd: cost,
+            residual_value_usd: residual,
+            cost_per_km_usd: ratio(net, km),
+            cost_per_flight_usd: ratio(net, t.flights as f64),
+            cost_per_flight_hour_usd: ratio(net, hours),
+        });
+        // the group's money and totals to its routes (RouteRow's rule)
+        let unit: Vec<(f64, f64, f64)> = g
+            .legs
+            .iter()
+            .map(|l| match l.plan(1, g.battery.capacity_c()) {
+                FlightPlan::Fly(f) => (f.duration_s, f.distance_m, f.charge_c),
+                FlightPlan::Stop(_) => (0.0, 0.0, 0.0),
+            })
+            .collect();
+        let weighted = |k: usize| -> Vec<f64> {
+            let w: Vec<f64> = per_leg
+                .iter()
+                .zip(&unit)
+                .map(|(&n, u)| n as f64 * [u.0, u.1, u.2][k])
+                .collect();
+            let sum: f64 = w.iter().sum();
+            w.iter()
+                .map(|x| if sum > 0.0 { x / sum } else { 0.0 })
+                .collect()
+        };
+        let (wt, wx, wq) = (weighted(0), weighted(1), weighted(2));
+        let wear = battery + swaps + lost - residual;
+        for (j, &ri) in g.leg_routes.iter().enumerate() {
+            flown[ri] = true;
+            let r = &mut routes[ri];
+            r.0 += per_leg[j];
+            r.1 += km * wx[j];
+            r.2 += hours * wt[j];
+            r.3 += energy_kwh * wq[j];
+            r.4 += energy * wq[j] + time * wt[j] + wear * wq[j];
+        }
+    }
+    let routes = routes
+        .into_iter()
+        .enumerate()
+        .filter(|&(ri, _)| flown[ri])
+        .map(|(ri, (n, km, h, e, net))| RouteRow {
+            route: plan.routes[ri].clone(),
+            flights: n,
+            distance_km: km,
+            flight_hours: h,
+            energy_kwh: e,
+            net_cost_usd: net,
+            cost_per_km_usd: ratio(net, km),
+            cost_per_flight_usd: ratio(net, n as f64),
+            cost_per_flight_hour_usd: ratio(net, h),
+        })
+        .collect();
+    (groups, routes)
 }
 
 /// Every reported SOH at least 0: a pack retires only before a flight (rule 4), so one that
@@ -1432,8 +1744,8 @@ fn clamp_soh(r: &mut FleetReport) -> usize {
         clamp(&mut s.max_soh);
     }
     for y in &mut r.per_year {
-        clamp(&mut y.mean_soh_end);
-        clamp(&mut y.min_soh_end);
+        y.mean_soh_end.iter_mut().for_each(|x| _ = clamp(x));
+        y.min_soh_end.iter_mut().for_each(|x| _ = clamp(x));
     }
     packs
 }

@@ -19,6 +19,8 @@
 //! | `swap_usd` | 0 … [`MAX_SWAP_USD`] USD |
 //! | `hourly_usd` | 0 … [`MAX_HOURLY_USD`] USD/h |
 //! | `charge_efficiency` | [`MIN_CHARGE_EFFICIENCY`] … 1 |
+//! | `lost_flight_usd` | 0 … [`MAX_LOST_FLIGHT_USD`] USD per flight not flown (default 0) |
+//! | `discount_rate` | 0 … [`MAX_DISCOUNT_RATE`] per year (default 0) |
 
 use std::path::Path;
 
@@ -66,6 +68,10 @@ pub const MAX_SWAP_USD: f64 = 1e7;
 /// Highest `[cost] hourly_usd`, USD per aircraft-hour: about 50 times a wide-body airliner's
 /// direct operating cost.
 pub const MAX_HOURLY_USD: f64 = 1e6;
+/// Highest `[cost] lost_flight_usd`, USD per flight: a chartered airliner's flight.
+pub const MAX_LOST_FLIGHT_USD: f64 = 1e7;
+/// Highest `[cost] discount_rate`, per year (100 %: money doubles every year).
+pub const MAX_DISCOUNT_RATE: f64 = 1.0;
 /// Lowest `[cost] charge_efficiency` (charger to pack): below 10 % a charger is a heater.
 pub const MIN_CHARGE_EFFICIENCY: f64 = 0.1;
 /// Highest `[[fade]] calendar_per_sqrt_day` a fleet flies, 1/√day. Lithium-ion cells lose
@@ -180,6 +186,18 @@ pub struct GroupSpec {
     /// σ of the log-normal factor `exp(σ z)` on every α of each new pack (default 0).
     #[serde(default)]
     pub alpha_spread: f64,
+    /// The year its tails enter service, 1 … `[fleet] years` (default 1): they fly from day
+    /// `365·(year − 1) + 1`, and their first packs are bought on that day.
+    #[serde(default = "first_year", skip_serializing_if = "is_first_year")]
+    pub in_service_from_year: u32,
+}
+
+fn first_year() -> u32 {
+    1
+}
+
+fn is_first_year(y: &u32) -> bool {
+    *y == 1
 }
 
 /// `[spares]`: a base-stock pool per pack type.
@@ -211,6 +229,17 @@ pub struct CostSpec {
     /// Cost of an aircraft-hour in the air (crew, maintenance reserve), USD/h.
     #[serde(default)]
     pub hourly_usd: f64,
+    /// Cost of a scheduled flight not flown (lost revenue or penalty), USD per flight
+    /// (default 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lost_flight_usd: f64,
+    /// Discount rate, fraction per year, for the NPV and the annualised cost (default 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub discount_rate: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Default for CostSpec {
@@ -221,6 +250,8 @@ impl Default for CostSpec {
             charge_efficiency: 1.0,
             swap_usd: 0.0,
             hourly_usd: 0.0,
+            lost_flight_usd: 0.0,
+            discount_rate: 0.0,
         }
     }
 }
@@ -299,6 +330,10 @@ pub(crate) struct GroupPlan {
     pub pack_type: usize,
     /// Price of one pack, USD.
     pub price_usd: f64,
+    /// The battery's name: a `[[battery_type]]` or `[[fade]]` name.
+    pub battery_name: String,
+    /// The day its tails enter service (`in_service_from_year`), the first day of a year.
+    pub start_day: u32,
 }
 
 /// A pack type: a battery name with its capacity.
@@ -855,6 +890,20 @@ impl FleetSpec {
             ("swap_usd", c.swap_usd, "USD", 0.0, MAX_SWAP_USD),
             ("hourly_usd", c.hourly_usd, "USD/h", 0.0, MAX_HOURLY_USD),
             (
+                "lost_flight_usd",
+                c.lost_flight_usd,
+                "USD per flight",
+                0.0,
+                MAX_LOST_FLIGHT_USD,
+            ),
+            (
+                "discount_rate",
+                c.discount_rate,
+                "per year",
+                0.0,
+                MAX_DISCOUNT_RATE,
+            ),
+            (
                 "charge_efficiency",
                 c.charge_efficiency,
                 "",
@@ -1080,7 +1129,19 @@ impl FleetSpec {
         let sc = self.group_scenario(gi, bi, frame)?;
         let legs = self.group_legs(gi, ov, frame, &sc, &fs.name)?;
         let days = frame.days;
-        let flying_days = u64::from(days / 7 * g.days_per_week + (days % 7).min(g.days_per_week));
+        let years = self.fleet.years;
+        if g.in_service_from_year == 0 || g.in_service_from_year > years {
+            return Err(key_err(
+                gp("in_service_from_year"),
+                format!(
+                    "= {}: expected a year of the horizon, 1..={years}",
+                    g.in_service_from_year
+                ),
+            ));
+        }
+        let start_day = 365 * (g.in_service_from_year - 1) + 1;
+        let flying_to = |d: u32| u64::from(d / 7 * g.days_per_week + (d % 7).min(g.days_per_week));
+        let flying_days = flying_to(days) - flying_to(start_day - 1);
         tally.scheduled += u64::from(g.tails) * flying_days * legs.slots.len() as u64;
         if tally.scheduled > MAX_SCHEDULED_FLIGHTS {
             return Err(key_err(
@@ -1132,6 +1193,8 @@ impl FleetSpec {
             leg_routes: legs.routes,
             pack_type,
             price_usd,
+            battery_name: product.to_string(),
+            start_day,
         })
     }
 

@@ -18,6 +18,16 @@ pub fn no_distance(routes: &[&str], per_flight_usd: f64, per_hour_usd: f64) -> S
     )
 }
 
+/// No pack retired within the horizon of `days` days: the mean pack life is undefined and left
+/// out (`null` in JSON, empty in CSV, NaN in Python), never 0.
+pub fn no_retirement(days: u32) -> String {
+    format!(
+        "no pack retired within the {} days of the horizon: the mean pack life (flights, days) \
+         is undefined and left out (null), not 0; the packs' SOH at the end is in the pack rows",
+        days
+    )
+}
+
 /// `packs` pack rows had a state of health below 0 (reported as 0).
 pub fn soh_below_zero(packs: usize) -> String {
     format!(

@@ -580,8 +580,13 @@ fn hand_computed_replacements_lost_flights_and_costs() {
     let want = 2.0 * 8000.0 * (soh - 0.8) / 0.2 + 8000.0;
     close(sm.residual_value_usd, want, 1e-9, "residual");
     close(sm.distance_km, 40.0 * (256.0 + 165.0), 1e-12, "distance");
-    close(sm.mean_pack_days, 91.0, 1e-12, "mean pack days");
-    close(sm.mean_pack_flights, 91.0, 1e-12, "mean pack flights");
+    close(sm.mean_pack_days.unwrap(), 91.0, 1e-12, "mean pack days");
+    close(
+        sm.mean_pack_flights.unwrap(),
+        91.0,
+        1e-12,
+        "mean pack flights",
+    );
     assert_eq!(r.per_year[0].replacements, 3);
 }
 

@@ -22,7 +22,8 @@ from . import _eaplan
 
 _ADDITIVE = (
     "tails", "flights", "flights_lost", "distance_km", "flight_hours", "packs_bought",
-    "replacements", "energy_kwh", "cost_usd", "residual_value_usd",
+    "replacements", "energy_kwh", "cost_usd", "lost_usd", "residual_value_usd", "npv_usd",
+    "annualised_cost_usd",
 )
 
 
@@ -41,9 +42,12 @@ def split_fleet(config: Mapping[str, Any] | str | PathLike[str]) -> list[dict[st
     if not groups:
         raise ValueError("invalid group: a fleet needs at least one [[group]]")
     default_cap = fleet.get("battery", {}).get("capacity_ah")
+    types = {t.get("name"): t for t in fleet.get("battery_type", [])}
 
     def pack_type(g: Mapping[str, Any]) -> tuple[Any, Any]:
-        return (g.get("battery"), g.get("capacity_ah", default_cap))
+        # a battery type's capacity, else the group's, else [battery]'s
+        cap = types.get(g.get("battery"), {}).get("capacity_ah", g.get("capacity_ah", default_cap))
+        return (g.get("battery"), cap)
 
     # Union the groups that share a pack type (their spares pool couples them).
     parts: list[list[int]] = []
@@ -88,14 +92,22 @@ def gather_fleet(reports: list[dict[str, Any]]) -> dict[str, Any]:
         summary.pop("cost_per_km_usd", None)
     summary["cost_per_flight_usd"] = net / max(summary["flights"], 1)
     summary["cost_per_flight_hour_usd"] = net / summary["flight_hours"]
+    years = summary["days"] / 365.0
+    if km > 0:
+        summary["annualised_cost_per_km_usd"] = summary["annualised_cost_usd"] / (km / years)
+    else:
+        summary.pop("annualised_cost_per_km_usd", None)
     summary = {k: summary[k] for k in reports[0]["summary"] if k in summary}
     packs = _concat([r["packs"] for r in reports])
     # A pack still in service has no retirement day (NaN).
     retired = ~np.isnan(packs["retired_day"])
     n = int(retired.sum())
-    summary["mean_pack_flights"] = float(packs["flights"][retired].mean()) if n else 0.0
+    # no pack retired: the mean pack life is undefined (NaN), never 0
+    summary["mean_pack_flights"] = float(packs["flights"][retired].mean()) if n else float("nan")
     summary["mean_pack_days"] = (
-        float((packs["retired_day"][retired] - packs["installed_day"][retired]).mean()) if n else 0.0
+        float((packs["retired_day"][retired] - packs["installed_day"][retired]).mean())
+        if n
+        else float("nan")
     )
     cost_split = {
         k: sum(r["cost_split"][k] for r in reports) for k in reports[0]["cost_split"]
@@ -103,15 +115,23 @@ def gather_fleet(reports: list[dict[str, Any]]) -> dict[str, Any]:
     years = reports[0]["per_year"]["year"]
     tails = np.array([r["summary"]["tails"] for r in reports], dtype=float)
     per_year: dict[str, np.ndarray] = {"year": years}
-    for k in ("flights", "flights_lost", "replacements"):
+    for k in ("flights", "flights_lost", "replacements", "orders", "deliveries", "retirements"):
         per_year[k] = np.sum([r["per_year"][k] for r in reports], axis=0)
-    for k in ("distance_km", "cost_usd"):
+    for k in (
+        "distance_km", "capex_usd", "opex_usd", "lost_usd", "cost_usd", "discounted_cost_usd"
+    ):
         per_year[k] = np.sum([r["per_year"][k] for r in reports], axis=0)
-    per_year["mean_soh_end"] = (
-        np.sum([t * r["per_year"]["mean_soh_end"] for t, r in zip(tails, reports)], axis=0)
-        / tails.sum()
-    )
-    per_year["min_soh_end"] = np.min([r["per_year"]["min_soh_end"] for r in reports], axis=0)
+    # The mean over the tails with a pack in service, weighted by the tails of each part (as
+    # before); a part without one (NaN) is left out, and a year without any is NaN.
+    soh = np.array([r["per_year"]["mean_soh_end"] for r in reports], dtype=float)
+    weight = np.where(np.isnan(soh), 0.0, tails[:, None])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        per_year["mean_soh_end"] = np.nansum(weight * soh, axis=0) / weight.sum(axis=0)
+    lowest = np.array([r["per_year"]["min_soh_end"] for r in reports], dtype=float)
+    with np.errstate(invalid="ignore"):
+        per_year["min_soh_end"] = np.where(
+            np.isnan(lowest).all(axis=0), np.nan, np.nanmin(np.where(np.isnan(lowest), np.inf, lowest), axis=0)
+        )
     per_year = {k: per_year[k] for k in reports[0]["per_year"]}
     warnings: list[str] = []
     for r in reports:
@@ -122,10 +142,38 @@ def gather_fleet(reports: list[dict[str, Any]]) -> dict[str, Any]:
         "summary": summary,
         "cost_split": cost_split,
         "per_year": per_year,
+        "groups": _concat([r["groups"] for r in reports]),
+        "routes": _gather_routes([r["routes"] for r in reports]),
         "packs": packs,
         "tails": _concat([r["tails"] for r in reports]),
         "warnings": warnings,
     }
+
+
+def _gather_routes(tables: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """The route rows of the parts, summed by route (in order of first appearance), the costs
+    per km, flight and flight-hour recomputed (NaN where the route flies none)."""
+    names: list[str] = []
+    for t in tables:
+        for r in t["route"]:
+            if r not in names:
+                names.append(r)
+    out: dict[str, Any] = {"route": np.array(names, dtype=object)}
+    for k in ("flights", "distance_km", "flight_hours", "energy_kwh", "net_cost_usd"):
+        col = np.zeros(len(names), dtype=np.uint64 if k == "flights" else float)
+        for t in tables:
+            for r, v in zip(t["route"], t[k]):
+                col[names.index(r)] += v
+        out[k] = col
+    with np.errstate(invalid="ignore", divide="ignore"):
+        net = out["net_cost_usd"]
+        for k, by in (
+            ("cost_per_km_usd", out["distance_km"]),
+            ("cost_per_flight_usd", out["flights"].astype(float)),
+            ("cost_per_flight_hour_usd", out["flight_hours"]),
+        ):
+            out[k] = np.where(by > 0, net / np.where(by > 0, by, 1.0), np.nan)
+    return out
 
 
 def run_fleet(

@@ -1,0 +1,151 @@
+//! `eaplan fleet` decisions (issue 19) against the real binary: battery types, the price of a
+//! lost flight, the years' books, the groups and routes tables, "none" as none.
+
+mod common;
+use common::{eaplan, fails};
+use std::path::PathBuf;
+
+use serde_json::Value;
+
+fn ok(args: &[&str]) -> String {
+    let o = eaplan(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+fn write(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("eaplan-fleet19-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn example() -> String {
+    ok(&["fleet", "init"])
+}
+
+#[test]
+fn fleet_tables_of_groups_routes_and_years() {
+    let f = write(
+        "tables.toml",
+        &example().replace(
+            "[cost]\n",
+            "[cost]\nlost_flight_usd = 400.0\ndiscount_rate = 0.07\n",
+        ),
+    );
+    let fs = f.to_str().unwrap();
+    let csv = ok(&[
+        "fleet", "simulate", "--fleet", fs, "--format", "csv", "--table", "groups",
+    ]);
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "group,battery,tails,flights,flights_lost,distance_km,flight_hours,packs_bought,cost_usd,\
+         residual_value_usd,cost_per_km_usd,cost_per_flight_usd,cost_per_flight_hour_usd"
+    );
+    assert!(
+        lines.next().unwrap().starts_with("shuttle,sqrt,12,"),
+        "{csv}"
+    );
+    let csv = ok(&[
+        "fleet", "simulate", "--fleet", fs, "--format", "csv", "--table", "routes",
+    ]);
+    assert!(csv.starts_with("route,flights,distance_km,"), "{csv}");
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    let table = ok(&["fleet", "simulate", "--fleet", fs, "--table", "years"]);
+    for col in [
+        "orders",
+        "deliveries",
+        "retirements",
+        "capex_usd",
+        "opex_usd",
+        "lost_usd",
+        "discounted_cost_usd",
+    ] {
+        assert!(table.contains(col), "{col}: {table}");
+    }
+    assert!(
+        table.contains("At a discount rate of 7 % a year: NPV "),
+        "{table}"
+    );
+    assert!(table.contains("The lost flights cost "), "{table}");
+    // JSON: the groups' costs add up to the summary's
+    let v: Value = serde_json::from_str(&ok(&[
+        "fleet", "simulate", "--fleet", fs, "--format", "json",
+    ]))
+    .unwrap();
+    let sum: f64 = v["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["cost_usd"].as_f64().unwrap())
+        .sum();
+    let total = v["summary"]["cost_usd"].as_f64().unwrap();
+    assert!((sum / total - 1.0).abs() < 1e-9, "{sum} vs {total}");
+    assert!(v["summary"]["npv_usd"].as_f64().unwrap() < total);
+}
+
+#[test]
+fn fleet_none_is_null_in_json_and_empty_in_csv() {
+    // one year: no pack reaches its end of life
+    let f = write("short.toml", &example().replace("years = 8 ", "years = 1 "));
+    let fs = f.to_str().unwrap();
+    let o = eaplan(&["fleet", "simulate", "--fleet", fs, "--format", "json"]);
+    assert!(o.status.success());
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(
+        v["summary"]["mean_pack_flights"].is_null(),
+        "{}",
+        v["summary"]
+    );
+    assert!(v["summary"]["mean_pack_days"].is_null());
+    let warnings = v["warnings"].to_string();
+    assert!(warnings.contains("no pack retired"), "{warnings}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("warning: no pack retired"));
+    assert!(v["packs"][0]["retired_day"].is_null());
+    let csv = ok(&[
+        "fleet", "simulate", "--fleet", fs, "--format", "csv", "--table", "packs",
+    ]);
+    let row = csv.lines().nth(1).unwrap();
+    // pack,tail,installed_day,retired_day,flights,...: the retirement day is empty, not 0
+    assert_eq!(row.split(',').nth(3), Some(""), "{row}");
+    let table = ok(&["fleet", "simulate", "--fleet", fs]);
+    assert!(
+        table.contains("No pack reaches its end of life within the horizon."),
+        "{table}"
+    );
+}
+
+#[test]
+fn fleet_bad_product_and_money_keys_exit_2_in_one_line() {
+    let text = example();
+    for (extra, want) in [
+        ("[cost]\nlost_flight_usd = -1.0\n", "cost.lost_flight_usd"),
+        ("[cost]\ndiscount_rate = 3.0\n", "cost.discount_rate"),
+    ] {
+        let f = write("bad.toml", &text.replace("[cost]\n", extra));
+        let (code, err) = fails(&["fleet", "simulate", "--fleet", f.to_str().unwrap()]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(want), "{err}");
+    }
+    // a pack too heavy for the aircraft
+    let heavy = "[aircraft]\noperating_mass_kg = 467.0\nmax_takeoff_mass_kg = 600.0\n\
+        wing_area_m2 = 10.0\nair_density_kg_m3 = 1.1\nefficiency = 0.68\ncd0 = 0.025\nk = 0.039\n\
+        [fleet]\nyears = 1\n[[route]]\nname = \"r\"\nleg_km = 30.0\nspeed_kmh = 120.0\n\
+        [[battery_type]]\nname = \"big\"\nfade = \"sqrt\"\nspecific_energy_wh_per_kg = 100.0\n\
+        [[group]]\nname = \"g\"\ntails = 1\nbattery = \"big\"\n\
+        flights = [ { route = \"r\", per_day = 1 } ]\n";
+    let f = write("heavy.toml", heavy);
+    let (code, err) = fails(&["fleet", "simulate", "--fleet", f.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("a pack of 200 kg on 467 kg operating mass makes 667 kg, more than [aircraft] max_takeoff_mass_kg = 600 kg"),
+        "{err}"
+    );
+    assert!(err.contains("heavy.toml:"), "{err}");
+}
