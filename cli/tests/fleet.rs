@@ -257,6 +257,7 @@ fn optimize_says_which_speed_and_battery_and_the_saving() {
             [
                 "route",
                 "mission",
+                "optimised",
                 "speed_kmh",
                 "best_speed_kmh",
                 "cost_per_km_usd",
@@ -406,7 +407,9 @@ fn segment_routes_fly_and_optimize_leaves_them_as_defined() {
         "sqrt",
     ]);
     assert!(
-        out.contains("lift as in the file (a segment mission: not optimised)"),
+        out.contains(
+            "lift as in the file (a segment mission without a cruise distance: not optimised)"
+        ),
         "{out}"
     );
     let bad = segment_fleet("seg-bad.toml", "leg_km = 5.0\nspeed_kmh = 90.0\n");

@@ -28,7 +28,8 @@ pub enum FleetCommand {
     /// Simulate the fleet day by day: packs bought and when, flights lost to stock-outs, cost
     /// per km.
     Simulate(SimulateArgs),
-    /// The cruise speed per route and the battery per group with the lowest fleet cost per km.
+    /// The cruise speed per route (fixed legs, and the cruise segments with a distance of
+    /// segment routes) and the battery per group with the lowest fleet cost per km.
     Optimize(OptimizeArgs),
 }
 
@@ -77,7 +78,8 @@ pub struct OptimizeArgs {
     /// Speeds tried per route, MIN..MAX[:STEP] in km/h.
     #[arg(long, allow_hyphen_values = true, value_parser = units::speed_range, value_name = "RANGE", default_value = "60..200:1")]
     pub speed: (f64, f64, f64),
-    /// Candidate batteries for every group: `all`, or `[[fade]]` names separated by commas.
+    /// Candidate batteries for every group: `all` (every `[[battery_type]]`, or every
+    /// `[[fade]]` when the file has no types), or names separated by commas.
     #[arg(
         long,
         value_delimiter = ',',
@@ -680,9 +682,10 @@ fn optimize_words(o: &FleetOptimum) -> String {
         .routes
         .iter()
         .map(|r| {
-            if r.mission == "segments" {
+            if !r.optimised {
                 format!(
-                    "{} as in the file (a segment mission: not optimised)",
+                    "{} as in the file (a segment mission without a cruise distance: not \
+                     optimised)",
                     r.route
                 )
             } else if r.best_speed_kmh == r.speed_kmh {

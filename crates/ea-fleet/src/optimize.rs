@@ -30,9 +30,14 @@
 //! ([`crate::warnings`]).
 //!
 //! A speed at which a group's new pack cannot fly a route within `dod_max` is infeasible (cost
-//! +∞) and never chosen. Routes that fly a segment mission (`mission = { kind = "segments" }`)
-//! are left at their file definition: their powers and durations are the operator's, so only
-//! fixed-leg routes have a speed to choose (their `RouteChoice::mission` is `segments`).
+//! +∞) and never chosen. A route that flies a segment mission (`mission = { kind = "segments"
+//! }`) has its speed searched when it has a cruise segment over a distance (`distance_km`):
+//! every such segment then flies at the one speed chosen, its hover and power segments as the
+//! file defines them (the mass of the aircraft, with the split its pack's, enters both). A
+//! segment route without a distance cruise has no speed to choose and is flown as the file
+//! defines it (`RouteChoice::optimised` false). A route flown below the stall speed (lift
+//! coefficient above 2, the fixed-leg study's rule) warns, naming it and its group
+//! ([`crate::warnings::route_below_stall`]).
 //!
 //! Cost: every evaluation is one whole fleet simulation (grid points in parallel), about
 //! `passes × (routes × grid + groups × batteries) + routes × 30`; the built-in example (18 tails,
@@ -83,10 +88,14 @@ impl Default for OptimizeOptions {
 pub struct RouteChoice {
     /// Route name.
     pub route: String,
-    /// `fixed-leg` (its speed optimised) or `segments` (flown as the file defines it, never
-    /// optimised; its speeds are the file's `speed_kmh`, 0 when it gives none).
+    /// `fixed-leg` or `segments`.
     pub mission: &'static str,
-    /// The file's speed, km/h.
+    /// Whether its speed was searched: a fixed leg, or a segment route with a cruise segment
+    /// over a distance (all such segments fly at the one speed chosen), that some group flies.
+    /// A segment route without one is flown as the file defines it.
+    pub optimised: bool,
+    /// The file's speed, km/h (of a segment route: its distance cruise segments' speed, the
+    /// first when they differ; the route's `speed_kmh` or 0 without one).
     pub speed_kmh: f64,
     /// The best speed, km/h.
     pub best_speed_kmh: f64,
@@ -234,14 +243,20 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
     let mut search = Search {
         eval: &eval,
         flown: &flown,
+        file: &file,
         cur: start,
         best: start_cost,
     };
     search.coordinates(&grid, &candidates)?;
+    // the grid optimum decides whether the answer is on a bound (refinement moves it off the
+    // grid by less than a step)
+    let on_grid = search.cur.speeds_kmh.clone();
     search.refine(opts)?;
     let mut o = search.answer(file_cost)?;
-    o.warnings
-        .extend(bound_warnings(spec, &o, &flown, &grid, &dods, opts));
+    o.warnings.extend(search.refused(&candidates));
+    o.warnings.extend(bound_warnings(
+        spec, &o, &on_grid, &flown, &grid, &dods, opts,
+    ));
     Ok(o)
 }
 
@@ -262,8 +277,14 @@ fn start_speeds(
     let (lo, hi) = (opts.speed_min_kmh, opts.speed_max_kmh);
     let mut start = file.clone();
     for r in (0..flown.len()).filter(|&r| flown[r]) {
-        let v = file.speeds_kmh[r];
-        if (lo..=hi).contains(&v) && dods.flies(r, v) {
+        // a segment route whose cruise speeds differ (NaN: as in the file) starts from the grid
+        let as_file = file.speeds_kmh[r].is_finite();
+        let v = if as_file {
+            file.speeds_kmh[r]
+        } else {
+            spec.route[r].shown_speed_kmh()
+        };
+        if as_file && (lo..=hi).contains(&v) && dods.flies(r, v) {
             continue;
         }
         let target = v.clamp(lo, hi);
@@ -283,12 +304,15 @@ fn start_speeds(
                 let rs = &spec.route[r];
                 return Err(Error::Infeasible {
                     message: format!(
-                        "no speed in {}..{} km/h can fly route \"{}\" ({} km) within dod_max {} \
+                        "no speed in {}..{} km/h can fly route \"{}\" ({}) within dod_max {} \
                          % on a new pack: {}",
                         num(lo),
                         num(hi),
                         rs.name,
-                        num(rs.leg_km.unwrap_or(0.0)),
+                        match rs.leg_km {
+                            Some(km) => format!("{} km", num(km)),
+                            None => "its segments, cruising at that speed".into(),
+                        },
                         num(100.0 * dods.dod_max),
                         if dod.is_finite() {
                             format!(
@@ -312,6 +336,7 @@ fn start_speeds(
 fn bound_warnings(
     spec: &FleetSpec,
     o: &FleetOptimum,
+    on_grid: &[f64],
     flown: &[bool],
     grid: &[f64],
     dods: &crate::spec::RouteDods,
@@ -339,10 +364,11 @@ fn bound_warnings(
     }
     for (r, c) in o.routes.iter().enumerate().filter(|&(r, _)| flown[r]) {
         let v = c.best_speed_kmh;
+        let g = on_grid[r];
         let name = spec.route[r].name.as_str();
         for (upper, beyond, at_end) in [
-            (true, v + step, v >= last - eps),
-            (false, v - step, v <= first + eps),
+            (true, v + step, v >= last - eps || g >= last - eps),
+            (false, v - step, v <= first + eps || g <= first + eps),
         ] {
             let limit = beyond > 0.0 && !dods.flies(r, beyond);
             if limit {
@@ -412,7 +438,14 @@ fn file_overrides(spec: &FleetSpec) -> Overrides {
         speeds_kmh: spec
             .route
             .iter()
-            .map(|r| r.speed_kmh.unwrap_or(0.0))
+            .map(|r| {
+                if r.is_segments() {
+                    // NaN: its cruise segments as in the file (their speeds differ, or none)
+                    r.file_speed_kmh().unwrap_or(f64::NAN)
+                } else {
+                    r.speed_kmh.unwrap_or(0.0)
+                }
+            })
             .collect(),
         batteries: {
             let known = spec.battery_names();
@@ -424,13 +457,13 @@ fn file_overrides(spec: &FleetSpec) -> Overrides {
     }
 }
 
-/// Per route: whether its speed matters, i.e. it is a fixed leg some group flies (segment
-/// routes are flown as the file defines them).
+/// Per route: whether its speed matters, i.e. it is a fixed leg or a segment route with a
+/// distance cruise ([`crate::spec::RouteSpec::tunable`]) some group flies.
 fn flown_routes(spec: &FleetSpec) -> Vec<bool> {
     spec.route
         .iter()
         .map(|r| {
-            !r.is_segments()
+            r.tunable()
                 && spec
                     .group
                     .iter()
@@ -443,6 +476,8 @@ fn flown_routes(spec: &FleetSpec) -> Vec<bool> {
 struct Search<'a> {
     eval: &'a Eval<'a>,
     flown: &'a [bool],
+    /// The fleet as the file has it.
+    file: &'a Overrides,
     cur: Overrides,
     best: f64,
 }
@@ -526,6 +561,29 @@ impl Search<'_> {
         Ok(())
     }
 
+    /// One warning per group and candidate battery that cannot fly the group at the answer's
+    /// speeds (e.g. a pack too heavy for the aircraft, or one that cannot fly a route within
+    /// `dod_max`): why it was never chosen, in the words of its refusal.
+    fn refused(&self, candidates: &[usize]) -> Vec<String> {
+        let spec = self.eval.spec;
+        let names = spec.battery_names();
+        let mut out = Vec::new();
+        for g in 0..self.cur.batteries.len() {
+            for &b in candidates.iter().filter(|&&b| b != self.cur.batteries[g]) {
+                let mut ov = self.cur.clone();
+                ov.batteries[g] = b;
+                if let Err(e) = spec.plan(Some(&ov)) {
+                    out.push(crate::warnings::battery_cannot_fly(
+                        &spec.group[g].name,
+                        names[b],
+                        &e.to_string(),
+                    ));
+                }
+            }
+        }
+        out
+    }
+
     /// The answer: per route the cost at its file speed (everything else at the optimum), per
     /// group the battery, and the chosen fleet's envelope warnings.
     fn answer(&self, file_cost: f64) -> Result<FleetOptimum, Error> {
@@ -533,10 +591,11 @@ impl Search<'_> {
         let spec = eval.spec;
         let mut routes = Vec::with_capacity(spec.route.len());
         for (r, rs) in spec.route.iter().enumerate() {
-            let file_speed = rs.speed_kmh.unwrap_or(0.0);
             let mut ov = cur.clone();
-            ov.speeds_kmh[r] = file_speed;
+            ov.speeds_kmh[r] = self.file.speeds_kmh[r];
             let at_file = if self.flown[r] { eval.cost(&ov)? } else { best };
+            let shown = rs.shown_speed_kmh();
+            let best_speed = cur.speeds_kmh[r];
             routes.push(RouteChoice {
                 route: rs.name.clone(),
                 mission: if rs.is_segments() {
@@ -544,8 +603,13 @@ impl Search<'_> {
                 } else {
                     "fixed-leg"
                 },
-                speed_kmh: file_speed,
-                best_speed_kmh: cur.speeds_kmh[r],
+                optimised: self.flown[r],
+                speed_kmh: shown,
+                best_speed_kmh: if best_speed.is_finite() {
+                    best_speed
+                } else {
+                    shown
+                },
                 cost_per_km_usd: at_file,
                 best_cost_per_km_usd: best,
             });
@@ -563,10 +627,12 @@ impl Search<'_> {
         let evaluations = eval.count.load(std::sync::atomic::Ordering::Relaxed);
         // The chosen fleet once more, for its warnings (one simulation beside `evaluations`; not
         // counted among them). Blocks without an envelope have none: nothing to run.
+        let plan = spec.plan(Some(cur))?;
         let warnings = if spec.fade.iter().any(|f| f.envelope.is_some()) {
-            sim::run(&spec.plan(Some(cur))?)?.warnings
+            sim::run(&plan)?.warnings
         } else {
-            Vec::new()
+            // the plan's own (a route below the stall speed)
+            plan.warnings
         };
         Ok(FleetOptimum {
             routes,

@@ -1570,8 +1570,11 @@ fn report(
         mean_pack_flights: mean_flights,
         mean_pack_days: mean_days,
     };
-    let mut warnings: Vec<String> = envelope_warnings_of(&plan.fades, "packs", &pack_samples)
-        .into_iter()
+    let mut warnings: Vec<String> = plan
+        .warnings
+        .iter()
+        .cloned()
+        .chain(envelope_warnings_of(&plan.fades, "packs", &pack_samples))
         .chain(envelope_warnings_of(
             &plan.fades,
             "group routes",

@@ -148,10 +148,71 @@ impl RouteSpec {
         }
     }
 
-    /// Whether this route flies a segment mission (`fleet optimize` leaves its speed alone).
+    /// Whether this route flies a segment mission.
     pub fn is_segments(&self) -> bool {
         self.mission.is_some()
     }
+
+    /// The speeds of the cruise segments with a distance of a segment route, km/h: each its own
+    /// `speed_kmh`, else the route's (`None` where neither gives one); empty for a fixed leg.
+    fn cruise_speeds(&self) -> Vec<Option<f64>> {
+        let Some(MissionSpec::Segments(m)) = &self.mission else {
+            return Vec::new();
+        };
+        m.segment
+            .iter()
+            .filter(|s| is_distance_cruise(s))
+            .map(|s| s.speed_kmh.or(self.speed_kmh))
+            .collect()
+    }
+
+    /// Whether `fleet optimize` can tune this route's cruise speed: a fixed leg, or a segment
+    /// mission with a cruise segment over a distance (all of whose distance cruise segments then
+    /// fly at the one speed chosen).
+    pub fn tunable(&self) -> bool {
+        !self.is_segments() || !self.cruise_speeds().is_empty()
+    }
+
+    /// The cruise speed the file flies this route at, km/h: a fixed leg's `speed_kmh`; for a
+    /// segment route, the speed of its cruise segments with a distance when they share one
+    /// (`None` when they differ or it has none).
+    pub fn file_speed_kmh(&self) -> Option<f64> {
+        if !self.is_segments() {
+            return self.speed_kmh;
+        }
+        let v = self.cruise_speeds();
+        let first = (*v.first()?)?;
+        v.iter().all(|&x| x == Some(first)).then_some(first)
+    }
+
+    /// The speed to show for this route, km/h: [`Self::file_speed_kmh`], else the first distance
+    /// cruise segment's, else the route's `speed_kmh`, else 0.
+    pub fn shown_speed_kmh(&self) -> f64 {
+        self.file_speed_kmh()
+            .or_else(|| self.cruise_speeds().into_iter().flatten().next())
+            .or(self.speed_kmh)
+            .unwrap_or(0.0)
+    }
+}
+
+/// A cruise segment over a distance (the segments `fleet optimize` gives a speed).
+fn is_distance_cruise(s: &ea_model::mission::SegmentSpec) -> bool {
+    s.distance_km.is_some()
+        && matches!(
+            s.resolved_kind(),
+            Some(ea_model::mission::SegmentKind::Cruise)
+        )
+}
+
+/// `m` with every cruise segment over a distance flown at `speed_kmh`.
+pub fn with_cruise_speed(m: &MissionSpec, speed_kmh: f64) -> MissionSpec {
+    let mut m = m.clone();
+    if let MissionSpec::Segments(s) = &mut m {
+        for seg in s.segment.iter_mut().filter(|x| is_distance_cruise(x)) {
+            seg.speed_kmh = Some(speed_kmh);
+        }
+    }
+    m
 }
 
 /// One entry of a group's daily schedule.
@@ -363,6 +424,8 @@ pub(crate) struct Plan {
     pub routes: Vec<String>,
     /// `[pack] steps_per_hour` of a voltage-aware pack (what a marched segment flight costs).
     pub pack_steps_per_hour: Option<u32>,
+    /// What the plan itself warns of (a route flown below the stall speed), in file order.
+    pub warnings: Vec<String>,
 }
 
 impl Plan {
@@ -707,8 +770,9 @@ impl FleetSpec {
         let spares = self.check_spares(frame.days)?;
         let mut tally = Tally::default();
         let mut groups = Vec::with_capacity(self.group.len());
+        let mut warnings = Vec::new();
         for gi in 0..self.group.len() {
-            groups.push(self.group_plan(gi, ov, &frame, &mut tally)?);
+            groups.push(self.group_plan(gi, ov, &frame, &mut tally, &mut warnings)?);
         }
         if tally.scheduled == 0 {
             return Err(key_err(
@@ -731,6 +795,7 @@ impl FleetSpec {
             fades: frame.base_sc.fades.clone(),
             routes: self.route.iter().map(|r| r.name.clone()).collect(),
             pack_steps_per_hour: self.pack.as_ref().map(|p| p.steps_per_hour),
+            warnings,
         })
     }
 
@@ -1087,6 +1152,7 @@ impl FleetSpec {
         ov: Option<&Overrides>,
         frame: &Frame,
         tally: &mut Tally,
+        warnings: &mut Vec<String>,
     ) -> Result<GroupPlan, KeyError> {
         let g = &self.group[gi];
         let gp = |k: &'static str| vec![K("group"), I(gi), K(k)];
@@ -1128,6 +1194,17 @@ impl FleetSpec {
         let fs = &self.fade[fade_idx];
         let sc = self.group_scenario(gi, bi, frame)?;
         let legs = self.group_legs(gi, ov, frame, &sc, &fs.name)?;
+        for &ri in &legs.routes {
+            let speeds = self.cruise_speeds_flown(ri, ov);
+            if let Some(w) = ea_sweep::study::stall_warning(&sc, &speeds) {
+                warnings.push(crate::warnings::route_below_stall(
+                    &self.route[ri].name,
+                    &g.name,
+                    sc.aircraft.weight_n() / ea_model::units::STANDARD_GRAVITY,
+                    &w,
+                ));
+            }
+        }
         let days = frame.days;
         let years = self.fleet.years;
         if g.in_service_from_year == 0 || g.in_service_from_year > years {
@@ -1307,7 +1384,16 @@ impl FleetSpec {
         Ok(RouteDods {
             dod_max: frame.policy.dod_max(),
             dod_ref: self.fleet.dod_ref,
-            legs_km: self.route.iter().map(|r| r.leg_km).collect(),
+            kinds: self
+                .route
+                .iter()
+                .map(|r| match (&r.mission, r.leg_km) {
+                    (Some(m), _) if r.tunable() => RouteKind::Segments(m.clone(), r.speed_kmh),
+                    (Some(_), _) => RouteKind::Fixed,
+                    (None, Some(km)) => RouteKind::Leg(km),
+                    (None, None) => RouteKind::Fixed,
+                })
+                .collect(),
             groups,
         })
     }
@@ -1336,6 +1422,20 @@ impl FleetSpec {
                 (self.fade[fi].name.as_str(), fi, None)
             }
         }
+    }
+
+    /// The cruise speeds route `ri` is flown at, km/h (with the optimiser's override): a fixed
+    /// leg's speed, or the speeds of a segment route's distance cruise segments.
+    fn cruise_speeds_flown(&self, ri: usize, ov: Option<&Overrides>) -> Vec<f64> {
+        let r = &self.route[ri];
+        let over = ov.map(|o| o.speeds_kmh[ri]).filter(|v| v.is_finite());
+        if !r.is_segments() {
+            return over.or(r.speed_kmh).into_iter().collect();
+        }
+        r.cruise_speeds()
+            .into_iter()
+            .filter_map(|v| over.or(v))
+            .collect()
     }
 
     /// The battery index ([`Self::battery_names`]) of group `gi`'s battery.
@@ -1452,8 +1552,11 @@ impl FleetSpec {
         let policy = frame.policy;
         let (leg, what) = match (&r.mission, r.leg_km) {
             (Some(m), _) => {
-                // fleet optimize leaves segment routes at their file definition
-                let leg = segment_route_mission(sc, m, r.speed_kmh)
+                // fleet optimize sets the speed of its cruise segments with a distance (a NaN
+                // speed: as in the file)
+                let tuned = ov.map(|o| o.speeds_kmh[ri]).filter(|v| v.is_finite());
+                let tuned_spec = tuned.map(|v| with_cruise_speed(m, v));
+                let leg = segment_route_mission(sc, tuned_spec.as_ref().unwrap_or(m), r.speed_kmh)
                     .map_err(|e| model_in(vec![K("route"), I(ri)], e))?;
                 if !leg.can_start() {
                     return Err(key_err(
@@ -1465,7 +1568,10 @@ impl FleetSpec {
                         ),
                     ));
                 }
-                (leg, None)
+                (
+                    leg,
+                    tuned.map(|v| format!("segment mission at {} km/h cruise", fmt_num(v))),
+                )
             }
             (None, leg_km) => {
                 let leg_km = leg_km.unwrap_or(0.0);
@@ -1509,7 +1615,7 @@ impl FleetSpec {
                 ),
             ));
         }
-        Ok((leg, what.is_none()))
+        Ok((leg, r.is_segments()))
     }
 }
 
@@ -1519,8 +1625,8 @@ pub(crate) struct RouteDods {
     /// `[fleet] dod_max`.
     pub dod_max: f64,
     dod_ref: DodRef,
-    /// Per route: its leg, km (`None`: a segment route).
-    legs_km: Vec<Option<f64>>,
+    /// Per route: what its speed changes.
+    kinds: Vec<RouteKind>,
     /// Per group: its packs' scenario and the routes it flies.
     groups: Vec<(ea_model::params::Scenario, Vec<usize>)>,
 }
@@ -1530,15 +1636,24 @@ impl RouteDods {
     /// `speed_kmh` on a new pack (`+∞` where the leg cannot be built or flown); 0 for a segment
     /// route or one no group flies.
     pub fn first_dod(&self, ri: usize, speed_kmh: f64) -> f64 {
-        let Some(leg_km) = self.legs_km[ri] else {
+        let kind = &self.kinds[ri];
+        if matches!(kind, RouteKind::Fixed) {
             return 0.0;
-        };
+        }
         self.groups
             .iter()
             .filter(|(_, routes)| routes.contains(&ri))
             .map(|(sc, _)| {
-                let d = route_mission(sc, leg_km, speed_kmh, self.dod_max, self.dod_ref)
-                    .map_or(f64::INFINITY, |m| m.first_dod(sc.battery.capacity_c()));
+                let m = match kind {
+                    RouteKind::Leg(km) => {
+                        route_mission(sc, *km, speed_kmh, self.dod_max, self.dod_ref).ok()
+                    }
+                    RouteKind::Segments(m, v) => {
+                        segment_route_mission(sc, &with_cruise_speed(m, speed_kmh), *v).ok()
+                    }
+                    RouteKind::Fixed => None,
+                };
+                let d = m.map_or(f64::INFINITY, |m| m.first_dod(sc.battery.capacity_c()));
                 if d.is_nan() { f64::INFINITY } else { d }
             })
             .fold(0.0, f64::max)
@@ -1548,6 +1663,17 @@ impl RouteDods {
     pub fn flies(&self, ri: usize, speed_kmh: f64) -> bool {
         self.first_dod(ri, speed_kmh) <= self.dod_max
     }
+}
+
+/// What the speed of a route changes, for [`RouteDods`].
+enum RouteKind {
+    /// A fixed leg of this many km.
+    Leg(f64),
+    /// A segment mission whose distance cruise segments fly at the speed (with the route's
+    /// `speed_kmh`).
+    Segments(MissionSpec, Option<f64>),
+    /// Nothing: a segment mission without a distance cruise.
+    Fixed,
 }
 
 /// The checked `[fleet]` and scenario tables the groups are built from.

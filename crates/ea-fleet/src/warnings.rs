@@ -28,6 +28,22 @@ pub fn no_retirement(days: u32) -> String {
     )
 }
 
+/// Route `route`, flown by group `group` at `mass_kg` take-off mass, has cruise speeds below the
+/// stall speed: `stall` is the sentence of [`ea_sweep::study::stall_warning`], the fixed-leg
+/// study's wording.
+pub fn route_below_stall(route: &str, group: &str, mass_kg: f64, stall: &str) -> String {
+    format!(
+        "route \"{route}\" of group \"{group}\" ({} kg at take-off): {stall}",
+        num(mass_kg.round())
+    )
+}
+
+/// Candidate battery `battery` cannot fly group `group` at the optimum's speeds, refused by the
+/// fleet's validation with `why`: the optimiser never chose it.
+pub fn battery_cannot_fly(group: &str, battery: &str, why: &str) -> String {
+    format!("group \"{group}\" cannot fly battery \"{battery}\" (not chosen): {why}")
+}
+
 /// `packs` pack rows had a state of health below 0 (reported as 0).
 pub fn soh_below_zero(packs: usize) -> String {
     format!(
@@ -63,13 +79,20 @@ pub fn file_beats_range(
     )
 }
 
-/// Route `route`'s best speed `v` lies on an end of the range searched (`upper`: its top).
+/// Route `route`'s best speed `v` lies on an end of the range searched (`upper`: its top), or
+/// within one grid step of it (`v` refined off the grid from the end point).
 pub fn speed_on_range_bound(route: &str, v: f64, (lo, hi): (f64, f64), upper: bool) -> String {
+    let end = if upper { hi } else { lo };
+    let end_word = if upper { "top" } else { "bottom" };
     format!(
-        "route \"{route}\": the best speed, {} km/h, is the {} of the range searched ({}..{} \
-         km/h): a {} speed may cost less (widen the speed range)",
-        num(v),
-        if upper { "top" } else { "bottom" },
+        "route \"{route}\": the best speed, {} km/h, is {} of the range searched ({}..{} km/h): \
+         a {} speed may cost less (widen the speed range)",
+        num((v * 1e3).round() / 1e3),
+        if v == end {
+            format!("the {end_word}")
+        } else {
+            format!("within one grid step of the {end_word}")
+        },
         num(lo),
         num(hi),
         if upper { "faster" } else { "slower" },
