@@ -149,3 +149,78 @@ fn fleet_bad_product_and_money_keys_exit_2_in_one_line() {
     );
     assert!(err.contains("heavy.toml:"), "{err}");
 }
+
+#[test]
+fn fleet_service_level_and_forecast_policy() {
+    let text = example().replace("lead_time_days = 60 ", "lead_time_days = 150 ");
+    let f = write("service.toml", &text);
+    let fs = f.to_str().unwrap();
+    let out = ok(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        fs,
+        "--service",
+        "0.995",
+        "--confidence",
+        "0.8",
+        "--draws",
+        "8",
+        "--seed",
+        "3",
+    ]);
+    assert!(
+        out.contains("with at least 99.5 % of the scheduled flights flown on 80 % of draws: "),
+        "{out}"
+    );
+    let v: Value = serde_json::from_str(&ok(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        fs,
+        "--service",
+        "0.995",
+        "--confidence",
+        "0.8",
+        "--draws",
+        "8",
+        "--seed",
+        "3",
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    assert_eq!(v["inputs"]["service"], 0.995);
+    assert!(v["spares"]["probability"].as_f64().unwrap() >= 0.8);
+    let (code, err) = fails(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        fs,
+        "--service",
+        "1.5",
+        "--draws",
+        "4",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("invalid service: 1.5"), "{err}");
+    // forecast ordering on the same fleet: no more flights lost than ordering on retirement
+    let lost = |t: &str| {
+        let f = write("policy.toml", t);
+        let v: Value = serde_json::from_str(&ok(&[
+            "fleet",
+            "simulate",
+            "--fleet",
+            f.to_str().unwrap(),
+            "--format",
+            "json",
+        ]))
+        .unwrap();
+        v["summary"]["flights_lost"].as_u64().unwrap()
+    };
+    let forecast = text.replace(
+        "lead_time_days = 150 ",
+        "policy = \"forecast\"\nmargin_days = 20\nlead_time_days = 150 ",
+    );
+    assert!(lost(&forecast) <= lost(&text));
+}

@@ -132,21 +132,45 @@ pub fn fleet_simulate<'py>(
 ///
 /// With `spares_for=P` (`eaplan fleet optimize --spares-for P --draws N --seed S`): the smallest
 /// initial spares count per pack type with P(no flight lost) ≥ P over `draws` draws (default
-/// 1000, the CLI's), `{"spares", "probability", "probability_one_fewer", "evaluations",
+/// 1000, the CLI's); with `service=F` (and `confidence=C`, default 0.9: `--service F
+/// --confidence C`) the smallest whose fleet flies at least F of its scheduled flights on at
+/// least C of the draws; `{"spares", "probability", "probability_one_fewer", "evaluations",
 /// "draws", "seed", "warnings"}` (Ctrl-C stops the search).
 #[pyfunction]
-#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None, spares_for=None, draws=None, seed=None))]
+#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None, spares_for=None, service=None, confidence=None, draws=None, seed=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn fleet_optimize<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
     speed_kmh: Option<&Bound<'py, PyAny>>,
     batteries: Option<&Bound<'py, PyAny>>,
     spares_for: Option<&Bound<'py, PyAny>>,
+    service: Option<&Bound<'py, PyAny>>,
+    confidence: Option<&Bound<'py, PyAny>>,
     draws: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = spec(config)?;
-    if let Some(target) = given(spares_for) {
+    if given(service).is_some() && given(spares_for).is_some() {
+        return Err(value_error(
+            "give spares_for (P(no flight lost)) or service (fraction of scheduled flights flown), \
+             not both",
+        ));
+    }
+    if given(confidence).is_some() && given(service).is_none() {
+        return Err(value_error("confidence applies only with service"));
+    }
+    let svc = match given(service) {
+        Some(s) => Some((
+            args::number("service", s)?,
+            match given(confidence) {
+                Some(c) => args::number("confidence", c)?,
+                None => 0.9,
+            },
+        )),
+        None => None,
+    };
+    if let Some(target) = given(spares_for).or(given(service)) {
         let target = args::number("spares_for", target)?;
         if given(speed_kmh).is_some() || given(batteries).is_some() {
             return Err(value_error(
@@ -158,7 +182,11 @@ pub fn fleet_optimize<'py>(
         let d = args::draws(Some(given(draws).unwrap_or(&thousand)), seed, None)?
             .ok_or_else(|| value_error("invalid draws: required"))?;
         let ans = interruptible(py, |p| {
-            ea_fleet::montecarlo::spares_for(&spec, target, &d, p).map_err(failure)
+            match svc {
+                Some((s, c)) => ea_fleet::montecarlo::spares_for_service(&spec, s, c, &d, p),
+                None => ea_fleet::montecarlo::spares_for(&spec, target, &d, p),
+            }
+            .map_err(failure)
         })?;
         let out = PyDict::new(py);
         out.set_item("spares", ans.spares)?;

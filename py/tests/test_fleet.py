@@ -136,3 +136,19 @@ def test_fleet_split_on_a_two_worker_cluster(fleet_file):
         with distributed.Client(cluster) as client:
             got = run_fleet(fleet_file, client=client)
     assert got["summary"]["flights"] == eaplan.fleet_simulate(fleet_file)["summary"]["flights"]
+
+
+def test_fleet_service_level_matches_cli(cli, fleet_file, tmp_path):
+    path = tmp_path / "service.toml"
+    path.write_text(fleet_file.read_text().replace("lead_time_days = 60 ", "lead_time_days = 150 "))
+    doc = cli.json(
+        "fleet", "optimize", "--fleet", str(path), "--service", "0.995", "--confidence", "0.8",
+        "--draws", "6", "--seed", "2",
+    )
+    r = eaplan.fleet_optimize(path, service=0.995, confidence=0.8, draws=6, seed=2)
+    for k in ("spares", "probability", "probability_one_fewer", "evaluations"):
+        assert r[k] == doc["spares"][k], k
+    with pytest.raises(ValueError, match="service"):
+        eaplan.fleet_optimize(path, service=1.5, draws=4)
+    with pytest.raises(ValueError, match="not both"):
+        eaplan.fleet_optimize(path, service=0.99, spares_for=0.9, draws=4)

@@ -95,6 +95,14 @@ pub struct OptimizeArgs {
     /// default 1000), e.g. `0.99`.
     #[arg(long, value_name = "P", allow_hyphen_values = true, value_parser = probability)]
     pub spares_for: Option<f64>,
+    /// Instead of the speed and battery search: the smallest `[spares] initial` whose fleet
+    /// flies at least this fraction of its scheduled flights (e.g. `0.995`) on at least
+    /// `--confidence` of the Monte Carlo draws.
+    #[arg(long, value_name = "FRACTION", allow_hyphen_values = true, value_parser = probability, conflicts_with = "spares_for")]
+    pub service: Option<f64>,
+    /// With `--service`: the fraction of draws that must reach it, in (0, 1] (default 0.9).
+    #[arg(long, value_name = "P", allow_hyphen_values = true, value_parser = probability, requires = "service")]
+    pub confidence: Option<f64>,
     #[command(flatten)]
     pub mc: crate::montecarlo::McArgs,
 }
@@ -589,24 +597,45 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
         let nominal = ea_fleet::simulate(spec)?;
         nominal.warnings.into_iter().for_each(output::warn);
     }
+    let service = a.service.map(|s| (s, a.confidence.unwrap_or(0.9)));
     let ans = crate::montecarlo::with_progress(&d, |p| {
-        Ok(ea_fleet::montecarlo::spares_for(spec, target, &d, p))
+        Ok(match service {
+            Some((s, c)) => ea_fleet::montecarlo::spares_for_service(spec, s, c, &d, p),
+            None => ea_fleet::montecarlo::spares_for(spec, target, &d, p),
+        })
     })??;
     match a.format {
         Format::Json => output::json_document(
             "fleet optimize",
-            serde_json::json!({
-                "fleet": output::to_value(spec, "inputs.fleet")?,
-                "spares_for": target,
-                "draws": d.count,
-                "seed": d.seed,
-            }),
+            match service {
+                Some((s, c)) => serde_json::json!({
+                    "fleet": output::to_value(spec, "inputs.fleet")?,
+                    "service": s,
+                    "confidence": c,
+                    "draws": d.count,
+                    "seed": d.seed,
+                }),
+                None => serde_json::json!({
+                    "fleet": output::to_value(spec, "inputs.fleet")?,
+                    "spares_for": target,
+                    "draws": d.count,
+                    "seed": d.seed,
+                }),
+            },
             vec![("spares", output::to_value(&ans, "spares")?)],
         ),
         Format::Csv => output::csv(&[&ans]),
         Format::Table => Ok(format!(
-            "The smallest initial spares per pack type with P(no flight lost) >= {target}: {} \
-             (P = {:.3} over {} draws, seed {}{}).\n",
+            "The smallest initial spares per pack type with {}: {} (P = {:.3} over {} draws, \
+             seed {}{}).\n",
+            match service {
+                Some((s, c)) => format!(
+                    "at least {} % of the scheduled flights flown on {} % of draws",
+                    (1e6 * 100.0 * s).round() / 1e6,
+                    (1e6 * 100.0 * c).round() / 1e6
+                ),
+                None => format!("P(no flight lost) >= {target}"),
+            },
             ans.spares,
             ans.probability,
             d.count,
@@ -620,7 +649,7 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
 
 fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
     let spec = load(&a.fleet)?;
-    if let Some(target) = a.spares_for {
+    if let Some(target) = a.spares_for.or(a.service) {
         return spares_for(a, &spec, target);
     }
     if a.mc.draws.is_some() {

@@ -27,10 +27,22 @@
 //!    takes a spare at once if the shelf has one; otherwise it is grounded, and its flights are
 //!    lost until a pack arrives.
 //! 5. Spares follow a base-stock rule, one pool per pack type (a battery name with its
-//!    capacity): every retirement orders one new pack of its type, which arrives at the start
-//!    of day `d + lead_time_days` (`lead_time_days = 0`: at once). Arriving packs go first to
-//!    grounded tails of that type, first come first served (by day, then tail order), then to
-//!    the shelf. Without `[spares]` a new pack is there the moment it is needed.
+//!    capacity). `[spares] policy = "on-retirement"` (the default): every retirement orders
+//!    one new pack of its type, which arrives at the start of day `d + lead_time_days`
+//!    (`lead_time_days = 0`: at once). `policy = "forecast"`: at the end of every block of
+//!    [`sim::BLOCK_DAYS`] days (but the last), each pack in service whose replacement is not on
+//!    order yet forecasts its end of life by extrapolating its own loss to date linearly in its
+//!    days in service (`1 − SOH` over `d` days: `d·(SOH − limit)/(1 − SOH)` days left, `limit`
+//!    the group's `eol_soh`, or the SOH at which a route's first-flight charge needs more than
+//!    `dod_max`); when that falls within `lead_time_days + margin_days`, it orders its
+//!    replacement then (arriving `lead_time_days` later, to the pool like any order). When
+//!    such a pack retires it orders nothing; a retirement not foreseen orders one, as
+//!    on-retirement. The linear extrapolation foresees a concave fade (sqrt) early and a knee
+//!    (sqrt-exp) late: `margin_days` widens the window. Orders ahead of packs still in
+//!    service at the end are packs bought beyond on-retirement's (on the shelf or on order
+//!    there, at full residual value). Arriving packs go first to grounded tails of that type,
+//!    first come first served (by day, then tail order), then to the shelf. Without
+//!    `[spares]` a new pack is there the moment it is needed.
 //! 6. Money: packs bought = initial packs (one per tail, bought the day its group enters
 //!    service: `[[group]] in_service_from_year`, default year 1) + initial spares (per pack
 //!    type, day 1) + orders placed in the horizon. Pack price = the battery type's `pack_usd`,

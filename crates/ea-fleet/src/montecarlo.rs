@@ -100,6 +100,17 @@ pub fn simulate_draws(
     draws: &Draws,
     progress: &dyn Progress,
 ) -> Result<McStats, Error> {
+    draws_with_events(spec, draws, progress, None)
+}
+
+/// [`simulate_draws`], with the event `service_at_least` (flights flown ≥ `service` × flights
+/// scheduled) beside `no_flight_lost` when `service` is given.
+fn draws_with_events(
+    spec: &FleetSpec,
+    draws: &Draws,
+    progress: &dyn Progress,
+    service: Option<f64>,
+) -> Result<McStats, Error> {
     // Refused up front when the draws imply too much work (crate::work).
     let w = crate::work_estimate(spec)?;
     crate::work::check(
@@ -126,7 +137,10 @@ pub fn simulate_draws(
     let layout = Layout {
         study: "fleet-simulate".into(),
         slots,
-        events: vec!["no_flight_lost".into()],
+        events: std::iter::once("no_flight_lost")
+            .chain(service.map(|_| "service_at_least"))
+            .map(String::from)
+            .collect(),
         parameters,
     };
     let seed = draws.seed;
@@ -147,6 +161,10 @@ pub fn simulate_draws(
             ]);
         }
         e[0] = s.flights_lost == 0;
+        if let Some(target) = service {
+            let scheduled = (s.flights + s.flights_lost) as f64;
+            e[1] = s.flights as f64 >= target * scheduled;
+        }
         Ok(())
     })?)
 }
@@ -167,18 +185,36 @@ pub struct SparesAnswer {
     pub evaluations: u32,
 }
 
+#[cfg(test)]
 fn p_no_loss(
     spec: &FleetSpec,
     spares: u32,
     draws: &Draws,
     progress: &dyn Progress,
 ) -> Result<f64, Error> {
+    p_event(spec, spares, draws, progress, None)
+}
+
+/// P(no flight lost), or with `service` P(flights flown ≥ service × scheduled), with `spares`
+/// initial spares.
+fn p_event(
+    spec: &FleetSpec,
+    spares: u32,
+    draws: &Draws,
+    progress: &dyn Progress,
+    service: Option<f64>,
+) -> Result<f64, Error> {
     let mut s = spec.clone();
     if let Some(sp) = s.spares.as_mut() {
         sp.initial = spares;
     }
-    let stats = simulate_draws(&s, draws, progress)?;
-    Ok(stats.probability("no_flight_lost").unwrap_or(0.0))
+    let stats = draws_with_events(&s, draws, progress, service)?;
+    let event = if service.is_some() {
+        "service_at_least"
+    } else {
+        "no_flight_lost"
+    };
+    Ok(stats.probability(event).unwrap_or(0.0))
 }
 
 /// The smallest `[spares] initial` with P(no flight lost) ≥ `target` over `draws` (the same
@@ -201,6 +237,55 @@ pub fn spares_for(
             message: format!("{target}: expected a probability in (0, 1], e.g. 0.99"),
         });
     }
+    smallest_spares(spec, target, draws, progress, None)
+}
+
+/// The smallest `[spares] initial` whose fleet flies at least `service` of its scheduled
+/// flights (flights flown / (flown + lost)) on at least `confidence` of the draws (the same
+/// draws for every candidate), found as [`spares_for`] finds its count; `probability` in the
+/// answer is that fraction of draws.
+///
+/// # Errors
+/// `service` outside `(0, 1]` or `confidence` outside `(0, 1]` (each naming its argument),
+/// and as [`spares_for`].
+pub fn spares_for_service(
+    spec: &FleetSpec,
+    service: f64,
+    confidence: f64,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<SparesAnswer, Error> {
+    for (field, v, what) in [
+        (
+            "service",
+            service,
+            "a fraction of scheduled flights flown in (0, 1], e.g. 0.995",
+        ),
+        (
+            "confidence",
+            confidence,
+            "a probability in (0, 1], e.g. 0.9",
+        ),
+    ] {
+        if !(v.is_finite() && v > 0.0 && v <= 1.0) {
+            return Err(Error::Invalid {
+                field: field.into(),
+                message: format!("{}: expected {what}", ea_model::error::number(v)),
+            });
+        }
+    }
+    smallest_spares(spec, confidence, draws, progress, Some(service))
+}
+
+/// The search of [`spares_for`] (`service` `None`: P(no flight lost) ≥ `target`) and of
+/// [`spares_for_service`].
+fn smallest_spares(
+    spec: &FleetSpec,
+    target: f64,
+    draws: &Draws,
+    progress: &dyn Progress,
+    service: Option<f64>,
+) -> Result<SparesAnswer, Error> {
     if spec.spares.is_none() {
         return Err(Error::Invalid {
             field: "spares_for".into(),
@@ -223,7 +308,7 @@ pub fn spares_for(
     let mut evaluations = 0;
     let mut eval = |n: u32| {
         evaluations += 1;
-        p_no_loss(spec, n, draws, progress)
+        p_event(spec, n, draws, progress, service)
     };
     let p0 = eval(0)?;
     if p0 >= target {
@@ -242,8 +327,12 @@ pub fn spares_for(
             return Err(Error::Invalid {
                 field: "spares_for".into(),
                 message: format!(
-                    "P(no flight lost) stays at {p_hi} < {target} with {MAX_SPARES} spares: \
-                     the lead time is too long for the fleet (shorten lead_time_days)"
+                    "P({}) stays at {p_hi} < {target} with {MAX_SPARES} spares: the lead time \
+                     is too long for the fleet (shorten lead_time_days)",
+                    match service {
+                        Some(s) => format!("flights flown >= {s} of scheduled"),
+                        None => "no flight lost".into(),
+                    }
                 ),
             });
         }
@@ -310,6 +399,34 @@ mod tests {
         // Different draws are different fleets: the cost per km varies.
         let c = one.bands("fleet", "cost_per_km_usd").unwrap();
         assert!(c.p90 > c.p10, "{c:?}");
+    }
+
+    #[test]
+    fn spares_for_a_service_level_needs_no_more_than_for_no_loss() {
+        let mut spec = fleet();
+        if let Some(s) = spec.spares.as_mut() {
+            s.lead_time_days = 150;
+        }
+        let d = Draws::new(12, 4);
+        let none_lost = spares_for(&spec, 0.9, &d, &Silent).unwrap();
+        let service = spares_for_service(&spec, 0.995, 0.9, &d, &Silent).unwrap();
+        // flying 99.5 % of the flights is a weaker demand than losing none
+        assert!(
+            service.spares <= none_lost.spares,
+            "{service:?} vs {none_lost:?}"
+        );
+        assert!(service.probability >= 0.9);
+        if let Some(p) = service.probability_one_fewer {
+            assert!(p < 0.9);
+            assert_eq!(
+                p_event(&spec, service.spares - 1, &d, &Silent, Some(0.995)).unwrap(),
+                p
+            );
+        }
+        let e = spares_for_service(&spec, 1.5, 0.9, &d, &Silent).unwrap_err();
+        assert!(e.to_string().contains("invalid service: 1.5"), "{e}");
+        let e = spares_for_service(&spec, 0.99, 0.0, &d, &Silent).unwrap_err();
+        assert!(e.to_string().contains("invalid confidence: 0"), "{e}");
     }
 
     #[test]

@@ -109,6 +109,8 @@ struct Acc {
     lost: u64,
     replacements: u64,
     retirements: u64,
+    /// Packs ordered for this tail (one per retirement, or ahead of one by forecast).
+    orders: u64,
     duration_s: f64,
     distance_m: f64,
     energy_j: f64,
@@ -213,6 +215,7 @@ fn stop(
         return false;
     }
     if ctx.instant {
+        m.acc.orders += 1;
         install(g, &ctx.keys, i, m, pack, day);
         true
     } else {
@@ -830,6 +833,12 @@ trait Engine: Send {
     /// to the end of `b1`; returns its next retirement.
     fn resume(&mut self, i: usize, day: u32, slot: u32, b1: u32, ctx: &Ctx) -> Option<(u32, u32)>;
     fn ground(&mut self, i: usize, day: u32, slot: u32);
+    /// One more pack ordered for local tail `i`.
+    fn count_order(&mut self, i: usize);
+    /// The local tails whose pack's forecast end of life (its fade to date extrapolated
+    /// linearly in days in service to the group's SOH limit) lies within `window` days of the
+    /// end of day `b1`.
+    fn forecast(&self, b1: u32, window: u32, out: &mut Vec<usize>);
     /// Flies the tails whose new packs were kept back by `resume` to the end of `b1`; `false`
     /// if one of them stopped after all (a bug).
     fn fly_deferred(&mut self, b1: u32) -> bool;
@@ -865,6 +874,7 @@ struct YearTotals {
     lost: u64,
     replacements: u64,
     retirements: u64,
+    orders: u64,
     duration_s: f64,
     distance_m: f64,
     energy_j: f64,
@@ -879,6 +889,7 @@ impl YearTotals {
         self.lost += o.lost;
         self.replacements += o.replacements;
         self.retirements += o.retirements;
+        self.orders += o.orders;
         self.duration_s += o.duration_s;
         self.distance_m += o.distance_m;
         self.energy_j += o.energy_j;
@@ -942,6 +953,22 @@ impl<S: Store> Engine for GroupSim<'_, S> {
         self.store.fly_deferred(b1)
     }
 
+    fn count_order(&mut self, i: usize) {
+        self.metas[i].acc.orders += 1;
+    }
+
+    fn forecast(&self, b1: u32, window: u32, out: &mut Vec<usize>) {
+        let g = self.g;
+        for (i, m) in self.metas.iter().enumerate().filter(|(_, m)| m.active) {
+            let soh = self.store.soh(i);
+            let days_in = f64::from(b1 + 1 - m.installed);
+            let loss = 1.0 - soh;
+            if loss > 0.0 && (soh - g.soh_limit) * days_in / loss <= f64::from(window) {
+                out.push(i);
+            }
+        }
+    }
+
     fn ground(&mut self, i: usize, day: u32, slot: u32) {
         let m = &mut self.metas[i];
         m.pending = None;
@@ -973,10 +1000,11 @@ impl<S: Store> Engine for GroupSim<'_, S> {
                 lost: a.lost,
                 replacements: a.replacements,
                 retirements: a.retirements,
+                orders: a.orders,
                 duration_s: a.duration_s,
                 distance_m: a.distance_m,
                 energy_j: a.energy_j,
-                orders_usd: a.retirements as f64 * g.price_usd,
+                orders_usd: a.orders as f64 * g.price_usd,
             };
             y.add(&t);
             gy.add(&t);
@@ -1149,6 +1177,11 @@ pub(crate) fn run_capped(
         }
         if !ctx.instant {
             pool.resolve(plan, &mut engines, b1, &ctx)?;
+            if let Some(margin) = plan.forecast_margin
+                && b1 < days
+            {
+                pool.forecast(plan, &mut engines, b1, margin);
+            }
             book.shelf(plan, &pool, b1);
         }
         book.soh(plan, &engines, b1);
@@ -1203,6 +1236,8 @@ struct Pool {
     /// Packs ordered and delivered since the last year's books.
     ordered: u64,
     delivered: u64,
+    /// Per fleet tail: its pack in service has its replacement on order already (forecast).
+    ahead: Vec<bool>,
 }
 
 impl Pool {
@@ -1217,6 +1252,7 @@ impl Pool {
             pending: Vec::new(),
             ordered: 0,
             delivered: 0,
+            ahead: vec![false; plan.tails],
         }
     }
 
@@ -1258,12 +1294,12 @@ impl Pool {
             } else if let Some(Reverse((d, gt, s))) = heap.pop() {
                 let (gi, i) = group_of(plan, gt);
                 let ty = plan.groups[gi].pack_type;
-                self.ordered += 1;
-                if self.lead == 0 {
-                    self.delivered += 1;
-                    self.shelf[ty] += 1;
+                if self.ahead[gt] {
+                    // its replacement was ordered ahead (forecast): on its way or here
+                    self.ahead[gt] = false;
                 } else {
-                    self.arrivals.push_back((d + self.lead, ty));
+                    self.order(ty, d);
+                    engines[gi].count_order(i);
                 }
                 if self.shelf[ty] > 0 {
                     self.shelf[ty] -= 1;
@@ -1284,6 +1320,45 @@ impl Pool {
             }
         }
         Ok(())
+    }
+
+    /// One pack of type `ty` ordered on day `d`: on the shelf at once without a lead time, else
+    /// on its way.
+    fn order(&mut self, ty: usize, d: u32) {
+        self.ordered += 1;
+        if self.lead == 0 {
+            self.delivered += 1;
+            self.shelf[ty] += 1;
+        } else {
+            self.arrivals.push_back((d + self.lead, ty));
+        }
+    }
+
+    /// The forecast policy at the end of day `b1` (crate docs, rule 5): every pack in service
+    /// whose forecast end of life lies within lead time + `margin` days, and whose replacement
+    /// is not on order yet, orders it now (arriving at the start of day `b1 + lead`, after
+    /// every order of the block: the arrivals stay in order).
+    fn forecast(
+        &mut self,
+        plan: &Plan,
+        engines: &mut [Box<dyn Engine + '_>],
+        b1: u32,
+        margin: u32,
+    ) {
+        let mut due = Vec::new();
+        for (gi, e) in engines.iter_mut().enumerate() {
+            due.clear();
+            e.forecast(b1, self.lead + margin, &mut due);
+            let g = &plan.groups[gi];
+            for &i in &due {
+                let gt = g.first_tail + i;
+                if !self.ahead[gt] {
+                    self.ahead[gt] = true;
+                    self.order(g.pack_type, b1);
+                    e.count_order(i);
+                }
+            }
+        }
     }
 
     /// Adds the value of the packs on order, then of those on the shelf, at full price to
@@ -1522,7 +1597,6 @@ fn report(
     }
     let tot = &book.tot;
     let energy_kwh = tot.energy_j / J_PER_KWH / c.charge_efficiency;
-    let retirements = retired.len() as u64;
     let initial_spares = match plan.spares {
         Some((initial, _)) => u64::from(initial) * plan.types.len() as u64,
         None => 0,
@@ -1553,7 +1627,7 @@ fn report(
         flights_lost: tot.lost,
         distance_km,
         flight_hours: tot.duration_s / 3600.0,
-        packs_bought: plan.tails as u64 + initial_spares + retirements,
+        packs_bought: plan.tails as u64 + initial_spares + tot.orders,
         replacements: tot.replacements,
         energy_kwh,
         cost_usd: cost,
@@ -1665,7 +1739,7 @@ fn group_and_route_rows(
             flights_lost: t.lost,
             distance_km: km,
             flight_hours: hours,
-            packs_bought: u64::from(g.tails) + t.retirements,
+            packs_bought: u64::from(g.tails) + t.orders,
             cost_usd: cost,
             residual_value_usd: residual,
             cost_per_km_usd: ratio(net, km),

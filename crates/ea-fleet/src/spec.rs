@@ -267,8 +267,37 @@ fn is_first_year(y: &u32) -> bool {
 pub struct SparesSpec {
     /// Spare packs on the shelf at day 1, for each pack type.
     pub initial: u32,
-    /// Days from a retirement (which orders one pack) to the arrival of that pack.
+    /// Days from an order to the arrival of that pack.
     pub lead_time_days: u32,
+    /// When a pack is ordered ([crate docs](crate), rule 5): at a retirement (default) or
+    /// ahead of a pack's forecast end of life.
+    #[serde(default, skip_serializing_if = "Policy::is_default")]
+    pub policy: Policy,
+    /// With `policy = "forecast"`: days added to the lead time, 0 … 365·years (default 0).
+    #[serde(default, skip_serializing_if = "is_zero_u32")]
+    pub margin_days: u32,
+}
+
+/// The procurement policy of `[spares]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Policy {
+    /// Every retirement orders one pack (base stock).
+    #[default]
+    OnRetirement,
+    /// A pack whose forecast end of life falls within lead time + margin orders its
+    /// replacement then; a retirement not foreseen orders one.
+    Forecast,
+}
+
+impl Policy {
+    fn is_default(&self) -> bool {
+        *self == Policy::OnRetirement
+    }
+}
+
+fn is_zero_u32(x: &u32) -> bool {
+    *x == 0
 }
 
 /// `[cost]`: money, all 0 by default.
@@ -395,6 +424,10 @@ pub(crate) struct GroupPlan {
     pub battery_name: String,
     /// The day its tails enter service (`in_service_from_year`), the first day of a year.
     pub start_day: u32,
+    /// The SOH below which its packs retire: `eol_soh`, or higher where a route's first-flight
+    /// charge would need more than `dod_max` (`charge / (dod_max · Q0)`); what the forecast
+    /// policy extrapolates to.
+    pub soh_limit: f64,
 }
 
 /// A pack type: a battery name with its capacity.
@@ -416,6 +449,8 @@ pub(crate) struct Plan {
     pub types: Vec<PackType>,
     /// `(initial spares, lead time days)`; `None`: instant replacement.
     pub spares: Option<(u32, u32)>,
+    /// `policy = "forecast"`: its margin, days.
+    pub forecast_margin: Option<u32>,
     pub cost: CostSpec,
     pub tails: usize,
     /// The validated `[[fade]]` blocks in file order (names and validity envelopes).
@@ -790,6 +825,11 @@ impl FleetSpec {
             groups,
             types: tally.types.into_iter().map(|t| t.2).collect(),
             spares,
+            forecast_margin: self
+                .spares
+                .as_ref()
+                .filter(|s| s.policy == Policy::Forecast)
+                .map(|s| s.margin_days),
             cost: self.cost.clone(),
             tails: tally.tails as usize,
             fades: frame.base_sc.fades.clone(),
@@ -1132,6 +1172,25 @@ impl FleetSpec {
                 format!("= {}: expected at most {MAX_TAILS} packs", s.initial),
             ));
         }
+        if s.margin_days > days {
+            return Err(key_err(
+                vec![K("spares"), K("margin_days")],
+                format!(
+                    "= {} days: expected 0..={days} (the horizon)",
+                    s.margin_days
+                ),
+            ));
+        }
+        if s.margin_days > 0 && s.policy != Policy::Forecast {
+            return Err(key_err(
+                vec![K("spares"), K("margin_days")],
+                format!(
+                    "= {} days: a margin applies only to policy = \"forecast\" (ordering ahead \
+                     of a pack's forecast end of life)",
+                    s.margin_days
+                ),
+            ));
+        }
         if s.lead_time_days > days {
             return Err(key_err(
                 vec![K("spares"), K("lead_time_days")],
@@ -1230,6 +1289,13 @@ impl FleetSpec {
             ));
         }
         let battery = sc.battery;
+        let q0 = battery.capacity_c();
+        let dod_max = frame.policy.dod_max();
+        let soh_limit = legs
+            .legs
+            .iter()
+            .map(|l| l.first_charge_c(q0) / (dod_max * q0))
+            .fold(battery.eol_soh(), f64::max);
         let price = match ty {
             Some(t) => t.price_usd(
                 battery.capacity_ah(),
@@ -1272,6 +1338,7 @@ impl FleetSpec {
             price_usd,
             battery_name: product.to_string(),
             start_day,
+            soh_limit,
         })
     }
 

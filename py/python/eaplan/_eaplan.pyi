@@ -205,6 +205,8 @@ def fleet_optimize(
     speed_kmh: tuple[float, float] | tuple[float, float, float] | None = None,
     batteries: str | Sequence[str] | None = None,
     spares_for: float | None = None,
+    service: float | None = None,
+    confidence: float | None = None,
     draws: int | None = None,
     seed: int | None = None,
 ) -> dict[str, Any]: ...
