@@ -224,3 +224,37 @@ fn fleet_service_level_and_forecast_policy() {
     );
     assert!(lost(&forecast) <= lost(&text));
 }
+
+#[test]
+fn fleet_compare_two_plans() {
+    let a = write("plan-a.toml", &example());
+    let b = write(
+        "plan-b.toml",
+        &example()
+            .replace("lead_time_days = 60 ", "lead_time_days = 200 ")
+            .replace("[cost]\n", "[cost]\nlost_flight_usd = 500.0\n"),
+    );
+    let (sa, sb) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let out = ok(&["fleet", "compare", "--fleet", sa, "--fleet", sb]);
+    assert!(out.contains("Cost per km: A "), "{out}");
+    assert!(
+        out.contains("Flights lost: A 1098 flights, B 8295 flights, B − A +7197"),
+        "{out}"
+    );
+    let v: Value = serde_json::from_str(&ok(&[
+        "fleet", "compare", "--fleet", sa, "--fleet", sb, "--format", "json",
+    ]))
+    .unwrap();
+    assert_eq!(v["command"], "fleet compare");
+    let lost = v["headline"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|h| h["metric"] == "flights_lost")
+        .unwrap();
+    assert_eq!(lost["difference"], 7197.0);
+    assert_eq!(v["per_year"].as_array().unwrap().len(), 8);
+    let (code, err) = fails(&["fleet", "compare", "--fleet", sa]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("exactly two fleet files"), "{err}");
+}

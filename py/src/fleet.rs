@@ -232,3 +232,26 @@ pub fn fleet_optimize<'py>(
     d.set_item("warnings", r.warnings.clone())?;
     Ok(d)
 }
+
+/// Two plans side by side (`eaplan fleet compare --fleet a --fleet b`): `{"headline": columns
+/// (metric, a, b, difference, change_pct), "per_year": columns (year, a_cost_usd, b_cost_usd,
+/// cost_difference_usd, …), "warnings"}`; a figure one plan does not have is NaN (the CLI's
+/// JSON `null`).
+#[pyfunction]
+#[pyo3(signature = (a, b))]
+pub fn fleet_compare<'py>(
+    py: Python<'py>,
+    a: &Bound<'py, PyAny>,
+    b: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (sa, sb) = (spec(Some(a))?, spec(Some(b))?);
+    let c = py
+        .detach(|| ea_fleet::compare::compare(&sa, &sb))
+        .map_err(error)?;
+    crate::warn_all(py, &c.warnings)?;
+    let d = PyDict::new(py);
+    d.set_item("headline", columns(py, &c.headline)?)?;
+    d.set_item("per_year", columns(py, &c.per_year)?)?;
+    d.set_item("warnings", c.warnings.clone())?;
+    Ok(d)
+}

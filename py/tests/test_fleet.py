@@ -152,3 +152,18 @@ def test_fleet_service_level_matches_cli(cli, fleet_file, tmp_path):
         eaplan.fleet_optimize(path, service=1.5, draws=4)
     with pytest.raises(ValueError, match="not both"):
         eaplan.fleet_optimize(path, service=0.99, spares_for=0.9, draws=4)
+
+
+def test_fleet_compare_matches_cli(cli, fleet_file, tmp_path):
+    b = tmp_path / "b.toml"
+    b.write_text(
+        fleet_file.read_text()
+        .replace("lead_time_days = 60 ", "lead_time_days = 200 ")
+        .replace("[cost]\n", "[cost]\nlost_flight_usd = 500.0\n")
+    )
+    doc = cli.json("fleet", "compare", "--fleet", str(fleet_file), "--fleet", str(b))
+    r = eaplan.fleet_compare(fleet_file, b)
+    assert_same_rows(r["headline"], doc["headline"])
+    assert_same_rows(r["per_year"], doc["per_year"])
+    lost = list(doc["headline"][i]["metric"] for i in range(len(doc["headline"])))
+    assert "cost_per_km_usd" in lost

@@ -31,6 +31,19 @@ pub enum FleetCommand {
     /// The cruise speed per route (fixed legs, and the cruise segments with a distance of
     /// segment routes) and the battery per group with the lowest fleet cost per km.
     Optimize(OptimizeArgs),
+    /// Two plans side by side: headline figures and years, with the difference B − A.
+    Compare(CompareArgs),
+}
+
+/// Arguments of `eaplan fleet compare`.
+#[derive(clap::Args, Debug)]
+pub struct CompareArgs {
+    /// The two fleet files: `--fleet a.toml --fleet b.toml` (plan A, then plan B).
+    #[arg(long, value_name = "FILE", num_args = 1, required = true)]
+    pub fleet: Vec<PathBuf>,
+    /// Output format: a table for people, csv (the headline) or json for programs.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
 }
 
 /// Which table `fleet simulate` prints (table and csv formats).
@@ -132,7 +145,105 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         FleetCommand::Init => Ok(ea_fleet::EXAMPLE_TOML.to_string()),
         FleetCommand::Simulate(s) => simulate(s),
         FleetCommand::Optimize(o) => optimize(o),
+        FleetCommand::Compare(c) => compare(c),
     }
+}
+
+/// `eaplan fleet compare --fleet a.toml --fleet b.toml`.
+fn compare(a: &CompareArgs) -> Result<String, CliError> {
+    let [pa, pb] = a.fleet.as_slice() else {
+        return Err(CliError::usage(format!(
+            "--fleet: fleet compare takes exactly two fleet files (plan A, then plan B), got {}",
+            a.fleet.len()
+        )));
+    };
+    let (sa, sb) = (load(pa)?, load(pb)?);
+    let c = ea_fleet::compare::compare(&sa, &sb)?;
+    c.warnings.iter().cloned().for_each(output::warn);
+    match a.format {
+        Format::Json => {
+            let mut m = Map::new();
+            m.insert("schema_version".into(), Value::from(output::SCHEMA_VERSION));
+            m.insert("command".into(), Value::from("fleet compare"));
+            m.insert(
+                "inputs".into(),
+                serde_json::json!({
+                    "a": output::to_value(&sa, "inputs.a")?,
+                    "b": output::to_value(&sb, "inputs.b")?,
+                }),
+            );
+            m.insert("headline".into(), compare_value(&c.headline, "headline")?);
+            m.insert("per_year".into(), compare_value(&c.per_year, "per_year")?);
+            m.insert("warnings".into(), Value::from(output::warnings()));
+            let mut s = serde_json::to_string_pretty(&Value::Object(m))
+                .map_err(|e| CliError::internal(e.to_string()))?;
+            s.push('\n');
+            Ok(s)
+        }
+        Format::Csv => output::csv(&blank_nulls(compare_value(&c.headline, "headline")?)),
+        Format::Table => {
+            let row = |m: &str| c.headline.iter().find(|h| h.metric == m);
+            let mut s = format!("Plan A: {}\nPlan B: {}\n", pa.display(), pb.display());
+            let say = |label: &str, metric: &str, unit: &str| -> String {
+                match row(metric) {
+                    Some(h) => match (h.a, h.b, h.difference) {
+                        (Some(x), Some(y), Some(d)) => format!(
+                            "{label}: A {} {unit}, B {} {unit}, B − A {}{}{}.\n",
+                            n(x),
+                            n(y),
+                            if d > 0.0 { "+" } else { "" },
+                            n(d),
+                            h.change_pct
+                                .map(|p| format!(" {unit} ({p:+.2} %)"))
+                                .unwrap_or_else(|| format!(" {unit}"))
+                        ),
+                        _ => format!("{label}: not defined for both plans.\n"),
+                    },
+                    None => String::new(),
+                }
+            };
+            s.push_str(&say("Cost per km", "cost_per_km_usd", "USD"));
+            s.push_str(&say("NPV", "npv_usd", "USD"));
+            s.push_str(&say("Flights lost", "flights_lost", "flights"));
+            s.push_str(&say("Packs bought", "packs_bought", "packs"));
+            s.push('\n');
+            s.push_str(&output::table(&blank_nulls(compare_value(
+                &c.headline,
+                "headline",
+            )?))?);
+            s.push('\n');
+            s.push_str(&output::table(&blank_nulls(compare_value(
+                &c.per_year,
+                "per_year",
+            )?))?);
+            Ok(s)
+        }
+    }
+}
+
+/// The rows of a comparison as JSON: a `null` is a figure one plan does not have (never a NaN:
+/// every number of the two reports is finite).
+fn compare_value<T: serde::Serialize>(rows: &[T], what: &str) -> Result<Value, CliError> {
+    serde_json::to_value(rows).map_err(|e| CliError::internal(format!("{what}: {e}")))
+}
+
+/// `rows` with every `null` an empty cell (table and CSV).
+fn blank_nulls(rows: Value) -> Vec<Value> {
+    let Value::Array(rows) = rows else {
+        return Vec::new();
+    };
+    rows.into_iter()
+        .map(|mut r| {
+            if let Value::Object(o) = &mut r {
+                for v in o.values_mut() {
+                    if v.is_null() {
+                        *v = Value::from("");
+                    }
+                }
+            }
+            r
+        })
+        .collect()
 }
 
 fn n(x: f64) -> String {
@@ -305,22 +416,7 @@ fn nullable_value<T: serde::Serialize>(x: &T, what: &str) -> Result<Value, CliEr
 
 /// Rows for the table and CSV formats: the cells that are none ([`NONE_ALLOWED`]) empty.
 fn cells<T: serde::Serialize>(rows: &[T], what: &str) -> Result<Vec<Value>, CliError> {
-    let Value::Array(rows) = nullable_value(&rows, what)? else {
-        return Err(CliError::internal("rows must be a list"));
-    };
-    Ok(rows
-        .into_iter()
-        .map(|mut r| {
-            if let Value::Object(o) = &mut r {
-                for v in o.values_mut() {
-                    if v.is_null() {
-                        *v = Value::from("");
-                    }
-                }
-            }
-            r
-        })
-        .collect())
+    Ok(blank_nulls(nullable_value(&rows, what)?))
 }
 
 /// The JSON document: `null` only where [`NONE_ALLOWED`] says (every other `null` would be a NaN

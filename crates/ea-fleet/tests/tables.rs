@@ -184,3 +184,67 @@ fn a_group_entering_service_later_flies_as_a_shorter_fleet() {
         "{e}"
     );
 }
+
+#[test]
+fn compare_gives_the_difference_of_two_plans() {
+    let a = FleetSpec::from_toml(ea_fleet::EXAMPLE_TOML, "a.toml").unwrap();
+    let b = FleetSpec::from_toml(
+        &ea_fleet::EXAMPLE_TOML
+            .replace("lead_time_days = 60 ", "lead_time_days = 200 ")
+            .replace("[cost]\n", "[cost]\nlost_flight_usd = 500.0\n"),
+        "b.toml",
+    )
+    .unwrap();
+    let same = ea_fleet::compare::compare(&a, &a).unwrap();
+    for h in &same.headline {
+        assert_eq!(h.difference, Some(0.0), "{h:?}");
+    }
+    let c = ea_fleet::compare::compare(&a, &b).unwrap();
+    let (ra, rb) = (simulate(&a).unwrap(), simulate(&b).unwrap());
+    let row = |m: &str| c.headline.iter().find(|h| h.metric == m).unwrap().clone();
+    let lost = row("flights_lost");
+    assert_eq!(lost.a, Some(ra.summary.flights_lost as f64));
+    assert_eq!(lost.b, Some(rb.summary.flights_lost as f64));
+    assert_eq!(
+        lost.difference,
+        Some(rb.summary.flights_lost as f64 - ra.summary.flights_lost as f64)
+    );
+    let km = row("cost_per_km_usd");
+    assert_eq!(
+        km.difference,
+        Some(rb.summary.cost_per_km_usd.unwrap() - ra.summary.cost_per_km_usd.unwrap())
+    );
+    assert_eq!(
+        km.change_pct,
+        Some(100.0 * km.difference.unwrap() / km.a.unwrap())
+    );
+    assert_eq!(c.per_year.len(), 8);
+    for (y, (x, z)) in c.per_year.iter().zip(ra.per_year.iter().zip(&rb.per_year)) {
+        assert_eq!(y.cost_difference_usd, Some(z.cost_usd - x.cost_usd));
+        assert_eq!(y.b_flights_lost, Some(z.flights_lost));
+    }
+    // a shorter plan: its later years are none, never 0
+    let short = FleetSpec::from_toml(
+        &ea_fleet::EXAMPLE_TOML.replace("years = 8 ", "years = 3 "),
+        "s.toml",
+    )
+    .unwrap();
+    let c = ea_fleet::compare::compare(&a, &short).unwrap();
+    assert_eq!(c.per_year.len(), 8);
+    assert_eq!(c.per_year[5].b_cost_usd, None);
+    assert_eq!(c.per_year[5].cost_difference_usd, None);
+    // the short plan retires no pack: no mean pack life, no difference
+    let m = c
+        .headline
+        .iter()
+        .find(|h| h.metric == "mean_pack_flights")
+        .unwrap();
+    assert_eq!((m.b, m.difference), (None, None));
+    assert!(
+        c.warnings
+            .iter()
+            .any(|w| w.starts_with("plan B: no pack retired")),
+        "{:?}",
+        c.warnings
+    );
+}

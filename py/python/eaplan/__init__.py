@@ -15,8 +15,9 @@ messages) and run the Rust core with the GIL released:
 * :func:`fade_fit` -- capacity-fade and resistance-growth laws fitted to capacity checks and
   resistance measurements, their flights to end of life with a P10--P90 band, or
   (``format="toml"``) the fitted ``[[fade]]`` block for a scenario (``eaplan fade fit``);
-* :func:`fleet_simulate` / :func:`fleet_optimize` -- a whole fleet over years: packs, spares,
-  cost per km; the cost-optimal speed per route and battery per group (``eaplan fleet``);
+* :func:`fleet_simulate` / :func:`fleet_optimize` / :func:`fleet_compare` -- a whole fleet over
+  years: packs, spares, cost per km; the cost-optimal speed per route and battery per group; two
+  plans side by side (``eaplan fleet``);
 * ``lifetime`` / ``sweep`` / ``optimize`` / ``fleet_simulate`` with ``draws=N, seed=S`` --
   P10/P50/P90 bands from the scenario's ``uncertainty`` tables (the CLI's ``--draws N --seed
   S``), as ``{"study", "draws", "bands": {row: {metric: {"p10", "p50", "p90"}}},
@@ -53,6 +54,7 @@ from ._eaplan import (
     discharge_fit,
     discharge_simulate,
     fade_fit,
+    fleet_compare,
     fleet_optimize,
     fleet_simulate,
     lifetime,
@@ -78,6 +80,7 @@ __all__ = [
     "discharge_fit",
     "discharge_simulate",
     "fade_fit",
+    "fleet_compare",
     "fleet_optimize",
     "fleet_simulate",
     "lifetime",

@@ -17,6 +17,7 @@ __all__ = [
     "discharge_fit",
     "discharge_simulate",
     "fade_fit",
+    "fleet_compare",
     "fleet_optimize",
     "fleet_simulate",
     "lifetime",
@@ -198,6 +199,10 @@ def fleet_simulate(
     *,
     draws: int | None = None,
     seed: int | None = None,
+) -> dict[str, Any]: ...
+def fleet_compare(
+    a: dict[str, Any] | _Path,
+    b: dict[str, Any] | _Path,
 ) -> dict[str, Any]: ...
 def fleet_optimize(
     config: dict[str, Any] | _Path | None = None,

@@ -1,0 +1,161 @@
+//! `fleet compare`: two plans side by side (plan A, plan B), each one [`crate::simulate`], their
+//! headline figures and their years with the difference `B − A`.
+//!
+//! A figure one plan does not have (the cost per km of a fleet that flies 0 km, the mean pack
+//! life of one whose packs do not retire, a year beyond the shorter horizon) is `None` on its
+//! side and in the difference: never 0. The relative change is `(B − A)/|A|`, `None` at
+//! `A = 0`. Each plan's warnings are kept, prefixed by its name.
+
+use serde::Serialize;
+
+use crate::report::{FleetReport, Summary};
+use crate::{Error, FleetSpec};
+
+/// One headline figure of the two plans.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HeadlineRow {
+    /// The figure: a [`Summary`] field name (its unit in the name).
+    pub metric: &'static str,
+    /// Plan A's value.
+    pub a: Option<f64>,
+    /// Plan B's value.
+    pub b: Option<f64>,
+    /// `b − a`.
+    pub difference: Option<f64>,
+    /// `(b − a)/|a|`, percent; `None` when `a` is 0 or missing.
+    pub change_pct: Option<f64>,
+}
+
+/// One year of the two plans.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct YearDiffRow {
+    /// Year, from 1.
+    pub year: u32,
+    /// Cost booked that year, USD, plan A.
+    pub a_cost_usd: Option<f64>,
+    /// Plan B.
+    pub b_cost_usd: Option<f64>,
+    /// `b − a`, USD.
+    pub cost_difference_usd: Option<f64>,
+    /// Discounted cost of the year, USD, plan A.
+    pub a_discounted_cost_usd: Option<f64>,
+    /// Plan B.
+    pub b_discounted_cost_usd: Option<f64>,
+    /// Packs ordered, plan A.
+    pub a_orders: Option<u64>,
+    /// Plan B.
+    pub b_orders: Option<u64>,
+    /// Flights lost, plan A.
+    pub a_flights_lost: Option<u64>,
+    /// Plan B.
+    pub b_flights_lost: Option<u64>,
+}
+
+/// What [`compare`] returns.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Comparison {
+    /// The headline figures ([`HEADLINE`]).
+    pub headline: Vec<HeadlineRow>,
+    /// One row per year of the longer horizon.
+    pub per_year: Vec<YearDiffRow>,
+    /// The two plans' warnings, each prefixed `plan A: ` or `plan B: `.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+}
+
+/// The headline figures compared, in order.
+pub const HEADLINE: [&str; 13] = [
+    "cost_per_km_usd",
+    "annualised_cost_per_km_usd",
+    "cost_per_flight_usd",
+    "cost_per_flight_hour_usd",
+    "cost_usd",
+    "npv_usd",
+    "residual_value_usd",
+    "lost_usd",
+    "flights",
+    "flights_lost",
+    "distance_km",
+    "packs_bought",
+    "mean_pack_flights",
+];
+
+/// The value of headline figure `name` in `s`.
+fn figure(s: &Summary, name: &str) -> Option<f64> {
+    Some(match name {
+        "cost_per_km_usd" => s.cost_per_km_usd?,
+        "annualised_cost_per_km_usd" => s.annualised_cost_per_km_usd?,
+        "cost_per_flight_usd" => s.cost_per_flight_usd,
+        "cost_per_flight_hour_usd" => s.cost_per_flight_hour_usd,
+        "cost_usd" => s.cost_usd,
+        "npv_usd" => s.npv_usd,
+        "residual_value_usd" => s.residual_value_usd,
+        "lost_usd" => s.lost_usd,
+        "flights" => s.flights as f64,
+        "flights_lost" => s.flights_lost as f64,
+        "distance_km" => s.distance_km,
+        "packs_bought" => s.packs_bought as f64,
+        "mean_pack_flights" => s.mean_pack_flights?,
+        _ => return None,
+    })
+}
+
+/// The comparison of two simulated plans.
+pub fn of_reports(a: &FleetReport, b: &FleetReport) -> Comparison {
+    let headline = HEADLINE
+        .iter()
+        .map(|&metric| {
+            let (x, y) = (figure(&a.summary, metric), figure(&b.summary, metric));
+            let difference = x.zip(y).map(|(x, y)| y - x);
+            HeadlineRow {
+                metric,
+                a: x,
+                b: y,
+                difference,
+                change_pct: x
+                    .zip(difference)
+                    .filter(|(x, _)| *x != 0.0)
+                    .map(|(x, d)| 100.0 * d / x.abs()),
+            }
+        })
+        .collect();
+    let years = a.per_year.len().max(b.per_year.len());
+    let per_year = (0..years)
+        .map(|i| {
+            let (x, y) = (a.per_year.get(i), b.per_year.get(i));
+            let (xc, yc) = (x.map(|r| r.cost_usd), y.map(|r| r.cost_usd));
+            YearDiffRow {
+                year: i as u32 + 1,
+                a_cost_usd: xc,
+                b_cost_usd: yc,
+                cost_difference_usd: xc.zip(yc).map(|(x, y)| y - x),
+                a_discounted_cost_usd: x.map(|r| r.discounted_cost_usd),
+                b_discounted_cost_usd: y.map(|r| r.discounted_cost_usd),
+                a_orders: x.map(|r| r.orders),
+                b_orders: y.map(|r| r.orders),
+                a_flights_lost: x.map(|r| r.flights_lost),
+                b_flights_lost: y.map(|r| r.flights_lost),
+            }
+        })
+        .collect();
+    let warnings = a
+        .warnings
+        .iter()
+        .map(|w| format!("plan A: {w}"))
+        .chain(b.warnings.iter().map(|w| format!("plan B: {w}")))
+        .collect();
+    Comparison {
+        headline,
+        per_year,
+        warnings,
+    }
+}
+
+/// Simulates plans `a` and `b` (side by side) and compares them (module docs).
+///
+/// # Errors
+/// What [`crate::simulate`] returns for either plan, the first plan's first.
+pub fn compare(a: &FleetSpec, b: &FleetSpec) -> Result<Comparison, Error> {
+    let (ra, rb) = rayon::join(|| crate::simulate(a), || crate::simulate(b));
+    Ok(of_reports(&ra?, &rb?))
+}
