@@ -257,4 +257,43 @@ fn fleet_compare_two_plans() {
     let (code, err) = fails(&["fleet", "compare", "--fleet", sa]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("exactly two fleet files"), "{err}");
+    // plan B as plan A with keys set: the same comparison as with B's file
+    let set: Value = serde_json::from_str(&ok(&[
+        "fleet",
+        "compare",
+        "--fleet",
+        sa,
+        "--set",
+        "spares.lead_time_days=200",
+        "--set",
+        "cost.lost_flight_usd=500.0",
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    assert_eq!(set["headline"], v["headline"]);
+    assert_eq!(set["per_year"], v["per_year"]);
+    let (code, err) = fails(&[
+        "fleet",
+        "compare",
+        "--fleet",
+        sa,
+        "--set",
+        "group[5].tails=3",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("invalid set: group[5].tails=3: group[5]: the list has 2 entries"),
+        "{err}"
+    );
+    let (code, err) = fails(&[
+        "fleet",
+        "compare",
+        "--fleet",
+        sa,
+        "--set",
+        "cost.lost_flight_usd=-1",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("cost.lost_flight_usd"), "{err}");
 }

@@ -38,9 +38,16 @@ pub enum FleetCommand {
 /// Arguments of `eaplan fleet compare`.
 #[derive(clap::Args, Debug)]
 pub struct CompareArgs {
-    /// The two fleet files: `--fleet a.toml --fleet b.toml` (plan A, then plan B).
+    /// The two fleet files: `--fleet a.toml --fleet b.toml` (plan A, then plan B); or one, with
+    /// `--set`, which then makes plan B.
     #[arg(long, value_name = "FILE", num_args = 1, required = true)]
     pub fleet: Vec<PathBuf>,
+    /// With one `--fleet`: plan B is plan A with this key set, `KEY=VALUE` (a dotted key path
+    /// of the fleet file, `[i]` for an entry of a list, e.g. `spares.policy=forecast`,
+    /// `cost.lost_flight_usd=5000`, `group[0].battery=lfp-158`; the value in TOML, a bare word
+    /// taken as a string); repeatable.
+    #[arg(long, value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Output format: a table for people, csv (the headline) or json for programs.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -151,13 +158,23 @@ pub fn run(a: &Args) -> Result<String, CliError> {
 
 /// `eaplan fleet compare --fleet a.toml --fleet b.toml`.
 fn compare(a: &CompareArgs) -> Result<String, CliError> {
-    let [pa, pb] = a.fleet.as_slice() else {
-        return Err(CliError::usage(format!(
-            "--fleet: fleet compare takes exactly two fleet files (plan A, then plan B), got {}",
-            a.fleet.len()
-        )));
+    let (pa, sa, sb, b_name) = match (a.fleet.as_slice(), a.set.is_empty()) {
+        ([pa, pb], true) => (pa, load(pa)?, load(pb)?, pb.display().to_string()),
+        ([pa], false) => {
+            let sa = load(pa)?;
+            let name = format!("{} with --set {}", pa.display(), a.set.join(" --set "));
+            let sb = ea_fleet::compare::with_sets(&sa, &a.set, &name)?;
+            (pa, sa, sb, name)
+        }
+        _ => {
+            return Err(CliError::usage(format!(
+                "--fleet: fleet compare takes exactly two fleet files (plan A, then plan B), or \
+                 one with --set KEY=VALUE making plan B; got {} file(s) and {} --set",
+                a.fleet.len(),
+                a.set.len()
+            )));
+        }
     };
-    let (sa, sb) = (load(pa)?, load(pb)?);
     let c = ea_fleet::compare::compare(&sa, &sb)?;
     c.warnings.iter().cloned().for_each(output::warn);
     match a.format {
@@ -183,7 +200,7 @@ fn compare(a: &CompareArgs) -> Result<String, CliError> {
         Format::Csv => output::csv(&blank_nulls(compare_value(&c.headline, "headline")?)),
         Format::Table => {
             let row = |m: &str| c.headline.iter().find(|h| h.metric == m);
-            let mut s = format!("Plan A: {}\nPlan B: {}\n", pa.display(), pb.display());
+            let mut s = format!("Plan A: {}\nPlan B: {b_name}\n", pa.display());
             let say = |label: &str, metric: &str, unit: &str| -> String {
                 match row(metric) {
                     Some(h) => match (h.a, h.b, h.difference) {

@@ -159,3 +159,82 @@ pub fn compare(a: &FleetSpec, b: &FleetSpec) -> Result<Comparison, Error> {
     let (ra, rb) = rayon::join(|| crate::simulate(a), || crate::simulate(b));
     Ok(of_reports(&ra?, &rb?))
 }
+
+/// Plan B of `fleet compare --fleet a.toml --set KEY=VALUE …`: `spec` with each `KEY=VALUE` of
+/// `sets` set — a dotted key path of the fleet file, `name[i]` for entry `i` of a list, the
+/// value in TOML (a bare word is a string) — validated as a fleet file named `name`.
+///
+/// # Errors
+/// A malformed `KEY=VALUE` (`invalid set: …`), or what [`FleetSpec::from_toml`] says of the
+/// changed file.
+pub fn with_sets(spec: &FleetSpec, sets: &[String], name: &str) -> Result<FleetSpec, Error> {
+    let mut doc = toml::Value::try_from(spec).map_err(|e| Error::Internal(e.to_string()))?;
+    for set in sets {
+        set_key(&mut doc, set)?;
+    }
+    let text = toml::to_string(&doc).map_err(|e| Error::Internal(e.to_string()))?;
+    FleetSpec::from_toml(&text, name)
+}
+
+/// Sets `KEY=VALUE` in the fleet document `doc`: a dotted key
+/// path, `name[i]` for entry `i` of a list, the value in TOML (a bare word is a string).
+fn set_key(doc: &mut toml::Value, set: &str) -> Result<(), Error> {
+    let bad = |why: String| Error::Invalid {
+        field: "set".into(),
+        message: format!(
+            "{}: {why}; expected KEY=VALUE, e.g. cost.lost_flight_usd=5000",
+            ea_io::clip(set)
+        ),
+    };
+    let (key, value) = set.split_once('=').ok_or_else(|| bad("no =".into()))?;
+    let value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
+        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(value.into())),
+        Err(_) => toml::Value::String(value.trim().to_string()),
+    };
+    let mut at = doc;
+    let parts: Vec<&str> = key.trim().split('.').collect();
+    for (k, part) in parts.iter().enumerate() {
+        let (name, index) = match part.split_once('[') {
+            Some((n, rest)) => {
+                let i = rest
+                    .strip_suffix(']')
+                    .and_then(|x| x.parse::<usize>().ok())
+                    .ok_or_else(|| bad(format!("{part}: an index is [0], [1], …")))?;
+                (n, Some(i))
+            }
+            None => (*part, None),
+        };
+        if name.is_empty() {
+            return Err(bad("an empty key".into()));
+        }
+        let table = at
+            .as_table_mut()
+            .ok_or_else(|| bad(format!("{name}: not inside a table")))?;
+        let last = k + 1 == parts.len();
+        if last && index.is_none() {
+            table.insert(name.to_string(), value);
+            return Ok(());
+        }
+        let next = table
+            .entry(name.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        at = match index {
+            Some(i) => {
+                let arr = next
+                    .as_array_mut()
+                    .ok_or_else(|| bad(format!("{name} is not a list")))?;
+                let len = arr.len();
+                let el = arr
+                    .get_mut(i)
+                    .ok_or_else(|| bad(format!("{name}[{i}]: the list has {len} entries")))?;
+                if last {
+                    *el = value;
+                    return Ok(());
+                }
+                el
+            }
+            None => next,
+        };
+    }
+    Ok(())
+}
