@@ -784,40 +784,22 @@ impl Study {
             let m = crate::study::missions(&req.scenario, &req.mission, &[speed_kmh])?
                 .pop()
                 .ok_or_else(|| invalid("speed", "no speed to evaluate"))?;
-            let mut lives = Vec::new();
-            let mut rows = Vec::new();
-            for f in &req.scenario.fades {
-                let life = crate::study::life(&req.scenario, f, &m, opts, None)?;
-                lives.push(life);
-                rows.push(object(json!({
-                    "scenario": f.name,
-                    "speed_kmh": speed_kmh,
-                    "cycles": life.cycles,
-                    "total_endurance_h": life.total_duration_s / 3600.0,
-                    "total_range_km": life.total_distance_m / 1000.0,
-                    "final_soh": life.final_soh,
-                    "end_reason": life.stop.as_str(),
-                })));
-            }
-            let mut a = self.empty_answer("results");
-            for w in crate::study::study_warnings(
-                &req.scenario,
-                &req.mission,
-                Some(&[speed_kmh]),
-                std::slice::from_ref(&m),
-                &lives,
-            ) {
-                a.warn(w);
-            }
-            let names = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
-            return Ok(Nominal {
-                work: work_of(&[m], &lives),
-                answer: a,
-                inputs: vec![("speed_kmh", json!(speed_kmh))],
-                band_rows: rows,
-                band_row_names: names,
-                ..Nominal::default()
-            });
+            return self.band_lives(
+                m,
+                Some(speed_kmh),
+                vec![("speed_kmh", json!(speed_kmh))],
+                |f, life| {
+                    object(json!({
+                        "scenario": f.name,
+                        "speed_kmh": speed_kmh,
+                        "cycles": life.cycles,
+                        "total_endurance_h": life.total_duration_s / 3600.0,
+                        "total_range_km": life.total_distance_m / 1000.0,
+                        "final_soh": life.final_soh,
+                        "end_reason": life.stop.as_str(),
+                    }))
+                },
+            );
         }
         if let MissionSpec::FixedLeg(leg) = &req.mission {
             return self.leg_history(leg, speed_kmh);
@@ -913,33 +895,10 @@ impl Study {
                 MissionSpec::Segments(g) => g.power_scale,
                 _ => 1.0,
             };
-            let mut lives = Vec::new();
-            let mut rows = Vec::new();
-            for f in &req.scenario.fades {
-                let life = crate::study::life(&req.scenario, f, &m, opts, None)?;
-                lives.push(life);
-                let row =
-                    crate::sweep::segments_row(&req.scenario, f, speed_kmh, power_scale, &m, &life);
-                rows.push(object(to_json(&row)));
-            }
-            let mut a = self.empty_answer("results");
-            for w in crate::study::study_warnings(
-                &req.scenario,
-                &req.mission,
-                None,
-                std::slice::from_ref(&m),
-                &lives,
-            ) {
-                a.warn(w);
-            }
-            let names = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
-            return Ok(Nominal {
-                work: work_of(&[m], &lives),
-                answer: a,
-                inputs,
-                band_rows: rows,
-                band_row_names: names,
-                ..Nominal::default()
+            let scenario = &req.scenario;
+            return self.band_lives(m.clone(), None, inputs, |f, life| {
+                let row = crate::sweep::segments_row(scenario, f, speed_kmh, power_scale, &m, life);
+                object(to_json(&row))
             });
         }
         let (runs, warnings) = crate::lifetime::segments_histories_checked(
@@ -1298,6 +1257,48 @@ impl Study {
             (MissionSpec::FixedLeg(_), None) => 1.0,
             _ => MARCHED_FLIGHT_WORK,
         }
+    }
+
+    /// The nominal run of a lifetime question with draws: the life of every battery type on
+    /// the one mission `m`, a band row each (`row`), and the warnings those lives call for
+    /// (`speed_kmh`: the study speed the warnings check for stall, when the question has one).
+    fn band_lives(
+        &self,
+        m: ea_model::mission::AnyMission,
+        speed_kmh: Option<f64>,
+        inputs: Vec<(&'static str, Value)>,
+        row: impl Fn(
+            &ea_model::params::NamedFade,
+            &ea_model::lifetime::LifetimeSummary,
+        ) -> Map<String, Value>,
+    ) -> Result<Nominal, Error> {
+        let req = &self.req;
+        let mut lives = Vec::new();
+        let mut rows = Vec::new();
+        for f in &req.scenario.fades {
+            let life = crate::study::life(&req.scenario, f, &m, &req.options, None)?;
+            rows.push(row(f, &life));
+            lives.push(life);
+        }
+        let mut a = self.empty_answer("results");
+        let speeds = speed_kmh.map(|v| [v]);
+        for w in crate::study::study_warnings(
+            &req.scenario,
+            &req.mission,
+            speeds.as_ref().map(|v| v.as_slice()),
+            std::slice::from_ref(&m),
+            &lives,
+        ) {
+            a.warn(w);
+        }
+        Ok(Nominal {
+            work: work_of(&[m], &lives),
+            answer: a,
+            inputs,
+            band_rows: rows,
+            band_row_names: req.scenario.fades.iter().map(|f| f.name.clone()).collect(),
+            ..Nominal::default()
+        })
     }
 
     fn empty_answer(&self, primary: &'static str) -> Answer {
