@@ -31,9 +31,9 @@ echo "== installing the test requirements into $venv"
     "maturin>=1.9.4,<2" "pytest>=7" "numpy>=1.23" "pandas>=1.5" "dask>=2023.1" \
     "distributed>=2023.1" "mypy>=1.8" "matplotlib>=3.6"
 # A release build: the debug wheel runs the physics too slowly for the suite (> 10 min against
-# ~15 s). It takes about 2.5–4 min from cold on 2 cores: pip's verbose log goes to a file, and a heartbeat
+# ~15 s). It takes 3 min 21 s from cold on the developers' 2-core VM (2026-12-20, other builds beside it): pip's verbose log goes to a file, and a heartbeat
 # every 15 s says how long it has run and what cargo is compiling.
-echo "== building the eaplan wheel from py/ (release build: about 2.5–4 min from cold on 2 cores, seconds when warm) and installing it"
+echo "== building the eaplan wheel from py/ (release build: about 3 min from cold on 2 cores, seconds when warm) and installing it"
 log="$(mktemp "${TMPDIR:-/tmp}/eaplan-wheel.XXXXXX.log")"
 "$py" -m pip install --verbose --disable-pip-version-check --no-build-isolation \
     --force-reinstall --no-deps ./py >"$log" 2>&1 &
