@@ -182,7 +182,11 @@ pub fn dict_value(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
 
 /// A path (str or os.PathLike) named `name`.
 pub fn path(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<PathBuf> {
-    obj.extract().map_err(|_| {
+    obj.extract().map_err(|e: PyErr| {
+        // A KeyboardInterrupt raised inside `__fspath__` stays one.
+        if !e.is_instance_of::<PyTypeError>(obj.py()) {
+            return e;
+        }
         PyTypeError::new_err(format!(
             "{name} must be a str or an os.PathLike, not {}",
             type_name(obj)
@@ -199,7 +203,7 @@ pub fn config_source(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ScenarioSource>
     if obj.is_instance_of::<PyDict>() {
         return Ok(ScenarioSource::Value(dict_value("config", obj)?));
     }
-    if !obj.is_instance_of::<PyString>() && obj.extract::<PathBuf>().is_err() {
+    if !obj.is_instance_of::<PyString>() && !obj.hasattr("__fspath__")? {
         return Err(PyTypeError::new_err(format!(
             "config must be a dict, a str or an os.PathLike, not {}",
             type_name(obj)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import _thread
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -172,6 +173,10 @@ def test_ctrl_c_stops_a_run(call, fleet_file):
         "fleet": lambda: eaplan.fleet_simulate(fleet_file, draws=20_000),
         "spares": lambda: eaplan.fleet_optimize(fleet_file, spares_for=0.99, draws=10_000),
     }
+    # Ctrl-C as an interactive session has it: Python's own SIGINT handler. A process started in
+    # the background by a non-interactive shell (`cmd &`) inherits SIGINT ignored, and then
+    # `interrupt_main` does nothing (the run would go on for minutes: the hang this guards).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.5, _thread.interrupt_main)
     start = time.monotonic()
     timer.start()
@@ -182,6 +187,7 @@ def test_ctrl_c_stops_a_run(call, fleet_file):
                 runs[call]()
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     assert time.monotonic() - start < 20
     # The library is usable again at once.
     assert eaplan.lifetime(speed_kmh=100.0, config=UNCERTAIN, draws=10)["draws"] == 10
