@@ -739,8 +739,10 @@ fn fit_one(
         if let Some(b) = on {
             on_bound[i] = true;
             warnings.push(format!(
-                "{}: {name} = {v:.6e} sits on its bound {b:.6e}: the data do not pin it",
-                law.name()
+                "{}: {name} = {} sits on its bound {}: the data do not pin it",
+                law.name(),
+                ea_model::error::fmt_short(v),
+                ea_model::error::fmt_short(b)
             ));
         }
     }

@@ -244,3 +244,25 @@ fn resistance_fit_refuses_bad_input_naming_the_point() {
     }
     assert!(fit_resistance(&[0.0, 1.0, 2.0], &[1.0, 1.0, 1.0], Some(0.0)).is_err());
 }
+
+#[test]
+fn a_parameter_on_its_bound_is_worded_with_short_numbers() {
+    // A pure square-root fade: the sqrt-exp law's knee scale runs to its upper bound 2 n_max.
+    let x: Vec<f64> = (0..=20).map(|k| 20.0 * k as f64).collect();
+    let y: Vec<f64> = x
+        .iter()
+        .enumerate()
+        .map(|(k, n)| 3.0 * (1.0 - 0.002 * n.sqrt()) + 0.001 * noise(k))
+        .collect();
+    let f = fit_capacity(&x, &y, &FadeFitOptions::default()).unwrap();
+    let on_bound: Vec<&String> = f
+        .warnings
+        .iter()
+        .filter(|w| w.contains("sits on its bound"))
+        .collect();
+    assert!(!on_bound.is_empty(), "{:?}", f.warnings);
+    for w in on_bound {
+        // `beta = 800 sits on its bound 800`, never `8.000000e2`
+        assert!(!w.contains("00000e"), "{w}");
+    }
+}
