@@ -68,6 +68,7 @@ pub fn fade_fit<'py>(
         stress,
         c_rate: range("c_rate", c_rate)?,
         dod: range("dod", dod)?,
+        spelling: ea_sweep::fade_fit::Spelling::Keywords,
     };
     let (fits, block) = detached(py, || {
         let fits = fit(&req)?;

@@ -368,9 +368,9 @@ def test_fade_fit_matches_cli(cli, tmp_path: Path):
     want = cli.error("fade", "fit", "--capacity", str(FADE), "--stress", "0")
     with pytest.raises(ValueError) as e:
         eaplan.fade_fit(capacity=FADE, stress=0)
-    assert str(e.value) == want
-    # the CLI's parser refuses --eol 1.5 itself; the library's check words the rest
-    with pytest.raises(ValueError, match=r"^invalid --eol 1\.5: expected a fraction"):
+    # the same words, naming Python's keyword where the CLI names its flag
+    assert str(e.value) == want.replace("--stress", "stress")
+    with pytest.raises(ValueError, match=r"^invalid eol_soh 1\.5: expected a fraction"):
         eaplan.fade_fit(capacity=FADE, eol_soh=1.5)
     with pytest.raises(ValueError, match="invalid format"):
         eaplan.fade_fit(capacity=FADE, format="csv")

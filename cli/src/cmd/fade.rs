@@ -224,6 +224,7 @@ fn fit(a: &FitArgs) -> Result<String, CliError> {
         stress: a.stress,
         c_rate: a.c_rate,
         dod: a.dod,
+        spelling: ea_sweep::fade_fit::Spelling::Flags,
     };
     let fits = fit_files(&req)?;
     // Recorded before rendering: on stderr and in the JSON `warnings` when the command succeeds.

@@ -82,6 +82,29 @@ pub struct FadeFitRequest {
     pub c_rate: Option<[f64; 2]>,
     /// DOD range of the data's flights, fractions, for the block's envelope.
     pub dod: Option<[f64; 2]>,
+    /// How errors name the options: the CLI's flags or Python's keywords.
+    pub spelling: Spelling,
+}
+
+/// How a request's errors name its options: `--eol` on the command line, `eol_soh` in Python.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Spelling {
+    /// The CLI's flags (`--eol`, `--c-rate`, `--capacity`).
+    #[default]
+    Flags,
+    /// Python's keywords (`eol_soh`, `c_rate`, `capacity`).
+    Keywords,
+}
+
+impl Spelling {
+    /// The name of option `key` (the field's name) in this spelling.
+    fn name(self, key: &str) -> String {
+        match (self, key) {
+            (Self::Keywords, k) => k.to_string(),
+            (Self::Flags, "eol_soh") => "--eol".to_string(),
+            (Self::Flags, k) => format!("--{}", k.replace('_', "-")),
+        }
+    }
 }
 
 impl Default for FadeFitRequest {
@@ -96,6 +119,7 @@ impl Default for FadeFitRequest {
             stress: None,
             c_rate: None,
             dod: None,
+            spelling: Spelling::Flags,
         }
     }
 }
@@ -115,22 +139,27 @@ impl FadeFitRequest {
         }
     }
 
-    /// Checks the options (not the files), naming the CLI flag.
+    /// Checks the options (not the files), naming each as [`Self::spelling`] spells it.
     ///
     /// # Errors
     /// No file, `eol_soh` outside `(0, 1)`, a stress outside `(0, 1000]`, a C-rate or DOD
     /// range that is not `0 ≤ lo ≤ hi` (a DOD at most 1).
     pub fn validate(&self) -> Result<(), Error> {
+        let name = |key| self.spelling.name(key);
         if self.capacity.is_none() && self.resistance.is_none() {
             return Err(Error::invalid(
                 "request",
-                "give a capacity-check file (--capacity) or a resistance file (--resistance)",
+                format!(
+                    "give a capacity-check file ({}) or a resistance file ({})",
+                    name("capacity"),
+                    name("resistance")
+                ),
             ));
         }
         let eol = self.eol_soh;
         if !(eol.is_finite() && eol > 0.0 && eol < 1.0) {
             return Err(Error::invalid(
-                format!("--eol {}", number(eol)),
+                format!("{} {}", name("eol_soh"), number(eol)),
                 "expected a fraction of the first capacity in (0, 1), e.g. 0.8",
             ));
         }
@@ -138,19 +167,19 @@ impl FadeFitRequest {
             && !(s.is_finite() && s > 0.0 && s <= 1e3)
         {
             return Err(Error::invalid(
-                format!("--stress {}", number(s)),
+                format!("{} {}", name("stress"), number(s)),
                 "expected a number in (0, 1000]",
             ));
         }
-        for (flag, r, max) in [
-            ("--c-rate", self.c_rate, f64::INFINITY),
-            ("--dod", self.dod, 1.0),
+        for (key, r, max) in [
+            ("c_rate", self.c_rate, f64::INFINITY),
+            ("dod", self.dod, 1.0),
         ] {
             if let Some([lo, hi]) = r
                 && !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo <= hi && hi <= max)
             {
                 return Err(Error::invalid(
-                    format!("{flag} {}..{}", number(lo), number(hi)),
+                    format!("{} {}..{}", name(key), number(lo), number(hi)),
                     if max.is_finite() {
                         "a depth of discharge is a fraction in [0, 1], LO <= HI"
                     } else {
@@ -855,6 +884,28 @@ mod tests {
             let e = fit(&r).unwrap_err();
             assert_eq!(e.kind(), crate::ErrorKind::BadInput);
             assert!(e.to_string().contains(want), "{e}");
+        }
+        // Python's keywords, in Python's spelling
+        for (r, want) in [
+            (
+                FadeFitRequest {
+                    eol_soh: 1.5,
+                    spelling: Spelling::Keywords,
+                    ..base.clone()
+                },
+                "invalid eol_soh 1.5: expected",
+            ),
+            (
+                FadeFitRequest {
+                    c_rate: Some([2.0, 1.0]),
+                    spelling: Spelling::Keywords,
+                    ..base.clone()
+                },
+                "invalid c_rate 2..1: expected",
+            ),
+        ] {
+            let e = fit(&r).unwrap_err().to_string();
+            assert!(e.contains(want) && !e.contains("--"), "{e}");
         }
     }
 }
