@@ -657,6 +657,7 @@ pub fn fit_capacity(
     let chosen = lowest_bic(laws.iter().map(|l| (l.std_errors.is_some(), l.bic)))
         .ok_or_else(|| FitError::Problem("no capacity law could be fitted to the data".into()))?;
     let prediction = predict(&laws, chosen, options, n_max, &mut warnings);
+    warnings.extend(knee(&laws[chosen], flights, capacity_ah));
     Ok(FadeFit {
         laws,
         chosen,
@@ -666,6 +667,85 @@ pub fn fit_capacity(
         points: m,
     })
 }
+
+/// The knee rule. Of `m` checks, the last `t = max(2, ⌈m/5⌉)` (the late segment: them and the
+/// check before) are compared with the `t + 1` checks before it (the early segment), σ being the
+/// checks' own scatter before the last `t`, whatever the law (1.4826 × the median absolute
+/// deviation of a check from the line through its neighbours, ÷ √1.5; at least 10⁻⁴ of the
+/// first capacity). A knee is said when
+/// either (a) the last `t` checks all lie more than [`KNEE_SIGMAS`] σ below the chosen law's
+/// curve (the law cannot follow them), or (b) the late segment's least-squares fade rate is
+/// more than [`KNEE_RATE`] times the early one's, by more than [`KNEE_SIGMAS`] standard errors
+/// of the difference (a law that bends to follow, e.g. a power law at its bound, extrapolates
+/// that bend smoothly; a √n or linear fade never accelerates). Needs `m ≥ 2t + 1`. The
+/// warning, or `None`.
+fn knee(law: &LawFit, flights: &[f64], capacity_ah: &[f64]) -> Option<String> {
+    let m = flights.len();
+    let t = 2.max(m.div_ceil(5));
+    if m < 2 * t + 1 {
+        return None;
+    }
+    let residual = |i: usize| capacity_ah[i] - law.params[0] * law.law.soh(&law.params, flights[i]);
+    // The checks' own scatter, whatever the law: each early check against the line through its
+    // neighbours (variance 1.5 σ² on even spacing).
+    let (x, y) = (flights, capacity_ah);
+    let mut d: Vec<f64> = (1..m - t - 1)
+        .map(|i| {
+            let w = (x[i] - x[i - 1]) / (x[i + 1] - x[i - 1]);
+            (y[i] - (y[i - 1] * (1.0 - w) + y[i + 1] * w)).abs()
+        })
+        .collect();
+    d.sort_by(f64::total_cmp);
+    let sigma = (1.4826 * d[d.len() / 2] / 1.5f64.sqrt()).max(1e-4 * capacity_ah[0]);
+    let late: Vec<f64> = (m - t..m).map(residual).collect();
+    let below = late.iter().all(|r| *r < -KNEE_SIGMAS * sigma);
+    // Fade rate (Ah per flight, positive when capacity falls) and its standard error.
+    let rate = |lo: usize, hi: usize| {
+        let (x, y) = (&flights[lo..hi], &capacity_ah[lo..hi]);
+        let mx = x.iter().sum::<f64>() / x.len() as f64;
+        let my = y.iter().sum::<f64>() / y.len() as f64;
+        let sxx: f64 = x.iter().map(|v| (v - mx).powi(2)).sum();
+        let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+        (-sxy / sxx, sigma / sxx.sqrt())
+    };
+    let (r_late, se_late) = rate(m - t - 1, m);
+    let (r_early, se_early) = rate(m - 2 * t - 1, m - t);
+    let excess = r_late - KNEE_RATE * r_early.max(0.0);
+    let se = (se_late.powi(2) + (KNEE_RATE * se_early).powi(2)).sqrt();
+    let faster = r_late > 0.0 && excess > KNEE_SIGMAS * se;
+    if !(below || faster) {
+        return None;
+    }
+    let how = if below {
+        format!(
+            "fall below the chosen {} law's curve by up to {} Ah, more than {KNEE_SIGMAS} times \
+             the scatter of the earlier checks ({} Ah)",
+            law.law.name(),
+            ea_model::error::fmt_short(-late.iter().copied().fold(0.0, f64::min)),
+            ea_model::error::fmt_short(sigma),
+        )
+    } else {
+        format!(
+            "lose {} Ah per flight against {} before them, more than {KNEE_RATE} times as fast",
+            ea_model::error::fmt_short(r_late),
+            ea_model::error::fmt_short(r_early),
+        )
+    };
+    Some(format!(
+        "knee: the last {t} capacity checks (from flight {}) {how}: the fade is accelerating, and \
+         the chosen {} law extrapolates through the knee (the prediction is optimistic); refit \
+         with checks past the knee",
+        ea_model::error::fmt_short(flights[m - t]),
+        law.law.name(),
+    ))
+}
+
+/// How many times the early fade rate the late one must exceed for [`knee`] to warn.
+pub const KNEE_RATE: f64 = 2.0;
+
+/// How many robust standard deviations below the chosen law the last checks must all fall for
+/// [`knee`] to warn.
+pub const KNEE_SIGMAS: f64 = 3.0;
 
 /// The inputs of [`fit_capacity`], checked.
 fn check_capacity_inputs(

@@ -266,3 +266,83 @@ fn a_parameter_on_its_bound_is_worded_with_short_numbers() {
         assert!(!w.contains("00000e"), "{w}");
     }
 }
+
+#[test]
+fn a_knee_is_said_and_a_smooth_fade_is_not() {
+    // √n fade to flight 600, then a steep linear drop (a knee): 0.03 % of Q0 per flight.
+    let (q0, alpha) = (3.0, 0.002);
+    let smooth = |n: f64| q0 * (1.0 - alpha * n.sqrt());
+    let x: Vec<f64> = (0..=16).map(|k| 50.0 * k as f64).collect();
+    let knee_y: Vec<f64> = x
+        .iter()
+        .enumerate()
+        .map(|(k, &n)| smooth(n) - 3e-4 * q0 * (n - 600.0).max(0.0) + 0.001 * noise(k))
+        .collect();
+    let f = fit_capacity(&x, &knee_y, &FadeFitOptions::default()).unwrap();
+    let knee: Vec<&String> = f
+        .warnings
+        .iter()
+        .filter(|w| w.starts_with("knee:"))
+        .collect();
+    assert_eq!(knee.len(), 1, "{:?}", f.warnings);
+    assert!(knee[0].contains("from flight 650"), "{}", knee[0]);
+    // The same checks without the knee, over many noise phases: never a knee.
+    for shift in 0..20 {
+        let y: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(k, &n)| smooth(n) + 0.002 * noise(k + shift))
+            .collect();
+        let f = fit_capacity(&x, &y, &FadeFitOptions::default()).unwrap();
+        assert!(
+            !f.warnings.iter().any(|w| w.starts_with("knee:")),
+            "shift {shift}: {:?}",
+            f.warnings
+        );
+    }
+}
+
+/// A standard normal deviate from a xorshift stream (Box–Muller).
+fn gauss(state: &mut u64) -> f64 {
+    let mut u = || {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        ((*state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let (a, b) = (u(), u());
+    (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+}
+
+#[test]
+fn the_knee_rule_rarely_cries_wolf_on_smooth_fades() {
+    // 300 smooth fades (linear, √n, power z = 0.7; 8 to 20 checks; Gaussian noise of 0.05 to
+    // 0.3 % of Q0): a knee is said for at most 2 % of them.
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut said = 0;
+    let total = 300;
+    for k in 0..total {
+        let m = 8 + k % 13;
+        let x: Vec<f64> = (0..m).map(|i| 60.0 * i as f64).collect();
+        let n_max = x[m - 1];
+        let sd = 3.0 * (5e-4 + 2.5e-3 * ((k * 37) % 100) as f64 / 100.0);
+        let y: Vec<f64> = x
+            .iter()
+            .map(|&n| {
+                let soh = match k % 3 {
+                    0 => 1.0 - 0.15 * n / n_max,
+                    1 => 1.0 - 0.15 * (n / n_max).sqrt(),
+                    _ => 1.0 - 0.15 * (n / n_max).powf(0.7),
+                };
+                3.0 * soh + sd * gauss(&mut state)
+            })
+            .collect();
+        let f = fit_capacity(&x, &y, &FadeFitOptions::default()).unwrap();
+        said += usize::from(f.warnings.iter().any(|w| w.starts_with("knee:")));
+    }
+    eprintln!("{said} knees said of {total} smooth fades");
+    assert!(
+        said * 50 <= total,
+        "{said} knees said of {total} smooth fades"
+    );
+}
