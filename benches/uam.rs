@@ -18,6 +18,28 @@ use ea_model::with_law;
 use ea_sweep::sweep::speed_grid;
 use ea_sweep::uam::{UamMission, optimize_uam};
 
+/// A closure that flies the lives of every fade law of scenario `$s` on `$legs` with the batch
+/// engine `$simulate` and counts their cycles.
+macro_rules! cycles {
+    ($simulate:ident, $s:expr, $legs:expr, $opts:expr) => {
+        || {
+            let mut n = 0u64;
+            for f in &$s.fades {
+                n += with_law!(&f.fade, |law| $simulate(
+                    black_box(&$s.battery),
+                    law,
+                    $legs,
+                    $opts
+                ))
+                .iter()
+                .map(|l| l.cycles)
+                .sum::<u64>();
+            }
+            n
+        }
+    };
+}
+
 fn bench_uam(c: &mut Criterion) {
     let s = ScenarioSpec::default().validate().unwrap();
     let m = UamMission::default();
@@ -76,38 +98,10 @@ fn bench_uam(c: &mut Criterion) {
     let mut g = c.benchmark_group("fixed-leg lives 151 speeds × 3");
     g.throughput(Throughput::Elements(flights));
     g.bench_function("vector lanes sharing a cursor", |b| {
-        b.iter(|| {
-            let mut n = 0u64;
-            for f in &s.fades {
-                n += with_law!(&f.fade, |law| simulate_nominal_legs(
-                    black_box(&s.battery),
-                    law,
-                    &nominal,
-                    &opts
-                ))
-                .iter()
-                .map(|l| l.cycles)
-                .sum::<u64>();
-            }
-            n
-        })
+        b.iter(cycles!(simulate_nominal_legs, s, &nominal, &opts))
     });
     g.bench_function("four interleaved Life::step lanes", |b| {
-        b.iter(|| {
-            let mut n = 0u64;
-            for f in &s.fades {
-                n += with_law!(&f.fade, |law| simulate_many(
-                    black_box(&s.battery),
-                    law,
-                    &nominal,
-                    &opts
-                ))
-                .iter()
-                .map(|l| l.cycles)
-                .sum::<u64>();
-            }
-            n
-        })
+        b.iter(cycles!(simulate_many, s, &nominal, &opts))
     });
     g.finish();
 }
@@ -136,21 +130,7 @@ fn bench_pack_legs(c: &mut Criterion) {
     assert!(legs.iter().all(|m| matches!(m, AnyMission::PackLeg(_))));
     // The cap bounds the work (these lives are long); a capped flight costs what any other does.
     let opts = LifetimeOptions::with_max_cycles(20_000).unwrap();
-    let fly = || {
-        let mut n = 0u64;
-        for f in &s.fades {
-            n += with_law!(&f.fade, |law| simulate_many(
-                black_box(&s.battery),
-                law,
-                &legs,
-                &opts
-            ))
-            .iter()
-            .map(|l| l.cycles)
-            .sum::<u64>();
-        }
-        n
-    };
+    let fly = cycles!(simulate_many, s, &legs, &opts);
     let mut g = c.benchmark_group("pack fixed-leg lives 31 speeds × 3");
     g.throughput(Throughput::Elements(fly()));
     g.sample_size(20);

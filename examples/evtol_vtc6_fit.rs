@@ -287,17 +287,8 @@ fn scenario(
             one_c_current_a: Some(3.0),
         },
         fade: vec![FadeSpec {
-            name: "vah01".into(),
-            label: None,
-            chemistry: None,
-            law: fade.0,
-            alpha: fade.1,
-            alpha_exp: None,
-            beta: None,
             resistance: Some(res),
-            calendar_per_sqrt_day: None,
-            envelope: None,
-            charge: None,
+            ..FadeSpec::new("vah01", fade.0, fade.1)
         }],
         pack: Some(PackSpec {
             cutoff_voltage_v: cutoff,

@@ -10,19 +10,7 @@ use proptest::prelude::*;
 
 fn no_fade_spec() -> ScenarioSpec {
     ScenarioSpec {
-        fade: vec![FadeSpec {
-            name: "none".into(),
-            label: None,
-            chemistry: None,
-            law: LawKind::Linear,
-            alpha: 0.0,
-            alpha_exp: None,
-            beta: None,
-            calendar_per_sqrt_day: None,
-            resistance: None,
-            envelope: None,
-            charge: None,
-        }],
+        fade: vec![FadeSpec::new("none", LawKind::Linear, 0.0)],
         ..Default::default()
     }
 }

@@ -94,16 +94,31 @@ pub fn to_value_blaming<T: Serialize>(
     blame: &dyn Fn(&str) -> Option<CliError>,
 ) -> Result<Value, CliError> {
     let v = serde_json::to_value(x).map_err(|e| CliError::internal(format!("{what}: {e}")))?;
-    reject_nulls(&v, what, blame)?;
+    reject_nulls(&v, what, ("", &[]), blame)?;
     Ok(v)
 }
 
+/// `x` as JSON, `null` only at the keys `allowed` (a value that is none); any other `null` (a
+/// NaN) is an internal error naming its place.
+pub fn to_value_allowing<T: Serialize>(
+    x: &T,
+    what: &str,
+    allowed: &[&str],
+) -> Result<Value, CliError> {
+    let v = serde_json::to_value(x).map_err(|e| CliError::internal(format!("{what}: {e}")))?;
+    reject_nulls(&v, what, ("", allowed), &|_| None)?;
+    Ok(v)
+}
+
+/// Refuses a `null` in `v` (at `path`) unless its key (`at.0`) is one of `at.1`.
 fn reject_nulls(
     v: &Value,
     path: &str,
+    (key, allowed): (&str, &[&str]),
     blame: &dyn Fn(&str) -> Option<CliError>,
 ) -> Result<(), CliError> {
     match v {
+        Value::Null if allowed.contains(&key) => Ok(()),
         Value::Null => Err(blame(path).unwrap_or_else(|| {
             CliError::internal(format!(
                 "internal error: output column {path} is not a finite number (NaN or \
@@ -114,10 +129,9 @@ fn reject_nulls(
         Value::Array(a) => a
             .iter()
             .enumerate()
-            .try_for_each(|(i, x)| reject_nulls(x, &format!("{path}[{i}]"), blame)),
-        Value::Object(o) => o
-            .iter()
-            .try_for_each(|(k, x)| reject_nulls(x, &format!("{path}.{k}"), blame)),
+            .try_for_each(|(i, x)| reject_nulls(x, &format!("{path}[{i}]"), (key, allowed), blame)),
+        Value::Object(o) => (o.iter())
+            .try_for_each(|(k, x)| reject_nulls(x, &format!("{path}.{k}"), (k, allowed), blame)),
         _ => Ok(()),
     }
 }
@@ -137,7 +151,7 @@ pub fn json_document(
     }
     m.insert("warnings".into(), Value::from(warnings()));
     let doc = Value::Object(m);
-    reject_nulls(&doc, "output", &|_| None)?;
+    reject_nulls(&doc, "output", ("", &[]), &|_| None)?;
     let mut s =
         serde_json::to_string_pretty(&doc).map_err(|e| CliError::internal(e.to_string()))?;
     s.push('\n');

@@ -10,7 +10,7 @@ use ea_sweep::request::defaults::SpeedGrid;
 use ea_sweep::request::{Request, ScenarioSource};
 use ea_sweep::study::Speeds;
 use numpy::PyReadonlyArray1;
-use pyo3::exceptions::PyTypeError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString, PyTuple};
 
@@ -72,6 +72,19 @@ pub fn whole(name: &str, obj: &Bound<'_, PyAny>, lo: u64, hi: u64, what: &str) -
         Ok(v) if (lo..=hi).contains(&v) => Ok(v),
         _ => Err(bad()),
     }
+}
+
+/// [`whole`], a number out of `lo..=hi` refused in the library's words (`refuse`).
+fn whole_or(
+    name: &str,
+    obj: &Bound<'_, PyAny>,
+    (lo, hi): (u64, u64),
+    refuse: impl FnOnce() -> ea_sweep::Error,
+) -> PyResult<u64> {
+    whole(name, obj, lo, hi, "").map_err(|e| match e.is_instance_of::<PyValueError>(obj.py()) {
+        true => lib_error(refuse()),
+        false => e,
+    })
 }
 
 /// A float or a 1-D sequence / numpy array of floats (not bools, not text).
@@ -288,28 +301,9 @@ pub fn request(
     // no u64 holds (negative, 10**20) is worded by the same rule.
     let max_cycles = match given(max_cycles) {
         None => ea_model::lifetime::DEFAULT_MAX_CYCLES,
-        Some(n) => match whole("max_cycles", n, 0, u64::MAX, "") {
-            Ok(v) => v,
-            Err(e) if e.is_instance_of::<pyo3::exceptions::PyValueError>(n.py()) => {
-                let v: f64 = n.extract().unwrap_or(f64::NAN);
-                let limit = ea_model::lifetime::MAX_CYCLES_LIMIT as f64;
-                let e = if v >= 1.0 {
-                    ea_model::error::in_range("max_cycles", v, "cycles", 1.0, limit).err()
-                } else {
-                    None
-                }
-                .unwrap_or_else(|| {
-                    ea_model::error::out_of_range(
-                        "max_cycles",
-                        v,
-                        "cycles",
-                        ea_model::error::Expected::Positive,
-                    )
-                });
-                return Err(lib_error(e));
-            }
-            Err(e) => return Err(e),
-        },
+        Some(n) => whole_or("max_cycles", n, (0, u64::MAX), || {
+            ea_sweep::request::bad_max_cycles(n.extract().unwrap_or(f64::NAN))
+        })?,
     };
     Ok(Request {
         source: config_source(config)?,
@@ -331,33 +325,12 @@ pub fn draws(
     let Some(n) = given(draws) else {
         return Ok(None);
     };
-    let count = match whole("draws", n, 1, ea_sweep::montecarlo::MAX_DRAWS, "") {
-        Ok(c) => c,
-        Err(e) if e.is_instance_of::<pyo3::exceptions::PyValueError>(n.py()) => {
-            return Err(lib_error(ea_sweep::montecarlo::bad_count(echo(n))));
-        }
-        Err(e) => return Err(e),
-    };
-    let seed = match given(seed) {
-        Some(s) => whole(
-            "seed",
-            s,
-            0,
-            u64::MAX,
-            &format!("a whole number from 0 to {}", u64::MAX),
-        )?,
-        None => 0,
-    };
-    let first = match given(first) {
-        Some(f) => whole(
-            "first_draw",
-            f,
-            0,
-            u64::MAX,
-            &format!("a whole number from 0 to {}", u64::MAX),
-        )?,
-        None => 0,
-    };
+    let count = whole_or("draws", n, (1, ea_sweep::montecarlo::MAX_DRAWS), || {
+        ea_sweep::montecarlo::bad_count(echo(n))
+    })?;
+    let any_u64 = format!("a whole number from 0 to {}", u64::MAX);
+    let read = |name, obj| given(obj).map_or(Ok(0), |o| whole(name, o, 0, u64::MAX, &any_u64));
+    let (seed, first) = (read("seed", seed)?, read("first_draw", first)?);
     let d = ea_sweep::montecarlo::Draws { count, seed, first };
     d.validate().map_err(lib_error)?;
     Ok(Some(d))

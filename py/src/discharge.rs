@@ -18,7 +18,7 @@ fn positive_arg(field: &str, v: f64, unit: &'static str) -> PyResult<f64> {
 }
 
 fn table<T: serde::Serialize>(rows: &[T]) -> Result<ea_sweep::table::Table, Failure> {
-    ea_sweep::table::Table::new(rows).map_err(|e| Failure::Internal(e.to_string()))
+    ea_sweep::table::Table::new(rows).map_err(Failure::internal)
 }
 
 /// Fits a Traub cell to constant-current curves in a CSV file (`eaplan discharge fit`): the
@@ -53,7 +53,7 @@ pub fn discharge_fit<'py>(
             ..FitOptions::default()
         };
         let spec = fit_cell(&data, &options)?;
-        write_cell_spec(&spec).map_err(|e| Failure::Internal(e.to_string()))
+        write_cell_spec(&spec).map_err(Failure::internal)
     })?;
     let v: Value =
         serde_json::from_str(&text).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;

@@ -2,35 +2,21 @@
 //! example → `ea_fleet` → Python values.
 
 use ea_sweep::table::Table;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::args::{self, given};
 use crate::{Failure, interruptible, json_to_py, lib_error, value_error};
 
-/// The Python exception of a fleet error: the class from its kind (the CLI's exit code), the
-/// message unchanged.
+/// The Python exception of a fleet error: the class from its kind, the message unchanged.
 pub fn error(e: ea_fleet::Error) -> PyErr {
-    use ea_sweep::ErrorKind;
-    if let ea_fleet::Error::Sweep(s) = e {
-        return lib_error(s);
-    }
-    let message = e.to_string();
-    match e.kind() {
-        ErrorKind::BadInput => PyValueError::new_err(message),
-        ErrorKind::Infeasible => crate::InfeasibleMissionError::new_err(message),
-        ErrorKind::Internal => PyRuntimeError::new_err(message),
-        ErrorKind::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err(message),
-    }
+    failure(e).into_err()
 }
 
 /// A fleet error while the GIL is released.
 pub fn failure(e: ea_fleet::Error) -> Failure {
-    match e {
-        ea_fleet::Error::Sweep(s) => Failure::Lib(s),
-        other => Failure::Fleet(other),
-    }
+    Failure(e.kind(), e.to_string())
 }
 
 /// A fleet spec from `None` (the built-in example of `eaplan fleet init`), a dict with the fleet
@@ -104,8 +90,8 @@ pub fn fleet_simulate<'py>(
         let stats = interruptible(py, |p| {
             ea_fleet::montecarlo::simulate_draws(&spec, &d, p).map_err(failure)
         })?;
-        let mut v = crate::study::report_value(&stats);
-        v["warnings"] = serde_json::Value::from(Vec::<String>::new());
+        let mut v = stats.report_value();
+        v["warnings"] = Vec::<String>::new().into();
         return json_to_py(py, &v);
     }
     // On a worker thread, so that Ctrl-C stops a long fleet between its blocks of days.

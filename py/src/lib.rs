@@ -47,17 +47,19 @@ create_exception!(
      `warning:` lines, word for word (also in the `warnings` list of a Monte Carlo result)."
 );
 
-/// The Python exception of a library error: the class from its [`ErrorKind`] (the CLI's exit
-/// code), the message unchanged.
-fn lib_error(e: impl Into<ea_sweep::Error>) -> PyErr {
-    let e = e.into();
-    let message = e.to_string();
-    match e.kind() {
+/// The Python exception of an error of `kind` (the CLI's exit code), its message unchanged.
+fn py_error(kind: ErrorKind, message: String) -> PyErr {
+    match kind {
         ErrorKind::BadInput => PyValueError::new_err(message),
         ErrorKind::Infeasible => InfeasibleMissionError::new_err(message),
         ErrorKind::Internal => PyRuntimeError::new_err(message),
         ErrorKind::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err(message),
     }
+}
+
+/// The Python exception of a library error.
+fn lib_error(e: impl Into<ea_sweep::Error>) -> PyErr {
+    Failure::from(e).into_err()
 }
 
 /// A `ValueError` for a Python argument the library never sees in this form (a tuple of the
@@ -66,29 +68,24 @@ fn value_error(message: impl Into<String>) -> PyErr {
     PyValueError::new_err(message.into())
 }
 
-/// A failure while the GIL is released, turned into a Python exception after.
-enum Failure {
-    /// A library error.
-    Lib(ea_sweep::Error),
-    /// Results that cannot become columns (a bug).
-    Internal(String),
-    /// A fleet error.
-    Fleet(ea_fleet::Error),
-}
+/// A failure while the GIL is released (its kind and message), a Python exception after.
+struct Failure(ErrorKind, String);
 
 impl<E: Into<ea_sweep::Error>> From<E> for Failure {
     fn from(e: E) -> Self {
-        Failure::Lib(e.into())
+        let e = e.into();
+        Failure(e.kind(), e.to_string())
     }
 }
 
 impl Failure {
+    /// Results that cannot become Python values (a bug).
+    fn internal(message: impl ToString) -> Self {
+        Failure(ErrorKind::Internal, message.to_string())
+    }
+
     fn into_err(self) -> PyErr {
-        match self {
-            Failure::Lib(e) => lib_error(e),
-            Failure::Internal(m) => PyRuntimeError::new_err(m),
-            Failure::Fleet(e) => fleet::error(e),
-        }
+        py_error(self.0, self.1)
     }
 }
 

@@ -1,23 +1,118 @@
-//! The studies (`lifetime`, `sweep`, `optimize`, their Monte Carlo chunks): keyword arguments →
-//! the library's `Request` and `Question` → one [`Study`] → its [`Answer`] as Python values. The
-//! refusals, the words and the numbers are the library's, the same as the CLI's.
+//! The studies (`lifetime`, `sweep`, `optimize`, their Monte Carlo chunks, the deprecated
+//! aliases): keyword arguments → the library's `Request` and `Question` → one [`Study`] → its
+//! [`Answer`] as Python values. One conversion path serves every function: [`Kw`] reads the
+//! keywords a function accepts (its `text_signature`, the stubs' signature), [`request`] and
+//! [`question`] turn them into the library's values. The refusals, the words and the numbers are
+//! the library's, the same as the CLI's.
 
 use ea_model::mission::{DodRef, FixedLegSpec, MissionSpec};
 use ea_sweep::montecarlo::{Draws, McStats, Silent};
 use ea_sweep::optimize::Objective;
+use ea_sweep::request::Request;
 use ea_sweep::request::defaults::{self, Study as DefaultFor};
 use ea_sweep::study::{Answer, Axis, Content, PythonView, Question, Study};
+use pyo3::exceptions::{PyDeprecationWarning, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use serde_json::Value;
 
-use crate::args::{self, given};
+use crate::args::{self, type_name};
 use crate::{Failure, detached, interruptible, json_to_py, lib_error, value_error, warn_all};
 
-/// The default speed step of a question (the range tuple's step when left out).
-fn default_step(study: DefaultFor, mission: &MissionSpec) -> f64 {
-    defaults::speeds(study, mission.kind()).2
+/// The keyword arguments of one call, those given (not `None`) by name; a keyword the function
+/// does not take is the `TypeError` Python raises for it.
+pub struct Kw<'py> {
+    func: &'static str,
+    given: Vec<(String, Bound<'py, PyAny>)>,
 }
+
+impl<'py> Kw<'py> {
+    fn new(
+        func: &'static str,
+        kw: Option<&Bound<'py, PyDict>>,
+        takes: &[&[&str]],
+    ) -> PyResult<Self> {
+        let mut given = Vec::new();
+        for (k, v) in kw.into_iter().flat_map(|d| d.iter()) {
+            let k: String = k.extract()?;
+            if !takes.iter().any(|t| t.contains(&k.as_str())) {
+                return Err(PyTypeError::new_err(format!(
+                    "{func}() got an unexpected keyword argument '{k}'"
+                )));
+            }
+            if !v.is_none() {
+                given.push((k, v));
+            }
+        }
+        Ok(Self { func, given })
+    }
+
+    /// The argument `name`, unless left out or `None`.
+    pub fn get(&self, name: &str) -> Option<&Bound<'py, PyAny>> {
+        self.given.iter().find(|(k, _)| k == name).map(|(_, v)| v)
+    }
+
+    fn required(&self, name: &str) -> PyResult<&Bound<'py, PyAny>> {
+        self.get(name).ok_or_else(|| {
+            PyTypeError::new_err(format!(
+                "{}() missing 1 required keyword-only argument: '{name}'",
+                self.func
+            ))
+        })
+    }
+
+    fn text(&self, name: &str) -> PyResult<Option<String>> {
+        self.get(name)
+            .map(|v| {
+                v.extract::<String>().map_err(|_| {
+                    PyTypeError::new_err(format!("{name} must be a str, not {}", type_name(v)))
+                })
+            })
+            .transpose()
+    }
+
+    fn number(&self, name: &str) -> PyResult<Option<f64>> {
+        self.get(name).map(|v| args::number(name, v)).transpose()
+    }
+
+    fn draws(&self) -> PyResult<Option<Draws>> {
+        args::draws(self.get("draws"), self.get("seed"), self.get("first_draw"))
+    }
+}
+
+/// The keywords every study function takes.
+const STUDY: [&str; 9] = [
+    "speed_kmh",
+    "mission",
+    "scenario",
+    "battery",
+    "capacity_ah",
+    "config",
+    "max_cycles",
+    "draws",
+    "seed",
+];
+/// The keywords of a Monte Carlo chunk's study (`montecarlo_stats`, `montecarlo_warnings`).
+const CHUNK: [&str; 8] = [
+    "speed_kmh",
+    "objective",
+    "draw_window_kmh",
+    "mission",
+    "scenario",
+    "capacity_ah",
+    "config",
+    "max_cycles",
+];
+/// The keywords of the deprecated aliases.
+const ALIAS: [&str; 8] = [
+    "leg_km",
+    "speed_kmh",
+    "dod_max",
+    "dod_ref",
+    "scenario",
+    "capacity_ah",
+    "config",
+    "max_cycles",
+];
 
 /// `objective=`: `"endurance"`, `"range"` or `"flights"`.
 fn objective(obj: Option<&str>) -> PyResult<Option<Objective>> {
@@ -33,94 +128,112 @@ fn objective(obj: Option<&str>) -> PyResult<Option<Objective>> {
     .transpose()
 }
 
+/// The request of a call and its capacity axis: with `capacity_axis`, `capacity_ah` may be a
+/// list; a `leg_km` (the deprecated aliases) makes the mission that fixed leg.
+fn request(kw: &Kw<'_>, capacity_axis: bool) -> PyResult<(Request, Vec<f64>)> {
+    let (cap, caps) = match kw.get("capacity_ah") {
+        Some(c) if capacity_axis => args::capacities(Some(c))?,
+        c => (
+            c.map(|c| args::number("capacity_ah", c)).transpose()?,
+            Vec::new(),
+        ),
+    };
+    let scenario = args::battery_types(kw.get("battery"), kw.get("scenario"))?;
+    let (mission, config) = (kw.get("mission"), kw.get("config"));
+    let mut r = args::request(mission, scenario, cap, config, kw.get("max_cycles"))?;
+    if let Some(leg) = kw.get("leg_km") {
+        let d = FixedLegSpec::default();
+        r.mission = MissionSpec::FixedLeg(FixedLegSpec {
+            leg_km: args::number("leg_km", leg)?,
+            dod_max: kw.number("dod_max")?.unwrap_or(d.dod_max),
+            dod_ref: match kw.text("dod_ref")? {
+                Some(s) => s.parse::<DodRef>().map_err(lib_error)?,
+                None => d.dod_ref,
+            },
+        });
+        r.mission_from_file = false;
+    }
+    Ok((r, caps))
+}
+
+/// The question `study` asks with the keywords of `kw`.
+fn question(study: &str, kw: &Kw<'_>, r: &Request, capacities_ah: Vec<f64>) -> PyResult<Question> {
+    let step = |s| defaults::speeds(s, r.mission.kind()).2;
+    let speed = || args::speed(kw.get("speed_kmh"));
+    Ok(match study {
+        "lifetime" => Question::Lifetime {
+            speed_kmh: speed()?,
+        },
+        "sweep" => Question::Sweep {
+            axis: match kw.get("power_scale") {
+                Some(p) => Axis::PowerScale {
+                    scales: args::speed_range("power_scale", p, 0.1)?,
+                    speed_kmh: speed()?,
+                },
+                None => Axis::Speed(args::speeds(kw.get("speed_kmh"), step(DefaultFor::Sweep))?),
+            },
+            capacities_ah,
+        },
+        "optimize" => Question::Optimize {
+            objective: objective(kw.text("objective")?.as_deref())?,
+            speeds: args::speeds(kw.get("speed_kmh"), step(DefaultFor::Optimize))?,
+            capacities_ah,
+            draw_window_kmh: kw.number("draw_window_kmh")?,
+        },
+        other => {
+            return Err(value_error(format!(
+                "invalid study \"{}\": expected lifetime, sweep, optimize or fleet",
+                ea_sweep::words::shorten(other)
+            )));
+        }
+    })
+}
+
 /// The answer as Python values: with draws, the bands' report; else the primary table's
 /// columns or the dict of sections, as the answer says; its warnings emitted as
 /// `EaplanWarning`s.
 pub fn answer<'py>(py: Python<'py>, a: Answer) -> PyResult<Bound<'py, PyAny>> {
     warn_all(py, &a.warnings)?;
     if let Some(b) = &a.bands {
-        let mut v = report_value(&b.stats);
-        v["warnings"] = Value::from(a.warnings.clone());
+        let mut v = b.stats.report_value();
+        v["warnings"] = a.warnings.into();
         return json_to_py(py, &v);
     }
-    match a.python {
-        PythonView::Columns => {
-            let t = a
-                .sections
-                .into_iter()
-                .find(|s| s.name == a.primary)
-                .and_then(|s| match s.content {
-                    Content::Table(t) => Some(t),
-                    Content::Value(_) => None,
-                })
-                .unwrap_or_default();
-            Ok(crate::columns::dict(py, t)?.into_any())
-        }
-        PythonView::Sections => {
-            let d = PyDict::new(py);
-            for s in a.sections {
-                let Some(key) = s.python else { continue };
-                match s.content {
-                    Content::Table(t) => d.set_item(key, crate::columns::dict(py, t)?)?,
-                    Content::Value(v) => d.set_item(key, json_to_py(py, &v)?)?,
-                }
-            }
-            d.set_item("warnings", a.warnings)?;
-            Ok(d.into_any())
+    if let PythonView::Columns = a.python {
+        let t = a.sections.into_iter().find(|s| s.name == a.primary);
+        let t = t.and_then(|s| match s.content {
+            Content::Table(t) => Some(t),
+            Content::Value(_) => None,
+        });
+        return Ok(crate::columns::dict(py, t.unwrap_or_default())?.into_any());
+    }
+    let d = PyDict::new(py);
+    for s in a.sections {
+        let Some(key) = s.python else { continue };
+        match s.content {
+            Content::Table(t) => d.set_item(key, crate::columns::dict(py, t)?)?,
+            Content::Value(v) => d.set_item(key, json_to_py(py, &v)?)?,
         }
     }
+    d.set_item("warnings", a.warnings)?;
+    Ok(d.into_any())
 }
 
-/// Asks `question` of `request` (with `draws`) and answers in Python: the GIL released, a Monte
+/// Asks `study` with the keywords of `kw` and answers in Python: the GIL released, a Monte
 /// Carlo run interruptible by Ctrl-C.
-pub fn ask<'py>(
-    py: Python<'py>,
-    request: ea_sweep::request::Request,
-    question: Question,
-    draws: Option<Draws>,
-) -> PyResult<Bound<'py, PyAny>> {
+fn ask<'py>(py: Python<'py>, study: &str, kw: Kw<'py>, axis: bool) -> PyResult<Bound<'py, PyAny>> {
+    let (request, caps) = request(&kw, axis)?;
+    let draws = kw.draws()?;
+    let question = question(study, &kw, &request, caps)?;
     let a = match draws {
         None => detached(py, || {
-            let study = Study::new(request.resolve()?, question, None)?;
-            Ok(study.run(&Silent)?)
+            Ok(Study::new(request.resolve()?, question, None)?.run(&Silent)?)
         })?,
         Some(d) => interruptible(py, |p| {
-            let study = Study::new(request.resolve()?, question, Some(d))?;
-            Ok(study.run(p)?)
+            Ok(Study::new(request.resolve()?, question, Some(d))?.run(p)?)
         })?,
     };
     answer(py, a)
-}
-
-/// A run's statistics as the dict of `eaplan.montecarlo_report`: `{"study", "draws", "bands":
-/// {row: {metric: {"p10", "p50", "p90"} | None}}, "probabilities": {event: p}}`.
-pub fn report_value(stats: &McStats) -> Value {
-    let r = stats.report();
-    let mut bands = serde_json::Map::new();
-    for row in &r.rows {
-        let mut m = serde_json::Map::new();
-        for (metric, b) in &row.bands {
-            m.insert(
-                metric.clone(),
-                b.map_or(
-                    Value::Null,
-                    |b| serde_json::json!({"p10": b.p10, "p50": b.p50, "p90": b.p90}),
-                ),
-            );
-        }
-        bands.insert(row.row.clone(), Value::Object(m));
-    }
-    let probabilities: serde_json::Map<String, Value> = r
-        .events
-        .iter()
-        .map(|e| (e.name.clone(), Value::from(e.probability)))
-        .collect();
-    serde_json::json!({
-        "study": r.study,
-        "draws": r.draws,
-        "bands": bands,
-        "probabilities": probabilities,
-    })
 }
 
 /// The life of every scenario at one speed, cycle by cycle (`eaplan lifetime`): full
@@ -130,28 +243,15 @@ pub fn report_value(stats: &McStats) -> Value {
 /// mission, one row per flight with its lowest voltage (`speed_kmh` only for cruise segments
 /// without their own).
 #[pyfunction]
-#[pyo3(signature = (*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(
+    signature = (**kw),
+    text_signature = "(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None)"
+)]
 pub fn lifetime<'py>(
     py: Python<'py>,
-    speed_kmh: Option<&Bound<'py, PyAny>>,
-    mission: Option<&Bound<'py, PyAny>>,
-    scenario: Option<&Bound<'py, PyAny>>,
-    battery: Option<&Bound<'py, PyAny>>,
-    capacity_ah: Option<&Bound<'py, PyAny>>,
-    config: Option<&Bound<'py, PyAny>>,
-    max_cycles: Option<&Bound<'py, PyAny>>,
-    draws: Option<&Bound<'py, PyAny>>,
-    seed: Option<&Bound<'py, PyAny>>,
+    kw: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let cap = single_capacity(capacity_ah)?;
-    let scenario = args::battery_types(battery, scenario)?;
-    let request = args::request(mission, scenario, cap, config, max_cycles)?;
-    let d = args::draws(draws, seed, None)?;
-    let question = Question::Lifetime {
-        speed_kmh: args::speed(speed_kmh)?,
-    };
-    ask(py, request, question, d)
+    ask(py, "lifetime", Kw::new("lifetime", kw, &[&STUDY])?, false)
 }
 
 /// Lifetimes over speeds × scenarios (× capacities) (`eaplan sweep`): full discharge, columns
@@ -166,40 +266,17 @@ pub fn lifetime<'py>(
 /// scenario's uncertainty tables, `{"study", "draws", "bands": {"SCENARIO@SPEED": {metric:
 /// {"p10", "p50", "p90"}}}, "probabilities": {"cycle_cap:SCENARIO@SPEED": p, …}, "warnings"}`.
 #[pyfunction]
-#[pyo3(signature = (*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, power_scale=None))]
-#[allow(clippy::too_many_arguments)]
-pub fn sweep<'py>(
-    py: Python<'py>,
-    speed_kmh: Option<&Bound<'py, PyAny>>,
-    mission: Option<&Bound<'py, PyAny>>,
-    scenario: Option<&Bound<'py, PyAny>>,
-    battery: Option<&Bound<'py, PyAny>>,
-    capacity_ah: Option<&Bound<'py, PyAny>>,
-    config: Option<&Bound<'py, PyAny>>,
-    max_cycles: Option<&Bound<'py, PyAny>>,
-    draws: Option<&Bound<'py, PyAny>>,
-    seed: Option<&Bound<'py, PyAny>>,
-    power_scale: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let (cap, caps) = args::capacities(capacity_ah)?;
-    let scenario = args::battery_types(battery, scenario)?;
-    let request = args::request(mission, scenario, cap, config, max_cycles)?;
-    let d = args::draws(draws, seed, None)?;
-    let axis = match given(power_scale) {
-        Some(p) => Axis::PowerScale {
-            scales: args::speed_range("power_scale", p, 0.1)?,
-            speed_kmh: args::speed(speed_kmh)?,
-        },
-        None => Axis::Speed(args::speeds(
-            speed_kmh,
-            default_step(DefaultFor::Sweep, &request.mission),
-        )?),
-    };
-    let question = Question::Sweep {
-        axis,
-        capacities_ah: caps,
-    };
-    ask(py, request, question, d)
+#[pyo3(
+    signature = (**kw),
+    text_signature = "(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, power_scale=None)"
+)]
+pub fn sweep<'py>(py: Python<'py>, kw: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyAny>> {
+    ask(
+        py,
+        "sweep",
+        Kw::new("sweep", kw, &[&STUDY, &["power_scale"]])?,
+        true,
+    )
 }
 
 /// The best cruise speed (`eaplan optimize`). Full discharge: the speed of most lifetime
@@ -210,55 +287,16 @@ pub fn sweep<'py>(
 /// `speed_kmh` a range `(min, max[, step])` as a tuple, or the speeds themselves as a list or an
 /// array.
 #[pyfunction]
-#[pyo3(signature = (*, objective=None, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, draw_window_kmh=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(
+    signature = (**kw),
+    text_signature = "(*, objective=None, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, draw_window_kmh=None)"
+)]
 pub fn optimize<'py>(
     py: Python<'py>,
-    objective: Option<&str>,
-    speed_kmh: Option<&Bound<'py, PyAny>>,
-    mission: Option<&Bound<'py, PyAny>>,
-    scenario: Option<&Bound<'py, PyAny>>,
-    battery: Option<&Bound<'py, PyAny>>,
-    capacity_ah: Option<&Bound<'py, PyAny>>,
-    config: Option<&Bound<'py, PyAny>>,
-    max_cycles: Option<&Bound<'py, PyAny>>,
-    draws: Option<&Bound<'py, PyAny>>,
-    seed: Option<&Bound<'py, PyAny>>,
-    draw_window_kmh: Option<&Bound<'py, PyAny>>,
+    kw: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (cap, caps) = args::capacities(capacity_ah)?;
-    let scenario = args::battery_types(battery, scenario)?;
-    let request = args::request(mission, scenario, cap, config, max_cycles)?;
-    let d = args::draws(draws, seed, None)?;
-    let question = optimize_question(&request, objective, speed_kmh, caps, draw_window_kmh)?;
-    ask(py, request, question, d)
-}
-
-fn optimize_question(
-    request: &ea_sweep::request::Request,
-    objective: Option<&str>,
-    speed_kmh: Option<&Bound<'_, PyAny>>,
-    capacities_ah: Vec<f64>,
-    draw_window_kmh: Option<&Bound<'_, PyAny>>,
-) -> PyResult<Question> {
-    Ok(Question::Optimize {
-        objective: self::objective(objective)?,
-        speeds: args::speeds(
-            speed_kmh,
-            default_step(DefaultFor::Optimize, &request.mission),
-        )?,
-        capacities_ah,
-        draw_window_kmh: given(draw_window_kmh)
-            .map(|w| args::number("draw_window_kmh", w))
-            .transpose()?,
-    })
-}
-
-/// One capacity (the studies that take no capacity axis).
-fn single_capacity(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f64>> {
-    given(obj)
-        .map(|c| args::number("capacity_ah", c))
-        .transpose()
+    let kw = Kw::new("optimize", kw, &[&STUDY, &["objective", "draw_window_kmh"]])?;
+    ask(py, "optimize", kw, true)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -270,58 +308,19 @@ enum Run {
     Fleet(Box<ea_fleet::FleetSpec>),
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run_of(
-    py: Python<'_>,
-    study: &str,
-    d: Draws,
-    speed_kmh: Option<&Bound<'_, PyAny>>,
-    objective: Option<&str>,
-    draw_window_kmh: Option<&Bound<'_, PyAny>>,
-    mission: Option<&Bound<'_, PyAny>>,
-    scenario: Option<&Bound<'_, PyAny>>,
-    capacity_ah: Option<&Bound<'_, PyAny>>,
-    config: Option<&Bound<'_, PyAny>>,
-    max_cycles: Option<&Bound<'_, PyAny>>,
-) -> PyResult<Run> {
+fn run_of(py: Python<'_>, study: &str, kw: &Kw<'_>, d: Draws) -> PyResult<Run> {
     if study == "fleet" {
-        if given(speed_kmh).is_some()
-            || objective.is_some()
-            || given(draw_window_kmh).is_some()
-            || given(mission).is_some()
-            || given(scenario).is_some()
-            || given(capacity_ah).is_some()
-        {
+        let only = ["config", "max_cycles", "draws", "seed", "first_draw"];
+        if kw.given.iter().any(|(k, _)| !only.contains(&k.as_str())) {
             return Err(value_error(
                 "the fleet study takes only config (a fleet file, dict or None for the built-in \
                  example): its missions, batteries and capacities are in the fleet file",
             ));
         }
-        return Ok(Run::Fleet(Box::new(crate::fleet::spec(config)?)));
+        return Ok(Run::Fleet(Box::new(crate::fleet::spec(kw.get("config"))?)));
     }
-    let cap = single_capacity(capacity_ah)?;
-    let request = args::request(mission, scenario, cap, config, max_cycles)?;
-    let question = match study {
-        "lifetime" => Question::Lifetime {
-            speed_kmh: args::speed(speed_kmh)?,
-        },
-        "sweep" => Question::Sweep {
-            axis: Axis::Speed(args::speeds(
-                speed_kmh,
-                default_step(DefaultFor::Sweep, &request.mission),
-            )?),
-            capacities_ah: Vec::new(),
-        },
-        "optimize" => {
-            optimize_question(&request, objective, speed_kmh, Vec::new(), draw_window_kmh)?
-        }
-        other => {
-            return Err(value_error(format!(
-                "invalid study \"{}\": expected lifetime, sweep, optimize or fleet",
-                ea_sweep::words::shorten(other)
-            )));
-        }
-    };
+    let (request, _) = request(kw, false)?;
+    let question = question(study, kw, &request, Vec::new())?;
     let s = detached(py, || {
         Ok(Study::new(request.resolve()?, question, Some(d))?)
     })?;
@@ -333,90 +332,53 @@ fn run_of(
 /// `eaplan.dask` sends from a worker. Merge with `montecarlo_merge`, read with
 /// `montecarlo_report`; `montecarlo_warnings` gives the warnings of the merged run.
 #[pyfunction]
-#[pyo3(signature = (study, *, draws, seed=None, first_draw=None, speed_kmh=None, objective=None, draw_window_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=None))]
-#[allow(clippy::too_many_arguments)]
-pub fn montecarlo_stats<'py>(
-    py: Python<'py>,
+#[pyo3(
+    signature = (study, **kw),
+    text_signature = "(study, *, draws, seed=None, first_draw=None, speed_kmh=None, objective=None, draw_window_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=None)"
+)]
+pub fn montecarlo_stats(
+    py: Python<'_>,
     study: &str,
-    draws: &Bound<'py, PyAny>,
-    seed: Option<&Bound<'py, PyAny>>,
-    first_draw: Option<&Bound<'py, PyAny>>,
-    speed_kmh: Option<&Bound<'py, PyAny>>,
-    objective: Option<&str>,
-    draw_window_kmh: Option<&Bound<'py, PyAny>>,
-    mission: Option<&Bound<'py, PyAny>>,
-    scenario: Option<&Bound<'py, PyAny>>,
-    capacity_ah: Option<&Bound<'py, PyAny>>,
-    config: Option<&Bound<'py, PyAny>>,
-    max_cycles: Option<&Bound<'py, PyAny>>,
+    kw: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<String> {
-    let d = args::draws(Some(draws), seed, first_draw)?
-        .ok_or_else(|| value_error("invalid draws: required"))?;
-    let run = run_of(
-        py,
-        study,
-        d,
-        speed_kmh,
-        objective,
-        draw_window_kmh,
-        mission,
-        scenario,
-        capacity_ah,
-        config,
-        max_cycles,
+    let kw = Kw::new(
+        "montecarlo_stats",
+        kw,
+        &[&CHUNK, &["draws", "seed", "first_draw"]],
     )?;
+    kw.required("draws")?;
+    let d = kw
+        .draws()?
+        .ok_or_else(|| value_error("invalid draws: required"))?;
+    let run = run_of(py, study, &kw, d)?;
     let stats = interruptible(py, |p| match &run {
-        Run::Study(s) => {
-            let nominal = s.nominal()?;
-            Ok(s.stats(&nominal, &d, p)?)
-        }
+        Run::Study(s) => Ok(s.stats(&s.nominal()?, &d, p)?),
         Run::Fleet(spec) => {
             ea_fleet::montecarlo::simulate_draws(spec, &d, p).map_err(crate::fleet::failure)
         }
     })?;
-    serde_json::to_string(&stats)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))
+    serde_json::to_string(&stats).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
 /// The warnings of a (merged) run of `study` with the same arguments as `montecarlo_stats`
 /// (without the draws): the nominal answer's, then those of the draws, the CLI's text.
 #[pyfunction]
-#[pyo3(signature = (study, stats, *, speed_kmh=None, objective=None, draw_window_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=None))]
-#[allow(clippy::too_many_arguments)]
-pub fn montecarlo_warnings<'py>(
-    py: Python<'py>,
+#[pyo3(
+    signature = (study, stats, **kw),
+    text_signature = "(study, stats, *, speed_kmh=None, objective=None, draw_window_kmh=None, mission=None, scenario=None, capacity_ah=None, config=None, max_cycles=None)"
+)]
+pub fn montecarlo_warnings(
+    py: Python<'_>,
     study: &str,
     stats: &str,
-    speed_kmh: Option<&Bound<'py, PyAny>>,
-    objective: Option<&str>,
-    draw_window_kmh: Option<&Bound<'py, PyAny>>,
-    mission: Option<&Bound<'py, PyAny>>,
-    scenario: Option<&Bound<'py, PyAny>>,
-    capacity_ah: Option<&Bound<'py, PyAny>>,
-    config: Option<&Bound<'py, PyAny>>,
-    max_cycles: Option<&Bound<'py, PyAny>>,
+    kw: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Vec<String>> {
+    let kw = Kw::new("montecarlo_warnings", kw, &[&CHUNK])?;
     let stats = read_stats("stats", stats)?;
     let d = Draws::new(stats.draws.max(1), 0);
-    let run = run_of(
-        py,
-        study,
-        d,
-        speed_kmh,
-        objective,
-        draw_window_kmh,
-        mission,
-        scenario,
-        capacity_ah,
-        config,
-        max_cycles,
-    )?;
-    match run {
+    match run_of(py, study, &kw, d)? {
         Run::Fleet(_) => Ok(Vec::new()),
-        Run::Study(s) => detached(py, || {
-            let nominal = s.nominal()?;
-            Ok(s.banded(nominal, d, stats).warnings)
-        }),
+        Run::Study(s) => detached(py, || Ok(s.banded(s.nominal()?, d, stats).warnings)),
     }
 }
 
@@ -440,7 +402,7 @@ pub fn montecarlo_merge(py: Python<'_>, parts: Vec<String>) -> PyResult<String> 
         for p in &rest {
             acc.merge(p)?;
         }
-        serde_json::to_string(&acc).map_err(|e| Failure::Internal(e.to_string()))
+        serde_json::to_string(&acc).map_err(Failure::internal)
     })
 }
 
@@ -448,115 +410,50 @@ pub fn montecarlo_merge(py: Python<'_>, parts: Vec<String>) -> PyResult<String> 
 /// {metric: {"p10", "p50", "p90"}}}, "probabilities": {event: p}}`.
 #[pyfunction]
 pub fn montecarlo_report<'py>(py: Python<'py>, stats: &str) -> PyResult<Bound<'py, PyAny>> {
-    json_to_py(py, &report_value(&read_stats("stats", stats)?))
+    json_to_py(py, &read_stats("stats", stats)?.report_value())
 }
 
 // ---------------------------------------------------------------------------------------------
 // Deprecated aliases (one release)
 
 fn deprecated(py: Python<'_>, message: &std::ffi::CStr) -> PyResult<()> {
-    PyErr::warn(
-        py,
-        &py.get_type::<pyo3::exceptions::PyDeprecationWarning>(),
-        message,
-        1,
-    )
-}
-
-/// The fixed-leg mission of the deprecated aliases' keywords.
-fn leg_request(
-    leg_km: f64,
-    dod_max: Option<f64>,
-    dod_ref: Option<&str>,
-    scenario: Option<&Bound<'_, PyAny>>,
-    capacity_ah: Option<&Bound<'_, PyAny>>,
-    config: Option<&Bound<'_, PyAny>>,
-    max_cycles: Option<&Bound<'_, PyAny>>,
-) -> PyResult<ea_sweep::request::Request> {
-    let d = FixedLegSpec::default();
-    let mut r = args::request(
-        None,
-        scenario,
-        single_capacity(capacity_ah)?,
-        config,
-        max_cycles,
-    )?;
-    r.mission = MissionSpec::FixedLeg(FixedLegSpec {
-        leg_km,
-        dod_max: dod_max.unwrap_or(d.dod_max),
-        dod_ref: match dod_ref {
-            Some(s) => s.parse::<DodRef>().map_err(lib_error)?,
-            None => d.dod_ref,
-        },
-    });
-    r.mission_from_file = false;
-    Ok(r)
+    PyErr::warn(py, &py.get_type::<PyDeprecationWarning>(), message, 1)
 }
 
 /// Deprecated: `optimize(mission={"kind": "fixed-leg", "leg_km": …})`.
 #[pyfunction]
-#[pyo3(signature = (*, leg_km, speed_kmh=None, dod_max=None, dod_ref=None, scenario=None, capacity_ah=None, config=None, max_cycles=None))]
-#[allow(clippy::too_many_arguments)]
-pub fn uam<'py>(
-    py: Python<'py>,
-    leg_km: f64,
-    speed_kmh: Option<&Bound<'py, PyAny>>,
-    dod_max: Option<f64>,
-    dod_ref: Option<&str>,
-    scenario: Option<&Bound<'py, PyAny>>,
-    capacity_ah: Option<&Bound<'py, PyAny>>,
-    config: Option<&Bound<'py, PyAny>>,
-    max_cycles: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
+#[pyo3(
+    signature = (**kw),
+    text_signature = "(*, leg_km, speed_kmh=None, dod_max=None, dod_ref=None, scenario=None, capacity_ah=None, config=None, max_cycles=None)"
+)]
+pub fn uam<'py>(py: Python<'py>, kw: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyAny>> {
+    let kw = Kw::new("uam", kw, &[&ALIAS])?;
+    kw.required("leg_km")?;
     deprecated(
         py,
         c"eaplan.uam is deprecated: use eaplan.optimize(mission={\"kind\": \"fixed-leg\", \
           \"leg_km\": ...})",
     )?;
-    let r = leg_request(
-        leg_km,
-        dod_max,
-        dod_ref,
-        scenario,
-        capacity_ah,
-        config,
-        max_cycles,
-    )?;
-    let q = optimize_question(&r, None, speed_kmh, Vec::new(), None)?;
-    ask(py, r, q, None)
+    ask(py, "optimize", kw, false)
 }
 
 /// Deprecated: `lifetime(mission={"kind": "fixed-leg", "leg_km": …}, speed_kmh=…)`.
 #[pyfunction]
-#[pyo3(signature = (*, leg_km, speed_kmh, dod_max=None, dod_ref=None, scenario=None, capacity_ah=None, config=None, max_cycles=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(
+    signature = (**kw),
+    text_signature = "(*, leg_km, speed_kmh, dod_max=None, dod_ref=None, scenario=None, capacity_ah=None, config=None, max_cycles=None)"
+)]
 pub fn uam_lifetime<'py>(
     py: Python<'py>,
-    leg_km: f64,
-    speed_kmh: &Bound<'py, PyAny>,
-    dod_max: Option<f64>,
-    dod_ref: Option<&str>,
-    scenario: Option<&Bound<'py, PyAny>>,
-    capacity_ah: Option<&Bound<'py, PyAny>>,
-    config: Option<&Bound<'py, PyAny>>,
-    max_cycles: Option<&Bound<'py, PyAny>>,
+    kw: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let kw = Kw::new("uam_lifetime", kw, &[&ALIAS])?;
+    kw.required("leg_km")?;
+    kw.required("speed_kmh")?;
     deprecated(
         py,
         c"eaplan.uam_lifetime is deprecated: use eaplan.lifetime(mission={\"kind\": \
           \"fixed-leg\", \"leg_km\": ...}, speed_kmh=...)",
     )?;
-    let r = leg_request(
-        leg_km,
-        dod_max,
-        dod_ref,
-        scenario,
-        capacity_ah,
-        config,
-        max_cycles,
-    )?;
-    let q = Question::Lifetime {
-        speed_kmh: args::speed(Some(speed_kmh))?,
-    };
-    ask(py, r, q, None)
+    ask(py, "lifetime", kw, false)
 }

@@ -409,26 +409,7 @@ const NONE_ALLOWED: [&str; 8] = [
 /// `x` as JSON, `null` only at the keys of [`NONE_ALLOWED`]; any other `null` (a NaN) is an
 /// internal error naming its place.
 fn nullable_value<T: serde::Serialize>(x: &T, what: &str) -> Result<Value, CliError> {
-    fn check(v: &Value, path: &str, key: &str) -> Result<(), CliError> {
-        match v {
-            Value::Null if NONE_ALLOWED.contains(&key) => Ok(()),
-            Value::Null => Err(CliError::internal(format!(
-                "internal error: output column {path} is not a finite number (NaN or infinity), \
-                 refusing to write it as null; please report this bug with the command line"
-            ))),
-            Value::Array(a) => a
-                .iter()
-                .enumerate()
-                .try_for_each(|(i, x)| check(x, &format!("{path}[{i}]"), key)),
-            Value::Object(o) => o
-                .iter()
-                .try_for_each(|(k, x)| check(x, &format!("{path}.{k}"), k)),
-            _ => Ok(()),
-        }
-    }
-    let v = serde_json::to_value(x).map_err(|e| CliError::internal(format!("{what}: {e}")))?;
-    check(&v, what, "")?;
-    Ok(v)
+    output::to_value_allowing(x, what, &NONE_ALLOWED)
 }
 
 /// Rows for the table and CSV formats: the cells that are none ([`NONE_ALLOWED`]) empty.

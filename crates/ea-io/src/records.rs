@@ -120,7 +120,7 @@ pub fn read_records<R: Read>(
         |e: csv::Error| crate::csv_error(source, "a records file", crate::MAX_CURVES_BYTES, &e);
     let headers = crate::csv_headers(&mut rdr, csv_err)?;
     let at = Columns::find(&headers, cols, source)?;
-    let mut records = Records::default();
+    let mut records = Records::new(cols, source);
     let mut rows = 0usize;
     for rec in rdr.records() {
         let rec = rec.map_err(csv_err)?;
@@ -136,9 +136,9 @@ pub fn read_records<R: Read>(
         let line = rec.position().map(|p| p.line());
         let (t, i, v) = at.sample(&rec, cols, source, line)?;
         let id = at.record.and_then(|k| rec.get(k)).unwrap_or("");
-        records.push(id, (t, i, v), cols, source, line)?;
+        records.push(id, (t, i, v), line)?;
     }
-    records.finish(source)
+    records.finish()
 }
 
 /// Where the columns of [`RecordColumns`] are in the file.
@@ -245,8 +245,10 @@ struct Stretch {
 }
 
 /// The records of a file as its rows arrive.
-#[derive(Default)]
-struct Records {
+struct Records<'a> {
+    /// The file's columns and its name, for messages.
+    cols: &'a RecordColumns,
+    source: &'a str,
     out: Vec<Record>,
     /// The ids seen so far (a record may not continue after another).
     seen: std::collections::HashSet<String>,
@@ -257,7 +259,19 @@ struct Records {
     stretch: Option<Stretch>,
 }
 
-impl Records {
+impl<'a> Records<'a> {
+    fn new(cols: &'a RecordColumns, source: &'a str) -> Self {
+        Self {
+            cols,
+            source,
+            out: Vec::new(),
+            seen: Default::default(),
+            last: None,
+            t0: 0.0,
+            stretch: None,
+        }
+    }
+
     /// Adds the sample of `line` to the record `id`: a new record when the id changes (refused
     /// when that id had rows before), the discharged charge integrated (trapezoids of `|I|`),
     /// time and the steady voltage checked.
@@ -265,10 +279,9 @@ impl Records {
         &mut self,
         id: &str,
         (t, i, v): (f64, f64, f64),
-        cols: &RecordColumns,
-        source: &str,
         line: Option<u64>,
     ) -> Result<(), Error> {
+        let (cols, source) = (self.cols, self.source);
         let record_col = cols.record.as_deref().unwrap_or("record");
         if self.out.last().is_none_or(|r| r.id != id) {
             if !self.seen.insert(id.to_string()) {
@@ -314,7 +327,7 @@ impl Records {
             None => 0.0,
         };
         self.last = Some((t, i));
-        self.check_falls(id, (t - self.t0, i, v), cols, source, line)?;
+        self.check_falls(id, (t - self.t0, i, v), line)?;
         if let Some(r) = self.out.last_mut() {
             r.samples.push(RecordSample {
                 time_s: t - self.t0,
@@ -332,10 +345,9 @@ impl Records {
         &mut self,
         id: &str,
         (t, i, v): (f64, f64, f64),
-        cols: &RecordColumns,
-        source: &str,
         line: Option<u64>,
     ) -> Result<(), Error> {
+        let (cols, source) = (self.cols, self.source);
         if i < MIN_DISCHARGE_A {
             self.stretch = None;
             return Ok(());
@@ -380,7 +392,8 @@ impl Records {
         Ok(())
     }
 
-    fn finish(self, source: &str) -> Result<Vec<Record>, Error> {
+    fn finish(self) -> Result<Vec<Record>, Error> {
+        let source = self.source;
         if !self
             .out
             .iter()

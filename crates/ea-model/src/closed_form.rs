@@ -675,7 +675,6 @@ pub fn full_discharge(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::discharge::RateBehaviour;
     use crate::fade::{FadeCursor, FadeLaw};
     use crate::pack::{PackSpec, PowerProfile};
     use crate::params::{BatterySpec, ScenarioSpec};
@@ -1015,17 +1014,9 @@ mod tests {
         static P: OnceLock<Vec<PowerProfile>> = OnceLock::new();
         P.get_or_init(|| {
             let pack = PackSpec {
-                series: 1,
-                parallel: 1,
-                cell_preset: Some("electrify-1300".into()),
-                cell_file: None,
-                cell: None,
                 cutoff_voltage_v: Some(10.0),
                 steps_per_hour: 180,
-                rate: RateBehaviour::Auto,
-                cell_resistance_ohm: None,
-                full_voltage_v: None,
-                charge_resistance_ohm: None,
+                ..PackSpec::with_preset(1, 1, Some("electrify-1300"))
             }
             .validate()
             .unwrap();

@@ -351,6 +351,24 @@ impl Fade {
 }
 
 impl FadeSpec {
+    /// A `[[fade]]` table of `law` with coefficient `alpha` and nothing else (no `alpha_exp`,
+    /// `beta`, calendar term, resistance law, envelope or charge term).
+    pub fn new(name: impl Into<String>, law: LawKind, alpha: f64) -> Self {
+        Self {
+            name: name.into(),
+            label: None,
+            chemistry: None,
+            law,
+            alpha,
+            alpha_exp: None,
+            beta: None,
+            calendar_per_sqrt_day: None,
+            resistance: None,
+            envelope: None,
+            charge: None,
+        }
+    }
+
     /// Validates into a [`Fade`] (the fade law of the `[[fade]]` table).
     ///
     /// # Errors

@@ -437,24 +437,14 @@ impl PowerProfile {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::discharge::RateBehaviour;
     use crate::lifetime::{FlightPlan, Mission, StopReason};
     use crate::mission::{DodPolicy, FixedLeg};
 
     fn pack() -> Pack {
         // Traub's 3S LiPo as "cells": 1 s × 1 p, Table 1 conditions.
         PackSpec {
-            series: 1,
-            parallel: 1,
-            cell_preset: Some("electrify-1300".into()),
-            cell_file: None,
-            cell: None,
-            cutoff_voltage_v: None,
             steps_per_hour: 180,
-            rate: RateBehaviour::Auto,
-            cell_resistance_ohm: None,
-            full_voltage_v: None,
-            charge_resistance_ohm: None,
+            ..PackSpec::with_preset(1, 1, Some("electrify-1300"))
         }
         .validate()
         .unwrap()

@@ -222,47 +222,40 @@ pub struct FadeFits {
 /// file).
 pub fn fit(req: &FadeFitRequest) -> Result<FadeFits, Error> {
     req.validate()?;
-    let in_file = |path: &std::path::Path, e: ea_fit::FitError| {
-        Error::Discharge(ea_io::input_err(
-            &path.display().to_string(),
-            None,
-            None,
-            e.to_string(),
-        ))
+    // The fit of one file: its column, its data, the fit, an error of the fit naming the file.
+    fn fitted<D, T>(
+        path: &Option<std::path::PathBuf>,
+        column: String,
+        load: impl FnOnce(&std::path::Path, &str) -> Result<D, Error>,
+        fit: impl FnOnce(&D) -> Result<T, ea_fit::FitError>,
+    ) -> Result<Option<Fitted<T>>, Error> {
+        let Some(path) = path else { return Ok(None) };
+        let name = path.display().to_string();
+        let fit = fit(&load(path, &column)?)
+            .map_err(|e| Error::Discharge(ea_io::input_err(&name, None, None, e.to_string())))?;
+        Ok(Some(Fitted {
+            path: name,
+            column,
+            fit,
+        }))
+    }
+    let options = FadeFitOptions {
+        eol_soh: req.eol_soh,
+        stress: req.stress,
+        ..FadeFitOptions::default()
     };
-    let capacity = match &req.capacity {
-        Some(path) => {
-            let column = req.capacity_y();
-            let data = load_capacity_checks_file(path, &req.x, &column)?;
-            let options = FadeFitOptions {
-                eol_soh: req.eol_soh,
-                stress: req.stress,
-                ..FadeFitOptions::default()
-            };
-            let fit = fit_capacity(&data.flights, &data.capacity_ah, &options)
-                .map_err(|e| in_file(path, e))?;
-            Some(Fitted {
-                path: path.display().to_string(),
-                column,
-                fit,
-            })
-        }
-        None => None,
-    };
-    let resistance = match &req.resistance {
-        Some(path) => {
-            let column = req.resistance_y();
-            let data = load_resistance_checks_file(path, &req.x, &column)?;
-            let fit = fit_resistance(&data.flights, &data.resistance_ohm, req.stress)
-                .map_err(|e| in_file(path, e))?;
-            Some(Fitted {
-                path: path.display().to_string(),
-                column,
-                fit,
-            })
-        }
-        None => None,
-    };
+    let capacity = fitted(
+        &req.capacity,
+        req.capacity_y(),
+        |p, c| Ok(load_capacity_checks_file(p, &req.x, c)?),
+        |d| fit_capacity(&d.flights, &d.capacity_ah, &options),
+    )?;
+    let resistance = fitted(
+        &req.resistance,
+        req.resistance_y(),
+        |p, c| Ok(load_resistance_checks_file(p, &req.x, c)?),
+        |d| fit_resistance(&d.flights, &d.resistance_ohm, req.stress),
+    )?;
     Ok(FadeFits {
         request: req.clone(),
         capacity,
@@ -427,17 +420,10 @@ impl FadeFits {
             let at = |i: usize| pick.params[i] * scale(i);
             let uncertainty = log_covariance(pick, idx, &scale, &mut b);
             let spec = FadeSpec {
-                name: format!("fitted-{}", pick.law.name()),
-                label: None,
-                chemistry: None,
-                law,
-                alpha: at(1),
                 alpha_exp: (law == LawKind::SqrtExp).then(|| at(2)),
                 beta: (law == LawKind::SqrtExp).then(|| at(3)),
-                calendar_per_sqrt_day: None,
-                resistance: None,
                 envelope: Some(self.envelope()),
-                charge: None,
+                ..FadeSpec::new(format!("fitted-{}", pick.law.name()), law, at(1))
             };
             b.spec = Some(AsWritten { spec, uncertainty });
         }

@@ -252,6 +252,26 @@ impl McStats {
     }
 }
 
+impl McStats {
+    /// The report keyed by name, as the Python front end returns it (`eaplan.montecarlo_report`):
+    /// `{"study", "draws", "bands": {row: {metric: {"p10", "p50", "p90"} | null}},
+    /// "probabilities": {event: p}}`.
+    pub fn report_value(&self) -> serde_json::Value {
+        use serde_json::{Map, Value, json};
+        let r = self.report();
+        let bands: Map<String, Value> = (r.rows.iter())
+            .map(|row| {
+                let m = row.bands.iter().map(|(k, b)| (k.clone(), json!(b)));
+                (row.row.clone(), Value::Object(m.collect()))
+            })
+            .collect();
+        let probabilities: Map<String, Value> = (r.events.iter())
+            .map(|e| (e.name.clone(), Value::from(e.probability)))
+            .collect();
+        json!({"study": r.study, "draws": r.draws, "bands": bands, "probabilities": probabilities})
+    }
+}
+
 /// Metrics that count (cycles, flights): their bands are rounded to whole numbers (the sketch's
 /// representative of a bucket is not one).
 pub const INTEGER_METRICS: [&str; 6] = [
@@ -460,7 +480,8 @@ pub fn lifetimes(
         events: Vec::new(),
         parameters: sampler.parameters().to_vec(),
     };
-    let (mission, options) = (req.mission.clone(), req.options);
+    // The mission's own values are checked once, each draw builds it on its scenario.
+    let (mission, options) = (req.mission.check()?, req.options);
     run(&sampler, layout, draws, progress, |s, v, _| {
         let m = mission.build(s, ea_model::units::kmh_to_ms(speed_kmh))?;
         for (i, f) in s.fades.iter().enumerate() {
@@ -719,10 +740,10 @@ pub fn segments_lifetimes(
     let speed_ms = speed_kmh
         .map(|v| crate::study::check_speed("speed", v).map(ea_model::units::kmh_to_ms))
         .transpose()?;
-    let mission = &req.mission;
+    let (mission, checked) = (&req.mission, req.mission.check()?);
     let build = |s: &Scenario| -> Result<AnyMission, Error> {
         Ok(match speed_ms {
-            Some(v) => mission.build(s, v)?,
+            Some(v) => checked.build(s, v)?,
             None => mission.build_without_speed(s)?,
         })
     };
@@ -869,11 +890,9 @@ pub(crate) mod tests {
         let req = vah01(0.1, None);
         let d = Draws::new(96, 5);
         let on = |threads: usize| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| segments_lifetimes(&req, None, &d, &Silent).unwrap())
+            on_threads(threads, || {
+                segments_lifetimes(&req, None, &d, &Silent).unwrap()
+            })
         };
         let one = on(1);
         assert_eq!(one, on(2));
@@ -919,41 +938,52 @@ pub(crate) mod tests {
         assert!(e.to_string().contains("segments mission"), "{e}");
     }
 
-    #[test]
-    fn draws_do_not_depend_on_threads_or_chunks() {
-        let req = request(0.2, MissionSpec::FullDischarge);
-        let d = Draws::new(1000, 77);
-        let on = |threads: usize, d: Draws| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| lifetimes(&req, 100.0, &d, &Silent).unwrap())
+    /// `f` run on a pool of `threads` threads.
+    pub(crate) fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(f)
+    }
+
+    /// Holds the statistics of `run` the same on 1 and 2 threads and in two chunks split at
+    /// `split` (merged either way round); the one-thread statistics.
+    pub(crate) fn same_on_threads_and_chunks(
+        d: Draws,
+        split: u64,
+        run: impl Fn(Draws) -> McStats + Sync,
+    ) -> McStats {
+        let one = on_threads(1, || run(d));
+        assert_eq!(on_threads(2, || run(d)), one);
+        let a = on_threads(2, || run(Draws { count: split, ..d }));
+        let rest = Draws {
+            count: d.count - split,
+            first: d.first + split,
+            ..d
         };
-        let one = on(1, d);
-        assert_eq!(one.draws, 1000);
-        assert_eq!(on(2, d), one);
-        // Two chunks with a boundary inside a CHUNK_DRAWS block, merged either way round.
-        let a = on(2, Draws { count: 333, ..d });
-        let b = on(
-            1,
-            Draws {
-                count: 667,
-                first: 333,
-                ..d
-            },
-        );
+        let b = on_threads(1, || run(rest));
         let mut ab = a.clone();
         ab.merge(&b).unwrap();
         let mut ba = b;
         ba.merge(&a).unwrap();
         assert_eq!(ab, one);
         assert_eq!(ba, one);
+        one
+    }
+
+    #[test]
+    fn draws_do_not_depend_on_threads_or_chunks() {
+        let req = request(0.2, MissionSpec::FullDischarge);
+        let run = |d: Draws| lifetimes(&req, 100.0, &d, &Silent).unwrap();
+        // Two chunks with a boundary inside a CHUNK_DRAWS block.
+        let one = same_on_threads_and_chunks(Draws::new(1000, 77), 333, run);
+        assert_eq!(one.draws, 1000);
         // Serialised and read back (what a Dask worker sends): the same statistics.
         let back: McStats = serde_json::from_str(&serde_json::to_string(&one).unwrap()).unwrap();
         assert_eq!(back, one);
         // Another seed gives other numbers.
-        assert_ne!(on(2, Draws::new(1000, 78)), one);
+        assert_ne!(on_threads(2, || run(Draws::new(1000, 78))), one);
     }
 
     #[test]

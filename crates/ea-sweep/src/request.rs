@@ -79,6 +79,20 @@ pub struct PackRequest {
     pub cutoff_voltage_v: Option<f64>,
 }
 
+/// The refusal of a cycle cap `v` that no `u64` holds (negative, above 2⁶⁴: a whole number of a
+/// front end's own type), in the words of [`LifetimeOptions::with_max_cycles`]'s range.
+pub fn bad_max_cycles(v: f64) -> Error {
+    use ea_model::error::{Expected, in_range, out_of_range};
+    let limit = ea_model::lifetime::MAX_CYCLES_LIMIT as f64;
+    let e = if v >= 1.0 {
+        in_range("max_cycles", v, "cycles", 1.0, limit).err()
+    } else {
+        None
+    };
+    e.unwrap_or_else(|| out_of_range("max_cycles", v, "cycles", Expected::Positive))
+        .into()
+}
+
 /// What a front end asks for.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Request {

@@ -560,18 +560,9 @@ pub fn power_scaled_missions(
 mod segments_tests {
     use super::*;
     use ea_model::mission::{SegmentSpec, SegmentsSpec};
-    use ea_model::pack::PackSpec;
 
     fn spec() -> (Scenario, SegmentsSpec) {
-        let mut s = ScenarioSpec {
-            pack: Some(PackSpec {
-                cutoff_voltage_v: Some(9.0),
-                ..PackSpec::with_cell(1, 1, ea_model::discharge::presets::electrify_1300())
-            }),
-            ..ScenarioSpec::default()
-        };
-        s.aircraft.mass_kg = 1.0;
-        s.aircraft.wing_area_m2 = 0.3;
+        let s = crate::study::engine::tests::small_pack();
         let m = SegmentsSpec {
             segment: vec![
                 SegmentSpec::power("takeoff", 40.0, 60.0),

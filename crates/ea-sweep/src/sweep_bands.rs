@@ -55,16 +55,23 @@ pub const LEG_METRICS: [&str; 5] = [
     "last_dod",
 ];
 
-/// Banded numbers of a segments sweep row ([`crate::sweep::SegmentsRow`]).
-pub const SEGMENTS_METRICS: [&str; 7] = [
-    "capacity_ah",
-    "flights",
-    "total_duration_h",
-    "first_dod",
-    "last_dod",
-    "final_soh",
-    "final_resistance_factor",
-];
+/// Banded numbers of a segments sweep row ([`crate::sweep::SegmentsRow`]): the capacity, then
+/// those of a segments lifetime ([`crate::montecarlo::SEGMENTS_METRICS`]).
+pub const SEGMENTS_METRICS: [&str; 7] = capacity_then(crate::montecarlo::SEGMENTS_METRICS);
+
+/// `capacity_ah` followed by `metrics` (`M = N + 1`).
+const fn capacity_then<const N: usize, const M: usize>(
+    metrics: [&'static str; N],
+) -> [&'static str; M] {
+    assert!(M == N + 1, "one more metric: the capacity");
+    let mut out = ["capacity_ah"; M];
+    let mut i = 0;
+    while i < N {
+        out[i + 1] = metrics[i];
+        i += 1;
+    }
+    out
+}
 
 /// The statistics' row name of `scenario` at `speed_kmh`: `sqrt@100`.
 pub fn row_name(scenario: &str, speed_kmh: f64) -> String {
@@ -300,26 +307,8 @@ mod tests {
         let req = request(MissionSpec::FullDischarge);
         let speeds = [90.0, 100.0, 110.5];
         let d = Draws::new(300, 11);
-        let on = |threads: usize, d: Draws| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| sweep(&req, &speeds, &d, &Silent).unwrap())
-        };
-        let one = on(1, d);
-        assert_eq!(on(2, d), one);
-        let mut ab = on(2, Draws { count: 100, ..d });
-        ab.merge(&on(
-            1,
-            Draws {
-                count: 200,
-                first: 100,
-                ..d
-            },
-        ))
-        .unwrap();
-        assert_eq!(ab, one);
+        let run = |d: Draws| sweep(&req, &speeds, &d, &Silent).unwrap();
+        let one = crate::montecarlo::tests::same_on_threads_and_chunks(d, 100, run);
         // The same draws as the lifetime study at each speed: the same bands, row by row.
         for &v in &speeds {
             let life = crate::montecarlo::lifetimes(&req, v, &d, &Silent).unwrap();

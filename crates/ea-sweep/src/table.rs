@@ -311,43 +311,26 @@ fn column(name: String, cells: Vec<Cell>) -> Result<Column, TableError> {
         };
         all(cells, get, bad)
     }
-    let f = |c: &Cell| match c {
-        Cell::F(x) => Some(*x),
-        _ => None,
-    };
-    let u = |c: &Cell| match c {
-        Cell::U(x) => Some(*x),
-        _ => None,
-    };
-    let s = |c: &Cell| match c {
-        Cell::S(x) => Some(x.clone()),
-        _ => None,
-    };
+    // The value of a cell of one variant.
+    macro_rules! of {
+        ($variant:ident) => {
+            |c: &Cell| match c {
+                Cell::$variant(x) => Some(x.clone()),
+                _ => None,
+            }
+        };
+    }
     let values = match (kind.as_ref(), optional) {
         // Every cell none: an optional number column (NaN in Python, null in JSON).
         (None, _) => Values::OptF64(vec![None; cells.len()]),
-        (Some(Cell::F(_)), false) => Values::F64(all(&cells, f, bad)?),
-        (Some(Cell::F(_)), true) => Values::OptF64(opt(&cells, f, bad)?),
-        (Some(Cell::U(_)), false) => Values::U64(all(&cells, u, bad)?),
-        (Some(Cell::U(_)), true) => Values::OptU64(opt(&cells, u, bad)?),
-        (Some(Cell::S(_)), false) => Values::Str(all(&cells, s, bad)?),
-        (Some(Cell::S(_)), true) => Values::OptStr(opt(&cells, s, bad)?),
-        (Some(Cell::I(_)), false) => Values::I64(all(
-            &cells,
-            |c| match c {
-                Cell::I(x) => Some(*x),
-                _ => None,
-            },
-            bad,
-        )?),
-        (Some(Cell::B(_)), false) => Values::Bool(all(
-            &cells,
-            |c| match c {
-                Cell::B(x) => Some(*x),
-                _ => None,
-            },
-            bad,
-        )?),
+        (Some(Cell::F(_)), false) => Values::F64(all(&cells, of!(F), bad)?),
+        (Some(Cell::F(_)), true) => Values::OptF64(opt(&cells, of!(F), bad)?),
+        (Some(Cell::U(_)), false) => Values::U64(all(&cells, of!(U), bad)?),
+        (Some(Cell::U(_)), true) => Values::OptU64(opt(&cells, of!(U), bad)?),
+        (Some(Cell::S(_)), false) => Values::Str(all(&cells, of!(S), bad)?),
+        (Some(Cell::S(_)), true) => Values::OptStr(opt(&cells, of!(S), bad)?),
+        (Some(Cell::I(_)), false) => Values::I64(all(&cells, of!(I), bad)?),
+        (Some(Cell::B(_)), false) => Values::Bool(all(&cells, of!(B), bad)?),
         (Some(c), true) => {
             return Err(TableError(format!(
                 "column {name}: an optional {c:?} column is not supported"
@@ -428,6 +411,37 @@ macro_rules! refuse {
     };
 }
 
+/// A newtype struct serialises as its value; a newtype variant (an enum with data) is refused.
+macro_rules! newtypes {
+    ($ok:ty, $what:literal) => {
+        fn serialize_newtype_struct<T: ?Sized + Serialize>(
+            self,
+            _: &'static str,
+            value: &T,
+        ) -> Result<$ok, TableError> {
+            value.serialize(self)
+        }
+        fn serialize_newtype_variant<T: ?Sized + Serialize>(
+            self,
+            _: &'static str,
+            _: u32,
+            _: &'static str,
+            _: &T,
+        ) -> Result<$ok, TableError> {
+            unsupported($what)
+        }
+    };
+}
+
+/// The serializer methods of the values a cell holds: each widened into its [`Cell`] variant.
+macro_rules! accept {
+    ($($method:ident($ty:ty) => $cell:ident;)*) => {
+        $(fn $method(self, v: $ty) -> Result<Cell, TableError> {
+            Ok(Cell::$cell(v.into()))
+        })*
+    };
+}
+
 impl<'a> ser::Serializer for RowSerializer<'a> {
     type Ok = ();
     type Error = TableError;
@@ -475,22 +489,7 @@ impl<'a> ser::Serializer for RowSerializer<'a> {
     fn serialize_some<T: ?Sized + Serialize>(self, _: &T) -> Result<(), TableError> {
         unsupported("row that is an option")
     }
-    fn serialize_newtype_struct<T: ?Sized + Serialize>(
-        self,
-        _: &'static str,
-        value: &T,
-    ) -> Result<(), TableError> {
-        value.serialize(self)
-    }
-    fn serialize_newtype_variant<T: ?Sized + Serialize>(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: &T,
-    ) -> Result<(), TableError> {
-        unsupported("row that is an enum")
-    }
+    newtypes!((), "row that is an enum");
 }
 
 /// Serializes one field's value into a [`Cell`].
@@ -507,44 +506,20 @@ impl ser::Serializer for CellSerializer {
     type SerializeStruct = Impossible<Cell, TableError>;
     type SerializeStructVariant = Impossible<Cell, TableError>;
 
-    fn serialize_bool(self, v: bool) -> Result<Cell, TableError> {
-        Ok(Cell::B(v))
-    }
-    fn serialize_i8(self, v: i8) -> Result<Cell, TableError> {
-        Ok(Cell::I(v.into()))
-    }
-    fn serialize_i16(self, v: i16) -> Result<Cell, TableError> {
-        Ok(Cell::I(v.into()))
-    }
-    fn serialize_i32(self, v: i32) -> Result<Cell, TableError> {
-        Ok(Cell::I(v.into()))
-    }
-    fn serialize_i64(self, v: i64) -> Result<Cell, TableError> {
-        Ok(Cell::I(v))
-    }
-    fn serialize_u8(self, v: u8) -> Result<Cell, TableError> {
-        Ok(Cell::U(v.into()))
-    }
-    fn serialize_u16(self, v: u16) -> Result<Cell, TableError> {
-        Ok(Cell::U(v.into()))
-    }
-    fn serialize_u32(self, v: u32) -> Result<Cell, TableError> {
-        Ok(Cell::U(v.into()))
-    }
-    fn serialize_u64(self, v: u64) -> Result<Cell, TableError> {
-        Ok(Cell::U(v))
-    }
-    fn serialize_f32(self, v: f32) -> Result<Cell, TableError> {
-        Ok(Cell::F(v.into()))
-    }
-    fn serialize_f64(self, v: f64) -> Result<Cell, TableError> {
-        Ok(Cell::F(v))
-    }
-    fn serialize_char(self, v: char) -> Result<Cell, TableError> {
-        Ok(Cell::S(v.to_string()))
-    }
-    fn serialize_str(self, v: &str) -> Result<Cell, TableError> {
-        Ok(Cell::S(v.to_string()))
+    accept! {
+        serialize_bool(bool) => B;
+        serialize_i8(i8) => I;
+        serialize_i16(i16) => I;
+        serialize_i32(i32) => I;
+        serialize_i64(i64) => I;
+        serialize_u8(u8) => U;
+        serialize_u16(u16) => U;
+        serialize_u32(u32) => U;
+        serialize_u64(u64) => U;
+        serialize_f32(f32) => F;
+        serialize_f64(f64) => F;
+        serialize_char(char) => S;
+        serialize_str(&str) => S;
     }
     fn serialize_none(self) -> Result<Cell, TableError> {
         Ok(Cell::None)
@@ -560,22 +535,7 @@ impl ser::Serializer for CellSerializer {
     ) -> Result<Cell, TableError> {
         Ok(Cell::S(variant.to_string()))
     }
-    fn serialize_newtype_struct<T: ?Sized + Serialize>(
-        self,
-        _: &'static str,
-        value: &T,
-    ) -> Result<Cell, TableError> {
-        value.serialize(self)
-    }
-    fn serialize_newtype_variant<T: ?Sized + Serialize>(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: &T,
-    ) -> Result<Cell, TableError> {
-        unsupported("enum with data")
-    }
+    newtypes!(Cell, "enum with data");
 
     refuse! {
         serialize_bytes(&[u8]) -> Cell, "byte string";

@@ -619,16 +619,20 @@ mod tests {
         ScenarioSpec::default().validate().unwrap()
     }
 
+    /// The grid optimum of the default 50 km leg of the E-Fan at `speeds`.
+    fn default_leg(speeds: &[f64]) -> Result<UamOptimum, Error> {
+        optimize_uam(
+            &efan(),
+            &UamMission::default(),
+            speeds,
+            &LifetimeOptions::default(),
+        )
+    }
+
     #[test]
     fn no_feasible_speed_message_names_range_leg_and_limit() {
         let speeds: Vec<f64> = (50..=80).map(f64::from).collect();
-        let e = optimize_uam(
-            &efan(),
-            &UamMission::default(),
-            &speeds,
-            &LifetimeOptions::default(),
-        )
-        .unwrap_err();
+        let e = default_leg(&speeds).unwrap_err();
         assert!(matches!(e, UamError::NoFeasibleSpeed { .. }), "{e:?}");
         assert!(e.is_infeasible());
         assert_eq!(
@@ -700,13 +704,7 @@ mod tests {
     #[test]
     fn crossovers_join_adjacent_feasible_rows_with_different_bests() {
         let speeds: Vec<f64> = (50..=200).step_by(5).map(f64::from).collect();
-        let r = optimize_uam(
-            &efan(),
-            &UamMission::default(),
-            &speeds,
-            &LifetimeOptions::default(),
-        )
-        .unwrap();
+        let r = default_leg(&speeds).unwrap();
         assert_eq!(r.per_speed.len(), speeds.len());
         for (row, &v) in r.per_speed.iter().zip(&speeds) {
             assert_eq!(row.speed_kmh, v, "results must come back in input order");
@@ -797,13 +795,7 @@ mod tests {
     fn an_infeasible_speed_between_two_feasible_ones_is_skipped() {
         // 60 km/h cannot fly the leg; 150 km/h (sqrt-exp best) and 140 km/h (sqrt best) are
         // adjacent feasible speeds of this list.
-        let r = optimize_uam(
-            &efan(),
-            &UamMission::default(),
-            &[140.0, 60.0, 160.0],
-            &LifetimeOptions::default(),
-        )
-        .unwrap();
+        let r = default_leg(&[140.0, 60.0, 160.0]).unwrap();
         assert!(!r.per_speed[1].feasible);
         assert_eq!(r.per_speed[1].best_scenario, None);
         assert_eq!(r.crossovers.len(), 1);

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{ModelError, positive};
 use crate::mission::any::AnyMission;
+use crate::mission::dod::DodPolicy;
 use crate::mission::fixed_leg::FixedLeg;
 use crate::mission::full_discharge::FullDischarge;
 use crate::mission::segments::Segments;
@@ -91,16 +92,23 @@ impl MissionSpec {
     /// # Errors
     /// As [`FixedLegSpec::validate`] or [`SegmentsSpec::validate`].
     pub fn validate(&self) -> Result<(), ModelError> {
-        match self {
+        self.check().map(|_| ())
+    }
+
+    /// The mission with its own values checked, once: it then builds at any number of speeds
+    /// and scenarios ([`CheckedMission::build`]) without checking them again.
+    ///
+    /// # Errors
+    /// As [`Self::validate`].
+    pub fn check(&self) -> Result<CheckedMission<'_>, ModelError> {
+        Ok(CheckedMission(match self {
+            MissionSpec::FullDischarge => Checked::FullDischarge,
             MissionSpec::FixedLeg(f) => {
-                f.validate()?;
+                let (leg_m, policy) = f.validate()?;
+                Checked::FixedLeg(leg_m, policy)
             }
-            MissionSpec::Segments(s) => {
-                s.validate()?;
-            }
-            MissionSpec::FullDischarge => {}
-        }
-        Ok(())
+            MissionSpec::Segments(s) => Checked::Segments(s, s.validate()?),
+        }))
     }
 
     /// Whether a study must give a cruise speed (every mission but segments whose cruise
@@ -137,28 +145,48 @@ impl MissionSpec {
     /// Invalid mission parameters, a speed that is not finite and positive, or a pack march
     /// that cannot be run (e.g. its step limit).
     pub fn build(&self, scenario: &Scenario, speed_ms: f64) -> Result<AnyMission, ModelError> {
-        // The mission is checked before the speed, and a fixed leg once (a study builds one
-        // mission per speed).
+        self.check()?.build(scenario, speed_ms)
+    }
+}
+
+/// A [`MissionSpec`] whose own values are checked ([`MissionSpec::check`]): a study builds one
+/// mission per speed (and a Monte Carlo run per draw) from it, and a `--leg` or a segment list
+/// is checked once, not once per build.
+#[derive(Debug, Clone, Copy)]
+pub struct CheckedMission<'a>(Checked<'a>);
+
+#[derive(Debug, Clone, Copy)]
+enum Checked<'a> {
+    FullDischarge,
+    /// The leg, m, and its DOD policy.
+    FixedLeg(f64, DodPolicy),
+    Segments(&'a SegmentsSpec, DodPolicy),
+}
+
+impl CheckedMission<'_> {
+    /// [`MissionSpec::build`] of the checked mission.
+    ///
+    /// # Errors
+    /// A speed that is not finite and positive, or a pack march that cannot be run.
+    pub fn build(&self, scenario: &Scenario, speed_ms: f64) -> Result<AnyMission, ModelError> {
         let speed = || {
             positive("speed", speed_ms, "m/s")
                 .map_err(|_| positive("speed", ms_to_kmh(speed_ms), "km/h").unwrap_err())
         };
         let (a, b) = (&scenario.aircraft, &scenario.battery);
-        Ok(match (self, &scenario.pack) {
-            (MissionSpec::FullDischarge, None) => {
+        Ok(match (self.0, &scenario.pack) {
+            (Checked::FullDischarge, None) => {
                 AnyMission::FullDischarge(FullDischarge::new(a, b, speed()?)?)
             }
-            (MissionSpec::FullDischarge, Some(pack)) => {
+            (Checked::FullDischarge, Some(pack)) => {
                 let v = speed()?;
                 let profile = pack.profile(a.electric_power_w(v))?;
                 AnyMission::FullDischarge(FullDischarge::from_profile(v, &profile, b))
             }
-            (MissionSpec::Segments(s), _) => {
-                s.validate()?;
-                AnyMission::Segments(Box::new(Segments::new(s, scenario, Some(speed()?))?))
-            }
-            (MissionSpec::FixedLeg(f), pack) => {
-                let (leg_m, policy) = f.validate()?;
+            (Checked::Segments(s, policy), _) => AnyMission::Segments(Box::new(
+                Segments::with_policy(s, policy, scenario, Some(speed()?))?,
+            )),
+            (Checked::FixedLeg(leg_m, policy), pack) => {
                 let v = speed()?;
                 match pack {
                     None => AnyMission::NominalLeg(FixedLeg::new(a, b, leg_m, v, policy)?),
@@ -171,5 +199,84 @@ impl MissionSpec {
                 }
             }
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::input::{ScenarioSpec, SegmentSpec};
+    use crate::units::kmh_to_ms;
+
+    /// A mission checked once builds, at every speed and on every scenario, the very mission the
+    /// constructors build from a spec validated each time (`FixedLeg::new` of the leg and policy
+    /// of `FixedLegSpec::validate`, `Segments::new`, which validates its spec); an invalid
+    /// mission is refused by `check` in the words `build` used.
+    #[test]
+    fn a_mission_checked_once_builds_what_each_build_checked() {
+        let nominal = ScenarioSpec::default().validate().unwrap();
+        let pack = crate::lifetime::tests::uav_pack().validate().unwrap();
+        let segments = SegmentsSpec {
+            segment: vec![
+                SegmentSpec::power("takeoff", 30.0, 60.0),
+                SegmentSpec::power("landing", 30.0, 60.0),
+            ],
+            dod_max: 1.0,
+            dod_ref: crate::mission::DodRef::Design,
+            power_scale: 1.0,
+            charge: None,
+        };
+        let leg = FixedLegSpec {
+            leg_km: 2.0,
+            ..FixedLegSpec::default()
+        };
+        let specs = [MissionSpec::FixedLeg(leg), MissionSpec::Segments(segments)];
+        let mut built = 0;
+        for s in [&nominal, &pack] {
+            for spec in &specs {
+                let checked = spec.check().unwrap();
+                for kmh in [40.0, 95.0, 150.0] {
+                    let v = kmh_to_ms(kmh);
+                    let expected = match spec {
+                        MissionSpec::FixedLeg(f) => {
+                            let (leg_m, policy) = f.validate().unwrap();
+                            let (a, b) = (&s.aircraft, &s.battery);
+                            match &s.pack {
+                                None => FixedLeg::new(a, b, leg_m, v, policy)
+                                    .map(AnyMission::NominalLeg),
+                                Some(p) => FixedLeg::from_profile(
+                                    p.profile(a.electric_power_w(v)).unwrap(),
+                                    b,
+                                    leg_m,
+                                    v,
+                                    policy,
+                                )
+                                .map(|m| AnyMission::PackLeg(Box::new(m))),
+                            }
+                        }
+                        MissionSpec::Segments(g) => {
+                            Segments::new(g, s, Some(v)).map(|m| AnyMission::Segments(Box::new(m)))
+                        }
+                        MissionSpec::FullDischarge => unreachable!(),
+                    };
+                    let got = checked.build(s, v);
+                    assert_eq!(
+                        format!("{got:?}"),
+                        format!("{expected:?}"),
+                        "{spec:?} {kmh}"
+                    );
+                    built += usize::from(got.is_ok());
+                }
+            }
+        }
+        assert!(built >= 8, "{built} missions built");
+        let bad = MissionSpec::FixedLeg(FixedLegSpec {
+            leg_km: 0.0,
+            ..FixedLegSpec::default()
+        });
+        assert_eq!(
+            bad.check().unwrap_err().to_string(),
+            "invalid leg = 0 km: expected a finite number > 0"
+        );
     }
 }

@@ -50,7 +50,7 @@ pub mod uncertainty;
 
 pub use charge::{ChargeSpec, ChargeStressSpec};
 pub use flight::{FixedLegSpec, SegmentKind, SegmentSpec, SegmentsSpec};
-pub use mission::{MissionKind, MissionSpec};
+pub use mission::{CheckedMission, MissionKind, MissionSpec};
 pub use sampler::ScenarioSampler;
 pub use scenario::{AircraftTable, BatteryTable, FadeTable, PackTable, ScenarioSpec};
 pub use table::AsWritten;

@@ -86,44 +86,12 @@ pub fn efan_battery() -> BatterySpec {
 /// α4 = 3.10e-5, β = 1000).
 pub fn paper_fades() -> Vec<FadeSpec> {
     vec![
+        FadeSpec::new("linear", LawKind::Linear, 2.86e-5),
+        FadeSpec::new("sqrt", LawKind::Sqrt, 2.41e-3),
         FadeSpec {
-            name: "linear".into(),
-            label: None,
-            chemistry: None,
-            law: LawKind::Linear,
-            alpha: 2.86e-5,
-            alpha_exp: None,
-            beta: None,
-            calendar_per_sqrt_day: None,
-            resistance: None,
-            envelope: None,
-            charge: None,
-        },
-        FadeSpec {
-            name: "sqrt".into(),
-            label: None,
-            chemistry: None,
-            law: LawKind::Sqrt,
-            alpha: 2.41e-3,
-            alpha_exp: None,
-            beta: None,
-            calendar_per_sqrt_day: None,
-            resistance: None,
-            envelope: None,
-            charge: None,
-        },
-        FadeSpec {
-            name: "sqrt-exp".into(),
-            label: None,
-            chemistry: None,
-            law: LawKind::SqrtExp,
-            alpha: 2.0e-3,
             alpha_exp: Some(3.1e-5),
             beta: Some(1000.0),
-            calendar_per_sqrt_day: None,
-            resistance: None,
-            envelope: None,
-            charge: None,
+            ..FadeSpec::new("sqrt-exp", LawKind::SqrtExp, 2.0e-3)
         },
     ]
 }

@@ -112,11 +112,20 @@ impl PackSpec {
     /// A pack `series`S `parallel`P of an inline cell, with defaults.
     pub fn with_cell(series: u32, parallel: u32, cell: CellSpec) -> Self {
         Self {
+            cell: Some(cell),
+            ..Self::with_preset(series, parallel, None)
+        }
+    }
+
+    /// A pack `series`S `parallel`P of the built-in cell `preset` (`None`: no cell yet), with
+    /// defaults.
+    pub fn with_preset(series: u32, parallel: u32, preset: Option<&str>) -> Self {
+        Self {
             series,
             parallel,
-            cell_preset: None,
+            cell_preset: preset.map(str::to_string),
             cell_file: None,
-            cell: Some(cell),
+            cell: None,
             cutoff_voltage_v: None,
             steps_per_hour: DEFAULT_PACK_STEPS_PER_HOUR,
             rate: RateBehaviour::Auto,

@@ -70,4 +70,4 @@ pub use segments::{MissionCharge, Segment, Segments, SegmentsOutcome};
 pub use crate::input::flight::{
     FixedLegSpec, MAX_LEG_KM, MIN_LEG_KM, SegmentKind, SegmentSpec, SegmentsSpec,
 };
-pub use crate::input::mission::{MissionKind, MissionSpec};
+pub use crate::input::mission::{CheckedMission, MissionKind, MissionSpec};

@@ -700,7 +700,17 @@ impl Segments {
         scenario: &Scenario,
         speed_ms: Option<f64>,
     ) -> Result<Self, ModelError> {
-        let policy = spec.validate()?;
+        Self::with_policy(spec, spec.validate()?, scenario, speed_ms)
+    }
+
+    /// [`Self::new`] of a spec already validated into `policy` (its own values not checked
+    /// again: [`crate::input::CheckedMission`]).
+    pub(crate) fn with_policy(
+        spec: &SegmentsSpec,
+        policy: DodPolicy,
+        scenario: &Scenario,
+        speed_ms: Option<f64>,
+    ) -> Result<Self, ModelError> {
         let segments = spec.resolve(&scenario.aircraft, speed_ms)?;
         let b = &scenario.battery;
         let charge = match (&spec.charge, &scenario.pack) {

@@ -84,10 +84,11 @@ pub fn missions(
     mission: &MissionSpec,
     speeds_kmh: &[f64],
 ) -> Result<Vec<AnyMission>, Error> {
-    mission.validate()?;
+    // The mission's own values are checked once, not once per speed.
+    let checked = mission.check()?;
     check_resistance(scenario, mission)?;
     check_speeds(speeds_kmh)?;
-    let build = |&v: &f64| mission.build(scenario, kmh_to_ms(v));
+    let build = |&v: &f64| checked.build(scenario, kmh_to_ms(v));
     // Only a pack marches when a mission is built (milliseconds each); a nominal-voltage
     // mission is a few arithmetic operations, done before another thread would wake.
     let built: Vec<AnyMission> = if scenario.pack.is_some() {
@@ -624,16 +625,15 @@ pub fn envelope_check(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use ea_model::mission::{SegmentSpec, SegmentsSpec};
     use ea_model::pack::PackSpec;
     use ea_model::params::ScenarioSpec;
 
-    /// A short chunk of marched missions is flown one life at a time: the same lives as the
-    /// lanes and as one `life` each, for chunks of 1 to LANES + 1 missions.
-    #[test]
-    fn short_chunks_of_marched_missions_equal_the_engine() {
+    /// Traub's cell as a 1S1P pack with a 9 V cutoff on a 1 kg, 0.3 m² aircraft: marched
+    /// missions that fly for a while.
+    pub(crate) fn small_pack() -> ScenarioSpec {
         let mut spec = ScenarioSpec {
             pack: Some(PackSpec {
                 cutoff_voltage_v: Some(9.0),
@@ -643,7 +643,14 @@ mod tests {
         };
         spec.aircraft.mass_kg = 1.0;
         spec.aircraft.wing_area_m2 = 0.3;
-        let s = spec.validate().unwrap();
+        spec
+    }
+
+    /// A short chunk of marched missions is flown one life at a time: the same lives as the
+    /// lanes and as one `life` each, for chunks of 1 to LANES + 1 missions.
+    #[test]
+    fn short_chunks_of_marched_missions_equal_the_engine() {
+        let s = small_pack().validate().unwrap();
         let opts = LifetimeOptions::with_max_cycles(1500).unwrap();
         let built: Vec<AnyMission> = (0..=LANES)
             .map(|k| {

@@ -123,6 +123,11 @@ impl Plan {
         if draws && !capacities_ah.is_empty() {
             return Err(one_capacity_with_draws());
         }
+        // With draws, one band row per scenario and point, within the limit.
+        let band_rows = |points: usize, what: &str| match draws {
+            true => crate::sweep_bands::check_band_rows(req.scenario.fades.len(), points, what),
+            false => Ok(()),
+        };
         match axis {
             Axis::Speed(s) => {
                 if !capacities_ah.is_empty() && kind == MissionKind::Segments {
@@ -136,13 +141,7 @@ impl Plan {
                     return Err(no_study_speed("sweep"));
                 }
                 let (speeds, grid) = speed_list(s, defaults::Study::Sweep, kind)?;
-                if draws {
-                    crate::sweep_bands::check_band_rows(
-                        req.scenario.fades.len(),
-                        speeds.len(),
-                        "speed",
-                    )?;
-                }
+                band_rows(speeds.len(), "speed")?;
                 Ok(Plan::SweepSpeeds {
                     speeds,
                     grid,
@@ -167,13 +166,7 @@ impl Plan {
                 let speed = speed_kmh
                     .map(|v| crate::study::check_speed("speed", v))
                     .transpose()?;
-                if draws {
-                    crate::sweep_bands::check_band_rows(
-                        req.scenario.fades.len(),
-                        list.len(),
-                        "power scale",
-                    )?;
-                }
+                band_rows(list.len(), "power scale")?;
                 Ok(Plan::SweepPower {
                     scales: list,
                     grid: *scales,
@@ -806,14 +799,7 @@ impl Study {
         }
         let (runs, warnings) =
             crate::lifetime::full_discharge_histories_checked(&req.spec, speed_kmh, opts)?;
-        let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
-        let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
-        let mut a = self.empty_answer("results");
-        a.warnings = warnings;
-        a.sections = vec![
-            Section::table("summary", table(&summaries)?, TextRole::Shown(None)).python_as(None),
-            Section::table("results", table(&rows)?, TextRole::Shown(None)),
-        ];
+        let (mut a, rows) = self.histories(runs, warnings)?;
         if self.figure {
             if rows.is_empty() {
                 return Err(invalid(
@@ -828,6 +814,24 @@ impl Study {
             inputs: vec![("speed_kmh", json!(speed_kmh))],
             ..Nominal::default()
         })
+    }
+
+    /// The answer of lives flown with their histories: the summary of each (a table the Python
+    /// columns leave out), then every row of all; and the rows, for a figure.
+    fn histories<S: Serialize, R: Serialize>(
+        &self,
+        runs: Vec<(S, Vec<R>)>,
+        warnings: Vec<String>,
+    ) -> Result<(Answer, Vec<R>), Error> {
+        let (summaries, rows): (Vec<S>, Vec<Vec<R>>) = runs.into_iter().unzip();
+        let rows: Vec<R> = rows.into_iter().flatten().collect();
+        let mut a = self.empty_answer("results");
+        a.warnings = warnings;
+        a.sections = vec![
+            Section::table("summary", table(&summaries)?, TextRole::Shown(None)).python_as(None),
+            Section::table("results", table(&rows)?, TextRole::Shown(None)),
+        ];
+        Ok((a, rows))
     }
 
     fn leg_history(&self, leg: &FixedLegSpec, speed_kmh: f64) -> Result<Nominal, Error> {
@@ -907,14 +911,7 @@ impl Study {
             speed_kmh,
             opts,
         )?;
-        let summaries: Vec<_> = runs.iter().map(|(s, _)| s.clone()).collect();
-        let rows: Vec<_> = runs.into_iter().flat_map(|(_, h)| h).collect();
-        let mut a = self.empty_answer("results");
-        a.warnings = warnings;
-        a.sections = vec![
-            Section::table("summary", table(&summaries)?, TextRole::Shown(None)).python_as(None),
-            Section::table("results", table(&rows)?, TextRole::Shown(None)),
-        ];
+        let (a, _) = self.histories(runs, warnings)?;
         Ok(Nominal {
             answer: a,
             inputs,
