@@ -284,3 +284,55 @@ fn the_ceilings_start_the_vtc6_flights_where_the_readme_says() {
         assert!((frac - want).abs() < 0.005, "{v} V: {frac}");
     }
 }
+
+#[test]
+fn k_zero_and_no_charge_term_fly_the_same_life_bit_for_bit() {
+    // k = 0: the factor is 1 exactly, at any charge rate; with a full charge the life is
+    // today's (no charge at all), to the flight and the SOH bit.
+    let text = example_text();
+    let own = text
+        .lines()
+        .find(|l| l.starts_with("charge = { k = "))
+        .unwrap();
+    let life_of = |fade_line: &str, charge: &str| {
+        let t = text.replace(own, fade_line);
+        let head = t.split("\n[mission.charge]").next().unwrap();
+        let mut v: toml::Value = toml::from_str(head).unwrap();
+        if !charge.is_empty() {
+            let c: toml::Value = toml::from_str(charge).unwrap();
+            v["mission"]
+                .as_table_mut()
+                .unwrap()
+                .insert("charge".into(), c);
+        }
+        let req = Request {
+            source: ScenarioSource::Value(v),
+            ..Request::default()
+        }
+        .resolve()
+        .unwrap();
+        let (row, hist) = segments_histories(&req.scenario, &req.mission, None, &req.options)
+            .unwrap()
+            .pop()
+            .unwrap();
+        (row.flights, hist.last().unwrap().soh.to_bits())
+    };
+    let today = life_of("", "");
+    for rate in ["0.5", "1.0", "3.0"] {
+        let charge = format!("c_rate = {rate}\ncv_voltage_v = 4.2");
+        assert_eq!(
+            life_of("charge = { k = 0.0, c_ref = 1.0 }", &charge),
+            today,
+            "{rate}C, k = 0"
+        );
+        assert_eq!(life_of("", &charge), today, "{rate}C, no term");
+    }
+    // And a term with k != 0 does move the life off the reference rate (the test can fail).
+    assert_ne!(
+        life_of(
+            "charge = { k = 1.0, c_ref = 1.0 }",
+            "c_rate = 2.0\ncv_voltage_v = 4.2"
+        ),
+        today
+    );
+}

@@ -53,6 +53,9 @@ enum Command {
     Discharge(cmd::discharge::Args),
     /// Capacity-fade laws fitted to capacity checks: parameters, errors, flights to end of life.
     Fade(cmd::fade::Args),
+    /// The charge model from data: the charge resistance from timed charges, the fade's charge
+    /// exponent from cells charged at different rates.
+    Charge(cmd::charge::Args),
     /// A whole fleet over years: packs bought and when, spares, stock-outs, cost per km; the
     /// speed and battery per route and group that make it lowest.
     Fleet(cmd::fleet::Args),
@@ -67,6 +70,7 @@ fn run(cli: Cli) -> Result<String, CliError> {
         Command::Discharge(a) => cmd::discharge::run(&a),
         Command::Fade(a) => cmd::fade::run(&a),
         Command::Fleet(a) => cmd::fleet::run(&a),
+        Command::Charge(a) => cmd::charge::run(&a),
     }
 }
 

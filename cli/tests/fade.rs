@@ -524,7 +524,11 @@ fn a_segment_life_beyond_its_envelope_warns() {
             .as_array()
             .map(|a| a.iter().map(|x| x.as_str().unwrap().to_string()).collect())
             .unwrap_or_default();
-        w
+        // The example's charge time is uncalibrated (issue 20): said in its own warning,
+        // whatever the envelope.
+        w.into_iter()
+            .filter(|w| !w.starts_with("the charge time (charge_min)"))
+            .collect::<Vec<_>>()
     };
     let inside =
         run("envelope = { flights = [0.0, 829.0], c_rate = [1.0, 3.0], dod = [0.5, 0.6] }");

@@ -316,5 +316,11 @@ fn the_vtc6_example_flies_inside_the_envelope_it_records() {
         "--format",
         "json",
     ]);
-    assert!(w.is_empty(), "{w:?}");
+    // Only the charge time's own warning: its resistance is the DC one (issue 20).
+    assert!(
+        w.len() == 1
+            && w[0]
+                .starts_with("the charge time (charge_min) takes the pack's cell_resistance_ohm"),
+        "{w:?}"
+    );
 }

@@ -49,7 +49,7 @@ pub enum FadeFormat {
 
 /// Arguments of `eaplan fade fit`.
 #[derive(clap::Args, Debug)]
-#[command(group(clap::ArgGroup::new("data").required(true).multiple(true).args(["capacity", "resistance"])))]
+#[command(group(clap::ArgGroup::new("data").required(true).multiple(true).args(["capacity", "resistance", "stress_charge"])))]
 pub struct FitArgs {
     /// Capacity checks (CSV): one row per check, flights and capacity columns.
     #[arg(long, value_name = "FILE.csv")]
@@ -57,6 +57,10 @@ pub struct FitArgs {
     /// Resistance measurements (CSV), e.g. DCIR pulses: flights and resistance (Ω) columns.
     #[arg(long, value_name = "FILE.csv")]
     pub resistance: Option<PathBuf>,
+    /// Capacity checks of cells charged at different CC rates (CSV; as `eaplan charge fit
+    /// --cells`): fits the charge exponent `k` of `[[fade]] charge = { k, c_ref, c_rate }`.
+    #[arg(long, value_name = "FILE.csv", conflicts_with_all = ["capacity", "resistance"])]
+    pub stress_charge: Option<PathBuf>,
     /// Column of the flight (or cycle) count before each check (both files).
     #[arg(long, default_value = DEFAULT_X, value_name = "COLUMN")]
     pub x: String,
@@ -214,6 +218,15 @@ fn resistance_table(r: &ResistanceFit) -> Result<String, CliError> {
 }
 
 fn fit(a: &FitArgs) -> Result<String, CliError> {
+    if let Some(p) = &a.stress_charge {
+        use crate::cmd::charge::{ChargeFormat, fit_cells};
+        let format = match a.format {
+            FadeFormat::Table => ChargeFormat::Table,
+            FadeFormat::Json => ChargeFormat::Json,
+            FadeFormat::Toml => ChargeFormat::Toml,
+        };
+        return fit_cells(p, 1.0, format);
+    }
     let req = FadeFitRequest {
         capacity: a.capacity.clone(),
         resistance: a.resistance.clone(),

@@ -1,5 +1,6 @@
 //! One module per subcommand: its clap arguments and its `run`.
 
+pub mod charge;
 pub mod config;
 pub mod discharge;
 pub mod fade;

@@ -225,6 +225,11 @@ impl Pack {
     pub fn charge_resistance_ohm(&self) -> Option<f64> {
         self.charge_resistance_ohm.or(self.cell_resistance_ohm)
     }
+    /// Whether `charge_resistance_ohm` was stated (a charge time from `cell_resistance_ohm`
+    /// alone, a DC resistance, is uncalibrated).
+    pub fn charge_resistance_stated(&self) -> bool {
+        self.charge_resistance_ohm.is_some()
+    }
     /// Cell cutoff voltage, V, when given.
     pub fn cutoff_voltage_v(&self) -> Option<f64> {
         self.march.cutoff_voltage_v

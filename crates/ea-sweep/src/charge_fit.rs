@@ -52,6 +52,15 @@ pub struct ChargeResistanceFit {
     pub model_s: Vec<f64>,
     /// Per record: the model's relative error, `t_model / t_measured − 1`.
     pub rel_error: Vec<f64>,
+    /// Standard error of `R_ch`, Ω, from the curvature of `S(ln R)` (`σ² = S/(m − 1)`,
+    /// `var ln R = σ² / Σ J²`, `J` the sensitivity of `ln t` to `ln R`): `None` with a single
+    /// record (it is matched exactly and leaves no residual).
+    pub resistance_se_ohm: Option<f64>,
+    /// RMSE of `ln t` (≈ the relative time error).
+    pub rmse_log: f64,
+    /// `AIC = m ln(S/m) + 2` and `BIC = m ln(S/m) + ln m` of the one-parameter fit: `None`
+    /// when the fit leaves no residual (one record).
+    pub aic_bic: Option<(f64, f64)>,
 }
 
 /// Bounds of the charge resistance searched, Ω.
@@ -157,23 +166,49 @@ pub fn fit_charge_resistance(
         .best_param
         .ok_or_else(|| Error::Optimizer("Brent returned no point".into()))?;
     let r = ln_r.exp();
+    let models: Vec<(CellChargeAt, f64, f64)> = records
+        .iter()
+        .map(|rec| {
+            Ok((
+                CellChargeAt {
+                    cell: cell.clone(),
+                    full_voltage_v,
+                    charge: rec.charge.validate()?,
+                    one_c_cell_a,
+                },
+                rec.start_depth_mah,
+                rec.time_s,
+            ))
+        })
+        .collect::<Result<_, Error>>()?;
     let mut model_s = Vec::with_capacity(records.len());
     let mut rel_error = Vec::with_capacity(records.len());
-    for rec in records {
-        let m = CellChargeAt {
-            cell: cell.clone(),
-            full_voltage_v,
-            charge: rec.charge.validate()?,
-            one_c_cell_a,
-        }
-        .time(r, rec.start_depth_mah)?;
-        model_s.push(m);
-        rel_error.push(m / rec.time_s - 1.0);
+    let (mut sse, mut jj) = (0.0, 0.0);
+    // Central difference of ln t in ln R for the sensitivity.
+    const H: f64 = 1e-4;
+    for (m, start, t) in &models {
+        let tm = m.time(r, *start)?;
+        model_s.push(tm);
+        rel_error.push(tm / t - 1.0);
+        sse += (tm.ln() - t.ln()).powi(2);
+        let j = (m.time((ln_r + H).exp(), *start)?.ln() - m.time((ln_r - H).exp(), *start)?.ln())
+            / (2.0 * H);
+        jj += j * j;
     }
+    let n = records.len() as f64;
+    let resistance_se_ohm =
+        (records.len() > 1 && jj > 0.0).then(|| r * (sse / (n - 1.0) / jj).sqrt());
+    let aic_bic = (records.len() > 1 && sse > 0.0).then(|| {
+        let l = n * (sse / n).ln();
+        (l + 2.0, l + n.ln())
+    });
     Ok(ChargeResistanceFit {
         resistance_ohm: r,
         model_s,
         rel_error,
+        resistance_se_ohm,
+        rmse_log: (sse / n).sqrt(),
+        aic_bic,
     })
 }
 
@@ -375,6 +410,211 @@ pub fn cmu_charged_cells(rpt_capacity_csv: &str) -> Result<Vec<ChargedCell>, Err
                 c_rate: rate,
                 checks: vec![check],
             }),
+        }
+    }
+    Ok(out)
+}
+
+/// Rows read from one CSV file at most (a charge-record or capacity-check file has tens).
+pub const MAX_ROWS: usize = 100_000;
+
+/// A data row and its 1-based line.
+type Row = (u64, csv::StringRecord);
+
+/// A CSV reader of charge data: `#` comments, a header, every row as wide as it.
+fn csv_rows(text: &str, source: &str) -> Result<(Vec<String>, Vec<Row>), Error> {
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = r
+        .headers()
+        .map_err(|e| Error::invalid(source, format!("unreadable header: {e}")))?
+        .iter()
+        .map(str::to_ascii_lowercase)
+        .collect();
+    let mut rows = Vec::new();
+    for rec in r.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            Error::invalid(format!("{source}:{line}"), format!("unreadable row: {e}"))
+        })?;
+        if rows.len() == MAX_ROWS {
+            return Err(Error::invalid(
+                source,
+                format!("more than {MAX_ROWS} rows: expected a file of charges or checks"),
+            ));
+        }
+        rows.push((rec.position().map_or(0, csv::Position::line), rec));
+    }
+    if rows.is_empty() {
+        return Err(Error::invalid(source, "no data row"));
+    }
+    Ok((header, rows))
+}
+
+/// The index of the first of `names` in `header`.
+fn column(header: &[String], names: &[&str], source: &str) -> Result<usize, Error> {
+    names
+        .iter()
+        .find_map(|n| header.iter().position(|h| h == n))
+        .ok_or_else(|| {
+            Error::invalid(
+                source,
+                format!(
+                    "no column {} (columns: {})",
+                    names.join(" or "),
+                    crate::words::shorten(&header.join(", "))
+                ),
+            )
+        })
+}
+
+/// The number in `field` of a row, finite and within `[lo, hi]` (`unit` for the message).
+fn number_at(
+    rec: &csv::StringRecord,
+    c: usize,
+    name: &str,
+    (source, line): (&str, u64),
+    unit: &str,
+    (lo, hi): (f64, f64),
+) -> Result<f64, Error> {
+    let raw = rec.get(c).unwrap_or("");
+    let at = format!("{source}:{line}");
+    let v: f64 = raw.parse().map_err(|_| {
+        Error::invalid(
+            &at,
+            format!(
+                "{name} = {:?}: expected a number{unit}",
+                crate::words::shorten(raw)
+            ),
+        )
+    })?;
+    if !(v.is_finite() && v >= lo && v <= hi) {
+        return Err(Error::invalid(
+            &at,
+            format!(
+                "{name} = {}{unit}: expected a finite number from {} to {}",
+                ea_model::error::number(v),
+                ea_model::error::number(lo),
+                ea_model::error::number(hi)
+            ),
+        ));
+    }
+    Ok(v)
+}
+
+/// Reads timed CC-CV charges of one cell (`eaplan charge fit --records`): CSV with the columns
+/// `c_rate` (C), `start_depth_mah` (the fresh-cell depth the charge starts at, mAh) and
+/// `time_s` (CC and CV together, s), optional `cv_voltage_v` (V, default `full_voltage_v`)
+/// and `cv_cutoff_c` (C, default C/30); `#` comments. `source` names the file in errors, which
+/// give its line.
+///
+/// # Errors
+/// A missing column, a cell that is not a number in its range (naming `file:line`, the value,
+/// its unit and the range), no row, or more than [`MAX_ROWS`].
+pub fn read_charge_records(
+    text: &str,
+    source: &str,
+    full_voltage_v: f64,
+) -> Result<Vec<ChargeRecord>, Error> {
+    use ea_model::charge::{C_RATE_RANGE, CV_VOLTAGE_RANGE, DEFAULT_CV_CUTOFF_C};
+    let (header, rows) = csv_rows(text, source)?;
+    let c_rate = column(&header, &["c_rate"], source)?;
+    let depth = column(&header, &["start_depth_mah"], source)?;
+    let time = column(&header, &["time_s"], source)?;
+    let cv = column(&header, &["cv_voltage_v"], source).ok();
+    let cut = column(&header, &["cv_cutoff_c"], source).ok();
+    rows.iter()
+        .map(|(line, rec)| {
+            let at = (source, *line);
+            let rate = number_at(rec, c_rate, "c_rate", at, " C", C_RATE_RANGE)?;
+            let record = ChargeRecord {
+                charge: ChargeSpec {
+                    c_rate: rate,
+                    cv_voltage_v: match cv {
+                        Some(c) => number_at(rec, c, "cv_voltage_v", at, " V", CV_VOLTAGE_RANGE)?,
+                        None => full_voltage_v,
+                    },
+                    cv_cutoff_c: match cut {
+                        Some(c) => number_at(rec, c, "cv_cutoff_c", at, " C", (1e-6, rate))?,
+                        None => DEFAULT_CV_CUTOFF_C,
+                    },
+                    rest_before_min: 0.0,
+                    rest_after_min: 0.0,
+                    to_soc: None,
+                },
+                start_depth_mah: number_at(rec, depth, "start_depth_mah", at, " mAh", (0.0, 1e7))?,
+                time_s: number_at(rec, time, "time_s", at, " s", (1e-3, 1e7))?,
+            };
+            record
+                .charge
+                .validate()
+                .map_err(|e| Error::invalid(format!("{source}:{line}"), e.to_string()))?;
+            Ok(record)
+        })
+        .collect()
+}
+
+/// Reads the capacity checks of cells charged at different rates (`eaplan fade fit
+/// --stress-charge`, `eaplan charge fit --cells`): CSV with a cell column (`cell_id` or
+/// `cell`), its CC rate `c_rate` (C), the flights before each check (`missions_before_rpt` or
+/// `flights`) and the capacity as a fraction of the cell's first check (`capacity_fraction` or
+/// `soh`); rows of one cell together. The CMU file (`rpt_capacity.csv`, with its `protocol`
+/// and no `c_rate`) is read by [`cmu_charged_cells`].
+///
+/// # Errors
+/// As [`read_charge_records`]; a cell whose rows are not together.
+pub fn read_charged_cells(text: &str, source: &str) -> Result<Vec<ChargedCell>, Error> {
+    let (header, rows) = csv_rows(text, source)?;
+    if !header.iter().any(|h| h == "c_rate") && header.iter().any(|h| h == "protocol") {
+        return cmu_charged_cells(text);
+    }
+    let ci = column(&header, &["cell_id", "cell"], source)?;
+    let cr = column(&header, &["c_rate"], source)?;
+    let cn = column(&header, &["missions_before_rpt", "flights"], source)?;
+    let cf = column(&header, &["capacity_fraction", "soh"], source)?;
+    let mut out: Vec<ChargedCell> = Vec::new();
+    for (line, rec) in &rows {
+        let at = (source, *line);
+        let name = rec.get(ci).unwrap_or("").to_string();
+        let rate = number_at(rec, cr, "c_rate", at, " C", ea_model::charge::C_RATE_RANGE)?;
+        let check = (
+            number_at(rec, cn, "flights", at, "", (0.0, 1e9))?,
+            number_at(rec, cf, "capacity_fraction", at, "", (1e-6, 1.5))?,
+        );
+        match out.last_mut() {
+            Some(c) if c.name == name => {
+                if c.c_rate != rate {
+                    return Err(Error::invalid(
+                        format!("{source}:{line}"),
+                        format!(
+                            "c_rate = {} C for cell {:?}, charged at {} C in its rows above: one \
+                             rate per cell",
+                            ea_model::error::number(rate),
+                            crate::words::shorten(&name),
+                            ea_model::error::number(c.c_rate)
+                        ),
+                    ));
+                }
+                c.checks.push(check);
+            }
+            _ => {
+                if out.iter().any(|c| c.name == name) {
+                    return Err(Error::invalid(
+                        format!("{source}:{line}"),
+                        format!(
+                            "cell {:?} again after other cells: keep each cell's rows together",
+                            crate::words::shorten(&name)
+                        ),
+                    ));
+                }
+                out.push(ChargedCell {
+                    name,
+                    c_rate: rate,
+                    checks: vec![check],
+                });
+            }
         }
     }
     Ok(out)

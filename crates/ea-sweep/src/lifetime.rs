@@ -166,10 +166,26 @@ pub struct SegmentFlightRow {
     pub min_voltage_segment: Option<String>,
     /// Cumulative flight time, h.
     pub cum_duration_h: f64,
+    /// With `[mission.charge]`: the charge that refills this flight, min,
+    /// at its capacity and resistance (CC, CV and rests; left out without a charge, and explained in a warning when it
+    /// cannot be computed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_min: Option<f64>,
+    /// Its constant-current phase, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cc_min: Option<f64>,
+    /// Its constant-voltage hold, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cv_min: Option<f64>,
 }
 
 impl SegmentFlightRow {
     fn new(scenario: &str, mission: &AnyMission, c: &CycleRecord) -> Self {
+        let charge = crate::sweep::ChargeColumns::of(mission.charge_time(
+            c.flight.charge_c,
+            c.capacity_c,
+            c.resistance_factor,
+        ));
         Self {
             scenario: scenario.to_string(),
             flight: c.cycle,
@@ -186,6 +202,9 @@ impl SegmentFlightRow {
                 .and_then(|v| mission.segment_name(v.segment))
                 .map(str::to_string),
             cum_duration_h: c.cum_duration_s / 3600.0,
+            charge_min: charge.charge_min,
+            charge_cc_min: charge.charge_cc_min,
+            charge_cv_min: charge.charge_cv_min,
         }
     }
 }

@@ -99,6 +99,43 @@ pub struct SegmentsRow {
     pub final_soh: f64,
     /// Internal resistance relative to the fresh pack when the life ended.
     pub final_resistance_factor: f64,
+    /// With `[mission.charge]`: the charge that refills the first flight of the fresh pack,
+    /// min (CC, CV and rests; left out without a charge, and explained in a warning when it
+    /// cannot be computed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_min: Option<f64>,
+    /// Its constant-current phase, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cc_min: Option<f64>,
+    /// Its constant-voltage hold, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cv_min: Option<f64>,
+}
+
+/// The charge time of a row of a mission with `[mission.charge]` (issue 20): the charge that
+/// refills the row's flight, min, total (rests, CC and CV) and split; every cell `None` without
+/// a charge, or when the time cannot be computed (no charge resistance: a warning says so; no
+/// flight flown). Rows write them as optional columns, left out of a table where no row has one
+/// ([`crate::table::ABSENT_WHEN_SKIPPED`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ChargeColumns {
+    /// Rests, CC and CV together, min.
+    pub charge_min: Option<f64>,
+    /// The constant-current phase, min.
+    pub charge_cc_min: Option<f64>,
+    /// The constant-voltage hold, min.
+    pub charge_cv_min: Option<f64>,
+}
+
+impl ChargeColumns {
+    /// The columns of a charge that takes `t`.
+    pub fn of(t: Option<ea_model::charge::ChargeTime>) -> Self {
+        Self {
+            charge_min: t.map(|t| t.total_s() / 60.0),
+            charge_cc_min: t.map(|t| t.cc_s / 60.0),
+            charge_cv_min: t.map(|t| t.cv_s / 60.0),
+        }
+    }
 }
 
 /// The first and last DOD of a life, as its rows report them: those flown; for a life that flew
@@ -126,7 +163,14 @@ pub fn segments_row(
         }
         _ => None,
     };
-    let (first_dod, last_dod) = dods(s, mission.first_dod(scenario.battery.capacity_c()));
+    let q0 = scenario.battery.capacity_c();
+    let (first_dod, last_dod) = dods(s, mission.first_dod(q0));
+    let fresh = if s.cycles > 0 {
+        mission.charge_time(mission.first_charge_c(q0), q0, 1.0)
+    } else {
+        None
+    };
+    let charge = ChargeColumns::of(fresh);
     SegmentsRow {
         scenario: fade.name.clone(),
         capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
@@ -140,6 +184,9 @@ pub fn segments_row(
         last_dod,
         final_soh: s.final_soh,
         final_resistance_factor: s.final_resistance_factor,
+        charge_min: charge.charge_min,
+        charge_cc_min: charge.charge_cc_min,
+        charge_cv_min: charge.charge_cv_min,
     }
 }
 

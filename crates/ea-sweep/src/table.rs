@@ -20,7 +20,9 @@
 //!
 //! A field marked `#[serde(skip_serializing_if = "Option::is_none")]` is an optional column
 //! whose cells are left out of a JSON row where there is none ([`Column::omit_none`]), as serde
-//! would write that row; an `Option` written as `None` is `null` in JSON. A row may also be a
+//! would write that row; an `Option` written as `None` is `null` in JSON. Such a column is left
+//! out of the table altogether only when it is one of [`ABSENT_WHEN_SKIPPED`] (the charge time,
+//! which exists only for missions with a charge) and every row skips it. A row may also be a
 //! map (a struct with a `#[serde(flatten)]` map of dynamic columns): every row must then have
 //! the same keys in the same order.
 
@@ -144,6 +146,12 @@ pub struct Column {
     pub omit_none: bool,
 }
 
+/// Optional columns (`skip_serializing_if`) that exist only for some inputs, left out of the
+/// table when every row skips them: the charge time of a mission with `[mission.charge]`
+/// (issue 20), so that every answer without a charge keeps its columns exactly. Other optional
+/// columns stay, as empty cells, whatever the rows.
+pub const ABSENT_WHEN_SKIPPED: &[&str] = &["charge_min", "charge_cc_min", "charge_cv_min"];
+
 /// Typed columns of equal length, from serde rows.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Table {
@@ -197,6 +205,10 @@ impl Table {
         let columns = names
             .into_iter()
             .zip(raw)
+            .filter(|(name, cells)| {
+                !(ABSENT_WHEN_SKIPPED.contains(&name.as_str())
+                    && cells.iter().all(|c| *c == Cell::Skipped))
+            })
             .map(|(name, cells)| column(name, cells))
             .collect::<Result<_, _>>()?;
         Ok(Self {

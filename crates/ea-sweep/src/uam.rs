@@ -156,17 +156,35 @@ pub struct UamOutcome {
     /// DOD of the last flight flown (left out when none was).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub last_dod: Option<f64>,
+    /// With `[mission.charge]`: the charge that refills the first flight of the fresh pack,
+    /// min (CC, CV and rests; left out without a charge, and explained in a warning when it
+    /// cannot be computed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_min: Option<f64>,
+    /// Its constant-current phase, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cc_min: Option<f64>,
+    /// Its constant-voltage hold, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cv_min: Option<f64>,
 }
 
 impl UamOutcome {
-    /// The outcome of a life; `needed` is the DOD the first flight needs on a new pack (what an
-    /// infeasible life reports).
-    fn new(scenario: &str, s: &LifetimeSummary, needed: f64) -> Self {
+    /// The outcome of a life on `mission`, a pack of `q0_c` coulombs; an infeasible life
+    /// reports the DOD its first flight needs on a new pack.
+    fn new(scenario: &str, s: &LifetimeSummary, mission: &AnyMission, q0_c: f64) -> Self {
+        let needed = mission.first_dod(q0_c);
         let (first_dod, last_dod) = if s.cycles > 0 {
             (Some(s.first_dod), Some(s.last_dod))
         } else {
             (needed.is_finite().then_some(needed), None)
         };
+        let fresh = if s.cycles > 0 {
+            mission.charge_time(mission.first_charge_c(q0_c), q0_c, 1.0)
+        } else {
+            None
+        };
+        let charge = crate::sweep::ChargeColumns::of(fresh);
         Self {
             scenario: scenario.to_string(),
             flights: s.cycles,
@@ -174,6 +192,9 @@ impl UamOutcome {
             end_reason: s.stop,
             first_dod,
             last_dod,
+            charge_min: charge.charge_min,
+            charge_cc_min: charge.charge_cc_min,
+            charge_cv_min: charge.charge_cv_min,
         }
     }
 
@@ -269,6 +290,17 @@ pub struct UamFlatRow<'a> {
     pub last_dod: Option<f64>,
     /// Whether this scenario is the best at this speed.
     pub best: bool,
+    /// With `[mission.charge]`: the charge that refills the first flight of the fresh pack,
+    /// min (CC, CV and rests; left out without a charge, and explained in a warning when it
+    /// cannot be computed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_min: Option<f64>,
+    /// Its constant-current phase, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cc_min: Option<f64>,
+    /// Its constant-voltage hold, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cv_min: Option<f64>,
 }
 
 impl GridOptimum {
@@ -286,6 +318,9 @@ impl GridOptimum {
                     first_dod: o.first_dod,
                     last_dod: o.last_dod,
                     best: r.best_scenario.as_deref() == Some(o.scenario.as_str()),
+                    charge_min: o.charge_min,
+                    charge_cc_min: o.charge_cc_min,
+                    charge_cv_min: o.charge_cv_min,
                 })
             })
             .collect()
@@ -375,11 +410,10 @@ pub fn grid_optimum(
         .zip(summaries.chunks_exact(nf))
         .zip(&legs)
         .map(|((&speed_kmh, sums), leg)| {
-            let needed = leg.first_dod(q0);
             let outcomes: Vec<UamOutcome> = names
                 .iter()
                 .zip(sums)
-                .map(|(n, s)| UamOutcome::new(n, s, needed))
+                .map(|(n, s)| UamOutcome::new(n, s, leg, q0))
                 .collect();
             let best = best_index(&outcomes);
             UamSpeedRow {
@@ -593,7 +627,7 @@ pub fn uam_history(
         .iter()
         .zip(&scenario.fades)
         .map(|((_, summary, records), f)| UamScenarioHistory {
-            outcome: UamOutcome::new(&f.name, summary, leg.first_dod(q0)),
+            outcome: UamOutcome::new(&f.name, summary, &leg, q0),
             flights: records.iter().map(UamFlightRecord::from).collect(),
         })
         .collect();

@@ -170,9 +170,11 @@ pub fn uam_optimum_warnings(scenario: &Scenario, r: &UamOptimum) -> Result<Vec<S
     Ok(out)
 }
 
-/// The warnings of a mission's charge (`[mission.charge]`, issue 20), one per fade law: a law
-/// without a charge term (the charge rate then does not change its fade), and a charge rate
-/// outside the rates its term was fitted on (an extrapolation). None without a charge.
+/// The warnings of a mission's charge (`[mission.charge]`, issue 20): a charge time that cannot
+/// be computed (no resistance) or is uncalibrated (the DC `cell_resistance_ohm` standing in for
+/// `charge_resistance_ohm`); per fade law, a law without a charge term (the charge rate then
+/// does not change its fade) and a charge rate outside the rates its term was fitted on (an
+/// extrapolation). None without a charge.
 pub fn charge_warnings(
     scenario: &Scenario,
     mission: &ea_model::mission::MissionSpec,
@@ -181,28 +183,42 @@ pub fn charge_warnings(
         return Vec::new();
     };
     let rate = ea_model::error::fmt_short(c.c_rate);
-    scenario
-        .fades
-        .iter()
-        .filter_map(|f| match &f.charge {
-            None => Some(format!(
-                "fade law \"{}\" has no charge term ([[fade]] charge = {{ k, c_ref }}): the \
+    let mut out = Vec::new();
+    if let Some(pack) = &scenario.pack {
+        if pack.charge_resistance_ohm().is_none() {
+            out.push(
+                "no charge time (charge_min): the pack states neither charge_resistance_ohm nor \
+                 cell_resistance_ohm, the charge model's one parameter"
+                    .to_string(),
+            );
+        } else if !pack.charge_resistance_stated() {
+            out.push(format!(
+                "the charge time (charge_min) takes the pack's cell_resistance_ohm = {} ohm as \
+                 its charge resistance: a DC resistance, not fitted to charges, so the time is \
+                 uncalibrated (set [pack] charge_resistance_ohm, e.g. from eaplan charge fit)",
+                ea_model::error::fmt_short(pack.cell_resistance_ohm().unwrap_or(f64::NAN))
+            ));
+        }
+    }
+    out.extend(scenario.fades.iter().filter_map(|f| match &f.charge {
+        None => Some(format!(
+            "fade law \"{}\" has no charge term ([[fade]] charge = {{ k, c_ref }}): the \
                  {rate}C charge sets the energy window but does not change its fade",
-                f.name
-            )),
-            Some(term) if !term.covers(c.c_rate) => {
-                let [lo, hi] = term.seen.unwrap_or([c.c_rate, c.c_rate]);
-                Some(format!(
-                    "the {rate}C charge is outside the charge rates fade law \"{}\"'s charge \
+            f.name
+        )),
+        Some(term) if !term.covers(c.c_rate) => {
+            let [lo, hi] = term.seen.unwrap_or([c.c_rate, c.c_rate]);
+            Some(format!(
+                "the {rate}C charge is outside the charge rates fade law \"{}\"'s charge \
                      term was fitted on ({}C to {}C): its factor (c_rate / c_ref)^k = {} is an \
                      extrapolation",
-                    f.name,
-                    ea_model::error::fmt_short(lo),
-                    ea_model::error::fmt_short(hi),
-                    ea_model::error::fmt_short(term.factor(c.c_rate))
-                ))
-            }
-            Some(_) => None,
-        })
-        .collect()
+                f.name,
+                ea_model::error::fmt_short(lo),
+                ea_model::error::fmt_short(hi),
+                ea_model::error::fmt_short(term.factor(c.c_rate))
+            ))
+        }
+        Some(_) => None,
+    }));
+    out
 }

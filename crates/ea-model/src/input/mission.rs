@@ -21,7 +21,7 @@ use super::flight::{FixedLegSpec, SegmentsSpec};
 /// `"first-flight"`), or `kind = "segments"` with `[[mission.segment]]` tables (see
 /// [`SegmentsSpec`]).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
+#[serde(tag = "kind", rename_all = "kebab-case", try_from = "MissionRaw")]
 pub enum MissionSpec {
     /// Fly to full discharge at constant speed (Section 4, Figs. 2–5).
     #[default]
@@ -30,6 +30,64 @@ pub enum MissionSpec {
     FixedLeg(FixedLegSpec),
     /// Named constant-power segments flown back to back (eVTOL).
     Segments(SegmentsSpec),
+}
+
+/// [`MissionSpec`] as read, before [`TryFrom`] refuses a `[mission.charge]` that a mission kind
+/// does not model (issue 20): never ignored.
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+enum MissionRaw {
+    FullDischarge {
+        #[serde(default)]
+        charge: Option<serde::de::IgnoredAny>,
+    },
+    FixedLeg(FixedLegRaw),
+    Segments(SegmentsSpec),
+}
+
+/// [`FixedLegSpec`] as read, with the `charge` it refuses.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FixedLegRaw {
+    leg_km: f64,
+    #[serde(default = "default_leg_dod_max")]
+    dod_max: f64,
+    #[serde(default)]
+    dod_ref: crate::mission::dod::DodRef,
+    #[serde(default)]
+    charge: Option<serde::de::IgnoredAny>,
+}
+
+fn default_leg_dod_max() -> f64 {
+    FixedLegSpec::default().dod_max
+}
+
+/// Why `[mission.charge]` is refused on a mission of `kind`.
+fn charge_refused(kind: &str) -> String {
+    format!(
+        "invalid mission.charge: a charge is modelled on segments missions only, not the {kind} \
+         mission (its energy window is a depth on the segment march's cell curve): use [mission] \
+         kind = \"segments\" or remove [mission.charge]"
+    )
+}
+
+impl TryFrom<MissionRaw> for MissionSpec {
+    type Error = String;
+    fn try_from(raw: MissionRaw) -> Result<Self, String> {
+        match raw {
+            MissionRaw::FullDischarge { charge: Some(_) } => Err(charge_refused("full-discharge")),
+            MissionRaw::FullDischarge { charge: None } => Ok(MissionSpec::FullDischarge),
+            MissionRaw::FixedLeg(FixedLegRaw {
+                charge: Some(_), ..
+            }) => Err(charge_refused("fixed-leg")),
+            MissionRaw::FixedLeg(f) => Ok(MissionSpec::FixedLeg(FixedLegSpec {
+                leg_km: f.leg_km,
+                dod_max: f.dod_max,
+                dod_ref: f.dod_ref,
+            })),
+            MissionRaw::Segments(s) => Ok(MissionSpec::Segments(s)),
+        }
+    }
 }
 
 /// The kind of a mission, without its parameters.

@@ -101,6 +101,26 @@ impl AnyMission {
         }
     }
 
+    /// Whether the mission states a charge before every flight (`[mission.charge]`).
+    pub fn has_charge(&self) -> bool {
+        matches!(self, AnyMission::Segments(m) if m.charge().is_some())
+    }
+
+    /// The time of the charge that refills a flight of charge `charge_c` (C) flown with the
+    /// pack at `capacity_c` (C) and relative resistance `r`; `None` without a charge, a
+    /// voltage-aware pack or a charge resistance ([`Segments::charge_time`]).
+    pub fn charge_time(
+        &self,
+        charge_c: f64,
+        capacity_c: f64,
+        r: f64,
+    ) -> Option<crate::charge::ChargeTime> {
+        match self {
+            AnyMission::Segments(m) => m.charge_time(charge_c, capacity_c, r),
+            _ => None,
+        }
+    }
+
     /// Why a fresh pack cannot start (the march's own words), when it cannot.
     pub fn start_problem(&self) -> Option<&str> {
         match self {
