@@ -122,7 +122,9 @@ fn simulate_json_keys_are_pinned() {
             "opex_usd",
             "lost_usd",
             "cost_usd",
-            "discounted_cost_usd"
+            "discounted_cost_usd",
+            "installs",
+            "lost_flights"
         ]
     );
     assert_eq!(
@@ -166,7 +168,8 @@ fn simulate_json_keys_are_pinned() {
             "retired_day",
             "flights",
             "end_reason",
-            "final_soh"
+            "final_soh",
+            "installed_soh"
         ]
     );
     assert_eq!(
@@ -212,7 +215,7 @@ fn simulate_tables_csv_and_plot() {
         "fleet", "simulate", "--fleet", fs, "--format", "csv", "--table", "packs",
     ]);
     assert!(packs.starts_with(
-        "pack,tail,installed_day,retired_day,flights,end_reason,final_soh\nshuttle-1#1,shuttle-1,1,"
+        "pack,tail,installed_day,retired_day,flights,end_reason,final_soh,installed_soh\nshuttle-1#1,shuttle-1,1,"
     ));
     let tails = ok(&[
         "fleet", "simulate", "--fleet", fs, "--format", "csv", "--table", "tails",

@@ -297,3 +297,168 @@ fn fleet_compare_two_plans() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("cost.lost_flight_usd"), "{err}");
 }
+
+#[test]
+fn fleet_years_speak_the_issue_s_column_names() {
+    let csv = ok(&[
+        "fleet", "simulate", "--format", "csv", "--table", "years", "--fleet",
+    ]
+    .into_iter()
+    .chain([write("years.toml", &example()).to_str().unwrap()])
+    .collect::<Vec<_>>());
+    let header = csv.lines().next().unwrap();
+    for col in [
+        "orders",
+        "deliveries",
+        "installs",
+        "retirements",
+        "capex_usd",
+        "opex_usd",
+        "lost_flights",
+        "lost_usd",
+        "discounted_cost_usd",
+        // the names of before, kept (eaplan.dask and the fleet report read them)
+        "replacements",
+        "flights_lost",
+    ] {
+        assert!(header.split(',').any(|c| c == col), "{col}: {header}");
+    }
+}
+
+#[test]
+fn fleet_optimize_searches_the_policy_and_spares_when_asked() {
+    let text = example().replace("lead_time_days = 60 ", "lead_time_days = 150 ");
+    let f = write("pool.toml", &text);
+    let fs = f.to_str().unwrap();
+    let v: Value = serde_json::from_str(&ok(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        fs,
+        "--speed",
+        "120..140:20",
+        "--batteries",
+        "sqrt",
+        "--policy",
+        "on-retirement,forecast",
+        "--spares",
+        "0..2",
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    let sp = &v["spares"];
+    let policy = sp["best_policy"].as_str().unwrap();
+    assert!(["on-retirement", "forecast"].contains(&policy), "{sp}");
+    let n = sp["best_spares"].as_u64().unwrap();
+    assert!(n <= 2, "{sp}");
+    assert_eq!(sp["policies_searched"].as_array().unwrap().len(), 2);
+    for g in v["groups"].as_array().unwrap() {
+        assert_eq!(g["best_policy"].as_str(), Some(policy), "{g}");
+        assert_eq!(g["best_spares"].as_u64(), Some(n), "{g}");
+    }
+    // an answer on the top of the spares range says so
+    if n == 2 {
+        assert!(
+            v["warnings"]
+                .to_string()
+                .contains("top of the range searched (0..2)"),
+            "{}",
+            v["warnings"]
+        );
+    }
+    let table = ok(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        fs,
+        "--speed",
+        "120..140:20",
+        "--batteries",
+        "sqrt",
+        "--policy",
+        "forecast",
+    ]);
+    assert!(table.contains("; order forecast with "), "{table}");
+    for (args, want) in [
+        (vec!["--policy", "later"], "invalid policy: \"later\""),
+        (vec!["--spares", "5..1"], "invalid spares: 5..1:1 packs"),
+        (
+            vec!["--spares", "a..b"],
+            "expected MIN..MAX[:STEP] in whole packs",
+        ),
+    ] {
+        let mut all = vec!["fleet", "optimize", "--fleet", fs];
+        all.extend(args);
+        let (code, err) = fails(&all);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(want), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    // without [spares] there is no policy to choose
+    let bare =
+        text[..text.find("[spares]").unwrap()].to_string() + &text[text.find("[cost]").unwrap()..];
+    let b = write("bare.toml", &bare);
+    let (code, err) = fails(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        b.to_str().unwrap(),
+        "--policy",
+        "forecast",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no [spares] table"), "{err}");
+}
+
+#[test]
+fn fleet_service_level_per_policy_names_the_policy() {
+    let f = write(
+        "service_policy.toml",
+        &example().replace("lead_time_days = 60 ", "lead_time_days = 150 "),
+    );
+    let fs = f.to_str().unwrap();
+    let v: Value = serde_json::from_str(&ok(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        fs,
+        "--service",
+        "0.995",
+        "--confidence",
+        "0.8",
+        "--policy",
+        "on-retirement,forecast",
+        "--draws",
+        "4",
+        "--seed",
+        "3",
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    let rows = v["policies"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    let chosen = v["policy"].as_str().unwrap();
+    let row = rows.iter().find(|r| r["policy"] == chosen).unwrap();
+    assert_eq!(row["spares"], v["spares"]["spares"]);
+    // the chosen policy's fleet costs no more than the other's
+    let cost = |r: &Value| r["cost_per_km_usd"].as_f64().unwrap();
+    assert!(rows.iter().all(|r| cost(row) <= cost(r)), "{rows:?}");
+    let table = ok(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        fs,
+        "--service",
+        "0.995",
+        "--policy",
+        "on-retirement,forecast",
+        "--draws",
+        "4",
+    ]);
+    assert!(
+        table.starts_with(&format!("Order {chosen} with ")),
+        "{table}"
+    );
+}

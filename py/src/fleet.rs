@@ -135,15 +135,24 @@ pub fn fleet_simulate<'py>(
 /// 1000, the CLI's); with `service=F` (and `confidence=C`, default 0.9: `--service F
 /// --confidence C`) the smallest whose fleet flies at least F of its scheduled flights on at
 /// least C of the draws; `{"spares", "probability", "probability_one_fewer", "evaluations",
-/// "draws", "seed", "warnings"}` (Ctrl-C stops the search).
+/// "draws", "seed", "warnings"}` (Ctrl-C stops the search); with `policy="on-retirement,forecast"`
+/// (`--policy`) the smallest spares of each policy, the chosen `"policy"` and `"policies"`
+/// (columns) beside them.
+///
+/// `policy=` (names or a comma list) and `spares=(min, max[, step])` (whole packs) search the
+/// `[spares]` policy and initial spares beside the speeds and batteries (`--policy`,
+/// `--spares`); the answer then has `"spares"`: `{policy, best_policy, spares, best_spares,
+/// policies_searched, spares_searched}`, and `groups` their `best_policy` / `best_spares`.
 #[pyfunction]
-#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None, spares_for=None, service=None, confidence=None, draws=None, seed=None))]
+#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None, policy=None, spares=None, spares_for=None, service=None, confidence=None, draws=None, seed=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn fleet_optimize<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
     speed_kmh: Option<&Bound<'py, PyAny>>,
     batteries: Option<&Bound<'py, PyAny>>,
+    policy: Option<&Bound<'py, PyAny>>,
+    spares: Option<&Bound<'py, PyAny>>,
     spares_for: Option<&Bound<'py, PyAny>>,
     service: Option<&Bound<'py, PyAny>>,
     confidence: Option<&Bound<'py, PyAny>>,
@@ -172,15 +181,37 @@ pub fn fleet_optimize<'py>(
     };
     if let Some(target) = given(spares_for).or(given(service)) {
         let target = args::number("spares_for", target)?;
-        if given(speed_kmh).is_some() || given(batteries).is_some() {
+        if given(speed_kmh).is_some() || given(batteries).is_some() || given(spares).is_some() {
             return Err(value_error(
-                "spares_for searches the spares count of the fleet as it flies: drop speed_kmh \
-                 and batteries",
+                "spares_for searches the spares count of the fleet as it flies: drop speed_kmh, \
+                 batteries and spares",
             ));
         }
         let thousand = 1000_u32.into_pyobject(py)?.into_any();
         let d = args::draws(Some(given(draws).unwrap_or(&thousand)), seed, None)?
             .ok_or_else(|| value_error("invalid draws: required"))?;
+        if given(policy).is_some() {
+            let pols = policies(policy)?;
+            let (t, f) = match svc {
+                Some((s, c)) => (c, Some(s)),
+                None => (target, None),
+            };
+            let ans = interruptible(py, |p| {
+                ea_fleet::montecarlo::spares_by_policy(&spec, &pols, t, f, &d, p).map_err(failure)
+            })?;
+            crate::warn_all(py, &ans.warnings)?;
+            let out = PyDict::new(py);
+            out.set_item("policy", ans.policy)?;
+            out.set_item("spares", ans.spares.spares)?;
+            out.set_item("probability", ans.spares.probability)?;
+            out.set_item("probability_one_fewer", ans.spares.probability_one_fewer)?;
+            out.set_item("evaluations", ans.spares.evaluations)?;
+            out.set_item("policies", columns(py, &ans.policies)?)?;
+            out.set_item("draws", d.count)?;
+            out.set_item("seed", d.seed)?;
+            out.set_item("warnings", ans.warnings.clone())?;
+            return Ok(out);
+        }
         let ans = interruptible(py, |p| {
             match svc {
                 Some((s, c)) => ea_fleet::montecarlo::spares_for_service(&spec, s, c, &d, p),
@@ -218,6 +249,8 @@ pub fn fleet_optimize<'py>(
         speed_max_kmh: hi,
         speed_step_kmh: step,
         batteries,
+        policies: policies(policy)?,
+        spares: spares_range(spares)?,
     };
     let r = py
         .detach(|| ea_fleet::optimize(&spec, &opts))
@@ -225,12 +258,50 @@ pub fn fleet_optimize<'py>(
     let d = PyDict::new(py);
     d.set_item("routes", columns(py, &r.routes)?)?;
     d.set_item("groups", columns(py, &r.groups)?)?;
+    if let Some(sp) = &r.spares {
+        d.set_item("spares", json_to_py(py, sp)?)?;
+    }
     d.set_item("file_cost_per_km_usd", r.file_cost_per_km_usd)?;
     d.set_item("best_cost_per_km_usd", r.best_cost_per_km_usd)?;
     d.set_item("saving_usd_per_km", r.saving_usd_per_km)?;
     d.set_item("evaluations", r.evaluations)?;
     d.set_item("warnings", r.warnings.clone())?;
     Ok(d)
+}
+
+/// `policy=`: `"on-retirement,forecast"` or a list of names (as `--policy`); none: the file's.
+fn policies(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<ea_fleet::Policy>> {
+    if given(obj).is_none() {
+        return Ok(Vec::new());
+    }
+    args::names("policy", obj)?
+        .iter()
+        .map(|n| ea_fleet::Policy::from_name(n).map_err(error))
+        .collect()
+}
+
+/// `spares=`: `(min, max)` or `(min, max, step)` whole packs (as `--spares MIN..MAX:STEP`).
+fn spares_range(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(u32, u32, u32)>> {
+    let Some(obj) = given(obj) else {
+        return Ok(None);
+    };
+    let items: Vec<Bound<'_, PyAny>> = obj
+        .try_iter()
+        .and_then(|it| it.collect::<PyResult<Vec<_>>>())
+        .map_err(|_| {
+            value_error("invalid spares: expected (min, max) or (min, max, step) packs")
+        })?;
+    let n = |o: &Bound<'_, PyAny>| -> PyResult<u32> {
+        let max = u64::from(ea_fleet::montecarlo::MAX_SPARES);
+        Ok(args::whole("spares", o, 0, max, &format!("0 to {max} packs"))? as u32)
+    };
+    match items.as_slice() {
+        [a, b] => Ok(Some((n(a)?, n(b)?, 1))),
+        [a, b, c] => Ok(Some((n(a)?, n(b)?, n(c)?))),
+        _ => Err(value_error(
+            "invalid spares: expected (min, max) or (min, max, step) packs",
+        )),
+    }
 }
 
 /// Two plans side by side (`eaplan fleet compare --fleet a --fleet b`): `{"headline": columns

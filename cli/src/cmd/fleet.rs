@@ -107,6 +107,16 @@ pub struct OptimizeArgs {
         value_name = "NAMES"
     )]
     pub batteries: Vec<String>,
+    /// With `[spares]`: the procurement policies searched, names separated by commas
+    /// (`on-retirement,forecast`); beside the speed and battery search, or with `--spares-for`
+    /// / `--service` the smallest spares of each (the answer names the chosen one). Default:
+    /// the file's.
+    #[arg(long, value_delimiter = ',', value_name = "POLICIES")]
+    pub policy: Vec<String>,
+    /// With `[spares]`: the initial spares per pack type searched beside the speeds and
+    /// batteries, MIN..MAX[:STEP] packs (e.g. `0..12:2`; step default 1). Default: the file's.
+    #[arg(long, value_name = "RANGE", value_parser = spares_range, conflicts_with_all = ["spares_for", "service"])]
+    pub spares: Option<(u32, u32, u32)>,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
@@ -140,6 +150,28 @@ fn probability(s: &str) -> Result<f64, String> {
             }
         )
     })
+}
+
+/// `--spares MIN..MAX[:STEP]`: whole packs (the range's checks are the library's).
+fn spares_range(s: &str) -> Result<(u32, u32, u32), String> {
+    let bad = || {
+        format!(
+            "{}: expected MIN..MAX[:STEP] in whole packs, e.g. 0..12:2",
+            ea_io::clip(s)
+        )
+    };
+    let (a, rest) = s.split_once("..").ok_or_else(bad)?;
+    let (b, step) = rest.split_once(':').unwrap_or((rest, "1"));
+    let n = |x: &str| x.trim().parse::<u32>().map_err(|_| bad());
+    Ok((n(a)?, n(b)?, n(step)?))
+}
+
+/// `--policy a,b`: the library's policies (an unknown name is its error).
+fn policies(names: &[String]) -> Result<Vec<ea_fleet::Policy>, CliError> {
+    Ok(names
+        .iter()
+        .map(|n| ea_fleet::Policy::from_name(n))
+        .collect::<Result<_, _>>()?)
 }
 
 fn load(path: &Path) -> Result<FleetSpec, CliError> {
@@ -711,6 +743,9 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
         nominal.warnings.into_iter().for_each(output::warn);
     }
     let service = a.service.map(|s| (s, a.confidence.unwrap_or(0.9)));
+    if !a.policy.is_empty() {
+        return spares_by_policy(a, spec, target, service, d);
+    }
     let ans = crate::montecarlo::with_progress(&d, |p| {
         Ok(match service {
             Some((s, c)) => ea_fleet::montecarlo::spares_for_service(spec, s, c, &d, p),
@@ -741,14 +776,7 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
         Format::Table => Ok(format!(
             "The smallest initial spares per pack type with {}: {} (P = {:.3} over {} draws, \
              seed {}{}).\n",
-            match service {
-                Some((s, c)) => format!(
-                    "at least {} % of the scheduled flights flown on {} % of draws",
-                    (1e6 * 100.0 * s).round() / 1e6,
-                    (1e6 * 100.0 * c).round() / 1e6
-                ),
-                None => format!("P(no flight lost) >= {target}"),
-            },
+            spares_target(target, service),
             ans.spares,
             ans.probability,
             d.count,
@@ -757,6 +785,99 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
                 .map(|p| format!("; with {}: P = {p:.3}", ans.spares - 1))
                 .unwrap_or_default()
         )),
+    }
+}
+
+/// What `--spares-for` / `--service` ask, in words.
+fn spares_target(target: f64, service: Option<(f64, f64)>) -> String {
+    match service {
+        Some((s, c)) => format!(
+            "at least {} % of the scheduled flights flown on {} % of draws",
+            (1e6 * 100.0 * s).round() / 1e6,
+            (1e6 * 100.0 * c).round() / 1e6
+        ),
+        None => format!("P(no flight lost) >= {target}"),
+    }
+}
+
+/// `fleet optimize --spares-for P | --service F --policy a,b`: the smallest spares of each
+/// policy and the one chosen.
+fn spares_by_policy(
+    a: &OptimizeArgs,
+    spec: &FleetSpec,
+    target: f64,
+    service: Option<(f64, f64)>,
+    d: ea_sweep::montecarlo::Draws,
+) -> Result<String, CliError> {
+    let pols = policies(&a.policy)?;
+    let (t, svc) = match service {
+        Some((s, c)) => (c, Some(s)),
+        None => (target, None),
+    };
+    let ans = crate::montecarlo::with_progress(&d, |p| {
+        Ok(ea_fleet::montecarlo::spares_by_policy(
+            spec, &pols, t, svc, &d, p,
+        ))
+    })??;
+    ans.warnings.iter().cloned().for_each(output::warn);
+    match a.format {
+        Format::Json => output::json_document(
+            "fleet optimize",
+            {
+                let mut m = Map::new();
+                m.insert("fleet".into(), output::to_value(spec, "inputs.fleet")?);
+                match service {
+                    Some((s, c)) => {
+                        m.insert("service".into(), Value::from(s));
+                        m.insert("confidence".into(), Value::from(c));
+                    }
+                    None => {
+                        m.insert("spares_for".into(), Value::from(target));
+                    }
+                }
+                m.insert("policy".into(), Value::from(a.policy.clone()));
+                m.insert("draws".into(), Value::from(d.count));
+                m.insert("seed".into(), Value::from(d.seed));
+                Value::Object(m)
+            },
+            vec![
+                ("policy", Value::from(ans.policy)),
+                ("spares", output::to_value(&ans.spares, "spares")?),
+                ("policies", output::to_value(&ans.policies, "policies")?),
+            ],
+        ),
+        Format::Csv => output::csv(&ans.policies),
+        Format::Table => {
+            let rows: Vec<String> = ans
+                .policies
+                .iter()
+                .map(|r| {
+                    format!(
+                        "{} needs {} ({})",
+                        r.policy,
+                        r.spares,
+                        match r.cost_per_km_usd {
+                            Some(x) => format!("{} USD/km", n(x)),
+                            None => format!("{} USD per flight", n(r.cost_per_flight_usd)),
+                        }
+                    )
+                })
+                .collect();
+            let mut s = format!(
+                "Order {} with {} initial spares per pack type: the smallest with {} is {}; \
+                 its fleet costs least (P = {:.3} over {} draws, seed {}).\n",
+                ans.policy,
+                ans.spares.spares,
+                spares_target(target, service),
+                rows.join(", "),
+                ans.spares.probability,
+                d.count,
+                d.seed
+            );
+            s.push('\n');
+            s.push_str(&output::table(&ans.policies)?);
+            Ok(s)
+        }
     }
 }
 
@@ -777,6 +898,8 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
         speed_max_kmh: hi,
         speed_step_kmh: step,
         batteries: a.batteries.clone(),
+        policies: policies(&a.policy)?,
+        spares: a.spares,
     };
     let o = ea_fleet::optimize(&spec, &opts)?;
     o.warnings.iter().cloned().for_each(output::warn);
@@ -789,10 +912,30 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
                 "speed_max_kmh": hi,
                 "speed_step_kmh": step,
                 "batteries": a.batteries,
-            }),
-            vec![
+                "policy": a.policy,
+            })
+            .as_object()
+            .cloned()
+            .map(|mut m| {
+                // the spares range asked, only when asked (never a null)
+                if let Some((lo, hi, st)) = a.spares {
+                    m.insert("spares".into(), serde_json::json!([lo, hi, st]));
+                }
+                Value::Object(m)
+            })
+            .unwrap_or_default(),
+            [
                 ("routes", output::to_value(&o.routes, "routes")?),
                 ("groups", output::to_value(&o.groups, "groups")?),
+            ]
+            .into_iter()
+            .chain(
+                o.spares
+                    .as_ref()
+                    .map(|sp| output::to_value(sp, "spares").map(|v| ("spares", v)))
+                    .transpose()?,
+            )
+            .chain([
                 (
                     "file_cost_per_km_usd",
                     output::to_value(&o.file_cost_per_km_usd, "file_cost_per_km_usd")?,
@@ -805,7 +948,8 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
                     "saving_usd_per_km",
                     output::to_value(&o.saving_usd_per_km, "saving_usd_per_km")?,
                 ),
-            ],
+            ])
+            .collect(),
         ),
         Format::Csv => output::csv(&o.routes),
         Format::Table => {
@@ -868,9 +1012,22 @@ fn optimize_words(o: &FleetOptimum) -> String {
             -pct
         )
     };
+    let pool = match &o.spares {
+        Some(sp) => format!(
+            "; order {} with {} initial spares per pack type{}",
+            sp.best_policy,
+            sp.best_spares,
+            if (sp.best_policy, sp.best_spares) == (sp.policy, sp.spares) {
+                " (as in the file)".to_string()
+            } else {
+                format!(" (file: {}, {})", sp.policy, sp.spares)
+            }
+        ),
+        None => String::new(),
+    };
     format!(
-        "Lowest fleet cost per km: fly {}; {}.\nCost per km {} USD instead of {} USD: {saving}, \
-         {} fleet simulations.\n",
+        "Lowest fleet cost per km: fly {}; {}{pool}.\nCost per km {} USD instead of {} USD: \
+         {saving}, {} fleet simulations.\n",
         routes.join(", "),
         groups.join(", "),
         n(o.best_cost_per_km_usd),

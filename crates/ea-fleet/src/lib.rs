@@ -21,7 +21,14 @@
 //! 3. Calendar fade: at the end of every day, a pack in service loses
 //!    `Q0·a·(√d_p − √(d_p − 1))`, `a` = the battery's `calendar_per_sqrt_day`, `d_p` = days it
 //!    has been in service including this one (the day it is installed counts as its day 1;
-//!    days the tail does not fly count). **Packs on the shelf do not age.**
+//!    days the tail does not fly count). On the shelf a pack ages by `[spares]
+//!    shelf_fade_per_year = s` (fraction of capacity per 365 days, default 0: **packs on the
+//!    shelf do not age**): a pack that went on the shelf on day `d_s` (day 1 for the initial
+//!    spares, its arrival day for an order) and is installed on day `d` enters service at SOH
+//!    `max(0, 1 − s·(d − d_s)/365)` (linear, the storage rating of a data sheet; its in-service
+//!    calendar clock starts at installation as above). The shelf is used first in, first out.
+//!    A pack that arrives for a grounded tail never waits. A shelf-aged pack below the retirement
+//!    limit retires unflown by rule 4 (its 0 flights in the pack rows, its own order by rule 5).
 //! 4. Before each flight, a pack whose SOH is below the battery's `eol_soh`, or which would need
 //!    more than `dod_max` for this flight, retires (`end_reason` `eol` or `dod-limit`). The tail
 //!    takes a spare at once if the shelf has one; otherwise it is grounded, and its flights are
@@ -43,6 +50,15 @@
 //!    there, at full residual value). Arriving packs go first to grounded tails of that type,
 //!    first come first served (by day, then tail order), then to the shelf. Without
 //!    `[spares]` a new pack is there the moment it is needed.
+//!    `[spares] max_orders_per_year = N` (optional, per pack type): at most `N` orders are
+//!    placed in each 365-day year (the day-1 purchases and a later group's first packs are not
+//!    orders); an order beyond it waits, oldest first, and is placed on the first day of the
+//!    next year with room (arriving `lead_time_days` later, to a grounded tail before the
+//!    shelf even without a lead time), and it is booked and paid in the year it is placed. An
+//!    order still waiting at the end is neither bought nor counted in the residual value; a
+//!    binding cap warns ([`warnings::orders_capped`]). A cap that never binds changes nothing,
+//!    and a cap never lowers the flights lost of a fleet without pack-to-pack variation (both
+//!    tested).
 //! 6. Money: packs bought = initial packs (one per tail, bought the day its group enters
 //!    service: `[[group]] in_service_from_year`, default year 1) + initial spares (per pack
 //!    type, day 1) + orders placed in the horizon. Pack price = the battery type's `pack_usd`,
@@ -52,8 +68,9 @@
 //!    hourly + flights lost × `lost_flight_usd` (default 0: the cost of today, bit for bit).
 //!    Spares are capital: bought when ordered, credited at the end. Residual value at the end
 //!    (by SOH, linear): for each pack in service, price × max(0, (SOH − eol)/(1 − eol)) (a new
-//!    pack is worth its price, one at the end of its life nothing), plus packs on the shelf or
-//!    on order at full price. Cost per flight = (cost − residual) / flights flown, cost per
+//!    pack is worth its price, one at the end of its life nothing), plus packs on order at full
+//!    price and packs on the shelf by the same rule at their shelf-aged SOH at the end (rule 3;
+//!    full price without shelf fade). Cost per flight = (cost − residual) / flights flown, cost per
 //!    flight-hour = (cost − residual) / flight hours: always reported.
 //!    Cost per km = (cost − residual) / km flown, reported only when the fleet flies a
 //!    distance: a fleet whose routes are all power segments without a cruise distance flies
@@ -99,9 +116,12 @@ pub mod spec;
 pub mod warnings;
 pub mod work;
 
-pub use optimize::{FleetOptimum, GroupChoice, OptimizeOptions, RouteChoice, optimize};
+pub use optimize::{
+    FleetOptimum, GroupChoice, OptimizeOptions, RouteChoice, SparesChoice, optimize,
+};
 pub use report::FleetReport;
 pub use spec::FleetSpec;
+pub use spec::Policy;
 
 use ea_model::ModelError;
 pub use ea_sweep::ErrorKind;

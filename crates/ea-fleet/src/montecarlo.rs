@@ -179,7 +179,9 @@ pub struct SparesAnswer {
     pub spares: u32,
     /// P(no flight lost) with that many.
     pub probability: f64,
-    /// P(no flight lost) with one fewer (`None` at 0 spares).
+    /// P(no flight lost) with one fewer; `None` (no JSON key) at 0 spares: there is no count
+    /// below 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub probability_one_fewer: Option<f64>,
     /// Monte Carlo runs made (each of the full draw count).
     pub evaluations: u32,
@@ -275,6 +277,131 @@ pub fn spares_for_service(
         }
     }
     smallest_spares(spec, confidence, draws, progress, Some(service))
+}
+
+/// One procurement policy's answer in [`spares_by_policy`]: its smallest spares and what its
+/// nominal fleet (the file's seed) costs with them.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PolicySpares {
+    /// `on-retirement` or `forecast`.
+    pub policy: &'static str,
+    /// Its smallest initial spares per pack type reaching the target.
+    pub spares: u32,
+    /// The probability reached with them.
+    pub probability: f64,
+    /// Monte Carlo runs made for it.
+    pub evaluations: u32,
+    /// Its nominal fleet's cost per km with those spares, USD/km (`None`, no key: 0 km).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost_per_km_usd: Option<f64>,
+    /// ... per flight, USD.
+    pub cost_per_flight_usd: f64,
+    /// ... packs bought.
+    pub packs_bought: u64,
+}
+
+/// What [`spares_by_policy`] returns.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PolicyChoice {
+    /// The policy chosen: the one whose nominal fleet, with its own smallest spares, costs
+    /// least per km (per flight for a fleet that flies 0 km); ties: fewer spares, then the
+    /// order asked.
+    pub policy: &'static str,
+    /// Its answer.
+    pub spares: SparesAnswer,
+    /// Every policy asked, in the order asked.
+    pub policies: Vec<PolicySpares>,
+    /// A tie between policies (not a ranking), when there is one.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+}
+
+/// For each of `policies`, the smallest `[spares] initial` reaching the target — P(no flight
+/// lost) ≥ `target` ([`spares_for`]) or, with `service`, flights flown ≥ `service` of the
+/// scheduled on at least `target` of the draws ([`spares_for_service`]) — on the same draws,
+/// and the policy whose nominal fleet then costs least ([`PolicyChoice::policy`]). A policy
+/// set on the file keeps its `margin_days` for `forecast` (0 for `on-retirement`, which has
+/// none).
+///
+/// # Errors
+/// No policy given, and as [`spares_for`] / [`spares_for_service`] for each policy.
+pub fn spares_by_policy(
+    spec: &FleetSpec,
+    policies: &[crate::Policy],
+    target: f64,
+    service: Option<f64>,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<PolicyChoice, Error> {
+    use crate::Policy;
+    if policies.is_empty() {
+        return Err(Error::Invalid {
+            field: "policy".into(),
+            message: "no policy given: expected on-retirement, forecast or both".into(),
+        });
+    }
+    let mut rows = Vec::new();
+    let mut answers = Vec::new();
+    for &p in policies {
+        if rows.iter().any(|r: &PolicySpares| r.policy == p.name()) {
+            continue;
+        }
+        let mut s = spec.clone();
+        if let Some(sp) = s.spares.as_mut() {
+            sp.policy = p;
+            if p == Policy::OnRetirement {
+                sp.margin_days = 0;
+            }
+        }
+        let a = match service {
+            Some(f) => spares_for_service(&s, f, target, draws, progress)?,
+            None => spares_for(&s, target, draws, progress)?,
+        };
+        if let Some(sp) = s.spares.as_mut() {
+            sp.initial = a.spares;
+        }
+        let nominal = crate::simulate(&s)?.summary;
+        rows.push(PolicySpares {
+            policy: p.name(),
+            spares: a.spares,
+            probability: a.probability,
+            evaluations: a.evaluations,
+            cost_per_km_usd: nominal.cost_per_km_usd,
+            cost_per_flight_usd: nominal.cost_per_flight_usd,
+            packs_bought: nominal.packs_bought,
+        });
+        answers.push(a);
+    }
+    let cost = |r: &PolicySpares| r.cost_per_km_usd.unwrap_or(r.cost_per_flight_usd);
+    let best = (0..rows.len())
+        .min_by(|&a, &b| {
+            cost(&rows[a])
+                .total_cmp(&cost(&rows[b]))
+                .then(rows[a].spares.cmp(&rows[b].spares))
+                .then(a.cmp(&b))
+        })
+        .unwrap_or(0);
+    let tied: Vec<&str> = rows
+        .iter()
+        .enumerate()
+        .filter(|&(i, r)| i != best && cost(r) == cost(&rows[best]))
+        .map(|(_, r)| r.policy)
+        .collect();
+    let warnings = if tied.is_empty() {
+        Vec::new()
+    } else {
+        vec![crate::warnings::policies_tie(
+            rows[best].policy,
+            &tied,
+            cost(&rows[best]),
+        )]
+    };
+    Ok(PolicyChoice {
+        policy: rows[best].policy,
+        spares: answers.swap_remove(best),
+        policies: rows,
+        warnings,
+    })
 }
 
 /// The search of [`spares_for`] (`service` `None`: P(no flight lost) ≥ `target`) and of

@@ -13,12 +13,20 @@
 //! 1. coordinate search on the speed grid: for each route in turn, every grid speed is
 //!    simulated (in parallel) with the other routes at their present best, and the lowest cost
 //!    kept (ties keep the present speed); then, for each group, every candidate battery is
-//!    simulated at the present speeds. Passes repeat until nothing changes (at most
-//!    [`MAX_PASSES`]);
+//!    simulated at the present speeds; then, when asked ([`OptimizeOptions::policies`],
+//!    [`OptimizeOptions::spares`]), every candidate `[spares] policy` and every initial spares
+//!    count of the range, each with the rest at the present choice. Passes repeat until
+//!    nothing changes (at most [`MAX_PASSES`]);
 //! 2. argmin's Brent method refines each route's speed within one grid step either side of its
 //!    grid optimum, the other routes fixed; a refined speed is kept only when it is strictly
 //!    cheaper than the grid point (the cost is piecewise smooth: integer pack counts make it
 //!    jump, so Brent converges on the smooth piece it starts in).
+//!
+//! The policy and spares searched are discrete axes of the same objective: with `[cost]
+//! lost_flight_usd` a spare's capital trades against the flights it saves. The answer names the
+//! policy and the spares per pack type (every group of that type, [`GroupChoice`]); a spares
+//! count on an end of the range searched (its bottom only above 0) warns, and policies that
+//! cost the same as the one chosen warn as a tie, not a ranking.
 //!
 //! The answer lies in the range searched. The search starts from the file's speeds where they
 //! lie in the range and a new pack flies them, else (per route) from the flyable grid speed
@@ -49,7 +57,7 @@ use argmin::solver::brent::BrentOpt;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::spec::Overrides;
+use crate::spec::{Overrides, Policy};
 use crate::{Error, FleetSpec, sim};
 use ea_model::error::fmt_short as num;
 
@@ -70,6 +78,12 @@ pub struct OptimizeOptions {
     /// Candidate batteries (`[[fade]]` names) for every group; `["all"]` = every one; empty =
     /// keep the file's.
     pub batteries: Vec<String>,
+    /// Candidate procurement policies (`[spares] policy`) searched beside the speeds and
+    /// batteries; empty = keep the file's.
+    pub policies: Vec<Policy>,
+    /// Initial spares per pack type tried (`[spares] initial`), `(min, max, step)`; `None` =
+    /// keep the file's.
+    pub spares: Option<(u32, u32, u32)>,
 }
 
 impl Default for OptimizeOptions {
@@ -79,6 +93,8 @@ impl Default for OptimizeOptions {
             speed_max_kmh: 200.0,
             speed_step_kmh: 1.0,
             batteries: vec!["all".into()],
+            policies: Vec::new(),
+            spares: None,
         }
     }
 }
@@ -115,6 +131,30 @@ pub struct GroupChoice {
     pub battery: String,
     /// The best battery.
     pub best_battery: String,
+    /// With `[spares]`: the procurement policy of the answer (the file's unless searched).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub best_policy: Option<&'static str>,
+    /// With `[spares]`: the initial spares of the group's pack type in the answer (the file's
+    /// unless searched; a pack type's pool serves every group of that type).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub best_spares: Option<u32>,
+}
+
+/// The procurement policy and spares of the answer, when `[spares]` is searched.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SparesChoice {
+    /// The file's policy.
+    pub policy: &'static str,
+    /// The best policy (among those searched).
+    pub best_policy: &'static str,
+    /// The file's initial spares per pack type.
+    pub spares: u32,
+    /// The best initial spares per pack type (within the range searched).
+    pub best_spares: u32,
+    /// The policies searched (empty: the file's kept).
+    pub policies_searched: Vec<&'static str>,
+    /// The spares range searched, `[min, max, step]` (`None`: the file's kept).
+    pub spares_searched: Option<[u32; 3]>,
 }
 
 /// What [`optimize`] returns.
@@ -124,6 +164,10 @@ pub struct FleetOptimum {
     pub routes: Vec<RouteChoice>,
     /// One per group, in file order.
     pub groups: Vec<GroupChoice>,
+    /// The policy and spares of the answer when `policies` or `spares` are searched
+    /// ([`OptimizeOptions`]); `None` (no JSON key) otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spares: Option<SparesChoice>,
     /// Fleet cost per km as in the file, USD/km.
     pub file_cost_per_km_usd: f64,
     /// Fleet cost per km at the optimum, USD/km.
@@ -216,12 +260,16 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
     spec.validate()?;
     let grid = speed_grid(opts)?;
     let candidates = candidate_batteries(spec, &opts.batteries)?;
+    let pool = pool_axes(spec, opts)?;
     let file = file_overrides(spec);
     let flown = flown_routes(spec);
     // Refused up front when its fewest evaluations imply too much work (crate::work): the
     // file, one pass over every flown route's grid and every group's candidates.
-    let fewest =
-        1 + flown.iter().filter(|&&f| f).count() * grid.len() + spec.group.len() * candidates.len();
+    let fewest = 1
+        + flown.iter().filter(|&&f| f).count() * grid.len()
+        + spec.group.len() * candidates.len()
+        + pool.policies.len()
+        + pool.spares.len();
     let w = crate::work_estimate(spec)?;
     crate::work::check(
         w,
@@ -229,7 +277,8 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
         &format!("{fewest} fleet simulations, the fewest this search makes"),
     )?;
     let dods = spec.route_dods()?;
-    let start = start_speeds(spec, &file, &flown, &grid, &dods, opts)?;
+    let mut start = start_speeds(spec, &file, &flown, &grid, &dods, opts)?;
+    pool.start(spec, &mut start);
     let eval = Eval {
         spec,
         count: 0.into(),
@@ -247,17 +296,106 @@ pub fn optimize(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<FleetOptimum
         cur: start,
         best: start_cost,
     };
-    search.coordinates(&grid, &candidates)?;
+    search.coordinates(&grid, &candidates, &pool)?;
     // the grid optimum decides whether the answer is on a bound (refinement moves it off the
     // grid by less than a step)
     let on_grid = search.cur.speeds_kmh.clone();
     search.refine(opts)?;
-    let mut o = search.answer(file_cost)?;
+    let mut o = search.answer(file_cost, &pool)?;
     o.warnings.extend(search.refused(&candidates));
+    o.warnings.extend(search.pool_warnings(&pool)?);
     o.warnings.extend(bound_warnings(
         spec, &o, &on_grid, &flown, &grid, &dods, opts,
     ));
     Ok(o)
+}
+
+/// The `[spares]` axes searched: candidate policies and initial spares counts (both empty when
+/// not asked).
+struct PoolAxes {
+    policies: Vec<Policy>,
+    spares: Vec<u32>,
+    /// The spares range asked, `[min, max, step]`.
+    range: Option<[u32; 3]>,
+}
+
+/// The `[spares]` axes of `opts`, checked: they need a `[spares]` table and a grid of at most
+/// [`MAX_GRID`] counts of at most [`crate::montecarlo::MAX_SPARES`].
+fn pool_axes(spec: &FleetSpec, opts: &OptimizeOptions) -> Result<PoolAxes, Error> {
+    let mut policies = Vec::new();
+    for &p in &opts.policies {
+        if !policies.contains(&p) {
+            policies.push(p);
+        }
+    }
+    let asked = !policies.is_empty() || opts.spares.is_some();
+    if asked && spec.spares.is_none() {
+        return Err(Error::Invalid {
+            field: if policies.is_empty() {
+                "spares"
+            } else {
+                "policy"
+            }
+            .into(),
+            message: "the fleet file has no [spares] table: a procurement policy and spares \
+                      apply to a spares pool (add [spares] initial and lead_time_days)"
+                .into(),
+        });
+    }
+    let (spares, range) = match opts.spares {
+        None => (Vec::new(), None),
+        Some((lo, hi, step)) => {
+            let max = crate::montecarlo::MAX_SPARES;
+            if lo > hi || hi > max || step == 0 || (hi - lo) / step + 1 > MAX_GRID as u32 {
+                return Err(Error::Invalid {
+                    field: "spares".into(),
+                    message: format!(
+                        "{lo}..{hi}:{step} packs: expected MIN <= MAX <= {max}, a step >= 1 and \
+                         at most {MAX_GRID} counts"
+                    ),
+                });
+            }
+            (
+                (lo..=hi).step_by(step as usize).collect(),
+                Some([lo, hi, step]),
+            )
+        }
+    };
+    Ok(PoolAxes {
+        policies,
+        spares,
+        range,
+    })
+}
+
+impl PoolAxes {
+    fn asked(&self) -> bool {
+        !self.policies.is_empty() || !self.spares.is_empty()
+    }
+
+    /// The start of the search: the file's policy when it is a candidate (else the first), the
+    /// file's spares when they are on the grid (else the nearest count of it).
+    fn start(&self, spec: &FleetSpec, start: &mut Overrides) {
+        let Some(sp) = &spec.spares else {
+            return;
+        };
+        if let Some(&first) = self.policies.first() {
+            start.policy = Some(if self.policies.contains(&sp.policy) {
+                sp.policy
+            } else {
+                first
+            });
+        }
+        if !self.spares.is_empty() {
+            let n = self
+                .spares
+                .iter()
+                .copied()
+                .min_by_key(|&k| (k.abs_diff(sp.initial), k))
+                .unwrap_or(sp.initial);
+            start.spares_initial = Some(n);
+        }
+    }
 }
 
 /// Where the search starts: each flown route at its file speed when that lies in the range
@@ -454,6 +592,8 @@ fn file_overrides(spec: &FleetSpec) -> Overrides {
                 .map(|g| known.iter().position(|&n| n == g.battery).unwrap_or(0))
                 .collect()
         },
+        policy: None,
+        spares_initial: None,
     }
 }
 
@@ -484,7 +624,12 @@ struct Search<'a> {
 
 impl Search<'_> {
     /// Step 1 of the module docs: coordinate search on the grid and over the batteries.
-    fn coordinates(&mut self, grid: &[f64], candidates: &[usize]) -> Result<(), Error> {
+    fn coordinates(
+        &mut self,
+        grid: &[f64],
+        candidates: &[usize],
+        pool: &PoolAxes,
+    ) -> Result<(), Error> {
         let eval = self.eval;
         for _ in 0..MAX_PASSES {
             let mut changed = false;
@@ -525,11 +670,75 @@ impl Search<'_> {
                     }
                 }
             }
+            changed |= self.axis(&pool.policies, |ov, &p| ov.policy = Some(p))?;
+            changed |= self.axis(&pool.spares, |ov, &n| ov.spares_initial = Some(n))?;
             if !changed {
                 break;
             }
         }
         Ok(())
+    }
+
+    /// One discrete axis of the fleet (a policy, a spares count): every candidate `set` into
+    /// the present choice is simulated (in parallel), and the first strictly cheaper one kept
+    /// (ties keep the present). Whether the choice changed.
+    fn axis<T: Sync>(
+        &mut self,
+        candidates: &[T],
+        set: impl Fn(&mut Overrides, &T) + Sync,
+    ) -> Result<bool, Error> {
+        let eval = self.eval;
+        let costs: Vec<f64> = candidates
+            .par_iter()
+            .map(|x| {
+                let mut ov = self.cur.clone();
+                set(&mut ov, x);
+                eval.cost(&ov)
+            })
+            .collect::<Result<_, _>>()?;
+        let mut changed = false;
+        if let Some((k, &c)) = costs
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1).then(a.0.cmp(&b.0)))
+            && better(c, self.best)
+        {
+            set(&mut self.cur, &candidates[k]);
+            self.best = c;
+            changed = true;
+        }
+        Ok(changed)
+    }
+
+    /// The warnings of the `[spares]` axes: a spares count on an end of the range searched
+    /// (the bottom only when above 0), and policies that tie with the one chosen (a tie is not
+    /// a ranking).
+    fn pool_warnings(&self, pool: &PoolAxes) -> Result<Vec<String>, Error> {
+        use crate::warnings as w;
+        let mut out = Vec::new();
+        if let (Some([lo, hi, _]), Some(n)) = (pool.range, self.cur.spares_initial) {
+            if n == hi && hi > lo {
+                out.push(w::spares_on_range_bound(n, (lo, hi), true));
+            } else if n == lo && lo > 0 {
+                out.push(w::spares_on_range_bound(n, (lo, hi), false));
+            }
+        }
+        if pool.policies.len() > 1
+            && let Some(chosen) = self.cur.policy
+        {
+            let mut tied = Vec::new();
+            for &p in pool.policies.iter().filter(|&&p| p != chosen) {
+                let mut ov = self.cur.clone();
+                ov.policy = Some(p);
+                if !better(self.best, self.eval.cost(&ov)?) {
+                    tied.push(p.name());
+                }
+            }
+            if !tied.is_empty() {
+                out.push(w::policies_tie(chosen.name(), &tied, self.best));
+            }
+        }
+        Ok(out)
     }
 
     /// Step 2: Brent within one grid step of each route's grid optimum.
@@ -586,7 +795,7 @@ impl Search<'_> {
 
     /// The answer: per route the cost at its file speed (everything else at the optimum), per
     /// group the battery, and the chosen fleet's envelope warnings.
-    fn answer(&self, file_cost: f64) -> Result<FleetOptimum, Error> {
+    fn answer(&self, file_cost: f64, pool: &PoolAxes) -> Result<FleetOptimum, Error> {
         let (eval, cur, best) = (self.eval, &self.cur, self.best);
         let spec = eval.spec;
         let mut routes = Vec::with_capacity(spec.route.len());
@@ -614,6 +823,14 @@ impl Search<'_> {
                 best_cost_per_km_usd: best,
             });
         }
+        let best_policy = spec
+            .spares
+            .as_ref()
+            .map(|s| cur.policy.unwrap_or(s.policy).name());
+        let best_spares = spec
+            .spares
+            .as_ref()
+            .map(|s| cur.spares_initial.unwrap_or(s.initial));
         let groups = spec
             .group
             .iter()
@@ -622,8 +839,21 @@ impl Search<'_> {
                 group: gs.name.clone(),
                 battery: gs.battery.clone(),
                 best_battery: spec.battery_names()[cur.batteries[g]].to_string(),
+                best_policy,
+                best_spares,
             })
             .collect();
+        let spares = match (&spec.spares, pool.asked()) {
+            (Some(s), true) => Some(SparesChoice {
+                policy: s.policy.name(),
+                best_policy: best_policy.unwrap_or(s.policy.name()),
+                spares: s.initial,
+                best_spares: best_spares.unwrap_or(s.initial),
+                policies_searched: pool.policies.iter().map(|p| p.name()).collect(),
+                spares_searched: pool.range,
+            }),
+            _ => None,
+        };
         let evaluations = eval.count.load(std::sync::atomic::Ordering::Relaxed);
         // The chosen fleet once more, for its warnings (one simulation beside `evaluations`; not
         // counted among them). Blocks without an envelope have none: nothing to run.
@@ -637,6 +867,7 @@ impl Search<'_> {
         Ok(FleetOptimum {
             routes,
             groups,
+            spares,
             file_cost_per_km_usd: file_cost,
             best_cost_per_km_usd: best,
             saving_usd_per_km: file_cost - best,

@@ -88,7 +88,7 @@ pub struct YearRow {
     pub flights_lost: u64,
     /// Distance, km.
     pub distance_km: f64,
-    /// Packs installed after the first, this year (the installs).
+    /// Packs installed after the first, this year (the installs; the same as `installs`).
     pub replacements: u64,
     /// Packs ordered this year (year 1: one per tail and the initial spares of every pack type,
     /// bought at day 1; then the orders of the procurement policy).
@@ -115,6 +115,10 @@ pub struct YearRow {
     /// This year's cost discounted to day 1 at `[cost] discount_rate`, USD (day-1 purchases
     /// at t = 0, the rest at the end of the year); equal to `cost_usd` at rate 0.
     pub discounted_cost_usd: f64,
+    /// Packs installed after the first, this year (the name for `replacements`).
+    pub installs: u64,
+    /// Flights lost to stock-outs (the name for `flights_lost`).
+    pub lost_flights: u64,
 }
 
 /// One group over the whole horizon (`fleet simulate --table groups`). Its money: its own
@@ -200,6 +204,9 @@ pub struct PackRow {
     pub end_reason: &'static str,
     /// SOH when it retired, or at the end of the horizon.
     pub final_soh: f64,
+    /// Its SOH when it was installed: 1, or less for a spare that aged on the shelf
+    /// (`[spares] shelf_fade_per_year`, crate docs rule 3).
+    pub installed_soh: f64,
 }
 
 /// One tail.

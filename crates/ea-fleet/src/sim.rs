@@ -19,7 +19,8 @@
 //! - a group whose routes are all nominal-voltage fixed legs flies its packs in the vector
 //!   lanes of [`ea_model::lifetime::packs`]: one table of the nominal law's unit decrements
 //!   for all packs, [`PACK_LANES`] packs per vector pass;
-//! - any other group (voltage-aware legs, segment routes) steps one [`Life`] per tail,
+//! - any other group (voltage-aware legs, segment routes, and every group of a fleet whose
+//!   spares age on the shelf, since a lane's pack starts new) steps one [`Life`] per tail,
 //!   [`LANES`] tails interleaved flight by flight so that their dependent chains overlap.
 //!
 //! Both fly a pack with factor `f` as [`Life::step`] with a [`Factored`] cursor, so they agree
@@ -102,20 +103,6 @@ pub(crate) struct Keys {
     pub draw: u64,
 }
 
-/// Per-tail accumulators of the running year.
-#[derive(Debug, Clone, Copy, Default)]
-struct Acc {
-    flights: u64,
-    lost: u64,
-    replacements: u64,
-    retirements: u64,
-    /// Packs ordered for this tail (one per retirement, or ahead of one by forecast).
-    orders: u64,
-    duration_s: f64,
-    distance_m: f64,
-    energy_j: f64,
-}
-
 /// What the rules keep of a tail, beside its pack (which the store holds).
 #[derive(Debug, Clone, Default)]
 struct Meta {
@@ -127,7 +114,11 @@ struct Meta {
     pending: Option<(u32, u32)>,
     /// Grounded; flights are lost from `(day, slot)` on.
     grounded: Option<(u32, u32)>,
-    acc: Acc,
+    /// The fraction of its capacity the pack in service lost on the shelf before it was
+    /// installed (0 for a pack that never waited, and without shelf fade).
+    shelf_loss: f64,
+    /// The running year's totals of this tail (`orders_usd` is priced at the year's end).
+    acc: YearTotals,
     flights: u64,
     lost: u64,
     replacements: u64,
@@ -158,6 +149,8 @@ trait Pack {
     fn book(&mut self, g: &GroupPlan, m: &mut Meta);
     /// Replaces it by a fresh pack with `factor` on every α.
     fn renew(&mut self, g: &GroupPlan, factor: f64);
+    /// Takes the fraction `x` of its initial capacity off it (shelf fade before installation).
+    fn age(&mut self, x: f64);
 }
 
 fn end_reason(r: StopReason) -> &'static str {
@@ -168,10 +161,22 @@ fn end_reason(r: StopReason) -> &'static str {
     }
 }
 
-/// Installs a new pack on local tail `i` at `day`.
-fn install(g: &GroupPlan, keys: &Keys, i: usize, m: &mut Meta, pack: &mut impl Pack, day: u32) {
+/// Installs a new pack on local tail `i` at `day`, which lost the fraction `shelf_loss` of
+/// its capacity on the shelf (rule 3).
+fn install(
+    g: &GroupPlan,
+    keys: &Keys,
+    (i, day): (usize, u32),
+    m: &mut Meta,
+    pack: &mut impl Pack,
+    shelf_loss: f64,
+) {
     m.ordinal += 1;
     pack.renew(g, pack_factor(g, keys, i, m.ordinal));
+    if shelf_loss > 0.0 {
+        pack.age(shelf_loss);
+    }
+    m.shelf_loss = shelf_loss;
     m.installed = day;
     m.active = true;
     m.acc.replacements += 1;
@@ -193,9 +198,10 @@ fn stop(
     reason: StopReason,
 ) -> bool {
     m.active = false;
-    if reason == StopReason::Infeasible {
+    if reason == StopReason::Infeasible && m.shelf_loss == 0.0 {
         // Only a new pack can stop before its first flight, and every new pack flies its first
-        // flight (checked when the fleet was validated): the run fails.
+        // flight (checked when the fleet was validated): the run fails. A pack aged on the
+        // shelf may not: it retires unflown (`dod-limit`).
         m.fault = true;
         return false;
     }
@@ -209,6 +215,7 @@ fn stop(
         flights: pack.cycles(),
         end_reason: end_reason(reason),
         final_soh: pack.soh(),
+        installed_soh: 1.0 - m.shelf_loss,
     });
     if m.packs.len() >= ctx.max_packs_per_tail {
         m.runaway = true;
@@ -216,7 +223,7 @@ fn stop(
     }
     if ctx.instant {
         m.acc.orders += 1;
-        install(g, &ctx.keys, i, m, pack, day);
+        install(g, &ctx.keys, (i, day), m, pack, 0.0);
         true
     } else {
         m.pending = Some((day, slot));
@@ -371,6 +378,11 @@ impl Pack for LanePack<'_> {
     }
     fn renew(&mut self, _g: &GroupPlan, factor: f64) {
         self.chunk.install(self.lane, factor);
+    }
+    fn age(&mut self, _x: f64) {
+        // Never called: a fleet whose spares age on the shelf flies its packs in the Life store
+        // (`nominal_legs`), since a lane's pack starts new.
+        debug_assert!(false, "a vector lane cannot install a shelf-aged pack");
     }
 }
 
@@ -626,6 +638,9 @@ impl<L: FadeLaw> Pack for LifePack<'_, L> {
         self.t.dp = 0;
         self.t.snap = Snap::default();
     }
+    fn age(&mut self, x: f64) {
+        self.t.life.lose_fraction(x);
+    }
 }
 
 impl<L: FadeLaw + Send + Sync> LifeStore<L>
@@ -829,9 +844,16 @@ trait Engine: Send {
     fn enter(&mut self, day: u32, ctx: &Ctx);
     fn fly_block(&mut self, b0: u32, b1: u32, ctx: &Ctx);
     fn take_pending(&mut self, out: &mut Vec<(u32, usize, u32)>);
-    /// Installs a new pack on local tail `i` at `(day, slot)` (ending a grounding) and flies it
-    /// to the end of `b1`; returns its next retirement.
-    fn resume(&mut self, i: usize, day: u32, slot: u32, b1: u32, ctx: &Ctx) -> Option<(u32, u32)>;
+    /// Installs a new pack, which lost the fraction `shelf_loss` of its capacity on the shelf,
+    /// on local tail `i` at `(day, slot)` (ending a grounding) and flies it to the end of `b1`;
+    /// returns its next retirement.
+    fn resume(
+        &mut self,
+        at: (usize, u32, u32),
+        shelf_loss: f64,
+        b1: u32,
+        ctx: &Ctx,
+    ) -> Option<(u32, u32)>;
     fn ground(&mut self, i: usize, day: u32, slot: u32);
     /// One more pack ordered for local tail `i`.
     fn count_order(&mut self, i: usize);
@@ -867,13 +889,15 @@ struct Finished {
     per_leg: Vec<u64>,
 }
 
-/// Year totals across tails, summed in tail order.
+/// Year totals: of one tail as the year runs (its `orders_usd` priced at the year's end), and
+/// across tails, summed in tail order.
 #[derive(Debug, Clone, Copy, Default)]
 struct YearTotals {
     flights: u64,
     lost: u64,
     replacements: u64,
     retirements: u64,
+    /// Packs ordered (one per retirement, or ahead of one by forecast).
     orders: u64,
     duration_s: f64,
     distance_m: f64,
@@ -931,7 +955,13 @@ impl<S: Store> Engine for GroupSim<'_, S> {
         }
     }
 
-    fn resume(&mut self, i: usize, day: u32, slot: u32, b1: u32, ctx: &Ctx) -> Option<(u32, u32)> {
+    fn resume(
+        &mut self,
+        (i, day, slot): (usize, u32, u32),
+        shelf_loss: f64,
+        b1: u32,
+        ctx: &Ctx,
+    ) -> Option<(u32, u32)> {
         let g = self.g;
         let m = &mut self.metas[i];
         m.pending = None;
@@ -940,7 +970,14 @@ impl<S: Store> Engine for GroupSim<'_, S> {
             m.acc.lost += l;
             m.lost += l;
         }
-        install(g, &ctx.keys, i, m, &mut self.store.pack(i), day);
+        install(
+            g,
+            &ctx.keys,
+            (i, day),
+            m,
+            &mut self.store.pack(i),
+            shelf_loss,
+        );
         if self.store.defer(i, (day, slot), b1) {
             return None;
         }
@@ -962,7 +999,8 @@ impl<S: Store> Engine for GroupSim<'_, S> {
         for (i, m) in self.metas.iter().enumerate().filter(|(_, m)| m.active) {
             let soh = self.store.soh(i);
             let days_in = f64::from(b1 + 1 - m.installed);
-            let loss = 1.0 - soh;
+            // its loss in service (not what it lost on the shelf before)
+            let loss = (1.0 - m.shelf_loss) - soh;
             if loss > 0.0 && (soh - g.soh_limit) * days_in / loss <= f64::from(window) {
                 out.push(i);
             }
@@ -994,18 +1032,8 @@ impl<S: Store> Engine for GroupSim<'_, S> {
                 m.lost += l;
                 m.grounded = Some((day_end + 1, 0));
             }
-            let a = std::mem::take(&mut m.acc);
-            let t = YearTotals {
-                flights: a.flights,
-                lost: a.lost,
-                replacements: a.replacements,
-                retirements: a.retirements,
-                orders: a.orders,
-                duration_s: a.duration_s,
-                distance_m: a.distance_m,
-                energy_j: a.energy_j,
-                orders_usd: a.orders as f64 * g.price_usd,
-            };
+            let mut t = std::mem::take(&mut m.acc);
+            t.orders_usd = t.orders as f64 * g.price_usd;
             y.add(&t);
             gy.add(&t);
         }
@@ -1058,6 +1086,7 @@ impl<S: Store> Engine for GroupSim<'_, S> {
                     flights: self.store.cycles(i),
                     end_reason: "in-service",
                     final_soh: soh,
+                    installed_soh: 1.0 - m.shelf_loss,
                 });
                 residual_frac += ((soh - eol) / (1.0 - eol)).max(0.0);
             }
@@ -1079,9 +1108,14 @@ impl<S: Store> Engine for GroupSim<'_, S> {
     }
 }
 
-/// The nominal fixed legs of `g`, when every route it flies is one and its packs' longest
-/// possible life fits the unit table.
-fn nominal_legs(g: &GroupPlan, days: u32) -> Option<Vec<NominalLeg>> {
+/// The nominal fixed legs of `g`, when every route it flies is one, its packs' longest
+/// possible life fits the unit table and they start new (no shelf fade: a lane's pack starts
+/// at SOH 1).
+fn nominal_legs(g: &GroupPlan, plan: &Plan) -> Option<Vec<NominalLeg>> {
+    let days = plan.days;
+    if plan.shelf_fade_per_year > 0.0 {
+        return None;
+    }
     let flying = (1..=days).filter(|&d| flies(g.days_per_week, d)).count();
     if flying.saturating_mul(g.slots.len()) > MAX_LANE_FLIGHTS {
         return None;
@@ -1096,16 +1130,17 @@ fn nominal_legs(g: &GroupPlan, days: u32) -> Option<Vec<NominalLeg>> {
 }
 
 /// Whether group `g` flies its packs in the vector lanes (else in the [`Life`] store).
-pub(crate) fn flies_in_lanes(g: &GroupPlan, days: u32) -> bool {
-    nominal_legs(g, days).is_some()
+pub(crate) fn flies_in_lanes(g: &GroupPlan, plan: &Plan) -> bool {
+    nominal_legs(g, plan).is_some()
 }
 
 /// The engine of group `g`: vector lanes for nominal fixed legs, [`Life`]s otherwise (or
 /// always, with `lives`).
-fn engine<'p>(g: &'p GroupPlan, keys: &Keys, days: u32, lives: bool) -> Box<dyn Engine + 'p> {
+fn engine<'p>(g: &'p GroupPlan, plan: &Plan, lives: bool) -> Box<dyn Engine + 'p> {
+    let (keys, days) = (&plan.keys, plan.days);
     with_law!(
         g.fade,
-        |law| match nominal_legs(g, days).filter(|_| !lives) {
+        |law| match nominal_legs(g, plan).filter(|_| !lives) {
             Some(legs) => Box::new(GroupSim::new(
                 g,
                 LaneStore::new(g, &legs, law.cursor(), keys, days)
@@ -1158,16 +1193,16 @@ pub(crate) fn run_capped(
         instant: plan.spares.is_none(),
         max_packs_per_tail: (max_packs / plan.tails.max(1)).max(1),
     };
-    let mut engines: Vec<Box<dyn Engine>> = plan
-        .groups
-        .iter()
-        .map(|g| engine(g, &plan.keys, days, lives))
-        .collect();
+    let mut engines: Vec<Box<dyn Engine>> =
+        plan.groups.iter().map(|g| engine(g, plan, lives)).collect();
     let mut pool = Pool::new(plan);
     let mut book = Book::new(plan);
     let mut b0 = 1u32;
     while b0 <= days {
         let b1 = (b0 + BLOCK_DAYS - 1).min(days);
+        if !ctx.instant && b0 > 1 && (b0 - 1).is_multiple_of(365) {
+            pool.new_year(&mut engines, b0);
+        }
         for (g, e) in plan.groups.iter().zip(engines.iter_mut()) {
             // a year starts a block (365 = 5 blocks): a group enters at a block's start
             if g.start_day > 1 && g.start_day == b0 {
@@ -1222,10 +1257,12 @@ fn group_of(plan: &Plan, gt: usize) -> (usize, usize) {
     (gi, gt - plan.groups[gi].first_tail)
 }
 
-/// The spares pool of every pack type (rule 5): the shelf, the orders on their way and the
-/// tails grounded waiting for a pack.
+/// The spares pool of every pack type (rule 5): the shelf, the orders on their way, the orders
+/// waiting for next year's cap and the tails grounded waiting for a pack.
 struct Pool {
-    shelf: Vec<u64>,
+    /// Per pack type: the day each pack on the shelf went there (day 1 for the initial spares),
+    /// oldest first; a tail takes the oldest (first in, first out).
+    shelf: Vec<VecDeque<u32>>,
     /// `(arrival day, pack type)` in order of arrival.
     arrivals: VecDeque<(u32, usize)>,
     /// Grounded fleet tails per pack type, first come first served.
@@ -1238,6 +1275,16 @@ struct Pool {
     delivered: u64,
     /// Per fleet tail: its pack in service has its replacement on order already (forecast).
     ahead: Vec<bool>,
+    /// `[spares] shelf_fade_per_year`.
+    shelf_fade: f64,
+    /// `[spares] max_orders_per_year`.
+    cap: Option<u32>,
+    /// Orders placed this year, per pack type.
+    placed: Vec<u32>,
+    /// Per pack type, the orders beyond this year's cap, oldest first: `(group, local tail)`.
+    backlog: Vec<VecDeque<(usize, usize)>>,
+    /// Orders that had to wait for a later year.
+    held_back: u64,
 }
 
 impl Pool {
@@ -1245,7 +1292,7 @@ impl Pool {
         let ntypes = plan.types.len();
         let (initial, lead) = plan.spares.unwrap_or((0, 0));
         Self {
-            shelf: vec![u64::from(initial); ntypes],
+            shelf: vec![std::iter::repeat_n(1, initial as usize).collect(); ntypes],
             arrivals: VecDeque::new(),
             grounded: vec![VecDeque::new(); ntypes],
             lead,
@@ -1253,7 +1300,39 @@ impl Pool {
             ordered: 0,
             delivered: 0,
             ahead: vec![false; plan.tails],
+            shelf_fade: plan.shelf_fade_per_year,
+            cap: plan.max_orders_per_year,
+            placed: vec![0; ntypes],
+            backlog: vec![VecDeque::new(); ntypes],
+            held_back: 0,
         }
+    }
+
+    /// The fraction of its capacity a pack that went on the shelf on day `since` has lost by
+    /// the start of day `day` (rule 3), at most 1.
+    fn shelf_loss(&self, since: u32, day: u32) -> f64 {
+        if self.shelf_fade == 0.0 {
+            0.0
+        } else {
+            (self.shelf_fade * f64::from(day - since) / 365.0).min(1.0)
+        }
+    }
+
+    /// The value at the start of day `day` of the packs of type `ty` on the shelf, USD: each
+    /// at `price·max(0, (SOH − eol)/(1 − eol))` of its shelf-aged SOH (its price without shelf
+    /// fade).
+    fn shelf_value(&self, plan: &Plan, ty: usize, day: u32) -> f64 {
+        let t = &plan.types[ty];
+        if self.shelf_fade == 0.0 {
+            return self.shelf[ty].len() as f64 * t.price_usd;
+        }
+        self.shelf[ty]
+            .iter()
+            .map(|&since| {
+                let soh = 1.0 - self.shelf_loss(since, day);
+                t.price_usd * ((soh - t.eol_soh) / (1.0 - t.eol_soh)).max(0.0)
+            })
+            .sum()
     }
 
     /// The block's pool events in `(day, arrival before retirement, tail)` order (module docs),
@@ -1285,11 +1364,11 @@ impl Pool {
                 self.delivered += 1;
                 if let Some(gt) = self.grounded[ty].pop_front() {
                     let (gi, i) = group_of(plan, gt);
-                    if let Some((d, s)) = engines[gi].resume(i, day, 0, b1, ctx) {
+                    if let Some((d, s)) = engines[gi].resume((i, day, 0), 0.0, b1, ctx) {
                         heap.push(Reverse((d, gt, s)));
                     }
                 } else {
-                    self.shelf[ty] += 1;
+                    self.shelf[ty].push_back(day);
                 }
             } else if let Some(Reverse((d, gt, s))) = heap.pop() {
                 let (gi, i) = group_of(plan, gt);
@@ -1298,12 +1377,11 @@ impl Pool {
                     // its replacement was ordered ahead (forecast): on its way or here
                     self.ahead[gt] = false;
                 } else {
-                    self.order(ty, d);
-                    engines[gi].count_order(i);
+                    self.order(&mut *engines[gi], i, (gi, ty), d);
                 }
-                if self.shelf[ty] > 0 {
-                    self.shelf[ty] -= 1;
-                    if let Some((d2, s2)) = engines[gi].resume(i, d, s, b1, ctx) {
+                if let Some(since) = self.shelf[ty].pop_front() {
+                    let loss = self.shelf_loss(since, d);
+                    if let Some((d2, s2)) = engines[gi].resume((i, d, s), loss, b1, ctx) {
                         heap.push(Reverse((d2, gt, s2)));
                     }
                 } else {
@@ -1322,16 +1400,49 @@ impl Pool {
         Ok(())
     }
 
-    /// One pack of type `ty` ordered on day `d`: on the shelf at once without a lead time, else
-    /// on its way.
-    fn order(&mut self, ty: usize, d: u32) {
+    /// One pack of type `ty` ordered on day `d` for local tail `i` of group `gi` (whose engine
+    /// is `e`): placed (on the shelf at once without a lead time, else on its way), or, beyond
+    /// this year's cap, waiting for the next year.
+    fn order(&mut self, e: &mut dyn Engine, i: usize, (gi, ty): (usize, usize), d: u32) {
+        if self.cap.is_some_and(|cap| self.placed[ty] >= cap) {
+            self.backlog[ty].push_back((gi, i));
+            self.held_back += 1;
+            return;
+        }
+        self.placed[ty] += 1;
         self.ordered += 1;
+        e.count_order(i);
         if self.lead == 0 {
             self.delivered += 1;
-            self.shelf[ty] += 1;
+            self.shelf[ty].push_back(d);
         } else {
             self.arrivals.push_back((d + self.lead, ty));
         }
+    }
+
+    /// A new year starts on day `day`: the cap counts from 0, and the orders waiting for it are
+    /// placed (oldest first, up to the cap), arriving `lead_time_days` later (a waiting tail
+    /// gets one then, before the shelf, even without a lead time).
+    fn new_year(&mut self, engines: &mut [Box<dyn Engine + '_>], day: u32) {
+        self.placed.fill(0);
+        let Some(cap) = self.cap else {
+            return;
+        };
+        for ty in 0..self.backlog.len() {
+            while self.placed[ty] < cap
+                && let Some((gi, i)) = self.backlog[ty].pop_front()
+            {
+                self.placed[ty] += 1;
+                self.ordered += 1;
+                engines[gi].count_order(i);
+                self.arrivals.push_back((day + self.lead, ty));
+            }
+        }
+    }
+
+    /// Orders still waiting for a later year's cap at the end.
+    fn waiting(&self) -> u64 {
+        self.backlog.iter().map(|b| b.len() as u64).sum()
     }
 
     /// The forecast policy at the end of day `b1` (crate docs, rule 5): every pack in service
@@ -1354,21 +1465,20 @@ impl Pool {
                 let gt = g.first_tail + i;
                 if !self.ahead[gt] {
                     self.ahead[gt] = true;
-                    self.order(g.pack_type, b1);
-                    e.count_order(i);
+                    self.order(&mut **e, i, (gi, g.pack_type), b1);
                 }
             }
         }
     }
 
-    /// Adds the value of the packs on order, then of those on the shelf, at full price to
-    /// `residual`, USD.
+    /// Adds the value of the packs on order at full price, then of those on the shelf by their
+    /// SOH at the end of the horizon ([`Pool::shelf_value`]) to `residual`, USD.
     fn add_value(&self, plan: &Plan, residual: &mut f64) {
         for &(_, ty) in &self.arrivals {
             *residual += plan.types[ty].price_usd;
         }
-        for (ty, &n) in self.shelf.iter().enumerate() {
-            *residual += n as f64 * plan.types[ty].price_usd;
+        for ty in 0..self.shelf.len() {
+            *residual += self.shelf_value(plan, ty, plan.days + 1);
         }
     }
 }
@@ -1436,7 +1546,7 @@ impl Book {
             self.shelf_samples.push(ShelfSample {
                 pack_type: t.name.clone(),
                 day: b1,
-                packs: pool.shelf[ty],
+                packs: pool.shelf[ty].len() as u64,
             });
         }
     }
@@ -1524,6 +1634,8 @@ impl Book {
             lost_usd,
             cost_usd,
             discounted_cost_usd: discounted,
+            installs: y.replacements,
+            lost_flights: y.lost,
         });
         self.tot.add(&y);
     }
@@ -1655,6 +1767,13 @@ fn report(
             &leg_samples,
         ))
         .collect();
+    if pool.held_back > 0 {
+        warnings.push(crate::warnings::orders_capped(
+            plan.max_orders_per_year.unwrap_or(0),
+            pool.held_back,
+            pool.waiting(),
+        ));
+    }
     if summary.mean_pack_flights.is_none() {
         warnings.push(crate::warnings::no_retirement(plan.days));
     }
@@ -1707,8 +1826,8 @@ fn group_and_route_rows(
     for &(_, ty) in &pool.arrivals {
         pool_value[ty] += plan.types[ty].price_usd;
     }
-    for (ty, &n) in pool.shelf.iter().enumerate() {
-        pool_value[ty] += n as f64 * plan.types[ty].price_usd;
+    for (ty, v) in pool_value.iter_mut().enumerate() {
+        *v += pool.shelf_value(plan, ty, plan.days + 1);
     }
     let ratio = |a: f64, b: f64| (b > 0.0).then(|| a / b);
     let mut groups = Vec::with_capacity(plan.groups.len());

@@ -8,7 +8,8 @@
 //! Limits (refused beyond): the file ≤ [`MAX_FLEET_BYTES`] and a regular file, `years` ≤ [`MAX_YEARS`], total tails ≤ [`MAX_TAILS`], flights per
 //! tail and day ≤ [`MAX_FLIGHTS_PER_DAY`], scheduled flights in the horizon ≤
 //! [`MAX_SCHEDULED_FLIGHTS`], `lead_time_days` ≤ 365·`years`, `alpha_spread` ≤
-//! [`MAX_ALPHA_SPREAD`], initial spares ≤ [`MAX_TAILS`], group and route names ≤
+//! [`MAX_ALPHA_SPREAD`], initial spares ≤ [`MAX_TAILS`], `[spares] shelf_fade_per_year` ≤
+//! [`MAX_SHELF_FADE_PER_YEAR`] per year, `max_orders_per_year` ≥ 1, group and route names ≤
 //! [`MAX_NAME_CHARS`] characters without control characters, `calendar_per_sqrt_day` ≤
 //! [`MAX_CALENDAR_PER_SQRT_DAY`], and every `[cost]` value in a stated range:
 //!
@@ -81,6 +82,11 @@ pub const MIN_CHARGE_EFFICIENCY: f64 = 0.1;
 pub const MAX_CALENDAR_PER_SQRT_DAY: f64 = 0.05;
 /// Largest σ of the log-normal pack-to-pack factor.
 pub const MAX_ALPHA_SPREAD: f64 = 2.0;
+/// Highest `[spares] shelf_fade_per_year`, fraction per 365 days: lithium-ion cells stored at
+/// room temperature and mid state of charge lose about 1–4 % a year (Keil et al., "Calendar
+/// aging of lithium-ion batteries", J. Electrochem. Soc. 163 (2016) A1872); at 50 % a year a
+/// pack is spent within the usual 20 % end of life in under six months.
+pub const MAX_SHELF_FADE_PER_YEAR: f64 = 0.5;
 
 /// `[fleet]`: the horizon and the DOD policy of every flight.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -276,6 +282,16 @@ pub struct SparesSpec {
     /// With `policy = "forecast"`: days added to the lead time, 0 … 365·years (default 0).
     #[serde(default, skip_serializing_if = "is_zero_u32")]
     pub margin_days: u32,
+    /// Calendar fade of a spare pack on the shelf, fraction of its capacity lost per 365 days
+    /// of storage, 0 … [`MAX_SHELF_FADE_PER_YEAR`] (default 0: packs on the shelf do not age).
+    /// A pack that waited `t` days enters service at SOH `max(0, 1 − shelf_fade_per_year ·
+    /// t/365)` ([crate docs](crate), rule 3).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub shelf_fade_per_year: f64,
+    /// Most orders placed per 365-day year for each pack type, at least 1 (default: no cap);
+    /// orders beyond it wait for the next year ([crate docs](crate), rule 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_orders_per_year: Option<u32>,
 }
 
 /// The procurement policy of `[spares]`.
@@ -293,6 +309,32 @@ pub enum Policy {
 impl Policy {
     fn is_default(&self) -> bool {
         *self == Policy::OnRetirement
+    }
+
+    /// Its name in the fleet file: `on-retirement` or `forecast`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Policy::OnRetirement => "on-retirement",
+            Policy::Forecast => "forecast",
+        }
+    }
+
+    /// The policy named `name` (`on-retirement` or `forecast`).
+    ///
+    /// # Errors
+    /// Any other name, as `invalid policy: …` naming the two.
+    pub fn from_name(name: &str) -> Result<Self, Error> {
+        match name.trim() {
+            "on-retirement" => Ok(Policy::OnRetirement),
+            "forecast" => Ok(Policy::Forecast),
+            other => Err(Error::Invalid {
+                field: "policy".into(),
+                message: format!(
+                    "\"{}\": expected on-retirement or forecast",
+                    ea_io::clip(other)
+                ),
+            }),
+        }
     }
 }
 
@@ -436,6 +478,8 @@ pub(crate) struct PackType {
     /// `<battery> <capacity> Ah`.
     pub name: String,
     pub price_usd: f64,
+    /// Its battery's `eol_soh` (the residual value of a shelf-aged pack).
+    pub eol_soh: f64,
 }
 
 /// A validated fleet, ready to simulate.
@@ -451,6 +495,10 @@ pub(crate) struct Plan {
     pub spares: Option<(u32, u32)>,
     /// `policy = "forecast"`: its margin, days.
     pub forecast_margin: Option<u32>,
+    /// `[spares] shelf_fade_per_year` (0 without `[spares]`).
+    pub shelf_fade_per_year: f64,
+    /// `[spares] max_orders_per_year`.
+    pub max_orders_per_year: Option<u32>,
     pub cost: CostSpec,
     pub tails: usize,
     /// The validated `[[fade]]` blocks in file order (names and validity envelopes).
@@ -475,13 +523,18 @@ impl Plan {
     }
 }
 
-/// What an optimiser changes: a speed per route and a battery per group.
+/// What an optimiser changes: a speed per route, a battery per group and, with `[spares]`,
+/// the procurement policy and the initial spares.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Overrides {
     pub speeds_kmh: Vec<f64>,
     /// The battery of each group: an index into [`FleetSpec::battery_names`] (the
     /// `[[battery_type]]` entries, then the `[[fade]]` entries).
     pub batteries: Vec<usize>,
+    /// `[spares] policy` (`None`: the file's).
+    pub policy: Option<Policy>,
+    /// `[spares] initial` (`None`: the file's).
+    pub spares_initial: Option<u32>,
 }
 
 /// The mission of one route flown by packs of `battery`: the fixed leg of `--mission uam`
@@ -802,7 +855,9 @@ impl FleetSpec {
         }
         self.check_cost()?;
         self.check_products()?;
-        let spares = self.check_spares(frame.days)?;
+        let spares = self
+            .check_spares(frame.days)?
+            .map(|(n, lead)| (ov.and_then(|o| o.spares_initial).unwrap_or(n), lead));
         let mut tally = Tally::default();
         let mut groups = Vec::with_capacity(self.group.len());
         let mut warnings = Vec::new();
@@ -828,8 +883,10 @@ impl FleetSpec {
             forecast_margin: self
                 .spares
                 .as_ref()
-                .filter(|s| s.policy == Policy::Forecast)
+                .filter(|s| ov.and_then(|o| o.policy).unwrap_or(s.policy) == Policy::Forecast)
                 .map(|s| s.margin_days),
+            shelf_fade_per_year: self.spares.as_ref().map_or(0.0, |s| s.shelf_fade_per_year),
+            max_orders_per_year: self.spares.as_ref().and_then(|s| s.max_orders_per_year),
             cost: self.cost.clone(),
             tails: tally.tails as usize,
             fades: frame.base_sc.fades.clone(),
@@ -1189,6 +1246,22 @@ impl FleetSpec {
                      of a pack's forecast end of life)",
                     s.margin_days
                 ),
+            ));
+        }
+        let path = vec![K("spares"), K("shelf_fade_per_year")];
+        ea_model::error::in_range(
+            &path_str(&path),
+            s.shelf_fade_per_year,
+            "per year",
+            0.0,
+            MAX_SHELF_FADE_PER_YEAR,
+        )
+        .map_err(|e| model(path, e))?;
+        if s.max_orders_per_year == Some(0) {
+            return Err(key_err(
+                vec![K("spares"), K("max_orders_per_year")],
+                "= 0: expected at least 1 order a year per pack type (leave the key out for no \
+                 cap)",
             ));
         }
         if s.lead_time_days > days {
@@ -1778,6 +1851,7 @@ impl Tally {
             PackType {
                 name: format!("{name} {} Ah", fmt_num(battery.capacity_ah())),
                 price_usd: price,
+                eol_soh: battery.eol_soh(),
             },
         ));
         self.types.len() - 1

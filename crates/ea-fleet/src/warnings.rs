@@ -111,6 +111,43 @@ pub fn speed_on_dod_limit(route: &str, v: f64, beyond: f64, dod_max: f64) -> Str
     )
 }
 
+/// `[spares] max_orders_per_year = cap` held `held` orders back to a later year, `waiting` of
+/// them still unplaced at the end of the horizon (neither paid nor counted in the residual
+/// value).
+pub fn orders_capped(cap: u32, held: u64, waiting: u64) -> String {
+    format!(
+        "max_orders_per_year = {cap} held {held} order{} back to a later year{}: the cap binds \
+         (lost flights and the packs' timing are the capped plan's)",
+        if held == 1 { "" } else { "s" },
+        if waiting > 0 {
+            format!(", {waiting} still waiting at the end of the horizon (not bought)")
+        } else {
+            String::new()
+        }
+    )
+}
+
+/// `fleet optimize --spares`: the best initial spares `n` lie on an end of the range searched.
+pub fn spares_on_range_bound(n: u32, (lo, hi): (u32, u32), upper: bool) -> String {
+    format!(
+        "the best initial spares, {n} per pack type, is the {} of the range searched ({lo}..{hi}): \
+         {} spares may cost less (widen the spares range)",
+        if upper { "top" } else { "bottom" },
+        if upper { "more" } else { "fewer" },
+    )
+}
+
+/// `fleet optimize --policy`: the policies `tied` cost as little as the one chosen,
+/// `usd_per_km`: the choice is not a ranking.
+pub fn policies_tie(chosen: &str, tied: &[&str], usd_per_km: f64) -> String {
+    format!(
+        "procurement policy {chosen} ties with {} at {} USD/km: kept, but the search does not \
+         rank them (their fleets cost the same; the policy does not matter here)",
+        tied.join(", "),
+        num(usd_per_km)
+    )
+}
+
 /// `route "a" flies` or `routes "a", "b" fly`.
 pub(crate) fn routes_fly(names: &[&str]) -> String {
     let quoted: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();

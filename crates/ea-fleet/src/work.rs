@@ -53,7 +53,7 @@ pub(crate) fn of_plan(plan: &Plan) -> f64 {
             let flying = (1..=plan.days)
                 .filter(|&d| flies(g.days_per_week, d))
                 .count() as f64;
-            let lanes = crate::sim::flies_in_lanes(g, plan.days);
+            let lanes = crate::sim::flies_in_lanes(g, plan);
             let day: f64 = g
                 .slots
                 .iter()

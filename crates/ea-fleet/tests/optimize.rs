@@ -50,6 +50,7 @@ fn optimum_is_no_worse_than_any_grid_point_and_is_what_simulate_gives() {
         speed_max_kmh: 180.0,
         speed_step_kmh: 5.0,
         batteries: vec!["all".into()],
+        ..OptimizeOptions::default()
     };
     let o = optimize(&spec, &opts).unwrap();
     let r = &o.routes[0];
@@ -112,6 +113,7 @@ fn g2_answer_lies_in_the_range_searched_or_warns() {
         speed_max_kmh: 90.0,
         speed_step_kmh: 5.0,
         batteries: vec!["lin".into()],
+        ..OptimizeOptions::default()
     };
     let o = optimize(&spec, &opts).unwrap();
     let r = &o.routes[0];
@@ -230,6 +232,7 @@ fn grid(lo: f64, hi: f64, step: f64) -> OptimizeOptions {
         speed_max_kmh: hi,
         speed_step_kmh: step,
         batteries: vec!["all".into()],
+        ..OptimizeOptions::default()
     }
 }
 

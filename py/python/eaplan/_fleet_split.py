@@ -115,7 +115,10 @@ def gather_fleet(reports: list[dict[str, Any]]) -> dict[str, Any]:
     years = reports[0]["per_year"]["year"]
     tails = np.array([r["summary"]["tails"] for r in reports], dtype=float)
     per_year: dict[str, np.ndarray] = {"year": years}
-    for k in ("flights", "flights_lost", "replacements", "orders", "deliveries", "retirements"):
+    for k in (
+        "flights", "flights_lost", "replacements", "installs", "lost_flights", "orders",
+        "deliveries", "retirements",
+    ):
         per_year[k] = np.sum([r["per_year"][k] for r in reports], axis=0)
     for k in (
         "distance_km", "capex_usd", "opex_usd", "lost_usd", "cost_usd", "discounted_cost_usd"
