@@ -330,15 +330,22 @@ fn fleet_optimize_searches_the_policy_and_spares_when_asked() {
     let text = example().replace("lead_time_days = 60 ", "lead_time_days = 150 ");
     let f = write("pool.toml", &text);
     let fs = f.to_str().unwrap();
-    let v: Value = serde_json::from_str(&ok(&[
-        "fleet",
-        "optimize",
-        "--fleet",
-        fs,
-        "--speed",
-        "120..140:20",
-        "--batteries",
-        "sqrt",
+    // the speed and battery search kept small, then the pool's axes
+    let opt = |more: &[&str]| {
+        let mut args = vec![
+            "fleet",
+            "optimize",
+            "--fleet",
+            fs,
+            "--speed",
+            "120..140:20",
+            "--batteries",
+            "sqrt",
+        ];
+        args.extend(more);
+        ok(&args)
+    };
+    let v: Value = serde_json::from_str(&opt(&[
         "--policy",
         "on-retirement,forecast",
         "--spares",
@@ -367,18 +374,7 @@ fn fleet_optimize_searches_the_policy_and_spares_when_asked() {
             v["warnings"]
         );
     }
-    let table = ok(&[
-        "fleet",
-        "optimize",
-        "--fleet",
-        fs,
-        "--speed",
-        "120..140:20",
-        "--batteries",
-        "sqrt",
-        "--policy",
-        "forecast",
-    ]);
+    let table = opt(&["--policy", "forecast"]);
     assert!(table.contains("; order forecast with "), "{table}");
     for (args, want) in [
         (vec!["--policy", "later"], "invalid policy: \"later\""),

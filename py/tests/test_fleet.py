@@ -167,3 +167,61 @@ def test_fleet_compare_matches_cli(cli, fleet_file, tmp_path):
     assert_same_rows(r["per_year"], doc["per_year"])
     lost = list(doc["headline"][i]["metric"] for i in range(len(doc["headline"])))
     assert "cost_per_km_usd" in lost
+
+
+def test_fleet_shelf_fade_and_order_cap_match_cli(cli, fleet_file, tmp_path):
+    path = tmp_path / "pool.toml"
+    path.write_text(
+        fleet_file.read_text().replace(
+            "lead_time_days = 60 ",
+            "lead_time_days = 60\nshelf_fade_per_year = 0.03\nmax_orders_per_year = 3\n#",
+        )
+    )
+    doc = cli.json("fleet", "simulate", "--fleet", str(path))
+    r = eaplan.fleet_simulate(path)
+    assert r["summary"] == doc["summary"]
+    assert_same_rows(r["per_year"], doc["per_year"])
+    assert r["per_year"]["installs"].tolist() == r["per_year"]["replacements"].tolist()
+    assert r["per_year"]["lost_flights"].tolist() == r["per_year"]["flights_lost"].tolist()
+    packs = [
+        dict(p, retired_day=float("nan") if p["retired_day"] is None else p["retired_day"])
+        for p in doc["packs"]
+    ]
+    assert_same_rows(r["packs"], packs)
+    # a spare that waited on the shelf enters service below SOH 1
+    assert (r["packs"]["installed_soh"] < 1.0).any()
+    assert r["warnings"] == doc["warnings"]
+
+
+def test_fleet_optimize_policy_and_spares_match_cli(cli, fleet_file):
+    doc = cli.json(
+        "fleet", "optimize", "--fleet", str(fleet_file), "--speed", "120..140:20",
+        "--batteries", "sqrt", "--policy", "on-retirement,forecast", "--spares", "0..2",
+    )
+    r = eaplan.fleet_optimize(
+        fleet_file, speed_kmh=(120.0, 140.0, 20.0), batteries="sqrt",
+        policy="on-retirement,forecast", spares=(0, 2),
+    )
+    assert_same_rows(r["routes"], doc["routes"])
+    assert_same_rows(r["groups"], doc["groups"])
+    assert r["spares"] == doc["spares"]
+    assert r["best_cost_per_km_usd"] == doc["best_cost_per_km_usd"]
+    assert r["warnings"] == doc["warnings"]
+    with pytest.raises(ValueError, match="policy"):
+        eaplan.fleet_optimize(fleet_file, policy="later")
+
+
+def test_fleet_service_per_policy_matches_cli(cli, fleet_file, tmp_path):
+    path = tmp_path / "service_policy.toml"
+    path.write_text(fleet_file.read_text().replace("lead_time_days = 60 ", "lead_time_days = 150 "))
+    doc = cli.json(
+        "fleet", "optimize", "--fleet", str(path), "--service", "0.995", "--confidence", "0.8",
+        "--policy", "on-retirement,forecast", "--draws", "4", "--seed", "2",
+    )
+    r = eaplan.fleet_optimize(
+        path, service=0.995, confidence=0.8, policy="on-retirement,forecast", draws=4, seed=2
+    )
+    assert r["policy"] == doc["policy"]
+    for k in ("spares", "probability", "evaluations"):
+        assert r[k] == doc["spares"][k], k
+    assert_same_rows(r["policies"], doc["policies"])

@@ -317,9 +317,18 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
     let s = &r.summary;
     let years = spec.fleet.years;
     let initial = s.tails;
-    let spares = s.packs_bought
-        - initial
-        - r.packs.iter().filter(|p| p.retired_day.is_some()).count() as u64;
+    // the initial spares of every pack type (a pack type's shelf is sampled every block)
+    let mut types: Vec<&str> = r
+        .shelf_samples
+        .iter()
+        .map(|x| x.pack_type.as_str())
+        .collect();
+    types.sort_unstable();
+    types.dedup();
+    let spares = spec
+        .spares
+        .as_ref()
+        .map_or(0, |sp| u64::from(sp.initial) * types.len() as u64);
     let mut per_year = vec![0u64; years as usize];
     for p in &r.packs {
         if let Some(d) = p.retired_day {
@@ -332,9 +341,18 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
         .filter(|(_, k)| **k > 0)
         .map(|(y, k)| format!("year {}: {k}", y + 1))
         .collect();
+    let forecast = spec
+        .spares
+        .as_ref()
+        .is_some_and(|s| s.policy == ea_fleet::Policy::Forecast);
+    let how = if forecast {
+        "ordered ahead of forecast ends of life or on retirement (retirements"
+    } else {
+        "ordered on retirement ("
+    };
     let mut out = format!(
         "Over {years} years the fleet of {} tails flies {} flights ({} km, {} h) and buys {} \
-         packs: {initial} at day 1, {spares} spares, {} ordered on retirement{}.\n",
+         packs: {initial} at day 1, {spares} spares, {} {}.\n",
         count(s.tails),
         count(s.flights),
         count(s.distance_km.round() as u64),
@@ -342,9 +360,11 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
         count(s.packs_bought),
         count(s.packs_bought - initial - spares),
         if ordered.is_empty() {
-            String::new()
+            how.split(" (").next().unwrap_or(how).to_string()
+        } else if forecast {
+            format!("{how} {})", ordered.join(", "))
         } else {
-            format!(" ({})", ordered.join(", "))
+            format!("{how}{})", ordered.join(", "))
         }
     );
     out.push_str(&if s.flights_lost == 0 {
@@ -864,8 +884,8 @@ fn spares_by_policy(
                 })
                 .collect();
             let mut s = format!(
-                "Order {} with {} initial spares per pack type: the smallest with {} is {}; \
-                 its fleet costs least (P = {:.3} over {} draws, seed {}).\n",
+                "Order {} with {} initial spares per pack type: of the smallest pools with {} \
+                 ({}), its fleet costs least (P = {:.3} over {} draws, seed {}).\n",
                 ans.policy,
                 ans.spares.spares,
                 spares_target(target, service),
