@@ -33,6 +33,9 @@ pub enum FleetCommand {
     Optimize(OptimizeArgs),
     /// Two plans side by side: headline figures and years, with the difference B − A.
     Compare(CompareArgs),
+    /// One self-contained HTML report (answer, SOH, purchase calendar, costs, inputs; with
+    /// --compare plan B beside it) that opens from disk and prints on A4.
+    Report(crate::cmd::fleet_report::ReportArgs),
 }
 
 /// Arguments of `eaplan fleet compare`.
@@ -153,6 +156,7 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         FleetCommand::Simulate(s) => simulate(s),
         FleetCommand::Optimize(o) => optimize(o),
         FleetCommand::Compare(c) => compare(c),
+        FleetCommand::Report(r) => crate::cmd::fleet_report::run(r),
     }
 }
 

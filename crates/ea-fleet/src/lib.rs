@@ -96,6 +96,7 @@ pub mod products;
 pub mod report;
 pub mod sim;
 pub mod spec;
+pub mod timeline;
 pub mod warnings;
 pub mod work;
 

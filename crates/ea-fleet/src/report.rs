@@ -232,6 +232,10 @@ pub struct SohSample {
     pub min_soh: f64,
     /// Highest.
     pub max_soh: f64,
+    /// 10th percentile over the same tails ([`crate::timeline::p10_p90`]).
+    pub p10_soh: f64,
+    /// 90th percentile.
+    pub p90_soh: f64,
 }
 
 /// Spare packs on the shelf of one pack type at one day (for the plot).

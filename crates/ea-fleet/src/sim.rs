@@ -1447,12 +1447,15 @@ impl Book {
             self.sohs.clear();
             e.sohs(&mut self.sohs);
             let (median_soh, min_soh, max_soh) = quantiles(&mut self.sohs);
+            let (p10_soh, p90_soh) = crate::timeline::p10_p90(&mut self.sohs);
             self.soh_samples.push(SohSample {
                 group: g.name.clone(),
                 day: b1,
                 median_soh,
                 min_soh,
                 max_soh,
+                p10_soh,
+                p90_soh,
             });
         }
     }
@@ -1819,6 +1822,8 @@ fn clamp_soh(r: &mut FleetReport) -> usize {
         clamp(&mut s.median_soh);
         clamp(&mut s.min_soh);
         clamp(&mut s.max_soh);
+        clamp(&mut s.p10_soh);
+        clamp(&mut s.p90_soh);
     }
     for y in &mut r.per_year {
         y.mean_soh_end.iter_mut().for_each(|x| _ = clamp(x));
