@@ -3,7 +3,8 @@
 # against the real binary), then the Python package: a virtual environment (.venv-test/, made
 # if missing), the test requirements from the package index, the `eaplan` wheel built from py/
 # and installed into it, and pytest (results against the CLI's JSON, error messages, stubtest,
-# a 2-worker Dask LocalCluster).
+# a 2-worker Dask LocalCluster), then the fleet report in headless Chromium
+# (scripts/browser-test.py; skipped, saying so, where Chromium is not installed).
 #
 # Environment: PYTHON (default python3, >= 3.10) makes the venv; EAPLAN_VENV moves it.
 set -euo pipefail
@@ -75,4 +76,7 @@ fi
 if [ "$rc" -ne 0 ]; then
     exit "$rc"
 fi
+echo "== the fleet report in a real browser (headless Chromium; skipped with a message without it)"
+"$py" scripts/browser-test.py --eaplan "$EAPLAN_BIN"
+
 echo "== all tests passed in $((SECONDS - start)) s"

@@ -24,7 +24,9 @@ use ea_sweep::uam::{GridOptimum, UamHistory};
 use ea_sweep::words::{fraction_percent as pct, human_number as num};
 
 use crate::error::CliError;
-use crate::plot::{Figure, Layout, Marker, Panel, Series, render_svg, write_atomic};
+use crate::plot::{
+    Figure, Layout, LegendPos, Marker, PALETTE_LEN, Panel, Series, render_svg, write_atomic,
+};
 
 /// At most this many points per line: long histories are thinned evenly (first and last kept).
 const MAX_POINTS: usize = 2000;
@@ -396,5 +398,232 @@ mod tests {
         );
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "<svg/>");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+/// The `fleet simulate --plot` figure: (a) SOH per group, one colour per group (median solid,
+/// P10 and P90 across its tails dashed) and the retirement SOH in black; (b) orders,
+/// deliveries and retirements per quarter ([`ea_fleet::timeline`]; installs under the
+/// forecast policy, whose orders the report does not date); (c) spares on the shelf and tails
+/// grounded (block mean). Every legend sits in headroom above the data.
+pub fn fleet(r: &ea_fleet::FleetReport, t: &ea_fleet::timeline::Timeline) -> Figure {
+    let headroom = |n: usize| 0.12 * n as f64 + 0.08;
+    let mut soh = Panel::new(
+        "(a) State of health per group: median, dashed P10 and P90 across its tails",
+        "time (years)",
+        "SOH",
+    );
+    let year = |d: u32| f64::from(d) / 365.0;
+    for (gi, (g, _)) in t.eol_soh.iter().enumerate() {
+        let pts = |f: &dyn Fn(&ea_fleet::report::SohSample) -> f64| -> Vec<(f64, f64)> {
+            std::iter::once((0.0, 1.0))
+                .chain(
+                    r.soh_samples
+                        .iter()
+                        .filter(|s| &s.group == g)
+                        .map(|s| (year(s.day), f(s))),
+                )
+                .collect()
+        };
+        // black (the last colour) is the threshold's
+        let c = gi % (PALETTE_LEN - 1);
+        soh.series
+            .push(Series::new(format!("{g} median"), pts(&|s| s.median_soh)).colour(c));
+        soh.series.push(
+            Series::new(format!("{g} P10"), pts(&|s| s.p10_soh))
+                .colour(c)
+                .dashed()
+                .unlabelled(),
+        );
+        soh.series.push(
+            Series::new(format!("{g} P90"), pts(&|s| s.p90_soh))
+                .colour(c)
+                .dashed()
+                .unlabelled(),
+        );
+    }
+    let mut eols: Vec<f64> = t.eol_soh.iter().map(|e| e.1).collect();
+    eols.sort_by(f64::total_cmp);
+    eols.dedup();
+    for e in eols {
+        soh.series.push(
+            Series::new(
+                format!("retirement SOH {e:.2}"),
+                vec![(0.0, e), (year(t.days), e)],
+            )
+            .colour(PALETTE_LEN - 1)
+            .dashed(),
+        );
+    }
+    let labelled = soh.series.iter().filter(|s| !s.unlabelled).count();
+    soh.legend = LegendPos::UpperRight;
+    soh.legend_headroom = headroom(labelled);
+    let steps = |v: &[(u32, u64)]| -> Vec<(f64, f64)> {
+        let mut pts = Vec::new();
+        for (q, &(_, k)) in v.iter().enumerate() {
+            pts.push((q as f64 / 4.0, k as f64));
+            pts.push(((q as f64 + 1.0) / 4.0, k as f64));
+        }
+        pts
+    };
+    let mut cal = Panel::new(
+        format!(
+            "(b) Packs per quarter ({}{})",
+            t.policy,
+            t.lead_time_days
+                .map(|l| format!(", lead time {l} days"))
+                .unwrap_or_default()
+        ),
+        "time (years)",
+        "packs per quarter",
+    );
+    let q: Vec<_> = t.quarters.iter().collect();
+    let series: Vec<(&str, Vec<(u32, u64)>)> = if q.iter().all(|q| q.orders.is_some()) {
+        vec![
+            (
+                "orders",
+                q.iter()
+                    .map(|q| (q.quarter, q.orders.unwrap_or(0)))
+                    .collect(),
+            ),
+            (
+                "deliveries",
+                q.iter()
+                    .map(|q| (q.quarter, q.deliveries.unwrap_or(0)))
+                    .collect(),
+            ),
+            (
+                "retirements",
+                q.iter().map(|q| (q.quarter, q.retirements)).collect(),
+            ),
+        ]
+    } else {
+        vec![
+            (
+                "retirements",
+                q.iter().map(|q| (q.quarter, q.retirements)).collect(),
+            ),
+            (
+                "installs",
+                q.iter().map(|q| (q.quarter, q.installs)).collect(),
+            ),
+        ]
+    };
+    for (i, (name, v)) in series.iter().enumerate() {
+        let s = Series::new(*name, steps(v)).colour(i);
+        cal.series.push(if i == 1 { s.dashed() } else { s });
+    }
+    cal.legend = LegendPos::UpperRight;
+    cal.legend_headroom = headroom(series.len());
+    let mut pool = Panel::new(
+        "(c) Spares on the shelf and tails grounded",
+        "time (years)",
+        "packs / tails",
+    );
+    let block = |f: &dyn Fn(&ea_fleet::timeline::BlockSample) -> f64| -> Vec<(f64, f64)> {
+        let mut pts = Vec::new();
+        let mut x0 = 0.0;
+        for b in &t.blocks {
+            pts.push((x0, f(b)));
+            pts.push((year(b.day), f(b)));
+            x0 = year(b.day);
+        }
+        pts
+    };
+    if t.blocks.iter().all(|b| b.spares_on_shelf.is_some()) && !t.blocks.is_empty() {
+        pool.series.push(
+            Series::new(
+                "spares on the shelf (packs)",
+                block(&|b| b.spares_on_shelf.unwrap_or(0) as f64),
+            )
+            .colour(0),
+        );
+    }
+    pool.series.push(
+        Series::new(
+            "tails grounded (block mean)",
+            block(&|b| b.grounded_tail_days as f64 / f64::from(b.block_days.max(1))),
+        )
+        .colour(1)
+        .dashed(),
+    );
+    pool.legend = LegendPos::UpperRight;
+    pool.legend_headroom = headroom(pool.series.len());
+    Figure {
+        panels: vec![soh, cal, pool],
+        layout: Layout::Stacked,
+    }
+}
+
+#[cfg(test)]
+mod fleet_tests {
+    use super::*;
+
+    /// The faults of the old figure, each a check: nine groups' lines in as many colours (a
+    /// group's P10/P90 in its median's, out of the legend), the retirement SOH drawn, legends
+    /// in headroom above the data, and a panel with the tails grounded.
+    #[test]
+    fn the_fleet_figure_tells_groups_apart_and_shows_the_grounded_tails() {
+        let mut text = ea_fleet::EXAMPLE_TOML.to_string();
+        // six more groups: eight in all, each its own colour
+        for i in 0..6 {
+            text.push_str(&format!(
+                "\n[[group]]\nname = \"extra{i}\"\ntails = 1\nbattery = \"linear\"\nflights = [{{ route = \"hop\", per_day = 2 }}]\n"
+            ));
+        }
+        let spec = ea_fleet::FleetSpec::from_toml(&text, "t.toml").unwrap();
+        let r = ea_fleet::simulate(&spec).unwrap();
+        let t = ea_fleet::timeline::timeline(&spec, &r).unwrap();
+        let f = fleet(&r, &t);
+        assert_eq!(f.panels.len(), 3);
+        let soh = &f.panels[0];
+        let medians: Vec<_> = soh
+            .series
+            .iter()
+            .filter(|s| s.name.ends_with(" median"))
+            .collect();
+        assert_eq!(medians.len(), 8);
+        let mut colours: Vec<usize> = medians.iter().map(|s| s.colour.unwrap()).collect();
+        colours.sort();
+        colours.dedup();
+        // six colours besides black: eight groups share no colour with their neighbours
+        assert_eq!(colours.len(), PALETTE_LEN - 1);
+        for w in medians.windows(2) {
+            assert_ne!(w[0].colour, w[1].colour);
+        }
+        for s in soh
+            .series
+            .iter()
+            .filter(|s| s.name.ends_with("P10") || s.name.ends_with("P90"))
+        {
+            assert!(s.unlabelled && s.dashed);
+            let g = s.name.rsplit_once(' ').unwrap().0;
+            let m = medians
+                .iter()
+                .find(|m| m.name == format!("{g} median"))
+                .unwrap();
+            assert_eq!(s.colour, m.colour);
+        }
+        assert!(
+            soh.series
+                .iter()
+                .any(|s| s.name.starts_with("retirement SOH"))
+        );
+        for p in &f.panels {
+            assert!(
+                p.legend_headroom > 0.0 && p.legend == LegendPos::UpperRight,
+                "{}",
+                p.title
+            );
+        }
+        assert!(
+            f.panels[2]
+                .series
+                .iter()
+                .any(|s| s.name.starts_with("tails grounded"))
+        );
+        // the whole figure renders
+        let svg = render_svg(&f).unwrap();
+        assert!(svg.contains("tails grounded"));
     }
 }

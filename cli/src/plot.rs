@@ -35,8 +35,10 @@ const PANEL: (u32, u32) = (880, 600);
 const X_TICKS: usize = 10;
 const Y_TICKS: usize = 8;
 
-/// Okabe–Ito colour-blind-safe palette (black last, used for markers too).
-const PALETTE: [RGBColor; 7] = [
+/// Colours of the Okabe–Ito colour-blind-safe palette (black last, used for markers too).
+pub const PALETTE_LEN: usize = 7;
+/// The colours of the series, in order.
+const PALETTE: [RGBColor; PALETTE_LEN] = [
     RGBColor(0, 114, 178),   // blue
     RGBColor(213, 94, 0),    // vermillion
     RGBColor(0, 158, 115),   // bluish green
@@ -53,6 +55,13 @@ pub struct Series {
     pub name: String,
     /// `(x, y)` points in drawing order; at least one, all finite.
     pub points: Vec<(f64, f64)>,
+    /// Palette colour index; `None`: the series' position in the panel. Several series may
+    /// share one (a group's median and its P10/P90 lines).
+    pub colour: Option<usize>,
+    /// Drawn dashed, thinner (a secondary line: a band's edge, a threshold).
+    pub dashed: bool,
+    /// Left out of the legend (a series whose entry another one's name covers).
+    pub unlabelled: bool,
 }
 
 impl Series {
@@ -61,7 +70,26 @@ impl Series {
         Self {
             name: name.into(),
             points,
+            ..Self::default()
         }
+    }
+
+    /// This series in palette colour `i`.
+    pub fn colour(mut self, i: usize) -> Self {
+        self.colour = Some(i);
+        self
+    }
+
+    /// This series dashed and thinner.
+    pub fn dashed(mut self) -> Self {
+        self.dashed = true;
+        self
+    }
+
+    /// This series without a legend entry.
+    pub fn unlabelled(mut self) -> Self {
+        self.unlabelled = true;
+        self
     }
 }
 
@@ -120,6 +148,9 @@ pub struct Panel {
     pub vlines: Vec<(f64, String)>,
     /// Legend placement; [`LegendPos::Auto`] by default.
     pub legend: LegendPos,
+    /// Room above the data for the legend: the y axis is extended by this fraction of the
+    /// data's range (0: none), so that a legend in an upper corner covers no line.
+    pub legend_headroom: f64,
 }
 
 impl Panel {
@@ -472,7 +503,10 @@ fn panel_axes(p: &Panel) -> (Axis, Axis) {
             .chain(p.markers.iter().map(|m| m.x))
             .chain(p.vlines.iter().map(|v| v.0)),
     );
-    let (y_lo, y_hi) = extent(&mut pts().map(|(_, y)| y).chain(p.markers.iter().map(|m| m.y)));
+    let (y_lo, mut y_hi) = extent(&mut pts().map(|(_, y)| y).chain(p.markers.iter().map(|m| m.y)));
+    if p.legend_headroom > 0.0 {
+        y_hi += p.legend_headroom * (y_hi - y_lo).max(f64::MIN_POSITIVE.max(y_hi.abs() * 1e-3));
+    }
     (
         Axis::new(x_lo, x_hi, false, X_TICKS),
         Axis::new(y_lo, y_hi, true, Y_TICKS),
@@ -616,21 +650,32 @@ fn draw_vlines(
 /// legend entry.
 fn draw_series(p: &Panel, chart: &mut Chart<'_, '_>) -> Result<(), PlotError> {
     for (i, s) in p.series.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
-        let line = color.stroke_width(3);
+        let color = PALETTE[s.colour.unwrap_or(i) % PALETTE.len()];
+        let line = color.stroke_width(if s.dashed { 2 } else { 3 });
         let drawn = if s.points.len() == 1 {
             chart.draw_series(
                 s.points
                     .iter()
                     .map(|&pt| Circle::new(pt, 5, color.filled())),
             )
+        } else if s.dashed {
+            chart.draw_series(DashedLineSeries::new(s.points.iter().copied(), 9, 6, line))
         } else {
             chart.draw_series(LineSeries::new(s.points.iter().copied(), line))
         };
-        drawn
-            .map_err(render_err)?
-            .label(s.name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 36, y)], line));
+        let drawn = drawn.map_err(render_err)?;
+        if s.unlabelled {
+            continue;
+        }
+        let dashed = s.dashed;
+        drawn.label(s.name.clone()).legend(move |(x, y)| {
+            let pts = if dashed {
+                vec![(x, y), (x + 12, y)]
+            } else {
+                vec![(x, y), (x + 36, y)]
+            };
+            PathElement::new(pts, line)
+        });
     }
     Ok(())
 }
@@ -645,7 +690,8 @@ fn legend_place(p: &Panel, g: &Geometry) -> (LegendPos, Rect) {
         .fold(0.0, f64::max);
     let (lw, lh) = (
         longest + f64::from(LEGEND_LINE + 2 * LEGEND_MARGIN),
-        p.series.len() as f64 * LEGEND_SIZE * 1.25 + f64::from(2 * LEGEND_MARGIN),
+        p.series.iter().filter(|s| !s.unlabelled).count() as f64 * LEGEND_SIZE * 1.25
+            + f64::from(2 * LEGEND_MARGIN),
     );
     let position = match p.legend {
         LegendPos::Auto => auto_legend(&g.plot, (lw, lh), &g.line_px, &g.marker_px),

@@ -228,9 +228,9 @@ fn simulate_tables_csv_and_plot() {
         svg.to_str().unwrap(),
     ]);
     let text = std::fs::read_to_string(&svg).unwrap();
-    assert!(text.contains("Fleet state of health"));
-    assert!(text.contains("Replacements per quarter"));
-    assert!(text.contains("Spares on the shelf"));
+    assert!(text.contains("State of health per group"));
+    assert!(text.contains("Packs per quarter"));
+    assert!(text.contains("Spares on the shelf and tails grounded"));
 }
 
 #[test]

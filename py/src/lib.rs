@@ -19,6 +19,7 @@ mod columns;
 mod discharge;
 mod fade;
 mod fleet;
+mod report;
 mod study;
 
 use ea_model::discharge::{DEFAULT_STEPS_PER_HOUR, presets as cell_presets};
@@ -231,6 +232,7 @@ fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fleet::fleet_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_optimize, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_compare, m)?)?;
+    m.add_function(wrap_pyfunction!(report::fleet_report, m)?)?;
     m.add("EaplanWarning", m.py().get_type::<EaplanWarning>())?;
     m.add(
         "InfeasibleMissionError",

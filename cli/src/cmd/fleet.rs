@@ -10,7 +10,6 @@ use serde_json::{Map, Value};
 use crate::error::CliError;
 use crate::figures;
 use crate::output::{self, Format, human_number};
-use crate::plot::{Figure, Layout, Panel, Series};
 use crate::units;
 
 /// Arguments of `eaplan fleet`.
@@ -479,7 +478,13 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
     }
     // Rendered now, written only once the output has rendered (audit F9).
     let plot = match &a.plot {
-        Some(path) => Some((figures::render(&figure(&r))?, path.as_path())),
+        Some(path) => Some((
+            figures::render(&figures::fleet(
+                &r,
+                &ea_fleet::timeline::timeline(&spec, &r)?,
+            ))?,
+            path.as_path(),
+        )),
         None => None,
     };
     let rows = || -> Result<Vec<Value>, CliError> {
@@ -556,72 +561,6 @@ impl ea_sweep::montecarlo::Progress for DayBar {
 impl Drop for DayBar {
     fn drop(&mut self) {
         self.bar.finish_and_clear();
-    }
-}
-
-fn figure(r: &FleetReport) -> Figure {
-    let mut soh = Panel::new(
-        "Fleet state of health (median and range per group)",
-        "day",
-        "SOH",
-    );
-    let mut groups: Vec<&str> = Vec::new();
-    for s in &r.soh_samples {
-        if !groups.contains(&s.group.as_str()) {
-            groups.push(&s.group);
-        }
-    }
-    for g in groups {
-        let pts = |f: &dyn Fn(&ea_fleet::report::SohSample) -> f64| -> Vec<(f64, f64)> {
-            std::iter::once((0.0, 1.0))
-                .chain(
-                    r.soh_samples
-                        .iter()
-                        .filter(|s| s.group == g)
-                        .map(|s| (f64::from(s.day), f(s))),
-                )
-                .collect()
-        };
-        soh.series
-            .push(Series::new(format!("{g} median"), pts(&|s| s.median_soh)));
-        soh.series
-            .push(Series::new(format!("{g} min"), pts(&|s| s.min_soh)));
-        soh.series
-            .push(Series::new(format!("{g} max"), pts(&|s| s.max_soh)));
-    }
-    let mut rep = Panel::new("Replacements per quarter", "year", "packs installed");
-    rep.series.push(Series::new(
-        "replacements",
-        r.replacements_per_quarter
-            .iter()
-            .enumerate()
-            .map(|(q, &k)| ((q as f64 + 0.5) / 4.0, k as f64))
-            .collect(),
-    ));
-    let mut panels = vec![soh, rep];
-    if !r.shelf_samples.is_empty() {
-        let mut shelf = Panel::new("Spares on the shelf", "day", "packs");
-        let mut types: Vec<&str> = Vec::new();
-        for s in &r.shelf_samples {
-            if !types.contains(&s.pack_type.as_str()) {
-                types.push(&s.pack_type);
-            }
-        }
-        for t in types {
-            shelf.series.push(Series::new(
-                t,
-                r.shelf_samples
-                    .iter()
-                    .filter(|s| s.pack_type == t)
-                    .map(|s| (f64::from(s.day), s.packs as f64))
-                    .collect(),
-            ));
-        }
-        panels.push(shelf);
-    }
-    Figure {
-        panels,
-        layout: Layout::Stacked,
     }
 }
 

@@ -17,7 +17,8 @@ messages) and run the Rust core with the GIL released:
   (``format="toml"``) the fitted ``[[fade]]`` block for a scenario (``eaplan fade fit``);
 * :func:`fleet_simulate` / :func:`fleet_optimize` / :func:`fleet_compare` -- a whole fleet over
   years: packs, spares, cost per km; the cost-optimal speed per route and battery per group; two
-  plans side by side (``eaplan fleet``);
+  plans side by side (``eaplan fleet``); :func:`fleet_report` -- the fleet report, one
+  self-contained HTML file, byte for byte the one of ``eaplan fleet report``;
 * ``lifetime`` / ``sweep`` / ``optimize`` / ``fleet_simulate`` with ``draws=N, seed=S`` --
   P10/P50/P90 bands from the scenario's ``uncertainty`` tables (the CLI's ``--draws N --seed
   S``), as ``{"study", "draws", "bands": {row: {metric: {"p10", "p50", "p90"}}},
@@ -56,6 +57,7 @@ from ._eaplan import (
     fade_fit,
     fleet_compare,
     fleet_optimize,
+    fleet_report,
     fleet_simulate,
     lifetime,
     montecarlo_merge,
@@ -82,6 +84,7 @@ __all__ = [
     "fade_fit",
     "fleet_compare",
     "fleet_optimize",
+    "fleet_report",
     "fleet_simulate",
     "lifetime",
     "montecarlo_merge",

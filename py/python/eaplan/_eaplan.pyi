@@ -204,6 +204,14 @@ def fleet_compare(
     a: dict[str, Any] | _Path,
     b: dict[str, Any] | _Path,
 ) -> dict[str, Any]: ...
+def fleet_report(
+    fleet: _Path,
+    out: _Path,
+    *,
+    compare: _Path | None = None,
+    draws: int | None = None,
+    seed: int | None = None,
+) -> str: ...
 def fleet_optimize(
     config: dict[str, Any] | _Path | None = None,
     *,
