@@ -3,19 +3,22 @@
 //! refusals (one line, exit 2, no file left behind).
 
 mod common;
-use common::{eaplan, usage_error};
+use common::{ok, usage_error};
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-fn ok(args: &[&str]) -> String {
-    let o = eaplan(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8(o.stdout).unwrap()
+/// `eaplan fleet report ARGS --out OUT` and `eaplan JSON_ARGS --format json`: the CLI's
+/// stdout, the page and the JSON.
+fn report_and_json(args: &[&str], out: &Path, json_args: &[&str]) -> (String, String, Value) {
+    let mut r = vec!["fleet", "report"];
+    r.extend_from_slice(args);
+    r.extend_from_slice(&["--out", s(out)]);
+    let stdout = ok(&r);
+    let html = std::fs::read_to_string(out).unwrap();
+    let mut j = json_args.to_vec();
+    j.extend_from_slice(&["--format", "json"]);
+    (stdout, html, serde_json::from_str(&ok(&j)).unwrap())
 }
 
 fn dir(name: &str) -> PathBuf {
@@ -87,17 +90,12 @@ fn the_page_has_every_section_and_the_numbers_of_the_json() {
     let d = dir("golden");
     let fleet = init(&d);
     let out = d.join("report.html");
-    let stdout = ok(&["fleet", "report", "--fleet", s(&fleet), "--out", s(&out)]);
-    let html = std::fs::read_to_string(&out).unwrap();
-    let json: Value = serde_json::from_str(&ok(&[
-        "fleet",
-        "simulate",
-        "--fleet",
-        s(&fleet),
-        "--format",
-        "json",
-    ]))
-    .unwrap();
+    let fs = s(&fleet);
+    let (stdout, html, json) = report_and_json(
+        &["--fleet", fs],
+        &out,
+        &["fleet", "simulate", "--fleet", fs],
+    );
     let doc = parse(&html);
     for id in [
         "answer", "headline", "warnings", "soh", "calendar", "costs", "inputs",
@@ -185,32 +183,13 @@ fn draws_band_the_key_numbers_as_the_json_does() {
     let d = dir("draws");
     let fleet = init(&d);
     let out = d.join("report.html");
-    ok(&[
-        "fleet",
-        "report",
-        "--fleet",
-        s(&fleet),
-        "--draws",
-        "6",
-        "--seed",
-        "3",
-        "--out",
-        s(&out),
-    ]);
-    let html = std::fs::read_to_string(&out).unwrap();
-    let json: Value = serde_json::from_str(&ok(&[
-        "fleet",
-        "simulate",
-        "--fleet",
-        s(&fleet),
-        "--draws",
-        "6",
-        "--seed",
-        "3",
-        "--format",
-        "json",
-    ]))
-    .unwrap();
+    let fs = s(&fleet);
+    let draws = ["--draws", "6", "--seed", "3"];
+    let (_, html, json) = report_and_json(
+        &[&["--fleet", fs][..], &draws].concat(),
+        &out,
+        &[&["fleet", "simulate", "--fleet", fs][..], &draws].concat(),
+    );
     let row = &json["results"][0];
     let doc = parse(&html);
     let bands: Vec<_> = keyed(&doc)
@@ -235,28 +214,11 @@ fn compare_shows_both_plans_with_the_numbers_of_fleet_compare() {
     assert_ne!(changed, text);
     std::fs::write(&b, changed).unwrap();
     let out = d.join("report.html");
-    ok(&[
-        "fleet",
-        "report",
-        "--fleet",
-        s(&a),
-        "--compare",
-        s(&b),
-        "--out",
-        s(&out),
-    ]);
-    let html = std::fs::read_to_string(&out).unwrap();
-    let json: Value = serde_json::from_str(&ok(&[
-        "fleet",
-        "compare",
-        "--fleet",
-        s(&a),
-        "--fleet",
-        s(&b),
-        "--format",
-        "json",
-    ]))
-    .unwrap();
+    let (_, html, json) = report_and_json(
+        &["--fleet", s(&a), "--compare", s(&b)],
+        &out,
+        &["fleet", "compare", "--fleet", s(&a), "--fleet", s(&b)],
+    );
     let doc = parse(&html);
     assert!(
         doc.descendants()
@@ -264,11 +226,6 @@ fn compare_shows_both_plans_with_the_numbers_of_fleet_compare() {
     );
     let ks: Vec<_> = keyed(&doc)
         .into_iter()
-        .filter(|(k, _)| {
-            k.starts_with("headline[")
-                || (k.starts_with("per_year[") && k.contains("_cost_usd")
-                    || k.contains("orders") && k.contains("_orders"))
-        })
         .filter(|(k, _)| {
             k.starts_with("headline[")
                 || k.contains(".a_")

@@ -115,3 +115,15 @@ pub fn scratch_dir(tag: &str, name: &str) -> std::path::PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// Runs `eaplan args`, which must succeed: its stdout.
+#[track_caller]
+pub fn ok(args: &[&str]) -> String {
+    let o = eaplan(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
