@@ -19,6 +19,7 @@ __all__ = [
     "fade_fit",
     "fleet_compare",
     "fleet_optimize",
+    "fleet_report",
     "fleet_simulate",
     "lifetime",
     "montecarlo_merge",
