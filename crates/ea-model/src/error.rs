@@ -58,13 +58,28 @@ impl fmt::Display for Expected {
             Expected::Positive => write!(f, "a finite number > 0"),
             Expected::NonNegative => write!(f, "a finite number >= 0"),
             Expected::OpenInterval(lo, hi) => {
-                write!(f, "a finite number in ({}, {})", number(*lo), number(*hi))
+                write!(
+                    f,
+                    "a finite number in ({}, {})",
+                    fmt_short(*lo),
+                    fmt_short(*hi)
+                )
             }
             Expected::LeftOpen(lo, hi) => {
-                write!(f, "a finite number in ({}, {}]", number(*lo), number(*hi))
+                write!(
+                    f,
+                    "a finite number in ({}, {}]",
+                    fmt_short(*lo),
+                    fmt_short(*hi)
+                )
             }
             Expected::Range(lo, hi) => {
-                write!(f, "a finite number from {} to {}", number(*lo), number(*hi))
+                write!(
+                    f,
+                    "a finite number from {} to {}",
+                    fmt_short(*lo),
+                    fmt_short(*hi)
+                )
             }
             Expected::Other(s) => f.write_str(s),
         }
@@ -228,7 +243,7 @@ mod tests {
             in_range("x", f64::MAX, "W", 1e-9, 1e9)
                 .unwrap_err()
                 .to_string(),
-            "invalid x = 1.7976931348623157e308 W: expected a finite number from 1e-9 to 1000000000"
+            "invalid x = 1.7976931348623157e308 W: expected a finite number from 1e-9 to 1e9"
         );
     }
 
