@@ -630,6 +630,12 @@ fn fit_law(law: CapacityLaw, pts: &Points, n_max: f64) -> Option<(crate::Fit, Ve
 /// Fits every law to capacity checks `(flights_i, capacity_i)` (Ah) and predicts the flights
 /// to `options.eol_soh` with the law of lowest BIC.
 ///
+/// The knee rule: with `m ≥ 2t + 1` checks, `t = max(2, ⌈m/5⌉)`, a warning starting `knee:` says
+/// that the last `t` checks all fall more than [`KNEE_SIGMAS`] σ below the chosen law, or that
+/// their least-squares fade rate exceeds [`KNEE_RATE`] times that of the `t + 1` checks before
+/// them by more than [`KNEE_SIGMAS`] standard errors; σ is the checks' own scatter about the
+/// line through their neighbours. The chosen law then extrapolates through the knee.
+///
 /// # Errors
 /// Fewer than 3 points, lengths that differ, non-finite or negative values, flight counts that
 /// do not increase strictly or exceed [`MAX_FLIGHTS`], capacities that are not positive,
@@ -740,11 +746,12 @@ fn knee(law: &LawFit, flights: &[f64], capacity_ah: &[f64]) -> Option<String> {
     ))
 }
 
-/// How many times the early fade rate the late one must exceed for [`knee`] to warn.
+/// How many times the early fade rate the late one must exceed for the knee rule (a warning
+/// of [`fit_capacity`]) to say a knee.
 pub const KNEE_RATE: f64 = 2.0;
 
-/// How many robust standard deviations below the chosen law the last checks must all fall for
-/// [`knee`] to warn.
+/// How many robust standard deviations below the chosen law the last checks must all fall (or
+/// their excess fade rate must exceed) for the knee rule of [`fit_capacity`] to say a knee.
 pub const KNEE_SIGMAS: f64 = 3.0;
 
 /// The inputs of [`fit_capacity`], checked.
