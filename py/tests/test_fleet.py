@@ -204,7 +204,8 @@ def test_fleet_optimize_policy_and_spares_match_cli(cli, fleet_file):
     )
     assert_same_rows(r["routes"], doc["routes"])
     assert_same_rows(r["groups"], doc["groups"])
-    assert r["spares"] == doc["spares"]
+    # JSON has no tuples: the searched range (min, max, step) is a tuple in Python
+    assert {**r["spares"], "spares_searched": list(r["spares"]["spares_searched"])} == doc["spares"]
     assert r["best_cost_per_km_usd"] == doc["best_cost_per_km_usd"]
     assert r["warnings"] == doc["warnings"]
     with pytest.raises(ValueError, match="policy"):

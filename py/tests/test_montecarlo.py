@@ -71,7 +71,9 @@ def test_segments_lifetime_draws_equal_the_cli(cli):
     r, warned = _quiet(eaplan.lifetime, config=vtc6, speed_kmh=100.0, draws=40, seed=3)
     assert r["draws"] == 40 and list(r["bands"]) == ["vah01"]
     assert _py_bands(r) == _cli_bands(doc)
-    assert r["warnings"] == doc["warnings"] == warned == []
+    # The one warning is the example's uncalibrated charge time (no charge records of the VTC6).
+    assert r["warnings"] == doc["warnings"] == warned
+    assert len(warned) == 1 and "the time is uncalibrated" in warned[0], warned
     ends = [v for k, v in r["probabilities"].items() if k == "end_voltage_cutoff:vah01"]
     assert ends == [doc["results"][0]["p_end_voltage_cutoff"]] == [1.0]
 

@@ -218,6 +218,8 @@ def fleet_optimize(
     *,
     speed_kmh: tuple[float, float] | tuple[float, float, float] | None = None,
     batteries: str | Sequence[str] | None = None,
+    policy: str | Sequence[str] | None = None,
+    spares: tuple[int, int] | tuple[int, int, int] | None = None,
     spares_for: float | None = None,
     service: float | None = None,
     confidence: float | None = None,
