@@ -478,37 +478,16 @@ pub fn fleet(r: &ea_fleet::FleetReport, t: &ea_fleet::timeline::Timeline) -> Fig
         "packs per quarter",
     );
     let q: Vec<_> = t.quarters.iter().collect();
-    let series: Vec<(&str, Vec<(u32, u64)>)> = if q.iter().all(|q| q.orders.is_some()) {
-        vec![
-            (
-                "orders",
-                q.iter()
-                    .map(|q| (q.quarter, q.orders.unwrap_or(0)))
-                    .collect(),
-            ),
-            (
-                "deliveries",
-                q.iter()
-                    .map(|q| (q.quarter, q.deliveries.unwrap_or(0)))
-                    .collect(),
-            ),
-            (
-                "retirements",
-                q.iter().map(|q| (q.quarter, q.retirements)).collect(),
-            ),
-        ]
-    } else {
-        vec![
-            (
-                "retirements",
-                q.iter().map(|q| (q.quarter, q.retirements)).collect(),
-            ),
-            (
-                "installs",
-                q.iter().map(|q| (q.quarter, q.installs)).collect(),
-            ),
-        ]
-    };
+    type Get = fn(&ea_fleet::timeline::Quarter) -> u64;
+    let per: [(&str, Get); 3] = [
+        ("orders", |q| q.orders),
+        ("deliveries", |q| q.deliveries),
+        ("retirements", |q| q.retirements),
+    ];
+    let series: Vec<(&str, Vec<(u32, u64)>)> = per
+        .iter()
+        .map(|(name, f)| (*name, q.iter().map(|q| (q.quarter, f(q))).collect()))
+        .collect();
     for (i, (name, v)) in series.iter().enumerate() {
         let s = Series::new(*name, steps(v)).colour(i);
         cal.series.push(if i == 1 { s.dashed() } else { s });

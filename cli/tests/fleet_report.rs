@@ -327,3 +327,75 @@ fn a_failed_run_leaves_no_file_and_says_why_in_one_line() {
     );
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "old");
 }
+
+/// Titles of the `class` elements of the chart `data-chart = chart`.
+fn titles(doc: &roxmltree::Document, chart: &str, class: &str) -> Vec<String> {
+    doc.descendants()
+        .filter(|n| n.attribute("data-chart") == Some(chart))
+        .flat_map(|c| c.descendants())
+        .filter(|n| n.attribute("class") == Some(class))
+        .map(|n| {
+            n.children()
+                .find(|t| t.tag_name().name() == "title")
+                .and_then(|t| t.text())
+                .unwrap_or_default()
+                .to_string()
+        })
+        .collect()
+}
+
+#[test]
+fn forecast_orders_show_per_quarter_and_the_soh_chart_marks_the_extrapolation() {
+    let d = dir("forecast");
+    let fleet = init(&d);
+    let text = std::fs::read_to_string(&fleet).unwrap();
+    let text = text
+        .replacen("[spares]\n", "[spares]\npolicy = \"forecast\"\n", 1)
+        .replacen(
+            "alpha = 2.41e-3\n",
+            "alpha = 2.41e-3\nenvelope = { flights = [0.0, 1500.0] }\n",
+            1,
+        );
+    std::fs::write(&fleet, &text).unwrap();
+    let out = d.join("report.html");
+    let fs = s(&fleet);
+    let (_, html, json) = report_and_json(
+        &["--fleet", fs],
+        &out,
+        &["fleet", "simulate", "--fleet", fs],
+    );
+    let doc = parse(&html);
+    // the calendar's order bars under the forecast policy add up to the year rows' orders
+    let orders: u64 = titles(&doc, "calendar bars", "mark")
+        .iter()
+        .filter(|t| t.ends_with(" orders"))
+        .map(|t| t.split_whitespace().nth(2).unwrap().parse::<u64>().unwrap())
+        .sum();
+    let want: u64 = json["per_year"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|y| y["orders"].as_u64().unwrap())
+        .sum();
+    assert!(want > 0);
+    assert_eq!(orders, want);
+    // the shuttle group's battery states its data's flights: grey spans where packs fly past
+    // them (the run warns of it), none for the charter, whose battery states none
+    assert!(json["warnings"].as_array().unwrap().iter().any(|w| {
+        w.as_str()
+            .unwrap()
+            .contains("outside the range [0, 1500] flights")
+    }));
+    let spans = titles(&doc, "soh shuttle", "span");
+    assert!(!spans.is_empty());
+    for t in &spans {
+        assert!(t.starts_with("shuttle: up to "), "{t}");
+        assert!(
+            t.ends_with("beyond the fitted data (1\u{2009}500 flights)"),
+            "{t}"
+        );
+        let n: u32 = t.split_whitespace().nth(3).unwrap().parse().unwrap();
+        assert!((1..=12).contains(&n), "{t}");
+    }
+    assert!(titles(&doc, "soh charter", "span").is_empty());
+}

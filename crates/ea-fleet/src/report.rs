@@ -243,6 +243,11 @@ pub struct SohSample {
     pub p10_soh: f64,
     /// 90th percentile.
     pub p90_soh: f64,
+    /// Of those tails, how many fly a pack that has flown more than the last flight of the
+    /// data its `[[fade]]` block was fitted on (`envelope.flights`): its SOH from there on is
+    /// the law's extrapolation. Present only when the block states `envelope.flights`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub packs_beyond_data: Option<u64>,
 }
 
 /// Spare packs on the shelf of one pack type at one day (for the plot).
@@ -279,6 +284,15 @@ pub struct FleetReport {
     pub shelf_samples: Vec<ShelfSample>,
     /// Replacements per quarter (91.25-day quarters of 365-day years), from quarter 1.
     pub replacements_per_quarter: Vec<u64>,
+    /// Packs ordered per quarter, from quarter 1, beyond the day-1 purchases (a group's first
+    /// packs and the initial spares): one per retirement under the on-retirement policy (held
+    /// to a later year by `max_orders_per_year`), ahead of a retirement under the forecast
+    /// policy, one per retirement on its day without `[spares]`.
+    pub orders_per_quarter: Vec<u64>,
+    /// Packs delivered per quarter, from quarter 1, beyond the day-1 purchases: an order
+    /// arrives `lead_time_days` after it is placed (at once without `[spares]`); one still on
+    /// its way at the end is in no quarter.
+    pub deliveries_per_quarter: Vec<u64>,
     /// Where the fleet flew a battery outside the validity envelope of its `[[fade]]` block
     /// ([`crate::sim`]: pack lives beyond the data's flights, route legs outside its C-rate or
     /// DOD range), one sentence per block and quantity; empty inside every envelope.

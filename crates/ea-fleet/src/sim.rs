@@ -874,6 +874,8 @@ trait Engine: Send {
         sohs: &mut Vec<f64>,
     );
     fn sohs(&self, out: &mut Vec<f64>);
+    /// How many active tails fly a pack that has flown more than `flights` flights.
+    fn beyond(&self, flights: f64) -> u64;
     fn fault(&self) -> bool;
     fn runaway(&self) -> Option<&str>;
     fn finish(&mut self) -> Finished;
@@ -1047,6 +1049,14 @@ impl<S: Store> Engine for GroupSim<'_, S> {
                 .filter(|(_, m)| m.active)
                 .map(|(i, _)| self.store.soh(i)),
         );
+    }
+
+    fn beyond(&self, flights: f64) -> u64 {
+        self.metas
+            .iter()
+            .enumerate()
+            .filter(|&(i, m)| m.active && self.store.cycles(i) as f64 > flights)
+            .count() as u64
     }
 
     fn fault(&self) -> bool {
@@ -1249,6 +1259,16 @@ pub(crate) fn run_capped(
 }
 
 /// Fleet tail index → (group, local index).
+/// Quarters (91.25 days) of a horizon of `days` days, whole years' worth.
+fn quarters(days: u32) -> usize {
+    (days as usize).div_ceil(365) * 4
+}
+
+/// The quarter, from 0, of day `d` (from 1): `⌊4(d − 1)/365⌋`.
+pub(crate) fn quarter_of(d: u32) -> usize {
+    (d.saturating_sub(1) as usize * 4) / 365
+}
+
 fn group_of(plan: &Plan, gt: usize) -> (usize, usize) {
     let gi = plan
         .groups
@@ -1273,6 +1293,10 @@ struct Pool {
     /// Packs ordered and delivered since the last year's books.
     ordered: u64,
     delivered: u64,
+    /// Packs ordered and delivered per quarter of the horizon (`q = ⌊4(d − 1)/365⌋` for the
+    /// order's or the arrival's day `d`), from quarter 1.
+    orders_q: Vec<u64>,
+    deliveries_q: Vec<u64>,
     /// Per fleet tail: its pack in service has its replacement on order already (forecast).
     ahead: Vec<bool>,
     /// `[spares] shelf_fade_per_year`.
@@ -1299,6 +1323,8 @@ impl Pool {
             pending: Vec::new(),
             ordered: 0,
             delivered: 0,
+            orders_q: vec![0; quarters(plan.days)],
+            deliveries_q: vec![0; quarters(plan.days)],
             ahead: vec![false; plan.tails],
             shelf_fade: plan.shelf_fade_per_year,
             cap: plan.max_orders_per_year,
@@ -1361,7 +1387,7 @@ impl Pool {
             };
             if take_arrival {
                 let (day, ty) = self.arrivals.pop_front().unwrap_or((0, 0));
-                self.delivered += 1;
+                self.book_delivery(day);
                 if let Some(gt) = self.grounded[ty].pop_front() {
                     let (gi, i) = group_of(plan, gt);
                     if let Some((d, s)) = engines[gi].resume((i, day, 0), 0.0, b1, ctx) {
@@ -1410,13 +1436,29 @@ impl Pool {
             return;
         }
         self.placed[ty] += 1;
-        self.ordered += 1;
+        self.book_order(d);
         e.count_order(i);
         if self.lead == 0 {
-            self.delivered += 1;
+            self.book_delivery(d);
             self.shelf[ty].push_back(d);
         } else {
             self.arrivals.push_back((d + self.lead, ty));
+        }
+    }
+
+    /// Books one pack ordered on day `d`.
+    fn book_order(&mut self, d: u32) {
+        self.ordered += 1;
+        if let Some(x) = self.orders_q.get_mut(quarter_of(d)) {
+            *x += 1;
+        }
+    }
+
+    /// Books one pack delivered on day `d`.
+    fn book_delivery(&mut self, d: u32) {
+        self.delivered += 1;
+        if let Some(x) = self.deliveries_q.get_mut(quarter_of(d)) {
+            *x += 1;
         }
     }
 
@@ -1433,7 +1475,7 @@ impl Pool {
                 && let Some((gi, i)) = self.backlog[ty].pop_front()
             {
                 self.placed[ty] += 1;
-                self.ordered += 1;
+                self.book_order(day);
                 engines[gi].count_order(i);
                 self.arrivals.push_back((day + self.lead, ty));
             }
@@ -1558,7 +1600,13 @@ impl Book {
             e.sohs(&mut self.sohs);
             let (median_soh, min_soh, max_soh) = quantiles(&mut self.sohs);
             let (p10_soh, p90_soh) = crate::timeline::p10_p90(&mut self.sohs);
+            let last = plan.fades[g.fade_index]
+                .envelope
+                .as_ref()
+                .and_then(|env| env.flights)
+                .map(|[_, hi]| hi);
             self.soh_samples.push(SohSample {
+                packs_beyond_data: last.map(|hi| e.beyond(hi)),
                 group: g.name.clone(),
                 day: b1,
                 median_soh,
@@ -1703,13 +1751,24 @@ fn report(
             ),
         )
     };
-    let mut per_quarter = vec![0u64; (days as usize).div_ceil(365) * 4];
+    let mut per_quarter = vec![0u64; quarters(days)];
     for p in packs.iter().filter(|p| !p.pack.ends_with("#1")) {
-        let q = ((p.installed_day - 1) as usize * 4) / 365;
-        if let Some(x) = per_quarter.get_mut(q) {
+        if let Some(x) = per_quarter.get_mut(quarter_of(p.installed_day)) {
             *x += 1;
         }
     }
+    let (orders_q, deliveries_q) = if plan.spares.is_some() {
+        (pool.orders_q.clone(), pool.deliveries_q.clone())
+    } else {
+        // instant replacement: every retirement orders a pack that is there at once
+        let mut q = vec![0u64; quarters(days)];
+        for d in packs.iter().filter_map(|p| p.retired_day) {
+            if let Some(x) = q.get_mut(quarter_of(d)) {
+                *x += 1;
+            }
+        }
+        (q.clone(), q)
+    };
     let tot = &book.tot;
     let energy_kwh = tot.energy_j / J_PER_KWH / c.charge_efficiency;
     let initial_spares = match plan.spares {
@@ -1799,6 +1858,8 @@ fn report(
         soh_samples: book.soh_samples,
         shelf_samples: book.shelf_samples,
         replacements_per_quarter: per_quarter,
+        orders_per_quarter: orders_q,
+        deliveries_per_quarter: deliveries_q,
         warnings,
     };
     let below = clamp_soh(&mut r);

@@ -10,12 +10,13 @@
 //! - Retirements: the packs whose `retired_day` falls in the quarter; installs: the packs
 //!   installed after a tail's first ([`FleetReport::replacements_per_quarter`]).
 //! - Orders and deliveries (rules 5 and 6): the day-1 purchases of every year (a group's first
-//!   packs on the day it enters service, the initial spares at day 1), then under the
-//!   on-retirement policy one order on every retirement day, delivered `lead_time_days`
-//!   later when that is within the horizon (at once without `[spares]`). Under the forecast
-//!   policy a pack's replacement may be ordered ahead of its retirement at a block's end, which
-//!   the report's rows do not keep: [`Timeline::quarters`]' `orders` and `deliveries` are then
-//!   `None` (the year rows carry the exact yearly counts), never a guess.
+//!   packs on the day it enters service, the initial spares at day 1), then the orders and
+//!   deliveries the simulator booked on their days ([`FleetReport::orders_per_quarter`],
+//!   [`FleetReport::deliveries_per_quarter`]): under the on-retirement policy one order on
+//!   every retirement day (or at the start of a later year beyond `max_orders_per_year`),
+//!   under the forecast policy the orders placed ahead of a retirement at a block's end; a
+//!   delivery `lead_time_days` after its order when that is within the horizon (at once
+//!   without `[spares]`).
 //! - A tail is grounded on day `d` from the day its pack retired to the day before its next
 //!   pack was installed (to the end without one); at the end of day `d` when its last pack retired on or before `d` and
 //!   its next pack (if any) was installed after `d` (rule 4: a retirement happens before a
@@ -27,6 +28,7 @@
 //! `replacements` (tested).
 
 use crate::report::FleetReport;
+use crate::sim::quarter_of;
 use crate::spec::Policy;
 use crate::{Error, FleetSpec};
 
@@ -37,11 +39,10 @@ pub struct Quarter {
     pub quarter: u32,
     /// Its first day.
     pub first_day: u32,
-    /// Packs ordered (day-1 purchases included); `None` under the forecast policy (module
-    /// docs).
-    pub orders: Option<u64>,
-    /// Packs delivered (day-1 purchases included); `None` under the forecast policy.
-    pub deliveries: Option<u64>,
+    /// Packs ordered (day-1 purchases included).
+    pub orders: u64,
+    /// Packs delivered (day-1 purchases included).
+    pub deliveries: u64,
     /// Packs retired.
     pub retirements: u64,
     /// Packs installed on a tail after its first.
@@ -77,6 +78,9 @@ pub struct Timeline {
     /// Per group, in file order: its name and the SOH below which its packs retire (`eol_soh`,
     /// or higher where a route's first-flight charge would need more than `dod_max`).
     pub eol_soh: Vec<(String, f64)>,
+    /// Per group, in file order: the last flight of the data its `[[fade]]` block was fitted
+    /// on (`envelope.flights`), flights; `None` when the block does not state it.
+    pub last_data_flight: Vec<Option<f64>>,
     /// `[spares] lead_time_days`; `None` without `[spares]`.
     pub lead_time_days: Option<u32>,
     /// The procurement policy in words: `on-retirement`, `forecast` or `instant` (no
@@ -101,10 +105,6 @@ pub fn p10_p90(v: &mut [f64]) -> (f64, f64) {
     (at(0.1), at(0.9))
 }
 
-fn quarter_of(day: u32) -> usize {
-    ((day - 1) as usize * 4) / 365
-}
-
 /// The timeline of report `r` of fleet `spec` (module docs).
 ///
 /// # Errors
@@ -119,7 +119,6 @@ pub fn timeline(spec: &FleetSpec, r: &FleetReport) -> Result<Timeline, Error> {
         _ => "on-retirement",
     };
     let lead = plan.spares.map(|(_, lead)| lead);
-    let exact = policy != "forecast";
     let mut orders = vec![0u64; nq];
     let mut deliveries = vec![0u64; nq];
     let mut retirements = vec![0u64; nq];
@@ -134,22 +133,21 @@ pub fn timeline(spec: &FleetSpec, r: &FleetReport) -> Result<Timeline, Error> {
         orders[0] += n;
         deliveries[0] += n;
     }
+    for (q, (o, d)) in orders.iter_mut().zip(&mut deliveries).enumerate() {
+        *o += r.orders_per_quarter.get(q).copied().unwrap_or(0);
+        *d += r.deliveries_per_quarter.get(q).copied().unwrap_or(0);
+    }
     for p in &r.packs {
         if let Some(d) = p.retired_day {
             retirements[quarter_of(d)] += 1;
-            orders[quarter_of(d)] += 1;
-            let arrives = d + lead.unwrap_or(0);
-            if arrives <= days {
-                deliveries[quarter_of(arrives)] += 1;
-            }
         }
     }
     let quarters = (0..nq)
         .map(|q| Quarter {
             quarter: q as u32 + 1,
             first_day: (q as f64 * 91.25).floor() as u32 + 1,
-            orders: exact.then_some(orders[q]),
-            deliveries: exact.then_some(deliveries[q]),
+            orders: orders[q],
+            deliveries: deliveries[q],
             retirements: retirements[q],
             installs: r.replacements_per_quarter.get(q).copied().unwrap_or(0),
         })
@@ -199,6 +197,17 @@ pub fn timeline(spec: &FleetSpec, r: &FleetReport) -> Result<Timeline, Error> {
             .groups
             .iter()
             .map(|g| (g.name.clone(), g.soh_limit))
+            .collect(),
+        last_data_flight: plan
+            .groups
+            .iter()
+            .map(|g| {
+                plan.fades[g.fade_index]
+                    .envelope
+                    .as_ref()
+                    .and_then(|e| e.flights)
+                    .map(|[_, hi]| hi)
+            })
             .collect(),
         lead_time_days: lead,
         policy,

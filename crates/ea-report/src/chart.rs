@@ -242,6 +242,22 @@ impl Chart {
         );
     }
 
+    /// A vertical span over the whole plot height from `x0` to `x1` (data units): a region of
+    /// the time axis, drawn first so the data stay on top of it; its class is `span` (not a
+    /// datum).
+    pub fn vspan(&mut self, x0: f64, x1: f64, fill: &str, title: &str) {
+        let (a, b) = (self.px(x0), self.px(x1));
+        let _ = write!(
+            self.svg,
+            "<rect class=\"span\" x=\"{a:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" \
+             fill=\"{fill}\" stroke=\"none\"><title>{}</title></rect>",
+            self.top,
+            (b - a).max(0.0),
+            self.h,
+            esc(title)
+        );
+    }
+
     /// A horizontal reference line at `y` with a label at its right end, inside the plot.
     pub fn hline(&mut self, y: f64, colour: &str, label: &str) {
         let py = self.py(y);

@@ -51,6 +51,10 @@ fn keyed(key: &str, value: f64, text: &str) -> String {
     )
 }
 
+/// The fill of the blocks in which some pack flew beyond its `[[fade]]` data (light grey: it
+/// reads in greyscale and under every colour blindness, behind the data).
+const ENVELOPE_FILL: &str = "#e4e4e4";
+
 const PALETTE: [(&str, &str); 6] = [
     (BLUE, ""),
     (VERMILLION, "7 3"),
@@ -270,9 +274,13 @@ fn soh(o: &mut String, p: &PlanRun) {
     o.push_str(
         "<section id=\"soh\"><h2>2. State of health over time, per group</h2><p class=\"small\">\
          Median SOH over the group's tails with a pack in service, at the end of every 73-day \
-         block; the shaded band spans P10–P90 across those tails, the thin dotted lines the \
+         block (the chart's solid or dashed line); the shaded band spans P10–P90 across those \
+         tails, the thin dotted lines the \
          lowest and the highest tail. A pack retires below the dashed \
-         line (its end-of-life SOH, or higher where a route's charge would exceed dod_max).</p>",
+         line (its end-of-life SOH, or higher where a route's charge would exceed dod_max). \
+         A grey span marks the blocks in which some tail flew a pack past the last flight of the \
+         data its [[fade]] block was fitted on (envelope.flights): there the SOH is the law's \
+         extrapolation.</p>",
     );
     let lo = r
         .soh_samples
@@ -294,9 +302,46 @@ fn soh(o: &mut String, p: &PlanRun) {
             "SOH, %",
         );
         let (colour, dash) = PALETTE[gi % PALETTE.len()];
-        c.legend(&format!("group {g}: median"), Swatch::Line { colour, dash });
+        // the blocks in which some pack flew beyond its [[fade]] data: the law's extrapolation
+        let last = p.timeline.last_data_flight.get(gi).copied().flatten();
+        let mut spans: Vec<(f64, f64, u64)> = Vec::new();
+        let mut prev = 0.0;
+        for (x, n) in xs
+            .iter()
+            .zip(s.iter().map(|s| s.packs_beyond_data.unwrap_or(0)))
+        {
+            if n > 0 {
+                match spans.last_mut() {
+                    Some(sp) if sp.1 == prev => {
+                        sp.1 = *x;
+                        sp.2 = sp.2.max(n);
+                    }
+                    _ => spans.push((prev, *x, n)),
+                }
+            }
+            prev = *x;
+        }
+        if let (Some(hi), false) = (last, spans.is_empty()) {
+            let what = format!("beyond the fitted data ({} flights)", num(hi));
+            c.legend(
+                "beyond fit data",
+                Swatch::Fill {
+                    fill: ENVELOPE_FILL,
+                    stroke: "none",
+                },
+            );
+            for &(a, b, n) in &spans {
+                c.vspan(
+                    a,
+                    b,
+                    ENVELOPE_FILL,
+                    &format!("{g}: up to {n} tails fly a pack {what}"),
+                );
+            }
+        }
+        c.legend("median", Swatch::Line { colour, dash });
         c.legend(
-            "P10–P90 across tails",
+            "P10–P90",
             Swatch::Fill {
                 fill: colour,
                 stroke: "none",
@@ -351,7 +396,8 @@ fn soh(o: &mut String, p: &PlanRun) {
     let env: Vec<&String> = r
         .warnings
         .iter()
-        .filter(|w| w.contains("envelope") || w.contains("beyond"))
+        // the wording of ea_sweep's envelope warnings (a law's or a charge term's data range)
+        .filter(|w| w.contains("was fitted on"))
         .collect();
     if env.is_empty() {
         o.push_str(
@@ -383,25 +429,12 @@ fn calendar(o: &mut String, p: &PlanRun) {
         esc(t.policy),
         esc(&lead)
     );
-    let exact = t.quarters.iter().all(|q| q.orders.is_some());
     type Get = fn(&ea_fleet::timeline::Quarter) -> u64;
-    let series: Vec<(&str, Get, &str, &str)> = if exact {
-        vec![
-            ("orders", |q| q.orders.unwrap_or(0), BLUE, BLUE),
-            (
-                "deliveries",
-                |q| q.deliveries.unwrap_or(0),
-                "url(#hatch)",
-                ORANGE,
-            ),
-            ("retirements", |q| q.retirements, "#333333", BLACK),
-        ]
-    } else {
-        vec![
-            ("retirements", |q| q.retirements, "#333333", BLACK),
-            ("installs", |q| q.installs, "url(#hatch)", ORANGE),
-        ]
-    };
+    let series: Vec<(&str, Get, &str, &str)> = vec![
+        ("orders", |q| q.orders, BLUE, BLUE),
+        ("deliveries", |q| q.deliveries, "url(#hatch)", ORANGE),
+        ("retirements", |q| q.retirements, "#333333", BLACK),
+    ];
     let ymax = t
         .quarters
         .iter()

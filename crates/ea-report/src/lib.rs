@@ -10,10 +10,12 @@
 //! with their P10–P90 over the draws when there are draws, and every warning of the run in a
 //! box; (2) SOH over time, one chart per group: the median over the group's tails with a pack
 //! in service and the band from the lowest to the highest ([`ea_fleet::report::SohSample`]),
-//! the retirement SOH ([`ea_fleet::timeline::Timeline::eol_soh`]) and, where the run left a
-//! `[[fade]]` validity envelope, the warning that says so; (3) the purchase calendar: orders,
-//! deliveries and retirements per quarter, spares on the shelf and tails grounded per block
-//! ([`ea_fleet::timeline`]), the lead time drawn to scale on the time axis; (4) the cost
+//! the retirement SOH ([`ea_fleet::timeline::Timeline::eol_soh`]), a grey span over the blocks
+//! in which some tail flew a pack past the last flight of its `[[fade]]` block's data
+//! ([`ea_fleet::report::SohSample::packs_beyond_data`]) and, where the run left a validity
+//! envelope, the warnings that say so; (3) the purchase calendar: orders, deliveries and
+//! retirements per quarter under every policy (as the simulator booked them), spares on the
+//! shelf and tails grounded per block ([`ea_fleet::timeline`]), the lead time drawn to scale on the time axis; (4) the cost
 //! waterfall per km (per flight for a fleet that flies 0 km) and the groups' and routes'
 //! costs; (5) the inputs: every table of the fleet file, its SHA-256 and the eaplan version;
 //! (6) with a plan B, the two plans side by side ([`ea_fleet::compare`]).
