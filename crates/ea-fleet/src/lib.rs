@@ -114,6 +114,7 @@ pub mod report;
 pub mod sim;
 pub mod spec;
 pub mod timeline;
+pub mod turnaround;
 pub mod warnings;
 pub mod work;
 

@@ -293,6 +293,11 @@ pub struct FleetReport {
     /// arrives `lead_time_days` after it is placed (at once without `[spares]`); one still on
     /// its way at the end is in no quarter.
     pub deliveries_per_quarter: Vec<u64>,
+    /// The turnaround of every group's routes: flight, charge and ground time, flights per day
+    /// and the day they fill ([`crate::turnaround`]); empty (and left out of JSON) when the
+    /// file states no charge, `ground_min` or operating day.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub turnaround: Vec<crate::turnaround::TurnaroundRow>,
     /// Where the fleet flew a battery outside the validity envelope of its `[[fade]]` block
     /// ([`crate::sim`]: pack lives beyond the data's flights, route legs outside its C-rate or
     /// DOD range), one sentence per block and quantity; empty inside every envelope.

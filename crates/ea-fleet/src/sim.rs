@@ -1860,6 +1860,7 @@ fn report(
         replacements_per_quarter: per_quarter,
         orders_per_quarter: orders_q,
         deliveries_per_quarter: deliveries_q,
+        turnaround: plan.turnaround.clone(),
         warnings,
     };
     let below = clamp_soh(&mut r);

@@ -34,6 +34,8 @@ use ea_model::pack::PackSpec;
 use ea_model::params::{Battery, BatterySpec, FadeSpec, MAX_NAME_CHARS, ScenarioSpec, presets};
 
 use crate::products::{BatteryTypeSpec, FleetAircraft};
+use crate::turnaround::PerDay;
+use ea_model::charge::ChargeSpec;
 
 /// The mission value of one route (today `ea_sweep::uam::Leg`; re-point it here and in
 /// [`route_mission`] alone). Besides [`ea_model::lifetime::Mission`] the fleet needs
@@ -108,6 +110,10 @@ pub struct FleetParams {
     /// into parts by group (`eaplan.dask.run_fleet`) draws the same packs as the whole.
     #[serde(default)]
     pub tail_offset: u64,
+    /// The operating day of every tail, h in (0, 24] (default: not bounded): a tail's flights
+    /// and their ground times must fit it ([`crate::turnaround`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub operating_hours_per_day: Option<f64>,
 }
 
 fn default_dod_max() -> f64 {
@@ -141,6 +147,14 @@ pub struct RouteSpec {
     /// A segment mission flown every flight of this route (the segments form).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mission: Option<MissionSpec>,
+    /// The charge after every flight, the keys of `[mission.charge]`
+    /// ([`crate::turnaround`]); a segment route may give it as its mission's `charge` instead.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub charge: Option<ChargeSpec>,
+    /// Ground time of every flight besides its charge (passengers, checks), min in
+    /// 0 … [`crate::turnaround::MAX_GROUND_MIN`] (default 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ground_min: f64,
 }
 
 impl RouteSpec {
@@ -151,7 +165,27 @@ impl RouteSpec {
             leg_km: Some(leg_km),
             speed_kmh: Some(speed_kmh),
             mission: None,
+            charge: None,
+            ground_min: 0.0,
         }
+    }
+
+    /// The charge of this route as stated: its `charge`, else its segment mission's.
+    pub fn charge_spec(&self) -> Option<&ChargeSpec> {
+        self.charge
+            .as_ref()
+            .or_else(|| self.mission.as_ref().and_then(MissionSpec::charge))
+    }
+
+    /// The mission a segment route flies on a voltage-aware pack (`with_pack`): its own, with
+    /// the route's `charge` as its `[mission.charge]` (the energy window of the charge); on the
+    /// nominal-voltage pack its own.
+    pub fn flown_mission(&self, with_pack: bool) -> Option<MissionSpec> {
+        let mut m = self.mission.clone()?;
+        if with_pack && let (MissionSpec::Segments(s), Some(c)) = (&mut m, &self.charge) {
+            s.charge = Some(c.clone());
+        }
+        Some(m)
     }
 
     /// Whether this route flies a segment mission.
@@ -227,8 +261,9 @@ pub fn with_cruise_speed(m: &MissionSpec, speed_kmh: f64) -> MissionSpec {
 pub struct FlightsSpec {
     /// A `[[route]]` name.
     pub route: String,
-    /// Flights of this route per flying day.
-    pub per_day: u32,
+    /// Flights of this route per flying day, or `"max"`: as many as the operating day allows
+    /// ([`crate::turnaround`]).
+    pub per_day: PerDay,
 }
 
 /// `[[group]]`: identical tails named `<name>-1 … <name>-<tails>`.
@@ -257,6 +292,10 @@ pub struct GroupSpec {
     /// `365·(year − 1) + 1`, and their first packs are bought on that day.
     #[serde(default = "first_year", skip_serializing_if = "is_first_year")]
     pub in_service_from_year: u32,
+    /// The operating day of this group's tails, h in (0, 24] (default: `[fleet]
+    /// operating_hours_per_day`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub operating_hours_per_day: Option<f64>,
 }
 
 fn first_year() -> u32 {
@@ -509,6 +548,8 @@ pub(crate) struct Plan {
     pub pack_steps_per_hour: Option<u32>,
     /// What the plan itself warns of (a route flown below the stall speed), in file order.
     pub warnings: Vec<String>,
+    /// The turnaround of every group's routes (empty when the file states none).
+    pub turnaround: Vec<crate::turnaround::TurnaroundRow>,
 }
 
 impl Plan {
@@ -688,6 +729,40 @@ fn renamed(e: ModelError, field: String) -> ModelError {
     }
 }
 
+/// An `operating_hours_per_day` in (0, 24] h, when given.
+fn check_operating_hours(path: Vec<Seg>, hours: Option<f64>) -> Result<(), KeyError> {
+    let Some(h) = hours else { return Ok(()) };
+    ea_model::error::check(
+        &path_str(&path),
+        h,
+        "h",
+        ea_model::error::Expected::LeftOpen(0.0, crate::turnaround::MAX_OPERATING_HOURS),
+    )
+    .map(|_| ())
+    .map_err(|e| model(path, e))
+}
+
+/// `e`, an error of the charge of route `ri` (which [`ChargeSpec::validate`] names
+/// `mission.charge.<key>`), named by the key the file wrote: `route[i].charge.<key>` (`own`),
+/// else `route[i].mission.charge.<key>`.
+fn charge_error(ri: usize, own: bool, e: ModelError) -> KeyError {
+    let (ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. }) = &e;
+    let key = field
+        .strip_prefix("mission.charge")
+        .unwrap_or(field)
+        .trim_start_matches('.')
+        .to_string();
+    let mut path = vec![K("route"), I(ri)];
+    if !own {
+        path.push(K("mission"));
+    }
+    path.push(K("charge"));
+    if !key.is_empty() {
+        path.push(Seg::Name(key));
+    }
+    model_at(path, e)
+}
+
 fn check_pos(path: Vec<Seg>, v: f64, unit: &'static str) -> Result<f64, KeyError> {
     let name = path_str(&path);
     positive(&name, v, unit).map_err(|e| model(path, e))
@@ -720,6 +795,16 @@ fn price_per_kwh(usd_per_kwh: f64, battery: &Battery) -> f64 {
 
 /// A number for a message (at most 6 decimals, trailing zeros dropped).
 use ea_model::error::fmt_short as fmt_num;
+
+/// Seconds as minutes for a message, to 0.1 min.
+fn fmt_min(s: f64) -> String {
+    fmt_num((s / 6.0).round() / 10.0)
+}
+
+/// Seconds as hours for a message, to 0.01 h.
+fn fmt_h(s: f64) -> String {
+    fmt_num((s / 36.0).round() / 100.0)
+}
 
 impl FleetSpec {
     /// Parses and validates a fleet file. `source_name` (a path or `<string>`) is used in error
@@ -847,6 +932,7 @@ impl FleetSpec {
     fn plan_inner(&self, ov: Option<&Overrides>) -> Result<Plan, KeyError> {
         let frame = self.check_fleet()?;
         self.check_routes(ov)?;
+        self.check_charges(&frame)?;
         if self.group.is_empty() {
             return Err(key_err(
                 vec![K("group")],
@@ -893,7 +979,94 @@ impl FleetSpec {
             routes: self.route.iter().map(|r| r.name.clone()).collect(),
             pack_steps_per_hour: self.pack.as_ref().map(|p| p.steps_per_hour),
             warnings,
+            turnaround: tally.turnaround,
         })
+    }
+
+    /// Step 2b: every route's `ground_min` and `charge` ([`crate::turnaround`]).
+    fn check_charges(&self, frame: &Frame) -> Result<(), KeyError> {
+        let pack = frame.base_sc.pack.as_ref();
+        for (i, r) in self.route.iter().enumerate() {
+            let path = vec![K("route"), I(i), K("ground_min")];
+            ea_model::error::in_range(
+                &path_str(&path),
+                r.ground_min,
+                "min",
+                0.0,
+                crate::turnaround::MAX_GROUND_MIN,
+            )
+            .map_err(|e| model(path, e))?;
+            let own = r.charge.is_some();
+            if own && r.mission.as_ref().and_then(MissionSpec::charge).is_some() {
+                return Err(key_err(
+                    vec![K("route"), I(i), K("charge")],
+                    format!(
+                        "route \"{}\" states a charge twice, as its charge and as its mission's \
+                         charge: give one",
+                        r.name
+                    ),
+                ));
+            }
+            let Some(spec) = r.charge_spec() else {
+                continue;
+            };
+            let c = spec.validate().map_err(|e| charge_error(i, own, e))?;
+            let at = |k: &'static str| {
+                let mut p = vec![K("route"), I(i)];
+                if !own {
+                    p.push(K("mission"));
+                }
+                p.extend([K("charge"), K(k)]);
+                p
+            };
+            match pack {
+                None if spec.to_soc.is_some() => {
+                    return Err(key_err(
+                        at("to_soc"),
+                        format!(
+                            "= {}: a partial charge needs a voltage-aware [pack] (its state of \
+                             charge is a depth on the cell's curve); remove to_soc",
+                            fmt_num(c.to_soc)
+                        ),
+                    ));
+                }
+                Some(p) if !r.is_segments() => {
+                    let Some(full) = p.full_voltage_v() else {
+                        return Err(key_err(
+                            vec![K("pack"), K("full_voltage_v")],
+                            format!(
+                                "is required by route \"{}\"'s charge: the charge voltage of one \
+                                 cell to which its capacity was measured, V",
+                                r.name
+                            ),
+                        ));
+                    };
+                    let one_c = frame.base_sc.battery.one_c_current_a() / f64::from(p.parallel());
+                    ea_model::charge::CellCharge::new(p.cell(), full, &c, one_c, None)
+                        .map_err(|e| charge_error(i, own, e))?;
+                    if c.cv_voltage_v < full || spec.to_soc.is_some() {
+                        let (k, v) = if spec.to_soc.is_some() {
+                            ("to_soc", c.to_soc)
+                        } else {
+                            ("cv_voltage_v", c.cv_voltage_v)
+                        };
+                        return Err(key_err(
+                            at(k),
+                            format!(
+                                "= {}: a fixed leg starts every flight full; the energy window \
+                                 of a charge below full_voltage_v = {} V is modelled on segment \
+                                 routes only (expected cv_voltage_v = {} V and no to_soc)",
+                                fmt_num(v),
+                                fmt_num(full),
+                                fmt_num(full)
+                            ),
+                        ));
+                    }
+                }
+                _ => {}
+            }
+        }
+        Ok(())
     }
 
     /// Step 1: `[fleet]` (horizon, DOD policy) and the scenario tables.
@@ -920,6 +1093,10 @@ impl FleetSpec {
         }
         let policy = DodPolicy::new(f.dod_max, f.dod_ref)
             .map_err(|e| model(vec![K("fleet"), K("dod_max")], e))?;
+        check_operating_hours(
+            vec![K("fleet"), K("operating_hours_per_day")],
+            f.operating_hours_per_day,
+        )?;
         // Each [[fade]] alone first, so that an error names its index (`fade[1].alpha`).
         for (i, fs) in self.fade.iter().enumerate() {
             fs.validate().map_err(|e| fade_error(i, e))?;
@@ -1325,7 +1502,8 @@ impl FleetSpec {
         let (product, fade_idx, ty) = self.battery_of(bi);
         let fs = &self.fade[fade_idx];
         let sc = self.group_scenario(gi, bi, frame)?;
-        let legs = self.group_legs(gi, ov, frame, &sc, &fs.name)?;
+        let legs = self.group_legs(gi, ov, frame, &sc, &fs.name, warnings)?;
+        tally.turnaround.extend(legs.rows.iter().cloned());
         for &ri in &legs.routes {
             let speeds = self.cruise_speeds_flown(ri, ov);
             if let Some(w) = ea_sweep::study::stall_warning(&sc, &speeds) {
@@ -1527,8 +1705,8 @@ impl FleetSpec {
             kinds: self
                 .route
                 .iter()
-                .map(|r| match (&r.mission, r.leg_km) {
-                    (Some(m), _) if r.tunable() => RouteKind::Segments(m.clone(), r.speed_kmh),
+                .map(|r| match (r.flown_mission(self.pack.is_some()), r.leg_km) {
+                    (Some(m), _) if r.tunable() => RouteKind::Segments(m, r.speed_kmh),
                     (Some(_), _) => RouteKind::Fixed,
                     (None, Some(km)) => RouteKind::Leg(km),
                     (None, None) => RouteKind::Fixed,
@@ -1617,6 +1795,7 @@ impl FleetSpec {
         frame: &Frame,
         sc: &ea_model::params::Scenario,
         battery: &str,
+        warnings: &mut Vec<String>,
     ) -> Result<GroupLegs, KeyError> {
         let g = &self.group[gi];
         if g.flights.is_empty() {
@@ -1630,7 +1809,10 @@ impl FleetSpec {
             routes: Vec::new(),
             slots: Vec::new(),
             segment_routes: false,
+            rows: Vec::new(),
         };
+        // (entry, leg, per_day)
+        let mut entries: Vec<(usize, usize, PerDay)> = Vec::with_capacity(g.flights.len());
         for (fi, fl) in g.flights.iter().enumerate() {
             let fp = |k: &'static str| vec![K("group"), I(gi), K("flights"), I(fi), K(k)];
             let Some(ri) = self.route.iter().position(|r| r.name == fl.route) else {
@@ -1644,10 +1826,12 @@ impl FleetSpec {
                     ),
                 ));
             };
-            if u64::from(fl.per_day) > MAX_FLIGHTS_PER_DAY {
+            if let Some(n) = fl.per_day.count()
+                && u64::from(n) > MAX_FLIGHTS_PER_DAY
+            {
                 return Err(key_err(
                     fp("per_day"),
-                    format!("= {}: expected at most {MAX_FLIGHTS_PER_DAY}", fl.per_day),
+                    format!("= {n}: expected at most {MAX_FLIGHTS_PER_DAY}"),
                 ));
             }
             let li = match out.routes.iter().position(|&r| r == ri) {
@@ -1661,8 +1845,11 @@ impl FleetSpec {
                     out.legs.len() - 1
                 }
             };
-            out.slots
-                .extend(std::iter::repeat_n(li, fl.per_day as usize));
+            entries.push((fi, li, fl.per_day));
+        }
+        let counts = self.turnaround(gi, sc, &entries, &mut out, warnings)?;
+        for (&(_, li, _), n) in entries.iter().zip(counts) {
+            out.slots.extend(std::iter::repeat_n(li, n as usize));
         }
         if out.slots.len() as u64 > MAX_FLIGHTS_PER_DAY {
             return Err(key_err(
@@ -1674,6 +1861,183 @@ impl FleetSpec {
             ));
         }
         Ok(out)
+    }
+
+    /// The turnaround of group `gi` ([`crate::turnaround`]) on packs of scenario `sc`: its day
+    /// checked and a `"max"` entry resolved, the flights per day of each of its `entries`
+    /// `(flights index, leg, per_day)`; `out.rows` filled when the file states a turnaround.
+    fn turnaround(
+        &self,
+        gi: usize,
+        sc: &ea_model::params::Scenario,
+        entries: &[(usize, usize, PerDay)],
+        out: &mut GroupLegs,
+        warnings: &mut Vec<String>,
+    ) -> Result<Vec<u32>, KeyError> {
+        use crate::turnaround as ta;
+        let g = &self.group[gi];
+        let fp = |fi: usize| vec![K("group"), I(gi), K("flights"), I(fi), K("per_day")];
+        check_operating_hours(
+            vec![K("group"), I(gi), K("operating_hours_per_day")],
+            g.operating_hours_per_day,
+        )?;
+        let hours = g
+            .operating_hours_per_day
+            .or(self.fleet.operating_hours_per_day);
+        let maxes: Vec<usize> = entries
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.2 == PerDay::Max)
+            .map(|(k, _)| k)
+            .collect();
+        if let [a, b, ..] = maxes[..] {
+            return Err(key_err(
+                fp(entries[b].0),
+                format!(
+                    "= \"max\": group \"{}\" may fly one flights entry at \"max\" (entries {} and \
+                     {} are): give the others a number of flights per day",
+                    g.name, entries[a].0, entries[b].0
+                ),
+            ));
+        }
+        if let (Some(&k), None) = (maxes.first(), hours) {
+            return Err(key_err(
+                fp(entries[k].0),
+                "= \"max\": needs an operating day, [fleet] or [[group]] operating_hours_per_day \
+                 (h in (0, 24]), to fit the flights in",
+            ));
+        }
+        let mut counts: Vec<u64> = entries
+            .iter()
+            .map(|e| u64::from(e.2.count().unwrap_or(0)))
+            .collect();
+        let on = hours.is_some()
+            || self
+                .route
+                .iter()
+                .any(|r| r.charge_spec().is_some() || r.ground_min > 0.0);
+        if !on {
+            return Ok(counts.into_iter().map(|n| n as u32).collect());
+        }
+        let q0 = sc.battery.capacity_c();
+        let mut legs = Vec::with_capacity(out.legs.len());
+        for (leg, &ri) in out.legs.iter().zip(&out.routes) {
+            let r = &self.route[ri];
+            let charge = match r.charge_spec() {
+                Some(c) => {
+                    let c = c
+                        .validate()
+                        .map_err(|e| charge_error(ri, r.charge.is_some(), e))?;
+                    Some(ta::charge_seconds(sc, leg, &c))
+                }
+                None => None,
+            };
+            if charge.is_some_and(|c| c.cv_s.is_none()) {
+                let w = crate::warnings::charge_cc_only(&r.name);
+                if !warnings.contains(&w) {
+                    warnings.push(w);
+                }
+            }
+            let flight_s = ta::flight_seconds(leg, q0);
+            let ground_s = charge.map_or(0.0, |c| c.total_s()) + 60.0 * r.ground_min;
+            legs.push((flight_s, charge, ground_s));
+        }
+        let cycle = |li: usize| legs[li].0 + legs[li].2;
+        if let Some(h) = hours {
+            let day_s = 3600.0 * h;
+            let mut used = 0.0;
+            for (k, &(fi, li, _)) in entries.iter().enumerate() {
+                let next = used + counts[k] as f64 * cycle(li);
+                if next > day_s * (1.0 + 1e-12) {
+                    let (f, gr) = (legs[li].0, legs[li].2);
+                    return Err(key_err(
+                        fp(fi),
+                        format!(
+                            "= {}: group \"{}\" flies route \"{}\" {} times a day at {} min a \
+                             flight and its turnaround ({} min in the air, {} min on the ground), \
+                             {} h with the entries before it, more than its operating day of {} \
+                             h (operating_hours_per_day); at most {} fit",
+                            counts[k],
+                            g.name,
+                            self.route[out.routes[li]].name,
+                            counts[k],
+                            fmt_min(f + gr),
+                            fmt_min(f),
+                            fmt_min(gr),
+                            fmt_h(next),
+                            fmt_num(h),
+                            ta::fits(day_s - used, cycle(li))
+                        ),
+                    ));
+                }
+                used = next;
+            }
+            if let Some(&k) = maxes.first() {
+                let (fi, li, _) = entries[k];
+                let room = day_s - used;
+                let fixed: u64 = counts.iter().sum();
+                let fit = ta::fits(room, cycle(li));
+                let n = fit.min(MAX_FLIGHTS_PER_DAY.saturating_sub(fixed));
+                let route = &self.route[out.routes[li]].name;
+                if n == 0 {
+                    return Err(key_err(
+                        fp(fi),
+                        format!(
+                            "= \"max\": group \"{}\"'s operating day of {} h leaves {} min after \
+                             its other entries, less than one flight of route \"{route}\" with \
+                             its turnaround, {} min: fly fewer flights, or give a longer day",
+                            g.name,
+                            fmt_num(h),
+                            fmt_min(room.max(0.0)),
+                            fmt_min(cycle(li))
+                        ),
+                    ));
+                }
+                counts[k] = n;
+                warnings.push(crate::warnings::per_day_max(
+                    &g.name,
+                    route,
+                    n,
+                    (n < fit).then_some(MAX_FLIGHTS_PER_DAY),
+                    h,
+                    cycle(li) / 60.0,
+                    legs[li].2 / 60.0,
+                ));
+            }
+        }
+        let day_h = entries
+            .iter()
+            .zip(&counts)
+            .map(|(e, &n)| n as f64 * cycle(e.1))
+            .sum::<f64>()
+            / 3600.0;
+        for (li, &ri) in out.routes.iter().enumerate() {
+            let (flight_s, charge, ground_s) = legs[li];
+            let per_day: u64 = entries
+                .iter()
+                .zip(&counts)
+                .filter(|(e, _)| e.1 == li)
+                .map(|(_, &n)| n)
+                .sum();
+            let r = &self.route[ri];
+            out.rows.push(ta::TurnaroundRow {
+                group: g.name.clone(),
+                route: r.name.clone(),
+                per_day: per_day as u32,
+                per_day_max: entries.iter().any(|e| e.1 == li && e.2 == PerDay::Max),
+                flight_min: flight_s / 60.0,
+                charge_c_rate: charge.map(|c| c.c_rate),
+                cc_min: charge.map(|c| c.cc_s / 60.0),
+                cv_min: charge.and_then(|c| c.cv_s).map(|s| s / 60.0),
+                charge_min: charge.map(|c| c.total_s() / 60.0),
+                ground_min: r.ground_min,
+                turnaround_min: ground_s / 60.0,
+                cycle_min: (flight_s + ground_s) / 60.0,
+                day_h,
+                operating_hours_per_day: hours,
+            });
+        }
+        Ok(counts.into_iter().map(|n| n as u32).collect())
     }
 
     /// The mission of route `ri` for packs of scenario `sc` (battery `battery`), checked: a new
@@ -1690,7 +2054,8 @@ impl FleetSpec {
     ) -> Result<(RouteMission, bool), KeyError> {
         let r = &self.route[ri];
         let policy = frame.policy;
-        let (leg, what) = match (&r.mission, r.leg_km) {
+        let flown = r.flown_mission(sc.pack.is_some());
+        let (leg, what) = match (&flown, r.leg_km) {
             (Some(m), _) => {
                 // fleet optimize sets the speed of its cruise segments with a distance (a NaN
                 // speed: as in the file)
@@ -1830,6 +2195,7 @@ struct Frame {
 struct Tally {
     tails: u64,
     scheduled: u64,
+    turnaround: Vec<crate::turnaround::TurnaroundRow>,
     /// `(battery name, capacity bits, type)` in order of first use.
     types: Vec<(String, u64, PackType)>,
 }
@@ -1866,6 +2232,8 @@ struct GroupLegs {
     slots: Vec<usize>,
     /// One of the routes flies a segment mission.
     segment_routes: bool,
+    /// Its turnaround rows, one per leg (empty when the file states no turnaround).
+    rows: Vec<crate::turnaround::TurnaroundRow>,
 }
 
 /// The message of a TOML or type error at byte `at`: one line, prefixed with the key path the

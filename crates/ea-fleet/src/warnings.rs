@@ -44,6 +44,42 @@ pub fn battery_cannot_fly(group: &str, battery: &str, why: &str) -> String {
     format!("group \"{group}\" cannot fly battery \"{battery}\" (not chosen): {why}")
 }
 
+/// Route `route`'s charge is its CC phase alone: its pack (the nominal-voltage pack, or a
+/// `[pack]` without a charge resistance) has no model of the CV tail ([`crate::turnaround`]).
+pub fn charge_cc_only(route: &str) -> String {
+    format!(
+        "route \"{route}\": the pack has no cell curve with a charge resistance, so its charge \
+         time is the CC phase alone, charge drawn / (c_rate · I_1C), a lower bound without the \
+         CV tail (cv_voltage_v and cv_cutoff_c not used)"
+    )
+}
+
+/// Group `group` flies `per_day = "max"` on route `route`: `n` flights a day, of `cycle_min`
+/// min each (flight and `ground_min` min of ground time) in its `hours`-hour day; `capped`:
+/// the most flights per day a tail may fly stopped it first.
+pub fn per_day_max(
+    group: &str,
+    route: &str,
+    n: u64,
+    capped: Option<u64>,
+    hours: f64,
+    cycle_min: f64,
+    ground_min: f64,
+) -> String {
+    format!(
+        "group \"{group}\": per_day = \"max\" flies route \"{route}\" {n} time{} a day, {} min \
+         a flight with its turnaround ({} min on the ground), in its {} h operating day{}",
+        if n == 1 { "" } else { "s" },
+        num((cycle_min * 10.0).round() / 10.0),
+        num((ground_min * 10.0).round() / 10.0),
+        num(hours),
+        match capped {
+            Some(m) => format!(", capped at {m} flights a tail per day (more would fit)"),
+            None => String::new(),
+        }
+    )
+}
+
 /// `packs` pack rows had a state of health below 0 (reported as 0).
 pub fn soh_below_zero(packs: usize) -> String {
     format!(

@@ -88,7 +88,7 @@ fn reference(spec: &FleetSpec) -> RefOut {
                 policy,
             )
             .unwrap();
-            for _ in 0..fl.per_day {
+            for _ in 0..fl.per_day.count().unwrap_or(0) {
                 legs.push(leg);
             }
         }

@@ -53,7 +53,12 @@ fn check(text: &str, ahead: bool) {
     let most_per_day: u64 = spec
         .group
         .iter()
-        .map(|g| g.flights.iter().map(|f| u64::from(f.per_day)).sum::<u64>())
+        .map(|g| {
+            g.flights
+                .iter()
+                .map(|f| u64::from(f.per_day.count().unwrap_or(0)))
+                .sum::<u64>()
+        })
         .max()
         .unwrap();
     assert!(

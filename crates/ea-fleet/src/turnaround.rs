@@ -1,0 +1,280 @@
+//! The turnaround: the charge between a tail's flights, its ground time and the operating day
+//! (issue 20, item 4).
+//!
+//! # The charge of a route
+//!
+//! A `[[route]]` states its charge with the keys of a scenario's `[mission.charge]`
+//! ([`ea_model::charge::ChargeSpec`]), inline: `charge = { c_rate = 2.0, cv_voltage_v = 4.2 }`
+//! (a segment route may give it as its mission's `charge` instead; not both). It is validated
+//! by the same code as the scenario's, and named `route[i].charge.<key>` in errors. Its time
+//! is that of the charge that refills a new pack after one flight of the route (its
+//! first-flight charge `q`), by the model its pack has:
+//!
+//! * **A voltage-aware `[pack]`** with `full_voltage_v` and a charge resistance (the
+//!   pack's `charge_resistance_ohm`, else `cell_resistance_ohm`): the CC-CV time of
+//!   [`ea_model::charge`] (CC on the rest-voltage curve, the CV tail of the ohmic cell) from the
+//!   landing depth `x = x_start + q / (parallel · 3.6)` mAh of one cell. On a segment route the
+//!   charge is the mission's `[mission.charge]` (the energy window of a ceiling below
+//!   `full_voltage_v` included, [`ea_model::mission::Segments::charge_time`]); a fixed leg
+//!   starts every flight full, so on a fixed leg a ceiling below `full_voltage_v` or a partial
+//!   `to_soc` is refused (its energy window is modelled on segment routes only).
+//! * **The nominal-voltage pack** (no `[pack]`): it has no cell curve and no resistance, so the
+//!   CV tail cannot be computed. **Assumption:** the charge is its CC phase alone,
+//!   `t = q / (c_rate · I_1C)` (+ the rests), a lower bound of a CC-CV charge; `cv_voltage_v`
+//!   and `cv_cutoff_c` are validated but not used, and the fleet warns once per route
+//!   ([`crate::warnings::charge_cc_only`]). The same holds for a `[pack]` without a charge
+//!   resistance. `to_soc` needs a `[pack]` (refused without).
+//!
+//! The charge's time is taken once per group and route, on a new pack (the aged pack's longer
+//! CV tail is not counted against the day).
+//!
+//! # Ground time and the operating day
+//!
+//! ```text
+//! ground time  g = t_charge + ground_min          (route key, min, default 0)
+//! flight time  f = the route's first flight on a new pack (distance / speed, or the segments' durations)
+//! tail's day     = Σ_entries per_day · (f + g)     ≤ operating_hours_per_day · 3600 s
+//! ```
+//!
+//! `[fleet] operating_hours_per_day` (in (0, 24] h) bounds the day of every group, a
+//! `[[group]] operating_hours_per_day` the day of its own tails. Without either the day is not
+//! bounded (today's fleets, bit for bit). A schedule beyond the day is refused with one line
+//! naming the first flights entry that overflows, its `per_day`, the most the day leaves for it
+//! after the entries before it, and the times in min and h. `per_day = "max"` (at most one entry
+//! per group, and only with an operating day) flies `⌊(day − Σ other entries) / (f + g)⌋`
+//! flights of that route (capped at [`crate::spec::MAX_FLIGHTS_PER_DAY`]); the answer says how
+//! many in a warning ([`crate::warnings::per_day_max`]) and in the report's `turnaround` rows,
+//! and a day that leaves room for none is refused. The last flight's ground time counts as
+//! the others' (the day is `per_day` turnarounds, not `per_day − 1`).
+//!
+//! The turnaround rule only decides `per_day`: the flights flown are those of the resolved
+//! schedule by the rules of the [crate docs](crate), so a fleet whose schedule fits its day is
+//! the same fleet, bit for bit, with or without the rule (tested).
+//!
+//! ```
+//! use ea_fleet::turnaround::PerDay;
+//! let p: PerDay = serde_json::from_str("\"max\"").unwrap();
+//! assert_eq!(p, PerDay::Max);
+//! assert_eq!(serde_json::from_str::<PerDay>("6").unwrap().count(), Some(6));
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+/// Longest `ground_min` accepted, min (one day).
+pub const MAX_GROUND_MIN: f64 = 1440.0;
+/// Longest operating day, h.
+pub const MAX_OPERATING_HOURS: f64 = 24.0;
+
+/// A flights entry's `per_day`: a count, or `"max"` (as many as the operating day allows).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PerDay {
+    /// This many flights per flying day.
+    Count(u32),
+    /// As many as fit the operating day after the group's other entries.
+    Max,
+}
+
+impl PerDay {
+    /// The count, `None` for `"max"`.
+    pub fn count(self) -> Option<u32> {
+        match self {
+            PerDay::Count(n) => Some(n),
+            PerDay::Max => None,
+        }
+    }
+}
+
+impl From<u32> for PerDay {
+    fn from(n: u32) -> Self {
+        PerDay::Count(n)
+    }
+}
+
+impl Serialize for PerDay {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            PerDay::Count(n) => s.serialize_u32(*n),
+            PerDay::Max => s.serialize_str("max"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for PerDay {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        const WANT: &str = "a whole number of flights per day (0 to 4294967295) or \"max\"";
+        impl serde::de::Visitor<'_> for V {
+            type Value = PerDay;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(WANT)
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<PerDay, E> {
+                u32::try_from(v)
+                    .map(PerDay::Count)
+                    .map_err(|_| E::invalid_value(serde::de::Unexpected::Unsigned(v), &WANT))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<PerDay, E> {
+                u64::try_from(v)
+                    .map_err(|_| E::invalid_value(serde::de::Unexpected::Signed(v), &WANT))
+                    .and_then(|v| self.visit_u64(v))
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<PerDay, E> {
+                if v.fract() == 0.0 && (0.0..=f64::from(u32::MAX)).contains(&v) {
+                    Ok(PerDay::Count(v as u32))
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Float(v), &WANT))
+                }
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<PerDay, E> {
+                if v == "max" {
+                    Ok(PerDay::Max)
+                } else {
+                    Err(E::invalid_value(
+                        serde::de::Unexpected::Str(&ea_io::clip(v)),
+                        &WANT,
+                    ))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// One group's route in the operating day: its flight, its charge and its ground time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TurnaroundRow {
+    /// Group.
+    pub group: String,
+    /// Route.
+    pub route: String,
+    /// Flights of this route per flying day (resolved when the file says `"max"`).
+    pub per_day: u32,
+    /// Whether `per_day` was `"max"` in the file.
+    pub per_day_max: bool,
+    /// Flight time of one flight, min.
+    pub flight_min: f64,
+    /// The charge's CC rate, C (`None`: the route states no charge).
+    pub charge_c_rate: Option<f64>,
+    /// The charge's CC phase, min (`None`: no charge).
+    pub cc_min: Option<f64>,
+    /// The charge's CV hold, min (`None`: no charge, or a CC-only charge whose CV tail cannot
+    /// be computed: see the module docs).
+    pub cv_min: Option<f64>,
+    /// The charge with its rests, min (`None`: no charge).
+    pub charge_min: Option<f64>,
+    /// The route's `ground_min`, min.
+    pub ground_min: f64,
+    /// Ground time of one flight: the charge plus `ground_min`, min.
+    pub turnaround_min: f64,
+    /// Time of one flight and its turnaround, min.
+    pub cycle_min: f64,
+    /// The group's day: Σ per_day × (flight + ground time) over its routes, h.
+    pub day_h: f64,
+    /// The group's operating day, h (`None`: not bounded).
+    pub operating_hours_per_day: Option<f64>,
+}
+
+/// The charge time of one route's flight, s: CC, CV (`None`: not computed, CC only) and rests.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ChargeSeconds {
+    pub c_rate: f64,
+    pub cc_s: f64,
+    pub cv_s: Option<f64>,
+    pub rest_s: f64,
+}
+
+impl ChargeSeconds {
+    pub fn total_s(&self) -> f64 {
+        self.cc_s + self.cv_s.unwrap_or(0.0) + self.rest_s
+    }
+}
+
+/// The charge after one flight of `leg` on a new pack of scenario `sc` (module docs): by the
+/// cell model where the pack has one, else CC only (`cv_s: None`).
+pub(crate) fn charge_seconds(
+    sc: &ea_model::params::Scenario,
+    leg: &crate::spec::RouteMission,
+    charge: &ea_model::charge::Charge,
+) -> ChargeSeconds {
+    use ea_model::mission::AnyMission;
+    let q0 = sc.battery.capacity_c();
+    let q = leg.first_charge_c(q0);
+    let cell_time = match (leg, &sc.pack) {
+        (AnyMission::Segments(_), Some(_)) => leg.charge_time(q, q0, 1.0),
+        (_, Some(pack)) => pack.full_voltage_v().and_then(|full| {
+            let one_c_cell_a = sc.battery.one_c_current_a() / f64::from(pack.parallel());
+            let cell = ea_model::charge::CellCharge::new(
+                pack.cell(),
+                full,
+                charge,
+                one_c_cell_a,
+                pack.charge_resistance_ohm(),
+            )
+            .ok()?;
+            let x = cell.start_depth_mah() + q / f64::from(pack.parallel()) / 3.6;
+            cell.time(x, 1.0, 0.0)
+        }),
+        (_, None) => None,
+    };
+    match cell_time {
+        Some(t) => ChargeSeconds {
+            c_rate: charge.c_rate,
+            cc_s: t.cc_s,
+            cv_s: Some(t.cv_s),
+            rest_s: t.rest_s,
+        },
+        None => ChargeSeconds {
+            c_rate: charge.c_rate,
+            cc_s: q / (charge.c_rate * sc.battery.one_c_current_a()),
+            cv_s: None,
+            rest_s: charge.rest_s,
+        },
+    }
+}
+
+/// The time of a flight of `leg` on a new pack of capacity `q0_c`, s (0 when it cannot fly:
+/// checked before).
+pub(crate) fn flight_seconds(leg: &crate::spec::RouteMission, q0_c: f64) -> f64 {
+    use ea_model::lifetime::{FlightPlan, Mission};
+    match leg.plan(1, q0_c) {
+        FlightPlan::Fly(f) => f.duration_s,
+        FlightPlan::Stop(_) => 0.0,
+    }
+}
+
+/// Most flights of `cycle_s` each that fit `room_s`, s (`0` when none does; a hair of
+/// rounding, 10⁻⁹ of a cycle, is forgiven).
+pub(crate) fn fits(room_s: f64, cycle_s: f64) -> u64 {
+    if room_s <= 0.0 || cycle_s <= 0.0 {
+        return 0;
+    }
+    (room_s / cycle_s + 1e-9).floor().min(u64::MAX as f64) as u64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn per_day_reads_a_count_or_max_and_refuses_anything_else_in_words() {
+        let t: toml::Table = toml::from_str("a = 3\nb = \"max\"\n").unwrap();
+        let a: PerDay = t["a"].clone().try_into().unwrap();
+        let b: PerDay = t["b"].clone().try_into().unwrap();
+        assert_eq!((a, b), (PerDay::Count(3), PerDay::Max));
+        for bad in ["-1", "\"most\"", "2.5", "5000000000"] {
+            let e = serde_json::from_str::<PerDay>(bad).unwrap_err().to_string();
+            assert!(e.contains("\"max\""), "{bad}: {e}");
+        }
+        assert_eq!(serde_json::to_string(&PerDay::Max).unwrap(), "\"max\"");
+        assert_eq!(serde_json::to_string(&PerDay::Count(4)).unwrap(), "4");
+    }
+
+    #[test]
+    fn fits_floors_and_forgives_rounding_only() {
+        assert_eq!(fits(3600.0, 600.0), 6);
+        assert_eq!(fits(3600.0 - 1e-7, 600.0), 6);
+        assert_eq!(fits(3599.0, 600.0), 5);
+        assert_eq!(fits(0.0, 600.0), 0);
+        assert_eq!(fits(-5.0, 600.0), 0);
+    }
+}
