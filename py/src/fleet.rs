@@ -69,7 +69,8 @@ fn summary<'py>(py: Python<'py>, s: &ea_fleet::report::Summary) -> PyResult<Boun
 
 /// A whole fleet over years (`eaplan fleet simulate`): `{"summary": dict, "cost_split": dict,
 /// "per_year": columns, "groups": columns, "routes": columns, "packs": columns, "tails":
-/// columns}`; a value that is none (a pack still in service at the end has no `retired_day`, a
+/// columns}`, and `"turnaround": columns` when the file states a charge, `ground_min` or an
+/// operating day; a value that is none (a pack still in service at the end has no `retired_day`, a
 /// fleet whose packs do not retire no `mean_pack_flights`) is NaN (the CLI's JSON `null`).
 ///
 /// With `draws=N` (`eaplan fleet simulate --draws N --seed S`): the bands of the fleet's packs
@@ -107,6 +108,9 @@ pub fn fleet_simulate<'py>(
     d.set_item("routes", columns(py, &r.routes)?)?;
     d.set_item("packs", columns(py, &r.packs)?)?;
     d.set_item("tails", columns(py, &r.tails)?)?;
+    if !r.turnaround.is_empty() {
+        d.set_item("turnaround", columns(py, &r.turnaround)?)?;
+    }
     d.set_item("warnings", r.warnings.clone())?;
     Ok(d.into_any())
 }

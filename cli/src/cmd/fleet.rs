@@ -70,6 +70,10 @@ pub enum TableArg {
     /// One row per route: its flights and cost per km, flight and flight-hour (the split rule
     /// of `ea_fleet::report::RouteRow`).
     Routes,
+    /// One row per group and route: flight, charge (CC, CV) and ground time, flights per day
+    /// and the day they fill (`ea_fleet::turnaround`; empty when the file states no charge,
+    /// `ground_min` or operating day).
+    Turnaround,
 }
 
 /// Arguments of `eaplan fleet simulate`.
@@ -450,8 +454,14 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
 /// table (a pack still in service has no retirement day, a fleet whose packs do not retire no
 /// mean pack life, a year without a pack in service no SOH, a group or route that flies no km
 /// no cost per km). Every other `null` would be a NaN and is refused.
-const NONE_ALLOWED: [&str; 8] = [
+const NONE_ALLOWED: [&str; 13] = [
     "retired_day",
+    // a turnaround row of a route without a charge, a CC-only charge, an unbounded day
+    "charge_c_rate",
+    "cc_min",
+    "cv_min",
+    "charge_min",
+    "operating_hours_per_day",
     "mean_pack_flights",
     "mean_pack_days",
     "mean_soh_end",
@@ -489,6 +499,12 @@ fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> 
     m.insert("routes".into(), nullable_value(&r.routes, "routes")?);
     m.insert("packs".into(), nullable_value(&r.packs, "packs")?);
     m.insert("tails".into(), output::to_value(&r.tails, "tails")?);
+    if !r.turnaround.is_empty() {
+        m.insert(
+            "turnaround".into(),
+            nullable_value(&r.turnaround, "turnaround")?,
+        );
+    }
     m.insert("warnings".into(), Value::from(output::warnings()));
     let mut s = serde_json::to_string_pretty(&Value::Object(m))
         .map_err(|e| CliError::internal(e.to_string()))?;
@@ -527,6 +543,7 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
             TableArg::Packs => cells(&r.packs, "packs"),
             TableArg::Groups => cells(&r.groups, "groups"),
             TableArg::Routes => cells(&r.routes, "routes"),
+            TableArg::Turnaround => cells(&r.turnaround, "turnaround"),
         }
     };
     let out = match a.format {
