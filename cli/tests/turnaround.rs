@@ -163,3 +163,66 @@ fn bad_turnaround_values_exit_2_in_one_line() {
         assert!(e.contains("bad") && e.contains(".toml:"), "{e}");
     }
 }
+
+/// The README's turnaround table (`<!-- turnaround-table -->`): the air-taxi fleet with an 8 h
+/// operating day, 5 min of ground time besides the charge, a charge on every route and the
+/// city's short route at `per_day = "max"`, run by the binary at four charge rates.
+fn turnaround_table() -> String {
+    let mut s = String::from(
+        "| charge rate, C | short: charge, min (CC only) | short: turnaround, min | city: short flights per day (\"max\") | city: day, h | flights in 6 years | flights lost | cost per km, USD |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for c in ["0.5", "1", "2", "3"] {
+        let text = taxi_with(
+            "operating_hours_per_day = 8.0",
+            &format!("ground_min = 5.0\ncharge = {{ c_rate = {c}, cv_voltage_v = 4.2 }}"),
+        )
+        .replace(
+            "{ route = \"short\", per_day = 6 }",
+            "{ route = \"short\", per_day = \"max\" }",
+        );
+        let f = write(&format!("readme-{c}.toml"), &text);
+        let (json, _) = ok(&[
+            "fleet",
+            "simulate",
+            "--fleet",
+            f.to_str().unwrap(),
+            "--format",
+            "json",
+        ]);
+        let v: Value = serde_json::from_str(&json).unwrap();
+        let row = v["turnaround"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["group"] == "city" && r["route"] == "short")
+            .unwrap()
+            .clone();
+        let f1 = |x: &Value| format!("{:.1}", x.as_f64().unwrap());
+        s.push_str(&format!(
+            "| {c} | {} | {} | {} | {:.2} | {} | {} | {:.2} |\n",
+            f1(&row["charge_min"]),
+            f1(&row["turnaround_min"]),
+            row["per_day"],
+            row["day_h"].as_f64().unwrap(),
+            v["summary"]["flights"],
+            v["summary"]["flights_lost"],
+            v["summary"]["cost_per_km_usd"].as_f64().unwrap(),
+        ));
+    }
+    s
+}
+
+#[test]
+fn the_readme_turnaround_table_is_what_the_binary_prints() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+    let (a, b) = ("<!-- turnaround-table -->\n", "<!-- /turnaround-table -->");
+    let start = readme.find(a).expect("README has the turnaround table") + a.len();
+    let end = readme[start..].find(b).unwrap() + start;
+    let got = turnaround_table();
+    assert_eq!(
+        &readme[start..end],
+        got,
+        "README table, then the binary's:\n{got}"
+    );
+}
