@@ -226,3 +226,37 @@ def test_fleet_service_per_policy_matches_cli(cli, fleet_file, tmp_path):
     for k in ("spares", "probability", "evaluations"):
         assert r[k] == doc["spares"][k], k
     assert_same_rows(r["policies"], doc["policies"])
+
+
+def test_fleet_turnaround_matches_cli(cli, tmp_path):
+    # issue 20, item 4: the air-taxi fleet with an 8 h day, a charge and ground time on every
+    # route, and the city's short route at per_day = "max"
+    from pathlib import Path
+
+    text = (Path(__file__).parents[2] / "examples" / "fleet-air-taxi" / "fleet.toml").read_text()
+    text = text.replace("seed = 19\n", "seed = 19\noperating_hours_per_day = 8.0\n")
+    for r in ("short", "medium", "long"):
+        text = text.replace(
+            f'name = "{r}"\n',
+            f'name = "{r}"\nground_min = 5.0\ncharge = {{ c_rate = 2.0, cv_voltage_v = 4.2 }}\n',
+        )
+    text = text.replace('{ route = "short", per_day = 6 }', '{ route = "short", per_day = "max" }')
+    path = tmp_path / "turnaround.toml"
+    path.write_text(text)
+    doc = cli.json("fleet", "simulate", "--fleet", str(path))
+    with pytest.warns(eaplan.EaplanWarning, match='per_day = "max" flies route "short"'):
+        r = eaplan.fleet_simulate(path)
+    assert r["summary"] == doc["summary"]
+    # cv_min is none (the nominal pack's charge is its CC phase alone): NaN in Python
+    rows = [
+        {k: (float("nan") if v is None else v) for k, v in row.items()}
+        for row in doc["turnaround"]
+    ]
+    assert_same_rows(r["turnaround"], rows)
+    assert r["warnings"] == doc["warnings"]
+    # a fleet without a turnaround has no turnaround table
+    plain = tmp_path / "plain.toml"
+    plain.write_text(
+        (Path(__file__).parents[2] / "examples" / "fleet-air-taxi" / "fleet.toml").read_text()
+    )
+    assert "turnaround" not in eaplan.fleet_simulate(plain)
