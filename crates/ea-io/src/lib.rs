@@ -46,6 +46,9 @@ pub const MAX_CURVES_BYTES: u64 = 256 * 1024 * 1024;
 pub const MAX_CURVE_ROWS: usize = 10_000_000;
 /// Largest cell JSON file accepted, bytes (16 MiB).
 pub const MAX_CELL_BYTES: u64 = 16 * 1024 * 1024;
+/// Largest charge-record or capacity-check CSV file accepted (`eaplan charge fit`), bytes
+/// (64 MiB).
+pub const MAX_CHARGE_DATA_BYTES: u64 = 64 * 1024 * 1024;
 /// Characters of an input value echoed in an error message before it is cut with `…`.
 pub const ECHO_CHARS: usize = 40;
 

@@ -32,6 +32,12 @@ use ea_model::discharge::Cell;
 
 use crate::Error;
 
+mod request;
+pub use request::{
+    ChargeFitAnswer, ChargeFitRequest, ChargeRecordRow, ChargedCellRow, charge_line, fit,
+    resistance_se,
+};
+
 /// One timed charge of a cell.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChargeRecord {

@@ -166,9 +166,9 @@ pub struct SegmentFlightRow {
     pub min_voltage_segment: Option<String>,
     /// Cumulative flight time, h.
     pub cum_duration_h: f64,
-    /// With `[mission.charge]`: the charge that refills this flight, min,
-    /// at its capacity and resistance (CC, CV and rests; left out without a charge, and explained in a warning when it
-    /// cannot be computed).
+    /// With `[mission.charge]`: the charge that refills this flight, min, at its capacity and
+    /// resistance (CC, CV and rests; left out without a charge, and explained in a warning when
+    /// it cannot be computed).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub charge_min: Option<f64>,
     /// Its constant-current phase, min.
