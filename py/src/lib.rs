@@ -15,6 +15,7 @@
 //! the argument. Library warnings are raised as [`EaplanWarning`].
 
 mod args;
+mod charge;
 mod columns;
 mod discharge;
 mod fade;
@@ -226,6 +227,7 @@ fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(discharge::discharge_fit, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(fade::fade_fit, m)?)?;
+    m.add_function(wrap_pyfunction!(charge::charge_fit, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_optimize, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_compare, m)?)?;

@@ -15,6 +15,9 @@ messages) and run the Rust core with the GIL released:
 * :func:`fade_fit` -- capacity-fade and resistance-growth laws fitted to capacity checks and
   resistance measurements, their flights to end of life with a P10--P90 band, or
   (``format="toml"``) the fitted ``[[fade]]`` block for a scenario (``eaplan fade fit``);
+* :func:`charge_fit` -- the charge resistance from timed CC-CV charges (``records=``, ``cell=``)
+  or the charge exponent of the fade from cells charged at different rates (``cells=``), or
+  (``format="toml"``) their scenario-file line (``eaplan charge fit``);
 * :func:`fleet_simulate` / :func:`fleet_optimize` / :func:`fleet_compare` -- a whole fleet over
   years: packs, spares, cost per km; the cost-optimal speed per route and battery per group; two
   plans side by side (``eaplan fleet``); :func:`fleet_report` -- the fleet report, one
@@ -51,6 +54,7 @@ from ._eaplan import (
     EaplanWarning,
     InfeasibleMissionError,
     __version__,
+    charge_fit,
     default_config,
     discharge_fit,
     discharge_simulate,
@@ -78,6 +82,7 @@ __all__ = [
     "EaplanWarning",
     "InfeasibleMissionError",
     "__version__",
+    "charge_fit",
     "default_config",
     "discharge_fit",
     "discharge_simulate",

@@ -13,6 +13,7 @@ __all__ = [
     "EaplanWarning",
     "InfeasibleMissionError",
     "__version__",
+    "charge_fit",
     "default_config",
     "discharge_fit",
     "discharge_simulate",
@@ -165,6 +166,29 @@ def discharge_simulate(
     cutoff_voltage_v: float | None = None,
     rate: Literal["auto", "plain"] | str = "auto",
 ) -> dict[str, Any]: ...
+
+@overload
+def charge_fit(
+    *,
+    records: _Path | None = None,
+    cell: _Path | None = None,
+    cells: _Path | None = None,
+    full_voltage_v: float = 4.2,
+    one_c_a: float | None = None,
+    c_ref: float = 1.0,
+    format: Literal["json"] = "json",
+) -> dict[str, Any]: ...
+@overload
+def charge_fit(
+    *,
+    records: _Path | None = None,
+    cell: _Path | None = None,
+    cells: _Path | None = None,
+    full_voltage_v: float = 4.2,
+    one_c_a: float | None = None,
+    c_ref: float = 1.0,
+    format: Literal["toml"],
+) -> str: ...
 
 @overload
 def fade_fit(
