@@ -21,6 +21,22 @@ pub fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'p
     obj.filter(|o| !o.is_none())
 }
 
+/// An optional file argument: its path, `None` when not given.
+pub fn opt_path(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<PathBuf>> {
+    given(obj).map(|o| path(name, o)).transpose()
+}
+
+/// The `format` of a fit: `"json"` (false) or `"toml"` (true).
+pub fn toml_format(format: &str) -> PyResult<bool> {
+    match format {
+        "json" => Ok(false),
+        "toml" => Ok(true),
+        other => Err(crate::value_error(format!(
+            "invalid format \"{other}\": expected one of json, toml"
+        ))),
+    }
+}
+
 /// The Python type's name of `obj`.
 pub fn type_name(obj: &Bound<'_, PyAny>) -> String {
     obj.get_type()

@@ -4,10 +4,9 @@
 use ea_sweep::charge_fit::{ChargeFitRequest, fit};
 use ea_sweep::fade_fit::Spelling;
 use pyo3::prelude::*;
-use serde_json::{Map, Value};
 
-use crate::args::{self, given};
-use crate::{detached, json_to_py, value_error, warn_all};
+use crate::args;
+use crate::{detached, fit_document, warn_all};
 
 /// Fits the charge resistance `R_ch` to timed CC-CV charges of one cell (`records=` with
 /// `cell=`, a cell file of `discharge fit`) or the charge exponent `k` of the fade to the
@@ -28,22 +27,11 @@ pub fn charge_fit<'py>(
     c_ref: f64,
     format: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let file = |name: &str, obj: Option<&Bound<'py, PyAny>>| {
-        given(obj).map(|o| args::path(name, o)).transpose()
-    };
-    let toml = match format {
-        "json" => false,
-        "toml" => true,
-        other => {
-            return Err(value_error(format!(
-                "invalid format \"{other}\": expected one of json, toml"
-            )));
-        }
-    };
+    let toml = args::toml_format(format)?;
     let req = ChargeFitRequest {
-        records: file("records", records)?,
-        cell: file("cell", cell)?,
-        cells: file("cells", cells)?,
+        records: args::opt_path("records", records)?,
+        cell: args::opt_path("cell", cell)?,
+        cells: args::opt_path("cells", cells)?,
         full_voltage_v,
         one_c_a,
         c_ref,
@@ -54,11 +42,10 @@ pub fn charge_fit<'py>(
     if toml {
         return Ok(answer.toml().into_pyobject(py)?.into_any());
     }
-    let mut doc = Map::new();
-    doc.insert("inputs".into(), answer.json_inputs());
-    for (k, v) in answer.json_sections() {
-        doc.insert(k.into(), v);
-    }
-    doc.insert("warnings".into(), Value::from(answer.warnings().to_vec()));
-    json_to_py(py, &Value::Object(doc))
+    fit_document(
+        py,
+        answer.json_inputs(),
+        answer.json_sections(),
+        answer.warnings(),
+    )
 }
