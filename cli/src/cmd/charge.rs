@@ -19,11 +19,7 @@ use crate::error::CliError;
 use crate::output;
 
 /// Arguments of `eaplan charge`.
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    #[command(subcommand)]
-    pub command: Command,
-}
+pub type Args = super::Group<Command>;
 
 /// The charge subcommands.
 #[derive(clap::Subcommand, Debug)]

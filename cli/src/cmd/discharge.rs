@@ -23,11 +23,7 @@ use crate::output::{self, Format};
 use crate::units;
 
 /// Arguments of `eaplan discharge`.
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    #[command(subcommand)]
-    pub command: Command,
-}
+pub type Args = super::Group<Command>;
 
 /// The discharge subcommands.
 #[derive(clap::Subcommand, Debug)]

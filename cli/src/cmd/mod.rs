@@ -9,3 +9,11 @@ pub mod fleet_report;
 pub mod lifetime;
 pub mod optimize;
 pub mod sweep;
+
+/// The arguments of a command group (`eaplan charge`, `eaplan discharge`): its subcommand.
+#[derive(clap::Args, Debug)]
+pub struct Group<C: clap::Subcommand> {
+    /// The subcommand and its arguments.
+    #[command(subcommand)]
+    pub command: C,
+}
