@@ -117,13 +117,19 @@ pub struct SegmentsRow {
 /// a charge, or when the time cannot be computed (no charge resistance: a warning says so; no
 /// flight flown). Rows write them as optional columns, left out of a table where no row has one
 /// ([`crate::table::ABSENT_WHEN_SKIPPED`]).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+///
+/// A row that is only serialised by serde (not a [`crate::table::Table`] row) carries them as
+/// `#[serde(flatten)] charge: ChargeColumns`, which writes the same keys.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct ChargeColumns {
     /// Rests, CC and CV together, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub charge_min: Option<f64>,
     /// The constant-current phase, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub charge_cc_min: Option<f64>,
     /// The constant-voltage hold, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub charge_cv_min: Option<f64>,
 }
 
@@ -135,6 +141,16 @@ impl ChargeColumns {
             charge_cc_min: t.map(|t| t.cc_s / 60.0),
             charge_cv_min: t.map(|t| t.cv_s / 60.0),
         }
+    }
+
+    /// The charge that refills the first flight of a fresh pack of `q0_c` coulombs on
+    /// `mission`, for a life `s` that flew it (none for a life that flew nothing).
+    pub fn first_flight(mission: &AnyMission, s: &LifetimeSummary, q0_c: f64) -> Self {
+        Self::of(if s.cycles > 0 {
+            mission.charge_time(mission.first_charge_c(q0_c), q0_c, 1.0)
+        } else {
+            None
+        })
     }
 }
 
@@ -165,12 +181,7 @@ pub fn segments_row(
     };
     let q0 = scenario.battery.capacity_c();
     let (first_dod, last_dod) = dods(s, mission.first_dod(q0));
-    let fresh = if s.cycles > 0 {
-        mission.charge_time(mission.first_charge_c(q0), q0, 1.0)
-    } else {
-        None
-    };
-    let charge = ChargeColumns::of(fresh);
+    let charge = ChargeColumns::first_flight(mission, s, q0);
     SegmentsRow {
         scenario: fade.name.clone(),
         capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,

@@ -24,6 +24,7 @@ use ea_model::units::coulomb_to_ah;
 use serde::Serialize;
 
 use crate::Error;
+use crate::sweep::ChargeColumns;
 
 /// The fixed-leg mission as a user states it (now [`ea_model::mission::FixedLegSpec`]; this
 /// name stays for one release).
@@ -156,35 +157,18 @@ pub struct UamOutcome {
     /// DOD of the last flight flown (left out when none was).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub last_dod: Option<f64>,
-    /// With `[mission.charge]`: the charge that refills the first flight of the fresh pack,
-    /// min (CC, CV and rests; left out without a charge, and explained in a warning when it
-    /// cannot be computed).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_min: Option<f64>,
-    /// Its constant-current phase, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cc_min: Option<f64>,
-    /// Its constant-voltage hold, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cv_min: Option<f64>,
+    /// With `[mission.charge]`: the charge that refills the first flight of the fresh pack
+    /// (`charge_min`, `charge_cc_min`, `charge_cv_min`; left out without a charge, and explained
+    /// in a warning when it cannot be computed).
+    #[serde(flatten)]
+    pub charge: ChargeColumns,
 }
 
 impl UamOutcome {
     /// The outcome of a life on `mission`, a pack of `q0_c` coulombs; an infeasible life
     /// reports the DOD its first flight needs on a new pack.
     fn new(scenario: &str, s: &LifetimeSummary, mission: &AnyMission, q0_c: f64) -> Self {
-        let needed = mission.first_dod(q0_c);
-        let (first_dod, last_dod) = if s.cycles > 0 {
-            (Some(s.first_dod), Some(s.last_dod))
-        } else {
-            (needed.is_finite().then_some(needed), None)
-        };
-        let fresh = if s.cycles > 0 {
-            mission.charge_time(mission.first_charge_c(q0_c), q0_c, 1.0)
-        } else {
-            None
-        };
-        let charge = crate::sweep::ChargeColumns::of(fresh);
+        let (first_dod, last_dod) = crate::sweep::dods(s, mission.first_dod(q0_c));
         Self {
             scenario: scenario.to_string(),
             flights: s.cycles,
@@ -192,9 +176,7 @@ impl UamOutcome {
             end_reason: s.stop,
             first_dod,
             last_dod,
-            charge_min: charge.charge_min,
-            charge_cc_min: charge.charge_cc_min,
-            charge_cv_min: charge.charge_cv_min,
+            charge: ChargeColumns::first_flight(mission, s, q0_c),
         }
     }
 
@@ -318,9 +300,9 @@ impl GridOptimum {
                     first_dod: o.first_dod,
                     last_dod: o.last_dod,
                     best: r.best_scenario.as_deref() == Some(o.scenario.as_str()),
-                    charge_min: o.charge_min,
-                    charge_cc_min: o.charge_cc_min,
-                    charge_cv_min: o.charge_cv_min,
+                    charge_min: o.charge.charge_min,
+                    charge_cc_min: o.charge.charge_cc_min,
+                    charge_cv_min: o.charge.charge_cv_min,
                 })
             })
             .collect()
