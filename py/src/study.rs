@@ -236,67 +236,57 @@ fn ask<'py>(py: Python<'py>, study: &str, kw: Kw<'py>, axis: bool) -> PyResult<B
     answer(py, a)
 }
 
-/// The life of every scenario at one speed, cycle by cycle (`eaplan lifetime`): full
-/// discharge, columns `scenario, cycle, capacity_ah, soh, endurance_h, range_km,
-/// cum_endurance_h, cum_range_km`; the fixed leg, columns `scenario, flight, capacity_ah, soh,
-/// dod, stress` (`InfeasibleMissionError` when the speed cannot fly the leg); a segments
-/// mission, one row per flight with its lowest voltage (`speed_kmh` only for cruise segments
-/// without their own).
-#[pyfunction]
-#[pyo3(
-    signature = (**kw),
-    text_signature = "(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None)"
-)]
-pub fn lifetime<'py>(
-    py: Python<'py>,
-    kw: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    ask(py, "lifetime", Kw::new("lifetime", kw, &[&STUDY])?, false)
+/// A study function of keyword arguments (`text_signature` its signature in `help()`): the
+/// study's keywords and `extra`, asked as the study of its name (`axis`: it takes a speed axis).
+macro_rules! study_fn {
+    ($(#[$doc:meta])* fn $name:ident($sig:literal, [$($extra:literal),*], $axis:literal);) => {
+        $(#[$doc])*
+        #[pyfunction]
+        #[pyo3(signature = (**kw), text_signature = $sig)]
+        pub fn $name<'py>(
+            py: Python<'py>,
+            kw: Option<&Bound<'py, PyDict>>,
+        ) -> PyResult<Bound<'py, PyAny>> {
+            let name = stringify!($name);
+            ask(py, name, Kw::new(name, kw, &[&STUDY, &[$($extra),*]])?, $axis)
+        }
+    };
 }
 
-/// Lifetimes over speeds × scenarios (× capacities) (`eaplan sweep`): full discharge, columns
-/// `scenario, capacity_ah, speed_kmh, current_a, c_rate, cycles, total_endurance_h,
-/// total_range_km, end_reason`; the fixed leg (`eaplan sweep --mission uam`), columns
-/// `scenario, capacity_ah, speed_kmh, leg_km, dod_max, flights, distance_km, end_reason,
-/// first_dod, last_dod`; a segments mission, its lives per speed, or per power factor with
-/// `power_scale=(start, end[, step])` (`eaplan sweep --power-scale`). Default speeds: the
-/// library's grid for the mission.
-///
-/// With `draws=N` (`eaplan sweep --draws N --seed S`): the bands of every row from the
-/// scenario's uncertainty tables, `{"study", "draws", "bands": {"SCENARIO@SPEED": {metric:
-/// {"p10", "p50", "p90"}}}, "probabilities": {"cycle_cap:SCENARIO@SPEED": p, …}, "warnings"}`.
-#[pyfunction]
-#[pyo3(
-    signature = (**kw),
-    text_signature = "(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, power_scale=None)"
-)]
-pub fn sweep<'py>(py: Python<'py>, kw: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyAny>> {
-    ask(
-        py,
-        "sweep",
-        Kw::new("sweep", kw, &[&STUDY, &["power_scale"]])?,
-        true,
-    )
+study_fn! {
+    /// The life of every scenario at one speed, cycle by cycle (`eaplan lifetime`): full
+    /// discharge, columns `scenario, cycle, capacity_ah, soh, endurance_h, range_km,
+    /// cum_endurance_h, cum_range_km`; the fixed leg, columns `scenario, flight, capacity_ah, soh,
+    /// dod, stress` (`InfeasibleMissionError` when the speed cannot fly the leg); a segments
+    /// mission, one row per flight with its lowest voltage (`speed_kmh` only for cruise segments
+    /// without their own).
+    fn lifetime("(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None)", [], false);
 }
 
-/// The best cruise speed (`eaplan optimize`). Full discharge: the speed of most lifetime
-/// endurance or range per scenario (`objective`, default `"range"`), `speed_kmh` the bounds
-/// `(min, max[, step])`, columns as `sweep` plus `objective, at_bound`. A fixed leg or a
-/// segments mission (`eaplan optimize --mission uam`): the battery and speed of most flights,
-/// `{"mission", "per_speed", "crossovers", "best", "best_per_scenario", "warnings"}`;
-/// `speed_kmh` a range `(min, max[, step])` as a tuple, or the speeds themselves as a list or an
-/// array.
-#[pyfunction]
-#[pyo3(
-    signature = (**kw),
-    text_signature = "(*, objective=None, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, draw_window_kmh=None)"
-)]
-pub fn optimize<'py>(
-    py: Python<'py>,
-    kw: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let kw = Kw::new("optimize", kw, &[&STUDY, &["objective", "draw_window_kmh"]])?;
-    ask(py, "optimize", kw, true)
+study_fn! {
+    /// Lifetimes over speeds × scenarios (× capacities) (`eaplan sweep`): full discharge, columns
+    /// `scenario, capacity_ah, speed_kmh, current_a, c_rate, cycles, total_endurance_h,
+    /// total_range_km, end_reason`; the fixed leg (`eaplan sweep --mission uam`), columns
+    /// `scenario, capacity_ah, speed_kmh, leg_km, dod_max, flights, distance_km, end_reason,
+    /// first_dod, last_dod`; a segments mission, its lives per speed, or per power factor with
+    /// `power_scale=(start, end[, step])` (`eaplan sweep --power-scale`). Default speeds: the
+    /// library's grid for the mission.
+    ///
+    /// With `draws=N` (`eaplan sweep --draws N --seed S`): the bands of every row from the
+    /// scenario's uncertainty tables, `{"study", "draws", "bands": {"SCENARIO@SPEED": {metric:
+    /// {"p10", "p50", "p90"}}}, "probabilities": {"cycle_cap:SCENARIO@SPEED": p, …}, "warnings"}`.
+    fn sweep("(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, power_scale=None)", ["power_scale"], true);
+}
+
+study_fn! {
+    /// The best cruise speed (`eaplan optimize`). Full discharge: the speed of most lifetime
+    /// endurance or range per scenario (`objective`, default `"range"`), `speed_kmh` the bounds
+    /// `(min, max[, step])`, columns as `sweep` plus `objective, at_bound`. A fixed leg or a
+    /// segments mission (`eaplan optimize --mission uam`): the battery and speed of most flights,
+    /// `{"mission", "per_speed", "crossovers", "best", "best_per_scenario", "warnings"}`;
+    /// `speed_kmh` a range `(min, max[, step])` as a tuple, or the speeds themselves as a list or an
+    /// array.
+    fn optimize("(*, objective=None, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, draw_window_kmh=None)", ["objective", "draw_window_kmh"], true);
 }
 
 // ---------------------------------------------------------------------------------------------
