@@ -141,6 +141,28 @@ pub struct Layout {
     pub parameters: Vec<String>,
 }
 
+impl Layout {
+    /// The layout of a study that reports `metrics` for each fade scenario of `names` (rows:
+    /// the names, in order), with `events`, over the parameters `sampler` draws.
+    fn per_scenario(
+        study: &str,
+        names: &[String],
+        metrics: &[&str],
+        events: Vec<String>,
+        sampler: &ScenarioSampler,
+    ) -> Self {
+        Self {
+            study: study.into(),
+            slots: names
+                .iter()
+                .flat_map(|n| metrics.iter().map(move |m| (n.clone(), m.to_string())))
+                .collect(),
+            events,
+            parameters: sampler.parameters().to_vec(),
+        }
+    }
+}
+
 /// Streaming statistics of a run (or of a chunk of one): mergeable and serialisable.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct McStats {
@@ -467,19 +489,7 @@ pub fn lifetimes(
     let sampler = sampler(&req.spec)?;
     crate::study::check_speed("speed", speed_kmh)?;
     let names: Vec<String> = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
-    let layout = Layout {
-        study: "lifetime".into(),
-        slots: names
-            .iter()
-            .flat_map(|n| {
-                LIFETIME_METRICS
-                    .iter()
-                    .map(move |m| (n.clone(), m.to_string()))
-            })
-            .collect(),
-        events: Vec::new(),
-        parameters: sampler.parameters().to_vec(),
-    };
+    let layout = Layout::per_scenario("lifetime", &names, &LIFETIME_METRICS, Vec::new(), &sampler);
     // The mission's own values are checked once, each draw builds it on its scenario.
     let (mission, options) = (req.mission.check()?, req.options);
     run(&sampler, layout, draws, progress, |s, v, _| {
@@ -519,19 +529,13 @@ pub fn optimize_full_discharge(
     let sampler = sampler(&req.spec)?;
     crate::sweep::speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh)?;
     let names: Vec<String> = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
-    let layout = Layout {
-        study: "optimize".into(),
-        slots: names
-            .iter()
-            .flat_map(|n| {
-                OPTIMIZE_METRICS
-                    .iter()
-                    .map(move |m| (n.clone(), m.to_string()))
-            })
-            .collect(),
-        events: names.iter().map(|n| format!("best:{n}")).collect(),
-        parameters: sampler.parameters().to_vec(),
-    };
+    let layout = Layout::per_scenario(
+        "optimize",
+        &names,
+        &OPTIMIZE_METRICS,
+        names.iter().map(|n| format!("best:{n}")).collect(),
+        &sampler,
+    );
     let options = req.options;
     run(&sampler, layout, draws, progress, |s, v, e| {
         let mut best = (f64::NEG_INFINITY, usize::MAX);
@@ -764,19 +768,13 @@ pub fn segments_lifetimes(
         })
         .collect();
     events.push("infeasible".into());
-    let layout = Layout {
-        study: "lifetime-segments".into(),
-        slots: names
-            .iter()
-            .flat_map(|n| {
-                SEGMENTS_METRICS
-                    .iter()
-                    .map(move |m| (n.clone(), m.to_string()))
-            })
-            .collect(),
+    let layout = Layout::per_scenario(
+        "lifetime-segments",
+        &names,
+        &SEGMENTS_METRICS,
         events,
-        parameters: sampler.parameters().to_vec(),
-    };
+        &sampler,
+    );
     let options = req.options;
     run(&sampler, layout, draws, progress, |s, v, e| {
         let own;
