@@ -15,6 +15,7 @@
 //! the argument. Library warnings are raised as [`EaplanWarning`].
 
 mod args;
+mod charge;
 mod columns;
 mod discharge;
 mod fade;
@@ -171,6 +172,23 @@ fn json_to_py<'py, T: Serialize>(py: Python<'py>, x: &T) -> PyResult<Bound<'py, 
     pythonize::pythonize(py, x).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
+/// A fit's JSON document as a dict: the CLI's without `schema_version` and `command`
+/// (`inputs`, the sections, `warnings`).
+fn fit_document<'py>(
+    py: Python<'py>,
+    inputs: serde_json::Value,
+    sections: Vec<(&str, serde_json::Value)>,
+    warnings: &[String],
+) -> PyResult<Bound<'py, PyAny>> {
+    let mut doc = serde_json::Map::new();
+    doc.insert("inputs".into(), inputs);
+    for (k, v) in sections {
+        doc.insert(k.into(), v);
+    }
+    doc.insert("warnings".into(), warnings.into());
+    json_to_py(py, &serde_json::Value::Object(doc))
+}
+
 // ---------------------------------------------------------------------------------------------
 // Scenarios
 
@@ -226,6 +244,7 @@ fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(discharge::discharge_fit, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(fade::fade_fit, m)?)?;
+    m.add_function(wrap_pyfunction!(charge::charge_fit, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_optimize, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_compare, m)?)?;
