@@ -980,7 +980,7 @@ fn mixture_percentiles<const N: usize>(
     weights: &[f64],
     qs: [f64; N],
 ) -> [Option<f64>; N] {
-    let mut pooled: Vec<(f64, f64)> = draws
+    let pooled: Vec<(f64, f64)> = draws
         .iter()
         .zip(weights)
         .filter(|(_, w)| **w > 0.0)
@@ -990,6 +990,15 @@ fn mixture_percentiles<const N: usize>(
             d.iter().map(move |&v| (v, each))
         })
         .collect();
+    weighted_percentiles(pooled, qs)
+}
+
+/// The percentiles `qs` of the weighted values `(value, weight)` (∞: beyond [`MAX_FLIGHTS`],
+/// given as `None`): the first value whose cumulative weight reaches `q` of the total.
+pub(crate) fn weighted_percentiles<const N: usize>(
+    mut pooled: Vec<(f64, f64)>,
+    qs: [f64; N],
+) -> [Option<f64>; N] {
     pooled.sort_by(|a, b| a.0.total_cmp(&b.0));
     let total: f64 = pooled.iter().map(|p| p.1).sum();
     qs.map(|q| {
@@ -1074,7 +1083,12 @@ fn check_stress(stress: Option<f64>) -> Result<(), FitError> {
 /// Measurements `(flights_i, values_i)` of a fade fit: flights finite, `≥ 0` and strictly
 /// increasing, values (`what`, in `unit`) finite and positive; the first bad point is named,
 /// 1-based.
-fn check_points(flights: &[f64], values: &[f64], what: &str, unit: &str) -> Result<(), FitError> {
+pub(crate) fn check_points(
+    flights: &[f64],
+    values: &[f64],
+    what: &str,
+    unit: &str,
+) -> Result<(), FitError> {
     let bad = |m: String| Err(FitError::Problem(m));
     for (k, (&x, &y)) in flights.iter().zip(values).enumerate() {
         if !(x.is_finite() && x >= 0.0) {

@@ -83,6 +83,7 @@
 pub mod fade;
 pub mod isotonic;
 pub mod linear;
+pub mod pooled;
 
 pub use linear::{LinearFit, linear_least_squares};
 

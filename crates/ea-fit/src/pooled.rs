@@ -1,0 +1,871 @@
+//! Pooled capacity-fade fits across packs (issue 21 §2): one shared law, a per-pack factor on
+//! the fade rate with a fitted log-normal spread, the population prior of a new pack and each
+//! pack's posterior given its own checks.
+//!
+//! ## The model
+//!
+//! Pack `j` (of `J ≥ 2`, each with `m_j ≥ 3` capacity checks `(n_i, y_i)`, Ah) follows the law
+//! of [`crate::fade`] with its own initial capacity `Q0_j` and its own fade rate, a factor on the
+//! law's α (on α and α₄ together for the √n + exponential law):
+//!
+//! ```text
+//! y_i = Q0_j (1 − e^{a_j} h(n_i; θ)) + ε_i,      ε_i ~ N(0, σ_ε²)
+//! a_j = μ + b_j,                                 b_j ~ N(0, σ²)      (random effect)
+//! h(n) = n | √n | n^z | √n + r e^{n/β}         (linear, sqrt, power, sqrt-exp; α₄ = α r)
+//! ```
+//!
+//! so the pack's factor `f_j = e^{b_j}` is log-normal with median 1 and log-spread `σ`, as a
+//! fleet's `[[group]] alpha_spread = σ` draws it. The shape `θ` (`z`; `r, β`) and the noise are
+//! shared.
+//!
+//! ## Estimation (two stages, stated)
+//!
+//! 1. **Shape and noise, fixed effects.** All packs by one Levenberg–Marquardt least squares
+//!    over `(Q0_j, a_j)_j` and `θ` (analytic Jacobian; the bounds of the single fit:
+//!    `z ∈ [0.05, 2]`, `β ∈ [n_max/20, 2 n_max]`, `r ≥ 0`). With `M = Σ m_j` checks,
+//!    `P = 2J + dim θ` parameters and `S` the sum of squares: `σ_ε² = S/(M − P)` and
+//!    `BIC = M ln(S/M) + P ln M`, the law of lowest BIC chosen as the single fit chooses it, and
+//!    the laws mixed in the predictions by their Schwarz weights `w ∝ e^{−ΔBIC/2}` (on hundreds
+//!    of pooled checks one law usually takes all the weight).
+//! 2. **Spread, marginal likelihood.** With `θ` and `σ_ε` held at their stage-1 values and
+//!    each pack's `Q0_j` profiled out (its least-squares value given `a`, closed form:
+//!    `S_j(a) = Σy² − (Σ y s)²/Σ s²`, `s_i = 1 − e^a h(n_i)`), `(μ, σ)` maximise
+//!
+//!    ```text
+//!    ℓ(μ, σ) = Σ_j ln ∫ N(a; μ, σ²) exp(−S_j(a) / 2σ_ε²) da
+//!    ```
+//!
+//!    each integral by the trapezoid rule on 81 nodes over ±8 standard deviations about the
+//!    integrand's mode (found by golden section, its curvature by central differences: an
+//!    adaptive quadrature, exact to rounding for these smooth, single-peaked integrands).
+//!    `ℓ` is maximised by golden section over `ln σ ∈ [ln 10⁻³, ln 3]`, `μ` inside by the
+//!    fixed point of `μ = mean_j E[a_j | μ, σ]` (where `∂ℓ/∂μ = 0`); the standard errors of `μ` and `σ` are those of the observed information, the
+//!    inverse of `−∇²ℓ` by central differences. The uncertainty of `θ` and `σ_ε` is not carried
+//!    into them (empirical Bayes).
+//!
+//! ## Prior and posteriors
+//!
+//! The **population prior** of a new pack is `a ~ N(μ̂, σ̂² + se(μ̂)²)` (the spread, widened by
+//! the uncertainty of the population's median). A pack's **posterior** given its own checks is
+//! that prior times `exp(−S_j(a)/2σ_ε²)`, on 201 trapezoid nodes (as above); its factor
+//! `e^{a − μ̂}` has mean, P10, P50 and P90 from it, and its flights to `SOH = eol` (as
+//! [`flights_to`] finds them, from the law's SOH at `n = 0`) are the percentiles of the laws'
+//! posteriors pooled with their weights. No checks give the prior; one check says nothing of
+//! the fade (its `Q0` is free) and gives the prior too. A pack with many checks tends to its own
+//! least-squares fit with the shared shape (`tests/pooled.rs`).
+//!
+//! Assumptions: the packs share the law's shape and differ by one factor on the fade rate
+//! (packs flown at other loads differ in more than that, see the README's leave-one-pack-out
+//! table); Gaussian, independent check noise of one size for every pack; each log-posterior is
+//! single-peaked (true for these laws: `S_j(a)` has one minimum in `a`).
+//!
+//! ## Example
+//!
+//! ```
+//! use ea_fit::fade::CapacityLaw;
+//! use ea_fit::pooled::{PoolPack, PooledOptions, fit_pooled};
+//!
+//! // four packs of one √n law, fade factors 0.8, 0.9, 1.1, 1.25
+//! let packs: Vec<PoolPack> = [0.8, 0.9, 1.1, 1.25]
+//!     .iter()
+//!     .enumerate()
+//!     .map(|(j, f)| {
+//!         let flights: Vec<f64> = (0..12).map(|k| 50.0 * k as f64).collect();
+//!         let capacity_ah = flights
+//!             .iter()
+//!             .enumerate()
+//!             .map(|(k, n)| 3.0 * (1.0 - 0.005 * f * n.sqrt()) + 0.002 * ((k + j) % 3) as f64)
+//!             .collect();
+//!         PoolPack { name: format!("p{j}"), flights, capacity_ah }
+//!     })
+//!     .collect();
+//! let fit = fit_pooled(&packs, &PooledOptions::default()).unwrap();
+//! let law = &fit.laws[fit.chosen];
+//! assert_eq!(law.law, CapacityLaw::Sqrt);
+//! assert!(law.sigma > 0.1 && law.sigma < 0.4, "{}", law.sigma);
+//! let p = &fit.packs[3];
+//! assert!(p.factor.p50 > 1.1 && p.factor.p10 < p.factor.p50 && p.factor.p50 < p.factor.p90);
+//! ```
+
+use nalgebra::DMatrix;
+
+use crate::fade::{CapacityLaw, MAX_FLIGHTS, flights_to, short, weighted_percentiles};
+use crate::{FitError, LevenbergMarquardt, Problem};
+
+/// One pack's capacity checks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoolPack {
+    /// The pack's name (the `--cell-col` value).
+    pub name: String,
+    /// Flights (or cycles) of the checks, increasing.
+    pub flights: Vec<f64>,
+    /// Capacities, Ah.
+    pub capacity_ah: Vec<f64>,
+}
+
+/// Options of [`fit_pooled`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PooledOptions {
+    /// End-of-life threshold on `SOH`, in `(0, 1)`.
+    pub eol_soh: f64,
+    /// The laws fitted (default: every law).
+    pub laws: Vec<CapacityLaw>,
+}
+
+impl Default for PooledOptions {
+    fn default() -> Self {
+        Self {
+            eol_soh: 0.8,
+            laws: CapacityLaw::ALL.to_vec(),
+        }
+    }
+}
+
+/// Smallest and largest spread `σ` searched.
+pub const SIGMA_RANGE: (f64, f64) = (1e-3, 3.0);
+
+/// One law's population.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PooledLaw {
+    /// The law.
+    pub law: CapacityLaw,
+    /// The typical pack, in [`CapacityLaw::param_names`] order: `Q0` the packs' mean, `α = e^μ`
+    /// (and `α₄ = e^μ r`), the shared shape.
+    pub params: Vec<f64>,
+    /// Standard errors of the shared shape parameters (`z`; `r`, `β`) from the stage-1 fit, in
+    /// order; empty for the linear and √n laws, `None` when not determined.
+    pub shape_se: Option<Vec<f64>>,
+    /// `μ`, the log of the typical α.
+    pub mu: f64,
+    /// Standard error of `μ`.
+    pub mu_se: f64,
+    /// `σ`, the pack-to-pack spread of `ln α` (a fleet's `alpha_spread`).
+    pub sigma: f64,
+    /// Standard error of `σ`; `None` when `σ` sits on a bound of [`SIGMA_RANGE`].
+    pub sigma_se: Option<f64>,
+    /// `σ_ε`, the checks' noise about the law, Ah.
+    pub noise_ah: f64,
+    /// Bayesian information criterion of the stage-1 fit.
+    pub bic: f64,
+    /// Its weight in the predictions' mixture.
+    pub weight: f64,
+    /// The maximised log marginal likelihood `ℓ(μ̂, σ̂)` (up to a constant).
+    pub log_marginal: f64,
+}
+
+/// Percentiles (and mean) of a pack's factor on the fade rate, `e^{a − μ}`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FactorBand {
+    /// Posterior mean.
+    pub mean: f64,
+    /// 10th percentile.
+    pub p10: f64,
+    /// Median.
+    pub p50: f64,
+    /// 90th percentile.
+    pub p90: f64,
+}
+
+/// Flights to the threshold: P10, P50, P90, each always a number; one beyond [`MAX_FLIGHTS`]
+/// is given as [`MAX_FLIGHTS`] and flagged as a lower bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlightsBand {
+    /// The threshold on `SOH`.
+    pub eol_soh: f64,
+    /// P10, P50, P90 of the flights.
+    pub flights: [f64; 3],
+    /// Whether each is a lower bound (beyond the search horizon).
+    pub lower_bound: [bool; 3],
+}
+
+/// A pack's posterior (or, without checks, the population prior).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PackPosterior {
+    /// The pack.
+    pub name: String,
+    /// Its checks.
+    pub checks: usize,
+    /// Its `Q0` (least squares given its posterior median factor), Ah; the population's mean
+    /// with fewer than 2 checks.
+    pub q0_ah: f64,
+    /// Its factor on the fade rate, under the chosen law.
+    pub factor: FactorBand,
+    /// Its flights to the threshold, the laws mixed.
+    pub prediction: FlightsBand,
+}
+
+/// The result of [`fit_pooled`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PooledFit {
+    /// Every law that could be fitted, in [`CapacityLaw::ALL`] order.
+    pub laws: Vec<PooledLaw>,
+    /// Index into `laws` of the chosen law (lowest BIC).
+    pub chosen: usize,
+    /// The population prior of a new pack: its factor and flights.
+    pub prior: PackPosterior,
+    /// Each pack's posterior given its own checks, in input order.
+    pub packs: Vec<PackPosterior>,
+    /// What the user should know.
+    pub warnings: Vec<String>,
+    /// Flight range of the data `[first, last]`.
+    pub flights_range: [f64; 2],
+    /// Checks over all packs.
+    pub checks: usize,
+    eol_soh: f64,
+    fitted: Vec<Fitted>,
+}
+
+/// A law's population as the posteriors use it.
+#[derive(Debug, Clone, PartialEq)]
+struct Fitted {
+    law: CapacityLaw,
+    theta: Vec<f64>,
+    mu: f64,
+    /// Prior standard deviation of a pack's `a`: `√(σ² + se(μ)²)`.
+    prior_sd: f64,
+    noise: f64,
+    q0: f64,
+}
+
+/// `h(n; θ)` of a law.
+fn shape(law: CapacityLaw, theta: &[f64], n: f64) -> f64 {
+    match law {
+        CapacityLaw::Linear => n,
+        CapacityLaw::Sqrt => n.sqrt(),
+        CapacityLaw::Power => n.powf(theta[0]),
+        CapacityLaw::SqrtExp => n.sqrt() + theta[0] * (n / theta[1]).exp(),
+    }
+}
+
+/// The law's parameters (`Q0 = q0`) at log-rate `a`.
+fn law_params(law: CapacityLaw, theta: &[f64], a: f64, q0: f64) -> Vec<f64> {
+    let e = a.exp();
+    match law {
+        CapacityLaw::Linear | CapacityLaw::Sqrt => vec![q0, e],
+        CapacityLaw::Power => vec![q0, e, theta[0]],
+        CapacityLaw::SqrtExp => vec![q0, e, e * theta[0], theta[1]],
+    }
+}
+
+/// A pack's sums given `θ`: `S(a)` in O(1).
+#[derive(Debug, Clone, Copy)]
+struct Sums {
+    m: f64,
+    h1: f64,
+    h2: f64,
+    y1: f64,
+    y2: f64,
+    yh: f64,
+    h_max: f64,
+}
+
+impl Sums {
+    fn new(law: CapacityLaw, theta: &[f64], x: &[f64], y: &[f64]) -> Self {
+        let mut s = Sums {
+            m: x.len() as f64,
+            h1: 0.0,
+            h2: 0.0,
+            y1: 0.0,
+            y2: 0.0,
+            yh: 0.0,
+            h_max: 0.0,
+        };
+        for (&n, &y) in x.iter().zip(y) {
+            let h = shape(law, theta, n);
+            s.h1 += h;
+            s.h2 += h * h;
+            s.y1 += y;
+            s.y2 += y * y;
+            s.yh += y * h;
+            s.h_max = s.h_max.max(h);
+        }
+        s
+    }
+    /// The largest `a` with a positive capacity at every check.
+    fn a_max(&self) -> f64 {
+        if self.m == 0.0 || self.h_max <= 0.0 {
+            f64::INFINITY
+        } else {
+            -self.h_max.ln() - 1e-9
+        }
+    }
+    /// `Σ y s / Σ s²`, the least-squares `Q0` at `a`.
+    fn q0(&self, a: f64) -> f64 {
+        let e = a.exp();
+        (self.y1 - e * self.yh) / (self.m - 2.0 * e * self.h1 + e * e * self.h2)
+    }
+    /// `S(a)`, `Q0` profiled out; ∞ beyond [`Sums::a_max`]; 0 with fewer than 2 checks.
+    fn sse(&self, a: f64) -> f64 {
+        if self.m < 2.0 {
+            return 0.0;
+        }
+        if a > self.a_max() {
+            return f64::INFINITY;
+        }
+        let e = a.exp();
+        let ss = self.m - 2.0 * e * self.h1 + e * e * self.h2;
+        let ys = self.y1 - e * self.yh;
+        (self.y2 - ys * ys / ss).max(0.0)
+    }
+}
+
+/// Golden-section maximum of `f` on `[lo, hi]` (to `tol` in the argument).
+fn golden_max(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, tol: f64) -> f64 {
+    const R: f64 = 0.618_033_988_749_894_9;
+    let mut c = hi - R * (hi - lo);
+    let mut d = lo + R * (hi - lo);
+    let (mut fc, mut fd) = (f(c), f(d));
+    while hi - lo > tol {
+        if fc >= fd {
+            hi = d;
+            d = c;
+            fd = fc;
+            c = hi - R * (hi - lo);
+            fc = f(c);
+        } else {
+            lo = c;
+            c = d;
+            fc = fd;
+            d = lo + R * (hi - lo);
+            fd = f(d);
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// A pack's log-posterior of `a` on `nodes` trapezoid nodes: `(nodes, log weights, log ∫)`
+/// under the prior `N(mu, sd²)` (normalised) and noise `noise` (module docs).
+fn posterior_grid(
+    s: &Sums,
+    mu: f64,
+    sd: f64,
+    noise: f64,
+    nodes: usize,
+) -> (Vec<f64>, Vec<f64>, f64) {
+    let two_var = 2.0 * noise * noise;
+    let log_prior_norm = -(sd * std::f64::consts::TAU.sqrt()).ln();
+    let g = |a: f64| -(a - mu).powi(2) / (2.0 * sd * sd) - s.sse(a) / two_var;
+    let a_max = s.a_max();
+    let lo = mu - 12.0 * sd - 10.0;
+    let hi = (mu + 12.0 * sd + 10.0).min(a_max);
+    let mode = golden_max(g, lo, hi, 1e-3 * sd.min(1.0));
+    // curvature at the mode, central differences with a step of a tenth of the width
+    let curv = |d: f64| -(g(mode + d) - 2.0 * g(mode) + g(mode - d)) / (d * d);
+    let mut width = sd;
+    for _ in 0..3 {
+        let c = curv(0.1 * width);
+        if c.is_finite() && c > 0.0 {
+            width = (1.0 / c.sqrt()).min(sd);
+        } else {
+            break;
+        }
+    }
+    let (a0, a1) = (mode - 8.0 * width, (mode + 8.0 * width).min(a_max));
+    let step = (a1 - a0) / (nodes - 1) as f64;
+    let a: Vec<f64> = (0..nodes).map(|k| a0 + step * k as f64).collect();
+    let lw: Vec<f64> = a.iter().map(|&a| g(a)).collect();
+    let top = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let sum: f64 = lw
+        .iter()
+        .enumerate()
+        .map(|(k, &v)| (v - top).exp() * if k == 0 || k == nodes - 1 { 0.5 } else { 1.0 })
+        .sum();
+    (a, lw, top + (sum * step).ln() + log_prior_norm)
+}
+
+/// `ℓ(μ, σ)` over the packs, and the mean over the packs of their posterior means of `a`.
+fn log_marginal(sums: &[Sums], mu: f64, sigma: f64, noise: f64) -> (f64, f64) {
+    let (mut ell, mut mean) = (0.0, 0.0);
+    for s in sums {
+        let (a, lw, l) = posterior_grid(s, mu, sigma, noise, 81);
+        ell += l;
+        let top = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (mut sw, mut swa) = (0.0, 0.0);
+        for (a, w) in a.iter().zip(&lw) {
+            let w = (w - top).exp();
+            sw += w;
+            swa += w * a;
+        }
+        mean += swa / sw;
+    }
+    (ell, mean / sums.len() as f64)
+}
+
+/// The `μ` of greatest `ℓ(μ, σ)` from `mu0`: the fixed point of `μ = mean_j E[a_j | μ, σ]`
+/// (`∂ℓ/∂μ = Σ_j E[a_j − μ]/σ² = 0`), with its `ℓ`.
+fn best_mu(sums: &[Sums], mu0: f64, sigma: f64, noise: f64) -> (f64, f64) {
+    let mut mu = mu0;
+    let mut ell = f64::NEG_INFINITY;
+    for _ in 0..200 {
+        let (l, next) = log_marginal(sums, mu, sigma, noise);
+        ell = l;
+        if (next - mu).abs() < 1e-7 * (1.0 + sigma) {
+            return (next, log_marginal(sums, next, sigma, noise).0);
+        }
+        mu = next;
+    }
+    (mu, ell)
+}
+
+/// The stage-1 least squares: residuals `Q0_j (1 − e^{a_j} h(n_i)) − y_i` over
+/// `[Q0_1..J, a_1..J, θ]`.
+struct Joint<'a> {
+    law: CapacityLaw,
+    packs: &'a [PoolPack],
+    m: usize,
+}
+
+impl Joint<'_> {
+    fn split<'p>(&self, p: &'p [f64]) -> (&'p [f64], &'p [f64], &'p [f64]) {
+        let j = self.packs.len();
+        (&p[..j], &p[j..2 * j], &p[2 * j..])
+    }
+}
+
+impl Problem for Joint<'_> {
+    fn residual_count(&self) -> usize {
+        self.m
+    }
+    fn residuals(&self, p: &[f64], r: &mut [f64]) {
+        let (q0, a, theta) = self.split(p);
+        let mut i = 0;
+        for (j, pack) in self.packs.iter().enumerate() {
+            let e = a[j].exp();
+            for (&n, &y) in pack.flights.iter().zip(&pack.capacity_ah) {
+                r[i] = q0[j] * (1.0 - e * shape(self.law, theta, n)) - y;
+                i += 1;
+            }
+        }
+    }
+    fn jacobian(&self, p: &[f64], jac: &mut DMatrix<f64>) -> bool {
+        let (q0, a, theta) = self.split(p);
+        let jn = self.packs.len();
+        jac.fill(0.0);
+        let mut i = 0;
+        for (j, pack) in self.packs.iter().enumerate() {
+            let e = a[j].exp();
+            for &n in &pack.flights {
+                let h = shape(self.law, theta, n);
+                jac[(i, j)] = 1.0 - e * h;
+                jac[(i, jn + j)] = -q0[j] * e * h;
+                let k = 2 * jn;
+                match self.law {
+                    CapacityLaw::Power => {
+                        let dh = if n > 0.0 { h * n.ln() } else { 0.0 };
+                        jac[(i, k)] = -q0[j] * e * dh;
+                    }
+                    CapacityLaw::SqrtExp => {
+                        let x = (n / theta[1]).exp();
+                        jac[(i, k)] = -q0[j] * e * x;
+                        jac[(i, k + 1)] = q0[j] * e * theta[0] * x * n / (theta[1] * theta[1]);
+                    }
+                    _ => {}
+                }
+                i += 1;
+            }
+        }
+        true
+    }
+}
+
+/// The stage-1 fit of `law`: `(params, sse, covariance)`, the best of its starts.
+fn joint_fit(law: CapacityLaw, packs: &[PoolPack], n_max: f64) -> Option<crate::Fit> {
+    let j = packs.len();
+    let m: usize = packs.iter().map(|p| p.flights.len()).sum();
+    let inf = f64::INFINITY;
+    let (lo_t, hi_t, starts): (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) = match law {
+        CapacityLaw::Linear | CapacityLaw::Sqrt => (vec![], vec![], vec![vec![]]),
+        CapacityLaw::Power => (vec![0.05], vec![2.0], vec![vec![0.3], vec![0.5], vec![1.0]]),
+        CapacityLaw::SqrtExp => (
+            vec![0.0, n_max / 20.0],
+            vec![inf, 2.0 * n_max],
+            [0.3, 1.0, 2.0]
+                .iter()
+                .map(|&f| vec![1e-2, f * n_max])
+                .collect(),
+        ),
+    };
+    let mut lower = vec![0.0; j];
+    lower.extend(vec![-50.0; j]);
+    lower.extend(&lo_t);
+    let mut upper = vec![inf; j];
+    upper.extend(vec![10.0; j]);
+    upper.extend(&hi_t);
+    let solver = LevenbergMarquardt::builder()
+        .bounds(lower, upper)
+        .max_iterations(100)
+        .build()
+        .ok()?;
+    let problem = Joint { law, packs, m };
+    starts
+        .iter()
+        .filter_map(|theta| {
+            // per pack, the straight line of y on h(n; θ₀): Q0 its intercept, α its slope / Q0
+            let mut q0s = Vec::with_capacity(j);
+            let mut a_s = Vec::with_capacity(j);
+            for p in packs {
+                let h: Vec<f64> = p.flights.iter().map(|&n| shape(law, theta, n)).collect();
+                let k = h.len() as f64;
+                let (mh, my) = (
+                    h.iter().sum::<f64>() / k,
+                    p.capacity_ah.iter().sum::<f64>() / k,
+                );
+                let sxx: f64 = h.iter().map(|v| (v - mh).powi(2)).sum();
+                let sxy: f64 = h
+                    .iter()
+                    .zip(&p.capacity_ah)
+                    .map(|(a, b)| (a - mh) * (b - my))
+                    .sum();
+                let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+                let q0 = (my - slope * mh).max(1e-6);
+                q0s.push(q0);
+                a_s.push((-slope / q0).max(1e-12).ln().clamp(-49.0, 9.0));
+            }
+            let mut start = q0s;
+            start.extend(a_s);
+            start.extend(theta);
+            solver.minimize(&problem, &start).ok()
+        })
+        .filter(|f| f.params.iter().all(|v| v.is_finite()) && f.sse.is_finite())
+        .min_by(|a, b| a.sse.total_cmp(&b.sse))
+}
+
+/// Fits the pooled model (module docs) to the packs' checks and gives each pack's posterior.
+///
+/// # Errors
+/// Fewer than 2 packs, a pack with fewer than 3 checks or bad checks (as
+/// [`crate::fade::fit_capacity`] names them, with the pack's name), `eol_soh` outside `(0, 1)`,
+/// no law, or no law that could be fitted.
+pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledFit, FitError> {
+    let bad = |m: String| Err(FitError::Problem(m));
+    if packs.len() < 2 {
+        return bad(format!(
+            "{} pack(s): a pooled fit needs at least 2 packs (a spread between packs)",
+            packs.len()
+        ));
+    }
+    check_eol(options.eol_soh)?;
+    if options.laws.is_empty() {
+        return bad("no capacity law to fit".into());
+    }
+    for p in packs {
+        if p.flights.len() < 3 {
+            return bad(format!(
+                "pack {}: {} capacity checks: a pooled fit needs at least 3 per pack",
+                clip(&p.name),
+                p.flights.len()
+            ));
+        }
+        check_pack(p)?;
+    }
+    let n_lo = packs
+        .iter()
+        .map(|p| p.flights[0])
+        .fold(f64::INFINITY, f64::min);
+    let n_max = packs
+        .iter()
+        .map(|p| p.flights[p.flights.len() - 1])
+        .fold(0.0, f64::max);
+    if n_max <= 0.0 {
+        return bad("the flight counts span no flights".into());
+    }
+    let m: usize = packs.iter().map(|p| p.flights.len()).sum();
+    let mut warnings = Vec::new();
+    let mut laws = Vec::new();
+    let mut fitted = Vec::new();
+    for law in CapacityLaw::ALL {
+        if !options.laws.contains(&law) {
+            continue;
+        }
+        let k = 2 * packs.len() + law.param_names().len() - 2;
+        if m <= k {
+            warnings.push(format!(
+                "{}: skipped, {m} checks cannot determine {k} parameters with a residual",
+                law.name()
+            ));
+            continue;
+        }
+        let Some(f) = joint_fit(law, packs, n_max) else {
+            warnings.push(format!("{}: the pooled fit did not converge", law.name()));
+            continue;
+        };
+        let j = packs.len();
+        let theta = f.params[2 * j..].to_vec();
+        let noise = (f.sse / (m - k) as f64).sqrt().max(1e-9);
+        let mf = m as f64;
+        let bic = mf * (f.sse / mf).max(f64::MIN_POSITIVE * 1e10).ln() + k as f64 * mf.ln();
+        let shape_se = f.covariance.as_ref().map(|c| {
+            (2 * j..f.params.len())
+                .map(|i| c[(i, i)].max(0.0).sqrt())
+                .collect()
+        });
+        for (i, name) in law.param_names()[2..].iter().enumerate() {
+            let name = if *name == "alpha_exp" {
+                "r = alpha_exp/alpha"
+            } else {
+                name
+            };
+            let (lo, hi) = match law {
+                CapacityLaw::Power => (0.05, 2.0),
+                _ if i == 1 => (n_max / 20.0, 2.0 * n_max),
+                _ => (0.0, f64::INFINITY),
+            };
+            let v = theta[i];
+            if v <= lo * (1.0 + 1e-9) && lo > 0.0 || v >= hi * (1.0 - 1e-9) {
+                warnings.push(format!(
+                    "{}: the shared {name} = {} sits on its bound: the data do not pin it",
+                    law.name(),
+                    short(v)
+                ));
+            }
+        }
+        let sums: Vec<Sums> = packs
+            .iter()
+            .map(|p| Sums::new(law, &theta, &p.flights, &p.capacity_ah))
+            .collect();
+        let own = &f.params[j..2 * j];
+        let mu0 = own.iter().sum::<f64>() / j as f64;
+        let (s_lo, s_hi) = (SIGMA_RANGE.0.ln(), SIGMA_RANGE.1.ln());
+        let ln_sigma = golden_max(
+            |ls| best_mu(&sums, mu0, ls.exp(), noise).1,
+            s_lo,
+            s_hi,
+            1e-5,
+        );
+        let sigma = ln_sigma.exp();
+        let mu = best_mu(&sums, mu0, sigma, noise).0;
+        let ell = |mu: f64, s: f64| log_marginal(&sums, mu, s, noise).0;
+        let l0 = ell(mu, sigma);
+        // observed information in (μ, σ) by central differences
+        let (hm, hs) = (1e-3 * sigma.max(1e-2), 1e-3 * sigma);
+        let d_mm = (ell(mu + hm, sigma) - 2.0 * l0 + ell(mu - hm, sigma)) / (hm * hm);
+        let d_ss = (ell(mu, sigma + hs) - 2.0 * l0 + ell(mu, sigma - hs)) / (hs * hs);
+        let d_ms = (ell(mu + hm, sigma + hs) - ell(mu + hm, sigma - hs) - ell(mu - hm, sigma + hs)
+            + ell(mu - hm, sigma - hs))
+            / (4.0 * hm * hs);
+        let det = d_mm * d_ss - d_ms * d_ms;
+        let on_bound = ln_sigma <= s_lo + 1e-4 || ln_sigma >= s_hi - 1e-4;
+        let sigma_se = (!on_bound && det > 0.0 && d_ss < 0.0).then(|| (-d_mm / det).sqrt());
+        let mu_se = if det > 0.0 && d_mm < 0.0 {
+            (-d_ss / det).sqrt()
+        } else if d_mm < 0.0 {
+            (-1.0 / d_mm).sqrt()
+        } else {
+            0.0
+        };
+        if on_bound {
+            warnings.push(format!(
+                "{}: the spread sigma = {} sits on its bound ({}..{}): {}",
+                law.name(),
+                short(sigma),
+                SIGMA_RANGE.0,
+                SIGMA_RANGE.1,
+                if ln_sigma <= s_lo + 1e-4 {
+                    "the packs differ by no more than their checks' noise; no standard error"
+                } else {
+                    "the packs differ by more than a factor e^3; no standard error"
+                }
+            ));
+        }
+        let q0 = f.params[..j].iter().sum::<f64>() / j as f64;
+        let pop = Fitted {
+            law,
+            theta: theta.clone(),
+            mu,
+            prior_sd: (sigma * sigma + mu_se * mu_se).sqrt(),
+            noise,
+            q0,
+        };
+        laws.push(PooledLaw {
+            law,
+            params: law_params(law, &theta, mu, q0),
+            shape_se,
+            mu,
+            mu_se,
+            sigma,
+            sigma_se,
+            noise_ah: noise,
+            bic,
+            weight: 0.0,
+            log_marginal: l0,
+        });
+        fitted.push(pop);
+    }
+    if laws.is_empty() {
+        return bad("no capacity law could be fitted to the pooled checks".into());
+    }
+    let best = laws.iter().map(|l| l.bic).fold(f64::INFINITY, f64::min);
+    let chosen = laws.iter().position(|l| l.bic == best).unwrap_or_default();
+    let total: f64 = laws.iter().map(|l| (-(l.bic - best) / 2.0).exp()).sum();
+    for l in &mut laws {
+        l.weight = (-(l.bic - best) / 2.0).exp() / total;
+    }
+    let mut fit = PooledFit {
+        laws,
+        chosen,
+        prior: PackPosterior {
+            name: String::new(),
+            checks: 0,
+            q0_ah: 0.0,
+            factor: FactorBand {
+                mean: 1.0,
+                p10: 1.0,
+                p50: 1.0,
+                p90: 1.0,
+            },
+            prediction: FlightsBand {
+                eol_soh: options.eol_soh,
+                flights: [0.0; 3],
+                lower_bound: [false; 3],
+            },
+        },
+        packs: Vec::new(),
+        warnings,
+        flights_range: [n_lo, n_max],
+        checks: m,
+        eol_soh: options.eol_soh,
+        fitted,
+    };
+    fit.prior = fit.posterior_unchecked("population prior (a new pack)", &[], &[]);
+    fit.packs = packs
+        .iter()
+        .map(|p| fit.posterior_unchecked(&p.name, &p.flights, &p.capacity_ah))
+        .collect();
+    let lb = fit
+        .packs
+        .iter()
+        .chain([&fit.prior])
+        .filter(|p| p.prediction.lower_bound.iter().any(|&b| b))
+        .count();
+    if lb > 0 {
+        fit.warnings.push(format!(
+            "{lb} band(s) reach beyond the search horizon of {MAX_FLIGHTS:e} flights: {MAX_FLIGHTS:e} is given as a lower bound"
+        ));
+    }
+    Ok(fit)
+}
+
+impl PooledFit {
+    /// The threshold on `SOH` of the predictions.
+    pub fn eol_soh(&self) -> f64 {
+        self.eol_soh
+    }
+
+    /// The posterior of a pack (in the fit or new) given its checks `(flights, capacity_ah)`
+    /// (none: the population prior): its factor on the fade rate and flights to the threshold.
+    ///
+    /// # Errors
+    /// Checks that [`crate::fade::fit_capacity`] would refuse (lengths, non-finite, negative or
+    /// non-increasing flights, flights beyond [`MAX_FLIGHTS`], non-positive capacity).
+    pub fn posterior(
+        &self,
+        name: &str,
+        flights: &[f64],
+        capacity_ah: &[f64],
+    ) -> Result<PackPosterior, FitError> {
+        check_pack(&PoolPack {
+            name: name.to_string(),
+            flights: flights.to_vec(),
+            capacity_ah: capacity_ah.to_vec(),
+        })?;
+        Ok(self.posterior_unchecked(name, flights, capacity_ah))
+    }
+
+    fn posterior_unchecked(
+        &self,
+        name: &str,
+        flights: &[f64],
+        capacity_ah: &[f64],
+    ) -> PackPosterior {
+        let mut pooled: Vec<(f64, f64)> = Vec::new();
+        let mut factor = None;
+        let mut q0 = None;
+        for (pop, law) in self.fitted.iter().zip(&self.laws) {
+            let s = Sums::new(pop.law, &pop.theta, flights, capacity_ah);
+            let (a, lw, _) = posterior_grid(&s, pop.mu, pop.prior_sd, pop.noise, 201);
+            let top = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let w: Vec<f64> = lw.iter().map(|v| (v - top).exp()).collect();
+            let total: f64 = w.iter().sum();
+            let chosen = std::ptr::eq(law, &self.laws[self.chosen]);
+            if chosen {
+                let pairs: Vec<(f64, f64)> = a.iter().zip(&w).map(|(&a, &w)| (a, w)).collect();
+                let [p10, p50, p90] =
+                    weighted_percentiles(pairs, [0.1, 0.5, 0.9]).map(|v| v.unwrap_or(pop.mu));
+                let mean = a
+                    .iter()
+                    .zip(&w)
+                    .map(|(&a, &w)| (a - pop.mu).exp() * w)
+                    .sum::<f64>()
+                    / total;
+                let f = |v: f64| (v - pop.mu).exp();
+                factor = Some(FactorBand {
+                    mean,
+                    p10: f(p10),
+                    p50: f(p50),
+                    p90: f(p90),
+                });
+                q0 = (flights.len() >= 2).then(|| s.q0(p50));
+            }
+            if law.weight > 0.0 {
+                for (&a, &wk) in a.iter().zip(&w) {
+                    if wk > 0.0 {
+                        let p = law_params(pop.law, &pop.theta, a, 1.0);
+                        let n = flights_to(pop.law, &p, self.eol_soh).unwrap_or(f64::INFINITY);
+                        pooled.push((n, law.weight * wk / total));
+                    }
+                }
+            }
+        }
+        let q = weighted_percentiles(pooled, [0.1, 0.5, 0.9]);
+        let pop = &self.fitted[self.chosen];
+        PackPosterior {
+            name: name.to_string(),
+            checks: flights.len(),
+            q0_ah: q0.unwrap_or(pop.q0),
+            factor: factor.unwrap_or(FactorBand {
+                mean: 1.0,
+                p10: 1.0,
+                p50: 1.0,
+                p90: 1.0,
+            }),
+            prediction: FlightsBand {
+                eol_soh: self.eol_soh,
+                flights: q.map(|v| v.unwrap_or(MAX_FLIGHTS)),
+                lower_bound: q.map(|v| v.is_none()),
+            },
+        }
+    }
+}
+
+fn clip(s: &str) -> String {
+    if s.chars().count() > 60 {
+        format!("{}…", s.chars().take(60).collect::<String>())
+    } else {
+        s.to_string()
+    }
+}
+
+fn check_eol(eol: f64) -> Result<(), FitError> {
+    if eol.is_finite() && eol > 0.0 && eol < 1.0 {
+        Ok(())
+    } else {
+        Err(FitError::Problem(format!(
+            "eol_soh = {}: expected a number in (0, 1)",
+            short(eol)
+        )))
+    }
+}
+
+/// A pack's checks as [`crate::fade::fit_capacity`] checks them, the error naming the pack.
+fn check_pack(p: &PoolPack) -> Result<(), FitError> {
+    if p.flights.len() != p.capacity_ah.len() {
+        return Err(FitError::Problem(format!(
+            "pack {}: {} flight counts but {} capacities",
+            clip(&p.name),
+            p.flights.len(),
+            p.capacity_ah.len()
+        )));
+    }
+    crate::fade::check_points(&p.flights, &p.capacity_ah, "capacity", "Ah")
+        .map_err(|e| FitError::Problem(format!("pack {}: {e}", clip(&p.name))))
+}

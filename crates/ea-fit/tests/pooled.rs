@@ -1,0 +1,246 @@
+//! The pooled fit across packs (`ea_fit::pooled`, issue 21 §2) on synthetic populations drawn
+//! from known laws and a known spread `σ`: the fit recovers `σ` within its standard error as
+//! often as a standard error promises, a pack with many checks tends to its own fit, the 80 %
+//! interval of a new pack's posterior holds its true life in 80 ± 5 % of 2000 packs per law, and
+//! bad input is refused in one line naming the pack.
+//!
+//! A population: `Q0 = 3 Ah (±1 %)`, a typical life (SOH 0.8) of 1000 flights, the law's shape
+//! fixed (power `z = 0.6`; √n + exponential `β` = 800 flights with the exponential 40 % of the
+//! fade at the typical end of life), each pack's α (and α₄) times `e^{σ z}`, `z ~ N(0, 1)`;
+//! checks every 40 flights up to `last`, 5 mAh of Gaussian noise.
+
+use ea_fit::fade::{CapacityLaw, FadeFitOptions, fit_capacity, flights_to};
+use ea_fit::pooled::{PoolPack, PooledOptions, fit_pooled};
+
+/// splitmix64 and Box–Muller.
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn normal(&mut self) -> f64 {
+        let (a, b) = (self.uniform(), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
+}
+
+/// The typical pack's parameters of law `g` (Q0 = 1): life 1000 flights to SOH 0.8.
+fn typical(g: CapacityLaw) -> Vec<f64> {
+    let life: f64 = 1000.0;
+    match g {
+        CapacityLaw::Linear => vec![1.0, 0.2 / life],
+        CapacityLaw::Sqrt => vec![1.0, 0.2 / life.sqrt()],
+        CapacityLaw::Power => vec![1.0, 0.2 / life.powf(0.6), 0.6],
+        CapacityLaw::SqrtExp => {
+            let beta = 800.0;
+            vec![
+                1.0,
+                0.6 * 0.2 / life.sqrt(),
+                0.4 * 0.2 / (life / beta).exp(),
+                beta,
+            ]
+        }
+    }
+}
+
+/// A pack of law `g` with factor `e^{sigma z}`: its checks every 40 flights up to `last`
+/// (`None`: up to its true life) and its true flights to SOH 0.8.
+fn pack(
+    g: CapacityLaw,
+    sigma: f64,
+    r: &mut Rng,
+    last: Option<f64>,
+    name: String,
+) -> (PoolPack, f64) {
+    let mut p = typical(g);
+    let f = (sigma * r.normal()).exp();
+    p[0] = 3.0 * (1.0 + 0.01 * r.normal());
+    p[1] *= f;
+    if g == CapacityLaw::SqrtExp {
+        p[2] *= f;
+    }
+    let truth = flights_to(g, &p, 0.8).expect("a synthetic pack reaches SOH 0.8");
+    let last = last.unwrap_or(truth);
+    let flights: Vec<f64> = (0..)
+        .map(|k| 40.0 * k as f64)
+        .take_while(|&n| n <= last)
+        .collect();
+    let capacity_ah = flights
+        .iter()
+        .map(|&n| p[0] * g.soh(&p, n) + 0.005 * r.normal())
+        .collect();
+    (
+        PoolPack {
+            name,
+            flights,
+            capacity_ah,
+        },
+        truth,
+    )
+}
+
+fn population(g: CapacityLaw, sigma: f64, packs: usize, r: &mut Rng) -> Vec<PoolPack> {
+    (0..packs)
+        .map(|j| pack(g, sigma, r, None, format!("p{j}")).0)
+        .collect()
+}
+
+fn one_law(g: CapacityLaw) -> PooledOptions {
+    PooledOptions {
+        laws: vec![g],
+        ..PooledOptions::default()
+    }
+}
+
+#[test]
+fn the_spread_is_recovered_within_its_standard_error() {
+    // 40 populations of 15 packs, σ = 0.3: the z-scores (σ̂ − σ)/se(σ̂) within 1 in about 68 %
+    // of them and within 2 in about 95 %
+    let sigma = 0.3;
+    for g in [CapacityLaw::Sqrt, CapacityLaw::Linear] {
+        let mut r = Rng(11);
+        let z: Vec<f64> = (0..40)
+            .map(|_| {
+                let f = fit_pooled(&population(g, sigma, 15, &mut r), &one_law(g)).unwrap();
+                let l = &f.laws[0];
+                (l.sigma - sigma) / l.sigma_se.expect("a standard error")
+            })
+            .collect();
+        let within = |k: f64| z.iter().filter(|v| v.abs() < k).count() as f64 / z.len() as f64;
+        eprintln!(
+            "{g:?}: within 1 se {:.3}, within 2 se {:.3}",
+            within(1.0),
+            within(2.0)
+        );
+        assert!((0.5..=0.85).contains(&within(1.0)), "{g:?} {z:?}");
+        assert!(within(2.0) >= 0.85, "{g:?} {z:?}");
+    }
+}
+
+#[test]
+fn a_pack_with_many_checks_tends_to_its_own_fit() {
+    let mut r = Rng(5);
+    let g = CapacityLaw::Sqrt;
+    let mut packs = population(g, 0.3, 8, &mut r);
+    // the last pack: a check every flight to its end of life
+    let (mut big, _) = pack(g, 0.3, &mut r, None, "big".into());
+    let p = typical(g);
+    let last = big.flights[big.flights.len() - 1];
+    big.flights = (0..=last as usize).map(|k| k as f64).collect();
+    big.capacity_ah = big
+        .flights
+        .iter()
+        .map(|&n| 3.0 * (1.0 - 1.7 * p[1] * n.sqrt()) + 0.005 * r.normal())
+        .collect();
+    packs.push(big.clone());
+    let f = fit_pooled(&packs, &one_law(g)).unwrap();
+    let own = fit_capacity(&big.flights, &big.capacity_ah, &FadeFitOptions::default()).unwrap();
+    let own_sqrt = own.laws.iter().find(|l| l.law == g).unwrap();
+    let l = &f.laws[0];
+    let post = &f.packs[packs.len() - 1];
+    let alpha = l.params[1] * post.factor.p50;
+    let se = own_sqrt.std_errors.as_ref().unwrap()[1];
+    assert!(
+        (alpha - own_sqrt.params[1]).abs() < 2.0 * se,
+        "{alpha} vs {} ± {se}",
+        own_sqrt.params[1]
+    );
+    // its band is narrow: a few standard errors of its own α
+    assert!(
+        (post.factor.p90 - post.factor.p10) * l.params[1] < 8.0 * se,
+        "{post:?}"
+    );
+    // and a pack of a few checks keeps a band of the order of the spread
+    let few = &packs[0];
+    let small = f
+        .posterior("few", &few.flights[..3], &few.capacity_ah[..3])
+        .unwrap();
+    let ratio = |p: &ea_fit::pooled::PackPosterior| p.factor.p90 / p.factor.p10;
+    assert!(
+        ratio(&small) > 1.05 && ratio(&small) > 3.0 * (ratio(post) - 1.0) + 1.0,
+        "{small:?}"
+    );
+    assert!(ratio(&f.prior) > ratio(&small), "{:?}", f.prior);
+}
+
+/// Of 2000 new packs of law `g` (50 populations of 15 packs, 40 new packs each, their checks
+/// over the first 30 % of their life), the fraction whose P10–P90 holds the true life.
+fn coverage(g: CapacityLaw) -> f64 {
+    let mut hits = 0;
+    let mut all = 0;
+    for k in 0..50 {
+        let mut r = Rng(1000 + k);
+        let pop = population(g, 0.3, 15, &mut r);
+        let f = fit_pooled(&pop, &one_law(g)).unwrap();
+        for j in 0..40 {
+            let mut p = typical(g);
+            let fac = (0.3 * r.normal()).exp();
+            p[0] = 3.0 * (1.0 + 0.01 * r.normal());
+            p[1] *= fac;
+            if g == CapacityLaw::SqrtExp {
+                p[2] *= fac;
+            }
+            let truth = flights_to(g, &p, 0.8).unwrap();
+            let x: Vec<f64> = (0..)
+                .map(|k| 40.0 * k as f64)
+                .take_while(|&n| n <= 0.3 * truth)
+                .collect();
+            let y: Vec<f64> = x
+                .iter()
+                .map(|&n| p[0] * g.soh(&p, n) + 0.005 * r.normal())
+                .collect();
+            let post = f.posterior(&format!("new{j}"), &x, &y).unwrap();
+            let [lo, _, hi] = post.prediction.flights;
+            hits += usize::from(lo <= truth && truth <= hi);
+            all += 1;
+        }
+    }
+    hits as f64 / all as f64
+}
+
+#[test]
+fn the_80_percent_interval_of_a_new_pack_holds_its_life_in_80_percent_of_packs() {
+    for g in CapacityLaw::ALL {
+        let c = coverage(g);
+        eprintln!("{g:?}: P10–P90 coverage {:.1} %", 100.0 * c);
+        assert!((0.75..=0.85).contains(&c), "{g:?}: {c}");
+    }
+}
+
+#[test]
+fn bad_input_is_refused_naming_the_pack() {
+    let mut r = Rng(3);
+    let pop = population(CapacityLaw::Sqrt, 0.3, 3, &mut r);
+    let e = fit_pooled(&pop[..1], &PooledOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "1 pack(s): a pooled fit needs at least 2 packs (a spread between packs)"
+    );
+    let mut short = pop.clone();
+    short[1].flights.truncate(2);
+    short[1].capacity_ah.truncate(2);
+    let e = fit_pooled(&short, &PooledOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "pack p1: 2 capacity checks: a pooled fit needs at least 3 per pack"
+    );
+    let mut nan = pop.clone();
+    nan[2].capacity_ah[1] = f64::NAN;
+    let e = fit_pooled(&nan, &PooledOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "pack p2: point 2: capacity NaN Ah must be a finite number > 0"
+    );
+}
