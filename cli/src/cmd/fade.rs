@@ -16,7 +16,7 @@ use std::path::PathBuf;
 
 use ea_fit::fade::{FadeFit, LawFit, ResistanceFit};
 use ea_io::capacity::DEFAULT_X;
-use ea_sweep::fade_fit::{FadeFitRequest, fit as fit_files};
+use ea_sweep::fade_fit::{FadeFitRequest, PooledFits, fit as fit_files, fit_pooled_file};
 use serde::Serialize;
 
 use crate::error::CliError;
@@ -93,6 +93,19 @@ pub struct FitArgs {
     /// [0, 1]), recorded in the block's validity envelope.
     #[arg(long, value_parser = range_arg, value_name = "LO..HI")]
     pub dod: Option<[f64; 2]>,
+    /// Pooled fit across the cells of the `--capacity` file (a cell column, `--cell-col`): one
+    /// shared law, a per-cell factor on the fade rate with a fitted log-normal spread; prints
+    /// each cell's posterior and the population prior of a new pack (`ea_fit::pooled`).
+    #[arg(long, requires = "capacity", conflicts_with = "resistance")]
+    pub pooled: bool,
+    /// Column naming the cell (or pack) of each check, with `--pooled`.
+    #[arg(
+        long,
+        default_value = "cell",
+        value_name = "COLUMN",
+        requires = "pooled"
+    )]
+    pub cell_col: String,
     /// Output format.
     #[arg(long, value_enum, default_value = "table")]
     pub format: FadeFormat,
@@ -239,6 +252,9 @@ fn fit(a: &FitArgs) -> Result<String, CliError> {
         dod: a.dod,
         spelling: ea_sweep::fade_fit::Spelling::Flags,
     };
+    if a.pooled {
+        return pooled(&req, a);
+    }
     let fits = fit_files(&req)?;
     // Recorded before rendering: on stderr and in the JSON `warnings` when the command succeeds.
     for w in fits.warnings() {
@@ -320,6 +336,77 @@ fn capacity_table(f: &FadeFit) -> Result<String, CliError> {
             ea_fit::fade::Evidence::Akaike => "Akaike weights (AIC)",
             ea_fit::fade::Evidence::ChosenOnly => "chosen law alone",
         },
+    );
+    s.push_str(&output::table(&rows)?);
+    Ok(s)
+}
+
+/// `fade fit --pooled`: the library's pooled fit, rendered.
+fn pooled(req: &FadeFitRequest, a: &FitArgs) -> Result<String, CliError> {
+    let fits = fit_pooled_file(req, &a.cell_col)?;
+    for w in fits.warnings() {
+        output::warn(w);
+    }
+    Ok(match a.format {
+        FadeFormat::Json => {
+            output::json_document("fade fit", fits.json_inputs(), fits.json_sections())?
+        }
+        FadeFormat::Table => pooled_table(&fits)?,
+        FadeFormat::Toml => {
+            let block = fits.block()?;
+            for w in &block.warnings {
+                output::warn(w.clone());
+            }
+            block.to_toml()
+        }
+    })
+}
+
+#[derive(Serialize)]
+struct PooledRow {
+    cell: String,
+    checks: usize,
+    q0_ah: String,
+    factor_p10_p50_p90: String,
+    flights_p10_p50_p90: String,
+}
+
+fn pooled_table(fits: &PooledFits) -> Result<String, CliError> {
+    let f = &fits.fit;
+    let l = &f.laws[f.chosen];
+    let band = |p: &ea_fit::pooled::PackPosterior| {
+        let q = p.prediction;
+        (0..3)
+            .map(|k| flights(q.flights[k], q.lower_bound[k]))
+            .collect::<Vec<_>>()
+            .join("–")
+    };
+    let row = |p: &ea_fit::pooled::PackPosterior, name: String| PooledRow {
+        cell: name,
+        checks: p.checks,
+        q0_ah: format!("{:.4}", p.q0_ah),
+        factor_p10_p50_p90: format!(
+            "{:.3}–{:.3}–{:.3}",
+            p.factor.p10, p.factor.p50, p.factor.p90
+        ),
+        flights_p10_p50_p90: band(p),
+    };
+    let mut rows: Vec<PooledRow> = f.packs.iter().map(|p| row(p, p.name.clone())).collect();
+    rows.push(row(&f.prior, "population (a new pack)".into()));
+    let se = l
+        .sigma_se
+        .map_or_else(|| "on its bound".to_string(), |s| format!("± {s:.3}"));
+    let mut s = format!(
+        "Pooled capacity law {} (lowest BIC of {} laws, {} cells, {} checks over flights {} to {}): pack-to-pack spread of the fade rate sigma = {:.3} ({se}), typical alpha {:.5e}; flights to SOH {} per cell (its posterior) and for a new pack (the population prior), the laws mixed by their Schwarz weights.\n\n",
+        l.law.name(),
+        f.laws.len(),
+        f.packs.len(),
+        f.checks,
+        f.flights_range[0],
+        f.flights_range[1],
+        l.sigma,
+        l.params[1],
+        f.prior.prediction.eol_soh,
     );
     s.push_str(&output::table(&rows)?);
     Ok(s)

@@ -121,6 +121,12 @@ impl Default for PooledOptions {
     }
 }
 
+/// Most cells (or packs) of a pooled fit.
+pub const MAX_POOLED_PACKS: usize = 100;
+
+/// Most capacity checks of a pooled fit, over all its cells.
+pub const MAX_POOLED_CHECKS: usize = 5_000;
+
 /// Smallest and largest spread `σ` searched.
 pub const SIGMA_RANGE: (f64, f64) = (1e-3, 3.0);
 
@@ -533,15 +539,28 @@ fn joint_fit(law: CapacityLaw, packs: &[PoolPack], n_max: f64) -> Option<crate::
 /// Fits the pooled model (module docs) to the packs' checks and gives each pack's posterior.
 ///
 /// # Errors
-/// Fewer than 2 packs, a pack with fewer than 3 checks or bad checks (as
+/// Fewer than 2 packs or more than [`MAX_POOLED_PACKS`], more than [`MAX_POOLED_CHECKS`] checks
+/// in all, a pack with fewer than 3 checks or bad checks (as
 /// [`crate::fade::fit_capacity`] names them, with the pack's name), `eol_soh` outside `(0, 1)`,
 /// no law, or no law that could be fitted.
 pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledFit, FitError> {
     let bad = |m: String| Err(FitError::Problem(m));
     if packs.len() < 2 {
         return bad(format!(
-            "{} pack(s): a pooled fit needs at least 2 packs (a spread between packs)",
+            "{} cell: a pooled fit needs at least 2 cells or packs (a spread between them)",
             packs.len()
+        ));
+    }
+    if packs.len() > MAX_POOLED_PACKS {
+        return bad(format!(
+            "{} cells: a pooled fit takes at most {MAX_POOLED_PACKS} (two parameters each in one least squares)",
+            packs.len()
+        ));
+    }
+    let total: usize = packs.iter().map(|p| p.flights.len()).sum();
+    if total > MAX_POOLED_CHECKS {
+        return bad(format!(
+            "{total} capacity checks: a pooled fit takes at most {MAX_POOLED_CHECKS} in all"
         ));
     }
     check_eol(options.eol_soh)?;
@@ -551,7 +570,7 @@ pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledF
     for p in packs {
         if p.flights.len() < 3 {
             return bad(format!(
-                "pack {}: {} capacity checks: a pooled fit needs at least 3 per pack",
+                "cell {}: {} capacity checks: a pooled fit needs at least 3 per cell",
                 clip(&p.name),
                 p.flights.len()
             ));
@@ -860,12 +879,12 @@ fn check_eol(eol: f64) -> Result<(), FitError> {
 fn check_pack(p: &PoolPack) -> Result<(), FitError> {
     if p.flights.len() != p.capacity_ah.len() {
         return Err(FitError::Problem(format!(
-            "pack {}: {} flight counts but {} capacities",
+            "cell {}: {} flight counts but {} capacities",
             clip(&p.name),
             p.flights.len(),
             p.capacity_ah.len()
         )));
     }
     crate::fade::check_points(&p.flights, &p.capacity_ah, "capacity", "Ah")
-        .map_err(|e| FitError::Problem(format!("pack {}: {e}", clip(&p.name))))
+        .map_err(|e| FitError::Problem(format!("cell {}: {e}", clip(&p.name))))
 }

@@ -222,7 +222,7 @@ fn bad_input_is_refused_naming_the_pack() {
         .to_string();
     assert_eq!(
         e,
-        "1 pack(s): a pooled fit needs at least 2 packs (a spread between packs)"
+        "1 cell: a pooled fit needs at least 2 cells or packs (a spread between them)"
     );
     let mut short = pop.clone();
     short[1].flights.truncate(2);
@@ -232,7 +232,7 @@ fn bad_input_is_refused_naming_the_pack() {
         .to_string();
     assert_eq!(
         e,
-        "pack p1: 2 capacity checks: a pooled fit needs at least 3 per pack"
+        "cell p1: 2 capacity checks: a pooled fit needs at least 3 per cell"
     );
     let mut nan = pop.clone();
     nan[2].capacity_ah[1] = f64::NAN;
@@ -241,6 +241,6 @@ fn bad_input_is_refused_naming_the_pack() {
         .to_string();
     assert_eq!(
         e,
-        "pack p2: point 2: capacity NaN Ah must be a finite number > 0"
+        "cell p2: point 2: capacity NaN Ah must be a finite number > 0"
     );
 }

@@ -42,9 +42,13 @@ use ea_fit::fade::{
     CapacityLaw, FadeFit, FadeFitOptions, LawFit, LawPrediction, MAX_FLIGHTS, ResistanceFit,
     ResistanceGrowth, ResistanceLawFit, fit_capacity, fit_resistance,
 };
+use ea_fit::pooled::{
+    FactorBand, FlightsBand, MAX_POOLED_CHECKS, MAX_POOLED_PACKS, PackPosterior, PoolPack,
+    PooledFit, PooledOptions, fit_pooled,
+};
 use ea_io::capacity::{
     DEFAULT_RESISTANCE_Y, DEFAULT_X, DEFAULT_Y, load_capacity_checks_file,
-    load_resistance_checks_file,
+    load_resistance_checks_file, read_capacity_checks,
 };
 use ea_model::error::number;
 use ea_model::input::{AsWritten, FadeTable};
@@ -671,6 +675,393 @@ impl FadeBlock {
             }
         }
         s
+    }
+}
+
+/// A pooled fit across the cells of one file (`eaplan fade fit --pooled --cell-col NAME`,
+/// `ea_fit::pooled`): the file, its columns and the fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PooledFits {
+    /// The request (its capacity file, columns, threshold and stress).
+    pub request: FadeFitRequest,
+    /// The cell column.
+    pub cell_col: String,
+    /// The file, as given.
+    pub path: String,
+    /// The capacity column.
+    pub column: String,
+    /// The fit.
+    pub fit: PooledFit,
+}
+
+/// Reads the capacity checks of several cells from `req.capacity` (a cell column `cell_col`,
+/// each cell's checks read and checked as a one-cell file is, its lines numbered as in the
+/// file) and fits the pooled model of `ea_fit::pooled`.
+///
+/// # Errors
+/// The request's options; no capacity file, or a resistance file (not pooled); a file that
+/// cannot be read, a missing column, bad checks (naming the file, line and column); fewer than
+/// 2 cells, a cell with fewer than 3 checks, more than [`MAX_POOLED_PACKS`] cells or
+/// [`MAX_POOLED_CHECKS`] checks (naming the file).
+pub fn fit_pooled_file(req: &FadeFitRequest, cell_col: &str) -> Result<PooledFits, Error> {
+    req.validate()?;
+    let flag = |key| req.spelling.name(key);
+    let Some(path) = &req.capacity else {
+        return Err(Error::invalid(
+            flag("pooled"),
+            format!(
+                "a pooled fit needs a capacity-check file ({})",
+                flag("capacity")
+            ),
+        ));
+    };
+    if req.resistance.is_some() {
+        return Err(Error::invalid(
+            flag("resistance"),
+            format!(
+                "a pooled fit fits capacity checks only: drop {} or {}",
+                flag("resistance"),
+                flag("pooled")
+            ),
+        ));
+    }
+    let name = path.display().to_string();
+    let column = req.capacity_y();
+    let mut text = String::new();
+    std::io::Read::read_to_string(
+        &mut ea_io::open_regular(path, "capacity-check file", ea_io::MAX_CELL_BYTES)?,
+        &mut text,
+    )
+    .map_err(|e| Error::invalid(&name, format!("cannot read the capacity-check file: {e}")))?;
+    let packs = pooled_cells(&text, &name, &req.x, &column, cell_col)?;
+    let options = PooledOptions {
+        eol_soh: req.eol_soh,
+        ..PooledOptions::default()
+    };
+    let fit = fit_pooled(&packs, &options)
+        .map_err(|e| Error::Discharge(ea_io::input_err(&name, None, None, e.to_string())))?;
+    Ok(PooledFits {
+        request: req.clone(),
+        cell_col: cell_col.to_string(),
+        path: name,
+        column,
+        fit,
+    })
+}
+
+/// The cells of a pooled capacity-check file, in order of first appearance: each cell's
+/// checks read by `ea_io::capacity::read_capacity_checks` from the file with the other cells'
+/// rows blanked (so every error names the file's own line).
+fn pooled_cells(
+    text: &str,
+    source: &str,
+    x: &str,
+    y: &str,
+    cell_col: &str,
+) -> Result<Vec<PoolPack>, Error> {
+    let mut r = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = r
+        .headers()
+        .map_err(|e| Error::invalid(source, format!("unreadable header: {e}")))?
+        .iter()
+        .map(str::to_ascii_lowercase)
+        .collect();
+    let want = cell_col.to_ascii_lowercase();
+    let ci = header.iter().position(|h| *h == want).ok_or_else(|| {
+        Error::Discharge(ea_io::input_err(
+            source,
+            Some(1),
+            None,
+            format!(
+                "no column \"{}\" (--cell-col); found {}",
+                ea_io::clip(cell_col),
+                ea_io::clip(&header.join(", "))
+            ),
+        ))
+    })?;
+    // the data lines of each cell (1-based line numbers of the file)
+    let mut cells: Vec<(String, Vec<usize>)> = Vec::new();
+    let mut rows = 0usize;
+    for rec in r.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            Error::invalid(format!("{source}:{line}"), format!("unreadable row: {e}"))
+        })?;
+        if rec.iter().all(str::is_empty) {
+            continue;
+        }
+        rows += 1;
+        if rows > MAX_POOLED_CHECKS {
+            return Err(Error::Discharge(ea_io::input_err(
+                source,
+                None,
+                None,
+                format!(
+                    "more than {MAX_POOLED_CHECKS} capacity checks: the most a pooled fit takes"
+                ),
+            )));
+        }
+        let line = rec.position().map_or(0, csv::Position::line) as usize;
+        let cell = rec.get(ci).unwrap_or("").to_string();
+        match cells.iter().position(|(c, _)| *c == cell) {
+            Some(k) => cells[k].1.push(line),
+            None if cells.len() == MAX_POOLED_PACKS => {
+                return Err(Error::Discharge(ea_io::input_err(
+                    source,
+                    Some(line as u64),
+                    Some(cell_col),
+                    format!("more than {MAX_POOLED_PACKS} cells: the most a pooled fit takes"),
+                )));
+            }
+            None => cells.push((cell, vec![line])),
+        }
+    }
+    let lines: Vec<&str> = text.split('\n').collect();
+    let mut owner = vec![usize::MAX; lines.len() + 1];
+    for (k, (_, ls)) in cells.iter().enumerate() {
+        for &l in ls {
+            if l >= 1 && l <= lines.len() {
+                owner[l] = k;
+            }
+        }
+    }
+    cells
+        .iter()
+        .enumerate()
+        .map(|(k, (cell, _))| {
+            let own: String = lines
+                .iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    let o = owner[i + 1];
+                    if o == usize::MAX || o == k { *l } else { "" }
+                })
+                .collect::<Vec<_>>()
+                .join("\n");
+            let d = read_capacity_checks(own.as_bytes(), source, x, y)?;
+            Ok(PoolPack {
+                name: cell.clone(),
+                flights: d.flights,
+                capacity_ah: d.capacity_ah,
+            })
+        })
+        .collect()
+}
+
+/// Four significant digits for a comment.
+fn fmt4(v: f64) -> String {
+    format!("{}", format!("{v:.4e}").parse::<f64>().unwrap_or(v))
+}
+
+/// A flights band in JSON, every key present.
+fn flights_band_json(b: &FlightsBand) -> Value {
+    json!({
+        "eol_soh": b.eol_soh,
+        "flights_p10": b.flights[0],
+        "flights_p50": b.flights[1],
+        "flights_p90": b.flights[2],
+        "flights_p10_is_lower_bound": b.lower_bound[0],
+        "flights_p50_is_lower_bound": b.lower_bound[1],
+        "flights_p90_is_lower_bound": b.lower_bound[2],
+        "horizon_flights": MAX_FLIGHTS,
+    })
+}
+
+fn factor_json(f: &FactorBand) -> Value {
+    json!({ "mean": f.mean, "p10": f.p10, "p50": f.p50, "p90": f.p90 })
+}
+
+fn posterior_json(p: &PackPosterior) -> Value {
+    json!({
+        "cell": p.name,
+        "checks": p.checks,
+        "q0_ah": p.q0_ah,
+        "factor": factor_json(&p.factor),
+        "prediction": flights_band_json(&p.prediction),
+    })
+}
+
+impl PooledFits {
+    /// The fit's warnings.
+    pub fn warnings(&self) -> Vec<String> {
+        self.fit.warnings.clone()
+    }
+
+    /// The JSON `inputs`: `capacity`, `x`, `y`, `cell_col`, `eol_soh`, `pooled`, and the stress
+    /// when given.
+    pub fn json_inputs(&self) -> Value {
+        let mut inputs = json!({
+            "capacity": self.path,
+            "x": self.request.x,
+            "y": self.column,
+            "cell_col": self.cell_col,
+            "eol_soh": self.request.eol_soh,
+            "pooled": true,
+        });
+        if let Some(s) = self.request.stress {
+            inputs["stress"] = json!(s);
+        }
+        inputs
+    }
+
+    /// The JSON sections: `laws` (each law's population: `law, params, shape_stderr, mu, mu_se,
+    /// sigma, sigma_se` (`null` with `sigma_on_bound: true`, and a warning), `noise_ah, bic,
+    /// weight`), `chosen`, `population` (the prior of a new pack: `alpha_spread` = σ of the
+    /// chosen law, `factor`, `prediction`), `packs` (per cell: `cell, checks, q0_ah, factor,
+    /// prediction`) and `envelope`.
+    pub fn json_sections(&self) -> Vec<(&'static str, Value)> {
+        let f = &self.fit;
+        let laws: Vec<Value> = f
+            .laws
+            .iter()
+            .map(|l| {
+                let names = l.law.param_names();
+                let shape = l.shape_se.as_ref().map_or_else(Map::new, |se| {
+                    params_map(&names[names.len() - se.len()..], se)
+                });
+                json!({
+                    "law": l.law.name(),
+                    "params": Value::Object(params_map(names, &l.params)),
+                    "shape_stderr": Value::Object(shape),
+                    "mu": l.mu,
+                    "mu_se": l.mu_se,
+                    "sigma": l.sigma,
+                    "sigma_se": l.sigma_se,
+                    "sigma_on_bound": l.sigma_se.is_none(),
+                    "noise_ah": l.noise_ah,
+                    "bic": l.bic,
+                    "weight": l.weight,
+                })
+            })
+            .collect();
+        let chosen = &f.laws[f.chosen];
+        vec![
+            ("laws", Value::Array(laws)),
+            ("chosen", json!(chosen.law.name())),
+            (
+                "population",
+                json!({
+                    "law": chosen.law.name(),
+                    "alpha_spread": chosen.sigma,
+                    "alpha_spread_se": chosen.sigma_se,
+                    "factor": factor_json(&f.prior.factor),
+                    "prediction": flights_band_json(&f.prior.prediction),
+                }),
+            ),
+            (
+                "packs",
+                Value::Array(f.packs.iter().map(posterior_json).collect()),
+            ),
+            (
+                "envelope",
+                json!({
+                    "flights_from": f.flights_range[0],
+                    "flights_to": f.flights_range[1],
+                    "points": f.checks,
+                    "cells": f.packs.len(),
+                }),
+            ),
+        ]
+    }
+
+    /// The population's `[[fade]]` block: the chosen law when a scenario can hold it (else the
+    /// best other by BIC), at the typical pack (`α = e^μ`, at unit stress with a stress), and
+    /// `[fade.uncertainty] log_covariance` the population's spread of a new pack's log-rate,
+    /// `σ² + se(μ)²` (on `alpha`, and on `alpha_exp` fully correlated with it, `beta` fixed).
+    ///
+    /// # Errors
+    /// No law a scenario can hold was fitted, or a value is not finite.
+    pub fn block(&self) -> Result<FadeBlock, Error> {
+        let f = &self.fit;
+        let pick = f
+            .laws
+            .iter()
+            .filter(|l| l.law != CapacityLaw::Power)
+            .min_by(|a, b| a.bic.total_cmp(&b.bic))
+            .ok_or_else(|| {
+                Error::invalid(
+                    "fade fit --pooled",
+                    "no capacity law a scenario file can hold (linear, sqrt, sqrt-exp) could be fitted",
+                )
+            })?;
+        let mut b = FadeBlock::default();
+        b.comments.push(format!(
+            "eaplan fade fit --pooled --capacity {} --cell-col {}: {} cells, {} capacity checks, flights {} to {}",
+            self.path,
+            self.cell_col,
+            f.packs.len(),
+            f.checks,
+            f.flights_range[0],
+            f.flights_range[1]
+        ));
+        if f.laws[f.chosen].law == CapacityLaw::Power {
+            b.comments.push(
+                "the chosen law (power) has no scenario form yet: the best of linear/sqrt/sqrt-exp follows"
+                    .into(),
+            );
+        }
+        let v = pick.sigma * pick.sigma + pick.mu_se * pick.mu_se;
+        b.comments.push(format!(
+            "the population's typical pack (alpha = e^mu); pack-to-pack spread of ln alpha sigma = {}{}, se(mu) = {}: a fleet's [[group]] alpha_spread = {}",
+            fmt4(pick.sigma),
+            pick.sigma_se
+                .map_or_else(|| " (on its bound)".to_string(), |s| format!(" (se {})", fmt4(s))),
+            fmt4(pick.mu_se),
+            fmt4(pick.sigma)
+        ));
+        let stress = self.request.stress;
+        b.comments.push(match stress {
+            Some(st) => format!("alpha at unit stress (the data's stress {st} divided out)"),
+            None => {
+                "alpha at the data's own stress (give --stress to report it at unit stress)".into()
+            }
+        });
+        let scale = stress.map_or(1.0, |s| 1.0 / s);
+        let p = &pick.params;
+        let (law, log) = match pick.law {
+            CapacityLaw::Linear => (LawKind::Linear, vec![vec![v]]),
+            CapacityLaw::Sqrt => (LawKind::Sqrt, vec![vec![v]]),
+            _ => (
+                LawKind::SqrtExp,
+                vec![vec![v, v, 0.0], vec![v, v, 0.0], vec![0.0, 0.0, 0.0]],
+            ),
+        };
+        b.comments.push(
+            "[fade.uncertainty] log_covariance: sigma^2 + se(mu)^2, the spread of a new pack's ln alpha (alpha and alpha_exp scale together, beta is shared): --draws draws new packs of this population"
+                .into(),
+        );
+        let spec = FadeSpec {
+            alpha_exp: (law == LawKind::SqrtExp).then(|| p[2] * scale),
+            beta: (law == LawKind::SqrtExp).then(|| p[3]),
+            envelope: Some(Envelope {
+                flights: Some(f.flights_range),
+                c_rate: self.request.c_rate,
+                dod: self.request.dod,
+            }),
+            ..FadeSpec::new(format!("pooled-{}", pick.law.name()), law, p[1] * scale)
+        };
+        let finite = spec.alpha.is_finite()
+            && spec.alpha_exp.is_none_or(f64::is_finite)
+            && spec.beta.is_none_or(f64::is_finite)
+            && v.is_finite();
+        if !finite {
+            return Err(Error::invalid(
+                "fade fit --pooled",
+                "a fitted parameter is not finite: the data cannot support the block",
+            ));
+        }
+        b.spec = Some(AsWritten {
+            spec,
+            uncertainty: Some(FadeUncertainty {
+                params: Default::default(),
+                covariance: Some(Covariance::Log(log)),
+            }),
+        });
+        Ok(b)
     }
 }
 
