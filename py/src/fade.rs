@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use ea_sweep::fade_fit::{FadeFitRequest, fit};
+use ea_sweep::fade_fit::{FadeBlock, FadeFitRequest, fit, fit_pooled_file};
 use pyo3::prelude::*;
 use serde_json::{Map, Value};
 
@@ -30,7 +30,11 @@ fn range(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 2]
 /// `resistance`, `warnings`) as a dict; `format="toml"`: the fitted `[[fade]]` block, the text
 /// the CLI prints with `--format toml`. Warnings are also raised as `EaplanWarning`.
 #[pyfunction]
-#[pyo3(signature = (*, capacity=None, resistance=None, x=None, y=None, resistance_y=None, eol_soh=0.8, stress=None, c_rate=None, dod=None, format="json"))]
+///
+/// `pooled=True` fits the pooled model across the cells of the `capacity` file (a cell column
+/// `cell_col`, default `cell`; `ea_fit::pooled`): the CLI's `fade fit --pooled` document
+/// (`laws`, `chosen`, `population`, `packs`, `envelope`) or its `[[fade]]` block.
+#[pyo3(signature = (*, capacity=None, resistance=None, x=None, y=None, resistance_y=None, eol_soh=0.8, stress=None, c_rate=None, dod=None, format="json", pooled=false, cell_col=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn fade_fit<'py>(
     py: Python<'py>,
@@ -44,6 +48,8 @@ pub fn fade_fit<'py>(
     c_rate: Option<&Bound<'py, PyAny>>,
     dod: Option<&Bound<'py, PyAny>>,
     format: &str,
+    pooled: bool,
+    cell_col: Option<String>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let file = |name: &str, obj: Option<&Bound<'py, PyAny>>| -> PyResult<Option<PathBuf>> {
         given(obj).map(|o| args::path(name, o)).transpose()
@@ -70,6 +76,28 @@ pub fn fade_fit<'py>(
         dod: range("dod", dod)?,
         spelling: ea_sweep::fade_fit::Spelling::Keywords,
     };
+    if pooled {
+        let cell_col = cell_col.unwrap_or_else(|| "cell".to_string());
+        let (fits, block) = detached(py, || {
+            let fits = fit_pooled_file(&req, &cell_col)?;
+            let block = if toml { Some(fits.block()?) } else { None };
+            Ok((fits, block))
+        })?;
+        let warnings = fits.warnings();
+        warn_all(py, &warnings)?;
+        return document(
+            py,
+            fits.json_inputs(),
+            fits.json_sections(),
+            warnings,
+            block,
+        );
+    }
+    if cell_col.is_some() {
+        return Err(value_error(
+            "invalid cell_col: it names the cell column of a pooled fit, give pooled=True too",
+        ));
+    }
     let (fits, block) = detached(py, || {
         let fits = fit(&req)?;
         let block = if toml { Some(fits.block()?) } else { None };
@@ -77,13 +105,31 @@ pub fn fade_fit<'py>(
     })?;
     let warnings = fits.warnings();
     warn_all(py, &warnings)?;
+    document(
+        py,
+        fits.json_inputs(),
+        fits.json_sections(),
+        warnings,
+        block,
+    )
+}
+
+/// The block as TOML (its warnings raised), or the JSON document of `inputs`, `sections` and
+/// `warnings` as a dict.
+fn document<'py>(
+    py: Python<'py>,
+    inputs: Value,
+    sections: Vec<(&'static str, Value)>,
+    warnings: Vec<String>,
+    block: Option<FadeBlock>,
+) -> PyResult<Bound<'py, PyAny>> {
     if let Some(b) = block {
         warn_all(py, &b.warnings)?;
         return Ok(b.to_toml().into_pyobject(py)?.into_any());
     }
     let mut doc = Map::new();
-    doc.insert("inputs".into(), fits.json_inputs());
-    for (k, v) in fits.json_sections() {
+    doc.insert("inputs".into(), inputs);
+    for (k, v) in sections {
         doc.insert(k.into(), v);
     }
     doc.insert("warnings".into(), Value::from(warnings));

@@ -54,6 +54,12 @@
 //! the fade (its `Q0` is free) and gives the prior too. A pack with many checks tends to its own
 //! least-squares fit with the shared shape (`tests/pooled.rs`).
 //!
+//! Calibration (`tests/pooled.rs`, populations of 15 packs, σ = 0.3): σ̂ within one standard
+//! error of σ in 52.5 % (√n) and 65 % (linear) of 40 populations, within two in 95 % and
+//! 87.5 %; the P10–P90 of a new pack given its checks over the first 30 % of its life holds
+//! its true life in 79.0 % (linear), 78.8 % (√n), 79.1 % (√n + exponential) and 78.4 %
+//! (power) of 2000 packs per law. Leave one pack out on the UCF/NASA ALT packs: the README.
+//!
 //! Assumptions: the packs share the law's shape and differ by one factor on the fade rate
 //! (packs flown at other loads differ in more than that, see the README's leave-one-pack-out
 //! table); Gaussian, independent check noise of one size for every pack; each log-posterior is

@@ -733,7 +733,7 @@ pub fn fit_pooled_file(req: &FadeFitRequest, cell_col: &str) -> Result<PooledFit
         &mut text,
     )
     .map_err(|e| Error::invalid(&name, format!("cannot read the capacity-check file: {e}")))?;
-    let packs = pooled_cells(&text, &name, &req.x, &column, cell_col)?;
+    let packs = pooled_cells(&text, &name, (&req.x, &column), cell_col, &flag("cell_col"))?;
     let options = PooledOptions {
         eol_soh: req.eol_soh,
         ..PooledOptions::default()
@@ -755,9 +755,9 @@ pub fn fit_pooled_file(req: &FadeFitRequest, cell_col: &str) -> Result<PooledFit
 fn pooled_cells(
     text: &str,
     source: &str,
-    x: &str,
-    y: &str,
+    (x, y): (&str, &str),
     cell_col: &str,
+    flag: &str,
 ) -> Result<Vec<PoolPack>, Error> {
     let mut r = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
@@ -777,7 +777,7 @@ fn pooled_cells(
             Some(1),
             None,
             format!(
-                "no column \"{}\" (--cell-col); found {}",
+                "no column \"{}\" ({flag}); found {}",
                 ea_io::clip(cell_col),
                 ea_io::clip(&header.join(", "))
             ),

@@ -179,6 +179,8 @@ def fade_fit(
     c_rate: Sequence[float] | None = None,
     dod: Sequence[float] | None = None,
     format: Literal["json"] = "json",
+    pooled: bool = False,
+    cell_col: str | None = None,
 ) -> dict[str, Any]: ...
 @overload
 def fade_fit(
@@ -193,6 +195,8 @@ def fade_fit(
     c_rate: Sequence[float] | None = None,
     dod: Sequence[float] | None = None,
     format: Literal["toml"],
+    pooled: bool = False,
+    cell_col: str | None = None,
 ) -> str: ...
 
 def fleet_simulate(

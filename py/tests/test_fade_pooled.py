@@ -1,0 +1,52 @@
+"""eaplan.fade_fit(..., pooled=True) gives the CLI's `fade fit --pooled` JSON document and its
+[[fade]] block; bad input is the CLI's one line."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import pytest
+
+import eaplan
+
+POOLED = Path(__file__).resolve().parents[2] / "tests" / "data" / "fade" / "pooled_sqrt.csv"
+
+
+def test_pooled_fade_fit_matches_cli(cli, tmp_path: Path):
+    args = ["--capacity", str(POOLED), "--x", "flights", "--y", "capacity_ah", "--pooled",
+            "--cell-col", "cell", "--eol", "0.85"]
+    kwargs = dict(capacity=POOLED, x="flights", y="capacity_ah", pooled=True, cell_col="cell",
+                  eol_soh=0.85)
+    doc = cli.json("fade", "fit", *args)
+    assert doc.pop("schema_version") == 1 and doc.pop("command") == "fade fit"
+    got = eaplan.fade_fit(**kwargs)
+    assert got == doc
+    assert [p["cell"] for p in got["packs"]] == ["c1", "c2", "c3", "c4"]
+    assert got["population"]["alpha_spread"] > 0
+    p = cli.run("fade", "fit", *args, "--format", "toml")
+    assert p.returncode == 0, p.stderr
+    block = eaplan.fade_fit(**kwargs, format="toml")
+    assert block == p.stdout
+    fade = tomllib.loads(block)["fade"][0]
+    assert fade["name"] == "pooled-sqrt"
+    assert fade["uncertainty"]["log_covariance"][0][0] > 0
+
+
+def test_pooled_fade_fit_refuses_bad_input_as_the_cli(cli, tmp_path: Path):
+    one = tmp_path / "one.csv"
+    one.write_text("cell,flights,capacity_ah\na,0,3\na,50,2.9\na,100,2.85\n")
+    want = cli.error("fade", "fit", "--capacity", str(one), "--x", "flights", "--y",
+                     "capacity_ah", "--pooled")
+    assert "a pooled fit needs at least 2 cells or packs" in want
+    with pytest.raises(ValueError) as e:
+        eaplan.fade_fit(capacity=one, x="flights", y="capacity_ah", pooled=True)
+    assert str(e.value) == want
+    want = cli.error("fade", "fit", "--capacity", str(one), "--x", "flights", "--y",
+                     "capacity_ah", "--pooled", "--cell-col", "pack")
+    with pytest.raises(ValueError) as e:
+        eaplan.fade_fit(capacity=one, x="flights", y="capacity_ah", pooled=True, cell_col="pack")
+    # the same words, naming Python's keyword where the CLI names its flag
+    assert str(e.value) == want.replace("--cell-col", "cell_col")
+    with pytest.raises(ValueError, match="give pooled=True too"):
+        eaplan.fade_fit(capacity=POOLED, cell_col="cell")
