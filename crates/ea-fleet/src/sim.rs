@@ -1258,9 +1258,8 @@ pub(crate) fn run_capped(
     Ok(report(plan, &mut engines, &pool, book))
 }
 
-/// Fleet tail index → (group, local index).
 /// Quarters (91.25 days) of a horizon of `days` days, whole years' worth.
-fn quarters(days: u32) -> usize {
+pub(crate) fn quarters(days: u32) -> usize {
     (days as usize).div_ceil(365) * 4
 }
 
@@ -1269,6 +1268,7 @@ pub(crate) fn quarter_of(d: u32) -> usize {
     (d.saturating_sub(1) as usize * 4) / 365
 }
 
+/// Fleet tail index → (group, local index).
 fn group_of(plan: &Plan, gt: usize) -> (usize, usize) {
     let gi = plan
         .groups
@@ -1600,11 +1600,7 @@ impl Book {
             e.sohs(&mut self.sohs);
             let (median_soh, min_soh, max_soh) = quantiles(&mut self.sohs);
             let (p10_soh, p90_soh) = crate::timeline::p10_p90(&mut self.sohs);
-            let last = plan.fades[g.fade_index]
-                .envelope
-                .as_ref()
-                .and_then(|env| env.flights)
-                .map(|[_, hi]| hi);
+            let last = plan.last_data_flight(g);
             self.soh_samples.push(SohSample {
                 packs_beyond_data: last.map(|hi| e.beyond(hi)),
                 group: g.name.clone(),

@@ -553,6 +553,16 @@ pub(crate) struct Plan {
 }
 
 impl Plan {
+    /// The last flight of the data group `g`'s `[[fade]]` block was fitted on
+    /// (`envelope.flights`), flights; `None` when the block does not state it.
+    pub fn last_data_flight(&self, g: &GroupPlan) -> Option<f64> {
+        self.fades[g.fade_index]
+            .envelope
+            .as_ref()
+            .and_then(|e| e.flights)
+            .map(|[_, hi]| hi)
+    }
+
     /// The names of the routes some group flies, in file order.
     pub fn flown_routes(&self) -> Vec<&str> {
         self.routes

@@ -28,7 +28,7 @@
 //! `replacements` (tested).
 
 use crate::report::FleetReport;
-use crate::sim::quarter_of;
+use crate::sim::{quarter_of, quarters};
 use crate::spec::Policy;
 use crate::{Error, FleetSpec};
 
@@ -112,7 +112,7 @@ pub fn p10_p90(v: &mut [f64]) -> (f64, f64) {
 pub fn timeline(spec: &FleetSpec, r: &FleetReport) -> Result<Timeline, Error> {
     let plan = spec.plan(None)?;
     let days = plan.days;
-    let nq = (days as usize).div_ceil(365) * 4;
+    let nq = quarters(days);
     let policy = match (&spec.spares, plan.spares) {
         (_, None) => "instant",
         (Some(s), Some(_)) if s.policy == Policy::Forecast => "forecast",
@@ -201,13 +201,7 @@ pub fn timeline(spec: &FleetSpec, r: &FleetReport) -> Result<Timeline, Error> {
         last_data_flight: plan
             .groups
             .iter()
-            .map(|g| {
-                plan.fades[g.fade_index]
-                    .envelope
-                    .as_ref()
-                    .and_then(|e| e.flights)
-                    .map(|[_, hi]| hi)
-            })
+            .map(|g| plan.last_data_flight(g))
             .collect(),
         lead_time_days: lead,
         policy,
