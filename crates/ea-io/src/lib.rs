@@ -304,7 +304,6 @@ impl<R: Read> Read for Capped<R> {
     }
 }
 
-/// `true` when `e` is the error of a [`Capped`] reader.
 /// A CSV reader of `reader` as every eaplan data file is read: `#` comment lines, fields trimmed,
 /// rows of any length (checked by the caller), at most `limit` bytes.
 pub(crate) fn csv_reader<R: std::io::Read>(reader: R, limit: u64) -> csv::Reader<Capped<R>> {
@@ -313,6 +312,49 @@ pub(crate) fn csv_reader<R: std::io::Read>(reader: R, limit: u64) -> csv::Reader
         .trim(csv::Trim::All)
         .flexible(true)
         .from_reader(Capped::new(reader, limit))
+}
+
+/// A data row of a CSV text and its 1-based line in the file.
+pub type CsvRow = (u64, csv::StringRecord);
+
+/// A whole CSV text read as every eaplan data file is read (`#` comment lines, fields trimmed,
+/// rows of any length): its lower-cased header and each data row with its line, rows whose
+/// every field is empty skipped. For the readers outside this crate whose rows are not one
+/// fixed schema (charge records, a pooled fit's cells); `source` names the file in errors and
+/// `what` the reader that refuses more than `max_rows` rows.
+///
+/// # Errors
+/// Text that is not valid CSV (naming the line), more than `max_rows` data rows, or none.
+pub fn csv_rows(
+    text: &str,
+    source: &str,
+    what: &str,
+    max_rows: usize,
+) -> Result<(Vec<String>, Vec<CsvRow>), Error> {
+    let mut rdr = csv_reader(text.as_bytes(), u64::MAX);
+    let bad = |e: csv::Error| csv_error(source, what, u64::MAX, &e);
+    let header = csv_headers(&mut rdr, bad)?;
+    let mut rows = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(bad)?;
+        if rec.iter().all(str::is_empty) {
+            continue;
+        }
+        if rows.len() == max_rows {
+            let line = rec.position().map(csv::Position::line);
+            return Err(input_err(
+                source,
+                line,
+                None,
+                format!("more than {max_rows} data rows: the most {what} takes"),
+            ));
+        }
+        rows.push((rec.position().map_or(0, csv::Position::line), rec));
+    }
+    if rows.is_empty() {
+        return Err(input_err(source, None, None, "no data rows".into()));
+    }
+    Ok((header, rows))
 }
 
 /// The lower-cased, trimmed header names of a CSV reader made by [`csv_reader`].
@@ -348,6 +390,7 @@ pub(crate) fn csv_error(source: &str, what: &str, limit: u64, e: &csv::Error) ->
     input_err(source, line, None, format!("not valid CSV: {e}"))
 }
 
+/// `true` when `e` is the error of a [`Capped`] reader.
 pub(crate) fn is_cap_error(e: &std::io::Error) -> bool {
     e.kind() == std::io::ErrorKind::Other && e.to_string() == CAP_MESSAGE
 }
@@ -355,6 +398,23 @@ pub(crate) fn is_cap_error(e: &std::io::Error) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn csv_rows_give_lines_skip_blank_rows_and_refuse_beyond_the_limit() {
+        let text = "# made by hand\nCell, Q\na,1\n,\nb,2\n";
+        let (header, rows) = csv_rows(text, "c.csv", "a test", 2).unwrap();
+        assert_eq!(header, ["cell", "q"]);
+        let got: Vec<(u64, &str)> = rows.iter().map(|(l, r)| (*l, &r[0])).collect();
+        assert_eq!(got, [(3, "a"), (5, "b")]);
+        let e = csv_rows(text, "c.csv", "a test", 1)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "c.csv:5: more than 1 data rows: the most a test takes");
+        let e = csv_rows("cell,q\n", "c.csv", "a test", 2)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "c.csv: no data rows");
+    }
 
     #[test]
     fn clip_cuts_long_values_on_char_boundaries() {

@@ -424,39 +424,9 @@ pub fn cmu_charged_cells(rpt_capacity_csv: &str) -> Result<Vec<ChargedCell>, Err
 /// Rows read from one CSV file at most (a charge-record or capacity-check file has tens).
 pub const MAX_ROWS: usize = 100_000;
 
-/// A data row and its 1-based line.
-type Row = (u64, csv::StringRecord);
-
-/// A CSV reader of charge data: `#` comments, a header, every row as wide as it.
-fn csv_rows(text: &str, source: &str) -> Result<(Vec<String>, Vec<Row>), Error> {
-    let mut r = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let header: Vec<String> = r
-        .headers()
-        .map_err(|e| Error::invalid(source, format!("unreadable header: {e}")))?
-        .iter()
-        .map(str::to_ascii_lowercase)
-        .collect();
-    let mut rows = Vec::new();
-    for rec in r.records() {
-        let rec = rec.map_err(|e| {
-            let line = e.position().map_or(0, |p| p.line());
-            Error::invalid(format!("{source}:{line}"), format!("unreadable row: {e}"))
-        })?;
-        if rows.len() == MAX_ROWS {
-            return Err(Error::invalid(
-                source,
-                format!("more than {MAX_ROWS} rows: expected a file of charges or checks"),
-            ));
-        }
-        rows.push((rec.position().map_or(0, csv::Position::line), rec));
-    }
-    if rows.is_empty() {
-        return Err(Error::invalid(source, "no data row"));
-    }
-    Ok((header, rows))
+/// A charge-record or capacity-check file's header and data rows ([`ea_io::csv_rows`]).
+fn csv_rows(text: &str, source: &str) -> Result<(Vec<String>, Vec<ea_io::CsvRow>), Error> {
+    ea_io::csv_rows(text, source, "a file of charges or checks", MAX_ROWS).map_err(Error::Discharge)
 }
 
 /// The index of the first of `names` in `header`.

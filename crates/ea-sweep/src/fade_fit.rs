@@ -759,17 +759,8 @@ fn pooled_cells(
     cell_col: &str,
     flag: &str,
 ) -> Result<Vec<PoolPack>, Error> {
-    let mut r = csv::ReaderBuilder::new()
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .flexible(true)
-        .from_reader(text.as_bytes());
-    let header: Vec<String> = r
-        .headers()
-        .map_err(|e| Error::invalid(source, format!("unreadable header: {e}")))?
-        .iter()
-        .map(str::to_ascii_lowercase)
-        .collect();
+    let (header, records) = ea_io::csv_rows(text, source, "a pooled fit", MAX_POOLED_CHECKS)
+        .map_err(Error::Discharge)?;
     let want = cell_col.to_ascii_lowercase();
     let ci = header.iter().position(|h| *h == want).ok_or_else(|| {
         Error::Discharge(ea_io::input_err(
@@ -785,27 +776,8 @@ fn pooled_cells(
     })?;
     // the data lines of each cell (1-based line numbers of the file)
     let mut cells: Vec<(String, Vec<usize>)> = Vec::new();
-    let mut rows = 0usize;
-    for rec in r.records() {
-        let rec = rec.map_err(|e| {
-            let line = e.position().map_or(0, |p| p.line());
-            Error::invalid(format!("{source}:{line}"), format!("unreadable row: {e}"))
-        })?;
-        if rec.iter().all(str::is_empty) {
-            continue;
-        }
-        rows += 1;
-        if rows > MAX_POOLED_CHECKS {
-            return Err(Error::Discharge(ea_io::input_err(
-                source,
-                None,
-                None,
-                format!(
-                    "more than {MAX_POOLED_CHECKS} capacity checks: the most a pooled fit takes"
-                ),
-            )));
-        }
-        let line = rec.position().map_or(0, csv::Position::line) as usize;
+    for (line, rec) in &records {
+        let line = *line as usize;
         let cell = rec.get(ci).unwrap_or("").to_string();
         match cells.iter().position(|(c, _)| *c == cell) {
             Some(k) => cells[k].1.push(line),
