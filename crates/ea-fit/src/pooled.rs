@@ -357,7 +357,20 @@ fn posterior_grid(
     let two_var = 2.0 * noise * noise;
     let log_prior_norm = -(sd * std::f64::consts::TAU.sqrt()).ln();
     let g = |a: f64| -(a - mu).powi(2) / (2.0 * sd * sd) - s.sse(a) / two_var;
-    let a_max = s.a_max();
+    let (a, lw, log_int) = grid(&g, mu, sd, s.a_max(), nodes);
+    (a, lw, log_int + log_prior_norm)
+}
+
+/// The trapezoid grid of a single-peaked log-density `g` of `a` (unnormalised): the mode by
+/// golden section on `[mu − 12 sd − 10, mu + 12 sd + 10]` (clipped at `a_max`), its width from
+/// the curvature (at most `sd`), `nodes` nodes over ±8 widths: `(nodes, g at them, ln ∫ e^g)`.
+fn grid(
+    g: &dyn Fn(f64) -> f64,
+    mu: f64,
+    sd: f64,
+    a_max: f64,
+    nodes: usize,
+) -> (Vec<f64>, Vec<f64>, f64) {
     let lo = mu - 12.0 * sd - 10.0;
     let hi = (mu + 12.0 * sd + 10.0).min(a_max);
     let mode = golden_max(g, lo, hi, 1e-3 * sd.min(1.0));
@@ -382,7 +395,7 @@ fn posterior_grid(
         .enumerate()
         .map(|(k, &v)| (v - top).exp() * if k == 0 || k == nodes - 1 { 0.5 } else { 1.0 })
         .sum();
-    (a, lw, top + (sum * step).ln() + log_prior_norm)
+    (a, lw, top + (sum * step).ln())
 }
 
 /// `ℓ(μ, σ)` over the packs, and the mean over the packs of their posterior means of `a`.
@@ -893,4 +906,178 @@ fn check_pack(p: &PoolPack) -> Result<(), FitError> {
     }
     crate::fade::check_points(&p.flights, &p.capacity_ah, "capacity", "Ah")
         .map_err(|e| FitError::Problem(format!("cell {}: {e}", clip(&p.name))))
+}
+
+/// Weight of the wide component of the robust prior of [`factor_posterior`].
+pub const PRIOR_TAIL_WEIGHT: f64 = 0.1;
+/// Standard deviation of that wide component, in multiples of the prior's `sd`…
+pub const PRIOR_TAIL_SCALE: f64 = 4.0;
+/// …and at least this (a prior of no spread still lets checks move the pack).
+pub const PRIOR_TAIL_MIN_SD: f64 = 0.5;
+
+/// The posterior of one pack's log factor `b` on its fade rate (`factor = e^b`), as
+/// [`factor_posterior`] gives it: trapezoid masses on sorted nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FactorPosterior {
+    nodes: Vec<f64>,
+    /// Cumulative mass at each node (the last is 1).
+    cdf: Vec<f64>,
+    /// Posterior weight of the prior's wide component: above ½ the checks contradict the
+    /// narrow prior.
+    pub wide_weight: f64,
+}
+
+impl FactorPosterior {
+    /// The factor `e^b` at probability `u` in `(0, 1)` (the inverse of the piecewise-linear
+    /// cumulative mass over the nodes).
+    pub fn quantile(&self, u: f64) -> f64 {
+        let k = self.cdf.partition_point(|&c| c < u);
+        let b = if k == 0 {
+            self.nodes[0]
+        } else if k >= self.nodes.len() {
+            self.nodes[self.nodes.len() - 1]
+        } else {
+            let (c0, c1) = (self.cdf[k - 1], self.cdf[k]);
+            let t = if c1 > c0 { (u - c0) / (c1 - c0) } else { 1.0 };
+            self.nodes[k - 1] + t * (self.nodes[k] - self.nodes[k - 1])
+        };
+        b.exp()
+    }
+
+    /// P10, P50, P90 and the mean of the factor.
+    pub fn band(&self) -> FactorBand {
+        let mut mean = 0.0;
+        let mut prev = 0.0;
+        for (b, c) in self.nodes.iter().zip(&self.cdf) {
+            mean += b.exp() * (c - prev);
+            prev = *c;
+        }
+        FactorBand {
+            mean,
+            p10: self.quantile(0.1),
+            p50: self.quantile(0.5),
+            p90: self.quantile(0.9),
+        }
+    }
+}
+
+/// A pack's posterior of its log factor `b` given the sum of squares `sse(b)` of its checks
+/// (in the unit of `noise`; likelihood `exp(−sse(b)/2 noise²)`), averaged with equal weights
+/// over two priors:
+///
+/// 1. the **plain** prior `N(0, sd²)`, as the pooled fit's posteriors take it (the checks
+///    trusted to be of a pack of the population);
+/// 2. the **robust** prior `(1 − w) N(0, sd²) + w N(0, s_w²)`, `w =` [`PRIOR_TAIL_WEIGHT`],
+///    `s_w = max(`[`PRIOR_TAIL_SCALE`]` · sd, `[`PRIOR_TAIL_MIN_SD`]`)` (the pack may be unlike
+///    the population; `sd = 0`: a point mass at 0 for the narrow part).
+///
+/// Each component's posterior is single-peaked and integrated as the pooled fit integrates a
+/// pack's (the same adaptive trapezoid grid, 201 nodes); the robust mixture weighs its two
+/// parts by their evidence. Checks that agree with the prior give two nearly equal posteriors;
+/// checks that contradict it give the plain prior's compromise and the robust prior's own fit
+/// of the checks, and the band spans both: a contradiction widens the band, never narrows it
+/// to a point (`tests/pooled.rs`). No checks (`sse ≡ 0`) give the prior.
+///
+/// ```
+/// use ea_fit::pooled::factor_posterior;
+/// // one check: SOH 0.85 after a nominal loss of 5 % (so a factor of 3), noise 0.01
+/// let sse = |b: f64| (0.85 - (1.0 - b.exp() * 0.05)).powi(2);
+/// let p = factor_posterior(&sse, 0.15, 0.01);
+/// assert!(p.wide_weight > 0.5);
+/// let band = p.band();
+/// assert!(band.p10 < 2.5 && band.p90 > 3.0);
+/// ```
+pub fn factor_posterior(sse: &dyn Fn(f64) -> f64, sd: f64, noise: f64) -> FactorPosterior {
+    let (plain, _) = factor_masses(sse, sd, noise, 0.0);
+    let (robust, wide_weight) = factor_masses(sse, sd, noise, PRIOR_TAIL_WEIGHT);
+    let pts = plain
+        .into_iter()
+        .chain(robust)
+        .map(|(a, m)| (a, 0.5 * m))
+        .collect();
+    FactorPosterior::from_masses(pts, wide_weight)
+}
+
+/// The posterior under the plain (`tail_weight = 0`) or a robust prior alone (the components
+/// of [`factor_posterior`]), `tail_weight` in `[0, 1)`.
+pub fn factor_posterior_with_tail(
+    sse: &dyn Fn(f64) -> f64,
+    sd: f64,
+    noise: f64,
+    tail_weight: f64,
+) -> FactorPosterior {
+    let (pts, wide_weight) = factor_masses(sse, sd, noise, tail_weight);
+    FactorPosterior::from_masses(pts, wide_weight)
+}
+
+impl FactorPosterior {
+    fn from_masses(mut pts: Vec<(f64, f64)>, wide_weight: f64) -> Self {
+        pts.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut acc = 0.0;
+        let (nodes, cdf) = pts
+            .iter()
+            .map(|&(a, m)| {
+                acc += m;
+                (a, acc.min(1.0))
+            })
+            .unzip();
+        FactorPosterior {
+            nodes,
+            cdf,
+            wide_weight,
+        }
+    }
+}
+
+/// `(nodes with their masses, summing to 1; the wide part's weight)` under the prior of
+/// [`factor_posterior_with_tail`].
+fn factor_masses(
+    sse: &dyn Fn(f64) -> f64,
+    sd: f64,
+    noise: f64,
+    tail_weight: f64,
+) -> (Vec<(f64, f64)>, f64) {
+    let two_var = 2.0 * noise * noise;
+    let wide = (PRIOR_TAIL_SCALE * sd).max(PRIOR_TAIL_MIN_SD);
+    // (nodes, masses within the component, ln evidence + ln weight)
+    let mut parts: Vec<(Vec<f64>, Vec<f64>, f64)> = Vec::with_capacity(2);
+    for (w, s) in [(1.0 - tail_weight, sd), (tail_weight, wide)] {
+        if w <= 0.0 {
+            continue;
+        }
+        if s <= 1e-9 {
+            parts.push((vec![0.0], vec![1.0], w.ln() - sse(0.0) / two_var));
+            continue;
+        }
+        let g = |a: f64| -a * a / (2.0 * s * s) - sse(a) / two_var;
+        let (a, lw, log_int) = grid(&g, 0.0, s, f64::INFINITY, 201);
+        let top = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let n = a.len();
+        let m: Vec<f64> = lw
+            .iter()
+            .enumerate()
+            .map(|(k, v)| (v - top).exp() * if k == 0 || k == n - 1 { 0.5 } else { 1.0 })
+            .collect();
+        let total: f64 = m.iter().sum();
+        let norm = -(s * std::f64::consts::TAU.sqrt()).ln();
+        parts.push((
+            a,
+            m.iter().map(|x| x / total).collect(),
+            w.ln() + log_int + norm,
+        ));
+    }
+    let top = parts.iter().map(|p| p.2).fold(f64::NEG_INFINITY, f64::max);
+    let pis: Vec<f64> = parts.iter().map(|p| (p.2 - top).exp()).collect();
+    let pi_total: f64 = pis.iter().sum();
+    let wide_weight = if parts.len() == 2 {
+        pis[1] / pi_total
+    } else {
+        0.0
+    };
+    let pts = parts
+        .iter()
+        .zip(&pis)
+        .flat_map(|((a, m, _), pi)| a.iter().zip(m).map(move |(&a, &m)| (a, m * pi / pi_total)))
+        .collect();
+    (pts, wide_weight)
 }

@@ -244,3 +244,75 @@ fn bad_input_is_refused_naming_the_pack() {
         "cell p2: point 2: capacity NaN Ah must be a finite number > 0"
     );
 }
+
+/// A fleet pack's checks `(h, soh)` at factor `f`: SOH = 1 − f·h + noise (±`noise`, a fixed
+/// pattern).
+fn fleet_checks(f: f64, hs: &[f64], noise: f64) -> Vec<(f64, f64)> {
+    hs.iter()
+        .enumerate()
+        .map(|(k, &h)| (h, 1.0 - f * h + noise * [0.0, 1.0, -1.0, 0.5, -0.5][k % 5]))
+        .collect()
+}
+
+fn sse_of(c: &[(f64, f64)]) -> impl Fn(f64) -> f64 + '_ {
+    move |b: f64| {
+        c.iter()
+            .map(|(h, y)| (y - (1.0 - b.exp() * h)).powi(2))
+            .sum()
+    }
+}
+
+#[test]
+fn one_fleet_pack_with_many_checks_converges_to_its_own_fit() {
+    use ea_fit::pooled::factor_posterior;
+    let hs: Vec<f64> = (1..=200).map(|n| 0.004 * f64::from(n * 5).sqrt()).collect();
+    for truth in [0.7, 1.3, 2.5] {
+        let c = fleet_checks(truth, &hs, 0.005);
+        let b = factor_posterior(&sse_of(&c), 0.15, 0.005).band();
+        assert!((b.p50 / truth - 1.0).abs() < 0.01, "{truth}: {b:?}");
+        assert!(b.p90 / b.p10 < 1.02, "{truth}: {b:?}");
+        // a few checks leave it wider
+        let few = factor_posterior(&sse_of(&c[..3]), 0.15, 0.005).band();
+        assert!(few.p90 / few.p10 > b.p90 / b.p10, "{few:?} vs {b:?}");
+    }
+}
+
+#[test]
+fn a_check_that_contradicts_the_prior_widens_the_band() {
+    use ea_fit::pooled::factor_posterior;
+    let hs = [0.05];
+    let agree = fleet_checks(1.0, &hs, 0.0);
+    let contra = fleet_checks(3.0, &hs, 0.0);
+    let pa = factor_posterior(&sse_of(&agree), 0.15, 0.01);
+    let pc = factor_posterior(&sse_of(&contra), 0.15, 0.01);
+    let (a, c) = (pa.band(), pc.band());
+    assert!(
+        pa.wide_weight < 0.2 && pc.wide_weight > 0.5,
+        "{pa:?} {pc:?}"
+    );
+    let width = |b: &ea_fit::pooled::FactorBand| (b.p90 / b.p10).ln();
+    // the plain Gaussian prior alone puts the pack between prior and check, narrowly
+    let p = ea_fit::pooled::factor_posterior_with_tail(&sse_of(&contra), 0.15, 0.01, 0.0).band();
+    assert!(
+        p.p90 < 2.7,
+        "the plain prior's compromise misses the check's own 3: {p:?}"
+    );
+    assert!(width(&c) > 1.5 * width(&p), "{c:?} vs plain {p:?}");
+    assert!(width(&c) > width(&a), "{c:?} vs agreeing {a:?}");
+    assert!(
+        c.p10 < p.p50 && c.p90 > 3.0,
+        "the band spans the compromise and the check: {c:?}"
+    );
+    // agreeing, the average is the plain posterior to within its tail
+    let pa0 = ea_fit::pooled::factor_posterior_with_tail(&sse_of(&agree), 0.15, 0.01, 0.0).band();
+    assert!(
+        (width(&a) / width(&pa0) - 1.0).abs() < 0.15,
+        "{a:?} vs {pa0:?}"
+    );
+    // no checks: the prior, median 1
+    let p = factor_posterior(&|_| 0.0, 0.15, 0.01).band();
+    assert!(
+        (p.p50 - 1.0).abs() < 1e-3 && p.p10 < 0.85 && p.p90 > 1.15,
+        "{p:?}"
+    );
+}
