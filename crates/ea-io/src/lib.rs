@@ -24,6 +24,7 @@
 pub mod capacity;
 pub mod cell;
 pub mod curves;
+pub mod fleet_checks;
 pub mod records;
 
 use std::fmt;
@@ -36,6 +37,7 @@ pub use capacity::{
 };
 pub use cell::{load_cell_file, read_cell_spec, write_cell_spec};
 pub use curves::{CcCurve, CcData, load_cc_curves_file, read_cc_curves};
+pub use fleet_checks::{FleetCheck, FleetChecks, load_fleet_checks_file, read_fleet_checks};
 pub use records::{Record, RecordColumns, RecordSample, load_records_file, read_records};
 
 use ea_model::ModelError;

@@ -1,0 +1,289 @@
+//! A fleet's capacity checks (CSV) for `eaplan fleet update`: one row per check of a tail's
+//! pack. Columns by name (case-insensitive; `#` starts a comment line, other columns are
+//! ignored):
+//!
+//! | column | meaning |
+//! |---|---|
+//! | `tail` or `pack` | the tail (`city-3`), or the pack (`city-3#1`, the tail's first pack) |
+//! | `capacity_ah` or `soh` | the measured capacity, Ah in `(0, `[`crate::capacity::CAPACITY_MAX_AH`]`]`, or SOH in `(0, `[`MAX_SOH`]`]` |
+//! | `flights` | flights the pack had flown at the check, in `[0, `[`crate::capacity::MAX_FLIGHTS`]`]` |
+//! | `dcir_mohm` | optional: DC internal resistance, mΩ in `(0, `[`MAX_DCIR_MOHM`]`]` (carried, not used) |
+//!
+//! A `date` column is refused: the fleet file has no start date, so a check is placed by the
+//! flights its pack had flown. This reader checks each cell on its own (finite, in range);
+//! what needs the fleet (a tail not in it, flights beyond what a tail could have flown, a
+//! capacity rising beyond noise) is checked by `ea_fleet::update`, naming the same
+//! `file:line`. A file with a header and no rows holds no checks (valid); an empty file, one
+//! without a header, is refused. At most [`crate::MAX_CELL_BYTES`] and
+//! [`crate::capacity::MAX_CHECK_ROWS`] rows.
+
+use std::io::Read;
+use std::path::Path;
+
+use ea_model::error::number;
+
+use crate::capacity::{CAPACITY_MAX_AH, MAX_CHECK_ROWS, MAX_FLIGHTS};
+use crate::{Error, clip, input_err};
+
+/// Highest SOH accepted (a new pack may test a little above its rated capacity).
+pub const MAX_SOH: f64 = 1.5;
+/// Highest DCIR accepted, mΩ (1 kΩ: no pack of a flying aircraft).
+pub const MAX_DCIR_MOHM: f64 = 1e6;
+
+/// What a check measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Measured {
+    /// Capacity, Ah.
+    CapacityAh(f64),
+    /// State of health, fraction of the rated capacity.
+    Soh(f64),
+}
+
+/// One check of a tail's pack.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FleetCheck {
+    /// The tail's name.
+    pub tail: String,
+    /// The pack's ordinal on the tail (1: its first pack; from `tail#n`, 1 for a `tail` column).
+    pub pack: u32,
+    /// Flights the pack had flown.
+    pub flights: f64,
+    /// The capacity measured.
+    pub measured: Measured,
+    /// DC internal resistance, mΩ, when given.
+    pub dcir_mohm: Option<f64>,
+    /// Its line in the file.
+    pub line: u64,
+}
+
+/// The checks of one file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FleetChecks {
+    /// Name of the input, for messages.
+    pub source: String,
+    /// The checks in file order.
+    pub checks: Vec<FleetCheck>,
+}
+
+/// Reads the checks at `path` (see [`read_fleet_checks`]).
+///
+/// # Errors
+/// See [`crate::open_regular`] and [`read_fleet_checks`].
+pub fn load_fleet_checks_file(path: &Path) -> Result<FleetChecks, Error> {
+    let f = crate::open_regular(path, "checks file", crate::MAX_CELL_BYTES)?;
+    read_fleet_checks(std::io::BufReader::new(f), &path.display().to_string())
+}
+
+/// Reads a fleet's checks from CSV (module docs).
+///
+/// # Errors
+/// No header, a missing or a `date` column, an empty, non-numeric, non-finite or out-of-range
+/// cell, a bad pack name, too many rows or bytes — naming `source`, the line and the column.
+pub fn read_fleet_checks<R: Read>(reader: R, source: &str) -> Result<FleetChecks, Error> {
+    let what = "a checks file";
+    let mut rdr = crate::csv_reader(reader, crate::MAX_CELL_BYTES);
+    let csv_err = |e: csv::Error| crate::csv_error(source, what, crate::MAX_CELL_BYTES, &e);
+    let headers = crate::csv_headers(&mut rdr, csv_err)?;
+    if headers.iter().all(String::is_empty) {
+        return Err(input_err(
+            source,
+            None,
+            None,
+            "empty file: expected a header with tail (or pack), capacity_ah (or soh) and flights"
+                .into(),
+        ));
+    }
+    let pos = |n: &str| headers.iter().position(|h| h == n);
+    let missing = |want: &str| {
+        input_err(
+            source,
+            Some(1),
+            None,
+            format!("no column {want}; found {}", clip(&headers.join(", "))),
+        )
+    };
+    let (who, by_pack) = match (pos("tail"), pos("pack")) {
+        (Some(i), _) => (i, false),
+        (None, Some(i)) => (i, true),
+        _ => return Err(missing("tail (or pack)")),
+    };
+    let (cap, soh) = match (pos("capacity_ah"), pos("soh")) {
+        (Some(i), _) => (i, false),
+        (None, Some(i)) => (i, true),
+        _ => return Err(missing("capacity_ah (or soh)")),
+    };
+    let flights = match pos("flights") {
+        Some(i) => i,
+        None if pos("date").is_some() => {
+            return Err(input_err(
+                source,
+                Some(1),
+                Some("date"),
+                "a date needs the fleet's start date, which a fleet file does not state: give \
+                 flights (the flights the pack had flown at the check) instead"
+                    .into(),
+            ));
+        }
+        None => return Err(missing("flights")),
+    };
+    let dcir = pos("dcir_mohm");
+    let mut checks = Vec::new();
+    let mut record = csv::StringRecord::new();
+    while rdr.read_record(&mut record).map_err(csv_err)? {
+        let line = record.position().map_or(0, |p| p.line());
+        if record.iter().all(str::is_empty) {
+            continue;
+        }
+        if checks.len() >= MAX_CHECK_ROWS {
+            return Err(input_err(
+                source,
+                Some(line),
+                None,
+                format!("more than {MAX_CHECK_ROWS} rows: the limit of {what}"),
+            ));
+        }
+        let raw = |k: usize| record.get(k).unwrap_or("");
+        let cell = |k: usize, name: &str| crate::parse_number(source, line, name, raw(k));
+        let bad = |col: &str, m: String| Err(input_err(source, Some(line), Some(col), m));
+        let name = raw(who);
+        let (tail, pack) = if by_pack {
+            match name.rsplit_once('#').map(|(t, n)| (t, n.parse::<u32>())) {
+                Some((t, Ok(n))) if n >= 1 && !t.is_empty() => (t.to_string(), n),
+                _ => {
+                    return bad(
+                        "pack",
+                        format!(
+                            "\"{}\": expected <tail>#<n>, n ≥ 1 the pack's ordinal on its tail",
+                            clip(name)
+                        ),
+                    );
+                }
+            }
+        } else if name.is_empty() {
+            return bad("tail", "empty cell".into());
+        } else {
+            (name.to_string(), 1)
+        };
+        let n = cell(flights, "flights")?;
+        if !(0.0..=MAX_FLIGHTS).contains(&n) {
+            return bad(
+                "flights",
+                format!(
+                    "{} flights is outside the accepted [0, {MAX_FLIGHTS:e}] flights",
+                    number(n)
+                ),
+            );
+        }
+        let measured = if soh {
+            let v = cell(cap, "soh")?;
+            if !(v > 0.0 && v <= MAX_SOH) {
+                return bad(
+                    "soh",
+                    format!("SOH {} is outside the accepted (0, {MAX_SOH}]", number(v)),
+                );
+            }
+            Measured::Soh(v)
+        } else {
+            let v = cell(cap, "capacity_ah")?;
+            if !(v > 0.0 && v <= CAPACITY_MAX_AH) {
+                return bad(
+                    "capacity_ah",
+                    format!(
+                        "capacity {} Ah is outside the accepted (0, {CAPACITY_MAX_AH}] Ah",
+                        number(v)
+                    ),
+                );
+            }
+            Measured::CapacityAh(v)
+        };
+        let dcir_mohm = match dcir {
+            Some(k) if !raw(k).is_empty() => {
+                let v = cell(k, "dcir_mohm")?;
+                if !(v > 0.0 && v <= MAX_DCIR_MOHM) {
+                    return bad(
+                        "dcir_mohm",
+                        format!(
+                            "DCIR {} mOhm is outside the accepted (0, {MAX_DCIR_MOHM:e}] mOhm",
+                            number(v)
+                        ),
+                    );
+                }
+                Some(v)
+            }
+            _ => None,
+        };
+        checks.push(FleetCheck {
+            tail,
+            pack,
+            flights: n,
+            measured,
+            dcir_mohm,
+            line,
+        });
+    }
+    Ok(FleetChecks {
+        source: source.to_string(),
+        checks,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(t: &str) -> Result<FleetChecks, Error> {
+        read_fleet_checks(t.as_bytes(), "k.csv")
+    }
+
+    #[test]
+    fn reads_tails_and_packs_and_refuses_in_one_line() {
+        let d =
+            read("# month 1\ntail,flights,soh,dcir_mohm\ncity-1,300,0.97,\ncity-2,310,0.96,21\n")
+                .unwrap();
+        assert_eq!(d.checks.len(), 2);
+        assert_eq!(d.checks[1].tail, "city-2");
+        assert_eq!(d.checks[1].measured, Measured::Soh(0.96));
+        assert_eq!(d.checks[1].dcir_mohm, Some(21.0));
+        assert_eq!(d.checks[0].line, 3);
+        let p = read("pack,flights,capacity_ah\ncity-1#1,300,220\n").unwrap();
+        assert_eq!((p.checks[0].tail.as_str(), p.checks[0].pack), ("city-1", 1));
+        assert!(read("tail,flights,soh\n").unwrap().checks.is_empty());
+        for (t, want) in [
+            ("", "k.csv: empty file"),
+            (
+                "tail,date,soh\nx,2026-01-01,0.9\n",
+                "k.csv:1: column date: a date needs",
+            ),
+            ("tail,soh\nx,0.9\n", "k.csv:1: no column flights"),
+            ("tail,flights\nx,1\n", "no column capacity_ah (or soh)"),
+            (
+                "tail,flights,soh\nx,-1,0.9\n",
+                "k.csv:2: column flights: -1 flights is outside",
+            ),
+            (
+                "tail,flights,soh\nx,1,NaN\n",
+                "k.csv:2: column soh: NaN is not a finite",
+            ),
+            (
+                "tail,flights,soh\nx,1,2\n",
+                "SOH 2 is outside the accepted (0, 1.5]",
+            ),
+            (
+                "tail,flights,capacity_ah\nx,1,1e308\n",
+                "capacity 1e308 Ah is outside",
+            ),
+            (
+                "pack,flights,soh\nx#0,1,0.9\n",
+                "column pack: \"x#0\": expected <tail>#<n>",
+            ),
+            (
+                "tail,flights,soh\n,1,0.9\n",
+                "k.csv:2: column tail: empty cell",
+            ),
+        ] {
+            let e = read(t).unwrap_err().to_string();
+            assert!(e.contains(want), "{t:?}: {e}");
+            assert!(!e.contains('\n'), "{e}");
+        }
+    }
+}
