@@ -115,6 +115,75 @@ pub fn fleet_simulate<'py>(
     Ok(d.into_any())
 }
 
+/// A fleet that learns (`eaplan fleet update --fleet F --checks C`): each checked tail's first
+/// pack's fade factor from its capacity checks (CSV: `tail` or `pack`, `capacity_ah` or `soh`,
+/// `flights`, optional `dcir_mohm`), and the replan: the keys of [`fleet_simulate`] plus
+/// `"retirement": columns` (per tail: its checks, its factor's and its first pack's retirement
+/// P10/P50/P90; NaN where the CLI's JSON has `null`) and `"update": {"checks", "today_day",
+/// "noise_soh"}`. With `draws=N`: the bands of [`fleet_simulate`]`(draws=N)` with the
+/// learned packs, and `"retirement"`. `today_day` (default the day of the latest check) and
+/// `noise_soh` (default 0.01) as `--today-day` and `--noise-soh`.
+#[pyfunction]
+#[pyo3(signature = (fleet, checks, *, draws=None, seed=None, today_day=None, noise_soh=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn fleet_update<'py>(
+    py: Python<'py>,
+    fleet: &Bound<'py, PyAny>,
+    checks: &Bound<'py, PyAny>,
+    draws: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
+    today_day: Option<u32>,
+    noise_soh: Option<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let spec = spec(Some(fleet))?;
+    let path = args::path("checks", checks)?;
+    let d = args::draws(draws, seed, None)?;
+    let checks =
+        ea_io::load_fleet_checks_file(&path).map_err(|e| error(ea_fleet::Error::from(e)))?;
+    let opts = ea_fleet::update::UpdateOptions {
+        noise_soh: noise_soh.unwrap_or(ea_fleet::update::DEFAULT_NOISE_SOH),
+        today_day,
+    };
+    let u = interruptible(py, |_| {
+        ea_fleet::update::update(&spec, &checks, &opts).map_err(failure)
+    })?;
+    let mut warnings = u.warnings.clone();
+    warnings.extend(u.report.warnings.iter().cloned());
+    crate::warn_all(py, &warnings)?;
+    let meta = serde_json::json!({
+        "checks": u.checks,
+        "today_day": u.today_day,
+        "noise_soh": opts.noise_soh,
+    });
+    if let Some(d) = d {
+        let stats = interruptible(py, |p| {
+            ea_fleet::montecarlo::simulate_draws_learned(&spec, &d, p, &u).map_err(failure)
+        })?;
+        let mut v = stats.report_value();
+        v["warnings"] = warnings.into();
+        v["update"] = meta;
+        let out = json_to_py(py, &v)?;
+        out.set_item("retirement", columns(py, &u.tails)?)?;
+        return Ok(out);
+    }
+    let r = &u.report;
+    let d = PyDict::new(py);
+    d.set_item("summary", summary(py, &r.summary)?)?;
+    d.set_item("cost_split", json_to_py(py, &r.cost_split)?)?;
+    d.set_item("per_year", columns(py, &r.per_year)?)?;
+    d.set_item("groups", columns(py, &r.groups)?)?;
+    d.set_item("routes", columns(py, &r.routes)?)?;
+    d.set_item("packs", columns(py, &r.packs)?)?;
+    d.set_item("tails", columns(py, &r.tails)?)?;
+    if !r.turnaround.is_empty() {
+        d.set_item("turnaround", columns(py, &r.turnaround)?)?;
+    }
+    d.set_item("retirement", columns(py, &u.tails)?)?;
+    d.set_item("update", json_to_py(py, &meta)?)?;
+    d.set_item("warnings", warnings)?;
+    Ok(d.into_any())
+}
+
 /// The cruise speed per route and the battery per group that minimise the fleet's cost per km
 /// (`eaplan fleet optimize`): `{"routes": columns, "groups": columns, "file_cost_per_km_usd",
 /// "best_cost_per_km_usd", "saving_usd_per_km", "evaluations"}`. `speed_kmh` is a

@@ -246,6 +246,7 @@ fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fade::fade_fit, m)?)?;
     m.add_function(wrap_pyfunction!(charge::charge_fit, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(fleet::fleet_update, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_optimize, m)?)?;
     m.add_function(wrap_pyfunction!(fleet::fleet_compare, m)?)?;
     m.add_function(wrap_pyfunction!(report::fleet_report, m)?)?;

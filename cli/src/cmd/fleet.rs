@@ -32,6 +32,9 @@ pub enum FleetCommand {
     Optimize(OptimizeArgs),
     /// Two plans side by side: headline figures and years, with the difference B − A.
     Compare(CompareArgs),
+    /// A fleet that learns: capacity checks per tail (CSV) → each tail's first pack's fade
+    /// factor posterior → a replan (order calendar, spares) and each tail's retirement band.
+    Update(UpdateArgs),
     /// One self-contained HTML report (answer, SOH, purchase calendar, costs, inputs; with
     /// --compare plan B beside it) that opens from disk and prints on A4.
     Report(crate::cmd::fleet_report::ReportArgs),
@@ -91,6 +94,42 @@ pub struct SimulateArgs {
     /// Also write fleet SOH over time, replacements per quarter and the shelf as an SVG file.
     #[arg(long, value_name = "FILE.svg", value_parser = crate::figures::svg_path)]
     pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub mc: crate::montecarlo::McArgs,
+}
+
+/// Which table `fleet update` prints (table and csv formats).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum UpdateTable {
+    /// One row per tail: its checks, its first pack's factor band and retirement band.
+    Retirement,
+    /// One row per year of the replan: orders, deliveries, installs, retirements, money.
+    Years,
+}
+
+/// Arguments of `eaplan fleet update`.
+#[derive(clap::Args, Debug)]
+pub struct UpdateArgs {
+    /// The fleet file (TOML).
+    #[arg(long, value_name = "FILE")]
+    pub fleet: PathBuf,
+    /// The capacity checks (CSV): `tail` (or `pack` as `<tail>#1`), `capacity_ah` (or `soh`),
+    /// `flights` (flights the pack had flown), optional `dcir_mohm` (carried, not used).
+    #[arg(long, value_name = "FILE")]
+    pub checks: PathBuf,
+    /// Today, a fleet day (1 = the fleet's first day): no check may hold more flights than
+    /// its tail could have flown by then. Default: the day of the latest check.
+    #[arg(long, value_name = "DAY")]
+    pub today_day: Option<u32>,
+    /// Noise of a capacity check, SOH (fraction of the rated capacity), in (0, 0.2].
+    #[arg(long, value_name = "SOH", default_value_t = ea_fleet::update::DEFAULT_NOISE_SOH)]
+    pub noise_soh: f64,
+    /// Output format: a table for people, csv or json for programs.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    /// The table printed by the table and csv formats.
+    #[arg(long, value_enum, default_value_t = UpdateTable::Retirement)]
+    pub table: UpdateTable,
     #[command(flatten)]
     pub mc: crate::montecarlo::McArgs,
 }
@@ -192,6 +231,97 @@ pub fn run(a: &Args) -> Result<String, CliError> {
         FleetCommand::Optimize(o) => optimize(o),
         FleetCommand::Compare(c) => compare(c),
         FleetCommand::Report(r) => crate::cmd::fleet_report::run(r),
+        FleetCommand::Update(u) => update(u),
+    }
+}
+
+/// `eaplan fleet update --fleet F --checks C`.
+fn update(a: &UpdateArgs) -> Result<String, CliError> {
+    let draws = a.mc.draws()?;
+    if draws.is_some() && a.table != UpdateTable::Retirement {
+        return Err(CliError::usage(
+            "--draws bands the summary and the years: drop --table",
+        ));
+    }
+    let spec = load(&a.fleet)?;
+    let checks = ea_io::load_fleet_checks_file(&a.checks).map_err(ea_fleet::Error::from)?;
+    let opts = ea_fleet::update::UpdateOptions {
+        noise_soh: a.noise_soh,
+        today_day: a.today_day,
+    };
+    let u = ea_fleet::update::update(&spec, &checks, &opts)?;
+    u.warnings.iter().cloned().for_each(output::warn);
+    u.report.warnings.iter().cloned().for_each(output::warn);
+    let meta = serde_json::json!({
+        "checks": u.checks,
+        "today_day": u.today_day,
+        "noise_soh": a.noise_soh,
+    });
+    let retirement = || nullable_value(&u.tails, "retirement");
+    if let Some(d) = draws {
+        let stats = crate::montecarlo::with_progress(&d, |p| {
+            Ok(ea_fleet::montecarlo::simulate_draws_learned(
+                &spec, &d, p, &u,
+            ))
+        })??;
+        let banded = fleet_banded(&spec, &u.report, &stats, d, "fleet update")?;
+        return match a.format {
+            Format::Json => {
+                let mut v: Value = serde_json::from_str(&banded.render(Format::Json)?)
+                    .map_err(|e| CliError::internal(e.to_string()))?;
+                if let Value::Object(m) = &mut v {
+                    m.insert("update".into(), meta);
+                    m.insert("retirement".into(), retirement()?);
+                    m.insert("warnings".into(), Value::from(output::warnings()));
+                }
+                let mut s = serde_json::to_string_pretty(&v)
+                    .map_err(|e| CliError::internal(e.to_string()))?;
+                s.push('\n');
+                Ok(s)
+            }
+            Format::Csv => banded.render(Format::Csv),
+            Format::Table => {
+                let mut s = banded.render(Format::Table)?;
+                s.push_str("\nEach tail's first pack (its checks' posterior)\n");
+                s.push_str(&output::table(&cells(&u.tails, "retirement")?)?);
+                Ok(s)
+            }
+        };
+    }
+    let rows = || match a.table {
+        UpdateTable::Retirement => cells(&u.tails, "retirement"),
+        UpdateTable::Years => cells(&u.report.per_year, "per_year"),
+    };
+    match a.format {
+        Format::Json => {
+            let mut m = simulate_map(&spec, &u.report)?;
+            m.insert("command".into(), Value::from("fleet update"));
+            m.insert("update".into(), meta);
+            m.insert("retirement".into(), retirement()?);
+            m.insert("warnings".into(), Value::from(output::warnings()));
+            let mut s = serde_json::to_string_pretty(&Value::Object(m))
+                .map_err(|e| CliError::internal(e.to_string()))?;
+            s.push('\n');
+            Ok(s)
+        }
+        Format::Csv => output::csv(&rows()?),
+        Format::Table => {
+            let learned = u.tails.iter().filter(|t| t.checks > 0).count();
+            let mut s = format!(
+                "{} checks of {learned} tail(s) learned (today: fleet day {}); the replan:\n",
+                u.checks, u.today_day
+            );
+            s.push_str(&words(&spec, &u.report));
+            s.push('\n');
+            s.push_str(&output::table(&rows()?)?);
+            if a.table == UpdateTable::Retirement {
+                s.push_str(
+                    "(retire_day empty: in service at the end of the horizon; the factor's P90 \
+                     gives the retirement's P10)\n",
+                );
+            }
+            Ok(s)
+        }
     }
 }
 
@@ -454,8 +584,14 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
 /// table (a pack still in service has no retirement day, a fleet whose packs do not retire no
 /// mean pack life, a year without a pack in service no SOH, a group or route that flies no km
 /// no cost per km). Every other `null` would be a NaN and is refused.
-const NONE_ALLOWED: [&str; 13] = [
+const NONE_ALLOWED: [&str; 18] = [
     "retired_day",
+    // fleet update: a tail without checks, a first pack in service at the end
+    "last_check_flights",
+    "last_check_soh",
+    "retire_day_p10",
+    "retire_day_p50",
+    "retire_day_p90",
     // a turnaround row of a route without a charge, a CC-only charge, an unbounded day
     "charge_c_rate",
     "cc_min",
@@ -485,6 +621,16 @@ fn cells<T: serde::Serialize>(rows: &[T], what: &str) -> Result<Vec<Value>, CliE
 /// The JSON document: `null` only where [`NONE_ALLOWED`] says (every other `null` would be a NaN
 /// and is refused).
 fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> {
+    let mut m = simulate_map(spec, r)?;
+    m.insert("warnings".into(), Value::from(output::warnings()));
+    let mut s = serde_json::to_string_pretty(&Value::Object(m))
+        .map_err(|e| CliError::internal(e.to_string()))?;
+    s.push('\n');
+    Ok(s)
+}
+
+/// The keys of [`simulate_json`] but its warnings (shared with `fleet update`).
+fn simulate_map(spec: &FleetSpec, r: &FleetReport) -> Result<Map<String, Value>, CliError> {
     let mut m = Map::new();
     m.insert("schema_version".into(), Value::from(output::SCHEMA_VERSION));
     m.insert("command".into(), Value::from("fleet simulate"));
@@ -505,11 +651,7 @@ fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> 
             nullable_value(&r.turnaround, "turnaround")?,
         );
     }
-    m.insert("warnings".into(), Value::from(output::warnings()));
-    let mut s = serde_json::to_string_pretty(&Value::Object(m))
-        .map_err(|e| CliError::internal(e.to_string()))?;
-    s.push('\n');
-    Ok(s)
+    Ok(m)
 }
 
 fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
@@ -621,12 +763,23 @@ fn simulate_draws(
     d: ea_sweep::montecarlo::Draws,
     format: Format,
 ) -> Result<String, CliError> {
-    use crate::montecarlo::{Banded, with_progress, words};
     // The library's error as it is (its class gives the exit code): the progress bar only
     // carries it out.
-    let stats = with_progress(&d, |p| {
+    let stats = crate::montecarlo::with_progress(&d, |p| {
         Ok(ea_fleet::montecarlo::simulate_draws(spec, &d, p))
     })??;
+    fleet_banded(spec, nominal, &stats, d, "fleet simulate")?.render(format)
+}
+
+/// The banded output of `fleet simulate --draws` (and `fleet update --draws`).
+fn fleet_banded<'a>(
+    spec: &FleetSpec,
+    nominal: &FleetReport,
+    stats: &'a ea_sweep::montecarlo::McStats,
+    d: ea_sweep::montecarlo::Draws,
+    command: &'a str,
+) -> Result<crate::montecarlo::Banded<'a>, CliError> {
+    use crate::montecarlo::{Banded, words};
     let s = &nominal.summary;
     let mut fleet_row = Map::new();
     fleet_row.insert("row".into(), Value::from("fleet"));
@@ -671,17 +824,16 @@ fn simulate_draws(
         s.flights_lost,
         n(nominal_cost)
     );
-    Banded {
-        command: "fleet simulate",
+    Ok(Banded {
+        command,
         inputs: serde_json::json!({ "fleet": output::to_value(spec, "inputs.fleet")? }),
         row_names: crate::montecarlo::names_by(&rows, "row"),
         rows,
         compact_table: false,
-        stats: &stats,
+        stats,
         draws: d,
         answer,
-    }
-    .render(format)
+    })
 }
 
 fn object(v: Value) -> Map<String, Value> {

@@ -115,6 +115,7 @@ pub mod sim;
 pub mod spec;
 pub mod timeline;
 pub mod turnaround;
+pub mod update;
 pub mod warnings;
 pub mod work;
 
@@ -157,6 +158,9 @@ pub enum Error {
     /// A failure of the sweep layer (cell files).
     #[error(transparent)]
     Sweep(#[from] ea_sweep::Error),
+    /// A bad data file (the checks of `fleet update`), located `file:line: column c: …`.
+    #[error(transparent)]
+    Io(#[from] ea_io::Error),
     /// A valid request that the fleet cannot fly (e.g. no speed of the range searched flies a
     /// route within `dod_max`): exit 3 in the CLI.
     #[error("{message}")]
@@ -181,7 +185,9 @@ impl Error {
             Error::Sweep(e) => e.kind(),
             Error::Infeasible { .. } => ErrorKind::Infeasible,
             Error::Optimizer(_) | Error::Internal(_) => ErrorKind::Internal,
-            Error::Config { .. } | Error::Model(_) | Error::Invalid { .. } => ErrorKind::BadInput,
+            Error::Config { .. } | Error::Model(_) | Error::Invalid { .. } | Error::Io(_) => {
+                ErrorKind::BadInput
+            }
         }
     }
 
@@ -289,6 +295,10 @@ mod tests {
                     message: "x".into(),
                 },
                 ErrorKind::Infeasible,
+            ),
+            (
+                Error::Io(ea_io::input_err("k.csv", Some(2), None, "x".into())),
+                ErrorKind::BadInput,
             ),
             (Error::Optimizer("x".into()), ErrorKind::Internal),
             (Error::Internal("x".into()), ErrorKind::Internal),

@@ -73,9 +73,21 @@ fn drawn(spec: &FleetSpec, sampler: &ScenarioSampler, seed: u64, k: u64) -> Flee
 
 /// [`crate::simulate`] of draw `k` of `seed`: the pack-to-pack variation keyed by
 /// `(seed, draw k, tail, pack)` instead of the file's `[fleet] seed` and draw 0.
-fn simulate_draw(spec: &FleetSpec, seed: u64, k: u64) -> Result<crate::FleetReport, Error> {
+fn simulate_draw(
+    spec: &FleetSpec,
+    seed: u64,
+    k: u64,
+    first: Option<&[Vec<crate::update::FirstPack>]>,
+) -> Result<crate::FleetReport, Error> {
     let mut plan = spec.plan(None)?;
     plan.keys = crate::sim::Keys { seed, draw: k };
+    for (g, f) in plan.groups.iter_mut().zip(first.unwrap_or(&[])) {
+        if f.iter()
+            .any(|x| !matches!(x, crate::update::FirstPack::Plain))
+        {
+            g.first_pack = f.clone();
+        }
+    }
     crate::sim::run(&plan)
 }
 
@@ -100,7 +112,22 @@ pub fn simulate_draws(
     draws: &Draws,
     progress: &dyn Progress,
 ) -> Result<McStats, Error> {
-    draws_with_events(spec, draws, progress, None)
+    draws_with_events(spec, draws, progress, None, None)
+}
+
+/// [`simulate_draws`] with each checked tail's first pack drawn from its posterior
+/// ([`crate::update`]): the bands of `fleet update --draws`. Without checks (every first pack
+/// [`crate::update::FirstPack::Plain`]) the statistics of [`simulate_draws`].
+///
+/// # Errors
+/// As [`simulate_draws`].
+pub fn simulate_draws_learned(
+    spec: &FleetSpec,
+    draws: &Draws,
+    progress: &dyn Progress,
+    update: &crate::update::Update,
+) -> Result<McStats, Error> {
+    draws_with_events(spec, draws, progress, None, Some(update.first_packs()))
 }
 
 /// [`simulate_draws`], with the event `service_at_least` (flights flown ≥ `service` × flights
@@ -110,6 +137,7 @@ fn draws_with_events(
     draws: &Draws,
     progress: &dyn Progress,
     service: Option<f64>,
+    first: Option<&[Vec<crate::update::FirstPack>]>,
 ) -> Result<McStats, Error> {
     // Refused up front when the draws imply too much work (crate::work).
     let w = crate::work_estimate(spec)?;
@@ -145,7 +173,7 @@ fn draws_with_events(
     };
     let seed = draws.seed;
     Ok(fold_draws(layout, draws, progress, |k, v, e| {
-        let r = simulate_draw(&drawn(spec, &sampler, seed, k), seed, k)
+        let r = simulate_draw(&drawn(spec, &sampler, seed, k), seed, k, first)
             .map_err(|x| to_sweep(k, seed, x))?;
         let s = &r.summary;
         let m = metrics.len();
@@ -210,7 +238,7 @@ fn p_event(
     if let Some(sp) = s.spares.as_mut() {
         sp.initial = spares;
     }
-    let stats = draws_with_events(&s, draws, progress, service)?;
+    let stats = draws_with_events(&s, draws, progress, service, None)?;
     let event = if service.is_some() {
         "service_at_least"
     } else {

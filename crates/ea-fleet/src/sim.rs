@@ -83,6 +83,12 @@ pub fn pack_normal(seed: u64, key: StreamKey) -> f64 {
 /// keyed by the tail's place in the whole fleet (`tail_offset` included, at most 2³² − 1 by
 /// validation); 1 without spread.
 fn pack_factor(g: &GroupPlan, keys: &Keys, i: usize, ordinal: u32) -> f64 {
+    if ordinal == 1
+        && let Some(first) = g.first_pack.get(i)
+        && let Some(f) = first.factor(keys, g.key_first_tail + i as u64)
+    {
+        return f;
+    }
     if g.alpha_spread > 0.0 {
         let tail = u32::try_from(g.key_first_tail + i as u64).unwrap_or(u32::MAX);
         let key = StreamKey {

@@ -509,6 +509,9 @@ pub(crate) struct GroupPlan {
     /// charge would need more than `dod_max` (`charge / (dod_max · Q0)`); what the forecast
     /// policy extrapolates to.
     pub soh_limit: f64,
+    /// How each local tail's first pack draws its factor ([`crate::update`]); empty (the
+    /// plain rule, `alpha_spread`) unless `fleet update` learned it from checks.
+    pub first_pack: Vec<crate::update::FirstPack>,
 }
 
 /// A pack type: a battery name with its capacity.
@@ -1600,6 +1603,7 @@ impl FleetSpec {
             battery_name: product.to_string(),
             start_day,
             soh_limit,
+            first_pack: Vec::new(),
         })
     }
 

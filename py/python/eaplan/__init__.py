@@ -22,6 +22,8 @@ messages) and run the Rust core with the GIL released:
   years: packs, spares, cost per km; the cost-optimal speed per route and battery per group; two
   plans side by side (``eaplan fleet``); :func:`fleet_report` -- the fleet report, one
   self-contained HTML file, byte for byte the one of ``eaplan fleet report``;
+  :func:`fleet_update` -- a fleet that learns: capacity checks per tail, each tail's first
+  pack's retirement band and the replan (``eaplan fleet update``);
 * ``lifetime`` / ``sweep`` / ``optimize`` / ``fleet_simulate`` with ``draws=N, seed=S`` --
   P10/P50/P90 bands from the scenario's ``uncertainty`` tables (the CLI's ``--draws N --seed
   S``), as ``{"study", "draws", "bands": {row: {metric: {"p10", "p50", "p90"}}},
@@ -63,6 +65,7 @@ from ._eaplan import (
     fleet_optimize,
     fleet_report,
     fleet_simulate,
+    fleet_update,
     lifetime,
     montecarlo_merge,
     montecarlo_report,
@@ -91,6 +94,7 @@ __all__ = [
     "fleet_optimize",
     "fleet_report",
     "fleet_simulate",
+    "fleet_update",
     "lifetime",
     "montecarlo_merge",
     "montecarlo_report",

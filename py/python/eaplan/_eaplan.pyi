@@ -229,6 +229,15 @@ def fleet_simulate(
     draws: int | None = None,
     seed: int | None = None,
 ) -> dict[str, Any]: ...
+def fleet_update(
+    fleet: dict[str, Any] | _Path,
+    checks: _Path,
+    *,
+    draws: int | None = None,
+    seed: int | None = None,
+    today_day: int | None = None,
+    noise_soh: float | None = None,
+) -> dict[str, Any]: ...
 def fleet_compare(
     a: dict[str, Any] | _Path,
     b: dict[str, Any] | _Path,

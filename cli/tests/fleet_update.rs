@@ -1,0 +1,247 @@
+//! `eaplan fleet update` against the real binary (issue 21 §3): without checks it is `fleet
+//! simulate` (same keys, byte for byte, with and without draws), a check that contradicts the
+//! prior widens its tail's band, the JSON schema of the retirement rows is pinned, and every
+//! kind of bad checks file is exit 2 with one line naming file:line.
+
+mod common;
+use common::{ok, scratch_dir, usage_error};
+use std::path::PathBuf;
+
+use serde_json::Value;
+
+fn fleet() -> String {
+    format!(
+        "{}/../examples/fleet-air-taxi/fleet.toml",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+fn checks(name: &str, text: &str) -> PathBuf {
+    let p = scratch_dir("fleet-update", name).join("checks.csv");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn json(args: &[&str]) -> Value {
+    serde_json::from_str(&ok(args)).unwrap()
+}
+
+/// Every key of `a` but `skip` equals `b`'s, byte for byte as JSON text.
+fn same_keys(a: &Value, b: &Value, skip: &[&str], at_least: usize) {
+    let (a, b) = (a.as_object().unwrap(), b.as_object().unwrap());
+    let mut shared = 0;
+    for (k, v) in a {
+        if skip.contains(&k.as_str()) {
+            continue;
+        }
+        let w = b
+            .get(k)
+            .unwrap_or_else(|| panic!("{k} missing in fleet update"));
+        assert_eq!(
+            serde_json::to_string(v).unwrap(),
+            serde_json::to_string(w).unwrap(),
+            "{k}"
+        );
+        shared += 1;
+    }
+    assert!(shared >= at_least, "{shared} shared keys");
+}
+
+#[test]
+fn without_checks_it_is_fleet_simulate() {
+    let f = fleet();
+    let empty = checks("empty", "tail,flights,soh\n");
+    let e = empty.to_str().unwrap();
+    let sim = json(&["fleet", "simulate", "--fleet", &f, "--format", "json"]);
+    let upd = json(&[
+        "fleet", "update", "--fleet", &f, "--checks", e, "--format", "json",
+    ]);
+    same_keys(&sim, &upd, &["command", "warnings"], 9);
+    assert_eq!(upd["command"], "fleet update");
+    assert_eq!(upd["update"]["checks"], 0);
+    let rows = upd["retirement"].as_array().unwrap();
+    assert_eq!(rows.len(), 40);
+    // schema of a retirement row, pinned
+    let keys: Vec<&str> = rows[0]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            "tail",
+            "group",
+            "checks",
+            "last_check_flights",
+            "last_check_soh",
+            "factor_p10",
+            "factor_p50",
+            "factor_p90",
+            "retire_flights_p10",
+            "retire_flights_p50",
+            "retire_flights_p90",
+            "retire_day_p10",
+            "retire_day_p50",
+            "retire_day_p90"
+        ]
+    );
+    assert!(rows[0]["last_check_flights"].is_null());
+    // and with draws: the same bands
+    let d = ["--draws", "3", "--seed", "7", "--format", "json"];
+    let mut a = vec!["fleet", "simulate", "--fleet", &f];
+    a.extend_from_slice(&d);
+    let mut b = vec!["fleet", "update", "--fleet", &f, "--checks", e];
+    b.extend_from_slice(&d);
+    // schema_version, inputs, montecarlo, results
+    same_keys(&json(&a), &json(&b), &["command", "warnings"], 4);
+}
+
+fn band(v: &Value, tail: &str) -> (f64, f64) {
+    let r = v["retirement"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["tail"] == tail)
+        .unwrap();
+    let w = |a: &str, b: &str| (r[a].as_f64().unwrap() / r[b].as_f64().unwrap()).ln();
+    (
+        w("factor_p90", "factor_p10"),
+        w("retire_flights_p90", "retire_flights_p10"),
+    )
+}
+
+#[test]
+fn a_check_that_contradicts_the_prior_widens_its_tails_band() {
+    let f = fleet();
+    // city-1 as the prior expects (factor 1), city-2 three times as fast
+    let c = checks(
+        "contra",
+        "tail,flights,soh\ncity-1,300,0.95\ncity-2,300,0.86\n",
+    );
+    let v = json(&[
+        "fleet",
+        "update",
+        "--fleet",
+        &f,
+        "--checks",
+        c.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let (agree, contra) = (band(&v, "city-1"), band(&v, "city-2"));
+    assert!(contra.0 > agree.0, "factor band {contra:?} vs {agree:?}");
+    assert!(contra.0 > 0.1, "never a point: {contra:?}");
+    let w = v["warnings"].to_string();
+    assert!(
+        w.contains("contradict the fleet's prior") && w.contains("city-2"),
+        "{w}"
+    );
+    // the contradicted tail retires earlier, the others keep their prior band
+    let r = &v["retirement"].as_array().unwrap();
+    let get = |t: &str, k: &str| {
+        r.iter().find(|x| x["tail"] == t).unwrap()[k]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(get("city-2", "retire_day_p50") < 0.6 * get("city-1", "retire_day_p50"));
+    assert_eq!(get("city-4", "factor_p50"), 1.0);
+}
+
+#[test]
+fn bad_checks_files_are_exit_2_with_one_line() {
+    let f = fleet();
+    let cases: [(&str, &str, &[&str], &str); 9] = [
+        (
+            "unknown",
+            "tail,flights,soh\ncity-99,10,0.99\n",
+            &[],
+            "checks.csv:2: column tail: \"city-99\" is not a tail of the fleet",
+        ),
+        (
+            "later-pack",
+            "pack,flights,soh\ncity-1#2,10,0.99\n",
+            &[],
+            "checks.csv:2: column pack: \"city-1#2\": fleet update learns a tail's first pack",
+        ),
+        (
+            "beyond-today",
+            "tail,flights,soh\ncity-1,300,0.95\n",
+            &["--today-day", "10"],
+            "checks.csv:2: column flights: 300 flights: tail city-1 could have flown at most 100 flights by day 10",
+        ),
+        (
+            "before-service",
+            "tail,flights,soh\nregional-1,10,0.99\n",
+            &["--today-day", "30"],
+            "tail regional-1 could have flown at most 0 flights by day 30 (its schedule from day 366)",
+        ),
+        (
+            "rising",
+            "tail,flights,soh\ncity-1,100,0.95\ncity-1,200,0.99\n",
+            &[],
+            "checks.csv:3: tail city-1: SOH 0.99 at 200 flights rises above the earlier 0.95 by more than 3 x the check noise of 0.01",
+        ),
+        (
+            "nan",
+            "tail,flights,soh\ncity-1,100,NaN\n",
+            &[],
+            "checks.csv:2: column soh: NaN is not a finite number",
+        ),
+        ("empty", "", &[], "checks.csv: empty file"),
+        (
+            "date",
+            "tail,date,soh\ncity-1,2026-01-01,0.9\n",
+            &[],
+            "checks.csv:1: column date: a date needs the fleet's start date",
+        ),
+        (
+            "negative",
+            "tail,flights,capacity_ah\ncity-1,-3,200\n",
+            &[],
+            "checks.csv:2: column flights: -3 flights is outside the accepted [0, 1e8] flights",
+        ),
+    ];
+    for (name, text, extra, needle) in cases {
+        let c = checks(name, text);
+        let mut a = vec![
+            "fleet",
+            "update",
+            "--fleet",
+            &f,
+            "--checks",
+            c.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        usage_error(&a, needle);
+    }
+    // more bytes than a checks file may hold: refused before it is read
+    let big = scratch_dir("fleet-update", "big").join("checks.csv");
+    let row = "city-1,1,0.99\n";
+    let mut text = String::from("tail,flights,soh\n");
+    text.push_str(&row.repeat((16 * 1024 * 1024) / row.len() + 10));
+    std::fs::write(&big, text).unwrap();
+    usage_error(
+        &[
+            "fleet",
+            "update",
+            "--fleet",
+            &f,
+            "--checks",
+            big.to_str().unwrap(),
+        ],
+        "checks.csv",
+    );
+    usage_error(
+        &[
+            "fleet",
+            "update",
+            "--fleet",
+            &f,
+            "--checks",
+            "/nonexistent/checks.csv",
+        ],
+        "checks",
+    );
+}

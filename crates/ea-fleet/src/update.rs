@@ -1,0 +1,602 @@
+//! A fleet that learns (issue 21 §3, `eaplan fleet update`): each tail's first pack's factor
+//! on the fade rate, learned from its capacity checks, and a replan of the fleet with it.
+//!
+//! ## The model of a check
+//!
+//! A tail of group `g` flies its schedule from the group's first day; its first pack with
+//! factor `f = e^b` on every α has, after `n` flights (the check taken at the end of the day of
+//! its `n`-th flight, `d_p(n)` days in service),
+//!
+//! ```text
+//! SOH(n) = 1 − f·h(n) − a·√d_p(n) + ε,      ε ~ N(0, σ²)
+//! ```
+//!
+//! `h(n)` the fade of the group's schedule at factor 1 (flown by [`ea_model::lifetime::Life`]
+//! on the group's legs in slot order at factor [`H_FACTOR`] and divided by it: the fade at the
+//! fresh pack's stress, so that it exists beyond the pack's end of life; exact for a stress
+//! that does not depend on the capacity left), `a` the battery's `calendar_per_sqrt_day`, `σ`
+//! the check noise (`UpdateOptions::noise_soh`, default [`DEFAULT_NOISE_SOH`], SOH). A check in
+//! Ah is `SOH = capacity_ah / the group's rated capacity`.
+//!
+//! ## Prior, posterior, replan
+//!
+//! The prior of `b` is the group's `alpha_spread = sd` (the fleet's own rule, median 1); the
+//! posterior is [`ea_fit::pooled::factor_posterior`] (the pooled fit's trapezoid grid, averaged
+//! over the plain and a robust heavy-tailed prior, so that a check that contradicts the prior
+//! widens the band). The replan re-flies the whole horizon by the rules of [`crate::simulate`]
+//! with each checked tail's first pack drawing its factor from its posterior (the inverse of
+//! its cumulative mass at the uniform `DrawRng::new(seed, (draw, tail, pack 1)).open_uniform()`)
+//! and every other pack as before: at "today" each checked pack has flown its schedule and has
+//! the capacity its posterior factor gives, and the years before today are a re-run of the
+//! plan, not the record. A tail without checks is untouched, so `fleet update` without checks
+//! is `fleet simulate` bit for bit (tested).
+//!
+//! A tail's retirement band: three more runs with every first pack's factor fixed at its
+//! posterior's (or, without checks, its prior's `e^{sd·z_u}`) P10, P50 and P90; the first
+//! pack's retirement day (and flights) at P90 of the factor is the band's P10, and so on
+//! (retirement is monotone in the factor; a first pack flies before any pool decision).
+//!
+//! ## Refused (exit 2, one line `file:line: column c: …`)
+//!
+//! A tail not in the fleet; a later pack than a tail's first (`#2…`: a replacement's start is
+//! not known from the file); flights beyond what the tail could have flown by today (its
+//! schedule from its group's first day to `today`, or to the end of the horizon without a
+//! `today`); a SOH above the tail's lowest earlier SOH (by flights) by more than
+//! [`RISE_SIGMAS`] × the noise; a check the group's pack cannot have survived even at
+//! [`H_FACTOR`] of the fade. `dcir_mohm` is carried and ignored (the fleet's resistance law is
+//! not learned), with a warning.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use ea_fit::pooled::{FactorPosterior, factor_posterior};
+use ea_io::fleet_checks::{FleetChecks, Measured};
+use ea_io::input_err;
+use ea_model::error::number;
+use ea_model::fade::{Factored, FadeLaw};
+use ea_model::lifetime::packs::flies;
+use ea_model::lifetime::{Life, Step};
+use ea_model::uncertainty::{DrawRng, StreamKey};
+use ea_model::with_law;
+use serde::Serialize;
+
+use crate::report::FleetReport;
+use crate::sim::Keys;
+use crate::spec::{GroupPlan, Plan};
+use crate::{Error, FleetSpec};
+
+/// Default check noise, SOH (1 % of the rated capacity: the repeatability of a capacity check
+/// of a pack in service).
+pub const DEFAULT_NOISE_SOH: f64 = 0.01;
+/// A SOH more than this many noise σ above a tail's lowest earlier SOH is refused.
+pub const RISE_SIGMAS: f64 = 3.0;
+/// The factor at which `h(n)` is flown (module docs).
+pub const H_FACTOR: f64 = 0.05;
+/// A tail whose checks leave its band at least this fraction of its prior's width (log P90/P10)
+/// is warned of: its checks hardly move its prior.
+pub const LITTLE_MOVED: f64 = 0.9;
+
+/// How a tail's first pack draws its factor in a run.
+#[derive(Debug, Clone, Default)]
+pub enum FirstPack {
+    /// By the plain rule (`alpha_spread`, [`crate::sim::pack_normal`]).
+    #[default]
+    Plain,
+    /// From its posterior, at the run's uniform of (seed, draw, tail, pack 1).
+    Posterior(Arc<FactorPosterior>),
+    /// This factor.
+    Fixed(f64),
+}
+
+impl FirstPack {
+    /// The factor of the first pack of the tail keyed `tail` (its place in the whole fleet), or
+    /// `None` for the plain rule.
+    pub(crate) fn factor(&self, keys: &Keys, tail: u64) -> Option<f64> {
+        match self {
+            FirstPack::Plain => None,
+            FirstPack::Fixed(f) => Some(*f),
+            FirstPack::Posterior(p) => {
+                let key = StreamKey {
+                    draw: keys.draw,
+                    tail: u32::try_from(tail).unwrap_or(u32::MAX),
+                    pack: 1,
+                };
+                Some(p.quantile(DrawRng::new(keys.seed, key).open_uniform()))
+            }
+        }
+    }
+}
+
+/// Options of [`update`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct UpdateOptions {
+    /// Check noise σ, SOH, in `(0, 0.2]`.
+    pub noise_soh: f64,
+    /// Today, a fleet day `1 …` the horizon; `None`: the day of the latest check (the day its
+    /// tail flew the check's flights).
+    pub today_day: Option<u32>,
+}
+
+impl Default for UpdateOptions {
+    fn default() -> Self {
+        Self {
+            noise_soh: DEFAULT_NOISE_SOH,
+            today_day: None,
+        }
+    }
+}
+
+/// One tail: what its checks say and its first pack's retirement band.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UpdateRow {
+    /// `<group>-<n>`.
+    pub tail: String,
+    /// Its group.
+    pub group: String,
+    /// Its checks.
+    pub checks: u32,
+    /// Flights of its latest check (by flights); `None` without checks.
+    pub last_check_flights: Option<f64>,
+    /// SOH of that check; `None` without checks.
+    pub last_check_soh: Option<f64>,
+    /// P10 of the first pack's factor on the fade rate (its prior without checks).
+    pub factor_p10: f64,
+    /// Median factor.
+    pub factor_p50: f64,
+    /// P90 of the factor.
+    pub factor_p90: f64,
+    /// P10 of the first pack's flights at retirement (or at the end of the horizon).
+    pub retire_flights_p10: u64,
+    /// Median.
+    pub retire_flights_p50: u64,
+    /// P90.
+    pub retire_flights_p90: u64,
+    /// P10 of the first pack's retirement day; `None` (JSON `null`): in service at the end of
+    /// the horizon.
+    pub retire_day_p10: Option<u32>,
+    /// Median retirement day; `None`: beyond the horizon.
+    pub retire_day_p50: Option<u32>,
+    /// P90 of the retirement day; `None`: beyond the horizon.
+    pub retire_day_p90: Option<u32>,
+}
+
+/// The answer of [`update`].
+#[derive(Debug, Clone)]
+pub struct Update {
+    /// The replan (every figure of [`crate::simulate`]).
+    pub report: FleetReport,
+    /// One row per tail, in fleet order.
+    pub tails: Vec<UpdateRow>,
+    /// Today, fleet day.
+    pub today_day: u32,
+    /// Checks read.
+    pub checks: usize,
+    /// What the user should know of the checks (the replan's own are in `report.warnings`).
+    pub warnings: Vec<String>,
+    first: Vec<Vec<FirstPack>>,
+}
+
+/// A group's schedule: flights flown by the end of each day, from its first day.
+struct Schedule {
+    start: u32,
+    /// `by_day[d]`: flights flown by the end of fleet day `d` (index 0 unused).
+    by_day: Vec<u64>,
+}
+
+impl Schedule {
+    fn new(g: &GroupPlan, days: u32) -> Self {
+        let per_day = g.slots.len() as u64;
+        let mut by_day = vec![0; days as usize + 1];
+        for d in 1..=days {
+            let flown = d >= g.start_day && flies(g.days_per_week, d);
+            by_day[d as usize] = by_day[d as usize - 1] + if flown { per_day } else { 0 };
+        }
+        Self {
+            start: g.start_day,
+            by_day,
+        }
+    }
+    /// The fleet day of the `n`-th flight (`n ≥ 1`), if within the horizon.
+    fn day_of(&self, n: u64) -> Option<u32> {
+        let d = self.by_day.partition_point(|&x| x < n);
+        (d < self.by_day.len()).then_some(d as u32)
+    }
+    /// Days in service at the end of the day of the `n`-th flight (0 for `n = 0`).
+    fn days_in_service(&self, n: u64) -> u32 {
+        if n == 0 {
+            0
+        } else {
+            self.day_of(n).map_or(0, |d| d + 1 - self.start)
+        }
+    }
+}
+
+/// `h(n)`, `n = 0 … n_max` (module docs), or the flights the pack could fly at [`H_FACTOR`].
+fn nominal_loss(g: &GroupPlan, n_max: u64) -> Result<Vec<f64>, u64> {
+    fn fly<L: FadeLaw>(g: &GroupPlan, law: &L, n_max: u64) -> Result<Vec<f64>, u64> {
+        let mut life = Life::new(
+            &g.battery,
+            Factored {
+                inner: law.cursor(),
+                factor: H_FACTOR,
+            },
+        )
+        .with_resistance(g.resistance);
+        let mut h = Vec::with_capacity(n_max as usize + 1);
+        h.push(0.0);
+        for n in 1..=n_max {
+            let leg = &g.legs[g.slots[(n as usize - 1) % g.slots.len()]];
+            if let Step::Stopped(_) = life.step(leg, u64::MAX) {
+                return Err(n - 1);
+            }
+            h.push((1.0 - life.soh()) / H_FACTOR);
+        }
+        Ok(h)
+    }
+    with_law!(g.fade, |law| fly(g, &law, n_max))
+}
+
+/// The `u`-quantile of the standard normal for `u` in {0.1, 0.5, 0.9}.
+const Z: [f64; 3] = [-1.281_551_565_544_600_4, 0.0, 1.281_551_565_544_600_4];
+
+/// Learns each checked tail's first pack from `checks` and replans the fleet (module docs).
+///
+/// # Errors
+/// An invalid fleet, noise or today; a bad check (module docs), naming `file:line`; the work
+/// of four simulations beyond [`crate::work::MAX_WORK`].
+pub fn update(
+    spec: &FleetSpec,
+    checks: &FleetChecks,
+    options: &UpdateOptions,
+) -> Result<Update, Error> {
+    let noise = options.noise_soh;
+    if !(noise > 0.0 && noise <= 0.2) {
+        return Err(Error::Invalid {
+            field: "noise_soh".into(),
+            message: format!(
+                "{}: expected a check noise in (0, 0.2] (SOH)",
+                number(noise)
+            ),
+        });
+    }
+    let mut plan = spec.plan(None)?;
+    crate::work::check(
+        crate::work::of_plan(&plan),
+        4.0,
+        "(the replan and the three band runs)",
+    )?;
+    if let Some(t) = options.today_day
+        && !(1..=plan.days).contains(&t)
+    {
+        return Err(Error::Invalid {
+            field: "today".into(),
+            message: format!(
+                "day {t}: expected a fleet day in 1 ..= {} (the horizon)",
+                plan.days
+            ),
+        });
+    }
+    let names = spec.tail_names();
+    let index: HashMap<&str, usize> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.as_str(), i))
+        .collect();
+    let tail_group: Vec<usize> = plan
+        .groups
+        .iter()
+        .enumerate()
+        .flat_map(|(gi, g)| std::iter::repeat_n(gi, g.tails as usize))
+        .collect();
+    let group_of = |t: usize| tail_group[t];
+    let src = checks.source.as_str();
+    // per tail: (flights, soh, line)
+    let mut per_tail: Vec<Vec<(f64, f64, u64)>> = vec![Vec::new(); names.len()];
+    let mut warnings = Vec::new();
+    let mut dcir = 0;
+    for c in &checks.checks {
+        let col = if c.pack > 1 || names.is_empty() {
+            "pack"
+        } else {
+            "tail"
+        };
+        let Some(&t) = index.get(c.tail.as_str()) else {
+            let g: Vec<&str> = spec.group.iter().map(|g| g.name.as_str()).collect();
+            return Err(input_err(
+                src,
+                Some(c.line),
+                Some(col),
+                format!(
+                    "\"{}\" is not a tail of the fleet (expected <group>-<n>, groups {}, n from 1)",
+                    ea_io::clip(&c.tail),
+                    ea_io::clip(&g.join(", "))
+                ),
+            )
+            .into());
+        };
+        if c.pack > 1 {
+            return Err(input_err(
+                src,
+                Some(c.line),
+                Some("pack"),
+                format!(
+                    "\"{}#{}\": fleet update learns a tail's first pack (#1) only; a \
+                     replacement's installation day is not in the file",
+                    ea_io::clip(&c.tail),
+                    c.pack
+                ),
+            )
+            .into());
+        }
+        let g = &plan.groups[group_of(t)];
+        let soh = match c.measured {
+            Measured::Soh(s) => s,
+            Measured::CapacityAh(q) => q / g.battery.capacity_ah(),
+        };
+        if c.dcir_mohm.is_some() {
+            dcir += 1;
+        }
+        per_tail[t].push((c.flights, soh, c.line));
+    }
+    if dcir > 0 {
+        warnings.push(format!(
+            "{dcir} check(s) give dcir_mohm: carried but not used (fleet update learns the \
+             capacity fade only, not the resistance law)"
+        ));
+    }
+    let schedules: Vec<Schedule> = plan
+        .groups
+        .iter()
+        .map(|g| Schedule::new(g, plan.days))
+        .collect();
+    // today: the given day, or the day of the latest check
+    let mut today = options.today_day.unwrap_or(1);
+    for (t, cs) in per_tail.iter().enumerate() {
+        let gi = group_of(t);
+        let s = &schedules[gi];
+        let horizon = s.by_day[plan.days as usize];
+        for &(n, _, line) in cs {
+            let by = options.today_day.map_or(horizon, |d| s.by_day[d as usize]);
+            if n > by as f64 {
+                return Err(input_err(
+                    src,
+                    Some(line),
+                    Some("flights"),
+                    format!(
+                        "{} flights: tail {} could have flown at most {by} flights by {} (its \
+                         schedule from day {}); expected flights in [0, {by}]",
+                        number(n),
+                        names[t],
+                        options
+                            .today_day
+                            .map_or("the end of the horizon".to_string(), |d| format!("day {d}")),
+                        s.start
+                    ),
+                )
+                .into());
+            }
+            if options.today_day.is_none() && n >= 1.0 {
+                today = today.max(s.day_of(n.ceil() as u64).unwrap_or(plan.days));
+            }
+        }
+    }
+    // the posterior of every checked tail
+    let mut first: Vec<Vec<FirstPack>> = plan
+        .groups
+        .iter()
+        .map(|g| vec![FirstPack::Plain; g.tails as usize])
+        .collect();
+    let mut bands: Vec<[f64; 3]> = Vec::with_capacity(names.len());
+    let mut h_tables: Vec<Option<Vec<f64>>> = vec![None; plan.groups.len()];
+    let mut beyond_envelope = 0;
+    let mut little = Vec::new();
+    let mut contradict = Vec::new();
+    for cs in &mut per_tail {
+        cs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    let mut group_max = vec![0u64; plan.groups.len()];
+    for (t, cs) in per_tail.iter().enumerate() {
+        if let Some(c) = cs.last() {
+            group_max[group_of(t)] = group_max[group_of(t)].max(c.0.ceil() as u64);
+        }
+    }
+    for (t, cs) in per_tail.iter().enumerate() {
+        let gi = group_of(t);
+        let g = &plan.groups[gi];
+        let sd = g.alpha_spread;
+        if cs.is_empty() {
+            bands.push(Z.map(|z| (sd * z).exp()));
+            continue;
+        }
+        let mut lowest = f64::INFINITY;
+        for &(n, soh, line) in cs.iter() {
+            if soh > lowest + RISE_SIGMAS * noise {
+                return Err(input_err(
+                    src,
+                    Some(line),
+                    None,
+                    format!(
+                        "tail {}: SOH {} at {} flights rises above the earlier {} by more than \
+                         {RISE_SIGMAS} x the check noise of {} (SOH): capacity fade does not reverse",
+                        names[t],
+                        number(soh),
+                        number(n),
+                        number(lowest),
+                        number(noise)
+                    ),
+                )
+                .into());
+            }
+            lowest = lowest.min(soh);
+        }
+        if h_tables[gi].is_none() {
+            match nominal_loss(g, group_max[gi]) {
+                Ok(h) => h_tables[gi] = Some(h),
+                Err(life) => {
+                    let &(n, _, line) = cs
+                        .iter()
+                        .find(|c| c.0 > life as f64)
+                        .unwrap_or(&cs[cs.len() - 1]);
+                    return Err(input_err(
+                        src,
+                        Some(line),
+                        Some("flights"),
+                        format!(
+                            "{} flights: a pack of group {} flies at most {life} flights even \
+                             at {H_FACTOR} of its fade; expected flights in [0, {life}]",
+                            number(n),
+                            g.name
+                        ),
+                    )
+                    .into());
+                }
+            }
+        }
+        let h = h_tables[gi].as_deref().unwrap_or(&[]);
+        let s = &schedules[gi];
+        let pts: Vec<(f64, f64, f64)> = cs
+            .iter()
+            .map(|&(n, soh, _)| {
+                // a fractional flight count: the fade of the flights begun, interpolated
+                let (k, fr) = (n.floor() as usize, n - n.floor());
+                let hn = if fr > 0.0 && k + 1 < h.len() {
+                    h[k] + fr * (h[k + 1] - h[k])
+                } else {
+                    h[k.min(h.len() - 1)]
+                };
+                let cal = g.calendar * f64::from(s.days_in_service(n.ceil() as u64)).sqrt();
+                (hn, 1.0 - cal, soh)
+            })
+            .collect();
+        let sse = |b: f64| {
+            let f = b.exp();
+            pts.iter()
+                .map(|&(h, top, y)| (y - (top - f * h)).powi(2))
+                .sum::<f64>()
+        };
+        let post = factor_posterior(&sse, sd, noise);
+        let band = post.band();
+        let prior_w = 2.0 * Z[2] * sd;
+        if post.wide_weight > 0.5 {
+            contradict.push(format!("{} (factor P50 {:.2})", names[t], band.p50));
+        } else if sd > 0.0 && (band.p90 / band.p10).ln() >= LITTLE_MOVED * prior_w {
+            little.push(names[t].clone());
+        }
+        if let Some(hi) = plan.last_data_flight(g)
+            && cs.iter().any(|c| c.0 > hi)
+        {
+            beyond_envelope += 1;
+        }
+        bands.push([band.p10, band.p50, band.p90]);
+        first[gi][t - g.first_tail] = FirstPack::Posterior(Arc::new(post));
+    }
+    if !contradict.is_empty() {
+        warnings.push(format!(
+            "{} tail(s) whose checks contradict the fleet's prior (alpha_spread): {}; their \
+             bands span the prior's compromise and the checks' own fit (widened, not trusted)",
+            contradict.len(),
+            list(&contradict)
+        ));
+    }
+    if !little.is_empty() {
+        warnings.push(format!(
+            "{} tail(s) with too few or too early checks to move their prior (band still \
+             {:.0} % or more of the prior's width): {}",
+            little.len(),
+            100.0 * LITTLE_MOVED,
+            list(&little)
+        ));
+    }
+    if beyond_envelope > 0 {
+        warnings.push(format!(
+            "{beyond_envelope} tail(s) checked beyond the flights their [[fade]] block was \
+             fitted on (envelope.flights): their h(n) is the law's extrapolation"
+        ));
+    }
+    // the replan, then the three band runs
+    for (g, f) in plan.groups.iter_mut().zip(&first) {
+        if f.iter().any(|x| !matches!(x, FirstPack::Plain)) {
+            g.first_pack = f.clone();
+        }
+    }
+    let report = crate::sim::run(&plan)?;
+    let runs = (0..3)
+        .map(|q| {
+            let mut p: Plan = plan.clone();
+            for g in &mut p.groups {
+                g.first_pack = (0..g.tails as usize)
+                    .map(|i| FirstPack::Fixed(bands[g.first_tail + i][q]))
+                    .collect();
+            }
+            Ok(first_packs(&crate::sim::run(&p)?, &names))
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    let tails = names
+        .iter()
+        .enumerate()
+        .map(|(t, name)| {
+            let last = per_tail[t].last();
+            // the factor's P90 retires first: the band's P10
+            let r = |q: usize| runs[2 - q][t];
+            UpdateRow {
+                tail: name.clone(),
+                group: plan.groups[group_of(t)].name.clone(),
+                checks: per_tail[t].len() as u32,
+                last_check_flights: last.map(|c| c.0),
+                last_check_soh: last.map(|c| c.1),
+                factor_p10: bands[t][0],
+                factor_p50: bands[t][1],
+                factor_p90: bands[t][2],
+                retire_flights_p10: r(0).1,
+                retire_flights_p50: r(1).1,
+                retire_flights_p90: r(2).1,
+                retire_day_p10: r(0).0,
+                retire_day_p50: r(1).0,
+                retire_day_p90: r(2).0,
+            }
+        })
+        .collect();
+    Ok(Update {
+        report,
+        tails,
+        today_day: today,
+        checks: checks.checks.len(),
+        warnings,
+        first,
+    })
+}
+
+/// Each tail's first pack `(retired day, flights)` in fleet order.
+fn first_packs(r: &FleetReport, names: &[String]) -> Vec<(Option<u32>, u64)> {
+    let mut out = vec![(None, 0); names.len()];
+    let index: HashMap<&str, usize> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.as_str(), i))
+        .collect();
+    for p in &r.packs {
+        if p.pack.ends_with("#1")
+            && let Some(&t) = index.get(p.tail.as_str())
+        {
+            out[t] = (p.retired_day, p.flights);
+        }
+    }
+    out
+}
+
+/// At most 10 names, then how many more.
+fn list(v: &[String]) -> String {
+    if v.len() <= 10 {
+        v.join(", ")
+    } else {
+        format!("{} and {} more", v[..10].join(", "), v.len() - 10)
+    }
+}
+
+impl Update {
+    /// The first packs' draws of this update, per group and local tail (for
+    /// [`crate::montecarlo::simulate_draws_learned`]).
+    pub fn first_packs(&self) -> &[Vec<FirstPack>] {
+        &self.first
+    }
+}
