@@ -600,3 +600,70 @@ impl Update {
         &self.first
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_schedule_counts_flying_days_from_its_groups_first_day() {
+        let text = crate::EXAMPLE_TOML;
+        let spec = FleetSpec::from_toml(text, "example").unwrap();
+        let plan = spec.plan(None).unwrap();
+        let g = &plan.groups[0];
+        let s = Schedule::new(g, plan.days);
+        let per_day = g.slots.len() as u64;
+        // the first flying day's flights are on the group's first day, in service 1 day
+        assert_eq!(s.day_of(1), Some(g.start_day));
+        assert_eq!(s.days_in_service(per_day), 1);
+        assert_eq!(s.days_in_service(0), 0);
+        // by the end of the horizon: every flying day's flights
+        let flying = (g.start_day..=plan.days)
+            .filter(|&d| flies(g.days_per_week, d))
+            .count() as u64;
+        assert_eq!(s.by_day[plan.days as usize], flying * per_day);
+        assert_eq!(s.day_of(flying * per_day + 1), None);
+    }
+
+    #[test]
+    fn the_nominal_loss_grows_with_the_flights() {
+        let spec = FleetSpec::from_toml(crate::EXAMPLE_TOML, "example").unwrap();
+        let plan = spec.plan(None).unwrap();
+        let h = nominal_loss(&plan.groups[0], 500).unwrap();
+        assert_eq!(h.len(), 501);
+        assert_eq!(h[0], 0.0);
+        assert!(h.windows(2).all(|w| w[1] > w[0]), "h(n) increases");
+    }
+
+    #[test]
+    fn no_checks_is_the_simulation_and_a_tails_checks_move_only_that_tail() {
+        let spec = FleetSpec::from_toml(crate::EXAMPLE_TOML, "example").unwrap();
+        let none = FleetChecks {
+            source: "k.csv".into(),
+            checks: vec![],
+        };
+        let u = update(&spec, &none, &UpdateOptions::default()).unwrap();
+        assert_eq!(u.report, crate::simulate(&spec).unwrap());
+        let name = spec.tail_names()[0].clone();
+        let check = |soh: f64| ea_io::fleet_checks::FleetCheck {
+            tail: name.clone(),
+            pack: 1,
+            flights: 200.0,
+            measured: Measured::Soh(soh),
+            dcir_mohm: None,
+            line: 2,
+        };
+        let fast = FleetChecks {
+            source: "k.csv".into(),
+            checks: vec![check(0.9)],
+        };
+        let v = update(&spec, &fast, &UpdateOptions::default()).unwrap();
+        assert!(v.tails[0].factor_p50 > u.tails[0].factor_p50);
+        assert!(v.tails[0].retire_flights_p50 < u.tails[0].retire_flights_p50);
+        assert_eq!(
+            v.tails[1..],
+            u.tails[1..],
+            "the other tails keep their bands"
+        );
+    }
+}
