@@ -222,26 +222,16 @@ fn bad_checks_files_are_exit_2_with_one_line() {
     let mut text = String::from("tail,flights,soh\n");
     text.push_str(&row.repeat((16 * 1024 * 1024) / row.len() + 10));
     std::fs::write(&big, text).unwrap();
-    usage_error(
-        &[
-            "fleet",
-            "update",
-            "--fleet",
-            &f,
-            "--checks",
-            big.to_str().unwrap(),
-        ],
-        "checks.csv",
-    );
-    usage_error(
-        &[
-            "fleet",
-            "update",
-            "--fleet",
-            &f,
-            "--checks",
-            "/nonexistent/checks.csv",
-        ],
-        "checks",
+    let refused = |path: &str, needle: &str| {
+        usage_error(
+            &["fleet", "update", "--fleet", &f, "--checks", path],
+            needle,
+        );
+    };
+    refused(big.to_str().unwrap(), "the checks file has 16777");
+    let _ = std::fs::remove_file(&big);
+    refused(
+        "/nonexistent/checks.csv",
+        "cannot read /nonexistent/checks.csv: no such file",
     );
 }

@@ -286,4 +286,18 @@ mod tests {
             assert!(!e.contains('\n'), "{e}");
         }
     }
+
+    #[test]
+    fn more_rows_than_the_limit_are_refused_at_the_first_row_beyond() {
+        let mut t = String::from("tail,flights,soh\n");
+        t.push_str(&"x,0,1\n".repeat(MAX_CHECK_ROWS + 1));
+        let e = read(&t).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!(
+                "k.csv:{}: more than {MAX_CHECK_ROWS} rows",
+                MAX_CHECK_ROWS + 2
+            )),
+            "{e}"
+        );
+    }
 }
