@@ -520,17 +520,7 @@ pub fn update(
         }
     }
     let report = crate::sim::run(&plan)?;
-    let runs = (0..3)
-        .map(|q| {
-            let mut p: Plan = plan.clone();
-            for g in &mut p.groups {
-                g.first_pack = (0..g.tails as usize)
-                    .map(|i| FirstPack::Fixed(bands[g.first_tail + i][q]))
-                    .collect();
-            }
-            Ok(first_packs(&crate::sim::run(&p)?, &names))
-        })
-        .collect::<Result<Vec<_>, Error>>()?;
+    let runs = band_runs(&plan, &bands, &names, true)?;
     let tails = names
         .iter()
         .enumerate()
@@ -566,8 +556,46 @@ pub fn update(
     })
 }
 
+/// Each tail's first pack `(retired day, flights)` at the factors `bands[tail][q]`, `q` = P10,
+/// P50, P90 of the factor. The P10 run (the slowest fade, the latest retirements) flies the
+/// whole horizon; with `truncate` the other two fly only whole years up to its latest
+/// first-pack retirement (a faster fade retires every first pack no later; the first pack
+/// flies before any pool decision, so its retirement does not depend on the later days).
+fn band_runs(
+    plan: &Plan,
+    bands: &[[f64; 3]],
+    names: &[String],
+    truncate: bool,
+) -> Result<[Vec<FirstRetirement>; 3], Error> {
+    let run = |q: usize, days: u32| {
+        let mut p: Plan = plan.clone();
+        p.days = days;
+        for g in &mut p.groups {
+            g.first_pack = (0..g.tails as usize)
+                .map(|i| FirstPack::Fixed(bands[g.first_tail + i][q]))
+                .collect();
+        }
+        Ok::<_, Error>(first_packs(&crate::sim::run(&p)?, names))
+    };
+    let slow = run(0, plan.days)?;
+    let latest = slow
+        .iter()
+        .map(|r| r.0)
+        .try_fold(0, |m, d| d.map(|d| m.max(d)));
+    let days = match latest {
+        Some(d) if truncate && plan.groups.iter().all(|g| g.start_day <= d) => {
+            (d.div_ceil(365) * 365).min(plan.days)
+        }
+        _ => plan.days,
+    };
+    Ok([slow, run(1, days)?, run(2, days)?])
+}
+
+/// A first pack's `(retired day, flights)`: no day when it is in service at the end.
+type FirstRetirement = (Option<u32>, u64);
+
 /// Each tail's first pack `(retired day, flights)` in fleet order.
-fn first_packs(r: &FleetReport, names: &[String]) -> Vec<(Option<u32>, u64)> {
+fn first_packs(r: &FleetReport, names: &[String]) -> Vec<FirstRetirement> {
     let mut out = vec![(None, 0); names.len()];
     let index: HashMap<&str, usize> = names
         .iter()
@@ -664,6 +692,31 @@ mod tests {
             v.tails[1..],
             u.tails[1..],
             "the other tails keep their bands"
+        );
+    }
+
+    #[test]
+    fn the_shortened_band_runs_give_the_full_horizons_retirements() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples/fleet-air-taxi/fleet.toml");
+        let spec = FleetSpec::from_file(&path).unwrap();
+        let plan = spec.plan(None).unwrap();
+        let names = spec.tail_names();
+        let sd = plan.groups[0].alpha_spread.max(0.1);
+        let bands: Vec<[f64; 3]> = (0..names.len())
+            .map(|t| Z.map(|z| (sd * z).exp() * (1.0 + 0.01 * t as f64)))
+            .collect();
+        let short = band_runs(&plan, &bands, &names, true).unwrap();
+        let full = band_runs(&plan, &bands, &names, false).unwrap();
+        assert_eq!(short, full);
+        assert!(
+            short[0].iter().all(|r| r.0.is_some()),
+            "every first pack retires"
+        );
+        let latest = short[0].iter().filter_map(|r| r.0).max().unwrap();
+        assert!(
+            latest.div_ceil(365) * 365 < plan.days,
+            "the runs were shortened: {latest}"
         );
     }
 }
