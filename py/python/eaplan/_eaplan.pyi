@@ -22,6 +22,7 @@ __all__ = [
     "fleet_optimize",
     "fleet_report",
     "fleet_simulate",
+    "fleet_update",
     "lifetime",
     "montecarlo_merge",
     "montecarlo_report",
