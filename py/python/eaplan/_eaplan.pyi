@@ -22,6 +22,7 @@ __all__ = [
     "fleet_optimize",
     "fleet_report",
     "fleet_simulate",
+    "fleet_update",
     "lifetime",
     "montecarlo_merge",
     "montecarlo_report",
@@ -228,6 +229,15 @@ def fleet_simulate(
     *,
     draws: int | None = None,
     seed: int | None = None,
+) -> dict[str, Any]: ...
+def fleet_update(
+    fleet: dict[str, Any] | _Path,
+    checks: _Path,
+    *,
+    draws: int | None = None,
+    seed: int | None = None,
+    today_day: int | None = None,
+    noise_soh: float | None = None,
 ) -> dict[str, Any]: ...
 def fleet_compare(
     a: dict[str, Any] | _Path,
