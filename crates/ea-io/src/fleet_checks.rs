@@ -80,6 +80,12 @@ pub fn load_fleet_checks_file(path: &Path) -> Result<FleetChecks, Error> {
 /// No header, a missing or a `date` column, an empty, non-numeric, non-finite or out-of-range
 /// cell, a bad pack name, too many rows or bytes — naming `source`, the line and the column.
 pub fn read_fleet_checks<R: Read>(reader: R, source: &str) -> Result<FleetChecks, Error> {
+    read_at_most(reader, source, MAX_CHECK_ROWS)
+}
+
+/// [`read_fleet_checks`] refusing more than `max_rows` checks (the tests' small limit stands for
+/// [`MAX_CHECK_ROWS`], whose million rows take a debug build tens of seconds to parse).
+fn read_at_most<R: Read>(reader: R, source: &str, max_rows: usize) -> Result<FleetChecks, Error> {
     let what = "a checks file";
     let mut rdr = crate::csv_reader(reader, crate::MAX_CELL_BYTES);
     let csv_err = |e: csv::Error| crate::csv_error(source, what, crate::MAX_CELL_BYTES, &e);
@@ -134,12 +140,12 @@ pub fn read_fleet_checks<R: Read>(reader: R, source: &str) -> Result<FleetChecks
         if record.iter().all(str::is_empty) {
             continue;
         }
-        if checks.len() >= MAX_CHECK_ROWS {
+        if checks.len() >= max_rows {
             return Err(input_err(
                 source,
                 Some(line),
                 None,
-                format!("more than {MAX_CHECK_ROWS} rows: the limit of {what}"),
+                format!("more than {max_rows} rows: the limit of {what}"),
             ));
         }
         let raw = |k: usize| record.get(k).unwrap_or("");
@@ -290,14 +296,19 @@ mod tests {
     #[test]
     fn more_rows_than_the_limit_are_refused_at_the_first_row_beyond() {
         let mut t = String::from("tail,flights,soh\n");
-        t.push_str(&"x,0,1\n".repeat(MAX_CHECK_ROWS + 1));
-        let e = read(&t).unwrap_err().to_string();
-        assert!(
-            e.contains(&format!(
-                "k.csv:{}: more than {MAX_CHECK_ROWS} rows",
-                MAX_CHECK_ROWS + 2
-            )),
-            "{e}"
+        t.push_str(&"x,0,1\n,,\n".repeat(3));
+        // blank rows do not count; the fourth check (line 8) is one too many for a limit of 3
+        assert_eq!(
+            read_at_most(t.as_bytes(), "k.csv", 3).unwrap().checks.len(),
+            3
         );
+        t.push_str("x,0,1\n");
+        let e = read_at_most(t.as_bytes(), "k.csv", 3)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "k.csv:8: more than 3 rows: the limit of a checks file");
+        // the real limit is this function's with MAX_CHECK_ROWS
+        let one = read("tail,flights,soh\nx,0,1\n").unwrap();
+        assert_eq!(one.checks.len(), 1);
     }
 }
