@@ -40,5 +40,39 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The issue-22 segment-route fleet: the air-taxi example scaled to 500 tails × 10 years
+/// (hover + cruise + hover routes at nominal voltage, spares, pack variation).
+pub const AIR_TAXI_500: &str = include_str!("air_taxi_500.toml");
+
+/// The 500-tail segment fleet flown in the vector lanes as nominal legs (what `simulate` does)
+/// against the same fleet with one `Life` per tail (the store segment routes flew in before,
+/// bit for bit the same packs), in one run; and a Monte Carlo of 2 draws (3 simulations).
+///
+/// `cargo bench -p ea-fleet --bench fleet -- air_taxi --warm-up-time 1 --measurement-time 4`
+fn segments(c: &mut Criterion) {
+    let spec = FleetSpec::from_toml(AIR_TAXI_500, "air_taxi_500.toml").expect("valid fleet");
+    let r = simulate(&spec).expect("runs");
+    eprintln!(
+        "air taxi: {} flights, {} lost, {} replacements",
+        r.summary.flights, r.summary.flights_lost, r.summary.replacements
+    );
+    let draws = ea_sweep::montecarlo::Draws::new(2, 1);
+    let mut g = c.benchmark_group("air_taxi_500_tails_10y");
+    g.sample_size(10);
+    g.bench_function("simulate, vector lanes", |b| {
+        b.iter(|| simulate(&spec).expect("runs"))
+    });
+    g.bench_function("simulate, Life per tail", |b| {
+        b.iter(|| simulate_with_lives(&spec).expect("runs"))
+    });
+    g.bench_function("2 draws, vector lanes", |b| {
+        b.iter(|| {
+            ea_fleet::montecarlo::simulate_draws(&spec, &draws, &ea_sweep::montecarlo::Silent)
+                .expect("runs")
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, segments);
 criterion_main!(benches);

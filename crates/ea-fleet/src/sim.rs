@@ -16,10 +16,11 @@
 //!
 //! How the packs of a group fly is one of two stores behind the same rules (`GroupSim`):
 //!
-//! - a group whose routes are all nominal-voltage fixed legs flies its packs in the vector
+//! - a group whose routes are all nominal-voltage fixed legs (segment routes without a `[pack]`
+//!   included: every flight draws the same charge) flies its packs in the vector
 //!   lanes of [`ea_model::lifetime::packs`]: one table of the nominal law's unit decrements
 //!   for all packs, [`PACK_LANES`] packs per vector pass;
-//! - any other group (voltage-aware legs, segment routes, and every group of a fleet whose
+//! - any other group (voltage-aware legs, segment routes of a pack, and every group of a fleet whose
 //!   spares age on the shelf, since a lane's pack starts new) steps one [`Life`] per tail,
 //!   [`LANES`] tails interleaved flight by flight so that their dependent chains overlap.
 //!
@@ -1118,7 +1119,8 @@ impl<S: Store> Engine for GroupSim<'_, S> {
     }
 }
 
-/// The nominal fixed legs of `g`, when every route it flies is one, its packs' longest
+/// The nominal fixed legs of `g`, when every route it flies is one (a segment route at nominal
+/// voltage is one: [`ea_model::mission::Segments::nominal_leg`]), its packs' longest
 /// possible life fits the unit table and they start new (no shelf fade: a lane's pack starts
 /// at SOH 1).
 fn nominal_legs(g: &GroupPlan, plan: &Plan) -> Option<Vec<NominalLeg>> {
@@ -1134,6 +1136,8 @@ fn nominal_legs(g: &GroupPlan, plan: &Plan) -> Option<Vec<NominalLeg>> {
         .iter()
         .map(|l| match l {
             AnyMission::NominalLeg(l) => Some(*l),
+            // A segment route at nominal voltage is a nominal leg, bit for bit.
+            AnyMission::Segments(m) => m.nominal_leg(),
             _ => None,
         })
         .collect()

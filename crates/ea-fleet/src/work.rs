@@ -10,8 +10,8 @@
 //!
 //! | work | weight | measured (2-core machine under load, release build) |
 //! |---|---|---|
-//! | a nominal fixed-leg flight in the vector lanes | [`W_LANE_FLIGHT`] = 1 | 100,006 tails × 1 year: 2.19·10⁸ flights in 7.0 s, 32 ns |
-//! | a nominal flight in the `Life` store (segments without a pack, long schedules) | [`W_LIFE_FLIGHT`] = 2 | 10,000 tails on a hover route: 42 ns |
+//! | a nominal fixed-leg flight in the vector lanes (a segment route without a pack too) | [`W_LANE_FLIGHT`] = 1 | 100,006 tails × 1 year: 2.19·10⁸ flights in 7.0 s, 32 ns |
+//! | a nominal flight in the `Life` store (schedules too long for the lanes, shelf-aged spares) | [`W_LIFE_FLIGHT`] = 2 | 10,000 tails on a hover route: 42 ns |
 //! | a fixed leg of a voltage-aware pack | [`W_PACK_LEG`] = 10 | 1,006 tails × 2 years: 2.3·10⁶ flights in 0.64 s, 280 ns |
 //! | a segment flight of a pack computed by quadrature | [`W_QUADRATURE`] = 500 | VAH01, one tail × 1000 a day: 14 µs |
 //! | one step of a segment flight marched step by step | [`W_MARCH_STEP`] = 5 | VAH01 at 2 s steps (490 per flight): 74 µs a flight |
@@ -70,6 +70,7 @@ fn weight(leg: &AnyMission, lanes: bool, steps_per_hour: Option<u32>) -> f64 {
         AnyMission::NominalLeg(_) if lanes => W_LANE_FLIGHT,
         AnyMission::PackLeg(_) => W_PACK_LEG,
         AnyMission::Segments(m) => match steps_per_hour {
+            None if lanes => W_LANE_FLIGHT,
             None => W_LIFE_FLIGHT,
             Some(_) if m.uses_quadrature() => W_QUADRATURE,
             Some(n) => (W_MARCH_STEP * m.duration_s() * f64::from(n) / 3600.0).max(W_LIFE_FLIGHT),

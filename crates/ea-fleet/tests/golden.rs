@@ -947,3 +947,35 @@ fn pack_variation_is_the_draw_rng_of_its_key() {
 
 /// `pack_normal(1, StreamKey { draw: 0, tail: 3, pack: 2 })` = −0.6966341635495769.
 const PACK_NORMAL_1_0_3_2: u64 = 0xbfe6_4ad3_bab7_188f;
+
+/// Segment routes without a `[pack]` fly in the vector lanes as their nominal legs
+/// (`Segments::nominal_leg`): the air-taxi example (hover + cruise + hover, spares, pack
+/// variation, a group entering in year 2) and a variant with a hover-only route, the
+/// first-flight stress reference and shelf-free forecast ordering fly every pack bit for bit as
+/// one `Life` per tail (the segments' own plan) does.
+#[test]
+fn nominal_segment_routes_fly_in_the_lanes_as_the_lives_do() {
+    let air_taxi = include_str!("../../../examples/fleet-air-taxi/fleet.toml");
+    let s = spec(air_taxi);
+    let r = simulate(&s).unwrap();
+    assert!(r.summary.replacements > 0, "the example retires packs");
+    assert_stores_agree(&s, &r);
+    let variant = air_taxi
+        .replace("seed = 19", "seed = 7\ndod_ref = \"first-flight\"")
+        .replace("initial = 4", "initial = 1\npolicy = \"forecast\"")
+        .replace(
+            "[[route]]\nname = \"long\"",
+            "[[route]]\nname = \"lift\"\nmission = { kind = \"segments\", segment = [\n  \
+             { name = \"hover\", kind = \"hover\", duration_s = 240.0 },\n] }\n\n\
+             [[route]]\nname = \"long\"",
+        )
+        .replace(
+            "{ route = \"short\", per_day = 6 }",
+            "{ route = \"short\", per_day = 5 }, { route = \"lift\", per_day = 2 }",
+        );
+    assert!(variant.contains("\"lift\", per_day"), "the variant applies");
+    let s = spec(&variant);
+    let r = simulate(&s).unwrap();
+    assert!(r.summary.replacements > 0);
+    assert_stores_agree(&s, &r);
+}

@@ -167,6 +167,36 @@ impl FixedLeg<Nominal> {
         Ok(Self::assemble(battery, leg_m, speed_ms, policy, draw))
     }
 
+    /// The leg a nominal-voltage segments mission flies ([`super::Segments::nominal_leg`]):
+    /// its charge, duration and distance as given (a hover-only route has no distance and may
+    /// have no speed), the stress per DOD computed by the segments.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn from_segments(
+        distance_m: f64,
+        speed_ms: f64,
+        duration_s: f64,
+        policy: DodPolicy,
+        charge_c: f64,
+        stress_per_dod: f64,
+        q0_c: f64,
+        one_c_current_a: f64,
+    ) -> Self {
+        let draw = Nominal {
+            charge_c,
+            c_rate: charge_c / duration_s / one_c_current_a,
+            stress_per_dod,
+        };
+        Self {
+            leg_m: distance_m,
+            speed_ms,
+            duration_s,
+            policy,
+            first: draw.draw(q0_c),
+            draw,
+            one_c_current_a,
+        }
+    }
+
     /// Charge drawn by one flight, C.
     pub fn charge_c(&self) -> f64 {
         self.draw.charge_c

@@ -59,6 +59,12 @@
 //! enter, not how the current is distributed among the segments (an assumption: a rate-dependent
 //! fade that is convex in the current would weigh the high-power segments more).
 //!
+//! At nominal voltage (no `[pack]`) every flight draws the same charge, so a flight is a nominal
+//! fixed leg's of that charge, duration and distance: [`Segments::nominal_leg`] gives that leg,
+//! planning every flight bit for bit alike (both compute the stress as `(Ī/I_1C)/DOD_ref · DOD`;
+//! test `a_nominal_segments_mission_is_its_nominal_leg_bit_for_bit`), so a fleet flies such
+//! routes in the vector lanes of [`crate::lifetime::packs`].
+//!
 //! # Cost
 //!
 //! The faded curve cannot be reused across flights here, unlike the single-power profiles of
@@ -103,6 +109,7 @@ use crate::pack::{MAX_PROFILE_STEPS, Pack};
 use crate::scenario::Scenario;
 
 use super::dod::{DodPolicy, DodRef};
+use super::fixed_leg::NominalLeg;
 
 /// A resolved segment: SI power and duration.
 #[derive(Debug, Clone, PartialEq)]
@@ -267,6 +274,9 @@ pub struct Segments {
     distance_m: f64,
     policy: DodPolicy,
     dod_ref: f64,
+    /// At nominal voltage, `(Ī/I_1C)/DOD_ref` of the (constant) flight: a flight's stress is
+    /// this times its DOD (NaN with a pack, whose charge varies from flight to flight).
+    stress_per_dod: f64,
     q0_c: f64,
     one_c_current_a: f64,
     draw: Draw,
@@ -778,6 +788,7 @@ impl Segments {
             distance_m,
             policy,
             dod_ref: policy.dod_max(),
+            stress_per_dod: f64::NAN,
             q0_c: b.capacity_c(),
             one_c_current_a: b.one_c_current_a(),
             draw,
@@ -799,6 +810,11 @@ impl Segments {
             && let SegmentsOutcome::Flew { charge_c, .. } = self.first
         {
             self.dod_ref = charge_c / self.q0_c;
+        }
+        if let Draw::Nominal { charge_c } = self.draw {
+            // As `FixedLeg::with_charge`: C-rate of the mean current, then over DOD_ref.
+            let c_rate = charge_c / self.duration_s / self.one_c_current_a;
+            self.stress_per_dod = c_rate / self.dod_ref;
         }
     }
 
@@ -929,6 +945,11 @@ impl Mission for Segments {
 
     #[inline]
     fn plan_aged(&self, _flight: u64, capacity_c: f64, r: f64) -> FlightPlan {
+        if let Draw::Nominal { charge_c } = self.draw {
+            // The nominal leg's flight, written as [`NominalLeg`]'s so that the two agree bit for
+            // bit ([`Self::nominal_leg`]): the stress is `(C-rate / DOD_ref) · DOD`.
+            return self.nominal_leg_flight(charge_c, capacity_c);
+        }
         match self.fly(capacity_c, r) {
             SegmentsOutcome::Flew { charge_c, voltage } => {
                 let dod = charge_c / capacity_c;
@@ -954,6 +975,48 @@ impl Mission for Segments {
 }
 
 impl Segments {
+    /// A nominal-voltage flight (every flight draws `charge_c`): [`NominalLeg`]'s plan.
+    #[inline(always)]
+    fn nominal_leg_flight(&self, charge_c: f64, capacity_c: f64) -> FlightPlan {
+        let dod = charge_c / capacity_c;
+        if dod.is_nan() || dod > self.policy.dod_max() {
+            return FlightPlan::Stop(StopReason::DodLimit);
+        }
+        FlightPlan::Fly(Flight {
+            duration_s: self.duration_s,
+            distance_m: self.distance_m,
+            charge_c,
+            dod,
+            stress: self.stress_per_dod * dod,
+            voltage: None,
+        })
+    }
+
+    /// The same mission as a [`NominalLeg`] when it is flown at nominal voltage (no `[pack]`):
+    /// every flight draws the same charge, so a flight is a nominal fixed leg's of that charge,
+    /// duration and distance, and the two plan every flight bit for bit alike (the stress is
+    /// `(Ī/I_1C)/DOD_ref · DOD` in both). Lets a fleet fly segment routes in the vector lanes of
+    /// [`crate::lifetime::packs`]. `None` with a voltage-aware pack (the march) or when a new
+    /// pack cannot fly it.
+    pub fn nominal_leg(&self) -> Option<NominalLeg> {
+        let Draw::Nominal { charge_c } = self.draw else {
+            return None;
+        };
+        if self.problem.is_some() {
+            return None;
+        }
+        Some(NominalLeg::from_segments(
+            self.distance_m,
+            self.speed_ms,
+            self.duration_s,
+            self.policy,
+            charge_c,
+            self.stress_per_dod,
+            self.q0_c,
+            self.one_c_current_a,
+        ))
+    }
+
     /// The 1C current of the battery, A.
     pub fn one_c_current_a(&self) -> f64 {
         self.one_c_current_a
@@ -1212,6 +1275,44 @@ mod tests {
             "{why}"
         );
         assert!(landing_most < most, "{landing_most} vs {most}");
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn a_nominal_segments_mission_is_its_nominal_leg_bit_for_bit(
+            p_hi in 1e3f64..2e5, p_lo in 1e3f64..1e5, t_lo in 10.0f64..3000.0,
+            soh in 0.05f64..1.0, dod_max in 0.3f64..1.0, first in proptest::bool::ANY,
+        ) {
+            // The fleet flies a segment route without a pack as its nominal leg in the vector
+            // lanes: every flight (fly or stop, every field's bits) must be the segments' own.
+            let s = ScenarioSpec::default().validate().unwrap();
+            let mut spec = three(p_hi);
+            spec.segment[1] = SegmentSpec::power("cruise", p_lo, t_lo);
+            spec.dod_max = dod_max;
+            spec.dod_ref = if first { DodRef::FirstFlight } else { DodRef::Design };
+            let m = Segments::new(&spec, &s, None).unwrap();
+            let q = soh * s.battery.capacity_c();
+            match m.nominal_leg() {
+                Some(leg) => {
+                    proptest::prop_assert_eq!(leg.plan(7, q), m.plan_aged(7, q, 1.3));
+                    proptest::prop_assert_eq!(leg.duration_s().to_bits(), m.duration_s().to_bits());
+                    proptest::prop_assert_eq!(leg.charge_c().to_bits(), m.first_charge_c().to_bits());
+                }
+                // Only a mission a new pack cannot fly has none.
+                None => proptest::prop_assert!(m.start_problem().is_some()),
+            }
+        }
+    }
+
+    #[test]
+    fn a_pack_segments_mission_has_no_nominal_leg() {
+        let s = scenario(None, Some(0.05));
+        assert!(
+            Segments::new(&three(60.0), &s, None)
+                .unwrap()
+                .nominal_leg()
+                .is_none()
+        );
     }
 
     #[test]
