@@ -133,8 +133,14 @@ pub fn fleet_simulate<'py>(
 /// `[spares]` policy and initial spares beside the speeds and batteries (`--policy`,
 /// `--spares`); the answer then has `"spares"`: `{policy, best_policy, spares, best_spares,
 /// policies_searched, spares_searched}`, and `groups` their `best_policy` / `best_spares`.
+///
+/// With `charge_rate="0.5..3:0.25"` (C; or `(min, max[, step])`) and optionally
+/// `cv="4.0..4.2:0.05"` (V per cell), instead of the speed search (`--charge-rate`, `--cv`):
+/// per route with a charge, the fleet at every charge (`ea_fleet::charge_rates`),
+/// `{"rows": columns, "best": [dict], "objective", "absent": {key: why}, "evaluations",
+/// "warnings"}`; with `draws=` (and `seed=`) each row's `p_no_flight_lost`.
 #[pyfunction]
-#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None, policy=None, spares=None, spares_for=None, service=None, confidence=None, draws=None, seed=None))]
+#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None, policy=None, spares=None, spares_for=None, service=None, confidence=None, draws=None, seed=None, charge_rate=None, cv=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn fleet_optimize<'py>(
     py: Python<'py>,
@@ -148,8 +154,25 @@ pub fn fleet_optimize<'py>(
     confidence: Option<&Bound<'py, PyAny>>,
     draws: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
+    charge_rate: Option<&Bound<'py, PyAny>>,
+    cv: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = spec(config)?;
+    if let Some(c) = given(charge_rate) {
+        if [speed_kmh, batteries, policy, spares, spares_for, service]
+            .into_iter()
+            .any(|o| given(o).is_some())
+        {
+            return Err(value_error(
+                "charge_rate tabulates the fleet as it flies, one route's charge at a time: drop \
+                 speed_kmh, batteries, policy, spares, spares_for and service",
+            ));
+        }
+        return charge_rates(py, &spec, c, cv, draws, seed);
+    }
+    if given(cv).is_some() {
+        return Err(value_error("cv applies only with charge_rate"));
+    }
     if given(service).is_some() && given(spares_for).is_some() {
         return Err(value_error(
             "give spares_for (P(no flight lost)) or service (fraction of scheduled flights flown), \
@@ -256,6 +279,65 @@ pub fn fleet_optimize<'py>(
     d.set_item("saving_usd_per_km", r.saving_usd_per_km)?;
     d.set_item("evaluations", r.evaluations)?;
     d.set_item("warnings", r.warnings.clone())?;
+    Ok(d)
+}
+
+/// `charge_rate=` / `cv=`: a string of `--charge-rate`'s syntax, or `(min, max[, step])`.
+fn charge_axis(
+    field: &str,
+    obj: &Bound<'_, PyAny>,
+    unit: &str,
+    step: f64,
+) -> PyResult<(f64, f64, f64)> {
+    if let Ok(s) = obj.extract::<String>() {
+        return ea_fleet::charge_rates::parse_range(field, &s, unit, step).map_err(error);
+    }
+    let bad = || {
+        value_error(format!(
+            "invalid {field}: expected a range string \"MIN..MAX[:STEP]\" or a tuple (min, max[, \
+             step]) of numbers in {unit}"
+        ))
+    };
+    let t = obj.cast::<pyo3::types::PyTuple>().map_err(|_| bad())?;
+    let v: Vec<f64> = t
+        .iter()
+        .enumerate()
+        .map(|(i, x)| args::number(&format!("{field}[{i}]"), &x))
+        .collect::<PyResult<_>>()?;
+    match v[..] {
+        [lo, hi] => Ok((lo, hi, step)),
+        [lo, hi, st] => Ok((lo, hi, st)),
+        _ => Err(bad()),
+    }
+}
+
+/// `fleet_optimize(charge_rate=…)`: the charge table ([`fleet_optimize`]).
+fn charge_rates<'py>(
+    py: Python<'py>,
+    spec: &ea_fleet::FleetSpec,
+    rate: &Bound<'py, PyAny>,
+    cv: Option<&Bound<'py, PyAny>>,
+    draws: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let opts = ea_fleet::charge_rates::ChargeRateOptions {
+        c_rate: charge_axis("charge_rate", rate, "C", 0.25)?,
+        cv_voltage_v: given(cv)
+            .map(|c| charge_axis("cv", c, "V", 0.05))
+            .transpose()?,
+        draws: args::draws(draws, seed, None)?,
+    };
+    let t = py
+        .detach(|| ea_fleet::charge_rates::charge_rates(spec, &opts))
+        .map_err(error)?;
+    crate::warn_all(py, &t.warnings)?;
+    let d = PyDict::new(py);
+    d.set_item("rows", columns(py, &t.rows)?)?;
+    d.set_item("best", json_to_py(py, &t.best)?)?;
+    d.set_item("objective", t.objective)?;
+    d.set_item("absent", json_to_py(py, &t.absent)?)?;
+    d.set_item("evaluations", t.evaluations)?;
+    d.set_item("warnings", t.warnings.clone())?;
     Ok(d)
 }
 

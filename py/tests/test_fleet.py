@@ -260,3 +260,43 @@ def test_fleet_turnaround_matches_cli(cli, tmp_path):
         (Path(__file__).parents[2] / "examples" / "fleet-air-taxi" / "fleet.toml").read_text()
     )
     assert "turnaround" not in eaplan.fleet_simulate(plain)
+
+
+def test_fleet_charge_rates_match_cli(cli, tmp_path):
+    # issue 20, item 4: fleet optimize --charge-rate on a small air-taxi fleet with an 8 h day
+    from pathlib import Path
+
+    text = (Path(__file__).parents[2] / "examples" / "fleet-air-taxi" / "fleet.toml").read_text()
+    text = text.replace("seed = 19\n", "seed = 19\noperating_hours_per_day = 8.0\n")
+    text = text.replace("years = 6", "years = 2").replace("tails = 24", "tails = 4")
+    text = text.replace("tails = 16", "tails = 3")
+    for r in ("short", "medium", "long"):
+        text = text.replace(
+            f'name = "{r}"\n',
+            f'name = "{r}"\nground_min = 5.0\ncharge = {{ c_rate = 2.0, cv_voltage_v = 4.2 }}\n',
+        )
+    text = text.replace('{ route = "short", per_day = 6 }', '{ route = "short", per_day = "max" }')
+    path = tmp_path / "charge.toml"
+    path.write_text(text)
+    doc = cli.json("fleet", "optimize", "--fleet", str(path), "--charge-rate", "1..3:1")
+    with pytest.warns(eaplan.EaplanWarning, match="ties with"):
+        r = eaplan.fleet_optimize(path, charge_rate="1..3:1")
+    c = doc["charge_rates"]
+    assert_same_rows(r["rows"], c["rows"])
+    # JSON has no tuples: a tie's [c_rate, cv_voltage_v] pairs are tuples in Python
+    best = [{**b, **({"tied_with": [list(p) for p in b["tied_with"]]} if "tied_with" in b else {})}
+            for b in r["best"]]
+    assert best == c["best"]
+    assert any("tied_with" in b for b in best)
+    assert r["objective"] == c["objective"]
+    assert r["absent"] == c["absent"]
+    assert r["evaluations"] == c["evaluations"]
+    assert r["warnings"] == doc["warnings"]
+    # the tuple form is the same search
+    assert r["best"] == eaplan.fleet_optimize(path, charge_rate=(1.0, 3.0, 1.0))["best"]
+    with pytest.raises(ValueError, match="invalid charge_rate: range start 0 C"):
+        eaplan.fleet_optimize(path, charge_rate="0..3")
+    with pytest.raises(ValueError, match="invalid cv: the fleet has no \\[pack\\]"):
+        eaplan.fleet_optimize(path, charge_rate="1..2", cv="4.0..4.2")
+    with pytest.raises(ValueError, match="cv applies only with charge_rate"):
+        eaplan.fleet_optimize(path, cv="4.0..4.2")

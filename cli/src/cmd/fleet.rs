@@ -139,8 +139,39 @@ pub struct OptimizeArgs {
     /// With `--service`: the fraction of draws that must reach it, in (0, 1] (default 0.9).
     #[arg(long, value_name = "P", allow_hyphen_values = true, value_parser = probability, requires = "service")]
     pub confidence: Option<f64>,
+    /// Instead of the speed and battery search: per route with a charge, the fleet at each
+    /// CC charge rate MIN..MAX[:STEP] in C (e.g. `0.5..3:0.25`; step default 0.25): turnaround,
+    /// flights per day, pack life, packs per year, cost per km split, and the best rate per
+    /// route (`ea_fleet::charge_rates`). With `--draws`, P(no flight lost) per row.
+    #[arg(long, value_name = "RANGE", allow_hyphen_values = true, value_parser = charge_rate_range, conflicts_with_all = ["spares_for", "service", "spares", "policy"])]
+    pub charge_rate: Option<(f64, f64, f64)>,
+    /// With `--charge-rate`: the CV voltages per cell searched too, MIN..MAX[:STEP] in V (e.g.
+    /// `4.0..4.2:0.05`; step default 0.05), within the `[pack]`'s cutoff and full_voltage_v.
+    #[arg(long, value_name = "RANGE", allow_hyphen_values = true, value_parser = cv_range, requires = "charge_rate")]
+    pub cv: Option<(f64, f64, f64)>,
     #[command(flatten)]
     pub mc: crate::montecarlo::McArgs,
+}
+
+/// `--charge-rate MIN..MAX[:STEP]` in C (a `C` after each number allowed); its range is the
+/// library's to check.
+fn charge_rate_range(s: &str) -> Result<(f64, f64, f64), String> {
+    charge_range("charge_rate", s, "C", 0.25)
+}
+
+/// `--cv MIN..MAX[:STEP]` in V (a `V` after each number allowed); its range is the library's
+/// to check (it depends on the cell).
+fn cv_range(s: &str) -> Result<(f64, f64, f64), String> {
+    charge_range("cv", s, "V", 0.05)
+}
+
+/// The library's range syntax ([`ea_fleet::charge_rates::parse_range`]), its words without the
+/// field (clap names the flag).
+fn charge_range(field: &str, s: &str, unit: &str, step: f64) -> Result<(f64, f64, f64), String> {
+    ea_fleet::charge_rates::parse_range(field, s, unit, step).map_err(|e| match e {
+        ea_fleet::Error::Invalid { message, .. } => message,
+        e => e.to_string(),
+    })
 }
 
 /// `--spares-for`: a number (its range, (0, 1], is the library's to check: a negative value
@@ -847,10 +878,13 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
     if let Some(target) = a.spares_for.or(a.service) {
         return spares_for(a, &spec, target);
     }
+    if let Some(rates) = a.charge_rate {
+        return charge_rates(a, &spec, rates);
+    }
     if a.mc.draws.is_some() {
         return Err(CliError::usage(
-            "--draws applies to fleet optimize only with --spares-for (the speed and battery \
-             search is deterministic)",
+            "--draws applies to fleet optimize only with --spares-for, --service or \
+             --charge-rate (the speed and battery search is deterministic)",
         ));
     }
     let (lo, hi, step) = a.speed;
@@ -995,4 +1029,153 @@ fn optimize_words(o: &FleetOptimum) -> String {
         n(o.file_cost_per_km_usd),
         o.evaluations
     )
+}
+
+/// One row of the `--charge-rate` table: every column present (a refused point's figures are
+/// empty, and its reason printed below the table).
+#[derive(serde::Serialize)]
+struct ChargeTableRow<'a> {
+    route: &'a str,
+    c_rate: f64,
+    cv_voltage_v: f64,
+    turnaround_min: String,
+    flights_per_day: String,
+    pack_life_flights: String,
+    packs_per_year: String,
+    lost_flights: String,
+    cost_per_km_usd: String,
+    battery_per_km_usd: String,
+    energy_per_km_usd: String,
+    aircraft_hours_per_km_usd: String,
+    lost_flights_per_km_usd: String,
+    cost_per_flight_usd: String,
+    p_no_flight_lost: String,
+    best: &'static str,
+}
+
+/// A table cell: the number, or empty when it cannot be computed (said below the table).
+fn cell(x: Option<f64>) -> String {
+    x.map_or(String::new(), human_number)
+}
+
+fn charge_rates(
+    a: &OptimizeArgs,
+    spec: &FleetSpec,
+    rates: (f64, f64, f64),
+) -> Result<String, CliError> {
+    let draws = a.mc.draws()?;
+    let opts = ea_fleet::charge_rates::ChargeRateOptions {
+        c_rate: rates,
+        cv_voltage_v: a.cv,
+        draws,
+    };
+    let t = ea_fleet::charge_rates::charge_rates(spec, &opts)?;
+    t.warnings.iter().cloned().for_each(output::warn);
+    match a.format {
+        Format::Json => {
+            let mut inputs = serde_json::json!({
+                "fleet": output::to_value(spec, "inputs.fleet")?,
+                "charge_rate": [rates.0, rates.1, rates.2],
+            });
+            if let Some((lo, hi, st)) = a.cv {
+                inputs["cv"] = serde_json::json!([lo, hi, st]);
+            }
+            if let Some(d) = draws {
+                inputs["draws"] = Value::from(d.count);
+                inputs["seed"] = Value::from(d.seed);
+            }
+            output::json_document(
+                "fleet optimize",
+                inputs,
+                vec![("charge_rates", output::to_value(&t, "charge_rates")?)],
+            )
+        }
+        Format::Csv => output::csv(&t.rows),
+        Format::Table => {
+            let rows: Vec<ChargeTableRow> = t
+                .rows
+                .iter()
+                .map(|r| ChargeTableRow {
+                    route: &r.route,
+                    c_rate: r.c_rate,
+                    cv_voltage_v: r.cv_voltage_v,
+                    turnaround_min: cell(r.turnaround_min),
+                    flights_per_day: r.flights_per_day.map_or(String::new(), |x| x.to_string()),
+                    pack_life_flights: cell(r.pack_life_flights),
+                    packs_per_year: cell(r.packs_per_year),
+                    lost_flights: r.lost_flights.map_or(String::new(), |x| x.to_string()),
+                    cost_per_km_usd: cell(r.cost_per_km_usd),
+                    battery_per_km_usd: cell(r.battery_per_km_usd),
+                    energy_per_km_usd: cell(r.energy_per_km_usd),
+                    aircraft_hours_per_km_usd: cell(r.aircraft_hours_per_km_usd),
+                    lost_flights_per_km_usd: cell(r.lost_flights_per_km_usd),
+                    cost_per_flight_usd: cell(r.cost_per_flight_usd),
+                    p_no_flight_lost: cell(r.p_no_flight_lost),
+                    best: match t.best.iter().find(|b| b.route == r.route) {
+                        _ if r.refused.is_some() => "refused",
+                        Some(b) if b.c_rate == r.c_rate && b.cv_voltage_v == r.cv_voltage_v => {
+                            if b.tied_with.is_empty() {
+                                "best"
+                            } else {
+                                "tie"
+                            }
+                        }
+                        Some(b) if b.tied_with.contains(&[r.c_rate, r.cv_voltage_v]) => "tie",
+                        _ => "",
+                    },
+                })
+                .collect();
+            let best: Vec<String> = t
+                .best
+                .iter()
+                .map(|b| {
+                    let cost = match b.cost_per_km_usd {
+                        Some(c) => format!("{} USD/km", n(c)),
+                        None => format!("{} USD per flight", n(b.cost_per_flight_usd)),
+                    };
+                    if b.tied_with.is_empty() {
+                        format!(
+                            "{} at {} C to {} V (file: {} C), {cost}",
+                            b.route,
+                            n(b.c_rate),
+                            n(b.cv_voltage_v),
+                            n(b.file_c_rate),
+                        )
+                    } else {
+                        format!(
+                            "{}: a tie of {} charges at {cost} (not ranked; file: {} C)",
+                            b.route,
+                            b.tied_with.len() + 1,
+                            n(b.file_c_rate),
+                        )
+                    }
+                })
+                .collect();
+            let mut s = format!(
+                "Lowest fleet cost, per route (the other routes at the file's charge): {}; \
+                 {} fleet simulations.\n",
+                if best.is_empty() {
+                    "none (every point refused)".to_string()
+                } else {
+                    best.join("; ")
+                },
+                t.evaluations
+            );
+            s.push('\n');
+            s.push_str(&output::table(&rows)?);
+            for r in t.rows.iter().filter(|r| r.refused.is_some()) {
+                s.push_str(&format!(
+                    "refused: {} at {} C to {} V: {}\n",
+                    r.route,
+                    n(r.c_rate),
+                    n(r.cv_voltage_v),
+                    r.refused.as_deref().unwrap_or_default()
+                ));
+            }
+            for (k, why) in &t.absent {
+                s.push_str(&format!("{k} is absent: {why}.\n"));
+            }
+            Ok(s)
+        }
+    }
 }

@@ -184,6 +184,64 @@ pub fn policies_tie(chosen: &str, tied: &[&str], usd_per_km: f64) -> String {
     )
 }
 
+/// `fleet optimize --charge-rate`: every charge point of route `route` was refused (each row
+/// says why), so it has no best rate.
+pub fn charge_all_refused(route: &str) -> String {
+    format!(
+        "route \"{route}\": every charge point searched was refused (see each row's refused): no \
+         best charge rate"
+    )
+}
+
+/// `fleet optimize --charge-rate`: route `route`'s best charge `[c_rate, cv_voltage_v]` costs
+/// `cost` (in `unit`: USD/km, or USD per flight for a fleet that flies 0 km), as do the points
+/// `tied`: a tie, not a ranking.
+pub fn charge_tie(route: &str, best: [f64; 2], tied: &[[f64; 2]], cost: f64, unit: &str) -> String {
+    let others: Vec<String> = tied
+        .iter()
+        .map(|[c, v]| format!("{} C to {} V", num(*c), num(*v)))
+        .collect();
+    format!(
+        "route \"{route}\": the charge at {} C to {} V ties with {} at {} {unit}: shown first, \
+         but not ranked (their fleets cost the same)",
+        num(best[0]),
+        num(best[1]),
+        others.join(", "),
+        num(cost)
+    )
+}
+
+/// `fleet optimize --charge-rate` / `--cv`: route `route`'s best `value` (in `unit`) is an end of
+/// the range searched `lo..hi`: the optimum may lie beyond it.
+pub fn charge_on_range_bound(route: &str, value: f64, unit: &str, (lo, hi): (f64, f64)) -> String {
+    let flag = if unit == "C" { "--charge-rate" } else { "--cv" };
+    format!(
+        "route \"{route}\": the best {} {} {unit} is an end of the range searched ({}..{} \
+         {unit}): a charge beyond it may cost less (widen {flag})",
+        if unit == "C" {
+            "charge rate"
+        } else {
+            "CV voltage"
+        },
+        num(value),
+        num(lo),
+        num(hi)
+    )
+}
+
+/// Route `route`'s charge time takes the pack's `cell_resistance_ohm = r_ohm` (a DC
+/// resistance) as its charge resistance: its CV tail is not fitted to charge records, so the
+/// charge time is uncalibrated (the scenario's words, [`ea_sweep::warnings`]).
+pub fn charge_uncalibrated(route: &str, r_ohm: f64) -> String {
+    format!(
+        "route \"{route}\": the charge time takes the pack's cell_resistance_ohm = {} ohm as its \
+         charge resistance: a DC resistance, not fitted to charges, so the CV tail and the \
+         turnaround are uncalibrated (set [pack] charge_resistance_ohm, e.g. from eaplan charge \
+         fit)",
+        num(r_ohm)
+    )
+}
+
 /// `route "a" flies` or `routes "a", "b" fly`.
 pub(crate) fn routes_fly(names: &[&str]) -> String {
     let quoted: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();

@@ -253,4 +253,6 @@ def fleet_optimize(
     confidence: float | None = None,
     draws: int | None = None,
     seed: int | None = None,
+    charge_rate: str | tuple[float, float] | tuple[float, float, float] | None = None,
+    cv: str | tuple[float, float] | tuple[float, float, float] | None = None,
 ) -> dict[str, Any]: ...

@@ -1,0 +1,240 @@
+//! `eaplan fleet optimize --charge-rate [--cv]` against the real binary (issue 20, item 4): the
+//! table, the JSON key `charge_rates`, P(no flight lost) with `--draws` (absent and explained
+//! without), and bad ranges refused with exit 2 in one line naming the flag, value, unit and
+//! range.
+
+mod common;
+use common::{eaplan, ok, scratch_dir, usage_error};
+
+use serde_json::Value;
+
+/// The air-taxi fleet, smaller (2 years, 4 + 3 tails), with an 8 h day, 5 min of ground time,
+/// a 2C charge on every route and the city's short route at `per_day = "max"`.
+fn small_taxi(name: &str) -> String {
+    let path = scratch_dir("charge-rates", name).join("taxi.toml");
+    let mut t = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/fleet-air-taxi/fleet.toml"
+    ))
+    .unwrap()
+    .replace("seed = 19\n", "seed = 19\noperating_hours_per_day = 8.0\n")
+    .replace("years = 6", "years = 2")
+    .replace("tails = 24", "tails = 4")
+    .replace("tails = 16", "tails = 3")
+    .replace(
+        "{ route = \"short\", per_day = 6 }",
+        "{ route = \"short\", per_day = \"max\" }",
+    );
+    for r in ["short", "medium", "long"] {
+        t = t.replace(
+            &format!("name = \"{r}\"\n"),
+            &format!(
+                "name = \"{r}\"\nground_min = 5.0\ncharge = {{ c_rate = 2.0, cv_voltage_v = 4.2 }}\n"
+            ),
+        );
+    }
+    std::fs::write(&path, t).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn the_charge_table_and_json_with_and_without_draws() {
+    let f = small_taxi("table");
+    let table = ok(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        &f,
+        "--charge-rate",
+        "1..3:1",
+    ]);
+    assert!(table.starts_with("Lowest fleet cost, per route"), "{table}");
+    for k in [
+        "turnaround_min",
+        "flights_per_day",
+        "pack_life_flights",
+        "packs_per_year",
+    ] {
+        assert!(table.contains(k), "{k}: {table}");
+    }
+    assert!(
+        table.contains("p_no_flight_lost is absent: P(no flight lost) needs Monte Carlo draws")
+    );
+    let o = eaplan(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        &f,
+        "--charge-rate",
+        "1C..3C:1C",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        v["inputs"]["charge_rate"],
+        serde_json::json!([1.0, 3.0, 1.0])
+    );
+    let c = &v["charge_rates"];
+    assert_eq!(c["rows"].as_array().unwrap().len(), 9);
+    assert_eq!(c["best"].as_array().unwrap().len(), 3);
+    assert_eq!(c["objective"], "cost_per_km_usd");
+    assert!(c["rows"][0].get("p_no_flight_lost").is_none());
+    assert!(
+        c["absent"]["p_no_flight_lost"]
+            .as_str()
+            .unwrap()
+            .contains("--draws")
+    );
+    // every library warning (the long route's rates tie) is in the JSON and on stderr
+    let err = String::from_utf8_lossy(&o.stderr);
+    let ws = v["warnings"].as_array().unwrap();
+    assert!(
+        ws.iter().any(|w| w.as_str().unwrap().contains("ties with")),
+        "{ws:?}"
+    );
+    for w in ws {
+        assert!(err.contains(w.as_str().unwrap()), "{w}");
+    }
+    // with draws: a probability per row, in [0, 1], and no absent note
+    let j = ok(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        &f,
+        "--charge-rate",
+        "2",
+        "--draws",
+        "4",
+        "--seed",
+        "3",
+        "--format",
+        "json",
+    ]);
+    let v: Value = serde_json::from_str(&j).unwrap();
+    let rows = v["charge_rates"]["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for r in rows {
+        let p = r["p_no_flight_lost"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&p), "{r}");
+    }
+    assert!(v["charge_rates"].get("absent").is_none());
+    assert_eq!(v["inputs"]["draws"], 4);
+}
+
+#[test]
+fn bad_charge_ranges_exit_2_in_one_line() {
+    let f = small_taxi("bad");
+    for (range, needle) in [
+        (
+            "0..3:0.25",
+            "invalid charge_rate: range start 0 C: expected a value in 0.01..20 C",
+        ),
+        ("-1..3", "invalid charge_rate: range start -1 C"),
+        ("0.5..3:0", "invalid charge_rate: range step 0 C"),
+        ("0.5..3:0.001", "has 2501 points: at most 201"),
+        ("fast", "range value fast is not a finite number in C"),
+    ] {
+        usage_error(
+            &["fleet", "optimize", "--fleet", &f, "--charge-rate", range],
+            needle,
+        );
+    }
+    usage_error(
+        &[
+            "fleet",
+            "optimize",
+            "--fleet",
+            &f,
+            "--charge-rate",
+            "1..2",
+            "--cv",
+            "4.0..4.2:0.05",
+        ],
+        "invalid cv: the fleet has no [pack]",
+    );
+    usage_error(
+        &["fleet", "optimize", "--fleet", &f, "--cv", "4.0..4.2"],
+        "--charge-rate",
+    );
+}
+
+/// The README's charge-rate table (`<!-- charge-rate-table -->`): the full air-taxi fleet of
+/// the turnaround table (8 h day, 5 min ground time, 2C on every route, the city's short route
+/// at `per_day = "max"`), `fleet optimize --charge-rate 0.5..3:0.5`, its short-route rows.
+fn charge_rate_table() -> String {
+    let mut t = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../examples/fleet-air-taxi/fleet.toml"
+    ))
+    .unwrap()
+    .replace("seed = 19\n", "seed = 19\noperating_hours_per_day = 8.0\n")
+    .replace(
+        "{ route = \"short\", per_day = 6 }",
+        "{ route = \"short\", per_day = \"max\" }",
+    );
+    for r in ["short", "medium", "long"] {
+        t = t.replace(
+            &format!("name = \"{r}\"\n"),
+            &format!(
+                "name = \"{r}\"\nground_min = 5.0\ncharge = {{ c_rate = 2.0, cv_voltage_v = 4.2 }}\n"
+            ),
+        );
+    }
+    let path = scratch_dir("charge-rates", "readme").join("taxi.toml");
+    std::fs::write(&path, t).unwrap();
+    let v: Value = serde_json::from_str(&ok(&[
+        "fleet",
+        "optimize",
+        "--fleet",
+        path.to_str().unwrap(),
+        "--charge-rate",
+        "0.5..3:0.5",
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    let mut s = String::from(
+        "| short: charge rate, C | turnaround, min | short flights per day (fleet) | pack life, flights | packs per year | flights lost | cost per km, USD | battery | energy | aircraft-hours | lost flights |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let f = |r: &Value, k: &str, d: usize| format!("{:.d$}", r[k].as_f64().unwrap());
+    for r in v["charge_rates"]["rows"].as_array().unwrap() {
+        if r["route"] != "short" {
+            continue;
+        }
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            r["c_rate"],
+            f(r, "turnaround_min", 1),
+            r["flights_per_day"],
+            f(r, "pack_life_flights", 0),
+            f(r, "packs_per_year", 1),
+            r["lost_flights"],
+            f(r, "cost_per_km_usd", 2),
+            f(r, "battery_per_km_usd", 2),
+            f(r, "energy_per_km_usd", 2),
+            f(r, "aircraft_hours_per_km_usd", 2),
+            f(r, "lost_flights_per_km_usd", 2),
+        ));
+    }
+    s
+}
+
+#[test]
+fn the_readme_charge_rate_table_is_what_the_binary_prints() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+    let (a, b) = (
+        "<!-- charge-rate-table -->\n",
+        "<!-- /charge-rate-table -->",
+    );
+    let start = readme.find(a).expect("README has the charge-rate table") + a.len();
+    let end = readme[start..].find(b).unwrap() + start;
+    let got = charge_rate_table();
+    assert_eq!(
+        &readme[start..end],
+        got,
+        "README table, then the binary's:\n{got}"
+    );
+}
