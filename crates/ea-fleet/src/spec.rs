@@ -1947,6 +1947,17 @@ impl FleetSpec {
                 if !warnings.contains(&w) {
                     warnings.push(w);
                 }
+            } else if let (Some(_), Some(p)) = (charge, &sc.pack)
+                && !p.charge_resistance_stated()
+            {
+                // a CV tail from the DC cell_resistance_ohm: uncalibrated (issue 20, item 3)
+                let w = crate::warnings::charge_uncalibrated(
+                    &r.name,
+                    p.cell_resistance_ohm().unwrap_or(f64::NAN),
+                );
+                if !warnings.contains(&w) {
+                    warnings.push(w);
+                }
             }
             let flight_s = ta::flight_seconds(leg, q0);
             let ground_s = charge.map_or(0.0, |c| c.total_s()) + 60.0 * r.ground_min;

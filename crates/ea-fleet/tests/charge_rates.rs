@@ -1,7 +1,7 @@
 //! `fleet optimize --charge-rate` in the library ([`ea_fleet::charge_rates`], issue 20 item 4):
 //! the best rate against a brute force, the turnaround's monotonicity, the nominal point
 //! against `simulate`, the day rule (a count refused, `"max"` flies fewer), the bad ranges and
-//! the CV axis on the VTC6 pack.
+//! the CV axis on the VTC6 pack; and the VTC6 charge time said uncalibrated (item 3).
 
 use ea_fleet::charge_rates::{ChargeRateOptions, ChargeRates, charge_rates};
 use ea_fleet::{FleetSpec, simulate};
@@ -296,4 +296,24 @@ fn the_cv_axis_is_bounded_by_the_cell_and_a_zero_km_fleet_is_priced_per_flight()
             at(1.0, v)
         );
     }
+}
+#[test]
+fn the_vtc6_charge_time_is_said_uncalibrated_once() {
+    let r = simulate(&vah01("{ c_rate = 1.0, cv_voltage_v = 4.2 }")).unwrap();
+    let w: Vec<_> = r
+        .warnings
+        .iter()
+        .filter(|w| w.contains("uncalibrated"))
+        .collect();
+    assert_eq!(w.len(), 1, "{:?}", r.warnings);
+    assert!(w[0].contains("cell_resistance_ohm") && w[0].contains("charge_resistance_ohm"));
+    // a stated charge resistance (as from eaplan charge fit) is calibrated: no warning
+    let mut s = vah01("{ c_rate = 1.0, cv_voltage_v = 4.2 }");
+    s.pack.as_mut().unwrap().charge_resistance_ohm = Some(0.05);
+    let r = simulate(&s).unwrap();
+    assert!(
+        r.warnings.iter().all(|w| !w.contains("uncalibrated")),
+        "{:?}",
+        r.warnings
+    );
 }
