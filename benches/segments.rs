@@ -1,8 +1,11 @@
 //! Segments-mission benchmark (run: `cargo bench --bench segments`).
 //!
-//! `vah01 life`: the whole life of the committed VTC6 scenario (`examples/evtol-vtc6/`), 1141
+//! `vah01 life`: the whole life of the committed VTC6 scenario (`examples/evtol-vtc6/`), its
 //! flights of take-off 75 s / cruise 800 s / landing 105 s at 1 s steps to the 2.5 V landing
-//! cutoff, with resistance growth. `quadrature` is the default (each flight that flies is the
+//! cutoff, with resistance growth and the VAH01 charge phase (`[mission.charge]`: 1C to 4.2 V,
+//! CV to C/30, and the fade law's charge term); `no charge phase` is the same life with
+//! `[mission.charge]` removed (every flight starts full), in the same run (issue 20: the
+//! charge phase's cost, target ≤ 2 ms a life). `quadrature` is the default (each flight that flies is the
 //! integral of the 1 s march, see `ea_model::mission::quadrature`); `1 s step march` flies every
 //! flight step by step (≈ 1.12 M march steps), the baseline, in the same process. Throughput is
 //! in flights. Figures in the README ("Performance"); the target was 10 ms per life.
@@ -43,11 +46,25 @@ fn bench_vah01(c: &mut Criterion) {
     };
     let flights = run(&quad).cycles;
     assert_eq!(flights, run(&step).cycles);
+    // the same life without its charge phase (issue 20): `[mission.charge]` removed, so every
+    // flight starts full and the fade law's charge term is not applied
+    let mut bare_spec = spec.mission.clone().unwrap();
+    if let ea_model::mission::MissionSpec::Segments(seg) = &mut bare_spec {
+        seg.charge = None;
+    }
+    let ea_model::mission::AnyMission::Segments(bare) = bare_spec.build_without_speed(&s).unwrap()
+    else {
+        panic!("a segments mission")
+    };
+    assert!(bare.charge().is_none() && quad.charge().is_some());
     let mut g = c.benchmark_group("vah01 life");
     g.throughput(Throughput::Elements(flights));
     g.sample_size(20);
     g.bench_function("quadrature, resistance growth", |b| {
         b.iter(|| black_box(run(&quad)))
+    });
+    g.bench_function("quadrature, resistance growth, no charge phase", |b| {
+        b.iter(|| black_box(run(&bare)))
     });
     g.bench_function("1 s step march, resistance growth", |b| {
         b.iter(|| black_box(run(&step)))
