@@ -8,9 +8,10 @@ use common::{eaplan, ok, scratch_dir, usage_error};
 
 use serde_json::Value;
 
-/// The air-taxi fleet, smaller (2 years, 4 + 3 tails), with an 8 h day, 5 min of ground time,
-/// a 2C charge on every route and the city's short route at `per_day = "max"`.
-fn small_taxi(name: &str) -> String {
+/// The air-taxi fleet with an 8 h day, 5 min of ground time, a 2C charge on every route and the
+/// city's short route at `per_day = "max"` (the README's turnaround fleet); `small`: 2 years
+/// and 4 + 3 tails, to keep the debug tests short. Written to a scratch file `name`; its path.
+fn taxi(name: &str, small: bool) -> String {
     let path = scratch_dir("charge-rates", name).join("taxi.toml");
     let mut t = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -18,13 +19,16 @@ fn small_taxi(name: &str) -> String {
     ))
     .unwrap()
     .replace("seed = 19\n", "seed = 19\noperating_hours_per_day = 8.0\n")
-    .replace("years = 6", "years = 2")
-    .replace("tails = 24", "tails = 4")
-    .replace("tails = 16", "tails = 3")
     .replace(
         "{ route = \"short\", per_day = 6 }",
         "{ route = \"short\", per_day = \"max\" }",
     );
+    if small {
+        t = t
+            .replace("years = 6", "years = 2")
+            .replace("tails = 24", "tails = 4")
+            .replace("tails = 16", "tails = 3");
+    }
     for r in ["short", "medium", "long"] {
         t = t.replace(
             &format!("name = \"{r}\"\n"),
@@ -39,7 +43,7 @@ fn small_taxi(name: &str) -> String {
 
 #[test]
 fn the_charge_table_and_json_with_and_without_draws() {
-    let f = small_taxi("table");
+    let f = taxi("table", true);
     let table = ok(&[
         "fleet",
         "optimize",
@@ -125,7 +129,7 @@ fn the_charge_table_and_json_with_and_without_draws() {
 
 #[test]
 fn bad_charge_ranges_exit_2_in_one_line() {
-    let f = small_taxi("bad");
+    let f = taxi("bad", true);
     for (range, needle) in [
         (
             "0..3:0.25",
@@ -164,31 +168,12 @@ fn bad_charge_ranges_exit_2_in_one_line() {
 /// the turnaround table (8 h day, 5 min ground time, 2C on every route, the city's short route
 /// at `per_day = "max"`), `fleet optimize --charge-rate 0.5..3:0.5`, its short-route rows.
 fn charge_rate_table() -> String {
-    let mut t = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../examples/fleet-air-taxi/fleet.toml"
-    ))
-    .unwrap()
-    .replace("seed = 19\n", "seed = 19\noperating_hours_per_day = 8.0\n")
-    .replace(
-        "{ route = \"short\", per_day = 6 }",
-        "{ route = \"short\", per_day = \"max\" }",
-    );
-    for r in ["short", "medium", "long"] {
-        t = t.replace(
-            &format!("name = \"{r}\"\n"),
-            &format!(
-                "name = \"{r}\"\nground_min = 5.0\ncharge = {{ c_rate = 2.0, cv_voltage_v = 4.2 }}\n"
-            ),
-        );
-    }
-    let path = scratch_dir("charge-rates", "readme").join("taxi.toml");
-    std::fs::write(&path, t).unwrap();
+    let path = taxi("readme", false);
     let v: Value = serde_json::from_str(&ok(&[
         "fleet",
         "optimize",
         "--fleet",
-        path.to_str().unwrap(),
+        &path,
         "--charge-rate",
         "0.5..3:0.5",
         "--format",
