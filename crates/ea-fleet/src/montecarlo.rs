@@ -199,7 +199,7 @@ fn draws_with_events(
 
 /// P(no flight lost) of `spec` over `draws` ([`crate::charge_rates`]), silently.
 pub(crate) fn p_no_flight_lost(spec: &FleetSpec, draws: &Draws) -> Result<f64, Error> {
-    let stats = draws_with_events(spec, draws, &ea_sweep::montecarlo::Silent, None)?;
+    let stats = draws_with_events(spec, draws, &ea_sweep::montecarlo::Silent, None, None)?;
     Ok(stats.probability("no_flight_lost").unwrap_or(0.0))
 }
 
