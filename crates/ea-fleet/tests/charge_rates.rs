@@ -6,6 +6,8 @@
 use ea_fleet::charge_rates::{ChargeRateOptions, ChargeRates, charge_rates};
 use ea_fleet::{FleetSpec, simulate};
 
+mod common;
+
 /// The air-taxi fleet, smaller (2 years, 4 + 3 tails) to keep the debug tests short, with an
 /// operating day of `hours`, 5 min of ground time and a 2C charge on every route;
 /// `short_per_day` is the city group's short-route entry (`6` or `"max"`).
@@ -215,38 +217,11 @@ fn bad_ranges_are_refused_naming_the_flag_value_unit_and_range() {
     );
 }
 
-/// The VAH01 protocol as a one-tail fleet with a charge (the voltage-aware VTC6 pack).
+/// The VAH01 protocol as a one-tail fleet of one year with a charge (the voltage-aware VTC6
+/// pack, [`common::vah01_fleet`]).
 fn vah01(charge: &str) -> FleetSpec {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../examples/evtol-vtc6/scenario.toml"
-    ))
-    .unwrap();
-    let head = &text[..text.find("\n[mission]").unwrap()];
-    let t = format!(
-        r#"{head}
-
-[fleet]
-years = 1
-dod_max = 0.9
-
-[[route]]
-name = "vah01"
-charge = {charge}
-mission = {{ kind = "segments", segment = [
-  {{ name = "takeoff", power_w = 54.0, duration_s = 75.0 }},
-  {{ name = "cruise", power_w = 16.0, duration_s = 800.0 }},
-  {{ name = "landing", power_w = 54.0, duration_s = 105.0 }},
-] }}
-
-[[group]]
-name = "solo"
-tails = 1
-battery = "vah01"
-flights = [ {{ route = "vah01", per_day = 1 }} ]
-"#
-    );
-    FleetSpec::from_toml(&t, "fleet.toml").unwrap()
+    let route = common::vah01_route(&format!("charge = {charge}"));
+    FleetSpec::from_toml(&common::vah01_fleet(1, &route), "fleet.toml").unwrap()
 }
 
 #[test]

@@ -5,44 +5,21 @@
 use ea_fleet::{FleetSpec, simulate};
 use ea_model::lifetime::{LifetimeOptions, StopReason, simulate_with};
 
-/// The VAH01 protocol of `examples/evtol-vtc6/scenario.toml` (its cell, capacity and
-/// resistance laws) with `[mission]` replaced by the fleet tables.
+mod common;
+
+/// The VAH01 fleet of [`common::vah01_fleet`] over 10 years flying `route`.
 fn vah01_fleet(route: &str) -> String {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../examples/evtol-vtc6/scenario.toml"
-    ))
-    .unwrap();
-    let head = &text[..text.find("\n[mission]").unwrap()];
-    format!(
-        r#"{head}
-
-[fleet]
-years = 10
-dod_max = 0.9
-
-{route}
-
-[[group]]
-name = "solo"
-tails = 1
-battery = "vah01"
-flights = [ {{ route = "vah01", per_day = 1 }} ]
-"#
-    )
+    common::vah01_fleet(10, route)
 }
 
-const SEGMENT_ROUTE: &str = r#"[[route]]
-name = "vah01"
-mission = { kind = "segments", segment = [
-  { name = "takeoff", power_w = 54.0, duration_s = 75.0 },
-  { name = "cruise", power_w = 16.0, duration_s = 800.0 },
-  { name = "landing", power_w = 54.0, duration_s = 105.0 },
-] }"#;
+/// The VAH01 segment route without a charge.
+fn segment_route() -> String {
+    common::vah01_route("")
+}
 
 #[test]
 fn one_tail_on_a_segment_route_equals_the_lifetime_flight_for_flight() {
-    let s = FleetSpec::from_toml(&vah01_fleet(SEGMENT_ROUTE), "f.toml").unwrap();
+    let s = FleetSpec::from_toml(&vah01_fleet(&segment_route()), "f.toml").unwrap();
     let r = simulate(&s).unwrap();
     let sc = s.scenario().validate().unwrap();
     let f = sc.fades.iter().find(|f| f.name == "vah01").unwrap();
@@ -74,7 +51,7 @@ fn one_tail_on_a_segment_route_equals_the_lifetime_flight_for_flight() {
     // without the resistance law the same pack lives longer: the fleet flies it
     let no_growth = simulate(
         &FleetSpec::from_toml(
-            &vah01_fleet(SEGMENT_ROUTE)
+            &vah01_fleet(&segment_route())
                 .lines()
                 .filter(|l| !l.starts_with("resistance = {") && !l.starts_with("resistance_alpha"))
                 .collect::<Vec<_>>()
@@ -96,7 +73,7 @@ fn one_tail_on_a_segment_route_equals_the_lifetime_flight_for_flight() {
 
 #[test]
 fn a_route_with_both_forms_or_neither_is_refused_naming_it() {
-    let both = SEGMENT_ROUTE.replace(
+    let both = segment_route().replace(
         "name = \"vah01\"\n",
         "name = \"vah01\"\nleg_km = 10.0\nspeed_kmh = 100.0\n",
     );
@@ -129,7 +106,7 @@ fn a_route_with_both_forms_or_neither_is_refused_naming_it() {
 fn g1_zero_km_fleet_reports_cost_per_flight_and_hour_not_per_km() {
     let text = format!(
         "{}\n[cost]\npack_usd_per_kwh = 1500.0\nhourly_usd = 30.0\n",
-        vah01_fleet(SEGMENT_ROUTE)
+        vah01_fleet(&segment_route())
     );
     let s = FleetSpec::from_toml(&text, "f.toml").unwrap();
     let r = simulate(&s).unwrap();

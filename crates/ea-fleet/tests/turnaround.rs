@@ -3,6 +3,8 @@
 
 use ea_fleet::{FleetSpec, simulate};
 
+mod common;
+
 fn air_taxi() -> String {
     std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -238,37 +240,10 @@ fn bad_turnaround_values_are_refused_naming_key_value_unit_and_range() {
     }
 }
 
-/// The VAH01 protocol as a one-tail fleet (`tests/segments.rs`'s), with `charge` on its route.
+/// The VAH01 protocol as a one-tail fleet over 3 years ([`common::vah01_fleet`]), with
+/// `route_extra` (e.g. its `charge`) on its route.
 fn vah01_fleet(route_extra: &str) -> String {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../examples/evtol-vtc6/scenario.toml"
-    ))
-    .unwrap();
-    let head = &text[..text.find("\n[mission]").unwrap()];
-    format!(
-        r#"{head}
-
-[fleet]
-years = 3
-dod_max = 0.9
-
-[[route]]
-name = "vah01"
-{route_extra}
-mission = {{ kind = "segments", segment = [
-  {{ name = "takeoff", power_w = 54.0, duration_s = 75.0 }},
-  {{ name = "cruise", power_w = 16.0, duration_s = 800.0 }},
-  {{ name = "landing", power_w = 54.0, duration_s = 105.0 }},
-] }}
-
-[[group]]
-name = "solo"
-tails = 1
-battery = "vah01"
-flights = [ {{ route = "vah01", per_day = 1 }} ]
-"#
-    )
+    common::vah01_fleet(3, &common::vah01_route(route_extra))
 }
 
 #[test]

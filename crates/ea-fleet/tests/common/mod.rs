@@ -1,0 +1,45 @@
+//! Fixtures shared by the fleet's integration tests.
+
+/// The VAH01 protocol of `examples/evtol-vtc6/scenario.toml` (its cell, capacity and
+/// resistance laws) as a one-tail fleet of `years` flying `route` (a `[[route]]` table named
+/// `vah01`, e.g. [`vah01_route`]) once a day: the scenario's `[mission]` replaced by the fleet
+/// tables.
+pub fn vah01_fleet(years: u32, route: &str) -> String {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/evtol-vtc6/scenario.toml"
+    ))
+    .unwrap();
+    let head = &text[..text.find("\n[mission]").unwrap()];
+    format!(
+        r#"{head}
+
+[fleet]
+years = {years}
+dod_max = 0.9
+
+{route}
+
+[[group]]
+name = "solo"
+tails = 1
+battery = "vah01"
+flights = [ {{ route = "vah01", per_day = 1 }} ]
+"#
+    )
+}
+
+/// The VAH01 mission's three power segments as the route `vah01`, with `extra` (e.g.
+/// `charge = {...}`, or nothing) on the line after its name.
+pub fn vah01_route(extra: &str) -> String {
+    format!(
+        r#"[[route]]
+name = "vah01"
+{extra}
+mission = {{ kind = "segments", segment = [
+  {{ name = "takeoff", power_w = 54.0, duration_s = 75.0 }},
+  {{ name = "cruise", power_w = 16.0, duration_s = 800.0 }},
+  {{ name = "landing", power_w = 54.0, duration_s = 105.0 }},
+] }}"#
+    )
+}
