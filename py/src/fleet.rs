@@ -100,6 +100,18 @@ pub fn fleet_simulate<'py>(
         ea_fleet::simulate_with_progress(&spec, p).map_err(failure)
     })?;
     crate::warn_all(py, &r.warnings)?;
+    let d = report_dict(py, &r)?;
+    d.set_item("warnings", r.warnings.clone())?;
+    Ok(d.into_any())
+}
+
+/// A fleet report's sections as the dict of [`fleet_simulate`] (its `warnings` left to the
+/// caller, which may add keys of its own before them): `summary`, `cost_split`, the row tables
+/// as columns, and `turnaround` when the fleet has one.
+fn report_dict<'py>(
+    py: Python<'py>,
+    r: &ea_fleet::report::FleetReport,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("summary", summary(py, &r.summary)?)?;
     d.set_item("cost_split", json_to_py(py, &r.cost_split)?)?;
@@ -111,8 +123,7 @@ pub fn fleet_simulate<'py>(
     if !r.turnaround.is_empty() {
         d.set_item("turnaround", columns(py, &r.turnaround)?)?;
     }
-    d.set_item("warnings", r.warnings.clone())?;
-    Ok(d.into_any())
+    Ok(d)
 }
 
 /// A fleet that learns (`eaplan fleet update --fleet F --checks C`): each checked tail's first
@@ -166,18 +177,7 @@ pub fn fleet_update<'py>(
         out.set_item("retirement", columns(py, &u.tails)?)?;
         return Ok(out);
     }
-    let r = &u.report;
-    let d = PyDict::new(py);
-    d.set_item("summary", summary(py, &r.summary)?)?;
-    d.set_item("cost_split", json_to_py(py, &r.cost_split)?)?;
-    d.set_item("per_year", columns(py, &r.per_year)?)?;
-    d.set_item("groups", columns(py, &r.groups)?)?;
-    d.set_item("routes", columns(py, &r.routes)?)?;
-    d.set_item("packs", columns(py, &r.packs)?)?;
-    d.set_item("tails", columns(py, &r.tails)?)?;
-    if !r.turnaround.is_empty() {
-        d.set_item("turnaround", columns(py, &r.turnaround)?)?;
-    }
+    let d = report_dict(py, &u.report)?;
     d.set_item("retirement", columns(py, &u.tails)?)?;
     d.set_item("update", json_to_py(py, &meta)?)?;
     d.set_item("warnings", warnings)?;
