@@ -77,6 +77,10 @@ pub enum TableArg {
     /// and the day they fill (`ea_fleet::turnaround`; empty when the file states no charge,
     /// `ground_min` or operating day).
     Turnaround,
+    /// One row per `[[base]]`: chargers, power limit, charger-hours had and asked for a day,
+    /// and the flights the charger budget drops (`ea_fleet::chargers`; empty without
+    /// `[[base]]`).
+    Bases,
 }
 
 /// Arguments of `eaplan fleet simulate`.
@@ -535,15 +539,26 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
             format!("{how}{})", ordered.join(", "))
         }
     );
-    out.push_str(&if s.flights_lost == 0 {
+    // the flights a base's charger budget drops (ea_fleet::chargers) are lost too
+    let queue: u64 = r.bases.iter().map(|b| b.flights_lost).sum();
+    let stock_outs = s.flights_lost - queue.min(s.flights_lost);
+    let share = |n: u64| 100.0 * n as f64 / (s.flights + s.flights_lost) as f64;
+    out.push_str(&if stock_outs == 0 {
         "No flight is lost to a stock-out.\n".to_string()
     } else {
         format!(
             "{} flights ({:.2} %) are lost to stock-outs: tails grounded waiting for a pack.\n",
-            count(s.flights_lost),
-            100.0 * s.flights_lost as f64 / (s.flights + s.flights_lost) as f64
+            count(stock_outs),
+            share(stock_outs)
         )
     });
+    if queue > 0 {
+        out.push_str(&format!(
+            "{} flights ({:.2} %) are lost to the chargers of their base (--table bases).\n",
+            count(queue),
+            share(queue)
+        ));
+    }
     // The split per km, or per flight for a fleet that flies 0 km (its cost per km is
     // undefined: the library's warning says so).
     let c = &r.cost_split;
@@ -615,7 +630,7 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
 /// table (a pack still in service has no retirement day, a fleet whose packs do not retire no
 /// mean pack life, a year without a pack in service no SOH, a group or route that flies no km
 /// no cost per km). Every other `null` would be a NaN and is refused.
-const NONE_ALLOWED: [&str; 18] = [
+const NONE_ALLOWED: [&str; 19] = [
     "retired_day",
     // fleet update: a tail without checks, a first pack in service at the end
     "last_check_flights",
@@ -629,6 +644,8 @@ const NONE_ALLOWED: [&str; 18] = [
     "cv_min",
     "charge_min",
     "operating_hours_per_day",
+    // a base without a charger power limit
+    "charger_power_kw",
     "mean_pack_flights",
     "mean_pack_days",
     "mean_soh_end",
@@ -682,6 +699,9 @@ fn simulate_map(spec: &FleetSpec, r: &FleetReport) -> Result<Map<String, Value>,
             nullable_value(&r.turnaround, "turnaround")?,
         );
     }
+    if !r.bases.is_empty() {
+        m.insert("bases".into(), nullable_value(&r.bases, "bases")?);
+    }
     Ok(m)
 }
 
@@ -717,6 +737,7 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
             TableArg::Groups => cells(&r.groups, "groups"),
             TableArg::Routes => cells(&r.routes, "routes"),
             TableArg::Turnaround => cells(&r.turnaround, "turnaround"),
+            TableArg::Bases => cells(&r.bases, "bases"),
         }
     };
     let out = match a.format {

@@ -107,6 +107,7 @@
 //! [`optimize`](mod@optimize) for the speed and battery search.
 
 pub mod charge_rates;
+pub mod chargers;
 pub mod compare;
 pub mod montecarlo;
 pub mod optimize;

@@ -12,7 +12,8 @@ pub struct Summary {
     pub days: u32,
     /// Flights flown.
     pub flights: u64,
-    /// Scheduled flights not flown because the tail had no pack (stock-out).
+    /// Scheduled flights not flown: the tail had no pack (stock-out), or its base's chargers
+    /// dropped them ([`crate::chargers`]).
     pub flights_lost: u64,
     /// Distance flown, km.
     pub distance_km: f64,
@@ -84,7 +85,7 @@ pub struct YearRow {
     pub year: u32,
     /// Flights flown.
     pub flights: u64,
-    /// Flights lost to stock-outs.
+    /// Flights lost to stock-outs and to a base's chargers ([`crate::chargers`]).
     pub flights_lost: u64,
     /// Distance, km.
     pub distance_km: f64,
@@ -136,7 +137,7 @@ pub struct GroupRow {
     pub tails: u32,
     /// Flights flown.
     pub flights: u64,
-    /// Flights lost to stock-outs.
+    /// Flights lost to stock-outs and to a base's chargers ([`crate::chargers`]).
     pub flights_lost: u64,
     /// Distance, km.
     pub distance_km: f64,
@@ -218,7 +219,7 @@ pub struct TailRow {
     pub group: String,
     /// Flights flown.
     pub flights: u64,
-    /// Flights lost to stock-outs.
+    /// Flights lost to stock-outs and to a base's chargers ([`crate::chargers`]).
     pub flights_lost: u64,
     /// Packs installed after the first.
     pub replacements: u64,
@@ -298,6 +299,11 @@ pub struct FleetReport {
     /// file states no charge, `ground_min` or operating day.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub turnaround: Vec<crate::turnaround::TurnaroundRow>,
+    /// One row per `[[base]]`: its chargers, the charger-hours its groups ask for and the
+    /// flights its daily charger budget drops ([`crate::chargers`]); empty (and left out of
+    /// JSON) without `[[base]]`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub bases: Vec<crate::chargers::BaseRow>,
     /// Where the fleet flew a battery outside the validity envelope of its `[[fade]]` block
     /// ([`crate::sim`]: pack lives beyond the data's flights, route legs outside its C-rate or
     /// DOD range), one sentence per block and quantity; empty inside every envelope.

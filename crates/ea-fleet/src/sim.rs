@@ -1041,6 +1041,13 @@ impl<S: Store> Engine for GroupSim<'_, S> {
                 m.lost += l;
                 m.grounded = Some((day_end + 1, 0));
             }
+            if g.queue_lost > 0 {
+                // the slots its base's chargers dropped (crate::chargers), every flying day
+                let from = (day_end.saturating_sub(364).max(g.start_day), 0);
+                let l = lost_between(g.days_per_week, g.queue_lost, from, day_end + 1);
+                m.acc.lost += l;
+                m.lost += l;
+            }
             let mut t = std::mem::take(&mut m.acc);
             t.orders_usd = t.orders as f64 * g.price_usd;
             y.add(&t);
@@ -1867,6 +1874,7 @@ fn report(
         orders_per_quarter: orders_q,
         deliveries_per_quarter: deliveries_q,
         turnaround: plan.turnaround.clone(),
+        bases: plan.bases.clone(),
         warnings,
     };
     let below = clamp_soh(&mut r);

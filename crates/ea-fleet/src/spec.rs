@@ -296,6 +296,9 @@ pub struct GroupSpec {
     /// operating_hours_per_day`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub operating_hours_per_day: Option<f64>,
+    /// The `[[base]]` its tails charge at ([`crate::chargers`]; absent: chargers enough).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<String>,
 }
 
 fn first_year() -> u32 {
@@ -465,6 +468,10 @@ pub struct FleetSpec {
     /// The spares pool (absent: a new pack is there the moment it is needed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spares: Option<SparesSpec>,
+    /// The bases groups charge at, with their chargers ([`crate::chargers`]; absent: chargers
+    /// enough everywhere).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub base: Vec<crate::chargers::BaseSpec>,
     /// Money.
     #[serde(default)]
     pub cost: CostSpec,
@@ -512,6 +519,13 @@ pub(crate) struct GroupPlan {
     /// How each local tail's first pack draws its factor ([`crate::update`]); empty (the
     /// plain rule, `alpha_spread`) unless `fleet update` learned it from checks.
     pub first_pack: Vec<crate::update::FirstPack>,
+    /// Per leg, the time one charge holds a charger, s (CC + CV; 0 without a charge).
+    pub charger_s: Vec<f64>,
+    /// Flights each tail loses a flying day to its base's charger budget
+    /// ([`crate::chargers`]; its dropped slots are gone from `slots`).
+    pub queue_lost: u32,
+    /// Flying days of one tail in the horizon (from `start_day`).
+    pub flying_days: u64,
 }
 
 /// A pack type: a battery name with its capacity.
@@ -553,6 +567,8 @@ pub(crate) struct Plan {
     pub warnings: Vec<String>,
     /// The turnaround of every group's routes (empty when the file states none).
     pub turnaround: Vec<crate::turnaround::TurnaroundRow>,
+    /// One row per `[[base]]` ([`crate::chargers`]; empty without).
+    pub bases: Vec<crate::chargers::BaseRow>,
 }
 
 impl Plan {
@@ -954,6 +970,7 @@ impl FleetSpec {
         }
         self.check_cost()?;
         self.check_products()?;
+        self.check_bases()?;
         let spares = self
             .check_spares(frame.days)?
             .map(|(n, lead)| (ov.and_then(|o| o.spares_initial).unwrap_or(n), lead));
@@ -962,6 +979,17 @@ impl FleetSpec {
         let mut warnings = Vec::new();
         for gi in 0..self.group.len() {
             groups.push(self.group_plan(gi, ov, &frame, &mut tally, &mut warnings)?);
+        }
+        let bases = self.resolve_bases(&mut groups);
+        for b in bases.iter().filter(|b| b.flights_lost_per_day > 0) {
+            warnings.push(crate::warnings::chargers_short(
+                &b.base,
+                b.chargers,
+                b.charger_h_per_day,
+                b.charge_h_demanded_per_day,
+                b.flights_lost_per_day,
+                b.flights_lost,
+            ));
         }
         if tally.scheduled == 0 {
             return Err(key_err(
@@ -993,7 +1021,125 @@ impl FleetSpec {
             pack_steps_per_hour: self.pack.as_ref().map(|p| p.steps_per_hour),
             warnings,
             turnaround: tally.turnaround,
+            bases,
         })
+    }
+
+    /// Step 4b: every `[[base]]` has a new name, at least one charger and a positive power.
+    fn check_bases(&self) -> Result<(), KeyError> {
+        use crate::chargers::MAX_CHARGERS;
+        for (i, b) in self.base.iter().enumerate() {
+            let bp = |k: &'static str| vec![K("base"), I(i), K(k)];
+            check_name(bp("name"), &b.name)?;
+            if self.base[..i].iter().any(|o| o.name == b.name) {
+                return Err(key_err(
+                    bp("name"),
+                    format!("duplicate base name \"{}\"", ea_io::clip(&b.name)),
+                ));
+            }
+            if b.chargers == 0 || b.chargers > MAX_CHARGERS {
+                return Err(key_err(
+                    bp("chargers"),
+                    format!(
+                        "= {}: expected a whole number of chargers in 1..={MAX_CHARGERS}",
+                        b.chargers
+                    ),
+                ));
+            }
+            if let Some(p) = b.charger_power_kw {
+                check_pos(bp("charger_power_kw"), p, "kW")?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The `[[base]]` index of group `gi`'s `base`, `None` without one.
+    fn group_base(&self, gi: usize) -> Result<Option<usize>, KeyError> {
+        let Some(name) = &self.group[gi].base else {
+            return Ok(None);
+        };
+        match self.base.iter().position(|b| &b.name == name) {
+            Some(bi) => Ok(Some(bi)),
+            None => {
+                let known: Vec<&str> = self.base.iter().map(|b| b.name.as_str()).collect();
+                Err(key_err(
+                    vec![K("group"), I(gi), K("base")],
+                    format!(
+                        "= \"{}\": unknown base; expected {}",
+                        ea_io::clip(name),
+                        if known.is_empty() {
+                            "a [[base]] name (the file has none)".to_string()
+                        } else {
+                            format!("one of {}", known.join(", "))
+                        }
+                    ),
+                ))
+            }
+        }
+    }
+
+    /// Step 6: each base's daily charger budget ([`crate::chargers`]) drops its groups' late
+    /// slots; one row per base.
+    fn resolve_bases(&self, groups: &mut [GroupPlan]) -> Vec<crate::chargers::BaseRow> {
+        use crate::chargers::{BaseRow, Demand, dropped_slots};
+        let mut rows = Vec::with_capacity(self.base.len());
+        for (bi, b) in self.base.iter().enumerate() {
+            let at: Vec<usize> = (0..groups.len())
+                .filter(|&gi| self.group[gi].base.as_deref() == Some(b.name.as_str()))
+                .collect();
+            let hours = at
+                .iter()
+                .map(|&gi| {
+                    self.group[gi]
+                        .operating_hours_per_day
+                        .or(self.fleet.operating_hours_per_day)
+                        .unwrap_or(crate::turnaround::MAX_OPERATING_HOURS)
+                })
+                .fold(0.0, f64::max);
+            let demands: Vec<Demand> = at
+                .iter()
+                .map(|&gi| Demand {
+                    tails: groups[gi].tails,
+                    charger_s: groups[gi]
+                        .slots
+                        .iter()
+                        .map(|&li| groups[gi].charger_s[li])
+                        .collect(),
+                })
+                .collect();
+            let capacity_s = f64::from(b.chargers) * hours * 3600.0;
+            let dropped = dropped_slots(&demands, capacity_s);
+            let mut row = BaseRow {
+                base: b.name.clone(),
+                chargers: b.chargers,
+                charger_power_kw: b.charger_power_kw,
+                tails: 0,
+                charger_h_per_day: capacity_s / 3600.0,
+                charge_h_demanded_per_day: demands
+                    .iter()
+                    .map(|d| f64::from(d.tails) * d.charger_s.iter().sum::<f64>())
+                    .sum::<f64>()
+                    / 3600.0,
+                flights_per_day: 0,
+                flights_lost_per_day: 0,
+                flights_lost: 0,
+            };
+            for (&gi, drop) in at.iter().zip(&dropped) {
+                let g = &mut groups[gi];
+                let tails = u64::from(g.tails);
+                row.tails += tails;
+                row.flights_per_day += tails * g.slots.len() as u64;
+                row.flights_lost_per_day += tails * drop.len() as u64;
+                row.flights_lost += tails * drop.len() as u64 * g.flying_days;
+                for &s in drop.iter().rev() {
+                    g.slots.remove(s);
+                }
+                g.queue_lost = drop.len() as u32;
+            }
+            debug_assert_eq!(rows.len(), bi);
+            rows.push(row);
+        }
+        rows
     }
 
     /// Step 2b: every route's `ground_min` and `charge` ([`crate::turnaround`]).
@@ -1488,6 +1634,7 @@ impl FleetSpec {
         if g.tails == 0 {
             return Err(key_err(gp("tails"), "= 0: expected at least 1 tail"));
         }
+        self.group_base(gi)?;
         tally.tails += u64::from(g.tails);
         if tally.tails > MAX_TAILS {
             return Err(key_err(
@@ -1542,6 +1689,7 @@ impl FleetSpec {
         let start_day = 365 * (g.in_service_from_year - 1) + 1;
         let flying_to = |d: u32| u64::from(d / 7 * g.days_per_week + (d % 7).min(g.days_per_week));
         let flying_days = flying_to(days) - flying_to(start_day - 1);
+        let charger_s = legs.charger_s.clone();
         tally.scheduled += u64::from(g.tails) * flying_days * legs.slots.len() as u64;
         if tally.scheduled > MAX_SCHEDULED_FLIGHTS {
             return Err(key_err(
@@ -1604,6 +1752,9 @@ impl FleetSpec {
             start_day,
             soh_limit,
             first_pack: Vec::new(),
+            charger_s,
+            queue_lost: 0,
+            flying_days,
         })
     }
 
@@ -1824,6 +1975,7 @@ impl FleetSpec {
             slots: Vec::new(),
             segment_routes: false,
             rows: Vec::new(),
+            charger_s: Vec::new(),
         };
         // (entry, leg, per_day)
         let mut entries: Vec<(usize, usize, PerDay)> = Vec::with_capacity(g.flights.len());
@@ -1931,8 +2083,13 @@ impl FleetSpec {
                 .iter()
                 .any(|r| r.charge_spec().is_some() || r.ground_min > 0.0);
         if !on {
+            out.charger_s = vec![0.0; out.legs.len()];
             return Ok(counts.into_iter().map(|n| n as u32).collect());
         }
+        let power_kw = self
+            .group_base(gi)?
+            .and_then(|bi| self.base[bi].charger_power_kw);
+        let energy_kwh = sc.battery.capacity_ah() * sc.battery.voltage_v() / 1000.0;
         let q0 = sc.battery.capacity_c();
         let mut legs = Vec::with_capacity(out.legs.len());
         for (leg, &ri) in out.legs.iter().zip(&out.routes) {
@@ -1942,6 +2099,10 @@ impl FleetSpec {
                     let c = c
                         .validate()
                         .map_err(|e| charge_error(ri, r.charge.is_some(), e))?;
+                    let c = ea_model::charge::Charge {
+                        c_rate: crate::chargers::capped_c_rate(c.c_rate, power_kw, energy_kwh),
+                        ..c
+                    };
                     Some(ta::charge_seconds(sc, leg, &c))
                 }
                 None => None,
@@ -1965,6 +2126,8 @@ impl FleetSpec {
             }
             let flight_s = ta::flight_seconds(leg, q0);
             let ground_s = charge.map_or(0.0, |c| c.total_s()) + 60.0 * r.ground_min;
+            out.charger_s
+                .push(charge.map_or(0.0, |c| c.total_s() - c.rest_s));
             legs.push((flight_s, charge, ground_s));
         }
         let cycle = |li: usize| legs[li].0 + legs[li].2;
@@ -2259,6 +2422,8 @@ struct GroupLegs {
     segment_routes: bool,
     /// Its turnaround rows, one per leg (empty when the file states no turnaround).
     rows: Vec<crate::turnaround::TurnaroundRow>,
+    /// Per leg, the time one charge holds a charger, s ([`GroupPlan::charger_s`]).
+    charger_s: Vec<f64>,
 }
 
 /// The message of a TOML or type error at byte `at`: one line, prefixed with the key path the

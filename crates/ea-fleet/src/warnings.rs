@@ -54,6 +54,29 @@ pub fn charge_cc_only(route: &str) -> String {
     )
 }
 
+/// Base `base`'s `chargers` chargers give `capacity_h` charger-hours a day and its groups'
+/// flights ask for `demand_h`: its daily charger budget ([`crate::chargers`]) drops `lost`
+/// flights a flying day (`total` in the horizon), the latest slots first.
+pub fn chargers_short(
+    base: &str,
+    chargers: u32,
+    capacity_h: f64,
+    demand_h: f64,
+    lost: u64,
+    total: u64,
+) -> String {
+    format!(
+        "base \"{base}\": {chargers} charger{} give {} charger-hours a day and its flights ask \
+         for {}: {lost} flight{} a flying day (the latest of the day first), {total} in the \
+         horizon, are lost to the charger budget (counted in flights_lost); more chargers or \
+         fewer flights would fly them",
+        if chargers == 1 { "" } else { "s" },
+        num((capacity_h * 100.0).round() / 100.0),
+        num((demand_h * 100.0).round() / 100.0),
+        if lost == 1 { "" } else { "s" },
+    )
+}
+
 /// Group `group` flies `per_day = "max"` on route `route`: `n` flights a day, of `cycle_min`
 /// min each (flight and `ground_min` min of ground time) in its `hours`-hour day; `capped`:
 /// the most flights per day a tail may fly stopped it first.
