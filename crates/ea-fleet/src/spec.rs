@@ -817,6 +817,21 @@ fn check_name(path: Vec<Seg>, name: &str) -> Result<(), KeyError> {
     Ok(())
 }
 
+/// A name ([`check_name`]) not among the names `before` it of its kind (`what`: "route",
+/// "group", …).
+fn check_new_name<'a>(
+    path: Vec<Seg>,
+    name: &str,
+    mut before: impl Iterator<Item = &'a str>,
+    what: &str,
+) -> Result<(), KeyError> {
+    check_name(path.clone(), name)?;
+    if before.any(|o| o == name) {
+        return Err(key_err(path, format!("duplicate {what} name \"{name}\"")));
+    }
+    Ok(())
+}
+
 /// The price of a pack of `battery` at `usd_per_kwh` of nominal energy, USD.
 fn price_per_kwh(usd_per_kwh: f64, battery: &Battery) -> f64 {
     usd_per_kwh * battery.capacity_ah() * battery.voltage_v() / 1000.0
@@ -1030,13 +1045,8 @@ impl FleetSpec {
         use crate::chargers::MAX_CHARGERS;
         for (i, b) in self.base.iter().enumerate() {
             let bp = |k: &'static str| vec![K("base"), I(i), K(k)];
-            check_name(bp("name"), &b.name)?;
-            if self.base[..i].iter().any(|o| o.name == b.name) {
-                return Err(key_err(
-                    bp("name"),
-                    format!("duplicate base name \"{}\"", ea_io::clip(&b.name)),
-                ));
-            }
+            let before = self.base[..i].iter().map(|o| o.name.as_str());
+            check_new_name(bp("name"), &b.name, before, "base")?;
             if b.chargers == 0 || b.chargers > MAX_CHARGERS {
                 return Err(key_err(
                     bp("chargers"),
@@ -1308,13 +1318,8 @@ impl FleetSpec {
         }
         for (i, r) in self.route.iter().enumerate() {
             let rp = |k: &'static str| vec![K("route"), I(i), K(k)];
-            check_name(rp("name"), &r.name)?;
-            if self.route[..i].iter().any(|o| o.name == r.name) {
-                return Err(key_err(
-                    rp("name"),
-                    format!("duplicate route name \"{}\"", r.name),
-                ));
-            }
+            let before = self.route[..i].iter().map(|o| o.name.as_str());
+            check_new_name(rp("name"), &r.name, before, "route")?;
             let forms = "give either leg_km + speed_kmh (a fixed leg) or mission = { kind = \"segments\", segment = [...] }";
             match (r.leg_km, &r.mission) {
                 (Some(_), Some(_)) => {
@@ -1459,13 +1464,8 @@ impl FleetSpec {
         }
         for (i, t) in self.battery_type.iter().enumerate() {
             let tp = |k: &'static str| vec![K("battery_type"), I(i), K(k)];
-            check_name(tp("name"), &t.name)?;
-            if self.battery_type[..i].iter().any(|o| o.name == t.name) {
-                return Err(key_err(
-                    tp("name"),
-                    format!("duplicate battery type name \"{}\"", t.name),
-                ));
-            }
+            let before = self.battery_type[..i].iter().map(|o| o.name.as_str());
+            check_new_name(tp("name"), &t.name, before, "battery type")?;
             if self.fade.iter().any(|f| f.name == t.name) {
                 return Err(key_err(
                     tp("name"),
@@ -1624,13 +1624,8 @@ impl FleetSpec {
     ) -> Result<GroupPlan, KeyError> {
         let g = &self.group[gi];
         let gp = |k: &'static str| vec![K("group"), I(gi), K(k)];
-        check_name(gp("name"), &g.name)?;
-        if self.group[..gi].iter().any(|o| o.name == g.name) {
-            return Err(key_err(
-                gp("name"),
-                format!("duplicate group name \"{}\"", g.name),
-            ));
-        }
+        let before = self.group[..gi].iter().map(|o| o.name.as_str());
+        check_new_name(gp("name"), &g.name, before, "group")?;
         if g.tails == 0 {
             return Err(key_err(gp("tails"), "= 0: expected at least 1 tail"));
         }
