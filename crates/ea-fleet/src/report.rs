@@ -118,7 +118,7 @@ pub struct YearRow {
     pub discounted_cost_usd: f64,
     /// Packs installed after the first, this year (the name for `replacements`).
     pub installs: u64,
-    /// Flights lost to stock-outs (the name for `flights_lost`).
+    /// Flights lost to stock-outs and to a base's chargers (the name for `flights_lost`).
     pub lost_flights: u64,
 }
 

@@ -1030,6 +1030,12 @@ impl<S: Store> Engine for GroupSim<'_, S> {
         sohs: &mut Vec<f64>,
     ) {
         let g = self.g;
+        let queue = if g.queue_lost > 0 {
+            let from = (day_end.saturating_sub(364).max(g.start_day), 0);
+            lost_between(g.days_per_week, g.queue_lost, from, day_end + 1)
+        } else {
+            0
+        };
         for (i, m) in self.metas.iter_mut().enumerate() {
             if m.active {
                 self.store.pack(i).book(g, m);
@@ -1041,13 +1047,9 @@ impl<S: Store> Engine for GroupSim<'_, S> {
                 m.lost += l;
                 m.grounded = Some((day_end + 1, 0));
             }
-            if g.queue_lost > 0 {
-                // the slots its base's chargers dropped (crate::chargers), every flying day
-                let from = (day_end.saturating_sub(364).max(g.start_day), 0);
-                let l = lost_between(g.days_per_week, g.queue_lost, from, day_end + 1);
-                m.acc.lost += l;
-                m.lost += l;
-            }
+            // the slots its base's chargers dropped (crate::chargers), every flying day
+            m.acc.lost += queue;
+            m.lost += queue;
             let mut t = std::mem::take(&mut m.acc);
             t.orders_usd = t.orders as f64 * g.price_usd;
             y.add(&t);

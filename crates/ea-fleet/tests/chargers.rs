@@ -62,6 +62,11 @@ fn more_chargers_never_lose_more_flights() {
         // the queue's losses are flights lost: flown + lost is the schedule, whatever n
         let s = (r.summary.flights, r.summary.flights_lost);
         assert!(s.1 >= b.flights_lost, "{n}: {s:?} {}", b.flights_lost);
+        // and costed as lost flights (900 USD each in the example's [cost])
+        assert_eq!(r.summary.lost_usd, s.1 as f64 * 900.0, "{n} chargers");
+        let per_group: u64 = r.groups.iter().map(|g| g.flights_lost).sum();
+        let per_tail: u64 = r.tails.iter().map(|t| t.flights_lost).sum();
+        assert_eq!((per_group, per_tail), (s.1, s.1), "{n} chargers");
         let total = s.0 + s.1;
         assert_eq!(*scheduled.get_or_insert(total), total, "{n} chargers");
         if let Some((lost_day, lost)) = last {
