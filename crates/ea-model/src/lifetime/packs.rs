@@ -27,6 +27,51 @@
 //! guard `max(SOH_eol Q0, q_j/DOD_max,j)` with a margin, and only a slot in which some lane is
 //! near its stop checks lane by lane.
 //!
+//! # Fewer steps: jumps over clear stretches ([`DaySchedule::with_jumps`])
+//!
+//! Between stops a pack's flights differ only in their unit decrement. Every law of this crate
+//! scales its unit by the stress, `scaled(u, s) = u·s`, and the stress of a fixed leg is
+//! `k_j q_j / Q`, so a flight does `Q ← Q − a_j u_n / Q` with `a_j = Q0 f k_j q_j`: not
+//! additive in `Q`, but in `Q²`, up to a second-order term,
+//!
+//! ```text
+//! Q_{n+1}² = Q_n² − 2 a_j u_n + (a_j u_n / Q_n)²
+//! ```
+//!
+//! so `F` flights from flight `n` take `Q²` down by `2 Q0 f Σ w u` with `w = k q` the flight's
+//! weight. The table's prefix sums of `u` and of `u²` give that sum in O(1), with the weights
+//! of a day's slots replaced by their mean `w̄` (exact for one leg; for mixed legs the error
+//! telescopes to `Σ_s |w_s − w̄| · |u_first − u_last|` over a jump) and the second-order term by
+//! `(Q0 f)² mean(w²) Σ u² / (Q_a Q_b)` (between its values at the jump's two ends). The pack
+//! factor (`Factored`) is a constant factor on `u`, so it stays additive. Calendar fade, a
+//! loss `c·sq[t]` of `Q0` at the end of each day, is additive in `Q`, not `Q²`: a jump takes the
+//! part of it that the exact interleaving puts before the flights, `Σ_i y_i (F − F_i)/F`
+//! (`F_i` the flights through day `i`; O(1) from prefix sums of `sq` and of `t·sq`, and the
+//! week's pattern of days off), before the flights and the rest after. This is right to
+//! first order in the commutator of the two fades (moving a calendar loss `y` before a flight
+//! of loss `x` lowers `Q` by `x y / Q`); the step control holds the neglected terms, of
+//! order `y (X/Q)²` with `X` the jump's flight fade, below [`JUMP_TOL`]` · Q0` per jump.
+//!
+//! No stop is skipped, by a bound and not by the estimate: moving any calendar loss earlier
+//! only lowers `Q` (above), so the capacity after the jump is at least
+//! `√((Q − Y)² − 2 Q0 f max(w) Σ u)` (all calendar fade first, the heaviest weight, no
+//! second-order term). A jump is taken only if that bound stays at or above the day's guard (at
+//! which no flight of any slot stops, as in the vector loop); `Q` falls monotonically, so no
+//! flight inside meets a stop. Jumps end at whole weeks where the week has days off, at the
+//! next install (`fly_days_from`'s starts) and at `d1`; their length halves from the last
+//! (at most [`MAX_JUMP_DAYS`]) until all live lanes of the chunk pass. The days in which a
+//! lane may stop are flown flight by flight, so its stop is found by the exact rule from a
+//! capacity off by the jumps' error.
+//!
+//! The error, tested (`jumps_keep_every_life_within_one_flight`, and a property test over
+//! random laws, legs, DOD limits, schedules, calendar fade and passes against the exact lanes):
+//! every lane meets the same stops for the same reasons, every pack's life within ±1 flight
+//! (a stop may move across the horizon's last day); at the horizon the capacities differ by
+//! less than 0.05 of a pack's mean fade per flight on the fixed cases (≈ 0.002 without calendar
+//! fade, ≈ 0.01 with `c = 10⁻³` per √day) and less than 0.5 on the random ones. Prefix sums
+//! differ from running sums in the last bits, so a jumping schedule is not bit-identical to
+//! [`Life::step`](super::Life::step); without jumps (the default) every lane is.
+//!
 //! Four packs whose fade runs 0 %, 5 %, 10 % and 15 % faster than the nominal √n law, on four
 //! 50 km legs a day with calendar fade, each flown to its end of life:
 //!
@@ -85,6 +130,8 @@ pub struct UnitTable<C> {
     units: Vec<f64>,
     /// `sums[k] = Σ_{n<k} units[n]`.
     sums: Vec<f64>,
+    /// `sums2[k] = Σ_{n<k} units[n]²` (the second-order term of a jump).
+    sums2: Vec<f64>,
 }
 
 impl<C: FadeCursor> UnitTable<C> {
@@ -94,6 +141,7 @@ impl<C: FadeCursor> UnitTable<C> {
             cursor,
             units: Vec::new(),
             sums: vec![0.0],
+            sums2: vec![0.0],
         }
     }
 
@@ -107,6 +155,7 @@ impl<C: FadeCursor> UnitTable<C> {
                 let u = self.cursor.unit();
                 self.units.push(u);
                 self.sums.push(self.sums[self.sums.len() - 1] + u);
+                self.sums2.push(self.sums2[self.sums2.len() - 1] + u * u);
             }
         }
     }
@@ -121,6 +170,13 @@ impl<C: FadeCursor> UnitTable<C> {
         self.units.is_empty()
     }
 }
+
+/// The longest jump, days.
+pub const MAX_JUMP_DAYS: u32 = 256;
+
+/// Step control of a jump: the spread `Y·X/Q` between flying its calendar fade before and after
+/// its flights stays below this fraction of `Q0` (see the module docs' "Fewer steps").
+pub const JUMP_TOL: f64 = 1e-8;
 
 /// One leg as the lanes fly it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -156,6 +212,10 @@ pub struct DaySchedule {
     calendar: f64,
     /// `√d − √(d−1)` at index `d`; 0 at index 0 (a lane without a pack).
     sq: Vec<f64>,
+    /// `Σ_{t≤k} sq[t]` and `Σ_{t≤k} t·sq[t]` at index `k` (the calendar fade of a jump and
+    /// where in it the fade falls).
+    sq_sum: Vec<f64>,
+    sq_moment: Vec<f64>,
     q0: f64,
     eol_q: f64,
     /// `max_j guard_j` over the legs of a day: a pack at or above it flies any slot.
@@ -165,6 +225,13 @@ pub struct DaySchedule {
     day_stress: f64,
     /// Slots of each leg in a flying day.
     per_day: Vec<u32>,
+    /// Whether clear stretches of days are jumped ([`DaySchedule::with_jumps`]).
+    jumps: bool,
+    /// Mean, largest and mean square over the slots of a day of the weight `w = k q` of a
+    /// flight (its Q² decrement per unit of `2 Q0 f u`).
+    w_mean: f64,
+    w_max: f64,
+    w2_mean: f64,
 }
 
 impl DaySchedule {
@@ -199,18 +266,49 @@ impl DaySchedule {
         let per_day = (0..legs.len())
             .map(|j| slots.iter().filter(|&&s| s == j).count() as u32)
             .collect();
+        let w: Vec<f64> = slots
+            .iter()
+            .map(|&j| lane_legs[j].stress_per_dod * lane_legs[j].charge_c)
+            .collect();
+        let per = 1.0 / w.len().max(1) as f64;
+        let (mut sq_sum, mut sq_moment) = (vec![0.0; sq.len()], vec![0.0; sq.len()]);
+        for t in 1..sq.len() {
+            sq_sum[t] = sq_sum[t - 1] + sq[t];
+            sq_moment[t] = sq_moment[t - 1] + t as f64 * sq[t];
+        }
         Self {
             legs: lane_legs,
             slots: slots.to_vec(),
             days_per_week,
             calendar,
             sq,
+            sq_sum,
+            sq_moment,
             q0: battery.capacity_c(),
             eol_q: battery.eol_soh() * battery.capacity_c(),
             day_guard_c,
             day_stress,
             per_day,
+            jumps: false,
+            w_mean: w.iter().sum::<f64>() * per,
+            w_max: w.iter().copied().fold(0.0, f64::max),
+            w2_mean: w.iter().map(|w| w * w).sum::<f64>() * per,
         }
+    }
+
+    /// This schedule with clear stretches of days jumped (`true`, see the module docs' "Fewer
+    /// steps") or every flight flown (`false`, the default: bit-identical to [`Life::step`]).
+    ///
+    /// [`Life::step`]: super::Life::step
+    #[must_use]
+    pub fn with_jumps(mut self, jumps: bool) -> Self {
+        self.jumps = jumps;
+        self
+    }
+
+    /// Whether clear stretches of days are jumped.
+    pub fn jumps(&self) -> bool {
+        self.jumps
     }
 
     /// Whether day `d` (from 1) is a flying day.
@@ -277,6 +375,8 @@ pub struct PackChunk {
     /// Flights per leg since the last [`PackChunk::take_flights`].
     flights: Vec<[u32; W]>,
     q0: f64,
+    /// Days the next jump tries first.
+    jump_hint: u32,
 }
 
 impl PackChunk {
@@ -299,6 +399,7 @@ impl PackChunk {
             live: [0; W],
             flights: vec![[0; W]; legs],
             q0,
+            jump_hint: MAX_JUMP_DAYS,
         }
     }
 
@@ -372,6 +473,120 @@ impl PackChunk {
             .map(|l| self.n[l] as usize)
             .max()
             .unwrap_or(0)
+    }
+
+    /// Jumps every live lane over the next `D ≤ limit` days from the start of day `d` (see the
+    /// module docs' "Fewer steps"): the largest `D`, halving from the last jump's, for which no
+    /// lane can stop (its lower bound stays at or above the day's guard) and every lane's step
+    /// error is within [`JUMP_TOL`]. Returns `D`, 0 when no jump of 2 days or more is allowed
+    /// (the day is then flown flight by flight).
+    #[allow(clippy::needless_range_loop)]
+    fn jump<C: FadeCursor>(
+        &mut self,
+        sched: &DaySchedule,
+        units: &UnitTable<C>,
+        d: u32,
+        limit: u32,
+    ) -> u32 {
+        // Whole weeks when the week has days off, so the flights lie evenly in every jump.
+        let week = if sched.days_per_week < 7 { 7 } else { 1 };
+        let mut days = self.jump_hint.min(limit);
+        loop {
+            days -= days % week;
+            if days < 2 {
+                break;
+            }
+            let flying = (d..d + days).filter(|&x| sched.flies(x)).count() as u32;
+            let flights = flying * sched.slots.len() as u32;
+            // `Σ_i (i/D − F_i/F)` over the days `i` of the jump, `F_i` the flights through day
+            // `i`: how far the flights lie ahead of an even spread (0 on a 7-day week).
+            let mut ahead = 0.0;
+            if week > 1 && flights > 0 {
+                let mut through = 0;
+                for i in 1..=days {
+                    through += u32::from(sched.flies(d + i - 1));
+                    ahead +=
+                        f64::from(i) / f64::from(days) - f64::from(through) / f64::from(flying);
+                }
+            }
+            if let Some(q) = self.jumped(sched, units, (days, flights), ahead) {
+                self.q = q;
+                for l in 0..W {
+                    self.n[l] += self.live[l] * flights;
+                    self.dp[l] += self.live[l] * days;
+                }
+                for (count, &k) in self.flights.iter_mut().zip(&sched.per_day) {
+                    for l in 0..W {
+                        count[l] += k * flying * self.live[l];
+                    }
+                }
+                self.jump_hint = (days * 2).min(MAX_JUMP_DAYS);
+                #[cfg(test)]
+                tests::JUMPED.with(|j| {
+                    j.set(
+                        j.get()
+                            + u64::from(flights)
+                                * self.live.iter().map(|&x| u64::from(x)).sum::<u64>(),
+                    );
+                });
+                return days;
+            }
+            days /= 2;
+        }
+        self.jump_hint = 2 * week;
+        0
+    }
+
+    /// The capacities after `days` days of `flights` flights, or `None` when a lane may stop in
+    /// them, its step error exceeds [`JUMP_TOL`] or `units` does not reach.
+    #[allow(clippy::needless_range_loop)]
+    fn jumped<C: FadeCursor>(
+        &self,
+        sched: &DaySchedule,
+        units: &UnitTable<C>,
+        (days, flights): (u32, u32),
+        ahead: f64,
+    ) -> Option<[f64; W]> {
+        let q0 = self.q0;
+        let mut out = self.q;
+        for l in 0..W {
+            if self.live[l] == 0 {
+                continue;
+            }
+            let (q, f, n) = (self.q[l], self.factor[l], self.n[l] as usize);
+            let end = n + flights as usize;
+            let s = units.sums.get(end)? - units.sums[n];
+            let s2 = units.sums2.get(end)? - units.sums2[n];
+            let (t0, t1) = (self.dp[l] as usize, (self.dp[l] + days) as usize);
+            let sum = sched.sq_sum.get(t1)? - sched.sq_sum[t0];
+            let moment = sched.sq_moment[t1] - sched.sq_moment[t0] - t0 as f64 * sum;
+            // Calendar fade of the days, `Σ_i y_i` with `y_i = c·sq[t0 + i]` of Q0, and the
+            // part of it that comes before the flights, `Σ_i y_i (F − F_i)/F`: the even spread's
+            // `Σ_i y_i (1 − i/D)` and the flights' lead.
+            let cq = q0 * sched.calendar;
+            let y = cq * sum;
+            let dd = f64::from(days);
+            let before = cq * (sum - moment / dd) + y / dd * ahead;
+            let a = 2.0 * q0 * f * s;
+            // Lower bound: calendar fade first, the heaviest flight's weight, no second-order
+            // term. NaN fails `>=`.
+            let low = ((q - y) * (q - y) - a * sched.w_max).sqrt();
+            if low.is_nan() || low < sched.day_guard_c {
+                return None;
+            }
+            // Estimate: the calendar fade before the flights, the flights, the rest.
+            let q1 = q - before;
+            let first = (q1 * q1 - a * sched.w_mean).sqrt();
+            let corr = (q0 * f) * (q0 * f) * sched.w2_mean * s2 / (q1 * first);
+            let q2 = (q1 * q1 - a * sched.w_mean + corr).sqrt();
+            // Step control: the terms the estimate leaves out are of order `y (X/Q)²`.
+            let x = (q1 - q2) / q1;
+            if y * x * x > JUMP_TOL * q0 {
+                return None;
+            }
+            out[l] = q2 - (y - before);
+        }
+        Some(out)
     }
 
     /// Checks and flies slot `slot` for lane `l` as [`Life::step`](super::Life::step) does;
@@ -711,10 +926,20 @@ fn fly_days_impl<C: FadeCursor, const GATHER: bool>(
     on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
 ) {
     let slots = sched.slots.len() as u32;
-    for d in d0..=d1 {
+    let mut d = d0;
+    while d <= d1 {
         let joining = starts.first().is_some_and(|s| s.day == d);
         if !joining && starts.is_empty() && chunk.live.iter().all(|&x| x == 0) {
             return;
+        }
+        if sched.jumps && !joining {
+            // Up to the day before the next start, through `d1`.
+            let limit = starts.first().map_or(d1 + 1, |s| s.day) - d;
+            let jumped = chunk.jump(sched, units, d, limit.min(d1 + 1 - d));
+            if jumped > 0 {
+                d += jumped;
+                continue;
+            }
         }
         if !sched.flies(d) {
             join(chunk, &mut starts, (d, u32::MAX));
@@ -729,6 +954,7 @@ fn fly_days_impl<C: FadeCursor, const GATHER: bool>(
             join(chunk, &mut starts, (d, u32::MAX));
         }
         chunk.end_of_days::<GATHER>(sched);
+        d += 1;
     }
 }
 
@@ -851,6 +1077,8 @@ mod tests {
     thread_local! {
         /// This test thread flies the portable loop even where AVX2 is available.
         pub(super) static PORTABLE: Cell<bool> = const { Cell::new(false) };
+        /// Flights this test thread jumped over, per pack.
+        pub(super) static JUMPED: Cell<u64> = const { Cell::new(0) };
     }
     use crate::fade::{Factored, Fade, FadeLaw, Linear, Sqrt, SqrtExp};
     use crate::lifetime::{Life, Step};
@@ -872,6 +1100,7 @@ mod tests {
         0.7 + 0.05 * ((l * 7 + k as usize * 3) % 13) as f64
     }
 
+    #[derive(Clone)]
     struct Case {
         battery: Battery,
         legs: Vec<NominalLeg>,
@@ -882,6 +1111,8 @@ mod tests {
         /// Days per pass; dead lanes get a new pack at the start of the next pass, as a fleet
         /// resumes them.
         pass: u32,
+        /// Whether the lanes jump clear stretches ([`DaySchedule::with_jumps`]).
+        jumps: bool,
     }
 
     /// The lanes, pass by pass as a fleet flies them: all live lanes through the pass, then
@@ -889,7 +1120,8 @@ mod tests {
     /// and flies alone to its end. A stop installs a new pack at once when the next ordinal is
     /// even and empties the lane when it is odd.
     fn lanes<L: FadeLaw>(c: &Case, law: &L) -> (Vec<Event>, Vec<(u64, u64)>, Vec<u32>) {
-        let sched = DaySchedule::new(&c.battery, &c.legs, &c.slots, c.dpw, c.cal, c.days);
+        let sched = DaySchedule::new(&c.battery, &c.legs, &c.slots, c.dpw, c.cal, c.days)
+            .with_jumps(c.jumps);
         let mut units = UnitTable::new(law.cursor());
         let mut chunk = PackChunk::new(&c.battery, c.legs.len());
         let ordinal: [Cell<u32>; W] = std::array::from_fn(|_| Cell::new(1));
@@ -1074,6 +1306,7 @@ mod tests {
             cal: 0.0,
             days: 30,
             pass: 10,
+            jumps: false,
         }
     }
 
@@ -1095,6 +1328,75 @@ mod tests {
         assert_eq!(got.1, want.1, "final cycle counts and capacities");
         assert_eq!(got.2, want.2, "flights per leg");
         got.0.len()
+    }
+
+    /// The jumping lanes against the exact ones: every lane meets the same stops in the same
+    /// order for the same reasons, each pack's life within ±1 flight (a lane may meet one stop
+    /// more or fewer on the last day of the horizon). Returns the stops, the largest difference
+    /// in capacity at the horizon of a lane whose packs flew the same flights in both (in units
+    /// of that pack's mean fade per flight, `(Q0 − Q)/n`), and the share of flights jumped.
+    fn check_jumps(c: &Case, fade: &Fade) -> (usize, f64, f64) {
+        let mut exact_case = Case {
+            jumps: false,
+            ..c.clone()
+        };
+        let want = crate::with_law!(fade, |law| lanes(&exact_case, law));
+        exact_case.jumps = true;
+        JUMPED.with(|j| j.set(0));
+        let got = crate::with_law!(fade, |law| lanes(&exact_case, law));
+        let flown: u64 = want.2.iter().map(|&n| u64::from(n)).sum();
+        let q0 = c.battery.capacity_c();
+        let mut worst: f64 = 0.0;
+        for l in 0..W {
+            let of = |e: &[Event]| -> Vec<Event> {
+                let mut v: Vec<Event> = e.iter().filter(|e| e.0 == l).copied().collect();
+                v.sort_by_key(|e| (e.1, e.2));
+                v
+            };
+            let (a, b) = (of(&got.0), of(&want.0));
+            let common = a.len().min(b.len());
+            assert!(a.len().abs_diff(b.len()) <= 1, "lane {l}: {a:?} vs {b:?}");
+            for extra in a[common..].iter().chain(&b[common..]) {
+                assert_eq!(
+                    extra.1, c.days,
+                    "lane {l}: an extra stop before the last day"
+                );
+            }
+            for (x, y) in a.iter().zip(&b) {
+                assert_eq!(x.3, y.3, "lane {l}: end reasons {x:?} vs {y:?}");
+                assert!(x.4.abs_diff(y.4) <= 1, "lane {l}: lives {x:?} vs {y:?}");
+            }
+            let same = a.len() == b.len() && a.iter().zip(&b).all(|(x, y)| x.4 == y.4);
+            let ((nx, qx), (ny, qy)) = (got.1[l], want.1[l]);
+            if same && nx == ny && ny > 0 {
+                let (qx, qy) = (f64::from_bits(qx), f64::from_bits(qy));
+                let per_flight = (q0 - qy) / ny as f64;
+                worst = worst.max((qx - qy).abs() / per_flight);
+            }
+        }
+        let jumped = JUMPED.with(|j| j.replace(0));
+        (want.0.len(), worst, jumped as f64 / flown.max(1) as f64)
+    }
+
+    #[test]
+    fn jumps_keep_every_life_within_one_flight() {
+        let mut c = case([30.0, 60.0], 120.0, 0.95, vec![0, 0, 1, 0, 0, 1]);
+        c.days = 3000;
+        c.pass = 73;
+        c.cal = 1e-3;
+        c.dpw = 5;
+        let fade = Fade::Sqrt(Sqrt { alpha: 2.41e-3 });
+        let (stops, worst, jumped) = check_jumps(&c, &fade);
+        assert!(stops > 20, "{stops} stops");
+        assert!(worst < 0.05, "capacities {worst} flights' fade apart");
+        assert!(jumped > 0.7, "{jumped} of the flights jumped");
+        let mut one = case([50.0, 50.0], 120.0, 0.9, vec![0, 0, 0, 0]);
+        one.days = 3650;
+        one.pass = 365;
+        one.cal = 2e-3;
+        let (stops, worst, jumped) = check_jumps(&one, &Fade::Sqrt(Sqrt { alpha: 2.41e-3 }));
+        assert!(stops > 20 && worst < 0.05, "{stops} stops, {worst}");
+        assert!(jumped > 0.9, "{jumped} of the flights jumped");
     }
 
     #[test]
@@ -1165,6 +1467,30 @@ mod tests {
             c.days = days;
             c.pass = pass;
             check(&c, &fade);
+        }
+
+        #[test]
+        fn random_schedules_jump_within_one_flight(
+            law in 0usize..3, alpha in 1e-4f64..2e-2, alpha_exp in 1e-6f64..1e-3,
+            beta in 50.0f64..2000.0, a_km in 5.0f64..80.0, b_km in 5.0f64..150.0,
+            speed in 60.0f64..180.0, dod_max in 0.3f64..1.0, pattern in 1u32..64,
+            slots in 1usize..7, dpw in 1u32..8, cal in 0.0f64..3e-3, days in 1u32..2000,
+            pass in 1u32..400,
+        ) {
+            let fade = match law {
+                0 => Fade::Linear(Linear { alpha: alpha * 1e-2 }),
+                1 => Fade::Sqrt(Sqrt { alpha }),
+                _ => Fade::SqrtExp(SqrtExp { alpha, alpha_exp, beta }),
+            };
+            let order = (0..slots).map(|s| (pattern >> s & 1) as usize).collect();
+            let mut c = case([a_km, b_km], speed, dod_max, order);
+            c.dpw = dpw;
+            c.cal = cal;
+            c.days = days;
+            c.pass = pass;
+            c.jumps = true;
+            let (_, worst, _) = check_jumps(&c, &fade);
+            prop_assert!(worst < 0.5, "capacities {} flights' fade apart", worst);
         }
     }
 }
