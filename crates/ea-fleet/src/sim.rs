@@ -415,8 +415,14 @@ fn lane_stop(
 }
 
 impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
-    /// The store of `g` (all of whose legs are `legs`) with every tail's first pack installed.
-    fn new(g: &GroupPlan, legs: &[NominalLeg], cursor: C, keys: &Keys, days: u32) -> Self {
+    /// The store of `g` (all of whose legs are `legs`) with every tail's first pack installed,
+    /// jumping the stretches of days in which no pack can stop when `jumps`.
+    fn new(
+        g: &GroupPlan,
+        legs: &[NominalLeg],
+        cursor: C,
+        (keys, days, jumps): (&Keys, u32, bool),
+    ) -> Self {
         let n = g.tails as usize;
         let mut chunks = vec![PackChunk::new(&g.battery, legs.len()); n.div_ceil(PACK_LANES)];
         for i in 0..n {
@@ -431,7 +437,8 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
                 g.days_per_week,
                 g.calendar,
                 days,
-            ),
+            )
+            .with_jumps(jumps),
             units: UnitTable::new(cursor),
             legs: legs
                 .iter()
@@ -1163,7 +1170,7 @@ fn engine<'p>(g: &'p GroupPlan, plan: &Plan, lives: bool) -> Box<dyn Engine + 'p
         |law| match nominal_legs(g, plan).filter(|_| !lives) {
             Some(legs) => Box::new(GroupSim::new(
                 g,
-                LaneStore::new(g, &legs, law.cursor(), keys, days)
+                LaneStore::new(g, &legs, law.cursor(), (keys, days, plan.jumps))
             )) as Box<dyn Engine + 'p>,
             None => Box::new(GroupSim::new(g, LifeStore::new(g, law, keys, days))),
         }

@@ -468,6 +468,12 @@ pub struct FleetSpec {
     /// Money.
     #[serde(default)]
     pub cost: CostSpec,
+    /// A run option, not read from the file: the vector lanes jump the stretches of days in
+    /// which no pack can stop (`ea_model::lifetime::packs`, "Fewer steps": every pack's life
+    /// within ±1 flight of the exact engine's, its end reason equal) instead of flying every
+    /// flight. Default `false`: the exact engine, bit-identical to `Life::step`.
+    #[serde(skip)]
+    pub jumps: bool,
     #[serde(skip)]
     source: Source,
 }
@@ -551,6 +557,8 @@ pub(crate) struct Plan {
     pub pack_steps_per_hour: Option<u32>,
     /// What the plan itself warns of (a route flown below the stall speed), in file order.
     pub warnings: Vec<String>,
+    /// [`FleetSpec::jumps`]: the vector lanes jump clear stretches of days.
+    pub jumps: bool,
     /// The turnaround of every group's routes (empty when the file states none).
     pub turnaround: Vec<crate::turnaround::TurnaroundRow>,
 }
@@ -992,6 +1000,7 @@ impl FleetSpec {
             routes: self.route.iter().map(|r| r.name.clone()).collect(),
             pack_steps_per_hour: self.pack.as_ref().map(|p| p.steps_per_hour),
             warnings,
+            jumps: self.jumps,
             turnaround: tally.turnaround,
         })
     }

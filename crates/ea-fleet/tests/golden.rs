@@ -350,11 +350,51 @@ fn assert_stores_agree(spec: &FleetSpec, lanes: &FleetReport) {
     }
 }
 
+/// The jumping lanes ([`FleetSpec::jumps`]) against the exact engine's report `exact`: every
+/// tail has the same packs, each ended for the same reason; each pack's life within ±1 flight
+/// of the exact one's, its installation and retirement within a day per pack before it on the
+/// tail (a stop one flight later can fall on the next day and delay what follows).
+fn assert_jumps_agree(spec: &FleetSpec, exact: &FleetReport) {
+    let mut s = spec.clone();
+    s.jumps = true;
+    let got = simulate(&s).unwrap();
+    assert_eq!(got.packs.len(), exact.packs.len(), "pack count");
+    let mut index = 0;
+    for (k, (a, b)) in got.packs.iter().zip(&exact.packs).enumerate() {
+        assert_eq!(
+            (&a.tail, a.end_reason),
+            (&b.tail, b.end_reason),
+            "{a:?} vs {b:?}"
+        );
+        index = if k > 0 && exact.packs[k - 1].tail == b.tail {
+            index + 1
+        } else {
+            0
+        };
+        let drift = index as u32;
+        assert!(
+            a.installed_day.abs_diff(b.installed_day) <= drift,
+            "{a:?} vs {b:?}"
+        );
+        let flights = if b.retired_day.is_some() {
+            1
+        } else {
+            u64::from(drift) * 8 + 1
+        };
+        assert!(a.flights.abs_diff(b.flights) <= flights, "{a:?} vs {b:?}");
+        match (a.retired_day, b.retired_day) {
+            (Some(x), Some(y)) => assert!(x.abs_diff(y) <= drift + 1, "{a:?} vs {b:?}"),
+            (x, y) => assert_eq!(x, y, "{a:?} vs {b:?}"),
+        }
+    }
+}
+
 /// The fleet simulator equals the reference: every pack's days, flights and end reason exactly;
 /// SOH to 1e-9; money to 1e-9 relative. Both pack stores are held to it (and to each other).
 fn assert_matches_reference(spec: &FleetSpec) -> FleetReport {
     let r = simulate(spec).unwrap();
     assert_stores_agree(spec, &r);
+    assert_jumps_agree(spec, &r);
     let want = reference(spec);
     let names = spec.tail_names();
     assert_eq!(r.packs.len(), want.packs.len(), "pack count");
@@ -960,6 +1000,7 @@ fn nominal_segment_routes_fly_in_the_lanes_as_the_lives_do() {
     let r = simulate(&s).unwrap();
     assert!(r.summary.replacements > 0, "the example retires packs");
     assert_stores_agree(&s, &r);
+    assert_jumps_agree(&s, &r);
     let variant = air_taxi
         .replace("seed = 19", "seed = 7\ndod_ref = \"first-flight\"")
         .replace("initial = 4", "initial = 1\npolicy = \"forecast\"")
@@ -978,4 +1019,5 @@ fn nominal_segment_routes_fly_in_the_lanes_as_the_lives_do() {
     let r = simulate(&s).unwrap();
     assert!(r.summary.replacements > 0);
     assert_stores_agree(&s, &r);
+    assert_jumps_agree(&s, &r);
 }

@@ -39,9 +39,13 @@
 //! ```
 //!
 //! so `F` flights from flight `n` take `Q²` down by `2 Q0 f Σ w u` with `w = k q` the flight's
-//! weight. The table's prefix sums of `u` and of `u²` give that sum in O(1), with the weights
-//! of a day's slots replaced by their mean `w̄` (exact for one leg; for mixed legs the error
-//! telescopes to `Σ_s |w_s − w̄| · |u_first − u_last|` over a jump) and the second-order term by
+//! weight. The table's prefix sums of `u` and of `u²` give that sum in O(1): a jump starts at a
+//! day's first slot, so `Σ w u = w̄ Σ u + Σ_days Σ_s (w_s − w̄) u_{m+s}`, and the second part is
+//! `(Σ_s s (w_s − w̄)/S)(u_last − u_first)` to first order in the change of `u` over a day (it
+//! telescopes over the days; exact for one leg); the step control keeps its second-order
+//! remainder, at most `Σ_s |w_s − w̄| (S/2) |u_{n+S} − u_n|`, below [`JUMP_ORDER_TOL`] of the
+//! jump's last flight's weight (so a fresh pack, whose `u` falls fast, flies its first days
+//! flight by flight). The second-order term of `Q²` is taken as
 //! `(Q0 f)² mean(w²) Σ u² / (Q_a Q_b)` (between its values at the jump's two ends). The pack
 //! factor (`Factored`) is a constant factor on `u`, so it stays additive. Calendar fade, a
 //! loss `c·sq[t]` of `Q0` at the end of each day, is additive in `Q`, not `Q²`: a jump takes the
@@ -66,7 +70,9 @@
 //! The error, tested (`jumps_keep_every_life_within_one_flight`, and a property test over
 //! random laws, legs, DOD limits, schedules, calendar fade and passes against the exact lanes):
 //! every lane meets the same stops for the same reasons, every pack's life within ±1 flight
-//! (a stop may move across the horizon's last day); at the horizon the capacities differ by
+//! (a stop may move across the horizon's last day), and the fleet's golden tests hold the same
+//! of every pack of the small golden fleets, the random ones and the air-taxi example
+//! (`ea-fleet/tests/golden.rs`, `assert_jumps_agree`); at the horizon the capacities differ by
 //! less than 0.05 of a pack's mean fade per flight on the fixed cases (≈ 0.002 without calendar
 //! fade, ≈ 0.01 with `c = 10⁻³` per √day) and less than 0.5 on the random ones. Prefix sums
 //! differ from running sums in the last bits, so a jumping schedule is not bit-identical to
@@ -178,6 +184,10 @@ pub const MAX_JUMP_DAYS: u32 = 256;
 /// its flights stays below this fraction of `Q0` (see the module docs' "Fewer steps").
 pub const JUMP_TOL: f64 = 1e-8;
 
+/// Step control of a jump on a day of mixed legs: the slots' order's neglected term stays
+/// below this share of the fade of the jump's last flight.
+pub const JUMP_ORDER_TOL: f64 = 0.01;
+
 /// One leg as the lanes fly it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LaneLeg {
@@ -232,6 +242,11 @@ pub struct DaySchedule {
     w_mean: f64,
     w_max: f64,
     w2_mean: f64,
+    /// `Σ_s s (w_s − w̄) / S`: where in the day the heavier flights lie.
+    w_moment: f64,
+    /// `Σ_s |w_s − w̄| · S/2`: the bound on the slots' order's second-order term per unit of
+    /// the change of `u` over the first day of a jump.
+    w_spread: f64,
 }
 
 impl DaySchedule {
@@ -271,6 +286,13 @@ impl DaySchedule {
             .map(|&j| lane_legs[j].stress_per_dod * lane_legs[j].charge_c)
             .collect();
         let per = 1.0 / w.len().max(1) as f64;
+        let w_mean = w.iter().sum::<f64>() * per;
+        let w_moment = w
+            .iter()
+            .enumerate()
+            .map(|(s, w)| s as f64 * (w - w_mean))
+            .sum::<f64>()
+            * per;
         let (mut sq_sum, mut sq_moment) = (vec![0.0; sq.len()], vec![0.0; sq.len()]);
         for t in 1..sq.len() {
             sq_sum[t] = sq_sum[t - 1] + sq[t];
@@ -290,7 +312,9 @@ impl DaySchedule {
             day_stress,
             per_day,
             jumps: false,
-            w_mean: w.iter().sum::<f64>() * per,
+            w_mean,
+            w_moment,
+            w_spread: w.iter().map(|w| (w - w_mean).abs()).sum::<f64>() * 0.5 * w.len() as f64,
             w_max: w.iter().copied().fold(0.0, f64::max),
             w2_mean: w.iter().map(|w| w * w).sum::<f64>() * per,
         }
@@ -555,7 +579,18 @@ impl PackChunk {
             }
             let (q, f, n) = (self.q[l], self.factor[l], self.n[l] as usize);
             let end = n + flights as usize;
+            // `Σ w u` over the flights: the mean weight's, and the slots' order, to first order
+            // in the change of `u` over a day, `Σ_s (w_s − w̄) u_{m+s} ≈ u′ Σ_s s (w_s − w̄)`,
+            // summed over the days (it telescopes).
             let s = units.sums.get(end)? - units.sums[n];
+            let lead = sched.w_moment * (units.units.get(end)? - units.units[n]);
+            // Step control: the second-order term of the slots' order, at most
+            // `Σ_s |w_s − w̄| (S/2) |u_{n+S} − u_n|` over the jump, within a [`JUMP_ORDER_TOL`]
+            // share of the weight of its last flight.
+            let day = units.units.get(n + sched.slots.len())? - units.units[n];
+            if sched.w_spread * day.abs() > JUMP_ORDER_TOL * sched.w_mean * units.units[end] {
+                return None;
+            }
             let s2 = units.sums2.get(end)? - units.sums2[n];
             let (t0, t1) = (self.dp[l] as usize, (self.dp[l] + days) as usize);
             let sum = sched.sq_sum.get(t1)? - sched.sq_sum[t0];
@@ -576,9 +611,10 @@ impl PackChunk {
             }
             // Estimate: the calendar fade before the flights, the flights, the rest.
             let q1 = q - before;
-            let first = (q1 * q1 - a * sched.w_mean).sqrt();
+            let cycled = a * sched.w_mean + 2.0 * q0 * f * lead;
+            let first = (q1 * q1 - cycled).sqrt();
             let corr = (q0 * f) * (q0 * f) * sched.w2_mean * s2 / (q1 * first);
-            let q2 = (q1 * q1 - a * sched.w_mean + corr).sqrt();
+            let q2 = (q1 * q1 - cycled + corr).sqrt();
             // Step control: the terms the estimate leaves out are of order `y (X/Q)²`.
             let x = (q1 - q2) / q1;
             if y * x * x > JUMP_TOL * q0 {
