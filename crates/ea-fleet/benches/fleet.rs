@@ -3,7 +3,8 @@
 //!
 //! `cargo bench -p ea-fleet --bench fleet`; ns per flight-step = time / flight-steps (printed).
 //! The whole simulation on the default pool and on one thread (per core), and the baseline in
-//! the same process: the same fleet with every pack flown as one `Life` per tail.
+//! the same process: the same fleet with every pack flown as one `Life` per tail; and the same
+//! fleet with jumps (`FleetSpec::jumps`) on one thread.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ea_fleet::{FleetSpec, simulate, simulate_with_lives};
@@ -22,6 +23,8 @@ fn bench(c: &mut Criterion) {
         r.summary.replacements,
         r.packs.len()
     );
+    let mut jumping = spec.clone();
+    jumping.jumps = true;
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -33,6 +36,9 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("10k_tails_10y_6_per_day one thread", |b| {
         b.iter(|| one.install(|| simulate(&spec).expect("runs")))
+    });
+    g.bench_function("10k_tails_10y_6_per_day one thread, jumps", |b| {
+        b.iter(|| one.install(|| simulate(&jumping).expect("runs")))
     });
     g.bench_function("10k_tails_10y_6_per_day one thread, Life per tail", |b| {
         b.iter(|| one.install(|| simulate_with_lives(&spec).expect("runs")))
@@ -56,11 +62,16 @@ fn segments(c: &mut Criterion) {
         "air taxi: {} flights, {} lost, {} replacements",
         r.summary.flights, r.summary.flights_lost, r.summary.replacements
     );
+    let mut jumping = spec.clone();
+    jumping.jumps = true;
     let draws = ea_sweep::montecarlo::Draws::new(2, 1);
     let mut g = c.benchmark_group("air_taxi_500_tails_10y");
     g.sample_size(10);
     g.bench_function("simulate, vector lanes", |b| {
         b.iter(|| simulate(&spec).expect("runs"))
+    });
+    g.bench_function("simulate, vector lanes, jumps", |b| {
+        b.iter(|| simulate(&jumping).expect("runs"))
     });
     g.bench_function("simulate, Life per tail", |b| {
         b.iter(|| simulate_with_lives(&spec).expect("runs"))

@@ -1136,7 +1136,7 @@ mod tests {
         0.7 + 0.05 * ((l * 7 + k as usize * 3) % 13) as f64
     }
 
-    #[derive(Clone)]
+    #[derive(Clone, Debug)]
     struct Case {
         battery: Battery,
         legs: Vec<NominalLeg>,
@@ -1416,20 +1416,26 @@ mod tests {
 
     #[test]
     fn jumps_keep_every_life_within_one_flight() {
-        let mut c = case([30.0, 60.0], 120.0, 0.95, vec![0, 0, 1, 0, 0, 1]);
-        c.days = 3000;
-        c.pass = 73;
-        c.cal = 1e-3;
-        c.dpw = 5;
+        // Mixed legs, weekends off, calendar fade.
+        let c = Case {
+            days: 3000,
+            pass: 73,
+            cal: 1e-3,
+            dpw: 5,
+            ..case([30.0, 60.0], 120.0, 0.95, vec![0, 0, 1, 0, 0, 1])
+        };
         let fade = Fade::Sqrt(Sqrt { alpha: 2.41e-3 });
         let (stops, worst, jumped) = check_jumps(&c, &fade);
         assert!(stops > 20, "{stops} stops");
         assert!(worst < 0.05, "capacities {worst} flights' fade apart");
         assert!(jumped > 0.7, "{jumped} of the flights jumped");
-        let mut one = case([50.0, 50.0], 120.0, 0.9, vec![0, 0, 0, 0]);
-        one.days = 3650;
-        one.pass = 365;
-        one.cal = 2e-3;
+        // One leg, every day, ten years.
+        let one = Case {
+            days: 3650,
+            pass: 365,
+            cal: 2e-3,
+            ..case([50.0, 50.0], 120.0, 0.9, vec![0, 0, 0, 0])
+        };
         let (stops, worst, jumped) = check_jumps(&one, &Fade::Sqrt(Sqrt { alpha: 2.41e-3 }));
         assert!(stops > 20 && worst < 0.05, "{stops} stops, {worst}");
         assert!(jumped > 0.9, "{jumped} of the flights jumped");
@@ -1481,49 +1487,58 @@ mod tests {
         );
     }
 
+    /// The case and law a property test draws: law `0` linear, `1` √n, else √n + exponential;
+    /// the slots' legs from the bits of `pattern`.
+    fn random_case(
+        law: usize,
+        (alpha, alpha_exp, beta): (f64, f64, f64),
+        (legs_km, speed_kmh, dod_max): ([f64; 2], f64, f64),
+        (pattern, slots): (u32, usize),
+        (dpw, cal, days, pass): (u32, f64, u32, u32),
+    ) -> (Case, Fade) {
+        let fade = match law {
+            0 => Fade::Linear(Linear {
+                alpha: alpha * 1e-2,
+            }),
+            1 => Fade::Sqrt(Sqrt { alpha }),
+            _ => Fade::SqrtExp(SqrtExp {
+                alpha,
+                alpha_exp,
+                beta,
+            }),
+        };
+        let order = (0..slots).map(|s| (pattern >> s & 1) as usize).collect();
+        let mut c = case(legs_km, speed_kmh, dod_max, order);
+        c.dpw = dpw;
+        c.cal = cal;
+        c.days = days;
+        c.pass = pass;
+        (c, fade)
+    }
+
+    /// Random cases: laws, legs, DOD limits, slot orders, weeks, calendar fade, days up to
+    /// `days` and passes up to `pass` days.
+    fn random_cases(days: u32, pass: u32) -> impl Strategy<Value = (Case, Fade)> {
+        (
+            (0usize..3, 1e-4f64..2e-2, 1e-6f64..1e-3, 50.0f64..2000.0),
+            (5.0f64..80.0, 5.0f64..150.0, 60.0f64..180.0, 0.3f64..1.0),
+            (1u32..64, 1usize..7),
+            (1u32..8, 0.0f64..3e-3, 1u32..days, 1u32..pass),
+        )
+            .prop_map(|((law, a, ae, b), (ka, kb, v, dod), order, week)| {
+                random_case(law, (a, ae, b), ([ka, kb], v, dod), order, week)
+            })
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(32))]
         #[test]
-        fn random_schedules_equal_their_lives(
-            law in 0usize..3, alpha in 1e-4f64..2e-2, alpha_exp in 1e-6f64..1e-3,
-            beta in 50.0f64..2000.0, a_km in 5.0f64..80.0, b_km in 5.0f64..150.0,
-            speed in 60.0f64..180.0, dod_max in 0.3f64..1.0, pattern in 1u32..64,
-            slots in 1usize..7, dpw in 1u32..8, cal in 0.0f64..3e-3, days in 1u32..160,
-            pass in 1u32..40,
-        ) {
-            let fade = match law {
-                0 => Fade::Linear(Linear { alpha: alpha * 1e-2 }),
-                1 => Fade::Sqrt(Sqrt { alpha }),
-                _ => Fade::SqrtExp(SqrtExp { alpha, alpha_exp, beta }),
-            };
-            let order = (0..slots).map(|s| (pattern >> s & 1) as usize).collect();
-            let mut c = case([a_km, b_km], speed, dod_max, order);
-            c.dpw = dpw;
-            c.cal = cal;
-            c.days = days;
-            c.pass = pass;
+        fn random_schedules_equal_their_lives((c, fade) in random_cases(160, 40)) {
             check(&c, &fade);
         }
 
         #[test]
-        fn random_schedules_jump_within_one_flight(
-            law in 0usize..3, alpha in 1e-4f64..2e-2, alpha_exp in 1e-6f64..1e-3,
-            beta in 50.0f64..2000.0, a_km in 5.0f64..80.0, b_km in 5.0f64..150.0,
-            speed in 60.0f64..180.0, dod_max in 0.3f64..1.0, pattern in 1u32..64,
-            slots in 1usize..7, dpw in 1u32..8, cal in 0.0f64..3e-3, days in 1u32..2000,
-            pass in 1u32..400,
-        ) {
-            let fade = match law {
-                0 => Fade::Linear(Linear { alpha: alpha * 1e-2 }),
-                1 => Fade::Sqrt(Sqrt { alpha }),
-                _ => Fade::SqrtExp(SqrtExp { alpha, alpha_exp, beta }),
-            };
-            let order = (0..slots).map(|s| (pattern >> s & 1) as usize).collect();
-            let mut c = case([a_km, b_km], speed, dod_max, order);
-            c.dpw = dpw;
-            c.cal = cal;
-            c.days = days;
-            c.pass = pass;
+        fn random_schedules_jump_within_one_flight((mut c, fade) in random_cases(2000, 400)) {
             c.jumps = true;
             let (_, worst, _) = check_jumps(&c, &fade);
             prop_assert!(worst < 0.5, "capacities {} flights' fade apart", worst);
