@@ -69,8 +69,8 @@ fn summary<'py>(py: Python<'py>, s: &ea_fleet::report::Summary) -> PyResult<Boun
 
 /// A whole fleet over years (`eaplan fleet simulate`): `{"summary": dict, "cost_split": dict,
 /// "per_year": columns, "groups": columns, "routes": columns, "packs": columns, "tails":
-/// columns}`, and `"turnaround": columns` when the file states a charge, `ground_min` or an
-/// operating day; a value that is none (a pack still in service at the end has no `retired_day`, a
+/// columns}`, `"turnaround": columns` when the file states a charge, `ground_min` or an
+/// operating day, and `"bases": columns` when it has `[[base]]` chargers; a value that is none (a pack still in service at the end has no `retired_day`, a
 /// fleet whose packs do not retire no `mean_pack_flights`) is NaN (the CLI's JSON `null`).
 ///
 /// With `draws=N` (`eaplan fleet simulate --draws N --seed S`): the bands of the fleet's packs
@@ -107,7 +107,7 @@ pub fn fleet_simulate<'py>(
 
 /// A fleet report's sections as the dict of [`fleet_simulate`] (its `warnings` left to the
 /// caller, which may add keys of its own before them): `summary`, `cost_split`, the row tables
-/// as columns, and `turnaround` when the fleet has one.
+/// as columns, and `turnaround` and `bases` when the fleet has them.
 fn report_dict<'py>(
     py: Python<'py>,
     r: &ea_fleet::report::FleetReport,
@@ -122,6 +122,9 @@ fn report_dict<'py>(
     d.set_item("tails", columns(py, &r.tails)?)?;
     if !r.turnaround.is_empty() {
         d.set_item("turnaround", columns(py, &r.turnaround)?)?;
+    }
+    if !r.bases.is_empty() {
+        d.set_item("bases", columns(py, &r.bases)?)?;
     }
     Ok(d)
 }

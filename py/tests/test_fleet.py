@@ -300,3 +300,16 @@ def test_fleet_charge_rates_match_cli(cli, tmp_path):
         eaplan.fleet_optimize(path, charge_rate="1..2", cv="4.0..4.2")
     with pytest.raises(ValueError, match="cv applies only with charge_rate"):
         eaplan.fleet_optimize(path, cv="4.0..4.2")
+
+
+def test_fleet_bases_match_cli(cli):
+    # issue 20, item 4: a base's chargers (examples/fleet-chargers) as the CLI's bases rows
+    from pathlib import Path
+
+    path = Path(__file__).parents[2] / "examples" / "fleet-chargers" / "fleet.toml"
+    doc = cli.json("fleet", "simulate", "--fleet", str(path))
+    r = eaplan.fleet_simulate(path)
+    assert r["summary"] == doc["summary"]
+    assert_same_rows(r["bases"], doc["bases"])
+    assert sum(r["bases"]["flights_lost"]) == sum(row["flights_lost"] for row in doc["bases"])
+    assert r["warnings"] == doc["warnings"]
