@@ -333,42 +333,15 @@ fn bad_fleet_files_are_one_line_errors_with_exit_2() {
     assert!(err.contains("unknown battery \"lead-acid\""), "{err}");
 }
 
-/// The VAH01 protocol (examples/evtol-vtc6) as a one-tail fleet on a segment route; `extra`
-/// goes into the route table.
+/// The one-tail VAH01 fleet of ea-fleet's tests (`vah01_fleet`, `vah01_route`).
+#[path = "../../crates/ea-fleet/tests/common/mod.rs"]
+mod vah01;
+
+/// The VAH01 protocol (examples/evtol-vtc6) as a one-tail fleet of 4 years on a segment route;
+/// `extra` goes into the route table.
 fn segment_fleet(name: &str, extra: &str) -> PathBuf {
-    let t = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../examples/evtol-vtc6/scenario.toml"
-    ))
-    .unwrap();
-    let head = &t[..t.find("\n[mission]").unwrap()];
     let p = tmp(name);
-    std::fs::write(
-        &p,
-        format!(
-            r#"{head}
-
-[fleet]
-years = 4
-dod_max = 0.9
-
-[[route]]
-name = "vah01"
-{extra}mission = {{ kind = "segments", segment = [
-  {{ name = "takeoff", power_w = 54.0, duration_s = 75.0 }},
-  {{ name = "cruise", power_w = 16.0, duration_s = 800.0 }},
-  {{ name = "landing", power_w = 54.0, duration_s = 105.0 }},
-] }}
-
-[[group]]
-name = "solo"
-tails = 1
-battery = "vah01"
-flights = [ {{ route = "vah01", per_day = 1 }} ]
-"#
-        ),
-    )
-    .unwrap();
+    std::fs::write(&p, vah01::vah01_fleet(4, &vah01::vah01_route(extra))).unwrap();
     p
 }
 

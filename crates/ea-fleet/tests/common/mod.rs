@@ -1,15 +1,13 @@
-//! Fixtures shared by the fleet's integration tests.
+//! Fixtures shared by the fleet's integration tests (ea-fleet's, and the CLI's
+//! `cli/tests/fleet.rs` by `#[path]`).
 
 /// The VAH01 protocol of `examples/evtol-vtc6/scenario.toml` (its cell, capacity and
 /// resistance laws) as a one-tail fleet of `years` flying `route` (a `[[route]]` table named
 /// `vah01`, e.g. [`vah01_route`]) once a day: the scenario's `[mission]` replaced by the fleet
 /// tables.
 pub fn vah01_fleet(years: u32, route: &str) -> String {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../examples/evtol-vtc6/scenario.toml"
-    ))
-    .unwrap();
+    // by path from this file, so that the CLI's tests can include this module too
+    let text = include_str!("../../../../examples/evtol-vtc6/scenario.toml");
     let head = &text[..text.find("\n[mission]").unwrap()];
     format!(
         r#"{head}
