@@ -36,7 +36,7 @@ use std::collections::{BinaryHeap, VecDeque};
 
 use ea_model::fade::{Factored, FadeLaw};
 use ea_model::lifetime::packs::{
-    self, DaySchedule, PACK_LANES, PackChunk, Start, UnitTable, flies,
+    self, DaySchedule, LaneKernel, PACK_LANES, PackChunk, Start, UnitTable, flies,
 };
 use ea_model::lifetime::{Life, Step, StopReason};
 use ea_model::mission::{AnyMission, NominalLeg};
@@ -416,12 +416,13 @@ fn lane_stop(
 
 impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
     /// The store of `g` (all of whose legs are `legs`) with every tail's first pack installed,
-    /// jumping the stretches of days in which no pack can stop when `jumps`.
+    /// jumping the stretches of days in which no pack can stop when `jumps`, reading units with
+    /// `kernel`.
     fn new(
         g: &GroupPlan,
         legs: &[NominalLeg],
         cursor: C,
-        (keys, days, jumps): (&Keys, u32, bool),
+        (keys, days, jumps, kernel): (&Keys, u32, bool, LaneKernel),
     ) -> Self {
         let n = g.tails as usize;
         let mut chunks = vec![PackChunk::new(&g.battery, legs.len()); n.div_ceil(PACK_LANES)];
@@ -438,7 +439,8 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
                 g.calendar,
                 days,
             )
-            .with_jumps(jumps),
+            .with_jumps(jumps)
+            .with_kernel(kernel),
             units: UnitTable::new(cursor),
             legs: legs
                 .iter()
@@ -1179,7 +1181,12 @@ fn engine<'p>(g: &'p GroupPlan, plan: &Plan, lives: bool) -> Box<dyn Engine + 'p
         |law| match nominal_legs(g, plan).filter(|_| !lives) {
             Some(legs) => Box::new(GroupSim::new(
                 g,
-                LaneStore::new(g, &legs, law.cursor(), (keys, days, plan.jumps))
+                LaneStore::new(
+                    g,
+                    &legs,
+                    law.cursor(),
+                    (keys, days, plan.jumps, plan.lane_kernel)
+                )
             )) as Box<dyn Engine + 'p>,
             None => Box::new(GroupSim::new(g, LifeStore::new(g, law, keys, days))),
         }

@@ -481,6 +481,11 @@ pub struct FleetSpec {
     /// flight. Default `false`: the exact engine, bit-identical to `Life::step`.
     #[serde(skip)]
     pub jumps: bool,
+    /// A run option, not read from the file: how the vector lanes read each pack's unit
+    /// decrement (`ea_model::lifetime::packs::LaneKernel`; every kernel gives the same packs
+    /// bit for bit, only the speed differs). Default: the measured choice.
+    #[serde(skip)]
+    pub lane_kernel: ea_model::lifetime::packs::LaneKernel,
     #[serde(skip)]
     source: Source,
 }
@@ -573,6 +578,8 @@ pub(crate) struct Plan {
     pub warnings: Vec<String>,
     /// [`FleetSpec::jumps`]: the vector lanes jump clear stretches of days.
     pub jumps: bool,
+    /// [`FleetSpec::lane_kernel`].
+    pub lane_kernel: ea_model::lifetime::packs::LaneKernel,
     /// The turnaround of every group's routes (empty when the file states none).
     pub turnaround: Vec<crate::turnaround::TurnaroundRow>,
     /// One row per `[[base]]` ([`crate::chargers`]; empty without).
@@ -1044,6 +1051,7 @@ impl FleetSpec {
             pack_steps_per_hour: self.pack.as_ref().map(|p| p.steps_per_hour),
             warnings,
             jumps: self.jumps,
+            lane_kernel: self.lane_kernel,
             turnaround: tally.turnaround,
             bases,
         })

@@ -20,8 +20,9 @@
 //! property test holds them to that).
 //!
 //! The unit decrement `u_n` depends on the cycle number only, so one [`UnitTable`] of the nominal
-//! law serves every pack: a lane reads its own entry (one AVX2 gather per four lanes where the
-//! processor has it) instead of running a cursor of its own, whose refill costs a square root
+//! law serves every pack: a lane reads its own entry (a scalar load per lane in AVX2 code by
+//! default, chosen by measurement over an AVX2 gather per four lanes: [`LaneKernel`]) instead
+//! of running a cursor of its own, whose refill costs a square root
 //! and a division per flight. What is left per flight and pack is the division `q_j/Q`, four
 //! multiplications and a subtraction; the checks run once per slot for all lanes, against the
 //! guard `max(SOH_eol Q0, q_j/DOD_max,j)` with a margin, and only a slot in which some lane is
@@ -237,6 +238,8 @@ pub struct DaySchedule {
     per_day: Vec<u32>,
     /// Whether clear stretches of days are jumped ([`DaySchedule::with_jumps`]).
     jumps: bool,
+    /// How the lanes read their units ([`DaySchedule::with_kernel`]).
+    kernel: LaneKernel,
     /// Mean, largest and mean square over the slots of a day of the weight `w = k q` of a
     /// flight (its Q² decrement per unit of `2 Q0 f u`).
     w_mean: f64,
@@ -312,6 +315,7 @@ impl DaySchedule {
             day_stress,
             per_day,
             jumps: false,
+            kernel: LaneKernel::Auto,
             w_mean,
             w_moment,
             w_spread: w.iter().map(|w| (w - w_mean).abs()).sum::<f64>() * 0.5 * w.len() as f64,
@@ -333,6 +337,19 @@ impl DaySchedule {
     /// Whether clear stretches of days are jumped.
     pub fn jumps(&self) -> bool {
         self.jumps
+    }
+
+    /// This schedule with the lanes' unit reads done by `kernel` (the answer is the same bit
+    /// for bit; only the speed differs: see [`LaneKernel`]).
+    #[must_use]
+    pub fn with_kernel(mut self, kernel: LaneKernel) -> Self {
+        self.kernel = kernel;
+        self
+    }
+
+    /// How the lanes read their units.
+    pub fn kernel(&self) -> LaneKernel {
+        self.kernel
     }
 
     /// Whether day `d` (from 1) is a flying day.
@@ -922,16 +939,67 @@ fn fly_days_dispatch<C: FadeCursor>(
     let covered = chunk.max_cycles() + sched.flights_in(d0, d1) < units.len()
         && (d1 as usize) < sched.sq.len();
     #[cfg(target_arch = "x86_64")]
-    if covered && !portable_only() && std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: `fly_days_avx2` only needs AVX2, which this processor has (checked just
-        // above); the gathers' bounds were checked with `covered`.
-        #[allow(unsafe_code)]
-        unsafe {
-            fly_days_avx2(chunk, sched, units, starts, d0, d1, on_stop);
+    if sched.kernel != LaneKernel::Portable
+        && !portable_only()
+        && std::arch::is_x86_feature_detected!("avx2")
+    {
+        if covered && sched.kernel == LaneKernel::Gather {
+            // SAFETY: `fly_days_avx2` only needs AVX2, which this processor has (checked just
+            // above); the gathers' bounds were checked with `covered`.
+            #[allow(unsafe_code)]
+            unsafe {
+                fly_days_avx2(chunk, sched, units, starts, d0, d1, on_stop);
+            }
+        } else {
+            // SAFETY: `fly_days_avx2_loads` only needs AVX2, which this processor has
+            // (checked just above); its reads are bounds-checked.
+            #[allow(unsafe_code)]
+            unsafe {
+                fly_days_avx2_loads(chunk, sched, units, starts, d0, d1, on_stop);
+            }
         }
         return;
     }
     let _ = covered;
+    fly_days_impl::<C, false>(chunk, sched, units, starts, d0, d1, on_stop);
+}
+
+/// How the vector lanes read each pack's unit decrement `u_n` (and its calendar entry) from
+/// the table they share (issue 22 item 3). Every kernel gives the same packs bit for bit (the
+/// same operations in the same order, no FMA; test `every_kernel_flies_the_same_packs`); they
+/// differ only in speed, and by how much depends on the processor: an AVX2 gather (one
+/// instruction for four lanes' entries) was measured ≈ 8× slower on one VM of this project's
+/// kind than on another while scalar code was 2.6× slower.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum LaneKernel {
+    /// The kernel chosen by measurement: [`LaneKernel::Loads`] (AVX2 arithmetic, one scalar
+    /// load per lane) on x86-64 processors with AVX2, the portable loop elsewhere. On the
+    /// developers' 2-core Xeon @ 2.00GHz VM, in one criterion run (`cargo bench -p ea-fleet
+    /// --bench kernels`, load 8), the 10,000-tail fleet on one thread took 2.15 s with the
+    /// loads, 3.09 s with the gather and 3.03 s with the portable loop.
+    #[default]
+    Auto,
+    /// AVX2 with one `vgatherdpd` per four lanes (the lanes' kernel before issue 22).
+    Gather,
+    /// AVX2 arithmetic, each lane's entry read by a scalar load: no gather.
+    Loads,
+    /// The portable loop (SSE2 on x86-64), whatever the processor has.
+    Portable,
+}
+
+/// [`fly_days_impl`] compiled for AVX2 with each lane's unit read by a scalar, bounds-checked
+/// load ([`LaneKernel::Loads`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn fly_days_avx2_loads<C: FadeCursor>(
+    chunk: &mut PackChunk,
+    sched: &DaySchedule,
+    units: &UnitTable<C>,
+    starts: &[Start],
+    d0: u32,
+    d1: u32,
+    on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
+) {
     fly_days_impl::<C, false>(chunk, sched, units, starts, d0, d1, on_stop);
 }
 
@@ -1149,6 +1217,8 @@ mod tests {
         pass: u32,
         /// Whether the lanes jump clear stretches ([`DaySchedule::with_jumps`]).
         jumps: bool,
+        /// How the lanes read their units ([`DaySchedule::with_kernel`]).
+        kernel: LaneKernel,
     }
 
     /// The lanes, pass by pass as a fleet flies them: all live lanes through the pass, then
@@ -1157,7 +1227,8 @@ mod tests {
     /// even and empties the lane when it is odd.
     fn lanes<L: FadeLaw>(c: &Case, law: &L) -> (Vec<Event>, Vec<(u64, u64)>, Vec<u32>) {
         let sched = DaySchedule::new(&c.battery, &c.legs, &c.slots, c.dpw, c.cal, c.days)
-            .with_jumps(c.jumps);
+            .with_jumps(c.jumps)
+            .with_kernel(c.kernel);
         let mut units = UnitTable::new(law.cursor());
         let mut chunk = PackChunk::new(&c.battery, c.legs.len());
         let ordinal: [Cell<u32>; W] = std::array::from_fn(|_| Cell::new(1));
@@ -1343,6 +1414,7 @@ mod tests {
             days: 30,
             pass: 10,
             jumps: false,
+            kernel: LaneKernel::Auto,
         }
     }
 
@@ -1353,6 +1425,15 @@ mod tests {
         PORTABLE.with(|p| p.set(false));
         let got = crate::with_law!(fade, |law| lanes(c, law));
         assert_eq!(portable, got, "the portable loop equals the vector loop");
+        // every kernel flies the same packs
+        for kernel in [LaneKernel::Gather, LaneKernel::Loads, LaneKernel::Portable] {
+            let k = Case {
+                kernel,
+                ..c.clone()
+            };
+            let other = crate::with_law!(fade, |law| lanes(&k, law));
+            assert_eq!(other, got, "{kernel:?} equals the default kernel");
+        }
         let want = crate::with_law!(fade, |law| lives(c, law));
         // Events in the order each lane met them.
         let by_lane = |e: &[Event]| {
