@@ -4,7 +4,9 @@
 //!   a straightforward baseline loop (direct Eq. 18 with `exp` and `sqrt` every cycle, division
 //!   for Q/I) run in the same process, so the figure to read is the ratio.
 //! * `paper sweep`: 50..150 km/h step 1 × 3 scenarios = 303 lifetimes (≈ 2.2 M cycle steps),
-//!   on one thread and on the whole pool.
+//!   on one thread and on the whole pool; and `Study` (what `eaplan.sweep()` and `eaplan sweep`
+//!   ask: request resolved, question checked, the sweep, its rows as a typed table, the
+//!   answer's inputs), the baseline of the Python call's overhead (`py/bench/bench_call.py`).
 
 use std::hint::black_box;
 
@@ -14,6 +16,9 @@ use ea_model::mission::FullDischarge;
 use ea_model::params::ScenarioSpec;
 use ea_model::units::kmh_to_ms;
 use ea_model::with_law;
+use ea_sweep::montecarlo::Silent;
+use ea_sweep::request::Request;
+use ea_sweep::study::{Axis, Question, Speeds, Study};
 use ea_sweep::sweep::{speed_grid, sweep};
 
 /// The loop a first implementation would write: recompute everything every cycle.
@@ -85,6 +90,28 @@ fn bench_sweep(c: &mut Criterion) {
     });
     g.bench_function("parallel", |b| {
         b.iter(|| sweep(black_box(&spec), &speeds, &[], &opts).unwrap())
+    });
+    // The whole study of `eaplan.sweep()` (and of `eaplan.sweep(speed_kmh=100)`, 3 lives), as
+    // the wheel asks it.
+    let study = |speeds: Speeds| {
+        let question = Question::Sweep {
+            axis: Axis::Speed(speeds),
+            capacities_ah: Vec::new(),
+        };
+        let resolved = Request::default().resolve().unwrap();
+        Study::new(resolved, question, None)
+            .unwrap()
+            .run(&Silent)
+            .unwrap()
+    };
+    assert!(!study(Speeds::Default).sections.is_empty());
+    let at_100 = Speeds::Grid((100.0, 100.0, 1.0));
+    g.bench_function("Study, sequential", |b| {
+        one.install(|| b.iter(|| study(Speeds::Default)))
+    });
+    g.bench_function("Study, parallel", |b| b.iter(|| study(Speeds::Default)));
+    g.bench_function("Study at 100 km/h (3 lives), parallel", |b| {
+        b.iter(|| study(at_100.clone()))
     });
     g.finish();
 }

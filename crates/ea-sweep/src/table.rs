@@ -26,6 +26,7 @@
 //! map (a struct with a `#[serde(flatten)]` map of dynamic columns): every row must then have
 //! the same keys in the same order.
 
+use std::borrow::Cow;
 use std::fmt;
 
 use serde::Serialize;
@@ -177,8 +178,10 @@ impl Table {
     /// # Errors
     /// A row that is not such a struct, or rows whose fields differ.
     pub fn new<T: Serialize>(rows: &[T]) -> Result<Self, TableError> {
-        let mut cells: Vec<(String, Cell)> = Vec::new();
-        let mut names: Vec<String> = Vec::new();
+        // Field names borrowed from the row type (serde's `&'static str`), owned only for map
+        // keys: a row costs no allocation per cell but its text values.
+        let mut cells: Vec<(Cow<'static, str>, Cell)> = Vec::new();
+        let mut names: Vec<Cow<'static, str>> = Vec::new();
         let mut raw: Vec<Vec<Cell>> = Vec::new();
         for (i, r) in rows.iter().enumerate() {
             cells.clear();
@@ -206,10 +209,10 @@ impl Table {
             .into_iter()
             .zip(raw)
             .filter(|(name, cells)| {
-                !(ABSENT_WHEN_SKIPPED.contains(&name.as_str())
+                !(ABSENT_WHEN_SKIPPED.contains(&name.as_ref())
                     && cells.iter().all(|c| *c == Cell::Skipped))
             })
-            .map(|(name, cells)| column(name, cells))
+            .map(|(name, cells)| column(name.into_owned(), cells))
             .collect::<Result<_, _>>()?;
         Ok(Self {
             columns,
@@ -305,44 +308,48 @@ fn column(name: String, cells: Vec<Cell>) -> Result<Column, TableError> {
     };
     // The cells as values of the column's kind, or an error naming the first that is not;
     // in an optional column (`opt`) a none is `None`.
+    // (The cells are taken by value: a text cell moves into its column.)
     fn all<T>(
-        cells: &[Cell],
-        get: impl Fn(&Cell) -> Option<T>,
+        cells: Vec<Cell>,
+        get: impl Fn(Cell) -> Result<T, Cell>,
         bad: impl Fn(&Cell) -> TableError,
     ) -> Result<Vec<T>, TableError> {
-        cells.iter().map(|c| get(c).ok_or_else(|| bad(c))).collect()
+        cells
+            .into_iter()
+            .map(|c| get(c).map_err(|c| bad(&c)))
+            .collect()
     }
     fn opt<T>(
-        cells: &[Cell],
-        get: impl Fn(&Cell) -> Option<T>,
+        cells: Vec<Cell>,
+        get: impl Fn(Cell) -> Result<T, Cell>,
         bad: impl Fn(&Cell) -> TableError,
     ) -> Result<Vec<Option<T>>, TableError> {
-        let get = |c: &Cell| match c {
-            Cell::None | Cell::Skipped => Some(None),
+        let get = |c: Cell| match c {
+            Cell::None | Cell::Skipped => Ok(None),
             c => get(c).map(Some),
         };
         all(cells, get, bad)
     }
-    // The value of a cell of one variant.
+    // The value of a cell of one variant, or the cell back.
     macro_rules! of {
         ($variant:ident) => {
-            |c: &Cell| match c {
-                Cell::$variant(x) => Some(x.clone()),
-                _ => None,
+            |c: Cell| match c {
+                Cell::$variant(x) => Ok(x),
+                c => Err(c),
             }
         };
     }
     let values = match (kind.as_ref(), optional) {
         // Every cell none: an optional number column (NaN in Python, null in JSON).
         (None, _) => Values::OptF64(vec![None; cells.len()]),
-        (Some(Cell::F(_)), false) => Values::F64(all(&cells, of!(F), bad)?),
-        (Some(Cell::F(_)), true) => Values::OptF64(opt(&cells, of!(F), bad)?),
-        (Some(Cell::U(_)), false) => Values::U64(all(&cells, of!(U), bad)?),
-        (Some(Cell::U(_)), true) => Values::OptU64(opt(&cells, of!(U), bad)?),
-        (Some(Cell::S(_)), false) => Values::Str(all(&cells, of!(S), bad)?),
-        (Some(Cell::S(_)), true) => Values::OptStr(opt(&cells, of!(S), bad)?),
-        (Some(Cell::I(_)), false) => Values::I64(all(&cells, of!(I), bad)?),
-        (Some(Cell::B(_)), false) => Values::Bool(all(&cells, of!(B), bad)?),
+        (Some(Cell::F(_)), false) => Values::F64(all(cells, of!(F), bad)?),
+        (Some(Cell::F(_)), true) => Values::OptF64(opt(cells, of!(F), bad)?),
+        (Some(Cell::U(_)), false) => Values::U64(all(cells, of!(U), bad)?),
+        (Some(Cell::U(_)), true) => Values::OptU64(opt(cells, of!(U), bad)?),
+        (Some(Cell::S(_)), false) => Values::Str(all(cells, of!(S), bad)?),
+        (Some(Cell::S(_)), true) => Values::OptStr(opt(cells, of!(S), bad)?),
+        (Some(Cell::I(_)), false) => Values::I64(all(cells, of!(I), bad)?),
+        (Some(Cell::B(_)), false) => Values::Bool(all(cells, of!(B), bad)?),
         (Some(c), true) => {
             return Err(TableError(format!(
                 "column {name}: an optional {c:?} column is not supported"
@@ -363,7 +370,7 @@ fn unsupported<T>(what: &str) -> Result<T, TableError> {
 
 /// Serializes one row: a struct field by field, or a map entry by entry.
 struct RowSerializer<'a> {
-    cells: &'a mut Vec<(String, Cell)>,
+    cells: &'a mut Vec<(Cow<'static, str>, Cell)>,
     /// The key of a map entry whose value comes next.
     key: Option<String>,
 }
@@ -377,11 +384,11 @@ impl SerializeStruct for RowSerializer<'_> {
         value: &T,
     ) -> Result<(), TableError> {
         let cell = value.serialize(CellSerializer)?;
-        self.cells.push((key.to_string(), cell));
+        self.cells.push((Cow::Borrowed(key), cell));
         Ok(())
     }
     fn skip_field(&mut self, key: &'static str) -> Result<(), TableError> {
-        self.cells.push((key.to_string(), Cell::Skipped));
+        self.cells.push((Cow::Borrowed(key), Cell::Skipped));
         Ok(())
     }
     fn end(self) -> Result<(), TableError> {
@@ -407,7 +414,7 @@ impl SerializeMap for RowSerializer<'_> {
             .take()
             .ok_or_else(|| TableError("a map value without its key".into()))?;
         let cell = value.serialize(CellSerializer)?;
-        self.cells.push((key, cell));
+        self.cells.push((Cow::Owned(key), cell));
         Ok(())
     }
     fn end(self) -> Result<(), TableError> {

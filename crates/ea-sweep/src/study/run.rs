@@ -417,6 +417,16 @@ impl Study {
         Ok(nominal.answer)
     }
 
+    /// The bands' names of `rows` by `name`; none without draws (only the bands read them, and
+    /// a row name is a formatted number: 303 of them were a tenth of a Python sweep call).
+    fn band_names<R>(&self, rows: &[R], name: impl Fn(&R) -> String) -> Vec<String> {
+        if self.draws.is_some() {
+            rows.iter().map(name).collect()
+        } else {
+            Vec::new()
+        }
+    }
+
     /// The nominal answer (no draws), with what the draws need of it.
     ///
     /// # Errors
@@ -958,23 +968,19 @@ impl Study {
         let (t, names, work) = match &sweep {
             SweepTable::FullDischarge(r) => (
                 table(r)?,
-                r.iter()
-                    .map(|x| row_name(&x.scenario, x.speed_kmh))
-                    .collect(),
+                self.band_names(r, |x| row_name(&x.scenario, x.speed_kmh)),
                 CLOSED_FORM_WORK * r.len() as f64,
             ),
             SweepTable::FixedLeg(r) => (
                 table(r)?,
-                r.iter()
-                    .map(|x| row_name(&x.scenario, x.speed_kmh))
-                    .collect(),
+                self.band_names(r, |x| row_name(&x.scenario, x.speed_kmh)),
                 r.iter().map(|x| x.flights as f64).sum::<f64>() * self.flight_work(),
             ),
             SweepTable::Segments(r) => (
                 table(r)?,
-                r.iter()
-                    .map(|x| row_name(&x.scenario, x.speed_kmh.unwrap_or(f64::NAN)))
-                    .collect(),
+                self.band_names(r, |x| {
+                    row_name(&x.scenario, x.speed_kmh.unwrap_or(f64::NAN))
+                }),
                 r.iter().map(|x| x.flights as f64).sum::<f64>() * MARCHED_FLIGHT_WORK,
             ),
         };
@@ -1023,11 +1029,9 @@ impl Study {
         a.warnings = warnings;
         // Rows are scale-major, then scenario order; the bands name them by the scale asked.
         let nf = req.scenario.fades.len();
-        let names = rows
-            .iter()
-            .enumerate()
-            .map(|(i, r)| scale_row_name(&r.scenario, scales[i / nf.max(1)]))
-            .collect();
+        let names = self.band_names(&rows.iter().enumerate().collect::<Vec<_>>(), |(i, r)| {
+            scale_row_name(&r.scenario, scales[i / nf.max(1)])
+        });
         let work = rows.iter().map(|x| x.flights as f64).sum::<f64>() * MARCHED_FLIGHT_WORK;
         let t = table(&rows)?;
         let band_rows = if self.draws.is_some() {
