@@ -59,6 +59,7 @@ pub(crate) mod dod;
 pub(crate) mod fixed_leg;
 pub(crate) mod full_discharge;
 pub(crate) mod quadrature;
+pub mod segment_table;
 pub mod segments;
 
 pub use any::AnyMission;

@@ -283,6 +283,13 @@ impl Quadrature {
         c
     }
 
+    /// The exact current of segment `seg` at depth `x` (`f = F(x)`) and grown resistance `rp`
+    /// (Ω), `None` near the fold: what the flight computes at a segment's end.
+    #[inline]
+    pub(super) fn end_current(&self, seg: usize, f: f64, rp: f64) -> Option<f64> {
+        self.current(f, &self.powers[seg], rp)
+    }
+
     /// The exact current at depth `x` (`f = F(x)`), `None` near the fold.
     #[inline]
     fn current(&self, f: f64, sp: &SegmentPowers, rp: f64) -> Option<f64> {
@@ -300,7 +307,8 @@ impl Quadrature {
     /// One flight at SOH `h` and grown resistance `rp = R0 (r − 1)`, Ω: segments of durations
     /// `durations_s` and cutoff currents `i_lim`, from the fresh depth `start_mah` (0 for a
     /// full pack; the energy window of a charge, [`crate::charge`]). `None` when the flight would stop or the
-    /// quadrature does not apply to it (then the caller marches it).
+    /// quadrature does not apply to it (then the caller marches it). Each segment's end current
+    /// depth (mAh) is written to `ends` when given ([`super::segment_table`] tabulates them).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn fly(
         &self,
@@ -310,6 +318,7 @@ impl Quadrature {
         durations_s: &[f64],
         i_lim: &[f64],
         start_mah: f64,
+        mut ends: Option<&mut [f64]>,
     ) -> Option<Flown> {
         let c = 3.6 * h;
         let last = self.bounds.len() - 1;
@@ -402,6 +411,9 @@ impl Quadrature {
             let i_b = self.current(f, sp, rp)?;
             if i_b > lim {
                 return None;
+            }
+            if let Some(e) = ends.as_deref_mut() {
+                e[seg] = x;
             }
             let volts = sp.p / i_b;
             if volts < min_v {

@@ -243,6 +243,9 @@ struct PackMarch {
     i_lim: Vec<f64>,
     /// The flight by quadrature, when it applies (see [`super::quadrature`]).
     quad: Option<super::quadrature::Quadrature>,
+    /// The flights from a table of the quadrature's outcome (see [`super::segment_table`]);
+    /// `None` on the exact path ([`Segments::with_exact_flights`]) or without a quadrature.
+    flights: Option<super::segment_table::FlightTable>,
     /// The fresh depth every flight starts at, mAh: 0, or the energy window of a charge
     /// ([`crate::charge`]).
     start_mah: f64,
@@ -437,10 +440,15 @@ impl PackMarch {
                 table.iter().all(|[f0, df]| *df <= 1e-12 * f0.abs()),
             )
         };
+        let r0_ohm = pack.cell_resistance_ohm().unwrap_or(0.0);
+        let flights = quad
+            .as_ref()
+            .map(|_| super::segment_table::FlightTable::new(r0_ohm > 0.0));
         Ok(Self {
             durations_s: segments.iter().map(|s| s.duration_s).collect(),
             i_lim,
             quad,
+            flights,
             table,
             table_scale,
             rate_aware,
@@ -453,7 +461,7 @@ impl PackMarch {
             steps,
             dt_s,
             cutoff_v,
-            r0_ohm: pack.cell_resistance_ohm().unwrap_or(0.0),
+            r0_ohm,
             start_mah: 0.0,
         })
     }
@@ -495,6 +503,7 @@ impl PackMarch {
         }
         let mut head = self.clone();
         head.quad = None;
+        head.flights = None;
         head.cell_power_w.truncate(k);
         head.steps.truncate(k);
         head.durations_s.truncate(k);
@@ -536,8 +545,93 @@ impl PackMarch {
         }
     }
 
+    /// The outcome of a flight at SOH `h` and grown resistance `rho = max(r − 1, 0)` by
+    /// quadrature: the fresh depth at the end of each segment, mAh (a node of the table, see
+    /// [`super::segment_table`]); `None` where the exact path would not answer by quadrature
+    /// (the flight stops, reaches the fold, or ends in the knee).
+    fn node(&self, h: f64, rho: f64) -> Option<Box<[f64]>> {
+        let q = self.quad.as_ref()?;
+        let mut out = vec![0.0; self.durations_s.len()];
+        let f = q.fly(
+            self.cell.curve(),
+            h,
+            self.r0_ohm * rho,
+            &self.durations_s,
+            &self.i_lim,
+            self.start_mah,
+            Some(&mut out),
+        )?;
+        if self.start_mah + f.charge_as * (1000.0 / 3600.0) / h
+            > KNEE_FRACTION * self.cell.capacity_mah()
+        {
+            return None;
+        }
+        Some(out.into_boxed_slice())
+    }
+
+    /// One flight from the table, when the table can guarantee it (see
+    /// [`super::segment_table`], "Where the exact flight is used"; the DOD limit is checked by
+    /// the caller): `(charge_c, voltage)`. The table gives each segment's end depth; the end
+    /// currents and voltages follow exactly from the curve there, as in the quadrature.
+    fn fly_table(&self, h: f64, r: f64) -> Option<(f64, FlightVoltage)> {
+        use super::segment_table::MARGIN;
+        let (t, q) = (self.flights.as_ref()?, self.quad.as_ref()?);
+        if !(h > 0.0 && r.is_finite()) {
+            return None;
+        }
+        let k_seg = self.durations_s.len();
+        let mut x = [0.0; MAX_SEGMENTS];
+        let x = &mut x[..k_seg];
+        let rho = (r - 1.0).max(0.0);
+        if !t.lookup(h, rho, self.start_mah, x, &|h, rho| self.node(h, rho)) {
+            return None;
+        }
+        let depth = x[k_seg - 1] - self.start_mah;
+        if depth.is_nan()
+            || depth <= 0.0
+            || self.start_mah + depth * (1.0 + MARGIN) > KNEE_FRACTION * self.cell.capacity_mah()
+        {
+            return None;
+        }
+        // Each segment's end current from the curve (the voltage reserve: above the cutoff by
+        // more than the margin), the lowest voltage p_k / i_k (the first on a tie, as the
+        // quadrature) and the next lowest: the two must be apart by more than the margin.
+        let rp = self.r0_ohm * rho;
+        let (mut min_v, mut next_v, mut min_seg) = (f64::INFINITY, f64::INFINITY, 0u16);
+        let mut hint = usize::MAX;
+        for (k, ((&xk, &p), &lim)) in x
+            .iter()
+            .zip(&self.cell_power_w)
+            .zip(&self.i_lim)
+            .enumerate()
+        {
+            let i = q.end_current(k, self.cell.curve().eval_hint(xk, &mut hint), rp)?;
+            if i * (1.0 + MARGIN) > lim {
+                return None;
+            }
+            let v = p / i;
+            if v < min_v {
+                next_v = min_v;
+                min_v = v;
+                min_seg = k as u16;
+            } else if v < next_v {
+                next_v = v;
+            }
+        }
+        if next_v.is_finite() && next_v - min_v <= MARGIN * min_v {
+            return None;
+        }
+        Some((
+            3.6 * h * depth * self.parallel,
+            FlightVoltage {
+                min_voltage_v: min_v,
+                segment: min_seg,
+            },
+        ))
+    }
+
     /// One flight at SOH `h` and relative resistance `r`: by quadrature when it applies and the
-    /// flight flies, else by the step march.
+    /// flight flies, else by the step march (the exact path).
     fn fly(&self, h: f64, r: f64) -> SegmentsOutcome {
         if h.is_nan() || h <= 0.0 {
             return SegmentsOutcome::Empty { segment: 0 };
@@ -550,6 +644,7 @@ impl PackMarch {
                 &self.durations_s,
                 &self.i_lim,
                 self.start_mah,
+                None,
             )
             // A flight that ends in the knee of the curve (beyond KNEE_FRACTION of the cell's
             // capacity) is marched: there the march's own second-order step error, which the
@@ -803,7 +898,7 @@ impl Segments {
 
     /// The first flight, its problem and the first-flight DOD reference.
     fn settle(&mut self) {
-        self.first = self.fly(self.q0_c, 1.0);
+        self.first = self.fly_exact(self.q0_c, 1.0);
         self.problem = self.first_problem().map(String::into_boxed_str);
         self.dod_ref = self.policy.dod_max();
         if self.policy.dod_ref() == DodRef::FirstFlight
@@ -824,9 +919,26 @@ impl Segments {
     pub fn with_step_march(mut self) -> Self {
         if let Draw::Pack(m) = &mut self.draw {
             m.quad = None;
+            m.flights = None;
         }
         self.settle();
         self
+    }
+
+    /// The same mission with every flight computed exactly (the quadrature, the step march
+    /// where it stops; no table of flights, see [`super::segment_table`]): the exact path the
+    /// table is tested against, and `--exact` of the single-life commands.
+    pub fn with_exact_flights(mut self) -> Self {
+        if let Draw::Pack(m) = &mut self.draw {
+            m.flights = None;
+        }
+        self
+    }
+
+    /// Whether flights are answered from a table where it can guarantee them (the default
+    /// with a quadrature; see [`super::segment_table`]).
+    pub fn uses_table(&self) -> bool {
+        matches!(&self.draw, Draw::Pack(m) if m.flights.is_some())
     }
 
     /// Whether flights that fly are computed by quadrature (a voltage-aware pack of a cell
@@ -836,8 +948,28 @@ impl Segments {
         matches!(&self.draw, Draw::Pack(m) if m.quad.is_some())
     }
 
-    /// One flight with the pack at `capacity_c` coulombs and relative resistance `r`.
+    /// One flight with the pack at `capacity_c` coulombs and relative resistance `r`: from
+    /// the table where it can guarantee the outcome ([`super::segment_table`]), else exactly
+    /// ([`Self::fly_exact`]).
     pub fn fly(&self, capacity_c: f64, r: f64) -> SegmentsOutcome {
+        if let Draw::Pack(m) = &self.draw
+            && let Some((charge_c, voltage)) = m.fly_table(capacity_c / self.q0_c, r)
+        {
+            // A DOD within the margin of dod_max: the exact flight decides.
+            let dod_max = self.policy.dod_max();
+            if charge_c / capacity_c < dod_max * (1.0 - super::segment_table::MARGIN) {
+                return SegmentsOutcome::Flew {
+                    charge_c,
+                    voltage: Some(voltage),
+                };
+            }
+        }
+        self.fly_exact(capacity_c, r)
+    }
+
+    /// One flight computed exactly: by quadrature where it applies and the flight flies, else
+    /// by the step march (module docs, "Cost").
+    pub fn fly_exact(&self, capacity_c: f64, r: f64) -> SegmentsOutcome {
         match &self.draw {
             Draw::Nominal { charge_c } => SegmentsOutcome::Flew {
                 charge_c: *charge_c,
@@ -1442,7 +1574,7 @@ mod tests {
             proptest::prop_assert!(quad.uses_quadrature());
             let step = quad.clone().with_step_march();
             let q0 = s.battery.capacity_c();
-            match (quad.fly(soh * q0, r), step.fly(soh * q0, r)) {
+            match (quad.fly_exact(soh * q0, r), step.fly(soh * q0, r)) {
                 (
                     SegmentsOutcome::Flew { charge_c: qa, voltage: Some(va) },
                     SegmentsOutcome::Flew { charge_c: qb, voltage: Some(vb) },
