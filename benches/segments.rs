@@ -5,8 +5,12 @@
 //! cutoff, with resistance growth and the VAH01 charge phase (`[mission.charge]`: 1C to 4.2 V,
 //! CV to C/30, and the fade law's charge term); `no charge phase` is the same life with
 //! `[mission.charge]` removed (every flight starts full), in the same run (issue 20: the
-//! charge phase's cost, target ≤ 2 ms a life). `quadrature` is the default (each flight that flies is the
-//! integral of the 1 s march, see `ea_model::mission::quadrature`); `1 s step march` flies every
+//! charge phase's cost, target ≤ 2 ms a life). `table` is the default (issue 22: each flight
+//! the table can guarantee is interpolated from the mission's table of flights, see
+//! `ea_model::mission::segment_table`; `table` reuses the table the first iteration built, `table
+//! built in the life` starts every life from an empty one); `quadrature` is the exact path (each
+//! flight that flies is the integral of the 1 s march, see `ea_model::mission::quadrature`,
+//! `Segments::with_exact_flights`); `1 s step march` flies every
 //! flight step by step (≈ 1.12 M march steps), the baseline, in the same process. Throughput is
 //! in flights. Figures in the README ("Performance"); the target was 10 ms per life.
 
@@ -46,6 +50,12 @@ fn bench_vah01(c: &mut Criterion) {
     };
     let flights = run(&quad).cycles;
     assert_eq!(flights, run(&step).cycles);
+    // The exact path (issue 22, item 2): every flight by quadrature, no table of flights.
+    let exact = (*quad).clone().with_exact_flights();
+    assert!(quad.uses_table() && !exact.uses_table());
+    assert!(run(&exact).cycles.abs_diff(flights) <= 1);
+    // A mission whose table is still empty: what a life costs that builds it.
+    let fresh = || (*quad).clone().with_exact_flights().with_table();
     // the same life without its charge phase (issue 20): `[mission.charge]` removed, so every
     // flight starts full and the fade law's charge term is not applied
     let mut bare_spec = spec.mission.clone().unwrap();
@@ -57,14 +67,28 @@ fn bench_vah01(c: &mut Criterion) {
         panic!("a segments mission")
     };
     assert!(bare.charge().is_none() && quad.charge().is_some());
+    let bare_exact = (*bare).clone().with_exact_flights();
     let mut g = c.benchmark_group("vah01 life");
     g.throughput(Throughput::Elements(flights));
     g.sample_size(20);
-    g.bench_function("quadrature, resistance growth", |b| {
+    g.bench_function("table, resistance growth", |b| {
         b.iter(|| black_box(run(&quad)))
     });
-    g.bench_function("quadrature, resistance growth, no charge phase", |b| {
+    g.bench_function("table built in the life, resistance growth", |b| {
+        b.iter_batched(
+            fresh,
+            |m| black_box(run(&m)),
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    g.bench_function("quadrature, resistance growth", |b| {
+        b.iter(|| black_box(run(&exact)))
+    });
+    g.bench_function("table, resistance growth, no charge phase", |b| {
         b.iter(|| black_box(run(&bare)))
+    });
+    g.bench_function("quadrature, resistance growth, no charge phase", |b| {
+        b.iter(|| black_box(run(&bare_exact)))
     });
     g.bench_function("1 s step march, resistance growth", |b| {
         b.iter(|| black_box(run(&step)))

@@ -121,6 +121,15 @@ impl AnyMission {
         }
     }
 
+    /// The same mission with every segment flight computed exactly, no table of flights
+    /// ([`Segments::with_exact_flights`]; other missions are returned as they are).
+    pub fn with_exact_flights(self) -> Self {
+        match self {
+            AnyMission::Segments(m) => AnyMission::Segments(Box::new(m.with_exact_flights())),
+            other => other,
+        }
+    }
+
     /// Why a fresh pack cannot start (the march's own words), when it cannot.
     pub fn start_problem(&self) -> Option<&str> {
         match self {

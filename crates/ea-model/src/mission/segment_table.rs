@@ -7,28 +7,33 @@
 //! Within one mission every flight starts at the same fresh-cell depth (0, or the energy window
 //! of the mission's charge: a fixed *scaled* depth, [`crate::charge`]), so a flight that flies
 //! is a function of two numbers only: the SOH `h = Q/Q0` and the grown resistance
-//! `ρ = max(r − 1, 0)` (`r` the relative resistance). Its outcome is the vector
+//! `ρ = max(r − 1, 0)` (`r` the relative resistance; without a cell resistance the table is one
+//! line in `h`). A node holds the fresh depth at the end of each segment,
 //!
 //! ```text
-//! y(h, ρ) = (q, i_1, …, i_K)    q the cell's charge (A·s), i_k the current at the end of segment k (A)
+//! y(h, ρ) = (x_1, …, x_K)    mAh of one cell
 //! ```
 //!
-//! from which the flight's charge, mean current, stress and lowest voltage
-//! `min_k p_k / i_k` (and its segment) follow as in the exact path. Each component is smooth in
-//! `(h, ρ)` (the time the march takes to a depth is an integral of `1/i` over the depth, scaled
-//! by `h`; `F` is a C¹ monotone cubic, so `y` is C² with a jump of the third derivative where a
-//! segment's end crosses a knot of the curve).
+//! and the flight follows from it exactly as the quadrature finishes one: the charge
+//! `3.6 h (x_K − x_0)`, each segment's end current from the power balance at `F(x_k)` (the
+//! voltage `p_k / i_k`, the lowest one and its segment), the mean current and the stress. The
+//! depths are smooth in `(h, ρ)`: the time the march takes to a depth is an integral of `1/i`
+//! over the depth, scaled by `h`, and `F` is a C¹ monotone cubic, so `y` is C² with a jump of
+//! the third derivative where a segment's end crosses a knot of the curve. (Tabulating the
+//! currents instead would interpolate `F` itself across its knots, only C¹: errors near 10⁻⁵
+//! were measured that way.)
 //!
 //! # The grid and the interpolant
 //!
 //! Nodes sit on a uniform grid `h_j = 1 − j Δh`, `ρ_k = k Δρ` ([`DH`], [`DRHO`]); a node's
-//! value is the exact flight by quadrature ([`super::quadrature`]) at that state, or *invalid*
+//! value is the exact flight by quadrature (`quadrature.rs`) at that state, or *invalid*
 //! when that flight would stop, reach the fold of the power balance or end in the knee (where
 //! the exact path marches it). Nodes are computed lazily, on the first flight whose stencil
-//! needs them, so a life builds only the cells along its own path (about 30 cells and 100
-//! nodes for the VAH01 life) and a fleet sharing the mission shares them; a node's value
-//! depends only on its grid point, so the answer does not depend on the order in which lives
-//! or threads touch the table.
+//! needs them, so a life builds only the cells along its own path (255 nodes, all levels, for
+//! the 875-flight VAH01 life) and every life of a fleet or a sweep flying the same mission
+//! value shares them; a node's value depends only on its grid point, so the answer does not
+//! depend on the order in which lives or threads touch the table (`OnceLock`, no lock held
+//! while reading).
 //!
 //! Inside a cell `y` is the tensor product of two cubic Lagrange interpolants on four nodes per
 //! axis (the cell's own two and one on each side, or two on one side at the edge of the grid
@@ -36,37 +41,42 @@
 //! Chosen over bicubic Hermite (which needs derivatives: three more flights per node) and over
 //! a global Chebyshev series (which needs the whole domain up front and converges only
 //! algebraically across the curve's knots): it needs one flight per node, its error is
-//! `O(Δ⁴)` where `y` is smooth and it stays local around a knot.
+//! `O(Δ⁴)` where `y` is smooth (`O(Δ³)` across a knot) and it stays local.
 //!
 //! # Error control
 //!
 //! Every cell is checked before its first use: the exact flight at its centre is computed and
-//! compared with the interpolant; only when each component is within [`CHECK_TOL`] (relative)
-//! is the cell used, else every flight in it is computed exactly. With the grid of [`DH`] ×
-//! [`DRHO`] the error scanned on the VAH01 life and the segment examples is below 10⁻⁸ of the
-//! charge and of each current, so the bound stated and tested
+//! compared with the interpolant; the cell is used only when every end depth is within
+//! [`CHECK_TOL`] (2.5·10⁻⁷) of the flight's depth. A cell that fails, or has no valid stencil
+//! (it touches a flight that stops), is *refined*: the lookup goes to the next level, a grid
+//! of half the steps (lazily built the same way), up to [`LEVELS`] times; there the cell's
+//! error is an eighth or less and the stencil reaches half as far towards the stop. What no
+//! level answers is computed exactly. The bound stated and tested
 //! (`interpolation_error_is_within_the_bound_between_the_nodes`, at points the check never
-//! sees: edge midpoints and quarter points of the cells) is
+//! sees: edge midpoints, quarter points and points off the grid's lines, on the VAH01 mission,
+//! its 4.0 V charge variant and Traub's cell) is
 //!
 //! ```text
-//! |q̃ − q| ≤ ERROR_BOUND · q,   |ĩ_k − i_k| ≤ ERROR_BOUND · i_k   (so |Ṽ − V| ≤ ≈ ERROR_BOUND · V)
+//! |q̃ − q| ≤ ERROR_BOUND · q,   |Ṽ_min − V_min| ≤ ERROR_BOUND · V_min,  the same lowest segment
 //! ```
 //!
-//! with [`ERROR_BOUND`] = 10⁻⁶: 3 µV on a 3 V cell, a relative 10⁻⁶ of the stress.
+//! with [`ERROR_BOUND`] = 10⁻⁶ (the stress is proportional to `q`, so it holds for the stress;
+//! 3 µV on a 3 V cell). Measured there: at most 4.4·10⁻⁷ in charge and 1.8·10⁻⁷ in voltage.
 //!
 //! # Where the exact flight is used
 //!
 //! The table answers only flights it can guarantee. A flight is computed exactly (the
 //! quadrature, and the step march where that stops) when its state is outside the grid
-//! (`h < `[`H_MIN`], `ρ > `[`RHO_MAX`]), a node of its stencil is invalid (the flight may stop,
-//! reach the fold or the knee), its cell failed the check, or the interpolated outcome is within
+//! (`h < `[`H_MIN`], `ρ > `[`RHO_MAX`]), no level has a valid stencil (the flight may stop,
+//! reach the fold or the knee) that passed its check, or the interpolated outcome is within
 //! [`MARGIN`] (10⁻⁴ relative, 100 × the bound) of a decision: a segment's end current within it
 //! of the cutoff current (the voltage reserve above the cutoff), the end depth of the knee, the
 //! DOD of `dod_max`, or the two lowest segment voltages of each other (which segment is the
 //! lowest). So the flight that may stop is always flown exactly, and a life's stop reason, stop
 //! flight and segment come from the exact path; a life differs from the exact engine's only by
 //! the drift of its SOH and resistance under stresses within 10⁻⁶ of the exact ones (tested:
-//! within ±1 flight, the same end reason and segment).
+//! within ±1 flight, the same end reason and segment). A new pack's first flight
+//! ([`super::segments::Segments::first`]) is always exact.
 
 use std::sync::OnceLock;
 
@@ -99,7 +109,9 @@ type Node = Option<Box<[f64]>>;
 #[derive(Debug, Clone, Default)]
 struct Point {
     node: OnceLock<Node>,
-    cell: OnceLock<bool>,
+    /// The cell's stencil starts when it passed its check (`None`: no valid stencil, or the
+    /// check failed).
+    cell: OnceLock<Option<(u32, u32)>>,
 }
 
 /// The lazily built table of one mission (module docs): one level of the grid and, built on
@@ -227,30 +239,26 @@ impl FlightTable {
         exact: &F,
     ) -> bool {
         let cell = &self.point(j, if line { self.cols_n } else { k }).cell;
-        if cell.get() == Some(&false) {
-            return false;
-        }
-        let Some((sj, sk)) = self.stencils(j, k, line, exact) else {
-            // No valid stencil: remember it, so that the next flight here does not look again.
-            let _ = cell.set(false);
-            return false;
-        };
-        let good = *cell.get_or_init(|| {
+        let stencil = *cell.get_or_init(|| {
+            // No valid stencil: remembered, so that the next flight here does not look again.
+            let (sj, sk) = self.stencils(j, k, line, exact)?;
             // The check: the exact flight at the cell's centre against the interpolant.
             let (uc, vc) = (j as f64 + 0.5, if line { 0.0 } else { k as f64 + 0.5 });
-            let Some(want) = exact(1.0 - uc * self.dh, vc * self.drho) else {
-                return false;
-            };
+            let want = exact(1.0 - uc * self.dh, vc * self.drho)?;
             let mut got = vec![0.0; out.len()];
             self.interpolate(uc, vc, sj, sk, line, &mut got, exact);
             // Each end depth within CHECK_TOL of the flight's depth (its charge).
             let scale = CHECK_TOL * (want[want.len() - 1] - start);
-            want.iter().zip(&got).all(|(w, g)| (g - w).abs() <= scale)
+            want.iter()
+                .zip(&got)
+                .all(|(w, g)| (g - w).abs() <= scale)
+                .then_some((sj as u32, sk as u32))
         });
-        if good {
-            self.interpolate(u, v, sj, sk, line, out, exact);
-        }
-        good
+        let Some((sj, sk)) = stencil else {
+            return false;
+        };
+        self.interpolate(u, v, sj as usize, sk as usize, line, out, exact);
+        true
     }
 
     /// The stencil starts `(row, column)` of cell `(j, k)` (column unused on the line).
@@ -305,14 +313,32 @@ impl FlightTable {
         };
         let cols = if line { 1 } else { 4 };
         for (a, &w1) in wh.iter().enumerate() {
+            let row = self.rows[sj + a]
+                .get_or_init(|| (0..=self.cols_n).map(|_| Point::default()).collect());
             for (b, &w2) in wr[..cols].iter().enumerate() {
                 let w = w1 * w2;
-                let n = self.node(sj + a, sk + b, exact).unwrap_or(&[]);
+                let n = match row[sk + b].node.get() {
+                    Some(Some(n)) => n,
+                    _ => self.node(sj + a, sk + b, exact).unwrap_or(&[]),
+                };
                 for (o, y) in out.iter_mut().zip(n) {
                     *o += w * y;
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+impl FlightTable {
+    /// Nodes computed so far, on every level.
+    pub(super) fn count_nodes(&self) -> usize {
+        self.rows
+            .iter()
+            .filter_map(|r| r.get())
+            .map(|r| r.iter().filter(|p| p.node.get().is_some()).count())
+            .sum::<usize>()
+            + self.finer.get().map_or(0, |f| f.count_nodes())
     }
 }
 
@@ -464,6 +490,7 @@ mod tests {
             let exact = m.clone().with_exact_flights();
             assert!(!exact.uses_table());
             let (a, b) = (life(&s, &m), life(&s, &exact));
+            eprintln!("{cv:?}: {} nodes", m.table_nodes());
             assert!(a.cycles.abs_diff(b.cycles) <= 1, "{cv:?}: {a:?} vs {b:?}");
             assert_eq!(a.stop, b.stop, "{cv:?}");
             if cv.is_none() {

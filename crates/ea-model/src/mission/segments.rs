@@ -69,9 +69,24 @@
 //!
 //! The faded curve cannot be reused across flights here, unlike the single-power profiles of
 //! [`crate::pack`]: segment boundaries fall at fixed times, which the scaled fresh curve does not
-//! preserve, and a grown resistance changes the curve's shape. Every flight is computed.
+//! preserve, and a grown resistance changes the curve's shape. Every flight is computed, or
+//! interpolated between computed flights.
 //!
-//! **By quadrature (default).** A flight that flies is the integral of the march, not the
+//! **From a table (default).** Within one mission a flight that flies is a smooth function of
+//! the SOH `h` and the grown resistance `r − 1` alone (the start depth a charge leaves is a
+//! fixed scaled depth), so its segments' end depths are tabulated per mission on a grid over
+//! `(h, r − 1)`, lazily along the lives that fly it, and interpolated by a tensor cubic; each
+//! cell is checked against the exact flight at its centre before use and refined twice where
+//! the check fails (near a knot of the curve, near the stop). The end currents, voltages,
+//! charge and stress follow from the interpolated depths exactly as below. Stated bound:
+//! 10⁻⁶ relative in charge (so in stress) and in the lowest voltage, tested between the nodes.
+//! A flight whose state is outside the grid, whose stencil touches a flight that stops, or
+//! whose interpolated outcome is within 10⁻⁴ of a decision (the cutoff current, the knee,
+//! `dod_max`, the lowest segment) is computed exactly, so the flight that stops is always the
+//! exact path's. Details in [`super::segment_table`]; [`Segments::with_exact_flights`] turns
+//! it off (the exact path, `--exact`).
+//!
+//! **By quadrature (the exact path).** A flight that flies is the integral of the march, not the
 //! march: within a segment the march is the explicit Euler method for `x' = i(x)/(3.6 h)`, whose
 //! time from `x_a` to `x` is `3.6 h ∫ dξ/i(ξ) + (Δt/2) ln(i(x)/i(x_a))` to first order in `Δt`
 //! (its modified equation); the integral is Gauss–Legendre on panels cut at the curve's knots,
@@ -93,7 +108,8 @@
 //! correction is below 10⁻⁵ of the current, leaving an error near 10⁻⁸ of it; `i^{−n}` and `1/i`
 //! follow by series in the relative change of the current, recomputed exactly at each segment
 //! start and whenever that change is above 3·10⁻³ (then a full Newton solve is used).
-//! `benches/segments.rs` measures both on the 1141-flight VAH01 life (figures in the README).
+//! `benches/segments.rs` measures the three on the 875-flight VAH01 life (figures in the
+//! README).
 
 use crate::aero::Aircraft;
 use crate::battery::Battery;
@@ -933,6 +949,27 @@ impl Segments {
             m.flights = None;
         }
         self
+    }
+
+    /// The same mission answering flights from a new, empty table of flights (the default of
+    /// [`Self::new`]; nothing where the quadrature does not apply, see [`Self::uses_table`]).
+    pub fn with_table(mut self) -> Self {
+        if let Draw::Pack(m) = &mut self.draw {
+            m.flights = m
+                .quad
+                .as_ref()
+                .map(|_| super::segment_table::FlightTable::new(m.r0_ohm > 0.0));
+        }
+        self
+    }
+
+    /// Nodes of the table computed so far.
+    #[cfg(test)]
+    pub(crate) fn table_nodes(&self) -> usize {
+        match &self.draw {
+            Draw::Pack(m) => m.flights.as_ref().map_or(0, |t| t.count_nodes()),
+            Draw::Nominal { .. } => 0,
+        }
     }
 
     /// Whether flights are answered from a table where it can guarantee them (the default
