@@ -7,13 +7,14 @@
 //! fleet with jumps (`FleetSpec::jumps`) on one thread.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use ea_fleet::{FleetSpec, simulate, simulate_with_lives};
+use ea_fleet::{Engine, FleetSpec, simulate, simulate_with_lives};
 
 /// The benchmark fleet: two groups of 5,000 tails on two routes, 6 flights a day every day.
 pub const BIG: &str = include_str!("big_fleet.toml");
 
 fn bench(c: &mut Criterion) {
-    let spec = FleetSpec::from_toml(BIG, "big.toml").expect("valid fleet");
+    let mut spec = FleetSpec::from_toml(BIG, "big.toml").expect("valid fleet");
+    spec.engine = Engine::Exact;
     let r = simulate(&spec).expect("runs");
     let steps = r.summary.flights + r.summary.flights_lost;
     eprintln!(
@@ -24,7 +25,7 @@ fn bench(c: &mut Criterion) {
         r.packs.len()
     );
     let mut jumping = spec.clone();
-    jumping.jumps = true;
+    jumping.engine = Engine::Jumps;
     let one = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -50,20 +51,22 @@ fn bench(c: &mut Criterion) {
 /// (hover + cruise + hover routes at nominal voltage, spares, pack variation).
 pub const AIR_TAXI_500: &str = include_str!("air_taxi_500.toml");
 
-/// The 500-tail segment fleet flown in the vector lanes as nominal legs (what `simulate` does)
-/// against the same fleet with one `Life` per tail (the store segment routes flew in before,
-/// bit for bit the same packs), in one run; and a Monte Carlo of 2 draws (3 simulations).
+/// The 500-tail segment fleet flown in the vector lanes as nominal legs (what `simulate` does;
+/// exact, and with jumps) against the same fleet with one `Life` per tail (the store segment
+/// routes flew in before, bit for bit the same packs as the exact lanes), in one run; and a
+/// Monte Carlo of 2 draws (3 simulations, exact).
 ///
 /// `cargo bench -p ea-fleet --bench fleet -- air_taxi --warm-up-time 1 --measurement-time 4`
 fn segments(c: &mut Criterion) {
-    let spec = FleetSpec::from_toml(AIR_TAXI_500, "air_taxi_500.toml").expect("valid fleet");
+    let mut spec = FleetSpec::from_toml(AIR_TAXI_500, "air_taxi_500.toml").expect("valid fleet");
+    spec.engine = Engine::Exact;
     let r = simulate(&spec).expect("runs");
     eprintln!(
         "air taxi: {} flights, {} lost, {} replacements",
         r.summary.flights, r.summary.flights_lost, r.summary.replacements
     );
     let mut jumping = spec.clone();
-    jumping.jumps = true;
+    jumping.engine = Engine::Jumps;
     let draws = ea_sweep::montecarlo::Draws::new(2, 1);
     let mut g = c.benchmark_group("air_taxi_500_tails_10y");
     g.sample_size(10);

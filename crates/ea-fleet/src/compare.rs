@@ -166,14 +166,16 @@ pub fn compare(a: &FleetSpec, b: &FleetSpec) -> Result<Comparison, Error> {
 ///
 /// # Errors
 /// A malformed `KEY=VALUE` (`invalid set: …`), or what [`FleetSpec::from_toml`] says of the
-/// changed file.
+/// changed file. Plan B keeps plan A's run option [`FleetSpec::engine`].
 pub fn with_sets(spec: &FleetSpec, sets: &[String], name: &str) -> Result<FleetSpec, Error> {
     let mut doc = toml::Value::try_from(spec).map_err(|e| Error::Internal(e.to_string()))?;
     for set in sets {
         set_key(&mut doc, set)?;
     }
     let text = toml::to_string(&doc).map_err(|e| Error::Internal(e.to_string()))?;
-    FleetSpec::from_toml(&text, name)
+    let mut b = FleetSpec::from_toml(&text, name)?;
+    b.engine = spec.engine;
+    Ok(b)
 }
 
 /// Sets `KEY=VALUE` in the fleet document `doc`: a dotted key

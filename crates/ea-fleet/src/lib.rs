@@ -15,7 +15,11 @@
 //!    DOD and stress rules, nominal voltage or the pack march; [`spec::route_mission`]): charge
 //!    `q`, `DOD = q/Q`, fade stress `(I/I_1C)·DOD/DOD_ref`, capacity fade of the pack's law at
 //!    the pack's own flight count (1 for its first flight). Every flight is one
-//!    [`ea_model::lifetime::Life::step`], the engine's single step function. With the mass
+//!    [`ea_model::lifetime::Life::step`], the engine's single step function, under
+//!    [`Engine::Exact`] (`--exact`); by default ([`Engine::Jumps`]) the vector lanes jump the
+//!    stretches of days in which no pack can stop, every pack ending for the same reason and
+//!    each retired pack's life within ±1 flight of the exact engine's (the bound, its reason
+//!    and its tests: [`Engine`]). With the mass
 //!    split (`[aircraft] operating_mass_kg`, [`products`]) a group's aircraft flies at
 //!    `operating_mass_kg` + the pack mass of its battery type.
 //! 3. Calendar fade: at the end of every day, a pack in service loses
@@ -126,7 +130,7 @@ pub use optimize::{
 };
 pub use report::FleetReport;
 pub use spec::FleetSpec;
-pub use spec::Policy;
+pub use spec::{Engine, Policy};
 
 use ea_model::ModelError;
 pub use ea_sweep::ErrorKind;
@@ -245,7 +249,8 @@ pub fn simulate_with_pack_cap(spec: &FleetSpec, max_packs: usize) -> Result<Flee
 }
 
 /// [`simulate`] with every group's packs flown one [`ea_model::lifetime::Life`] per tail,
-/// never in the vector lanes (for tests that hold the two stores equal).
+/// never in the vector lanes (for tests that hold the two stores equal; the Life store
+/// steps every flight whatever [`FleetSpec::engine`] says).
 #[doc(hidden)]
 pub fn simulate_with_lives(spec: &FleetSpec) -> Result<FleetReport, Error> {
     let plan = spec.plan(None)?;

@@ -437,6 +437,48 @@ struct Source {
     text: String,
 }
 
+/// The engine that flies a fleet's packs in the vector lanes (a run option of every fleet
+/// command, [`FleetSpec::engine`]; echoed as JSON `inputs.engine`).
+///
+/// **The error bound of [`Engine::Jumps`]:** every pack ends for the same reason as under
+/// [`Engine::Exact`] (so the same packs are bought), each retired pack's life within ±1 flight
+/// of the exact one's (a later pack on the same tail may be installed up to a day later per
+/// pack before it). Why: a chunk of packs is advanced over a stretch of days in O(1) per pack
+/// (prefix sums of the law's unit decrements and of their squares, `DaySchedule::with_jumps`
+/// in `ea_model::lifetime::packs`) only when a lower bound on the capacity after it (all the
+/// calendar fade first, the heaviest leg) stays above the level at which any flight could stop,
+/// so every stop is flown flight by flight, from a capacity off by the step-controlled rounding
+/// of the summed fade; that this moves a stop by at most one flight is tested, not proven:
+/// `assert_jumps_agree` on the golden, random (property test) and air-taxi fleets in
+/// `crates/ea-fleet/tests/golden.rs`, and the CLI's default against `--exact` on the README's
+/// air-taxi fleet and `examples/fleet-chargers` in `cli/tests/fleet.rs`. Groups flown one
+/// `Life` per tail (a voltage-aware pack, shelf-aged spares, lives beyond the unit table) step
+/// every flight under either engine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    /// Jump the stretches of days in which no pack can stop (the default).
+    #[default]
+    Jumps,
+    /// Fly every flight: every pack bit-identical to `ea_model::lifetime::Life::step`.
+    Exact,
+}
+
+impl Engine {
+    /// Its name in the JSON `inputs`: `jumps` or `exact`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Jumps => "jumps",
+            Engine::Exact => "exact",
+        }
+    }
+
+    /// `Exact` when `exact`, else `Jumps` (the front ends' `--exact` / `exact=`).
+    pub fn exact_if(exact: bool) -> Self {
+        if exact { Engine::Exact } else { Engine::Jumps }
+    }
+}
+
 /// A fleet file. Build it with [`FleetSpec::from_toml`] or [`FleetSpec::from_file`] (which
 /// validate it), or fill the fields and call [`FleetSpec::validate`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -475,12 +517,10 @@ pub struct FleetSpec {
     /// Money.
     #[serde(default)]
     pub cost: CostSpec,
-    /// A run option, not read from the file: the vector lanes jump the stretches of days in
-    /// which no pack can stop (`ea_model::lifetime::packs`, "Fewer steps": every pack's life
-    /// within ±1 flight of the exact engine's, its end reason equal) instead of flying every
-    /// flight. Default `false`: the exact engine, bit-identical to `Life::step`.
+    /// A run option, not read from the file (the CLI's `--exact`, Python's `exact=True`): the
+    /// engine that flies the vector lanes' packs ([`Engine`]; default [`Engine::Jumps`]).
     #[serde(skip)]
-    pub jumps: bool,
+    pub engine: Engine,
     #[serde(skip)]
     source: Source,
 }
@@ -571,7 +611,8 @@ pub(crate) struct Plan {
     pub pack_steps_per_hour: Option<u32>,
     /// What the plan itself warns of (a route flown below the stall speed), in file order.
     pub warnings: Vec<String>,
-    /// [`FleetSpec::jumps`]: the vector lanes jump clear stretches of days.
+    /// [`FleetSpec::engine`] is [`Engine::Jumps`]: the vector lanes jump clear stretches of
+    /// days.
     pub jumps: bool,
     /// The turnaround of every group's routes (empty when the file states none).
     pub turnaround: Vec<crate::turnaround::TurnaroundRow>,
@@ -1043,7 +1084,7 @@ impl FleetSpec {
             routes: self.route.iter().map(|r| r.name.clone()).collect(),
             pack_steps_per_hour: self.pack.as_ref().map(|p| p.steps_per_hour),
             warnings,
-            jumps: self.jumps,
+            jumps: self.engine == Engine::Jumps,
             turnaround: tally.turnaround,
             bases,
         })

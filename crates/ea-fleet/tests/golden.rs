@@ -4,7 +4,7 @@
 //! thread-count independence and bad input.
 
 use ea_fleet::report::FleetReport;
-use ea_fleet::{FleetSpec, simulate};
+use ea_fleet::{Engine, FleetSpec, simulate};
 use ea_model::fade::{Fade, FadeLaw};
 use ea_model::lifetime::{LifetimeOptions, StopReason};
 use ea_model::mission::{DodPolicy, DodRef, FixedLeg};
@@ -350,13 +350,13 @@ fn assert_stores_agree(spec: &FleetSpec, lanes: &FleetReport) {
     }
 }
 
-/// The jumping lanes ([`FleetSpec::jumps`]) against the exact engine's report `exact`: every
+/// The jumping lanes (the default engine, [`Engine::Jumps`]) against the exact engine's report `exact`: every
 /// tail has the same packs, each ended for the same reason; each pack's life within ±1 flight
 /// of the exact one's, its installation and retirement within a day per pack before it on the
 /// tail (a stop one flight later can fall on the next day and delay what follows).
 fn assert_jumps_agree(spec: &FleetSpec, exact: &FleetReport) {
     let mut s = spec.clone();
-    s.jumps = true;
+    s.engine = Engine::Jumps;
     let got = simulate(&s).unwrap();
     assert_eq!(got.packs.len(), exact.packs.len(), "pack count");
     let mut index = 0;
@@ -391,7 +391,11 @@ fn assert_jumps_agree(spec: &FleetSpec, exact: &FleetReport) {
 
 /// The fleet simulator equals the reference: every pack's days, flights and end reason exactly;
 /// SOH to 1e-9; money to 1e-9 relative. Both pack stores are held to it (and to each other).
+///
+/// The bit-identity is the exact engine's: `spec` is flown with [`Engine::Exact`] (and held to
+/// the jumping default by [`assert_jumps_agree`]).
 fn assert_matches_reference(spec: &FleetSpec) -> FleetReport {
+    let spec = &exact(spec);
     let r = simulate(spec).unwrap();
     assert_stores_agree(spec, &r);
     assert_jumps_agree(spec, &r);
@@ -515,6 +519,13 @@ hourly_usd = 150.0
 
 fn spec(text: &str) -> FleetSpec {
     FleetSpec::from_toml(text, "test.toml").unwrap()
+}
+
+/// `spec` flown by the exact engine (`--exact`): every pack bit for bit `Life::step`.
+fn exact(spec: &FleetSpec) -> FleetSpec {
+    let mut s = spec.clone();
+    s.engine = Engine::Exact;
+    s
 }
 
 #[test]
@@ -706,7 +717,7 @@ tails = 1
 battery = "sqrt-exp"
 flights = [ { route = "uam", per_day = 3 } ]
 "#;
-    let s = spec(text);
+    let s = exact(&spec(text));
     let r = simulate(&s).unwrap();
     let sc = s.scenario().validate().unwrap();
     let fade = sc.fades.iter().find(|f| f.name == "sqrt-exp").unwrap().fade;
@@ -996,7 +1007,7 @@ const PACK_NORMAL_1_0_3_2: u64 = 0xbfe6_4ad3_bab7_188f;
 #[test]
 fn nominal_segment_routes_fly_in_the_lanes_as_the_lives_do() {
     let air_taxi = include_str!("../../../examples/fleet-air-taxi/fleet.toml");
-    let s = spec(air_taxi);
+    let s = exact(&spec(air_taxi));
     let r = simulate(&s).unwrap();
     assert!(r.summary.replacements > 0, "the example retires packs");
     assert_stores_agree(&s, &r);
@@ -1015,7 +1026,7 @@ fn nominal_segment_routes_fly_in_the_lanes_as_the_lives_do() {
             "{ route = \"short\", per_day = 5 }, { route = \"lift\", per_day = 2 }",
         );
     assert!(variant.contains("\"lift\", per_day"), "the variant applies");
-    let s = spec(&variant);
+    let s = exact(&spec(&variant));
     let r = simulate(&s).unwrap();
     assert!(r.summary.replacements > 0);
     assert_stores_agree(&s, &r);

@@ -1,7 +1,7 @@
 //! Money over time (issue 19, item 2): the price of a lost flight, the discount rate (NPV and
 //! the annualised cost), and the years' books (orders, deliveries, capex, opex).
 
-use ea_fleet::{FleetSpec, simulate};
+use ea_fleet::{Engine, FleetSpec, simulate};
 
 fn example(lead_days: u32, cost_extra: &str) -> String {
     ea_fleet::EXAMPLE_TOML
@@ -23,11 +23,14 @@ const TODAY: [(u32, f64, u64); 2] = [
     (200, 0.3489341978729351, 8295),
 ];
 
+/// Recorded by the exact engine, so flown by it (`--exact`).
 #[test]
 fn lost_flight_usd_0_gives_todays_cost_per_km_exactly() {
     for (lead, per_km, lost) in TODAY {
         for extra in ["", "lost_flight_usd = 0.0\ndiscount_rate = 0.0"] {
-            let r = run(&example(lead, extra));
+            let mut s = FleetSpec::from_toml(&example(lead, extra), "f.toml").unwrap();
+            s.engine = Engine::Exact;
+            let r = simulate(&s).unwrap();
             assert_eq!(r.summary.flights_lost, lost);
             assert_eq!(
                 r.summary.cost_per_km_usd,

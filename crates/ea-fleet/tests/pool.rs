@@ -1,7 +1,7 @@
 //! The spares pool's optional rules (issue 19): shelf ageing (rule 3), a cap on the orders of a
 //! year (rule 5), and the forecast policy on the air-taxi operator of the issue.
 
-use ea_fleet::{FleetReport, FleetSpec, simulate, simulate_with_lives};
+use ea_fleet::{Engine, FleetReport, FleetSpec, simulate, simulate_with_lives};
 
 /// A wave fleet: 40 tails whose first packs retire together, a 90-day lead time; `extra` is
 /// added to `[spares]`.
@@ -19,6 +19,14 @@ fn wave(tails: u32, years: u32, spares: u32, spread: f64, extra: &str) -> String
 
 fn run(text: &str) -> FleetReport {
     simulate(&FleetSpec::from_toml(text, "pool.toml").unwrap()).unwrap()
+}
+
+/// [`run`] by the exact engine (`--exact`): what the tests that hold a lane fleet bit for bit
+/// to the `Life` store (which a shelf-fade fleet flies in) compare.
+fn run_exact(text: &str) -> FleetReport {
+    let mut s = FleetSpec::from_toml(text, "pool.toml").unwrap();
+    s.engine = Engine::Exact;
+    simulate(&s).unwrap()
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -40,9 +48,12 @@ fn a_pack_that_never_waits_on_the_shelf_does_not_age() {
     // No initial spares and no lead time: every pack goes to the shelf and onto its tail on
     // the day it is ordered. The fleet then flies in the Life store (shelf fade on) and equals
     // the vector lanes' fleet without shelf fade bit for bit.
-    let today = run(&wave(40, 5, 0, 0.1, "").replace("lead_time_days = 90", "lead_time_days = 0"));
-    let aged = run(&wave(40, 5, 0, 0.1, "shelf_fade_per_year = 0.03\n")
-        .replace("lead_time_days = 90", "lead_time_days = 0"));
+    let today =
+        run_exact(&wave(40, 5, 0, 0.1, "").replace("lead_time_days = 90", "lead_time_days = 0"));
+    let aged = run_exact(
+        &wave(40, 5, 0, 0.1, "shelf_fade_per_year = 0.03\n")
+            .replace("lead_time_days = 90", "lead_time_days = 0"),
+    );
     // the two stores fly every pack alike; their sums of hours, km and energy may differ in
     // the last bit (summed flight by flight, or as counts times a flight)
     assert_eq!(aged.packs, today.packs);
@@ -60,7 +71,8 @@ fn a_pack_that_never_waits_on_the_shelf_does_not_age() {
     ] {
         assert!((x / y - 1.0).abs() < 1e-12, "{x} vs {y}");
     }
-    let spec = FleetSpec::from_toml(&wave(40, 5, 0, 0.1, ""), "w").unwrap();
+    let mut spec = FleetSpec::from_toml(&wave(40, 5, 0, 0.1, ""), "w").unwrap();
+    spec.engine = Engine::Exact;
     assert_eq!(
         simulate_with_lives(&spec).unwrap().packs,
         simulate(&spec).unwrap().packs
@@ -74,8 +86,8 @@ fn a_spare_that_waited_enters_service_at_the_stated_soh_and_is_valued_by_it() {
     // spare is installed that day at SOH 1 − s (D − 1)/365.
     let s = 0.04;
     let text = |extra: &str| wave(1, 8, 1, 0.0, extra);
-    let plain = run(&text(""));
-    let aged = run(&text(&format!("shelf_fade_per_year = {s}\n")));
+    let plain = run_exact(&text(""));
+    let aged = run_exact(&text(&format!("shelf_fade_per_year = {s}\n")));
     let d = plain.packs[0].retired_day.unwrap();
     assert_eq!(aged.packs[0], plain.packs[0]);
     let second = &aged.packs[1];
@@ -91,7 +103,7 @@ fn a_spare_that_waited_enters_service_at_the_stated_soh_and_is_valued_by_it() {
 
     // Residual value: two spares that wait the whole horizon (a year in which no pack
     // retires), each worth price · (SOH − eol)/(1 − eol) at SOH 1 − s · 365/365.
-    let one_year = |extra: &str| run(&wave(1, 1, 2, 0.0, extra));
+    let one_year = |extra: &str| run_exact(&wave(1, 1, 2, 0.0, extra));
     let fresh = one_year("");
     let old = one_year(&format!("shelf_fade_per_year = {s}\n"));
     assert!(fresh.packs.iter().all(|p| p.retired_day.is_none()));
