@@ -396,3 +396,73 @@ fn segment_routes_fly_and_optimize_leaves_them_as_defined() {
         "{err}"
     );
 }
+
+/// The packs of `fleet simulate --format json` of `file` (with `extra` flags), and the engine
+/// its `inputs` names.
+fn packs_of(file: &str, extra: &[&str]) -> (Vec<Value>, Value) {
+    let mut args = vec!["fleet", "simulate", "--fleet", file, "--format", "json"];
+    args.extend_from_slice(extra);
+    let v: Value = serde_json::from_str(&ok(&args)).unwrap();
+    (
+        v["packs"].as_array().unwrap().clone(),
+        v["inputs"]["engine"].clone(),
+    )
+}
+
+/// The default engine (jumps) against `--exact`, through the CLI, on the README's air-taxi
+/// example and `examples/fleet-chargers` (the bound of `ea_fleet::Engine`): the same packs of
+/// the same tails, each ended for the same reason; each retired pack's life within ±1 flight
+/// and its retirement within a day per pack before it on its tail (a stop one flight later can
+/// fall on the next day and delay what follows), and so its installation.
+#[test]
+fn the_default_engine_keeps_every_pack_within_one_flight_of_exact() {
+    for example in ["fleet-air-taxi", "fleet-chargers"] {
+        let file = format!(
+            "{}/../examples/{example}/fleet.toml",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let (jumps, engine) = packs_of(&file, &[]);
+        assert_eq!(engine, "jumps", "{example}");
+        let (exact, engine) = packs_of(&file, &["--exact"]);
+        assert_eq!(engine, "exact", "{example}");
+        assert_eq!(jumps.len(), exact.len(), "{example}: pack count");
+        assert!(
+            exact.iter().any(|p| !p["retired_day"].is_null()),
+            "{example}: packs retire"
+        );
+        let mut before = 0;
+        let mut moved = 0;
+        for (k, (a, b)) in jumps.iter().zip(&exact).enumerate() {
+            let ctx = format!("{example}: {a} vs {b}");
+            assert_eq!(
+                (&a["tail"], &a["end_reason"]),
+                (&b["tail"], &b["end_reason"]),
+                "{ctx}"
+            );
+            before = if k > 0 && exact[k - 1]["tail"] == b["tail"] {
+                before + 1
+            } else {
+                0
+            };
+            let day = |p: &Value, key: &str| p[key].as_u64();
+            let drift = before as u64;
+            let inst = day(a, "installed_day")
+                .unwrap()
+                .abs_diff(day(b, "installed_day").unwrap());
+            assert!(inst <= drift, "{ctx}");
+            let flights = a["flights"]
+                .as_u64()
+                .unwrap()
+                .abs_diff(b["flights"].as_u64().unwrap());
+            moved += usize::from(flights > 0);
+            match (day(a, "retired_day"), day(b, "retired_day")) {
+                (Some(x), Some(y)) => {
+                    assert!(flights <= 1, "{ctx}");
+                    assert!(x.abs_diff(y) <= drift + 1, "{ctx}");
+                }
+                (x, y) => assert_eq!(x, y, "{ctx}"),
+            }
+        }
+        eprintln!("{example}: {moved} of {} packs moved", exact.len());
+    }
+}

@@ -19,6 +19,26 @@ pub struct Args {
     pub command: FleetCommand,
 }
 
+/// `--exact`, on every `fleet` subcommand that flies a fleet.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct EngineArg {
+    /// Fly every flight of every pack (the exact engine: each pack bit for bit the single-pack
+    /// lifetime step) instead of the default, which jumps the stretches of days in which no pack
+    /// can stop (a bound on the capacity keeps every stop flown flight by flight): every pack
+    /// ends for the same reason and each retired pack's life is within ±1 flight of the exact
+    /// engine's (tested on the golden, random and example fleets; `ea_fleet::Engine`). JSON
+    /// `inputs.engine` says which answered.
+    #[arg(long)]
+    pub exact: bool,
+}
+
+impl EngineArg {
+    /// The engine asked for.
+    pub fn engine(self) -> ea_fleet::Engine {
+        ea_fleet::Engine::exact_if(self.exact)
+    }
+}
+
 /// The fleet subcommands.
 #[derive(clap::Subcommand, Debug)]
 pub enum FleetCommand {
@@ -56,6 +76,8 @@ pub struct CompareArgs {
     /// Output format: a table for people, csv (the headline) or json for programs.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
+    #[command(flatten)]
+    pub engine: EngineArg,
 }
 
 /// Which table `fleet simulate` prints (table and csv formats).
@@ -100,6 +122,8 @@ pub struct SimulateArgs {
     pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub mc: crate::montecarlo::McArgs,
+    #[command(flatten)]
+    pub engine: EngineArg,
 }
 
 /// Which table `fleet update` prints (table and csv formats).
@@ -136,6 +160,8 @@ pub struct UpdateArgs {
     pub table: UpdateTable,
     #[command(flatten)]
     pub mc: crate::montecarlo::McArgs,
+    #[command(flatten)]
+    pub engine: EngineArg,
 }
 
 /// Arguments of `eaplan fleet optimize`.
@@ -194,6 +220,8 @@ pub struct OptimizeArgs {
     pub cv: Option<(f64, f64, f64)>,
     #[command(flatten)]
     pub mc: crate::montecarlo::McArgs,
+    #[command(flatten)]
+    pub engine: EngineArg,
 }
 
 /// `--charge-rate MIN..MAX[:STEP]` in C (a `C` after each number allowed); its range is the
@@ -254,8 +282,11 @@ fn policies(names: &[String]) -> Result<Vec<ea_fleet::Policy>, CliError> {
         .collect::<Result<_, _>>()?)
 }
 
-fn load(path: &Path) -> Result<FleetSpec, CliError> {
-    Ok(FleetSpec::from_file(path)?)
+/// The fleet file at `path`, to be flown by `engine`.
+fn load(path: &Path, engine: EngineArg) -> Result<FleetSpec, CliError> {
+    let mut spec = FleetSpec::from_file(path)?;
+    spec.engine = engine.engine();
+    Ok(spec)
 }
 
 /// Runs `eaplan fleet …`.
@@ -278,7 +309,7 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
             "--draws bands the summary and the years: drop --table",
         ));
     }
-    let spec = load(&a.fleet)?;
+    let spec = load(&a.fleet, a.engine)?;
     let checks = ea_io::load_fleet_checks_file(&a.checks).map_err(ea_fleet::Error::from)?;
     let opts = ea_fleet::update::UpdateOptions {
         noise_soh: a.noise_soh,
@@ -363,9 +394,14 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
 /// `eaplan fleet compare --fleet a.toml --fleet b.toml`.
 fn compare(a: &CompareArgs) -> Result<String, CliError> {
     let (pa, sa, sb, b_name) = match (a.fleet.as_slice(), a.set.is_empty()) {
-        ([pa, pb], true) => (pa, load(pa)?, load(pb)?, pb.display().to_string()),
+        ([pa, pb], true) => (
+            pa,
+            load(pa, a.engine)?,
+            load(pb, a.engine)?,
+            pb.display().to_string(),
+        ),
         ([pa], false) => {
-            let sa = load(pa)?;
+            let sa = load(pa, a.engine)?;
             let name = format!("{} with --set {}", pa.display(), a.set.join(" --set "));
             let sb = ea_fleet::compare::with_sets(&sa, &a.set, &name)?;
             (pa, sa, sb, name)
@@ -391,6 +427,7 @@ fn compare(a: &CompareArgs) -> Result<String, CliError> {
                 serde_json::json!({
                     "a": output::to_value(&sa, "inputs.a")?,
                     "b": output::to_value(&sb, "inputs.b")?,
+                    "engine": sa.engine.name(),
                 }),
             );
             m.insert("headline".into(), compare_value(&c.headline, "headline")?);
@@ -682,7 +719,9 @@ fn simulate_map(spec: &FleetSpec, r: &FleetReport) -> Result<Map<String, Value>,
     let mut m = Map::new();
     m.insert("schema_version".into(), Value::from(output::SCHEMA_VERSION));
     m.insert("command".into(), Value::from("fleet simulate"));
-    m.insert("inputs".into(), output::to_value(spec, "inputs")?);
+    let mut inputs = output::to_value(spec, "inputs")?;
+    inputs["engine"] = Value::from(spec.engine.name());
+    m.insert("inputs".into(), inputs);
     m.insert("summary".into(), nullable_value(&r.summary, "summary")?);
     m.insert(
         "cost_split".into(),
@@ -712,7 +751,7 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
             "--draws bands the summary and the years: drop --plot and --table",
         ));
     }
-    let spec = load(&a.fleet)?;
+    let spec = load(&a.fleet, a.engine)?;
     let r = ea_fleet::simulate_with_progress(&spec, &DayBar::new(spec.days()))?;
     r.warnings.iter().cloned().for_each(output::warn);
     if let Some(d) = draws {
@@ -878,7 +917,10 @@ fn fleet_banded<'a>(
     );
     Ok(Banded {
         command,
-        inputs: serde_json::json!({ "fleet": output::to_value(spec, "inputs.fleet")? }),
+        inputs: serde_json::json!({
+            "fleet": output::to_value(spec, "inputs.fleet")?,
+            "engine": spec.engine.name(),
+        }),
         row_names: crate::montecarlo::names_by(&rows, "row"),
         rows,
         compact_table: false,
@@ -923,6 +965,7 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
             match service {
                 Some((s, c)) => serde_json::json!({
                     "fleet": output::to_value(spec, "inputs.fleet")?,
+                    "engine": spec.engine.name(),
                     "service": s,
                     "confidence": c,
                     "draws": d.count,
@@ -930,6 +973,7 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
                 }),
                 None => serde_json::json!({
                     "fleet": output::to_value(spec, "inputs.fleet")?,
+                    "engine": spec.engine.name(),
                     "spares_for": target,
                     "draws": d.count,
                     "seed": d.seed,
@@ -991,6 +1035,7 @@ fn spares_by_policy(
             {
                 let mut m = Map::new();
                 m.insert("fleet".into(), output::to_value(spec, "inputs.fleet")?);
+                m.insert("engine".into(), Value::from(spec.engine.name()));
                 match service {
                     Some((s, c)) => {
                         m.insert("service".into(), Value::from(s));
@@ -1047,7 +1092,7 @@ fn spares_by_policy(
 }
 
 fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
-    let spec = load(&a.fleet)?;
+    let spec = load(&a.fleet, a.engine)?;
     if let Some(target) = a.spares_for.or(a.service) {
         return spares_for(a, &spec, target);
     }
@@ -1076,6 +1121,7 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
             "fleet optimize",
             serde_json::json!({
                 "fleet": output::to_value(&spec, "inputs.fleet")?,
+                "engine": spec.engine.name(),
                 "speed_min_kmh": lo,
                 "speed_max_kmh": hi,
                 "speed_step_kmh": step,
@@ -1248,6 +1294,7 @@ fn charge_rates(
         Format::Json => {
             let mut inputs = serde_json::json!({
                 "fleet": output::to_value(spec, "inputs.fleet")?,
+                "engine": spec.engine.name(),
                 "charge_rate": [rates.0, rates.1, rates.2],
             });
             if let Some((lo, hi, st)) = a.cv {

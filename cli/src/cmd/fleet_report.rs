@@ -22,14 +22,21 @@ pub struct ReportArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub mc: crate::montecarlo::McArgs,
+    #[command(flatten)]
+    pub engine: crate::cmd::fleet::EngineArg,
 }
 
 /// Runs `eaplan fleet report`: the report is simulated and rendered in full before the file is
 /// written; stdout gets the headline and the file's name.
 pub fn run(a: &ReportArgs) -> Result<String, CliError> {
     let draws = a.mc.draws()?;
-    let fa = FleetFile::read(&a.fleet)?;
-    let fb = a.compare.as_deref().map(FleetFile::read).transpose()?;
+    let read = |path: &std::path::Path| -> Result<FleetFile, CliError> {
+        let mut f = FleetFile::read(path)?;
+        f.spec.engine = a.engine.engine();
+        Ok(f)
+    };
+    let fa = read(&a.fleet)?;
+    let fb = a.compare.as_deref().map(read).transpose()?;
     let report = match &draws {
         Some(d) => {
             crate::montecarlo::with_progress(d, |p| Ok(ea_report::run(fa, fb, Some(d), p)))??
