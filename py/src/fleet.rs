@@ -39,6 +39,15 @@ pub fn spec(config: Option<&Bound<'_, PyAny>>) -> PyResult<ea_fleet::FleetSpec> 
     }
 }
 
+/// [`spec`] flown by the exact engine when `exact` (`exact=True`, the CLI's `--exact`), else by
+/// the default jumps ([`ea_fleet::Engine`]: every pack ends for the same reason, each retired
+/// pack's life within ±1 flight of the exact engine's).
+pub fn spec_for(config: Option<&Bound<'_, PyAny>>, exact: bool) -> PyResult<ea_fleet::FleetSpec> {
+    let mut s = spec(config)?;
+    s.engine = ea_fleet::Engine::exact_if(exact);
+    Ok(s)
+}
+
 fn columns<'py, T: serde::Serialize>(py: Python<'py>, rows: &[T]) -> PyResult<Bound<'py, PyDict>> {
     let t = Table::new(rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     crate::columns::dict(py, t)
@@ -78,15 +87,21 @@ fn summary<'py>(py: Python<'py>, s: &ea_fleet::report::Summary) -> PyResult<Boun
 /// `year N`) over N draws of the file's uncertainty tables and pack-to-pack variation, and the
 /// probability `no_flight_lost`: `{"study", "draws", "bands", "probabilities", "warnings"}`
 /// (Ctrl-C stops the run).
+///
+/// `exact=True` (the CLI's `--exact`) flies every flight of every pack; the default jumps the
+/// stretches of days in which no pack can stop (every pack ends for the same reason, each
+/// retired pack's life within ±1 flight of the exact engine's; `ea_fleet::Engine`). The same
+/// keyword, with the same meaning, on every fleet function.
 #[pyfunction]
-#[pyo3(signature = (config=None, *, draws=None, seed=None))]
+#[pyo3(signature = (config=None, *, draws=None, seed=None, exact=false))]
 pub fn fleet_simulate<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
     draws: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
+    exact: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let spec = spec(config)?;
+    let spec = spec_for(config, exact)?;
     if let Some(d) = args::draws(draws, seed, None)? {
         let stats = interruptible(py, |p| {
             ea_fleet::montecarlo::simulate_draws(&spec, &d, p).map_err(failure)
@@ -138,7 +153,7 @@ fn report_dict<'py>(
 /// learned packs, and `"retirement"`. `today_day` (default the day of the latest check) and
 /// `noise_soh` (default 0.01) as `--today-day` and `--noise-soh`.
 #[pyfunction]
-#[pyo3(signature = (fleet, checks, *, draws=None, seed=None, today_day=None, noise_soh=None))]
+#[pyo3(signature = (fleet, checks, *, draws=None, seed=None, today_day=None, noise_soh=None, exact=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn fleet_update<'py>(
     py: Python<'py>,
@@ -148,8 +163,9 @@ pub fn fleet_update<'py>(
     seed: Option<&Bound<'py, PyAny>>,
     today_day: Option<u32>,
     noise_soh: Option<f64>,
+    exact: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let spec = spec(Some(fleet))?;
+    let spec = spec_for(Some(fleet), exact)?;
     let path = args::path("checks", checks)?;
     let d = args::draws(draws, seed, None)?;
     let checks =
@@ -212,7 +228,7 @@ pub fn fleet_update<'py>(
 /// `{"rows": columns, "best": [dict], "objective", "absent": {key: why}, "evaluations",
 /// "warnings"}`; with `draws=` (and `seed=`) each row's `p_no_flight_lost`.
 #[pyfunction]
-#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None, policy=None, spares=None, spares_for=None, service=None, confidence=None, draws=None, seed=None, charge_rate=None, cv=None))]
+#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None, policy=None, spares=None, spares_for=None, service=None, confidence=None, draws=None, seed=None, charge_rate=None, cv=None, exact=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn fleet_optimize<'py>(
     py: Python<'py>,
@@ -228,8 +244,9 @@ pub fn fleet_optimize<'py>(
     seed: Option<&Bound<'py, PyAny>>,
     charge_rate: Option<&Bound<'py, PyAny>>,
     cv: Option<&Bound<'py, PyAny>>,
+    exact: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let spec = spec(config)?;
+    let spec = spec_for(config, exact)?;
     if let Some(c) = given(charge_rate) {
         if [speed_kmh, batteries, policy, spares, spares_for, service]
             .into_iter()
@@ -453,13 +470,14 @@ fn spares_range(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(u32, u32, u3
 /// cost_difference_usd, …), "warnings"}`; a figure one plan does not have is NaN (the CLI's
 /// JSON `null`).
 #[pyfunction]
-#[pyo3(signature = (a, b))]
+#[pyo3(signature = (a, b, *, exact=false))]
 pub fn fleet_compare<'py>(
     py: Python<'py>,
     a: &Bound<'py, PyAny>,
     b: &Bound<'py, PyAny>,
+    exact: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (sa, sb) = (spec(Some(a))?, spec(Some(b))?);
+    let (sa, sb) = (spec_for(Some(a), exact)?, spec_for(Some(b), exact)?);
     let c = py
         .detach(|| ea_fleet::compare::compare(&sa, &sb))
         .map_err(error)?;

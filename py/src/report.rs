@@ -10,9 +10,10 @@ use crate::interruptible;
 /// FLEET --out OUT [--compare COMPARE] [--draws N --seed S]`): one self-contained HTML page,
 /// byte for byte the CLI's, written atomically (a failed run leaves no file). Returns the
 /// page's headline, the CLI's first line. Warnings go to Python's `warnings`; Ctrl-C stops a
-/// run with draws.
+/// run with draws. `exact=True`: both plans flown by the exact engine (`--exact`; see
+/// `fleet_simulate`).
 #[pyfunction]
-#[pyo3(signature = (fleet, out, *, compare=None, draws=None, seed=None))]
+#[pyo3(signature = (fleet, out, *, compare=None, draws=None, seed=None, exact=false))]
 pub fn fleet_report(
     py: Python<'_>,
     fleet: &Bound<'_, PyAny>,
@@ -20,6 +21,7 @@ pub fn fleet_report(
     compare: Option<&Bound<'_, PyAny>>,
     draws: Option<&Bound<'_, PyAny>>,
     seed: Option<&Bound<'_, PyAny>>,
+    exact: bool,
 ) -> PyResult<String> {
     let a = args::path("fleet", fleet)?;
     let out = args::path("out", out)?;
@@ -27,12 +29,13 @@ pub fn fleet_report(
         .map(|c| args::path("compare", c))
         .transpose()?;
     let d = args::draws(draws, seed, None)?;
-    let fa = ea_report::FleetFile::read(&a).map_err(error)?;
-    let fb = b
-        .as_deref()
-        .map(ea_report::FleetFile::read)
-        .transpose()
-        .map_err(error)?;
+    let read = |path: &std::path::Path| {
+        let mut f = ea_report::FleetFile::read(path).map_err(error)?;
+        f.spec.engine = ea_fleet::Engine::exact_if(exact);
+        Ok::<_, PyErr>(f)
+    };
+    let fa = read(&a)?;
+    let fb = b.as_deref().map(read).transpose()?;
     let report = interruptible(py, |p| {
         ea_report::run(fa, fb, d.as_ref(), p).map_err(failure)
     })?;

@@ -313,3 +313,27 @@ def test_fleet_bases_match_cli(cli):
     assert_same_rows(r["bases"], doc["bases"])
     assert sum(r["bases"]["flights_lost"]) == sum(row["flights_lost"] for row in doc["bases"])
     assert r["warnings"] == doc["warnings"]
+
+
+def test_fleet_exact_and_default_engines_match_cli(cli):
+    # issue 22, item 1: exact=True is the CLI's --exact byte for byte, the default (jumps) the
+    # CLI's default, on the README's air-taxi fleet (segment routes flown in the vector lanes)
+    from pathlib import Path
+
+    path = Path(__file__).parents[2] / "examples" / "fleet-air-taxi" / "fleet.toml"
+    for flags, kw, engine in (((), {}, "jumps"), (("--exact",), {"exact": True}, "exact")):
+        doc = cli.json("fleet", "simulate", "--fleet", str(path), *flags)
+        assert doc["inputs"]["engine"] == engine
+        r = eaplan.fleet_simulate(path, **kw)
+        assert r["summary"] == doc["summary"], engine
+        assert r["cost_split"] == doc["cost_split"], engine
+        assert_same_rows(r["per_year"], doc["per_year"])
+        assert_same_rows(r["tails"], doc["tails"])
+        packs = [
+            dict(p, retired_day=float("nan") if p["retired_day"] is None else p["retired_day"])
+            for p in doc["packs"]
+        ]
+        assert_same_rows(r["packs"], packs)
+        assert r["warnings"] == doc["warnings"]
+    default = eaplan.fleet_simulate(path)["summary"]
+    assert eaplan.fleet_simulate(path, exact=False)["summary"] == default

@@ -229,6 +229,7 @@ def fleet_simulate(
     *,
     draws: int | None = None,
     seed: int | None = None,
+    exact: bool = False,
 ) -> dict[str, Any]: ...
 def fleet_update(
     fleet: dict[str, Any] | _Path,
@@ -238,10 +239,13 @@ def fleet_update(
     seed: int | None = None,
     today_day: int | None = None,
     noise_soh: float | None = None,
+    exact: bool = False,
 ) -> dict[str, Any]: ...
 def fleet_compare(
     a: dict[str, Any] | _Path,
     b: dict[str, Any] | _Path,
+    *,
+    exact: bool = False,
 ) -> dict[str, Any]: ...
 def fleet_report(
     fleet: _Path,
@@ -250,6 +254,7 @@ def fleet_report(
     compare: _Path | None = None,
     draws: int | None = None,
     seed: int | None = None,
+    exact: bool = False,
 ) -> str: ...
 def fleet_optimize(
     config: dict[str, Any] | _Path | None = None,
@@ -265,4 +270,5 @@ def fleet_optimize(
     seed: int | None = None,
     charge_rate: str | tuple[float, float] | tuple[float, float, float] | None = None,
     cv: str | tuple[float, float] | tuple[float, float, float] | None = None,
+    exact: bool = False,
 ) -> dict[str, Any]: ...
