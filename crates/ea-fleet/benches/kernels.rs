@@ -2,7 +2,7 @@
 //! `benches/fleet.rs` (2.19·10⁸ flight-steps) on one thread with each way the vector lanes read
 //! their shared unit table (`ea_model::lifetime::packs::LaneKernel`: an AVX2 gather per four
 //! lanes, AVX2 arithmetic with scalar loads, the portable loop), beside the same fleet with one
-//! `Life` per tail, all in one criterion run; every kernel gives the same packs bit for bit
+//! `Life` per tail and the default engine (jumps), all in one criterion run; every kernel gives the same packs bit for bit
 //! (checked here before timing).
 //!
 //! `cargo bench -p ea-fleet --bench kernels`; the numpy loop of the same rules
@@ -10,11 +10,15 @@
 //! on the same machine.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use ea_fleet::{FleetSpec, simulate, simulate_with_lives};
+use ea_fleet::{Engine, FleetSpec, simulate, simulate_with_lives};
 use ea_model::lifetime::packs::LaneKernel;
 
 fn kernels(c: &mut Criterion) {
-    let spec = FleetSpec::from_toml(include_str!("big_fleet.toml"), "big.toml").expect("valid");
+    // Every flight flown (`--exact`), so that the kernels' reads are what is timed; the
+    // default engine (jumps) beside them.
+    let mut spec = FleetSpec::from_toml(include_str!("big_fleet.toml"), "big.toml").expect("valid");
+    let jumping = spec.clone();
+    spec.engine = Engine::Exact;
     let want = simulate(&spec).expect("runs");
     let with = |kernel| {
         let mut s = spec.clone();
@@ -40,6 +44,9 @@ fn kernels(c: &mut Criterion) {
             b.iter(|| one.install(|| simulate(&s).expect("runs")))
         });
     }
+    g.bench_function("default: jumps, Auto kernel", |b| {
+        b.iter(|| one.install(|| simulate(&jumping).expect("runs")))
+    });
     g.bench_function("Life per tail", |b| {
         b.iter(|| one.install(|| simulate_with_lives(&spec).expect("runs")))
     });
