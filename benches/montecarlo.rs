@@ -37,7 +37,7 @@ fn uncertain(mission: MissionSpec, scenarios: &[&str]) -> ea_sweep::request::Res
 }
 
 fn bench_full_discharge(c: &mut Criterion) {
-    let req = uncertain(MissionSpec::FullDischarge, &["sqrt"]);
+    let req = uncertain(MissionSpec::full_discharge(), &["sqrt"]);
     let n = 1_000_000;
     let mut g = c.benchmark_group("montecarlo full-discharge 10^6 lives");
     g.sample_size(10).measurement_time(Duration::from_secs(15));
@@ -48,7 +48,7 @@ fn bench_full_discharge(c: &mut Criterion) {
     // Baseline: the closed form alone over the same alphas, in parallel.
     let sampler = ea_model::uncertain::ScenarioSampler::new(&req.spec).unwrap();
     let alphas: Vec<f64> = (0..n).map(|k| sampler.draw(1, k).fade[0].alpha).collect();
-    let m = MissionSpec::FullDischarge
+    let m = MissionSpec::full_discharge()
         .build(&req.scenario, ea_model::units::kmh_to_ms(100.0))
         .unwrap();
     let ea_model::mission::AnyMission::FullDischarge(fd) = &m else {

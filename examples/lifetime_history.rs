@@ -10,7 +10,7 @@ use ea_model::with_law;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let s = ScenarioSpec::default().validate()?;
-    let mission = MissionSpec::FullDischarge.build(&s, kmh_to_ms(100.0))?;
+    let mission = MissionSpec::full_discharge().build(&s, kmh_to_ms(100.0))?;
     for f in &s.fades {
         let mut h = Vec::new();
         let life = with_law!(&f.fade, |law| simulate(

@@ -190,7 +190,7 @@ impl MissionArgs {
                         )));
                     }
                 }
-                Ok(MissionSpec::FullDischarge)
+                Ok(MissionSpec::full_discharge())
             }
             MissionKindArg::Uam => {
                 let Some(leg_km) = self.leg else {
@@ -204,6 +204,7 @@ impl MissionArgs {
                     leg_km,
                     dod_max: self.dod_max.unwrap_or(d.dod_max),
                     dod_ref: self.dod_ref.unwrap_or(d.dod_ref),
+                    charge: None,
                 }))
             }
         }

@@ -1,6 +1,6 @@
 //! The charge of issue 20 through the binary: the README's table of lives under a changed
 //! `[mission.charge]` is what `eaplan lifetime` prints for the edited example; the charge time
-//! columns of the answers; `[mission.charge]` refused on missions that do not model it;
+//! columns of the answers; `[mission.charge]` on full-discharge and fixed-leg missions;
 //! `eaplan charge fit` and `eaplan fade fit --stress-charge`.
 
 mod common;
@@ -156,34 +156,123 @@ fn answers_carry_the_charge_time_and_its_split() {
     assert!(s.get("charge_min").is_none(), "{s}");
 }
 
+/// The example's pack and laws flying `mission` (the `[mission]` lines after `kind`) with the
+/// charge `charge` (the `[mission.charge]` lines), on a small UAV, ending at 80 % SOH.
+fn uav(mission: &str, charge: &str) -> String {
+    let text = example()
+        .replace("mass_kg = 600.0", "mass_kg = 0.6")
+        .replace("wing_area_m2 = 10.0", "wing_area_m2 = 0.3")
+        .replace(
+            "capacity_ah = 3.089338",
+            "capacity_ah = 3.089338\neol_soh = 0.8",
+        )
+        // resistance growth is flown by segment missions only
+        .replace(
+            "resistance = { law = \"power\", alpha = 1.229610e-8, z = 2.48 }\n",
+            "",
+        )
+        .replace("resistance_alpha = { normal = 6.617224e-10 }\n", "");
+    let head = &text[..text.find("\n[mission]").unwrap()];
+    format!("{head}\n[mission]\n{mission}\n[mission.charge]\n{charge}\n")
+}
+
+fn lifetime_at(name: &str, text: &str, format: &str) -> std::process::Output {
+    let p = scratch(name, text);
+    eaplan(&[
+        "lifetime",
+        "--config",
+        p.to_str().unwrap(),
+        "--speed",
+        "50kmh",
+        "--format",
+        format,
+    ])
+}
+
 #[test]
-fn a_charge_on_a_mission_that_does_not_model_it_is_refused_in_one_line() {
-    for (kind, extra) in [("full-discharge", ""), ("fixed-leg", "leg_km = 1.0\n")] {
-        let text = example().replace(
-            "[mission]\nkind = \"segments\"\n",
-            &format!("[mission]\nkind = \"{kind}\"\n{extra}"),
-        );
-        // Drop the segments, keep the charge.
-        let (head, rest) = text.split_once("\n[[mission.segment]]").unwrap();
-        let charge = &rest[rest.find("[mission.charge]").unwrap()..];
-        let p = scratch(&format!("{kind}.toml"), &format!("{head}\n{charge}"));
-        let o = eaplan(&[
-            "lifetime",
-            "--config",
-            p.to_str().unwrap(),
-            "--speed",
-            "100kmh",
-        ]);
-        assert_eq!(o.status.code(), Some(2), "{kind}: {}", stderr(&o));
-        let e = stderr(&o);
-        assert_eq!(e.lines().count(), 1, "{e}");
-        assert!(
-            e.contains(&format!(
-                "a charge is modelled on segments missions only, not the {kind} mission"
-            )),
-            "{e}"
-        );
+fn a_charge_on_a_full_discharge_or_fixed_leg_is_flown_and_timed() {
+    for (kind, mission) in [
+        ("full", "kind = \"full-discharge\""),
+        ("leg", "kind = \"fixed-leg\"\nleg_km = 10.0\ndod_max = 0.9"),
+    ] {
+        let run = |tag: &str, charge: &str| {
+            let o = lifetime_at(&format!("{kind}-{tag}.toml"), &uav(mission, charge), "json");
+            assert!(o.status.success(), "{kind} {charge}: {}", stderr(&o));
+            serde_json::from_str::<Value>(&stdout(&o)).unwrap()
+        };
+        let full = run("full", "c_rate = 1.0\ncv_voltage_v = 4.2");
+        let text = serde_json::to_string(&full).unwrap();
+        // the charge time of the first flight, as a segments mission gives it
+        assert!(text.contains("\"charge_min\""), "{kind}: {text}");
+        assert!(text.contains("\"charge_cv_min\""), "{kind}: {text}");
+        // a lower ceiling never lengthens the headroom: on the fixed leg, fewer flights
+        let low = run("low", "c_rate = 1.0\ncv_voltage_v = 4.0");
+        if kind == "leg" {
+            let flights = |v: &Value| {
+                v["summary"][0]["flights"]
+                    .as_u64()
+                    .or_else(|| v["results"][0]["flights"].as_u64())
+            };
+            assert!(flights(&low) <= flights(&full), "{low}\n{full}");
+        }
     }
+}
+
+#[test]
+fn bad_charges_on_every_mission_kind_exit_2_in_one_line() {
+    let cases = [
+        (
+            "kind = \"full-discharge\"",
+            "c_rate = 1.0\ncv_voltage_v = 4.3",
+            "mission.charge.cv_voltage_v: 4.3 V is above the pack's full_voltage_v = 4.2 V",
+        ),
+        (
+            "kind = \"fixed-leg\"\nleg_km = 1.0",
+            "c_rate = 1.0\ncv_voltage_v = 4.2\nto_soc = 1.5",
+            "invalid mission.charge.to_soc = 1.5: expected a finite number in (0, 1]",
+        ),
+        (
+            "kind = \"fixed-leg\"\nleg_km = 1.0",
+            "c_rate = 1e308\ncv_voltage_v = 4.2",
+            "invalid mission.charge.c_rate = 1e308 C: expected a finite number from 0.01 to 20",
+        ),
+        (
+            "kind = \"full-discharge\"",
+            "c_rate = 1.0\ncv_voltage_v = 2.0",
+            "at or below the rest voltage of the empty cell",
+        ),
+    ];
+    for (mission, charge, want) in cases {
+        let o = lifetime_at("bad.toml", &uav(mission, charge), "table");
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{mission} {charge}: {}",
+            stderr(&o)
+        );
+        let e = stderr(&o);
+        assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+        assert!(e.contains(want), "want {want}\n got {e}");
+    }
+}
+
+#[test]
+fn without_a_pack_the_window_is_to_soc_and_the_answer_says_why_there_is_no_time() {
+    let p = scratch(
+        "nominal.toml",
+        "[mission]\nkind = \"fixed-leg\"\nleg_km = 50.0\n[mission.charge]\nc_rate = 1.5\n\
+         cv_voltage_v = 4.0\nto_soc = 0.9\n",
+    );
+    let o = eaplan(&["sweep", "--config", p.to_str().unwrap(), "--format", "json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let w = v["warnings"].to_string();
+    assert!(
+        w.contains("no charge time (charge_min) and no CV window")
+            && w.contains("cv_voltage_v = 4 V"),
+        "{w}"
+    );
+    assert!(!stdout(&o).contains("\"charge_min\""), "{}", stdout(&o));
 }
 
 #[test]

@@ -103,6 +103,8 @@ fn the_turnaround_table_json_and_per_day_max() {
         "cc_min",
         "cv_min",
         "turnaround_min",
+        "charge_min_eol",
+        "turnaround_min_eol",
         "day_h",
     ] {
         assert!(head.split(',').any(|c| c == k), "{k}: {head}");

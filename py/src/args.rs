@@ -250,7 +250,7 @@ pub fn mission(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<MissionSpec>> 
     if let Ok(s) = obj.cast::<PyString>() {
         let s = s.to_str()?;
         return match s {
-            "full-discharge" => Ok(Some(MissionSpec::FullDischarge)),
+            "full-discharge" => Ok(Some(MissionSpec::full_discharge())),
             other => Err(value_error(format!(
                 "invalid mission \"{}\": expected None, \"full-discharge\", or a dict such as \
                  {{\"kind\": \"fixed-leg\", \"leg_km\": 50}}",
@@ -328,7 +328,7 @@ pub fn request(
         pack: None,
         max_cycles,
         mission_from_file: m.is_none(),
-        mission: m.unwrap_or(MissionSpec::FullDischarge),
+        mission: m.unwrap_or(MissionSpec::full_discharge()),
     })
 }
 

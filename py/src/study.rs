@@ -150,6 +150,7 @@ fn request(kw: &Kw<'_>, capacity_axis: bool) -> PyResult<(Request, Vec<f64>)> {
                 Some(s) => s.parse::<DodRef>().map_err(lib_error)?,
                 None => d.dod_ref,
             },
+            charge: None,
         });
         r.mission_from_file = false;
     }

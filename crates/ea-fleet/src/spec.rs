@@ -628,11 +628,28 @@ pub fn route_mission(
     dod_max: f64,
     dod_ref: DodRef,
 ) -> Result<RouteMission, ModelError> {
+    route_mission_charged(scenario, leg_km, speed_kmh, dod_max, dod_ref, None)
+}
+
+/// [`route_mission`] flown from the route's `charge` (its energy window, as a scenario's
+/// fixed leg with `[mission.charge]`: [`ea_model::mission`]).
+///
+/// # Errors
+/// As [`route_mission`], or a charge the leg's pack refuses.
+pub fn route_mission_charged(
+    scenario: &ea_model::params::Scenario,
+    leg_km: f64,
+    speed_kmh: f64,
+    dod_max: f64,
+    dod_ref: DodRef,
+    charge: Option<ChargeSpec>,
+) -> Result<RouteMission, ModelError> {
     let speed = ea_model::error::positive("speed", speed_kmh, "km/h")?;
     MissionSpec::FixedLeg(FixedLegSpec {
         leg_km,
         dod_max,
         dod_ref,
+        charge,
     })
     .build(scenario, ea_model::units::kmh_to_ms(speed))
 }
@@ -1198,7 +1215,7 @@ impl FleetSpec {
                 p
             };
             match pack {
-                None if spec.to_soc.is_some() => {
+                None if spec.to_soc.is_some() && r.is_segments() => {
                     return Err(key_err(
                         at("to_soc"),
                         format!(
@@ -1220,26 +1237,9 @@ impl FleetSpec {
                         ));
                     };
                     let one_c = frame.base_sc.battery.one_c_current_a() / f64::from(p.parallel());
+                    // the leg flies the charge's window, as a scenario's fixed leg does
                     ea_model::charge::CellCharge::new(p.cell(), full, &c, one_c, None)
                         .map_err(|e| charge_error(i, own, e))?;
-                    if c.cv_voltage_v < full || spec.to_soc.is_some() {
-                        let (k, v) = if spec.to_soc.is_some() {
-                            ("to_soc", c.to_soc)
-                        } else {
-                            ("cv_voltage_v", c.cv_voltage_v)
-                        };
-                        return Err(key_err(
-                            at(k),
-                            format!(
-                                "= {}: a fixed leg starts every flight full; the energy window \
-                                 of a charge below full_voltage_v = {} V is modelled on segment \
-                                 routes only (expected cv_voltage_v = {} V and no to_soc)",
-                                fmt_num(v),
-                                fmt_num(full),
-                                fmt_num(full)
-                            ),
-                        ));
-                    }
                 }
                 _ => {}
             }
@@ -2017,7 +2017,7 @@ impl FleetSpec {
             };
             entries.push((fi, li, fl.per_day));
         }
-        let counts = self.turnaround(gi, sc, &entries, &mut out, warnings)?;
+        let counts = self.turnaround(gi, sc, battery, &entries, &mut out, warnings)?;
         for (&(_, li, _), n) in entries.iter().zip(counts) {
             out.slots.extend(std::iter::repeat_n(li, n as usize));
         }
@@ -2040,6 +2040,7 @@ impl FleetSpec {
         &self,
         gi: usize,
         sc: &ea_model::params::Scenario,
+        battery: &str,
         entries: &[(usize, usize, PerDay)],
         out: &mut GroupLegs,
         warnings: &mut Vec<String>,
@@ -2107,7 +2108,8 @@ impl FleetSpec {
                         c_rate: crate::chargers::capped_c_rate(c.c_rate, power_kw, energy_kwh),
                         ..c
                     };
-                    Some(ta::charge_seconds(sc, leg, &c))
+                    let fade = sc.fades.iter().find(|f| f.name == battery);
+                    Some(ta::charge_seconds(sc, leg, &c, fade))
                 }
                 None => None,
             };
@@ -2203,6 +2205,22 @@ impl FleetSpec {
             .map(|(e, &n)| n as f64 * cycle(e.1))
             .sum::<f64>()
             / 3600.0;
+        if let Some(h) = hours {
+            ta::eol_day_warnings(
+                &g.name,
+                h,
+                entries,
+                &counts,
+                &legs,
+                |li| {
+                    (
+                        &self.route[out.routes[li]].name,
+                        self.route[out.routes[li]].ground_min,
+                    )
+                },
+                warnings,
+            );
+        }
         for (li, &ri) in out.routes.iter().enumerate() {
             let (flight_s, charge, ground_s) = legs[li];
             let per_day: u64 = entries
@@ -2222,8 +2240,10 @@ impl FleetSpec {
                 cc_min: charge.map(|c| c.cc_s / 60.0),
                 cv_min: charge.and_then(|c| c.cv_s).map(|s| s / 60.0),
                 charge_min: charge.map(|c| c.total_s() / 60.0),
+                charge_min_eol: charge.map(|c| c.eol_s / 60.0),
                 ground_min: r.ground_min,
                 turnaround_min: ground_s / 60.0,
+                turnaround_min_eol: ta::eol_ground_s(charge, r.ground_min) / 60.0,
                 cycle_min: (flight_s + ground_s) / 60.0,
                 day_h,
                 operating_hours_per_day: hours,
@@ -2273,19 +2293,26 @@ impl FleetSpec {
             (None, leg_km) => {
                 let leg_km = leg_km.unwrap_or(0.0);
                 let v = ov.map(|o| o.speeds_kmh[ri]).or(r.speed_kmh).unwrap_or(0.0);
-                let leg = route_mission(sc, leg_km, v, policy.dod_max(), self.fleet.dod_ref)
-                    .map_err(|e| {
-                        // the leg's and the speed's ranges are the route's keys
-                        let (ModelError::OutOfRange { field, .. }
-                        | ModelError::Invalid { field, .. }) = &e;
-                        match field.as_str() {
-                            "leg" => model_at(vec![K("route"), I(ri), K("leg_km")], e),
-                            "speed" if ov.is_none() => {
-                                model_at(vec![K("route"), I(ri), K("speed_kmh")], e)
-                            }
-                            _ => model(at.clone(), e),
+                let leg = route_mission_charged(
+                    sc,
+                    leg_km,
+                    v,
+                    policy.dod_max(),
+                    self.fleet.dod_ref,
+                    r.charge,
+                )
+                .map_err(|e| {
+                    // the leg's and the speed's ranges are the route's keys
+                    let (ModelError::OutOfRange { field, .. } | ModelError::Invalid { field, .. }) =
+                        &e;
+                    match field.as_str() {
+                        "leg" => model_at(vec![K("route"), I(ri), K("leg_km")], e),
+                        "speed" if ov.is_none() => {
+                            model_at(vec![K("route"), I(ri), K("speed_kmh")], e)
                         }
-                    })?;
+                        _ => model(at.clone(), e),
+                    }
+                })?;
                 (
                     leg,
                     Some(format!("{} km leg at {} km/h", fmt_num(leg_km), fmt_num(v))),

@@ -15,18 +15,44 @@
 //!   [`ea_model::charge`] (CC on the rest-voltage curve, the CV tail of the ohmic cell) from the
 //!   landing depth `x = x_start + q / (parallel · 3.6)` mAh of one cell. On a segment route the
 //!   charge is the mission's `[mission.charge]` (the energy window of a ceiling below
-//!   `full_voltage_v` included, [`ea_model::mission::Segments::charge_time`]); a fixed leg
-//!   starts every flight full, so on a fixed leg a ceiling below `full_voltage_v` or a partial
-//!   `to_soc` is refused (its energy window is modelled on segment routes only).
+//!   `full_voltage_v` included, [`ea_model::mission::Segments::charge_time`]); on a fixed leg
+//!   the route's charge is the leg's `[mission.charge]` likewise: the leg flies from the
+//!   charge's energy window (a ceiling below `full_voltage_v`, a partial `to_soc`), as a
+//!   scenario's fixed leg does ([`ea_model::mission`], "Fixed leg"), and the same ceilings are
+//!   refused in the same words.
 //! * **The nominal-voltage pack** (no `[pack]`): it has no cell curve and no resistance, so the
 //!   CV tail cannot be computed. **Assumption:** the charge is its CC phase alone,
 //!   `t = q / (c_rate · I_1C)` (+ the rests), a lower bound of a CC-CV charge; `cv_voltage_v`
 //!   and `cv_cutoff_c` are validated but not used, and the fleet warns once per route
 //!   ([`crate::warnings::charge_cc_only`]). The same holds for a `[pack]` without a charge
-//!   resistance. `to_soc` needs a `[pack]` (refused without).
+//!   resistance. A fixed leg's `to_soc` bounds its DOD (`min(dod_max, to_soc)`, as a scenario's
+//!   nominal fixed leg); a segment route's `to_soc` needs a `[pack]` (refused without).
 //!
-//! The charge's time is taken once per group and route, on a new pack (the aged pack's longer
-//! CV tail is not counted against the day).
+//! The charge's time is taken once per group and route, on a new pack, and again at the end of
+//! life (below).
+//!
+//! # The aged pack's charge
+//!
+//! An aged pack charges differently: its resistance has grown (a longer CV tail, an earlier end
+//! of CC) and its capacity has faded. The turnaround rows give the charge also at the route's
+//! **end-of-life state** (`charge_min_eol`, `turnaround_min_eol`): the state of a pack that
+//! flies this route alone, flight after flight, from new to retirement, with the group's fade
+//! and resistance laws at their nominal values — its SOH `h` and resistance factor `r` when its
+//! life ends (`final_soh`, `final_resistance_factor` of [`ea_model::lifetime::simulate_with`],
+//! no calendar fade, no uncertainty draws). The charge is that refilling a flight at that state
+//! (or, when it cannot be flown, its last flight), by the same model as the fresh one with
+//! the resistance `R_ch + R0 (r − 1)` and the SOH `h`. This is a state the fleet's packs reach
+//! on this route, computed from the laws the fleet flies; a pack that shares routes or is
+//! retired early by a fleet rule is between the two. Without a resistance law `r = 1`, and a CC-only charge
+//! (no cell model) takes the same time at the end of life as new for the same charge.
+//!
+//! **The rule.** The day is planned on the new pack's turnaround (`per_day` checked, `"max"`
+//! resolved, as above): a schedule fits when the fleet's packs are delivered. When the
+//! end-of-life turnaround makes the same day overflow its operating day, the answer warns, naming
+//! the group, the route, both turnarounds and how many flights fit at the end of life
+//! ([`crate::warnings::turnaround_eol`]); the schedule is not refused, because a pack spends its
+//! life between the two states and is replaced at the end of it. A fleet whose day fits at the
+//! end of life is unchanged, warnings included.
 //!
 //! # Ground time and the operating day
 //!
@@ -162,10 +188,16 @@ pub struct TurnaroundRow {
     pub cv_min: Option<f64>,
     /// The charge with its rests, min (`None`: no charge).
     pub charge_min: Option<f64>,
+    /// The same charge at the end of life (module docs, "The aged pack's charge"), min
+    /// (`None`: no charge).
+    pub charge_min_eol: Option<f64>,
     /// The route's `ground_min`, min.
     pub ground_min: f64,
     /// Ground time of one flight: the charge plus `ground_min`, min.
     pub turnaround_min: f64,
+    /// The ground time at the end of life: `charge_min_eol` plus `ground_min`, min (equal to
+    /// `turnaround_min` without a charge).
+    pub turnaround_min_eol: f64,
     /// Time of one flight and its turnaround, min.
     pub cycle_min: f64,
     /// The group's day: Σ per_day × (flight + ground time) over its routes, h.
@@ -174,13 +206,16 @@ pub struct TurnaroundRow {
     pub operating_hours_per_day: Option<f64>,
 }
 
-/// The charge time of one route's flight, s: CC, CV (`None`: not computed, CC only) and rests.
+/// The charge time of one route's flight, s: CC, CV (`None`: not computed, CC only) and rests;
+/// with the same charge at the end of life.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct ChargeSeconds {
     pub c_rate: f64,
     pub cc_s: f64,
     pub cv_s: Option<f64>,
     pub rest_s: f64,
+    /// The charge at the end-of-life state, rests included, s (module docs).
+    pub eol_s: f64,
 }
 
 impl ChargeSeconds {
@@ -190,45 +225,134 @@ impl ChargeSeconds {
 }
 
 /// The charge after one flight of `leg` on a new pack of scenario `sc` (module docs): by the
-/// cell model where the pack has one, else CC only (`cv_s: None`).
+/// cell model where the pack has one, else CC only (`cv_s: None`); and at the end-of-life state
+/// of a pack flying `leg` with the fade law `fade` (`None`: the new pack's time).
 pub(crate) fn charge_seconds(
     sc: &ea_model::params::Scenario,
     leg: &crate::spec::RouteMission,
     charge: &ea_model::charge::Charge,
+    fade: Option<&ea_model::params::NamedFade>,
 ) -> ChargeSeconds {
     use ea_model::mission::AnyMission;
     let q0 = sc.battery.capacity_c();
     let q = leg.first_charge_c(q0);
-    let cell_time = match (leg, &sc.pack) {
-        (AnyMission::Segments(_), Some(_)) => leg.charge_time(q, q0, 1.0),
-        (_, Some(pack)) => pack.full_voltage_v().and_then(|full| {
-            let one_c_cell_a = sc.battery.one_c_current_a() / f64::from(pack.parallel());
-            let cell = ea_model::charge::CellCharge::new(
-                pack.cell(),
-                full,
-                charge,
-                one_c_cell_a,
-                pack.charge_resistance_ohm(),
-            )
-            .ok()?;
-            let x = cell.start_depth_mah() + q / f64::from(pack.parallel()) / 3.6;
-            cell.time(x, 1.0, 0.0)
+    // (charge drawn, capacity, resistance factor) → the cell model's time, when it has one
+    let cell_time = |q: f64, cap: f64, r: f64| match (leg, &sc.pack) {
+        (AnyMission::Segments(_), Some(_)) => leg.charge_time(q, cap, r),
+        (_, Some(pack)) => pack.full_voltage_v().and_then(|_| {
+            // a fixed leg's own charge when it states one, else the route's on its pack
+            let own = ea_model::charge::PackCharge::new(pack, &sc.battery, charge).ok()?;
+            own.time(q, cap, r)
         }),
         (_, None) => None,
     };
-    match cell_time {
-        Some(t) => ChargeSeconds {
-            c_rate: charge.c_rate,
-            cc_s: t.cc_s,
-            cv_s: Some(t.cv_s),
-            rest_s: t.rest_s,
-        },
-        None => ChargeSeconds {
-            c_rate: charge.c_rate,
-            cc_s: q / (charge.c_rate * sc.battery.one_c_current_a()),
-            cv_s: None,
-            rest_s: charge.rest_s,
-        },
+    let cc_only = |q: f64| q / (charge.c_rate * sc.battery.one_c_current_a());
+    let eol = fade.and_then(|f| eol_state(sc, leg, f));
+    let eol_s = match (eol, cell_time(q, q0, 1.0)) {
+        (Some((q_e, cap_e, r_e)), Some(_)) => cell_time(q_e, cap_e, r_e).map(|t| t.total_s()),
+        (Some((q_e, _, _)), None) => Some(cc_only(q_e) + charge.rest_s),
+        (None, _) => None,
+    };
+    let (cc_s, cv_s, rest_s) = match cell_time(q, q0, 1.0) {
+        Some(t) => (t.cc_s, Some(t.cv_s), t.rest_s),
+        None => (cc_only(q), None, charge.rest_s),
+    };
+    let fresh_s = cc_s + cv_s.unwrap_or(0.0) + rest_s;
+    ChargeSeconds {
+        c_rate: charge.c_rate,
+        cc_s,
+        cv_s,
+        rest_s,
+        eol_s: eol_s.unwrap_or(fresh_s),
+    }
+}
+
+/// The end-of-life state of a pack flying `leg` alone with the fade law `fade` (module docs):
+/// the charge of a flight at that state, C (when it cannot be flown, the last flight's DOD times
+/// the retirement capacity), that capacity, C, and its resistance factor; `None` when no flight
+/// is flown.
+fn eol_state(
+    sc: &ea_model::params::Scenario,
+    leg: &crate::spec::RouteMission,
+    fade: &ea_model::params::NamedFade,
+) -> Option<(f64, f64, f64)> {
+    use ea_model::lifetime::{LifetimeOptions, simulate_with};
+    let opts = LifetimeOptions::default();
+    let s = ea_model::with_law!(&fade.fade, |l| simulate_with(
+        &sc.battery,
+        l,
+        fade.resistance,
+        leg,
+        &opts,
+        None
+    ));
+    use ea_model::lifetime::{FlightPlan, Mission};
+    (s.cycles > 0).then(|| {
+        let (cap, r) = (s.final_capacity_c, s.final_resistance_factor);
+        // the flight at the retirement state; when it cannot be flown, the last one flown
+        let q = match leg.plan_aged(s.cycles, cap, r) {
+            FlightPlan::Fly(f) => f.charge_c,
+            FlightPlan::Stop(_) => s.last_dod * cap,
+        };
+        (q, cap, r)
+    })
+}
+
+/// The ground time of a flight at the end of life, s: its charge's there plus `ground_min`.
+pub(crate) fn eol_ground_s(charge: Option<ChargeSeconds>, ground_min: f64) -> f64 {
+    charge.map_or(0.0, |c| c.eol_s) + 60.0 * ground_min
+}
+
+/// The warning of group `group` whose day, planned on new packs, overflows its operating day of
+/// `hours` h at the end of life ([`crate::warnings::turnaround_eol`]; nothing when it fits):
+/// `entries` `(flights index, leg, per_day)` with their resolved `counts`, `legs` per leg
+/// `(flight s, charge, ground s)`, and `route` the name and `ground_min` of a leg's route.
+pub(crate) fn eol_day_warnings<'a>(
+    group: &str,
+    hours: f64,
+    entries: &[(usize, usize, PerDay)],
+    counts: &[u64],
+    legs: &[(f64, Option<ChargeSeconds>, f64)],
+    route: impl Fn(usize) -> (&'a String, f64),
+    warnings: &mut Vec<String>,
+) {
+    let day_s = 3600.0 * hours;
+    let eol_cycle = |li: usize| legs[li].0 + eol_ground_s(legs[li].1, route(li).1);
+    let eol_day: f64 = entries
+        .iter()
+        .zip(counts)
+        .map(|(e, &n)| n as f64 * eol_cycle(e.1))
+        .sum();
+    if eol_day <= day_s * (1.0 + 1e-12) {
+        return;
+    }
+    // the leg whose turnaround grows the most, and what fits of it at the end of life
+    let Some((k, li)) = entries
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| counts[*k] > 0)
+        .map(|(k, e)| (k, e.1))
+        .max_by(|a, b| {
+            let grow = |li: usize| eol_cycle(li) - (legs[li].0 + legs[li].2);
+            grow(a.1).total_cmp(&grow(b.1))
+        })
+    else {
+        return;
+    };
+    let others = eol_day - counts[k] as f64 * eol_cycle(li);
+    let w = crate::warnings::turnaround_eol(
+        group,
+        route(li).0,
+        [
+            legs[li].2 / 60.0,
+            eol_ground_s(legs[li].1, route(li).1) / 60.0,
+        ],
+        counts[k],
+        fits(day_s - others, eol_cycle(li)),
+        [eol_day / 3600.0, hours],
+    );
+    if !warnings.contains(&w) {
+        warnings.push(w);
     }
 }
 

@@ -291,3 +291,28 @@ mod tests {
         assert!(w.contains("routes \"a\", \"b\" fly"), "{w}");
     }
 }
+
+/// Group `group`'s day, planned on new packs, overflows its operating day at the end of life
+/// ([`crate::turnaround`], "The aged pack's charge"): route `route`'s turnaround grows from
+/// `turnaround_min[0]` to `turnaround_min[1]` min, and of its `per_day` flights `fit` fit then;
+/// `day_h` is the end-of-life day and the operating day, h.
+pub fn turnaround_eol(
+    group: &str,
+    route: &str,
+    turnaround_min: [f64; 2],
+    per_day: u64,
+    fit: u64,
+    day_h: [f64; 2],
+) -> String {
+    let n = |v: f64| ea_model::error::fmt_sig(v, 4);
+    format!(
+        "group \"{group}\": at the end of life its packs charge longer and its day takes {} h, \
+         more than its operating day of {} h (the day is planned on new packs): route \
+         \"{route}\"'s turnaround grows from {} to {} min (turnaround_min_eol), and {fit} of its \
+         {per_day} flights a day fit then; fly fewer, charge faster or give a longer day",
+        n(day_h[0]),
+        n(day_h[1]),
+        n(turnaround_min[0]),
+        n(turnaround_min[1]),
+    )
+}

@@ -302,26 +302,122 @@ fn a_segment_route_charges_by_the_cell_model_and_a_full_charge_flies_as_before()
     );
 }
 
+/// The VAH01 fleet with its route a fixed leg of 10 km at 50 km/h flown by a small UAV on the
+/// VTC6 cell, `route_extra` on the route.
+fn vtc6_leg_fleet(route_extra: &str) -> String {
+    vah01_fleet(route_extra)
+        .replace(
+            "mission = { kind = \"segments\", segment = [\n  { name = \"takeoff\", power_w = 54.0, duration_s = 75.0 },\n  { name = \"cruise\", power_w = 16.0, duration_s = 800.0 },\n  { name = \"landing\", power_w = 54.0, duration_s = 105.0 },\n] }",
+            "leg_km = 10.0\nspeed_kmh = 50.0",
+        )
+        .replace("mass_kg = 600.0", "mass_kg = 0.6")
+        .replace("wing_area_m2 = 10.0", "wing_area_m2 = 0.3")
+        .replace("capacity_ah = 3.089338", "capacity_ah = 3.089338\neol_soh = 0.8")
+}
+
 #[test]
-fn a_fixed_leg_on_a_pack_refuses_a_ceiling_below_full_in_one_line() {
-    let leg = |c: &str| {
-        vah01_fleet(c)
-            .replace(
-                "mission = { kind = \"segments\", segment = [\n  { name = \"takeoff\", power_w = 54.0, duration_s = 75.0 },\n  { name = \"cruise\", power_w = 16.0, duration_s = 800.0 },\n  { name = \"landing\", power_w = 54.0, duration_s = 105.0 },\n] }",
-                "leg_km = 20.0\nspeed_kmh = 150.0",
-            )
-    };
-    let e = err(&leg("charge = { c_rate = 1.0, cv_voltage_v = 4.0 }"));
+fn a_fixed_leg_on_a_pack_flies_the_charge_s_window_as_a_scenario_s_leg_does() {
+    let base = report_json(&vtc6_leg_fleet(""));
+    let full = report_json(&vtc6_leg_fleet(
+        "charge = { c_rate = 1.0, cv_voltage_v = 4.2 }",
+    ));
+    // a full charge flies the same fleet
+    assert_eq!(flown(base.clone()), flown(full.clone()));
+    let flights = |v: &serde_json::Value| v["summary"]["flights"].as_u64().unwrap();
+    let packs = |v: &serde_json::Value| v["summary"]["packs_bought"].as_u64();
+    // a lower ceiling and a partial charge: accepted, never more flights per pack
+    let charge_min = |v: &serde_json::Value| v["turnaround"][0]["charge_min"].as_f64().unwrap();
+    for c in [
+        "charge = { c_rate = 1.0, cv_voltage_v = 4.0 }",
+        "charge = { c_rate = 1.0, cv_voltage_v = 4.2, to_soc = 0.6 }",
+    ] {
+        let low = report_json(&vtc6_leg_fleet(c));
+        assert!(flights(&low) <= flights(&full), "{c}");
+        assert!(packs(&low) >= packs(&full), "{c}: {low}");
+        // the window is flown and charged: a charge that stops lower is a different charge
+        assert_ne!(charge_min(&low), charge_min(&full), "{c}");
+    }
+    // a partial charge stops before the CV hold
+    let part = report_json(&vtc6_leg_fleet(
+        "charge = { c_rate = 1.0, cv_voltage_v = 4.2, to_soc = 0.6 }",
+    ));
+    assert_eq!(
+        part["turnaround"][0]["cv_min"].as_f64(),
+        Some(0.0),
+        "{part}"
+    );
+    // a ceiling the cell model refuses: the scenario's words, named by the route's key
+    let e = err(&vtc6_leg_fleet(
+        "charge = { c_rate = 1.0, cv_voltage_v = 4.3 }",
+    ));
     assert!(
-        e.contains("route[0].charge.cv_voltage_v = 4: a fixed leg starts every flight full"),
+        e.contains(
+            "route[0].charge.cv_voltage_v: 4.3 V is above the pack's full_voltage_v = 4.2 V"
+        ),
         "{e}"
     );
     assert!(!e.contains('\n'));
-    let e = err(&leg(
-        "charge = { c_rate = 1.0, cv_voltage_v = 4.2, to_soc = 0.9 }",
+}
+
+#[test]
+fn the_end_of_life_charge_is_never_shorter_with_resistance_growth() {
+    // the VAH01 law grows the resistance: the aged pack's charge is longer
+    for text in [
+        vah01_fleet("charge = { c_rate = 1.0, cv_voltage_v = 4.2 }"),
+        vtc6_leg_fleet("charge = { c_rate = 1.0, cv_voltage_v = 4.2 }"),
+    ] {
+        let v = report_json(&text);
+        let row = &v["turnaround"][0];
+        let (fresh, eol) = (
+            row["charge_min"].as_f64().unwrap(),
+            row["charge_min_eol"].as_f64().unwrap(),
+        );
+        assert!(eol > fresh, "{row}");
+        let g = row["ground_min"].as_f64().unwrap();
+        assert!((row["turnaround_min_eol"].as_f64().unwrap() - (eol + g)).abs() < 1e-9);
+    }
+    // no resistance growth, no fade of the charge drawn (nominal voltage, CC only): equal
+    let v = report_json(&taxi_with(
+        "operating_hours_per_day = 16.0",
+        "ground_min = 10.0\ncharge = { c_rate = 2.0, cv_voltage_v = 4.2 }",
     ));
-    assert!(
-        e.contains("route[0].charge.to_soc = 0.9: a fixed leg"),
-        "{e}"
+    for row in v["turnaround"].as_array().unwrap() {
+        assert_eq!(row["charge_min_eol"], row["charge_min"], "{row}");
+        assert_eq!(row["turnaround_min_eol"], row["turnaround_min"], "{row}");
+    }
+    // a day that fits at the end of life: no warning of it
+    let w = v["warnings"].to_string();
+    assert!(!w.contains("at the end of life"), "{w}");
+}
+
+#[test]
+fn a_day_that_overflows_at_the_end_of_life_is_warned_not_refused() {
+    // one flight of 16.3 min and its charge: fresh about 56 min; give a day that fits it fresh
+    // and not at the end of life (the aged charge is longer)
+    let probe = report_json(&vah01_fleet(
+        "charge = { c_rate = 1.0, cv_voltage_v = 4.2 }",
+    ));
+    let row = &probe["turnaround"][0];
+    let (f, fresh, eol) = (
+        row["flight_min"].as_f64().unwrap(),
+        row["turnaround_min"].as_f64().unwrap(),
+        row["turnaround_min_eol"].as_f64().unwrap(),
     );
+    let hours = (f + 0.5 * (fresh + eol)) / 60.0;
+    let text = vah01_fleet("charge = { c_rate = 1.0, cv_voltage_v = 4.2 }").replace(
+        "dod_max = 0.9\n",
+        &format!("dod_max = 0.9\noperating_hours_per_day = {hours}\n"),
+    );
+    let v = report_json(&text);
+    let w = v["warnings"].to_string();
+    assert!(
+        w.contains("group \\\"solo\\\": at the end of life its packs charge longer"),
+        "{w}"
+    );
+    assert!(w.contains("0 of its 1 flights a day fit then"), "{w}");
+    // the fleet flown is the one without the day (the rule only warns)
+    let free = report_json(&vah01_fleet(
+        "charge = { c_rate = 1.0, cv_voltage_v = 4.2 }",
+    ));
+    assert_eq!(flown(v), flown(free));
 }

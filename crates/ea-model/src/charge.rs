@@ -274,7 +274,7 @@ impl ChargeTime {
 }
 
 /// A charge on one cell: where it leaves the cell and how long it takes (module docs).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CellCharge {
     curve: CurveModel,
     cap_mah: f64,
@@ -288,6 +288,71 @@ pub struct CellCharge {
     i_cut_a: f64,
     r_ohm: Option<f64>,
     rest_s: f64,
+}
+
+/// A charge on a voltage-aware pack (`[pack]`): its cells' charge ([`CellCharge`]), and what
+/// turns a pack's flight into a cell's depth. The full-discharge and fixed-leg missions carry
+/// one (the segments mission its own [`crate::mission::MissionCharge`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PackCharge {
+    /// The validated charge.
+    pub charge: Charge,
+    /// The charge on one cell.
+    pub cell: CellCharge,
+    parallel: f64,
+    q0_c: f64,
+    r0_ohm: f64,
+}
+
+impl PackCharge {
+    /// The charge `charge` on the cells of `pack` (battery `battery`, its 1C current).
+    ///
+    /// # Errors
+    /// A pack without `full_voltage_v` (the charge voltage its capacity was measured to), or a
+    /// ceiling [`CellCharge::new`] refuses.
+    pub fn new(
+        pack: &crate::pack::Pack,
+        battery: &crate::battery::Battery,
+        charge: &Charge,
+    ) -> Result<Self, ModelError> {
+        let full = pack.full_voltage_v().ok_or_else(|| ModelError::Invalid {
+            field: "pack.full_voltage_v".into(),
+            message: "is required by [mission.charge]: the charge voltage of one cell to which \
+                      its capacity was measured, V (4.2 for most Li-ion cells' capacity checks)"
+                .into(),
+        })?;
+        let parallel = f64::from(pack.parallel());
+        let cell = CellCharge::new(
+            pack.cell(),
+            full,
+            charge,
+            battery.one_c_current_a() / parallel,
+            pack.charge_resistance_ohm(),
+        )?;
+        Ok(Self {
+            charge: *charge,
+            cell,
+            parallel,
+            q0_c: battery.capacity_c(),
+            r0_ohm: pack.cell_resistance_ohm().unwrap_or(0.0),
+        })
+    }
+
+    /// The fraction of the fresh capacity above the depth every flight starts at (module docs,
+    /// "Energy window"): exactly 0 for a full charge to the full voltage.
+    pub fn start_fraction(&self) -> f64 {
+        self.cell.start_depth_mah() / self.cell.cap_mah
+    }
+
+    /// The time of the charge that refills a flight of charge `charge_c` (C, the pack's) flown
+    /// from the window's top with the pack at `capacity_c` and relative resistance `r` (the
+    /// resistance grown, `R0 (r − 1)`, added to the charge resistance); `None` without a charge
+    /// resistance ([`CellCharge::time`]).
+    pub fn time(&self, charge_c: f64, capacity_c: f64, r: f64) -> Option<ChargeTime> {
+        let h = capacity_c / self.q0_c;
+        let x_start = self.cell.start_depth_mah() + charge_c / self.parallel / 3.6 / h;
+        self.cell.time(x_start, h, self.r0_ohm * (r - 1.0).max(0.0))
+    }
 }
 
 /// Samples of the curve searched for the first crossing of a level before bisection.

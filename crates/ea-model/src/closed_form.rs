@@ -577,7 +577,7 @@ pub fn full_discharge(
     let thr = battery.eol_soh() * q0;
     let max = options.max_cycles;
     let usable = mission.usable_fraction();
-    let s = mission.c_rate();
+    let s = mission.stress();
     // No flight flown: a new pack's summary.
     let none = |stop| Life::new(battery, ()).summary(stop);
     if q0 < thr {
@@ -754,7 +754,7 @@ mod tests {
         assert_eq!(got.last_dod, want.last_dod, "{ctx}");
         // θ divides a capacity margin by the last decrement s d(N): both sides carry ≈ 10⁻¹⁴ of
         // rounding in the margin.
-        let step = m.c_rate() * law.decrement(want.cycles.max(1));
+        let step = m.stress() * law.decrement(want.cycles.max(1));
         let theta_tol = 1e-6f64.max(1e-12 / step);
         assert!(
             (got.eol_fraction - want.eol_fraction).abs() <= theta_tol,

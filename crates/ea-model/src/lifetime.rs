@@ -831,7 +831,10 @@ pub(crate) mod tests {
         let pack = uav_pack().validate().unwrap();
         let mut kinds = std::collections::HashSet::new();
         for (s, leg_km) in [(&nominal, 50.0), (&pack, 2.0)] {
-            for mission in [MissionSpec::FullDischarge, MissionSpec::fixed_leg(leg_km)] {
+            for mission in [
+                MissionSpec::full_discharge(),
+                MissionSpec::fixed_leg(leg_km),
+            ] {
                 let missions: Vec<AnyMission> = (0..11)
                     .map(|k| {
                         mission

@@ -77,7 +77,11 @@ pub fn full_discharge_histories_checked(
     options: &LifetimeOptions,
 ) -> Result<(Vec<CycleHistory>, Vec<String>), Error> {
     let scenario = spec.validate()?;
-    let mission = MissionSpec::FullDischarge;
+    // the file's full discharge with its charge, when it states one
+    let mission = match &spec.mission {
+        Some(m @ MissionSpec::FullDischarge(_)) => m.clone(),
+        _ => MissionSpec::full_discharge(),
+    };
     let runs = histories(&scenario, &mission, speed_kmh, options)?;
     let warnings = history_warnings(&scenario, &mission, Some(speed_kmh), &runs);
     let rows = runs

@@ -931,7 +931,7 @@ pub(crate) mod tests {
         let b = stats.bands("vah01", "flights").unwrap();
         assert!(b.p90 > b.p10 * 1.05, "{b:?}");
         // Not a segments mission: refused.
-        let full = request(0.1, MissionSpec::FullDischarge);
+        let full = request(0.1, MissionSpec::full_discharge());
         let e = segments_lifetimes(&full, None, &Draws::new(2, 1), &Silent).unwrap_err();
         assert!(e.to_string().contains("segments mission"), "{e}");
     }
@@ -972,7 +972,7 @@ pub(crate) mod tests {
 
     #[test]
     fn draws_do_not_depend_on_threads_or_chunks() {
-        let req = request(0.2, MissionSpec::FullDischarge);
+        let req = request(0.2, MissionSpec::full_discharge());
         let run = |d: Draws| lifetimes(&req, 100.0, &d, &Silent).unwrap();
         // Two chunks with a boundary inside a CHUNK_DRAWS block.
         let one = same_on_threads_and_chunks(Draws::new(1000, 77), 333, run);
@@ -989,11 +989,11 @@ pub(crate) mod tests {
         // Cycles fall monotonically with alpha, so their quantiles are the lives at alpha's
         // quantiles: P50 at the nominal alpha, P10 at alpha·e^{+1.2816σ}, P90 at e^{−1.2816σ}.
         let sigma = 0.1;
-        let req = request(sigma, MissionSpec::FullDischarge);
+        let req = request(sigma, MissionSpec::full_discharge());
         let n = 4000;
         let stats = lifetimes(&req, 100.0, &Draws::new(n, 2026), &Silent).unwrap();
         let opts = req.options;
-        let m = MissionSpec::FullDischarge
+        let m = MissionSpec::full_discharge()
             .build(&req.scenario, ea_model::units::kmh_to_ms(100.0))
             .unwrap();
         for (fi, f) in req.spec.fade.iter().enumerate() {
@@ -1028,7 +1028,7 @@ pub(crate) mod tests {
     fn p10_p90_covers_80_percent_of_independent_lives() {
         // Truth known: the same law; the bands from seed 1 cover ≈ 80 % of lives drawn with
         // seed 2, each computed alone.
-        let req = request(0.3, MissionSpec::FullDischarge);
+        let req = request(0.3, MissionSpec::full_discharge());
         let n = 3000;
         let b = lifetimes(&req, 90.0, &Draws::new(n, 1), &Silent)
             .unwrap()
@@ -1039,7 +1039,7 @@ pub(crate) mod tests {
         let inside = (0..n)
             .filter(|&k| {
                 let s = sampler.draw(2, k).validate().unwrap();
-                let m = MissionSpec::FullDischarge
+                let m = MissionSpec::full_discharge()
                     .build(&s, ea_model::units::kmh_to_ms(90.0))
                     .unwrap();
                 let f = s.fades.iter().find(|f| f.name == "sqrt").unwrap();
@@ -1056,7 +1056,7 @@ pub(crate) mod tests {
 
     #[test]
     fn bad_requests_are_refused_with_one_line() {
-        let req = request(0.1, MissionSpec::FullDischarge);
+        let req = request(0.1, MissionSpec::full_discharge());
         for (d, says) in [
             (
                 Draws::new(0, 1),
@@ -1115,7 +1115,7 @@ pub(crate) mod tests {
                 true
             }
         }
-        let req = request(0.1, MissionSpec::FullDischarge);
+        let req = request(0.1, MissionSpec::full_discharge());
         let e = lifetimes(&req, 100.0, &Draws::new(1000, 1), &Stop).unwrap_err();
         assert_eq!(e, Error::Interrupted);
         assert_eq!(e.kind(), crate::ErrorKind::Interrupted);
@@ -1130,7 +1130,7 @@ pub(crate) mod tests {
                 self.0.fetch_add(n, Ordering::Relaxed);
             }
         }
-        let req = request(0.1, MissionSpec::FullDischarge);
+        let req = request(0.1, MissionSpec::full_discharge());
         let c = Count(AtomicU64::new(0));
         lifetimes(&req, 100.0, &Draws::new(1000, 1), &c).unwrap();
         assert_eq!(c.0.load(Ordering::Relaxed), 1000);
@@ -1138,7 +1138,7 @@ pub(crate) mod tests {
 
     #[test]
     fn optimum_bands_bracket_the_nominal_optimum() {
-        let req = request(0.1, MissionSpec::FullDischarge);
+        let req = request(0.1, MissionSpec::full_discharge());
         let bounds = SpeedBounds::default();
         let stats =
             optimize_full_discharge(&req, Objective::Range, &bounds, &Draws::new(64, 5), &Silent)

@@ -333,7 +333,9 @@ pub fn optimize_checked(
     // (bad input otherwise), before any optimisation; the scan then flies these.
     let built: Vec<Vec<AnyMission>> = scenarios
         .iter()
-        .map(|s| crate::study::missions(s, &ea_model::mission::MissionSpec::FullDischarge, &grid))
+        .map(|s| {
+            crate::study::missions(s, &ea_model::mission::MissionSpec::full_discharge(), &grid)
+        })
         .collect::<Result<_, _>>()?;
     let tasks: Vec<(usize, usize)> = scenarios
         .iter()

@@ -121,7 +121,7 @@ impl Default for Request {
             capacity_ah: None,
             pack: None,
             max_cycles: ea_model::lifetime::DEFAULT_MAX_CYCLES,
-            mission: MissionSpec::FullDischarge,
+            mission: MissionSpec::full_discharge(),
             mission_from_file: true,
         }
     }

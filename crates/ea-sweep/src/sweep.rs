@@ -34,6 +34,16 @@ pub struct SweepRow {
     pub total_range_km: f64,
     /// Why the life ended (`eol`, `cycle-cap`).
     pub end_reason: &'static str,
+    /// With `[mission.charge]`: the charge that refills the first cycle of the fresh pack, min
+    /// (as [`SegmentsRow::charge_min`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_min: Option<f64>,
+    /// Its constant-current phase, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cc_min: Option<f64>,
+    /// Its constant-voltage hold, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cv_min: Option<f64>,
 }
 
 /// One fixed-leg lifetime: the row of `eaplan sweep --mission uam` and of a fixed-leg batch.
@@ -63,6 +73,16 @@ pub struct LegRow {
     /// DOD of the last flight flown (left out when none was).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub last_dod: Option<f64>,
+    /// With `[mission.charge]`: the charge that refills the first flight of the fresh pack, min
+    /// (as [`SegmentsRow::charge_min`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_min: Option<f64>,
+    /// Its constant-current phase, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cc_min: Option<f64>,
+    /// Its constant-voltage hold, min.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub charge_cv_min: Option<f64>,
 }
 
 /// One lifetime of a segments mission: the row of `eaplan sweep` on a `[mission] kind =
@@ -233,7 +253,7 @@ pub fn full_discharge_lifetime(
 /// A speed outside the accepted range.
 pub fn full_discharge_mission(scenario: &Scenario, speed_kmh: f64) -> Result<AnyMission, Error> {
     let v = crate::study::check_speed("speed", speed_kmh)?;
-    Ok(MissionSpec::FullDischarge.build(scenario, kmh_to_ms(v))?)
+    Ok(MissionSpec::full_discharge().build(scenario, kmh_to_ms(v))?)
 }
 
 /// Builds the sweep row of a full-discharge lifetime.
@@ -244,6 +264,7 @@ pub fn row(
     mission: &AnyMission,
     s: &LifetimeSummary,
 ) -> SweepRow {
+    let charge = ChargeColumns::first_flight(mission, s, scenario.battery.capacity_c());
     SweepRow {
         scenario: fade.name.clone(),
         capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
@@ -254,6 +275,9 @@ pub fn row(
         total_endurance_h: s.total_duration_s / 3600.0,
         total_range_km: s.total_distance_m / 1000.0,
         end_reason: s.stop.as_str(),
+        charge_min: charge.charge_min,
+        charge_cc_min: charge.charge_cc_min,
+        charge_cv_min: charge.charge_cv_min,
     }
 }
 
@@ -267,6 +291,7 @@ pub fn leg_row(
     s: &LifetimeSummary,
 ) -> LegRow {
     let (first_dod, last_dod) = dods(s, mission.first_dod(scenario.battery.capacity_c()));
+    let charge = ChargeColumns::first_flight(mission, s, scenario.battery.capacity_c());
     LegRow {
         scenario: fade.name.clone(),
         capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
@@ -278,6 +303,9 @@ pub fn leg_row(
         end_reason: s.stop.as_str(),
         first_dod,
         last_dod,
+        charge_min: charge.charge_min,
+        charge_cc_min: charge.charge_cc_min,
+        charge_cv_min: charge.charge_cv_min,
     }
 }
 
@@ -329,7 +357,7 @@ pub fn sweep_mission_checked(
             for (k, &v) in speeds_kmh.iter().enumerate() {
                 let life = &lives[k * nf + fi];
                 match mission {
-                    MissionSpec::FullDischarge => full.push(row(s, f, v, &missions[k], life)),
+                    MissionSpec::FullDischarge(_) => full.push(row(s, f, v, &missions[k], life)),
                     MissionSpec::FixedLeg(leg) => {
                         legs.push(leg_row(s, f, v, leg, &missions[k], life))
                     }
@@ -346,7 +374,7 @@ pub fn sweep_mission_checked(
         }
     }
     let table = match mission {
-        MissionSpec::FullDischarge => SweepTable::FullDischarge(full),
+        MissionSpec::FullDischarge(_) => SweepTable::FullDischarge(full),
         MissionSpec::FixedLeg(_) => SweepTable::FixedLeg(legs),
         MissionSpec::Segments(_) => SweepTable::Segments(segs),
     };
@@ -365,7 +393,7 @@ pub fn sweep(
 ) -> Result<Vec<SweepRow>, Error> {
     match sweep_mission(
         spec,
-        &MissionSpec::FullDischarge,
+        &MissionSpec::full_discharge(),
         speeds_kmh,
         capacities_ah,
         options,

@@ -151,7 +151,7 @@ pub fn sweep_axis(
         Segments,
     }
     let kind = match &req.mission {
-        MissionSpec::FullDischarge => Kind::Full,
+        MissionSpec::FullDischarge(_) => Kind::Full,
         MissionSpec::FixedLeg(_) => Kind::Leg,
         MissionSpec::Segments(_) => Kind::Segments,
     };
@@ -304,7 +304,7 @@ mod tests {
 
     #[test]
     fn each_row_is_the_lifetime_bands_at_its_speed_on_any_thread_count() {
-        let req = request(MissionSpec::FullDischarge);
+        let req = request(MissionSpec::full_discharge());
         let speeds = [90.0, 100.0, 110.5];
         let d = Draws::new(300, 11);
         let run = |d: Draws| sweep(&req, &speeds, &d, &Silent).unwrap();
@@ -371,7 +371,7 @@ mod tests {
 
     #[test]
     fn bad_sweeps_are_refused() {
-        let req = request(MissionSpec::FullDischarge);
+        let req = request(MissionSpec::full_discharge());
         let d = Draws::new(2, 1);
         let many: Vec<f64> = (0..400).map(|i| 50.0 + 0.25 * f64::from(i)).collect();
         let e = sweep(&req, &many, &d, &Silent).unwrap_err().to_string();

@@ -327,7 +327,7 @@ fn check_inputs(
             "at least one fade scenario is required",
         ));
     }
-    if let MissionSpec::FullDischarge = mission {
+    if let MissionSpec::FullDischarge(_) = mission {
         return Err(Error::invalid(
             "mission",
             "a grid optimum flies a fixed-leg or a segments mission (the full-discharge \
@@ -758,6 +758,7 @@ mod tests {
                     dod_ref: DodRef::FirstFlight,
                     leg_km: 30.0,
                     dod_max: 0.9,
+                    charge: None,
                 },
                 LifetimeOptions::with_max_cycles(5000).unwrap(),
             ),

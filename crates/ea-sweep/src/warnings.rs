@@ -184,6 +184,18 @@ pub fn charge_warnings(
     };
     let rate = ea_model::error::fmt_short(c.c_rate);
     let mut out = Vec::new();
+    if scenario.pack.is_none() {
+        // No cell curve: the window is to_soc alone and the time cannot be computed (the
+        // full-discharge and fixed-leg missions accept a charge without a pack; ea_model::mission).
+        out.push(format!(
+            "no charge time (charge_min) and no CV window: the nominal-voltage battery (no \
+             [pack]) has no rest-voltage curve or charge resistance, so cv_voltage_v = {} V is \
+             read as a full charge and only to_soc = {} narrows the window (add a [pack] with a \
+             cell file, full_voltage_v and charge_resistance_ohm to model both)",
+            ea_model::error::fmt_short(c.cv_voltage_v),
+            ea_model::error::fmt_short(c.to_soc.unwrap_or(1.0))
+        ));
+    }
     if let Some(pack) = &scenario.pack {
         if pack.charge_resistance_ohm().is_none() {
             out.push(

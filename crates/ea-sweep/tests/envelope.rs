@@ -22,7 +22,7 @@ fn inside_is_silent_outside_names_block_quantity_value_and_range() {
         dod: Some([0.0, 1.0]),
     };
     let sc = scenario(Some(wide));
-    let m = missions(&sc, &MissionSpec::FullDischarge, &speeds).unwrap();
+    let m = missions(&sc, &MissionSpec::full_discharge(), &speeds).unwrap();
     let l = lives(&sc, &m, &opts);
     assert_eq!(l.len(), speeds.len() * sc.fades.len());
     assert!(envelope_warnings(&sc, &m, &l).is_empty());
@@ -48,7 +48,7 @@ fn inside_is_silent_outside_names_block_quantity_value_and_range() {
     };
     let w = envelope_check(
         &scenario(Some(hot)),
-        &MissionSpec::FullDischarge,
+        &MissionSpec::full_discharge(),
         Some(&speeds),
         &opts,
     )
@@ -62,7 +62,7 @@ fn inside_is_silent_outside_names_block_quantity_value_and_range() {
     assert!(
         envelope_check(
             &scenario(None),
-            &MissionSpec::FullDischarge,
+            &MissionSpec::full_discharge(),
             Some(&speeds),
             &opts
         )
@@ -87,7 +87,7 @@ fn a_study_s_own_lives_give_the_warnings_of_flying_them_again() {
     let sc = spec.validate().unwrap();
     let speeds = [60.0, 100.0, 140.0];
     for mission in [
-        MissionSpec::FullDischarge,
+        MissionSpec::full_discharge(),
         MissionSpec::FixedLeg(ea_model::mission::FixedLegSpec {
             leg_km: 50.0,
             ..Default::default()

@@ -23,7 +23,7 @@ fn default_cutoff() -> f64 {
 /// rest_after_min = 0
 /// to_soc = 1.0          # optional: stop at this state of charge (fraction of the capacity)
 /// ```
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChargeSpec {
     /// The constant current of the CC phase, in C (1/h): `c_rate × [battery] one_c_current_a`.

@@ -33,6 +33,11 @@ pub struct FixedLegSpec {
     /// Reference of the DOD stress factor (`design` or `first-flight`).
     #[serde(default)]
     pub dod_ref: DodRef,
+    /// The charge before every flight, `[mission.charge]` ([`crate::charge`]; default none:
+    /// every flight starts full and the charge is not modelled). Its energy window bounds the
+    /// leg's depth of discharge (see [`crate::mission`], "Fixed leg").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub charge: Option<super::charge::ChargeSpec>,
 }
 
 impl Default for FixedLegSpec {
@@ -42,6 +47,7 @@ impl Default for FixedLegSpec {
             leg_km: 50.0,
             dod_max: default_dod_max(),
             dod_ref: DodRef::Design,
+            charge: None,
         }
     }
 }
@@ -51,7 +57,7 @@ impl FixedLegSpec {
     ///
     /// # Errors
     /// A leg that is not finite or outside [`MIN_LEG_KM`]`..=`[`MAX_LEG_KM`] km, or a
-    /// `dod_max` outside `(0, 1]`.
+    /// `dod_max` outside `(0, 1]`. The charge is checked by [`super::MissionSpec::check`].
     pub fn validate(&self) -> Result<(f64, DodPolicy), ModelError> {
         let leg = positive("leg", self.leg_km, "km")?;
         if !(MIN_LEG_KM..=MAX_LEG_KM).contains(&leg) {

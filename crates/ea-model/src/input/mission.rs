@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::charge::Charge;
 use crate::error::{ModelError, positive};
 use crate::mission::any::AnyMission;
 use crate::mission::dod::DodPolicy;
@@ -13,6 +14,7 @@ use crate::mission::segments::Segments;
 use crate::scenario::Scenario;
 use crate::units::ms_to_kmh;
 
+use super::charge::ChargeSpec;
 use super::flight::{FixedLegSpec, SegmentsSpec};
 
 /// The mission flown every cycle, as a user states it (units in the names).
@@ -20,75 +22,36 @@ use super::flight::{FixedLegSpec, SegmentsSpec};
 /// In TOML: `[mission] kind = "full-discharge"`, or `kind = "fixed-leg"` with `leg_km`,
 /// optional `dod_max` (fraction, default 0.5) and `dod_ref` (`"design"` default, or
 /// `"first-flight"`), or `kind = "segments"` with `[[mission.segment]]` tables (see
-/// [`SegmentsSpec`]).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", try_from = "MissionRaw")]
+/// [`SegmentsSpec`]). Every kind takes an optional `[mission.charge]` ([`ChargeSpec`],
+/// [`crate::charge`]): the charge before every flight, its stress on the fade law and the
+/// energy window it leaves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum MissionSpec {
     /// Fly to full discharge at constant speed (Section 4, Figs. 2–5).
-    #[default]
-    FullDischarge,
+    FullDischarge(FullDischargeSpec),
     /// The same leg every flight within a DOD limit: the UAM-like mission (Fig. 6).
     FixedLeg(FixedLegSpec),
     /// Named constant-power segments flown back to back (eVTOL).
     Segments(SegmentsSpec),
 }
 
-/// [`MissionSpec`] as read, before [`TryFrom`] refuses a `[mission.charge]` that a mission kind
-/// does not model (issue 20): never ignored.
-#[derive(Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
-enum MissionRaw {
-    FullDischarge {
-        #[serde(default)]
-        charge: Option<serde::de::IgnoredAny>,
-    },
-    FixedLeg(FixedLegRaw),
-    Segments(SegmentsSpec),
-}
-
-/// [`FixedLegSpec`] as read, with the `charge` it refuses.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FixedLegRaw {
-    leg_km: f64,
-    #[serde(default = "default_leg_dod_max")]
-    dod_max: f64,
-    #[serde(default)]
-    dod_ref: crate::mission::dod::DodRef,
-    #[serde(default)]
-    charge: Option<serde::de::IgnoredAny>,
-}
-
-fn default_leg_dod_max() -> f64 {
-    FixedLegSpec::default().dod_max
-}
-
-/// Why `[mission.charge]` is refused on a mission of `kind`.
-fn charge_refused(kind: &str) -> String {
-    format!(
-        "invalid mission.charge: a charge is modelled on segments missions only, not the {kind} \
-         mission (its energy window is a depth on the segment march's cell curve): use [mission] \
-         kind = \"segments\" or remove [mission.charge]"
-    )
-}
-
-impl TryFrom<MissionRaw> for MissionSpec {
-    type Error = String;
-    fn try_from(raw: MissionRaw) -> Result<Self, String> {
-        match raw {
-            MissionRaw::FullDischarge { charge: Some(_) } => Err(charge_refused("full-discharge")),
-            MissionRaw::FullDischarge { charge: None } => Ok(MissionSpec::FullDischarge),
-            MissionRaw::FixedLeg(FixedLegRaw {
-                charge: Some(_), ..
-            }) => Err(charge_refused("fixed-leg")),
-            MissionRaw::FixedLeg(f) => Ok(MissionSpec::FixedLeg(FixedLegSpec {
-                leg_km: f.leg_km,
-                dod_max: f.dod_max,
-                dod_ref: f.dod_ref,
-            })),
-            MissionRaw::Segments(s) => Ok(MissionSpec::Segments(s)),
-        }
+impl Default for MissionSpec {
+    /// The paper's full discharge, without a charge.
+    fn default() -> Self {
+        Self::full_discharge()
     }
+}
+
+/// The full-discharge mission as a user states it: nothing but its optional charge.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FullDischargeSpec {
+    /// The charge before every flight, `[mission.charge]` (default none: every flight starts
+    /// full). Every flight then flies the charge's energy window down to empty (see
+    /// [`crate::mission`], "Full discharge").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub charge: Option<ChargeSpec>,
 }
 
 /// The kind of a mission, without its parameters.
@@ -103,6 +66,11 @@ pub enum MissionKind {
 }
 
 impl MissionSpec {
+    /// The paper's full discharge, without a charge.
+    pub const fn full_discharge() -> Self {
+        MissionSpec::FullDischarge(FullDischargeSpec { charge: None })
+    }
+
     /// The paper's UAM mission on a leg of `leg_km`: DOD at most 50 %, design reading.
     pub fn fixed_leg(leg_km: f64) -> Self {
         MissionSpec::FixedLeg(FixedLegSpec {
@@ -114,7 +82,7 @@ impl MissionSpec {
     /// Which mission this is.
     pub fn kind(&self) -> MissionKind {
         match self {
-            MissionSpec::FullDischarge => MissionKind::FullDischarge,
+            MissionSpec::FullDischarge(_) => MissionKind::FullDischarge,
             MissionSpec::FixedLeg(_) => MissionKind::FixedLeg,
             MissionSpec::Segments(_) => MissionKind::Segments,
         }
@@ -133,15 +101,25 @@ impl MissionSpec {
     pub fn leg_km(&self) -> Option<f64> {
         match self {
             MissionSpec::FixedLeg(f) => Some(f.leg_km),
-            MissionSpec::FullDischarge | MissionSpec::Segments(_) => None,
+            MissionSpec::FullDischarge(_) | MissionSpec::Segments(_) => None,
         }
     }
 
-    /// The charge before every flight, `[mission.charge]`, when stated (segments missions).
-    pub fn charge(&self) -> Option<&super::charge::ChargeSpec> {
+    /// The charge before every flight, `[mission.charge]`, when stated (any mission kind).
+    pub fn charge(&self) -> Option<&ChargeSpec> {
         match self {
+            MissionSpec::FullDischarge(f) => f.charge.as_ref(),
+            MissionSpec::FixedLeg(f) => f.charge.as_ref(),
             MissionSpec::Segments(s) => s.charge.as_ref(),
-            MissionSpec::FullDischarge | MissionSpec::FixedLeg(_) => None,
+        }
+    }
+
+    /// The charge before every flight, mutably (any mission kind; `None` when not stated).
+    pub fn charge_mut(&mut self) -> &mut Option<ChargeSpec> {
+        match self {
+            MissionSpec::FullDischarge(f) => &mut f.charge,
+            MissionSpec::FixedLeg(f) => &mut f.charge,
+            MissionSpec::Segments(s) => &mut s.charge,
         }
     }
 
@@ -159,11 +137,12 @@ impl MissionSpec {
     /// # Errors
     /// As [`Self::validate`].
     pub fn check(&self) -> Result<CheckedMission<'_>, ModelError> {
+        let charge = |c: &Option<ChargeSpec>| c.as_ref().map(ChargeSpec::validate).transpose();
         Ok(CheckedMission(match self {
-            MissionSpec::FullDischarge => Checked::FullDischarge,
+            MissionSpec::FullDischarge(f) => Checked::FullDischarge(charge(&f.charge)?),
             MissionSpec::FixedLeg(f) => {
                 let (leg_m, policy) = f.validate()?;
-                Checked::FixedLeg(leg_m, policy)
+                Checked::FixedLeg(leg_m, policy, charge(&f.charge)?)
             }
             MissionSpec::Segments(s) => Checked::Segments(s, s.validate()?),
         }))
@@ -215,9 +194,10 @@ pub struct CheckedMission<'a>(Checked<'a>);
 
 #[derive(Debug, Clone, Copy)]
 enum Checked<'a> {
-    FullDischarge,
-    /// The leg, m, and its DOD policy.
-    FixedLeg(f64, DodPolicy),
+    /// The charge, when stated.
+    FullDischarge(Option<Charge>),
+    /// The leg, m, its DOD policy and its charge.
+    FixedLeg(f64, DodPolicy, Option<Charge>),
     Segments(&'a SegmentsSpec, DodPolicy),
 }
 
@@ -233,25 +213,36 @@ impl CheckedMission<'_> {
         };
         let (a, b) = (&scenario.aircraft, &scenario.battery);
         Ok(match (self.0, &scenario.pack) {
-            (Checked::FullDischarge, None) => {
-                AnyMission::FullDischarge(FullDischarge::new(a, b, speed()?)?)
-            }
-            (Checked::FullDischarge, Some(pack)) => {
+            (Checked::FullDischarge(charge), None) => AnyMission::FullDischarge(
+                FullDischarge::new(a, b, speed()?)?.with_window(charge.map(|c| c.to_soc)),
+            ),
+            (Checked::FullDischarge(charge), Some(pack)) => {
                 let v = speed()?;
                 let profile = pack.profile(a.electric_power_w(v))?;
-                AnyMission::FullDischarge(FullDischarge::from_profile(v, &profile, b))
+                let window = charge
+                    .map(|c| crate::charge::PackCharge::new(pack, b, &c))
+                    .transpose()?;
+                AnyMission::FullDischarge(FullDischarge::from_profile_charged(
+                    v, &profile, b, window,
+                ))
             }
             (Checked::Segments(s, policy), _) => AnyMission::Segments(Box::new(
                 Segments::with_policy(s, policy, scenario, Some(speed()?))?,
             )),
-            (Checked::FixedLeg(leg_m, policy), pack) => {
+            (Checked::FixedLeg(leg_m, policy, charge), pack) => {
                 let v = speed()?;
                 match pack {
-                    None => AnyMission::NominalLeg(FixedLeg::new(a, b, leg_m, v, policy)?),
+                    None => AnyMission::NominalLeg(
+                        FixedLeg::new(a, b, leg_m, v, policy)?
+                            .with_window(charge.map(|c| c.to_soc)),
+                    ),
                     Some(pack) => {
                         let profile = pack.profile(a.electric_power_w(v))?;
-                        AnyMission::PackLeg(Box::new(FixedLeg::from_profile(
-                            profile, b, leg_m, v, policy,
+                        let window = charge
+                            .map(|c| crate::charge::PackCharge::new(pack, b, &c))
+                            .transpose()?;
+                        AnyMission::PackLeg(Box::new(FixedLeg::from_profile_charged(
+                            profile, b, leg_m, v, policy, window,
                         )?))
                     }
                 }
@@ -315,7 +306,7 @@ mod tests {
                         MissionSpec::Segments(g) => {
                             Segments::new(g, s, Some(v)).map(|m| AnyMission::Segments(Box::new(m)))
                         }
-                        MissionSpec::FullDischarge => unreachable!(),
+                        MissionSpec::FullDischarge(_) => unreachable!(),
                     };
                     let got = checked.build(s, v);
                     assert_eq!(

@@ -185,11 +185,12 @@ mod tests {
             DodRef::Design
         };
         let spec = match kind {
-            0 => MissionSpec::FullDischarge,
+            0 => MissionSpec::full_discharge(),
             1 => MissionSpec::FixedLeg(crate::input::FixedLegSpec {
                 leg_km,
                 dod_max: 0.8,
                 dod_ref,
+                charge: None,
             }),
             _ => {
                 let w = if s.pack.is_some() { 30.0 } else { 60_000.0 };

@@ -103,12 +103,18 @@ impl AnyMission {
 
     /// Whether the mission states a charge before every flight (`[mission.charge]`).
     pub fn has_charge(&self) -> bool {
-        matches!(self, AnyMission::Segments(m) if m.charge().is_some())
+        match self {
+            AnyMission::FullDischarge(m) => m.has_charge(),
+            AnyMission::NominalLeg(m) => m.has_charge(),
+            AnyMission::PackLeg(m) => m.has_charge(),
+            AnyMission::Segments(m) => m.charge().is_some(),
+        }
     }
 
     /// The time of the charge that refills a flight of charge `charge_c` (C) flown with the
     /// pack at `capacity_c` (C) and relative resistance `r`; `None` without a charge, a
-    /// voltage-aware pack or a charge resistance ([`Segments::charge_time`]).
+    /// voltage-aware pack or a charge resistance ([`Segments::charge_time`],
+    /// [`crate::charge::PackCharge::time`]).
     pub fn charge_time(
         &self,
         charge_c: f64,
@@ -117,7 +123,9 @@ impl AnyMission {
     ) -> Option<crate::charge::ChargeTime> {
         match self {
             AnyMission::Segments(m) => m.charge_time(charge_c, capacity_c, r),
-            _ => None,
+            AnyMission::FullDischarge(m) => m.charge_time(charge_c, capacity_c, r),
+            AnyMission::PackLeg(m) => m.charge_time(charge_c, capacity_c, r),
+            AnyMission::NominalLeg(_) => None,
         }
     }
 

@@ -2,9 +2,29 @@
 //! flight is found: [`Nominal`] (constant current at the nominal voltage, Eq. 4) or
 //! [`PackDraw`] (a voltage-aware pack's constant-power march, [`crate::pack`]). The DOD limit,
 //! the stop rule and the flight record are written once, in [`FixedLeg::plan`].
+//!
+//! # The charge's energy window
+//!
+//! With a `[mission.charge]` every flight starts where the charge leaves the pack
+//! ([`crate::charge`], "Energy window"), and the leg must fit what is left above empty:
+//!
+//! ```text
+//! nominal voltage   stop if DOD_n > min(dod_max, to_soc)      (no cell curve: the CV ceiling sets no window)
+//! [pack]            DOD_n = x_1(t_0 + T/h) − x_0              x_0 the charge's start fraction,
+//!                                                             t_0 the fresh march's time to it
+//! ```
+//!
+//! At nominal voltage the leg's charge and stress do not change (the same current for the same
+//! time); only the limit does, so a partial charge ends the life at an earlier DOD. With a pack
+//! the flight is the fresh profile's from `x_0` (the pack assumption of [`crate::pack`]: at SOH
+//! `h` the fresh march's time runs `1/h` faster, so the flight spans `[t_0, t_0 + T/h]`): it
+//! draws more where the curve is lower, and stops where the profile reaches the cutoff. The
+//! stress is the leg's rule on that DOD. A full charge (`to_soc = 1` and, with a pack, the
+//! ceiling at `full_voltage_v`) gives `x_0 = t_0 = 0` and today's flights bit for bit.
 
 use crate::aero::Aircraft;
 use crate::battery::Battery;
+use crate::charge::{ChargeTime, PackCharge};
 use crate::error::{ModelError, positive};
 use crate::lifetime::{Flight, FlightPlan, Mission, StopReason};
 use crate::pack::PowerProfile;
@@ -64,6 +84,12 @@ pub struct PackDraw {
     /// `1 / (T I_1C)`.
     c_rate_per_charge: f64,
     dod_ref: f64,
+    /// The fresh fraction every flight starts at (the charge's window; 0 without).
+    start: f64,
+    /// The fresh march's time to `start`, s.
+    t0_s: f64,
+    /// The charge, when stated.
+    charge: Option<Box<PackCharge>>,
 }
 
 impl LegDraw for PackDraw {
@@ -74,7 +100,10 @@ impl LegDraw for PackDraw {
         if soh.is_nan() || soh <= 0.0 {
             return None;
         }
-        let dod = self.profile.fraction_at(self.duration_s / soh)?;
+        let dod = self
+            .profile
+            .fraction_at(self.t0_s + self.duration_s / soh)?
+            - self.start;
         if dod.is_nan() || dod <= 0.0 {
             return None;
         }
@@ -107,6 +136,8 @@ pub struct FixedLeg<D = Nominal> {
     /// The first flight on a new pack (`None`: the pack cannot fly the leg at all).
     first: Option<LegFlight>,
     one_c_current_a: f64,
+    /// Whether the mission states a charge.
+    charged: bool,
 }
 
 /// The fixed leg at nominal voltage.
@@ -194,7 +225,21 @@ impl FixedLeg<Nominal> {
             first: draw.draw(q0_c),
             draw,
             one_c_current_a,
+            charged: false,
         }
+    }
+
+    /// The same leg flown from a charge to `to_soc` (`None`: no charge): a flight whose DOD is
+    /// above `min(dod_max, to_soc)` stops the life (module docs); the stress, referred to the
+    /// design `dod_max`, is unchanged. `Some(1.0)` changes nothing but [`Self::has_charge`].
+    pub fn with_window(mut self, to_soc: Option<f64>) -> Self {
+        if let Some(w) = to_soc {
+            self.charged = true;
+            if w < self.policy.dod_max() {
+                self.policy = DodPolicy::new(w, self.policy.dod_ref()).unwrap_or(self.policy);
+            }
+        }
+        self
     }
 
     /// Charge drawn by one flight, C.
@@ -227,9 +272,38 @@ impl FixedLeg<PackDraw> {
         speed_ms: f64,
         policy: DodPolicy,
     ) -> Result<Self, ModelError> {
+        Self::from_profile_charged(profile, battery, leg_m, speed_ms, policy, None)
+    }
+
+    /// [`Self::from_profile`] with every flight starting from the window `charge` leaves
+    /// (`None`: no charge; module docs).
+    ///
+    /// # Errors
+    /// A leg or speed that is not finite and positive.
+    pub fn from_profile_charged(
+        profile: PowerProfile,
+        battery: &Battery,
+        leg_m: f64,
+        speed_ms: f64,
+        policy: DodPolicy,
+        charge: Option<PackCharge>,
+    ) -> Result<Self, ModelError> {
         let (leg_m, speed_ms) = leg_and_speed(leg_m, speed_ms)?;
         let duration_s = leg_m / speed_ms;
-        let first_dod = profile.fraction_at(duration_s).filter(|x| *x > 0.0);
+        let charged = charge.is_some();
+        let start = charge.as_ref().map_or(0.0, PackCharge::start_fraction);
+        let t0_s = if start == 0.0 {
+            0.0
+        } else if start < profile.end_fraction() {
+            super::full_discharge::time_to_fraction(&profile, start)
+        } else {
+            // the window is below the cutoff: no flight flies (`fraction_at` is `None` past it)
+            f64::INFINITY
+        };
+        let first_dod = profile
+            .fraction_at(t0_s + duration_s)
+            .map(|x| x - start)
+            .filter(|x| *x > 0.0);
         let dod_ref = match policy.dod_ref() {
             DodRef::Design => policy.dod_max(),
             DodRef::FirstFlight => first_dod.unwrap_or(policy.dod_max()),
@@ -240,13 +314,30 @@ impl FixedLeg<PackDraw> {
             q0_c: battery.capacity_c(),
             c_rate_per_charge: 1.0 / (duration_s * battery.one_c_current_a()),
             dod_ref,
+            start,
+            t0_s,
+            charge: charge.map(Box::new),
         };
-        Ok(Self::assemble(battery, leg_m, speed_ms, policy, draw))
+        let mut leg = Self::assemble(battery, leg_m, speed_ms, policy, draw);
+        leg.charged = charged;
+        Ok(leg)
     }
 
     /// The fresh-pack profile.
     pub fn profile(&self) -> &PowerProfile {
         self.draw.profile()
+    }
+
+    /// The charge on the pack, when the mission states one.
+    pub fn charge(&self) -> Option<&PackCharge> {
+        self.draw.charge.as_deref()
+    }
+
+    /// The time of the charge that refills a flight of charge `charge_c` (C) flown with the pack
+    /// at `capacity_c` and relative resistance `r` ([`PackCharge::time`]); `None` without a
+    /// charge or a charge resistance.
+    pub fn charge_time(&self, charge_c: f64, capacity_c: f64, r: f64) -> Option<ChargeTime> {
+        self.draw.charge.as_ref()?.time(charge_c, capacity_c, r)
     }
 }
 
@@ -261,7 +352,13 @@ impl<D: LegDraw> FixedLeg<D> {
             draw,
             first,
             one_c_current_a: battery.one_c_current_a(),
+            charged: false,
         }
+    }
+
+    /// Whether the mission states a charge (`[mission.charge]`).
+    pub fn has_charge(&self) -> bool {
+        self.charged
     }
 
     /// Leg length, m.

@@ -1,8 +1,31 @@
 //! The paper's full-discharge mission (Paek, Kim & Raj, Section 4): every cycle flies at constant
 //! speed until the pack is empty. See the [parent module](super) for the equations.
+//!
+//! # The charge's energy window
+//!
+//! With a `[mission.charge]` every cycle starts where the charge leaves the pack
+//! ([`crate::charge`], "Energy window") and flies down to empty (nominal voltage) or to the
+//! cutoff (a `[pack]`): it delivers the window `u_w` of the present capacity instead of the full
+//! charge's `u` —
+//!
+//! ```text
+//! nominal voltage   u_w = to_soc                      (no cell curve: the CV ceiling sets no window)
+//! [pack]            u_w = x_end − x_0                 x_0 = the charge's start fraction
+//! DOD               = u_w                             (of the present capacity)
+//! stress            s = (I_w / I_1C) · u_w / u        (Eq. 14 read by the fixed-leg rule, DOD_ref = u)
+//! ```
+//!
+//! `I_w` is the mean current over the window (with a pack, `u_w Q0 / (T_end − t_0)`, `t_0` the
+//! fresh march's time to `x_0`; at nominal voltage the constant current). **Reading:** the
+//! paper's stress `I/I_1C` is that of a full discharge; a cycle through part of it is the
+//! fixed-leg rule `C-rate · DOD/DOD_ref` with the full charge's discharge as `DOD_ref`, so a
+//! cycle through half the capacity fades half as much — the fade law's `α` is per cycle at unit
+//! stress, and a shallower cycle is less of one. A full charge (`to_soc = 1`, the ceiling at
+//! `full_voltage_v`) gives `u_w = u`, the factor exactly 1 and today's mission bit for bit.
 
 use crate::aero::Aircraft;
 use crate::battery::Battery;
+use crate::charge::{ChargeTime, PackCharge};
 use crate::error::{ModelError, positive};
 use crate::lifetime::{Flight, FlightPlan, Mission, StopReason};
 
@@ -13,11 +36,18 @@ pub struct FullDischarge {
     current_a: f64,
     inv_current: f64,
     c_rate: f64,
+    /// Fade stress of every cycle: `c_rate`, times `u_w / u` under a charge (module docs).
+    stress: f64,
     /// Fraction of the present capacity a full discharge delivers (1 at nominal voltage; below
-    /// 1 when a voltage-aware pack reaches its cutoff first; 0 when it cannot start).
+    /// 1 when a voltage-aware pack reaches its cutoff first or a charge leaves a window; 0
+    /// when it cannot start).
     usable: f64,
     /// Why a fresh pack cannot start, when it cannot.
     problem: Option<Box<str>>,
+    /// Whether the mission states a charge.
+    charged: bool,
+    /// The charge on a voltage-aware pack (its time), when stated.
+    charge: Option<Box<PackCharge>>,
 }
 
 impl FullDischarge {
@@ -43,9 +73,26 @@ impl FullDischarge {
             current_a,
             inv_current: 1.0 / current_a,
             c_rate: current_a / battery.one_c_current_a(),
+            stress: current_a / battery.one_c_current_a(),
             usable: 1.0,
             problem: None,
+            charged: false,
+            charge: None,
         }
+    }
+
+    /// The same nominal-voltage mission flown from a charge to `to_soc` (`None`: no charge):
+    /// every cycle delivers `u_w = to_soc` of the present capacity at stress `c_rate · to_soc`
+    /// (module docs). `Some(1.0)` changes nothing but [`Self::has_charge`].
+    pub fn with_window(mut self, to_soc: Option<f64>) -> Self {
+        if let Some(w) = to_soc {
+            self.charged = true;
+            if w != 1.0 {
+                self.stress = self.c_rate * (w / self.usable);
+                self.usable = w;
+            }
+        }
+        self
     }
 
     /// Full discharge at `speed_ms` of a voltage-aware pack whose fresh constant-power discharge
@@ -56,26 +103,101 @@ impl FullDischarge {
         profile: &crate::pack::PowerProfile,
         battery: &Battery,
     ) -> Self {
+        Self::from_profile_charged(speed_ms, profile, battery, None)
+    }
+
+    /// [`Self::from_profile`] flown from the window a charge leaves (`None`: no charge): every
+    /// cycle delivers `x_end − x_0` of the present capacity at the window's mean current
+    /// (module docs). A charge to the full voltage (`x_0 = 0`) flies [`Self::from_profile`]'s
+    /// cycles bit for bit.
+    pub fn from_profile_charged(
+        speed_ms: f64,
+        profile: &crate::pack::PowerProfile,
+        battery: &Battery,
+        charge: Option<PackCharge>,
+    ) -> Self {
+        let cannot = |problem: String| Self {
+            speed_ms,
+            current_a: 0.0,
+            inv_current: 0.0,
+            c_rate: 0.0,
+            stress: 0.0,
+            usable: 0.0,
+            problem: Some(problem.into()),
+            charged: false,
+            charge: None,
+        };
+        let charged = charge.is_some();
+        let x0 = charge.as_ref().map_or(0.0, PackCharge::start_fraction);
+        let charge = charge.map(Box::new);
         if !profile.can_start() {
             return Self {
-                speed_ms,
-                current_a: 0.0,
-                inv_current: 0.0,
-                c_rate: 0.0,
-                usable: 0.0,
-                problem: Some(
+                charged,
+                charge,
+                ..cannot(
                     profile
                         .start_problem()
                         .unwrap_or("the pack cannot start")
-                        .into(),
-                ),
+                        .to_string(),
+                )
             };
         }
-        let current = profile.mean_current_a(battery.capacity_c());
-        Self {
-            usable: profile.end_fraction(),
-            ..Self::with_current(speed_ms, current, battery)
+        let q0 = battery.capacity_c();
+        let end = profile.end_fraction();
+        if x0 == 0.0 {
+            let current = profile.mean_current_a(q0);
+            return Self {
+                usable: end,
+                charged,
+                charge,
+                ..Self::with_current(speed_ms, current, battery)
+            };
         }
+        let usable = end - x0;
+        if usable.is_nan() || usable <= 0.0 {
+            return Self {
+                charged,
+                charge,
+                ..cannot(format!(
+                    "the charge leaves a fresh pack {:.1} % discharged, at or beyond the {:.1} % \
+                     at which it reaches its cutoff at this power: a full discharge flies nothing",
+                    100.0 * x0,
+                    100.0 * end
+                ))
+            };
+        }
+        let t0 = time_to_fraction(profile, x0);
+        let current = usable * q0 / (profile.end_time_s() - t0);
+        let base = Self::with_current(speed_ms, current, battery);
+        Self {
+            usable,
+            stress: base.c_rate * (usable / end),
+            charged,
+            charge,
+            ..base
+        }
+    }
+
+    /// The fade stress of every cycle (`c_rate`, or under a charge `c_rate · u_w / u`).
+    pub fn stress(&self) -> f64 {
+        self.stress
+    }
+
+    /// Whether the mission states a charge (`[mission.charge]`).
+    pub fn has_charge(&self) -> bool {
+        self.charged
+    }
+
+    /// The charge on a voltage-aware pack, when the mission states one and has a `[pack]`.
+    pub fn charge(&self) -> Option<&PackCharge> {
+        self.charge.as_deref()
+    }
+
+    /// The time of the charge that refills a cycle of charge `charge_c` (C) flown with the pack
+    /// at `capacity_c` and relative resistance `r` ([`PackCharge::time`]); `None` without a
+    /// `[pack]` or a charge resistance.
+    pub fn charge_time(&self, charge_c: f64, capacity_c: f64, r: f64) -> Option<ChargeTime> {
+        self.charge.as_ref()?.time(charge_c, capacity_c, r)
     }
 
     /// Why a fresh pack cannot start this mission, when it cannot.
@@ -96,10 +218,29 @@ impl FullDischarge {
     pub fn current_a(&self) -> f64 {
         self.current_a
     }
-    /// C-rate `I/I_1C`, the fade stress of every cycle.
+    /// C-rate `I/I_1C` of the mean current (the fade stress of every cycle without a charge's
+    /// window: [`Self::stress`]).
     pub fn c_rate(&self) -> f64 {
         self.c_rate
     }
+}
+
+/// The time at which the fresh `profile` has drawn the fraction `x` (≤ its end fraction), s, by
+/// bisection on its piecewise-linear fraction (to 10⁻¹³ of the discharge's duration).
+pub(super) fn time_to_fraction(profile: &crate::pack::PowerProfile, x: f64) -> f64 {
+    let (mut a, mut b) = (0.0, profile.end_time_s());
+    for _ in 0..200 {
+        if b - a <= 1e-13 * profile.end_time_s() {
+            break;
+        }
+        let m = 0.5 * (a + b);
+        if profile.fraction_at(m).is_some_and(|f| f < x) {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    b
 }
 
 impl Mission for FullDischarge {
@@ -115,7 +256,7 @@ impl Mission for FullDischarge {
             distance_m: self.speed_ms * t,
             charge_c: charge,
             dod: self.usable,
-            stress: self.c_rate,
+            stress: self.stress,
             voltage: None,
         })
     }

@@ -537,7 +537,7 @@ pub fn infeasible_warning(
     let limit = match mission {
         MissionSpec::FixedLeg(l) => Some(l.dod_max),
         MissionSpec::Segments(s) => Some(s.dod_max),
-        MissionSpec::FullDischarge => None,
+        MissionSpec::FullDischarge(_) => None,
     };
     let why = match (limit, missions.iter().find_map(AnyMission::start_problem)) {
         (Some(lim), _) if shallowest.is_finite() && shallowest > lim => format!(

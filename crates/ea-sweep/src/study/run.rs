@@ -839,6 +839,18 @@ impl Study {
         let h = crate::uam::uam_history(&req.scenario, leg, speed_kmh, opts)?.require_feasible()?;
         let mut a = self.empty_answer("results");
         a.warnings = crate::warnings::uam_history_warnings(&req.scenario, &h);
+        let mission = MissionSpec::FixedLeg(*leg);
+        a.warnings
+            .extend(crate::warnings::charge_warnings(&req.scenario, &mission));
+        // the charge that refills the first flight (none without a charge)
+        let q0 = req.scenario.battery.capacity_c();
+        let charge = match leg.charge {
+            Some(_) => crate::study::missions(&req.scenario, &mission, &[speed_kmh])?
+                .pop()
+                .map(|m| m.charge_time(m.first_charge_c(q0), q0, 1.0)),
+            None => None,
+        };
+        let charge = crate::sweep::ChargeColumns::of(charge.flatten());
         if let Some(w) = crate::study::cycle_cap_warning(
             h.scenarios
                 .iter()
@@ -853,15 +865,20 @@ impl Study {
         let rows: Vec<_> = h.rows().collect();
         a.sections = vec![
             Section::value("mission", leg_json(leg)).python_as(None),
-            Section::value(
-                "flight",
-                json!({
+            Section::value("flight", {
+                let mut f = json!({
                     "speed_kmh": h.speed_kmh,
                     "charge_ah": h.charge_ah,
                     "c_rate": h.c_rate,
                     "first_dod": h.first_dod,
-                }),
-            )
+                });
+                if let (Some(o), Ok(Value::Object(c))) =
+                    (f.as_object_mut(), serde_json::to_value(charge))
+                {
+                    o.extend(c);
+                }
+                f
+            })
             .python_as(None),
             Section::table(
                 "summary",

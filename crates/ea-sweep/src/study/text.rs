@@ -30,7 +30,7 @@ pub(crate) fn dod_policy(m: &MissionSpec) -> (DodRef, f64) {
     match m {
         MissionSpec::FixedLeg(l) => (l.dod_ref, l.dod_max),
         MissionSpec::Segments(s) => (s.dod_ref, s.dod_max),
-        MissionSpec::FullDischarge => (DodRef::Design, 1.0),
+        MissionSpec::FullDischarge(_) => (DodRef::Design, 1.0),
     }
 }
 
@@ -54,7 +54,7 @@ fn what_is_flown(m: &MissionSpec) -> String {
                 pct(s.dod_max)
             )
         }
-        MissionSpec::FullDischarge => "the full discharge".into(),
+        MissionSpec::FullDischarge(_) => "the full discharge".into(),
     }
 }
 
