@@ -183,7 +183,7 @@ impl RouteSpec {
     pub fn flown_mission(&self, with_pack: bool) -> Option<MissionSpec> {
         let mut m = self.mission.clone()?;
         if with_pack && let (MissionSpec::Segments(s), Some(c)) = (&mut m, &self.charge) {
-            s.charge = Some(c.clone());
+            s.charge = Some(*c);
         }
         Some(m)
     }

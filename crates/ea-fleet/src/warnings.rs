@@ -275,23 +275,6 @@ pub(crate) fn routes_fly(names: &[&str]) -> String {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn no_distance_names_the_routes_and_the_stand_ins() {
-        let w = no_distance(&["vah01"], 8.19, 30.1);
-        assert!(w.contains("route \"vah01\" flies power segments"), "{w}");
-        assert!(
-            w.contains("8.19 USD per flight and 30.1 USD per flight-hour"),
-            "{w}"
-        );
-        let w = no_distance(&["a", "b"], 1.0, 2.0);
-        assert!(w.contains("routes \"a\", \"b\" fly"), "{w}");
-    }
-}
-
 /// Group `group`'s day, planned on new packs, overflows its operating day at the end of life
 /// ([`crate::turnaround`], "The aged pack's charge"): route `route`'s turnaround grows from
 /// `turnaround_min[0]` to `turnaround_min[1]` min, and of its `per_day` flights `fit` fit then;
@@ -315,4 +298,21 @@ pub fn turnaround_eol(
         n(turnaround_min[0]),
         n(turnaround_min[1]),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_distance_names_the_routes_and_the_stand_ins() {
+        let w = no_distance(&["vah01"], 8.19, 30.1);
+        assert!(w.contains("route \"vah01\" flies power segments"), "{w}");
+        assert!(
+            w.contains("8.19 USD per flight and 30.1 USD per flight-hour"),
+            "{w}"
+        );
+        let w = no_distance(&["a", "b"], 1.0, 2.0);
+        assert!(w.contains("routes \"a\", \"b\" fly"), "{w}");
+    }
 }

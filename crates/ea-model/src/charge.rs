@@ -600,7 +600,7 @@ mod tests {
             ),
         ];
         for (edit, want) in cases {
-            let mut s = ok.clone();
+            let mut s = ok;
             edit(&mut s);
             assert_eq!(s.validate().unwrap_err().to_string(), want);
         }
