@@ -728,6 +728,11 @@ mod tests {
         );
         assert_eq!(got.cycles, want.cycles, "{ctx}");
         assert_eq!(got.stop, want.stop, "{ctx}");
+        // The loop's totals are n sums in turn, each rounding by up to ε of the running total:
+        // the reference itself is only good to n·ε (8·10⁻¹² at 37,321 cycles, where a random
+        // case once found the closed form 1.1·10⁻¹² from it), so the totals are held to `tot`
+        // plus that.
+        let tot = tot + want.cycles as f64 * f64::EPSILON;
         assert!(
             rel(got.total_duration_s, want.total_duration_s) <= tot,
             "{ctx}"

@@ -3,7 +3,7 @@
 //!
 //! | engine | missions | cost per life | equal to [`super::simulate_with`] |
 //! |---|---|---|---|
-//! | [`Engine::ClosedForm`] | every one a full discharge, no resistance growth | O(1) (O(log 1/SOH_eol) linear law) | cycles and stop exactly, totals to 10⁻¹² ([`crate::closed_form`]) |
+//! | [`Engine::ClosedForm`] | every one a full discharge, no resistance growth | O(1) (O(log 1/SOH_eol) linear law) | cycles and stop exactly, totals to 10⁻¹² + n·ε (the loop's own rounding) ([`crate::closed_form`]) |
 //! | [`Engine::NominalLanes`] | every one a nominal-voltage fixed leg, no resistance growth | the flights, 16 lives per SIMD pass sharing one fade cursor | bit for bit ([`super::simulate_nominal_legs`]) |
 //! | [`Engine::Steps`] | anything else (packs, segments, a mixed batch, resistance growth) | the flights, [`super::LANES`] lives interleaved through [`super::Life::step`] | bit for bit ([`super::simulate_many_with`]) |
 //!
