@@ -11,8 +11,10 @@
 //! a one-route-at-a-time sweep, not a joint optimum: routes that share a group's packs are
 //! coupled, and the best rate of one route is the best with the others at the file's charge.
 //! A faster charge shortens the turnaround ([`ea_model::charge`]: a faster charge is never
-//! longer), buys flights where the day bounds them (`per_day = "max"`), and wears the pack
-//! faster through the fade law's charge term (`[[fade]] charge`, when it has one).
+//! longer) and buys flights where the day bounds them (`per_day = "max"`). It does **not** yet
+//! wear the pack faster here: the fleet does not apply a fade law's charge term (`[[fade]]
+//! charge`) to its routes' flights, and says so in a warning
+//! ([`crate::warnings::charge_term_not_applied`]); a lower CV ceiling's energy window does enter.
 //!
 //! Each row's columns are the fleet's ([`crate::report::Summary`]), so a row's cost per km is
 //! what the operator pays with that route at that rate:

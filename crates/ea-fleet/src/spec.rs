@@ -1068,6 +1068,28 @@ impl FleetSpec {
         for gi in 0..self.group.len() {
             groups.push(self.group_plan(gi, ov, &frame, &mut tally, &mut warnings)?);
         }
+        // A battery's charge term is not applied by the fleet (issue 20: per-route stress
+        // factors are not in the fleet's legs yet): said once per law whose groups charge at a
+        // rate where the term's factor is not 1 (at c_ref, or without a charge, it is 1).
+        let mut unapplied: Vec<usize> = tally
+            .turnaround
+            .iter()
+            .filter_map(|t| {
+                let g = groups.iter().find(|g| g.name == t.group)?;
+                let term = frame.base_sc.fades[g.fade_index].charge.as_ref()?;
+                (term.factor(t.charge_c_rate?) != 1.0).then_some(g.fade_index)
+            })
+            .collect();
+        unapplied.sort_unstable();
+        unapplied.dedup();
+        for fi in unapplied {
+            let f = &frame.base_sc.fades[fi];
+            if let Some(t) = &f.charge {
+                warnings.push(crate::warnings::charge_term_not_applied(
+                    &f.name, t.k, t.c_ref,
+                ));
+            }
+        }
         let bases = self.resolve_bases(&mut groups);
         for b in bases.iter().filter(|b| b.flights_lost_per_day > 0) {
             warnings.push(crate::warnings::chargers_short(

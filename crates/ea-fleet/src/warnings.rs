@@ -265,6 +265,20 @@ pub fn charge_uncalibrated(route: &str, r_ohm: f64) -> String {
     )
 }
 
+/// A `[[fade]]` law `fade` with a charge term (`charge = { k, c_ref }`) flown by a fleet whose
+/// routes charge at another rate than `c_ref`: the fleet does not apply the term (its packs fade
+/// as at `c_ref`, whatever their routes' charge rates); only the charge's time (the
+/// turnaround) and energy window enter.
+pub fn charge_term_not_applied(fade: &str, k: f64, c_ref: f64) -> String {
+    format!(
+        "battery \"{fade}\": its charge term (k = {}, c_ref = {} C) is not applied in a fleet: its \
+         packs fade as if charged at c_ref whatever their routes' charge rates (the charge's \
+         time and energy window are modelled; a scenario's [mission.charge] applies the term)",
+        num(k),
+        num(c_ref)
+    )
+}
+
 /// `route "a" flies` or `routes "a", "b" fly`.
 pub(crate) fn routes_fly(names: &[&str]) -> String {
     let quoted: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();

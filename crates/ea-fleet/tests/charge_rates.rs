@@ -12,6 +12,11 @@ mod common;
 /// operating day of `hours`, 5 min of ground time and a 2C charge on every route;
 /// `short_per_day` is the city group's short-route entry (`6` or `"max"`).
 fn taxi(hours: f64, short_per_day: &str) -> FleetSpec {
+    FleetSpec::from_toml(&taxi_text(hours, short_per_day), "fleet.toml").unwrap()
+}
+
+/// The text of [`taxi`].
+fn taxi_text(hours: f64, short_per_day: &str) -> String {
     let mut t = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../examples/fleet-air-taxi/fleet.toml"
@@ -36,7 +41,7 @@ fn taxi(hours: f64, short_per_day: &str) -> FleetSpec {
             ),
         );
     }
-    FleetSpec::from_toml(&t, "fleet.toml").unwrap()
+    t
 }
 
 fn with_rate(spec: &FleetSpec, route: &str, c: f64) -> FleetSpec {
@@ -290,5 +295,47 @@ fn the_vtc6_charge_time_is_said_uncalibrated_once() {
         r.warnings.iter().all(|w| !w.contains("uncalibrated")),
         "{:?}",
         r.warnings
+    );
+}
+
+/// A fade law's charge term is not applied by a fleet (issue 20, not yet): the run says so once
+/// per law flown at a rate where its factor is not 1, and not for a law without a term or with
+/// its `c_ref` at the routes' rate (2C here).
+#[test]
+fn a_charge_term_the_fleet_does_not_apply_is_warned() {
+    let text = taxi_text(16.0, "6");
+    let plain = simulate(&FleetSpec::from_toml(&text, "fleet.toml").unwrap()).unwrap();
+    assert!(
+        !plain.warnings.iter().any(|w| w.contains("charge term")),
+        "{:?}",
+        plain.warnings
+    );
+    let term = |c_ref: &str| {
+        text.replacen(
+            "alpha = 1.0e-2\n",
+            &format!("alpha = 1.0e-2\ncharge = {{ k = 0.5, c_ref = {c_ref} }}\n"),
+            1,
+        )
+    };
+    let at_rate = simulate(&FleetSpec::from_toml(&term("2.0"), "fleet.toml").unwrap()).unwrap();
+    assert!(
+        !at_rate.warnings.iter().any(|w| w.contains("charge term")),
+        "{:?}",
+        at_rate.warnings
+    );
+    let text = term("1.0");
+    let with_term = FleetSpec::from_toml(&text, "fleet.toml").unwrap();
+    let r = simulate(&with_term).unwrap();
+    let said: Vec<_> = r
+        .warnings
+        .iter()
+        .filter(|w| w.contains("charge term"))
+        .collect();
+    assert_eq!(said.len(), 1, "{:?}", r.warnings);
+    assert!(
+        said[0]
+            .starts_with("battery \"nmc\": its charge term (k = 0.5, c_ref = 1 C) is not applied"),
+        "{}",
+        said[0]
     );
 }
