@@ -881,10 +881,10 @@ fn fetch<const GATHER: bool>(table: &[f64], index: &[u32; W]) -> [f64; W] {
         use std::arch::x86_64::{__m128i, _mm_loadu_si128, _mm256_i32gather_pd, _mm256_storeu_pd};
         let mut out = [0.0; W];
         for k in (0..W).step_by(4) {
-            // SAFETY: `GATHER` is only instantiated by `fly_days_avx2`, which runs on a processor
-            // with AVX2 and checked (`covered` in `fly_days`) that every index it can reach in
-            // its days, unit and calendar alike, is below its table's length; the loads and the
-            // store stay inside `index` and `out`.
+            // SAFETY: `GATHER = true` is only instantiated by `fly_days_avx2::<_, true>`, which
+            // runs on a processor with AVX2 and is called only when `fly_days_dispatch` checked
+            // (`covered`) that every index it can reach in its days, unit and calendar alike, is
+            // below its table's length; the loads and the store stay inside `index` and `out`.
             #[allow(unsafe_code)]
             unsafe {
                 let idx = _mm_loadu_si128(index.as_ptr().add(k).cast::<__m128i>());
@@ -948,14 +948,14 @@ fn fly_days_dispatch<C: FadeCursor>(
             // above); the gathers' bounds were checked with `covered`.
             #[allow(unsafe_code)]
             unsafe {
-                fly_days_avx2(chunk, sched, units, starts, d0, d1, on_stop);
+                fly_days_avx2::<C, true>(chunk, sched, units, starts, d0, d1, on_stop);
             }
         } else {
-            // SAFETY: `fly_days_avx2_loads` only needs AVX2, which this processor has
+            // SAFETY: `fly_days_avx2` only needs AVX2, which this processor has
             // (checked just above); its reads are bounds-checked.
             #[allow(unsafe_code)]
             unsafe {
-                fly_days_avx2_loads(chunk, sched, units, starts, d0, d1, on_stop);
+                fly_days_avx2::<C, false>(chunk, sched, units, starts, d0, d1, on_stop);
             }
         }
         return;
@@ -987,11 +987,13 @@ pub enum LaneKernel {
     Portable,
 }
 
-/// [`fly_days_impl`] compiled for AVX2 with each lane's unit read by a scalar, bounds-checked
-/// load ([`LaneKernel::Loads`]).
+/// [`fly_days_impl`] compiled for AVX2: with gathered units (`GATHER`, [`LaneKernel::Gather`],
+/// whose bounds the caller checked) or each lane's unit read by a scalar, bounds-checked load
+/// ([`LaneKernel::Loads`]). No FMA: a fused multiply-add would round differently from
+/// [`Life::step`](super::Life::step).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn fly_days_avx2_loads<C: FadeCursor>(
+fn fly_days_avx2<C: FadeCursor, const GATHER: bool>(
     chunk: &mut PackChunk,
     sched: &DaySchedule,
     units: &UnitTable<C>,
@@ -1000,23 +1002,7 @@ fn fly_days_avx2_loads<C: FadeCursor>(
     d1: u32,
     on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
 ) {
-    fly_days_impl::<C, false>(chunk, sched, units, starts, d0, d1, on_stop);
-}
-
-/// [`fly_days_impl`] compiled for AVX2 with gathered units. No FMA: a fused multiply-add would
-/// round differently from [`Life::step`](super::Life::step).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn fly_days_avx2<C: FadeCursor>(
-    chunk: &mut PackChunk,
-    sched: &DaySchedule,
-    units: &UnitTable<C>,
-    starts: &[Start],
-    d0: u32,
-    d1: u32,
-    on_stop: &mut impl FnMut(&mut PackChunk, usize, u32, u32, StopReason),
-) {
-    fly_days_impl::<C, true>(chunk, sched, units, starts, d0, d1, on_stop);
+    fly_days_impl::<C, GATHER>(chunk, sched, units, starts, d0, d1, on_stop);
 }
 
 #[inline(always)]
