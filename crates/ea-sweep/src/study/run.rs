@@ -419,9 +419,13 @@ impl Study {
 
     /// The bands' names of `rows` by `name`; none without draws (only the bands read them, and
     /// a row name is a formatted number: 303 of them were a tenth of a Python sweep call).
-    fn band_names<R>(&self, rows: &[R], name: impl Fn(&R) -> String) -> Vec<String> {
+    fn band_names<R>(
+        &self,
+        rows: impl IntoIterator<Item = R>,
+        name: impl Fn(R) -> String,
+    ) -> Vec<String> {
         if self.draws.is_some() {
-            rows.iter().map(name).collect()
+            rows.into_iter().map(name).collect()
         } else {
             Vec::new()
         }
@@ -1046,7 +1050,7 @@ impl Study {
         a.warnings = warnings;
         // Rows are scale-major, then scenario order; the bands name them by the scale asked.
         let nf = req.scenario.fades.len();
-        let names = self.band_names(&rows.iter().enumerate().collect::<Vec<_>>(), |(i, r)| {
+        let names = self.band_names(rows.iter().enumerate(), |(i, r)| {
             scale_row_name(&r.scenario, scales[i / nf.max(1)])
         });
         let work = rows.iter().map(|x| x.flights as f64).sum::<f64>() * MARCHED_FLIGHT_WORK;
