@@ -11,10 +11,14 @@
 //! a one-route-at-a-time sweep, not a joint optimum: routes that share a group's packs are
 //! coupled, and the best rate of one route is the best with the others at the file's charge.
 //! A faster charge shortens the turnaround ([`ea_model::charge`]: a faster charge is never
-//! longer) and buys flights where the day bounds them (`per_day = "max"`). It does **not** yet
-//! wear the pack faster here: the fleet does not apply a fade law's charge term (`[[fade]]
-//! charge`) to its routes' flights, and says so in a warning
-//! ([`crate::warnings::charge_term_not_applied`]); a lower CV ceiling's energy window does enter.
+//! longer) and buys flights where the day bounds them (`per_day = "max"`); with a charge term on
+//! the battery's law (`[[fade]] charge = { k, c_ref }`) it also wears the route's packs faster,
+//! by `(c_rate / c_ref)^k` on every flight's stress at the rate the pack is charged (after its
+//! base's charger cap; [`ea_model::mission::AnyMission::with_stress_factor`]). A battery without
+//! a term is flown without charge wear and warned of
+//! ([`crate::warnings::charge_term_absent`]); a rate outside the term's data is warned as an
+//! extrapolation ([`crate::warnings::charge_term_extrapolated`]). A lower CV ceiling's energy
+//! window enters too.
 //!
 //! Each row's columns are the fleet's ([`crate::report::Summary`]), so a row's cost per km is
 //! what the operator pays with that route at that rate:

@@ -13,7 +13,9 @@
 //!    next).
 //! 2. Each flight is the fixed-leg flight of `--mission uam` for that route (same physics, same
 //!    DOD and stress rules, nominal voltage or the pack march; [`spec::route_mission`]): charge
-//!    `q`, `DOD = q/Q`, fade stress `(I/I_1C)·DOD/DOD_ref`, capacity fade of the pack's law at
+//!    `q`, `DOD = q/Q`, fade stress `(I/I_1C)·DOD/DOD_ref` (times the battery's charge term
+//!    `(c_rate/c_ref)^k` at the rate the route charges the pack, when both are stated:
+//!    [`turnaround`], "Charge wear"), capacity fade of the pack's law at
 //!    the pack's own flight count (1 for its first flight). Every flight is one
 //!    [`ea_model::lifetime::Life::step`], the engine's single step function, under
 //!    [`Engine::Exact`] (`--exact`); by default ([`Engine::Jumps`]) the vector lanes jump the

@@ -1068,28 +1068,6 @@ impl FleetSpec {
         for gi in 0..self.group.len() {
             groups.push(self.group_plan(gi, ov, &frame, &mut tally, &mut warnings)?);
         }
-        // A battery's charge term is not applied by the fleet (issue 20: per-route stress
-        // factors are not in the fleet's legs yet): said once per law whose groups charge at a
-        // rate where the term's factor is not 1 (at c_ref, or without a charge, it is 1).
-        let mut unapplied: Vec<usize> = tally
-            .turnaround
-            .iter()
-            .filter_map(|t| {
-                let g = groups.iter().find(|g| g.name == t.group)?;
-                let term = frame.base_sc.fades[g.fade_index].charge.as_ref()?;
-                (term.factor(t.charge_c_rate?) != 1.0).then_some(g.fade_index)
-            })
-            .collect();
-        unapplied.sort_unstable();
-        unapplied.dedup();
-        for fi in unapplied {
-            let f = &frame.base_sc.fades[fi];
-            if let Some(t) = &f.charge {
-                warnings.push(crate::warnings::charge_term_not_applied(
-                    &f.name, t.k, t.c_ref,
-                ));
-            }
-        }
         let bases = self.resolve_bases(&mut groups);
         for b in bases.iter().filter(|b| b.flights_lost_per_day > 0) {
             warnings.push(crate::warnings::chargers_short(
@@ -2168,7 +2146,9 @@ impl FleetSpec {
         let energy_kwh = sc.battery.capacity_ah() * sc.battery.voltage_v() / 1000.0;
         let q0 = sc.battery.capacity_c();
         let mut legs = Vec::with_capacity(out.legs.len());
-        for (leg, &ri) in out.legs.iter().zip(&out.routes) {
+        let fade = sc.fades.iter().find(|f| f.name == battery);
+        for li in 0..out.legs.len() {
+            let ri = out.routes[li];
             let r = &self.route[ri];
             let charge = match r.charge_spec() {
                 Some(c) => {
@@ -2179,11 +2159,36 @@ impl FleetSpec {
                         c_rate: crate::chargers::capped_c_rate(c.c_rate, power_kw, energy_kwh),
                         ..c
                     };
-                    let fade = sc.fades.iter().find(|f| f.name == battery);
-                    Some(ta::charge_seconds(sc, leg, &c, fade))
+                    // The battery's charge term at the rate the pack is charged (capped by its
+                    // base's chargers): a factor on every flight's stress, carried by the leg
+                    // (ea_model::charge, "Charge stress"), so both stores and the end-of-life
+                    // charge below fly it.
+                    let term = fade.and_then(|f| f.charge.as_ref());
+                    if term.is_none() {
+                        let w = crate::warnings::charge_term_absent(battery, &r.name);
+                        if !warnings.contains(&w) {
+                            warnings.push(w);
+                        }
+                    }
+                    if let Some(term) = term {
+                        let factor = term.factor(c.c_rate);
+                        if factor != 1.0 {
+                            out.legs[li] = out.legs[li].clone().with_stress_factor(factor);
+                        }
+                        if !term.covers(c.c_rate) {
+                            let w = crate::warnings::charge_term_extrapolated(
+                                battery, &r.name, c.c_rate, term,
+                            );
+                            if !warnings.contains(&w) {
+                                warnings.push(w);
+                            }
+                        }
+                    }
+                    Some(ta::charge_seconds(sc, &out.legs[li], &c, fade))
                 }
                 None => None,
             };
+            let leg = &out.legs[li];
             if charge.is_some_and(|c| c.cv_s.is_none()) {
                 let w = crate::warnings::charge_cc_only(&r.name);
                 if !warnings.contains(&w) {

@@ -31,6 +31,22 @@
 //! The charge's time is taken once per group and route, on a new pack, and again at the end of
 //! life (below).
 //!
+//! # Charge wear
+//!
+//! When the group's battery has a charge term (`[[fade]] charge = { k, c_ref }`,
+//! [`ea_model::charge::ChargeStress`]), every flight of a route that charges at `c_rate` (after
+//! its base's charger cap, [`crate::chargers`]) has its fade stress multiplied by
+//! `(c_rate / c_ref)^k`, on capacity fade and resistance growth alike: the factor is carried by
+//! the route's leg ([`ea_model::mission::AnyMission::with_stress_factor`]), so the vector lanes,
+//! the `Life` store, the end-of-life state below and `fleet update`'s fade curve all fly it. A
+//! group whose routes charge at different rates wears its packs by each flight's own route.
+//! This is the scenario's rule (there the factor scales the law once; the same product up to
+//! rounding, tested: a fleet at factor `f` against its law's α × `f`, every pack within one
+//! flight and the same end reason). A battery without a term is flown without charge wear and
+//! warned of once per route ([`crate::warnings::charge_term_absent`]); a rate outside the
+//! term's data is warned as an extrapolation ([`crate::warnings::charge_term_extrapolated`]).
+//! A route without a charge, and a term at its `c_ref` or with `k = 0`, change nothing.
+//!
 //! # The aged pack's charge
 //!
 //! An aged pack charges differently: its resistance has grown (a longer CV tail, an earlier end

@@ -265,17 +265,34 @@ pub fn charge_uncalibrated(route: &str, r_ohm: f64) -> String {
     )
 }
 
-/// A `[[fade]]` law `fade` with a charge term (`charge = { k, c_ref }`) flown by a fleet whose
-/// routes charge at another rate than `c_ref`: the fleet does not apply the term (its packs fade
-/// as at `c_ref`, whatever their routes' charge rates); only the charge's time (the
-/// turnaround) and energy window enter.
-pub fn charge_term_not_applied(fade: &str, k: f64, c_ref: f64) -> String {
+/// Battery `battery` has no charge term and route `route` charges its packs: the charge sets
+/// the route's turnaround and energy window, but not how fast its packs fade.
+pub fn charge_term_absent(battery: &str, route: &str) -> String {
     format!(
-        "battery \"{fade}\": its charge term (k = {}, c_ref = {} C) is not applied in a fleet: its \
-         packs fade as if charged at c_ref whatever their routes' charge rates (the charge's \
-         time and energy window are modelled; a scenario's [mission.charge] applies the term)",
-        num(k),
-        num(c_ref)
+        "route \"{route}\": battery \"{battery}\" has no charge term ([[fade]] charge = {{ k, \
+         c_ref }}): the route's charge sets its turnaround and energy window but does not change \
+         how fast its packs fade"
+    )
+}
+
+/// Battery `battery`'s charge term was fitted on charge rates `term.seen = [lo, hi]`, and route
+/// `route` charges its packs at `c_rate` (C, after its base's charger cap) outside them: the
+/// factor `(c_rate / c_ref)^k` on its flights' stress is an extrapolation.
+pub fn charge_term_extrapolated(
+    battery: &str,
+    route: &str,
+    c_rate: f64,
+    term: &ea_model::charge::ChargeStress,
+) -> String {
+    let [lo, hi] = term.seen.unwrap_or([c_rate, c_rate]);
+    format!(
+        "route \"{route}\": battery \"{battery}\" is charged at {} C, outside the charge rates \
+         its charge term was fitted on ({} C to {} C): its factor (c_rate / c_ref)^k = {} on the \
+         route's fade is an extrapolation",
+        num(c_rate),
+        num(lo),
+        num(hi),
+        num(term.factor(c_rate))
     )
 }
 

@@ -298,44 +298,117 @@ fn the_vtc6_charge_time_is_said_uncalibrated_once() {
     );
 }
 
-/// A fade law's charge term is not applied by a fleet (issue 20, not yet): the run says so once
-/// per law flown at a rate where its factor is not 1, and not for a law without a term or with
-/// its `c_ref` at the routes' rate (2C here).
-#[test]
-fn a_charge_term_the_fleet_does_not_apply_is_warned() {
-    let text = taxi_text(16.0, "6");
-    let plain = simulate(&FleetSpec::from_toml(&text, "fleet.toml").unwrap()).unwrap();
-    assert!(
-        !plain.warnings.iter().any(|w| w.contains("charge term")),
-        "{:?}",
-        plain.warnings
-    );
-    let term = |c_ref: &str| {
-        text.replacen(
-            "alpha = 1.0e-2\n",
-            &format!("alpha = 1.0e-2\ncharge = {{ k = 0.5, c_ref = {c_ref} }}\n"),
-            1,
-        )
+/// `text` with the "nmc" battery's law given a charge term `charge = { k, c_ref }`, or its α
+/// multiplied by `alpha_factor` instead.
+fn nmc(text: &str, charge: Option<(f64, f64)>, alpha_factor: f64) -> FleetSpec {
+    let law = format!("alpha = {:e}\n", 1.0e-2 * alpha_factor);
+    let law = match charge {
+        Some((k, c_ref)) => format!("{law}charge = {{ k = {k}, c_ref = {c_ref} }}\n"),
+        None => law,
     };
-    let at_rate = simulate(&FleetSpec::from_toml(&term("2.0"), "fleet.toml").unwrap()).unwrap();
+    FleetSpec::from_toml(&text.replacen("alpha = 1.0e-2\n", &law, 1), "fleet.toml").unwrap()
+}
+
+/// A fade law's charge term wears every route's packs by `(c_rate / c_ref)^k` at the rate the
+/// route charges them (issue 20, item 3 in a fleet): at `c_ref` (or `k = 0`) the fleet is the
+/// one without a term, bit for bit; at 2C with `k = 0.5, c_ref = 1` it is the fleet whose law
+/// is √2 times faster (the stress carried by the leg against the law scaled: every pack's life
+/// within one flight and its end reason equal; rounding apart, they are the same product); a
+/// battery without a term is said to be flown without charge wear, once per route.
+#[test]
+fn a_charge_term_wears_the_packs_of_every_route_at_its_rate() {
+    let text = taxi_text(16.0, "6");
+    let plain = simulate(&nmc(&text, None, 1.0)).unwrap();
+    let absent: Vec<_> = plain
+        .warnings
+        .iter()
+        .filter(|w| w.contains("has no charge term"))
+        .collect();
+    // both groups fly battery type "nmc-158" (law "nmc"), on the three routes
+    assert_eq!(absent.len(), 3, "{:?}", plain.warnings);
     assert!(
-        !at_rate.warnings.iter().any(|w| w.contains("charge term")),
-        "{:?}",
-        at_rate.warnings
+        absent[0].starts_with("route \"short\": battery \"nmc\" has no charge term"),
+        "{}",
+        absent[0]
     );
-    let text = term("1.0");
-    let with_term = FleetSpec::from_toml(&text, "fleet.toml").unwrap();
-    let r = simulate(&with_term).unwrap();
+    let rows = |r: &ea_fleet::FleetReport| {
+        r.packs
+            .iter()
+            .map(|p| (p.pack.clone(), p.flights, p.end_reason, p.final_soh))
+            .collect::<Vec<_>>()
+    };
+    // at c_ref, and with k = 0, the term's factor is exactly 1: the packs are the plain ones
+    for (k, c_ref) in [(0.5, 2.0), (0.0, 1.0)] {
+        let r = simulate(&nmc(&text, Some((k, c_ref)), 1.0)).unwrap();
+        assert_eq!(rows(&r), rows(&plain), "k = {k}, c_ref = {c_ref}");
+        assert_eq!(r.summary.cost_per_km_usd, plain.summary.cost_per_km_usd);
+    }
+    let worn = simulate(&nmc(&text, Some((0.5, 1.0)), 1.0)).unwrap();
+    let scaled = simulate(&nmc(&text, None, 2f64.sqrt())).unwrap();
+    let (w, s) = (rows(&worn), rows(&scaled));
+    assert_eq!(w.len(), s.len());
+    for (a, b) in w.iter().zip(&s) {
+        assert_eq!((&a.0, a.2), (&b.0, b.2), "{a:?} {b:?}");
+        assert!(a.1.abs_diff(b.1) <= 1, "{a:?} {b:?}");
+    }
+    assert!(
+        worn.summary.packs_bought > plain.summary.packs_bought,
+        "√2 faster fade buys more packs: {} vs {}",
+        worn.summary.packs_bought,
+        plain.summary.packs_bought
+    );
+    let nmc_life = |r: &ea_fleet::FleetReport| {
+        let (n, f) = r
+            .packs
+            .iter()
+            .filter(|p| p.tail.starts_with("city") && p.retired_day.is_some())
+            .fold((0u64, 0u64), |(n, f), p| (n + 1, f + p.flights));
+        f as f64 / n as f64
+    };
+    assert!(nmc_life(&worn) < 0.8 * nmc_life(&plain));
+    assert!(
+        !worn
+            .warnings
+            .iter()
+            .any(|w| w.contains("route \"short\": battery \"nmc\" has no")),
+        "{:?}",
+        worn.warnings
+    );
+}
+
+/// A charge rate outside the rates the term was fitted on is an extrapolation, said once per
+/// route; inside them nothing is said.
+#[test]
+fn a_charge_rate_outside_the_terms_data_is_warned() {
+    let text = taxi_text(16.0, "6").replacen(
+        "alpha = 1.0e-2\n",
+        "alpha = 1.0e-2\ncharge = { k = 0.3, c_ref = 1.0, c_rate = [0.5, 1.5] }\n",
+        1,
+    );
+    let r = simulate(&FleetSpec::from_toml(&text, "fleet.toml").unwrap()).unwrap();
     let said: Vec<_> = r
         .warnings
         .iter()
-        .filter(|w| w.contains("charge term"))
+        .filter(|w| w.contains("outside the charge rates"))
         .collect();
-    assert_eq!(said.len(), 1, "{:?}", r.warnings);
+    assert_eq!(said.len(), 3, "{:?}", r.warnings);
     assert!(
-        said[0]
-            .starts_with("battery \"nmc\": its charge term (k = 0.5, c_ref = 1 C) is not applied"),
+        said[0].starts_with(
+            "route \"short\": battery \"nmc\" is charged at 2 C, outside the charge rates its \
+             charge term was fitted on (0.5 C to 1.5 C): its factor (c_rate / c_ref)^k = 1.231"
+        ),
         "{}",
         said[0]
+    );
+    let inside = FleetSpec::from_toml(
+        &text.replace("c_rate = [0.5, 1.5]", "c_rate = [0.5, 2.0]"),
+        "f",
+    )
+    .unwrap();
+    let r = simulate(&inside).unwrap();
+    assert!(
+        !r.warnings
+            .iter()
+            .any(|w| w.contains("outside the charge rates"))
     );
 }

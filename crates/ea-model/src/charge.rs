@@ -50,7 +50,9 @@
 //! every flight's stress by `(c_rate / c_ref)^k`. The charge rate is the same for every flight of
 //! a mission, so the factor is applied once to the law's coefficients (capacity and resistance
 //! growth: the stress scales every α, and `α (s f) = (α f) s`), at no cost per flight; `k = 0`
-//! gives the factor 1 exactly.
+//! gives the factor 1 exactly. Where one law flies missions charged at different rates (a fleet
+//! group's routes), the factor is carried by each mission instead
+//! ([`crate::mission::AnyMission::with_stress_factor`]: the same product, up to rounding).
 //!
 //! ```
 //! use ea_model::charge::ChargeStress;

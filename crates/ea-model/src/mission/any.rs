@@ -129,6 +129,47 @@ impl AnyMission {
         }
     }
 
+    /// The same mission with every flight's fade stress multiplied by `factor` (finite, ≥ 0):
+    /// the charge term `(c_rate / c_ref)^k` of a fade law ([`crate::charge::ChargeStress`])
+    /// carried by the mission rather than by the law, where missions charged at different rates
+    /// share one law (the routes of a fleet group). The stress multiplies every α of the
+    /// capacity and resistance laws, so a mission with factor `f` flies as the law scaled by
+    /// `f` ([`crate::fade::Fade::with_stress_factor`]) up to rounding; a factor of 1 returns the
+    /// mission unchanged, bit for bit.
+    ///
+    /// ```
+    /// use ea_model::lifetime::{FlightPlan, Mission};
+    /// use ea_model::mission::{AnyMission, DodPolicy, NominalLeg};
+    /// use ea_model::params::ScenarioSpec;
+    /// let s = ScenarioSpec::default().validate()?;
+    /// let leg = NominalLeg::new(&s.aircraft, &s.battery, 50e3, 120.0 / 3.6, DodPolicy::PAPER)?;
+    /// let plain = AnyMission::NominalLeg(leg);
+    /// let fast = plain.clone().with_stress_factor(1.5);
+    /// let q = s.battery.capacity_c();
+    /// let (FlightPlan::Fly(a), FlightPlan::Fly(b)) = (plain.plan(1, q), fast.plan(1, q)) else {
+    ///     unreachable!()
+    /// };
+    /// assert!((b.stress / a.stress - 1.5).abs() < 1e-15);
+    /// assert_eq!(a.charge_c, b.charge_c); // the charge drawn is the same
+    /// # Ok::<(), ea_model::ModelError>(())
+    /// ```
+    #[must_use]
+    pub fn with_stress_factor(self, factor: f64) -> Self {
+        debug_assert!(
+            factor.is_finite() && factor >= 0.0,
+            "stress factor {factor}"
+        );
+        if factor == 1.0 {
+            return self;
+        }
+        match self {
+            AnyMission::FullDischarge(m) => AnyMission::FullDischarge(m.with_stress_factor(factor)),
+            AnyMission::NominalLeg(m) => AnyMission::NominalLeg(m.with_stress_factor(factor)),
+            AnyMission::PackLeg(m) => AnyMission::PackLeg(Box::new(m.with_stress_factor(factor))),
+            AnyMission::Segments(m) => AnyMission::Segments(Box::new(m.with_stress_factor(factor))),
+        }
+    }
+
     /// The same mission with every segment flight computed exactly, no table of flights
     /// ([`Segments::with_exact_flights`]; other missions are returned as they are).
     pub fn with_exact_flights(self) -> Self {

@@ -47,6 +47,9 @@ pub trait LegDraw {
     /// The flight with the pack at `capacity_c` coulombs, or `None` when the pack cannot fly the
     /// leg at all (it stops before the leg ends, or its DOD is not a number).
     fn draw(&self, capacity_c: f64) -> Option<LegFlight>;
+
+    /// Multiplies every flight's stress by `factor` (a charge term's, [`crate::charge`]).
+    fn scale_stress(&mut self, factor: f64);
 }
 
 /// Constant current at the nominal voltage: every flight draws the same charge `q = I L / v`.
@@ -71,6 +74,10 @@ impl LegDraw for Nominal {
             stress: self.stress_per_dod * dod,
         })
     }
+
+    fn scale_stress(&mut self, factor: f64) {
+        self.stress_per_dod *= factor;
+    }
 }
 
 /// A voltage-aware pack flown at constant power (see [`crate::pack`]): a leg of duration `T` on
@@ -90,6 +97,8 @@ pub struct PackDraw {
     t0_s: f64,
     /// The charge, when stated.
     charge: Option<Box<PackCharge>>,
+    /// Factor on every flight's stress (1 unless [`FixedLeg::with_stress_factor`]).
+    stress_factor: f64,
 }
 
 impl LegDraw for PackDraw {
@@ -112,8 +121,12 @@ impl LegDraw for PackDraw {
         Some(LegFlight {
             dod,
             charge_c,
-            stress: c_rate * dod / self.dod_ref,
+            stress: c_rate * dod / self.dod_ref * self.stress_factor,
         })
+    }
+
+    fn scale_stress(&mut self, factor: f64) {
+        self.stress_factor *= factor;
     }
 }
 
@@ -317,6 +330,7 @@ impl FixedLeg<PackDraw> {
             start,
             t0_s,
             charge: charge.map(Box::new),
+            stress_factor: 1.0,
         };
         let mut leg = Self::assemble(battery, leg_m, speed_ms, policy, draw);
         leg.charged = charged;
@@ -359,6 +373,22 @@ impl<D: LegDraw> FixedLeg<D> {
     /// Whether the mission states a charge (`[mission.charge]`).
     pub fn has_charge(&self) -> bool {
         self.charged
+    }
+
+    /// The same leg with every flight's stress multiplied by `factor ≥ 0`: the charge term of a
+    /// fade law ([`crate::charge`], "Charge stress") carried by the mission instead of the law,
+    /// where missions charged at different rates share one law (a fleet's routes). The stress
+    /// scales every α of the capacity and resistance laws, so this equals the law scaled by
+    /// `factor` up to rounding; a factor of 1 changes nothing.
+    #[must_use]
+    pub fn with_stress_factor(mut self, factor: f64) -> Self {
+        if factor != 1.0 {
+            self.draw.scale_stress(factor);
+            if let Some(f) = &mut self.first {
+                f.stress *= factor;
+            }
+        }
+        self
     }
 
     /// Leg length, m.

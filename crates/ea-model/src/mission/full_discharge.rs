@@ -188,6 +188,17 @@ impl FullDischarge {
         self.charged
     }
 
+    /// The same mission with every cycle's stress multiplied by `factor ≥ 0` (the charge term
+    /// of a fade law carried by the mission: [`super::FixedLeg::with_stress_factor`]); a factor
+    /// of 1 changes nothing.
+    #[must_use]
+    pub fn with_stress_factor(mut self, factor: f64) -> Self {
+        if factor != 1.0 {
+            self.stress *= factor;
+        }
+        self
+    }
+
     /// The charge on a voltage-aware pack, when the mission states one and has a `[pack]`.
     pub fn charge(&self) -> Option<&PackCharge> {
         self.charge.as_deref()

@@ -304,6 +304,8 @@ pub struct Segments {
     speed_ms: f64,
     /// The charge before every flight, when the mission states one.
     charge: Option<Box<MissionCharge>>,
+    /// Factor on every flight's stress (1 unless [`Segments::with_stress_factor`]).
+    stress_factor: f64,
 }
 
 /// The charge of a segments mission: the validated table and its model on the pack's cell.
@@ -907,6 +909,7 @@ impl Segments {
             problem: None,
             speed_ms,
             charge: None,
+            stress_factor: 1.0,
         };
         m.settle();
         m
@@ -922,11 +925,32 @@ impl Segments {
         {
             self.dod_ref = charge_c / self.q0_c;
         }
+        self.settle_stress();
+    }
+
+    /// At nominal voltage, the stress per DOD of every flight.
+    fn settle_stress(&mut self) {
         if let Draw::Nominal { charge_c } = self.draw {
-            // As `FixedLeg::with_charge`: C-rate of the mean current, then over DOD_ref.
+            // As `FixedLeg::with_charge`: C-rate of the mean current, then over DOD_ref (and
+            // the charge term's factor, as `FixedLeg::with_stress_factor`).
             let c_rate = charge_c / self.duration_s / self.one_c_current_a;
             self.stress_per_dod = c_rate / self.dod_ref;
+            if self.stress_factor != 1.0 {
+                self.stress_per_dod *= self.stress_factor;
+            }
         }
+    }
+
+    /// The same mission with every flight's stress multiplied by `factor ≥ 0` (the charge term
+    /// of a fade law carried by the mission: [`super::FixedLeg::with_stress_factor`]); a factor
+    /// of 1 changes nothing.
+    #[must_use]
+    pub fn with_stress_factor(mut self, factor: f64) -> Self {
+        if factor != 1.0 {
+            self.stress_factor *= factor;
+            self.settle_stress();
+        }
+        self
     }
 
     /// The same mission flown by the step march alone (no quadrature, see the module docs,
@@ -1131,7 +1155,7 @@ impl Mission for Segments {
                     distance_m: self.distance_m,
                     charge_c,
                     dod,
-                    stress: c_rate * dod / self.dod_ref,
+                    stress: c_rate * dod / self.dod_ref * self.stress_factor,
                     voltage,
                 })
             }
