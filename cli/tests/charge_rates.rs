@@ -12,6 +12,12 @@ use serde_json::Value;
 /// city's short route at `per_day = "max"` (the README's turnaround fleet); `small`: 2 years
 /// and 4 + 3 tails, to keep the debug tests short. Written to a scratch file `name`; its path.
 fn taxi(name: &str, small: bool) -> String {
+    taxi_worn(name, small, None)
+}
+
+/// [`taxi`], with the "nmc" law given the charge term `charge = { k, c_ref = 1 }` when `k` is
+/// given.
+fn taxi_worn(name: &str, small: bool, k: Option<f64>) -> String {
     let path = scratch_dir("charge-rates", name).join("taxi.toml");
     let mut t = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -35,6 +41,13 @@ fn taxi(name: &str, small: bool) -> String {
             &format!(
                 "name = \"{r}\"\nground_min = 5.0\ncharge = {{ c_rate = 2.0, cv_voltage_v = 4.2 }}\n"
             ),
+        );
+    }
+    if let Some(k) = k {
+        t = t.replacen(
+            "alpha = 1.0e-2\n",
+            &format!("alpha = 1.0e-2\ncharge = {{ k = {k}, c_ref = 1.0 }}\n"),
+            1,
         );
     }
     std::fs::write(&path, t).unwrap();
@@ -166,9 +179,10 @@ fn bad_charge_ranges_exit_2_in_one_line() {
 
 /// The README's charge-rate table (`<!-- charge-rate-table -->`): the full air-taxi fleet of
 /// the turnaround table (8 h day, 5 min ground time, 2C on every route, the city's short route
-/// at `per_day = "max"`), `fleet optimize --charge-rate 0.5..3:0.5`, its short-route rows.
-fn charge_rate_table() -> String {
-    let path = taxi("readme", false);
+/// at `per_day = "max"`), `fleet optimize --charge-rate 0.5..3:0.5`, its short-route rows; with
+/// `k`, the "nmc" law carries the charge term `{ k, c_ref = 1 }`.
+fn charge_rate_table(k: Option<f64>) -> String {
+    let path = taxi_worn(if k.is_some() { "readme-worn" } else { "readme" }, false, k);
     let v: Value = serde_json::from_str(&ok(&[
         "fleet",
         "optimize",
@@ -208,15 +222,29 @@ fn charge_rate_table() -> String {
 
 #[test]
 fn the_readme_charge_rate_table_is_what_the_binary_prints() {
+    readme_table("charge-rate-table", None);
+}
+
+/// The README's second charge-rate table: the same fleet with the charge term at the upper end
+/// of what the CMU cells allow (k = 0.006 + 2 × 0.024 = 0.054, c_ref = 1C).
+#[test]
+fn the_readme_charge_wear_table_is_what_the_binary_prints() {
+    readme_table("charge-wear-table", Some(0.054));
+}
+
+fn readme_table(marker: &str, k: Option<f64>) {
     let readme =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
     let (a, b) = (
-        "<!-- charge-rate-table -->\n",
-        "<!-- /charge-rate-table -->",
+        format!("<!-- {marker} -->\n"),
+        format!("<!-- /{marker} -->"),
     );
-    let start = readme.find(a).expect("README has the charge-rate table") + a.len();
-    let end = readme[start..].find(b).unwrap() + start;
-    let got = charge_rate_table();
+    let got = charge_rate_table(k);
+    let start = readme
+        .find(&a)
+        .unwrap_or_else(|| panic!("README has no {marker}; the binary's:\n{got}"))
+        + a.len();
+    let end = readme[start..].find(&b).unwrap() + start;
     assert_eq!(
         &readme[start..end],
         got,

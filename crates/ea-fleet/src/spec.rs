@@ -1926,7 +1926,7 @@ impl FleetSpec {
                 .map(|r| match (r.flown_mission(self.pack.is_some()), r.leg_km) {
                     (Some(m), _) if r.tunable() => RouteKind::Segments(m, r.speed_kmh),
                     (Some(_), _) => RouteKind::Fixed,
-                    (None, Some(km)) => RouteKind::Leg(km),
+                    (None, Some(km)) => RouteKind::Leg(km, r.charge),
                     (None, None) => RouteKind::Fixed,
                 })
                 .collect(),
@@ -2445,9 +2445,15 @@ impl RouteDods {
             .filter(|(_, routes)| routes.contains(&ri))
             .map(|(sc, _)| {
                 let m = match kind {
-                    RouteKind::Leg(km) => {
-                        route_mission(sc, *km, speed_kmh, self.dod_max, self.dod_ref).ok()
-                    }
+                    RouteKind::Leg(km, charge) => route_mission_charged(
+                        sc,
+                        *km,
+                        speed_kmh,
+                        self.dod_max,
+                        self.dod_ref,
+                        *charge,
+                    )
+                    .ok(),
                     RouteKind::Segments(m, v) => {
                         segment_route_mission(sc, &with_cruise_speed(m, speed_kmh), *v).ok()
                     }
@@ -2467,8 +2473,9 @@ impl RouteDods {
 
 /// What the speed of a route changes, for [`RouteDods`].
 enum RouteKind {
-    /// A fixed leg of this many km.
-    Leg(f64),
+    /// A fixed leg of this many km, flown from its charge's energy window (as the plan flies
+    /// it: [`route_mission_charged`]).
+    Leg(f64, Option<ChargeSpec>),
     /// A segment mission whose distance cruise segments fly at the speed (with the route's
     /// `speed_kmh`).
     Segments(MissionSpec, Option<f64>),

@@ -412,3 +412,41 @@ fn a_charge_rate_outside_the_terms_data_is_warned() {
             .any(|w| w.contains("outside the charge rates"))
     );
 }
+
+/// The wear is per route: charging the short route faster wears the packs of the group that
+/// flies it (city: short + medium) and leaves the first packs of the group that does not
+/// (regional: medium + long) as they were (its later packs wait on the spares pool the city
+/// group draws on, so their days move).
+#[test]
+fn a_faster_charge_on_one_route_wears_only_the_packs_that_fly_it() {
+    let text = taxi_text(16.0, "6");
+    let base = nmc(&text, Some((0.5, 1.0)), 1.0);
+    let packs = |c: f64, tails: &str| {
+        let r = simulate(&with_rate(&base, "short", c)).unwrap();
+        r.packs
+            .iter()
+            .filter(|p| p.tail.starts_with(tails))
+            .map(|p| (p.pack.clone(), p.flights, p.final_soh.to_bits()))
+            .collect::<Vec<_>>()
+    };
+    let mean =
+        |v: &[(String, u64, u64)]| v.iter().map(|p| p.1 as f64).sum::<f64>() / v.len() as f64;
+    let (slow, fast) = (packs(1.0, "city"), packs(3.0, "city"));
+    assert!(
+        fast.len() > slow.len() || mean(&fast) < mean(&slow),
+        "city at 3C: {} packs, mean {} flights; at 1C: {} packs, mean {}",
+        fast.len(),
+        mean(&fast),
+        slow.len(),
+        mean(&slow)
+    );
+    let first = |v: Vec<(String, u64, u64)>| {
+        v.into_iter()
+            .filter(|p| p.0.ends_with("#1"))
+            .map(|p| (p.0, p.1))
+            .collect::<Vec<_>>()
+    };
+    let regional = first(packs(1.0, "regional"));
+    assert!(!regional.is_empty());
+    assert_eq!(regional, first(packs(3.0, "regional")));
+}

@@ -272,3 +272,76 @@ fn a_charge_reads_on_every_mission_kind_and_writes_back() {
         .to_string();
     assert!(e.contains("leg_km"), "{e}");
 }
+
+/// The charge term carried by the mission (`AnyMission::with_stress_factor`, as a fleet's
+/// routes carry it) flies the life of the law scaled once (as a scenario's `[mission.charge]`
+/// does), on every mission kind: full discharge, the nominal and the pack fixed leg, and the
+/// VTC6 segments mission with its resistance law and voltage end of life. The two are the same
+/// product `α · f · s` in another order, so the lives agree within one flight, end for the same
+/// reason, and their final SOH within 10⁻⁹.
+#[test]
+fn a_stress_factor_on_the_mission_flies_the_law_scaled_by_it() {
+    let opts = LifetimeOptions::with_max_cycles(200_000).unwrap();
+    let f = 2f64.sqrt(); // k = 0.5, c_ref = 1, a 2C charge
+    let segments: ScenarioSpec = toml::from_str(VTC6).unwrap();
+    let seg_mission = segments.mission.clone().unwrap();
+    let cases = [
+        (
+            ScenarioSpec::default(),
+            MissionSpec::full_discharge(),
+            120.0,
+        ),
+        (ScenarioSpec::default(), MissionSpec::fixed_leg(50.0), 120.0),
+        (vtc6_uav(), MissionSpec::fixed_leg(10.0), 55.0),
+        (segments, seg_mission, 0.0),
+    ];
+    let mut compared = 0;
+    for (spec, m, kmh) in cases {
+        let m = with_charge(&m, Some(charge(2.0, 4.2, None)));
+        let scaled = scenario(&spec, &m, Some(0.5));
+        let plain = scenario(&spec, &m, None);
+        let build = |sc: &Scenario| {
+            if kmh > 0.0 {
+                m.build(sc, kmh_to_ms(kmh)).unwrap()
+            } else {
+                m.build_without_speed(sc).unwrap()
+            }
+        };
+        let carried = build(&plain).with_stress_factor(f);
+        let once = build(&scaled);
+        for (a, b) in plain.fades.iter().zip(&scaled.fades) {
+            let x = ea_model::with_law!(&a.fade, |l| simulate(
+                &plain.battery,
+                l,
+                &carried,
+                &opts,
+                None
+            ));
+            let y = ea_model::with_law!(&b.fade, |l| simulate(
+                &scaled.battery,
+                l,
+                &once,
+                &opts,
+                None
+            ));
+            assert_eq!(x.stop, y.stop, "{}: {x:?} {y:?}", a.name);
+            assert!(x.cycles.abs_diff(y.cycles) <= 1, "{}: {x:?} {y:?}", a.name);
+            assert!(
+                (x.final_soh - y.final_soh).abs() < 1e-9,
+                "{}: {x:?} {y:?}",
+                a.name
+            );
+            // and the factor does wear: the plain mission flies longer
+            let z = ea_model::with_law!(&a.fade, |l| simulate(
+                &plain.battery,
+                l,
+                &build(&plain),
+                &opts,
+                None
+            ));
+            assert!(z.cycles > x.cycles, "{}: {z:?} vs {x:?}", a.name);
+            compared += 1;
+        }
+    }
+    assert!(compared >= 8, "{compared}");
+}

@@ -57,15 +57,53 @@ pub fn banded(b: Option<Bands>) -> String {
     }
 }
 
-/// A message made one line (newlines folded) and cut to at most 300 characters.
+/// A message made one line (newlines folded) and cut to at most 300 characters; a serde
+/// "missing field `key`" of a key whose meaning, unit and range are known gains them
+/// ([`required_key`]).
 pub fn shorten_message(s: &str) -> String {
     let one = s.replace(['\n', '\r'], " ");
+    let one = match missing_field(&one).and_then(required_key) {
+        Some(what) => format!("{one}: {what}"),
+        None => one,
+    };
     if one.chars().count() <= 300 {
         one
     } else {
         let head: String = one.chars().take(300).collect();
         format!("{head}…")
     }
+}
+
+/// The key of a serde "missing field `key`" message.
+fn missing_field(message: &str) -> Option<&str> {
+    let rest = &message[message.find("missing field `")? + "missing field `".len()..];
+    rest.split('`').next()
+}
+
+/// What a required key of a charge means, with its unit and accepted range: the words a
+/// "missing field" error adds (the keys a user most often leaves out of an inline table).
+pub fn required_key(key: &str) -> Option<String> {
+    use ea_model::charge::{C_RATE_RANGE, CV_VOLTAGE_RANGE, K_RANGE};
+    let n = ea_model::error::fmt_short;
+    Some(match key {
+        "cv_voltage_v" => format!(
+            "the charge's CV voltage of one cell, V, a finite number from {} to {} (4.2 for most \
+             Li-ion cells)",
+            n(CV_VOLTAGE_RANGE.0),
+            n(CV_VOLTAGE_RANGE.1)
+        ),
+        "c_rate" => format!(
+            "the charge's CC current, C, a finite number from {} to {}",
+            n(C_RATE_RANGE.0),
+            n(C_RATE_RANGE.1)
+        ),
+        "k" => format!(
+            "the charge term's exponent, a finite number from {} to {} (0: no charge wear)",
+            n(K_RANGE.0),
+            n(K_RANGE.1)
+        ),
+        _ => return None,
+    })
 }
 
 /// A user-supplied string cut to at most 60 characters for a one-line message
@@ -77,6 +115,20 @@ pub fn shorten(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_missing_charge_key_is_explained_with_its_unit_and_range() {
+        assert_eq!(
+            shorten_message("route[0].charge: missing field `cv_voltage_v`"),
+            "route[0].charge: missing field `cv_voltage_v`: the charge's CV voltage of one cell, \
+             V, a finite number from 1.5 to 5 (4.2 for most Li-ion cells)"
+        );
+        assert!(shorten_message("missing field `c_rate`").ends_with("from 0.01 to 20"));
+        assert_eq!(
+            shorten_message("missing field `tails`"),
+            "missing field `tails`"
+        );
+    }
 
     #[test]
     fn numbers_read_as_people_write_them() {
