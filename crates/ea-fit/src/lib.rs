@@ -230,20 +230,19 @@ impl Fit {
     }
 }
 
-/// Builder of a [`LevenbergMarquardt`] solver; [`LmBuilder::build`] validates the settings.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LmBuilder {
+/// The settings of a [`LevenbergMarquardt`] solver: collected by its builder, checked by
+/// [`LmBuilder::build`] and then held by the solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LmSettings {
     max_iterations: usize,
     ftol: f64,
     xtol: f64,
     gtol: f64,
     initial_lambda: f64,
     rank_tol: f64,
-    lower: Option<Vec<f64>>,
-    upper: Option<Vec<f64>>,
 }
 
-impl Default for LmBuilder {
+impl Default for LmSettings {
     fn default() -> Self {
         Self {
             max_iterations: 500,
@@ -252,42 +251,43 @@ impl Default for LmBuilder {
             gtol: 1e-14,
             initial_lambda: 1e-3,
             rank_tol: 1e-10,
-            lower: None,
-            upper: None,
         }
     }
 }
 
+/// Builder of a [`LevenbergMarquardt`] solver; [`LmBuilder::build`] validates the settings.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LmBuilder {
+    settings: LmSettings,
+    lower: Option<Vec<f64>>,
+    upper: Option<Vec<f64>>,
+}
+
+/// Builder setters that store their argument in the setting of the same name.
+macro_rules! setters {
+    ($($(#[$doc:meta])* $name:ident: $ty:ty;)*) => {$(
+        $(#[$doc])*
+        pub fn $name(mut self, v: $ty) -> Self {
+            self.settings.$name = v;
+            self
+        }
+    )*};
+}
+
 impl LmBuilder {
-    /// Largest number of iterations (default 500, accepted 1..=1 000 000).
-    pub fn max_iterations(mut self, n: usize) -> Self {
-        self.max_iterations = n;
-        self
-    }
-    /// Relative cost-decrease tolerance (default 1e-14, accepted in `[0, 1)`).
-    pub fn ftol(mut self, v: f64) -> Self {
-        self.ftol = v;
-        self
-    }
-    /// Relative step tolerance (default 1e-14, accepted in `[0, 1)`).
-    pub fn xtol(mut self, v: f64) -> Self {
-        self.xtol = v;
-        self
-    }
-    /// Scaled-gradient tolerance (default 1e-14, accepted in `[0, 1)`).
-    pub fn gtol(mut self, v: f64) -> Self {
-        self.gtol = v;
-        self
-    }
-    /// Starting damping `λ` (default 1e-3, accepted in `(0, 1e10]`).
-    pub fn initial_lambda(mut self, v: f64) -> Self {
-        self.initial_lambda = v;
-        self
-    }
-    /// Relative singular-value threshold of the rank (default 1e-10, accepted in `(0, 1)`).
-    pub fn rank_tol(mut self, v: f64) -> Self {
-        self.rank_tol = v;
-        self
+    setters! {
+        /// Largest number of iterations (default 500, accepted 1..=1 000 000).
+        max_iterations: usize;
+        /// Relative cost-decrease tolerance (default 1e-14, accepted in `[0, 1)`).
+        ftol: f64;
+        /// Relative step tolerance (default 1e-14, accepted in `[0, 1)`).
+        xtol: f64;
+        /// Scaled-gradient tolerance (default 1e-14, accepted in `[0, 1)`).
+        gtol: f64;
+        /// Starting damping `λ` (default 1e-3, accepted in `(0, 1e10]`).
+        initial_lambda: f64;
+        /// Relative singular-value threshold of the rank (default 1e-10, accepted in `(0, 1)`).
+        rank_tol: f64;
     }
     /// Box bounds `lower ≤ p ≤ upper` (use ±∞ for a free side); checked against the start.
     pub fn bounds(mut self, lower: Vec<f64>, upper: Vec<f64>) -> Self {
@@ -301,6 +301,7 @@ impl LmBuilder {
     /// # Errors
     /// A setting outside its range, or bounds of different lengths, NaN or with `lower > upper`.
     pub fn build(self) -> Result<LevenbergMarquardt, FitError> {
+        let s = self.settings;
         let unit = |field: &'static str, v: f64| {
             if v.is_finite() && (0.0..1.0).contains(&v) {
                 Ok(())
@@ -312,30 +313,27 @@ impl LmBuilder {
                 })
             }
         };
-        unit("ftol", self.ftol)?;
-        unit("xtol", self.xtol)?;
-        unit("gtol", self.gtol)?;
-        if !(1..=1_000_000).contains(&self.max_iterations) {
+        unit("ftol", s.ftol)?;
+        unit("xtol", s.xtol)?;
+        unit("gtol", s.gtol)?;
+        if !(1..=1_000_000).contains(&s.max_iterations) {
             return Err(FitError::Setting {
                 field: "max_iterations",
-                value: self.max_iterations.to_string(),
+                value: s.max_iterations.to_string(),
                 expected: "an integer in 1..=1000000",
             });
         }
-        if !(self.initial_lambda.is_finite()
-            && self.initial_lambda > 0.0
-            && self.initial_lambda <= 1e10)
-        {
+        if !(s.initial_lambda.is_finite() && s.initial_lambda > 0.0 && s.initial_lambda <= 1e10) {
             return Err(FitError::Setting {
                 field: "initial_lambda",
-                value: self.initial_lambda.to_string(),
+                value: s.initial_lambda.to_string(),
                 expected: "a finite number in (0, 1e10]",
             });
         }
-        if !(self.rank_tol.is_finite() && self.rank_tol > 0.0 && self.rank_tol < 1.0) {
+        if !(s.rank_tol.is_finite() && s.rank_tol > 0.0 && s.rank_tol < 1.0) {
             return Err(FitError::Setting {
                 field: "rank_tol",
-                value: self.rank_tol.to_string(),
+                value: s.rank_tol.to_string(),
                 expected: "a finite number in (0, 1)",
             });
         }
@@ -360,12 +358,7 @@ impl LmBuilder {
             _ => None,
         };
         Ok(LevenbergMarquardt {
-            max_iterations: self.max_iterations,
-            ftol: self.ftol,
-            xtol: self.xtol,
-            gtol: self.gtol,
-            initial_lambda: self.initial_lambda,
-            rank_tol: self.rank_tol,
+            settings: s,
             bounds,
         })
     }
@@ -374,12 +367,7 @@ impl LmBuilder {
 /// A validated Levenberg–Marquardt solver (see the module docs for the method).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LevenbergMarquardt {
-    max_iterations: usize,
-    ftol: f64,
-    xtol: f64,
-    gtol: f64,
-    initial_lambda: f64,
-    rank_tol: f64,
+    settings: LmSettings,
     bounds: Option<(Vec<f64>, Vec<f64>)>,
 }
 
@@ -501,12 +489,12 @@ impl LevenbergMarquardt {
         let (mut w1, mut w2) = (vec![0.0; m], vec![0.0; m]);
         let mut trial = vec![0.0; n];
         let mut r_trial = vec![0.0; m];
-        let mut lambda = self.initial_lambda;
+        let mut lambda = self.settings.initial_lambda;
         let mut stop = Stop::MaxIterations;
         let mut iterations = 0;
         let mut aug = DMatrix::<f64>::zeros(2 * n, n);
         let mut rhs = DVector::<f64>::zeros(2 * n);
-        'outer: while iterations < self.max_iterations {
+        'outer: while iterations < self.settings.max_iterations {
             iterations += 1;
             if cost == 0.0 {
                 stop = Stop::ZeroResidual;
@@ -525,7 +513,7 @@ impl LevenbergMarquardt {
                 .filter(|&k| norms[k] > 0.0)
                 .map(|k| g[k].abs() / (norms[k] * rnorm))
                 .fold(0.0, f64::max);
-            if gscaled <= self.gtol {
+            if gscaled <= self.settings.gtol {
                 stop = Stop::GradientConverged;
                 break;
             }
@@ -554,7 +542,7 @@ impl LevenbergMarquardt {
                 }
                 let step = svd(aug.clone(), true, true).and_then(|svd| {
                     let smax = svd.singular_values.max();
-                    svd.solve(&rhs, self.rank_tol * smax).ok()
+                    svd.solve(&rhs, self.settings.rank_tol * smax).ok()
                 });
                 if let Some(step) = step.filter(|s| s.iter().all(|v| v.is_finite())) {
                     for k in 0..n {
@@ -579,11 +567,11 @@ impl LevenbergMarquardt {
                             stop = Stop::ZeroResidual;
                             break 'outer;
                         }
-                        if rel_cost <= self.ftol {
+                        if rel_cost <= self.settings.ftol {
                             stop = Stop::CostConverged;
                             break 'outer;
                         }
-                        if snorm <= self.xtol * (pnorm + self.xtol) {
+                        if snorm <= self.settings.xtol * (pnorm + self.settings.xtol) {
                             stop = Stop::StepConverged;
                             break 'outer;
                         }
@@ -599,7 +587,7 @@ impl LevenbergMarquardt {
         }
         // statistics at the optimum
         self.jacobian(&mut c, &p, &mut jac, (&mut w1, &mut w2));
-        let (rank, covariance) = covariance(&jac, cost, self.rank_tol);
+        let (rank, covariance) = covariance(&jac, cost, self.settings.rank_tol);
         let sigma2 = (m > n).then(|| cost / (m - n) as f64);
         let std_errors = covariance
             .as_ref()
