@@ -24,7 +24,7 @@
 //! polar, a constant total system efficiency η, and — in this module — a constant battery
 //! terminal voltage `U`. Voltage sag is handled by the voltage-aware missions instead.
 
-use crate::error::{ModelError, in_range, left_open, positive};
+use crate::error::{ModelError, in_range, left_open, positive_in_range};
 use crate::input::tables::AircraftSpec;
 use crate::units::STANDARD_GRAVITY;
 
@@ -38,8 +38,7 @@ impl AircraftSpec {
     /// # Errors
     /// The first field that is not physical.
     pub fn validate(&self) -> Result<Aircraft, ModelError> {
-        let m = positive("aircraft.mass_kg", self.mass_kg, "kg")?;
-        let m = in_range("aircraft.mass_kg", m, "kg", 1e-4, MAX_MASS_KG)?;
+        let m = positive_in_range("aircraft.mass_kg", self.mass_kg, "kg", 1e-4, MAX_MASS_KG)?;
         let a = Aircraft::new(
             m * STANDARD_GRAVITY,
             self.wing_area_m2,
@@ -87,23 +86,17 @@ impl Aircraft {
         k: f64,
     ) -> Result<Self, ModelError> {
         Ok(Self {
-            weight_n: in_range(
-                "aircraft.weight",
-                positive("aircraft.weight", weight_n, "N")?,
-                "N",
-                1e-3,
-                1e7,
-            )?,
-            wing_area_m2: in_range(
+            weight_n: positive_in_range("aircraft.weight", weight_n, "N", 1e-3, 1e7)?,
+            wing_area_m2: positive_in_range(
                 "aircraft.wing_area_m2",
-                positive("aircraft.wing_area_m2", wing_area_m2, "m²")?,
+                wing_area_m2,
                 "m²",
                 1e-4,
                 1e4,
             )?,
-            air_density_kg_m3: in_range(
+            air_density_kg_m3: positive_in_range(
                 "aircraft.air_density_kg_m3",
-                positive("aircraft.air_density_kg_m3", air_density_kg_m3, "kg/m³")?,
+                air_density_kg_m3,
                 "kg/m³",
                 1e-3,
                 10.0,
@@ -115,14 +108,8 @@ impl Aircraft {
                 1e-3,
                 1.0,
             )?,
-            cd0: in_range(
-                "aircraft.cd0",
-                positive("aircraft.cd0", cd0, "")?,
-                "",
-                1e-5,
-                10.0,
-            )?,
-            k: in_range("aircraft.k", positive("aircraft.k", k, "")?, "", 1e-5, 10.0)?,
+            cd0: positive_in_range("aircraft.cd0", cd0, "", 1e-5, 10.0)?,
+            k: positive_in_range("aircraft.k", k, "", 1e-5, 10.0)?,
             hover: None,
         })
     }
@@ -138,13 +125,7 @@ impl Aircraft {
         disk_area_m2: f64,
         figure_of_merit: f64,
     ) -> Result<Self, ModelError> {
-        let a = in_range(
-            "aircraft.disk_area_m2",
-            positive("aircraft.disk_area_m2", disk_area_m2, "m²")?,
-            "m²",
-            1e-4,
-            1e4,
-        )?;
+        let a = positive_in_range("aircraft.disk_area_m2", disk_area_m2, "m²", 1e-4, 1e4)?;
         let fm = left_open("aircraft.figure_of_merit", figure_of_merit, "", 0.0, 1.0)?;
         self.hover = Some((a, fm));
         Ok(self)

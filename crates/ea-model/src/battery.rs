@@ -3,7 +3,7 @@
 //! ([`BatterySpec`], in [`crate::input`]) carries unit-suffixed fields (`capacity_ah`,
 //! `voltage_v`); the validated [`Battery`] is SI (coulombs).
 
-use crate::error::{ModelError, in_range, open_interval, positive};
+use crate::error::{ModelError, open_interval, positive_in_range};
 pub use crate::input::tables::BatterySpec;
 use crate::units::{COULOMB_PER_AH, ah_to_coulomb};
 
@@ -22,28 +22,26 @@ impl BatterySpec {
     /// # Errors
     /// The first field that is not physical.
     pub fn validate(&self) -> Result<Battery, ModelError> {
-        let cap = positive("battery.capacity_ah", self.capacity_ah, "Ah")?;
-        let cap = in_range(
+        let cap = positive_in_range(
             "battery.capacity_ah",
-            cap,
+            self.capacity_ah,
             "Ah",
             MIN_CAPACITY_AH,
             MAX_CAPACITY_AH,
         )?;
         let one_c = match self.one_c_current_a {
-            Some(i) => in_range(
-                "battery.one_c_current_a",
-                positive("battery.one_c_current_a", i, "A")?,
-                "A",
-                1e-6,
-                1e8,
-            )?,
+            Some(i) => positive_in_range("battery.one_c_current_a", i, "A", 1e-6, 1e8)?,
             None => cap,
         };
-        let u = positive("battery.voltage_v", self.voltage_v, "V")?;
         Ok(Battery {
             capacity_c: ah_to_coulomb(cap),
-            voltage_v: in_range("battery.voltage_v", u, "V", MIN_VOLTAGE_V, MAX_VOLTAGE_V)?,
+            voltage_v: positive_in_range(
+                "battery.voltage_v",
+                self.voltage_v,
+                "V",
+                MIN_VOLTAGE_V,
+                MAX_VOLTAGE_V,
+            )?,
             eol_soh: if self.eol_soh == 0.0 {
                 0.0
             } else {

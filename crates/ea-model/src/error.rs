@@ -223,6 +223,19 @@ pub fn in_range(
     check(field, value, unit, Expected::Range(lo, hi))
 }
 
+/// Checks that `value` is finite and positive ([`positive`]), then inside the physical range
+/// `[lo, hi]` ([`in_range`]): a value outside `(0, ∞)` is refused with the first message, one
+/// that is positive but out of range with the second.
+pub fn positive_in_range(
+    field: &str,
+    value: f64,
+    unit: &'static str,
+    lo: f64,
+    hi: f64,
+) -> Result<f64, ModelError> {
+    in_range(field, positive(field, value, unit)?, unit, lo, hi)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -98,9 +98,9 @@ impl PackSpec {
         };
         // The pack's value, else the cell file's own.
         let cell_resistance_ohm = match self.cell_resistance_ohm.or(spec.resistance_ohm) {
-            Some(r) => Some(crate::error::in_range(
+            Some(r) => Some(crate::error::positive_in_range(
                 "pack.cell_resistance_ohm",
-                positive("pack.cell_resistance_ohm", r, "ohm")?,
+                r,
                 "ohm",
                 1e-6,
                 1e3,

@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ModelError, in_range, positive};
+use crate::error::{ModelError, positive, positive_in_range};
 use crate::mission::dod::{DodPolicy, DodRef};
 
 use super::tables::MAX_NAME_CHARS;
@@ -199,13 +199,7 @@ impl SegmentsSpec {
                 ),
             });
         }
-        in_range(
-            "mission.power_scale",
-            positive("mission.power_scale", self.power_scale, "")?,
-            "",
-            1e-6,
-            1e6,
-        )?;
+        positive_in_range("mission.power_scale", self.power_scale, "", 1e-6, 1e6)?;
         for (k, s) in self.segment.iter().enumerate() {
             self.check_segment(k, s)?;
         }
@@ -306,16 +300,15 @@ impl SegmentsSpec {
                 check_duration(&f("duration_s"), need("duration_s", s.duration_s)?)?;
             }
             SegmentKind::Cruise => {
-                let d = positive(&f("distance_km"), need("distance_km", s.distance_km)?, "km")?;
-                in_range(&f("distance_km"), d, "km", MIN_LEG_KM, MAX_LEG_KM)?;
+                positive_in_range(
+                    &f("distance_km"),
+                    need("distance_km", s.distance_km)?,
+                    "km",
+                    MIN_LEG_KM,
+                    MAX_LEG_KM,
+                )?;
                 if let Some(v) = s.speed_kmh {
-                    in_range(
-                        &f("speed_kmh"),
-                        positive(&f("speed_kmh"), v, "km/h")?,
-                        "km/h",
-                        0.1,
-                        5000.0,
-                    )?;
+                    positive_in_range(&f("speed_kmh"), v, "km/h", 0.1, 5000.0)?;
                 }
             }
         }
@@ -332,10 +325,10 @@ impl SegmentsSpec {
 
 /// A segment's power, W, in `(0, `[`MAX_SEGMENT_W`]`]` (from 1 nW).
 pub(crate) fn check_power(field: &str, p: f64) -> Result<f64, ModelError> {
-    in_range(field, positive(field, p, "W")?, "W", 1e-9, MAX_SEGMENT_W)
+    positive_in_range(field, p, "W", 1e-9, MAX_SEGMENT_W)
 }
 
 /// A segment's duration, s, from 1 ms to [`MAX_SEGMENT_S`].
 pub(crate) fn check_duration(field: &str, t: f64) -> Result<f64, ModelError> {
-    in_range(field, positive(field, t, "s")?, "s", 1e-3, MAX_SEGMENT_S)
+    positive_in_range(field, t, "s", 1e-3, MAX_SEGMENT_S)
 }
