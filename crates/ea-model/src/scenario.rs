@@ -37,3 +37,11 @@ pub struct Scenario {
     /// The voltage-aware pack, if any (its capacity is the battery's).
     pub pack: Option<Pack>,
 }
+
+impl Scenario {
+    /// The names of the fade scenarios, in file order: the row names of every per-scenario
+    /// table and band.
+    pub fn fade_names(&self) -> Vec<String> {
+        self.fades.iter().map(|f| f.name.clone()).collect()
+    }
+}

@@ -488,7 +488,7 @@ pub fn lifetimes(
 ) -> Result<McStats, Error> {
     let sampler = sampler(&req.spec)?;
     crate::study::check_speed("speed", speed_kmh)?;
-    let names: Vec<String> = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
+    let names = req.scenario.fade_names();
     let layout = Layout::per_scenario("lifetime", &names, &LIFETIME_METRICS, Vec::new(), &sampler);
     // The mission's own values are checked once, each draw builds it on its scenario.
     let (mission, options) = (req.mission.check()?, req.options);
@@ -528,7 +528,7 @@ pub fn optimize_full_discharge(
 ) -> Result<McStats, Error> {
     let sampler = sampler(&req.spec)?;
     crate::sweep::speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh)?;
-    let names: Vec<String> = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
+    let names = req.scenario.fade_names();
     let layout = Layout::per_scenario(
         "optimize",
         &names,
@@ -620,7 +620,7 @@ pub fn optimize_grid(
                 format!("the nominal best speed {nominal_best_kmh} km/h is not on the grid"),
             )
         })?;
-    let names: Vec<String> = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
+    let names = req.scenario.fade_names();
     let mut slots: Vec<(String, String)> = ["speed_kmh", "flights", "distance_km"]
         .iter()
         .map(|m| ("best".to_string(), m.to_string()))
@@ -756,7 +756,7 @@ pub fn segments_lifetimes(
     } else {
         None
     };
-    let names: Vec<String> = req.scenario.fades.iter().map(|f| f.name.clone()).collect();
+    let names = req.scenario.fade_names();
     let nm = SEGMENTS_METRICS.len();
     let ne = SEGMENTS_ENDS.len();
     let mut events: Vec<String> = names

@@ -385,7 +385,7 @@ pub fn grid_optimum(
     let nf = scenario.fades.len();
     let summaries = fly_all(scenario, &legs, options);
 
-    let names: Vec<String> = scenario.fades.iter().map(|f| f.name.clone()).collect();
+    let names = scenario.fade_names();
     let q0 = scenario.battery.capacity_c();
     let per_speed: Vec<UamSpeedRow> = speeds_kmh
         .iter()

@@ -1318,7 +1318,7 @@ impl Study {
             answer: a,
             inputs,
             band_rows: rows,
-            band_row_names: req.scenario.fades.iter().map(|f| f.name.clone()).collect(),
+            band_row_names: req.scenario.fade_names(),
             ..Nominal::default()
         })
     }
