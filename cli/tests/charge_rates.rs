@@ -6,6 +6,10 @@
 mod common;
 use common::{eaplan, ok, scratch_dir, usage_error};
 
+/// The fleet fixtures of ea-fleet's tests (the air-taxi example and its variants).
+#[path = "../../crates/ea-fleet/tests/common/mod.rs"]
+mod fleet_fixtures;
+
 use serde_json::Value;
 
 /// The air-taxi fleet with an 8 h day, 5 min of ground time, a 2C charge on every route and the
@@ -13,30 +17,19 @@ use serde_json::Value;
 /// and 4 + 3 tails, to keep the debug tests short. Written to a scratch file `name`; its path.
 fn taxi(name: &str, small: bool) -> String {
     let path = scratch_dir("charge-rates", name).join("taxi.toml");
-    let mut t = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../examples/fleet-air-taxi/fleet.toml"
-    ))
-    .unwrap()
-    .replace("seed = 19\n", "seed = 19\noperating_hours_per_day = 8.0\n")
+    let t = fleet_fixtures::taxi_with(
+        "operating_hours_per_day = 8.0",
+        "ground_min = 5.0\ncharge = { c_rate = 2.0, cv_voltage_v = 4.2 }",
+    )
     .replace(
         "{ route = \"short\", per_day = 6 }",
         "{ route = \"short\", per_day = \"max\" }",
     );
-    if small {
-        t = t
-            .replace("years = 6", "years = 2")
-            .replace("tails = 24", "tails = 4")
-            .replace("tails = 16", "tails = 3");
-    }
-    for r in ["short", "medium", "long"] {
-        t = t.replace(
-            &format!("name = \"{r}\"\n"),
-            &format!(
-                "name = \"{r}\"\nground_min = 5.0\ncharge = {{ c_rate = 2.0, cv_voltage_v = 4.2 }}\n"
-            ),
-        );
-    }
+    let t = if small {
+        fleet_fixtures::small_taxi(&t)
+    } else {
+        t
+    };
     std::fs::write(&path, t).unwrap();
     path.to_str().unwrap().to_string()
 }

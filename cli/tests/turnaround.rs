@@ -8,25 +8,10 @@ use std::path::PathBuf;
 
 use serde_json::Value;
 
-fn air_taxi() -> String {
-    std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../examples/fleet-air-taxi/fleet.toml"
-    ))
-    .unwrap()
-}
-
-/// The air-taxi file with `fleet_extra` in `[fleet]` and `route_extra` in every route.
-fn taxi_with(fleet_extra: &str, route_extra: &str) -> String {
-    let mut t = air_taxi().replace("seed = 19\n", &format!("seed = 19\n{fleet_extra}\n"));
-    for r in ["short", "medium", "long"] {
-        t = t.replace(
-            &format!("name = \"{r}\"\n"),
-            &format!("name = \"{r}\"\n{route_extra}\n"),
-        );
-    }
-    t
-}
+/// The fleet fixtures of ea-fleet's tests (the air-taxi example and its variants).
+#[path = "../../crates/ea-fleet/tests/common/mod.rs"]
+mod fleet_fixtures;
+use fleet_fixtures::{air_taxi, taxi_with};
 
 fn write(name: &str, text: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("eaplan-turnaround-{}", std::process::id()));

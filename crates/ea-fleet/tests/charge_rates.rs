@@ -17,31 +17,14 @@ fn taxi(hours: f64, short_per_day: &str) -> FleetSpec {
 
 /// The text of [`taxi`].
 fn taxi_text(hours: f64, short_per_day: &str) -> String {
-    let mut t = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../examples/fleet-air-taxi/fleet.toml"
-    ))
-    .unwrap()
-    .replace(
-        "seed = 19\n",
-        &format!("seed = 19\noperating_hours_per_day = {hours}\n"),
-    )
-    .replace("years = 6", "years = 2")
-    .replace("tails = 24", "tails = 4")
-    .replace("tails = 16", "tails = 3")
-    .replace(
+    let t = common::taxi_with(
+        &format!("operating_hours_per_day = {hours}"),
+        "ground_min = 5.0\ncharge = { c_rate = 2.0, cv_voltage_v = 4.2 }",
+    );
+    common::small_taxi(&t).replace(
         "{ route = \"short\", per_day = 6 }",
         &format!("{{ route = \"short\", per_day = {short_per_day} }}"),
-    );
-    for r in ["short", "medium", "long"] {
-        t = t.replace(
-            &format!("name = \"{r}\"\n"),
-            &format!(
-                "name = \"{r}\"\nground_min = 5.0\ncharge = {{ c_rate = 2.0, cv_voltage_v = 4.2 }}\n"
-            ),
-        );
-    }
-    t
+    )
 }
 
 fn with_rate(spec: &FleetSpec, route: &str, c: f64) -> FleetSpec {

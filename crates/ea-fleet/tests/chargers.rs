@@ -4,23 +4,15 @@
 
 use ea_fleet::{FleetReport, FleetSpec, simulate};
 
-/// The air-taxi example, smaller (2 years, 4 + 3 tails), a 2C charge on every route, both
+mod common;
+
+/// The air-taxi example, smaller ([`common::small_taxi`]), a 2C charge on every route, both
 /// groups at base `port` and `base` (a `[[base]]` block or nothing) appended.
 fn taxi(base: &str) -> String {
-    let mut t = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../examples/fleet-air-taxi/fleet.toml"
-    ))
-    .unwrap()
-    .replace("years = 6", "years = 2")
-    .replace("tails = 24", "tails = 4")
-    .replace("tails = 16", "tails = 3");
-    for r in ["short", "medium", "long"] {
-        t = t.replace(
-            &format!("name = \"{r}\"\n"),
-            &format!("name = \"{r}\"\ncharge = {{ c_rate = 2.0, cv_voltage_v = 4.2 }}\n"),
-        );
-    }
+    let mut t = common::with_route_keys(
+        &common::small_taxi(&common::air_taxi()),
+        "charge = { c_rate = 2.0, cv_voltage_v = 4.2 }",
+    );
     if !base.is_empty() {
         for g in ["city", "regional"] {
             t = t.replace(

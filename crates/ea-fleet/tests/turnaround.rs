@@ -4,27 +4,7 @@
 use ea_fleet::{FleetSpec, simulate};
 
 mod common;
-
-fn air_taxi() -> String {
-    std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../examples/fleet-air-taxi/fleet.toml"
-    ))
-    .unwrap()
-}
-
-/// The air-taxi file with `extra` appended to `[fleet]` and `route` keys after each route's
-/// name line (`name = "short"` etc.).
-fn taxi_with(fleet_extra: &str, route_extra: &str) -> String {
-    let mut t = air_taxi().replace("seed = 19\n", &format!("seed = 19\n{fleet_extra}\n"));
-    for r in ["short", "medium", "long"] {
-        t = t.replace(
-            &format!("name = \"{r}\"\n"),
-            &format!("name = \"{r}\"\n{route_extra}\n"),
-        );
-    }
-    t
-}
+use common::{air_taxi, taxi_with};
 
 fn report_json(text: &str) -> serde_json::Value {
     let s = FleetSpec::from_toml(text, "fleet.toml").unwrap();

@@ -1,5 +1,41 @@
 //! Fixtures shared by the fleet's integration tests (ea-fleet's, and the CLI's
-//! `cli/tests/fleet.rs` by `#[path]`).
+//! `cli/tests/fleet.rs`, `charge_rates.rs` and `turnaround.rs` by `#[path]`). Each test crate
+//! uses a part of them.
+#![allow(dead_code)]
+
+/// The air-taxi example, `examples/fleet-air-taxi/fleet.toml`, as text.
+pub fn air_taxi() -> String {
+    // by path from this file, so that the CLI's tests can include this module too
+    include_str!("../../../../examples/fleet-air-taxi/fleet.toml").to_string()
+}
+
+/// The air-taxi example with `fleet_extra` in `[fleet]` (a line after `seed = 19`) and
+/// `route_extra` in every route ([`with_route_keys`]).
+pub fn taxi_with(fleet_extra: &str, route_extra: &str) -> String {
+    let t = air_taxi().replace("seed = 19\n", &format!("seed = 19\n{fleet_extra}\n"));
+    with_route_keys(&t, route_extra)
+}
+
+/// `text` (an air-taxi fleet) with `route_extra` on the line after each route's name line
+/// (`name = "short"`, `"medium"`, `"long"`).
+pub fn with_route_keys(text: &str, route_extra: &str) -> String {
+    let mut t = text.to_string();
+    for r in ["short", "medium", "long"] {
+        t = t.replace(
+            &format!("name = \"{r}\"\n"),
+            &format!("name = \"{r}\"\n{route_extra}\n"),
+        );
+    }
+    t
+}
+
+/// `text` (an air-taxi fleet) made smaller to keep the debug tests short: 2 years instead of
+/// 6, 4 + 3 tails instead of 24 + 16.
+pub fn small_taxi(text: &str) -> String {
+    text.replace("years = 6", "years = 2")
+        .replace("tails = 24", "tails = 4")
+        .replace("tails = 16", "tails = 3")
+}
 
 /// The VAH01 protocol of `examples/evtol-vtc6/scenario.toml` (its cell, capacity and
 /// resistance laws) as a one-tail fleet of `years` flying `route` (a `[[route]]` table named
