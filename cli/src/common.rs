@@ -50,6 +50,12 @@ pub struct ScenarioArgs {
     /// Cell cutoff voltage of the pack, e.g. `2.5V`: a flight may not discharge a cell below it.
     #[arg(long, allow_hyphen_values = true, value_parser = units::voltage_v, value_name = "VOLTAGE", requires = "pack")]
     pub cutoff_voltage: Option<f64>,
+    /// Fly every segment flight of a voltage-aware pack exactly, by the quadrature of its march
+    /// (default: from the mission's table of flights, within 1e-6 relative in charge, stress
+    /// and lowest voltage; every flight that may stop is exact either way). Other missions have
+    /// no table: every flight is exact already.
+    #[arg(long)]
+    pub exact: bool,
 }
 
 impl ScenarioArgs {
@@ -74,6 +80,7 @@ impl ScenarioArgs {
             max_cycles: self.max_cycles,
             mission,
             mission_from_file: false,
+            exact_flights: self.exact,
         }
     }
 

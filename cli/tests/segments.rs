@@ -149,3 +149,47 @@ fn a_power_scale_sweep_shortens_the_life_as_the_power_grows() {
     let o = eaplan(&["sweep", "--power-scale", "0.9..1.1:0.1"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `--exact` flies every segment flight by the quadrature, no table: the same end reason and
+/// segment, the life within one flight of the default (the table's stated bound), and the
+/// mission echoed with `exact_flights = true`; on a mission without a table it changes nothing.
+#[test]
+fn exact_flies_the_vtc6_life_without_the_table_within_one_flight() {
+    let path = example();
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "lifetime",
+            "--config",
+            path.to_str().unwrap(),
+            "--format",
+            "json",
+        ];
+        args.extend_from_slice(extra);
+        let o = eaplan(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let (table, exact) = (run(&[]), run(&["--exact"]));
+    let (a, b) = (&table["summary"][0], &exact["summary"][0]);
+    assert_eq!(a["end_reason"], b["end_reason"]);
+    assert_eq!(a["end_segment"], b["end_segment"]);
+    let n = |s: &serde_json::Value| s["flights"].as_u64().unwrap();
+    assert!(n(a).abs_diff(n(b)) <= 1, "{} vs {}", n(a), n(b));
+    let echoed = exact.to_string();
+    assert!(echoed.contains("\"exact_flights\":true"), "{echoed}");
+    assert!(!table.to_string().contains("exact_flights"));
+    // the paper's full discharge has no table: the same answer
+    let plain = |extra: &[&str]| {
+        let mut args = vec!["lifetime", "--speed", "100kmh", "--format", "json"];
+        args.extend_from_slice(extra);
+        let o = eaplan(&args);
+        assert_eq!(o.status.code(), Some(0));
+        o.stdout
+    };
+    assert_eq!(plain(&[]), plain(&["--exact"]));
+}

@@ -329,6 +329,8 @@ pub fn request(
         max_cycles,
         mission_from_file: m.is_none(),
         mission: m.unwrap_or(MissionSpec::full_discharge()),
+        // a segments mission's own `exact_flights` key says it (the mission dict or file)
+        exact_flights: false,
     })
 }
 

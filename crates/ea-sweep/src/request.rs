@@ -111,6 +111,10 @@ pub struct Request {
     /// When true and the scenario states a `[mission]`, that mission replaces
     /// [`Self::mission`] (a front end sets it false when its user chose a mission).
     pub mission_from_file: bool,
+    /// Fly every segment flight of a voltage-aware pack exactly, with no table of flights
+    /// ([`ea_model::mission::SegmentsSpec::exact_flights`]; the CLI's `--exact`). Other missions
+    /// have no table: every flight is exact already, and this changes nothing.
+    pub exact_flights: bool,
 }
 
 impl Default for Request {
@@ -123,6 +127,7 @@ impl Default for Request {
             max_cycles: ea_model::lifetime::DEFAULT_MAX_CYCLES,
             mission: MissionSpec::full_discharge(),
             mission_from_file: true,
+            exact_flights: false,
         }
     }
 }
@@ -239,10 +244,15 @@ impl Request {
         if let Some(c) = self.capacity_ah {
             spec.set_capacity_ah(c)?;
         }
-        let mission = match (&spec.mission, self.mission_from_file) {
+        let mut mission = match (&spec.mission, self.mission_from_file) {
             (Some(m), true) => m.clone(),
             _ => self.mission.clone(),
         };
+        if self.exact_flights
+            && let MissionSpec::Segments(s) = &mut mission
+        {
+            s.exact_flights = true;
+        }
         // A fade law's charge term reads the flown mission's charge rate from the spec, as
         // every draw of it does (ea_model::charge, "Charge stress"): the spec carries the
         // mission flown whenever a charge is involved.

@@ -180,6 +180,11 @@ pub struct SegmentsSpec {
     /// flight starts full and the charge is not modelled).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub charge: Option<super::charge::ChargeSpec>,
+    /// Fly every flight of a voltage-aware pack exactly, by the quadrature of its march, with
+    /// no table of flights (default false: the table of [`crate::mission::segment_table`],
+    /// within its stated 10⁻⁶ bound; the CLI's `--exact`, Python's `exact=True`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub exact_flights: bool,
 }
 
 impl SegmentsSpec {

@@ -274,6 +274,7 @@ mod tests {
             dod_ref: crate::mission::DodRef::Design,
             power_scale: 1.0,
             charge: None,
+            exact_flights: false,
         };
         let leg = FixedLegSpec {
             leg_km: 2.0,

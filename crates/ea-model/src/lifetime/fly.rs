@@ -210,6 +210,7 @@ mod tests {
                     dod_ref,
                     power_scale: 1.0,
                     charge: None,
+                    exact_flights: false,
                 })
             }
         };

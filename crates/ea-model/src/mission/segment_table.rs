@@ -396,6 +396,7 @@ mod tests {
             dod_ref: DodRef::Design,
             power_scale: 1.0,
             charge: None,
+            exact_flights: false,
         };
         let m = Segments::new(&spec, &s, None).unwrap();
         (s, m)

@@ -883,7 +883,11 @@ impl Segments {
         };
         let mut m = Self::assemble(segments, policy, b, draw, speed_ms.unwrap_or(0.0));
         m.charge = charge;
-        Ok(m)
+        Ok(if spec.exact_flights {
+            m.with_exact_flights()
+        } else {
+            m
+        })
     }
 
     fn assemble(
@@ -1281,6 +1285,7 @@ mod tests {
             dod_ref: DodRef::Design,
             power_scale: 1.0,
             charge: None,
+            exact_flights: false,
         }
     }
 
