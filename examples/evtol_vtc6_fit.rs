@@ -269,6 +269,7 @@ pub fn vah01_mission() -> SegmentsSpec {
         dod_ref: DodRef::Design,
         power_scale: 1.0,
         charge: None,
+        exact_flights: false,
     }
 }
 

@@ -666,6 +666,7 @@ mod segments_tests {
             dod_ref: ea_model::mission::DodRef::Design,
             power_scale: 1.0,
             charge: None,
+            exact_flights: false,
         };
         (s.validate().unwrap(), m)
     }

@@ -199,6 +199,7 @@ fn segment_quadrature_on_the_fitted_cell_equals_the_step_march() {
         dod_ref: ea_model::mission::DodRef::Design,
         power_scale: 1.0,
         charge: None,
+        exact_flights: false,
     };
     for rate in [RateBehaviour::Auto, RateBehaviour::Plain] {
         let s = ea_model::params::ScenarioSpec {

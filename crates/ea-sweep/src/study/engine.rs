@@ -663,6 +663,7 @@ pub(crate) mod tests {
                     dod_ref: ea_model::mission::DodRef::Design,
                     power_scale: 1.0,
                     charge: None,
+                    exact_flights: false,
                 })
                 .build_without_speed(&s)
                 .unwrap()
