@@ -299,9 +299,9 @@ pub struct FleetReport {
     /// file states no charge, `ground_min` or operating day.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub turnaround: Vec<crate::turnaround::TurnaroundRow>,
-    /// One row per `[[base]]`: its chargers, the charger-hours its groups ask for and the
-    /// flights its daily charger budget drops ([`crate::chargers`]); empty (and left out of
-    /// JSON) without `[[base]]`.
+    /// One row per `[[base]]`: its chargers, the charger-hours its groups ask for, the waits
+    /// for a free charger and the flights its queue loses ([`crate::chargers`]); empty (and
+    /// left out of JSON) without `[[base]]`.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub bases: Vec<crate::chargers::BaseRow>,
     /// Where the fleet flew a battery outside the validity envelope of its `[[fade]]` block

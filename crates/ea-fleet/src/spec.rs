@@ -572,8 +572,8 @@ pub(crate) struct GroupPlan {
     pub first_pack: Vec<crate::update::FirstPack>,
     /// Per leg, the time one charge holds a charger, s (CC + CV; 0 without a charge).
     pub charger_s: Vec<f64>,
-    /// Flights each tail loses a flying day to its base's charger budget
-    /// ([`crate::chargers`]; its dropped slots are gone from `slots`).
+    /// Flights each tail loses a flying day to its base's charger queue
+    /// ([`crate::chargers`]; the group's last slots, gone from `slots`).
     pub queue_lost: u32,
     /// Flying days of one tail in the horizon (from `start_day`).
     pub flying_days: u64,
@@ -1091,16 +1091,7 @@ impl FleetSpec {
             }
         }
         let bases = self.resolve_bases(&mut groups);
-        for b in bases.iter().filter(|b| b.flights_lost_per_day > 0) {
-            warnings.push(crate::warnings::chargers_short(
-                &b.base,
-                b.chargers,
-                b.charger_h_per_day,
-                b.charge_h_demanded_per_day,
-                b.flights_lost_per_day,
-                b.flights_lost,
-            ));
-        }
+        warnings.extend(crate::chargers::warnings(&bases));
         if tally.scheduled == 0 {
             return Err(key_err(
                 vec![K("group")],
@@ -1185,63 +1176,82 @@ impl FleetSpec {
         }
     }
 
-    /// Step 6: each base's daily charger budget ([`crate::chargers`]) drops its groups' late
-    /// slots; one row per base.
+    /// Step 6: each base's charger queue ([`crate::chargers`]) takes its groups' late slots
+    /// that no longer fit the day; one row per base.
     fn resolve_bases(&self, groups: &mut [GroupPlan]) -> Vec<crate::chargers::BaseRow> {
-        use crate::chargers::{BaseRow, Demand, dropped_slots};
+        use crate::chargers::{BaseRow, QueueGroup, Slot, base_day};
         let mut rows = Vec::with_capacity(self.base.len());
         for (bi, b) in self.base.iter().enumerate() {
             let at: Vec<usize> = (0..groups.len())
                 .filter(|&gi| self.group[gi].base.as_deref() == Some(b.name.as_str()))
                 .collect();
+            let day_s = |gi: usize| {
+                self.group[gi]
+                    .operating_hours_per_day
+                    .or(self.fleet.operating_hours_per_day)
+                    .map(|h| 3600.0 * h)
+            };
             let hours = at
                 .iter()
-                .map(|&gi| {
-                    self.group[gi]
-                        .operating_hours_per_day
-                        .or(self.fleet.operating_hours_per_day)
-                        .unwrap_or(crate::turnaround::MAX_OPERATING_HOURS)
-                })
+                .map(|&gi| day_s(gi).map_or(crate::turnaround::MAX_OPERATING_HOURS, |s| s / 3600.0))
                 .fold(0.0, f64::max);
-            let demands: Vec<Demand> = at
+            // each leg's flight, and its ground time split about the charger
+            let queue: Vec<QueueGroup> = at
                 .iter()
-                .map(|&gi| Demand {
-                    tails: groups[gi].tails,
-                    charger_s: groups[gi]
-                        .slots
-                        .iter()
-                        .map(|&li| groups[gi].charger_s[li])
-                        .collect(),
+                .map(|&gi| {
+                    let g = &groups[gi];
+                    let q0 = g.battery.capacity_c();
+                    let legs: Vec<Slot> = (0..g.legs.len())
+                        .map(|li| {
+                            let r = &self.route[g.leg_routes[li]];
+                            let rests = r
+                                .charge_spec()
+                                .map_or((0.0, 0.0), |c| (c.rest_before_min, c.rest_after_min));
+                            Slot {
+                                flight_s: crate::turnaround::flight_seconds(&g.legs[li], q0),
+                                before_s: 60.0 * rests.0,
+                                charger_s: g.charger_s[li],
+                                after_s: 60.0 * (rests.1 + r.ground_min),
+                            }
+                        })
+                        .collect();
+                    QueueGroup {
+                        tails: g.tails,
+                        slots: g.slots.iter().map(|&li| legs[li]).collect(),
+                        day_s: day_s(gi),
+                    }
                 })
                 .collect();
-            let capacity_s = f64::from(b.chargers) * hours * 3600.0;
-            let dropped = dropped_slots(&demands, capacity_s);
+            let (day, search_capped) = base_day(&queue, b.chargers);
             let mut row = BaseRow {
                 base: b.name.clone(),
                 chargers: b.chargers,
+                chargers_used: day.chargers,
                 charger_power_kw: b.charger_power_kw,
                 tails: 0,
-                charger_h_per_day: capacity_s / 3600.0,
-                charge_h_demanded_per_day: demands
+                charger_h_per_day: f64::from(b.chargers) * hours,
+                charge_h_demanded_per_day: queue
                     .iter()
-                    .map(|d| f64::from(d.tails) * d.charger_s.iter().sum::<f64>())
+                    .map(|q| f64::from(q.tails) * q.slots.iter().map(|s| s.charger_s).sum::<f64>())
                     .sum::<f64>()
                     / 3600.0,
                 flights_per_day: 0,
-                flights_lost_per_day: 0,
+                flights_lost_per_day: day.flights_lost(&queue),
+                queue_flights_lost_per_day: day.tail_flights_lost(),
                 flights_lost: 0,
+                charges_per_day: day.charges,
+                mean_wait_min: day.wait_mean_s() / 60.0,
+                max_wait_min: day.wait_max_s / 60.0,
+                search_capped,
             };
-            for (&gi, drop) in at.iter().zip(&dropped) {
+            for (&gi, lost) in at.iter().zip(day.group_lost()) {
                 let g = &mut groups[gi];
                 let tails = u64::from(g.tails);
                 row.tails += tails;
                 row.flights_per_day += tails * g.slots.len() as u64;
-                row.flights_lost_per_day += tails * drop.len() as u64;
-                row.flights_lost += tails * drop.len() as u64 * g.flying_days;
-                for &s in drop.iter().rev() {
-                    g.slots.remove(s);
-                }
-                g.queue_lost = drop.len() as u32;
+                row.flights_lost += tails * u64::from(lost) * g.flying_days;
+                g.slots.truncate(g.slots.len() - lost as usize);
+                g.queue_lost = lost;
             }
             debug_assert_eq!(rows.len(), bi);
             rows.push(row);

@@ -54,26 +54,43 @@ pub fn charge_cc_only(route: &str) -> String {
     )
 }
 
-/// Base `base`'s `chargers` chargers give `capacity_h` charger-hours a day and its groups'
-/// flights ask for `demand_h`: its daily charger budget ([`crate::chargers`]) drops `lost`
-/// flights a flying day (`total` in the horizon), the latest slots first.
-pub fn chargers_short(
-    base: &str,
-    chargers: u32,
-    capacity_h: f64,
-    demand_h: f64,
-    lost: u64,
-    total: u64,
-) -> String {
+/// Base `b` loses flights to its chargers' queue ([`crate::chargers`]): its tails wait for a
+/// free charger until flights no longer land within their operating day.
+pub fn chargers_short(b: &crate::chargers::BaseRow) -> String {
+    let plural = |n: u64| if n == 1 { "" } else { "s" };
+    let used = if b.chargers_used < b.chargers {
+        format!(
+            " (the plan uses {} of them: more would lose more)",
+            b.chargers_used
+        )
+    } else {
+        String::new()
+    };
     format!(
-        "base \"{base}\": {chargers} charger{} give {} charger-hours a day and its flights ask \
-         for {}: {lost} flight{} a flying day (the latest of the day first), {total} in the \
-         horizon, are lost to the charger budget (counted in flights_lost); more chargers or \
-         fewer flights would fly them",
-        if chargers == 1 { "" } else { "s" },
-        num((capacity_h * 100.0).round() / 100.0),
-        num((demand_h * 100.0).round() / 100.0),
-        if lost == 1 { "" } else { "s" },
+        "base \"{}\": with {} charger{}{used} its tails wait up to {} min (mean {} min) per \
+         charge for a free charger, and {} flight{} a flying day, {} in the horizon, are lost \
+         because they would land after the operating day (counted in flights_lost; {} a day \
+         tail by tail, the group losing its tails' most); more chargers or fewer flights would \
+         fly them",
+        b.base,
+        b.chargers,
+        plural(u64::from(b.chargers)),
+        num((b.max_wait_min * 10.0).round() / 10.0),
+        num((b.mean_wait_min * 10.0).round() / 10.0),
+        b.flights_lost_per_day,
+        plural(b.flights_lost_per_day),
+        b.flights_lost,
+        b.queue_flights_lost_per_day,
+    )
+}
+
+/// Base `base` of `chargers` chargers lost flights, and the search for fewer chargers that lose
+/// fewer ([`crate::chargers`]) stopped at `bound` charges simulated.
+pub fn chargers_search_capped(base: &str, chargers: u32, bound: u64) -> String {
+    format!(
+        "base \"{base}\": the search for fewer of its {chargers} chargers that lose fewer flights \
+         stopped at {bound} charges simulated, so a plan with more chargers may lose more flights \
+         than one with fewer"
     )
 }
 
