@@ -53,8 +53,13 @@ fn the_example_loses_flights_with_two_chargers_and_none_with_three() {
     let lost = b["flights_lost"].as_u64().unwrap();
     assert!(lost_day > 0 && lost > 0, "{b}");
     assert!(v["summary"]["flights_lost"].as_u64().unwrap() >= lost);
-    assert!(err.contains("base \"vertiport\": 2 chargers"), "{err}");
-    assert!(v["warnings"].to_string().contains("charger budget"));
+    assert!(err.contains("base \"vertiport\": with 2 chargers"), "{err}");
+    assert!(v["warnings"].to_string().contains("for a free charger"));
+    // the queue's waits, and its own count tail by tail beside what the group books
+    assert!(b["max_wait_min"].as_f64().unwrap() >= b["mean_wait_min"].as_f64().unwrap());
+    assert!(b["mean_wait_min"].as_f64().unwrap() > 0.0, "{b}");
+    assert!(b["queue_flights_lost_per_day"].as_u64().unwrap() <= lost_day);
+    assert_eq!(b["chargers_used"], 2);
     // the power limit: 150 kW of the 316 kW a 2C charge asks of a 158 kWh pack
     let c = v["turnaround"][0]["charge_c_rate"].as_f64().unwrap();
     assert!((c - 150.0 / (225.7 * 0.7)).abs() < 1e-9, "{c}");
@@ -64,7 +69,7 @@ fn the_example_loses_flights_with_two_chargers_and_none_with_three() {
     );
     let (v3, err3) = json(&three);
     assert_eq!(v3["bases"][0]["flights_lost"], 0);
-    assert!(!err3.contains("charger budget"), "{err3}");
+    assert!(!err3.contains("for a free charger"), "{err3}");
     // the table
     let o = eaplan(&[
         "fleet",
@@ -76,6 +81,10 @@ fn the_example_loses_flights_with_two_chargers_and_none_with_three() {
     ]);
     let out = String::from_utf8(o.stdout).unwrap();
     assert!(out.contains("flights_lost_per_day") && out.contains("vertiport"));
+    assert!(
+        out.contains("mean_wait_min") && out.contains("max_wait_min"),
+        "{out}"
+    );
     assert!(out.contains("lost to the chargers of their base"), "{out}");
 }
 

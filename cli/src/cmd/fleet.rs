@@ -576,7 +576,7 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
             format!("{how}{})", ordered.join(", "))
         }
     );
-    // the flights a base's charger budget drops (ea_fleet::chargers) are lost too
+    // the flights a base's charger queue loses (ea_fleet::chargers) are lost too
     let queue: u64 = r.bases.iter().map(|b| b.flights_lost).sum();
     let stock_outs = s.flights_lost - queue.min(s.flights_lost);
     let share = |n: u64| 100.0 * n as f64 / (s.flights + s.flights_lost) as f64;
