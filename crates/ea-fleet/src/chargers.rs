@@ -566,4 +566,47 @@ mod tests {
         assert_eq!((plan.chargers, plan.flights_lost(&g)), (1, 4));
         assert_eq!(base_day(&g, 3).0.chargers, 3);
     }
+
+    #[test]
+    fn the_warnings_say_the_waits_the_idle_chargers_and_a_stopped_search() {
+        let mut b = BaseRow {
+            base: "port".into(),
+            chargers: 3,
+            chargers_used: 3,
+            charger_power_kw: None,
+            tails: 4,
+            charger_h_per_day: 36.0,
+            charge_h_demanded_per_day: 20.0,
+            flights_per_day: 40,
+            flights_lost_per_day: 0,
+            queue_flights_lost_per_day: 0,
+            flights_lost: 0,
+            charges_per_day: 40,
+            mean_wait_min: 12.34,
+            max_wait_min: 20.0,
+            search_capped: false,
+        };
+        // waits alone are no warning
+        assert!(warnings(std::slice::from_ref(&b)).is_empty());
+        b.flights_lost_per_day = 4;
+        b.queue_flights_lost_per_day = 3;
+        b.flights_lost = 2920;
+        b.chargers_used = 2;
+        b.search_capped = true;
+        let w = warnings(&[b]);
+        assert_eq!(w.len(), 2);
+        assert_eq!(
+            w[0],
+            "base \"port\": with 3 chargers (the plan leaves 1 idle: using them would lose more) \
+             its tails wait up to 20 min (mean 12.3 min) per charge for a free charger, and 4 \
+             flights a flying day, 2920 in the horizon, are lost because they would land after \
+             the operating day (counted in flights_lost; 3 a day tail by tail, the group losing \
+             its tails' most); more chargers or fewer flights would fly them"
+        );
+        assert!(
+            w[1].contains("stopped at 4000000 charges simulated"),
+            "{}",
+            w[1]
+        );
+    }
 }

@@ -60,8 +60,8 @@ pub fn chargers_short(b: &crate::chargers::BaseRow) -> String {
     let plural = |n: u64| if n == 1 { "" } else { "s" };
     let used = if b.chargers_used < b.chargers {
         format!(
-            " (the plan uses {} of them: more would lose more)",
-            b.chargers_used
+            " (the plan leaves {} idle: using them would lose more)",
+            b.chargers - b.chargers_used
         )
     } else {
         String::new()
