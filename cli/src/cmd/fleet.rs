@@ -100,8 +100,8 @@ pub enum TableArg {
     /// `ground_min` or operating day).
     Turnaround,
     /// One row per `[[base]]`: chargers, power limit, charger-hours had and asked for a day,
-    /// and the flights the charger budget drops (`ea_fleet::chargers`; empty without
-    /// `[[base]]`).
+    /// the waits for a free charger and the flights its queue loses (`ea_fleet::chargers`;
+    /// empty without `[[base]]`).
     Bases,
 }
 
