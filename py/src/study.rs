@@ -70,6 +70,15 @@ impl<'py> Kw<'py> {
             .transpose()
     }
 
+    /// A `bool` argument (`True`/`False`; anything else a `TypeError`), `false` when left out.
+    fn flag(&self, name: &str) -> PyResult<bool> {
+        self.get(name).map_or(Ok(false), |v| {
+            v.extract::<bool>().map_err(|_| {
+                PyTypeError::new_err(format!("{name} must be a bool, not {}", type_name(v)))
+            })
+        })
+    }
+
     fn number(&self, name: &str) -> PyResult<Option<f64>> {
         self.get(name).map(|v| args::number(name, v)).transpose()
     }
@@ -80,7 +89,7 @@ impl<'py> Kw<'py> {
 }
 
 /// The keywords every study function takes.
-const STUDY: [&str; 9] = [
+const STUDY: [&str; 10] = [
     "speed_kmh",
     "mission",
     "scenario",
@@ -90,6 +99,7 @@ const STUDY: [&str; 9] = [
     "max_cycles",
     "draws",
     "seed",
+    "exact",
 ];
 /// The keywords of a Monte Carlo chunk's study (`montecarlo_stats`, `montecarlo_warnings`).
 const CHUNK: [&str; 8] = [
@@ -141,6 +151,8 @@ fn request(kw: &Kw<'_>, capacity_axis: bool) -> PyResult<(Request, Vec<f64>)> {
     let scenario = args::battery_types(kw.get("battery"), kw.get("scenario"))?;
     let (mission, config) = (kw.get("mission"), kw.get("config"));
     let mut r = args::request(mission, scenario, cap, config, kw.get("max_cycles"))?;
+    // `exact=True`: the CLI's `--exact` (Request::exact_flights)
+    r.exact_flights = kw.flag("exact")?;
     if let Some(leg) = kw.get("leg_km") {
         let d = FixedLegSpec::default();
         r.mission = MissionSpec::FixedLeg(FixedLegSpec {
@@ -260,8 +272,9 @@ study_fn! {
     /// cum_endurance_h, cum_range_km`; the fixed leg, columns `scenario, flight, capacity_ah, soh,
     /// dod, stress` (`InfeasibleMissionError` when the speed cannot fly the leg); a segments
     /// mission, one row per flight with its lowest voltage (`speed_kmh` only for cruise segments
-    /// without their own).
-    fn lifetime("(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None)", [], false);
+    /// without their own). `exact=True` (the CLI's `--exact`, on `sweep` and `optimize` too):
+    /// a segments mission on a pack flies every flight by the quadrature, no table of flights.
+    fn lifetime("(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, exact=False)", [], false);
 }
 
 study_fn! {
@@ -276,7 +289,7 @@ study_fn! {
     /// With `draws=N` (`eaplan sweep --draws N --seed S`): the bands of every row from the
     /// scenario's uncertainty tables, `{"study", "draws", "bands": {"SCENARIO@SPEED": {metric:
     /// {"p10", "p50", "p90"}}}, "probabilities": {"cycle_cap:SCENARIO@SPEED": p, …}, "warnings"}`.
-    fn sweep("(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, power_scale=None)", ["power_scale"], true);
+    fn sweep("(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, exact=False, power_scale=None)", ["power_scale"], true);
 }
 
 study_fn! {
@@ -287,7 +300,7 @@ study_fn! {
     /// `{"mission", "per_speed", "crossovers", "best", "best_per_scenario", "warnings"}`;
     /// `speed_kmh` a range `(min, max[, step])` as a tuple, or the speeds themselves as a list or an
     /// array.
-    fn optimize("(*, objective=None, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, draw_window_kmh=None)", ["objective", "draw_window_kmh"], true);
+    fn optimize("(*, objective=None, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, exact=False, draw_window_kmh=None)", ["objective", "draw_window_kmh"], true);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -97,3 +97,18 @@ def test_battery_is_the_word_and_scenario_its_older_spelling():
     assert list(a["cycles"]) == list(b["cycles"])
     with pytest.raises(ValueError, match="give battery= or scenario="):
         eaplan.lifetime(speed_kmh=100.0, battery="sqrt", scenario="linear")
+
+
+def test_exact_is_the_clis_exact(cli):
+    """``exact=True`` flies the VTC6 segments life without its table of flights, as the CLI's
+    ``--exact`` does: the same rows; within one flight of the default (the table's bound); a
+    non-bool refused."""
+    p = cli.run("lifetime", "--config", VTC6, "--exact", "--format", "json")
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    exact, _ = _quiet(eaplan.lifetime, config=VTC6, exact=True)
+    assert_same_rows(exact, doc["results"])
+    table, _ = _quiet(eaplan.lifetime, config=VTC6)
+    assert abs(len(table["flight"]) - len(exact["flight"])) <= 1
+    with pytest.raises(TypeError, match="exact must be a bool"):
+        eaplan.lifetime(config=VTC6, exact="yes")

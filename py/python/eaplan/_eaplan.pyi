@@ -68,6 +68,7 @@ def lifetime(
     max_cycles: int | None = None,
     draws: int | None = None,
     seed: int | None = None,
+    exact: bool = False,
 ) -> _Columns | dict[str, Any]: ...
 def sweep(
     *,
@@ -80,6 +81,7 @@ def sweep(
     max_cycles: int | None = None,
     draws: int | None = None,
     seed: int | None = None,
+    exact: bool = False,
     power_scale: tuple[float, float] | tuple[float, float, float] | None = None,
 ) -> _Columns | dict[str, Any]: ...
 def optimize(
@@ -94,6 +96,7 @@ def optimize(
     max_cycles: int | None = None,
     draws: int | None = None,
     seed: int | None = None,
+    exact: bool = False,
     draw_window_kmh: float | None = None,
 ) -> dict[str, Any]: ...
 _Study = Literal["lifetime", "sweep", "optimize", "fleet"] | str
