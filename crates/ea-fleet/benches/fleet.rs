@@ -67,6 +67,29 @@ fn segments(c: &mut Criterion) {
     );
     let mut jumping = spec.clone();
     jumping.engine = Engine::Jumps;
+    // issue 20: the same fleet with a 2C charge on every route and a charge term on every
+    // battery (k = 0.5, c_ref = 1C: every flight's stress × √2), so the per-flight work is the
+    // same as without and what is added is the validation's (turnaround, end-of-life state)
+    let mut charged = jumping.clone();
+    for r in &mut charged.route {
+        r.charge = Some(ea_model::charge::ChargeSpec {
+            c_rate: 2.0,
+            cv_voltage_v: 4.2,
+            cv_cutoff_c: ea_model::charge::DEFAULT_CV_CUTOFF_C,
+            rest_before_min: 0.0,
+            rest_after_min: 0.0,
+            to_soc: None,
+        });
+    }
+    for f in &mut charged.fade {
+        f.charge = Some(ea_model::charge::ChargeStressSpec {
+            k: 0.5,
+            c_ref: 1.0,
+            c_rate: None,
+        });
+    }
+    let worn = simulate(&charged).expect("runs");
+    assert!(worn.summary.packs_bought > r.summary.packs_bought);
     let draws = ea_sweep::montecarlo::Draws::new(2, 1);
     let mut g = c.benchmark_group("air_taxi_500_tails_10y");
     g.sample_size(10);
@@ -76,6 +99,10 @@ fn segments(c: &mut Criterion) {
     g.bench_function("simulate, vector lanes, jumps", |b| {
         b.iter(|| simulate(&jumping).expect("runs"))
     });
+    g.bench_function(
+        "simulate, vector lanes, jumps, 2C charge with charge wear",
+        |b| b.iter(|| simulate(&charged).expect("runs")),
+    );
     g.bench_function("simulate, Life per tail", |b| {
         b.iter(|| simulate_with_lives(&spec).expect("runs"))
     });
