@@ -194,7 +194,7 @@ fn bad_checks_files_are_exit_2_with_one_line() {
             "date",
             "tail,date,soh\ncity-1,2026-01-01,0.9\n",
             &[],
-            "checks.csv:1: column date: a date needs the fleet's start date",
+            "checks.csv:2: column date: 2026-01-01: a date needs the fleet's start date: add start_date = \"YYYY-MM-DD\"",
         ),
         (
             "negative",
@@ -233,5 +233,197 @@ fn bad_checks_files_are_exit_2_with_one_line() {
     refused(
         "/nonexistent/checks.csv",
         "cannot read /nonexistent/checks.csv: no such file",
+    );
+}
+
+/// The air-taxi fleet with `[fleet] start_date = "2027-03-01"` (its regional group enters
+/// service on fleet day 366, 2028-02-29).
+fn dated_fleet() -> PathBuf {
+    let text = std::fs::read_to_string(fleet()).unwrap();
+    let dated = text.replacen("[fleet]\n", "[fleet]\nstart_date = \"2027-03-01\"\n", 1);
+    assert_ne!(text, dated);
+    let p = scratch_dir("fleet-update", "dated").join("fleet.toml");
+    std::fs::write(&p, dated).unwrap();
+    p
+}
+
+#[test]
+fn checks_by_date_are_placed_on_the_schedule_and_the_band_has_dates() {
+    let f = dated_fleet();
+    let f = f.to_str().unwrap();
+    let run = |name: &str, text: &str, extra: &[&str]| {
+        let c = checks(name, text);
+        let mut a = vec![
+            "fleet",
+            "update",
+            "--fleet",
+            f,
+            "--checks",
+            c.to_str().unwrap(),
+            "--format",
+            "json",
+        ];
+        a.extend_from_slice(extra);
+        json(&a)
+    };
+    let by_date = run("by-date", "tail,date,soh\ncity-1,2027-03-30,0.97\n", &[]);
+    assert_eq!(by_date["update"]["today_day"], 30);
+    assert_eq!(by_date["update"]["today_date"], "2027-03-30");
+    let rows = by_date["retirement"].as_array().unwrap();
+    let keys: Vec<&str> = rows[0]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    assert_eq!(
+        keys[11..],
+        [
+            "retire_day_p10",
+            "retire_day_p50",
+            "retire_day_p90",
+            "retire_date_p10",
+            "retire_date_p50",
+            "retire_date_p90"
+        ]
+    );
+    let flown = rows[0]["last_check_flights"].as_f64().unwrap();
+    assert!(flown > 0.0);
+    // the same check by its flights: the same rows
+    let by_flights = run(
+        "by-flights",
+        &format!("tail,flights,soh\ncity-1,{flown},0.97\n"),
+        &[],
+    );
+    assert_eq!(by_flights["retirement"], by_date["retirement"]);
+    // today as a date; a row with both agreeing
+    let both = run(
+        "both",
+        &format!("tail,flights,date,soh\ncity-1,{flown},2027-03-30,0.97\n"),
+        &["--today", "2027-04-01"],
+    );
+    assert_eq!(both["update"]["today_day"], 32);
+    // a date is a real date of the horizon
+    for r in rows {
+        for q in ["p10", "p50", "p90"] {
+            let d = &r[format!("retire_date_{q}")];
+            let day = &r[format!("retire_day_{q}")];
+            assert_eq!(d.is_null(), day.is_null(), "{r}");
+            if let Some(d) = d.as_str() {
+                assert!(d.len() == 10 && ("2027".."2034").contains(&&d[..4]), "{d}");
+            }
+        }
+    }
+    // the table says today's date
+    let c = checks("table", "tail,date,soh\ncity-1,2027-03-30,0.97\n");
+    let t = ok(&[
+        "fleet",
+        "update",
+        "--fleet",
+        f,
+        "--checks",
+        c.to_str().unwrap(),
+    ]);
+    assert!(
+        t.contains("today: fleet day 30, 2027-03-30") && t.contains("retire_date_p50"),
+        "{t}"
+    );
+}
+
+#[test]
+fn bad_dates_are_exit_2_with_one_line() {
+    let f = dated_fleet();
+    let f = f.to_str().unwrap();
+    let plain = fleet();
+    let cases: [(&str, &str, &str, &[&str], &str); 8] = [
+        (
+            "before-service",
+            f,
+            "tail,date,soh\nregional-1,2028-02-28,0.99\n",
+            &[],
+            "checks.csv:2: column date: 2028-02-28 is before tail regional-1 enters service (group regional flies from 2028-02-29, fleet day 366)",
+        ),
+        (
+            "after-today",
+            f,
+            "tail,date,soh\ncity-1,2027-04-10,0.97\n",
+            &["--today", "2027-04-01"],
+            "checks.csv:2: column date: 2027-04-10 (fleet day 41) is after today (2027-04-01, fleet day 32)",
+        ),
+        (
+            "after-horizon",
+            f,
+            "tail,date,soh\ncity-1,2040-01-01,0.97\n",
+            &[],
+            "checks.csv:2: column date: 2040-01-01 (fleet day 4690) is after the end of the horizon",
+        ),
+        (
+            "malformed",
+            f,
+            "tail,date,soh\ncity-1,2027-02-29,0.97\n",
+            &[],
+            "checks.csv:2: column date: \"2027-02-29\": day 29 is not in 1 … 28",
+        ),
+        (
+            "disagree",
+            f,
+            "tail,flights,date,soh\ncity-1,5000,2027-03-30,0.97\n",
+            &[],
+            "checks.csv:2: column flights: 5000 flights on 2027-03-30 (fleet day 30): tail city-1's schedule had flown",
+        ),
+        (
+            "today-outside",
+            f,
+            "tail,flights,soh\n",
+            &["--today", "2027-02-28"],
+            "today: 2027-02-28 is fleet day 0: expected a date from 2027-03-01 to 2033-02-26",
+        ),
+        (
+            "today-undated",
+            &plain,
+            "tail,flights,soh\n",
+            &["--today", "2027-03-30"],
+            "a date needs the fleet's start date: add start_date",
+        ),
+        (
+            "today-twice",
+            f,
+            "tail,flights,soh\n",
+            &["--today", "2027-03-30", "--today-day", "3"],
+            "give today as a fleet day or as a date, not both",
+        ),
+    ];
+    for (name, fleet, text, extra, needle) in cases {
+        let c = checks(name, text);
+        let mut a = vec![
+            "fleet",
+            "update",
+            "--fleet",
+            fleet,
+            "--checks",
+            c.to_str().unwrap(),
+        ];
+        a.extend_from_slice(extra);
+        usage_error(&a, needle);
+    }
+    // a bad start date is the fleet file's error
+    let text = std::fs::read_to_string(fleet()).unwrap();
+    let bad = scratch_dir("fleet-update", "bad-start").join("fleet.toml");
+    std::fs::write(
+        &bad,
+        text.replacen("[fleet]\n", "[fleet]\nstart_date = \"2027-13-01\"\n", 1),
+    )
+    .unwrap();
+    let c = checks("bad-start-checks", "tail,flights,soh\n");
+    usage_error(
+        &[
+            "fleet",
+            "update",
+            "--fleet",
+            bad.to_str().unwrap(),
+            "--checks",
+            c.to_str().unwrap(),
+        ],
+        "start_date",
     );
 }

@@ -149,11 +149,14 @@ fn report_dict<'py>(
 /// `flights`, optional `dcir_mohm`), and the replan: the keys of [`fleet_simulate`] plus
 /// `"retirement": columns` (per tail: its checks, its factor's and its first pack's retirement
 /// P10/P50/P90; NaN where the CLI's JSON has `null`) and `"update": {"checks", "today_day",
-/// "noise_soh"}`. With `draws=N`: the bands of [`fleet_simulate`]`(draws=N)` with the
-/// learned packs, and `"retirement"`. `today_day` (default the day of the latest check) and
-/// `noise_soh` (default 0.01) as `--today-day` and `--noise-soh`.
+/// "noise_soh"}` (and `"today_date"` with `[fleet] start_date`, whose retirement columns then
+/// add `retire_date_p10/p50/p90`, None beyond the horizon). With `draws=N`: the bands of
+/// [`fleet_simulate`]`(draws=N)` with the learned packs, and `"retirement"`. `today_day`
+/// (default the day of the latest check), `today` (a date `"YYYY-MM-DD"`, needs `[fleet]
+/// start_date`) and `noise_soh` (default 0.01) as `--today-day`, `--today` and `--noise-soh`.
+/// The checks may give `date` (YYYY-MM-DD) instead of or beside `flights`.
 #[pyfunction]
-#[pyo3(signature = (fleet, checks, *, draws=None, seed=None, today_day=None, noise_soh=None, exact=false))]
+#[pyo3(signature = (fleet, checks, *, draws=None, seed=None, today_day=None, today=None, noise_soh=None, exact=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn fleet_update<'py>(
     py: Python<'py>,
@@ -162,6 +165,7 @@ pub fn fleet_update<'py>(
     draws: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
     today_day: Option<u32>,
+    today: Option<String>,
     noise_soh: Option<f64>,
     exact: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
@@ -173,6 +177,7 @@ pub fn fleet_update<'py>(
     let opts = ea_fleet::update::UpdateOptions {
         noise_soh: noise_soh.unwrap_or(ea_fleet::update::DEFAULT_NOISE_SOH),
         today_day,
+        today_date: today,
     };
     let u = interruptible(py, |_| {
         ea_fleet::update::update(&spec, &checks, &opts).map_err(failure)
@@ -185,6 +190,10 @@ pub fn fleet_update<'py>(
         "today_day": u.today_day,
         "noise_soh": opts.noise_soh,
     });
+    let mut meta = meta;
+    if let Some(d) = &u.today_date {
+        meta["today_date"] = serde_json::Value::from(d.as_str());
+    }
     if let Some(d) = d {
         let stats = interruptible(py, |p| {
             ea_fleet::montecarlo::simulate_draws_learned(&spec, &d, p, &u).map_err(failure)

@@ -142,13 +142,17 @@ pub struct UpdateArgs {
     #[arg(long, value_name = "FILE")]
     pub fleet: PathBuf,
     /// The capacity checks (CSV): `tail` (or `pack` as `<tail>#1`), `capacity_ah` (or `soh`),
-    /// `flights` (flights the pack had flown), optional `dcir_mohm` (carried, not used).
+    /// `flights` (flights the pack had flown) and/or `date` (YYYY-MM-DD, needs `[fleet]
+    /// start_date`), optional `dcir_mohm` (carried, not used).
     #[arg(long, value_name = "FILE")]
     pub checks: PathBuf,
     /// Today, a fleet day (1 = the fleet's first day): no check may hold more flights than
     /// its tail could have flown by then. Default: the day of the latest check.
     #[arg(long, value_name = "DAY")]
     pub today_day: Option<u32>,
+    /// Today as a date YYYY-MM-DD (needs `[fleet] start_date`), instead of --today-day.
+    #[arg(long, value_name = "YYYY-MM-DD")]
+    pub today: Option<String>,
     /// Noise of a capacity check, SOH (fraction of the rated capacity), in (0, 0.2].
     #[arg(long, value_name = "SOH", default_value_t = ea_fleet::update::DEFAULT_NOISE_SOH)]
     pub noise_soh: f64,
@@ -314,6 +318,7 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
     let opts = ea_fleet::update::UpdateOptions {
         noise_soh: a.noise_soh,
         today_day: a.today_day,
+        today_date: a.today.clone(),
     };
     let u = ea_fleet::update::update(&spec, &checks, &opts)?;
     u.warnings.iter().cloned().for_each(output::warn);
@@ -323,6 +328,10 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
         "today_day": u.today_day,
         "noise_soh": a.noise_soh,
     });
+    let mut meta = meta;
+    if let Some(d) = &u.today_date {
+        meta["today_date"] = Value::from(d.as_str());
+    }
     let retirement = || nullable_value(&u.tails, "retirement");
     if let Some(d) = draws {
         let stats = crate::montecarlo::with_progress(&d, |p| {
@@ -373,8 +382,12 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
         Format::Csv => output::csv(&rows()?),
         Format::Table => {
             let learned = u.tails.iter().filter(|t| t.checks > 0).count();
+            let date = u
+                .today_date
+                .as_ref()
+                .map_or(String::new(), |d| format!(", {d}"));
             let mut s = format!(
-                "{} checks of {learned} tail(s) learned (today: fleet day {}); the replan:\n",
+                "{} checks of {learned} tail(s) learned (today: fleet day {}{date}); the replan:\n",
                 u.checks, u.today_day
             );
             s.push_str(&words(&spec, &u.report));
@@ -667,7 +680,7 @@ fn words(spec: &FleetSpec, r: &FleetReport) -> String {
 /// table (a pack still in service has no retirement day, a fleet whose packs do not retire no
 /// mean pack life, a year without a pack in service no SOH, a group or route that flies no km
 /// no cost per km). Every other `null` would be a NaN and is refused.
-const NONE_ALLOWED: [&str; 19] = [
+const NONE_ALLOWED: [&str; 22] = [
     "retired_day",
     // fleet update: a tail without checks, a first pack in service at the end
     "last_check_flights",
@@ -675,6 +688,9 @@ const NONE_ALLOWED: [&str; 19] = [
     "retire_day_p10",
     "retire_day_p50",
     "retire_day_p90",
+    "retire_date_p10",
+    "retire_date_p50",
+    "retire_date_p90",
     // a turnaround row of a route without a charge, a CC-only charge, an unbounded day
     "charge_c_rate",
     "cc_min",

@@ -110,6 +110,7 @@
 //! See [`sim`] for how the fleet is flown in parallel and the pool resolved in order, and
 //! [`optimize`](mod@optimize) for the speed and battery search.
 
+pub mod calendar;
 pub mod charge_rates;
 pub mod chargers;
 pub mod compare;

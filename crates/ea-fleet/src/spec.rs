@@ -114,6 +114,14 @@ pub struct FleetParams {
     /// and their ground times must fit it ([`crate::turnaround`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub operating_hours_per_day: Option<f64>,
+    /// The calendar date of day 1 of the horizon, ISO `YYYY-MM-DD` (default: none; the plan
+    /// counts fleet days only). `eaplan fleet update` needs it to place checks by `date`.
+    #[serde(
+        default,
+        deserialize_with = "crate::calendar::de_start_date",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub start_date: Option<String>,
 }
 
 fn default_dod_max() -> f64 {
@@ -1346,6 +1354,10 @@ impl FleetSpec {
             vec![K("fleet"), K("operating_hours_per_day")],
             f.operating_hours_per_day,
         )?;
+        if let Some(d) = &f.start_date {
+            ea_io::date::parse_date(d)
+                .map_err(|m| key_err(vec![K("fleet"), K("start_date")], format!("= {m}")))?;
+        }
         // Each [[fade]] alone first, so that an error names its index (`fade[1].alpha`).
         for (i, fs) in self.fade.iter().enumerate() {
             fs.validate().map_err(|e| fade_error(i, e))?;

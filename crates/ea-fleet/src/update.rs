@@ -18,6 +18,19 @@
 //! the check noise (`UpdateOptions::noise_soh`, default [`DEFAULT_NOISE_SOH`], SOH). A check in
 //! Ah is `SOH = capacity_ah / the group's rated capacity`.
 //!
+//! ## Dates
+//!
+//! With `[fleet] start_date` (the date of fleet day 1, [`crate::calendar`]) a check may give
+//! its `date` instead of, or beside, its `flights`. A dated check is taken at the end of its
+//! fleet day `d`: without flights it is placed at `n = F(d)`, the flights its tail's schedule
+//! had flown by the end of that day (the same schedule as above: the group's slots per flying
+//! day from its first day, `days_per_week`); with flights they must agree within that day's
+//! flights, `F(d − 1) ≤ n ≤ F(d)`, and the flights are used. Its calendar age is
+//! `d_p = d − (group's first day) + 1` (a date on a day without flights ages the pack without
+//! flights). Today may be a date too (`UpdateOptions::today_date`), and the retirement band's
+//! days are also given as dates ([`RetireDates`]). Without a start date a dated check or
+//! today is refused, saying what to add.
+//!
 //! ## Prior, posterior, replan
 //!
 //! The prior of `b` is the group's `alpha_spread = sd` (the fleet's own rule, median 1); the
@@ -41,7 +54,8 @@
 //! A tail not in the fleet; a later pack than a tail's first (`#2…`: a replacement's start is
 //! not known from the file); flights beyond what the tail could have flown by today (its
 //! schedule from its group's first day to `today`, or to the end of the horizon without a
-//! `today`); a SOH above the tail's lowest earlier SOH (by flights) by more than
+//! `today`); a date without `[fleet] start_date`, before its tail's group enters service,
+//! after today (or the horizon), or whose given flights are not within its day's; a SOH above the tail's lowest earlier SOH (by flights) by more than
 //! [`RISE_SIGMAS`] × the noise; a check the group's pack cannot have survived even at
 //! [`H_FACTOR`] of the fade. `dcir_mohm` is carried and ignored (the fleet's resistance law is
 //! not learned), with a warning.
@@ -60,6 +74,7 @@ use ea_model::uncertainty::{DrawRng, StreamKey};
 use ea_model::with_law;
 use serde::Serialize;
 
+use crate::calendar::Calendar;
 use crate::report::FleetReport;
 use crate::sim::Keys;
 use crate::spec::{GroupPlan, Plan};
@@ -112,9 +127,12 @@ impl FirstPack {
 pub struct UpdateOptions {
     /// Check noise σ, SOH, in `(0, 0.2]`.
     pub noise_soh: f64,
-    /// Today, a fleet day `1 …` the horizon; `None`: the day of the latest check (the day its
-    /// tail flew the check's flights).
+    /// Today, a fleet day `1 …` the horizon; `None`: [`UpdateOptions::today_date`], or the day
+    /// of the latest check (its date, or the day its tail flew the check's flights).
     pub today_day: Option<u32>,
+    /// Today as a calendar date `YYYY-MM-DD` (needs `[fleet] start_date`; not with
+    /// [`UpdateOptions::today_day`]).
+    pub today_date: Option<String>,
 }
 
 impl Default for UpdateOptions {
@@ -122,8 +140,20 @@ impl Default for UpdateOptions {
         Self {
             noise_soh: DEFAULT_NOISE_SOH,
             today_day: None,
+            today_date: None,
         }
     }
+}
+
+/// The calendar dates of a tail's retirement band (with `[fleet] start_date`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RetireDates {
+    /// The date of `retire_day_p10`; `None`: in service at the end of the horizon.
+    pub retire_date_p10: Option<String>,
+    /// The date of `retire_day_p50`.
+    pub retire_date_p50: Option<String>,
+    /// The date of `retire_day_p90`.
+    pub retire_date_p90: Option<String>,
 }
 
 /// One tail: what its checks say and its first pack's retirement band.
@@ -158,6 +188,10 @@ pub struct UpdateRow {
     pub retire_day_p50: Option<u32>,
     /// P90 of the retirement day; `None`: beyond the horizon.
     pub retire_day_p90: Option<u32>,
+    /// The retirement days' calendar dates, when the fleet has a `[fleet] start_date` (the
+    /// keys `retire_date_p10/p50/p90` after the day keys; absent without a start date).
+    #[serde(flatten)]
+    pub dates: Option<RetireDates>,
 }
 
 /// The answer of [`update`].
@@ -169,6 +203,8 @@ pub struct Update {
     pub tails: Vec<UpdateRow>,
     /// Today, fleet day.
     pub today_day: u32,
+    /// Today's calendar date, with `[fleet] start_date`.
+    pub today_date: Option<String>,
     /// Checks read.
     pub checks: usize,
     /// What the user should know of the checks (the replan's own are in `report.warnings`).
@@ -276,6 +312,17 @@ pub fn update(
             ),
         });
     }
+    let calendar = Calendar::of(spec);
+    let today_given = match (&options.today_date, options.today_day) {
+        (None, d) => d,
+        (Some(_), Some(_)) => {
+            return Err(Error::Invalid {
+                field: "today".into(),
+                message: "give today as a fleet day or as a date, not both".into(),
+            });
+        }
+        (Some(text), None) => Some(today_of_date(calendar.as_ref(), text, plan.days)?),
+    };
     let names = spec.tail_names();
     let index: HashMap<&str, usize> = names
         .iter()
@@ -290,8 +337,13 @@ pub fn update(
         .collect();
     let group_of = |t: usize| tail_group[t];
     let src = checks.source.as_str();
-    // per tail: (flights, soh, line)
-    let mut per_tail: Vec<Vec<(f64, f64, u64)>> = vec![Vec::new(); names.len()];
+    let schedules: Vec<Schedule> = plan
+        .groups
+        .iter()
+        .map(|g| Schedule::new(g, plan.days))
+        .collect();
+    // per tail: (flights, soh, line, the check's fleet day when dated)
+    let mut per_tail: Vec<Vec<Check>> = vec![Vec::new(); names.len()];
     let mut warnings = Vec::new();
     let mut dcir = 0;
     for c in &checks.checks {
@@ -336,7 +388,42 @@ pub fn update(
         if c.dcir_mohm.is_some() {
             dcir += 1;
         }
-        per_tail[t].push((c.flights, soh, c.line));
+        let s = &schedules[group_of(t)];
+        let (flights, day) = match c.date {
+            None => (c.flights.unwrap_or(0.0), None),
+            Some(z) => {
+                let d = dated(DatedCheck {
+                    src,
+                    line: c.line,
+                    z,
+                    calendar: calendar.as_ref(),
+                    tail: &names[t],
+                    group: g,
+                    today: today_given,
+                    days: plan.days,
+                })?;
+                let (lo, hi) = (s.by_day[d as usize - 1], s.by_day[d as usize]);
+                match c.flights {
+                    None => (hi as f64, Some(d)),
+                    Some(n) if (lo as f64..=hi as f64).contains(&n) => (n, Some(d)),
+                    Some(n) => {
+                        return Err(input_err(
+                            src,
+                            Some(c.line),
+                            Some("flights"),
+                            format!(
+                                "{} flights on {} (fleet day {d}): tail {}'s schedule had flown                                  {lo} to {hi} flights that day; expected flights in [{lo}, {hi}],                                  or leave flights or date empty",
+                                number(n),
+                                ea_io::date::format_date(z),
+                                names[t]
+                            ),
+                        )
+                        .into());
+                    }
+                }
+            }
+        };
+        per_tail[t].push((flights, soh, c.line, day));
     }
     if dcir > 0 {
         warnings.push(format!(
@@ -344,19 +431,18 @@ pub fn update(
              capacity fade only, not the resistance law)"
         ));
     }
-    let schedules: Vec<Schedule> = plan
-        .groups
-        .iter()
-        .map(|g| Schedule::new(g, plan.days))
-        .collect();
     // today: the given day, or the day of the latest check
-    let mut today = options.today_day.unwrap_or(1);
+    let mut today = today_given.unwrap_or(1);
     for (t, cs) in per_tail.iter().enumerate() {
         let gi = group_of(t);
         let s = &schedules[gi];
         let horizon = s.by_day[plan.days as usize];
-        for &(n, _, line) in cs {
-            let by = options.today_day.map_or(horizon, |d| s.by_day[d as usize]);
+        for &(n, _, line, day) in cs {
+            if let Some(d) = day {
+                today = today.max(d);
+                continue;
+            }
+            let by = today_given.map_or(horizon, |d| s.by_day[d as usize]);
             if n > by as f64 {
                 return Err(input_err(
                     src,
@@ -367,15 +453,16 @@ pub fn update(
                          schedule from day {}); expected flights in [0, {by}]",
                         number(n),
                         names[t],
-                        options
-                            .today_day
-                            .map_or("the end of the horizon".to_string(), |d| format!("day {d}")),
+                        today_given.map_or("the end of the horizon".to_string(), |d| format!(
+                            "day {d}{}",
+                            calendar.map_or(String::new(), |c| format!(" ({})", c.date_of(d)))
+                        )),
                         s.start
                     ),
                 )
                 .into());
             }
-            if options.today_day.is_none() && n >= 1.0 {
+            if today_given.is_none() && n >= 1.0 {
                 today = today.max(s.day_of(n.ceil() as u64).unwrap_or(plan.days));
             }
         }
@@ -409,7 +496,7 @@ pub fn update(
             continue;
         }
         let mut lowest = f64::INFINITY;
-        for &(n, soh, line) in cs.iter() {
+        for &(n, soh, line, _) in cs.iter() {
             if soh > lowest + RISE_SIGMAS * noise {
                 return Err(input_err(
                     src,
@@ -433,7 +520,7 @@ pub fn update(
             match nominal_loss(g, group_max[gi]) {
                 Ok(h) => h_tables[gi] = Some(h),
                 Err(life) => {
-                    let &(n, _, line) = cs
+                    let &(n, _, line, _) = cs
                         .iter()
                         .find(|c| c.0 > life as f64)
                         .unwrap_or(&cs[cs.len() - 1]);
@@ -456,7 +543,7 @@ pub fn update(
         let s = &schedules[gi];
         let pts: Vec<(f64, f64, f64)> = cs
             .iter()
-            .map(|&(n, soh, _)| {
+            .map(|&(n, soh, _, day)| {
                 // a fractional flight count: the fade of the flights begun, interpolated
                 let (k, fr) = (n.floor() as usize, n - n.floor());
                 let hn = if fr > 0.0 && k + 1 < h.len() {
@@ -464,7 +551,9 @@ pub fn update(
                 } else {
                     h[k.min(h.len() - 1)]
                 };
-                let cal = g.calendar * f64::from(s.days_in_service(n.ceil() as u64)).sqrt();
+                let in_service =
+                    day.map_or_else(|| s.days_in_service(n.ceil() as u64), |d| d + 1 - s.start);
+                let cal = g.calendar * f64::from(in_service).sqrt();
                 (hn, 1.0 - cal, soh)
             })
             .collect();
@@ -543,6 +632,14 @@ pub fn update(
                 retire_day_p10: r(0).0,
                 retire_day_p50: r(1).0,
                 retire_day_p90: r(2).0,
+                dates: calendar.map(|c| {
+                    let date = |d: Option<u32>| d.map(|d| c.date_of(d));
+                    RetireDates {
+                        retire_date_p10: date(r(0).0),
+                        retire_date_p50: date(r(1).0),
+                        retire_date_p90: date(r(2).0),
+                    }
+                }),
             }
         })
         .collect();
@@ -550,10 +647,95 @@ pub fn update(
         report,
         tails,
         today_day: today,
+        today_date: calendar.map(|c| c.date_of(today)),
         checks: checks.checks.len(),
         warnings,
         first,
     })
+}
+
+/// A check as learned: flights, SOH, its line, its fleet day when dated.
+type Check = (f64, f64, u64, Option<u32>);
+
+/// A check's date and what it is checked against.
+struct DatedCheck<'a> {
+    src: &'a str,
+    line: u64,
+    /// Its day number ([`ea_io::date`]).
+    z: i64,
+    calendar: Option<&'a Calendar>,
+    tail: &'a str,
+    group: &'a GroupPlan,
+    today: Option<u32>,
+    days: u32,
+}
+
+/// The fleet day of a dated check, within its group's service and no later than today (or the
+/// horizon), or the `file:line: column date: …` refusal.
+fn dated(c: DatedCheck<'_>) -> Result<u32, Error> {
+    let date = ea_io::date::format_date(c.z);
+    let fail = |m: String| -> Result<u32, Error> {
+        Err(input_err(c.src, Some(c.line), Some("date"), m).into())
+    };
+    let Some(cal) = c.calendar else {
+        return fail(format!(
+            "{date}: a date needs the fleet's start date: add start_date = \"YYYY-MM-DD\" (the \
+             date of day 1 of the horizon) to the fleet file's [fleet] table, or give flights \
+             (the flights the pack had flown at the check) instead"
+        ));
+    };
+    let d = cal.day_of(c.z);
+    let first = c.group.start_day;
+    if d < i64::from(first) {
+        return fail(format!(
+            "{date} is before tail {} enters service (group {} flies from {}, fleet day \
+             {first}); expected a date from {} on",
+            c.tail,
+            c.group.name,
+            cal.date_of(first),
+            cal.date_of(first)
+        ));
+    }
+    let (last, what) = match c.today {
+        Some(t) => (t, "today"),
+        None => (c.days, "the end of the horizon"),
+    };
+    if d > i64::from(last) {
+        return fail(format!(
+            "{date} (fleet day {d}) is after {what} ({}, fleet day {last}); expected a date \
+             from {} to {}",
+            cal.date_of(last),
+            cal.date_of(first),
+            cal.date_of(last)
+        ));
+    }
+    Ok(d as u32)
+}
+
+/// Today's fleet day from its date `text`.
+fn today_of_date(calendar: Option<&Calendar>, text: &str, days: u32) -> Result<u32, Error> {
+    let invalid = |message: String| Error::Invalid {
+        field: "today".into(),
+        message,
+    };
+    let Some(cal) = calendar else {
+        return Err(invalid(format!(
+            "\"{}\": a date needs the fleet's start date: add start_date = \"YYYY-MM-DD\" (the \
+             date of day 1 of the horizon) to the fleet file's [fleet] table, or give today as a \
+             fleet day",
+            ea_io::clip(text)
+        )));
+    };
+    let d = cal.parse_day(text).map_err(invalid)?;
+    if !(1..=i64::from(days)).contains(&d) {
+        return Err(invalid(format!(
+            "{} is fleet day {d}: expected a date from {} to {} (the horizon)",
+            text.trim(),
+            cal.date_of(1),
+            cal.date_of(days)
+        )));
+    }
+    Ok(d as u32)
 }
 
 /// Each tail's first pack `(retired day, flights)` at the factors `bands[tail][q]`, `q` = P10,
@@ -676,7 +858,8 @@ mod tests {
         let check = |soh: f64| ea_io::fleet_checks::FleetCheck {
             tail: name.clone(),
             pack: 1,
-            flights: 200.0,
+            flights: Some(200.0),
+            date: None,
             measured: Measured::Soh(soh),
             dcir_mohm: None,
             line: 2,
@@ -693,6 +876,97 @@ mod tests {
             u.tails[1..],
             "the other tails keep their bands"
         );
+    }
+
+    #[test]
+    fn a_dated_check_is_placed_at_its_days_flights_and_the_band_gets_dates() {
+        let text =
+            crate::EXAMPLE_TOML.replacen("[fleet]\n", "[fleet]\nstart_date = \"2027-03-01\"\n", 1);
+        let spec = FleetSpec::from_toml(&text, "example").unwrap();
+        let plan = spec.plan(None).unwrap();
+        let g = &plan.groups[0];
+        let s = Schedule::new(g, plan.days);
+        let cal = Calendar::of(&spec).unwrap();
+        let name = spec.tail_names()[0].clone();
+        // a flying day some 200 flights in: the date alone gives that day's flights
+        let d = s.day_of(200).unwrap();
+        let z = ea_io::date::parse_date(&cal.date_of(d)).unwrap();
+        let check = |flights: Option<f64>, date: Option<i64>| FleetChecks {
+            source: "k.csv".into(),
+            checks: vec![ea_io::fleet_checks::FleetCheck {
+                tail: name.clone(),
+                pack: 1,
+                flights,
+                date,
+                measured: Measured::Soh(0.93),
+                dcir_mohm: None,
+                line: 2,
+            }],
+        };
+        let o = UpdateOptions::default();
+        let by_date = update(&spec, &check(None, Some(z)), &o).unwrap();
+        let by_flights =
+            update(&spec, &check(Some(s.by_day[d as usize] as f64), None), &o).unwrap();
+        let row = &by_date.tails[0];
+        assert_eq!(row.last_check_flights, Some(s.by_day[d as usize] as f64));
+        assert_eq!(
+            by_date.tails, by_flights.tails,
+            "a flying day's date = its flights"
+        );
+        assert_eq!(by_date.today_day, d);
+        assert_eq!(by_date.today_date.as_deref(), Some(cal.date_of(d).as_str()));
+        // the band's days as dates
+        let dates = row.dates.as_ref().unwrap();
+        assert_eq!(
+            dates.retire_date_p50,
+            row.retire_day_p50.map(|d| cal.date_of(d))
+        );
+        // both given: within the day's flights, else refused naming the line and the column
+        let lo = s.by_day[d as usize - 1] as f64;
+        assert!(update(&spec, &check(Some(lo), Some(z)), &o).is_ok());
+        let e = update(&spec, &check(Some(lo - 1.0), Some(z)), &o)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("k.csv:2: column flights:") && e.contains("that day"),
+            "{e}"
+        );
+        // today as a date is that fleet day
+        let t = UpdateOptions {
+            today_date: Some(cal.date_of(d + 30)),
+            ..UpdateOptions::default()
+        };
+        assert_eq!(
+            update(&spec, &check(None, Some(z)), &t).unwrap().today_day,
+            d + 30
+        );
+        // a date after today
+        let t = UpdateOptions {
+            today_day: Some(d - 1),
+            ..UpdateOptions::default()
+        };
+        let e = update(&spec, &check(None, Some(z)), &t)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("column date:") && e.contains("is after today"),
+            "{e}"
+        );
+        // without a start date: no dates in the rows, and a dated check is refused
+        let plain = FleetSpec::from_toml(crate::EXAMPLE_TOML, "example").unwrap();
+        let e = update(&plain, &check(None, Some(z)), &o)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("k.csv:2: column date:") && e.contains("add start_date"),
+            "{e}"
+        );
+        assert!(by_flights.tails[0].dates.is_some());
+        let none = FleetChecks {
+            source: "k.csv".into(),
+            checks: vec![],
+        };
+        assert!(update(&plain, &none, &o).unwrap().tails[0].dates.is_none());
     }
 
     #[test]

@@ -7,15 +7,19 @@
 //! | `tail` or `pack` | the tail (`city-3`), or the pack (`city-3#1`, the tail's first pack) |
 //! | `capacity_ah` or `soh` | the measured capacity, Ah in `(0, `[`crate::capacity::CAPACITY_MAX_AH`]`]`, or SOH in `(0, `[`MAX_SOH`]`]` |
 //! | `flights` | flights the pack had flown at the check, in `[0, `[`crate::capacity::MAX_FLIGHTS`]`]` |
+//! | `date` | the day of the check, ISO `YYYY-MM-DD` ([`crate::date::parse_date`]) |
 //! | `dcir_mohm` | optional: DC internal resistance, mΩ in `(0, `[`MAX_DCIR_MOHM`]`]` (carried, not used) |
 //!
-//! A `date` column is refused: the fleet file has no start date, so a check is placed by the
-//! flights its pack had flown. This reader checks each cell on its own (finite, in range);
-//! what needs the fleet (a tail not in it, flights beyond what a tail could have flown, a
-//! capacity rising beyond noise) is checked by `ea_fleet::update`, naming the same
-//! `file:line`. A file with a header and no rows holds no checks (valid); an empty file, one
-//! without a header, is refused. At most [`crate::MAX_CELL_BYTES`] and
-//! [`crate::capacity::MAX_CHECK_ROWS`] rows.
+//! Each check needs `flights` or `date` (or both): a file may have either column or both, and
+//! with both a row may leave one cell empty. A date places the check on the fleet's calendar,
+//! which needs the fleet's `[fleet] start_date` (day 1 of the horizon); `ea_fleet::update`
+//! turns it into the flights the tail's schedule had flown by the end of that day, and checks
+//! a row with both that they agree. This reader checks each cell on its own (finite, in range,
+//! a real calendar date); what needs the fleet (a tail not in it, flights beyond what a tail
+//! could have flown, a date before its service or after today, a capacity rising beyond
+//! noise) is checked by `ea_fleet::update`, naming the same `file:line`. A file with a header
+//! and no rows holds no checks (valid); an empty file, one without a header, is refused. At
+//! most [`crate::MAX_CELL_BYTES`] and [`crate::capacity::MAX_CHECK_ROWS`] rows.
 
 use std::io::Read;
 use std::path::Path;
@@ -46,8 +50,10 @@ pub struct FleetCheck {
     pub tail: String,
     /// The pack's ordinal on the tail (1: its first pack; from `tail#n`, 1 for a `tail` column).
     pub pack: u32,
-    /// Flights the pack had flown.
-    pub flights: f64,
+    /// Flights the pack had flown, when given.
+    pub flights: Option<f64>,
+    /// The day of the check (days since 1970-01-01, [`crate::date`]), when given.
+    pub date: Option<i64>,
     /// The capacity measured.
     pub measured: Measured,
     /// DC internal resistance, mΩ, when given.
@@ -77,7 +83,7 @@ pub fn load_fleet_checks_file(path: &Path) -> Result<FleetChecks, Error> {
 /// Reads a fleet's checks from CSV (module docs).
 ///
 /// # Errors
-/// No header, a missing or a `date` column, an empty, non-numeric, non-finite or out-of-range
+/// No header, a missing column (or neither `flights` nor `date`), a malformed date, an empty, non-numeric, non-finite or out-of-range
 /// cell, a bad pack name, too many rows or bytes — naming `source`, the line and the column.
 pub fn read_fleet_checks<R: Read>(reader: R, source: &str) -> Result<FleetChecks, Error> {
     read_at_most(reader, source, MAX_CHECK_ROWS)
@@ -118,20 +124,10 @@ fn read_at_most<R: Read>(reader: R, source: &str, max_rows: usize) -> Result<Fle
         (None, Some(i)) => (i, true),
         _ => return Err(missing("capacity_ah (or soh)")),
     };
-    let flights = match pos("flights") {
-        Some(i) => i,
-        None if pos("date").is_some() => {
-            return Err(input_err(
-                source,
-                Some(1),
-                Some("date"),
-                "a date needs the fleet's start date, which a fleet file does not state: give \
-                 flights (the flights the pack had flown at the check) instead"
-                    .into(),
-            ));
-        }
-        None => return Err(missing("flights")),
-    };
+    let (flights, date) = (pos("flights"), pos("date"));
+    if flights.is_none() && date.is_none() {
+        return Err(missing("flights (or date)"));
+    }
     let dcir = pos("dcir_mohm");
     let mut checks = Vec::new();
     let mut record = csv::StringRecord::new();
@@ -170,16 +166,39 @@ fn read_at_most<R: Read>(reader: R, source: &str, max_rows: usize) -> Result<Fle
         } else {
             (name.to_string(), 1)
         };
-        let n = cell(flights, "flights")?;
-        if !(0.0..=MAX_FLIGHTS).contains(&n) {
-            return bad(
-                "flights",
-                format!(
-                    "{} flights is outside the accepted [0, {MAX_FLIGHTS:e}] flights",
-                    number(n)
-                ),
-            );
+        let given = |k: Option<usize>| k.filter(|&k| !raw(k).is_empty());
+        let (n, day) = (given(flights), given(date));
+        if n.is_none() && day.is_none() {
+            let (col, m) = match (flights, date) {
+                (Some(_), Some(_)) => ("flights", "empty cells flights and date: expected either"),
+                (Some(_), None) => ("flights", "empty cell"),
+                _ => ("date", "empty cell"),
+            };
+            return bad(col, m.into());
         }
+        let n = match n {
+            Some(k) => {
+                let n = cell(k, "flights")?;
+                if !(0.0..=MAX_FLIGHTS).contains(&n) {
+                    return bad(
+                        "flights",
+                        format!(
+                            "{} flights is outside the accepted [0, {MAX_FLIGHTS:e}] flights",
+                            number(n)
+                        ),
+                    );
+                }
+                Some(n)
+            }
+            None => None,
+        };
+        let day = match day {
+            Some(k) => match crate::date::parse_date(raw(k)) {
+                Ok(z) => Some(z),
+                Err(m) => return bad("date", m),
+            },
+            None => None,
+        };
         let measured = if soh {
             let v = cell(cap, "soh")?;
             if !(v > 0.0 && v <= MAX_SOH) {
@@ -222,6 +241,7 @@ fn read_at_most<R: Read>(reader: R, source: &str, max_rows: usize) -> Result<Fle
             tail,
             pack,
             flights: n,
+            date: day,
             measured,
             dcir_mohm,
             line,
@@ -254,13 +274,48 @@ mod tests {
         let p = read("pack,flights,capacity_ah\ncity-1#1,300,220\n").unwrap();
         assert_eq!((p.checks[0].tail.as_str(), p.checks[0].pack), ("city-1", 1));
         assert!(read("tail,flights,soh\n").unwrap().checks.is_empty());
+        // a date instead of, or beside, the flights
+        let d =
+            read("tail,flights,date,soh\nx,,2026-03-01,0.97\nx,40,,0.96\nx,50,2026-03-09,0.95\n")
+                .unwrap();
+        let z = crate::date::parse_date("2026-03-01").unwrap();
+        let got: Vec<_> = d.checks.iter().map(|c| (c.flights, c.date)).collect();
+        assert_eq!(
+            got,
+            [
+                (None, Some(z)),
+                (Some(40.0), None),
+                (Some(50.0), Some(z + 8))
+            ]
+        );
+        let only = read("tail,date,soh\nx,2026-03-01,0.97\n").unwrap();
+        assert_eq!(
+            (only.checks[0].flights, only.checks[0].date),
+            (None, Some(z))
+        );
         for (t, want) in [
             ("", "k.csv: empty file"),
             (
-                "tail,date,soh\nx,2026-01-01,0.9\n",
-                "k.csv:1: column date: a date needs",
+                "tail,date,soh\nx,2026-02-30,0.9\n",
+                "k.csv:2: column date: \"2026-02-30\": day 30 is not in 1 … 28",
             ),
-            ("tail,soh\nx,0.9\n", "k.csv:1: no column flights"),
+            (
+                "tail,date,soh\nx,1/3/2026,0.9\n",
+                "k.csv:2: column date: \"1/3/2026\": expected a calendar date YYYY-MM-DD",
+            ),
+            (
+                "tail,flights,date,soh\nx,,,0.9\n",
+                "k.csv:2: column flights: empty cells flights and date: expected either",
+            ),
+            (
+                "tail,date,soh\nx,,0.9\n",
+                "k.csv:2: column date: empty cell",
+            ),
+            (
+                "tail,flights,soh\nx,,0.9\n",
+                "k.csv:2: column flights: empty cell",
+            ),
+            ("tail,soh\nx,0.9\n", "k.csv:1: no column flights (or date)"),
             ("tail,flights\nx,1\n", "no column capacity_ah (or soh)"),
             (
                 "tail,flights,soh\nx,-1,0.9\n",

@@ -24,6 +24,7 @@
 pub mod capacity;
 pub mod cell;
 pub mod curves;
+pub mod date;
 pub mod fleet_checks;
 pub mod records;
 
