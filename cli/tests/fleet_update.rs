@@ -427,3 +427,79 @@ fn bad_dates_are_exit_2_with_one_line() {
         "start_date",
     );
 }
+
+#[test]
+fn the_rotation_table_in_json_csv_and_table() {
+    let f = fleet();
+    let c = checks(
+        "rotate",
+        "tail,flights,soh\ncity-2,300,0.90\ncity-5,300,0.88\nregional-3,200,0.99\n",
+    );
+    let c = c.to_str().unwrap();
+    let v = json(&[
+        "fleet", "update", "--fleet", &f, "--checks", c, "--format", "json",
+    ]);
+    let rows = v["rotations"].as_array().unwrap();
+    assert!(!rows.is_empty(), "{}", v["rotations_note"]);
+    let keys: Vec<&str> = rows[0]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            "tail_from",
+            "group_from",
+            "factor_from",
+            "tail_to",
+            "group_to",
+            "factor_to",
+            "stress_from_per_day",
+            "stress_to_per_day",
+            "battery_cost_usd",
+            "battery_cost_rotated_usd",
+            "saving_usd"
+        ]
+    );
+    assert!(rows.iter().all(|r| r["saving_usd"].as_f64().unwrap() > 0.0));
+    assert!(
+        v["rotations_note"]
+            .as_str()
+            .unwrap()
+            .contains("candidate swap(s)")
+    );
+    let csv = ok(&[
+        "fleet",
+        "update",
+        "--fleet",
+        &f,
+        "--checks",
+        c,
+        "--format",
+        "csv",
+        "--table",
+        "rotations",
+    ]);
+    assert!(csv.starts_with("tail_from,group_from,"), "{csv}");
+    assert_eq!(csv.lines().count(), rows.len() + 1);
+    let table = ok(&["fleet", "update", "--fleet", &f, "--checks", c]);
+    assert!(
+        table.contains("Rotations (rule:") && table.contains("saving_usd"),
+        "{table}"
+    );
+    // without checks: empty, and the note says why
+    let empty = checks("rotate-none", "tail,flights,soh\n");
+    let e = empty.to_str().unwrap();
+    let v = json(&[
+        "fleet", "update", "--fleet", &f, "--checks", e, "--format", "json",
+    ]);
+    assert_eq!(v["rotations"], serde_json::json!([]));
+    assert!(
+        v["rotations_note"]
+            .as_str()
+            .unwrap()
+            .starts_with("no rotation: no checked pack")
+    );
+}

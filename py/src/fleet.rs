@@ -154,7 +154,9 @@ fn report_dict<'py>(
 /// [`fleet_simulate`]`(draws=N)` with the learned packs, and `"retirement"`. `today_day`
 /// (default the day of the latest check), `today` (a date `"YYYY-MM-DD"`, needs `[fleet]
 /// start_date`) and `noise_soh` (default 0.01) as `--today-day`, `--today` and `--noise-soh`.
-/// The checks may give `date` (YYYY-MM-DD) instead of or beside `flights`.
+/// The checks may give `date` (YYYY-MM-DD) instead of or beside `flights`. `"rotations"`:
+/// columns of the rotations the rule proposes (`tail_from`, `tail_to`, `saving_usd`, …; empty
+/// columns when none) and `"rotations_note"`, the rule's finding in words.
 #[pyfunction]
 #[pyo3(signature = (fleet, checks, *, draws=None, seed=None, today_day=None, today=None, noise_soh=None, exact=false))]
 #[allow(clippy::too_many_arguments)]
@@ -203,10 +205,14 @@ pub fn fleet_update<'py>(
         v["update"] = meta;
         let out = json_to_py(py, &v)?;
         out.set_item("retirement", columns(py, &u.tails)?)?;
+        out.set_item("rotations", columns(py, &u.rotations)?)?;
+        out.set_item("rotations_note", &u.rotations_note)?;
         return Ok(out);
     }
     let d = report_dict(py, &u.report)?;
     d.set_item("retirement", columns(py, &u.tails)?)?;
+    d.set_item("rotations", columns(py, &u.rotations)?)?;
+    d.set_item("rotations_note", &u.rotations_note)?;
     d.set_item("update", json_to_py(py, &meta)?)?;
     d.set_item("warnings", warnings)?;
     Ok(d.into_any())

@@ -133,6 +133,9 @@ pub enum UpdateTable {
     Retirement,
     /// One row per year of the replan: orders, deliveries, installs, retirements, money.
     Years,
+    /// The rotations the rule proposes: pairs of first packs to swap between a higher- and a
+    /// lower-stress group of one pack type, with the saving (empty: the note on stderr says why).
+    Rotations,
 }
 
 /// Arguments of `eaplan fleet update`.
@@ -333,6 +336,17 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
         meta["today_date"] = Value::from(d.as_str());
     }
     let retirement = || nullable_value(&u.tails, "retirement");
+    let rotations = || nullable_value(&u.rotations, "rotations");
+    let rotation_text = || -> Result<String, CliError> {
+        let mut s = format!(
+            "\nRotations (rule: README \"A fleet that learns\"): {}\n",
+            u.rotations_note
+        );
+        if !u.rotations.is_empty() {
+            s.push_str(&output::table(&cells(&u.rotations, "rotations")?)?);
+        }
+        Ok(s)
+    };
     if let Some(d) = draws {
         let stats = crate::montecarlo::with_progress(&d, |p| {
             Ok(ea_fleet::montecarlo::simulate_draws_learned(
@@ -347,6 +361,11 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
                 if let Value::Object(m) = &mut v {
                     m.insert("update".into(), meta);
                     m.insert("retirement".into(), retirement()?);
+                    m.insert("rotations".into(), rotations()?);
+                    m.insert(
+                        "rotations_note".into(),
+                        Value::from(u.rotations_note.as_str()),
+                    );
                     m.insert("warnings".into(), Value::from(output::warnings()));
                 }
                 let mut s = serde_json::to_string_pretty(&v)
@@ -359,6 +378,7 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
                 let mut s = banded.render(Format::Table)?;
                 s.push_str("\nEach tail's first pack (its checks' posterior)\n");
                 s.push_str(&output::table(&cells(&u.tails, "retirement")?)?);
+                s.push_str(&rotation_text()?);
                 Ok(s)
             }
         };
@@ -366,13 +386,22 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
     let rows = || match a.table {
         UpdateTable::Retirement => cells(&u.tails, "retirement"),
         UpdateTable::Years => cells(&u.report.per_year, "per_year"),
+        UpdateTable::Rotations => cells(&u.rotations, "rotations"),
     };
+    if a.table == UpdateTable::Rotations && a.format == Format::Csv && u.rotations.is_empty() {
+        output::warn(u.rotations_note.clone());
+    }
     match a.format {
         Format::Json => {
             let mut m = simulate_map(&spec, &u.report)?;
             m.insert("command".into(), Value::from("fleet update"));
             m.insert("update".into(), meta);
             m.insert("retirement".into(), retirement()?);
+            m.insert("rotations".into(), rotations()?);
+            m.insert(
+                "rotations_note".into(),
+                Value::from(u.rotations_note.as_str()),
+            );
             m.insert("warnings".into(), Value::from(output::warnings()));
             let mut s = serde_json::to_string_pretty(&Value::Object(m))
                 .map_err(|e| CliError::internal(e.to_string()))?;
@@ -398,6 +427,10 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
                     "(retire_day empty: in service at the end of the horizon; the factor's P90 \
                      gives the retirement's P10)\n",
                 );
+                s.push_str(&rotation_text()?);
+            } else if a.table == UpdateTable::Rotations && u.rotations.is_empty() {
+                s.push_str(&u.rotations_note);
+                s.push('\n');
             }
             Ok(s)
         }

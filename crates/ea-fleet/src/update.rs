@@ -49,6 +49,26 @@
 //! pack's retirement day (and flights) at P90 of the factor is the band's P10, and so on
 //! (retirement is monotone in the factor; a first pack flies before any pool decision).
 //!
+//! ## Rotation (which packs to move onto lower-stress schedules)
+//!
+//! The rule, bounded and stated: a group's *stress* is its fade per calendar day at factor 1,
+//! `s_g = h_g(k)·days_per_week/7` (`k` its flights per flying day, `h` as above: a fresh pack
+//! on the group's own legs in slot order). For every ordered pair of groups of one pack type
+//! with `s_high > s_low`, the checked first packs of the high group by decreasing median factor
+//! are paired with the first packs of the low group by increasing median factor (an unchecked
+//! pack has its prior's median, 1), as long as the high pack's factor is the larger; each
+//! candidate scores `ln(f_high/f_low)·(s_high − s_low)`. The best
+//! [`MAX_ROTATION_CANDIDATES`] candidates with no tail twice are evaluated: the replan with
+//! every first pack at its median factor, and the same with the two packs' factors swapped.
+//! A swap is proposed (a row of [`RotationRow`]) when it lowers the fleet's battery cost —
+//! packs bought + swaps + lost flights − the residual value at the end, by the fleet's
+//! `[cost]` — by more than [`MIN_ROTATION_SAVING_USD`]. Assumptions: the swapped run flies
+//! each pack on the other tail's schedule for the whole horizon, not from today (exact when
+//! the checks are early in the packs' lives; a planner should read the saving as the size of
+//! the effect, not a quote); the median factor stands for the expectation; one swap at a
+//! time (the savings of two rows need not add). With one group or one route the table is
+//! empty and [`Update::rotations_note`] says why; it always says what was found.
+//!
 //! ## Refused (exit 2, one line `file:line: column c: …`)
 //!
 //! A tail not in the fleet; a later pack than a tail's first (`#2…`: a replacement's start is
@@ -209,6 +229,11 @@ pub struct Update {
     pub checks: usize,
     /// What the user should know of the checks (the replan's own are in `report.warnings`).
     pub warnings: Vec<String>,
+    /// The rotations the rule proposes (module docs, "Rotation"), largest saving first.
+    pub rotations: Vec<RotationRow>,
+    /// What the rotation rule found, in words: why the table is empty, or how many of the
+    /// candidates it evaluated save.
+    pub rotations_note: String,
     first: Vec<Vec<FirstPack>>,
 }
 
@@ -610,6 +635,8 @@ pub fn update(
     }
     let report = crate::sim::run(&plan)?;
     let runs = band_runs(&plan, &bands, &names, true)?;
+    let checked: Vec<bool> = per_tail.iter().map(|c| !c.is_empty()).collect();
+    let (rotations, rotations_note) = propose_rotations(&plan, &names, &bands, &checked)?;
     let tails = names
         .iter()
         .enumerate()
@@ -650,8 +677,212 @@ pub fn update(
         today_date: calendar.map(|c| c.date_of(today)),
         checks: checks.checks.len(),
         warnings,
+        rotations,
+        rotations_note,
         first,
     })
+}
+
+/// At most this many candidate swaps are evaluated (each one replan of the whole horizon).
+pub const MAX_ROTATION_CANDIDATES: usize = 4;
+/// A swap is proposed only when it saves more than this, USD (below: rounding of the books).
+pub const MIN_ROTATION_SAVING_USD: f64 = 1.0;
+
+/// A proposed rotation (module docs, "Rotation"): the first packs of two tails of one pack type
+/// trade places, the faster-fading one onto the lower-stress group.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RotationRow {
+    /// The tail of the higher-stress group whose (faster-fading, checked) first pack moves off.
+    pub tail_from: String,
+    /// Its group.
+    pub group_from: String,
+    /// Median factor of that pack.
+    pub factor_from: f64,
+    /// The tail of the lower-stress group whose first pack it trades with.
+    pub tail_to: String,
+    /// Its group.
+    pub group_to: String,
+    /// Median factor of that tail's pack.
+    pub factor_to: f64,
+    /// The higher-stress group's fade per calendar day at factor 1, SOH per day.
+    pub stress_from_per_day: f64,
+    /// The lower-stress group's, SOH per day.
+    pub stress_to_per_day: f64,
+    /// The fleet's battery cost without the swap (packs bought + swaps + lost flights −
+    /// residual value, by `[cost]`), every first pack at its median factor, USD.
+    pub battery_cost_usd: f64,
+    /// The same with the two packs' factors swapped, USD.
+    pub battery_cost_rotated_usd: f64,
+    /// `battery_cost_usd − battery_cost_rotated_usd`, USD (> [`MIN_ROTATION_SAVING_USD`]).
+    pub saving_usd: f64,
+}
+
+/// The fleet's battery cost of a report (module docs, "Rotation"), USD.
+fn battery_cost(r: &FleetReport) -> f64 {
+    let c = &r.cost_split;
+    c.battery_usd + c.swaps_usd + c.lost_usd - c.residual_value_usd
+}
+
+/// A group's fade per calendar day at factor 1 (module docs, "Rotation"), SOH per day:
+/// `h(k)·days_per_week/7`, `k` its flights per flying day; infinite when its pack cannot fly
+/// one day even at [`H_FACTOR`].
+fn stress_per_day(g: &GroupPlan) -> f64 {
+    let k = g.slots.len() as u64;
+    if k == 0 || g.days_per_week == 0 {
+        return 0.0;
+    }
+    nominal_loss(g, k).map_or(f64::INFINITY, |h| {
+        h[k as usize] * f64::from(g.days_per_week) / 7.0
+    })
+}
+
+/// The rotations the rule proposes, and the sentence that says what was found (module docs).
+fn propose_rotations(
+    plan: &Plan,
+    names: &[String],
+    bands: &[[f64; 3]],
+    checked: &[bool],
+) -> Result<(Vec<RotationRow>, String), Error> {
+    let routes: std::collections::BTreeSet<usize> = plan
+        .groups
+        .iter()
+        .flat_map(|g| g.leg_routes.iter().copied())
+        .collect();
+    if plan.groups.len() < 2 {
+        return Ok((
+            vec![],
+            "no rotation: the fleet has one group, so there is no lower-stress group to rotate \
+             a pack onto"
+                .into(),
+        ));
+    }
+    if routes.len() < 2 {
+        return Ok((
+            vec![],
+            "no rotation: every group flies the one route, so there is no shorter route to \
+             rotate a pack onto"
+                .into(),
+        ));
+    }
+    let stress: Vec<f64> = plan.groups.iter().map(stress_per_day).collect();
+    // candidates: (score, high tail, low tail, high group, low group)
+    let mut cand: Vec<(f64, usize, usize, usize, usize)> = Vec::new();
+    let mut pairs = 0;
+    for (gh, h) in plan.groups.iter().enumerate() {
+        for (gl, l) in plan.groups.iter().enumerate() {
+            if h.pack_type != l.pack_type || !stress[gh].is_finite() || stress[gh] <= stress[gl] {
+                continue;
+            }
+            pairs += 1;
+            let tails = |g: &GroupPlan| g.first_tail..g.first_tail + g.tails as usize;
+            let mut highs: Vec<usize> = tails(h).filter(|&t| checked[t]).collect();
+            highs.sort_by(|&a, &b| bands[b][1].total_cmp(&bands[a][1]).then(a.cmp(&b)));
+            let mut lows: Vec<usize> = tails(l).collect();
+            lows.sort_by(|&a, &b| bands[a][1].total_cmp(&bands[b][1]).then(a.cmp(&b)));
+            for (&a, &b) in highs.iter().zip(&lows).take(MAX_ROTATION_CANDIDATES) {
+                let (fa, fb) = (bands[a][1], bands[b][1]);
+                if fa <= fb {
+                    break;
+                }
+                cand.push(((fa / fb).ln() * (stress[gh] - stress[gl]), a, b, gh, gl));
+            }
+        }
+    }
+    if pairs == 0 {
+        return Ok((
+            vec![],
+            "no rotation: no two groups of one pack type fly schedules of different stress".into(),
+        ));
+    }
+    if cand.is_empty() {
+        return Ok((
+            vec![],
+            "no rotation: no checked pack of a higher-stress group fades faster than a pack of a \
+             lower-stress group of its pack type"
+                .into(),
+        ));
+    }
+    cand.sort_by(|a, b| b.0.total_cmp(&a.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    let mut used = vec![false; names.len()];
+    let mut chosen = Vec::new();
+    for c in cand {
+        if chosen.len() == MAX_ROTATION_CANDIDATES {
+            break;
+        }
+        if !used[c.1] && !used[c.2] {
+            used[c.1] = true;
+            used[c.2] = true;
+            chosen.push(c);
+        }
+    }
+    if crate::work::check(
+        crate::work::of_plan(plan),
+        (5 + chosen.len()) as f64,
+        "(the replan, the three band runs and the rotation runs)",
+    )
+    .is_err()
+    {
+        return Ok((
+            vec![],
+            format!(
+                "no rotation evaluated: {} candidate swap(s) would take more work than a run may \
+                 (each is one replan of the whole fleet)",
+                chosen.len()
+            ),
+        ));
+    }
+    let run = |swap: Option<(usize, usize)>| {
+        let mut p: Plan = plan.clone();
+        for g in &mut p.groups {
+            g.first_pack = (0..g.tails as usize)
+                .map(|i| {
+                    let t = g.first_tail + i;
+                    let t = match swap {
+                        Some((a, b)) if t == a => b,
+                        Some((a, b)) if t == b => a,
+                        _ => t,
+                    };
+                    FirstPack::Fixed(bands[t][1])
+                })
+                .collect();
+        }
+        crate::sim::run(&p).map(|r| battery_cost(&r))
+    };
+    let base = run(None)?;
+    let mut rows = Vec::new();
+    for &(_, a, b, gh, gl) in &chosen {
+        let rotated = run(Some((a, b)))?;
+        let saving = base - rotated;
+        if saving > MIN_ROTATION_SAVING_USD {
+            rows.push(RotationRow {
+                tail_from: names[a].clone(),
+                group_from: plan.groups[gh].name.clone(),
+                factor_from: bands[a][1],
+                tail_to: names[b].clone(),
+                group_to: plan.groups[gl].name.clone(),
+                factor_to: bands[b][1],
+                stress_from_per_day: stress[gh],
+                stress_to_per_day: stress[gl],
+                battery_cost_usd: base,
+                battery_cost_rotated_usd: rotated,
+                saving_usd: saving,
+            });
+        }
+    }
+    rows.sort_by(|x, y| y.saving_usd.total_cmp(&x.saving_usd));
+    let note = if rows.is_empty() {
+        format!(
+            "no rotation: {} candidate swap(s) evaluated, none lowers the fleet's battery cost",
+            chosen.len()
+        )
+    } else {
+        format!(
+            "{} of {} candidate swap(s) evaluated lower the fleet's battery cost",
+            rows.len(),
+            chosen.len()
+        )
+    };
+    Ok((rows, note))
 }
 
 /// A check as learned: flights, SOH, its line, its fleet day when dated.
@@ -967,6 +1198,159 @@ mod tests {
             checks: vec![],
         };
         assert!(update(&plain, &none, &o).unwrap().tails[0].dates.is_none());
+    }
+
+    fn air_taxi() -> FleetSpec {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples/fleet-air-taxi/fleet.toml");
+        FleetSpec::from_file(&path).unwrap()
+    }
+
+    fn soh_checks(rows: &[(&str, f64, f64)]) -> FleetChecks {
+        FleetChecks {
+            source: "k.csv".into(),
+            checks: rows
+                .iter()
+                .enumerate()
+                .map(|(i, &(t, n, soh))| ea_io::fleet_checks::FleetCheck {
+                    tail: t.into(),
+                    pack: 1,
+                    flights: Some(n),
+                    date: None,
+                    measured: Measured::Soh(soh),
+                    dcir_mohm: None,
+                    line: i as u64 + 2,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_rotation_rule_swaps_a_fast_pack_onto_the_lower_stress_group_when_it_saves() {
+        let spec = air_taxi();
+        let plan = spec.plan(None).unwrap();
+        let stress: Vec<f64> = plan.groups.iter().map(stress_per_day).collect();
+        // city: 10 flights a day of 25-40 km; regional: 6 of 40-60 km; one pack type
+        assert!(stress[0] > stress[1] && stress[1] > 0.0, "{stress:?}");
+        assert_eq!(plan.groups[0].pack_type, plan.groups[1].pack_type);
+        let c = soh_checks(&[
+            ("city-2", 300.0, 0.90),
+            ("city-5", 300.0, 0.88),
+            ("regional-3", 200.0, 0.99),
+        ]);
+        let u = update(&spec, &c, &UpdateOptions::default()).unwrap();
+        assert!(!u.rotations.is_empty(), "{}", u.rotations_note);
+        assert!(
+            u.rotations_note.contains("of 2 candidate swap(s)"),
+            "{}",
+            u.rotations_note
+        );
+        let names = spec.tail_names();
+        let at = |t: &str| names.iter().position(|n| n == t).unwrap();
+        // every row re-derived from the retirement rows' median factors, independently
+        let cost = |swap: Option<(usize, usize)>| {
+            let mut p = plan.clone();
+            for g in &mut p.groups {
+                g.first_pack = (0..g.tails as usize)
+                    .map(|i| {
+                        let mut t = g.first_tail + i;
+                        if let Some((a, b)) = swap {
+                            t = if t == a {
+                                b
+                            } else if t == b {
+                                a
+                            } else {
+                                t
+                            };
+                        }
+                        FirstPack::Fixed(u.tails[t].factor_p50)
+                    })
+                    .collect();
+            }
+            let r = crate::sim::run(&p).unwrap();
+            let k = &r.cost_split;
+            k.battery_usd + k.swaps_usd + k.lost_usd - k.residual_value_usd
+        };
+        let base = cost(None);
+        let mut seen = std::collections::HashSet::new();
+        for r in &u.rotations {
+            let (a, b) = (at(&r.tail_from), at(&r.tail_to));
+            assert!(seen.insert(a) && seen.insert(b), "a tail once");
+            assert_eq!(
+                (r.group_from.as_str(), r.group_to.as_str()),
+                ("city", "regional")
+            );
+            assert!(r.factor_from > r.factor_to && r.stress_from_per_day > r.stress_to_per_day);
+            assert_eq!(r.factor_from, u.tails[a].factor_p50);
+            assert_eq!(r.battery_cost_usd, base);
+            assert_eq!(r.battery_cost_rotated_usd, cost(Some((a, b))));
+            assert!(r.saving_usd > MIN_ROTATION_SAVING_USD);
+            assert_eq!(
+                r.saving_usd,
+                r.battery_cost_usd - r.battery_cost_rotated_usd
+            );
+        }
+        // the fastest city pack with the slowest regional one is the rule's first candidate,
+        // and it saves here
+        assert!(
+            u.rotations
+                .iter()
+                .any(|r| (r.tail_from.as_str(), r.tail_to.as_str()) == ("city-5", "regional-3")),
+            "{:?}",
+            u.rotations
+        );
+        assert!(
+            u.rotations
+                .windows(2)
+                .all(|w| w[0].saving_usd >= w[1].saving_usd)
+        );
+        // the replan and the bands are those without the rule
+        let plain = update(&spec, &soh_checks(&[]), &UpdateOptions::default()).unwrap();
+        assert!(plain.rotations.is_empty());
+        assert!(
+            plain
+                .rotations_note
+                .contains("no checked pack of a higher-stress group"),
+            "{}",
+            plain.rotations_note
+        );
+    }
+
+    #[test]
+    fn the_rotation_table_is_empty_with_a_reason() {
+        let o = UpdateOptions::default();
+        // two pack types (the example's sqrt and linear batteries)
+        let spec = FleetSpec::from_toml(crate::EXAMPLE_TOML, "example").unwrap();
+        let c = soh_checks(&[("shuttle-1", 300.0, 0.9)]);
+        let u = update(&spec, &c, &o).unwrap();
+        assert!(u.rotations.is_empty());
+        assert!(
+            u.rotations_note.contains("no two groups of one pack type"),
+            "{}",
+            u.rotations_note
+        );
+        // one route
+        let text = crate::EXAMPLE_TOML.replacen(
+            "flights = [ { route = \"hop\", per_day = 4 }, { route = \"city\", per_day = 2 } ]",
+            "flights = [ { route = \"city\", per_day = 2 } ]",
+            1,
+        );
+        assert_ne!(text, crate::EXAMPLE_TOML);
+        let one_route = FleetSpec::from_toml(&text, "example").unwrap();
+        let u = update(&one_route, &c, &o).unwrap();
+        assert!(
+            u.rotations_note.contains("every group flies the one route"),
+            "{}",
+            u.rotations_note
+        );
+        // one group
+        let mut plan = air_taxi().plan(None).unwrap();
+        plan.groups.truncate(1);
+        let names = air_taxi().tail_names();
+        let bands = vec![[1.0; 3]; names.len()];
+        let (rows, note) =
+            propose_rotations(&plan, &names, &bands, &vec![true; names.len()]).unwrap();
+        assert!(rows.is_empty() && note.contains("one group"), "{note}");
     }
 
     #[test]
