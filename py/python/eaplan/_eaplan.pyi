@@ -238,6 +238,7 @@ def fleet_update(
     draws: int | None = None,
     seed: int | None = None,
     today_day: int | None = None,
+    today: str | None = None,
     noise_soh: float | None = None,
     exact: bool = False,
 ) -> dict[str, Any]: ...
