@@ -18,6 +18,19 @@
 //! the check noise (`UpdateOptions::noise_soh`, default [`DEFAULT_NOISE_SOH`], SOH). A check in
 //! Ah is `SOH = capacity_ah / the group's rated capacity`.
 //!
+//! ## Dates
+//!
+//! With `[fleet] start_date` (the date of fleet day 1, [`crate::calendar`]) a check may give
+//! its `date` instead of, or beside, its `flights`. A dated check is taken at the end of its
+//! fleet day `d`: without flights it is placed at `n = F(d)`, the flights its tail's schedule
+//! had flown by the end of that day (the same schedule as above: the group's slots per flying
+//! day from its first day, `days_per_week`); with flights they must agree within that day's
+//! flights, `F(d − 1) ≤ n ≤ F(d)`, and the flights are used. Its calendar age is
+//! `d_p = d − (group's first day) + 1` (a date on a day without flights ages the pack without
+//! flights). Today may be a date too (`UpdateOptions::today_date`), and the retirement band's
+//! days are also given as dates ([`RetireDates`]). Without a start date a dated check or
+//! today is refused, saying what to add.
+//!
 //! ## Prior, posterior, replan
 //!
 //! The prior of `b` is the group's `alpha_spread = sd` (the fleet's own rule, median 1); the
@@ -36,12 +49,33 @@
 //! pack's retirement day (and flights) at P90 of the factor is the band's P10, and so on
 //! (retirement is monotone in the factor; a first pack flies before any pool decision).
 //!
+//! ## Rotation (which packs to move onto lower-stress schedules)
+//!
+//! The rule, bounded and stated: a group's *stress* is its fade per calendar day at factor 1,
+//! `s_g = h_g(k)·days_per_week/7` (`k` its flights per flying day, `h` as above: a fresh pack
+//! on the group's own legs in slot order). For every ordered pair of groups of one pack type
+//! with `s_high > s_low`, the checked first packs of the high group by decreasing median factor
+//! are paired with the first packs of the low group by increasing median factor (an unchecked
+//! pack has its prior's median, 1), as long as the high pack's factor is the larger; each
+//! candidate scores `ln(f_high/f_low)·(s_high − s_low)`. The best
+//! [`MAX_ROTATION_CANDIDATES`] candidates with no tail twice are evaluated: the replan with
+//! every first pack at its median factor, and the same with the two packs' factors swapped.
+//! A swap is proposed (a row of [`RotationRow`]) when it lowers the fleet's battery cost —
+//! packs bought + swaps + lost flights − the residual value at the end, by the fleet's
+//! `[cost]` — by more than [`MIN_ROTATION_SAVING_USD`]. Assumptions: the swapped run flies
+//! each pack on the other tail's schedule for the whole horizon, not from today (exact when
+//! the checks are early in the packs' lives; a planner should read the saving as the size of
+//! the effect, not a quote); the median factor stands for the expectation; one swap at a
+//! time (the savings of two rows need not add). With one group or one route the table is
+//! empty and [`Update::rotations_note`] says why; it always says what was found.
+//!
 //! ## Refused (exit 2, one line `file:line: column c: …`)
 //!
 //! A tail not in the fleet; a later pack than a tail's first (`#2…`: a replacement's start is
 //! not known from the file); flights beyond what the tail could have flown by today (its
 //! schedule from its group's first day to `today`, or to the end of the horizon without a
-//! `today`); a SOH above the tail's lowest earlier SOH (by flights) by more than
+//! `today`); a date without `[fleet] start_date`, before its tail's group enters service,
+//! after today (or the horizon), or whose given flights are not within its day's; a SOH above the tail's lowest earlier SOH (by flights) by more than
 //! [`RISE_SIGMAS`] × the noise; a check the group's pack cannot have survived even at
 //! [`H_FACTOR`] of the fade. `dcir_mohm` is carried and ignored (the fleet's resistance law is
 //! not learned), with a warning.
@@ -60,6 +94,7 @@ use ea_model::uncertainty::{DrawRng, StreamKey};
 use ea_model::with_law;
 use serde::Serialize;
 
+use crate::calendar::Calendar;
 use crate::report::FleetReport;
 use crate::sim::Keys;
 use crate::spec::{GroupPlan, Plan};
@@ -112,9 +147,12 @@ impl FirstPack {
 pub struct UpdateOptions {
     /// Check noise σ, SOH, in `(0, 0.2]`.
     pub noise_soh: f64,
-    /// Today, a fleet day `1 …` the horizon; `None`: the day of the latest check (the day its
-    /// tail flew the check's flights).
+    /// Today, a fleet day `1 …` the horizon; `None`: [`UpdateOptions::today_date`], or the day
+    /// of the latest check (its date, or the day its tail flew the check's flights).
     pub today_day: Option<u32>,
+    /// Today as a calendar date `YYYY-MM-DD` (needs `[fleet] start_date`; not with
+    /// [`UpdateOptions::today_day`]).
+    pub today_date: Option<String>,
 }
 
 impl Default for UpdateOptions {
@@ -122,8 +160,20 @@ impl Default for UpdateOptions {
         Self {
             noise_soh: DEFAULT_NOISE_SOH,
             today_day: None,
+            today_date: None,
         }
     }
+}
+
+/// The calendar dates of a tail's retirement band (with `[fleet] start_date`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RetireDates {
+    /// The date of `retire_day_p10`; `None`: in service at the end of the horizon.
+    pub retire_date_p10: Option<String>,
+    /// The date of `retire_day_p50`.
+    pub retire_date_p50: Option<String>,
+    /// The date of `retire_day_p90`.
+    pub retire_date_p90: Option<String>,
 }
 
 /// One tail: what its checks say and its first pack's retirement band.
@@ -158,6 +208,10 @@ pub struct UpdateRow {
     pub retire_day_p50: Option<u32>,
     /// P90 of the retirement day; `None`: beyond the horizon.
     pub retire_day_p90: Option<u32>,
+    /// The retirement days' calendar dates, when the fleet has a `[fleet] start_date` (the
+    /// keys `retire_date_p10/p50/p90` after the day keys; absent without a start date).
+    #[serde(flatten)]
+    pub dates: Option<RetireDates>,
 }
 
 /// The answer of [`update`].
@@ -169,10 +223,17 @@ pub struct Update {
     pub tails: Vec<UpdateRow>,
     /// Today, fleet day.
     pub today_day: u32,
+    /// Today's calendar date, with `[fleet] start_date`.
+    pub today_date: Option<String>,
     /// Checks read.
     pub checks: usize,
     /// What the user should know of the checks (the replan's own are in `report.warnings`).
     pub warnings: Vec<String>,
+    /// The rotations the rule proposes (module docs, "Rotation"), largest saving first.
+    pub rotations: Vec<RotationRow>,
+    /// What the rotation rule found, in words: why the table is empty, or how many of the
+    /// candidates it evaluated save.
+    pub rotations_note: String,
     first: Vec<Vec<FirstPack>>,
 }
 
@@ -276,6 +337,17 @@ pub fn update(
             ),
         });
     }
+    let calendar = Calendar::of(spec);
+    let today_given = match (&options.today_date, options.today_day) {
+        (None, d) => d,
+        (Some(_), Some(_)) => {
+            return Err(Error::Invalid {
+                field: "today".into(),
+                message: "give today as a fleet day or as a date, not both".into(),
+            });
+        }
+        (Some(text), None) => Some(today_of_date(calendar.as_ref(), text, plan.days)?),
+    };
     let names = spec.tail_names();
     let index: HashMap<&str, usize> = names
         .iter()
@@ -290,8 +362,13 @@ pub fn update(
         .collect();
     let group_of = |t: usize| tail_group[t];
     let src = checks.source.as_str();
-    // per tail: (flights, soh, line)
-    let mut per_tail: Vec<Vec<(f64, f64, u64)>> = vec![Vec::new(); names.len()];
+    let schedules: Vec<Schedule> = plan
+        .groups
+        .iter()
+        .map(|g| Schedule::new(g, plan.days))
+        .collect();
+    // per tail: (flights, soh, line, the check's fleet day when dated)
+    let mut per_tail: Vec<Vec<Check>> = vec![Vec::new(); names.len()];
     let mut warnings = Vec::new();
     let mut dcir = 0;
     for c in &checks.checks {
@@ -336,7 +413,42 @@ pub fn update(
         if c.dcir_mohm.is_some() {
             dcir += 1;
         }
-        per_tail[t].push((c.flights, soh, c.line));
+        let s = &schedules[group_of(t)];
+        let (flights, day) = match c.date {
+            None => (c.flights.unwrap_or(0.0), None),
+            Some(z) => {
+                let d = dated(DatedCheck {
+                    src,
+                    line: c.line,
+                    z,
+                    calendar: calendar.as_ref(),
+                    tail: &names[t],
+                    group: g,
+                    today: today_given,
+                    days: plan.days,
+                })?;
+                let (lo, hi) = (s.by_day[d as usize - 1], s.by_day[d as usize]);
+                match c.flights {
+                    None => (hi as f64, Some(d)),
+                    Some(n) if (lo as f64..=hi as f64).contains(&n) => (n, Some(d)),
+                    Some(n) => {
+                        return Err(input_err(
+                            src,
+                            Some(c.line),
+                            Some("flights"),
+                            format!(
+                                "{} flights on {} (fleet day {d}): tail {}'s schedule had flown                                  {lo} to {hi} flights that day; expected flights in [{lo}, {hi}],                                  or leave flights or date empty",
+                                number(n),
+                                ea_io::date::format_date(z),
+                                names[t]
+                            ),
+                        )
+                        .into());
+                    }
+                }
+            }
+        };
+        per_tail[t].push((flights, soh, c.line, day));
     }
     if dcir > 0 {
         warnings.push(format!(
@@ -344,19 +456,18 @@ pub fn update(
              capacity fade only, not the resistance law)"
         ));
     }
-    let schedules: Vec<Schedule> = plan
-        .groups
-        .iter()
-        .map(|g| Schedule::new(g, plan.days))
-        .collect();
     // today: the given day, or the day of the latest check
-    let mut today = options.today_day.unwrap_or(1);
+    let mut today = today_given.unwrap_or(1);
     for (t, cs) in per_tail.iter().enumerate() {
         let gi = group_of(t);
         let s = &schedules[gi];
         let horizon = s.by_day[plan.days as usize];
-        for &(n, _, line) in cs {
-            let by = options.today_day.map_or(horizon, |d| s.by_day[d as usize]);
+        for &(n, _, line, day) in cs {
+            if let Some(d) = day {
+                today = today.max(d);
+                continue;
+            }
+            let by = today_given.map_or(horizon, |d| s.by_day[d as usize]);
             if n > by as f64 {
                 return Err(input_err(
                     src,
@@ -367,15 +478,16 @@ pub fn update(
                          schedule from day {}); expected flights in [0, {by}]",
                         number(n),
                         names[t],
-                        options
-                            .today_day
-                            .map_or("the end of the horizon".to_string(), |d| format!("day {d}")),
+                        today_given.map_or("the end of the horizon".to_string(), |d| format!(
+                            "day {d}{}",
+                            calendar.map_or(String::new(), |c| format!(" ({})", c.date_of(d)))
+                        )),
                         s.start
                     ),
                 )
                 .into());
             }
-            if options.today_day.is_none() && n >= 1.0 {
+            if today_given.is_none() && n >= 1.0 {
                 today = today.max(s.day_of(n.ceil() as u64).unwrap_or(plan.days));
             }
         }
@@ -409,7 +521,7 @@ pub fn update(
             continue;
         }
         let mut lowest = f64::INFINITY;
-        for &(n, soh, line) in cs.iter() {
+        for &(n, soh, line, _) in cs.iter() {
             if soh > lowest + RISE_SIGMAS * noise {
                 return Err(input_err(
                     src,
@@ -433,7 +545,7 @@ pub fn update(
             match nominal_loss(g, group_max[gi]) {
                 Ok(h) => h_tables[gi] = Some(h),
                 Err(life) => {
-                    let &(n, _, line) = cs
+                    let &(n, _, line, _) = cs
                         .iter()
                         .find(|c| c.0 > life as f64)
                         .unwrap_or(&cs[cs.len() - 1]);
@@ -456,7 +568,7 @@ pub fn update(
         let s = &schedules[gi];
         let pts: Vec<(f64, f64, f64)> = cs
             .iter()
-            .map(|&(n, soh, _)| {
+            .map(|&(n, soh, _, day)| {
                 // a fractional flight count: the fade of the flights begun, interpolated
                 let (k, fr) = (n.floor() as usize, n - n.floor());
                 let hn = if fr > 0.0 && k + 1 < h.len() {
@@ -464,7 +576,9 @@ pub fn update(
                 } else {
                     h[k.min(h.len() - 1)]
                 };
-                let cal = g.calendar * f64::from(s.days_in_service(n.ceil() as u64)).sqrt();
+                let in_service =
+                    day.map_or_else(|| s.days_in_service(n.ceil() as u64), |d| d + 1 - s.start);
+                let cal = g.calendar * f64::from(in_service).sqrt();
                 (hn, 1.0 - cal, soh)
             })
             .collect();
@@ -521,6 +635,8 @@ pub fn update(
     }
     let report = crate::sim::run(&plan)?;
     let runs = band_runs(&plan, &bands, &names, true)?;
+    let checked: Vec<bool> = per_tail.iter().map(|c| !c.is_empty()).collect();
+    let (rotations, rotations_note) = propose_rotations(&plan, &names, &bands, &checked)?;
     let tails = names
         .iter()
         .enumerate()
@@ -543,6 +659,14 @@ pub fn update(
                 retire_day_p10: r(0).0,
                 retire_day_p50: r(1).0,
                 retire_day_p90: r(2).0,
+                dates: calendar.map(|c| {
+                    let date = |d: Option<u32>| d.map(|d| c.date_of(d));
+                    RetireDates {
+                        retire_date_p10: date(r(0).0),
+                        retire_date_p50: date(r(1).0),
+                        retire_date_p90: date(r(2).0),
+                    }
+                }),
             }
         })
         .collect();
@@ -550,10 +674,299 @@ pub fn update(
         report,
         tails,
         today_day: today,
+        today_date: calendar.map(|c| c.date_of(today)),
         checks: checks.checks.len(),
         warnings,
+        rotations,
+        rotations_note,
         first,
     })
+}
+
+/// At most this many candidate swaps are evaluated (each one replan of the whole horizon).
+pub const MAX_ROTATION_CANDIDATES: usize = 4;
+/// A swap is proposed only when it saves more than this, USD (below: rounding of the books).
+pub const MIN_ROTATION_SAVING_USD: f64 = 1.0;
+
+/// A proposed rotation (module docs, "Rotation"): the first packs of two tails of one pack type
+/// trade places, the faster-fading one onto the lower-stress group.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RotationRow {
+    /// The tail of the higher-stress group whose (faster-fading, checked) first pack moves off.
+    pub tail_from: String,
+    /// Its group.
+    pub group_from: String,
+    /// Median factor of that pack.
+    pub factor_from: f64,
+    /// The tail of the lower-stress group whose first pack it trades with.
+    pub tail_to: String,
+    /// Its group.
+    pub group_to: String,
+    /// Median factor of that tail's pack.
+    pub factor_to: f64,
+    /// The higher-stress group's fade per calendar day at factor 1, SOH per day.
+    pub stress_from_per_day: f64,
+    /// The lower-stress group's, SOH per day.
+    pub stress_to_per_day: f64,
+    /// The fleet's battery cost without the swap (packs bought + swaps + lost flights −
+    /// residual value, by `[cost]`), every first pack at its median factor, USD.
+    pub battery_cost_usd: f64,
+    /// The same with the two packs' factors swapped, USD.
+    pub battery_cost_rotated_usd: f64,
+    /// `battery_cost_usd − battery_cost_rotated_usd`, USD (> [`MIN_ROTATION_SAVING_USD`]).
+    pub saving_usd: f64,
+}
+
+/// The fleet's battery cost of a report (module docs, "Rotation"), USD.
+fn battery_cost(r: &FleetReport) -> f64 {
+    let c = &r.cost_split;
+    c.battery_usd + c.swaps_usd + c.lost_usd - c.residual_value_usd
+}
+
+/// A group's fade per calendar day at factor 1 (module docs, "Rotation"), SOH per day:
+/// `h(k)·days_per_week/7`, `k` its flights per flying day; infinite when its pack cannot fly
+/// one day even at [`H_FACTOR`].
+fn stress_per_day(g: &GroupPlan) -> f64 {
+    let k = g.slots.len() as u64;
+    if k == 0 || g.days_per_week == 0 {
+        return 0.0;
+    }
+    nominal_loss(g, k).map_or(f64::INFINITY, |h| {
+        h[k as usize] * f64::from(g.days_per_week) / 7.0
+    })
+}
+
+/// The rotations the rule proposes, and the sentence that says what was found (module docs).
+fn propose_rotations(
+    plan: &Plan,
+    names: &[String],
+    bands: &[[f64; 3]],
+    checked: &[bool],
+) -> Result<(Vec<RotationRow>, String), Error> {
+    let routes: std::collections::BTreeSet<usize> = plan
+        .groups
+        .iter()
+        .flat_map(|g| g.leg_routes.iter().copied())
+        .collect();
+    if plan.groups.len() < 2 {
+        return Ok((
+            vec![],
+            "no rotation: the fleet has one group, so there is no lower-stress group to rotate \
+             a pack onto"
+                .into(),
+        ));
+    }
+    if routes.len() < 2 {
+        return Ok((
+            vec![],
+            "no rotation: every group flies the one route, so there is no shorter route to \
+             rotate a pack onto"
+                .into(),
+        ));
+    }
+    let stress: Vec<f64> = plan.groups.iter().map(stress_per_day).collect();
+    // candidates: (score, high tail, low tail, high group, low group)
+    let mut cand: Vec<(f64, usize, usize, usize, usize)> = Vec::new();
+    let mut pairs = 0;
+    for (gh, h) in plan.groups.iter().enumerate() {
+        for (gl, l) in plan.groups.iter().enumerate() {
+            if h.pack_type != l.pack_type || !stress[gh].is_finite() || stress[gh] <= stress[gl] {
+                continue;
+            }
+            pairs += 1;
+            let tails = |g: &GroupPlan| g.first_tail..g.first_tail + g.tails as usize;
+            let mut highs: Vec<usize> = tails(h).filter(|&t| checked[t]).collect();
+            highs.sort_by(|&a, &b| bands[b][1].total_cmp(&bands[a][1]).then(a.cmp(&b)));
+            let mut lows: Vec<usize> = tails(l).collect();
+            lows.sort_by(|&a, &b| bands[a][1].total_cmp(&bands[b][1]).then(a.cmp(&b)));
+            for (&a, &b) in highs.iter().zip(&lows).take(MAX_ROTATION_CANDIDATES) {
+                let (fa, fb) = (bands[a][1], bands[b][1]);
+                if fa <= fb {
+                    break;
+                }
+                cand.push(((fa / fb).ln() * (stress[gh] - stress[gl]), a, b, gh, gl));
+            }
+        }
+    }
+    if pairs == 0 {
+        return Ok((
+            vec![],
+            "no rotation: no two groups of one pack type fly schedules of different stress".into(),
+        ));
+    }
+    if cand.is_empty() {
+        return Ok((
+            vec![],
+            "no rotation: no checked pack of a higher-stress group fades faster than a pack of a \
+             lower-stress group of its pack type"
+                .into(),
+        ));
+    }
+    cand.sort_by(|a, b| b.0.total_cmp(&a.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    let mut used = vec![false; names.len()];
+    let mut chosen = Vec::new();
+    for c in cand {
+        if chosen.len() == MAX_ROTATION_CANDIDATES {
+            break;
+        }
+        if !used[c.1] && !used[c.2] {
+            used[c.1] = true;
+            used[c.2] = true;
+            chosen.push(c);
+        }
+    }
+    if crate::work::check(
+        crate::work::of_plan(plan),
+        (5 + chosen.len()) as f64,
+        "(the replan, the three band runs and the rotation runs)",
+    )
+    .is_err()
+    {
+        return Ok((
+            vec![],
+            format!(
+                "no rotation evaluated: {} candidate swap(s) would take more work than a run may \
+                 (each is one replan of the whole fleet)",
+                chosen.len()
+            ),
+        ));
+    }
+    let run = |swap: Option<(usize, usize)>| {
+        let mut p: Plan = plan.clone();
+        for g in &mut p.groups {
+            g.first_pack = (0..g.tails as usize)
+                .map(|i| {
+                    let t = g.first_tail + i;
+                    let t = match swap {
+                        Some((a, b)) if t == a => b,
+                        Some((a, b)) if t == b => a,
+                        _ => t,
+                    };
+                    FirstPack::Fixed(bands[t][1])
+                })
+                .collect();
+        }
+        crate::sim::run(&p).map(|r| battery_cost(&r))
+    };
+    let base = run(None)?;
+    let mut rows = Vec::new();
+    for &(_, a, b, gh, gl) in &chosen {
+        let rotated = run(Some((a, b)))?;
+        let saving = base - rotated;
+        if saving > MIN_ROTATION_SAVING_USD {
+            rows.push(RotationRow {
+                tail_from: names[a].clone(),
+                group_from: plan.groups[gh].name.clone(),
+                factor_from: bands[a][1],
+                tail_to: names[b].clone(),
+                group_to: plan.groups[gl].name.clone(),
+                factor_to: bands[b][1],
+                stress_from_per_day: stress[gh],
+                stress_to_per_day: stress[gl],
+                battery_cost_usd: base,
+                battery_cost_rotated_usd: rotated,
+                saving_usd: saving,
+            });
+        }
+    }
+    rows.sort_by(|x, y| y.saving_usd.total_cmp(&x.saving_usd));
+    let note = if rows.is_empty() {
+        format!(
+            "no rotation: {} candidate swap(s) evaluated, none lowers the fleet's battery cost",
+            chosen.len()
+        )
+    } else {
+        format!(
+            "{} of {} candidate swap(s) evaluated lower the fleet's battery cost",
+            rows.len(),
+            chosen.len()
+        )
+    };
+    Ok((rows, note))
+}
+
+/// A check as learned: flights, SOH, its line, its fleet day when dated.
+type Check = (f64, f64, u64, Option<u32>);
+
+/// A check's date and what it is checked against.
+struct DatedCheck<'a> {
+    src: &'a str,
+    line: u64,
+    /// Its day number ([`ea_io::date`]).
+    z: i64,
+    calendar: Option<&'a Calendar>,
+    tail: &'a str,
+    group: &'a GroupPlan,
+    today: Option<u32>,
+    days: u32,
+}
+
+/// The fleet day of a dated check, within its group's service and no later than today (or the
+/// horizon), or the `file:line: column date: …` refusal.
+fn dated(c: DatedCheck<'_>) -> Result<u32, Error> {
+    let date = ea_io::date::format_date(c.z);
+    let fail = |m: String| -> Result<u32, Error> {
+        Err(input_err(c.src, Some(c.line), Some("date"), m).into())
+    };
+    let Some(cal) = c.calendar else {
+        return fail(format!(
+            "{date}: a date needs the fleet's start date: add start_date = \"YYYY-MM-DD\" (the \
+             date of day 1 of the horizon) to the fleet file's [fleet] table, or give flights \
+             (the flights the pack had flown at the check) instead"
+        ));
+    };
+    let d = cal.day_of(c.z);
+    let first = c.group.start_day;
+    if d < i64::from(first) {
+        return fail(format!(
+            "{date} is before tail {} enters service (group {} flies from {}, fleet day \
+             {first}); expected a date from {} on",
+            c.tail,
+            c.group.name,
+            cal.date_of(first),
+            cal.date_of(first)
+        ));
+    }
+    let (last, what) = match c.today {
+        Some(t) => (t, "today"),
+        None => (c.days, "the end of the horizon"),
+    };
+    if d > i64::from(last) {
+        return fail(format!(
+            "{date} (fleet day {d}) is after {what} ({}, fleet day {last}); expected a date \
+             from {} to {}",
+            cal.date_of(last),
+            cal.date_of(first),
+            cal.date_of(last)
+        ));
+    }
+    Ok(d as u32)
+}
+
+/// Today's fleet day from its date `text`.
+fn today_of_date(calendar: Option<&Calendar>, text: &str, days: u32) -> Result<u32, Error> {
+    let invalid = |message: String| Error::Invalid {
+        field: "today".into(),
+        message,
+    };
+    let Some(cal) = calendar else {
+        return Err(invalid(format!(
+            "\"{}\": a date needs the fleet's start date: add start_date = \"YYYY-MM-DD\" (the \
+             date of day 1 of the horizon) to the fleet file's [fleet] table, or give today as a \
+             fleet day",
+            ea_io::clip(text)
+        )));
+    };
+    let d = cal.parse_day(text).map_err(invalid)?;
+    if !(1..=i64::from(days)).contains(&d) {
+        return Err(invalid(format!(
+            "{} is fleet day {d}: expected a date from {} to {} (the horizon)",
+            text.trim(),
+            cal.date_of(1),
+            cal.date_of(days)
+        )));
+    }
+    Ok(d as u32)
 }
 
 /// Each tail's first pack `(retired day, flights)` at the factors `bands[tail][q]`, `q` = P10,
@@ -676,7 +1089,8 @@ mod tests {
         let check = |soh: f64| ea_io::fleet_checks::FleetCheck {
             tail: name.clone(),
             pack: 1,
-            flights: 200.0,
+            flights: Some(200.0),
+            date: None,
             measured: Measured::Soh(soh),
             dcir_mohm: None,
             line: 2,
@@ -693,6 +1107,250 @@ mod tests {
             u.tails[1..],
             "the other tails keep their bands"
         );
+    }
+
+    #[test]
+    fn a_dated_check_is_placed_at_its_days_flights_and_the_band_gets_dates() {
+        let text =
+            crate::EXAMPLE_TOML.replacen("[fleet]\n", "[fleet]\nstart_date = \"2027-03-01\"\n", 1);
+        let spec = FleetSpec::from_toml(&text, "example").unwrap();
+        let plan = spec.plan(None).unwrap();
+        let g = &plan.groups[0];
+        let s = Schedule::new(g, plan.days);
+        let cal = Calendar::of(&spec).unwrap();
+        let name = spec.tail_names()[0].clone();
+        // a flying day some 200 flights in: the date alone gives that day's flights
+        let d = s.day_of(200).unwrap();
+        let z = ea_io::date::parse_date(&cal.date_of(d)).unwrap();
+        let check = |flights: Option<f64>, date: Option<i64>| FleetChecks {
+            source: "k.csv".into(),
+            checks: vec![ea_io::fleet_checks::FleetCheck {
+                tail: name.clone(),
+                pack: 1,
+                flights,
+                date,
+                measured: Measured::Soh(0.93),
+                dcir_mohm: None,
+                line: 2,
+            }],
+        };
+        let o = UpdateOptions::default();
+        let by_date = update(&spec, &check(None, Some(z)), &o).unwrap();
+        let by_flights =
+            update(&spec, &check(Some(s.by_day[d as usize] as f64), None), &o).unwrap();
+        let row = &by_date.tails[0];
+        assert_eq!(row.last_check_flights, Some(s.by_day[d as usize] as f64));
+        assert_eq!(
+            by_date.tails, by_flights.tails,
+            "a flying day's date = its flights"
+        );
+        assert_eq!(by_date.today_day, d);
+        assert_eq!(by_date.today_date.as_deref(), Some(cal.date_of(d).as_str()));
+        // the band's days as dates
+        let dates = row.dates.as_ref().unwrap();
+        assert_eq!(
+            dates.retire_date_p50,
+            row.retire_day_p50.map(|d| cal.date_of(d))
+        );
+        // both given: within the day's flights, else refused naming the line and the column
+        let lo = s.by_day[d as usize - 1] as f64;
+        assert!(update(&spec, &check(Some(lo), Some(z)), &o).is_ok());
+        let e = update(&spec, &check(Some(lo - 1.0), Some(z)), &o)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("k.csv:2: column flights:") && e.contains("that day"),
+            "{e}"
+        );
+        // today as a date is that fleet day
+        let t = UpdateOptions {
+            today_date: Some(cal.date_of(d + 30)),
+            ..UpdateOptions::default()
+        };
+        assert_eq!(
+            update(&spec, &check(None, Some(z)), &t).unwrap().today_day,
+            d + 30
+        );
+        // a date after today
+        let t = UpdateOptions {
+            today_day: Some(d - 1),
+            ..UpdateOptions::default()
+        };
+        let e = update(&spec, &check(None, Some(z)), &t)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("column date:") && e.contains("is after today"),
+            "{e}"
+        );
+        // without a start date: no dates in the rows, and a dated check is refused
+        let plain = FleetSpec::from_toml(crate::EXAMPLE_TOML, "example").unwrap();
+        let e = update(&plain, &check(None, Some(z)), &o)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("k.csv:2: column date:") && e.contains("add start_date"),
+            "{e}"
+        );
+        assert!(by_flights.tails[0].dates.is_some());
+        let none = FleetChecks {
+            source: "k.csv".into(),
+            checks: vec![],
+        };
+        assert!(update(&plain, &none, &o).unwrap().tails[0].dates.is_none());
+    }
+
+    fn air_taxi() -> FleetSpec {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples/fleet-air-taxi/fleet.toml");
+        FleetSpec::from_file(&path).unwrap()
+    }
+
+    fn soh_checks(rows: &[(&str, f64, f64)]) -> FleetChecks {
+        FleetChecks {
+            source: "k.csv".into(),
+            checks: rows
+                .iter()
+                .enumerate()
+                .map(|(i, &(t, n, soh))| ea_io::fleet_checks::FleetCheck {
+                    tail: t.into(),
+                    pack: 1,
+                    flights: Some(n),
+                    date: None,
+                    measured: Measured::Soh(soh),
+                    dcir_mohm: None,
+                    line: i as u64 + 2,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_rotation_rule_swaps_a_fast_pack_onto_the_lower_stress_group_when_it_saves() {
+        let spec = air_taxi();
+        let plan = spec.plan(None).unwrap();
+        let stress: Vec<f64> = plan.groups.iter().map(stress_per_day).collect();
+        // city: 10 flights a day of 25-40 km; regional: 6 of 40-60 km; one pack type
+        assert!(stress[0] > stress[1] && stress[1] > 0.0, "{stress:?}");
+        assert_eq!(plan.groups[0].pack_type, plan.groups[1].pack_type);
+        let c = soh_checks(&[
+            ("city-2", 300.0, 0.90),
+            ("city-5", 300.0, 0.88),
+            ("regional-3", 200.0, 0.99),
+        ]);
+        let u = update(&spec, &c, &UpdateOptions::default()).unwrap();
+        assert!(!u.rotations.is_empty(), "{}", u.rotations_note);
+        assert!(
+            u.rotations_note.contains("of 2 candidate swap(s)"),
+            "{}",
+            u.rotations_note
+        );
+        let names = spec.tail_names();
+        let at = |t: &str| names.iter().position(|n| n == t).unwrap();
+        // every row re-derived from the retirement rows' median factors, independently
+        let cost = |swap: Option<(usize, usize)>| {
+            let mut p = plan.clone();
+            for g in &mut p.groups {
+                g.first_pack = (0..g.tails as usize)
+                    .map(|i| {
+                        let mut t = g.first_tail + i;
+                        if let Some((a, b)) = swap {
+                            t = if t == a {
+                                b
+                            } else if t == b {
+                                a
+                            } else {
+                                t
+                            };
+                        }
+                        FirstPack::Fixed(u.tails[t].factor_p50)
+                    })
+                    .collect();
+            }
+            let r = crate::sim::run(&p).unwrap();
+            let k = &r.cost_split;
+            k.battery_usd + k.swaps_usd + k.lost_usd - k.residual_value_usd
+        };
+        let base = cost(None);
+        let mut seen = std::collections::HashSet::new();
+        for r in &u.rotations {
+            let (a, b) = (at(&r.tail_from), at(&r.tail_to));
+            assert!(seen.insert(a) && seen.insert(b), "a tail once");
+            assert_eq!(
+                (r.group_from.as_str(), r.group_to.as_str()),
+                ("city", "regional")
+            );
+            assert!(r.factor_from > r.factor_to && r.stress_from_per_day > r.stress_to_per_day);
+            assert_eq!(r.factor_from, u.tails[a].factor_p50);
+            assert_eq!(r.battery_cost_usd, base);
+            assert_eq!(r.battery_cost_rotated_usd, cost(Some((a, b))));
+            assert!(r.saving_usd > MIN_ROTATION_SAVING_USD);
+            assert_eq!(
+                r.saving_usd,
+                r.battery_cost_usd - r.battery_cost_rotated_usd
+            );
+        }
+        // the fastest city pack with the slowest regional one is the rule's first candidate,
+        // and it saves here
+        assert!(
+            u.rotations
+                .iter()
+                .any(|r| (r.tail_from.as_str(), r.tail_to.as_str()) == ("city-5", "regional-3")),
+            "{:?}",
+            u.rotations
+        );
+        assert!(
+            u.rotations
+                .windows(2)
+                .all(|w| w[0].saving_usd >= w[1].saving_usd)
+        );
+        // the replan and the bands are those without the rule
+        let plain = update(&spec, &soh_checks(&[]), &UpdateOptions::default()).unwrap();
+        assert!(plain.rotations.is_empty());
+        assert!(
+            plain
+                .rotations_note
+                .contains("no checked pack of a higher-stress group"),
+            "{}",
+            plain.rotations_note
+        );
+    }
+
+    #[test]
+    fn the_rotation_table_is_empty_with_a_reason() {
+        let o = UpdateOptions::default();
+        // two pack types (the example's sqrt and linear batteries)
+        let spec = FleetSpec::from_toml(crate::EXAMPLE_TOML, "example").unwrap();
+        let c = soh_checks(&[("shuttle-1", 300.0, 0.9)]);
+        let u = update(&spec, &c, &o).unwrap();
+        assert!(u.rotations.is_empty());
+        assert!(
+            u.rotations_note.contains("no two groups of one pack type"),
+            "{}",
+            u.rotations_note
+        );
+        // one route
+        let text = crate::EXAMPLE_TOML.replacen(
+            "flights = [ { route = \"hop\", per_day = 4 }, { route = \"city\", per_day = 2 } ]",
+            "flights = [ { route = \"city\", per_day = 2 } ]",
+            1,
+        );
+        assert_ne!(text, crate::EXAMPLE_TOML);
+        let one_route = FleetSpec::from_toml(&text, "example").unwrap();
+        let u = update(&one_route, &c, &o).unwrap();
+        assert!(
+            u.rotations_note.contains("every group flies the one route"),
+            "{}",
+            u.rotations_note
+        );
+        // one group
+        let mut plan = air_taxi().plan(None).unwrap();
+        plan.groups.truncate(1);
+        let names = air_taxi().tail_names();
+        let bands = vec![[1.0; 3]; names.len()];
+        let (rows, note) =
+            propose_rotations(&plan, &names, &bands, &vec![true; names.len()]).unwrap();
+        assert!(rows.is_empty() && note.contains("one group"), "{note}");
     }
 
     #[test]
