@@ -27,7 +27,8 @@ pub fn spec(config: Option<&Bound<'_, PyAny>>) -> PyResult<ea_fleet::FleetSpec> 
         Some(c) if c.is_instance_of::<PyDict>() => {
             let v = args::dict_value("config", c)?;
             let mut spec: ea_fleet::FleetSpec =
-                ea_sweep::config::from_toml_value(v, "config").map_err(lib_error)?;
+                ea_sweep::config::from_toml_value(v.clone(), "config").map_err(lib_error)?;
+            spec.read_uncertainty(&v);
             spec.resolve_cell(None).map_err(error)?;
             spec.validate().map_err(error)?;
             Ok(spec)

@@ -534,8 +534,30 @@ pub struct FleetSpec {
     /// bit for bit, only the speed differs). Default: the measured choice.
     #[serde(skip)]
     pub lane_kernel: ea_model::lifetime::packs::LaneKernel,
+    /// The `uncertainty` tables of `[aircraft]`, `[battery]`, `[pack]` and each `[[fade]]`
+    /// (`[fade.uncertainty]`), gathered by parameter path as a scenario gathers them
+    /// ([`ea_model::input::Uncertainty`]): what `fleet simulate --draws` samples
+    /// ([`crate::montecarlo`]). Read from the file's text by [`FleetSpec::from_toml`] /
+    /// [`FleetSpec::from_file`], or from a value by [`FleetSpec::read_uncertainty`]; not
+    /// written back by `Serialize` (the tables stay in the file).
+    #[serde(skip)]
+    pub uncertainty: ea_model::input::Uncertainty,
     #[serde(skip)]
     source: Source,
+}
+
+/// The `uncertainty` tables of a fleet file's scenario tables, read beside the fleet's own
+/// parse (which reads each table's `uncertainty` to refuse a malformed one, and drops it).
+#[derive(Deserialize)]
+struct UncertaintyTables {
+    #[serde(default)]
+    aircraft: Option<ea_model::input::AsWritten<toml::Table, ea_model::input::UncertaintyMap>>,
+    #[serde(default)]
+    battery: Option<ea_model::input::AsWritten<toml::Table, ea_model::input::UncertaintyMap>>,
+    #[serde(default)]
+    pack: Option<ea_model::input::AsWritten<toml::Table, ea_model::input::UncertaintyMap>>,
+    #[serde(default)]
+    fade: Vec<ea_model::input::AsWritten<toml::Table, ea_model::input::FadeUncertainty>>,
 }
 
 /// The validated, SI form of a group.
@@ -981,7 +1003,42 @@ impl FleetSpec {
             name: source_name.to_string(),
             text: text.to_string(),
         };
+        if let Ok(v) = toml::from_str::<toml::Value>(text) {
+            spec.read_uncertainty(&v);
+        }
         Ok(spec)
+    }
+
+    /// Gathers the `uncertainty` tables of `value` (the fleet file as a TOML value, e.g. a
+    /// Python dict) into [`Self::uncertainty`], keyed as a scenario keys them; a `[[fade]]`'s
+    /// table goes with the `[[fade]]` at its place in the list. Tables that do not parse are
+    /// left out here: the fleet's own parse has refused them already, naming their key.
+    pub fn read_uncertainty(&mut self, value: &toml::Value) {
+        let Ok(t) = UncertaintyTables::deserialize(value.clone()) else {
+            return;
+        };
+        let mut sc = scenario_of(self);
+        sc.uncertainty = ea_model::input::Uncertainty::default();
+        sc.uncertainty
+            .set_table("aircraft", t.aircraft.and_then(|a| a.uncertainty));
+        sc.uncertainty
+            .set_table("battery", t.battery.and_then(|b| b.uncertainty));
+        sc.uncertainty
+            .set_table("pack", t.pack.and_then(|p| p.uncertainty));
+        let fades = self
+            .fade
+            .iter()
+            .cloned()
+            .zip(
+                t.fade
+                    .into_iter()
+                    .map(|f| f.uncertainty)
+                    .chain(std::iter::repeat_with(|| None)),
+            )
+            .map(|(spec, uncertainty)| ea_model::input::AsWritten { spec, uncertainty })
+            .collect();
+        sc.set_fade_tables(fades);
+        self.uncertainty = sc.uncertainty;
     }
 
     /// Loads a `[pack] cell_file` (relative to `base` when given) into the inline cell: for a
@@ -2650,7 +2707,7 @@ fn scenario_of(spec: &FleetSpec) -> ScenarioSpec {
         pack: spec.pack.clone(),
         // Routes state their own fixed-leg mission.
         mission: None,
-        uncertainty: Default::default(),
+        uncertainty: spec.uncertainty.clone(),
     }
 }
 

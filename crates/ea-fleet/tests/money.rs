@@ -1,6 +1,7 @@
 //! Money over time (issue 19, item 2): the price of a lost flight, the discount rate (NPV and
 //! the annualised cost), and the years' books (orders, deliveries, capex, opex).
 
+mod common;
 use ea_fleet::{Engine, FleetSpec, simulate};
 
 fn example(lead_days: u32, cost_extra: &str) -> String {
@@ -180,4 +181,56 @@ fn bad_money_names_the_key_value_unit_and_range() {
         assert!(e.starts_with("f.toml:"), "{e}");
         assert!(!e.contains('\n'), "{e}");
     }
+}
+
+/// A fleet file's `[fade.uncertainty]` and `[battery] uncertainty` are drawn by `fleet simulate
+/// --draws` (`FleetSpec::uncertainty`, gathered as a scenario gathers them), not read and
+/// dropped: σ = 0.3 on the `nmc` law's α widens the band of packs bought against the same
+/// fleet without it, and a table that names the other law or the battery is kept under its own
+/// path; a file without tables draws only the pack-to-pack spread, as before.
+#[test]
+fn the_fleet_files_uncertainty_tables_are_drawn() {
+    let base = common::small_taxi(&common::air_taxi());
+    let with = base.replacen(
+        "alpha = 1.0e-2\n",
+        "alpha = 1.0e-2\nuncertainty = { alpha = { lognormal = 0.3 } }\n",
+        1,
+    );
+    let spec = |t: &str| ea_fleet::FleetSpec::from_toml(t, "fleet.toml").unwrap();
+    let (plain, drawn) = (spec(&base), spec(&with));
+    assert!(plain.uncertainty.is_empty());
+    assert_eq!(
+        drawn
+            .uncertainty
+            .iter()
+            .map(|e| e.0.to_string())
+            .collect::<Vec<_>>(),
+        vec!["fade[nmc].alpha".to_string()]
+    );
+    let draws = ea_sweep::montecarlo::Draws::new(40, 5);
+    let width = |s: &ea_fleet::FleetSpec| {
+        let st =
+            ea_fleet::montecarlo::simulate_draws(s, &draws, &ea_sweep::montecarlo::Silent).unwrap();
+        let b = st.bands("fleet", "packs_bought").unwrap();
+        b.p90 - b.p10
+    };
+    let (w0, w1) = (width(&plain), width(&drawn));
+    assert!(
+        w1 > 2.0 * w0.max(0.5),
+        "band of packs bought: {w1} with σ = 0.3 on α, {w0} without"
+    );
+    // the battery's own table, under its own path
+    let batt = base.replacen(
+        "eol_soh = 0.8\n",
+        "eol_soh = 0.8\nuncertainty = { capacity_ah = { normal = 5.0 } }\n",
+        1,
+    );
+    assert_eq!(
+        spec(&batt)
+            .uncertainty
+            .iter()
+            .map(|e| e.0.to_string())
+            .collect::<Vec<_>>(),
+        vec!["battery.capacity_ah".to_string()]
+    );
 }

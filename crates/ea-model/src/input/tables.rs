@@ -369,9 +369,10 @@ impl<'de> Deserialize<'de> for FadeUncertainty {
     }
 }
 
-// Read alone, outside a scenario file (a fleet file's tables), a table may still carry the
-// `uncertainty` of the scenario it was copied from: it is read (so a malformed one is refused)
-// and dropped, as only a scenario draws it ([`super::AsWritten`] keeps it).
+// Read alone, outside a scenario file (a fleet file's tables), a table may carry its
+// `uncertainty`: here it is read (so a malformed one is refused) and dropped; a reader that
+// draws it reads it with [`super::AsWritten`] (a scenario, and `ea_fleet::FleetSpec`, which
+// gathers a fleet file's tables into its `uncertainty` beside this parse).
 read_alone!(AircraftSpec, UncertaintyMap);
 read_alone!(BatterySpec, UncertaintyMap);
 read_alone!(PackSpec, UncertaintyMap);
