@@ -978,12 +978,13 @@ impl PooledFits {
         }
         let v = pick.sigma * pick.sigma + pick.mu_se * pick.mu_se;
         b.comments.push(format!(
-            "the population's typical pack (alpha = e^mu); pack-to-pack spread of ln alpha sigma = {}{}, se(mu) = {}: a fleet's [[group]] alpha_spread = {}",
+            "the population's typical pack (alpha = e^mu); pack-to-pack spread of ln alpha sigma = {}{}, se(mu) = {}: a fleet's [[group]] alpha_spread = {}, and in a fleet file log_covariance = [[{}]] (se(mu)^2: the law's own uncertainty, drawn once per draw for every pack; as written, sigma^2 + se(mu)^2, it is one new pack's)",
             fmt4(pick.sigma),
             pick.sigma_se
                 .map_or_else(|| " (on its bound)".to_string(), |s| format!(" (se {})", fmt4(s))),
             fmt4(pick.mu_se),
-            fmt4(pick.sigma)
+            fmt4(pick.sigma),
+            fmt4(pick.mu_se * pick.mu_se)
         ));
         let stress = self.request.stress;
         b.comments.push(match stress {
