@@ -68,8 +68,8 @@ fn segments(c: &mut Criterion) {
     let mut jumping = spec.clone();
     jumping.engine = Engine::Jumps;
     // issue 20: the same fleet with a 2C charge on every route and a charge term on every
-    // battery (k = 0.5, c_ref = 1C: every flight's stress × √2), so the per-flight work is the
-    // same as without and what is added is the validation's (turnaround, end-of-life state)
+    // battery (k = 0.5, c_ref = 1C: every flight's stress × √2: the per-flight work is the
+    // same as without, but its packs wear out sooner, so it retires and buys more)
     let mut charged = jumping.clone();
     for r in &mut charged.route {
         r.charge = Some(ea_model::charge::ChargeSpec {
@@ -90,6 +90,17 @@ fn segments(c: &mut Criterion) {
     }
     let worn = simulate(&charged).expect("runs");
     assert!(worn.summary.packs_bought > r.summary.packs_bought);
+    // the same charge with k = 0: the same packs as the plain fleet, so what differs is the
+    // charge phase's own cost (its validation: turnaround, end-of-life state)
+    let mut unworn = charged.clone();
+    for f in &mut unworn.fade {
+        f.charge.as_mut().expect("set above").k = 0.0;
+    }
+    let same = simulate(&unworn).expect("runs");
+    assert_eq!(
+        same.summary.packs_bought,
+        simulate(&jumping).expect("runs").summary.packs_bought
+    );
     let draws = ea_sweep::montecarlo::Draws::new(2, 1);
     let mut g = c.benchmark_group("air_taxi_500_tails_10y");
     g.sample_size(10);
@@ -98,6 +109,9 @@ fn segments(c: &mut Criterion) {
     });
     g.bench_function("simulate, vector lanes, jumps", |b| {
         b.iter(|| simulate(&jumping).expect("runs"))
+    });
+    g.bench_function("simulate, vector lanes, jumps, 2C charge, k = 0", |b| {
+        b.iter(|| simulate(&unworn).expect("runs"))
     });
     g.bench_function(
         "simulate, vector lanes, jumps, 2C charge with charge wear",
