@@ -104,6 +104,47 @@ fn bench_uam(c: &mut Criterion) {
         b.iter(cycles!(simulate_many, s, &nominal, &opts))
     });
     g.finish();
+
+    // Issue 20: the same lives charged at 2C before every flight, with a charge term on every
+    // law (k = 0.5, c_ref = 1C: the law's α × √2, applied once at validation), so the lives are
+    // shorter; the throughput is per flight flown, the comparable figure (no per-flight cost).
+    let mut spec = ScenarioSpec::default();
+    for f in &mut spec.fade {
+        f.charge = Some(ea_model::charge::ChargeStressSpec {
+            k: 0.5,
+            c_ref: 1.0,
+            c_rate: None,
+        });
+    }
+    let charged = MissionSpec::FixedLeg(ea_model::mission::FixedLegSpec {
+        charge: Some(ea_model::charge::ChargeSpec {
+            c_rate: 2.0,
+            cv_voltage_v: 4.2,
+            cv_cutoff_c: ea_model::charge::DEFAULT_CV_CUTOFF_C,
+            rest_before_min: 0.0,
+            rest_after_min: 0.0,
+            to_soc: None,
+        }),
+        ..m
+    });
+    spec.mission = Some(charged.clone());
+    let sc = spec.validate().unwrap();
+    let charged_legs: Vec<NominalLeg> = ea_sweep::study::missions(&sc, &charged, &speeds)
+        .unwrap()
+        .iter()
+        .map(|m| match m {
+            AnyMission::NominalLeg(l) => *l,
+            _ => unreachable!("the default scenario flies nominal legs"),
+        })
+        .collect();
+    let charged_flights = cycles!(simulate_nominal_legs, sc, &charged_legs, &opts)();
+    assert!(charged_flights < flights);
+    let mut g = c.benchmark_group("fixed-leg lives 151 speeds × 3, 2C charge, k = 0.5");
+    g.throughput(Throughput::Elements(charged_flights));
+    g.bench_function("vector lanes sharing a cursor", |b| {
+        b.iter(cycles!(simulate_nominal_legs, sc, &charged_legs, &opts))
+    });
+    g.finish();
 }
 
 /// Fixed legs of a voltage-aware pack: every flight looks its depth up in the fresh pack's
