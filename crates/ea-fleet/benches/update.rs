@@ -5,7 +5,7 @@
 //! `scripts/fleet-update-fixture.py` (the air-taxi example with 600 city and 400 regional
 //! tails, all in service from day 1; a check every 30 flights up to 300, SOH of the √n law
 //! with a per-tail factor `e^{0.15 z}` and ±0.005 of noise), made here with this file's own
-//! random numbers (the same construction, not the script's draws).
+//! draws (`ea_model::uncertainty::DrawRng`; the same construction, not the script's draws).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ea_fleet::FleetSpec;
@@ -14,34 +14,18 @@ use ea_io::fleet_checks::{FleetCheck, FleetChecks, Measured};
 
 const AIR_TAXI: &str = include_str!("../../../examples/fleet-air-taxi/fleet.toml");
 
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (a, b) = (self.uniform(), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
-}
-
 fn fixture() -> (FleetSpec, FleetChecks) {
     let text = AIR_TAXI
         .replace("tails = 24", "tails = 600")
         .replace("tails = 16", "tails = 400")
         .replace("in_service_from_year = 2", "");
     let spec = FleetSpec::from_toml(&text, "fu1000.toml").expect("valid fleet");
-    let mut r = Rng(21);
+    // the project's counter-based draws: the same numbers on every run
+    let mut r = ea_model::uncertainty::DrawRng::for_draw(21, 0);
     let mut checks = Vec::new();
     for (group, tails) in [("city", 600), ("regional", 400)] {
         for t in 1..=tails {
-            let f = (0.15 * r.normal()).exp();
+            let f = (0.15 * r.standard_normal()).exp();
             for k in 1..=10 {
                 let n = 30.0 * f64::from(k);
                 let soh = 1.0 - f * 0.178 * (n / 4688.0).sqrt() - 0.001 * (n / 10.0).sqrt();
