@@ -117,14 +117,7 @@ fn bench_uam(c: &mut Criterion) {
         });
     }
     let charged = MissionSpec::FixedLeg(ea_model::mission::FixedLegSpec {
-        charge: Some(ea_model::charge::ChargeSpec {
-            c_rate: 2.0,
-            cv_voltage_v: 4.2,
-            cv_cutoff_c: ea_model::charge::DEFAULT_CV_CUTOFF_C,
-            rest_before_min: 0.0,
-            rest_after_min: 0.0,
-            to_soc: None,
-        }),
+        charge: Some(ea_model::charge::ChargeSpec::cc_cv(2.0, 4.2)),
         ..m
     });
     spec.mission = Some(charged.clone());

@@ -380,16 +380,9 @@ fn records_at(r: f64) -> String {
     let cell = spec.validate().unwrap();
     let mut out = String::from("# made by the model\nc_rate,start_depth_mah,time_s\n");
     for (c, x) in [(0.5, 2500.0), (1.0, 1700.0), (2.0, 3000.0)] {
-        let ch = ea_model::charge::ChargeSpec {
-            c_rate: c,
-            cv_voltage_v: 4.2,
-            cv_cutoff_c: ea_model::charge::DEFAULT_CV_CUTOFF_C,
-            rest_before_min: 0.0,
-            rest_after_min: 0.0,
-            to_soc: None,
-        }
-        .validate()
-        .unwrap();
+        let ch = ea_model::charge::ChargeSpec::cc_cv(c, 4.2)
+            .validate()
+            .unwrap();
         let t = ea_model::charge::CellCharge::new(&cell, 4.2, &ch, 3.0, Some(r))
             .unwrap()
             .time(x, 1.0, 0.0)

@@ -72,14 +72,7 @@ fn segments(c: &mut Criterion) {
     // same as without, but its packs wear out sooner, so it retires and buys more)
     let mut charged = jumping.clone();
     for r in &mut charged.route {
-        r.charge = Some(ea_model::charge::ChargeSpec {
-            c_rate: 2.0,
-            cv_voltage_v: 4.2,
-            cv_cutoff_c: ea_model::charge::DEFAULT_CV_CUTOFF_C,
-            rest_before_min: 0.0,
-            rest_after_min: 0.0,
-            to_soc: None,
-        });
+        r.charge = Some(ea_model::charge::ChargeSpec::cc_cv(2.0, 4.2));
     }
     for f in &mut charged.fade {
         f.charge = Some(ea_model::charge::ChargeStressSpec {

@@ -832,21 +832,12 @@ fn propose_rotations(
         ));
     }
     let run = |swap: Option<(usize, usize)>| {
-        let mut p: Plan = plan.clone();
-        for g in &mut p.groups {
-            g.first_pack = (0..g.tails as usize)
-                .map(|i| {
-                    let t = g.first_tail + i;
-                    let t = match swap {
-                        Some((a, b)) if t == a => b,
-                        Some((a, b)) if t == b => a,
-                        _ => t,
-                    };
-                    FirstPack::Fixed(bands[t][1])
-                })
-                .collect();
-        }
-        crate::sim::run(&p).map(|r| battery_cost(&r))
+        let factor = |t: usize| match swap {
+            Some((a, b)) if t == a => bands[b][1],
+            Some((a, b)) if t == b => bands[a][1],
+            _ => bands[t][1],
+        };
+        at_fixed_factors(plan, plan.days, factor).map(|r| battery_cost(&r))
     };
     let base = run(None)?;
     let mut rows = Vec::new();
@@ -981,14 +972,10 @@ fn band_runs(
     truncate: bool,
 ) -> Result<[Vec<FirstRetirement>; 3], Error> {
     let run = |q: usize, days: u32| {
-        let mut p: Plan = plan.clone();
-        p.days = days;
-        for g in &mut p.groups {
-            g.first_pack = (0..g.tails as usize)
-                .map(|i| FirstPack::Fixed(bands[g.first_tail + i][q]))
-                .collect();
-        }
-        Ok::<_, Error>(first_packs(&crate::sim::run(&p)?, names))
+        Ok::<_, Error>(first_packs(
+            &at_fixed_factors(plan, days, |t| bands[t][q])?,
+            names,
+        ))
     };
     let slow = run(0, plan.days)?;
     let latest = slow
@@ -1002,6 +989,23 @@ fn band_runs(
         _ => plan.days,
     };
     Ok([slow, run(1, days)?, run(2, days)?])
+}
+
+/// The fleet of `plan` flown for `days` with every tail's first pack at the fixed factor
+/// `factor(tail)` (tails in fleet order): the band runs' and the rotation runs' replan.
+fn at_fixed_factors(
+    plan: &Plan,
+    days: u32,
+    factor: impl Fn(usize) -> f64,
+) -> Result<FleetReport, Error> {
+    let mut p: Plan = plan.clone();
+    p.days = days;
+    for g in &mut p.groups {
+        g.first_pack = (0..g.tails as usize)
+            .map(|i| FirstPack::Fixed(factor(g.first_tail + i)))
+            .collect();
+    }
+    crate::sim::run(&p)
 }
 
 /// A first pack's `(retired day, flights)`: no day when it is in service at the end.

@@ -550,28 +550,12 @@ mod tests {
     }
 
     fn charge(c_rate: f64, v: f64) -> Charge {
-        ChargeSpec {
-            c_rate,
-            cv_voltage_v: v,
-            cv_cutoff_c: DEFAULT_CV_CUTOFF_C,
-            rest_before_min: 0.0,
-            rest_after_min: 0.0,
-            to_soc: None,
-        }
-        .validate()
-        .unwrap()
+        ChargeSpec::cc_cv(c_rate, v).validate().unwrap()
     }
 
     #[test]
     fn bad_values_are_refused_naming_key_value_unit_and_range() {
-        let ok = ChargeSpec {
-            c_rate: 1.0,
-            cv_voltage_v: 4.2,
-            cv_cutoff_c: DEFAULT_CV_CUTOFF_C,
-            rest_before_min: 0.0,
-            rest_after_min: 0.0,
-            to_soc: None,
-        };
+        let ok = ChargeSpec::cc_cv(1.0, 4.2);
         type Edit = fn(&mut ChargeSpec);
         let cases: [(Edit, &str); 6] = [
             (

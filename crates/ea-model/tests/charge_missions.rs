@@ -2,7 +2,7 @@
 //! charge flies today's lives bit for bit; the charge stress scales the law once (closed form and
 //! vector lanes stay exact); a lower ceiling or a lower `to_soc` never lengthens the headroom.
 
-use ea_model::charge::{ChargeSpec, ChargeStressSpec, DEFAULT_CV_CUTOFF_C};
+use ea_model::charge::{ChargeSpec, ChargeStressSpec};
 use ea_model::input::ScenarioSpec;
 use ea_model::lifetime::{LifetimeOptions, LifetimeSummary, simulate, simulate_many};
 use ea_model::mission::{AnyMission, FixedLegSpec, MissionSpec};
@@ -13,12 +13,8 @@ const VTC6: &str = include_str!("../../../examples/evtol-vtc6/scenario.toml");
 
 fn charge(c_rate: f64, cv: f64, to_soc: Option<f64>) -> ChargeSpec {
     ChargeSpec {
-        c_rate,
-        cv_voltage_v: cv,
-        cv_cutoff_c: DEFAULT_CV_CUTOFF_C,
-        rest_before_min: 0.0,
-        rest_after_min: 0.0,
         to_soc,
+        ..ChargeSpec::cc_cv(c_rate, cv)
     }
 }
 

@@ -45,6 +45,28 @@ pub struct ChargeSpec {
     pub to_soc: Option<f64>,
 }
 
+impl ChargeSpec {
+    /// The plain CC-CV charge: CC at `c_rate` (C) to `cv_voltage_v` (V per cell), CV until
+    /// [`DEFAULT_CV_CUTOFF_C`], no rests, a full charge (what a file states with its two
+    /// required keys alone).
+    ///
+    /// ```
+    /// use ea_model::charge::{ChargeSpec, DEFAULT_CV_CUTOFF_C};
+    /// let c = ChargeSpec::cc_cv(2.0, 4.2);
+    /// assert_eq!((c.cv_cutoff_c, c.to_soc), (DEFAULT_CV_CUTOFF_C, None));
+    /// ```
+    pub fn cc_cv(c_rate: f64, cv_voltage_v: f64) -> Self {
+        Self {
+            c_rate,
+            cv_voltage_v,
+            cv_cutoff_c: DEFAULT_CV_CUTOFF_C,
+            rest_before_min: 0.0,
+            rest_after_min: 0.0,
+            to_soc: None,
+        }
+    }
+}
+
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
