@@ -53,8 +53,9 @@ pub const AIR_TAXI_500: &str = include_str!("air_taxi_500.toml");
 
 /// The 500-tail segment fleet flown in the vector lanes as nominal legs (what `simulate` does;
 /// exact, and with jumps) against the same fleet with one `Life` per tail (the store segment
-/// routes flew in before, bit for bit the same packs as the exact lanes), in one run; and a
-/// Monte Carlo of 2 draws (3 simulations, exact).
+/// routes flew in before, bit for bit the same packs as the exact lanes), in one run; a
+/// Monte Carlo of 2 draws (3 simulations, exact); and the spares search of the 40-tail
+/// example over 4 draws.
 ///
 /// `cargo bench -p ea-fleet --bench fleet -- air_taxi --warm-up-time 1 --measurement-time 4`
 fn segments(c: &mut Criterion) {
@@ -119,6 +120,23 @@ fn segments(c: &mut Criterion) {
                 .expect("runs")
         })
     });
+    // `fleet optimize --spares-for 0.99` on the 40-tail example: one run per draw with an
+    // unlimited pool decides every spares count (`montecarlo::spares_for`)
+    let air40 = FleetSpec::from_toml(
+        include_str!("../../../examples/fleet-air-taxi/fleet.toml"),
+        "fleet.toml",
+    )
+    .expect("valid fleet");
+    let four = ea_sweep::montecarlo::Draws::new(4, 0);
+    g.bench_function(
+        "40 tails, 6 y: spares for P(no flight lost) 0.99, 4 draws",
+        |b| {
+            b.iter(|| {
+                ea_fleet::montecarlo::spares_for(&air40, 0.99, &four, &ea_sweep::montecarlo::Silent)
+                    .expect("runs")
+            })
+        },
+    );
     g.finish();
 }
 

@@ -71,14 +71,14 @@ fn drawn(spec: &FleetSpec, sampler: &ScenarioSampler, seed: u64, k: u64) -> Flee
     f
 }
 
-/// [`crate::simulate`] of draw `k` of `seed`: the pack-to-pack variation keyed by
-/// `(seed, draw k, tail, pack)` instead of the file's `[fleet] seed` and draw 0.
-fn simulate_draw(
+/// The plan of draw `k` of `seed` (of the drawn fleet `spec`): the pack-to-pack variation
+/// keyed by `(seed, draw k, tail, pack)` instead of the file's `[fleet] seed` and draw 0.
+fn draw_plan(
     spec: &FleetSpec,
     seed: u64,
     k: u64,
     first: Option<&[Vec<crate::update::FirstPack>]>,
-) -> Result<crate::FleetReport, Error> {
+) -> Result<crate::spec::Plan, Error> {
     let mut plan = spec.plan(None)?;
     plan.keys = crate::sim::Keys { seed, draw: k };
     for (g, f) in plan.groups.iter_mut().zip(first.unwrap_or(&[])) {
@@ -88,7 +88,17 @@ fn simulate_draw(
             g.first_pack = f.clone();
         }
     }
-    crate::sim::run(&plan)
+    Ok(plan)
+}
+
+/// [`crate::simulate`] of draw `k` of `seed` ([`draw_plan`]).
+fn simulate_draw(
+    spec: &FleetSpec,
+    seed: u64,
+    k: u64,
+    first: Option<&[Vec<crate::update::FirstPack>]>,
+) -> Result<crate::FleetReport, Error> {
+    crate::sim::run(&draw_plan(spec, seed, k, first)?)
 }
 
 /// A failure of draw `k` as the draws' error: a drawn fleet outside the physical ranges is bad
@@ -217,7 +227,9 @@ pub struct SparesAnswer {
     /// below 0.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub probability_one_fewer: Option<f64>,
-    /// Monte Carlo runs made (each of the full draw count).
+    /// Monte Carlo runs made (each of the full draw count): 1 for P(no flight lost) without
+    /// shelf fade (one run with an unlimited pool decides every count: [`spares_for`]), else
+    /// one per count the search tried.
     pub evaluations: u32,
 }
 
@@ -254,8 +266,21 @@ fn p_event(
 }
 
 /// The smallest `[spares] initial` with P(no flight lost) ≥ `target` over `draws` (the same
-/// draws for every candidate: common random numbers), found by doubling then bisection, which
-/// assumes more spares never lose more flights.
+/// draws for every candidate: common random numbers).
+///
+/// Without shelf fade each draw is flown once, with a pool that never runs out
+/// ([`crate::sim::spares_need`]): until a retirement meets an empty shelf, the run with `S`
+/// initial spares makes the same pool events as that one, and a grounded tail loses a
+/// flight, so draw `k` loses no flight with `S` spares exactly when the unlimited run loses
+/// none and `S ≥ N_k = max_j (D_j − A_j)`, the largest excess of the retirements so far over
+/// the packs put on the shelf before the `j`-th (per pack type, the largest over the types).
+/// Then `P(S) = #{k : N_k ≤ S} / draws` for every `S` at once, and the answer is the smallest
+/// `S` with `P(S) ≥ target`: the same count and probabilities as the search below, in one
+/// Monte Carlo run instead of about `2 log₂ S` (tested against it). With shelf fade a pack's
+/// wait on the shelf ages it, so the runs differ before any shelf is empty: the search
+/// flies every candidate, by doubling then bisection, which assumes more spares never lose
+/// more flights (as does [`spares_for_service`]'s, whose criterion depends on how many
+/// flights a grounding loses).
 ///
 /// # Errors
 /// No `[spares]` table (without one a pack is there the moment it is needed, so no flight is
@@ -466,6 +491,97 @@ fn smallest_spares(
             draws.count
         ),
     )?;
+    if service.is_none()
+        && spec
+            .spares
+            .as_ref()
+            .is_some_and(|s| s.shelf_fade_per_year == 0.0)
+    {
+        return spares_replayed(spec, target, draws, progress);
+    }
+    searched_spares(spec, target, draws, progress, service)
+}
+
+/// [`spares_for`] by one run per draw with an unlimited pool (its docs): each draw's fewest
+/// spares `N_k`, or `None` when it loses a flight anyway (the chargers' queue).
+fn spares_replayed(
+    spec: &FleetSpec,
+    target: f64,
+    draws: &Draws,
+    progress: &dyn Progress,
+) -> Result<SparesAnswer, Error> {
+    use rayon::prelude::*;
+    draws.validate()?;
+    // The nominal fleet must be valid before any draw, as in every Monte Carlo run.
+    let mut s0 = spec.clone();
+    if let Some(sp) = s0.spares.as_mut() {
+        sp.initial = 0;
+    }
+    crate::simulate(&s0)?;
+    let sampler = ScenarioSampler::new(&spec.scenario())?;
+    let seed = draws.seed;
+    let needs: Vec<Option<u64>> = (draws.first..draws.first + draws.count)
+        .into_par_iter()
+        .map(|k| {
+            if progress.cancelled() {
+                return Err(Error::Sweep(ea_sweep::Error::Interrupted));
+            }
+            let plan = draw_plan(&drawn(&s0, &sampler, seed, k), seed, k, None)
+                .map_err(|x| Error::Sweep(to_sweep(k, seed, x)))?;
+            let n =
+                crate::sim::spares_need(&plan).map_err(|x| Error::Sweep(to_sweep(k, seed, x)))?;
+            progress.advance(1);
+            Ok((n.flights_lost == 0).then_some(n.spares))
+        })
+        .collect::<Result<_, Error>>()?;
+    let mut sorted: Vec<u64> = needs.into_iter().flatten().collect();
+    sorted.sort_unstable();
+    // P(S) as the Monte Carlo statistics give it: draws without a lost flight / draws.
+    let p = |s: u64| sorted.partition_point(|&x| x <= s) as f64 / draws.count as f64;
+    let p0 = p(0);
+    if p0 >= target {
+        return Ok(SparesAnswer {
+            spares: 0,
+            probability: p0,
+            probability_one_fewer: None,
+            evaluations: 1,
+        });
+    }
+    // P steps up at the draws' counts only: the smallest of them that reaches the target.
+    match sorted.iter().copied().find(|&s| p(s) >= target) {
+        Some(s) if s <= u64::from(MAX_SPARES) => Ok(SparesAnswer {
+            spares: s as u32,
+            probability: p(s),
+            probability_one_fewer: Some(p(s - 1)),
+            evaluations: 1,
+        }),
+        _ => Err(too_few(None, p(u64::from(MAX_SPARES)), target)),
+    }
+}
+
+/// No count up to [`MAX_SPARES`] reaches `target`: P stays at `p`.
+fn too_few(service: Option<f64>, p: f64, target: f64) -> Error {
+    Error::Invalid {
+        field: "spares_for".into(),
+        message: format!(
+            "P({}) stays at {p} < {target} with {MAX_SPARES} spares: the lead time is too long \
+             for the fleet (shorten lead_time_days)",
+            match service {
+                Some(s) => format!("flights flown >= {s} of scheduled"),
+                None => "no flight lost".into(),
+            }
+        ),
+    }
+}
+
+/// The search of [`smallest_spares`]: one Monte Carlo run per candidate count.
+fn searched_spares(
+    spec: &FleetSpec,
+    target: f64,
+    draws: &Draws,
+    progress: &dyn Progress,
+    service: Option<f64>,
+) -> Result<SparesAnswer, Error> {
     let mut evaluations = 0;
     let mut eval = |n: u32| {
         evaluations += 1;
@@ -485,17 +601,7 @@ fn smallest_spares(
     let mut p_hi = eval(hi)?;
     while p_hi < target {
         if hi >= MAX_SPARES {
-            return Err(Error::Invalid {
-                field: "spares_for".into(),
-                message: format!(
-                    "P({}) stays at {p_hi} < {target} with {MAX_SPARES} spares: the lead time \
-                     is too long for the fleet (shorten lead_time_days)",
-                    match service {
-                        Some(s) => format!("flights flown >= {s} of scheduled"),
-                        None => "no flight lost".into(),
-                    }
-                ),
-            });
+            return Err(too_few(service, p_hi, target));
         }
         lo = hi;
         hi = (hi * 2).min(MAX_SPARES);
@@ -588,6 +694,103 @@ mod tests {
         assert!(e.to_string().contains("invalid service: 1.5"), "{e}");
         let e = spares_for_service(&spec, 0.99, 0.0, &d, &Silent).unwrap_err();
         assert!(e.to_string().contains("invalid confidence: 0"), "{e}");
+    }
+
+    /// The replay ([`spares_replayed`]) against the search ([`searched_spares`]) on `spec`:
+    /// the same count and the same probabilities (or both refusing), and the probabilities
+    /// recomputed with that many spares.
+    fn replay_agrees(spec: &FleetSpec, target: f64, d: &Draws) {
+        let fast = spares_replayed(spec, target, d, &Silent);
+        let slow = searched_spares(spec, target, d, &Silent, None);
+        match (&fast, &slow) {
+            (Ok(a), Ok(b)) => {
+                assert_eq!((a.spares, a.probability), (b.spares, b.probability));
+                assert_eq!(a.probability_one_fewer, b.probability_one_fewer);
+                assert_eq!(a.evaluations, 1);
+                assert_eq!(
+                    p_no_loss(spec, a.spares, d, &Silent).unwrap(),
+                    a.probability
+                );
+            }
+            (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+            _ => panic!("replay {fast:?} vs search {slow:?}"),
+        }
+        // spares_for takes the replay without shelf fade
+        assert_eq!(spares_for(spec, target, d, &Silent).ok(), fast.ok());
+    }
+
+    #[test]
+    fn spares_replay_equals_the_search() {
+        let air = FleetSpec::from_toml(
+            include_str!("../../../examples/fleet-air-taxi/fleet.toml"),
+            "fleet.toml",
+        )
+        .unwrap();
+        let set = |f: &FleetSpec, g: &dyn Fn(&mut crate::spec::SparesSpec)| {
+            let mut f = f.clone();
+            g(f.spares.as_mut().unwrap());
+            f
+        };
+        let cases: Vec<(FleetSpec, f64, Draws)> = vec![
+            (fleet(), 0.9, Draws::new(12, 4)),
+            (
+                set(&fleet(), &|s| s.lead_time_days = 150),
+                0.75,
+                Draws::new(16, 2),
+            ),
+            // forecast orders, and a yearly cap that holds orders back
+            (
+                set(&fleet(), &|s| {
+                    s.lead_time_days = 90;
+                    s.policy = crate::Policy::Forecast;
+                    s.margin_days = 30;
+                }),
+                0.9,
+                Draws::new(10, 7),
+            ),
+            (
+                set(&fleet(), &|s| {
+                    s.lead_time_days = 30;
+                    s.max_orders_per_year = Some(3);
+                }),
+                0.8,
+                Draws::new(10, 3),
+            ),
+            // no lead time: an order is on the shelf at once (only the cap grounds a tail)
+            (
+                set(&fleet(), &|s| {
+                    s.lead_time_days = 0;
+                    s.max_orders_per_year = Some(2);
+                }),
+                0.5,
+                Draws::new(8, 5),
+            ),
+            (air.clone(), 0.99, Draws::new(8, 0)),
+            (
+                air,
+                0.6,
+                Draws {
+                    count: 6,
+                    first: 3,
+                    seed: 11,
+                },
+            ),
+        ];
+        for (spec, target, d) in &cases {
+            replay_agrees(spec, *target, d);
+        }
+    }
+
+    #[test]
+    fn spares_with_shelf_fade_are_searched() {
+        let mut spec = fleet();
+        if let Some(s) = spec.spares.as_mut() {
+            s.shelf_fade_per_year = 0.01;
+        }
+        let d = Draws::new(8, 2);
+        let a = spares_for(&spec, 0.5, &d, &Silent).unwrap();
+        assert_eq!(a, searched_spares(&spec, 0.5, &d, &Silent, None).unwrap());
+        assert!(a.evaluations > 1, "{a:?}");
     }
 
     #[test]

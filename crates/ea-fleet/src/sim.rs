@@ -1230,15 +1230,60 @@ pub(crate) fn run_capped(
     lives: bool,
     progress: &dyn Progress,
 ) -> Result<FleetReport, Error> {
+    let (mut engines, pool, book) = drive(plan, max_packs, lives, progress, false)?;
+    Ok(report(plan, &mut engines, &pool, book))
+}
+
+/// What a run with an unlimited spares pool says about the pool it needed
+/// ([`spares_need`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct SparesNeed {
+    /// Flights lost in that run (by the chargers' queue: an unlimited pool grounds no tail).
+    pub flights_lost: u64,
+    /// The fewest initial spares per pack type with which no retirement of the run meets an
+    /// empty shelf: over the pack types, the largest excess of the retirements so far over
+    /// the packs put on the shelf before each one (`max_k (D_k − A_k)`, 0 at least).
+    pub spares: u64,
+}
+
+/// The run of `plan` (which has `[spares]` and no shelf fade) with a pool that never runs
+/// out: a retirement on an empty shelf takes a pack that has waited since day 1, as an
+/// initial spare does. Its pool events are those of the run with `S` initial spares up to
+/// the first retirement that meets an empty shelf there (the shelf's count decides nothing
+/// else: without shelf fade a pack's wait does not age it, an arrival goes to the shelf when
+/// no tail is grounded, and orders, forecasts and the yearly cap depend on the retirements
+/// only), and a grounded tail loses at least the flight it stopped before. So the run with
+/// `S` spares loses no flight exactly when this one loses none and `S ≥`
+/// [`SparesNeed::spares`] (`montecarlo::spares_for`).
+pub(crate) fn spares_need(plan: &Plan) -> Result<SparesNeed, Error> {
+    debug_assert!(plan.spares.is_some() && plan.shelf_fade_per_year == 0.0);
+    let (_, pool, book) = drive(plan, MAX_PACKS, false, &Silent, true)?;
+    Ok(SparesNeed {
+        flights_lost: book.tot.lost,
+        spares: pool.need.iter().copied().max().unwrap_or(0),
+    })
+}
+
+/// The run itself ([`run_capped`]), with a pool that never runs out when `unlimited`
+/// ([`spares_need`]): the groups' engines, the pool and the books at the end.
+#[allow(clippy::type_complexity)]
+fn drive<'p>(
+    plan: &'p Plan,
+    max_packs: usize,
+    lives: bool,
+    progress: &dyn Progress,
+    unlimited: bool,
+) -> Result<(Vec<Box<dyn Engine + 'p>>, Pool, Book), Error> {
     let days = plan.days;
     let ctx = Ctx {
         keys: plan.keys,
         instant: plan.spares.is_none(),
         max_packs_per_tail: (max_packs / plan.tails.max(1)).max(1),
     };
-    let mut engines: Vec<Box<dyn Engine>> =
+    let mut engines: Vec<Box<dyn Engine + 'p>> =
         plan.groups.iter().map(|g| engine(g, plan, lives)).collect();
     let mut pool = Pool::new(plan);
+    pool.unlimited = unlimited;
     let mut book = Book::new(plan);
     let mut b0 = 1u32;
     while b0 <= days {
@@ -1288,7 +1333,7 @@ pub(crate) fn run_capped(
             "a new pack could not fly its first flight".into(),
         ));
     }
-    Ok(report(plan, &mut engines, &pool, book))
+    Ok((engines, pool, book))
 }
 
 /// Quarters (91.25 days) of a horizon of `days` days, whole years' worth.
@@ -1342,6 +1387,14 @@ struct Pool {
     backlog: Vec<VecDeque<(usize, usize)>>,
     /// Orders that had to wait for a later year.
     held_back: u64,
+    /// The shelf never runs out ([`spares_need`]): a retirement on an empty shelf takes a pack
+    /// that has waited since day 1.
+    unlimited: bool,
+    /// Per pack type: packs put on the shelf minus packs taken (or asked for) so far.
+    balance: Vec<i64>,
+    /// Per pack type: the largest deficit `−balance` just after a retirement asked for a pack
+    /// (the initial spares that meet every retirement so far).
+    need: Vec<u64>,
 }
 
 impl Pool {
@@ -1364,6 +1417,9 @@ impl Pool {
             placed: vec![0; ntypes],
             backlog: vec![VecDeque::new(); ntypes],
             held_back: 0,
+            unlimited: false,
+            balance: vec![0; ntypes],
+            need: vec![0; ntypes],
         }
     }
 
@@ -1422,12 +1478,14 @@ impl Pool {
                 let (day, ty) = self.arrivals.pop_front().unwrap_or((0, 0));
                 self.book_delivery(day);
                 if let Some(gt) = self.grounded[ty].pop_front() {
+                    // the pack meets the retirement that grounded the tail
+                    self.balance[ty] += 1;
                     let (gi, i) = group_of(plan, gt);
                     if let Some((d, s)) = engines[gi].resume((i, day, 0), 0.0, b1, ctx) {
                         heap.push(Reverse((d, gt, s)));
                     }
                 } else {
-                    self.shelf[ty].push_back(day);
+                    self.shelve(ty, day);
                 }
             } else if let Some(Reverse((d, gt, s))) = heap.pop() {
                 let (gi, i) = group_of(plan, gt);
@@ -1438,7 +1496,10 @@ impl Pool {
                 } else {
                     self.order(&mut *engines[gi], i, (gi, ty), d);
                 }
-                if let Some(since) = self.shelf[ty].pop_front() {
+                self.balance[ty] -= 1;
+                self.need[ty] = self.need[ty].max(u64::try_from(-self.balance[ty]).unwrap_or(0));
+                let taken = self.shelf[ty].pop_front().or(self.unlimited.then_some(1));
+                if let Some(since) = taken {
                     let loss = self.shelf_loss(since, d);
                     if let Some((d2, s2)) = engines[gi].resume((i, d, s), loss, b1, ctx) {
                         heap.push(Reverse((d2, gt, s2)));
@@ -1473,10 +1534,16 @@ impl Pool {
         e.count_order(i);
         if self.lead == 0 {
             self.book_delivery(d);
-            self.shelf[ty].push_back(d);
+            self.shelve(ty, d);
         } else {
             self.arrivals.push_back((d + self.lead, ty));
         }
+    }
+
+    /// A pack of type `ty` goes on the shelf on day `day`.
+    fn shelve(&mut self, ty: usize, day: u32) {
+        self.shelf[ty].push_back(day);
+        self.balance[ty] += 1;
     }
 
     /// Books one pack ordered on day `d`.
