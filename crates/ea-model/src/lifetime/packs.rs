@@ -589,6 +589,23 @@ impl PackChunk {
         ahead: f64,
     ) -> Option<[f64; W]> {
         let q0 = self.q0;
+        // Step control first, for every lane: the second-order term of the slots' order, at
+        // most `Σ_s |w_s − w̄| (S/2) |u_{n+S} − u_n|` over the jump, within a
+        // [`JUMP_ORDER_TOL`] share of the weight of its last flight. It needs no square root,
+        // and on a day of mixed legs it is what refuses most jumps (a pack's first thousands
+        // of flights): checked before the bounds below, it refuses them cheaply (the answer
+        // is the same, every check being a pure test).
+        for l in 0..W {
+            if self.live[l] == 0 {
+                continue;
+            }
+            let n = self.n[l] as usize;
+            let end = n + flights as usize;
+            let day = units.units.get(n + sched.slots.len())? - units.units[n];
+            if sched.w_spread * day.abs() > JUMP_ORDER_TOL * sched.w_mean * units.units.get(end)? {
+                return None;
+            }
+        }
         let mut out = self.q;
         for l in 0..W {
             if self.live[l] == 0 {
@@ -601,13 +618,6 @@ impl PackChunk {
             // summed over the days (it telescopes).
             let s = units.sums.get(end)? - units.sums[n];
             let lead = sched.w_moment * (units.units.get(end)? - units.units[n]);
-            // Step control: the second-order term of the slots' order, at most
-            // `Σ_s |w_s − w̄| (S/2) |u_{n+S} − u_n|` over the jump, within a [`JUMP_ORDER_TOL`]
-            // share of the weight of its last flight.
-            let day = units.units.get(n + sched.slots.len())? - units.units[n];
-            if sched.w_spread * day.abs() > JUMP_ORDER_TOL * sched.w_mean * units.units[end] {
-                return None;
-            }
             let s2 = units.sums2.get(end)? - units.sums2[n];
             let (t0, t1) = (self.dp[l] as usize, (self.dp[l] + days) as usize);
             let sum = sched.sq_sum.get(t1)? - sched.sq_sum[t0];
@@ -874,6 +884,7 @@ fn fade<C: FadeCursor>(q: f64, q0: f64, factor: f64, unit: f64, leg: &LaneLeg, d
 
 /// `table[index[l]]` for every lane (the unit of each lane's next flight, or its calendar
 /// entry).
+#[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn fetch<const GATHER: bool>(table: &[f64], index: &[u32; W]) -> [f64; W] {
     #[cfg(target_arch = "x86_64")]
@@ -894,7 +905,13 @@ fn fetch<const GATHER: bool>(table: &[f64], index: &[u32; W]) -> [f64; W] {
         }
         return out;
     }
-    std::array::from_fn(|l| table[index[l] as usize])
+    // A plain loop, not `std::array::from_fn`, whose closure the compiler left out of line
+    // (a call per read, ≈ 20 % of a segment-route fleet's run in a profile).
+    let mut out = [0.0; W];
+    for l in 0..W {
+        out[l] = table[index[l] as usize];
+    }
+    out
 }
 
 /// Flies every live lane of `chunk` through days `d0 ..= d1` of `sched` (slot by slot, calendar
