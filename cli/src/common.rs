@@ -53,7 +53,8 @@ pub struct ScenarioArgs {
     /// Fly every segment flight of a voltage-aware pack exactly, by the quadrature of its march
     /// (default: from the mission's table of flights, within 1e-6 relative in charge, stress
     /// and lowest voltage; every flight that may stop is exact either way). Other missions have
-    /// no table: every flight is exact already.
+    /// no table: every flight is exact already. With `optimize --draws` on a fixed leg, every
+    /// draw also flies every speed (default: only the speeds that can be best; the same answer).
     #[arg(long)]
     pub exact: bool,
 }

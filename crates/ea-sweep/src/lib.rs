@@ -8,6 +8,7 @@
 //! * [`uam`] — the UAM-like fixed-leg mission: most flights per battery type and cruise speed,
 //!   the crossovers where the preferred battery changes, and per-flight histories
 //!   (Paek, Kim & Raj, Section 4, Fig. 6);
+//! * [`grid_draws`] — a Monte Carlo draw's grid optimum, flying only the speeds that can be best;
 //! * [`montecarlo`] — P10/P50/P90 bands on lifetimes and optima from the scenario's
 //!   uncertainty tables, streaming, reproducible on any thread count;
 //! * [`sweep_bands`] — the same bands on every row of a sweep (speed × scenario);
@@ -46,6 +47,7 @@ pub mod config;
 pub mod discharge;
 pub mod error;
 pub mod fade_fit;
+pub mod grid_draws;
 pub mod lifetime;
 pub mod montecarlo;
 pub mod optimize;

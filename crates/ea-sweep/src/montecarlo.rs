@@ -647,8 +647,12 @@ pub fn optimize_grid(
     let options: LifetimeOptions = req.options;
     let mission = &req.mission;
     let nf = names.len();
+    let exact = req.exact;
+    let (lo, hi) = crate::study::span(speeds_kmh);
     run(&sampler, layout, draws, progress, |s, v, e| {
-        let o = match crate::uam::grid_optimum(s, mission, speeds_kmh, &options) {
+        // Only the speeds that can be best are flown (exactly the full grid's answer), unless
+        // `exact` (crate::grid_draws).
+        let o = match crate::grid_draws::draw_optimum(s, mission, speeds_kmh, at, &options, exact) {
             Ok(o) => o,
             Err(err) if err.is_infeasible() => {
                 e[2 * nf] = true;
@@ -656,20 +660,21 @@ pub fn optimize_grid(
             }
             Err(err) => return Err(err),
         };
-        let (lo, hi) = crate::study::span(speeds_kmh);
-        e[2 * nf + 1] = o.best.speed_kmh == lo || o.best.speed_kmh == hi;
-        v[0] = o.best.speed_kmh;
-        v[1] = o.best.flights as f64;
-        v[2] = o.best.distance_km;
-        let row = &o.per_speed[at];
-        for (i, n) in names.iter().enumerate() {
-            if let Some(b) = o.best_per_scenario.iter().find(|b| &b.scenario == n) {
-                v[3 + 3 * i] = b.speed_kmh;
-                v[4 + 3 * i] = b.flights as f64;
+        let (best_law, best_speed, flights, distance_km) = o.best;
+        let best_kmh = speeds_kmh[best_speed];
+        e[2 * nf + 1] = best_kmh == lo || best_kmh == hi;
+        v[0] = best_kmh;
+        v[1] = flights as f64;
+        v[2] = distance_km;
+        let at_best = o.best_at_nominal();
+        for i in 0..nf {
+            if let Some((k, f)) = o.per_battery[i] {
+                v[3 + 3 * i] = speeds_kmh[k];
+                v[4 + 3 * i] = f as f64;
             }
-            v[5 + 3 * i] = row.scenarios[i].flights as f64;
-            e[i] = &o.best.scenario == n;
-            e[nf + i] = row.best_scenario.as_deref() == Some(n.as_str());
+            v[5 + 3 * i] = o.at_nominal[i] as f64;
+            e[i] = best_law == i;
+            e[nf + i] = at_best == Some(i);
         }
         Ok(())
     })
@@ -1196,5 +1201,32 @@ pub(crate) mod tests {
         let w = window(&speeds, nominal.best.speed_kmh, 10.0).unwrap();
         assert_eq!(w.len(), 3, "{w:?}");
         assert!(window(&speeds, 120.0, 0.0).is_err());
+    }
+
+    #[test]
+    fn grid_optimum_draws_flying_the_speeds_that_can_be_best_give_the_full_grids_statistics() {
+        // The default (crate::grid_draws) against `exact` (every speed of every draw), with the
+        // capacity drawn too and wide fade spreads, on several seeds: the same statistics.
+        let mut req = request(0.3, MissionSpec::fixed_leg(50.0));
+        req.spec.uncertainty.set_table(
+            "battery",
+            Some([("capacity_ah".to_string(), Distribution::Normal { sd: 8.0 })].into()),
+        );
+        let speeds = crate::sweep::speed_grid(90.0, 170.0, 2.0).unwrap();
+        let nominal =
+            crate::uam::grid_optimum(&req.scenario, &req.mission, &speeds, &req.options).unwrap();
+        for seed in [1, 2, 17] {
+            let d = Draws::new(16, seed);
+            let run = |exact: bool| {
+                let r = Resolved {
+                    exact,
+                    ..req.clone()
+                };
+                optimize_grid(&r, &speeds, nominal.best.speed_kmh, &d, &Silent).unwrap()
+            };
+            let (fast, full) = (run(false), run(true));
+            assert_eq!(fast, full, "seed {seed}");
+            assert!(fast.probability("best_on_grid_edge").is_some());
+        }
     }
 }

@@ -113,7 +113,8 @@ pub struct Request {
     pub mission_from_file: bool,
     /// Fly every segment flight of a voltage-aware pack exactly, with no table of flights
     /// ([`ea_model::mission::SegmentsSpec::exact_flights`]; the CLI's `--exact`). Other missions
-    /// have no table: every flight is exact already, and this changes nothing.
+    /// have no table: every flight is exact already. A grid optimum's draws then also fly every
+    /// speed ([`Resolved::exact`]).
     pub exact_flights: bool,
 }
 
@@ -147,6 +148,11 @@ pub struct Resolved {
     /// What a partial scenario file left out and the built-in defaults filled in (empty for
     /// the defaults themselves, a complete file or a spec).
     pub defaults_used: Vec<String>,
+    /// The reference paths ([`Request::exact_flights`], `--exact`): a segments mission's
+    /// flights by the quadrature, and every speed of every draw of a grid optimum flown
+    /// ([`crate::grid_draws`]; the default skips speeds that provably cannot be best, with the
+    /// same answer).
+    pub exact: bool,
 }
 
 impl Resolved {
@@ -270,6 +276,7 @@ impl Request {
             mission,
             options,
             defaults_used,
+            exact: self.exact_flights,
         })
     }
 }

@@ -316,7 +316,9 @@ impl GridOptimum {
     }
 }
 
-fn check_inputs(
+/// The legs of `mission` at every speed of `speeds_kmh` on `scenario`, checked as
+/// [`grid_optimum`] checks them.
+pub(crate) fn grid_legs(
     scenario: &Scenario,
     mission: &MissionSpec,
     speeds_kmh: &[f64],
@@ -381,16 +383,27 @@ pub fn grid_optimum(
     speeds_kmh: &[f64],
     options: &LifetimeOptions,
 ) -> Result<GridOptimum, Error> {
-    let legs = check_inputs(scenario, mission, speeds_kmh)?;
+    let legs = grid_legs(scenario, mission, speeds_kmh)?;
+    grid_optimum_of(scenario, mission, speeds_kmh, &legs, options)
+}
+
+/// [`grid_optimum`] on the legs [`grid_legs`] built.
+pub(crate) fn grid_optimum_of(
+    scenario: &Scenario,
+    mission: &MissionSpec,
+    speeds_kmh: &[f64],
+    legs: &[AnyMission],
+    options: &LifetimeOptions,
+) -> Result<GridOptimum, Error> {
     let nf = scenario.fades.len();
-    let summaries = fly_all(scenario, &legs, options);
+    let summaries = fly_all(scenario, legs, options);
 
     let names = scenario.fade_names();
     let q0 = scenario.battery.capacity_c();
     let per_speed: Vec<UamSpeedRow> = speeds_kmh
         .iter()
         .zip(summaries.chunks_exact(nf))
-        .zip(&legs)
+        .zip(legs)
         .map(|((&speed_kmh, sums), leg)| {
             let outcomes: Vec<UamOutcome> = names
                 .iter()
@@ -445,7 +458,7 @@ pub fn grid_optimum(
 
     let Some(best) = best else {
         let dods: Vec<f64> = legs.iter().map(|l| l.first_dod(q0)).collect();
-        return Err(no_feasible(mission, &legs, speeds_kmh, &dods));
+        return Err(no_feasible(mission, legs, speeds_kmh, &dods));
     };
     Ok(GridOptimum {
         mission: mission.clone(),
@@ -763,7 +776,7 @@ mod tests {
                 LifetimeOptions::with_max_cycles(5000).unwrap(),
             ),
         ] {
-            let legs = check_inputs(&s, &MissionSpec::FixedLeg(m), &speeds).unwrap();
+            let legs = grid_legs(&s, &MissionSpec::FixedLeg(m), &speeds).unwrap();
             let got = fly_all(&s, &legs, &cap);
             assert_eq!(got.len(), speeds.len() * 3);
             for (k, g) in got.iter().enumerate() {
