@@ -179,10 +179,12 @@ impl Table {
     /// A row that is not such a struct, or rows whose fields differ.
     pub fn new<T: Serialize>(rows: &[T]) -> Result<Self, TableError> {
         // Field names borrowed from the row type (serde's `&'static str`), owned only for map
-        // keys: a row costs no allocation per cell but its text values.
+        // keys: a row costs no allocation per cell but its text values. Each column is built
+        // typed while its cells keep the first row's type (a struct's numbers: the common
+        // case), and falls back to the cells themselves otherwise.
         let mut cells: Vec<(Cow<'static, str>, Cell)> = Vec::new();
         let mut names: Vec<Cow<'static, str>> = Vec::new();
-        let mut raw: Vec<Vec<Cell>> = Vec::new();
+        let mut cols: Vec<Builder> = Vec::new();
         for (i, r) in rows.iter().enumerate() {
             cells.clear();
             r.serialize(RowSerializer {
@@ -191,28 +193,30 @@ impl Table {
             })?;
             if i == 0 {
                 names = cells.iter().map(|(n, _)| n.clone()).collect();
-                raw = (0..names.len())
-                    .map(|_| Vec::with_capacity(rows.len()))
+                cols = cells
+                    .iter()
+                    .map(|(_, c)| Builder::for_cell(c, rows.len()))
                     .collect();
             }
-            if cells.len() != names.len() || cells.iter().zip(&names).any(|((a, _), b)| a != b) {
+            if cells.len() != names.len()
+                || cells.iter().zip(&names).any(|((a, _), b)| !same_name(a, b))
+            {
                 return Err(TableError(format!(
                     "row {} has other fields than the first row",
                     i + 1
                 )));
             }
-            for ((_, cell), col) in cells.drain(..).zip(raw.iter_mut()) {
-                col.push(cell);
+            for ((_, cell), col) in cells.drain(..).zip(cols.iter_mut()) {
+                col.push(cell, i, rows.len());
             }
         }
         let columns = names
             .into_iter()
-            .zip(raw)
-            .filter(|(name, cells)| {
-                !(ABSENT_WHEN_SKIPPED.contains(&name.as_ref())
-                    && cells.iter().all(|c| *c == Cell::Skipped))
+            .zip(cols)
+            .filter(|(name, col)| {
+                !(ABSENT_WHEN_SKIPPED.contains(&name.as_ref()) && col.all_skipped())
             })
-            .map(|(name, cells)| column(name.into_owned(), cells))
+            .map(|(name, col)| col.finish(name.into_owned()))
             .collect::<Result<_, _>>()?;
         Ok(Self {
             columns,
@@ -293,10 +297,93 @@ enum Cell {
     Skipped,
 }
 
+/// Whether two field names are the same (the same `&'static str` of a row type, at once).
+fn same_name(a: &str, b: &str) -> bool {
+    (a.as_ptr() == b.as_ptr() && a.len() == b.len()) || a == b
+}
+
+/// One column while its rows come in: typed while every cell has the first cell's type, else
+/// the cells ([`column`] then types them, or names the one that does not fit).
+enum Builder {
+    F(Vec<f64>),
+    U(Vec<u64>),
+    I(Vec<i64>),
+    B(Vec<bool>),
+    S(Vec<String>),
+    Cells(Vec<Cell>),
+}
+
+impl Builder {
+    fn for_cell(c: &Cell, rows: usize) -> Self {
+        match c {
+            Cell::F(_) => Builder::F(Vec::with_capacity(rows)),
+            Cell::U(_) => Builder::U(Vec::with_capacity(rows)),
+            Cell::I(_) => Builder::I(Vec::with_capacity(rows)),
+            Cell::B(_) => Builder::B(Vec::with_capacity(rows)),
+            Cell::S(_) => Builder::S(Vec::with_capacity(rows)),
+            Cell::None | Cell::Skipped => Builder::Cells(Vec::with_capacity(rows)),
+        }
+    }
+
+    /// Adds the cell of row `i` (of `rows`).
+    #[inline]
+    fn push(&mut self, cell: Cell, i: usize, rows: usize) {
+        match (&mut *self, cell) {
+            (Builder::F(v), Cell::F(x)) => v.push(x),
+            (Builder::U(v), Cell::U(x)) => v.push(x),
+            (Builder::I(v), Cell::I(x)) => v.push(x),
+            (Builder::B(v), Cell::B(x)) => v.push(x),
+            (Builder::S(v), Cell::S(x)) => v.push(x),
+            (Builder::Cells(v), c) => v.push(c),
+            (_, c) => {
+                let mut cells = self.take_cells(rows);
+                debug_assert_eq!(cells.len(), i);
+                cells.push(c);
+                *self = Builder::Cells(cells);
+            }
+        }
+    }
+
+    /// The cells so far.
+    fn take_cells(&mut self, rows: usize) -> Vec<Cell> {
+        let mut out = Vec::with_capacity(rows);
+        match std::mem::replace(self, Builder::Cells(Vec::new())) {
+            Builder::F(v) => out.extend(v.into_iter().map(Cell::F)),
+            Builder::U(v) => out.extend(v.into_iter().map(Cell::U)),
+            Builder::I(v) => out.extend(v.into_iter().map(Cell::I)),
+            Builder::B(v) => out.extend(v.into_iter().map(Cell::B)),
+            Builder::S(v) => out.extend(v.into_iter().map(Cell::S)),
+            Builder::Cells(v) => return v,
+        }
+        out
+    }
+
+    /// Whether every cell was skipped (`skip_serializing_if`).
+    fn all_skipped(&self) -> bool {
+        matches!(self, Builder::Cells(v) if v.iter().all(|c| matches!(c, Cell::Skipped)))
+    }
+
+    fn finish(self, name: String) -> Result<Column, TableError> {
+        let values = match self {
+            Builder::F(v) => Values::F64(v),
+            Builder::U(v) => Values::U64(v),
+            Builder::I(v) => Values::I64(v),
+            Builder::B(v) => Values::Bool(v),
+            Builder::S(v) => Values::Str(v),
+            Builder::Cells(cells) => return column(name, cells),
+        };
+        Ok(Column {
+            name,
+            values,
+            omit_none: false,
+        })
+    }
+}
+
 /// The typed column of one field's cells.
 fn column(name: String, cells: Vec<Cell>) -> Result<Column, TableError> {
-    let omit_none = cells.contains(&Cell::Skipped);
-    let optional = omit_none || cells.contains(&Cell::None);
+    let omit_none = cells.iter().any(|c| matches!(c, Cell::Skipped));
+    let optional = omit_none || cells.iter().any(|c| matches!(c, Cell::None));
     let kind = cells
         .iter()
         .find(|c| !matches!(c, Cell::None | Cell::Skipped))
