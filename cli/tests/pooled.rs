@@ -181,3 +181,187 @@ fn bad_pooled_input_is_one_line_exit_2() {
     let o = eaplan(&["fade", "fit", "--capacity", FILE, "--cell-col", "cell"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+const LOAD: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../tests/data/fade/pooled_load.csv"
+);
+
+fn pooled_load(extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "fade",
+        "fit",
+        "--capacity",
+        LOAD,
+        "--x",
+        "flights",
+        "--y",
+        "capacity_ah",
+        "--pooled",
+    ];
+    args.extend(extra);
+    eaplan(&args)
+}
+
+#[test]
+fn a_covariate_takes_its_share_of_the_spread() {
+    // six cells, factor e^(0.1 (load_a − 14)) times residuals of about 4 %
+    let json = |extra: &[&str]| {
+        let mut a = vec!["--format", "json"];
+        a.extend(extra);
+        let o = pooled_load(&a);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let plain = json(&[]);
+    let v = json(&["--covariate", "load_a", "--covariate-at", "load_a=14"]);
+    assert!(plain["laws"][0].get("covariates").is_none());
+    assert!(plain["packs"][0].get("covariates").is_none());
+    assert_eq!(v["inputs"]["covariates"], serde_json::json!(["load_a"]));
+    let law = v["laws"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["law"] == v["chosen"])
+        .unwrap();
+    let c = &law["covariates"][0];
+    assert_eq!(c["name"], "load_a");
+    assert_eq!(c["reference"], 14.0);
+    let (slope, se) = (
+        c["slope"].as_f64().unwrap(),
+        c["slope_se"].as_f64().unwrap(),
+    );
+    assert!((slope - 0.1).abs() < 2.0 * se, "{c}");
+    let s = v["population"]["alpha_spread"].as_f64().unwrap();
+    let s_plain = plain["population"]["alpha_spread"].as_f64().unwrap();
+    assert!(s < 0.08 && s_plain > 0.2, "{s} {s_plain}");
+    assert_eq!(v["population"]["covariates"]["load_a"], 14.0);
+    assert_eq!(v["packs"][5]["covariates"]["load_a"], 18.0);
+    // the block at load_a = 14 says so, its log_covariance the residual spread's
+    let o = pooled_load(&[
+        "--covariate",
+        "load_a",
+        "--covariate-at",
+        "load_a=14",
+        "--format",
+        "toml",
+    ]);
+    assert!(o.status.success());
+    let t = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        t.contains("covariates of ln alpha (slope per unit, se): load_a 0.09")
+            && t.contains("this block is the population at load_a = 14"),
+        "{t}"
+    );
+    // the table names the slope
+    let o = pooled_load(&["--covariate", "load_a"]);
+    let t = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        t.contains("Covariates of ln alpha") && t.contains("load_a slope 0.09"),
+        "{t}"
+    );
+}
+
+#[test]
+fn bad_covariates_are_one_line_exit_2() {
+    let d = scratch("cov");
+    let write = |name: &str, text: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    let rows = |f: &dyn Fn(usize, usize) -> String| {
+        let mut s = String::from("cell,load,flights,capacity_ah\n");
+        for c in 0..4 {
+            for k in 0..3 {
+                s.push_str(&format!(
+                    "c{c},{},{},{}\n",
+                    f(c, k),
+                    50 * k,
+                    3.0 - 0.01 * (k * (c + 1)) as f64
+                ));
+            }
+        }
+        s
+    };
+    let good = |c: usize, _| format!("{}", 10 + 2 * c);
+    let varying = write(
+        "varying.csv",
+        &rows(&|c, k| {
+            if c == 1 && k == 2 {
+                "13".into()
+            } else {
+                good(c, k)
+            }
+        }),
+    );
+    let missing = write(
+        "missing.csv",
+        &rows(&|c, k| {
+            if c == 2 && k == 0 {
+                String::new()
+            } else {
+                good(c, k)
+            }
+        }),
+    );
+    let inf = write(
+        "inf.csv",
+        &rows(&|c, k| if c == 3 { "inf".into() } else { good(c, k) }),
+    );
+    let constant = write("constant.csv", &rows(&|_, _| "7".into()));
+    let fine = write("fine.csv", &rows(&good));
+    let run = |f: &str, extra: &[&str], needle: &str| {
+        let mut a = vec![
+            "fade",
+            "fit",
+            "--capacity",
+            f,
+            "--x",
+            "flights",
+            "--y",
+            "capacity_ah",
+            "--pooled",
+        ];
+        a.extend(extra);
+        usage_error(&a, needle)
+    };
+    run(
+        &varying,
+        &["--covariate", "load"],
+        "varying.csv:7: column load: 13 differs from cell c1's 12 on line 5: a covariate is one value per cell",
+    );
+    run(
+        &missing,
+        &["--covariate", "load"],
+        "missing.csv:8: column load: empty cell: the covariate --covariate load needs a value on every row of cell c2",
+    );
+    run(
+        &inf,
+        &["--covariate", "load"],
+        "inf.csv:11: column load: inf is not a finite number",
+    );
+    run(
+        &constant,
+        &["--covariate", "load"],
+        "covariate load is 7 for every cell: a constant says nothing of the spread (drop it)",
+    );
+    run(
+        &fine,
+        &["--covariate", "temp_c"],
+        "fine.csv:1: column temp_c: no column \"temp_c\" (--covariate)",
+    );
+    run(
+        &fine,
+        &["--covariate", "load", "--covariate-at", "temp_c=3"],
+        "--covariate-at temp_c=…: temp_c is not a --covariate column (given: load)",
+    );
+    run(
+        &fine,
+        &["--covariate", "load", "--covariate-at", "load=x"],
+        "the value is not a finite number",
+    );
+    // --covariate without --pooled: clap's usage error
+    let o = eaplan(&["fade", "fit", "--capacity", FILE, "--covariate", "load"]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -16,7 +16,9 @@ use std::path::PathBuf;
 
 use ea_fit::fade::{FadeFit, LawFit, ResistanceFit};
 use ea_io::capacity::DEFAULT_X;
-use ea_sweep::fade_fit::{FadeFitRequest, PooledFits, fit as fit_files, fit_pooled_file};
+use ea_sweep::fade_fit::{
+    CovariateColumn, FadeFitRequest, PooledFits, fit as fit_files, fit_pooled_file_with,
+};
 use serde::Serialize;
 
 use crate::error::CliError;
@@ -106,9 +108,32 @@ pub struct FitArgs {
         requires = "pooled"
     )]
     pub cell_col: String,
+    /// A per-cell covariate column of the `--capacity` file for `--pooled` (repeatable; e.g. a
+    /// load in A, a DOD, a C-rate, a temperature): one value per cell; each cell's log fade
+    /// factor regresses on it, so the spread sigma is what the covariates leave.
+    #[arg(long, value_name = "COLUMN", requires = "pooled")]
+    pub covariate: Vec<String>,
+    /// The covariate value the population (its typical alpha, a new pack's prior, the TOML
+    /// block) is stated at, `COLUMN=VALUE` (repeatable; default: the cells' mean).
+    #[arg(long, value_name = "COLUMN=VALUE", value_parser = covariate_at_arg, requires = "covariate")]
+    pub covariate_at: Vec<(String, f64)>,
     /// Output format.
     #[arg(long, value_enum, default_value = "table")]
     pub format: FadeFormat,
+}
+
+/// Parses `COLUMN=VALUE`, the value a finite number.
+fn covariate_at_arg(s: &str) -> Result<(String, f64), String> {
+    let (c, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("\"{s}\": expected COLUMN=VALUE, e.g. load_a=14"))?;
+    let v: f64 = v
+        .trim()
+        .parse()
+        .ok()
+        .filter(|v: &f64| v.is_finite())
+        .ok_or_else(|| format!("\"{s}\": the value is not a finite number (COLUMN=VALUE)"))?;
+    Ok((c.trim().to_string(), v))
 }
 
 /// Parses `LO..HI`: two finite numbers, `0 <= LO <= HI`.
@@ -343,7 +368,29 @@ fn capacity_table(f: &FadeFit) -> Result<String, CliError> {
 
 /// `fade fit --pooled`: the library's pooled fit, rendered.
 fn pooled(req: &FadeFitRequest, a: &FitArgs) -> Result<String, CliError> {
-    let fits = fit_pooled_file(req, &a.cell_col)?;
+    let mut covs: Vec<CovariateColumn> = Vec::with_capacity(a.covariate.len());
+    for c in &a.covariate {
+        covs.push(CovariateColumn {
+            column: c.clone(),
+            reference: a
+                .covariate_at
+                .iter()
+                .rev()
+                .find(|(n, _)| n.eq_ignore_ascii_case(c))
+                .map(|p| p.1),
+        });
+    }
+    if let Some((n, _)) = a
+        .covariate_at
+        .iter()
+        .find(|(n, _)| !a.covariate.iter().any(|c| c.eq_ignore_ascii_case(n)))
+    {
+        return Err(CliError::usage(format!(
+            "--covariate-at {n}=…: {n} is not a --covariate column (given: {})",
+            a.covariate.join(", ")
+        )));
+    }
+    let fits = fit_pooled_file_with(req, &a.cell_col, &covs)?;
     for w in fits.warnings() {
         output::warn(w);
     }
@@ -408,6 +455,22 @@ fn pooled_table(fits: &PooledFits) -> Result<String, CliError> {
         l.params[1],
         f.prior.prediction.eol_soh,
     );
+    if !l.covariates.is_empty() {
+        s.push_str(&format!(
+            "Covariates of ln alpha (each cell's prior at its own values; the population at the reference): {}.\n\n",
+            l.covariates
+                .iter()
+                .map(|c| format!(
+                    "{} slope {:.4} per unit ({}), reference {}",
+                    c.name,
+                    c.slope,
+                    c.slope_se.map_or_else(|| "no se".to_string(), |s| format!("± {s:.4}")),
+                    c.reference
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+        ));
+    }
     s.push_str(&output::table(&rows)?);
     Ok(s)
 }

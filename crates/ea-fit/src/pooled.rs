@@ -54,6 +54,31 @@
 //! the fade (its `Q0` is free) and gives the prior too. A pack with many checks tends to its own
 //! least-squares fit with the shared shape (`tests/pooled.rs`).
 //!
+//! ## Covariates (optional)
+//!
+//! With per-pack covariates `x_j` (a load, DOD, C-rate, charge rate, temperature: one value per
+//! pack, [`PooledOptions::covariates`]) the log-rate regresses on them:
+//!
+//! ```text
+//! a_j = μ + β · (x_j − x̄) + b_j,      b_j ~ N(0, σ²)
+//! ```
+//!
+//! (`x̄` the packs' mean), so `σ` is the spread the covariates leave unexplained. Stage 1 is
+//! unchanged (each pack's `a_j` is free there, so the law's shape, noise, BIC and the choice of
+//! law do not depend on the covariates). Stage 2 maximises `ℓ(μ, β, σ)`, each pack's integral
+//! under its own prior mean `m_j = μ + β·(x_j − x̄)`: golden section over `ln σ` as above, and
+//! inside it `(μ, β)` by the fixed point of the least squares of the packs' posterior means
+//! `E[a_j | μ, β, σ]` on `(1, x_j − x̄)` (where `∇_{μ,β} ℓ = 0`); the standard errors from the
+//! inverse of `−∇²ℓ` over `(μ, β, σ)` by central differences. The population is stated at a
+//! reference `x_ref` ([`Covariate::reference`], default `x̄`): `μ_ref = μ + β·(x_ref − x̄)` with
+//! `se(μ_ref)² = gᵀ C g`, `g = (1, x_ref − x̄)`, `C` the covariance of `(μ, β)`; the typical α is
+//! `e^{μ_ref}` and a pack's factor is `e^{a − μ_ref}` (its covariates' share included). A pack's
+//! prior is `N(m_j, σ² + g_jᵀ C g_j)`, `g_j = (1, x_j − x̄)`: each pack in the fit uses its own
+//! covariates, and a new pack its own ([`PooledFit::posterior_at`]) or the reference
+//! ([`PooledFit::posterior`], and the population prior). Without covariates the fit is the one
+//! above, bit for bit (`tests/pooled.rs`). Assumption: the covariate acts on the log fade rate
+//! linearly (give `ln x` as the column for a power law in `x`).
+//!
 //! Calibration (`tests/pooled.rs`, populations of 15 packs, σ = 0.3): σ̂ within one standard
 //! error of σ in 52.5 % (√n) and 65 % (linear) of 40 populations, within two in 95 % and
 //! 87.5 %; the P10–P90 of a new pack given its checks over the first 30 % of its life holds
@@ -109,6 +134,18 @@ pub struct PoolPack {
     pub capacity_ah: Vec<f64>,
 }
 
+/// A per-pack covariate of a pooled fit (module docs, "Covariates").
+#[derive(Debug, Clone, PartialEq)]
+pub struct Covariate {
+    /// Its name (the column's).
+    pub name: String,
+    /// One value per pack, in the packs' order; finite, not all equal.
+    pub values: Vec<f64>,
+    /// The value at which the population (its typical α, a new pack's prior, a block) is
+    /// stated; `None`: the packs' mean.
+    pub reference: Option<f64>,
+}
+
 /// Options of [`fit_pooled`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct PooledOptions {
@@ -116,6 +153,8 @@ pub struct PooledOptions {
     pub eol_soh: f64,
     /// The laws fitted (default: every law).
     pub laws: Vec<CapacityLaw>,
+    /// Per-pack covariates of the log fade rate (default: none).
+    pub covariates: Vec<Covariate>,
 }
 
 impl Default for PooledOptions {
@@ -123,8 +162,24 @@ impl Default for PooledOptions {
         Self {
             eol_soh: 0.8,
             laws: CapacityLaw::ALL.to_vec(),
+            covariates: Vec::new(),
         }
     }
+}
+
+/// A covariate's fitted slope in one law's population.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CovariateSlope {
+    /// The covariate.
+    pub name: String,
+    /// `β`: the change of `ln α` per unit of the covariate.
+    pub slope: f64,
+    /// Its standard error; `None` when not determined.
+    pub slope_se: Option<f64>,
+    /// The reference value the population is stated at.
+    pub reference: f64,
+    /// The packs' mean.
+    pub mean: f64,
 }
 
 /// Most cells (or packs) of a pooled fit.
@@ -163,6 +218,9 @@ pub struct PooledLaw {
     pub weight: f64,
     /// The maximised log marginal likelihood `ℓ(μ̂, σ̂)` (up to a constant).
     pub log_marginal: f64,
+    /// The covariates' slopes (empty without covariates); `mu`, `mu_se` and `params` are then
+    /// at the reference values and `sigma` is the spread the covariates leave.
+    pub covariates: Vec<CovariateSlope>,
 }
 
 /// Percentiles (and mean) of a pack's factor on the fade rate, `e^{a − μ}`.
@@ -204,6 +262,9 @@ pub struct PackPosterior {
     pub factor: FactorBand,
     /// Its flights to the threshold, the laws mixed.
     pub prediction: FlightsBand,
+    /// The covariate values its prior was taken at (empty without covariates; the reference
+    /// values for the population prior).
+    pub covariates: Vec<f64>,
 }
 
 /// The result of [`fit_pooled`].
@@ -237,6 +298,44 @@ struct Fitted {
     prior_sd: f64,
     noise: f64,
     q0: f64,
+    /// The regression on covariates, if any.
+    cov: Option<CovFit>,
+}
+
+/// A law's regression of the log-rate on the covariates.
+#[derive(Debug, Clone, PartialEq)]
+struct CovFit {
+    /// The packs' means `x̄`.
+    center: Vec<f64>,
+    /// The reference values.
+    reference: Vec<f64>,
+    /// `(μ at x̄, β…)`.
+    coef: Vec<f64>,
+    /// Their covariance, row-major `(1 + k)²`.
+    coef_cov: Vec<f64>,
+    sigma: f64,
+}
+
+impl Fitted {
+    /// The prior `(mean, sd)` of a pack's `a` at covariates `x` (`None`: the reference, the
+    /// population prior).
+    fn prior_at(&self, x: Option<&[f64]>) -> (f64, f64) {
+        match (&self.cov, x) {
+            (Some(c), Some(x)) => {
+                let g: Vec<f64> = std::iter::once(1.0)
+                    .chain(x.iter().zip(&c.center).map(|(v, m)| v - m))
+                    .collect();
+                let mean: f64 = g.iter().zip(&c.coef).map(|(g, b)| g * b).sum();
+                let p = g.len();
+                let var: f64 = (0..p)
+                    .flat_map(|r| (0..p).map(move |q| (r, q)))
+                    .map(|(r, q)| g[r] * c.coef_cov[r * p + q] * g[q])
+                    .sum();
+                (mean, (c.sigma * c.sigma + var.max(0.0)).sqrt())
+            }
+            _ => (self.mu, self.prior_sd),
+        }
+    }
 }
 
 /// `h(n; θ)` of a law.
@@ -432,6 +531,306 @@ fn best_mu(sums: &[Sums], mu0: f64, sigma: f64, noise: f64) -> (f64, f64) {
     (mu, ell)
 }
 
+/// The covariates of a pooled fit, checked: the packs' centred design rows `(1, x_j − x̄)` and
+/// the least-squares projection onto them.
+struct Design {
+    names: Vec<String>,
+    /// Per pack, its covariate values.
+    x: Vec<Vec<f64>>,
+    center: Vec<f64>,
+    reference: Vec<f64>,
+    /// Rows `(1, x_j − x̄)`.
+    rows: Vec<Vec<f64>>,
+    /// `(GᵀG)⁻¹Gᵀ`, `(1 + k) × J`.
+    proj: DMatrix<f64>,
+    /// Per covariate, its standard deviation over the packs (the step of the differences).
+    scale: Vec<f64>,
+}
+
+impl Design {
+    fn new(
+        packs: &[PoolPack],
+        covs: &[Covariate],
+        warnings: &mut Vec<String>,
+    ) -> Result<Self, FitError> {
+        let bad = |m: String| Err(FitError::Problem(m));
+        let j = packs.len();
+        let k = covs.len();
+        if j < k + 3 {
+            return bad(format!(
+                "{k} covariate(s) need at least {} cells (a median, a slope each and a spread with one cell to spare); got {j}",
+                k + 3
+            ));
+        }
+        let mut center = Vec::with_capacity(k);
+        let mut reference = Vec::with_capacity(k);
+        let mut scale = Vec::with_capacity(k);
+        for (i, c) in covs.iter().enumerate() {
+            let name = clip(&c.name);
+            if covs[..i].iter().any(|o| o.name == c.name) {
+                return bad(format!("covariate {name} is given twice"));
+            }
+            if c.values.len() != j {
+                return bad(format!(
+                    "covariate {name}: {} values for {j} cells",
+                    c.values.len()
+                ));
+            }
+            if let Some((p, v)) = packs.iter().zip(&c.values).find(|(_, v)| !v.is_finite()) {
+                return bad(format!(
+                    "cell {}: covariate {name} = {v}: expected a finite number",
+                    clip(&p.name)
+                ));
+            }
+            let lo = c.values.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = c.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if hi - lo <= 1e-12 * hi.abs().max(lo.abs()).max(1e-300) {
+                return bad(format!(
+                    "covariate {name} is {} for every cell: a constant says nothing of the spread (drop it)",
+                    short(lo)
+                ));
+            }
+            let mean = c.values.iter().sum::<f64>() / j as f64;
+            let sd = (c.values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / j as f64).sqrt();
+            let r = c.reference.unwrap_or(mean);
+            if !r.is_finite() {
+                return bad(format!(
+                    "covariate {name}: reference value {r}: expected a finite number"
+                ));
+            }
+            if r < lo || r > hi {
+                warnings.push(format!(
+                    "covariate {name}: the reference value {} lies outside the cells' range [{}, {}]: the population there is an extrapolation of the slope",
+                    short(r),
+                    short(lo),
+                    short(hi)
+                ));
+            }
+            center.push(mean);
+            reference.push(r);
+            scale.push(sd);
+        }
+        let x: Vec<Vec<f64>> = (0..j)
+            .map(|p| covs.iter().map(|c| c.values[p]).collect())
+            .collect();
+        let rows: Vec<Vec<f64>> = x
+            .iter()
+            .map(|xs| {
+                std::iter::once(1.0)
+                    .chain(xs.iter().zip(&center).map(|(v, m)| v - m))
+                    .collect()
+            })
+            .collect();
+        let g = DMatrix::from_fn(j, k + 1, |r, c| rows[r][c]);
+        let gtg = g.transpose() * &g;
+        // collinear covariates: a singular (or nearly) GᵀG
+        let sv = gtg.clone().singular_values();
+        let (smax, smin) = (sv.max(), sv.min());
+        let inv = (smin > 1e-10 * smax).then(|| gtg.try_inverse()).flatten();
+        let Some(inv) = inv else {
+            return bad(format!(
+                "covariates {} are collinear across the cells: their slopes cannot be told apart",
+                covs.iter()
+                    .map(|c| clip(&c.name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        };
+        Ok(Design {
+            names: covs.iter().map(|c| c.name.clone()).collect(),
+            x,
+            center,
+            reference,
+            rows,
+            proj: inv * g.transpose(),
+            scale,
+        })
+    }
+
+    fn values(&self, pack: usize) -> Vec<f64> {
+        self.x[pack].clone()
+    }
+
+    /// The packs' prior means `G c`.
+    fn means(&self, coef: &[f64]) -> Vec<f64> {
+        self.rows
+            .iter()
+            .map(|r| r.iter().zip(coef).map(|(g, c)| g * c).sum())
+            .collect()
+    }
+
+    /// `(GᵀG)⁻¹Gᵀ v`.
+    fn project(&self, v: &[f64]) -> Vec<f64> {
+        (0..self.proj.nrows())
+            .map(|r| (0..v.len()).map(|q| self.proj[(r, q)] * v[q]).sum())
+            .collect()
+    }
+}
+
+/// `ℓ` over the packs with pack `j`'s prior mean `means[j]`, and the packs' posterior means.
+fn log_marginal_means(sums: &[Sums], means: &[f64], sigma: f64, noise: f64) -> (f64, Vec<f64>) {
+    let mut ell = 0.0;
+    let mut post = Vec::with_capacity(sums.len());
+    for (s, &mu) in sums.iter().zip(means) {
+        let (a, lw, l) = posterior_grid(s, mu, sigma, noise, 81);
+        ell += l;
+        let top = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let (mut sw, mut swa) = (0.0, 0.0);
+        for (a, w) in a.iter().zip(&lw) {
+            let w = (w - top).exp();
+            sw += w;
+            swa += w * a;
+        }
+        post.push(swa / sw);
+    }
+    (ell, post)
+}
+
+/// The `(μ, β)` of greatest `ℓ` at `sigma` from `c0`: the fixed point of the least squares of
+/// the posterior means on the design, with its `ℓ`.
+fn best_coef(sums: &[Sums], d: &Design, c0: &[f64], sigma: f64, noise: f64) -> (Vec<f64>, f64) {
+    let mut c = c0.to_vec();
+    let mut ell = f64::NEG_INFINITY;
+    for _ in 0..400 {
+        let (l, post) = log_marginal_means(sums, &d.means(&c), sigma, noise);
+        ell = l;
+        let next = d.project(&post);
+        let step = next
+            .iter()
+            .zip(&c)
+            .zip(std::iter::once(&1.0).chain(&d.scale))
+            .map(|((a, b), s)| (a - b).abs() * s)
+            .fold(0.0, f64::max);
+        c = next;
+        if step < 1e-7 * (1.0 + sigma) {
+            return (
+                c.clone(),
+                log_marginal_means(sums, &d.means(&c), sigma, noise).0,
+            );
+        }
+    }
+    (c, ell)
+}
+
+/// Stage 2 with covariates (module docs).
+struct Stage2 {
+    mu_ref: f64,
+    mu_ref_se: f64,
+    sigma: f64,
+    sigma_se: Option<f64>,
+    l0: f64,
+    ln_sigma: f64,
+    on_bound: bool,
+    cov: CovFit,
+    slopes: Vec<CovariateSlope>,
+    singular: bool,
+}
+
+fn stage2_covariates(sums: &[Sums], own: &[f64], d: &Design, noise: f64) -> Stage2 {
+    let (s_lo, s_hi) = (SIGMA_RANGE.0.ln(), SIGMA_RANGE.1.ln());
+    let c0 = d.project(own);
+    let ln_sigma = golden_max(
+        |ls| best_coef(sums, d, &c0, ls.exp(), noise).1,
+        s_lo,
+        s_hi,
+        1e-5,
+    );
+    let sigma = ln_sigma.exp();
+    let coef = best_coef(sums, d, &c0, sigma, noise).0;
+    let p = coef.len() + 1; // (μ, β…, σ)
+    let at = |v: &[f64]| log_marginal_means(sums, &d.means(&v[..p - 1]), v[p - 1], noise).0;
+    let mut x0 = coef.clone();
+    x0.push(sigma);
+    let l0 = at(&x0);
+    // steps: a thousandth of the spread in the prior means, for σ a thousandth of σ
+    let base = 1e-3 * sigma.max(1e-2);
+    let h: Vec<f64> = std::iter::once(base)
+        .chain(d.scale.iter().map(|s| base / s))
+        .chain(std::iter::once(1e-3 * sigma))
+        .collect();
+    let shifted = |moves: &[(usize, f64)]| {
+        let mut v = x0.clone();
+        for &(i, dv) in moves {
+            v[i] += dv;
+        }
+        at(&v)
+    };
+    let mut hess = DMatrix::zeros(p, p);
+    for a in 0..p {
+        hess[(a, a)] = (shifted(&[(a, h[a])]) - 2.0 * l0 + shifted(&[(a, -h[a])])) / (h[a] * h[a]);
+        for b in 0..a {
+            let v = (shifted(&[(a, h[a]), (b, h[b])])
+                - shifted(&[(a, h[a]), (b, -h[b])])
+                - shifted(&[(a, -h[a]), (b, h[b])])
+                + shifted(&[(a, -h[a]), (b, -h[b])]))
+                / (4.0 * h[a] * h[b]);
+            hess[(a, b)] = v;
+            hess[(b, a)] = v;
+        }
+    }
+    let on_bound = ln_sigma <= s_lo + 1e-4 || ln_sigma >= s_hi - 1e-4;
+    let info = -hess;
+    let q = p - 1;
+    // the covariance of (μ, β) (and σ's variance): the full inverse, or the coefficients' block
+    // alone when σ sits on a bound
+    let full = (!on_bound).then(|| info.clone().try_inverse()).flatten();
+    let full_ok = full
+        .as_ref()
+        .is_some_and(|c| (0..p).all(|i| c[(i, i)].is_finite() && c[(i, i)] > 0.0));
+    let (cc, sigma_var) = if full_ok {
+        let c = full.unwrap_or_else(|| DMatrix::zeros(p, p));
+        (c.view((0, 0), (q, q)).into_owned(), Some(c[(q, q)]))
+    } else {
+        let block = info.view((0, 0), (q, q)).into_owned().try_inverse();
+        (block.unwrap_or_else(|| DMatrix::zeros(q, q)), None)
+    };
+    let singular = (0..q).any(|i| !(cc[(i, i)].is_finite() && cc[(i, i)] > 0.0));
+    let cc = if singular { DMatrix::zeros(q, q) } else { cc };
+    let coef_cov: Vec<f64> = (0..q)
+        .flat_map(|r| (0..q).map(move |c| (r, c)))
+        .map(|(r, c)| cc[(r, c)])
+        .collect();
+    let cov = CovFit {
+        center: d.center.clone(),
+        reference: d.reference.clone(),
+        coef: coef.clone(),
+        coef_cov,
+        sigma,
+    };
+    let g: Vec<f64> = std::iter::once(1.0)
+        .chain(d.reference.iter().zip(&d.center).map(|(r, m)| r - m))
+        .collect();
+    let mu_ref: f64 = g.iter().zip(&coef).map(|(g, c)| g * c).sum();
+    let var_ref: f64 = (0..q)
+        .flat_map(|r| (0..q).map(move |c| (r, c)))
+        .map(|(r, c)| g[r] * cc[(r, c)] * g[c])
+        .sum();
+    let slopes = d
+        .names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| CovariateSlope {
+            name: n.clone(),
+            slope: coef[i + 1],
+            slope_se: (!singular).then(|| cc[(i + 1, i + 1)].sqrt()),
+            reference: d.reference[i],
+            mean: d.center[i],
+        })
+        .collect();
+    Stage2 {
+        mu_ref,
+        mu_ref_se: var_ref.max(0.0).sqrt(),
+        sigma,
+        sigma_se: sigma_var.filter(|v| *v > 0.0).map(f64::sqrt),
+        l0,
+        ln_sigma,
+        on_bound,
+        cov,
+        slopes,
+        singular,
+    }
+}
+
 /// The stage-1 least squares: residuals `Q0_j (1 − e^{a_j} h(n_i)) − y_i` over
 /// `[Q0_1..J, a_1..J, θ]`.
 struct Joint<'a> {
@@ -609,6 +1008,11 @@ pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledF
     }
     let m: usize = packs.iter().map(|p| p.flights.len()).sum();
     let mut warnings = Vec::new();
+    let design = if options.covariates.is_empty() {
+        None
+    } else {
+        Some(Design::new(packs, &options.covariates, &mut warnings)?)
+    };
     let mut laws = Vec::new();
     let mut fitted = Vec::new();
     for law in CapacityLaw::ALL {
@@ -664,32 +1068,67 @@ pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledF
         let own = &f.params[j..2 * j];
         let mu0 = own.iter().sum::<f64>() / j as f64;
         let (s_lo, s_hi) = (SIGMA_RANGE.0.ln(), SIGMA_RANGE.1.ln());
-        let ln_sigma = golden_max(
-            |ls| best_mu(&sums, mu0, ls.exp(), noise).1,
-            s_lo,
-            s_hi,
-            1e-5,
-        );
-        let sigma = ln_sigma.exp();
-        let mu = best_mu(&sums, mu0, sigma, noise).0;
-        let ell = |mu: f64, s: f64| log_marginal(&sums, mu, s, noise).0;
-        let l0 = ell(mu, sigma);
-        // observed information in (μ, σ) by central differences
-        let (hm, hs) = (1e-3 * sigma.max(1e-2), 1e-3 * sigma);
-        let d_mm = (ell(mu + hm, sigma) - 2.0 * l0 + ell(mu - hm, sigma)) / (hm * hm);
-        let d_ss = (ell(mu, sigma + hs) - 2.0 * l0 + ell(mu, sigma - hs)) / (hs * hs);
-        let d_ms = (ell(mu + hm, sigma + hs) - ell(mu + hm, sigma - hs) - ell(mu - hm, sigma + hs)
-            + ell(mu - hm, sigma - hs))
-            / (4.0 * hm * hs);
-        let det = d_mm * d_ss - d_ms * d_ms;
-        let on_bound = ln_sigma <= s_lo + 1e-4 || ln_sigma >= s_hi - 1e-4;
-        let sigma_se = (!on_bound && det > 0.0 && d_ss < 0.0).then(|| (-d_mm / det).sqrt());
-        let mu_se = if det > 0.0 && d_mm < 0.0 {
-            (-d_ss / det).sqrt()
-        } else if d_mm < 0.0 {
-            (-1.0 / d_mm).sqrt()
+        let (mu, mu_se, sigma, sigma_se, l0, ln_sigma, on_bound, cov, slopes) = if let Some(d) =
+            &design
+        {
+            let st = stage2_covariates(&sums, own, d, noise);
+            if st.singular {
+                warnings.push(format!(
+                    "{}: the standard errors of the covariates' fit could not be determined (its information matrix is singular): the slopes have none and se(mu) is given as 0",
+                    law.name()
+                ));
+            }
+            (
+                st.mu_ref,
+                st.mu_ref_se,
+                st.sigma,
+                st.sigma_se,
+                st.l0,
+                st.ln_sigma,
+                st.on_bound,
+                Some(st.cov),
+                st.slopes,
+            )
         } else {
-            0.0
+            let ln_sigma = golden_max(
+                |ls| best_mu(&sums, mu0, ls.exp(), noise).1,
+                s_lo,
+                s_hi,
+                1e-5,
+            );
+            let sigma = ln_sigma.exp();
+            let mu = best_mu(&sums, mu0, sigma, noise).0;
+            let ell = |mu: f64, s: f64| log_marginal(&sums, mu, s, noise).0;
+            let l0 = ell(mu, sigma);
+            // observed information in (μ, σ) by central differences
+            let (hm, hs) = (1e-3 * sigma.max(1e-2), 1e-3 * sigma);
+            let d_mm = (ell(mu + hm, sigma) - 2.0 * l0 + ell(mu - hm, sigma)) / (hm * hm);
+            let d_ss = (ell(mu, sigma + hs) - 2.0 * l0 + ell(mu, sigma - hs)) / (hs * hs);
+            let d_ms =
+                (ell(mu + hm, sigma + hs) - ell(mu + hm, sigma - hs) - ell(mu - hm, sigma + hs)
+                    + ell(mu - hm, sigma - hs))
+                    / (4.0 * hm * hs);
+            let det = d_mm * d_ss - d_ms * d_ms;
+            let on_bound = ln_sigma <= s_lo + 1e-4 || ln_sigma >= s_hi - 1e-4;
+            let sigma_se = (!on_bound && det > 0.0 && d_ss < 0.0).then(|| (-d_mm / det).sqrt());
+            let mu_se = if det > 0.0 && d_mm < 0.0 {
+                (-d_ss / det).sqrt()
+            } else if d_mm < 0.0 {
+                (-1.0 / d_mm).sqrt()
+            } else {
+                0.0
+            };
+            (
+                mu,
+                mu_se,
+                sigma,
+                sigma_se,
+                l0,
+                ln_sigma,
+                on_bound,
+                None,
+                Vec::new(),
+            )
         };
         if on_bound {
             warnings.push(format!(
@@ -713,6 +1152,7 @@ pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledF
             prior_sd: (sigma * sigma + mu_se * mu_se).sqrt(),
             noise,
             q0,
+            cov,
         };
         laws.push(PooledLaw {
             law,
@@ -726,6 +1166,7 @@ pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledF
             bic,
             weight: 0.0,
             log_marginal: l0,
+            covariates: slopes,
         });
         fitted.push(pop);
     }
@@ -756,6 +1197,7 @@ pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledF
                 flights: [0.0; 3],
                 lower_bound: [false; 3],
             },
+            covariates: Vec::new(),
         },
         packs: Vec::new(),
         warnings,
@@ -764,10 +1206,14 @@ pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledF
         eol_soh: options.eol_soh,
         fitted,
     };
-    fit.prior = fit.posterior_unchecked("population prior (a new pack)", &[], &[]);
+    fit.prior = fit.posterior_unchecked("population prior (a new pack)", &[], &[], None);
     fit.packs = packs
         .iter()
-        .map(|p| fit.posterior_unchecked(&p.name, &p.flights, &p.capacity_ah))
+        .enumerate()
+        .map(|(k, p)| {
+            let x = design.as_ref().map(|d| d.values(k));
+            fit.posterior_unchecked(&p.name, &p.flights, &p.capacity_ah, x.as_deref())
+        })
         .collect();
     let lb = fit
         .packs
@@ -791,6 +1237,8 @@ impl PooledFit {
 
     /// The posterior of a pack (in the fit or new) given its checks `(flights, capacity_ah)`
     /// (none: the population prior): its factor on the fade rate and flights to the threshold.
+    /// With covariates, the pack is taken at their reference values (see
+    /// [`PooledFit::posterior_at`]).
     ///
     /// # Errors
     /// Checks that [`crate::fade::fit_capacity`] would refuse (lengths, non-finite, negative or
@@ -806,7 +1254,53 @@ impl PooledFit {
             flights: flights.to_vec(),
             capacity_ah: capacity_ah.to_vec(),
         })?;
-        Ok(self.posterior_unchecked(name, flights, capacity_ah))
+        Ok(self.posterior_unchecked(name, flights, capacity_ah, None))
+    }
+
+    /// The names of the fit's covariates, in order (empty without).
+    pub fn covariate_names(&self) -> Vec<String> {
+        self.laws
+            .first()
+            .map(|l| l.covariates.iter().map(|c| c.name.clone()).collect())
+            .unwrap_or_default()
+    }
+
+    /// As [`PooledFit::posterior`], for a pack with covariate values `covariates` (in the fit's
+    /// order, [`PooledFit::covariate_names`]): its prior is the population's at them.
+    ///
+    /// # Errors
+    /// As [`PooledFit::posterior`]; a number of values other than the fit's covariates, or a
+    /// value that is not finite.
+    pub fn posterior_at(
+        &self,
+        name: &str,
+        flights: &[f64],
+        capacity_ah: &[f64],
+        covariates: &[f64],
+    ) -> Result<PackPosterior, FitError> {
+        let names = self.covariate_names();
+        if covariates.len() != names.len() {
+            return Err(FitError::Problem(format!(
+                "cell {}: {} covariate values for a fit with {} covariates",
+                clip(name),
+                covariates.len(),
+                names.len()
+            )));
+        }
+        if let Some((n, v)) = names.iter().zip(covariates).find(|(_, v)| !v.is_finite()) {
+            return Err(FitError::Problem(format!(
+                "cell {}: covariate {} = {v}: expected a finite number",
+                clip(name),
+                clip(n)
+            )));
+        }
+        check_pack(&PoolPack {
+            name: name.to_string(),
+            flights: flights.to_vec(),
+            capacity_ah: capacity_ah.to_vec(),
+        })?;
+        let x = (!covariates.is_empty()).then_some(covariates);
+        Ok(self.posterior_unchecked(name, flights, capacity_ah, x))
     }
 
     fn posterior_unchecked(
@@ -814,13 +1308,15 @@ impl PooledFit {
         name: &str,
         flights: &[f64],
         capacity_ah: &[f64],
+        x: Option<&[f64]>,
     ) -> PackPosterior {
         let mut pooled: Vec<(f64, f64)> = Vec::new();
         let mut factor = None;
         let mut q0 = None;
         for (pop, law) in self.fitted.iter().zip(&self.laws) {
             let s = Sums::new(pop.law, &pop.theta, flights, capacity_ah);
-            let (a, lw, _) = posterior_grid(&s, pop.mu, pop.prior_sd, pop.noise, 201);
+            let (prior_mu, prior_sd) = pop.prior_at(x);
+            let (a, lw, _) = posterior_grid(&s, prior_mu, prior_sd, pop.noise, 201);
             let top = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             let w: Vec<f64> = lw.iter().map(|v| (v - top).exp()).collect();
             let total: f64 = w.iter().sum();
@@ -828,7 +1324,7 @@ impl PooledFit {
             if chosen {
                 let pairs: Vec<(f64, f64)> = a.iter().zip(&w).map(|(&a, &w)| (a, w)).collect();
                 let [p10, p50, p90] =
-                    weighted_percentiles(pairs, [0.1, 0.5, 0.9]).map(|v| v.unwrap_or(pop.mu));
+                    weighted_percentiles(pairs, [0.1, 0.5, 0.9]).map(|v| v.unwrap_or(prior_mu));
                 let mean = a
                     .iter()
                     .zip(&w)
@@ -870,6 +1366,11 @@ impl PooledFit {
                 eol_soh: self.eol_soh,
                 flights: q.map(|v| v.unwrap_or(MAX_FLIGHTS)),
                 lower_bound: q.map(|v| v.is_none()),
+            },
+            covariates: match (x, &pop.cov) {
+                (Some(x), _) => x.to_vec(),
+                (None, Some(c)) => c.reference.clone(),
+                (None, None) => Vec::new(),
             },
         }
     }

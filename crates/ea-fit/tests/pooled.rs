@@ -10,7 +10,7 @@
 //! checks every 40 flights up to `last`, 5 mAh of Gaussian noise.
 
 use ea_fit::fade::{CapacityLaw, FadeFitOptions, fit_capacity, flights_to};
-use ea_fit::pooled::{PoolPack, PooledOptions, fit_pooled};
+use ea_fit::pooled::{Covariate, PoolPack, PooledOptions, fit_pooled};
 
 /// splitmix64 and Box–Muller.
 struct Rng(u64);
@@ -314,5 +314,224 @@ fn a_check_that_contradicts_the_prior_widens_the_band() {
     assert!(
         (p.p50 - 1.0).abs() < 1e-3 && p.p10 < 0.85 && p.p90 > 1.15,
         "{p:?}"
+    );
+}
+
+/// A fold of the bits of every number of a fit (FNV-style): equal only when bit-identical.
+fn fit_bits(f: &ea_fit::pooled::PooledFit) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: f64| {
+        h ^= v.to_bits();
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    };
+    for l in &f.laws {
+        for &p in &l.params {
+            eat(p);
+        }
+        for v in [
+            l.mu,
+            l.mu_se,
+            l.sigma,
+            l.sigma_se.unwrap_or(-1.0),
+            l.noise_ah,
+            l.bic,
+            l.weight,
+            l.log_marginal,
+        ] {
+            eat(v);
+        }
+    }
+    for p in f.packs.iter().chain([&f.prior]) {
+        for v in [
+            p.q0_ah,
+            p.factor.mean,
+            p.factor.p10,
+            p.factor.p50,
+            p.factor.p90,
+        ] {
+            eat(v);
+        }
+        for v in p.prediction.flights {
+            eat(v);
+        }
+    }
+    h
+}
+
+#[test]
+fn without_covariates_the_fit_is_bit_identical_to_before_them() {
+    // pinned from the fit as it was before covariates were added (every law, 15 √n packs)
+    let mut r = Rng(3);
+    let f = fit_pooled(
+        &population(CapacityLaw::Sqrt, 0.3, 15, &mut r),
+        &PooledOptions::default(),
+    )
+    .unwrap();
+    let post = f
+        .posterior("new", &[0.0, 40.0, 80.0, 120.0], &[3.0, 2.95, 2.93, 2.91])
+        .unwrap();
+    let h = fit_bits(&f) ^ post.prediction.flights[1].to_bits() ^ post.factor.p90.to_bits();
+    eprintln!("bits {h:#x}");
+    assert_eq!(h, 0x40dd_9651_8c9c_d207);
+}
+
+/// A √n population of `packs` packs whose log-rate is `slope · (x − 5) + σ z`, `x` uniform in
+/// `[0, 10]`: the packs and the covariate's values.
+fn covariate_population(
+    slope: f64,
+    sigma: f64,
+    packs: usize,
+    r: &mut Rng,
+) -> (Vec<PoolPack>, Vec<f64>) {
+    let g = CapacityLaw::Sqrt;
+    let xs: Vec<f64> = (0..packs).map(|_| 10.0 * r.uniform()).collect();
+    let pop = xs
+        .iter()
+        .enumerate()
+        .map(|(j, &x)| {
+            let mut p = typical(g);
+            p[0] = 3.0 * (1.0 + 0.01 * r.normal());
+            p[1] *= (slope * (x - 5.0) + sigma * r.normal()).exp();
+            let truth = flights_to(g, &p, 0.8).expect("reaches SOH 0.8");
+            let flights: Vec<f64> = (0..)
+                .map(|k| 40.0 * k as f64)
+                .take_while(|&n| n <= truth)
+                .collect();
+            let capacity_ah = flights
+                .iter()
+                .map(|&n| p[0] * g.soh(&p, n) + 0.005 * r.normal())
+                .collect();
+            PoolPack {
+                name: format!("p{j}"),
+                flights,
+                capacity_ah,
+            }
+        })
+        .collect();
+    (pop, xs)
+}
+
+fn with_covariate(xs: &[f64], reference: Option<f64>) -> PooledOptions {
+    PooledOptions {
+        covariates: vec![Covariate {
+            name: "load_a".into(),
+            values: xs.to_vec(),
+            reference,
+        }],
+        ..one_law(CapacityLaw::Sqrt)
+    }
+}
+
+#[test]
+fn a_known_slope_and_spread_are_recovered_within_their_standard_errors() {
+    // 40 populations of 20 packs, slope 0.1 per unit (a factor e^1 over the range), σ = 0.2
+    let (slope, sigma) = (0.1, 0.2);
+    let mut r = Rng(23);
+    let mut zs = Vec::new();
+    let mut zb = Vec::new();
+    let mut wider = 0;
+    for _ in 0..40 {
+        let (pop, xs) = covariate_population(slope, sigma, 20, &mut r);
+        let f = fit_pooled(&pop, &with_covariate(&xs, Some(5.0))).unwrap();
+        let l = &f.laws[0];
+        let c = &l.covariates[0];
+        assert_eq!(c.name, "load_a");
+        assert_eq!(c.reference, 5.0);
+        zs.push((l.sigma - sigma) / l.sigma_se.expect("a standard error of sigma"));
+        zb.push((c.slope - slope) / c.slope_se.expect("a standard error of the slope"));
+        // without the covariate the spread takes the slope's share too
+        let plain = fit_pooled(&pop, &one_law(CapacityLaw::Sqrt)).unwrap();
+        if plain.laws[0].sigma > l.sigma {
+            wider += 1;
+        }
+        // each pack's prior is at its own covariate, the population's at the reference
+        assert_eq!(f.packs[0].covariates, vec![xs[0]]);
+        assert_eq!(f.prior.covariates, vec![5.0]);
+    }
+    let within = |z: &[f64], k: f64| z.iter().filter(|v| v.abs() < k).count() as f64 / 40.0;
+    eprintln!(
+        "sigma: within 1 se {:.3}, 2 se {:.3}; slope: within 1 se {:.3}, 2 se {:.3}; plain sigma wider in {wider} of 40",
+        within(&zs, 1.0),
+        within(&zs, 2.0),
+        within(&zb, 1.0),
+        within(&zb, 2.0)
+    );
+    for (what, z) in [("sigma", &zs), ("slope", &zb)] {
+        assert!((0.5..=0.9).contains(&within(z, 1.0)), "{what} {z:?}");
+        assert!(within(z, 2.0) >= 0.85, "{what} {z:?}");
+    }
+    assert!(wider >= 38, "{wider}");
+}
+
+#[test]
+fn a_new_packs_prior_follows_its_covariate() {
+    let mut r = Rng(31);
+    let (pop, xs) = covariate_population(0.1, 0.2, 20, &mut r);
+    let f = fit_pooled(&pop, &with_covariate(&xs, None)).unwrap();
+    let l = &f.laws[0];
+    let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+    assert_eq!(l.covariates[0].reference, mean);
+    assert_eq!(f.covariate_names(), vec!["load_a".to_string()]);
+    // no checks: the prior at x; a higher load fades faster, so a shorter life
+    let lo = f.posterior_at("lo", &[], &[], &[1.0]).unwrap();
+    let hi = f.posterior_at("hi", &[], &[], &[9.0]).unwrap();
+    assert!(hi.prediction.flights[1] < lo.prediction.flights[1]);
+    let ratio = hi.factor.p50 / lo.factor.p50;
+    let want = (8.0 * l.covariates[0].slope).exp();
+    assert!((ratio / want - 1.0).abs() < 0.02, "{ratio} {want}");
+    // at the reference it is the population prior
+    let at_ref = f.posterior_at("ref", &[], &[], &[mean]).unwrap();
+    assert_eq!(at_ref.prediction.flights, f.prior.prediction.flights);
+    // the prior narrower than without the covariate
+    let plain = fit_pooled(&pop, &one_law(CapacityLaw::Sqrt)).unwrap();
+    let w = |p: &ea_fit::pooled::PackPosterior| p.factor.p90 / p.factor.p10;
+    assert!(
+        w(&f.prior) < w(&plain.prior),
+        "{} {}",
+        w(&f.prior),
+        w(&plain.prior)
+    );
+    assert!(f.posterior_at("x", &[], &[], &[]).is_err());
+    assert!(f.posterior_at("x", &[], &[], &[f64::NAN]).is_err());
+}
+
+#[test]
+fn bad_covariates_are_refused_in_one_line() {
+    let mut r = Rng(37);
+    let (pop, xs) = covariate_population(0.1, 0.2, 8, &mut r);
+    let msg = |o: PooledOptions| fit_pooled(&pop, &o).unwrap_err().to_string();
+    let e = msg(with_covariate(&xs[..7], None));
+    assert!(
+        e.contains("load_a") && e.contains("7 values for 8 cells"),
+        "{e}"
+    );
+    let mut nan = xs.clone();
+    nan[2] = f64::INFINITY;
+    let e = msg(with_covariate(&nan, None));
+    assert!(e.contains("cell p2") && e.contains("finite"), "{e}");
+    let e = msg(with_covariate(&[4.0; 8], None));
+    assert!(e.contains("is 4 for every cell"), "{e}");
+    let e = msg(with_covariate(&xs, Some(f64::NAN)));
+    assert!(e.contains("reference"), "{e}");
+    let e = fit_pooled(&pop[..3], &with_covariate(&xs[..3], None))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("at least 4 cells"), "{e}");
+    let mut two = with_covariate(&xs, None);
+    let doubled: Vec<f64> = xs.iter().map(|v| 2.0 * v + 1.0).collect();
+    two.covariates.push(Covariate {
+        name: "twice".into(),
+        values: doubled,
+        reference: None,
+    });
+    let e = msg(two);
+    assert!(e.contains("collinear"), "{e}");
+    assert!(!e.contains('\n'), "{e}");
+    // outside the range: a warning, not an error
+    let f = fit_pooled(&pop, &with_covariate(&xs, Some(100.0))).unwrap();
+    assert!(
+        f.warnings.iter().any(|w| w.contains("extrapolation")),
+        "{:?}",
+        f.warnings
     );
 }

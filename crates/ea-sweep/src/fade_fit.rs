@@ -43,8 +43,8 @@ use ea_fit::fade::{
     ResistanceGrowth, ResistanceLawFit, fit_capacity, fit_resistance,
 };
 use ea_fit::pooled::{
-    FactorBand, FlightsBand, MAX_POOLED_CHECKS, MAX_POOLED_PACKS, PackPosterior, PoolPack,
-    PooledFit, PooledOptions, fit_pooled,
+    Covariate, FactorBand, FlightsBand, MAX_POOLED_CHECKS, MAX_POOLED_PACKS, PackPosterior,
+    PoolPack, PooledFit, PooledOptions, fit_pooled,
 };
 use ea_io::capacity::{
     DEFAULT_RESISTANCE_Y, DEFAULT_X, DEFAULT_Y, load_capacity_checks_file,
@@ -104,6 +104,7 @@ impl Spelling {
     /// The name of option `key` (the field's name) in this spelling.
     fn name(self, key: &str) -> String {
         match (self, key) {
+            (Self::Keywords, "covariate") => "covariates".to_string(),
             (Self::Keywords, k) => k.to_string(),
             (Self::Flags, "eol_soh") => "--eol".to_string(),
             (Self::Flags, k) => format!("--{}", k.replace('_', "-")),
@@ -692,6 +693,18 @@ pub struct PooledFits {
     pub column: String,
     /// The fit.
     pub fit: PooledFit,
+    /// The covariate columns (empty without), as given.
+    pub covariates: Vec<CovariateColumn>,
+}
+
+/// A per-cell covariate of a pooled fit (`--covariate COLUMN`, `--covariate-at COLUMN=VALUE`):
+/// a column of the capacity file, one value for all of a cell's rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CovariateColumn {
+    /// The column.
+    pub column: String,
+    /// The value the population is stated at (`None`: the cells' mean).
+    pub reference: Option<f64>,
 }
 
 /// Reads the capacity checks of several cells from `req.capacity` (a cell column `cell_col`,
@@ -704,6 +717,23 @@ pub struct PooledFits {
 /// 2 cells, a cell with fewer than 3 checks, more than [`MAX_POOLED_PACKS`] cells or
 /// [`MAX_POOLED_CHECKS`] checks (naming the file).
 pub fn fit_pooled_file(req: &FadeFitRequest, cell_col: &str) -> Result<PooledFits, Error> {
+    fit_pooled_file_with(req, cell_col, &[])
+}
+
+/// [`fit_pooled_file`] with per-cell covariates (`ea_fit::pooled`, "Covariates"): each column's
+/// value must be the same on every row of a cell, a finite number, and not the same for every
+/// cell.
+///
+/// # Errors
+/// Those of [`fit_pooled_file`]; a covariate column missing, a cell's value empty, not a
+/// number, not finite or varying within the cell (naming the file, line and column), a column
+/// constant across the cells, given twice, or collinear with another, too few cells for the
+/// slopes, a reference value that is not finite.
+pub fn fit_pooled_file_with(
+    req: &FadeFitRequest,
+    cell_col: &str,
+    covariates: &[CovariateColumn],
+) -> Result<PooledFits, Error> {
     req.validate()?;
     let flag = |key| req.spelling.name(key);
     let Some(path) = &req.capacity else {
@@ -734,8 +764,17 @@ pub fn fit_pooled_file(req: &FadeFitRequest, cell_col: &str) -> Result<PooledFit
     )
     .map_err(|e| Error::invalid(&name, format!("cannot read the capacity-check file: {e}")))?;
     let packs = pooled_cells(&text, &name, (&req.x, &column), cell_col, &flag("cell_col"))?;
+    let mut covs = Vec::with_capacity(covariates.len());
+    for c in covariates {
+        covs.push(Covariate {
+            name: c.column.clone(),
+            values: cell_covariate(&text, &name, cell_col, &c.column, &flag("covariate"))?,
+            reference: c.reference,
+        });
+    }
     let options = PooledOptions {
         eol_soh: req.eol_soh,
+        covariates: covs,
         ..PooledOptions::default()
     };
     let fit = fit_pooled(&packs, &options)
@@ -746,7 +785,84 @@ pub fn fit_pooled_file(req: &FadeFitRequest, cell_col: &str) -> Result<PooledFit
         path: name,
         column,
         fit,
+        covariates: covariates.to_vec(),
     })
+}
+
+/// Per cell (in order of first appearance), the value of column `column` on its rows: one
+/// number, the same on every row of the cell.
+fn cell_covariate(
+    text: &str,
+    source: &str,
+    cell_col: &str,
+    column: &str,
+    flag: &str,
+) -> Result<Vec<f64>, Error> {
+    let (header, records) = ea_io::csv_rows(text, source, "a pooled fit", MAX_POOLED_CHECKS)
+        .map_err(Error::Discharge)?;
+    let find = |c: &str| header.iter().position(|h| *h == c.to_ascii_lowercase());
+    let fail = |line: Option<u64>, m: String| {
+        Err(Error::Discharge(ea_io::input_err(
+            source,
+            line,
+            Some(column),
+            m,
+        )))
+    };
+    let (Some(ci), Some(vi)) = (find(cell_col), find(column)) else {
+        return fail(
+            Some(1),
+            format!(
+                "no column \"{}\" ({flag}); found {}",
+                ea_io::clip(column),
+                ea_io::clip(&header.join(", "))
+            ),
+        );
+    };
+    let mut cells: Vec<(String, f64, u64)> = Vec::new();
+    for (line, rec) in &records {
+        let cell = rec.get(ci).unwrap_or("");
+        let raw = rec.get(vi).unwrap_or("").trim();
+        let v = match raw.parse::<f64>() {
+            _ if raw.is_empty() => {
+                return fail(
+                    Some(*line),
+                    format!(
+                        "empty cell: the covariate {flag} {} needs a value on every row of cell {}",
+                        ea_io::clip(column),
+                        ea_io::clip(cell)
+                    ),
+                );
+            }
+            Err(_) => {
+                return fail(
+                    Some(*line),
+                    format!("\"{}\" is not a number", ea_io::clip(raw)),
+                );
+            }
+            Ok(v) if !v.is_finite() => {
+                return fail(
+                    Some(*line),
+                    format!("{} is not a finite number", ea_io::clip(raw)),
+                );
+            }
+            Ok(v) => v,
+        };
+        match cells.iter().find(|(c, _, _)| c == cell) {
+            Some((_, first, at)) if *first != v => {
+                return fail(
+                    Some(*line),
+                    format!(
+                        "{v} differs from cell {}'s {first} on line {at}: a covariate is one value per cell",
+                        ea_io::clip(cell),
+                    ),
+                );
+            }
+            Some(_) => {}
+            None => cells.push((cell.to_string(), v, *line)),
+        }
+    }
+    Ok(cells.into_iter().map(|(_, v, _)| v).collect())
 }
 
 /// The cells of a pooled capacity-check file, in order of first appearance: each cell's
@@ -847,14 +963,29 @@ fn factor_json(f: &FactorBand) -> Value {
     json!({ "mean": f.mean, "p10": f.p10, "p50": f.p50, "p90": f.p90 })
 }
 
-fn posterior_json(p: &PackPosterior) -> Value {
-    json!({
+fn posterior_json(p: &PackPosterior, names: &[String]) -> Value {
+    let mut v = json!({
         "cell": p.name,
         "checks": p.checks,
         "q0_ah": p.q0_ah,
         "factor": factor_json(&p.factor),
         "prediction": flights_band_json(&p.prediction),
-    })
+    });
+    if !names.is_empty() {
+        v["covariates"] = covariate_values_json(names, &p.covariates);
+    }
+    v
+}
+
+/// `{column: value}` of a pack's covariates.
+fn covariate_values_json(names: &[String], values: &[f64]) -> Value {
+    Value::Object(
+        names
+            .iter()
+            .zip(values)
+            .map(|(n, v)| (n.clone(), json!(v)))
+            .collect(),
+    )
 }
 
 impl PooledFits {
@@ -877,6 +1008,14 @@ impl PooledFits {
         if let Some(s) = self.request.stress {
             inputs["stress"] = json!(s);
         }
+        if !self.covariates.is_empty() {
+            inputs["covariates"] = json!(
+                self.covariates
+                    .iter()
+                    .map(|c| c.column.clone())
+                    .collect::<Vec<_>>()
+            );
+        }
         inputs
     }
 
@@ -884,9 +1023,13 @@ impl PooledFits {
     /// sigma, sigma_se` (`null` with `sigma_on_bound: true`, and a warning), `noise_ah, bic,
     /// weight`), `chosen`, `population` (the prior of a new pack: `alpha_spread` = σ of the
     /// chosen law, `factor`, `prediction`), `packs` (per cell: `cell, checks, q0_ah, factor,
-    /// prediction`) and `envelope`.
+    /// prediction`) and `envelope`. With covariates, each law adds `covariates` (per column its
+    /// `slope` of `ln alpha` per unit, `slope_se`, `reference`, `mean`), `population` and each
+    /// pack `covariates` (`{column: value}`, the population's at the reference), and `mu`,
+    /// `params`, the population's prior are at the reference values.
     pub fn json_sections(&self) -> Vec<(&'static str, Value)> {
         let f = &self.fit;
+        let cov_names = f.covariate_names();
         let laws: Vec<Value> = f
             .laws
             .iter()
@@ -895,7 +1038,7 @@ impl PooledFits {
                 let shape = l.shape_se.as_ref().map_or_else(Map::new, |se| {
                     params_map(&names[names.len() - se.len()..], se)
                 });
-                json!({
+                let mut v = json!({
                     "law": l.law.name(),
                     "params": Value::Object(params_map(names, &l.params)),
                     "shape_stderr": Value::Object(shape),
@@ -907,26 +1050,49 @@ impl PooledFits {
                     "noise_ah": l.noise_ah,
                     "bic": l.bic,
                     "weight": l.weight,
-                })
+                });
+                if !l.covariates.is_empty() {
+                    v["covariates"] = Value::Array(
+                        l.covariates
+                            .iter()
+                            .map(|c| {
+                                json!({
+                                    "name": c.name,
+                                    "slope": c.slope,
+                                    "slope_se": c.slope_se,
+                                    "reference": c.reference,
+                                    "mean": c.mean,
+                                })
+                            })
+                            .collect(),
+                    );
+                }
+                v
             })
             .collect();
         let chosen = &f.laws[f.chosen];
+        let mut population = json!({
+            "law": chosen.law.name(),
+            "alpha_spread": chosen.sigma,
+            "alpha_spread_se": chosen.sigma_se,
+            "factor": factor_json(&f.prior.factor),
+            "prediction": flights_band_json(&f.prior.prediction),
+        });
+        if !cov_names.is_empty() {
+            population["covariates"] = covariate_values_json(&cov_names, &f.prior.covariates);
+        }
         vec![
             ("laws", Value::Array(laws)),
             ("chosen", json!(chosen.law.name())),
-            (
-                "population",
-                json!({
-                    "law": chosen.law.name(),
-                    "alpha_spread": chosen.sigma,
-                    "alpha_spread_se": chosen.sigma_se,
-                    "factor": factor_json(&f.prior.factor),
-                    "prediction": flights_band_json(&f.prior.prediction),
-                }),
-            ),
+            ("population", population),
             (
                 "packs",
-                Value::Array(f.packs.iter().map(posterior_json).collect()),
+                Value::Array(
+                    f.packs
+                        .iter()
+                        .map(|p| posterior_json(p, &cov_names))
+                        .collect(),
+                ),
             ),
             (
                 "envelope",
@@ -986,6 +1152,26 @@ impl PooledFits {
             fmt4(pick.sigma),
             fmt4(pick.mu_se * pick.mu_se)
         ));
+        if !pick.covariates.is_empty() {
+            b.comments.push(format!(
+                "covariates of ln alpha (slope per unit, se): {}; this block is the population at {} (a pack at other values: alpha x e^(slope (x - reference)); sigma is the spread the covariates leave)",
+                pick.covariates
+                    .iter()
+                    .map(|c| format!(
+                        "{} {} ({})",
+                        c.name,
+                        fmt4(c.slope),
+                        c.slope_se.map_or_else(|| "no se".to_string(), fmt4)
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                pick.covariates
+                    .iter()
+                    .map(|c| format!("{} = {}", c.name, fmt4(c.reference)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
         let stress = self.request.stress;
         b.comments.push(match stress {
             Some(st) => format!("alpha at unit stress (the data's stress {st} divided out)"),
