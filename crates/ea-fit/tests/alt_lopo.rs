@@ -9,16 +9,32 @@
 //! population of the other packs with at least 3 checks (battery20 has 2), every law, then the
 //! pack's posterior given its own checks up to 30 % (50 %) of its true life; the measure is
 //! `|ln(P50/true)|` and whether P10 ≤ true ≤ P90.
+//!
+//! The rows "with the load as covariate" repeat it with each pack's nominal mission load in A
+//! (`nominal_load`: 9.3, 12.9, 14.3, 16 or 19 A constant; for the variable packs their stated
+//! average, 14.3 or 17 A) as a covariate of the log fade rate (`ea_fit::pooled`, "Covariates"):
+//! the others' fit regresses on their loads and the held-out pack's prior is taken at its own.
 
 use std::path::Path;
 
-use ea_fit::pooled::{PoolPack, PooledOptions, fit_pooled};
+use ea_fit::pooled::{Covariate, PoolPack, PooledOptions, fit_pooled};
 
 const EOL: f64 = 0.9;
 
-fn packs(dir: &Path) -> Vec<PoolPack> {
+/// The nominal load in A of a `nominal_load` field: the first number followed by `A`
+/// (`16.0 A CC` → 16; `"variable, 17.0 A avg (16-19 A)"` → 17).
+fn load_a(field: &str) -> f64 {
+    let t: Vec<&str> = field.split_whitespace().collect();
+    (0..t.len() - 1)
+        .find(|&i| t[i + 1] == "A")
+        .map(|i| t[i].parse().unwrap())
+        .unwrap_or_else(|| panic!("no load in {field}"))
+}
+
+fn packs_and_loads(dir: &Path) -> Vec<(PoolPack, f64)> {
     let text = std::fs::read_to_string(dir.join("pack_discharges.csv")).unwrap();
     let mut out: Vec<PoolPack> = Vec::new();
+    let mut loads: Vec<f64> = Vec::new();
     for line in text.lines().skip(1) {
         // the nominal_load field may be quoted with commas inside: split from both ends
         let cells: Vec<&str> = line.split(',').collect();
@@ -27,6 +43,7 @@ fn packs(dir: &Path) -> Vec<PoolPack> {
         if kind != "reference_2.5A" {
             continue;
         }
+        let load = load_a(&cells[1..k - 8].join(","));
         let x: f64 = cells[k - 6].parse().unwrap();
         let y: f64 = cells[k - 3].parse().unwrap();
         if out.last().is_none_or(|p| p.name != name) {
@@ -35,6 +52,7 @@ fn packs(dir: &Path) -> Vec<PoolPack> {
                 flights: vec![],
                 capacity_ah: vec![],
             });
+            loads.push(load);
         }
         let p = out.last_mut().unwrap();
         if p.flights.last().is_some_and(|&l| x <= l) {
@@ -43,7 +61,7 @@ fn packs(dir: &Path) -> Vec<PoolPack> {
         p.flights.push(x);
         p.capacity_ah.push(y);
     }
-    out
+    out.into_iter().zip(loads).collect()
 }
 
 /// The first crossing of `eol` × the first capacity, linearly interpolated.
@@ -63,26 +81,36 @@ struct Row {
     band: [f64; 3],
 }
 
-fn lopo(all: &[PoolPack], frac: f64) -> Vec<Row> {
-    let options = PooledOptions {
-        eol_soh: EOL,
-        ..PooledOptions::default()
-    };
+/// Leave one pack out; with `loads`, the load (A) of each pack as a covariate.
+fn lopo(all: &[PoolPack], frac: f64, loads: Option<&[f64]>) -> Vec<Row> {
     all.iter()
         .enumerate()
         .filter_map(|(k, p)| life(p).map(|t| (k, p, t)))
         .map(|(k, p, truth)| {
-            let others: Vec<PoolPack> = all
-                .iter()
-                .enumerate()
-                .filter(|(j, q)| *j != k && q.flights.len() >= 3)
-                .map(|(_, q)| q.clone())
+            let keep: Vec<usize> = (0..all.len())
+                .filter(|&j| j != k && all[j].flights.len() >= 3)
                 .collect();
+            let others: Vec<PoolPack> = keep.iter().map(|&j| all[j].clone()).collect();
+            let options = PooledOptions {
+                eol_soh: EOL,
+                covariates: loads
+                    .map(|l| Covariate {
+                        name: "load_a".into(),
+                        values: keep.iter().map(|&j| l[j]).collect(),
+                        reference: None,
+                    })
+                    .into_iter()
+                    .collect(),
+                ..PooledOptions::default()
+            };
             let fit = fit_pooled(&others, &options).unwrap();
             let n = p.flights.iter().take_while(|&&x| x <= frac * truth).count();
-            let post = fit
-                .posterior(&p.name, &p.flights[..n], &p.capacity_ah[..n])
-                .unwrap();
+            let (fl, cap) = (&p.flights[..n], &p.capacity_ah[..n]);
+            let post = match loads {
+                Some(l) => fit.posterior_at(&p.name, fl, cap, &[l[k]]),
+                None => fit.posterior(&p.name, fl, cap),
+            }
+            .unwrap();
             Row {
                 name: p.name.clone(),
                 truth,
@@ -131,34 +159,92 @@ fn leave_one_pack_out_on_the_alt_packs_is_the_readmes_table() {
         .nth(1)
         .and_then(|t| t.split("<!-- /lopo -->").next())
         .expect("README.md has the leave-one-pack-out table");
-    let all = packs(&dir);
+    let with_loads = packs_and_loads(&dir);
+    let all: Vec<PoolPack> = with_loads.iter().map(|(p, _)| p.clone()).collect();
+    let loads: Vec<f64> = with_loads.iter().map(|(_, l)| *l).collect();
     assert_eq!(all.len(), 15);
-    for frac in [0.3, 0.5] {
-        let rows = lopo(&all, frac);
+    assert_eq!(
+        loads,
+        [
+            16.0, 9.3, 16.0, 9.3, 19.0, 19.0, 12.9, 14.3, 19.0, 12.9, 17.0, 14.3, 17.0, 14.3, 14.3
+        ]
+    );
+    // the whole population, for the README's sentence: σ without and with the load
+    let fitted: Vec<usize> = (0..all.len())
+        .filter(|&j| all[j].flights.len() >= 3)
+        .collect();
+    let pop: Vec<PoolPack> = fitted.iter().map(|&j| all[j].clone()).collect();
+    let plain = fit_pooled(
+        &pop,
+        &PooledOptions {
+            eol_soh: EOL,
+            ..PooledOptions::default()
+        },
+    )
+    .unwrap();
+    let with = fit_pooled(
+        &pop,
+        &PooledOptions {
+            eol_soh: EOL,
+            covariates: vec![Covariate {
+                name: "load_a".into(),
+                values: fitted.iter().map(|&j| loads[j]).collect(),
+                reference: None,
+            }],
+            ..PooledOptions::default()
+        },
+    )
+    .unwrap();
+    let (lp, lw) = (&plain.laws[plain.chosen], &with.laws[with.chosen]);
+    let c = &lw.covariates[0];
+    eprintln!(
+        "all {} packs: {:?} sigma {:.3} (se {:?}); with the load: sigma {:.3} (se {:?}), slope {:.4} (se {:?}) per A at {:.2} A",
+        pop.len(),
+        lp.law,
+        lp.sigma,
+        lp.sigma_se,
+        lw.sigma,
+        lw.sigma_se,
+        c.slope,
+        c.slope_se,
+        c.reference
+    );
+    let mut wrong = Vec::new();
+    for (frac, covariate) in [(0.3, false), (0.5, false), (0.3, true), (0.5, true)] {
+        let rows = lopo(&all, frac, covariate.then_some(&loads[..]));
         assert_eq!(rows.len(), 13);
         for r in &rows {
             eprintln!(
-                "{frac}: {} true {:.0} checks {} P10 {:.0} P50 {:.0} P90 {:.0}",
+                "{frac} {covariate}: {} true {:.0} checks {} P10 {:.0} P50 {:.0} P90 {:.0}",
                 r.name, r.truth, r.checks, r.band[0], r.band[1], r.band[2]
             );
         }
         let (median, covered) = summary(&rows);
         eprintln!(
-            "{frac}: median |ln| {median:.3}, covered {covered} of {}",
+            "{frac} {covariate}: median |ln| {median:.3}, covered {covered} of {}",
             rows.len()
         );
-        let label = format!("| {:.0} % of its life |", 100.0 * frac);
-        let row = table
-            .lines()
-            .find(|l| l.starts_with(&label))
-            .unwrap_or_else(|| panic!("no README row {label}"));
-        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
-        assert_eq!(cells[2], format!("{}", rows.len()), "{label}: packs");
-        assert_eq!(cells[3], format!("{median:.2}"), "{label}: median |ln|");
-        assert_eq!(
-            cells[4],
-            format!("{covered} of {}", rows.len()),
-            "{label}: coverage"
+        let label = format!(
+            "| {:.0} % of its life{} |",
+            100.0 * frac,
+            if covariate {
+                ", with the load as covariate"
+            } else {
+                ""
+            }
         );
+        let want = format!(
+            "{label} {} | {median:.2} | {covered} of {} |",
+            rows.len(),
+            rows.len()
+        );
+        if !table.lines().any(|l| l == want) {
+            wrong.push(want);
+        }
     }
+    assert!(
+        wrong.is_empty(),
+        "README rows should read:\n{}",
+        wrong.join("\n")
+    );
 }
