@@ -33,8 +33,14 @@
 //!
 //! ## Prior, posterior, replan
 //!
-//! The prior of `b` is the group's `alpha_spread = sd` (the fleet's own rule, median 1); the
-//! posterior is [`ea_fit::pooled::factor_posterior`] (the pooled fit's trapezoid grid, averaged
+//! The prior of `b` is `N(0, sd²)`, median 1, by the fleet's own model of a pack's α: the
+//! group's `alpha_spread` (drawn per pack) and, when its `[[fade]]` carries a
+//! `[fade.uncertainty] log_covariance` (drawn per Monte Carlo draw), that matrix's α entry `v`:
+//! `sd = √(alpha_spread² + v)` ([`prior_sd`]). A block of `fade fit --pooled --format toml`
+//! written as it comes (`v = σ² + se(μ)²`, the population spread of a new pack) with no
+//! `alpha_spread`, or edited as its comment says for a fleet (`alpha_spread = σ`,
+//! `v = se(μ)²`), gives the same prior, the population's; a fleet without the table keeps
+//! `sd = alpha_spread`. The posterior is [`ea_fit::pooled::factor_posterior`] (the pooled fit's trapezoid grid, averaged
 //! over the plain and a robust heavy-tailed prior, so that a check that contradicts the prior
 //! widens the band). The replan re-flies the whole horizon by the rules of [`crate::simulate`]
 //! with each checked tail's first pack drawing its factor from its posterior (the inverse of
@@ -506,6 +512,22 @@ pub fn update(
     for cs in &mut per_tail {
         cs.sort_by(|a, b| a.0.total_cmp(&b.0));
     }
+    let prior_sds: Vec<f64> = plan
+        .groups
+        .iter()
+        .map(|g| prior_sd(spec, &plan, g))
+        .collect();
+    for (g, &sd) in plan.groups.iter().zip(&prior_sds) {
+        if sd != g.alpha_spread {
+            warnings.push(format!(
+                "group {}: the prior of a pack's fade factor takes its [[fade]] {}'s [fade.uncertainty] log_covariance of alpha with alpha_spread = {}: sd = {} (of ln factor)",
+                g.name,
+                plan.fades[g.fade_index].name,
+                number(g.alpha_spread),
+                number(sd)
+            ));
+        }
+    }
     let mut group_max = vec![0u64; plan.groups.len()];
     for (t, cs) in per_tail.iter().enumerate() {
         if let Some(c) = cs.last() {
@@ -515,7 +537,7 @@ pub fn update(
     for (t, cs) in per_tail.iter().enumerate() {
         let gi = group_of(t);
         let g = &plan.groups[gi];
-        let sd = g.alpha_spread;
+        let sd = prior_sds[gi];
         if cs.is_empty() {
             bands.push(Z.map(|z| (sd * z).exp()));
             continue;
@@ -606,7 +628,7 @@ pub fn update(
     }
     if !contradict.is_empty() {
         warnings.push(format!(
-            "{} tail(s) whose checks contradict the fleet's prior (alpha_spread): {}; their \
+            "{} tail(s) whose checks contradict the fleet's prior (alpha_spread and the [[fade]]'s log_covariance): {}; their \
              bands span the prior's compromise and the checks' own fit (widened, not trusted)",
             contradict.len(),
             list(&contradict)
@@ -718,6 +740,27 @@ pub struct RotationRow {
 }
 
 /// The fleet's battery cost of a report (module docs, "Rotation"), USD.
+/// The standard deviation of the prior of a group's pack's log factor (module docs):
+/// `√(alpha_spread² + v)`, `v` the α entry of its `[[fade]]`'s `log_covariance` (0 without).
+pub(crate) fn prior_sd(spec: &FleetSpec, plan: &Plan, g: &GroupPlan) -> f64 {
+    let name = &plan.fades[g.fade_index].name;
+    let key = format!(
+        "{}.log_covariance",
+        ea_model::input::uncertainty::fade_table(name)
+    );
+    let v = match spec.uncertainty.get(&key) {
+        Some(ea_model::input::uncertainty::Entry::Covariance(
+            ea_model::input::Covariance::Log(m),
+        )) => m.first().and_then(|r| r.first()).copied().unwrap_or(0.0),
+        _ => 0.0,
+    };
+    if v > 0.0 && v.is_finite() {
+        (g.alpha_spread * g.alpha_spread + v).sqrt()
+    } else {
+        g.alpha_spread
+    }
+}
+
 fn battery_cost(r: &FleetReport) -> f64 {
     let c = &r.cost_split;
     c.battery_usd + c.swaps_usd + c.lost_usd - c.residual_value_usd
@@ -1355,6 +1398,77 @@ mod tests {
         let (rows, note) =
             propose_rotations(&plan, &names, &bands, &vec![true; names.len()]).unwrap();
         assert!(rows.is_empty() && note.contains("one group"), "{note}");
+    }
+
+    #[test]
+    fn a_pooled_blocks_log_covariance_is_the_packs_prior() {
+        // a fleet without [fade.uncertainty]: the prior is alpha_spread, as before
+        let plain = air_taxi();
+        let none = FleetChecks {
+            source: "k.csv".into(),
+            checks: vec![],
+        };
+        let o = UpdateOptions::default();
+        let u = update(&plain, &none, &o).unwrap();
+        let sd0 = plain.group[0].alpha_spread;
+        assert!(sd0 > 0.0);
+        assert_eq!(
+            [
+                u.tails[0].factor_p10,
+                u.tails[0].factor_p50,
+                u.tails[0].factor_p90
+            ],
+            Z.map(|z| (sd0 * z).exp())
+        );
+        assert!(!u.warnings.iter().any(|w| w.contains("log_covariance")));
+        // the block of `fade fit --pooled --format toml` as written (σ² + se(μ)² = 0.3²) and
+        // no alpha_spread: the prior's σ is the block's
+        let mut pooled = air_taxi();
+        for g in &mut pooled.group {
+            g.alpha_spread = 0.0;
+        }
+        let plan = pooled.plan(None).unwrap();
+        let fade = plan.fades[plan.groups[0].fade_index].name.clone();
+        pooled
+            .uncertainty
+            .set_covariance(&fade, ea_model::input::Covariance::Log(vec![vec![0.09]]));
+        let plan = pooled.plan(None).unwrap();
+        assert!((prior_sd(&pooled, &plan, &plan.groups[0]) - 0.3).abs() < 1e-15);
+        let p = update(&pooled, &none, &o).unwrap();
+        let t = &p.tails[0];
+        let want = Z.map(|z| (0.3 * z).exp());
+        for (got, want) in [t.factor_p10, t.factor_p50, t.factor_p90].iter().zip(want) {
+            assert!((got / want - 1.0).abs() < 1e-12, "{got} {want}");
+        }
+        assert!(
+            p.warnings
+                .iter()
+                .any(|w| w.contains("log_covariance") && w.contains("sd = 0.3")),
+            "{:?}",
+            p.warnings
+        );
+        // edited for a fleet as its comment says (alpha_spread = σ, log_covariance = se²): the
+        // same prior
+        let mut edited = air_taxi();
+        for g in &mut edited.group {
+            g.alpha_spread = 0.28;
+        }
+        edited.uncertainty.set_covariance(
+            &fade,
+            ea_model::input::Covariance::Log(vec![vec![0.09 - 0.28 * 0.28]]),
+        );
+        let plan = edited.plan(None).unwrap();
+        assert!((prior_sd(&edited, &plan, &plan.groups[0]) - 0.3).abs() < 1e-12);
+        // a check learns against that prior: the posterior of the plain rule at sd 0.3
+        let c = soh_checks(&[(&plain.tail_names()[0], 300.0, 0.93)]);
+        let a = update(&pooled, &c, &o).unwrap();
+        let mut flat = air_taxi();
+        for g in &mut flat.group {
+            g.alpha_spread = 0.3;
+        }
+        let b = update(&flat, &c, &o).unwrap();
+        assert_eq!(a.tails[0].factor_p50, b.tails[0].factor_p50);
+        assert_eq!(a.tails[0].factor_p90, b.tails[0].factor_p90);
     }
 
     #[test]
