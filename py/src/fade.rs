@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use ea_sweep::fade_fit::{FadeBlock, FadeFitRequest, fit, fit_pooled_file};
+use ea_sweep::fade_fit::{CovariateColumn, FadeBlock, FadeFitRequest, fit, fit_pooled_file_with};
 use pyo3::prelude::*;
 use serde_json::{Map, Value};
 
@@ -34,7 +34,9 @@ fn range(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 2]
 /// `pooled=True` fits the pooled model across the cells of the `capacity` file (a cell column
 /// `cell_col`, default `cell`; `ea_fit::pooled`): the CLI's `fade fit --pooled` document
 /// (`laws`, `chosen`, `population`, `packs`, `envelope`) or its `[[fade]]` block.
-#[pyo3(signature = (*, capacity=None, resistance=None, x=None, y=None, resistance_y=None, eol_soh=0.8, stress=None, c_rate=None, dod=None, format="json", pooled=false, cell_col=None))]
+/// `covariates=["load_a", …]` are per-cell covariate columns of a pooled fit (the CLI's
+/// `--covariate`), `covariate_at={"load_a": 14.0}` their reference values (`--covariate-at`).
+#[pyo3(signature = (*, capacity=None, resistance=None, x=None, y=None, resistance_y=None, eol_soh=0.8, stress=None, c_rate=None, dod=None, format="json", pooled=false, cell_col=None, covariates=None, covariate_at=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn fade_fit<'py>(
     py: Python<'py>,
@@ -50,6 +52,8 @@ pub fn fade_fit<'py>(
     format: &str,
     pooled: bool,
     cell_col: Option<String>,
+    covariates: Option<Vec<String>>,
+    covariate_at: Option<std::collections::BTreeMap<String, f64>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let file = |name: &str, obj: Option<&Bound<'py, PyAny>>| -> PyResult<Option<PathBuf>> {
         given(obj).map(|o| args::path(name, o)).transpose()
@@ -76,10 +80,41 @@ pub fn fade_fit<'py>(
         dod: range("dod", dod)?,
         spelling: ea_sweep::fade_fit::Spelling::Keywords,
     };
+    let covariates = covariates.unwrap_or_default();
+    let covariate_at = covariate_at.unwrap_or_default();
+    if !pooled && (!covariates.is_empty() || !covariate_at.is_empty()) {
+        return Err(value_error(
+            "invalid covariates: per-cell covariates are of a pooled fit, give pooled=True too",
+        ));
+    }
+    if let Some(n) = covariate_at
+        .keys()
+        .find(|n| !covariates.iter().any(|c| c.eq_ignore_ascii_case(n)))
+    {
+        return Err(value_error(format!(
+            "invalid covariate_at: {n} is not one of covariates ({})",
+            covariates.join(", ")
+        )));
+    }
+    if let Some((n, v)) = covariate_at.iter().find(|(_, v)| !v.is_finite()) {
+        return Err(value_error(format!(
+            "invalid covariate_at: {n} = {v}: expected a finite number"
+        )));
+    }
+    let covs: Vec<CovariateColumn> = covariates
+        .iter()
+        .map(|c| CovariateColumn {
+            column: c.clone(),
+            reference: covariate_at
+                .iter()
+                .find(|(n, _)| n.eq_ignore_ascii_case(c))
+                .map(|p| *p.1),
+        })
+        .collect();
     if pooled {
         let cell_col = cell_col.unwrap_or_else(|| "cell".to_string());
         let (fits, block) = detached(py, || {
-            let fits = fit_pooled_file(&req, &cell_col)?;
+            let fits = fit_pooled_file_with(&req, &cell_col, &covs)?;
             let block = if toml { Some(fits.block()?) } else { None };
             Ok((fits, block))
         })?;

@@ -50,3 +50,27 @@ def test_pooled_fade_fit_refuses_bad_input_as_the_cli(cli, tmp_path: Path):
     assert str(e.value) == want.replace("--cell-col", "cell_col")
     with pytest.raises(ValueError, match="give pooled=True too"):
         eaplan.fade_fit(capacity=POOLED, cell_col="cell")
+
+
+LOAD = Path(__file__).resolve().parents[2] / "tests" / "data" / "fade" / "pooled_load.csv"
+
+
+def test_pooled_covariates_match_cli(cli):
+    args = ["--capacity", str(LOAD), "--x", "flights", "--y", "capacity_ah", "--pooled",
+            "--covariate", "load_a", "--covariate-at", "load_a=14"]
+    kwargs = dict(capacity=LOAD, x="flights", y="capacity_ah", pooled=True,
+                  covariates=["load_a"], covariate_at={"load_a": 14.0})
+    doc = cli.json("fade", "fit", *args)
+    doc.pop("schema_version"), doc.pop("command")
+    got = eaplan.fade_fit(**kwargs)
+    assert got == doc
+    law = next(l for l in got["laws"] if l["law"] == got["chosen"])
+    assert law["covariates"][0]["name"] == "load_a"
+    assert abs(law["covariates"][0]["slope"] - 0.1) < 0.02
+    assert got["population"]["covariates"] == {"load_a": 14.0}
+    p = cli.run("fade", "fit", *args, "--format", "toml")
+    assert eaplan.fade_fit(**kwargs, format="toml") == p.stdout
+    with pytest.raises(ValueError, match="covariate_at: temp is not one of covariates"):
+        eaplan.fade_fit(**dict(kwargs, covariate_at={"temp": 1.0}))
+    with pytest.raises(ValueError, match="give pooled=True"):
+        eaplan.fade_fit(capacity=LOAD, x="flights", y="capacity_ah", covariates=["load_a"])

@@ -1,7 +1,7 @@
 """Type stubs of the extension module ``eaplan._eaplan`` (checked with ``mypy.stubtest``)."""
 
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any, Literal, overload
 
 import numpy as np
@@ -209,6 +209,8 @@ def fade_fit(
     format: Literal["json"] = "json",
     pooled: bool = False,
     cell_col: str | None = None,
+    covariates: Sequence[str] | None = None,
+    covariate_at: Mapping[str, float] | None = None,
 ) -> dict[str, Any]: ...
 @overload
 def fade_fit(
@@ -225,6 +227,8 @@ def fade_fit(
     format: Literal["toml"],
     pooled: bool = False,
     cell_col: str | None = None,
+    covariates: Sequence[str] | None = None,
+    covariate_at: Mapping[str, float] | None = None,
 ) -> str: ...
 
 def fleet_simulate(
