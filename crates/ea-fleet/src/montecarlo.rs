@@ -269,7 +269,7 @@ fn p_event(
 /// draws for every candidate: common random numbers).
 ///
 /// Without shelf fade each draw is flown once, with a pool that never runs out
-/// ([`crate::sim::spares_need`]): until a retirement meets an empty shelf, the run with `S`
+/// (`sim::spares_need`): until a retirement meets an empty shelf, the run with `S`
 /// initial spares makes the same pool events as that one, and a grounded tail loses a
 /// flight, so draw `k` loses no flight with `S` spares exactly when the unlimited run loses
 /// none and `S ≥ N_k = max_j (D_j − A_j)`, the largest excess of the retirements so far over

@@ -36,7 +36,7 @@
 //! The prior of `b` is `N(0, sd²)`, median 1, by the fleet's own model of a pack's α: the
 //! group's `alpha_spread` (drawn per pack) and, when its `[[fade]]` carries a
 //! `[fade.uncertainty] log_covariance` (drawn per Monte Carlo draw), that matrix's α entry `v`:
-//! `sd = √(alpha_spread² + v)` ([`prior_sd`]). A block of `fade fit --pooled --format toml`
+//! `sd = √(alpha_spread² + v)` (`prior_sd`). A block of `fade fit --pooled --format toml`
 //! written as it comes (`v = σ² + se(μ)²`, the population spread of a new pack) with no
 //! `alpha_spread`, or edited as its comment says for a fleet (`alpha_spread = σ`,
 //! `v = se(μ)²`), gives the same prior, the population's; a fleet without the table keeps

@@ -10,7 +10,7 @@
 //!
 //! A nominal-voltage leg draws the same charge `q` every flight, so with `c = Q0 k q` (`k` the
 //! stress per DOD, [`ea_model::mission::NominalLeg::stress_per_dod`]) the engine flies
-//! (`u_n` the law's unit decrement, [`ea_model::lifetime::lanes`])
+//! (`u_n` the law's unit decrement, `ea_model::lifetime::lanes`)
 //!
 //! ```text
 //! Q(n+1) = Q(n) − c u_n / Q(n),   flight n flown iff Q(n) ≥ Q_stop = max(SOH_eol Q0, q/DOD_max)
