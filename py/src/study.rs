@@ -239,11 +239,16 @@ fn ask<'py>(py: Python<'py>, study: &str, kw: Kw<'py>, axis: bool) -> PyResult<B
     let draws = kw.draws()?;
     let question = question(study, &kw, &request, caps)?;
     let a = match draws {
+        // The wheel returns the tables and the warnings, not the inputs: not built.
         None => detached(py, || {
-            Ok(Study::new(request.resolve()?, question, None)?.run(&Silent)?)
+            Ok(Study::new(request.resolve()?, question, None)?
+                .without_inputs()
+                .run(&Silent)?)
         })?,
         Some(d) => interruptible(py, |p| {
-            Ok(Study::new(request.resolve()?, question, Some(d))?.run(p)?)
+            Ok(Study::new(request.resolve()?, question, Some(d))?
+                .without_inputs()
+                .run(p)?)
         })?,
     };
     answer(py, a)

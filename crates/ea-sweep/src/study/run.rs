@@ -39,6 +39,9 @@ pub struct Study {
     question: Question,
     draws: Option<Draws>,
     figure: bool,
+    /// Whether the answer records its inputs ([`Answer::inputs`]; not for a caller that
+    /// discards them: [`Study::without_inputs`]).
+    inputs: bool,
     plan: Plan,
 }
 
@@ -339,8 +342,18 @@ impl Study {
             question,
             draws,
             figure: false,
+            inputs: true,
             plan,
         })
+    }
+
+    /// The same study without its inputs in the answer ([`Answer::inputs`] left `null`): for a
+    /// caller that does not return them (the Python wheel, whose answers are the tables and
+    /// the warnings). The scenario and mission as JSON were a fifth of the Rust side of the
+    /// paper's 303-life sweep called from Python (issue 22); nothing else changes.
+    pub fn without_inputs(mut self) -> Self {
+        self.inputs = false;
+        self
     }
 
     /// The same study with the data of its figure in the answer ([`Answer::figure`]).
@@ -437,7 +450,6 @@ impl Study {
     /// As [`Self::run`].
     pub fn nominal(&self) -> Result<Nominal, Error> {
         let (req, opts) = (&self.req, &self.req.options);
-        let mission_value = to_json(&req.mission);
         let mut n = match &self.plan {
             Plan::Lifetime { speed_kmh } => self.lifetime(*speed_kmh)?,
             Plan::SegmentsLifetime { speed_kmh } => self.segments_lifetime(*speed_kmh)?,
@@ -459,14 +471,16 @@ impl Study {
             Plan::OptimizeGrid { speeds, grid, .. } => self.optimize_grid(speeds, *grid)?,
         };
         // The inputs: the scenario as flown, the mission, the question's own, the cycle cap.
-        let mut inputs = Map::new();
-        inputs.insert("scenario".into(), to_json(&req.spec));
-        inputs.insert("mission".into(), mission_value);
-        for (k, v) in std::mem::take(&mut n.inputs) {
-            inputs.insert(k.into(), v);
+        if self.inputs {
+            let mut inputs = Map::new();
+            inputs.insert("scenario".into(), to_json(&req.spec));
+            inputs.insert("mission".into(), to_json(&req.mission));
+            for (k, v) in std::mem::take(&mut n.inputs) {
+                inputs.insert(k.into(), v);
+            }
+            inputs.insert("max_cycles".into(), Value::from(opts.max_cycles));
+            n.answer.inputs = Value::Object(inputs);
         }
-        inputs.insert("max_cycles".into(), Value::from(opts.max_cycles));
-        n.answer.inputs = Value::Object(inputs);
         if !req.defaults_used.is_empty() {
             n.answer.notes.push(format!(
                 "the scenario file leaves out {}: the built-in defaults fill them (eaplan config \
@@ -1447,4 +1461,36 @@ fn object(v: Value) -> Map<String, Value> {
 /// The rows of a table as JSON objects (the nominal rows a banded answer carries).
 fn rows_of(t: &Table) -> Vec<Map<String, Value>> {
     t.json_rows()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::montecarlo::Silent;
+    use crate::request::Request;
+
+    /// `without_inputs` leaves the inputs out and changes nothing else of the answer.
+    #[test]
+    fn without_inputs_changes_only_the_inputs() {
+        let ask = |keep: bool| {
+            let q = Question::Sweep {
+                axis: Axis::Speed(Speeds::Default),
+                capacities_ah: Vec::new(),
+            };
+            let s = Study::new(Request::default().resolve().unwrap(), q, None).unwrap();
+            let s = if keep { s } else { s.without_inputs() };
+            s.run(&Silent).unwrap()
+        };
+        let (with, without) = (ask(true), ask(false));
+        assert!(with.inputs["max_cycles"].is_u64());
+        assert!(with.inputs["scenario"].is_object() && with.inputs["mission"].is_object());
+        assert_eq!(without.inputs, Value::Null);
+        assert_eq!(
+            Answer {
+                inputs: Value::Null,
+                ..with
+            },
+            without
+        );
+    }
 }
