@@ -497,20 +497,27 @@ fn grid(
     (a, lw, top + (sum * step).ln())
 }
 
+/// One pack's term of `ℓ` at prior mean `mu` and its posterior mean of `a` (on the grid of
+/// [`posterior_grid`]).
+fn pack_marginal(s: &Sums, mu: f64, sigma: f64, noise: f64) -> (f64, f64) {
+    let (a, lw, l) = posterior_grid(s, mu, sigma, noise, 81);
+    let top = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (mut sw, mut swa) = (0.0, 0.0);
+    for (a, w) in a.iter().zip(&lw) {
+        let w = (w - top).exp();
+        sw += w;
+        swa += w * a;
+    }
+    (l, swa / sw)
+}
+
 /// `ℓ(μ, σ)` over the packs, and the mean over the packs of their posterior means of `a`.
 fn log_marginal(sums: &[Sums], mu: f64, sigma: f64, noise: f64) -> (f64, f64) {
     let (mut ell, mut mean) = (0.0, 0.0);
     for s in sums {
-        let (a, lw, l) = posterior_grid(s, mu, sigma, noise, 81);
+        let (l, m) = pack_marginal(s, mu, sigma, noise);
         ell += l;
-        let top = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let (mut sw, mut swa) = (0.0, 0.0);
-        for (a, w) in a.iter().zip(&lw) {
-            let w = (w - top).exp();
-            sw += w;
-            swa += w * a;
-        }
-        mean += swa / sw;
+        mean += m;
     }
     (ell, mean / sums.len() as f64)
 }
@@ -672,16 +679,9 @@ fn log_marginal_means(sums: &[Sums], means: &[f64], sigma: f64, noise: f64) -> (
     let mut ell = 0.0;
     let mut post = Vec::with_capacity(sums.len());
     for (s, &mu) in sums.iter().zip(means) {
-        let (a, lw, l) = posterior_grid(s, mu, sigma, noise, 81);
+        let (l, m) = pack_marginal(s, mu, sigma, noise);
         ell += l;
-        let top = lw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let (mut sw, mut swa) = (0.0, 0.0);
-        for (a, w) in a.iter().zip(&lw) {
-            let w = (w - top).exp();
-            sw += w;
-            swa += w * a;
-        }
-        post.push(swa / sw);
+        post.push(m);
     }
     (ell, post)
 }
