@@ -487,7 +487,8 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
             .map(PackChunk::max_cycles)
             .max()
             .unwrap_or(0);
-        self.units.reserve(most + self.sched.flights_in(b0, b1));
+        self.units
+            .reserve_for(&self.sched, most + self.sched.flights_in(b0, b1));
         let (sched, units, legs) = (&self.sched, &self.units, &self.legs[..]);
         self.chunks
             .par_iter_mut()

@@ -1106,11 +1106,35 @@ mod tests {
         let v = update(&spec, &fast, &UpdateOptions::default()).unwrap();
         assert!(v.tails[0].factor_p50 > u.tails[0].factor_p50);
         assert!(v.tails[0].retire_flights_p50 < u.tails[0].retire_flights_p50);
-        assert_eq!(
-            v.tails[1..],
-            u.tails[1..],
-            "the other tails keep their bands"
-        );
+        // The other tails keep their bands; their retirements within the jumps' ±1 flight
+        // (a chunk of packs jumps together, so one tail's new factor can move which days its
+        // chunk jumps, and the others' rounding with it).
+        for (a, b) in v.tails[1..].iter().zip(&u.tails[1..]) {
+            let near = |x: u64, y: u64| x.abs_diff(y) <= 1;
+            let near_day = |x: Option<u32>, y: Option<u32>| match (x, y) {
+                (Some(x), Some(y)) => x.abs_diff(y) <= 1,
+                (x, y) => x == y,
+            };
+            assert!(
+                near(a.retire_flights_p10, b.retire_flights_p10)
+                    && near(a.retire_flights_p50, b.retire_flights_p50)
+                    && near(a.retire_flights_p90, b.retire_flights_p90)
+                    && near_day(a.retire_day_p10, b.retire_day_p10)
+                    && near_day(a.retire_day_p50, b.retire_day_p50)
+                    && near_day(a.retire_day_p90, b.retire_day_p90),
+                "the other tails keep their bands: {a:?} vs {b:?}"
+            );
+            let same = UpdateRow {
+                retire_flights_p10: b.retire_flights_p10,
+                retire_flights_p50: b.retire_flights_p50,
+                retire_flights_p90: b.retire_flights_p90,
+                retire_day_p10: b.retire_day_p10,
+                retire_day_p50: b.retire_day_p50,
+                retire_day_p90: b.retire_day_p90,
+                ..a.clone()
+            };
+            assert_eq!(&same, b, "the other tails keep their bands");
+        }
     }
 
     #[test]

@@ -40,14 +40,20 @@
 //! ```
 //!
 //! so `F` flights from flight `n` take `Q²` down by `2 Q0 f Σ w u` with `w = k q` the flight's
-//! weight. The table's prefix sums of `u` and of `u²` give that sum in O(1): a jump starts at a
-//! day's first slot, so `Σ w u = w̄ Σ u + Σ_days Σ_s (w_s − w̄) u_{m+s}`, and the second part is
-//! `(Σ_s s (w_s − w̄)/S)(u_last − u_first)` to first order in the change of `u` over a day (it
-//! telescopes over the days; exact for one leg); the step control keeps its second-order
-//! remainder, at most `Σ_s |w_s − w̄| (S/2) |u_{n+S} − u_n|`, below [`JUMP_ORDER_TOL`] of the
-//! jump's last flight's weight (so a fresh pack, whose `u` falls fast, flies its first days
-//! flight by flight). The second-order term of `Q²` is taken as
-//! `(Q0 f)² mean(w²) Σ u² / (Q_a Q_b)` (between its values at the jump's two ends). The pack
+//! weight. A jump starts at a day's first slot, so with `S` slots a day and `F = D_flying S`
+//! flights, slot `s` flies cycles `n + kS + s` and
+//!
+//! ```text
+//! Σ w u = Σ_s w_s Σ_k u_{n+kS+s} = Σ_s w_s (P_S[n+s+F] − P_S[n+s]),   P_S[i+S] = P_S[i] + u_i
+//! ```
+//!
+//! exactly, in O(S) from the table's strided prefix sums `P_S` ([`UnitTable::reserve_for`]
+//! registers the stride of a schedule of mixed legs; one leg's weight on every slot needs only
+//! the plain prefix sums, `w̄ Σ u`). The second-order term of `Q²` is taken as
+//! `(Q0 f)² Σ w² u² / (Q_a Q_b)` (between its values at the jump's two ends; `Σ w² u²` exactly
+//! from the strided sums of `u²`), off by a relative `O(X/Q)` of a term that is itself
+//! `O(X/Q)` of the fade `X` of the jump. No step control is needed for the slots' order (a
+//! fresh pack, whose `u` falls fast, jumps from its first days as an old one does). The pack
 //! factor (`Factored`) is a constant factor on `u`, so it stays additive. Calendar fade, a
 //! loss `c·sq[t]` of `Q0` at the end of each day, is additive in `Q`, not `Q²`: a jump takes the
 //! part of it that the exact interleaving puts before the flights, `Σ_i y_i (F − F_i)/F`
@@ -59,9 +65,11 @@
 //!
 //! No stop is skipped, by a bound and not by the estimate: moving any calendar loss earlier
 //! only lowers `Q` (above), so the capacity after the jump is at least
-//! `√((Q − Y)² − 2 Q0 f max(w) Σ u)` (all calendar fade first, the heaviest weight, no
-//! second-order term). A jump is taken only if that bound stays at or above the day's guard (at
-//! which no flight of any slot stops, as in the vector loop); `Q` falls monotonically, so no
+//! `√((Q − Y)² − 2 Q0 f Σ w u)` (all calendar fade first, no second-order term, which only
+//! adds to `Q²`; with one weight `max(w) Σ u`, as `w̄` and `max(w)` may differ in rounding;
+//! the prefix sums' rounding, ≈ 10⁻¹⁶ of `Σ u`, is far inside the guard's margin). A jump is
+//! taken only if that bound stays at or above the day's guard (at which no flight of any slot
+//! stops, as in the vector loop); `Q` falls monotonically, so no
 //! flight inside meets a stop. Jumps end at whole weeks where the week has days off, at the
 //! next install (`fly_days_from`'s starts) and at `d1`; their length halves from the last
 //! (at most [`MAX_JUMP_DAYS`]) until all live lanes of the chunk pass, and are never shorter
@@ -76,11 +84,16 @@
 //! The error, tested (`jumps_keep_every_life_within_one_flight`, and a property test over
 //! random laws, legs, DOD limits, schedules, calendar fade and passes against the exact lanes):
 //! every lane meets the same stops for the same reasons, every pack's life within ±1 flight
-//! (a stop may move across the horizon's last day), and the fleet's golden tests hold the same
+//! (a stop may move across the horizon's last day; on a day of mixed weights a pack installed
+//! at once after a stop that moved by a flight starts at another slot, and its life depends on
+//! that slot in the exact engine too, by up to ±10 flights on the air-taxi case of 8 mixed
+//! slots a day, so that pack is not compared), and the fleet's golden tests hold the same
 //! of every pack of the small golden fleets, the random ones and the air-taxi example
 //! (`ea-fleet/tests/golden.rs`, `assert_jumps_agree`); at the horizon the capacities differ by
 //! less than 0.05 of a pack's mean fade per flight on the fixed cases (≈ 0.002 without calendar
-//! fade, ≈ 0.01 with `c = 10⁻³` per √day) and less than 0.5 on the random ones. Prefix sums
+//! fade, ≈ 0.01 with `c = 10⁻³` per √day, ≈ 0.0006 on the air-taxi case, whose packs now jump
+//! over half their flights with calendar fade and ¾ without) and less than 0.5 on the random
+//! ones. Prefix sums
 //! differ from running sums in the last bits, so a jumping schedule is not bit-identical to
 //! [`Life::step`](super::Life::step); without jumps (the default) every lane is.
 //!
@@ -144,6 +157,37 @@ pub struct UnitTable<C> {
     sums: Vec<f64>,
     /// `sums2[k] = Σ_{n<k} units[n]²` (the second-order term of a jump).
     sums2: Vec<f64>,
+    /// Strided prefix sums of `u` and `u²`, one per stride `S` registered by
+    /// [`UnitTable::reserve_for`] (the slots of a day of mixed legs), kept as long as `units`.
+    strided: Vec<Strided>,
+}
+
+/// `p[i] = Σ_{j<i, j ≡ i (mod S)} units[j]` (so `p[i + S] = p[i] + units[i]`) and `p2` the same
+/// of `units[j]²`, for `i < units.len() + S`: the flights of slot `s` of the `D` days from
+/// cycle `n` (at a day's first slot) sum to `p[n + s + D S] − p[n + s]`.
+#[derive(Debug, Clone)]
+struct Strided {
+    stride: usize,
+    p: Vec<f64>,
+    p2: Vec<f64>,
+}
+
+impl Strided {
+    /// Extends `p` and `p2` over `units`.
+    fn extend(&mut self, units: &[f64]) {
+        let s = self.stride;
+        while self.p.len() < units.len() + s {
+            let i = self.p.len();
+            let (a, b) = if i < s {
+                (0.0, 0.0)
+            } else {
+                let u = units[i - s];
+                (self.p[i - s] + u, self.p2[i - s] + u * u)
+            };
+            self.p.push(a);
+            self.p2.push(b);
+        }
+    }
 }
 
 impl<C: FadeCursor> UnitTable<C> {
@@ -154,7 +198,30 @@ impl<C: FadeCursor> UnitTable<C> {
             units: Vec::new(),
             sums: vec![0.0],
             sums2: vec![0.0],
+            strided: Vec::new(),
         }
+    }
+
+    /// [`UnitTable::reserve`], and when `sched` jumps a day of mixed legs, the strided sums its
+    /// jumps read (by its slots per day; without them its jumps are refused and every flight is
+    /// flown).
+    pub fn reserve_for(&mut self, sched: &DaySchedule, flights: usize) {
+        let stride = sched.slots.len();
+        if sched.jumps && sched.mixed && !self.strided.iter().any(|t| t.stride == stride) {
+            let mut t = Strided {
+                stride,
+                p: Vec::new(),
+                p2: Vec::new(),
+            };
+            t.extend(&self.units);
+            self.strided.push(t);
+        }
+        self.reserve(flights);
+    }
+
+    /// The strided sums of stride `stride`, if registered.
+    fn strided(&self, stride: usize) -> Option<&Strided> {
+        self.strided.iter().find(|t| t.stride == stride)
     }
 
     /// Makes the units of flights `1 ..= flights + 1` available (one more than asked, so that a
@@ -168,6 +235,9 @@ impl<C: FadeCursor> UnitTable<C> {
                 self.units.push(u);
                 self.sums.push(self.sums[self.sums.len() - 1] + u);
                 self.sums2.push(self.sums2[self.sums2.len() - 1] + u * u);
+            }
+            for t in &mut self.strided {
+                t.extend(&self.units);
             }
         }
     }
@@ -196,13 +266,11 @@ pub const MIN_JUMP_DAYS: u32 = 4;
 /// flight (exactly), so it changes which days are jumped, never the step control.
 pub const JUMP_BACKOFF_DAYS: u32 = 16;
 
-/// Step control of a jump: the spread `Y·X/Q` between flying its calendar fade before and after
-/// its flights stays below this fraction of `Q0` (see the module docs' "Fewer steps").
+/// Step control of a jump, the only one: the terms its calendar split leaves out, of order
+/// `Y (X/Q)²` (`Y` its calendar fade, `X` its flights' fade), stay below this fraction of `Q0`
+/// (see the module docs' "Fewer steps"; the slots' order of a day of mixed legs is summed
+/// exactly and needs none).
 pub const JUMP_TOL: f64 = 1e-8;
-
-/// Step control of a jump on a day of mixed legs: the slots' order's neglected term stays
-/// below this share of the fade of the jump's last flight.
-pub const JUMP_ORDER_TOL: f64 = 0.01;
 
 /// One leg as the lanes fly it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -255,16 +323,15 @@ pub struct DaySchedule {
     jumps: bool,
     /// How the lanes read their units ([`DaySchedule::with_kernel`]).
     kernel: LaneKernel,
-    /// Mean, largest and mean square over the slots of a day of the weight `w = k q` of a
-    /// flight (its Q² decrement per unit of `2 Q0 f u`).
+    /// The weight `w_s = k q` of the flight of slot `s` (its Q² decrement per unit of
+    /// `2 Q0 f u`), and its mean, largest and mean square over the slots of a day.
+    w: Vec<f64>,
     w_mean: f64,
     w_max: f64,
     w2_mean: f64,
-    /// `Σ_s s (w_s − w̄) / S`: where in the day the heavier flights lie.
-    w_moment: f64,
-    /// `Σ_s |w_s − w̄| · S/2`: the bound on the slots' order's second-order term per unit of
-    /// the change of `u` over the first day of a jump.
-    w_spread: f64,
+    /// Whether the slots' weights differ (a jump then sums slot by slot, from the table's
+    /// strided sums; else from its plain sums with the one weight).
+    mixed: bool,
 }
 
 impl DaySchedule {
@@ -305,12 +372,7 @@ impl DaySchedule {
             .collect();
         let per = 1.0 / w.len().max(1) as f64;
         let w_mean = w.iter().sum::<f64>() * per;
-        let w_moment = w
-            .iter()
-            .enumerate()
-            .map(|(s, w)| s as f64 * (w - w_mean))
-            .sum::<f64>()
-            * per;
+        let mixed = w.iter().any(|&x| x != w[0]);
         let (mut sq_sum, mut sq_moment) = (vec![0.0; sq.len()], vec![0.0; sq.len()]);
         for t in 1..sq.len() {
             sq_sum[t] = sq_sum[t - 1] + sq[t];
@@ -332,10 +394,10 @@ impl DaySchedule {
             jumps: false,
             kernel: LaneKernel::Auto,
             w_mean,
-            w_moment,
-            w_spread: w.iter().map(|w| (w - w_mean).abs()).sum::<f64>() * 0.5 * w.len() as f64,
             w_max: w.iter().copied().fold(0.0, f64::max),
             w2_mean: w.iter().map(|w| w * w).sum::<f64>() * per,
+            w,
+            mixed,
         }
     }
 
@@ -610,7 +672,8 @@ impl PackChunk {
     }
 
     /// The capacities after `days` days of `flights` flights, or `None` when a lane may stop in
-    /// them, its step error exceeds [`JUMP_TOL`] or `units` does not reach.
+    /// them, its step error exceeds [`JUMP_TOL`] or `units` does not reach (or, on a day of
+    /// mixed legs, holds no strided sums of its slots: [`UnitTable::reserve_for`]).
     #[allow(clippy::needless_range_loop)]
     fn jumped<C: FadeCursor>(
         &self,
@@ -620,23 +683,13 @@ impl PackChunk {
         ahead: f64,
     ) -> Option<[f64; W]> {
         let q0 = self.q0;
-        // Step control first, for every lane: the second-order term of the slots' order, at
-        // most `Σ_s |w_s − w̄| (S/2) |u_{n+S} − u_n|` over the jump, within a
-        // [`JUMP_ORDER_TOL`] share of the weight of its last flight. It needs no square root,
-        // and on a day of mixed legs it is what refuses most jumps (a pack's first thousands
-        // of flights): checked before the bounds below, it refuses them cheaply (the answer
-        // is the same, every check being a pure test).
-        for l in 0..W {
-            if self.live[l] == 0 {
-                continue;
-            }
-            let n = self.n[l] as usize;
-            let end = n + flights as usize;
-            let day = units.units.get(n + sched.slots.len())? - units.units[n];
-            if sched.w_spread * day.abs() > JUMP_ORDER_TOL * sched.w_mean * units.units.get(end)? {
-                return None;
-            }
-        }
+        let slots = sched.slots.len();
+        // A day of mixed legs sums slot by slot from the strided sums (`None`: not registered).
+        let strided = if sched.mixed {
+            Some(units.strided(slots)?)
+        } else {
+            None
+        };
         let mut out = self.q;
         for l in 0..W {
             if self.live[l] == 0 {
@@ -644,12 +697,31 @@ impl PackChunk {
             }
             let (q, f, n) = (self.q[l], self.factor[l], self.n[l] as usize);
             let end = n + flights as usize;
-            // `Σ w u` over the flights: the mean weight's, and the slots' order, to first order
-            // in the change of `u` over a day, `Σ_s (w_s − w̄) u_{m+s} ≈ u′ Σ_s s (w_s − w̄)`,
-            // summed over the days (it telescopes).
+            // `Σ w u` and `Σ w² u²` over the flights, exactly: the jump starts at a day's first
+            // slot, so slot `s` flies cycles `n + kS + s`, `Σ_s w_s (P[n+s+F] − P[n+s])`; one
+            // weight on every slot: `w̄ Σ u` (and `mean(w²) Σ u²`).
             let s = units.sums.get(end)? - units.sums[n];
-            let lead = sched.w_moment * (units.units.get(end)? - units.units[n]);
             let s2 = units.sums2.get(end)? - units.sums2[n];
+            // `2 Q0 f Σ w u`, its bound `2 Q0 f Σ w_max u` (one weight: `w̄` and `max(w)` round
+            // apart) and `(Q0 f)² Σ w² u²`.
+            let a = 2.0 * q0 * f;
+            let g = (q0 * f) * (q0 * f);
+            let (cycled, cycled_max, corr_num) = match strided {
+                None => {
+                    let a = a * s;
+                    (a * sched.w_mean, a * sched.w_max, g * sched.w2_mean * s2)
+                }
+                Some(t) => {
+                    t.p.get(end + slots - 1)?;
+                    let (mut wu, mut w2u2) = (0.0, 0.0);
+                    for (k, &w) in sched.w.iter().enumerate() {
+                        let (i, j) = (n + k, end + k);
+                        wu += w * (t.p[j] - t.p[i]);
+                        w2u2 += w * w * (t.p2[j] - t.p2[i]);
+                    }
+                    (a * wu, a * wu, g * w2u2)
+                }
+            };
             let (t0, t1) = (self.dp[l] as usize, (self.dp[l] + days) as usize);
             let sum = sched.sq_sum.get(t1)? - sched.sq_sum[t0];
             let moment = sched.sq_moment[t1] - sched.sq_moment[t0] - t0 as f64 * sum;
@@ -660,18 +732,15 @@ impl PackChunk {
             let y = cq * sum;
             let dd = f64::from(days);
             let before = cq * (sum - moment / dd) + y / dd * ahead;
-            let a = 2.0 * q0 * f * s;
-            // Lower bound: calendar fade first, the heaviest flight's weight, no second-order
-            // term. NaN fails `>=`.
-            let low = ((q - y) * (q - y) - a * sched.w_max).sqrt();
+            // Lower bound: calendar fade first, no second-order term. NaN fails `>=`.
+            let low = ((q - y) * (q - y) - cycled_max).sqrt();
             if low.is_nan() || low < sched.day_guard_c {
                 return None;
             }
             // Estimate: the calendar fade before the flights, the flights, the rest.
             let q1 = q - before;
-            let cycled = a * sched.w_mean + 2.0 * q0 * f * lead;
             let first = (q1 * q1 - cycled).sqrt();
-            let corr = (q0 * f) * (q0 * f) * sched.w2_mean * s2 / (q1 * first);
+            let corr = corr_num / (q1 * first);
             let q2 = (q1 * q1 - cycled + corr).sqrt();
             // Step control: the terms the estimate leaves out are of order `y (X/Q)²`.
             let x = (q1 - q2) / q1;
@@ -1288,7 +1357,7 @@ mod tests {
         let mut d0 = 1;
         while d0 <= c.days {
             let d1 = (d0 + c.pass - 1).min(c.days);
-            units.reserve(chunk.max_cycles() + sched.flights_in(d0, d1) + 8);
+            units.reserve_for(&sched, chunk.max_cycles() + sched.flights_in(d0, d1) + 8);
             let resume: Vec<usize> = (0..W)
                 .filter(|&l| !chunk.is_live(l) && sched.flies(d0))
                 .collect();
@@ -1497,6 +1566,12 @@ mod tests {
         let got = crate::with_law!(fade, |law| lanes(&exact_case, law));
         let flown: u64 = want.2.iter().map(|&n| u64::from(n)).sum();
         let q0 = c.battery.capacity_c();
+        let w: Vec<f64> = c
+            .slots
+            .iter()
+            .map(|&j| c.legs[j].stress_per_dod() * c.legs[j].charge_c())
+            .collect();
+        let mixed = w.iter().any(|&x| (x - w[0]).abs() > 1e-9 * w[0]);
         let mut worst: f64 = 0.0;
         for l in 0..W {
             let of = |e: &[Event]| -> Vec<Event> {
@@ -1513,9 +1588,18 @@ mod tests {
                     "lane {l}: an extra stop before the last day"
                 );
             }
+            // On a day of mixed weights a pack's life depends on the slot it starts at (its
+            // first flights, of the largest units, fly heavier or lighter legs: ±10 flights
+            // between starts on the air-taxi case below), so a pack installed at once after a
+            // stop that moved by a flight is no longer the same pack: its life is not compared.
+            let mut same_start = true;
             for (x, y) in a.iter().zip(&b) {
                 assert_eq!(x.3, y.3, "lane {l}: end reasons {x:?} vs {y:?}");
-                assert!(x.4.abs_diff(y.4) <= 1, "lane {l}: lives {x:?} vs {y:?}");
+                assert!(
+                    (mixed && !same_start) || x.4.abs_diff(y.4) <= 1,
+                    "lane {l}: lives {x:?} vs {y:?}"
+                );
+                same_start = (x.1, x.2) == (y.1, y.2);
             }
             let same = a.len() == b.len() && a.iter().zip(&b).all(|(x, y)| x.4 == y.4);
             let ((nx, qx), (ny, qy)) = (got.1[l], want.1[l]);
@@ -1554,6 +1638,39 @@ mod tests {
         let (stops, worst, jumped) = check_jumps(&one, &Fade::Sqrt(Sqrt { alpha: 2.41e-3 }));
         assert!(stops > 20 && worst < 0.05, "{stops} stops, {worst}");
         assert!(jumped > 0.9, "{jumped} of the flights jumped");
+        // Mixed legs of an air taxi, 8 flights a day, a short life (≈ 2,000 flights): the slots'
+        // order is summed exactly, so these packs jump from their first days (with the
+        // first-order sum and its step control, `JUMP_ORDER_TOL` of 0.01, none of their flights
+        // was jumped, with calendar fade or without).
+        let mut taxi = Case {
+            days: 3650,
+            pass: 90,
+            cal: 1e-3,
+            ..case([25.0, 60.0], 120.0, 0.95, vec![0, 1, 0, 1, 1, 0, 0, 1])
+        };
+        // Different speeds, so different currents and weights `k q` (at one speed the weights
+        // of a first-flight DOD reference are equal).
+        let s = ScenarioSpec::default().validate().unwrap();
+        let policy = DodPolicy::new(0.95, DodRef::FirstFlight).unwrap();
+        taxi.legs = [(25.0, 90.0), (60.0, 170.0)]
+            .iter()
+            .map(|&(km, v)| {
+                NominalLeg::new(&s.aircraft, &s.battery, km * 1e3, kmh_to_ms(v), policy).unwrap()
+            })
+            .collect();
+        let w: Vec<f64> = taxi
+            .legs
+            .iter()
+            .map(|l| l.stress_per_dod() * l.charge_c())
+            .collect();
+        assert!(w[1] > 1.2 * w[0], "weights {w:?}");
+        let fade = Fade::Sqrt(Sqrt { alpha: 4e-3 });
+        let (stops, worst, jumped) = check_jumps(&taxi, &fade);
+        assert!(stops > 100 && worst < 0.05, "{stops} stops, {worst}");
+        assert!(jumped > 0.45, "{jumped} of the flights jumped");
+        let (stops, worst, jumped) = check_jumps(&Case { cal: 0.0, ..taxi }, &fade);
+        assert!(stops > 100 && worst < 0.05, "{stops} stops, {worst}");
+        assert!(jumped > 0.65, "{jumped} of the flights jumped");
     }
 
     #[test]
