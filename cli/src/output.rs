@@ -111,29 +111,62 @@ pub fn to_value_allowing<T: Serialize>(
 }
 
 /// Refuses a `null` in `v` (at `path`) unless its key (`at.0`) is one of `at.1`.
+///
+/// The walk formats no path: only a refused `null`'s place is written out (a fleet's JSON has
+/// millions of nodes, and a path string per node cost a tenth of `fleet simulate --format
+/// json`).
 fn reject_nulls(
     v: &Value,
     path: &str,
     (key, allowed): (&str, &[&str]),
     blame: &dyn Fn(&str) -> Option<CliError>,
 ) -> Result<(), CliError> {
-    match v {
-        Value::Null if allowed.contains(&key) => Ok(()),
-        Value::Null => Err(blame(path).unwrap_or_else(|| {
-            CliError::internal(format!(
-                "internal error: output column {path} is not a finite number (NaN or \
-                 infinity), refusing to write it as null; please report this bug with the \
-                 command line"
-            ))
-        })),
+    let mut at = Vec::new();
+    if !find_null(v, key, allowed, &mut at) {
+        return Ok(());
+    }
+    let mut path = path.to_owned();
+    for step in at.iter().rev() {
+        match step {
+            Step::Index(i) => path.push_str(&format!("[{i}]")),
+            Step::Key(k) => {
+                path.push('.');
+                path.push_str(k);
+            }
+        }
+    }
+    Err(blame(&path).unwrap_or_else(|| {
+        CliError::internal(format!(
+            "internal error: output column {path} is not a finite number (NaN or \
+             infinity), refusing to write it as null; please report this bug with the \
+             command line"
+        ))
+    }))
+}
+
+/// One step of the path to a node of a JSON value.
+enum Step<'a> {
+    Index(usize),
+    Key(&'a str),
+}
+
+/// Whether `v` (under key `key`) holds a `null` whose key is not in `allowed`; if so `at` holds
+/// the path to the first such, innermost step first.
+fn find_null<'a>(v: &'a Value, key: &str, allowed: &[&str], at: &mut Vec<Step<'a>>) -> bool {
+    let found = match v {
+        Value::Null => return !allowed.contains(&key),
         Value::Array(a) => a
             .iter()
             .enumerate()
-            .try_for_each(|(i, x)| reject_nulls(x, &format!("{path}[{i}]"), (key, allowed), blame)),
-        Value::Object(o) => (o.iter())
-            .try_for_each(|(k, x)| reject_nulls(x, &format!("{path}.{k}"), (k, allowed), blame)),
-        _ => Ok(()),
-    }
+            .find(|(_, x)| find_null(x, key, allowed, at))
+            .map(|(i, _)| Step::Index(i)),
+        Value::Object(o) => o
+            .iter()
+            .find(|(k, x)| find_null(x, k, allowed, at))
+            .map(|(k, _)| Step::Key(k.as_str())),
+        _ => None,
+    };
+    found.map(|s| at.push(s)).is_some()
 }
 
 /// A JSON document: envelope fields in order, then the command's sections.
@@ -405,6 +438,27 @@ mod tests {
         );
         let e = to_value_blaming(&rows, "results", &|_| None).unwrap_err();
         assert_eq!(e.code, 1);
+    }
+
+    #[test]
+    fn a_null_is_refused_at_its_place_and_allowed_only_at_its_keys() {
+        let v = serde_json::json!({"a": [{"b": null}, {"b": 1}], "c": {"d": [1, null]}});
+        let e = reject_nulls(&v, "output", ("", &["b"]), &|_| None).unwrap_err();
+        assert!(
+            e.message.contains("output column output.c.d[1] "),
+            "{}",
+            e.message
+        );
+        let e = reject_nulls(&v, "output", ("", &["d"]), &|_| None).unwrap_err();
+        assert!(
+            e.message.contains("output column output.a[0].b "),
+            "{}",
+            e.message
+        );
+        assert!(reject_nulls(&v, "output", ("", &["b", "d"]), &|_| None).is_ok());
+        let blamed =
+            reject_nulls(&v, "x", ("", &["b"]), &|p| Some(CliError::usage(p))).unwrap_err();
+        assert_eq!(blamed.message, "x.c.d[1]");
     }
 
     #[test]
