@@ -224,29 +224,6 @@ impl crate::fade::Fade {
     }
 }
 
-impl crate::resistance::ResistanceLaw {
-    /// The same law with its `α` multiplied by `factor ≥ 0` (see
-    /// [`crate::fade::Fade::with_stress_factor`]).
-    pub fn with_stress_factor(self, factor: f64) -> Self {
-        use crate::resistance::ResistanceLaw;
-        if factor == 1.0 {
-            return self;
-        }
-        match self {
-            ResistanceLaw::Linear { alpha } => ResistanceLaw::Linear {
-                alpha: alpha * factor,
-            },
-            ResistanceLaw::Sqrt { alpha } => ResistanceLaw::Sqrt {
-                alpha: alpha * factor,
-            },
-            ResistanceLaw::Power { alpha, z } => ResistanceLaw::Power {
-                alpha: alpha * factor,
-                z,
-            },
-        }
-    }
-}
-
 impl ChargeStressSpec {
     /// Validates into a [`ChargeStress`]; `field` names the table (`fade[name].charge`).
     ///

@@ -57,14 +57,14 @@ impl ResistanceSpec {
     /// # Errors
     /// `alpha` negative or not finite.
     pub fn validate(&self, field: &str) -> Result<ResistanceLaw, ModelError> {
-        Ok(match *self {
-            ResistanceSpec::Linear { alpha } => ResistanceLaw::Linear {
+        Ok(ResistanceLaw(match *self {
+            ResistanceSpec::Linear { alpha } => ResistanceSpec::Linear {
                 alpha: non_negative(&format!("{field}.alpha"), alpha, "1/flight")?,
             },
-            ResistanceSpec::Sqrt { alpha } => ResistanceLaw::Sqrt {
+            ResistanceSpec::Sqrt { alpha } => ResistanceSpec::Sqrt {
                 alpha: non_negative(&format!("{field}.alpha"), alpha, "1/√flight")?,
             },
-            ResistanceSpec::Power { alpha, z } => ResistanceLaw::Power {
+            ResistanceSpec::Power { alpha, z } => ResistanceSpec::Power {
                 alpha: non_negative(&format!("{field}.alpha"), alpha, "1/flight^z")?,
                 z: crate::error::in_range(
                     &format!("{field}.z"),
@@ -74,40 +74,29 @@ impl ResistanceSpec {
                     POWER_Z_RANGE.1,
                 )?,
             },
-        })
+        }))
     }
 }
 
-/// A validated resistance-growth law.
+/// A validated resistance-growth law: a [`ResistanceSpec`] whose values passed
+/// [`ResistanceSpec::validate`] (one list of laws; this type is the proof of its checks, and
+/// the only way to build it).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ResistanceLaw {
-    /// `r(n) = 1 + α n`.
-    Linear {
-        /// α, 1/flight.
-        alpha: f64,
-    },
-    /// `r(n) = 1 + α √n`.
-    Sqrt {
-        /// α, 1/√flight.
-        alpha: f64,
-    },
-    /// `r(n) = 1 + α n^z`.
-    Power {
-        /// α, 1/flight^z.
-        alpha: f64,
-        /// z.
-        z: f64,
-    },
-}
+pub struct ResistanceLaw(ResistanceSpec);
 
 impl ResistanceLaw {
+    /// The law as written in a `[[fade]]` table.
+    pub fn spec(&self) -> ResistanceSpec {
+        self.0
+    }
+
     /// Growth `Δr(n)` of flight `n ≥ 1` at unit stress.
     #[inline]
     pub fn increment(&self, n: u64) -> f64 {
-        match *self {
-            ResistanceLaw::Linear { alpha } => alpha,
-            ResistanceLaw::Sqrt { alpha } => alpha / (2.0 * (n.max(1) as f64).sqrt()),
-            ResistanceLaw::Power { alpha, z } => {
+        match self.0 {
+            ResistanceSpec::Linear { alpha } => alpha,
+            ResistanceSpec::Sqrt { alpha } => alpha / (2.0 * (n.max(1) as f64).sqrt()),
+            ResistanceSpec::Power { alpha, z } => {
                 let n = n.max(1) as f64;
                 alpha * (n.powf(z) - (n - 1.0).powf(z))
             }
@@ -116,28 +105,53 @@ impl ResistanceLaw {
 
     /// Closed-form `r(n)` at unit stress.
     pub fn factor(&self, n: f64) -> f64 {
-        match *self {
-            ResistanceLaw::Linear { alpha } => 1.0 + alpha * n,
-            ResistanceLaw::Sqrt { alpha } => 1.0 + alpha * n.max(0.0).sqrt(),
-            ResistanceLaw::Power { alpha, z } => 1.0 + alpha * n.max(0.0).powf(z),
+        match self.0 {
+            ResistanceSpec::Linear { alpha } => 1.0 + alpha * n,
+            ResistanceSpec::Sqrt { alpha } => 1.0 + alpha * n.max(0.0).sqrt(),
+            ResistanceSpec::Power { alpha, z } => 1.0 + alpha * n.max(0.0).powf(z),
         }
+    }
+
+    /// The law's `α` (its unit the law's: 1/flight, 1/√flight or 1/flight^z).
+    pub fn alpha(&self) -> f64 {
+        match self.0 {
+            ResistanceSpec::Linear { alpha }
+            | ResistanceSpec::Sqrt { alpha }
+            | ResistanceSpec::Power { alpha, .. } => alpha,
+        }
+    }
+
+    /// The same law with its `α` multiplied by `factor ≥ 0` (a stress factor; see
+    /// [`crate::fade::Fade::with_stress_factor`]).
+    pub fn with_stress_factor(self, factor: f64) -> Self {
+        if factor == 1.0 {
+            return self;
+        }
+        ResistanceLaw(match self.0 {
+            ResistanceSpec::Linear { alpha } => ResistanceSpec::Linear {
+                alpha: alpha * factor,
+            },
+            ResistanceSpec::Sqrt { alpha } => ResistanceSpec::Sqrt {
+                alpha: alpha * factor,
+            },
+            ResistanceSpec::Power { alpha, z } => ResistanceSpec::Power {
+                alpha: alpha * factor,
+                z,
+            },
+        })
     }
 
     /// Whether the resistance never grows.
     pub fn never_grows(&self) -> bool {
-        match *self {
-            ResistanceLaw::Linear { alpha }
-            | ResistanceLaw::Sqrt { alpha }
-            | ResistanceLaw::Power { alpha, .. } => alpha == 0.0,
-        }
+        self.alpha() == 0.0
     }
 
     /// `linear`, `sqrt` or `power`.
     pub fn law_name(&self) -> &'static str {
-        match self {
-            ResistanceLaw::Linear { .. } => "linear",
-            ResistanceLaw::Sqrt { .. } => "sqrt",
-            ResistanceLaw::Power { .. } => "power",
+        match self.0 {
+            ResistanceSpec::Linear { .. } => "linear",
+            ResistanceSpec::Sqrt { .. } => "sqrt",
+            ResistanceSpec::Power { .. } => "power",
         }
     }
 }
@@ -148,11 +162,15 @@ mod tests {
 
     #[test]
     fn increments_sum_to_the_closed_form() {
-        let law = ResistanceLaw::Sqrt { alpha: 0.01 };
+        let law = ResistanceSpec::Sqrt { alpha: 0.01 }
+            .validate("test")
+            .unwrap();
         let sum: f64 = (1..=1000).map(|n| law.increment(n)).sum();
         // Σ α/(2√n) ≈ α(√N + ζ(1/2)/… ): within 2 % of α√N at N = 1000.
         assert!(((1.0 + sum) / law.factor(1000.0) - 1.0).abs() < 0.02);
-        let lin = ResistanceLaw::Linear { alpha: 1e-4 };
+        let lin = ResistanceSpec::Linear { alpha: 1e-4 }
+            .validate("test")
+            .unwrap();
         let s: f64 = (1..=500).map(|n| lin.increment(n)).sum();
         assert!((1.0 + s - lin.factor(500.0)).abs() < 1e-12);
     }
@@ -160,7 +178,9 @@ mod tests {
     #[test]
     fn power_increments_telescope_to_the_closed_form_and_never_reverse() {
         for z in [0.5, 1.0, 2.5] {
-            let law = ResistanceLaw::Power { alpha: 1e-7, z };
+            let law = ResistanceSpec::Power { alpha: 1e-7, z }
+                .validate("test")
+                .unwrap();
             let mut r = 1.0;
             for n in 1..=2000u64 {
                 let d = law.increment(n);
@@ -171,11 +191,15 @@ mod tests {
         }
         // z = 1 is the linear law.
         let (p, l) = (
-            ResistanceLaw::Power {
+            ResistanceSpec::Power {
                 alpha: 3e-4,
                 z: 1.0,
-            },
-            ResistanceLaw::Linear { alpha: 3e-4 },
+            }
+            .validate("test")
+            .unwrap(),
+            ResistanceSpec::Linear { alpha: 3e-4 }
+                .validate("test")
+                .unwrap(),
         );
         assert!((p.factor(700.0) - l.factor(700.0)).abs() < 1e-12);
     }

@@ -136,6 +136,7 @@ mod tests {
     use crate::input::{MissionSpec, ScenarioSpec, SegmentSpec, SegmentsSpec};
     use crate::lifetime::simulate_with;
     use crate::mission::DodRef;
+    use crate::resistance::ResistanceSpec;
     use crate::scenario::Scenario;
     use crate::units::kmh_to_ms;
     use proptest::prelude::*;
@@ -238,8 +239,12 @@ mod tests {
         let legs = vec![mission(nominal, 1, 100.0, 50.0, false); 3];
         let mut mixed = legs.clone();
         mixed.push(full[0].clone());
-        let grows = ResistanceLaw::Linear { alpha: 1e-4 };
-        let flat = ResistanceLaw::Linear { alpha: 0.0 };
+        let grows = ResistanceSpec::Linear { alpha: 1e-4 }
+            .validate("test")
+            .unwrap();
+        let flat = ResistanceSpec::Linear { alpha: 0.0 }
+            .validate("test")
+            .unwrap();
         for (missions, r, want) in [
             (&full, None, Engine::ClosedForm),
             (&full, Some(&flat), Engine::ClosedForm),
@@ -279,8 +284,8 @@ mod tests {
                 .collect();
             let resistance = match grows {
                 0 => None,
-                1 => Some(ResistanceLaw::Linear { alpha: 0.0 }),
-                _ => Some(ResistanceLaw::Sqrt { alpha: 0.02 }),
+                1 => Some(ResistanceSpec::Linear { alpha: 0.0 }.validate("test").unwrap()),
+                _ => Some(ResistanceSpec::Sqrt { alpha: 0.02 }.validate("test").unwrap()),
             };
             let fade = NamedFade {
                 name: "x".into(),

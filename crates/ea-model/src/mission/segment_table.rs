@@ -351,7 +351,7 @@ mod tests {
     use crate::mission::{AnyMission, DodRef, Segments, SegmentsOutcome};
     use crate::pack::PackSpec;
     use crate::params::ScenarioSpec;
-    use crate::resistance::ResistanceLaw;
+    use crate::resistance::ResistanceSpec;
     use crate::scenario::Scenario;
 
     /// The committed VAH01 scenario (`examples/evtol-vtc6/scenario.toml`), its charge's CV
@@ -518,7 +518,7 @@ mod tests {
             };
             let (s, m) = traub(p_hi, p_lo, t_lo, r0, (v0.min_voltage_v - below).max(0.5));
             let law = crate::fade::Sqrt { alpha };
-            let res = Some(ResistanceLaw::Linear { alpha: r_alpha });
+            let res = Some(ResistanceSpec::Linear { alpha: r_alpha }.validate("test").unwrap());
             let opts = LifetimeOptions::with_max_cycles(20_000).unwrap();
             let run = |m: &Segments| simulate_with(&s.battery, &law, res, m, &opts, None);
             let (a, b) = (run(&m), run(&m.clone().with_exact_flights()));

@@ -1244,7 +1244,7 @@ mod tests {
     use crate::lifetime::{LifetimeOptions, simulate_with};
     use crate::pack::PackSpec;
     use crate::params::ScenarioSpec;
-    use crate::resistance::ResistanceLaw;
+    use crate::resistance::ResistanceSpec;
 
     /// `three(60.0)` on a cell with R0 = 0.05 Ω whose cutoff is `below_v` under the lowest
     /// voltage of the fresh pack's first flight: a life that ends at the cutoff.
@@ -1406,7 +1406,11 @@ mod tests {
         let life = simulate_with(
             &s.battery,
             &law,
-            Some(ResistanceLaw::Linear { alpha: 0.01 }),
+            Some(
+                ResistanceSpec::Linear { alpha: 0.01 }
+                    .validate("test")
+                    .unwrap(),
+            ),
             &m,
             &LifetimeOptions::default(),
             None,
