@@ -162,14 +162,14 @@ pub struct UnitTable<C> {
     strided: Vec<Strided>,
 }
 
-/// `p[i] = Σ_{j<i, j ≡ i (mod S)} units[j]` (so `p[i + S] = p[i] + units[i]`) and `p2` the same
-/// of `units[j]²`, for `i < units.len() + S`: the flights of slot `s` of the `D` days from
-/// cycle `n` (at a day's first slot) sum to `p[n + s + D S] − p[n + s]`.
+/// `p[i] = [Σ_{j<i, j ≡ i (mod S)} units[j], the same of units[j]²]` (so `p[i + S][0] =
+/// p[i][0] + units[i]`), for `i < units.len() + S`: the flights of slot `s` of the `D` days
+/// from cycle `n` (at a day's first slot) sum to `p[n + s + D S] − p[n + s]`. Both sums of an
+/// index side by side: one load reads them.
 #[derive(Debug, Clone)]
 struct Strided {
     stride: usize,
-    p: Vec<f64>,
-    p2: Vec<f64>,
+    p: Vec<[f64; 2]>,
 }
 
 impl Strided {
@@ -178,14 +178,14 @@ impl Strided {
         let s = self.stride;
         while self.p.len() < units.len() + s {
             let i = self.p.len();
-            let (a, b) = if i < s {
-                (0.0, 0.0)
+            let ab = if i < s {
+                [0.0, 0.0]
             } else {
                 let u = units[i - s];
-                (self.p[i - s] + u, self.p2[i - s] + u * u)
+                let [a, b] = self.p[i - s];
+                [a + u, b + u * u]
             };
-            self.p.push(a);
-            self.p2.push(b);
+            self.p.push(ab);
         }
     }
 }
@@ -211,7 +211,6 @@ impl<C: FadeCursor> UnitTable<C> {
             let mut t = Strided {
                 stride,
                 p: Vec::new(),
-                p2: Vec::new(),
             };
             t.extend(&self.units);
             self.strided.push(t);
@@ -500,6 +499,8 @@ pub struct PackChunk {
     /// The wait set by the last failure (doubling while the jumps keep failing, 0 after one
     /// succeeds).
     jump_backoff: u32,
+    /// The lane that failed the last jump tried (tried first in the next).
+    jump_fail: usize,
 }
 
 impl PackChunk {
@@ -525,6 +526,7 @@ impl PackChunk {
             jump_hint: MAX_JUMP_DAYS,
             jump_wait: 0,
             jump_backoff: 0,
+            jump_fail: 0,
         }
     }
 
@@ -625,7 +627,11 @@ impl PackChunk {
             if days < MIN_JUMP_DAYS {
                 break;
             }
-            let flying = (d..d + days).filter(|&x| sched.flies(x)).count() as u32;
+            let flying = if week == 1 {
+                days
+            } else {
+                (d..d + days).filter(|&x| sched.flies(x)).count() as u32
+            };
             let flights = flying * sched.slots.len() as u32;
             // `Σ_i (i/D − F_i/F)` over the days `i` of the jump, `F_i` the flights through day
             // `i`: how far the flights lie ahead of an even spread (0 on a 7-day week).
@@ -676,13 +682,12 @@ impl PackChunk {
     /// mixed legs, holds no strided sums of its slots: [`UnitTable::reserve_for`]).
     #[allow(clippy::needless_range_loop)]
     fn jumped<C: FadeCursor>(
-        &self,
+        &mut self,
         sched: &DaySchedule,
         units: &UnitTable<C>,
         (days, flights): (u32, u32),
         ahead: f64,
     ) -> Option<[f64; W]> {
-        let q0 = self.q0;
         let slots = sched.slots.len();
         // A day of mixed legs sums slot by slot from the strided sums (`None`: not registered).
         let strided = if sched.mixed {
@@ -690,66 +695,131 @@ impl PackChunk {
         } else {
             None
         };
-        let mut out = self.q;
+        // Every index the live lanes read is in range: the sums grow with the cycle and the
+        // day, so the largest of each is enough (a dead lane reads index 0 and `days`).
+        let (mut n_max, mut t_max) = (0, days as usize);
         for l in 0..W {
-            if self.live[l] == 0 {
-                continue;
+            if self.live[l] == 1 {
+                n_max = n_max.max(self.n[l] as usize);
+                t_max = t_max.max((self.dp[l] + days) as usize);
             }
-            let (q, f, n) = (self.q[l], self.factor[l], self.n[l] as usize);
-            let end = n + flights as usize;
-            // `Σ w u` and `Σ w² u²` over the flights, exactly: the jump starts at a day's first
-            // slot, so slot `s` flies cycles `n + kS + s`, `Σ_s w_s (P[n+s+F] − P[n+s])`; one
-            // weight on every slot: `w̄ Σ u` (and `mean(w²) Σ u²`).
-            let s = units.sums.get(end)? - units.sums[n];
-            let s2 = units.sums2.get(end)? - units.sums2[n];
-            // `2 Q0 f Σ w u`, its bound `2 Q0 f Σ w_max u` (one weight: `w̄` and `max(w)` round
-            // apart) and `(Q0 f)² Σ w² u²`.
-            let a = 2.0 * q0 * f;
-            let g = (q0 * f) * (q0 * f);
-            let (cycled, cycled_max, corr_num) = match strided {
-                None => {
-                    let a = a * s;
-                    (a * sched.w_mean, a * sched.w_max, g * sched.w2_mean * s2)
-                }
-                Some(t) => {
-                    t.p.get(end + slots - 1)?;
-                    let (mut wu, mut w2u2) = (0.0, 0.0);
-                    for (k, &w) in sched.w.iter().enumerate() {
-                        let (i, j) = (n + k, end + k);
-                        wu += w * (t.p[j] - t.p[i]);
-                        w2u2 += w * w * (t.p2[j] - t.p2[i]);
-                    }
-                    (a * wu, a * wu, g * w2u2)
-                }
-            };
-            let (t0, t1) = (self.dp[l] as usize, (self.dp[l] + days) as usize);
-            let sum = sched.sq_sum.get(t1)? - sched.sq_sum[t0];
-            let moment = sched.sq_moment[t1] - sched.sq_moment[t0] - t0 as f64 * sum;
-            // Calendar fade of the days, `Σ_i y_i` with `y_i = c·sq[t0 + i]` of Q0, and the
-            // part of it that comes before the flights, `Σ_i y_i (F − F_i)/F`: the even spread's
-            // `Σ_i y_i (1 − i/D)` and the flights' lead.
-            let cq = q0 * sched.calendar;
-            let y = cq * sum;
-            let dd = f64::from(days);
-            let before = cq * (sum - moment / dd) + y / dd * ahead;
-            // Lower bound: calendar fade first, no second-order term. NaN fails `>=`.
-            let low = ((q - y) * (q - y) - cycled_max).sqrt();
-            if low.is_nan() || low < sched.day_guard_c {
+        }
+        let end_max = n_max + flights as usize;
+        units.sums.get(end_max)?;
+        sched.sq_sum.get(t_max)?;
+        if let Some(t) = strided {
+            t.p.get(end_max + slots - 1)?;
+        }
+        // The lane that failed the last try first: a stretch that fails mostly fails there.
+        let first = self.jump_fail;
+        if self.live[first] == 1 {
+            let sums = self.jump_sums(first, sched, units, strided, (days, flights));
+            let (ok, _) = self.jump_lane(first, sched, sums, days, ahead);
+            if !ok {
                 return None;
             }
-            // Estimate: the calendar fade before the flights, the flights, the rest.
-            let q1 = q - before;
-            let first = (q1 * q1 - cycled).sqrt();
-            let corr = corr_num / (q1 * first);
-            let q2 = (q1 * q1 - cycled + corr).sqrt();
-            // Step control: the terms the estimate leaves out are of order `y (X/Q)²`.
-            let x = (q1 - q2) / q1;
-            if y * x * x > JUMP_TOL * q0 {
-                return None;
-            }
-            out[l] = q2 - (y - before);
+        }
+        let mut sums = [[0.0; 6]; W];
+        for l in 0..W {
+            sums[l] = self.jump_sums(l, sched, units, strided, (days, flights));
+        }
+        // Branch-free over the lanes (the compiler vectorises it); a dead lane keeps its
+        // capacity and passes.
+        let mut out = self.q;
+        let mut pass = [true; W];
+        for l in 0..W {
+            let (ok, q) = self.jump_lane(l, sched, sums[l], days, ahead);
+            let live = self.live[l] == 1;
+            pass[l] = ok | !live;
+            out[l] = if live { q } else { self.q[l] };
+        }
+        if let Some(l) = pass.iter().position(|&ok| !ok) {
+            self.jump_fail = l;
+            return None;
         }
         Some(out)
+    }
+
+    /// Lane `l`'s sums over a jump of `days` days of `flights` flights (see
+    /// [`PackChunk::jumped`], whose index checks it relies on): `2 Q0 f Σ w u`, its bound
+    /// `2 Q0 f Σ w_max u`, `(Q0 f)² Σ w² u²`, the calendar sum `Σ sq` and moment `Σ i·sq`
+    /// over the days, and 0.
+    #[inline(always)]
+    fn jump_sums<C: FadeCursor>(
+        &self,
+        l: usize,
+        sched: &DaySchedule,
+        units: &UnitTable<C>,
+        strided: Option<&Strided>,
+        (days, flights): (u32, u32),
+    ) -> [f64; 6] {
+        let q0 = self.q0;
+        let (f, n) = (self.factor[l], self.n[l] as usize);
+        let end = n + flights as usize;
+        let slots = sched.w.len();
+        // `Σ w u` and `Σ w² u²` over the flights, exactly: the jump starts at a day's first
+        // slot, so slot `s` flies cycles `n + kS + s`, `Σ_s w_s (P[n+s+F] − P[n+s])`; one
+        // weight on every slot: `w̄ Σ u` (and `mean(w²) Σ u²`).
+        let s = units.sums[end] - units.sums[n];
+        let s2 = units.sums2[end] - units.sums2[n];
+        // `2 Q0 f Σ w u`, its bound `2 Q0 f Σ w_max u` (one weight: `w̄` and `max(w)` round
+        // apart) and `(Q0 f)² Σ w² u²`.
+        let a = 2.0 * q0 * f;
+        let g = (q0 * f) * (q0 * f);
+        let (cycled, cycled_max, corr_num) = match strided {
+            None => {
+                let a = a * s;
+                (a * sched.w_mean, a * sched.w_max, g * sched.w2_mean * s2)
+            }
+            Some(t) => {
+                // One bounds check per end; `p[i]` holds both sums of index `i`.
+                let (from, to) = (&t.p[n..n + slots], &t.p[end..end + slots]);
+                let (mut wu, mut w2u2) = (0.0, 0.0);
+                for ((&w, x), y) in sched.w.iter().zip(from).zip(to) {
+                    wu += w * (y[0] - x[0]);
+                    w2u2 += w * w * (y[1] - x[1]);
+                }
+                (a * wu, a * wu, g * w2u2)
+            }
+        };
+        let (t0, t1) = (self.dp[l] as usize, (self.dp[l] + days) as usize);
+        let sum = sched.sq_sum[t1] - sched.sq_sum[t0];
+        let moment = sched.sq_moment[t1] - sched.sq_moment[t0] - t0 as f64 * sum;
+        [cycled, cycled_max, corr_num, sum, moment, 0.0]
+    }
+
+    /// Whether lane `l` passes a jump of `days` days with `sums` ([`PackChunk::jump_sums`]):
+    /// its bound stays at or above the day's guard and its step error within [`JUMP_TOL`];
+    /// and its capacity after the jump. No branch: the lanes run side by side.
+    #[inline(always)]
+    fn jump_lane(
+        &self,
+        l: usize,
+        sched: &DaySchedule,
+        [cycled, cycled_max, corr_num, sum, moment, _]: [f64; 6],
+        days: u32,
+        ahead: f64,
+    ) -> (bool, f64) {
+        let (q0, q) = (self.q0, self.q[l]);
+        // Calendar fade of the days, `Σ_i y_i` with `y_i = c·sq[t0 + i]` of Q0, and the
+        // part of it that comes before the flights, `Σ_i y_i (F − F_i)/F`: the even spread's
+        // `Σ_i y_i (1 − i/D)` and the flights' lead.
+        let cq = q0 * sched.calendar;
+        let y = cq * sum;
+        let dd = f64::from(days);
+        let before = cq * (sum - moment / dd) + y / dd * ahead;
+        // Lower bound: calendar fade first, no second-order term. NaN fails `>=`.
+        let low = ((q - y) * (q - y) - cycled_max).sqrt();
+        let clear = low >= sched.day_guard_c;
+        // Estimate: the calendar fade before the flights, the flights, the rest.
+        let q1 = q - before;
+        let first = (q1 * q1 - cycled).sqrt();
+        let corr = corr_num / (q1 * first);
+        let q2 = (q1 * q1 - cycled + corr).sqrt();
+        // Step control: the terms the estimate leaves out are of order `y (X/Q)²`.
+        let x = (q1 - q2) / q1;
+        let fine = y * x * x <= JUMP_TOL * q0;
+        (clear & fine, q2 - (y - before))
     }
 
     /// Checks and flies slot `slot` for lane `l` as [`Life::step`](super::Life::step) does;
