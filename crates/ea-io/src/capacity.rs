@@ -15,7 +15,7 @@ use std::path::Path;
 
 use ea_model::error::number;
 
-use crate::{Error, clip, input_err};
+use crate::{Error, clip, input_err, outside_positive};
 
 /// Default flight-count column.
 pub const DEFAULT_X: &str = "missions_before_rpt";
@@ -242,28 +242,13 @@ fn read_xy<R: Read>(
                 ),
             ));
         }
-        if q == Quantity::Resistance {
-            if !(y > 0.0 && y <= RESISTANCE_MAX_OHM) {
-                return Err(input_err(
-                    source,
-                    Some(line),
-                    Some(&yn),
-                    format!(
-                        "resistance {} ohm is outside the accepted (0, {RESISTANCE_MAX_OHM}] ohm",
-                        number(y)
-                    ),
-                ));
-            }
-        } else if !(y > 0.0 && y <= CAPACITY_MAX_AH) {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(&yn),
-                format!(
-                    "capacity {} Ah is outside the accepted (0, {CAPACITY_MAX_AH}] Ah",
-                    number(y)
-                ),
-            ));
+        let outside = if q == Quantity::Resistance {
+            outside_positive("resistance", y, "ohm", RESISTANCE_MAX_OHM)
+        } else {
+            outside_positive("capacity", y, "Ah", CAPACITY_MAX_AH)
+        };
+        if let Some(m) = outside {
+            return Err(input_err(source, Some(line), Some(&yn), m));
         }
         if q == Quantity::Capacity
             && let Some(&first) = out.capacity_ah.first()

@@ -27,7 +27,7 @@ use std::path::Path;
 use ea_model::error::number;
 
 use crate::capacity::{CAPACITY_MAX_AH, MAX_CHECK_ROWS, MAX_FLIGHTS};
-use crate::{Error, clip, input_err};
+use crate::{Error, clip, input_err, outside_positive};
 
 /// Highest SOH accepted (a new pack may test a little above its rated capacity).
 pub const MAX_SOH: f64 = 1.5;
@@ -201,37 +201,22 @@ fn read_at_most<R: Read>(reader: R, source: &str, max_rows: usize) -> Result<Fle
         };
         let measured = if soh {
             let v = cell(cap, "soh")?;
-            if !(v > 0.0 && v <= MAX_SOH) {
-                return bad(
-                    "soh",
-                    format!("SOH {} is outside the accepted (0, {MAX_SOH}]", number(v)),
-                );
+            if let Some(m) = outside_positive("SOH", v, "", MAX_SOH) {
+                return bad("soh", m);
             }
             Measured::Soh(v)
         } else {
             let v = cell(cap, "capacity_ah")?;
-            if !(v > 0.0 && v <= CAPACITY_MAX_AH) {
-                return bad(
-                    "capacity_ah",
-                    format!(
-                        "capacity {} Ah is outside the accepted (0, {CAPACITY_MAX_AH}] Ah",
-                        number(v)
-                    ),
-                );
+            if let Some(m) = outside_positive("capacity", v, "Ah", CAPACITY_MAX_AH) {
+                return bad("capacity_ah", m);
             }
             Measured::CapacityAh(v)
         };
         let dcir_mohm = match dcir {
             Some(k) if !raw(k).is_empty() => {
                 let v = cell(k, "dcir_mohm")?;
-                if !(v > 0.0 && v <= MAX_DCIR_MOHM) {
-                    return bad(
-                        "dcir_mohm",
-                        format!(
-                            "DCIR {} mOhm is outside the accepted (0, {MAX_DCIR_MOHM:e}] mOhm",
-                            number(v)
-                        ),
-                    );
+                if let Some(m) = outside_positive("DCIR", v, "mOhm", MAX_DCIR_MOHM) {
+                    return bad("dcir_mohm", m);
                 }
                 Some(v)
             }

@@ -138,6 +138,30 @@ pub(crate) fn parse_number(file: &str, line: u64, name: &str, raw: &str) -> Resu
     }
 }
 
+/// The one-line refusal of a measured `what` (`capacity`, `SOH`) of `v` outside `(0, max]`,
+/// in `unit` (empty for a ratio), or `None` when `v` is inside (NaN is outside). The bound is
+/// written plainly below 10⁶ and in scientific notation from there (`(0, 10000] Ah`,
+/// `(0, 1e6] mOhm`).
+pub(crate) fn outside_positive(what: &str, v: f64, unit: &str, max: f64) -> Option<String> {
+    if v > 0.0 && v <= max {
+        return None;
+    }
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    let max = if max >= 1e6 {
+        format!("{max:e}")
+    } else {
+        format!("{max}")
+    };
+    Some(format!(
+        "{what} {}{unit} is outside the accepted (0, {max}]{unit}",
+        ea_model::error::number(v)
+    ))
+}
+
 /// `s` cut to [`ECHO_CHARS`] characters with `…` when longer (for echoing input in errors).
 pub fn clip(s: &str) -> String {
     let cut = match s.char_indices().nth(ECHO_CHARS) {
@@ -401,6 +425,25 @@ pub(crate) fn is_cap_error(e: &std::io::Error) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_measured_value_outside_its_positive_range_is_refused_with_the_bound_as_written() {
+        assert_eq!(outside_positive("capacity", 3.0, "Ah", 1e4), None);
+        assert_eq!(outside_positive("SOH", 1.5, "", 1.5), None);
+        assert_eq!(
+            outside_positive("capacity", 0.0, "Ah", 1e4).unwrap(),
+            "capacity 0 Ah is outside the accepted (0, 10000] Ah"
+        );
+        assert_eq!(
+            outside_positive("SOH", 2.0, "", 1.5).unwrap(),
+            "SOH 2 is outside the accepted (0, 1.5]"
+        );
+        assert_eq!(
+            outside_positive("DCIR", 2e6, "mOhm", 1e6).unwrap(),
+            "DCIR 2000000 mOhm is outside the accepted (0, 1e6] mOhm"
+        );
+        assert!(outside_positive("capacity", f64::NAN, "Ah", 1e4).is_some());
+    }
 
     #[test]
     fn csv_rows_give_lines_skip_blank_rows_and_refuse_beyond_the_limit() {
