@@ -202,21 +202,20 @@ impl Chart {
         if pts.is_empty() {
             return;
         }
-        let d = path(pts.iter().map(|&(x, y)| (self.px(x), self.py(y))));
-        let _ = write!(
-            self.svg,
-            "<path class=\"mark\" d=\"{d}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"2.5\" \
-             stroke-dasharray=\"{dash}\"><title>{}</title></path>",
-            esc(title)
-        );
+        self.polyline(pts, colour, dash, title, "2.5");
     }
 
     /// A thin polyline (a secondary series).
     pub fn line_thin(&mut self, pts: &[(f64, f64)], colour: &str, dash: &str, title: &str) {
+        self.polyline(pts, colour, dash, title, "1.2");
+    }
+
+    /// The path of [`Chart::line`] and [`Chart::line_thin`], `width` px wide.
+    fn polyline(&mut self, pts: &[(f64, f64)], colour: &str, dash: &str, title: &str, width: &str) {
         let d = path(pts.iter().map(|&(x, y)| (self.px(x), self.py(y))));
         let _ = write!(
             self.svg,
-            "<path class=\"mark\" d=\"{d}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"1.2\" \
+            "<path class=\"mark\" d=\"{d}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"{width}\" \
              stroke-dasharray=\"{dash}\"><title>{}</title></path>",
             esc(title)
         );

@@ -774,6 +774,16 @@ fn costs(o: &mut String, p: &PlanRun) {
     o.push_str("</table></section>\n");
 }
 
+/// The row class of a B − A difference: `up` for a rise, `down` for a fall, none for no change
+/// or none defined.
+fn change_class(difference: Option<f64>) -> &'static str {
+    match difference {
+        Some(d) if d > 0.0 => " class=\"up\"",
+        Some(d) if d < 0.0 => " class=\"down\"",
+        _ => "",
+    }
+}
+
 fn compare(o: &mut String, a: &PlanRun, b: &PlanRun, c: &ea_fleet::compare::Comparison) {
     let _ = write!(
         o,
@@ -790,11 +800,7 @@ fn compare(o: &mut String, a: &PlanRun, b: &PlanRun, c: &ea_fleet::compare::Comp
         None => "<td>not defined</td>".into(),
     };
     for (i, h) in c.headline.iter().enumerate() {
-        let class = match h.difference {
-            Some(d) if d > 0.0 => " class=\"up\"",
-            Some(d) if d < 0.0 => " class=\"down\"",
-            _ => "",
-        };
+        let class = change_class(h.difference);
         let _ = write!(
             o,
             "<tr{class}><td>{}</td>{}{}{}<td class=\"n\">{}</td></tr>",
@@ -870,11 +876,7 @@ fn compare(o: &mut String, a: &PlanRun, b: &PlanRun, c: &ea_fleet::compare::Comp
                 <th>B − A, USD</th><th>A orders, packs</th><th>B orders, packs</th></tr>",
     );
     for (i, y) in c.per_year.iter().enumerate() {
-        let class = match y.cost_difference_usd {
-            Some(d) if d > 0.0 => " class=\"up\"",
-            Some(d) if d < 0.0 => " class=\"down\"",
-            _ => "",
-        };
+        let class = change_class(y.cost_difference_usd);
         let _ = write!(
             o,
             "<tr{class}><td>{}</td>{}{}{}{}{}</tr>",
