@@ -344,22 +344,13 @@ pub fn discharge_figure(rows: &[ea_model::discharge::DischargeRow], power_w: f64
         "discharged capacity (mAh)",
         "current (A)",
     );
-    v.series.push(Series::new(
-        "voltage",
-        thin(
-            rows.iter()
-                .map(|r| (r.discharged_mah, r.voltage_v))
-                .collect(),
-        ),
-    ));
-    i.series.push(Series::new(
-        "current",
-        thin(
-            rows.iter()
-                .map(|r| (r.discharged_mah, r.current_a))
-                .collect(),
-        ),
-    ));
+    let against_capacity = |y: fn(&ea_model::discharge::DischargeRow) -> f64| {
+        thin(rows.iter().map(|r| (r.discharged_mah, y(r))).collect())
+    };
+    v.series
+        .push(Series::new("voltage", against_capacity(|r| r.voltage_v)));
+    i.series
+        .push(Series::new("current", against_capacity(|r| r.current_a)));
     Figure {
         panels: vec![v, i],
         layout: Layout::SideBySide,
