@@ -334,16 +334,15 @@ impl Curves {
         source: &str,
         line: u64,
     ) -> Result<(), DischargeError> {
+        let refuse = |col: &str, message: String| input_err(source, Some(line), Some(col), message);
         let continues = self.cur.as_ref().is_some_and(|b| self.same(b, i));
         if !continues {
             if let Some(b) = self.cur.take() {
                 self.done.push(b);
             }
             if let Some(prev) = self.done.iter().find(|b| self.same(b, i)) {
-                return Err(input_err(
-                    source,
-                    Some(line),
-                    Some(cols.current.1),
+                return Err(refuse(
+                    cols.current.1,
                     format!(
                         "the {} A curve starts again (it began at line {}); the rows of one curve must be contiguous",
                         number(i),
@@ -366,10 +365,8 @@ impl Curves {
         if let Some(&last) = b.curve.d_mah.last()
             && d < last
         {
-            return Err(input_err(
-                source,
-                Some(line),
-                Some(cols.discharged.1),
+            return Err(refuse(
+                cols.discharged.1,
                 format!(
                     "discharged capacity decreases within the {} A curve: {} after {} (a new curve needs a new current)",
                     number(b.key),
