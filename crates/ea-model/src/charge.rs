@@ -613,16 +613,17 @@ mod tests {
 
     #[test]
     fn a_ceiling_above_full_or_below_empty_is_refused_in_one_line() {
-        let e = CellCharge::new(&cell(), 4.2, &charge(1.0, 4.3), 1.3, None)
-            .unwrap_err()
-            .to_string();
+        let refused = |cv_voltage_v: f64| {
+            CellCharge::new(&cell(), 4.2, &charge(1.0, cv_voltage_v), 1.3, None)
+                .unwrap_err()
+                .to_string()
+        };
+        let e = refused(4.3);
         assert!(
             e.starts_with("invalid mission.charge.cv_voltage_v: 4.3 V is above the pack's full_voltage_v = 4.2 V"),
             "{e}"
         );
-        let e = CellCharge::new(&cell(), 4.2, &charge(1.0, 2.0), 1.3, None)
-            .unwrap_err()
-            .to_string();
+        let e = refused(2.0);
         assert!(
             e.contains("at or below the rest voltage of the empty cell"),
             "{e}"

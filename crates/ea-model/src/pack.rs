@@ -581,35 +581,16 @@ mod tests {
 
     #[test]
     fn spec_errors_name_the_field() {
+        let err = |s: &PackSpec| s.validate().unwrap_err().to_string();
         let mut s = PackSpec::with_cell(0, 1, presets::electrify_1300());
-        assert!(
-            s.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("pack.series")
-        );
+        assert!(err(&s).contains("pack.series"));
         s.series = 1;
         s.cell_preset = Some("x".into());
-        assert!(
-            s.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("exactly one")
-        );
+        assert!(err(&s).contains("exactly one"));
         s.cell = None;
-        assert!(
-            s.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("unknown cell \"x\"")
-        );
+        assert!(err(&s).contains("unknown cell \"x\""));
         s.cell_preset = None;
         s.cell_file = Some("c.json".into());
-        assert!(
-            s.validate()
-                .unwrap_err()
-                .to_string()
-                .contains("not been loaded")
-        );
+        assert!(err(&s).contains("not been loaded"));
     }
 }
