@@ -9,24 +9,43 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
-/// Text as an object array, one `str` object per run of equal values (rows repeat a few names,
-/// scenarios and end reasons, many times).
-fn strings<'py>(py: Python<'py>, v: Vec<Option<String>>) -> Bound<'py, PyAny> {
-    let mut last: Option<(Option<String>, Py<PyAny>)> = None;
-    let objs: Vec<Py<PyAny>> = v
-        .into_iter()
-        .map(|s| match &last {
-            Some((prev, obj)) if *prev == s => obj.clone_ref(py),
-            _ => {
-                let obj = match &s {
+/// Most distinct texts of a column shared as one `str` object each (a column's few battery
+/// names, scenarios and end reasons); a text beyond them gets its own object.
+const SHARED_TEXTS: usize = 16;
+
+/// Text as an object array (`None` for none), one `str` object per distinct value among the
+/// first [`SHARED_TEXTS`] (rows repeat a few names, scenarios and end reasons, many times).
+fn strings<'py, 'a>(
+    py: Python<'py>,
+    v: impl ExactSizeIterator<Item = Option<&'a str>>,
+) -> Bound<'py, PyAny> {
+    let mut seen: Vec<(Option<&'a str>, Py<PyAny>)> = Vec::new();
+    let mut last = 0;
+    let mut objs: Vec<Py<PyAny>> = Vec::with_capacity(v.len());
+    for s in v {
+        let hit = match seen.get(last) {
+            Some((p, _)) if *p == s => Some(last),
+            _ => seen.iter().position(|(p, _)| *p == s),
+        };
+        let obj = match hit {
+            Some(i) => {
+                last = i;
+                seen[i].1.clone_ref(py)
+            }
+            None => {
+                let obj = match s {
                     Some(t) => PyString::new(py, t).into_any().unbind(),
                     None => py.None(),
                 };
-                last = Some((s, obj.clone_ref(py)));
+                if seen.len() < SHARED_TEXTS {
+                    last = seen.len();
+                    seen.push((s, obj.clone_ref(py)));
+                }
                 obj
             }
-        })
-        .collect();
+        };
+        objs.push(obj);
+    }
     PyArray1::from_vec(py, objs).into_any()
 }
 
@@ -49,8 +68,8 @@ fn array(py: Python<'_>, v: Values) -> Bound<'_, PyAny> {
             .collect::<Vec<f64>>()
             .into_pyarray(py)
             .into_any(),
-        Values::Str(c) => strings(py, c.into_iter().map(Some).collect()),
-        Values::OptStr(c) => strings(py, c),
+        Values::Str(c) => strings(py, c.iter().map(|s| Some(s.as_str()))),
+        Values::OptStr(c) => strings(py, c.iter().map(Option::as_deref)),
     }
 }
 

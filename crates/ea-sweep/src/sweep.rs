@@ -12,6 +12,7 @@ use ea_model::units::{COULOMB_PER_AH, kmh_to_ms};
 use serde::Serialize;
 
 use crate::Error;
+use crate::table::{Column, Table, TypedRows, Values};
 
 /// One lifetime of a sweep: the row of `eaplan sweep`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -44,6 +45,44 @@ pub struct SweepRow {
     /// Its constant-voltage hold, min.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub charge_cv_min: Option<f64>,
+}
+
+impl TypedRows for SweepRow {
+    /// The columns field by field, in the derive's order (the test below checks this equals
+    /// `Table::new`).
+    fn into_table(mut rows: Vec<Self>) -> Table {
+        let scenario = rows
+            .iter_mut()
+            .map(|r| std::mem::take(&mut r.scenario))
+            .collect();
+        let f = |name, get: fn(&Self) -> f64| {
+            Column::new(name, Values::F64(rows.iter().map(get).collect()))
+        };
+        let opt = |name, get: fn(&Self) -> Option<f64>| {
+            Column::optional(name, rows.iter().map(get).collect(), true)
+        };
+        let mut columns = vec![
+            Column::new("scenario", Values::Str(scenario)),
+            f("capacity_ah", |r| r.capacity_ah),
+            f("speed_kmh", |r| r.speed_kmh),
+            f("current_a", |r| r.current_a),
+            f("c_rate", |r| r.c_rate),
+            Column::new(
+                "cycles",
+                Values::U64(rows.iter().map(|r| r.cycles).collect()),
+            ),
+            f("total_endurance_h", |r| r.total_endurance_h),
+            f("total_range_km", |r| r.total_range_km),
+            Column::new(
+                "end_reason",
+                Values::Str(rows.iter().map(|r| r.end_reason.to_owned()).collect()),
+            ),
+        ];
+        columns.extend(opt("charge_min", |r| r.charge_min));
+        columns.extend(opt("charge_cc_min", |r| r.charge_cc_min));
+        columns.extend(opt("charge_cv_min", |r| r.charge_cv_min));
+        Table::of_rows(rows.len(), columns)
+    }
 }
 
 /// One fixed-leg lifetime: the row of `eaplan sweep --mission uam` and of a fixed-leg batch.
@@ -499,6 +538,52 @@ mod tests {
         assert_eq!(par[1].speed_kmh, 65.0);
         assert_eq!(par[20].scenario, "sqrt");
         assert_eq!(par[60].capacity_ah, 69.3);
+    }
+
+    /// `SweepRow`'s own columns are `Table::new`'s (the serde derive's) exactly: names, order,
+    /// types, values, the optional charge columns present, optional or left out as the rows
+    /// have them, and no columns for no rows.
+    #[test]
+    fn typed_rows_are_the_serde_table() {
+        let spec = ScenarioSpec::default();
+        let speeds: Vec<f64> = (0..21).map(|i| 50.0 + 5.0 * i as f64).collect();
+        let opts = LifetimeOptions::with_max_cycles(3000).unwrap();
+        let rows = sweep(&spec, &speeds, &[80.0, 40.0], &opts).unwrap();
+        assert!(rows.iter().any(|r| r.end_reason == "cycle-cap"));
+        assert!(rows.iter().any(|r| r.end_reason == "eol"));
+        let same = |rows: &[SweepRow]| {
+            let want = Table::new(rows).unwrap();
+            assert_eq!(SweepRow::table(rows), want);
+            want
+        };
+        assert_eq!(same(&rows).columns().len(), 9);
+        assert!(same(&[]).is_empty() && same(&[]).columns().is_empty());
+        // The charge columns: every row one (plain columns), some (optional, omitted when
+        // none), none of one but others present.
+        let mut charged = rows.clone();
+        for (i, r) in charged.iter_mut().enumerate() {
+            r.charge_min = Some(30.0 + i as f64);
+            r.charge_cc_min = Some(20.0);
+            r.charge_cv_min = (i % 3 != 0).then_some(10.0);
+        }
+        let t = same(&charged);
+        assert_eq!(t.columns().len(), 12);
+        assert!(matches!(t.column("charge_min"), Some(Values::F64(_))));
+        assert!(matches!(t.column("charge_cv_min"), Some(Values::OptF64(_))));
+        for r in charged.iter_mut().skip(1) {
+            r.charge_cc_min = None;
+        }
+        charged[0].charge_min = None;
+        assert!(
+            same(&charged)
+                .columns()
+                .iter()
+                .all(|c| c.name.starts_with("charge") == c.omit_none)
+        );
+        for r in &mut charged {
+            r.charge_min = None;
+        }
+        assert_eq!(same(&charged).columns().len(), 11);
     }
 
     #[test]

@@ -25,6 +25,13 @@
 //! which exists only for missions with a charge) and every row skips it. A row may also be a
 //! map (a struct with a `#[serde(flatten)]` map of dynamic columns): every row must then have
 //! the same keys in the same order.
+//!
+//! A row type on a hot path may build its columns itself instead ([`TypedRows`]: the paper's
+//! sweep from Python spent nearly half its time in the serializer): field by field into the same
+//! typed columns, with [`Column::optional`] giving an `Option` field the column [`Table::new`]
+//! would (every row a value: a plain column; some none: an optional one; a skipped field that
+//! every row skips left out as above). Its test checks that the two tables are equal, so the
+//! serde derive stays the one definition of the columns' names and order.
 
 use std::borrow::Cow;
 use std::fmt;
@@ -147,6 +154,54 @@ pub struct Column {
     pub omit_none: bool,
 }
 
+impl Column {
+    /// A column that is never none.
+    pub fn new(name: &str, values: Values) -> Self {
+        Self {
+            name: name.to_owned(),
+            values,
+            omit_none: false,
+        }
+    }
+
+    /// The column [`Table::new`] makes of an `Option<f64>` field's cells: `F64` when every
+    /// row has a value, else `OptF64`; `skipped` for a field marked
+    /// `skip_serializing_if = "Option::is_none"` (its nones left out of JSON rows, and the
+    /// column left out altogether, `None` here, when every row skips it and it is one of
+    /// [`ABSENT_WHEN_SKIPPED`]).
+    pub fn optional(name: &str, cells: Vec<Option<f64>>, skipped: bool) -> Option<Self> {
+        let nones = cells.iter().filter(|c| c.is_none()).count();
+        if nones == 0 {
+            return Some(Self::new(
+                name,
+                Values::F64(cells.into_iter().flatten().collect()),
+            ));
+        }
+        if skipped && nones == cells.len() && ABSENT_WHEN_SKIPPED.contains(&name) {
+            return None;
+        }
+        Some(Self {
+            name: name.to_owned(),
+            values: Values::OptF64(cells),
+            omit_none: skipped,
+        })
+    }
+}
+
+/// A row type that builds its table itself, column by column (no serializer, no cell per
+/// field): [`TypedRows::table`] must equal [`Table::new`] of the same rows, which the row
+/// type's test checks. For the tables the Python wheel converts on every call (the paper's
+/// sweep).
+pub trait TypedRows: Serialize + Clone {
+    /// The table of `rows`, the same as `Table::new(&rows)`; their text moves into it.
+    fn into_table(rows: Vec<Self>) -> Table;
+
+    /// The table of `rows` kept (their text copied).
+    fn table(rows: &[Self]) -> Table {
+        Self::into_table(rows.to_vec())
+    }
+}
+
 /// Optional columns (`skip_serializing_if`) that exist only for some inputs, left out of the
 /// table when every row skips them: the charge time of a mission with `[mission.charge]`
 /// (issue 20), so that every answer without a charge keeps its columns exactly. Other optional
@@ -222,6 +277,17 @@ impl Table {
             columns,
             rows: rows.len(),
         })
+    }
+
+    /// A table of the given columns, each of `rows` values (a [`TypedRows`] table: equal
+    /// lengths by construction, checked in debug builds). No rows: no columns, as
+    /// [`Table::new`] of no rows.
+    pub fn of_rows(rows: usize, columns: Vec<Column>) -> Self {
+        debug_assert!(columns.iter().all(|c| c.values.len() == rows));
+        if rows == 0 {
+            return Self::default();
+        }
+        Self { columns, rows }
     }
 
     /// A table of the given columns.

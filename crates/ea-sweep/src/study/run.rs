@@ -16,7 +16,7 @@ use crate::request::Resolved;
 use crate::request::defaults::{self, SpeedGrid};
 use crate::sweep::{SweepTable, speed_grid};
 use crate::sweep_bands::{BandAxis, row_name, scale_row_name};
-use crate::table::{Column, Table, Values};
+use crate::table::{Column, Table, TypedRows, Values};
 use crate::uam::GridOptimum;
 use crate::words::{banded, human_number as num, percent, spoken};
 
@@ -1002,7 +1002,7 @@ impl Study {
         }
         let (t, names, work) = match &sweep {
             SweepTable::FullDischarge(r) => (
-                table(r)?,
+                Table::default(), // below: the rows move into it
                 self.band_names(r, |x| row_name(&x.scenario, x.speed_kmh)),
                 CLOSED_FORM_WORK * r.len() as f64,
             ),
@@ -1019,17 +1019,21 @@ impl Study {
                 r.iter().map(|x| x.flights as f64).sum::<f64>() * MARCHED_FLIGHT_WORK,
             ),
         };
+        let t = match sweep {
+            SweepTable::FullDischarge(rows) if self.figure => {
+                let t = TypedRows::table(&rows);
+                a.figure = Some(Figure::Sweep(rows));
+                t
+            }
+            SweepTable::FullDischarge(rows) => TypedRows::into_table(rows),
+            SweepTable::FixedLeg(_) | SweepTable::Segments(_) => t,
+        };
         let band_rows = if self.draws.is_some() {
             rows_of(&t)
         } else {
             Vec::new()
         };
         a.sections = vec![Section::table("results", t, TextRole::Shown(None))];
-        if self.figure
-            && let SweepTable::FullDischarge(rows) = sweep
-        {
-            a.figure = Some(Figure::Sweep(rows));
-        }
         Ok(Nominal {
             answer: a,
             inputs: vec![("speed_kmh", speeds_json(speeds, grid, "start", "end"))],
