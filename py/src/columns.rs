@@ -1,6 +1,7 @@
 //! The library's tables ([`ea_sweep::table::Table`], typed columns named like the CLI's) → a
 //! `dict` of equal-length numpy arrays: `f64` → float64, unsigned → uint64, signed → int64,
-//! `bool` → bool, text → object arrays of `str`; optional numbers → float64 with NaN where there
+//! `bool` → bool, text → object arrays of `str` (one `str` object per distinct text of a
+//! categorical column); optional numbers → float64 with NaN where there
 //! is none (never 0 or an unsigned sentinel: a pack still in service has no retirement day),
 //! optional text → object arrays with `None`.
 
@@ -70,6 +71,19 @@ fn array(py: Python<'_>, v: Values) -> Bound<'_, PyAny> {
             .into_any(),
         Values::Str(c) => strings(py, c.iter().map(|s| Some(s.as_str()))),
         Values::OptStr(c) => strings(py, c.iter().map(Option::as_deref)),
+        Values::Categorical(c) => {
+            let levels: Vec<Py<PyAny>> = c
+                .levels()
+                .iter()
+                .map(|l| PyString::new(py, l).into_any().unbind())
+                .collect();
+            let objs: Vec<Py<PyAny>> = c
+                .codes()
+                .iter()
+                .map(|&i| levels[i as usize].clone_ref(py))
+                .collect();
+            PyArray1::from_vec(py, objs).into_any()
+        }
     }
 }
 

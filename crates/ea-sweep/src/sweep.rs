@@ -12,7 +12,7 @@ use ea_model::units::{COULOMB_PER_AH, kmh_to_ms};
 use serde::Serialize;
 
 use crate::Error;
-use crate::table::{Column, Table, TypedRows, Values};
+use crate::table::{Categorical, Column, Table, TypedRows, Values};
 
 /// One lifetime of a sweep: the row of `eaplan sweep`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -51,7 +51,7 @@ impl TypedRows for SweepRow {
     /// The columns field by field, in the derive's order (the test below checks this equals
     /// `Table::new`).
     fn into_table(mut rows: Vec<Self>) -> Table {
-        let scenario = rows
+        let scenario: Categorical = rows
             .iter_mut()
             .map(|r| std::mem::take(&mut r.scenario))
             .collect();
@@ -62,7 +62,7 @@ impl TypedRows for SweepRow {
             Column::optional(name, rows.iter().map(get).collect(), true)
         };
         let mut columns = vec![
-            Column::new("scenario", Values::Str(scenario)),
+            Column::new("scenario", Values::Categorical(scenario)),
             f("capacity_ah", |r| r.capacity_ah),
             f("speed_kmh", |r| r.speed_kmh),
             f("current_a", |r| r.current_a),
@@ -75,7 +75,7 @@ impl TypedRows for SweepRow {
             f("total_range_km", |r| r.total_range_km),
             Column::new(
                 "end_reason",
-                Values::Str(rows.iter().map(|r| r.end_reason.to_owned()).collect()),
+                Values::Categorical(rows.iter().map(|r| r.end_reason).collect()),
             ),
         ];
         columns.extend(opt("charge_min", |r| r.charge_min));
@@ -383,6 +383,12 @@ pub fn sweep_mission_checked(
     let mut full = Vec::new();
     let mut legs = Vec::new();
     let mut segs = Vec::new();
+    let n = scenarios.iter().map(|s| s.fades.len()).sum::<usize>() * speeds_kmh.len();
+    match mission {
+        MissionSpec::FullDischarge(_) => full.reserve_exact(n),
+        MissionSpec::FixedLeg(_) => legs.reserve_exact(n),
+        MissionSpec::Segments(_) => segs.reserve_exact(n),
+    }
     for s in &scenarios {
         let missions = crate::study::missions(s, mission, speeds_kmh)?;
         let lives = crate::study::lives(s, &missions, options);

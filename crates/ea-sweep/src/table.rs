@@ -14,6 +14,7 @@
 //! | `i64`, … | [`Values::I64`] | number | int64 |
 //! | `bool` | [`Values::Bool`] | `true`/`false` | bool |
 //! | `String`, `&str`, unit enum variant | [`Values::Str`] | string | object (`str`) |
+//! | (a [`TypedRows`] text column) | [`Values::Categorical`] | string | object (`str`) |
 //! | `Option<f64>` | [`Values::OptF64`] | number or `null` | float64, NaN for none |
 //! | `Option<u64>` | [`Values::OptU64`] | number or `null` | float64, NaN for none |
 //! | `Option<String>` | [`Values::OptStr`] | string or `null` | object, `None` for none |
@@ -40,7 +41,10 @@ use serde::Serialize;
 use serde::ser::{self, Impossible, SerializeMap, SerializeStruct};
 
 /// The values of one column.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Equality is the values': a [`Values::Categorical`] column equals the [`Values::Str`] column
+/// of the same texts.
+#[derive(Debug, Clone)]
 pub enum Values {
     /// Floating-point numbers.
     F64(Vec<f64>),
@@ -58,6 +62,129 @@ pub enum Values {
     OptU64(Vec<Option<u64>>),
     /// Optional text.
     OptStr(Vec<Option<String>>),
+    /// Text of a few distinct values, each stored once ([`TypedRows`] tables: their scenario
+    /// names and end reasons); the same cells as [`Values::Str`] everywhere.
+    Categorical(Categorical),
+}
+
+impl PartialEq for Values {
+    fn eq(&self, other: &Self) -> bool {
+        use Values::*;
+        match (self, other) {
+            (F64(a), F64(b)) => a == b,
+            (U64(a), U64(b)) => a == b,
+            (I64(a), I64(b)) => a == b,
+            (Bool(a), Bool(b)) => a == b,
+            (OptF64(a), OptF64(b)) => a == b,
+            (OptU64(a), OptU64(b)) => a == b,
+            (OptStr(a), OptStr(b)) => a == b,
+            (Str(a), Str(b)) => a == b,
+            (Categorical(a), Categorical(b)) => a.len() == b.len() && a.iter().eq(b.iter()),
+            (Str(a), Categorical(b)) | (Categorical(b), Str(a)) => {
+                a.len() == b.len() && a.iter().map(String::as_str).eq(b.iter())
+            }
+            _ => false,
+        }
+    }
+}
+
+/// A text column of few distinct values: each distinct text (a level) stored once, and per row
+/// the index of its level. Pushing a text compares it with the level of the row before, then
+/// with every level: meant for columns of a handful of values (a table's scenario names and
+/// end reasons), not for free text.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Categorical {
+    levels: Vec<String>,
+    codes: Vec<u32>,
+}
+
+impl Categorical {
+    /// An empty column with room for `rows` rows.
+    pub fn with_capacity(rows: usize) -> Self {
+        Self {
+            levels: Vec::new(),
+            codes: Vec::with_capacity(rows),
+        }
+    }
+
+    /// The level of `s`: that of the row before, another one, or none yet.
+    fn find(&self, s: &str) -> Option<u32> {
+        if let Some(&c) = self.codes.last()
+            && self.levels[c as usize] == s
+        {
+            return Some(c);
+        }
+        self.levels.iter().position(|l| l == s).map(|i| i as u32)
+    }
+
+    /// Adds `level`, returning its index.
+    fn add(&mut self, level: String) -> u32 {
+        self.levels.push(level);
+        (self.levels.len() - 1) as u32
+    }
+
+    /// Adds a row of text `s` (copied only if it is a new level).
+    pub fn push(&mut self, s: &str) {
+        let c = self.find(s).unwrap_or_else(|| self.add(s.to_owned()));
+        self.codes.push(c);
+    }
+
+    /// Adds a row of text `s` (kept as the level if it is a new one).
+    pub fn push_owned(&mut self, s: String) {
+        let c = match self.find(&s) {
+            Some(c) => c,
+            None => self.add(s),
+        };
+        self.codes.push(c);
+    }
+
+    /// The distinct texts, in order of first appearance.
+    pub fn levels(&self) -> &[String] {
+        &self.levels
+    }
+
+    /// Per row, the index of its text in [`Self::levels`].
+    pub fn codes(&self) -> &[u32] {
+        &self.codes
+    }
+
+    /// The text of row `i`.
+    pub fn get(&self, i: usize) -> &str {
+        &self.levels[self.codes[i] as usize]
+    }
+
+    /// The rows' texts.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = &str> + '_ {
+        self.codes.iter().map(|&c| self.levels[c as usize].as_str())
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.codes.len()
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.codes.is_empty()
+    }
+}
+
+impl<'a> FromIterator<&'a str> for Categorical {
+    fn from_iter<I: IntoIterator<Item = &'a str>>(it: I) -> Self {
+        let it = it.into_iter();
+        let mut c = Self::with_capacity(it.size_hint().0);
+        it.for_each(|s| c.push(s));
+        c
+    }
+}
+
+impl FromIterator<String> for Categorical {
+    fn from_iter<I: IntoIterator<Item = String>>(it: I) -> Self {
+        let it = it.into_iter();
+        let mut c = Self::with_capacity(it.size_hint().0);
+        it.for_each(|s| c.push_owned(s));
+        c
+    }
 }
 
 impl Values {
@@ -72,6 +199,7 @@ impl Values {
             Values::OptF64(v) => v.len(),
             Values::OptU64(v) => v.len(),
             Values::OptStr(v) => v.len(),
+            Values::Categorical(v) => v.len(),
         }
     }
 
@@ -94,6 +222,7 @@ impl Values {
             Values::OptF64(v) => v[i].map_or(Value::Null, num),
             Values::OptU64(v) => v[i].map_or(Value::Null, Value::from),
             Values::OptStr(v) => v[i].as_deref().map_or(Value::Null, Value::from),
+            Values::Categorical(v) => Value::from(v.get(i)),
         }
     }
 
@@ -128,7 +257,9 @@ impl Values {
             Values::I64(v) => v.iter().map(|&x| x as f64).collect(),
             Values::OptF64(v) => v.iter().map(|x| x.unwrap_or(f64::NAN)).collect(),
             Values::OptU64(v) => v.iter().map(|x| x.map_or(f64::NAN, |x| x as f64)).collect(),
-            Values::Bool(_) | Values::Str(_) | Values::OptStr(_) => return None,
+            Values::Bool(_) | Values::Str(_) | Values::OptStr(_) | Values::Categorical(_) => {
+                return None;
+            }
         })
     }
 
@@ -137,6 +268,7 @@ impl Values {
         match self {
             Values::Str(v) => Some(v.iter().map(String::as_str).collect()),
             Values::OptStr(v) => Some(v.iter().map(|s| s.as_deref().unwrap_or("")).collect()),
+            Values::Categorical(v) => Some(v.iter().collect()),
             _ => None,
         }
     }
@@ -775,6 +907,35 @@ mod tests {
             let want = serde_json::to_value(r).unwrap();
             assert_eq!(serde_json::Value::Object(t.json_row(i)), want, "row {i}");
         }
+    }
+
+    /// A categorical column stores each text once, gives every row its own text back, and
+    /// equals the plain text column of the same texts (and no other).
+    #[test]
+    fn categorical_text_is_the_same_text() {
+        let texts = ["sqrt", "sqrt", "linear", "sqrt", "", "linear"];
+        let c: Categorical = texts.iter().copied().collect();
+        assert_eq!(c.levels(), ["sqrt", "linear", ""]);
+        assert_eq!(c.codes(), [0, 0, 1, 0, 2, 1]);
+        assert_eq!(c.iter().collect::<Vec<_>>(), texts);
+        let owned: Categorical = texts.iter().map(|s| s.to_string()).collect();
+        assert_eq!(owned, c);
+        let plain = Values::Str(texts.iter().map(|s| s.to_string()).collect());
+        let cat = Values::Categorical(c);
+        assert_eq!(cat, plain);
+        assert_eq!(plain, cat);
+        for i in 0..texts.len() {
+            assert_eq!(cat.json(i), plain.json(i));
+        }
+        assert_eq!(cat.as_str(), plain.as_str());
+        assert!(!cat.is_numeric() && cat.as_f64().is_none() && !cat.is_none(0));
+        let other = Values::Str(vec!["sqrt".into(); texts.len()]);
+        assert_ne!(cat, other);
+        assert_ne!(cat, Values::Str(vec![]));
+        assert_ne!(
+            cat,
+            Values::OptStr(texts.iter().map(|s| Some(s.to_string())).collect())
+        );
     }
 
     #[test]
