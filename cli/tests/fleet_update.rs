@@ -73,6 +73,7 @@ fn without_checks_it_is_fleet_simulate() {
         [
             "tail",
             "group",
+            "pack",
             "checks",
             "last_check_flights",
             "last_check_soh",
@@ -160,10 +161,10 @@ fn bad_checks_files_are_exit_2_with_one_line() {
             "checks.csv:2: column tail: \"city-99\" is not a tail of the fleet",
         ),
         (
-            "later-pack",
-            "pack,flights,soh\ncity-1#2,10,0.99\n",
+            "never-installed",
+            "pack,flights,soh\ncity-1#40,10,0.99\n",
             &[],
-            "checks.csv:2: column pack: \"city-1#2\": fleet update learns a tail's first pack",
+            "checks.csv:2: column pack: \"city-1#40\": the fleet's plan never installs pack #40 on tail city-1",
         ),
         (
             "beyond-today",
@@ -277,7 +278,7 @@ fn checks_by_date_are_placed_on_the_schedule_and_the_band_has_dates() {
         .map(|k| k.as_str())
         .collect();
     assert_eq!(
-        keys[11..],
+        keys[12..],
         [
             "retire_day_p10",
             "retire_day_p50",
@@ -327,6 +328,73 @@ fn checks_by_date_are_placed_on_the_schedule_and_the_band_has_dates() {
     assert!(
         t.contains("today: fleet day 30, 2027-03-30") && t.contains("retire_date_p50"),
         "{t}"
+    );
+}
+
+#[test]
+fn a_replacement_packs_checks_count_from_its_install_on_the_plans_calendar() {
+    let f = dated_fleet();
+    let f = f.to_str().unwrap();
+    let sim = json(&["fleet", "simulate", "--fleet", f, "--format", "json"]);
+    let second = sim["packs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["pack"] == "city-1#2")
+        .unwrap()
+        .clone();
+    let d0 = second["installed_day"].as_u64().unwrap();
+    assert!(d0 > 100, "{second}");
+    let date_of = |d: u64| {
+        // fleet day 1 is 2027-03-01
+        let z = ea_io::date::parse_date("2027-03-01").unwrap() + d as i64 - 1;
+        ea_io::date::format_date(z)
+    };
+    // a fast-fading second pack, checked 60 days after its install
+    let text = format!("pack,date,soh\ncity-1#2,{},0.9\n", date_of(d0 + 60));
+    let c = checks("second", &text);
+    let v = json(&[
+        "fleet",
+        "update",
+        "--fleet",
+        f,
+        "--checks",
+        c.to_str().unwrap(),
+        "--format",
+        "json",
+    ]);
+    let r = v["retirement"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["tail"] == "city-1")
+        .unwrap();
+    assert_eq!(r["pack"], "city-1#2");
+    assert_eq!(r["checks"], 1);
+    let n = r["last_check_flights"].as_f64().unwrap();
+    // its own flights since the install: about 60 days of 10 a day, not the tail's ~2,000
+    assert!(n > 300.0 && n <= 610.0, "{r}");
+    assert!(r["factor_p50"].as_f64().unwrap() > 1.0, "{r}");
+    assert!(r["retire_day_p50"].as_u64().unwrap() > d0 + 60, "{r}");
+    // dated before its install: exit 2, one line naming the line, the value and the range
+    let early = checks(
+        "second-early",
+        &format!("pack,date,soh\ncity-1#2,{},0.99\n", date_of(d0 - 1)),
+    );
+    usage_error(
+        &[
+            "fleet",
+            "update",
+            "--fleet",
+            f,
+            "--checks",
+            early.to_str().unwrap(),
+        ],
+        &format!(
+            "checks.csv:2: column date: {} is before pack city-1#2 is installed (fleet day {d0}, {}",
+            date_of(d0 - 1),
+            date_of(d0)
+        ),
     );
 }
 

@@ -145,10 +145,11 @@ fn report_dict<'py>(
     Ok(d)
 }
 
-/// A fleet that learns (`eaplan fleet update --fleet F --checks C`): each checked tail's first
-/// pack's fade factor from its capacity checks (CSV: `tail` or `pack`, `capacity_ah` or `soh`,
-/// `flights`, optional `dcir_mohm`), and the replan: the keys of [`fleet_simulate`] plus
-/// `"retirement": columns` (per tail: its checks, its factor's and its first pack's retirement
+/// A fleet that learns (`eaplan fleet update --fleet F --checks C`): each checked tail's
+/// latest checked pack's (its first, or a replacement `<tail>#<n>`) fade factor from its
+/// capacity checks (CSV: `tail` or `pack`, `capacity_ah` or `soh`, `flights` and/or `date`,
+/// optional `dcir_mohm`), and the replan: the keys of [`fleet_simulate`] plus
+/// `"retirement": columns` (per tail: the pack, its checks, its factor's and its retirement
 /// P10/P50/P90; NaN where the CLI's JSON has `null`) and `"update": {"checks", "today_day",
 /// "noise_soh"}` (and `"today_date"` with `[fleet] start_date`, whose retirement columns then
 /// add `retire_date_p10/p50/p90`, None beyond the horizon). With `draws=N`: the bands of

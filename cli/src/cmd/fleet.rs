@@ -52,8 +52,8 @@ pub enum FleetCommand {
     Optimize(OptimizeArgs),
     /// Two plans side by side: headline figures and years, with the difference B − A.
     Compare(CompareArgs),
-    /// A fleet that learns: capacity checks per tail (CSV) → each tail's first pack's fade
-    /// factor posterior → a replan (order calendar, spares) and each tail's retirement band.
+    /// A fleet that learns: capacity checks per tail (CSV) → each tail's pack in service (its
+    /// first, or a replacement `<tail>#<n>`) fade factor posterior → a replan (order calendar, spares) and each tail's retirement band.
     Update(UpdateArgs),
     /// One self-contained HTML report (answer, SOH, purchase calendar, costs, inputs; with
     /// --compare plan B beside it) that opens from disk and prints on A4.
@@ -129,7 +129,7 @@ pub struct SimulateArgs {
 /// Which table `fleet update` prints (table and csv formats).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum UpdateTable {
-    /// One row per tail: its checks, its first pack's factor band and retirement band.
+    /// One row per tail: its checks, its learned pack's (first or latest checked) factor band and retirement band.
     Retirement,
     /// One row per year of the replan: orders, deliveries, installs, retirements, money.
     Years,
@@ -144,7 +144,7 @@ pub struct UpdateArgs {
     /// The fleet file (TOML).
     #[arg(long, value_name = "FILE")]
     pub fleet: PathBuf,
-    /// The capacity checks (CSV): `tail` (or `pack` as `<tail>#1`), `capacity_ah` (or `soh`),
+    /// The capacity checks (CSV): `tail` (or `pack` as `<tail>#<n>`, the tail's n-th pack in the plan of `fleet simulate`), `capacity_ah` (or `soh`),
     /// `flights` (flights the pack had flown) and/or `date` (YYYY-MM-DD, needs `[fleet]
     /// start_date`), optional `dcir_mohm` (carried, not used).
     #[arg(long, value_name = "FILE")]
@@ -376,7 +376,7 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
             Format::Csv => banded.render(Format::Csv),
             Format::Table => {
                 let mut s = banded.render(Format::Table)?;
-                s.push_str("\nEach tail's first pack (its checks' posterior)\n");
+                s.push_str("\nEach tail's learned pack (its first, or its latest checked; its checks' posterior)\n");
                 s.push_str(&output::table(&cells(&u.tails, "retirement")?)?);
                 s.push_str(&rotation_text()?);
                 Ok(s)

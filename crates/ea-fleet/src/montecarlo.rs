@@ -77,15 +77,23 @@ fn draw_plan(
     spec: &FleetSpec,
     seed: u64,
     k: u64,
-    first: Option<&[Vec<crate::update::FirstPack>]>,
+    first: Option<&crate::update::Update>,
 ) -> Result<crate::spec::Plan, Error> {
     let mut plan = spec.plan(None)?;
     plan.keys = crate::sim::Keys { seed, draw: k };
-    for (g, f) in plan.groups.iter_mut().zip(first.unwrap_or(&[])) {
-        if f.iter()
-            .any(|x| !matches!(x, crate::update::FirstPack::Plain))
+    if let Some(u) = first {
+        for ((g, f), o) in plan
+            .groups
+            .iter_mut()
+            .zip(u.first_packs())
+            .zip(u.learned_ordinals())
         {
-            g.first_pack = f.clone();
+            if f.iter()
+                .any(|x| !matches!(x, crate::update::FirstPack::Plain))
+            {
+                g.first_pack = f.clone();
+            }
+            g.learned_ordinal = o.clone();
         }
     }
     Ok(plan)
@@ -96,7 +104,7 @@ fn simulate_draw(
     spec: &FleetSpec,
     seed: u64,
     k: u64,
-    first: Option<&[Vec<crate::update::FirstPack>]>,
+    first: Option<&crate::update::Update>,
 ) -> Result<crate::FleetReport, Error> {
     crate::sim::run(&draw_plan(spec, seed, k, first)?)
 }
@@ -137,7 +145,7 @@ pub fn simulate_draws_learned(
     progress: &dyn Progress,
     update: &crate::update::Update,
 ) -> Result<McStats, Error> {
-    draws_with_events(spec, draws, progress, None, Some(update.first_packs()))
+    draws_with_events(spec, draws, progress, None, Some(update))
 }
 
 /// [`simulate_draws`], with the event `service_at_least` (flights flown ≥ `service` × flights
@@ -147,7 +155,7 @@ fn draws_with_events(
     draws: &Draws,
     progress: &dyn Progress,
     service: Option<f64>,
-    first: Option<&[Vec<crate::update::FirstPack>]>,
+    first: Option<&crate::update::Update>,
 ) -> Result<McStats, Error> {
     // Refused up front when the draws imply too much work (crate::work).
     let w = crate::work_estimate(spec)?;

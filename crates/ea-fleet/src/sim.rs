@@ -82,13 +82,14 @@ pub fn pack_normal(seed: u64, key: StreamKey) -> f64 {
 
 /// The factor on every α of pack `ordinal` of the group's local tail `i`: `exp(σ z)` with `z`
 /// keyed by the tail's place in the whole fleet (`tail_offset` included, at most 2³² − 1 by
-/// validation); 1 without spread.
-fn pack_factor(g: &GroupPlan, keys: &Keys, i: usize, ordinal: u32) -> f64 {
-    if ordinal == 1
+/// validation); 1 without spread. The tail's learned pack ([`GroupPlan::learned_ordinal`],
+/// `fleet update`) takes its learned factor over [`GroupPlan::learned_scale`] instead.
+pub(crate) fn pack_factor(g: &GroupPlan, keys: &Keys, i: usize, ordinal: u32) -> f64 {
+    if ordinal == g.learned_ordinal.get(i).copied().unwrap_or(1)
         && let Some(first) = g.first_pack.get(i)
-        && let Some(f) = first.factor(keys, g.key_first_tail + i as u64)
+        && let Some(f) = first.factor(keys, g.key_first_tail + i as u64, ordinal)
     {
-        return f;
+        return f / g.learned_scale;
     }
     if g.alpha_spread > 0.0 {
         let tail = u32::try_from(g.key_first_tail + i as u64).unwrap_or(u32::MAX);

@@ -597,9 +597,17 @@ pub(crate) struct GroupPlan {
     /// charge would need more than `dod_max` (`charge / (dod_max · Q0)`); what the forecast
     /// policy extrapolates to.
     pub soh_limit: f64,
-    /// How each local tail's first pack draws its factor ([`crate::update`]); empty (the
-    /// plain rule, `alpha_spread`) unless `fleet update` learned it from checks.
+    /// How each local tail's learned pack (its first, or the ordinal in
+    /// [`GroupPlan::learned_ordinal`]) draws its factor ([`crate::update`]); empty (the plain
+    /// rule, `alpha_spread`) unless `fleet update` learned it from checks.
     pub first_pack: Vec<crate::update::FirstPack>,
+    /// The ordinal of each local tail's learned pack (`fleet update`: its latest checked pack;
+    /// empty or missing: 1, the first pack).
+    pub learned_ordinal: Vec<u32>,
+    /// A learned pack's factor is divided by this (1; in a draw of `fleet update --draws` the
+    /// drawn `[[fade]]`'s α over the nominal α, so that the pack's α is its posterior's and the
+    /// law's `[fade.uncertainty]` is not counted twice, [`crate::montecarlo`]).
+    pub learned_scale: f64,
     /// Per leg, the time one charge holds a charger, s (CC + CV; 0 without a charge).
     pub charger_s: Vec<f64>,
     /// Flights each tail loses a flying day to its base's charger queue
@@ -1884,6 +1892,8 @@ impl FleetSpec {
             start_day,
             soh_limit,
             first_pack: Vec::new(),
+            learned_ordinal: Vec::new(),
+            learned_scale: 1.0,
             charger_s,
             queue_lost: 0,
             flying_days,

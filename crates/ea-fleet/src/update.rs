@@ -1,5 +1,6 @@
-//! A fleet that learns (issue 21 §3, `eaplan fleet update`): each tail's first pack's factor
-//! on the fade rate, learned from its capacity checks, and a replan of the fleet with it.
+//! A fleet that learns (issue 21 §3, `eaplan fleet update`): the factor on the fade rate of each
+//! tail's pack in service (its first, or a replacement), learned from its capacity checks, and a
+//! replan of the fleet with it.
 //!
 //! ## The model of a check
 //!
@@ -31,6 +32,36 @@
 //! days are also given as dates ([`RetireDates`]). Without a start date a dated check or
 //! today is refused, saying what to add.
 //!
+//! ## Replacement packs
+//!
+//! A check of pack `k ≥ 2` of a tail (`city-1#2`) counts from that pack's install, and the
+//! install is the fleet's own plan's: the packs table of the plain run ([`crate::simulate`] of
+//! the same fleet, what `fleet simulate` prints), row `<tail>#k`, gives its installation day
+//! `D` and its SOH then (`installed_soh`, `s₀`: 1, or less after the shelf). The pack's first
+//! flight is slot `j` of day `D`, `j` = the flights its tail's earlier packs flew in the plan
+//! beyond the schedule's flights before day `D` (clamped to that day's flights: the old pack
+//! retires before a flight, the new one flies the next); its `n`-th flight is the schedule's
+//! `(F(D − 1) + j + n)`-th, its calendar age at the end of day `d` is `d − D + 1`, and
+//!
+//! ```text
+//! SOH(n) = s₀ − f·h_j(n) − a·√d_p(n) + ε
+//! ```
+//!
+//! with `h_j` flown as `h` from slot `j`. A dated check is placed at the pack's flights by the
+//! end of its day, `F(d) − F(D − 1) − j`. A tail learns its highest checked pack (the one it
+//! flies); the checks of its earlier packs are checked as any other (ranges, dates, rising
+//! capacity) and set aside, with a warning. In the replan and the band runs the learned pack
+//! draws its factor from its posterior (or is fixed at its quantile) and the tail's earlier
+//! packs fly as in the plan, so the learned pack is installed when the plan installs it (with
+//! `[spares]`, unless a pool that runs short delays it). Its band's flights are that pack's
+//! flights at retirement in the three runs, and its retirement day is the day of its flight
+//! after the last on the plan's calendar (from `D`, not from the run's install, which a pool
+//! drawn at other factors may delay): a pack already installed is not moved. The band runs of
+//! a fleet with a learned replacement fly the whole horizon (the shortened runs assume first
+//! packs). Refused: a pack the plan never installs, a check dated before its install, flights
+//! beyond what it could have flown since its install by today. Assumption: a pack installed on
+//! another day than the plan's is learned as if installed on the plan's day.
+//!
 //! ## Prior, posterior, replan
 //!
 //! The prior of `b` is `N(0, sd²)`, median 1, by the fleet's own model of a pack's α: the
@@ -44,16 +75,17 @@
 //! over the plain and a robust heavy-tailed prior, so that a check that contradicts the prior
 //! widens the band). The replan re-flies the whole horizon by the rules of [`crate::simulate`]
 //! with each checked tail's first pack drawing its factor from its posterior (the inverse of
-//! its cumulative mass at the uniform `DrawRng::new(seed, (draw, tail, pack 1)).open_uniform()`)
+//! its cumulative mass at the uniform `DrawRng::new(seed, (draw, tail, pack k)).open_uniform()`, `k` its ordinal)
 //! and every other pack as before: at "today" each checked pack has flown its schedule and has
 //! the capacity its posterior factor gives, and the years before today are a re-run of the
 //! plan, not the record. A tail without checks is untouched, so `fleet update` without checks
 //! is `fleet simulate` bit for bit (tested).
 //!
-//! A tail's retirement band: three more runs with every first pack's factor fixed at its
-//! posterior's (or, without checks, its prior's `e^{sd·z_u}`) P10, P50 and P90; the first
-//! pack's retirement day (and flights) at P90 of the factor is the band's P10, and so on
-//! (retirement is monotone in the factor; a first pack flies before any pool decision).
+//! A tail's retirement band: three more runs with every learned pack's (a tail without checks:
+//! its first pack's) factor fixed at its posterior's (or, without checks, its prior's
+//! `e^{sd·z_u}`) P10, P50 and P90; the pack's retirement day (and flights) at P90 of the factor
+//! is the band's P10, and so on (retirement is monotone in the factor; a first pack flies before
+//! any pool decision; a replacement's day is placed on the plan's calendar, above).
 //!
 //! ## Rotation (which packs to move onto lower-stress schedules)
 //!
@@ -77,8 +109,8 @@
 //!
 //! ## Refused (exit 2, one line `file:line: column c: …`)
 //!
-//! A tail not in the fleet; a later pack than a tail's first (`#2…`: a replacement's start is
-//! not known from the file); flights beyond what the tail could have flown by today (its
+//! A tail not in the fleet; a pack the fleet's plan never installs on that tail (`#k` beyond the
+//! plan's packs of it); a replacement's check dated before its install; flights beyond what the tail could have flown by today (its
 //! schedule from its group's first day to `today`, or to the end of the horizon without a
 //! `today`); a date without `[fleet] start_date`, before its tail's group enters service,
 //! after today (or the horizon), or whose given flights are not within its day's; a SOH above the tail's lowest earlier SOH (by flights) by more than
@@ -117,22 +149,22 @@ pub const H_FACTOR: f64 = 0.05;
 /// is warned of: its checks hardly move its prior.
 pub const LITTLE_MOVED: f64 = 0.9;
 
-/// How a tail's first pack draws its factor in a run.
+/// How a tail's learned pack (its first, or its latest checked one) draws its factor in a run.
 #[derive(Debug, Clone, Default)]
 pub enum FirstPack {
     /// By the plain rule (`alpha_spread`, [`crate::sim::pack_normal`]).
     #[default]
     Plain,
-    /// From its posterior, at the run's uniform of (seed, draw, tail, pack 1).
+    /// From its posterior, at the run's uniform of (seed, draw, tail, pack ordinal).
     Posterior(Arc<FactorPosterior>),
     /// This factor.
     Fixed(f64),
 }
 
 impl FirstPack {
-    /// The factor of the first pack of the tail keyed `tail` (its place in the whole fleet), or
-    /// `None` for the plain rule.
-    pub(crate) fn factor(&self, keys: &Keys, tail: u64) -> Option<f64> {
+    /// The factor of the learned pack `ordinal` of the tail keyed `tail` (its place in the
+    /// whole fleet), or `None` for the plain rule.
+    pub(crate) fn factor(&self, keys: &Keys, tail: u64, ordinal: u32) -> Option<f64> {
         match self {
             FirstPack::Plain => None,
             FirstPack::Fixed(f) => Some(*f),
@@ -140,7 +172,7 @@ impl FirstPack {
                 let key = StreamKey {
                     draw: keys.draw,
                     tail: u32::try_from(tail).unwrap_or(u32::MAX),
-                    pack: 1,
+                    pack: ordinal,
                 };
                 Some(p.quantile(DrawRng::new(keys.seed, key).open_uniform()))
             }
@@ -182,33 +214,36 @@ pub struct RetireDates {
     pub retire_date_p90: Option<String>,
 }
 
-/// One tail: what its checks say and its first pack's retirement band.
+/// One tail: what its checks say and its learned pack's retirement band.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct UpdateRow {
     /// `<group>-<n>`.
     pub tail: String,
     /// Its group.
     pub group: String,
-    /// Its checks.
+    /// The pack the row learns and bands: `<tail>#<n>`, the tail's latest checked pack (its
+    /// first, `#1`, without checks).
+    pub pack: String,
+    /// Its checks (of that pack).
     pub checks: u32,
-    /// Flights of its latest check (by flights); `None` without checks.
+    /// Flights of that pack at its latest check (by flights); `None` without checks.
     pub last_check_flights: Option<f64>,
     /// SOH of that check; `None` without checks.
     pub last_check_soh: Option<f64>,
-    /// P10 of the first pack's factor on the fade rate (its prior without checks).
+    /// P10 of the pack's factor on the fade rate (its prior without checks).
     pub factor_p10: f64,
     /// Median factor.
     pub factor_p50: f64,
     /// P90 of the factor.
     pub factor_p90: f64,
-    /// P10 of the first pack's flights at retirement (or at the end of the horizon).
+    /// P10 of the pack's flights at retirement (or at the end of the horizon).
     pub retire_flights_p10: u64,
     /// Median.
     pub retire_flights_p50: u64,
     /// P90.
     pub retire_flights_p90: u64,
-    /// P10 of the first pack's retirement day; `None` (JSON `null`): in service at the end of
-    /// the horizon.
+    /// P10 of the pack's retirement day; `None` (JSON `null`): in service at the end of the
+    /// horizon (or, for a replacement, not installed in that run).
     pub retire_day_p10: Option<u32>,
     /// Median retirement day; `None`: beyond the horizon.
     pub retire_day_p50: Option<u32>,
@@ -241,6 +276,7 @@ pub struct Update {
     /// candidates it evaluated save.
     pub rotations_note: String,
     first: Vec<Vec<FirstPack>>,
+    ordinals: Vec<Vec<u32>>,
 }
 
 /// A group's schedule: flights flown by the end of each day, from its first day.
@@ -268,19 +304,98 @@ impl Schedule {
         let d = self.by_day.partition_point(|&x| x < n);
         (d < self.by_day.len()).then_some(d as u32)
     }
-    /// Days in service at the end of the day of the `n`-th flight (0 for `n = 0`).
-    fn days_in_service(&self, n: u64) -> u32 {
+}
+
+/// Where a checked pack's flights and days count from (module docs, "Replacement packs").
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Origin {
+    /// The pack's ordinal on its tail.
+    ordinal: u32,
+    /// Its installation day (the group's first day for pack 1).
+    day: u32,
+    /// The tail's schedule's flights before the pack's first flight.
+    base: u64,
+    /// The slot of its first flight in its installation day.
+    slot: usize,
+    /// Its SOH when installed (1, or less after the shelf).
+    soh0: f64,
+}
+
+impl Origin {
+    fn first(g: &GroupPlan) -> Self {
+        Self {
+            ordinal: 1,
+            day: g.start_day,
+            base: 0,
+            slot: 0,
+            soh0: 1.0,
+        }
+    }
+    /// The pack's flights by the end of fleet day `d` of its tail's schedule `s`.
+    fn flown_by(&self, s: &Schedule, d: u32) -> u64 {
+        s.by_day[d as usize].saturating_sub(self.base)
+    }
+    /// The fleet day of its `n`-th flight (`n ≥ 1`), if within the horizon.
+    fn day_of(&self, s: &Schedule, n: u64) -> Option<u32> {
+        s.day_of(self.base + n)
+    }
+    /// Days in service at the end of the day of its `n`-th flight (0 for `n = 0`).
+    fn days_in_service(&self, s: &Schedule, n: u64) -> u32 {
         if n == 0 {
             0
         } else {
-            self.day_of(n).map_or(0, |d| d + 1 - self.start)
+            self.day_of(s, n).map_or(0, |d| d + 1 - self.day)
         }
     }
 }
 
-/// `h(n)`, `n = 0 … n_max` (module docs), or the flights the pack could fly at [`H_FACTOR`].
-fn nominal_loss(g: &GroupPlan, n_max: u64) -> Result<Vec<f64>, u64> {
-    fn fly<L: FadeLaw>(g: &GroupPlan, law: &L, n_max: u64) -> Result<Vec<f64>, u64> {
+/// The origin of pack `k ≥ 2` of tail `name` in the fleet's plan run `nominal` (module docs,
+/// "Replacement packs"), or the refusal's message.
+fn replacement_origin(
+    nominal: &FleetReport,
+    name: &str,
+    k: u32,
+    s: &Schedule,
+) -> Result<Origin, String> {
+    let mine: Vec<&crate::report::PackRow> =
+        nominal.packs.iter().filter(|p| p.tail == name).collect();
+    let want = format!("{name}#{k}");
+    let Some(row) = mine.iter().find(|p| p.pack == want) else {
+        return Err(format!(
+            "\"{}\": the fleet's plan never installs pack #{k} on tail {name} (its packs in the \
+             plan, `fleet simulate`'s packs table: #1 to #{}); expected a pack from #1 to #{}",
+            ea_io::clip(&want),
+            mine.len(),
+            mine.len()
+        ));
+    };
+    let prev: u64 = mine
+        .iter()
+        .filter(|p| {
+            p.pack
+                .rsplit('#')
+                .next()
+                .and_then(|o| o.parse::<u32>().ok())
+                < Some(k)
+        })
+        .map(|p| p.flights)
+        .sum();
+    let d = row.installed_day;
+    let (before, through) = (s.by_day[d as usize - 1], s.by_day[d as usize]);
+    let slot = prev.saturating_sub(before).min(through - before);
+    Ok(Origin {
+        ordinal: k,
+        day: d,
+        base: before + slot,
+        slot: slot as usize,
+        soh0: row.installed_soh,
+    })
+}
+
+/// `h(n)`, `n = 0 … n_max` (module docs) of a pack whose first flight is the group's slot
+/// `slot` of a day, or the flights the pack could fly at [`H_FACTOR`].
+fn nominal_loss(g: &GroupPlan, n_max: u64, slot: usize) -> Result<Vec<f64>, u64> {
+    fn fly<L: FadeLaw>(g: &GroupPlan, law: &L, n_max: u64, slot: usize) -> Result<Vec<f64>, u64> {
         let mut life = Life::new(
             &g.battery,
             Factored {
@@ -292,7 +407,7 @@ fn nominal_loss(g: &GroupPlan, n_max: u64) -> Result<Vec<f64>, u64> {
         let mut h = Vec::with_capacity(n_max as usize + 1);
         h.push(0.0);
         for n in 1..=n_max {
-            let leg = &g.legs[g.slots[(n as usize - 1) % g.slots.len()]];
+            let leg = &g.legs[g.slots[(slot + n as usize - 1) % g.slots.len()]];
             if let Step::Stopped(_) = life.step(leg, u64::MAX) {
                 return Err(n - 1);
             }
@@ -300,7 +415,7 @@ fn nominal_loss(g: &GroupPlan, n_max: u64) -> Result<Vec<f64>, u64> {
         }
         Ok(h)
     }
-    with_law!(g.fade, |law| fly(g, &law, n_max))
+    with_law!(g.fade, |law| fly(g, &law, n_max, slot))
 }
 
 /// The `u`-quantile of the standard normal for `u` in {0.1, 0.5, 0.9}.
@@ -373,10 +488,13 @@ pub fn update(
         .iter()
         .map(|g| Schedule::new(g, plan.days))
         .collect();
-    // per tail: (flights, soh, line, the check's fleet day when dated)
-    let mut per_tail: Vec<Vec<Check>> = vec![Vec::new(); names.len()];
+    // per tail: (pack ordinal, (flights, soh, line, the check's fleet day when dated))
+    let mut per_tail: Vec<Vec<(u32, Check)>> = vec![Vec::new(); names.len()];
     let mut warnings = Vec::new();
     let mut dcir = 0;
+    // the plan's run (`fleet simulate`): the replacements' calendar, when a check names one
+    let mut nominal: Option<FleetReport> = None;
+    let mut origins: HashMap<(usize, u32), Origin> = HashMap::new();
     for c in &checks.checks {
         let col = if c.pack > 1 || names.is_empty() {
             "pack"
@@ -397,21 +515,34 @@ pub fn update(
             )
             .into());
         };
-        if c.pack > 1 {
-            return Err(input_err(
-                src,
-                Some(c.line),
-                Some("pack"),
-                format!(
-                    "\"{}#{}\": fleet update learns a tail's first pack (#1) only; a \
-                     replacement's installation day is not in the file",
-                    ea_io::clip(&c.tail),
-                    c.pack
-                ),
-            )
-            .into());
-        }
         let g = &plan.groups[group_of(t)];
+        let s = &schedules[group_of(t)];
+        let origin = match origins.get(&(t, c.pack)) {
+            Some(o) => *o,
+            None => {
+                let o = if c.pack <= 1 {
+                    Origin::first(g)
+                } else {
+                    if nominal.is_none() {
+                        crate::work::check(
+                            crate::work::of_plan(&plan),
+                            5.0,
+                            "(the plan's run for the replacements' calendar, the replan and the \
+                             three band runs)",
+                        )?;
+                        nominal = Some(crate::sim::run(&plan)?);
+                    }
+                    let n = nominal.as_ref().ok_or_else(|| Error::Invalid {
+                        field: "checks".into(),
+                        message: "the plan's run is missing".into(),
+                    })?;
+                    replacement_origin(n, &names[t], c.pack, s)
+                        .map_err(|m| input_err(src, Some(c.line), Some("pack"), m))?
+                };
+                origins.insert((t, c.pack), o);
+                o
+            }
+        };
         let soh = match c.measured {
             Measured::Soh(s) => s,
             Measured::CapacityAh(q) => q / g.battery.capacity_ah(),
@@ -419,7 +550,6 @@ pub fn update(
         if c.dcir_mohm.is_some() {
             dcir += 1;
         }
-        let s = &schedules[group_of(t)];
         let (flights, day) = match c.date {
             None => (c.flights.unwrap_or(0.0), None),
             Some(z) => {
@@ -430,10 +560,11 @@ pub fn update(
                     calendar: calendar.as_ref(),
                     tail: &names[t],
                     group: g,
+                    origin: &origin,
                     today: today_given,
                     days: plan.days,
                 })?;
-                let (lo, hi) = (s.by_day[d as usize - 1], s.by_day[d as usize]);
+                let (lo, hi) = (origin.flown_by(s, d - 1), origin.flown_by(s, d));
                 match c.flights {
                     None => (hi as f64, Some(d)),
                     Some(n) if (lo as f64..=hi as f64).contains(&n) => (n, Some(d)),
@@ -443,10 +574,12 @@ pub fn update(
                             Some(c.line),
                             Some("flights"),
                             format!(
-                                "{} flights on {} (fleet day {d}): tail {}'s schedule had flown                                  {lo} to {hi} flights that day; expected flights in [{lo}, {hi}],                                  or leave flights or date empty",
+                                "{} flights on {} (fleet day {d}): {}'s schedule had flown \
+                                 {lo} to {hi} flights that day; expected flights in [{lo}, {hi}], \
+                                 or leave flights or date empty",
                                 number(n),
                                 ea_io::date::format_date(z),
-                                names[t]
+                                who(&names[t], &origin)
                             ),
                         )
                         .into());
@@ -454,7 +587,7 @@ pub fn update(
                 }
             }
         };
-        per_tail[t].push((flights, soh, c.line, day));
+        per_tail[t].push((origin.ordinal, (flights, soh, c.line, day)));
     }
     if dcir > 0 {
         warnings.push(format!(
@@ -467,36 +600,97 @@ pub fn update(
     for (t, cs) in per_tail.iter().enumerate() {
         let gi = group_of(t);
         let s = &schedules[gi];
-        let horizon = s.by_day[plan.days as usize];
-        for &(n, _, line, day) in cs {
+        for &(k, (n, _, line, day)) in cs {
             if let Some(d) = day {
                 today = today.max(d);
                 continue;
             }
-            let by = today_given.map_or(horizon, |d| s.by_day[d as usize]);
+            let o = origins[&(t, k)];
+            let by = o.flown_by(s, today_given.unwrap_or(plan.days));
             if n > by as f64 {
+                let from = if k <= 1 {
+                    format!("its schedule from day {}", s.start)
+                } else {
+                    format!(
+                        "from its installation on fleet day {} in the fleet's plan",
+                        o.day
+                    )
+                };
                 return Err(input_err(
                     src,
                     Some(line),
                     Some("flights"),
                     format!(
-                        "{} flights: tail {} could have flown at most {by} flights by {} (its \
-                         schedule from day {}); expected flights in [0, {by}]",
+                        "{} flights: {} could have flown at most {by} flights by {} ({from}); \
+                         expected flights in [0, {by}]",
                         number(n),
-                        names[t],
+                        who(&names[t], &o),
                         today_given.map_or("the end of the horizon".to_string(), |d| format!(
                             "day {d}{}",
                             calendar.map_or(String::new(), |c| format!(" ({})", c.date_of(d)))
                         )),
-                        s.start
                     ),
                 )
                 .into());
             }
             if today_given.is_none() && n >= 1.0 {
-                today = today.max(s.day_of(n.ceil() as u64).unwrap_or(plan.days));
+                today = today.max(o.day_of(s, n.ceil() as u64).unwrap_or(plan.days));
             }
         }
+    }
+    // each tail learns its latest checked pack; the checks of its earlier packs are checked
+    // for rising capacity and then set aside
+    let mut stale = 0;
+    for cs in &mut per_tail {
+        cs.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.0.total_cmp(&b.1.0)));
+    }
+    let mut lowest = f64::INFINITY;
+    let mut prev: Option<(usize, u32)> = None;
+    for (t, cs) in per_tail.iter().enumerate() {
+        for &(k, (n, soh, line, _)) in cs {
+            if prev != Some((t, k)) {
+                lowest = f64::INFINITY;
+                prev = Some((t, k));
+            }
+            if soh > lowest + RISE_SIGMAS * noise {
+                return Err(input_err(
+                    src,
+                    Some(line),
+                    None,
+                    format!(
+                        "{}: SOH {} at {} flights rises above the earlier {} by more than \
+                         {RISE_SIGMAS} x the check noise of {} (SOH): capacity fade does not reverse",
+                        who(&names[t], &origins[&(t, k)]),
+                        number(soh),
+                        number(n),
+                        number(lowest),
+                        number(noise)
+                    ),
+                )
+                .into());
+            }
+            lowest = lowest.min(soh);
+        }
+    }
+    let mut learned_origin: Vec<Option<Origin>> = vec![None; names.len()];
+    let per_tail: Vec<Vec<Check>> = per_tail
+        .into_iter()
+        .enumerate()
+        .map(|(t, cs)| {
+            let Some(k) = cs.iter().map(|c| c.0).max() else {
+                return Vec::new();
+            };
+            learned_origin[t] = Some(origins[&(t, k)]);
+            stale += cs.iter().filter(|c| c.0 < k).count();
+            cs.into_iter().filter(|c| c.0 == k).map(|c| c.1).collect()
+        })
+        .collect();
+    if stale > 0 {
+        warnings.push(format!(
+            "{stale} check(s) of packs a tail no longer flies (earlier than its latest checked \
+             pack): checked, not learned (a tail learns the pack it flies; the fleet's plan sets \
+             when the earlier packs retired)"
+        ));
     }
     // the posterior of every checked tail
     let mut first: Vec<Vec<FirstPack>> = plan
@@ -505,13 +699,10 @@ pub fn update(
         .map(|g| vec![FirstPack::Plain; g.tails as usize])
         .collect();
     let mut bands: Vec<[f64; 3]> = Vec::with_capacity(names.len());
-    let mut h_tables: Vec<Option<Vec<f64>>> = vec![None; plan.groups.len()];
+    let mut h_tables: HashMap<(usize, usize), Vec<f64>> = HashMap::new();
     let mut beyond_envelope = 0;
     let mut little = Vec::new();
     let mut contradict = Vec::new();
-    for cs in &mut per_tail {
-        cs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    }
     let prior_sds: Vec<f64> = plan
         .groups
         .iter()
@@ -542,51 +733,35 @@ pub fn update(
             bands.push(Z.map(|z| (sd * z).exp()));
             continue;
         }
-        let mut lowest = f64::INFINITY;
-        for &(n, soh, line, _) in cs.iter() {
-            if soh > lowest + RISE_SIGMAS * noise {
-                return Err(input_err(
-                    src,
-                    Some(line),
-                    None,
-                    format!(
-                        "tail {}: SOH {} at {} flights rises above the earlier {} by more than \
-                         {RISE_SIGMAS} x the check noise of {} (SOH): capacity fade does not reverse",
-                        names[t],
-                        number(soh),
-                        number(n),
-                        number(lowest),
-                        number(noise)
-                    ),
-                )
-                .into());
-            }
-            lowest = lowest.min(soh);
-        }
-        if h_tables[gi].is_none() {
-            match nominal_loss(g, group_max[gi]) {
-                Ok(h) => h_tables[gi] = Some(h),
-                Err(life) => {
-                    let &(n, _, line, _) = cs
-                        .iter()
-                        .find(|c| c.0 > life as f64)
-                        .unwrap_or(&cs[cs.len() - 1]);
-                    return Err(input_err(
-                        src,
-                        Some(line),
-                        Some("flights"),
-                        format!(
-                            "{} flights: a pack of group {} flies at most {life} flights even \
+        let origin = learned_origin[t].unwrap_or(Origin::first(g));
+        let key = (gi, origin.slot);
+        let h = match h_tables.entry(key) {
+            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                match nominal_loss(g, group_max[gi], origin.slot) {
+                    Ok(h) => e.insert(h),
+                    Err(life) => {
+                        let &(n, _, line, _) = cs
+                            .iter()
+                            .find(|c| c.0 > life as f64)
+                            .unwrap_or(&cs[cs.len() - 1]);
+                        return Err(input_err(
+                            src,
+                            Some(line),
+                            Some("flights"),
+                            format!(
+                                "{} flights: a pack of group {} flies at most {life} flights even \
                              at {H_FACTOR} of its fade; expected flights in [0, {life}]",
-                            number(n),
-                            g.name
-                        ),
-                    )
-                    .into());
+                                number(n),
+                                g.name
+                            ),
+                        )
+                        .into());
+                    }
                 }
             }
-        }
-        let h = h_tables[gi].as_deref().unwrap_or(&[]);
+        };
+        let h = h.as_slice();
         let s = &schedules[gi];
         let pts: Vec<(f64, f64, f64)> = cs
             .iter()
@@ -598,10 +773,12 @@ pub fn update(
                 } else {
                     h[k.min(h.len() - 1)]
                 };
-                let in_service =
-                    day.map_or_else(|| s.days_in_service(n.ceil() as u64), |d| d + 1 - s.start);
+                let in_service = day.map_or_else(
+                    || origin.days_in_service(s, n.ceil() as u64),
+                    |d| d + 1 - origin.day,
+                );
                 let cal = g.calendar * f64::from(in_service).sqrt();
-                (hn, 1.0 - cal, soh)
+                (hn, origin.soh0 - cal, soh)
             })
             .collect();
         let sse = |b: f64| {
@@ -650,13 +827,24 @@ pub fn update(
         ));
     }
     // the replan, then the three band runs
-    for (g, f) in plan.groups.iter_mut().zip(&first) {
+    let ordinals: Vec<Vec<u32>> = plan
+        .groups
+        .iter()
+        .map(|g| {
+            (0..g.tails as usize)
+                .map(|i| learned_origin[g.first_tail + i].map_or(1, |o| o.ordinal))
+                .collect()
+        })
+        .collect();
+    for ((g, f), o) in plan.groups.iter_mut().zip(&first).zip(&ordinals) {
         if f.iter().any(|x| !matches!(x, FirstPack::Plain)) {
             g.first_pack = f.clone();
         }
+        g.learned_ordinal = o.clone();
     }
     let report = crate::sim::run(&plan)?;
-    let runs = band_runs(&plan, &bands, &names, true)?;
+    let later = ordinals.iter().flatten().any(|&k| k > 1);
+    let runs = band_runs(&plan, &bands, &names, !later)?;
     let checked: Vec<bool> = per_tail.iter().map(|c| !c.is_empty()).collect();
     let (rotations, rotations_note) = propose_rotations(&plan, &names, &bands, &checked)?;
     let tails = names
@@ -665,10 +853,21 @@ pub fn update(
         .map(|(t, name)| {
             let last = per_tail[t].last();
             // the factor's P90 retires first: the band's P10
-            let r = |q: usize| runs[2 - q][t];
+            let k = learned_origin[t].map_or(1, |o| o.ordinal);
+            // a replacement retires on the plan's calendar: its install day and its flights
+            // (module docs, "Replacement packs")
+            let s = &schedules[group_of(t)];
+            let r = |q: usize| match learned_origin[t] {
+                Some(o) if o.ordinal > 1 => {
+                    let (day, n) = runs[2 - q][t];
+                    (day.and_then(|_| o.day_of(s, n + 1)), n)
+                }
+                _ => runs[2 - q][t],
+            };
             UpdateRow {
                 tail: name.clone(),
                 group: plan.groups[group_of(t)].name.clone(),
+                pack: format!("{name}#{k}"),
                 checks: per_tail[t].len() as u32,
                 last_check_flights: last.map(|c| c.0),
                 last_check_soh: last.map(|c| c.1),
@@ -702,6 +901,7 @@ pub fn update(
         rotations,
         rotations_note,
         first,
+        ordinals,
     })
 }
 
@@ -774,7 +974,7 @@ fn stress_per_day(g: &GroupPlan) -> f64 {
     if k == 0 || g.days_per_week == 0 {
         return 0.0;
     }
-    nominal_loss(g, k).map_or(f64::INFINITY, |h| {
+    nominal_loss(g, k, 0).map_or(f64::INFINITY, |h| {
         h[k as usize] * f64::from(g.days_per_week) / 7.0
     })
 }
@@ -931,6 +1131,8 @@ struct DatedCheck<'a> {
     calendar: Option<&'a Calendar>,
     tail: &'a str,
     group: &'a GroupPlan,
+    /// The checked pack's origin (its installation day, for a replacement).
+    origin: &'a Origin,
     today: Option<u32>,
     days: u32,
 }
@@ -950,7 +1152,17 @@ fn dated(c: DatedCheck<'_>) -> Result<u32, Error> {
         ));
     };
     let d = cal.day_of(c.z);
-    let first = c.group.start_day;
+    let first = c.origin.day;
+    if c.origin.ordinal > 1 && d < i64::from(first) {
+        return fail(format!(
+            "{date} is before pack {}#{} is installed (fleet day {first}, {}, in the fleet's \
+             plan: `fleet simulate`'s packs table); expected a date from {} on",
+            c.tail,
+            c.origin.ordinal,
+            cal.date_of(first),
+            cal.date_of(first)
+        ));
+    }
     if d < i64::from(first) {
         return fail(format!(
             "{date} is before tail {} enters service (group {} flies from {}, fleet day \
@@ -1017,6 +1229,7 @@ fn band_runs(
     let run = |q: usize, days: u32| {
         Ok::<_, Error>(first_packs(
             &at_fixed_factors(plan, days, |t| bands[t][q])?,
+            plan,
             names,
         ))
     };
@@ -1054,22 +1267,42 @@ fn at_fixed_factors(
 /// A first pack's `(retired day, flights)`: no day when it is in service at the end.
 type FirstRetirement = (Option<u32>, u64);
 
-/// Each tail's first pack `(retired day, flights)` in fleet order.
-fn first_packs(r: &FleetReport, names: &[String]) -> Vec<FirstRetirement> {
+/// Each tail's learned pack (`<tail>#<ordinal>`, [`GroupPlan::learned_ordinal`], 1 without)
+/// `(retired day, flights)` in fleet order.
+fn first_packs(r: &FleetReport, plan: &Plan, names: &[String]) -> Vec<FirstRetirement> {
     let mut out = vec![(None, 0); names.len()];
     let index: HashMap<&str, usize> = names
         .iter()
         .enumerate()
         .map(|(i, n)| (n.as_str(), i))
         .collect();
+    let mut want = vec![1u32; names.len()];
+    for g in &plan.groups {
+        for (i, &k) in g.learned_ordinal.iter().enumerate() {
+            want[g.first_tail + i] = k;
+        }
+    }
     for p in &r.packs {
-        if p.pack.ends_with("#1")
-            && let Some(&t) = index.get(p.tail.as_str())
+        if let Some(&t) = index.get(p.tail.as_str())
+            && p.pack
+                .rsplit('#')
+                .next()
+                .and_then(|o| o.parse::<u32>().ok())
+                == Some(want[t])
         {
             out[t] = (p.retired_day, p.flights);
         }
     }
     out
+}
+
+/// `tail <name>` for a first pack, `pack <name>#<k>` for a replacement (in messages).
+fn who(name: &str, o: &Origin) -> String {
+    if o.ordinal <= 1 {
+        format!("tail {name}")
+    } else {
+        format!("pack {name}#{}", o.ordinal)
+    }
 }
 
 /// At most 10 names, then how many more.
@@ -1087,6 +1320,11 @@ impl Update {
     pub fn first_packs(&self) -> &[Vec<FirstPack>] {
         &self.first
     }
+
+    /// The ordinal of each tail's learned pack, per group and local tail (1: its first pack).
+    pub fn learned_ordinals(&self) -> &[Vec<u32>] {
+        &self.ordinals
+    }
 }
 
 #[cfg(test)]
@@ -1103,8 +1341,9 @@ mod tests {
         let per_day = g.slots.len() as u64;
         // the first flying day's flights are on the group's first day, in service 1 day
         assert_eq!(s.day_of(1), Some(g.start_day));
-        assert_eq!(s.days_in_service(per_day), 1);
-        assert_eq!(s.days_in_service(0), 0);
+        let o = Origin::first(g);
+        assert_eq!(o.days_in_service(&s, per_day), 1);
+        assert_eq!(o.days_in_service(&s, 0), 0);
         // by the end of the horizon: every flying day's flights
         let flying = (g.start_day..=plan.days)
             .filter(|&d| flies(g.days_per_week, d))
@@ -1117,7 +1356,7 @@ mod tests {
     fn the_nominal_loss_grows_with_the_flights() {
         let spec = FleetSpec::from_toml(crate::EXAMPLE_TOML, "example").unwrap();
         let plan = spec.plan(None).unwrap();
-        let h = nominal_loss(&plan.groups[0], 500).unwrap();
+        let h = nominal_loss(&plan.groups[0], 500, 0).unwrap();
         assert_eq!(h.len(), 501);
         assert_eq!(h[0], 0.0);
         assert!(h.windows(2).all(|w| w[1] > w[0]), "h(n) increases");
@@ -1294,6 +1533,172 @@ mod tests {
                 })
                 .collect(),
         }
+    }
+
+    #[test]
+    fn a_replacement_packs_checks_count_from_its_install_and_learn_that_pack() {
+        let text = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../examples/fleet-air-taxi/fleet.toml"),
+        )
+        .unwrap()
+        .replacen("[fleet]\n", "[fleet]\nstart_date = \"2027-03-01\"\n", 1);
+        let spec = FleetSpec::from_toml(&text, "air").unwrap();
+        let plan = spec.plan(None).unwrap();
+        let names = spec.tail_names();
+        let nominal = crate::sim::run(&plan).unwrap();
+        let row = |r: &FleetReport, p: &str| r.packs.iter().find(|x| x.pack == p).cloned();
+        let second = row(&nominal, "city-1#2").expect("city-1 gets a second pack");
+        let d0 = second.installed_day;
+        // the truth: city-1's second pack flies at factor 2 in the plan's run (its first pack
+        // as in the plan, so it is installed on the same day); its SOH at retirement is a check
+        let mut truth = plan.clone();
+        let t = names.iter().position(|n| n == "city-1").unwrap();
+        let g = &mut truth.groups[0];
+        g.learned_ordinal = vec![1; g.tails as usize];
+        g.learned_ordinal[t] = 2;
+        g.first_pack = vec![FirstPack::Plain; g.tails as usize];
+        g.first_pack[t] = FirstPack::Fixed(2.0);
+        let tr = crate::sim::run(&truth).unwrap();
+        let fast = row(&tr, "city-1#2").unwrap();
+        assert_eq!(fast.installed_day, d0);
+        let o = UpdateOptions {
+            noise_soh: 0.002,
+            ..UpdateOptions::default()
+        };
+        let check = |pack: u32, flights: Option<f64>, date: Option<i64>, soh: f64| FleetChecks {
+            source: "k.csv".into(),
+            checks: vec![ea_io::fleet_checks::FleetCheck {
+                tail: "city-1".into(),
+                pack,
+                flights,
+                date,
+                measured: Measured::Soh(soh),
+                dcir_mohm: None,
+                line: 2,
+            }],
+        };
+        let u = update(
+            &spec,
+            &check(2, Some(fast.flights as f64), None, fast.final_soh),
+            &o,
+        )
+        .unwrap();
+        let r = &u.tails[t];
+        assert_eq!(r.pack, "city-1#2");
+        // the same truth on the first pack: its check learns the same factor (flights, calendar
+        // age and legs counted from the second pack's install, not from day 1)
+        let mut first = plan.clone();
+        let g = &mut first.groups[0];
+        g.first_pack = vec![FirstPack::Plain; g.tails as usize];
+        g.first_pack[t] = FirstPack::Fixed(2.0);
+        let one = row(&crate::sim::run(&first).unwrap(), "city-1#1").unwrap();
+        let u1 = update(
+            &spec,
+            &check(1, Some(one.flights as f64), None, one.final_soh),
+            &o,
+        )
+        .unwrap();
+        let r1 = &u1.tails[t];
+        assert_eq!(r1.pack, "city-1#1");
+        assert!(
+            (r.factor_p50 / r1.factor_p50 - 1.0).abs() < 2e-3 && r.factor_p50 > 1.8,
+            "the second pack's factor is learned as the first's: {r:?} vs {r1:?}"
+        );
+        assert!(
+            r.retire_flights_p50.abs_diff(r1.retire_flights_p50) <= r1.retire_flights_p50 / 100
+        );
+        // (a calendar age counted from day 1 instead of the install, day > 100, would move the
+        // factor by some 2 % here: a√d with a = 0.001 of the air taxi's battery)
+        assert!(second.installed_day > 100);
+        // its retirement days are on the plan's calendar, from the install, in order
+        let days = [r.retire_day_p10, r.retire_day_p50, r.retire_day_p90].map(Option::unwrap);
+        assert!(
+            days[0] > d0 && days[0] <= days[1] && days[1] <= days[2],
+            "{r:?}"
+        );
+        assert_eq!(
+            Some(days[1]),
+            replacement_origin(
+                &nominal,
+                "city-1",
+                2,
+                &Schedule::new(&plan.groups[0], plan.days)
+            )
+            .unwrap()
+            .day_of(
+                &Schedule::new(&plan.groups[0], plan.days),
+                r.retire_flights_p50 + 1
+            )
+        );
+        // the other tails keep their first packs' rows
+        assert_eq!(u.tails[t + 1].pack, "city-2#1");
+        // the first pack's checks beside it are set aside, with a warning
+        let mut both = check(2, Some(fast.flights as f64), None, fast.final_soh);
+        both.checks.push(ea_io::fleet_checks::FleetCheck {
+            pack: 1,
+            flights: Some(100.0),
+            line: 3,
+            ..both.checks[0].clone()
+        });
+        let v = update(&spec, &both, &o).unwrap();
+        assert_eq!(v.tails[t], u.tails[t]);
+        assert!(
+            v.warnings
+                .iter()
+                .any(|w| w.contains("1 check(s) of packs a tail no longer flies")),
+            "{:?}",
+            v.warnings
+        );
+        // a dated check counts its flights from the install: on the install day itself at
+        // most that day's flights after the old pack's
+        let cal = Calendar::of(&spec).unwrap();
+        let z = |d: u32| ea_io::date::parse_date(&cal.date_of(d)).unwrap();
+        let s = Schedule::new(&plan.groups[0], plan.days);
+        let later = d0 + 60;
+        let by_date = update(&spec, &check(2, None, Some(z(later)), 0.97), &o).unwrap();
+        let origin = replacement_origin(&nominal, "city-1", 2, &s).unwrap();
+        assert_eq!(
+            by_date.tails[t].last_check_flights,
+            Some((s.by_day[later as usize] - origin.base) as f64)
+        );
+        assert!(origin.base >= s.by_day[d0 as usize - 1] && origin.base <= s.by_day[d0 as usize]);
+        // refused: a date before its install, a pack the plan never installs, flights beyond
+        // what it could have flown since its install
+        let e = update(&spec, &check(2, None, Some(z(d0 - 1)), 0.97), &o)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("k.csv:2: column date:")
+                && e.contains("is before pack city-1#2 is installed (fleet day")
+                && e.contains("expected a date from"),
+            "{e}"
+        );
+        let e = update(&spec, &check(40, Some(10.0), None, 0.97), &o)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("k.csv:2: column pack:")
+                && e.contains("never installs pack #40 on tail city-1")
+                && e.contains("expected a pack from #1 to #"),
+            "{e}"
+        );
+        let today = d0 + 10;
+        let o10 = UpdateOptions {
+            today_day: Some(today),
+            ..o.clone()
+        };
+        let most = s.by_day[today as usize] - origin.base;
+        let e = update(&spec, &check(2, Some(most as f64 + 1.0), None, 0.97), &o10)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!(
+                "pack city-1#2 could have flown at most {most} flights by day {today}"
+            )) && e.contains("from its installation on fleet day"),
+            "{e}"
+        );
+        assert!(update(&spec, &check(2, Some(most as f64), None, 0.97), &o10).is_ok());
     }
 
     #[test]

@@ -4,7 +4,7 @@
 //!
 //! | column | meaning |
 //! |---|---|
-//! | `tail` or `pack` | the tail (`city-3`), or the pack (`city-3#1`, the tail's first pack) |
+//! | `tail` or `pack` | the tail (`city-3`), or the pack (`city-3#1`, the tail's first pack; `city-3#2`, its second: `ea_fleet::update` counts a replacement's flights from its install) |
 //! | `capacity_ah` or `soh` | the measured capacity, Ah in `(0, `[`crate::capacity::CAPACITY_MAX_AH`]`]`, or SOH in `(0, `[`MAX_SOH`]`]` |
 //! | `flights` | flights the pack had flown at the check, in `[0, `[`crate::capacity::MAX_FLIGHTS`]`]` |
 //! | `date` | the day of the check, ISO `YYYY-MM-DD` ([`crate::date::parse_date`]) |
