@@ -10,6 +10,18 @@
 //!    each draw has its own packs; the sampler of step 1 takes the stream of `pack = 0`, which
 //!    no pack uses (packs count from 1): one counter-based generator for every random number.
 //!
+//! ## Learned packs (`fleet update --draws`)
+//!
+//! A pack learned from checks ([`crate::update`]) has a posterior on its factor `f` relative to
+//! the nominal law, and its prior already held the law's own uncertainty:
+//! `sd = √(alpha_spread² + v)`, `v` the α entry of the `[[fade]]`'s `[fade.uncertainty] log_covariance`. A draw that
+//! flew it at `f` on the drawn law (α drawn as `α₀ e^u`, `u ~ N(0, v)`) would count `v` twice:
+//! `ln α = ln α₀ + u + ln f`, variance `v + var(ln f)`. So in draw `k` the learned pack's factor
+//! is `f / (α_k / α₀)` and its α is `α₀ f`, the posterior's alone; every unchecked pack keeps
+//! `α₀ e^u e^{alpha_spread z}`, the prior. Assumption, stated: a pack's checks teach that pack,
+//! not the law (the other packs of a draw keep the law's draw); the law's other drawn parameters
+//! (a knee's β) still vary with the draw.
+//!
 //! The file's own `[fleet] seed` is not used by the draws. Each draw is one
 //! [`crate::simulate`]; the engine is [`ea_sweep::montecarlo::fold_draws`], so the statistics
 //! are the same on any thread count and for any split of the draws.
@@ -71,10 +83,13 @@ fn drawn(spec: &FleetSpec, sampler: &ScenarioSampler, seed: u64, k: u64) -> Flee
     f
 }
 
-/// The plan of draw `k` of `seed` (of the drawn fleet `spec`): the pack-to-pack variation
-/// keyed by `(seed, draw k, tail, pack)` instead of the file's `[fleet] seed` and draw 0.
+/// The plan of draw `k` of `seed` (of the drawn fleet `spec`, drawn from `nominal`): the
+/// pack-to-pack variation keyed by `(seed, draw k, tail, pack)` instead of the file's `[fleet]
+/// seed` and draw 0. With `first` (`fleet update --draws`) each learned pack draws its factor
+/// from its posterior over the draw's α ratio (module docs, "Learned packs").
 fn draw_plan(
     spec: &FleetSpec,
+    nominal: &FleetSpec,
     seed: u64,
     k: u64,
     first: Option<&crate::update::Update>,
@@ -82,6 +97,17 @@ fn draw_plan(
     let mut plan = spec.plan(None)?;
     plan.keys = crate::sim::Keys { seed, draw: k };
     if let Some(u) = first {
+        for g in &mut plan.groups {
+            let ratio = match (spec.fade.get(g.fade_index), nominal.fade.get(g.fade_index)) {
+                (Some(d), Some(n)) => d.alpha / n.alpha,
+                _ => 1.0,
+            };
+            g.learned_scale = if ratio.is_finite() && ratio > 0.0 {
+                ratio
+            } else {
+                1.0
+            };
+        }
         for ((g, f), o) in plan
             .groups
             .iter_mut()
@@ -102,11 +128,12 @@ fn draw_plan(
 /// [`crate::simulate`] of draw `k` of `seed` ([`draw_plan`]).
 fn simulate_draw(
     spec: &FleetSpec,
+    nominal: &FleetSpec,
     seed: u64,
     k: u64,
     first: Option<&crate::update::Update>,
 ) -> Result<crate::FleetReport, Error> {
-    crate::sim::run(&draw_plan(spec, seed, k, first)?)
+    crate::sim::run(&draw_plan(spec, nominal, seed, k, first)?)
 }
 
 /// A failure of draw `k` as the draws' error: a drawn fleet outside the physical ranges is bad
@@ -191,7 +218,7 @@ fn draws_with_events(
     };
     let seed = draws.seed;
     Ok(fold_draws(layout, draws, progress, |k, v, e| {
-        let r = simulate_draw(&drawn(spec, &sampler, seed, k), seed, k, first)
+        let r = simulate_draw(&drawn(spec, &sampler, seed, k), spec, seed, k, first)
             .map_err(|x| to_sweep(k, seed, x))?;
         let s = &r.summary;
         let m = metrics.len();
@@ -534,7 +561,7 @@ fn spares_replayed(
             if progress.cancelled() {
                 return Err(Error::Sweep(ea_sweep::Error::Interrupted));
             }
-            let plan = draw_plan(&drawn(&s0, &sampler, seed, k), seed, k, None)
+            let plan = draw_plan(&drawn(&s0, &sampler, seed, k), &s0, seed, k, None)
                 .map_err(|x| Error::Sweep(to_sweep(k, seed, x)))?;
             let n =
                 crate::sim::spares_need(&plan).map_err(|x| Error::Sweep(to_sweep(k, seed, x)))?;
@@ -725,6 +752,78 @@ mod tests {
         }
         // spares_for takes the replay without shelf fade
         assert_eq!(spares_for(spec, target, d, &Silent).ok(), fast.ok());
+    }
+
+    #[test]
+    fn a_learned_packs_draws_count_the_laws_uncertainty_once() {
+        use crate::update::{UpdateOptions, update};
+        use ea_io::fleet_checks::{FleetCheck, FleetChecks, Measured};
+        let mut spec = FleetSpec::from_toml(
+            include_str!("../../../examples/fleet-air-taxi/fleet.toml"),
+            "fleet.toml",
+        )
+        .unwrap();
+        let (s, v) = (0.1_f64, 0.04_f64);
+        for g in &mut spec.group {
+            g.alpha_spread = s;
+        }
+        let plan = spec.plan(None).unwrap();
+        let fi = plan.groups[0].fade_index;
+        spec.uncertainty.set_covariance(
+            &plan.fades[fi].name,
+            ea_model::input::Covariance::Log(vec![vec![v]]),
+        );
+        // one precise check of city-1's first pack: a posterior far narrower than the law's √v
+        let checks = FleetChecks {
+            source: "k.csv".into(),
+            checks: vec![FleetCheck {
+                tail: "city-1".into(),
+                pack: 1,
+                flights: Some(300.0),
+                date: None,
+                measured: Measured::Soh(0.93),
+                dcir_mohm: None,
+                line: 2,
+            }],
+        };
+        let o = UpdateOptions {
+            noise_soh: 0.002,
+            ..UpdateOptions::default()
+        };
+        let u = update(&spec, &checks, &o).unwrap();
+        let row = &u.tails[0];
+        assert_eq!(row.tail, "city-1");
+        let post_w = (row.factor_p90 / row.factor_p10).ln();
+        assert!(post_w < 0.3 * 2.0 * 1.2816 * v.sqrt(), "{row:?}");
+        // the pack's α over the nominal law's in each draw: drawn law × the pack's factor
+        let sampler = ScenarioSampler::new(&spec.scenario()).unwrap();
+        let (mut learned, mut other) = (Vec::new(), Vec::new());
+        for k in 0..600 {
+            let d = drawn(&spec, &sampler, 11, k);
+            let p = draw_plan(&d, &spec, 11, k, Some(&u)).unwrap();
+            let g = &p.groups[0];
+            let law = d.fade[fi].alpha / spec.fade[fi].alpha;
+            learned.push((crate::sim::pack_factor(g, &p.keys, 0, 1) * law).ln());
+            other.push((crate::sim::pack_factor(g, &p.keys, 1, 1) * law).ln());
+        }
+        let width = |x: &mut Vec<f64>| {
+            x.sort_by(f64::total_cmp);
+            let n = x.len() as f64;
+            x[(0.9 * n) as usize] - x[(0.1 * n) as usize]
+        };
+        // the learned pack: the posterior's width (counting √v again would give ≈ 2·1.28·0.2)
+        let lw = width(&mut learned);
+        assert!(
+            (lw / post_w - 1.0).abs() < 0.15,
+            "learned pack's P10-P90 of ln α {lw} vs its posterior's {post_w}"
+        );
+        // an unchecked pack: the prior's, √(alpha_spread² + v)
+        let want = 2.0 * 1.281_551_565_544_600_4 * (s * s + v).sqrt();
+        let ow = width(&mut other);
+        assert!(
+            (ow / want - 1.0).abs() < 0.12,
+            "unchecked pack's P10-P90 of ln α {ow} vs {want}"
+        );
     }
 
     #[test]

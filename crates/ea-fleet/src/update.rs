@@ -71,7 +71,10 @@
 //! written as it comes (`v = σ² + se(μ)²`, the population spread of a new pack) with no
 //! `alpha_spread`, or edited as its comment says for a fleet (`alpha_spread = σ`,
 //! `v = se(μ)²`), gives the same prior, the population's; a fleet without the table keeps
-//! `sd = alpha_spread`. The posterior is [`ea_fit::pooled::factor_posterior`] (the pooled fit's trapezoid grid, averaged
+//! `sd = alpha_spread`. The posterior is of the pack's whole factor on the nominal law (law and
+//! pack together), so `fleet update --draws` flies a learned pack at its posterior's factor over
+//! the draw's α ratio, counting `v` once ([`crate::montecarlo`], "Learned packs"). The
+//! posterior is [`ea_fit::pooled::factor_posterior`] (the pooled fit's trapezoid grid, averaged
 //! over the plain and a robust heavy-tailed prior, so that a check that contradicts the prior
 //! widens the band). The replan re-flies the whole horizon by the rules of [`crate::simulate`]
 //! with each checked tail's first pack drawing its factor from its posterior (the inverse of
