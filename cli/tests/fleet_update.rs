@@ -571,3 +571,37 @@ fn the_rotation_table_in_json_csv_and_table() {
             .starts_with("no rotation: no checked pack")
     );
 }
+
+#[test]
+fn the_inputs_echo_the_fleets_uncertainty_tables() {
+    let text = std::fs::read_to_string(fleet()).unwrap();
+    let with = text.replacen(
+        "calendar_per_sqrt_day = 0.001\n",
+        "calendar_per_sqrt_day = 0.001\n\n[fade.uncertainty]\nlog_covariance = [[0.04]]\n",
+        1,
+    );
+    assert_ne!(text, with);
+    let p = scratch_dir("fleet-update", "uncertain-fleet").join("fleet.toml");
+    std::fs::write(&p, with).unwrap();
+    let f = p.to_str().unwrap();
+    let c = checks("uncertain", "tail,flights,soh\ncity-1,300,0.93\n");
+    let c = c.to_str().unwrap();
+    let want = serde_json::json!({"fade": {"nmc": {"log_covariance": [[0.04]]}}});
+    let sim = json(&["fleet", "simulate", "--fleet", f, "--format", "json"]);
+    assert_eq!(sim["inputs"]["uncertainty"], want, "{}", sim["inputs"]);
+    let upd = json(&[
+        "fleet", "update", "--fleet", f, "--checks", c, "--format", "json",
+    ]);
+    assert_eq!(upd["inputs"]["uncertainty"], want);
+    let drawn = json(&[
+        "fleet", "update", "--fleet", f, "--checks", c, "--draws", "2", "--format", "json",
+    ]);
+    assert_eq!(drawn["inputs"]["fleet"]["uncertainty"], want);
+    let drawn = json(&[
+        "fleet", "simulate", "--fleet", f, "--draws", "2", "--format", "json",
+    ]);
+    assert_eq!(drawn["inputs"]["fleet"]["uncertainty"], want);
+    // a fleet without tables: an empty object, the key always there
+    let plain = json(&["fleet", "simulate", "--fleet", &fleet(), "--format", "json"]);
+    assert_eq!(plain["inputs"]["uncertainty"], serde_json::json!({}));
+}

@@ -763,12 +763,21 @@ fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> 
     Ok(s)
 }
 
+/// The fleet file's echo in a JSON `inputs`: the fleet as parsed, and its `uncertainty` tables
+/// (`{}` without: they are not part of the fleet's own serialisation, which `fleet compare
+/// --set` writes back as a file).
+fn fleet_inputs(spec: &FleetSpec, what: &str) -> Result<Value, CliError> {
+    let mut v = output::to_value(spec, what)?;
+    v["uncertainty"] = output::to_value(&spec.uncertainty_tables(), what)?;
+    Ok(v)
+}
+
 /// The keys of [`simulate_json`] but its warnings (shared with `fleet update`).
 fn simulate_map(spec: &FleetSpec, r: &FleetReport) -> Result<Map<String, Value>, CliError> {
     let mut m = Map::new();
     m.insert("schema_version".into(), Value::from(output::SCHEMA_VERSION));
     m.insert("command".into(), Value::from("fleet simulate"));
-    let mut inputs = output::to_value(spec, "inputs")?;
+    let mut inputs = fleet_inputs(spec, "inputs")?;
     inputs["engine"] = Value::from(spec.engine.name());
     m.insert("inputs".into(), inputs);
     m.insert("summary".into(), nullable_value(&r.summary, "summary")?);
@@ -967,7 +976,7 @@ fn fleet_banded<'a>(
     Ok(Banded {
         command,
         inputs: serde_json::json!({
-            "fleet": output::to_value(spec, "inputs.fleet")?,
+            "fleet": fleet_inputs(spec, "inputs.fleet")?,
             "engine": spec.engine.name(),
         }),
         row_names: crate::montecarlo::names_by(&rows, "row"),
@@ -1013,7 +1022,7 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
             "fleet optimize",
             match service {
                 Some((s, c)) => serde_json::json!({
-                    "fleet": output::to_value(spec, "inputs.fleet")?,
+                    "fleet": fleet_inputs(spec, "inputs.fleet")?,
                     "engine": spec.engine.name(),
                     "service": s,
                     "confidence": c,
@@ -1021,7 +1030,7 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
                     "seed": d.seed,
                 }),
                 None => serde_json::json!({
-                    "fleet": output::to_value(spec, "inputs.fleet")?,
+                    "fleet": fleet_inputs(spec, "inputs.fleet")?,
                     "engine": spec.engine.name(),
                     "spares_for": target,
                     "draws": d.count,
@@ -1083,7 +1092,7 @@ fn spares_by_policy(
             "fleet optimize",
             {
                 let mut m = Map::new();
-                m.insert("fleet".into(), output::to_value(spec, "inputs.fleet")?);
+                m.insert("fleet".into(), fleet_inputs(spec, "inputs.fleet")?);
                 m.insert("engine".into(), Value::from(spec.engine.name()));
                 match service {
                     Some((s, c)) => {
@@ -1169,7 +1178,7 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
         Format::Json => output::json_document(
             "fleet optimize",
             serde_json::json!({
-                "fleet": output::to_value(&spec, "inputs.fleet")?,
+                "fleet": fleet_inputs(&spec, "inputs.fleet")?,
                 "engine": spec.engine.name(),
                 "speed_min_kmh": lo,
                 "speed_max_kmh": hi,
@@ -1342,7 +1351,7 @@ fn charge_rates(
     match a.format {
         Format::Json => {
             let mut inputs = serde_json::json!({
-                "fleet": output::to_value(spec, "inputs.fleet")?,
+                "fleet": fleet_inputs(spec, "inputs.fleet")?,
                 "engine": spec.engine.name(),
                 "charge_rate": [rates.0, rates.1, rates.2],
             });

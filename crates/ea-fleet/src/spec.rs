@@ -546,6 +546,23 @@ pub struct FleetSpec {
     source: Source,
 }
 
+/// The `uncertainty` tables of a fleet, as [`FleetSpec::uncertainty_tables`] echoes them.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct UncertaintyEcho {
+    /// `[aircraft] uncertainty`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub aircraft: Option<ea_model::input::UncertaintyMap>,
+    /// `[battery] uncertainty`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub battery: Option<ea_model::input::UncertaintyMap>,
+    /// `[pack] uncertainty`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pack: Option<ea_model::input::UncertaintyMap>,
+    /// Each `[[fade]]`'s `[fade.uncertainty]`, by the fade's name.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub fade: std::collections::BTreeMap<String, ea_model::input::FadeUncertainty>,
+}
+
 /// The `uncertainty` tables of a fleet file's scenario tables, read beside the fleet's own
 /// parse (which reads each table's `uncertainty` to refuse a malformed one, and drops it).
 #[derive(Deserialize)]
@@ -1015,6 +1032,24 @@ impl FleetSpec {
             spec.read_uncertainty(&v);
         }
         Ok(spec)
+    }
+
+    /// The `uncertainty` tables of [`Self::uncertainty`] as a file writes them, for the JSON
+    /// echo of the inputs (`inputs.uncertainty` of `fleet simulate` / `fleet update`): each
+    /// table present in the file, by its table (`aircraft`, `battery`, `pack`) or, for a
+    /// `[[fade]]`, under `fade` by its name; empty when the file has none.
+    pub fn uncertainty_tables(&self) -> UncertaintyEcho {
+        let u = &self.uncertainty;
+        UncertaintyEcho {
+            aircraft: u.map_table("aircraft"),
+            battery: u.map_table("battery"),
+            pack: u.map_table("pack"),
+            fade: self
+                .fade
+                .iter()
+                .filter_map(|f| u.fade_uncertainty(&f.name).map(|t| (f.name.clone(), t)))
+                .collect(),
+        }
     }
 
     /// Gathers the `uncertainty` tables of `value` (the fleet file as a TOML value, e.g. a
