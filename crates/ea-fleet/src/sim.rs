@@ -1220,7 +1220,15 @@ fn quantiles(v: &mut [f64]) -> (f64, f64, f64) {
 
 /// Runs a validated plan.
 pub(crate) fn run(plan: &Plan) -> Result<FleetReport, Error> {
+    #[cfg(test)]
+    RUNS.with(|n| n.set(n.get() + 1));
     run_capped(plan, MAX_PACKS, false, &Silent)
+}
+
+#[cfg(test)]
+thread_local! {
+    /// The runs of [`run`] on this thread (tests count the work of a command).
+    pub(crate) static RUNS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 /// [`run`] with another pack-row bound (tests), with every group in the [`Life`] store when

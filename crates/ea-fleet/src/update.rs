@@ -100,7 +100,8 @@
 //! pack has its prior's median, 1), as long as the high pack's factor is the larger; each
 //! candidate scores `ln(f_high/f_low)·(s_high − s_low)`. The best
 //! [`MAX_ROTATION_CANDIDATES`] candidates with no tail twice are evaluated: the replan with
-//! every first pack at its median factor, and the same with the two packs' factors swapped.
+//! every first pack at its median factor (the P50 band run, which then flies the whole
+//! horizon: one run, not two), and the same with the two packs' factors swapped.
 //! A swap is proposed (a row of [`RotationRow`]) when it lowers the fleet's battery cost —
 //! packs bought + swaps + lost flights − the residual value at the end, by the fleet's
 //! `[cost]` — by more than [`MIN_ROTATION_SAVING_USD`]. Assumptions: the swapped run flies
@@ -847,9 +848,12 @@ pub fn update(
     }
     let report = crate::sim::run(&plan)?;
     let later = ordinals.iter().flatten().any(|&k| k > 1);
-    let runs = band_runs(&plan, &bands, &names, !later)?;
     let checked: Vec<bool> = per_tail.iter().map(|c| !c.is_empty()).collect();
-    let (rotations, rotations_note) = propose_rotations(&plan, &names, &bands, &checked)?;
+    let candidates = rotation_candidates(&plan, &names, &bands, &checked);
+    // the P50 band run flies the whole horizon when it is also the rotations' baseline
+    let (runs, p50) = band_runs(&plan, &bands, &names, !later, candidates.is_ok())?;
+    let (rotations, rotations_note) =
+        propose_rotations(&plan, &names, &bands, candidates, p50.as_ref())?;
     let tails = names
         .iter()
         .enumerate()
@@ -982,37 +986,39 @@ fn stress_per_day(g: &GroupPlan) -> f64 {
     })
 }
 
-/// The rotations the rule proposes, and the sentence that says what was found (module docs).
-fn propose_rotations(
+/// A candidate swap: (score, high tail, low tail, high group, low group).
+type Candidate = (f64, usize, usize, usize, usize);
+
+/// The candidate swaps the rule evaluates (module docs, "Rotation"), with the groups' stresses,
+/// or the sentence that says why there are none.
+fn rotation_candidates(
     plan: &Plan,
     names: &[String],
     bands: &[[f64; 3]],
     checked: &[bool],
-) -> Result<(Vec<RotationRow>, String), Error> {
+) -> Result<(Vec<Candidate>, Vec<f64>), String> {
     let routes: std::collections::BTreeSet<usize> = plan
         .groups
         .iter()
         .flat_map(|g| g.leg_routes.iter().copied())
         .collect();
     if plan.groups.len() < 2 {
-        return Ok((
-            vec![],
+        return Err(
             "no rotation: the fleet has one group, so there is no lower-stress group to rotate \
              a pack onto"
                 .into(),
-        ));
+        );
     }
     if routes.len() < 2 {
-        return Ok((
-            vec![],
+        return Err(
             "no rotation: every group flies the one route, so there is no shorter route to \
              rotate a pack onto"
                 .into(),
-        ));
+        );
     }
     let stress: Vec<f64> = plan.groups.iter().map(stress_per_day).collect();
     // candidates: (score, high tail, low tail, high group, low group)
-    let mut cand: Vec<(f64, usize, usize, usize, usize)> = Vec::new();
+    let mut cand: Vec<Candidate> = Vec::new();
     let mut pairs = 0;
     for (gh, h) in plan.groups.iter().enumerate() {
         for (gl, l) in plan.groups.iter().enumerate() {
@@ -1035,18 +1041,16 @@ fn propose_rotations(
         }
     }
     if pairs == 0 {
-        return Ok((
-            vec![],
+        return Err(
             "no rotation: no two groups of one pack type fly schedules of different stress".into(),
-        ));
+        );
     }
     if cand.is_empty() {
-        return Ok((
-            vec![],
+        return Err(
             "no rotation: no checked pack of a higher-stress group fades faster than a pack of a \
              lower-stress group of its pack type"
                 .into(),
-        ));
+        );
     }
     cand.sort_by(|a, b| b.0.total_cmp(&a.0).then((a.1, a.2).cmp(&(b.1, b.2))));
     let mut used = vec![false; names.len()];
@@ -1063,20 +1067,34 @@ fn propose_rotations(
     }
     if crate::work::check(
         crate::work::of_plan(plan),
-        (5 + chosen.len()) as f64,
+        (4 + chosen.len()) as f64,
         "(the replan, the three band runs and the rotation runs)",
     )
     .is_err()
     {
-        return Ok((
-            vec![],
-            format!(
-                "no rotation evaluated: {} candidate swap(s) would take more work than a run may \
-                 (each is one replan of the whole fleet)",
-                chosen.len()
-            ),
+        return Err(format!(
+            "no rotation evaluated: {} candidate swap(s) would take more work than a run may \
+             (each is one replan of the whole fleet)",
+            chosen.len()
         ));
     }
+    Ok((chosen, stress))
+}
+
+/// The rotations the rule proposes among `candidates` ([`rotation_candidates`]), and the
+/// sentence that says what was found (module docs). `base`: the replan with every learned pack
+/// at its median factor over the whole horizon (the P50 band run), flown here when `None`.
+fn propose_rotations(
+    plan: &Plan,
+    names: &[String],
+    bands: &[[f64; 3]],
+    candidates: Result<(Vec<Candidate>, Vec<f64>), String>,
+    base: Option<&FleetReport>,
+) -> Result<(Vec<RotationRow>, String), Error> {
+    let (chosen, stress) = match candidates {
+        Ok(c) => c,
+        Err(note) => return Ok((vec![], note)),
+    };
     let run = |swap: Option<(usize, usize)>| {
         let factor = |t: usize| match swap {
             Some((a, b)) if t == a => bands[b][1],
@@ -1085,7 +1103,10 @@ fn propose_rotations(
         };
         at_fixed_factors(plan, plan.days, factor).map(|r| battery_cost(&r))
     };
-    let base = run(None)?;
+    let base = match base {
+        Some(r) => battery_cost(r),
+        None => run(None)?,
+    };
     let mut rows = Vec::new();
     for &(_, a, b, gh, gl) in &chosen {
         let rotated = run(Some((a, b)))?;
@@ -1222,20 +1243,18 @@ fn today_of_date(calendar: Option<&Calendar>, text: &str, days: u32) -> Result<u
 /// P50, P90 of the factor. The P10 run (the slowest fade, the latest retirements) flies the
 /// whole horizon; with `truncate` the other two fly only whole years up to its latest
 /// first-pack retirement (a faster fade retires every first pack no later; the first pack
-/// flies before any pool decision, so its retirement does not depend on the later days).
+/// flies before any pool decision, so its retirement does not depend on the later days). With
+/// `full_p50` the P50 run flies the whole horizon and its report is returned too (the rotations'
+/// baseline, [`propose_rotations`]).
 fn band_runs(
     plan: &Plan,
     bands: &[[f64; 3]],
     names: &[String],
     truncate: bool,
-) -> Result<[Vec<FirstRetirement>; 3], Error> {
-    let run = |q: usize, days: u32| {
-        Ok::<_, Error>(first_packs(
-            &at_fixed_factors(plan, days, |t| bands[t][q])?,
-            plan,
-            names,
-        ))
-    };
+    full_p50: bool,
+) -> Result<BandRuns, Error> {
+    let report = |q: usize, days: u32| at_fixed_factors(plan, days, |t| bands[t][q]);
+    let run = |q: usize, days: u32| Ok::<_, Error>(first_packs(&report(q, days)?, plan, names));
     let slow = run(0, plan.days)?;
     let latest = slow
         .iter()
@@ -1247,8 +1266,18 @@ fn band_runs(
         }
         _ => plan.days,
     };
-    Ok([slow, run(1, days)?, run(2, days)?])
+    let (mid, p50) = if full_p50 {
+        let r = report(1, plan.days)?;
+        (first_packs(&r, plan, names), Some(r))
+    } else {
+        (run(1, days)?, None)
+    };
+    Ok(([slow, mid, run(2, days)?], p50))
 }
+
+/// Each band run's learned-pack retirements (P10, P50, P90 of the factor), and the P50 run's
+/// report when it flew the whole horizon.
+type BandRuns = ([Vec<FirstRetirement>; 3], Option<FleetReport>);
 
 /// The fleet of `plan` flown for `days` with every tail's first pack at the fixed factor
 /// `factor(tail)` (tails in fleet order): the band runs' and the rotation runs' replan.
@@ -1717,6 +1746,7 @@ mod tests {
             ("city-5", 300.0, 0.88),
             ("regional-3", 200.0, 0.99),
         ]);
+        crate::sim::RUNS.with(|n| n.set(0));
         let u = update(&spec, &c, &UpdateOptions::default()).unwrap();
         assert!(!u.rotations.is_empty(), "{}", u.rotations_note);
         assert!(
@@ -1724,6 +1754,9 @@ mod tests {
             "{}",
             u.rotations_note
         );
+        // the replan, the three band runs (the P50 one the rotations' baseline) and one run
+        // per candidate: the baseline is not flown again
+        assert_eq!(crate::sim::RUNS.with(|n| n.get()), 1 + 3 + 2);
         let names = spec.tail_names();
         let at = |t: &str| names.iter().position(|n| n == t).unwrap();
         // every row re-derived from the retirement rows' median factors, independently
@@ -1827,8 +1860,8 @@ mod tests {
         plan.groups.truncate(1);
         let names = air_taxi().tail_names();
         let bands = vec![[1.0; 3]; names.len()];
-        let (rows, note) =
-            propose_rotations(&plan, &names, &bands, &vec![true; names.len()]).unwrap();
+        let c = rotation_candidates(&plan, &names, &bands, &vec![true; names.len()]);
+        let (rows, note) = propose_rotations(&plan, &names, &bands, c, None).unwrap();
         assert!(rows.is_empty() && note.contains("one group"), "{note}");
     }
 
@@ -1914,8 +1947,15 @@ mod tests {
         let bands: Vec<[f64; 3]> = (0..names.len())
             .map(|t| Z.map(|z| (sd * z).exp() * (1.0 + 0.01 * t as f64)))
             .collect();
-        let short = band_runs(&plan, &bands, &names, true).unwrap();
-        let full = band_runs(&plan, &bands, &names, false).unwrap();
+        let short = band_runs(&plan, &bands, &names, true, false).unwrap().0;
+        let full = band_runs(&plan, &bands, &names, false, false).unwrap().0;
+        let (with_p50, p50) = band_runs(&plan, &bands, &names, true, true).unwrap();
+        assert_eq!(with_p50, full);
+        assert_eq!(
+            p50.unwrap(),
+            at_fixed_factors(&plan, plan.days, |t| bands[t][1]).unwrap(),
+            "the P50 run of the whole horizon"
+        );
         assert_eq!(short, full);
         assert!(
             short[0].iter().all(|r| r.0.is_some()),
