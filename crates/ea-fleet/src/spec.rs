@@ -1014,8 +1014,10 @@ impl FleetSpec {
         Ok(spec)
     }
 
+    /// The fleet of `text`: the TOML parsed once into its document tree, which both the fleet
+    /// and its `uncertainty` tables are read from.
     fn parse(text: &str, source_name: &str) -> Result<Self, Error> {
-        let mut spec: FleetSpec = toml::from_str(text).map_err(|e| {
+        let config = |e: toml::de::Error| {
             let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
             Error::Config {
                 source_name: source_name.to_string(),
@@ -1023,13 +1025,16 @@ impl FleetSpec {
                 column,
                 message: parse_message(text, e.span().map(|s| s.start), e.message()),
             }
-        })?;
+        };
+        let root = toml::de::DeTable::parse(text).map_err(config)?;
+        let mut spec =
+            FleetSpec::deserialize(toml::de::Deserializer::from(root.clone())).map_err(config)?;
         spec.source = Source {
             name: source_name.to_string(),
             text: text.to_string(),
         };
-        if let Ok(v) = toml::from_str::<toml::Value>(text) {
-            spec.read_uncertainty(&v);
+        if let Ok(t) = UncertaintyTables::deserialize(toml::de::Deserializer::from(root)) {
+            spec.set_uncertainty_tables(t);
         }
         Ok(spec)
     }
@@ -1057,9 +1062,13 @@ impl FleetSpec {
     /// table goes with the `[[fade]]` at its place in the list. Tables that do not parse are
     /// left out here: the fleet's own parse has refused them already, naming their key.
     pub fn read_uncertainty(&mut self, value: &toml::Value) {
-        let Ok(t) = UncertaintyTables::deserialize(value.clone()) else {
-            return;
-        };
+        if let Ok(t) = UncertaintyTables::deserialize(value.clone()) {
+            self.set_uncertainty_tables(t);
+        }
+    }
+
+    /// [`Self::uncertainty`] from the tables read ([`Self::read_uncertainty`]).
+    fn set_uncertainty_tables(&mut self, t: UncertaintyTables) {
         let mut sc = scenario_of(self);
         sc.uncertainty = ea_model::input::Uncertainty::default();
         sc.uncertainty
