@@ -36,7 +36,11 @@
 //! * **Parameters.** Each law with a covariance gives [`FadeFitOptions::draws`] parameter draws
 //!   (a deterministic generator, so the answer is reproducible): its positive scale parameters
 //!   jointly log-normal, `p̂ e^{δ}` with `Cov(δ) = Σ_ij/(p̂_i p̂_j)` (the delta method, so a draw
-//!   stays physical), the power law's exponent normal. Each draw's flights to the threshold.
+//!   stays physical), the power law's exponent normal. The √n + exponential law is drawn from
+//!   its posterior instead (`sqrt_exp_draws`, [`BETA_GRID`]): linear in `(Q0, Q0 α, Q0 α₄)` for
+//!   a fixed knee `β`, it is exact on a grid of `ln β` over the fit's support, where the
+//!   delta method about the optimum badly approximates the banana of `α₄` and `β` when the
+//!   checks stop before the knee. Each draw's flights to the threshold.
 //! * **Model form.** The laws are weighed by their evidence, Schwarz weights
 //!   `w_l ∝ e^{−(BIC_l − BIC_min)/2}` (the large-sample posterior probability of each law under
 //!   equal priors, Raftery 1995; [`Evidence`] also offers Akaike weights and the chosen law
@@ -51,7 +55,10 @@
 //! Calibration (`tests/coverage.rs`): on 2000 synthetic packs per law (12–20 checks over the
 //! first half of life, 5 mAh noise) P10–P90 holds the true life in 83.5 % (linear), 79.9 %
 //! (√n) and 77.5 % (power) of the packs, against 70.5 %, 76.4 % and 73.6 % for the chosen law
-//! alone; for the √n + exponential law 68.0 % (the chosen law alone 37.8 %), short of 80 %.
+//! alone; for the √n + exponential law 74.7 % (the chosen law alone 65.8 %), short of 80 %:
+//! that law's own band (its exact posterior) holds the truth in 91.0 % of its packs, so what is
+//! short is the model-form weight, the Schwarz weights favouring the laws of fewer parameters
+//! that cannot see a knee beyond the checks (with log-normal draws: 68.0 %).
 //!
 //! A draw that never reaches the threshold within [`MAX_FLIGHTS`] (the search horizon, the
 //! cycle cap of a life) counts as beyond it; a percentile beyond it is given as [`MAX_FLIGHTS`],
@@ -662,7 +669,7 @@ pub fn fit_capacity(
     }
     let chosen = lowest_bic(laws.iter().map(|l| (l.std_errors.is_some(), l.bic)))
         .ok_or_else(|| FitError::Problem("no capacity law could be fitted to the data".into()))?;
-    let prediction = predict(&laws, chosen, options, n_max, &mut warnings);
+    let prediction = predict(&laws, chosen, options, &pts, n_max, &mut warnings);
     warnings.extend(knee(&laws[chosen], flights, capacity_ah));
     Ok(FadeFit {
         laws,
@@ -874,10 +881,20 @@ fn predict(
     laws: &[LawFit],
     chosen: usize,
     options: &FadeFitOptions,
+    pts: &Points,
     n_max: f64,
     warnings: &mut Vec<String>,
 ) -> Prediction {
-    let draws: Vec<Option<Vec<f64>>> = laws.iter().map(|l| law_draws(l, options)).collect();
+    let draws: Vec<Option<Vec<f64>>> = laws
+        .iter()
+        .map(|l| match l.law {
+            CapacityLaw::SqrtExp => l
+                .covariance
+                .as_ref()
+                .and_then(|_| sqrt_exp_draws(pts, n_max, options)),
+            _ => law_draws(l, options),
+        })
+        .collect();
     let weights = evidence_weights(laws, chosen, &draws, options.evidence);
     let per_law: Vec<LawPrediction> = laws
         .iter()
@@ -1011,6 +1028,99 @@ pub(crate) fn weighted_percentiles<const N: usize>(
         }
         pooled.last().and_then(|p| finite(p.0))
     })
+}
+
+/// Grid of `ln β` over the √n + exponential law's support `[n_max/20, 2 n_max]`
+/// ([`sqrt_exp_draws`]).
+pub const BETA_GRID: usize = 96;
+
+/// The sorted flights to the threshold of the √n + exponential law over `options.draws` draws
+/// from its posterior (∞: beyond [`MAX_FLIGHTS`]), exact for the model rather than the delta
+/// method: for a fixed `β` the law is linear in `θ = (Q0, Q0 α, Q0 α₄)`,
+/// `Q(n) = θ₁ − θ₂ √n − θ₃ e^{n/β}`, so with a flat prior on `θ`, `p(σ) ∝ 1/σ` and `ln β`
+/// uniform on the fit's support `[n_max/20, 2 n_max]` (a [`BETA_GRID`]-point grid),
+///
+/// ```text
+/// p(β | y) ∝ |XᵀWX|^{−1/2} S(β)^{−(m−3)/2},   θ | β, y ~ t_{m−3}(θ̂, S/(m−3) · (XᵀWX)⁻¹)
+/// ```
+///
+/// (`S` the weighted residual sum of squares of the least squares at `β`; Gelman et al.,
+/// *Bayesian Data Analysis*, §14.2). A pair `(β, θ)` outside the fit's constraints (`α, α₄ ≥ 0`,
+/// `α₄ ≤ 0.1`, `Q0 > 0`) is rejected and redrawn (at most 50 tries per draw): the posterior
+/// truncated to them. Unlike log-normal draws about the optimum, this follows the banana that
+/// `α₄` and `β` trace when the checks stop before the knee: every knee the checks allow is
+/// drawn, by how well it fits. `None` with fewer than 5 points or no accepted draw.
+fn sqrt_exp_draws(pts: &Points, n_max: f64, options: &FadeFitOptions) -> Option<Vec<f64>> {
+    let (x, y) = (&pts.x, &pts.y);
+    let m = x.len();
+    if m < 5 || n_max.is_nan() || n_max <= 0.0 {
+        return None;
+    }
+    let nu = m - 3;
+    let wt = |i: usize| pts.w.as_ref().map_or(1.0, |w| w[i]);
+    let (lo, hi) = ((n_max / 20.0).ln(), (2.0 * n_max).ln());
+    // per β: (β, θ̂, Cholesky factor of XᵀWX, S, log posterior)
+    let mut grid = Vec::with_capacity(BETA_GRID);
+    for j in 0..BETA_GRID {
+        let beta = (lo + (hi - lo) * (j as f64 + 0.5) / BETA_GRID as f64).exp();
+        let mut a = nalgebra::Matrix3::<f64>::zeros();
+        let mut r = nalgebra::Vector3::<f64>::zeros();
+        for i in 0..m {
+            let phi = nalgebra::Vector3::new(1.0, -x[i].sqrt(), -(x[i] / beta).exp());
+            a += wt(i) * phi * phi.transpose();
+            r += wt(i) * y[i] * phi;
+        }
+        let Some(ch) = a.cholesky() else { continue };
+        let theta = ch.solve(&r);
+        let sse: f64 = (0..m)
+            .map(|i| {
+                let phi = nalgebra::Vector3::new(1.0, -x[i].sqrt(), -(x[i] / beta).exp());
+                wt(i) * (y[i] - phi.dot(&theta)).powi(2)
+            })
+            .sum();
+        let l = ch.l();
+        let log_det = 2.0 * (0..3).map(|k| l[(k, k)].ln()).sum::<f64>();
+        let lp = -0.5 * log_det - 0.5 * nu as f64 * sse.max(f64::MIN_POSITIVE).ln();
+        if lp.is_finite() && theta.iter().all(|v| v.is_finite()) {
+            grid.push((beta, theta, l, sse, lp));
+        }
+    }
+    let top = grid.iter().map(|g| g.4).fold(f64::NEG_INFINITY, f64::max);
+    if !top.is_finite() {
+        return None;
+    }
+    let mut cum = Vec::with_capacity(grid.len());
+    let mut acc = 0.0;
+    for g in &grid {
+        acc += (g.4 - top).exp();
+        cum.push(acc);
+    }
+    let mut rng = SplitMix(options.seed);
+    let mut out: Vec<f64> = Vec::with_capacity(options.draws);
+    for _ in 0..options.draws {
+        for _ in 0..50 {
+            let u = rng.uniform() * acc;
+            let g = &grid[cum.partition_point(|&c| c < u).min(grid.len() - 1)];
+            let (beta, theta, l, sse) = (g.0, &g.1, &g.2, g.3);
+            // σ² = S / χ²_ν, θ = θ̂ + σ L⁻ᵀ z
+            let chi2: f64 = (0..nu).map(|_| rng.normal().powi(2)).sum();
+            let sigma = (sse / chi2).sqrt();
+            let z = nalgebra::Vector3::new(rng.normal(), rng.normal(), rng.normal());
+            let Some(dz) = l.transpose().solve_upper_triangular(&z) else {
+                break;
+            };
+            let t = theta + sigma * dz;
+            let p = [t[0], t[1] / t[0], t[2] / t[0], beta];
+            if t[0] > 0.0 && p[1] >= 0.0 && (0.0..=0.1).contains(&p[2]) {
+                out.push(
+                    flights_to(CapacityLaw::SqrtExp, &p, options.eol_soh).unwrap_or(f64::INFINITY),
+                );
+                break;
+            }
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    (!out.is_empty()).then_some(out)
 }
 
 /// The sorted flights to the threshold over `options.draws` parameter draws (∞: beyond

@@ -9,13 +9,16 @@
 //! exponential 30–60 % of the fade at the end of life), 12–20 capacity checks evenly over the
 //! first half of the life, 5 mAh of Gaussian noise.
 //!
-//! Measured (200 draws per law): linear 83.5 %, √n 79.9 %, power 77.5 % for the mixture against
-//! 70.5 %, 76.4 % and 73.6 % for the chosen law alone.
+//! Measured (200 draws per law): linear 83.5 %, √n 79.7 %, power 77.2 % for the mixture against
+//! 70.5 %, 76.4 % and 73.6 % for the chosen law alone (the true law's own band: 79.0 %, 79.2 %,
+//! 76.8 %).
 //!
-//! **Short of the target:** data from the √n + exponential law are covered in 68.0 % of the
-//! packs (the chosen law alone: 37.8 %): its four parameters are poorly pinned by 12–20 checks
-//! before the knee, and its own band is too narrow. The test holds it above 65 % and 20 points
-//! above the chosen law alone, and prints every coverage.
+//! **Short of the target:** data from the √n + exponential law are covered in 74.7 % of the
+//! packs (the chosen law alone: 65.8 %; before its exact posterior draws, `sqrt_exp_draws`,
+//! 68.0 % and 37.8 %). That law's own band now holds the truth in 91.0 %: what is short is the
+//! mixture's weight on it (Schwarz weights favour the laws of fewer parameters, which cannot
+//! see a knee beyond the checks). The test holds it above 72 % and 5 points above the chosen
+//! law alone, and prints every coverage.
 
 use ea_fit::fade::{CapacityLaw, Evidence, FadeFitOptions, fit_capacity, flights_to};
 
@@ -73,15 +76,16 @@ fn pack(g: CapacityLaw, seed: u64) -> (Vec<f64>, Vec<f64>, f64) {
     (x, y, truth)
 }
 
-/// Of `packs` packs of law `g`: how many P10–P90 intervals hold the truth, of the mixture and
-/// of the chosen law alone (its own percentiles in `per_law`), on every available core.
-fn coverage(g: CapacityLaw, packs: u64) -> (f64, f64) {
+/// Of `packs` packs of law `g`: how many P10–P90 intervals hold the truth, of the mixture, of
+/// the chosen law alone (its own percentiles in `per_law`) and of the true law's own
+/// percentiles, on every available core.
+fn coverage(g: CapacityLaw, packs: u64) -> (f64, f64, f64) {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
-    let counts: Vec<(u64, u64)> = std::thread::scope(|s| {
+    let counts: Vec<(u64, u64, u64)> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads)
             .map(|t| {
                 s.spawn(move || {
-                    let (mut mixed, mut chosen) = (0, 0);
+                    let (mut mixed, mut chosen, mut own_law) = (0, 0, 0);
                     for seed in (t..packs).step_by(threads as usize) {
                         let (x, y, truth) = pack(g, seed);
                         let o = FadeFitOptions {
@@ -98,15 +102,24 @@ fn coverage(g: CapacityLaw, packs: u64) -> (f64, f64) {
                             own[2].unwrap_or(f64::INFINITY),
                         );
                         chosen += u64::from(lo <= truth && truth <= hi);
+                        if let Some(l) = p.per_law.iter().find(|l| l.law == g)
+                            && let Some([Some(lo), _, hi]) = l.percentiles
+                        {
+                            own_law +=
+                                u64::from(lo <= truth && truth <= hi.unwrap_or(f64::INFINITY));
+                        }
                     }
-                    (mixed, chosen)
+                    (mixed, chosen, own_law)
                 })
             })
             .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
-    let (m, c) = counts.iter().fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-    (m as f64 / packs as f64, c as f64 / packs as f64)
+    let (m, c, o) = counts
+        .iter()
+        .fold((0, 0, 0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
+    let n = packs as f64;
+    (m as f64 / n, c as f64 / n, o as f64 / n)
 }
 
 #[test]
@@ -114,19 +127,21 @@ fn the_mixture_of_the_laws_covers_the_true_life_80_percent_of_the_time() {
     const PACKS: u64 = 2000;
     let mut report = Vec::new();
     for g in CapacityLaw::ALL {
-        let (mixed, chosen) = coverage(g, PACKS);
+        let (mixed, chosen, own) = coverage(g, PACKS);
         eprintln!(
-            "{:8}: P10–P90 of the mixture holds the truth in {:.1} % of {PACKS} packs, of the chosen law alone in {:.1} %",
+            "{:8}: P10–P90 of the mixture holds the truth in {:.1} % of {PACKS} packs, of the chosen law alone in {:.1} %, of the true law's own band in {:.1} %",
             g.name(),
             100.0 * mixed,
-            100.0 * chosen
+            100.0 * chosen,
+            100.0 * own
         );
         report.push((g, mixed, chosen));
     }
     for &(g, mixed, chosen) in &report {
         match g {
+            // short of 80 %: above the 68.0 % of the log-normal draws it had (module docs)
             CapacityLaw::SqrtExp => {
-                assert!(mixed > 0.65 && mixed > chosen + 0.2, "{g:?}: {report:?}");
+                assert!(mixed > 0.72 && mixed > chosen + 0.05, "{g:?}: {report:?}");
             }
             _ => assert!((0.75..=0.85).contains(&mixed), "{g:?}: {report:?}"),
         }
