@@ -1031,7 +1031,7 @@ pub(crate) fn weighted_percentiles<const N: usize>(
 }
 
 /// Grid of `ln β` over the √n + exponential law's support `[n_max/20, 2 n_max]`
-/// ([`sqrt_exp_draws`]).
+/// (the knee law's posterior draws of the prediction, module docs).
 pub const BETA_GRID: usize = 96;
 
 /// The sorted flights to the threshold of the √n + exponential law over `options.draws` draws
