@@ -52,8 +52,8 @@ pub enum FleetCommand {
     Optimize(OptimizeArgs),
     /// Two plans side by side: headline figures and years, with the difference B − A.
     Compare(CompareArgs),
-    /// A fleet that learns: capacity checks per tail (CSV) → each tail's first pack's fade
-    /// factor posterior → a replan (order calendar, spares) and each tail's retirement band.
+    /// A fleet that learns: capacity checks per tail (CSV) → each tail's pack in service (its
+    /// first, or a replacement `<tail>#<n>`) fade factor posterior → a replan (order calendar, spares) and each tail's retirement band.
     Update(UpdateArgs),
     /// One self-contained HTML report (answer, SOH, purchase calendar, costs, inputs; with
     /// --compare plan B beside it) that opens from disk and prints on A4.
@@ -129,7 +129,7 @@ pub struct SimulateArgs {
 /// Which table `fleet update` prints (table and csv formats).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum UpdateTable {
-    /// One row per tail: its checks, its first pack's factor band and retirement band.
+    /// One row per tail: its checks, its learned pack's (first or latest checked) factor band and retirement band.
     Retirement,
     /// One row per year of the replan: orders, deliveries, installs, retirements, money.
     Years,
@@ -144,7 +144,7 @@ pub struct UpdateArgs {
     /// The fleet file (TOML).
     #[arg(long, value_name = "FILE")]
     pub fleet: PathBuf,
-    /// The capacity checks (CSV): `tail` (or `pack` as `<tail>#1`), `capacity_ah` (or `soh`),
+    /// The capacity checks (CSV): `tail` (or `pack` as `<tail>#<n>`, the tail's n-th pack in the plan of `fleet simulate`), `capacity_ah` (or `soh`),
     /// `flights` (flights the pack had flown) and/or `date` (YYYY-MM-DD, needs `[fleet]
     /// start_date`), optional `dcir_mohm` (carried, not used).
     #[arg(long, value_name = "FILE")]
@@ -376,7 +376,7 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
             Format::Csv => banded.render(Format::Csv),
             Format::Table => {
                 let mut s = banded.render(Format::Table)?;
-                s.push_str("\nEach tail's first pack (its checks' posterior)\n");
+                s.push_str("\nEach tail's learned pack (its first, or its latest checked; its checks' posterior)\n");
                 s.push_str(&output::table(&cells(&u.tails, "retirement")?)?);
                 s.push_str(&rotation_text()?);
                 Ok(s)
@@ -763,12 +763,21 @@ fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> 
     Ok(s)
 }
 
+/// The fleet file's echo in a JSON `inputs`: the fleet as parsed, and its `uncertainty` tables
+/// (`{}` without: they are not part of the fleet's own serialisation, which `fleet compare
+/// --set` writes back as a file).
+fn fleet_inputs(spec: &FleetSpec, what: &str) -> Result<Value, CliError> {
+    let mut v = output::to_value(spec, what)?;
+    v["uncertainty"] = output::to_value(&spec.uncertainty_tables(), what)?;
+    Ok(v)
+}
+
 /// The keys of [`simulate_json`] but its warnings (shared with `fleet update`).
 fn simulate_map(spec: &FleetSpec, r: &FleetReport) -> Result<Map<String, Value>, CliError> {
     let mut m = Map::new();
     m.insert("schema_version".into(), Value::from(output::SCHEMA_VERSION));
     m.insert("command".into(), Value::from("fleet simulate"));
-    let mut inputs = output::to_value(spec, "inputs")?;
+    let mut inputs = fleet_inputs(spec, "inputs")?;
     inputs["engine"] = Value::from(spec.engine.name());
     m.insert("inputs".into(), inputs);
     m.insert("summary".into(), nullable_value(&r.summary, "summary")?);
@@ -967,7 +976,7 @@ fn fleet_banded<'a>(
     Ok(Banded {
         command,
         inputs: serde_json::json!({
-            "fleet": output::to_value(spec, "inputs.fleet")?,
+            "fleet": fleet_inputs(spec, "inputs.fleet")?,
             "engine": spec.engine.name(),
         }),
         row_names: crate::montecarlo::names_by(&rows, "row"),
@@ -1013,7 +1022,7 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
             "fleet optimize",
             match service {
                 Some((s, c)) => serde_json::json!({
-                    "fleet": output::to_value(spec, "inputs.fleet")?,
+                    "fleet": fleet_inputs(spec, "inputs.fleet")?,
                     "engine": spec.engine.name(),
                     "service": s,
                     "confidence": c,
@@ -1021,7 +1030,7 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
                     "seed": d.seed,
                 }),
                 None => serde_json::json!({
-                    "fleet": output::to_value(spec, "inputs.fleet")?,
+                    "fleet": fleet_inputs(spec, "inputs.fleet")?,
                     "engine": spec.engine.name(),
                     "spares_for": target,
                     "draws": d.count,
@@ -1083,7 +1092,7 @@ fn spares_by_policy(
             "fleet optimize",
             {
                 let mut m = Map::new();
-                m.insert("fleet".into(), output::to_value(spec, "inputs.fleet")?);
+                m.insert("fleet".into(), fleet_inputs(spec, "inputs.fleet")?);
                 m.insert("engine".into(), Value::from(spec.engine.name()));
                 match service {
                     Some((s, c)) => {
@@ -1169,7 +1178,7 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
         Format::Json => output::json_document(
             "fleet optimize",
             serde_json::json!({
-                "fleet": output::to_value(&spec, "inputs.fleet")?,
+                "fleet": fleet_inputs(&spec, "inputs.fleet")?,
                 "engine": spec.engine.name(),
                 "speed_min_kmh": lo,
                 "speed_max_kmh": hi,
@@ -1342,7 +1351,7 @@ fn charge_rates(
     match a.format {
         Format::Json => {
             let mut inputs = serde_json::json!({
-                "fleet": output::to_value(spec, "inputs.fleet")?,
+                "fleet": fleet_inputs(spec, "inputs.fleet")?,
                 "engine": spec.engine.name(),
                 "charge_rate": [rates.0, rates.1, rates.2],
             });

@@ -546,6 +546,23 @@ pub struct FleetSpec {
     source: Source,
 }
 
+/// The `uncertainty` tables of a fleet, as [`FleetSpec::uncertainty_tables`] echoes them.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct UncertaintyEcho {
+    /// `[aircraft] uncertainty`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub aircraft: Option<ea_model::input::UncertaintyMap>,
+    /// `[battery] uncertainty`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub battery: Option<ea_model::input::UncertaintyMap>,
+    /// `[pack] uncertainty`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pack: Option<ea_model::input::UncertaintyMap>,
+    /// Each `[[fade]]`'s `[fade.uncertainty]`, by the fade's name.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub fade: std::collections::BTreeMap<String, ea_model::input::FadeUncertainty>,
+}
+
 /// The `uncertainty` tables of a fleet file's scenario tables, read beside the fleet's own
 /// parse (which reads each table's `uncertainty` to refuse a malformed one, and drops it).
 #[derive(Deserialize)]
@@ -597,9 +614,17 @@ pub(crate) struct GroupPlan {
     /// charge would need more than `dod_max` (`charge / (dod_max · Q0)`); what the forecast
     /// policy extrapolates to.
     pub soh_limit: f64,
-    /// How each local tail's first pack draws its factor ([`crate::update`]); empty (the
-    /// plain rule, `alpha_spread`) unless `fleet update` learned it from checks.
+    /// How each local tail's learned pack (its first, or the ordinal in
+    /// [`GroupPlan::learned_ordinal`]) draws its factor ([`crate::update`]); empty (the plain
+    /// rule, `alpha_spread`) unless `fleet update` learned it from checks.
     pub first_pack: Vec<crate::update::FirstPack>,
+    /// The ordinal of each local tail's learned pack (`fleet update`: its latest checked pack;
+    /// empty or missing: 1, the first pack).
+    pub learned_ordinal: Vec<u32>,
+    /// A learned pack's factor is divided by this (1; in a draw of `fleet update --draws` the
+    /// drawn `[[fade]]`'s α over the nominal α, so that the pack's α is its posterior's and the
+    /// law's `[fade.uncertainty]` is not counted twice, [`crate::montecarlo`]).
+    pub learned_scale: f64,
     /// Per leg, the time one charge holds a charger, s (CC + CV; 0 without a charge).
     pub charger_s: Vec<f64>,
     /// Flights each tail loses a flying day to its base's charger queue
@@ -989,8 +1014,10 @@ impl FleetSpec {
         Ok(spec)
     }
 
+    /// The fleet of `text`: the TOML parsed once into its document tree, which both the fleet
+    /// and its `uncertainty` tables are read from.
     fn parse(text: &str, source_name: &str) -> Result<Self, Error> {
-        let mut spec: FleetSpec = toml::from_str(text).map_err(|e| {
+        let config = |e: toml::de::Error| {
             let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
             Error::Config {
                 source_name: source_name.to_string(),
@@ -998,15 +1025,36 @@ impl FleetSpec {
                 column,
                 message: parse_message(text, e.span().map(|s| s.start), e.message()),
             }
-        })?;
+        };
+        let root = toml::de::DeTable::parse(text).map_err(config)?;
+        let mut spec =
+            FleetSpec::deserialize(toml::de::Deserializer::from(root.clone())).map_err(config)?;
         spec.source = Source {
             name: source_name.to_string(),
             text: text.to_string(),
         };
-        if let Ok(v) = toml::from_str::<toml::Value>(text) {
-            spec.read_uncertainty(&v);
+        if let Ok(t) = UncertaintyTables::deserialize(toml::de::Deserializer::from(root)) {
+            spec.set_uncertainty_tables(t);
         }
         Ok(spec)
+    }
+
+    /// The `uncertainty` tables of [`Self::uncertainty`] as a file writes them, for the JSON
+    /// echo of the inputs (`inputs.uncertainty` of `fleet simulate` / `fleet update`): each
+    /// table present in the file, by its table (`aircraft`, `battery`, `pack`) or, for a
+    /// `[[fade]]`, under `fade` by its name; empty when the file has none.
+    pub fn uncertainty_tables(&self) -> UncertaintyEcho {
+        let u = &self.uncertainty;
+        UncertaintyEcho {
+            aircraft: u.map_table("aircraft"),
+            battery: u.map_table("battery"),
+            pack: u.map_table("pack"),
+            fade: self
+                .fade
+                .iter()
+                .filter_map(|f| u.fade_uncertainty(&f.name).map(|t| (f.name.clone(), t)))
+                .collect(),
+        }
     }
 
     /// Gathers the `uncertainty` tables of `value` (the fleet file as a TOML value, e.g. a
@@ -1014,9 +1062,13 @@ impl FleetSpec {
     /// table goes with the `[[fade]]` at its place in the list. Tables that do not parse are
     /// left out here: the fleet's own parse has refused them already, naming their key.
     pub fn read_uncertainty(&mut self, value: &toml::Value) {
-        let Ok(t) = UncertaintyTables::deserialize(value.clone()) else {
-            return;
-        };
+        if let Ok(t) = UncertaintyTables::deserialize(value.clone()) {
+            self.set_uncertainty_tables(t);
+        }
+    }
+
+    /// [`Self::uncertainty`] from the tables read ([`Self::read_uncertainty`]).
+    fn set_uncertainty_tables(&mut self, t: UncertaintyTables) {
         let mut sc = scenario_of(self);
         sc.uncertainty = ea_model::input::Uncertainty::default();
         sc.uncertainty
@@ -1884,6 +1936,8 @@ impl FleetSpec {
             start_day,
             soh_limit,
             first_pack: Vec::new(),
+            learned_ordinal: Vec::new(),
+            learned_scale: 1.0,
             charger_s,
             queue_lost: 0,
             flying_days,
