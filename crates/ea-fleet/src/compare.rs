@@ -169,6 +169,7 @@ pub fn compare(a: &FleetSpec, b: &FleetSpec) -> Result<Comparison, Error> {
 /// changed file. Plan B keeps plan A's run option [`FleetSpec::engine`].
 pub fn with_sets(spec: &FleetSpec, sets: &[String], name: &str) -> Result<FleetSpec, Error> {
     let mut doc = toml::Value::try_from(spec).map_err(|e| Error::Internal(e.to_string()))?;
+    put_uncertainty(&mut doc, spec)?;
     for set in sets {
         set_key(&mut doc, set)?;
     }
@@ -176,6 +177,48 @@ pub fn with_sets(spec: &FleetSpec, sets: &[String], name: &str) -> Result<FleetS
     let mut b = FleetSpec::from_toml(&text, name)?;
     b.engine = spec.engine;
     Ok(b)
+}
+
+/// Writes `spec`'s `uncertainty` tables back into its document `doc` at the places a fleet file
+/// holds them (`[aircraft]`, `[battery]`, `[pack]`, each `[[fade]]` by its name), since
+/// `Serialize` leaves them out: plan B keeps plan A's uncertainty, and a `--set` may change it.
+fn put_uncertainty(doc: &mut toml::Value, spec: &FleetSpec) -> Result<(), Error> {
+    let echo = spec.uncertainty_tables();
+    let internal = |e: toml::ser::Error| Error::Internal(e.to_string());
+    let Some(root) = doc.as_table_mut() else {
+        return Ok(());
+    };
+    for (key, table) in [
+        ("aircraft", &echo.aircraft),
+        ("battery", &echo.battery),
+        ("pack", &echo.pack),
+    ] {
+        if let Some(t) = table {
+            let v = toml::Value::try_from(t).map_err(internal)?;
+            if let Some(at) = root
+                .entry(key)
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
+            {
+                at.insert("uncertainty".into(), v);
+            }
+        }
+    }
+    if let Some(fades) = root.get_mut("fade").and_then(toml::Value::as_array_mut) {
+        for f in fades.iter_mut().filter_map(toml::Value::as_table_mut) {
+            let name = f
+                .get("name")
+                .and_then(toml::Value::as_str)
+                .map(str::to_owned);
+            if let Some(t) = name.and_then(|n| echo.fade.get(&n)) {
+                f.insert(
+                    "uncertainty".into(),
+                    toml::Value::try_from(t).map_err(internal)?,
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Sets `KEY=VALUE` in the fleet document `doc`: a dotted key

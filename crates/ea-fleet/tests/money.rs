@@ -234,3 +234,42 @@ fn the_fleet_files_uncertainty_tables_are_drawn() {
         vec!["battery.capacity_ah".to_string()]
     );
 }
+
+/// Plan B of `fleet compare --set` keeps plan A's uncertainty tables (the fleet's `Serialize`
+/// leaves them out, so the round trip through the file used to drop them), and a `--set` of a
+/// table's key changes that table only.
+#[test]
+fn plan_b_of_a_set_keeps_the_uncertainty_tables() {
+    let base = common::small_taxi(&common::air_taxi());
+    let with = base
+        .replacen(
+            "alpha = 1.0e-2\n",
+            "alpha = 1.0e-2\nuncertainty = { alpha = { lognormal = 0.3 } }\n",
+            1,
+        )
+        .replacen(
+            "eol_soh = 0.8\n",
+            "eol_soh = 0.8\nuncertainty = { capacity_ah = { normal = 5.0 } }\n",
+            1,
+        );
+    let a = ea_fleet::FleetSpec::from_toml(&with, "fleet.toml").unwrap();
+    assert_eq!(a.uncertainty.iter().count(), 2);
+    let b = ea_fleet::compare::with_sets(&a, &["cost.lost_flight_usd=5000".into()], "b").unwrap();
+    assert_eq!(b.uncertainty, a.uncertainty);
+    assert_eq!(b.uncertainty_tables(), a.uncertainty_tables());
+    let c = ea_fleet::compare::with_sets(
+        &a,
+        &["battery.uncertainty.capacity_ah.normal=2.0".into()],
+        "c",
+    )
+    .unwrap();
+    assert_ne!(
+        c.uncertainty_tables().battery,
+        a.uncertainty_tables().battery
+    );
+    assert_eq!(c.uncertainty_tables().fade, a.uncertainty_tables().fade);
+    let plain = ea_fleet::FleetSpec::from_toml(&base, "fleet.toml").unwrap();
+    let d =
+        ea_fleet::compare::with_sets(&plain, &["cost.lost_flight_usd=5000".into()], "d").unwrap();
+    assert!(d.uncertainty.is_empty());
+}
