@@ -357,6 +357,9 @@ fn capacity_table(f: &FadeFit) -> Result<String, CliError> {
         flights(f.prediction.flights_p10, f.prediction.lower_bound[0]),
         flights(f.prediction.flights_p90, f.prediction.lower_bound[2]),
         match f.prediction.evidence {
+            ea_fit::fade::Evidence::Stacking => {
+                "stacking weights (their predictions of the later half of the checks from the earlier)"
+            }
             ea_fit::fade::Evidence::Schwarz => "Schwarz weights (BIC)",
             ea_fit::fade::Evidence::Akaike => "Akaike weights (AIC)",
             ea_fit::fade::Evidence::ChosenOnly => "chosen law alone",

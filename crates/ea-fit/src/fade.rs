@@ -43,8 +43,9 @@
 //!   checks stop before the knee. Each draw's flights to the threshold.
 //! * **Model form.** The laws are weighed by their evidence, Schwarz weights
 //!   `w_l ∝ e^{−(BIC_l − BIC_min)/2}` (the large-sample posterior probability of each law under
-//!   equal priors, Raftery 1995; [`Evidence`] also offers Akaike weights and the chosen law
-//!   alone); a law without a covariance (its parameters not determined) gets no weight.
+//!   equal priors, Raftery 1995; [`Evidence`] also offers Akaike weights, stacking on the later
+//!   checks (below) and the chosen law alone); a law without a covariance (its parameters not
+//!   determined) gets no weight.
 //!
 //! P10/P50/P90 are the percentiles of the mixture, the laws' draws pooled with weights `w_l/D`;
 //! [`Prediction::per_law`] gives each law's own percentiles and weight. **Extrapolation** beyond
@@ -53,12 +54,53 @@
 //! the checks, part beyond them (a knee that the checks do not show is in no law's band).
 //!
 //! Calibration (`tests/coverage.rs`): on 2000 synthetic packs per law (12–20 checks over the
-//! first half of life, 5 mAh noise) P10–P90 holds the true life in 83.5 % (linear), 79.9 %
-//! (√n) and 77.5 % (power) of the packs, against 70.5 %, 76.4 % and 73.6 % for the chosen law
+//! first half of life, 5 mAh noise) P10–P90 holds the true life in 83.5 % (linear), 79.7 %
+//! (√n) and 77.2 % (power) of the packs, against 70.5 %, 76.4 % and 73.6 % for the chosen law
 //! alone; for the √n + exponential law 74.7 % (the chosen law alone 65.8 %), short of 80 %:
 //! that law's own band (its exact posterior) holds the truth in 91.0 % of its packs, so what is
-//! short is the model-form weight, the Schwarz weights favouring the laws of fewer parameters
-//! that cannot see a knee beyond the checks (with log-normal draws: 68.0 %).
+//! short is the model-form mixture: the other laws, which cannot see a knee beyond the checks
+//! and predict a longer life, keep enough weight (on 300 of those packs the knee law's Schwarz
+//! weight averages 0.68) to lift P10 above the truth (with log-normal draws: 68.0 %).
+//!
+//! ### Stacking on the later checks (tried for issue 21; not the default)
+//!
+//! [`Evidence::Stacking`] weighs the laws by how well their mixture predicts checks it has not
+//! seen, further along the life: each law with draws is fitted again to the earlier `⌈m/2⌉`
+//! checks and gives the log predictive density `ln p_l(y_i | y_early)` of each later check `i`
+//! (its posterior predictive as the band draws it: Gaussian about the optimum by the delta
+//! method for the linear, √n and power laws, the mixture over the grid of `β` of Student-t
+//! densities for the knee law, not truncated to its constraints); the weights are those on the
+//! simplex that maximise the mixture's log score `Σ_i ln Σ_l w_l p_l(y_i | y_early)` (stacking
+//! of predictive distributions, Yao, Vehtari, Simpson & Gelman 2018, *Bayesian Analysis* 13(3);
+//! on future observations, Geweke & Amisano 2011, "Optimal prediction pools"; leave-future-out,
+//! Bürkner, Gabry & Vehtari 2020). With fewer than [`MIN_STACKING_CHECKS`] checks it falls back
+//! to Schwarz weights, with a warning.
+//!
+//! *The reasons, stated before it was measured.* `e^{−ΔBIC/2}` approximates the posterior
+//! probability of each law under a unit-information prior, assuming one law is true
+//! (M-closed); it answers "which law", not "what will the capacity be", and such weights are
+//! known to make over-confident predictive mixtures (Yao et al. 2018, §3). A P10–P90 band to a
+//! future threshold is a predictive distribution of a later quantity, so its weights should be
+//! chosen for the mixture's predictive distribution, scored by a proper scoring rule (the log
+//! score) on data the fits have not seen, from the direction the band extrapolates in. Stacking
+//! weighs the mixture as a whole (pseudo-BMA, each law by its own score, concentrates like BIC),
+//! and the later half from a fixed origin gives horizons to twice the span the fit saw, the
+//! regime of the band, where one step ahead the laws differ least.
+//!
+//! *What it measured* (run once, `stacking_on_the_later_checks_covers_less_than_the_schwarz_weights`,
+//! ignored by default): P10–P90 holds the true life in 76.3 % (linear), 77.8 % (√n), 54.2 %
+//! (√n + exponential) and 70.2 % (power) of the same 2000 packs per law: below the Schwarz
+//! weights' coverage for every law, and below the chosen law alone for the knee and power
+//! laws. *Why:* the 4–10 later checks all come from one fit of the earlier half, so their scores
+//! move together; on 300 packs per law the stacked weights put more than 0.99 on one law in
+//! 77–83 % of the packs (the largest weight averages 0.93–0.96, Schwarz 0.70–0.90): a single
+//! split of a short series is a model *selection*, noisier than BIC, and a selection is what the
+//! mixture is there to avoid. Over the first half of life the knee bends too little for the
+//! later checks to tell it from the laws without one (its mean weight on its own packs falls
+//! from 0.68 to 0.57), and the half-data fit of the four-parameter law predicts the later
+//! checks with a wide density, which the log score penalises. A regularised stacking
+//! (Bayesian-bootstrap pseudo-BMA+, or a prior on the weights) addresses the first cause, not
+//! the second; it was not run, to keep the choice from following the count.
 //!
 //! A draw that never reaches the threshold within [`MAX_FLIGHTS`] (the search horizon, the
 //! cycle cap of a life) counts as beyond it; a percentile beyond it is given as [`MAX_FLIGHTS`],
@@ -197,6 +239,12 @@ impl Default for FadeFitOptions {
 /// The weights of the laws in the prediction's mixture (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Evidence {
+    /// Stacking of the laws' predictive distributions of the later half of the checks given the
+    /// earlier half (leave-future-out; Yao, Vehtari, Simpson & Gelman 2018): the weights that
+    /// maximise the log score of the mixture's predictions. Not the default: on the synthetic
+    /// calibration it covers worse than [`Evidence::Schwarz`] (module docs). With fewer than
+    /// [`MIN_STACKING_CHECKS`] checks the prediction falls back to [`Evidence::Schwarz`] and says so.
+    Stacking,
     /// Akaike weights, `w ∝ e^{−ΔAIC/2}` (Burnham & Anderson 2002).
     Akaike,
     /// Schwarz weights, `w ∝ e^{−ΔBIC/2}`, the large-sample posterior probabilities of the laws
@@ -207,9 +255,10 @@ pub enum Evidence {
 }
 
 impl Evidence {
-    /// Stable name: `akaike-weights`, `schwarz-weights`, `chosen-law`.
+    /// Stable name: `stacking-lfo`, `akaike-weights`, `schwarz-weights`, `chosen-law`.
     pub fn name(self) -> &'static str {
         match self {
+            Evidence::Stacking => "stacking-lfo",
             Evidence::Akaike => "akaike-weights",
             Evidence::Schwarz => "schwarz-weights",
             Evidence::ChosenOnly => "chosen-law",
@@ -268,7 +317,8 @@ pub struct Prediction {
     /// Whether the percentiles come from parameter draws; `false` when no law has a
     /// covariance, and they are then the chosen law at its optimum (with a warning).
     pub band: bool,
-    /// How the laws are weighed.
+    /// How the laws were weighed ([`Evidence::Schwarz`] when stacking was asked for with too few
+    /// checks).
     pub evidence: Evidence,
     /// Every fitted law's own prediction and weight, in [`FadeFit::laws`] order.
     pub per_law: Vec<LawPrediction>,
@@ -895,7 +945,22 @@ fn predict(
             _ => law_draws(l, options),
         })
         .collect();
-    let weights = evidence_weights(laws, chosen, &draws, options.evidence);
+    let (weights, evidence) = match options.evidence {
+        Evidence::Stacking => match stacking_weights(laws, &draws, pts, n_max) {
+            Some(w) => (w, Evidence::Stacking),
+            None => {
+                warnings.push(format!(
+                    "{} capacity checks: too few to weigh the laws by their predictions of the later half of the checks ({MIN_STACKING_CHECKS} needed): the laws are weighed by their Schwarz weights (BIC)",
+                    pts.x.len()
+                ));
+                (
+                    evidence_weights(laws, chosen, &draws, Evidence::Schwarz),
+                    Evidence::Schwarz,
+                )
+            }
+        },
+        e => (evidence_weights(laws, chosen, &draws, e), e),
+    };
     let per_law: Vec<LawPrediction> = laws
         .iter()
         .zip(&draws)
@@ -944,7 +1009,7 @@ fn predict(
         flights_p90: p90.unwrap_or(MAX_FLIGHTS),
         lower_bound,
         band,
-        evidence: options.evidence,
+        evidence,
         per_law,
     }
 }
@@ -963,7 +1028,7 @@ fn evidence_weights(
 ) -> Vec<f64> {
     let criterion = |l: &LawFit| match evidence {
         Evidence::Akaike => l.aic,
-        Evidence::Schwarz | Evidence::ChosenOnly => l.bic,
+        Evidence::Schwarz | Evidence::ChosenOnly | Evidence::Stacking => l.bic,
     };
     let with: Vec<usize> = (0..laws.len()).filter(|&i| draws[i].is_some()).collect();
     let mut w = vec![0.0; laws.len()];
@@ -1051,6 +1116,58 @@ pub const BETA_GRID: usize = 96;
 /// `α₄` and `β` trace when the checks stop before the knee: every knee the checks allow is
 /// drawn, by how well it fits. `None` with fewer than 5 points or no accepted draw.
 fn sqrt_exp_draws(pts: &Points, n_max: f64, options: &FadeFitOptions) -> Option<Vec<f64>> {
+    let (grid, _) = sqrt_exp_grid(pts, n_max)?;
+    let nu = pts.x.len() - 3;
+    let mut cum = Vec::with_capacity(grid.len());
+    let mut acc = 0.0;
+    for g in &grid {
+        acc += g.weight;
+        cum.push(acc);
+    }
+    let mut rng = SplitMix(options.seed);
+    let mut out: Vec<f64> = Vec::with_capacity(options.draws);
+    for _ in 0..options.draws {
+        for _ in 0..50 {
+            let u = rng.uniform() * acc;
+            let g = &grid[cum.partition_point(|&c| c < u).min(grid.len() - 1)];
+            let (beta, theta, l, sse) = (g.beta, &g.theta, &g.l, g.sse);
+            // σ² = S / χ²_ν, θ = θ̂ + σ L⁻ᵀ z
+            let chi2: f64 = (0..nu).map(|_| rng.normal().powi(2)).sum();
+            let sigma = (sse / chi2).sqrt();
+            let z = nalgebra::Vector3::new(rng.normal(), rng.normal(), rng.normal());
+            let Some(dz) = l.transpose().solve_upper_triangular(&z) else {
+                break;
+            };
+            let t = theta + sigma * dz;
+            let p = [t[0], t[1] / t[0], t[2] / t[0], beta];
+            if t[0] > 0.0 && p[1] >= 0.0 && (0.0..=0.1).contains(&p[2]) {
+                out.push(
+                    flights_to(CapacityLaw::SqrtExp, &p, options.eol_soh).unwrap_or(f64::INFINITY),
+                );
+                break;
+            }
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    (!out.is_empty()).then_some(out)
+}
+
+/// One node of the √n + exponential law's grid over `ln β`: the least squares of the linear
+/// parameters `θ = (Q0, Q0 α, Q0 α₄)` at that knee.
+struct KneeNode {
+    beta: f64,
+    theta: nalgebra::Vector3<f64>,
+    /// Cholesky factor of `XᵀWX`.
+    l: nalgebra::Matrix3<f64>,
+    /// Weighted residual sum of squares.
+    sse: f64,
+    /// Posterior weight of the node, `∝ |XᵀWX|^{−1/2} S^{−(m−3)/2}`, relative to the largest.
+    weight: f64,
+}
+
+/// The grid of [`sqrt_exp_draws`] over `ln β ∈ [ln(n_max/20), ln(2 n_max)]` for the points
+/// `pts` (its nodes, and the sum of their weights); `None` with fewer than 5 points or no node.
+fn sqrt_exp_grid(pts: &Points, n_max: f64) -> Option<(Vec<KneeNode>, f64)> {
     let (x, y) = (&pts.x, &pts.y);
     let m = x.len();
     if m < 5 || n_max.is_nan() || n_max <= 0.0 {
@@ -1059,8 +1176,7 @@ fn sqrt_exp_draws(pts: &Points, n_max: f64, options: &FadeFitOptions) -> Option<
     let nu = m - 3;
     let wt = |i: usize| pts.w.as_ref().map_or(1.0, |w| w[i]);
     let (lo, hi) = ((n_max / 20.0).ln(), (2.0 * n_max).ln());
-    // per β: (β, θ̂, Cholesky factor of XᵀWX, S, log posterior)
-    let mut grid = Vec::with_capacity(BETA_GRID);
+    let mut grid: Vec<(KneeNode, f64)> = Vec::with_capacity(BETA_GRID);
     for j in 0..BETA_GRID {
         let beta = (lo + (hi - lo) * (j as f64 + 0.5) / BETA_GRID as f64).exp();
         let mut a = nalgebra::Matrix3::<f64>::zeros();
@@ -1082,45 +1198,212 @@ fn sqrt_exp_draws(pts: &Points, n_max: f64, options: &FadeFitOptions) -> Option<
         let log_det = 2.0 * (0..3).map(|k| l[(k, k)].ln()).sum::<f64>();
         let lp = -0.5 * log_det - 0.5 * nu as f64 * sse.max(f64::MIN_POSITIVE).ln();
         if lp.is_finite() && theta.iter().all(|v| v.is_finite()) {
-            grid.push((beta, theta, l, sse, lp));
+            grid.push((
+                KneeNode {
+                    beta,
+                    theta,
+                    l,
+                    sse,
+                    weight: 0.0,
+                },
+                lp,
+            ));
         }
     }
-    let top = grid.iter().map(|g| g.4).fold(f64::NEG_INFINITY, f64::max);
+    let top = grid.iter().map(|g| g.1).fold(f64::NEG_INFINITY, f64::max);
     if !top.is_finite() {
         return None;
     }
-    let mut cum = Vec::with_capacity(grid.len());
-    let mut acc = 0.0;
-    for g in &grid {
-        acc += (g.4 - top).exp();
-        cum.push(acc);
+    let mut total = 0.0;
+    let nodes: Vec<KneeNode> = grid
+        .into_iter()
+        .map(|(mut g, lp)| {
+            g.weight = (lp - top).exp();
+            total += g.weight;
+            g
+        })
+        .collect();
+    Some((nodes, total))
+}
+
+/// Fewest capacity checks (or bins) for [`Evidence::Stacking`]: an earlier half of at least 5
+/// (the knee law's posterior needs 5) and a later half of at least 3 to score.
+pub const MIN_STACKING_CHECKS: usize = 8;
+
+/// Most iterations of the stacking's fixed point (module docs); it stops earlier when no weight
+/// moves by `1e-10`.
+const STACK_ITERATIONS: usize = 5000;
+
+/// The stacking weights of the laws with draws (module docs): each law fitted to the earlier
+/// `⌈m/2⌉` points, its log predictive density of each later point, and the weights on the
+/// simplex maximising `Σ_i ln Σ_l w_l p_l(y_i)`. A law whose earlier-half fit has no
+/// covariance gets no weight; `None` with fewer than [`MIN_STACKING_CHECKS`] points or no law
+/// to weigh.
+fn stacking_weights(
+    laws: &[LawFit],
+    draws: &[Option<Vec<f64>>],
+    pts: &Points,
+    n_max: f64,
+) -> Option<Vec<f64>> {
+    let m = pts.x.len();
+    if m < MIN_STACKING_CHECKS {
+        return None;
     }
-    let mut rng = SplitMix(options.seed);
-    let mut out: Vec<f64> = Vec::with_capacity(options.draws);
-    for _ in 0..options.draws {
-        for _ in 0..50 {
-            let u = rng.uniform() * acc;
-            let g = &grid[cum.partition_point(|&c| c < u).min(grid.len() - 1)];
-            let (beta, theta, l, sse) = (g.0, &g.1, &g.2, g.3);
-            // σ² = S / χ²_ν, θ = θ̂ + σ L⁻ᵀ z
-            let chi2: f64 = (0..nu).map(|_| rng.normal().powi(2)).sum();
-            let sigma = (sse / chi2).sqrt();
-            let z = nalgebra::Vector3::new(rng.normal(), rng.normal(), rng.normal());
-            let Some(dz) = l.transpose().solve_upper_triangular(&z) else {
-                break;
-            };
-            let t = theta + sigma * dz;
-            let p = [t[0], t[1] / t[0], t[2] / t[0], beta];
-            if t[0] > 0.0 && p[1] >= 0.0 && (0.0..=0.1).contains(&p[2]) {
-                out.push(
-                    flights_to(CapacityLaw::SqrtExp, &p, options.eol_soh).unwrap_or(f64::INFINITY),
-                );
-                break;
-            }
+    let half = m.div_ceil(2);
+    let early = Points {
+        x: pts.x[..half].to_vec(),
+        y: pts.y[..half].to_vec(),
+        w: pts.w.as_ref().map(|w| w[..half].to_vec()),
+    };
+    let later: Vec<(f64, f64, f64)> = (half..m)
+        .map(|i| (pts.x[i], pts.y[i], pts.w.as_ref().map_or(1.0, |w| w[i])))
+        .collect();
+    let mut rows: Vec<(usize, Vec<f64>)> = Vec::new();
+    for (k, l) in laws.iter().enumerate() {
+        if draws[k].is_none() {
+            continue;
+        }
+        let lp = match l.law {
+            CapacityLaw::SqrtExp => knee_predictive(&early, n_max, &later),
+            law => delta_predictive(law, &early, &later),
+        };
+        if let Some(lp) = lp.filter(|lp| lp.iter().all(|v| v.is_finite())) {
+            rows.push((k, lp));
         }
     }
-    out.sort_by(f64::total_cmp);
-    (!out.is_empty()).then_some(out)
+    if rows.is_empty() {
+        return None;
+    }
+    let stacked = stack(&rows.iter().map(|r| r.1.clone()).collect::<Vec<_>>());
+    let mut w = vec![0.0; laws.len()];
+    for ((k, _), v) in rows.iter().zip(stacked) {
+        w[*k] = v;
+    }
+    Some(w)
+}
+
+/// The weights on the simplex maximising `Σ_i ln Σ_l w_l e^{lp[l][i]}` (concave in `w`), by the
+/// fixed point `w_l ← (1/N) Σ_i w_l p_li / Σ_j w_j p_ji` from equal weights (the EM step of a
+/// mixture's proportions, Dempster, Laird & Rubin 1977: it never lowers the objective, and from
+/// the interior it converges to the maximum).
+fn stack(lp: &[Vec<f64>]) -> Vec<f64> {
+    let k = lp.len();
+    let n = lp[0].len();
+    // per point, each law's density relative to the best law's there
+    let points: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            let top = lp.iter().map(|l| l[i]).fold(f64::NEG_INFINITY, f64::max);
+            lp.iter().map(|l| (l[i] - top).exp()).collect()
+        })
+        .collect();
+    let mut w = vec![1.0 / k as f64; k];
+    for _ in 0..STACK_ITERATIONS {
+        let mut next = vec![0.0; k];
+        for p in &points {
+            let total: f64 = w.iter().zip(p).map(|(w, p)| w * p).sum();
+            if total > 0.0 {
+                for ((x, w), p) in next.iter_mut().zip(&w).zip(p) {
+                    *x += w * p / total / n as f64;
+                }
+            }
+        }
+        let moved = w
+            .iter()
+            .zip(&next)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        w = next;
+        if moved < 1e-10 {
+            break;
+        }
+    }
+    w
+}
+
+/// `ln` of the normal density of `y` about `mu` with variance `var`.
+fn ln_normal(y: f64, mu: f64, var: f64) -> f64 {
+    -0.5 * ((std::f64::consts::TAU * var).ln() + (y - mu).powi(2) / var)
+}
+
+/// `ln Γ(k/2)` for a whole `k ≥ 1`, exactly by `Γ(x + 1) = x Γ(x)` from `Γ(½) = √π`, `Γ(1) = 1`.
+fn ln_gamma_half(k: usize) -> f64 {
+    let (mut x, mut acc) = if k % 2 == 1 {
+        (0.5, 0.5 * std::f64::consts::PI.ln())
+    } else {
+        (1.0, 0.0)
+    };
+    while x < k as f64 / 2.0 - 0.25 {
+        acc += x.ln();
+        x += 1.0;
+    }
+    acc
+}
+
+/// The log predictive densities of the later points `(n, y, count)` for a law fitted by
+/// least squares to the earlier points `early`, as the band draws it (a Gaussian about the
+/// optimum, the delta method, [`law_draws`]): `y ~ N(μ̂(n), σ̂²/c + gᵀ Σ g)`, `g = ∂μ/∂p` at the
+/// optimum, `Σ = σ̂² (JᵀWJ)⁻¹`. `None` when the fit fails or has no covariance.
+fn delta_predictive(
+    law: CapacityLaw,
+    early: &Points,
+    later: &[(f64, f64, f64)],
+) -> Option<Vec<f64>> {
+    let (f, ..) = fit_law(law, early, early.x[early.x.len() - 1])?;
+    let (cov, s2) = (f.covariance.as_ref()?, f.sigma2?);
+    let p = &f.params;
+    let k = p.len();
+    let mut d = [0.0; 4];
+    Some(
+        later
+            .iter()
+            .map(|&(n, y, c)| {
+                law.dsoh(p, n, &mut d);
+                let g: Vec<f64> = (0..k)
+                    .map(|i| if i == 0 { law.soh(p, n) } else { p[0] * d[i] })
+                    .collect();
+                let spread: f64 = (0..k)
+                    .flat_map(|i| (0..k).map(move |j| (i, j)))
+                    .map(|(i, j)| g[i] * cov[(i, j)] * g[j])
+                    .sum();
+                ln_normal(y, p[0] * law.soh(p, n), s2 / c + spread.max(0.0))
+            })
+            .collect(),
+    )
+}
+
+/// The log predictive densities of the later points `(n, y, count)` for the √n + exponential
+/// law given the earlier points, from its posterior as the band draws it ([`sqrt_exp_draws`],
+/// the knee's support `[n_max/20, 2 n_max]` of the whole fit): a mixture over the grid of `ln β`
+/// of Student-t densities, `t_ν(φᵀθ̂, S/ν · (1/c + φᵀ(XᵀWX)⁻¹φ))`, `ν = m_early − 3`,
+/// `φ = (1, −√n, −e^{n/β})` (not truncated to the constraints). `None` without a grid.
+fn knee_predictive(early: &Points, n_max: f64, later: &[(f64, f64, f64)]) -> Option<Vec<f64>> {
+    let (grid, total) = sqrt_exp_grid(early, n_max)?;
+    let nu = early.x.len() - 3;
+    let nf = nu as f64;
+    let norm = ln_gamma_half(nu + 1) - ln_gamma_half(nu) - 0.5 * (nf * std::f64::consts::PI).ln();
+    Some(
+        later
+            .iter()
+            .map(|&(n, y, c)| {
+                let terms: Vec<f64> = grid
+                    .iter()
+                    .filter_map(|g| {
+                        let phi = nalgebra::Vector3::new(1.0, -n.sqrt(), -(n / g.beta).exp());
+                        let v = g.l.solve_lower_triangular(&phi)?.norm_squared();
+                        let scale2 = g.sse / nf * (1.0 / c + v);
+                        let t = (y - phi.dot(&g.theta)).powi(2) / (nf * scale2);
+                        Some(
+                            (g.weight / total).ln() + norm
+                                - 0.5 * scale2.ln()
+                                - 0.5 * (nf + 1.0) * t.ln_1p(),
+                        )
+                    })
+                    .collect();
+                let top = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                top + terms.iter().map(|t| (t - top).exp()).sum::<f64>().ln()
+            })
+            .collect(),
+    )
 }
 
 /// The sorted flights to the threshold over `options.draws` parameter draws (∞: beyond
@@ -1464,6 +1747,79 @@ pub fn fit_resistance(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ln_gamma_half_is_exact_on_half_integers() {
+        let pi = std::f64::consts::PI;
+        // Γ(½) = √π, Γ(1) = 1, Γ(3/2) = √π/2, Γ(3) = 2, Γ(7/2) = 15√π/8, Γ(5) = 24
+        for (k, g) in [
+            (1, pi.sqrt()),
+            (2, 1.0),
+            (3, pi.sqrt() / 2.0),
+            (6, 2.0),
+            (7, 15.0 * pi.sqrt() / 8.0),
+            (10, 24.0),
+        ] {
+            assert!((ln_gamma_half(k) - f64::ln(g)).abs() < 1e-12, "{k}");
+        }
+    }
+
+    #[test]
+    fn stacking_maximises_the_log_score_of_the_mixture() {
+        // one law better on every point: all the weight
+        let w = stack(&[vec![0.0, 0.0, 0.0], vec![-3.0, -2.0, -4.0]]);
+        assert!(w[0] > 0.999 && (w[0] + w[1] - 1.0).abs() < 1e-12, "{w:?}");
+        // each law better on half the points, by the same factor: equal weights
+        let w = stack(&[vec![0.0, -2.0], vec![-2.0, 0.0]]);
+        assert!((w[0] - 0.5).abs() < 1e-9, "{w:?}");
+        // two points of density (1, a) and (a, 1) relative: the optimum of
+        // ln(w + (1−w) a) + ln(w a + 1 − w) is w = ½ by symmetry; with three points, two for
+        // the first law, w = 2/3 − a/(3(1 − a)) in closed form: check the stationarity
+        let a: f64 = 0.1;
+        let w = stack(&[vec![0.0, 0.0, a.ln()], vec![a.ln(), a.ln(), 0.0]]);
+        let grad =
+            2.0 * (1.0 - a) / (w[0] + (1.0 - w[0]) * a) - (1.0 - a) / (w[0] * a + 1.0 - w[0]);
+        assert!(grad.abs() < 1e-6, "{w:?} {grad}");
+    }
+
+    #[test]
+    fn stacking_weighs_the_laws_by_the_later_checks_or_falls_back_with_a_warning() {
+        // linear fade: the √n law, fitted to the first half, curves away from the later checks
+        let x: Vec<f64> = (0..16).map(|k| 40.0 * k as f64).collect();
+        let y: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(k, n)| {
+                3.0 * (1.0 - 2e-4 * n) + 0.003 * (((k * 7919 + 13) % 101) as f64 / 50.0 - 1.0)
+            })
+            .collect();
+        let o = FadeFitOptions {
+            evidence: Evidence::Stacking,
+            draws: 200,
+            ..FadeFitOptions::default()
+        };
+        let f = fit_capacity(&x, &y, &o).unwrap();
+        let p = &f.prediction;
+        assert_eq!(p.evidence, Evidence::Stacking);
+        let w = |law| p.per_law.iter().find(|l| l.law == law).unwrap().weight;
+        assert!((p.per_law.iter().map(|l| l.weight).sum::<f64>() - 1.0).abs() < 1e-9);
+        assert!(w(CapacityLaw::Sqrt) < 0.01, "{:?}", p.per_law);
+        assert!(
+            !f.warnings.iter().any(|w| w.contains("too few")),
+            "{:?}",
+            f.warnings
+        );
+        // 7 checks: Schwarz weights, said
+        let f = fit_capacity(&x[..7], &y[..7], &o).unwrap();
+        assert_eq!(f.prediction.evidence, Evidence::Schwarz);
+        assert!(
+            f.warnings.iter().any(|w| w.starts_with(
+                "7 capacity checks: too few to weigh the laws by their predictions of the later half"
+            )),
+            "{:?}",
+            f.warnings
+        );
+    }
 
     /// `Q = 3 (1 − 0.004 √n)` with ±2 mAh of deterministic noise at `m` checks one flight apart.
     fn sqrt_checks(m: usize) -> (Vec<f64>, Vec<f64>) {

@@ -16,9 +16,15 @@
 //! **Short of the target:** data from the √n + exponential law are covered in 74.7 % of the
 //! packs (the chosen law alone: 65.8 %; before its exact posterior draws, `sqrt_exp_draws`,
 //! 68.0 % and 37.8 %). That law's own band now holds the truth in 91.0 %: what is short is the
-//! mixture's weight on it (Schwarz weights favour the laws of fewer parameters, which cannot
-//! see a knee beyond the checks). The test holds it above 72 % and 5 points above the chosen
+//! mixture: the laws of fewer parameters, which cannot see a knee beyond the checks and predict
+//! a longer life, keep enough Schwarz weight to lift P10 above the truth (the knee law's weight
+//! on its own packs averages 0.68). The test holds it above 72 % and 5 points above the chosen
 //! law alone, and prints every coverage.
+//!
+//! Stacking the laws on their predictions of the later half of the checks
+//! (`Evidence::Stacking`, chosen on reasons before it was measured, module docs of
+//! `ea_fit::fade`) covered less, measured once: 76.3 %, 77.8 %, 54.2 % and 70.2 % (linear, √n,
+//! √n + exponential, power); the ignored test at the end reproduces it.
 
 use ea_fit::fade::{CapacityLaw, Evidence, FadeFitOptions, fit_capacity, flights_to};
 
@@ -78,8 +84,8 @@ fn pack(g: CapacityLaw, seed: u64) -> (Vec<f64>, Vec<f64>, f64) {
 
 /// Of `packs` packs of law `g`: how many P10–P90 intervals hold the truth, of the mixture, of
 /// the chosen law alone (its own percentiles in `per_law`) and of the true law's own
-/// percentiles, on every available core.
-fn coverage(g: CapacityLaw, packs: u64) -> (f64, f64, f64) {
+/// percentiles, on every available core, the laws weighed by `evidence`.
+fn coverage(g: CapacityLaw, packs: u64, evidence: Evidence) -> (f64, f64, f64) {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
     let counts: Vec<(u64, u64, u64)> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..threads)
@@ -90,11 +96,12 @@ fn coverage(g: CapacityLaw, packs: u64) -> (f64, f64, f64) {
                         let (x, y, truth) = pack(g, seed);
                         let o = FadeFitOptions {
                             draws: 200,
+                            evidence,
                             ..FadeFitOptions::default()
                         };
                         let f = fit_capacity(&x, &y, &o).unwrap();
                         let p = &f.prediction;
-                        assert_eq!(p.evidence, Evidence::Schwarz);
+                        assert_eq!(p.evidence, evidence);
                         mixed += u64::from(p.flights_p10 <= truth && truth <= p.flights_p90);
                         let own = p.per_law[f.chosen].percentiles.unwrap();
                         let (lo, hi) = (
@@ -127,7 +134,7 @@ fn the_mixture_of_the_laws_covers_the_true_life_80_percent_of_the_time() {
     const PACKS: u64 = 2000;
     let mut report = Vec::new();
     for g in CapacityLaw::ALL {
-        let (mixed, chosen, own) = coverage(g, PACKS);
+        let (mixed, chosen, own) = coverage(g, PACKS, Evidence::Schwarz);
         eprintln!(
             "{:8}: P10–P90 of the mixture holds the truth in {:.1} % of {PACKS} packs, of the chosen law alone in {:.1} %, of the true law's own band in {:.1} %",
             g.name(),
@@ -154,4 +161,32 @@ fn the_mixture_of_the_laws_covers_the_true_life_80_percent_of_the_time() {
             .any(|&(_, _, chosen)| !(0.75..=0.85).contains(&chosen)),
         "{report:?}"
     );
+}
+
+/// The same calibration with the laws weighed by stacking on the later half of the checks
+/// ([`Evidence::Stacking`]), which was measured below the Schwarz weights' coverage for every
+/// law (module docs of `ea_fit::fade`): not run by default (it costs as much as the test above); run with
+/// `cargo test -p ea-fit --test coverage -- --ignored --nocapture`. It holds the measured
+/// numbers, so a change to the stacking that moves them shows here.
+#[test]
+#[ignore = "the stacking's calibration, reported in the module docs; as slow as the Schwarz test"]
+fn stacking_on_the_later_checks_covers_less_than_the_schwarz_weights() {
+    const PACKS: u64 = 2000;
+    for (g, measured) in [
+        (CapacityLaw::Linear, 0.7635),
+        (CapacityLaw::Sqrt, 0.778),
+        (CapacityLaw::SqrtExp, 0.5425),
+        (CapacityLaw::Power, 0.702),
+    ] {
+        let (mixed, ..) = coverage(g, PACKS, Evidence::Stacking);
+        eprintln!(
+            "{:8}: P10–P90 of the stacked mixture holds the truth in {:.1} % of {PACKS} packs",
+            g.name(),
+            100.0 * mixed
+        );
+        assert!(
+            (mixed - measured).abs() < 1e-9,
+            "{g:?}: {mixed} vs {measured}"
+        );
+    }
 }
