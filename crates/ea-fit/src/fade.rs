@@ -59,8 +59,9 @@
 //! alone; for the √n + exponential law 74.7 % (the chosen law alone 65.8 %), short of 80 %:
 //! that law's own band (its exact posterior) holds the truth in 91.0 % of its packs, so what is
 //! short is the model-form mixture: the other laws, which cannot see a knee beyond the checks
-//! and predict a longer life, keep enough weight (on 300 of those packs the knee law's Schwarz
-//! weight averages 0.68) to lift P10 above the truth (with log-normal draws: 68.0 %).
+//! and predict a longer life, keep enough weight to lift P10 above the truth (with log-normal
+//! draws: 68.0 %): of the 506 packs missed, 455 die before P10, and the knee law's Schwarz
+//! weight averages 0.33 in the packs missed against 0.78 in those held.
 //!
 //! ### Stacking on the later checks (tried for issue 21; not the default)
 //!
