@@ -47,9 +47,10 @@
 //! Σ w u = Σ_s w_s Σ_k u_{n+kS+s} = Σ_s w_s (P_S[n+s+F] − P_S[n+s]),   P_S[i+S] = P_S[i] + u_i
 //! ```
 //!
-//! exactly, in O(S) from the table's strided prefix sums `P_S` ([`UnitTable::reserve_for`]
-//! registers the stride of a schedule of mixed legs; one leg's weight on every slot needs only
-//! the plain prefix sums, `w̄ Σ u`). The second-order term of `Q²` is taken as
+//! exactly, in O(1) per lane from the table's weighted strided prefix sums
+//! `G[i] = Σ_s w_s P_S[i+s]`, as `G[n+F] − G[n]` ([`UnitTable::reserve_for`] registers the
+//! slots' weights of a schedule of mixed legs; one leg's weight on every slot needs only the
+//! plain prefix sums, `w̄ Σ u`). The second-order term of `Q²` is taken as
 //! `(Q0 f)² Σ w² u² / (Q_a Q_b)` (between its values at the jump's two ends; `Σ w² u²` exactly
 //! from the strided sums of `u²`), off by a relative `O(X/Q)` of a term that is itself
 //! `O(X/Q)` of the fade `X` of the jump. No step control is needed for the slots' order (a
@@ -166,10 +167,16 @@ pub struct UnitTable<C> {
 /// p[i][0] + units[i]`), for `i < units.len() + S`: the flights of slot `s` of the `D` days
 /// from cycle `n` (at a day's first slot) sum to `p[n + s + D S] − p[n + s]`. Both sums of an
 /// index side by side: one load reads them.
+///
+/// With the slots' weights `w_s`, `g[i] = [Σ_s w_s p[i + s][0], Σ_s w_s² p[i + s][1]]`, so the
+/// weighted sums of a jump, `Σ_s w_s (p[n + s + F] − p[n + s])`, are `g[n + F] − g[n]`: one
+/// load per end instead of `S` (the same sum, rounded as a difference of prefix sums).
 #[derive(Debug, Clone)]
 struct Strided {
     stride: usize,
+    w: Vec<f64>,
     p: Vec<[f64; 2]>,
+    g: Vec<[f64; 2]>,
 }
 
 impl Strided {
@@ -186,6 +193,15 @@ impl Strided {
                 [a + u, b + u * u]
             };
             self.p.push(ab);
+        }
+        while self.g.len() + s <= self.p.len() {
+            let i = self.g.len();
+            let (mut a, mut b) = (0.0, 0.0);
+            for (k, &w) in self.w.iter().enumerate() {
+                a += w * self.p[i + k][0];
+                b += w * w * self.p[i + k][1];
+            }
+            self.g.push([a, b]);
         }
     }
 }
@@ -207,10 +223,12 @@ impl<C: FadeCursor> UnitTable<C> {
     /// flown).
     pub fn reserve_for(&mut self, sched: &DaySchedule, flights: usize) {
         let stride = sched.slots.len();
-        if sched.jumps && sched.mixed && !self.strided.iter().any(|t| t.stride == stride) {
+        if sched.jumps && sched.mixed && !self.strided.iter().any(|t| t.w == sched.w) {
             let mut t = Strided {
                 stride,
+                w: sched.w.clone(),
                 p: Vec::new(),
+                g: Vec::new(),
             };
             t.extend(&self.units);
             self.strided.push(t);
@@ -218,9 +236,9 @@ impl<C: FadeCursor> UnitTable<C> {
         self.reserve(flights);
     }
 
-    /// The strided sums of stride `stride`, if registered.
-    fn strided(&self, stride: usize) -> Option<&Strided> {
-        self.strided.iter().find(|t| t.stride == stride)
+    /// The strided sums of the slots' weights `w`, if registered.
+    fn strided(&self, w: &[f64]) -> Option<&Strided> {
+        self.strided.iter().find(|t| t.w == w)
     }
 
     /// Makes the units of flights `1 ..= flights + 1` available (one more than asked, so that a
@@ -691,7 +709,7 @@ impl PackChunk {
         let slots = sched.slots.len();
         // A day of mixed legs sums slot by slot from the strided sums (`None`: not registered).
         let strided = if sched.mixed {
-            Some(units.strided(slots)?)
+            Some(units.strided(&sched.w)?)
         } else {
             None
         };
@@ -709,6 +727,7 @@ impl PackChunk {
         sched.sq_sum.get(t_max)?;
         if let Some(t) = strided {
             t.p.get(end_max + slots - 1)?;
+            t.g.get(end_max)?;
         }
         // The lane that failed the last try first: a stretch that fails mostly fails there.
         let first = self.jump_fail;
@@ -756,29 +775,24 @@ impl PackChunk {
         let q0 = self.q0;
         let (f, n) = (self.factor[l], self.n[l] as usize);
         let end = n + flights as usize;
-        let slots = sched.w.len();
         // `Σ w u` and `Σ w² u²` over the flights, exactly: the jump starts at a day's first
-        // slot, so slot `s` flies cycles `n + kS + s`, `Σ_s w_s (P[n+s+F] − P[n+s])`; one
-        // weight on every slot: `w̄ Σ u` (and `mean(w²) Σ u²`).
-        let s = units.sums[end] - units.sums[n];
-        let s2 = units.sums2[end] - units.sums2[n];
+        // slot, so slot `s` flies cycles `n + kS + s`, `Σ_s w_s (P[n+s+F] − P[n+s])` =
+        // `g[n+F] − g[n]`; one weight on every slot: `w̄ Σ u` (and `mean(w²) Σ u²`).
         // `2 Q0 f Σ w u`, its bound `2 Q0 f Σ w_max u` (one weight: `w̄` and `max(w)` round
         // apart) and `(Q0 f)² Σ w² u²`.
         let a = 2.0 * q0 * f;
         let g = (q0 * f) * (q0 * f);
         let (cycled, cycled_max, corr_num) = match strided {
             None => {
+                let s = units.sums[end] - units.sums[n];
+                let s2 = units.sums2[end] - units.sums2[n];
                 let a = a * s;
                 (a * sched.w_mean, a * sched.w_max, g * sched.w2_mean * s2)
             }
             Some(t) => {
-                // One bounds check per end; `p[i]` holds both sums of index `i`.
-                let (from, to) = (&t.p[n..n + slots], &t.p[end..end + slots]);
-                let (mut wu, mut w2u2) = (0.0, 0.0);
-                for ((&w, x), y) in sched.w.iter().zip(from).zip(to) {
-                    wu += w * (y[0] - x[0]);
-                    w2u2 += w * w * (y[1] - x[1]);
-                }
+                // `g[i]` holds both weighted sums of index `i`.
+                let (x, y) = (t.g[n], t.g[end]);
+                let (wu, w2u2) = (y[0] - x[0], y[1] - x[1]);
                 (a * wu, a * wu, g * w2u2)
             }
         };
