@@ -527,19 +527,18 @@ pub fn update(
                 let o = if c.pack <= 1 {
                     Origin::first(g)
                 } else {
-                    if nominal.is_none() {
-                        crate::work::check(
-                            crate::work::of_plan(&plan),
-                            5.0,
-                            "(the plan's run for the replacements' calendar, the replan and the \
-                             three band runs)",
-                        )?;
-                        nominal = Some(crate::sim::run(&plan)?);
-                    }
-                    let n = nominal.as_ref().ok_or_else(|| Error::Invalid {
-                        field: "checks".into(),
-                        message: "the plan's run is missing".into(),
-                    })?;
+                    let n = match &nominal {
+                        Some(n) => n,
+                        None => {
+                            crate::work::check(
+                                crate::work::of_plan(&plan),
+                                5.0,
+                                "(the plan's run for the replacements' calendar, the replan and \
+                                 the three band runs)",
+                            )?;
+                            &*nominal.insert(crate::sim::run(&plan)?)
+                        }
+                    };
                     replacement_origin(n, &names[t], c.pack, s)
                         .map_err(|m| input_err(src, Some(c.line), Some("pack"), m))?
                 };
