@@ -173,16 +173,16 @@ pub struct UnitTable<C> {
 /// load per end instead of `S` (the same sum, rounded as a difference of prefix sums).
 #[derive(Debug, Clone)]
 struct Strided {
-    stride: usize,
+    /// The slots' weights, one per slot of a day: the stride `S` is their count.
     w: Vec<f64>,
     p: Vec<[f64; 2]>,
     g: Vec<[f64; 2]>,
 }
 
 impl Strided {
-    /// Extends `p` and `p2` over `units`.
+    /// Extends `p` and `g` over `units`.
     fn extend(&mut self, units: &[f64]) {
-        let s = self.stride;
+        let s = self.w.len();
         while self.p.len() < units.len() + s {
             let i = self.p.len();
             let ab = if i < s {
@@ -222,10 +222,8 @@ impl<C: FadeCursor> UnitTable<C> {
     /// jumps read (by its slots per day; without them its jumps are refused and every flight is
     /// flown).
     pub fn reserve_for(&mut self, sched: &DaySchedule, flights: usize) {
-        let stride = sched.slots.len();
         if sched.jumps && sched.mixed && !self.strided.iter().any(|t| t.w == sched.w) {
             let mut t = Strided {
-                stride,
                 w: sched.w.clone(),
                 p: Vec::new(),
                 g: Vec::new(),
