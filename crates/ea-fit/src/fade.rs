@@ -103,6 +103,25 @@
 //! (Bayesian-bootstrap pseudo-BMA+, or a prior on the weights) addresses the first cause, not
 //! the second; it was not run, to keep the choice from following the count.
 //!
+//! ### Akaike weights (tried for issue 21 after stacking; reasons stated before measuring)
+//!
+//! [`Evidence::Akaike`] weighs the laws by `w_l ∝ e^{−(AIC_l − AIC_min)/2}` (Burnham &
+//! Anderson 2002, §4.2), the same draws, the same mixture. *Why this one, and not a tuned
+//! rule:* it has no free constant, and it estimates the quantity the band needs. AIC is an
+//! (asymptotically unbiased) estimate of `−2×` a law's expected log predictive density of new
+//! data, and is asymptotically equivalent to leave-one-out cross-validation (Stone 1977,
+//! *JRSS B* 39), so Akaike weights are pseudo-BMA weights on the LOO predictive densities
+//! (Yao et al. 2018, §3.3) without the `m` refits per law that LOO needs. BIC's `k ln m`
+//! answers "which law is true" and is consistent for that, while AIC's `2k` is the efficient
+//! one for prediction (Yang 2005, *Biometrika* 92(4): no criterion is both); for `m ≥ 8`
+//! checks it penalises a parameter less than BIC, so a law whose knee the checks cannot yet
+//! resolve is not penalised for it as hard. AICc (Hurvich & Tsai 1989) corrects AIC's
+//! small-sample bias for in-range prediction of a linear Gaussian model and would penalise the
+//! four-parameter law *more* than BIC on 12 checks; the band extrapolates, where the
+//! in-sample bias is not the error that matters, so plain AIC. Expected: more weight on the
+//! knee law on its own packs, and some on it (a wider band) on packs of the other laws. Unlike
+//! the Bayesian-bootstrap pseudo-BMA+, nothing is drawn, so the answer stays deterministic.
+//!
 //! A draw that never reaches the threshold within [`MAX_FLIGHTS`] (the search horizon, the
 //! cycle cap of a life) counts as beyond it; a percentile beyond it is given as [`MAX_FLIGHTS`],
 //! flagged as a lower bound ([`Prediction::lower_bound`]) and said in a warning: every percentile

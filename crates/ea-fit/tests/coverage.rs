@@ -190,3 +190,22 @@ fn stacking_on_the_later_checks_covers_less_than_the_schwarz_weights() {
         );
     }
 }
+
+/// The same calibration with Akaike weights ([`Evidence::Akaike`], reasons in the module docs
+/// of `ea_fit::fade`, stated before it was measured): run with
+/// `cargo test -p ea-fit --test coverage akaike -- --ignored --nocapture`.
+#[test]
+#[ignore = "the Akaike weights' calibration, reported in the module docs; as slow as the Schwarz test"]
+fn akaike_weights_calibration() {
+    const PACKS: u64 = 2000;
+    for g in CapacityLaw::ALL {
+        let (mixed, chosen, own) = coverage(g, PACKS, Evidence::Akaike);
+        eprintln!(
+            "{:8}: P10–P90 of the Akaike mixture holds the truth in {:.2} % of {PACKS} packs (chosen law alone {:.2} %, true law's own band {:.2} %)",
+            g.name(),
+            100.0 * mixed,
+            100.0 * chosen,
+            100.0 * own
+        );
+    }
+}
