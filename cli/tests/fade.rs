@@ -743,7 +743,7 @@ fn the_prediction_always_carries_p10_p50_p90() {
             ],
             "{name}"
         );
-        assert_eq!(p["evidence"], "schwarz-weights");
+        assert_eq!(p["evidence"], "akaike-weights");
         let per_law = p["per_law"].as_array().unwrap();
         assert_eq!(per_law.len(), v["laws"].as_array().unwrap().len());
         let total: f64 = per_law.iter().map(|l| l["weight"].as_f64().unwrap()).sum();

@@ -319,7 +319,7 @@ fn readme_quotes_what_the_fits_print() {
             .as_f64()
             .unwrap();
         quotes.push(format!(
-            "the {chosen} law wins (z = {:.2}, RMSE {:.1} mAh) and predicts {:.0} flights to SOH 0.8 (P10 {:.0}, P90 {:.0}): its Schwarz weight is {weight:.2}",
+            "the {chosen} law wins (z = {:.2}, RMSE {:.1} mAh) and predicts {:.0} flights to SOH 0.8 (P10 {:.0}, P90 {:.0}): its Akaike weight is {weight:.2}",
             law["params"]["z"].as_f64().unwrap_or(f64::NAN),
             law["rmse"].as_f64().unwrap() * 1e3,
             f("flights_p50"),

@@ -41,11 +41,13 @@
 //!   a fixed knee `β`, it is exact on a grid of `ln β` over the fit's support, where the
 //!   delta method about the optimum badly approximates the banana of `α₄` and `β` when the
 //!   checks stop before the knee. Each draw's flights to the threshold.
-//! * **Model form.** The laws are weighed by their evidence, Schwarz weights
-//!   `w_l ∝ e^{−(BIC_l − BIC_min)/2}` (the large-sample posterior probability of each law under
-//!   equal priors, Raftery 1995; [`Evidence`] also offers Akaike weights, stacking on the later
-//!   checks (below) and the chosen law alone); a law without a covariance (its parameters not
-//!   determined) gets no weight.
+//! * **Model form.** The laws are weighed by their evidence, Akaike weights
+//!   `w_l ∝ e^{−(AIC_l − AIC_min)/2}` (an estimate of each law's expected log predictive
+//!   density of new checks, Burnham & Anderson 2002; why, and what it measured, below;
+//!   [`Evidence`] also offers the Schwarz weights `e^{−ΔBIC/2}`, the default before, stacking on
+//!   the later checks (below) and the chosen law alone); a law without a covariance (its
+//!   parameters not determined) gets no weight. The lowest BIC still *chooses* the law of the
+//!   `[[fade]]` block.
 //!
 //! P10/P50/P90 are the percentiles of the mixture, the laws' draws pooled with weights `w_l/D`;
 //! [`Prediction::per_law`] gives each law's own percentiles and weight. **Extrapolation** beyond
@@ -54,9 +56,11 @@
 //! the checks, part beyond them (a knee that the checks do not show is in no law's band).
 //!
 //! Calibration (`tests/coverage.rs`): on 2000 synthetic packs per law (12–20 checks over the
-//! first half of life, 5 mAh noise) P10–P90 holds the true life in 83.5 % (linear), 79.7 %
-//! (√n) and 77.2 % (power) of the packs, against 70.5 %, 76.4 % and 73.6 % for the chosen law
-//! alone; for the √n + exponential law 74.7 % (the chosen law alone 65.8 %), short of 80 %:
+//! first half of life, 5 mAh noise) P10–P90 of the Akaike mixture (the default) holds the true
+//! life in 82.65 % (linear), 79.85 % (√n), 77.15 % (√n + exponential) and 77.25 % (power) of
+//! the packs, against 70.45 %, 76.4 %, 65.75 % and 73.6 % for the chosen law alone (below,
+//! "Akaike weights"). With the Schwarz weights (the default before) it was 83.5 % (linear),
+//! 79.7 % (√n) and 77.2 % (power); for the √n + exponential law 74.7 %, short of 80 %:
 //! that law's own band (its exact posterior) holds the truth in 91.0 % of its packs, so what is
 //! short is the model-form mixture: the other laws, which cannot see a knee beyond the checks
 //! and predict a longer life, keep enough weight to lift P10 above the truth (with log-normal
@@ -121,6 +125,14 @@
 //! in-sample bias is not the error that matters, so plain AIC. Expected: more weight on the
 //! knee law on its own packs, and some on it (a wider band) on packs of the other laws. Unlike
 //! the Bayesian-bootstrap pseudo-BMA+, nothing is drawn, so the answer stays deterministic.
+//!
+//! *What it measured* (run once on the same 2000 packs per law, no constant set to it; now
+//! `the_mixture_of_the_laws_covers_the_true_life_80_percent_of_the_time`): 82.65 % (linear,
+//! Schwarz 83.5 %), 79.85 % (√n, 79.7 %), 77.15 % (√n + exponential, 74.7 %) and 77.25 %
+//! (power, 77.2 %): every law inside 80 ± 5 %, so the Akaike weights are the default. The knee
+//! law gains 2.5 points and no other law moves by more than 0.9; the knee law's packs are still
+//! the least covered, for the reason above (a knee beyond the checks is weakly visible to any
+//! criterion computed on the checks), now inside the target rather than outside it.
 //!
 //! A draw that never reaches the threshold within [`MAX_FLIGHTS`] (the search horizon, the
 //! cycle cap of a life) counts as beyond it; a percentile beyond it is given as [`MAX_FLIGHTS`],
@@ -251,7 +263,7 @@ impl Default for FadeFitOptions {
             stress: None,
             draws: 4000,
             seed: 0x5eed_fade,
-            evidence: Evidence::Schwarz,
+            evidence: Evidence::Akaike,
         }
     }
 }
@@ -265,10 +277,13 @@ pub enum Evidence {
     /// calibration it covers worse than [`Evidence::Schwarz`] (module docs). With fewer than
     /// [`MIN_STACKING_CHECKS`] checks the prediction falls back to [`Evidence::Schwarz`] and says so.
     Stacking,
-    /// Akaike weights, `w ∝ e^{−ΔAIC/2}` (Burnham & Anderson 2002).
+    /// Akaike weights, `w ∝ e^{−ΔAIC/2}` (Burnham & Anderson 2002): the default, the one of
+    /// these whose P10–P90 holds the true life in 80 ± 5 % of the synthetic packs of every law
+    /// (module docs).
     Akaike,
     /// Schwarz weights, `w ∝ e^{−ΔBIC/2}`, the large-sample posterior probabilities of the laws
-    /// under equal priors (Raftery 1995).
+    /// under equal priors (Raftery 1995): the default before the Akaike weights; it covers too
+    /// little for data of the √n + exponential law (74.7 %, module docs).
     Schwarz,
     /// The chosen law alone (weight 1): parameter uncertainty only, no model-form uncertainty.
     ChosenOnly,

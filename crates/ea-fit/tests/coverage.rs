@@ -1,6 +1,6 @@
 //! Calibration of `fade fit`'s P10–P90 on synthetic packs drawn from known laws (issue 21,
 //! item 1): the 80 % interval of the mixture of the laws must hold the true flights to SOH 0.8
-//! in 80 ± 5 % of 2000 packs for data drawn from the linear, √n and power laws in turn, and the
+//! in 80 ± 5 % of 2000 packs for data drawn from each of the four laws in turn, and the
 //! chosen law alone (no mixture) must not — so the test fails if the mixture is dropped.
 //!
 //! A pack: `Q0 = 3 Ah (±1 %)`, a true life (SOH 0.8) log-uniform in 500–2000 flights, the law's
@@ -9,22 +9,20 @@
 //! exponential 30–60 % of the fade at the end of life), 12–20 capacity checks evenly over the
 //! first half of the life, 5 mAh of Gaussian noise.
 //!
-//! Measured (200 draws per law): linear 83.5 %, √n 79.7 %, power 77.2 % for the mixture against
-//! 70.5 %, 76.4 % and 73.6 % for the chosen law alone (the true law's own band: 79.0 %, 79.2 %,
-//! 76.8 %).
+//! Measured (200 draws per law), the laws weighed by their Akaike weights (the default,
+//! `Evidence::Akaike`; reasons stated before it was measured in the module docs of
+//! `ea_fit::fade`): linear 82.65 %, √n 79.85 %, √n + exponential 77.15 %, power 77.25 % for the
+//! mixture against 70.45 %, 76.4 %, 65.75 % and 73.6 % for the chosen law alone (the true law's
+//! own band: 79.05 %, 79.25 %, 91.05 %, 76.8 %). Every law is inside 80 ± 5 %, and the chosen
+//! law alone is outside it for the linear and the knee laws, so the test fails if the mixture
+//! is dropped.
 //!
-//! **Short of the target:** data from the √n + exponential law are covered in 74.7 % of the
-//! packs (the chosen law alone: 65.8 %; before its exact posterior draws, `sqrt_exp_draws`,
-//! 68.0 % and 37.8 %). That law's own band now holds the truth in 91.0 %: what is short is the
-//! mixture: the laws of fewer parameters, which cannot see a knee beyond the checks and predict
-//! a longer life, keep enough Schwarz weight to lift P10 above the truth (the knee law's weight
-//! on its own packs averages 0.68). The test holds it above 72 % and 5 points above the chosen
-//! law alone, and prints every coverage.
-//!
-//! Stacking the laws on their predictions of the later half of the checks
-//! (`Evidence::Stacking`, chosen on reasons before it was measured, module docs of
-//! `ea_fit::fade`) covered less, measured once: 76.3 %, 77.8 %, 54.2 % and 70.2 % (linear, √n,
-//! √n + exponential, power); the ignored test at the end reproduces it.
+//! With the Schwarz weights (`Evidence::Schwarz`, the default before; the first ignored test
+//! below reproduces it): 83.5 %, 79.7 %, 74.7 % and 77.2 %: the knee law short of the target,
+//! the simpler laws, which cannot see a knee beyond the checks, keeping enough weight to lift
+//! P10 above the truth. Stacking the laws on their predictions of the later half of the checks
+//! (`Evidence::Stacking`) covered less, measured once: 76.3 %, 77.8 %, 54.2 % and 70.2 %; the
+//! second ignored test reproduces it.
 
 use ea_fit::fade::{CapacityLaw, Evidence, FadeFitOptions, fit_capacity, flights_to};
 
@@ -132,11 +130,13 @@ fn coverage(g: CapacityLaw, packs: u64, evidence: Evidence) -> (f64, f64, f64) {
 #[test]
 fn the_mixture_of_the_laws_covers_the_true_life_80_percent_of_the_time() {
     const PACKS: u64 = 2000;
+    let evidence = FadeFitOptions::default().evidence;
+    assert_eq!(evidence, Evidence::Akaike, "the default weights");
     let mut report = Vec::new();
     for g in CapacityLaw::ALL {
-        let (mixed, chosen, own) = coverage(g, PACKS, Evidence::Schwarz);
+        let (mixed, chosen, own) = coverage(g, PACKS, evidence);
         eprintln!(
-            "{:8}: P10–P90 of the mixture holds the truth in {:.1} % of {PACKS} packs, of the chosen law alone in {:.1} %, of the true law's own band in {:.1} %",
+            "{:8}: P10–P90 of the mixture holds the truth in {:.2} % of {PACKS} packs, of the chosen law alone in {:.2} %, of the true law's own band in {:.2} %",
             g.name(),
             100.0 * mixed,
             100.0 * chosen,
@@ -144,23 +144,47 @@ fn the_mixture_of_the_laws_covers_the_true_life_80_percent_of_the_time() {
         );
         report.push((g, mixed, chosen));
     }
-    for &(g, mixed, chosen) in &report {
-        match g {
-            // short of 80 %: above the 68.0 % of the log-normal draws it had (module docs)
-            CapacityLaw::SqrtExp => {
-                assert!(mixed > 0.72 && mixed > chosen + 0.05, "{g:?}: {report:?}");
-            }
-            _ => assert!((0.75..=0.85).contains(&mixed), "{g:?}: {report:?}"),
-        }
+    for &(g, mixed, _) in &report {
+        assert!((0.75..=0.85).contains(&mixed), "{g:?}: {report:?}");
     }
     // the chosen law alone is not calibrated: without the mixture this test fails
+    let outside: Vec<CapacityLaw> = report
+        .iter()
+        .filter(|&&(_, _, chosen)| !(0.75..=0.85).contains(&chosen))
+        .map(|r| r.0)
+        .collect();
     assert!(
-        report
-            .iter()
-            .filter(|(g, ..)| *g != CapacityLaw::SqrtExp)
-            .any(|&(_, _, chosen)| !(0.75..=0.85).contains(&chosen)),
+        outside.contains(&CapacityLaw::Linear) && outside.contains(&CapacityLaw::SqrtExp),
         "{report:?}"
     );
+}
+
+/// The same calibration with the Schwarz weights ([`Evidence::Schwarz`], the default before
+/// the Akaike weights): the knee law's packs covered in 74.7 %, short of 80 ± 5 %. Not run by
+/// default (as slow as the test above); run with
+/// `cargo test -p ea-fit --test coverage schwarz -- --ignored --nocapture`. It holds the
+/// measured numbers (to the 0.1 % they were reported at).
+#[test]
+#[ignore = "the Schwarz weights' calibration, reported in the module docs; as slow as the default test"]
+fn the_schwarz_weights_cover_the_knee_laws_packs_too_little() {
+    const PACKS: u64 = 2000;
+    for (g, measured) in [
+        (CapacityLaw::Linear, 0.835),
+        (CapacityLaw::Sqrt, 0.797),
+        (CapacityLaw::SqrtExp, 0.747),
+        (CapacityLaw::Power, 0.772),
+    ] {
+        let (mixed, ..) = coverage(g, PACKS, Evidence::Schwarz);
+        eprintln!(
+            "{:8}: P10–P90 of the Schwarz mixture holds the truth in {:.2} % of {PACKS} packs",
+            g.name(),
+            100.0 * mixed
+        );
+        assert!(
+            (mixed - measured).abs() <= 0.0005 + 1e-9,
+            "{g:?}: {mixed} vs {measured}"
+        );
+    }
 }
 
 /// The same calibration with the laws weighed by stacking on the later half of the checks
@@ -187,25 +211,6 @@ fn stacking_on_the_later_checks_covers_less_than_the_schwarz_weights() {
         assert!(
             (mixed - measured).abs() < 1e-9,
             "{g:?}: {mixed} vs {measured}"
-        );
-    }
-}
-
-/// The same calibration with Akaike weights ([`Evidence::Akaike`], reasons in the module docs
-/// of `ea_fit::fade`, stated before it was measured): run with
-/// `cargo test -p ea-fit --test coverage akaike -- --ignored --nocapture`.
-#[test]
-#[ignore = "the Akaike weights' calibration, reported in the module docs; as slow as the Schwarz test"]
-fn akaike_weights_calibration() {
-    const PACKS: u64 = 2000;
-    for g in CapacityLaw::ALL {
-        let (mixed, chosen, own) = coverage(g, PACKS, Evidence::Akaike);
-        eprintln!(
-            "{:8}: P10–P90 of the Akaike mixture holds the truth in {:.2} % of {PACKS} packs (chosen law alone {:.2} %, true law's own band {:.2} %)",
-            g.name(),
-            100.0 * mixed,
-            100.0 * chosen,
-            100.0 * own
         );
     }
 }
