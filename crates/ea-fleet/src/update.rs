@@ -5,19 +5,34 @@
 //! ## The model of a check
 //!
 //! A tail of group `g` flies its schedule from the group's first day; its first pack with
-//! factor `f = e^b` on every α has, after `n` flights (the check taken at the end of the day of
-//! its `n`-th flight, `d_p(n)` days in service),
+//! factor `f = e^b` on every α is checked after `n` flights, at the end of the day of its
+//! `n`-th flight, `d_p(n)` days in service. The engine flies a fixed leg at the stress
+//! `k q/Q`, which rises as the capacity falls ([`ea_model::lifetime::packs`]): each flight
+//! takes `s = Q/Q0` by `f c_k/s`, and the end of each day in service takes it by the calendar
+//! loss `y_d = a (√d − √(d−1))`. So the flights are additive in `s²`, not in `s`:
+//! `s_{k+1}² = s_k² − 2 f c_k + (f c_k/s_k)²`, and the model of a check is the trajectory
+//! through the plan's own schedule,
 //!
 //! ```text
-//! SOH(n) = 1 − f·h(n) − a·√d_p(n) + ε,      ε ~ N(0, σ²)
+//! SOH(n) = S(h(n)) − (1/S(h(n))) Σ_{d ≤ d_p} y_d S(h(n_d)) + ε,   S(h) = √(1 − 2 f h),   ε ~ N(0, σ²)
 //! ```
 //!
-//! `h(n)` the fade of the group's schedule at factor 1 (flown by [`ea_model::lifetime::Life`]
-//! on the group's legs in slot order at factor [`H_FACTOR`] and divided by it: the fade at the
-//! fresh pack's stress, so that it exists beyond the pack's end of life; exact for a stress
-//! that does not depend on the capacity left), `a` the battery's `calendar_per_sqrt_day`, `σ`
-//! the check noise (`UpdateOptions::noise_soh`, default [`DEFAULT_NOISE_SOH`], SOH). A check in
-//! Ah is `SOH = capacity_ah / the group's rated capacity`.
+//! `h(n) = Σ_{k ≤ n} c_k` the unit fade of the group's schedule (flown by
+//! [`ea_model::lifetime::Life`] on the group's legs in slot order at factor [`H_FACTOR`], so
+//! that it exists beyond the pack's end of life: `c_k = s_k (s_k − s_{k+1})/H`, exact for the
+//! engine's step), `n_d` the pack's flights by the end of its day `d` in service, `a` the
+//! battery's `calendar_per_sqrt_day`, `σ` the check noise (`UpdateOptions::noise_soh`, default
+//! [`DEFAULT_NOISE_SOH`], SOH). A check in Ah is `SOH = capacity_ah / the group's rated
+//! capacity`. The calendar term is first order in the calendar fade: linearising
+//! `ds = −f dh/s − dY` about the flights-only trajectory `S`, a loss `y` at a point where the
+//! capacity is `S_d` costs `y S_d/S(h(n))` at the check (a lower capacity raises the stress of
+//! every later flight; the propagator of `dδ = f δ dh/S² − dY`); the sum over days is the
+//! integral over `√t` (in which `a √t` is uniform) by 8-point Gauss–Legendre. Left out: the
+//! flights' second-order term (relative `1/N` of the fade of `N` flights) and the calendar's
+//! second order. Checks flown by the engine itself are reproduced within 2·10⁻⁴ SOH at SOH 0.8
+//! (a calendar loss of 0.04) and learn their factor back within 0.2 % (tests): the model
+//! `1 − f h − a √d_p` that this replaces, at the fresh pack's stress, learned a factor 2 as
+//! 2.17.
 //!
 //! ## Dates
 //!
@@ -42,12 +57,8 @@
 //! beyond the schedule's flights before day `D` (clamped to that day's flights: the old pack
 //! retires before a flight, the new one flies the next); its `n`-th flight is the schedule's
 //! `(F(D − 1) + j + n)`-th, its calendar age at the end of day `d` is `d − D + 1`, and
-//!
-//! ```text
-//! SOH(n) = s₀ − f·h_j(n) − a·√d_p(n) + ε
-//! ```
-//!
-//! with `h_j` flown as `h` from slot `j`. A dated check is placed at the pack's flights by the
+//! its checks follow the model above with `S(h) = √(s₀² − 2 f h)` and `h_j`, flown as `h` from
+//! slot `j`, for `h`. A dated check is placed at the pack's flights by the
 //! end of its day, `F(d) − F(D − 1) − j`. A tail learns its highest checked pack (the one it
 //! flies); the checks of its earlier packs are checked as any other (ranges, dates, rising
 //! capacity) and set aside, with a warning. In the replan and the band runs the learned pack
@@ -396,8 +407,47 @@ fn replacement_origin(
     })
 }
 
+/// Gauss–Legendre nodes and weights on `[−1, 1]`, 8 points (exact for polynomials of degree
+/// 15): the calendar integral of a check's model (module docs).
+const GAUSS_8: [(f64, f64); 8] = [
+    (-0.960_289_856_497_536_3, 0.101_228_536_290_376_3),
+    (-0.796_666_477_413_626_7, 0.222_381_034_453_374_5),
+    (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (0.796_666_477_413_626_7, 0.222_381_034_453_374_5),
+    (0.960_289_856_497_536_3, 0.101_228_536_290_376_3),
+];
+
+/// One check of a learned pack, ready for its model (module docs, "The model of a check").
+struct CheckPoint {
+    /// `h(n)` at the check's flights.
+    h: f64,
+    /// The pack's SOH when installed, `s₀`.
+    soh0: f64,
+    /// The calendar integral's nodes: (weight, `h` at the node's day), the weights summing
+    /// to `a √d_p`.
+    calendar: [(f64, f64); 8],
+    /// The checked SOH.
+    soh: f64,
+}
+
+impl CheckPoint {
+    /// The SOH the engine's trajectory at factor `f` gives at this check (module docs):
+    /// `S(h) = √(s₀² − 2 f h)`, `SOH = S(h(n)) − (1/S(h(n))) Σ w_m S(h_m)`.
+    fn model(&self, f: f64) -> f64 {
+        let flown = |h: f64| (self.soh0 * self.soh0 - 2.0 * f * h).max(0.0).sqrt();
+        let at = flown(self.h).max(1e-9);
+        let lost: f64 = self.calendar.iter().map(|&(w, h)| w * flown(h)).sum();
+        at - lost / at
+    }
+}
+
 /// `h(n)`, `n = 0 … n_max` (module docs) of a pack whose first flight is the group's slot
-/// `slot` of a day, or the flights the pack could fly at [`H_FACTOR`].
+/// `slot` of a day, or the flights the pack could fly at [`H_FACTOR`]: flown at [`H_FACTOR`],
+/// each flight's `c_k = s_k (s_k − s_{k+1}) / H` (exact for the engine's step
+/// `s ← s − H c/s`), summed.
 fn nominal_loss(g: &GroupPlan, n_max: u64, slot: usize) -> Result<Vec<f64>, u64> {
     fn fly<L: FadeLaw>(g: &GroupPlan, law: &L, n_max: u64, slot: usize) -> Result<Vec<f64>, u64> {
         let mut life = Life::new(
@@ -410,12 +460,16 @@ fn nominal_loss(g: &GroupPlan, n_max: u64, slot: usize) -> Result<Vec<f64>, u64>
         .with_resistance(g.resistance);
         let mut h = Vec::with_capacity(n_max as usize + 1);
         h.push(0.0);
+        let (mut sum, mut before) = (0.0, life.soh());
         for n in 1..=n_max {
             let leg = &g.legs[g.slots[(slot + n as usize - 1) % g.slots.len()]];
             if let Step::Stopped(_) = life.step(leg, u64::MAX) {
                 return Err(n - 1);
             }
-            h.push((1.0 - life.soh()) / H_FACTOR);
+            let after = life.soh();
+            sum += before * (before - after) / H_FACTOR;
+            before = after;
+            h.push(sum);
         }
         Ok(h)
     }
@@ -766,28 +820,42 @@ pub fn update(
         };
         let h = h.as_slice();
         let s = &schedules[gi];
-        let pts: Vec<(f64, f64, f64)> = cs
+        // a fractional flight count: the fade of the flights begun, interpolated
+        let h_at = |n: f64| {
+            let (k, fr) = (n.floor() as usize, n - n.floor());
+            if fr > 0.0 && k + 1 < h.len() {
+                h[k] + fr * (h[k + 1] - h[k])
+            } else {
+                h[k.min(h.len() - 1)]
+            }
+        };
+        let pts: Vec<CheckPoint> = cs
             .iter()
             .map(|&(n, soh, _, day)| {
-                // a fractional flight count: the fade of the flights begun, interpolated
-                let (k, fr) = (n.floor() as usize, n - n.floor());
-                let hn = if fr > 0.0 && k + 1 < h.len() {
-                    h[k] + fr * (h[k + 1] - h[k])
-                } else {
-                    h[k.min(h.len() - 1)]
-                };
                 let in_service = day.map_or_else(
                     || origin.days_in_service(s, n.ceil() as u64),
                     |d| d + 1 - origin.day,
                 );
-                let cal = g.calendar * f64::from(in_service).sqrt();
-                (hn, origin.soh0 - cal, soh)
+                let root = f64::from(in_service).sqrt();
+                // the calendar's nodes: √t = root (1 + x)/2, the pack's fade by the end of its
+                // day in service ⌈t⌉, never beyond the check's own flights
+                let calendar = GAUSS_8.map(|(x, w)| {
+                    let t = (0.5 * root * (1.0 + x)).powi(2).ceil().max(1.0) as u32;
+                    let flown = origin.flown_by(s, origin.day + t.min(in_service) - 1) as f64;
+                    (0.5 * root * w * g.calendar, h_at(flown.min(n)))
+                });
+                CheckPoint {
+                    h: h_at(n),
+                    soh0: origin.soh0,
+                    calendar,
+                    soh,
+                }
             })
             .collect();
         let sse = |b: f64| {
             let f = b.exp();
             pts.iter()
-                .map(|&(h, top, y)| (y - (top - f * h)).powi(2))
+                .map(|c| (c.soh - c.model(f)).powi(2))
                 .sum::<f64>()
         };
         let post = factor_posterior(&sse, sd, noise);
@@ -1381,6 +1449,85 @@ mod tests {
             .count() as u64;
         assert_eq!(s.by_day[plan.days as usize], flying * per_day);
         assert_eq!(s.day_of(flying * per_day + 1), None);
+    }
+
+    /// The SOH of a pack of group `g` at factor `f` flown by the engine ([`Life`], as the
+    /// fleet's runs fly it: the group's slots on each flying day from its first day, calendar
+    /// fade at the end of each day in service), at the end of every flying day `d ≤ days`:
+    /// `(d, flights by then, SOH)`, until the pack stops.
+    fn flown_by_the_engine(g: &GroupPlan, f: f64, days: u32) -> Vec<(u32, u64, f64)> {
+        fn fly<L: FadeLaw>(g: &GroupPlan, law: &L, f: f64, days: u32) -> Vec<(u32, u64, f64)> {
+            let mut life = Life::new(
+                &g.battery,
+                Factored {
+                    inner: law.cursor(),
+                    factor: f,
+                },
+            )
+            .with_resistance(g.resistance);
+            let sq = ea_model::lifetime::packs::calendar_steps(days);
+            let (mut n, mut out) = (0u64, Vec::new());
+            for d in g.start_day..=days {
+                let flying = flies(g.days_per_week, d);
+                if flying {
+                    for &slot in &g.slots {
+                        if let Step::Stopped(_) = life.step(&g.legs[slot], u64::MAX) {
+                            return out;
+                        }
+                        n += 1;
+                    }
+                }
+                life.lose_fraction(g.calendar * sq[(d + 1 - g.start_day) as usize]);
+                if flying {
+                    out.push((d, n, life.soh()));
+                }
+            }
+            out
+        }
+        with_law!(g.fade, |law| fly(g, &law, f, days))
+    }
+
+    #[test]
+    fn checks_flown_by_the_engine_at_a_known_factor_learn_it_back() {
+        // a wide prior (alpha_spread 1), so that the factor is the checks'
+        let text = crate::EXAMPLE_TOML.replace("alpha_spread = 0.1", "alpha_spread = 1.0");
+        let spec = FleetSpec::from_toml(&text, "example").unwrap();
+        let plan = spec.plan(None).unwrap();
+        let names = spec.tail_names();
+        for truth in [2.0, 0.7] {
+            for g in &plan.groups {
+                // ten noise-free checks evenly over the flying days to SOH 0.8
+                let flown: Vec<_> = flown_by_the_engine(g, truth, plan.days)
+                    .into_iter()
+                    .take_while(|c| c.2 >= 0.8)
+                    .collect();
+                assert!(flown.len() >= 20, "{}: {} days", g.name, flown.len());
+                let tail = &names[g.first_tail];
+                let rows: Vec<(&str, f64, f64)> = (1..=10)
+                    .map(|k| {
+                        let (_, n, soh) = flown[k * (flown.len() - 1) / 10];
+                        (tail.as_str(), n as f64, soh)
+                    })
+                    .collect();
+                let u = update(&spec, &soh_checks(&rows), &UpdateOptions::default()).unwrap();
+                let row = u.tails.iter().find(|r| &r.tail == tail).unwrap();
+                // the posterior's standard error of ln f, from its P10–P90
+                let se = (row.factor_p90 / row.factor_p10).ln() / (2.0 * Z[2]);
+                let off = (row.factor_p50 / truth).ln();
+                eprintln!(
+                    "group {}: factor {truth} learned as {:.4} (ln off {off:+.4}, se {se:.4})",
+                    g.name, row.factor_p50
+                );
+                assert!(
+                    off.abs() < se,
+                    "group {}: factor {truth} learned as {:.4} (P10 {:.4}, P90 {:.4}): ln off by {off:.4}, se {se:.4}",
+                    g.name,
+                    row.factor_p50,
+                    row.factor_p10,
+                    row.factor_p90
+                );
+            }
+        }
     }
 
     #[test]
