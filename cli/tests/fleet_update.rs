@@ -22,6 +22,13 @@ fn checks(name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// `fleet update --fleet FLEET --checks CHECKS` and then `extra`: the arguments of every run.
+fn update_args<'a>(fleet: &'a str, checks: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec!["fleet", "update", "--fleet", fleet, "--checks", checks];
+    a.extend_from_slice(extra);
+    a
+}
+
 fn json(args: &[&str]) -> Value {
     serde_json::from_str(&ok(args)).unwrap()
 }
@@ -53,9 +60,7 @@ fn without_checks_it_is_fleet_simulate() {
     let empty = checks("empty", "tail,flights,soh\n");
     let e = empty.to_str().unwrap();
     let sim = json(&["fleet", "simulate", "--fleet", &f, "--format", "json"]);
-    let upd = json(&[
-        "fleet", "update", "--fleet", &f, "--checks", e, "--format", "json",
-    ]);
+    let upd = json(&update_args(&f, e, &["--format", "json"]));
     same_keys(&sim, &upd, &["command", "warnings"], 9);
     assert_eq!(upd["command"], "fleet update");
     assert_eq!(upd["update"]["checks"], 0);
@@ -93,8 +98,7 @@ fn without_checks_it_is_fleet_simulate() {
     let d = ["--draws", "3", "--seed", "7", "--format", "json"];
     let mut a = vec!["fleet", "simulate", "--fleet", &f];
     a.extend_from_slice(&d);
-    let mut b = vec!["fleet", "update", "--fleet", &f, "--checks", e];
-    b.extend_from_slice(&d);
+    let b = update_args(&f, e, &d);
     // schema_version, inputs, montecarlo, results
     same_keys(&json(&a), &json(&b), &["command", "warnings"], 4);
 }
@@ -121,16 +125,7 @@ fn a_check_that_contradicts_the_prior_widens_its_tails_band() {
         "contra",
         "tail,flights,soh\ncity-1,300,0.95\ncity-2,300,0.86\n",
     );
-    let v = json(&[
-        "fleet",
-        "update",
-        "--fleet",
-        &f,
-        "--checks",
-        c.to_str().unwrap(),
-        "--format",
-        "json",
-    ]);
+    let v = json(&update_args(&f, c.to_str().unwrap(), &["--format", "json"]));
     let (agree, contra) = (band(&v, "city-1"), band(&v, "city-2"));
     assert!(contra.0 > agree.0, "factor band {contra:?} vs {agree:?}");
     assert!(contra.0 > 0.1, "never a point: {contra:?}");
@@ -206,15 +201,7 @@ fn bad_checks_files_are_exit_2_with_one_line() {
     ];
     for (name, text, extra, needle) in cases {
         let c = checks(name, text);
-        let mut a = vec![
-            "fleet",
-            "update",
-            "--fleet",
-            &f,
-            "--checks",
-            c.to_str().unwrap(),
-        ];
-        a.extend_from_slice(extra);
+        let a = update_args(&f, c.to_str().unwrap(), extra);
         usage_error(&a, needle);
     }
     // more bytes than a checks file may hold: refused before it is read
@@ -224,10 +211,7 @@ fn bad_checks_files_are_exit_2_with_one_line() {
     text.push_str(&row.repeat((16 * 1024 * 1024) / row.len() + 10));
     std::fs::write(&big, text).unwrap();
     let refused = |path: &str, needle: &str| {
-        usage_error(
-            &["fleet", "update", "--fleet", &f, "--checks", path],
-            needle,
-        );
+        usage_error(&update_args(&f, path, &[]), needle);
     };
     refused(big.to_str().unwrap(), "the checks file has 16777");
     let _ = std::fs::remove_file(&big);
@@ -254,16 +238,7 @@ fn checks_by_date_are_placed_on_the_schedule_and_the_band_has_dates() {
     let f = f.to_str().unwrap();
     let run = |name: &str, text: &str, extra: &[&str]| {
         let c = checks(name, text);
-        let mut a = vec![
-            "fleet",
-            "update",
-            "--fleet",
-            f,
-            "--checks",
-            c.to_str().unwrap(),
-            "--format",
-            "json",
-        ];
+        let mut a = update_args(f, c.to_str().unwrap(), &["--format", "json"]);
         a.extend_from_slice(extra);
         json(&a)
     };
@@ -317,14 +292,7 @@ fn checks_by_date_are_placed_on_the_schedule_and_the_band_has_dates() {
     }
     // the table says today's date
     let c = checks("table", "tail,date,soh\ncity-1,2027-03-30,0.97\n");
-    let t = ok(&[
-        "fleet",
-        "update",
-        "--fleet",
-        f,
-        "--checks",
-        c.to_str().unwrap(),
-    ]);
+    let t = ok(&update_args(f, c.to_str().unwrap(), &[]));
     assert!(
         t.contains("today: fleet day 30, 2027-03-30") && t.contains("retire_date_p50"),
         "{t}"
@@ -353,16 +321,7 @@ fn a_replacement_packs_checks_count_from_its_install_on_the_plans_calendar() {
     // a fast-fading second pack, checked 60 days after its install
     let text = format!("pack,date,soh\ncity-1#2,{},0.9\n", date_of(d0 + 60));
     let c = checks("second", &text);
-    let v = json(&[
-        "fleet",
-        "update",
-        "--fleet",
-        f,
-        "--checks",
-        c.to_str().unwrap(),
-        "--format",
-        "json",
-    ]);
+    let v = json(&update_args(f, c.to_str().unwrap(), &["--format", "json"]));
     let r = v["retirement"]
         .as_array()
         .unwrap()
@@ -382,14 +341,7 @@ fn a_replacement_packs_checks_count_from_its_install_on_the_plans_calendar() {
         &format!("pack,date,soh\ncity-1#2,{},0.99\n", date_of(d0 - 1)),
     );
     usage_error(
-        &[
-            "fleet",
-            "update",
-            "--fleet",
-            f,
-            "--checks",
-            early.to_str().unwrap(),
-        ],
+        &update_args(f, early.to_str().unwrap(), &[]),
         &format!(
             "checks.csv:2: column date: {} is before pack city-1#2 is installed (fleet day {d0}, {}",
             date_of(d0 - 1),
@@ -463,15 +415,7 @@ fn bad_dates_are_exit_2_with_one_line() {
     ];
     for (name, fleet, text, extra, needle) in cases {
         let c = checks(name, text);
-        let mut a = vec![
-            "fleet",
-            "update",
-            "--fleet",
-            fleet,
-            "--checks",
-            c.to_str().unwrap(),
-        ];
-        a.extend_from_slice(extra);
+        let a = update_args(fleet, c.to_str().unwrap(), extra);
         usage_error(&a, needle);
     }
     // a bad start date is the fleet file's error
@@ -484,14 +428,7 @@ fn bad_dates_are_exit_2_with_one_line() {
     .unwrap();
     let c = checks("bad-start-checks", "tail,flights,soh\n");
     usage_error(
-        &[
-            "fleet",
-            "update",
-            "--fleet",
-            bad.to_str().unwrap(),
-            "--checks",
-            c.to_str().unwrap(),
-        ],
+        &update_args(bad.to_str().unwrap(), c.to_str().unwrap(), &[]),
         "start_date",
     );
 }
@@ -504,9 +441,7 @@ fn the_rotation_table_in_json_csv_and_table() {
         "tail,flights,soh\ncity-2,300,0.90\ncity-5,300,0.88\nregional-3,200,0.99\n",
     );
     let c = c.to_str().unwrap();
-    let v = json(&[
-        "fleet", "update", "--fleet", &f, "--checks", c, "--format", "json",
-    ]);
+    let v = json(&update_args(&f, c, &["--format", "json"]));
     let rows = v["rotations"].as_array().unwrap();
     assert!(!rows.is_empty(), "{}", v["rotations_note"]);
     let keys: Vec<&str> = rows[0]
@@ -538,21 +473,14 @@ fn the_rotation_table_in_json_csv_and_table() {
             .unwrap()
             .contains("candidate swap(s)")
     );
-    let csv = ok(&[
-        "fleet",
-        "update",
-        "--fleet",
+    let csv = ok(&update_args(
         &f,
-        "--checks",
         c,
-        "--format",
-        "csv",
-        "--table",
-        "rotations",
-    ]);
+        &["--format", "csv", "--table", "rotations"],
+    ));
     assert!(csv.starts_with("tail_from,group_from,"), "{csv}");
     assert_eq!(csv.lines().count(), rows.len() + 1);
-    let table = ok(&["fleet", "update", "--fleet", &f, "--checks", c]);
+    let table = ok(&update_args(&f, c, &[]));
     assert!(
         table.contains("Rotations (rule:") && table.contains("saving_usd"),
         "{table}"
@@ -560,9 +488,7 @@ fn the_rotation_table_in_json_csv_and_table() {
     // without checks: empty, and the note says why
     let empty = checks("rotate-none", "tail,flights,soh\n");
     let e = empty.to_str().unwrap();
-    let v = json(&[
-        "fleet", "update", "--fleet", &f, "--checks", e, "--format", "json",
-    ]);
+    let v = json(&update_args(&f, e, &["--format", "json"]));
     assert_eq!(v["rotations"], serde_json::json!([]));
     assert!(
         v["rotations_note"]
@@ -589,13 +515,9 @@ fn the_inputs_echo_the_fleets_uncertainty_tables() {
     let want = serde_json::json!({"fade": {"nmc": {"log_covariance": [[0.04]]}}});
     let sim = json(&["fleet", "simulate", "--fleet", f, "--format", "json"]);
     assert_eq!(sim["inputs"]["uncertainty"], want, "{}", sim["inputs"]);
-    let upd = json(&[
-        "fleet", "update", "--fleet", f, "--checks", c, "--format", "json",
-    ]);
+    let upd = json(&update_args(f, c, &["--format", "json"]));
     assert_eq!(upd["inputs"]["uncertainty"], want);
-    let drawn = json(&[
-        "fleet", "update", "--fleet", f, "--checks", c, "--draws", "2", "--format", "json",
-    ]);
+    let drawn = json(&update_args(f, c, &["--draws", "2", "--format", "json"]));
     assert_eq!(drawn["inputs"]["fleet"]["uncertainty"], want);
     let drawn = json(&[
         "fleet", "simulate", "--fleet", f, "--draws", "2", "--format", "json",
