@@ -488,7 +488,14 @@ fn calendar(o: &mut String, p: &PlanRun) {
         ));
     }
     let _ = write!(o, "<div class=\"chartbox\">{}</div>", c.finish());
-    // shelf and grounded
+    calendar_lines(o, p, years);
+    year_table(o, p);
+    o.push_str("</section>\n");
+}
+
+/// The chart of spares on the shelf and grounded tails over the horizon, block by block.
+fn calendar_lines(o: &mut String, p: &PlanRun, years: f64) {
+    let t = &p.timeline;
     let shelf: Vec<(f64, f64)> = t
         .blocks
         .iter()
@@ -550,7 +557,10 @@ fn calendar(o: &mut String, p: &PlanRun) {
     c.line(&steps(&shelf), BLUE, "", "spares on the shelf");
     c.line(&steps(&grounded), VERMILLION, "7 3", "tails grounded");
     let _ = write!(o, "<div class=\"chartbox\">{}</div>", c.finish());
-    // the year table
+}
+
+/// The table of orders, deliveries, installs, retirements, lost flights and cost per year.
+fn year_table(o: &mut String, p: &PlanRun) {
     o.push_str(
         "<table id=\"years\"><tr><th>year</th><th>orders, packs</th><th>deliveries, packs</th>\
                 <th>installs, packs</th><th>retirements, packs</th><th>flights lost</th>\
@@ -575,7 +585,7 @@ fn calendar(o: &mut String, p: &PlanRun) {
             k("cost_usd", y.cost_usd)
         );
     }
-    o.push_str("</table></section>\n");
+    o.push_str("</table>");
 }
 
 fn costs(o: &mut String, p: &PlanRun) {
@@ -709,6 +719,12 @@ fn costs(o: &mut String, p: &PlanRun) {
         );
     }
     o.push_str("</table>");
+    group_and_route_tables(o, r);
+    o.push_str("</section>\n");
+}
+
+/// The tables of cost per group and per route, each value keyed to its JSON path.
+fn group_and_route_tables(o: &mut String, r: &FleetReport) {
     let opt = |key: String, v: Option<f64>| match v {
         Some(x) => format!("<td class=\"n\">{}</td>", keyed(&key, x, &num(x))),
         None => "<td>none (0 km)</td>".into(),
@@ -771,7 +787,7 @@ fn costs(o: &mut String, p: &PlanRun) {
             opt(format!("routes[{i}].cost_per_km_usd"), x.cost_per_km_usd)
         );
     }
-    o.push_str("</table></section>\n");
+    o.push_str("</table>");
 }
 
 /// The row class of a B − A difference: `up` for a rise, `down` for a fall, none for no change
