@@ -296,6 +296,22 @@ fn fleet_compare_two_plans() {
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("cost.lost_flight_usd"), "{err}");
+    // a value of the wrong type: one line naming the key, the value, the unit and the range
+    let (code, err) = fails(&[
+        "fleet",
+        "compare",
+        "--fleet",
+        sa,
+        "--set",
+        "cost.lost_flight_usd=abc",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(
+        err.trim(),
+        "error: invalid set: cost.lost_flight_usd=abc: string \"abc\" where \
+         cost.lost_flight_usd takes a number: expected a finite number from 0 to 10000000 (USD \
+         per flight)"
+    );
 }
 
 #[test]

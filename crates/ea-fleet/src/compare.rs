@@ -174,9 +174,73 @@ pub fn with_sets(spec: &FleetSpec, sets: &[String], name: &str) -> Result<FleetS
         set_key(&mut doc, set)?;
     }
     let text = toml::to_string(&doc).map_err(|e| Error::Internal(e.to_string()))?;
-    let mut b = FleetSpec::from_toml(&text, name)?;
+    let mut b = FleetSpec::from_toml(&text, name).map_err(|e| wrong_type(&doc, sets, e))?;
     b.engine = spec.engine;
     Ok(b)
+}
+
+/// A `--set` value of the wrong type (`cost.lost_flight_usd=abc`) said in one line that names
+/// the key, the value, and the unit and range the key accepts: those the fleet file's own
+/// validation states when the key holds a value of the right type far out of range (a probe:
+/// `f64::MAX` or `-1` for a number, `u32::MAX` or `i64::MAX` for a whole number), since the
+/// parser's words (`invalid type: string "abc", expected f64`) have neither, and the place it
+/// names is in the rewritten file, not the user's. Any other error is `e` unchanged.
+fn wrong_type(doc: &toml::Value, sets: &[String], e: Error) -> Error {
+    let Error::Config { message, .. } = &e else {
+        return e;
+    };
+    let found = sets.iter().find_map(|set| {
+        let (key, _) = set.split_once('=')?;
+        let key = key.trim();
+        let rest = message.strip_prefix(&format!("{key}: invalid type: "))?;
+        Some((set, key, rest))
+    });
+    let Some((set, key, rest)) = found else {
+        return e;
+    };
+    let (got, wanted) = rest.split_once(", expected ").unwrap_or((rest, ""));
+    let (takes, probes): (&str, &[&str]) = match wanted.trim() {
+        "f64" | "f32" => ("a number", &["1.7976931348623157e308", "-1.0"]),
+        "u32" | "u16" | "u8" => ("a whole number", &["4294967295"]),
+        "u64" | "usize" | "i64" => ("a whole number", &["9223372036854775807"]),
+        "a boolean" | "bool" => ("true or false", &[]),
+        other => (other, &[]),
+    };
+    let accepted = probes
+        .iter()
+        .find_map(|p| range_of(doc, key, p))
+        .unwrap_or_else(|| match wanted.trim() {
+            "u32" => "a whole number from 0 to 4294967295".into(),
+            "u64" | "usize" => format!("a whole number from 0 to {}", u64::MAX),
+            _ => takes.to_string(),
+        });
+    Error::Invalid {
+        field: "set".into(),
+        message: format!(
+            "{}: {got} where {key} takes {takes}: {accepted}",
+            ea_io::clip(set)
+        ),
+    }
+}
+
+/// The unit and range of `key` as validation states them for the value `probe` in `doc` (plan
+/// B with its sets): `expected a finite number from 0 to 10000000 (USD per flight)`; `None` when
+/// that value passes or the message is about another key.
+fn range_of(doc: &toml::Value, key: &str, probe: &str) -> Option<String> {
+    let mut doc = doc.clone();
+    set_key(&mut doc, &format!("{key}={probe}")).ok()?;
+    let text = toml::to_string(&doc).ok()?;
+    let Err(Error::Config { message, .. }) = FleetSpec::from_toml(&text, "probe") else {
+        return None;
+    };
+    let m = message.strip_prefix("invalid ").unwrap_or(&message);
+    let after = m.strip_prefix(key)?.trim_start().strip_prefix("= ")?;
+    // the probe's number, then the unit (if any) and the range after `: `
+    let after = after.split_once(' ').map_or("", |(_, r)| r);
+    Some(match after.split_once(": ") {
+        Some((unit, range)) if !unit.starts_with("expected") => format!("{range} ({unit})"),
+        _ => after.to_string(),
+    })
 }
 
 /// Writes `spec`'s `uncertainty` tables back into its document `doc` at the places a fleet file
@@ -282,4 +346,44 @@ fn set_key(doc: &mut toml::Value, set: &str) -> Result<(), Error> {
         };
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set_err(set: &str) -> String {
+        let a = FleetSpec::from_toml(crate::EXAMPLE_TOML, "a.toml").unwrap();
+        with_sets(&a, &[set.to_string()], "b")
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn a_set_value_of_the_wrong_type_names_key_value_unit_and_range() {
+        assert_eq!(
+            set_err("cost.lost_flight_usd=abc"),
+            "invalid set: cost.lost_flight_usd=abc: string \"abc\" where cost.lost_flight_usd \
+             takes a number: expected a finite number from 0 to 10000000 (USD per flight)"
+        );
+        assert_eq!(
+            set_err("fleet.years=2.5"),
+            "invalid set: fleet.years=2.5: floating point `2.5` where fleet.years takes a whole \
+             number: expected a whole number of years in 1..=100"
+        );
+        assert_eq!(
+            set_err("spares.lead_time_days=soon"),
+            "invalid set: spares.lead_time_days=soon: string \"soon\" where \
+             spares.lead_time_days takes a whole number: expected 0..=2920 (the horizon) (days)"
+        );
+        // a range error of a value of the right type stays the validation's own
+        assert!(
+            set_err("cost.lost_flight_usd=-5").contains(
+                "invalid cost.lost_flight_usd = -5 USD per flight: expected a finite number \
+                 from 0 to 10000000"
+            ),
+            "{}",
+            set_err("cost.lost_flight_usd=-5")
+        );
+    }
 }
