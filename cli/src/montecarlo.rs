@@ -435,11 +435,6 @@ impl Banded<'_> {
     }
 }
 
-/// `P50 (P10–P90 a–b)` of `b`, rounded for a person (the library's words).
-pub fn words(b: Option<ea_model::uncertainty::Bands>) -> String {
-    ea_sweep::words::banded(b)
-}
-
 fn spoken(x: f64) -> String {
     ea_sweep::words::spoken(x)
 }

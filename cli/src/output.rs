@@ -175,6 +175,23 @@ pub fn json_document(
     inputs: Value,
     sections: Vec<(&str, Value)>,
 ) -> Result<String, CliError> {
+    json_document_allowing(command, inputs, sections, &[])
+}
+
+/// A library's document ([`ea_fleet::document::Document`]) as [`json_document`] writes one,
+/// `null` only at its [`none_allowed`](ea_fleet::document::Document::none_allowed) keys.
+pub fn document(d: ea_fleet::document::Document) -> Result<String, CliError> {
+    json_document_allowing(d.command, d.inputs, d.sections, d.none_allowed)
+}
+
+/// [`json_document`], `null` only at the keys `allowed` (a value that is none); any other
+/// `null` (a NaN) is an internal error naming its place.
+fn json_document_allowing(
+    command: &str,
+    inputs: Value,
+    sections: Vec<(&str, Value)>,
+    allowed: &[&str],
+) -> Result<String, CliError> {
     let mut m = Map::new();
     m.insert("schema_version".into(), Value::from(SCHEMA_VERSION));
     m.insert("command".into(), Value::from(command));
@@ -184,7 +201,7 @@ pub fn json_document(
     }
     m.insert("warnings".into(), Value::from(warnings()));
     let doc = Value::Object(m);
-    reject_nulls(&doc, "output", ("", &[]), &|_| None)?;
+    reject_nulls(&doc, "output", ("", allowed), &|_| None)?;
     let mut s =
         serde_json::to_string_pretty(&doc).map_err(|e| CliError::internal(e.to_string()))?;
     s.push('\n');

@@ -3,9 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
+use ea_fleet::document;
 use ea_fleet::report::FleetReport;
-use ea_fleet::{FleetOptimum, FleetSpec, OptimizeOptions};
-use serde_json::{Map, Value};
+use ea_fleet::{FleetSpec, OptimizeOptions};
+use serde_json::Value;
 
 use crate::error::CliError;
 use crate::figures;
@@ -326,17 +327,6 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
     let u = ea_fleet::update::update(&spec, &checks, &opts)?;
     u.warnings.iter().cloned().for_each(output::warn);
     u.report.warnings.iter().cloned().for_each(output::warn);
-    let meta = serde_json::json!({
-        "checks": u.checks,
-        "today_day": u.today_day,
-        "noise_soh": a.noise_soh,
-    });
-    let mut meta = meta;
-    if let Some(d) = &u.today_date {
-        meta["today_date"] = Value::from(d.as_str());
-    }
-    let retirement = || nullable_value(&u.tails, "retirement");
-    let rotations = || nullable_value(&u.rotations, "rotations");
     let rotation_text = || -> Result<String, CliError> {
         let mut s = format!(
             "\nRotations (rule: README \"A fleet that learns\"): {}\n",
@@ -359,15 +349,11 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
                 let mut v: Value = serde_json::from_str(&banded.render(Format::Json)?)
                     .map_err(|e| CliError::internal(e.to_string()))?;
                 if let Value::Object(m) = &mut v {
-                    m.insert("update".into(), meta);
-                    m.insert("retirement".into(), retirement()?);
-                    m.insert("rotations".into(), rotations()?);
-                    m.insert(
-                        "rotations_note".into(),
-                        Value::from(u.rotations_note.as_str()),
-                    );
-                    m.insert("warnings".into(), Value::from(output::warnings()));
+                    for (k, x) in document::update_sections(&u, a.noise_soh)? {
+                        m.insert(k.into(), x);
+                    }
                 }
+                let v = output::to_value_allowing(&v, "output", &document::NONE_ALLOWED)?;
                 let mut s = serde_json::to_string_pretty(&v)
                     .map_err(|e| CliError::internal(e.to_string()))?;
                 s.push('\n');
@@ -392,22 +378,7 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
         output::warn(u.rotations_note.clone());
     }
     match a.format {
-        Format::Json => {
-            let mut m = simulate_map(&spec, &u.report)?;
-            m.insert("command".into(), Value::from("fleet update"));
-            m.insert("update".into(), meta);
-            m.insert("retirement".into(), retirement()?);
-            m.insert("rotations".into(), rotations()?);
-            m.insert(
-                "rotations_note".into(),
-                Value::from(u.rotations_note.as_str()),
-            );
-            m.insert("warnings".into(), Value::from(output::warnings()));
-            let mut s = serde_json::to_string_pretty(&Value::Object(m))
-                .map_err(|e| CliError::internal(e.to_string()))?;
-            s.push('\n');
-            Ok(s)
-        }
+        Format::Json => output::document(document::update(&spec, &u, a.noise_soh)?),
         Format::Csv => output::csv(&rows()?),
         Format::Table => {
             let learned = u.tails.iter().filter(|t| t.checks > 0).count();
@@ -419,7 +390,7 @@ fn update(a: &UpdateArgs) -> Result<String, CliError> {
                 "{} checks of {learned} tail(s) learned (today: fleet day {}{date}); the replan:\n",
                 u.checks, u.today_day
             );
-            s.push_str(&words(&spec, &u.report));
+            s.push_str(&document::simulate_words(&spec, &u.report));
             s.push('\n');
             s.push_str(&output::table(&rows()?)?);
             if a.table == UpdateTable::Retirement {
@@ -463,72 +434,25 @@ fn compare(a: &CompareArgs) -> Result<String, CliError> {
     };
     let c = ea_fleet::compare::compare(&sa, &sb)?;
     c.warnings.iter().cloned().for_each(output::warn);
+    let table = |rows: Value| blank_nulls(rows);
     match a.format {
-        Format::Json => {
-            let mut m = Map::new();
-            m.insert("schema_version".into(), Value::from(output::SCHEMA_VERSION));
-            m.insert("command".into(), Value::from("fleet compare"));
-            m.insert(
-                "inputs".into(),
-                serde_json::json!({
-                    "a": output::to_value(&sa, "inputs.a")?,
-                    "b": output::to_value(&sb, "inputs.b")?,
-                    "engine": sa.engine.name(),
-                }),
-            );
-            m.insert("headline".into(), compare_value(&c.headline, "headline")?);
-            m.insert("per_year".into(), compare_value(&c.per_year, "per_year")?);
-            m.insert("warnings".into(), Value::from(output::warnings()));
-            let mut s = serde_json::to_string_pretty(&Value::Object(m))
-                .map_err(|e| CliError::internal(e.to_string()))?;
-            s.push('\n');
-            Ok(s)
-        }
-        Format::Csv => output::csv(&blank_nulls(compare_value(&c.headline, "headline")?)),
+        Format::Json => output::document(document::compare(&sa, &sb, &c)?),
+        Format::Csv => output::csv(&table(document::value(&c.headline, "headline")?)),
         Format::Table => {
-            let row = |m: &str| c.headline.iter().find(|h| h.metric == m);
-            let mut s = format!("Plan A: {}\nPlan B: {b_name}\n", pa.display());
-            let say = |label: &str, metric: &str, unit: &str| -> String {
-                match row(metric) {
-                    Some(h) => match (h.a, h.b, h.difference) {
-                        (Some(x), Some(y), Some(d)) => format!(
-                            "{label}: A {} {unit}, B {} {unit}, B − A {}{}{}.\n",
-                            n(x),
-                            n(y),
-                            if d > 0.0 { "+" } else { "" },
-                            n(d),
-                            h.change_pct
-                                .map(|p| format!(" {unit} ({p:+.2} %)"))
-                                .unwrap_or_else(|| format!(" {unit}"))
-                        ),
-                        _ => format!("{label}: not defined for both plans.\n"),
-                    },
-                    None => String::new(),
-                }
-            };
-            s.push_str(&say("Cost per km", "cost_per_km_usd", "USD"));
-            s.push_str(&say("NPV", "npv_usd", "USD"));
-            s.push_str(&say("Flights lost", "flights_lost", "flights"));
-            s.push_str(&say("Packs bought", "packs_bought", "packs"));
+            let mut s = document::compare_words(&c, &pa.display().to_string(), &b_name);
             s.push('\n');
-            s.push_str(&output::table(&blank_nulls(compare_value(
+            s.push_str(&output::table(&table(document::value(
                 &c.headline,
                 "headline",
             )?))?);
             s.push('\n');
-            s.push_str(&output::table(&blank_nulls(compare_value(
+            s.push_str(&output::table(&table(document::value(
                 &c.per_year,
                 "per_year",
             )?))?);
             Ok(s)
         }
     }
-}
-
-/// The rows of a comparison as JSON: a `null` is a figure one plan does not have (never a NaN:
-/// every number of the two reports is finite).
-fn compare_value<T: serde::Serialize>(rows: &[T], what: &str) -> Result<Value, CliError> {
-    serde_json::to_value(rows).map_err(|e| CliError::internal(format!("{what}: {e}")))
 }
 
 /// `rows` with every `null` an empty cell (table and CSV).
@@ -550,256 +474,14 @@ fn blank_nulls(rows: Value) -> Vec<Value> {
         .collect()
 }
 
-fn n(x: f64) -> String {
-    human_number(x)
-}
-
-/// Thousands separators for counts.
-fn count(x: u64) -> String {
-    let s = x.to_string();
-    let mut out = String::new();
-    for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i).is_multiple_of(3) {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
-}
-
-/// The answer in words.
-fn words(spec: &FleetSpec, r: &FleetReport) -> String {
-    let s = &r.summary;
-    let years = spec.fleet.years;
-    let initial = s.tails;
-    // the initial spares of every pack type (a pack type's shelf is sampled every block)
-    let mut types: Vec<&str> = r
-        .shelf_samples
-        .iter()
-        .map(|x| x.pack_type.as_str())
-        .collect();
-    types.sort_unstable();
-    types.dedup();
-    let spares = spec
-        .spares
-        .as_ref()
-        .map_or(0, |sp| u64::from(sp.initial) * types.len() as u64);
-    let mut per_year = vec![0u64; years as usize];
-    for p in &r.packs {
-        if let Some(d) = p.retired_day {
-            per_year[((d - 1) / 365) as usize] += 1;
-        }
-    }
-    let ordered: Vec<String> = per_year
-        .iter()
-        .enumerate()
-        .filter(|(_, k)| **k > 0)
-        .map(|(y, k)| format!("year {}: {k}", y + 1))
-        .collect();
-    let forecast = spec
-        .spares
-        .as_ref()
-        .is_some_and(|s| s.policy == ea_fleet::Policy::Forecast);
-    let how = if forecast {
-        "ordered ahead of forecast ends of life or on retirement (retirements"
-    } else {
-        "ordered on retirement ("
-    };
-    let mut out = format!(
-        "Over {years} years the fleet of {} tails flies {} flights ({} km, {} h) and buys {} \
-         packs: {initial} at day 1, {spares} spares, {} {}.\n",
-        count(s.tails),
-        count(s.flights),
-        count(s.distance_km.round() as u64),
-        count(s.flight_hours.round() as u64),
-        count(s.packs_bought),
-        count(s.packs_bought - initial - spares),
-        if ordered.is_empty() {
-            how.split(" (").next().unwrap_or(how).to_string()
-        } else if forecast {
-            format!("{how} {})", ordered.join(", "))
-        } else {
-            format!("{how}{})", ordered.join(", "))
-        }
-    );
-    // the flights a base's charger queue loses (ea_fleet::chargers) are lost too
-    let queue: u64 = r.bases.iter().map(|b| b.flights_lost).sum();
-    let stock_outs = s.flights_lost - queue.min(s.flights_lost);
-    let share = |n: u64| 100.0 * n as f64 / (s.flights + s.flights_lost) as f64;
-    out.push_str(&if stock_outs == 0 {
-        "No flight is lost to a stock-out.\n".to_string()
-    } else {
-        format!(
-            "{} flights ({:.2} %) are lost to stock-outs: tails grounded waiting for a pack.\n",
-            count(stock_outs),
-            share(stock_outs)
-        )
-    });
-    if queue > 0 {
-        out.push_str(&format!(
-            "{} flights ({:.2} %) are lost to the chargers of their base (--table bases).\n",
-            count(queue),
-            share(queue)
-        ));
-    }
-    // The split per km, or per flight for a fleet that flies 0 km (its cost per km is
-    // undefined: the library's warning says so).
-    let c = &r.cost_split;
-    let split = |unit: f64| {
-        format!(
-            "battery {}, energy {}, time {}, swaps {}{}, less residual value {}",
-            n(c.battery_usd / unit),
-            n(c.energy_usd / unit),
-            n(c.time_usd / unit),
-            n(c.swaps_usd / unit),
-            if c.lost_usd > 0.0 {
-                format!(", lost flights {}", n(c.lost_usd / unit))
-            } else {
-                String::new()
-            },
-            n(c.residual_value_usd / unit),
-        )
-    };
-    let total = count(s.cost_usd.round() as u64);
-    out.push_str(&match s.cost_per_km_usd {
-        Some(per_km) => format!(
-            "Cost per km: {} USD ({}); total {total} USD.\nThat is {} USD per flight and {} USD \
-             per flight-hour.\n",
-            n(per_km),
-            split(s.distance_km),
-            n(s.cost_per_flight_usd),
-            n(s.cost_per_flight_hour_usd)
-        ),
-        None => format!(
-            "Cost per flight: {} USD ({}), per flight-hour {} USD; total {total} USD (no cost \
-             per km: the fleet flies 0 km).\n",
-            n(s.cost_per_flight_usd),
-            split(s.flights as f64),
-            n(s.cost_per_flight_hour_usd)
-        ),
-    });
-    if s.lost_usd > 0.0 {
-        out.push_str(&format!(
-            "The lost flights cost {} USD ({} USD each), in the total.\n",
-            count(s.lost_usd.round() as u64),
-            n(spec.cost.lost_flight_usd)
-        ));
-    }
-    if spec.cost.discount_rate > 0.0 {
-        out.push_str(&format!(
-            "At a discount rate of {} % a year: NPV {} USD, {} USD a year{}.\n",
-            (1e6 * 100.0 * spec.cost.discount_rate).round() / 1e6,
-            count(s.npv_usd.round().max(0.0) as u64),
-            count(s.annualised_cost_usd.round().max(0.0) as u64),
-            s.annualised_cost_per_km_usd
-                .map(|x| format!(", {} USD per km annualised", n(x)))
-                .unwrap_or_default()
-        ));
-    }
-    let retired = r.packs.iter().filter(|p| p.retired_day.is_some()).count();
-    out.push_str(&match (s.mean_pack_flights, s.mean_pack_days) {
-        (Some(f), Some(d)) => format!(
-            "Mean pack life: {} flights, {} days ({} packs retired).\n",
-            n(f.round()),
-            n(d.round()),
-            count(retired as u64)
-        ),
-        _ => "No pack reaches its end of life within the horizon.\n".to_string(),
-    });
-    out
-}
-
-/// The fields of the fleet's rows that may be none: `null` in JSON, empty in CSV and in the
-/// table (a pack still in service has no retirement day, a fleet whose packs do not retire no
-/// mean pack life, a year without a pack in service no SOH, a group or route that flies no km
-/// no cost per km). Every other `null` would be a NaN and is refused.
-const NONE_ALLOWED: [&str; 22] = [
-    "retired_day",
-    // fleet update: a tail without checks, a first pack in service at the end
-    "last_check_flights",
-    "last_check_soh",
-    "retire_day_p10",
-    "retire_day_p50",
-    "retire_day_p90",
-    "retire_date_p10",
-    "retire_date_p50",
-    "retire_date_p90",
-    // a turnaround row of a route without a charge, a CC-only charge, an unbounded day
-    "charge_c_rate",
-    "cc_min",
-    "cv_min",
-    "charge_min",
-    "operating_hours_per_day",
-    // a base without a charger power limit
-    "charger_power_kw",
-    "mean_pack_flights",
-    "mean_pack_days",
-    "mean_soh_end",
-    "min_soh_end",
-    "cost_per_km_usd",
-    "cost_per_flight_usd",
-    "cost_per_flight_hour_usd",
-];
-
-/// `x` as JSON, `null` only at the keys of [`NONE_ALLOWED`]; any other `null` (a NaN) is an
-/// internal error naming its place.
-fn nullable_value<T: serde::Serialize>(x: &T, what: &str) -> Result<Value, CliError> {
-    output::to_value_allowing(x, what, &NONE_ALLOWED)
-}
-
-/// Rows for the table and CSV formats: the cells that are none ([`NONE_ALLOWED`]) empty.
+/// Rows for the table and CSV formats: the cells that are none
+/// ([`document::NONE_ALLOWED`]) empty; any other `null` (a NaN) is an internal error.
 fn cells<T: serde::Serialize>(rows: &[T], what: &str) -> Result<Vec<Value>, CliError> {
-    Ok(blank_nulls(nullable_value(&rows, what)?))
-}
-
-/// The JSON document: `null` only where [`NONE_ALLOWED`] says (every other `null` would be a NaN
-/// and is refused).
-fn simulate_json(spec: &FleetSpec, r: &FleetReport) -> Result<String, CliError> {
-    let mut m = simulate_map(spec, r)?;
-    m.insert("warnings".into(), Value::from(output::warnings()));
-    let mut s = serde_json::to_string_pretty(&Value::Object(m))
-        .map_err(|e| CliError::internal(e.to_string()))?;
-    s.push('\n');
-    Ok(s)
-}
-
-/// The fleet file's echo in a JSON `inputs`: the fleet as parsed, and its `uncertainty` tables
-/// (`{}` without: they are not part of the fleet's own serialisation, which `fleet compare
-/// --set` writes back as a file).
-fn fleet_inputs(spec: &FleetSpec, what: &str) -> Result<Value, CliError> {
-    let mut v = output::to_value(spec, what)?;
-    v["uncertainty"] = output::to_value(&spec.uncertainty_tables(), what)?;
-    Ok(v)
-}
-
-/// The keys of [`simulate_json`] but its warnings (shared with `fleet update`).
-fn simulate_map(spec: &FleetSpec, r: &FleetReport) -> Result<Map<String, Value>, CliError> {
-    let mut m = Map::new();
-    m.insert("schema_version".into(), Value::from(output::SCHEMA_VERSION));
-    m.insert("command".into(), Value::from("fleet simulate"));
-    let mut inputs = fleet_inputs(spec, "inputs")?;
-    inputs["engine"] = Value::from(spec.engine.name());
-    m.insert("inputs".into(), inputs);
-    m.insert("summary".into(), nullable_value(&r.summary, "summary")?);
-    m.insert(
-        "cost_split".into(),
-        output::to_value(&r.cost_split, "cost_split")?,
-    );
-    m.insert("per_year".into(), nullable_value(&r.per_year, "per_year")?);
-    m.insert("groups".into(), nullable_value(&r.groups, "groups")?);
-    m.insert("routes".into(), nullable_value(&r.routes, "routes")?);
-    m.insert("packs".into(), nullable_value(&r.packs, "packs")?);
-    m.insert("tails".into(), output::to_value(&r.tails, "tails")?);
-    if !r.turnaround.is_empty() {
-        m.insert(
-            "turnaround".into(),
-            nullable_value(&r.turnaround, "turnaround")?,
-        );
-    }
-    if !r.bases.is_empty() {
-        m.insert("bases".into(), nullable_value(&r.bases, "bases")?);
-    }
-    Ok(m)
+    Ok(blank_nulls(output::to_value_allowing(
+        &rows,
+        what,
+        &document::NONE_ALLOWED,
+    )?))
 }
 
 fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
@@ -813,7 +495,12 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
     let r = ea_fleet::simulate_with_progress(&spec, &DayBar::new(spec.days()))?;
     r.warnings.iter().cloned().for_each(output::warn);
     if let Some(d) = draws {
-        return simulate_draws(&spec, &r, d, a.format);
+        // The library's error as it is (its class gives the exit code): the progress bar only
+        // carries it out.
+        let stats = crate::montecarlo::with_progress(&d, |p| {
+            Ok(ea_fleet::montecarlo::simulate_draws(&spec, &d, p))
+        })??;
+        return fleet_banded(&spec, &r, &stats, d, "fleet simulate")?.render(a.format);
     }
     // Rendered now, written only once the output has rendered (audit F9).
     let plot = match &a.plot {
@@ -838,10 +525,10 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
         }
     };
     let out = match a.format {
-        Format::Json => simulate_json(&spec, &r),
+        Format::Json => output::document(document::simulate(&spec, &r)?),
         Format::Csv => output::csv(&rows()?),
         Format::Table => {
-            let mut s = words(&spec, &r);
+            let mut s = document::simulate_words(&spec, &r);
             s.push('\n');
             s.push_str(&output::table(&rows()?)?);
             match a.table {
@@ -905,22 +592,8 @@ impl Drop for DayBar {
     }
 }
 
-/// `fleet simulate --draws`.
-fn simulate_draws(
-    spec: &FleetSpec,
-    nominal: &FleetReport,
-    d: ea_sweep::montecarlo::Draws,
-    format: Format,
-) -> Result<String, CliError> {
-    // The library's error as it is (its class gives the exit code): the progress bar only
-    // carries it out.
-    let stats = crate::montecarlo::with_progress(&d, |p| {
-        Ok(ea_fleet::montecarlo::simulate_draws(spec, &d, p))
-    })??;
-    fleet_banded(spec, nominal, &stats, d, "fleet simulate")?.render(format)
-}
-
-/// The banded output of `fleet simulate --draws` (and `fleet update --draws`).
+/// The banded output of `fleet simulate --draws` (and `fleet update --draws`): the library's
+/// rows and words ([`document::banded_rows`]), rendered as every banded answer.
 fn fleet_banded<'a>(
     spec: &FleetSpec,
     nominal: &FleetReport,
@@ -928,74 +601,20 @@ fn fleet_banded<'a>(
     d: ea_sweep::montecarlo::Draws,
     command: &'a str,
 ) -> Result<crate::montecarlo::Banded<'a>, CliError> {
-    use crate::montecarlo::{Banded, words};
-    let s = &nominal.summary;
-    let mut fleet_row = Map::new();
-    fleet_row.insert("row".into(), Value::from("fleet"));
-    for m in ea_fleet::montecarlo::fleet_metrics(s) {
-        let v = ea_fleet::montecarlo::fleet_metric(s, m).unwrap_or(f64::NAN);
-        // the counts stay integers, as in the summary
-        let v = match m {
-            "packs_bought" | "replacements" | "flights_lost" => Value::from(v as u64),
-            _ => Value::from(v),
-        };
-        fleet_row.insert(m.into(), v);
-    }
-    let mut rows = vec![fleet_row];
-    for y in &nominal.per_year {
-        rows.push(object(serde_json::json!({
-            "row": format!("year {}", y.year),
-            "replacements": y.replacements,
-            "flights_lost": y.flights_lost,
-            "cost_usd": y.cost_usd,
-        })));
-    }
-    let p = stats.probability("no_flight_lost").unwrap_or(0.0);
-    // A fleet that flies 0 km has no cost per km (the library's warning says so): its cost per
-    // flight stands in.
-    let (metric, unit, nominal_cost) = match s.cost_per_km_usd {
-        Some(x) => ("cost_per_km_usd", "USD/km", x),
-        None => (
-            "cost_per_flight_usd",
-            "USD per flight",
-            s.cost_per_flight_usd,
-        ),
-    };
-    let answer = format!(
-        "Over the draws the fleet buys {} packs, loses {} flights and costs {} {unit}; no \
-         flight is lost on {:.1} % of draws.\n(Nominal run with the file's seed: {} packs, {} \
-         flights lost, {} {unit}.)\n",
-        words(stats.bands("fleet", "packs_bought")),
-        words(stats.bands("fleet", "flights_lost")),
-        words(stats.bands("fleet", metric)),
-        100.0 * p,
-        s.packs_bought,
-        s.flights_lost,
-        n(nominal_cost)
-    );
-    Ok(Banded {
+    let rows = document::banded_rows(nominal);
+    Ok(crate::montecarlo::Banded {
         command,
-        inputs: serde_json::json!({
-            "fleet": fleet_inputs(spec, "inputs.fleet")?,
-            "engine": spec.engine.name(),
-        }),
+        inputs: document::banded_inputs(spec)?,
         row_names: crate::montecarlo::names_by(&rows, "row"),
         rows,
         compact_table: false,
         stats,
         draws: d,
-        answer,
+        answer: document::banded_words(nominal, stats),
     })
 }
 
-fn object(v: Value) -> Map<String, Value> {
-    match v {
-        Value::Object(m) => m,
-        _ => Map::new(),
-    }
-}
-
-/// `fleet optimize --spares-for P`.
+/// `fleet optimize --spares-for P` (or `--service F`).
 fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String, CliError> {
     let d = a.mc.draws()?.unwrap_or(ea_sweep::montecarlo::Draws::new(
         1000,
@@ -1008,8 +627,13 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
         nominal.warnings.into_iter().for_each(output::warn);
     }
     let service = a.service.map(|s| (s, a.confidence.unwrap_or(0.9)));
+    let asked = document::SparesAsked {
+        target,
+        service,
+        draws: d,
+    };
     if !a.policy.is_empty() {
-        return spares_by_policy(a, spec, target, service, d);
+        return spares_by_policy(a, spec, &asked);
     }
     let ans = crate::montecarlo::with_progress(&d, |p| {
         Ok(match service {
@@ -1018,52 +642,9 @@ fn spares_for(a: &OptimizeArgs, spec: &FleetSpec, target: f64) -> Result<String,
         })
     })??;
     match a.format {
-        Format::Json => output::json_document(
-            "fleet optimize",
-            match service {
-                Some((s, c)) => serde_json::json!({
-                    "fleet": fleet_inputs(spec, "inputs.fleet")?,
-                    "engine": spec.engine.name(),
-                    "service": s,
-                    "confidence": c,
-                    "draws": d.count,
-                    "seed": d.seed,
-                }),
-                None => serde_json::json!({
-                    "fleet": fleet_inputs(spec, "inputs.fleet")?,
-                    "engine": spec.engine.name(),
-                    "spares_for": target,
-                    "draws": d.count,
-                    "seed": d.seed,
-                }),
-            },
-            vec![("spares", output::to_value(&ans, "spares")?)],
-        ),
+        Format::Json => output::document(document::spares(spec, &asked, &ans)?),
         Format::Csv => output::csv(&[&ans]),
-        Format::Table => Ok(format!(
-            "The smallest initial spares per pack type with {}: {} (P = {:.3} over {} draws, \
-             seed {}{}).\n",
-            spares_target(target, service),
-            ans.spares,
-            ans.probability,
-            d.count,
-            d.seed,
-            ans.probability_one_fewer
-                .map(|p| format!("; with {}: P = {p:.3}", ans.spares - 1))
-                .unwrap_or_default()
-        )),
-    }
-}
-
-/// What `--spares-for` / `--service` ask, in words.
-fn spares_target(target: f64, service: Option<(f64, f64)>) -> String {
-    match service {
-        Some((s, c)) => format!(
-            "at least {} % of the scheduled flights flown on {} % of draws",
-            (1e6 * 100.0 * s).round() / 1e6,
-            (1e6 * 100.0 * c).round() / 1e6
-        ),
-        None => format!("P(no flight lost) >= {target}"),
+        Format::Table => Ok(document::spares_words(&asked, &ans)),
     }
 }
 
@@ -1072,15 +653,14 @@ fn spares_target(target: f64, service: Option<(f64, f64)>) -> String {
 fn spares_by_policy(
     a: &OptimizeArgs,
     spec: &FleetSpec,
-    target: f64,
-    service: Option<(f64, f64)>,
-    d: ea_sweep::montecarlo::Draws,
+    asked: &document::SparesAsked,
 ) -> Result<String, CliError> {
     let pols = policies(&a.policy)?;
-    let (t, svc) = match service {
+    let (t, svc) = match asked.service {
         Some((s, c)) => (c, Some(s)),
-        None => (target, None),
+        None => (asked.target, None),
     };
+    let d = asked.draws;
     let ans = crate::montecarlo::with_progress(&d, |p| {
         Ok(ea_fleet::montecarlo::spares_by_policy(
             spec, &pols, t, svc, &d, p,
@@ -1088,60 +668,10 @@ fn spares_by_policy(
     })??;
     ans.warnings.iter().cloned().for_each(output::warn);
     match a.format {
-        Format::Json => output::json_document(
-            "fleet optimize",
-            {
-                let mut m = Map::new();
-                m.insert("fleet".into(), fleet_inputs(spec, "inputs.fleet")?);
-                m.insert("engine".into(), Value::from(spec.engine.name()));
-                match service {
-                    Some((s, c)) => {
-                        m.insert("service".into(), Value::from(s));
-                        m.insert("confidence".into(), Value::from(c));
-                    }
-                    None => {
-                        m.insert("spares_for".into(), Value::from(target));
-                    }
-                }
-                m.insert("policy".into(), Value::from(a.policy.clone()));
-                m.insert("draws".into(), Value::from(d.count));
-                m.insert("seed".into(), Value::from(d.seed));
-                Value::Object(m)
-            },
-            vec![
-                ("policy", Value::from(ans.policy)),
-                ("spares", output::to_value(&ans.spares, "spares")?),
-                ("policies", output::to_value(&ans.policies, "policies")?),
-            ],
-        ),
+        Format::Json => output::document(document::spares_by_policy(spec, asked, &a.policy, &ans)?),
         Format::Csv => output::csv(&ans.policies),
         Format::Table => {
-            let rows: Vec<String> = ans
-                .policies
-                .iter()
-                .map(|r| {
-                    format!(
-                        "{} needs {} ({})",
-                        r.policy,
-                        r.spares,
-                        match r.cost_per_km_usd {
-                            Some(x) => format!("{} USD/km", n(x)),
-                            None => format!("{} USD per flight", n(r.cost_per_flight_usd)),
-                        }
-                    )
-                })
-                .collect();
-            let mut s = format!(
-                "Order {} with {} initial spares per pack type: of the smallest pools with {} \
-                 ({}), its fleet costs least (P = {:.3} over {} draws, seed {}).\n",
-                ans.policy,
-                ans.spares.spares,
-                spares_target(target, service),
-                rows.join(", "),
-                ans.spares.probability,
-                d.count,
-                d.seed
-            );
+            let mut s = document::spares_by_policy_words(asked, &ans);
             s.push('\n');
             s.push_str(&output::table(&ans.policies)?);
             Ok(s)
@@ -1174,58 +704,17 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
     };
     let o = ea_fleet::optimize(&spec, &opts)?;
     o.warnings.iter().cloned().for_each(output::warn);
+    let asked = document::OptimizeAsked {
+        speed_kmh: a.speed,
+        batteries: a.batteries.clone(),
+        policy: a.policy.clone(),
+        spares: a.spares,
+    };
     match a.format {
-        Format::Json => output::json_document(
-            "fleet optimize",
-            serde_json::json!({
-                "fleet": fleet_inputs(&spec, "inputs.fleet")?,
-                "engine": spec.engine.name(),
-                "speed_min_kmh": lo,
-                "speed_max_kmh": hi,
-                "speed_step_kmh": step,
-                "batteries": a.batteries,
-                "policy": a.policy,
-            })
-            .as_object()
-            .cloned()
-            .map(|mut m| {
-                // the spares range asked, only when asked (never a null)
-                if let Some((lo, hi, st)) = a.spares {
-                    m.insert("spares".into(), serde_json::json!([lo, hi, st]));
-                }
-                Value::Object(m)
-            })
-            .unwrap_or_default(),
-            [
-                ("routes", output::to_value(&o.routes, "routes")?),
-                ("groups", output::to_value(&o.groups, "groups")?),
-            ]
-            .into_iter()
-            .chain(
-                o.spares
-                    .as_ref()
-                    .map(|sp| output::to_value(sp, "spares").map(|v| ("spares", v)))
-                    .transpose()?,
-            )
-            .chain([
-                (
-                    "file_cost_per_km_usd",
-                    output::to_value(&o.file_cost_per_km_usd, "file_cost_per_km_usd")?,
-                ),
-                (
-                    "best_cost_per_km_usd",
-                    output::to_value(&o.best_cost_per_km_usd, "best_cost_per_km_usd")?,
-                ),
-                (
-                    "saving_usd_per_km",
-                    output::to_value(&o.saving_usd_per_km, "saving_usd_per_km")?,
-                ),
-            ])
-            .collect(),
-        ),
+        Format::Json => output::document(document::optimize(&spec, &asked, &o)?),
         Format::Csv => output::csv(&o.routes),
         Format::Table => {
-            let mut s = optimize_words(&o);
+            let mut s = document::optimize_words(&o);
             s.push('\n');
             s.push_str(&output::table(&o.routes)?);
             s.push('\n');
@@ -1233,79 +722,6 @@ fn optimize(a: &OptimizeArgs) -> Result<String, CliError> {
             Ok(s)
         }
     }
-}
-
-fn optimize_words(o: &FleetOptimum) -> String {
-    let routes: Vec<String> = o
-        .routes
-        .iter()
-        .map(|r| {
-            if !r.optimised {
-                format!(
-                    "{} as in the file (a segment mission without a cruise distance: not \
-                     optimised)",
-                    r.route
-                )
-            } else if r.best_speed_kmh == r.speed_kmh {
-                format!("{} at {} km/h (as in the file)", r.route, n(r.speed_kmh))
-            } else {
-                format!(
-                    "{} at {:.1} km/h (file: {} km/h)",
-                    r.route,
-                    r.best_speed_kmh,
-                    n(r.speed_kmh)
-                )
-            }
-        })
-        .collect();
-    let groups: Vec<String> = o
-        .groups
-        .iter()
-        .map(|g| {
-            if g.best_battery == g.battery {
-                format!("{} keeps {}", g.group, g.battery)
-            } else {
-                format!("{} takes {} (file: {})", g.group, g.best_battery, g.battery)
-            }
-        })
-        .collect();
-    let pct = if o.file_cost_per_km_usd > 0.0 {
-        100.0 * o.saving_usd_per_km / o.file_cost_per_km_usd
-    } else {
-        0.0
-    };
-    let saving = if o.saving_usd_per_km >= 0.0 {
-        format!("a saving of {} USD/km ({pct:.2} %)", n(o.saving_usd_per_km))
-    } else {
-        // the file's speeds lie outside the range searched and cost less (the library warns)
-        format!(
-            "{} USD/km more than the file's speeds outside the range searched ({:.2} %)",
-            n(-o.saving_usd_per_km),
-            -pct
-        )
-    };
-    let pool = match &o.spares {
-        Some(sp) => format!(
-            "; order {} with {} initial spares per pack type{}",
-            sp.best_policy,
-            sp.best_spares,
-            if (sp.best_policy, sp.best_spares) == (sp.policy, sp.spares) {
-                " (as in the file)".to_string()
-            } else {
-                format!(" (file: {}, {})", sp.policy, sp.spares)
-            }
-        ),
-        None => String::new(),
-    };
-    format!(
-        "Lowest fleet cost per km: fly {}; {}{pool}.\nCost per km {} USD instead of {} USD: \
-         {saving}, {} fleet simulations.\n",
-        routes.join(", "),
-        groups.join(", "),
-        n(o.best_cost_per_km_usd),
-        n(o.file_cost_per_km_usd),
-        o.evaluations
-    )
 }
 
 /// One row of the `--charge-rate` table: every column present (a refused point's figures are
@@ -1340,34 +756,15 @@ fn charge_rates(
     spec: &FleetSpec,
     rates: (f64, f64, f64),
 ) -> Result<String, CliError> {
-    let draws = a.mc.draws()?;
     let opts = ea_fleet::charge_rates::ChargeRateOptions {
         c_rate: rates,
         cv_voltage_v: a.cv,
-        draws,
+        draws: a.mc.draws()?,
     };
     let t = ea_fleet::charge_rates::charge_rates(spec, &opts)?;
     t.warnings.iter().cloned().for_each(output::warn);
     match a.format {
-        Format::Json => {
-            let mut inputs = serde_json::json!({
-                "fleet": fleet_inputs(spec, "inputs.fleet")?,
-                "engine": spec.engine.name(),
-                "charge_rate": [rates.0, rates.1, rates.2],
-            });
-            if let Some((lo, hi, st)) = a.cv {
-                inputs["cv"] = serde_json::json!([lo, hi, st]);
-            }
-            if let Some(d) = draws {
-                inputs["draws"] = Value::from(d.count);
-                inputs["seed"] = Value::from(d.seed);
-            }
-            output::json_document(
-                "fleet optimize",
-                inputs,
-                vec![("charge_rates", output::to_value(&t, "charge_rates")?)],
-            )
-        }
+        Format::Json => output::document(document::charge_rates(spec, &opts, &t)?),
         Format::Csv => output::csv(&t.rows),
         Format::Table => {
             let rows: Vec<ChargeTableRow> = t
@@ -1389,70 +786,13 @@ fn charge_rates(
                     lost_flights_per_km_usd: cell(r.lost_flights_per_km_usd),
                     cost_per_flight_usd: cell(r.cost_per_flight_usd),
                     p_no_flight_lost: cell(r.p_no_flight_lost),
-                    best: match t.best.iter().find(|b| b.route == r.route) {
-                        _ if r.refused.is_some() => "refused",
-                        Some(b) if b.c_rate == r.c_rate && b.cv_voltage_v == r.cv_voltage_v => {
-                            if b.tied_with.is_empty() {
-                                "best"
-                            } else {
-                                "tie"
-                            }
-                        }
-                        Some(b) if b.tied_with.contains(&[r.c_rate, r.cv_voltage_v]) => "tie",
-                        _ => "",
-                    },
+                    best: document::charge_rate_mark(&t, r),
                 })
                 .collect();
-            let best: Vec<String> = t
-                .best
-                .iter()
-                .map(|b| {
-                    let cost = match b.cost_per_km_usd {
-                        Some(c) => format!("{} USD/km", n(c)),
-                        None => format!("{} USD per flight", n(b.cost_per_flight_usd)),
-                    };
-                    if b.tied_with.is_empty() {
-                        format!(
-                            "{} at {} C to {} V (file: {} C), {cost}",
-                            b.route,
-                            n(b.c_rate),
-                            n(b.cv_voltage_v),
-                            n(b.file_c_rate),
-                        )
-                    } else {
-                        format!(
-                            "{}: a tie of {} charges at {cost} (not ranked; file: {} C)",
-                            b.route,
-                            b.tied_with.len() + 1,
-                            n(b.file_c_rate),
-                        )
-                    }
-                })
-                .collect();
-            let mut s = format!(
-                "Lowest fleet cost, per route (the other routes at the file's charge): {}; \
-                 {} fleet simulations.\n",
-                if best.is_empty() {
-                    "none (every point refused)".to_string()
-                } else {
-                    best.join("; ")
-                },
-                t.evaluations
-            );
+            let mut s = document::charge_rates_words(&t);
             s.push('\n');
             s.push_str(&output::table(&rows)?);
-            for r in t.rows.iter().filter(|r| r.refused.is_some()) {
-                s.push_str(&format!(
-                    "refused: {} at {} C to {} V: {}\n",
-                    r.route,
-                    n(r.c_rate),
-                    n(r.cv_voltage_v),
-                    r.refused.as_deref().unwrap_or_default()
-                ));
-            }
-            for (k, why) in &t.absent {
-                s.push_str(&format!("{k} is absent: {why}.\n"));
-            }
+            s.push_str(&document::charge_rates_notes(&t));
             Ok(s)
         }
     }

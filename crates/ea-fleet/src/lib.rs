@@ -116,6 +116,7 @@ pub mod calendar;
 pub mod charge_rates;
 pub mod chargers;
 pub mod compare;
+pub mod document;
 pub mod montecarlo;
 pub mod optimize;
 pub mod products;
