@@ -80,17 +80,44 @@ fn install_handler() {
     });
 }
 
-/// A progress bar shown once the run has lasted a second, on a terminal only.
-struct Bar {
+/// A progress bar shown once the run has lasted a second, on a terminal only: the draws of a
+/// Monte Carlo run ([`with_progress`], which also stops at Ctrl-C), or the days of a long fleet
+/// simulation.
+pub struct Bar {
     bar: indicatif::ProgressBar,
     start: Instant,
     shown: AtomicBool,
     terminal: bool,
 }
 
+impl Bar {
+    /// A hidden bar over `len` units, drawn by `template` once it shows.
+    pub fn new(len: u64, template: &str) -> Self {
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(len),
+            indicatif::ProgressDrawTarget::hidden(),
+        );
+        if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+            bar.set_style(style);
+        }
+        Self {
+            bar,
+            start: Instant::now(),
+            shown: AtomicBool::new(false),
+            terminal: std::io::stderr().is_terminal(),
+        }
+    }
+}
+
+impl Drop for Bar {
+    fn drop(&mut self) {
+        self.bar.finish_and_clear();
+    }
+}
+
 impl Progress for Bar {
-    fn advance(&self, draws: u64) {
-        self.bar.inc(draws);
+    fn advance(&self, units: u64) {
+        self.bar.inc(units);
         if self.terminal
             && !self.shown.load(Ordering::Relaxed)
             && self.start.elapsed() > Duration::from_secs(1)
@@ -116,24 +143,13 @@ pub fn with_progress<T>(
     install_handler();
     CANCELLED.store(false, Ordering::SeqCst);
     RUNNING.store(true, Ordering::SeqCst);
-    let bar = indicatif::ProgressBar::with_draw_target(
-        Some(draws.count),
-        indicatif::ProgressDrawTarget::hidden(),
-    );
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
+    let p = Bar::new(
+        draws.count,
         "{bar:40} {pos}/{len} draws, {elapsed} elapsed, about {eta} left",
-    ) {
-        bar.set_style(style);
-    }
-    let p = Bar {
-        bar,
-        start: Instant::now(),
-        shown: AtomicBool::new(false),
-        terminal: std::io::stderr().is_terminal(),
-    };
+    );
     let r = f(&p);
     RUNNING.store(false, Ordering::SeqCst);
-    p.bar.finish_and_clear();
+    drop(p);
     Ok(r?)
 }
 

@@ -8,8 +8,8 @@
 use std::path::PathBuf;
 
 use ea_model::discharge::{
-    CellSpec, DEFAULT_STEPS_PER_HOUR, MAX_STEPS_PER_HOUR, MarchOptions, RateBehaviour, StopReason,
-    presets, simulate,
+    CellSpec, DEFAULT_STEPS_PER_HOUR, MAX_STEPS_PER_HOUR, MarchOptions, RateBehaviour, presets,
+    simulate,
 };
 use ea_sweep::discharge::{
     DischargeError, FitOptions, ModelChoice, fit_cell, load_cc_curves_file, load_cell_file,
@@ -279,13 +279,7 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
         ..MarchOptions::default()
     };
     let mut rows = Vec::new();
-    let s = simulate(&cell, a.power, &options, Some(&mut rows))?;
-    if s.stop == StopReason::StepLimit {
-        return Err(CliError::usage(format!(
-            "--power {} W: the march reached its cap of {} steps before the cell was empty; raise --power or lower --steps-per-hour ({})",
-            a.power, options.max_steps, a.steps_per_hour
-        )));
-    }
+    let s = simulate(&cell, a.power, &options, Some(&mut rows))?.emptied(&options)?;
     // The model's validity (audit F21): a current no Li-ion cell can carry is not an answer.
     let peak_a = rows
         .iter()

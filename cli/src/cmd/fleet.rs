@@ -492,7 +492,12 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
         ));
     }
     let spec = load(&a.fleet, a.engine)?;
-    let r = ea_fleet::simulate_with_progress(&spec, &DayBar::new(spec.days()))?;
+    let days = crate::montecarlo::Bar::new(
+        u64::from(spec.days()),
+        "{bar:40} day {pos}/{len} of the fleet, {elapsed} elapsed, about {eta} left",
+    );
+    let r = ea_fleet::simulate_with_progress(&spec, &days)?;
+    drop(days);
     r.warnings.iter().cloned().for_each(output::warn);
     if let Some(d) = draws {
         // The library's error as it is (its class gives the exit code): the progress bar only
@@ -543,53 +548,6 @@ fn simulate(a: &SimulateArgs) -> Result<String, CliError> {
         }
     };
     figures::finish(out, plot)
-}
-
-/// The days of a long fleet simulation on stderr: shown once the run has lasted a second, on
-/// a terminal only, as the Monte Carlo bar of `crate::montecarlo` (which counts draws).
-struct DayBar {
-    bar: indicatif::ProgressBar,
-    start: std::time::Instant,
-    terminal: bool,
-}
-
-impl DayBar {
-    fn new(days: u32) -> Self {
-        use std::io::IsTerminal;
-        let bar = indicatif::ProgressBar::with_draw_target(
-            Some(u64::from(days)),
-            indicatif::ProgressDrawTarget::hidden(),
-        );
-        if let Ok(style) = indicatif::ProgressStyle::with_template(
-            "{bar:40} day {pos}/{len} of the fleet, {elapsed} elapsed, about {eta} left",
-        ) {
-            bar.set_style(style);
-        }
-        Self {
-            bar,
-            start: std::time::Instant::now(),
-            terminal: std::io::stderr().is_terminal(),
-        }
-    }
-}
-
-impl ea_sweep::montecarlo::Progress for DayBar {
-    fn advance(&self, days: u64) {
-        self.bar.inc(days);
-        if self.terminal
-            && self.bar.is_hidden()
-            && self.start.elapsed() > std::time::Duration::from_secs(1)
-        {
-            self.bar
-                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
-        }
-    }
-}
-
-impl Drop for DayBar {
-    fn drop(&mut self) {
-        self.bar.finish_and_clear();
-    }
 }
 
 /// The banded output of `fleet simulate --draws` (and `fleet update --draws`): the library's

@@ -133,6 +133,31 @@ pub struct DischargeSummary {
     pub stop: StopReason,
 }
 
+impl DischargeSummary {
+    /// The summary of a march that ended for a physical reason; one that reached its cap of
+    /// `options.max_steps` steps ([`StopReason::StepLimit`], which the up-front step budget
+    /// makes rare) did not empty the cell and is refused, naming the power and
+    /// `steps_per_hour`: a front end maps the error by its kind, never re-wording it.
+    ///
+    /// # Errors
+    /// A march stopped by [`StopReason::StepLimit`].
+    pub fn emptied(self, options: &MarchOptions) -> Result<Self, ModelError> {
+        if self.stop != StopReason::StepLimit {
+            return Ok(self);
+        }
+        Err(ModelError::Invalid {
+            field: "power".into(),
+            message: format!(
+                "{} W: the march reached its cap of {} steps before the cell was empty; raise \
+                 the power or lower steps_per_hour ({})",
+                crate::error::number(self.power_w),
+                options.max_steps,
+                options.steps_per_hour
+            ),
+        })
+    }
+}
+
 /// Marches Eq. 5–7 at constant electric power `power_w` until a [`StopReason`].
 ///
 /// When `rows` is given, one [`DischargeRow`] per step is appended; otherwise nothing is

@@ -59,7 +59,8 @@
 //! below its starting value `i₀`: a march needs at most `C_max/(i₀ Δt) + 1` steps. [`simulate`]
 //! refuses a march whose bound exceeds the step cap before taking a step
 //! ([`check_step_budget`]), naming the power and `steps_per_hour`; [`StopReason::StepLimit`]
-//! remains for a cap reached anyway and must not be read as an empty cell.
+//! remains for a cap reached anyway and must not be read as an empty cell
+//! ([`DischargeSummary::emptied`] refuses it).
 //!
 //! ## Beyond Traub: rate-aware behaviour
 //!
@@ -123,6 +124,26 @@ mod tests {
 
     fn electrify() -> Cell {
         presets::electrify_1300().validate().unwrap()
+    }
+
+    #[test]
+    fn a_march_cut_at_its_step_cap_is_refused_naming_power_and_steps() {
+        let o = MarchOptions::default();
+        let s = simulate(&electrify(), 10.0, &o, None).unwrap();
+        assert_ne!(s.stop, StopReason::StepLimit);
+        assert_eq!(s.emptied(&o).unwrap(), s);
+        let cut = DischargeSummary {
+            stop: StopReason::StepLimit,
+            ..s
+        };
+        assert_eq!(
+            cut.emptied(&o).unwrap_err().to_string(),
+            format!(
+                "invalid power: 10 W: the march reached its cap of {} steps before the cell was \
+                 empty; raise the power or lower steps_per_hour ({})",
+                o.max_steps, o.steps_per_hour
+            )
+        );
     }
 
     fn march(cell: &Cell, p: f64, opts: &MarchOptions) -> (DischargeSummary, Vec<DischargeRow>) {
