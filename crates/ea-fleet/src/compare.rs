@@ -189,7 +189,8 @@ fn wrong_type(doc: &toml::Value, sets: &[String], e: Error) -> Error {
     let Error::Config { message, .. } = &e else {
         return e;
     };
-    let found = sets.iter().find_map(|set| {
+    // the last set of a key is the one in the file
+    let found = sets.iter().rev().find_map(|set| {
         let (key, _) = set.split_once('=')?;
         let key = key.trim();
         let rest = message.strip_prefix(&format!("{key}: invalid type: "))?;
@@ -375,6 +376,14 @@ mod tests {
             set_err("spares.lead_time_days=soon"),
             "invalid set: spares.lead_time_days=soon: string \"soon\" where \
              spares.lead_time_days takes a whole number: expected 0..=2920 (the horizon) (days)"
+        );
+        // a key set twice: the last value is the one named
+        let a = FleetSpec::from_toml(crate::EXAMPLE_TOML, "a.toml").unwrap();
+        let twice = ["fleet.years=3".to_string(), "fleet.years=x".to_string()];
+        let e = with_sets(&a, &twice, "b").unwrap_err().to_string();
+        assert!(
+            e.starts_with("invalid set: fleet.years=x: string \"x\""),
+            "{e}"
         );
         // a range error of a value of the right type stays the validation's own
         assert!(

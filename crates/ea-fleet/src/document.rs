@@ -1,12 +1,14 @@
 //! The answers of the fleet commands as documents: the JSON `inputs` and sections of `fleet
 //! simulate`, `fleet update`, `fleet compare` and `fleet optimize` (each of its questions), and
-//! their headlines in words, built once here so that every front end renders the same
-//! [`Document`] (the CLI: the JSON envelope, tables and CSV of its sections).
+//! their headlines in words, built once here so that a front end renders a [`Document`]
+//! instead of assembling one (the CLI writes the JSON envelope around it, and tables and CSV of
+//! its rows; the Python binding does not use them yet).
 //!
-//! A [`Document`] holds plain [`serde_json::Value`]s, in the order the front end writes them.
-//! A figure that does not exist is `null` ([`NONE_ALLOWED`]: a pack still in service has no
-//! retirement day, …); every other `null` would be a NaN, and a front end refuses it
-//! ([`Document::none_allowed`] says which keys may be `null`).
+//! A [`Document`] holds plain [`serde_json::Value`]s: its sections in order, the keys inside a
+//! value in `serde_json`'s map order (the order inserted where its `preserve_order` feature is
+//! on, as in the CLI). A figure that does not exist is `null` ([`NONE_ALLOWED`]: a pack still
+//! in service has no retirement day, …); every other `null` would be a NaN, and a front end
+//! refuses it ([`Document::none_allowed`] says which keys may be `null`).
 
 use serde::Serialize;
 use serde_json::{Map, Value, json};
@@ -815,40 +817,33 @@ pub fn count(x: u64) -> String {
 mod tests {
     use super::*;
 
-    fn example() -> FleetSpec {
-        FleetSpec::from_toml(crate::EXAMPLE_TOML, "fleet.toml").unwrap()
-    }
-
     #[test]
     fn counts_take_thousands_separators() {
-        assert_eq!(count(0), "0");
-        assert_eq!(count(999), "999");
-        assert_eq!(count(1000), "1,000");
-        assert_eq!(count(1_234_567), "1,234,567");
+        for (x, words) in [
+            (0, "0"),
+            (999, "999"),
+            (1000, "1,000"),
+            (1_234_567, "1,234,567"),
+        ] {
+            assert_eq!(count(x), words);
+        }
     }
 
     #[test]
     fn a_simulation_s_document_has_its_sections_in_order() {
-        let spec = example();
+        let spec = FleetSpec::from_toml(crate::EXAMPLE_TOML, "fleet.toml").unwrap();
         let r = crate::simulate(&spec).unwrap();
         let d = simulate(&spec, &r).unwrap();
         assert_eq!(d.command, "fleet simulate");
         let keys: Vec<&str> = d.sections.iter().map(|(k, _)| *k).collect();
         assert_eq!(
-            &keys[..7],
-            [
-                "summary",
-                "cost_split",
-                "per_year",
-                "groups",
-                "routes",
-                "packs",
-                "tails"
-            ]
+            keys.join(" "),
+            "summary cost_split per_year groups routes packs tails"
         );
         assert_eq!(d.inputs["engine"], spec.engine.name());
         assert!(d.inputs["uncertainty"].is_object());
         assert_eq!(d.sections[0].1["flights"], r.summary.flights);
+        assert_eq!(d.none_allowed, NONE_ALLOWED);
     }
 
     #[test]
