@@ -1,14 +1,12 @@
 //! Fade laws fitted to capacity checks and resistance measurements (`eaplan fade fit`): the
 //! library's fits ([`ea_sweep::fade_fit`]), their JSON sections or their `[[fade]]` block.
 
-use std::path::PathBuf;
-
 use ea_sweep::fade_fit::{CovariateColumn, FadeBlock, FadeFitRequest, fit, fit_pooled_file_with};
 use pyo3::prelude::*;
-use serde_json::{Map, Value};
+use serde_json::Value;
 
 use crate::args::{self, given};
-use crate::{detached, json_to_py, value_error, warn_all};
+use crate::{detached, value_error, warn_all};
 
 /// A `(lo, hi)` range of numbers named `name` (the CLI's `LO..HI`); the library checks it.
 fn range(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 2]>> {
@@ -55,22 +53,11 @@ pub fn fade_fit<'py>(
     covariates: Option<Vec<String>>,
     covariate_at: Option<std::collections::BTreeMap<String, f64>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let file = |name: &str, obj: Option<&Bound<'py, PyAny>>| -> PyResult<Option<PathBuf>> {
-        given(obj).map(|o| args::path(name, o)).transpose()
-    };
-    let toml = match format {
-        "json" => false,
-        "toml" => true,
-        other => {
-            return Err(value_error(format!(
-                "invalid format \"{other}\": expected one of json, toml"
-            )));
-        }
-    };
+    let toml = args::toml_format(format)?;
     let defaults = FadeFitRequest::default();
     let req = FadeFitRequest {
-        capacity: file("capacity", capacity)?,
-        resistance: file("resistance", resistance)?,
+        capacity: args::opt_path("capacity", capacity)?,
+        resistance: args::opt_path("resistance", resistance)?,
         x: x.unwrap_or(defaults.x),
         y,
         resistance_y,
@@ -162,11 +149,5 @@ fn document<'py>(
         warn_all(py, &b.warnings)?;
         return Ok(b.to_toml().into_pyobject(py)?.into_any());
     }
-    let mut doc = Map::new();
-    doc.insert("inputs".into(), inputs);
-    for (k, v) in sections {
-        doc.insert(k.into(), v);
-    }
-    doc.insert("warnings".into(), Value::from(warnings));
-    json_to_py(py, &Value::Object(doc))
+    crate::fit_document(py, inputs, sections, &warnings)
 }

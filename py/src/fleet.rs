@@ -1,13 +1,15 @@
 //! The fleet planner (`eaplan fleet simulate | optimize`): a fleet file, dict or the built-in
 //! example → `ea_fleet` → Python values.
 
+use ea_fleet::options::{FleetOptimizeCall as Call, FleetOptimizeOptions};
+use ea_sweep::montecarlo::Draws;
 use ea_sweep::table::Table;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::args::{self, given};
-use crate::{Failure, interruptible, json_to_py, lib_error, value_error};
+use crate::{Failure, interruptible, json_to_py, lib_error};
 
 /// The Python exception of a fleet error: the class from its kind, the message unchanged.
 pub fn error(e: ea_fleet::Error) -> PyErr {
@@ -103,7 +105,7 @@ pub fn fleet_simulate<'py>(
     exact: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let spec = spec_for(config, exact)?;
-    if let Some(d) = args::draws(draws, seed, None)? {
+    if let Some(d) = args::draws(draws, seed)? {
         let stats = interruptible(py, |p| {
             ea_fleet::montecarlo::simulate_draws(&spec, &d, p).map_err(failure)
         })?;
@@ -175,7 +177,7 @@ pub fn fleet_update<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     let spec = spec_for(Some(fleet), exact)?;
     let path = args::path("checks", checks)?;
-    let d = args::draws(draws, seed, None)?;
+    let d = args::draws(draws, seed)?;
     let checks =
         ea_io::load_fleet_checks_file(&path).map_err(|e| error(ea_fleet::Error::from(e)))?;
     let opts = ea_fleet::update::UpdateOptions {
@@ -264,222 +266,98 @@ pub fn fleet_optimize<'py>(
     exact: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = spec_for(config, exact)?;
-    if let Some(c) = given(charge_rate) {
-        if [speed_kmh, batteries, policy, spares, spares_for, service]
-            .into_iter()
-            .any(|o| given(o).is_some())
-        {
-            return Err(value_error(
-                "charge_rate tabulates the fleet as it flies, one route's charge at a time: drop \
-                 speed_kmh, batteries, policy, spares, spares_for and service",
-            ));
-        }
-        return charge_rates(py, &spec, c, cv, draws, seed);
+    let kw = PyDict::new(py);
+    for (k, v) in [
+        ("speed_kmh", speed_kmh),
+        ("batteries", batteries),
+        ("policy", policy),
+        ("spares", spares),
+        ("spares_for", spares_for),
+        ("service", service),
+        ("confidence", confidence),
+        ("draws", draws),
+        ("seed", seed),
+        ("charge_rate", charge_rate),
+        ("cv", cv),
+    ] {
+        kw.set_item(k, v)?;
     }
-    if given(cv).is_some() {
-        return Err(value_error("cv applies only with charge_rate"));
-    }
-    if given(service).is_some() && given(spares_for).is_some() {
-        return Err(value_error(
-            "give spares_for (P(no flight lost)) or service (fraction of scheduled flights flown), \
-             not both",
-        ));
-    }
-    if given(confidence).is_some() && given(service).is_none() {
-        return Err(value_error("confidence applies only with service"));
-    }
-    let svc = match given(service) {
-        Some(s) => Some((
-            args::number("service", s)?,
-            match given(confidence) {
-                Some(c) => args::number("confidence", c)?,
-                None => 0.9,
-            },
-        )),
-        None => None,
+    let keys: Vec<String> = kw.keys().extract()?;
+    let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
+    let o: FleetOptimizeOptions = args::options(py, "fleet_optimize", Some(&kw), &keys)?;
+    let out = PyDict::new(py);
+    let spares = |out: &Bound<'py, PyDict>, a: &ea_fleet::montecarlo::SparesAnswer, d: &Draws| {
+        out.set_item("spares", a.spares)?;
+        out.set_item("probability", a.probability)?;
+        out.set_item("probability_one_fewer", a.probability_one_fewer)?;
+        out.set_item("evaluations", a.evaluations)?;
+        out.set_item("draws", d.count)?;
+        out.set_item("seed", d.seed)
     };
-    if let Some(target) = given(spares_for).or(given(service)) {
-        let target = args::number("spares_for", target)?;
-        if given(speed_kmh).is_some() || given(batteries).is_some() || given(spares).is_some() {
-            return Err(value_error(
-                "spares_for searches the spares count of the fleet as it flies: drop speed_kmh, \
-                 batteries and spares",
-            ));
+    use ea_fleet::montecarlo as mc;
+    match o.call().map_err(error)? {
+        Call::ChargeRates(opts) => {
+            let t = py
+                .detach(|| ea_fleet::charge_rates::charge_rates(&spec, &opts))
+                .map_err(error)?;
+            crate::warn_all(py, &t.warnings)?;
+            out.set_item("rows", columns(py, &t.rows)?)?;
+            out.set_item("best", json_to_py(py, &t.best)?)?;
+            out.set_item("objective", t.objective)?;
+            out.set_item("absent", json_to_py(py, &t.absent)?)?;
+            out.set_item("evaluations", t.evaluations)?;
+            out.set_item("warnings", t.warnings)?;
         }
-        let thousand = 1000_u32.into_pyobject(py)?.into_any();
-        let d = args::draws(Some(given(draws).unwrap_or(&thousand)), seed, None)?
-            .ok_or_else(|| value_error("invalid draws: required"))?;
-        if given(policy).is_some() {
-            let pols = policies(policy)?;
-            let (t, f) = match svc {
-                Some((s, c)) => (c, Some(s)),
-                None => (target, None),
-            };
+        Call::SparesByPolicy {
+            policies,
+            target,
+            service,
+            draws: d,
+        } => {
             let ans = interruptible(py, |p| {
-                ea_fleet::montecarlo::spares_by_policy(&spec, &pols, t, f, &d, p).map_err(failure)
+                mc::spares_by_policy(&spec, &policies, target, service, &d, p).map_err(failure)
             })?;
             crate::warn_all(py, &ans.warnings)?;
-            let out = PyDict::new(py);
             out.set_item("policy", ans.policy)?;
-            out.set_item("spares", ans.spares.spares)?;
-            out.set_item("probability", ans.spares.probability)?;
-            out.set_item("probability_one_fewer", ans.spares.probability_one_fewer)?;
-            out.set_item("evaluations", ans.spares.evaluations)?;
+            spares(&out, &ans.spares, &d)?;
             out.set_item("policies", columns(py, &ans.policies)?)?;
-            out.set_item("draws", d.count)?;
-            out.set_item("seed", d.seed)?;
-            out.set_item("warnings", ans.warnings.clone())?;
-            return Ok(out);
+            out.set_item("warnings", ans.warnings)?;
         }
-        let ans = interruptible(py, |p| {
-            match svc {
-                Some((s, c)) => ea_fleet::montecarlo::spares_for_service(&spec, s, c, &d, p),
-                None => ea_fleet::montecarlo::spares_for(&spec, target, &d, p),
+        Call::SparesFor { target, draws: d } => {
+            let a = interruptible(py, |p| {
+                mc::spares_for(&spec, target, &d, p).map_err(failure)
+            })?;
+            spares(&out, &a, &d)?;
+            out.set_item("warnings", Vec::<String>::new())?;
+        }
+        Call::SparesForService {
+            service,
+            confidence,
+            draws: d,
+        } => {
+            let a = interruptible(py, |p| {
+                mc::spares_for_service(&spec, service, confidence, &d, p).map_err(failure)
+            })?;
+            spares(&out, &a, &d)?;
+            out.set_item("warnings", Vec::<String>::new())?;
+        }
+        Call::Optimize(opts) => {
+            let r = py
+                .detach(|| ea_fleet::optimize(&spec, &opts))
+                .map_err(error)?;
+            out.set_item("routes", columns(py, &r.routes)?)?;
+            out.set_item("groups", columns(py, &r.groups)?)?;
+            if let Some(sp) = &r.spares {
+                out.set_item("spares", json_to_py(py, sp)?)?;
             }
-            .map_err(failure)
-        })?;
-        let out = PyDict::new(py);
-        out.set_item("spares", ans.spares)?;
-        out.set_item("probability", ans.probability)?;
-        out.set_item("probability_one_fewer", ans.probability_one_fewer)?;
-        out.set_item("evaluations", ans.evaluations)?;
-        out.set_item("draws", d.count)?;
-        out.set_item("seed", d.seed)?;
-        out.set_item("warnings", Vec::<String>::new())?;
-        return Ok(out);
+            out.set_item("file_cost_per_km_usd", r.file_cost_per_km_usd)?;
+            out.set_item("best_cost_per_km_usd", r.best_cost_per_km_usd)?;
+            out.set_item("saving_usd_per_km", r.saving_usd_per_km)?;
+            out.set_item("evaluations", r.evaluations)?;
+            out.set_item("warnings", r.warnings)?;
+        }
     }
-    if given(draws).is_some() {
-        return Err(value_error(
-            "draws applies to fleet_optimize only with spares_for (the speed and battery search \
-             is deterministic)",
-        ));
-    }
-    let batteries = match given(batteries) {
-        None => vec!["all".to_string()],
-        b => args::names("batteries", b)?,
-    };
-    let d = ea_fleet::OptimizeOptions::default();
-    let (lo, hi, step) = match given(speed_kmh) {
-        Some(s) => args::speed_range("speed_kmh", s, d.speed_step_kmh)?,
-        None => (d.speed_min_kmh, d.speed_max_kmh, d.speed_step_kmh),
-    };
-    let opts = ea_fleet::OptimizeOptions {
-        speed_min_kmh: lo,
-        speed_max_kmh: hi,
-        speed_step_kmh: step,
-        batteries,
-        policies: policies(policy)?,
-        spares: spares_range(spares)?,
-    };
-    let r = py
-        .detach(|| ea_fleet::optimize(&spec, &opts))
-        .map_err(error)?;
-    let d = PyDict::new(py);
-    d.set_item("routes", columns(py, &r.routes)?)?;
-    d.set_item("groups", columns(py, &r.groups)?)?;
-    if let Some(sp) = &r.spares {
-        d.set_item("spares", json_to_py(py, sp)?)?;
-    }
-    d.set_item("file_cost_per_km_usd", r.file_cost_per_km_usd)?;
-    d.set_item("best_cost_per_km_usd", r.best_cost_per_km_usd)?;
-    d.set_item("saving_usd_per_km", r.saving_usd_per_km)?;
-    d.set_item("evaluations", r.evaluations)?;
-    d.set_item("warnings", r.warnings.clone())?;
-    Ok(d)
-}
-
-/// `charge_rate=` / `cv=`: a string of `--charge-rate`'s syntax, or `(min, max[, step])`.
-fn charge_axis(
-    field: &str,
-    obj: &Bound<'_, PyAny>,
-    unit: &str,
-    step: f64,
-) -> PyResult<(f64, f64, f64)> {
-    if let Ok(s) = obj.extract::<String>() {
-        return ea_fleet::charge_rates::parse_range(field, &s, unit, step).map_err(error);
-    }
-    let bad = || {
-        value_error(format!(
-            "invalid {field}: expected a range string \"MIN..MAX[:STEP]\" or a tuple (min, max[, \
-             step]) of numbers in {unit}"
-        ))
-    };
-    let t = obj.cast::<pyo3::types::PyTuple>().map_err(|_| bad())?;
-    let v: Vec<f64> = t
-        .iter()
-        .enumerate()
-        .map(|(i, x)| args::number(&format!("{field}[{i}]"), &x))
-        .collect::<PyResult<_>>()?;
-    match v[..] {
-        [lo, hi] => Ok((lo, hi, step)),
-        [lo, hi, st] => Ok((lo, hi, st)),
-        _ => Err(bad()),
-    }
-}
-
-/// `fleet_optimize(charge_rate=…)`: the charge table ([`fleet_optimize`]).
-fn charge_rates<'py>(
-    py: Python<'py>,
-    spec: &ea_fleet::FleetSpec,
-    rate: &Bound<'py, PyAny>,
-    cv: Option<&Bound<'py, PyAny>>,
-    draws: Option<&Bound<'py, PyAny>>,
-    seed: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let opts = ea_fleet::charge_rates::ChargeRateOptions {
-        c_rate: charge_axis("charge_rate", rate, "C", 0.25)?,
-        cv_voltage_v: given(cv)
-            .map(|c| charge_axis("cv", c, "V", 0.05))
-            .transpose()?,
-        draws: args::draws(draws, seed, None)?,
-    };
-    let t = py
-        .detach(|| ea_fleet::charge_rates::charge_rates(spec, &opts))
-        .map_err(error)?;
-    crate::warn_all(py, &t.warnings)?;
-    let d = PyDict::new(py);
-    d.set_item("rows", columns(py, &t.rows)?)?;
-    d.set_item("best", json_to_py(py, &t.best)?)?;
-    d.set_item("objective", t.objective)?;
-    d.set_item("absent", json_to_py(py, &t.absent)?)?;
-    d.set_item("evaluations", t.evaluations)?;
-    d.set_item("warnings", t.warnings.clone())?;
-    Ok(d)
-}
-
-/// `policy=`: `"on-retirement,forecast"` or a list of names (as `--policy`); none: the file's.
-fn policies(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<ea_fleet::Policy>> {
-    if given(obj).is_none() {
-        return Ok(Vec::new());
-    }
-    args::names("policy", obj)?
-        .iter()
-        .map(|n| ea_fleet::Policy::from_name(n).map_err(error))
-        .collect()
-}
-
-/// `spares=`: `(min, max)` or `(min, max, step)` whole packs (as `--spares MIN..MAX:STEP`).
-fn spares_range(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(u32, u32, u32)>> {
-    let Some(obj) = given(obj) else {
-        return Ok(None);
-    };
-    let items: Vec<Bound<'_, PyAny>> = obj
-        .try_iter()
-        .and_then(|it| it.collect::<PyResult<Vec<_>>>())
-        .map_err(|_| {
-            value_error("invalid spares: expected (min, max) or (min, max, step) packs")
-        })?;
-    let n = |o: &Bound<'_, PyAny>| -> PyResult<u32> {
-        let max = u64::from(ea_fleet::montecarlo::MAX_SPARES);
-        Ok(args::whole("spares", o, 0, max, &format!("0 to {max} packs"))? as u32)
-    };
-    match items.as_slice() {
-        [a, b] => Ok(Some((n(a)?, n(b)?, 1))),
-        [a, b, c] => Ok(Some((n(a)?, n(b)?, n(c)?))),
-        _ => Err(value_error(
-            "invalid spares: expected (min, max) or (min, max, step) packs",
-        )),
-    }
+    Ok(out)
 }
 
 /// Two plans side by side (`eaplan fleet compare --fleet a --fleet b`): `{"headline": columns

@@ -28,7 +28,7 @@ pub fn fleet_report(
     let b = args::given(compare)
         .map(|c| args::path("compare", c))
         .transpose()?;
-    let d = args::draws(draws, seed, None)?;
+    let d = args::draws(draws, seed)?;
     let read = |path: &std::path::Path| {
         let mut f = ea_report::FleetFile::read(path).map_err(error)?;
         f.spec.engine = ea_fleet::Engine::exact_if(exact);

@@ -1,92 +1,18 @@
 //! The studies (`lifetime`, `sweep`, `optimize`, their Monte Carlo chunks, the deprecated
-//! aliases): keyword arguments → the library's `Request` and `Question` → one [`Study`] → its
-//! [`Answer`] as Python values. One conversion path serves every function: [`Kw`] reads the
-//! keywords a function accepts (its `text_signature`, the stubs' signature), [`request`] and
-//! [`question`] turn them into the library's values. The refusals, the words and the numbers are
-//! the library's, the same as the CLI's.
+//! aliases): keyword arguments → the library's [`StudyOptions`] (read by serde, [`args::options`])
+//! → its `Request`, `Question` and draws ([`StudyOptions::call`]) → one [`Study`] → its
+//! [`Answer`] as Python values. The refusals, the words and the numbers are the library's, the
+//! same as the CLI's.
 
-use ea_model::mission::{DodRef, FixedLegSpec, MissionSpec};
 use ea_sweep::montecarlo::{Draws, McStats, Silent};
-use ea_sweep::optimize::Objective;
-use ea_sweep::request::Request;
-use ea_sweep::request::defaults::{self, Study as DefaultFor};
-use ea_sweep::study::{Answer, Axis, Content, PythonView, Question, Study};
+use ea_sweep::options::StudyOptions;
+use ea_sweep::study::{Answer, Content, PythonView, Study};
 use pyo3::exceptions::{PyDeprecationWarning, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::args::{self, type_name};
+use crate::args;
 use crate::{Failure, detached, interruptible, json_to_py, lib_error, value_error, warn_all};
-
-/// The keyword arguments of one call, those given (not `None`) by name; a keyword the function
-/// does not take is the `TypeError` Python raises for it.
-pub struct Kw<'py> {
-    func: &'static str,
-    given: Vec<(String, Bound<'py, PyAny>)>,
-}
-
-impl<'py> Kw<'py> {
-    fn new(
-        func: &'static str,
-        kw: Option<&Bound<'py, PyDict>>,
-        takes: &[&[&str]],
-    ) -> PyResult<Self> {
-        let mut given = Vec::new();
-        for (k, v) in kw.into_iter().flat_map(|d| d.iter()) {
-            let k: String = k.extract()?;
-            if !takes.iter().any(|t| t.contains(&k.as_str())) {
-                return Err(PyTypeError::new_err(format!(
-                    "{func}() got an unexpected keyword argument '{k}'"
-                )));
-            }
-            if !v.is_none() {
-                given.push((k, v));
-            }
-        }
-        Ok(Self { func, given })
-    }
-
-    /// The argument `name`, unless left out or `None`.
-    pub fn get(&self, name: &str) -> Option<&Bound<'py, PyAny>> {
-        self.given.iter().find(|(k, _)| k == name).map(|(_, v)| v)
-    }
-
-    fn required(&self, name: &str) -> PyResult<&Bound<'py, PyAny>> {
-        self.get(name).ok_or_else(|| {
-            PyTypeError::new_err(format!(
-                "{}() missing 1 required keyword-only argument: '{name}'",
-                self.func
-            ))
-        })
-    }
-
-    fn text(&self, name: &str) -> PyResult<Option<String>> {
-        self.get(name)
-            .map(|v| {
-                v.extract::<String>().map_err(|_| {
-                    PyTypeError::new_err(format!("{name} must be a str, not {}", type_name(v)))
-                })
-            })
-            .transpose()
-    }
-
-    /// A `bool` argument (`True`/`False`; anything else a `TypeError`), `false` when left out.
-    fn flag(&self, name: &str) -> PyResult<bool> {
-        self.get(name).map_or(Ok(false), |v| {
-            v.extract::<bool>().map_err(|_| {
-                PyTypeError::new_err(format!("{name} must be a bool, not {}", type_name(v)))
-            })
-        })
-    }
-
-    fn number(&self, name: &str) -> PyResult<Option<f64>> {
-        self.get(name).map(|v| args::number(name, v)).transpose()
-    }
-
-    fn draws(&self) -> PyResult<Option<Draws>> {
-        args::draws(self.get("draws"), self.get("seed"), self.get("first_draw"))
-    }
-}
 
 /// The keywords every study function takes.
 const STUDY: [&str; 10] = [
@@ -124,82 +50,22 @@ const ALIAS: [&str; 8] = [
     "max_cycles",
 ];
 
-/// `objective=`: `"endurance"`, `"range"` or `"flights"`.
-fn objective(obj: Option<&str>) -> PyResult<Option<Objective>> {
-    obj.map(|o| match o {
-        "endurance" => Ok(Objective::Endurance),
-        "range" => Ok(Objective::Range),
-        "flights" => Ok(Objective::Flights),
-        other => Err(value_error(format!(
-            "invalid objective \"{}\": expected one of endurance, range, flights",
-            ea_sweep::words::shorten(other)
-        ))),
-    })
-    .transpose()
-}
-
-/// The request of a call and its capacity axis: with `capacity_axis`, `capacity_ah` may be a
-/// list; a `leg_km` (the deprecated aliases) makes the mission that fixed leg.
-fn request(kw: &Kw<'_>, capacity_axis: bool) -> PyResult<(Request, Vec<f64>)> {
-    let (cap, caps) = match kw.get("capacity_ah") {
-        Some(c) if capacity_axis => args::capacities(Some(c))?,
-        c => (
-            c.map(|c| args::number("capacity_ah", c)).transpose()?,
-            Vec::new(),
-        ),
-    };
-    let scenario = args::battery_types(kw.get("battery"), kw.get("scenario"))?;
-    let (mission, config) = (kw.get("mission"), kw.get("config"));
-    let mut r = args::request(mission, scenario, cap, config, kw.get("max_cycles"))?;
-    // `exact=True`: the CLI's `--exact` (Request::exact_flights)
-    r.exact_flights = kw.flag("exact")?;
-    if let Some(leg) = kw.get("leg_km") {
-        let d = FixedLegSpec::default();
-        r.mission = MissionSpec::FixedLeg(FixedLegSpec {
-            leg_km: args::number("leg_km", leg)?,
-            dod_max: kw.number("dod_max")?.unwrap_or(d.dod_max),
-            dod_ref: match kw.text("dod_ref")? {
-                Some(s) => s.parse::<DodRef>().map_err(lib_error)?,
-                None => d.dod_ref,
-            },
-            charge: None,
-        });
-        r.mission_from_file = false;
-    }
-    Ok((r, caps))
-}
-
-/// The question `study` asks with the keywords of `kw`.
-fn question(study: &str, kw: &Kw<'_>, r: &Request, capacities_ah: Vec<f64>) -> PyResult<Question> {
-    let step = |s| defaults::speeds(s, r.mission.kind()).2;
-    let speed = || args::speed(kw.get("speed_kmh"));
-    Ok(match study {
-        "lifetime" => Question::Lifetime {
-            speed_kmh: speed()?,
-        },
-        "sweep" => Question::Sweep {
-            axis: match kw.get("power_scale") {
-                Some(p) => Axis::PowerScale {
-                    scales: args::speed_range("power_scale", p, 0.1)?,
-                    speed_kmh: speed()?,
-                },
-                None => Axis::Speed(args::speeds(kw.get("speed_kmh"), step(DefaultFor::Sweep))?),
-            },
-            capacities_ah,
-        },
-        "optimize" => Question::Optimize {
-            objective: objective(kw.text("objective")?.as_deref())?,
-            speeds: args::speeds(kw.get("speed_kmh"), step(DefaultFor::Optimize))?,
-            capacities_ah,
-            draw_window_kmh: kw.number("draw_window_kmh")?,
-        },
-        other => {
-            return Err(value_error(format!(
-                "invalid study \"{}\": expected lifetime, sweep, optimize or fleet",
-                ea_sweep::words::shorten(other)
+/// `func`'s keyword arguments (`takes`), those in `required` present and not `None`.
+fn read(
+    py: Python<'_>,
+    func: &str,
+    kw: Option<&Bound<'_, PyDict>>,
+    takes: &[&[&str]],
+    required: &[&str],
+) -> PyResult<StudyOptions> {
+    for r in required {
+        if args::given(kw.and_then(|d| d.get_item(r).ok().flatten()).as_ref()).is_none() {
+            return Err(PyTypeError::new_err(format!(
+                "{func}() missing 1 required keyword-only argument: '{r}'"
             )));
         }
-    })
+    }
+    args::options(py, func, kw, &takes.concat())
 }
 
 /// The answer as Python values: with draws, the bands' report; else the primary table's
@@ -232,13 +98,12 @@ pub fn answer<'py>(py: Python<'py>, a: Answer) -> PyResult<Bound<'py, PyAny>> {
     Ok(d.into_any())
 }
 
-/// Asks `study` with the keywords of `kw` and answers in Python: the GIL released, a Monte
-/// Carlo run interruptible by Ctrl-C.
-fn ask<'py>(py: Python<'py>, study: &str, kw: Kw<'py>, axis: bool) -> PyResult<Bound<'py, PyAny>> {
-    let (request, caps) = request(&kw, axis)?;
-    let draws = kw.draws()?;
-    let question = question(study, &kw, &request, caps)?;
-    let a = match draws {
+/// Asks `study` with the options `o` and answers in Python: the GIL released, a Monte Carlo
+/// run interruptible by Ctrl-C.
+fn ask<'py>(py: Python<'py>, study: &str, o: StudyOptions) -> PyResult<Bound<'py, PyAny>> {
+    let c = o.call(study).map_err(lib_error)?;
+    let (request, question) = (c.request, c.question);
+    let a = match c.draws {
         // The wheel returns the tables and the warnings, not the inputs: not built.
         None => detached(py, || {
             Ok(Study::new(request.resolve()?, question, None)?
@@ -255,9 +120,9 @@ fn ask<'py>(py: Python<'py>, study: &str, kw: Kw<'py>, axis: bool) -> PyResult<B
 }
 
 /// A study function of keyword arguments (`text_signature` its signature in `help()`): the
-/// study's keywords and `extra`, asked as the study of its name (`axis`: it takes a speed axis).
+/// study's keywords and `extra`, asked as the study of its name .
 macro_rules! study_fn {
-    ($(#[$doc:meta])* fn $name:ident($sig:literal, [$($extra:literal),*], $axis:literal);) => {
+    ($(#[$doc:meta])* fn $name:ident($sig:literal, [$($extra:literal),*]);) => {
         $(#[$doc])*
         #[pyfunction]
         #[pyo3(signature = (**kw), text_signature = $sig)]
@@ -266,7 +131,7 @@ macro_rules! study_fn {
             kw: Option<&Bound<'py, PyDict>>,
         ) -> PyResult<Bound<'py, PyAny>> {
             let name = stringify!($name);
-            ask(py, name, Kw::new(name, kw, &[&STUDY, &[$($extra),*]])?, $axis)
+            ask(py, name, read(py, name, kw, &[&STUDY, &[$($extra),*]], &[])?)
         }
     };
 }
@@ -279,7 +144,7 @@ study_fn! {
     /// mission, one row per flight with its lowest voltage (`speed_kmh` only for cruise segments
     /// without their own). `exact=True` (the CLI's `--exact`, on `sweep` and `optimize` too):
     /// a segments mission on a pack flies every flight by the quadrature, no table of flights.
-    fn lifetime("(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, exact=False)", [], false);
+    fn lifetime("(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, exact=False)", []);
 }
 
 study_fn! {
@@ -294,7 +159,7 @@ study_fn! {
     /// With `draws=N` (`eaplan sweep --draws N --seed S`): the bands of every row from the
     /// scenario's uncertainty tables, `{"study", "draws", "bands": {"SCENARIO@SPEED": {metric:
     /// {"p10", "p50", "p90"}}}, "probabilities": {"cycle_cap:SCENARIO@SPEED": p, …}, "warnings"}`.
-    fn sweep("(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, exact=False, power_scale=None)", ["power_scale"], true);
+    fn sweep("(*, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, exact=False, power_scale=None)", ["power_scale"]);
 }
 
 study_fn! {
@@ -305,7 +170,7 @@ study_fn! {
     /// `{"mission", "per_speed", "crossovers", "best", "best_per_scenario", "warnings"}`;
     /// `speed_kmh` a range `(min, max[, step])` as a tuple, or the speeds themselves as a list or an
     /// array.
-    fn optimize("(*, objective=None, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, exact=False, draw_window_kmh=None)", ["objective", "draw_window_kmh"], true);
+    fn optimize("(*, objective=None, speed_kmh=None, mission=None, scenario=None, battery=None, capacity_ah=None, config=None, max_cycles=None, draws=None, seed=None, exact=False, draw_window_kmh=None)", ["objective", "draw_window_kmh"]);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -317,21 +182,34 @@ enum Run {
     Fleet(Box<ea_fleet::FleetSpec>),
 }
 
-fn run_of(py: Python<'_>, study: &str, kw: &Kw<'_>, d: Draws) -> PyResult<Run> {
+fn run_of(
+    py: Python<'_>,
+    study: &str,
+    kw: Option<&Bound<'_, PyDict>>,
+    o: &StudyOptions,
+    d: Draws,
+) -> PyResult<Run> {
     if study == "fleet" {
         let only = ["config", "max_cycles", "draws", "seed", "first_draw"];
-        if kw.given.iter().any(|(k, _)| !only.contains(&k.as_str())) {
+        let given = kw
+            .into_iter()
+            .flat_map(|d| d.iter())
+            .filter(|(_, v)| !v.is_none());
+        if given
+            .map(|(k, _)| k.to_string())
+            .any(|k| !only.contains(&k.as_str()))
+        {
             return Err(value_error(
                 "the fleet study takes only config (a fleet file, dict or None for the built-in \
                  example): its missions, batteries and capacities are in the fleet file",
             ));
         }
-        return Ok(Run::Fleet(Box::new(crate::fleet::spec(kw.get("config"))?)));
+        let config = kw.and_then(|d| d.get_item("config").ok().flatten());
+        return Ok(Run::Fleet(Box::new(crate::fleet::spec(config.as_ref())?)));
     }
-    let (request, _) = request(kw, false)?;
-    let question = question(study, kw, &request, Vec::new())?;
+    let c = o.call(study).map_err(lib_error)?;
     let s = detached(py, || {
-        Ok(Study::new(request.resolve()?, question, Some(d))?)
+        Ok(Study::new(c.request.resolve()?, c.question, Some(d))?)
     })?;
     Ok(Run::Study(Box::new(s)))
 }
@@ -350,16 +228,17 @@ pub fn montecarlo_stats(
     study: &str,
     kw: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<String> {
-    let kw = Kw::new(
-        "montecarlo_stats",
+    let func = "montecarlo_stats";
+    let o = read(
+        py,
+        func,
         kw,
         &[&CHUNK, &["draws", "seed", "first_draw"]],
+        &["draws"],
     )?;
-    kw.required("draws")?;
-    let d = kw
-        .draws()?
-        .ok_or_else(|| value_error("invalid draws: required"))?;
-    let run = run_of(py, study, &kw, d)?;
+    let d = o.draws().map_err(lib_error)?;
+    let d = d.ok_or_else(|| value_error("invalid draws: required"))?;
+    let run = run_of(py, study, kw, &o, d)?;
     let stats = interruptible(py, |p| match &run {
         Run::Study(s) => Ok(s.stats(&s.nominal()?, &d, p)?),
         Run::Fleet(spec) => {
@@ -382,10 +261,10 @@ pub fn montecarlo_warnings(
     stats: &str,
     kw: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Vec<String>> {
-    let kw = Kw::new("montecarlo_warnings", kw, &[&CHUNK])?;
+    let o = read(py, "montecarlo_warnings", kw, &[&CHUNK], &[])?;
     let stats = read_stats("stats", stats)?;
     let d = Draws::new(stats.draws.max(1), 0);
-    match run_of(py, study, &kw, d)? {
+    match run_of(py, study, kw, &o, d)? {
         Run::Fleet(_) => Ok(Vec::new()),
         Run::Study(s) => detached(py, || Ok(s.banded(s.nominal()?, d, stats).warnings)),
     }
@@ -436,14 +315,13 @@ fn deprecated(py: Python<'_>, message: &std::ffi::CStr) -> PyResult<()> {
     text_signature = "(*, leg_km, speed_kmh=None, dod_max=None, dod_ref=None, scenario=None, capacity_ah=None, config=None, max_cycles=None)"
 )]
 pub fn uam<'py>(py: Python<'py>, kw: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyAny>> {
-    let kw = Kw::new("uam", kw, &[&ALIAS])?;
-    kw.required("leg_km")?;
+    let o = read(py, "uam", kw, &[&ALIAS], &["leg_km"])?;
     deprecated(
         py,
         c"eaplan.uam is deprecated: use eaplan.optimize(mission={\"kind\": \"fixed-leg\", \
           \"leg_km\": ...})",
     )?;
-    ask(py, "optimize", kw, false)
+    ask(py, "optimize", o)
 }
 
 /// Deprecated: `lifetime(mission={"kind": "fixed-leg", "leg_km": …}, speed_kmh=…)`.
@@ -456,13 +334,11 @@ pub fn uam_lifetime<'py>(
     py: Python<'py>,
     kw: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let kw = Kw::new("uam_lifetime", kw, &[&ALIAS])?;
-    kw.required("leg_km")?;
-    kw.required("speed_kmh")?;
+    let o = read(py, "uam_lifetime", kw, &[&ALIAS], &["leg_km", "speed_kmh"])?;
     deprecated(
         py,
         c"eaplan.uam_lifetime is deprecated: use eaplan.lifetime(mission={\"kind\": \
           \"fixed-leg\", \"leg_km\": ...}, speed_kmh=...)",
     )?;
-    ask(py, "lifetime", kw, false)
+    ask(py, "lifetime", o)
 }

@@ -118,6 +118,7 @@ pub mod chargers;
 pub mod compare;
 pub mod montecarlo;
 pub mod optimize;
+pub mod options;
 pub mod products;
 pub mod report;
 pub mod sim;

@@ -51,6 +51,7 @@ pub mod grid_draws;
 pub mod lifetime;
 pub mod montecarlo;
 pub mod optimize;
+pub mod options;
 pub mod record_fit;
 pub mod request;
 pub mod study;
