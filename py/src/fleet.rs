@@ -59,20 +59,9 @@ fn columns<'py, T: serde::Serialize>(py: Python<'py>, rows: &[T]) -> PyResult<Bo
 /// The summary as a dict: a value that is none (the mean pack life of a fleet whose packs do
 /// not retire; the CLI's JSON `null`) is NaN, as in the columns.
 fn summary<'py>(py: Python<'py>, s: &ea_fleet::report::Summary) -> PyResult<Bound<'py, PyAny>> {
-    let mut v = serde_json::to_value(s).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    if let Some(o) = v.as_object_mut() {
-        for k in ["mean_pack_flights", "mean_pack_days"] {
-            if o.get(k).is_some_and(|x| x.is_null()) {
-                o.remove(k);
-            }
-        }
-    }
-    let d = json_to_py(py, &v)?;
-    for (k, x) in [
-        ("mean_pack_flights", s.mean_pack_flights),
-        ("mean_pack_days", s.mean_pack_days),
-    ] {
-        if x.is_none() {
+    let d = json_to_py(py, s)?;
+    for k in ["mean_pack_flights", "mean_pack_days"] {
+        if d.get_item(k).is_ok_and(|x| x.is_none()) {
             d.set_item(k, f64::NAN)?;
         }
     }
