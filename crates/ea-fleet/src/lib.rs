@@ -119,6 +119,7 @@ pub mod compare;
 pub mod document;
 pub mod montecarlo;
 pub mod optimize;
+pub mod options;
 pub mod products;
 pub mod report;
 pub mod sim;
