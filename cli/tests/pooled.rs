@@ -354,7 +354,7 @@ fn bad_covariates_are_one_line_exit_2() {
     run(
         &fine,
         &["--covariate", "load", "--covariate-at", "temp_c=3"],
-        "--covariate-at temp_c=…: temp_c is not a --covariate column (given: load)",
+        "invalid --covariate-at: temp_c is not one of --covariate (load)",
     );
     run(
         &fine,

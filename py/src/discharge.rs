@@ -134,21 +134,23 @@ pub fn discharge_simulate<'py>(
         rate,
         ..MarchOptions::default()
     };
-    let (s, t) = detached(py, || {
-        let mut rows = Vec::new();
-        let s = ea_model::discharge::simulate(&c, power, &options, Some(&mut rows))?;
-        Ok((s, table(&rows)?))
+    let (sim, t) = detached(py, || {
+        let sim = ea_sweep::discharge::simulate_cell(&c, power, &options)?;
+        let t = table(&sim.rows)?;
+        Ok((sim, t))
     })?;
+    warn_all(py, &sim.warnings)?;
+    let s = &sim.summary;
     let summary = PyDict::new(py);
     summary.set_item("power_w", s.power_w)?;
     summary.set_item("endurance_h", s.endurance_h)?;
-    summary.set_item("endurance_min", s.endurance_h * 60.0)?;
+    summary.set_item("endurance_min", s.endurance_min)?;
     summary.set_item("energy_wh", s.energy_wh)?;
     summary.set_item("discharged_mah", s.discharged_mah)?;
     summary.set_item("mean_voltage_v", s.mean_voltage_v)?;
     summary.set_item("final_voltage_v", s.final_voltage_v)?;
     summary.set_item("steps", s.steps)?;
-    summary.set_item("end_reason", s.stop.as_str())?;
+    summary.set_item("end_reason", s.end_reason)?;
     let d = PyDict::new(py);
     d.set_item("summary", summary)?;
     d.set_item("results", crate::columns::dict(py, t)?)?;

@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use serde_json::Value;
 
 use crate::args::{self, given};
-use crate::{detached, value_error, warn_all};
+use crate::{detached, lib_error, value_error, warn_all};
 
 /// A `(lo, hi)` range of numbers named `name` (the CLI's `LO..HI`); the library checks it.
 fn range(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 2]>> {
@@ -74,30 +74,8 @@ pub fn fade_fit<'py>(
             "invalid covariates: per-cell covariates are of a pooled fit, give pooled=True too",
         ));
     }
-    if let Some(n) = covariate_at
-        .keys()
-        .find(|n| !covariates.iter().any(|c| c.eq_ignore_ascii_case(n)))
-    {
-        return Err(value_error(format!(
-            "invalid covariate_at: {n} is not one of covariates ({})",
-            covariates.join(", ")
-        )));
-    }
-    if let Some((n, v)) = covariate_at.iter().find(|(_, v)| !v.is_finite()) {
-        return Err(value_error(format!(
-            "invalid covariate_at: {n} = {v}: expected a finite number"
-        )));
-    }
-    let covs: Vec<CovariateColumn> = covariates
-        .iter()
-        .map(|c| CovariateColumn {
-            column: c.clone(),
-            reference: covariate_at
-                .iter()
-                .find(|(n, _)| n.eq_ignore_ascii_case(c))
-                .map(|p| *p.1),
-        })
-        .collect();
+    let at: Vec<(String, f64)> = covariate_at.into_iter().collect();
+    let covs = CovariateColumn::from_names(&covariates, &at, req.spelling).map_err(lib_error)?;
     if pooled {
         let cell_col = cell_col.unwrap_or_else(|| "cell".to_string());
         let (fits, block) = detached(py, || {

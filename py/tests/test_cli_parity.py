@@ -307,6 +307,18 @@ def test_discharge_preset_matches_cli(cli):
     assert_same_rows(r["results"], doc["results"])
 
 
+def test_discharge_beyond_a_plausible_c_rate_warns_as_the_cli_does(cli):
+    """A march drawing more than 50 C: the library's one warning, on the CLI's stderr and as
+    an EaplanWarning, with the same summary."""
+    doc = cli.json("discharge", "simulate", "--preset", "electrify-1300", "--power", "900W")
+    with pytest.warns(eaplan.EaplanWarning) as caught:
+        r = eaplan.discharge_simulate(preset="electrify-1300", power_w=900)
+    words = [str(w.message) for w in caught]
+    assert len(words) == 1 and "beyond what Li-ion cells deliver (> 50 C)" in words[0]
+    assert words == doc["warnings"]
+    assert r["summary"] == doc["summary"]
+
+
 def test_voltage_aware_pack_matches_cli(cli, tmp_path: Path):
     """A [pack] table in the config dict gives the CLI's --pack --cell results."""
     cfg = eaplan.default_config()

@@ -9,7 +9,6 @@ use std::path::PathBuf;
 
 use ea_model::discharge::{
     CellSpec, DEFAULT_STEPS_PER_HOUR, MAX_STEPS_PER_HOUR, MarchOptions, RateBehaviour, presets,
-    simulate,
 };
 use ea_sweep::discharge::{
     DischargeError, FitOptions, ModelChoice, fit_cell, load_cc_curves_file, load_cell_file,
@@ -241,19 +240,6 @@ fn fit(a: &FitArgs) -> Result<String, CliError> {
     Ok(out)
 }
 
-#[derive(Serialize)]
-struct SimulateSummaryRow {
-    power_w: f64,
-    endurance_h: f64,
-    endurance_min: f64,
-    energy_wh: f64,
-    discharged_mah: f64,
-    mean_voltage_v: f64,
-    final_voltage_v: f64,
-    steps: u64,
-    end_reason: &'static str,
-}
-
 fn load_cell(a: &SimulateArgs) -> Result<(CellSpec, String), CliError> {
     match (&a.cell, &a.preset) {
         (Some(path), _) => {
@@ -278,41 +264,17 @@ fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
         },
         ..MarchOptions::default()
     };
-    let mut rows = Vec::new();
-    let s = simulate(&cell, a.power, &options, Some(&mut rows))?.emptied(&options)?;
-    // The model's validity (audit F21): a current no Li-ion cell can carry is not an answer.
-    let peak_a = rows
-        .iter()
-        .map(|r| r.current_a)
-        .fold(s.final_current_a, f64::max);
-    let c_rate = peak_a / (cell.capacity_mah() * 1e-3);
-    if c_rate > ea_sweep::study::MAX_PLAUSIBLE_C_RATE {
-        output::warn(format!(
-            "the march draws up to {} A, {} C for this {} mAh cell: beyond what Li-ion cells \
-             deliver (> {} C); the constant-current curves were not measured there",
-            output::human_number(peak_a),
-            output::human_number(c_rate.round()),
-            output::human_number(cell.capacity_mah()),
-            ea_sweep::study::MAX_PLAUSIBLE_C_RATE
-        ));
+    let sim = ea_sweep::discharge::simulate_cell(&cell, a.power, &options)?;
+    for w in &sim.warnings {
+        output::warn(w.clone());
     }
+    let (summary, rows) = (sim.summary, sim.rows);
     let plot = match &a.plot {
         Some(path) => Some((
             crate::figures::render(&crate::figures::discharge_figure(&rows, a.power))?,
             path.as_path(),
         )),
         None => None,
-    };
-    let summary = SimulateSummaryRow {
-        power_w: s.power_w,
-        endurance_h: s.endurance_h,
-        endurance_min: s.endurance_h * 60.0,
-        energy_wh: s.energy_wh,
-        discharged_mah: s.discharged_mah,
-        mean_voltage_v: s.mean_voltage_v,
-        final_voltage_v: s.final_voltage_v,
-        steps: s.steps,
-        end_reason: s.stop.as_str(),
     };
     let out = match a.format {
         Format::Table => {

@@ -371,28 +371,7 @@ fn capacity_table(f: &FadeFit) -> Result<String, CliError> {
 
 /// `fade fit --pooled`: the library's pooled fit, rendered.
 fn pooled(req: &FadeFitRequest, a: &FitArgs) -> Result<String, CliError> {
-    let mut covs: Vec<CovariateColumn> = Vec::with_capacity(a.covariate.len());
-    for c in &a.covariate {
-        covs.push(CovariateColumn {
-            column: c.clone(),
-            reference: a
-                .covariate_at
-                .iter()
-                .rev()
-                .find(|(n, _)| n.eq_ignore_ascii_case(c))
-                .map(|p| p.1),
-        });
-    }
-    if let Some((n, _)) = a
-        .covariate_at
-        .iter()
-        .find(|(n, _)| !a.covariate.iter().any(|c| c.eq_ignore_ascii_case(n)))
-    {
-        return Err(CliError::usage(format!(
-            "--covariate-at {n}=…: {n} is not a --covariate column (given: {})",
-            a.covariate.join(", ")
-        )));
-    }
+    let covs = CovariateColumn::from_names(&a.covariate, &a.covariate_at, req.spelling)?;
     let fits = fit_pooled_file_with(req, &a.cell_col, &covs)?;
     for w in fits.warnings() {
         output::warn(w);

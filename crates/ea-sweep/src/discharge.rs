@@ -14,6 +14,10 @@
 //!
 //! Fit warnings (an imperfect collapse, a rejected rational form, rate-dependent capacity) are in
 //! [`CellSpec::warnings`], a `Vec<String>` that front ends print on stderr.
+//!
+//! [`simulate_cell`] is `discharge simulate` as both front ends run it: the march of
+//! [`ea_model::discharge::simulate`], a march cut at its step cap refused, and a peak current
+//! beyond [`MAX_PLAUSIBLE_C_RATE`](crate::study::MAX_PLAUSIBLE_C_RATE) warned of in words.
 
 use std::collections::HashMap;
 
@@ -25,9 +29,10 @@ pub use ea_io::{
     write_cell_spec,
 };
 use ea_model::discharge::{
-    CELL_SCHEMA_VERSION, CellSpec, CurrentResidual, CurveSpec, FitReport, N_RANGE, RateCurveSpec,
-    Rational,
+    CELL_SCHEMA_VERSION, Cell, CellSpec, CurrentResidual, CurveSpec, DischargeRow, FitReport,
+    MarchOptions, N_RANGE, RateCurveSpec, Rational,
 };
+use serde::Serialize;
 
 /// Lower end of the search interval for `n`.
 pub const N_MIN: f64 = 0.0;
@@ -668,4 +673,119 @@ fn fmt_min_current(c: &[CcCurve]) -> f64 {
 }
 fn fmt_max_current(c: &[CcCurve]) -> f64 {
     c.iter().map(|c| c.current_a).fold(0.0, f64::max)
+}
+
+/// The summary row of a constant-power discharge ([`simulate_cell`]), the same in every front
+/// end.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimulationSummary {
+    /// The constant electric power, W.
+    pub power_w: f64,
+    /// Time to the stop, h.
+    pub endurance_h: f64,
+    /// The same in minutes.
+    pub endurance_min: f64,
+    /// Energy delivered, Wh.
+    pub energy_wh: f64,
+    /// Charge delivered, mAh.
+    pub discharged_mah: f64,
+    /// Mean terminal voltage, V.
+    pub mean_voltage_v: f64,
+    /// Terminal voltage at the stop, V.
+    pub final_voltage_v: f64,
+    /// March steps taken.
+    pub steps: u64,
+    /// Why the march stopped.
+    pub end_reason: &'static str,
+}
+
+/// A constant-power discharge: its summary, its steps and its warnings in words.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulation {
+    /// The summary row.
+    pub summary: SimulationSummary,
+    /// One row per march step.
+    pub rows: Vec<DischargeRow>,
+    /// Warnings in words (a peak current no Li-ion cell carries).
+    pub warnings: Vec<String>,
+}
+
+/// Marches `cell` at constant electric power `power_w` (Eq. 5–7 of Traub,
+/// [`ea_model::discharge::simulate`]) to its stop. The model's validity (audit F21): a march
+/// whose peak current exceeds [`MAX_PLAUSIBLE_C_RATE`](crate::study::MAX_PLAUSIBLE_C_RATE)
+/// C-rates of the cell's capacity gets a warning, since no Li-ion cell delivers it and the
+/// constant-current curves were not measured there.
+///
+/// # Errors
+/// Those of [`ea_model::discharge::simulate`], and a march cut at its step cap
+/// ([`ea_model::discharge::DischargeSummary::emptied`]).
+pub fn simulate_cell(
+    cell: &Cell,
+    power_w: f64,
+    options: &MarchOptions,
+) -> Result<Simulation, crate::Error> {
+    let mut rows = Vec::new();
+    let s =
+        ea_model::discharge::simulate(cell, power_w, options, Some(&mut rows))?.emptied(options)?;
+    let peak_a = rows
+        .iter()
+        .map(|r| r.current_a)
+        .fold(s.final_current_a, f64::max);
+    let c_rate = peak_a / (cell.capacity_mah() * 1e-3);
+    let mut warnings = Vec::new();
+    if c_rate > crate::study::MAX_PLAUSIBLE_C_RATE {
+        let n = crate::words::human_number;
+        warnings.push(format!(
+            "the march draws up to {} A, {} C for this {} mAh cell: beyond what Li-ion cells \
+             deliver (> {} C); the constant-current curves were not measured there",
+            n(peak_a),
+            n(c_rate.round()),
+            n(cell.capacity_mah()),
+            crate::study::MAX_PLAUSIBLE_C_RATE
+        ));
+    }
+    Ok(Simulation {
+        summary: SimulationSummary {
+            power_w: s.power_w,
+            endurance_h: s.endurance_h,
+            endurance_min: s.endurance_h * 60.0,
+            energy_wh: s.energy_wh,
+            discharged_mah: s.discharged_mah,
+            mean_voltage_v: s.mean_voltage_v,
+            final_voltage_v: s.final_voltage_v,
+            steps: s.steps,
+            end_reason: s.stop.as_str(),
+        },
+        rows,
+        warnings,
+    })
+}
+
+#[cfg(test)]
+mod simulate_tests {
+    use super::*;
+
+    /// The Electrify 1300 mAh pack at the paper's 34 W is inside the model's validity; at a
+    /// power that needs more than 50 C the same march carries the warning, in words with the
+    /// peak current and the C-rate.
+    #[test]
+    fn a_march_beyond_a_plausible_c_rate_is_warned_of_and_one_inside_is_not() {
+        let cell = ea_model::discharge::presets::cell("electrify-1300")
+            .unwrap()
+            .validate()
+            .unwrap();
+        let options = MarchOptions::default();
+        let fine = simulate_cell(&cell, 34.0, &options).unwrap();
+        assert!(fine.warnings.is_empty(), "{:?}", fine.warnings);
+        assert_eq!(fine.summary.end_reason, "capacity-used");
+        assert_eq!(fine.rows.len() as u64, fine.summary.steps);
+        assert!((fine.summary.endurance_min - 60.0 * fine.summary.endurance_h).abs() < 1e-12);
+        let hard = simulate_cell(&cell, 900.0, &options).unwrap();
+        assert_eq!(hard.warnings.len(), 1, "{:?}", hard.warnings);
+        assert!(
+            hard.warnings[0].contains("beyond what Li-ion cells deliver (> 50 C)"),
+            "{}",
+            hard.warnings[0]
+        );
+    }
 }

@@ -707,6 +707,58 @@ pub struct CovariateColumn {
     pub reference: Option<f64>,
 }
 
+impl CovariateColumn {
+    /// The covariate columns `names` (`--covariate`, `covariates=`), each stated at its value in
+    /// `at` (`--covariate-at`, `covariate_at=`; names matched without regard to case, the last
+    /// one given for a name wins; none: the cells' mean). Both front ends build them here, so
+    /// they refuse the same things in the same words.
+    ///
+    /// # Errors
+    /// A name in `at` that is not one of `names`, or a value that is not finite, naming the
+    /// option as `spelling` spells it.
+    pub fn from_names(
+        names: &[String],
+        at: &[(String, f64)],
+        spelling: Spelling,
+    ) -> Result<Vec<Self>, Error> {
+        let at_name = spelling.name("covariate_at");
+        if let Some((n, _)) = at
+            .iter()
+            .find(|(n, _)| !names.iter().any(|c| c.eq_ignore_ascii_case(n)))
+        {
+            return Err(Error::invalid(
+                at_name,
+                format!(
+                    "{n} is not one of {} ({})",
+                    spelling.name("covariate"),
+                    if names.is_empty() {
+                        "none given".to_string()
+                    } else {
+                        names.join(", ")
+                    }
+                ),
+            ));
+        }
+        if let Some((n, v)) = at.iter().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::invalid(
+                at_name,
+                format!("{n} = {v}: expected a finite number"),
+            ));
+        }
+        Ok(names
+            .iter()
+            .map(|c| Self {
+                column: c.clone(),
+                reference: at
+                    .iter()
+                    .rev()
+                    .find(|(n, _)| n.eq_ignore_ascii_case(c))
+                    .map(|p| p.1),
+            })
+            .collect())
+    }
+}
+
 /// Reads the capacity checks of several cells from `req.capacity` (a cell column `cell_col`,
 /// each cell's checks read and checked as a one-cell file is, its lines numbered as in the
 /// file) and fits the pooled model of `ea_fit::pooled`.
