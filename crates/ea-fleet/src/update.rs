@@ -137,7 +137,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 use ea_fit::pooled::{FactorPosterior, factor_posterior};
-use ea_io::fleet_checks::{FleetChecks, Measured};
+use ea_io::fleet_checks::{FleetCheck, FleetChecks, Measured};
 use ea_io::input_err;
 use ea_model::error::number;
 use ea_model::fade::{Factored, FadeLaw};
@@ -480,6 +480,7 @@ fn nominal_loss(g: &GroupPlan, n_max: u64, slot: usize) -> Result<Vec<f64>, u64>
 const Z: [f64; 3] = [-1.281_551_565_544_600_4, 0.0, 1.281_551_565_544_600_4];
 
 /// Learns each checked tail's first pack from `checks` and replans the fleet (module docs).
+/// Learns each checked tail's first pack from `checks` and replans the fleet (module docs).
 ///
 /// # Errors
 /// An invalid fleet, noise or today; a bad check (module docs), naming `file:line`; the work
@@ -490,6 +491,88 @@ pub fn update(
     options: &UpdateOptions,
 ) -> Result<Update, Error> {
     let noise = options.noise_soh;
+    check_noise(noise)?;
+    let mut plan = spec.plan(None)?;
+    crate::work::check(
+        crate::work::of_plan(&plan),
+        4.0,
+        "(the replan and the three band runs)",
+    )?;
+    let calendar = Calendar::of(spec);
+    let today_given = given_today(options, &plan, calendar.as_ref())?;
+    let fleet = Fleet::new(spec, &plan, checks.source.as_str());
+    let mut warnings = Vec::new();
+    let (mut per_tail, origins) = read_checks(
+        spec,
+        &plan,
+        &fleet,
+        checks,
+        calendar.as_ref(),
+        today_given,
+        &mut warnings,
+    )?;
+    let today = today_of_checks(
+        &plan,
+        &fleet,
+        &per_tail,
+        &origins,
+        calendar.as_ref(),
+        today_given,
+    )?;
+    check_no_rise(&fleet, &mut per_tail, &origins, noise)?;
+    let (per_tail, learned_origin) = latest_packs(per_tail, &origins, &mut warnings);
+    let prior_sds = group_prior_sds(spec, &plan, &mut warnings);
+    let (first, bands) = learn(
+        &plan,
+        &fleet,
+        &per_tail,
+        &learned_origin,
+        &prior_sds,
+        noise,
+        &mut warnings,
+    )?;
+    // the replan, then the three band runs
+    let ordinals = learned_ordinals(&plan, &learned_origin);
+    for ((g, f), o) in plan.groups.iter_mut().zip(&first).zip(&ordinals) {
+        if f.iter().any(|x| !matches!(x, FirstPack::Plain)) {
+            g.first_pack = f.clone();
+        }
+        g.learned_ordinal = o.clone();
+    }
+    let report = crate::sim::run(&plan)?;
+    let later = ordinals.iter().flatten().any(|&k| k > 1);
+    let checked: Vec<bool> = per_tail.iter().map(|c| !c.is_empty()).collect();
+    let names = &fleet.names;
+    let candidates = rotation_candidates(&plan, names, &bands, &checked);
+    // the P50 band run flies the whole horizon when it is also the rotations' baseline
+    let (runs, p50) = band_runs(&plan, &bands, names, !later, candidates.is_ok())?;
+    let (rotations, rotations_note) =
+        propose_rotations(&plan, names, &bands, candidates, p50.as_ref())?;
+    let tails = update_rows(
+        &plan,
+        &fleet,
+        &per_tail,
+        &learned_origin,
+        &bands,
+        &runs,
+        calendar.as_ref(),
+    );
+    Ok(Update {
+        report,
+        tails,
+        today_day: today,
+        today_date: calendar.map(|c| c.date_of(today)),
+        checks: checks.checks.len(),
+        warnings,
+        rotations,
+        rotations_note,
+        first,
+        ordinals,
+    })
+}
+
+/// Refuses a check noise outside `(0, 0.2]` SOH.
+fn check_noise(noise: f64) -> Result<(), Error> {
     if !(noise > 0.0 && noise <= 0.2) {
         return Err(Error::Invalid {
             field: "noise_soh".into(),
@@ -499,12 +582,15 @@ pub fn update(
             ),
         });
     }
-    let mut plan = spec.plan(None)?;
-    crate::work::check(
-        crate::work::of_plan(&plan),
-        4.0,
-        "(the replan and the three band runs)",
-    )?;
+    Ok(())
+}
+
+/// Today as the options give it (a fleet day, or a date on `calendar`), checked; `None`: not given.
+fn given_today(
+    options: &UpdateOptions,
+    plan: &Plan,
+    calendar: Option<&Calendar>,
+) -> Result<Option<u32>, Error> {
     if let Some(t) = options.today_day
         && !(1..=plan.days).contains(&t)
     {
@@ -516,8 +602,7 @@ pub fn update(
             ),
         });
     }
-    let calendar = Calendar::of(spec);
-    let today_given = match (&options.today_date, options.today_day) {
+    Ok(match (&options.today_date, options.today_day) {
         (None, d) => d,
         (Some(_), Some(_)) => {
             return Err(Error::Invalid {
@@ -525,34 +610,77 @@ pub fn update(
                 message: "give today as a fleet day or as a date, not both".into(),
             });
         }
-        (Some(text), None) => Some(today_of_date(calendar.as_ref(), text, plan.days)?),
-    };
-    let names = spec.tail_names();
+        (Some(text), None) => Some(today_of_date(calendar, text, plan.days)?),
+    })
+}
+
+/// The fleet's tails as [`update`]'s steps see them.
+struct Fleet<'a> {
+    /// Every tail's name, in fleet order.
+    names: Vec<String>,
+    /// Each tail's group index.
+    tail_group: Vec<usize>,
+    /// Each group's schedule.
+    schedules: Vec<Schedule>,
+    /// The checks' file, for the errors.
+    src: &'a str,
+}
+
+impl<'a> Fleet<'a> {
+    /// The tails, groups and schedules of `plan`, the checks read from `src`.
+    fn new(spec: &FleetSpec, plan: &Plan, src: &'a str) -> Self {
+        let tail_group: Vec<usize> = plan
+            .groups
+            .iter()
+            .enumerate()
+            .flat_map(|(gi, g)| std::iter::repeat_n(gi, g.tails as usize))
+            .collect();
+        let schedules: Vec<Schedule> = plan
+            .groups
+            .iter()
+            .map(|g| Schedule::new(g, plan.days))
+            .collect();
+        Self {
+            names: spec.tail_names(),
+            tail_group,
+            schedules,
+            src,
+        }
+    }
+    /// The group index of tail `t`.
+    fn group_of(&self, t: usize) -> usize {
+        self.tail_group[t]
+    }
+}
+
+/// A tail's checks: (pack ordinal, (flights, soh, line, the check's fleet day when dated)).
+type TailChecks = Vec<Vec<(u32, Check)>>;
+/// The origin of each checked (tail, pack ordinal).
+type Origins = HashMap<(usize, u32), Origin>;
+
+/// Reads every check onto its tail and pack, with each checked pack's origin; warns of the
+/// `dcir_mohm` carried but not used.
+fn read_checks(
+    spec: &FleetSpec,
+    plan: &Plan,
+    fleet: &Fleet<'_>,
+    checks: &FleetChecks,
+    calendar: Option<&Calendar>,
+    today_given: Option<u32>,
+    warnings: &mut Vec<String>,
+) -> Result<(TailChecks, Origins), Error> {
+    let names = &fleet.names;
+    let src = fleet.src;
     let index: HashMap<&str, usize> = names
         .iter()
         .enumerate()
         .map(|(i, n)| (n.as_str(), i))
         .collect();
-    let tail_group: Vec<usize> = plan
-        .groups
-        .iter()
-        .enumerate()
-        .flat_map(|(gi, g)| std::iter::repeat_n(gi, g.tails as usize))
-        .collect();
-    let group_of = |t: usize| tail_group[t];
-    let src = checks.source.as_str();
-    let schedules: Vec<Schedule> = plan
-        .groups
-        .iter()
-        .map(|g| Schedule::new(g, plan.days))
-        .collect();
-    // per tail: (pack ordinal, (flights, soh, line, the check's fleet day when dated))
-    let mut per_tail: Vec<Vec<(u32, Check)>> = vec![Vec::new(); names.len()];
-    let mut warnings = Vec::new();
+    let mut per_tail: TailChecks = vec![Vec::new(); names.len()];
     let mut dcir = 0;
     // the plan's run (`fleet simulate`): the replacements' calendar, when a check names one
     let mut nominal: Option<FleetReport> = None;
-    let mut origins: HashMap<(usize, u32), Origin> = HashMap::new();
+    let mut origins: Origins = HashMap::new();
     for c in &checks.checks {
         let col = if c.pack > 1 || names.is_empty() {
             "pack"
@@ -573,33 +701,8 @@ pub fn update(
             )
             .into());
         };
-        let g = &plan.groups[group_of(t)];
-        let s = &schedules[group_of(t)];
-        let origin = match origins.get(&(t, c.pack)) {
-            Some(o) => *o,
-            None => {
-                let o = if c.pack <= 1 {
-                    Origin::first(g)
-                } else {
-                    let n = match &nominal {
-                        Some(n) => n,
-                        None => {
-                            crate::work::check(
-                                crate::work::of_plan(&plan),
-                                5.0,
-                                "(the plan's run for the replacements' calendar, the replan and \
-                                 the three band runs)",
-                            )?;
-                            &*nominal.insert(crate::sim::run(&plan)?)
-                        }
-                    };
-                    replacement_origin(n, &names[t], c.pack, s)
-                        .map_err(|m| input_err(src, Some(c.line), Some("pack"), m))?
-                };
-                origins.insert((t, c.pack), o);
-                o
-            }
-        };
+        let g = &plan.groups[fleet.group_of(t)];
+        let origin = check_origin(plan, fleet, &mut origins, &mut nominal, t, c)?;
         let soh = match c.measured {
             Measured::Soh(s) => s,
             Measured::CapacityAh(q) => q / g.battery.capacity_ah(),
@@ -607,43 +710,7 @@ pub fn update(
         if c.dcir_mohm.is_some() {
             dcir += 1;
         }
-        let (flights, day) = match c.date {
-            None => (c.flights.unwrap_or(0.0), None),
-            Some(z) => {
-                let d = dated(DatedCheck {
-                    src,
-                    line: c.line,
-                    z,
-                    calendar: calendar.as_ref(),
-                    tail: &names[t],
-                    group: g,
-                    origin: &origin,
-                    today: today_given,
-                    days: plan.days,
-                })?;
-                let (lo, hi) = (origin.flown_by(s, d - 1), origin.flown_by(s, d));
-                match c.flights {
-                    None => (hi as f64, Some(d)),
-                    Some(n) if (lo as f64..=hi as f64).contains(&n) => (n, Some(d)),
-                    Some(n) => {
-                        return Err(input_err(
-                            src,
-                            Some(c.line),
-                            Some("flights"),
-                            format!(
-                                "{} flights on {} (fleet day {d}): {}'s schedule had flown \
-                                 {lo} to {hi} flights that day; expected flights in [{lo}, {hi}], \
-                                 or leave flights or date empty",
-                                number(n),
-                                ea_io::date::format_date(z),
-                                who(&names[t], &origin)
-                            ),
-                        )
-                        .into());
-                    }
-                }
-            }
-        };
+        let (flights, day) = check_flights(plan, fleet, c, t, &origin, calendar, today_given)?;
         per_tail[t].push((origin.ordinal, (flights, soh, c.line, day)));
     }
     if dcir > 0 {
@@ -652,11 +719,113 @@ pub fn update(
              capacity fade only, not the resistance law)"
         ));
     }
-    // today: the given day, or the day of the latest check
+    Ok((per_tail, origins))
+}
+
+/// The origin of the pack check `c` names on tail `t`, remembered in `origins`; a replacement's
+/// from the plan's run `nominal`, flown the first time one is named.
+fn check_origin(
+    plan: &Plan,
+    fleet: &Fleet<'_>,
+    origins: &mut Origins,
+    nominal: &mut Option<FleetReport>,
+    t: usize,
+    c: &FleetCheck,
+) -> Result<Origin, Error> {
+    if let Some(o) = origins.get(&(t, c.pack)) {
+        return Ok(*o);
+    }
+    let g = &plan.groups[fleet.group_of(t)];
+    let s = &fleet.schedules[fleet.group_of(t)];
+    let o = if c.pack <= 1 {
+        Origin::first(g)
+    } else {
+        let n = match &*nominal {
+            Some(n) => n,
+            None => {
+                crate::work::check(
+                    crate::work::of_plan(plan),
+                    5.0,
+                    "(the plan's run for the replacements' calendar, the replan and \
+                     the three band runs)",
+                )?;
+                &*nominal.insert(crate::sim::run(plan)?)
+            }
+        };
+        replacement_origin(n, &fleet.names[t], c.pack, s)
+            .map_err(|m| input_err(fleet.src, Some(c.line), Some("pack"), m))?
+    };
+    origins.insert((t, c.pack), o);
+    Ok(o)
+}
+
+/// The flights of check `c` of tail `t`'s pack from `origin`, and its fleet day when dated
+/// (its date's flights, checked against the schedule).
+fn check_flights(
+    plan: &Plan,
+    fleet: &Fleet<'_>,
+    c: &FleetCheck,
+    t: usize,
+    origin: &Origin,
+    calendar: Option<&Calendar>,
+    today_given: Option<u32>,
+) -> Result<(f64, Option<u32>), Error> {
+    let src = fleet.src;
+    let g = &plan.groups[fleet.group_of(t)];
+    let s = &fleet.schedules[fleet.group_of(t)];
+    Ok(match c.date {
+        None => (c.flights.unwrap_or(0.0), None),
+        Some(z) => {
+            let d = dated(DatedCheck {
+                src,
+                line: c.line,
+                z,
+                calendar,
+                tail: &fleet.names[t],
+                group: g,
+                origin,
+                today: today_given,
+                days: plan.days,
+            })?;
+            let (lo, hi) = (origin.flown_by(s, d - 1), origin.flown_by(s, d));
+            match c.flights {
+                None => (hi as f64, Some(d)),
+                Some(n) if (lo as f64..=hi as f64).contains(&n) => (n, Some(d)),
+                Some(n) => {
+                    return Err(input_err(
+                        src,
+                        Some(c.line),
+                        Some("flights"),
+                        format!(
+                            "{} flights on {} (fleet day {d}): {}'s schedule had flown \
+                             {lo} to {hi} flights that day; expected flights in [{lo}, {hi}], \
+                             or leave flights or date empty",
+                            number(n),
+                            ea_io::date::format_date(z),
+                            who(&fleet.names[t], origin)
+                        ),
+                    )
+                    .into());
+                }
+            }
+        }
+    })
+}
+
+/// Today: the given day, or the day of the latest check; refuses a check of more flights than
+/// its pack could have flown by then.
+fn today_of_checks(
+    plan: &Plan,
+    fleet: &Fleet<'_>,
+    per_tail: &TailChecks,
+    origins: &Origins,
+    calendar: Option<&Calendar>,
+    today_given: Option<u32>,
+) -> Result<u32, Error> {
     let mut today = today_given.unwrap_or(1);
     for (t, cs) in per_tail.iter().enumerate() {
-        let gi = group_of(t);
-        let s = &schedules[gi];
+        let gi = fleet.group_of(t);
+        let s = &fleet.schedules[gi];
         for &(k, (n, _, line, day)) in cs {
             if let Some(d) = day {
                 today = today.max(d);
@@ -674,14 +843,14 @@ pub fn update(
                     )
                 };
                 return Err(input_err(
-                    src,
+                    fleet.src,
                     Some(line),
                     Some("flights"),
                     format!(
                         "{} flights: {} could have flown at most {by} flights by {} ({from}); \
                          expected flights in [0, {by}]",
                         number(n),
-                        who(&names[t], &o),
+                        who(&fleet.names[t], &o),
                         today_given.map_or("the end of the horizon".to_string(), |d| format!(
                             "day {d}{}",
                             calendar.map_or(String::new(), |c| format!(" ({})", c.date_of(d)))
@@ -695,10 +864,18 @@ pub fn update(
             }
         }
     }
-    // each tail learns its latest checked pack; the checks of its earlier packs are checked
-    // for rising capacity and then set aside
-    let mut stale = 0;
-    for cs in &mut per_tail {
+    Ok(today)
+}
+
+/// Sorts each tail's checks by pack and flights, and refuses a pack's SOH that rises above its
+/// earlier lowest by more than [`RISE_SIGMAS`] × the noise.
+fn check_no_rise(
+    fleet: &Fleet<'_>,
+    per_tail: &mut TailChecks,
+    origins: &Origins,
+    noise: f64,
+) -> Result<(), Error> {
+    for cs in per_tail.iter_mut() {
         cs.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.0.total_cmp(&b.1.0)));
     }
     let mut lowest = f64::INFINITY;
@@ -711,13 +888,13 @@ pub fn update(
             }
             if soh > lowest + RISE_SIGMAS * noise {
                 return Err(input_err(
-                    src,
+                    fleet.src,
                     Some(line),
                     None,
                     format!(
                         "{}: SOH {} at {} flights rises above the earlier {} by more than \
                          {RISE_SIGMAS} x the check noise of {} (SOH): capacity fade does not reverse",
-                        who(&names[t], &origins[&(t, k)]),
+                        who(&fleet.names[t], &origins[&(t, k)]),
                         number(soh),
                         number(n),
                         number(lowest),
@@ -729,7 +906,18 @@ pub fn update(
             lowest = lowest.min(soh);
         }
     }
-    let mut learned_origin: Vec<Option<Origin>> = vec![None; names.len()];
+    Ok(())
+}
+
+/// Each tail's checks of its latest checked pack, and that pack's origin; warns of the checks
+/// of earlier packs set aside.
+fn latest_packs(
+    per_tail: TailChecks,
+    origins: &Origins,
+    warnings: &mut Vec<String>,
+) -> (Vec<Vec<Check>>, Vec<Option<Origin>>) {
+    let mut stale = 0;
+    let mut learned_origin: Vec<Option<Origin>> = vec![None; per_tail.len()];
     let per_tail: Vec<Vec<Check>> = per_tail
         .into_iter()
         .enumerate()
@@ -749,21 +937,16 @@ pub fn update(
              when the earlier packs retired)"
         ));
     }
-    // the posterior of every checked tail
-    let mut first: Vec<Vec<FirstPack>> = plan
-        .groups
-        .iter()
-        .map(|g| vec![FirstPack::Plain; g.tails as usize])
-        .collect();
-    let mut bands: Vec<[f64; 3]> = Vec::with_capacity(names.len());
-    let mut h_tables: HashMap<(usize, usize), Vec<f64>> = HashMap::new();
-    let mut beyond_envelope = 0;
-    let mut little = Vec::new();
-    let mut contradict = Vec::new();
+    (per_tail, learned_origin)
+}
+
+/// Each group's prior sd of ln factor ([`prior_sd`]); says so of a group whose prior takes its
+/// `[[fade]]`'s log_covariance.
+fn group_prior_sds(spec: &FleetSpec, plan: &Plan, warnings: &mut Vec<String>) -> Vec<f64> {
     let prior_sds: Vec<f64> = plan
         .groups
         .iter()
-        .map(|g| prior_sd(spec, &plan, g))
+        .map(|g| prior_sd(spec, plan, g))
         .collect();
     for (g, &sd) in plan.groups.iter().zip(&prior_sds) {
         if sd != g.alpha_spread {
@@ -776,14 +959,43 @@ pub fn update(
             ));
         }
     }
+    prior_sds
+}
+
+/// Each group's learned packs and every tail's factor band (P10, P50, P90), [`learn`]'s answer.
+type Learned = (Vec<Vec<FirstPack>>, Vec<[f64; 3]>);
+
+/// The posterior of every checked tail's learned pack: each group's learned packs and every
+/// tail's factor band (P10, P50, P90; its prior's without checks); warns of the tails whose
+/// checks contradict, hardly move or pass beyond their prior's envelope.
+fn learn(
+    plan: &Plan,
+    fleet: &Fleet<'_>,
+    per_tail: &[Vec<Check>],
+    learned_origin: &[Option<Origin>],
+    prior_sds: &[f64],
+    noise: f64,
+    warnings: &mut Vec<String>,
+) -> Result<Learned, Error> {
+    let names = &fleet.names;
+    let mut first: Vec<Vec<FirstPack>> = plan
+        .groups
+        .iter()
+        .map(|g| vec![FirstPack::Plain; g.tails as usize])
+        .collect();
+    let mut bands: Vec<[f64; 3]> = Vec::with_capacity(names.len());
+    let mut h_tables: HashMap<(usize, usize), Vec<f64>> = HashMap::new();
+    let mut beyond_envelope = 0;
+    let mut little = Vec::new();
+    let mut contradict = Vec::new();
     let mut group_max = vec![0u64; plan.groups.len()];
     for (t, cs) in per_tail.iter().enumerate() {
         if let Some(c) = cs.last() {
-            group_max[group_of(t)] = group_max[group_of(t)].max(c.0.ceil() as u64);
+            group_max[fleet.group_of(t)] = group_max[fleet.group_of(t)].max(c.0.ceil() as u64);
         }
     }
     for (t, cs) in per_tail.iter().enumerate() {
-        let gi = group_of(t);
+        let gi = fleet.group_of(t);
         let g = &plan.groups[gi];
         let sd = prior_sds[gi];
         if cs.is_empty() {
@@ -791,67 +1003,8 @@ pub fn update(
             continue;
         }
         let origin = learned_origin[t].unwrap_or(Origin::first(g));
-        let key = (gi, origin.slot);
-        let h = match h_tables.entry(key) {
-            std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
-            std::collections::hash_map::Entry::Vacant(e) => {
-                match nominal_loss(g, group_max[gi], origin.slot) {
-                    Ok(h) => e.insert(h),
-                    Err(life) => {
-                        let &(n, _, line, _) = cs
-                            .iter()
-                            .find(|c| c.0 > life as f64)
-                            .unwrap_or(&cs[cs.len() - 1]);
-                        return Err(input_err(
-                            src,
-                            Some(line),
-                            Some("flights"),
-                            format!(
-                                "{} flights: a pack of group {} flies at most {life} flights even \
-                             at {H_FACTOR} of its fade; expected flights in [0, {life}]",
-                                number(n),
-                                g.name
-                            ),
-                        )
-                        .into());
-                    }
-                }
-            }
-        };
-        let h = h.as_slice();
-        let s = &schedules[gi];
-        // a fractional flight count: the fade of the flights begun, interpolated
-        let h_at = |n: f64| {
-            let (k, fr) = (n.floor() as usize, n - n.floor());
-            if fr > 0.0 && k + 1 < h.len() {
-                h[k] + fr * (h[k + 1] - h[k])
-            } else {
-                h[k.min(h.len() - 1)]
-            }
-        };
-        let pts: Vec<CheckPoint> = cs
-            .iter()
-            .map(|&(n, soh, _, day)| {
-                let in_service = day.map_or_else(
-                    || origin.days_in_service(s, n.ceil() as u64),
-                    |d| d + 1 - origin.day,
-                );
-                let root = f64::from(in_service).sqrt();
-                // the calendar's nodes: √t = root (1 + x)/2, the pack's fade by the end of its
-                // day in service ⌈t⌉, never beyond the check's own flights
-                let calendar = GAUSS_8.map(|(x, w)| {
-                    let t = (0.5 * root * (1.0 + x)).powi(2).ceil().max(1.0) as u32;
-                    let flown = origin.flown_by(s, origin.day + t.min(in_service) - 1) as f64;
-                    (0.5 * root * w * g.calendar, h_at(flown.min(n)))
-                });
-                CheckPoint {
-                    h: h_at(n),
-                    soh0: origin.soh0,
-                    calendar,
-                    soh,
-                }
-            })
-            .collect();
+        let h = h_table(&mut h_tables, g, gi, group_max[gi], &origin, cs, fleet.src)?;
+        let pts = check_points(g, &fleet.schedules[gi], &origin, h, cs);
         let sse = |b: f64| {
             let f = b.exp();
             pts.iter()
@@ -874,12 +1027,104 @@ pub fn update(
         bands.push([band.p10, band.p50, band.p90]);
         first[gi][t - g.first_tail] = FirstPack::Posterior(Arc::new(post));
     }
+    learn_warnings(&contradict, &little, beyond_envelope, warnings);
+    Ok((first, bands))
+}
+
+/// `h(n)` of group `gi`'s packs from `origin`'s slot up to `n_max` flights, flown once per
+/// (group, slot) into `h_tables`; refuses a check beyond the flights a pack can fly.
+fn h_table<'h>(
+    h_tables: &'h mut HashMap<(usize, usize), Vec<f64>>,
+    g: &GroupPlan,
+    gi: usize,
+    n_max: u64,
+    origin: &Origin,
+    cs: &[Check],
+    src: &str,
+) -> Result<&'h [f64], Error> {
+    let key = (gi, origin.slot);
+    let h = match h_tables.entry(key) {
+        std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+        std::collections::hash_map::Entry::Vacant(e) => match nominal_loss(g, n_max, origin.slot) {
+            Ok(h) => e.insert(h),
+            Err(life) => {
+                let &(n, _, line, _) = cs
+                    .iter()
+                    .find(|c| c.0 > life as f64)
+                    .unwrap_or(&cs[cs.len() - 1]);
+                return Err(input_err(
+                    src,
+                    Some(line),
+                    Some("flights"),
+                    format!(
+                        "{} flights: a pack of group {} flies at most {life} flights even \
+                             at {H_FACTOR} of its fade; expected flights in [0, {life}]",
+                        number(n),
+                        g.name
+                    ),
+                )
+                .into());
+            }
+        },
+    };
+    Ok(h.as_slice())
+}
+
+/// The checks `cs` of a pack from `origin` on schedule `s`, ready for their model on `h(n)`.
+fn check_points(
+    g: &GroupPlan,
+    s: &Schedule,
+    origin: &Origin,
+    h: &[f64],
+    cs: &[Check],
+) -> Vec<CheckPoint> {
+    // a fractional flight count: the fade of the flights begun, interpolated
+    let h_at = |n: f64| {
+        let (k, fr) = (n.floor() as usize, n - n.floor());
+        if fr > 0.0 && k + 1 < h.len() {
+            h[k] + fr * (h[k + 1] - h[k])
+        } else {
+            h[k.min(h.len() - 1)]
+        }
+    };
+    cs.iter()
+        .map(|&(n, soh, _, day)| {
+            let in_service = day.map_or_else(
+                || origin.days_in_service(s, n.ceil() as u64),
+                |d| d + 1 - origin.day,
+            );
+            let root = f64::from(in_service).sqrt();
+            // the calendar's nodes: √t = root (1 + x)/2, the pack's fade by the end of its
+            // day in service ⌈t⌉, never beyond the check's own flights
+            let calendar = GAUSS_8.map(|(x, w)| {
+                let t = (0.5 * root * (1.0 + x)).powi(2).ceil().max(1.0) as u32;
+                let flown = origin.flown_by(s, origin.day + t.min(in_service) - 1) as f64;
+                (0.5 * root * w * g.calendar, h_at(flown.min(n)))
+            });
+            CheckPoint {
+                h: h_at(n),
+                soh0: origin.soh0,
+                calendar,
+                soh,
+            }
+        })
+        .collect()
+}
+
+/// The warnings of [`learn`]: the tails whose checks contradict their prior, hardly move it,
+/// or pass beyond their `[[fade]]`'s envelope.
+fn learn_warnings(
+    contradict: &[String],
+    little: &[String],
+    beyond_envelope: usize,
+    warnings: &mut Vec<String>,
+) {
     if !contradict.is_empty() {
         warnings.push(format!(
             "{} tail(s) whose checks contradict the fleet's prior (alpha_spread and the [[fade]]'s log_covariance): {}; their \
              bands span the prior's compromise and the checks' own fit (widened, not trusted)",
             contradict.len(),
-            list(&contradict)
+            list(contradict)
         ));
     }
     if !little.is_empty() {
@@ -888,7 +1133,7 @@ pub fn update(
              {:.0} % or more of the prior's width): {}",
             little.len(),
             100.0 * LITTLE_MOVED,
-            list(&little)
+            list(little)
         ));
     }
     if beyond_envelope > 0 {
@@ -897,31 +1142,33 @@ pub fn update(
              fitted on (envelope.flights): their h(n) is the law's extrapolation"
         ));
     }
-    // the replan, then the three band runs
-    let ordinals: Vec<Vec<u32>> = plan
-        .groups
+}
+
+/// Each group's tails' learned pack ordinals (1 without checks).
+fn learned_ordinals(plan: &Plan, learned_origin: &[Option<Origin>]) -> Vec<Vec<u32>> {
+    plan.groups
         .iter()
         .map(|g| {
             (0..g.tails as usize)
                 .map(|i| learned_origin[g.first_tail + i].map_or(1, |o| o.ordinal))
                 .collect()
         })
-        .collect();
-    for ((g, f), o) in plan.groups.iter_mut().zip(&first).zip(&ordinals) {
-        if f.iter().any(|x| !matches!(x, FirstPack::Plain)) {
-            g.first_pack = f.clone();
-        }
-        g.learned_ordinal = o.clone();
-    }
-    let report = crate::sim::run(&plan)?;
-    let later = ordinals.iter().flatten().any(|&k| k > 1);
-    let checked: Vec<bool> = per_tail.iter().map(|c| !c.is_empty()).collect();
-    let candidates = rotation_candidates(&plan, &names, &bands, &checked);
-    // the P50 band run flies the whole horizon when it is also the rotations' baseline
-    let (runs, p50) = band_runs(&plan, &bands, &names, !later, candidates.is_ok())?;
-    let (rotations, rotations_note) =
-        propose_rotations(&plan, &names, &bands, candidates, p50.as_ref())?;
-    let tails = names
+        .collect()
+}
+
+/// One row per tail: its checks, its learned pack's factor band and its retirement band from
+/// the band runs `runs`.
+fn update_rows(
+    plan: &Plan,
+    fleet: &Fleet<'_>,
+    per_tail: &[Vec<Check>],
+    learned_origin: &[Option<Origin>],
+    bands: &[[f64; 3]],
+    runs: &[Vec<FirstRetirement>; 3],
+    calendar: Option<&Calendar>,
+) -> Vec<UpdateRow> {
+    fleet
+        .names
         .iter()
         .enumerate()
         .map(|(t, name)| {
@@ -930,7 +1177,7 @@ pub fn update(
             let k = learned_origin[t].map_or(1, |o| o.ordinal);
             // a replacement retires on the plan's calendar: its install day and its flights
             // (module docs, "Replacement packs")
-            let s = &schedules[group_of(t)];
+            let s = &fleet.schedules[fleet.group_of(t)];
             let r = |q: usize| match learned_origin[t] {
                 Some(o) if o.ordinal > 1 => {
                     let (day, n) = runs[2 - q][t];
@@ -940,7 +1187,7 @@ pub fn update(
             };
             UpdateRow {
                 tail: name.clone(),
-                group: plan.groups[group_of(t)].name.clone(),
+                group: plan.groups[fleet.group_of(t)].name.clone(),
                 pack: format!("{name}#{k}"),
                 checks: per_tail[t].len() as u32,
                 last_check_flights: last.map(|c| c.0),
@@ -964,19 +1211,7 @@ pub fn update(
                 }),
             }
         })
-        .collect();
-    Ok(Update {
-        report,
-        tails,
-        today_day: today,
-        today_date: calendar.map(|c| c.date_of(today)),
-        checks: checks.checks.len(),
-        warnings,
-        rotations,
-        rotations_note,
-        first,
-        ordinals,
-    })
+        .collect()
 }
 
 /// At most this many candidate swaps are evaluated (each one replan of the whole horizon).
