@@ -2227,9 +2227,7 @@ impl FleetSpec {
         out: &mut GroupLegs,
         warnings: &mut Vec<String>,
     ) -> Result<Vec<u32>, KeyError> {
-        use crate::turnaround as ta;
         let g = &self.group[gi];
-        let fp = |fi: usize| vec![K("group"), I(gi), K("flights"), I(fi), K("per_day")];
         check_operating_hours(
             vec![K("group"), I(gi), K("operating_hours_per_day")],
             g.operating_hours_per_day,
@@ -2237,29 +2235,7 @@ impl FleetSpec {
         let hours = g
             .operating_hours_per_day
             .or(self.fleet.operating_hours_per_day);
-        let maxes: Vec<usize> = entries
-            .iter()
-            .enumerate()
-            .filter(|(_, e)| e.2 == PerDay::Max)
-            .map(|(k, _)| k)
-            .collect();
-        if let [a, b, ..] = maxes[..] {
-            return Err(key_err(
-                fp(entries[b].0),
-                format!(
-                    "= \"max\": group \"{}\" may fly one flights entry at \"max\" (entries {} and \
-                     {} are): give the others a number of flights per day",
-                    g.name, entries[a].0, entries[b].0
-                ),
-            ));
-        }
-        if let (Some(&k), None) = (maxes.first(), hours) {
-            return Err(key_err(
-                fp(entries[k].0),
-                "= \"max\": needs an operating day, [fleet] or [[group]] operating_hours_per_day \
-                 (h in (0, 24]), to fit the flights in",
-            ));
-        }
+        let max = self.turnaround_max_entry(gi, entries, hours)?;
         let mut counts: Vec<u64> = entries
             .iter()
             .map(|e| u64::from(e.2.count().unwrap_or(0)))
@@ -2273,168 +2249,267 @@ impl FleetSpec {
             out.charger_s = vec![0.0; out.legs.len()];
             return Ok(counts.into_iter().map(|n| n as u32).collect());
         }
+        let legs = self.leg_turnarounds(gi, sc, battery, out, warnings)?;
+        let day = GroupDay {
+            gi,
+            entries,
+            legs,
+            hours,
+        };
+        if let Some(h) = hours {
+            self.fit_operating_day(&day, h, &mut counts, max, &out.routes, warnings)?;
+            self.eol_day_warnings(&day, h, &counts, &out.routes, warnings);
+        }
+        self.turnaround_rows(&day, &counts, out);
+        Ok(counts.into_iter().map(|n| n as u32).collect())
+    }
+
+    /// The index in `entries` of group `gi`'s `"max"` entry, if any; refuses two, or one
+    /// without an operating day.
+    fn turnaround_max_entry(
+        &self,
+        gi: usize,
+        entries: &[(usize, usize, PerDay)],
+        hours: Option<f64>,
+    ) -> Result<Option<usize>, KeyError> {
+        let g = &self.group[gi];
+        let maxes: Vec<usize> = entries
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.2 == PerDay::Max)
+            .map(|(k, _)| k)
+            .collect();
+        if let [a, b, ..] = maxes[..] {
+            return Err(key_err(
+                per_day_key(gi, entries[b].0),
+                format!(
+                    "= \"max\": group \"{}\" may fly one flights entry at \"max\" (entries {} and \
+                     {} are): give the others a number of flights per day",
+                    g.name, entries[a].0, entries[b].0
+                ),
+            ));
+        }
+        if let (Some(&k), None) = (maxes.first(), hours) {
+            return Err(key_err(
+                per_day_key(gi, entries[k].0),
+                "= \"max\": needs an operating day, [fleet] or [[group]] operating_hours_per_day \
+                 (h in (0, 24]), to fit the flights in",
+            ));
+        }
+        Ok(maxes.first().copied())
+    }
+
+    /// Each of `out`'s legs' `(flight s, charge, ground s)` on packs of scenario `sc` at group
+    /// `gi`'s base's chargers; `out.charger_s` filled, a leg's stress factored by the charge
+    /// term, and the charges' warnings.
+    fn leg_turnarounds(
+        &self,
+        gi: usize,
+        sc: &ea_model::params::Scenario,
+        battery: &str,
+        out: &mut GroupLegs,
+        warnings: &mut Vec<String>,
+    ) -> Result<Vec<LegTime>, KeyError> {
+        use crate::turnaround as ta;
         let power_kw = self
             .group_base(gi)?
             .and_then(|bi| self.base[bi].charger_power_kw);
-        let energy_kwh = sc.battery.capacity_ah() * sc.battery.voltage_v() / 1000.0;
         let q0 = sc.battery.capacity_c();
         let mut legs = Vec::with_capacity(out.legs.len());
-        let fade = sc.fades.iter().find(|f| f.name == battery);
         for li in 0..out.legs.len() {
-            let ri = out.routes[li];
-            let r = &self.route[ri];
-            let charge = match r.charge_spec() {
-                Some(c) => {
-                    let c = c
-                        .validate()
-                        .map_err(|e| charge_error(ri, r.charge.is_some(), e))?;
-                    let c = ea_model::charge::Charge {
-                        c_rate: crate::chargers::capped_c_rate(c.c_rate, power_kw, energy_kwh),
-                        ..c
-                    };
-                    // The battery's charge term at the rate the pack is charged (capped by its
-                    // base's chargers): a factor on every flight's stress, carried by the leg
-                    // (ea_model::charge, "Charge stress"), so both stores and the end-of-life
-                    // charge below fly it.
-                    let term = fade.and_then(|f| f.charge.as_ref());
-                    if term.is_none() {
-                        let w = crate::warnings::charge_term_absent(battery, &r.name);
-                        if !warnings.contains(&w) {
-                            warnings.push(w);
-                        }
-                    }
-                    if let Some(term) = term {
-                        let factor = term.factor(c.c_rate);
-                        if factor != 1.0 {
-                            out.legs[li] = out.legs[li].clone().with_stress_factor(factor);
-                        }
-                        if !term.covers(c.c_rate) {
-                            let w = crate::warnings::charge_term_extrapolated(
-                                battery, &r.name, c.c_rate, term,
-                            );
-                            if !warnings.contains(&w) {
-                                warnings.push(w);
-                            }
-                        }
-                    }
-                    Some(ta::charge_seconds(sc, &out.legs[li], &c, fade))
-                }
-                None => None,
-            };
+            let r = &self.route[out.routes[li]];
+            let charge = self.leg_charge(li, sc, battery, power_kw, out, warnings)?;
             let leg = &out.legs[li];
-            if charge.is_some_and(|c| c.cv_s.is_none()) {
-                let w = crate::warnings::charge_cc_only(&r.name);
-                if !warnings.contains(&w) {
-                    warnings.push(w);
-                }
-            } else if let (Some(_), Some(p)) = (charge, &sc.pack)
-                && !p.charge_resistance_stated()
-            {
-                // a CV tail from the DC cell_resistance_ohm: uncalibrated (issue 20, item 3)
-                let w = crate::warnings::charge_uncalibrated(
-                    &r.name,
-                    p.cell_resistance_ohm().unwrap_or(f64::NAN),
-                );
-                if !warnings.contains(&w) {
-                    warnings.push(w);
-                }
-            }
+            charge_model_warnings(&r.name, charge, sc, warnings);
             let flight_s = ta::flight_seconds(leg, q0);
             let ground_s = charge.map_or(0.0, |c| c.total_s()) + 60.0 * r.ground_min;
             out.charger_s
                 .push(charge.map_or(0.0, |c| c.total_s() - c.rest_s));
             legs.push((flight_s, charge, ground_s));
         }
-        let cycle = |li: usize| legs[li].0 + legs[li].2;
-        if let Some(h) = hours {
-            let day_s = 3600.0 * h;
-            let mut used = 0.0;
-            for (k, &(fi, li, _)) in entries.iter().enumerate() {
-                let next = used + counts[k] as f64 * cycle(li);
-                if next > day_s * (1.0 + 1e-12) {
-                    let (f, gr) = (legs[li].0, legs[li].2);
-                    return Err(key_err(
-                        fp(fi),
-                        format!(
-                            "= {}: group \"{}\" flies route \"{}\" {} times a day at {} min a \
-                             flight and its turnaround ({} min in the air, {} min on the ground), \
-                             {} h with the entries before it, more than its operating day of {} \
-                             h (operating_hours_per_day); at most {} fit",
-                            counts[k],
-                            g.name,
-                            self.route[out.routes[li]].name,
-                            counts[k],
-                            fmt_min(f + gr),
-                            fmt_min(f),
-                            fmt_min(gr),
-                            fmt_h(next),
-                            fmt_num(h),
-                            ta::fits(day_s - used, cycle(li))
-                        ),
-                    ));
+        Ok(legs)
+    }
+
+    /// The charge time of `out`'s leg `li` (`None`: its route is not charged), at the rate
+    /// capped by the base's `power_kw`; the leg's stress factored by the battery's charge term.
+    fn leg_charge(
+        &self,
+        li: usize,
+        sc: &ea_model::params::Scenario,
+        battery: &str,
+        power_kw: Option<f64>,
+        out: &mut GroupLegs,
+        warnings: &mut Vec<String>,
+    ) -> Result<Option<crate::turnaround::ChargeSeconds>, KeyError> {
+        let energy_kwh = sc.battery.capacity_ah() * sc.battery.voltage_v() / 1000.0;
+        let fade = sc.fades.iter().find(|f| f.name == battery);
+        let ri = out.routes[li];
+        let r = &self.route[ri];
+        Ok(match r.charge_spec() {
+            Some(c) => {
+                let c = c
+                    .validate()
+                    .map_err(|e| charge_error(ri, r.charge.is_some(), e))?;
+                let c = ea_model::charge::Charge {
+                    c_rate: crate::chargers::capped_c_rate(c.c_rate, power_kw, energy_kwh),
+                    ..c
+                };
+                // The battery's charge term at the rate the pack is charged (capped by its
+                // base's chargers): a factor on every flight's stress, carried by the leg
+                // (ea_model::charge, "Charge stress"), so both stores and the end-of-life
+                // charge below fly it.
+                let term = fade.and_then(|f| f.charge.as_ref());
+                if term.is_none() {
+                    let w = crate::warnings::charge_term_absent(battery, &r.name);
+                    if !warnings.contains(&w) {
+                        warnings.push(w);
+                    }
                 }
-                used = next;
+                if let Some(term) = term {
+                    let factor = term.factor(c.c_rate);
+                    if factor != 1.0 {
+                        out.legs[li] = out.legs[li].clone().with_stress_factor(factor);
+                    }
+                    if !term.covers(c.c_rate) {
+                        let w = crate::warnings::charge_term_extrapolated(
+                            battery, &r.name, c.c_rate, term,
+                        );
+                        if !warnings.contains(&w) {
+                            warnings.push(w);
+                        }
+                    }
+                }
+                Some(crate::turnaround::charge_seconds(
+                    sc,
+                    &out.legs[li],
+                    &c,
+                    fade,
+                ))
             }
-            if let Some(&k) = maxes.first() {
-                let (fi, li, _) = entries[k];
-                let room = day_s - used;
-                let fixed: u64 = counts.iter().sum();
-                let fit = ta::fits(room, cycle(li));
-                let n = fit.min(MAX_FLIGHTS_PER_DAY.saturating_sub(fixed));
-                let route = &self.route[out.routes[li]].name;
-                if n == 0 {
-                    return Err(key_err(
-                        fp(fi),
-                        format!(
-                            "= \"max\": group \"{}\"'s operating day of {} h leaves {} min after \
-                             its other entries, less than one flight of route \"{route}\" with \
-                             its turnaround, {} min: fly fewer flights, or give a longer day",
-                            g.name,
-                            fmt_num(h),
-                            fmt_min(room.max(0.0)),
-                            fmt_min(cycle(li))
-                        ),
-                    ));
-                }
-                counts[k] = n;
-                warnings.push(crate::warnings::per_day_max(
-                    &g.name,
-                    route,
-                    n,
-                    (n < fit).then_some(MAX_FLIGHTS_PER_DAY),
-                    h,
-                    cycle(li) / 60.0,
-                    legs[li].2 / 60.0,
+            None => None,
+        })
+    }
+
+    /// Fits group `day.gi`'s fixed entries in its operating day of `h` h (refusing one that
+    /// overflows it) and resolves its `"max"` entry `max` to the flights that fit.
+    fn fit_operating_day(
+        &self,
+        day: &GroupDay<'_>,
+        h: f64,
+        counts: &mut [u64],
+        max: Option<usize>,
+        routes: &[usize],
+        warnings: &mut Vec<String>,
+    ) -> Result<(), KeyError> {
+        use crate::turnaround as ta;
+        let g = &self.group[day.gi];
+        let (entries, legs) = (day.entries, &day.legs);
+        let day_s = 3600.0 * h;
+        let mut used = 0.0;
+        for (k, &(fi, li, _)) in entries.iter().enumerate() {
+            let next = used + counts[k] as f64 * day.cycle(li);
+            if next > day_s * (1.0 + 1e-12) {
+                let (f, gr) = (legs[li].0, legs[li].2);
+                return Err(key_err(
+                    per_day_key(day.gi, fi),
+                    format!(
+                        "= {}: group \"{}\" flies route \"{}\" {} times a day at {} min a \
+                         flight and its turnaround ({} min in the air, {} min on the ground), \
+                         {} h with the entries before it, more than its operating day of {} \
+                         h (operating_hours_per_day); at most {} fit",
+                        counts[k],
+                        g.name,
+                        self.route[routes[li]].name,
+                        counts[k],
+                        fmt_min(f + gr),
+                        fmt_min(f),
+                        fmt_min(gr),
+                        fmt_h(next),
+                        fmt_num(h),
+                        ta::fits(day_s - used, day.cycle(li))
+                    ),
                 ));
             }
+            used = next;
         }
+        if let Some(k) = max {
+            let (fi, li, _) = entries[k];
+            let room = day_s - used;
+            let fixed: u64 = counts.iter().sum();
+            let fit = ta::fits(room, day.cycle(li));
+            let n = fit.min(MAX_FLIGHTS_PER_DAY.saturating_sub(fixed));
+            let route = &self.route[routes[li]].name;
+            if n == 0 {
+                return Err(key_err(
+                    per_day_key(day.gi, fi),
+                    format!(
+                        "= \"max\": group \"{}\"'s operating day of {} h leaves {} min after \
+                         its other entries, less than one flight of route \"{route}\" with \
+                         its turnaround, {} min: fly fewer flights, or give a longer day",
+                        g.name,
+                        fmt_num(h),
+                        fmt_min(room.max(0.0)),
+                        fmt_min(day.cycle(li))
+                    ),
+                ));
+            }
+            counts[k] = n;
+            warnings.push(crate::warnings::per_day_max(
+                &g.name,
+                route,
+                n,
+                (n < fit).then_some(MAX_FLIGHTS_PER_DAY),
+                h,
+                day.cycle(li) / 60.0,
+                legs[li].2 / 60.0,
+            ));
+        }
+        Ok(())
+    }
+
+    /// The warning of group `day.gi`'s day overflowing its operating day of `h` h at the end
+    /// of life ([`crate::turnaround::eol_day_warnings`]).
+    fn eol_day_warnings(
+        &self,
+        day: &GroupDay<'_>,
+        h: f64,
+        counts: &[u64],
+        routes: &[usize],
+        warnings: &mut Vec<String>,
+    ) {
+        crate::turnaround::eol_day_warnings(
+            &self.group[day.gi].name,
+            h,
+            day.entries,
+            counts,
+            &day.legs,
+            |li| {
+                (
+                    &self.route[routes[li]].name,
+                    self.route[routes[li]].ground_min,
+                )
+            },
+            warnings,
+        );
+    }
+
+    /// One turnaround row per leg of group `day.gi` into `out.rows`, its flights per day from
+    /// `counts`.
+    fn turnaround_rows(&self, day: &GroupDay<'_>, counts: &[u64], out: &mut GroupLegs) {
+        use crate::turnaround as ta;
+        let g = &self.group[day.gi];
+        let entries = day.entries;
         let day_h = entries
             .iter()
-            .zip(&counts)
-            .map(|(e, &n)| n as f64 * cycle(e.1))
+            .zip(counts)
+            .map(|(e, &n)| n as f64 * day.cycle(e.1))
             .sum::<f64>()
             / 3600.0;
-        if let Some(h) = hours {
-            ta::eol_day_warnings(
-                &g.name,
-                h,
-                entries,
-                &counts,
-                &legs,
-                |li| {
-                    (
-                        &self.route[out.routes[li]].name,
-                        self.route[out.routes[li]].ground_min,
-                    )
-                },
-                warnings,
-            );
-        }
         for (li, &ri) in out.routes.iter().enumerate() {
-            let (flight_s, charge, ground_s) = legs[li];
+            let (flight_s, charge, ground_s) = day.legs[li];
             let per_day: u64 = entries
                 .iter()
-                .zip(&counts)
+                .zip(counts)
                 .filter(|(e, _)| e.1 == li)
                 .map(|(_, &n)| n)
                 .sum();
@@ -2455,10 +2530,9 @@ impl FleetSpec {
                 turnaround_min_eol: ta::eol_ground_s(charge, r.ground_min) / 60.0,
                 cycle_min: (flight_s + ground_s) / 60.0,
                 day_h,
-                operating_hours_per_day: hours,
+                operating_hours_per_day: day.hours,
             });
         }
-        Ok(counts.into_iter().map(|n| n as u32).collect())
     }
 
     /// The mission of route `ri` for packs of scenario `sc` (battery `battery`), checked: a new
@@ -2656,6 +2730,60 @@ impl Tally {
             },
         ));
         self.types.len() - 1
+    }
+}
+
+/// A leg's `(flight s, charge, ground s)` in a group's turnaround.
+type LegTime = (f64, Option<crate::turnaround::ChargeSeconds>, f64);
+
+/// A group's day as the steps of [`FleetSpec::turnaround`] see it.
+struct GroupDay<'a> {
+    /// The group's index.
+    gi: usize,
+    /// Its flight entries `(flights index, leg, per_day)`.
+    entries: &'a [(usize, usize, PerDay)],
+    /// Each leg's times.
+    legs: Vec<LegTime>,
+    /// Its operating day, h.
+    hours: Option<f64>,
+}
+
+impl GroupDay<'_> {
+    /// A flight of leg `li` and its turnaround, s.
+    fn cycle(&self, li: usize) -> f64 {
+        self.legs[li].0 + self.legs[li].2
+    }
+}
+
+/// The key of group `gi`'s flights entry `fi`'s `per_day`.
+fn per_day_key(gi: usize, fi: usize) -> Vec<Seg> {
+    vec![K("group"), I(gi), K("flights"), I(fi), K("per_day")]
+}
+
+/// The warnings of a charged leg of route `route` whose charge time is CC only, or whose CV
+/// tail is from the pack's uncalibrated DC resistance.
+fn charge_model_warnings(
+    route: &str,
+    charge: Option<crate::turnaround::ChargeSeconds>,
+    sc: &ea_model::params::Scenario,
+    warnings: &mut Vec<String>,
+) {
+    if charge.is_some_and(|c| c.cv_s.is_none()) {
+        let w = crate::warnings::charge_cc_only(route);
+        if !warnings.contains(&w) {
+            warnings.push(w);
+        }
+    } else if let (Some(_), Some(p)) = (charge, &sc.pack)
+        && !p.charge_resistance_stated()
+    {
+        // a CV tail from the DC cell_resistance_ohm: uncalibrated (issue 20, item 3)
+        let w = crate::warnings::charge_uncalibrated(
+            route,
+            p.cell_resistance_ohm().unwrap_or(f64::NAN),
+        );
+        if !warnings.contains(&w) {
+            warnings.push(w);
+        }
     }
 }
 
