@@ -421,6 +421,63 @@ const TIE: f64 = 1e-12;
 /// (naming `charge_rate` or `cv`, the value, the unit and the accepted range), no route with a
 /// charge, a `cv` range without a `[pack]`, too much work, or a failed draw.
 pub fn charge_rates(spec: &FleetSpec, opts: &ChargeRateOptions) -> Result<ChargeRates, Error> {
+    let (rates, cvs) = charge_grids(spec, opts)?;
+    // the file's fleet must be valid as it stands
+    let file = crate::simulate(spec)?;
+    let routes = charged_routes(spec)?;
+    let points = charge_points(spec, &routes, &rates, cvs.as_deref());
+    let draws = opts.draws.as_ref();
+    let runs = points.len() as f64 * draws.map_or(1.0, |d| d.count as f64 + 1.0);
+    crate::work::check(
+        crate::work_estimate(spec)?,
+        runs,
+        &format!(
+            "({} charge points{})",
+            points.len(),
+            draws.map_or(String::new(), |d| format!(" × ({} draws + 1)", d.count))
+        ),
+    )?;
+    let rows: Vec<ChargeRateRow> = points
+        .par_iter()
+        .map(|&(ri, c, cv)| row(spec, ri, c, cv, draws))
+        .collect::<Result<_, _>>()?;
+    let per_km = file.summary.cost_per_km_usd.is_some();
+    let mut best = Vec::new();
+    let mut warnings = file.warnings.clone();
+    for &ri in &routes {
+        if let Some(b) = route_best(
+            spec,
+            ri,
+            &rows,
+            &rates,
+            cvs.as_deref(),
+            per_km,
+            &mut warnings,
+        ) {
+            best.push(b);
+        }
+    }
+    let absent = absent_notes(&rows, draws.is_none());
+    Ok(ChargeRates {
+        rows,
+        best,
+        objective: if per_km {
+            "cost_per_km_usd"
+        } else {
+            "cost_per_flight_usd"
+        },
+        absent,
+        evaluations: 1 + runs as u64,
+        warnings,
+    })
+}
+
+/// The grids of charge rates and (with a `cv` range) CV voltages, checked, at most
+/// [`MAX_CHARGE_POINTS`] points per route.
+fn charge_grids(
+    spec: &FleetSpec,
+    opts: &ChargeRateOptions,
+) -> Result<(Vec<f64>, Option<Vec<f64>>), Error> {
     let rates = grid("charge_rate", opts.c_rate, "C", C_RATE_RANGE)?;
     let cvs = match opts.cv_voltage_v {
         Some(r) => Some(grid("cv", r, "V", cv_range(spec)?)?),
@@ -437,8 +494,11 @@ pub fn charge_rates(spec: &FleetSpec, opts: &ChargeRateOptions) -> Result<Charge
             ),
         });
     }
-    // the file's fleet must be valid as it stands
-    let file = crate::simulate(spec)?;
+    Ok((rates, cvs))
+}
+
+/// The routes a group flies that state a charge; refuses a fleet with none.
+fn charged_routes(spec: &FleetSpec) -> Result<Vec<usize>, Error> {
     let routes: Vec<usize> = spec
         .route
         .iter()
@@ -460,31 +520,40 @@ pub fn charge_rates(spec: &FleetSpec, opts: &ChargeRateOptions) -> Result<Charge
                 .into(),
         });
     }
+    Ok(routes)
+}
+
+/// Every point `(route, charge rate, CV voltage)` flown: each route at each rate and CV voltage
+/// (the route's own CV voltage without a `cv` range).
+fn charge_points(
+    spec: &FleetSpec,
+    routes: &[usize],
+    rates: &[f64],
+    cvs: Option<&[f64]>,
+) -> Vec<(usize, f64, f64)> {
     let mut points = Vec::new();
-    for &ri in &routes {
+    for &ri in routes {
         let file_cv = spec.route[ri].charge_spec().map_or(4.2, |c| c.cv_voltage_v);
-        for &cv in cvs.as_deref().unwrap_or(&[file_cv]) {
-            for &c in &rates {
+        for &cv in cvs.unwrap_or(&[file_cv]) {
+            for &c in rates {
                 points.push((ri, c, cv));
             }
         }
     }
-    let draws = opts.draws.as_ref();
-    let runs = points.len() as f64 * draws.map_or(1.0, |d| d.count as f64 + 1.0);
-    crate::work::check(
-        crate::work_estimate(spec)?,
-        runs,
-        &format!(
-            "({} charge points{})",
-            points.len(),
-            draws.map_or(String::new(), |d| format!(" × ({} draws + 1)", d.count))
-        ),
-    )?;
-    let rows: Vec<ChargeRateRow> = points
-        .par_iter()
-        .map(|&(ri, c, cv)| row(spec, ri, c, cv, draws))
-        .collect::<Result<_, _>>()?;
-    let per_km = file.summary.cost_per_km_usd.is_some();
+    points
+}
+
+/// The best charge of route `ri` among `rows` by the objective (per km with `per_km`, else per
+/// flight); warns of a route all refused, a tie, or a best on a range's bound.
+fn route_best(
+    spec: &FleetSpec,
+    ri: usize,
+    rows: &[ChargeRateRow],
+    rates: &[f64],
+    cvs: Option<&[f64]>,
+    per_km: bool,
+    warnings: &mut Vec<String>,
+) -> Option<ChargeRateBest> {
     let objective = |r: &ChargeRateRow| {
         if per_km {
             r.cost_per_km_usd
@@ -492,67 +561,70 @@ pub fn charge_rates(spec: &FleetSpec, opts: &ChargeRateOptions) -> Result<Charge
             r.cost_per_flight_usd
         }
     };
-    let mut best = Vec::new();
-    let mut warnings = file.warnings.clone();
-    for &ri in &routes {
-        let name = &spec.route[ri].name;
-        let mine: Vec<&ChargeRateRow> = rows.iter().filter(|r| &r.route == name).collect();
-        let priced: Vec<(&ChargeRateRow, f64)> = mine
-            .iter()
-            .filter_map(|r| objective(r).map(|c| (*r, c)))
-            .collect();
-        let Some(&(b, cost)) = priced.iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
-            warnings.push(crate::warnings::charge_all_refused(name));
-            continue;
-        };
-        let tied_with: Vec<[f64; 2]> = priced
-            .iter()
-            .filter(|(r, c)| !std::ptr::eq(*r, b) && (c - cost).abs() <= TIE * cost.abs())
-            .map(|(r, _)| [r.c_rate, r.cv_voltage_v])
-            .collect();
-        if !tied_with.is_empty() {
-            let objective_unit = if per_km { "USD/km" } else { "USD per flight" };
-            warnings.push(crate::warnings::charge_tie(
-                name,
-                [b.c_rate, b.cv_voltage_v],
-                &tied_with,
-                cost,
-                objective_unit,
-            ));
-        }
-        // a tie is not an answer on the edge: the edge warnings speak of a unique best
-        let (lo, hi) = (rates[0], rates[rates.len() - 1]);
-        if tied_with.is_empty() && rates.len() > 1 && (b.c_rate == lo || b.c_rate == hi) {
+    let name = &spec.route[ri].name;
+    let mine: Vec<&ChargeRateRow> = rows.iter().filter(|r| &r.route == name).collect();
+    let priced: Vec<(&ChargeRateRow, f64)> = mine
+        .iter()
+        .filter_map(|r| objective(r).map(|c| (*r, c)))
+        .collect();
+    let Some(&(b, cost)) = priced.iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
+        warnings.push(crate::warnings::charge_all_refused(name));
+        return None;
+    };
+    let tied_with: Vec<[f64; 2]> = priced
+        .iter()
+        .filter(|(r, c)| !std::ptr::eq(*r, b) && (c - cost).abs() <= TIE * cost.abs())
+        .map(|(r, _)| [r.c_rate, r.cv_voltage_v])
+        .collect();
+    if !tied_with.is_empty() {
+        let objective_unit = if per_km { "USD/km" } else { "USD per flight" };
+        warnings.push(crate::warnings::charge_tie(
+            name,
+            [b.c_rate, b.cv_voltage_v],
+            &tied_with,
+            cost,
+            objective_unit,
+        ));
+    }
+    // a tie is not an answer on the edge: the edge warnings speak of a unique best
+    let (lo, hi) = (rates[0], rates[rates.len() - 1]);
+    if tied_with.is_empty() && rates.len() > 1 && (b.c_rate == lo || b.c_rate == hi) {
+        warnings.push(crate::warnings::charge_on_range_bound(
+            name,
+            b.c_rate,
+            "C",
+            (lo, hi),
+        ));
+    }
+    if let Some(cvs) = cvs.filter(|v| v.len() > 1 && tied_with.is_empty()) {
+        let (lo, hi) = (cvs[0], cvs[cvs.len() - 1]);
+        if b.cv_voltage_v == lo || b.cv_voltage_v == hi {
             warnings.push(crate::warnings::charge_on_range_bound(
                 name,
-                b.c_rate,
-                "C",
+                b.cv_voltage_v,
+                "V",
                 (lo, hi),
             ));
         }
-        if let Some(cvs) = cvs.as_ref().filter(|v| v.len() > 1 && tied_with.is_empty()) {
-            let (lo, hi) = (cvs[0], cvs[cvs.len() - 1]);
-            if b.cv_voltage_v == lo || b.cv_voltage_v == hi {
-                warnings.push(crate::warnings::charge_on_range_bound(
-                    name,
-                    b.cv_voltage_v,
-                    "V",
-                    (lo, hi),
-                ));
-            }
-        }
-        best.push(ChargeRateBest {
-            route: name.clone(),
-            file_c_rate: spec.route[ri].charge_spec().map_or(f64::NAN, |c| c.c_rate),
-            c_rate: b.c_rate,
-            cv_voltage_v: b.cv_voltage_v,
-            cost_per_km_usd: b.cost_per_km_usd,
-            cost_per_flight_usd: b.cost_per_flight_usd.unwrap_or(f64::NAN),
-            tied_with,
-        });
     }
+    Some(ChargeRateBest {
+        route: name.clone(),
+        file_c_rate: spec.route[ri].charge_spec().map_or(f64::NAN, |c| c.c_rate),
+        c_rate: b.c_rate,
+        cv_voltage_v: b.cv_voltage_v,
+        cost_per_km_usd: b.cost_per_km_usd,
+        cost_per_flight_usd: b.cost_per_flight_usd.unwrap_or(f64::NAN),
+        tied_with,
+    })
+}
+
+/// Why a column is absent from some or all rows (`without_draws`: `p_no_flight_lost`).
+fn absent_notes(
+    rows: &[ChargeRateRow],
+    without_draws: bool,
+) -> std::collections::BTreeMap<&'static str, String> {
     let mut absent = std::collections::BTreeMap::new();
-    if draws.is_none() {
+    if without_draws {
         absent.insert("p_no_flight_lost", P_ABSENT.to_string());
     }
     let flown = |r: &&ChargeRateRow| r.refused.is_none();
@@ -580,16 +652,5 @@ pub fn charge_rates(spec: &FleetSpec, opts: &ChargeRateOptions) -> Result<Charge
                 .to_string(),
         );
     }
-    Ok(ChargeRates {
-        rows,
-        best,
-        objective: if per_km {
-            "cost_per_km_usd"
-        } else {
-            "cost_per_flight_usd"
-        },
-        absent,
-        evaluations: 1 + runs as u64,
-        warnings,
-    })
+    absent
 }
