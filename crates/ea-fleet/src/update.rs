@@ -532,7 +532,7 @@ pub fn update(
         &mut warnings,
     )?;
     // the replan, then the three band runs
-    let ordinals = learned_ordinals(&plan, &learned_origin);
+    let ordinals = ordinals_of(&plan, &learned_origin);
     for ((g, f), o) in plan.groups.iter_mut().zip(&first).zip(&ordinals) {
         if f.iter().any(|x| !matches!(x, FirstPack::Plain)) {
             g.first_pack = f.clone();
@@ -1145,7 +1145,7 @@ fn learn_warnings(
 }
 
 /// Each group's tails' learned pack ordinals (1 without checks).
-fn learned_ordinals(plan: &Plan, learned_origin: &[Option<Origin>]) -> Vec<Vec<u32>> {
+fn ordinals_of(plan: &Plan, learned_origin: &[Option<Origin>]) -> Vec<Vec<u32>> {
     plan.groups
         .iter()
         .map(|g| {
