@@ -963,38 +963,7 @@ fn joint_fit(law: CapacityLaw, packs: &[PoolPack], n_max: f64) -> Option<crate::
 /// no law, or no law that could be fitted.
 pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledFit, FitError> {
     let bad = |m: String| Err(FitError::Problem(m));
-    if packs.len() < 2 {
-        return bad(format!(
-            "{} cell: a pooled fit needs at least 2 cells or packs (a spread between them)",
-            packs.len()
-        ));
-    }
-    if packs.len() > MAX_POOLED_PACKS {
-        return bad(format!(
-            "{} cells: a pooled fit takes at most {MAX_POOLED_PACKS} (two parameters each in one least squares)",
-            packs.len()
-        ));
-    }
-    let total: usize = packs.iter().map(|p| p.flights.len()).sum();
-    if total > MAX_POOLED_CHECKS {
-        return bad(format!(
-            "{total} capacity checks: a pooled fit takes at most {MAX_POOLED_CHECKS} in all"
-        ));
-    }
-    check_eol(options.eol_soh)?;
-    if options.laws.is_empty() {
-        return bad("no capacity law to fit".into());
-    }
-    for p in packs {
-        if p.flights.len() < 3 {
-            return bad(format!(
-                "cell {}: {} capacity checks: a pooled fit needs at least 3 per cell",
-                clip(&p.name),
-                p.flights.len()
-            ));
-        }
-        check_pack(p)?;
-    }
+    check_pooled_input(packs, options)?;
     let n_lo = packs
         .iter()
         .map(|p| p.flights[0])
@@ -1019,166 +988,15 @@ pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledF
         if !options.laws.contains(&law) {
             continue;
         }
-        let k = 2 * packs.len() + law.param_names().len() - 2;
-        if m <= k {
-            warnings.push(format!(
-                "{}: skipped, {m} checks cannot determine {k} parameters with a residual",
-                law.name()
-            ));
-            continue;
+        if let Some((l, pop)) = fit_law(law, packs, design.as_ref(), n_max, &mut warnings) {
+            laws.push(l);
+            fitted.push(pop);
         }
-        let Some(f) = joint_fit(law, packs, n_max) else {
-            warnings.push(format!("{}: the pooled fit did not converge", law.name()));
-            continue;
-        };
-        let j = packs.len();
-        let theta = f.params[2 * j..].to_vec();
-        let noise = (f.sse / (m - k) as f64).sqrt().max(1e-9);
-        let mf = m as f64;
-        let bic = mf * (f.sse / mf).max(f64::MIN_POSITIVE * 1e10).ln() + k as f64 * mf.ln();
-        let shape_se = f.covariance.as_ref().map(|c| {
-            (2 * j..f.params.len())
-                .map(|i| c[(i, i)].max(0.0).sqrt())
-                .collect()
-        });
-        for (i, name) in law.param_names()[2..].iter().enumerate() {
-            let name = if *name == "alpha_exp" {
-                "r = alpha_exp/alpha"
-            } else {
-                name
-            };
-            let (lo, hi) = match law {
-                CapacityLaw::Power => (0.05, 2.0),
-                _ if i == 1 => (n_max / 20.0, 2.0 * n_max),
-                _ => (0.0, f64::INFINITY),
-            };
-            let v = theta[i];
-            if v <= lo * (1.0 + 1e-9) && lo > 0.0 || v >= hi * (1.0 - 1e-9) {
-                warnings.push(format!(
-                    "{}: the shared {name} = {} sits on its bound: the data do not pin it",
-                    law.name(),
-                    short(v)
-                ));
-            }
-        }
-        let sums: Vec<Sums> = packs
-            .iter()
-            .map(|p| Sums::new(law, &theta, &p.flights, &p.capacity_ah))
-            .collect();
-        let own = &f.params[j..2 * j];
-        let mu0 = own.iter().sum::<f64>() / j as f64;
-        let (s_lo, s_hi) = (SIGMA_RANGE.0.ln(), SIGMA_RANGE.1.ln());
-        let (mu, mu_se, sigma, sigma_se, l0, ln_sigma, on_bound, cov, slopes) = if let Some(d) =
-            &design
-        {
-            let st = stage2_covariates(&sums, own, d, noise);
-            if st.singular {
-                warnings.push(format!(
-                    "{}: the standard errors of the covariates' fit could not be determined (its information matrix is singular): the slopes have none and se(mu) is given as 0",
-                    law.name()
-                ));
-            }
-            (
-                st.mu_ref,
-                st.mu_ref_se,
-                st.sigma,
-                st.sigma_se,
-                st.l0,
-                st.ln_sigma,
-                st.on_bound,
-                Some(st.cov),
-                st.slopes,
-            )
-        } else {
-            let ln_sigma = golden_max(
-                |ls| best_mu(&sums, mu0, ls.exp(), noise).1,
-                s_lo,
-                s_hi,
-                1e-5,
-            );
-            let sigma = ln_sigma.exp();
-            let mu = best_mu(&sums, mu0, sigma, noise).0;
-            let ell = |mu: f64, s: f64| log_marginal(&sums, mu, s, noise).0;
-            let l0 = ell(mu, sigma);
-            // observed information in (μ, σ) by central differences
-            let (hm, hs) = (1e-3 * sigma.max(1e-2), 1e-3 * sigma);
-            let d_mm = (ell(mu + hm, sigma) - 2.0 * l0 + ell(mu - hm, sigma)) / (hm * hm);
-            let d_ss = (ell(mu, sigma + hs) - 2.0 * l0 + ell(mu, sigma - hs)) / (hs * hs);
-            let d_ms =
-                (ell(mu + hm, sigma + hs) - ell(mu + hm, sigma - hs) - ell(mu - hm, sigma + hs)
-                    + ell(mu - hm, sigma - hs))
-                    / (4.0 * hm * hs);
-            let det = d_mm * d_ss - d_ms * d_ms;
-            let on_bound = ln_sigma <= s_lo + 1e-4 || ln_sigma >= s_hi - 1e-4;
-            let sigma_se = (!on_bound && det > 0.0 && d_ss < 0.0).then(|| (-d_mm / det).sqrt());
-            let mu_se = if det > 0.0 && d_mm < 0.0 {
-                (-d_ss / det).sqrt()
-            } else if d_mm < 0.0 {
-                (-1.0 / d_mm).sqrt()
-            } else {
-                0.0
-            };
-            (
-                mu,
-                mu_se,
-                sigma,
-                sigma_se,
-                l0,
-                ln_sigma,
-                on_bound,
-                None,
-                Vec::new(),
-            )
-        };
-        if on_bound {
-            warnings.push(format!(
-                "{}: the spread sigma = {} sits on its bound ({}..{}): {}",
-                law.name(),
-                short(sigma),
-                SIGMA_RANGE.0,
-                SIGMA_RANGE.1,
-                if ln_sigma <= s_lo + 1e-4 {
-                    "the packs differ by no more than their checks' noise; no standard error"
-                } else {
-                    "the packs differ by more than a factor e^3; no standard error"
-                }
-            ));
-        }
-        let q0 = f.params[..j].iter().sum::<f64>() / j as f64;
-        let pop = Fitted {
-            law,
-            theta: theta.clone(),
-            mu,
-            prior_sd: (sigma * sigma + mu_se * mu_se).sqrt(),
-            noise,
-            q0,
-            cov,
-        };
-        laws.push(PooledLaw {
-            law,
-            params: law_params(law, &theta, mu, q0),
-            shape_se,
-            mu,
-            mu_se,
-            sigma,
-            sigma_se,
-            noise_ah: noise,
-            bic,
-            weight: 0.0,
-            log_marginal: l0,
-            covariates: slopes,
-        });
-        fitted.push(pop);
     }
     if laws.is_empty() {
         return bad("no capacity law could be fitted to the pooled checks".into());
     }
-    let best = laws.iter().map(|l| l.bic).fold(f64::INFINITY, f64::min);
-    let chosen = laws.iter().position(|l| l.bic == best).unwrap_or_default();
-    let total: f64 = laws.iter().map(|l| (-(l.bic - best) / 2.0).exp()).sum();
-    for l in &mut laws {
-        l.weight = (-(l.bic - best) / 2.0).exp() / total;
-    }
+    let chosen = weigh_laws(&mut laws);
     let mut fit = PooledFit {
         laws,
         chosen,
@@ -1227,6 +1045,250 @@ pub fn fit_pooled(packs: &[PoolPack], options: &PooledOptions) -> Result<PooledF
         ));
     }
     Ok(fit)
+}
+
+/// Refuses too few or too many packs or checks, a bad `eol_soh`, no law, or a pack with fewer
+/// than 3 checks or bad checks.
+fn check_pooled_input(packs: &[PoolPack], options: &PooledOptions) -> Result<(), FitError> {
+    let bad = |m: String| Err(FitError::Problem(m));
+    if packs.len() < 2 {
+        return bad(format!(
+            "{} cell: a pooled fit needs at least 2 cells or packs (a spread between them)",
+            packs.len()
+        ));
+    }
+    if packs.len() > MAX_POOLED_PACKS {
+        return bad(format!(
+            "{} cells: a pooled fit takes at most {MAX_POOLED_PACKS} (two parameters each in one least squares)",
+            packs.len()
+        ));
+    }
+    let total: usize = packs.iter().map(|p| p.flights.len()).sum();
+    if total > MAX_POOLED_CHECKS {
+        return bad(format!(
+            "{total} capacity checks: a pooled fit takes at most {MAX_POOLED_CHECKS} in all"
+        ));
+    }
+    check_eol(options.eol_soh)?;
+    if options.laws.is_empty() {
+        return bad("no capacity law to fit".into());
+    }
+    for p in packs {
+        if p.flights.len() < 3 {
+            return bad(format!(
+                "cell {}: {} capacity checks: a pooled fit needs at least 3 per cell",
+                clip(&p.name),
+                p.flights.len()
+            ));
+        }
+        check_pack(p)?;
+    }
+    Ok(())
+}
+
+/// One law fitted to the pooled checks (stage 1, then stage 2, module docs): its row and its
+/// population, or `None` (said in `warnings`) when too few checks or no convergence.
+fn fit_law(
+    law: CapacityLaw,
+    packs: &[PoolPack],
+    design: Option<&Design>,
+    n_max: f64,
+    warnings: &mut Vec<String>,
+) -> Option<(PooledLaw, Fitted)> {
+    let m: usize = packs.iter().map(|p| p.flights.len()).sum();
+    let k = 2 * packs.len() + law.param_names().len() - 2;
+    if m <= k {
+        warnings.push(format!(
+            "{}: skipped, {m} checks cannot determine {k} parameters with a residual",
+            law.name()
+        ));
+        return None;
+    }
+    let Some(f) = joint_fit(law, packs, n_max) else {
+        warnings.push(format!("{}: the pooled fit did not converge", law.name()));
+        return None;
+    };
+    let j = packs.len();
+    let theta = f.params[2 * j..].to_vec();
+    let noise = (f.sse / (m - k) as f64).sqrt().max(1e-9);
+    let mf = m as f64;
+    let bic = mf * (f.sse / mf).max(f64::MIN_POSITIVE * 1e10).ln() + k as f64 * mf.ln();
+    let shape_se = f.covariance.as_ref().map(|c| {
+        (2 * j..f.params.len())
+            .map(|i| c[(i, i)].max(0.0).sqrt())
+            .collect()
+    });
+    shape_bound_warnings(law, &theta, n_max, warnings);
+    let sums: Vec<Sums> = packs
+        .iter()
+        .map(|p| Sums::new(law, &theta, &p.flights, &p.capacity_ah))
+        .collect();
+    let own = &f.params[j..2 * j];
+    let s = spread(law, &sums, own, design, noise, warnings);
+    let q0 = f.params[..j].iter().sum::<f64>() / j as f64;
+    let pop = Fitted {
+        law,
+        theta: theta.clone(),
+        mu: s.mu,
+        prior_sd: (s.sigma * s.sigma + s.mu_se * s.mu_se).sqrt(),
+        noise,
+        q0,
+        cov: s.cov,
+    };
+    let row = PooledLaw {
+        law,
+        params: law_params(law, &theta, s.mu, q0),
+        shape_se,
+        mu: s.mu,
+        mu_se: s.mu_se,
+        sigma: s.sigma,
+        sigma_se: s.sigma_se,
+        noise_ah: noise,
+        bic,
+        weight: 0.0,
+        log_marginal: s.l0,
+        covariates: s.slopes,
+    };
+    Some((row, pop))
+}
+
+/// Warns of each shared shape parameter `theta` of `law` that sits on its bound.
+fn shape_bound_warnings(law: CapacityLaw, theta: &[f64], n_max: f64, warnings: &mut Vec<String>) {
+    for (i, name) in law.param_names()[2..].iter().enumerate() {
+        let name = if *name == "alpha_exp" {
+            "r = alpha_exp/alpha"
+        } else {
+            name
+        };
+        let (lo, hi) = match law {
+            CapacityLaw::Power => (0.05, 2.0),
+            _ if i == 1 => (n_max / 20.0, 2.0 * n_max),
+            _ => (0.0, f64::INFINITY),
+        };
+        let v = theta[i];
+        if v <= lo * (1.0 + 1e-9) && lo > 0.0 || v >= hi * (1.0 - 1e-9) {
+            warnings.push(format!(
+                "{}: the shared {name} = {} sits on its bound: the data do not pin it",
+                law.name(),
+                short(v)
+            ));
+        }
+    }
+}
+
+/// Stage 2's answer (module docs): the population's log-rate and spread, with or without
+/// covariates.
+struct Spread {
+    mu: f64,
+    mu_se: f64,
+    sigma: f64,
+    sigma_se: Option<f64>,
+    l0: f64,
+    ln_sigma: f64,
+    on_bound: bool,
+    cov: Option<CovFit>,
+    slopes: Vec<CovariateSlope>,
+}
+
+/// Stage 2 of `law` on the packs' `sums` and stage-1 log-rates `own` (with the covariates'
+/// `design`, if any); warns of a singular information matrix or a spread on its bound.
+fn spread(
+    law: CapacityLaw,
+    sums: &[Sums],
+    own: &[f64],
+    design: Option<&Design>,
+    noise: f64,
+    warnings: &mut Vec<String>,
+) -> Spread {
+    let s_lo = SIGMA_RANGE.0.ln();
+    let s = if let Some(d) = design {
+        let st = stage2_covariates(sums, own, d, noise);
+        if st.singular {
+            warnings.push(format!(
+                "{}: the standard errors of the covariates' fit could not be determined (its information matrix is singular): the slopes have none and se(mu) is given as 0",
+                law.name()
+            ));
+        }
+        Spread {
+            mu: st.mu_ref,
+            mu_se: st.mu_ref_se,
+            sigma: st.sigma,
+            sigma_se: st.sigma_se,
+            l0: st.l0,
+            ln_sigma: st.ln_sigma,
+            on_bound: st.on_bound,
+            cov: Some(st.cov),
+            slopes: st.slopes,
+        }
+    } else {
+        let mu0 = own.iter().sum::<f64>() / own.len() as f64;
+        spread_plain(sums, mu0, noise)
+    };
+    if s.on_bound {
+        warnings.push(format!(
+            "{}: the spread sigma = {} sits on its bound ({}..{}): {}",
+            law.name(),
+            short(s.sigma),
+            SIGMA_RANGE.0,
+            SIGMA_RANGE.1,
+            if s.ln_sigma <= s_lo + 1e-4 {
+                "the packs differ by no more than their checks' noise; no standard error"
+            } else {
+                "the packs differ by more than a factor e^3; no standard error"
+            }
+        ));
+    }
+    s
+}
+
+/// Stage 2 without covariates: the spread maximising the marginal likelihood, the best `mu`
+/// at it (from `mu0`), and their standard errors from the observed information.
+fn spread_plain(sums: &[Sums], mu0: f64, noise: f64) -> Spread {
+    let (s_lo, s_hi) = (SIGMA_RANGE.0.ln(), SIGMA_RANGE.1.ln());
+    let ln_sigma = golden_max(|ls| best_mu(sums, mu0, ls.exp(), noise).1, s_lo, s_hi, 1e-5);
+    let sigma = ln_sigma.exp();
+    let mu = best_mu(sums, mu0, sigma, noise).0;
+    let ell = |mu: f64, s: f64| log_marginal(sums, mu, s, noise).0;
+    let l0 = ell(mu, sigma);
+    // observed information in (μ, σ) by central differences
+    let (hm, hs) = (1e-3 * sigma.max(1e-2), 1e-3 * sigma);
+    let d_mm = (ell(mu + hm, sigma) - 2.0 * l0 + ell(mu - hm, sigma)) / (hm * hm);
+    let d_ss = (ell(mu, sigma + hs) - 2.0 * l0 + ell(mu, sigma - hs)) / (hs * hs);
+    let d_ms = (ell(mu + hm, sigma + hs) - ell(mu + hm, sigma - hs) - ell(mu - hm, sigma + hs)
+        + ell(mu - hm, sigma - hs))
+        / (4.0 * hm * hs);
+    let det = d_mm * d_ss - d_ms * d_ms;
+    let on_bound = ln_sigma <= s_lo + 1e-4 || ln_sigma >= s_hi - 1e-4;
+    let sigma_se = (!on_bound && det > 0.0 && d_ss < 0.0).then(|| (-d_mm / det).sqrt());
+    let mu_se = if det > 0.0 && d_mm < 0.0 {
+        (-d_ss / det).sqrt()
+    } else if d_mm < 0.0 {
+        (-1.0 / d_mm).sqrt()
+    } else {
+        0.0
+    };
+    Spread {
+        mu,
+        mu_se,
+        sigma,
+        sigma_se,
+        l0,
+        ln_sigma,
+        on_bound,
+        cov: None,
+        slopes: Vec::new(),
+    }
+}
+
+/// Each law's BIC weight; the index of the chosen (least BIC) law.
+fn weigh_laws(laws: &mut [PooledLaw]) -> usize {
+    let best = laws.iter().map(|l| l.bic).fold(f64::INFINITY, f64::min);
+    let chosen = laws.iter().position(|l| l.bic == best).unwrap_or_default();
+    let total: f64 = laws.iter().map(|l| (-(l.bic - best) / 2.0).exp()).sum();
+    for l in laws.iter_mut() {
+        l.weight = (-(l.bic - best) / 2.0).exp() / total;
+    }
+    chosen
 }
 
 impl PooledFit {
