@@ -449,6 +449,68 @@ impl LevenbergMarquardt {
     ) -> Result<Fit, FitError> {
         let n = start.len();
         let m = problem.residual_count();
+        self.check_start(start, m)?;
+        let mut c = Counter {
+            problem,
+            evaluations: 0,
+        };
+        let mut s = LmState {
+            p: start.to_vec(),
+            r: vec![0.0; m],
+            cost: 0.0,
+            lambda: self.settings.initial_lambda,
+        };
+        s.cost = c.sse(&s.p, &mut s.r);
+        if !s.cost.is_finite() {
+            return Err(FitError::Problem(
+                "the residuals are not finite at the starting point".into(),
+            ));
+        }
+        let mut w = LmWork {
+            jac: DMatrix::<f64>::zeros(m, n),
+            w1: vec![0.0; m],
+            w2: vec![0.0; m],
+            trial: vec![0.0; n],
+            r_trial: vec![0.0; m],
+            aug: DMatrix::<f64>::zeros(2 * n, n),
+            rhs: DVector::<f64>::zeros(2 * n),
+        };
+        let mut stop = Stop::MaxIterations;
+        let mut iterations = 0;
+        while iterations < self.settings.max_iterations {
+            iterations += 1;
+            if let Some(why) = self.iterate(&mut c, &mut s, &mut w) {
+                stop = why;
+                break;
+            }
+        }
+        // statistics at the optimum
+        let (p, cost) = (s.p, s.cost);
+        self.jacobian(&mut c, &p, &mut w.jac, (&mut w.w1, &mut w.w2));
+        let (rank, covariance) = covariance(&w.jac, cost, self.settings.rank_tol);
+        let sigma2 = (m > n).then(|| cost / (m - n) as f64);
+        let std_errors = covariance
+            .as_ref()
+            .map(|cv| (0..n).map(|k| cv[(k, k)].max(0.0).sqrt()).collect());
+        Ok(Fit {
+            params: p,
+            sse: cost,
+            rms: (cost / m as f64).sqrt(),
+            sigma2,
+            rank,
+            covariance,
+            std_errors,
+            iterations,
+            evaluations: c.evaluations,
+            stop,
+            residual_count: m,
+        })
+    }
+
+    /// Refuses no parameters, fewer than `m` residuals, or a `start` of the wrong length or
+    /// outside the bounds.
+    fn check_start(&self, start: &[f64], m: usize) -> Result<(), FitError> {
+        let n = start.len();
         if n == 0 {
             return Err(FitError::Problem("no parameters to fit".into()));
         }
@@ -473,139 +535,163 @@ impl LevenbergMarquardt {
                 }
             }
         }
-        let mut c = Counter {
-            problem,
-            evaluations: 0,
+        Ok(())
+    }
+
+    /// One iteration: the Jacobian at `s.p`, the convergence of the gradient, then the damped
+    /// steps until one lowers the cost; `Some` when the solver stops, and why.
+    fn iterate<P: Problem + ?Sized>(
+        &self,
+        c: &mut Counter<'_, P>,
+        s: &mut LmState,
+        w: &mut LmWork,
+    ) -> Option<Stop> {
+        let (m, n) = w.jac.shape();
+        if s.cost == 0.0 {
+            return Some(Stop::ZeroResidual);
+        }
+        self.jacobian(c, &s.p, &mut w.jac, (&mut w.w1, &mut w.w2));
+        if w.jac.iter().any(|v| !v.is_finite()) {
+            // the residuals are finite here but not their slopes: no step can be trusted
+            return Some(Stop::NoProgress);
+        }
+        let norms: Vec<f64> = (0..n).map(|k| w.jac.column(k).norm()).collect();
+        let rnorm = s.cost.sqrt();
+        let g = w.jac.tr_mul(&DVector::from_column_slice(&s.r));
+        let gscaled = (0..n)
+            .filter(|&k| norms[k] > 0.0)
+            .map(|k| g[k].abs() / (norms[k] * rnorm))
+            .fold(0.0, f64::max);
+        if gscaled <= self.settings.gtol {
+            return Some(Stop::GradientConverged);
+        }
+        let dmax = norms
+            .iter()
+            .cloned()
+            .fold(0.0, f64::max)
+            .max(f64::MIN_POSITIVE);
+        // J = QR once per iteration: ‖[J; √λD]δ + [r; 0]‖ = ‖[R; √λD]δ + [Qᵀr; 0]‖ + const,
+        // so each damping trial solves a small 2n × n problem.
+        let qr = w.jac.clone().qr();
+        let rmat = qr.r();
+        let mut qtr = DVector::from_iterator(m, s.r.iter().map(|v| -v));
+        qr.q_tr_mul(&mut qtr);
+        let f = Factors {
+            rmat,
+            qtr,
+            norms,
+            dmax,
         };
-        let mut p = start.to_vec();
-        let mut r = vec![0.0; m];
-        let mut cost = c.sse(&p, &mut r);
-        if !cost.is_finite() {
-            return Err(FitError::Problem(
-                "the residuals are not finite at the starting point".into(),
-            ));
-        }
-        let mut jac = DMatrix::<f64>::zeros(m, n);
-        let (mut w1, mut w2) = (vec![0.0; m], vec![0.0; m]);
-        let mut trial = vec![0.0; n];
-        let mut r_trial = vec![0.0; m];
-        let mut lambda = self.settings.initial_lambda;
-        let mut stop = Stop::MaxIterations;
-        let mut iterations = 0;
-        let mut aug = DMatrix::<f64>::zeros(2 * n, n);
-        let mut rhs = DVector::<f64>::zeros(2 * n);
-        'outer: while iterations < self.settings.max_iterations {
-            iterations += 1;
-            if cost == 0.0 {
-                stop = Stop::ZeroResidual;
-                break;
+        loop {
+            if let Some(accepted) = self.damped_step(c, s, w, &f) {
+                return accepted;
             }
-            self.jacobian(&mut c, &p, &mut jac, (&mut w1, &mut w2));
-            if jac.iter().any(|v| !v.is_finite()) {
-                // the residuals are finite here but not their slopes: no step can be trusted
-                stop = Stop::NoProgress;
-                break;
-            }
-            let norms: Vec<f64> = (0..n).map(|k| jac.column(k).norm()).collect();
-            let rnorm = cost.sqrt();
-            let g = jac.tr_mul(&DVector::from_column_slice(&r));
-            let gscaled = (0..n)
-                .filter(|&k| norms[k] > 0.0)
-                .map(|k| g[k].abs() / (norms[k] * rnorm))
-                .fold(0.0, f64::max);
-            if gscaled <= self.settings.gtol {
-                stop = Stop::GradientConverged;
-                break;
-            }
-            let dmax = norms
-                .iter()
-                .cloned()
-                .fold(0.0, f64::max)
-                .max(f64::MIN_POSITIVE);
-            // J = QR once per iteration: ‖[J; √λD]δ + [r; 0]‖ = ‖[R; √λD]δ + [Qᵀr; 0]‖ + const,
-            // so each damping trial solves a small 2n × n problem.
-            let qr = jac.clone().qr();
-            let rmat = qr.r();
-            let mut qtr = DVector::from_iterator(m, r.iter().map(|v| -v));
-            qr.q_tr_mul(&mut qtr);
-            loop {
-                aug.view_mut((0, 0), (n, n)).copy_from(&rmat);
-                aug.view_mut((n, 0), (n, n)).fill(0.0);
-                let sl = lambda.sqrt();
-                for k in 0..n {
-                    // a zero column is damped on the scale of the others
-                    aug[(n + k, k)] = sl * norms[k].max(1e-12 * dmax);
-                }
-                for k in 0..n {
-                    rhs[k] = qtr[k];
-                    rhs[n + k] = 0.0;
-                }
-                let step = svd(aug.clone(), true, true).and_then(|svd| {
-                    let smax = svd.singular_values.max();
-                    svd.solve(&rhs, self.settings.rank_tol * smax).ok()
-                });
-                if let Some(step) = step.filter(|s| s.iter().all(|v| v.is_finite())) {
-                    for k in 0..n {
-                        trial[k] = p[k] + step[k];
-                    }
-                    self.project(&mut trial);
-                    let new_cost = c.sse(&trial, &mut r_trial);
-                    if new_cost < cost {
-                        let rel_cost = (cost - new_cost) / cost;
-                        let pnorm = p.iter().map(|v| v * v).sum::<f64>().sqrt();
-                        let snorm = trial
-                            .iter()
-                            .zip(&p)
-                            .map(|(a, b)| (a - b) * (a - b))
-                            .sum::<f64>()
-                            .sqrt();
-                        p.copy_from_slice(&trial);
-                        r.copy_from_slice(&r_trial);
-                        cost = new_cost;
-                        lambda = (lambda * 0.3).max(1e-15);
-                        if cost == 0.0 {
-                            stop = Stop::ZeroResidual;
-                            break 'outer;
-                        }
-                        if rel_cost <= self.settings.ftol {
-                            stop = Stop::CostConverged;
-                            break 'outer;
-                        }
-                        if snorm <= self.settings.xtol * (pnorm + self.settings.xtol) {
-                            stop = Stop::StepConverged;
-                            break 'outer;
-                        }
-                        continue 'outer;
-                    }
-                }
-                lambda *= 10.0;
-                if lambda > 1e16 {
-                    stop = Stop::NoProgress;
-                    break 'outer;
-                }
+            s.lambda *= 10.0;
+            if s.lambda > 1e16 {
+                return Some(Stop::NoProgress);
             }
         }
-        // statistics at the optimum
-        self.jacobian(&mut c, &p, &mut jac, (&mut w1, &mut w2));
-        let (rank, covariance) = covariance(&jac, cost, self.settings.rank_tol);
-        let sigma2 = (m > n).then(|| cost / (m - n) as f64);
-        let std_errors = covariance
-            .as_ref()
-            .map(|cv| (0..n).map(|k| cv[(k, k)].max(0.0).sqrt()).collect());
-        Ok(Fit {
-            params: p,
-            sse: cost,
-            rms: (cost / m as f64).sqrt(),
-            sigma2,
-            rank,
-            covariance,
-            std_errors,
-            iterations,
-            evaluations: c.evaluations,
-            stop,
-            residual_count: m,
+    }
+
+    /// The step at the damping `s.lambda`, taken when it lowers the cost: `Some(None)` taken,
+    /// `Some(Some(stop))` taken and converged, `None` refused (a larger damping is next).
+    fn damped_step<P: Problem + ?Sized>(
+        &self,
+        c: &mut Counter<'_, P>,
+        s: &mut LmState,
+        w: &mut LmWork,
+        f: &Factors,
+    ) -> Option<Option<Stop>> {
+        let n = w.trial.len();
+        w.aug.view_mut((0, 0), (n, n)).copy_from(&f.rmat);
+        w.aug.view_mut((n, 0), (n, n)).fill(0.0);
+        let sl = s.lambda.sqrt();
+        for k in 0..n {
+            // a zero column is damped on the scale of the others
+            w.aug[(n + k, k)] = sl * f.norms[k].max(1e-12 * f.dmax);
+        }
+        for k in 0..n {
+            w.rhs[k] = f.qtr[k];
+            w.rhs[n + k] = 0.0;
+        }
+        let step = svd(w.aug.clone(), true, true).and_then(|svd| {
+            let smax = svd.singular_values.max();
+            svd.solve(&w.rhs, self.settings.rank_tol * smax).ok()
+        });
+        let step = step.filter(|s| s.iter().all(|v| v.is_finite()))?;
+        for k in 0..n {
+            w.trial[k] = s.p[k] + step[k];
+        }
+        self.project(&mut w.trial);
+        let new_cost = c.sse(&w.trial, &mut w.r_trial);
+        if new_cost >= s.cost {
+            return None;
+        }
+        let rel_cost = (s.cost - new_cost) / s.cost;
+        let pnorm = s.p.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let snorm = w
+            .trial
+            .iter()
+            .zip(&s.p)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        s.p.copy_from_slice(&w.trial);
+        s.r.copy_from_slice(&w.r_trial);
+        s.cost = new_cost;
+        s.lambda = (s.lambda * 0.3).max(1e-15);
+        Some(if s.cost == 0.0 {
+            Some(Stop::ZeroResidual)
+        } else if rel_cost <= self.settings.ftol {
+            Some(Stop::CostConverged)
+        } else if snorm <= self.settings.xtol * (pnorm + self.settings.xtol) {
+            Some(Stop::StepConverged)
+        } else {
+            None
         })
     }
+}
+
+/// The solver's point: parameters, residuals, cost and damping.
+struct LmState {
+    /// The parameters.
+    p: Vec<f64>,
+    /// Their residuals.
+    r: Vec<f64>,
+    /// `‖r‖²`.
+    cost: f64,
+    /// The damping λ.
+    lambda: f64,
+}
+
+/// The solver's work space, allocated once.
+struct LmWork {
+    /// The Jacobian, `m × n`.
+    jac: DMatrix<f64>,
+    /// Residual buffers of the finite differences.
+    w1: Vec<f64>,
+    /// The second one.
+    w2: Vec<f64>,
+    /// A trial point.
+    trial: Vec<f64>,
+    /// Its residuals.
+    r_trial: Vec<f64>,
+    /// `[R; √λD]`, `2n × n`.
+    aug: DMatrix<f64>,
+    /// `[Qᵀ(−r); 0]`.
+    rhs: DVector<f64>,
+}
+
+/// An iteration's factored Jacobian, shared by its damping trials.
+struct Factors {
+    /// `R` of `J = QR`.
+    rmat: DMatrix<f64>,
+    /// `Qᵀ(−r)`.
+    qtr: DVector<f64>,
+    /// The Jacobian's column norms (the damping's scale `D`).
+    norms: Vec<f64>,
+    /// The largest of them (at least the least positive number).
+    dmax: f64,
 }
 
 /// Rank of `jac` and `σ²(JᵀJ)⁻¹` (Eq. 5) when of full rank and `m > n`, `σ² = sse/(m − n)`.
