@@ -72,13 +72,21 @@
 //! taken only if that bound stays at or above the day's guard (at which no flight of any slot
 //! stops, as in the vector loop); `Q` falls monotonically, so no
 //! flight inside meets a stop. Jumps end at whole weeks where the week has days off, at the
-//! next install (`fly_days_from`'s starts) and at `d1`; their length halves from the last
-//! (at most [`MAX_JUMP_DAYS`]) until all live lanes of the chunk pass, and are never shorter
-//! than [`MIN_JUMP_DAYS`]; after a failed try the chunk flies 1, 2, 4, … (at most
-//! [`JUMP_BACKOFF_DAYS`]) days flight by flight before it tries again, since a stretch that
-//! failed (a lane near its stop, a fresh pack's first days) mostly fails again the next day
-//! (on the 10,000-tail bench fleet this cut the tries from 795,000 to 277,000 and the CPU time
-//! about in half, with 3 % fewer days jumped). The days in which a
+//! next install (`fly_days_from`'s starts) and at `d1`, and are never shorter than
+//! [`MIN_JUMP_DAYS`] nor longer than [`MAX_JUMP_DAYS`]. Their length is chosen, not searched
+//! for: each lane keeps its clear horizon, the days through which its bound stays at or above
+//! the guard (found once from its state, by one evaluation of the bound or, near its stop, by
+//! bisection; a horizon stays valid while the lane flies into it, since bounding a stretch in
+//! two parts bounds higher than in one), and the step control predicts the next length from
+//! the last try's largest `Y (X/Q)²`, which grows as `D³` over a short jump (`D (0.8/r)^{1/3}`
+//! for a measure `r` of [`JUMP_TOL`]'s fraction); a try that fails the step control shortens to
+//! its prediction, any other failure halves. The prediction only chooses `D`: every try still
+//! checks every lane's bound and step error as above, so the step rule and the error bound
+//! are those of the halving search it replaced (on the air-taxi bench fleet the halving
+//! search spent most of its time in failed tries). After a failed try the chunk flies 1, 2,
+//! 4, … (at most [`JUMP_BACKOFF_DAYS`]) days flight by flight before it tries again, since a
+//! stretch that failed (a lane near its stop, a fresh pack's first days) mostly fails again
+//! the next day. The days in which a
 //! lane may stop are flown flight by flight, so its stop is found by the exact rule from a
 //! capacity off by the jumps' error.
 //!
@@ -92,8 +100,8 @@
 //! of every pack of the small golden fleets, the random ones and the air-taxi example
 //! (`ea-fleet/tests/golden.rs`, `assert_jumps_agree`); at the horizon the capacities differ by
 //! less than 0.05 of a pack's mean fade per flight on the fixed cases (≈ 0.002 without calendar
-//! fade, ≈ 0.01 with `c = 10⁻³` per √day, ≈ 0.0006 on the air-taxi case, whose packs now jump
-//! over half their flights with calendar fade and ¾ without) and less than 0.5 on the random
+//! fade, ≈ 0.01 with `c = 10⁻³` per √day, ≈ 0.0013 on the air-taxi case, whose packs now jump
+//! two thirds of their flights with calendar fade and four fifths without) and less than 0.5 on the random
 //! ones. Prefix sums
 //! differ from running sums in the last bits, so a jumping schedule is not bit-identical to
 //! [`Life::step`](super::Life::step); without jumps (the default) every lane is.
@@ -271,10 +279,11 @@ impl<C: FadeCursor> UnitTable<C> {
 /// The longest jump, days.
 pub const MAX_JUMP_DAYS: u32 = 256;
 
-/// The shortest jump, days: a jump evaluates every lane's bound and estimate (three square
-/// roots and three divisions per lane), which costs more than flying a few days flight by
-/// flight (measured on the 10,000-tail bench fleet).
-pub const MIN_JUMP_DAYS: u32 = 4;
+/// The shortest jump, days: a try evaluates every lane's bound and estimate (three square
+/// roots and three divisions per lane), about what flying a day costs, so a 1-day jump gains
+/// nothing; with the length predicted (a try seldom fails) 2 days beat 4 on the air-taxi bench
+/// fleet, whose fresh packs' step error allows only short jumps in their first weeks.
+pub const MIN_JUMP_DAYS: u32 = 2;
 
 /// The longest wait, days, before a jump is tried again after tries failed: the wait doubles
 /// from 1 day with every failed try and is 0 after a jump. Waiting only flies days flight by
@@ -517,6 +526,10 @@ pub struct PackChunk {
     jump_backoff: u32,
     /// The lane that failed the last jump tried (tried first in the next).
     jump_fail: usize,
+    /// Per lane, the day through which no jump that starts at or after the day it was found
+    /// can stop it (its lower bound stays at or above the day's guard; see
+    /// [`PackChunk::horizon`]); 0 when not known (a pack just installed).
+    clear_to: [u32; W],
 }
 
 impl PackChunk {
@@ -543,6 +556,7 @@ impl PackChunk {
             jump_wait: 0,
             jump_backoff: 0,
             jump_fail: 0,
+            clear_to: [0; W],
         }
     }
 
@@ -553,6 +567,7 @@ impl PackChunk {
         self.dp[lane] = 0;
         self.factor[lane] = factor;
         self.live[lane] = 1;
+        self.clear_to[lane] = 0;
     }
 
     /// Empties lane `lane`: its pack is retired. Its capacity stays readable ([`PackChunk::soh`]);
@@ -574,6 +589,7 @@ impl PackChunk {
         self.dp[to] = from.dp[lane];
         self.factor[to] = from.factor[lane];
         self.live[to] = from.live[lane];
+        self.clear_to[to] = 0;
         for (a, b) in self.flights.iter_mut().zip(&from.flights) {
             a[to] = b[lane];
         }
@@ -619,11 +635,15 @@ impl PackChunk {
     }
 
     /// Jumps every live lane over the next `D ≤ limit` days from the start of day `d` (see the
-    /// module docs' "Fewer steps"): the largest `D`, halving from the last jump's, for which no
-    /// lane can stop (its lower bound stays at or above the day's guard) and every lane's step
-    /// error is within [`JUMP_TOL`]. Returns `D`, 0 when no jump of 2 days or more is allowed
-    /// (the day is then flown flight by flight).
+    /// module docs' "Fewer steps"): a `D` for which no lane can stop (its lower bound stays at
+    /// or above the day's guard) and every lane's step error is within [`JUMP_TOL`]. `D` is
+    /// the shortest of the lanes' clear horizons ([`PackChunk::horizon`]) and the step
+    /// control's prediction from the last try, shortened by the step control's prediction when
+    /// a try fails. Returns `D`, 0 when no jump of [`MIN_JUMP_DAYS`] or more is allowed (the
+    /// day is then flown flight by flight). Inlined into the loop that calls it, so that
+    /// `fly_days_avx2` runs the lanes' square roots and divisions four to an instruction.
     #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
     fn jump<C: FadeCursor>(
         &mut self,
         sched: &DaySchedule,
@@ -637,7 +657,20 @@ impl PackChunk {
             self.jump_wait -= 1;
             return 0;
         }
-        let mut days = self.jump_hint.min(limit);
+        // A day of mixed legs sums slot by slot from the strided sums (none registered: no
+        // jump, every flight is flown).
+        let strided = if sched.mixed {
+            units.strided(&sched.w)
+        } else {
+            None
+        };
+        let (mut days, mut predicted) = (0, self.jump_hint);
+        if strided.is_some() || !sched.mixed {
+            days = self
+                .jump_hint
+                .min(limit)
+                .min(self.horizon(sched, units, strided, d, limit));
+        }
         loop {
             days -= days % week;
             if days < MIN_JUMP_DAYS {
@@ -660,57 +693,151 @@ impl PackChunk {
                         f64::from(i) / f64::from(days) - f64::from(through) / f64::from(flying);
                 }
             }
-            if let Some(q) = self.jumped(sched, units, (days, flights), ahead) {
-                self.q = q;
-                for l in 0..W {
-                    self.n[l] += self.live[l] * flights;
-                    self.dp[l] += self.live[l] * days;
-                }
-                for (count, &k) in self.flights.iter_mut().zip(&sched.per_day) {
+            match self.jumped(sched, units, strided, (days, flights), ahead) {
+                Ok((q, r)) => {
+                    self.q = q;
                     for l in 0..W {
-                        count[l] += k * flying * self.live[l];
+                        self.n[l] += self.live[l] * flights;
+                        self.dp[l] += self.live[l] * days;
                     }
+                    for (count, &k) in self.flights.iter_mut().zip(&sched.per_day) {
+                        for l in 0..W {
+                            count[l] += k * flying * self.live[l];
+                        }
+                    }
+                    self.jump_hint = predicted_days(days, r).max(MIN_JUMP_DAYS);
+                    self.jump_backoff = 0;
+                    #[cfg(test)]
+                    tests::JUMPED.with(|j| {
+                        j.set(
+                            j.get()
+                                + u64::from(flights)
+                                    * self.live.iter().map(|&x| u64::from(x)).sum::<u64>(),
+                        );
+                    });
+                    return days;
                 }
-                self.jump_hint = (days * 2).min(MAX_JUMP_DAYS);
-                self.jump_backoff = 0;
-                #[cfg(test)]
-                tests::JUMPED.with(|j| {
-                    j.set(
-                        j.get()
-                            + u64::from(flights)
-                                * self.live.iter().map(|&x| u64::from(x)).sum::<u64>(),
-                    );
-                });
-                return days;
+                // The step control failed: the length it predicts, shorter than this one.
+                Err(r) if r > 1.0 => {
+                    predicted = predicted_days(days, r);
+                    days = predicted.min(days - 1);
+                }
+                Err(_) => days /= 2,
             }
-            days /= 2;
         }
         // The stretch ends within a few days (a lane near its stop, a fresh pack's first days):
         // fly days before trying again, longer while the tries keep failing.
         self.jump_backoff = (self.jump_backoff * 2).clamp(1, JUMP_BACKOFF_DAYS);
         self.jump_wait = self.jump_backoff - 1;
-        self.jump_hint = (2 * week).max(MIN_JUMP_DAYS.next_multiple_of(week));
+        self.jump_hint = predicted
+            .max(MIN_JUMP_DAYS.next_multiple_of(week))
+            .max(2 * week);
         0
     }
 
-    /// The capacities after `days` days of `flights` flights, or `None` when a lane may stop in
-    /// them, its step error exceeds [`JUMP_TOL`] or `units` does not reach (or, on a day of
-    /// mixed legs, holds no strided sums of its slots: [`UnitTable::reserve_for`]).
+    /// The days from the start of day `d` through which no live lane can stop in a jump (at
+    /// most `limit`): the least of the lanes' clear horizons `clear_to − d`. A lane whose
+    /// horizon is unknown or ends within [`MIN_JUMP_DAYS`] is found again from its present state:
+    /// its lower bound ([`lane_clear`]) after `limit` days, else the longest clear stretch by
+    /// bisection (the bound falls with the days). A horizon found earlier still holds: flying
+    /// part of it and bounding the rest from there bounds higher than bounding it whole
+    /// (`(a − b)² − C₁ − C₂ ≤ (√(a² − C₁) − b)² − C₂`), so it is kept until it is reached.
+    fn horizon<C: FadeCursor>(
+        &mut self,
+        sched: &DaySchedule,
+        units: &UnitTable<C>,
+        strided: Option<&Strided>,
+        d: u32,
+        limit: u32,
+    ) -> u32 {
+        let mut least = limit;
+        for l in 0..W {
+            if self.live[l] == 0 {
+                continue;
+            }
+            // Unknown (0), or within the shortest jump of its end (near a stop, or the end
+            // of the stretch it was found for).
+            if self.clear_to[l] < d + MIN_JUMP_DAYS.min(limit) {
+                let clear = |days: u32| self.lane_clear(l, sched, units, strided, d, days);
+                let found = if clear(limit) {
+                    limit
+                } else {
+                    // `lo` is clear (0 days trivially), `hi` is not: from the shortest jump
+                    // up by doubling (a lane near its stop fails the first), then bisection.
+                    let (mut lo, mut hi) = (0, limit);
+                    let mut next = MIN_JUMP_DAYS.min(limit - 1);
+                    while next > lo && next < hi {
+                        if clear(next) {
+                            lo = next;
+                            next *= 2;
+                        } else {
+                            hi = next;
+                        }
+                    }
+                    while hi - lo > 1 {
+                        let mid = lo + (hi - lo) / 2;
+                        if clear(mid) {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    lo
+                };
+                self.clear_to[l] = d + found;
+            }
+            least = least.min(self.clear_to[l] - d);
+        }
+        least
+    }
+
+    /// Whether lane `l`'s lower bound after a jump of `days` days from the start of day `d`
+    /// stays at or above the day's guard ([`lane_bound`], as a try checks it); `false` when the
+    /// tables do not reach.
+    fn lane_clear<C: FadeCursor>(
+        &self,
+        l: usize,
+        sched: &DaySchedule,
+        units: &UnitTable<C>,
+        strided: Option<&Strided>,
+        d: u32,
+        days: u32,
+    ) -> bool {
+        if days == 0 {
+            return true;
+        }
+        let flights = sched.flights_in(d, d + days - 1);
+        let end = self.n[l] as usize + flights;
+        let t1 = (self.dp[l] + days) as usize;
+        let reach = units.sums.get(end).is_some()
+            && sched.sq_sum.get(t1).is_some()
+            && strided.is_none_or(|t| t.g.get(end).is_some());
+        if !reach {
+            return false;
+        }
+        let sums = self.jump_sums(l, sched, units, strided, (days, flights as u32));
+        lane_bound(self.q[l], self.q0, sched, sums[1], sums[3])
+    }
+
+    /// The capacities after `days` days of `flights` flights and the step control's measure
+    /// `r` (the largest of the lanes' `Y (X/Q)² / (JUMP_TOL Q0)`; the try passes it at
+    /// `r ≤ 1`), or `Err(r)` when a lane may stop in them, its step error exceeds [`JUMP_TOL`]
+    /// (`r > 1`) or `units` does not reach (or, on a day of mixed legs, holds no strided sums
+    /// of its slots: [`UnitTable::reserve_for`]).
     #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
     fn jumped<C: FadeCursor>(
         &mut self,
         sched: &DaySchedule,
         units: &UnitTable<C>,
+        strided: Option<&Strided>,
         (days, flights): (u32, u32),
         ahead: f64,
-    ) -> Option<[f64; W]> {
+    ) -> Result<([f64; W], f64), f64> {
         let slots = sched.slots.len();
-        // A day of mixed legs sums slot by slot from the strided sums (`None`: not registered).
-        let strided = if sched.mixed {
-            Some(units.strided(&sched.w)?)
-        } else {
-            None
-        };
+        if sched.mixed && strided.is_none() {
+            return Err(0.0);
+        }
         // Every index the live lanes read is in range: the sums grow with the cycle and the
         // day, so the largest of each is enough (a dead lane reads index 0 and `days`).
         let (mut n_max, mut t_max) = (0, days as usize);
@@ -721,19 +848,21 @@ impl PackChunk {
             }
         }
         let end_max = n_max + flights as usize;
-        units.sums.get(end_max)?;
-        sched.sq_sum.get(t_max)?;
-        if let Some(t) = strided {
-            t.p.get(end_max + slots - 1)?;
-            t.g.get(end_max)?;
+        let reach = units.sums.get(end_max).is_some()
+            && sched.sq_sum.get(t_max).is_some()
+            && strided.is_none_or(|t| {
+                t.p.get(end_max + slots - 1).is_some() && t.g.get(end_max).is_some()
+            });
+        if !reach {
+            return Err(0.0);
         }
         // The lane that failed the last try first: a stretch that fails mostly fails there.
         let first = self.jump_fail;
         if self.live[first] == 1 {
             let sums = self.jump_sums(first, sched, units, strided, (days, flights));
-            let (ok, _) = self.jump_lane(first, sched, sums, days, ahead);
+            let (ok, _, r) = self.jump_lane(first, sched, sums, days, ahead);
             if !ok {
-                return None;
+                return Err(r);
             }
         }
         let mut sums = [[0.0; 6]; W];
@@ -744,17 +873,20 @@ impl PackChunk {
         // capacity and passes.
         let mut out = self.q;
         let mut pass = [true; W];
+        let mut rs = [0.0; W];
         for l in 0..W {
-            let (ok, q) = self.jump_lane(l, sched, sums[l], days, ahead);
+            let (ok, q, r) = self.jump_lane(l, sched, sums[l], days, ahead);
             let live = self.live[l] == 1;
             pass[l] = ok | !live;
             out[l] = if live { q } else { self.q[l] };
+            rs[l] = if live { r } else { 0.0 };
         }
+        let r = rs.iter().copied().fold(0.0, f64::max);
         if let Some(l) = pass.iter().position(|&ok| !ok) {
             self.jump_fail = l;
-            return None;
+            return Err(r);
         }
-        Some(out)
+        Ok((out, r))
     }
 
     /// Lane `l`'s sums over a jump of `days` days of `flights` flights (see
@@ -811,7 +943,7 @@ impl PackChunk {
         [cycled, cycled_max, corr_num, sum, moment, _]: [f64; 6],
         days: u32,
         ahead: f64,
-    ) -> (bool, f64) {
+    ) -> (bool, f64, f64) {
         let (q0, q) = (self.q0, self.q[l]);
         // Calendar fade of the days, `Σ_i y_i` with `y_i = c·sq[t0 + i]` of Q0, and the
         // part of it that comes before the flights, `Σ_i y_i (F − F_i)/F`: the even spread's
@@ -820,9 +952,7 @@ impl PackChunk {
         let y = cq * sum;
         let dd = f64::from(days);
         let before = cq * (sum - moment / dd) + y / dd * ahead;
-        // Lower bound: calendar fade first, no second-order term. NaN fails `>=`.
-        let low = ((q - y) * (q - y) - cycled_max).sqrt();
-        let clear = low >= sched.day_guard_c;
+        let clear = lane_bound(q, q0, sched, cycled_max, sum);
         // Estimate: the calendar fade before the flights, the flights, the rest.
         let q1 = q - before;
         let first = (q1 * q1 - cycled).sqrt();
@@ -831,7 +961,7 @@ impl PackChunk {
         // Step control: the terms the estimate leaves out are of order `y (X/Q)²`.
         let x = (q1 - q2) / q1;
         let fine = y * x * x <= JUMP_TOL * q0;
-        (clear & fine, q2 - (y - before))
+        (clear & fine, q2 - (y - before), y * x * x / (JUMP_TOL * q0))
     }
 
     /// Checks and flies slot `slot` for lane `l` as [`Life::step`](super::Life::step) does;
@@ -1048,6 +1178,40 @@ fn flight_all<C: FadeCursor, const GATHER: bool>(
         q[l] = fade::<C>(q[l], sched.q0, factor[l], unit[l], leg, leg.charge_c / q[l]);
         n[l] += live[l];
     }
+}
+
+/// Whether a lane of capacity `q` stays at or above the day's guard through a jump whose flights
+/// take at most `cycled_max` from `Q²` and whose days' calendar sum is `sum`: the lower bound
+/// of the module docs' "Fewer steps", all calendar fade first, no second-order term
+/// (`√((Q − Y)² − 2 Q0 f Σ w_max u) ≥ guard`). NaN fails.
+#[inline(always)]
+fn lane_bound(q: f64, q0: f64, sched: &DaySchedule, cycled_max: f64, sum: f64) -> bool {
+    let y = q0 * sched.calendar * sum;
+    let low = ((q - y) * (q - y) - cycled_max).sqrt();
+    low >= sched.day_guard_c
+}
+
+/// The jump length the step control predicts from a try of `days` days that measured `r`
+/// ([`PackChunk::jumped`]): its neglected terms `Y (X/Q)²` grow as `D³` over a short jump
+/// (and slower over a long one, whose fades per day fall), so `D (0.8/r)^(1/3)` aims at 0.8
+/// of [`JUMP_TOL`]; [`MAX_JUMP_DAYS`] when `r` is 0 (no calendar fade).
+///
+/// The cube root is the exponent's third as a first guess and five Newton steps (relative
+/// error below 10⁻⁶, ample for a length in whole days; the library's `cbrt` was ≈ 3 % of a
+/// Monte Carlo run's samples).
+fn predicted_days(days: u32, r: f64) -> u32 {
+    let max = f64::from(MAX_JUMP_DAYS);
+    let x = f64::from(days).powi(3) * 0.8 / r;
+    // `r > 0` and finite, and `x` a normal number below `MAX³` (else the longest jump).
+    if !(r > 0.0 && x >= 1.0 && x < max * max * max) {
+        return if x < 1.0 { 0 } else { MAX_JUMP_DAYS };
+    }
+    // ∛x from the exponent's third (within a factor 2), then Newton: y ← y − (y³ − x)/(3y²).
+    let mut y = f64::from_bits((x.to_bits() - (1023 << 52)) / 3 + (1023 << 52));
+    for _ in 0..5 {
+        y -= (y * y * y - x) / (3.0 * y * y);
+    }
+    y as u32
 }
 
 /// [`Life::lose_fraction`](super::Life::lose_fraction) of `x` on the capacity `q`.
@@ -1692,6 +1856,11 @@ mod tests {
             }
         }
         let jumped = JUMPED.with(|j| j.replace(0));
+        eprintln!(
+            "XXX stops {} worst {worst} jumped {}",
+            want.0.len(),
+            jumped as f64 / flown.max(1) as f64
+        );
         (want.0.len(), worst, jumped as f64 / flown.max(1) as f64)
     }
 
@@ -1719,7 +1888,7 @@ mod tests {
         };
         let (stops, worst, jumped) = check_jumps(&one, &Fade::Sqrt(Sqrt { alpha: 2.41e-3 }));
         assert!(stops > 20 && worst < 0.05, "{stops} stops, {worst}");
-        assert!(jumped > 0.9, "{jumped} of the flights jumped");
+        assert!(jumped > 0.95, "{jumped} of the flights jumped");
         // Mixed legs of an air taxi, 8 flights a day, a short life (≈ 2,000 flights): the slots'
         // order is summed exactly, so these packs jump from their first days (with the
         // first-order sum and its step control, `JUMP_ORDER_TOL` of 0.01, none of their flights
@@ -1749,10 +1918,12 @@ mod tests {
         let fade = Fade::Sqrt(Sqrt { alpha: 4e-3 });
         let (stops, worst, jumped) = check_jumps(&taxi, &fade);
         assert!(stops > 100 && worst < 0.05, "{stops} stops, {worst}");
-        assert!(jumped > 0.45, "{jumped} of the flights jumped");
+        // 0.51 with the halving search and 4-day shortest jumps, 0.68 with predicted lengths
+        // and 2-day ones.
+        assert!(jumped > 0.6, "{jumped} of the flights jumped");
         let (stops, worst, jumped) = check_jumps(&Case { cal: 0.0, ..taxi }, &fade);
         assert!(stops > 100 && worst < 0.05, "{stops} stops, {worst}");
-        assert!(jumped > 0.65, "{jumped} of the flights jumped");
+        assert!(jumped > 0.78, "{jumped} of the flights jumped");
     }
 
     #[test]
