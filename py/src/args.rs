@@ -8,10 +8,9 @@ use std::path::PathBuf;
 
 use ea_sweep::options::{ConfigArg, StudyOptions};
 use ea_sweep::request::ScenarioSource;
-use numpy::PyReadonlyArray1;
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyString, PyTuple};
+use pyo3::types::{PyDict, PyString, PyTuple};
 use serde::de::DeserializeOwned;
 
 use crate::{lib_error, value_error};
@@ -43,46 +42,6 @@ pub fn type_name(obj: &Bound<'_, PyAny>) -> String {
         .name()
         .map(|n| n.to_string())
         .unwrap_or_else(|_| "object".into())
-}
-
-/// A number (an int or a float, not a bool) named `name`.
-pub fn number(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
-    if obj.is_instance_of::<PyBool>() {
-        return Err(PyTypeError::new_err(format!(
-            "{name} must be a number, not bool"
-        )));
-    }
-    obj.extract::<f64>().map_err(|_| {
-        PyTypeError::new_err(format!("{name} must be a number, not {}", type_name(obj)))
-    })
-}
-
-/// A float or a 1-D sequence / numpy array of floats (not bools, not text).
-pub fn floats(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
-        return Ok(a.as_array().to_vec());
-    }
-    if obj.is_instance_of::<PyBool>() || obj.is_instance_of::<PyString>() {
-        return Err(PyTypeError::new_err(format!(
-            "{name} must be a number or a sequence of numbers, not {}",
-            type_name(obj)
-        )));
-    }
-    if let Ok(v) = obj.extract::<f64>() {
-        return Ok(vec![v]);
-    }
-    let items: Vec<Bound<'_, PyAny>> =
-        obj.try_iter().and_then(|it| it.collect()).map_err(|_| {
-            PyTypeError::new_err(format!(
-                "{name} must be a number or a sequence of numbers, not {}",
-                type_name(obj)
-            ))
-        })?;
-    items
-        .iter()
-        .enumerate()
-        .map(|(i, x)| number(&format!("{name}[{i}]"), x))
-        .collect()
 }
 
 /// A dict as the TOML value serde reads (keys and values as Python has them; a TOML value, not
@@ -216,6 +175,21 @@ pub fn options<T: DeserializeOwned>(
     }
     let mut de = pythonize::Depythonizer::from_object(plain_kw.as_any());
     serde_path_to_error::deserialize(&mut de).map_err(|e| de_error(func, &given, e))
+}
+
+/// The keyword arguments `kw` (name → value; `None`: not given) of `func`, read as the
+/// library's options `T` ([`options`]).
+pub fn kwargs<T: DeserializeOwned>(
+    py: Python<'_>,
+    func: &str,
+    kw: &[(&str, Option<&Bound<'_, PyAny>>)],
+) -> PyResult<T> {
+    let d = PyDict::new(py);
+    for (k, v) in kw {
+        d.set_item(k, v)?;
+    }
+    let takes: Vec<&str> = kw.iter().map(|(k, _)| *k).collect();
+    options(py, func, Some(&d), &takes)
 }
 
 /// One argument `name` (`None`: not given) read as the library's `T` ([`de_error`]).

@@ -1,26 +1,12 @@
 //! Fade laws fitted to capacity checks and resistance measurements (`eaplan fade fit`): the
 //! library's fits ([`ea_sweep::fade_fit`]), their JSON sections or their `[[fade]]` block.
 
-use ea_sweep::fade_fit::{CovariateColumn, FadeBlock, FadeFitRequest, fit, fit_pooled_file_with};
+use ea_sweep::fade_fit::{FadeBlock, fit, fit_pooled_file_with};
+use ea_sweep::fit_options::FadeFitOptions;
 use pyo3::prelude::*;
 use serde_json::Value;
 
-use crate::args::{self, given};
-use crate::{detached, lib_error, value_error, warn_all};
-
-/// A `(lo, hi)` range of numbers named `name` (the CLI's `LO..HI`); the library checks it.
-fn range(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<[f64; 2]>> {
-    let Some(obj) = given(obj) else {
-        return Ok(None);
-    };
-    match args::floats(name, obj)?.as_slice() {
-        &[lo, hi] => Ok(Some([lo, hi])),
-        v => Err(value_error(format!(
-            "invalid {name}: expected a pair (lo, hi) of numbers, got {} values",
-            v.len()
-        ))),
-    }
-}
+use crate::{args, detached, lib_error, warn_all};
 
 /// Fits capacity-fade laws to capacity checks and/or resistance-growth laws to resistance
 /// measurements (`eaplan fade fit`). `format="json"`: the CLI's JSON document without its
@@ -40,78 +26,67 @@ pub fn fade_fit<'py>(
     py: Python<'py>,
     capacity: Option<&Bound<'py, PyAny>>,
     resistance: Option<&Bound<'py, PyAny>>,
-    x: Option<String>,
-    y: Option<String>,
-    resistance_y: Option<String>,
+    x: Option<&Bound<'py, PyAny>>,
+    y: Option<&Bound<'py, PyAny>>,
+    resistance_y: Option<&Bound<'py, PyAny>>,
     eol_soh: f64,
-    stress: Option<f64>,
+    stress: Option<&Bound<'py, PyAny>>,
     c_rate: Option<&Bound<'py, PyAny>>,
     dod: Option<&Bound<'py, PyAny>>,
     format: &str,
     pooled: bool,
-    cell_col: Option<String>,
-    covariates: Option<Vec<String>>,
-    covariate_at: Option<std::collections::BTreeMap<String, f64>>,
+    cell_col: Option<&Bound<'py, PyAny>>,
+    covariates: Option<&Bound<'py, PyAny>>,
+    covariate_at: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let toml = args::toml_format(format)?;
-    let defaults = FadeFitRequest::default();
-    let req = FadeFitRequest {
-        capacity: args::opt_path("capacity", capacity)?,
-        resistance: args::opt_path("resistance", resistance)?,
-        x: x.unwrap_or(defaults.x),
-        y,
-        resistance_y,
-        eol_soh,
-        stress,
-        c_rate: range("c_rate", c_rate)?,
-        dod: range("dod", dod)?,
-        spelling: ea_sweep::fade_fit::Spelling::Keywords,
-    };
-    let covariates = covariates.unwrap_or_default();
-    let covariate_at = covariate_at.unwrap_or_default();
-    if !pooled && (!covariates.is_empty() || !covariate_at.is_empty()) {
-        return Err(value_error(
-            "invalid covariates: per-cell covariates are of a pooled fit, give pooled=True too",
-        ));
-    }
-    let at: Vec<(String, f64)> = covariate_at.into_iter().collect();
-    let covs = CovariateColumn::from_names(&covariates, &at, req.spelling).map_err(lib_error)?;
-    if pooled {
-        let cell_col = cell_col.unwrap_or_else(|| "cell".to_string());
-        let (fits, block) = detached(py, || {
-            let fits = fit_pooled_file_with(&req, &cell_col, &covs)?;
-            let block = if toml { Some(fits.block()?) } else { None };
-            Ok((fits, block))
-        })?;
-        let warnings = fits.warnings();
-        warn_all(py, &warnings)?;
-        return document(
-            py,
-            fits.json_inputs(),
-            fits.json_sections(),
-            warnings,
-            block,
-        );
-    }
-    if cell_col.is_some() {
-        return Err(value_error(
-            "invalid cell_col: it names the cell column of a pooled fit, give pooled=True too",
-        ));
-    }
-    let (fits, block) = detached(py, || {
-        let fits = fit(&req)?;
-        let block = if toml { Some(fits.block()?) } else { None };
-        Ok((fits, block))
-    })?;
-    let warnings = fits.warnings();
-    warn_all(py, &warnings)?;
-    document(
+    let eol_soh = eol_soh.into_pyobject(py)?.into_any();
+    let format = format.into_pyobject(py)?.into_any();
+    let pooled = pooled.into_pyobject(py)?.to_owned().into_any();
+    let o: FadeFitOptions = args::kwargs(
         py,
-        fits.json_inputs(),
-        fits.json_sections(),
-        warnings,
-        block,
-    )
+        "fade_fit",
+        &[
+            ("capacity", capacity),
+            ("resistance", resistance),
+            ("x", x),
+            ("y", y),
+            ("resistance_y", resistance_y),
+            ("eol_soh", Some(&eol_soh)),
+            ("stress", stress),
+            ("c_rate", c_rate),
+            ("dod", dod),
+            ("format", Some(&format)),
+            ("pooled", Some(&pooled)),
+            ("cell_col", cell_col),
+            ("covariates", covariates),
+            ("covariate_at", covariate_at),
+        ],
+    )?;
+    let call = o.call().map_err(lib_error)?;
+    let req = &call.request;
+    // The fit (pooled or not: two types of answer), its block, its document.
+    macro_rules! answer {
+        ($fit:expr) => {{
+            let (fits, block) = detached(py, || {
+                let fits = $fit?;
+                let block = if call.toml { Some(fits.block()?) } else { None };
+                Ok((fits, block))
+            })?;
+            let warnings = fits.warnings();
+            warn_all(py, &warnings)?;
+            document(
+                py,
+                fits.json_inputs(),
+                fits.json_sections(),
+                warnings,
+                block,
+            )
+        }};
+    }
+    match &call.pooled {
+        Some(p) => answer!(fit_pooled_file_with(req, &p.cell_col, &p.covariates)),
+        None => answer!(fit(req)),
+    }
 }
 
 /// The block as TOML (its warnings raised), or the JSON document of `inputs`, `sections` and

@@ -255,25 +255,23 @@ pub fn fleet_optimize<'py>(
     exact: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = spec_for(config, exact)?;
-    let kw = PyDict::new(py);
-    for (k, v) in [
-        ("speed_kmh", speed_kmh),
-        ("batteries", batteries),
-        ("policy", policy),
-        ("spares", spares),
-        ("spares_for", spares_for),
-        ("service", service),
-        ("confidence", confidence),
-        ("draws", draws),
-        ("seed", seed),
-        ("charge_rate", charge_rate),
-        ("cv", cv),
-    ] {
-        kw.set_item(k, v)?;
-    }
-    let keys: Vec<String> = kw.keys().extract()?;
-    let keys: Vec<&str> = keys.iter().map(String::as_str).collect();
-    let o: FleetOptimizeOptions = args::options(py, "fleet_optimize", Some(&kw), &keys)?;
+    let o: FleetOptimizeOptions = args::kwargs(
+        py,
+        "fleet_optimize",
+        &[
+            ("speed_kmh", speed_kmh),
+            ("batteries", batteries),
+            ("policy", policy),
+            ("spares", spares),
+            ("spares_for", spares_for),
+            ("service", service),
+            ("confidence", confidence),
+            ("draws", draws),
+            ("seed", seed),
+            ("charge_rate", charge_rate),
+            ("cv", cv),
+        ],
+    )?;
     let out = PyDict::new(py);
     let spares = |out: &Bound<'py, PyDict>, a: &ea_fleet::montecarlo::SparesAnswer, d: &Draws| {
         out.set_item("spares", a.spares)?;

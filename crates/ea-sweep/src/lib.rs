@@ -47,6 +47,7 @@ pub mod config;
 pub mod discharge;
 pub mod error;
 pub mod fade_fit;
+pub mod fit_options;
 pub mod grid_draws;
 pub mod lifetime;
 pub mod montecarlo;

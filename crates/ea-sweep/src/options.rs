@@ -46,6 +46,7 @@ macro_rules! any_visitor {
         }
     };
 }
+pub(crate) use any_visitor;
 
 /// A number: an integer or a float, not a bool and not text.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -150,7 +151,7 @@ any_visitor!(Text, "a str", {
 pub struct Range(pub Vec<Number>);
 
 /// Reads the `{"range": [...]}` map of a range.
-fn range_map<'de, A: MapAccess<'de>>(mut map: A) -> Result<Range, A::Error> {
+pub(crate) fn range_map<'de, A: MapAccess<'de>>(mut map: A) -> Result<Range, A::Error> {
     let mut out = None;
     while let Some(k) = map.next_key::<String>()? {
         match k.as_str() {
