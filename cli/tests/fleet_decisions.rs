@@ -273,38 +273,18 @@ fn fleet_compare_two_plans() {
     .unwrap();
     assert_eq!(set["headline"], v["headline"]);
     assert_eq!(set["per_year"], v["per_year"]);
-    let (code, err) = fails(&[
-        "fleet",
-        "compare",
-        "--fleet",
-        sa,
-        "--set",
-        "group[5].tails=3",
-    ]);
+    let set_fails = |kv: &str| fails(&["fleet", "compare", "--fleet", sa, "--set", kv]);
+    let (code, err) = set_fails("group[5].tails=3");
     assert_eq!(code, 2, "{err}");
     assert!(
         err.contains("invalid set: group[5].tails=3: group[5]: the list has 2 entries"),
         "{err}"
     );
-    let (code, err) = fails(&[
-        "fleet",
-        "compare",
-        "--fleet",
-        sa,
-        "--set",
-        "cost.lost_flight_usd=-1",
-    ]);
+    let (code, err) = set_fails("cost.lost_flight_usd=-1");
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("cost.lost_flight_usd"), "{err}");
     // a value of the wrong type: one line naming the key, the value, the unit and the range
-    let (code, err) = fails(&[
-        "fleet",
-        "compare",
-        "--fleet",
-        sa,
-        "--set",
-        "cost.lost_flight_usd=abc",
-    ]);
+    let (code, err) = set_fails("cost.lost_flight_usd=abc");
     assert_eq!(code, 2, "{err}");
     assert_eq!(
         err.trim(),
