@@ -27,13 +27,7 @@ pub fn opt_path(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<P
 
 /// The `format` of a fit: `"json"` (false) or `"toml"` (true).
 pub fn toml_format(format: &str) -> PyResult<bool> {
-    match format {
-        "json" => Ok(false),
-        "toml" => Ok(true),
-        other => Err(crate::value_error(format!(
-            "invalid format \"{other}\": expected one of json, toml"
-        ))),
-    }
+    ea_sweep::fit_options::toml_format(Some(format)).map_err(lib_error)
 }
 
 /// The Python type's name of `obj`.
