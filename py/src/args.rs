@@ -20,16 +20,6 @@ pub fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'p
     obj.filter(|o| !o.is_none())
 }
 
-/// An optional file argument: its path, `None` when not given.
-pub fn opt_path(name: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<PathBuf>> {
-    given(obj).map(|o| path(name, o)).transpose()
-}
-
-/// The `format` of a fit: `"json"` (false) or `"toml"` (true).
-pub fn toml_format(format: &str) -> PyResult<bool> {
-    ea_sweep::fit_options::toml_format(Some(format)).map_err(lib_error)
-}
-
 /// The Python type's name of `obj`.
 pub fn type_name(obj: &Bound<'_, PyAny>) -> String {
     obj.get_type()

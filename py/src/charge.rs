@@ -1,12 +1,12 @@
 //! The charge model's parameters fitted to data (`eaplan charge fit`): the library's request
-//! ([`ea_sweep::charge_fit::fit`]) reads the files and words the answer; this converts.
+//! ([`ea_sweep::charge_fit::fit`], its keywords read into [`ChargeFitOptions`]) reads the files
+//! and words the answer; this converts.
 
-use ea_sweep::charge_fit::{ChargeFitRequest, fit};
-use ea_sweep::fade_fit::Spelling;
+use ea_sweep::charge_fit::fit;
+use ea_sweep::fit_options::{ChargeFitOptions, fit_document};
 use pyo3::prelude::*;
 
-use crate::args;
-use crate::{detached, fit_document, warn_all};
+use crate::{args, detached, json_to_py, lib_error, warn_all};
 
 /// Fits the charge resistance `R_ch` to timed CC-CV charges of one cell (`records=` with
 /// `cell=`, a cell file of `discharge fit`) or the charge exponent `k` of the fade to the
@@ -27,25 +27,37 @@ pub fn charge_fit<'py>(
     c_ref: f64,
     format: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let toml = args::toml_format(format)?;
-    let req = ChargeFitRequest {
-        records: args::opt_path("records", records)?,
-        cell: args::opt_path("cell", cell)?,
-        cells: args::opt_path("cells", cells)?,
-        full_voltage_v,
-        one_c_a,
-        c_ref,
-        spelling: Spelling::Keywords,
-    };
-    let answer = detached(py, || Ok(fit(&req)?))?;
+    let (v, one_c_a) = (
+        full_voltage_v.into_pyobject(py)?.into_any(),
+        one_c_a.into_pyobject(py)?,
+    );
+    let (c_ref, format) = (
+        c_ref.into_pyobject(py)?.into_any(),
+        format.into_pyobject(py)?.into_any(),
+    );
+    let o: ChargeFitOptions = args::kwargs(
+        py,
+        "charge_fit",
+        &[
+            ("records", records),
+            ("cell", cell),
+            ("cells", cells),
+            ("full_voltage_v", Some(&v)),
+            ("one_c_a", Some(&one_c_a)),
+            ("c_ref", Some(&c_ref)),
+            ("format", Some(&format)),
+        ],
+    )?;
+    let call = o.call().map_err(lib_error)?;
+    let answer = detached(py, || Ok(fit(&call.request)?))?;
     warn_all(py, answer.warnings())?;
-    if toml {
+    if call.toml {
         return Ok(answer.toml().into_pyobject(py)?.into_any());
     }
-    fit_document(
-        py,
+    let doc = fit_document(
         answer.json_inputs(),
         answer.json_sections(),
         answer.warnings(),
-    )
+    );
+    json_to_py(py, &doc)
 }

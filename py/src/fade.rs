@@ -1,12 +1,11 @@
 //! Fade laws fitted to capacity checks and resistance measurements (`eaplan fade fit`): the
 //! library's fits ([`ea_sweep::fade_fit`]), their JSON sections or their `[[fade]]` block.
 
-use ea_sweep::fade_fit::{FadeBlock, fit, fit_pooled_file_with};
-use ea_sweep::fit_options::FadeFitOptions;
+use ea_sweep::fade_fit::{fit, fit_pooled_file_with};
+use ea_sweep::fit_options::{FadeFitOptions, fit_document};
 use pyo3::prelude::*;
-use serde_json::Value;
 
-use crate::{args, detached, lib_error, warn_all};
+use crate::{args, detached, json_to_py, lib_error, warn_all};
 
 /// Fits capacity-fade laws to capacity checks and/or resistance-growth laws to resistance
 /// measurements (`eaplan fade fit`). `format="json"`: the CLI's JSON document without its
@@ -74,33 +73,16 @@ pub fn fade_fit<'py>(
             })?;
             let warnings = fits.warnings();
             warn_all(py, &warnings)?;
-            document(
-                py,
-                fits.json_inputs(),
-                fits.json_sections(),
-                warnings,
-                block,
-            )
+            if let Some(b) = block {
+                warn_all(py, &b.warnings)?;
+                return Ok(b.to_toml().into_pyobject(py)?.into_any());
+            }
+            let doc = fit_document(fits.json_inputs(), fits.json_sections(), &warnings);
+            json_to_py(py, &doc)
         }};
     }
     match &call.pooled {
         Some(p) => answer!(fit_pooled_file_with(req, &p.cell_col, &p.covariates)),
         None => answer!(fit(req)),
     }
-}
-
-/// The block as TOML (its warnings raised), or the JSON document of `inputs`, `sections` and
-/// `warnings` as a dict.
-fn document<'py>(
-    py: Python<'py>,
-    inputs: Value,
-    sections: Vec<(&'static str, Value)>,
-    warnings: Vec<String>,
-    block: Option<FadeBlock>,
-) -> PyResult<Bound<'py, PyAny>> {
-    if let Some(b) = block {
-        warn_all(py, &b.warnings)?;
-        return Ok(b.to_toml().into_pyobject(py)?.into_any());
-    }
-    crate::fit_document(py, inputs, sections, &warnings)
 }

@@ -172,23 +172,6 @@ fn json_to_py<'py, T: Serialize>(py: Python<'py>, x: &T) -> PyResult<Bound<'py, 
     pythonize::pythonize(py, x).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
-/// A fit's JSON document as a dict: the CLI's without `schema_version` and `command`
-/// (`inputs`, the sections, `warnings`).
-fn fit_document<'py>(
-    py: Python<'py>,
-    inputs: serde_json::Value,
-    sections: Vec<(&str, serde_json::Value)>,
-    warnings: &[String],
-) -> PyResult<Bound<'py, PyAny>> {
-    let mut doc = serde_json::Map::new();
-    doc.insert("inputs".into(), inputs);
-    for (k, v) in sections {
-        doc.insert(k.into(), v);
-    }
-    doc.insert("warnings".into(), warnings.into());
-    json_to_py(py, &serde_json::Value::Object(doc))
-}
-
 // ---------------------------------------------------------------------------------------------
 // Scenarios
 

@@ -43,6 +43,10 @@ pub enum Error {
         /// What is wrong and what is accepted.
         message: String,
     },
+    /// A call that gives neither or both of two alternatives, in words (`give cell or preset,
+    /// not both`): bad input.
+    #[error("{0}")]
+    Usage(String),
     /// A discharge data or cell file problem.
     #[error(transparent)]
     Discharge(#[from] crate::discharge::DischargeError),

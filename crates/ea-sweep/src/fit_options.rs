@@ -17,6 +17,7 @@ use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 
 use crate::Error;
+use crate::charge_fit::ChargeFitRequest;
 use crate::fade_fit::{CovariateColumn, FadeFitRequest, Spelling};
 use crate::options::{Flag, Number, Text, any_visitor, range_map};
 
@@ -225,6 +226,74 @@ impl FadeFitOptions {
     }
 }
 
+/// A fit's JSON document without the CLI's `schema_version` and `command` (what the Python
+/// wheel returns): `inputs`, the answer's sections in order, `warnings`.
+pub fn fit_document(
+    inputs: serde_json::Value,
+    sections: Vec<(&str, serde_json::Value)>,
+    warnings: &[String],
+) -> serde_json::Value {
+    let mut doc = serde_json::Map::new();
+    doc.insert("inputs".into(), inputs);
+    for (k, v) in sections {
+        doc.insert(k.into(), v);
+    }
+    doc.insert("warnings".into(), warnings.into());
+    serde_json::Value::Object(doc)
+}
+
+/// The options of one `charge fit` call; `None` when not given.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChargeFitOptions {
+    /// Timed CC-CV charges of one cell (CSV).
+    pub records: Option<PathArg>,
+    /// The cell the records charged (a cell file of `discharge fit`).
+    pub cell: Option<PathArg>,
+    /// Capacity checks of cells charged at different rates (CSV).
+    pub cells: Option<PathArg>,
+    /// The charge voltage to which the cell's capacity was measured, V (default 4.2).
+    pub full_voltage_v: Option<Number>,
+    /// The 1C current of the cell, A (default: its capacity in Ah, per hour).
+    pub one_c_a: Option<Number>,
+    /// The reference charge rate of the exponent, C (default 1).
+    pub c_ref: Option<Number>,
+    /// `"json"` (default) or `"toml"` (the scenario-file line).
+    pub format: Option<Text>,
+}
+
+/// The fit a `charge fit` call asks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChargeFitCall {
+    /// The request (its errors in Python's keywords), checked by [`crate::charge_fit::fit`].
+    pub request: ChargeFitRequest,
+    /// The answer as the scenario-file line (`format="toml"`) rather than the JSON document.
+    pub toml: bool,
+}
+
+impl ChargeFitOptions {
+    /// The fit this call asks, its format checked (the files and values are checked by the
+    /// fit, naming the keyword).
+    ///
+    /// # Errors
+    /// A bad format, named.
+    pub fn call(&self) -> Result<ChargeFitCall, Error> {
+        let toml = toml_format(self.format.as_ref().map(|t| t.0.as_str()))?;
+        let path = |p: &Option<PathArg>| p.as_ref().map(|p| p.0.clone());
+        let d = ChargeFitRequest::default();
+        let request = ChargeFitRequest {
+            records: path(&self.records),
+            cell: path(&self.cell),
+            cells: path(&self.cells),
+            full_voltage_v: self.full_voltage_v.map_or(d.full_voltage_v, |n| n.0),
+            one_c_a: self.one_c_a.map(|n| n.0),
+            c_ref: self.c_ref.map_or(d.c_ref, |n| n.0),
+            spelling: Spelling::Keywords,
+        };
+        Ok(ChargeFitCall { request, toml })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -304,5 +373,30 @@ mod tests {
         assert!(e.contains("expected a bool"), "{e}");
         let e = opts(r#"{"eol": 0.8}"#).unwrap_err().to_string();
         assert!(e.starts_with("unknown field `eol`"), "{e}");
+    }
+
+    #[test]
+    fn a_charge_call_reads_keywords_with_the_requests_defaults() {
+        let c: ChargeFitOptions =
+            serde_json::from_str(r#"{"cells": "c.csv", "format": "toml"}"#).unwrap();
+        let c = c.call().unwrap();
+        let d = ChargeFitRequest::default();
+        assert!(c.toml);
+        assert_eq!(c.request.cells, Some(PathBuf::from("c.csv")));
+        assert_eq!(
+            (c.request.full_voltage_v, c.request.c_ref),
+            (d.full_voltage_v, d.c_ref)
+        );
+        assert_eq!(c.request.spelling, Spelling::Keywords);
+        let e: ChargeFitOptions = serde_json::from_str(r#"{"format": "csv"}"#).unwrap();
+        assert_eq!(
+            e.call().unwrap_err().to_string(),
+            "invalid format \"csv\": expected one of json, toml"
+        );
+        let e = serde_json::from_str::<ChargeFitOptions>(r#"{"cells": 1}"#).unwrap_err();
+        assert!(
+            e.to_string().contains("expected a str or an os.PathLike"),
+            "{e}"
+        );
     }
 }

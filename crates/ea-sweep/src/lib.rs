@@ -16,6 +16,7 @@
 //! * [`config`] — scenario files (TOML) in and out, with one-line errors that name the line;
 //! * [`discharge`] — the fit of a Traub cell (on `ea-fit`); the curve and cell files live in
 //!   `ea-io` and are re-exported there; [`record_fit`] — the same from any discharge records;
+//!   [`discharge_options`] — a `discharge fit` / `discharge simulate` call's keywords as values;
 //! * [`fade_fit`] — capacity-fade and resistance-growth laws fitted to checks, and the fitted
 //!   `[[fade]]` block as a `FadeSpec`.
 //!
@@ -45,6 +46,7 @@ pub mod batch;
 pub mod charge_fit;
 pub mod config;
 pub mod discharge;
+pub mod discharge_options;
 pub mod error;
 pub mod fade_fit;
 pub mod fit_options;
