@@ -4,15 +4,16 @@
 //! [`Answer`] as Python values. The refusals, the words and the numbers are the library's, the
 //! same as the CLI's.
 
+use ea_sweep::front::{Returned, merge_chunks};
 use ea_sweep::montecarlo::{Draws, McStats, Silent};
 use ea_sweep::options::StudyOptions;
-use ea_sweep::study::{Answer, Content, PythonView, Study};
+use ea_sweep::study::{Answer, Content, Study};
 use pyo3::exceptions::{PyDeprecationWarning, PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::args;
-use crate::{Failure, detached, interruptible, json_to_py, lib_error, value_error, warn_all};
+use crate::{Failure, detached, interruptible, json_to_py, lib_error, warn_all};
 
 /// The keywords every study function takes.
 const STUDY: [&str; 10] = [
@@ -68,34 +69,25 @@ fn read(
     args::options(py, func, kw, &takes.concat())
 }
 
-/// The answer as Python values: with draws, the bands' report; else the primary table's
-/// columns or the dict of sections, as the answer says; its warnings emitted as
-/// `EaplanWarning`s.
+/// The answer as Python values ([`Answer::returned`]: with draws, the bands' report; else the
+/// primary table's columns or the dict of sections), its warnings emitted as `EaplanWarning`s.
 pub fn answer<'py>(py: Python<'py>, a: Answer) -> PyResult<Bound<'py, PyAny>> {
     warn_all(py, &a.warnings)?;
-    if let Some(b) = &a.bands {
-        let mut v = b.stats.report_value();
-        v["warnings"] = a.warnings.into();
-        return json_to_py(py, &v);
-    }
-    if let PythonView::Columns = a.python {
-        let t = a.sections.into_iter().find(|s| s.name == a.primary);
-        let t = t.and_then(|s| match s.content {
-            Content::Table(t) => Some(t),
-            Content::Value(_) => None,
-        });
-        return Ok(crate::columns::dict(py, t.unwrap_or_default())?.into_any());
-    }
-    let d = PyDict::new(py);
-    for s in a.sections {
-        let Some(key) = s.python else { continue };
-        match s.content {
-            Content::Table(t) => d.set_item(key, crate::columns::dict(py, t)?)?,
-            Content::Value(v) => d.set_item(key, json_to_py(py, &v)?)?,
+    Ok(match a.returned() {
+        Returned::Value(v) => json_to_py(py, &v)?,
+        Returned::Columns(t) => crate::columns::dict(py, t)?.into_any(),
+        Returned::Sections { sections, warnings } => {
+            let d = PyDict::new(py);
+            for (key, content) in sections {
+                match content {
+                    Content::Table(t) => d.set_item(key, crate::columns::dict(py, t)?)?,
+                    Content::Value(v) => d.set_item(key, json_to_py(py, &v)?)?,
+                }
+            }
+            d.set_item("warnings", warnings)?;
+            d.into_any()
         }
-    }
-    d.set_item("warnings", a.warnings)?;
-    Ok(d.into_any())
+    })
 }
 
 /// Asks `study` with the options `o` and answers in Python: the GIL released, a Monte Carlo
@@ -189,29 +181,13 @@ fn run_of(
     o: &StudyOptions,
     d: Draws,
 ) -> PyResult<Run> {
-    if study == "fleet" {
-        let only = ["config", "max_cycles", "draws", "seed", "first_draw"];
-        let given = kw
-            .into_iter()
-            .flat_map(|d| d.iter())
-            .filter(|(_, v)| !v.is_none());
-        if given
-            .map(|(k, _)| k.to_string())
-            .any(|k| !only.contains(&k.as_str()))
-        {
-            return Err(value_error(
-                "the fleet study takes only config (a fleet file, dict or None for the built-in \
-                 example): its missions, batteries and capacities are in the fleet file",
-            ));
+    match detached(py, || Ok(o.chunk(study, d)?))? {
+        Some(s) => Ok(Run::Study(Box::new(s))),
+        None => {
+            let config = kw.and_then(|d| d.get_item("config").ok().flatten());
+            Ok(Run::Fleet(Box::new(crate::fleet::spec(config.as_ref())?)))
         }
-        let config = kw.and_then(|d| d.get_item("config").ok().flatten());
-        return Ok(Run::Fleet(Box::new(crate::fleet::spec(config.as_ref())?)));
     }
-    let c = o.call(study).map_err(lib_error)?;
-    let s = detached(py, || {
-        Ok(Study::new(c.request.resolve()?, c.question, Some(d))?)
-    })?;
-    Ok(Run::Study(Box::new(s)))
 }
 
 /// The mergeable statistics of draws `first_draw .. first_draw + draws` of `study`
@@ -236,8 +212,7 @@ pub fn montecarlo_stats(
         &[&CHUNK, &["draws", "seed", "first_draw"]],
         &["draws"],
     )?;
-    let d = o.draws().map_err(lib_error)?;
-    let d = d.ok_or_else(|| value_error("invalid draws: required"))?;
+    let d = o.chunk_draws().map_err(lib_error)?;
     let run = run_of(py, study, kw, &o, d)?;
     let stats = interruptible(py, |p| match &run {
         Run::Study(s) => Ok(s.stats(&s.nominal()?, &d, p)?),
@@ -262,7 +237,7 @@ pub fn montecarlo_warnings(
     kw: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Vec<String>> {
     let o = read(py, "montecarlo_warnings", kw, &[&CHUNK], &[])?;
-    let stats = read_stats("stats", stats)?;
+    let stats = McStats::from_json("stats", stats).map_err(lib_error)?;
     let d = Draws::new(stats.draws.max(1), 0);
     match run_of(py, study, kw, &o, d)? {
         Run::Fleet(_) => Ok(Vec::new()),
@@ -270,27 +245,11 @@ pub fn montecarlo_warnings(
     }
 }
 
-/// Serialised statistics read back; `field` names the argument they came in.
-fn read_stats(field: &str, text: &str) -> PyResult<McStats> {
-    McStats::from_json(field, text).map_err(lib_error)
-}
-
 /// Merges serialised statistics of chunks of one run (any order: the result is the same).
 #[pyfunction]
 pub fn montecarlo_merge(py: Python<'_>, parts: Vec<String>) -> PyResult<String> {
-    let mut it = parts.iter();
-    let first = it
-        .next()
-        .ok_or_else(|| lib_error(ea_sweep::Error::invalid("parts", "nothing to merge")))?;
-    let mut acc = read_stats("parts", first)?;
-    let rest: Vec<McStats> = it
-        .map(|p| read_stats("parts", p))
-        .collect::<PyResult<_>>()?;
     detached(py, || {
-        for p in &rest {
-            acc.merge(p)?;
-        }
-        serde_json::to_string(&acc).map_err(Failure::internal)
+        serde_json::to_string(&merge_chunks(&parts)?).map_err(Failure::internal)
     })
 }
 
@@ -298,7 +257,8 @@ pub fn montecarlo_merge(py: Python<'_>, parts: Vec<String>) -> PyResult<String> 
 /// {metric: {"p10", "p50", "p90"}}}, "probabilities": {event: p}}`.
 #[pyfunction]
 pub fn montecarlo_report<'py>(py: Python<'py>, stats: &str) -> PyResult<Bound<'py, PyAny>> {
-    json_to_py(py, &read_stats("stats", stats)?.report_value())
+    let stats = McStats::from_json("stats", stats).map_err(lib_error)?;
+    json_to_py(py, &stats.report_value())
 }
 
 // ---------------------------------------------------------------------------------------------

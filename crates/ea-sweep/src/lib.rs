@@ -17,6 +17,8 @@
 //! * [`discharge`] — the fit of a Traub cell (on `ea-fit`); the curve and cell files live in
 //!   `ea-io` and are re-exported there; [`record_fit`] — the same from any discharge records;
 //!   [`discharge_options`] — a `discharge fit` / `discharge simulate` call's keywords as values;
+//! * [`front`] — an answer as the Python wheel returns it, the Monte Carlo chunks of a
+//!   distributed run;
 //! * [`fade_fit`] — capacity-fade and resistance-growth laws fitted to checks, and the fitted
 //!   `[[fade]]` block as a `FadeSpec`.
 //!
@@ -50,6 +52,7 @@ pub mod discharge_options;
 pub mod error;
 pub mod fade_fit;
 pub mod fit_options;
+pub mod front;
 pub mod grid_draws;
 pub mod lifetime;
 pub mod montecarlo;
