@@ -9,17 +9,15 @@
 //! (`invalid type: …, expected …`, a front end's `TypeError`); `call` refuses a bad value naming
 //! the argument, the value, the unit and what is accepted.
 
-use std::fmt;
 use std::path::PathBuf;
 
 use ea_model::discharge::{CellSpec, MAX_STEPS_PER_HOUR, MarchOptions, RateBehaviour, presets};
 use serde::Deserialize;
-use serde::de::{self, Deserializer, MapAccess, Visitor};
 
 use crate::Error;
 use crate::discharge::{FitOptions, ModelChoice};
 use crate::fit_options::PathArg;
-use crate::options::{Number, Text, Whole, any_visitor};
+use crate::options::{ConfigArg, Number, Text, Whole};
 
 /// The options of one `discharge fit` call; `None` when not given.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -97,32 +95,13 @@ impl DischargeFitOptions {
     }
 }
 
-/// A cell as given: a cell file, or a map with its schema (the cell file's content).
-#[derive(Debug, Clone, PartialEq)]
-pub enum CellArg {
-    /// A cell file written by `discharge fit`.
-    File(PathBuf),
-    /// The content of one, as a JSON value.
-    Spec(serde_json::Value),
-}
-
-any_visitor!(CellArg, "a dict, a str or an os.PathLike", {
-    fn visit_str<E: de::Error>(self, v: &str) -> Result<CellArg, E> {
-        Ok(CellArg::File(v.into()))
-    }
-    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<CellArg, A::Error> {
-        serde_json::Value::deserialize(de::value::MapAccessDeserializer::new(map))
-            .map(CellArg::Spec)
-    }
-});
-
 /// The cell a `discharge simulate` call marches.
 #[derive(Debug, Clone, PartialEq)]
 pub enum CellSource {
     /// A cell file.
     File(PathBuf),
-    /// A cell file's content.
-    Spec(serde_json::Value),
+    /// A cell file's content (a map with its schema).
+    Spec(toml::Value),
     /// A built-in cell ([`presets::cell`]).
     Preset(String),
 }
@@ -152,8 +131,8 @@ impl CellSource {
 pub struct DischargeSimulateOptions {
     /// The constant electric power, W.
     pub power_w: Option<Number>,
-    /// A cell file or its content.
-    pub cell: Option<CellArg>,
+    /// A cell file or its content (a map with the cell file's schema).
+    pub cell: Option<ConfigArg>,
     /// A built-in cell.
     pub preset: Option<Text>,
     /// Time steps per hour (default [`MarchOptions::default`]'s).
@@ -210,8 +189,8 @@ impl DischargeSimulateOptions {
             .map(|t| rate_behaviour(&t.0))
             .transpose()?;
         let cell = match (&self.cell, &self.preset) {
-            (Some(CellArg::File(p)), None) => CellSource::File(p.clone()),
-            (Some(CellArg::Spec(v)), None) => CellSource::Spec(v.clone()),
+            (Some(ConfigArg::File(p)), None) => CellSource::File(p.clone()),
+            (Some(ConfigArg::Value(v)), None) => CellSource::Spec(v.clone()),
             (None, Some(p)) => CellSource::Preset(p.0.clone()),
             (Some(_), Some(_)) => return Err(Error::Usage("give cell or preset, not both".into())),
             (None, None) => {
