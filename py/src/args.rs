@@ -176,6 +176,19 @@ pub fn kwargs<T: DeserializeOwned>(
     options(py, func, Some(&d), &takes)
 }
 
+/// The keyword arguments of `func` given as the variables of their names (any value pyo3
+/// converts; `None`: not given), read as the library's options ([`kwargs`]): the values keep
+/// Python's types, checked by pyo3 at the call.
+macro_rules! keywords {
+    ($py:expr, $func:literal, [$($k:ident),+ $(,)?]) => {{
+        use pyo3::IntoPyObjectExt;
+        let given = [$((stringify!($k), $k.into_bound_py_any($py)?)),+];
+        let kw: Vec<_> = given.iter().map(|(k, v)| (*k, Some(v))).collect();
+        $crate::args::kwargs($py, $func, &kw)
+    }};
+}
+pub(crate) use keywords;
+
 /// One argument `name` (`None`: not given) read as the library's `T` ([`de_error`]).
 pub fn value<T: DeserializeOwned>(
     name: &str,

@@ -27,26 +27,10 @@ pub fn charge_fit<'py>(
     c_ref: f64,
     format: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (v, one_c_a) = (
-        full_voltage_v.into_pyobject(py)?.into_any(),
-        one_c_a.into_pyobject(py)?,
-    );
-    let (c_ref, format) = (
-        c_ref.into_pyobject(py)?.into_any(),
-        format.into_pyobject(py)?.into_any(),
-    );
-    let o: ChargeFitOptions = args::kwargs(
+    let o: ChargeFitOptions = args::keywords!(
         py,
         "charge_fit",
-        &[
-            ("records", records),
-            ("cell", cell),
-            ("cells", cells),
-            ("full_voltage_v", Some(&v)),
-            ("one_c_a", Some(&one_c_a)),
-            ("c_ref", Some(&c_ref)),
-            ("format", Some(&format)),
-        ],
+        [records, cell, cells, full_voltage_v, one_c_a, c_ref, format]
     )?;
     let call = o.call().map_err(lib_error)?;
     let answer = detached(py, || Ok(fit(&call.request)?))?;

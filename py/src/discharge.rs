@@ -19,16 +19,7 @@ pub fn discharge_fit<'py>(
     n: Option<f64>,
     model: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (n, model) = (n.into_pyobject(py)?, model.into_pyobject(py)?.into_any());
-    let o: DischargeFitOptions = args::kwargs(
-        py,
-        "discharge_fit",
-        &[
-            ("curves", Some(curves)),
-            ("n", Some(&n)),
-            ("model", Some(&model)),
-        ],
-    )?;
+    let o: DischargeFitOptions = args::keywords!(py, "discharge_fit", [curves, n, model])?;
     let call = o.call().map_err(lib_error)?;
     let (text, warnings) = detached(py, || {
         // The library's loader: regular files only, size and row limits (audit F11).
@@ -60,28 +51,17 @@ pub fn discharge_simulate<'py>(
     cutoff_voltage_v: Option<f64>,
     rate: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    // Python's types (a `TypeError` as pyo3 words it), then the library's options.
-    let any = |v: Bound<'py, PyAny>| v;
-    let (power_w, preset) = (
-        any(power_w.into_pyobject(py)?.into_any()),
-        preset.into_pyobject(py)?,
-    );
-    let steps = any(steps_per_hour.into_pyobject(py)?.into_any());
-    let (cutoff, rate) = (
-        cutoff_voltage_v.into_pyobject(py)?,
-        rate.into_pyobject(py)?.into_any(),
-    );
-    let o: DischargeSimulateOptions = args::kwargs(
+    let o: DischargeSimulateOptions = args::keywords!(
         py,
         "discharge_simulate",
-        &[
-            ("power_w", Some(&power_w)),
-            ("cell", cell),
-            ("preset", Some(&preset)),
-            ("steps_per_hour", Some(&steps)),
-            ("cutoff_voltage_v", Some(&cutoff)),
-            ("rate", Some(&rate)),
-        ],
+        [
+            power_w,
+            cell,
+            preset,
+            steps_per_hour,
+            cutoff_voltage_v,
+            rate
+        ]
     )?;
     let call = o.call().map_err(lib_error)?;
     let (sim, t) = detached(py, || {

@@ -38,28 +38,25 @@ pub fn fade_fit<'py>(
     covariates: Option<&Bound<'py, PyAny>>,
     covariate_at: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let eol_soh = eol_soh.into_pyobject(py)?.into_any();
-    let format = format.into_pyobject(py)?.into_any();
-    let pooled = pooled.into_pyobject(py)?.to_owned().into_any();
-    let o: FadeFitOptions = args::kwargs(
+    let o: FadeFitOptions = args::keywords!(
         py,
         "fade_fit",
-        &[
-            ("capacity", capacity),
-            ("resistance", resistance),
-            ("x", x),
-            ("y", y),
-            ("resistance_y", resistance_y),
-            ("eol_soh", Some(&eol_soh)),
-            ("stress", stress),
-            ("c_rate", c_rate),
-            ("dod", dod),
-            ("format", Some(&format)),
-            ("pooled", Some(&pooled)),
-            ("cell_col", cell_col),
-            ("covariates", covariates),
-            ("covariate_at", covariate_at),
-        ],
+        [
+            capacity,
+            resistance,
+            x,
+            y,
+            resistance_y,
+            eol_soh,
+            stress,
+            c_rate,
+            dod,
+            format,
+            pooled,
+            cell_col,
+            covariates,
+            covariate_at
+        ]
     )?;
     let call = o.call().map_err(lib_error)?;
     let req = &call.request;
