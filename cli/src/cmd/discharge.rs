@@ -7,13 +7,11 @@
 
 use std::path::PathBuf;
 
-use ea_model::discharge::{
-    CellSpec, DEFAULT_STEPS_PER_HOUR, MAX_STEPS_PER_HOUR, MarchOptions, RateBehaviour, presets,
-};
-use ea_sweep::discharge::{
-    DischargeError, FitOptions, ModelChoice, fit_cell, load_cc_curves_file, load_cell_file,
-    write_cell_spec,
-};
+use ea_model::discharge::{DEFAULT_STEPS_PER_HOUR, MAX_STEPS_PER_HOUR};
+use ea_sweep::discharge::{DischargeError, fit_cell, load_cc_curves_file, write_cell_spec};
+use ea_sweep::discharge_options::{DischargeFitOptions, DischargeSimulateOptions};
+use ea_sweep::fit_options::PathArg;
+use ea_sweep::options::{ConfigArg, Number, Text, Whole};
 use serde::Serialize;
 use serde_json::json;
 
@@ -190,19 +188,15 @@ fn fit(a: &FitArgs) -> Result<String, CliError> {
     let Some(curves) = &a.curves else {
         return fit_records(a);
     };
-    let name = curves.display().to_string();
-    let data = load_cc_curves_file(curves).map_err(discharge_err)?;
-    let options = FitOptions {
-        n: a.n,
-        model: match a.model {
-            ModelArg::Auto => ModelChoice::Auto,
-            ModelArg::Rational => ModelChoice::Rational,
-            ModelArg::Monotone => ModelChoice::Monotone,
-        },
-        name: Some(format!("fitted to {name}")),
-        ..FitOptions::default()
-    };
-    let spec = fit_cell(&data, &options).map_err(discharge_err)?;
+    // The library's options, as Python's `discharge_fit` builds them (the flags are checked).
+    let call = DischargeFitOptions {
+        curves: Some(PathArg(curves.clone())),
+        n: a.n.map(Number),
+        model: Some(Text(value_name(a.model))),
+    }
+    .call()?;
+    let data = load_cc_curves_file(&call.curves).map_err(discharge_err)?;
+    let spec = fit_cell(&data, &call.options).map_err(discharge_err)?;
     let out = match a.format {
         FitFormat::Json => write_cell_spec(&spec).map_err(discharge_err)?,
         FitFormat::Table => {
@@ -240,31 +234,27 @@ fn fit(a: &FitArgs) -> Result<String, CliError> {
     Ok(out)
 }
 
-fn load_cell(a: &SimulateArgs) -> Result<(CellSpec, String), CliError> {
-    match (&a.cell, &a.preset) {
-        (Some(path), _) => {
-            let name = path.display().to_string();
-            let spec = load_cell_file(path).map_err(discharge_err)?;
-            Ok((spec, name))
-        }
-        (None, Some(p)) => Ok((presets::cell(p)?, p.clone())),
-        (None, None) => Err(CliError::usage("give --cell FILE or --preset NAME")),
-    }
+/// A flag's value as clap names it (`auto`, `plain`, …).
+fn value_name(v: impl clap::ValueEnum) -> String {
+    v.to_possible_value()
+        .map_or_else(String::new, |p| p.get_name().to_string())
 }
 
 fn run_simulate(a: &SimulateArgs) -> Result<String, CliError> {
-    let (spec, source) = load_cell(a)?;
+    // The library's options, as Python's `discharge_simulate` builds them (clap has checked
+    // the values and that one of --cell and --preset is given).
+    let call = DischargeSimulateOptions {
+        power_w: Some(Number(a.power)),
+        cell: a.cell.clone().map(ConfigArg::File),
+        preset: a.preset.clone().map(Text),
+        steps_per_hour: Some(Whole::Int(a.steps_per_hour.into())),
+        cutoff_voltage_v: a.cutoff_voltage.map(Number),
+        rate: Some(Text(value_name(a.rate))),
+    }
+    .call()?;
+    let (spec, source) = call.cell.load()?;
     let cell = spec.validate()?;
-    let options = MarchOptions {
-        steps_per_hour: a.steps_per_hour,
-        cutoff_voltage_v: a.cutoff_voltage,
-        rate: match a.rate {
-            RateArg::Auto => RateBehaviour::Auto,
-            RateArg::Plain => RateBehaviour::Plain,
-        },
-        ..MarchOptions::default()
-    };
-    let sim = ea_sweep::discharge::simulate_cell(&cell, a.power, &options)?;
+    let sim = ea_sweep::discharge::simulate_cell(&cell, call.power_w, &call.march)?;
     for w in &sim.warnings {
         output::warn(w.clone());
     }
