@@ -1,10 +1,8 @@
 //! The fleet planner (`eaplan fleet simulate | optimize`): a fleet file, dict or the built-in
 //! example → `ea_fleet` → Python values.
 
-use ea_fleet::options::{FleetOptimizeCall as Call, FleetOptimizeOptions};
-use ea_sweep::montecarlo::Draws;
-use ea_sweep::table::Table;
-use pyo3::exceptions::PyRuntimeError;
+use ea_fleet::answer::{FleetAnswer, Section};
+use ea_fleet::options::{FleetOptimizeOptions, FleetSimulateOptions, FleetUpdateOptions};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -51,18 +49,26 @@ pub fn spec_for(config: Option<&Bound<'_, PyAny>>, exact: bool) -> PyResult<ea_f
     Ok(s)
 }
 
-fn columns<'py, T: serde::Serialize>(py: Python<'py>, rows: &[T]) -> PyResult<Bound<'py, PyDict>> {
-    let t = Table::new(rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    crate::columns::dict(py, t)
-}
-
-/// The summary as a dict: a value that is none (the mean pack life of a fleet whose packs do
-/// not retire; the CLI's JSON `null`) is NaN, as in the columns.
-fn summary<'py>(py: Python<'py>, s: &ea_fleet::report::Summary) -> PyResult<Bound<'py, PyAny>> {
-    let d = json_to_py(py, s)?;
-    for k in ["mean_pack_flights", "mean_pack_days"] {
-        if d.get_item(k).is_ok_and(|x| x.is_none()) {
-            d.set_item(k, f64::NAN)?;
+/// A fleet answer ([`ea_fleet::answer::FleetAnswer`]) as Python's dict, the one rendering of
+/// every fleet function: its warnings to Python's `warnings` first, then each section in order
+/// (a row table as numpy columns, a figures map with NaN for none, any other value as JSON
+/// has it, `None` for `null`; `warnings` the list).
+fn answer<'py>(py: Python<'py>, a: FleetAnswer) -> PyResult<Bound<'py, PyDict>> {
+    crate::warn_all(py, &a.warnings)?;
+    let d = PyDict::new(py);
+    for (k, s) in a.sections {
+        match s {
+            Section::Value(v) => d.set_item(k, json_to_py(py, &v)?)?,
+            Section::Rows(t) => d.set_item(k, crate::columns::dict(py, t)?)?,
+            Section::Warnings => d.set_item(k, &a.warnings)?,
+            Section::Figures(v) => {
+                let f = json_to_py(py, &v)?.cast_into::<PyDict>()?;
+                let none: Vec<_> = f.iter().filter(|(_, x)| x.is_none()).collect();
+                for (name, _) in none {
+                    f.set_item(name, f64::NAN)?;
+                }
+                d.set_item(k, f)?;
+            }
         }
     }
     Ok(d)
@@ -92,48 +98,13 @@ pub fn fleet_simulate<'py>(
     draws: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
     exact: bool,
-) -> PyResult<Bound<'py, PyAny>> {
-    let spec = spec_for(config, exact)?;
-    if let Some(d) = args::draws(draws, seed)? {
-        let stats = interruptible(py, |p| {
-            ea_fleet::montecarlo::simulate_draws(&spec, &d, p).map_err(failure)
-        })?;
-        let mut v = stats.report_value();
-        v["warnings"] = Vec::<String>::new().into();
-        return json_to_py(py, &v);
-    }
-    // On a worker thread, so that Ctrl-C stops a long fleet between its blocks of days.
-    let r = interruptible(py, |p| {
-        ea_fleet::simulate_with_progress(&spec, p).map_err(failure)
-    })?;
-    crate::warn_all(py, &r.warnings)?;
-    let d = report_dict(py, &r)?;
-    d.set_item("warnings", r.warnings.clone())?;
-    Ok(d.into_any())
-}
-
-/// A fleet report's sections as the dict of [`fleet_simulate`] (its `warnings` left to the
-/// caller, which may add keys of its own before them): `summary`, `cost_split`, the row tables
-/// as columns, and `turnaround` and `bases` when the fleet has them.
-fn report_dict<'py>(
-    py: Python<'py>,
-    r: &ea_fleet::report::FleetReport,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("summary", summary(py, &r.summary)?)?;
-    d.set_item("cost_split", json_to_py(py, &r.cost_split)?)?;
-    d.set_item("per_year", columns(py, &r.per_year)?)?;
-    d.set_item("groups", columns(py, &r.groups)?)?;
-    d.set_item("routes", columns(py, &r.routes)?)?;
-    d.set_item("packs", columns(py, &r.packs)?)?;
-    d.set_item("tails", columns(py, &r.tails)?)?;
-    if !r.turnaround.is_empty() {
-        d.set_item("turnaround", columns(py, &r.turnaround)?)?;
-    }
-    if !r.bases.is_empty() {
-        d.set_item("bases", columns(py, &r.bases)?)?;
-    }
-    Ok(d)
+    let spec = spec_for(config, exact)?;
+    let o: FleetSimulateOptions =
+        args::kwargs(py, "fleet_simulate", &[("draws", draws), ("seed", seed)])?;
+    // On a worker thread, so that Ctrl-C stops a long fleet between its blocks of days.
+    let a = interruptible(py, |p| o.run(&spec, p).map_err(failure))?;
+    answer(py, a)
 }
 
 /// A fleet that learns (`eaplan fleet update --fleet F --checks C`): each checked tail's
@@ -159,56 +130,26 @@ pub fn fleet_update<'py>(
     checks: &Bound<'py, PyAny>,
     draws: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
-    today_day: Option<u32>,
-    today: Option<String>,
-    noise_soh: Option<f64>,
+    today_day: Option<&Bound<'py, PyAny>>,
+    today: Option<&Bound<'py, PyAny>>,
+    noise_soh: Option<&Bound<'py, PyAny>>,
     exact: bool,
-) -> PyResult<Bound<'py, PyAny>> {
+) -> PyResult<Bound<'py, PyDict>> {
     let spec = spec_for(Some(fleet), exact)?;
     let path = args::path("checks", checks)?;
-    let d = args::draws(draws, seed)?;
-    let checks =
-        ea_io::load_fleet_checks_file(&path).map_err(|e| error(ea_fleet::Error::from(e)))?;
-    let opts = ea_fleet::update::UpdateOptions {
-        noise_soh: noise_soh.unwrap_or(ea_fleet::update::DEFAULT_NOISE_SOH),
-        today_day,
-        today_date: today,
-    };
-    let u = interruptible(py, |_| {
-        ea_fleet::update::update(&spec, &checks, &opts).map_err(failure)
-    })?;
-    let mut warnings = u.warnings.clone();
-    warnings.extend(u.report.warnings.iter().cloned());
-    crate::warn_all(py, &warnings)?;
-    let meta = serde_json::json!({
-        "checks": u.checks,
-        "today_day": u.today_day,
-        "noise_soh": opts.noise_soh,
-    });
-    let mut meta = meta;
-    if let Some(d) = &u.today_date {
-        meta["today_date"] = serde_json::Value::from(d.as_str());
-    }
-    if let Some(d) = d {
-        let stats = interruptible(py, |p| {
-            ea_fleet::montecarlo::simulate_draws_learned(&spec, &d, p, &u).map_err(failure)
-        })?;
-        let mut v = stats.report_value();
-        v["warnings"] = warnings.into();
-        v["update"] = meta;
-        let out = json_to_py(py, &v)?;
-        out.set_item("retirement", columns(py, &u.tails)?)?;
-        out.set_item("rotations", columns(py, &u.rotations)?)?;
-        out.set_item("rotations_note", &u.rotations_note)?;
-        return Ok(out);
-    }
-    let d = report_dict(py, &u.report)?;
-    d.set_item("retirement", columns(py, &u.tails)?)?;
-    d.set_item("rotations", columns(py, &u.rotations)?)?;
-    d.set_item("rotations_note", &u.rotations_note)?;
-    d.set_item("update", json_to_py(py, &meta)?)?;
-    d.set_item("warnings", warnings)?;
-    Ok(d.into_any())
+    let o: FleetUpdateOptions = args::kwargs(
+        py,
+        "fleet_update",
+        &[
+            ("draws", draws),
+            ("seed", seed),
+            ("today_day", today_day),
+            ("today", today),
+            ("noise_soh", noise_soh),
+        ],
+    )?;
+    let a = interruptible(py, |p| o.run(&spec, &path, p).map_err(failure))?;
+    answer(py, a)
 }
 
 /// The cruise speed per route and the battery per group that minimise the fleet's cost per km
@@ -272,79 +213,8 @@ pub fn fleet_optimize<'py>(
             ("cv", cv),
         ],
     )?;
-    let out = PyDict::new(py);
-    let spares = |out: &Bound<'py, PyDict>, a: &ea_fleet::montecarlo::SparesAnswer, d: &Draws| {
-        out.set_item("spares", a.spares)?;
-        out.set_item("probability", a.probability)?;
-        out.set_item("probability_one_fewer", a.probability_one_fewer)?;
-        out.set_item("evaluations", a.evaluations)?;
-        out.set_item("draws", d.count)?;
-        out.set_item("seed", d.seed)
-    };
-    use ea_fleet::montecarlo as mc;
-    match o.call().map_err(error)? {
-        Call::ChargeRates(opts) => {
-            let t = py
-                .detach(|| ea_fleet::charge_rates::charge_rates(&spec, &opts))
-                .map_err(error)?;
-            crate::warn_all(py, &t.warnings)?;
-            out.set_item("rows", columns(py, &t.rows)?)?;
-            out.set_item("best", json_to_py(py, &t.best)?)?;
-            out.set_item("objective", t.objective)?;
-            out.set_item("absent", json_to_py(py, &t.absent)?)?;
-            out.set_item("evaluations", t.evaluations)?;
-            out.set_item("warnings", t.warnings)?;
-        }
-        Call::SparesByPolicy {
-            policies,
-            target,
-            service,
-            draws: d,
-        } => {
-            let ans = interruptible(py, |p| {
-                mc::spares_by_policy(&spec, &policies, target, service, &d, p).map_err(failure)
-            })?;
-            crate::warn_all(py, &ans.warnings)?;
-            out.set_item("policy", ans.policy)?;
-            spares(&out, &ans.spares, &d)?;
-            out.set_item("policies", columns(py, &ans.policies)?)?;
-            out.set_item("warnings", ans.warnings)?;
-        }
-        Call::SparesFor { target, draws: d } => {
-            let a = interruptible(py, |p| {
-                mc::spares_for(&spec, target, &d, p).map_err(failure)
-            })?;
-            spares(&out, &a, &d)?;
-            out.set_item("warnings", Vec::<String>::new())?;
-        }
-        Call::SparesForService {
-            service,
-            confidence,
-            draws: d,
-        } => {
-            let a = interruptible(py, |p| {
-                mc::spares_for_service(&spec, service, confidence, &d, p).map_err(failure)
-            })?;
-            spares(&out, &a, &d)?;
-            out.set_item("warnings", Vec::<String>::new())?;
-        }
-        Call::Optimize(opts) => {
-            let r = py
-                .detach(|| ea_fleet::optimize(&spec, &opts))
-                .map_err(error)?;
-            out.set_item("routes", columns(py, &r.routes)?)?;
-            out.set_item("groups", columns(py, &r.groups)?)?;
-            if let Some(sp) = &r.spares {
-                out.set_item("spares", json_to_py(py, sp)?)?;
-            }
-            out.set_item("file_cost_per_km_usd", r.file_cost_per_km_usd)?;
-            out.set_item("best_cost_per_km_usd", r.best_cost_per_km_usd)?;
-            out.set_item("saving_usd_per_km", r.saving_usd_per_km)?;
-            out.set_item("evaluations", r.evaluations)?;
-            out.set_item("warnings", r.warnings)?;
-        }
-    }
-    Ok(out)
+    let a = interruptible(py, |p| o.run(&spec, p).map_err(failure))?;
+    answer(py, a)
 }
 
 /// Two plans side by side (`eaplan fleet compare --fleet a --fleet b`): `{"headline": columns
@@ -361,12 +231,7 @@ pub fn fleet_compare<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let (sa, sb) = (spec_for(Some(a), exact)?, spec_for(Some(b), exact)?);
     let c = py
-        .detach(|| ea_fleet::compare::compare(&sa, &sb))
+        .detach(|| ea_fleet::answer::compare(&sa, &sb))
         .map_err(error)?;
-    crate::warn_all(py, &c.warnings)?;
-    let d = PyDict::new(py);
-    d.set_item("headline", columns(py, &c.headline)?)?;
-    d.set_item("per_year", columns(py, &c.per_year)?)?;
-    d.set_item("warnings", c.warnings.clone())?;
-    Ok(d)
+    answer(py, c)
 }

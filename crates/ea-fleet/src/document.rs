@@ -144,6 +144,17 @@ pub fn simulate(spec: &FleetSpec, r: &FleetReport) -> Result<Document, Error> {
 /// # Errors
 /// A value serde cannot write (a bug).
 pub fn update_sections(u: &Update, noise_soh: f64) -> Result<Vec<(&'static str, Value)>, Error> {
+    Ok(vec![
+        ("update", update_meta(u, noise_soh)),
+        ("retirement", value(&u.tails, "retirement")?),
+        ("rotations", value(&u.rotations, "rotations")?),
+        ("rotations_note", Value::from(u.rotations_note.as_str())),
+    ])
+}
+
+/// What `fleet update` learned from: `{"checks", "today_day", "noise_soh"}`, and `"today_date"`
+/// when today was given as a date.
+pub fn update_meta(u: &Update, noise_soh: f64) -> Value {
     let mut meta = json!({
         "checks": u.checks,
         "today_day": u.today_day,
@@ -152,12 +163,7 @@ pub fn update_sections(u: &Update, noise_soh: f64) -> Result<Vec<(&'static str, 
     if let Some(d) = &u.today_date {
         meta["today_date"] = Value::from(d.as_str());
     }
-    Ok(vec![
-        ("update", meta),
-        ("retirement", value(&u.tails, "retirement")?),
-        ("rotations", value(&u.rotations, "rotations")?),
-        ("rotations_note", Value::from(u.rotations_note.as_str())),
-    ])
+    meta
 }
 
 /// `fleet update` without draws: the replan as [`simulate`]'s document, then

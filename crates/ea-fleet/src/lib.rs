@@ -112,6 +112,7 @@
 //! See [`sim`] for how the fleet is flown in parallel and the pool resolved in order, and
 //! [`optimize`](mod@optimize) for the speed and battery search.
 
+pub mod answer;
 pub mod calendar;
 pub mod charge_rates;
 pub mod chargers;

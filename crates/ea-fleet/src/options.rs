@@ -1,8 +1,9 @@
-//! The options of one `fleet optimize` call as a value: what a front end's keywords (the Python
-//! wheel's `fleet_optimize`, or any serde map with the same keys) ask, deserialised into
-//! [`FleetOptimizeOptions`] and turned by [`FleetOptimizeOptions::call`] into the one search it
-//! names ([`FleetOptimizeCall`]), with every default and "applies only with" rule of the
-//! arguments stated once, in the library's one-line wordings.
+//! The options of one fleet call as a value: what a front end's keywords (the Python wheel's
+//! `fleet_simulate`, `fleet_update` and `fleet_optimize`, or any serde map with the same keys)
+//! ask, deserialised into [`FleetSimulateOptions`], [`FleetUpdateOptions`] and
+//! [`FleetOptimizeOptions`]; the last turned by [`FleetOptimizeOptions::call`] into the one
+//! search it names ([`FleetOptimizeCall`]), with every default and "applies only with" rule of
+//! the arguments stated once, in the library's one-line wordings. [`crate::answer`] runs them.
 //!
 //! The value types are [`ea_sweep::options`]'s (a range `(min, max[, step])` is the map
 //! `{"range": [...]}`); a charge axis may also be the CLI's text `MIN..MAX[:STEP]`.
@@ -192,15 +193,98 @@ fn refuse(field: &str, message: &str) -> Error {
     }
 }
 
+/// The draws of `draws` and `seed` (`None` without draws), checked by
+/// [`StudyOptions::draws`] in its words.
+fn draws_of(draws: Option<Whole>, seed: Option<Whole>) -> Result<Option<Draws>, Error> {
+    let o = StudyOptions {
+        draws,
+        seed,
+        ..StudyOptions::default()
+    };
+    Ok(o.draws()?)
+}
+
+/// The options of one `fleet simulate` call (`eaplan fleet simulate --draws N --seed S`).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FleetSimulateOptions {
+    /// Monte Carlo draws of the fleet's uncertainty (the bands instead of the one fleet).
+    pub draws: Option<Whole>,
+    /// Seed of the draws.
+    pub seed: Option<Whole>,
+}
+
+impl FleetSimulateOptions {
+    /// The draws asked, checked (`None`: the one nominal fleet).
+    ///
+    /// # Errors
+    /// A bad draw count or seed, named.
+    pub fn draws(&self) -> Result<Option<Draws>, Error> {
+        draws_of(self.draws, self.seed)
+    }
+}
+
+/// The options of one `fleet update` call (`--draws`, `--seed`, `--today-day`, `--today`,
+/// `--noise-soh`); the fleet and its checks file are the call's arguments.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FleetUpdateOptions {
+    /// Monte Carlo draws of the replan (the learned packs drawn from their posteriors).
+    pub draws: Option<Whole>,
+    /// Seed of the draws.
+    pub seed: Option<Whole>,
+    /// Today, a fleet day (default: the day of the latest check).
+    pub today_day: Option<Whole>,
+    /// Today as a date `YYYY-MM-DD` (needs `[fleet] start_date`).
+    pub today: Option<String>,
+    /// Noise of a capacity check, SOH (default [`crate::update::DEFAULT_NOISE_SOH`]).
+    pub noise_soh: Option<Number>,
+}
+
+impl FleetUpdateOptions {
+    /// The draws asked, checked (`None`: the one replan).
+    ///
+    /// # Errors
+    /// A bad draw count or seed, named.
+    pub fn draws(&self) -> Result<Option<Draws>, Error> {
+        draws_of(self.draws, self.seed)
+    }
+
+    /// The library's [`crate::update::UpdateOptions`]: the defaults filled, a day that is
+    /// not a whole number refused (its range, and the noise's, are [`crate::update::update`]'s
+    /// to check).
+    ///
+    /// # Errors
+    /// A `today_day` that is not a whole day, named.
+    pub fn update_options(&self) -> Result<crate::update::UpdateOptions, Error> {
+        let today_day = self
+            .today_day
+            .map(|d| {
+                d.within(0, u64::from(u32::MAX))
+                    .and_then(|v| u32::try_from(v).ok())
+                    .ok_or_else(|| Error::Invalid {
+                        field: "today".into(),
+                        message: format!("day {d}: expected a whole fleet day, 1 or more"),
+                    })
+            })
+            .transpose()?;
+        Ok(crate::update::UpdateOptions {
+            noise_soh: self
+                .noise_soh
+                .map_or(crate::update::DEFAULT_NOISE_SOH, |n| n.0),
+            today_day,
+            today_date: self.today.clone(),
+        })
+    }
+}
+
 impl FleetOptimizeOptions {
     /// The draws of [`Self::draws`] and [`Self::seed`], `count` when no draws are given.
     fn draws_or(&self, count: Option<u64>) -> Result<Option<Draws>, Error> {
-        let o = StudyOptions {
-            draws: self.draws.or(count.map(|c| Whole::Int(c.into()))),
-            seed: self.seed,
-            ..StudyOptions::default()
-        };
-        Ok(o.draws()?)
+        draws_of(
+            self.draws.or(count.map(|c| Whole::Int(c.into()))),
+            self.seed,
+        )
     }
 
     /// The search this call asks, its arguments checked.
