@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::args::{self, given};
-use crate::{Failure, interruptible, json_to_py, lib_error};
+use crate::{Failure, interruptible, json_to_py};
 
 /// The Python exception of a fleet error: the class from its kind, the message unchanged.
 pub fn error(e: ea_fleet::Error) -> PyErr {
@@ -25,13 +25,7 @@ pub fn spec(config: Option<&Bound<'_, PyAny>>) -> PyResult<ea_fleet::FleetSpec> 
     match given(config) {
         None => ea_fleet::FleetSpec::from_toml(ea_fleet::EXAMPLE_TOML, "fleet init").map_err(error),
         Some(c) if c.is_instance_of::<PyDict>() => {
-            let v = args::dict_value("config", c)?;
-            let mut spec: ea_fleet::FleetSpec =
-                ea_sweep::config::from_toml_value(v.clone(), "config").map_err(lib_error)?;
-            spec.read_uncertainty(&v);
-            spec.resolve_cell(None).map_err(error)?;
-            spec.validate().map_err(error)?;
-            Ok(spec)
+            ea_fleet::FleetSpec::from_value(args::dict_value("config", c)?, "config").map_err(error)
         }
         Some(c) => {
             let path = args::path("config", c)?;

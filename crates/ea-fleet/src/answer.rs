@@ -331,6 +331,20 @@ mod tests {
     }
 
     #[test]
+    fn a_fleet_from_a_value_is_the_fleet_of_its_file_and_names_a_bad_key() {
+        let v: toml::Value = toml::from_str(crate::EXAMPLE_TOML).unwrap();
+        let a = FleetSpec::from_value(v.clone(), "config").unwrap();
+        let summary = |s: &FleetSpec| crate::simulate(s).unwrap().summary;
+        assert_eq!(summary(&a), summary(&example()));
+        let mut bad = v;
+        bad["fleet"]["years"] = toml::Value::String("ten".into());
+        let e = FleetSpec::from_value(bad, "config")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("invalid config.fleet.years"), "{e}");
+    }
+
+    #[test]
     fn a_whole_day_is_asked_of_today_day() {
         let o = FleetUpdateOptions {
             today_day: Some(ea_sweep::options::Whole::Float(2.5)),

@@ -1014,6 +1014,20 @@ impl FleetSpec {
         Ok(spec)
     }
 
+    /// A fleet from `value`, a TOML value with the fleet file's schema (e.g. a Python dict);
+    /// `source_name` names it in error messages, and a `[pack] cell_file` is taken relative to
+    /// the working folder.
+    ///
+    /// # Errors
+    /// As [`FleetSpec::from_toml`], the key named by its path instead of a line.
+    pub fn from_value(value: toml::Value, source_name: &str) -> Result<Self, Error> {
+        let mut spec: FleetSpec = ea_sweep::config::from_toml_value(value.clone(), source_name)?;
+        spec.read_uncertainty(&value);
+        spec.resolve_cell(None)?;
+        spec.validate()?;
+        Ok(spec)
+    }
+
     /// The fleet of `text`: the TOML parsed once into its document tree, which both the fleet
     /// and its `uncertainty` tables are read from.
     fn parse(text: &str, source_name: &str) -> Result<Self, Error> {
