@@ -261,24 +261,13 @@ mod tests {
     }
 
     #[test]
-    fn a_simulation_answers_the_report_sections_in_order() {
-        let a = FleetSimulateOptions::default()
-            .run(&example(), &Quiet)
-            .unwrap();
-        let n = names(&a);
-        assert_eq!(
-            &n[..7],
-            [
-                "summary",
-                "cost_split",
-                "per_year",
-                "groups",
-                "routes",
-                "packs",
-                "tails"
-            ]
-        );
-        assert_eq!(n.last(), Some(&"warnings"));
+    fn a_simulation_answers_the_sections_of_the_cli_document_in_order() {
+        let spec = example();
+        let a = FleetSimulateOptions::default().run(&spec, &Quiet).unwrap();
+        let doc = crate::document::simulate(&spec, &crate::simulate(&spec).unwrap()).unwrap();
+        let mut cli: Vec<&str> = doc.sections.iter().map(|(k, _)| *k).collect();
+        cli.push("warnings");
+        assert_eq!(names(&a), cli);
         let Section::Figures(s) = &a.sections[0].1 else {
             panic!("summary is not figures")
         };

@@ -229,15 +229,18 @@ impl FleetSimulateOptions {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FleetUpdateOptions {
-    /// Monte Carlo draws of the replan (the learned packs drawn from their posteriors).
+    /// Monte Carlo draws of the replan, each learned pack's factor drawn from its posterior
+    /// (`--draws`; without: the one replan).
     pub draws: Option<Whole>,
-    /// Seed of the draws.
+    /// Seed of the draws (`--seed`).
     pub seed: Option<Whole>,
-    /// Today, a fleet day (default: the day of the latest check).
+    /// Today, a fleet day, 1 = the fleet's first (`--today-day`; default: the day of the
+    /// latest check); its range is [`crate::update::update`]'s to check.
     pub today_day: Option<Whole>,
-    /// Today as a date `YYYY-MM-DD` (needs `[fleet] start_date`).
+    /// Today as a date `YYYY-MM-DD` (`--today`; needs `[fleet] start_date`).
     pub today: Option<String>,
-    /// Noise of a capacity check, SOH (default [`crate::update::DEFAULT_NOISE_SOH`]).
+    /// Noise of a capacity check, SOH (`--noise-soh`; default
+    /// [`crate::update::DEFAULT_NOISE_SOH`]; in (0, 0.2]).
     pub noise_soh: Option<Number>,
 }
 
