@@ -1,5 +1,6 @@
-//! The fleet planner (`eaplan fleet simulate | optimize`): a fleet file, dict or the built-in
-//! example → `ea_fleet` → Python values.
+//! The fleet planner (`eaplan fleet simulate | update | optimize | compare`): a fleet file, dict
+//! or the built-in example and the keywords (read by serde into `ea_fleet::options`) → one
+//! library call (`ea_fleet::answer`) → its answer rendered by [`answer`], the same for all.
 
 use ea_fleet::answer::{FleetAnswer, Section};
 use ea_fleet::options::{FleetOptimizeOptions, FleetSimulateOptions, FleetUpdateOptions};
