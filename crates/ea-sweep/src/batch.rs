@@ -51,7 +51,7 @@ pub fn full_discharge_batch(
         let scenario = draw_scenario(base, &d.fade, d.capacity_ah)?;
         let fade = &scenario.fades[0];
         let (m, s) = full_discharge_lifetime(&scenario, fade, d.speed_kmh, options)?;
-        Ok(row(&scenario, fade, d.speed_kmh, &m, &s))
+        Ok(row(&scenario, &fade.name, d.speed_kmh, &m, &s))
     })
 }
 
@@ -120,7 +120,7 @@ pub fn fixed_leg_batch(
         let leg = mission.build(&scenario, kmh_to_ms(speed))?;
         let fade = &scenario.fades[0];
         let s = crate::study::life(&scenario, fade, &leg, options, None)?;
-        Ok(leg_row(&scenario, fade, speed, &d.mission, &leg, &s))
+        Ok(leg_row(&scenario, &fade.name, speed, &d.mission, &leg, &s))
     })
 }
 

@@ -89,7 +89,7 @@ pub fn full_discharge_histories_checked(
         .zip(&scenario.fades)
         .map(|((mission, summary, h), f)| {
             let rows = h.iter().map(|c| CycleRow::new(&f.name, c)).collect();
-            (row(&scenario, f, speed_kmh, &mission, &summary), rows)
+            (row(&scenario, &f.name, speed_kmh, &mission, &summary), rows)
         })
         .collect();
     Ok((rows, warnings))
@@ -143,6 +143,7 @@ pub fn histories(
         .collect()
 }
 
+crate::sweep::row_with_charge! {
 /// One flight of a segments lifetime: the row of `eaplan lifetime` on a segments mission.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SegmentFlightRow {
@@ -170,17 +171,11 @@ pub struct SegmentFlightRow {
     pub min_voltage_segment: Option<String>,
     /// Cumulative flight time, h.
     pub cum_duration_h: f64,
-    /// With `[mission.charge]`: the charge that refills this flight, min, at its capacity and
-    /// resistance (CC, CV and rests; left out without a charge, and explained in a warning when
-    /// it cannot be computed).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_min: Option<f64>,
-    /// Its constant-current phase, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cc_min: Option<f64>,
-    /// Its constant-voltage hold, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cv_min: Option<f64>,
+}
+/// With `[mission.charge]`: the charge that refills this flight, min, at its capacity and
+/// resistance (CC, CV and rests; left out without a charge, and explained in a warning when
+/// it cannot be computed).
+charge_min
 }
 
 impl SegmentFlightRow {
@@ -274,7 +269,8 @@ pub fn segments_histories_checked(
         .map(|f| {
             let mut h = Vec::new();
             let s = crate::study::life(scenario, f, &m, options, Some(&mut h))?;
-            let row = crate::sweep::segments_row(scenario, f, speed_kmh, spec.power_scale, &m, &s);
+            let row =
+                crate::sweep::segments_row(scenario, &f.name, speed_kmh, spec.power_scale, &m, &s);
             let rows = h
                 .iter()
                 .map(|c| SegmentFlightRow::new(&f.name, &m, c))

@@ -27,12 +27,12 @@ use argmin::solver::brent::BrentOpt;
 use ea_model::lifetime::{LifetimeOptions, LifetimeSummary};
 use ea_model::mission::AnyMission;
 use ea_model::params::{NamedFade, Scenario, ScenarioSpec};
-use ea_model::units::COULOMB_PER_AH;
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::Error;
-use crate::sweep::{full_discharge_lifetime, scenarios_for_capacities, speed_grid};
+use crate::sweep::{SweepRow, full_discharge_lifetime, row, scenarios_for_capacities, speed_grid};
+use crate::table::SharedText;
 
 /// What to maximise.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -84,7 +84,7 @@ impl Default for SpeedBounds {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct OptimumRow {
     /// Fade scenario name.
-    pub scenario: String,
+    pub scenario: SharedText,
     /// Beginning-of-life capacity, Ah.
     pub capacity_ah: f64,
     /// `endurance` or `range`.
@@ -105,6 +105,26 @@ pub struct OptimumRow {
     pub end_reason: &'static str,
     /// Whether the optimum sits on a speed bound (the true optimum may lie outside).
     pub at_bound: bool,
+}
+
+impl OptimumRow {
+    /// The optimum whose life at the optimal speed is the sweep row `r` (the same columns, as
+    /// [`crate::sweep::row`] computes them), of `objective`, on a bound or not.
+    fn of(r: SweepRow, objective: Objective, at_bound: bool) -> Self {
+        Self {
+            scenario: r.scenario,
+            capacity_ah: r.capacity_ah,
+            objective: objective.as_str(),
+            speed_kmh: r.speed_kmh,
+            current_a: r.current_a,
+            c_rate: r.c_rate,
+            cycles: r.cycles,
+            total_endurance_h: r.total_endurance_h,
+            total_range_km: r.total_range_km,
+            end_reason: r.end_reason,
+            at_bound,
+        }
+    }
 }
 
 struct Problem<'a> {
@@ -275,19 +295,11 @@ fn optimize_on(
     }
     let at_bound = best_v == bounds.min_kmh || best_v == bounds.max_kmh;
     let (m, s) = full_discharge_lifetime(scenario, fade, best_v, options)?;
-    let row = OptimumRow {
-        scenario: fade.name.clone(),
-        capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
-        objective: objective.as_str(),
-        speed_kmh: best_v,
-        current_a: m.current_a(),
-        c_rate: m.c_rate(),
-        cycles: s.cycles,
-        total_endurance_h: s.total_duration_s / 3600.0,
-        total_range_km: s.total_distance_m / 1000.0,
-        end_reason: s.stop.as_str(),
+    let row = OptimumRow::of(
+        row(scenario, &fade.name, best_v, &m, &s),
+        objective,
         at_bound,
-    };
+    );
     Ok((row, m, s))
 }
 

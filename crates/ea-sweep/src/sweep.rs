@@ -12,13 +12,49 @@ use ea_model::units::{COULOMB_PER_AH, kmh_to_ms};
 use serde::Serialize;
 
 use crate::Error;
-use crate::table::{Categorical, Column, Table, TypedRows, Values};
+use crate::table::{Categorical, Column, SharedText, Table, TypedRows, Values};
 
+/// Declares a table row (a `#[derive(Serialize)]` struct, [`crate::table`]) ending in the
+/// charge-time columns of a mission with `[mission.charge]` (issue 20), and [`ChargeColumns`]
+/// itself (no other field): the struct as written,
+/// then `charge_min` with the doc comment written before the word `charge_min`, then its split
+/// `charge_cc_min` and `charge_cv_min`; all three `Option<f64>`, left out of a serialised row
+/// when none (filled by [`ChargeColumns`]). A table row carries them as its own fields, not as
+/// a `#[serde(flatten)]` [`ChargeColumns`], so that [`crate::table::Table::new`] reads it as a
+/// struct (the struct's lines are not indented inside the invocation: they read as the plain
+/// struct they declare).
+macro_rules! row_with_charge {
+    (
+        $(#[$attr:meta])*
+        pub struct $name:ident $(<$lt:lifetime>)? {
+            $($body:tt)*
+        }
+        $(#[$charge_doc:meta])*
+        charge_min
+    ) => {
+        $(#[$attr])*
+        pub struct $name $(<$lt>)? {
+            $($body)*
+            $(#[$charge_doc])*
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub charge_min: Option<f64>,
+            /// Its constant-current phase, min.
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub charge_cc_min: Option<f64>,
+            /// Its constant-voltage hold, min.
+            #[serde(skip_serializing_if = "Option::is_none")]
+            pub charge_cv_min: Option<f64>,
+        }
+    };
+}
+pub(crate) use row_with_charge;
+
+row_with_charge! {
 /// One lifetime of a sweep: the row of `eaplan sweep`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SweepRow {
     /// Fade scenario name.
-    pub scenario: String,
+    pub scenario: SharedText,
     /// Beginning-of-life pack capacity, Ah.
     pub capacity_ah: f64,
     /// Cruise speed, km/h.
@@ -35,26 +71,17 @@ pub struct SweepRow {
     pub total_range_km: f64,
     /// Why the life ended (`eol`, `cycle-cap`).
     pub end_reason: &'static str,
-    /// With `[mission.charge]`: the charge that refills the first cycle of the fresh pack, min
-    /// (as [`SegmentsRow::charge_min`]).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_min: Option<f64>,
-    /// Its constant-current phase, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cc_min: Option<f64>,
-    /// Its constant-voltage hold, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cv_min: Option<f64>,
+}
+/// With `[mission.charge]`: the charge that refills the first cycle of the fresh pack, min
+/// (as [`SegmentsRow::charge_min`]).
+charge_min
 }
 
 impl TypedRows for SweepRow {
     /// The columns field by field, in the derive's order (the test below checks this equals
     /// `Table::new`).
-    fn into_table(mut rows: Vec<Self>) -> Table {
-        let scenario: Categorical = rows
-            .iter_mut()
-            .map(|r| std::mem::take(&mut r.scenario))
-            .collect();
+    fn into_table(rows: Vec<Self>) -> Table {
+        let scenario: Categorical = rows.iter().map(|r| r.scenario.as_str()).collect();
         let f = |name, get: fn(&Self) -> f64| {
             Column::new(name, Values::F64(rows.iter().map(get).collect()))
         };
@@ -85,11 +112,12 @@ impl TypedRows for SweepRow {
     }
 }
 
+row_with_charge! {
 /// One fixed-leg lifetime: the row of `eaplan sweep --mission uam` and of a fixed-leg batch.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LegRow {
     /// Fade scenario name.
-    pub scenario: String,
+    pub scenario: SharedText,
     /// Beginning-of-life capacity, Ah.
     pub capacity_ah: f64,
     /// Cruise speed, km/h.
@@ -112,24 +140,19 @@ pub struct LegRow {
     /// DOD of the last flight flown (left out when none was).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub last_dod: Option<f64>,
-    /// With `[mission.charge]`: the charge that refills the first flight of the fresh pack, min
-    /// (as [`SegmentsRow::charge_min`]).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_min: Option<f64>,
-    /// Its constant-current phase, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cc_min: Option<f64>,
-    /// Its constant-voltage hold, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cv_min: Option<f64>,
+}
+/// With `[mission.charge]`: the charge that refills the first flight of the fresh pack, min
+/// (as [`SegmentsRow::charge_min`]).
+charge_min
 }
 
+row_with_charge! {
 /// One lifetime of a segments mission: the row of `eaplan sweep` on a `[mission] kind =
 /// "segments"` scenario (and the summary of `eaplan lifetime` on one).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SegmentsRow {
     /// Fade scenario name.
-    pub scenario: String,
+    pub scenario: SharedText,
     /// Beginning-of-life capacity, Ah.
     pub capacity_ah: f64,
     /// Study cruise speed, km/h, for cruise segments without their own (left out when the
@@ -158,19 +181,14 @@ pub struct SegmentsRow {
     pub final_soh: f64,
     /// Internal resistance relative to the fresh pack when the life ended.
     pub final_resistance_factor: f64,
-    /// With `[mission.charge]`: the charge that refills the first flight of the fresh pack,
-    /// min (CC, CV and rests; left out without a charge, and explained in a warning when it
-    /// cannot be computed).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_min: Option<f64>,
-    /// Its constant-current phase, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cc_min: Option<f64>,
-    /// Its constant-voltage hold, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cv_min: Option<f64>,
+}
+/// With `[mission.charge]`: the charge that refills the first flight of the fresh pack,
+/// min (CC, CV and rests; left out without a charge, and explained in a warning when it
+/// cannot be computed).
+charge_min
 }
 
+row_with_charge! {
 /// The charge time of a row of a mission with `[mission.charge]` (issue 20): the charge that
 /// refills the row's flight, min, total (rests, CC and CV) and split; every cell `None` without
 /// a charge, or when the time cannot be computed (no charge resistance: a warning says so; no
@@ -178,18 +196,13 @@ pub struct SegmentsRow {
 /// ([`crate::table::ABSENT_WHEN_SKIPPED`]).
 ///
 /// A row that is only serialised by serde (not a [`crate::table::Table`] row) carries them as
-/// `#[serde(flatten)] charge: ChargeColumns`, which writes the same keys.
+/// `#[serde(flatten)] charge: ChargeColumns`, which writes the same keys; a table row declares
+/// them as its own fields (`row_with_charge!`, this module).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct ChargeColumns {
-    /// Rests, CC and CV together, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_min: Option<f64>,
-    /// The constant-current phase, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cc_min: Option<f64>,
-    /// The constant-voltage hold, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cv_min: Option<f64>,
+}
+/// Rests, CC and CV together, min.
+charge_min
 }
 
 impl ChargeColumns {
@@ -226,7 +239,7 @@ pub fn dods(s: &LifetimeSummary, needed: f64) -> (Option<f64>, Option<f64>) {
 /// Builds the row of a segments lifetime.
 pub fn segments_row(
     scenario: &Scenario,
-    fade: &NamedFade,
+    name: impl Into<SharedText>,
     speed_kmh: Option<f64>,
     power_scale: f64,
     mission: &AnyMission,
@@ -242,7 +255,7 @@ pub fn segments_row(
     let (first_dod, last_dod) = dods(s, mission.first_dod(q0));
     let charge = ChargeColumns::first_flight(mission, s, q0);
     SegmentsRow {
-        scenario: fade.name.clone(),
+        scenario: name.into(),
         capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
         speed_kmh,
         power_scale,
@@ -298,14 +311,14 @@ pub fn full_discharge_mission(scenario: &Scenario, speed_kmh: f64) -> Result<Any
 /// Builds the sweep row of a full-discharge lifetime.
 pub fn row(
     scenario: &Scenario,
-    fade: &NamedFade,
+    name: impl Into<SharedText>,
     speed_kmh: f64,
     mission: &AnyMission,
     s: &LifetimeSummary,
 ) -> SweepRow {
     let charge = ChargeColumns::first_flight(mission, s, scenario.battery.capacity_c());
     SweepRow {
-        scenario: fade.name.clone(),
+        scenario: name.into(),
         capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
         speed_kmh,
         current_a: mission.current_a(),
@@ -323,7 +336,7 @@ pub fn row(
 /// Builds the row of a fixed-leg lifetime flown on `mission`.
 pub fn leg_row(
     scenario: &Scenario,
-    fade: &NamedFade,
+    name: impl Into<SharedText>,
     speed_kmh: f64,
     leg: &FixedLegSpec,
     mission: &AnyMission,
@@ -332,7 +345,7 @@ pub fn leg_row(
     let (first_dod, last_dod) = dods(s, mission.first_dod(scenario.battery.capacity_c()));
     let charge = ChargeColumns::first_flight(mission, s, scenario.battery.capacity_c());
     LegRow {
-        scenario: fade.name.clone(),
+        scenario: name.into(),
         capacity_ah: scenario.battery.capacity_c() / COULOMB_PER_AH,
         speed_kmh,
         leg_km: leg.leg_km,
@@ -399,8 +412,11 @@ pub fn sweep_mission_checked(
         }
         let nf = s.fades.len();
         for (fi, f) in s.fades.iter().enumerate() {
+            // One copy of the name for all its rows.
+            let f = SharedText::from(&f.name);
             for (k, &v) in speeds_kmh.iter().enumerate() {
                 let life = &lives[k * nf + fi];
+                let f = f.clone();
                 match mission {
                     MissionSpec::FullDischarge(_) => full.push(row(s, f, v, &missions[k], life)),
                     MissionSpec::FixedLeg(leg) => {
@@ -682,11 +698,12 @@ pub fn sweep_power_scale_checked(
     let lives = crate::study::lives(scenario, &missions, options);
     let nf = scenario.fades.len();
     let mut rows = Vec::with_capacity(lives.len());
+    let names: Vec<SharedText> = scenario.fades.iter().map(|f| (&f.name).into()).collect();
     for (k, (scale, m)) in built.iter().enumerate() {
-        for (fi, f) in scenario.fades.iter().enumerate() {
+        for (fi, f) in names.iter().enumerate() {
             rows.push(segments_row(
                 scenario,
-                f,
+                f.clone(),
                 speed_kmh,
                 *scale,
                 m,

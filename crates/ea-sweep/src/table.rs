@@ -13,7 +13,7 @@
 //! | `u64`, `u32`, … | [`Values::U64`] | number | uint64 |
 //! | `i64`, … | [`Values::I64`] | number | int64 |
 //! | `bool` | [`Values::Bool`] | `true`/`false` | bool |
-//! | `String`, `&str`, unit enum variant | [`Values::Str`] | string | object (`str`) |
+//! | `String`, `&str`, [`SharedText`], unit enum variant | [`Values::Str`] | string | object (`str`) |
 //! | (a [`TypedRows`] text column) | [`Values::Categorical`] | string | object (`str`) |
 //! | `Option<f64>` | [`Values::OptF64`] | number or `null` | float64, NaN for none |
 //! | `Option<u64>` | [`Values::OptU64`] | number or `null` | float64, NaN for none |
@@ -36,6 +36,7 @@
 
 use std::borrow::Cow;
 use std::fmt;
+use std::sync::Arc;
 
 use serde::Serialize;
 use serde::ser::{self, Impossible, SerializeMap, SerializeStruct};
@@ -85,6 +86,110 @@ impl PartialEq for Values {
             }
             _ => false,
         }
+    }
+}
+
+/// Text shared by many rows (a sweep's scenario name, the same for every row of its scenario):
+/// a clone copies no text, so rows of a few names allocate once per name, not once per row.
+/// Serialized, compared, printed and dereferenced as the text itself.
+#[derive(Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct SharedText(Arc<str>);
+
+impl SharedText {
+    /// The text.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl From<&str> for SharedText {
+    fn from(s: &str) -> Self {
+        Self(Arc::from(s))
+    }
+}
+
+impl From<&String> for SharedText {
+    fn from(s: &String) -> Self {
+        Self::from(s.as_str())
+    }
+}
+
+impl From<String> for SharedText {
+    fn from(s: String) -> Self {
+        Self(Arc::from(s))
+    }
+}
+
+impl std::ops::Deref for SharedText {
+    type Target = str;
+    fn deref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl AsRef<str> for SharedText {
+    fn as_ref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl std::borrow::Borrow<str> for SharedText {
+    fn borrow(&self) -> &str {
+        &self.0
+    }
+}
+
+impl PartialEq<str> for SharedText {
+    fn eq(&self, other: &str) -> bool {
+        *self.0 == *other
+    }
+}
+
+impl PartialEq<&str> for SharedText {
+    fn eq(&self, other: &&str) -> bool {
+        *self.0 == **other
+    }
+}
+
+impl PartialEq<String> for SharedText {
+    fn eq(&self, other: &String) -> bool {
+        *self.0 == **other
+    }
+}
+
+impl PartialEq<SharedText> for str {
+    fn eq(&self, other: &SharedText) -> bool {
+        *self == *other.0
+    }
+}
+
+impl PartialEq<SharedText> for &str {
+    fn eq(&self, other: &SharedText) -> bool {
+        **self == *other.0
+    }
+}
+
+impl PartialEq<SharedText> for String {
+    fn eq(&self, other: &SharedText) -> bool {
+        **self == *other.0
+    }
+}
+
+impl fmt::Debug for SharedText {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(&*self.0, f)
+    }
+}
+
+impl fmt::Display for SharedText {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(&*self.0, f)
+    }
+}
+
+impl Serialize for SharedText {
+    fn serialize<S: ser::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(&self.0)
     }
 }
 
@@ -907,6 +1012,40 @@ mod tests {
             let want = serde_json::to_value(r).unwrap();
             assert_eq!(serde_json::Value::Object(t.json_row(i)), want, "row {i}");
         }
+    }
+
+    /// A shared text is its text everywhere (serialised, compared, printed, in a table), and its
+    /// clones share one copy of it.
+    #[test]
+    fn shared_text_is_its_text_and_clones_share_it() {
+        #[derive(Serialize)]
+        struct Named {
+            name: SharedText,
+            n: u64,
+        }
+        let a = SharedText::from("sqrt-exp");
+        let b = a.clone();
+        assert!(
+            std::ptr::eq(a.as_str(), b.as_str()),
+            "a clone copies no text"
+        );
+        assert_eq!(a, "sqrt-exp");
+        assert_eq!("sqrt-exp", a);
+        assert_eq!(a, String::from("sqrt-exp"));
+        assert_ne!(a, "sqrt");
+        assert_eq!(a, SharedText::from(String::from("sqrt-exp")));
+        assert_eq!(format!("{a} {a:?}"), "sqrt-exp \"sqrt-exp\"");
+        assert_eq!(a.len(), 8);
+        let rows = [Named { name: a, n: 1 }, Named { name: b, n: 2 }];
+        assert_eq!(
+            serde_json::to_string(&rows[0]).unwrap(),
+            r#"{"name":"sqrt-exp","n":1}"#
+        );
+        let t = Table::new(&rows).unwrap();
+        assert_eq!(
+            t.column("name"),
+            Some(&Values::Str(vec!["sqrt-exp".into(), "sqrt-exp".into()]))
+        );
     }
 
     /// A categorical column stores each text once, gives every row its own text back, and

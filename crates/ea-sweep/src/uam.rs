@@ -250,6 +250,7 @@ pub struct GridOptimum {
 /// release).
 pub type UamOptimum = GridOptimum;
 
+crate::sweep::row_with_charge! {
 /// One (speed, scenario) line of the per-speed table, flat: the CSV row of
 /// `eaplan optimize --mission uam`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -272,17 +273,11 @@ pub struct UamFlatRow<'a> {
     pub last_dod: Option<f64>,
     /// Whether this scenario is the best at this speed.
     pub best: bool,
-    /// With `[mission.charge]`: the charge that refills the first flight of the fresh pack,
-    /// min (CC, CV and rests; left out without a charge, and explained in a warning when it
-    /// cannot be computed).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_min: Option<f64>,
-    /// Its constant-current phase, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cc_min: Option<f64>,
-    /// Its constant-voltage hold, min.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub charge_cv_min: Option<f64>,
+}
+/// With `[mission.charge]`: the charge that refills the first flight of the fresh pack,
+/// min (CC, CV and rests; left out without a charge, and explained in a warning when it
+/// cannot be computed).
+charge_min
 }
 
 impl GridOptimum {

@@ -108,11 +108,17 @@ pub fn fly(
     options: &LifetimeOptions,
 ) -> Vec<LifetimeSummary> {
     match Engine::for_missions(missions, fade.resistance.as_ref()) {
-        Engine::ClosedForm => missions
-            .iter()
-            .filter_map(full_discharge)
-            .map(|m| closed_form::full_discharge(battery, &fade.fade, m, options))
-            .collect(),
+        Engine::ClosedForm => {
+            // Sized once (a `filter_map` does not tell `collect` its length).
+            let mut out = Vec::with_capacity(missions.len());
+            out.extend(
+                missions
+                    .iter()
+                    .filter_map(full_discharge)
+                    .map(|m| closed_form::full_discharge(battery, &fade.fade, m, options)),
+            );
+            out
+        }
         Engine::NominalLanes => {
             let legs: Vec<NominalLeg> = missions.iter().filter_map(nominal_leg).collect();
             with_law!(&fade.fade, |law| simulate_nominal_legs(

@@ -946,7 +946,8 @@ impl Study {
             };
             let scenario = &req.scenario;
             return self.band_lives(m.clone(), None, inputs, |f, life| {
-                let row = crate::sweep::segments_row(scenario, f, speed_kmh, power_scale, &m, life);
+                let row =
+                    crate::sweep::segments_row(scenario, &f.name, speed_kmh, power_scale, &m, life);
                 object(to_json(&row))
             });
         }
@@ -1129,7 +1130,7 @@ impl Study {
         } else {
             Vec::new()
         };
-        let names = rows.iter().map(|r| r.scenario.clone()).collect();
+        let names = rows.iter().map(|r| r.scenario.to_string()).collect();
         a.sections = vec![Section::table("results", t, TextRole::Shown(None))];
         // A Brent search is a few dozen lives per battery type, each O(1) in the closed form.
         let work = CLOSED_FORM_WORK * 400.0 * rows.len() as f64;
