@@ -486,19 +486,57 @@ pub fn lifetimes(
     draws: &Draws,
     progress: &dyn Progress,
 ) -> Result<McStats, Error> {
-    let sampler = sampler(&req.spec)?;
-    crate::study::check_speed("speed", speed_kmh)?;
-    let names = req.scenario.fade_names();
-    let layout = Layout::per_scenario("lifetime", &names, &LIFETIME_METRICS, Vec::new(), &sampler);
-    // The mission's own values are checked once, each draw builds it on its scenario.
-    let (mission, options) = (req.mission.check()?, req.options);
-    run(&sampler, layout, draws, progress, |s, v, _| {
+    let check = || -> Result<_, Error> {
+        crate::study::check_speed("speed", speed_kmh)?;
+        // The mission's own values are checked once, each draw builds it on its scenario.
+        Ok(req.mission.check()?)
+    };
+    let options = req.options;
+    let study: PerScenario = ("lifetime", &LIFETIME_METRICS, no_events);
+    per_scenario_run(req, study, draws, progress, check, |mission, s, v, _| {
         let m = mission.build(s, ea_model::units::kmh_to_ms(speed_kmh))?;
         for (i, f) in s.fades.iter().enumerate() {
             let life = crate::study::life(s, f, &m, &options, None)?;
             put_life(&mut v[4 * i..4 * i + 4], &life);
         }
         Ok(())
+    })
+}
+
+/// A study of one row of metrics per fade scenario ([`Layout::per_scenario`]): its name, its
+/// metrics, and its events given the scenario names.
+type PerScenario<'a> = (&'a str, &'a [&'a str], fn(&[String]) -> Vec<String>);
+
+/// No events.
+fn no_events(_: &[String]) -> Vec<String> {
+    Vec::new()
+}
+
+/// The events `best:NAME`, one per scenario.
+fn best_events(names: &[String]) -> Vec<String> {
+    names.iter().map(|n| format!("best:{n}")).collect()
+}
+
+/// [`run`] of the per-scenario `study` of `req`: the draws' sampler, then `check` of the
+/// study's own inputs (its value is given to every draw's `study_draw`), then the layout of the
+/// rows, one per fade scenario of `req`.
+///
+/// # Errors
+/// No uncertain parameter, `check`'s error, and those of [`run`].
+fn per_scenario_run<T: Sync>(
+    req: &Resolved,
+    (study, metrics, events): PerScenario<'_>,
+    draws: &Draws,
+    progress: &dyn Progress,
+    check: impl FnOnce() -> Result<T, Error>,
+    study_draw: impl Fn(&T, &Scenario, &mut [f64], &mut [bool]) -> Result<(), Error> + Sync,
+) -> Result<McStats, Error> {
+    let sampler = sampler(&req.spec)?;
+    let checked = check()?;
+    let names = req.scenario.fade_names();
+    let layout = Layout::per_scenario(study, &names, metrics, events(&names), &sampler);
+    run(&sampler, layout, draws, progress, |s, v, e| {
+        study_draw(&checked, s, v, e)
     })
 }
 
@@ -526,18 +564,10 @@ pub fn optimize_full_discharge(
     draws: &Draws,
     progress: &dyn Progress,
 ) -> Result<McStats, Error> {
-    let sampler = sampler(&req.spec)?;
-    crate::sweep::speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh)?;
-    let names = req.scenario.fade_names();
-    let layout = Layout::per_scenario(
-        "optimize",
-        &names,
-        &OPTIMIZE_METRICS,
-        names.iter().map(|n| format!("best:{n}")).collect(),
-        &sampler,
-    );
+    let check = || crate::sweep::speed_grid(bounds.min_kmh, bounds.max_kmh, bounds.step_kmh);
     let options = req.options;
-    run(&sampler, layout, draws, progress, |s, v, e| {
+    let study: PerScenario = ("optimize", &OPTIMIZE_METRICS, best_events);
+    per_scenario_run(req, study, draws, progress, check, |_, s, v, e| {
         let mut best = (f64::NEG_INFINITY, usize::MAX);
         for (i, f) in s.fades.iter().enumerate() {
             let r = optimize_scenario(s, f, objective, bounds, &options)?;
