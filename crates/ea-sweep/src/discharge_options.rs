@@ -45,15 +45,13 @@ pub struct DischargeFitCall {
 /// # Errors
 /// Another name, named.
 pub fn model_choice(name: &str) -> Result<ModelChoice, Error> {
-    match name {
-        "auto" => Ok(ModelChoice::Auto),
-        "rational" => Ok(ModelChoice::Rational),
-        "monotone" => Ok(ModelChoice::Monotone),
-        other => Err(Error::invalid(
-            format!("model \"{}\"", crate::words::shorten(other)),
+    // The names are `ModelChoice`'s `FromStr`; only the wording is this argument's.
+    name.parse().map_err(|_| {
+        Error::invalid(
+            format!("model \"{}\"", crate::words::shorten(name)),
             "expected one of auto, rational, monotone",
-        )),
-    }
+        )
+    })
 }
 
 /// `rate=`: `"auto"` or `"plain"`.
