@@ -24,7 +24,7 @@
 //! polar, a constant total system efficiency η, and — in this module — a constant battery
 //! terminal voltage `U`. Voltage sag is handled by the voltage-aware missions instead.
 
-use crate::error::{ModelError, in_range, left_open, positive_in_range};
+use crate::error::{ModelError, fraction, in_range, positive_in_range};
 use crate::input::tables::AircraftSpec;
 use crate::units::STANDARD_GRAVITY;
 
@@ -103,7 +103,7 @@ impl Aircraft {
             )?,
             efficiency: in_range(
                 "aircraft.efficiency",
-                left_open("aircraft.efficiency", efficiency, "", 0.0, 1.0)?,
+                fraction("aircraft.efficiency", efficiency)?,
                 "",
                 1e-3,
                 1.0,
@@ -126,7 +126,7 @@ impl Aircraft {
         figure_of_merit: f64,
     ) -> Result<Self, ModelError> {
         let a = positive_in_range("aircraft.disk_area_m2", disk_area_m2, "m²", 1e-4, 1e4)?;
-        let fm = left_open("aircraft.figure_of_merit", figure_of_merit, "", 0.0, 1.0)?;
+        let fm = fraction("aircraft.figure_of_merit", figure_of_merit)?;
         self.hover = Some((a, fm));
         Ok(self)
     }

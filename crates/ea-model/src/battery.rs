@@ -3,7 +3,7 @@
 //! ([`BatterySpec`], in [`crate::input`]) carries unit-suffixed fields (`capacity_ah`,
 //! `voltage_v`); the validated [`Battery`] is SI (coulombs).
 
-use crate::error::{ModelError, open_interval, positive_in_range};
+use crate::error::{Expected, ModelError, check, positive_in_range};
 pub use crate::input::tables::BatterySpec;
 use crate::units::{COULOMB_PER_AH, ah_to_coulomb};
 
@@ -45,7 +45,12 @@ impl BatterySpec {
             eol_soh: if self.eol_soh == 0.0 {
                 0.0
             } else {
-                open_interval("battery.eol_soh", self.eol_soh, "", 0.0, 1.0)?
+                check(
+                    "battery.eol_soh",
+                    self.eol_soh,
+                    "",
+                    Expected::OpenInterval(0.0, 1.0),
+                )?
             },
             one_c_current_a: one_c,
         })

@@ -62,7 +62,7 @@
 //! ```
 
 use crate::discharge::{Cell, CurveModel};
-use crate::error::{Expected, ModelError, check, fmt_short, in_range};
+use crate::error::{Expected, ModelError, check, fmt_short, fraction, in_range};
 pub use crate::input::charge::{ChargeSpec, ChargeStressSpec, DEFAULT_CV_CUTOFF_C};
 
 /// Accepted CC rates, C.
@@ -123,7 +123,7 @@ impl ChargeSpec {
                 + rest("rest_after_min", self.rest_after_min)?);
         let to_soc = match self.to_soc {
             None => 1.0,
-            Some(s) => check(&f("to_soc"), s, "", Expected::LeftOpen(0.0, 1.0))?,
+            Some(s) => fraction(&f("to_soc"), s)?,
         };
         Ok(Charge {
             c_rate,

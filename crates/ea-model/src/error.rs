@@ -37,8 +37,7 @@ impl Expected {
 }
 
 /// `value` when `expected` admits it, else the [`ModelError::OutOfRange`] naming it: the one
-/// check behind [`positive`], [`non_negative`], [`open_interval`], [`left_open`] and
-/// [`in_range`].
+/// check behind [`positive`], [`non_negative`], [`fraction`] and [`in_range`].
 pub fn check(
     field: &str,
     value: f64,
@@ -140,26 +139,9 @@ pub fn non_negative(field: &str, value: f64, unit: &'static str) -> Result<f64, 
     check(field, value, unit, Expected::NonNegative)
 }
 
-/// Checks that `value` is finite and inside the open interval `(lo, hi)`.
-pub fn open_interval(
-    field: &str,
-    value: f64,
-    unit: &'static str,
-    lo: f64,
-    hi: f64,
-) -> Result<f64, ModelError> {
-    check(field, value, unit, Expected::OpenInterval(lo, hi))
-}
-
-/// Checks that `value` is finite and inside `(lo, hi]`.
-pub fn left_open(
-    field: &str,
-    value: f64,
-    unit: &'static str,
-    lo: f64,
-    hi: f64,
-) -> Result<f64, ModelError> {
-    check(field, value, unit, Expected::LeftOpen(lo, hi))
+/// Checks that the dimensionless `value` is a fraction: finite and inside `(0, 1]`.
+pub fn fraction(field: &str, value: f64) -> Result<f64, ModelError> {
+    check(field, value, "", Expected::LeftOpen(0.0, 1.0))
 }
 
 /// Builds an [`ModelError::OutOfRange`].

@@ -68,17 +68,23 @@ impl<T: Table, U: Serialize> Serialize for AsWritten<T, U> {
     }
 }
 
-/// The deserializer handed to the spec: the table's deserializer, minus `uncertainty`, which
-/// goes to `slot`.
-pub(crate) struct Lift<'a, D, U> {
-    inner: D,
+/// The table as the spec sees it, minus `uncertainty`, whose value goes to `slot`: `inner` is
+/// the table's deserializer (handed to the spec), then the visitor the spec hands back, then
+/// the map that visitor reads; `fields` are the spec's own keys, once it names them.
+pub(crate) struct Lift<'a, T, U> {
+    inner: T,
     slot: &'a mut Option<U>,
+    fields: Fields,
 }
 
 impl<'a, D, U> Lift<'a, D, U> {
     /// `inner`, whose `uncertainty` key will go to `slot`.
     pub(crate) fn new(inner: D, slot: &'a mut Option<U>) -> Self {
-        Self { inner, slot }
+        Self {
+            inner,
+            slot,
+            fields: None,
+        }
     }
 }
 
@@ -89,7 +95,7 @@ impl<'de, D: Deserializer<'de>, U: Deserialize<'de>> Deserializer<'de> for Lift<
     type Error = D::Error;
 
     fn deserialize_any<V: Visitor<'de>>(self, v: V) -> Result<V::Value, D::Error> {
-        self.inner.deserialize_any(LiftVisitor {
+        self.inner.deserialize_any(Lift {
             inner: v,
             slot: self.slot,
             fields: None,
@@ -97,7 +103,7 @@ impl<'de, D: Deserializer<'de>, U: Deserialize<'de>> Deserializer<'de> for Lift<
     }
 
     fn deserialize_map<V: Visitor<'de>>(self, v: V) -> Result<V::Value, D::Error> {
-        self.inner.deserialize_map(LiftVisitor {
+        self.inner.deserialize_map(Lift {
             inner: v,
             slot: self.slot,
             fields: None,
@@ -113,7 +119,7 @@ impl<'de, D: Deserializer<'de>, U: Deserialize<'de>> Deserializer<'de> for Lift<
         self.inner.deserialize_struct(
             name,
             fields,
-            LiftVisitor {
+            Lift {
                 inner: v,
                 slot: self.slot,
                 fields: Some(fields),
@@ -131,13 +137,7 @@ impl<'de, D: Deserializer<'de>, U: Deserialize<'de>> Deserializer<'de> for Lift<
     }
 }
 
-struct LiftVisitor<'a, V, U> {
-    inner: V,
-    slot: &'a mut Option<U>,
-    fields: Fields,
-}
-
-impl<'de, V: Visitor<'de>, U: Deserialize<'de>> Visitor<'de> for LiftVisitor<'_, V, U> {
+impl<'de, V: Visitor<'de>, U: Deserialize<'de>> Visitor<'de> for Lift<'_, V, U> {
     type Value = V::Value;
 
     fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -145,7 +145,7 @@ impl<'de, V: Visitor<'de>, U: Deserialize<'de>> Visitor<'de> for LiftVisitor<'_,
     }
 
     fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<V::Value, A::Error> {
-        self.inner.visit_map(LiftMap {
+        self.inner.visit_map(Lift {
             inner: map,
             slot: self.slot,
             fields: self.fields,
@@ -159,13 +159,7 @@ impl<'de, V: Visitor<'de>, U: Deserialize<'de>> Visitor<'de> for LiftVisitor<'_,
 
 /// The table's keys as the spec sees them: every one but `uncertainty`, whose value is read
 /// into `slot` on the way.
-struct LiftMap<'a, A, U> {
-    inner: A,
-    slot: &'a mut Option<U>,
-    fields: Fields,
-}
-
-impl<'de, A: MapAccess<'de>, U: Deserialize<'de>> MapAccess<'de> for LiftMap<'_, A, U> {
+impl<'de, A: MapAccess<'de>, U: Deserialize<'de>> MapAccess<'de> for Lift<'_, A, U> {
     type Error = A::Error;
 
     fn next_key_seed<K: DeserializeSeed<'de>>(

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{ModelError, left_open};
+use crate::error::{ModelError, fraction};
 
 /// Which depth of discharge the fixed-leg stress factor `DOD_now/DOD_ref` is referred to.
 ///
@@ -73,7 +73,7 @@ impl DodPolicy {
     /// `dod_max` not finite or outside `(0, 1]`.
     pub fn new(dod_max: f64, dod_ref: DodRef) -> Result<Self, ModelError> {
         Ok(Self {
-            dod_max: left_open("dod_max", dod_max, "", 0.0, 1.0)?,
+            dod_max: fraction("dod_max", dod_max)?,
             dod_ref,
         })
     }
