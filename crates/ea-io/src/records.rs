@@ -327,27 +327,27 @@ impl<'a> Records<'a> {
             None => 0.0,
         };
         self.last = Some((t, i));
-        self.check_falls(id, (t - self.t0, i, v), line)?;
+        let sample = RecordSample {
+            time_s: t - self.t0,
+            current_a: i,
+            voltage_v: v,
+            discharged_mah: d,
+        };
+        self.check_falls(id, &sample, line)?;
         if let Some(r) = self.out.last_mut() {
-            r.samples.push(RecordSample {
-                time_s: t - self.t0,
-                current_a: i,
-                voltage_v: v,
-                discharged_mah: d,
-            });
+            r.samples.push(sample);
         }
         Ok(())
     }
 
-    /// Refuses a voltage that rises within a steady stretch (module docs); `t` is the time
-    /// since the record's first sample.
+    /// Refuses a `sample` whose voltage rises within a steady stretch (module docs).
     fn check_falls(
         &mut self,
         id: &str,
-        (t, i, v): (f64, f64, f64),
+        sample: &RecordSample,
         line: Option<u64>,
     ) -> Result<(), Error> {
-        let (cols, source) = (self.cols, self.source);
+        let (t, i, v) = (sample.time_s, sample.current_a, sample.voltage_v);
         if i < MIN_DISCHARGE_A {
             self.stretch = None;
             return Ok(());
@@ -369,9 +369,9 @@ impl<'a> Records<'a> {
                     format!("record {:?}: ", clip(id))
                 };
                 return Err(input_err(
-                    source,
+                    self.source,
                     line,
-                    Some(&cols.voltage),
+                    Some(&self.cols.voltage),
                     format!(
                         "{what}the voltage rises by {:.3} V (from {:.3} V at {:.0} s to {:.3} V at {:.0} s) at a steady {:.3} A, more than the {RISE_TOLERANCE_V} V accepted (relaxation, heating): a discharge's voltage falls as charge is drawn (reversed time or swapped column?)",
                         v - s.v_min,
