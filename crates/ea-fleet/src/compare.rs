@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use crate::report::{FleetReport, Summary};
 use crate::{Error, FleetSpec};
+use ea_sweep::ConfigError;
 
 /// One headline figure of the two plans.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -186,7 +187,7 @@ pub fn with_sets(spec: &FleetSpec, sets: &[String], name: &str) -> Result<FleetS
 /// parser's words (`invalid type: string "abc", expected f64`) have neither, and the place it
 /// names is in the rewritten file, not the user's. Any other error is `e` unchanged.
 fn wrong_type(doc: &toml::Value, sets: &[String], e: Error) -> Error {
-    let Error::Config { message, .. } = &e else {
+    let Error::Config(ConfigError { message, .. }) = &e else {
         return e;
     };
     // the last set of a key is the one in the file
@@ -231,7 +232,8 @@ fn range_of(doc: &toml::Value, key: &str, probe: &str) -> Option<String> {
     let mut doc = doc.clone();
     set_key(&mut doc, &format!("{key}={probe}")).ok()?;
     let text = toml::to_string(&doc).ok()?;
-    let Err(Error::Config { message, .. }) = FleetSpec::from_toml(&text, "probe") else {
+    let Err(Error::Config(ConfigError { message, .. })) = FleetSpec::from_toml(&text, "probe")
+    else {
         return None;
     };
     let m = message.strip_prefix("invalid ").unwrap_or(&message);

@@ -145,17 +145,8 @@ pub use ea_sweep::ErrorKind;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Error {
     /// A fleet file problem, located: `file:line:column: message`.
-    #[error("{source_name}:{line}:{column}: {message}")]
-    Config {
-        /// File name (or `<string>`).
-        source_name: String,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// What is wrong and what is accepted.
-        message: String,
-    },
+    #[error(transparent)]
+    Config(#[from] ea_sweep::ConfigError),
     /// An unphysical parameter.
     #[error(transparent)]
     Model(#[from] ModelError),
@@ -197,7 +188,7 @@ impl Error {
             Error::Sweep(e) => e.kind(),
             Error::Infeasible { .. } => ErrorKind::Infeasible,
             Error::Optimizer(_) | Error::Internal(_) => ErrorKind::Internal,
-            Error::Config { .. } | Error::Model(_) | Error::Invalid { .. } | Error::Io(_) => {
+            Error::Config(_) | Error::Model(_) | Error::Invalid { .. } | Error::Io(_) => {
                 ErrorKind::BadInput
             }
         }
@@ -274,12 +265,7 @@ mod tests {
     fn every_error_has_the_class_its_front_ends_map() {
         let cases = [
             (
-                Error::Config {
-                    source_name: "f.toml".into(),
-                    line: 1,
-                    column: 1,
-                    message: "x".into(),
-                },
+                Error::Config(ea_sweep::ConfigError::at("f.toml", "", None, "x".into())),
                 ErrorKind::BadInput,
             ),
             (

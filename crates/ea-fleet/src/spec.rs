@@ -44,7 +44,7 @@ pub type RouteMission = AnyMission;
 use serde::{Deserialize, Serialize};
 
 use crate::Error;
-use ea_io::line_col;
+use ea_sweep::ConfigError;
 
 /// Largest fleet file read, bytes (16 MiB, as a scenario file: `--config`); only a regular
 /// file is read (a directory, FIFO or device such as `/dev/zero` is refused before reading).
@@ -1032,13 +1032,9 @@ impl FleetSpec {
     /// and its `uncertainty` tables are read from.
     fn parse(text: &str, source_name: &str) -> Result<Self, Error> {
         let config = |e: toml::de::Error| {
-            let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
-            Error::Config {
-                source_name: source_name.to_string(),
-                line,
-                column,
-                message: parse_message(text, e.span().map(|s| s.start), e.message()),
-            }
+            let at = e.span().map(|s| s.start);
+            let message = parse_message(text, at, e.message());
+            Error::Config(ConfigError::at(source_name, text, at, message))
         };
         let root = toml::de::DeTable::parse(text).map_err(config)?;
         let mut spec =
@@ -1166,15 +1162,13 @@ impl FleetSpec {
                 message,
             };
         }
-        let (line, column) = span_of(&self.source.text, &e.path)
-            .map(|o| line_col(&self.source.text, o))
-            .unwrap_or((1, 1));
-        Error::Config {
-            source_name: self.source.name.clone(),
-            line,
-            column,
+        let at = span_of(&self.source.text, &e.path);
+        Error::Config(ConfigError::at(
+            &self.source.name,
+            &self.source.text,
+            at,
             message,
-        }
+        ))
     }
 
     fn plan_inner(&self, ov: Option<&Overrides>) -> Result<Plan, KeyError> {

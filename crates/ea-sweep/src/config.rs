@@ -264,13 +264,12 @@ pub fn resolve_cell_file(spec: &mut ScenarioSpec, base: Option<&Path>) -> Result
 }
 
 fn toml_error(text: &str, source_name: &str, e: &toml::de::Error) -> Error {
-    let (line, column) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
-    Error::Config {
-        source_name: source_name.to_string(),
-        line,
-        column,
-        message: crate::words::shorten_message(e.message().trim()),
-    }
+    Error::Config(crate::ConfigError::at(
+        source_name,
+        text,
+        e.span().map(|s| s.start),
+        crate::words::shorten_message(e.message().trim()),
+    ))
 }
 
 /// Writes a scenario as TOML that [`parse_toml`] reads back to the same spec.
@@ -278,9 +277,6 @@ pub fn to_toml(spec: &ScenarioSpec) -> String {
     // Serialising plain structs of numbers and strings cannot fail.
     toml::to_string(spec).unwrap_or_else(|e| format!("# serialisation failed: {e}\n"))
 }
-
-// Line and column of a byte offset: the one copy is in ea-io.
-use ea_io::line_col;
 
 #[cfg(test)]
 mod tests {

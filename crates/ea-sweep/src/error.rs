@@ -17,6 +17,35 @@ pub enum ErrorKind {
     Interrupted,
 }
 
+/// A file that could not be read as its schema, located: `file:line:column: message` (a
+/// scenario file here, a fleet file in `ea_fleet`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{source_name}:{line}:{column}: {message}")]
+pub struct ConfigError {
+    /// File name (or `<string>`).
+    pub source_name: String,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column.
+    pub column: usize,
+    /// What is wrong and what is accepted.
+    pub message: String,
+}
+
+impl ConfigError {
+    /// The error at byte `offset` of the file `source_name` whose text is `text`
+    /// ([`ea_io::line_col`]; line 1, column 1 without an offset).
+    pub fn at(source_name: &str, text: &str, offset: Option<usize>, message: String) -> Self {
+        let (line, column) = offset.map_or((1, 1), |o| ea_io::line_col(text, o));
+        Self {
+            source_name: source_name.to_string(),
+            line,
+            column,
+            message,
+        }
+    }
+}
+
 /// Everything that can go wrong above the model.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Error {
@@ -24,17 +53,8 @@ pub enum Error {
     #[error(transparent)]
     Model(#[from] ModelError),
     /// A scenario file could not be read as a scenario.
-    #[error("{source_name}:{line}:{column}: {message}")]
-    Config {
-        /// File name (or `<string>`).
-        source_name: String,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// What is wrong.
-        message: String,
-    },
+    #[error(transparent)]
+    Config(#[from] ConfigError),
     /// A malformed request (empty speed list, bounds reversed…).
     #[error("invalid {field}: {message}")]
     Invalid {

@@ -68,7 +68,7 @@ pub mod uam;
 pub mod warnings;
 pub mod words;
 
-pub use error::{Error, ErrorKind};
+pub use error::{ConfigError, Error, ErrorKind};
 
 #[cfg(test)]
 mod tests {
