@@ -8,12 +8,11 @@
 //! The value types are [`ea_sweep::options`]'s (a range `(min, max[, step])` is the map
 //! `{"range": [...]}`); a charge axis may also be the CLI's text `MIN..MAX[:STEP]`.
 
-use std::fmt;
-
 use ea_sweep::montecarlo::Draws;
-use ea_sweep::options::{Names, Number, Range, StudyOptions, Whole};
+use ea_sweep::options::{Names, Number, Range, StudyOptions, Whole, any_visitor};
 use serde::Deserialize;
-use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::de::value::{MapAccessDeserializer, SeqAccessDeserializer};
+use serde::de::{self, MapAccess, SeqAccess};
 
 use crate::charge_rates::{ChargeRateOptions, parse_range};
 use crate::montecarlo::MAX_SPARES;
@@ -33,24 +32,18 @@ pub enum AxisArg {
     Range(Range),
 }
 
-impl<'de> Deserialize<'de> for AxisArg {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = AxisArg;
-            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("a range string \"MIN..MAX[:STEP]\" or a tuple (min, max[, step])")
-            }
-            fn visit_str<E: de::Error>(self, v: &str) -> Result<AxisArg, E> {
-                Ok(AxisArg::Text(v.to_string()))
-            }
-            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<AxisArg, A::Error> {
-                Range::deserialize(de::value::MapAccessDeserializer::new(map)).map(AxisArg::Range)
-            }
+any_visitor!(
+    AxisArg,
+    "a range string \"MIN..MAX[:STEP]\" or a tuple (min, max[, step])",
+    {
+        fn visit_str<E: de::Error>(self, v: &str) -> Result<AxisArg, E> {
+            Ok(AxisArg::Text(v.to_string()))
         }
-        d.deserialize_any(V)
+        fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<AxisArg, A::Error> {
+            Range::deserialize(MapAccessDeserializer::new(map)).map(AxisArg::Range)
+        }
     }
-}
+);
 
 impl AxisArg {
     /// `(min, max, step)` of `field` in `unit`, `step` defaulted.
@@ -66,29 +59,15 @@ impl AxisArg {
 #[derive(Debug, Clone, PartialEq)]
 pub struct SparesArg(pub Vec<Number>);
 
-impl<'de> Deserialize<'de> for SparesArg {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> Visitor<'de> for V {
-            type Value = SparesArg;
-            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str("a tuple (min, max[, step]) of whole packs")
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut s: A) -> Result<SparesArg, A::Error> {
-                let mut v = Vec::new();
-                while let Some(x) = s.next_element()? {
-                    v.push(x);
-                }
-                Ok(SparesArg(v))
-            }
-            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<SparesArg, A::Error> {
-                let r = Range::deserialize(de::value::MapAccessDeserializer::new(map))?;
-                Ok(SparesArg(r.0))
-            }
-        }
-        d.deserialize_any(V)
+any_visitor!(SparesArg, "a tuple (min, max[, step]) of whole packs", {
+    fn visit_seq<A: SeqAccess<'de>>(self, s: A) -> Result<SparesArg, A::Error> {
+        Vec::deserialize(SeqAccessDeserializer::new(s)).map(SparesArg)
     }
-}
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<SparesArg, A::Error> {
+        let r = Range::deserialize(MapAccessDeserializer::new(map))?;
+        Ok(SparesArg(r.0))
+    }
+});
 
 impl SparesArg {
     /// `(min, max, step)` packs (step 1 when left out).

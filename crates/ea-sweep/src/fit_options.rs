@@ -10,16 +10,16 @@
 //! a bad value naming the argument, the value and what is accepted.
 
 use std::collections::BTreeMap;
-use std::fmt;
 use std::path::PathBuf;
 
 use serde::Deserialize;
-use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::de::value::SeqAccessDeserializer;
+use serde::de::{self, MapAccess, SeqAccess};
 
 use crate::Error;
 use crate::charge_fit::ChargeFitRequest;
 use crate::fade_fit::{CovariateColumn, FadeFitRequest, Spelling};
-use crate::options::{Flag, Number, Text, any_visitor, range_map};
+use crate::options::{Flag, Number, Text, any_visitor, range_map, strings};
 
 /// A file: a path as text (a front end gives an `os.PathLike` as its path).
 #[derive(Debug, Clone, PartialEq)]
@@ -46,15 +46,11 @@ any_visitor!(Numbers, "a number or a sequence of numbers", {
     fn visit_u64<E: de::Error>(self, v: u64) -> Result<Numbers, E> {
         self.visit_f64(v as f64)
     }
-    fn visit_seq<A: SeqAccess<'de>>(self, mut s: A) -> Result<Numbers, A::Error> {
-        let mut v = Vec::new();
-        while let Some(x) = s.next_element()? {
-            v.push(x);
-        }
-        Ok(Numbers(v))
+    fn visit_seq<A: SeqAccess<'de>>(self, s: A) -> Result<Numbers, A::Error> {
+        Vec::deserialize(SeqAccessDeserializer::new(s)).map(Numbers)
     }
     fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Numbers, A::Error> {
-        range_map(map).map(|r| Numbers(r.0))
+        range_map(map).map(Numbers)
     }
 });
 
@@ -82,23 +78,11 @@ impl Numbers {
 pub struct Columns(pub Vec<String>);
 
 any_visitor!(Columns, "a sequence of str", {
-    fn visit_seq<A: SeqAccess<'de>>(self, mut s: A) -> Result<Columns, A::Error> {
-        let mut v = Vec::new();
-        while let Some(Text(x)) = s.next_element()? {
-            v.push(x);
-        }
-        Ok(Columns(v))
+    fn visit_seq<A: SeqAccess<'de>>(self, s: A) -> Result<Columns, A::Error> {
+        Vec::deserialize(SeqAccessDeserializer::new(s)).map(|v| Columns(strings(v)))
     }
-    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Columns, A::Error> {
-        let mut out = None;
-        while let Some(k) = map.next_key::<String>()? {
-            match k.as_str() {
-                "range" => out = Some(map.next_value::<Vec<Text>>()?),
-                other => return Err(de::Error::unknown_field(other, &["range"])),
-            }
-        }
-        let v = out.ok_or_else(|| de::Error::missing_field("range"))?;
-        Ok(Columns(v.into_iter().map(|t| t.0).collect()))
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Columns, A::Error> {
+        range_map(map).map(|v| Columns(strings(v)))
     }
 });
 

@@ -18,7 +18,8 @@ use std::fmt;
 use std::path::PathBuf;
 
 use ea_model::mission::{DodRef, FixedLegSpec, MissionSpec};
-use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::de::value::SeqAccessDeserializer;
+use serde::de::{self, MapAccess, SeqAccess};
 use serde::{Deserialize, Serialize};
 
 use crate::Error;
@@ -28,15 +29,18 @@ use crate::request::defaults::{self, Study as DefaultFor};
 use crate::request::{Request, ScenarioSource, bad_max_cycles};
 use crate::study::{Axis, Question, Speeds, check_speed};
 
-/// Deserialises with `visit` on any value, `expecting` the words of the type error.
+/// Implements `Deserialize` for `$ty` by the visitor methods `$body` on any value,
+/// `expecting` the words of the type error (the value types of this module, and of the
+/// fleet's options).
+#[macro_export]
 macro_rules! any_visitor {
     ($ty:ty, $expecting:literal, { $($body:tt)* }) => {
-        impl<'de> Deserialize<'de> for $ty {
-            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        impl<'de> ::serde::Deserialize<'de> for $ty {
+            fn deserialize<D: ::serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
                 struct V;
-                impl<'de> Visitor<'de> for V {
+                impl<'de> ::serde::de::Visitor<'de> for V {
                     type Value = $ty;
-                    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                    fn expecting(&self, f: &mut ::std::fmt::Formatter<'_>) -> ::std::fmt::Result {
                         f.write_str($expecting)
                     }
                     $($body)*
@@ -46,7 +50,7 @@ macro_rules! any_visitor {
         }
     };
 }
-pub(crate) use any_visitor;
+pub use crate::any_visitor;
 
 /// A number: an integer or a float, not a bool and not text.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -145,17 +149,24 @@ any_visitor!(Text, "a str", {
     }
 });
 
+/// The strings of `texts`.
+pub(crate) fn strings(texts: Vec<Text>) -> Vec<String> {
+    texts.into_iter().map(|t| t.0).collect()
+}
+
 /// A range `(min, max[, step])` as given: the map `{"range": [values…]}`, its length checked by
 /// [`StudyOptions::call`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Range(pub Vec<Number>);
 
-/// Reads the `{"range": [...]}` map of a range.
-pub(crate) fn range_map<'de, A: MapAccess<'de>>(mut map: A) -> Result<Range, A::Error> {
+/// Reads the values of the `{"range": [...]}` map of a range.
+pub(crate) fn range_map<'de, T: Deserialize<'de>, A: MapAccess<'de>>(
+    mut map: A,
+) -> Result<Vec<T>, A::Error> {
     let mut out = None;
     while let Some(k) = map.next_key::<String>()? {
         match k.as_str() {
-            "range" => out = Some(Range(map.next_value()?)),
+            "range" => out = Some(map.next_value()?),
             other => return Err(de::Error::unknown_field(other, &["range"])),
         }
     }
@@ -164,7 +175,7 @@ pub(crate) fn range_map<'de, A: MapAccess<'de>>(mut map: A) -> Result<Range, A::
 
 any_visitor!(Range, "a tuple (min, max[, step]) of numbers", {
     fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Range, A::Error> {
-        range_map(map)
+        range_map(map).map(Range)
     }
 });
 
@@ -212,15 +223,11 @@ any_visitor!(
         fn visit_u64<E: de::Error>(self, v: u64) -> Result<SpeedArg, E> {
             self.visit_f64(v as f64)
         }
-        fn visit_seq<A: SeqAccess<'de>>(self, mut s: A) -> Result<SpeedArg, A::Error> {
-            let mut v = Vec::new();
-            while let Some(x) = s.next_element()? {
-                v.push(x);
-            }
-            Ok(SpeedArg::List(v))
+        fn visit_seq<A: SeqAccess<'de>>(self, s: A) -> Result<SpeedArg, A::Error> {
+            Vec::deserialize(SeqAccessDeserializer::new(s)).map(SpeedArg::List)
         }
         fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<SpeedArg, A::Error> {
-            range_map(map).map(SpeedArg::Range)
+            range_map(map).map(|v| SpeedArg::Range(Range(v)))
         }
     }
 );
@@ -244,12 +251,8 @@ any_visitor!(Capacity, "a number or a sequence of numbers", {
     fn visit_u64<E: de::Error>(self, v: u64) -> Result<Capacity, E> {
         self.visit_f64(v as f64)
     }
-    fn visit_seq<A: SeqAccess<'de>>(self, mut s: A) -> Result<Capacity, A::Error> {
-        let mut v = Vec::new();
-        while let Some(x) = s.next_element()? {
-            v.push(x);
-        }
-        Ok(Capacity::List(v))
+    fn visit_seq<A: SeqAccess<'de>>(self, s: A) -> Result<Capacity, A::Error> {
+        Vec::deserialize(SeqAccessDeserializer::new(s)).map(Capacity::List)
     }
 });
 
@@ -261,12 +264,8 @@ any_visitor!(Names, "a str or a sequence of str", {
     fn visit_str<E: de::Error>(self, v: &str) -> Result<Names, E> {
         Ok(Names(v.split(',').map(|p| p.trim().to_string()).collect()))
     }
-    fn visit_seq<A: SeqAccess<'de>>(self, mut s: A) -> Result<Names, A::Error> {
-        let mut v = Vec::new();
-        while let Some(Text(x)) = s.next_element()? {
-            v.push(x);
-        }
-        Ok(Names(v))
+    fn visit_seq<A: SeqAccess<'de>>(self, s: A) -> Result<Names, A::Error> {
+        Vec::deserialize(SeqAccessDeserializer::new(s)).map(|v| Names(strings(v)))
     }
 });
 
