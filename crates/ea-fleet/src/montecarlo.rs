@@ -671,6 +671,13 @@ mod tests {
         FleetSpec::from_toml(crate::EXAMPLE_TOML, "example.toml").unwrap()
     }
 
+    /// The example fleet with its `[spares]` table changed by `set`.
+    fn fleet_with_spares(set: impl FnOnce(&mut crate::spec::SparesSpec)) -> FleetSpec {
+        let mut f = fleet();
+        set(f.spares.as_mut().unwrap());
+        f
+    }
+
     #[test]
     fn fleet_draws_do_not_depend_on_threads_or_chunks() {
         let spec = fleet();
@@ -705,10 +712,7 @@ mod tests {
 
     #[test]
     fn spares_for_a_service_level_needs_no_more_than_for_no_loss() {
-        let mut spec = fleet();
-        if let Some(s) = spec.spares.as_mut() {
-            s.lead_time_days = 150;
-        }
+        let spec = fleet_with_spares(|s| s.lead_time_days = 150);
         let d = Draws::new(12, 4);
         let none_lost = spares_for(&spec, 0.9, &d, &Silent).unwrap();
         let service = spares_for_service(&spec, 0.995, 0.9, &d, &Silent).unwrap();
@@ -833,21 +837,16 @@ mod tests {
             "fleet.toml",
         )
         .unwrap();
-        let set = |f: &FleetSpec, g: &dyn Fn(&mut crate::spec::SparesSpec)| {
-            let mut f = f.clone();
-            g(f.spares.as_mut().unwrap());
-            f
-        };
         let cases: Vec<(FleetSpec, f64, Draws)> = vec![
             (fleet(), 0.9, Draws::new(12, 4)),
             (
-                set(&fleet(), &|s| s.lead_time_days = 150),
+                fleet_with_spares(|s| s.lead_time_days = 150),
                 0.75,
                 Draws::new(16, 2),
             ),
             // forecast orders, and a yearly cap that holds orders back
             (
-                set(&fleet(), &|s| {
+                fleet_with_spares(|s| {
                     s.lead_time_days = 90;
                     s.policy = crate::Policy::Forecast;
                     s.margin_days = 30;
@@ -856,7 +855,7 @@ mod tests {
                 Draws::new(10, 7),
             ),
             (
-                set(&fleet(), &|s| {
+                fleet_with_spares(|s| {
                     s.lead_time_days = 30;
                     s.max_orders_per_year = Some(3);
                 }),
@@ -865,7 +864,7 @@ mod tests {
             ),
             // no lead time: an order is on the shelf at once (only the cap grounds a tail)
             (
-                set(&fleet(), &|s| {
+                fleet_with_spares(|s| {
                     s.lead_time_days = 0;
                     s.max_orders_per_year = Some(2);
                 }),
@@ -890,10 +889,7 @@ mod tests {
 
     #[test]
     fn spares_with_shelf_fade_are_searched() {
-        let mut spec = fleet();
-        if let Some(s) = spec.spares.as_mut() {
-            s.shelf_fade_per_year = 0.01;
-        }
+        let spec = fleet_with_spares(|s| s.shelf_fade_per_year = 0.01);
         let d = Draws::new(8, 2);
         let a = spares_for(&spec, 0.5, &d, &Silent).unwrap();
         assert_eq!(a, searched_spares(&spec, 0.5, &d, &Silent, None).unwrap());
@@ -902,10 +898,7 @@ mod tests {
 
     #[test]
     fn spares_for_finds_the_smallest_count() {
-        let mut spec = fleet();
-        if let Some(s) = spec.spares.as_mut() {
-            s.lead_time_days = 120;
-        }
+        let mut spec = fleet_with_spares(|s| s.lead_time_days = 120);
         let d = Draws::new(16, 2);
         let a = spares_for(&spec, 0.9, &d, &Silent).unwrap();
         assert!(a.spares > 0, "{a:?}");
