@@ -1,19 +1,20 @@
-//! Python arguments → the library's values. Keyword arguments are read by serde into the
-//! library's option structs ([`options`]: `pythonize` + `serde_path_to_error`, e.g. into
-//! [`ea_sweep::options::StudyOptions`]); every range, default and rule is the library's. A value
+//! Python arguments → the library's values. The keywords of a Python function, one dict, are
+//! read by serde into the library's option structs ([`options`]: `pythonize` +
+//! `serde_path_to_error`, e.g. into [`ea_sweep::options::StudyOptions`]); every range, default
+//! and rule is the library's. A value
 //! of the wrong Python type is a `TypeError` naming the argument, what it accepts and the type
 //! given; a value out of range the library's `ValueError` naming it (never an `OverflowError`).
 
 use std::path::PathBuf;
 
-use ea_sweep::options::{ConfigArg, StudyOptions};
+use ea_sweep::options::{ConfigArg, Flag};
 use ea_sweep::request::ScenarioSource;
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 use serde::de::DeserializeOwned;
 
-use crate::{lib_error, value_error};
+use crate::value_error;
 
 /// `obj`, unless it is absent or `None`.
 pub fn given<'a, 'py>(obj: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
@@ -58,19 +59,6 @@ pub fn path(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<PathBuf> {
 /// a file may be), or a TOML file (str or PathLike). The library reads and validates it.
 pub fn config_source(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ScenarioSource> {
     Ok(value::<ConfigArg>("config", obj)?.map_or(ScenarioSource::Defaults, ConfigArg::source))
-}
-
-/// `draws` and `seed` as the library's draws (`None` without draws), checked by the library.
-pub fn draws(
-    draws: Option<&Bound<'_, PyAny>>,
-    seed: Option<&Bound<'_, PyAny>>,
-) -> PyResult<Option<ea_sweep::montecarlo::Draws>> {
-    let o = StudyOptions {
-        draws: value("draws", draws)?,
-        seed: value("seed", seed)?,
-        ..StudyOptions::default()
-    };
-    o.draws().map_err(lib_error)
 }
 
 /// A keyword's value as Python gives it → what serde reads: a tuple `(min, max[, step])` as
@@ -136,58 +124,24 @@ fn de_error(
     ))
 }
 
-/// The keyword arguments `kw` of `func` (those it `takes`; another is Python's `TypeError` for
-/// it), the given ones (not `None`), read as the library's options `T` ([`de_error`]).
+/// The keyword arguments `kw` of `func` (name → value, as its Python signature gave them;
+/// `None`: not given) read as the library's options `T` ([`de_error`]; a key `T` does not
+/// know is Python's `TypeError` for it).
 pub fn options<T: DeserializeOwned>(
     py: Python<'_>,
     func: &str,
     kw: Option<&Bound<'_, PyDict>>,
-    takes: &[&str],
 ) -> PyResult<T> {
     let (given, plain_kw) = (PyDict::new(py), PyDict::new(py));
     for (k, v) in kw.into_iter().flat_map(|d| d.iter()) {
-        let name: String = k.extract()?;
-        if !takes.contains(&name.as_str()) {
-            return Err(PyTypeError::new_err(format!(
-                "{func}() got an unexpected keyword argument '{name}'"
-            )));
-        }
         if !v.is_none() {
-            plain_kw.set_item(&name, plain(&v)?)?;
-            given.set_item(name, v)?;
+            plain_kw.set_item(&k, plain(&v)?)?;
+            given.set_item(k, v)?;
         }
     }
     let mut de = pythonize::Depythonizer::from_object(plain_kw.as_any());
     serde_path_to_error::deserialize(&mut de).map_err(|e| de_error(func, &given, e))
 }
-
-/// The keyword arguments `kw` (name → value; `None`: not given) of `func`, read as the
-/// library's options `T` ([`options`]).
-pub fn kwargs<T: DeserializeOwned>(
-    py: Python<'_>,
-    func: &str,
-    kw: &[(&str, Option<&Bound<'_, PyAny>>)],
-) -> PyResult<T> {
-    let d = PyDict::new(py);
-    for (k, v) in kw {
-        d.set_item(k, v)?;
-    }
-    let takes: Vec<&str> = kw.iter().map(|(k, _)| *k).collect();
-    options(py, func, Some(&d), &takes)
-}
-
-/// The keyword arguments of `func` given as the variables of their names (any value pyo3
-/// converts; `None`: not given), read as the library's options ([`kwargs`]): the values keep
-/// Python's types, checked by pyo3 at the call.
-macro_rules! keywords {
-    ($py:expr, $func:literal, [$($k:ident),+ $(,)?]) => {{
-        use pyo3::IntoPyObjectExt;
-        let given = [$((stringify!($k), $k.into_bound_py_any($py)?)),+];
-        let kw: Vec<_> = given.iter().map(|(k, v)| (*k, Some(v))).collect();
-        $crate::args::kwargs($py, $func, &kw)
-    }};
-}
-pub(crate) use keywords;
 
 /// One argument `name` (`None`: not given) read as the library's `T` ([`de_error`]).
 pub fn value<T: DeserializeOwned>(
@@ -199,7 +153,11 @@ pub fn value<T: DeserializeOwned>(
     };
     let d = PyDict::new(obj.py());
     d.set_item(name, obj)?;
-    let mut one: std::collections::BTreeMap<String, T> =
-        options(obj.py(), name, Some(&d), &[name])?;
+    let mut one: std::collections::BTreeMap<String, T> = options(obj.py(), name, Some(&d))?;
     Ok(one.remove(name))
+}
+
+/// A bool argument `name` (`exact`), read as every keyword is: a `TypeError` naming it otherwise.
+pub fn flag(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    Ok(value::<Flag>(name, Some(obj))?.is_some_and(|f| f.0))
 }

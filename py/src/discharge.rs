@@ -1,6 +1,7 @@
-//! Traub's constant-power discharge (`eaplan discharge fit | simulate`): constant-current curves
-//! → a cell, and a cell → its constant-power discharge. The keywords are read into the library's
-//! options ([`ea_sweep::discharge_options`]), which check them in its words; this converts.
+//! Traub's constant-power discharge (`eaplan.discharge_fit | discharge_simulate`, the CLI's
+//! `eaplan discharge fit | simulate`): constant-current curves → a cell, and a cell → its
+//! constant-power discharge. The keywords are read into the library's options
+//! ([`ea_sweep::discharge_options`]), which check them in its words; this converts.
 
 use ea_sweep::discharge::{fit_cell, simulate_cell, write_cell_spec};
 use ea_sweep::discharge_options::{DischargeFitOptions, DischargeSimulateOptions};
@@ -9,17 +10,13 @@ use pyo3::types::PyDict;
 
 use crate::{Failure, args, detached, json_to_py, lib_error, warn_all};
 
-/// Fits a Traub cell to constant-current curves in a CSV file (`eaplan discharge fit`): the
-/// cell file's content (the CLI's JSON) as a dict, which `discharge_simulate(cell=...)` takes.
+/// `eaplan.discharge_fit` with the keywords `kw`: the cell file's content.
 #[pyfunction]
-#[pyo3(signature = (*, curves, n=None, model="auto"))]
 pub fn discharge_fit<'py>(
     py: Python<'py>,
-    curves: &Bound<'py, PyAny>,
-    n: Option<f64>,
-    model: &str,
+    kw: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let o: DischargeFitOptions = args::keywords!(py, "discharge_fit", [curves, n, model])?;
+    let o: DischargeFitOptions = args::options(py, "discharge_fit", kw)?;
     let call = o.call().map_err(lib_error)?;
     let (text, warnings) = detached(py, || {
         // The library's loader: regular files only, size and row limits (audit F11).
@@ -38,31 +35,13 @@ pub fn discharge_fit<'py>(
     json_to_py(py, &v)
 }
 
-/// Constant-power discharge of a Traub cell (`eaplan discharge simulate`):
-/// `{"summary": {...}, "results": {step, time_h, current_a, voltage_v, discharged_mah}}`.
+/// `eaplan.discharge_simulate` with the keywords `kw`.
 #[pyfunction]
-#[pyo3(signature = (*, power_w, cell=None, preset=None, steps_per_hour=180, cutoff_voltage_v=None, rate="auto"))]
 pub fn discharge_simulate<'py>(
     py: Python<'py>,
-    power_w: f64,
-    cell: Option<&Bound<'py, PyAny>>,
-    preset: Option<&str>,
-    steps_per_hour: i64,
-    cutoff_voltage_v: Option<f64>,
-    rate: &str,
+    kw: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let o: DischargeSimulateOptions = args::keywords!(
-        py,
-        "discharge_simulate",
-        [
-            power_w,
-            cell,
-            preset,
-            steps_per_hour,
-            cutoff_voltage_v,
-            rate
-        ]
-    )?;
+    let o: DischargeSimulateOptions = args::options(py, "discharge_simulate", kw)?;
     let call = o.call().map_err(lib_error)?;
     let (sim, t) = detached(py, || {
         let cell = call.cell.load()?.0.validate()?;

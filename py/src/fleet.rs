@@ -1,6 +1,7 @@
-//! The fleet planner (`eaplan fleet simulate | update | optimize | compare`): a fleet file, dict
-//! or the built-in example and the keywords (read by serde into `ea_fleet::options`) → one
-//! library call (`ea_fleet::answer`) → its answer rendered by [`answer`], the same for all.
+//! The fleet planner (`eaplan.fleet_simulate | fleet_update | fleet_optimize | fleet_compare`,
+//! the CLI's `eaplan fleet …`): a fleet file, dict or the built-in example and the keywords
+//! (read by serde into `ea_fleet::options`) → one library call (`ea_fleet::answer`) → its
+//! answer rendered by [`answer`], the same for all.
 
 use ea_fleet::answer::{FleetAnswer, Section};
 use ea_fleet::options::{FleetOptimizeOptions, FleetSimulateOptions, FleetUpdateOptions};
@@ -38,7 +39,11 @@ pub fn spec(config: Option<&Bound<'_, PyAny>>) -> PyResult<ea_fleet::FleetSpec> 
 /// [`spec`] flown by the exact engine when `exact` (`exact=True`, the CLI's `--exact`), else by
 /// the default jumps ([`ea_fleet::Engine`]: every pack ends for the same reason, each retired
 /// pack's life within ±1 flight of the exact engine's).
-pub fn spec_for(config: Option<&Bound<'_, PyAny>>, exact: bool) -> PyResult<ea_fleet::FleetSpec> {
+pub fn spec_for(
+    config: Option<&Bound<'_, PyAny>>,
+    exact: &Bound<'_, PyAny>,
+) -> PyResult<ea_fleet::FleetSpec> {
+    let exact = args::flag("exact", exact)?;
     let mut s = spec(config)?;
     s.engine = ea_fleet::Engine::exact_if(exact);
     Ok(s)
@@ -69,160 +74,58 @@ fn answer<'py>(py: Python<'py>, a: FleetAnswer) -> PyResult<Bound<'py, PyDict>> 
     Ok(d)
 }
 
-/// A whole fleet over years (`eaplan fleet simulate`): `{"summary": dict, "cost_split": dict,
-/// "per_year": columns, "groups": columns, "routes": columns, "packs": columns, "tails":
-/// columns}`, `"turnaround": columns` when the file states a charge, `ground_min` or an
-/// operating day, and `"bases": columns` when it has `[[base]]` chargers; a value that is none (a pack still in service at the end has no `retired_day`, a
-/// fleet whose packs do not retire no `mean_pack_flights`) is NaN (the CLI's JSON `null`).
-///
-/// With `draws=N` (`eaplan fleet simulate --draws N --seed S`): the bands of the fleet's packs
-/// bought, replacements, flights lost, cost per km, … (row `fleet`) and of each year (rows
-/// `year N`) over N draws of the file's uncertainty tables and pack-to-pack variation, and the
-/// probability `no_flight_lost`: `{"study", "draws", "bands", "probabilities", "warnings"}`
-/// (Ctrl-C stops the run).
-///
-/// `exact=True` (the CLI's `--exact`) flies every flight of every pack; the default jumps the
-/// stretches of days in which no pack can stop (every pack ends for the same reason, each
-/// retired pack's life within ±1 flight of the exact engine's; `ea_fleet::Engine`). The same
-/// keyword, with the same meaning, on every fleet function.
+/// `eaplan.fleet_simulate`: the fleet `config` with the keywords `kw` (`draws`, `seed`).
 #[pyfunction]
-#[pyo3(signature = (config=None, *, draws=None, seed=None, exact=false))]
 pub fn fleet_simulate<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
-    draws: Option<&Bound<'py, PyAny>>,
-    seed: Option<&Bound<'py, PyAny>>,
-    exact: bool,
+    exact: &Bound<'py, PyAny>,
+    kw: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = spec_for(config, exact)?;
-    let o: FleetSimulateOptions =
-        args::kwargs(py, "fleet_simulate", &[("draws", draws), ("seed", seed)])?;
+    let o: FleetSimulateOptions = args::options(py, "fleet_simulate", kw)?;
     // On a worker thread, so that Ctrl-C stops a long fleet between its blocks of days.
     let a = interruptible(py, |p| o.run(&spec, p).map_err(failure))?;
     answer(py, a)
 }
 
-/// A fleet that learns (`eaplan fleet update --fleet F --checks C`): each checked tail's
-/// latest checked pack's (its first, or a replacement `<tail>#<n>`) fade factor from its
-/// capacity checks (CSV: `tail` or `pack`, `capacity_ah` or `soh`, `flights` and/or `date`,
-/// optional `dcir_mohm`), and the replan: the keys of [`fleet_simulate`] plus
-/// `"retirement": columns` (per tail: the pack, its checks, its factor's and its retirement
-/// P10/P50/P90; NaN where the CLI's JSON has `null`) and `"update": {"checks", "today_day",
-/// "noise_soh"}` (and `"today_date"` with `[fleet] start_date`, whose retirement columns then
-/// add `retire_date_p10/p50/p90`, None beyond the horizon). With `draws=N`: the bands of
-/// [`fleet_simulate`]`(draws=N)` with the learned packs, and `"retirement"`. `today_day`
-/// (default the day of the latest check), `today` (a date `"YYYY-MM-DD"`, needs `[fleet]
-/// start_date`) and `noise_soh` (default 0.01) as `--today-day`, `--today` and `--noise-soh`.
-/// The checks may give `date` (YYYY-MM-DD) instead of or beside `flights`. `"rotations"`:
-/// columns of the rotations the rule proposes (`tail_from`, `tail_to`, `saving_usd`, …; empty
-/// columns when none) and `"rotations_note"`, the rule's finding in words.
+/// `eaplan.fleet_update`: the fleet `fleet` learning from the checks file `checks`.
 #[pyfunction]
-#[pyo3(signature = (fleet, checks, *, draws=None, seed=None, today_day=None, today=None, noise_soh=None, exact=false))]
-#[allow(clippy::too_many_arguments)]
 pub fn fleet_update<'py>(
     py: Python<'py>,
     fleet: &Bound<'py, PyAny>,
     checks: &Bound<'py, PyAny>,
-    draws: Option<&Bound<'py, PyAny>>,
-    seed: Option<&Bound<'py, PyAny>>,
-    today_day: Option<&Bound<'py, PyAny>>,
-    today: Option<&Bound<'py, PyAny>>,
-    noise_soh: Option<&Bound<'py, PyAny>>,
-    exact: bool,
+    exact: &Bound<'py, PyAny>,
+    kw: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = spec_for(Some(fleet), exact)?;
     let path = args::path("checks", checks)?;
-    let o: FleetUpdateOptions = args::kwargs(
-        py,
-        "fleet_update",
-        &[
-            ("draws", draws),
-            ("seed", seed),
-            ("today_day", today_day),
-            ("today", today),
-            ("noise_soh", noise_soh),
-        ],
-    )?;
+    let o: FleetUpdateOptions = args::options(py, "fleet_update", kw)?;
     let a = interruptible(py, |p| o.run(&spec, &path, p).map_err(failure))?;
     answer(py, a)
 }
 
-/// The cruise speed per route and the battery per group that minimise the fleet's cost per km
-/// (`eaplan fleet optimize`): `{"routes": columns, "groups": columns, "file_cost_per_km_usd",
-/// "best_cost_per_km_usd", "saving_usd_per_km", "evaluations"}`. `speed_kmh` is a
-/// `(min, max[, step])` grid, default `(60, 200, 1)` as `eaplan fleet optimize`.
-///
-/// With `spares_for=P` (`eaplan fleet optimize --spares-for P --draws N --seed S`): the smallest
-/// initial spares count per pack type with P(no flight lost) ≥ P over `draws` draws (default
-/// 1000, the CLI's); with `service=F` (and `confidence=C`, default 0.9: `--service F
-/// --confidence C`) the smallest whose fleet flies at least F of its scheduled flights on at
-/// least C of the draws; `{"spares", "probability", "probability_one_fewer", "evaluations",
-/// "draws", "seed", "warnings"}` (Ctrl-C stops the search); with `policy="on-retirement,forecast"`
-/// (`--policy`) the smallest spares of each policy, the chosen `"policy"` and `"policies"`
-/// (columns) beside them.
-///
-/// `policy=` (names or a comma list) and `spares=(min, max[, step])` (whole packs) search the
-/// `[spares]` policy and initial spares beside the speeds and batteries (`--policy`,
-/// `--spares`); the answer then has `"spares"`: `{policy, best_policy, spares, best_spares,
-/// policies_searched, spares_searched}`, and `groups` their `best_policy` / `best_spares`.
-///
-/// With `charge_rate="0.5..3:0.25"` (C; or `(min, max[, step])`) and optionally
-/// `cv="4.0..4.2:0.05"` (V per cell), instead of the speed search (`--charge-rate`, `--cv`):
-/// per route with a charge, the fleet at every charge (`ea_fleet::charge_rates`),
-/// `{"rows": columns, "best": [dict], "objective", "absent": {key: why}, "evaluations",
-/// "warnings"}`; with `draws=` (and `seed=`) each row's `p_no_flight_lost`.
+/// `eaplan.fleet_optimize`: the searches of the fleet `config` the keywords `kw` ask for.
 #[pyfunction]
-#[pyo3(signature = (config=None, *, speed_kmh=None, batteries=None, policy=None, spares=None, spares_for=None, service=None, confidence=None, draws=None, seed=None, charge_rate=None, cv=None, exact=false))]
-#[allow(clippy::too_many_arguments)]
 pub fn fleet_optimize<'py>(
     py: Python<'py>,
     config: Option<&Bound<'py, PyAny>>,
-    speed_kmh: Option<&Bound<'py, PyAny>>,
-    batteries: Option<&Bound<'py, PyAny>>,
-    policy: Option<&Bound<'py, PyAny>>,
-    spares: Option<&Bound<'py, PyAny>>,
-    spares_for: Option<&Bound<'py, PyAny>>,
-    service: Option<&Bound<'py, PyAny>>,
-    confidence: Option<&Bound<'py, PyAny>>,
-    draws: Option<&Bound<'py, PyAny>>,
-    seed: Option<&Bound<'py, PyAny>>,
-    charge_rate: Option<&Bound<'py, PyAny>>,
-    cv: Option<&Bound<'py, PyAny>>,
-    exact: bool,
+    exact: &Bound<'py, PyAny>,
+    kw: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = spec_for(config, exact)?;
-    let o: FleetOptimizeOptions = args::kwargs(
-        py,
-        "fleet_optimize",
-        &[
-            ("speed_kmh", speed_kmh),
-            ("batteries", batteries),
-            ("policy", policy),
-            ("spares", spares),
-            ("spares_for", spares_for),
-            ("service", service),
-            ("confidence", confidence),
-            ("draws", draws),
-            ("seed", seed),
-            ("charge_rate", charge_rate),
-            ("cv", cv),
-        ],
-    )?;
+    let o: FleetOptimizeOptions = args::options(py, "fleet_optimize", kw)?;
     let a = interruptible(py, |p| o.run(&spec, p).map_err(failure))?;
     answer(py, a)
 }
 
-/// Two plans side by side (`eaplan fleet compare --fleet a --fleet b`): `{"headline": columns
-/// (metric, a, b, difference, change_pct), "per_year": columns (year, a_cost_usd, b_cost_usd,
-/// cost_difference_usd, …), "warnings"}`; a figure one plan does not have is NaN (the CLI's
-/// JSON `null`).
+/// `eaplan.fleet_compare`: the fleets `a` and `b` side by side.
 #[pyfunction]
-#[pyo3(signature = (a, b, *, exact=false))]
 pub fn fleet_compare<'py>(
     py: Python<'py>,
     a: &Bound<'py, PyAny>,
     b: &Bound<'py, PyAny>,
-    exact: bool,
+    exact: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (sa, sb) = (spec_for(Some(a), exact)?, spec_for(Some(b), exact)?);
     let c = py

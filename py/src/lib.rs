@@ -1,18 +1,21 @@
-//! `eaplan._eaplan`: the Python extension module of eaplan.
+//! `eaplan._eaplan`: the native half of the `eaplan` Python package.
 //!
-//! A thin layer over the library crates, like the CLI: it converts Python arguments into the
-//! library's values (`args`: a `Request` and a `Question`), runs the one `Study` with the GIL
-//! released ([`Python::detach`]; a Monte Carlo run on a worker thread that Ctrl-C stops), and
-//! converts the `Answer` into Python values (`study::answer`: a `dict` of equal-length numpy
-//! arrays named like the CLI's columns, or a dict of its sections). No physics, no defaults, no
-//! "applies only to" rule and no error wording live here: parity with the CLI holds by
-//! construction (`test_cli_parity.py` guards it).
+//! The public functions, their typed signatures and their documentation are plain Python
+//! (`py/python/eaplan/__init__.py`); each passes its arguments, the keywords as one dict, to a
+//! function here. This layer only converts, releases the GIL and maps errors, like the CLI: it
+//! reads the keywords by serde into the library's option structs (`args`), runs the library
+//! with the GIL released ([`Python::detach`]; a Monte Carlo run on a worker thread that Ctrl-C
+//! stops) and converts its answer into Python values (`study::answer`, `fleet`: a `dict` of
+//! equal-length numpy arrays named like the CLI's columns, or a dict of its sections). No
+//! physics, no defaults, no "applies only to" rule and no error wording live here: parity with
+//! the CLI holds by construction (`test_cli_parity.py` guards it).
 //!
 //! Errors map by the library's [`ErrorKind`], with its message unchanged (the one the CLI
 //! prints after `error: `): bad input → `ValueError`, a mission no speed can fly →
 //! `InfeasibleMissionError` (a `ValueError`), a bug → `RuntimeError`. Arguments of the wrong
 //! Python type raise `TypeError`, numbers outside what their type holds a `ValueError` naming
-//! the argument. Library warnings are raised as [`EaplanWarning`].
+//! the argument. Library warnings are raised as [`EaplanWarning`], pointing at the caller of
+//! the Python function.
 
 mod args;
 mod charge;
@@ -158,12 +161,13 @@ where
     }
 }
 
-/// Emits each warning as an [`EaplanWarning`] pointing at the caller.
+/// Emits each warning as an [`EaplanWarning`] pointing at the caller of the public Python
+/// function (which called this module: stack level 2).
 fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
     for w in warnings {
         let text = std::ffi::CString::new(w.replace('\0', " "))
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        PyErr::warn(py, &py.get_type::<EaplanWarning>(), &text, 1)?;
+        PyErr::warn(py, &py.get_type::<EaplanWarning>(), &text, 2)?;
     }
     Ok(())
 }
@@ -173,9 +177,8 @@ fn json_to_py<'py, T: Serialize>(py: Python<'py>, x: &T) -> PyResult<Bound<'py, 
 }
 
 // ---------------------------------------------------------------------------------------------
-// Scenarios
+// Scenarios (documented in `eaplan/__init__.py`, as every function of this module)
 
-/// The built-in presets by kind: `{"aircraft": [...], "battery": [...], "fade": [...], "cell": [...]}`.
 #[pyfunction]
 fn presets(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
@@ -186,17 +189,12 @@ fn presets(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
-/// The built-in scenario (E-Fan, 80 Ah pack, the paper's three fade laws) as a dict with the
-/// schema of the scenario TOML file (`eaplan config --default`).
 #[pyfunction]
 fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
     json_to_py(py, &ScenarioSpec::default())
 }
 
-/// A scenario (a dict, partial as a file may be, or a TOML file path; default: the built-in one)
-/// as TOML text that `eaplan --config` and `config=` accept.
 #[pyfunction]
-#[pyo3(signature = (config=None))]
 fn to_toml(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
     let request = Request {
         source: args::config_source(config)?,
@@ -215,15 +213,11 @@ fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(presets, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(to_toml, m)?)?;
-    m.add_function(wrap_pyfunction!(study::lifetime, m)?)?;
-    m.add_function(wrap_pyfunction!(study::sweep, m)?)?;
-    m.add_function(wrap_pyfunction!(study::optimize, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study, m)?)?;
     m.add_function(wrap_pyfunction!(study::montecarlo_stats, m)?)?;
     m.add_function(wrap_pyfunction!(study::montecarlo_merge, m)?)?;
     m.add_function(wrap_pyfunction!(study::montecarlo_report, m)?)?;
     m.add_function(wrap_pyfunction!(study::montecarlo_warnings, m)?)?;
-    m.add_function(wrap_pyfunction!(study::uam, m)?)?;
-    m.add_function(wrap_pyfunction!(study::uam_lifetime, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge_fit, m)?)?;
     m.add_function(wrap_pyfunction!(discharge::discharge_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(fade::fade_fit, m)?)?;

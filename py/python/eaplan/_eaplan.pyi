@@ -1,11 +1,13 @@
-"""Type stubs of the extension module ``eaplan._eaplan`` (checked with ``mypy.stubtest``)."""
+"""Type stubs of the extension module ``eaplan._eaplan`` (checked with ``mypy.stubtest``).
+
+The native half of ``eaplan``: the public functions, their signatures and their documentation
+are in ``eaplan/__init__.py``; each passes its keywords to one of these as a dict (``None``:
+not given), read by the library's option structs.
+"""
 
 import os
-from collections.abc import Mapping, Sequence
-from typing import Any, Literal, overload
-
-import numpy as np
-import numpy.typing as npt
+from collections.abc import Sequence
+from typing import Any
 
 __all__ = [
     "DEFAULT_MAX_CYCLES",
@@ -23,17 +25,13 @@ __all__ = [
     "fleet_report",
     "fleet_simulate",
     "fleet_update",
-    "lifetime",
     "montecarlo_merge",
     "montecarlo_report",
     "montecarlo_stats",
     "montecarlo_warnings",
-    "optimize",
     "presets",
-    "sweep",
+    "study",
     "to_toml",
-    "uam",
-    "uam_lifetime",
 ]
 __version__: str
 DEFAULT_MAX_CYCLES: int
@@ -45,238 +43,23 @@ class InfeasibleMissionError(ValueError):
 class EaplanWarning(UserWarning):
     """An answer that hit a cap, a bound, an extrapolation or a validity envelope."""
 
-_Floats = float | Sequence[float] | npt.NDArray[np.float64]
-_Names = str | Sequence[str]
-_Config = dict[str, Any] | str | os.PathLike[str]
-_Columns = dict[str, npt.NDArray[Any]]
-_Path = str | os.PathLike[str]
-# None or "full-discharge", or a dict with the MissionSpec schema:
-# {"kind": "fixed-leg", "leg_km": 50.0, "dod_max": 0.5, "dod_ref": "design"}.
-_Mission = dict[str, Any] | Literal["full-discharge"] | str | None
+_Kw = dict[str, Any] | None
+_Fleet = dict[str, Any] | str | os.PathLike[str]
 
 def presets() -> dict[str, list[str]]: ...
 def default_config() -> dict[str, Any]: ...
-def to_toml(config: _Config | None = None) -> str: ...
-def lifetime(
-    *,
-    speed_kmh: float | None = None,
-    mission: _Mission = None,
-    scenario: _Names | None = None,
-    battery: _Names | None = None,
-    capacity_ah: float | None = None,
-    config: _Config | None = None,
-    max_cycles: int | None = None,
-    draws: int | None = None,
-    seed: int | None = None,
-    exact: bool = False,
-) -> _Columns | dict[str, Any]: ...
-def sweep(
-    *,
-    speed_kmh: _Floats | None = None,
-    mission: _Mission = None,
-    scenario: _Names | None = None,
-    battery: _Names | None = None,
-    capacity_ah: _Floats | None = None,
-    config: _Config | None = None,
-    max_cycles: int | None = None,
-    draws: int | None = None,
-    seed: int | None = None,
-    exact: bool = False,
-    power_scale: tuple[float, float] | tuple[float, float, float] | None = None,
-) -> _Columns | dict[str, Any]: ...
-def optimize(
-    *,
-    objective: Literal["endurance", "range", "flights"] | str | None = None,
-    speed_kmh: tuple[float, float] | tuple[float, float, float] | _Floats | None = None,
-    mission: _Mission = None,
-    scenario: _Names | None = None,
-    battery: _Names | None = None,
-    capacity_ah: _Floats | None = None,
-    config: _Config | None = None,
-    max_cycles: int | None = None,
-    draws: int | None = None,
-    seed: int | None = None,
-    exact: bool = False,
-    draw_window_kmh: float | None = None,
-) -> dict[str, Any]: ...
-_Study = Literal["lifetime", "sweep", "optimize", "fleet"] | str
-_McSpeeds = float | tuple[float, float] | tuple[float, float, float] | _Floats | None
-def montecarlo_stats(
-    study: _Study,
-    *,
-    draws: int,
-    seed: int | None = None,
-    first_draw: int | None = None,
-    speed_kmh: _McSpeeds = None,
-    objective: Literal["endurance", "range", "flights"] | str | None = None,
-    draw_window_kmh: float | None = None,
-    mission: _Mission = None,
-    scenario: _Names | None = None,
-    capacity_ah: float | None = None,
-    config: _Config | None = None,
-    max_cycles: int | None = None,
-) -> str: ...
+def to_toml(config: Any) -> str: ...
+def study(study: str, kw: _Kw) -> Any: ...
+def montecarlo_stats(study: str, kw: _Kw) -> str: ...
+def montecarlo_warnings(study: str, stats: str, kw: _Kw) -> list[str]: ...
 def montecarlo_merge(parts: Sequence[str]) -> str: ...
 def montecarlo_report(stats: str) -> dict[str, Any]: ...
-def montecarlo_warnings(
-    study: _Study,
-    stats: str,
-    *,
-    speed_kmh: _McSpeeds = None,
-    objective: Literal["endurance", "range", "flights"] | str | None = None,
-    draw_window_kmh: float | None = None,
-    mission: _Mission = None,
-    scenario: _Names | None = None,
-    capacity_ah: float | None = None,
-    config: _Config | None = None,
-    max_cycles: int | None = None,
-) -> list[str]: ...
-# Deprecated aliases (one release): optimize(mission={"kind": "fixed-leg", ...}) and
-# lifetime(mission={"kind": "fixed-leg", ...}); they emit a DeprecationWarning.
-def uam(
-    *,
-    leg_km: float,
-    speed_kmh: _Floats | None = None,
-    dod_max: float | None = None,
-    dod_ref: Literal["design", "first-flight"] | str | None = None,
-    scenario: _Names | None = None,
-    capacity_ah: float | None = None,
-    config: _Config | None = None,
-    max_cycles: int | None = None,
-) -> dict[str, Any]: ...
-def uam_lifetime(
-    *,
-    leg_km: float,
-    speed_kmh: float,
-    dod_max: float | None = None,
-    dod_ref: Literal["design", "first-flight"] | str | None = None,
-    scenario: _Names | None = None,
-    capacity_ah: float | None = None,
-    config: _Config | None = None,
-    max_cycles: int | None = None,
-) -> _Columns: ...
-def discharge_fit(
-    *,
-    curves: _Path,
-    n: float | None = None,
-    model: Literal["auto", "rational", "monotone"] | str = "auto",
-) -> dict[str, Any]: ...
-def discharge_simulate(
-    *,
-    power_w: float,
-    cell: dict[str, Any] | _Path | None = None,
-    preset: str | None = None,
-    steps_per_hour: int = 180,
-    cutoff_voltage_v: float | None = None,
-    rate: Literal["auto", "plain"] | str = "auto",
-) -> dict[str, Any]: ...
-
-@overload
-def charge_fit(
-    *,
-    records: _Path | None = None,
-    cell: _Path | None = None,
-    cells: _Path | None = None,
-    full_voltage_v: float = 4.2,
-    one_c_a: float | None = None,
-    c_ref: float = 1.0,
-    format: Literal["json"] = "json",
-) -> dict[str, Any]: ...
-@overload
-def charge_fit(
-    *,
-    records: _Path | None = None,
-    cell: _Path | None = None,
-    cells: _Path | None = None,
-    full_voltage_v: float = 4.2,
-    one_c_a: float | None = None,
-    c_ref: float = 1.0,
-    format: Literal["toml"],
-) -> str: ...
-
-@overload
-def fade_fit(
-    *,
-    capacity: _Path | None = None,
-    resistance: _Path | None = None,
-    x: str | None = None,
-    y: str | None = None,
-    resistance_y: str | None = None,
-    eol_soh: float = 0.8,
-    stress: float | None = None,
-    c_rate: Sequence[float] | None = None,
-    dod: Sequence[float] | None = None,
-    format: Literal["json"] = "json",
-    pooled: bool = False,
-    cell_col: str | None = None,
-    covariates: Sequence[str] | None = None,
-    covariate_at: Mapping[str, float] | None = None,
-) -> dict[str, Any]: ...
-@overload
-def fade_fit(
-    *,
-    capacity: _Path | None = None,
-    resistance: _Path | None = None,
-    x: str | None = None,
-    y: str | None = None,
-    resistance_y: str | None = None,
-    eol_soh: float = 0.8,
-    stress: float | None = None,
-    c_rate: Sequence[float] | None = None,
-    dod: Sequence[float] | None = None,
-    format: Literal["toml"],
-    pooled: bool = False,
-    cell_col: str | None = None,
-    covariates: Sequence[str] | None = None,
-    covariate_at: Mapping[str, float] | None = None,
-) -> str: ...
-
-def fleet_simulate(
-    config: dict[str, Any] | _Path | None = None,
-    *,
-    draws: int | None = None,
-    seed: int | None = None,
-    exact: bool = False,
-) -> dict[str, Any]: ...
-def fleet_update(
-    fleet: dict[str, Any] | _Path,
-    checks: _Path,
-    *,
-    draws: int | None = None,
-    seed: int | None = None,
-    today_day: int | None = None,
-    today: str | None = None,
-    noise_soh: float | None = None,
-    exact: bool = False,
-) -> dict[str, Any]: ...
-def fleet_compare(
-    a: dict[str, Any] | _Path,
-    b: dict[str, Any] | _Path,
-    *,
-    exact: bool = False,
-) -> dict[str, Any]: ...
-def fleet_report(
-    fleet: _Path,
-    out: _Path,
-    *,
-    compare: _Path | None = None,
-    draws: int | None = None,
-    seed: int | None = None,
-    exact: bool = False,
-) -> str: ...
-def fleet_optimize(
-    config: dict[str, Any] | _Path | None = None,
-    *,
-    speed_kmh: tuple[float, float] | tuple[float, float, float] | None = None,
-    batteries: str | Sequence[str] | None = None,
-    policy: str | Sequence[str] | None = None,
-    spares: tuple[int, int] | tuple[int, int, int] | None = None,
-    spares_for: float | None = None,
-    service: float | None = None,
-    confidence: float | None = None,
-    draws: int | None = None,
-    seed: int | None = None,
-    charge_rate: str | tuple[float, float] | tuple[float, float, float] | None = None,
-    cv: str | tuple[float, float] | tuple[float, float, float] | None = None,
-    exact: bool = False,
-) -> dict[str, Any]: ...
+def discharge_fit(kw: _Kw) -> dict[str, Any]: ...
+def discharge_simulate(kw: _Kw) -> dict[str, Any]: ...
+def fade_fit(kw: _Kw) -> Any: ...
+def charge_fit(kw: _Kw) -> Any: ...
+def fleet_simulate(config: _Fleet | None, exact: Any, kw: _Kw) -> dict[str, Any]: ...
+def fleet_update(fleet: _Fleet, checks: Any, exact: Any, kw: _Kw) -> dict[str, Any]: ...
+def fleet_optimize(config: _Fleet | None, exact: Any, kw: _Kw) -> dict[str, Any]: ...
+def fleet_compare(a: _Fleet, b: _Fleet, exact: Any) -> dict[str, Any]: ...
+def fleet_report(fleet: Any, out: Any, compare: Any, exact: Any, kw: _Kw) -> str: ...

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _eaplan
+import eaplan
 
 _ADDITIVE = (
     "tails", "flights", "flights_lost", "distance_km", "flight_hours", "packs_bought",
@@ -186,7 +186,7 @@ def run_fleet(
     docs) on the workers of the Dask ``client``, or serially without one."""
     subs = split_fleet(config)
     if client is None:
-        reports = [_eaplan.fleet_simulate(s) for s in subs]
+        reports = [eaplan.fleet_simulate(s) for s in subs]
     else:
-        reports = client.gather(client.map(_eaplan.fleet_simulate, subs, pure=False))
+        reports = client.gather(client.map(eaplan.fleet_simulate, subs, pure=False))
     return gather_fleet(reports)

@@ -30,7 +30,8 @@ import warnings
 from collections.abc import Mapping
 from typing import Any
 
-from . import _eaplan
+import eaplan
+
 from ._fleet_split import gather_fleet, run_fleet, split_fleet
 
 __all__ = [
@@ -43,7 +44,7 @@ __all__ = [
 
 def _stats_chunk(study: str, first: int, count: int, seed: int, kwargs: dict[str, Any]) -> str:
     """The serialised statistics of draws ``first .. first + count`` (runs on a worker)."""
-    return _eaplan.montecarlo_stats(study, draws=count, seed=seed, first_draw=first, **kwargs)
+    return eaplan.montecarlo_stats(study, draws=count, seed=seed, first_draw=first, **kwargs)
 
 
 def run_montecarlo(
@@ -79,9 +80,9 @@ def run_montecarlo(
             client.submit(_stats_chunk, study, i, n, seed, kwargs, pure=False) for i, n in ranges
         ]
         parts = client.gather(futures)
-    merged = _eaplan.montecarlo_merge(parts)
-    report = dict(_eaplan.montecarlo_report(merged))
-    report["warnings"] = list(_eaplan.montecarlo_warnings(study, merged, **kwargs))
+    merged = eaplan.montecarlo_merge(parts)
+    report = dict(eaplan.montecarlo_report(merged))
+    report["warnings"] = list(eaplan.montecarlo_warnings(study, merged, **kwargs))
     for w in report["warnings"]:
-        warnings.warn(w, _eaplan.EaplanWarning, stacklevel=2)
+        warnings.warn(w, eaplan.EaplanWarning, stacklevel=2)
     return report
