@@ -26,8 +26,7 @@ mod fleet;
 mod report;
 mod study;
 
-use ea_model::discharge::{DEFAULT_STEPS_PER_HOUR, presets as cell_presets};
-use ea_model::lifetime::DEFAULT_MAX_CYCLES;
+use ea_model::discharge::presets as cell_presets;
 use ea_model::params::{ScenarioSpec, presets as model_presets};
 use ea_sweep::ErrorKind;
 use ea_sweep::request::Request;
@@ -206,31 +205,25 @@ fn to_toml(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<String
 
 /// The extension module.
 #[pymodule]
-fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add("DEFAULT_MAX_CYCLES", DEFAULT_MAX_CYCLES)?;
-    m.add("DEFAULT_STEPS_PER_HOUR", DEFAULT_STEPS_PER_HOUR)?;
-    m.add_function(wrap_pyfunction!(presets, m)?)?;
-    m.add_function(wrap_pyfunction!(default_config, m)?)?;
-    m.add_function(wrap_pyfunction!(to_toml, m)?)?;
-    m.add_function(wrap_pyfunction!(study::study, m)?)?;
-    m.add_function(wrap_pyfunction!(study::montecarlo_stats, m)?)?;
-    m.add_function(wrap_pyfunction!(study::montecarlo_merge, m)?)?;
-    m.add_function(wrap_pyfunction!(study::montecarlo_report, m)?)?;
-    m.add_function(wrap_pyfunction!(study::montecarlo_warnings, m)?)?;
-    m.add_function(wrap_pyfunction!(discharge::discharge_fit, m)?)?;
-    m.add_function(wrap_pyfunction!(discharge::discharge_simulate, m)?)?;
-    m.add_function(wrap_pyfunction!(fade::fade_fit, m)?)?;
-    m.add_function(wrap_pyfunction!(charge::charge_fit, m)?)?;
-    m.add_function(wrap_pyfunction!(fleet::fleet_simulate, m)?)?;
-    m.add_function(wrap_pyfunction!(fleet::fleet_update, m)?)?;
-    m.add_function(wrap_pyfunction!(fleet::fleet_optimize, m)?)?;
-    m.add_function(wrap_pyfunction!(fleet::fleet_compare, m)?)?;
-    m.add_function(wrap_pyfunction!(report::fleet_report, m)?)?;
-    m.add("EaplanWarning", m.py().get_type::<EaplanWarning>())?;
-    m.add(
-        "InfeasibleMissionError",
-        m.py().get_type::<InfeasibleMissionError>(),
-    )?;
-    Ok(())
+mod _eaplan {
+    #[pymodule_export]
+    use super::discharge::{discharge_fit, discharge_simulate};
+    #[pymodule_export]
+    use super::fleet::{fleet_compare, fleet_optimize, fleet_simulate, fleet_update};
+    #[pymodule_export]
+    use super::study::{montecarlo_merge, montecarlo_report, montecarlo_stats};
+    #[pymodule_export]
+    use super::study::{montecarlo_warnings, study};
+    #[pymodule_export]
+    use super::{EaplanWarning, InfeasibleMissionError, default_config, presets, to_toml};
+    #[pymodule_export]
+    use super::{charge::charge_fit, fade::fade_fit, report::fleet_report};
+
+    #[pymodule_export]
+    const DEFAULT_MAX_CYCLES: u64 = ea_model::lifetime::DEFAULT_MAX_CYCLES;
+    #[pymodule_export]
+    const DEFAULT_STEPS_PER_HOUR: u32 = ea_model::discharge::DEFAULT_STEPS_PER_HOUR;
+    #[pymodule_export]
+    #[expect(non_upper_case_globals)]
+    const __version__: &str = env!("CARGO_PKG_VERSION");
 }
