@@ -56,6 +56,8 @@ fixed-leg ``optimize`` and ``fleet_optimize(spares_for=)`` also list them under 
 # were given (``locals()``: the parameters, ``None`` for "not given") to a native function of
 # ``eaplan._eaplan``, which reads them into the library's option structs, runs the library with
 # the GIL released (Ctrl-C stops a Monte Carlo run) and maps its errors, words unchanged.
+# The types are spelt out in each signature (``help()`` shows them as written); the names
+# they use are imported for type checkers only, so ``import eaplan`` imports no numpy.
 
 from __future__ import annotations
 
@@ -77,19 +79,6 @@ if TYPE_CHECKING:
 
     import numpy as np
     import numpy.typing as npt
-
-    _Floats = float | Sequence[float] | npt.NDArray[np.float64]
-    _Names = str | Sequence[str]
-    _Config = dict[str, Any] | str | os.PathLike[str]
-    _Columns = dict[str, npt.NDArray[Any]]
-    _Path = str | os.PathLike[str]
-    _Range = tuple[float, float] | tuple[float, float, float]
-    # None or "full-discharge", or a dict with the MissionSpec schema:
-    # {"kind": "fixed-leg", "leg_km": 50.0, "dod_max": 0.5, "dod_ref": "design"}.
-    _Mission = dict[str, Any] | Literal["full-discharge"] | str | None
-    _Objective = Literal["endurance", "range", "flights"] | str
-    _Study = Literal["lifetime", "sweep", "optimize", "fleet"] | str
-    _McSpeeds = float | _Range | _Floats | None
 
 __all__ = [
     "DEFAULT_MAX_CYCLES",
@@ -122,7 +111,8 @@ __all__ = [
 
 
 def _require(func: str, **given: Any) -> None:
-    """A ``TypeError`` for a required keyword given as ``None`` (Python's words for a missing one)."""
+    """A ``TypeError`` for a required keyword given as ``None`` (Python's words for a missing
+    one)."""
     for name, value in given.items():
         if value is None:
             raise TypeError(f"{func}() missing 1 required keyword-only argument: '{name}'")
@@ -144,7 +134,7 @@ def default_config() -> dict[str, Any]:
     return _eaplan.default_config()
 
 
-def to_toml(config: _Config | None = None) -> str:
+def to_toml(config: dict[str, Any] | str | os.PathLike[str] | None = None) -> str:
     """A scenario (a dict, partial as a file may be, or a TOML file path; default: the built-in
     one) as TOML text that ``eaplan --config`` and ``config=`` accept."""
     return _eaplan.to_toml(config)
@@ -157,16 +147,16 @@ def to_toml(config: _Config | None = None) -> str:
 def lifetime(
     *,
     speed_kmh: float | None = None,
-    mission: _Mission = None,
-    scenario: _Names | None = None,
-    battery: _Names | None = None,
+    mission: dict[str, Any] | str | None = None,
+    scenario: str | Sequence[str] | None = None,
+    battery: str | Sequence[str] | None = None,
     capacity_ah: float | None = None,
-    config: _Config | None = None,
+    config: dict[str, Any] | str | os.PathLike[str] | None = None,
     max_cycles: int | None = None,
     draws: int | None = None,
     seed: int | None = None,
     exact: bool = False,
-) -> _Columns | dict[str, Any]:
+) -> dict[str, npt.NDArray[Any]] | dict[str, Any]:
     """The life of every scenario at one speed, cycle by cycle (``eaplan lifetime``).
 
     Full discharge: columns ``scenario, cycle, capacity_ah, soh, endurance_h, range_km,
@@ -184,18 +174,18 @@ def lifetime(
 
 def sweep(
     *,
-    speed_kmh: _Floats | None = None,
-    mission: _Mission = None,
-    scenario: _Names | None = None,
-    battery: _Names | None = None,
-    capacity_ah: _Floats | None = None,
-    config: _Config | None = None,
+    speed_kmh: float | Sequence[float] | npt.NDArray[np.float64] | None = None,
+    mission: dict[str, Any] | str | None = None,
+    scenario: str | Sequence[str] | None = None,
+    battery: str | Sequence[str] | None = None,
+    capacity_ah: float | Sequence[float] | npt.NDArray[np.float64] | None = None,
+    config: dict[str, Any] | str | os.PathLike[str] | None = None,
     max_cycles: int | None = None,
     draws: int | None = None,
     seed: int | None = None,
     exact: bool = False,
-    power_scale: _Range | None = None,
-) -> _Columns | dict[str, Any]:
+    power_scale: tuple[float, float] | tuple[float, float, float] | None = None,
+) -> dict[str, npt.NDArray[Any]] | dict[str, Any]:
     """Lifetimes over speeds x scenarios (x capacities) (``eaplan sweep``).
 
     Full discharge: columns ``scenario, capacity_ah, speed_kmh, current_a, c_rate, cycles,
@@ -215,13 +205,16 @@ def sweep(
 
 def optimize(
     *,
-    objective: _Objective | None = None,
-    speed_kmh: _Range | _Floats | None = None,
-    mission: _Mission = None,
-    scenario: _Names | None = None,
-    battery: _Names | None = None,
-    capacity_ah: _Floats | None = None,
-    config: _Config | None = None,
+    objective: Literal["endurance", "range", "flights"] | str | None = None,
+    speed_kmh: (
+        tuple[float, float] | tuple[float, float, float] | float | Sequence[float]
+        | npt.NDArray[np.float64] | None
+    ) = None,
+    mission: dict[str, Any] | str | None = None,
+    scenario: str | Sequence[str] | None = None,
+    battery: str | Sequence[str] | None = None,
+    capacity_ah: float | Sequence[float] | npt.NDArray[np.float64] | None = None,
+    config: dict[str, Any] | str | os.PathLike[str] | None = None,
     max_cycles: int | None = None,
     draws: int | None = None,
     seed: int | None = None,
@@ -237,8 +230,10 @@ def optimize(
     "per_speed", "crossovers", "best", "best_per_scenario", "warnings"}``; ``speed_kmh`` a range
     ``(min, max[, step])`` as a tuple, or the speeds themselves as a list or an array.
 
-    With ``draws=N``: the bands, as :func:`sweep`; ``draw_window_kmh=W`` narrows the grid flown
-    by the draws to ``W`` km/h around the nominal optimum (``--draw-window``).
+    With ``draws=N``: the bands, as :func:`sweep`; on a fixed leg or a segments mission,
+    ``draw_window_kmh=W`` flies each draw only at the speeds within ``W`` km/h of the nominal
+    optimum (``--draw-window``; a warning says how many draws found their best on the window's
+    edge).
     """
     return _eaplan.study("optimize", locals())
 
@@ -248,18 +243,20 @@ def optimize(
 
 
 def montecarlo_stats(
-    study: _Study,
+    study: Literal["lifetime", "sweep", "optimize", "fleet"] | str,
     *,
     draws: int,
     seed: int | None = None,
     first_draw: int | None = None,
-    speed_kmh: _McSpeeds = None,
-    objective: _Objective | None = None,
+    speed_kmh: (
+        float | Sequence[float] | tuple[float, float, float] | npt.NDArray[np.float64] | None
+    ) = None,
+    objective: Literal["endurance", "range", "flights"] | str | None = None,
     draw_window_kmh: float | None = None,
-    mission: _Mission = None,
-    scenario: _Names | None = None,
+    mission: dict[str, Any] | str | None = None,
+    scenario: str | Sequence[str] | None = None,
     capacity_ah: float | None = None,
-    config: _Config | None = None,
+    config: dict[str, Any] | str | os.PathLike[str] | None = None,
     max_cycles: int | None = None,
 ) -> str:
     """The mergeable statistics of draws ``first_draw .. first_draw + draws`` of ``study``
@@ -284,16 +281,18 @@ def montecarlo_report(stats: str) -> dict[str, Any]:
 
 
 def montecarlo_warnings(
-    study: _Study,
+    study: Literal["lifetime", "sweep", "optimize", "fleet"] | str,
     stats: str,
     *,
-    speed_kmh: _McSpeeds = None,
-    objective: _Objective | None = None,
+    speed_kmh: (
+        float | Sequence[float] | tuple[float, float, float] | npt.NDArray[np.float64] | None
+    ) = None,
+    objective: Literal["endurance", "range", "flights"] | str | None = None,
     draw_window_kmh: float | None = None,
-    mission: _Mission = None,
-    scenario: _Names | None = None,
+    mission: dict[str, Any] | str | None = None,
+    scenario: str | Sequence[str] | None = None,
     capacity_ah: float | None = None,
-    config: _Config | None = None,
+    config: dict[str, Any] | str | os.PathLike[str] | None = None,
     max_cycles: int | None = None,
 ) -> list[str]:
     """The warnings of a (merged) run of ``study`` with the same arguments as
@@ -310,12 +309,12 @@ def montecarlo_warnings(
 def uam(
     *,
     leg_km: float,
-    speed_kmh: _Floats | None = None,
+    speed_kmh: float | Sequence[float] | npt.NDArray[np.float64] | None = None,
     dod_max: float | None = None,
     dod_ref: Literal["design", "first-flight"] | str | None = None,
-    scenario: _Names | None = None,
+    scenario: str | Sequence[str] | None = None,
     capacity_ah: float | None = None,
-    config: _Config | None = None,
+    config: dict[str, Any] | str | os.PathLike[str] | None = None,
     max_cycles: int | None = None,
 ) -> dict[str, Any]:
     """Deprecated: ``optimize(mission={"kind": "fixed-leg", "leg_km": ...})``.
@@ -339,11 +338,11 @@ def uam_lifetime(
     speed_kmh: float,
     dod_max: float | None = None,
     dod_ref: Literal["design", "first-flight"] | str | None = None,
-    scenario: _Names | None = None,
+    scenario: str | Sequence[str] | None = None,
     capacity_ah: float | None = None,
-    config: _Config | None = None,
+    config: dict[str, Any] | str | os.PathLike[str] | None = None,
     max_cycles: int | None = None,
-) -> _Columns:
+) -> dict[str, npt.NDArray[Any]]:
     """Deprecated: ``lifetime(mission={"kind": "fixed-leg", "leg_km": ...}, speed_kmh=...)``.
 
     Emits a ``DeprecationWarning``; removed in the next release."""
@@ -364,7 +363,7 @@ def uam_lifetime(
 
 def discharge_fit(
     *,
-    curves: _Path,
+    curves: str | os.PathLike[str],
     n: float | None = None,
     model: Literal["auto", "rational", "monotone"] | str = "auto",
 ) -> dict[str, Any]:
@@ -378,7 +377,7 @@ def discharge_fit(
 def discharge_simulate(
     *,
     power_w: float,
-    cell: dict[str, Any] | _Path | None = None,
+    cell: dict[str, Any] | str | os.PathLike[str] | None = None,
     preset: str | None = None,
     steps_per_hour: int = 180,
     cutoff_voltage_v: float | None = None,
@@ -392,8 +391,8 @@ def discharge_simulate(
 @overload
 def fade_fit(
     *,
-    capacity: _Path | None = None,
-    resistance: _Path | None = None,
+    capacity: str | os.PathLike[str] | None = None,
+    resistance: str | os.PathLike[str] | None = None,
     x: str | None = None,
     y: str | None = None,
     resistance_y: str | None = None,
@@ -410,8 +409,8 @@ def fade_fit(
 @overload
 def fade_fit(
     *,
-    capacity: _Path | None = None,
-    resistance: _Path | None = None,
+    capacity: str | os.PathLike[str] | None = None,
+    resistance: str | os.PathLike[str] | None = None,
     x: str | None = None,
     y: str | None = None,
     resistance_y: str | None = None,
@@ -427,8 +426,8 @@ def fade_fit(
 ) -> str: ...
 def fade_fit(
     *,
-    capacity: _Path | None = None,
-    resistance: _Path | None = None,
+    capacity: str | os.PathLike[str] | None = None,
+    resistance: str | os.PathLike[str] | None = None,
     x: str | None = None,
     y: str | None = None,
     resistance_y: str | None = None,
@@ -463,9 +462,9 @@ def fade_fit(
 @overload
 def charge_fit(
     *,
-    records: _Path | None = None,
-    cell: _Path | None = None,
-    cells: _Path | None = None,
+    records: str | os.PathLike[str] | None = None,
+    cell: str | os.PathLike[str] | None = None,
+    cells: str | os.PathLike[str] | None = None,
     full_voltage_v: float = 4.2,
     one_c_a: float | None = None,
     c_ref: float = 1.0,
@@ -474,9 +473,9 @@ def charge_fit(
 @overload
 def charge_fit(
     *,
-    records: _Path | None = None,
-    cell: _Path | None = None,
-    cells: _Path | None = None,
+    records: str | os.PathLike[str] | None = None,
+    cell: str | os.PathLike[str] | None = None,
+    cells: str | os.PathLike[str] | None = None,
     full_voltage_v: float = 4.2,
     one_c_a: float | None = None,
     c_ref: float = 1.0,
@@ -484,9 +483,9 @@ def charge_fit(
 ) -> str: ...
 def charge_fit(
     *,
-    records: _Path | None = None,
-    cell: _Path | None = None,
-    cells: _Path | None = None,
+    records: str | os.PathLike[str] | None = None,
+    cell: str | os.PathLike[str] | None = None,
+    cells: str | os.PathLike[str] | None = None,
     full_voltage_v: float = 4.2,
     one_c_a: float | None = None,
     c_ref: float = 1.0,
@@ -509,7 +508,7 @@ def charge_fit(
 
 
 def fleet_simulate(
-    config: dict[str, Any] | _Path | None = None,
+    config: dict[str, Any] | str | os.PathLike[str] | None = None,
     *,
     draws: int | None = None,
     seed: int | None = None,
@@ -539,8 +538,8 @@ def fleet_simulate(
 
 
 def fleet_update(
-    fleet: dict[str, Any] | _Path,
-    checks: _Path,
+    fleet: dict[str, Any] | str | os.PathLike[str],
+    checks: str | os.PathLike[str],
     *,
     draws: int | None = None,
     seed: int | None = None,
@@ -572,9 +571,9 @@ def fleet_update(
 
 
 def fleet_optimize(
-    config: dict[str, Any] | _Path | None = None,
+    config: dict[str, Any] | str | os.PathLike[str] | None = None,
     *,
-    speed_kmh: _Range | None = None,
+    speed_kmh: tuple[float, float] | tuple[float, float, float] | None = None,
     batteries: str | Sequence[str] | None = None,
     policy: str | Sequence[str] | None = None,
     spares: tuple[int, int] | tuple[int, int, int] | None = None,
@@ -583,8 +582,8 @@ def fleet_optimize(
     confidence: float | None = None,
     draws: int | None = None,
     seed: int | None = None,
-    charge_rate: str | _Range | None = None,
-    cv: str | _Range | None = None,
+    charge_rate: str | tuple[float, float] | tuple[float, float, float] | None = None,
+    cv: str | tuple[float, float] | tuple[float, float, float] | None = None,
     exact: bool = False,
 ) -> dict[str, Any]:
     """The cruise speed per route and the battery per group that minimise the fleet's cost per
@@ -620,8 +619,8 @@ def fleet_optimize(
 
 
 def fleet_compare(
-    a: dict[str, Any] | _Path,
-    b: dict[str, Any] | _Path,
+    a: dict[str, Any] | str | os.PathLike[str],
+    b: dict[str, Any] | str | os.PathLike[str],
     *,
     exact: bool = False,
 ) -> dict[str, Any]:
@@ -633,10 +632,10 @@ def fleet_compare(
 
 
 def fleet_report(
-    fleet: _Path,
-    out: _Path,
+    fleet: str | os.PathLike[str],
+    out: str | os.PathLike[str],
     *,
-    compare: _Path | None = None,
+    compare: str | os.PathLike[str] | None = None,
     draws: int | None = None,
     seed: int | None = None,
     exact: bool = False,
