@@ -1,18 +1,21 @@
-//! `eaplan._eaplan`: the Python extension module of eaplan.
+//! `eaplan._eaplan`: the native half of the `eaplan` Python package.
 //!
-//! A thin layer over the library crates, like the CLI: it converts Python arguments into the
-//! library's values (`args`: a `Request` and a `Question`), runs the one `Study` with the GIL
-//! released ([`Python::detach`]; a Monte Carlo run on a worker thread that Ctrl-C stops), and
-//! converts the `Answer` into Python values (`study::answer`: a `dict` of equal-length numpy
-//! arrays named like the CLI's columns, or a dict of its sections). No physics, no defaults, no
-//! "applies only to" rule and no error wording live here: parity with the CLI holds by
-//! construction (`test_cli_parity.py` guards it).
+//! The public functions, their typed signatures and their documentation are plain Python
+//! (`py/python/eaplan/__init__.py`); each passes its arguments, the keywords as one dict, to a
+//! function here. This layer only converts, releases the GIL and maps errors, like the CLI: it
+//! reads the keywords by serde into the library's option structs (`args`), runs the library
+//! with the GIL released ([`Python::detach`]; a Monte Carlo run on a worker thread that Ctrl-C
+//! stops) and converts its answer into Python values (`study::answer`, `fleet`: a `dict` of
+//! equal-length numpy arrays named like the CLI's columns, or a dict of its sections). No
+//! physics, no defaults, no "applies only to" rule and no error wording live here: parity with
+//! the CLI holds by construction (`test_cli_parity.py` guards it).
 //!
 //! Errors map by the library's [`ErrorKind`], with its message unchanged (the one the CLI
 //! prints after `error: `): bad input → `ValueError`, a mission no speed can fly →
 //! `InfeasibleMissionError` (a `ValueError`), a bug → `RuntimeError`. Arguments of the wrong
 //! Python type raise `TypeError`, numbers outside what their type holds a `ValueError` naming
-//! the argument. Library warnings are raised as [`EaplanWarning`].
+//! the argument. Library warnings are raised as [`EaplanWarning`], pointing at the caller of
+//! the Python function.
 
 mod args;
 mod charge;
@@ -23,8 +26,7 @@ mod fleet;
 mod report;
 mod study;
 
-use ea_model::discharge::{DEFAULT_STEPS_PER_HOUR, presets as cell_presets};
-use ea_model::lifetime::DEFAULT_MAX_CYCLES;
+use ea_model::discharge::presets as cell_presets;
 use ea_model::params::{ScenarioSpec, presets as model_presets};
 use ea_sweep::ErrorKind;
 use ea_sweep::request::Request;
@@ -158,12 +160,13 @@ where
     }
 }
 
-/// Emits each warning as an [`EaplanWarning`] pointing at the caller.
+/// Emits each warning as an [`EaplanWarning`] pointing at the caller of the public Python
+/// function (which called this module: stack level 2).
 fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
     for w in warnings {
         let text = std::ffi::CString::new(w.replace('\0', " "))
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        PyErr::warn(py, &py.get_type::<EaplanWarning>(), &text, 1)?;
+        PyErr::warn(py, &py.get_type::<EaplanWarning>(), &text, 2)?;
     }
     Ok(())
 }
@@ -173,9 +176,8 @@ fn json_to_py<'py, T: Serialize>(py: Python<'py>, x: &T) -> PyResult<Bound<'py, 
 }
 
 // ---------------------------------------------------------------------------------------------
-// Scenarios
+// Scenarios (documented in `eaplan/__init__.py`, as every function of this module)
 
-/// The built-in presets by kind: `{"aircraft": [...], "battery": [...], "fade": [...], "cell": [...]}`.
 #[pyfunction]
 fn presets(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
@@ -186,17 +188,12 @@ fn presets(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
-/// The built-in scenario (E-Fan, 80 Ah pack, the paper's three fade laws) as a dict with the
-/// schema of the scenario TOML file (`eaplan config --default`).
 #[pyfunction]
 fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
     json_to_py(py, &ScenarioSpec::default())
 }
 
-/// A scenario (a dict, partial as a file may be, or a TOML file path; default: the built-in one)
-/// as TOML text that `eaplan --config` and `config=` accept.
 #[pyfunction]
-#[pyo3(signature = (config=None))]
 fn to_toml(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
     let request = Request {
         source: args::config_source(config)?,
@@ -208,35 +205,25 @@ fn to_toml(py: Python<'_>, config: Option<&Bound<'_, PyAny>>) -> PyResult<String
 
 /// The extension module.
 #[pymodule]
-fn _eaplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add("DEFAULT_MAX_CYCLES", DEFAULT_MAX_CYCLES)?;
-    m.add("DEFAULT_STEPS_PER_HOUR", DEFAULT_STEPS_PER_HOUR)?;
-    m.add_function(wrap_pyfunction!(presets, m)?)?;
-    m.add_function(wrap_pyfunction!(default_config, m)?)?;
-    m.add_function(wrap_pyfunction!(to_toml, m)?)?;
-    m.add_function(wrap_pyfunction!(study::lifetime, m)?)?;
-    m.add_function(wrap_pyfunction!(study::sweep, m)?)?;
-    m.add_function(wrap_pyfunction!(study::optimize, m)?)?;
-    m.add_function(wrap_pyfunction!(study::montecarlo_stats, m)?)?;
-    m.add_function(wrap_pyfunction!(study::montecarlo_merge, m)?)?;
-    m.add_function(wrap_pyfunction!(study::montecarlo_report, m)?)?;
-    m.add_function(wrap_pyfunction!(study::montecarlo_warnings, m)?)?;
-    m.add_function(wrap_pyfunction!(study::uam, m)?)?;
-    m.add_function(wrap_pyfunction!(study::uam_lifetime, m)?)?;
-    m.add_function(wrap_pyfunction!(discharge::discharge_fit, m)?)?;
-    m.add_function(wrap_pyfunction!(discharge::discharge_simulate, m)?)?;
-    m.add_function(wrap_pyfunction!(fade::fade_fit, m)?)?;
-    m.add_function(wrap_pyfunction!(charge::charge_fit, m)?)?;
-    m.add_function(wrap_pyfunction!(fleet::fleet_simulate, m)?)?;
-    m.add_function(wrap_pyfunction!(fleet::fleet_update, m)?)?;
-    m.add_function(wrap_pyfunction!(fleet::fleet_optimize, m)?)?;
-    m.add_function(wrap_pyfunction!(fleet::fleet_compare, m)?)?;
-    m.add_function(wrap_pyfunction!(report::fleet_report, m)?)?;
-    m.add("EaplanWarning", m.py().get_type::<EaplanWarning>())?;
-    m.add(
-        "InfeasibleMissionError",
-        m.py().get_type::<InfeasibleMissionError>(),
-    )?;
-    Ok(())
+mod _eaplan {
+    #[pymodule_export]
+    use super::discharge::{discharge_fit, discharge_simulate};
+    #[pymodule_export]
+    use super::fleet::{fleet_compare, fleet_optimize, fleet_simulate, fleet_update};
+    #[pymodule_export]
+    use super::study::{montecarlo_merge, montecarlo_report, montecarlo_stats};
+    #[pymodule_export]
+    use super::study::{montecarlo_warnings, study};
+    #[pymodule_export]
+    use super::{EaplanWarning, InfeasibleMissionError, default_config, presets, to_toml};
+    #[pymodule_export]
+    use super::{charge::charge_fit, fade::fade_fit, report::fleet_report};
+
+    #[pymodule_export]
+    const DEFAULT_MAX_CYCLES: u64 = ea_model::lifetime::DEFAULT_MAX_CYCLES;
+    #[pymodule_export]
+    const DEFAULT_STEPS_PER_HOUR: u32 = ea_model::discharge::DEFAULT_STEPS_PER_HOUR;
+    #[pymodule_export]
+    #[expect(non_upper_case_globals)]
+    const __version__: &str = env!("CARGO_PKG_VERSION");
 }
