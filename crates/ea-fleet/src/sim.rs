@@ -345,8 +345,17 @@ struct LegTotals {
 }
 
 /// The packs of a group of nominal fixed legs, [`PACK_LANES`] tails per chunk.
+///
+/// Which tail flies in which lane is a permutation, kept in `pos`/`tail`: the identity when
+/// every flight is flown; with jumps, the tails are regrouped by their packs' calendar age at
+/// the start of every block ([`LaneStore::regroup`]), since a chunk jumps as far as its
+/// youngest pack allows.
 struct LaneStore<C> {
     chunks: Vec<PackChunk>,
+    /// Position `chunk · PACK_LANES + lane` of each local tail.
+    pos: Vec<u32>,
+    /// The local tail at each position ([`NO_TAIL`] for a lane without a tail).
+    tail: Vec<u32>,
     sched: DaySchedule,
     units: UnitTable<C>,
     legs: Vec<LegTotals>,
@@ -354,6 +363,9 @@ struct LaneStore<C> {
     /// `(local tail, day, slot)` in the order they were given it.
     deferred: Vec<(usize, u32, u32)>,
 }
+
+/// A position of [`LaneStore`] that holds no tail (the last chunk's spare lanes).
+const NO_TAIL: u32 = u32::MAX;
 
 /// The pack in lane `lane` of `chunk`.
 struct LanePack<'a> {
@@ -430,8 +442,13 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
         for i in 0..n {
             chunks[i / PACK_LANES].install(i % PACK_LANES, pack_factor(g, keys, i, 1));
         }
+        let slots = chunks.len() * PACK_LANES;
         Self {
             chunks,
+            pos: (0..n as u32).collect(),
+            tail: (0..slots as u32)
+                .map(|p| if (p as usize) < n { p } else { NO_TAIL })
+                .collect(),
             sched: DaySchedule::new(
                 &g.battery,
                 legs,
@@ -454,24 +471,72 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
             deferred: Vec::new(),
         }
     }
+
+    /// The chunk and lane of local tail `i`.
+    #[inline]
+    fn at(&self, i: usize) -> (usize, usize) {
+        let p = self.pos[i] as usize;
+        (p / PACK_LANES, p % PACK_LANES)
+    }
+
+    /// Regroups the tails by their packs' calendar age (oldest first, empty lanes last, ties
+    /// by tail), so that the packs of a chunk are of about one age: a chunk's jump is as long
+    /// as its youngest pack's step control allows (it falls as `√t` with the age `t`), and a
+    /// fresh pack among old ones would hold them all to its short jumps and its days flown
+    /// flight by flight. Moves every pack with its state ([`PackChunk::copy_lane`]), so each
+    /// pack flies on as it would have; only the chunks' jump lengths change (each jump still
+    /// within the step control of every lane it carries).
+    fn regroup(&mut self) {
+        let n = self.pos.len();
+        let age = |i: usize| {
+            let (c, l) = self.at(i);
+            let ch = &self.chunks[c];
+            if ch.is_live(l) {
+                u64::from(ch.days_installed(l)) + 1
+            } else {
+                0
+            }
+        };
+        let mut order: Vec<(u64, u32)> = (0..n).map(|i| (age(i), i as u32)).collect();
+        order.sort_unstable_by_key(|&(a, i)| (Reverse(a), i));
+        if order
+            .iter()
+            .enumerate()
+            .all(|(p, &(_, i))| self.pos[i as usize] == p as u32)
+        {
+            return;
+        }
+        let mut chunks: Vec<PackChunk> = self.chunks.iter().map(PackChunk::empty_like).collect();
+        for (p, &(_, i)) in order.iter().enumerate() {
+            let (c, l) = self.at(i as usize);
+            chunks[p / PACK_LANES].copy_lane(p % PACK_LANES, &self.chunks[c], l);
+            self.pos[i as usize] = p as u32;
+            self.tail[p] = i;
+        }
+        self.chunks = chunks;
+    }
 }
 
 impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
     fn pack(&mut self, i: usize) -> impl Pack + '_ {
+        let (c, lane) = self.at(i);
         LanePack {
-            chunk: &mut self.chunks[i / PACK_LANES],
-            lane: i % PACK_LANES,
+            chunk: &mut self.chunks[c],
+            lane,
             legs: &self.legs,
         }
     }
     fn soh(&self, i: usize) -> f64 {
-        self.chunks[i / PACK_LANES].soh(i % PACK_LANES)
+        let (c, l) = self.at(i);
+        self.chunks[c].soh(l)
     }
     fn cycles(&self, i: usize) -> u64 {
-        self.chunks[i / PACK_LANES].cycles(i % PACK_LANES)
+        let (c, l) = self.at(i);
+        self.chunks[c].cycles(l)
     }
     fn empty(&mut self, i: usize) {
-        self.chunks[i / PACK_LANES].retire(i % PACK_LANES);
+        let (c, l) = self.at(i);
+        self.chunks[c].retire(l);
     }
 
     fn fly_block(
@@ -482,6 +547,9 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
         ctx: &Ctx,
         (b0, b1): (u32, u32),
     ) {
+        if self.sched.jumps() {
+            self.regroup();
+        }
         let most = self
             .chunks
             .iter()
@@ -491,30 +559,37 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
         self.units
             .reserve_for(&self.sched, most + self.sched.flights_in(b0, b1));
         let (sched, units, legs) = (&self.sched, &self.units, &self.legs[..]);
+        // Each chunk's tails' metadata, by lane (the tails' positions are a permutation).
+        let mut refs: Vec<Option<&mut Meta>> = metas.iter_mut().map(Some).collect();
+        let tail = &self.tail;
+        let mut by_chunk: Vec<[Option<&mut Meta>; PACK_LANES]> = (0..self.chunks.len())
+            .map(|c| {
+                std::array::from_fn(|l| match tail[c * PACK_LANES + l] {
+                    NO_TAIL => None,
+                    i => refs[i as usize].take(),
+                })
+            })
+            .collect();
         self.chunks
             .par_iter_mut()
-            .zip(metas.par_chunks_mut(PACK_LANES))
+            .zip(by_chunk.par_iter_mut())
             .enumerate()
             .for_each(|(c, (chunk, metas))| {
                 let base = c * PACK_LANES;
                 let mut on_stop = |ch: &mut PackChunk, l: usize, d: u32, s: u32, r: StopReason| {
-                    let i = base + l;
-                    lane_stop(
-                        g,
-                        ctx,
-                        (i, &names[i]),
-                        &mut metas[l],
-                        (ch, l, legs),
-                        (d, s),
-                        r,
-                    );
+                    let i = tail[base + l] as usize;
+                    let m = metas[l]
+                        .as_deref_mut()
+                        .expect("a live lane flies a tail's pack");
+                    lane_stop(g, ctx, (i, &names[i]), m, (ch, l, legs), (d, s), r);
                 };
                 packs::fly_days(chunk, sched, units, b0, b1, &mut on_stop);
             });
     }
 
     fn defer(&mut self, i: usize, (d, s): (u32, u32), b1: u32) -> bool {
-        let factor = self.chunks[i / PACK_LANES].factor(i % PACK_LANES);
+        let (c, l) = self.at(i);
+        let factor = self.chunks[c].factor(l);
         let sure = packs::surely_flies(&self.sched, &self.units, factor, (d, s), b1);
         if sure {
             self.deferred.push((i, d, s));
@@ -526,7 +601,7 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
         let mut list = std::mem::take(&mut self.deferred);
         list.sort_by_key(|&(i, d, s)| (d, s, i));
         let (sched, units) = (&self.sched, &self.units);
-        let chunks = &self.chunks;
+        let (chunks, pos) = (&self.chunks, &self.pos);
         // Each group of PACK_LANES packs flies in a chunk of its own, in parallel; the results
         // go back to the packs' lanes afterwards.
         let flown: Vec<(PackChunk, bool)> = list
@@ -540,7 +615,10 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
                         lane,
                         day,
                         slot,
-                        factor: chunks[i / PACK_LANES].factor(i % PACK_LANES),
+                        factor: {
+                            let p = pos[i] as usize;
+                            chunks[p / PACK_LANES].factor(p % PACK_LANES)
+                        },
                     })
                     .collect();
                 let mut sound = true;
@@ -556,7 +634,8 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
         for (group, (lanes, ok)) in list.chunks(PACK_LANES).zip(&flown) {
             sound &= ok;
             for (lane, &(i, _, _)) in group.iter().enumerate() {
-                self.chunks[i / PACK_LANES].copy_lane(i % PACK_LANES, lanes, lane);
+                let (c, l) = self.at(i);
+                self.chunks[c].copy_lane(l, lanes, lane);
             }
         }
         sound
@@ -572,12 +651,13 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> Store for LaneStore<C> {
         from: (u32, u32),
         b1: u32,
     ) {
+        let (c, lane) = self.at(i);
         let (sched, units, legs) = (&self.sched, &self.units, &self.legs[..]);
-        let chunk = &mut self.chunks[i / PACK_LANES];
+        let chunk = &mut self.chunks[c];
         let mut on_stop = |ch: &mut PackChunk, l: usize, d: u32, s: u32, r: StopReason| {
             lane_stop(g, ctx, (i, name), m, (ch, l, legs), (d, s), r);
         };
-        packs::fly_lane(chunk, i % PACK_LANES, sched, units, from, b1, &mut on_stop);
+        packs::fly_lane(chunk, lane, sched, units, from, b1, &mut on_stop);
     }
 }
 

@@ -610,6 +610,11 @@ impl PackChunk {
         u64::from(self.n[lane])
     }
 
+    /// Days the pack of lane `lane` has been installed (its calendar age; 0 for an empty lane).
+    pub fn days_installed(&self, lane: usize) -> u32 {
+        self.dp[lane]
+    }
+
     /// Present capacity of the pack of lane `lane`, C.
     pub fn capacity_c(&self, lane: usize) -> f64 {
         self.q[lane]
