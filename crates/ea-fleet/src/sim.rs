@@ -19,7 +19,15 @@
 //! - a group whose routes are all nominal-voltage fixed legs (segment routes without a `[pack]`
 //!   included: every flight draws the same charge) flies its packs in the vector
 //!   lanes of [`ea_model::lifetime::packs`]: one table of the nominal law's unit decrements
-//!   for all packs, [`PACK_LANES`] packs per vector pass;
+//!   for all packs, [`PACK_LANES`] packs per vector pass. With jumps (the default engine) the
+//!   tails are regrouped by their packs' calendar age at the start of every block, so that the
+//!   packs of a chunk are of about one age: a chunk jumps only as far as its youngest pack's
+//!   step control allows (≈ √age days), so one fresh pack held its 15 neighbours to short
+//!   jumps. A pack moves with its whole state, and every jump still holds every lane it
+//!   carries to the step control and the stop bound of `packs`: the regrouping changes which
+//!   days are jumped, not the error bound (the jumping runs stay within ±1 flight per pack of
+//!   the exact engine, tested by `tests/golden.rs`'s `assert_jumps_agree` on fleets whose
+//!   packs are regrouped every block); `--exact` keeps every tail in its own lane;
 //! - any other group (voltage-aware legs, segment routes of a pack, and every group of a fleet whose
 //!   spares age on the shelf, since a lane's pack starts new) steps one [`Life`] per tail,
 //!   [`LANES`] tails interleaved flight by flight so that their dependent chains overlap.
@@ -483,9 +491,9 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
     /// by tail), so that the packs of a chunk are of about one age: a chunk's jump is as long
     /// as its youngest pack's step control allows (it falls as `√t` with the age `t`), and a
     /// fresh pack among old ones would hold them all to its short jumps and its days flown
-    /// flight by flight. Moves every pack with its state ([`PackChunk::copy_lane`]), so each
-    /// pack flies on as it would have; only the chunks' jump lengths change (each jump still
-    /// within the step control of every lane it carries).
+    /// flight by flight. Moves every pack with its state ([`PackChunk::move_lane`], its clear
+    /// horizon too), so each pack flies on as it would have; only the chunks' jump lengths
+    /// change (each jump still within the step control of every lane it carries).
     fn regroup(&mut self) {
         let n = self.pos.len();
         let age = |i: usize| {
@@ -497,19 +505,24 @@ impl<C: ea_model::fade::FadeCursor + Send + Sync> LaneStore<C> {
                 0
             }
         };
-        let mut order: Vec<(u64, u32)> = (0..n).map(|i| (age(i), i as u32)).collect();
-        order.sort_unstable_by_key(|&(a, i)| (Reverse(a), i));
+        // One key per tail: the age's complement above (oldest first), the tail below.
+        let mut order: Vec<u64> = (0..n)
+            .map(|i| ((u64::from(u32::MAX) - age(i)) << 32) | i as u64)
+            .collect();
+        order.sort_unstable();
+        let tail_of = |key: u64| (key & u64::from(u32::MAX)) as u32;
         if order
             .iter()
             .enumerate()
-            .all(|(p, &(_, i))| self.pos[i as usize] == p as u32)
+            .all(|(p, &k)| self.pos[tail_of(k) as usize] == p as u32)
         {
             return;
         }
         let mut chunks: Vec<PackChunk> = self.chunks.iter().map(PackChunk::empty_like).collect();
-        for (p, &(_, i)) in order.iter().enumerate() {
+        for (p, &k) in order.iter().enumerate() {
+            let i = tail_of(k);
             let (c, l) = self.at(i as usize);
-            chunks[p / PACK_LANES].copy_lane(p % PACK_LANES, &self.chunks[c], l);
+            chunks[p / PACK_LANES].move_lane(p % PACK_LANES, &self.chunks[c], l);
             self.pos[i as usize] = p as u32;
             self.tail[p] = i;
         }
