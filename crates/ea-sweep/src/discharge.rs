@@ -137,16 +137,21 @@ impl CollapseGrid {
     /// data ([`collapse_spread`] with a group per grid point).
     pub fn collapse_sum(&self, n: f64) -> f64 {
         let scale: Vec<f64> = self.ln_currents.iter().map(|l| (n * l).exp()).collect();
-        let voltages = &self.voltages;
-        collapse_spread(
-            self.d_mah.len(),
-            (0..self.d_mah.len()).flat_map(|g| {
-                voltages
-                    .iter()
-                    .zip(&scale)
-                    .filter_map(move |(v, s)| v[g].map(|v| (g, v * s)))
-            }),
-        )
+        // One grid point at a time, its sums in registers: the same additions in the same order
+        // as `collapse_spread` (so the same bits) without its per-call table of groups (this is
+        // the cost function of the `n` search, evaluated hundreds of times per fit).
+        (0..self.d_mah.len())
+            .map(|g| {
+                let mut acc = (0.0, 0.0, 0);
+                for (v, s) in self.voltages.iter().zip(&scale) {
+                    if let Some(v) = v[g] {
+                        CollapseSpread::accumulate(&mut acc, v * s);
+                    }
+                }
+                acc
+            })
+            .filter_map(CollapseSpread::spread)
+            .sum()
     }
 
     /// The mean collapsed curve `(D, mean_j i_jⁿ V_j(D))` at the grid points with data.
@@ -241,19 +246,31 @@ impl CollapseSpread {
     /// Adds the value `f` to group `g`.
     #[inline]
     pub fn add(&mut self, g: usize, f: f64) {
-        let a = &mut self.acc[g];
-        a.0 += f;
-        a.1 += f * f;
-        a.2 += 1;
+        Self::accumulate(&mut self.acc[g], f);
     }
 
     /// The spread summed over the groups `range`.
     pub fn total(&self, range: std::ops::Range<usize>) -> f64 {
         self.acc[range]
             .iter()
-            .filter(|a| a.2 >= 2)
-            .map(|&(s, s2, m)| (s2 - s * s / f64::from(m)).max(0.0))
+            .copied()
+            .filter_map(Self::spread)
             .sum()
+    }
+
+    /// Adds `f` to one group's `(Σ f, Σ f², count)`.
+    #[inline(always)]
+    fn accumulate(a: &mut (f64, f64, u32), f: f64) {
+        a.0 += f;
+        a.1 += f * f;
+        a.2 += 1;
+    }
+
+    /// One group's `Σ f² − (Σ f)²/m` (clamped at 0 against rounding); `None` for a group of
+    /// fewer than two values, which adds nothing.
+    #[inline(always)]
+    fn spread((s, s2, m): (f64, f64, u32)) -> Option<f64> {
+        (m >= 2).then(|| (s2 - s * s / f64::from(m)).max(0.0))
     }
 }
 
@@ -786,6 +803,54 @@ mod simulate_tests {
             hard.warnings[0].contains("beyond what Li-ion cells deliver (> 50 C)"),
             "{}",
             hard.warnings[0]
+        );
+    }
+}
+
+#[cfg(test)]
+mod collapse_tests {
+    use super::*;
+
+    /// `collapse_sum` streams the grid one point at a time; it must return the very bits of
+    /// [`collapse_spread`] over the same `(point, iⁿV)` pairs (the form it had before), for
+    /// grids where some points have no curve, one curve or several.
+    #[test]
+    fn collapse_sum_is_bit_for_bit_collapse_spread_of_the_grid() {
+        let curve = |current_a: f64, lo: f64, hi: f64, v0: f64| CcCurve {
+            current_a,
+            d_mah: (0..=40)
+                .map(|k| lo + (hi - lo) * f64::from(k) / 40.0)
+                .collect(),
+            voltage_v: (0..=40).map(|k| v0 - 0.013 * f64::from(k)).collect(),
+            first_line: 1,
+        };
+        // Overlapping but unequal ranges: the ends of the grid hold one curve, the middle three.
+        let curves = [
+            curve(0.5, 0.0, 1200.0, 4.15),
+            curve(1.3, 150.0, 1100.0, 4.05),
+            curve(2.6, 300.0, 900.0, 3.95),
+        ];
+        let grid = CollapseGrid::new(&curves, 97);
+        let mut some_empty_or_single = false;
+        for n in [0.0, 0.05, 0.137, 0.5, 1.0] {
+            let scale: Vec<f64> = grid.ln_currents.iter().map(|l| (n * l).exp()).collect();
+            let pairs: Vec<(usize, f64)> = (0..grid.d_mah.len())
+                .flat_map(|g| {
+                    grid.voltages
+                        .iter()
+                        .zip(&scale)
+                        .filter_map(move |(v, s)| v[g].map(|v| (g, v * s)))
+                })
+                .collect();
+            some_empty_or_single |=
+                (0..grid.d_mah.len()).any(|g| pairs.iter().filter(|p| p.0 == g).count() < 2);
+            let want = collapse_spread(grid.d_mah.len(), pairs);
+            assert!(want > 0.0 || n == 0.0, "n = {n}: {want}");
+            assert_eq!(grid.collapse_sum(n).to_bits(), want.to_bits(), "n = {n}");
+        }
+        assert!(
+            some_empty_or_single,
+            "the grid should hold points of fewer than two curves"
         );
     }
 }
