@@ -597,7 +597,7 @@ impl PackChunk {
 
     /// [`PackChunk::copy_lane`] for a pack that moves to another chunk and flies on there
     /// from the same day: its clear horizon moves with it (the days through which no jump can
-    /// stop it depend on its own state only, see [`PackChunk::horizon`]).
+    /// stop it depend on its own state only, see `PackChunk::horizon`).
     pub fn move_lane(&mut self, to: usize, from: &PackChunk, lane: usize) {
         self.copy_lane(to, from, lane);
         self.clear_to[to] = from.clear_to[lane];
