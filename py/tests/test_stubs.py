@@ -29,3 +29,18 @@ def test_matplotlib_and_dask_are_imported_lazily():
         "assert 'distributed' not in sys.modules and 'pandas' not in sys.modules\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_every_public_function_has_resolvable_type_hints():
+    # The signatures' names (numpy, os, Mapping...) resolve at run time, so tools that read
+    # annotations (typing.get_type_hints: sphinx, typer, pydantic) see the real types.
+    import inspect
+    import typing
+
+    import eaplan
+
+    functions = [getattr(eaplan, n) for n in eaplan.__all__ if inspect.isfunction(getattr(eaplan, n))]
+    assert len(functions) >= 20
+    for f in functions:
+        hints = typing.get_type_hints(f)
+        assert "return" in hints, f.__name__

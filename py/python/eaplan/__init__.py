@@ -57,12 +57,18 @@ fixed-leg ``optimize`` and ``fleet_optimize(spares_for=)`` also list them under 
 # ``eaplan._eaplan``, which reads them into the library's option structs, runs the library with
 # the GIL released (Ctrl-C stops a Monte Carlo run) and maps its errors, words unchanged.
 # The types are spelt out in each signature (``help()`` shows them as written); the names
-# they use are imported for type checkers only, so ``import eaplan`` imports no numpy.
+# they use are imported at run time too, so that ``typing.get_type_hints`` resolves them
+# (numpy is a dependency, and every table this package returns is numpy arrays).
 
 from __future__ import annotations
 
+import os
 import warnings as _warnings
-from typing import TYPE_CHECKING, Any, Literal, overload
+from collections.abc import Mapping, Sequence
+from typing import Any, Literal, overload
+
+import numpy as np
+import numpy.typing as npt
 
 from . import _eaplan
 from ._eaplan import (
@@ -72,13 +78,6 @@ from ._eaplan import (
     InfeasibleMissionError,
     __version__,
 )
-
-if TYPE_CHECKING:
-    import os
-    from collections.abc import Mapping, Sequence
-
-    import numpy as np
-    import numpy.typing as npt
 
 __all__ = [
     "DEFAULT_MAX_CYCLES",
