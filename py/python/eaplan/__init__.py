@@ -378,7 +378,7 @@ def discharge_simulate(
     power_w: float,
     cell: dict[str, Any] | str | os.PathLike[str] | None = None,
     preset: str | None = None,
-    steps_per_hour: int = 180,
+    steps_per_hour: int = DEFAULT_STEPS_PER_HOUR,
     cutoff_voltage_v: float | None = None,
     rate: Literal["auto", "plain"] | str = "auto",
 ) -> dict[str, Any]:
